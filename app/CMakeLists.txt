@@ -1,0 +1,1 @@
+# silo executable (filled in by the engine issue)

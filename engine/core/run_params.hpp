@@ -1,0 +1,25 @@
+// Everything the step kernels need to know about one run (one silo). A batch of independent runs
+// shares the particle arrays; each particle carries the index of its run.
+#pragma once
+
+#include "engine/physics/contact_params.hpp"
+#include "engine/physics/integrator.hpp"
+#include "engine/physics/shape.hpp"
+#include "engine/physics/walls.hpp"
+
+namespace silo {
+
+struct RunParams {
+    ShapeProperties shape;
+    ContactParams contact;
+    SiloGeometry silo;
+    double gravity;        // g, acting along -z
+    double removal_depth;  // exited particles below z = -removal_depth are removed
+    Vec3 grid_offset;      // where this run's silo sits in the shared cell grid of a batch
+};
+
+SILO_HD Inertia inertia_of(const RunParams& p) {
+    return {p.shape.inertia_parallel, p.shape.inertia_perpendicular};
+}
+
+}  // namespace silo

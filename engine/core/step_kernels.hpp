@@ -1,0 +1,142 @@
+// The per-particle bodies of one time step, shared verbatim by the CPU backend (OpenMP loops)
+// and the CUDA backend (one thread per particle). A backend only decides how to loop over i.
+//
+// Order of one step (t -> t + dt):
+//   begin_step     half kick with the old forces, drift, exit detection, displacement check
+//   [rebuild the neighbour lists if some end moved more than skin / 2]
+//   pair_forces    every slot of i's half list: contact law, history update
+//   finish_step    gather pair results in fixed order, walls, gravity, second half kick
+#pragma once
+
+#include "engine/core/run_params.hpp"
+#include "engine/core/state_view.hpp"
+#include "engine/physics/particle_contact.hpp"
+#include "engine/physics/walls.hpp"
+
+namespace silo {
+
+SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
+    return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
+}
+
+SILO_HD bool is_active(const ParticleView& p, int i) { return (p.status[i] & kActive) != 0; }
+
+SILO_HD void end_points(Vec3 x, Vec3 axis, double h, Vec3& e0, Vec3& e1) {
+    e0 = x - h * axis;
+    e1 = x + h * axis;
+}
+
+// First half of the step. `next_step` is the index of the step being completed (its end time is
+// next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
+// orifice.
+SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, double dt,
+                        std::int64_t next_step) {
+    if (!is_active(p, i)) {
+        p.displacement2[i] = 0.0;
+        return;
+    }
+    const RunParams& rp = runs[p.run[i]];
+    const Inertia I = inertia_of(rp);
+    Vec3 v = p.v[i];
+    Vec3 L = p.L[i];
+    half_kick(v, L, p.F[i], p.T[i], 1.0 / rp.shape.mass, 0.5 * dt);
+    Vec3 x = p.x[i];
+    Quat q = p.q[i];
+    const double z_before = x.z;
+    drift(x, q, v, L, I, dt);
+    const Vec3 axis = body_axis(q);
+    p.x[i] = x;
+    p.v[i] = v;
+    p.q[i] = q;
+    p.L[i] = L;
+    p.axis[i] = axis;
+    p.omega[i] = angular_velocity(axis, L, I);
+
+    const double ro = rp.silo.orifice_radius;
+    if ((p.status[i] & kExited) == 0 && ro > 0.0 && z_before >= 0.0 && x.z < 0.0 &&
+        x.x * x.x + x.y * x.y < ro * ro) {
+        p.status[i] |= kExited;
+        p.exit_step[i] = next_step;
+        p.exit_velocity[i] = v;
+    }
+    if ((p.status[i] & kExited) != 0 && x.z < -rp.removal_depth) {
+        p.status[i] = kExited;  // no longer active: dropped from every loop
+        p.displacement2[i] = 0.0;
+        return;
+    }
+    Vec3 e0, e1;
+    end_points(x, axis, rp.shape.half_axis, e0, e1);
+    p.displacement2[i] = fmax(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
+}
+
+// Contact forces of every slot in particle i's half list.
+SILO_HD void pair_forces(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                         int i, double dt) {
+    const int cnt = nb.count[i];
+    const bool ai = is_active(p, i);
+    const RunParams& rp = runs[p.run[i]];
+    const BodyState a = body_of(p, rp, i);
+    for (int k = 0; k < cnt; ++k) {
+        const int slot = i * nb.capacity + k;
+        const int j = nb.partner[slot];
+        ContactOutcome o;
+        if (ai && is_active(p, j)) {
+            const BodyState b = body_of(p, runs[p.run[j]], j);
+            o = particle_contact(rp.contact, a, b, nb.history[slot], dt);
+        } else {
+            nb.history[slot] = zero3();
+            o = no_contact();
+        }
+        nb.pair_force[slot] = o.force_on_a;
+        nb.pair_torque_a[slot] = o.torque_on_a;
+        nb.pair_torque_b[slot] = o.torque_on_b;
+        nb.pair_overlap[slot] = o.overlap;
+        if (nb.pair_point) nb.pair_point[slot] = o.point;
+    }
+}
+
+// Second half of the step: total force and torque on i, then the closing half kick (skipped
+// when only evaluating forces at t = 0).
+SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                         int i, double dt, bool kick) {
+    if (!is_active(p, i)) {
+        p.max_overlap[i] = 0.0;
+        return;
+    }
+    const RunParams& rp = runs[p.run[i]];
+    Vec3 F = zero3();
+    Vec3 T = zero3();
+    double max_ov = 0.0;
+    const int base = i * nb.capacity;
+    for (int k = 0; k < nb.count[i]; ++k) {
+        F += nb.pair_force[base + k];
+        T += nb.pair_torque_a[base + k];
+        max_ov = fmax(max_ov, nb.pair_overlap[base + k]);
+    }
+    for (int k = 0; k < nb.reverse_count[i]; ++k) {
+        const int slot = nb.reverse_slot[base + k];
+        F -= nb.pair_force[slot];
+        T += nb.pair_torque_b[slot];
+        max_ov = fmax(max_ov, nb.pair_overlap[slot]);
+    }
+    const BodyState a = body_of(p, rp, i);
+    const WallSum w = wall_contacts(rp.contact, rp.silo, a, (p.status[i] & kExited) != 0,
+                                    p.wall_history + i * kWallSlots,
+                                    p.wall_record ? p.wall_record + i * kWallSlots : nullptr, dt);
+    F += w.force;
+    T += w.torque;
+    F.z -= rp.shape.mass * rp.gravity;
+    p.F[i] = F;
+    p.T[i] = T;
+    p.max_overlap[i] = fmax(max_ov, w.max_overlap);
+    if (kick) {
+        Vec3 v = p.v[i];
+        Vec3 L = p.L[i];
+        half_kick(v, L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
+        p.v[i] = v;
+        p.L[i] = L;
+        p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
+    }
+}
+
+}  // namespace silo

@@ -1,0 +1,66 @@
+// Small fixed-size vector and quaternion types shared by both backends. Eigen is used on the host
+// side (analysis, coarse graining); the physics kernels use these PODs so they compile unchanged
+// under nvcc and stay trivially copyable into device memory.
+#pragma once
+
+#include <cmath>
+
+#include "engine/physics/hd.hpp"
+
+namespace silo {
+
+struct Vec3 {
+    double x, y, z;
+};
+
+SILO_HD Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+SILO_HD Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+SILO_HD Vec3 operator-(Vec3 a) { return {-a.x, -a.y, -a.z}; }
+SILO_HD Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
+SILO_HD Vec3 operator*(Vec3 a, double s) { return {s * a.x, s * a.y, s * a.z}; }
+SILO_HD Vec3& operator+=(Vec3& a, Vec3 b) { a.x += b.x; a.y += b.y; a.z += b.z; return a; }
+SILO_HD Vec3& operator-=(Vec3& a, Vec3 b) { a.x -= b.x; a.y -= b.y; a.z -= b.z; return a; }
+SILO_HD double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+SILO_HD Vec3 cross(Vec3 a, Vec3 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+SILO_HD double norm2(Vec3 a) { return dot(a, a); }
+SILO_HD double norm(Vec3 a) { return sqrt(dot(a, a)); }
+SILO_HD Vec3 zero3() { return {0.0, 0.0, 0.0}; }
+
+// Unit quaternion (w, x, y, z) rotating body-frame vectors into the space frame.
+struct Quat {
+    double w, x, y, z;
+};
+
+SILO_HD Quat operator*(Quat a, Quat b) {
+    return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+            a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+}
+SILO_HD Quat conj(Quat q) { return {q.w, -q.x, -q.y, -q.z}; }
+SILO_HD Quat normalized(Quat q) {
+    const double s = 1.0 / sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+    return {q.w * s, q.x * s, q.y * s, q.z * s};
+}
+// Rotation by angle `angle` about unit axis `u`.
+SILO_HD Quat axis_angle(Vec3 u, double angle) {
+    const double h = 0.5 * angle;
+    const double s = sin(h);
+    return {cos(h), s * u.x, s * u.y, s * u.z};
+}
+// v' = q v q*, written out (Rodrigues form) to avoid two quaternion products.
+SILO_HD Vec3 rotate(Quat q, Vec3 v) {
+    const Vec3 u{q.x, q.y, q.z};
+    const Vec3 t = 2.0 * cross(u, v);
+    return v + q.w * t + cross(u, t);
+}
+SILO_HD Vec3 rotate_inverse(Quat q, Vec3 v) { return rotate(conj(q), v); }
+// The body symmetry axis (body e_z) in the space frame.
+SILO_HD Vec3 body_axis(Quat q) {
+    return {2.0 * (q.x * q.z + q.w * q.y), 2.0 * (q.y * q.z - q.w * q.x),
+            1.0 - 2.0 * (q.x * q.x + q.y * q.y)};
+}
+
+}  // namespace silo

@@ -1,0 +1,130 @@
+// The silo's walls (PHYSICS.md, "Silo"): a static cylindrical side wall, a flat bottom at z = 0
+// rotating about the axis with angular velocity Omega, and a central orifice of radius R_o whose
+// rim is a circle. Against the plane and the inside of the cylinder the deepest point of a capsule
+// is an end sphere, so each end gets its own contact; against the rim the closest point of the
+// segment is found along it.
+#pragma once
+
+#include "engine/physics/body.hpp"
+#include "engine/physics/contact_law.hpp"
+#include "engine/physics/segment_geometry.hpp"
+
+namespace silo {
+
+struct SiloGeometry {
+    double silo_radius;      // R_c
+    double orifice_radius;   // R_o; 0 = closed bottom
+    double bottom_omega;     // 2 pi f (rad/s)
+};
+
+// Contact slots per particle, each with its own tangential history.
+enum WallSlot : int {
+    kSideEnd0 = 0,
+    kSideEnd1 = 1,
+    kBottomEnd0 = 2,
+    kBottomEnd1 = 3,
+    kRim = 4,
+    kWallSlots = 5
+};
+
+// Velocity of the rotating bottom's surface at point p: Omega e_z x p.
+SILO_HD Vec3 bottom_velocity(double omega, Vec3 p) { return {-omega * p.y, omega * p.x, 0.0}; }
+
+// Contact of the end sphere (centre p, radius r) of body a with a wall surface, given the unit
+// normal n from the wall towards the particle, the overlap and the wall velocity at the point.
+SILO_HD ContactOutcome sphere_wall_contact(const ContactParams& c, const BodyState& a, Vec3 p,
+                                           Vec3 n, double overlap, double omega_wall,
+                                           Vec3& history, double dt) {
+    const Vec3 point = p - (a.radius - 0.5 * overlap) * n;
+    const Vec3 v_rel = velocity_at(a, point) - bottom_velocity(omega_wall, point);
+    const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
+    ContactOutcome out;
+    out.force_on_a = f.force;
+    out.torque_on_a = cross(point - a.x, f.force);
+    out.torque_on_b = zero3();
+    out.point = point;
+    out.overlap = overlap;
+    return out;
+}
+
+// Side wall contact of end sphere p. The wall is at rest.
+SILO_HD ContactOutcome side_wall_contact(const ContactParams& c, const SiloGeometry& g,
+                                         const BodyState& a, Vec3 p, Vec3& history, double dt) {
+    const double rho = sqrt(p.x * p.x + p.y * p.y);
+    const double overlap = rho + a.radius - g.silo_radius;
+    if (overlap <= 0.0 || rho <= 0.0) {
+        history = zero3();
+        return no_contact();
+    }
+    const Vec3 n{-p.x / rho, -p.y / rho, 0.0};
+    return sphere_wall_contact(c, a, p, n, overlap, 0.0, history, dt);
+}
+
+// Bottom plane contact of end sphere p; none where the sphere's centre is over the orifice (the
+// rim contact covers that case) or once the particle has left through it.
+SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry& g,
+                                      const BodyState& a, Vec3 p, bool exited, Vec3& history,
+                                      double dt) {
+    const double overlap = a.radius - p.z;
+    const double rho2 = p.x * p.x + p.y * p.y;
+    if (exited || overlap <= 0.0 || rho2 < g.orifice_radius * g.orifice_radius) {
+        history = zero3();
+        return no_contact();
+    }
+    return sphere_wall_contact(c, a, p, Vec3{0.0, 0.0, 1.0}, overlap, g.bottom_omega, history, dt);
+}
+
+// Orifice rim contact: the closest point of the core segment to the rim circle. Counted only
+// where that point lies over the hole; over the plate the plane contact of the end spheres
+// already supports the particle, and counting the rim too would double the support.
+SILO_HD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
+                                   const BodyState& a, Vec3& history, double dt) {
+    const double R = g.orifice_radius;
+    if (R <= 0.0) {
+        history = zero3();
+        return no_contact();
+    }
+    const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, R);
+    const Vec3 p = a.x + s * a.axis;
+    const RimPoint rp = closest_rim_point(p, R);
+    const double rho = sqrt(p.x * p.x + p.y * p.y);
+    const bool over_hole = rho < R * (1.0 - 1e-9) || p.z < 0.0;
+    if (!over_hole || rp.dist2 >= a.radius * a.radius) {
+        history = zero3();
+        return no_contact();
+    }
+    const double dist = sqrt(rp.dist2);
+    const Vec3 n = dist > 0.0 ? (1.0 / dist) * (p - rp.q) : Vec3{0.0, 0.0, 1.0};
+    return sphere_wall_contact(c, a, p, n, a.radius - dist, g.bottom_omega, history, dt);
+}
+
+// All wall contacts of one particle. Spheres (a = 0) have a single end sphere. `history` points
+// at the particle's kWallSlots slots; `outcomes` (optional) receives each slot's result.
+struct WallSum {
+    Vec3 force;
+    Vec3 torque;
+    double max_overlap;
+};
+
+SILO_HD WallSum wall_contacts(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
+                              bool exited, Vec3* history, ContactOutcome* outcomes, double dt) {
+    WallSum sum{zero3(), zero3(), 0.0};
+    const int ends = a.half_axis > 0.0 ? 2 : 1;
+    ContactOutcome o[kWallSlots];
+    for (int k = 0; k < kWallSlots; ++k) o[k] = no_contact();
+    for (int e = 0; e < ends; ++e) {
+        const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
+        o[kSideEnd0 + e] = side_wall_contact(c, g, a, p, history[kSideEnd0 + e], dt);
+        o[kBottomEnd0 + e] = bottom_contact(c, g, a, p, exited, history[kBottomEnd0 + e], dt);
+    }
+    o[kRim] = rim_contact(c, g, a, history[kRim], dt);
+    for (int k = 0; k < kWallSlots; ++k) {
+        sum.force += o[k].force_on_a;
+        sum.torque += o[k].torque_on_a;
+        if (o[k].overlap > sum.max_overlap) sum.max_overlap = o[k].overlap;
+        if (outcomes) outcomes[k] = o[k];
+    }
+    return sum;
+}
+
+}  // namespace silo
