@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.24)
-project(silo VERSION 0.1.0 LANGUAGES CXX)
+project(silo VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -42,6 +42,11 @@ endif()
 message(STATUS "silo: CUDA backend ${SILO_HAVE_CUDA}")
 
 add_subdirectory(engine)
+if(NOT TARGET silo_io)  # transitional: engine/CMakeLists.txt defines it once run_file.cpp lands
+  add_library(silo_io STATIC engine/io/run_file.cpp)
+  target_include_directories(silo_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(silo_io PUBLIC silo_physics ${HDF5_C_LIBRARIES})
+endif()
 foreach(module analysis db campaign reports)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

@@ -1,3 +1,30 @@
 # Header-only physics shared by both backends.
 add_library(silo_physics INTERFACE)
 target_include_directories(silo_physics INTERFACE ${PROJECT_SOURCE_DIR})
+
+# CPU (OpenMP) backend.
+add_library(silo_cpu STATIC cpu/cpu_backend.cpp)
+target_include_directories(silo_cpu PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(silo_cpu PUBLIC silo_physics OpenMP::OpenMP_CXX)
+target_compile_options(silo_cpu PRIVATE -Wall -Wextra)
+
+# Configuration, protocols, checkpoints and the run driver (backend-independent).
+add_library(silo_engine STATIC
+  core/config.cpp
+  io/checkpoint.cpp
+  protocols/initial_state.cpp
+  run/run_driver.cpp
+  core/backend_factory.cpp)
+target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(silo_engine PUBLIC silo_cpu silo_io nlohmann_json::nlohmann_json)
+target_compile_options(silo_engine PRIVATE -Wall -Wextra)
+
+if(SILO_HAVE_CUDA)
+  # The CUDA backend compiles the same physics headers with nvcc.
+  add_library(silo_cuda STATIC cuda/cuda_backend.cu)
+  target_include_directories(silo_cuda PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(silo_cuda PUBLIC silo_physics CUDA::cudart_static)
+  set_target_properties(silo_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+  target_compile_definitions(silo_engine PUBLIC SILO_HAVE_CUDA=1)
+  target_link_libraries(silo_engine PUBLIC silo_cuda)
+endif()

@@ -65,4 +65,13 @@ struct CellGridView {
     int* particle_cell = nullptr;  // cell of each particle, -1 if inactive
 };
 
+SILO_HD bool is_active_particle(const ParticleView& p, int i) {
+    return (p.status[i] & kActive) != 0;
+}
+
+SILO_HD void end_points(Vec3 x, Vec3 axis, double h, Vec3& e0, Vec3& e1) {
+    e0 = x - h * axis;
+    e1 = x + h * axis;
+}
+
 }  // namespace silo

@@ -19,19 +19,14 @@ SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
     return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
 }
 
-SILO_HD bool is_active(const ParticleView& p, int i) { return (p.status[i] & kActive) != 0; }
 
-SILO_HD void end_points(Vec3 x, Vec3 axis, double h, Vec3& e0, Vec3& e1) {
-    e0 = x - h * axis;
-    e1 = x + h * axis;
-}
 
 // First half of the step. `next_step` is the index of the step being completed (its end time is
 // next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
 // orifice.
 SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, double dt,
                         std::int64_t next_step) {
-    if (!is_active(p, i)) {
+    if (!is_active_particle(p, i)) {
         p.displacement2[i] = 0.0;
         return;
     }
@@ -73,14 +68,14 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
 SILO_HD void pair_forces(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                          int i, double dt) {
     const int cnt = nb.count[i];
-    const bool ai = is_active(p, i);
+    const bool ai = is_active_particle(p, i);
     const RunParams& rp = runs[p.run[i]];
     const BodyState a = body_of(p, rp, i);
     for (int k = 0; k < cnt; ++k) {
         const int slot = i * nb.capacity + k;
         const int j = nb.partner[slot];
         ContactOutcome o;
-        if (ai && is_active(p, j)) {
+        if (ai && is_active_particle(p, j)) {
             const BodyState b = body_of(p, runs[p.run[j]], j);
             o = particle_contact(rp.contact, a, b, nb.history[slot], dt);
         } else {
@@ -99,7 +94,7 @@ SILO_HD void pair_forces(const ParticleView& p, const NeighborView& nb, const Ru
 // when only evaluating forces at t = 0).
 SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                          int i, double dt, bool kick) {
-    if (!is_active(p, i)) {
+    if (!is_active_particle(p, i)) {
         p.max_overlap[i] = 0.0;
         return;
     }

@@ -1,0 +1,53 @@
+// One live status line on stderr (rewritten in place on a terminal, appended otherwise).
+#pragma once
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "engine/run/run_driver.hpp"
+
+namespace silo::cli {
+
+inline std::string format_duration(double s) {
+    if (s < 0) return "?";
+    char b[32];
+    if (s < 120) std::snprintf(b, sizeof b, "%.0fs", s);
+    else if (s < 7200) std::snprintf(b, sizeof b, "%.0fm", s / 60);
+    else std::snprintf(b, sizeof b, "%.1fh", s / 3600);
+    return b;
+}
+
+class ProgressLine {
+public:
+    ProgressLine(std::string name, bool enabled)
+        : name_(std::move(name)), enabled_(enabled), tty_(isatty(2)) {}
+
+    void update(const Progress& p) {
+        if (!enabled_) return;
+        const auto now = std::chrono::steady_clock::now();
+        if (printed_ && now - last_ < std::chrono::seconds(tty_ ? 1 : 10)) return;
+        last_ = now;
+        printed_ = true;
+        std::fprintf(stderr, "%s%s  t %.3f/%.3g s  out %lld  left %lld  Q %.2f g/s  KE %.2e J  wall %s  ETA %s%s",
+                     tty_ ? "\r" : "", name_.c_str(), p.simulated_time, p.max_time,
+                     static_cast<long long>(p.exits), static_cast<long long>(p.remaining),
+                     1e3 * p.flow_rate_kg_s, p.kinetic_energy, format_duration(p.wall_seconds).c_str(),
+                     format_duration(p.eta_seconds).c_str(), tty_ ? "   " : "\n");
+        std::fflush(stderr);
+    }
+
+    void done() {
+        if (enabled_ && printed_ && tty_) std::fprintf(stderr, "\n");
+    }
+
+private:
+    std::string name_;
+    bool enabled_, tty_;
+    bool printed_ = false;
+    std::chrono::steady_clock::time_point last_{};
+};
+
+}  // namespace silo::cli

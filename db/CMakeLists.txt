@@ -1,0 +1,10 @@
+# The campaign database: SQLite schema, task queue and results (docs/database.md).
+add_library(silo_db STATIC
+  sqlite.cpp
+  schema.cpp
+  timestamp.cpp
+  sha256.cpp
+  campaign_db.cpp
+)
+target_include_directories(silo_db PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(silo_db PUBLIC SQLite::SQLite3 nlohmann_json::nlohmann_json)

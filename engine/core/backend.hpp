@@ -1,0 +1,37 @@
+// A backend advances a SimState in time; it decides only how the shared step kernels are looped
+// (OpenMP on the CPU, CUDA kernels on the GPU) and where the arrays live.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/core/sim_state.hpp"
+#include "engine/io/run_file.hpp"
+
+namespace silo {
+
+class Backend {
+public:
+    virtual ~Backend() = default;
+    virtual std::string name() const = 0;
+    // Takes the state (positions, velocities, lists, histories) as the starting point.
+    virtual void upload(const SimState& s) = 0;
+    // Copies the full state back (checkpoints, snapshots).
+    virtual void download(SimState& s) = 0;
+    // Advances `steps` time steps. With record_last, the contacts of the last step are kept for
+    // contacts().
+    virtual void advance(std::int64_t steps, bool record_last) = 0;
+    virtual Diagnostics diagnostics() = 0;
+    // Exit step and velocity of every particle (exit_step -1: still inside).
+    virtual void exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) = 0;
+    // Contacts of the last recorded step, particle-particle and particle-wall, as global indices.
+    virtual std::vector<ContactRecord> contacts() = 0;
+};
+
+std::unique_ptr<Backend> make_cpu_backend(int threads);
+// Returns nullptr with a reason when the build or the machine has no CUDA device.
+std::unique_ptr<Backend> make_cuda_backend(int device, std::string& why_not);
+
+}  // namespace silo

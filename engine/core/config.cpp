@@ -1,0 +1,301 @@
+#include "engine/core/config.hpp"
+
+#include <cmath>
+#include <functional>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace silo {
+namespace {
+
+using nlohmann::json;
+
+// Reads one JSON object strictly: every key must be known, every value of the right type.
+class ObjectReader {
+public:
+    ObjectReader(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+        if (!j_.is_object()) fail(path_.empty() ? "config" : path_, "must be a JSON object");
+    }
+
+    template <class T>
+    void get(const char* key, T& out) {
+        known_.insert(key);
+        auto it = j_.find(key);
+        if (it == j_.end()) return;  // keep the default
+        read(*it, field(key), out);
+    }
+
+    void object(const char* key, const std::function<void(ObjectReader&)>& body) {
+        known_.insert(key);
+        auto it = j_.find(key);
+        if (it == j_.end()) return;
+        ObjectReader sub(*it, field(key));
+        body(sub);
+        sub.finish();
+    }
+
+    void finish() const {
+        for (auto it = j_.begin(); it != j_.end(); ++it) {
+            if (known_.count(it.key())) continue;
+            std::string allowed;
+            for (const auto& k : known_) allowed += (allowed.empty() ? "" : ", ") + k;
+            throw ConfigError("config: unknown key '" + field(it.key().c_str()) +
+                              "' (allowed here: " + allowed + ")");
+        }
+    }
+
+    std::string field(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
+
+    [[noreturn]] static void fail(const std::string& f, const std::string& what) {
+        throw ConfigError("config: '" + f + "' " + what);
+    }
+
+private:
+    static void read(const json& v, const std::string& f, double& out) {
+        if (!v.is_number()) fail(f, "= " + v.dump() + ": must be a number");
+        out = v.get<double>();
+    }
+    static void read(const json& v, const std::string& f, int& out) {
+        if (!v.is_number_integer()) fail(f, "= " + v.dump() + ": must be an integer");
+        out = v.get<int>();
+    }
+    static void read(const json& v, const std::string& f, std::uint64_t& out) {
+        if (!v.is_number_unsigned()) fail(f, "= " + v.dump() + ": must be a non-negative integer");
+        out = v.get<std::uint64_t>();
+    }
+    static void read(const json& v, const std::string& f, std::string& out) {
+        if (!v.is_string()) fail(f, "= " + v.dump() + ": must be a string");
+        out = v.get<std::string>();
+    }
+
+    const json& j_;
+    std::string path_;
+    std::set<std::string> known_;
+};
+
+std::string num(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
+
+void require(bool ok, const std::string& field, double value, const std::string& allowed) {
+    if (!ok) ObjectReader::fail(field, "= " + num(value) + ": " + allowed);
+}
+
+void validate(const RunConfig& c) {
+    const ParticleConfig& p = c.particles;
+    require(p.count > 0, "particles.count", p.count, "must be > 0");
+    require(p.density > 0, "particles.density", p.density, "must be > 0");
+    if (p.shape == ShapeKind::kSpherocylinder) {
+        require(p.aspect_ratio >= 1.0, "particles.aspect_ratio", p.aspect_ratio, "must be >= 1 (L/d)");
+        require(p.length > 0, "particles.length", p.length, "must be > 0 (m)");
+    } else {
+        require(p.diameter > 0, "particles.diameter", p.diameter, "must be > 0 (m)");
+    }
+    const double d = sphero_diameter(p);
+    const double len = particle_length(p);
+    require(c.silo.diameter > 0, "silo.diameter", c.silo.diameter, "must be > 0 (m)");
+    require(c.silo.diameter > 2.0 * len, "silo.diameter", c.silo.diameter,
+            "must exceed twice the particle length " + num(len) + " m");
+    if (c.protocol == Protocol::kDischarge) {
+        require(c.silo.orifice_diameter > 0, "silo.orifice_diameter", c.silo.orifice_diameter,
+                "must be > 0 (m)");
+        require(c.silo.orifice_diameter < c.silo.diameter, "silo.orifice_diameter",
+                c.silo.orifice_diameter, "must be smaller than silo.diameter = " + num(c.silo.diameter));
+        require(c.silo.rotation_hz >= 0, "silo.rotation_hz", c.silo.rotation_hz, "must be >= 0 (Hz)");
+        if (c.discharge.initial_state.empty())
+            ObjectReader::fail("discharge.initial_state", "is required for protocol 'discharge'");
+        if (!std::filesystem::exists(c.discharge.initial_state))
+            ObjectReader::fail("discharge.initial_state",
+                               "= \"" + c.discharge.initial_state + "\": file does not exist");
+    }
+    require(c.contact.restitution > 0 && c.contact.restitution <= 1, "contact.restitution",
+            c.contact.restitution, "must be in (0, 1]");
+    require(c.contact.friction >= 0, "contact.friction", c.contact.friction, "must be >= 0");
+    require(c.contact.stiffness_factor > 0, "contact.stiffness_factor", c.contact.stiffness_factor, "must be > 0");
+    require(c.contact.tangential_stiffness_ratio > 0, "contact.tangential_stiffness_ratio",
+            c.contact.tangential_stiffness_ratio, "must be > 0");
+    require(c.contact.tangential_damping_ratio >= 0, "contact.tangential_damping_ratio",
+            c.contact.tangential_damping_ratio, "must be >= 0");
+    require(c.gravity >= 0, "gravity", c.gravity, "must be >= 0 (m/s^2)");
+    require(c.time.dt > 0, "time.dt", c.time.dt, "must be > 0 (s)");
+    const double tc = contact_time(make_run_params(c));
+    require(c.time.dt <= tc / 10.0, "time.dt", c.time.dt,
+            "must be at most a tenth of the contact time " + num(tc) + " s");
+    require(c.time.max_time > 0, "time.max_time", c.time.max_time, "must be > 0 (s)");
+    require(c.time.sample_interval >= c.time.dt, "time.sample_interval", c.time.sample_interval,
+            "must be >= time.dt");
+    require(c.time.snapshot_interval >= 0, "time.snapshot_interval", c.time.snapshot_interval, "must be >= 0 (s)");
+    require(c.time.checkpoint_wall_interval > 0, "time.checkpoint_wall_interval",
+            c.time.checkpoint_wall_interval, "must be > 0 (s)");
+    require(c.skin_ratio > 0 && c.skin_ratio <= 2, "neighbor.skin_ratio", c.skin_ratio, "must be in (0, 2]");
+    require(c.max_overlap_ratio > 0, "max_overlap_ratio", c.max_overlap_ratio, "must be > 0");
+    require(c.fill.settle_energy_ratio > 0, "fill.settle_energy_ratio", c.fill.settle_energy_ratio, "must be > 0");
+    require(c.fill.lattice_spacing_ratio >= 1, "fill.lattice_spacing_ratio", c.fill.lattice_spacing_ratio,
+            "must be >= 1 (the gas must not overlap)");
+    require(c.discharge.stop_remaining_fraction >= 0 && c.discharge.stop_remaining_fraction < 1,
+            "discharge.stop_remaining_fraction", c.discharge.stop_remaining_fraction, "must be in [0, 1)");
+    require(c.discharge.clog_time > 0, "discharge.clog_time", c.discharge.clog_time, "must be > 0 (s)");
+    require(c.discharge.removal_depth_ratio > 0, "discharge.removal_depth_ratio",
+            c.discharge.removal_depth_ratio, "must be > 0");
+    (void)d;
+}
+
+}  // namespace
+
+double sphero_diameter(const ParticleConfig& p) {
+    return p.shape == ShapeKind::kSphere ? p.diameter : p.length / p.aspect_ratio;
+}
+
+double particle_length(const ParticleConfig& p) {
+    return p.shape == ShapeKind::kSphere ? p.diameter : p.length;
+}
+
+RunParams make_run_params(const RunConfig& c) {
+    const double d = sphero_diameter(c.particles);
+    const double a = particle_length(c.particles) - d;
+    RunParams rp{};
+    rp.shape = spherocylinder_properties(d, a, c.particles.density);
+    rp.contact = derive_contact_params(rp.shape.mass, d, c.gravity > 0 ? c.gravity : 9.8,
+                                       c.contact.stiffness_factor, c.contact.restitution,
+                                       c.contact.tangential_stiffness_ratio,
+                                       c.contact.tangential_damping_ratio, c.contact.friction);
+    rp.silo.silo_radius = 0.5 * c.silo.diameter;
+    const bool open = c.protocol == Protocol::kDischarge;
+    rp.silo.orifice_radius = open ? 0.5 * c.silo.orifice_diameter : 0.0;
+    rp.silo.bottom_omega = open ? 2.0 * kPi * c.silo.rotation_hz : 0.0;
+    rp.gravity = c.gravity;
+    rp.removal_depth = c.discharge.removal_depth_ratio * particle_length(c.particles);
+    rp.grid_offset = zero3();
+    return rp;
+}
+
+double contact_time(const RunParams& p) {
+    const double meff = 0.5 * p.shape.mass;
+    const double w0 = std::sqrt(p.contact.kn / meff);
+    const double zeta = p.contact.gamma_n / (2.0 * meff);
+    return kPi / std::sqrt(w0 * w0 - zeta * zeta);
+}
+
+RunConfig parse_run_config(const json& j, const std::string& base_dir) {
+    RunConfig c;
+    c.source = j;
+    ObjectReader top(j, "");
+    std::string protocol = "fill";
+    top.get("name", c.name);
+    top.get("protocol", protocol);
+    if (protocol == "fill") c.protocol = Protocol::kFill;
+    else if (protocol == "discharge") c.protocol = Protocol::kDischarge;
+    else ObjectReader::fail("protocol", "= \"" + protocol + "\": allowed: \"fill\", \"discharge\"");
+    top.get("seed", c.seed);
+    top.object("particles", [&](ObjectReader& r) {
+        std::string shape = "spherocylinder";
+        r.get("shape", shape);
+        if (shape == "sphere") c.particles.shape = ShapeKind::kSphere;
+        else if (shape == "spherocylinder") c.particles.shape = ShapeKind::kSpherocylinder;
+        else ObjectReader::fail("particles.shape", "= \"" + shape + "\": allowed: \"sphere\", \"spherocylinder\"");
+        r.get("aspect_ratio", c.particles.aspect_ratio);
+        r.get("length", c.particles.length);
+        r.get("diameter", c.particles.diameter);
+        r.get("density", c.particles.density);
+        r.get("count", c.particles.count);
+    });
+    top.object("silo", [&](ObjectReader& r) {
+        r.get("diameter", c.silo.diameter);
+        r.get("orifice_diameter", c.silo.orifice_diameter);
+        r.get("rotation_hz", c.silo.rotation_hz);
+    });
+    top.object("contact", [&](ObjectReader& r) {
+        r.get("restitution", c.contact.restitution);
+        r.get("friction", c.contact.friction);
+        r.get("stiffness_factor", c.contact.stiffness_factor);
+        r.get("tangential_stiffness_ratio", c.contact.tangential_stiffness_ratio);
+        r.get("tangential_damping_ratio", c.contact.tangential_damping_ratio);
+    });
+    top.get("gravity", c.gravity);
+    top.object("time", [&](ObjectReader& r) {
+        r.get("dt", c.time.dt);
+        r.get("max_time", c.time.max_time);
+        r.get("snapshot_interval", c.time.snapshot_interval);
+        r.get("sample_interval", c.time.sample_interval);
+        r.get("checkpoint_wall_interval", c.time.checkpoint_wall_interval);
+    });
+    top.object("neighbor", [&](ObjectReader& r) { r.get("skin_ratio", c.skin_ratio); });
+    top.get("max_overlap_ratio", c.max_overlap_ratio);
+    top.object("fill", [&](ObjectReader& r) {
+        r.get("settle_energy_ratio", c.fill.settle_energy_ratio);
+        r.get("lattice_spacing_ratio", c.fill.lattice_spacing_ratio);
+    });
+    top.object("discharge", [&](ObjectReader& r) {
+        r.get("initial_state", c.discharge.initial_state);
+        r.get("stop_remaining_fraction", c.discharge.stop_remaining_fraction);
+        r.get("clog_time", c.discharge.clog_time);
+        r.get("removal_depth_ratio", c.discharge.removal_depth_ratio);
+    });
+    top.finish();
+    if (!c.discharge.initial_state.empty()) {
+        std::filesystem::path p(c.discharge.initial_state);
+        if (p.is_relative()) c.discharge.initial_state = (std::filesystem::path(base_dir) / p).lexically_normal().string();
+    }
+    validate(c);
+    return c;
+}
+
+RunConfig load_run_config(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw ConfigError("config: cannot open '" + path + "'");
+    json j;
+    try {
+        in >> j;
+    } catch (const json::parse_error& e) {
+        throw ConfigError("config: '" + path + "' is not valid JSON: " + e.what());
+    }
+    return parse_run_config(j, std::filesystem::path(path).parent_path().string());
+}
+
+json to_json(const RunConfig& c) {
+    json j;
+    j["name"] = c.name;
+    j["protocol"] = c.protocol == Protocol::kFill ? "fill" : "discharge";
+    j["seed"] = c.seed;
+    json p;
+    if (c.particles.shape == ShapeKind::kSphere) {
+        p["shape"] = "sphere";
+        p["diameter"] = c.particles.diameter;
+    } else {
+        p["shape"] = "spherocylinder";
+        p["aspect_ratio"] = c.particles.aspect_ratio;
+        p["length"] = c.particles.length;
+    }
+    p["density"] = c.particles.density;
+    p["count"] = c.particles.count;
+    j["particles"] = p;
+    j["silo"] = {{"diameter", c.silo.diameter},
+                 {"orifice_diameter", c.silo.orifice_diameter},
+                 {"rotation_hz", c.silo.rotation_hz}};
+    j["contact"] = {{"restitution", c.contact.restitution},
+                    {"friction", c.contact.friction},
+                    {"stiffness_factor", c.contact.stiffness_factor},
+                    {"tangential_stiffness_ratio", c.contact.tangential_stiffness_ratio},
+                    {"tangential_damping_ratio", c.contact.tangential_damping_ratio}};
+    j["gravity"] = c.gravity;
+    j["time"] = {{"dt", c.time.dt},
+                 {"max_time", c.time.max_time},
+                 {"snapshot_interval", c.time.snapshot_interval},
+                 {"sample_interval", c.time.sample_interval},
+                 {"checkpoint_wall_interval", c.time.checkpoint_wall_interval}};
+    j["neighbor"] = {{"skin_ratio", c.skin_ratio}};
+    j["max_overlap_ratio"] = c.max_overlap_ratio;
+    j["fill"] = {{"settle_energy_ratio", c.fill.settle_energy_ratio},
+                 {"lattice_spacing_ratio", c.fill.lattice_spacing_ratio}};
+    j["discharge"] = {{"initial_state", c.discharge.initial_state},
+                      {"stop_remaining_fraction", c.discharge.stop_remaining_fraction},
+                      {"clog_time", c.discharge.clog_time},
+                      {"removal_depth_ratio", c.discharge.removal_depth_ratio}};
+    return j;
+}
+
+}  // namespace silo

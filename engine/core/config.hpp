@@ -1,0 +1,96 @@
+// Run configuration: the JSON file of `silo simulate`, resolved against the paper's defaults
+// (PHYSICS.md) and validated. Every error names the field, the value and what is allowed.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/core/run_params.hpp"
+
+namespace silo {
+
+class ConfigError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+enum class Protocol { kFill, kDischarge };
+enum class ShapeKind { kSphere, kSpherocylinder };
+
+struct ParticleConfig {
+    ShapeKind shape = ShapeKind::kSpherocylinder;
+    double aspect_ratio = 3.3;  // L / d (spherocylinders)
+    double length = 0.020;      // L, end to end (spherocylinders)
+    double diameter = 0.0099;   // d (spheres); derived as L / (L/d) for spherocylinders
+    double density = 620.0;
+    int count = 10000;
+};
+
+struct SiloConfig {
+    double diameter = 0.19;           // D_c
+    double orifice_diameter = 0.06;   // D (discharge only; the fill is closed)
+    double rotation_hz = 0.0;         // f (discharge only)
+};
+
+struct ContactConfig {
+    double restitution = 0.9;
+    double friction = 0.5;
+    double stiffness_factor = 2e5;              // k_n = factor * m g / d
+    double tangential_stiffness_ratio = 2.0 / 7.0;  // k_t / k_n
+    double tangential_damping_ratio = 1.0;      // gamma_t / gamma_n
+};
+
+struct TimeConfig {
+    double dt = 1e-6;
+    double max_time = 30.0;            // simulated seconds
+    double snapshot_interval = 0.05;   // s; 0 = only the final state
+    double sample_interval = 1e-3;     // s between time-series rows and stop checks
+    double checkpoint_wall_interval = 600.0;  // wall-clock seconds between checkpoints
+};
+
+struct FillConfig {
+    // Settled when the mean kinetic energy per particle (translation + rotation) drops below
+    // settle_energy_ratio * m g d after having risen above it (the gas starts at rest).
+    double settle_energy_ratio = 1e-4;
+    double lattice_spacing_ratio = 1.05;  // gas lattice spacing / L (bounding sphere)
+};
+
+struct DischargeConfig {
+    std::string initial_state;          // final_state.ckpt of a fill run
+    double stop_remaining_fraction = 0.0;  // stop when this fraction of particles is left
+    double clog_time = 5.0;             // no exit for this long: permanent clog
+    double removal_depth_ratio = 1.0;   // remove exited particles below z = -ratio * L
+};
+
+struct RunConfig {
+    std::string name = "run";
+    Protocol protocol = Protocol::kFill;
+    std::uint64_t seed = 1;
+    ParticleConfig particles;
+    SiloConfig silo;
+    ContactConfig contact;
+    double gravity = 9.8;
+    TimeConfig time;
+    double skin_ratio = 0.15;  // Verlet skin / d
+    double max_overlap_ratio = 0.2;  // overlap / d beyond which the run is failed as blown up
+    FillConfig fill;
+    DischargeConfig discharge;
+
+    nlohmann::json source;  // the file as given
+};
+
+// Parses and validates; `base_dir` resolves relative paths (discharge.initial_state).
+RunConfig parse_run_config(const nlohmann::json& j, const std::string& base_dir = ".");
+RunConfig load_run_config(const std::string& path);
+nlohmann::json to_json(const RunConfig& c);  // fully resolved, every default written out
+
+// Derived physical parameters of the run (shape, contact coefficients, walls).
+RunParams make_run_params(const RunConfig& c);
+double sphero_diameter(const ParticleConfig& p);
+double particle_length(const ParticleConfig& p);  // L, end to end
+double contact_time(const RunParams& p);          // of two equal particles, reduced mass m / 2
+
+}  // namespace silo

@@ -1,0 +1,263 @@
+// OpenMP backend: each step kernel is an `omp parallel for` over particles. Every loop writes
+// only its own particle's data, so results do not depend on the thread count.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine/core/backend.hpp"
+#include "engine/core/neighbor_kernels.hpp"
+#include "engine/core/step_kernels.hpp"
+#include "engine/cpu/host_neighbor_grid.hpp"
+
+namespace silo {
+namespace {
+
+class CpuBackend final : public Backend {
+public:
+    explicit CpuBackend(int threads) : threads_(threads > 0 ? threads : omp_get_max_threads()) {}
+
+    std::string name() const override { return "cpu"; }
+
+    void upload(const SimState& s) override {
+        s_ = s;
+        const std::size_t n = s_.x.size();
+        displacement2_.assign(n, 0.0);
+        max_overlap_.assign(n, 0.0);
+        wall_record_.assign(n * kWallSlots, no_contact());
+        size_pair_scratch();
+    }
+
+    void download(SimState& s) override { s = s_; }
+
+    void advance(std::int64_t steps, bool record_last) override {
+        const int n = s_.size();
+        if (!s_.forces_valid) {
+            if (s_.capacity == 0) rebuild();
+            evaluate_forces(false, record_last && steps == 0);
+            s_.forces_valid = true;
+        }
+        const double limit2 = 0.25 * s_.skin * s_.skin;
+        for (std::int64_t k = 0; k < steps; ++k) {
+            const bool record = record_last && k == steps - 1;
+            const ParticleView p = particle_view(false);
+            const RunParams* runs = s_.runs.data();
+            const double dt = s_.dt;
+            const std::int64_t next = s_.step + 1;
+            double worst = 0.0;
+#pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
+            for (int i = 0; i < n; ++i) {
+                begin_step(p, runs, i, dt, next);
+                worst = std::max(worst, p.displacement2[i]);
+            }
+            if (worst > limit2) rebuild();
+            evaluate_forces(true, record);
+            s_.step = next;
+        }
+    }
+
+    Diagnostics diagnostics() override { return reduce_diagnostics(s_, max_overlap_, s_.count.empty() ? nullptr : this); }
+
+    void exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) override {
+        exit_step = s_.exit_step;
+        velocity = s_.exit_velocity;
+    }
+
+    std::vector<ContactRecord> contacts() override {
+        std::vector<ContactRecord> out;
+        const int n = s_.size();
+        for (int i = 0; i < n; ++i) {
+            const int base = i * s_.capacity;
+            for (int k = 0; k < s_.count[i]; ++k) {
+                if (pair_overlap_[base + k] > 0.0)
+                    out.push_back({i, s_.partner[base + k], pair_point_[base + k], pair_force_[base + k]});
+            }
+            for (int w = 0; w < kWallSlots; ++w) {
+                const ContactOutcome& o = wall_record_[i * kWallSlots + w];
+                if (o.overlap > 0.0) out.push_back({i, wall_code(w), o.point, o.force_on_a});
+            }
+        }
+        return out;
+    }
+
+    std::int64_t pair_contacts() const {
+        std::int64_t c = 0;
+        for (double o : pair_overlap_) c += o > 0.0;
+        return c;
+    }
+
+private:
+    static int wall_code(int slot) {
+        if (slot == kSideEnd0 || slot == kSideEnd1) return kWallSide;
+        if (slot == kBottomEnd0 || slot == kBottomEnd1) return kWallBottom;
+        return kWallRim;
+    }
+
+    ParticleView particle_view(bool record) {
+        ParticleView p;
+        p.n = s_.size();
+        p.x = s_.x.data();
+        p.v = s_.v.data();
+        p.q = s_.q.data();
+        p.L = s_.L.data();
+        p.F = s_.F.data();
+        p.T = s_.T.data();
+        p.axis = s_.axis.data();
+        p.omega = s_.omega.data();
+        p.run = s_.run.data();
+        p.status = s_.status.data();
+        p.exit_step = s_.exit_step.data();
+        p.exit_velocity = s_.exit_velocity.data();
+        p.ref_end0 = s_.ref_end0.data();
+        p.ref_end1 = s_.ref_end1.data();
+        p.displacement2 = displacement2_.data();
+        p.max_overlap = max_overlap_.data();
+        p.wall_history = s_.wall_history.data();
+        p.wall_record = record ? wall_record_.data() : nullptr;
+        return p;
+    }
+
+    NeighborView neighbor_view(bool record) {
+        NeighborView nb;
+        nb.n = s_.size();
+        nb.capacity = s_.capacity;
+        nb.count = s_.count.data();
+        nb.partner = s_.partner.data();
+        nb.history = s_.history.data();
+        nb.pair_force = pair_force_.data();
+        nb.pair_torque_a = pair_torque_a_.data();
+        nb.pair_torque_b = pair_torque_b_.data();
+        nb.pair_overlap = pair_overlap_.data();
+        nb.pair_point = record ? pair_point_.data() : nullptr;
+        nb.reverse_count = s_.reverse_count.data();
+        nb.reverse_slot = s_.reverse_slot.data();
+        nb.overflow = &overflow_;
+        return nb;
+    }
+
+    void size_pair_scratch() {
+        const std::size_t slots = s_.partner.size();
+        pair_force_.assign(slots, zero3());
+        pair_torque_a_.assign(slots, zero3());
+        pair_torque_b_.assign(slots, zero3());
+        pair_point_.assign(slots, zero3());
+        pair_overlap_.assign(slots, 0.0);
+    }
+
+    void evaluate_forces(bool kick, bool record) {
+        const int n = s_.size();
+        const ParticleView p = particle_view(record);
+        const NeighborView nb = neighbor_view(record);
+        const RunParams* runs = s_.runs.data();
+        const double dt = s_.dt;
+        if (record) std::fill(wall_record_.begin(), wall_record_.end(), no_contact());
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int i = 0; i < n; ++i) pair_forces(p, nb, runs, i, dt);
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
+    }
+
+    void rebuild() {
+        const int n = s_.size();
+        const ParticleView p = particle_view(false);
+        grid_.bin(p, s_.runs, s_.skin);
+        const CellGridView g = grid_.view();
+        // The current lists become the `old` lists whose histories are carried over.
+        NeighborView old;
+        old_count_.swap(s_.count);
+        old_partner_.swap(s_.partner);
+        old_history_.swap(s_.history);
+        old.n = n;
+        old.capacity = s_.capacity;
+        old.count = old_count_.empty() ? nullptr : old_count_.data();
+        old.partner = old_partner_.data();
+        old.history = old_history_.data();
+        if (s_.capacity == 0) s_.capacity = 16;
+        const RunParams* runs = s_.runs.data();
+        const double skin = s_.skin;
+        for (;;) {
+            const std::size_t slots = static_cast<std::size_t>(n) * s_.capacity;
+            s_.count.assign(n, 0);
+            s_.partner.assign(slots, 0);
+            s_.history.assign(slots, zero3());
+            s_.reverse_count.assign(n, 0);
+            s_.reverse_slot.assign(slots, 0);
+            overflow_ = 0;
+            const NeighborView nb = neighbor_view(false);
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
+            for (int i = 0; i < n; ++i) build_half_list(p, runs, g, old, nb, skin, i);
+            if (!overflow_) {
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
+                for (int j = 0; j < n; ++j) build_reverse_list(p, runs, g, nb, j);
+            }
+            if (!overflow_) break;
+            s_.capacity += s_.capacity / 2;  // grow and build again from the same old lists
+        }
+        size_pair_scratch();
+        ++s_.rebuilds;
+    }
+
+    friend Diagnostics reduce_diagnostics(const SimState&, const std::vector<double>&, const CpuBackend*);
+
+    SimState s_;
+    int threads_;
+    int overflow_ = 0;
+    std::vector<double> displacement2_, max_overlap_;
+    std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, pair_point_;
+    std::vector<double> pair_overlap_;
+    std::vector<ContactOutcome> wall_record_;
+    std::vector<int> old_count_, old_partner_;
+    std::vector<Vec3> old_history_;
+    HostNeighborGrid grid_;
+};
+
+// Sums over fixed blocks of particles, then over the blocks in order: the same bits for any
+// thread count.
+Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max_overlap,
+                               const CpuBackend* backend) {
+    constexpr int kBlock = 4096;
+    const int n = s.size();
+    const int blocks = (n + kBlock - 1) / kBlock;
+    std::vector<Diagnostics> part(blocks);
+    for (int b = 0; b < blocks; ++b) {
+        Diagnostics d;
+        for (int i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+            if (s.exit_step[i] >= 0) ++d.exited;
+            if (!(s.status[i] & kActive)) continue;
+            const RunParams& rp = s.runs[s.run[i]];
+            ++d.active;
+            d.kinetic_translational += 0.5 * rp.shape.mass * norm2(s.v[i]);
+            d.kinetic_rotational += rotational_energy(s.axis[i], s.L[i], inertia_of(rp));
+            d.max_overlap = std::max(d.max_overlap, max_overlap[i]);
+            d.max_overlap_ratio = std::max(d.max_overlap_ratio, max_overlap[i] / (2.0 * rp.shape.radius));
+            d.max_height = std::max(d.max_height, s.x[i].z);
+            const double sum = s.x[i].x + s.x[i].y + s.x[i].z + s.v[i].x + s.v[i].y + s.v[i].z +
+                               s.L[i].x + s.L[i].y + s.L[i].z;
+            if (!std::isfinite(sum)) d.finite = false;
+        }
+        part[b] = d;
+    }
+    Diagnostics total;
+    for (const Diagnostics& d : part) {
+        total.kinetic_translational += d.kinetic_translational;
+        total.kinetic_rotational += d.kinetic_rotational;
+        total.max_overlap = std::max(total.max_overlap, d.max_overlap);
+        total.max_overlap_ratio = std::max(total.max_overlap_ratio, d.max_overlap_ratio);
+        total.max_height = std::max(total.max_height, d.max_height);
+        total.active += d.active;
+        total.exited += d.exited;
+        total.finite = total.finite && d.finite;
+    }
+    if (backend) total.pair_contacts = backend->pair_contacts();
+    total.rebuilds = s.rebuilds;
+    return total;
+}
+
+}  // namespace
+
+std::unique_ptr<Backend> make_cpu_backend(int threads) {
+    return std::make_unique<CpuBackend>(threads);
+}
+
+}  // namespace silo

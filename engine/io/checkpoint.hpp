@@ -1,0 +1,30 @@
+// Checkpoints: the complete state of a run (particles, neighbour lists with every tangential
+// history, wall histories, counters) plus the driver's own progress, in one binary file written
+// atomically (temporary file, fsync, rename). Resuming from one continues bit for bit.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "engine/core/sim_state.hpp"
+#include "engine/io/run_file.hpp"
+
+namespace silo {
+
+// What the run driver must remember besides the physical state.
+struct DriverProgress {
+    std::int64_t exits_logged = 0;       // exits already appended to run.h5
+    std::int64_t next_snapshot = 0;      // index of the next snapshot to write
+    std::int64_t last_exit_step = -1;    // step of the most recent exit (clog detection)
+    bool fill_energy_risen = false;      // the settling gas has started moving
+    double wall_seconds = 0.0;           // wall time spent before this checkpoint
+    RunFileExtent file_extent;           // what run.h5 held at this checkpoint
+};
+
+void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
+                      const std::string& config_json);
+// Throws std::runtime_error naming the file if it is truncated, corrupt or of another version.
+void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
+                     std::string& config_json);
+
+}  // namespace silo

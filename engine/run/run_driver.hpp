@@ -1,0 +1,64 @@
+// Runs one protocol (fill or discharge) to its end on a backend: the time loop in chunks,
+// outputs (run.h5, run.xdmf, progress.json, result.json), checkpoints, stop conditions and
+// failure detection. The run directory:
+//   config.json        the resolved config (every default written out)
+//   run.h5 / run.xdmf  exits, time series, snapshots
+//   checkpoints/       the two newest checkpoints
+//   final_state.ckpt   the state at the end (a fill's is the start of its discharges)
+//   progress.json      live progress, rewritten every few seconds
+//   result.json        written last: status, exits, wall time, speed
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/core/backend.hpp"
+#include "engine/core/config.hpp"
+
+namespace silo {
+
+struct Progress {
+    double simulated_time;
+    double max_time;
+    std::int64_t exits;
+    std::int64_t remaining;
+    double flow_rate_kg_s;  // exits so far over elapsed time
+    double kinetic_energy;
+    double wall_seconds;
+    double eta_seconds;  // wall seconds to the end, -1 if unknown
+};
+
+struct RunOptions {
+    std::string out_dir;
+    bool resume = false;
+    std::function<void(const Progress&)> on_progress;  // called every sample chunk
+    // For tests of resume: checkpoint every so many steps, and stop (as if killed) after so
+    // many steps, leaving no result.json. 0 = off.
+    std::int64_t checkpoint_every_steps = 0;
+    std::int64_t halt_after_steps = 0;
+    std::string backend_label = "cpu";
+    int threads = 0;
+};
+
+struct RunSummary {
+    std::string status;       // completed | clogged | failed | interrupted
+    std::string stop_reason;  // what ended it
+    std::int64_t exits = 0;
+    std::int64_t remaining = 0;
+    double simulated_time = 0.0;
+    std::int64_t steps = 0;
+    double wall_seconds = 0.0;
+    double particle_steps_per_second = 0.0;
+    double column_height = 0.0;     // fill
+    double packing_fraction = 0.0;  // fill
+    nlohmann::json to_json() const;
+};
+
+// Throws std::runtime_error for problems with the run directory (exists, unfinished without
+// --resume); physics failures end as status "failed" with the reason.
+RunSummary run_protocol(const RunConfig& config, Backend& backend, const RunOptions& options);
+
+}  // namespace silo

@@ -1,0 +1,4 @@
+#pragma once
+namespace silo {
+inline constexpr const char* kSiloVersion = "0.1.0";
+}

@@ -1,0 +1,2 @@
+silo_add_test(test_flow_rate test_flow_rate.cpp)
+target_link_libraries(test_flow_rate PRIVATE silo_analysis)
