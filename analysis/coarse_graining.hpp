@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 
 #include <cstddef>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -125,6 +126,21 @@ void finalize_fields(CgFields& fields);
 
 // One snapshot, azimuthally averaged analytically (docs: modified Bessel functions).
 CgFields coarse_grain(const CgSnapshot& snapshot, const CgOptions& options);
+
+// The same with the kernel tables and work arrays kept between calls, for coarse graining many
+// snapshots on one grid. Not thread safe: one per thread.
+class CoarseGrainer {
+public:
+    explicit CoarseGrainer(const CgOptions& options);
+    ~CoarseGrainer();
+    CoarseGrainer(CoarseGrainer&&) noexcept;
+    CoarseGrainer& operator=(CoarseGrainer&&) noexcept;
+    CgFields operator()(const CgSnapshot& snapshot);
+
+private:
+    struct Workspace;
+    std::unique_ptr<Workspace> workspace_;
+};
 
 // Time average of several snapshots: mean of the additive sums, then the derived fields (so the
 // kinetic stress measures fluctuations about the window's mean velocity, and O, S come from the

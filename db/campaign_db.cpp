@@ -285,6 +285,7 @@ std::optional<Task> CampaignDb::claim_next(const std::string& worker,
     pick.bind_all(kind_text);
     if (!pick.step()) return std::nullopt;  // the transaction rolls back: nothing was written
     const std::string id = pick.get<std::string>(0);
+    pick.reset();  // done reading before the same table is written
 
     const std::string now = now_text();
     connection_
@@ -404,23 +405,31 @@ std::vector<std::string> CampaignDb::requeue_stale(Clock::duration older_than) {
     Transaction transaction(connection_);
     // The timestamps are fixed-width ISO-8601, so the text comparison is a time comparison.
     const std::string cutoff = to_iso8601(options_.clock() - older_than);
-    Statement stale = connection_.prepare(
+    // Read all stale tasks first: updating rows while a SELECT still walks them (through the
+    // state index) is not guaranteed to visit each row once.
+    struct Stale {
+        std::string id, worker, heartbeat_at;
+    };
+    std::vector<Stale> stale;
+    Statement find = connection_.prepare(
         "SELECT id, worker, heartbeat_at FROM tasks "
-        "WHERE state = 'running' AND heartbeat_at < ?1 ORDER BY heartbeat_at");
-    stale.bind_all(cutoff);
+        "WHERE state = 'running' AND heartbeat_at < ?1 ORDER BY heartbeat_at, rowid");
+    find.bind_all(cutoff);
+    while (find.step())
+        stale.push_back({find.get<std::string>(0), find.get<std::string>(1),
+                         find.get<std::string>(2)});
+
     std::vector<std::string> requeued;
     Statement requeue = connection_.prepare(
         "UPDATE tasks SET state = 'pending', attempts = MAX(attempts - 1, 0), error = ?1 "
         "WHERE id = ?2");
-    while (stale.step()) {
-        const std::string id = stale.get<std::string>(0);
-        const std::string worker = stale.get<std::string>(1);
+    for (const Stale& task : stale) {
         const std::string reason =
-            "worker " + worker + " stopped heartbeating (last " + stale.get<std::string>(2) + ")";
+            "worker " + task.worker + " stopped heartbeating (last " + task.heartbeat_at + ")";
         requeue.reset();
-        requeue.bind_all(reason, id).run();
-        insert_event("requeued_stale", reason, id, worker);
-        requeued.push_back(id);
+        requeue.bind_all(reason, task.id).run();
+        insert_event("requeued_stale", reason, task.id, task.worker);
+        requeued.push_back(task.id);
     }
     before_commit("requeue_stale");
     transaction.commit();

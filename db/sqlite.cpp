@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <thread>
 #include <utility>
 
 namespace silo::db {
@@ -18,6 +19,25 @@ std::string describe(int code, const std::string& message, const std::string& sq
 [[noreturn]] void throw_error(sqlite3* db, int code, std::string_view sql) {
     const std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(code);
     throw SqliteError(code, message, std::string(sql));
+}
+
+// Switching a new file to WAL needs an exclusive lock, and SQLite reports SQLITE_BUSY for it
+// at once, without the busy handler, when other processes are opening the same new file at the
+// same moment. So retry here, for as long as the busy timeout would have waited. (Once set, WAL
+// is recorded in the file and later opens do not contend.)
+std::string switch_to_wal(Connection& connection, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+        try {
+            Statement journal = connection.prepare("PRAGMA journal_mode=WAL");
+            return journal.step() ? journal.get<std::string>(0) : "";
+        } catch (const SqliteError& e) {
+            const int primary = e.code() & 0xff;
+            const bool contended = primary == SQLITE_BUSY || primary == SQLITE_LOCKED;
+            if (!contended || std::chrono::steady_clock::now() >= deadline) throw;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
 }
 
 }  // namespace
@@ -42,14 +62,13 @@ Connection Connection::open(const std::filesystem::path& path, const ConnectionO
     // same file at the same moment may hold.
     sqlite3_busy_timeout(raw, static_cast<int>(options.busy_timeout.count()));
 
-    Statement journal(connection, "PRAGMA journal_mode=WAL");
-    const std::string mode = journal.step() ? journal.get<std::string>(0) : "";
+    const std::string mode = switch_to_wal(connection, options.busy_timeout);
     // "memory" is what an in-memory database answers; anything else means WAL is unavailable
     // (for example a file system without shared memory), and concurrent workers would then
     // serialise badly or fail: refuse rather than run degraded.
     if (mode != "wal" && mode != "memory")
         throw SqliteError(SQLITE_ERROR, "could not switch to WAL journal mode (got '" + mode + "')",
-                          journal.sql());
+                          "PRAGMA journal_mode=WAL");
 
     connection.exec("PRAGMA foreign_keys=ON; PRAGMA synchronous=NORMAL;");
     return connection;

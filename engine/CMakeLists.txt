@@ -28,3 +28,9 @@ if(SILO_HAVE_CUDA)
   target_compile_definitions(silo_engine PUBLIC SILO_HAVE_CUDA=1)
   target_link_libraries(silo_engine PUBLIC silo_cuda)
 endif()
+
+# The per-run HDF5 file and its XDMF sidecar.
+add_library(silo_io STATIC io/run_file.cpp)
+target_include_directories(silo_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(silo_io PUBLIC silo_physics ${HDF5_C_LIBRARIES})
+target_compile_options(silo_io PRIVATE -Wall -Wextra)

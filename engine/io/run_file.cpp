@@ -24,9 +24,7 @@
 #include <type_traits>
 #include <utility>
 
-#ifndef SILO_VERSION
-#define SILO_VERSION "unknown"
-#endif
+#include "engine/version.hpp"
 
 namespace silo {
 
@@ -515,7 +513,7 @@ namespace {
 
 void write_root_attributes(hid_t file, const std::string& config_json) {
     write_string_attribute(file, "/", "config", config_json);
-    write_string_attribute(file, "/", "silo_version", SILO_VERSION);
+    write_string_attribute(file, "/", "silo_version", kSiloVersion);
 }
 
 void write_particle_group(hid_t file, const ParticleAttributes& particle) {

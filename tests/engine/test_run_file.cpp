@@ -2,6 +2,7 @@
 // overwritten, a resumed file equals one written straight through, and the XDMF sidecar points
 // at datasets that exist.
 #include "engine/io/run_file.hpp"
+#include "engine/version.hpp"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -261,7 +262,17 @@ TEST(RunFile, StoresTheVersionAndCompressesInChunks) {
     }
     hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     ASSERT_GE(file, 0);
-    EXPECT_GT(H5Aexists(file, "silo_version"), 0);
+    {
+        hid_t attribute = H5Aopen(file, "silo_version", H5P_DEFAULT);
+        ASSERT_GE(attribute, 0);
+        hid_t type = H5Aget_type(attribute);
+        char* version = nullptr;
+        ASSERT_GE(H5Aread(attribute, type, &version), 0);
+        EXPECT_STREQ(version, kSiloVersion);
+        H5free_memory(version);
+        H5Tclose(type);
+        H5Aclose(attribute);
+    }
     for (const char* name : {"/exits/velocity", "/timeseries/time", "/snapshots/000000/position",
                              "/snapshots/000000/contacts/force"}) {
         hid_t dataset = H5Dopen2(file, name, H5P_DEFAULT);

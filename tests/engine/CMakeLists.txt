@@ -1,0 +1,2 @@
+silo_add_test(test_run_file test_run_file.cpp)
+target_link_libraries(test_run_file PRIVATE silo_io)
