@@ -189,7 +189,6 @@ public:
         : kernel_(kernel),
           row_size_(static_cast<std::size_t>(kernel.grid.nz) * K),
           sums_(kernel.lattice_size * row_size_, 0.0),
-          profile_(row_size_),
           g_(kernel.grid.nz) {}
 
     void clear() { std::fill(sums_.begin(), sums_.end(), 0.0); }
@@ -203,24 +202,29 @@ public:
         double weight[4];
         if (z_first > z_last || !kernel_.stencil(rho, m_first, weight)) return;
         kernel_.z_profile(z, z_first, z_last, g_.data());
-        const int rows = z_last - z_first + 1;
-        for (int j = 0; j < rows; ++j)
-            for (int k = 0; k < K; ++k) profile_[j * K + k] = g_[j] * pure[k];
-        const std::size_t length = static_cast<std::size_t>(rows) * K;
-        for (int s = 0; s < 4; ++s) {
-            double* __restrict out = sums_.data() + (m_first + s) * row_size_ + z_first * K;
-            const double* __restrict in = profile_.data();
-            const double a = weight[s];
+        // The four lattice rows are row_size_ apart; within each, nodes z_first.. are contiguous.
+        double* __restrict out0 = sums_.data() + m_first * row_size_ + z_first * K;
+        double* __restrict out1 = out0 + row_size_;
+        double* __restrict out2 = out1 + row_size_;
+        double* __restrict out3 = out2 + row_size_;
+        for (int j = 0; j <= z_last - z_first; ++j, out0 += K, out1 += K, out2 += K, out3 += K) {
+            const double c0 = weight[0] * g_[j], c1 = weight[1] * g_[j];
+            const double c2 = weight[2] * g_[j], c3 = weight[3] * g_[j];
 #pragma omp simd
-            for (std::size_t q = 0; q < length; ++q) out[q] += a * in[q];
+            for (int k = 0; k < K; ++k) {
+                out0[k] += c0 * pure[k];
+                out1[k] += c1 * pure[k];
+                out2[k] += c2 * pure[k];
+                out3[k] += c3 * pure[k];
+            }
         }
     }
 
-    // Stage 2: result [node][component] = sum over lattice points within the cutoff of
+    // Stage 2: out [node][component] = sum over lattice points within the cutoff of
     // R_{n(k)}(r, rho_m) times the lattice sums.
-    std::vector<double> convolve(const std::array<int, K>& harmonic) const {
+    void convolve(const std::array<int, K>& harmonic, std::vector<double>& out) const {
         const CgGrid& grid = kernel_.grid;
-        std::vector<double> out(static_cast<std::size_t>(grid.size()) * K, 0.0);
+        out.assign(static_cast<std::size_t>(grid.size()) * K, 0.0);
         for (int ir = 0; ir < grid.nr; ++ir) {
             double* __restrict column = out.data() + static_cast<std::size_t>(grid.index(ir, 0)) * K;
             const auto [m_first, m_last] = kernel_.lattice_range(ir);
@@ -235,15 +239,13 @@ public:
                 }
             }
         }
-        return out;
     }
 
 private:
     const AzimuthalKernel& kernel_;
     std::size_t row_size_;
     std::vector<double> sums_;
-    std::vector<double> profile_;  // z profile times the pure components of the current source
-    std::vector<double> g_;
+    std::vector<double> g_;  // z profile of the current source
 };
 
 void deposit_particle(RadialLattice<kParticleComponents>& lattice, const CgParticle& p) {
@@ -276,10 +278,13 @@ Branch contact_branch(const CgSnapshot& snapshot, const CgContact& c) {
     return {xi, xi - end, c.force_on_i};
 }
 
+// The automatic rule keeps the pointwise error of the line integral below ~3e-5 of the kernel
+// peak for branches up to 4 w (rods of L = 20 mm); one point fewer errs ~30 times more, which
+// shows as ~3 % in the divergence of the stress.
 int line_points_for(const CgOptions& options, double branch_length, double width) {
     if (options.line_points > 0) return options.line_points;
-    const int n = 1 + static_cast<int>(std::ceil(branch_length / width));
-    return std::clamp(n, 2, 8);
+    const int n = 2 + static_cast<int>(std::ceil(branch_length / width));
+    return std::clamp(n, 3, 8);
 }
 
 // sigma_c = -f b^T int_0^1 phi(r - x_i + s b) ds, by Gauss-Legendre along the branch.
@@ -395,10 +400,17 @@ double CgOptions::kernel_width() const {
 
 double CgOptions::cutoff_distance() const { return cutoff > 0.0 ? cutoff : 4.0 * kernel_width(); }
 
-CgFields make_empty_fields(const CgOptions& options) {
-    if (options.grid.nr <= 0 || options.grid.nz <= 0 || !(options.grid.r_max > 0.0) ||
-        !(options.grid.z_max > options.grid.z_min))
+// The grid of valid options; throws std::invalid_argument otherwise.
+static const CgGrid& checked_grid(const CgOptions& options) {
+    const CgGrid& g = options.grid;
+    if (g.nr <= 0 || g.nz <= 0 || !(g.r_max > 0.0) || !(g.z_max > g.z_min))
         throw std::invalid_argument("CgGrid: needs nr, nz > 0, r_max > 0, z_max > z_min");
+    if (options.line_points < 0) throw std::invalid_argument("CgOptions: line_points < 0");
+    return g;
+}
+
+CgFields make_empty_fields(const CgOptions& options) {
+    checked_grid(options);
     CgFields f;
     f.grid = options.grid;
     f.width = options.kernel_width();
@@ -435,8 +447,10 @@ void finalize_fields(CgFields& f) {
 struct CoarseGrainer::Workspace {
     explicit Workspace(const CgOptions& options)
         : options(options),
-          empty(make_empty_fields(options)),
-          kernel(empty.grid, empty.width, empty.cutoff),
+          grid(checked_grid(options)),
+          width(options.kernel_width()),
+          cutoff(options.cutoff_distance()),
+          kernel(grid, width, cutoff),
           particle_lattice(kernel),
           contact_lattice(kernel) {
         for (int points = 1; points < static_cast<int>(rules.size()); ++points)
@@ -450,12 +464,14 @@ struct CoarseGrainer::Workspace {
     }
 
     CgOptions options;
-    CgFields empty;  // owns the grid the kernel refers to
+    CgGrid grid;  // the kernel refers to it
+    double width, cutoff;
     AzimuthalKernel kernel;
     RadialLattice<kParticleComponents> particle_lattice;
     RadialLattice<kContactComponents> contact_lattice;
     std::array<detail::LineRule, 9> rules;  // Gauss-Legendre rules by number of points
     detail::LineRule extra_rule;            // for line_points > 8
+    std::vector<double> particle_sums, contact_sums;  // stage-2 results, [node][component]
 };
 
 CoarseGrainer::CoarseGrainer(const CgOptions& options)
@@ -466,6 +482,12 @@ CoarseGrainer::CoarseGrainer(CoarseGrainer&&) noexcept = default;
 CoarseGrainer& CoarseGrainer::operator=(CoarseGrainer&&) noexcept = default;
 
 CgFields CoarseGrainer::operator()(const CgSnapshot& snapshot) {
+    CgFields fields;
+    (*this)(snapshot, fields);
+    return fields;
+}
+
+void CoarseGrainer::operator()(const CgSnapshot& snapshot, CgFields& fields) {
     Workspace& ws = *workspace_;
     ws.particle_lattice.clear();
     for (const CgParticle& p : snapshot.particles) deposit_particle(ws.particle_lattice, p);
@@ -473,17 +495,20 @@ CgFields CoarseGrainer::operator()(const CgSnapshot& snapshot) {
     ws.contact_lattice.clear();
     for (const CgContact& c : snapshot.contacts) {
         const Branch br = contact_branch(snapshot, c);
-        const int points = line_points_for(ws.options, br.b.norm(), ws.empty.width);
+        const int points = line_points_for(ws.options, br.b.norm(), ws.width);
         deposit_contact(ws.contact_lattice, br, ws.rule(points));
     }
 
-    CgFields fields = ws.empty;
-    copy_sums(ws.particle_lattice.convolve(kParticleHarmonic),
-              ws.contact_lattice.convolve(kContactHarmonic), fields);
+    ws.particle_lattice.convolve(kParticleHarmonic, ws.particle_sums);
+    ws.contact_lattice.convolve(kContactHarmonic, ws.contact_sums);
+    fields.grid = ws.grid;
+    fields.width = ws.width;
+    fields.cutoff = ws.cutoff;
+    resize_fields(fields);
+    copy_sums(ws.particle_sums, ws.contact_sums, fields);
     fields.snapshot_count = 1;
     fields.time = fields.time_first = fields.time_last = snapshot.time;
     finalize_fields(fields);
-    return fields;
 }
 
 CgFields coarse_grain(const CgSnapshot& snapshot, const CgOptions& options) {
@@ -531,7 +556,7 @@ CgFields coarse_grain_average(std::span<const CgSnapshot> snapshots, const CgOpt
         for (std::size_t start = 0; start < snapshots.size(); start += kBlock) {
             const long count = static_cast<long>(std::min(kBlock, snapshots.size() - start));
 #pragma omp for schedule(dynamic, 1)
-            for (long k = 0; k < count; ++k) block[k] = grain(snapshots[start + k]);
+            for (long k = 0; k < count; ++k) grain(snapshots[start + k], block[k]);
 #pragma omp single
             for (long k = 0; k < count; ++k) averager.add(block[k]);
         }

@@ -74,7 +74,8 @@ struct CgOptions {
     // (r - rho_i)^2 + (z - z_i)^2 < c^2; 0 means 4 w.
     double cutoff = 0.0;
     // Gauss-Legendre points of the branch line integral of the contact stress; 0 means
-    // 1 + ceil(|branch| / w), clamped to [2, 8] (pointwise error below about 5e-4 of the peak).
+    // 2 + ceil(|branch| / w), clamped to [3, 8] (pointwise error below ~3e-5 of the kernel peak
+    // for branches up to 4 w).
     int line_points = 0;
     CgGrid grid;
 
@@ -136,6 +137,8 @@ public:
     CoarseGrainer(CoarseGrainer&&) noexcept;
     CoarseGrainer& operator=(CoarseGrainer&&) noexcept;
     CgFields operator()(const CgSnapshot& snapshot);
+    // Into existing fields, reusing their storage.
+    void operator()(const CgSnapshot& snapshot, CgFields& fields);
 
 private:
     struct Workspace;
@@ -182,7 +185,7 @@ CgFields coarse_grain_reference(const CgSnapshot& snapshot, const CgOptions& opt
 namespace detail {
 
 // Exponentially scaled modified Bessel functions I_n(x) e^{-x}, n = 0, 1, 2, x >= 0
-// (Abramowitz & Stegun 9.8.1-9.8.4, relative error below 5e-7).
+// (Abramowitz & Stegun 9.8.1-9.8.4, relative error below 6e-7).
 struct ScaledBessel {
     double i0, i1, i2;
 };

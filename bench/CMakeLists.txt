@@ -1,1 +1,6 @@
-# benchmarks
+# Benchmarks (not tests): bench_engine times the CPU engine in a settled packing at paper
+# parameters and prints JSON; see the top of bench_engine.cpp for how to run it.
+add_executable(bench_engine bench_engine.cpp)
+target_include_directories(bench_engine PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_engine PRIVATE silo_engine CLI11::CLI11)
+target_compile_options(bench_engine PRIVATE -Wall -Wextra)

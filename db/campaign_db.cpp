@@ -616,7 +616,7 @@ nlohmann::ordered_json cell_as_json(const Statement& row, int column) {
         default: {
             const std::string text = row.get<std::string>(column);
             if (is_json_column(row.column_name(column))) {
-                auto parsed = nlohmann::ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
+                auto parsed = nlohmann::ordered_json::parse(text, nullptr, /*throw=*/false);
                 if (!parsed.is_discarded()) return parsed;
             }
             return text;

@@ -62,7 +62,7 @@ CREATE TABLE results (
     clog_count          INTEGER,  -- intervals cut out
     flowing_fraction    REAL,
     exits               INTEGER,  -- particles that left through the orifice
-    classification      TEXT,     -- analysis FlowClassification: continuous, intermittent, permanent_clog, no_flow
+    classification      TEXT,     -- continuous, intermittent, permanent_clog or no_flow
     wall_time_s         REAL,
     particle_steps_per_s REAL,
     json                TEXT NOT NULL DEFAULT '{}'  -- everything else, JSON object

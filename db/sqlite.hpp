@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -46,7 +47,8 @@ public:
     // Opens (creating if needed) with WAL journal, the busy timeout, foreign keys on and
     // synchronous=NORMAL (in WAL mode this survives process crashes without loss; a power cut
     // may lose the last commits but never corrupts the file).
-    static Connection open(const std::filesystem::path& path, const ConnectionOptions& options = {});
+    static Connection open(const std::filesystem::path& path,
+                           const ConnectionOptions& options = {});
 
     Connection(Connection&& other) noexcept;
     Connection& operator=(Connection&& other) noexcept;
@@ -83,7 +85,9 @@ public:
     Statement& bind(int index, int value) { return bind(index, static_cast<int64_t>(value)); }
     Statement& bind(int index, double value);
     Statement& bind(int index, std::string_view value);
-    Statement& bind(int index, const std::string& value) { return bind(index, std::string_view(value)); }
+    Statement& bind(int index, const std::string& value) {
+        return bind(index, std::string_view(value));
+    }
     Statement& bind(int index, const char* value) { return bind(index, std::string_view(value)); }
     template <typename T>
     Statement& bind(int index, const std::optional<T>& value) {

@@ -14,7 +14,8 @@ add_library(silo_engine STATIC
   io/checkpoint.cpp
   protocols/initial_state.cpp
   run/run_driver.cpp
-  core/backend_factory.cpp)
+  core/backend_factory.cpp
+  core/batch.cpp)
 target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(silo_engine PUBLIC silo_cpu silo_io nlohmann_json::nlohmann_json)
 target_compile_options(silo_engine PRIVATE -Wall -Wextra)

@@ -78,19 +78,21 @@ int main() {
     const CgSnapshot& full = snapshot;
     CgSnapshot particles_only = snapshot;
     particles_only.contacts.clear();
-    for (const auto& [label, input] : {std::pair{"particles + contacts", &full},
-                                       std::pair{"particles only", static_cast<const CgSnapshot*>(&particles_only)}}) {
+    silo::analysis::CoarseGrainer grain(options);  // reused workspace, as over a time window
+    const auto time = [&](const char* label, auto&& run) {
         std::vector<double> ms;
-        double checksum = 0.0;
-        for (int repeat = 0; repeat < 15; ++repeat) {
+        for (int repeat = 0; repeat < 21; ++repeat) {
             const auto t0 = std::chrono::steady_clock::now();
-            const auto fields = silo::analysis::coarse_grain(*input, options);
+            const auto& fields = run();
             const auto t1 = std::chrono::steady_clock::now();
             ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-            checksum += fields.packing_fraction[options.grid.index(10, 30)];
+            if (fields.packing_fraction.empty()) std::printf("empty\n");
         }
         std::sort(ms.begin(), ms.end());
-        std::printf("%-22s min %.1f ms, median %.1f ms (checksum %.6f)\n", label, ms.front(),
-                    ms[ms.size() / 2], checksum);
-    }
+        std::printf("%-40s min %6.1f ms, median %6.1f ms\n", label, ms.front(), ms[ms.size() / 2]);
+    };
+    silo::analysis::CgFields fields;
+    time("CoarseGrainer, particles + contacts", [&]() -> const silo::analysis::CgFields& { grain(full, fields); return fields; });
+    time("CoarseGrainer, particles only", [&]() -> const silo::analysis::CgFields& { grain(particles_only, fields); return fields; });
+    time("coarse_grain(), particles + contacts", [&] { return silo::analysis::coarse_grain(full, options); });
 }

@@ -167,7 +167,7 @@ RunParams make_run_params(const RunConfig& c) {
     const bool open = c.protocol == Protocol::kDischarge;
     rp.silo.orifice_radius = open ? 0.5 * c.silo.orifice_diameter : 0.0;
     rp.silo.bottom_omega = open ? 2.0 * kPi * c.silo.rotation_hz : 0.0;
-    rp.gravity = c.gravity;
+    rp.gravity = Vec3{0.0, 0.0, -c.gravity};
     rp.removal_depth = c.discharge.removal_depth_ratio * particle_length(c.particles);
     rp.grid_offset = zero3();
     return rp;

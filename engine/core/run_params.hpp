@@ -13,7 +13,7 @@ struct RunParams {
     ShapeProperties shape;
     ContactParams contact;
     SiloGeometry silo;
-    double gravity;        // g, acting along -z
+    Vec3 gravity;          // acceleration of gravity, (0, 0, -g) in the silo
     double removal_depth;  // exited particles below z = -removal_depth are removed
     Vec3 grid_offset;      // where this run's silo sits in the shared cell grid of a batch
 };

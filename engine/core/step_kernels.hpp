@@ -120,7 +120,7 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
                                     p.wall_record ? p.wall_record + i * kWallSlots : nullptr, dt);
     F += w.force;
     T += w.torque;
-    F.z -= rp.shape.mass * rp.gravity;
+    F += rp.shape.mass * rp.gravity;
     p.F[i] = F;
     p.T[i] = T;
     p.max_overlap[i] = fmax(max_ov, w.max_overlap);

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "engine/core/backend.hpp"
+#include "engine/core/contact_collection.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cpu/host_neighbor_grid.hpp"
@@ -65,20 +66,8 @@ public:
     }
 
     std::vector<ContactRecord> contacts() override {
-        std::vector<ContactRecord> out;
-        const int n = s_.size();
-        for (int i = 0; i < n; ++i) {
-            const int base = i * s_.capacity;
-            for (int k = 0; k < s_.count[i]; ++k) {
-                if (pair_overlap_[base + k] > 0.0)
-                    out.push_back({i, s_.partner[base + k], pair_point_[base + k], pair_force_[base + k]});
-            }
-            for (int w = 0; w < kWallSlots; ++w) {
-                const ContactOutcome& o = wall_record_[i * kWallSlots + w];
-                if (o.overlap > 0.0) out.push_back({i, wall_code(w), o.point, o.force_on_a});
-            }
-        }
-        return out;
+        return collect_contacts(s_.size(), s_.capacity, s_.count, s_.partner, pair_overlap_, pair_point_,
+                                pair_force_, wall_record_);
     }
 
     std::int64_t pair_contacts() const {
@@ -88,12 +77,6 @@ public:
     }
 
 private:
-    static int wall_code(int slot) {
-        if (slot == kSideEnd0 || slot == kSideEnd1) return kWallSide;
-        if (slot == kBottomEnd0 || slot == kBottomEnd1) return kWallBottom;
-        return kWallRim;
-    }
-
     ParticleView particle_view(bool record) {
         ParticleView p;
         p.n = s_.size();

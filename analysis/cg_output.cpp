@@ -1,0 +1,258 @@
+// HDF5 + XDMF output of coarse-grained fields: see cg_output.hpp.
+
+#include "analysis/cg_output.hpp"
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace silo::analysis {
+
+namespace {
+
+// Closes an HDF5 identifier when it goes out of scope; a negative id (failure) throws.
+class H5Id {
+public:
+    H5Id(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
+        if (id_ < 0) throw std::runtime_error("HDF5: cannot " + what);
+    }
+    ~H5Id() { close_(id_); }
+    H5Id(const H5Id&) = delete;
+    H5Id& operator=(const H5Id&) = delete;
+    operator hid_t() const { return id_; }
+
+private:
+    hid_t id_;
+    herr_t (*close_)(hid_t);
+};
+
+void check(herr_t status, const std::string& what) {
+    if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
+}
+
+void write_dataset(hid_t loc, const std::string& name, const std::vector<hsize_t>& dims,
+                   const std::vector<double>& values) {
+    const H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                     H5Sclose, "create dataspace for " + name);
+    const H5Id set(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                              H5P_DEFAULT),
+                   H5Dclose, "create dataset " + name);
+    check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          "write dataset " + name);
+}
+
+void write_attribute(hid_t loc, const std::string& name, double value) {
+    const H5Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
+    const H5Id attr(H5Acreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
+                    H5Aclose, "create attribute " + name);
+    check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "write attribute " + name);
+}
+
+void write_attribute(hid_t loc, const std::string& name, const std::string& value) {
+    const H5Id type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
+    check(H5Tset_size(type, value.size() + 1), "size string type");
+    const H5Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
+    const H5Id attr(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                    "create attribute " + name);
+    check(H5Awrite(attr, type, value.c_str()), "write attribute " + name);
+}
+
+// One [nz][nr] field of a frame, named as in the file.
+struct NamedField {
+    std::string name;
+    std::vector<double> values;
+};
+
+// Transposes a per-node quantity from the grid's [ir][iz] order to [iz][ir].
+std::vector<double> z_major(const CgGrid& g, const std::function<double(int)>& at_node) {
+    std::vector<double> out(static_cast<std::size_t>(g.size()));
+    for (int iz = 0; iz < g.nz; ++iz)
+        for (int ir = 0; ir < g.nr; ++ir) out[static_cast<std::size_t>(iz) * g.nr + ir] = at_node(g.index(ir, iz));
+    return out;
+}
+
+constexpr const char* kAxis = "rtz";
+
+void add_scalar(std::vector<NamedField>& out, const CgGrid& g, const std::string& name,
+                const std::vector<double>& field) {
+    out.push_back({name, z_major(g, [&](int n) { return field[n]; })});
+}
+
+void add_vector(std::vector<NamedField>& out, const CgGrid& g, const std::string& name,
+                const std::vector<Eigen::Vector3d>& field) {
+    for (int c = 0; c < 3; ++c)
+        out.push_back({name + "_" + kAxis[c], z_major(g, [&](int n) { return field[n][c]; })});
+}
+
+// Symmetric tensors: rr, tt, zz, rt, rz, tz; general ones add tr, zr, zt.
+void add_tensor(std::vector<NamedField>& out, const CgGrid& g, const std::string& name,
+                const std::vector<Eigen::Matrix3d>& field, bool symmetric) {
+    std::vector<std::pair<int, int>> parts = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+    if (!symmetric) parts.insert(parts.end(), {{1, 0}, {2, 0}, {2, 1}});
+    for (const auto& [a, b] : parts)
+        out.push_back({name + "_" + kAxis[a] + kAxis[b],
+                       z_major(g, [&](int n) { return field[n](a, b); })});
+}
+
+std::vector<NamedField> frame_fields(const CgFields& f) {
+    const CgGrid& g = f.grid;
+    std::vector<NamedField> out;
+    add_scalar(out, g, "packing_fraction", f.packing_fraction);
+    add_scalar(out, g, "density", f.density);
+    add_scalar(out, g, "number_density", f.number_density);
+    add_scalar(out, g, "nematic_order", f.nematic_order);
+    add_vector(out, g, "velocity", f.velocity);
+    add_vector(out, g, "momentum", f.momentum);
+    add_tensor(out, g, "kinetic_stress", f.kinetic_stress, true);
+    add_tensor(out, g, "contact_stress", f.contact_stress, false);
+    add_tensor(out, g, "orientation", f.orientation, true);
+    add_tensor(out, g, "momentum_flux", f.momentum_flux, true);
+    add_tensor(out, g, "orientation_sum", f.orientation_sum, true);
+    return out;
+}
+
+// (V_r, V_z, 0) as [nz][nr][3]: the in-plane velocity as a ParaView vector (x = r, y = z), for
+// glyphs and stream lines.
+std::vector<double> in_plane_velocity(const CgFields& f) {
+    const CgGrid& g = f.grid;
+    std::vector<double> out(static_cast<std::size_t>(g.size()) * 3, 0.0);
+    for (int iz = 0; iz < g.nz; ++iz)
+        for (int ir = 0; ir < g.nr; ++ir) {
+            const Eigen::Vector3d& v = f.velocity[g.index(ir, iz)];
+            double* p = &out[(static_cast<std::size_t>(iz) * g.nr + ir) * 3];
+            p[0] = v.x();  // r component
+            p[1] = v.z();
+        }
+    return out;
+}
+
+std::string frame_name(std::size_t k) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "frame_%04zu", k);
+    return buffer;
+}
+
+std::string xml_escaped(const std::string& s) {
+    std::string out;
+    for (char c : s) {
+        switch (c) {
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            default: out += c;
+        }
+    }
+    return out;
+}
+
+void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
+    const CgFields& first = frames.front();
+    const CgGrid& g = first.grid;
+    const H5Id file(H5Fcreate(h5_path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                    H5Fclose, "create " + h5_path.string());
+    write_attribute(file, "format", std::string("silo coarse-grained fields, version 1"));
+    write_attribute(file, "kernel_width", first.width);
+    write_attribute(file, "cutoff", first.cutoff);
+    write_attribute(file, "frames", static_cast<double>(frames.size()));
+
+    const H5Id grid(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                    "create group grid");
+    std::vector<double> r(g.nr), z(g.nz);
+    for (int ir = 0; ir < g.nr; ++ir) r[ir] = g.r(ir);
+    for (int iz = 0; iz < g.nz; ++iz) z[iz] = g.z(iz);
+    write_dataset(grid, "r", {static_cast<hsize_t>(g.nr)}, r);
+    write_dataset(grid, "z", {static_cast<hsize_t>(g.nz)}, z);
+    write_attribute(grid, "r_max", g.r_max);
+    write_attribute(grid, "z_min", g.z_min);
+    write_attribute(grid, "z_max", g.z_max);
+    write_attribute(grid, "nodes", std::string("cell centres; datasets are [nz][nr]"));
+
+    const std::vector<hsize_t> dims = {static_cast<hsize_t>(g.nz), static_cast<hsize_t>(g.nr)};
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+        const CgFields& f = frames[k];
+        const std::string name = frame_name(k);
+        const H5Id group(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                         H5Gclose, "create group " + name);
+        write_attribute(group, "time", f.time);
+        write_attribute(group, "time_first", f.time_first);
+        write_attribute(group, "time_last", f.time_last);
+        write_attribute(group, "snapshot_count", static_cast<double>(f.snapshot_count));
+        for (const NamedField& field : frame_fields(f)) write_dataset(group, field.name, dims, field.values);
+        write_dataset(group, "velocity_rz", {dims[0], dims[1], 3}, in_plane_velocity(f));
+    }
+}
+
+void write_xdmf(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
+    const CgGrid& g = frames.front().grid;
+    const std::string h5 = xml_escaped(h5_path.filename().string());
+    const std::string nz = std::to_string(g.nz), nr = std::to_string(g.nr);
+    const std::filesystem::path path = xdmf_path_for(h5_path);
+    std::ofstream x(path);
+    if (!x) throw std::runtime_error("cannot write " + path.string());
+    const auto item = [&](const std::string& dims, const std::string& dataset) {
+        return "<DataItem Dimensions=\"" + dims +
+               "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5 + ":" + dataset +
+               "</DataItem>";
+    };
+    x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"2.0\">\n"
+      << " <Domain>\n"
+      << "  <Grid Name=\"coarse_graining\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    const std::vector<NamedField> fields = frame_fields(frames.front());  // same names in every frame
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+        const std::string name = frame_name(k);
+        x << "   <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n"
+          << "    <Time Value=\"" << frames[k].time << "\"/>\n"
+          << "    <Topology TopologyType=\"2DRectMesh\" Dimensions=\"" << nz << " " << nr << "\"/>\n"
+          << "    <Geometry GeometryType=\"VXVY\">\n"
+          << "     " << item(nr, "/grid/r") << "\n"
+          << "     " << item(nz, "/grid/z") << "\n"
+          << "    </Geometry>\n";
+        for (const NamedField& field : fields)
+            x << "    <Attribute Name=\"" << field.name << "\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+              << "     " << item(nz + " " + nr, "/" + name + "/" + field.name) << "\n"
+              << "    </Attribute>\n";
+        x << "    <Attribute Name=\"velocity_rz\" AttributeType=\"Vector\" Center=\"Node\">\n"
+          << "     " << item(nz + " " + nr + " 3", "/" + name + "/velocity_rz") << "\n"
+          << "    </Attribute>\n"
+          << "   </Grid>\n";
+    }
+    x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+    if (!x) throw std::runtime_error("cannot write " + path.string());
+}
+
+bool same_grid(const CgGrid& a, const CgGrid& b) {
+    return a.nr == b.nr && a.nz == b.nz && a.r_max == b.r_max && a.z_min == b.z_min &&
+           a.z_max == b.z_max;
+}
+
+}  // namespace
+
+std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
+    std::filesystem::path p = h5_path;
+    p.replace_extension(".xdmf");
+    return p;
+}
+
+void write_cg_fields(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
+    if (frames.empty()) throw std::invalid_argument("write_cg_fields: no frames");
+    for (const CgFields& f : frames) {
+        if (!same_grid(f.grid, frames.front().grid))
+            throw std::invalid_argument("write_cg_fields: frames on different grids");
+        if (f.packing_fraction.size() != static_cast<std::size_t>(f.grid.size()))
+            throw std::invalid_argument("write_cg_fields: fields do not match their grid");
+    }
+    write_hdf5(h5_path, frames);
+    write_xdmf(h5_path, frames);
+}
+
+void write_cg_fields(const std::filesystem::path& h5_path, const CgFields& fields) {
+    write_cg_fields(h5_path, std::span<const CgFields>(&fields, 1));
+}
+
+}  // namespace silo::analysis

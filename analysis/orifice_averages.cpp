@@ -1,0 +1,183 @@
+// Orifice averages and the a_eff profile: see orifice_averages.hpp.
+
+#include "analysis/orifice_averages.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace silo::analysis {
+
+namespace {
+
+// Volume of the intersection of grid cell (ir, iz) with the region.
+double cell_volume_in_region(const CgGrid& grid, int ir, int iz, const OrificeRegion& region) {
+    const double radius = 0.5 * region.diameter;
+    const double r_lo = std::min(ir * grid.dr(), radius);
+    const double r_hi = std::min((ir + 1) * grid.dr(), radius);
+    const double z_lo = std::max(grid.z_min + iz * grid.dz(), 0.0);
+    const double z_hi = std::min(grid.z_min + (iz + 1) * grid.dz(), region.height);
+    if (r_hi <= r_lo || z_hi <= z_lo) return 0.0;
+    return std::numbers::pi * (r_hi * r_hi - r_lo * r_lo) * (z_hi - z_lo);
+}
+
+void check_region(const CgGrid& grid, const OrificeRegion& region) {
+    if (!(region.diameter > 0.0) || !(region.height > 0.0))
+        throw std::invalid_argument("OrificeRegion: diameter and height must be > 0");
+    if (grid.r_max < 0.5 * region.diameter || grid.z_min > 0.0 || grid.z_max < region.height)
+        throw std::invalid_argument("orifice region not covered by the grid");
+}
+
+}  // namespace
+
+OrificeAverages orifice_average(const CgFields& fields, const OrificeRegion& region) {
+    const CgGrid& grid = fields.grid;
+    check_region(grid, region);
+    double volume = 0.0, weight = 0.0, phi2 = 0.0, v_z = 0.0, p_k = 0.0;
+    Eigen::Matrix3d orientation = Eigen::Matrix3d::Zero();
+    for (int ir = 0; ir < grid.nr; ++ir) {
+        for (int iz = 0; iz < grid.nz; ++iz) {
+            const double dv = cell_volume_in_region(grid, ir, iz, region);
+            if (dv == 0.0) continue;
+            const int n = grid.index(ir, iz);
+            const double w = fields.packing_fraction[n] * dv;  // phi dV
+            volume += dv;
+            weight += w;
+            phi2 += w * fields.packing_fraction[n];
+            v_z += w * fields.velocity[n].z();
+            p_k += w * fields.kinetic_stress[n].trace();
+            orientation += w * fields.orientation[n];
+        }
+    }
+    OrificeAverages a;
+    if (!(weight > 0.0)) return a;  // no particle within reach: samples = 0
+    orientation /= weight;
+    a.phi = phi2 / weight;
+    a.phi_volume_mean = weight / volume;
+    a.v_z = v_z / weight;
+    a.p_k = p_k / weight;
+    a.O_rr = orientation(0, 0);
+    a.O_tt = orientation(1, 1);
+    a.O_zz = orientation(2, 2);
+    a.S = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(orientation, Eigen::EigenvaluesOnly)
+              .eigenvalues()
+              .maxCoeff();
+    a.samples = 1;
+    return a;
+}
+
+namespace {
+
+OrificeAverages mean_of(std::span<const OrificeAverages> samples) {
+    OrificeAverages m;
+    for (const OrificeAverages& a : samples) {
+        if (a.samples == 0) continue;
+        m.phi += a.phi;
+        m.phi_volume_mean += a.phi_volume_mean;
+        m.v_z += a.v_z;
+        m.p_k += a.p_k;
+        m.O_rr += a.O_rr;
+        m.O_tt += a.O_tt;
+        m.O_zz += a.O_zz;
+        m.S += a.S;
+        ++m.samples;
+    }
+    if (m.samples == 0) return m;
+    const double inv = 1.0 / m.samples;
+    for (double* x : {&m.phi, &m.phi_volume_mean, &m.v_z, &m.p_k, &m.O_rr, &m.O_tt, &m.O_zz, &m.S})
+        *x *= inv;
+    return m;
+}
+
+}  // namespace
+
+OrificeAverages orifice_time_average(std::span<const CgFields> fields, const OrificeRegion& region) {
+    std::vector<OrificeAverages> samples;
+    samples.reserve(fields.size());
+    for (const CgFields& f : fields) samples.push_back(orifice_average(f, region));
+    return mean_of(samples);
+}
+
+OrificeAverages orifice_time_average(std::span<const CgSnapshot> snapshots,
+                                     const CgOptions& options, const OrificeRegion& region) {
+    check_region(options.grid, region);
+    std::vector<OrificeAverages> samples(snapshots.size());
+    const long n = static_cast<long>(snapshots.size());
+#pragma omp parallel
+    {
+        CoarseGrainer grain(options);
+        CgFields fields;
+#pragma omp for schedule(dynamic, 1)
+        for (long k = 0; k < n; ++k) {
+            grain(snapshots[k], fields);
+            samples[k] = orifice_average(fields, region);
+        }
+    }
+    return mean_of(samples);  // in snapshot order: independent of the thread count
+}
+
+// ---------------------------------------------------------------------------------------------
+
+AccelerationProfileBuilder::AccelerationProfileBuilder(const AccelerationProfileOptions& options)
+    : options_(options), sum_(options.bins, 0.0), sum2_(options.bins, 0.0), count_(options.bins, 0) {
+    if (!(options.orifice_diameter > 0.0) || options.bins <= 0 ||
+        !(options.z_over_d_max > options.z_over_d_min) || options.central_diameter < 0.0)
+        throw std::invalid_argument("AccelerationProfileOptions: invalid");
+}
+
+void AccelerationProfileBuilder::add_pair(const CgSnapshot& earlier, const CgSnapshot& later) {
+    const double dt = later.time - earlier.time;
+    if (!(dt > 0.0)) throw std::invalid_argument("acceleration profile: snapshots not in time order");
+    std::unordered_map<long, const CgParticle*> by_id;
+    by_id.reserve(later.particles.size());
+    for (const CgParticle& p : later.particles) by_id.emplace(p.id, &p);
+
+    const double d = options_.orifice_diameter;
+    const double central = options_.central_diameter > 0.0 ? options_.central_diameter : 0.5 * d;
+    const double radius2 = 0.25 * central * central;
+    const double bin_width = (options_.z_over_d_max - options_.z_over_d_min) / options_.bins;
+    for (const CgParticle& p : earlier.particles) {
+        if (p.x.x() * p.x.x() + p.x.y() * p.x.y() >= radius2) continue;
+        const double u = (p.x.z() / d - options_.z_over_d_min) / bin_width;
+        if (!(u >= 0.0) || u >= options_.bins) continue;
+        const auto it = by_id.find(p.id);
+        if (it == by_id.end()) continue;  // left (or was removed) in between
+        const double a = (it->second->v.z() - p.v.z()) / dt;
+        const int bin = std::min(static_cast<int>(u), options_.bins - 1);
+        sum_[bin] += a;
+        sum2_[bin] += a * a;
+        ++count_[bin];
+    }
+}
+
+AccelerationProfile AccelerationProfileBuilder::result() const {
+    AccelerationProfile profile;
+    const double bin_width = (options_.z_over_d_max - options_.z_over_d_min) / options_.bins;
+    for (int b = 0; b < options_.bins; ++b) {
+        const long n = count_[b];
+        const double mean = n > 0 ? sum_[b] / n : 0.0;
+        double error = 0.0;
+        if (n > 1) {
+            const double variance = std::max(sum2_[b] - n * mean * mean, 0.0) / (n - 1);
+            error = std::sqrt(variance / n);
+        }
+        profile.z_over_d.push_back(options_.z_over_d_min + (b + 0.5) * bin_width);
+        profile.mean.push_back(mean);
+        profile.standard_error.push_back(error);
+        profile.count.push_back(n);
+    }
+    return profile;
+}
+
+AccelerationProfile acceleration_profile(std::span<const CgSnapshot> snapshots,
+                                         const AccelerationProfileOptions& options) {
+    AccelerationProfileBuilder builder(options);
+    for (std::size_t k = 1; k < snapshots.size(); ++k) builder.add_pair(snapshots[k - 1], snapshots[k]);
+    return builder.result();
+}
+
+}  // namespace silo::analysis

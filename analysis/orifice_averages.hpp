@@ -1,0 +1,83 @@
+#pragma once
+// Measurements at the orifice from the coarse-grained fields (PHYSICS.md, "Measurements"): the
+// phi-weighted means over the cylinder of diameter D and height h standing on the orifice, and
+// the effective acceleration profile a_eff(z / D) on the axis. Method:
+// docs/analysis-coarse-graining.md.
+
+#include "analysis/coarse_graining.hpp"
+
+#include <span>
+#include <vector>
+
+namespace silo::analysis {
+
+// The cylinder r < D / 2, 0 <= z <= height.
+struct OrificeRegion {
+    double diameter = 0.0;  // D (m)
+    double height = 0.01;   // the paper's 1 cm
+};
+
+// <X> = int X phi dV / int phi dV over the region (dV = 2 pi r dr dz, cell by cell with the
+// cells' overlap with the region).
+struct OrificeAverages {
+    double phi = 0.0;              // <phi>, phi-weighted like every other X (the paper's formula)
+    double phi_volume_mean = 0.0;  // int phi dV / V: the plain volume mean, for comparison
+    double v_z = 0.0;              // <V_z> (m/s), negative while discharging
+    double p_k = 0.0;              // <Tr sigma_k> (Pa): <= 0, sigma_k = -sum m v' v' phi
+    double O_rr = 0.0, O_tt = 0.0, O_zz = 0.0;  // <O> diagonal, cylindrical components
+    double S = 0.0;                // largest eigenvalue of the averaged tensor <O>
+    int samples = 0;               // field sets averaged (0: no particle in the region)
+};
+
+// One set of fields (a snapshot or an already time-averaged field). Throws
+// std::invalid_argument if the grid does not cover the region.
+OrificeAverages orifice_average(const CgFields& fields, const OrificeRegion& region);
+
+// The time average: every quantity, S included, is the mean over the field sets of their
+// orifice averages (S of each from its own averaged <O>, then averaged, as the paper does).
+// Field sets without particles in the region are left out.
+OrificeAverages orifice_time_average(std::span<const CgFields> fields, const OrificeRegion& region);
+
+// The same from snapshots, each coarse grained on its own (OpenMP over snapshots).
+OrificeAverages orifice_time_average(std::span<const CgSnapshot> snapshots,
+                                     const CgOptions& options, const OrificeRegion& region);
+
+// ---------------------------------------------------------------------------------------------
+// Effective acceleration a_eff(z / D): (v_z(t + dt) - v_z(t)) / dt of the particles present
+// (same id) in two consecutive snapshots, taken in the central cylinder (radius of the first
+// position below central_diameter / 2) and binned by the first position's z / D.
+
+struct AccelerationProfileOptions {
+    double orifice_diameter = 0.0;  // D (m)
+    double central_diameter = 0.0;  // 0 means D / 2 (the paper's central cylinder)
+    double z_over_d_min = 0.0;      // bins cover [min, max) in z / D
+    double z_over_d_max = 5.0;
+    int bins = 20;
+};
+
+struct AccelerationProfile {
+    std::vector<double> z_over_d;        // bin centres
+    std::vector<double> mean;            // m/s^2; -g in free fall (z points up)
+    std::vector<double> standard_error;  // of the mean over particles (0 with fewer than 2)
+    std::vector<long> count;             // particle pairs in the bin
+};
+
+// Streaming accumulation over pairs of consecutive snapshots.
+class AccelerationProfileBuilder {
+public:
+    explicit AccelerationProfileBuilder(const AccelerationProfileOptions& options);
+    // Throws std::invalid_argument unless later.time > earlier.time.
+    void add_pair(const CgSnapshot& earlier, const CgSnapshot& later);
+    AccelerationProfile result() const;
+
+private:
+    AccelerationProfileOptions options_;
+    std::vector<double> sum_, sum2_;
+    std::vector<long> count_;
+};
+
+// All consecutive pairs of a time-ordered list of snapshots.
+AccelerationProfile acceleration_profile(std::span<const CgSnapshot> snapshots,
+                                         const AccelerationProfileOptions& options);
+
+}  // namespace silo::analysis

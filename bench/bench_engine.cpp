@@ -1,0 +1,596 @@
+// bench_engine: CPU speed of the engine in a settled packing at paper parameters (issue 2,
+// "Speed"). Not a test: it prints numbers, as one JSON object on stdout (progress on stderr).
+//
+// How to run (Release build, the default of the project):
+//   cmake --build build -j2 --target bench_engine
+//   build/bench/bench_engine --state-dir bench/states > bench/results.json
+//       spheres and L/d = 3.3 rods, N = 2000 each, in the paper's silo (D_c = 190 mm); the
+//       settled packings are cached in bench/states/ (written on the first run, a few minutes
+//       of CPU each; later runs start from them at once).
+//   build/bench/bench_engine --shape rod --aspect 3.3 --n 2000 --state /tmp/rods.ckpt --steps 5000
+//   build/bench/bench_engine --help
+// Options: --shape sphere|rod|both, --aspect L/d, --n N, --steps timed steps, --warmup steps,
+// --repeat (best of), --threads 1,2, --dt (timed runs; paper 1e-6), --settle-dt (the fill, up
+// to a tenth of the contact time), --state FILE (one shape) or --state-dir DIR (cache),
+// --no-profile.
+//
+// What it does, per shape:
+//  1. a settled packing: the `fill` protocol (run_protocol) at paper parameters with N particles
+//     in the paper silo, or the cached final state of an earlier fill;
+//  2. `Backend::advance` of --steps steps of the closed silo (no orifice, bottom at rest) at
+//     dt = 1e-6 for each thread count: particle-steps/s, per core, steps/s, neighbour rebuilds;
+//  3. a profile: the same steps run by calling the step kernels of engine/core/step_kernels.hpp
+//     and engine/core/neighbor_kernels.hpp directly, in the same loops as the CPU backend,
+//     with a clock around each phase (begin_step, the rebuild's binning / half lists / reverse
+//     lists, pair_forces, finish_step). Its final state is compared bit for bit with the
+//     backend's, so the breakdown is of exactly the work the backend does. A separate loop
+//     estimates the wall-contact share of finish_step.
+// Targets (issue 2): spheres >= 1e7 particle-steps/s per core, L/d = 3.3 rods >= 2e6.
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/core/backend.hpp"
+#include "engine/core/config.hpp"
+#include "engine/core/neighbor_kernels.hpp"
+#include "engine/core/step_kernels.hpp"
+#include "engine/cpu/host_neighbor_grid.hpp"
+#include "engine/io/checkpoint.hpp"
+#include "engine/protocols/initial_state.hpp"
+#include "engine/run/run_driver.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace silo;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::vector<double> loadavg() {
+    std::ifstream in("/proc/loadavg");
+    double a = -1, b = -1, c = -1;
+    in >> a >> b >> c;
+    return {a, b, c};
+}
+
+struct Options {
+    std::string shape = "both";
+    double aspect = 3.3;
+    int n = 2000;
+    long long steps = 2000;
+    long long warmup = 200;
+    int repeat = 3;
+    std::vector<int> threads = {1, 2};
+    double dt = 1e-6;
+    double settle_dt = 1e-5;
+    std::uint64_t seed = 1;
+    std::string state;
+    std::string state_dir;
+    bool profile = true;
+};
+
+// ---- 1. The settled packing
+
+json fill_config_json(bool sphere, double aspect, int n, std::uint64_t seed, double dt) {
+    json p = sphere ? json{{"shape", "sphere"}, {"count", n}}
+                    : json{{"shape", "spherocylinder"}, {"aspect_ratio", aspect}, {"count", n}};
+    return {{"name", sphere ? "bench-fill-spheres" : "bench-fill-rods"},
+            {"protocol", "fill"},
+            {"seed", seed},
+            {"particles", p},
+            {"silo", {{"diameter", 0.19}}},
+            {"time", {{"dt", dt}, {"max_time", 20.0}, {"snapshot_interval", 0.0},
+                      {"checkpoint_wall_interval", 1e9}}}};
+}
+
+struct Settled {
+    SimState state;
+    json info;
+};
+
+Settled settled_packing(bool sphere, const Options& o, const std::string& cache) {
+    const RunConfig cfg = parse_run_config(fill_config_json(sphere, o.aspect, o.n, o.seed, o.settle_dt));
+    const RunParams want = make_run_params(cfg);
+    Settled out;
+    if (!cache.empty() && fs::exists(cache)) {
+        DriverProgress prog;
+        std::string text;
+        read_checkpoint(cache, out.state, prog, text);
+        const ShapeProperties& have = out.state.runs.at(0).shape;
+        if (out.state.size() != o.n || std::abs(have.radius - want.shape.radius) > 1e-12 ||
+            std::abs(have.half_axis - want.shape.half_axis) > 1e-12 ||
+            std::abs(out.state.runs[0].silo.silo_radius - want.silo.silo_radius) > 1e-12)
+            throw std::runtime_error("state file '" + cache + "' holds another system (N = " +
+                                     std::to_string(out.state.size()) +
+                                     "); delete it or pass another --state");
+        const PackingReport pr = measure_packing(out.state);
+        out.info = {{"source", "cached"}, {"file", cache}, {"steps", out.state.step},
+                    {"packing_fraction", pr.packing_fraction}, {"column_height", pr.column_height}};
+        return out;
+    }
+    const fs::path tmp = fs::temp_directory_path() /
+                         ("silo_bench_settle_" + std::to_string(::getpid()) + (sphere ? "_s" : "_r"));
+    fs::remove_all(tmp);
+    auto backend = make_cpu_backend(0);
+    RunOptions opt;
+    opt.out_dir = (tmp / "fill").string();
+    opt.threads = 0;
+    auto last = Clock::now();
+    opt.on_progress = [&](const Progress& p) {
+        if (seconds_since(last) < 10.0) return;
+        last = Clock::now();
+        std::fprintf(stderr, "  settling: t = %.3f s simulated, KE = %.3e J, %.0f s wall\n",
+                     p.simulated_time, p.kinetic_energy, p.wall_seconds);
+    };
+    std::fprintf(stderr, "settling %d %s in the paper silo (dt = %g s)...\n", o.n,
+                 sphere ? "spheres" : "rods", o.settle_dt);
+    const auto t0 = Clock::now();
+    const RunSummary sum = run_protocol(cfg, *backend, opt);
+    const double wall = seconds_since(t0);
+    if (sum.status != "completed")
+        throw std::runtime_error("the fill did not settle: " + sum.status + " (" + sum.stop_reason + ")");
+    const fs::path final_state = tmp / "fill" / "final_state.ckpt";
+    DriverProgress prog;
+    std::string text;
+    read_checkpoint(final_state.string(), out.state, prog, text);
+    if (!cache.empty()) {
+        const fs::path dst(cache);
+        if (dst.has_parent_path()) fs::create_directories(dst.parent_path());
+        const fs::path part = dst.string() + ".part";
+        fs::copy_file(final_state, part, fs::copy_options::overwrite_existing);
+        fs::rename(part, dst);
+    }
+    fs::remove_all(tmp);
+    out.info = {{"source", "settled now"},
+                {"file", cache},
+                {"settle_dt", o.settle_dt},
+                {"simulated_time", sum.simulated_time},
+                {"wall_seconds", wall},
+                {"particle_steps_per_second", sum.particle_steps_per_second},
+                {"packing_fraction", sum.packing_fraction},
+                {"column_height", sum.column_height}};
+    return out;
+}
+
+// ---- 2. Backend::advance
+
+struct Timing {
+    double best = 0.0, median = 0.0;
+    std::int64_t rebuilds = 0;
+    SimState end;
+};
+
+Timing time_backend(const SimState& start, int threads, const Options& o) {
+    std::vector<double> walls;
+    Timing t;
+    for (int r = 0; r < o.repeat; ++r) {
+        auto backend = make_cpu_backend(threads);
+        backend->upload(start);
+        backend->advance(o.warmup, false);
+        const std::int64_t r0 = backend->diagnostics().rebuilds;
+        const auto t0 = Clock::now();
+        backend->advance(o.steps, false);
+        walls.push_back(seconds_since(t0));
+        t.rebuilds = backend->diagnostics().rebuilds - r0;
+        if (r == 0) backend->download(t.end);
+    }
+    std::sort(walls.begin(), walls.end());
+    t.best = walls.front();
+    t.median = walls[walls.size() / 2];
+    return t;
+}
+
+// ---- 3. The profile: the CPU backend's loops (engine/cpu/cpu_backend.cpp), kernel by kernel,
+// with a clock around each phase.
+
+struct PhaseTimes {
+    double begin_step = 0, rebuild_bin = 0, rebuild_half = 0, rebuild_reverse = 0, rebuild_other = 0,
+           pair_forces = 0, finish_step = 0;
+    std::int64_t rebuilds = 0;
+    double total() const {
+        return begin_step + rebuild_bin + rebuild_half + rebuild_reverse + rebuild_other + pair_forces +
+               finish_step;
+    }
+};
+
+class ProfiledStepper {
+public:
+    ProfiledStepper(const SimState& s, int threads) : s_(s), threads_(threads) {
+        const std::size_t n = s_.x.size();
+        displacement2_.assign(n, 0.0);
+        max_overlap_.assign(n, 0.0);
+        size_pair_scratch();
+    }
+
+    void advance(std::int64_t steps, PhaseTimes& t) {
+        const int n = s_.size();
+        if (!s_.forces_valid) {
+            if (s_.capacity == 0) rebuild(t);
+            evaluate_forces(false, t);
+            s_.forces_valid = true;
+        }
+        const double limit2 = 0.25 * s_.skin * s_.skin;
+        for (std::int64_t k = 0; k < steps; ++k) {
+            const ParticleView p = particle_view();
+            const RunParams* runs = s_.runs.data();
+            const double dt = s_.dt;
+            const std::int64_t next = s_.step + 1;
+            double worst = 0.0;
+            auto t0 = Clock::now();
+#pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
+            for (int i = 0; i < n; ++i) {
+                begin_step(p, runs, i, dt, next);
+                worst = std::max(worst, p.displacement2[i]);
+            }
+            t.begin_step += seconds_since(t0);
+            if (worst > limit2) rebuild(t);
+            evaluate_forces(true, t);
+            s_.step = next;
+        }
+    }
+
+    const SimState& state() const { return s_; }
+    double mean_list_length() const {
+        double c = 0;
+        for (int v : s_.count) c += v;
+        return c / std::max(1, s_.size());
+    }
+    std::int64_t touching_pairs() const {
+        std::int64_t c = 0;
+        for (double o : pair_overlap_) c += o > 0.0;
+        return c;
+    }
+
+    // Wall contacts alone (the share of finish_step), on copies of the histories.
+    double wall_seconds_per_evaluation(int reps) {
+        const int n = s_.size();
+        const ParticleView p = particle_view();
+        const RunParams* runs = s_.runs.data();
+        const double dt = s_.dt;
+        std::vector<Vec3> hist = s_.wall_history;
+        double sink = 0.0;
+        const auto t0 = Clock::now();
+        for (int r = 0; r < reps; ++r) {
+#pragma omp parallel for schedule(static) num_threads(threads_) reduction(+ : sink)
+            for (int i = 0; i < n; ++i) {
+                if (!is_active_particle(p, i)) continue;
+                const RunParams& rp = runs[p.run[i]];
+                const WallSum w = wall_contacts(rp.contact, rp.silo, body_of(p, rp, i),
+                                                (p.status[i] & kExited) != 0,
+                                                hist.data() + i * kWallSlots, nullptr, dt);
+                sink += w.max_overlap;
+            }
+        }
+        const double s = seconds_since(t0) / reps;
+        if (sink < 0) std::printf("%g", sink);  // keep the loop
+        return s;
+    }
+
+private:
+    ParticleView particle_view() {
+        ParticleView p;
+        p.n = s_.size();
+        p.x = s_.x.data();
+        p.v = s_.v.data();
+        p.q = s_.q.data();
+        p.L = s_.L.data();
+        p.F = s_.F.data();
+        p.T = s_.T.data();
+        p.axis = s_.axis.data();
+        p.omega = s_.omega.data();
+        p.run = s_.run.data();
+        p.status = s_.status.data();
+        p.exit_step = s_.exit_step.data();
+        p.exit_velocity = s_.exit_velocity.data();
+        p.ref_end0 = s_.ref_end0.data();
+        p.ref_end1 = s_.ref_end1.data();
+        p.displacement2 = displacement2_.data();
+        p.max_overlap = max_overlap_.data();
+        p.wall_history = s_.wall_history.data();
+        p.wall_record = nullptr;
+        return p;
+    }
+
+    NeighborView neighbor_view() {
+        NeighborView nb;
+        nb.n = s_.size();
+        nb.capacity = s_.capacity;
+        nb.count = s_.count.data();
+        nb.partner = s_.partner.data();
+        nb.history = s_.history.data();
+        nb.pair_force = pair_force_.data();
+        nb.pair_torque_a = pair_torque_a_.data();
+        nb.pair_torque_b = pair_torque_b_.data();
+        nb.pair_overlap = pair_overlap_.data();
+        nb.pair_point = nullptr;
+        nb.reverse_count = s_.reverse_count.data();
+        nb.reverse_slot = s_.reverse_slot.data();
+        nb.overflow = &overflow_;
+        return nb;
+    }
+
+    void size_pair_scratch() {
+        const std::size_t slots = s_.partner.size();
+        pair_force_.assign(slots, zero3());
+        pair_torque_a_.assign(slots, zero3());
+        pair_torque_b_.assign(slots, zero3());
+        pair_overlap_.assign(slots, 0.0);
+    }
+
+    void evaluate_forces(bool kick, PhaseTimes& t) {
+        const int n = s_.size();
+        const ParticleView p = particle_view();
+        const NeighborView nb = neighbor_view();
+        const RunParams* runs = s_.runs.data();
+        const double dt = s_.dt;
+        auto t0 = Clock::now();
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int i = 0; i < n; ++i) pair_forces(p, nb, runs, i, dt);
+        t.pair_forces += seconds_since(t0);
+        t0 = Clock::now();
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
+        t.finish_step += seconds_since(t0);
+    }
+
+    void rebuild(PhaseTimes& t) {
+        const int n = s_.size();
+        const ParticleView p = particle_view();
+        auto t0 = Clock::now();
+        grid_.bin(p, s_.runs, s_.skin);
+        t.rebuild_bin += seconds_since(t0);
+        const CellGridView g = grid_.view();
+        NeighborView old;
+        old_count_.swap(s_.count);
+        old_partner_.swap(s_.partner);
+        old_history_.swap(s_.history);
+        old.n = n;
+        old.capacity = s_.capacity;
+        old.count = old_count_.empty() ? nullptr : old_count_.data();
+        old.partner = old_partner_.data();
+        old.history = old_history_.data();
+        if (s_.capacity == 0) s_.capacity = 16;
+        const RunParams* runs = s_.runs.data();
+        const double skin = s_.skin;
+        for (;;) {
+            t0 = Clock::now();
+            const std::size_t slots = static_cast<std::size_t>(n) * s_.capacity;
+            s_.count.assign(n, 0);
+            s_.partner.assign(slots, 0);
+            s_.history.assign(slots, zero3());
+            s_.reverse_count.assign(n, 0);
+            s_.reverse_slot.assign(slots, 0);
+            overflow_ = 0;
+            const NeighborView nb = neighbor_view();
+            t.rebuild_other += seconds_since(t0);
+            t0 = Clock::now();
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
+            for (int i = 0; i < n; ++i) build_half_list(p, runs, g, old, nb, skin, i);
+            t.rebuild_half += seconds_since(t0);
+            if (!overflow_) {
+                t0 = Clock::now();
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
+                for (int j = 0; j < n; ++j) build_reverse_list(p, runs, g, nb, j);
+                t.rebuild_reverse += seconds_since(t0);
+            }
+            if (!overflow_) break;
+            s_.capacity += s_.capacity / 2;
+        }
+        t0 = Clock::now();
+        size_pair_scratch();
+        t.rebuild_other += seconds_since(t0);
+        ++s_.rebuilds;
+        ++t.rebuilds;
+    }
+
+    SimState s_;
+    int threads_;
+    int overflow_ = 0;
+    std::vector<double> displacement2_, max_overlap_;
+    std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
+    std::vector<double> pair_overlap_;
+    std::vector<int> old_count_, old_partner_;
+    std::vector<Vec3> old_history_;
+    HostNeighborGrid grid_;
+};
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+json profile(const SimState& start, int threads, const Options& o, const SimState& backend_end) {
+    // Warm up exactly as the timed backend run did, then time the same steps.
+    ProfiledStepper ps(start, threads);
+    PhaseTimes warm;
+    ps.advance(o.warmup, warm);
+    PhaseTimes t;
+    const auto t0 = Clock::now();
+    ps.advance(o.steps, t);
+    const double wall = seconds_since(t0);
+    const SimState& s = ps.state();
+    const bool same = s.step == backend_end.step && same_bits(s.x, backend_end.x) &&
+                      same_bits(s.v, backend_end.v) && same_bits(s.q, backend_end.q) &&
+                      same_bits(s.L, backend_end.L) && same_bits(s.history, backend_end.history);
+    const double walls = ps.wall_seconds_per_evaluation(std::max<long long>(1, std::min<long long>(o.steps, 200)));
+    const double ps_count = static_cast<double>(o.steps) * start.size();
+    auto phase = [&](double sec) {
+        return json{{"seconds", sec}, {"fraction", sec / wall}, {"ns_per_particle_step", 1e9 * sec / ps_count}};
+    };
+    const double walls_total = walls * static_cast<double>(o.steps);
+    return {{"threads", threads},
+            {"wall_seconds", wall},
+            {"particle_steps_per_second", ps_count / wall},
+            {"matches_backend_bit_for_bit", same},
+            {"rebuilds", t.rebuilds},
+            {"mean_half_list_length", ps.mean_list_length()},
+            {"touching_pairs_per_particle", static_cast<double>(ps.touching_pairs()) / start.size()},
+            {"phases",
+             {{"begin_step (kick, drift, exits, displacement check)", phase(t.begin_step)},
+              {"rebuild: binning (serial)", phase(t.rebuild_bin)},
+              {"rebuild: half lists + history carry-over", phase(t.rebuild_half)},
+              {"rebuild: reverse lists", phase(t.rebuild_reverse)},
+              {"rebuild: allocation", phase(t.rebuild_other)},
+              {"pair_forces (segment distance, contact law)", phase(t.pair_forces)},
+              {"finish_step (gather, walls, gravity, kick)", phase(t.finish_step)},
+              {"finish_step of which walls (estimate)", phase(std::min(walls_total, t.finish_step))},
+              {"outside the phases (loop, clocks)", phase(std::max(0.0, wall - t.total()))}}}};
+}
+
+json bench_shape(bool sphere, const Options& o) {
+    std::string cache = o.state;
+    if (cache.empty() && !o.state_dir.empty()) {
+        char name[128];
+        if (sphere)
+            std::snprintf(name, sizeof name, "spheres_n%d_seed%llu.ckpt", o.n,
+                          static_cast<unsigned long long>(o.seed));
+        else
+            std::snprintf(name, sizeof name, "rods%g_n%d_seed%llu.ckpt", o.aspect, o.n,
+                          static_cast<unsigned long long>(o.seed));
+        cache = (fs::path(o.state_dir) / name).string();
+    }
+    Settled st = settled_packing(sphere, o, cache);
+    SimState start = st.state;
+    start.dt = o.dt;  // the timed runs use the paper's step
+    const RunParams& rp = start.runs[0];
+    const double target = sphere ? 1e7 : 2e6;
+
+    json timings = json::array();
+    double per_core_1 = 0, total_1 = 0, total_2 = 0;
+    std::vector<SimState> ends;
+    for (int th : o.threads) {
+        std::fprintf(stderr, "timing %s, %d thread(s): %lld steps (best of %d)...\n",
+                     sphere ? "spheres" : "rods", th, o.steps, o.repeat);
+        const Timing t = time_backend(start, th, o);
+        const double pss = static_cast<double>(o.steps) * start.size() / t.best;
+        json j = {{"threads", th},
+                  {"steps", o.steps},
+                  {"wall_seconds_best", t.best},
+                  {"wall_seconds_median", t.median},
+                  {"steps_per_second", o.steps / t.best},
+                  {"particle_steps_per_second", pss},
+                  {"particle_steps_per_second_per_core", pss / th},
+                  {"particle_steps_per_second_per_core_median",
+                   static_cast<double>(o.steps) * start.size() / t.median / th},
+                  {"neighbor_rebuilds", t.rebuilds},
+                  {"steps_per_rebuild", t.rebuilds > 0 ? static_cast<double>(o.steps) / t.rebuilds : -1.0},
+                  {"meets_target_per_core", pss / th >= target}};
+        std::fprintf(stderr, "  %.3e particle-steps/s (%.3e per core), %lld rebuilds\n", pss, pss / th,
+                     static_cast<long long>(t.rebuilds));
+        if (th == 1) per_core_1 = pss, total_1 = pss;
+        if (th == 2) total_2 = pss;
+        timings.push_back(j);
+        ends.push_back(t.end);
+    }
+    // Same bits for every thread count (a by-product worth checking here too).
+    bool same_threads = true;
+    for (std::size_t k = 1; k < ends.size(); ++k)
+        same_threads = same_threads && same_bits(ends[k].x, ends[0].x) && same_bits(ends[k].v, ends[0].v);
+
+    json profiles = json::array();
+    if (o.profile)
+        for (std::size_t k = 0; k < o.threads.size(); ++k) {
+            std::fprintf(stderr, "profiling %s, %d thread(s)...\n", sphere ? "spheres" : "rods", o.threads[k]);
+            profiles.push_back(profile(start, o.threads[k], o, ends[k]));
+        }
+
+    return {{"shape", sphere ? "sphere" : "spherocylinder"},
+            {"aspect_ratio", sphere ? 1.0 : o.aspect},
+            {"n", start.size()},
+            {"sphero_diameter", 2 * rp.shape.radius},
+            {"length", 2 * (rp.shape.radius + rp.shape.half_axis)},
+            {"silo_diameter", 2 * rp.silo.silo_radius},
+            {"dt", start.dt},
+            {"skin", start.skin},
+            {"settled_packing", st.info},
+            {"timings", timings},
+            {"same_bits_all_thread_counts", same_threads},
+            {"scaling_1_to_2", total_1 > 0 && total_2 > 0 ? total_2 / total_1 : -1.0},
+            {"target_particle_steps_per_second_per_core", target},
+            {"best_per_core", [&] {
+                 double b = 0;
+                 for (const auto& t : timings) b = std::max(b, t["particle_steps_per_second_per_core"].get<double>());
+                 return b;
+             }()},
+            {"single_thread_per_core", per_core_1},
+            {"profiles", profiles}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    CLI::App app{"bench_engine: CPU speed of the silo engine in a settled packing at paper parameters"};
+    app.add_option("--shape", o.shape, "sphere, rod or both")->check(CLI::IsMember({"sphere", "rod", "both"}));
+    app.add_option("--aspect", o.aspect, "L/d of the rods");
+    app.add_option("--n", o.n, "particles")->check(CLI::PositiveNumber);
+    app.add_option("--steps", o.steps, "timed steps")->check(CLI::PositiveNumber);
+    app.add_option("--warmup", o.warmup, "untimed steps first")->check(CLI::NonNegativeNumber);
+    app.add_option("--repeat", o.repeat, "timed repetitions (best and median reported)")->check(CLI::PositiveNumber);
+    app.add_option("--threads", o.threads, "thread counts")->delimiter(',');
+    app.add_option("--dt", o.dt, "time step of the timed runs (s)");
+    app.add_option("--settle-dt", o.settle_dt, "time step of the fill that makes the packing (s)");
+    app.add_option("--seed", o.seed, "seed of the fill");
+    app.add_option("--state", o.state, "settled state file of one shape: read if present, written if not");
+    app.add_option("--state-dir", o.state_dir, "directory caching the settled states");
+    app.add_flag("--no-profile{false}", o.profile, "skip the phase breakdown");
+    CLI11_PARSE(app, argc, argv);
+    if (!o.state.empty() && o.shape == "both") {
+        std::cerr << "bench_engine: --state holds one shape; pass --shape sphere|rod, or --state-dir\n";
+        return 2;
+    }
+    try {
+        json out;
+        out["machine"] = {{"hardware_threads", std::thread::hardware_concurrency()},
+                          {"omp_max_threads", omp_get_max_threads()},
+                          {"loadavg_at_start", loadavg()}};
+        out["options"] = {{"n", o.n}, {"steps", o.steps}, {"warmup", o.warmup}, {"repeat", o.repeat},
+                          {"threads", o.threads}, {"dt", o.dt}, {"settle_dt", o.settle_dt}};
+        json cases = json::array();
+        if (o.shape != "rod") cases.push_back(bench_shape(true, o));
+        if (o.shape != "sphere") cases.push_back(bench_shape(false, o));
+        out["cases"] = cases;
+        out["machine"]["loadavg_at_end"] = loadavg();
+        json summary = json::array();
+        for (const auto& c : cases) {
+            json s = {{"shape", c["shape"]}, {"aspect_ratio", c["aspect_ratio"]}, {"n", c["n"]},
+                      {"target_per_core", c["target_particle_steps_per_second_per_core"]},
+                      {"scaling_1_to_2", c["scaling_1_to_2"]}};
+            for (const auto& t : c["timings"]) {
+                const std::string k = std::to_string(t["threads"].get<int>()) + "_threads";
+                s[k] = {{"particle_steps_per_second", t["particle_steps_per_second"]},
+                        {"per_core", t["particle_steps_per_second_per_core"]},
+                        {"steps_per_second", t["steps_per_second"]},
+                        {"rebuilds", t["neighbor_rebuilds"]},
+                        {"meets_target", t["meets_target_per_core"]}};
+            }
+            summary.push_back(s);
+        }
+        out["summary"] = summary;
+        std::cout << out.dump(2) << std::endl;
+    } catch (const std::exception& e) {
+        std::cerr << "bench_engine: " << e.what() << "\n";
+        return 1;
+    }
+    return 0;
+}

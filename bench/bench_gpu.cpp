@@ -1,0 +1,189 @@
+// GPU benchmark and CPU/GPU cross-checks for the CUDA backend (issue 3). One invocation does
+// everything a `device` call needs and prints one JSON object:
+//   bench_gpu --out DIR [--n 10000] [--aspect 3.3] [--fill-state FILE] [--batch 32] [--steps 10000]
+// 1. floor: the cost of one step of the kernel sequence on a 2-particle system (launch floor);
+// 2. a settled packing at paper parameters (a GPU fill, or --fill-state from an earlier one);
+// 3. steps/s of one run, static silo and discharging (D = 60 mm, f = 0.32 Hz);
+// 4. determinism (two GPU runs, same bits) and CPU agreement (positions after 2000 steps);
+// 5. a batch of --batch copies: particle-steps/s, GPU memory per run, batch == alone.
+#include <cuda_runtime.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/core/backend.hpp"
+#include "engine/core/batch.hpp"
+#include "engine/core/config.hpp"
+#include "engine/io/checkpoint.hpp"
+#include "engine/run/run_driver.hpp"
+
+using namespace silo;
+using nlohmann::json;
+
+namespace {
+
+double seconds_of(const std::function<void()>& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::unique_ptr<Backend> gpu() {
+    std::string why;
+    auto b = make_cuda_backend(0, why);
+    if (!b) throw std::runtime_error("no CUDA backend: " + why);
+    return b;
+}
+
+SimState advance_copy(const SimState& s, Backend& b, std::int64_t steps) {
+    b.upload(s);
+    b.advance(steps, false);
+    SimState out;
+    b.download(out);
+    return out;
+}
+
+bool same_bits(const SimState& a, const SimState& b) {
+    auto eq = [](const auto& u, const auto& v) {
+        return u.size() == v.size() && std::memcmp(u.data(), v.data(), u.size() * sizeof(u[0])) == 0;
+    };
+    return eq(a.x, b.x) && eq(a.v, b.v) && eq(a.q, b.q) && eq(a.L, b.L) && eq(a.history, b.history);
+}
+
+double max_position_difference(const SimState& a, const SimState& b) {
+    double m = 0.0;
+    for (int i = 0; i < a.size(); ++i) m = std::max(m, norm(a.x[i] - b.x[i]));
+    return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"silo GPU benchmark"};
+    std::string out = "bench-gpu-out", fill_state;
+    int n = 10000, batch = 32;
+    double aspect = 3.3;
+    long long steps = 10000;
+    app.add_option("--out", out);
+    app.add_option("--n", n);
+    app.add_option("--aspect", aspect);
+    app.add_option("--fill-state", fill_state);
+    app.add_option("--batch", batch);
+    app.add_option("--steps", steps);
+    CLI11_PARSE(app, argc, argv);
+    json r;
+    cudaDeviceProp prop{};
+    cudaGetDeviceProperties(&prop, 0);
+    r["device"] = prop.name;
+
+    // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
+    {
+        RunConfig c;
+        c.particles.count = 2;
+        SimState s;
+        s.runs = {make_run_params(c)};
+        s.dt = 1e-6;
+        s.skin = 1e-3;
+        s.resize(2);
+        s.x[0] = {0.0, 0.0, 0.5};
+        s.x[1] = {0.05, 0.0, 0.5};
+        s.runs[0].gravity = zero3();
+        for (int i = 0; i < 2; ++i) s.axis[i] = body_axis(s.q[i]);
+        auto b = gpu();
+        b->upload(s);
+        b->advance(1000, false);
+        const double t = seconds_of([&] { b->advance(20000, false); });
+        r["floor_step_us"] = 1e6 * t / 20000;
+    }
+
+    // 2. Settled packing.
+    if (fill_state.empty() || !std::filesystem::exists(fill_state)) {
+        RunConfig c;
+        c.name = "bench-fill";
+        c.particles.aspect_ratio = aspect;
+        c.particles.count = n;
+        c.time.max_time = 6.0;
+        c.time.snapshot_interval = 0.0;
+        auto b = gpu();
+        RunOptions o;
+        o.out_dir = out + "/fill";
+        o.backend_label = "cuda";
+        RunSummary s;
+        const double t = seconds_of([&] { s = run_protocol(c, *b, o); });
+        r["fill"] = s.to_json();
+        r["fill"]["wall_seconds_measured"] = t;
+        fill_state = o.out_dir + "/final_state.ckpt";
+    }
+    SimState settled;
+    DriverProgress dp;
+    std::string cfg;
+    read_checkpoint(fill_state, settled, dp, cfg);
+    settled.step = 0;
+    r["n"] = settled.size();
+
+    // 3. One run: static and discharging.
+    auto time_single = [&](SimState s, const char* key) {
+        auto b = gpu();
+        b->upload(s);
+        b->advance(1000, false);
+        const double t = seconds_of([&] { b->advance(steps, false); });
+        const Diagnostics d = b->diagnostics();
+        r[key] = {{"steps_per_s", steps / t}, {"particle_steps_per_s", steps * double(s.size()) / t},
+                  {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds}, {"contacts", d.pair_contacts},
+                  {"exited", d.exited}};
+    };
+    time_single(settled, "single_static");
+    SimState discharging = settled;
+    discharging.runs[0].silo.orifice_radius = 0.03;
+    discharging.runs[0].silo.bottom_omega = 2 * 3.14159265358979 * 0.32;
+    discharging.forces_valid = false;
+    time_single(discharging, "single_discharge");
+
+    // 4. Determinism and CPU agreement over 2000 steps of the discharging state.
+    {
+        auto b1 = gpu();
+        auto b2 = gpu();
+        const SimState g1 = advance_copy(discharging, *b1, 2000);
+        const SimState g2 = advance_copy(discharging, *b2, 2000);
+        r["gpu_deterministic"] = same_bits(g1, g2);
+        auto cpu = make_cpu_backend(0);
+        SimState c1;
+        const double tc = seconds_of([&] { c1 = advance_copy(discharging, *cpu, 2000); });
+        r["cpu_gpu_max_position_difference_m"] = max_position_difference(g1, c1);
+        r["cpu_seconds_2000_steps"] = tc;
+    }
+
+    // 5. Batch of copies.
+    {
+        std::vector<SimState> copies(batch, discharging);
+        SimState bs = make_batch(copies);
+        size_t free0 = 0, total = 0;
+        cudaMemGetInfo(&free0, &total);
+        auto b = gpu();
+        b->upload(bs);
+        b->advance(200, false);
+        size_t free1 = 0;
+        cudaMemGetInfo(&free1, &total);
+        const long long bsteps = std::max(200LL, steps / 5);
+        const double t = seconds_of([&] { b->advance(bsteps, false); });
+        r["batch"] = {{"runs", batch},
+                      {"particle_steps_per_s", bsteps * double(bs.size()) / t},
+                      {"steps_per_s", bsteps / t},
+                      {"gpu_mb_per_run", (double(free0) - double(free1)) / batch / 1e6}};
+        SimState after;
+        b->download(after);
+        // Same runs alone: run 0 of the batch after 200 + bsteps steps.
+        auto solo = gpu();
+        const SimState alone = advance_copy(discharging, *solo, 200 + bsteps);
+        r["batch"]["run0_equals_alone"] = same_bits(extract_run(after, 0), alone);
+        r["batch"]["run0_max_position_difference_m"] = max_position_difference(extract_run(after, 0), alone);
+    }
+    std::cout << r.dump(2) << std::endl;
+    return 0;
+}

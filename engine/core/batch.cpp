@@ -1,0 +1,116 @@
+#include "engine/core/batch.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace silo {
+namespace {
+
+template <class T>
+void append(std::vector<T>& to, const std::vector<T>& from) {
+    to.insert(to.end(), from.begin(), from.end());
+}
+
+}  // namespace
+
+SimState make_batch(const std::vector<SimState>& runs) {
+    if (runs.empty()) throw std::invalid_argument("make_batch: no runs");
+    SimState b;
+    b.dt = runs[0].dt;
+    b.skin = runs[0].skin;
+    b.step = runs[0].step;
+    b.forces_valid = false;
+    int capacity = 0;
+    for (const SimState& r : runs) {
+        if (r.runs.size() != 1) throw std::invalid_argument("make_batch: inputs must be single runs");
+        if (r.dt != b.dt || r.skin != b.skin || r.step != b.step)
+            throw std::invalid_argument("make_batch: runs differ in dt, skin or step");
+        capacity = std::max(capacity, r.capacity);
+    }
+    b.capacity = capacity;
+    double x_offset = 0.0;
+    int first = 0;
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+        const SimState& r = runs[k];
+        RunParams rp = r.runs[0];
+        const double width = 2.0 * rp.silo.silo_radius + 8.0 * (rp.shape.radius + rp.shape.half_axis);
+        rp.grid_offset = Vec3{x_offset + 0.5 * width, 0.0, 0.0};
+        x_offset += width;
+        b.runs.push_back(rp);
+        append(b.x, r.x); append(b.v, r.v); append(b.L, r.L); append(b.F, r.F); append(b.T, r.T);
+        append(b.axis, r.axis); append(b.omega, r.omega); append(b.exit_velocity, r.exit_velocity);
+        append(b.ref_end0, r.ref_end0); append(b.ref_end1, r.ref_end1); append(b.q, r.q);
+        append(b.status, r.status); append(b.exit_step, r.exit_step); append(b.wall_history, r.wall_history);
+        for (int i = 0; i < r.size(); ++i) b.run.push_back(static_cast<int>(k));
+        const int n = r.size();
+        const std::size_t base = b.count.size();
+        b.count.resize(base + n, 0);
+        b.reverse_count.resize(base + n, 0);
+        b.partner.resize((base + n) * capacity, 0);
+        b.history.resize((base + n) * capacity, zero3());
+        b.reverse_slot.resize((base + n) * capacity, 0);
+        if (r.capacity > 0 && !r.count.empty()) {
+            for (int i = 0; i < n; ++i) {
+                const std::size_t gi = base + i;
+                b.count[gi] = r.count[i];
+                b.reverse_count[gi] = r.reverse_count[i];
+                for (int s = 0; s < r.count[i]; ++s) {
+                    b.partner[gi * capacity + s] = r.partner[i * r.capacity + s] + first;
+                    b.history[gi * capacity + s] = r.history[i * r.capacity + s];
+                }
+                for (int s = 0; s < r.reverse_count[i]; ++s) {
+                    const int slot = r.reverse_slot[i * r.capacity + s];
+                    b.reverse_slot[gi * capacity + s] =
+                        (slot / r.capacity + first) * capacity + slot % r.capacity;
+                }
+            }
+        }
+        first += n;
+    }
+    if (capacity == 0) {
+        b.count.clear(); b.partner.clear(); b.history.clear(); b.reverse_count.clear(); b.reverse_slot.clear();
+    }
+    return b;
+}
+
+SimState extract_run(const SimState& b, int k) {
+    int first = 0, n = 0;
+    for (int i = 0; i < b.size(); ++i) {
+        if (b.run[i] < k) ++first;
+        else if (b.run[i] == k) ++n;
+    }
+    SimState r;
+    r.runs = {b.runs.at(k)};
+    r.runs[0].grid_offset = zero3();
+    r.dt = b.dt;
+    r.skin = b.skin;
+    r.step = b.step;
+    r.forces_valid = b.forces_valid;
+    r.rebuilds = b.rebuilds;
+    auto slice = [&](const auto& v, std::size_t per) {
+        using V = std::decay_t<decltype(v)>;
+        return V(v.begin() + first * per, v.begin() + (first + n) * per);
+    };
+    r.x = slice(b.x, 1); r.v = slice(b.v, 1); r.L = slice(b.L, 1); r.F = slice(b.F, 1); r.T = slice(b.T, 1);
+    r.axis = slice(b.axis, 1); r.omega = slice(b.omega, 1); r.exit_velocity = slice(b.exit_velocity, 1);
+    r.ref_end0 = slice(b.ref_end0, 1); r.ref_end1 = slice(b.ref_end1, 1); r.q = slice(b.q, 1);
+    r.status = slice(b.status, 1); r.exit_step = slice(b.exit_step, 1);
+    r.wall_history = slice(b.wall_history, kWallSlots);
+    r.run.assign(n, 0);
+    r.capacity = b.capacity;
+    if (b.capacity > 0 && !b.count.empty()) {
+        const int cap = b.capacity;
+        r.count = slice(b.count, 1);
+        r.reverse_count = slice(b.reverse_count, 1);
+        r.partner = slice(b.partner, cap);
+        r.history = slice(b.history, cap);
+        r.reverse_slot = slice(b.reverse_slot, cap);
+        for (int i = 0; i < n; ++i) {
+            for (int s = 0; s < r.count[i]; ++s) r.partner[i * cap + s] -= first;
+            for (int s = 0; s < r.reverse_count[i]; ++s) r.reverse_slot[i * cap + s] -= first * cap;
+        }
+    }
+    return r;
+}
+
+}  // namespace silo

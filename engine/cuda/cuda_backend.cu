@@ -1,0 +1,584 @@
+// CUDA backend: one thread per particle running the same step kernels as the CPU backend
+// (engine/core/step_kernels.hpp, neighbor_kernels.hpp). The whole time step stays on the device:
+// the neighbour-list rebuild is decided on the device (the largest end displacement, reduced with
+// an integer atomicMax on the bit pattern of a non-negative double, exact and order-free), and
+// chunks of steps are replayed as one CUDA graph. No floating-point atomics: every force sum is a
+// per-particle loop in fixed order, so runs are bit-reproducible.
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "engine/core/backend.hpp"
+#include "engine/core/contact_collection.hpp"
+#include "engine/core/neighbor_kernels.hpp"
+#include "engine/core/step_kernels.hpp"
+#include "engine/cuda/device_buffer.cuh"
+
+namespace silo {
+namespace cuda {
+namespace {
+
+constexpr int kThreads = 128;
+constexpr int kScanThreads = 1024;
+constexpr int kStepsPerGraph = 100;
+
+// control[0]: largest squared end displacement this step (double bits)
+// control[1]: rebuild forced (start, resume, capacity change)
+// control[2]: neighbour-list rebuilds done
+// control[3]: steps completed
+struct Control {
+    unsigned long long* word;
+    int* overflow;
+};
+
+__device__ bool rebuild_needed(const Control c, double limit2) {
+    return c.word[1] != 0ULL || __longlong_as_double(static_cast<long long>(c.word[0])) > limit2;
+}
+
+int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
+
+__global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Control c) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    double d2 = 0.0;
+    if (i < p.n) {
+        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
+        d2 = p.displacement2[i];
+    }
+    for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
+    if ((threadIdx.x & 31) == 0 && d2 > 0.0)
+        atomicMax(&c.word[0], static_cast<unsigned long long>(__double_as_longlong(d2)));
+}
+
+__global__ void k_rb_clear(Control c, double limit2, int* cell_count, int ncells) {
+    if (!rebuild_needed(c, limit2)) return;
+    for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < ncells; k += gridDim.x * blockDim.x)
+        cell_count[k] = 0;
+}
+
+__global__ void k_rb_count(Control c, double limit2, ParticleView p, const RunParams* runs,
+                           CellGridView g, int* cell_count) {
+    if (!rebuild_needed(c, limit2)) return;
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= p.n) return;
+    const int cell = cell_of(p, runs, g, i);
+    g.particle_cell[i] = cell;
+    if (cell >= 0) atomicAdd(&cell_count[cell], 1);
+}
+
+// Exclusive scan of the cell counts in one block (a few thousand cells).
+__global__ void k_rb_scan(Control c, double limit2, const int* cell_count, int* cell_start,
+                          int* cursor, int ncells) {
+    if (!rebuild_needed(c, limit2)) return;
+    __shared__ int partial[kScanThreads];
+    const int per = (ncells + kScanThreads - 1) / kScanThreads;
+    const int lo = threadIdx.x * per;
+    const int hi = min(ncells, lo + per);
+    int sum = 0;
+    for (int k = lo; k < hi; ++k) sum += cell_count[k];
+    partial[threadIdx.x] = sum;
+    __syncthreads();
+    if (threadIdx.x == 0) {
+        int run = 0;
+        for (int t = 0; t < kScanThreads; ++t) {
+            const int v = partial[t];
+            partial[t] = run;
+            run += v;
+        }
+        cell_start[ncells] = run;
+    }
+    __syncthreads();
+    int run = partial[threadIdx.x];
+    for (int k = lo; k < hi; ++k) {
+        cell_start[k] = run;
+        cursor[k] = run;
+        run += cell_count[k];
+    }
+}
+
+// Order inside a cell depends on the atomics, but lists are sorted afterwards: the results do not.
+__global__ void k_rb_fill(Control c, double limit2, int n, CellGridView g, int* cursor) {
+    if (!rebuild_needed(c, limit2)) return;
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    const int cell = g.particle_cell[i];
+    if (cell >= 0) g.cell_particles[atomicAdd(&cursor[cell], 1)] = i;
+}
+
+__global__ void k_rb_half(Control c, double limit2, ParticleView p, const RunParams* runs,
+                          CellGridView g, NeighborView old, NeighborView nb, double skin) {
+    if (!rebuild_needed(c, limit2)) return;
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < p.n) build_half_list(p, runs, g, old, nb, skin, i);
+}
+
+__global__ void k_rb_copy(Control c, double limit2, NeighborView from, NeighborView to) {
+    if (!rebuild_needed(c, limit2)) return;
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= from.n) return;
+    const int cnt = from.count[i];
+    to.count[i] = cnt;
+    const int base = i * from.capacity;
+    for (int k = 0; k < cnt; ++k) {
+        to.partner[base + k] = from.partner[base + k];
+        to.history[base + k] = from.history[base + k];
+    }
+}
+
+__global__ void k_rb_reverse(Control c, double limit2, ParticleView p, const RunParams* runs,
+                             CellGridView g, NeighborView nb) {
+    if (!rebuild_needed(c, limit2)) return;
+    const int j = blockIdx.x * blockDim.x + threadIdx.x;
+    if (j < p.n) build_reverse_list(p, runs, g, nb, j);
+}
+
+__global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < p.n) pair_forces(p, nb, runs, i, dt);
+}
+
+__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
+                         bool kick, Control c, double limit2) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
+    if (i == 0) {
+        // Every reader of the control words ran in earlier kernels of this step.
+        if (rebuild_needed(c, limit2)) c.word[2] += 1;
+        c.word[0] = 0ULL;
+        c.word[1] = 0ULL;
+        if (kick) c.word[3] += 1;
+    }
+}
+
+// Whole-system figures in one block: strided per-thread sums, then a fixed tree: deterministic.
+struct DeviceDiagnostics {
+    double ke_t, ke_r, max_ov, max_ratio, max_z;
+    long long active, exited, contacts, finite;
+};
+
+__global__ void k_diagnostics(ParticleView p, NeighborView nb, const RunParams* runs,
+                              DeviceDiagnostics* out) {
+    __shared__ DeviceDiagnostics sh[256];
+    DeviceDiagnostics d{0, 0, 0, 0, -1e300, 0, 0, 0, 1};
+    for (int i = threadIdx.x; i < p.n; i += blockDim.x) {
+        if (p.exit_step[i] >= 0) ++d.exited;
+        if (!(p.status[i] & kActive)) continue;
+        const RunParams& rp = runs[p.run[i]];
+        ++d.active;
+        d.ke_t += 0.5 * rp.shape.mass * norm2(p.v[i]);
+        d.ke_r += rotational_energy(p.axis[i], p.L[i], inertia_of(rp));
+        d.max_ov = fmax(d.max_ov, p.max_overlap[i]);
+        d.max_ratio = fmax(d.max_ratio, p.max_overlap[i] / (2.0 * rp.shape.radius));
+        d.max_z = fmax(d.max_z, p.x[i].z);
+        const double s = p.x[i].x + p.x[i].y + p.x[i].z + p.v[i].x + p.v[i].y + p.v[i].z +
+                         p.L[i].x + p.L[i].y + p.L[i].z;
+        if (!isfinite(s)) d.finite = 0;
+        for (int k = 0; k < nb.count[i]; ++k) d.contacts += nb.pair_overlap[i * nb.capacity + k] > 0.0;
+    }
+    sh[threadIdx.x] = d;
+    __syncthreads();
+    for (int stride = blockDim.x / 2; stride > 0; stride >>= 1) {
+        if (threadIdx.x < stride) {
+            DeviceDiagnostics& a = sh[threadIdx.x];
+            const DeviceDiagnostics& b = sh[threadIdx.x + stride];
+            a.ke_t += b.ke_t;
+            a.ke_r += b.ke_r;
+            a.max_ov = fmax(a.max_ov, b.max_ov);
+            a.max_ratio = fmax(a.max_ratio, b.max_ratio);
+            a.max_z = fmax(a.max_z, b.max_z);
+            a.active += b.active;
+            a.exited += b.exited;
+            a.contacts += b.contacts;
+            a.finite = a.finite && b.finite;
+        }
+        __syncthreads();
+    }
+    if (threadIdx.x == 0) *out = sh[0];
+}
+
+class CudaBackend final : public Backend {
+public:
+    explicit CudaBackend(int device) : device_(device) {
+        check(cudaSetDevice(device_), "cudaSetDevice");
+        check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
+        control_.resize(4);
+        overflow_.resize(1);
+        diag_.resize(1);
+    }
+    ~CudaBackend() override {
+        for (auto& [key, exec] : graphs_) cudaGraphExecDestroy(exec);
+        cudaStreamDestroy(stream_);
+    }
+
+    std::string name() const override { return "cuda"; }
+
+    void upload(const SimState& s) override {
+        meta_ = s;  // keeps the scalars; the arrays are replaced by the device copies below
+        n_ = s.size();
+        runs_.upload(s.runs);
+        x_.upload(s.x); v_.upload(s.v); L_.upload(s.L); F_.upload(s.F); T_.upload(s.T);
+        axis_.upload(s.axis); omega_.upload(s.omega); exit_velocity_.upload(s.exit_velocity);
+        ref0_.upload(s.ref_end0); ref1_.upload(s.ref_end1); q_.upload(s.q); run_.upload(s.run);
+        status_.upload(s.status); exit_step_.upload(s.exit_step); wall_history_.upload(s.wall_history);
+        disp2_.resize(n_); disp2_.zero();
+        max_overlap_.resize(n_); max_overlap_.zero();
+        wall_record_.resize(static_cast<std::size_t>(n_) * kWallSlots);
+        setup_grid(s);
+        // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
+        int capacity = std::max(s.capacity, 24);
+        allocate_lists(capacity);
+        if (s.capacity > 0 && !s.count.empty()) {
+            // Copy the host lists (possibly of another capacity) into the device layout.
+            std::vector<int> cnt = s.count, part(static_cast<std::size_t>(n_) * capacity_, 0),
+                             rc = s.reverse_count, rs(part.size(), 0);
+            std::vector<Vec3> hist(part.size(), zero3());
+            for (int i = 0; i < n_; ++i) {
+                for (int k = 0; k < s.count[i]; ++k) {
+                    part[i * capacity_ + k] = s.partner[i * s.capacity + k];
+                    hist[i * capacity_ + k] = s.history[i * s.capacity + k];
+                }
+                for (int k = 0; k < s.reverse_count[i]; ++k) {
+                    const int slot = s.reverse_slot[i * s.capacity + k];
+                    rs[i * capacity_ + k] = (slot / s.capacity) * capacity_ + slot % s.capacity;
+                }
+            }
+            count_.upload(cnt); partner_.upload(part); history_.upload(hist);
+            rev_count_.upload(rc); rev_slot_.upload(rs);
+        }
+        std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
+                                               static_cast<unsigned long long>(s.rebuilds),
+                                               static_cast<unsigned long long>(s.step)};
+        control_.upload(ctl);
+        forces_valid_ = s.forces_valid;
+        check(cudaDeviceSynchronize(), "upload");
+    }
+
+    void download(SimState& s) override {
+        check(cudaStreamSynchronize(stream_), "sync");
+        s = meta_;
+        x_.download(s.x); v_.download(s.v); L_.download(s.L); F_.download(s.F); T_.download(s.T);
+        axis_.download(s.axis); omega_.download(s.omega); exit_velocity_.download(s.exit_velocity);
+        ref0_.download(s.ref_end0); ref1_.download(s.ref_end1); q_.download(s.q); run_.download(s.run);
+        status_.download(s.status); exit_step_.download(s.exit_step); wall_history_.download(s.wall_history);
+        s.capacity = capacity_;
+        count_.download(s.count); partner_.download(s.partner); history_.download(s.history);
+        rev_count_.download(s.reverse_count); rev_slot_.download(s.reverse_slot);
+        std::vector<unsigned long long> ctl;
+        control_.download(ctl);
+        s.rebuilds = static_cast<std::int64_t>(ctl[2]);
+        s.step = static_cast<std::int64_t>(ctl[3]);
+        s.forces_valid = forces_valid_;
+    }
+
+    void advance(std::int64_t steps, bool record_last) override {
+        for (;;) {
+            save_for_retry();
+            run_steps(steps, record_last);
+            int overflow = 0;
+            check(cudaMemcpyAsync(&overflow, overflow_.data(), sizeof(int), cudaMemcpyDeviceToHost, stream_), "overflow");
+            check(cudaStreamSynchronize(stream_), "advance");
+            if (!overflow) return;
+            // A list did not fit: restore the chunk's start, grow, and run the chunk again. The
+            // results are those of a run that had the larger capacity from the start.
+            restore_after_overflow(capacity_ + capacity_ / 2);
+        }
+    }
+
+    Diagnostics diagnostics() override {
+        k_diagnostics<<<1, 256, 0, stream_>>>(pview(false), nview(false), runs_.data(), diag_.data());
+        check(cudaGetLastError(), "k_diagnostics");
+        DeviceDiagnostics d;
+        check(cudaMemcpyAsync(&d, diag_.data(), sizeof d, cudaMemcpyDeviceToHost, stream_), "diagnostics");
+        std::vector<unsigned long long> ctl;
+        check(cudaStreamSynchronize(stream_), "diagnostics");
+        control_.download(ctl);
+        Diagnostics out;
+        out.kinetic_translational = d.ke_t;
+        out.kinetic_rotational = d.ke_r;
+        out.max_overlap = d.max_ov;
+        out.max_overlap_ratio = d.max_ratio;
+        out.max_height = d.max_z;
+        out.active = d.active;
+        out.exited = d.exited;
+        out.pair_contacts = d.contacts;
+        out.finite = d.finite != 0;
+        out.rebuilds = static_cast<std::int64_t>(ctl[2]);
+        return out;
+    }
+
+    void exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) override {
+        check(cudaStreamSynchronize(stream_), "sync");
+        exit_step_.download(exit_step);
+        exit_velocity_.download(velocity);
+    }
+
+    std::vector<ContactRecord> contacts() override {
+        check(cudaStreamSynchronize(stream_), "sync");
+        std::vector<int> count, partner;
+        std::vector<double> ov;
+        std::vector<Vec3> pp, pf;
+        std::vector<ContactOutcome> wr;
+        count_.download(count); partner_.download(partner); pov_.download(ov);
+        pp_.download(pp); pf_.download(pf); wall_record_.download(wr);
+        return collect_contacts(n_, capacity_, count, partner, ov, pp, pf, wr);
+    }
+
+    std::size_t device_bytes() const {
+        std::size_t b = 0;
+        for (std::size_t v : {x_.bytes() * 11, q_.bytes(), history_.bytes() * 2, pf_.bytes() * 4,
+                              pov_.bytes(), partner_.bytes() * 4, wall_history_.bytes(),
+                              wall_record_.bytes(), cell_particles_.bytes() * 2, cell_count_.bytes() * 3})
+            b += v;
+        return b;
+    }
+
+private:
+    double limit2() const { return 0.25 * meta_.skin * meta_.skin; }
+
+    void setup_grid(const SimState& s) {
+        double range = 0.0, rmax = 0.0;
+        for (const RunParams& r : s.runs) {
+            range = std::max(range, 2.0 * (r.shape.radius + r.shape.half_axis) + s.skin);
+            rmax = std::max(rmax, r.silo.silo_radius);
+        }
+        Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+        for (int i = 0; i < s.size(); ++i) {
+            const Vec3 g = s.x[i] + s.runs[s.run[i]].grid_offset;
+            lo = {std::min(lo.x, g.x), std::min(lo.y, g.y), std::min(lo.z, g.z)};
+            hi = {std::max(hi.x, g.x), std::max(hi.y, g.y), std::max(hi.z, g.z)};
+        }
+        for (const RunParams& r : s.runs) {  // every silo's full cross-section and the exit zone
+            lo = {std::min(lo.x, r.grid_offset.x - rmax - range), std::min(lo.y, r.grid_offset.y - rmax - range),
+                  std::min(lo.z, -2.0 * range)};
+            hi = {std::max(hi.x, r.grid_offset.x + rmax + range), std::max(hi.y, r.grid_offset.y + rmax + range),
+                  std::max(hi.z, range)};
+        }
+        grid_.origin = lo;
+        grid_.cell_size = range;
+        grid_.nx = static_cast<int>((hi.x - lo.x) / range) + 1;
+        grid_.ny = static_cast<int>((hi.y - lo.y) / range) + 1;
+        grid_.nz = static_cast<int>((hi.z - lo.z) / range) + 2;
+        ncells_ = grid_.nx * grid_.ny * grid_.nz;
+        cell_count_.resize(ncells_);
+        cell_start_.resize(ncells_ + 1);
+        cell_cursor_.resize(ncells_);
+        cell_particles_.resize(n_);
+        particle_cell_.resize(n_);
+        grid_.cell_start = cell_start_.data();
+        grid_.cell_particles = cell_particles_.data();
+        grid_.particle_cell = particle_cell_.data();
+        drop_graphs();
+    }
+
+    void allocate_lists(int capacity) {
+        capacity_ = capacity;
+        const std::size_t slots = static_cast<std::size_t>(n_) * capacity_;
+        for (auto* b : {&count_, &rev_count_, &alt_count_}) { b->resize(n_); b->zero(); }
+        for (auto* b : {&partner_, &rev_slot_, &alt_partner_}) { b->resize(slots); b->zero(); }
+        for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &ptb_, &pp_}) { b->resize(slots); b->zero(); }
+        pov_.resize(slots); pov_.zero();
+        drop_graphs();
+    }
+
+    ParticleView pview(bool record) const {
+        ParticleView p;
+        p.n = n_;
+        p.x = x_.data(); p.v = v_.data(); p.q = q_.data(); p.L = L_.data(); p.F = F_.data();
+        p.T = T_.data(); p.axis = axis_.data(); p.omega = omega_.data(); p.run = run_.data();
+        p.status = status_.data(); p.exit_step = exit_step_.data(); p.exit_velocity = exit_velocity_.data();
+        p.ref_end0 = ref0_.data(); p.ref_end1 = ref1_.data(); p.displacement2 = disp2_.data();
+        p.max_overlap = max_overlap_.data(); p.wall_history = wall_history_.data();
+        p.wall_record = record ? wall_record_.data() : nullptr;
+        return p;
+    }
+
+    NeighborView nview(bool record) const {
+        NeighborView nb;
+        nb.n = n_;
+        nb.capacity = capacity_;
+        nb.count = count_.data(); nb.partner = partner_.data(); nb.history = history_.data();
+        nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data(); nb.pair_torque_b = ptb_.data();
+        nb.pair_overlap = pov_.data(); nb.pair_point = record ? pp_.data() : nullptr;
+        nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data();
+        nb.overflow = overflow_.data();
+        return nb;
+    }
+
+    NeighborView alt_view() const {
+        NeighborView nb = nview(false);
+        nb.count = alt_count_.data(); nb.partner = alt_partner_.data(); nb.history = alt_history_.data();
+        return nb;
+    }
+
+    Control control() const { return {control_.data(), overflow_.data()}; }
+
+    // The rebuild kernels (no-ops unless the device decided to rebuild), then the forces.
+    void launch_rebuild_and_forces(bool kick, bool record) {
+        const int b = blocks_for(n_);
+        const Control c = control();
+        const double l2 = limit2();
+        const ParticleView p = pview(record);
+        const NeighborView nb = nview(record);
+        const RunParams* runs = runs_.data();
+        k_rb_clear<<<std::max(1, std::min(1024, (ncells_ + kThreads - 1) / kThreads)), kThreads, 0, stream_>>>(c, l2, cell_count_.data(), ncells_);
+        k_rb_count<<<b, kThreads, 0, stream_>>>(c, l2, p, runs, grid_, cell_count_.data());
+        k_rb_scan<<<1, kScanThreads, 0, stream_>>>(c, l2, cell_count_.data(), cell_start_.data(), cell_cursor_.data(), ncells_);
+        k_rb_fill<<<b, kThreads, 0, stream_>>>(c, l2, n_, grid_, cell_cursor_.data());
+        k_rb_half<<<b, kThreads, 0, stream_>>>(c, l2, p, runs, grid_, nb, alt_view(), meta_.skin);
+        k_rb_copy<<<b, kThreads, 0, stream_>>>(c, l2, alt_view(), nb);
+        k_rb_reverse<<<b, kThreads, 0, stream_>>>(c, l2, p, runs, grid_, nb);
+        k_pair<<<b, kThreads, 0, stream_>>>(p, nb, runs, meta_.dt);
+        k_finish<<<b, kThreads, 0, stream_>>>(p, nb, runs, meta_.dt, kick, c, l2);
+    }
+
+    void launch_step(bool record) {
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control());
+        launch_rebuild_and_forces(true, record);
+    }
+
+    cudaGraphExec_t graph_of_steps(int steps) {
+        auto it = graphs_.find(steps);
+        if (it != graphs_.end()) return it->second;
+        cudaGraph_t g;
+        check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal), "capture");
+        for (int k = 0; k < steps; ++k) launch_step(false);
+        check(cudaStreamEndCapture(stream_, &g), "end capture");
+        cudaGraphExec_t exec;
+        check(cudaGraphInstantiate(&exec, g, 0), "instantiate");
+        cudaGraphDestroy(g);
+        graphs_[steps] = exec;
+        return exec;
+    }
+
+    void drop_graphs() {
+        for (auto& [k, exec] : graphs_) cudaGraphExecDestroy(exec);
+        graphs_.clear();
+    }
+
+    void run_steps(std::int64_t steps, bool record_last) {
+        if (!forces_valid_) {
+            launch_rebuild_and_forces(false, record_last && steps == 0);
+            forces_valid_ = true;
+        }
+        std::int64_t left = steps - (record_last && steps > 0 ? 1 : 0);
+        const cudaGraphExec_t chunk = left >= kStepsPerGraph ? graph_of_steps(kStepsPerGraph) : nullptr;
+        while (left >= kStepsPerGraph) {
+            check(cudaGraphLaunch(chunk, stream_), "graph launch");
+            left -= kStepsPerGraph;
+        }
+        if (left > 0) check(cudaGraphLaunch(graph_of_steps(static_cast<int>(left)), stream_), "graph launch");
+        if (record_last && steps > 0) launch_step(true);
+        check(cudaGetLastError(), "step kernels");
+    }
+
+    // Device-side copy of everything a chunk changes, to redo it after a list overflow.
+    struct Saved {
+        DeviceBuffer<Vec3> x, v, L, F, T, axis, omega, ev, r0, r1, wh, hist;
+        DeviceBuffer<Quat> q;
+        DeviceBuffer<std::uint8_t> status;
+        DeviceBuffer<std::int64_t> es;
+        DeviceBuffer<int> count, partner, rc, rs;
+        DeviceBuffer<unsigned long long> control;
+        bool forces_valid;
+    };
+
+    void save_for_retry() {
+        if (!saved_) saved_ = std::make_unique<Saved>();
+        Saved& s = *saved_;
+        s.x.copy_from(x_, stream_); s.v.copy_from(v_, stream_); s.L.copy_from(L_, stream_);
+        s.F.copy_from(F_, stream_); s.T.copy_from(T_, stream_); s.axis.copy_from(axis_, stream_);
+        s.omega.copy_from(omega_, stream_); s.ev.copy_from(exit_velocity_, stream_);
+        s.r0.copy_from(ref0_, stream_); s.r1.copy_from(ref1_, stream_); s.wh.copy_from(wall_history_, stream_);
+        s.hist.copy_from(history_, stream_); s.q.copy_from(q_, stream_); s.status.copy_from(status_, stream_);
+        s.es.copy_from(exit_step_, stream_); s.count.copy_from(count_, stream_);
+        s.partner.copy_from(partner_, stream_); s.rc.copy_from(rev_count_, stream_);
+        s.rs.copy_from(rev_slot_, stream_); s.control.copy_from(control_, stream_);
+        s.forces_valid = forces_valid_;
+    }
+
+    void restore_after_overflow(int new_capacity) {
+        Saved& s = *saved_;
+        x_.copy_from(s.x, stream_); v_.copy_from(s.v, stream_); L_.copy_from(s.L, stream_);
+        F_.copy_from(s.F, stream_); T_.copy_from(s.T, stream_); axis_.copy_from(s.axis, stream_);
+        omega_.copy_from(s.omega, stream_); exit_velocity_.copy_from(s.ev, stream_);
+        ref0_.copy_from(s.r0, stream_); ref1_.copy_from(s.r1, stream_); wall_history_.copy_from(s.wh, stream_);
+        q_.copy_from(s.q, stream_); status_.copy_from(s.status, stream_); exit_step_.copy_from(s.es, stream_);
+        control_.copy_from(s.control, stream_);
+        forces_valid_ = s.forces_valid;
+        // Re-lay the saved lists out at the new capacity on the host (rare).
+        check(cudaStreamSynchronize(stream_), "restore");
+        std::vector<int> cnt, part, rc, rs;
+        std::vector<Vec3> hist;
+        s.count.download(cnt); s.partner.download(part); s.rc.download(rc); s.rs.download(rs);
+        s.hist.download(hist);
+        const int old = capacity_;
+        allocate_lists(new_capacity);
+        std::vector<int> np(static_cast<std::size_t>(n_) * capacity_, 0), nrs(np.size(), 0);
+        std::vector<Vec3> nh(np.size(), zero3());
+        for (int i = 0; i < n_; ++i) {
+            for (int k = 0; k < std::min(cnt[i], old); ++k) {
+                np[i * capacity_ + k] = part[i * old + k];
+                nh[i * capacity_ + k] = hist[i * old + k];
+            }
+            for (int k = 0; k < std::min(rc[i], old); ++k) {
+                const int slot = rs[i * old + k];
+                nrs[i * capacity_ + k] = (slot / old) * capacity_ + slot % old;
+            }
+        }
+        count_.upload(cnt); partner_.upload(np); history_.upload(nh); rev_count_.upload(rc); rev_slot_.upload(nrs);
+        overflow_.zero();
+        saved_.reset();
+    }
+
+    int device_;
+    cudaStream_t stream_{};
+    SimState meta_;
+    int n_ = 0, capacity_ = 0, ncells_ = 0;
+    bool forces_valid_ = false;
+    DeviceBuffer<RunParams> runs_;
+    DeviceBuffer<Vec3> x_, v_, L_, F_, T_, axis_, omega_, exit_velocity_, ref0_, ref1_, wall_history_;
+    DeviceBuffer<Quat> q_;
+    DeviceBuffer<int> run_;
+    DeviceBuffer<std::uint8_t> status_;
+    DeviceBuffer<std::int64_t> exit_step_;
+    DeviceBuffer<double> disp2_, max_overlap_, pov_;
+    DeviceBuffer<ContactOutcome> wall_record_;
+    DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
+    DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
+    DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
+    DeviceBuffer<unsigned long long> control_;
+    DeviceBuffer<int> overflow_;
+    DeviceBuffer<DeviceDiagnostics> diag_;
+    CellGridView grid_;
+    std::map<int, cudaGraphExec_t> graphs_;
+    std::unique_ptr<Saved> saved_;
+};
+
+}  // namespace
+}  // namespace cuda
+
+std::unique_ptr<Backend> make_cuda_backend(int device, std::string& why_not) {
+    int count = 0;
+    const cudaError_t e = cudaGetDeviceCount(&count);
+    if (e != cudaSuccess || count == 0) {
+        why_not = e != cudaSuccess ? std::string("no usable CUDA device (") + cudaGetErrorString(e) + ")"
+                                   : "no CUDA device visible";
+        cudaGetLastError();
+        return nullptr;
+    }
+    if (device < 0 || device >= count) {
+        why_not = "--device " + std::to_string(device) + " out of range: " + std::to_string(count) + " device(s)";
+        return nullptr;
+    }
+    try {
+        return std::make_unique<cuda::CudaBackend>(device);
+    } catch (const std::exception& ex) {
+        why_not = ex.what();
+        return nullptr;
+    }
+}
+
+}  // namespace silo
