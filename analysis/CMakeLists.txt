@@ -1,6 +1,10 @@
 # Measurements computed from the engine's outputs (issue 4), for the database and the reports.
-add_library(silo_analysis STATIC flow_rate.cpp)
-target_include_directories(silo_analysis PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(silo_analysis PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+add_library(silo_analysis STATIC flow_rate.cpp coarse_graining.cpp orifice_averages.cpp cg_output.cpp)
+target_include_directories(silo_analysis PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(silo_analysis PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES})
 target_compile_options(silo_analysis PRIVATE -Wall -Wextra)
-# coarse graining sources are appended below
+
+# Timing of the coarse graining of one 10k-particle / 30k-contact snapshot (not built by default):
+#   cmake --build build --target cg_speed && build/analysis/cg_speed
+add_executable(cg_speed EXCLUDE_FROM_ALL tools/cg_speed.cpp)
+target_link_libraries(cg_speed PRIVATE silo_analysis)

@@ -53,6 +53,13 @@ void write_attribute(hid_t loc, const std::string& name, double value) {
     check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "write attribute " + name);
 }
 
+void write_attribute(hid_t loc, const std::string& name, long value) {
+    const H5Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
+    const H5Id attr(H5Acreate2(loc, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT),
+                    H5Aclose, "create attribute " + name);
+    check(H5Awrite(attr, H5T_NATIVE_LONG, &value), "write attribute " + name);
+}
+
 void write_attribute(hid_t loc, const std::string& name, const std::string& value) {
     const H5Id type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
     check(H5Tset_size(type, value.size() + 1), "size string type");
@@ -94,9 +101,11 @@ void add_tensor(std::vector<NamedField>& out, const CgGrid& g, const std::string
                 const std::vector<Eigen::Matrix3d>& field, bool symmetric) {
     std::vector<std::pair<int, int>> parts = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
     if (!symmetric) parts.insert(parts.end(), {{1, 0}, {2, 0}, {2, 1}});
-    for (const auto& [a, b] : parts)
+    for (const std::pair<int, int>& part : parts) {
+        const int a = part.first, b = part.second;  // not a structured binding: captured below
         out.push_back({name + "_" + kAxis[a] + kAxis[b],
                        z_major(g, [&](int n) { return field[n](a, b); })});
+    }
 }
 
 std::vector<NamedField> frame_fields(const CgFields& f) {
@@ -159,7 +168,7 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
     write_attribute(file, "format", std::string("silo coarse-grained fields, version 1"));
     write_attribute(file, "kernel_width", first.width);
     write_attribute(file, "cutoff", first.cutoff);
-    write_attribute(file, "frames", static_cast<double>(frames.size()));
+    write_attribute(file, "frames", static_cast<long>(frames.size()));
 
     const H5Id grid(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                     "create group grid");
@@ -168,6 +177,8 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
     for (int iz = 0; iz < g.nz; ++iz) z[iz] = g.z(iz);
     write_dataset(grid, "r", {static_cast<hsize_t>(g.nr)}, r);
     write_dataset(grid, "z", {static_cast<hsize_t>(g.nz)}, z);
+    write_attribute(grid, "nr", static_cast<long>(g.nr));
+    write_attribute(grid, "nz", static_cast<long>(g.nz));
     write_attribute(grid, "r_max", g.r_max);
     write_attribute(grid, "z_min", g.z_min);
     write_attribute(grid, "z_max", g.z_max);
@@ -182,7 +193,7 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
         write_attribute(group, "time", f.time);
         write_attribute(group, "time_first", f.time_first);
         write_attribute(group, "time_last", f.time_last);
-        write_attribute(group, "snapshot_count", static_cast<double>(f.snapshot_count));
+        write_attribute(group, "snapshot_count", static_cast<long>(f.snapshot_count));
         for (const NamedField& field : frame_fields(f)) write_dataset(group, field.name, dims, field.values);
         write_dataset(group, "velocity_rz", {dims[0], dims[1], 3}, in_plane_velocity(f));
     }
@@ -226,11 +237,6 @@ void write_xdmf(const std::filesystem::path& h5_path, std::span<const CgFields> 
     if (!x) throw std::runtime_error("cannot write " + path.string());
 }
 
-bool same_grid(const CgGrid& a, const CgGrid& b) {
-    return a.nr == b.nr && a.nz == b.nz && a.r_max == b.r_max && a.z_min == b.z_min &&
-           a.z_max == b.z_max;
-}
-
 }  // namespace
 
 std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
@@ -242,7 +248,7 @@ std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
 void write_cg_fields(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
     if (frames.empty()) throw std::invalid_argument("write_cg_fields: no frames");
     for (const CgFields& f : frames) {
-        if (!same_grid(f.grid, frames.front().grid))
+        if (f.grid != frames.front().grid)
             throw std::invalid_argument("write_cg_fields: frames on different grids");
         if (f.packing_fraction.size() != static_cast<std::size_t>(f.grid.size()))
             throw std::invalid_argument("write_cg_fields: fields do not match their grid");

@@ -15,9 +15,9 @@
 // four nearest points rho_m of a fine radial lattice (step w / 8) with cubic Lagrange weights,
 // carrying its exact z profile on the grid rows; stage 2 gives each grid column r the lattice
 // points within the cutoff weighted by the exact R_n(r, rho_m). The only approximation is the
-// cubic interpolation of R_n in rho (relative error ~2e-5 of the peak); it makes the cost per
-// source 4 x (z nodes) instead of (r nodes) x (z nodes), with the 30k contacts of a snapshot
-// needing ~3 sources each.
+// cubic interpolation of R_n in rho (error ~1e-5 of the peak); it makes the cost per source
+// 4 x (z nodes) instead of (r nodes) x (z nodes), with the 30k contacts of a snapshot needing
+// ~4 sources (line points) each.
 
 #include "analysis/coarse_graining.hpp"
 
@@ -26,8 +26,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -89,10 +92,12 @@ void put_symmetric_tensor(const Eigen::Matrix3d& t, double* out) {
 }
 
 // Nodes k = 0..n-1 at x0 + (k + 1/2) h strictly within half_width of x (empty: first > last).
+// Clamped before the conversion, so that far-away x cannot overflow an int.
 std::pair<int, int> nodes_within(double x, double half_width, double x0, double h, int n) {
-    const int first = static_cast<int>(std::floor((x - half_width - x0) / h - 0.5)) + 1;
-    const int last = static_cast<int>(std::ceil((x + half_width - x0) / h - 0.5)) - 1;
-    return {std::max(first, 0), std::min(last, n - 1)};
+    const double first = std::floor((x - half_width - x0) / h - 0.5) + 1.0;
+    const double last = std::ceil((x + half_width - x0) / h - 0.5) - 1.0;
+    return {static_cast<int>(std::clamp(first, 0.0, static_cast<double>(n))),
+            static_cast<int>(std::clamp(last, -1.0, n - 1.0))};
 }
 
 // What both stages share for one grid and kernel: the radial lattice, the exact radial kernel
@@ -140,8 +145,8 @@ public:
     // too far from the axis to reach any grid column.
     bool stencil(double rho, int& first, double weight[4]) const {
         const double u = rho / step + kGhost;
-        const int m = static_cast<int>(u);  // u >= kGhost > 0: truncation is floor
-        if (m + 2 >= lattice_size) return false;
+        if (!(u < lattice_size - 2)) return false;  // also rejects NaN
+        const int m = static_cast<int>(u);          // u >= kGhost > 0: truncation is floor
         const double t = u - m;  // position within [rho_m, rho_m+1)
         first = m - 1;
         weight[0] = -t * (t - 1.0) * (t - 2.0) / 6.0;
@@ -196,6 +201,7 @@ public:
     // A point source at (rho, z) with pure components `pure` (the kernel normalisation and
     // harmonics come in stage 2).
     void add(double rho, double z, const std::array<double, K>& pure) {
+        if (!std::isfinite(z)) return;
         const CgGrid& grid = kernel_.grid;
         const auto [z_first, z_last] = nodes_within(z, kernel_.cutoff, grid.z_min, grid.dz(), grid.nz);
         int m_first;
@@ -369,9 +375,13 @@ void add_sums(CgFields& f, const CgFields& g, double weight) {
     }
 }
 
-bool same_grid(const CgGrid& a, const CgGrid& b) {
-    return a.nr == b.nr && a.nz == b.nz && a.r_max == b.r_max && a.z_min == b.z_min &&
-           a.z_max == b.z_max;
+// The grid of valid options; throws std::invalid_argument otherwise.
+const CgGrid& checked_grid(const CgOptions& options) {
+    const CgGrid& g = options.grid;
+    if (g.nr <= 0 || g.nz <= 0 || !(g.r_max > 0.0) || !(g.z_max > g.z_min))
+        throw std::invalid_argument("CgGrid: needs nr, nz > 0, r_max > 0, z_max > z_min");
+    if (options.line_points < 0) throw std::invalid_argument("CgOptions: line_points < 0");
+    return g;
 }
 
 // Exact line integral of the (untruncated) Gaussian: int_0^1 N exp(-|p + s b|^2 / 2w^2) ds with
@@ -399,15 +409,6 @@ double CgOptions::kernel_width() const {
 }
 
 double CgOptions::cutoff_distance() const { return cutoff > 0.0 ? cutoff : 4.0 * kernel_width(); }
-
-// The grid of valid options; throws std::invalid_argument otherwise.
-static const CgGrid& checked_grid(const CgOptions& options) {
-    const CgGrid& g = options.grid;
-    if (g.nr <= 0 || g.nz <= 0 || !(g.r_max > 0.0) || !(g.z_max > g.z_min))
-        throw std::invalid_argument("CgGrid: needs nr, nz > 0, r_max > 0, z_max > z_min");
-    if (options.line_points < 0) throw std::invalid_argument("CgOptions: line_points < 0");
-    return g;
-}
 
 CgFields make_empty_fields(const CgOptions& options) {
     checked_grid(options);
@@ -512,13 +513,17 @@ void CoarseGrainer::operator()(const CgSnapshot& snapshot, CgFields& fields) {
 }
 
 CgFields coarse_grain(const CgSnapshot& snapshot, const CgOptions& options) {
-    return CoarseGrainer(options)(snapshot);
+    // Setting a workspace up costs about as much as a snapshot (mostly the first touch of its
+    // memory), so each thread keeps the last one and reuses it while the options stay the same.
+    thread_local std::optional<std::pair<CgOptions, CoarseGrainer>> cache;
+    if (!cache || !(cache->first == options)) cache.emplace(options, CoarseGrainer(options));
+    return cache->second(snapshot);
 }
 
 CgAverager::CgAverager(const CgOptions& options) : sum_(make_empty_fields(options)) {}
 
 void CgAverager::add(const CgFields& fields) {
-    if (!same_grid(fields.grid, sum_.grid)) throw std::invalid_argument("CgAverager: grid differs");
+    if (fields.grid != sum_.grid) throw std::invalid_argument("CgAverager: grid differs");
     const int weight = fields.snapshot_count;
     if (weight <= 0) return;
     add_sums(sum_, fields, weight);
@@ -544,23 +549,28 @@ CgFields CgAverager::result() const {
 }
 
 CgFields coarse_grain_average(std::span<const CgSnapshot> snapshots, const CgOptions& options) {
-    CgAverager averager(options);
+    CgAverager averager(options);  // validates the options
     // Blocks bound the memory held; inside a block the snapshots run in parallel (one workspace
     // per thread), and they are added in order afterwards, so the sum is the same for any thread
-    // count.
+    // count. An exception cannot leave an OpenMP region: the first is kept and rethrown.
     constexpr std::size_t kBlock = 16;
     std::vector<CgFields> block(kBlock);
+    std::exception_ptr error;
 #pragma omp parallel
     {
-        CoarseGrainer grain(options);
+        std::optional<CoarseGrainer> grain;
+        detail::capture_exception(error, [&] { grain.emplace(options); });
         for (std::size_t start = 0; start < snapshots.size(); start += kBlock) {
             const long count = static_cast<long>(std::min(kBlock, snapshots.size() - start));
 #pragma omp for schedule(dynamic, 1)
-            for (long k = 0; k < count; ++k) grain(snapshots[start + k], block[k]);
+            for (long k = 0; k < count; ++k)
+                if (grain) detail::capture_exception(error, [&] { (*grain)(snapshots[start + k], block[k]); });
 #pragma omp single
-            for (long k = 0; k < count; ++k) averager.add(block[k]);
+            if (!error)
+                for (long k = 0; k < count; ++k) averager.add(block[k]);
         }
     }
+    if (error) std::rethrow_exception(error);
     return averager.result();
 }
 
@@ -640,6 +650,15 @@ CgFields coarse_grain_reference(const CgSnapshot& snapshot, const CgOptions& opt
 }
 
 namespace detail {
+
+void capture_exception(std::exception_ptr& first, const std::function<void()>& work) {
+    try {
+        work();
+    } catch (...) {
+#pragma omp critical(silo_cg_capture_exception)
+        if (!first) first = std::current_exception();
+    }
+}
 
 ScaledBessel scaled_bessel_i012(double x) {
     ScaledBessel h{};

@@ -11,6 +11,8 @@
 #include <Eigen/Dense>
 
 #include <cstddef>
+#include <exception>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -63,6 +65,8 @@ struct CgGrid {
     int size() const { return nr * nz; }
     // Node storage order: z runs fastest.
     int index(int ir, int iz) const { return ir * nz + iz; }
+
+    bool operator==(const CgGrid&) const = default;
 };
 
 struct CgOptions {
@@ -70,8 +74,9 @@ struct CgOptions {
     double d_star = 0.0;
     // Gaussian width w (m); 0 means d_star / 2 (PHYSICS.md).
     double width = 0.0;
-    // Cutoff c (m): a particle (or a point of a branch) contributes to the node (r, z) only if
-    // (r - rho_i)^2 + (z - z_i)^2 < c^2; 0 means 4 w.
+    // Cutoff c (m): a particle (or a point of a branch) at (rho_i, z_i) contributes to the node
+    // (r, z) only if |r - rho_i| < c and |z - z_i| < c (a box in the (r, z) plane, the whole
+    // circle in the azimuth; the Gaussian mass left out is ~1.3e-4 at 4 w); 0 means 4 w.
     double cutoff = 0.0;
     // Gauss-Legendre points of the branch line integral of the contact stress; 0 means
     // 2 + ceil(|branch| / w), clamped to [3, 8] (pointwise error below ~3e-5 of the kernel peak
@@ -81,6 +86,8 @@ struct CgOptions {
 
     double kernel_width() const;     // w; throws std::invalid_argument when neither is set
     double cutoff_distance() const;  // c
+
+    bool operator==(const CgOptions&) const = default;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -125,7 +132,10 @@ CgFields make_empty_fields(const CgOptions& options);
 // Derived fields from the additive sums.
 void finalize_fields(CgFields& fields);
 
-// One snapshot, azimuthally averaged analytically (docs: modified Bessel functions).
+// One snapshot, azimuthally averaged analytically (docs: modified Bessel functions). Each thread
+// keeps the workspace (~10 MB) of its last options for the next call; a CoarseGrainer makes
+// that explicit. Throws std::invalid_argument for invalid options and std::out_of_range for a
+// contact index outside the particles.
 CgFields coarse_grain(const CgSnapshot& snapshot, const CgOptions& options);
 
 // The same with the kernel tables and work arrays kept between calls, for coarse graining many
@@ -190,6 +200,10 @@ struct ScaledBessel {
     double i0, i1, i2;
 };
 ScaledBessel scaled_bessel_i012(double x);
+
+// Runs work(); if it throws, keeps the first exception in `first` (thread safe). Used inside
+// OpenMP regions, which an exception must not leave.
+void capture_exception(std::exception_ptr& first, const std::function<void()>& work);
 
 // Gauss-Legendre rule on [0, 1]: nodes s_k and weights summing to 1.
 struct LineRule {

@@ -3,10 +3,13 @@
 #include "analysis/orifice_averages.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -107,16 +110,22 @@ OrificeAverages orifice_time_average(std::span<const CgSnapshot> snapshots,
     check_region(options.grid, region);
     std::vector<OrificeAverages> samples(snapshots.size());
     const long n = static_cast<long>(snapshots.size());
+    std::exception_ptr error;  // an exception cannot leave the OpenMP region
 #pragma omp parallel
     {
-        CoarseGrainer grain(options);
+        std::optional<CoarseGrainer> grain;
+        detail::capture_exception(error, [&] { grain.emplace(options); });
         CgFields fields;
 #pragma omp for schedule(dynamic, 1)
         for (long k = 0; k < n; ++k) {
-            grain(snapshots[k], fields);
-            samples[k] = orifice_average(fields, region);
+            if (!grain) continue;
+            detail::capture_exception(error, [&] {
+                (*grain)(snapshots[k], fields);
+                samples[k] = orifice_average(fields, region);
+            });
         }
     }
+    if (error) std::rethrow_exception(error);
     return mean_of(samples);  // in snapshot order: independent of the thread count
 }
 
@@ -178,6 +187,29 @@ AccelerationProfile acceleration_profile(std::span<const CgSnapshot> snapshots,
     AccelerationProfileBuilder builder(options);
     for (std::size_t k = 1; k < snapshots.size(); ++k) builder.add_pair(snapshots[k - 1], snapshots[k]);
     return builder.result();
+}
+
+std::string to_json(const OrificeAverages& a) {
+    nlohmann::ordered_json j;
+    j["phi"] = a.phi;
+    j["phi_volume_mean"] = a.phi_volume_mean;
+    j["v_z"] = a.v_z;
+    j["p_k"] = a.p_k;
+    j["O_rr"] = a.O_rr;
+    j["O_tt"] = a.O_tt;
+    j["O_zz"] = a.O_zz;
+    j["S"] = a.S;
+    j["samples"] = a.samples;
+    return j.dump();
+}
+
+std::string to_json(const AccelerationProfile& p) {
+    nlohmann::ordered_json j;
+    j["z_over_d"] = p.z_over_d;
+    j["mean"] = p.mean;
+    j["standard_error"] = p.standard_error;
+    j["count"] = p.count;
+    return j.dump();
 }
 
 }  // namespace silo::analysis

@@ -7,6 +7,7 @@
 #include "analysis/coarse_graining.hpp"
 
 #include <span>
+#include <string>
 #include <vector>
 
 namespace silo::analysis {
@@ -79,5 +80,9 @@ private:
 // All consecutive pairs of a time-ordered list of snapshots.
 AccelerationProfile acceleration_profile(std::span<const CgSnapshot> snapshots,
                                          const AccelerationProfileOptions& options);
+
+// For the database and the reports: an object with the members' names as keys (SI units).
+std::string to_json(const OrificeAverages& averages);
+std::string to_json(const AccelerationProfile& profile);
 
 }  // namespace silo::analysis

@@ -2,5 +2,12 @@
 #include "app/commands.hpp"
 
 namespace silo::cli {
-void register_extra_commands(CLI::App&) {}
+
+// app/campaign_command.cpp
+void register_campaign(CLI::App& app);
+
+void register_extra_commands(CLI::App& app) {
+    register_campaign(app);
+}
+
 }  // namespace silo::cli

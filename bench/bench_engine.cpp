@@ -11,8 +11,11 @@
 //   build/bench/bench_engine --help
 // Options: --shape sphere|rod|both, --aspect L/d, --n N, --steps timed steps, --warmup steps,
 // --repeat (best of), --threads 1,2, --dt (timed runs; paper 1e-6), --settle-dt (the fill, up
-// to a tenth of the contact time), --state FILE (one shape) or --state-dir DIR (cache),
-// --no-profile.
+// to a tenth of the contact time), --settle-threads, --state FILE (one shape) or
+// --state-dir DIR (cache), --no-profile.
+// The machine is shared: the JSON records the load average before and after, and each timing
+// is the best of --repeat runs (the median is given too). With more runnable threads than
+// cores, OpenMP's barriers make 2-thread numbers collapse; read them with the load in mind.
 //
 // What it does, per shape:
 //  1. a settled packing: the `fill` protocol (run_protocol) at paper parameters with N particles
@@ -27,6 +30,7 @@
 //     estimates the wall-contact share of finish_step.
 // Targets (issue 2): spheres >= 1e7 particle-steps/s per core, L/d = 3.3 rods >= 2e6.
 #include <omp.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -66,6 +70,14 @@ double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// CPU time of the whole process (all threads): on a shared machine the wall clock also counts
+// the time other processes held the cores; the CPU time does not (but counts barrier spinning).
+double process_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 std::vector<double> loadavg() {
     std::ifstream in("/proc/loadavg");
     double a = -1, b = -1, c = -1;
@@ -83,6 +95,7 @@ struct Options {
     std::vector<int> threads = {1, 2};
     double dt = 1e-6;
     double settle_dt = 1e-5;
+    int settle_threads = 1;
     std::uint64_t seed = 1;
     std::string state;
     std::string state_dir;
@@ -131,10 +144,10 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
     const fs::path tmp = fs::temp_directory_path() /
                          ("silo_bench_settle_" + std::to_string(::getpid()) + (sphere ? "_s" : "_r"));
     fs::remove_all(tmp);
-    auto backend = make_cpu_backend(0);
+    auto backend = make_cpu_backend(o.settle_threads);
     RunOptions opt;
     opt.out_dir = (tmp / "fill").string();
-    opt.threads = 0;
+    opt.threads = o.settle_threads;
     auto last = Clock::now();
     opt.on_progress = [&](const Progress& p) {
         if (seconds_since(last) < 10.0) return;
@@ -175,13 +188,13 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
 // ---- 2. Backend::advance
 
 struct Timing {
-    double best = 0.0, median = 0.0;
+    double best = 0.0, median = 0.0, cpu_best = 0.0;
     std::int64_t rebuilds = 0;
     SimState end;
 };
 
 Timing time_backend(const SimState& start, int threads, const Options& o) {
-    std::vector<double> walls;
+    std::vector<double> walls, cpus;
     Timing t;
     for (int r = 0; r < o.repeat; ++r) {
         auto backend = make_cpu_backend(threads);
@@ -189,14 +202,17 @@ Timing time_backend(const SimState& start, int threads, const Options& o) {
         backend->advance(o.warmup, false);
         const std::int64_t r0 = backend->diagnostics().rebuilds;
         const auto t0 = Clock::now();
+        const double c0 = process_cpu_seconds();
         backend->advance(o.steps, false);
         walls.push_back(seconds_since(t0));
+        cpus.push_back(process_cpu_seconds() - c0);
         t.rebuilds = backend->diagnostics().rebuilds - r0;
         if (r == 0) backend->download(t.end);
     }
     std::sort(walls.begin(), walls.end());
     t.best = walls.front();
     t.median = walls[walls.size() / 2];
+    t.cpu_best = *std::min_element(cpus.begin(), cpus.end());
     return t;
 }
 
@@ -315,6 +331,8 @@ private:
         NeighborView nb;
         nb.n = s_.size();
         nb.capacity = s_.capacity;
+        nb.stride_i = s_.capacity;  // the CPU layout: a particle's slots together
+        nb.stride_k = 1;
         nb.count = s_.count.data();
         nb.partner = s_.partner.data();
         nb.history = s_.history.data();
@@ -366,6 +384,8 @@ private:
         old_history_.swap(s_.history);
         old.n = n;
         old.capacity = s_.capacity;
+        old.stride_i = s_.capacity;
+        old.stride_k = 1;
         old.count = old_count_.empty() ? nullptr : old_count_.data();
         old.partner = old_partner_.data();
         old.history = old_history_.data();
@@ -492,6 +512,8 @@ json bench_shape(bool sphere, const Options& o) {
                   {"particle_steps_per_second_per_core", pss / th},
                   {"particle_steps_per_second_per_core_median",
                    static_cast<double>(o.steps) * start.size() / t.median / th},
+                  {"cpu_seconds_best", t.cpu_best},
+                  {"particle_steps_per_cpu_second", static_cast<double>(o.steps) * start.size() / t.cpu_best},
                   {"neighbor_rebuilds", t.rebuilds},
                   {"steps_per_rebuild", t.rebuilds > 0 ? static_cast<double>(o.steps) / t.rebuilds : -1.0},
                   {"meets_target_per_core", pss / th >= target}};
@@ -550,6 +572,8 @@ int main(int argc, char** argv) {
     app.add_option("--threads", o.threads, "thread counts")->delimiter(',');
     app.add_option("--dt", o.dt, "time step of the timed runs (s)");
     app.add_option("--settle-dt", o.settle_dt, "time step of the fill that makes the packing (s)");
+    app.add_option("--settle-threads", o.settle_threads,
+                   "threads of the fill (0 = all; 1 is faster on a loaded machine)")->check(CLI::NonNegativeNumber);
     app.add_option("--seed", o.seed, "seed of the fill");
     app.add_option("--state", o.state, "settled state file of one shape: read if present, written if not");
     app.add_option("--state-dir", o.state_dir, "directory caching the settled states");
@@ -565,6 +589,7 @@ int main(int argc, char** argv) {
                           {"omp_max_threads", omp_get_max_threads()},
                           {"loadavg_at_start", loadavg()}};
         out["options"] = {{"n", o.n}, {"steps", o.steps}, {"warmup", o.warmup}, {"repeat", o.repeat},
+                          {"settle_threads", o.settle_threads},
                           {"threads", o.threads}, {"dt", o.dt}, {"settle_dt", o.settle_dt}};
         json cases = json::array();
         if (o.shape != "rod") cases.push_back(bench_shape(true, o));
@@ -581,6 +606,7 @@ int main(int argc, char** argv) {
                 s[k] = {{"particle_steps_per_second", t["particle_steps_per_second"]},
                         {"per_core", t["particle_steps_per_second_per_core"]},
                         {"steps_per_second", t["steps_per_second"]},
+                        {"per_cpu_second", t["particle_steps_per_cpu_second"]},
                         {"rebuilds", t["neighbor_rebuilds"]},
                         {"meets_target", t["meets_target_per_core"]}};
             }

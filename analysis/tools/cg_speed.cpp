@@ -1,9 +1,10 @@
 // Timing of the coarse graining of one synthetic snapshot: 10k particles with about 30k contacts
 // (L/d = 3.3 rods of PHYSICS.md) onto the default 40 x 120 (r, z) grid, on one core.
-// Not built by default; build (from the repository root) with
+// Not built by default:
+//   cmake --build build --target cg_speed && build/analysis/cg_speed
+// or, without CMake, from the repository root:
 //   g++ -std=c++20 -O2 -fopenmp -I. -I/usr/include/eigen3 analysis/tools/cg_speed.cpp
 //       analysis/coarse_graining.cpp -o /tmp/cg_speed && /tmp/cg_speed
-// or, in a CMake build, link it against silo_analysis.
 
 #include "analysis/coarse_graining.hpp"
 

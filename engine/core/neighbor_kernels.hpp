@@ -37,15 +37,18 @@ SILO_HD bool within_reach(const ParticleView& p, const RunParams& ri, const RunP
     return norm2(cp.p1 - cp.p2) < reach * reach;
 }
 
-SILO_HD void insertion_sort(int* a, int n) {
+// Sorts the n entries a[0], a[stride], ... by key(value).
+template <class Key>
+SILO_HD void insertion_sort(int* a, int n, int stride, Key key) {
     for (int k = 1; k < n; ++k) {
-        const int v = a[k];
+        const int v = a[k * stride];
+        const int kv = key(v);
         int m = k - 1;
-        while (m >= 0 && a[m] > v) {
-            a[m + 1] = a[m];
+        while (m >= 0 && key(a[m * stride]) > kv) {
+            a[(m + 1) * stride] = a[m * stride];
             --m;
         }
-        a[m + 1] = v;
+        a[(m + 1) * stride] = v;
     }
 }
 
@@ -78,14 +81,13 @@ SILO_HD void build_half_list(const ParticleView& p, const RunParams* runs, const
     p.ref_end0[i] = e0;
     p.ref_end1[i] = e1;
     p.displacement2[i] = 0.0;
-    const int base = i * nb.capacity;
     int cnt = 0;
     if (is_active_particle(p, i)) {
         for_each_candidate(p, runs, g, i, [&](int j) {
             if (j <= i || p.run[j] != p.run[i]) return;
             if (!within_reach(p, ri, runs[p.run[j]], i, j, skin)) return;
             if (cnt < nb.capacity) {
-                nb.partner[base + cnt] = j;
+                nb.partner[slot_of(nb, i, cnt)] = j;
             } else {
                 *nb.overflow = 1;
             }
@@ -93,38 +95,35 @@ SILO_HD void build_half_list(const ParticleView& p, const RunParams* runs, const
         });
     }
     if (cnt > nb.capacity) cnt = nb.capacity;
-    insertion_sort(nb.partner + base, cnt);
+    insertion_sort(nb.partner + slot_of(nb, i, 0), cnt, nb.stride_k, [](int j) { return j; });
     nb.count[i] = cnt;
     // Both lists are sorted by partner: merge to find the surviving pairs.
-    const int obase = i * old.capacity;
     const int ocnt = old.count ? old.count[i] : 0;
     int m = 0;
     for (int k = 0; k < cnt; ++k) {
-        const int j = nb.partner[base + k];
-        while (m < ocnt && old.partner[obase + m] < j) ++m;
-        nb.history[base + k] =
-            (m < ocnt && old.partner[obase + m] == j) ? old.history[obase + m] : zero3();
+        const int j = nb.partner[slot_of(nb, i, k)];
+        while (m < ocnt && old.partner[slot_of(old, i, m)] < j) ++m;
+        nb.history[slot_of(nb, i, k)] =
+            (m < ocnt && old.partner[slot_of(old, i, m)] == j) ? old.history[slot_of(old, i, m)] : zero3();
     }
 }
 
 // Reverse list of particle j: the slots (i, k) with i < j whose partner is j, sorted by i.
 SILO_HD void build_reverse_list(const ParticleView& p, const RunParams* runs, const CellGridView& g,
                                 const NeighborView& nb, int j) {
-    const int base = j * nb.capacity;
     int cnt = 0;
     if (is_active_particle(p, j)) {
         for_each_candidate(p, runs, g, j, [&](int i) {
             if (i >= j || p.run[i] != p.run[j]) return;
             // Binary search for j in i's sorted half list.
             int lo = 0, hi = nb.count[i];
-            const int* list = nb.partner + i * nb.capacity;
             while (lo < hi) {
                 const int mid = (lo + hi) / 2;
-                if (list[mid] < j) lo = mid + 1; else hi = mid;
+                if (nb.partner[slot_of(nb, i, mid)] < j) lo = mid + 1; else hi = mid;
             }
-            if (lo < nb.count[i] && list[lo] == j) {
+            if (lo < nb.count[i] && nb.partner[slot_of(nb, i, lo)] == j) {
                 if (cnt < nb.capacity) {
-                    nb.reverse_slot[base + cnt] = i * nb.capacity + lo;
+                    nb.reverse_slot[slot_of(nb, j, cnt)] = slot_of(nb, i, lo);
                 } else {
                     *nb.overflow = 1;
                 }
@@ -133,7 +132,9 @@ SILO_HD void build_reverse_list(const ParticleView& p, const RunParams* runs, co
         });
     }
     if (cnt > nb.capacity) cnt = nb.capacity;
-    insertion_sort(nb.reverse_slot + base, cnt);  // slot order is i order
+    // In order of the owning particle, the same on every backend whatever the slot layout.
+    insertion_sort(nb.reverse_slot + slot_of(nb, j, 0), cnt, nb.stride_k,
+                   [&nb](int slot) { return slot_owner(nb, slot); });
     nb.reverse_count[j] = cnt;
 }
 

@@ -38,9 +38,15 @@ struct ParticleView {
 // one tangential history and one force result per slot. The reverse list of particle j names the
 // slots (i, k) in which j is the partner, sorted by i, so that forces are gathered in a fixed
 // order without atomics.
+//
+// Slot k of particle i lives at i * stride_i + k * stride_k: the CPU keeps a particle's slots
+// together (stride_i = capacity, stride_k = 1), the GPU keeps slot k of all particles together
+// (stride_i = 1, stride_k = n) so that a warp's accesses coalesce.
 struct NeighborView {
     int n = 0;
     int capacity = 0;  // slots per particle in both lists
+    int stride_i = 0;
+    int stride_k = 1;
     int* count = nullptr;
     int* partner = nullptr;  // n * capacity
     Vec3* history = nullptr;
@@ -64,6 +70,13 @@ struct CellGridView {
     int* cell_particles = nullptr;
     int* particle_cell = nullptr;  // cell of each particle, -1 if inactive
 };
+
+SILO_HD int slot_of(const NeighborView& nb, int i, int k) { return i * nb.stride_i + k * nb.stride_k; }
+
+// The particle a slot index belongs to (either layout).
+SILO_HD int slot_owner(const NeighborView& nb, int slot) {
+    return nb.stride_k == 1 ? slot / nb.stride_i : slot % nb.stride_k;
+}
 
 SILO_HD bool is_active_particle(const ParticleView& p, int i) {
     return (p.status[i] & kActive) != 0;

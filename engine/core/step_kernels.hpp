@@ -64,30 +64,31 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     p.displacement2[i] = fmax(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
 }
 
+// Contact force of slot k of particle i's half list (k < count[i]).
+SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                             int i, int k, double dt) {
+    const int slot = slot_of(nb, i, k);
+    const int j = nb.partner[slot];
+    ContactOutcome o;
+    if (is_active_particle(p, i) && is_active_particle(p, j)) {
+        const RunParams& rp = runs[p.run[i]];
+        o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, runs[p.run[j]], j),
+                             nb.history[slot], dt);
+    } else {
+        nb.history[slot] = zero3();
+        o = no_contact();
+    }
+    nb.pair_force[slot] = o.force_on_a;
+    nb.pair_torque_a[slot] = o.torque_on_a;
+    nb.pair_torque_b[slot] = o.torque_on_b;
+    nb.pair_overlap[slot] = o.overlap;
+    if (nb.pair_point) nb.pair_point[slot] = o.point;
+}
+
 // Contact forces of every slot in particle i's half list.
 SILO_HD void pair_forces(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                          int i, double dt) {
-    const int cnt = nb.count[i];
-    const bool ai = is_active_particle(p, i);
-    const RunParams& rp = runs[p.run[i]];
-    const BodyState a = body_of(p, rp, i);
-    for (int k = 0; k < cnt; ++k) {
-        const int slot = i * nb.capacity + k;
-        const int j = nb.partner[slot];
-        ContactOutcome o;
-        if (ai && is_active_particle(p, j)) {
-            const BodyState b = body_of(p, runs[p.run[j]], j);
-            o = particle_contact(rp.contact, a, b, nb.history[slot], dt);
-        } else {
-            nb.history[slot] = zero3();
-            o = no_contact();
-        }
-        nb.pair_force[slot] = o.force_on_a;
-        nb.pair_torque_a[slot] = o.torque_on_a;
-        nb.pair_torque_b[slot] = o.torque_on_b;
-        nb.pair_overlap[slot] = o.overlap;
-        if (nb.pair_point) nb.pair_point[slot] = o.point;
-    }
+    for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
 }
 
 // Second half of the step: total force and torque on i, then the closing half kick (skipped
@@ -102,14 +103,14 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     Vec3 F = zero3();
     Vec3 T = zero3();
     double max_ov = 0.0;
-    const int base = i * nb.capacity;
     for (int k = 0; k < nb.count[i]; ++k) {
-        F += nb.pair_force[base + k];
-        T += nb.pair_torque_a[base + k];
-        max_ov = fmax(max_ov, nb.pair_overlap[base + k]);
+        const int slot = slot_of(nb, i, k);
+        F += nb.pair_force[slot];
+        T += nb.pair_torque_a[slot];
+        max_ov = fmax(max_ov, nb.pair_overlap[slot]);
     }
     for (int k = 0; k < nb.reverse_count[i]; ++k) {
-        const int slot = nb.reverse_slot[base + k];
+        const int slot = nb.reverse_slot[slot_of(nb, i, k)];
         F -= nb.pair_force[slot];
         T += nb.pair_torque_b[slot];
         max_ov = fmax(max_ov, nb.pair_overlap[slot]);

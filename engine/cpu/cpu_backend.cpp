@@ -105,6 +105,8 @@ private:
         NeighborView nb;
         nb.n = s_.size();
         nb.capacity = s_.capacity;
+        nb.stride_i = s_.capacity;
+        nb.stride_k = 1;
         nb.count = s_.count.data();
         nb.partner = s_.partner.data();
         nb.history = s_.history.data();
@@ -153,6 +155,8 @@ private:
         old_history_.swap(s_.history);
         old.n = n;
         old.capacity = s_.capacity;
+        old.stride_i = s_.capacity;
+        old.stride_k = 1;
         old.count = old_count_.empty() ? nullptr : old_count_.data();
         old.partner = old_partner_.data();
         old.history = old_history_.data();

@@ -7,6 +7,7 @@
 #include <cuda_runtime.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -30,6 +31,7 @@ constexpr int kStepsPerGraph = 100;
 // control[1]: rebuild forced (start, resume, capacity change)
 // control[2]: neighbour-list rebuilds done
 // control[3]: steps completed
+// control[4]: blocks of k_begin finished this step (last-block detection)
 struct Control {
     unsigned long long* word;
     int* overflow;
@@ -41,7 +43,10 @@ __device__ bool rebuild_needed(const Control c, double limit2) {
 
 int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
-__global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Control c) {
+// In a graph, the last block to finish decides whether the rebuild branch (a conditional
+// node) runs this step, so a step without rebuild costs no rebuild launches at all.
+__global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Control c,
+                        double limit2, cudaGraphConditionalHandle branch, int decide) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
     double d2 = 0.0;
     if (i < p.n) {
@@ -51,6 +56,21 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
     for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
     if ((threadIdx.x & 31) == 0 && d2 > 0.0)
         atomicMax(&c.word[0], static_cast<unsigned long long>(__double_as_longlong(d2)));
+    if (!decide) return;
+    __shared__ bool last;
+    __syncthreads();
+    if (threadIdx.x == 0) {
+        __threadfence();
+        last = atomicAdd(&c.word[4], 1ULL) == gridDim.x - 1;
+    }
+    __syncthreads();
+    if (last && threadIdx.x == 0) {
+        __threadfence();
+        const double worst = __longlong_as_double(static_cast<long long>(atomicOr(&c.word[0], 0ULL)));
+        const bool forced = atomicOr(&c.word[1], 0ULL) != 0ULL;
+        cudaGraphSetConditional(branch, (forced || worst > limit2) ? 1u : 0u);
+        c.word[4] = 0ULL;
+    }
 }
 
 __global__ void k_rb_clear(Control c, double limit2, int* cell_count, int ncells) {
@@ -121,10 +141,10 @@ __global__ void k_rb_copy(Control c, double limit2, NeighborView from, NeighborV
     if (i >= from.n) return;
     const int cnt = from.count[i];
     to.count[i] = cnt;
-    const int base = i * from.capacity;
     for (int k = 0; k < cnt; ++k) {
-        to.partner[base + k] = from.partner[base + k];
-        to.history[base + k] = from.history[base + k];
+        const int slot = slot_of(from, i, k);
+        to.partner[slot] = from.partner[slot];
+        to.history[slot] = from.history[slot];
     }
 }
 
@@ -135,9 +155,13 @@ __global__ void k_rb_reverse(Control c, double limit2, ParticleView p, const Run
     if (j < p.n) build_reverse_list(p, runs, g, nb, j);
 }
 
+// One thread per slot (slot k of particle i, k-major like the layout): a warp works on
+// neighbouring memory, and the expensive contact geometry is spread over many more threads.
 __global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt) {
-    const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < p.n) pair_forces(p, nb, runs, i, dt);
+    const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+    const int i = static_cast<int>(t % p.n);
+    const int k = static_cast<int>(t / p.n);
+    if (k < nb.capacity && k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
 }
 
 __global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
@@ -176,7 +200,7 @@ __global__ void k_diagnostics(ParticleView p, NeighborView nb, const RunParams* 
         const double s = p.x[i].x + p.x[i].y + p.x[i].z + p.v[i].x + p.v[i].y + p.v[i].z +
                          p.L[i].x + p.L[i].y + p.L[i].z;
         if (!isfinite(s)) d.finite = 0;
-        for (int k = 0; k < nb.count[i]; ++k) d.contacts += nb.pair_overlap[i * nb.capacity + k] > 0.0;
+        for (int k = 0; k < nb.count[i]; ++k) d.contacts += nb.pair_overlap[slot_of(nb, i, k)] > 0.0;
     }
     sh[threadIdx.x] = d;
     __syncthreads();
@@ -204,13 +228,16 @@ public:
     explicit CudaBackend(int device) : device_(device) {
         check(cudaSetDevice(device_), "cudaSetDevice");
         check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
-        control_.resize(4);
+        check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
+        use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;  // for comparisons
+        control_.resize(5);
         overflow_.resize(1);
         diag_.resize(1);
     }
     ~CudaBackend() override {
         for (auto& [key, exec] : graphs_) cudaGraphExecDestroy(exec);
         cudaStreamDestroy(stream_);
+        cudaStreamDestroy(side_);
     }
 
     std::string name() const override { return "cuda"; }
@@ -230,27 +257,10 @@ public:
         // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
         int capacity = std::max(s.capacity, 24);
         allocate_lists(capacity);
-        if (s.capacity > 0 && !s.count.empty()) {
-            // Copy the host lists (possibly of another capacity) into the device layout.
-            std::vector<int> cnt = s.count, part(static_cast<std::size_t>(n_) * capacity_, 0),
-                             rc = s.reverse_count, rs(part.size(), 0);
-            std::vector<Vec3> hist(part.size(), zero3());
-            for (int i = 0; i < n_; ++i) {
-                for (int k = 0; k < s.count[i]; ++k) {
-                    part[i * capacity_ + k] = s.partner[i * s.capacity + k];
-                    hist[i * capacity_ + k] = s.history[i * s.capacity + k];
-                }
-                for (int k = 0; k < s.reverse_count[i]; ++k) {
-                    const int slot = s.reverse_slot[i * s.capacity + k];
-                    rs[i * capacity_ + k] = (slot / s.capacity) * capacity_ + slot % s.capacity;
-                }
-            }
-            count_.upload(cnt); partner_.upload(part); history_.upload(hist);
-            rev_count_.upload(rc); rev_slot_.upload(rs);
-        }
+        if (s.capacity > 0 && !s.count.empty()) upload_lists(s);
         std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
                                                static_cast<unsigned long long>(s.rebuilds),
-                                               static_cast<unsigned long long>(s.step)};
+                                               static_cast<unsigned long long>(s.step), 0ULL};
         control_.upload(ctl);
         forces_valid_ = s.forces_valid;
         check(cudaDeviceSynchronize(), "upload");
@@ -263,9 +273,7 @@ public:
         axis_.download(s.axis); omega_.download(s.omega); exit_velocity_.download(s.exit_velocity);
         ref0_.download(s.ref_end0); ref1_.download(s.ref_end1); q_.download(s.q); run_.download(s.run);
         status_.download(s.status); exit_step_.download(s.exit_step); wall_history_.download(s.wall_history);
-        s.capacity = capacity_;
-        count_.download(s.count); partner_.download(s.partner); history_.download(s.history);
-        rev_count_.download(s.reverse_count); rev_slot_.download(s.reverse_slot);
+        download_lists(s);
         std::vector<unsigned long long> ctl;
         control_.download(ctl);
         s.rebuilds = static_cast<std::int64_t>(ctl[2]);
@@ -321,8 +329,11 @@ public:
         std::vector<double> ov;
         std::vector<Vec3> pp, pf;
         std::vector<ContactOutcome> wr;
-        count_.download(count); partner_.download(partner); pov_.download(ov);
-        pp_.download(pp); pf_.download(pf); wall_record_.download(wr);
+        count_.download(count); wall_record_.download(wr);
+        partner = to_particle_major(partner_);
+        ov = to_particle_major(pov_);
+        pp = to_particle_major(pp_);
+        pf = to_particle_major(pf_);
         return collect_contacts(n_, capacity_, count, partner, ov, pp, pf, wr);
     }
 
@@ -336,6 +347,45 @@ public:
     }
 
 private:
+    // The host keeps a particle's slots together (slot i * capacity + k), the device slot k of
+    // all particles together (slot i + k * n).
+    template <class T>
+    std::vector<T> to_particle_major(const DeviceBuffer<T>& d) const {
+        std::vector<T> dev, host(static_cast<std::size_t>(n_) * capacity_);
+        d.download(dev);
+        for (int i = 0; i < n_; ++i)
+            for (int k = 0; k < capacity_; ++k) host[i * capacity_ + k] = dev[i + static_cast<std::size_t>(k) * n_];
+        return host;
+    }
+
+    void upload_lists(const SimState& s) {
+        const std::size_t slots = static_cast<std::size_t>(n_) * capacity_;
+        std::vector<int> part(slots, 0), rs(slots, 0);
+        std::vector<Vec3> hist(slots, zero3());
+        for (int i = 0; i < n_; ++i) {
+            for (int k = 0; k < s.count[i]; ++k) {
+                part[i + static_cast<std::size_t>(k) * n_] = s.partner[i * s.capacity + k];
+                hist[i + static_cast<std::size_t>(k) * n_] = s.history[i * s.capacity + k];
+            }
+            for (int k = 0; k < s.reverse_count[i]; ++k) {
+                const int slot = s.reverse_slot[i * s.capacity + k];
+                rs[i + static_cast<std::size_t>(k) * n_] = slot / s.capacity + (slot % s.capacity) * n_;
+            }
+        }
+        count_.upload(s.count); partner_.upload(part); history_.upload(hist);
+        rev_count_.upload(s.reverse_count); rev_slot_.upload(rs);
+    }
+
+    void download_lists(SimState& s) const {
+        s.capacity = capacity_;
+        count_.download(s.count);
+        rev_count_.download(s.reverse_count);
+        s.partner = to_particle_major(partner_);
+        s.history = to_particle_major(history_);
+        s.reverse_slot = to_particle_major(rev_slot_);
+        for (int& slot : s.reverse_slot) slot = (slot % n_) * capacity_ + slot / n_;
+    }
+
     double limit2() const { return 0.25 * meta_.skin * meta_.skin; }
 
     void setup_grid(const SimState& s) {
@@ -399,6 +449,8 @@ private:
         NeighborView nb;
         nb.n = n_;
         nb.capacity = capacity_;
+        nb.stride_i = 1;
+        nb.stride_k = n_;
         nb.count = count_.data(); nb.partner = partner_.data(); nb.history = history_.data();
         nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data(); nb.pair_torque_b = ptb_.data();
         nb.pair_overlap = pov_.data(); nb.pair_point = record ? pp_.data() : nullptr;
@@ -415,38 +467,91 @@ private:
 
     Control control() const { return {control_.data(), overflow_.data()}; }
 
-    // The rebuild kernels (no-ops unless the device decided to rebuild), then the forces.
-    void launch_rebuild_and_forces(bool kick, bool record) {
+    // The rebuild kernels: each returns at once unless the device decided to rebuild.
+    void launch_rebuild(cudaStream_t st) {
         const int b = blocks_for(n_);
         const Control c = control();
         const double l2 = limit2();
+        const ParticleView p = pview(false);
+        const NeighborView nb = nview(false);
+        const RunParams* runs = runs_.data();
+        k_rb_clear<<<std::max(1, std::min(1024, (ncells_ + kThreads - 1) / kThreads)), kThreads, 0, st>>>(c, l2, cell_count_.data(), ncells_);
+        k_rb_count<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, cell_count_.data());
+        k_rb_scan<<<1, kScanThreads, 0, st>>>(c, l2, cell_count_.data(), cell_start_.data(), cell_cursor_.data(), ncells_);
+        k_rb_fill<<<b, kThreads, 0, st>>>(c, l2, n_, grid_, cell_cursor_.data());
+        k_rb_half<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, nb, alt_view(), meta_.skin);
+        k_rb_copy<<<b, kThreads, 0, st>>>(c, l2, alt_view(), nb);
+        k_rb_reverse<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, nb);
+    }
+
+    void launch_forces(bool kick, bool record) {
         const ParticleView p = pview(record);
         const NeighborView nb = nview(record);
-        const RunParams* runs = runs_.data();
-        k_rb_clear<<<std::max(1, std::min(1024, (ncells_ + kThreads - 1) / kThreads)), kThreads, 0, stream_>>>(c, l2, cell_count_.data(), ncells_);
-        k_rb_count<<<b, kThreads, 0, stream_>>>(c, l2, p, runs, grid_, cell_count_.data());
-        k_rb_scan<<<1, kScanThreads, 0, stream_>>>(c, l2, cell_count_.data(), cell_start_.data(), cell_cursor_.data(), ncells_);
-        k_rb_fill<<<b, kThreads, 0, stream_>>>(c, l2, n_, grid_, cell_cursor_.data());
-        k_rb_half<<<b, kThreads, 0, stream_>>>(c, l2, p, runs, grid_, nb, alt_view(), meta_.skin);
-        k_rb_copy<<<b, kThreads, 0, stream_>>>(c, l2, alt_view(), nb);
-        k_rb_reverse<<<b, kThreads, 0, stream_>>>(c, l2, p, runs, grid_, nb);
-        k_pair<<<b, kThreads, 0, stream_>>>(p, nb, runs, meta_.dt);
-        k_finish<<<b, kThreads, 0, stream_>>>(p, nb, runs, meta_.dt, kick, c, l2);
+        const long long slots = static_cast<long long>(n_) * capacity_;
+        k_pair<<<static_cast<int>((slots + kThreads - 1) / kThreads), kThreads, 0, stream_>>>(p, nb, runs_.data(), meta_.dt);
+        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(p, nb, runs_.data(), meta_.dt, kick, control(), limit2());
+    }
+
+    void launch_rebuild_and_forces(bool kick, bool record) {
+        launch_rebuild(stream_);
+        launch_forces(kick, record);
     }
 
     void launch_step(bool record) {
-        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control());
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), 0, 0);
         launch_rebuild_and_forces(true, record);
+    }
+
+    // One step captured with the rebuild as a conditional node (CUDA 12.4+ graphs).
+    void capture_step_conditional() {
+        cudaStreamCaptureStatus status;
+        cudaGraph_t graph;
+        const cudaGraphNode_t* deps = nullptr;
+        size_t ndeps = 0;
+        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, nullptr, nullptr, nullptr), "capture info");
+        cudaGraphConditionalHandle branch;
+        check(cudaGraphConditionalHandleCreate(&branch, graph, 0, cudaGraphCondAssignDefault), "conditional handle");
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
+        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, &deps, nullptr, &ndeps), "capture info");
+        cudaGraphNodeParams cp = {};
+        cp.type = cudaGraphNodeTypeConditional;
+        cp.conditional.handle = branch;
+        cp.conditional.type = cudaGraphCondTypeIf;
+        cp.conditional.size = 1;
+        cudaGraphNode_t node;
+        check(cudaGraphAddNode(&node, graph, deps, nullptr, ndeps, &cp), "conditional node");
+        cudaGraph_t body = cp.conditional.phGraph_out[0];
+        check(cudaStreamBeginCaptureToGraph(side_, body, nullptr, nullptr, 0, cudaStreamCaptureModeRelaxed), "body capture");
+        launch_rebuild(side_);
+        check(cudaStreamEndCapture(side_, &body), "body capture end");
+        check(cudaStreamUpdateCaptureDependencies(stream_, &node, nullptr, 1, cudaStreamSetCaptureDependencies), "capture deps");
+        launch_forces(true, false);
     }
 
     cudaGraphExec_t graph_of_steps(int steps) {
         auto it = graphs_.find(steps);
         if (it != graphs_.end()) return it->second;
         cudaGraph_t g;
-        check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeThreadLocal), "capture");
+        cudaGraphExec_t exec;
+        if (use_conditional_) {
+            try {
+                check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
+                for (int k = 0; k < steps; ++k) capture_step_conditional();
+                check(cudaStreamEndCapture(stream_, &g), "end capture");
+                check(cudaGraphInstantiate(&exec, g, 0), "instantiate");
+                cudaGraphDestroy(g);
+                graphs_[steps] = exec;
+                return exec;
+            } catch (const std::exception&) {
+                // Older driver: fall back to rebuild kernels that return early.
+                cudaStreamEndCapture(stream_, &g);
+                cudaGetLastError();
+                use_conditional_ = false;
+            }
+        }
+        check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
         for (int k = 0; k < steps; ++k) launch_step(false);
         check(cudaStreamEndCapture(stream_, &g), "end capture");
-        cudaGraphExec_t exec;
         check(cudaGraphInstantiate(&exec, g, 0), "instantiate");
         cudaGraphDestroy(g);
         graphs_[steps] = exec;
@@ -508,33 +613,23 @@ private:
         q_.copy_from(s.q, stream_); status_.copy_from(s.status, stream_); exit_step_.copy_from(s.es, stream_);
         control_.copy_from(s.control, stream_);
         forces_valid_ = s.forces_valid;
-        // Re-lay the saved lists out at the new capacity on the host (rare).
-        check(cudaStreamSynchronize(stream_), "restore");
-        std::vector<int> cnt, part, rc, rs;
-        std::vector<Vec3> hist;
-        s.count.download(cnt); s.partner.download(part); s.rc.download(rc); s.rs.download(rs);
-        s.hist.download(hist);
-        const int old = capacity_;
+        // Slot k of particle i sits at i + k * n whatever the capacity: the saved lists are the
+        // prefix of the larger arrays.
         allocate_lists(new_capacity);
-        std::vector<int> np(static_cast<std::size_t>(n_) * capacity_, 0), nrs(np.size(), 0);
-        std::vector<Vec3> nh(np.size(), zero3());
-        for (int i = 0; i < n_; ++i) {
-            for (int k = 0; k < std::min(cnt[i], old); ++k) {
-                np[i * capacity_ + k] = part[i * old + k];
-                nh[i * capacity_ + k] = hist[i * old + k];
-            }
-            for (int k = 0; k < std::min(rc[i], old); ++k) {
-                const int slot = rs[i * old + k];
-                nrs[i * capacity_ + k] = (slot / old) * capacity_ + slot % old;
-            }
-        }
-        count_.upload(cnt); partner_.upload(np); history_.upload(nh); rev_count_.upload(rc); rev_slot_.upload(nrs);
+        auto prefix = [&](auto& to, const auto& from) {
+            check(cudaMemcpyAsync(to.data(), from.data(), from.bytes(), cudaMemcpyDeviceToDevice, stream_), "restore");
+        };
+        prefix(count_, s.count); prefix(partner_, s.partner); prefix(history_, s.hist);
+        prefix(rev_count_, s.rc); prefix(rev_slot_, s.rs);
+        check(cudaStreamSynchronize(stream_), "restore");
         overflow_.zero();
         saved_.reset();
     }
 
     int device_;
     cudaStream_t stream_{};
+    cudaStream_t side_{};  // captures the conditional rebuild branch
+    bool use_conditional_ = true;
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;

@@ -85,32 +85,16 @@ SILO_HD RimPoint closest_rim_point(Vec3 p, double R) {
     return {q, dr * dr + p.z * p.z};
 }
 
-// Parameter s in [-h, h] of the point of segment c + s e closest to the rim circle. The squared
-// distance is not convex along a segment in general, so it is sampled on a fixed grid and the best
-// bracket is refined by golden-section search (fixed iteration count: deterministic on every
-// backend).
-SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) {
-    if (h <= 0.0) return 0.0;
-    constexpr int kSamples = 9;
-    double best_s = -h;
-    double best_d = closest_rim_point(c + (-h) * e, R).dist2;
-    const double ds = 2.0 * h / (kSamples - 1);
-    for (int k = 1; k < kSamples; ++k) {
-        const double s = -h + k * ds;
-        const double d = closest_rim_point(c + s * e, R).dist2;
-        if (d < best_d) {
-            best_d = d;
-            best_s = s;
-        }
-    }
-    double a = fmax(-h, best_s - ds);
-    double b = fmin(h, best_s + ds);
+// Golden-section minimisation of the squared rim distance over [a, b] (fixed iteration count:
+// deterministic on every backend). Exact for a function that is convex on [a, b].
+SILO_HD double golden_rim_param(Vec3 c, Vec3 e, double R, double a, double b) {
     constexpr double kInvPhi = 0.6180339887498949;
+    constexpr int kIterations = 48;  // shrinks the bracket by 1e-10: ~1e-12 m on a rod
     double x1 = b - kInvPhi * (b - a);
     double x2 = a + kInvPhi * (b - a);
     double f1 = closest_rim_point(c + x1 * e, R).dist2;
     double f2 = closest_rim_point(c + x2 * e, R).dist2;
-    for (int it = 0; it < 40; ++it) {
+    for (int it = 0; it < kIterations; ++it) {
         if (f1 < f2) {
             b = x2;
             x2 = x1;
@@ -125,9 +109,45 @@ SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) 
             f2 = closest_rim_point(c + x2 * e, R).dist2;
         }
     }
-    const double s = 0.5 * (a + b);
-    // The refined point must not be worse than the best sample (a bracket edge can win).
-    return closest_rim_point(c + s * e, R).dist2 <= best_d ? s : best_s;
+    return 0.5 * (a + b);
+}
+
+// Parameter s in [-h, h] of the point of segment c + s e (|e| = 1) closest to the rim circle.
+// The squared distance f(s) = |p|^2 - 2 R rho(s) + R^2 (rho: distance of p(s) from the axis) is
+// not convex along a segment in general: a chord can pass the circle twice. But with s0 the
+// parameter of the smallest rho0 and A = e_x^2 + e_y^2, rho'' = A rho0^2 / rho^3 falls as |s - s0|
+// grows, so f'' = 2 - 2 R rho'' rises: f is concave where rho < rho* = (R A rho0^2)^(1/3) (an
+// interval around s0, whose minimum is at its ends) and convex outside it (one well on each side,
+// found exactly by golden section). The best of those candidates is the global minimum.
+SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) {
+    if (h <= 0.0) return 0.0;
+    const double A = e.x * e.x + e.y * e.y;
+    double lo = -h, hi = h;  // the concave interval, clamped to the segment
+    if (A > 0.0) {
+        const double s0 = -(c.x * e.x + c.y * e.y) / A;
+        const double px = c.x + s0 * e.x, py = c.y + s0 * e.y;
+        const double rho0_2 = px * px + py * py;
+        const double rho_star = cbrt(R * A * rho0_2);
+        const double u = sqrt(fmax(rho_star * rho_star - rho0_2, 0.0) / A);
+        lo = clampd(s0 - u, -h, h);
+        hi = clampd(s0 + u, -h, h);
+    } else {
+        lo = hi = 0.0;  // vertical segment: rho is constant and f is convex
+    }
+    double cand[4] = {lo, hi, -h, h};
+    if (lo > -h) cand[2] = golden_rim_param(c, e, R, -h, lo);
+    if (hi < h) cand[3] = golden_rim_param(c, e, R, hi, h);
+    double best_s = -h;
+    double best_d = closest_rim_point(c + (-h) * e, R).dist2;
+    for (int k = 0; k < 4; ++k) {
+        const double d = closest_rim_point(c + cand[k] * e, R).dist2;
+        if (d < best_d) {
+            best_d = d;
+            best_s = cand[k];
+        }
+    }
+    const double dh = closest_rim_point(c + h * e, R).dist2;
+    return dh < best_d ? h : best_s;
 }
 
 }  // namespace silo

@@ -84,6 +84,28 @@ SILO_HD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g
         history = zero3();
         return no_contact();
     }
+    // Every point of the core is within half_axis of the centre, and the distance to the circle
+    // is 1-Lipschitz: a centre farther than half_axis + radius from the rim cannot touch it.
+    const double reach = a.half_axis + a.radius;
+    if (closest_rim_point(a.x, R).dist2 >= reach * reach) {
+        history = zero3();
+        return no_contact();
+    }
+    // With both end-sphere centres over the plate (rho >= R, z >= 0) the closest point of the core
+    // to the rim is never strictly over the hole: z is linear along the core, so where the core is
+    // inside the circle it is nowhere lower than where it crosses it. Only rounding at the tie
+    // rho = R (a rod lying flat across the rim: the closest point is right above the edge) could
+    // make it count, adding a spurious second support to the plate contacts of the two ends.
+    {
+        const Vec3 e0 = a.x - a.half_axis * a.axis;
+        const Vec3 e1 = a.x + a.half_axis * a.axis;
+        const double R2 = R * R;
+        if (e0.z >= 0.0 && e1.z >= 0.0 && e0.x * e0.x + e0.y * e0.y >= R2 &&
+            e1.x * e1.x + e1.y * e1.y >= R2) {
+            history = zero3();
+            return no_contact();
+        }
+    }
     const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, R);
     const Vec3 p = a.x + s * a.axis;
     const RimPoint rp = closest_rim_point(p, R);

@@ -1,2 +1,4 @@
 silo_add_test(test_flow_rate test_flow_rate.cpp)
 target_link_libraries(test_flow_rate PRIVATE silo_analysis)
+silo_add_test(test_coarse_graining test_coarse_graining.cpp)
+target_link_libraries(test_coarse_graining PRIVATE silo_analysis)

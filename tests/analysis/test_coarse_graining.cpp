@@ -157,41 +157,31 @@ CgSnapshot random_snapshot() {
     return s;
 }
 
-double max_abs(const std::vector<double>& f) {
-    double m = 0.0;
-    for (double x : f) m = std::max(m, std::abs(x));
-    return m;
-}
-
-// Every field of a against b, within tolerance times the largest |value| of b's field.
+// Every field of a against b, within tolerance times the largest |value| of b's field (over all
+// components of a vector or tensor field: a component whose contributions cancel has no scale
+// of its own).
 void expect_fields_near(const CgFields& a, const CgFields& b, double tolerance) {
-    const auto scalar = [&](const char* name, const std::vector<double>& x, const std::vector<double>& y) {
-        const double scale = max_abs(y);
+    const auto compare = [&](const char* name, const auto& x, const auto& y) {
+        double scale = 0.0;
+        for (const auto& v : y) scale = std::max(scale, Eigen::MatrixXd(v).cwiseAbs().maxCoeff());
         ASSERT_GT(scale, 0.0) << name;
-        for (std::size_t n = 0; n < x.size(); ++n)
-            ASSERT_NEAR(x[n], y[n], tolerance * scale) << name << " node " << n;
+        for (std::size_t n = 0; n < x.size(); ++n) {
+            const double error = (Eigen::MatrixXd(x[n]) - Eigen::MatrixXd(y[n])).cwiseAbs().maxCoeff();
+            ASSERT_LE(error, tolerance * scale) << name << " node " << n;
+        }
     };
-    const auto component = [](const auto& field, int i, int j) {
-        std::vector<double> out;
-        for (const auto& t : field) out.push_back(t(i, j));
+    const auto scalars = [](const std::vector<double>& f) {
+        std::vector<Eigen::Matrix<double, 1, 1>> out;
+        for (double v : f) out.push_back(Eigen::Matrix<double, 1, 1>(v));
         return out;
     };
-    scalar("number_density", a.number_density, b.number_density);
-    scalar("packing_fraction", a.packing_fraction, b.packing_fraction);
-    scalar("density", a.density, b.density);
-    for (int i = 0; i < 3; ++i) {
-        const auto vec = [&](const std::vector<Vector3d>& f) {
-            std::vector<double> out;
-            for (const Vector3d& v : f) out.push_back(v[i]);
-            return out;
-        };
-        scalar("momentum", vec(a.momentum), vec(b.momentum));
-        for (int j = 0; j < 3; ++j) {
-            scalar("momentum_flux", component(a.momentum_flux, i, j), component(b.momentum_flux, i, j));
-            scalar("orientation_sum", component(a.orientation_sum, i, j), component(b.orientation_sum, i, j));
-            scalar("contact_stress", component(a.contact_stress, i, j), component(b.contact_stress, i, j));
-        }
-    }
+    compare("number_density", scalars(a.number_density), scalars(b.number_density));
+    compare("packing_fraction", scalars(a.packing_fraction), scalars(b.packing_fraction));
+    compare("density", scalars(a.density), scalars(b.density));
+    compare("momentum", a.momentum, b.momentum);
+    compare("momentum_flux", a.momentum_flux, b.momentum_flux);
+    compare("orientation_sum", a.orientation_sum, b.orientation_sum);
+    compare("contact_stress", a.contact_stress, b.contact_stress);
 }
 
 TEST(CoarseGraining, AxisymmetricFieldsEqualTheAzimuthalAverageOfCartesianFields) {
@@ -200,13 +190,16 @@ TEST(CoarseGraining, AxisymmetricFieldsEqualTheAzimuthalAverageOfCartesianFields
     // Cartesian 3-D fields (untruncated Gaussian, exact line integral) at 256 angles per circle.
     const CgFields reference = coarse_grain_reference(s, o, 256);
     // With the cutoff at 8 w the kernels are the same to e^-32: what is left is the cubic
-    // interpolation in rho (~2e-5) and the line quadrature (8 points: ~1e-8).
+    // interpolation in rho and the line quadrature (measured: ~2e-6 and ~2e-5 of the largest
+    // value).
     o.cutoff = 8.0 * o.kernel_width();
     o.line_points = 8;
-    expect_fields_near(coarse_grain(s, o), reference, 1e-4);
-    // The defaults: the 4 w cutoff leaves out up to ~3e-4 of the kernel, the automatic line rule
-    // errs by up to ~3e-5 of the peak.
-    expect_fields_near(coarse_grain(s, sphere_options(o.grid)), reference, 3e-3);
+    expect_fields_near(coarse_grain(s, o), reference, 5e-5);
+    o.line_points = 0;  // the automatic line rule
+    expect_fields_near(coarse_grain(s, o), reference, 5e-5);
+    // The defaults: the 4 w cutoff leaves out ~1e-4 of the kernel (measured: up to 1e-4 of the
+    // largest value).
+    expect_fields_near(coarse_grain(s, sphere_options(o.grid)), reference, 5e-4);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -475,6 +468,16 @@ TEST(CoarseGraining, AverageIsTheSameForAnyNumberOfThreads) {
     }
 }
 
+TEST(CoarseGraining, BadInputThrowsAlsoFromTheParallelAverage) {
+    std::vector<CgSnapshot> snapshots(3, random_snapshot());
+    snapshots[1].contacts.push_back({0, 99, Vector3d::Zero(), Vector3d::UnitZ()});  // no particle 99
+    const CgOptions o = sphere_options({12, 16, 0.06, 0.0, 0.08});
+    EXPECT_THROW(coarse_grain(snapshots[1], o), std::out_of_range);
+    EXPECT_THROW(coarse_grain_average(snapshots, o), std::out_of_range);
+    EXPECT_THROW(orifice_time_average(snapshots, o, {0.06, 0.01}), std::out_of_range);
+    EXPECT_THROW(coarse_grain(snapshots[0], CgOptions{}), std::invalid_argument);  // no width
+}
+
 // ---------------------------------------------------------------------------------------------
 // Orifice averages and a_eff.
 
@@ -505,6 +508,9 @@ TEST(OrificeAverages, UniformFieldGivesThatField) {
     EXPECT_NEAR(a.O_tt, 0.3, 1e-12);
     EXPECT_NEAR(a.O_zz, 0.5, 1e-12);
     EXPECT_NEAR(a.S, 0.5, 1e-12);  // the z axis is an eigenvector, 0.5 > the in-plane ones
+    const std::string json = to_json(a);
+    EXPECT_NE(json.find("\"O_zz\":0.5"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"samples\":1"), std::string::npos) << json;
 }
 
 TEST(OrificeAverages, TimeAverageIsTheMeanOfTheSnapshotAverages) {

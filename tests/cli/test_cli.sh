@@ -33,7 +33,7 @@ FILL_JSON='{"name": "cli-fill", "protocol": "fill", "seed": 2,
 
 make_fill() {
     echo "$FILL_JSON" > fill.json
-    "$SILO" simulate fill.json --out fill --quiet > "$IO/stdout" 2> "$IO/stderr" ||
+    "$SILO" simulate fill.json --out fill --threads 1 --quiet > "$IO/stdout" 2> "$IO/stderr" ||
         fail "the reference fill failed (exit $?)"
     [ -f fill/final_state.ckpt ] || fail "the reference fill left no final_state.ckpt"
 }
@@ -155,26 +155,26 @@ simulate_fill)
     ;;
 halt_resume_refuse)
     echo "$FILL_JSON" > fill.json
-    "$SILO" simulate fill.json --out run --quiet --checkpoint-every-steps 1000 --halt-after-steps 3000 \
+    "$SILO" simulate fill.json --out run --threads 1 --quiet --checkpoint-every-steps 1000 --halt-after-steps 3000 \
         > "$IO/stdout" 2> "$IO/stderr" || fail "halted run exited $?"
     [ ! -e run/result.json ] || fail "a halted run must not write result.json"
     ls run/checkpoints/*.ckpt > /dev/null 2>&1 || fail "a halted run must leave checkpoints"
     # Without --resume the unfinished run is refused.
-    "$SILO" simulate fill.json --out run --quiet > "$IO/stdout" 2> "$IO/stderr"
+    "$SILO" simulate fill.json --out run --threads 1 --quiet > "$IO/stdout" 2> "$IO/stderr"
     rc=$?
     [ "$rc" -eq 2 ] || fail "unfinished directory without --resume: exit $rc, want 2"
     grep -qF -- "--resume" "$IO/stderr" || fail "the refusal should point at --resume"
-    "$SILO" simulate fill.json --out run --quiet --resume > "$IO/stdout" 2> "$IO/stderr" ||
+    "$SILO" simulate fill.json --out run --threads 1 --quiet --resume > "$IO/stdout" 2> "$IO/stderr" ||
         fail "resume exited $?"
     grep -q '"status": "completed"' run/result.json || fail "resumed fill did not complete"
     # A straight run gives the same result (wall time aside).
-    "$SILO" simulate fill.json --out straight --quiet > "$IO/stdout" 2> "$IO/stderr" || fail "straight run exited $?"
+    "$SILO" simulate fill.json --out straight --threads 1 --quiet > "$IO/stdout" 2> "$IO/stderr" || fail "straight run exited $?"
     strip() { grep -Ev '"(wall_seconds|particle_steps_per_second)"' "$1"; }
     [ "$(strip run/result.json)" = "$(strip straight/result.json)" ] ||
         fail "resumed and straight result.json differ: $(diff <(strip run/result.json) <(strip straight/result.json))"
     # A finished directory is refused, and left as it was.
     sum_before=$(cd run && find . -type f -exec md5sum {} + | LC_ALL=C sort)
-    "$SILO" simulate fill.json --out run --quiet --resume > "$IO/stdout" 2> "$IO/stderr"
+    "$SILO" simulate fill.json --out run --threads 1 --quiet --resume > "$IO/stdout" 2> "$IO/stderr"
     rc=$?
     [ "$rc" -eq 2 ] || fail "finished directory: exit $rc, want 2"
     [ "$(awk 'END { print NR }' "$IO/stderr")" -eq 1 ] || fail "want one line on stderr"

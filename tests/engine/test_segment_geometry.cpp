@@ -348,56 +348,92 @@ TEST(SegmentGeometry, ZeroLengthSegments) {
 
 // ---------------------------------------------------------------- segment to orifice rim
 
+// The point of a rod's core closest to the orifice rim, for the paper's rod shapes and small to
+// large orifices: random segments within reach of the rim (any orientation), nearly horizontal
+// segments near the rim plane (chords that pass the circle twice: two wells), nearly vertical
+// ones, and segments over the middle of the hole. Brute force: 4001 samples refined by ternary
+// search around the best one. The code must never be worse than that (1e-12 m).
 TEST(SegmentGeometry, ClosestParamToRimMatchesBruteForce) {
     std::mt19937_64 rng(99);
     std::uniform_real_distribution<double> u01(0.0, 1.0);
-    const double R = 0.03;
-    const int cases = 3000;
-    const int samples = 20001;
-    int missed = 0;
+    struct Rod {
+        double r, h;
+    };
+    const Rod rods[] = {{0.004, 0.006}, {0.0030303, 0.0069697}, {0.0025, 0.0075}};
+    const int per_case = 1000;
+    const int samples = 4001;
+    int missed = 0, missed_contact = 0, contacts = 0;
     double worst_miss = 0.0;
-    for (int k = 0; k < cases; ++k) {
-        const double h = k % 10 == 0 ? 0.0 : 0.01 * u01(rng);
-        const double r = 0.003;
-        // Centre within reach of the rim: a point of the rim plus an offset of up to h + 2 r.
-        const double phi = 2 * kPi * u01(rng);
-        const Vec3 q{R * std::cos(phi), R * std::sin(phi), 0.0};
-        const Vec3 off = ((h + 2 * r) * std::cbrt(u01(rng))) * random_unit(rng);
-        Vec3 c = q + off;
-        Vec3 e = random_unit(rng);
-        if (k % 2) {
-            // Adversarial half: nearly horizontal segments near the rim plane, where the distance
-            // along the segment can have two wells (a chord cutting the circle twice).
-            e = Vec3{e.x, e.y, 0.05 * e.z};
-            e = (1.0 / norm(e)) * e;
-            c.z = r * (2.0 * u01(rng) - 1.0);
-        }
-        const double s = closest_segment_param_to_rim(c, e, h, R);
-        ASSERT_GE(s, -h);
-        ASSERT_LE(s, h);
-        auto dist = [&](double t) {
-            const Vec3 p = c + t * e;
-            return std::hypot(std::hypot(p.x, p.y) - R, p.z);
-        };
-        const double code = dist(s);
-        double brute = dist(0.0);
-        double ds = 0.0;
-        if (h > 0) {
-            ds = 2 * h / (samples - 1);
-            brute = 1e300;
-            for (int m = 0; m < samples; ++m) brute = std::min(brute, dist(-h + m * ds));
-        }
-        // dist is 1-Lipschitz in t: the true minimum is in [brute - ds / 2, brute].
-        EXPECT_GE(code, brute - 0.5 * ds - 1e-15) << "case " << k;
-        if (code > brute + 1e-12) {
-            ++missed;
-            worst_miss = std::max(worst_miss, code - brute);
-            ADD_FAILURE() << "case " << k << ": rim distance " << code << " at s = " << s
-                          << ", brute force finds " << brute << " (h = " << h << ")";
+    for (double R : {0.006, 0.01, 0.03}) {
+        for (const Rod& rod : rods) {
+            const double r = rod.r;
+            for (int k = 0; k < per_case; ++k) {
+                const double h = k % 16 == 0 ? 0.0 : rod.h;
+                const double phi = 2 * kPi * u01(rng);
+                const Vec3 q{R * std::cos(phi), R * std::sin(phi), 0.0};
+                const Vec3 off = ((h + 2 * r) * std::cbrt(u01(rng))) * random_unit(rng);
+                Vec3 c = q + off;
+                Vec3 e = random_unit(rng);
+                switch (k % 4) {
+                    case 1:  // nearly horizontal, near the rim plane
+                        e = Vec3{e.x, e.y, 0.05 * e.z};
+                        c.z = r * (2.0 * u01(rng) - 1.0);
+                        break;
+                    case 2:  // nearly vertical
+                        e = Vec3{0.02 * e.x, 0.02 * e.y, e.z};
+                        break;
+                    case 3:
+                        if (k % 8 == 3)  // over the middle of the hole
+                            c = Vec3{0.3 * R * (2 * u01(rng) - 1), 0.3 * R * (2 * u01(rng) - 1),
+                                     r * (2 * u01(rng) - 1)};
+                        break;
+                    default:
+                        break;
+                }
+                e = (1.0 / norm(e)) * e;
+                const double s = closest_segment_param_to_rim(c, e, h, R);
+                ASSERT_GE(s, -h);
+                ASSERT_LE(s, h);
+                auto dist = [&](double t) {
+                    const Vec3 p = c + t * e;
+                    return std::hypot(std::hypot(p.x, p.y) - R, p.z);
+                };
+                const double code = dist(s);
+                double brute = dist(0.0);
+                if (h > 0) {
+                    const double ds = 2 * h / (samples - 1);
+                    double best_t = -h;
+                    brute = 1e300;
+                    for (int m = 0; m < samples; ++m) {
+                        const double t = -h + m * ds;
+                        const double d = dist(t);
+                        if (d < brute) {
+                            brute = d;
+                            best_t = t;
+                        }
+                    }
+                    double a = std::max(-h, best_t - ds), b = std::min(h, best_t + ds);
+                    for (int it = 0; it < 100; ++it) {
+                        const double m1 = a + (b - a) / 3, m2 = b - (b - a) / 3;
+                        if (dist(m1) < dist(m2)) b = m2; else a = m1;
+                    }
+                    brute = std::min(brute, dist(0.5 * (a + b)));
+                }
+                const bool contact = brute < r;
+                contacts += contact;
+                if (code > brute + 1e-12) {
+                    ++missed;
+                    missed_contact += contact;
+                    worst_miss = std::max(worst_miss, code - brute);
+                    ADD_FAILURE() << "R = " << R << " r = " << r << " h = " << h << ": rim distance "
+                                  << code << " at s = " << s << ", brute force " << brute
+                                  << " (overlap " << r - brute << " vs code " << r - code << ")";
+                }
+            }
         }
     }
-    std::printf("rim: %d of %d cases worse than brute force (worst by %.3e m)\n", missed, cases,
-                worst_miss);
+    std::printf("rim: %d cases worse than brute force (%d of %d contacts), worst by %.3e m\n",
+                missed, missed_contact, contacts, worst_miss);
 }
 
 // ---------------------------------------------------------------- shapes and mass properties

@@ -1,1 +1,497 @@
-#include <gtest/gtest.h>
+// Walls against independent expectations:
+//  - a sphere set down at rest on the rotating bottom (a turntable) first slips, then rolls
+//    without slipping; rolling on a turntable, its centre obeys dv/dt = (2/7) Omega e_z x v
+//    (friction is the only horizontal force, I = 2/5 m r^2), i.e. it runs on a circle at the
+//    angular rate (2/7) Omega with its contact point moving with the wall. The circle follows
+//    from the slipping phase, integrated here as a rigid sphere with Coulomb friction (an
+//    independent ODE);
+//  - a rod dropped flat (or slightly tilted) on the static bottom comes to rest flat on both end
+//    spheres, each carrying m g / 2, without drift or spin;
+//  - the side wall pushes radially inwards; a radial bounce restitutes the spring-dashpot value
+//    for a particle against a fixed wall (m_eff = m);
+//  - the orifice: a sphere over the hole falls freely through it (exit recorded at the crossing
+//    time), one over the plate rests, one straddling the rim is pushed from the rim point
+//    towards its centre, and a rod bridging a narrow orifice rests on the plate.
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "tests/engine/backend_param.hpp"
+
+using namespace silo;
+using namespace silo::test;
+
+namespace {
+
+class Walls : public ::testing::TestWithParam<std::string> {};
+
+constexpr double kG = 9.8;
+constexpr double kMu = 0.5;
+
+RunParams params(ShapeKind shape, double silo_radius, double orifice_radius, double omega) {
+    RunParams rp = paper_params(shape);
+    rp.silo.silo_radius = silo_radius;
+    rp.silo.orifice_radius = orifice_radius;
+    rp.silo.bottom_omega = omega;
+    rp.gravity = {0.0, 0.0, -kG};
+    return rp;
+}
+
+SimState one(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0}) {
+    SimState s = make_state(rp, 1, 0.15 * 2 * rp.shape.radius);
+    s.x[0] = x;
+    s.q[0] = q;
+    refresh_derived(s);
+    return s;
+}
+
+std::vector<ContactRecord> contacts_now(Backend& b) {
+    b.advance(1, true);
+    return b.contacts();
+}
+
+// ---- Rigid sphere on a turntable with Coulomb friction (independent of the engine).
+// Horizontal state: x, v and the slip velocity u of the contact point relative to the wall.
+// dv/dt = F/m, d(omega)/dt x (-r e_z) = (r^2 / I) F = 5/2 F/m, so
+// du/dt = 7/2 F/m - Omega e_z x v; F = -mu m g u/|u| while slipping.
+struct Circle {
+    double cx, cy, radius, t_stick;
+};
+
+Circle turntable_ode(double R, double Omega, double mu, double g) {
+    struct S {
+        double x, y, vx, vy, ux, uy;
+    };
+    auto deriv = [&](const S& s) {
+        const double un = std::hypot(s.ux, s.uy);
+        const double fx = -mu * g * s.ux / un, fy = -mu * g * s.uy / un;
+        return S{s.vx, s.vy, fx, fy, 3.5 * fx + Omega * s.vy, 3.5 * fy - Omega * s.vx};
+    };
+    auto add = [](const S& a, const S& b, double h) {
+        return S{a.x + h * b.x, a.y + h * b.y, a.vx + h * b.vx, a.vy + h * b.vy, a.ux + h * b.ux,
+                 a.uy + h * b.uy};
+    };
+    S s{R, 0.0, 0.0, 0.0, 0.0, -Omega * R};
+    const double h = 1e-7;
+    double t = 0;
+    while (std::hypot(s.ux, s.uy) > 4.0 * 3.5 * mu * g * h) {
+        const S k1 = deriv(s);
+        const S k2 = deriv(add(s, k1, h / 2));
+        const S k3 = deriv(add(s, k2, h / 2));
+        const S k4 = deriv(add(s, k3, h));
+        s = {s.x + h / 6 * (k1.x + 2 * k2.x + 2 * k3.x + k4.x),
+             s.y + h / 6 * (k1.y + 2 * k2.y + 2 * k3.y + k4.y),
+             s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
+             s.vy + h / 6 * (k1.vy + 2 * k2.vy + 2 * k3.vy + k4.vy),
+             s.ux + h / 6 * (k1.ux + 2 * k2.ux + 2 * k3.ux + k4.ux),
+             s.uy + h / 6 * (k1.uy + 2 * k2.uy + 2 * k3.uy + k4.uy)};
+        t += h;
+    }
+    // Rolling: v turns at w = 2/7 Omega about the centre c = x + e_z x v / w.
+    const double w = 2.0 / 7.0 * Omega;
+    return {s.x - s.vy / w, s.y + s.vx / w, std::hypot(s.vx, s.vy) / w, t};
+}
+
+double unwrap(double prev_unwrapped, double prev_raw, double raw) {
+    double d = raw - prev_raw;
+    while (d > kPi) d -= 2 * kPi;
+    while (d < -kPi) d += 2 * kPi;
+    return prev_unwrapped + d;
+}
+
+double slope(const std::vector<double>& t, const std::vector<double>& y) {
+    double st = 0, sy = 0, stt = 0, sty = 0;
+    const double n = static_cast<double>(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        st += t[i];
+        sy += y[i];
+        stt += t[i] * t[i];
+        sty += t[i] * y[i];
+    }
+    return (n * sty - st * sy) / (n * stt - st * st);
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ rotating bottom
+
+TEST_P(Walls, SphereOnTurntableRollsAtTwoSeventhsOmega) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const double Omega = 2 * kPi * 0.5;
+    const double R = 0.05;
+    const RunParams rp = params(ShapeKind::kSphere, 100.0, 0.0, Omega);
+    const double r = rp.shape.radius;
+    const double overlap = rp.shape.mass * kG / rp.contact.kn;
+    SimState s = one(rp, {R, 0.0, r - overlap});
+    backend->upload(s);
+
+    const Circle ode = turntable_ode(R, Omega, kMu, kG);
+    const double w = 2.0 / 7.0 * Omega;
+    // Skip the slipping phase (ode.t_stick ~ 9 ms) and the settling of the tangential spring.
+    const double dt = s.dt;
+    const std::int64_t start = 30000, every = 10000, samples = 21;  // 30 ms .. 230 ms
+    backend->advance(start, false);
+    std::vector<double> t, ang;
+    double prev_raw = 0;
+    double max_slip = 0, max_cdev = 0, max_rdev = 0, max_omega_z = 0, speed0 = 0, max_speed_dev = 0;
+    for (std::int64_t k = 0; k < samples; ++k) {
+        if (k > 0) backend->advance(every, false);
+        backend->download(s);
+        const Vec3 x = s.x[0], v = s.v[0], om = s.omega[0];
+        // Contact point just below the centre, and the wall's velocity there.
+        const Vec3 p{x.x, x.y, 0.0};
+        const Vec3 vp = v + cross(om, p - x);
+        const Vec3 wall = bottom_velocity(Omega, p);
+        max_slip = std::max(max_slip, norm(vp - wall));
+        const double raw = std::atan2(v.y, v.x);
+        t.push_back((start + k * every) * dt);
+        ang.push_back(k == 0 ? raw : unwrap(ang.back(), prev_raw, raw));
+        prev_raw = raw;
+        // Circle of the rolling motion: centre x + e_z x v / w, radius |v| / w.
+        const double cx = x.x - v.y / w, cy = x.y + v.x / w;
+        max_cdev = std::max(max_cdev, std::hypot(cx - ode.cx, cy - ode.cy));
+        max_rdev = std::max(max_rdev, std::fabs(std::hypot(v.x, v.y) / w - ode.radius));
+        const double speed = std::hypot(v.x, v.y);
+        if (k == 0) speed0 = speed;
+        max_speed_dev = std::max(max_speed_dev, std::fabs(speed - speed0) / speed0);
+        max_omega_z = std::max(max_omega_z, std::fabs(om.z));
+    }
+    const double rate = slope(t, ang);
+    std::printf("turntable: v turns at %.5f rad/s (2/7 Omega = %.5f, ratio %.5f); |v| %.5f m/s "
+                "(2/7 Omega R = %.5f; |v| varies by %.1e); circle centre off the ODE's (%.2e, "
+                "%.2e) by at most %.2e m, radius %.5f vs ODE %.5f (max dev %.1e m); contact slip "
+                "%.1e m/s (Omega R = %.3f); |omega_z| %.1e; ODE stick at %.2f ms\n",
+                rate, w, rate / w, speed0, w * R, max_speed_dev, ode.cx, ode.cy, max_cdev,
+                speed0 / w, ode.radius, max_rdev, max_slip, Omega * R, max_omega_z,
+                ode.t_stick * 1e3);
+    EXPECT_NEAR(rate / w, 1.0, 0.01);
+    EXPECT_LT(max_speed_dev, 0.01);
+    EXPECT_LT(max_slip, 1e-3 * Omega * R);  // contact point moves with the wall
+    EXPECT_LT(max_cdev, 0.01 * R);
+    EXPECT_LT(max_rdev, 0.01 * R);
+    EXPECT_LT(max_omega_z, 1e-9);
+    // It really is moving: far from the wall speed Omega R, near (2/7) Omega R.
+    EXPECT_NEAR(speed0 / (w * R), 1.0, 0.05);
+}
+
+// ------------------------------------------------------------------ rod dropped on the bottom
+
+namespace {
+
+struct Rest {
+    Vec3 x, v, omega, axis;
+    std::vector<ContactRecord> contacts;
+};
+
+Rest drop_rod(Backend& backend, const RunParams& rp, double height, double tilt, double settle) {
+    const double r = rp.shape.radius;
+    // Axis along x, tilted by `tilt` about y (the +x end lower for tilt > 0).
+    const Quat q = axis_angle({0, 1, 0}, 0.5 * kPi + tilt);
+    SimState s = one(rp, {0.0, 0.0, r + height}, q);
+    backend.upload(s);
+    backend.advance(std::llround(settle / s.dt) - 1, false);
+    Rest out;
+    out.contacts = contacts_now(backend);
+    backend.download(s);
+    out.x = s.x[0];
+    out.v = s.v[0];
+    out.omega = s.omega[0];
+    out.axis = s.axis[0];
+    return out;
+}
+
+void check_rest_on_two_ends(const RunParams& rp, const Rest& rest, const char* what) {
+    const double m = rp.shape.mass;
+    int bottom = 0;
+    double fz_sum = 0;
+    Vec3 fh_sum{0, 0, 0};
+    double max_fz_dev = 0, max_fh_ratio = 0;
+    for (const ContactRecord& c : rest.contacts) {
+        EXPECT_EQ(c.j, kWallBottom) << what;
+        if (c.j != kWallBottom) continue;
+        ++bottom;
+        fz_sum += c.force.z;
+        EXPECT_NEAR(c.force.z / (0.5 * m * kG), 1.0, 0.01) << what;
+        // Static friction may hold a self-equilibrated tangential prestress after an impact, but
+        // every contact must be inside its Coulomb cone.
+        EXPECT_LE(std::hypot(c.force.x, c.force.y), kMu * c.force.z) << what;
+        fh_sum += c.force;
+        max_fz_dev = std::max(max_fz_dev, std::fabs(c.force.z / (0.5 * m * kG) - 1.0));
+        max_fh_ratio = std::max(max_fh_ratio, std::hypot(c.force.x, c.force.y) / (kMu * c.force.z));
+        // At an end: |x - x_c| = a / 2.
+        EXPECT_NEAR(std::fabs(c.point.x - rest.x.x), rp.shape.half_axis, 1e-6) << what;
+    }
+    EXPECT_EQ(bottom, 2) << what;
+    // At rest the horizontal forces balance.
+    EXPECT_LT(std::hypot(fh_sum.x, fh_sum.y), 1e-6 * m * kG) << what;
+    std::printf("%s: %d bottom contacts, F_z sum %.5f m g (each within %.1e of m g / 2), "
+                "horizontal force per contact up to %.2e of mu F_n; axis_z %.1e, |v| %.1e m/s, "
+                "|omega| %.1e rad/s, centre at (%.2e, %.2e)\n", what, bottom, fz_sum / (m * kG),
+                max_fz_dev, max_fh_ratio, rest.axis.z, norm(rest.v), norm(rest.omega),
+                rest.x.x, rest.x.y);
+    EXPECT_LT(std::fabs(rest.axis.z), 1e-3) << what;
+}
+
+}  // namespace
+
+TEST_P(Walls, RodDroppedFlatRestsOnBothEnds) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const RunParams rp = params(ShapeKind::kSpherocylinder, 100.0, 0.0, 0.0);
+    const Rest rest = drop_rod(*backend, rp, 1e-4, 0.0, 0.15);
+    check_rest_on_two_ends(rp, rest, "rod dropped flat from 0.1 mm");
+    EXPECT_LT(std::hypot(rest.x.x, rest.x.y), 1e-5);  // no horizontal drift
+    EXPECT_LT(norm(rest.omega), 1e-6);                // no spin-up
+    EXPECT_LT(norm(rest.v), 1e-4);
+}
+
+TEST_P(Walls, RodDroppedTiltedComesToRestFlat) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const RunParams rp = params(ShapeKind::kSpherocylinder, 100.0, 0.0, 0.0);
+    // One end 0.14 mm lower than the other.
+    Rest rest = drop_rod(*backend, rp, 2e-4, 0.02, 0.3);
+    check_rest_on_two_ends(rp, rest, "rod dropped tilted by 0.02 rad from 0.2 mm");
+    EXPECT_LT(norm(rest.v), 1e-4);
+    EXPECT_LT(norm(rest.omega), 1e-2);
+    // At rest it stays put: no creep, no spin-up over another 50 ms.
+    SimState s;
+    backend->download(s);
+    const Vec3 x0 = s.x[0];
+    backend->advance(50000, false);
+    backend->download(s);
+    std::printf("tilted drop: moved %.2e m in the next 50 ms, |omega| %.1e rad/s\n",
+                norm(s.x[0] - x0), norm(s.omega[0]));
+    EXPECT_LT(norm(s.x[0] - x0), 1e-7);
+    EXPECT_LT(norm(s.omega[0]), 1e-4);
+    EXPECT_LT(std::fabs(s.axis[0].z), 1e-3);
+}
+
+// ------------------------------------------------------------------ side wall
+
+TEST_P(Walls, SideWallPushesRadiallyInward) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    RunParams rp = params(ShapeKind::kSphere, 0.095, 0.0, 0.0);
+    rp.gravity = {0.0, 0.0, 0.0};
+    const double r = rp.shape.radius;
+    const double phi = 0.7, delta = 1e-5;
+    const Vec3 out{std::cos(phi), std::sin(phi), 0.0};
+    const double rho = rp.silo.silo_radius - r + delta;
+    SimState s = one(rp, {rho * out.x, rho * out.y, 0.5});
+    backend->upload(s);
+    const auto cs = contacts_now(*backend);
+    ASSERT_EQ(cs.size(), 1u);
+    EXPECT_EQ(cs[0].j, kWallSide);
+    const Vec3 f = cs[0].force;
+    EXPECT_GT(-dot(f, out) / norm(f), 1.0 - 1e-9);  // radially inward
+    EXPECT_NEAR(norm(f) / (rp.contact.kn * delta), 1.0, 1e-3);
+    // Contact point in the middle of the overlap: between the wall (R_c) and the sphere's far
+    // side (R_c + delta).
+    EXPECT_NEAR(std::hypot(cs[0].point.x, cs[0].point.y), rp.silo.silo_radius + 0.5 * delta, 1e-9);
+}
+
+TEST_P(Walls, SideWallRadialBounce) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    RunParams rp = params(ShapeKind::kSphere, 0.095, 0.0, 0.0);
+    rp.gravity = {0.0, 0.0, 0.0};
+    const double r = rp.shape.radius, m = rp.shape.mass;
+    const double phi = -2.3;
+    const Vec3 out{std::cos(phi), std::sin(phi), 0.0};
+    const double v0 = 0.5;
+    const double rho0 = rp.silo.silo_radius - r - 2e-4;
+    SimState s = one(rp, {rho0 * out.x, rho0 * out.y, 0.5});
+    s.v[0] = v0 * out;
+    backend->upload(s);
+    int steps_in_contact = 0;
+    for (int k = 0; k < 5000; ++k) {
+        backend->advance(1, false);
+        const Diagnostics d = backend->diagnostics();
+        if (d.max_overlap > 0) ++steps_in_contact;
+    }
+    backend->download(s);
+    // Fixed wall: m_eff = m, zeta = gamma_n / (2 m), omega_d = sqrt(k / m - zeta^2).
+    const double zeta = rp.contact.gamma_n / (2 * m);
+    const double wd = std::sqrt(rp.contact.kn / m - zeta * zeta);
+    const double e_wall = std::exp(-kPi * zeta / wd);
+    const double tc = kPi / wd;
+    const double e = -dot(s.v[0], out) / v0;
+    const Vec3 tangential = s.v[0] - dot(s.v[0], out) * out;
+    std::printf("side-wall bounce: e = %.5f (fixed-wall theory %.5f), contact %d steps (theory "
+                "%.1f us), tangential velocity after %.1e m/s\n",
+                e, e_wall, steps_in_contact, tc * 1e6, norm(tangential));
+    EXPECT_NEAR(e / e_wall, 1.0, 0.01);
+    EXPECT_NEAR(steps_in_contact * s.dt / tc, 1.0, 0.02);
+    EXPECT_LT(norm(tangential), 1e-12);
+}
+
+// ------------------------------------------------------------------ orifice
+
+TEST_P(Walls, SphereOverTheHoleFallsThrough) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const RunParams rp = params(ShapeKind::kSphere, 0.095, 0.03, 0.0);
+    const double z0 = rp.shape.radius + 2e-3;
+    const Vec3 x0{0.004, -0.003, z0};
+    SimState s = one(rp, x0);
+    backend->upload(s);
+    // Free fall: crosses z = 0 at sqrt(2 z0 / g); 40 ms is just past it.
+    const std::int64_t steps = 40000;
+    backend->advance(steps, false);
+    backend->download(s);
+    const double t = steps * s.dt;
+    EXPECT_NEAR(s.x[0].z, z0 - 0.5 * kG * t * t, 1e-9);
+    EXPECT_NEAR(s.x[0].x, x0.x, 1e-15);
+    EXPECT_NEAR(s.x[0].y, x0.y, 1e-15);
+    std::vector<std::int64_t> exit_step;
+    std::vector<Vec3> exit_v;
+    backend->exits(exit_step, exit_v);
+    const double t_cross = std::sqrt(2 * z0 / kG);
+    ASSERT_GE(exit_step[0], 0);
+    EXPECT_NEAR(exit_step[0] * s.dt, t_cross, 1.01e-6);
+    EXPECT_NEAR(exit_v[0].z, -kG * t_cross, 1e-5);
+    // Far below it is removed.
+    backend->advance(60000, false);
+    EXPECT_EQ(backend->diagnostics().active, 0);
+    EXPECT_EQ(backend->diagnostics().exited, 1);
+}
+
+TEST_P(Walls, SphereOverThePlateRests) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const RunParams rp = params(ShapeKind::kSphere, 0.095, 0.03, 0.0);
+    const double r = rp.shape.radius, m = rp.shape.mass;
+    const double overlap = m * kG / rp.contact.kn;
+    // Centre over the plate but close to the edge: the plate supports it, the rim does not.
+    for (double rho : {0.05, 0.03 + 0.3 * r}) {
+        SimState s = one(rp, {rho, 0.0, r - overlap});
+        backend->upload(s);
+        backend->advance(50000 - 1, false);
+        const auto cs = contacts_now(*backend);
+        backend->download(s);
+        EXPECT_NEAR(s.x[0].z, r - overlap, 1e-9) << rho;
+        EXPECT_NEAR(s.x[0].x, rho, 1e-9) << rho;
+        std::vector<std::int64_t> exit_step;
+        std::vector<Vec3> exit_v;
+        backend->exits(exit_step, exit_v);
+        EXPECT_EQ(exit_step[0], -1) << rho;
+        ASSERT_EQ(cs.size(), 1u) << rho;
+        EXPECT_EQ(cs[0].j, kWallBottom) << rho;
+        EXPECT_NEAR(cs[0].force.z / (m * kG), 1.0, 1e-6) << rho;
+    }
+}
+
+TEST_P(Walls, SphereStraddlingTheRimIsPushedFromTheRimPoint) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const double Ro = 0.03;
+    const RunParams rp = params(ShapeKind::kSphere, 0.095, Ro, 0.0);
+    const double r = rp.shape.radius;
+    const double phi = 1.1, delta = 1e-5;
+    const Vec3 radial{std::cos(phi), std::sin(phi), 0.0};
+    // Centre over the hole, 0.3 r inside the rim, at distance r - delta from the rim point q.
+    const double rho = Ro - 0.3 * r;
+    const double z = std::sqrt((r - delta) * (r - delta) - 0.09 * r * r);
+    const Vec3 x{rho * radial.x, rho * radial.y, z};
+    const Vec3 q = Ro * radial;
+    const Vec3 n = (1.0 / norm(x - q)) * (x - q);
+    SimState s = one(rp, x);
+    backend->upload(s);
+    const auto cs = contacts_now(*backend);
+    ASSERT_EQ(cs.size(), 1u);
+    EXPECT_EQ(cs[0].j, kWallRim);
+    const Vec3 f = cs[0].force;
+    EXPECT_GT(dot(f, n) / norm(f), 1.0 - 1e-9);  // from the rim point towards the centre
+    EXPECT_GT(f.z, 0.0);                          // it supports the sphere
+    EXPECT_NEAR(norm(f) / (rp.contact.kn * delta), 1.0, 1e-3);
+    EXPECT_NEAR(norm(cs[0].point - (q - (0.5 * delta) * n)), 0.0, 1e-9);
+    // A single edge cannot hold a sphere whose centre is not above it: released, it rolls over
+    // the edge into the hole and leaves.
+    SimState s2 = one(rp, {rho * radial.x, rho * radial.y, std::sqrt(r * r - 0.09 * r * r)});
+    backend->upload(s2);
+    backend->advance(200000, false);
+    std::vector<std::int64_t> exit_step;
+    std::vector<Vec3> exit_v;
+    backend->exits(exit_step, exit_v);
+    EXPECT_GE(exit_step[0], 0);
+    std::printf("straddling sphere released on the rim: left at %.1f ms\n", exit_step[0] * 1e-3);
+}
+
+TEST_P(Walls, RodBridgingNarrowOrificeRests) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    // D = 10 mm: wider than the rod diameter (6.06 mm), shorter than its length (20 mm); the end
+    // spheres' centres (at +-6.97 mm) are over the plate.
+    const double Ro = 0.005;
+    const RunParams rp = params(ShapeKind::kSpherocylinder, 0.095, Ro, 0.0);
+    const double r = rp.shape.radius, m = rp.shape.mass;
+    const double overlap = m * kG / (2 * rp.contact.kn);
+    SimState s = one(rp, {0.0, 0.0, r - overlap}, axis_angle({0, 1, 0}, 0.5 * kPi));
+    backend->upload(s);
+    backend->advance(50000 - 1, false);
+    const auto cs = contacts_now(*backend);
+    backend->download(s);
+    double fz = 0;
+    int bottom = 0, rim = 0;
+    for (const ContactRecord& c : cs) {
+        fz += c.force.z;
+        bottom += c.j == kWallBottom;
+        rim += c.j == kWallRim;
+    }
+    std::printf("rod bridging a 10 mm orifice: %d bottom and %d rim contacts, total F_z = %.5f m "
+                "g, centre z - r = %.2e m\n", bottom, rim, fz / (m * kG), s.x[0].z - r);
+    EXPECT_NEAR(fz / (m * kG), 1.0, 1e-3);
+    EXPECT_EQ(bottom, 2);
+    EXPECT_EQ(rim, 0);  // both ends over the plate: the plate carries it, the edge adds nothing
+    EXPECT_LT(norm(s.omega[0]), 1e-6);
+    EXPECT_LT(norm(s.v[0]), 1e-8);
+    EXPECT_NEAR(s.x[0].z, r - overlap, 1e-7);
+    EXPECT_LT(std::hypot(s.x[0].x, s.x[0].y), 1e-9);
+    std::vector<std::int64_t> exit_step;
+    std::vector<Vec3> exit_v;
+    backend->exits(exit_step, exit_v);
+    EXPECT_EQ(exit_step[0], -1);
+    // Standing upright over the same hole it falls through.
+    SimState up = one(rp, {0.0, 0.0, rp.shape.half_axis + r + 1e-3});
+    backend->upload(up);
+    backend->advance(100000, false);
+    backend->exits(exit_step, exit_v);
+    EXPECT_GE(exit_step[0], 0);
+}
+
+// A rod lying flat across the edge with one end over the hole and its centre over the plate,
+// 2 mm from the edge: a lever resting on the edge and on its far end. Statics (torques about the
+// centre, c = 2 mm from the edge, a/2 from the supported end): F_edge c = F_end a/2 and
+// F_edge + F_end = m g, so F_edge = m g (a/2) / (a/2 + c), F_end = m g c / (a/2 + c).
+TEST_P(Walls, RodLyingAcrossTheEdgeRestsOnEdgeAndEnd) {
+    SILO_BACKEND_OR_SKIP(backend, GetParam());
+    const double Ro = 0.03, c = 0.002;
+    const RunParams rp = params(ShapeKind::kSpherocylinder, 0.095, Ro, 0.0);
+    const double r = rp.shape.radius, m = rp.shape.mass, h = rp.shape.half_axis;
+    SimState s = one(rp, {Ro + c, 0.0, r - m * kG / (2 * rp.contact.kn)},
+                     axis_angle({0, 1, 0}, 0.5 * kPi));
+    backend->upload(s);
+    backend->advance(100000 - 1, false);
+    const auto cs = contacts_now(*backend);
+    backend->download(s);
+    double f_edge = 0, f_end = 0;
+    int bottom = 0, rim = 0;
+    for (const ContactRecord& k : cs) {
+        if (k.j == kWallRim) {
+            ++rim;
+            f_edge += k.force.z;
+            EXPECT_NEAR(k.point.x, Ro, 1e-6);
+        }
+        if (k.j == kWallBottom) {
+            ++bottom;
+            f_end += k.force.z;
+            EXPECT_NEAR(k.point.x, Ro + c + h, 1e-6);
+        }
+    }
+    const double expect_edge = h / (h + c), expect_end = c / (h + c);
+    std::printf("rod across the edge: %d rim and %d bottom contacts, F_edge %.5f m g (statics "
+                "%.5f), F_end %.5f m g (statics %.5f), |v| %.1e, |omega| %.1e, x moved %.1e m\n",
+                rim, bottom, f_edge / (m * kG), expect_edge, f_end / (m * kG), expect_end,
+                norm(s.v[0]), norm(s.omega[0]), s.x[0].x - (Ro + c));
+    EXPECT_EQ(rim, 1);
+    EXPECT_EQ(bottom, 1);
+    EXPECT_NEAR(f_edge / (m * kG), expect_edge, 2e-3);
+    EXPECT_NEAR(f_end / (m * kG), expect_end, 2e-3);
+    EXPECT_LT(std::fabs(s.x[0].x - (Ro + c)), 1e-6);
+    EXPECT_LT(norm(s.omega[0]), 1e-4);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, Walls, ::testing::ValuesIn(silo::test::all_backends()));

@@ -1,0 +1,241 @@
+// `silo campaign init|run|status|retry|export`: whole campaigns (docs/campaign.md).
+#include <signal.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "app/commands.hpp"
+#include "campaign/campaign_dir.hpp"
+#include "campaign/campaign_file.hpp"
+#include "campaign/devices.hpp"
+#include "campaign/layout.hpp"
+#include "campaign/runner.hpp"
+#include "db/campaign_db.hpp"
+
+namespace silo::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Every failure of a campaign command is a message for people on stderr; the exit code says
+// what kind: 1 the work did not all succeed, 2 bad input (a file, a directory, an option).
+int report_bad_input(const std::exception& e) {
+    std::string text = e.what();
+    std::size_t begin = 0;
+    while (begin <= text.size()) {
+        const auto end = text.find('\n', begin);
+        std::cerr << "silo: " << text.substr(begin, end == std::string::npos ? end : end - begin) << "\n";
+        if (end == std::string::npos) break;
+        begin = end + 1;
+    }
+    return 2;
+}
+
+struct InitArgs {
+    std::string config, dir;
+};
+
+int run_init(const InitArgs& a) {
+    try {
+        const campaign::InitReport r = campaign::init_campaign(a.config, a.dir);
+        std::cout << (r.created ? "created" : "updated") << " campaign " << r.name << " in " << a.dir << ": "
+                  << r.fills + r.discharges << " tasks (" << r.fills << " fills, " << r.discharges
+                  << " discharges), " << r.added << " new, " << r.already_done << " already done\n";
+        if (r.not_in_file > 0)
+            std::cout << "note: " << r.not_in_file
+                      << " tasks in the database are not made by this file (from an earlier version of it); "
+                         "they are kept, and `silo campaign run` still runs those not done\n";
+        std::cout << "next: silo campaign run " << a.dir << "\n";
+        return 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+struct RunArgs {
+    std::string dir;
+    int workers = 0;
+    int threads = 0;
+    std::string backend = "cpu";
+    std::string gpus;
+    double stale_after = 120;
+    double heartbeat = 5;
+    std::string display = "auto";
+};
+
+void on_stop_signal(int) { campaign::request_runner_stop(); }
+
+int run_run(const RunArgs& a) {
+    campaign::RunnerOptions o;
+    try {
+        campaign::require_campaign_dir(a.dir);
+        o.campaign_dir = a.dir;
+        // The runner starts its children from its own executable, whatever its name or path.
+        o.simulate_executable = "/proc/self/exe";
+        if (char path[4096]; readlink("/proc/self/exe", path, sizeof path - 1) > 0) {
+            path[std::min<ssize_t>(readlink("/proc/self/exe", path, sizeof path - 1), sizeof path - 1)] = 0;
+            o.simulate_executable = path;
+        }
+        o.backend = a.backend;
+        if (!a.gpus.empty() || a.backend == "cuda") {
+            const campaign::VisibleDevices visible = campaign::visible_devices();
+            if (a.backend != "cuda" && !visible.fake)
+                throw std::invalid_argument("--gpus " + a.gpus + " needs --backend cuda");
+            o.devices = campaign::parse_gpu_list(a.gpus.empty() ? "all" : a.gpus, visible);
+            o.fake_devices = visible.fake;
+        }
+        // One worker per GPU, else one; a worker's child uses the cores left to it.
+        o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
+        const int cores = std::max(1u, std::thread::hardware_concurrency());
+        o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
+        o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
+        o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
+        using D = campaign::RunnerOptions::Display;
+        o.display = a.display == "live" ? D::live : a.display == "lines" ? D::lines : a.display == "none" ? D::none : D::automatic;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+
+    struct sigaction action {};
+    action.sa_handler = on_stop_signal;
+    sigemptyset(&action.sa_mask);
+    struct sigaction old_int {}, old_term {}, old_hup {};
+    sigaction(SIGINT, &action, &old_int);
+    sigaction(SIGTERM, &action, &old_term);
+    sigaction(SIGHUP, &action, &old_hup);
+    campaign::RunnerReport r;
+    try {
+        r = campaign::run_campaign(o, std::cerr);
+    } catch (const std::exception& e) {
+        std::cerr << "silo: campaign run: " << e.what() << "\n";
+        return 2;
+    }
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    sigaction(SIGHUP, &old_hup, nullptr);
+
+    const auto& c = r.counts;
+    std::cerr << "this run: " << r.completed << " tasks done, " << r.failed_attempts << " failed attempts; campaign: "
+              << c.done << "/" << c.total() << " done, " << c.failed << " failed, " << c.pending << " pending, "
+              << c.running << " running elsewhere\n";
+    if (r.stopped) {
+        std::cerr << "stopped: the interrupted tasks resume from their checkpoints with `silo campaign run "
+                  << a.dir << "`\n";
+        return 1;
+    }
+    if (c.failed > 0) {
+        std::cerr << "some tasks failed: `silo campaign status " << a.dir << "` lists them with their reasons\n";
+        return 1;
+    }
+    if (c.pending > 0) return 1;  // blocked (by a failed fill) or left for another runner
+    return 0;
+}
+
+struct DirArgs {
+    std::string dir;
+    bool failed = false;
+};
+
+int run_status(const DirArgs& a) {
+    try {
+        campaign::print_status(a.dir, std::cout);
+        return 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+int run_retry(const DirArgs& a) {
+    try {
+        const int n = campaign::retry_failed_tasks(a.dir);
+        std::cout << n << " failed task" << (n == 1 ? "" : "s") << " back to pending, attempts reset"
+                  << (n > 0 ? ": run them with `silo campaign run " + a.dir + "`" : std::string()) << "\n";
+        return 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+struct ExportArgs {
+    std::string dir;
+    std::string format = "csv";
+    std::string table = "results_with_params";
+    std::string out;
+};
+
+int run_export(const ExportArgs& a) {
+    try {
+        campaign::require_campaign_dir(a.dir);
+        db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(a.dir));
+        bool known = false;
+        std::string tables;
+        for (const auto& t : db.exportable_tables()) {
+            known = known || t == a.table;
+            tables += (tables.empty() ? "" : ", ") + t;
+        }
+        if (!known) throw std::invalid_argument("--table " + a.table + ": no such table (available: " + tables + ")");
+        const db::ExportFormat format = db::export_format_from_string(a.format);
+        if (a.out.empty() || a.out == "-") {
+            db.export_table(a.table, format, std::cout);
+        } else {
+            std::ofstream file(a.out);
+            if (!file) throw std::invalid_argument("--out " + a.out + ": cannot write it");
+            db.export_table(a.table, format, file);
+        }
+        return 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+}  // namespace
+
+void register_campaign(CLI::App& app) {
+    CLI::App* campaign = app.add_subcommand("campaign", "Whole campaigns: expand a campaign file, run, watch, resume");
+    campaign->require_subcommand(1);
+
+    auto init = std::make_shared<InitArgs>();
+    CLI::App* c_init = campaign->add_subcommand("init", "Validate a campaign file and create (or update) its directory");
+    c_init->add_option("config", init->config, "Campaign file (JSON, docs/campaign.md)")->required()->check(CLI::ExistingFile);
+    c_init->add_option("--dir", init->dir, "Campaign directory")->required();
+    c_init->callback([init] { set_exit_code(run_init(*init)); });
+
+    auto run = std::make_shared<RunArgs>();
+    CLI::App* c_run = campaign->add_subcommand("run", "Run the campaign's tasks (resuming interrupted ones)");
+    c_run->add_option("dir", run->dir, "Campaign directory")->required();
+    c_run->add_option("--workers", run->workers, "Tasks run at once (default: 1, or one per GPU)")->check(CLI::PositiveNumber);
+    c_run->add_option("--threads", run->threads, "Threads of each task (default: cores / workers)")->check(CLI::PositiveNumber);
+    c_run->add_option("--backend", run->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+    c_run->add_option("--gpus", run->gpus, "GPUs for the workers, round robin: 'all' or a list such as 0,1 (cuda)");
+    c_run->add_option("--stale-after", run->stale_after,
+                      "Seconds without heartbeat after which a task of another host's worker is presumed dead")
+        ->check(CLI::Range(10.0, 1e6));
+    c_run->add_option("--heartbeat", run->heartbeat, "Seconds between heartbeats")->check(CLI::Range(0.1, 3600.0))->group("");
+    c_run->add_option("--progress", run->display, "auto, live (redrawn), lines (appended) or none")
+        ->check(CLI::IsMember({"auto", "live", "lines", "none"}));
+    c_run->callback([run] { set_exit_code(run_run(*run)); });
+
+    auto status = std::make_shared<DirArgs>();
+    CLI::App* c_status = campaign->add_subcommand("status", "Counts by state, running and failed tasks");
+    c_status->add_option("dir", status->dir, "Campaign directory")->required();
+    c_status->callback([status] { set_exit_code(run_status(*status)); });
+
+    auto retry = std::make_shared<DirArgs>();
+    CLI::App* c_retry = campaign->add_subcommand("retry", "Put failed tasks back to pending (attempts reset)");
+    c_retry->add_option("dir", retry->dir, "Campaign directory")->required();
+    c_retry->add_flag("--failed", retry->failed, "Retry the failed tasks (the default and only choice)");
+    c_retry->callback([retry] { set_exit_code(run_retry(*retry)); });
+
+    auto exp = std::make_shared<ExportArgs>();
+    CLI::App* c_export = campaign->add_subcommand("export", "Write a table of the database as CSV or JSON");
+    c_export->add_option("dir", exp->dir, "Campaign directory")->required();
+    c_export->add_option("--format", exp->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
+    c_export->add_option("--table", exp->table, "Table or view (default: results_with_params)");
+    c_export->add_option("--out", exp->out, "File to write (default: stdout)");
+    c_export->callback([exp] { set_exit_code(run_export(*exp)); });
+}
+
+}  // namespace silo::cli

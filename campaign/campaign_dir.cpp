@@ -1,0 +1,166 @@
+#include "campaign/campaign_dir.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <ostream>
+#include <set>
+#include <stdexcept>
+
+#include "campaign/campaign_file.hpp"
+#include "campaign/child_process.hpp"
+#include "campaign/format.hpp"
+#include "campaign/layout.hpp"
+#include "db/campaign_db.hpp"
+#include "engine/version.hpp"
+
+namespace silo::campaign {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+void require_campaign_dir(const fs::path& dir) {
+    if (!fs::exists(layout::database(dir)))
+        throw std::runtime_error("no campaign in '" + dir.string() +
+                                 "' (no campaign.db): create one with `silo campaign init CONFIG.json --dir " +
+                                 dir.string() + "`");
+}
+
+InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir) {
+    // Everything is checked before the first file is created.
+    const CampaignPlan plan = load_campaign_file(campaign_file);
+    InitReport report;
+    report.name = plan.name;
+    report.fills = plan.fills;
+    report.discharges = plan.discharges;
+    const bool has_db = fs::exists(layout::database(dir));
+    if (!has_db && fs::exists(dir) && !(fs::is_directory(dir) && fs::is_empty(dir)))
+        throw std::runtime_error("'" + dir.string() +
+                                 "' exists and is not a campaign directory (no campaign.db): "
+                                 "give a new or empty directory");
+    report.created = !has_db;
+    fs::create_directories(dir);
+
+    db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    std::set<std::string> planned;
+    for (const auto& t : plan.tasks) planned.insert(t.id);
+    std::map<std::string, db::TaskState> existing;
+    for (const db::Task& t : db.tasks()) existing[t.id] = t.state;
+    for (const auto& [id, state] : existing) {
+        if (!planned.count(id)) ++report.not_in_file;
+        else if (state == db::TaskState::done) ++report.already_done;
+    }
+    report.added = db.upsert_tasks(plan.tasks);
+    db.set_campaign({plan.name, plan.source, kSiloVersion, host_name()});
+    {
+        const fs::path copy = layout::campaign_copy(dir);
+        std::ofstream out(copy.string() + ".tmp");
+        out << plan.source.dump(2) << "\n";
+        out.close();
+        fs::rename(copy.string() + ".tmp", copy);
+    }
+    return report;
+}
+
+int retry_failed_tasks(const fs::path& dir) {
+    require_campaign_dir(dir);
+    db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    return db.retry_failed();
+}
+
+namespace {
+
+std::string describe_point(const db::Task& t) {
+    char text[128];
+    if (t.kind == db::TaskKind::fill)
+        std::snprintf(text, sizeof text, "%-9s %-10s %-8s %-8s %4lld", "fill", t.shape.c_str(), "", "",
+                      static_cast<long long>(t.seed));
+    else
+        std::snprintf(text, sizeof text, "%-9s %-10s %-8g %-8g %4lld", "discharge", t.shape.c_str(),
+                      t.orifice_mm.value_or(0), t.rotation_hz.value_or(0), static_cast<long long>(t.seed));
+    return text;
+}
+
+std::string progress_of(const fs::path& dir, const db::Task& t) {
+    std::ifstream in(layout::run_dir(layout::task_dir(dir, t.id)) / "progress.json");
+    if (!in) return "starting";
+    json p;
+    try {
+        in >> p;
+    } catch (const std::exception&) {
+        return "?";
+    }
+    char text[160];
+    if (t.kind == db::TaskKind::discharge)
+        std::snprintf(text, sizeof text, "t %.2f/%.3g s, out %lld, Q %.1f g/s, ETA %s", p.value("simulated_time", 0.0),
+                      p.value("max_time", 0.0), static_cast<long long>(p.value("exits", 0LL)),
+                      1e3 * p.value("flow_rate_kg_s", 0.0), format_duration(p.value("eta_seconds", -1.0)).c_str());
+    else
+        std::snprintf(text, sizeof text, "t %.2f/%.3g s, ETA %s", p.value("simulated_time", 0.0),
+                      p.value("max_time", 0.0), format_duration(p.value("eta_seconds", -1.0)).c_str());
+    return text;
+}
+
+}  // namespace
+
+void print_status(const fs::path& dir, std::ostream& out) {
+    require_campaign_dir(dir);
+    db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    const auto info = db.campaign();
+    out << "campaign " << (info ? info->name : "?") << " in " << dir.string();
+    if (info) out << " (initialised " << db::to_iso8601(info->updated_at) << " by silo " << info->code_version << ")";
+    out << "\n";
+
+    // Counts by kind and state.
+    std::map<std::string, std::map<std::string, long long>> counts;
+    {
+        db::Statement q = db.connection().prepare("SELECT kind, state, COUNT(*) FROM tasks GROUP BY kind, state");
+        while (q.step()) counts[q.get<std::string>(0)][q.get<std::string>(1)] = q.get<long long>(2);
+    }
+    const db::StateCounts all = db.counts_by_state();
+    char line[200];
+    std::snprintf(line, sizeof line, "%-10s %8s %8s %8s %8s %8s\n", "", "pending", "running", "done", "failed", "total");
+    out << line;
+    for (const char* kind : {"fill", "discharge"}) {
+        auto& c = counts[kind];
+        std::snprintf(line, sizeof line, "%-10s %8lld %8lld %8lld %8lld %8lld\n", kind, c["pending"], c["running"],
+                      c["done"], c["failed"], c["pending"] + c["running"] + c["done"] + c["failed"]);
+        out << line;
+    }
+    std::snprintf(line, sizeof line, "%-10s %8lld %8lld %8lld %8lld %8lld\n", "all", static_cast<long long>(all.pending),
+                  static_cast<long long>(all.running), static_cast<long long>(all.done),
+                  static_cast<long long>(all.failed), static_cast<long long>(all.total()));
+    out << line << progress_bar(all.done, all.total()) << " " << all.done << "/" << all.total() << " done\n";
+
+    const std::string header = "  id                kind      shape      D (mm)   f (Hz)   seed";
+    const auto now = db::Clock::now();
+    const auto running = db.tasks(db::TaskState::running);
+    if (!running.empty()) {
+        out << "\nrunning:\n" << header << "  worker / heartbeat / progress\n";
+        for (const db::Task& t : running) {
+            const double age = t.heartbeat_at ? std::chrono::duration<double>(now - *t.heartbeat_at).count() : -1;
+            const bool gone = t.worker && worker_is_dead_on_this_host(*t.worker);
+            out << "  " << t.id << "  " << describe_point(t) << "  " << t.worker.value_or("?") << ", heartbeat "
+                << format_duration(age) << " ago" << (gone ? " (worker gone: `run` resumes it)" : "") << ", "
+                << progress_of(dir, t) << "\n";
+        }
+    }
+    const auto failed = db.tasks(db::TaskState::failed);
+    if (!failed.empty()) {
+        out << "\nfailed (`silo campaign retry " << dir.string() << " --failed` runs them again):\n"
+            << header << "  attempts  reason\n";
+        for (const db::Task& t : failed)
+            out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
+                << t.error.value_or("?") << "\n";
+    }
+    std::vector<db::Task> retrying;
+    for (db::Task& t : db.tasks(db::TaskState::pending))
+        if (t.error) retrying.push_back(std::move(t));
+    if (!retrying.empty()) {
+        out << "\npending after an interruption or a failed attempt:\n" << header << "  attempts  last error\n";
+        for (const db::Task& t : retrying)
+            out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
+                << *t.error << "\n";
+    }
+}
+
+}  // namespace silo::campaign

@@ -1,0 +1,35 @@
+// `silo campaign init`, `status` and `retry`: creating or updating a campaign directory from a
+// campaign file, and reporting on it.
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+
+namespace silo::campaign {
+
+struct InitReport {
+    std::string name;
+    int fills = 0, discharges = 0;  // in the file
+    int added = 0;                  // new in the database
+    int already_done = 0;           // of the file's tasks
+    int not_in_file = 0;            // tasks in the database that the file no longer makes
+    bool created = false;           // the directory is new
+};
+
+// Validates the whole file first (CampaignError: nothing is created or changed), then creates
+// the directory and database if needed and adds the tasks that are new. Re-running it after
+// adding values to the matrix adds only the new tasks; finished ones are kept.
+InitReport init_campaign(const std::filesystem::path& campaign_file, const std::filesystem::path& dir);
+
+// Counts by kind and state, the running tasks (worker, heartbeat, progress) and the failed
+// ones with their reasons. Throws std::runtime_error if `dir` holds no campaign.
+void print_status(const std::filesystem::path& dir, std::ostream& out);
+
+// Failed tasks back to pending with their attempts reset. Returns how many.
+int retry_failed_tasks(const std::filesystem::path& dir);
+
+// Throws std::runtime_error naming the directory and the way out if it holds no campaign.db.
+void require_campaign_dir(const std::filesystem::path& dir);
+
+}  // namespace silo::campaign

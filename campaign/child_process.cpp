@@ -1,0 +1,262 @@
+#include "campaign/child_process.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace silo::campaign {
+
+std::optional<unsigned long long> process_start_time(pid_t pid) {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+    if (!in) return std::nullopt;
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // The command name (field 2) is in parentheses and may contain spaces: count from after it.
+    const auto paren = text.rfind(')');
+    if (paren == std::string::npos) return std::nullopt;
+    std::istringstream fields(text.substr(paren + 1));
+    std::string field;
+    // Fields 3 ... 22; the start time is field 22.
+    for (int k = 3; k <= 22; ++k)
+        if (!(fields >> field)) return std::nullopt;
+    try {
+        return std::stoull(field);
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+std::string host_name() {
+    char name[256] = {};
+    if (gethostname(name, sizeof name - 1) != 0) return "localhost";
+    return name;
+}
+
+std::string make_worker_id(int index) {
+    const pid_t pid = getpid();
+    return host_name() + ":" + std::to_string(pid) + ":" +
+           std::to_string(process_start_time(pid).value_or(0)) + ":w" + std::to_string(index);
+}
+
+std::optional<WorkerId> parse_worker_id(const std::string& text) {
+    // From the right: the host is everything before the last three fields.
+    const auto w = text.rfind(':');
+    if (w == std::string::npos) return std::nullopt;
+    const auto s = text.rfind(':', w - 1);
+    if (s == std::string::npos || s == 0) return std::nullopt;
+    const auto p = text.rfind(':', s - 1);
+    if (p == std::string::npos) return std::nullopt;
+    try {
+        WorkerId id;
+        id.host = text.substr(0, p);
+        id.pid = static_cast<pid_t>(std::stol(text.substr(p + 1, s - p - 1)));
+        id.start_time = std::stoull(text.substr(s + 1, w - s - 1));
+        return id;
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+bool worker_is_dead_on_this_host(const std::string& worker_id) {
+    const auto id = parse_worker_id(worker_id);
+    if (!id || id->host != host_name()) return false;
+    const auto start = process_start_time(id->pid);
+    return !start || *start != id->start_time;
+}
+
+// ---- Children -------------------------------------------------------------------------------
+
+namespace {
+
+// Between fork and exec only async-signal-safe calls are allowed (the parent has threads, any
+// of which may hold a malloc or stdio lock): everything is prepared before the fork.
+[[noreturn]] void child_fail(const char* what) {
+    const char* reason = std::strerror(errno);
+    (void)!write(2, "silo campaign: cannot start the task: ", 38);
+    (void)!write(2, what, std::strlen(what));
+    (void)!write(2, ": ", 2);
+    (void)!write(2, reason, std::strlen(reason));
+    (void)!write(2, "\n", 1);
+    _exit(127);
+}
+
+void close_from(int first) {
+#ifdef SYS_close_range
+    if (syscall(SYS_close_range, first, ~0U, 0) == 0) return;
+#endif
+    struct rlimit limit {};
+    const long max_fd = getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY
+                            ? static_cast<long>(limit.rlim_cur)
+                            : 65536;
+    for (long fd = first; fd < max_fd && fd < 65536; ++fd) close(static_cast<int>(fd));
+}
+
+}  // namespace
+
+ChildProcess ChildProcess::spawn(const ChildSpec& spec) {
+    std::vector<std::string> argv_text;
+    argv_text.push_back(spec.executable);
+    argv_text.insert(argv_text.end(), spec.args.begin(), spec.args.end());
+    std::vector<char*> argv;
+    for (auto& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string cwd = spec.working_dir.string();
+
+    // O_CLOEXEC everywhere: a child started by another worker thread at the same moment must
+    // not inherit this child's files (a lock inherited by the wrong process is never released).
+    const int log_fd = open(spec.log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (log_fd < 0)
+        throw std::runtime_error("cannot open '" + spec.log_file.string() + "': " + std::strerror(errno));
+    const int null_fd = open("/dev/null", O_RDONLY | O_CLOEXEC);
+    if (null_fd < 0) {
+        close(log_fd);
+        throw std::runtime_error(std::string("cannot open /dev/null: ") + std::strerror(errno));
+    }
+    const pid_t parent = getpid();
+    const pid_t pid = fork();
+    if (pid < 0) {
+        const int e = errno;
+        close(log_fd);
+        close(null_fd);
+        throw std::runtime_error(std::string("fork failed: ") + std::strerror(e));
+    }
+    if (pid == 0) {
+        // The child dies with the runner: a runner killed with -9 leaves no orphan writing
+        // into a run directory that the next runner will resume.
+        if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0) child_fail("prctl");
+        if (getppid() != parent) _exit(127);  // the parent died before prctl took effect
+        // Its own process group: a Ctrl-C in the terminal reaches the runner only, which then
+        // stops its children itself and gives their tasks back.
+        setpgid(0, 0);
+        sigset_t none;
+        sigemptyset(&none);
+        sigprocmask(SIG_SETMASK, &none, nullptr);  // a blocked mask survives exec
+        signal(SIGINT, SIG_DFL);
+        signal(SIGTERM, SIG_DFL);
+        if (dup2(null_fd, 0) < 0 || dup2(log_fd, 1) < 0 || dup2(log_fd, 2) < 0) child_fail("dup2");
+        if (spec.pass_fd >= 0) {
+            if (spec.pass_fd == 3) {
+                if (fcntl(3, F_SETFD, 0) != 0) child_fail("fcntl");  // keep it across exec
+            } else if (dup2(spec.pass_fd, 3) < 0) {
+                child_fail("dup2");
+            }
+            close_from(4);
+        } else {
+            close_from(3);
+        }
+        if (chdir(cwd.c_str()) != 0) child_fail("chdir");
+        execv(argv[0], argv.data());
+        child_fail(argv[0]);
+    }
+    close(log_fd);
+    close(null_fd);
+    return ChildProcess(pid);
+}
+
+ChildProcess::ChildProcess(ChildProcess&& other) noexcept : pid_(other.pid_), status_(other.status_) {
+    other.pid_ = -1;
+}
+
+ChildProcess::~ChildProcess() {
+    if (pid_ > 0 && !status_) {
+        ::kill(pid_, SIGKILL);
+        wait();
+    }
+}
+
+std::optional<int> ChildProcess::poll() {
+    if (status_ || pid_ <= 0) return status_;
+    int status = 0;
+    const pid_t r = waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) status_ = status;
+    return status_;
+}
+
+int ChildProcess::wait() {
+    while (!status_ && pid_ > 0) {
+        int status = 0;
+        const pid_t r = waitpid(pid_, &status, 0);
+        if (r == pid_) status_ = status;
+        else if (r < 0 && errno != EINTR) status_ = 0;  // not our child any more: nothing to wait for
+    }
+    return status_.value_or(0);
+}
+
+void ChildProcess::kill(int signal) {
+    if (pid_ > 0 && !status_) ::kill(pid_, signal);
+}
+
+int ChildProcess::terminate(int grace_ms) {
+    kill(SIGTERM);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(grace_ms);
+    while (!poll() && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    kill(SIGKILL);
+    return wait();
+}
+
+std::string describe_wait_status(int status) {
+    if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+    if (WIFSIGNALED(status)) {
+        const int sig = WTERMSIG(status);
+        const char* name = strsignal(sig);
+        return "killed by signal " + std::to_string(sig) + (name ? std::string(" (") + name + ")" : "");
+    }
+    return "wait status " + std::to_string(status);
+}
+
+std::optional<std::string> capture_output(const std::vector<std::string>& args) {
+    if (args.empty()) return std::nullopt;
+    std::vector<std::string> text = args;
+    std::vector<char*> argv;
+    for (auto& a : text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    int out[2];
+    if (pipe2(out, O_CLOEXEC) != 0) return std::nullopt;
+    const int null_fd = open("/dev/null", O_RDWR | O_CLOEXEC);
+    const pid_t pid = fork();
+    if (pid < 0) {
+        close(out[0]);
+        close(out[1]);
+        if (null_fd >= 0) close(null_fd);
+        return std::nullopt;
+    }
+    if (pid == 0) {
+        if (null_fd >= 0) {
+            dup2(null_fd, 0);
+            dup2(null_fd, 2);
+        }
+        dup2(out[1], 1);
+        close_from(3);
+        execvp(argv[0], argv.data());
+        _exit(127);
+    }
+    close(out[1]);
+    if (null_fd >= 0) close(null_fd);
+    std::string output;
+    char buffer[4096];
+    for (;;) {
+        const ssize_t n = read(out[0], buffer, sizeof buffer);
+        if (n > 0) output.append(buffer, static_cast<std::size_t>(n));
+        else if (n == 0 || errno != EINTR) break;
+    }
+    close(out[0]);
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return std::nullopt;
+    return output;
+}
+
+}  // namespace silo::campaign

@@ -1,0 +1,34 @@
+// Small text helpers shared by the runner's progress display and `campaign status`.
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "db/campaign_db.hpp"
+
+namespace silo::campaign {
+
+inline std::string format_duration(double seconds) {
+    if (!(seconds >= 0)) return "?";
+    char text[32];
+    if (seconds < 120) std::snprintf(text, sizeof text, "%.0fs", seconds);
+    else if (seconds < 7200) std::snprintf(text, sizeof text, "%.0fm", seconds / 60);
+    else if (seconds < 172800) std::snprintf(text, sizeof text, "%.1fh", seconds / 3600);
+    else std::snprintf(text, sizeof text, "%.1fd", seconds / 86400);
+    return text;
+}
+
+// "[#######.............]"
+inline std::string progress_bar(long long done, long long total, int width = 30) {
+    const int filled = total > 0 ? static_cast<int>(width * done / total) : 0;
+    return "[" + std::string(filled, '#') + std::string(width - filled, '.') + "]";
+}
+
+// The task's label from its parameters ("rod3.3/D54/f0.32/s1"), or its id.
+inline std::string task_label(const db::Task& task) {
+    if (task.params.contains("label") && task.params["label"].is_string())
+        return task.params["label"].get<std::string>();
+    return task.id;
+}
+
+}  // namespace silo::campaign

@@ -1,0 +1,41 @@
+// Where a campaign keeps its files. One directory holds everything (docs/campaign.md):
+//   DIR/campaign.db            the database (tasks, states, results, events)
+//   DIR/campaign.json          the campaign file as given to the last `init`
+//   DIR/tasks/<id>/task.json   the run config handed to `silo simulate`
+//   DIR/tasks/<id>/simulate.log  stdout and stderr of every attempt, appended
+//   DIR/tasks/<id>/lock        held (flock) by the running `silo simulate`
+//   DIR/tasks/<id>/run/        the run directory (engine/run/run_driver.hpp)
+//   DIR/tasks/<id>/failed-N/   the run directory of failed attempt N, kept for inspection
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace silo::campaign {
+
+namespace layout {
+
+inline std::filesystem::path database(const std::filesystem::path& dir) { return dir / "campaign.db"; }
+inline std::filesystem::path campaign_copy(const std::filesystem::path& dir) { return dir / "campaign.json"; }
+
+// Relative to the campaign directory: what the database stores as a task's run_dir.
+inline std::string task_dir_relative(const std::string& id) { return "tasks/" + id; }
+inline std::filesystem::path task_dir(const std::filesystem::path& dir, const std::string& id) {
+    return dir / task_dir_relative(id);
+}
+inline std::filesystem::path task_config(const std::filesystem::path& task_dir) { return task_dir / "task.json"; }
+inline std::filesystem::path task_log(const std::filesystem::path& task_dir) { return task_dir / "simulate.log"; }
+inline std::filesystem::path task_lock(const std::filesystem::path& task_dir) { return task_dir / "lock"; }
+inline std::filesystem::path run_dir(const std::filesystem::path& task_dir) { return task_dir / "run"; }
+inline constexpr const char* kRunDirName = "run";
+
+// A discharge starts from its fill's final state. The path is relative to the discharge's task
+// directory (where `silo simulate` runs), so a campaign directory can be moved, even mid-run:
+// the engine refuses to resume a checkpoint whose config differs, absolute paths included.
+inline std::string fill_state_from_task_dir(const std::string& fill_id) {
+    return "../" + fill_id + "/run/final_state.ckpt";
+}
+
+}  // namespace layout
+
+}  // namespace silo::campaign

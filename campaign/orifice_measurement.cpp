@@ -1,0 +1,123 @@
+// Orifice averages and a_eff from run.h5 through analysis/orifice_averages.hpp. Compiled only
+// when silo_analysis contains the coarse graining; orifice_measurement_unavailable.cpp stands in
+// otherwise.
+#include "campaign/orifice_measurement.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "analysis/coarse_graining.hpp"
+#include "analysis/orifice_averages.hpp"
+#include "engine/io/run_file.hpp"
+
+namespace silo::campaign {
+namespace {
+
+analysis::CgSnapshot to_cg(const Snapshot& s, const ParticleAttributes& particle) {
+    analysis::CgSnapshot cg;
+    cg.time = s.time;
+    cg.particles.reserve(s.id.size());
+    for (std::size_t k = 0; k < s.id.size(); ++k) {
+        analysis::CgParticle p;
+        p.id = static_cast<long>(s.id[k]);
+        p.x = {s.position[k].x, s.position[k].y, s.position[k].z};
+        p.v = {s.velocity[k].x, s.velocity[k].y, s.velocity[k].z};
+        p.axis = {s.axis[k].x, s.axis[k].y, s.axis[k].z};
+        p.volume = particle.volume;
+        p.mass = particle.mass;
+        cg.particles.push_back(p);
+    }
+    // No contacts: none of the orifice averages uses the contact stress, and leaving them out
+    // saves most of the coarse-graining time.
+    return cg;
+}
+
+}  // namespace
+
+OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const OrificeWindow& window,
+                                   const OrificeAnalysisOptions& options) {
+    OrificeMeasurement m;
+    if (!options.enabled) {
+        m.note = "orifice analysis disabled (analysis.orifice.enabled = false)";
+        return m;
+    }
+    if (!(window.t_end > window.t_begin)) {
+        m.note = "no stationary window: no orifice averages";
+        return m;
+    }
+    RunFileReader reader(run_h5.string());
+    const ParticleAttributes particle = reader.particle();
+    const std::vector<double> times = reader.snapshot_times();
+
+    // A grid just covering the averaging cylinder, cells a quarter of d* (half the kernel
+    // width): the fields elsewhere are not needed here.
+    analysis::CgOptions cg;
+    cg.d_star = particle.equivalent_diameter;
+    const double cell = 0.25 * particle.equivalent_diameter;
+    cg.grid.r_max = 0.5 * window.orifice_diameter;
+    cg.grid.nr = std::max(4, static_cast<int>(std::ceil(cg.grid.r_max / cell)));
+    cg.grid.z_min = 0.0;
+    cg.grid.z_max = options.height;
+    cg.grid.nz = std::max(4, static_cast<int>(std::ceil(options.height / cell)));
+    const analysis::OrificeRegion region{window.orifice_diameter, options.height};
+    analysis::CoarseGrainer grain(cg);
+    analysis::CgFields fields;
+
+    analysis::AccelerationProfileOptions aeff_options;
+    aeff_options.orifice_diameter = window.orifice_diameter;
+    aeff_options.z_over_d_min = 0.0;
+    aeff_options.z_over_d_max = options.aeff_z_over_d_max;
+    aeff_options.bins = options.aeff_bins;
+    analysis::AccelerationProfileBuilder aeff(aeff_options);
+
+    // The time average is the mean of the per-snapshot averages over the snapshots with
+    // particles in the region, as analysis::orifice_time_average defines it; computed here one
+    // snapshot at a time, because a long window does not fit in memory at once.
+    double phi = 0, phi_volume = 0, v_z = 0, p_k = 0, o_rr = 0, o_tt = 0, o_zz = 0, s = 0;
+    int samples = 0;
+    std::optional<analysis::CgSnapshot> previous;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+        if (times[k] < window.t_begin || times[k] >= window.t_end) continue;  // [t_begin, t_end)
+        analysis::CgSnapshot snapshot = to_cg(reader.snapshot(static_cast<std::int64_t>(k)), particle);
+        ++m.snapshots;
+        grain(snapshot, fields);
+        const analysis::OrificeAverages a = analysis::orifice_average(fields, region);
+        if (a.samples > 0) {
+            phi += a.phi;
+            phi_volume += a.phi_volume_mean;
+            v_z += a.v_z;
+            p_k += a.p_k;
+            o_rr += a.O_rr;
+            o_tt += a.O_tt;
+            o_zz += a.O_zz;
+            s += a.S;
+            ++samples;
+        }
+        if (previous) aeff.add_pair(*previous, snapshot);
+        previous = std::move(snapshot);
+    }
+    if (samples == 0) {
+        m.note = m.snapshots == 0 ? "no snapshot in the stationary window (time.snapshot_interval)"
+                                  : "no particle above the orifice in any snapshot of the window";
+        return m;
+    }
+    const double n = samples;
+    m.measured = true;
+    m.averages = {{"phi", phi / n, std::nullopt},           {"phi_volume_mean", phi_volume / n, std::nullopt},
+                  {"v_z", v_z / n, std::nullopt},           {"p_k", p_k / n, std::nullopt},
+                  {"O_rr", o_rr / n, std::nullopt},         {"O_tt", o_tt / n, std::nullopt},
+                  {"O_zz", o_zz / n, std::nullopt},         {"S", s / n, std::nullopt}};
+    if (m.snapshots >= 2) {
+        const analysis::AccelerationProfile profile = aeff.result();
+        for (std::size_t b = 0; b < profile.z_over_d.size(); ++b)
+            if (profile.count[b] > 0)
+                m.aeff_profile.push_back({profile.z_over_d[b], profile.mean[b] / window.gravity,
+                                          static_cast<int64_t>(profile.count[b])});
+    }
+    if (samples < m.snapshots)
+        m.note = std::to_string(m.snapshots - samples) + " of " + std::to_string(m.snapshots) +
+                 " snapshots had no particle above the orifice";
+    return m;
+}
+
+}  // namespace silo::campaign

@@ -1,0 +1,92 @@
+#include "campaign/run_analysis.hpp"
+
+#include <stdexcept>
+
+#include "analysis/flow_rate.hpp"
+#include "campaign/campaign_file.hpp"
+#include "campaign/layout.hpp"
+#include "campaign/orifice_measurement.hpp"
+#include "engine/io/run_file.hpp"
+
+namespace silo::campaign {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+template <class T>
+std::optional<T> optional_field(const json& j, const char* key) {
+    if (!j.contains(key) || j[key].is_null()) return std::nullopt;
+    return j[key].get<T>();
+}
+
+void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& result_json,
+                   db::TaskOutput& out) {
+    const AnalysisOptions options = analysis_options_from_json(task.params.at("analysis"));
+    const json& run = task.params.at("run");
+
+    RunFileReader reader((run_dir / "run.h5").string());
+    const ParticleAttributes particle = reader.particle();
+    analysis::DischargeLog log;
+    for (const ExitRecord& e : reader.exits()) log.exits.push_back({e.time, e.mass});
+    log.end_time = result_json.at("simulated_time").get<double>();
+    log.ended_clogged = result_json.at("status").get<std::string>() == "clogged";
+    log.initial_mass = run.at("particles").at("count").get<double>() * particle.mass;
+    const analysis::FlowRateResult q = analysis::measure_flow_rate(log, options.flow_rate);
+
+    db::ResultRecord& r = out.result;
+    if (q.has_flow_rate) {
+        r.q_kg_s = q.q_kg_per_s;
+        r.q_err_kg_s = q.q_kg_per_s_stderr;
+        r.q_particles_s = q.q_particles_per_s;
+    }
+    r.window_begin = q.t_begin;
+    r.window_end = q.t_end;
+    r.excluded_time = q.excluded_time;
+    r.clog_count = static_cast<int64_t>(q.excluded_gaps);
+    r.flowing_fraction = q.flowing_fraction;
+    r.classification = analysis::to_string(q.classification);
+    r.json["flow_rate"] = json::parse(analysis::to_json(q));
+
+    OrificeWindow window;
+    if (q.has_flow_rate) {
+        window.t_begin = q.t_begin;
+        window.t_end = q.t_end;
+    }
+    window.orifice_diameter = run.at("silo").at("orifice_diameter").get<double>();
+    window.silo_diameter = run.at("silo").at("diameter").get<double>();
+    window.gravity = run.at("gravity").get<double>() > 0 ? run.at("gravity").get<double>() : 9.8;
+    OrificeMeasurement orifice = measure_orifice(run_dir / "run.h5", window, options.orifice);
+    out.orifice_averages = std::move(orifice.averages);
+    out.aeff_profile = std::move(orifice.aeff_profile);
+    r.json["orifice"] = {{"measured", orifice.measured}, {"snapshots", orifice.snapshots},
+                         {"height", options.orifice.height}};
+    if (!orifice.note.empty()) r.json["orifice"]["note"] = orifice.note;
+    r.json["analysis"] = task.params.at("analysis");
+}
+
+}  // namespace
+
+db::TaskOutput analyse_finished_run(const db::Task& task, const fs::path& campaign_dir,
+                                    const json& result_json) {
+    const fs::path task_dir = layout::task_dir(campaign_dir, task.id);
+    const fs::path run_dir = layout::run_dir(task_dir);
+    db::TaskOutput out;
+    db::ResultRecord& r = out.result;
+    r.exits = optional_field<int64_t>(result_json, "exits");
+    r.wall_time_s = optional_field<double>(result_json, "wall_seconds");
+    r.particle_steps_per_s = optional_field<double>(result_json, "particle_steps_per_second");
+    r.json["run"] = result_json;
+    if (task.kind == db::TaskKind::discharge) add_flow_rate(task, run_dir, result_json, out);
+
+    const std::string run_rel = layout::task_dir_relative(task.id) + "/" + layout::kRunDirName + "/";
+    const std::pair<const char*, const char*> files[] = {
+        {"result", "result.json"},   {"config", "config.json"}, {"run_file", "run.h5"},
+        {"xdmf", "run.xdmf"},        {"final_state", "final_state.ckpt"}};
+    for (const auto& [kind, name] : files)
+        if (fs::exists(run_dir / name))
+            out.artifacts.push_back(db::describe_artifact(kind, campaign_dir, run_rel + name));
+    return out;
+}
+
+}  // namespace silo::campaign

@@ -1,0 +1,604 @@
+#include "campaign/runner.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/ioctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include "campaign/campaign_file.hpp"
+#include "campaign/child_process.hpp"
+#include "campaign/format.hpp"
+#include "campaign/layout.hpp"
+#include "campaign/recovery.hpp"
+#include "campaign/run_analysis.hpp"
+
+namespace silo::campaign {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using SteadyClock = std::chrono::steady_clock;
+
+namespace {
+
+// Set from a signal handler: a lock-free atomic store is async-signal-safe.
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+// How often the supervisor looks for tasks of dead workers while the campaign runs (another
+// runner on this directory may have been killed).
+constexpr auto kRecoveryInterval = std::chrono::seconds(10);
+
+std::optional<json> read_json_file(const fs::path& path) {
+    std::ifstream in(path);
+    if (!in) return std::nullopt;
+    try {
+        json j;
+        in >> j;
+        return j;
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+void write_json_atomically(const fs::path& path, const json& j) {
+    const fs::path tmp = path.string() + ".tmp";
+    {
+        std::ofstream out(tmp);
+        out << j.dump(2) << "\n";
+        if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
+    }
+    fs::rename(tmp, path);
+}
+
+void append_line(const fs::path& path, const std::string& line) {
+    std::ofstream out(path, std::ios::app);
+    out << line << "\n";
+}
+
+// The child's own explanation: its last "silo: ..." line (bad input, unreadable files), else
+// its last line.
+std::string last_error_line(const fs::path& log) {
+    std::ifstream in(log, std::ios::binary);
+    if (!in) return "(no log)";
+    in.seekg(0, std::ios::end);
+    const auto size = static_cast<long long>(in.tellg());
+    in.seekg(std::max<long long>(0, size - 16384));
+    std::string line, last, last_silo;
+    while (std::getline(in, line)) {
+        if (line.empty() || line.rfind("== ", 0) == 0) continue;
+        last = line;
+        if (line.rfind("silo", 0) == 0) last_silo = line;
+    }
+    return !last_silo.empty() ? last_silo : !last.empty() ? last : "(nothing in the log)";
+}
+
+std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
+
+// Test aid (docs/campaign.md, "Testing aids"): SILO_CAMPAIGN_CRASH_AT=OPERATION[:N] kills the
+// whole runner with SIGKILL just before the N-th (default first) commit of that database
+// operation ("complete", "claim_next", "heartbeat", "fail"), i.e. while it holds the write lock.
+void install_crash_hook(db::CampaignDb& db) {
+    const char* spec = std::getenv("SILO_CAMPAIGN_CRASH_AT");
+    if (!spec || !*spec) return;
+    std::string text = spec;
+    int nth = 1;
+    if (const auto colon = text.find(':'); colon != std::string::npos) {
+        nth = std::max(1, std::atoi(text.c_str() + colon + 1));
+        text.resize(colon);
+    }
+    static std::atomic<int> seen{0};
+    db.set_fault_hook([operation = text, nth](std::string_view op) {
+        if (op == operation && seen.fetch_add(1) + 1 == nth) ::kill(getpid(), SIGKILL);
+    });
+}
+
+// The run directory's lock, held by the runner's worker and by its `silo simulate` child (the
+// child inherits it as fd 3). flock locks belong to the open file, so it stays held until both
+// are gone: a new attempt cannot start while a child of a dead runner is still writing.
+class RunLock {
+public:
+    static std::optional<RunLock> try_acquire(const fs::path& path) {
+        const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd < 0) throw std::runtime_error("cannot open '" + path.string() + "': " + std::strerror(errno));
+        if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+            close(fd);
+            return std::nullopt;
+        }
+        return RunLock(fd);
+    }
+    RunLock(RunLock&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+    RunLock& operator=(RunLock&&) = delete;
+    ~RunLock() {
+        if (fd_ >= 0) close(fd_);
+    }
+    int fd() const { return fd_; }
+    // For people looking at a stuck directory: who holds it.
+    void note_holder(pid_t pid) const {
+        const std::string text = std::to_string(pid) + "\n";
+        if (ftruncate(fd_, 0) == 0) (void)!pwrite(fd_, text.data(), text.size(), 0);
+    }
+
+private:
+    explicit RunLock(int fd) : fd_(fd) {}
+    int fd_;
+};
+
+enum class Ending { done, failed, lost, stopped };
+
+// What one worker is doing, for the display.
+struct Slot {
+    bool busy = false;
+    db::Task task;
+    int device = -1;
+    SteadyClock::time_point since{};
+};
+
+std::string describe_result(const db::Task& task, const db::TaskOutput& out) {
+    const db::ResultRecord& r = out.result;
+    std::ostringstream s;
+    s << "done   " << task_label(task) << " (" << task.id << ")";
+    if (task.kind == db::TaskKind::fill) {
+        const json& run = r.json.value("run", json::object());
+        if (run.contains("packing_fraction"))
+            s << ": packing fraction " << run["packing_fraction"].get<double>() << ", column "
+              << 100 * run.value("column_height", 0.0) << " cm";
+        return s.str();
+    }
+    char q[96];
+    if (r.q_kg_s)
+        std::snprintf(q, sizeof q, ": Q = %.2f +- %.2f g/s", 1e3 * *r.q_kg_s, 1e3 * r.q_err_kg_s.value_or(0));
+    else
+        std::snprintf(q, sizeof q, ": no flow rate");
+    s << q << ", " << r.classification.value_or("?") << ", " << r.exits.value_or(0) << " out";
+    return s.str();
+}
+
+int terminal_width() {
+    struct winsize w {};
+    if (ioctl(STDERR_FILENO, TIOCGWINSZ, &w) == 0 && w.ws_col > 20) return w.ws_col;
+    return 120;
+}
+
+class Runner {
+public:
+    Runner(const RunnerOptions& options, std::ostream& display)
+        : options_(options), display_(display), slots_(static_cast<std::size_t>(options.workers)) {
+        live_ = options.display == RunnerOptions::Display::live ||
+                (options.display == RunnerOptions::Display::automatic && isatty(STDERR_FILENO));
+        quiet_ = options.display == RunnerOptions::Display::none;
+    }
+
+    RunnerReport run() {
+        const fs::path db_path = layout::database(options_.campaign_dir);
+        db::CampaignDb db = db::CampaignDb::open(db_path);
+        const auto info = db.campaign();
+        report_.requeued_at_start = static_cast<int>(recover(db));
+        const db::StateCounts counts = db.counts_by_state();
+        if (!quiet_) {
+            display_ << "campaign " << (info ? info->name : "?") << " in " << options_.campaign_dir.string()
+                     << ": " << counts.total() << " tasks (" << counts.done << " done, " << counts.pending
+                     << " pending, " << counts.running << " running elsewhere, " << counts.failed
+                     << " failed); " << options_.workers << " worker" << (options_.workers == 1 ? "" : "s")
+                     << ", backend " << options_.backend;
+            if (!options_.devices.empty()) {
+                display_ << ", devices";
+                for (int d : options_.devices) display_ << " " << d;
+                if (options_.fake_devices) display_ << " (fake: SILO_FAKE_GPUS, on the CPU)";
+            }
+            display_ << ", " << options_.threads_per_task << " thread" << (options_.threads_per_task == 1 ? "" : "s")
+                     << " per task\n";
+            if (report_.requeued_at_start > 0)
+                display_ << "resuming " << report_.requeued_at_start
+                         << " tasks left running by a worker that is gone\n";
+            display_.flush();
+        }
+        active_workers_ = options_.workers;
+        std::vector<std::thread> workers;
+        for (int k = 0; k < options_.workers; ++k) workers.emplace_back([this, k] { worker_main(k); });
+        supervise(db);
+        for (auto& t : workers) t.join();
+        report_.stopped = g_stop.load();
+        report_.counts = db.counts_by_state();
+        return report_;
+    }
+
+private:
+    // Tasks of dead workers go back to pending: on this host at once, elsewhere once their
+    // heartbeat is stale.
+    std::size_t recover(db::CampaignDb& db) {
+        std::size_t n = 0;
+        try {
+            n += requeue_dead_workers(db).size();
+            n += db.requeue_stale(options_.stale_after).size();
+        } catch (const std::exception& e) {
+            post(std::string("warning: could not look for tasks of dead workers: ") + e.what());
+        }
+        return n;
+    }
+
+    void post(std::string message) {
+        {
+            std::lock_guard lock(mutex_);
+            messages_.push_back(std::move(message));
+        }
+        wake_.notify_all();
+    }
+
+    void worker_main(int index) {
+        const std::string worker = make_worker_id(index);
+        try {
+            db::CampaignDb db = db::CampaignDb::open(layout::database(options_.campaign_dir));
+            install_crash_hook(db);
+            while (!g_stop) {
+                std::optional<db::Task> task;
+                try {
+                    task = db.claim_next(worker);
+                } catch (const db::SqliteError& e) {
+                    post("warning: w" + std::to_string(index) + " could not claim: " + e.what());
+                }
+                if (!task) {
+                    if (pending_tasks_that_can_run(db) == 0) break;
+                    // Waiting for a fill run elsewhere (or for a busy database).
+                    std::this_thread::sleep_for(options_.poll_interval);
+                    continue;
+                }
+                const Ending ending = run_task_safely(db, worker, index, *task);
+                if (ending == Ending::stopped) break;
+            }
+            if (g_stop) requeue_tasks_of_worker(db, worker, "the runner was stopped while the task ran; "
+                                                            "it resumes from its last checkpoint");
+        } catch (const std::exception& e) {
+            post("error: worker w" + std::to_string(index) + " stopped: " + e.what());
+        }
+        {
+            std::lock_guard lock(mutex_);
+            --active_workers_;
+        }
+        wake_.notify_all();
+    }
+
+    Ending run_task_safely(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
+        {
+            std::lock_guard lock(mutex_);
+            Slot& slot = slots_[static_cast<std::size_t>(index)];
+            slot.busy = true;
+            slot.task = task;
+            slot.device = device_of(index);
+            slot.since = SteadyClock::now();
+        }
+        Ending ending;
+        try {
+            ending = run_task(db, worker, index, task);
+        } catch (const std::exception& e) {
+            // A problem of the runner, not of the task's physics; still recorded so that a
+            // broken task cannot loop forever.
+            const std::string reason = std::string("runner error: ") + e.what();
+            ending = Ending::failed;
+            try {
+                if (!db.fail(task.id, worker, reason)) ending = Ending::lost;
+            } catch (const std::exception&) {
+            }
+            post("failed " + task_label(task) + " (" + task.id + "): " + reason);
+        }
+        {
+            std::lock_guard lock(mutex_);
+            slots_[static_cast<std::size_t>(index)].busy = false;
+            if (ending == Ending::done) ++report_.completed;
+            if (ending == Ending::failed) ++report_.failed_attempts;
+        }
+        wake_.notify_all();
+        return ending;
+    }
+
+    int device_of(int index) const {
+        if (options_.devices.empty()) return -1;
+        return options_.devices[static_cast<std::size_t>(index) % options_.devices.size()];
+    }
+
+    // Heartbeat; false when the task was taken away from this worker (requeued as stale).
+    // A busy database is not a lost task: the next beat tries again.
+    bool beat(db::CampaignDb& db, const std::string& task_id, const std::string& worker) {
+        try {
+            return db.heartbeat(task_id, worker);
+        } catch (const db::SqliteError& e) {
+            post(std::string("warning: heartbeat failed, will retry: ") + e.what());
+            return true;
+        }
+    }
+
+    enum class Wait { ended, lost, stopped, timed_out };
+
+    // Calls `ready` every 100 ms, heartbeating, until it returns true, the task is lost, the
+    // runner stops, or `limit` passes.
+    template <class Ready>
+    Wait wait_heartbeating(db::CampaignDb& db, const db::Task& task, const std::string& worker,
+                           Ready ready, std::optional<SteadyClock::duration> limit = std::nullopt) {
+        const auto start = SteadyClock::now();
+        auto next_beat = start + options_.heartbeat_interval;
+        for (;;) {
+            if (ready()) return Wait::ended;
+            if (g_stop) return Wait::stopped;
+            const auto now = SteadyClock::now();
+            if (limit && now - start > *limit) return Wait::timed_out;
+            if (now >= next_beat) {
+                if (!beat(db, task.id, worker)) return Wait::lost;
+                next_beat = now + options_.heartbeat_interval;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+    }
+
+    // Fake devices (SILO_FAKE_GPUS) exist only for the assignment: their runs use the CPU.
+    std::string child_backend() const { return options_.fake_devices ? "cpu" : options_.backend; }
+
+    std::vector<std::string> simulate_args(int index) const {
+        std::vector<std::string> args = {"simulate", "task.json", "--out", layout::kRunDirName,
+                                         "--resume", "--quiet", "--threads",
+                                         std::to_string(options_.threads_per_task), "--backend",
+                                         child_backend()};
+        if (const int device = device_of(index); device >= 0) {
+            args.push_back("--device");
+            args.push_back(std::to_string(device));
+        }
+        return args;
+    }
+
+    // Moves a run directory aside (failed-1, failed-2, ...), so that the next attempt starts
+    // afresh and the failed one can still be looked at.
+    static void archive_run(const fs::path& task_dir, const std::string& prefix) {
+        const fs::path run = layout::run_dir(task_dir);
+        if (!fs::exists(run)) return;
+        for (int k = 1;; ++k) {
+            const fs::path to = task_dir / (prefix + "-" + std::to_string(k));
+            if (!fs::exists(to)) {
+                fs::rename(run, to);
+                return;
+            }
+        }
+    }
+
+    Ending run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
+        const fs::path task_dir = layout::task_dir(options_.campaign_dir, task.id);
+        const fs::path run = layout::run_dir(task_dir);
+        const fs::path log = layout::task_log(task_dir);
+        fs::create_directories(task_dir);
+
+        std::optional<RunLock> lock;
+        const Wait locked = wait_heartbeating(
+            db, task, worker,
+            [&] {
+                if (auto acquired = RunLock::try_acquire(layout::task_lock(task_dir))) lock.emplace(std::move(*acquired));
+                return lock.has_value();
+            },
+            options_.stale_after);
+        if (locked == Wait::lost) return Ending::lost;
+        if (locked == Wait::stopped) return Ending::stopped;
+        if (locked == Wait::timed_out)
+            return record_failure(db, worker, task, task_dir,
+                                  "the run directory is still locked by another process (pid in " +
+                                      layout::task_lock(task_dir).string() + ")");
+
+        write_json_atomically(layout::task_config(task_dir), simulate_config_of(task));
+        // A result.json already there: an earlier worker finished the run and died before
+        // recording it. The run is not repeated, only analysed.
+        std::optional<json> result = read_json_file(run / "result.json");
+        std::string failure;
+        for (int start = 0; !result && start < 2; ++start) {
+            const bool resuming = fs::exists(run);
+            const auto args = simulate_args(index);
+            std::string command = options_.simulate_executable;
+            for (const auto& a : args) command += " " + a;
+            append_line(log, "== " + utc_now() + " attempt " + std::to_string(task.attempts) + " by " + worker +
+                                 (resuming ? ", resuming" : "") + ": " + command);
+            ChildProcess child = ChildProcess::spawn(
+                {options_.simulate_executable, args, task_dir, log, lock->fd()});
+            lock->note_holder(child.pid());
+            try {
+                const int device = device_of(index);
+                db.log_event("started",
+                             "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
+                                 (device >= 0 ? ", device " + std::to_string(device) : std::string()) +
+                                 (resuming ? ", resuming" : ""),
+                             task.id, worker);
+            } catch (const db::SqliteError&) {
+                // Only the history misses a line; the run goes on.
+            }
+            std::optional<int> status;
+            const Wait waited = wait_heartbeating(db, task, worker, [&] { return (status = child.poll()).has_value(); });
+            if (waited == Wait::lost) {
+                child.kill(SIGKILL);
+                child.wait();
+                post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; stopped here");
+                return Ending::lost;
+            }
+            if (waited == Wait::stopped) {
+                child.terminate();
+                return Ending::stopped;
+            }
+            if (WIFSIGNALED(*status)) {
+                // A Ctrl-C reaches the runner and its children together; give the handler a
+                // moment so that an interruption is not recorded as a failure.
+                std::this_thread::sleep_for(std::chrono::milliseconds(300));
+                if (g_stop) return Ending::stopped;
+            }
+            result = read_json_file(run / "result.json");
+            if (result) break;
+            const std::string why = describe_wait_status(*status) + ": " + last_error_line(log);
+            if (resuming && start == 0 && WIFEXITED(*status) && WEXITSTATUS(*status) == 2) {
+                // It could not continue from its checkpoint (say, run.h5 damaged by a kill in
+                // the middle of a write). Starting over gives the same result, only later.
+                archive_run(task_dir, "unresumable");
+                db.log_event("resume_failed", why + "; starting the run afresh", task.id, worker);
+                post("note   " + task_label(task) + " (" + task.id + "): could not resume (" + why +
+                     "); starting afresh");
+                continue;
+            }
+            failure = why;
+        }
+        if (result && result->value("status", "") == "failed")
+            failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
+        if (!failure.empty()) return record_failure(db, worker, task, task_dir, failure);
+
+        db::TaskOutput output;
+        try {
+            output = analyse_finished_run(task, options_.campaign_dir, *result);
+        } catch (const std::exception& e) {
+            return record_failure(db, worker, task, task_dir, std::string("analysis failed: ") + e.what());
+        }
+        if (!db.complete(task.id, worker, output)) {
+            post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; result dropped");
+            return Ending::lost;
+        }
+        std::error_code ignored;
+        fs::remove_all(run / "checkpoints", ignored);  // a finished run never resumes
+        post(describe_result(task, output));
+        return Ending::done;
+    }
+
+    Ending record_failure(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                          const fs::path& task_dir, const std::string& reason) {
+        archive_run(task_dir, "failed");
+        const auto state = db.fail(task.id, worker, reason);
+        if (!state) return Ending::lost;
+        post(std::string(*state == db::TaskState::failed ? "FAILED " : "failed ") + task_label(task) + " (" +
+             task.id + "), attempt " + std::to_string(task.attempts) + " of " + std::to_string(task.max_attempts) +
+             (*state == db::TaskState::failed ? ", giving up" : ", will retry") + ": " + reason);
+        return Ending::failed;
+    }
+
+    // ---- Display ----------------------------------------------------------------------------
+
+    std::string slot_line(int index, const Slot& slot) const {
+        std::ostringstream s;
+        s << "  w" << index;
+        if (slot.device >= 0) s << " gpu" << slot.device;
+        s << "  " << (slot.task.kind == db::TaskKind::fill ? "fill      " : "discharge ") << task_label(slot.task);
+        const fs::path progress = layout::run_dir(layout::task_dir(options_.campaign_dir, slot.task.id)) / "progress.json";
+        const auto p = read_json_file(progress);
+        const double running_for = std::chrono::duration<double>(SteadyClock::now() - slot.since).count();
+        if (!p) {
+            s << "  starting (" << format_duration(running_for) << ")";
+            return s.str();
+        }
+        char text[160];
+        std::snprintf(text, sizeof text, "  t %.2f/%.3g s", p->value("simulated_time", 0.0), p->value("max_time", 0.0));
+        s << text;
+        if (slot.task.kind == db::TaskKind::discharge) {
+            std::snprintf(text, sizeof text, "  out %lld  Q %.1f g/s", static_cast<long long>(p->value("exits", 0LL)),
+                          1e3 * p->value("flow_rate_kg_s", 0.0));
+            s << text;
+        }
+        s << "  ETA " << format_duration(p->value("eta_seconds", -1.0));
+        return s.str();
+    }
+
+    std::vector<std::string> board(const db::StateCounts& c) {
+        std::vector<std::string> lines;
+        const double elapsed = std::chrono::duration<double>(SteadyClock::now() - started_).count();
+        std::ostringstream bar;
+        bar << progress_bar(c.done, c.total()) << " " << c.done << "/" << c.total() << " done, " << c.running
+            << " running, " << c.pending << " pending, " << c.failed << " failed   " << format_duration(elapsed);
+        lines.push_back(bar.str());
+        std::lock_guard lock(mutex_);
+        for (std::size_t k = 0; k < slots_.size(); ++k)
+            if (slots_[k].busy) lines.push_back(slot_line(static_cast<int>(k), slots_[k]));
+        return lines;
+    }
+
+    void supervise(db::CampaignDb& db) {
+        started_ = SteadyClock::now();
+        auto last_recovery = SteadyClock::now();
+        auto last_board = SteadyClock::now() - std::chrono::hours(1);
+        int drawn = 0;  // lines of the live board on screen
+        const int width = terminal_width();
+        for (;;) {
+            std::deque<std::string> messages;
+            bool finished = false;
+            {
+                std::unique_lock lock(mutex_);
+                wake_.wait_for(lock, std::chrono::seconds(1),
+                               [&] { return !messages_.empty() || active_workers_ == 0; });
+                messages.swap(messages_);
+                finished = active_workers_ == 0;
+            }
+            const auto now = SteadyClock::now();
+            if (!finished && now - last_recovery > kRecoveryInterval) {
+                last_recovery = now;
+                if (const auto n = recover(db); n > 0)
+                    messages.push_back("requeued " + std::to_string(n) + " tasks of workers that are gone");
+            }
+            if (quiet_) {
+                if (finished) break;
+                continue;
+            }
+            db::StateCounts counts;
+            try {
+                counts = db.counts_by_state();
+            } catch (const std::exception&) {
+                continue;  // busy: next time
+            }
+            if (live_) {
+                if (drawn > 0) display_ << "\x1b[" << drawn << "F\x1b[J";  // back to the board's top, clear
+                for (const auto& m : messages) display_ << m << "\n";
+                drawn = 0;
+                if (!finished) {
+                    for (std::string line : board(counts)) {
+                        if (static_cast<int>(line.size()) >= width) line.resize(static_cast<std::size_t>(width - 1));
+                        display_ << line << "\n";
+                        ++drawn;
+                    }
+                }
+            } else {
+                for (const auto& m : messages) display_ << m << "\n";
+                if (!finished && now - last_board >= std::chrono::duration<double>(options_.lines_interval_s)) {
+                    last_board = now;
+                    for (const auto& line : board(counts)) display_ << line << "\n";
+                }
+            }
+            display_.flush();
+            if (finished) break;
+        }
+    }
+
+    const RunnerOptions& options_;
+    std::ostream& display_;
+    bool live_ = false, quiet_ = false;
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    std::deque<std::string> messages_;
+    std::vector<Slot> slots_;
+    int active_workers_ = 0;
+    RunnerReport report_;
+    SteadyClock::time_point started_{};
+};
+
+}  // namespace
+
+void request_runner_stop() { g_stop.store(true); }
+
+RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display) {
+    if (!fs::exists(layout::database(options.campaign_dir)))
+        throw std::runtime_error("no campaign in '" + options.campaign_dir.string() +
+                                 "' (no campaign.db): run `silo campaign init CONFIG.json --dir " +
+                                 options.campaign_dir.string() + "` first");
+    if (options.workers < 1) throw std::invalid_argument("--workers must be at least 1");
+    if (options.stale_after <= 2 * options.heartbeat_interval)
+        throw std::invalid_argument("the stale limit must be well above the heartbeat interval");
+    g_stop.store(false);
+    Runner runner(options, display);
+    return runner.run();
+}
+
+}  // namespace silo::campaign

@@ -1,0 +1,52 @@
+// `silo campaign run`: worker threads claim tasks from the campaign database, run each as a
+// `silo simulate` child process in its task directory (resuming from its checkpoints), keep a
+// heartbeat while it runs, analyse the finished run and record results and state in one
+// transaction. Failures are recorded and the campaign goes on. docs/campaign.md, "Running".
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "db/campaign_db.hpp"
+
+namespace silo::campaign {
+
+struct RunnerOptions {
+    std::filesystem::path campaign_dir;
+    std::string simulate_executable;  // the silo binary (its `simulate` subcommand)
+    int workers = 1;
+    int threads_per_task = 1;  // --threads of each child
+    std::string backend = "cpu";
+    // Worker k passes --device devices[k % size] to its children; empty: no --device.
+    std::vector<int> devices;
+    bool fake_devices = false;  // SILO_FAKE_GPUS: children run on the CPU, still with --device
+    std::chrono::milliseconds heartbeat_interval{5000};
+    // A running task whose heartbeat is older than this is presumed dead (for workers on other
+    // hosts; on this host a dead worker is recognised from its pid at once). Must be well above
+    // the heartbeat interval.
+    std::chrono::milliseconds stale_after{120000};
+    std::chrono::milliseconds poll_interval{500};  // claim retries while waiting for a fill
+    enum class Display { automatic, live, lines, none };
+    Display display = Display::automatic;  // live: redrawn on a terminal; lines: appended
+    double lines_interval_s = 30;          // how often `lines` prints the running tasks
+};
+
+struct RunnerReport {
+    int completed = 0;  // by this runner
+    int failed_attempts = 0;
+    int requeued_at_start = 0;  // left running by dead workers
+    bool stopped = false;       // SIGINT / SIGTERM
+    db::StateCounts counts;     // at the end
+};
+
+// Throws std::runtime_error if the directory holds no campaign.
+RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display);
+
+// Asks a running run_campaign to stop: no new claims, children terminated, their tasks given
+// back as pending (they resume from their checkpoints next time). Async-signal-safe.
+void request_runner_stop();
+
+}  // namespace silo::campaign

@@ -1,0 +1,222 @@
+#include "reports/campaign_data.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <tuple>
+
+#include "db/sqlite.hpp"
+#include "engine/physics/shape.hpp"
+
+namespace silo::reports {
+
+namespace fs = std::filesystem;
+using db::Statement;
+
+namespace {
+
+void count_state(db::StateCounts& counts, db::TaskState state) {
+    switch (state) {
+        case db::TaskState::pending: ++counts.pending; break;
+        case db::TaskState::running: ++counts.running; break;
+        case db::TaskState::done: ++counts.done; break;
+        case db::TaskState::failed: ++counts.failed; break;
+    }
+}
+
+// The resolved run config may be the task's params themselves or nested under "config".
+const nlohmann::json* particles_section(const nlohmann::json& params) {
+    if (params.is_object()) {
+        if (params.contains("particles") && params["particles"].is_object()) return &params["particles"];
+        if (params.contains("config") && params["config"].is_object()) return particles_section(params["config"]);
+    }
+    return nullptr;
+}
+
+const nlohmann::json* silo_section(const nlohmann::json& params) {
+    if (params.is_object()) {
+        if (params.contains("silo") && params["silo"].is_object()) return &params["silo"];
+        if (params.contains("config") && params["config"].is_object()) return silo_section(params["config"]);
+    }
+    return nullptr;
+}
+
+double number_or(const nlohmann::json* section, const char* key, double fallback) {
+    if (section && section->contains(key) && (*section)[key].is_number()) return (*section)[key].get<double>();
+    return fallback;
+}
+
+db::ResultRecord read_result(const Statement& q) {
+    db::ResultRecord r;
+    r.q_kg_s = q.get<std::optional<double>>(1);
+    r.q_err_kg_s = q.get<std::optional<double>>(2);
+    r.q_particles_s = q.get<std::optional<double>>(3);
+    r.window_begin = q.get<std::optional<double>>(4);
+    r.window_end = q.get<std::optional<double>>(5);
+    r.excluded_time = q.get<std::optional<double>>(6);
+    r.clog_count = q.get<std::optional<int64_t>>(7);
+    r.flowing_fraction = q.get<std::optional<double>>(8);
+    r.exits = q.get<std::optional<int64_t>>(9);
+    r.classification = q.get<std::optional<std::string>>(10);
+    r.wall_time_s = q.get<std::optional<double>>(11);
+    r.particle_steps_per_s = q.get<std::optional<double>>(12);
+    return r;
+}
+
+}  // namespace
+
+const db::Artifact* RunData::artifact(const std::string& kind) const {
+    for (const db::Artifact& a : artifacts)
+        if (a.kind == kind) return &a;
+    return nullptr;
+}
+
+const ShapeInfo* CampaignData::shape(const std::string& label) const {
+    for (const ShapeInfo& s : shapes)
+        if (s.label == label) return &s;
+    return nullptr;
+}
+
+double normalized_parameter(double value) { return std::round(value * 1e6) / 1e6; }
+
+ShapeInfo shape_from_params(const std::string& label, double aspect_ratio, const nlohmann::json& params) {
+    ShapeInfo s;
+    s.label = label;
+    s.aspect_ratio = aspect_ratio;
+    const nlohmann::json* p = particles_section(params);
+    std::string kind;
+    if (p && p->contains("shape") && (*p)["shape"].is_string()) kind = (*p)["shape"].get<std::string>();
+    s.is_sphere = kind.empty() ? aspect_ratio <= 1.0 + 1e-9 : kind == "sphere";
+    s.density = number_or(p, "density", 620.0);
+    if (s.is_sphere) {
+        s.d_mm = 1e3 * number_or(p, "diameter", 0.0099);
+        s.length_mm = s.d_mm;
+        s.aspect_ratio = 1.0;
+    } else {
+        s.length_mm = 1e3 * number_or(p, "length", 0.020);
+        const double ratio = number_or(p, "aspect_ratio", aspect_ratio);
+        s.aspect_ratio = ratio;
+        s.d_mm = s.length_mm / ratio;
+    }
+    const double d = 1e-3 * s.d_mm, a = 1e-3 * (s.length_mm - s.d_mm);
+    s.d_star_mm = 1e3 * silo::spherocylinder_properties(d, std::max(a, 0.0), s.density).equivalent_diameter;
+    s.silo_diameter_mm = 1e3 * number_or(silo_section(params), "diameter", 0.19);
+    return s;
+}
+
+CampaignData load_campaign(const fs::path& dir_or_database) {
+    CampaignData data;
+    if (fs::is_directory(dir_or_database)) {
+        data.directory = dir_or_database;
+        data.database = dir_or_database / "campaign.db";
+    } else {
+        data.database = dir_or_database;
+        data.directory = dir_or_database.parent_path();
+    }
+    // Opening would create an empty database: a typo in DIR must be an error, not a new file.
+    if (!fs::is_regular_file(data.database))
+        throw std::runtime_error("no campaign database at " + data.database.string());
+
+    db::CampaignDb database = db::CampaignDb::open(data.database);
+    db::Connection& c = database.connection();
+    // One snapshot for every query: workers may commit while the report reads.
+    db::Transaction snapshot(c, db::Transaction::Mode::deferred);
+
+    {
+        Statement q = c.prepare("SELECT name FROM campaign WHERE id = 1");
+        if (q.step()) data.name = q.get<std::string>(0);
+    }
+
+    std::map<std::string, std::size_t> run_index;  // task id -> data.runs
+    std::map<std::string, ShapeInfo> shapes;
+    {
+        Statement q = c.prepare(
+            "SELECT id, kind, shape, aspect_ratio, orifice_mm, rotation_hz, seed, state, error, "
+            "params, run_dir FROM tasks ORDER BY shape, aspect_ratio, orifice_mm, rotation_hz, seed");
+        while (q.step()) {
+            const auto kind = db::task_kind_from_string(q.get<std::string>(1));
+            const auto state = db::task_state_from_string(q.get<std::string>(7));
+            const std::string shape = q.get<std::string>(2);
+            if (!shapes.count(shape)) {
+                nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
+                shapes.emplace(shape, shape_from_params(shape, q.get<double>(3), params));
+            }
+            if (kind == db::TaskKind::fill) {
+                count_state(data.fills, state);
+                continue;
+            }
+            count_state(data.discharges, state);
+            count_state(data.discharges_by_shape[shape], state);
+            const double D = normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0));
+            const double f = normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0));
+            ++data.planned_seeds[{shape, D, f}];
+            if (state == db::TaskState::done) {
+                RunData run;
+                run.task_id = q.get<std::string>(0);
+                run.shape = shape;
+                run.orifice_mm = D;
+                run.rotation_hz = f;
+                run.seed = q.get<int64_t>(6);
+                run.run_dir = q.get<std::optional<std::string>>(10);
+                run_index[run.task_id] = data.runs.size();
+                data.runs.push_back(std::move(run));
+            } else {
+                data.unfinished.push_back({q.get<std::string>(0), shape, D, f, q.get<int64_t>(6), state,
+                                           q.get<std::optional<std::string>>(8)});
+            }
+        }
+    }
+    const auto run_of = [&](const std::string& id) -> RunData* {
+        const auto it = run_index.find(id);
+        return it == run_index.end() ? nullptr : &data.runs[it->second];
+    };
+    {
+        Statement q = c.prepare(
+            "SELECT task_id, q_kg_s, q_err_kg_s, q_particles_s, window_begin, window_end, excluded_time, "
+            "clog_count, flowing_fraction, exits, classification, wall_time_s, particle_steps_per_s, json "
+            "FROM results");
+        while (q.step())
+            if (RunData* run = run_of(q.get<std::string>(0))) {
+                run->result = read_result(q);
+                run->result.json = nlohmann::json::parse(q.get<std::string>(13), nullptr, false);
+            }
+    }
+    {
+        Statement q = c.prepare("SELECT task_id, quantity, value, error FROM orifice_averages");
+        while (q.step())
+            if (RunData* run = run_of(q.get<std::string>(0))) {
+                db::OrificeAverage a{q.get<std::string>(1), q.get<double>(2), q.get<std::optional<double>>(3)};
+                run->orifice[a.quantity] = a;
+            }
+    }
+    {
+        Statement q = c.prepare("SELECT task_id, z_over_d, a_eff_over_g, count FROM aeff_profiles "
+                                "ORDER BY task_id, z_over_d");
+        while (q.step())
+            if (RunData* run = run_of(q.get<std::string>(0)))
+                run->aeff.push_back({q.get<double>(1), q.get<double>(2), q.get<int64_t>(3)});
+    }
+    {
+        Statement q = c.prepare("SELECT task_id, kind, path, size_bytes, sha256 FROM artifacts ORDER BY task_id, path");
+        while (q.step())
+            if (RunData* run = run_of(q.get<std::string>(0)))
+                run->artifacts.push_back({q.get<std::string>(1), q.get<std::string>(2), q.get<int64_t>(3),
+                                          q.get<std::string>(4)});
+    }
+    snapshot.commit();
+
+    for (auto& [label, info] : shapes) data.shapes.push_back(info);
+    std::sort(data.shapes.begin(), data.shapes.end(), [](const ShapeInfo& a, const ShapeInfo& b) {
+        return std::tie(a.aspect_ratio, a.label) < std::tie(b.aspect_ratio, b.label);
+    });
+    // Runs in the order of the shapes (by L/d), then D, f, seed.
+    std::map<std::string, std::size_t> shape_order;
+    for (std::size_t i = 0; i < data.shapes.size(); ++i) shape_order[data.shapes[i].label] = i;
+    std::stable_sort(data.runs.begin(), data.runs.end(), [&](const RunData& a, const RunData& b) {
+        return std::tie(shape_order[a.shape], a.orifice_mm, a.rotation_hz, a.seed) <
+               std::tie(shape_order[b.shape], b.orifice_mm, b.rotation_hz, b.seed);
+    });
+    return data;
+}
+
+}  // namespace silo::reports

@@ -1,0 +1,88 @@
+// Everything a report needs from a campaign database, read in one consistent snapshot
+// (one read transaction, so a campaign that is running cannot show half-written results).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "db/campaign_db.hpp"
+
+namespace silo::reports {
+
+// Geometry of one particle shape of the campaign, from the tasks' resolved parameters (or the
+// paper's defaults, PHYSICS.md, when the parameters do not say).
+struct ShapeInfo {
+    std::string label;          // as in the tasks table
+    double aspect_ratio = 1.0;  // L/d
+    bool is_sphere = false;
+    double d_mm = 0.0;          // sphero-diameter (sphere diameter for spheres)
+    double length_mm = 0.0;     // L, end to end
+    double d_star_mm = 0.0;     // equivalent diameter (6 V / pi)^(1/3)
+    double density = 620.0;     // kg/m^3, particle material
+    double silo_diameter_mm = 190.0;
+};
+
+// One finished discharge with what it measured.
+struct RunData {
+    std::string task_id;
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    int64_t seed = 0;
+    db::ResultRecord result;
+    std::map<std::string, db::OrificeAverage> orifice;  // by quantity
+    std::vector<db::AeffPoint> aeff;                     // by z/D
+    std::vector<db::Artifact> artifacts;
+    std::optional<std::string> run_dir;
+
+    // The artifact of this kind, if the run recorded one.
+    const db::Artifact* artifact(const std::string& kind) const;
+};
+
+// A discharge task that has not finished (pending, running or failed), for "what is missing".
+struct UnfinishedTask {
+    std::string task_id;
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    int64_t seed = 0;
+    db::TaskState state = db::TaskState::pending;
+    std::optional<std::string> error;
+};
+
+struct CampaignData {
+    std::filesystem::path directory;  // campaign directory: artifact paths are relative to it
+    std::filesystem::path database;
+    std::string name;
+    db::StateCounts fills, discharges;
+    std::map<std::string, db::StateCounts> discharges_by_shape;
+    std::vector<ShapeInfo> shapes;  // by L/d, then label
+    std::vector<RunData> runs;      // finished discharges, by shape, D, f, seed
+    std::vector<UnfinishedTask> unfinished;
+    // Planned discharges per point (shape, D, f): how many seeds the campaign asks for.
+    std::map<std::tuple<std::string, double, double>, int> planned_seeds;
+
+    const ShapeInfo* shape(const std::string& label) const;
+    bool complete() const { return discharges.total() > 0 && discharges.done == discharges.total(); }
+};
+
+// D (mm) and f (Hz) as stored are rounded to 1e-6 on reading so that points of the same
+// parameter compare equal exactly, whatever arithmetic produced them.
+double normalized_parameter(double value);
+
+// Reads DIR/campaign.db (or the database file itself when given one). Throws
+// std::runtime_error when there is no database there.
+CampaignData load_campaign(const std::filesystem::path& dir_or_database);
+
+// The shape geometry from a task's resolved parameters; falls back to PHYSICS.md's values
+// (spheres d = 9.9 mm, rods L = 20 mm) where the parameters are silent.
+ShapeInfo shape_from_params(const std::string& label, double aspect_ratio,
+                            const nlohmann::json& params);
+
+}  // namespace silo::reports

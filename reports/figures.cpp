@@ -1,0 +1,555 @@
+#include "reports/figures.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "reports/text_escape.hpp"
+
+namespace silo::reports {
+
+namespace {
+
+constexpr const char* kQLabel = "{/:Italic Q} (g s^{-1})";
+constexpr const char* kFLabel = "{/:Italic f} (Hz)";
+constexpr const char* kDLabel = "{/:Italic D} (mm)";
+
+int columns_for(std::size_t panels) { return panels <= 1 ? 1 : 2; }
+int rows_for(std::size_t panels) {
+    return std::max(1, static_cast<int>((panels + columns_for(panels) - 1) / columns_for(panels)));
+}
+
+std::string join_clauses(const std::vector<std::string>& clauses) {
+    std::string s;
+    for (std::size_t i = 0; i < clauses.size(); ++i) s += (i ? ", \\\n     " : "") + clauses[i];
+    return s;
+}
+
+std::string index_clause(int block, const std::string& columns, const std::string& style) {
+    return "data index " + std::to_string(block) + " using " + columns + " " + style;
+}
+
+std::string title_of(const std::string& text) { return "title " + gnuplot_quote(text) + " noenhanced"; }
+
+double error_or_zero(const SeedMean& m, double scale) { return m.error ? scale * *m.error : 0.0; }
+
+// Axis labels only on the outer panels of a grid, which keeps small panels readable.
+std::string axis_labels(int panel, int panels, int columns, const std::string& x, const std::string& y) {
+    const int rows = (panels + columns - 1) / columns;
+    const int row = panel / columns, column = panel % columns;
+    // A panel is on the bottom row if nothing is below it.
+    const bool bottom = row == rows - 1 || panel + columns >= panels;
+    std::string s = bottom ? "set xlabel " + gnuplot_quote(x) + " offset 0,0.5\n" : "unset xlabel\n";
+    s += column == 0 ? "set ylabel " + gnuplot_quote(y) + " offset 0.5,0\n" : "unset ylabel\n";
+    return s;
+}
+
+// Tics for a logarithmic D axis: round values inside the range (gnuplot's defaults on a
+// range narrower than a decade show a single label).
+std::string log_orifice_tics(double lo, double hi) {
+    static const double nice[] = {2, 3, 5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200, 300, 500};
+    std::string s = "set xtics (";
+    bool first = true;
+    for (double v : nice)
+        if (v >= lo / 1.15 && v <= hi * 1.15) {
+            s += (first ? "" : ", ") + number_text(v);
+            first = false;
+        }
+    if (first) return "set xtics\n";
+    return s + ")\nset mxtics 10\n";
+}
+
+// Experimental points matched to a campaign shape, if any.
+std::vector<const ExperimentPoint*> experiment_for(const CampaignSummary& s, const std::string& shape) {
+    std::vector<const ExperimentPoint*> out;
+    for (const ExperimentPoint& e : s.experiment)
+        if (const ShapeInfo* m = match_experiment_shape(s.data, e.shape); m && m->label == shape) out.push_back(&e);
+    return out;
+}
+
+std::string shape_title(const ShapeInfo& shape) {
+    return shape.is_sphere ? shape.label : shape.label + " (L/d = " + number_text(shape.aspect_ratio) + ")";
+}
+
+}  // namespace
+
+std::string number_text(double value) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4g", value);
+    return b;
+}
+
+std::string number_slug(double value) {
+    std::string s = number_text(value);
+    for (char& c : s)
+        if (c == '.') c = 'p';
+        else if (c == '-') c = 'm';
+    return s;
+}
+
+std::string multiplot_layout(int rows, int columns, double width_cm, double height_cm, const PanelMargins& m) {
+    char b[200];
+    std::snprintf(b, sizeof b, "set multiplot layout %d,%d margins %.4f,%.4f,%.4f,%.4f spacing %.4f,%.4f\n", rows,
+                  columns, m.left_cm / width_cm, 1 - m.right_cm / width_cm, m.bottom_cm / height_cm,
+                  1 - m.top_cm / height_cm, m.x_spacing_cm / width_cm, m.y_spacing_cm / height_cm);
+    return b;
+}
+
+std::string panel_reset() {
+    return "unset label\nunset logscale\nunset arrow\nset autoscale\nset xtics autofreq\nset ytics autofreq\n"
+           "unset mxtics\nunset mytics\nset key default\n"
+           "set key top right samplen 1.5 spacing 0.9 font \",6\"\nset format x '%h'\nset format y '%h'\n";
+}
+
+std::string panel_label(int index, const std::string& text) {
+    const std::string letter = index >= 0 && index < 26 ? std::string("(") + static_cast<char>('a' + index) + ") " : "";
+    // Above the panel's top-left corner, outside the data (PanelMargins leave room for it).
+    return "set label 1 " + gnuplot_quote(letter + text) + " at graph 0,1.06 left front noenhanced font \",7\"\n";
+}
+
+std::string plot_or_empty(const std::vector<std::string>& clauses, const std::string& empty_text) {
+    if (clauses.empty())
+        return "unset logscale\nset xrange [0:1]\nset yrange [0:1]\nunset xtics\nunset ytics\nunset xlabel\nset label 2 " +
+               gnuplot_quote(empty_text) + " at graph 0.5,0.5 center noenhanced\nplot NaN notitle\nset xtics\nset ytics\n";
+    return "plot " + join_clauses(clauses) + "\n";
+}
+
+void Extent::add(double value, double error) {
+    if (!std::isfinite(value)) return;
+    const double e = std::isfinite(error) ? std::abs(error) : 0.0;
+    lo = std::min(lo, value - e);
+    hi = std::max(hi, value + e);
+}
+
+double nice_step(double span, int target) {
+    if (!(span > 0)) return 1.0;
+    const double raw = span / target, magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+    const double n = raw / magnitude;
+    return (n < 1.5 ? 1 : n < 3 ? 2 : n < 7 ? 5 : 10) * magnitude;
+}
+
+std::string linear_axis(char axis, const Extent& e, double pad_low, double pad_high, int tics) {
+    if (e.empty()) return "";
+    double lo = e.lo, hi = e.hi;
+    if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
+        const double half = std::max(0.05 * std::abs(hi), 1e-6);
+        lo -= half, hi += half;
+    }
+    const double span = hi - lo;
+    lo -= pad_low * span;
+    hi += pad_high * span;
+    char b[160];
+    std::snprintf(b, sizeof b, "set %crange [%.6g:%.6g]\nset %ctics %.6g\n", axis, lo, hi, axis, nice_step(hi - lo, tics));
+    return b;
+}
+
+std::string log_axis(char axis, const Extent& e, double pad_high) {
+    if (e.empty() || !(e.lo > 0)) return std::string("set logscale ") + axis + "\n";
+    const double factor = std::pow(e.hi / e.lo, 0.06) * 1.02;
+    char b[160];
+    std::snprintf(b, sizeof b, "set logscale %c\nset %crange [%.6g:%.6g]\nset m%ctics 10\n", axis, axis, e.lo / factor,
+                  e.hi * factor * std::pow(e.hi / e.lo, pad_high), axis);
+    return b;
+}
+
+
+// ------------------------------------------------------------------------------------------------
+
+namespace {
+
+// Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
+std::string frequency_axis(const std::vector<double>& frequencies) {
+    Extent e;
+    for (double f : frequencies) e.add(f);
+    if (e.empty()) return "";
+    const double hi = std::max(e.hi, 0.1);
+    char b[120];
+    std::snprintf(b, sizeof b, "set xrange [%.4g:%.4g]\nset xtics 0,%.4g\n", -0.06 * hi, 1.06 * hi, nice_step(hi, 3));
+    return b;
+}
+
+}  // namespace
+
+void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
+    const std::string name = "fig02_q_vs_f", title = "Flow rate against rotation frequency (paper Fig. 2)";
+    if (s.data.shapes.empty()) return plan.skip(name, title, "the campaign has no discharge tasks");
+    const bool any = std::any_of(s.points.begin(), s.points.end(), [](const FlowPoint& p) { return p.q_kg_s.valid(); });
+    if (!any) return plan.skip(name, title, "no finished discharge with a stationary flow rate yet");
+
+    // One colour per D across all panels, so that one key serves the figure.
+    std::map<double, int> style_of_d;
+    for (double D : s.orifices) style_of_d[D] = line_style(style_of_d.size());
+    std::set<double> drawn_d;
+    for (const FlowPoint& p : s.points)
+        if (p.q_kg_s.valid()) drawn_d.insert(p.orifice_mm);
+
+    DataBlocks data;
+    const int panels = static_cast<int>(s.data.shapes.size()), columns = columns_for(panels), rows = rows_for(panels);
+    const PanelMargins margins;
+    const double height = rows * 3.4 + margins.bottom_cm + margins.top_cm + (rows - 1) * margins.y_spacing_cm;
+    std::string body = multiplot_layout(rows, columns, kSingleColumnCm, height, margins);
+    bool key_drawn = false;
+    for (int k = 0; k < panels; ++k) {
+        const ShapeInfo& shape = s.data.shapes[k];
+        std::vector<std::string> clauses;
+        Extent y;
+        std::set<double> in_panel;
+        for (double D : s.orifices) {
+            std::vector<const FlowPoint*> curve;
+            for (const FlowPoint& p : s.points)
+                if (p.shape == shape.label && p.orifice_mm == D && p.q_kg_s.valid()) curve.push_back(&p);
+            if (curve.empty()) continue;
+            in_panel.insert(D);
+            const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm: f (Hz), Q (g/s), error (g/s)");
+            for (const FlowPoint* p : curve) {
+                data.row({p->rotation_hz, 1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3)});
+                y.add(1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3));
+            }
+            clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
+                                                               (key_drawn ? "notitle" : title_of("D = " + number_text(D) + " mm"))));
+        }
+        if (clauses.empty()) {
+            body += panel_reset() + panel_label(k, shape_title(shape)) + plot_or_empty({}, "no finished runs");
+            continue;
+        }
+        bool first_experiment = true;
+        std::map<double, std::vector<const ExperimentPoint*>> measured;
+        for (const ExperimentPoint* e : experiment_for(s, shape.label)) measured[e->orifice_mm].push_back(e);
+        for (const auto& [D, list] : measured) {
+            const int block = data.begin(shape.label + ", experiment, D = " + number_text(D) + " mm: f, Q, error");
+            for (const ExperimentPoint* e : list) {
+                data.row({e->rotation_hz, e->q_g_s, e->error_g_s.value_or(0.0)});
+                y.add(e->q_g_s, e->error_g_s.value_or(0.0));
+            }
+            int style = 7;
+            for (const auto& [d_sim, st] : style_of_d)
+                if (std::abs(d_sim - D) <= 0.5) style = st;
+            clauses.push_back(index_clause(block, "1:2:3", "with yerrorbars ls " + std::to_string(style) + " pt 6 ps 0.6 " +
+                                                               (first_experiment ? title_of("experiment") : "notitle")));
+            first_experiment = false;
+        }
+        if (!key_drawn)  // entries for orifices this panel lacks, so the one key lists them all
+            for (double D : drawn_d)
+                if (!in_panel.count(D))
+                    clauses.push_back("NaN with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
+                                      title_of("D = " + number_text(D) + " mm"));
+        body += panel_reset() + panel_label(k, shape_title(shape)) + axis_labels(k, panels, columns, kFLabel, kQLabel);
+        body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, key_drawn ? 0.08 : 0.06 + 0.09 * drawn_d.size());
+        body += key_drawn ? "unset key\n" : "set key top right maxrows 4\n";
+        body += plot_or_empty(clauses, "no finished runs");
+        key_drawn = true;
+    }
+    body += "unset multiplot\n";
+    plan.add({name, title,
+              "Q (mean over seeds, error bars: standard error over seeds) against the bottom's rotation frequency f; "
+              "one panel per shape, one colour per orifice diameter D (key in the first panel). Open symbols: "
+              "experiment (--experiment).",
+              kSingleColumnCm, height, data.str(), body});
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
+    const std::string name = "fig03_drop_rise", title = "Drop and rise of Q(f) against L/d (paper Fig. 3)";
+    if (s.curves.empty()) return plan.skip(name, title, "no (shape, D) has Q at f = 0 and at another frequency yet");
+
+    DataBlocks data;
+    // Fixed D/d*: the interpolated ratios; fixed D: orifices that two or more shapes share.
+    std::map<double, std::vector<const RatioAtRelativeOrifice*>> by_relative;
+    for (const RatioAtRelativeOrifice& r : s.relative) by_relative[r.d_over_dstar].push_back(&r);
+    std::map<double, std::vector<const DropRise*>> by_orifice;
+    for (const DropRise& c : s.curves) by_orifice[c.orifice_mm].push_back(&c);
+    for (auto it = by_orifice.begin(); it != by_orifice.end();) it = it->second.size() < 2 ? by_orifice.erase(it) : std::next(it);
+    if (by_relative.empty() && by_orifice.empty())  // a single shape: its own orifices
+        for (const DropRise& c : s.curves) by_orifice[c.orifice_mm].push_back(&c);
+
+    struct Series {
+        int block;
+        std::string title;
+        bool dashed;
+        int style;
+    };
+    std::vector<Series> series;
+    Extent x, drop, rise;
+    int style = 0;
+    const auto add_row = [&](double aspect, const SeedMean& d, const SeedMean& r) {
+        data.row({aspect, d.mean, error_or_zero(d, 1), r.mean, error_or_zero(r, 1)});
+        x.add(aspect);
+        drop.add(d.mean, error_or_zero(d, 1));
+        rise.add(r.mean, error_or_zero(r, 1));
+    };
+    for (const auto& [ratio, list] : by_relative) {
+        const int block = data.begin("fixed D/d* = " + number_text(ratio) + ": L/d, Qmin/Q0, error, Qtop/Qmin, error");
+        for (const RatioAtRelativeOrifice* r : list) add_row(r->aspect_ratio, r->drop, r->rise);
+        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++)});
+    }
+    for (const auto& [D, list] : by_orifice) {
+        const int block = data.begin("fixed D = " + number_text(D) + " mm: L/d, Qmin/Q0, error, Qtop/Qmin, error");
+        for (const DropRise* c : list) {
+            const ShapeInfo* shape = s.data.shape(c->shape);
+            add_row(shape ? shape->aspect_ratio : 0.0, c->drop, c->rise);
+        }
+        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++)});
+    }
+    double f_top = 0;
+    for (const DropRise& c : s.curves) f_top = std::max(f_top, c.f_top);
+
+    const PanelMargins margins{1.35, 2.6, 0.85, 0.45, 1.2, 0.85};  // the key sits right of the panels
+    const double height = 8.0;
+    std::string body = multiplot_layout(2, 1, kSingleColumnCm, height, margins);
+    for (int panel = 0; panel < 2; ++panel) {
+        std::vector<std::string> clauses;
+        for (const Series& ser : series)
+            clauses.push_back(index_clause(ser.block, panel == 0 ? "1:2:3" : "1:4:5",
+                                           "with yerrorlines ls " + std::to_string(ser.style) + (ser.dashed ? " dt 2 " : " ") +
+                                               (panel == 0 ? title_of(ser.title) : "notitle")));
+        body += panel_reset() + panel_label(panel, panel == 0 ? "drop" : "rise");
+        body += panel == 1 ? "set xlabel '{/:Italic L}/{/:Italic d}' offset 0,0.5\n" : "unset xlabel\n";
+        body += "set ylabel " +
+                gnuplot_quote(panel == 0 ? "{/:Italic Q}_{min} / {/:Italic Q}_0"
+                                         : "{/:Italic Q}_{" + number_text(f_top) + " Hz} / {/:Italic Q}_{min}") +
+                " offset 0.5,0\n";
+        body += linear_axis('x', x, 0.08, 0.08, 4) + linear_axis('y', panel == 0 ? drop : rise, 0.1, 0.1, 4);
+        body += panel == 0 ? "set key at screen 0.99, screen 0.97 right top\n" : "unset key\n";
+        body += plot_or_empty(clauses, "no data");
+    }
+    body += "unset multiplot\n";
+    plan.add({name, title,
+              "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q over f. Lines: "
+              "fixed D/d* (linearly interpolated in D/d* between the campaign's orifices); dashed: fixed D.",
+              kSingleColumnCm, height, data.str(), body});
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
+    const std::string log_name = "fig04_q_vs_d_loglog", log_title = "Flow rate against orifice size, log-log (paper Fig. 4)";
+    const std::string exp_name = "fig05_q_vs_d_semilog", exp_title = "Flow rate against orifice size, semilog (paper Fig. 5)";
+    const bool any = std::any_of(s.points.begin(), s.points.end(), [](const FlowPoint& p) { return p.q_kg_s.valid() && p.q_kg_s.mean > 0; });
+    if (!any) {
+        plan.skip(log_name, log_title, "no finished discharge with a stationary flow rate yet");
+        plan.skip(exp_name, exp_title, "no finished discharge with a stationary flow rate yet");
+        return;
+    }
+    // The same axes in every panel, so that panels compare at a glance.
+    Extent x_all, y_all;
+    for (const FlowPoint& p : s.points)
+        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) x_all.add(p.orifice_mm), y_all.add(1e3 * p.q_kg_s.mean);
+    for (const ExperimentPoint& e : s.experiment)
+        if (e.q_g_s > 0) x_all.add(e.orifice_mm), y_all.add(e.q_g_s);
+
+    for (int semilog = 0; semilog < 2; ++semilog) {
+        DataBlocks data;
+        const int panels = static_cast<int>(s.frequencies.size()), columns = columns_for(panels), rows = rows_for(panels);
+        const PanelMargins margins;
+        const double height = rows * 3.2 + margins.bottom_cm + margins.top_cm + (rows - 1) * margins.y_spacing_cm;
+        std::string body = multiplot_layout(rows, columns, kSingleColumnCm, height, margins);
+        bool key_drawn = false;
+        for (int k = 0; k < panels; ++k) {
+            const double f = s.frequencies[k];
+            std::vector<std::string> clauses;
+            double log_sum = 0;
+            int log_count = 0;
+            for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
+                const ShapeInfo& shape = s.data.shapes[j];
+                const std::string ls = std::to_string(line_style(j));
+                std::vector<const FlowPoint*> curve;
+                for (const FlowPoint& p : s.points)
+                    if (p.shape == shape.label && same_value(p.rotation_hz, f) && p.q_kg_s.valid() && p.q_kg_s.mean > 0)
+                        curve.push_back(&p);
+                if (!curve.empty()) {
+                    const int block = data.begin(shape.label + ", f = " + number_text(f) + " Hz: D (mm), Q (g/s), error");
+                    for (const FlowPoint* p : curve) {
+                        data.row({p->orifice_mm, 1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3)});
+                        log_sum += std::log(1e3 * p->q_kg_s.mean) - 2.5 * std::log(p->orifice_mm);
+                        ++log_count;
+                    }
+                    clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + ls + " " +
+                                                                       (key_drawn ? "notitle" : title_of(shape.label))));
+                }
+                // The shape's fit: Beverloo for spheres (log-log), the exponential for rods (semilog).
+                if (const ShapeFits* fits = s.fit(shape.label, f)) {
+                    const FitResult& fit = semilog ? fits->exponential : fits->beverloo;
+                    if (fit.ok) {
+                        const int fit_block = data.begin(shape.label + ", f = " + number_text(f) + " Hz: " + fit.model + " fit, D (mm), Q (g/s)");
+                        const double rho_b = s.options.bulk_packing_fraction * shape.density;
+                        for (int i = 0; i <= 40; ++i) {
+                            const double t = i / 40.0;
+                            if (semilog) {
+                                const double D = fit.x_min + (fit.x_max - fit.x_min) * t;  // mm
+                                data.row({D, evaluate_exponential(fit, D)});
+                            } else {
+                                const double D = fit.x_min + (fit.x_max - fit.x_min) * t;  // m
+                                data.row({1e3 * D, 1e3 * evaluate_beverloo(fit, D, 1e-3 * shape.d_mm, rho_b, s.options.gravity)});
+                            }
+                        }
+                        clauses.push_back(index_clause(fit_block, "1:2", "with lines ls " + ls + " lw 0.8 dt 3 notitle"));
+                    }
+                }
+                std::vector<const ExperimentPoint*> measured;
+                for (const ExperimentPoint* e : experiment_for(s, shape.label))
+                    if (std::abs(e->rotation_hz - f) <= 0.005 && e->q_g_s > 0) measured.push_back(e);
+                if (!measured.empty()) {
+                    const int block = data.begin(shape.label + ", experiment, f = " + number_text(f) + " Hz: D, Q, error");
+                    for (const ExperimentPoint* e : measured) data.row({e->orifice_mm, e->q_g_s, e->error_g_s.value_or(0.0)});
+                    clauses.push_back(index_clause(block, "1:2:3", "with yerrorbars ls " + ls + " pt 6 ps 0.6 " +
+                                                                       title_of(shape.label + " (exp.)")));
+                }
+            }
+            if (!semilog && log_count > 0) {
+                // D^(5/2) through the geometric mean of the panel's points.
+                const double a = std::exp(log_sum / log_count);
+                const int block = data.begin("f = " + number_text(f) + " Hz: reference line Q = A D^(5/2)");
+                data.row({x_all.lo, a * std::pow(x_all.lo, 2.5)});
+                data.row({x_all.hi, a * std::pow(x_all.hi, 2.5)});
+                clauses.push_back(index_clause(block, "1:2", std::string("with lines ls 100 ") +
+                                                                 (key_drawn ? "notitle" : "title '{/:Italic D}^{5/2}'")));
+            }
+            body += panel_reset() + panel_label(k, "f = " + number_text(f) + " Hz") + axis_labels(k, panels, columns, kDLabel, kQLabel);
+            if (semilog) body += linear_axis('x', x_all, 0.05, 0.05, 4) + log_axis('y', y_all, 0.25);
+            else body += log_axis('x', x_all) + log_orifice_tics(x_all.lo, x_all.hi) + log_axis('y', y_all, 0.25);
+            body += key_drawn ? "unset key\n" : "set key top left\n";
+            body += plot_or_empty(clauses, "no data at this f");
+            if (!clauses.empty()) key_drawn = true;
+        }
+        body += "unset multiplot\n";
+        if (semilog)
+            plan.add({exp_name, exp_title,
+                      "Q against D on a logarithmic Q axis, one panel per f, one colour per shape. Dotted: the exponential "
+                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table). Open symbols: experiment.",
+                      kSingleColumnCm, height, data.str(), body});
+        else
+            plan.add({log_name, log_title,
+                      "Q against D in log-log, one panel per f, one colour per shape. Dashed: D^(5/2) through the panel's "
+                      "points; dotted: the Beverloo fit of spheres. Open symbols: experiment.",
+                      kSingleColumnCm, height, data.str(), body});
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
+    struct Quantity {
+        const char* key;
+        const char* label;
+    };
+    static const Quantity fig8[] = {{"phi", "<φ>"}, {"v_z", "<{/:Italic v}_z> (m s^{-1})"}, {"p_k", "<{/:Italic p}_k> (Pa)"}};
+    static const Quantity fig9[] = {{"O_zz", "<{/:Italic O}_{zz}>"}, {"O_rr", "<{/:Italic O}_{rr}>"},
+                                    {"O_tt", "<{/:Italic O}_{θθ}>"}, {"S", "<{/:Italic S}>"}};
+    std::set<double> orifices;
+    for (const OrificePoint& p : s.orifice) orifices.insert(p.orifice_mm);
+    if (orifices.empty()) {
+        plan.skip("fig08_orifice", "Orifice averages <phi>, <v_z>, <p_k> against f (paper Fig. 8)",
+                  "no finished run recorded orifice averages (coarse-grained analysis)");
+        plan.skip("fig09_orientation", "Orientation at the orifice <O_zz>, <O_rr>, <O_tt>, <S> against f (paper Fig. 9)",
+                  "no finished run recorded orifice averages (coarse-grained analysis)");
+        return;
+    }
+    for (double D : orifices) {
+        for (int which = 0; which < 2; ++which) {
+            const Quantity* quantities = which == 0 ? fig8 : fig9;
+            const int count = which == 0 ? 3 : 4, columns = which == 0 ? 1 : 2;
+            // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
+            const PanelMargins margins = which == 0 ? PanelMargins{1.6, 0.25, 0.85, 0.15, 1.2, 0.2} : PanelMargins{1.4, 0.25, 0.85, 0.45, 1.35, 0.85};
+            const double height = which == 0 ? 9.0 : 7.4;
+            DataBlocks data;
+            std::string body = multiplot_layout(which == 0 ? 3 : 2, columns, kSingleColumnCm, height, margins);
+            for (int q = 0; q < count; ++q) {
+                std::vector<std::string> clauses;
+                Extent y;
+                for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
+                    const ShapeInfo& shape = s.data.shapes[j];
+                    std::vector<std::pair<double, SeedMean>> curve;
+                    for (const OrificePoint& p : s.orifice)
+                        if (p.shape == shape.label && p.orifice_mm == D)
+                            if (const auto it = p.quantities.find(quantities[q].key); it != p.quantities.end())
+                                curve.emplace_back(p.rotation_hz, it->second);
+                    if (curve.empty()) continue;
+                    const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">: f, mean, error");
+                    for (const auto& [f, m] : curve) {
+                        data.row({f, m.mean, error_or_zero(m, 1)});
+                        y.add(m.mean, error_or_zero(m, 1));
+                    }
+                    clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + std::to_string(line_style(j)) +
+                                                                       " " + (q == 0 ? title_of(shape.label) : "notitle")));
+                }
+                body += panel_reset() + axis_labels(q, count, columns, kFLabel, quantities[q].label);
+                body += which == 0 ? "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 0.02,0.88 left front\n"
+                                   : panel_label(q, "");
+                if (which == 1) body += "set ylabel " + gnuplot_quote(quantities[q].label) + " offset 0.5,0\n";
+                if (which == 0 && q < count - 1) body += "set format x ''\n";  // stacked panels share the f axis
+                body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, q == 0 ? 0.1 + 0.12 * s.data.shapes.size() : 0.1, 3);
+                body += q == 0 ? "set key top right\n" : "unset key\n";
+                body += plot_or_empty(clauses, std::string("no <") + quantities[q].key + ">");
+            }
+            body += "unset multiplot\n";
+            const std::string d = number_text(D);
+            if (which == 0)
+                plan.add({"fig08_orifice_D" + number_slug(D), "Orifice averages against f at D = " + d + " mm (paper Fig. 8)",
+                          "(a) <phi>, (b) <v_z> (negative: downwards), (c) <p_k> = Tr sigma_k (negative in this sign "
+                          "convention), phi-weighted over the cylinder of diameter D and height 1 cm on the orifice, mean "
+                          "over seeds with standard errors; one curve per shape.",
+                          kSingleColumnCm, height, data.str(), body});
+            else
+                plan.add({"fig09_orientation_D" + number_slug(D), "Orientation at the orifice against f at D = " + d + " mm (paper Fig. 9)",
+                          "(a) <O_zz>, (b) <O_rr>, (c) <O_tt>, (d) nematic order <S> at the orifice, mean over seeds; one "
+                          "curve per shape.",
+                          kSingleColumnCm, height, data.str(), body});
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void add_acceleration_profiles(const CampaignSummary& s, FigurePlan& plan) {
+    std::set<double> orifices;
+    for (const AeffCurve& c : s.aeff) orifices.insert(c.orifice_mm);
+    if (orifices.empty())
+        return plan.skip("fig10_aeff", "Effective acceleration a_eff/g against z/D (paper Fig. 10)",
+                         "no finished run recorded an a_eff profile");
+    for (double D : orifices) {
+        DataBlocks data;
+        std::vector<std::string> clauses;
+        Extent x, y;
+        for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
+            const ShapeInfo& shape = s.data.shapes[j];
+            const AeffCurve* rest = nullptr;
+            const AeffCurve* rotating = nullptr;
+            for (const AeffCurve& c : s.aeff) {
+                if (c.shape != shape.label || c.orifice_mm != D) continue;
+                if (same_value(c.rotation_hz, 0.0)) rest = &c;
+                // The paper's 0.32 Hz when there is one, else the slowest rotation.
+                else if (!rotating || same_value(c.rotation_hz, 0.32) ||
+                         (!same_value(rotating->rotation_hz, 0.32) && c.rotation_hz < rotating->rotation_hz))
+                    rotating = &c;
+            }
+            for (const AeffCurve* c : {rest, rotating}) {
+                if (!c) continue;
+                const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->rotation_hz) +
+                                             " Hz: z/D, a_eff/g");
+                for (std::size_t i = 0; i < c->z_over_d.size(); ++i) {
+                    data.row({c->z_over_d[i], c->a_over_g[i]});
+                    x.add(c->z_over_d[i]);
+                    y.add(c->a_over_g[i]);
+                }
+                clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) +
+                                                                 (c == rotating ? " dt 2 " : " ") +
+                                                                 title_of(shape.label + ", " + number_text(c->rotation_hz) + " Hz")));
+            }
+        }
+        const double height = 6.0;
+        std::string body = "set lmargin at screen " + number_text(1.35 / kSingleColumnCm) + "\nset rmargin at screen " +
+                           number_text(1 - 0.25 / kSingleColumnCm) + "\n" + panel_reset();
+        body += "set xlabel '{/:Italic z}/{/:Italic D}' offset 0,0.5\nset ylabel '{/:Italic a}_{eff} / {/:Italic g}' offset 0.5,0\n";
+        body += linear_axis('x', x, 0.02, 0.02, 5) + linear_axis('y', y, 0.35, 0.06, 4) + "set key bottom right\n";
+        body += plot_or_empty(clauses, "no profiles");
+        plan.add({"fig10_aeff_D" + number_slug(D), "Effective acceleration on the axis at D = " + number_text(D) + " mm (paper Fig. 10)",
+                  "a_eff/g (mean change of v_z over 50 ms of the particles in the central cylinder of diameter D/2, "
+                  "over seeds) against z/D; solid: static bottom, dashed: rotating (0.32 Hz where run).",
+                  kSingleColumnCm, height, data.str(), body});
+    }
+}
+
+}  // namespace silo::reports

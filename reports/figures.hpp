@@ -1,0 +1,75 @@
+// The paper's figures built from a campaign summary (gnuplot scripts + data, see gnuplot.hpp).
+// A figure that has no data at all is not drawn but listed, with the reason, as missing; a
+// figure with some data draws what there is and marks empty panels "no data".
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "reports/gnuplot.hpp"
+#include "reports/summary.hpp"
+
+namespace silo::reports {
+
+struct MissingFigure {
+    std::string name;
+    std::string title;
+    std::string reason;
+};
+
+struct FigurePlan {
+    std::vector<Figure> figures;
+    std::vector<MissingFigure> missing;
+
+    void add(Figure figure) { figures.push_back(std::move(figure)); }
+    void skip(std::string name, std::string title, std::string reason) {
+        missing.push_back({std::move(name), std::move(title), std::move(reason)});
+    }
+};
+
+// Fig. 2: Q against f, a panel per shape, a curve per D (experiment overlaid when given).
+void add_flow_rate_vs_frequency(const CampaignSummary& summary, FigurePlan& plan);
+// Fig. 3: Q_min / Q(0) and Q(f_top) / Q_min against L/d at fixed D/d* (lines) and fixed D (dashed).
+void add_drop_and_rise(const CampaignSummary& summary, FigurePlan& plan);
+// Figs. 4 and 5: Q against D, a panel per f, a curve per shape; log-log with the D^(5/2) line
+// (and the Beverloo fit of spheres), semilog with the exponential fits of rods.
+void add_flow_rate_vs_orifice(const CampaignSummary& summary, FigurePlan& plan);
+// Figs. 8 and 9, one pair per D: <phi>, <v_z>, <p_k> and <O_zz>, <O_rr>, <O_tt>, <S> against f.
+void add_orifice_averages(const CampaignSummary& summary, FigurePlan& plan);
+// Fig. 10, one per D: a_eff/g against z/D, f = 0 (solid) against a rotating bottom (dashed).
+void add_acceleration_profiles(const CampaignSummary& summary, FigurePlan& plan);
+
+// Number text for labels and file names: "%.4g" ("60", "54.5", "0.16").
+std::string number_text(double value);
+// For file names: "54.5" -> "54p5".
+std::string number_slug(double value);
+
+// Space around and between the panels of a grid, in cm of the printed figure (room for tick
+// labels and axis labels at 8 pt).
+struct PanelMargins {
+    double left_cm = 1.35, right_cm = 0.25, bottom_cm = 0.85, top_cm = 0.45;
+    double x_spacing_cm = 1.2, y_spacing_cm = 0.85;  // tick labels below, the next panel's label above
+};
+// The multiplot line for a rows x columns grid of a figure of the given size.
+std::string multiplot_layout(int rows, int columns, double width_cm, double height_cm, const PanelMargins& margins);
+// Commands that clear what a previous panel set (labels, log scales, ranges, key).
+std::string panel_reset();
+// A panel's label in its top-left corner, drawn as plain text (names may hold markup).
+std::string panel_label(int index, const std::string& text);
+// The range of a panel's data (values with their error bars).
+struct Extent {
+    double lo = 1e300, hi = -1e300;
+    void add(double value, double error = 0.0);
+    bool empty() const { return lo > hi; }
+};
+// A step giving about `target` tics over `span`: 1, 2 or 5 times a power of ten.
+double nice_step(double span, int target);
+// `set Xrange` and `set Xtics` for a linear axis, padded by fractions of the span (room for
+// the key above the data, say); gnuplot's own choice crowds small panels with tics.
+std::string linear_axis(char axis, const Extent& extent, double pad_low = 0.06, double pad_high = 0.06, int tics = 4);
+// `set logscale` with a padded range; pad_high in decades of the data's span.
+std::string log_axis(char axis, const Extent& extent, double pad_high = 0.0);
+// A `plot` command of the clauses, or an empty panel that says `empty_text`.
+std::string plot_or_empty(const std::vector<std::string>& clauses, const std::string& empty_text);
+
+}  // namespace silo::reports

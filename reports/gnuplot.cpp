@@ -1,0 +1,229 @@
+#include "reports/gnuplot.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <thread>
+
+extern char** environ;
+
+namespace silo::reports {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kPngDpi = 150.0;     // quick-look PNGs; the PDF is for print
+constexpr double kPointsPerCm = 72.0 / 2.54;
+
+struct Style {
+    const char* colour;
+    int point_type;
+};
+// Okabe & Ito's colour-blind-safe palette (yellow replaced by black, which reads on white).
+constexpr Style kStyles[] = {{"#0072B2", 7}, {"#D55E00", 5}, {"#009E73", 9}, {"#CC79A7", 13},
+                             {"#E69F00", 11}, {"#56B4E9", 7}, {"#000000", 5}, {"#999999", 9}};
+
+std::string format(const char* fmt, double a, double b) {
+    char buffer[128];
+    std::snprintf(buffer, sizeof buffer, fmt, a, b);
+    return buffer;
+}
+
+void write_file(const fs::path& path, const std::string& text) {
+    std::ofstream out(path, std::ios::binary);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+std::string read_head(const fs::path& path, std::size_t bytes) {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(bytes, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(bytes));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    return head;
+}
+
+std::string log_tail(const fs::path& path) {
+    std::ifstream in(path);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.size() > 600) text = "..." + text.substr(text.size() - 600);
+    for (char& c : text)
+        if (c == '\n') c = ' ';
+    return text;
+}
+
+// Text for a comment line: control characters (a newline would end the comment) as spaces.
+std::string one_line(std::string text) {
+    for (char& c : text)
+        if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+    return text;
+}
+
+// One running gnuplot.
+struct Job {
+    std::size_t figure;
+    pid_t pid;
+    std::chrono::steady_clock::time_point started;
+};
+
+// Starts gnuplot NAME.gp in dir, stdout and stderr to NAME.log. Returns the pid, or -errno.
+pid_t spawn_gnuplot(const std::string& program, const fs::path& dir, const std::string& name) {
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    const std::string log = name + ".log", script = name + ".gp";
+    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    std::string arg0 = program, arg1 = script;
+    char* argv[] = {arg0.data(), arg1.data(), nullptr};
+    pid_t pid = -1;
+    const int error = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    return error == 0 ? pid : -error;
+}
+
+RenderedFigure check_outputs(const fs::path& dir, const std::string& name, int exit_status) {
+    RenderedFigure r{name, true, ""};
+    std::string problems;
+    if (!looks_like_pdf(dir / (name + ".pdf"))) problems += " no valid PDF;";
+    if (!looks_like_png(dir / (name + ".png"))) problems += " no valid PNG;";
+    if (!looks_like_svg(dir / (name + ".svg"))) problems += " no valid SVG;";
+    if (exit_status != 0) problems += " gnuplot exit status " + std::to_string(exit_status) + ";";
+    if (!problems.empty()) {
+        r.ok = false;
+        r.message = problems.substr(1) + " log: " + log_tail(dir / (name + ".log"));
+    }
+    return r;
+}
+
+}  // namespace
+
+int line_style(std::size_t index) { return static_cast<int>(index % std::size(kStyles)) + 1; }
+
+int DataBlocks::begin(const std::string& comment) {
+    if (blocks_ > 0) out_ << "\n\n";
+    std::string line = comment;
+    for (char& c : line)
+        if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+    out_ << "# [" << blocks_ << "] " << line << "\n";
+    return blocks_++;
+}
+
+void DataBlocks::row(std::initializer_list<double> values) {
+    bool first = true;
+    for (double v : values) {
+        char b[32];
+        if (std::isfinite(v)) std::snprintf(b, sizeof b, "%.8g", v);
+        else std::snprintf(b, sizeof b, "NaN");
+        out_ << (first ? "" : " ") << b;
+        first = false;
+    }
+    out_ << "\n";
+}
+
+void DataBlocks::blank_line() { out_ << "\n"; }
+
+std::string gnuplot_script(const Figure& f) {
+    const double png_w = std::round(f.width_cm / 2.54 * kPngDpi), png_h = std::round(f.height_cm / 2.54 * kPngDpi);
+    const double png_scale = kPngDpi / 72.0;
+    std::ostringstream s;
+    s << "# " << one_line(f.title) << "\n"
+      << "# Written by `silo report`. Edit freely; `gnuplot " << f.name << ".gp` in this folder rewrites\n"
+      << "# " << f.name << ".pdf (vector, " << f.width_cm << " cm wide), " << f.name << ".png and " << f.name
+      << ".svg from " << f.name << ".dat.\n"
+      << "set encoding utf8\n"
+      << "data = '" << f.name << ".dat'\n"
+      << "do for [fmt in \"pdf png svg\"] {\n"
+      << "reset\n"
+      << "if (fmt eq \"pdf\") { set terminal pdfcairo enhanced color "
+      << format("size %.2fcm,%.2fcm", f.width_cm, f.height_cm) << " font \"Helvetica,8\" linewidth 1 }\n"
+      << "if (fmt eq \"png\") { set terminal pngcairo enhanced color " << format("size %.0f,%.0f", png_w, png_h)
+      << " font \"Helvetica,8\" " << format("fontscale %.3f linewidth %.3f", png_scale, png_scale) << " }\n"
+      << "if (fmt eq \"svg\") { set terminal svg enhanced "
+      << format("size %.0f,%.0f", f.width_cm * kPointsPerCm, f.height_cm * kPointsPerCm)
+      << " font \"Helvetica,8\" background rgb '#ffffff' }\n"
+      << "set output '" << f.name << ".'.fmt\n";
+    for (std::size_t i = 0; i < std::size(kStyles); ++i)
+        s << "set style line " << i + 1 << " lc rgb '" << kStyles[i].colour << "' pt " << kStyles[i].point_type
+          << " ps 0.45 lw 1.2\n";
+    s << "set style line 100 lc rgb '#000000' dt 2 lw 1\n"  // reference lines
+      << "set style line 101 lc rgb '#000000' pt 6 ps 0.6 lw 1\n"  // experiment: open circles
+      << "set tics scale 0.6\nset key samplen 1.5 spacing 0.9 font \",6\"\n"
+      << f.body << "\nset output\n}\n";
+    return s.str();
+}
+
+bool looks_like_pdf(const fs::path& path) { return read_head(path, 5) == "%PDF-"; }
+
+bool looks_like_png(const fs::path& path) { return read_head(path, 8) == "\x89PNG\r\n\x1a\n"; }
+
+bool looks_like_svg(const fs::path& path) {
+    const std::string head = read_head(path, 4096);
+    const auto root = head.find("<svg");
+    if (root == std::string::npos || head.find("<?xml") != 0) return false;
+    // The whole document must be closed, else gnuplot died while writing it.
+    std::ifstream in(path, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return text.rfind("</svg>") != std::string::npos;
+}
+
+std::vector<RenderedFigure> render_figures(const std::vector<Figure>& figures, const fs::path& dir,
+                                           const GnuplotOptions& options) {
+    fs::create_directories(dir);
+    for (const Figure& f : figures) {
+        write_file(dir / (f.name + ".dat"), f.data);
+        write_file(dir / (f.name + ".gp"), gnuplot_script(f));
+        for (const char* ext : {".pdf", ".png", ".svg"}) fs::remove(dir / (f.name + ext));
+    }
+    std::vector<RenderedFigure> results(figures.size());
+    const int jobs = options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
+    std::vector<Job> running;
+    std::size_t next = 0;
+    while (next < figures.size() || !running.empty()) {
+        while (next < figures.size() && static_cast<int>(running.size()) < jobs) {
+            const pid_t pid = spawn_gnuplot(options.program, dir, figures[next].name);
+            if (pid < 0) {
+                results[next] = {figures[next].name, false,
+                                 "cannot run " + options.program + ": " + std::strerror(-pid)};
+            } else {
+                running.push_back({next, pid, std::chrono::steady_clock::now()});
+            }
+            ++next;
+        }
+        bool progressed = false;
+        for (auto it = running.begin(); it != running.end();) {
+            int status = 0;
+            const pid_t done = waitpid(it->pid, &status, WNOHANG);
+            const double age = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->started).count();
+            if (done == 0 && age > options.timeout_s) {
+                kill(it->pid, SIGKILL);  // our own child, by its pid
+                waitpid(it->pid, &status, 0);
+                results[it->figure] = {figures[it->figure].name, false, "gnuplot timed out"};
+            } else if (done == 0) {
+                ++it;
+                continue;
+            } else {
+                const int exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+                results[it->figure] = check_outputs(dir, figures[it->figure].name, exit_status);
+            }
+            it = running.erase(it);
+            progressed = true;
+        }
+        if (!progressed && !running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return results;
+}
+
+}  // namespace silo::reports

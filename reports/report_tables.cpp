@@ -1,0 +1,278 @@
+#include "reports/report_tables.hpp"
+
+#include <cmath>
+#include <set>
+
+namespace silo::reports {
+
+namespace {
+
+Cell maybe(const std::optional<double>& v, double scale = 1.0) {
+    return v && std::isfinite(*v) ? Cell(scale * *v) : Cell();
+}
+
+Cell mean_cell(const SeedMean& m, double scale = 1.0) { return m.valid() ? Cell(scale * m.mean) : Cell(); }
+Cell error_cell(const SeedMean& m, double scale = 1.0) { return m.valid() ? maybe(m.error, scale) : Cell(); }
+
+Cell parameter_value(const FitResult& f, std::size_t i) {
+    return f.ok && i < f.parameters.size() ? Cell(f.parameters[i].value) : Cell();
+}
+Cell parameter_error(const FitResult& f, std::size_t i) {
+    return f.ok && i < f.parameters.size() && std::isfinite(f.parameters[i].error) ? Cell(f.parameters[i].error) : Cell();
+}
+std::string fit_status(const FitResult& f) {
+    if (!f.ok) return f.message.empty() ? "failed" : f.message;
+    return f.message.empty() ? "ok" : "ok; " + f.message;
+}
+
+double d_star(const CampaignSummary& s, const std::string& shape) {
+    const ShapeInfo* info = s.data.shape(shape);
+    return info ? info->d_star_mm : NAN;
+}
+double aspect(const CampaignSummary& s, const std::string& shape) {
+    const ShapeInfo* info = s.data.shape(shape);
+    return info ? info->aspect_ratio : NAN;
+}
+
+}  // namespace
+
+Table progress_table(const CampaignSummary& s) {
+    Table t{"progress", "Campaign progress: tasks by state", "", {}, {}};
+    t.columns = {{"kind", "kind", "", -1},          {"shape", "shape", "", -1},     {"pending", "pending", "", 0},
+                 {"running", "running", "", 0},     {"done", "done", "", 0},        {"failed", "failed", "", 0},
+                 {"total", "total", "", 0}};
+    const auto row = [&](const std::string& kind, const std::string& shape, const db::StateCounts& c) {
+        t.add_row({kind, shape, static_cast<double>(c.pending), static_cast<double>(c.running), static_cast<double>(c.done),
+                   static_cast<double>(c.failed), static_cast<double>(c.total())});
+    };
+    row("fill", "(all)", s.data.fills);
+    for (const ShapeInfo& shape : s.data.shapes)
+        if (const auto it = s.data.discharges_by_shape.find(shape.label); it != s.data.discharges_by_shape.end())
+            row("discharge", shape.label, it->second);
+    row("discharge", "(all)", s.data.discharges);
+    return t;
+}
+
+Table flow_rate_table(const CampaignSummary& s) {
+    Table t{"flow_rates", "Flow rate Q for every (shape, D, f)",
+            "Q: mean over the finished seeds with a stationary flow rate; error: standard error over seeds (a single "
+            "seed: that run's own error, marked in 'error_kind'). no_flow: finished seeds that clogged for good or did "
+            "not flow.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1},         {"L_over_d", "L/d", "$L/d$", 2},
+                 {"D_mm", "D (mm)", "$D$ (mm)", 1},  {"D_over_dstar", "D/d*", "$D/d^*$", 2},
+                 {"f_hz", "f (Hz)", "$f$ (Hz)", 2},  {"seeds_used", "seeds", "seeds", 0},
+                 {"seeds_done", "done", "done", 0},  {"seeds_planned", "planned", "planned", 0},
+                 {"no_flow", "no flow", "no flow", 0}, {"Q_g_s", "Q (g/s)", "$Q$ (g/s)", 2},
+                 {"Q_err_g_s", "error (g/s)", "$\\sigma_Q$ (g/s)", 2}, {"error_kind", "error kind", "", -1}};
+    for (const FlowPoint& p : s.points) {
+        std::string kind = !p.q_kg_s.valid() ? "" : p.q_kg_s.single_run_error ? "single run" : p.q_kg_s.error ? "over seeds" : "none";
+        t.add_row({p.shape, aspect(s, p.shape), p.orifice_mm, p.orifice_mm / d_star(s, p.shape), p.rotation_hz,
+                   p.q_kg_s.n, p.finished, p.planned, p.no_flow, mean_cell(p.q_kg_s, 1e3), error_cell(p.q_kg_s, 1e3), kind});
+    }
+    return t;
+}
+
+Table drop_rise_table(const CampaignSummary& s) {
+    Table t{"drop_rise", "Drop and rise of Q(f) at fixed D (paper Fig. 3, dashed)",
+            "Q_min: the smallest mean Q over f (f = 0 included); f_top: the fastest rotation of the curve. Errors "
+            "propagated from the seed errors.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1},          {"L_over_d", "L/d", "$L/d$", 2},
+                 {"D_mm", "D (mm)", "$D$ (mm)", 1},   {"D_over_dstar", "D/d*", "$D/d^*$", 2},
+                 {"f_min_hz", "f_min (Hz)", "$f_\\mathrm{min}$ (Hz)", 2},
+                 {"drop", "Q_min/Q(0)", "$Q_\\mathrm{min}/Q_0$", 3}, {"drop_err", "error", "$\\sigma$", 3},
+                 {"f_top_hz", "f_top (Hz)", "$f_\\mathrm{top}$ (Hz)", 2},
+                 {"rise", "Q(f_top)/Q_min", "$Q(f_\\mathrm{top})/Q_\\mathrm{min}$", 3}, {"rise_err", "error", "$\\sigma$", 3}};
+    for (const DropRise& c : s.curves)
+        t.add_row({c.shape, aspect(s, c.shape), c.orifice_mm, c.d_over_dstar, c.f_min, mean_cell(c.drop), error_cell(c.drop),
+                   c.f_top, mean_cell(c.rise), error_cell(c.rise)});
+    return t;
+}
+
+Table drop_rise_relative_table(const CampaignSummary& s) {
+    Table t{"drop_rise_relative", "Drop and rise of Q(f) at fixed D/d* (paper Fig. 3, lines)",
+            "At whole numbers of D/d* inside the range of at least two shapes; linearly interpolated in D/d* between "
+            "the two neighbouring orifices where the campaign has no orifice at exactly that D/d*.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1},           {"L_over_d", "L/d", "$L/d$", 2},
+                 {"D_over_dstar", "D/d*", "$D/d^*$", 1}, {"drop", "Q_min/Q(0)", "$Q_\\mathrm{min}/Q_0$", 3},
+                 {"drop_err", "error", "$\\sigma$", 3},  {"rise", "Q(f_top)/Q_min", "$Q(f_\\mathrm{top})/Q_\\mathrm{min}$", 3},
+                 {"rise_err", "error", "$\\sigma$", 3},  {"interpolated", "interpolated", "", -1}};
+    for (const RatioAtRelativeOrifice& r : s.relative)
+        t.add_row({r.shape, r.aspect_ratio, r.d_over_dstar, mean_cell(r.drop), error_cell(r.drop), mean_cell(r.rise),
+                   error_cell(r.rise), r.interpolated ? "yes" : "no"});
+    return t;
+}
+
+Table power_law_table(const CampaignSummary& s) {
+    Table t{"fit_power_law", "Power-law fits Q = A D^n at small and large D",
+            "Weighted by the seed errors (unweighted if a point has none); errors from (J^T J)^-1 s^2. Small D: the "
+            "ceil(N/2) smallest orifices (at least 3), large D: the ceil(N/2) largest. D in mm, Q in g/s.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1},  {"f_hz", "f (Hz)", "$f$ (Hz)", 2}, {"range", "range", "", -1},
+                 {"points", "points", "", 0}, {"D_min_mm", "D from", "$D_\\mathrm{min}$", 1},
+                 {"D_max_mm", "D to", "$D_\\mathrm{max}$", 1}, {"n", "n", "$n$", 3}, {"n_err", "error", "$\\sigma_n$", 3},
+                 {"A", "A", "$A$", -1}, {"A_err", "error", "$\\sigma_A$", -1}, {"chi2_red", "chi2/dof", "$\\chi^2_\\nu$", 2},
+                 {"status", "status", "", -1}};
+    for (const ShapeFits& f : s.fits)
+        for (int large = 0; large < 2; ++large) {
+            const FitResult& r = large ? f.power_large : f.power_small;
+            t.add_row({f.shape, f.rotation_hz, large ? "large D" : "small D", r.points, r.x_min, r.x_max, parameter_value(r, 1),
+                       parameter_error(r, 1), parameter_value(r, 0), parameter_error(r, 0),
+                       r.ok ? Cell(r.chi2_reduced) : Cell(), fit_status(r)});
+        }
+    return t;
+}
+
+Table exponential_table(const CampaignSummary& s) {
+    Table t{"fit_exponential", "Exponential fits Q = A exp(kappa D) of rods at small D",
+            "Over the ceil(N/2) smallest orifices (at least 3); paper: kappa_sim = 0.084 /mm, experiment 0.13 /mm.", {}, {}};
+    t.columns = {{"shape", "shape", "", -1},  {"f_hz", "f (Hz)", "$f$ (Hz)", 2}, {"points", "points", "", 0},
+                 {"D_min_mm", "D from", "$D_\\mathrm{min}$", 1}, {"D_max_mm", "D to", "$D_\\mathrm{max}$", 1},
+                 {"kappa_per_mm", "kappa (1/mm)", "$\\kappa$ (mm$^{-1}$)", 4}, {"kappa_err", "error", "$\\sigma_\\kappa$", 4},
+                 {"A_g_s", "A (g/s)", "$A$ (g/s)", -1}, {"chi2_red", "chi2/dof", "$\\chi^2_\\nu$", 2}, {"status", "status", "", -1}};
+    for (const ShapeFits& f : s.fits) {
+        const ShapeInfo* shape = s.data.shape(f.shape);
+        if (shape && shape->is_sphere) continue;
+        const FitResult& r = f.exponential;
+        t.add_row({f.shape, f.rotation_hz, r.points, r.x_min, r.x_max, parameter_value(r, 1), parameter_error(r, 1),
+                   parameter_value(r, 0), r.ok ? Cell(r.chi2_reduced) : Cell(), fit_status(r)});
+    }
+    return t;
+}
+
+Table beverloo_table(const CampaignSummary& s) {
+    Table t{"fit_beverloo", "Beverloo fits Q = C rho_b sqrt(g) (D - k d)^(5/2) of spheres",
+            "rho_b = " + std::to_string(s.options.bulk_packing_fraction).substr(0, 4) +
+                " rho_p (assumed bulk packing fraction: only C depends on it); d: the sphere diameter; all orifices.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2}, {"points", "points", "", 0},
+                 {"C", "C", "$C$", 3},       {"C_err", "error", "$\\sigma_C$", 3}, {"k", "k", "$k$", 2},
+                 {"k_err", "error", "$\\sigma_k$", 2}, {"rms_rel", "rms residual", "rms", 3},
+                 {"chi2_red", "chi2/dof", "$\\chi^2_\\nu$", 2}, {"status", "status", "", -1}};
+    for (const ShapeFits& f : s.fits) {
+        const ShapeInfo* shape = s.data.shape(f.shape);
+        if (!shape || !shape->is_sphere) continue;
+        const FitResult& r = f.beverloo;
+        t.add_row({f.shape, f.rotation_hz, r.points, parameter_value(r, 0), parameter_error(r, 0), parameter_value(r, 1),
+                   parameter_error(r, 1), r.ok ? Cell(r.rms_relative_residual) : Cell(), r.ok ? Cell(r.chi2_reduced) : Cell(),
+                   fit_status(r)});
+    }
+    return t;
+}
+
+Table janda_table(const CampaignSummary& s) {
+    Table t{"fit_janda", "Janda fits Q = C' (1 - alpha_1 exp(-D / (alpha_2 d*))) D^(5/2)",
+            "D in mm, Q in g/s, alpha_2 in equivalent diameters d*; every shape with at least 4 orifices. 'does not "
+            "apply' where the fitted alpha_1 is outside (0, 1] or alpha_2 <= 0 (Janda et al. found about 1/2 and 6).",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2}, {"points", "points", "", 0},
+                 {"C_prime", "C'", "$C'$", -1}, {"C_prime_err", "error", "$\\sigma_{C'}$", -1},
+                 {"alpha_1", "alpha_1", "$\\alpha_1$", 3}, {"alpha_1_err", "error", "$\\sigma_{\\alpha_1}$", 3},
+                 {"alpha_2", "alpha_2", "$\\alpha_2$", 2}, {"alpha_2_err", "error", "$\\sigma_{\\alpha_2}$", 2},
+                 {"chi2_red", "chi2/dof", "$\\chi^2_\\nu$", 2}, {"status", "status", "", -1}};
+    for (const ShapeFits& f : s.fits) {
+        const FitResult& r = f.janda;
+        // The failed fit still shows its parameters when the solver converged (to show why).
+        const bool has = !r.parameters.empty();
+        const auto v = [&](std::size_t i) { return has ? Cell(r.parameters[i].value) : Cell(); };
+        const auto e = [&](std::size_t i) { return has && std::isfinite(r.parameters[i].error) ? Cell(r.parameters[i].error) : Cell(); };
+        t.add_row({f.shape, f.rotation_hz, r.points, v(0), e(0), v(1), e(1), v(2), e(2), has ? Cell(r.chi2_reduced) : Cell(),
+                   fit_status(r)});
+    }
+    return t;
+}
+
+Table orifice_table(const CampaignSummary& s) {
+    static const char* quantities[] = {"phi", "v_z", "p_k", "O_rr", "O_tt", "O_zz", "S"};
+    Table t{"orifice_averages", "Orifice averages per (shape, D, f)",
+            "phi-weighted means over the cylinder of diameter D and height 1 cm on the orifice, time-averaged over the "
+            "stationary window; mean over seeds, errors: standard error over seeds. v_z in m/s (negative: down), p_k in Pa.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1}, {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2},
+                 {"seeds", "seeds", "", 0}};
+    for (const char* q : quantities) {
+        t.columns.push_back({q, std::string("<") + q + ">", "", 4});
+        t.columns.push_back({std::string(q) + "_err", "error", "$\\sigma$", 4});
+    }
+    for (const OrificePoint& p : s.orifice) {
+        std::vector<Cell> row = {p.shape, p.orifice_mm, p.rotation_hz};
+        int seeds = 0;
+        for (const auto& [q, m] : p.quantities) seeds = std::max(seeds, m.n);
+        row.push_back(seeds);
+        for (const char* q : quantities) {
+            const auto it = p.quantities.find(q);
+            row.push_back(it == p.quantities.end() ? Cell() : mean_cell(it->second));
+            row.push_back(it == p.quantities.end() ? Cell() : error_cell(it->second));
+        }
+        t.add_row(std::move(row));
+    }
+    return t;
+}
+
+Table claims_table(const std::vector<ClaimResult>& claims) {
+    Table t{"claims", "Published claims against this campaign",
+            "Verdicts follow the stated rule of each claim; 'not enough data' where the campaign lacks the runs the rule "
+            "needs. Sources: see the reference list.",
+            {}, {}};
+    t.columns = {{"id", "claim", "", -1},          {"statement", "statement", "", -1}, {"published", "published", "", -1},
+                 {"campaign", "campaign", "", -1}, {"verdict", "verdict", "", -1},     {"rule", "rule", "", -1},
+                 {"source", "source", "", -1},     {"where", "where", "", -1}};
+    for (const ClaimResult& c : claims)
+        t.add_row({c.id, c.statement, c.published, c.campaign_value, to_string(c.verdict), c.rule, c.source, c.where});
+    return t;
+}
+
+Table experiment_table(const CampaignSummary& s) {
+    Table t{"simulation_vs_experiment", "Simulation against experiment",
+            "Matched by shape (same label, or the L/d number in the label), D within 0.5 mm and f within 0.005 Hz. "
+            "deviation = (Q_sim - Q_exp) / sqrt(err_sim^2 + err_exp^2).",
+            {}, {}};
+    t.columns = {{"line", "line", "", 0},        {"shape_exp", "shape (exp.)", "", -1}, {"shape_sim", "shape (sim.)", "", -1},
+                 {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2}, {"Q_exp_g_s", "Q exp (g/s)", "$Q_\\mathrm{exp}$", 2},
+                 {"Q_exp_err", "error", "$\\sigma$", 2}, {"Q_sim_g_s", "Q sim (g/s)", "$Q_\\mathrm{sim}$", 2},
+                 {"Q_sim_err", "error", "$\\sigma$", 2}, {"ratio", "sim/exp", "sim/exp", 3},
+                 {"deviation", "deviation (sigma)", "dev. ($\\sigma$)", 2}};
+    for (const ExperimentPoint& e : s.experiment) {
+        const ShapeInfo* shape = match_experiment_shape(s.data, e.shape);
+        const FlowPoint* sim = nullptr;
+        if (shape)
+            for (const FlowPoint& p : s.points)
+                if (p.shape == shape->label && std::abs(p.orifice_mm - e.orifice_mm) <= 0.5 &&
+                    std::abs(p.rotation_hz - e.rotation_hz) <= 0.005 && p.q_kg_s.valid())
+                    sim = &p;
+        Cell ratio_cell, deviation;
+        if (sim && e.q_g_s > 0) ratio_cell = 1e3 * sim->q_kg_s.mean / e.q_g_s;
+        if (sim) {
+            const double es = sim->q_kg_s.error ? 1e3 * *sim->q_kg_s.error : 0.0, ee = e.error_g_s.value_or(0.0);
+            if (es > 0 || ee > 0) deviation = (1e3 * sim->q_kg_s.mean - e.q_g_s) / std::hypot(es, ee);
+        }
+        t.add_row({e.line, e.shape, shape ? shape->label : "(no match)", e.orifice_mm, e.rotation_hz, e.q_g_s, maybe(e.error_g_s),
+                   sim ? mean_cell(sim->q_kg_s, 1e3) : Cell(), sim ? error_cell(sim->q_kg_s, 1e3) : Cell(), ratio_cell, deviation});
+    }
+    return t;
+}
+
+Table missing_points_table(const CampaignSummary& s) {
+    Table t{"missing_points", "Points not finished yet", "(shape, D, f) with fewer finished seeds than planned.", {}, {}};
+    t.columns = {{"shape", "shape", "", -1}, {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2},
+                 {"done", "done", "", 0},    {"planned", "planned", "", 0}};
+    for (const FlowPoint& p : s.points)
+        if (p.finished < p.planned) t.add_row({p.shape, p.orifice_mm, p.rotation_hz, p.finished, p.planned});
+    return t;
+}
+
+Table failed_tasks_table(const CampaignSummary& s) {
+    Table t{"failed_tasks", "Discharges not done: state and last error", "", {}, {}};
+    t.columns = {{"task", "task", "", -1}, {"shape", "shape", "", -1}, {"D_mm", "D (mm)", "$D$ (mm)", 1},
+                 {"f_hz", "f (Hz)", "$f$ (Hz)", 2}, {"seed", "seed", "", 0}, {"state", "state", "", -1},
+                 {"error", "error", "", -1}};
+    for (const UnfinishedTask& u : s.data.unfinished)
+        if (u.state == db::TaskState::failed || u.error)
+            t.add_row({u.task_id, u.shape, u.orifice_mm, u.rotation_hz, static_cast<double>(u.seed),
+                       std::string(db::to_string(u.state)), u.error.value_or("")});
+    return t;
+}
+
+}  // namespace silo::reports

@@ -1,0 +1,258 @@
+#include "reports/statistics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <tuple>
+
+namespace silo::reports {
+
+namespace {
+
+using PointKey = std::tuple<std::string, double, double>;
+
+std::map<std::string, std::size_t> shape_order(const CampaignData& data) {
+    std::map<std::string, std::size_t> order;
+    for (std::size_t i = 0; i < data.shapes.size(); ++i) order[data.shapes[i].label] = i;
+    return order;
+}
+
+SeedMean invalid() { return {}; }
+
+}  // namespace
+
+bool same_value(double a, double b) { return std::abs(a - b) < 1e-6; }
+
+SeedMean mean_over_seeds(std::span<const double> values, std::span<const std::optional<double>> run_errors) {
+    SeedMean m;
+    m.n = static_cast<int>(values.size());
+    if (m.n == 0) return m;
+    double sum = 0.0;
+    for (double v : values) sum += v;
+    m.mean = sum / m.n;
+    if (m.n >= 2) {
+        double squares = 0.0;
+        for (double v : values) squares += (v - m.mean) * (v - m.mean);
+        m.error = std::sqrt(squares / (m.n - 1) / m.n);
+    } else if (!run_errors.empty() && run_errors[0]) {
+        m.error = run_errors[0];
+        m.single_run_error = true;
+    }
+    return m;
+}
+
+SeedMean ratio(const SeedMean& a, const SeedMean& b) {
+    if (!a.valid() || !b.valid() || b.mean == 0.0) return invalid();
+    SeedMean r;
+    r.n = std::min(a.n, b.n);
+    r.mean = a.mean / b.mean;
+    r.single_run_error = a.single_run_error || b.single_run_error;
+    if (a.error && b.error) {
+        const double ra = a.mean != 0.0 ? *a.error / a.mean : 0.0;
+        const double rb = *b.error / b.mean;
+        r.error = a.mean != 0.0 ? std::abs(r.mean) * std::hypot(ra, rb) : *a.error / std::abs(b.mean);
+    }
+    return r;
+}
+
+bool has_stationary_flow_rate(const RunData& run) {
+    if (!run.result.q_kg_s || !std::isfinite(*run.result.q_kg_s)) return false;
+    const std::string c = run.result.classification.value_or("");
+    return c != "permanent_clog" && c != "no_flow";
+}
+
+std::vector<FlowPoint> flow_points(const CampaignData& data) {
+    std::map<PointKey, std::vector<const RunData*>> runs;
+    for (const RunData& run : data.runs) runs[{run.shape, run.orifice_mm, run.rotation_hz}].push_back(&run);
+
+    std::vector<FlowPoint> points;
+    for (const auto& [key, planned] : data.planned_seeds) {
+        FlowPoint p;
+        std::tie(p.shape, p.orifice_mm, p.rotation_hz) = key;
+        p.planned = planned;
+        std::vector<double> q;
+        std::vector<std::optional<double>> q_err;
+        if (const auto it = runs.find(key); it != runs.end()) {
+            for (const RunData* run : it->second) {
+                ++p.finished;
+                if (run->result.classification.value_or("") == "continuous") ++p.continuous;
+                if (has_stationary_flow_rate(*run)) {
+                    q.push_back(*run->result.q_kg_s);
+                    q_err.push_back(run->result.q_err_kg_s);
+                } else {
+                    ++p.no_flow;
+                }
+            }
+        }
+        p.q_kg_s = mean_over_seeds(q, q_err);
+        points.push_back(std::move(p));
+    }
+    const auto order = shape_order(data);
+    std::stable_sort(points.begin(), points.end(), [&](const FlowPoint& a, const FlowPoint& b) {
+        return std::tie(order.at(a.shape), a.orifice_mm, a.rotation_hz) <
+               std::tie(order.at(b.shape), b.orifice_mm, b.rotation_hz);
+    });
+    return points;
+}
+
+std::vector<DropRise> drop_and_rise(const CampaignData& data, const std::vector<FlowPoint>& points) {
+    std::vector<DropRise> curves;
+    for (std::size_t begin = 0; begin < points.size();) {
+        std::size_t end = begin;
+        while (end < points.size() && points[end].shape == points[begin].shape &&
+               points[end].orifice_mm == points[begin].orifice_mm)
+            ++end;
+        std::vector<const FlowPoint*> curve;
+        for (std::size_t i = begin; i < end; ++i)
+            if (points[i].q_kg_s.valid()) curve.push_back(&points[i]);
+        const FlowPoint& first = points[begin];
+        begin = end;
+        if (curve.size() < 2 || !same_value(curve.front()->rotation_hz, 0.0)) continue;
+
+        DropRise c;
+        c.shape = first.shape;
+        c.orifice_mm = first.orifice_mm;
+        const ShapeInfo* shape = data.shape(c.shape);
+        c.d_over_dstar = shape && shape->d_star_mm > 0 ? c.orifice_mm / shape->d_star_mm : 0.0;
+        const FlowPoint* lowest = *std::min_element(curve.begin(), curve.end(), [](auto* a, auto* b) {
+            return a->q_kg_s.mean < b->q_kg_s.mean;
+        });
+        c.f_min = lowest->rotation_hz;
+        c.f_top = curve.back()->rotation_hz;
+        c.q0 = curve.front()->q_kg_s;
+        c.q_min = lowest->q_kg_s;
+        c.q_top = curve.back()->q_kg_s;
+        c.drop = ratio(c.q_min, c.q0);
+        c.rise = ratio(c.q_top, c.q_min);
+        // A ratio of a point to itself is exactly 1: its errors are not independent.
+        if (lowest == curve.front()) c.drop.error = 0.0;
+        if (lowest == curve.back()) c.rise.error = 0.0;
+        curves.push_back(std::move(c));
+    }
+    return curves;
+}
+
+std::vector<RatioAtRelativeOrifice> ratios_at_fixed_relative_orifice(const CampaignData& data,
+                                                                     const std::vector<DropRise>& curves) {
+    // Per shape, its curves by D/d*.
+    std::vector<std::pair<const ShapeInfo*, std::vector<const DropRise*>>> by_shape;
+    for (const ShapeInfo& shape : data.shapes) {
+        std::vector<const DropRise*> list;
+        for (const DropRise& c : curves)
+            if (c.shape == shape.label && c.drop.valid() && c.rise.valid()) list.push_back(&c);
+        std::sort(list.begin(), list.end(), [](auto* a, auto* b) { return a->d_over_dstar < b->d_over_dstar; });
+        if (!list.empty()) by_shape.emplace_back(&shape, std::move(list));
+    }
+    std::map<int, int> coverage;  // target D/d* -> shapes whose range holds it
+    for (const auto& [shape, list] : by_shape)
+        for (int n = static_cast<int>(std::ceil(list.front()->d_over_dstar - 1e-9));
+             n <= static_cast<int>(std::floor(list.back()->d_over_dstar + 1e-9)); ++n)
+            ++coverage[n];
+
+    const auto blend = [](const SeedMean& a, const SeedMean& b, double t) {
+        SeedMean m;
+        m.n = std::min(a.n, b.n);
+        m.mean = (1 - t) * a.mean + t * b.mean;
+        if (a.error && b.error) m.error = std::hypot((1 - t) * *a.error, t * *b.error);
+        m.single_run_error = a.single_run_error || b.single_run_error;
+        return m;
+    };
+    std::vector<RatioAtRelativeOrifice> out;
+    for (const auto& [target, shapes] : coverage) {
+        if (shapes < 2) continue;
+        for (const auto& [shape, list] : by_shape) {
+            const double x = target;
+            for (std::size_t i = 0; i < list.size(); ++i) {
+                RatioAtRelativeOrifice r{shape->label, shape->aspect_ratio, x, {}, {}, false};
+                if (std::abs(list[i]->d_over_dstar - x) < 1e-6 * x) {
+                    r.drop = list[i]->drop;
+                    r.rise = list[i]->rise;
+                } else if (i + 1 < list.size() && list[i]->d_over_dstar < x && x < list[i + 1]->d_over_dstar) {
+                    const double t = (x - list[i]->d_over_dstar) / (list[i + 1]->d_over_dstar - list[i]->d_over_dstar);
+                    r.drop = blend(list[i]->drop, list[i + 1]->drop, t);
+                    r.rise = blend(list[i]->rise, list[i + 1]->rise, t);
+                    r.interpolated = true;
+                } else {
+                    continue;
+                }
+                out.push_back(std::move(r));
+                break;
+            }
+        }
+    }
+    return out;
+}
+
+std::vector<OrificePoint> orifice_points(const CampaignData& data) {
+    std::vector<OrificePoint> out;
+    std::map<PointKey, std::map<std::string, std::pair<std::vector<double>, std::vector<std::optional<double>>>>> sums;
+    std::vector<PointKey> order;
+    for (const RunData& run : data.runs) {
+        if (run.orifice.empty()) continue;
+        const PointKey key{run.shape, run.orifice_mm, run.rotation_hz};
+        if (!sums.count(key)) order.push_back(key);
+        for (const auto& [quantity, average] : run.orifice) {
+            auto& [values, errors] = sums[key][quantity];
+            values.push_back(average.value);
+            errors.push_back(average.error);
+        }
+    }
+    for (const PointKey& key : order) {
+        OrificePoint p;
+        std::tie(p.shape, p.orifice_mm, p.rotation_hz) = key;
+        for (const auto& [quantity, samples] : sums[key])
+            p.quantities[quantity] = mean_over_seeds(samples.first, samples.second);
+        out.push_back(std::move(p));
+    }
+    return out;
+}
+
+std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
+    struct Bin {
+        double weighted = 0.0, weight = 0.0, plain = 0.0;
+        int entries = 0;
+    };
+    std::map<PointKey, std::pair<int, std::map<double, Bin>>> sums;
+    std::vector<PointKey> order;
+    for (const RunData& run : data.runs) {
+        if (run.aeff.empty()) continue;
+        const PointKey key{run.shape, run.orifice_mm, run.rotation_hz};
+        if (!sums.count(key)) order.push_back(key);
+        auto& [seeds, bins] = sums[key];
+        ++seeds;
+        for (const db::AeffPoint& p : run.aeff) {
+            Bin& b = bins[normalized_parameter(p.z_over_d)];
+            b.weighted += p.a_eff_over_g * static_cast<double>(p.count);
+            b.weight += static_cast<double>(p.count);
+            b.plain += p.a_eff_over_g;
+            ++b.entries;
+        }
+    }
+    std::vector<AeffCurve> out;
+    for (const PointKey& key : order) {
+        AeffCurve c;
+        std::tie(c.shape, c.orifice_mm, c.rotation_hz) = key;
+        c.seeds = sums[key].first;
+        for (const auto& [z, b] : sums[key].second) {
+            c.z_over_d.push_back(z);
+            // Weighted by samples; a profile that recorded no counts gets the plain mean.
+            c.a_over_g.push_back(b.weight > 0 ? b.weighted / b.weight : b.plain / b.entries);
+        }
+        out.push_back(std::move(c));
+    }
+    return out;
+}
+
+std::vector<double> distinct_orifices(const std::vector<FlowPoint>& points) {
+    std::set<double> values;
+    for (const FlowPoint& p : points) values.insert(p.orifice_mm);
+    return {values.begin(), values.end()};
+}
+
+std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points) {
+    std::set<double> values;
+    for (const FlowPoint& p : points) values.insert(p.rotation_hz);
+    return {values.begin(), values.end()};
+}
+
+}  // namespace silo::reports

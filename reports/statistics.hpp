@@ -1,0 +1,106 @@
+// Seed averages and the derived quantities of the paper's figures: Q per (shape, D, f), the
+// drop and rise ratios of Q(f), orifice averages and a_eff profiles per point.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "reports/campaign_data.hpp"
+
+namespace silo::reports {
+
+// A mean over seeds. The error bar is the standard error over seeds (sample standard deviation
+// / sqrt(n)): the seed-to-seed scatter includes the different initial packings, which the
+// per-run error does not. With a single seed the run's own error is the only estimate there is;
+// `single_run_error` says so.
+struct SeedMean {
+    int n = 0;
+    double mean = 0.0;
+    std::optional<double> error;
+    bool single_run_error = false;
+    bool valid() const { return n > 0; }
+};
+
+SeedMean mean_over_seeds(std::span<const double> values, std::span<const std::optional<double>> run_errors);
+
+// A ratio a / b with first-order error propagation (independent errors).
+SeedMean ratio(const SeedMean& a, const SeedMean& b);
+
+// Q at one (shape, D, f).
+struct FlowPoint {
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    int planned = 0;     // discharge tasks of the campaign at this point
+    int finished = 0;    // of those, done
+    int no_flow = 0;     // done, but without a stationary flow rate (clogged for good, no flow)
+    int continuous = 0;  // done and classified continuous
+    SeedMean q_kg_s;     // over the finished runs with a flow rate
+};
+
+// Runs that count towards Q: a flow rate was measured and the run did not end clogged for good
+// or without flow (those have no stationary Q; they are counted in FlowPoint::no_flow).
+bool has_stationary_flow_rate(const RunData& run);
+
+// One point per (shape, D, f) the campaign plans, in the order of CampaignData::shapes, D, f.
+std::vector<FlowPoint> flow_points(const CampaignData& data);
+
+// Q(f) of one (shape, D): the drop to the minimum and the rise after it (the paper's Fig. 3).
+struct DropRise {
+    std::string shape;
+    double orifice_mm = 0.0;
+    double d_over_dstar = 0.0;
+    double f_min = 0.0;   // frequency of the smallest mean Q (over all f, f = 0 included)
+    double f_top = 0.0;   // largest frequency of the campaign's curve (the paper's 1.28 Hz)
+    SeedMean q0, q_min, q_top;
+    SeedMean drop;  // Q_min / Q(f = 0)
+    SeedMean rise;  // Q(f_top) / Q_min
+};
+
+// Curves with a Q at f = 0 and at least two frequencies.
+std::vector<DropRise> drop_and_rise(const CampaignData& data, const std::vector<FlowPoint>& points);
+
+// The ratios of one shape at a D/d* the campaign did not run exactly, linearly interpolated in
+// D/d* between the two neighbouring orifices (never extrapolated).
+struct RatioAtRelativeOrifice {
+    std::string shape;
+    double aspect_ratio = 0.0;
+    double d_over_dstar = 0.0;
+    SeedMean drop, rise;
+    bool interpolated = false;
+};
+
+// Targets: whole numbers of D/d* inside the D/d* range of at least two shapes.
+std::vector<RatioAtRelativeOrifice> ratios_at_fixed_relative_orifice(const CampaignData& data,
+                                                                     const std::vector<DropRise>& curves);
+
+// The orifice averages of one (shape, D, f), each quantity over seeds.
+struct OrificePoint {
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    std::map<std::string, SeedMean> quantities;
+};
+std::vector<OrificePoint> orifice_points(const CampaignData& data);
+
+// The a_eff/g profile of one (shape, D, f): bin-wise mean over seeds, weighted by the samples.
+struct AeffCurve {
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    int seeds = 0;
+    std::vector<double> z_over_d, a_over_g;
+};
+std::vector<AeffCurve> aeff_curves(const CampaignData& data);
+
+// The distinct values, sorted.
+std::vector<double> distinct_orifices(const std::vector<FlowPoint>& points);
+std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points);
+
+// Frequencies compare with a tolerance of 1e-6 Hz (they were normalised on reading).
+bool same_value(double a, double b);
+
+}  // namespace silo::reports

@@ -1,0 +1,155 @@
+// Helpers of the campaign tests: temporary directories, files, and `silo` child processes.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+extern char** environ;
+
+namespace silo::campaign::test {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+public:
+    TempDir() {
+        std::string pattern = (fs::temp_directory_path() / "silo_campaign_test.XXXXXX").string();
+        if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
+        path_ = pattern;
+    }
+    ~TempDir() {
+        if (!std::getenv("SILO_KEEP_TEST_DIRS")) {
+            std::error_code ignored;
+            fs::remove_all(path_, ignored);
+        }
+    }
+    const fs::path& path() const { return path_; }
+    fs::path operator/(const std::string& name) const { return path_ / name; }
+
+private:
+    fs::path path_;
+};
+
+inline void write_file(const fs::path& path, const std::string& text) {
+    std::ofstream out(path);
+    out << text;
+}
+
+inline std::string read_file(const fs::path& path) {
+    std::ifstream in(path);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A child process with stdout and stderr in files.
+class Process {
+public:
+    Process(const std::vector<std::string>& argv, const fs::path& output_prefix,
+            const std::vector<std::string>& extra_env = {})
+        : out_(output_prefix.string() + ".out"), err_(output_prefix.string() + ".err") {
+        std::vector<std::string> env_text;
+        for (char** e = environ; *e; ++e) env_text.emplace_back(*e);
+        env_text.insert(env_text.end(), extra_env.begin(), extra_env.end());
+        std::vector<char*> envp;
+        for (auto& e : env_text) envp.push_back(e.data());
+        envp.push_back(nullptr);
+        std::vector<std::string> args = argv;
+        std::vector<char*> argp;
+        for (auto& a : args) argp.push_back(a.data());
+        argp.push_back(nullptr);
+        posix_spawn_file_actions_t actions;
+        posix_spawn_file_actions_init(&actions);
+        posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (posix_spawn(&pid_, argp[0], &actions, nullptr, argp.data(), envp.data()) != 0)
+            throw std::runtime_error("cannot start " + argv[0]);
+        posix_spawn_file_actions_destroy(&actions);
+    }
+    ~Process() {
+        if (!status_) {
+            kill(SIGKILL);
+            wait();
+        }
+    }
+    void kill(int signal) {
+        if (!status_) ::kill(pid_, signal);
+    }
+    int wait() {
+        if (!status_) {
+            int status = 0;
+            while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+            }
+            status_ = status;
+        }
+        return *status_;
+    }
+    // Exit code, or 128 + signal.
+    int exit_code() {
+        const int s = wait();
+        return WIFEXITED(s) ? WEXITSTATUS(s) : 128 + WTERMSIG(s);
+    }
+    std::string out() const { return read_file(out_); }
+    std::string err() const { return read_file(err_); }
+    pid_t pid() const { return pid_; }
+
+private:
+    pid_t pid_ = -1;
+    std::optional<int> status_;
+    fs::path out_, err_;
+};
+
+inline std::string silo_binary() { return SILO_BINARY; }
+
+// Runs `silo ARGS...` to its end; returns the exit code, with stdout and stderr.
+struct Ran {
+    int code;
+    std::string out, err;
+};
+inline Ran run_silo(const std::vector<std::string>& args, const fs::path& output_prefix,
+                    const std::vector<std::string>& env = {}) {
+    std::vector<std::string> argv = {silo_binary()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    Process p(argv, output_prefix, env);
+    const int code = p.exit_code();
+    return {code, p.out(), p.err()};
+}
+
+// The tiny campaign of the end-to-end tests: 60 spheres in a 4 cm silo, one fill and two
+// discharges of well under a second of simulated time each (seconds of CPU in all). dt = 1e-5
+// is allowed for these spheres (a tenth of the contact time is 1.6e-5). Checkpoints are
+// frequent so that kills land in and between checkpoint writes.
+inline nlohmann::json tiny_campaign(const std::vector<double>& rotation_hz = {0.0, 0.5},
+                                    double checkpoint_interval_s = 0.2) {
+    return nlohmann::json::parse(R"({
+      "name": "tiny",
+      "base": {
+        "particles": {"count": 60},
+        "silo": {"diameter": 0.04},
+        "time": {"dt": 1e-5, "snapshot_interval": 0.05}
+      },
+      "fill_runs": {"time": {"max_time": 2.0}},
+      "discharge_runs": {"time": {"max_time": 0.6}},
+      "shapes": [{"label": "sphere", "particles": {"shape": "sphere", "diameter": 0.0099}}],
+      "matrix": {"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]},
+      "analysis": {"flow_rate": {"min_exits": 5, "blocks": 4}}
+    })")
+        .patch(nlohmann::json::array(
+            {{{"op", "replace"}, {"path", "/matrix/rotation_hz"}, {"value", rotation_hz}},
+             {{"op", "add"}, {"path", "/base/time/checkpoint_wall_interval"}, {"value", checkpoint_interval_s}}}));
+}
+
+}  // namespace silo::campaign::test

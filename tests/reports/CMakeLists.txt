@@ -1,0 +1,7 @@
+# Tests of the reports module (issue 6): fits, and whole reports from synthetic databases.
+silo_add_test(test_report_fits test_fits.cpp)
+target_link_libraries(test_report_fits PRIVATE silo_reports)
+
+silo_add_test(test_report test_report.cpp synthetic_campaign.cpp)
+target_include_directories(test_report PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_report PRIVATE silo_reports)

@@ -1,0 +1,43 @@
+// Synthetic campaign databases for the report tests, written through CampaignDb exactly as the
+// campaign runner does (upsert_tasks, claim_next, complete / fail), with model flow rates that
+// have the paper's shape: Beverloo for spheres, a drop and rise of Q(f) for rods.
+#pragma once
+
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace silo::reports::testing {
+
+struct SyntheticShape {
+    std::string label;
+    double aspect_ratio = 1.0;  // 1: sphere (d = 9.9 mm); else a rod of L = 20 mm
+};
+
+struct SyntheticCampaign {
+    std::string name = "synthetic";
+    std::vector<SyntheticShape> shapes;
+    std::vector<double> orifices_mm;
+    std::vector<double> frequencies_hz;
+    int seeds = 3;
+    // Shapes whose discharges never finish: one left running, one failed, the rest pending.
+    std::set<std::string> unfinished_shapes;
+    bool orifice_averages = true;
+    bool aeff_profiles = true;
+    // For this shape and orifice (if set): CG field files at every f, and a run.h5 at the last f.
+    std::string artifacts_shape;
+    double artifacts_orifice_mm = 0.0;
+    unsigned noise_seed = 7;
+};
+
+// d* of the synthetic shapes (mm), as the report computes it.
+double synthetic_d_star_mm(double aspect_ratio);
+
+// Runs at f = 0 below this D/d* end clogged for good (no flow rate), as in the paper.
+constexpr double kSyntheticClogBelow = 4.5;
+
+// Creates DIR/campaign.db (and the artifact files under DIR/runs/).
+void build_synthetic_campaign(const std::filesystem::path& dir, const SyntheticCampaign& spec);
+
+}  // namespace silo::reports::testing

@@ -1,0 +1,339 @@
+// Whole reports from synthetic campaign databases: every figure is a valid PDF/PNG/SVG, the
+// tables have the right rows, the HTML links only to files that exist and escapes names, a
+// shape with no finished runs gives a partial report, and a paper-sized campaign is fast.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "reports/claims.hpp"
+#include "reports/experiment.hpp"
+#include "reports/gnuplot.hpp"
+#include "reports/report.hpp"
+#include "reports/tables.hpp"
+#include "reports/text_escape.hpp"
+#include "synthetic_campaign.hpp"
+
+namespace silo::reports {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::build_synthetic_campaign;
+using testing::SyntheticCampaign;
+
+const std::string kOddName = "<rods & \"L/d=3.3\">";
+
+class TempDir {
+public:
+    TempDir() {
+        static int counter = 0;
+        path_ = fs::temp_directory_path() / ("silo_report_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+        fs::remove_all(path_);
+        fs::create_directories(path_);
+    }
+    ~TempDir() {
+        if (!::testing::Test::HasFailure()) fs::remove_all(path_);  // kept for a look when a test fails
+    }
+    fs::path operator/(const std::string& name) const { return path_ / name; }
+    const fs::path& path() const { return path_; }
+
+private:
+    fs::path path_;
+};
+
+std::string read(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+nlohmann::json report_json(const fs::path& out) { return nlohmann::json::parse(read(out / "report.json")); }
+
+std::size_t table_rows(const nlohmann::json& report, const std::string& name) {
+    for (const auto& t : report["tables"])
+        if (t["name"] == name) return t["rows"].get<std::size_t>();
+    ADD_FAILURE() << "no table " << name;
+    return 0;
+}
+
+std::set<std::string> figure_names(const nlohmann::json& report) {
+    std::set<std::string> names;
+    for (const auto& f : report["figures"]) names.insert(f["name"].get<std::string>());
+    return names;
+}
+
+bool has_figure_starting(const std::set<std::string>& names, const std::string& prefix) {
+    for (const std::string& n : names)
+        if (n.rfind(prefix, 0) == 0) return true;
+    return false;
+}
+
+// Every src="..." and href="..." that is not an anchor or a URL names a file under out.
+void expect_links_exist(const fs::path& out, const std::string& html, int at_least = 20) {
+    static const std::regex link(R"re((src|href)="([^"]*)")re");
+    int links = 0;
+    for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator(); ++it) {
+        const std::string target = (*it)[2].str();
+        if (target.empty() || target[0] == '#' || target.find("://") != std::string::npos) continue;
+        EXPECT_EQ(target.find(".."), std::string::npos) << target;
+        EXPECT_NE(target[0], '/') << "absolute link " << target;
+        EXPECT_TRUE(fs::is_regular_file(out / target)) << "link to a missing file: " << target;
+        ++links;
+    }
+    EXPECT_GE(links, at_least);
+}
+
+SyntheticCampaign small_campaign() {
+    SyntheticCampaign c;
+    c.name = "small & <test>";
+    c.shapes = {{"spheres", 1.0}, {kOddName, 3.3}, {"rods L/d=4", 4.0}};
+    c.orifices_mm = {40, 50, 60, 70};
+    c.frequencies_hz = {0, 0.32, 1.28};
+    c.seeds = 2;
+    c.unfinished_shapes = {"rods L/d=4"};
+    c.artifacts_shape = kOddName;
+    c.artifacts_orifice_mm = 60;
+    return c;
+}
+
+void write_experiment(const fs::path& path) {
+    std::ofstream out(path);
+    out << "# To et al. style measurements (made up for the test)\n"
+        << "shape,D (mm),f (Hz),Q (g/s),error\n"
+        << "\"L/d = 3.3\",60,0,180,5\n"
+        << "\"L/d = 3.3\",60,0.32,110,4\n"
+        << "spheres,50,0,150,\n"
+        << "unknown shape,50,0,150,3\n";
+}
+
+TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
+    TempDir dir;
+    const SyntheticCampaign spec = small_campaign();
+    build_synthetic_campaign(dir / "campaign", spec);
+    write_experiment(dir / "experiment.csv");
+
+    ReportOptions options;
+    options.campaign = dir / "campaign";
+    options.out = dir / "out";
+    options.experiment = dir / "experiment.csv";
+    options.gnuplot.jobs = 2;
+    const ReportOutcome outcome = write_report(options);
+    const fs::path out = options.out;
+    const nlohmann::json report = report_json(out);
+
+    // Every figure the data allow: the picture, Figs. 2-5, the CG maps, and per D Figs. 8-10.
+    const std::set<std::string> names = figure_names(report);
+    for (const char* expected : {"fig01_silo", "fig02_q_vs_f", "fig03_drop_rise", "fig04_q_vs_d_loglog", "fig05_q_vs_d_semilog"})
+        EXPECT_TRUE(names.count(expected)) << expected;
+    for (const char* prefix : {"fig06_phi_", "fig07_speed_", "figS_ozz_", "figS_nematic_"})
+        EXPECT_TRUE(has_figure_starting(names, prefix)) << prefix;
+    for (const char* D : {"40", "50", "60", "70"})
+        for (const std::string prefix : {"fig08_orifice_D", "fig09_orientation_D", "fig10_aeff_D"})
+            EXPECT_TRUE(names.count(prefix + D)) << prefix << D;
+    EXPECT_TRUE(report["missing_figures"].empty()) << report["missing_figures"].dump(1);
+
+    // Each figure is a valid PDF, PNG and SVG, with its script and data beside it.
+    for (const std::string& name : names) {
+        const fs::path base = out / "figures" / name;
+        EXPECT_TRUE(looks_like_pdf(base.string() + ".pdf")) << name;
+        EXPECT_TRUE(looks_like_png(base.string() + ".png")) << name;
+        EXPECT_TRUE(looks_like_svg(base.string() + ".svg")) << name;
+        EXPECT_TRUE(fs::is_regular_file(base.string() + ".gp")) << name;
+        EXPECT_TRUE(fs::is_regular_file(base.string() + ".dat")) << name;
+        // The odd shape name must reach the SVG (XML) escaped.
+        const std::string svg = read(base.string() + ".svg");
+        EXPECT_EQ(svg.find(kOddName), std::string::npos) << name << " holds the raw name";
+    }
+    EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.svg").find("&lt;rods &amp;"), std::string::npos);
+
+    // Tables: rows as the campaign defines them.
+    const std::size_t points = spec.shapes.size() * spec.orifices_mm.size() * spec.frequencies_hz.size();
+    EXPECT_EQ(table_rows(report, "flow_rates"), points);
+    EXPECT_EQ(table_rows(report, "progress"), 1 + spec.shapes.size() + 1);
+    // Curves need Q at f = 0: only where D/d* >= 4.5 (the synthetic runs clog below, 40 mm here).
+    std::size_t curves = 0;
+    for (double ratio : {1.0, 3.3})
+        for (double D : spec.orifices_mm) curves += D / testing::synthetic_d_star_mm(ratio) >= testing::kSyntheticClogBelow;
+    EXPECT_EQ(table_rows(report, "drop_rise"), curves);
+    EXPECT_EQ(table_rows(report, "orifice_averages"), 2 * spec.orifices_mm.size() * spec.frequencies_hz.size());
+    EXPECT_EQ(table_rows(report, "missing_points"), spec.orifices_mm.size() * spec.frequencies_hz.size());
+    EXPECT_EQ(table_rows(report, "failed_tasks"), 1u);
+    EXPECT_EQ(table_rows(report, "simulation_vs_experiment"), 4u);
+    EXPECT_EQ(table_rows(report, "claims"), builtin_paper_claims()["claims"].size());
+    EXPECT_EQ(table_rows(report, "fit_power_law"), 2 * 2 * spec.frequencies_hz.size());  // 2 shapes with data
+    for (const auto& t : report["tables"])
+        for (const char* ext : {".csv", ".md", ".tex"})
+            EXPECT_TRUE(fs::is_regular_file(out / "tables" / (t["name"].get<std::string>() + ext))) << t["name"] << ext;
+
+    // CSV: a header and one line per row, the odd name quoted as RFC 4180 says.
+    const std::string csv = read(out / "tables" / "flow_rates.csv");
+    EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')), points + 1);
+    EXPECT_NE(csv.find("\"<rods & \"\"L/d=3.3\"\">\""), std::string::npos);
+    // LaTeX: escaped, with booktabs rules.
+    const std::string tex = read(out / "tables" / "flow_rates.tex");
+    EXPECT_NE(tex.find("\\textless{}rods \\& \\textquotedbl{}L/d=3.3\\textquotedbl{}\\textgreater{}"), std::string::npos);
+    EXPECT_NE(tex.find("\\toprule"), std::string::npos);
+    EXPECT_EQ(tex.find(kOddName), std::string::npos);
+
+    // The HTML: escaped names, only links to files that exist, and it says it is partial.
+    const std::string html = read(out / "index.html");
+    EXPECT_EQ(html.find(kOddName), std::string::npos);
+    EXPECT_NE(html.find("&lt;rods &amp; &quot;L/d=3.3&quot;&gt;"), std::string::npos);
+    EXPECT_EQ(html.find("small & <test>"), std::string::npos);
+    EXPECT_NE(html.find("small &amp; &lt;test&gt;"), std::string::npos);
+    EXPECT_EQ(html.find("<bad & \"worse\">"), std::string::npos);  // the failed task's error
+    EXPECT_NE(html.find("Partial report"), std::string::npos);
+    expect_links_exist(out, html);
+    const std::string md = read(out / "report.md");
+    EXPECT_EQ(md.find(kOddName), std::string::npos);
+    EXPECT_NE(md.find("Partial report"), std::string::npos);
+
+    // The shape without finished runs: partial, its points listed, its panel drawn empty.
+    EXPECT_TRUE(outcome.partial);
+    EXPECT_TRUE(report["partial"].get<bool>());
+    EXPECT_EQ(report["discharges"]["failed"], 1);
+    EXPECT_EQ(report["discharges"]["running"], 1);
+    EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.gp").find("no finished runs"), std::string::npos);
+
+    // Claims that the synthetic model builds in are judged as agreeing.
+    std::map<std::string, std::string> verdict;
+    for (const auto& c : report["claims"]) verdict[c["id"]] = c["verdict"];
+    EXPECT_EQ(verdict["rods_minimum_at_016_032"], "agrees");
+    EXPECT_EQ(verdict["orifice_ozz_drops"], "agrees");
+    EXPECT_EQ(verdict["acceleration_region_shrinks"], "agrees");
+    EXPECT_EQ(verdict["funnel_to_mass_flow"], "agrees");
+    EXPECT_EQ(verdict["spheres_beverloo"], "agrees");
+}
+
+TEST(Report, CampaignWithNothingFinishedGivesAPartialReport) {
+    TempDir dir;
+    SyntheticCampaign spec;
+    spec.shapes = {{"spheres", 1.0}, {"rods", 3.3}};
+    spec.orifices_mm = {50, 60};
+    spec.frequencies_hz = {0, 0.32};
+    spec.seeds = 1;
+    spec.unfinished_shapes = {"spheres", "rods"};
+    build_synthetic_campaign(dir / "campaign", spec);
+
+    ReportOptions options;
+    options.campaign = dir / "campaign" / "campaign.db";  // the file works as well as the directory
+    options.out = dir / "out";
+    const ReportOutcome outcome = write_report(options);
+    EXPECT_TRUE(outcome.partial);
+    const nlohmann::json report = report_json(options.out);
+    EXPECT_TRUE(report["figures"].empty());
+    std::set<std::string> missing;
+    for (const auto& m : report["missing_figures"]) {
+        missing.insert(m["name"].get<std::string>());
+        EXPECT_FALSE(m["reason"].get<std::string>().empty());
+    }
+    for (const char* name : {"fig01_silo", "fig02_q_vs_f", "fig03_drop_rise", "fig04_q_vs_d_loglog", "fig05_q_vs_d_semilog",
+                             "fig06_phi", "fig08_orifice", "fig09_orientation", "fig10_aeff"})
+        EXPECT_TRUE(missing.count(name)) << name;
+    for (const auto& c : report["claims"]) EXPECT_EQ(c["verdict"], "not enough data") << c["id"];
+    const std::string html = read(options.out / "index.html");
+    EXPECT_NE(html.find("Partial report: 0 of 8 discharges done"), std::string::npos);
+    expect_links_exist(options.out, html, 1);
+}
+
+TEST(Report, MissingDatabaseIsAnErrorAndCreatesNothing) {
+    TempDir dir;
+    ReportOptions options;
+    options.campaign = dir / "no-such-campaign";
+    options.out = dir / "out";
+    EXPECT_THROW(write_report(options), std::runtime_error);
+    EXPECT_FALSE(fs::exists(dir / "no-such-campaign" / "campaign.db"));
+}
+
+TEST(Report, GnuplotMissingListsTheFiguresInsteadOfFailing) {
+    TempDir dir;
+    SyntheticCampaign spec = small_campaign();
+    spec.artifacts_shape.clear();
+    build_synthetic_campaign(dir / "campaign", spec);
+    ReportOptions options;
+    options.campaign = dir / "campaign";
+    options.out = dir / "out";
+    options.gnuplot.program = "silo-no-such-gnuplot";
+    const ReportOutcome outcome = write_report(options);
+    EXPECT_TRUE(outcome.partial);
+    const nlohmann::json report = report_json(options.out);
+    EXPECT_TRUE(report["figures"].empty());
+    EXPECT_GT(report["missing_figures"].size(), 5u);
+    expect_links_exist(options.out, read(options.out / "index.html"));
+}
+
+TEST(Experiment, ParsesTheDocumentedColumnsAndNamesBadLines) {
+    const auto points = parse_experiment_csv("shape,D,f,Q,error\r\nrods,60,0.16,120.5,3\n\"a, \"\"b\"\"\",40,0,80,\n", "x.csv");
+    ASSERT_EQ(points.size(), 2u);
+    EXPECT_EQ(points[0].shape, "rods");
+    EXPECT_DOUBLE_EQ(points[0].q_g_s, 120.5);
+    EXPECT_EQ(points[1].shape, "a, \"b\"");
+    EXPECT_FALSE(points[1].error_g_s);
+    try {
+        parse_experiment_csv("shape,D,f,Q,error\nrods,60,zero,1,1\n", "x.csv");
+        FAIL();
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("x.csv:2"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(parse_experiment_csv("shape,D,f,Q\nrods,60,0,1\n", "x.csv"), std::runtime_error);  // no error column
+    EXPECT_THROW(parse_experiment_csv("shape,D,f,Q,error\nrods,-60,0,1,1\n", "x.csv"), std::runtime_error);
+}
+
+TEST(TextEscape, EveryFormat) {
+    EXPECT_EQ(html_escape("<a & \"b\" 'c'>"), "&lt;a &amp; &quot;b&quot; &#39;c&#39;&gt;");
+    EXPECT_EQ(latex_escape("50% of $x_1 & #2 {y}^~\\"),
+              "50\\% of \\$x\\_1 \\& \\#2 \\{y\\}\\textasciicircum{}\\textasciitilde{}\\textbackslash{}");
+    EXPECT_EQ(markdown_escape("a|b *c* <d>"), "a\\|b \\*c\\* &lt;d&gt;");
+    EXPECT_EQ(gnuplot_quote("it's\nfine"), "'it''s fine'");
+    EXPECT_EQ(slug("<rods & \"L/d=3.3\">"), "_rods____l_d_3_3__");
+}
+
+TEST(Tables, RenderingsAgreeOnRows) {
+    Table t{"t", "A <table>", "", {{"name", "name", "", -1}, {"value", "value", "", 2}}, {}};
+    t.add_row({"x|y", 1.234567});
+    t.add_row({"z", Cell()});
+    EXPECT_EQ(to_csv(t), "name,value\r\nx|y,1.234567\r\nz,\r\n");
+    const std::string md = to_markdown(t);
+    EXPECT_NE(md.find("| x\\|y | 1.23 |"), std::string::npos) << md;
+    EXPECT_NE(to_latex(t).find("x\\textbar{}y & 1.23 \\\\"), std::string::npos);
+    EXPECT_NE(to_html(t).find("<caption>A &lt;table&gt;</caption>"), std::string::npos);
+}
+
+// The paper's matrix: 4 shapes x 8 D x 6 f x 3 seeds = 576 discharges (plus 12 fills), with
+// orifice averages and a_eff profiles for every run. Prints the time; the issue asks < 30 s.
+TEST(Report, PaperSizedCampaignIsFast) {
+    TempDir dir;
+    SyntheticCampaign spec;
+    spec.name = "paper-sized";
+    spec.shapes = {{"spheres", 1.0}, {"L/d=2.5", 2.5}, {"L/d=3.3", 3.3}, {"L/d=4", 4.0}};
+    spec.orifices_mm = {42, 48, 54, 60, 66, 72, 78, 84};
+    spec.frequencies_hz = {0, 0.16, 0.32, 0.64, 0.96, 1.28};
+    spec.seeds = 3;
+    spec.artifacts_shape = "L/d=3.3";
+    spec.artifacts_orifice_mm = 60;
+    build_synthetic_campaign(dir / "campaign", spec);
+
+    ReportOptions options;
+    options.campaign = dir / "campaign";
+    options.out = dir / "out";
+    options.gnuplot.jobs = 2;
+    const auto start = std::chrono::steady_clock::now();
+    const ReportOutcome outcome = write_report(options);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("paper-sized report (576 discharges, %zu figures, 2 gnuplot jobs): %.2f s\n", outcome.figures.size(), seconds);
+    RecordProperty("report_seconds", std::to_string(seconds));
+    EXPECT_LT(seconds, 30.0);
+    EXPECT_FALSE(outcome.partial);
+    EXPECT_EQ(table_rows(report_json(options.out), "flow_rates"), 4u * 8 * 6);
+    for (const RenderedFigure& f : outcome.figures) EXPECT_TRUE(f.ok) << f.name << ": " << f.message;
+}
+
+}  // namespace
+}  // namespace silo::reports
