@@ -131,12 +131,22 @@ OrificeAverages orifice_time_average(std::span<const CgSnapshot> snapshots,
 
 // ---------------------------------------------------------------------------------------------
 
-AccelerationProfileBuilder::AccelerationProfileBuilder(const AccelerationProfileOptions& options)
-    : options_(options), sum_(options.bins, 0.0), sum2_(options.bins, 0.0), count_(options.bins, 0) {
-    if (!(options.orifice_diameter > 0.0) || options.bins <= 0 ||
-        !(options.z_over_d_max > options.z_over_d_min) || options.central_diameter < 0.0)
+namespace {
+
+const AccelerationProfileOptions& checked(const AccelerationProfileOptions& o) {
+    if (!(o.orifice_diameter > 0.0) || o.bins <= 0 || !(o.z_over_d_max > o.z_over_d_min) ||
+        o.central_diameter < 0.0)
         throw std::invalid_argument("AccelerationProfileOptions: invalid");
+    return o;
 }
+
+}  // namespace
+
+AccelerationProfileBuilder::AccelerationProfileBuilder(const AccelerationProfileOptions& options)
+    : options_(checked(options)),
+      sum_(options.bins, 0.0),
+      sum2_(options.bins, 0.0),
+      count_(options.bins, 0) {}
 
 void AccelerationProfileBuilder::add_pair(const CgSnapshot& earlier, const CgSnapshot& later) {
     const double dt = later.time - earlier.time;

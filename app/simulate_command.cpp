@@ -1,5 +1,10 @@
 // `silo simulate CONFIG.json --out DIR`: one fill or discharge run.
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -16,7 +21,8 @@ namespace {
 int g_exit_code = 0;
 
 struct SimulateArgs {
-    std::string config;
+    std::vector<std::string> configs;
+    std::string batch_file;
     std::string out;
     int threads = 0;
     std::string backend = "cpu";
@@ -27,14 +33,68 @@ struct SimulateArgs {
     long long halt_after_steps = 0;
 };
 
-int run_simulate(const SimulateArgs& a) {
-    RunConfig cfg;
-    try {
-        cfg = load_run_config(a.config);
-    } catch (const ConfigError& e) {
-        std::cerr << "silo: " << e.what() << "\n";
-        return 2;
+// The runs to do: CONFIG... with --out DIR (one config: DIR is the run directory; several:
+// DIR/<name>), or --batch FILE listing {"config": path, "out": dir} objects.
+bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::vector<std::string>& dirs) {
+    std::vector<std::pair<std::string, std::string>> runs;
+    if (!a.batch_file.empty()) {
+        std::ifstream in(a.batch_file);
+        nlohmann::json j;
+        try {
+            in >> j;
+        } catch (const std::exception& e) {
+            std::cerr << "silo: batch file '" << a.batch_file << "' is not valid JSON: " << e.what() << "\n";
+            return false;
+        }
+        if (!j.is_array()) {
+            std::cerr << "silo: batch file '" << a.batch_file << "' must be an array of {\"config\", \"out\"}\n";
+            return false;
+        }
+        const auto base = std::filesystem::path(a.batch_file).parent_path();
+        for (std::size_t k = 0; k < j.size(); ++k) {
+            if (!j[k].is_object() || !j[k].contains("config") || !j[k].contains("out") ||
+                !j[k]["config"].is_string() || !j[k]["out"].is_string()) {
+                std::cerr << "silo: batch file '" << a.batch_file << "' entry [" << k
+                          << "] must be {\"config\": path, \"out\": dir}\n";
+                return false;
+            }
+            auto rel = [&](const std::string& p) {
+                return std::filesystem::path(p).is_relative() ? (base / p).string() : p;
+            };
+            runs.push_back({rel(j[k]["config"]), rel(j[k]["out"])});
+        }
+    } else {
+        for (const std::string& c : a.configs) runs.push_back({c, ""});
     }
+    if (runs.empty()) {
+        std::cerr << "silo: give a CONFIG.json or --batch FILE\n";
+        return false;
+    }
+    for (auto& [path, dir] : runs) {
+        try {
+            configs.push_back(load_run_config(path));
+        } catch (const ConfigError& e) {
+            std::cerr << "silo: " << path << ": " << e.what() << "\n";
+            return false;
+        }
+        if (dir.empty()) dir = runs.size() == 1 ? a.out : (std::filesystem::path(a.out) / configs.back().name).string();
+        if (dir.empty()) {
+            std::cerr << "silo: --out is required\n";
+            return false;
+        }
+        if (std::find(dirs.begin(), dirs.end(), dir) != dirs.end()) {
+            std::cerr << "silo: two runs would share the directory '" << dir << "' (give the configs distinct names)\n";
+            return false;
+        }
+        dirs.push_back(dir);
+    }
+    return true;
+}
+
+int run_simulate(const SimulateArgs& a) {
+    std::vector<RunConfig> configs;
+    std::vector<std::string> dirs;
+    if (!collect_runs(a, configs, dirs)) return 2;
     std::unique_ptr<Backend> backend;
     if (a.backend == "cpu") {
         backend = make_cpu_backend(a.threads);
@@ -47,17 +107,19 @@ int run_simulate(const SimulateArgs& a) {
         }
     }
     RunOptions opt;
-    opt.out_dir = a.out;
+    opt.out_dir = dirs[0];
     opt.resume = a.resume;
     opt.threads = a.threads;
     opt.backend_label = backend->name();
     opt.checkpoint_every_steps = a.checkpoint_every_steps;
     opt.halt_after_steps = a.halt_after_steps;
-    ProgressLine line(cfg.name, !a.quiet);
-    opt.on_progress = [&](const Progress& p) { line.update(p); };
-    RunSummary s;
+    std::vector<std::unique_ptr<ProgressLine>> lines;
+    for (const RunConfig& c : configs) lines.push_back(std::make_unique<ProgressLine>(c.name, !a.quiet));
+    opt.on_progress = [&](const Progress& p) { lines[p.run_index]->update(p); };
+    std::vector<RunSummary> summaries;
     try {
-        s = run_protocol(cfg, *backend, opt);
+        summaries = configs.size() == 1 ? std::vector<RunSummary>{run_protocol(configs[0], *backend, opt)}
+                                        : run_batch(configs, dirs, *backend, opt);
     } catch (const ConfigError& e) {
         std::cerr << "silo: " << e.what() << "\n";
         return 2;
@@ -65,9 +127,13 @@ int run_simulate(const SimulateArgs& a) {
         std::cerr << "silo: " << e.what() << "\n";
         return 2;
     }
-    line.done();
-    std::cout << s.to_json().dump() << "\n";
-    return s.status == "failed" ? 1 : 0;
+    for (auto& l : lines) l->done();
+    bool failed = false;
+    for (const RunSummary& s : summaries) {
+        std::cout << s.to_json().dump() << "\n";
+        failed = failed || s.status == "failed";
+    }
+    return failed ? 1 : 0;
 }
 
 }  // namespace
@@ -78,8 +144,11 @@ void set_exit_code(int code) { g_exit_code = code; }
 void register_simulate(CLI::App& app) {
     auto args = std::make_shared<SimulateArgs>();
     CLI::App* sub = app.add_subcommand("simulate", "Run one fill or discharge from a config file");
-    sub->add_option("config", args->config, "Run config (JSON)")->required()->check(CLI::ExistingFile);
-    sub->add_option("--out", args->out, "Run directory to create (or resume)")->required();
+    sub->add_option("config", args->configs, "Run config(s) (JSON); several run together as one batch")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--out", args->out, "Run directory (several configs: DIR/<name>)");
+    sub->add_option("--batch", args->batch_file, "JSON list of {\"config\", \"out\"}: one batched ensemble")
+        ->check(CLI::ExistingFile);
     sub->add_option("--threads", args->threads, "OpenMP threads (cpu backend; 0 = all)")->check(CLI::NonNegativeNumber);
     sub->add_option("--backend", args->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
     sub->add_option("--device", args->device, "CUDA device index")->check(CLI::NonNegativeNumber);

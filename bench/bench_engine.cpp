@@ -15,7 +15,10 @@
 // --state-dir DIR (cache), --no-profile.
 // The machine is shared: the JSON records the load average before and after, and each timing
 // is the best of --repeat runs (the median is given too). With more runnable threads than
-// cores, OpenMP's barriers make 2-thread numbers collapse; read them with the load in mind.
+// cores, OpenMP's spinning barriers make 2-thread numbers collapse (OMP_WAIT_POLICY=passive
+// softens that); read them with the load in mind. particle_steps_per_cpu_second divides by the
+// process CPU time instead of the wall time: the single-thread figure is then close to what an
+// idle core gives.
 //
 // What it does, per shape:
 //  1. a settled packing: the `fill` protocol (run_protocol) at paper parameters with N particles

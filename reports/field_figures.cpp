@@ -221,7 +221,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
         int ncols = 0;
         for (const auto& [f, file] : files) ncols = std::max(ncols, static_cast<int>(file.frames.size()));
         // Panels mirrored about the axis (the silo's cross-section), drawn at true aspect ratio.
-        const PanelMargins margins{1.1, 1.7, 0.9, 0.45, 0.25, 0.5};
+        const PanelMargins margins{1.6, 1.7, 1.1, 0.45, 0.25, 0.5};
         const double panel_w = (kSingleColumnCm - margins.left_cm - margins.right_cm - (ncols - 1) * margins.x_spacing_cm) / ncols;
         const double panel_h = panel_w * z_top / (2 * R);
         const double height = std::min(24.0, nrows * panel_h + (nrows - 1) * margins.y_spacing_cm + margins.bottom_cm + margins.top_cm);
@@ -236,7 +236,8 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
                         for (std::size_t n = 0; n < fr.phi.size(); ++n) hi = std::max(hi, map_value(fr, quantity, n));
                 if (!(hi > 0)) hi = 1;
             }
-            std::string body = multiplot_layout(nrows, ncols, kSingleColumnCm, height, margins) + kPalette;
+            const PanelGrid grid{nrows, ncols, kSingleColumnCm, height, margins};
+            std::string body = grid.layout() + kPalette;
             int panel = 0;
             for (int row = 0; row < nrows; ++row) {
                 const auto& [f, file] = files[row];
@@ -245,8 +246,8 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
                     body += "set size ratio -1\nset xrange [" + number_text(-1e3 * R) + ":" + number_text(1e3 * R) + "]\n";
                     body += "set yrange [0:" + number_text(1e3 * z_top) + "]\nset cbrange [" + number_text(lo) + ":" + number_text(hi) + "]\n";
                     body += "set tics font \",6\"\nset xtics 50\nset ytics 100\n";
-                    body += row == nrows - 1 ? "set xlabel '{/:Italic r} (mm)' offset 0,0.6 font \",7\"\n" : "unset xlabel\nset format x ''\n";
-                    body += col == 0 ? "set ylabel '{/:Italic z} (mm)' offset 2,0 font \",7\"\n" : "unset ylabel\nset format y ''\n";
+                    body += row == nrows - 1 ? grid.xlabel("{/:Italic r} (mm)") : "set format x ''\n";
+                    body += col == 0 ? grid.ylabel("{/:Italic z} (mm)") : "set format y ''\n";
                     if (panel == nrows * ncols - 1)
                         body += "set colorbox user origin screen " + number_text(1 - 1.45 / kSingleColumnCm) +
                                 ", screen 0.2 size screen 0.025, screen 0.6\nset cblabel " + gnuplot_quote(q.label) +

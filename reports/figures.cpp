@@ -35,17 +35,6 @@ std::string title_of(const std::string& text) { return "title " + gnuplot_quote(
 
 double error_or_zero(const SeedMean& m, double scale) { return m.error ? scale * *m.error : 0.0; }
 
-// Axis labels only on the outer panels of a grid, which keeps small panels readable.
-std::string axis_labels(int panel, int panels, int columns, const std::string& x, const std::string& y) {
-    const int rows = (panels + columns - 1) / columns;
-    const int row = panel / columns, column = panel % columns;
-    // A panel is on the bottom row if nothing is below it.
-    const bool bottom = row == rows - 1 || panel + columns >= panels;
-    std::string s = bottom ? "set xlabel " + gnuplot_quote(x) + " offset 0,0.5\n" : "unset xlabel\n";
-    s += column == 0 ? "set ylabel " + gnuplot_quote(y) + " offset 0.5,0\n" : "unset ylabel\n";
-    return s;
-}
-
 // Tics for a logarithmic D axis: round values inside the range (gnuplot's defaults on a
 // range narrower than a decade show a single label).
 std::string log_orifice_tics(double lo, double hi) {
@@ -89,18 +78,47 @@ std::string number_slug(double value) {
     return s;
 }
 
-std::string multiplot_layout(int rows, int columns, double width_cm, double height_cm, const PanelMargins& m) {
+double PanelGrid::panel_width_cm() const {
+    return (width_cm - margins.left_cm - margins.right_cm - (columns - 1) * margins.x_spacing_cm) / columns;
+}
+
+double PanelGrid::panel_height_cm() const {
+    return (height_cm - margins.bottom_cm - margins.top_cm - (rows - 1) * margins.y_spacing_cm) / rows;
+}
+
+std::string PanelGrid::layout() const {
     char b[200];
     std::snprintf(b, sizeof b, "set multiplot layout %d,%d margins %.4f,%.4f,%.4f,%.4f spacing %.4f,%.4f\n", rows,
-                  columns, m.left_cm / width_cm, 1 - m.right_cm / width_cm, m.bottom_cm / height_cm,
-                  1 - m.top_cm / height_cm, m.x_spacing_cm / width_cm, m.y_spacing_cm / height_cm);
+                  columns, margins.left_cm / width_cm, 1 - margins.right_cm / width_cm, margins.bottom_cm / height_cm,
+                  1 - margins.top_cm / height_cm, margins.x_spacing_cm / width_cm, margins.y_spacing_cm / height_cm);
     return b;
+}
+
+std::string PanelGrid::xlabel(const std::string& text) const {
+    char at[64];
+    std::snprintf(at, sizeof at, " at graph 0.5, graph %.4f center", -0.85 / panel_height_cm());
+    return "set label 3 " + gnuplot_quote(text) + at + "\n";
+}
+
+std::string PanelGrid::ylabel(const std::string& text) const {
+    char at[64];
+    std::snprintf(at, sizeof at, " at graph %.4f, graph 0.5 center rotate by 90", -1.4 / panel_width_cm());
+    return "set label 4 " + gnuplot_quote(text) + at + "\n";
+}
+
+std::string PanelGrid::outer_labels(int panel, int panels, const std::string& x, const std::string& y) const {
+    const bool nothing_below = panel + columns >= panels;
+    return (nothing_below ? xlabel(x) : std::string()) + (panel % columns == 0 ? ylabel(y) : std::string());
+}
+
+double grid_height(int rows, double panel_height_cm, const PanelMargins& m) {
+    return rows * panel_height_cm + (rows - 1) * m.y_spacing_cm + m.bottom_cm + m.top_cm;
 }
 
 std::string panel_reset() {
     return "unset label\nunset logscale\nunset arrow\nset autoscale\nset xtics autofreq\nset ytics autofreq\n"
            "unset mxtics\nunset mytics\nset key default\n"
-           "set key top right samplen 1.5 spacing 0.9 font \",6\"\nset format x '%h'\nset format y '%h'\n";
+           "set key top right Left reverse samplen 1.5 spacing 0.9 font \",6\"\nset format x '%h'\nset format y '%h'\n";
 }
 
 std::string panel_label(int index, const std::string& text) {
@@ -188,8 +206,9 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
     DataBlocks data;
     const int panels = static_cast<int>(s.data.shapes.size()), columns = columns_for(panels), rows = rows_for(panels);
     const PanelMargins margins;
-    const double height = rows * 3.4 + margins.bottom_cm + margins.top_cm + (rows - 1) * margins.y_spacing_cm;
-    std::string body = multiplot_layout(rows, columns, kSingleColumnCm, height, margins);
+    const double height = grid_height(rows, 3.4, margins);
+    const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
+    std::string body = grid.layout();
     bool key_drawn = false;
     for (int k = 0; k < panels; ++k) {
         const ShapeInfo& shape = s.data.shapes[k];
@@ -235,9 +254,9 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
                 if (!in_panel.count(D))
                     clauses.push_back("NaN with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
                                       title_of("D = " + number_text(D) + " mm"));
-        body += panel_reset() + panel_label(k, shape_title(shape)) + axis_labels(k, panels, columns, kFLabel, kQLabel);
+        body += panel_reset() + panel_label(k, shape_title(shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
         body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, key_drawn ? 0.08 : 0.06 + 0.09 * drawn_d.size());
-        body += key_drawn ? "unset key\n" : "set key top right maxrows 4\n";
+        body += key_drawn ? "unset key\n" : "set key top left\n";
         body += plot_or_empty(clauses, "no finished runs");
         key_drawn = true;
     }
@@ -296,9 +315,10 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
     double f_top = 0;
     for (const DropRise& c : s.curves) f_top = std::max(f_top, c.f_top);
 
-    const PanelMargins margins{1.35, 2.6, 0.85, 0.45, 1.2, 0.85};  // the key sits right of the panels
-    const double height = 8.0;
-    std::string body = multiplot_layout(2, 1, kSingleColumnCm, height, margins);
+    const PanelMargins margins{1.75, 2.6, 1.1, 0.45, 1.2, 0.85};  // the key sits right of the panels
+    const double height = grid_height(2, 3.2, margins);
+    const PanelGrid grid{2, 1, kSingleColumnCm, height, margins};
+    std::string body = grid.layout();
     for (int panel = 0; panel < 2; ++panel) {
         std::vector<std::string> clauses;
         for (const Series& ser : series)
@@ -306,11 +326,9 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
                                            "with yerrorlines ls " + std::to_string(ser.style) + (ser.dashed ? " dt 2 " : " ") +
                                                (panel == 0 ? title_of(ser.title) : "notitle")));
         body += panel_reset() + panel_label(panel, panel == 0 ? "drop" : "rise");
-        body += panel == 1 ? "set xlabel '{/:Italic L}/{/:Italic d}' offset 0,0.5\n" : "unset xlabel\n";
-        body += "set ylabel " +
-                gnuplot_quote(panel == 0 ? "{/:Italic Q}_{min} / {/:Italic Q}_0"
-                                         : "{/:Italic Q}_{" + number_text(f_top) + " Hz} / {/:Italic Q}_{min}") +
-                " offset 0.5,0\n";
+        if (panel == 1) body += grid.xlabel("{/:Italic L}/{/:Italic d}");
+        body += grid.ylabel(panel == 0 ? "{/:Italic Q}_{min} / {/:Italic Q}_0"
+                                       : "{/:Italic Q}_{" + number_text(f_top) + " Hz} / {/:Italic Q}_{min}");
         body += linear_axis('x', x, 0.08, 0.08, 4) + linear_axis('y', panel == 0 ? drop : rise, 0.1, 0.1, 4);
         body += panel == 0 ? "set key at screen 0.99, screen 0.97 right top\n" : "unset key\n";
         body += plot_or_empty(clauses, "no data");
@@ -344,8 +362,9 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
         DataBlocks data;
         const int panels = static_cast<int>(s.frequencies.size()), columns = columns_for(panels), rows = rows_for(panels);
         const PanelMargins margins;
-        const double height = rows * 3.2 + margins.bottom_cm + margins.top_cm + (rows - 1) * margins.y_spacing_cm;
-        std::string body = multiplot_layout(rows, columns, kSingleColumnCm, height, margins);
+        const double height = grid_height(rows, 3.2, margins);
+        const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
+        std::string body = grid.layout();
         bool key_drawn = false;
         for (int k = 0; k < panels; ++k) {
             const double f = s.frequencies[k];
@@ -407,7 +426,7 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                 clauses.push_back(index_clause(block, "1:2", std::string("with lines ls 100 ") +
                                                                  (key_drawn ? "notitle" : "title '{/:Italic D}^{5/2}'")));
             }
-            body += panel_reset() + panel_label(k, "f = " + number_text(f) + " Hz") + axis_labels(k, panels, columns, kDLabel, kQLabel);
+            body += panel_reset() + panel_label(k, "f = " + number_text(f) + " Hz") + grid.outer_labels(k, panels, kDLabel, kQLabel);
             if (semilog) body += linear_axis('x', x_all, 0.05, 0.05, 4) + log_axis('y', y_all, 0.25);
             else body += log_axis('x', x_all) + log_orifice_tics(x_all.lo, x_all.hi) + log_axis('y', y_all, 0.25);
             body += key_drawn ? "unset key\n" : "set key top left\n";
@@ -452,10 +471,12 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
             const Quantity* quantities = which == 0 ? fig8 : fig9;
             const int count = which == 0 ? 3 : 4, columns = which == 0 ? 1 : 2;
             // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
-            const PanelMargins margins = which == 0 ? PanelMargins{1.6, 0.25, 0.85, 0.15, 1.2, 0.2} : PanelMargins{1.4, 0.25, 0.85, 0.45, 1.35, 0.85};
-            const double height = which == 0 ? 9.0 : 7.4;
+            const PanelMargins margins = which == 0 ? PanelMargins{1.75, 0.25, 1.1, 0.15, 1.2, 0.2} : PanelMargins{};
+            const int rows = which == 0 ? 3 : 2;
+            const double height = grid_height(rows, which == 0 ? 2.6 : 2.9, margins);
+            const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
             DataBlocks data;
-            std::string body = multiplot_layout(which == 0 ? 3 : 2, columns, kSingleColumnCm, height, margins);
+            std::string body = grid.layout();
             for (int q = 0; q < count; ++q) {
                 std::vector<std::string> clauses;
                 Extent y;
@@ -475,13 +496,13 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
                     clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + std::to_string(line_style(j)) +
                                                                        " " + (q == 0 ? title_of(shape.label) : "notitle")));
                 }
-                body += panel_reset() + axis_labels(q, count, columns, kFLabel, quantities[q].label);
-                body += which == 0 ? "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 0.02,0.88 left front\n"
+                body += panel_reset() + grid.outer_labels(q, count, kFLabel, quantities[q].label);
+                body += which == 0 ? "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 0.98,0.86 right front\n"
                                    : panel_label(q, "");
-                if (which == 1) body += "set ylabel " + gnuplot_quote(quantities[q].label) + " offset 0.5,0\n";
+                if (which == 1 && q % 2 == 1) body += grid.ylabel(quantities[q].label);  // every panel its own quantity
                 if (which == 0 && q < count - 1) body += "set format x ''\n";  // stacked panels share the f axis
                 body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, q == 0 ? 0.1 + 0.12 * s.data.shapes.size() : 0.1, 3);
-                body += q == 0 ? "set key top right\n" : "unset key\n";
+                body += q == 0 ? "set key top left\n" : "unset key\n";
                 body += plot_or_empty(clauses, std::string("no <") + quantities[q].key + ">");
             }
             body += "unset multiplot\n";
@@ -539,12 +560,12 @@ void add_acceleration_profiles(const CampaignSummary& s, FigurePlan& plan) {
                                                                  title_of(shape.label + ", " + number_text(c->rotation_hz) + " Hz")));
             }
         }
-        const double height = 6.0;
-        std::string body = "set lmargin at screen " + number_text(1.35 / kSingleColumnCm) + "\nset rmargin at screen " +
-                           number_text(1 - 0.25 / kSingleColumnCm) + "\n" + panel_reset();
-        body += "set xlabel '{/:Italic z}/{/:Italic D}' offset 0,0.5\nset ylabel '{/:Italic a}_{eff} / {/:Italic g}' offset 0.5,0\n";
+        const PanelGrid grid{1, 1, kSingleColumnCm, 6.0, PanelMargins{}};
+        const double height = grid.height_cm;
+        std::string body = grid.layout() + panel_reset();
+        body += grid.xlabel("{/:Italic z}/{/:Italic D}") + grid.ylabel("{/:Italic a}_{eff} / {/:Italic g}");
         body += linear_axis('x', x, 0.02, 0.02, 5) + linear_axis('y', y, 0.35, 0.06, 4) + "set key bottom right\n";
-        body += plot_or_empty(clauses, "no profiles");
+        body += plot_or_empty(clauses, "no profiles") + "unset multiplot\n";
         plan.add({"fig10_aeff_D" + number_slug(D), "Effective acceleration on the axis at D = " + number_text(D) + " mm (paper Fig. 10)",
                   "a_eff/g (mean change of v_z over 50 ms of the particles in the central cylinder of diameter D/2, "
                   "over seeds) against z/D; solid: static bottom, dashed: rotating (0.32 Hz where run).",

@@ -47,11 +47,29 @@ std::string number_slug(double value);
 // Space around and between the panels of a grid, in cm of the printed figure (room for tick
 // labels and axis labels at 8 pt).
 struct PanelMargins {
-    double left_cm = 1.35, right_cm = 0.25, bottom_cm = 0.85, top_cm = 0.45;
-    double x_spacing_cm = 1.2, y_spacing_cm = 0.85;  // tick labels below, the next panel's label above
+    double left_cm = 1.75, right_cm = 0.25, bottom_cm = 1.1, top_cm = 0.45;
+    double x_spacing_cm = 1.6, y_spacing_cm = 0.85;  // tick labels below, the next panel's label above
 };
-// The multiplot line for a rows x columns grid of a figure of the given size.
-std::string multiplot_layout(int rows, int columns, double width_cm, double height_cm, const PanelMargins& margins);
+// A rows x columns grid of equal panels on a figure of the given size.
+struct PanelGrid {
+    int rows = 1, columns = 1;
+    double width_cm = kSingleColumnCm, height_cm = 6.0;
+    PanelMargins margins;
+
+    double panel_width_cm() const;
+    double panel_height_cm() const;
+    std::string layout() const;  // the `set multiplot layout ...` line
+    // Axis labels at fixed distances from the panel's frame. gnuplot's own xlabel / ylabel sit
+    // beside the tick labels, so wide tick labels ("-0.35") push them off a tight page.
+    std::string xlabel(const std::string& text) const;
+    std::string ylabel(const std::string& text) const;
+    // x label on the panels with none below them, y label on the left column.
+    std::string outer_labels(int panel, int panels, const std::string& x, const std::string& y) const;
+};
+
+// Height of a grid of `rows` panels each panel_height_cm high, margins included.
+double grid_height(int rows, double panel_height_cm, const PanelMargins& margins);
+
 // Commands that clear what a previous panel set (labels, log scales, ranges, key).
 std::string panel_reset();
 // A panel's label in its top-left corner, drawn as plain text (names may hold markup).

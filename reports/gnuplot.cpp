@@ -160,7 +160,7 @@ std::string gnuplot_script(const Figure& f) {
           << " ps 0.45 lw 1.2\n";
     s << "set style line 100 lc rgb '#000000' dt 2 lw 1\n"  // reference lines
       << "set style line 101 lc rgb '#000000' pt 6 ps 0.6 lw 1\n"  // experiment: open circles
-      << "set tics scale 0.6\nset key samplen 1.5 spacing 0.9 font \",6\"\n"
+      << "set tics scale 0.6 font \",7\"\nset key samplen 1.5 spacing 0.9 font \",6\"\n"
       << f.body << "\nset output\n}\n";
     return s.str();
 }

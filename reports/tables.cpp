@@ -107,7 +107,7 @@ std::string to_latex(const Table& t) {
 
 std::string to_html(const Table& t) {
     std::ostringstream out;
-    out << "<table id=\"" << html_escape(slug(t.name)) << "\">\n<caption>" << html_escape(t.title) << "</caption>\n<thead><tr>";
+    out << "<table id=\"table-" << html_escape(slug(t.name)) << "\">\n<caption>" << html_escape(t.title) << "</caption>\n<thead><tr>";
     for (const Column& c : t.columns) out << "<th>" << html_escape(c.label) << "</th>";
     out << "</tr></thead>\n<tbody>\n";
     for (const auto& row : t.rows) {

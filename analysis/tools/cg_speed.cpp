@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <random>
 #include <tuple>
@@ -80,17 +81,28 @@ int main() {
     CgSnapshot particles_only = snapshot;
     particles_only.contacts.clear();
     silo::analysis::CoarseGrainer grain(options);  // reused workspace, as over a time window
+    // Wall time and the thread's CPU time (the latter is what one core costs when the machine is
+    // shared and the thread has to wait for it).
+    const auto cpu_ms = [] {
+        timespec t{};
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+        return 1e3 * t.tv_sec + 1e-6 * t.tv_nsec;
+    };
     const auto time = [&](const char* label, auto&& run) {
-        std::vector<double> ms;
+        std::vector<double> wall, cpu;
         for (int repeat = 0; repeat < 21; ++repeat) {
+            const double c0 = cpu_ms();
             const auto t0 = std::chrono::steady_clock::now();
             const auto& fields = run();
             const auto t1 = std::chrono::steady_clock::now();
-            ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+            cpu.push_back(cpu_ms() - c0);
+            wall.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
             if (fields.packing_fraction.empty()) std::printf("empty\n");
         }
-        std::sort(ms.begin(), ms.end());
-        std::printf("%-40s min %6.1f ms, median %6.1f ms\n", label, ms.front(), ms[ms.size() / 2]);
+        std::sort(wall.begin(), wall.end());
+        std::sort(cpu.begin(), cpu.end());
+        std::printf("%-38s wall min %5.1f median %5.1f ms | cpu min %5.1f median %5.1f ms\n", label,
+                    wall.front(), wall[wall.size() / 2], cpu.front(), cpu[cpu.size() / 2]);
     };
     silo::analysis::CgFields fields;
     time("CoarseGrainer, particles + contacts", [&]() -> const silo::analysis::CgFields& { grain(full, fields); return fields; });

@@ -23,7 +23,10 @@ public:
     // Advances `steps` time steps. With record_last, the contacts of the last step are kept for
     // contacts().
     virtual void advance(std::int64_t steps, bool record_last) = 0;
-    virtual Diagnostics diagnostics() = 0;
+    // Figures of each run of the state (one entry for a single run).
+    virtual std::vector<Diagnostics> run_diagnostics() = 0;
+    // All runs together.
+    Diagnostics diagnostics() { return combine(run_diagnostics()); }
     // Exit step and velocity of every particle (exit_step -1: still inside).
     virtual void exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) = 0;
     // Contacts of the last recorded step, particle-particle and particle-wall, as global indices.

@@ -68,4 +68,30 @@ struct Diagnostics {
     std::int64_t rebuilds = 0;
 };
 
+inline Diagnostics combine(const std::vector<Diagnostics>& runs) {
+    Diagnostics t;
+    for (const Diagnostics& d : runs) {
+        t.kinetic_translational += d.kinetic_translational;
+        t.kinetic_rotational += d.kinetic_rotational;
+        t.max_overlap = d.max_overlap > t.max_overlap ? d.max_overlap : t.max_overlap;
+        t.max_overlap_ratio = d.max_overlap_ratio > t.max_overlap_ratio ? d.max_overlap_ratio : t.max_overlap_ratio;
+        t.max_height = d.max_height > t.max_height ? d.max_height : t.max_height;
+        t.active += d.active;
+        t.exited += d.exited;
+        t.pair_contacts += d.pair_contacts;
+        t.finite = t.finite && d.finite;
+        t.rebuilds = d.rebuilds;
+    }
+    return t;
+}
+
+// First particle of each run and one past the last (runs are contiguous in a state).
+inline std::vector<int> run_boundaries(const SimState& s) {
+    std::vector<int> b(s.runs.size() + 1, s.size());
+    for (int i = s.size() - 1; i >= 0; --i) b[s.run[i]] = i;
+    for (int k = static_cast<int>(s.runs.size()) - 1; k >= 0; --k)
+        if (b[k] > b[k + 1]) b[k] = b[k + 1];  // a run without particles
+    return b;
+}
+
 }  // namespace silo

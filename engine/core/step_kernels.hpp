@@ -38,8 +38,14 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     Vec3 x = p.x[i];
     Quat q = p.q[i];
     const double z_before = x.z;
-    drift(x, q, v, L, I, dt);
-    const Vec3 axis = body_axis(q);
+    // A sphere's orientation enters no force: it is not integrated (saves the rotation's
+    // trigonometry on the hot path); its angular momentum still is.
+    if (rp.shape.half_axis > 0.0) {
+        drift(x, q, v, L, I, dt);
+    } else {
+        x += dt * v;
+    }
+    const Vec3 axis = rp.shape.half_axis > 0.0 ? body_axis(q) : p.axis[i];
     p.x[i] = x;
     p.v[i] = v;
     p.q[i] = q;

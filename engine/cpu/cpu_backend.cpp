@@ -15,6 +15,44 @@
 namespace silo {
 namespace {
 
+// Sums over fixed blocks of particles [first, end), then over the blocks in order: the same bits
+// for any thread count, and for a run alone or inside a batch.
+Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max_overlap,
+                               const std::vector<double>& pair_overlap, int first, int end) {
+    constexpr int kBlock = 4096;
+    Diagnostics total;
+    for (int b0 = first; b0 < end; b0 += kBlock) {
+        Diagnostics d;
+        for (int i = b0; i < std::min(end, b0 + kBlock); ++i) {
+            if (s.exit_step[i] >= 0) ++d.exited;
+            if (!(s.status[i] & kActive)) continue;
+            const RunParams& rp = s.runs[s.run[i]];
+            ++d.active;
+            d.kinetic_translational += 0.5 * rp.shape.mass * norm2(s.v[i]);
+            d.kinetic_rotational += rotational_energy(s.axis[i], s.L[i], inertia_of(rp));
+            d.max_overlap = std::max(d.max_overlap, max_overlap[i]);
+            d.max_overlap_ratio = std::max(d.max_overlap_ratio, max_overlap[i] / (2.0 * rp.shape.radius));
+            d.max_height = std::max(d.max_height, s.x[i].z);
+            const double sum = s.x[i].x + s.x[i].y + s.x[i].z + s.v[i].x + s.v[i].y + s.v[i].z +
+                               s.L[i].x + s.L[i].y + s.L[i].z;
+            if (!std::isfinite(sum)) d.finite = false;
+            if (!pair_overlap.empty())
+                for (int k = 0; k < s.count[i]; ++k) d.pair_contacts += pair_overlap[i * s.capacity + k] > 0.0;
+        }
+        total.kinetic_translational += d.kinetic_translational;
+        total.kinetic_rotational += d.kinetic_rotational;
+        total.max_overlap = std::max(total.max_overlap, d.max_overlap);
+        total.max_overlap_ratio = std::max(total.max_overlap_ratio, d.max_overlap_ratio);
+        total.max_height = std::max(total.max_height, d.max_height);
+        total.active += d.active;
+        total.exited += d.exited;
+        total.pair_contacts += d.pair_contacts;
+        total.finite = total.finite && d.finite;
+    }
+    total.rebuilds = s.rebuilds;
+    return total;
+}
+
 class CpuBackend final : public Backend {
 public:
     explicit CpuBackend(int threads) : threads_(threads > 0 ? threads : omp_get_max_threads()) {}
@@ -58,7 +96,13 @@ public:
         }
     }
 
-    Diagnostics diagnostics() override { return reduce_diagnostics(s_, max_overlap_, s_.count.empty() ? nullptr : this); }
+    std::vector<Diagnostics> run_diagnostics() override {
+        const std::vector<int> bounds = run_boundaries(s_);
+        std::vector<Diagnostics> out;
+        for (std::size_t k = 0; k + 1 < bounds.size(); ++k)
+            out.push_back(reduce_diagnostics(s_, max_overlap_, pair_overlap_, bounds[k], bounds[k + 1]));
+        return out;
+    }
 
     void exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) override {
         exit_step = s_.exit_step;
@@ -68,12 +112,6 @@ public:
     std::vector<ContactRecord> contacts() override {
         return collect_contacts(s_.size(), s_.capacity, s_.count, s_.partner, pair_overlap_, pair_point_,
                                 pair_force_, wall_record_);
-    }
-
-    std::int64_t pair_contacts() const {
-        std::int64_t c = 0;
-        for (double o : pair_overlap_) c += o > 0.0;
-        return c;
     }
 
 private:
@@ -185,7 +223,6 @@ private:
         ++s_.rebuilds;
     }
 
-    friend Diagnostics reduce_diagnostics(const SimState&, const std::vector<double>&, const CpuBackend*);
 
     SimState s_;
     int threads_;
@@ -198,48 +235,6 @@ private:
     std::vector<Vec3> old_history_;
     HostNeighborGrid grid_;
 };
-
-// Sums over fixed blocks of particles, then over the blocks in order: the same bits for any
-// thread count.
-Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max_overlap,
-                               const CpuBackend* backend) {
-    constexpr int kBlock = 4096;
-    const int n = s.size();
-    const int blocks = (n + kBlock - 1) / kBlock;
-    std::vector<Diagnostics> part(blocks);
-    for (int b = 0; b < blocks; ++b) {
-        Diagnostics d;
-        for (int i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
-            if (s.exit_step[i] >= 0) ++d.exited;
-            if (!(s.status[i] & kActive)) continue;
-            const RunParams& rp = s.runs[s.run[i]];
-            ++d.active;
-            d.kinetic_translational += 0.5 * rp.shape.mass * norm2(s.v[i]);
-            d.kinetic_rotational += rotational_energy(s.axis[i], s.L[i], inertia_of(rp));
-            d.max_overlap = std::max(d.max_overlap, max_overlap[i]);
-            d.max_overlap_ratio = std::max(d.max_overlap_ratio, max_overlap[i] / (2.0 * rp.shape.radius));
-            d.max_height = std::max(d.max_height, s.x[i].z);
-            const double sum = s.x[i].x + s.x[i].y + s.x[i].z + s.v[i].x + s.v[i].y + s.v[i].z +
-                               s.L[i].x + s.L[i].y + s.L[i].z;
-            if (!std::isfinite(sum)) d.finite = false;
-        }
-        part[b] = d;
-    }
-    Diagnostics total;
-    for (const Diagnostics& d : part) {
-        total.kinetic_translational += d.kinetic_translational;
-        total.kinetic_rotational += d.kinetic_rotational;
-        total.max_overlap = std::max(total.max_overlap, d.max_overlap);
-        total.max_overlap_ratio = std::max(total.max_overlap_ratio, d.max_overlap_ratio);
-        total.max_height = std::max(total.max_height, d.max_height);
-        total.active += d.active;
-        total.exited += d.exited;
-        total.finite = total.finite && d.finite;
-    }
-    if (backend) total.pair_contacts = backend->pair_contacts();
-    total.rebuilds = s.rebuilds;
-    return total;
-}
 
 }  // namespace
 

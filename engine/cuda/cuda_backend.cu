@@ -183,11 +183,12 @@ struct DeviceDiagnostics {
     long long active, exited, contacts, finite;
 };
 
+// One block per run, over that run's particles [bounds[k], bounds[k + 1]).
 __global__ void k_diagnostics(ParticleView p, NeighborView nb, const RunParams* runs,
-                              DeviceDiagnostics* out) {
+                              const int* bounds, DeviceDiagnostics* out) {
     __shared__ DeviceDiagnostics sh[256];
     DeviceDiagnostics d{0, 0, 0, 0, -1e300, 0, 0, 0, 1};
-    for (int i = threadIdx.x; i < p.n; i += blockDim.x) {
+    for (int i = bounds[blockIdx.x] + threadIdx.x; i < bounds[blockIdx.x + 1]; i += blockDim.x) {
         if (p.exit_step[i] >= 0) ++d.exited;
         if (!(p.status[i] & kActive)) continue;
         const RunParams& rp = runs[p.run[i]];
@@ -220,7 +221,7 @@ __global__ void k_diagnostics(ParticleView p, NeighborView nb, const RunParams* 
         }
         __syncthreads();
     }
-    if (threadIdx.x == 0) *out = sh[0];
+    if (threadIdx.x == 0) out[blockIdx.x] = sh[0];
 }
 
 class CudaBackend final : public Backend {
@@ -232,7 +233,6 @@ public:
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;  // for comparisons
         control_.resize(5);
         overflow_.resize(1);
-        diag_.resize(1);
     }
     ~CudaBackend() override {
         for (auto& [key, exec] : graphs_) cudaGraphExecDestroy(exec);
@@ -246,6 +246,8 @@ public:
         meta_ = s;  // keeps the scalars; the arrays are replaced by the device copies below
         n_ = s.size();
         runs_.upload(s.runs);
+        bounds_.upload(run_boundaries(s));
+        diag_.resize(s.runs.size());
         x_.upload(s.x); v_.upload(s.v); L_.upload(s.L); F_.upload(s.F); T_.upload(s.T);
         axis_.upload(s.axis); omega_.upload(s.omega); exit_velocity_.upload(s.exit_velocity);
         ref0_.upload(s.ref_end0); ref1_.upload(s.ref_end1); q_.upload(s.q); run_.upload(s.run);
@@ -295,25 +297,29 @@ public:
         }
     }
 
-    Diagnostics diagnostics() override {
-        k_diagnostics<<<1, 256, 0, stream_>>>(pview(false), nview(false), runs_.data(), diag_.data());
+    std::vector<Diagnostics> run_diagnostics() override {
+        const int nruns = static_cast<int>(meta_.runs.size());
+        k_diagnostics<<<nruns, 256, 0, stream_>>>(pview(false), nview(false), runs_.data(), bounds_.data(), diag_.data());
         check(cudaGetLastError(), "k_diagnostics");
-        DeviceDiagnostics d;
-        check(cudaMemcpyAsync(&d, diag_.data(), sizeof d, cudaMemcpyDeviceToHost, stream_), "diagnostics");
-        std::vector<unsigned long long> ctl;
+        std::vector<DeviceDiagnostics> d;
         check(cudaStreamSynchronize(stream_), "diagnostics");
+        diag_.download(d);
+        std::vector<unsigned long long> ctl;
         control_.download(ctl);
-        Diagnostics out;
-        out.kinetic_translational = d.ke_t;
-        out.kinetic_rotational = d.ke_r;
-        out.max_overlap = d.max_ov;
-        out.max_overlap_ratio = d.max_ratio;
-        out.max_height = d.max_z;
-        out.active = d.active;
-        out.exited = d.exited;
-        out.pair_contacts = d.contacts;
-        out.finite = d.finite != 0;
-        out.rebuilds = static_cast<std::int64_t>(ctl[2]);
+        std::vector<Diagnostics> out(nruns);
+        for (int k = 0; k < nruns; ++k) {
+            Diagnostics& o = out[k];
+            o.kinetic_translational = d[k].ke_t;
+            o.kinetic_rotational = d[k].ke_r;
+            o.max_overlap = d[k].max_ov;
+            o.max_overlap_ratio = d[k].max_ratio;
+            o.max_height = d[k].max_z;
+            o.active = d[k].active;
+            o.exited = d[k].exited;
+            o.pair_contacts = d[k].contacts;
+            o.finite = d[k].finite != 0;
+            o.rebuilds = static_cast<std::int64_t>(ctl[2]);
+        }
         return out;
     }
 
@@ -647,6 +653,7 @@ private:
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<int> overflow_;
     DeviceBuffer<DeviceDiagnostics> diag_;
+    DeviceBuffer<int> bounds_;
     CellGridView grid_;
     std::map<int, cudaGraphExec_t> graphs_;
     std::unique_ptr<Saved> saved_;

@@ -12,8 +12,10 @@ namespace silo {
 // from identical inputs in identical order (deterministic, exact action-reaction).
 SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState& a,
                                         const BodyState& b, Vec3& history, double dt) {
-    const ClosestPoints cp =
-        closest_points_segments(a.x, a.axis, a.half_axis, b.x, b.axis, b.half_axis);
+    // Two spheres: the closest points are the centres (same result, without the segment algebra).
+    const ClosestPoints cp = (a.half_axis == 0.0 && b.half_axis == 0.0)
+                                 ? ClosestPoints{a.x, b.x}
+                                 : closest_points_segments(a.x, a.axis, a.half_axis, b.x, b.axis, b.half_axis);
     const Vec3 sep = cp.p1 - cp.p2;
     const double dist2 = norm2(sep);
     const double reach = a.radius + b.radius;

@@ -131,6 +131,16 @@ struct WallSum {
 SILO_HD WallSum wall_contacts(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
                               bool exited, Vec3* history, ContactOutcome* outcomes, double dt) {
     WallSum sum{zero3(), zero3(), 0.0};
+    // Most particles touch no wall: a bounding-sphere test skips the contact geometry.
+    const double reach = a.half_axis + a.radius;
+    const double rho = sqrt(a.x.x * a.x.x + a.x.y * a.x.y);
+    if (a.x.z > reach && rho + reach < g.silo_radius) {
+        for (int k = 0; k < kWallSlots; ++k) {
+            history[k] = zero3();
+            if (outcomes) outcomes[k] = no_contact();
+        }
+        return sum;
+    }
     const int ends = a.half_axis > 0.0 ? 2 : 1;
     ContactOutcome o[kWallSlots];
     for (int k = 0; k < kWallSlots; ++k) o[k] = no_contact();

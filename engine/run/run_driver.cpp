@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "engine/core/batch.hpp"
 #include "engine/io/checkpoint.hpp"
 #include "engine/io/run_file.hpp"
 #include "engine/protocols/initial_state.hpp"
@@ -66,196 +67,298 @@ std::optional<fs::path> newest_checkpoint(const fs::path& dir) {
     return best;
 }
 
+// One run of a batch: its config, directory, run file and progress.
+struct RunSlot {
+    RunConfig cfg;
+    fs::path dir;
+    std::string config_text;
+    std::optional<RunFileWriter> file;
+    DriverProgress progress;
+    Diagnostics last;
+    bool done = false;
+    RunSummary summary;
+    int first = 0, count = 0;  // its particles in the batch state
+    std::chrono::steady_clock::time_point last_progress_write{};
+};
+
 class Driver {
 public:
-    Driver(const RunConfig& c, Backend& b, const RunOptions& o)
-        : cfg_(c), backend_(b), opt_(o), dir_(o.out_dir), config_text_(to_json(c).dump()) {
-        sample_steps_ = std::max<std::int64_t>(1, std::llround(c.time.sample_interval / c.time.dt));
-        snapshot_steps_ = c.time.snapshot_interval > 0
-                              ? std::max<std::int64_t>(1, std::llround(c.time.snapshot_interval / c.time.dt))
-                              : 0;
-        max_steps_ = std::llround(c.time.max_time / c.time.dt);
+    Driver(const std::vector<RunConfig>& configs, const std::vector<std::string>& dirs, Backend& b,
+           const RunOptions& o)
+        : backend_(b), opt_(o) {
+        if (configs.empty() || configs.size() != dirs.size())
+            throw std::invalid_argument("run_batch: one directory per config is needed");
+        const TimeConfig& t = configs[0].time;
+        for (std::size_t k = 0; k < configs.size(); ++k) {
+            const TimeConfig& tk = configs[k].time;
+            if (tk.dt != t.dt || tk.sample_interval != t.sample_interval || tk.snapshot_interval != t.snapshot_interval)
+                throw std::runtime_error("runs of one batch must share time.dt, time.sample_interval and "
+                                         "time.snapshot_interval; '" + configs[k].name + "' differs");
+            RunSlot slot;
+            slot.cfg = configs[k];
+            slot.dir = dirs[k];
+            slot.config_text = to_json(configs[k]).dump();
+            slots_.push_back(std::move(slot));
+        }
+        dt_ = t.dt;
+        sample_steps_ = std::max<std::int64_t>(1, std::llround(t.sample_interval / t.dt));
+        snapshot_steps_ = t.snapshot_interval > 0 ? std::max<std::int64_t>(1, std::llround(t.snapshot_interval / t.dt)) : 0;
+        checkpoint_wall_interval_ = t.checkpoint_wall_interval;
     }
 
-    RunSummary run() {
+    std::vector<RunSummary> run() {
         prepare();
         const auto t0 = std::chrono::steady_clock::now();
         auto last_ckpt = t0;
         std::int64_t steps_this_session = 0;
-        RunSummary sum;
-        const double wall_before = progress_.wall_seconds;
-        wall_at_start_ = wall_before;
-        auto wall = [&] {
-            return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        };
+        auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
-        if (state_.step == 0 && progress_.next_snapshot == 0 && snapshot_steps_ > 0) {
+        if (current_step_ == 0 && snapshot_steps_ > 0 && any_live() && live_slot().progress.next_snapshot == 0) {
             backend_.advance(0, true);
-            write_snapshot(0);
+            write_snapshots(0);
         }
-        for (;;) {
+        while (any_live()) {
             const std::int64_t step = current_step_;
             std::int64_t target = (step / sample_steps_ + 1) * sample_steps_;
             if (snapshot_steps_ > 0) target = std::min(target, (step / snapshot_steps_ + 1) * snapshot_steps_);
-            target = std::min(target, max_steps_);
+            for (const RunSlot& r : slots_)
+                if (!r.done) target = std::min(target, max_steps(r));
             const bool snapshot_due = snapshot_steps_ > 0 && target % snapshot_steps_ == 0;
             backend_.advance(target - step, snapshot_due);
             current_step_ = target;
             steps_this_session += target - step;
 
-            const Diagnostics d = backend_.diagnostics();
-            append_sample(d);
-            log_new_exits();
-            if (snapshot_due) write_snapshot(target);
+            const std::vector<Diagnostics> diags = backend_.run_diagnostics();
+            std::vector<std::int64_t> exit_step;
+            std::vector<Vec3> exit_velocity;
+            bool exits_loaded = false;
+            for (std::size_t k = 0; k < slots_.size(); ++k) {
+                RunSlot& r = slots_[k];
+                if (r.done) continue;
+                r.last = diags[k];
+                append_sample(r);
+                if (r.last.exited > r.progress.exits_logged) {
+                    if (!exits_loaded) backend_.exits(exit_step, exit_velocity);
+                    exits_loaded = true;
+                    log_new_exits(r, exit_step, exit_velocity);
+                }
+            }
+            if (snapshot_due) write_snapshots(target);
 
-            std::string failure;
-            if (!d.finite) failure = "non-finite position or velocity (numerical blow-up)";
-            else if (d.max_overlap_ratio > cfg_.max_overlap_ratio)
-                failure = "overlap of " + std::to_string(d.max_overlap_ratio) +
-                          " particle diameters exceeds max_overlap_ratio = " +
-                          std::to_string(cfg_.max_overlap_ratio);
-            const std::string stop = failure.empty() ? stop_condition(d) : "";
-
-            if (opt_.on_progress) opt_.on_progress(progress_of(d, wall()));
+            std::vector<std::pair<std::size_t, std::pair<std::string, std::string>>> ending;
+            for (std::size_t k = 0; k < slots_.size(); ++k) {
+                RunSlot& r = slots_[k];
+                if (r.done) continue;
+                const Diagnostics& d = r.last;
+                std::string failure;
+                if (!d.finite) failure = "non-finite position or velocity (numerical blow-up)";
+                else if (d.max_overlap_ratio > r.cfg.max_overlap_ratio)
+                    failure = "overlap of " + std::to_string(d.max_overlap_ratio) +
+                              " particle diameters exceeds max_overlap_ratio = " + std::to_string(r.cfg.max_overlap_ratio);
+                const std::string stop = failure.empty() ? stop_condition(r) : "";
+                if (opt_.on_progress) opt_.on_progress(progress_of(r, static_cast<int>(k), elapsed()));
+                if (!failure.empty()) ending.push_back({k, {"failed", failure}});
+                else if (!stop.empty()) ending.push_back({k, {status_of(stop), stop}});
+            }
+            if (!ending.empty()) {
+                SimState whole;
+                backend_.download(whole);
+                for (const auto& [k, what] : ending) finish(slots_[k], whole, static_cast<int>(k), what.first, what.second, elapsed(), steps_this_session);
+                if (any_live()) {
+                    // Drop the finished runs' particles; the others continue unchanged.
+                    for (const auto& [k, what] : ending)
+                        for (int i = slots_[k].first; i < slots_[k].first + slots_[k].count; ++i) whole.status[i] = 0;
+                    backend_.upload(whole);
+                }
+                continue;
+            }
             const bool halt = opt_.halt_after_steps > 0 && steps_this_session >= opt_.halt_after_steps;
             const bool periodic =
                 (opt_.checkpoint_every_steps > 0 && current_step_ % opt_.checkpoint_every_steps == 0) ||
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt).count() >=
-                    cfg_.time.checkpoint_wall_interval;
-            if (!failure.empty() || !stop.empty()) {
-                sum = finish(d, failure.empty() ? status_of(stop) : "failed",
-                             failure.empty() ? stop : failure, wall(), steps_this_session);
-                break;
-            }
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt).count() >= checkpoint_wall_interval_;
             if (periodic || halt) {
-                progress_.wall_seconds = wall();
-                checkpoint();
+                checkpoint(elapsed());
                 last_ckpt = std::chrono::steady_clock::now();
             }
             if (halt) {
-                sum.status = "interrupted";
-                sum.stop_reason = "halted after " + std::to_string(steps_this_session) + " steps";
-                sum.steps = current_step_;
-                sum.simulated_time = current_step_ * cfg_.time.dt;
-                return sum;
+                for (RunSlot& r : slots_) {
+                    if (r.done) continue;
+                    r.summary.status = "interrupted";
+                    r.summary.stop_reason = "halted after " + std::to_string(steps_this_session) + " steps";
+                    r.summary.steps = current_step_;
+                    r.summary.simulated_time = current_step_ * dt_;
+                }
+                break;
             }
         }
-        return sum;
+        std::vector<RunSummary> out;
+        for (const RunSlot& r : slots_) out.push_back(r.summary);
+        return out;
     }
 
 private:
+    bool any_live() const {
+        return std::any_of(slots_.begin(), slots_.end(), [](const RunSlot& r) { return !r.done; });
+    }
+    const RunSlot& live_slot() const {
+        return *std::find_if(slots_.begin(), slots_.end(), [](const RunSlot& r) { return !r.done; });
+    }
+    std::int64_t max_steps(const RunSlot& r) const { return std::llround(r.cfg.time.max_time / dt_); }
+
+    // Loads (resume) or creates each run; builds the batch state and uploads it.
     void prepare() {
-        const fs::path result = dir_ / "result.json";
-        const fs::path h5 = dir_ / "run.h5";
-        if (fs::exists(result))
-            throw std::runtime_error("run directory '" + dir_.string() +
+        std::vector<SimState> states;
+        std::vector<std::size_t> live;
+        std::optional<std::int64_t> step;
+        for (std::size_t k = 0; k < slots_.size(); ++k) {
+            RunSlot& r = slots_[k];
+            SimState st;
+            if (!load_or_create(r, st)) continue;
+            if (step && *step != st.step)
+                throw std::runtime_error("the runs of this batch were checkpointed at different steps; resume them separately");
+            step = st.step;
+            states.push_back(std::move(st));
+            live.push_back(k);
+        }
+        if (states.empty()) return;
+        int first = 0;
+        for (std::size_t m = 0; m < live.size(); ++m) {
+            slots_[live[m]].first = first;
+            slots_[live[m]].count = states[m].size();
+            first += states[m].size();
+        }
+        // Only live runs take part: renumber so that run index == position in `live`.
+        batch_index_ = live;
+        SimState batch = states.size() == 1 ? std::move(states[0]) : make_batch(states);
+        current_step_ = batch.step;
+        backend_.upload(batch);
+    }
+
+    // False when the run is already finished (resume of a batch skips it).
+    bool load_or_create(RunSlot& r, SimState& st) {
+        const fs::path result = r.dir / "result.json";
+        const fs::path h5 = r.dir / "run.h5";
+        if (fs::exists(result)) {
+            if (opt_.resume && slots_.size() > 1) {
+                r.done = true;
+                std::ifstream in(result);
+                const json j = json::parse(in);
+                r.summary.status = j.value("status", "completed");
+                r.summary.stop_reason = j.value("stop_reason", "");
+                r.summary.exits = j.value("exits", 0);
+                return false;
+            }
+            throw std::runtime_error("run directory '" + r.dir.string() +
                                      "' holds a finished run (result.json); refusing to overwrite it");
-        const auto ckpt = newest_checkpoint(dir_ / "checkpoints");
+        }
+        const auto ckpt = newest_checkpoint(r.dir / "checkpoints");
         if (opt_.resume && ckpt) {
             std::string saved;
-            read_checkpoint(ckpt->string(), state_, progress_, saved);
-            if (saved != config_text_)
+            read_checkpoint(ckpt->string(), st, r.progress, saved);
+            if (saved != r.config_text)
                 throw std::runtime_error("config differs from the one of the checkpointed run in '" +
-                                         dir_.string() + "'; refusing to resume with another config");
-            file_.emplace(RunFileWriter::reopen(h5.string(), progress_.file_extent));
-            backend_.upload(state_);
-            current_step_ = state_.step;
-            return;
+                                         r.dir.string() + "'; refusing to resume with another config");
+            r.file.emplace(RunFileWriter::reopen(h5.string(), r.progress.file_extent));
+            return true;
         }
         if (fs::exists(h5)) {
             if (!opt_.resume)
-                throw std::runtime_error("run directory '" + dir_.string() +
+                throw std::runtime_error("run directory '" + r.dir.string() +
                                          "' holds an unfinished run: pass --resume, or choose another --out");
             fs::remove(h5);  // no checkpoint was ever written: nothing to keep, start afresh
         }
         // Build the start state before touching the disk: a bad input leaves no files behind.
-        state_ = cfg_.protocol == Protocol::kFill ? make_fill_gas(cfg_) : make_discharge_start(cfg_);
-        fs::create_directories(dir_);
-        write_json_atomically(dir_ / "config.json", to_json(cfg_));
-        const ShapeProperties& sp = state_.runs[0].shape;
-        json attrs = to_json(cfg_);
-        file_.emplace(RunFileWriter::create(
-            h5.string(), attrs.dump(),
-            ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter},
-            kColumns));
-        backend_.upload(state_);
-        current_step_ = 0;
+        st = r.cfg.protocol == Protocol::kFill ? make_fill_gas(r.cfg) : make_discharge_start(r.cfg);
+        fs::create_directories(r.dir);
+        write_json_atomically(r.dir / "config.json", to_json(r.cfg));
+        const ShapeProperties& sp = st.runs[0].shape;
+        r.file.emplace(RunFileWriter::create(
+            h5.string(), r.config_text,
+            ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter}, kColumns));
+        return true;
     }
 
-    void append_sample(const Diagnostics& d) {
-        file_->append_timeseries({current_step_ * cfg_.time.dt, d.kinetic_translational,
-                                  d.kinetic_rotational, static_cast<double>(d.active),
-                                  static_cast<double>(d.exited), static_cast<double>(d.pair_contacts),
-                                  d.max_overlap_ratio, static_cast<double>(d.rebuilds)});
-        const double ke = (d.kinetic_translational + d.kinetic_rotational) / std::max<std::int64_t>(1, d.active);
-        const RunParams& rp = state_.runs[0];
-        if (ke > cfg_.fill.settle_energy_ratio * rp.shape.mass * cfg_.gravity * 2.0 * rp.shape.radius)
-            progress_.fill_energy_risen = true;
-        last_diag_ = d;
+    double settle_threshold(const RunSlot& r) const {
+        const RunParams p = make_run_params(r.cfg);
+        return r.cfg.fill.settle_energy_ratio * p.shape.mass * r.cfg.gravity * 2.0 * p.shape.radius;
     }
 
-    void log_new_exits() {
-        if (last_diag_.exited <= progress_.exits_logged) return;
-        std::vector<std::int64_t> step;
-        std::vector<Vec3> vel;
-        backend_.exits(step, vel);
-        // Every exit so far in (step, particle) order; the new ones follow those already logged.
+    static double energy_per_particle(const Diagnostics& d) {
+        return (d.kinetic_translational + d.kinetic_rotational) / std::max<std::int64_t>(1, d.active);
+    }
+
+    void append_sample(RunSlot& r) {
+        const Diagnostics& d = r.last;
+        r.file->append_timeseries({current_step_ * dt_, d.kinetic_translational, d.kinetic_rotational,
+                                   static_cast<double>(d.active), static_cast<double>(d.exited),
+                                   static_cast<double>(d.pair_contacts), d.max_overlap_ratio,
+                                   static_cast<double>(d.rebuilds)});
+        if (energy_per_particle(d) > settle_threshold(r)) r.progress.fill_energy_risen = true;
+    }
+
+    // Every exit of the run so far in (step, particle) order; the new ones follow those logged.
+    void log_new_exits(RunSlot& r, const std::vector<std::int64_t>& step, const std::vector<Vec3>& vel) {
         std::vector<std::pair<std::int64_t, std::int64_t>> all;
-        for (std::size_t i = 0; i < step.size(); ++i)
-            if (step[i] >= 0) all.push_back({step[i], static_cast<std::int64_t>(i)});
+        for (int i = 0; i < r.count; ++i)
+            if (step[r.first + i] >= 0) all.push_back({step[r.first + i], i});
         std::sort(all.begin(), all.end());
+        const double mass = make_run_params(r.cfg).shape.mass;
         std::vector<ExitRecord> rec;
-        for (std::size_t k = static_cast<std::size_t>(progress_.exits_logged); k < all.size(); ++k) {
+        for (std::size_t k = static_cast<std::size_t>(r.progress.exits_logged); k < all.size(); ++k) {
             const auto [s, id] = all[k];
-            rec.push_back({id, s * cfg_.time.dt, state_.runs[0].shape.mass, vel[id]});
+            rec.push_back({id, s * dt_, mass, vel[r.first + id]});
         }
-        file_->append_exits(rec);
-        progress_.exits_logged = static_cast<std::int64_t>(all.size());
-        if (!all.empty()) progress_.last_exit_step = all.back().first;
+        r.file->append_exits(rec);
+        r.progress.exits_logged = static_cast<std::int64_t>(all.size());
+        if (!all.empty()) r.progress.last_exit_step = all.back().first;
     }
 
-    void write_snapshot(std::int64_t step) {
+    void write_snapshots(std::int64_t step) {
         SimState s;
         backend_.download(s);
-        Snapshot snap;
-        snap.time = step * cfg_.time.dt;
-        snap.step = step;
-        std::vector<int> local(s.size(), -1);
-        for (int i = 0; i < s.size(); ++i) {
-            if (!(s.status[i] & kActive)) continue;
-            local[i] = static_cast<int>(snap.id.size());
-            snap.id.push_back(i);
-            snap.position.push_back(s.x[i]);
-            snap.velocity.push_back(s.v[i]);
-            snap.axis.push_back(s.axis[i]);
-            snap.angular_velocity.push_back(s.omega[i]);
+        const std::vector<ContactRecord> contacts = backend_.contacts();
+        for (RunSlot& r : slots_) {
+            if (r.done) continue;
+            Snapshot snap;
+            snap.time = step * dt_;
+            snap.step = step;
+            std::vector<int> local(r.count, -1);
+            for (int i = 0; i < r.count; ++i) {
+                const int g = r.first + i;
+                if (!(s.status[g] & kActive)) continue;
+                local[i] = static_cast<int>(snap.id.size());
+                snap.id.push_back(i);
+                snap.position.push_back(s.x[g]);
+                snap.velocity.push_back(s.v[g]);
+                snap.axis.push_back(s.axis[g]);
+                snap.angular_velocity.push_back(s.omega[g]);
+            }
+            for (ContactRecord c : contacts) {
+                if (c.i < r.first || c.i >= r.first + r.count) continue;
+                c.i = local[c.i - r.first];
+                if (c.j >= 0) c.j = local[c.j - r.first];
+                if (c.i < 0 || c.j == -1 - 0x7fffffff) continue;
+                if (c.j < 0 && c.j != kWallSide && c.j != kWallBottom && c.j != kWallRim) continue;
+                snap.contacts.push_back(c);
+            }
+            r.file->write_snapshot(snap);
+            r.file->write_xdmf();
+            ++r.progress.next_snapshot;
         }
-        for (ContactRecord c : backend_.contacts()) {
-            if (local[c.i] < 0 || (c.j >= 0 && local[c.j] < 0)) continue;
-            c.i = local[c.i];
-            if (c.j >= 0) c.j = local[c.j];
-            snap.contacts.push_back(c);
-        }
-        file_->write_snapshot(snap);
-        file_->write_xdmf();
-        ++progress_.next_snapshot;
     }
 
-    std::string stop_condition(const Diagnostics& d) {
-        const double t = current_step_ * cfg_.time.dt;
-        if (cfg_.protocol == Protocol::kFill) {
-            const RunParams& rp = state_.runs[0];
-            const double ke = (d.kinetic_translational + d.kinetic_rotational) / std::max<std::int64_t>(1, d.active);
-            const double threshold = cfg_.fill.settle_energy_ratio * rp.shape.mass * cfg_.gravity * 2.0 * rp.shape.radius;
-            if (progress_.fill_energy_risen && ke < threshold) return "settled";
-            if (current_step_ >= max_steps_) return "max_time (not settled)";
+    std::string stop_condition(const RunSlot& r) const {
+        const Diagnostics& d = r.last;
+        if (r.cfg.protocol == Protocol::kFill) {
+            if (r.progress.fill_energy_risen && energy_per_particle(d) < settle_threshold(r)) return "settled";
+            if (current_step_ >= max_steps(r)) return "max_time (not settled)";
             return "";
         }
-        const std::int64_t inside = cfg_.particles.count - d.exited;
-        if (inside <= cfg_.discharge.stop_remaining_fraction * cfg_.particles.count) return "discharged";
-        const double last_exit = progress_.last_exit_step >= 0 ? progress_.last_exit_step * cfg_.time.dt : 0.0;
-        if (t - last_exit > cfg_.discharge.clog_time) return "clogged";
-        if (current_step_ >= max_steps_) return "max_time";
+        const std::int64_t inside = r.cfg.particles.count - d.exited;
+        if (inside <= r.cfg.discharge.stop_remaining_fraction * r.cfg.particles.count) return "discharged";
+        const double last_exit = r.progress.last_exit_step >= 0 ? r.progress.last_exit_step * dt_ : 0.0;
+        if (current_step_ * dt_ - last_exit > r.cfg.discharge.clog_time) return "clogged";
+        if (current_step_ >= max_steps(r)) return "max_time";
         return "";
     }
 
@@ -265,106 +368,126 @@ private:
         return "completed";
     }
 
-    Progress progress_of(const Diagnostics& d, double wall) {
+    Progress progress_of(RunSlot& r, int index, double session_wall) {
+        const Diagnostics& d = r.last;
+        const double wall = r.progress.wall_seconds + session_wall;
         Progress p{};
-        p.simulated_time = current_step_ * cfg_.time.dt;
-        p.max_time = cfg_.time.max_time;
+        p.run_index = index;
+        p.simulated_time = current_step_ * dt_;
+        p.max_time = r.cfg.time.max_time;
         p.exits = d.exited;
-        p.remaining = cfg_.particles.count - d.exited;
-        p.flow_rate_kg_s = p.simulated_time > 0 ? d.exited * state_.runs[0].shape.mass / p.simulated_time : 0.0;
+        p.remaining = r.cfg.particles.count - d.exited;
+        p.flow_rate_kg_s = p.simulated_time > 0 ? d.exited * make_run_params(r.cfg).shape.mass / p.simulated_time : 0.0;
         p.kinetic_energy = d.kinetic_translational + d.kinetic_rotational;
         p.wall_seconds = wall;
         const double rate = p.simulated_time / std::max(1e-9, wall);
-        p.eta_seconds = rate > 0 ? (cfg_.time.max_time - p.simulated_time) / rate : -1.0;
-        if (cfg_.protocol == Protocol::kDischarge && d.exited > 0 && p.simulated_time > 0) {
+        p.eta_seconds = rate > 0 ? (r.cfg.time.max_time - p.simulated_time) / rate : -1.0;
+        if (r.cfg.protocol == Protocol::kDischarge && d.exited > 0 && p.simulated_time > 0 && rate > 0) {
             const double t_left = p.remaining / (d.exited / p.simulated_time);
             p.eta_seconds = std::min(p.eta_seconds, t_left / rate);
         }
-        maybe_write_progress(p);
+        const auto now = std::chrono::steady_clock::now();
+        if (now - r.last_progress_write >= std::chrono::seconds(2)) {
+            r.last_progress_write = now;
+            write_json_atomically(r.dir / "progress.json",
+                                  {{"simulated_time", p.simulated_time}, {"max_time", p.max_time},
+                                   {"exits", p.exits}, {"remaining", p.remaining},
+                                   {"flow_rate_kg_s", p.flow_rate_kg_s}, {"wall_seconds", p.wall_seconds},
+                                   {"eta_seconds", p.eta_seconds}});
+        }
         return p;
     }
 
-    void maybe_write_progress(const Progress& p) {
-        const auto now = std::chrono::steady_clock::now();
-        if (now - last_progress_write_ < std::chrono::seconds(2)) return;
-        last_progress_write_ = now;
-        write_json_atomically(dir_ / "progress.json",
-                              {{"simulated_time", p.simulated_time}, {"max_time", p.max_time},
-                               {"exits", p.exits}, {"remaining", p.remaining},
-                               {"flow_rate_kg_s", p.flow_rate_kg_s}, {"wall_seconds", p.wall_seconds},
-                               {"eta_seconds", p.eta_seconds}});
+    // Position of slot k among the runs of the uploaded batch state.
+    int batch_run_of(std::size_t k) const {
+        return static_cast<int>(std::find(batch_index_.begin(), batch_index_.end(), k) - batch_index_.begin());
     }
 
-    void checkpoint() {
-        backend_.download(state_);
-        progress_.file_extent = file_->extent();
-        file_->flush();
-        const fs::path cdir = dir_ / "checkpoints";
-        fs::create_directories(cdir);
-        char name[64];
-        std::snprintf(name, sizeof name, "ckpt_%012lld.ckpt", static_cast<long long>(state_.step));
-        write_checkpoint((cdir / name).string(), state_, progress_, config_text_);
-        // Keep the two newest.
-        std::vector<fs::path> all;
-        for (const auto& e : fs::directory_iterator(cdir))
-            if (e.path().extension() == ".ckpt") all.push_back(e.path());
-        std::sort(all.begin(), all.end());
-        for (std::size_t k = 0; k + 2 < all.size(); ++k) fs::remove(all[k]);
+    SimState single_state(const SimState& whole, std::size_t k) const {
+        return whole.runs.size() == 1 ? whole : extract_run(whole, batch_run_of(k));
     }
 
-    RunSummary finish(const Diagnostics& d, const std::string& status, const std::string& reason,
-                      double wall, std::int64_t session_steps) {
-        backend_.download(state_);
-        progress_.wall_seconds = wall;
-        progress_.file_extent = file_->extent();
-        file_->flush();
-        file_->write_xdmf();
-        write_checkpoint((dir_ / "final_state.ckpt").string(), state_, progress_, config_text_);
-        RunSummary s;
+    void checkpoint(double session_wall) {
+        SimState whole;
+        backend_.download(whole);
+        for (std::size_t k = 0; k < slots_.size(); ++k) {
+            RunSlot& r = slots_[k];
+            if (r.done) continue;
+            DriverProgress prog = r.progress;
+            prog.wall_seconds += session_wall;
+            prog.file_extent = r.file->extent();
+            r.file->flush();
+            const fs::path cdir = r.dir / "checkpoints";
+            fs::create_directories(cdir);
+            char name[64];
+            std::snprintf(name, sizeof name, "ckpt_%012lld.ckpt", static_cast<long long>(whole.step));
+            write_checkpoint((cdir / name).string(), single_state(whole, k), prog, r.config_text);
+            // Keep the two newest.
+            std::vector<fs::path> all;
+            for (const auto& e : fs::directory_iterator(cdir))
+                if (e.path().extension() == ".ckpt") all.push_back(e.path());
+            std::sort(all.begin(), all.end());
+            for (std::size_t m = 0; m + 2 < all.size(); ++m) fs::remove(all[m]);
+        }
+    }
+
+    void finish(RunSlot& r, const SimState& whole, int k, const std::string& status, const std::string& reason,
+                double session_wall, std::int64_t session_steps) {
+        const SimState mine = single_state(whole, static_cast<std::size_t>(k));
+        DriverProgress prog = r.progress;
+        const double wall = prog.wall_seconds + session_wall;
+        prog.wall_seconds = wall;
+        prog.file_extent = r.file->extent();
+        r.file->flush();
+        r.file->write_xdmf();
+        write_checkpoint((r.dir / "final_state.ckpt").string(), mine, prog, r.config_text);
+        RunSummary& s = r.summary;
         s.status = status;
         s.stop_reason = reason;
-        s.exits = d.exited;
-        s.remaining = cfg_.particles.count - d.exited;
-        s.simulated_time = current_step_ * cfg_.time.dt;
+        s.exits = r.last.exited;
+        s.remaining = r.cfg.particles.count - r.last.exited;
+        s.simulated_time = current_step_ * dt_;
         s.steps = current_step_;
         s.wall_seconds = wall;
-        const double session_wall = wall - wall_at_start_;
         s.particle_steps_per_second =
-            session_wall > 0 ? static_cast<double>(session_steps) * cfg_.particles.count / session_wall : 0.0;
-        if (cfg_.protocol == Protocol::kFill) {
-            const PackingReport pr = measure_packing(state_);
+            session_wall > 0 ? static_cast<double>(session_steps) * r.cfg.particles.count / session_wall : 0.0;
+        if (r.cfg.protocol == Protocol::kFill) {
+            const PackingReport pr = measure_packing(mine);
             s.column_height = pr.column_height;
             s.packing_fraction = pr.packing_fraction;
         }
-        json r = s.to_json();
-        r["name"] = cfg_.name;
-        r["protocol"] = cfg_.protocol == Protocol::kFill ? "fill" : "discharge";
-        r["backend"] = opt_.backend_label;
-        r["threads"] = opt_.threads;
-        r["silo_version"] = kSiloVersion;
-        write_json_atomically(dir_ / "result.json", r);
-        return s;
+        json j = s.to_json();
+        j["name"] = r.cfg.name;
+        j["protocol"] = r.cfg.protocol == Protocol::kFill ? "fill" : "discharge";
+        j["backend"] = opt_.backend_label;
+        j["threads"] = opt_.threads;
+        j["batch_size"] = slots_.size();
+        j["silo_version"] = kSiloVersion;
+        write_json_atomically(r.dir / "result.json", j);
+        r.done = true;
     }
 
-    const RunConfig& cfg_;
     Backend& backend_;
     const RunOptions& opt_;
-    fs::path dir_;
-    std::string config_text_;
-    SimState state_;
-    DriverProgress progress_;
-    std::optional<RunFileWriter> file_;
-    Diagnostics last_diag_;
+    std::vector<RunSlot> slots_;
+    std::vector<std::size_t> batch_index_;
+    double dt_ = 1e-6;
+    double checkpoint_wall_interval_ = 600.0;
     std::int64_t current_step_ = 0;
-    double wall_at_start_ = 0.0;
-    std::int64_t sample_steps_ = 1, snapshot_steps_ = 0, max_steps_ = 0;
-    std::chrono::steady_clock::time_point last_progress_write_{};
+    std::int64_t sample_steps_ = 1, snapshot_steps_ = 0;
 };
 
 }  // namespace
 
 RunSummary run_protocol(const RunConfig& config, Backend& backend, const RunOptions& options) {
-    Driver d(config, backend, options);
+    Driver d({config}, {options.out_dir}, backend, options);
+    return d.run().at(0);
+}
+
+std::vector<RunSummary> run_batch(const std::vector<RunConfig>& configs,
+                                  const std::vector<std::string>& out_dirs, Backend& backend,
+                                  const RunOptions& options) {
+    Driver d(configs, out_dirs, backend, options);
     return d.run();
 }
 

@@ -21,6 +21,7 @@
 namespace silo {
 
 struct Progress {
+    int run_index;  // position in the batch (0 for a single run)
     double simulated_time;
     double max_time;
     std::int64_t exits;
@@ -60,5 +61,14 @@ struct RunSummary {
 // Throws std::runtime_error for problems with the run directory (exists, unfinished without
 // --resume); physics failures end as status "failed" with the reason.
 RunSummary run_protocol(const RunConfig& config, Backend& backend, const RunOptions& options);
+
+// A batched ensemble: several independent runs advanced together on one backend (one GPU), each
+// with its own directory, outputs, stop conditions and checkpoints. The runs must share dt,
+// sample_interval and snapshot_interval. A run that stops is written out and its particles are
+// dropped from the batch while the others go on. options.out_dir is ignored: out_dirs[k] is
+// run k's directory. With resume, runs already finished are skipped (their summary is read).
+std::vector<RunSummary> run_batch(const std::vector<RunConfig>& configs,
+                                  const std::vector<std::string>& out_dirs, Backend& backend,
+                                  const RunOptions& options);
 
 }  // namespace silo

@@ -157,9 +157,10 @@ TEST_P(Rotation, FreeSymmetricTop) {
     }
 }
 
-// A sphere (I_par = I_perp) just turns about its constant omega; its axis keeps the angle to
-// omega and turns at |omega|.
-TEST_P(Rotation, FreeSphereTurnsAboutOmega) {
+// A free sphere (I_par = I_perp) keeps its angular velocity and angular momentum. (Its
+// orientation enters no force and the engine does not integrate it for spheres, so only omega
+// and L are checked.)
+TEST_P(Rotation, FreeSphereKeepsOmega) {
     SILO_BACKEND_OR_SKIP(backend, GetParam());
     RunParams rp = paper_params(ShapeKind::kSphere);
     rp.gravity = {0.0, 0.0, 0.0};
@@ -170,18 +171,12 @@ TEST_P(Rotation, FreeSphereTurnsAboutOmega) {
     const Vec3 w{3.0, 4.0, 12.0};  // |w| = 13 rad/s
     s.L[0] = I * w;
     refresh_derived(s);
-    const Vec3 e0 = s.axis[0];
     backend->upload(s);
-    const double T = 0.1;
     backend->advance(100000, false);
     backend->download(s);
     EXPECT_NEAR(norm(s.omega[0] - w), 0.0, 1e-12 * 13.0);
-    // Rotating e0 about w by |w| T (Rodrigues) gives the expected axis.
-    const Vec3 wh = (1.0 / 13.0) * w;
-    const double ang = 13.0 * T;
-    const Vec3 expect = std::cos(ang) * e0 + std::sin(ang) * cross(wh, e0) +
-                        (1 - std::cos(ang)) * dot(wh, e0) * wh;
-    EXPECT_NEAR(norm(s.axis[0] - expect), 0.0, 1e-9);
+    EXPECT_NEAR(norm(s.L[0] - I * w), 0.0, 1e-15 * I * 13.0);
+    EXPECT_NEAR(norm(s.x[0] - Vec3{0.0, 0.0, 1.0}), 0.0, 1e-15);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, Rotation, ::testing::ValuesIn(silo::test::all_backends()));

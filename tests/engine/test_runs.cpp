@@ -440,8 +440,17 @@ void expect_resume_equals_straight(const RunConfig& cfg, const TempDir& tmp, std
     std::sort(ckpts.begin(), ckpts.end());
     ASSERT_EQ(ckpts.size(), 2u) << "the driver keeps the two newest checkpoints";
     fs::remove(ckpts.back());
-    const SimState older = load_state(ckpts.front().string());
+    SimState older;
+    DriverProgress older_progress;
+    std::string older_config;
+    read_checkpoint(ckpts.front().string(), older, older_progress, older_config);
     EXPECT_LT(older.step, 2 * halt);
+    {
+        // run.h5 holds rows beyond what the remaining checkpoint covers: the resume must cut them.
+        RunFileReader f(halted + "/run.h5");
+        EXPECT_GT(static_cast<std::int64_t>(f.timeseries("time").size()),
+                  older_progress.file_extent.timeseries_rows);
+    }
 
     const RunSummary fin = run(cfg, halted, threads, true);
     EXPECT_EQ(fin.status, ref.status);

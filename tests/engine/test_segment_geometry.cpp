@@ -247,8 +247,9 @@ TEST(SegmentGeometry, NearParallelContinuousContactPoint) {
                     EXPECT_NEAR(norm(cp.p1 - cp.p2), gap, 1e-15);
                 }
                 const double ang = line_angle(e1, e2);
-                if (std::sin(ang) > 1.01 * std::sqrt(kParallelSin2High))
+                if (std::sin(ang) > 1.01 * std::sqrt(kParallelSin2High)) {
                     EXPECT_NEAR(s, general, floor_jump) << "angle " << a;
+                }
                 if (k % 10 == 0) {
                     const Brute b = brute_segment_distance(c1, e1, cs.h1, c2, e2, cs.h2, 2001);
                     const double code = norm(cp.p1 - cp.p2);
@@ -484,7 +485,9 @@ TEST(Shape, MatchesPhysicsTable) {
         EXPECT_NEAR(s.mass, 620.0 * V, 1e-15 * s.mass);
         EXPECT_NEAR(s.equivalent_diameter, std::cbrt(6 * V / kPi), 1e-15);
         // End-to-end length is 20 mm for rods.
-        if (!row.sphere) EXPECT_NEAR(a + 2 * r, 0.020, 1e-15);
+        if (!row.sphere) {
+            EXPECT_NEAR(a + 2 * r, 0.020, 1e-15);
+        }
     }
     // Sphere: I = 2/5 m r^2 about every axis.
     const RunParams sp = params_of(kTable[0]);

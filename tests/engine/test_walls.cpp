@@ -248,7 +248,7 @@ TEST_P(Walls, RodDroppedTiltedComesToRestFlat) {
     SILO_BACKEND_OR_SKIP(backend, GetParam());
     const RunParams rp = params(ShapeKind::kSpherocylinder, 100.0, 0.0, 0.0);
     // One end 0.14 mm lower than the other.
-    Rest rest = drop_rod(*backend, rp, 2e-4, 0.02, 0.3);
+    Rest rest = drop_rod(*backend, rp, 2e-4, 0.02, 0.2);
     check_rest_on_two_ends(rp, rest, "rod dropped tilted by 0.02 rad from 0.2 mm");
     EXPECT_LT(norm(rest.v), 1e-4);
     EXPECT_LT(norm(rest.omega), 1e-2);
@@ -403,7 +403,7 @@ TEST_P(Walls, SphereStraddlingTheRimIsPushedFromTheRimPoint) {
     // the edge into the hole and leaves.
     SimState s2 = one(rp, {rho * radial.x, rho * radial.y, std::sqrt(r * r - 0.09 * r * r)});
     backend->upload(s2);
-    backend->advance(200000, false);
+    backend->advance(100000, false);
     std::vector<std::int64_t> exit_step;
     std::vector<Vec3> exit_v;
     backend->exits(exit_step, exit_v);
@@ -447,7 +447,7 @@ TEST_P(Walls, RodBridgingNarrowOrificeRests) {
     // Standing upright over the same hole it falls through.
     SimState up = one(rp, {0.0, 0.0, rp.shape.half_axis + r + 1e-3});
     backend->upload(up);
-    backend->advance(100000, false);
+    backend->advance(60000, false);  // the centre crosses z = 0 after 47 ms
     backend->exits(exit_step, exit_v);
     EXPECT_GE(exit_step[0], 0);
 }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -37,8 +38,9 @@ public:
         fs::remove_all(path_);
         fs::create_directories(path_);
     }
+    // Kept for a look when a test fails, or when SILO_KEEP_TEST_OUTPUT is set.
     ~TempDir() {
-        if (!::testing::Test::HasFailure()) fs::remove_all(path_);  // kept for a look when a test fails
+        if (!::testing::Test::HasFailure() && !std::getenv("SILO_KEEP_TEST_OUTPUT")) fs::remove_all(path_);
     }
     fs::path operator/(const std::string& name) const { return path_ / name; }
     const fs::path& path() const { return path_; }

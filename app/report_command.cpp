@@ -1,0 +1,67 @@
+// `silo report DIR --out OUT [--experiment FILE.csv]`: see reports/report.hpp.
+#include "app/report_command.hpp"
+
+#include <iostream>
+#include <memory>
+
+#include "app/commands.hpp"
+#include "reports/report.hpp"
+
+namespace silo::cli {
+namespace {
+
+struct ReportArgs {
+    std::string campaign;
+    std::string out;
+    std::string experiment;
+    std::string claims;
+    int jobs = 0;
+    std::string gnuplot = "gnuplot";
+    double bulk_packing_fraction = 0.6;
+};
+
+int run_report(const ReportArgs& a) {
+    reports::ReportOptions options;
+    options.campaign = a.campaign;
+    options.out = a.out;
+    if (!a.experiment.empty()) options.experiment = a.experiment;
+    if (!a.claims.empty()) options.claims = a.claims;
+    options.gnuplot.jobs = a.jobs;
+    options.gnuplot.program = a.gnuplot;
+    options.summary.bulk_packing_fraction = a.bulk_packing_fraction;
+    reports::ReportOutcome outcome;
+    try {
+        outcome = reports::write_report(options);
+    } catch (const std::exception& e) {
+        std::cerr << "silo: " << e.what() << "\n";
+        return 2;
+    }
+    std::size_t drawn = 0;
+    for (const auto& f : outcome.figures) drawn += f.ok;
+    std::cout << outcome.index_html.string() << "\n";
+    std::cerr << "silo report: " << drawn << " figures, " << outcome.tables.size() << " tables, "
+              << outcome.missing.size() << " figures missing" << (outcome.partial ? " (partial report)" : "") << ", "
+              << outcome.seconds << " s\n";
+    for (const auto& m : outcome.missing) std::cerr << "  missing " << m.name << ": " << m.reason << "\n";
+    return 0;
+}
+
+}  // namespace
+
+void register_report(CLI::App& app) {
+    auto args = std::make_shared<ReportArgs>();
+    CLI::App* sub = app.add_subcommand("report", "Figures, tables and the paper comparison of a campaign");
+    sub->add_option("dir", args->campaign, "Campaign directory (or its campaign.db)")->required()->check(CLI::ExistingPath);
+    sub->add_option("--out", args->out, "Report directory to write (index.html, report.md, figures/, tables/)")->required();
+    sub->add_option("--experiment", args->experiment, "Measured flow rates: CSV with columns shape, D, f, Q, error "
+                                                      "(mm, Hz, g/s)")->check(CLI::ExistingFile);
+    sub->add_option("--claims", args->claims, "Reference claims (JSON) instead of the built-in paper_claims.json")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--jobs", args->jobs, "gnuplot processes at once (0 = one per core)")->check(CLI::NonNegativeNumber);
+    sub->add_option("--gnuplot", args->gnuplot, "gnuplot executable");
+    sub->add_option("--bulk-packing-fraction", args->bulk_packing_fraction,
+                    "rho_b / rho_p in the Beverloo fit (only C depends on it)")->check(CLI::Range(0.01, 1.0));
+    sub->callback([args] { set_exit_code(run_report(*args)); });
+}
+
+}  // namespace silo::cli

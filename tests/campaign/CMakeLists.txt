@@ -1,0 +1,11 @@
+# Campaign files and expansion (in-process), and campaigns run through the `silo` binary.
+silo_add_test(test_campaign_file test_campaign_file.cpp)
+target_link_libraries(test_campaign_file PRIVATE silo_campaign)
+target_compile_definitions(test_campaign_file PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                      SILO_BINARY="$<TARGET_FILE:silo>")
+
+silo_add_test(test_campaign_run test_campaign_run.cpp)
+target_link_libraries(test_campaign_run PRIVATE silo_campaign)
+target_compile_definitions(test_campaign_run PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                     SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_campaign_run silo)
