@@ -1,6 +1,7 @@
 // Small text helpers shared by the runner's progress display and `campaign status`.
 #pragma once
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -20,8 +21,12 @@ inline std::string format_duration(double seconds) {
 
 // "[#######.............]"
 inline std::string progress_bar(long long done, long long total, int width = 30) {
-    const int filled = total > 0 ? static_cast<int>(width * done / total) : 0;
-    return "[" + std::string(filled, '#') + std::string(width - filled, '.') + "]";
+    const long long filled = total > 0 ? std::clamp(width * done / total, 0LL, static_cast<long long>(width)) : 0;
+    std::string bar(static_cast<std::size_t>(width) + 2, '.');
+    bar.front() = '[';
+    bar.back() = ']';
+    for (long long k = 0; k < filled; ++k) bar[static_cast<std::size_t>(k) + 1] = '#';
+    return bar;
 }
 
 // The task's label from its parameters ("rod3.3/D54/f0.32/s1"), or its id.

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <future>
 #include <mutex>
 #include <ostream>
 #include <sstream>
@@ -322,14 +323,16 @@ private:
 
     // Calls `ready` every 100 ms, heartbeating, until it returns true, the task is lost, the
     // runner stops, or `limit` passes.
+    // With `stoppable` false a stop request is ignored (work that only needs finishing).
     template <class Ready>
     Wait wait_heartbeating(db::CampaignDb& db, const db::Task& task, const std::string& worker,
-                           Ready ready, std::optional<SteadyClock::duration> limit = std::nullopt) {
+                           Ready ready, std::optional<SteadyClock::duration> limit = std::nullopt,
+                           bool stoppable = true) {
         const auto start = SteadyClock::now();
         auto next_beat = start + options_.heartbeat_interval;
         for (;;) {
             if (ready()) return Wait::ended;
-            if (g_stop) return Wait::stopped;
+            if (stoppable && g_stop) return Wait::stopped;
             const auto now = SteadyClock::now();
             if (limit && now - start > *limit) return Wait::timed_out;
             if (now >= next_beat) {
@@ -451,9 +454,21 @@ private:
             failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
         if (!failure.empty()) return record_failure(db, worker, task, task_dir, failure);
 
+        // The analysis of a large run (coarse graining its snapshots, hashing its files) can take
+        // minutes: it runs beside the heartbeat, or the task would look dead meanwhile.
+        auto analysis = std::async(std::launch::async, [&] {
+            return analyse_finished_run(task, options_.campaign_dir, *result);
+        });
+        // A stop request waits for it: the run is finished, only its record is missing.
+        const Wait analysed = wait_heartbeating(
+            db, task, worker,
+            [&] { return analysis.wait_for(std::chrono::seconds(0)) == std::future_status::ready; },
+            std::nullopt, /*stoppable=*/false);
+        analysis.wait();  // cannot be cancelled; it only reads
+        if (analysed == Wait::lost) return Ending::lost;
         db::TaskOutput output;
         try {
-            output = analyse_finished_run(task, options_.campaign_dir, *result);
+            output = analysis.get();
         } catch (const std::exception& e) {
             return record_failure(db, worker, task, task_dir, std::string("analysis failed: ") + e.what());
         }

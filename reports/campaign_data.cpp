@@ -24,22 +24,19 @@ void count_state(db::StateCounts& counts, db::TaskState state) {
     }
 }
 
-// The resolved run config may be the task's params themselves or nested under "config".
-const nlohmann::json* particles_section(const nlohmann::json& params) {
-    if (params.is_object()) {
-        if (params.contains("particles") && params["particles"].is_object()) return &params["particles"];
-        if (params.contains("config") && params["config"].is_object()) return particles_section(params["config"]);
-    }
+// The resolved run config: the task's params themselves, or nested under "run" (as the campaign
+// runner stores it: {"kind", "label", "run": config, ...}) or "config".
+const nlohmann::json* config_section(const nlohmann::json& params, const char* name) {
+    if (!params.is_object()) return nullptr;
+    if (params.contains(name) && params[name].is_object()) return &params[name];
+    for (const char* nest : {"run", "config"})
+        if (params.contains(nest) && params[nest].is_object())
+            if (const nlohmann::json* found = config_section(params[nest], name)) return found;
     return nullptr;
 }
 
-const nlohmann::json* silo_section(const nlohmann::json& params) {
-    if (params.is_object()) {
-        if (params.contains("silo") && params["silo"].is_object()) return &params["silo"];
-        if (params.contains("config") && params["config"].is_object()) return silo_section(params["config"]);
-    }
-    return nullptr;
-}
+const nlohmann::json* particles_section(const nlohmann::json& params) { return config_section(params, "particles"); }
+const nlohmann::json* silo_section(const nlohmann::json& params) { return config_section(params, "silo"); }
 
 double number_or(const nlohmann::json* section, const char* key, double fallback) {
     if (section && section->contains(key) && (*section)[key].is_number()) return (*section)[key].get<double>();

@@ -310,9 +310,10 @@ Judgement no_stationary_flow(const Context& c) {
             counter = counter || (flows && x < value - tol) || (!flows && x > value + tol);
         }
         if (lo < 0 && hi < 0) continue;
-        j.value += (j.value.empty() ? "" : "; ") + shape.label + ": " +
-                   (lo >= 0 ? "no flow up to D/d* = " + fixed(lo, 1) : std::string("flows at every D")) +
-                   (hi >= 0 ? ", flows from " + fixed(hi, 1) : std::string(", never flows"));
+        std::string text = lo < 0 ? "flows at every D (from D/d* = " + fixed(hi, 1) + ")"
+                           : hi < 0 ? "no flow at any D (up to D/d* = " + fixed(lo, 1) + ")"
+                                    : "no flow up to D/d* = " + fixed(lo, 1) + ", flows from " + fixed(hi, 1);
+        j.value += (j.value.empty() ? "" : "; ") + shape.label + ": " + text;
     }
     if (j.value.empty()) return j.value = "no finished run at f = 0", j;
     j.verdict = counter ? Verdict::disagrees : below && above ? Verdict::agrees : Verdict::not_enough_data;

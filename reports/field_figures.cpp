@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -110,6 +111,19 @@ struct MapRun {
     fs::path file;
 };
 
+// The run's CG file: its 'cg_fields' artifact, else a cg_fields.h5 that `silo cg RUN_DIR` wrote
+// beside the run file (or in the task's run_dir) without registering it.
+std::optional<fs::path> cg_file_of(const RunData& run, const fs::path& campaign_dir) {
+    if (const db::Artifact* a = run.artifact(kCgFieldsArtifact)) return campaign_dir / a->path;
+    std::vector<fs::path> candidates;
+    for (const char* kind : kRunFileArtifacts)
+        if (const db::Artifact* a = run.artifact(kind)) candidates.push_back(campaign_dir / fs::path(a->path).parent_path() / "cg_fields.h5");
+    if (run.run_dir) candidates.push_back(campaign_dir / *run.run_dir / "cg_fields.h5");
+    for (const fs::path& p : candidates)
+        if (fs::is_regular_file(p)) return p;
+    return std::nullopt;
+}
+
 }  // namespace
 
 CgFile read_cg_file(const fs::path& path, const std::vector<int>& frames) {
@@ -160,8 +174,11 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
     FieldFigureResult result;
     // (shape index, D) -> f -> the run of the lowest seed with a CG file.
     std::map<std::pair<std::size_t, double>, std::map<double, const RunData*>> groups;
+    std::map<const RunData*, fs::path> cg_path;
     for (const RunData& run : s.data.runs) {
-        if (!run.artifact(kCgFieldsArtifact)) continue;
+        const std::optional<fs::path> path = cg_file_of(run, s.data.directory);
+        if (!path) continue;
+        cg_path[&run] = *path;
         std::size_t k = 0;
         while (k < s.data.shapes.size() && s.data.shapes[k].label != run.shape) ++k;
         auto& slot = groups[{k, run.orifice_mm}][run.rotation_hz];
@@ -170,7 +187,8 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
     if (groups.empty()) {
         for (const MapQuantity& q : kMaps)
             plan.skip(q.figure, q.title,
-                      "no run has a coarse-grained field file (artifact kind 'cg_fields'); run the CG analysis to get them");
+                      "no finished run has a coarse-grained field file (artifact kind 'cg_fields', or cg_fields.h5 "
+                      "beside its run.h5: `silo cg RUN_DIR` writes one)");
         return result;
     }
     std::vector<std::string> problems;
@@ -190,7 +208,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
         std::vector<std::pair<double, CgFile>> files;
         for (double f : rows) {
             const RunData* run = by_f.at(f);
-            const fs::path path = s.data.directory / run->artifact(kCgFieldsArtifact)->path;
+            const fs::path path = cg_path.at(run);
             try {
                 CgFile file = read_cg_file(path, {0, -1});  // first and last; the middle needs the count
                 if (file.frame_count > 2) {
@@ -308,16 +326,21 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, int
 void add_silo_picture(const CampaignSummary& s, FigurePlan& plan) {
     const std::string name = "fig01_silo", title = "The silo with its particles (paper Fig. 1)";
     // The run closest to the paper's picture: L/d = 3.3, rotating.
+    const auto run_file = [](const RunData& r) -> const db::Artifact* {
+        for (const char* kind : kRunFileArtifacts)
+            if (const db::Artifact* a = r.artifact(kind)) return a;
+        return nullptr;
+    };
     const RunData* chosen = nullptr;
     const auto score = [&](const RunData& r) {
         const ShapeInfo* shape = s.data.shape(r.shape);
         return std::abs((shape ? shape->aspect_ratio : 1.0) - 3.3) + (r.rotation_hz > 0 ? 0.0 : 0.5);
     };
     for (const RunData& run : s.data.runs)
-        if (run.artifact(kRunFileArtifact) && (!chosen || score(run) < score(*chosen))) chosen = &run;
-    if (!chosen) return plan.skip(name, title, "no run has a run file (artifact kind 'run_h5')");
+        if (run_file(run) && (!chosen || score(run) < score(*chosen))) chosen = &run;
+    if (!chosen) return plan.skip(name, title, "no finished run has a run file (artifact kind 'run_file' or 'run_h5')");
 
-    const fs::path path = s.data.directory / chosen->artifact(kRunFileArtifact)->path;
+    const fs::path path = s.data.directory / run_file(*chosen)->path;
     try {
         RunFileReader reader(path.string());
         const std::int64_t count = reader.snapshot_count();

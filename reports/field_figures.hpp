@@ -1,6 +1,6 @@
 // Figures drawn from per-run files rather than from the database: colour maps of the
 // coarse-grained fields (artifact kind "cg_fields", the HDF5 file of analysis/cg_output.hpp) and
-// a picture of the silo with its particles (artifact kind "run_h5", engine/io/run_file.hpp).
+// a picture of the silo with its particles (the run file run.h5, engine/io/run_file.hpp).
 // Runs without those artifacts simply do not contribute; with none at all, the figures are
 // listed as missing with the reason.
 #pragma once
@@ -13,9 +13,10 @@
 
 namespace silo::reports {
 
-// Artifact kinds the report looks for.
+// Artifact kinds the report looks for. The run file is "run_file" as the campaign runner
+// records it (campaign/run_analysis.cpp), "run_h5" accepted as well.
 inline constexpr const char* kCgFieldsArtifact = "cg_fields";
-inline constexpr const char* kRunFileArtifact = "run_h5";
+inline constexpr const char* kRunFileArtifacts[] = {"run_file", "run_h5"};
 
 // One time frame of an azimuthally averaged CG file, the fields the maps need. Arrays are
 // [nz][nr] (z slowest), as in the file.

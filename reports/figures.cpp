@@ -59,7 +59,10 @@ std::vector<const ExperimentPoint*> experiment_for(const CampaignSummary& s, con
 }
 
 std::string shape_title(const ShapeInfo& shape) {
-    return shape.is_sphere ? shape.label : shape.label + " (L/d = " + number_text(shape.aspect_ratio) + ")";
+    // The L/d unless the label already says it.
+    const std::string ratio = number_text(shape.aspect_ratio);
+    if (shape.is_sphere || shape.label.find(ratio) != std::string::npos) return shape.label;
+    return shape.label + " (L/d = " + ratio + ")";
 }
 
 }  // namespace
@@ -252,7 +255,7 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
         if (!key_drawn)  // entries for orifices this panel lacks, so the one key lists them all
             for (double D : drawn_d)
                 if (!in_panel.count(D))
-                    clauses.push_back("NaN with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
+                    clauses.push_back("keyentry with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
                                       title_of("D = " + number_text(D) + " mm"));
         body += panel_reset() + panel_label(k, shape_title(shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
         body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, key_drawn ? 0.08 : 0.06 + 0.09 * drawn_d.size());

@@ -96,7 +96,7 @@ std::string slug(std::string_view text, std::size_t max_length) {
         else if (ch == '-' || ch == '_') out += ch;
         else out += '_';
     }
-    if (out.empty()) out = "x";
+    if (out.empty()) out.push_back('x');  // (not out = "x": GCC 12 warns falsely, -Wrestrict)
     return out;
 }
 

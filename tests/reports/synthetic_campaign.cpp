@@ -26,8 +26,11 @@ json run_params(const SyntheticShape& shape, double D_mm, double f_hz, int seed)
     json particles = is_sphere(shape.aspect_ratio)
                          ? json{{"shape", "sphere"}, {"diameter", 0.0099}, {"density", 620.0}}
                          : json{{"shape", "spherocylinder"}, {"aspect_ratio", shape.aspect_ratio}, {"length", 0.020}, {"density", 620.0}};
-    return {{"particles", particles}, {"silo", {{"diameter", 0.19}, {"orifice_diameter", 1e-3 * D_mm}, {"rotation_hz", f_hz}}},
-            {"seed", seed}};
+    // Nested under "run", as the campaign runner stores the resolved config.
+    const json config = {{"particles", particles},
+                         {"silo", {{"diameter", 0.19}, {"orifice_diameter", 1e-3 * D_mm}, {"rotation_hz", f_hz}}},
+                         {"seed", seed}};
+    return {{"kind", D_mm > 0 ? "discharge" : "fill"}, {"run", config}};
 }
 
 // Q (kg/s): Beverloo in D for every shape, times a rotation factor with a minimum near 0.2 Hz
@@ -102,7 +105,7 @@ void write_cg_file(const fs::path& path, double f) {
 void write_run_file(const fs::path& path, const SyntheticShape& shape, double D_mm, double f) {
     const double d = sphero_diameter(shape.aspect_ratio), a = is_sphere(shape.aspect_ratio) ? 0.0 : 0.020 - d;
     const ShapeProperties p = spherocylinder_properties(d, a, 620.0);
-    const json config = run_params(shape, D_mm, f, 1);
+    const json config = run_params(shape, D_mm, f, 1).at("run");
     RunFileWriter writer = RunFileWriter::create(path.string(), config.dump(),
                                                  {p.radius, p.half_axis, p.volume, p.mass, p.equivalent_diameter}, {"time"});
     std::mt19937 rng(3);
@@ -228,13 +231,16 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
             }
         }
         if (task->shape == spec.artifacts_shape && std::abs(D - spec.artifacts_orifice_mm) < 1e-9 && task->seed == 1) {
-            const fs::path cg = fs::path("runs") / (task->id + "_cg.h5");
-            write_cg_file(dir / cg, f);
-            out.artifacts.push_back(db::describe_artifact("cg_fields", dir, cg));
-            if (f == spec.frequencies_hz.back()) {
+            if (f != spec.frequencies_hz.back()) {
+                const fs::path cg = fs::path("runs") / (task->id + "_cg.h5");
+                write_cg_file(dir / cg, f);
+                out.artifacts.push_back(db::describe_artifact("cg_fields", dir, cg));
+            } else {
+                // As `silo cg RUN_DIR` leaves it: cg_fields.h5 beside run.h5, not in the database.
+                write_cg_file(dir / "runs" / "cg_fields.h5", f);
                 const fs::path run = fs::path("runs") / (task->id + "_run.h5");
                 write_run_file(dir / run, SyntheticShape{task->shape, task->aspect_ratio}, D, f);
-                out.artifacts.push_back(db::describe_artifact("run_h5", dir, run));
+                out.artifacts.push_back(db::describe_artifact("run_file", dir, run));
             }
         }
         if (!database.complete(task->id, "test-worker", out)) throw std::runtime_error("complete refused");

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <random>
 
@@ -68,6 +69,8 @@ void check_calibration(const std::function<FitResult(std::mt19937&)>& fit_once, 
         EXPECT_LE(beyond_five[k], trials / 50) << "parameter " << k;
         const double mean = sum[k] / trials, scatter = std::sqrt(sum2[k] / trials - mean * mean);
         const double reported = error_sum[k] / trials;
+        std::printf("  parameter %zu: within 1 error %.0f %%, beyond 5 errors %d of %d, reported error / scatter %.2f\n", k,
+                    100 * fraction, beyond_five[k], trials, reported / scatter);
         EXPECT_NEAR(reported / scatter, 1.0, 0.25) << "parameter " << k << ": reported " << reported << ", scatter " << scatter;
         EXPECT_NEAR(mean, truth[k], 3 * scatter / std::sqrt(trials)) << "parameter " << k << " is biased";
     }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -13,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "reports/campaign_data.hpp"
 #include "reports/claims.hpp"
 #include "reports/experiment.hpp"
 #include "reports/gnuplot.hpp"
@@ -140,6 +142,8 @@ TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
         for (const std::string prefix : {"fig08_orifice_D", "fig09_orientation_D", "fig10_aeff_D"})
             EXPECT_TRUE(names.count(prefix + D)) << prefix << D;
     EXPECT_TRUE(report["missing_figures"].empty()) << report["missing_figures"].dump(1);
+    // The CG maps have a row for the fastest rotation, whose file is found beside run.h5.
+    EXPECT_NE(read(out / "figures" / "fig06_phi_s1_D60.gp").find("'1.28 Hz, "), std::string::npos);
 
     // Each figure is a valid PDF, PNG and SVG, with its script and data beside it.
     for (const std::string& name : names) {
@@ -286,6 +290,22 @@ TEST(Experiment, ParsesTheDocumentedColumnsAndNamesBadLines) {
     }
     EXPECT_THROW(parse_experiment_csv("shape,D,f,Q\nrods,60,0,1\n", "x.csv"), std::runtime_error);  // no error column
     EXPECT_THROW(parse_experiment_csv("shape,D,f,Q,error\nrods,-60,0,1,1\n", "x.csv"), std::runtime_error);
+}
+
+TEST(CampaignData, ShapeGeometryFromTheRunnersParams) {
+    const auto params = nlohmann::json::parse(
+        R"({"kind": "discharge", "run": {"particles": {"shape": "spherocylinder", "aspect_ratio": 2.0, "length": 0.03},
+                                          "silo": {"diameter": 0.25}}})");
+    const ShapeInfo rod = shape_from_params("rods", 2.0, params);
+    EXPECT_FALSE(rod.is_sphere);
+    EXPECT_DOUBLE_EQ(rod.d_mm, 15.0);
+    EXPECT_DOUBLE_EQ(rod.silo_diameter_mm, 250.0);
+    // d* = (6 V / pi)^(1/3) with V = pi r^2 a + 4/3 pi r^3, r = 7.5 mm, a = 15 mm.
+    EXPECT_NEAR(rod.d_star_mm, std::cbrt(6 * (M_PI * 7.5 * 7.5 * 15 + 4.0 / 3 * M_PI * 7.5 * 7.5 * 7.5) / M_PI), 1e-9);
+    // Silent parameters: PHYSICS.md's spheres of 9.9 mm.
+    const ShapeInfo sphere = shape_from_params("spheres", 1.0, nlohmann::json::object());
+    EXPECT_TRUE(sphere.is_sphere);
+    EXPECT_NEAR(sphere.d_star_mm, 9.9, 1e-9);
 }
 
 TEST(TextEscape, EveryFormat) {

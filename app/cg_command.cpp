@@ -1,0 +1,125 @@
+// `silo cg RUN_DIR`: coarse-grained fields of a run on an (r, z) grid (docs/analysis-coarse-graining.md).
+// Each requested instant T becomes one frame averaging the snapshots in [T - h, T + h); with no
+// instant, one frame averages the window [--t-begin, --t-end) (default: every snapshot).
+// Writes HDF5 + XDMF, and prints the orifice averages of each frame as JSON for discharges.
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/cg_output.hpp"
+#include "analysis/orifice_averages.hpp"
+#include "analysis/run_snapshots.hpp"
+#include "app/commands.hpp"
+#include "engine/io/run_file.hpp"
+
+namespace silo::cli {
+namespace {
+
+struct CgArgs {
+    std::string run_dir, out;
+    std::vector<double> at;
+    double half_width = 0.5;
+    double t_begin = 0.0, t_end = std::numeric_limits<double>::infinity();
+    int nr = 40, nz = 120;
+    double z_max = 0.0;  // 0: the top of the highest particle in the first snapshot
+    double width = 0.0;  // 0: d*/2
+    bool contacts = true;
+};
+
+int run_cg(const CgArgs& a) {
+    namespace fs = std::filesystem;
+    const fs::path h5 = fs::path(a.run_dir) / "run.h5";
+    if (!fs::exists(h5)) {
+        std::cerr << "silo: '" << h5.string() << "' does not exist (is RUN_DIR a run directory?)\n";
+        return 2;
+    }
+    RunFileReader reader(h5.string());
+    const nlohmann::json cfg = nlohmann::json::parse(reader.config_json());
+    const ParticleAttributes particle = reader.particle();
+    const std::vector<double> times = reader.snapshot_times();
+    if (times.empty()) {
+        std::cerr << "silo: the run has no snapshots (time.snapshot_interval was 0)\n";
+        return 2;
+    }
+    analysis::CgOptions opt;
+    opt.d_star = particle.equivalent_diameter;
+    opt.width = a.width;
+    opt.grid.nr = a.nr;
+    opt.grid.nz = a.nz;
+    opt.grid.r_max = 0.5 * cfg["silo"]["diameter"].get<double>();
+    double z_top = a.z_max;
+    if (z_top <= 0.0) {
+        const Snapshot first = reader.snapshot(0);
+        for (const Vec3& x : first.position) z_top = std::max(z_top, x.z);
+        z_top += particle.half_axis + particle.radius + 2.0 * particle.equivalent_diameter;
+    }
+    opt.grid.z_max = z_top;
+
+    std::vector<std::pair<double, double>> windows;
+    if (a.at.empty()) windows.push_back({a.t_begin, a.t_end});
+    for (double t : a.at) windows.push_back({t - a.half_width, t + a.half_width});
+    std::vector<analysis::CgFields> frames;
+    nlohmann::json report = nlohmann::json::array();
+    const bool discharge = cfg.value("protocol", "") == "discharge";
+    analysis::CoarseGrainer grainer(opt);
+    for (const auto& [t0, t1] : windows) {
+        analysis::CgAverager avg(opt);
+        int used = 0;
+        for (std::size_t k = 0; k < times.size(); ++k) {
+            if (times[k] < t0 || times[k] >= t1) continue;
+            avg.add(grainer(analysis::to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, a.contacts)));
+            ++used;
+        }
+        if (used == 0) {
+            std::cerr << "silo: no snapshot in the window [" << t0 << ", " << t1 << ") s\n";
+            return 2;
+        }
+        frames.push_back(avg.result());
+        nlohmann::json j = {{"t_begin", t0}, {"t_end", t1}, {"snapshots", used}};
+        if (discharge) {
+            analysis::OrificeRegion region;
+            region.diameter = cfg["silo"]["orifice_diameter"].get<double>();
+            j["orifice"] = nlohmann::json::parse(analysis::to_json(analysis::orifice_average(frames.back(), region)));
+        }
+        report.push_back(j);
+    }
+    const fs::path out = a.out.empty() ? fs::path(a.run_dir) / "cg_fields.h5" : fs::path(a.out);
+    analysis::write_cg_fields(out, frames);
+    std::cout << nlohmann::json{{"fields", out.string()},
+                                {"xdmf", analysis::xdmf_path_for(out).string()},
+                                {"frames", report}}.dump(2)
+              << "\n";
+    return 0;
+}
+
+}  // namespace
+
+void register_cg(CLI::App& app) {
+    auto a = std::make_shared<CgArgs>();
+    CLI::App* sub = app.add_subcommand("cg", "Coarse-grained fields of a run on an (r, z) grid");
+    sub->add_option("run_dir", a->run_dir, "Run directory (holding run.h5)")->required();
+    sub->add_option("--out", a->out, "Output HDF5 (default RUN_DIR/cg_fields.h5; XDMF beside it)");
+    sub->add_option("--at", a->at, "Instants (s): one frame each, averaging [T-h, T+h)");
+    sub->add_option("--half-width", a->half_width, "h (s), default 0.5")->check(CLI::PositiveNumber);
+    sub->add_option("--t-begin", a->t_begin, "Window start (s) when no --at is given");
+    sub->add_option("--t-end", a->t_end, "Window end (s) when no --at is given");
+    sub->add_option("--nr", a->nr, "Radial nodes (default 40)")->check(CLI::PositiveNumber);
+    sub->add_option("--nz", a->nz, "Vertical nodes (default 120)")->check(CLI::PositiveNumber);
+    sub->add_option("--z-max", a->z_max, "Grid top (m); default: above the highest particle");
+    sub->add_option("--width", a->width, "Kernel width w (m); default d*/2")->check(CLI::NonNegativeNumber);
+    sub->add_flag("!--no-contacts", a->contacts, "Skip the contact stress (faster)");
+    sub->callback([a] {
+        try {
+            set_exit_code(run_cg(*a));
+        } catch (const std::exception& e) {
+            std::cerr << "silo: " << e.what() << "\n";
+            set_exit_code(2);
+        }
+    });
+}
+
+}  // namespace silo::cli
