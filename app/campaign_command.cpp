@@ -73,12 +73,9 @@ int run_run(const RunArgs& a) {
     try {
         campaign::require_campaign_dir(a.dir);
         o.campaign_dir = a.dir;
-        // The runner starts its children from its own executable, whatever its name or path.
+        // The children run the very binary of the runner, found through /proc/self/exe even if
+        // the file was rebuilt or replaced meanwhile: all tasks of one runner run the same code.
         o.simulate_executable = "/proc/self/exe";
-        if (char path[4096]; readlink("/proc/self/exe", path, sizeof path - 1) > 0) {
-            path[std::min<ssize_t>(readlink("/proc/self/exe", path, sizeof path - 1), sizeof path - 1)] = 0;
-            o.simulate_executable = path;
-        }
         o.backend = a.backend;
         if (!a.gpus.empty() || a.backend == "cuda") {
             const campaign::VisibleDevices visible = campaign::visible_devices();

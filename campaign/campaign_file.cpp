@@ -1,11 +1,12 @@
 #include "campaign/campaign_file.hpp"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <set>
-#include <sstream>
+#include <type_traits>
 
 #include "campaign/layout.hpp"
 #include "db/sha256.hpp"
@@ -240,7 +241,7 @@ bool valid_label(const std::string& label) {
 
 AnalysisOptions read_analysis(const json& j, Problems& problems) {
     AnalysisOptions a;
-    if (!check_object(j, "analysis", {"flow_rate", "orifice"}, problems)) return a;
+    if (!check_object(j, "analysis", {"flow_rate", "orifice", "fields"}, problems)) return a;
     auto number = [&](const json& obj, const std::string& field, const char* key, double& out,
                       const std::function<bool(double)>& ok, const char* allowed) {
         if (!obj.contains(key)) return;
@@ -299,6 +300,24 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
             number(o, field, "height", a.orifice.height, positive, "must be > 0 (m)");
             number(o, field, "aeff_z_over_d_max", a.orifice.aeff_z_over_d_max, positive, "must be > 0");
             integer(o, field, "aeff_bins", a.orifice.aeff_bins, 1);
+        }
+    }
+    if (j.contains("fields")) {
+        const json& f = j["fields"];
+        const std::string field = "analysis.fields";
+        if (check_object(f, field, {"enabled", "frames", "half_width", "nr", "nz"}, problems)) {
+            if (f.contains("enabled")) {
+                if (!f["enabled"].is_boolean())
+                    problems.add("campaign: 'analysis.fields.enabled' = " + f["enabled"].dump() +
+                                 ": must be true or false");
+                else
+                    a.fields.enabled = f["enabled"].get<bool>();
+            }
+            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+            number(f, field, "half_width", a.fields.half_width, positive, "must be > 0 (s)");
+            integer(f, field, "frames", a.fields.frames, 1);
+            integer(f, field, "nr", a.fields.nr, 2);
+            integer(f, field, "nz", a.fields.nz, 2);
         }
     }
     return a;
@@ -439,7 +458,12 @@ json to_json(const AnalysisOptions& a) {
             {"orifice", {{"enabled", a.orifice.enabled},
                          {"height", a.orifice.height},
                          {"aeff_bins", a.orifice.aeff_bins},
-                         {"aeff_z_over_d_max", a.orifice.aeff_z_over_d_max}}}};
+                         {"aeff_z_over_d_max", a.orifice.aeff_z_over_d_max}}},
+            {"fields", {{"enabled", a.fields.enabled},
+                        {"frames", a.fields.frames},
+                        {"half_width", a.fields.half_width},
+                        {"nr", a.fields.nr},
+                        {"nz", a.fields.nz}}}};
 }
 
 AnalysisOptions analysis_options_from_json(const json& j) {

@@ -34,9 +34,19 @@ struct OrificeAnalysisOptions {
     double aeff_z_over_d_max = 5.0;
 };
 
+// Coarse-grained (r, z) fields of a discharge at a few instants, for the reports' field maps
+// (written as cg_fields.h5 beside run.h5, artifact kind "cg_fields").
+struct FieldFramesOptions {
+    bool enabled = true;
+    int frames = 3;            // instants evenly spread over the discharge's snapshots
+    double half_width = 0.5;   // s: each frame averages [t - h, t + h), the paper's 1 s windows
+    int nr = 40, nz = 120;     // grid nodes over the silo radius and the column height
+};
+
 struct AnalysisOptions {
     analysis::FlowRateOptions flow_rate;
     OrificeAnalysisOptions orifice;
+    FieldFramesOptions fields;
 };
 
 nlohmann::json to_json(const AnalysisOptions& options);

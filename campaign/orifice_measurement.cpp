@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "analysis/cg_output.hpp"
 #include "analysis/coarse_graining.hpp"
 #include "analysis/orifice_averages.hpp"
 #include "engine/io/run_file.hpp"
@@ -118,6 +119,69 @@ OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const Or
         m.note = std::to_string(m.snapshots - samples) + " of " + std::to_string(m.snapshots) +
                  " snapshots had no particle above the orifice";
     return m;
+}
+
+FieldFrames write_field_frames(const std::filesystem::path& run_h5, const std::filesystem::path& out_h5,
+                               double silo_diameter, const FieldFramesOptions& options) {
+    FieldFrames result;
+    if (!options.enabled) {
+        result.note = "field frames disabled (analysis.fields.enabled = false)";
+        return result;
+    }
+    RunFileReader reader(run_h5.string());
+    const ParticleAttributes particle = reader.particle();
+    const std::vector<double> times = reader.snapshot_times();
+    if (times.empty()) {
+        result.note = "no snapshots (time.snapshot_interval = 0): no field frames";
+        return result;
+    }
+    // Instants evenly spread over the run, each averaging its window; a run shorter than the
+    // windows gets one frame over all of it.
+    const double first = times.front(), last = times.back();
+    const double h = std::min(options.half_width, 0.5 * (last - first));
+    std::vector<double> centres;
+    if (options.frames == 1 || last - first <= 2 * h) {
+        centres.push_back(0.5 * (first + last));
+    } else {
+        for (int k = 0; k < options.frames; ++k)
+            centres.push_back(first + h + k * (last - first - 2 * h) / (options.frames - 1));
+    }
+    const double half = h > 0 ? h : 0.5 * options.half_width;
+
+    analysis::CgOptions cg;
+    cg.d_star = particle.equivalent_diameter;
+    cg.grid.nr = options.nr;
+    cg.grid.nz = options.nz;
+    cg.grid.r_max = 0.5 * silo_diameter;
+    cg.grid.z_min = 0.0;
+    double top = 0.0;
+    for (const Vec3& x : reader.snapshot(0).position) top = std::max(top, x.z);
+    cg.grid.z_max = top + particle.half_axis + particle.radius + 2.0 * particle.equivalent_diameter;
+    analysis::CoarseGrainer grain(cg);
+    std::vector<analysis::CgAverager> averages(centres.size(), analysis::CgAverager(cg));
+    analysis::CgFields fields;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+        std::vector<std::size_t> windows;
+        for (std::size_t w = 0; w < centres.size(); ++w)
+            if (times[k] >= centres[w] - half && times[k] < centres[w] + half + (centres.size() == 1 ? 1e-12 : 0))
+                windows.push_back(w);
+        if (windows.empty()) continue;
+        grain(to_cg(reader.snapshot(static_cast<std::int64_t>(k)), particle), fields);
+        for (std::size_t w : windows) averages[w].add(fields);
+    }
+    std::vector<analysis::CgFields> frames;
+    for (std::size_t w = 0; w < centres.size(); ++w) {
+        if (averages[w].count() == 0) continue;
+        frames.push_back(averages[w].result());
+        result.times.push_back(centres[w]);
+    }
+    if (frames.empty()) {
+        result.note = "no snapshot in any frame window";
+        return result;
+    }
+    analysis::write_cg_fields(out_h5, frames);
+    result.written = true;
+    return result;
 }
 
 }  // namespace silo::campaign

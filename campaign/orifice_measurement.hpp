@@ -1,7 +1,8 @@
-// The orifice averages (<phi>, <v_z>, <p_k>, <O_rr>, <O_tt>, <O_zz>, <S>) and the a_eff(z/D)
-// profile of one discharge, from the snapshots of run.h5 within its stationary window, through
-// the coarse graining of analysis/orifice_averages.hpp. Built only when silo_analysis has the
-// coarse graining (campaign/CMakeLists.txt); otherwise measure_orifice says it is unavailable.
+// Measurements of a discharge that need the coarse graining (analysis/coarse_graining.hpp):
+// the orifice averages (<phi>, <v_z>, <p_k>, <O_rr>, <O_tt>, <O_zz>, <S>) and the a_eff(z/D)
+// profile from the snapshots of run.h5 within its stationary window, and the (r, z) field frames
+// of the reports. Built only when silo_analysis has the coarse graining
+// (campaign/CMakeLists.txt); otherwise both say they are unavailable.
 #pragma once
 
 #include <filesystem>
@@ -31,5 +32,17 @@ struct OrificeWindow {
 // Streams the snapshots (one in memory at a time, plus the previous one for a_eff).
 OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const OrificeWindow& window,
                                    const OrificeAnalysisOptions& options);
+
+struct FieldFrames {
+    bool written = false;
+    std::vector<double> times;  // frame centres, s since the discharge started
+    std::string note;           // why nothing was written
+};
+
+// Averages the snapshots around `options.frames` instants evenly spread over the run and writes
+// them to out_h5 (with its XDMF sidecar, analysis/cg_output.hpp). No contact stress: the maps
+// need packing fraction, velocity and orientation only.
+FieldFrames write_field_frames(const std::filesystem::path& run_h5, const std::filesystem::path& out_h5,
+                               double silo_diameter, const FieldFramesOptions& options);
 
 }  // namespace silo::campaign

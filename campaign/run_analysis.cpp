@@ -14,6 +14,9 @@ using nlohmann::json;
 
 namespace {
 
+// Where the reports look for a run's coarse-grained fields (reports/field_figures.cpp).
+constexpr const char* kFieldsFile = "cg_fields.h5";
+
 template <class T>
 std::optional<T> optional_field(const json& j, const char* key) {
     if (!j.contains(key) || j[key].is_null()) return std::nullopt;
@@ -63,6 +66,11 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
                          {"height", options.orifice.height}};
     if (!orifice.note.empty()) r.json["orifice"]["note"] = orifice.note;
     r.json["analysis"] = task.params.at("analysis");
+
+    const FieldFrames fields =
+        write_field_frames(run_dir / "run.h5", run_dir / kFieldsFile, window.silo_diameter, options.fields);
+    r.json["fields"] = {{"written", fields.written}, {"times", fields.times}};
+    if (!fields.note.empty()) r.json["fields"]["note"] = fields.note;
 }
 
 }  // namespace
@@ -82,7 +90,8 @@ db::TaskOutput analyse_finished_run(const db::Task& task, const fs::path& campai
     const std::string run_rel = layout::task_dir_relative(task.id) + "/" + layout::kRunDirName + "/";
     const std::pair<const char*, const char*> files[] = {
         {"result", "result.json"},   {"config", "config.json"}, {"run_file", "run.h5"},
-        {"xdmf", "run.xdmf"},        {"final_state", "final_state.ckpt"}};
+        {"xdmf", "run.xdmf"},        {"final_state", "final_state.ckpt"},
+        {"cg_fields", kFieldsFile},  {"cg_fields_xdmf", "cg_fields.xdmf"}};
     for (const auto& [kind, name] : files)
         if (fs::exists(run_dir / name))
             out.artifacts.push_back(db::describe_artifact(kind, campaign_dir, run_rel + name));

@@ -250,7 +250,7 @@ private:
                     post("warning: w" + std::to_string(index) + " could not claim: " + e.what());
                 }
                 if (!task) {
-                    if (pending_tasks_that_can_run(db) == 0) break;
+                    if (nothing_left_to_wait_for(db)) break;
                     // Waiting for a fill run elsewhere (or for a busy database).
                     std::this_thread::sleep_for(options_.poll_interval);
                     continue;
@@ -268,6 +268,15 @@ private:
             --active_workers_;
         }
         wake_.notify_all();
+    }
+
+    // A busy database is no reason to stop: that question is asked again.
+    static bool nothing_left_to_wait_for(db::CampaignDb& db) {
+        try {
+            return pending_tasks_that_can_run(db) == 0;
+        } catch (const db::SqliteError&) {
+            return false;
+        }
     }
 
     Ending run_task_safely(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
