@@ -13,6 +13,7 @@
 #include "campaign/devices.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/runner.hpp"
+#include "campaign/slurm.hpp"  // Slurm scale-out (issue 7)
 #include "db/campaign_db.hpp"
 
 namespace silo::cli {
@@ -188,6 +189,77 @@ int run_export(const ExportArgs& a) {
     }
 }
 
+// ---- Slurm scale-out (issue 7, docs/slurm.md): submit, worker, sync --------------------------
+
+struct SubmitArgs {
+    campaign::slurm::SubmitOptions o;
+    std::string dir;
+};
+
+int run_submit(const SubmitArgs& a) {
+    try {
+        campaign::slurm::SubmitOptions o = a.o;
+        o.campaign_dir = a.dir;
+        campaign::slurm::validate(o);
+        campaign::require_campaign_dir(a.dir);
+        return campaign::slurm::submit(o, std::cout, std::cerr);
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+struct WorkerArgs {
+    std::string dir, manifest;
+    int index = -1;
+};
+
+int run_worker(const WorkerArgs& a) {
+    try {
+        return campaign::slurm::run_worker({a.dir, a.index, a.manifest}, std::cerr);
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+int run_sync(const DirArgs& a) {
+    try {
+        campaign::require_campaign_dir(a.dir);
+        const campaign::slurm::SyncReport r = campaign::slurm::sync(a.dir, std::cout);
+        return r.failed > 0 ? 1 : 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+void register_slurm(CLI::App* campaign) {
+    auto submit = std::make_shared<SubmitArgs>();
+    CLI::App* c = campaign->add_subcommand("submit", "Submit the pending tasks as Slurm job arrays (docs/slurm.md)");
+    c->add_option("dir", submit->dir, "Campaign directory")->required();
+    c->add_option("--scheduler", submit->o.scheduler, "Batch scheduler (slurm)")->required();
+    c->add_option("--partition", submit->o.partition, "Slurm partition");
+    c->add_option("--account", submit->o.account, "Slurm account");
+    c->add_option("--time", submit->o.time, "Time limit of each array element (Slurm format, e.g. 2:00:00)");
+    c->add_option("--gpus-per-task", submit->o.gpus_per_task, "GPUs of each element (> 0: backend cuda)");
+    c->add_option("--cpus-per-task", submit->o.cpus_per_task, "Cores of each element (its --threads)");
+    c->add_option("--max-running", submit->o.max_running, "Elements of an array running at once (%K)");
+    c->add_option("--max-array-size", submit->o.max_array_size, "Override the site's MaxArraySize")->group("");
+    c->add_flag("--dry-run", submit->o.dry_run, "Print the scripts; write and submit nothing");
+    c->callback([submit] { set_exit_code(run_submit(*submit)); });
+
+    auto worker = std::make_shared<WorkerArgs>();
+    CLI::App* w = campaign->add_subcommand("worker", "Run one array element's task (inside Slurm; no database writes)");
+    w->add_option("dir", worker->dir, "Campaign directory")->required();
+    w->add_option("--index", worker->index, "Array index ($SLURM_ARRAY_TASK_ID)")->required()->check(CLI::NonNegativeNumber);
+    w->add_option("--manifest", worker->manifest, "Manifest of the array (default: the newest)");
+    w->callback([worker] { set_exit_code(run_worker(*worker)); });
+
+    auto sync = std::make_shared<DirArgs>();
+    CLI::App* s = campaign->add_subcommand("sync", "Ingest the results of Slurm elements; find lost ones");
+    s->add_option("dir", sync->dir, "Campaign directory")->required();
+    s->callback([sync] { set_exit_code(run_sync(*sync)); });
+}
+// ---- end Slurm --------------------------------------------------------------------------------
+
 }  // namespace
 
 void register_campaign(CLI::App& app) {
@@ -233,6 +305,8 @@ void register_campaign(CLI::App& app) {
     c_export->add_option("--table", exp->table, "Table or view (default: results_with_params)");
     c_export->add_option("--out", exp->out, "File to write (default: stdout)");
     c_export->callback([exp] { set_exit_code(run_export(*exp)); });
+
+    register_slurm(campaign);  // Slurm scale-out (issue 7)
 }
 
 }  // namespace silo::cli

@@ -8,6 +8,9 @@ add_library(silo_campaign STATIC
   recovery.cpp
   run_analysis.cpp
   runner.cpp
+  # --- Slurm scale-out (issue 7, docs/slurm.md) ---
+  slurm.cpp
+  # --- end Slurm ---
 )
 target_include_directories(silo_campaign PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(silo_campaign PUBLIC silo_engine silo_db silo_analysis Threads::Threads)

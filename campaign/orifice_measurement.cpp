@@ -9,28 +9,16 @@
 #include "analysis/cg_output.hpp"
 #include "analysis/coarse_graining.hpp"
 #include "analysis/orifice_averages.hpp"
+#include "analysis/run_snapshots.hpp"
 #include "engine/io/run_file.hpp"
 
 namespace silo::campaign {
 namespace {
 
+// No contacts: none of the orifice averages uses the contact stress, and leaving them out saves
+// most of the coarse-graining time.
 analysis::CgSnapshot to_cg(const Snapshot& s, const ParticleAttributes& particle) {
-    analysis::CgSnapshot cg;
-    cg.time = s.time;
-    cg.particles.reserve(s.id.size());
-    for (std::size_t k = 0; k < s.id.size(); ++k) {
-        analysis::CgParticle p;
-        p.id = static_cast<long>(s.id[k]);
-        p.x = {s.position[k].x, s.position[k].y, s.position[k].z};
-        p.v = {s.velocity[k].x, s.velocity[k].y, s.velocity[k].z};
-        p.axis = {s.axis[k].x, s.axis[k].y, s.axis[k].z};
-        p.volume = particle.volume;
-        p.mass = particle.mass;
-        cg.particles.push_back(p);
-    }
-    // No contacts: none of the orifice averages uses the contact stress, and leaving them out
-    // saves most of the coarse-graining time.
-    return cg;
+    return analysis::to_cg_snapshot(s, particle, false);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -258,6 +259,11 @@ private:
             if (saved != r.config_text)
                 throw std::runtime_error("config differs from the one of the checkpointed run in '" +
                                          r.dir.string() + "'; refusing to resume with another config");
+            const fs::path copy = fs::path(*ckpt).replace_extension(".h5");
+            if (fs::exists(copy)) {  // the run file as it was at the checkpoint
+                fs::copy_file(copy, h5.string() + ".tmp", fs::copy_options::overwrite_existing);
+                fs::rename(h5.string() + ".tmp", h5);
+            }
             r.file.emplace(RunFileWriter::reopen(h5.string(), r.progress.file_extent));
             return true;
         }
@@ -421,13 +427,21 @@ private:
             fs::create_directories(cdir);
             char name[64];
             std::snprintf(name, sizeof name, "ckpt_%012lld.ckpt", static_cast<long long>(whole.step));
+            // HDF5 is not crash-safe: a kill between checkpoints can leave run.h5 unreadable. A
+            // copy of the flushed file taken with each checkpoint is what a resume starts from.
+            const fs::path copy = cdir / (std::string(name, std::strlen(name) - 5) + ".h5");
+            fs::copy_file(r.dir / "run.h5", copy.string() + ".tmp", fs::copy_options::overwrite_existing);
+            fs::rename(copy.string() + ".tmp", copy);
             write_checkpoint((cdir / name).string(), single_state(whole, k), prog, r.config_text);
-            // Keep the two newest.
+            // Keep the two newest (with their run-file copies).
             std::vector<fs::path> all;
             for (const auto& e : fs::directory_iterator(cdir))
                 if (e.path().extension() == ".ckpt") all.push_back(e.path());
             std::sort(all.begin(), all.end());
-            for (std::size_t m = 0; m + 2 < all.size(); ++m) fs::remove(all[m]);
+            for (std::size_t m = 0; m + 2 < all.size(); ++m) {
+                fs::remove(all[m]);
+                fs::remove(fs::path(all[m]).replace_extension(".h5"));
+            }
         }
     }
 

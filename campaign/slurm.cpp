@@ -1,0 +1,785 @@
+#include "campaign/slurm.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <ostream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "campaign/campaign_file.hpp"
+#include "campaign/child_process.hpp"
+#include "campaign/layout.hpp"
+#include "campaign/run_analysis.hpp"
+#include "db/campaign_db.hpp"
+#include "db/sqlite.hpp"
+#include "db/timestamp.hpp"
+
+extern char** environ;
+
+namespace silo::campaign::slurm {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
+
+std::optional<json> read_json(const fs::path& path) {
+    std::ifstream in(path);
+    if (!in) return std::nullopt;
+    try {
+        json j;
+        in >> j;
+        return j;
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+// Temporary file in the same directory, flushed, then renamed over the target: a reader sees
+// the old file or the whole new one (also on NFS, where rename is atomic on the server).
+void write_atomically(const fs::path& path, const std::string& text) {
+    const fs::path tmp = path.string() + ".tmp." + std::to_string(getpid());
+    {
+        std::ofstream out(tmp, std::ios::trunc);
+        out << text;
+        out.flush();
+        if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
+    }
+    if (const int fd = open(tmp.c_str(), O_RDONLY); fd >= 0) {
+        (void)fsync(fd);
+        close(fd);
+    }
+    fs::rename(tmp, path);
+}
+
+// ---- Running programs (argv arrays, no shell) -------------------------------------------------
+
+struct Captured {
+    bool started = false;
+    int status = -1;  // wait status
+    std::string out, err;
+    bool ok() const { return started && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+};
+
+Captured run_program(const std::vector<std::string>& argv) {
+    Captured c;
+    int out_pipe[2], err_pipe[2];
+    if (pipe2(out_pipe, O_CLOEXEC) != 0) return c;
+    if (pipe2(err_pipe, O_CLOEXEC) != 0) {
+        close(out_pipe[0]);
+        close(out_pipe[1]);
+        return c;
+    }
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
+    posix_spawn_file_actions_adddup2(&actions, err_pipe[1], 2);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    pid_t pid = -1;
+    const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    close(out_pipe[1]);
+    close(err_pipe[1]);
+    if (rc == 0) {
+        c.started = true;
+        // Read both pipes without deadlocking on a full one.
+        std::thread err_reader([&] {
+            char buf[4096];
+            ssize_t n;
+            while ((n = read(err_pipe[0], buf, sizeof buf)) > 0) c.err.append(buf, static_cast<std::size_t>(n));
+        });
+        char buf[4096];
+        ssize_t n;
+        while ((n = read(out_pipe[0], buf, sizeof buf)) > 0) c.out.append(buf, static_cast<std::size_t>(n));
+        err_reader.join();
+        while (waitpid(pid, &c.status, 0) < 0 && errno == EINTR) {
+        }
+    } else {
+        c.err = std::string("cannot run ") + argv[0] + ": " + std::strerror(rc);
+    }
+    close(out_pipe[0]);
+    close(err_pipe[0]);
+    return c;
+}
+
+std::string trim(std::string s) {
+    const auto b = s.find_first_not_of(" \t\r\n");
+    if (b == std::string::npos) return "";
+    const auto e = s.find_last_not_of(" \t\r\n");
+    return s.substr(b, e - b + 1);
+}
+
+// MaxArraySize of the site (`scontrol show config`), else Slurm's default 1001.
+int site_max_array_size() {
+    const Captured c = run_program({"scontrol", "show", "config"});
+    if (c.ok()) {
+        static const std::regex line(R"(MaxArraySize\s*=\s*(\d+))");
+        std::smatch m;
+        if (std::regex_search(c.out, m, line)) return std::max(1, std::stoi(m[1]));
+    }
+    return 1001;
+}
+
+// A single-quoted shell word (for the paths written into the sbatch script).
+std::string shell_quote(const std::string& s) {
+    std::string q = "'";
+    for (char ch : s) {
+        if (ch == '\'') q += "'\\''";
+        else q += ch;
+    }
+    return q + "'";
+}
+
+// ---- Tasks ----------------------------------------------------------------------------------
+
+json task_to_json(const db::Task& t) {
+    json j = {{"id", t.id}, {"kind", std::string(db::to_string(t.kind))}, {"params", t.params}};
+    if (t.depends_on) j["depends_on"] = *t.depends_on;
+    return j;
+}
+
+db::Task task_from_json(const json& j) {
+    db::Task t;
+    t.id = j.at("id").get<std::string>();
+    t.kind = db::task_kind_from_string(j.at("kind").get<std::string>());
+    t.params = j.at("params");
+    if (j.contains("depends_on")) t.depends_on = j["depends_on"].get<std::string>();
+    return t;
+}
+
+template <class T>
+void put(json& j, const char* key, const std::optional<T>& v) {
+    if (v) j[key] = *v;
+}
+template <class T>
+void get(const json& j, const char* key, std::optional<T>& v) {
+    if (j.contains(key) && !j[key].is_null()) v = j[key].get<T>();
+}
+
+json output_to_json(const db::TaskOutput& o) {
+    const db::ResultRecord& r = o.result;
+    json res = json::object();
+    put(res, "q_kg_s", r.q_kg_s);
+    put(res, "q_err_kg_s", r.q_err_kg_s);
+    put(res, "q_particles_s", r.q_particles_s);
+    put(res, "window_begin", r.window_begin);
+    put(res, "window_end", r.window_end);
+    put(res, "excluded_time", r.excluded_time);
+    put(res, "clog_count", r.clog_count);
+    put(res, "flowing_fraction", r.flowing_fraction);
+    put(res, "exits", r.exits);
+    put(res, "classification", r.classification);
+    put(res, "wall_time_s", r.wall_time_s);
+    put(res, "particle_steps_per_s", r.particle_steps_per_s);
+    res["json"] = r.json;
+    json j = {{"result", res}, {"orifice_averages", json::array()}, {"aeff_profile", json::array()},
+              {"artifacts", json::array()}};
+    for (const auto& a : o.orifice_averages) {
+        json e = {{"quantity", a.quantity}, {"value", a.value}};
+        put(e, "error", a.error);
+        j["orifice_averages"].push_back(e);
+    }
+    for (const auto& p : o.aeff_profile)
+        j["aeff_profile"].push_back({{"z_over_d", p.z_over_d}, {"a_eff_over_g", p.a_eff_over_g}, {"count", p.count}});
+    for (const auto& a : o.artifacts)
+        j["artifacts"].push_back({{"kind", a.kind}, {"path", a.path}, {"size_bytes", a.size_bytes}, {"sha256", a.sha256}});
+    return j;
+}
+
+db::TaskOutput output_from_json(const json& j) {
+    db::TaskOutput o;
+    const json& res = j.at("result");
+    db::ResultRecord& r = o.result;
+    get(res, "q_kg_s", r.q_kg_s);
+    get(res, "q_err_kg_s", r.q_err_kg_s);
+    get(res, "q_particles_s", r.q_particles_s);
+    get(res, "window_begin", r.window_begin);
+    get(res, "window_end", r.window_end);
+    get(res, "excluded_time", r.excluded_time);
+    get(res, "clog_count", r.clog_count);
+    get(res, "flowing_fraction", r.flowing_fraction);
+    get(res, "exits", r.exits);
+    get(res, "classification", r.classification);
+    get(res, "wall_time_s", r.wall_time_s);
+    get(res, "particle_steps_per_s", r.particle_steps_per_s);
+    r.json = res.value("json", json::object());
+    for (const auto& e : j.at("orifice_averages")) {
+        db::OrificeAverage a;
+        a.quantity = e.at("quantity").get<std::string>();
+        a.value = e.at("value").get<double>();
+        get(e, "error", a.error);
+        o.orifice_averages.push_back(a);
+    }
+    for (const auto& e : j.at("aeff_profile"))
+        o.aeff_profile.push_back({e.at("z_over_d").get<double>(), e.at("a_eff_over_g").get<double>(),
+                                  e.at("count").get<int64_t>()});
+    for (const auto& e : j.at("artifacts"))
+        o.artifacts.push_back({e.at("kind").get<std::string>(), e.at("path").get<std::string>(),
+                               e.at("size_bytes").get<int64_t>(), e.at("sha256").get<std::string>()});
+    return o;
+}
+
+// ---- jobs.json --------------------------------------------------------------------------------
+// {"submissions": [{"array": N, "job_id": "123", "kind": "fill", "script": ..., "manifest": ...,
+//   "dependency": "afterany:122" | null, "submitted_at": ...,
+//   "elements": {"0": {"task": id, "state": "submitted" | "done" | "failed" | "lost"}, ...}}]}
+
+json load_jobs(const fs::path& dir) {
+    auto j = read_json(layout::jobs(dir));
+    if (!j || !j->contains("submissions")) return json{{"submissions", json::array()}};
+    return *j;
+}
+
+void save_jobs(const fs::path& dir, const json& jobs) { write_atomically(layout::jobs(dir), jobs.dump(2) + "\n"); }
+
+// Tasks of elements not yet resolved by a sync: they may still run.
+std::map<std::string, std::string> tasks_in_flight(const json& jobs) {
+    std::map<std::string, std::string> in_flight;  // task -> job id
+    for (const auto& s : jobs["submissions"])
+        for (const auto& [index, e] : s["elements"].items())
+            if (e.value("state", "") == "submitted") in_flight[e.at("task").get<std::string>()] = s.at("job_id").get<std::string>();
+    return in_flight;
+}
+
+int next_array_number(const fs::path& dir) {
+    int n = 1;
+    while (fs::exists(layout::script(dir, n)) || fs::exists(layout::manifest(dir, n))) ++n;
+    return n;
+}
+
+bool fill_finished_on_disk(const fs::path& campaign_dir, const std::string& fill_id) {
+    const fs::path run = campaign::layout::run_dir(campaign::layout::task_dir(campaign_dir, fill_id));
+    const auto result = read_json(run / "result.json");
+    if (!result) return false;
+    const std::string status = result->value("status", "");
+    return (status == "completed" || status == "clogged") && fs::exists(run / "final_state.ckpt");
+}
+
+// The flock of the task directory, as the local runner takes it; kept by the child (fd 3).
+int lock_task_dir(const fs::path& task_dir, int wait_s) {
+    const fs::path path = campaign::layout::task_lock(task_dir);
+    const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) throw std::runtime_error("cannot open '" + path.string() + "': " + std::strerror(errno));
+    for (int k = 0; k < 10 * wait_s; ++k) {
+        if (flock(fd, LOCK_EX | LOCK_NB) == 0) return fd;
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    close(fd);
+    return -1;
+}
+
+std::string last_log_line(const fs::path& log) {
+    std::ifstream in(log);
+    std::string line, last, last_silo;
+    while (std::getline(in, line)) {
+        if (line.empty() || line.rfind("== ", 0) == 0) continue;
+        last = line;
+        if (line.rfind("silo", 0) == 0) last_silo = line;
+    }
+    return !last_silo.empty() ? last_silo : !last.empty() ? last : "(nothing in the log)";
+}
+
+void archive_run(const fs::path& task_dir, const std::string& prefix) {
+    const fs::path run = campaign::layout::run_dir(task_dir);
+    if (!fs::exists(run)) return;
+    for (int k = 1;; ++k) {
+        const fs::path to = task_dir / (prefix + "-" + std::to_string(k));
+        if (!fs::exists(to)) {
+            fs::rename(run, to);
+            return;
+        }
+    }
+}
+
+std::string env_or(const char* name, const std::string& fallback) {
+    const char* v = std::getenv(name);
+    return v && *v ? std::string(v) : fallback;
+}
+
+}  // namespace
+
+// ---- submit -----------------------------------------------------------------------------------
+
+void validate(const SubmitOptions& o) {
+    if (o.scheduler != "slurm")
+        throw std::invalid_argument("--scheduler " + o.scheduler + ": unknown scheduler (supported: slurm)");
+    static const std::regex name(R"([A-Za-z0-9_.,+-]+)");
+    if (!o.partition.empty() && !std::regex_match(o.partition, name))
+        throw std::invalid_argument("--partition '" + o.partition +
+                                    "': a partition name (letters, digits, '_', '.', ',', '+', '-')");
+    if (!o.account.empty() && !std::regex_match(o.account, name))
+        throw std::invalid_argument("--account '" + o.account + "': an account name (letters, digits, '_', '.', '-')");
+    static const std::regex time(R"((\d+-)?\d+(:\d+){0,2}|UNLIMITED|unlimited|infinite)");
+    if (!o.time.empty() && !std::regex_match(o.time, time))
+        throw std::invalid_argument("--time '" + o.time +
+                                    "': a Slurm time limit: MINUTES, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS");
+    if (o.gpus_per_task < 0 || o.gpus_per_task > 64)
+        throw std::invalid_argument("--gpus-per-task " + std::to_string(o.gpus_per_task) + ": must be 0 to 64");
+    if (o.cpus_per_task < 1 || o.cpus_per_task > 4096)
+        throw std::invalid_argument("--cpus-per-task " + std::to_string(o.cpus_per_task) + ": must be at least 1");
+    if (o.max_running < 0)
+        throw std::invalid_argument("--max-running " + std::to_string(o.max_running) + ": must be at least 1");
+    if (o.max_array_size < 0) throw std::invalid_argument("--max-array-size must be at least 1");
+    const std::string dir = fs::absolute(o.campaign_dir).string();
+    if (dir.find_first_of(" \t\n'\"\\%$`") != std::string::npos)
+        throw std::invalid_argument("campaign directory '" + dir +
+                                    "': Slurm's #SBATCH lines cannot hold a path with blanks, quotes, '%' or '$'");
+}
+
+int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
+    validate(o);
+    const fs::path dir = fs::absolute(o.campaign_dir).lexically_normal();
+    if (!fs::exists(campaign::layout::database(dir)))
+        throw std::runtime_error("no campaign in '" + dir.string() + "' (no campaign.db): run `silo campaign init` first");
+    // Results of earlier arrays first, and the lost elements: only what is not done goes out.
+    if (!o.dry_run && fs::exists(layout::jobs(dir))) {
+        const SyncReport r = sync(dir, out);
+        (void)r;
+    }
+    std::string campaign_name = "campaign";
+    std::vector<db::Task> pending;
+    std::map<std::string, db::TaskState> state_of;
+    {
+        db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
+        if (auto info = db.campaign()) campaign_name = info->name;
+        for (const auto& t : db.tasks()) {
+            state_of[t.id] = t.state;
+            if (t.state == db::TaskState::pending) pending.push_back(t);
+        }
+    }
+    json jobs = load_jobs(dir);
+    const auto in_flight = tasks_in_flight(jobs);
+
+    std::vector<db::Task> fills, discharges;
+    std::set<std::string> fill_dependencies;  // job ids of fills submitted earlier, still in flight
+    int skipped_in_flight = 0, skipped_blocked = 0;
+    std::set<std::string> fills_now;
+    for (const auto& t : pending) {
+        if (in_flight.count(t.id) || fs::exists(layout::result(campaign::layout::task_dir(dir, t.id)))) {
+            ++skipped_in_flight;
+            continue;
+        }
+        if (t.kind == db::TaskKind::fill) {
+            fills.push_back(t);
+            fills_now.insert(t.id);
+        }
+    }
+    for (const auto& t : pending) {
+        if (t.kind != db::TaskKind::discharge) continue;
+        if (in_flight.count(t.id) || fs::exists(layout::result(campaign::layout::task_dir(dir, t.id)))) continue;
+        const std::string fill = t.depends_on.value_or("");
+        if (!fill.empty() && !fills_now.count(fill)) {
+            const auto s = state_of.find(fill);
+            const bool done = s != state_of.end() && s->second == db::TaskState::done;
+            if (!done) {
+                if (auto f = in_flight.find(fill); f != in_flight.end()) {
+                    fill_dependencies.insert(f->second);
+                } else {
+                    ++skipped_blocked;  // its fill failed (or waits for a sync): not now
+                    continue;
+                }
+            }
+        }
+        discharges.push_back(t);
+    }
+    if (fills.empty() && discharges.empty()) {
+        out << "nothing to submit: " << skipped_in_flight << " tasks in Slurm or waiting for `silo campaign sync`, "
+            << skipped_blocked << " waiting for a fill that is not done\n";
+        return 0;
+    }
+
+    const int max_array = o.max_array_size > 0 ? o.max_array_size : site_max_array_size();
+    std::string exe = o.silo_executable;
+    if (exe.empty()) exe = fs::read_symlink("/proc/self/exe").string();
+    const std::string threads = std::to_string(o.cpus_per_task);
+    std::string job_prefix = "silo-";
+    for (char ch : campaign_name) job_prefix += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+
+    if (!o.dry_run) fs::create_directories(layout::dir(dir) / "logs");
+    int number = next_array_number(dir);
+    std::vector<std::string> fill_jobs;  // of this submission
+    int arrays = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+        const auto& list = pass == 0 ? fills : discharges;
+        const char* kind = pass == 0 ? "fill" : "discharge";
+        for (std::size_t begin = 0; begin < list.size(); begin += static_cast<std::size_t>(max_array)) {
+            const std::size_t end = std::min(list.size(), begin + static_cast<std::size_t>(max_array));
+            const int n = number++;
+            ++arrays;
+            json manifest = {{"campaign_dir", dir.string()}, {"array", n}, {"kind", kind},
+                             {"threads", o.cpus_per_task}, {"backend", o.gpus_per_task > 0 ? "cuda" : "cpu"},
+                             {"tasks", json::array()}};
+            for (std::size_t k = begin; k < end; ++k) {
+                json e = task_to_json(list[k]);
+                e["index"] = static_cast<int>(k - begin);
+                manifest["tasks"].push_back(e);
+            }
+            const int count = static_cast<int>(end - begin);
+            std::string dependency;
+            if (pass == 1) {
+                std::set<std::string> deps = fill_dependencies;
+                for (const auto& j : fill_jobs) deps.insert(j);
+                // afterany, not afterok: one failed fill must not block every discharge of the
+                // array; the worker checks that its own fill is finished (exit 3 if not).
+                for (const auto& j : deps) dependency += (dependency.empty() ? "afterany:" : ":") + j;
+                if (o.dry_run && !fills.empty())
+                    dependency += (dependency.empty() ? "afterany:" : ":") + std::string("<job id of the fill array(s)>");
+            }
+            const fs::path manifest_path = layout::manifest(dir, n);
+            std::ostringstream s;
+            s << "#!/bin/bash\n"
+              << "# silo campaign " << campaign_name << ": " << count << " " << kind
+              << (count == 1 ? "" : "s") << ", array " << n << " (written by `silo campaign submit`)\n"
+              << "# array index -> task id: " << manifest_path.string() << "\n";
+            if (!dependency.empty()) s << "# submitted with --dependency=" << dependency << "\n";
+            s << "#SBATCH --job-name=" << job_prefix << "-" << kind << "-" << n << "\n"
+              << "#SBATCH --array=0-" << count - 1;
+            if (o.max_running > 0) s << "%" << o.max_running;
+            s << "\n"
+              << "#SBATCH --ntasks=1\n"
+              << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n";
+            if (o.gpus_per_task > 0) s << "#SBATCH --gpus-per-task=" << o.gpus_per_task << "\n";
+            if (!o.partition.empty()) s << "#SBATCH --partition=" << o.partition << "\n";
+            if (!o.account.empty()) s << "#SBATCH --account=" << o.account << "\n";
+            if (!o.time.empty()) s << "#SBATCH --time=" << o.time << "\n";
+            s << "#SBATCH --output=" << (layout::dir(dir) / "logs").string() << "/array-" << n << "_%a.out\n"
+              << "#SBATCH --chdir=" << dir.string() << "\n"
+              << "exec " << shell_quote(exe) << " campaign worker " << shell_quote(dir.string())
+              << " --index \"$SLURM_ARRAY_TASK_ID\" --manifest " << shell_quote(manifest_path.string()) << "\n";
+            const std::string script = s.str();
+            if (o.dry_run) {
+                out << "==== " << layout::script(dir, n).string() << " (dry run: not written, not submitted)\n"
+                    << script;
+                for (const auto& e : manifest["tasks"])
+                    out << "#   index " << e["index"].get<int>() << " -> " << e["id"].get<std::string>() << " "
+                        << e["params"].value("label", "") << "\n";
+                continue;
+            }
+            write_atomically(manifest_path, manifest.dump(2) + "\n");
+            write_atomically(layout::script(dir, n), script);
+            std::vector<std::string> argv = {"sbatch", "--parsable"};
+            if (!dependency.empty()) argv.push_back("--dependency=" + dependency);
+            argv.push_back(layout::script(dir, n).string());
+            const Captured c = run_program(argv);
+            if (!c.ok()) {
+                err << "silo: campaign submit: sbatch failed for " << layout::script(dir, n).string() << " ("
+                    << (c.started ? describe_wait_status(c.status) : "not started") << "): " << trim(c.err) << "\n";
+                return 1;
+            }
+            std::string job = trim(c.out);
+            if (const auto semi = job.find(';'); semi != std::string::npos) job.resize(semi);
+            if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos) {
+                err << "silo: campaign submit: cannot read the job id from sbatch's output '" << trim(c.out) << "'\n";
+                return 1;
+            }
+            if (pass == 0) fill_jobs.push_back(job);
+            json entry = {{"array", n}, {"job_id", job}, {"kind", kind},
+                          {"script", layout::script(dir, n).string()}, {"manifest", manifest_path.string()},
+                          {"dependency", dependency.empty() ? json(nullptr) : json(dependency)},
+                          {"submitted_at", utc_now()}, {"elements", json::object()}};
+            for (const auto& e : manifest["tasks"])
+                entry["elements"][std::to_string(e["index"].get<int>())] = {{"task", e["id"]}, {"state", "submitted"}};
+            jobs["submissions"].push_back(entry);
+            save_jobs(dir, jobs);
+            {
+                db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
+                db.log_event("slurm_submitted",
+                             "job " + job + ": array " + std::to_string(n) + " of " + std::to_string(count) + " " +
+                                 kind + "s" + (dependency.empty() ? "" : ", --dependency=" + dependency));
+            }
+            out << "submitted job " << job << ": " << count << " " << kind << (count == 1 ? "" : "s") << " ("
+                << layout::script(dir, n).string() << ")\n";
+        }
+    }
+    if (o.dry_run)
+        out << "dry run: " << arrays << " array(s), " << fills.size() << " fills and " << discharges.size()
+            << " discharges; nothing written or submitted (MaxArraySize " << max_array << ")\n";
+    return 0;
+}
+
+// ---- worker -----------------------------------------------------------------------------------
+
+int run_worker(const WorkerOptions& o, std::ostream& err) {
+    const fs::path dir = fs::absolute(o.campaign_dir).lexically_normal();
+    fs::path manifest_path = o.manifest;
+    if (manifest_path.empty()) {
+        int n = next_array_number(dir) - 1;
+        while (n > 0 && !fs::exists(layout::manifest(dir, n))) --n;
+        if (n <= 0) throw std::invalid_argument("no manifest in " + layout::dir(dir).string());
+        manifest_path = layout::manifest(dir, n);
+    }
+    const auto manifest = read_json(manifest_path);
+    if (!manifest) throw std::invalid_argument("--manifest " + manifest_path.string() + ": cannot read it");
+    const json* entry = nullptr;
+    for (const auto& e : manifest->at("tasks"))
+        if (e.value("index", -1) == o.index) entry = &e;
+    if (!entry)
+        throw std::invalid_argument("--index " + std::to_string(o.index) + ": not in " + manifest_path.string() +
+                                    " (" + std::to_string(manifest->at("tasks").size()) + " tasks)");
+    const db::Task task = task_from_json(*entry);
+    const fs::path task_dir = campaign::layout::task_dir(dir, task.id);
+    const fs::path run = campaign::layout::run_dir(task_dir);
+    const fs::path log = campaign::layout::task_log(task_dir);
+    fs::create_directories(task_dir);
+    const std::string job = env_or("SLURM_ARRAY_JOB_ID", env_or("SLURM_JOB_ID", "nojob")) + "_" +
+                            env_or("SLURM_ARRAY_TASK_ID", std::to_string(o.index));
+    const std::string worker = "slurm:" + job + ":" + host_name();
+    err << "silo campaign worker: task " << task.id << " (" << task.params.value("label", "") << ") as " << worker
+        << "\n";
+
+    if (fs::exists(layout::result(task_dir))) {
+        err << "silo campaign worker: already finished (result waiting for `silo campaign sync`)\n";
+        return 0;
+    }
+    if (task.kind == db::TaskKind::discharge && task.depends_on && !fill_finished_on_disk(dir, *task.depends_on)) {
+        err << "silo: campaign worker: the fill " << *task.depends_on
+            << " of this discharge is not finished; nothing run (sync, then submit again)\n";
+        return 3;
+    }
+    const int lock = lock_task_dir(task_dir, 120);
+    if (lock < 0) {
+        err << "silo: campaign worker: " << campaign::layout::task_lock(task_dir).string()
+            << " is held by another process\n";
+        return 3;
+    }
+
+    const int threads = std::max(1, std::atoi(env_or("SLURM_CPUS_PER_TASK", std::to_string(manifest->value("threads", 1))).c_str()));
+    const std::string backend = manifest->value("backend", "cpu");
+    write_atomically(campaign::layout::task_config(task_dir), simulate_config_of(task).dump(2) + "\n");
+    std::optional<json> result = read_json(run / "result.json");
+    std::string failure;
+    for (int start = 0; !result && start < 2; ++start) {
+        const bool resuming = fs::exists(run);
+        std::vector<std::string> args = {"simulate", "task.json", "--out", campaign::layout::kRunDirName, "--resume",
+                                         "--quiet", "--threads", std::to_string(threads), "--backend", backend};
+        {
+            std::ofstream l(log, std::ios::app);
+            l << "== " << utc_now() << " slurm " << worker << (resuming ? ", resuming" : "") << ": silo";
+            for (const auto& a : args) l << " " << a;
+            l << "\n";
+        }
+        ChildProcess child = ChildProcess::spawn({"/proc/self/exe", args, task_dir, log, lock});
+        const int status = child.wait();
+        result = read_json(run / "result.json");
+        if (result) break;
+        const std::string why = describe_wait_status(status) + ": " + last_log_line(log);
+        if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
+            archive_run(task_dir, "unresumable");
+            continue;
+        }
+        if (WIFSIGNALED(status)) {
+            // Killed (scancel, time limit, OOM): no result; sync sees the element lost and the
+            // task resumes from its checkpoints when submitted again.
+            err << "silo: campaign worker: simulate " << why << "\n";
+            close(lock);
+            return 1;
+        }
+        failure = why;
+    }
+    if (result && result->value("status", "") == "failed")
+        failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
+
+    json out = {{"task", task.id}, {"job", job}, {"worker", worker}, {"finished_at", utc_now()}};
+    if (!failure.empty()) {
+        archive_run(task_dir, "failed");
+        out["status"] = "failed";
+        out["reason"] = failure;
+    } else {
+        try {
+            out["output"] = output_to_json(analyse_finished_run(task, dir, *result));
+            out["status"] = "done";
+        } catch (const std::exception& e) {
+            archive_run(task_dir, "failed");
+            out["status"] = "failed";
+            out["reason"] = std::string("analysis failed: ") + e.what();
+        }
+    }
+    write_atomically(layout::result(task_dir), out.dump(2) + "\n");
+    write_atomically(layout::marker(task_dir), job + "\n");
+    if (out["status"] == "done") {
+        std::error_code ignored;
+        fs::remove_all(run / "checkpoints", ignored);  // a finished run never resumes
+    }
+    close(lock);
+    err << "silo campaign worker: " << out["status"].get<std::string>()
+        << (failure.empty() ? "" : ": " + failure) << "\n";
+    return 0;
+}
+
+// ---- sync -------------------------------------------------------------------------------------
+
+SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
+    const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
+    if (!fs::exists(campaign::layout::database(dir)))
+        throw std::runtime_error("no campaign in '" + dir.string() + "' (no campaign.db)");
+    SyncReport report;
+    json jobs = load_jobs(dir);
+
+    // Ask Slurm first, read the results after: an element that is not in the queue any more and
+    // has left no result then really ended without one.
+    std::set<std::string> job_ids;
+    for (const auto& s : jobs["submissions"])
+        for (const auto& [i, e] : s["elements"].items())
+            if (e.value("state", "") == "submitted") job_ids.insert(s.at("job_id").get<std::string>());
+    std::map<std::string, std::string> queue_state;  // "job_index" -> state
+    bool queue_known = true;
+    if (!job_ids.empty()) {
+        std::string list;
+        for (const auto& j : job_ids) list += (list.empty() ? "" : ",") + j;
+        const Captured q = run_program({"squeue", "-h", "-r", "-t", "all", "-o", "%i %T", "-j", list});
+        // `-t all`: also the elements that ended within MinJobAge (CANCELLED, TIMEOUT,
+        // NODE_FAIL, ...). squeue fails ("Invalid job id specified") once every job has left.
+        if (!q.started || (!q.ok() && q.err.find("Invalid job id") == std::string::npos)) queue_known = false;
+        std::istringstream lines(q.out);
+        std::string id, state;
+        while (lines >> id >> state) queue_state[id] = state;
+        const Captured a = run_program({"sacct", "-n", "-P", "-X", "-o", "JobID,State", "-j", list});
+        if (a.ok()) {
+            std::istringstream al(a.out);
+            std::string line;
+            while (std::getline(al, line)) {
+                const auto bar = line.find('|');
+                if (bar == std::string::npos) continue;
+                const std::string jid = line.substr(0, bar);
+                std::string st = line.substr(bar + 1);
+                if (const auto sp = st.find(' '); sp != std::string::npos) st.resize(sp);  // "CANCELLED by 0"
+                if (!queue_state.count(jid)) queue_state[jid] = st;
+            }
+        }
+    }
+    static const std::set<std::string> active = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED",
+                                                 "RESIZING", "SUSPENDED", "REQUEUE_HOLD", "REQUEUE_FED", "SIGNALING",
+                                                 "STAGE_OUT", "RESV_DEL_HOLD"};
+
+    db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
+    // 1. Results in task directories, whether or not jobs.json knows them.
+    for (const db::Task& t : db.tasks()) {
+        const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
+        const auto r = read_json(layout::result(task_dir));
+        if (!r) continue;
+        const std::string worker = r->value("worker", std::string("slurm"));
+        bool ingested = false;
+        if (t.state == db::TaskState::pending) {
+            // Running under the element's synthetic worker id, then complete / fail as the local
+            // runner's workers do (same checks, same single transaction for the results).
+            db::Connection& c = db.connection();
+            {
+                db::Transaction tx(c);
+                const std::string now = utc_now();
+                c.prepare("UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
+                          "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
+                    .bind_all(worker, now, t.id)
+                    .run();
+                const bool claimed = c.changes() == 1;
+                c.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)")
+                    .bind_all(now, t.id, worker, std::string("slurm_ingest"),
+                              "result of Slurm job " + r->value("job", std::string("?")))
+                    .run();
+                tx.commit();
+                if (!claimed) continue;
+            }
+            if (r->value("status", "") == "done") {
+                ingested = db.complete(t.id, worker, output_from_json(r->at("output")));
+                if (ingested) {
+                    ++report.done;
+                    out << "done   " << t.params.value("label", "") << " (" << t.id << ")\n";
+                }
+            } else {
+                const auto state = db.fail(t.id, worker, r->value("reason", std::string("failed in Slurm")));
+                ingested = state.has_value();
+                if (ingested) {
+                    ++report.failed;
+                    out << "failed " << t.params.value("label", "") << " (" << t.id << "): "
+                        << r->value("reason", std::string("")) << "\n";
+                }
+            }
+        } else {
+            ingested = true;  // done already (an earlier sync stopped before the rename)
+        }
+        if (ingested) {
+            fs::rename(layout::result(task_dir), layout::ingested(task_dir));
+            std::error_code ignored;
+            fs::remove(layout::marker(task_dir), ignored);
+        }
+    }
+
+    // 2. Elements still listed as submitted.
+    std::map<std::string, db::TaskState> state_of;
+    for (const auto& t : db.tasks()) state_of[t.id] = t.state;
+    for (auto& s : jobs["submissions"]) {
+        const std::string job = s.at("job_id").get<std::string>();
+        for (auto& [index, e] : s["elements"].items()) {
+            if (e.value("state", "") != "submitted") continue;
+            const std::string task = e.at("task").get<std::string>();
+            const auto st = state_of.find(task);
+            if (st != state_of.end() && st->second == db::TaskState::done) {
+                e["state"] = "done";
+                continue;
+            }
+            if (st != state_of.end() && st->second == db::TaskState::failed) {
+                e["state"] = "failed";
+                continue;
+            }
+            const std::string element = job + "_" + index;
+            auto q = queue_state.find(element);
+            if (q == queue_state.end()) q = queue_state.find(job);  // a whole array still pending
+            if (q == queue_state.end()) {
+                // squeue -r lists pending array elements one by one; a non-expanded "123_[0-4]"
+                // shows up when the array is held: treat any entry of the job as in flight.
+                for (auto it = queue_state.begin(); it != queue_state.end(); ++it)
+                    if (it->first.rfind(job + "_[", 0) == 0) q = it;
+            }
+            const bool pending_now = st != state_of.end() && st->second == db::TaskState::pending;
+            if (q != queue_state.end() && active.count(q->second)) {
+                ++report.in_flight;
+                continue;
+            }
+            if (!queue_known) {
+                ++report.in_flight;  // squeue unavailable: cannot tell
+                continue;
+            }
+            if (!pending_now) continue;  // running under a local runner, say
+            const std::string why = q != queue_state.end() ? q->second : std::string("gone from the queue");
+            e["state"] = "lost";
+            e["slurm_state"] = why;
+            ++report.lost;
+            const std::string message = "Slurm job " + element + " ended without a result (" + why +
+                                        "); pending again, `silo campaign submit` sends it again and it resumes "
+                                        "from its checkpoints";
+            db.log_event("slurm_lost", message, task);
+            {
+                db::Connection& c = db.connection();
+                c.prepare("UPDATE tasks SET error = ?1 WHERE id = ?2 AND state = 'pending'").bind_all(message, task).run();
+            }
+            out << "lost   " << element << " (task " << task << "): " << why << "\n";
+        }
+    }
+    if (fs::exists(layout::jobs(dir))) save_jobs(dir, jobs);
+    const db::StateCounts c = db.counts_by_state();
+    out << "sync: " << report.done << " done, " << report.failed << " failed, " << report.in_flight
+        << " in Slurm, " << report.lost << " lost; campaign: " << c.done << "/" << c.total() << " done, " << c.pending
+        << " pending, " << c.failed << " failed\n";
+    return report;
+}
+
+}  // namespace silo::campaign::slurm

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# Slurm scale-out tests (issue 7, docs/slurm.md).  usage: test_slurm.sh SILO CASE
+#   dry_run      --dry-run prints the scripts, writes and submits nothing (no Slurm needed)
+#   split        --max-array-size splits the arrays and puts %K in --array (no Slurm needed)
+#   bad_options  bad options exit 2 with a clear message (no Slurm needed)
+#   end_to_end   a real single-node Slurm (start_slurm.sh): submit the tiny campaign, cancel the
+#                discharges' array, sync (lost), submit again, sync: results equal a local run
+set -euo pipefail
+SILO=$(realpath "$1"); CASE=$2
+HERE=$(cd "$(dirname "$0")" && pwd)
+T=$(mktemp -d /tmp/silo-slurm-test.XXXXXX)
+cleanup() { [ -n "${SILO_KEEP_TEST_DIRS:-}" ] || rm -rf "$T"; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+init() { "$SILO" campaign init "$HERE/tiny_campaign.json" --dir "$1" >/dev/null; }
+# Runs silo expecting exit 2 and a message matching $1.
+expect_bad() {
+  local pattern=$1; shift
+  set +e; out=$("$SILO" "$@" 2>&1); rc=$?; set -e
+  [ "$rc" = 2 ] || fail "'$*' exited $rc, not 2: $out"
+  grep -qE -- "$pattern" <<<"$out" || fail "'$*': message '$out' does not match '$pattern'"
+}
+
+case $CASE in
+dry_run)
+  init "$T/c"
+  # No sbatch on PATH: a dry run must not need it.
+  out=$(PATH=/usr/bin/nonexistent "$SILO" campaign submit "$T/c" --scheduler slurm --dry-run --partition gpu \
+        --account proj1 --time 1:00:00 --cpus-per-task 4 --max-running 3)
+  grep -q '^#!/bin/bash' <<<"$out" || fail "no script printed"
+  grep -q '^#SBATCH --array=0-0%3$' <<<"$out" || fail "fill array line: $out"
+  grep -q '^#SBATCH --array=0-1%3$' <<<"$out" || fail "discharge array line"
+  grep -q '^#SBATCH --partition=gpu$' <<<"$out" || fail "partition"
+  grep -q '^#SBATCH --account=proj1$' <<<"$out" || fail "account"
+  grep -q '^#SBATCH --time=1:00:00$' <<<"$out" || fail "time"
+  grep -q '^#SBATCH --cpus-per-task=4$' <<<"$out" || fail "cpus"
+  grep -q 'dependency=afterany' <<<"$out" || fail "dependency of the discharges"
+  grep -q 'campaign worker' <<<"$out" || fail "worker command"
+  [ ! -e "$T/c/slurm" ] || fail "dry run wrote $T/c/slurm"
+  ;;
+split)
+  init "$T/c"
+  out=$("$SILO" campaign submit "$T/c" --scheduler slurm --dry-run --max-array-size 1 --max-running 1)
+  [ "$(grep -c '^#!/bin/bash' <<<"$out")" = 3 ] || fail "expected 3 arrays: $out"
+  [ "$(grep -c '^#SBATCH --array=0-0%1$' <<<"$out")" = 3 ] || fail "array lines"
+  ;;
+bad_options)
+  init "$T/c"
+  expect_bad 'unknown scheduler' campaign submit "$T/c" --scheduler pbs --dry-run
+  expect_bad 'scheduler' campaign submit "$T/c" --dry-run
+  expect_bad "time limit" campaign submit "$T/c" --scheduler slurm --time 1h --dry-run
+  expect_bad "partition" campaign submit "$T/c" --scheduler slurm --partition 'a;rm -rf /' --dry-run
+  expect_bad "account" campaign submit "$T/c" --scheduler slurm --account 'a b' --dry-run
+  expect_bad "cpus-per-task" campaign submit "$T/c" --scheduler slurm --cpus-per-task 0 --dry-run
+  expect_bad "gpus-per-task" campaign submit "$T/c" --scheduler slurm --gpus-per-task -1 --dry-run
+  expect_bad "max-running" campaign submit "$T/c" --scheduler slurm --max-running -2 --dry-run
+  expect_bad "max-running" campaign submit "$T/c" --scheduler slurm --max-running x --dry-run
+  expect_bad "no campaign" campaign submit "$T/none" --scheduler slurm --dry-run
+  expect_bad "no campaign" campaign sync "$T/none"
+  expect_bad "index" campaign worker "$T/c" --index -1
+  expect_bad "manifest" campaign worker "$T/c" --index 0 --manifest "$T/nope.json"
+  ;;
+end_to_end)
+  export SLURM_TEST_DIR=$T/slurm
+  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
+  eval "$env_line"
+  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+  init "$T/local"; "$SILO" campaign run "$T/local" --workers 1 --threads 1 --progress none
+  init "$T/c"
+  out=$("$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00); echo "$out"
+  djob=$(sed -n 's/^submitted job \([0-9]*\): 2 discharges.*/\1/p' <<<"$out")
+  [ -n "$djob" ] || fail "no discharge job in: $out"
+  scancel "$djob"   # lost elements (CANCELLED, or gone from the queue)
+  for _ in $(seq 1 120); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  "$SILO" campaign sync "$T/c" | tee "$T/sync1"
+  grep -q '^sync: 1 done' "$T/sync1" || fail "the fill was not ingested"
+  # The discharges were cancelled before running (they wait for the fill): lost, unless one ran.
+  grep -qE ' [0-9]+ lost' "$T/sync1"
+  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
+  for _ in $(seq 1 120); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  "$SILO" campaign sync "$T/c" | tee "$T/sync2"
+  grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
+  q() { sqlite3 "$1/campaign.db" "SELECT t.id, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end, r.classification
+        FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
+  [ "$(q "$T/c")" = "$(q "$T/local")" ] || { q "$T/c"; q "$T/local"; fail "Slurm results differ from the local run"; }
+  n=$(sqlite3 "$T/c/campaign.db" "SELECT COUNT(*) FROM events WHERE kind = 'slurm_submitted'")
+  [ "$n" -ge 3 ] || fail "submissions not logged ($n)"
+  out=$("$SILO" campaign submit "$T/c" --scheduler slurm); grep -q '^nothing to submit' <<<"$out" || fail "resubmitted: $out"
+  ;;
+*) fail "unknown case $CASE" ;;
+esac
+echo "ok: $CASE"
