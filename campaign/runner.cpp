@@ -1,4 +1,5 @@
 #include "campaign/runner.hpp"
+#include "engine/io/json_file.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -40,28 +41,6 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 // How often the supervisor looks for tasks of dead workers while the campaign runs (another
 // runner on this directory may have been killed).
 constexpr auto kRecoveryInterval = std::chrono::seconds(10);
-
-std::optional<json> read_json_file(const fs::path& path) {
-    std::ifstream in(path);
-    if (!in) return std::nullopt;
-    try {
-        json j;
-        in >> j;
-        return j;
-    } catch (const std::exception&) {
-        return std::nullopt;
-    }
-}
-
-void write_json_atomically(const fs::path& path, const json& j) {
-    const fs::path tmp = path.string() + ".tmp";
-    {
-        std::ofstream out(tmp);
-        out << j.dump(2) << "\n";
-        if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-    }
-    fs::rename(tmp, path);
-}
 
 void append_line(const fs::path& path, const std::string& line) {
     std::ofstream out(path, std::ios::app);

@@ -690,13 +690,12 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
                           "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
                     .bind_all(worker, now, t.id)
                     .run();
-                const bool claimed = c.changes() == 1;
+                if (c.changes() != 1) continue;  // taken meanwhile (a local runner): left alone
                 c.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)")
                     .bind_all(now, t.id, worker, std::string("slurm_ingest"),
                               "result of Slurm job " + r->value("job", std::string("?")))
                     .run();
                 tx.commit();
-                if (!claimed) continue;
             }
             if (r->value("status", "") == "done") {
                 ingested = db.complete(t.id, worker, output_from_json(r->at("output")));
@@ -713,8 +712,8 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
                         << r->value("reason", std::string("")) << "\n";
                 }
             }
-        } else {
-            ingested = true;  // done already (an earlier sync stopped before the rename)
+        } else if (t.state == db::TaskState::done || t.state == db::TaskState::failed) {
+            ingested = true;  // recorded already (an earlier sync stopped before the rename)
         }
         if (ingested) {
             fs::rename(layout::result(task_dir), layout::ingested(task_dir));

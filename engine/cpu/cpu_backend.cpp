@@ -20,7 +20,7 @@ namespace {
 Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max_overlap,
                                const std::vector<double>& pair_overlap, int first, int end) {
     constexpr int kBlock = 4096;
-    Diagnostics total;
+    std::vector<Diagnostics> blocks;
     for (int b0 = first; b0 < end; b0 += kBlock) {
         Diagnostics d;
         for (int i = b0; i < std::min(end, b0 + kBlock); ++i) {
@@ -39,16 +39,9 @@ Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max
             if (!pair_overlap.empty())
                 for (int k = 0; k < s.count[i]; ++k) d.pair_contacts += pair_overlap[i * s.capacity + k] > 0.0;
         }
-        total.kinetic_translational += d.kinetic_translational;
-        total.kinetic_rotational += d.kinetic_rotational;
-        total.max_overlap = std::max(total.max_overlap, d.max_overlap);
-        total.max_overlap_ratio = std::max(total.max_overlap_ratio, d.max_overlap_ratio);
-        total.max_height = std::max(total.max_height, d.max_height);
-        total.active += d.active;
-        total.exited += d.exited;
-        total.pair_contacts += d.pair_contacts;
-        total.finite = total.finite && d.finite;
+        blocks.push_back(d);
     }
+    Diagnostics total = combine(blocks);
     total.rebuilds = s.rebuilds;
     return total;
 }

@@ -11,6 +11,7 @@
 
 #include "engine/core/batch.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "engine/io/json_file.hpp"
 #include "engine/io/run_file.hpp"
 #include "engine/protocols/initial_state.hpp"
 #include "engine/version.hpp"
@@ -41,16 +42,6 @@ const std::vector<std::string> kColumns = {"time",          "kinetic_translation
                                            "kinetic_rotational", "active",
                                            "exited",        "pair_contacts",
                                            "max_overlap_ratio", "rebuilds"};
-
-void write_json_atomically(const fs::path& path, const json& j) {
-    const fs::path tmp = path.string() + ".tmp";
-    {
-        std::ofstream out(tmp);
-        out << j.dump(2) << "\n";
-        if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-    }
-    fs::rename(tmp, path);
-}
 
 std::optional<fs::path> newest_checkpoint(const fs::path& dir) {
     std::optional<fs::path> best;

@@ -5,6 +5,8 @@
 #   bad_options  bad options exit 2 with a clear message (no Slurm needed)
 #   end_to_end   a real single-node Slurm (start_slurm.sh): submit the tiny campaign, cancel the
 #                discharges' array, sync (lost), submit again, sync: results equal a local run
+#   kill         a real Slurm: scancel one running element, SIGKILL another's simulate; both lost,
+#                resubmitted, resumed from checkpoints; results (and attempts) equal a local run
 set -euo pipefail
 SILO=$(realpath "$1"); CASE=$2
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -86,6 +88,60 @@ end_to_end)
   n=$(sqlite3 "$T/c/campaign.db" "SELECT COUNT(*) FROM events WHERE kind = 'slurm_submitted'")
   [ "$n" -ge 3 ] || fail "submissions not logged ($n)"
   out=$("$SILO" campaign submit "$T/c" --scheduler slurm); grep -q '^nothing to submit' <<<"$out" || fail "resubmitted: $out"
+  ;;
+kill)
+  # A running element cancelled (scancel) and another's simulate process killed (SIGKILL), each
+  # once it has written a checkpoint: sync finds both lost, the resubmitted tasks resume from
+  # their checkpoints, and the results equal a local run; nothing is done twice.
+  export SLURM_TEST_DIR=$T/slurm
+  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
+  eval "$env_line"
+  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+  cfg=$HERE/kill_campaign.json
+  "$SILO" campaign init "$cfg" --dir "$T/c" >/dev/null
+  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
+  mapfile -t ids < <(sqlite3 "$T/c/campaign.db" "SELECT id FROM tasks WHERE kind = 'discharge' ORDER BY id")
+  [ ${#ids[@]} = 2 ] || fail "expected 2 discharges"
+  # Waits until the task has a checkpoint, prints its element (JOB_INDEX).
+  running_element() {
+    local dir=$T/c/tasks/$1
+    for _ in $(seq 1 600); do
+      if ls "$dir"/run/checkpoints/*.ckpt >/dev/null 2>&1; then
+        grep -ho "task $1 .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://'
+        return 0
+      fi
+      sleep 0.1
+    done
+    fail "task $1 never checkpointed"
+  }
+  e0=$(running_element "${ids[0]}"); [ -n "$e0" ] || fail "no element for ${ids[0]}"
+  scancel "$e0"
+  running_element "${ids[1]}" >/dev/null
+  pid=""
+  for p in /proc/[0-9]*; do
+    if [ "$(readlink "$p/cwd" 2>/dev/null)" = "$T/c/tasks/${ids[1]}" ] && grep -qa simulate "$p/cmdline" 2>/dev/null; then
+      pid=${p#/proc/}
+    fi
+  done
+  [ -n "$pid" ] || fail "no simulate process of ${ids[1]}"
+  kill -9 "$pid"
+  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  "$SILO" campaign sync "$T/c" | tee "$T/sync1"
+  grep -q ' 2 lost' "$T/sync1" || fail "both elements should be lost"
+  grep -q 'CANCELLED' "$T/sync1" || fail "the cancelled element"
+  grep -q 'FAILED' "$T/sync1" || fail "the killed element"
+  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
+  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  "$SILO" campaign sync "$T/c" | tee "$T/sync2"
+  grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
+  for id in "${ids[@]}"; do
+    grep -q ', resuming: ' "$T/c/tasks/$id/simulate.log" || fail "$id did not resume from its checkpoint"
+  done
+  "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
+  "$SILO" campaign run "$T/local" --workers 1 --threads 1 --progress none
+  q() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end
+        FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
+  [ "$(q "$T/c")" = "$(q "$T/local")" ] || { q "$T/c"; q "$T/local"; fail "Slurm results differ from the local run"; }
   ;;
 *) fail "unknown case $CASE" ;;
 esac
