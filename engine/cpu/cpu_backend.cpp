@@ -11,6 +11,7 @@
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cpu/host_neighbor_grid.hpp"
+#include "engine/cpu/host_views.hpp"
 
 namespace silo {
 namespace {
@@ -109,47 +110,13 @@ public:
 
 private:
     ParticleView particle_view(bool record) {
-        ParticleView p;
-        p.n = s_.size();
-        p.x = s_.x.data();
-        p.v = s_.v.data();
-        p.q = s_.q.data();
-        p.L = s_.L.data();
-        p.F = s_.F.data();
-        p.T = s_.T.data();
-        p.axis = s_.axis.data();
-        p.omega = s_.omega.data();
-        p.run = s_.run.data();
-        p.status = s_.status.data();
-        p.exit_step = s_.exit_step.data();
-        p.exit_velocity = s_.exit_velocity.data();
-        p.ref_end0 = s_.ref_end0.data();
-        p.ref_end1 = s_.ref_end1.data();
-        p.displacement2 = displacement2_.data();
-        p.max_overlap = max_overlap_.data();
-        p.wall_history = s_.wall_history.data();
-        p.wall_record = record ? wall_record_.data() : nullptr;
-        return p;
+        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(),
+                                  record ? wall_record_.data() : nullptr);
     }
 
     NeighborView neighbor_view(bool record) {
-        NeighborView nb;
-        nb.n = s_.size();
-        nb.capacity = s_.capacity;
-        nb.stride_i = s_.capacity;
-        nb.stride_k = 1;
-        nb.count = s_.count.data();
-        nb.partner = s_.partner.data();
-        nb.history = s_.history.data();
-        nb.pair_force = pair_force_.data();
-        nb.pair_torque_a = pair_torque_a_.data();
-        nb.pair_torque_b = pair_torque_b_.data();
-        nb.pair_overlap = pair_overlap_.data();
-        nb.pair_point = record ? pair_point_.data() : nullptr;
-        nb.reverse_count = s_.reverse_count.data();
-        nb.reverse_slot = s_.reverse_slot.data();
-        nb.overflow = &overflow_;
-        return nb;
+        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_torque_b_.data(),
+                                       pair_overlap_.data(), record ? pair_point_.data() : nullptr, &overflow_});
     }
 
     void size_pair_scratch() {

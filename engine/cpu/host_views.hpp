@@ -1,0 +1,63 @@
+// Views of a host SimState for the shared kernels (CPU layout: a particle's slots together).
+// The per-step scratch (displacements, pair results) is owned by the caller.
+#pragma once
+
+#include "engine/core/sim_state.hpp"
+
+namespace silo {
+
+inline ParticleView host_particle_view(SimState& s, double* displacement2, double* max_overlap,
+                                       ContactOutcome* wall_record) {
+    ParticleView p;
+    p.n = s.size();
+    p.x = s.x.data();
+    p.v = s.v.data();
+    p.q = s.q.data();
+    p.L = s.L.data();
+    p.F = s.F.data();
+    p.T = s.T.data();
+    p.axis = s.axis.data();
+    p.omega = s.omega.data();
+    p.run = s.run.data();
+    p.status = s.status.data();
+    p.exit_step = s.exit_step.data();
+    p.exit_velocity = s.exit_velocity.data();
+    p.ref_end0 = s.ref_end0.data();
+    p.ref_end1 = s.ref_end1.data();
+    p.displacement2 = displacement2;
+    p.max_overlap = max_overlap;
+    p.wall_history = s.wall_history.data();
+    p.wall_record = wall_record;
+    return p;
+}
+
+struct PairScratch {
+    Vec3* force;
+    Vec3* torque_a;
+    Vec3* torque_b;
+    double* overlap;
+    Vec3* point;  // nullptr: contact points not recorded
+    int* overflow;
+};
+
+inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) {
+    NeighborView nb;
+    nb.n = s.size();
+    nb.capacity = s.capacity;
+    nb.stride_i = s.capacity;
+    nb.stride_k = 1;
+    nb.count = s.count.data();
+    nb.partner = s.partner.data();
+    nb.history = s.history.data();
+    nb.pair_force = scratch.force;
+    nb.pair_torque_a = scratch.torque_a;
+    nb.pair_torque_b = scratch.torque_b;
+    nb.pair_overlap = scratch.overlap;
+    nb.pair_point = scratch.point;
+    nb.reverse_count = s.reverse_count.data();
+    nb.reverse_slot = s.reverse_slot.data();
+    nb.overflow = scratch.overflow;
+    return nb;
+}
+
+}  // namespace silo
