@@ -1,6 +1,4 @@
-// Orifice averages and a_eff from run.h5 through analysis/orifice_averages.hpp. Compiled only
-// when silo_analysis contains the coarse graining; orifice_measurement_unavailable.cpp stands in
-// otherwise.
+// Orifice averages and a_eff from run.h5 through analysis/orifice_averages.hpp.
 #include "campaign/orifice_measurement.hpp"
 
 #include <algorithm>

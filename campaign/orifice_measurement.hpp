@@ -1,8 +1,7 @@
 // Measurements of a discharge that need the coarse graining (analysis/coarse_graining.hpp):
 // the orifice averages (<phi>, <v_z>, <p_k>, <O_rr>, <O_tt>, <O_zz>, <S>) and the a_eff(z/D)
 // profile from the snapshots of run.h5 within its stationary window, and the (r, z) field frames
-// of the reports. Built only when silo_analysis has the coarse graining
-// (campaign/CMakeLists.txt); otherwise both say they are unavailable.
+// of the reports.
 #pragma once
 
 #include <filesystem>
