@@ -351,13 +351,7 @@ private:
         old_count_.swap(s_.count);
         old_partner_.swap(s_.partner);
         old_history_.swap(s_.history);
-        old.n = n;
-        old.capacity = s_.capacity;
-        old.stride_i = s_.capacity;
-        old.stride_k = 1;
-        old.count = old_count_.empty() ? nullptr : old_count_.data();
-        old.partner = old_partner_.data();
-        old.history = old_history_.data();
+        old = host_old_lists_view(n, s_.capacity, old_count_, old_partner_, old_history_);
         if (s_.capacity == 0) s_.capacity = 16;
         const RunParams* runs = s_.runs.data();
         const double skin = s_.skin;

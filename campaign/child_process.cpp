@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -257,6 +258,21 @@ std::optional<std::string> capture_output(const std::vector<std::string>& args) 
     }
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return std::nullopt;
     return output;
+}
+
+std::string last_error_line(const std::filesystem::path& log) {
+    std::ifstream in(log, std::ios::binary);
+    if (!in) return "(no log)";
+    in.seekg(0, std::ios::end);
+    const auto size = static_cast<long long>(in.tellg());
+    in.seekg(std::max<long long>(0, size - 16384));
+    std::string line, last, last_silo;
+    while (std::getline(in, line)) {
+        if (line.empty() || line.rfind("== ", 0) == 0) continue;
+        last = line;
+        if (line.rfind("silo", 0) == 0) last_silo = line;
+    }
+    return !last_silo.empty() ? last_silo : !last.empty() ? last : "(nothing in the log)";
 }
 
 }  // namespace silo::campaign

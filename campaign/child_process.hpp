@@ -75,4 +75,8 @@ std::string describe_wait_status(int status);
 // queries such as `nvidia-smi -L`; the program is looked up in PATH.
 std::optional<std::string> capture_output(const std::vector<std::string>& argv);
 
+// The child's own explanation of a failure, from its log: its last "silo: ..." line (bad input,
+// unreadable files), else its last line.
+std::string last_error_line(const std::filesystem::path& log);
+
 }  // namespace silo::campaign

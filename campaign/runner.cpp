@@ -47,23 +47,6 @@ void append_line(const fs::path& path, const std::string& line) {
     out << line << "\n";
 }
 
-// The child's own explanation: its last "silo: ..." line (bad input, unreadable files), else
-// its last line.
-std::string last_error_line(const fs::path& log) {
-    std::ifstream in(log, std::ios::binary);
-    if (!in) return "(no log)";
-    in.seekg(0, std::ios::end);
-    const auto size = static_cast<long long>(in.tellg());
-    in.seekg(std::max<long long>(0, size - 16384));
-    std::string line, last, last_silo;
-    while (std::getline(in, line)) {
-        if (line.empty() || line.rfind("== ", 0) == 0) continue;
-        last = line;
-        if (line.rfind("silo", 0) == 0) last_silo = line;
-    }
-    return !last_silo.empty() ? last_silo : !last.empty() ? last : "(nothing in the log)";
-}
-
 std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
 
 // Test aid (docs/campaign.md, "Testing aids"): SILO_CAMPAIGN_CRASH_AT=OPERATION[:N] kills the

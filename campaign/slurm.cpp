@@ -288,16 +288,6 @@ int lock_task_dir(const fs::path& task_dir, int wait_s) {
     return -1;
 }
 
-std::string last_log_line(const fs::path& log) {
-    std::ifstream in(log);
-    std::string line, last, last_silo;
-    while (std::getline(in, line)) {
-        if (line.empty() || line.rfind("== ", 0) == 0) continue;
-        last = line;
-        if (line.rfind("silo", 0) == 0) last_silo = line;
-    }
-    return !last_silo.empty() ? last_silo : !last.empty() ? last : "(nothing in the log)";
-}
 
 void archive_run(const fs::path& task_dir, const std::string& prefix) {
     const fs::path run = campaign::layout::run_dir(task_dir);
@@ -582,7 +572,7 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
         const int status = child.wait();
         result = read_json(run / "result.json");
         if (result) break;
-        const std::string why = describe_wait_status(status) + ": " + last_log_line(log);
+        const std::string why = describe_wait_status(status) + ": " + last_error_line(log);
         if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
             archive_run(task_dir, "unresumable");
             continue;

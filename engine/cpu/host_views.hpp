@@ -60,4 +60,18 @@ inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) 
     return nb;
 }
 
+// The previous lists (moved out of the state before a rebuild), read for history carry-over.
+inline NeighborView host_old_lists_view(int n, int capacity, std::vector<int>& count,
+                                        std::vector<int>& partner, std::vector<Vec3>& history) {
+    NeighborView old;
+    old.n = n;
+    old.capacity = capacity;
+    old.stride_i = capacity;
+    old.stride_k = 1;
+    old.count = count.empty() ? nullptr : count.data();
+    old.partner = partner.data();
+    old.history = history.data();
+    return old;
+}
+
 }  // namespace silo
