@@ -60,6 +60,7 @@ struct RunArgs {
     std::string dir;
     int workers = 0;
     int threads = 0;
+    int batch_size = 0;
     std::string backend = "cpu";
     std::string gpus;
     double stale_after = 120;
@@ -68,6 +69,8 @@ struct RunArgs {
 };
 
 void on_stop_signal(int) { campaign::request_runner_stop(); }
+
+constexpr int kDefaultGpuBatch = 16;
 
 int run_run(const RunArgs& a) {
     campaign::RunnerOptions o;
@@ -89,6 +92,8 @@ int run_run(const RunArgs& a) {
         o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
         const int cores = std::max(1u, std::thread::hardware_concurrency());
         o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
+        // One 10k-particle run leaves a GPU mostly idle: batch there by default (bench/RESULTS.md).
+        o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
         o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
         o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
         using D = campaign::RunnerOptions::Display;
@@ -277,6 +282,9 @@ void register_campaign(CLI::App& app) {
     c_run->add_option("dir", run->dir, "Campaign directory")->required();
     c_run->add_option("--workers", run->workers, "Tasks run at once (default: 1, or one per GPU)")->check(CLI::PositiveNumber);
     c_run->add_option("--threads", run->threads, "Threads of each task (default: cores / workers)")->check(CLI::PositiveNumber);
+    c_run->add_option("--batch-size", run->batch_size,
+                      "Runs per simulate process, advanced together (default: 16 with cuda, else 1)")
+        ->check(CLI::PositiveNumber);
     c_run->add_option("--backend", run->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
     c_run->add_option("--gpus", run->gpus, "GPUs for the workers, round robin: 'all' or a list such as 0,1 (cuda)");
     c_run->add_option("--stale-after", run->stale_after,

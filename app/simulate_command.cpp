@@ -1,5 +1,8 @@
 // `silo simulate CONFIG.json --out DIR`: one fill or discharge run.
+#include <signal.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +22,19 @@ namespace silo::cli {
 namespace {
 
 int g_exit_code = 0;
+
+// SIGTERM / SIGINT: finish the current chunk, checkpoint, end "interrupted" (exit code 3), so that
+// a Slurm time limit, a stopped campaign runner or Ctrl-C loses no simulated time.
+std::atomic<bool> g_stop_request{false};
+void on_stop_signal(int) { g_stop_request.store(true); }
+
+void install_stop_handlers() {
+    struct sigaction action {};
+    action.sa_handler = on_stop_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGTERM, &action, nullptr);
+    sigaction(SIGINT, &action, nullptr);
+}
 
 struct SimulateArgs {
     std::vector<std::string> configs;
@@ -58,8 +74,11 @@ bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::v
                           << "] must be {\"config\": path, \"out\": dir}\n";
                 return false;
             }
+            // Relative to the batch file, handed on relative to the working directory: a run
+            // resolves its own paths (discharge.initial_state) to the same text in a batch as
+            // alone, so its checkpoints resume either way.
             auto rel = [&](const std::string& p) {
-                return std::filesystem::path(p).is_relative() ? (base / p).string() : p;
+                return std::filesystem::path(p).is_relative() ? std::filesystem::proximate(base / p).string() : p;
             };
             runs.push_back({rel(j[k]["config"]), rel(j[k]["out"])});
         }
@@ -113,6 +132,8 @@ int run_simulate(const SimulateArgs& a) {
     opt.backend_label = backend->name();
     opt.checkpoint_every_steps = a.checkpoint_every_steps;
     opt.halt_after_steps = a.halt_after_steps;
+    opt.stop_request = &g_stop_request;
+    install_stop_handlers();
     std::vector<std::unique_ptr<ProgressLine>> lines;
     for (const RunConfig& c : configs) lines.push_back(std::make_unique<ProgressLine>(c.name, !a.quiet));
     opt.on_progress = [&](const Progress& p) { lines[p.run_index]->update(p); };
@@ -133,7 +154,8 @@ int run_simulate(const SimulateArgs& a) {
         std::cout << s.to_json().dump() << "\n";
         failed = failed || s.status == "failed";
     }
-    return failed ? 1 : 0;
+    if (failed) return 1;
+    return g_stop_request.load() ? 3 : 0;
 }
 
 }  // namespace

@@ -146,16 +146,17 @@ ChildProcess ChildProcess::spawn(const ChildSpec& spec) {
         signal(SIGINT, SIG_DFL);
         signal(SIGTERM, SIG_DFL);
         if (dup2(null_fd, 0) < 0 || dup2(log_fd, 1) < 0 || dup2(log_fd, 2) < 0) child_fail("dup2");
-        if (spec.pass_fd >= 0) {
-            if (spec.pass_fd == 3) {
-                if (fcntl(3, F_SETFD, 0) != 0) child_fail("fcntl");  // keep it across exec
-            } else if (dup2(spec.pass_fd, 3) < 0) {
-                child_fail("dup2");
-            }
-            close_from(4);
-        } else {
-            close_from(3);
+        // Out of the way first (a source may sit where another one goes), then into place;
+        // dup2 clears close-on-exec, and everything above the passed fds is closed.
+        std::vector<int> high;
+        for (int fd : spec.pass_fds) {
+            const int h = fcntl(fd, F_DUPFD, 1024);
+            if (h < 0) child_fail("fcntl");
+            high.push_back(h);
         }
+        for (std::size_t k = 0; k < high.size(); ++k)
+            if (dup2(high[k], 3 + static_cast<int>(k)) < 0) child_fail("dup2");
+        close_from(3 + static_cast<long>(high.size()));
         if (chdir(cwd.c_str()) != 0) child_fail("chdir");
         execv(argv[0], argv.data());
         child_fail(argv[0]);

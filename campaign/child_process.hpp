@@ -41,7 +41,8 @@ struct ChildSpec {
     std::vector<std::string> args;  // argv[1...]; argv[0] is the executable
     std::filesystem::path working_dir;
     std::filesystem::path log_file;  // stdout and stderr, appended; stdin is /dev/null
-    int pass_fd = -1;  // if >= 0, becomes fd 3 of the child (a lock the child keeps holding)
+    // Become fds 3, 4, ... of the child: locks it keeps holding (one per run of a batch).
+    std::vector<int> pass_fds;
 };
 
 class ChildProcess {

@@ -15,6 +15,8 @@ namespace silo::campaign {
 
 namespace layout {
 
+inline constexpr const char* kRunDirName = "run";
+
 inline std::filesystem::path database(const std::filesystem::path& dir) { return dir / "campaign.db"; }
 inline std::filesystem::path campaign_copy(const std::filesystem::path& dir) { return dir / "campaign.json"; }
 
@@ -27,10 +29,20 @@ inline std::filesystem::path task_config(const std::filesystem::path& task_dir) 
 inline std::filesystem::path task_log(const std::filesystem::path& task_dir) { return task_dir / "simulate.log"; }
 inline std::filesystem::path task_lock(const std::filesystem::path& task_dir) { return task_dir / "lock"; }
 inline std::filesystem::path run_dir(const std::filesystem::path& task_dir) { return task_dir / "run"; }
-inline constexpr const char* kRunDirName = "run";
+
+// `silo simulate` children run in DIR/tasks, given "<id>/task.json --out <id>/run" (one run) or a
+// batch of such pairs: the same task resolves its paths to the same text alone, in any batch, on
+// Slurm or locally, so its checkpoints resume anywhere.
+inline std::filesystem::path tasks_root(const std::filesystem::path& dir) { return dir / "tasks"; }
+inline std::string config_from_tasks_root(const std::string& id) { return id + "/task.json"; }
+inline std::string run_dir_from_tasks_root(const std::string& id) { return id + "/" + kRunDirName; }
+
+// A batch of runs in one `silo simulate` process: DIR/batches/<name>.json (its --batch file, paths
+// relative to DIR/tasks) and <name>.log (the process's output).
+inline std::filesystem::path batches(const std::filesystem::path& dir) { return dir / "batches"; }
 
 // A discharge starts from its fill's final state. The path is relative to the discharge's task
-// directory (where `silo simulate` runs), so a campaign directory can be moved, even mid-run:
+// directory (where its task.json is), so a campaign directory can be moved, even mid-run:
 // the engine refuses to resume a checkpoint whose config differs, absolute paths included.
 inline std::string fill_state_from_task_dir(const std::string& fill_id) {
     return "../" + fill_id + "/run/final_state.ckpt";

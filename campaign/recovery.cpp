@@ -63,6 +63,14 @@ std::vector<std::string> requeue_tasks_of_worker(db::CampaignDb& db, const std::
         "requeued_by_runner");
 }
 
+bool requeue_task(db::CampaignDb& db, const std::string& task_id, const std::string& worker,
+                  const std::string& reason) {
+    return !requeue_where(
+                db, [&](const Held& t) { return t.id == task_id && t.worker == worker; },
+                [&](const Held&) { return reason; }, "requeued_by_runner")
+                .empty();
+}
+
 int pending_tasks_that_can_run(db::CampaignDb& db) {
     db::Statement count = db.connection().prepare(
         "SELECT COUNT(*) FROM tasks AS t WHERE t.state = 'pending' AND NOT EXISTS ("

@@ -22,6 +22,10 @@ std::vector<std::string> requeue_dead_workers(db::CampaignDb& db);
 std::vector<std::string> requeue_tasks_of_worker(db::CampaignDb& db, const std::string& worker,
                                                  const std::string& reason);
 
+// One running task held by `worker` (a batch member that must wait for another batch).
+bool requeue_task(db::CampaignDb& db, const std::string& task_id, const std::string& worker,
+                  const std::string& reason);
+
 // Pending tasks that can still run: not waiting for a fill that failed. Zero means a runner
 // that cannot claim anything has nothing left to wait for.
 int pending_tasks_that_can_run(db::CampaignDb& db);

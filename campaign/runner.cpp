@@ -36,6 +36,10 @@ namespace {
 
 // Set from a signal handler: a lock-free atomic store is async-signal-safe.
 std::atomic<bool> g_stop{false};
+// How long a stopped runner waits for a child to write its checkpoint before killing it.
+constexpr int kStopGraceMs = 60000;
+// `silo simulate` exits with this after checkpointing on SIGTERM / SIGINT.
+constexpr int kSimulateInterrupted = 3;
 static_assert(std::atomic<bool>::is_always_lock_free);
 
 // How often the supervisor looks for tasks of dead workers while the campaign runs (another
@@ -103,7 +107,7 @@ enum class Ending { done, failed, lost, stopped };
 // What one worker is doing, for the display.
 struct Slot {
     bool busy = false;
-    db::Task task;
+    std::vector<db::Task> tasks;  // one, or the members of a batch
     int device = -1;
     SteadyClock::time_point since{};
 };
@@ -217,7 +221,7 @@ private:
                     std::this_thread::sleep_for(options_.poll_interval);
                     continue;
                 }
-                const Ending ending = run_task_safely(db, worker, index, *task);
+                const Ending ending = run_task_safely(db, worker, index, claim_batch_mates(db, worker, *task));
                 if (ending == Ending::stopped) break;
             }
             if (g_stop) requeue_tasks_of_worker(db, worker, "the runner was stopped while the task ran; "
@@ -241,37 +245,283 @@ private:
         }
     }
 
-    Ending run_task_safely(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
+    Ending run_task_safely(db::CampaignDb& db, const std::string& worker, int index,
+                           const std::vector<db::Task>& tasks) {
         {
             std::lock_guard lock(mutex_);
             Slot& slot = slots_[static_cast<std::size_t>(index)];
             slot.busy = true;
-            slot.task = task;
+            slot.tasks = tasks;
             slot.device = device_of(index);
             slot.since = SteadyClock::now();
         }
         Ending ending;
         try {
-            ending = run_task(db, worker, index, task);
+            if (tasks.size() == 1) {
+                ending = run_task(db, worker, index, tasks[0]);
+                count_ending(ending);
+            } else {
+                ending = run_batch(db, worker, index, tasks);  // counts its members itself
+            }
         } catch (const std::exception& e) {
             // A problem of the runner, not of the task's physics; still recorded so that a
             // broken task cannot loop forever.
             const std::string reason = std::string("runner error: ") + e.what();
             ending = Ending::failed;
-            try {
-                if (!db.fail(task.id, worker, reason)) ending = Ending::lost;
-            } catch (const std::exception&) {
+            count_ending(ending);
+            for (const db::Task& task : tasks) {
+                try {
+                    if (!db.fail(task.id, worker, reason) && tasks.size() == 1) ending = Ending::lost;
+                } catch (const std::exception&) {
+                }
+                post("failed " + task_label(task) + " (" + task.id + "): " + reason);
             }
-            post("failed " + task_label(task) + " (" + task.id + "): " + reason);
         }
         {
             std::lock_guard lock(mutex_);
             slots_[static_cast<std::size_t>(index)].busy = false;
-            if (ending == Ending::done) ++report_.completed;
-            if (ending == Ending::failed) ++report_.failed_attempts;
         }
         wake_.notify_all();
         return ending;
+    }
+
+    void count_ending(Ending ending) {
+        std::lock_guard lock(mutex_);
+        if (ending == Ending::done) ++report_.completed;
+        if (ending == Ending::failed) ++report_.failed_attempts;
+    }
+
+    // ---- Batches ----------------------------------------------------------------------------
+
+    // Where a task's run would continue from: the step of its newest checkpoint (0: from the
+    // start), or -1 when it has finished (result.json) and only needs analysing. One process
+    // advances all the runs of a batch together, so they must continue from the same step.
+    std::int64_t resume_step(const std::string& id) const {
+        const fs::path run = layout::run_dir(layout::task_dir(options_.campaign_dir, id));
+        if (fs::exists(run / "result.json")) return -1;
+        std::int64_t step = 0;
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(run / "checkpoints", ec)) {
+            const std::string n = e.path().filename().string();
+            if (n.rfind("ckpt_", 0) == 0 && e.path().extension() == ".ckpt")
+                step = std::max<std::int64_t>(step, std::atoll(n.c_str() + 5));
+        }
+        return step;
+    }
+
+    // The run settings a batch must share (engine/run/run_driver.hpp, run_batch).
+    static json batch_signature(const db::Task& task) {
+        const json cfg = simulate_config_of(task);
+        const json time = cfg.value("time", json::object());
+        return {time.value("dt", json()), time.value("sample_interval", json()),
+                time.value("snapshot_interval", json()), cfg.value("protocol", json())};
+    }
+
+    // `first` and, with batch_size > 1, more pending tasks that can run in the same process.
+    std::vector<db::Task> claim_batch_mates(db::CampaignDb& db, const std::string& worker, const db::Task& first) {
+        std::vector<db::Task> batch = {first};
+        if (options_.batch_size <= 1) return batch;
+        const std::int64_t step = resume_step(first.id);
+        const json signature = batch_signature(first);
+        while (static_cast<int>(batch.size()) < options_.batch_size && !g_stop) {
+            std::optional<db::Task> mate;
+            try {
+                mate = db.claim_next(worker, first.kind, [&](const db::Task& t) {
+                    const std::int64_t s = resume_step(t.id);
+                    return (s == step || s < 0 || step < 0) && batch_signature(t) == signature;
+                });
+            } catch (const db::SqliteError&) {
+                break;  // busy: run what we have
+            }
+            if (!mate) break;
+            batch.push_back(*mate);
+        }
+        return batch;
+    }
+
+    // Runs the tasks as one batched `silo simulate --batch` process. Each finished member is
+    // analysed and recorded as soon as its result.json appears, while the others go on.
+    Ending run_batch(db::CampaignDb& db, const std::string& worker, int index, std::vector<db::Task> tasks) {
+        // Each member's directory lock, held by this worker and the child (fds 3, 4, ...). A
+        // member whose directory is busy waits for another batch.
+        std::vector<RunLock> locks;
+        std::vector<db::Task> members;
+        for (const db::Task& t : tasks) {
+            const fs::path task_dir = layout::task_dir(options_.campaign_dir, t.id);
+            fs::create_directories(task_dir);
+            if (auto lock = RunLock::try_acquire(layout::task_lock(task_dir))) {
+                locks.push_back(std::move(*lock));
+                members.push_back(t);
+            } else {
+                requeue_task(db, t.id, worker, "its run directory was locked by another process; it waits");
+            }
+        }
+        if (members.empty()) return Ending::lost;
+        const fs::path batch_dir = layout::batches(options_.campaign_dir);
+        fs::create_directories(batch_dir);
+        const std::string name = members[0].id + "-x" + std::to_string(members.size());
+        const fs::path batch_file = batch_dir / (name + ".json");
+        const fs::path batch_log = batch_dir / (name + ".log");
+        json list = json::array();
+        for (const db::Task& t : members) {
+            write_json_atomically(layout::task_config(layout::task_dir(options_.campaign_dir, t.id)), simulate_config_of(t));
+            list.push_back({{"config", "../tasks/" + layout::config_from_tasks_root(t.id)},
+                            {"out", "../tasks/" + layout::run_dir_from_tasks_root(t.id)}});
+        }
+        write_json_atomically(batch_file, list);
+
+        std::vector<std::string> args = {"simulate", "--batch", fs::absolute(batch_file).string()};
+        append_common_args(args, index);
+        std::string command = options_.simulate_executable;
+        for (const auto& a : args) command += " " + a;
+        for (const db::Task& t : members)
+            append_line(layout::task_log(layout::task_dir(options_.campaign_dir, t.id)),
+                        "== " + utc_now() + " attempt " + std::to_string(t.attempts) + " by " + worker + ", in a batch of " +
+                            std::to_string(members.size()) + " (output in batches/" + name + ".log): " + command);
+        append_line(batch_log, "== " + utc_now() + " by " + worker + ": " + command);
+        std::vector<int> fds;
+        for (const RunLock& l : locks) fds.push_back(l.fd());
+        ChildProcess child = ChildProcess::spawn(
+            {options_.simulate_executable, args, layout::tasks_root(options_.campaign_dir), batch_log, fds});
+        for (const RunLock& l : locks) l.note_holder(child.pid());
+        for (const db::Task& t : members) {
+            try {
+                const int device = device_of(index);
+                db.log_event("started",
+                             "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
+                                 (device >= 0 ? ", device " + std::to_string(device) : std::string()) + ", batch of " +
+                                 std::to_string(members.size()) + (resume_step(t.id) > 0 ? ", resuming" : ""),
+                             t.id, worker);
+            } catch (const db::SqliteError&) {
+            }
+        }
+
+        // Members: pending -> analysing (its result.json appeared) -> recorded.
+        std::vector<bool> recorded(members.size(), false);
+        std::vector<std::optional<std::future<db::TaskOutput>>> analyses(members.size());
+        std::vector<json> results(members.size());
+        bool any_failed = false, any_done = false;
+        auto record = [&](std::size_t k) {
+            const db::Task& t = members[k];
+            const fs::path task_dir = layout::task_dir(options_.campaign_dir, t.id);
+            recorded[k] = true;
+            db::TaskOutput output;
+            try {
+                output = analyses[k]->get();
+            } catch (const std::exception& e) {
+                record_failure(db, worker, t, task_dir, std::string("analysis failed: ") + e.what());
+                any_failed = true;
+                return;
+            }
+            if (!db.complete(t.id, worker, output)) {
+                post("lost   " + task_label(t) + " (" + t.id + "): requeued by another runner; result dropped");
+                return;
+            }
+            std::error_code ignored;
+            fs::remove_all(layout::run_dir(task_dir) / "checkpoints", ignored);
+            post(describe_result(t, output));
+            count_ending(Ending::done);
+            any_done = true;
+        };
+        // Looks for newly finished members; false if one of them was lost to another runner.
+        auto harvest = [&](bool child_ended) {
+            for (std::size_t k = 0; k < members.size(); ++k) {
+                if (recorded[k]) continue;
+                const db::Task& t = members[k];
+                const fs::path task_dir = layout::task_dir(options_.campaign_dir, t.id);
+                if (!analyses[k]) {
+                    const auto result = read_json_file(layout::run_dir(task_dir) / "result.json");
+                    if (!result) continue;
+                    if (result->value("status", "") == "failed") {
+                        recorded[k] = true;
+                        record_failure(db, worker, t, task_dir,
+                                       "run failed: " + result->value("stop_reason", std::string("(no reason given)")));
+                        count_ending(Ending::failed);
+                        any_failed = true;
+                        continue;
+                    }
+                    results[k] = *result;
+                    analyses[k] = std::async(std::launch::async, [this, t, r = *result] {
+                        return analyse_finished_run(t, options_.campaign_dir, r);
+                    });
+                }
+                if (child_ended || analyses[k]->wait_for(std::chrono::seconds(0)) == std::future_status::ready) record(k);
+            }
+        };
+        auto next_beat = SteadyClock::now() + options_.heartbeat_interval;
+        std::optional<int> status;
+        bool lost = false;
+        for (;;) {
+            status = child.poll();
+            harvest(false);
+            if (status) break;
+            if (g_stop) {
+                // The child checkpoints on SIGTERM at the end of its current chunk.
+                child.terminate(kStopGraceMs);
+                for (std::size_t k = 0; k < members.size(); ++k)
+                    if (analyses[k] && !recorded[k]) record(k);
+                return Ending::stopped;
+            }
+            if (SteadyClock::now() >= next_beat) {
+                for (std::size_t k = 0; k < members.size(); ++k)
+                    if (!recorded[k] && !beat(db, members[k].id, worker)) lost = true;
+                next_beat = SteadyClock::now() + options_.heartbeat_interval;
+            }
+            if (lost) {
+                // Another runner took a member over (this worker looked dead): stop the batch,
+                // give the others back; all of them resume from their checkpoints.
+                child.terminate(kStopGraceMs);
+                for (std::size_t k = 0; k < members.size(); ++k)
+                    if (!recorded[k]) requeue_task(db, members[k].id, worker, "its batch was stopped (a member was taken over)");
+                post("lost   batch " + name + ": a member was requeued by another runner; the batch was stopped");
+                return Ending::lost;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        // Wait for the last analyses, heartbeating (they can take minutes).
+        for (;;) {
+            harvest(false);
+            bool pending = false;
+            for (std::size_t k = 0; k < members.size(); ++k) pending = pending || (analyses[k] && !recorded[k]);
+            if (!pending) break;
+            if (SteadyClock::now() >= next_beat) {
+                for (std::size_t k = 0; k < members.size(); ++k)
+                    if (!recorded[k]) beat(db, members[k].id, worker);
+                next_beat = SteadyClock::now() + options_.heartbeat_interval;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        // Members without a result.json.
+        std::vector<db::Task> unfinished;
+        for (std::size_t k = 0; k < members.size(); ++k)
+            if (!recorded[k]) unfinished.push_back(members[k]);
+        if (unfinished.empty()) return any_failed && !any_done ? Ending::failed : Ending::done;
+        const std::string why = describe_wait_status(*status) + ": " + last_error_line(batch_log);
+        if (WIFEXITED(*status) && WEXITSTATUS(*status) == kSimulateInterrupted) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));
+            if (g_stop) return Ending::stopped;
+            for (const db::Task& t : unfinished)
+                requeue_task(db, t.id, worker, "interrupted by a signal; it resumes from its checkpoint");
+            post("note   batch " + name + ": interrupted by a signal; its runs were requeued");
+            return Ending::lost;
+        }
+        if (WIFSIGNALED(*status)) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));
+            if (g_stop) return Ending::stopped;
+        }
+        // The batch could not run (a member's checkpoint unreadable, a config refused, a crash):
+        // its unfinished members run one by one, each with the single-run recovery rules.
+        post("note   batch " + name + " ended without finishing " + std::to_string(unfinished.size()) + " run(s) (" + why +
+             "); running them one by one");
+        locks.clear();
+        Ending last = Ending::done;
+        for (const db::Task& t : unfinished) {
+            if (g_stop) return Ending::stopped;
+            last = run_task(db, worker, index, t);
+            count_ending(last);
+            if (last == Ending::stopped) return last;
+        }
+        return last;
     }
 
     int device_of(int index) const {
@@ -317,15 +567,23 @@ private:
     // Fake devices (SILO_FAKE_GPUS) exist only for the assignment: their runs use the CPU.
     std::string child_backend() const { return options_.fake_devices ? "cpu" : options_.backend; }
 
-    std::vector<std::string> simulate_args(int index) const {
-        std::vector<std::string> args = {"simulate", "task.json", "--out", layout::kRunDirName,
-                                         "--resume", "--quiet", "--threads",
-                                         std::to_string(options_.threads_per_task), "--backend",
-                                         child_backend()};
+    // What every child gets after its run(s): resume, quiet, threads, backend, device.
+    void append_common_args(std::vector<std::string>& args, int index) const {
+        for (const std::string a : {"--resume", "--quiet", "--threads"}) args.push_back(a);
+        args.push_back(std::to_string(options_.threads_per_task));
+        args.push_back("--backend");
+        args.push_back(child_backend());
         if (const int device = device_of(index); device >= 0) {
             args.push_back("--device");
             args.push_back(std::to_string(device));
         }
+    }
+
+    // Run from DIR/tasks (layout.hpp).
+    std::vector<std::string> simulate_args(int index, const std::string& id) const {
+        std::vector<std::string> args = {"simulate", layout::config_from_tasks_root(id), "--out",
+                                         layout::run_dir_from_tasks_root(id)};
+        append_common_args(args, index);
         return args;
     }
 
@@ -371,13 +629,13 @@ private:
         std::string failure;
         for (int start = 0; !result && start < 2; ++start) {
             const bool resuming = fs::exists(run);
-            const auto args = simulate_args(index);
+            const auto args = simulate_args(index, task.id);
             std::string command = options_.simulate_executable;
             for (const auto& a : args) command += " " + a;
             append_line(log, "== " + utc_now() + " attempt " + std::to_string(task.attempts) + " by " + worker +
                                  (resuming ? ", resuming" : "") + ": " + command);
             ChildProcess child = ChildProcess::spawn(
-                {options_.simulate_executable, args, task_dir, log, lock->fd()});
+                {options_.simulate_executable, args, layout::tasks_root(options_.campaign_dir), log, {lock->fd()}});
             lock->note_holder(child.pid());
             try {
                 const int device = device_of(index);
@@ -398,7 +656,8 @@ private:
                 return Ending::lost;
             }
             if (waited == Wait::stopped) {
-                child.terminate();
+                // The child checkpoints on SIGTERM at the end of its current chunk; give it time.
+                child.terminate(kStopGraceMs);
                 return Ending::stopped;
             }
             if (WIFSIGNALED(*status)) {
@@ -409,6 +668,15 @@ private:
             }
             result = read_json_file(run / "result.json");
             if (result) break;
+            if (WIFEXITED(*status) && WEXITSTATUS(*status) == kSimulateInterrupted) {
+                // It checkpointed on a SIGTERM that came from outside (the runner's own stop
+                // was handled above, but the signal may reach both at once).
+                std::this_thread::sleep_for(std::chrono::milliseconds(300));
+                if (g_stop) return Ending::stopped;
+                requeue_tasks_of_worker(db, worker, "interrupted by a signal; it resumes from its checkpoint");
+                post("note   " + task_label(task) + " (" + task.id + "): interrupted by a signal; requeued");
+                return Ending::lost;
+            }
             const std::string why = describe_wait_status(*status) + ": " + last_error_line(log);
             if (resuming && start == 0 && WIFEXITED(*status) && WEXITSTATUS(*status) == 2) {
                 // It could not continue from its checkpoint (say, run.h5 damaged by a kill in
@@ -466,13 +734,14 @@ private:
 
     // ---- Display ----------------------------------------------------------------------------
 
-    std::string slot_line(int index, const Slot& slot) const {
+    std::string slot_line(int index, const Slot& slot, const db::Task& task) const {
         std::ostringstream s;
         s << "  w" << index;
         if (slot.device >= 0) s << " gpu" << slot.device;
-        s << "  " << (slot.task.kind == db::TaskKind::fill ? "fill      " : "discharge ") << task_label(slot.task);
-        const fs::path progress = layout::run_dir(layout::task_dir(options_.campaign_dir, slot.task.id)) / "progress.json";
-        const auto p = read_json_file(progress);
+        s << "  " << (task.kind == db::TaskKind::fill ? "fill      " : "discharge ") << task_label(task);
+        const fs::path run = layout::run_dir(layout::task_dir(options_.campaign_dir, task.id));
+        if (slot.tasks.size() > 1 && fs::exists(run / "result.json")) return s.str() + "  finished (batch goes on)";
+        const auto p = read_json_file(run / "progress.json");
         const double running_for = std::chrono::duration<double>(SteadyClock::now() - slot.since).count();
         if (!p) {
             s << "  starting (" << format_duration(running_for) << ")";
@@ -481,7 +750,7 @@ private:
         char text[160];
         std::snprintf(text, sizeof text, "  t %.2f/%.3g s", p->value("simulated_time", 0.0), p->value("max_time", 0.0));
         s << text;
-        if (slot.task.kind == db::TaskKind::discharge) {
+        if (task.kind == db::TaskKind::discharge) {
             std::snprintf(text, sizeof text, "  out %lld  Q %.1f g/s", static_cast<long long>(p->value("exits", 0LL)),
                           1e3 * p->value("flow_rate_kg_s", 0.0));
             s << text;
@@ -499,7 +768,8 @@ private:
         lines.push_back(bar.str());
         std::lock_guard lock(mutex_);
         for (std::size_t k = 0; k < slots_.size(); ++k)
-            if (slots_[k].busy) lines.push_back(slot_line(static_cast<int>(k), slots_[k]));
+            if (slots_[k].busy)
+                for (const db::Task& t : slots_[k].tasks) lines.push_back(slot_line(static_cast<int>(k), slots_[k], t));
         return lines;
     }
 

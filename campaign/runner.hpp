@@ -1,5 +1,5 @@
-// `silo campaign run`: worker threads claim tasks from the campaign database, run each as a
-// `silo simulate` child process in its task directory (resuming from its checkpoints), keep a
+// `silo campaign run`: worker threads claim tasks from the campaign database, run each (or a
+// batch of them) as a `silo simulate` child process (resuming from its checkpoints), keep a
 // heartbeat while it runs, analyse the finished run and record results and state in one
 // transaction. Failures are recorded and the campaign goes on. docs/campaign.md, "Running".
 #pragma once
@@ -19,6 +19,9 @@ struct RunnerOptions {
     std::string simulate_executable;  // the silo binary (its `simulate` subcommand)
     int workers = 1;
     int threads_per_task = 1;  // --threads of each child
+    // Runs per `silo simulate` process: > 1 packs compatible tasks (same kind, same time step and
+    // sampling, same checkpoint step) into one batched ensemble, which fills a GPU.
+    int batch_size = 1;
     std::string backend = "cpu";
     // Worker k passes --device devices[k % size] to its children; empty: no --device.
     std::vector<int> devices;

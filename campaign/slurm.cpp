@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -276,6 +278,30 @@ bool fill_finished_on_disk(const fs::path& campaign_dir, const std::string& fill
 }
 
 // The flock of the task directory, as the local runner takes it; kept by the child (fd 3).
+// Slurm signals a job's processes (SIGTERM) at its time limit or at scancel: the worker passes it
+// on to its `silo simulate`, which checkpoints and exits, and waits for that instead of dying
+// first (the child dies with its parent).
+constexpr int kSimulateInterrupted = 3;  // `silo simulate`'s exit code after such a stop
+std::atomic<bool> g_worker_stop{false};
+void on_worker_stop(int) { g_worker_stop.store(true); }
+
+int wait_forwarding_stop(ChildProcess& child) {
+    struct sigaction action {};
+    action.sa_handler = on_worker_stop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGTERM, &action, nullptr);
+    sigaction(SIGINT, &action, nullptr);
+    bool forwarded = false;
+    for (;;) {
+        if (const auto status = child.poll()) return *status;
+        if (g_worker_stop.load() && !forwarded) {
+            child.kill(SIGTERM);
+            forwarded = true;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+}
+
 int lock_task_dir(const fs::path& task_dir, int wait_s) {
     const fs::path path = campaign::layout::task_lock(task_dir);
     const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -560,7 +586,8 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
     std::string failure;
     for (int start = 0; !result && start < 2; ++start) {
         const bool resuming = fs::exists(run);
-        std::vector<std::string> args = {"simulate", "task.json", "--out", campaign::layout::kRunDirName, "--resume",
+        std::vector<std::string> args = {"simulate", campaign::layout::config_from_tasks_root(task.id), "--out",
+                                         campaign::layout::run_dir_from_tasks_root(task.id), "--resume",
                                          "--quiet", "--threads", std::to_string(threads), "--backend", backend};
         {
             std::ofstream l(log, std::ios::app);
@@ -568,8 +595,9 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
             for (const auto& a : args) l << " " << a;
             l << "\n";
         }
-        ChildProcess child = ChildProcess::spawn({"/proc/self/exe", args, task_dir, log, lock});
-        const int status = child.wait();
+        ChildProcess child =
+            ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(dir), log, {lock}});
+        const int status = wait_forwarding_stop(child);
         result = read_json(run / "result.json");
         if (result) break;
         const std::string why = describe_wait_status(status) + ": " + last_error_line(log);
@@ -577,9 +605,10 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
             archive_run(task_dir, "unresumable");
             continue;
         }
-        if (WIFSIGNALED(status)) {
-            // Killed (scancel, time limit, OOM): no result; sync sees the element lost and the
-            // task resumes from its checkpoints when submitted again.
+        if (WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) == kSimulateInterrupted)) {
+            // Killed (scancel, time limit, OOM) or stopped by SIGTERM after a checkpoint: no
+            // result; sync sees the element lost and the task resumes from its checkpoints
+            // when submitted again.
             err << "silo: campaign worker: simulate " << why << "\n";
             close(lock);
             return 1;

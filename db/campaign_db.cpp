@@ -268,7 +268,8 @@ int CampaignDb::upsert_tasks(const std::vector<TaskSpec>& specs) {
 }
 
 std::optional<Task> CampaignDb::claim_next(const std::string& worker,
-                                           std::optional<TaskKind> kind) {
+                                           std::optional<TaskKind> kind,
+                                           const std::function<bool(const Task&)>& accept) {
     std::lock_guard lock(*mutex_);
     // IMMEDIATE: the SELECT and the UPDATE below see and change the same state, with no other
     // writer in between; that is what makes a claim exclusive across processes.
@@ -281,23 +282,38 @@ std::optional<Task> CampaignDb::claim_next(const std::string& worker,
         "  AND (t.depends_on IS NULL OR EXISTS ("
         "       SELECT 1 FROM tasks AS d WHERE d.id = t.depends_on AND d.state = 'done')) "
         "ORDER BY t.kind = 'fill' DESC, t.created_at, t.rowid "
-        "LIMIT 1");
-    pick.bind_all(kind_text);
-    if (!pick.step()) return std::nullopt;  // the transaction rolls back: nothing was written
-    const std::string id = pick.get<std::string>(0);
+        "LIMIT ?2");
+    pick.bind_all(kind_text, accept ? -1 : 1);
+    std::vector<std::string> candidates;
+    while (pick.step()) candidates.push_back(pick.get<std::string>(0));
     pick.reset();  // done reading before the same table is written
+    std::optional<std::string> id;
+    for (const std::string& c : candidates) {
+        if (!accept) {
+            id = c;
+            break;
+        }
+        Statement read = connection_.prepare(select_tasks("WHERE t.id = ?1"));
+        read.bind_all(c);
+        read.step();
+        if (accept(read_task(read))) {
+            id = c;
+            break;
+        }
+    }
+    if (!id) return std::nullopt;  // the transaction rolls back: nothing was written
 
     const std::string now = now_text();
     connection_
         .prepare("UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
                  "started_at = ?2, heartbeat_at = ?2, finished_at = NULL "
                  "WHERE id = ?3 AND state = 'pending'")
-        .bind_all(worker, now, id)
+        .bind_all(worker, now, *id)
         .run();
-    insert_event("claimed", "", id, worker);
+    insert_event("claimed", "", *id, worker);
 
     Statement read = connection_.prepare(select_tasks("WHERE t.id = ?1"));
-    read.bind_all(id);
+    read.bind_all(*id);
     read.step();
     Task task = read_task(read);
     before_commit("claim_next");

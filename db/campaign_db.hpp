@@ -163,8 +163,11 @@ public:
     // given; fills first (each unlocks many discharges), then the oldest. The task becomes
     // running under `worker` with attempts + 1. `worker` must be unique per process (for
     // example host:pid:start time) so a restarted worker is never taken for its predecessor.
+    // With `accept`, the first runnable task in that order that `accept` takes (a batch
+    // collects runs that can share one process); `accept` runs inside the write transaction.
     std::optional<Task> claim_next(const std::string& worker,
-                                   std::optional<TaskKind> kind = std::nullopt);
+                                   std::optional<TaskKind> kind = std::nullopt,
+                                   const std::function<bool(const Task&)>& accept = nullptr);
 
     // Refreshes the heartbeat. False: the task is no longer running under this worker (it was
     // requeued as stale), and the worker must stop working on it.

@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-cuda}
-rm -rf .device && mkdir -p .device/lib .device/bin
+# .device/state (settled packings brought back from the GPU) is kept.
+rm -rf .device/bin .device/lib && mkdir -p .device/lib .device/bin .device/state
 for exe in "$build/app/silo" "$build/bench_gpu" "$build"/tests/engine/test_*; do
   [ -x "$exe" ] && cp "$exe" .device/bin/
 done

@@ -19,9 +19,12 @@ SimState make_batch(const std::vector<SimState>& runs) {
     b.dt = runs[0].dt;
     b.skin = runs[0].skin;
     b.step = runs[0].step;
-    b.forces_valid = false;
+    // Forces stay valid if every run's are (a resumed batch): computing them again would
+    // advance the tangential springs a second time, and the resume would not be exact.
+    b.forces_valid = true;
     int capacity = 0;
     for (const SimState& r : runs) {
+        b.forces_valid = b.forces_valid && r.forces_valid;
         if (r.runs.size() != 1) throw std::invalid_argument("make_batch: inputs must be single runs");
         if (r.dt != b.dt || r.skin != b.skin || r.step != b.step)
             throw std::invalid_argument("make_batch: runs differ in dt, skin or step");

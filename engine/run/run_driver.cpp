@@ -164,7 +164,8 @@ public:
                 }
                 continue;
             }
-            const bool halt = opt_.halt_after_steps > 0 && steps_this_session >= opt_.halt_after_steps;
+            const bool stop_asked = opt_.stop_request && opt_.stop_request->load();
+            const bool halt = stop_asked || (opt_.halt_after_steps > 0 && steps_this_session >= opt_.halt_after_steps);
             const bool periodic =
                 (opt_.checkpoint_every_steps > 0 && current_step_ % opt_.checkpoint_every_steps == 0) ||
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt).count() >= checkpoint_wall_interval_;
@@ -176,7 +177,9 @@ public:
                 for (RunSlot& r : slots_) {
                     if (r.done) continue;
                     r.summary.status = "interrupted";
-                    r.summary.stop_reason = "halted after " + std::to_string(steps_this_session) + " steps";
+                    r.summary.stop_reason = stop_asked ? "stopped on request (signal) after " + std::to_string(steps_this_session) +
+                                                             " steps; resume continues it"
+                                                       : "halted after " + std::to_string(steps_this_session) + " steps";
                     r.summary.steps = current_step_;
                     r.summary.simulated_time = current_step_ * dt_;
                 }

@@ -9,6 +9,7 @@
 //   result.json        written last: status, exits, wall time, speed
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -40,6 +41,10 @@ struct RunOptions {
     // many steps, leaving no result.json. 0 = off.
     std::int64_t checkpoint_every_steps = 0;
     std::int64_t halt_after_steps = 0;
+    // Set (by a SIGTERM / SIGINT handler, say) to stop cleanly: the runs are checkpointed at the
+    // end of the current chunk and end "interrupted", to be resumed later (Slurm's time limit,
+    // the campaign runner stopping, a device session ending).
+    const std::atomic<bool>* stop_request = nullptr;
     std::string backend_label = "cpu";
     int threads = 0;
 };

@@ -263,6 +263,63 @@ TEST(CampaignRun, KillNineAtRandomMomentsThenResumeGivesIdenticalResults) {
     EXPECT_EQ(got, want) << "results differ from the uninterrupted campaign";
 }
 
+// Batches: compatible discharges share one `silo simulate --batch` process (what fills a GPU).
+// The engine's batch is bit-identical to the runs alone, so the campaign's results must be too;
+// a runner stopped by SIGTERM in the middle of a batch checkpoints it, and the next runner
+// resumes the same batch from there, again with identical results.
+TEST(CampaignRun, BatchedDischargesEqualOneByOneAlsoAfterAStopInTheMiddle) {
+    TempDir tmp;
+    const json campaign = test::tiny_campaign({0.0, 0.25, 0.5, 0.75}, 0.05);
+    const fs::path reference = init_dir(tmp, "alone", campaign);
+    ASSERT_EQ(run_to_end(reference, tmp / "alone-run"), 0);
+
+    const fs::path dir = init_dir(tmp, "batched", campaign);
+    // Stop the runner once the batch has run a while (a checkpoint at 0.05 s wall is written).
+    {
+        Process p(run_args(dir, {"--batch-size", "4", "--heartbeat", "0.2"}), tmp / "batched-stopped");
+        bool batch_running = false;
+        for (int wait = 0; wait < 600 && !batch_running; ++wait) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            if (fs::exists(dir / "batches"))
+                for (const auto& task : fs::directory_iterator(dir / "tasks"))
+                    if (fs::exists(task.path() / "run" / "checkpoints")) {
+                        for (const auto& f : fs::directory_iterator(task.path() / "run" / "checkpoints"))
+                            batch_running = batch_running || f.path().extension() == ".ckpt";
+                    }
+        }
+        ASSERT_TRUE(batch_running) << "the batch never checkpointed";
+        p.kill(SIGTERM);
+        std::cout << "runner stopped mid-batch (exit " << p.exit_code() << "):\n" << p.err() << "\n";
+    }
+    {
+        db::Connection c = open_db(dir);
+        EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'running'"), 0) << "a stop gives tasks back";
+        EXPECT_GT(scalar(c, "SELECT COUNT(*) FROM tasks WHERE kind = 'discharge' AND state = 'pending'"), 0)
+            << "the batch finished before the stop: the test did not test the stop";
+    }
+    ASSERT_EQ(run_to_end(dir, tmp / "batched-run", {"--batch-size", "4"}), 0);
+    db::Connection c = open_db(dir);
+    db::Connection r = open_db(reference);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 5);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'done'"), 5) << "every task done exactly once";
+    // The four discharges ran together: the events say so, and one batch file names them all.
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 4%'"), 8)
+        << "4 started in the first batch, 4 resumed in the second";
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 4, resuming%'"), 4);
+    int batch_files = 0;
+    for (const auto& f : fs::directory_iterator(dir / "batches"))
+        if (f.path().extension() == ".json") {
+            ++batch_files;
+            EXPECT_EQ(json::parse(test::read_file(f.path())).size(), 4u);
+        }
+    EXPECT_EQ(batch_files, 1) << "the resumed batch is the same batch";
+    EXPECT_TRUE(integrity_ok(c));
+    const auto want = physics_results(r);
+    const auto got = physics_results(c);
+    ASSERT_EQ(want.size(), 5u);
+    EXPECT_EQ(got, want) << "batched results differ from the runs alone";
+}
+
 TEST(CampaignRun, TwoRunnersOnOneDirectoryNeverRunATaskTwice) {
     TempDir tmp;
     const fs::path dir = init_dir(tmp, "shared", test::tiny_campaign({0.0, 0.25, 0.5, 0.75}));
