@@ -40,6 +40,7 @@
 #include "engine/physics/segment_geometry.hpp"
 #include "engine/protocols/initial_state.hpp"
 #include "engine/run/run_driver.hpp"
+#include "tests/engine/backend_param.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -112,9 +113,18 @@ json discharge_of(const json& fill, const std::string& initial_state, double ori
 }
 
 RunSummary run(const RunConfig& cfg, const std::string& dir, int threads = 1, bool resume = false,
-               std::int64_t halt_after = 0, std::int64_t checkpoint_every = 0) {
-    auto backend = make_cpu_backend(threads);
+               std::int64_t halt_after = 0, std::int64_t checkpoint_every = 0,
+               const std::string& backend_name = "cpu") {
+    std::unique_ptr<Backend> backend;
+    if (backend_name == "cpu") {
+        backend = make_cpu_backend(threads);
+    } else {
+        std::string why;
+        backend = make_cuda_backend(0, why);
+        if (!backend) throw std::runtime_error("no CUDA backend: " + why);
+    }
     RunOptions opt;
+    opt.backend_label = backend_name;
     opt.out_dir = dir;
     opt.threads = threads;
     opt.resume = resume;
@@ -159,6 +169,22 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 
 #define EXPECT_SAME_BITS(a, b, field) \
     EXPECT_TRUE(same_bits((a).field, (b).field)) << #field " differs"
+
+// The physical state: what the particles are doing, not how the neighbour lists are kept.
+void expect_identical_physics(const SimState& a, const SimState& b) {
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(a.step, b.step);
+    EXPECT_SAME_BITS(a, b, x);
+    EXPECT_SAME_BITS(a, b, v);
+    EXPECT_SAME_BITS(a, b, q);
+    EXPECT_SAME_BITS(a, b, L);
+    EXPECT_SAME_BITS(a, b, F);
+    EXPECT_SAME_BITS(a, b, T);
+    EXPECT_SAME_BITS(a, b, status);
+    EXPECT_SAME_BITS(a, b, exit_step);
+    EXPECT_SAME_BITS(a, b, exit_velocity);
+    EXPECT_SAME_BITS(a, b, wall_history);
+}
 
 void expect_identical_states(const SimState& a, const SimState& b) {
     ASSERT_EQ(a.size(), b.size());
@@ -416,19 +442,19 @@ TEST(Determinism, FillAndDischargeSameBitsWithOneAndTwoThreads) {
 // process had been killed after writing more of run.h5 than the newest checkpoint covers --
 // the newest checkpoint is deleted and the run resumed to its end. Both must agree bit for bit.
 void expect_resume_equals_straight(const RunConfig& cfg, const TempDir& tmp, std::int64_t halt,
-                                   std::int64_t every, int threads) {
+                                   std::int64_t every, int threads, const std::string& backend = "cpu") {
     const std::string straight = tmp.sub("straight"), halted = tmp.sub("halted");
-    const RunSummary ref = run(cfg, straight, threads);
+    const RunSummary ref = run(cfg, straight, threads, false, 0, 0, backend);
     ASSERT_GT(ref.steps, 2 * halt) << "the run ends before the second halt; choose a smaller halt";
 
-    RunSummary s = run(cfg, halted, threads, false, halt, every);
+    RunSummary s = run(cfg, halted, threads, false, halt, every, backend);
     EXPECT_EQ(s.status, "interrupted");
     EXPECT_EQ(s.steps, halt);
     EXPECT_FALSE(fs::exists(halted + "/result.json"));
     EXPECT_FALSE(fs::exists(halted + "/final_state.ckpt"));
     EXPECT_TRUE(fs::exists(halted + "/run.h5"));
 
-    s = run(cfg, halted, threads, true, halt, every);
+    s = run(cfg, halted, threads, true, halt, every, backend);
     EXPECT_EQ(s.status, "interrupted");
     EXPECT_EQ(s.steps, 2 * halt);
     EXPECT_FALSE(fs::exists(halted + "/result.json"));
@@ -452,7 +478,7 @@ void expect_resume_equals_straight(const RunConfig& cfg, const TempDir& tmp, std
                   older_progress.file_extent.timeseries_rows);
     }
 
-    const RunSummary fin = run(cfg, halted, threads, true);
+    const RunSummary fin = run(cfg, halted, threads, true, 0, 0, backend);
     EXPECT_EQ(fin.status, ref.status);
     EXPECT_EQ(fin.stop_reason, ref.stop_reason);
     EXPECT_EQ(fin.steps, ref.steps);
@@ -462,23 +488,127 @@ void expect_resume_equals_straight(const RunConfig& cfg, const TempDir& tmp, std
     expect_same_result(read_json(straight + "/result.json"), read_json(halted + "/result.json"));
 }
 
-TEST(Resume, FillHaltedTwiceAndResumedIsBitIdentical) {
+// On every backend: the GPU's resume must be exact too.
+class Resume : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Resume, FillHaltedTwiceAndResumedIsBitIdentical) {
+    SILO_BACKEND_OR_SKIP(probe, GetParam());
     TempDir tmp;
     json fill = sphere_fill(100, 7);
     fill["time"]["snapshot_interval"] = 0.05;
-    expect_resume_equals_straight(parse_run_config(fill), tmp, 10000, 3000, 1);
+    expect_resume_equals_straight(parse_run_config(fill), tmp, 10000, 3000, 1, GetParam());
 }
 
-TEST(Resume, RotatingDischargeHaltedTwiceAndResumedIsBitIdentical) {
+TEST_P(Resume, RotatingDischargeHaltedTwiceAndResumedIsBitIdentical) {
+    SILO_BACKEND_OR_SKIP(probe, GetParam());
     TempDir tmp;
     const json fill = rod_fill(100, 13);
     ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
     json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), 0.04, 1.0, 0.25);
     dj["time"]["snapshot_interval"] = 0.05;
     TempDir runs;
-    expect_resume_equals_straight(parse_run_config(dj), runs, 7000, 2000, 1);
+    expect_resume_equals_straight(parse_run_config(dj), runs, 7000, 2000, 1, GetParam());
     RunFileReader f(runs.sub("halted/run.h5"));
     EXPECT_GT(f.exits().size(), 0u) << "the discharge should have let particles out";
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_backends()));
+
+// ---------------------------------------------------------------------------------------------
+// Batches: several runs in one process equal the same runs alone, also through a resume
+
+// Different rotation rates and orifices in one batch: each run's state, exit log and run file
+// equal the run alone (run files up to the rebuild counter, which is the batch's), also when
+// the batch is halted and resumed from its checkpoints.
+TEST(Batch, RunsOfABatchEqualTheRunsAloneAlsoWhenResumed) {
+    TempDir tmp;
+    const json fill = rod_fill(100, 21);
+    ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
+    std::vector<RunConfig> configs;
+    std::vector<std::string> alone, batched;
+    const double rates[] = {0.0, 0.5, 1.28};
+    const double orifices[] = {0.04, 0.045, 0.04};
+    for (int k = 0; k < 3; ++k) {
+        json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), orifices[k], rates[k], 0.12);
+        dj["name"] = "d" + std::to_string(k);
+        dj["time"]["snapshot_interval"] = 0.04;
+        configs.push_back(parse_run_config(dj));
+        alone.push_back(tmp.sub("alone" + std::to_string(k)));
+        batched.push_back(tmp.sub("batched" + std::to_string(k)));
+        ASSERT_NE(run(configs.back(), alone.back()).status, "failed");
+    }
+    auto cpu = make_cpu_backend(1);
+    RunOptions opt;
+    opt.halt_after_steps = 5000;
+    opt.checkpoint_every_steps = 2000;
+    for (const RunSummary& s : run_batch(configs, batched, *cpu, opt)) EXPECT_EQ(s.status, "interrupted");
+    opt.resume = true;
+    opt.halt_after_steps = 0;
+    run_batch(configs, batched, *cpu, opt);
+    for (int k = 0; k < 3; ++k) {
+        SCOPED_TRACE("run " + std::to_string(k));
+        // Lists and rebuild counts are the batch's (it rebuilds when any run needs it).
+        expect_identical_physics(load_state(alone[k] + "/final_state.ckpt"), load_state(batched[k] + "/final_state.ckpt"));
+        RunFileReader a(alone[k] + "/run.h5"), b(batched[k] + "/run.h5");
+        EXPECT_EQ(a.exits().size(), b.exits().size());
+        for (const char* column : {"time", "kinetic_translational", "kinetic_rotational", "exited", "pair_contacts"})
+            EXPECT_EQ(a.timeseries(column), b.timeseries(column)) << column;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// CPU and GPU
+
+// The same discharge from the same state on both backends: particle by particle for the first
+// 3000 steps (the backends share the physics source and are built without contractions, so
+// positions agree far inside 1e-9 m), then the flow rate over a long run within error bars.
+TEST(CpuAndGpu, SameDischargeAgreesParticleByParticleAndInFlowRate) {
+    SILO_BACKEND_OR_SKIP(gpu_probe, "cuda");
+    TempDir tmp;
+    json fill = sphere_fill(400, 11);
+    fill["silo"]["diameter"] = 0.08;
+    ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
+    const SimState settled = load_state(tmp.sub("fill/final_state.ckpt"));
+    const json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), 0.04, 0.32, 1.5);
+    const RunConfig cfg = parse_run_config(dj);
+    {
+        SimState start = make_discharge_start(cfg);
+        auto cpu = make_cpu_backend(1);
+        std::string why;
+        auto gpu = make_cuda_backend(0, why);
+        cpu->upload(start);
+        gpu->upload(start);
+        double worst = 0.0;
+        for (int chunk = 0; chunk < 3; ++chunk) {
+            cpu->advance(1000, false);
+            gpu->advance(1000, false);
+            SimState a, b;
+            cpu->download(a);
+            gpu->download(b);
+            ASSERT_EQ(a.size(), b.size());
+            for (int i = 0; i < a.size(); ++i) worst = std::max(worst, norm(a.x[i] - b.x[i]));
+        }
+        std::printf("CPU vs GPU, 3000 steps of %d spheres: largest position difference %.3g m\n", settled.size(), worst);
+        EXPECT_LT(worst, 1e-9);
+    }
+    const RunSummary on_cpu = run(cfg, tmp.sub("cpu"));
+    const RunSummary on_gpu = run(cfg, tmp.sub("gpu"), 1, false, 0, 0, "cuda");
+    // Rates from the exit logs over the same window; Poisson errors.
+    auto rate = [&](const std::string& dir, double& err) {
+        RunFileReader f(dir + "/run.h5");
+        const auto ex = f.exits();
+        const double t0 = 0.3, t1 = 1.5;
+        int n = 0;
+        for (const ExitRecord& e : ex) n += e.time > t0 && e.time <= t1;
+        err = std::sqrt(std::max(1, n)) / (t1 - t0);
+        return n / (t1 - t0);
+    };
+    double ec = 0, eg = 0;
+    const double qc = rate(tmp.sub("cpu"), ec), qg = rate(tmp.sub("gpu"), eg);
+    std::printf("flow rate: CPU %.1f +- %.1f /s, GPU %.1f +- %.1f /s (%lld / %lld exits)\n", qc, ec, qg, eg,
+                static_cast<long long>(on_cpu.exits), static_cast<long long>(on_gpu.exits));
+    EXPECT_GT(qc, 20.0) << "the discharge should flow";
+    EXPECT_LT(std::abs(qc - qg), 3.0 * std::hypot(ec, eg));
 }
 
 // ---------------------------------------------------------------------------------------------
