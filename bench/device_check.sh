@@ -11,7 +11,7 @@ nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm 
 cat "$OUT/gpu.txt"
 for t in "$B"/test_*; do
   name=$(basename "$t")
-  "$t" --gtest_filter="${SILO_TEST_FILTER:-*cuda*}" > "$OUT/$name.txt" 2>&1
+  "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$name.txt" 2>&1
   echo "$name rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
   grep -E '^\[  FAILED  \]|Failure|SKIPPED' "$OUT/$name.txt" | head -5
 done

@@ -56,6 +56,9 @@ inline void refresh_derived(SimState& s) {
     }
 }
 
+// Test names end in /cpu or /cuda (filter with --gtest_filter='*/cuda').
+inline std::string backend_name(const ::testing::TestParamInfo<std::string>& info) { return info.param; }
+
 inline const std::vector<std::string>& all_backends() {
     static const std::vector<std::string> b = {"cpu", "cuda"};
     return b;

@@ -187,4 +187,4 @@ TEST_P(Collisions, RestitutionIndependentOfSpeed) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Collisions, ::testing::ValuesIn(silo::test::all_backends()));
+INSTANTIATE_TEST_SUITE_P(Backends, Collisions, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);

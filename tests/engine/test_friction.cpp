@@ -171,4 +171,4 @@ TEST_P(Friction, SphereSlipsAboveSevenHalvesMu) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Friction, ::testing::ValuesIn(silo::test::all_backends()));
+INSTANTIATE_TEST_SUITE_P(Backends, Friction, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);

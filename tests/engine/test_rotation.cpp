@@ -179,4 +179,4 @@ TEST_P(Rotation, FreeSphereKeepsOmega) {
     EXPECT_NEAR(norm(s.x[0] - Vec3{0.0, 0.0, 1.0}), 0.0, 1e-15);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Rotation, ::testing::ValuesIn(silo::test::all_backends()));
+INSTANTIATE_TEST_SUITE_P(Backends, Rotation, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);

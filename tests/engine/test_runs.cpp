@@ -512,7 +512,7 @@ TEST_P(Resume, RotatingDischargeHaltedTwiceAndResumedIsBitIdentical) {
     EXPECT_GT(f.exits().size(), 0u) << "the discharge should have let particles out";
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_backends()));
+INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);
 
 // ---------------------------------------------------------------------------------------------
 // Batches: several runs in one process equal the same runs alone, also through a resume

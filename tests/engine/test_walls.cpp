@@ -494,4 +494,4 @@ TEST_P(Walls, RodLyingAcrossTheEdgeRestsOnEdgeAndEnd) {
     EXPECT_LT(norm(s.omega[0]), 1e-4);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, Walls, ::testing::ValuesIn(silo::test::all_backends()));
+INSTANTIATE_TEST_SUITE_P(Backends, Walls, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);
