@@ -20,3 +20,5 @@ state=.device/state/rods33-10k.ckpt
 echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"
 SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_plain.json" 2> "$OUT/bench_plain.err"
 echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
+SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
+echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"

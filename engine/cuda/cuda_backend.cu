@@ -43,16 +43,11 @@ __device__ bool rebuild_needed(const Control c, double limit2) {
 
 int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
-// In a graph, the last block to finish decides whether the rebuild branch (a conditional
-// node) runs this step, so a step without rebuild costs no rebuild launches at all.
-__global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Control c,
-                        double limit2, cudaGraphConditionalHandle branch, int decide) {
-    const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    double d2 = 0.0;
-    if (i < p.n) {
-        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
-        d2 = p.displacement2[i];
-    }
+// The largest end displacement of the block's particles goes into control word 0. In a graph,
+// the last block to finish then decides whether the rebuild branch (a conditional node) runs
+// next, so a step without rebuild costs no rebuild launches at all.
+__device__ void reduce_displacement_and_decide(double d2, Control c, double limit2,
+                                               cudaGraphConditionalHandle branch, int decide) {
     for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
     if ((threadIdx.x & 31) == 0 && d2 > 0.0)
         atomicMax(&c.word[0], static_cast<unsigned long long>(__double_as_longlong(d2)));
@@ -71,6 +66,31 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
         cudaGraphSetConditional(branch, (forced || worst > limit2) ? 1u : 0u);
         c.word[4] = 0ULL;
     }
+}
+
+__global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Control c,
+                        double limit2, cudaGraphConditionalHandle branch, int decide) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    double d2 = 0.0;
+    if (i < p.n) {
+        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
+        d2 = p.displacement2[i];
+    }
+    reduce_displacement_and_decide(d2, c, limit2, branch, decide);
+}
+
+// The end of one step and the start of the next in one pass over the particles (both are
+// per-particle; only the rebuild decision between them is global, and it comes last).
+__global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
+                               Control c, double limit2, cudaGraphConditionalHandle branch) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    double d2 = 0.0;
+    if (i < p.n) {
+        finish_step(p, nb, runs, i, dt, true);
+        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
+        d2 = p.displacement2[i];
+    }
+    reduce_displacement_and_decide(d2, c, limit2, branch, 1);
 }
 
 __global__ void k_rb_clear(Control c, double limit2, int* cell_count, int ncells) {
@@ -157,24 +177,26 @@ __global__ void k_rb_reverse(Control c, double limit2, ParticleView p, const Run
 
 // One thread per slot (slot k of particle i, k-major like the layout): a warp works on
 // neighbouring memory, and the expensive contact geometry is spread over many more threads.
-__global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt) {
+// Thread 0 also closes the step's bookkeeping: every reader of the rebuild words (the rebuild
+// kernels) ran before, and the next writers (the next begin) run after this kernel. The step
+// counter counts steps whose forces are done; the next begin reads it.
+__global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
+                       Control c, double limit2, bool step_done) {
     const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
     const int i = static_cast<int>(t % p.n);
     const int k = static_cast<int>(t / p.n);
     if (k < nb.capacity && k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
-}
-
-__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                         bool kick, Control c, double limit2) {
-    const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
-    if (i == 0) {
-        // Every reader of the control words ran in earlier kernels of this step.
+    if (t == 0) {
         if (rebuild_needed(c, limit2)) c.word[2] += 1;
         c.word[0] = 0ULL;
         c.word[1] = 0ULL;
-        if (kick) c.word[3] += 1;
+        if (step_done) c.word[3] += 1;
     }
+}
+
+__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
 }
 
 // Whole-system figures in one block: strided per-thread sums, then a fixed tree: deterministic.
@@ -230,7 +252,9 @@ public:
         check(cudaSetDevice(device_), "cudaSetDevice");
         check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
         check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
-        use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;  // for comparisons
+        // For comparisons (bench/RESULTS.md): the graph variants before the current one.
+        use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
+        fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
         control_.resize(5);
         overflow_.resize(1);
     }
@@ -490,12 +514,15 @@ private:
         k_rb_reverse<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, nb);
     }
 
-    void launch_forces(bool kick, bool record) {
-        const ParticleView p = pview(record);
-        const NeighborView nb = nview(record);
+    void launch_pair(bool kick, bool record) {
         const long long slots = static_cast<long long>(n_) * capacity_;
-        k_pair<<<static_cast<int>((slots + kThreads - 1) / kThreads), kThreads, 0, stream_>>>(p, nb, runs_.data(), meta_.dt);
-        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(p, nb, runs_.data(), meta_.dt, kick, control(), limit2());
+        k_pair<<<static_cast<int>((slots + kThreads - 1) / kThreads), kThreads, 0, stream_>>>(
+            pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(), kick);
+    }
+
+    void launch_forces(bool kick, bool record) {
+        launch_pair(kick, record);
+        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick);
     }
 
     void launch_rebuild_and_forces(bool kick, bool record) {
@@ -508,16 +535,44 @@ private:
         launch_rebuild_and_forces(true, record);
     }
 
-    // One step captured with the rebuild as a conditional node (CUDA 12.4+ graphs).
-    void capture_step_conditional() {
+    cudaGraphConditionalHandle new_branch() {
+        cudaStreamCaptureStatus status;
+        cudaGraph_t graph;
+        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, nullptr, nullptr, nullptr), "capture info");
+        cudaGraphConditionalHandle branch;
+        check(cudaGraphConditionalHandleCreate(&branch, graph, 0, cudaGraphCondAssignDefault), "conditional handle");
+        return branch;
+    }
+
+    // `steps` steps with the rebuild as a conditional node (CUDA 12.4+ graphs) and the end of
+    // each step fused with the start of the next: per step one pair kernel and one particle
+    // kernel, plus the rebuild branch when it is taken.
+    void capture_steps_conditional(int steps) {
+        cudaGraphConditionalHandle branch = new_branch();
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
+        for (int k = 0; k < steps; ++k) {
+            add_rebuild_branch(branch);
+            launch_pair(true, false);
+            if (k + 1 == steps || !fuse_) {
+                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true);
+                if (k + 1 < steps) {  // unfused, for comparisons: begin as its own kernel
+                    branch = new_branch();
+                    k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
+                }
+            } else {
+                branch = new_branch();
+                k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
+                                                                          control(), limit2(), branch);
+            }
+        }
+    }
+
+    // The rebuild kernels as the body of a conditional node set by the kernel just captured.
+    void add_rebuild_branch(cudaGraphConditionalHandle branch) {
         cudaStreamCaptureStatus status;
         cudaGraph_t graph;
         const cudaGraphNode_t* deps = nullptr;
         size_t ndeps = 0;
-        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, nullptr, nullptr, nullptr), "capture info");
-        cudaGraphConditionalHandle branch;
-        check(cudaGraphConditionalHandleCreate(&branch, graph, 0, cudaGraphCondAssignDefault), "conditional handle");
-        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
         check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, &deps, nullptr, &ndeps), "capture info");
         cudaGraphNodeParams cp = {};
         cp.type = cudaGraphNodeTypeConditional;
@@ -531,7 +586,6 @@ private:
         launch_rebuild(side_);
         check(cudaStreamEndCapture(side_, &body), "body capture end");
         check(cudaStreamUpdateCaptureDependencies(stream_, &node, nullptr, 1, cudaStreamSetCaptureDependencies), "capture deps");
-        launch_forces(true, false);
     }
 
     cudaGraphExec_t graph_of_steps(int steps) {
@@ -542,7 +596,7 @@ private:
         if (use_conditional_) {
             try {
                 check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
-                for (int k = 0; k < steps; ++k) capture_step_conditional();
+                capture_steps_conditional(steps);
                 check(cudaStreamEndCapture(stream_, &g), "end capture");
                 check(cudaGraphInstantiate(&exec, g, 0), "instantiate");
                 cudaGraphDestroy(g);
@@ -636,6 +690,7 @@ private:
     cudaStream_t stream_{};
     cudaStream_t side_{};  // captures the conditional rebuild branch
     bool use_conditional_ = true;
+    bool fuse_ = true;
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;
