@@ -10,6 +10,7 @@
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
+#include "campaign/slurm.hpp"
 #include "campaign/layout.hpp"
 #include "db/campaign_db.hpp"
 #include "engine/version.hpp"
@@ -161,6 +162,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
             out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
                 << *t.error << "\n";
     }
+    slurm::print_status(dir, out);  // nothing unless the campaign was submitted to Slurm
 }
 
 }  // namespace silo::campaign

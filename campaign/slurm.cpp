@@ -647,6 +647,96 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
 
 // ---- sync -------------------------------------------------------------------------------------
 
+namespace {
+
+// Slurm's state of the elements that jobs.json lists as submitted: squeue (-t all also shows
+// those that ended within MinJobAge), then sacct for the ones that left the queue.
+struct QueueStates {
+    bool known = true;                         // false: squeue could not be asked
+    std::map<std::string, std::string> state;  // "job_index" (or "job" / "job_[a-b]") -> state
+};
+
+QueueStates query_queue(const json& jobs) {
+    QueueStates r;
+    std::set<std::string> job_ids;
+    for (const auto& s : jobs["submissions"])
+        for (const auto& [i, e] : s["elements"].items())
+            if (e.value("state", "") == "submitted") job_ids.insert(s.at("job_id").get<std::string>());
+    if (job_ids.empty()) return r;
+    std::string list;
+    for (const auto& j : job_ids) list += (list.empty() ? "" : ",") + j;
+    const Captured q = run_program({"squeue", "-h", "-r", "-t", "all", "-o", "%i %T", "-j", list});
+    // squeue fails ("Invalid job id specified") once every job has left.
+    if (!q.started || (!q.ok() && q.err.find("Invalid job id") == std::string::npos)) r.known = false;
+    std::istringstream lines(q.out);
+    std::string id, state;
+    while (lines >> id >> state) r.state[id] = state;
+    const Captured a = run_program({"sacct", "-n", "-P", "-X", "-o", "JobID,State", "-j", list});
+    if (a.ok()) {
+        std::istringstream al(a.out);
+        std::string line;
+        while (std::getline(al, line)) {
+            const auto bar = line.find('|');
+            if (bar == std::string::npos) continue;
+            const std::string jid = line.substr(0, bar);
+            std::string st = line.substr(bar + 1);
+            if (const auto sp = st.find(' '); sp != std::string::npos) st.resize(sp);  // "CANCELLED by 0"
+            if (!r.state.count(jid)) r.state[jid] = st;
+        }
+    }
+    return r;
+}
+
+// The state Slurm gives element `index` of `job`: its own line, the whole array's, or a
+// non-expanded pending range.
+std::string element_state(const QueueStates& q, const std::string& job, const std::string& index) {
+    if (auto it = q.state.find(job + "_" + index); it != q.state.end()) return it->second;
+    if (auto it = q.state.find(job); it != q.state.end()) return it->second;
+    for (const auto& [id, st] : q.state)
+        if (id.rfind(job + "_[", 0) == 0) return st;
+    return q.known ? "gone from the queue" : "unknown (squeue unavailable)";
+}
+
+}  // namespace
+
+void print_status(const fs::path& campaign_dir, std::ostream& out) {
+    const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
+    if (!fs::exists(layout::jobs(dir))) return;
+    const json jobs = load_jobs(dir);
+    const QueueStates queue = query_queue(jobs);
+    std::map<std::string, int> by_state;  // jobs.json state, or Slurm's for submitted elements
+    std::vector<std::string> running;
+    int total = 0;
+    for (const auto& s : jobs["submissions"]) {
+        const std::string job = s.at("job_id").get<std::string>();
+        for (const auto& [index, e] : s["elements"].items()) {
+            ++total;
+            std::string st = e.value("state", "?");
+            if (st == "submitted") {
+                st = element_state(queue, job, index);
+                const bool has_result = fs::exists(layout::result(campaign::layout::task_dir(dir, e.value("task", ""))));
+                if (has_result) st += ", result waiting for sync";
+                if (st == "RUNNING") running.push_back("  " + job + "_" + index + "  task " + e.value("task", "?"));
+            } else {
+                st = "synced: " + st;
+            }
+            ++by_state[st];
+        }
+    }
+    out << "\nSlurm (" << jobs["submissions"].size() << " submission" << (jobs["submissions"].size() == 1 ? "" : "s")
+        << ", " << total << " elements):";
+    for (const auto& [st, n] : by_state) out << "\n  " << n << " " << st;
+    out << "\n";
+    if (!running.empty()) {
+        out << "running in Slurm:\n";
+        for (const auto& line : running) out << line << "\n";
+    }
+    if (by_state.count("gone from the queue"))
+        out << "elements gone from the queue without a result: `silo campaign sync " << campaign_dir.string()
+            << "` marks them lost, `submit` sends them again\n";
+}
+
+
 SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
     const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
     if (!fs::exists(campaign::layout::database(dir)))
@@ -656,36 +746,9 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
 
     // Ask Slurm first, read the results after: an element that is not in the queue any more and
     // has left no result then really ended without one.
-    std::set<std::string> job_ids;
-    for (const auto& s : jobs["submissions"])
-        for (const auto& [i, e] : s["elements"].items())
-            if (e.value("state", "") == "submitted") job_ids.insert(s.at("job_id").get<std::string>());
-    std::map<std::string, std::string> queue_state;  // "job_index" -> state
-    bool queue_known = true;
-    if (!job_ids.empty()) {
-        std::string list;
-        for (const auto& j : job_ids) list += (list.empty() ? "" : ",") + j;
-        const Captured q = run_program({"squeue", "-h", "-r", "-t", "all", "-o", "%i %T", "-j", list});
-        // `-t all`: also the elements that ended within MinJobAge (CANCELLED, TIMEOUT,
-        // NODE_FAIL, ...). squeue fails ("Invalid job id specified") once every job has left.
-        if (!q.started || (!q.ok() && q.err.find("Invalid job id") == std::string::npos)) queue_known = false;
-        std::istringstream lines(q.out);
-        std::string id, state;
-        while (lines >> id >> state) queue_state[id] = state;
-        const Captured a = run_program({"sacct", "-n", "-P", "-X", "-o", "JobID,State", "-j", list});
-        if (a.ok()) {
-            std::istringstream al(a.out);
-            std::string line;
-            while (std::getline(al, line)) {
-                const auto bar = line.find('|');
-                if (bar == std::string::npos) continue;
-                const std::string jid = line.substr(0, bar);
-                std::string st = line.substr(bar + 1);
-                if (const auto sp = st.find(' '); sp != std::string::npos) st.resize(sp);  // "CANCELLED by 0"
-                if (!queue_state.count(jid)) queue_state[jid] = st;
-            }
-        }
-    }
+    const QueueStates queue = query_queue(jobs);
+    const std::map<std::string, std::string>& queue_state = queue.state;
+    const bool queue_known = queue.known;
     static const std::set<std::string> active = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED",
                                                  "RESIZING", "SUSPENDED", "REQUEUE_HOLD", "REQUEUE_FED", "SIGNALING",
                                                  "STAGE_OUT", "RESV_DEL_HOLD"};

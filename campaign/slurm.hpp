@@ -66,4 +66,8 @@ struct SyncReport {
 };
 SyncReport sync(const std::filesystem::path& campaign_dir, std::ostream& out);
 
+// For `silo campaign status`: the campaign's Slurm elements by state (as squeue / sacct see the
+// ones in flight), and those running. Prints nothing for a campaign never submitted.
+void print_status(const std::filesystem::path& campaign_dir, std::ostream& out);
+
 }  // namespace silo::campaign::slurm

@@ -115,11 +115,15 @@ kill)
     fail "task $1 never checkpointed"
   }
   e0=$(running_element "${ids[0]}"); [ -n "$e0" ] || fail "no element for ${ids[0]}"
+  # campaign status shows what Slurm says of the elements.
+  "$SILO" campaign status "$T/c" | tee "$T/status1"
+  grep -q '^Slurm (' "$T/status1" || fail "status shows no Slurm section"
+  grep -q "^  ${e0}  task ${ids[0]}" "$T/status1" || fail "status does not list $e0 as running"
   scancel "$e0"
   running_element "${ids[1]}" >/dev/null
   pid=""
   for p in /proc/[0-9]*; do
-    if [ "$(readlink "$p/cwd" 2>/dev/null)" = "$T/c/tasks/${ids[1]}" ] && grep -qa simulate "$p/cmdline" 2>/dev/null; then
+    if grep -qa "${ids[1]}/task.json" "$p/cmdline" 2>/dev/null && grep -qa simulate "$p/cmdline" 2>/dev/null; then
       pid=${p#/proc/}
     fi
   done
