@@ -84,11 +84,17 @@ SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, cons
         nb.history[slot] = zero3();
         o = no_contact();
     }
-    nb.pair_force[slot] = o.force_on_a;
-    nb.pair_torque_a[slot] = o.torque_on_a;
-    nb.pair_torque_b[slot] = o.torque_on_b;
+    // Most slots of a list with a skin are not touching (about 4 in 5 in a packing of rods):
+    // their results are only the overlap 0, and the gather below reads nothing else of them.
+    // That halves the memory traffic of a step; the sums are the same bits (adding +0.0 to a sum
+    // that starts at +0.0 never changes it).
     nb.pair_overlap[slot] = o.overlap;
-    if (nb.pair_point) nb.pair_point[slot] = o.point;
+    if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
+        nb.pair_force[slot] = o.force_on_a;
+        nb.pair_torque_a[slot] = o.torque_on_a;
+        nb.pair_torque_b[slot] = o.torque_on_b;
+        if (nb.pair_point) nb.pair_point[slot] = o.point;
+    }
 }
 
 // Contact forces of every slot in particle i's half list.
@@ -111,15 +117,19 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     double max_ov = 0.0;
     for (int k = 0; k < nb.count[i]; ++k) {
         const int slot = slot_of(nb, i, k);
+        const double ov = nb.pair_overlap[slot];
+        if (ov == 0.0) continue;  // open: no force (its other results are stale); NaN goes on
         F += nb.pair_force[slot];
         T += nb.pair_torque_a[slot];
-        max_ov = fmax(max_ov, nb.pair_overlap[slot]);
+        max_ov = fmax(max_ov, ov);
     }
     for (int k = 0; k < nb.reverse_count[i]; ++k) {
         const int slot = nb.reverse_slot[slot_of(nb, i, k)];
+        const double ov = nb.pair_overlap[slot];
+        if (ov == 0.0) continue;
         F -= nb.pair_force[slot];
         T += nb.pair_torque_b[slot];
-        max_ov = fmax(max_ov, nb.pair_overlap[slot]);
+        max_ov = fmax(max_ov, ov);
     }
     const BodyState a = body_of(p, rp, i);
     const WallSum w = wall_contacts(rp.contact, rp.silo, a, (p.status[i] & kExited) != 0,
