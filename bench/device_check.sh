@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
 # scripts/pack_device.sh here): the *cuda* instances of the physics tests, then bench_gpu with the
-# conditional-node graph and with the plain graph. Everything lands in $OUT.
+# bench_gpu first (the figures of
+# bench/RESULTS.md), then the tests, then bench_gpu with the plain and the unfused graphs. Everything lands in $OUT.
 set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 B=.device/bin
@@ -9,15 +10,15 @@ OUT=${OUT:-/tmp/silo-device-out}
 mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > "$OUT/gpu.txt" 2>&1
 cat "$OUT/gpu.txt"
+state=.device/state/rods33-10k.ckpt
+"$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
+echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"
 for t in "$B"/test_*; do
   name=$(basename "$t")
   "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$name.txt" 2>&1
   echo "$name rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
   grep -E '^\[  FAILED  \]|Failure|SKIPPED' "$OUT/$name.txt" | head -5
 done
-state=.device/state/rods33-10k.ckpt
-"$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
-echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"
 SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_plain.json" 2> "$OUT/bench_plain.err"
 echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
 SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
