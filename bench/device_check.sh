@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
-# scripts/pack_device.sh here): the *cuda* instances of the physics tests, then bench_gpu with the
-# bench_gpu first (the figures of
-# bench/RESULTS.md), then the tests, then bench_gpu with the plain and the unfused graphs. Everything lands in $OUT.
+# scripts/pack_device.sh here): bench_gpu first (the figures of bench/RESULTS.md), then the
+# /cuda instances of the physics and run tests, then bench_gpu with the plain graph and with the
+# unfused step (for comparison). Everything lands in $OUT.
 set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 B=.device/bin
