@@ -17,7 +17,11 @@ SimState make_batch(const std::vector<SimState>& runs) {
     if (runs.empty()) throw std::invalid_argument("make_batch: no runs");
     SimState b;
     b.dt = runs[0].dt;
-    b.skin = runs[0].skin;
+    // The largest skin serves every run: its lists hold all their pairs and more, and a pair
+    // that is not touching contributes nothing, so a run gives the same bits with any skin that
+    // is at least its own (only the rebuilds differ).
+    b.skin = 0.0;
+    for (const SimState& r : runs) b.skin = std::max(b.skin, r.skin);
     b.step = runs[0].step;
     // Forces stay valid if every run's are (a resumed batch): computing them again would
     // advance the tangential springs a second time, and the resume would not be exact.
@@ -26,8 +30,8 @@ SimState make_batch(const std::vector<SimState>& runs) {
     for (const SimState& r : runs) {
         b.forces_valid = b.forces_valid && r.forces_valid;
         if (r.runs.size() != 1) throw std::invalid_argument("make_batch: inputs must be single runs");
-        if (r.dt != b.dt || r.skin != b.skin || r.step != b.step)
-            throw std::invalid_argument("make_batch: runs differ in dt, skin or step");
+        if (r.dt != b.dt || r.step != b.step)
+            throw std::invalid_argument("make_batch: runs differ in dt or step");
         capacity = std::max(capacity, r.capacity);
     }
     b.capacity = capacity;

@@ -9,8 +9,8 @@
 
 namespace silo {
 
-// Concatenates single-run states (same dt and skin). Their neighbour lists and histories are
-// carried over with shifted indices.
+// Concatenates single-run states (same dt and step; shapes may differ: the batch takes the
+// largest skin). Their neighbour lists and histories are carried over with shifted indices.
 SimState make_batch(const std::vector<SimState>& runs);
 
 // The k-th run of a batch as a single-run state (indices shifted back).

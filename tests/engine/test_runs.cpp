@@ -522,14 +522,18 @@ INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_b
 // the batch is halted and resumed from its checkpoints.
 TEST(Batch, RunsOfABatchEqualTheRunsAloneAlsoWhenResumed) {
     TempDir tmp;
+    // Rods and spheres together: different shapes, hence different skins.
     const json fill = rod_fill(100, 21);
+    const json spheres = sphere_fill(100, 23);
     ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
+    ASSERT_EQ(run(parse_run_config(spheres), tmp.sub("spheres")).status, "completed");
     std::vector<RunConfig> configs;
     std::vector<std::string> alone, batched;
-    const double rates[] = {0.0, 0.5, 1.28};
-    const double orifices[] = {0.04, 0.045, 0.04};
-    for (int k = 0; k < 3; ++k) {
-        json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), orifices[k], rates[k], 0.12);
+    const double rates[] = {0.0, 0.5, 1.28, 0.32};
+    const double orifices[] = {0.04, 0.045, 0.04, 0.035};
+    for (int k = 0; k < 4; ++k) {
+        json dj = k < 3 ? discharge_of(fill, tmp.sub("fill/final_state.ckpt"), orifices[k], rates[k], 0.12)
+                        : discharge_of(spheres, tmp.sub("spheres/final_state.ckpt"), orifices[k], rates[k], 0.12);
         dj["name"] = "d" + std::to_string(k);
         dj["time"]["snapshot_interval"] = 0.04;
         configs.push_back(parse_run_config(dj));
@@ -545,7 +549,7 @@ TEST(Batch, RunsOfABatchEqualTheRunsAloneAlsoWhenResumed) {
     opt.resume = true;
     opt.halt_after_steps = 0;
     run_batch(configs, batched, *cpu, opt);
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 4; ++k) {
         SCOPED_TRACE("run " + std::to_string(k));
         // Lists and rebuild counts are the batch's (it rebuilds when any run needs it).
         expect_identical_physics(load_state(alone[k] + "/final_state.ckpt"), load_state(batched[k] + "/final_state.ckpt"));
