@@ -61,6 +61,7 @@ struct RunArgs {
     int workers = 0;
     int threads = 0;
     int batch_size = 0;
+    int max_tasks = 0;
     std::string backend = "cpu";
     std::string gpus;
     double stale_after = 120;
@@ -94,6 +95,7 @@ int run_run(const RunArgs& a) {
         o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
         // One 10k-particle run leaves a GPU mostly idle: batch there by default (bench/RESULTS.md).
         o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
+        o.max_tasks = a.max_tasks;
         o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
         o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
         using D = campaign::RunnerOptions::Display;
@@ -132,6 +134,11 @@ int run_run(const RunArgs& a) {
     if (c.failed > 0) {
         std::cerr << "some tasks failed: `silo campaign status " << a.dir << "` lists them with their reasons\n";
         return 1;
+    }
+    if (c.pending > 0 && o.max_tasks > 0 && r.completed >= o.max_tasks) {
+        std::cerr << "--max-tasks " << o.max_tasks << " reached; `silo campaign run " << a.dir
+                  << "` goes on with the " << c.pending << " pending\n";
+        return 0;
     }
     if (c.pending > 0) return 1;  // blocked (by a failed fill) or left for another runner
     return 0;
@@ -284,6 +291,8 @@ void register_campaign(CLI::App& app) {
     c_run->add_option("--threads", run->threads, "Threads of each task (default: cores / workers)")->check(CLI::PositiveNumber);
     c_run->add_option("--batch-size", run->batch_size,
                       "Runs per simulate process, advanced together (default: 16 with cuda, else 1)")
+        ->check(CLI::PositiveNumber);
+    c_run->add_option("--max-tasks", run->max_tasks, "Claim at most N tasks, finish them and stop")
         ->check(CLI::PositiveNumber);
     c_run->add_option("--backend", run->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
     c_run->add_option("--gpus", run->gpus, "GPUs for the workers, round robin: 'all' or a list such as 0,1 (cuda)");

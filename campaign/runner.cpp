@@ -15,6 +15,7 @@
 #include <deque>
 #include <fstream>
 #include <future>
+#include <limits>
 #include <mutex>
 #include <ostream>
 #include <sstream>
@@ -142,6 +143,7 @@ class Runner {
 public:
     Runner(const RunnerOptions& options, std::ostream& display)
         : options_(options), display_(display), slots_(static_cast<std::size_t>(options.workers)) {
+        claims_left_.store(options.max_tasks > 0 ? options.max_tasks : std::numeric_limits<int>::max());
         live_ = options.display == RunnerOptions::Display::live ||
                 (options.display == RunnerOptions::Display::automatic && isatty(STDERR_FILENO));
         quiet_ = options.display == RunnerOptions::Display::none;
@@ -209,6 +211,7 @@ private:
             db::CampaignDb db = db::CampaignDb::open(layout::database(options_.campaign_dir));
             install_crash_hook(db);
             while (!g_stop) {
+                if (!take_claim()) break;  // --max-tasks reached
                 std::optional<db::Task> task;
                 try {
                     task = db.claim_next(worker);
@@ -216,6 +219,7 @@ private:
                     post("warning: w" + std::to_string(index) + " could not claim: " + e.what());
                 }
                 if (!task) {
+                    claims_left_.fetch_add(1);
                     if (nothing_left_to_wait_for(db)) break;
                     // Waiting for a fill run elsewhere (or for a busy database).
                     std::this_thread::sleep_for(options_.poll_interval);
@@ -291,6 +295,13 @@ private:
         if (ending == Ending::failed) ++report_.failed_attempts;
     }
 
+    // One unit of the --max-tasks budget; false when it is spent.
+    bool take_claim() {
+        if (claims_left_.fetch_sub(1) > 0) return true;
+        claims_left_.fetch_add(1);
+        return false;
+    }
+
     // ---- Batches ----------------------------------------------------------------------------
 
     // Where a task's run would continue from: the step of its newest checkpoint (0: from the
@@ -323,7 +334,7 @@ private:
         if (options_.batch_size <= 1) return batch;
         const std::int64_t step = resume_step(first.id);
         const json signature = batch_signature(first);
-        while (static_cast<int>(batch.size()) < options_.batch_size && !g_stop) {
+        while (static_cast<int>(batch.size()) < options_.batch_size && !g_stop && take_claim()) {
             std::optional<db::Task> mate;
             try {
                 mate = db.claim_next(worker, first.kind, [&](const db::Task& t) {
@@ -331,9 +342,13 @@ private:
                     return (s == step || s < 0 || step < 0) && batch_signature(t) == signature;
                 });
             } catch (const db::SqliteError&) {
+                claims_left_.fetch_add(1);
                 break;  // busy: run what we have
             }
-            if (!mate) break;
+            if (!mate) {
+                claims_left_.fetch_add(1);
+                break;
+            }
             batch.push_back(*mate);
         }
         return batch;
@@ -836,6 +851,7 @@ private:
     std::deque<std::string> messages_;
     std::vector<Slot> slots_;
     int active_workers_ = 0;
+    std::atomic<int> claims_left_{0};
     RunnerReport report_;
     SteadyClock::time_point started_{};
 };

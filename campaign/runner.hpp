@@ -22,6 +22,9 @@ struct RunnerOptions {
     // Runs per `silo simulate` process: > 1 packs compatible tasks (same kind, same time step and
     // sampling, same checkpoint step) into one batched ensemble, which fills a GPU.
     int batch_size = 1;
+    // Claim at most this many tasks, then finish them and return (0: no limit). For a run that
+    // must end within a time slot: a device session, a test of the timing.
+    int max_tasks = 0;
     std::string backend = "cpu";
     // Worker k passes --device devices[k % size] to its children; empty: no --device.
     std::vector<int> devices;

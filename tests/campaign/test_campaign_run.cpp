@@ -320,6 +320,19 @@ TEST(CampaignRun, BatchedDischargesEqualOneByOneAlsoAfterAStopInTheMiddle) {
     EXPECT_EQ(got, want) << "batched results differ from the runs alone";
 }
 
+// --max-tasks: a runner that must end within a time slot claims that many tasks (a batch counts
+// its members) and returns once they are done.
+TEST(CampaignRun, MaxTasksClaimsThatManyFinishesThemAndReturns) {
+    TempDir tmp;
+    const fs::path dir = init_dir(tmp, "limited", test::tiny_campaign({0.0, 0.25, 0.5, 0.75}));
+    ASSERT_EQ(run_to_end(dir, tmp / "run", {"--max-tasks", "3", "--batch-size", "4"}), 0);
+    db::Connection c = open_db(dir);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 3) << "the fill and a batch of 2";
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'pending'"), 2);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'claimed'"), 3);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 2%'"), 2);
+}
+
 TEST(CampaignRun, TwoRunnersOnOneDirectoryNeverRunATaskTwice) {
     TempDir tmp;
     const fs::path dir = init_dir(tmp, "shared", test::tiny_campaign({0.0, 0.25, 0.5, 0.75}));
