@@ -186,23 +186,13 @@ void expect_identical_physics(const SimState& a, const SimState& b) {
     EXPECT_SAME_BITS(a, b, wall_history);
 }
 
+// Everything, the neighbour lists and counters too (same backend, same runs).
 void expect_identical_states(const SimState& a, const SimState& b) {
-    ASSERT_EQ(a.size(), b.size());
-    EXPECT_EQ(a.step, b.step);
+    expect_identical_physics(a, b);
     EXPECT_EQ(a.rebuilds, b.rebuilds);
     EXPECT_EQ(a.capacity, b.capacity);
-    EXPECT_SAME_BITS(a, b, x);
-    EXPECT_SAME_BITS(a, b, v);
-    EXPECT_SAME_BITS(a, b, q);
-    EXPECT_SAME_BITS(a, b, L);
     EXPECT_SAME_BITS(a, b, omega);
     EXPECT_SAME_BITS(a, b, axis);
-    EXPECT_SAME_BITS(a, b, F);
-    EXPECT_SAME_BITS(a, b, T);
-    EXPECT_SAME_BITS(a, b, status);
-    EXPECT_SAME_BITS(a, b, exit_step);
-    EXPECT_SAME_BITS(a, b, exit_velocity);
-    EXPECT_SAME_BITS(a, b, wall_history);
     EXPECT_SAME_BITS(a, b, count);
     EXPECT_SAME_BITS(a, b, partner);
     EXPECT_SAME_BITS(a, b, history);
