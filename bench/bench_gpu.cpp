@@ -8,6 +8,7 @@
 // 5. a batch of --batch copies: particle-steps/s, GPU memory per run, batch == alone.
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -49,12 +50,17 @@ SimState advance_copy(const SimState& s, Backend& b, std::int64_t steps) {
     return out;
 }
 
-bool same_bits(const SimState& a, const SimState& b) {
-    auto eq = [](const auto& u, const auto& v) {
-        return u.size() == v.size() && std::memcmp(u.data(), v.data(), u.size() * sizeof(u[0])) == 0;
-    };
-    return eq(a.x, b.x) && eq(a.v, b.v) && eq(a.q, b.q) && eq(a.L, b.L) && eq(a.history, b.history);
+template <class T>
+bool same_array(const std::vector<T>& u, const std::vector<T>& v) {
+    return u.size() == v.size() && std::memcmp(u.data(), v.data(), u.size() * sizeof(T)) == 0;
 }
+
+// The particles' motion: positions, velocities, orientations, angular momenta.
+bool same_motion(const SimState& a, const SimState& b) {
+    return same_array(a.x, b.x) && same_array(a.v, b.v) && same_array(a.q, b.q) && same_array(a.L, b.L);
+}
+
+bool same_bits(const SimState& a, const SimState& b) { return same_motion(a, b) && same_array(a.history, b.history); }
 
 double max_position_difference(const SimState& a, const SimState& b) {
     double m = 0.0;
@@ -161,7 +167,11 @@ int main(int argc, char** argv) {
 
     // 5. Batch of copies.
     {
+        // Copies at the paper's rotation rates (a batch of equal runs would rebuild in step and
+        // could hide a dependence on the batch's rebuilds).
         std::vector<SimState> copies(batch, discharging);
+        const double rates[] = {0.32, 0.0, 0.16, 1.28};
+        for (int k = 0; k < batch; ++k) copies[k].runs[0].silo.bottom_omega = 2 * 3.14159265358979 * rates[k % 4];
         SimState bs = make_batch(copies);
         size_t free0 = 0, total = 0;
         cudaMemGetInfo(&free0, &total);
@@ -180,9 +190,13 @@ int main(int argc, char** argv) {
         b->download(after);
         // Same runs alone: run 0 of the batch after 200 + bsteps steps.
         auto solo = gpu();
-        const SimState alone = advance_copy(discharging, *solo, 200 + bsteps);
-        r["batch"]["run0_equals_alone"] = same_bits(extract_run(after, 0), alone);
-        r["batch"]["run0_max_position_difference_m"] = max_position_difference(extract_run(after, 0), alone);
+        // Run 1 (bottom at rest) against the same run alone (lists differ: the batch rebuilds
+        // when any of its runs needs it).
+        const int k = std::min(1, batch - 1);
+        const SimState alone = advance_copy(copies[k], *solo, 200 + bsteps);
+        const SimState mine = extract_run(after, k);
+        r["batch"]["run1_equals_alone"] = same_motion(mine, alone);
+        r["batch"]["run1_max_position_difference_m"] = max_position_difference(mine, alone);
     }
     std::cout << r.dump(2) << std::endl;
     return 0;
