@@ -471,6 +471,9 @@ private:
         j["threads"] = opt_.threads;
         j["batch_size"] = slots_.size();
         j["silo_version"] = kSiloVersion;
+        // Closed before result.json appears: in a batch the other runs go on, and whoever reads
+        // a finished run (the campaign runner's analysis) must find run.h5 complete and unlocked.
+        r.file.reset();
         write_json_atomically(r.dir / "result.json", j);
         r.done = true;
     }

@@ -302,6 +302,8 @@ TEST(CampaignRun, BatchedDischargesEqualOneByOneAlsoAfterAStopInTheMiddle) {
     db::Connection r = open_db(reference);
     EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 5);
     EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'done'"), 5) << "every task done exactly once";
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind LIKE 'failed%'"), 0)
+        << "a member finished before the others must be analysable at once (its run file closed)";
     // The four discharges ran together: the events say so, and one batch file names them all.
     EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 4%'"), 8)
         << "4 started in the first batch, 4 resumed in the second";
