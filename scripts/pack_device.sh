@@ -1,14 +1,29 @@
 #!/usr/bin/env bash
-# Packs the CUDA build (silo, bench_gpu) and the shared libraries it needs that the GPU machine's
-# image lacks into .device/ (ignored by git), for the `device` tool's `carry`.
-# Usage: scripts/pack_device.sh [BUILD_DIR]   (default build-cuda)
+# Packs the CUDA build (silo, bench_gpu, the engine test binaries) and the shared libraries they
+# need that the GPU machine's image lacks into .device/ (ignored by git), for the `device` tool's
+# `carry`. .device/state (settled packings brought back from the GPU) is kept.
+# Usage: scripts/pack_device.sh [BUILD_DIR] [--silo-only]
+#   --silo-only: only silo and its libraries (~30 MB), leaving room in the 64 MB a call carries
+#   for campaign state (bench/paper_slice_device.sh: .device/paper-slice.tar.gz, fill states).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build-cuda}
-# .device/state (settled packings brought back from the GPU) is kept.
+build=build-cuda
+only_silo=0
+for a in "$@"; do
+  case $a in
+    --silo-only) only_silo=1 ;;
+    *) build=$a ;;
+  esac
+done
 rm -rf .device/bin .device/lib && mkdir -p .device/lib .device/bin .device/state
-for exe in "$build/app/silo" "$build/bench_gpu" "$build"/tests/engine/test_*; do
-  [ -x "$exe" ] && cp "$exe" .device/bin/
+if [ $only_silo = 1 ]; then
+  rm -rf .device/state
+  exes=("$build/app/silo")
+else
+  exes=("$build/app/silo" "$build/bench_gpu" "$build"/tests/engine/test_*)
+fi
+for exe in "${exes[@]}"; do
+  [ -x "$exe" ] && [ -f "$exe" ] && cp "$exe" .device/bin/
 done
 for exe in .device/bin/*; do
   ldd "$exe" | awk '/=> \//{print $3}'
