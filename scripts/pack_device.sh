@@ -17,8 +17,7 @@ for a in "$@"; do
 done
 rm -rf .device/bin .device/lib && mkdir -p .device/lib .device/bin .device/state
 if [ $only_silo = 1 ]; then
-  rm -rf .device/state
-  exes=("$build/app/silo")
+  exes=("$build/app/silo")  # move .device/state aside too if the campaign state needs its 12 MB
 else
   exes=("$build/app/silo" "$build/bench_gpu" "$build"/tests/engine/test_*)
 fi
