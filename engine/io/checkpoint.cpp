@@ -14,7 +14,9 @@ namespace silo {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', 'T'};
-constexpr std::uint32_t kVersion = 1;
+// 2: neighbour lists stored compacted (count[i] entries per particle, not `capacity`): a
+// 10k-rod state takes about half the space. 1 (padded lists) is still read.
+constexpr std::uint32_t kVersion = 2;
 
 std::uint64_t fnv1a(const std::vector<char>& bytes, std::size_t n) {
     std::uint64_t h = 1469598103934665603ULL;
@@ -42,6 +44,24 @@ public:
     void str(const std::string& s) {
         pod<std::uint64_t>(s.size());
         buf.insert(buf.end(), s.begin(), s.end());
+    }
+    // The used slots of every particle's lists, in order (the rest of `capacity` is unused).
+    void lists(const SimState& s) {
+        vec(s.count);
+        vec(s.reverse_count);
+        std::vector<int> partner, reverse_slot;
+        std::vector<Vec3> history;
+        for (std::size_t i = 0; i < s.count.size(); ++i) {
+            const std::size_t base = i * static_cast<std::size_t>(s.capacity);
+            for (int k = 0; k < s.count[i]; ++k) {
+                partner.push_back(s.partner[base + k]);
+                history.push_back(s.history[base + k]);
+            }
+            for (int k = 0; k < s.reverse_count[i]; ++k) reverse_slot.push_back(s.reverse_slot[base + k]);
+        }
+        vec(partner);
+        vec(history);
+        vec(reverse_slot);
     }
     std::vector<char> buf;
 };
@@ -72,6 +92,34 @@ public:
         s.assign(buf_.data() + pos_, n);
         pos_ += n;
     }
+    void lists(SimState& s) {
+        vec(s.count);
+        vec(s.reverse_count);
+        std::vector<int> partner, reverse_slot;
+        std::vector<Vec3> history;
+        vec(partner);
+        vec(history);
+        vec(reverse_slot);
+        const std::size_t slots = s.count.size() * static_cast<std::size_t>(s.capacity);
+        s.partner.assign(slots, 0);
+        s.history.assign(slots, zero3());
+        s.reverse_slot.assign(slots, 0);
+        std::size_t used = 0, rused = 0;
+        for (std::size_t i = 0; i < s.count.size(); ++i) {
+            const std::size_t base = i * static_cast<std::size_t>(s.capacity);
+            if (s.count[i] < 0 || s.count[i] > s.capacity || s.reverse_count[i] < 0 || s.reverse_count[i] > s.capacity ||
+                used + s.count[i] > partner.size() || rused + s.reverse_count[i] > reverse_slot.size())
+                throw std::runtime_error("checkpoint '" + path_ + "' has inconsistent neighbour lists");
+            for (int k = 0; k < s.count[i]; ++k, ++used) {
+                s.partner[base + k] = partner[used];
+                s.history[base + k] = history[used];
+            }
+            for (int k = 0; k < s.reverse_count[i]; ++k, ++rused) s.reverse_slot[base + k] = reverse_slot[rused];
+        }
+        if (used != partner.size() || used != history.size() || rused != reverse_slot.size())
+            throw std::runtime_error("checkpoint '" + path_ + "' has inconsistent neighbour lists");
+        if (s.capacity == 0 && s.count.empty()) s.partner.clear(), s.history.clear(), s.reverse_slot.clear();
+    }
 
 private:
     void need(std::size_t n) const {
@@ -85,7 +133,7 @@ private:
 
 // One field list for both directions keeps writer and reader in step.
 template <class IO>
-void fields(IO& io, auto& s, auto& d) {
+void fields(IO& io, auto& s, auto& d, std::uint32_t version = kVersion) {
     io.vec(s.runs);
     io.pod(s.dt);
     io.pod(s.skin);
@@ -107,11 +155,15 @@ void fields(IO& io, auto& s, auto& d) {
     io.vec(s.exit_step);
     io.vec(s.wall_history);
     io.pod(s.capacity);
-    io.vec(s.count);
-    io.vec(s.partner);
-    io.vec(s.reverse_count);
-    io.vec(s.reverse_slot);
-    io.vec(s.history);
+    if (version >= 2) {
+        io.lists(s);
+    } else {
+        io.vec(s.count);
+        io.vec(s.partner);
+        io.vec(s.reverse_count);
+        io.vec(s.reverse_slot);
+        io.vec(s.history);
+    }
     io.pod(s.rebuilds);
     io.pod(d);
 }
@@ -166,9 +218,9 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
         throw std::runtime_error("'" + path + "' is not a silo checkpoint");
     std::uint32_t version = 0;
     std::memcpy(&version, buf.data() + sizeof(kMagic), sizeof(version));
-    if (version != kVersion)
+    if (version < 1 || version > kVersion)
         throw std::runtime_error("checkpoint '" + path + "' has version " + std::to_string(version) +
-                                 ", this silo reads version " + std::to_string(kVersion));
+                                 ", this silo reads versions 1 to " + std::to_string(kVersion));
     const std::size_t body = buf.size() - sizeof(std::uint64_t);
     std::uint64_t stored = 0;
     std::memcpy(&stored, buf.data() + body, sizeof(stored));
@@ -176,7 +228,7 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
         throw std::runtime_error("checkpoint '" + path + "' is corrupt (checksum mismatch)");
     ByteReader r(buf, body, path);
     r.str(config_json);
-    fields(r, s, d);
+    fields(r, s, d, version);
 }
 
 }  // namespace silo
