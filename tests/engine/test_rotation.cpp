@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tests/engine/backend_param.hpp"
+#include "tests/engine/least_squares.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -96,18 +97,7 @@ Series spin(Backend& backend, double dt, std::int64_t steps, std::int64_t every)
     return out;
 }
 
-// Least-squares slope.
-double slope(const std::vector<double>& t, const std::vector<double>& y) {
-    double st = 0, sy = 0, stt = 0, sty = 0;
-    const double n = static_cast<double>(t.size());
-    for (std::size_t i = 0; i < t.size(); ++i) {
-        st += t[i];
-        sy += y[i];
-        stt += t[i] * t[i];
-        sty += t[i] * y[i];
-    }
-    return (n * sty - st * sy) / (n * stt - st * st);
-}
+using silo::test::slope;
 
 double max_rel_dev(const std::vector<double>& y) {
     double worst = 0;

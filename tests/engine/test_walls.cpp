@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tests/engine/backend_param.hpp"
+#include "tests/engine/least_squares.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -99,17 +100,7 @@ double unwrap(double prev_unwrapped, double prev_raw, double raw) {
     return prev_unwrapped + d;
 }
 
-double slope(const std::vector<double>& t, const std::vector<double>& y) {
-    double st = 0, sy = 0, stt = 0, sty = 0;
-    const double n = static_cast<double>(t.size());
-    for (std::size_t i = 0; i < t.size(); ++i) {
-        st += t[i];
-        sy += y[i];
-        stt += t[i] * t[i];
-        sty += t[i] * y[i];
-    }
-    return (n * sty - st * sy) / (n * stt - st * st);
-}
+using silo::test::slope;
 
 }  // namespace
 
