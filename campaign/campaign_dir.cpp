@@ -165,4 +165,16 @@ void print_status(const fs::path& dir, std::ostream& out) {
     slurm::print_status(dir, out);  // nothing unless the campaign was submitted to Slurm
 }
 
+void archive_run(const fs::path& task_dir, const std::string& prefix) {
+    const fs::path run = layout::run_dir(task_dir);
+    if (!fs::exists(run)) return;
+    for (int k = 1;; ++k) {
+        const fs::path to = task_dir / (prefix + "-" + std::to_string(k));
+        if (!fs::exists(to)) {
+            fs::rename(run, to);
+            return;
+        }
+    }
+}
+
 }  // namespace silo::campaign

@@ -29,6 +29,10 @@ void print_status(const std::filesystem::path& dir, std::ostream& out);
 // Failed tasks back to pending with their attempts reset. Returns how many.
 int retry_failed_tasks(const std::filesystem::path& dir);
 
+// Moves a task's run directory aside (PREFIX-1, PREFIX-2, ...), so that the next attempt starts
+// afresh and the old one can still be looked at. Nothing to do without a run directory.
+void archive_run(const std::filesystem::path& task_dir, const std::string& prefix);
+
 // Throws std::runtime_error naming the directory and the way out if it holds no campaign.db.
 void require_campaign_dir(const std::filesystem::path& dir);
 

@@ -36,6 +36,10 @@ bool worker_is_dead_on_this_host(const std::string& worker_id);
 
 // ---- Children -------------------------------------------------------------------------------
 
+// `silo simulate`'s exit code after a SIGTERM / SIGINT: it checkpointed and stopped; the run
+// resumes from there (app/simulate_command.cpp).
+inline constexpr int kSimulateInterrupted = 3;
+
 struct ChildSpec {
     std::string executable;
     std::vector<std::string> args;  // argv[1...]; argv[0] is the executable

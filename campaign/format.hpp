@@ -19,6 +19,9 @@ inline std::string format_duration(double seconds) {
     return text;
 }
 
+// Now, as the database writes times (ISO 8601, UTC): for log lines beside its events.
+inline std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
+
 // "[#######.............]"
 inline std::string progress_bar(long long done, long long total, int width = 30) {
     const long long filled = total > 0 ? std::clamp(width * done / total, 0LL, static_cast<long long>(width)) : 0;

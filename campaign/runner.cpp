@@ -23,6 +23,7 @@
 
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
+#include "campaign/campaign_dir.hpp"
 #include "campaign/format.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/recovery.hpp"
@@ -39,8 +40,6 @@ namespace {
 std::atomic<bool> g_stop{false};
 // How long a stopped runner waits for a child to write its checkpoint before killing it.
 constexpr int kStopGraceMs = 60000;
-// `silo simulate` exits with this after checkpointing on SIGTERM / SIGINT.
-constexpr int kSimulateInterrupted = 3;
 static_assert(std::atomic<bool>::is_always_lock_free);
 
 // How often the supervisor looks for tasks of dead workers while the campaign runs (another
@@ -52,7 +51,6 @@ void append_line(const fs::path& path, const std::string& line) {
     out << line << "\n";
 }
 
-std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
 
 // Test aid (docs/campaign.md, "Testing aids"): SILO_CAMPAIGN_CRASH_AT=OPERATION[:N] kills the
 // whole runner with SIGKILL just before the N-th (default first) commit of that database
@@ -414,32 +412,17 @@ private:
         // Members: pending -> analysing (its result.json appeared) -> recorded.
         std::vector<bool> recorded(members.size(), false);
         std::vector<std::optional<std::future<db::TaskOutput>>> analyses(members.size());
-        std::vector<json> results(members.size());
         bool any_failed = false, any_done = false;
         auto record = [&](std::size_t k) {
-            const db::Task& t = members[k];
-            const fs::path task_dir = layout::task_dir(options_.campaign_dir, t.id);
             recorded[k] = true;
-            db::TaskOutput output;
-            try {
-                output = analyses[k]->get();
-            } catch (const std::exception& e) {
-                record_failure(db, worker, t, task_dir, std::string("analysis failed: ") + e.what());
-                any_failed = true;
-                return;
-            }
-            if (!db.complete(t.id, worker, output)) {
-                post("lost   " + task_label(t) + " (" + t.id + "): requeued by another runner; result dropped");
-                return;
-            }
-            std::error_code ignored;
-            fs::remove_all(layout::run_dir(task_dir) / "checkpoints", ignored);
-            post(describe_result(t, output));
-            count_ending(Ending::done);
-            any_done = true;
+            const Ending e = record_analysis(db, worker, members[k],
+                                             layout::task_dir(options_.campaign_dir, members[k].id), *analyses[k]);
+            count_ending(e);
+            any_done = any_done || e == Ending::done;
+            any_failed = any_failed || e == Ending::failed;
         };
-        // Looks for newly finished members; false if one of them was lost to another runner.
-        auto harvest = [&](bool child_ended) {
+        // Starts the analysis of members whose result.json appeared; records those analysed.
+        auto harvest = [&] {
             for (std::size_t k = 0; k < members.size(); ++k) {
                 if (recorded[k]) continue;
                 const db::Task& t = members[k];
@@ -455,12 +438,11 @@ private:
                         any_failed = true;
                         continue;
                     }
-                    results[k] = *result;
                     analyses[k] = std::async(std::launch::async, [this, t, r = *result] {
                         return analyse_finished_run(t, options_.campaign_dir, r);
                     });
                 }
-                if (child_ended || analyses[k]->wait_for(std::chrono::seconds(0)) == std::future_status::ready) record(k);
+                if (analyses[k]->wait_for(std::chrono::seconds(0)) == std::future_status::ready) record(k);
             }
         };
         auto next_beat = SteadyClock::now() + options_.heartbeat_interval;
@@ -468,7 +450,7 @@ private:
         bool lost = false;
         for (;;) {
             status = child.poll();
-            harvest(false);
+            harvest();
             if (status) break;
             if (g_stop) {
                 // The child checkpoints on SIGTERM at the end of its current chunk.
@@ -495,7 +477,7 @@ private:
         }
         // Wait for the last analyses, heartbeating (they can take minutes).
         for (;;) {
-            harvest(false);
+            harvest();
             bool pending = false;
             for (std::size_t k = 0; k < members.size(); ++k) pending = pending || (analyses[k] && !recorded[k]);
             if (!pending) break;
@@ -602,20 +584,6 @@ private:
         return args;
     }
 
-    // Moves a run directory aside (failed-1, failed-2, ...), so that the next attempt starts
-    // afresh and the failed one can still be looked at.
-    static void archive_run(const fs::path& task_dir, const std::string& prefix) {
-        const fs::path run = layout::run_dir(task_dir);
-        if (!fs::exists(run)) return;
-        for (int k = 1;; ++k) {
-            const fs::path to = task_dir / (prefix + "-" + std::to_string(k));
-            if (!fs::exists(to)) {
-                fs::rename(run, to);
-                return;
-            }
-        }
-    }
-
     Ending run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
         const fs::path task_dir = layout::task_dir(options_.campaign_dir, task.id);
         const fs::path run = layout::run_dir(task_dir);
@@ -720,6 +688,13 @@ private:
             std::nullopt, /*stoppable=*/false);
         analysis.wait();  // cannot be cancelled; it only reads
         if (analysed == Wait::lost) return Ending::lost;
+        return record_analysis(db, worker, task, task_dir, analysis);
+    }
+
+    // A finished run's analysis, recorded: its results and the state done in one transaction,
+    // or a failed attempt if the analysis threw. A finished run never resumes: its checkpoints go.
+    Ending record_analysis(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                           const fs::path& task_dir, std::future<db::TaskOutput>& analysis) {
         db::TaskOutput output;
         try {
             output = analysis.get();
@@ -731,7 +706,7 @@ private:
             return Ending::lost;
         }
         std::error_code ignored;
-        fs::remove_all(run / "checkpoints", ignored);  // a finished run never resumes
+        fs::remove_all(layout::run_dir(task_dir) / "checkpoints", ignored);
         post(describe_result(task, output));
         return Ending::done;
     }

@@ -26,6 +26,8 @@
 
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
+#include "campaign/campaign_dir.hpp"
+#include "campaign/format.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/run_analysis.hpp"
 #include "db/campaign_db.hpp"
@@ -40,7 +42,6 @@ using nlohmann::json;
 
 namespace {
 
-std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
 
 std::optional<json> read_json(const fs::path& path) {
     std::ifstream in(path);
@@ -281,7 +282,6 @@ bool fill_finished_on_disk(const fs::path& campaign_dir, const std::string& fill
 // Slurm signals a job's processes (SIGTERM) at its time limit or at scancel: the worker passes it
 // on to its `silo simulate`, which checkpoints and exits, and waits for that instead of dying
 // first (the child dies with its parent).
-constexpr int kSimulateInterrupted = 3;  // `silo simulate`'s exit code after such a stop
 std::atomic<bool> g_worker_stop{false};
 void on_worker_stop(int) { g_worker_stop.store(true); }
 
@@ -314,18 +314,6 @@ int lock_task_dir(const fs::path& task_dir, int wait_s) {
     return -1;
 }
 
-
-void archive_run(const fs::path& task_dir, const std::string& prefix) {
-    const fs::path run = campaign::layout::run_dir(task_dir);
-    if (!fs::exists(run)) return;
-    for (int k = 1;; ++k) {
-        const fs::path to = task_dir / (prefix + "-" + std::to_string(k));
-        if (!fs::exists(to)) {
-            fs::rename(run, to);
-            return;
-        }
-    }
-}
 
 std::string env_or(const char* name, const std::string& fallback) {
     const char* v = std::getenv(name);
