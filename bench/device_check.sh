@@ -23,3 +23,12 @@ SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$sta
 echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
 SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
 echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"
+# Per-kernel time and memory throughput of the step's kernels (Nsight Compute on graph kernel
+# nodes; --clock-control none keeps the card's own clocks, as in the timings above).
+if command -v ncu > /dev/null; then
+  timeout 150 ncu --clock-control none -k 'regex:k_pair|k_finish_begin|k_rb_half|k_rb_reverse' \
+    --launch-skip 400 --launch-count 8 --section SpeedOfLight --section MemoryWorkloadAnalysis \
+    "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 2 > "$OUT/ncu.txt" 2>&1
+  echo "ncu rc=$?"
+  grep -E '^  k_|Duration|DRAM Throughput|Memory Throughput|Compute \(SM\) Throughput' "$OUT/ncu.txt" | head -60
+fi
