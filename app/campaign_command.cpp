@@ -254,6 +254,8 @@ void register_slurm(CLI::App* campaign) {
     c->add_option("--gpus-per-task", submit->o.gpus_per_task, "GPUs of each element (> 0: backend cuda)");
     c->add_option("--cpus-per-task", submit->o.cpus_per_task, "Cores of each element (its --threads)");
     c->add_option("--max-running", submit->o.max_running, "Elements of an array running at once (%K)");
+    c->add_option("--runs-per-element", submit->o.runs_per_element,
+                  "Runs batched in one process per element (default: 16 with GPUs, 1 without)");
     c->add_option("--max-array-size", submit->o.max_array_size, "Override the site's MaxArraySize")->group("");
     c->add_flag("--dry-run", submit->o.dry_run, "Print the scripts; write and submit nothing");
     c->callback([submit] { set_exit_code(run_submit(*submit)); });

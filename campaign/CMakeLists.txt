@@ -2,6 +2,7 @@
 # status and recovery. docs/campaign.md.
 add_library(silo_campaign STATIC
   campaign_file.cpp
+  batching.cpp
   campaign_dir.cpp
   child_process.cpp
   devices.cpp

@@ -23,6 +23,7 @@
 
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
+#include "campaign/batching.hpp"
 #include "campaign/campaign_dir.hpp"
 #include "campaign/format.hpp"
 #include "campaign/layout.hpp"
@@ -302,29 +303,7 @@ private:
 
     // ---- Batches ----------------------------------------------------------------------------
 
-    // Where a task's run would continue from: the step of its newest checkpoint (0: from the
-    // start), or -1 when it has finished (result.json) and only needs analysing. One process
-    // advances all the runs of a batch together, so they must continue from the same step.
-    std::int64_t resume_step(const std::string& id) const {
-        const fs::path run = layout::run_dir(layout::task_dir(options_.campaign_dir, id));
-        if (fs::exists(run / "result.json")) return -1;
-        std::int64_t step = 0;
-        std::error_code ec;
-        for (const auto& e : fs::directory_iterator(run / "checkpoints", ec)) {
-            const std::string n = e.path().filename().string();
-            if (n.rfind("ckpt_", 0) == 0 && e.path().extension() == ".ckpt")
-                step = std::max<std::int64_t>(step, std::atoll(n.c_str() + 5));
-        }
-        return step;
-    }
-
-    // The run settings a batch must share (engine/run/run_driver.hpp, run_batch).
-    static json batch_signature(const db::Task& task) {
-        const json cfg = simulate_config_of(task);
-        const json time = cfg.value("time", json::object());
-        return {time.value("dt", json()), time.value("sample_interval", json()),
-                time.value("snapshot_interval", json()), cfg.value("protocol", json())};
-    }
+    std::int64_t resume_step(const std::string& id) const { return campaign::resume_step(options_.campaign_dir, id); }
 
     // `first` and, with batch_size > 1, more pending tasks that can run in the same process.
     std::vector<db::Task> claim_batch_mates(db::CampaignDb& db, const std::string& worker, const db::Task& first) {
@@ -337,7 +316,7 @@ private:
             try {
                 mate = db.claim_next(worker, first.kind, [&](const db::Task& t) {
                     const std::int64_t s = resume_step(t.id);
-                    return (s == step || s < 0 || step < 0) && batch_signature(t) == signature;
+                    return same_start(s, step) && batch_signature(t) == signature;
                 });
             } catch (const db::SqliteError&) {
                 claims_left_.fetch_add(1);
@@ -370,19 +349,9 @@ private:
             }
         }
         if (members.empty()) return Ending::lost;
-        const fs::path batch_dir = layout::batches(options_.campaign_dir);
-        fs::create_directories(batch_dir);
-        const std::string name = members[0].id + "-x" + std::to_string(members.size());
-        const fs::path batch_file = batch_dir / (name + ".json");
-        const fs::path batch_log = batch_dir / (name + ".log");
-        json list = json::array();
-        for (const db::Task& t : members) {
-            write_json_atomically(layout::task_config(layout::task_dir(options_.campaign_dir, t.id)), simulate_config_of(t));
-            list.push_back({{"config", "../tasks/" + layout::config_from_tasks_root(t.id)},
-                            {"out", "../tasks/" + layout::run_dir_from_tasks_root(t.id)}});
-        }
-        write_json_atomically(batch_file, list);
-
+        const fs::path batch_file = write_batch_file(options_.campaign_dir, members);
+        const std::string name = batch_file.stem().string();
+        const fs::path batch_log = fs::path(batch_file).replace_extension(".log");
         std::vector<std::string> args = {"simulate", "--batch", fs::absolute(batch_file).string()};
         append_common_args(args, index);
         std::string command = options_.simulate_executable;

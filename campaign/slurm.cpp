@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "campaign/batching.hpp"
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
 #include "campaign/campaign_dir.hpp"
@@ -264,6 +265,29 @@ std::map<std::string, std::string> tasks_in_flight(const json& jobs) {
     return in_flight;
 }
 
+// The tasks one array element runs: one, or a batch advanced by one `silo simulate --batch`.
+using Element = std::vector<db::Task>;
+
+// Consecutive elements of up to `per_element` tasks that may share a batch (batching.hpp), in
+// the order of the list.
+std::vector<Element> group_into_elements(const std::vector<db::Task>& tasks, int per_element) {
+    std::vector<Element> elements;
+    std::map<std::string, std::size_t> open;  // signature -> element still taking tasks
+    for (const db::Task& t : tasks) {
+        const std::string signature = batch_signature(t).dump();
+        auto it = open.find(signature);
+        if (it == open.end() || static_cast<int>(elements[it->second].size()) >= per_element) {
+            elements.emplace_back();
+            it = open.insert_or_assign(signature, elements.size() - 1).first;
+        }
+        elements[it->second].push_back(t);
+    }
+    return elements;
+}
+
+// jobs.json keys a task of an element "INDEX", or "INDEX/K" in a batched element: Slurm's index.
+std::string array_index_of(const std::string& key) { return key.substr(0, key.find('/')); }
+
 int next_array_number(const fs::path& dir) {
     int n = 1;
     while (fs::exists(layout::script(dir, n)) || fs::exists(layout::manifest(dir, n))) ++n;
@@ -344,6 +368,8 @@ void validate(const SubmitOptions& o) {
     if (o.max_running < 0)
         throw std::invalid_argument("--max-running " + std::to_string(o.max_running) + ": must be at least 1");
     if (o.max_array_size < 0) throw std::invalid_argument("--max-array-size must be at least 1");
+    if (o.runs_per_element < 0 || o.runs_per_element > 4096)
+        throw std::invalid_argument("--runs-per-element " + std::to_string(o.runs_per_element) + ": must be 1 to 4096");
     const std::string dir = fs::absolute(o.campaign_dir).string();
     if (dir.find_first_of(" \t\n'\"\\%$`") != std::string::npos)
         throw std::invalid_argument("campaign directory '" + dir +
@@ -423,22 +449,27 @@ int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
     int number = next_array_number(dir);
     std::vector<std::string> fill_jobs;  // of this submission
     int arrays = 0;
+    const int per_element = o.runs_per_element > 0 ? o.runs_per_element : (o.gpus_per_task > 0 ? 16 : 1);
     for (int pass = 0; pass < 2; ++pass) {
-        const auto& list = pass == 0 ? fills : discharges;
+        const std::vector<Element> elements = group_into_elements(pass == 0 ? fills : discharges, per_element);
         const char* kind = pass == 0 ? "fill" : "discharge";
-        for (std::size_t begin = 0; begin < list.size(); begin += static_cast<std::size_t>(max_array)) {
-            const std::size_t end = std::min(list.size(), begin + static_cast<std::size_t>(max_array));
+        for (std::size_t begin = 0; begin < elements.size(); begin += static_cast<std::size_t>(max_array)) {
+            const std::size_t end = std::min(elements.size(), begin + static_cast<std::size_t>(max_array));
             const int n = number++;
             ++arrays;
             json manifest = {{"campaign_dir", dir.string()}, {"array", n}, {"kind", kind},
                              {"threads", o.cpus_per_task}, {"backend", o.gpus_per_task > 0 ? "cuda" : "cpu"},
-                             {"tasks", json::array()}};
+                             {"runs_per_element", per_element}, {"tasks", json::array()}};
+            std::size_t tasks = 0;
             for (std::size_t k = begin; k < end; ++k) {
-                json e = task_to_json(list[k]);
-                e["index"] = static_cast<int>(k - begin);
-                manifest["tasks"].push_back(e);
+                for (const db::Task& t : elements[k]) {
+                    json e = task_to_json(t);
+                    e["index"] = static_cast<int>(k - begin);
+                    manifest["tasks"].push_back(e);
+                    ++tasks;
+                }
             }
-            const int count = static_cast<int>(end - begin);
+            const int count = static_cast<int>(end - begin);  // elements
             std::string dependency;
             if (pass == 1) {
                 std::set<std::string> deps = fill_dependencies;
@@ -451,9 +482,12 @@ int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
             }
             const fs::path manifest_path = layout::manifest(dir, n);
             std::ostringstream s;
+            const std::string what = std::to_string(tasks) + " " + kind + (tasks == 1 ? "" : "s") +
+                                     (static_cast<int>(tasks) == count ? std::string()
+                                                                       : " in " + std::to_string(count) + (count == 1 ? " element (" : " elements (") +
+                                                                             std::to_string(per_element) + " runs batched per element)");
             s << "#!/bin/bash\n"
-              << "# silo campaign " << campaign_name << ": " << count << " " << kind
-              << (count == 1 ? "" : "s") << ", array " << n << " (written by `silo campaign submit`)\n"
+              << "# silo campaign " << campaign_name << ": " << what << ", array " << n << " (written by `silo campaign submit`)\n"
               << "# array index -> task id: " << manifest_path.string() << "\n";
             if (!dependency.empty()) s << "# submitted with --dependency=" << dependency << "\n";
             s << "#SBATCH --job-name=" << job_prefix << "-" << kind << "-" << n << "\n"
@@ -501,18 +535,27 @@ int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
                           {"script", layout::script(dir, n).string()}, {"manifest", manifest_path.string()},
                           {"dependency", dependency.empty() ? json(nullptr) : json(dependency)},
                           {"submitted_at", utc_now()}, {"elements", json::object()}};
-            for (const auto& e : manifest["tasks"])
-                entry["elements"][std::to_string(e["index"].get<int>())] = {{"task", e["id"]}, {"state", "submitted"}};
+            {
+                // One key per task: "INDEX", or "INDEX/K" for the K-th run of a batched element.
+                std::map<int, int> runs_of;
+                for (const auto& e : manifest["tasks"]) ++runs_of[e["index"].get<int>()];
+                std::map<int, int> next;
+                for (const auto& e : manifest["tasks"]) {
+                    const int index = e["index"].get<int>();
+                    const std::string key = runs_of[index] == 1 ? std::to_string(index)
+                                                                : std::to_string(index) + "/" + std::to_string(next[index]++);
+                    entry["elements"][key] = {{"task", e["id"]}, {"state", "submitted"}};
+                }
+            }
             jobs["submissions"].push_back(entry);
             save_jobs(dir, jobs);
             {
                 db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
                 db.log_event("slurm_submitted",
-                             "job " + job + ": array " + std::to_string(n) + " of " + std::to_string(count) + " " +
-                                 kind + "s" + (dependency.empty() ? "" : ", --dependency=" + dependency));
+                             "job " + job + ": array " + std::to_string(n) + " of " + what +
+                                 (dependency.empty() ? "" : ", --dependency=" + dependency));
             }
-            out << "submitted job " << job << ": " << count << " " << kind << (count == 1 ? "" : "s") << " ("
-                << layout::script(dir, n).string() << ")\n";
+            out << "submitted job " << job << ": " << what << " (" << layout::script(dir, n).string() << ")\n";
         }
     }
     if (o.dry_run)
@@ -522,6 +565,151 @@ int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
 }
 
 // ---- worker -----------------------------------------------------------------------------------
+
+namespace {
+
+// One task of the element, its directory locked (the fd is kept by the children).
+struct Member {
+    db::Task task;
+    fs::path task_dir;
+    int lock = -1;
+};
+
+struct WorkerContext {
+    fs::path dir;       // campaign directory
+    std::string job;    // JOB_INDEX
+    std::string worker; // slurm:JOB_INDEX:HOST
+    int threads = 1;
+    std::string backend;
+    std::ostream& err;
+};
+
+// The task's slurm_result.json (analysis of its finished run, or why it failed) and its marker.
+void write_task_result(const WorkerContext& w, const Member& m, const std::optional<json>& result,
+                       std::string failure) {
+    if (result && result->value("status", "") == "failed")
+        failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
+    json out = {{"task", m.task.id}, {"job", w.job}, {"worker", w.worker}, {"finished_at", utc_now()}};
+    if (!failure.empty()) {
+        archive_run(m.task_dir, "failed");
+        out["status"] = "failed";
+        out["reason"] = failure;
+    } else {
+        try {
+            out["output"] = output_to_json(analyse_finished_run(m.task, w.dir, *result));
+            out["status"] = "done";
+        } catch (const std::exception& e) {
+            archive_run(m.task_dir, "failed");
+            out["status"] = "failed";
+            out["reason"] = std::string("analysis failed: ") + e.what();
+        }
+    }
+    write_atomically(layout::result(m.task_dir), out.dump(2) + "\n");
+    write_atomically(layout::marker(m.task_dir), w.job + "\n");
+    if (out["status"] == "done") {
+        std::error_code ignored;
+        fs::remove_all(campaign::layout::run_dir(m.task_dir) / "checkpoints", ignored);  // never resumes
+    }
+    w.err << "silo campaign worker: " << m.task.id << " " << out["status"].get<std::string>()
+          << (failure.empty() ? "" : ": " + failure) << "\n";
+}
+
+std::vector<std::string> simulate_tail(const WorkerContext& w) {
+    return {"--resume", "--quiet", "--threads", std::to_string(w.threads), "--backend", w.backend};
+}
+
+bool interrupted(int status) {
+    return WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) == kSimulateInterrupted);
+}
+
+// One task in its own `silo simulate`. False when it was stopped or killed without a result
+// (scancel, time limit, OOM, SIGTERM after a checkpoint): sync then sees the element lost and the
+// task resumes from its checkpoints when submitted again.
+bool run_single(const WorkerContext& w, const Member& m) {
+    const fs::path run = campaign::layout::run_dir(m.task_dir);
+    const fs::path log = campaign::layout::task_log(m.task_dir);
+    write_atomically(campaign::layout::task_config(m.task_dir), simulate_config_of(m.task).dump(2) + "\n");
+    std::optional<json> result = read_json(run / "result.json");
+    std::string failure;
+    for (int start = 0; !result && start < 2; ++start) {
+        if (g_worker_stop.load()) return false;
+        const bool resuming = fs::exists(run);
+        std::vector<std::string> args = {"simulate", campaign::layout::config_from_tasks_root(m.task.id), "--out",
+                                         campaign::layout::run_dir_from_tasks_root(m.task.id)};
+        for (auto& a : simulate_tail(w)) args.push_back(a);
+        {
+            std::ofstream l(log, std::ios::app);
+            l << "== " << utc_now() << " slurm " << w.worker << (resuming ? ", resuming" : "") << ": silo";
+            for (const auto& a : args) l << " " << a;
+            l << "\n";
+        }
+        ChildProcess child =
+            ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(w.dir), log, {m.lock}});
+        const int status = wait_forwarding_stop(child);
+        result = read_json(run / "result.json");
+        if (result) break;
+        const std::string why = describe_wait_status(status) + ": " + last_error_line(log);
+        if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
+            archive_run(m.task_dir, "unresumable");
+            continue;
+        }
+        if (interrupted(status)) {
+            w.err << "silo: campaign worker: simulate of " << m.task.id << " " << why << "\n";
+            return false;
+        }
+        failure = why;
+    }
+    write_task_result(w, m, result, failure);
+    return true;
+}
+
+// The members advanced together by one `silo simulate --batch` (same bits per run as alone).
+// A member left without a result by a batch that was not stopped runs again alone (the
+// single-run rules: a checkpoint that does not resume is set aside, a crash is a failure).
+bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
+    std::vector<db::Task> tasks;
+    for (const Member& m : members) tasks.push_back(m.task);
+    const fs::path batch_file = write_batch_file(w.dir, tasks);
+    const fs::path batch_log = fs::path(batch_file).replace_extension(".log");
+    std::vector<std::string> args = {"simulate", "--batch", batch_file.string()};
+    for (auto& a : simulate_tail(w)) args.push_back(a);
+    std::string command = "silo";
+    for (const auto& a : args) command += " " + a;
+    for (const Member& m : members) {
+        std::ofstream l(campaign::layout::task_log(m.task_dir), std::ios::app);
+        l << "== " << utc_now() << " slurm " << w.worker << ", in a batch of " << members.size()
+          << (resume_step(w.dir, m.task.id) > 0 ? ", resuming" : "") << " (output in batches/"
+          << batch_log.filename().string() << "): " << command << "\n";
+    }
+    {
+        std::ofstream l(batch_log, std::ios::app);
+        l << "== " << utc_now() << " slurm " << w.worker << ": " << command << "\n";
+    }
+    std::vector<int> fds;
+    for (const Member& m : members) fds.push_back(m.lock);
+    ChildProcess child =
+        ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(w.dir), batch_log, fds});
+    const int status = wait_forwarding_stop(child);
+    const bool stopped = interrupted(status);
+    bool all = true;
+    for (const Member& m : members) {
+        const std::optional<json> result = read_json(campaign::layout::run_dir(m.task_dir) / "result.json");
+        if (result) {
+            write_task_result(w, m, result, "");
+        } else if (stopped) {
+            w.err << "silo: campaign worker: batch " << describe_wait_status(status) << " before " << m.task.id
+                  << " finished\n";
+            all = false;
+        } else {
+            w.err << "silo campaign worker: the batch ended without finishing " << m.task.id << " ("
+                  << describe_wait_status(status) << ": " << last_error_line(batch_log) << "); running it alone\n";
+            all = run_single(w, m) && all;
+        }
+    }
+    return all;
+}
+
+}  // namespace
 
 int run_worker(const WorkerOptions& o, std::ostream& err) {
     const fs::path dir = fs::absolute(o.campaign_dir).lexically_normal();
@@ -534,103 +722,73 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
     }
     const auto manifest = read_json(manifest_path);
     if (!manifest) throw std::invalid_argument("--manifest " + manifest_path.string() + ": cannot read it");
-    const json* entry = nullptr;
-    for (const auto& e : manifest->at("tasks"))
-        if (e.value("index", -1) == o.index) entry = &e;
-    if (!entry)
+    std::vector<db::Task> tasks;
+    std::set<int> indices;
+    for (const auto& e : manifest->at("tasks")) {
+        indices.insert(e.value("index", -1));
+        if (e.value("index", -1) == o.index) tasks.push_back(task_from_json(e));
+    }
+    if (tasks.empty())
         throw std::invalid_argument("--index " + std::to_string(o.index) + ": not in " + manifest_path.string() +
-                                    " (" + std::to_string(manifest->at("tasks").size()) + " tasks)");
-    const db::Task task = task_from_json(*entry);
-    const fs::path task_dir = campaign::layout::task_dir(dir, task.id);
-    const fs::path run = campaign::layout::run_dir(task_dir);
-    const fs::path log = campaign::layout::task_log(task_dir);
-    fs::create_directories(task_dir);
+                                    " (" + std::to_string(indices.size()) + " elements)");
     const std::string job = env_or("SLURM_ARRAY_JOB_ID", env_or("SLURM_JOB_ID", "nojob")) + "_" +
                             env_or("SLURM_ARRAY_TASK_ID", std::to_string(o.index));
-    const std::string worker = "slurm:" + job + ":" + host_name();
-    err << "silo campaign worker: task " << task.id << " (" << task.params.value("label", "") << ") as " << worker
-        << "\n";
+    const int threads = std::max(
+        1, std::atoi(env_or("SLURM_CPUS_PER_TASK", std::to_string(manifest->value("threads", 1))).c_str()));
+    const WorkerContext w{dir, job, "slurm:" + job + ":" + host_name(), threads, manifest->value("backend", "cpu"), err};
 
-    if (fs::exists(layout::result(task_dir))) {
-        err << "silo campaign worker: already finished (result waiting for `silo campaign sync`)\n";
-        return 0;
-    }
-    if (task.kind == db::TaskKind::discharge && task.depends_on && !fill_finished_on_disk(dir, *task.depends_on)) {
-        err << "silo: campaign worker: the fill " << *task.depends_on
-            << " of this discharge is not finished; nothing run (sync, then submit again)\n";
-        return 3;
-    }
-    const int lock = lock_task_dir(task_dir, 120);
-    if (lock < 0) {
-        err << "silo: campaign worker: " << campaign::layout::task_lock(task_dir).string()
-            << " is held by another process\n";
-        return 3;
-    }
-
-    const int threads = std::max(1, std::atoi(env_or("SLURM_CPUS_PER_TASK", std::to_string(manifest->value("threads", 1))).c_str()));
-    const std::string backend = manifest->value("backend", "cpu");
-    write_atomically(campaign::layout::task_config(task_dir), simulate_config_of(task).dump(2) + "\n");
-    std::optional<json> result = read_json(run / "result.json");
-    std::string failure;
-    for (int start = 0; !result && start < 2; ++start) {
-        const bool resuming = fs::exists(run);
-        std::vector<std::string> args = {"simulate", campaign::layout::config_from_tasks_root(task.id), "--out",
-                                         campaign::layout::run_dir_from_tasks_root(task.id), "--resume",
-                                         "--quiet", "--threads", std::to_string(threads), "--backend", backend};
-        {
-            std::ofstream l(log, std::ios::app);
-            l << "== " << utc_now() << " slurm " << worker << (resuming ? ", resuming" : "") << ": silo";
-            for (const auto& a : args) l << " " << a;
-            l << "\n";
-        }
-        ChildProcess child =
-            ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(dir), log, {lock}});
-        const int status = wait_forwarding_stop(child);
-        result = read_json(run / "result.json");
-        if (result) break;
-        const std::string why = describe_wait_status(status) + ": " + last_error_line(log);
-        if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
-            archive_run(task_dir, "unresumable");
+    // The tasks that can run now, their directories locked.
+    std::vector<Member> members;
+    int waiting = 0;
+    for (const db::Task& t : tasks) {
+        Member m{t, campaign::layout::task_dir(dir, t.id), -1};
+        fs::create_directories(m.task_dir);
+        err << "silo campaign worker: task " << t.id << " (" << t.params.value("label", "") << ") as " << w.worker
+            << "\n";
+        if (fs::exists(layout::result(m.task_dir))) {
+            err << "silo campaign worker: " << t.id << " already finished (result waiting for `silo campaign sync`)\n";
             continue;
         }
-        if (WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) == kSimulateInterrupted)) {
-            // Killed (scancel, time limit, OOM) or stopped by SIGTERM after a checkpoint: no
-            // result; sync sees the element lost and the task resumes from its checkpoints
-            // when submitted again.
-            err << "silo: campaign worker: simulate " << why << "\n";
-            close(lock);
-            return 1;
+        if (t.kind == db::TaskKind::discharge && t.depends_on && !fill_finished_on_disk(dir, *t.depends_on)) {
+            err << "silo: campaign worker: the fill " << *t.depends_on << " of " << t.id
+                << " is not finished; not run (sync, then submit again)\n";
+            ++waiting;
+            continue;
         }
-        failure = why;
+        m.lock = lock_task_dir(m.task_dir, 120);
+        if (m.lock < 0) {
+            err << "silo: campaign worker: " << campaign::layout::task_lock(m.task_dir).string()
+                << " is held by another process; " << t.id << " not run\n";
+            ++waiting;
+            continue;
+        }
+        members.push_back(m);
     }
-    if (result && result->value("status", "") == "failed")
-        failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
 
-    json out = {{"task", task.id}, {"job", job}, {"worker", worker}, {"finished_at", utc_now()}};
-    if (!failure.empty()) {
-        archive_run(task_dir, "failed");
-        out["status"] = "failed";
-        out["reason"] = failure;
-    } else {
-        try {
-            out["output"] = output_to_json(analyse_finished_run(task, dir, *result));
-            out["status"] = "done";
-        } catch (const std::exception& e) {
-            archive_run(task_dir, "failed");
-            out["status"] = "failed";
-            out["reason"] = std::string("analysis failed: ") + e.what();
+    // Finished runs are only analysed; the others go in batches of runs continuing from the same
+    // step (a batch advances its runs together), each batch after the other.
+    bool all = true;
+    std::vector<std::pair<std::int64_t, std::vector<Member>>> batches;
+    for (const Member& m : members) {
+        const std::int64_t step = resume_step(dir, m.task.id);
+        if (step < 0) {
+            write_task_result(w, m, read_json(campaign::layout::run_dir(m.task_dir) / "result.json"), "");
+            continue;
         }
+        auto it = std::find_if(batches.begin(), batches.end(), [&](const auto& b) { return b.first == step; });
+        if (it == batches.end()) it = batches.insert(batches.end(), {step, {}});
+        it->second.push_back(m);
     }
-    write_atomically(layout::result(task_dir), out.dump(2) + "\n");
-    write_atomically(layout::marker(task_dir), job + "\n");
-    if (out["status"] == "done") {
-        std::error_code ignored;
-        fs::remove_all(run / "checkpoints", ignored);  // a finished run never resumes
+    for (const auto& [step, batch] : batches) {
+        if (g_worker_stop.load()) {
+            all = false;
+            break;
+        }
+        all = (batch.size() == 1 ? run_single(w, batch[0]) : run_batch(w, batch)) && all;
     }
-    close(lock);
-    err << "silo campaign worker: " << out["status"].get<std::string>()
-        << (failure.empty() ? "" : ": " + failure) << "\n";
-    return 0;
+    for (const Member& m : members) close(m.lock);
+    if (!all) return 1;
+    return waiting > 0 ? 3 : 0;
 }
 
 // ---- sync -------------------------------------------------------------------------------------
@@ -701,10 +859,11 @@ void print_status(const fs::path& campaign_dir, std::ostream& out) {
             ++total;
             std::string st = e.value("state", "?");
             if (st == "submitted") {
-                st = element_state(queue, job, index);
+                st = element_state(queue, job, array_index_of(index));
                 const bool has_result = fs::exists(layout::result(campaign::layout::task_dir(dir, e.value("task", ""))));
                 if (has_result) st += ", result waiting for sync";
-                if (st == "RUNNING") running.push_back("  " + job + "_" + index + "  task " + e.value("task", "?"));
+                if (st == "RUNNING")
+                    running.push_back("  " + job + "_" + array_index_of(index) + "  task " + e.value("task", "?"));
             } else {
                 st = "synced: " + st;
             }
@@ -809,7 +968,7 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
                 e["state"] = "failed";
                 continue;
             }
-            const std::string element = job + "_" + index;
+            const std::string element = job + "_" + array_index_of(index);
             auto q = queue_state.find(element);
             if (q == queue_state.end()) q = queue_state.find(job);  // a whole array still pending
             if (q == queue_state.end()) {

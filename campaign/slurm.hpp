@@ -2,8 +2,9 @@
 //   submit  writes sbatch scripts for job arrays over the pending tasks (fills first, discharges
 //           in arrays that depend on the fills' arrays) with manifests mapping array indices to
 //           tasks, and submits them with `sbatch` (fork + exec of an argv array, no shell);
-//   worker  runs one array element's task in its task directory WITHOUT touching the SQLite
-//           file (NFS-safe) and writes its results atomically into the task directory;
+//   worker  runs one array element's task (or batch of tasks, --runs-per-element) in their task
+//           directories WITHOUT touching the SQLite file (NFS-safe) and writes each task's
+//           result atomically into its task directory;
 //   sync    ingests those results into the database, asks squeue/sacct about the rest and
 //           records the elements that were lost (they stay pending, `submit` sends them again).
 #pragma once
@@ -39,6 +40,9 @@ struct SubmitOptions {
     int cpus_per_task = 1;
     int max_running = 0;     // %K throttle; 0: none
     int max_array_size = 0;  // 0: from `scontrol show config` (MaxArraySize), default 1001
+    // Runs of one element, advanced together by one `silo simulate --batch` (a GPU that one
+    // 10k-particle run leaves mostly idle is filled). 0: 16 with GPUs, 1 without.
+    int runs_per_element = 0;
     bool dry_run = false;
     std::string silo_executable;  // absolute path of the silo binary the elements run
 };
@@ -55,8 +59,9 @@ struct WorkerOptions {
     int index = -1;
     std::filesystem::path manifest;  // empty: the newest manifest of DIR/slurm
 };
-// 0: a result (done or failed run) was written; 3: the task cannot run yet (fill not done);
-// 2: bad input. Never opens the database.
+// 0: a result (done or failed run) was written for each of the element's tasks; 1: some task
+// was stopped or killed without a result (it resumes when submitted again); 3: some task cannot
+// run yet (fill not done, directory locked); 2: bad input. Never opens the database.
 int run_worker(const WorkerOptions& options, std::ostream& err);
 
 struct SyncReport {

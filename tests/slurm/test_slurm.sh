@@ -7,6 +7,9 @@
 #                discharges' array, sync (lost), submit again, sync: results equal a local run
 #   kill         a real Slurm: scancel one running element, SIGKILL another's simulate; both lost,
 #                resubmitted, resumed from checkpoints; results (and attempts) equal a local run
+#   batched      --runs-per-element 2: both discharges in one element, one `simulate --batch`;
+#                the element cancelled mid-run, both lost, resubmitted, resumed together as a
+#                batch; results equal a local run one by one
 set -euo pipefail
 SILO=$(realpath "$1"); CASE=$2
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -55,6 +58,7 @@ bad_options)
   expect_bad "account" campaign submit "$T/c" --scheduler slurm --account 'a b' --dry-run
   expect_bad "cpus-per-task" campaign submit "$T/c" --scheduler slurm --cpus-per-task 0 --dry-run
   expect_bad "gpus-per-task" campaign submit "$T/c" --scheduler slurm --gpus-per-task -1 --dry-run
+  expect_bad "runs-per-element" campaign submit "$T/c" --scheduler slurm --runs-per-element -3 --dry-run
   expect_bad "max-running" campaign submit "$T/c" --scheduler slurm --max-running -2 --dry-run
   expect_bad "max-running" campaign submit "$T/c" --scheduler slurm --max-running x --dry-run
   expect_bad "no campaign" campaign submit "$T/none" --scheduler slurm --dry-run
@@ -146,6 +150,47 @@ kill)
   q() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end
         FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
   [ "$(q "$T/c")" = "$(q "$T/local")" ] || { q "$T/c"; q "$T/local"; fail "Slurm results differ from the local run"; }
+  ;;
+batched)
+  export SLURM_TEST_DIR=$T/slurm
+  cfg=$HERE/kill_campaign.json
+  "$SILO" campaign init "$cfg" --dir "$T/c" >/dev/null
+  out=$("$SILO" campaign submit "$T/c" --scheduler slurm --dry-run --runs-per-element 2)
+  grep -q '^# silo campaign slurm-kill: 2 discharges in 1 element (2 runs batched per element)' <<<"$out" || fail "dry run: $out"
+  [ "$(grep -c '^#SBATCH --array=0-0$' <<<"$out")" = 2 ] || fail "one element per array expected: $out"
+  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
+  eval "$env_line"
+  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00 --runs-per-element 2
+  mapfile -t ids < <(sqlite3 "$T/c/campaign.db" "SELECT id FROM tasks WHERE kind = 'discharge' ORDER BY id")
+  [ ${#ids[@]} = 2 ] || fail "expected 2 discharges"
+  for _ in $(seq 1 600); do
+    ls "$T/c/tasks/${ids[0]}"/run/checkpoints/*.ckpt "$T/c/tasks/${ids[1]}"/run/checkpoints/*.ckpt >/dev/null 2>&1 && break
+    sleep 0.1
+  done
+  ls "$T/c/tasks/${ids[1]}"/run/checkpoints/*.ckpt >/dev/null 2>&1 || fail "the batch never checkpointed"
+  for id in "${ids[@]}"; do
+    grep -q 'in a batch of 2' "$T/c/tasks/$id/simulate.log" || fail "$id did not run in a batch"
+  done
+  e=$(grep -ho "task ${ids[0]} .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://')
+  e1=$(grep -ho "task ${ids[1]} .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://')
+  [ -n "$e" ] && [ "$e" = "$e1" ] || fail "the discharges ran in elements '$e' and '$e1', not one"
+  scancel "$e"
+  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  "$SILO" campaign sync "$T/c" | tee "$T/sync1"
+  grep -q ' 2 lost' "$T/sync1" || fail "both runs of the cancelled element should be lost"
+  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00 --runs-per-element 2
+  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  "$SILO" campaign sync "$T/c" | tee "$T/sync2"
+  grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
+  for id in "${ids[@]}"; do
+    grep -q 'in a batch of 2, resuming' "$T/c/tasks/$id/simulate.log" || fail "$id did not resume in a batch"
+  done
+  "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
+  "$SILO" campaign run "$T/local" --workers 1 --threads 1 --batch-size 1 --progress none
+  q() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end
+        FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
+  [ "$(q "$T/c")" = "$(q "$T/local")" ] || { q "$T/c"; q "$T/local"; fail "batched Slurm results differ from the local run"; }
   ;;
 *) fail "unknown case $CASE" ;;
 esac
