@@ -18,6 +18,11 @@ cleanup() { [ -n "${SILO_KEEP_TEST_DIRS:-}" ] || rm -rf "$T"; }
 trap cleanup EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 init() { "$SILO" campaign init "$HERE/tiny_campaign.json" --dir "$1" >/dev/null; }
+# Waits (at most $1 s) until Slurm's queue is empty.
+wait_for_empty_queue() { for _ in $(seq 1 "$1"); do [ -z "$(squeue -h)" ] && return 0; sleep 1; done; }
+# The per-task results of a campaign, for comparing a Slurm campaign with a local run.
+results_of() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin,
+               r.window_end FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
 # Runs silo expecting exit 2 and a message matching $1.
 expect_bad() {
   local pattern=$1; shift
@@ -77,13 +82,13 @@ end_to_end)
   djob=$(sed -n 's/^submitted job \([0-9]*\): 2 discharges.*/\1/p' <<<"$out")
   [ -n "$djob" ] || fail "no discharge job in: $out"
   scancel "$djob"   # lost elements (CANCELLED, or gone from the queue)
-  for _ in $(seq 1 120); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  wait_for_empty_queue 120
   "$SILO" campaign sync "$T/c" | tee "$T/sync1"
   grep -q '^sync: 1 done' "$T/sync1" || fail "the fill was not ingested"
   # The discharges were cancelled before running (they wait for the fill): lost, unless one ran.
   grep -qE ' [0-9]+ lost' "$T/sync1"
   "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
-  for _ in $(seq 1 120); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  wait_for_empty_queue 120
   "$SILO" campaign sync "$T/c" | tee "$T/sync2"
   grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
   q() { sqlite3 "$1/campaign.db" "SELECT t.id, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end, r.classification
@@ -133,13 +138,13 @@ kill)
   done
   [ -n "$pid" ] || fail "no simulate process of ${ids[1]}"
   kill -9 "$pid"
-  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  wait_for_empty_queue 300
   "$SILO" campaign sync "$T/c" | tee "$T/sync1"
   grep -q ' 2 lost' "$T/sync1" || fail "both elements should be lost"
   grep -q 'CANCELLED' "$T/sync1" || fail "the cancelled element"
   grep -q 'FAILED' "$T/sync1" || fail "the killed element"
   "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
-  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  wait_for_empty_queue 300
   "$SILO" campaign sync "$T/c" | tee "$T/sync2"
   grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
   for id in "${ids[@]}"; do
@@ -147,9 +152,8 @@ kill)
   done
   "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
   "$SILO" campaign run "$T/local" --workers 1 --threads 1 --progress none
-  q() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end
-        FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
-  [ "$(q "$T/c")" = "$(q "$T/local")" ] || { q "$T/c"; q "$T/local"; fail "Slurm results differ from the local run"; }
+  [ "$(results_of "$T/c")" = "$(results_of "$T/local")" ] ||
+    { results_of "$T/c"; results_of "$T/local"; fail "Slurm results differ from the local run"; }
   ;;
 batched)
   export SLURM_TEST_DIR=$T/slurm
@@ -176,11 +180,11 @@ batched)
   e1=$(grep -ho "task ${ids[1]} .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://')
   [ -n "$e" ] && [ "$e" = "$e1" ] || fail "the discharges ran in elements '$e' and '$e1', not one"
   scancel "$e"
-  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  wait_for_empty_queue 300
   "$SILO" campaign sync "$T/c" | tee "$T/sync1"
   grep -q ' 2 lost' "$T/sync1" || fail "both runs of the cancelled element should be lost"
   "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00 --runs-per-element 2
-  for _ in $(seq 1 300); do [ -z "$(squeue -h)" ] && break; sleep 1; done
+  wait_for_empty_queue 300
   "$SILO" campaign sync "$T/c" | tee "$T/sync2"
   grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
   for id in "${ids[@]}"; do
@@ -188,9 +192,8 @@ batched)
   done
   "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
   "$SILO" campaign run "$T/local" --workers 1 --threads 1 --batch-size 1 --progress none
-  q() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin, r.window_end
-        FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
-  [ "$(q "$T/c")" = "$(q "$T/local")" ] || { q "$T/c"; q "$T/local"; fail "batched Slurm results differ from the local run"; }
+  [ "$(results_of "$T/c")" = "$(results_of "$T/local")" ] ||
+    { results_of "$T/c"; results_of "$T/local"; fail "batched Slurm results differ from the local run"; }
   ;;
 *) fail "unknown case $CASE" ;;
 esac
