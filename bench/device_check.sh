@@ -13,12 +13,21 @@ cat "$OUT/gpu.txt"
 state=.device/state/rods33-10k.ckpt
 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
 echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"
+echo "$(date -u +%T) tests"
 for t in "$B"/test_*; do
   name=$(basename "$t")
   "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$name.txt" 2>&1
   echo "$name rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
   grep -E '^\[  FAILED  \]|Failure|SKIPPED' "$OUT/$name.txt" | head -5
 done
+# Out-of-bounds and uninitialised accesses of the kernels, on the small collision tests.
+if command -v compute-sanitizer > /dev/null; then
+  echo "$(date -u +%T) compute-sanitizer"
+  timeout 150 compute-sanitizer --tool memcheck --error-exitcode 9 "$B"/test_collisions --gtest_filter='*/cuda' \
+    > "$OUT/sanitizer.txt" 2>&1
+  echo "memcheck rc=$?"; grep -E 'ERROR SUMMARY|Invalid|PASSED|FAILED' "$OUT/sanitizer.txt" | head -8
+fi
+echo "$(date -u +%T) comparison variants"
 SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_plain.json" 2> "$OUT/bench_plain.err"
 echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
 SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
@@ -26,6 +35,7 @@ echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"
 # Per-kernel time and memory throughput of the step's kernels (Nsight Compute on graph kernel
 # nodes; --clock-control none keeps the card's own clocks, as in the timings above).
 if command -v ncu > /dev/null; then
+  echo "$(date -u +%T) ncu"
   timeout 150 ncu --clock-control none -k 'regex:k_pair|k_finish_begin|k_rb_half|k_rb_reverse' \
     --launch-skip 400 --launch-count 8 --section SpeedOfLight --section MemoryWorkloadAnalysis \
     "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 2 > "$OUT/ncu.txt" 2>&1
