@@ -7,31 +7,37 @@ set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 B=.device/bin
 OUT=${OUT:-/tmp/silo-device-out}
-mkdir -p "$OUT"
+# Everything is written to /tmp/silo-device-check and packed into $OUT/device_check.tgz after each stage (at most 8
+# files come back from a call, and a call cut short keeps what was packed).
+FINAL_OUT=$OUT
+OUT=/tmp/silo-device-check
+mkdir -p "$OUT" "$FINAL_OUT"
+save() { tar czf "$FINAL_OUT/device_check.tgz" -C "$OUT" . ; cp "$OUT"/bench*.json "$FINAL_OUT"/ 2>/dev/null; true; }
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > "$OUT/gpu.txt" 2>&1
 cat "$OUT/gpu.txt"
 state=.device/state/rods33-10k.ckpt
 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
-echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"
+echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
 echo "$(date -u +%T) tests"
 for t in "$B"/test_*; do
   name=$(basename "$t")
   "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$name.txt" 2>&1
   echo "$name rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
   grep -E '^\[  FAILED  \]|Failure|SKIPPED' "$OUT/$name.txt" | head -5
+  save
 done
 # Out-of-bounds and uninitialised accesses of the kernels, on the small collision tests.
 if command -v compute-sanitizer > /dev/null; then
   echo "$(date -u +%T) compute-sanitizer"
   timeout 150 compute-sanitizer --tool memcheck --error-exitcode 9 "$B"/test_collisions --gtest_filter='*/cuda' \
     > "$OUT/sanitizer.txt" 2>&1
-  echo "memcheck rc=$?"; grep -E 'ERROR SUMMARY|Invalid|PASSED|FAILED' "$OUT/sanitizer.txt" | head -8
+  echo "memcheck rc=$?"; grep -E 'ERROR SUMMARY|Invalid|PASSED|FAILED' "$OUT/sanitizer.txt" | head -8; save
 fi
 echo "$(date -u +%T) comparison variants"
 SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_plain.json" 2> "$OUT/bench_plain.err"
 echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
 SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
-echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"
+echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"; save
 # Per-kernel time and memory throughput of the step's kernels (Nsight Compute on graph kernel
 # nodes; --clock-control none keeps the card's own clocks, as in the timings above).
 if command -v ncu > /dev/null; then
@@ -42,3 +48,4 @@ if command -v ncu > /dev/null; then
   echo "ncu rc=$?"
   grep -E '^  k_|Duration|DRAM Throughput|Memory Throughput|Compute \(SM\) Throughput' "$OUT/ncu.txt" | head -60
 fi
+save
