@@ -12,13 +12,21 @@ namespace silo {
 // from identical inputs in identical order (deterministic, exact action-reaction).
 SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState& a,
                                         const BodyState& b, Vec3& history, double dt) {
+    const double reach = a.radius + b.radius;
+    // Centres further apart than the two half axes plus the reach: no point of one core comes
+    // within the reach of the other (a list with a skin holds many such pairs), so the segment
+    // algebra is skipped.
+    const double bound = reach + a.half_axis + b.half_axis;
+    if (norm2(a.x - b.x) >= bound * bound) {
+        history = zero3();
+        return no_contact();
+    }
     // Two spheres: the closest points are the centres (same result, without the segment algebra).
     const ClosestPoints cp = (a.half_axis == 0.0 && b.half_axis == 0.0)
                                  ? ClosestPoints{a.x, b.x}
                                  : closest_points_segments(a.x, a.axis, a.half_axis, b.x, b.axis, b.half_axis);
     const Vec3 sep = cp.p1 - cp.p2;
     const double dist2 = norm2(sep);
-    const double reach = a.radius + b.radius;
     if (dist2 >= reach * reach) {
         history = zero3();  // contact open: its history is dropped
         return no_contact();
