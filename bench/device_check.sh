@@ -26,6 +26,8 @@ for t in "$B"/test_*; do
   grep -E '^\[  FAILED  \]|Failure|SKIPPED' "$OUT/$name.txt" | head -5
   save
 done
+# SILO_DEVICE_QUICK=1 (little device time left): the figures and the tests only.
+if [ -n "${SILO_DEVICE_QUICK:-}" ]; then save; exit 0; fi
 # Out-of-bounds and uninitialised accesses of the kernels, on the small collision tests.
 if command -v compute-sanitizer > /dev/null; then
   echo "$(date -u +%T) compute-sanitizer"
