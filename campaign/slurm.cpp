@@ -34,6 +34,7 @@
 #include "db/campaign_db.hpp"
 #include "db/sqlite.hpp"
 #include "db/timestamp.hpp"
+#include "engine/io/json_file.hpp"
 
 extern char** environ;
 
@@ -44,34 +45,11 @@ using nlohmann::json;
 namespace {
 
 
-std::optional<json> read_json(const fs::path& path) {
-    std::ifstream in(path);
-    if (!in) return std::nullopt;
-    try {
-        json j;
-        in >> j;
-        return j;
-    } catch (const std::exception&) {
-        return std::nullopt;
-    }
-}
-
-// Temporary file in the same directory, flushed, then renamed over the target: a reader sees
-// the old file or the whole new one (also on NFS, where rename is atomic on the server).
+// Results of the elements, and the files submit and sync keep, are written durably.
 void write_atomically(const fs::path& path, const std::string& text) {
-    const fs::path tmp = path.string() + ".tmp." + std::to_string(getpid());
-    {
-        std::ofstream out(tmp, std::ios::trunc);
-        out << text;
-        out.flush();
-        if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-    }
-    if (const int fd = open(tmp.c_str(), O_RDONLY); fd >= 0) {
-        (void)fsync(fd);
-        close(fd);
-    }
-    fs::rename(tmp, path);
+    write_text_atomically(path, text, Durability::to_disk);
 }
+std::optional<json> read_json(const fs::path& path) { return read_json_file(path); }
 
 // ---- Running programs (argv arrays, no shell) -------------------------------------------------
 

@@ -474,7 +474,7 @@ private:
         // Closed before result.json appears: in a batch the other runs go on, and whoever reads
         // a finished run (the campaign runner's analysis) must find run.h5 complete and unlocked.
         r.file.reset();
-        write_json_atomically(r.dir / "result.json", j);
+        write_json_atomically(r.dir / "result.json", j, Durability::to_disk);  // marks finished work
         r.done = true;
     }
 
