@@ -25,6 +25,23 @@ SILO_HD int cell_of(const ParticleView& p, const RunParams* runs, const CellGrid
     return (cz * g.ny + cy) * g.nx + cx;
 }
 
+// The cells over the box [lo, hi]: side `range` (the largest interaction range), or a power of
+// two times larger where that would make more than 64 cells per particle (+ 100k): a far-away
+// particle or a silo wider than its packing (a 100 m "no wall" silo in a collision test) keeps
+// the grid small. Larger cells stay correct, they only hold more candidates. Host code of
+// both backends (the CPU bins its particles' box at each rebuild, the GPU a fixed box).
+inline void size_cell_grid(CellGridView& g, Vec3 lo, Vec3 hi, double range, long long particles) {
+    double cell = range;
+    auto cells_along = [&](double extent) { return static_cast<long long>(extent / cell) + 1; };
+    const long long limit = 64LL * particles + 100000;
+    while (cells_along(hi.x - lo.x) * cells_along(hi.y - lo.y) * cells_along(hi.z - lo.z) > limit) cell *= 2.0;
+    g.origin = lo;
+    g.cell_size = cell;
+    g.nx = static_cast<int>(cells_along(hi.x - lo.x));
+    g.ny = static_cast<int>(cells_along(hi.y - lo.y));
+    g.nz = static_cast<int>(cells_along(hi.z - lo.z));
+}
+
 // Do the cores of i and j come within reach + skin?
 SILO_HD bool within_reach(const ParticleView& p, const RunParams& ri, const RunParams& rj, int i,
                           int j, double skin) {

@@ -27,18 +27,7 @@ public:
             hi = {std::max(hi.x, g.x), std::max(hi.y, g.y), std::max(hi.z, g.z)};
         }
         if (lo.x > hi.x) lo = hi = zero3();  // no active particle
-        // Keep the grid to a sane size even if a particle has escaped far away: larger cells
-        // stay correct, they only hold more candidates.
-        double cell = range;
-        auto cells_along = [&](double extent) { return static_cast<long long>(extent / cell) + 1; };
-        const long long limit = 64LL * p.n + 100000;
-        while (cells_along(hi.x - lo.x) * cells_along(hi.y - lo.y) * cells_along(hi.z - lo.z) > limit)
-            cell *= 2.0;
-        grid_.origin = lo;
-        grid_.cell_size = cell;
-        grid_.nx = static_cast<int>(cells_along(hi.x - lo.x));
-        grid_.ny = static_cast<int>(cells_along(hi.y - lo.y));
-        grid_.nz = static_cast<int>(cells_along(hi.z - lo.z));
+        size_cell_grid(grid_, lo, hi, range, p.n);
         const int ncells = grid_.nx * grid_.ny * grid_.nz;
         particle_cell_.resize(p.n);
         cell_start_.assign(ncells + 1, 0);

@@ -436,11 +436,8 @@ private:
             hi = {std::max(hi.x, r.grid_offset.x + rmax + range), std::max(hi.y, r.grid_offset.y + rmax + range),
                   std::max(hi.z, range)};
         }
-        grid_.origin = lo;
-        grid_.cell_size = range;
-        grid_.nx = static_cast<int>((hi.x - lo.x) / range) + 1;
-        grid_.ny = static_cast<int>((hi.y - lo.y) / range) + 1;
-        grid_.nz = static_cast<int>((hi.z - lo.z) / range) + 2;
+        hi.z += range;  // one layer above the highest particle
+        size_cell_grid(grid_, lo, hi, range, n_);
         ncells_ = grid_.nx * grid_.ny * grid_.nz;
         cell_count_.resize(ncells_);
         cell_start_.resize(ncells_ + 1);

@@ -44,11 +44,26 @@ SILO_HD Quat normalized(Quat q) {
     const double s = 1.0 / sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
     return {q.w * s, q.x * s, q.y * s, q.z * s};
 }
+// sin(h) and cos(h). A time step turns a grain by |omega| dt ~ 1e-4 rad: there the Taylor
+// series (terms to h^9 and h^10, remainder below 1e-25 of the result for |h| < 0.01) is used,
+// because it is plain + and * and so gives the same bits on the CPU and the GPU; the libraries'
+// sin and cos differ between the two in the last bit, which made the rods of a CPU and a GPU
+// run drift apart (1e-7 m after 2000 steps). Larger angles (set-up, tests) use sin and cos.
+SILO_HD void sin_cos(double h, double& s, double& c) {
+    if (fabs(h) < 0.01) {
+        const double h2 = h * h;
+        s = h * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0) * (1.0 - h2 * (1.0 / 72.0)))));
+        c = 1.0 - h2 * 0.5 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0) * (1.0 - h2 * (1.0 / 56.0) * (1.0 - h2 * (1.0 / 90.0)))));
+        return;
+    }
+    s = sin(h);
+    c = cos(h);
+}
 // Rotation by angle `angle` about unit axis `u`.
 SILO_HD Quat axis_angle(Vec3 u, double angle) {
-    const double h = 0.5 * angle;
-    const double s = sin(h);
-    return {cos(h), s * u.x, s * u.y, s * u.z};
+    double s, c;
+    sin_cos(0.5 * angle, s, c);
+    return {c, s * u.x, s * u.y, s * u.z};
 }
 // v' = q v q*, written out (Rodrigues form) to avoid two quaternion products.
 SILO_HD Vec3 rotate(Quat q, Vec3 v) {

@@ -169,4 +169,32 @@ TEST_P(Rotation, FreeSphereKeepsOmega) {
     EXPECT_NEAR(norm(s.x[0] - Vec3{0.0, 0.0, 1.0}), 0.0, 1e-15);
 }
 
+// The small-angle sine and cosine of a time step's rotation (plain + and *, the same bits on
+// every backend) against the C library's, over the whole range where the series is used: within
+// 1 ulp, and equal where the library is exact (sin 0 = 0, cos 0 = 1, odd and even symmetry).
+TEST(SmallAngle, SeriesSinCosAgreeWithTheLibraryToAnUlp) {
+    int checked = 0;
+    for (double h = -0.00999; h < 0.01; h += 1.37e-5) {
+        double s, c;
+        sin_cos(h, s, c);
+        const double ulp_s = std::nextafter(std::fabs(std::sin(h)), 1.0) - std::fabs(std::sin(h));
+        const double ulp_c = std::nextafter(std::cos(h), 2.0) - std::cos(h);
+        ASSERT_LE(std::fabs(s - std::sin(h)), ulp_s) << "h = " << h;
+        ASSERT_LE(std::fabs(c - std::cos(h)), ulp_c) << "h = " << h;
+        double s2, c2;
+        sin_cos(-h, s2, c2);
+        ASSERT_EQ(s2, -s);
+        ASSERT_EQ(c2, c);
+        ++checked;
+    }
+    EXPECT_GT(checked, 1000);
+    double s, c;
+    sin_cos(0.0, s, c);
+    EXPECT_EQ(s, 0.0);
+    EXPECT_EQ(c, 1.0);
+    sin_cos(0.5, s, c);  // beyond the series: the library's
+    EXPECT_EQ(s, std::sin(0.5));
+    EXPECT_EQ(c, std::cos(0.5));
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, Rotation, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);
