@@ -1,6 +1,7 @@
 // GPU benchmark and CPU/GPU cross-checks for the CUDA backend (issue 3). One invocation does
 // everything a `device` call needs and prints one JSON object:
 //   bench_gpu --out DIR [--n 10000] [--aspect 3.3] [--fill-state FILE] [--batch 32] [--steps 10000]
+//             [--no-floor]
 // 1. floor: the cost of one step of the kernel sequence on a 2-particle system (launch floor);
 // 2. a settled packing at paper parameters (a GPU fill, or --fill-state from an earlier one);
 // 3. steps/s of one run, static silo and discharging (D = 60 mm, f = 0.32 Hz);
@@ -82,6 +83,8 @@ int main(int argc, char** argv) {
     app.add_option("--fill-state", fill_state);
     app.add_option("--batch", batch);
     app.add_option("--steps", steps);
+    bool no_floor = false;
+    app.add_flag("--no-floor", no_floor, "Skip the 2-particle floor (profilers: the first kernels are then the 10k run's)");
     CLI11_PARSE(app, argc, argv);
     json r;
     cudaDeviceProp prop{};
@@ -89,7 +92,7 @@ int main(int argc, char** argv) {
     r["device"] = prop.name;
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
-    {
+    if (!no_floor) {
         RunConfig c;
         c.particles.count = 2;
         SimState s;

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
 # scripts/pack_device.sh here): bench_gpu first (the figures of bench/RESULTS.md), then the
-# /cuda instances of the physics and run tests, then bench_gpu with the plain graph and with the
-# unfused step (for comparison). Everything lands in $OUT.
+# /cuda instances of the physics and run tests, compute-sanitizer, (SILO_DEVICE_VARIANTS=1: the
+# plain-graph and unfused variants), and Nsight Compute over the step's kernels. ~6 minutes.
 set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 B=.device/bin
@@ -19,13 +19,18 @@ state=.device/state/rods33-10k.ckpt
 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
 echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
 echo "$(date -u +%T) tests"
+# The test binaries at once: their one- and two-particle cases run at the launch floor for 1e5+
+# steps (FreeSymmetricTop ~160 s alone), so they overlap well on one GPU.
+for t in "$B"/test_*; do
+  "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
+done
+wait
 for t in "$B"/test_*; do
   name=$(basename "$t")
-  "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$name.txt" 2>&1
-  echo "$name rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
-  grep -E '^\[  FAILED  \]|Failure|SKIPPED' "$OUT/$name.txt" | head -5
-  save
+  echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
+  grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
 done
+save
 # SILO_DEVICE_QUICK=1 (little device time left): the figures and the tests only.
 if [ -n "${SILO_DEVICE_QUICK:-}" ]; then save; exit 0; fi
 # Out-of-bounds and uninitialised accesses of the kernels, on the small collision tests.
@@ -35,18 +40,22 @@ if command -v compute-sanitizer > /dev/null; then
     > "$OUT/sanitizer.txt" 2>&1
   echo "memcheck rc=$?"; grep -E 'ERROR SUMMARY|Invalid|PASSED|FAILED' "$OUT/sanitizer.txt" | head -8; save
 fi
-echo "$(date -u +%T) comparison variants"
-SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_plain.json" 2> "$OUT/bench_plain.err"
-echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
-SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
-echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"; save
+if [ -n "${SILO_DEVICE_VARIANTS:-}" ]; then  # the earlier graph variants (bench/RESULTS.md has them)
+  echo "$(date -u +%T) comparison variants"
+  SILO_CUDA_PLAIN_GRAPH=1 "$B"/bench_gpu --out /tmp/bench-plain --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_plain.json" 2> "$OUT/bench_plain.err"
+  echo "bench plain rc=$?"; cat "$OUT/bench_plain.json"
+  SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
+  echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"; save
+fi
 # Per-kernel time and memory throughput of the step's kernels (Nsight Compute on graph kernel
-# nodes; --clock-control none keeps the card's own clocks, as in the timings above).
+# nodes; --clock-control none keeps the card's own clocks, as in the timings above). ncu cannot
+# profile the kernel nodes of a graph with conditional nodes: the plain graph runs the same
+# pair and finish kernels (unfused: k_begin and k_finish apart).
 if command -v ncu > /dev/null; then
   echo "$(date -u +%T) ncu"
-  timeout 150 ncu --clock-control none -k 'regex:k_pair|k_finish_begin|k_rb_half|k_rb_reverse' \
+  SILO_CUDA_PLAIN_GRAPH=1 timeout 150 ncu --clock-control none -k 'regex:k_pair|k_finish|k_begin|k_rb_half|k_rb_reverse' \
     --launch-skip 400 --launch-count 8 --section SpeedOfLight --section MemoryWorkloadAnalysis \
-    "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 2 > "$OUT/ncu.txt" 2>&1
+    "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 2 --no-floor > "$OUT/ncu.txt" 2>&1
   echo "ncu rc=$?"
   grep -E '^  k_|Duration|DRAM Throughput|Memory Throughput|Compute \(SM\) Throughput' "$OUT/ncu.txt" | head -60
 fi
