@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -90,6 +91,11 @@ int main(int argc, char** argv) {
     cudaDeviceProp prop{};
     cudaGetDeviceProperties(&prop, 0);
     r["device"] = prop.name;
+    // The step variant (engine/cuda/cuda_backend.cu; a fallback to the plain graph says so on stderr).
+    r["variant"] = std::getenv("SILO_CUDA_PERSISTENT")    ? "persistent"
+                   : std::getenv("SILO_CUDA_PLAIN_GRAPH") ? "plain graph"
+                   : std::getenv("SILO_CUDA_UNFUSED")     ? "unfused"
+                                                          : "v3";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
     if (!no_floor) {

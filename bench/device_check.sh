@@ -16,17 +16,24 @@ save() { tar czf "$FINAL_OUT/device_check.tgz" -C "$OUT" . ; cp "$OUT"/bench*.js
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > "$OUT/gpu.txt" 2>&1
 cat "$OUT/gpu.txt"
 state=.device/state/rods33-10k.ckpt
-"$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
+timeout 200 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
 echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
+# The persistent-kernel variant (SILO_CUDA_PERSISTENT=1): same figures, same checks.
+SILO_CUDA_PERSISTENT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-pers --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+  > "$OUT/bench_persistent.json" 2> "$OUT/bench_persistent.err"
+echo "bench persistent rc=$?"; cat "$OUT/bench_persistent.json"; tail -3 "$OUT/bench_persistent.err"; save
 echo "$(date -u +%T) tests"
 # The test binaries at once: their one- and two-particle cases run at the launch floor for 1e5+
 # steps (FreeSymmetricTop ~160 s alone), so they overlap well on one GPU.
 for t in "$B"/test_*; do
-  "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
+  timeout 400 "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
+done
+# ...and the run tests (resume exactness, CPU agreement) and collisions with the persistent kernel.
+for t in test_runs test_collisions; do
+  SILO_CUDA_PERSISTENT=1 timeout 300 "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/persistent_$t.txt" 2>&1 &
 done
 wait
-for t in "$B"/test_*; do
-  name=$(basename "$t")
+for name in $(cd "$OUT" && ls test_*.txt persistent_*.txt | sed 's/\.txt$//'); do
   echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
   grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
 done

@@ -4,9 +4,11 @@
 // an integer atomicMax on the bit pattern of a non-negative double, exact and order-free), and
 // chunks of steps are replayed as one CUDA graph. No floating-point atomics: every force sum is a
 // per-particle loop in fixed order, so runs are bit-reproducible.
+#include <cooperative_groups.h>
 #include <cuda_runtime.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cmath>
 #include <map>
@@ -26,12 +28,16 @@ namespace {
 constexpr int kThreads = 128;
 constexpr int kScanThreads = 1024;
 constexpr int kStepsPerGraph = 100;
+namespace cg = cooperative_groups;
 
 // control[0]: largest squared end displacement this step (double bits)
 // control[1]: rebuild forced (start, resume, capacity change)
 // control[2]: neighbour-list rebuilds done
 // control[3]: steps completed
 // control[4]: blocks of k_begin finished this step (last-block detection)
+// control[5], [6]: persistent kernel: largest squared end displacement of the begins of even and
+//                  odd steps (double-buffered: one is reset while the next begin fills the other)
+// control[7]: persistent kernel: the step count at which the current chunk ends
 struct Control {
     unsigned long long* word;
     int* overflow;
@@ -199,6 +205,67 @@ __global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs,
     if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
 }
 
+// Persistent variant (SILO_CUDA_PERSISTENT=1): the steps between two rebuilds in one cooperative
+// kernel, phases separated by grid-wide barriers instead of kernel boundaries, and the rebuild
+// decision taken by every thread from the same reduced word after a barrier. It leaves only when
+// a rebuild is due (the graph's while loop runs the rebuild kernels and enters it again) or the
+// chunk is done. Entered with the begin of step word[3] + 1 done (and its rebuild, if any).
+__global__ void k_set_chunk_end(Control c, long long steps) { c.word[7] = c.word[3] + static_cast<unsigned long long>(steps); }
+
+__device__ double read_displacement_word(const unsigned long long* w) {
+    return __longlong_as_double(static_cast<long long>(*reinterpret_cast<const volatile unsigned long long*>(w)));
+}
+
+__global__ void k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
+                                   double limit2, cudaGraphConditionalHandle loop) {
+    cg::grid_group grid = cg::this_grid();
+    const long long tid = static_cast<long long>(grid.thread_rank());
+    const long long nthreads = static_cast<long long>(grid.size());
+    std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
+    const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
+    const long long slots = static_cast<long long>(p.n) * nb.capacity;
+    bool first = true;
+    for (;;) {
+        for (long long t = tid; t < slots; t += nthreads) {
+            const int i = static_cast<int>(t % p.n);
+            const int k = static_cast<int>(t / p.n);
+            if (k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
+        }
+        grid.sync();
+        ++done;
+        if (tid == 0) {
+            // Nobody reads these words until the next barrier: the rebuild before this pass is
+            // counted, the words it was decided by are cleared, and the begin word the last
+            // decision read is reset for the step after next.
+            if (first && rebuild_needed(c, limit2)) c.word[2] += 1;
+            c.word[0] = 0ULL;
+            c.word[1] = 0ULL;
+            c.word[5 + (done & 1)] = 0ULL;
+            c.word[3] = static_cast<unsigned long long>(done);
+        }
+        first = false;
+        if (done == end) {
+            for (long long i = tid; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
+            if (tid == 0) cudaGraphSetConditional(loop, 0u);
+            return;
+        }
+        double d2 = 0.0;
+        for (long long i = tid; i < p.n; i += nthreads) {
+            finish_step(p, nb, runs, static_cast<int>(i), dt, true);
+            begin_step(p, runs, static_cast<int>(i), dt, done + 1);
+            d2 = fmax(d2, p.displacement2[i]);
+        }
+        unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
+        for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
+        if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
+        grid.sync();
+        if (read_displacement_word(word) > limit2) {  // the same value for every thread: all leave
+            if (tid == 0) c.word[1] = 1ULL;  // the while loop's rebuild kernels run, then this again
+            return;
+        }
+    }
+}
+
 // Whole-system figures in one block: strided per-thread sums, then a fixed tree: deterministic.
 struct DeviceDiagnostics {
     double ke_t, ke_r, max_ov, max_ratio, max_z;
@@ -255,7 +322,8 @@ public:
         // For comparisons (bench/RESULTS.md): the graph variants before the current one.
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
-        control_.resize(5);
+        persistent_ = std::getenv("SILO_CUDA_PERSISTENT") != nullptr;
+        control_.resize(8);
         overflow_.resize(1);
     }
     ~CudaBackend() override {
@@ -286,7 +354,7 @@ public:
         if (s.capacity > 0 && !s.count.empty()) upload_lists(s);
         std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
                                                static_cast<unsigned long long>(s.rebuilds),
-                                               static_cast<unsigned long long>(s.step), 0ULL};
+                                               static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL};
         control_.upload(ctl);
         forces_valid_ = s.forces_valid;
         check(cudaDeviceSynchronize(), "upload");
@@ -564,6 +632,51 @@ private:
         }
     }
 
+    // `steps` steps as: set the chunk's end, begin the first step, then while (chunk not done)
+    // { rebuild kernels (returning at once unless due), persistent kernel }.
+    void capture_steps_persistent(int steps) {
+        const Control c = control();
+        const double l2 = limit2();
+        k_set_chunk_end<<<1, 1, 0, stream_>>>(c, steps);
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, c, l2, 0, 0);
+        cudaStreamCaptureStatus status;
+        cudaGraph_t graph;
+        const cudaGraphNode_t* deps = nullptr;
+        size_t ndeps = 0;
+        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, &deps, nullptr, &ndeps), "capture info");
+        cudaGraphConditionalHandle loop;
+        check(cudaGraphConditionalHandleCreate(&loop, graph, 1, cudaGraphCondAssignDefault), "conditional handle");
+        cudaGraphNodeParams cp = {};
+        cp.type = cudaGraphNodeTypeConditional;
+        cp.conditional.handle = loop;
+        cp.conditional.type = cudaGraphCondTypeWhile;
+        cp.conditional.size = 1;
+        cudaGraphNode_t node;
+        check(cudaGraphAddNode(&node, graph, deps, nullptr, ndeps, &cp), "while node");
+        cudaGraph_t body = cp.conditional.phGraph_out[0];
+        check(cudaStreamBeginCaptureToGraph(side_, body, nullptr, nullptr, 0, cudaStreamCaptureModeRelaxed), "body capture");
+        launch_rebuild(side_);
+        int per_sm = 0, sms = 0;
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kThreads, 0), "occupancy");
+        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
+        const long long work = std::max<long long>(static_cast<long long>(n_) * capacity_, n_);
+        const int blocks = static_cast<int>(std::max<long long>(1, std::min<long long>(static_cast<long long>(per_sm) * sms,
+                                                                                         (work + kThreads - 1) / kThreads)));
+        cudaLaunchConfig_t cfg = {};
+        cfg.gridDim = dim3(blocks);
+        cfg.blockDim = dim3(kThreads);
+        cfg.stream = side_;
+        cudaLaunchAttribute attr[1];
+        attr[0].id = cudaLaunchAttributeCooperative;
+        attr[0].val.cooperative = 1;
+        cfg.attrs = attr;
+        cfg.numAttrs = 1;
+        check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, c, l2, loop),
+              "persistent kernel");
+        check(cudaStreamEndCapture(side_, &body), "body capture end");
+        check(cudaStreamUpdateCaptureDependencies(stream_, &node, nullptr, 1, cudaStreamSetCaptureDependencies), "capture deps");
+    }
+
     // The rebuild kernels as the body of a conditional node set by the kernel just captured.
     void add_rebuild_branch(cudaGraphConditionalHandle branch) {
         cudaStreamCaptureStatus status;
@@ -593,17 +706,24 @@ private:
         if (use_conditional_) {
             try {
                 check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
-                capture_steps_conditional(steps);
+                if (persistent_) {
+                    capture_steps_persistent(steps);
+                } else {
+                    capture_steps_conditional(steps);
+                }
                 check(cudaStreamEndCapture(stream_, &g), "end capture");
                 check(cudaGraphInstantiate(&exec, g, 0), "instantiate");
                 cudaGraphDestroy(g);
                 graphs_[steps] = exec;
                 return exec;
-            } catch (const std::exception&) {
-                // Older driver: fall back to rebuild kernels that return early.
+            } catch (const std::exception& e) {
+                // Older driver: fall back to rebuild kernels that return early (said once: a
+                // benchmark must not measure the fallback unawares).
                 cudaStreamEndCapture(stream_, &g);
                 cudaGetLastError();
                 use_conditional_ = false;
+                std::fprintf(stderr, "silo: CUDA graph with conditional nodes%s not available (%s): plain graph\n",
+                             persistent_ ? " and a persistent kernel" : "", e.what());
             }
         }
         check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
@@ -688,6 +808,7 @@ private:
     cudaStream_t side_{};  // captures the conditional rebuild branch
     bool use_conditional_ = true;
     bool fuse_ = true;
+    bool persistent_ = false;  // SILO_CUDA_PERSISTENT=1: k_steps_persistent (comparison; not the default yet)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;
