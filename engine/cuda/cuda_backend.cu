@@ -435,15 +435,6 @@ public:
         return collect_contacts(n_, capacity_, count, partner, ov, pp, pf, wr);
     }
 
-    std::size_t device_bytes() const {
-        std::size_t b = 0;
-        for (std::size_t v : {x_.bytes() * 11, q_.bytes(), history_.bytes() * 2, pf_.bytes() * 4,
-                              pov_.bytes(), partner_.bytes() * 4, wall_history_.bytes(),
-                              wall_record_.bytes(), cell_particles_.bytes() * 2, cell_count_.bytes() * 3})
-            b += v;
-        return b;
-    }
-
 private:
     // The host keeps a particle's slots together (slot i * capacity + k), the device slot k of
     // all particles together (slot i + k * n).
