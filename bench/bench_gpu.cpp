@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
     r["device"] = prop.name;
     // The step variant (engine/cuda/cuda_backend.cu; a fallback to the plain graph says so on stderr).
     r["variant"] = std::getenv("SILO_CUDA_PERSISTENT")    ? "persistent"
+                   : std::getenv("SILO_CUDA_COMPACT")     ? "compacted pair pass"
                    : std::getenv("SILO_CUDA_PLAIN_GRAPH") ? "plain graph"
                    : std::getenv("SILO_CUDA_UNFUSED")     ? "unfused"
                                                           : "v3";

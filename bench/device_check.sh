@@ -22,18 +22,24 @@ echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
 SILO_CUDA_PERSISTENT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-pers --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
   > "$OUT/bench_persistent.json" 2> "$OUT/bench_persistent.err"
 echo "bench persistent rc=$?"; cat "$OUT/bench_persistent.json"; tail -3 "$OUT/bench_persistent.err"; save
+# The compacted pair pass (SILO_CUDA_COMPACT=1: contact law only over the touching slots).
+SILO_CUDA_COMPACT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-comp --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+  > "$OUT/bench_compact.json" 2> "$OUT/bench_compact.err"
+echo "bench compact rc=$?"; cat "$OUT/bench_compact.json"; tail -3 "$OUT/bench_compact.err"; save
 echo "$(date -u +%T) tests"
 # The test binaries at once: their one- and two-particle cases run at the launch floor for 1e5+
 # steps (FreeSymmetricTop ~160 s alone), so they overlap well on one GPU.
 for t in "$B"/test_*; do
   timeout 400 "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
 done
-# ...and the run tests (resume exactness, CPU agreement) and collisions with the persistent kernel.
+# ...and the run tests (resume exactness, CPU agreement) and collisions with the persistent
+# kernel and with the compacted pair pass.
 for t in test_runs test_collisions; do
   SILO_CUDA_PERSISTENT=1 timeout 300 "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/persistent_$t.txt" 2>&1 &
+  SILO_CUDA_COMPACT=1 timeout 300 "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/compact_$t.txt" 2>&1 &
 done
 wait
-for name in $(cd "$OUT" && ls test_*.txt persistent_*.txt | sed 's/\.txt$//'); do
+for name in $(cd "$OUT" && ls test_*.txt persistent_*.txt compact_*.txt | sed 's/\.txt$//'); do
   echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
   grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
 done

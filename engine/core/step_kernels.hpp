@@ -70,6 +70,20 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     p.displacement2[i] = fmax(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
 }
 
+// The results of slot `slot`. Most slots of a list with a skin are not touching (about 4 in 5
+// in a packing of rods): their results are only the overlap 0, and the gather below reads
+// nothing else of them. That halves the memory traffic of a step; the sums are the same bits
+// (adding +0.0 to a sum that starts at +0.0 never changes it).
+SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactOutcome& o) {
+    nb.pair_overlap[slot] = o.overlap;
+    if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
+        nb.pair_force[slot] = o.force_on_a;
+        nb.pair_torque_a[slot] = o.torque_on_a;
+        nb.pair_torque_b[slot] = o.torque_on_b;
+        if (nb.pair_point) nb.pair_point[slot] = o.point;
+    }
+}
+
 // Contact force of slot k of particle i's half list (k < count[i]).
 SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                              int i, int k, double dt) {
@@ -84,17 +98,22 @@ SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, cons
         nb.history[slot] = zero3();
         o = no_contact();
     }
-    // Most slots of a list with a skin are not touching (about 4 in 5 in a packing of rods):
-    // their results are only the overlap 0, and the gather below reads nothing else of them.
-    // That halves the memory traffic of a step; the sums are the same bits (adding +0.0 to a sum
-    // that starts at +0.0 never changes it).
-    nb.pair_overlap[slot] = o.overlap;
-    if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
-        nb.pair_force[slot] = o.force_on_a;
-        nb.pair_torque_a[slot] = o.torque_on_a;
-        nb.pair_torque_b[slot] = o.torque_on_b;
-        if (nb.pair_point) nb.pair_point[slot] = o.point;
+    store_pair_outcome(nb, slot, o);
+}
+
+// The cheap half of pair_force_slot, for a backend that runs the contact law only on the
+// touching slots (the GPU's compacted pass): false when the slot is open, whose results it then
+// stores exactly as pair_force_slot would; true when pair_force_slot has to run.
+SILO_HD bool screen_pair_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int k) {
+    const int slot = slot_of(nb, i, k);
+    const int j = nb.partner[slot];
+    if (is_active_particle(p, i) && is_active_particle(p, j)) {
+        const RunParams& rp = runs[p.run[i]];
+        if (closest_approach(body_of(p, rp, i), body_of(p, runs[p.run[j]], j)).touching) return true;
     }
+    nb.history[slot] = zero3();
+    store_pair_outcome(nb, slot, no_contact());
+    return false;
 }
 
 // Contact forces of every slot in particle i's half list.

@@ -88,8 +88,10 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
 // The end of one step and the start of the next in one pass over the particles (both are
 // per-particle; only the rebuild decision between them is global, and it comes last).
 __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                               Control c, double limit2, cudaGraphConditionalHandle branch) {
+                               Control c, double limit2, cudaGraphConditionalHandle branch,
+                               unsigned int* touching_count) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i == 0 && touching_count) *touching_count = 0u;
     double d2 = 0.0;
     if (i < p.n) {
         finish_step(p, nb, runs, i, dt, true);
@@ -200,8 +202,40 @@ __global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, d
     }
 }
 
-__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick) {
+// Compacted pair forces (SILO_CUDA_COMPACT=1): a screening pass over every slot stores the open
+// ones' results and lists the touching ones (about 1 in 5), then the contact law runs over that
+// list only, so no warp carries the law for one touching slot among 31 open ones. The list's
+// order follows the atomic counter, but each slot's result is its own: the same bits.
+// k_pair_screen does k_pair's step bookkeeping; the counter is cleared by the particle kernel
+// after the law pass.
+__global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* runs, Control c, double limit2,
+                              bool step_done, int* touching, unsigned int* touching_count) {
+    const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+    const int i = static_cast<int>(t % p.n);
+    const int k = static_cast<int>(t / p.n);
+    if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k))
+        touching[atomicAdd(touching_count, 1u)] = static_cast<int>(t);
+    if (t == 0) {
+        if (rebuild_needed(c, limit2)) c.word[2] += 1;
+        c.word[0] = 0ULL;
+        c.word[1] = 0ULL;
+        if (step_done) c.word[3] += 1;
+    }
+}
+
+__global__ void k_pair_touching(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
+                                const int* touching, const unsigned int* touching_count) {
+    const unsigned int m = *touching_count;
+    for (unsigned int u = blockIdx.x * blockDim.x + threadIdx.x; u < m; u += gridDim.x * blockDim.x) {
+        const int t = touching[u];  // slot i + k n
+        pair_force_slot(p, nb, runs, t % p.n, t / p.n, dt);
+    }
+}
+
+__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick,
+                         unsigned int* touching_count) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i == 0 && touching_count) *touching_count = 0u;  // the law pass before has read it
     if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
 }
 
@@ -323,6 +357,9 @@ public:
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
         persistent_ = std::getenv("SILO_CUDA_PERSISTENT") != nullptr;
+        compact_ = std::getenv("SILO_CUDA_COMPACT") != nullptr && !persistent_;
+        touching_count_.resize(1);
+        touching_count_.zero();
         control_.resize(8);
         overflow_.resize(1);
     }
@@ -516,6 +553,7 @@ private:
         for (auto* b : {&partner_, &rev_slot_, &alt_partner_}) { b->resize(slots); b->zero(); }
         for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &ptb_, &pp_}) { b->resize(slots); b->zero(); }
         pov_.resize(slots); pov_.zero();
+        if (compact_) touching_.resize(slots);
         drop_graphs();
     }
 
@@ -572,13 +610,25 @@ private:
 
     void launch_pair(bool kick, bool record) {
         const long long slots = static_cast<long long>(n_) * capacity_;
-        k_pair<<<static_cast<int>((slots + kThreads - 1) / kThreads), kThreads, 0, stream_>>>(
-            pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(), kick);
+        const int blocks = static_cast<int>((slots + kThreads - 1) / kThreads);
+        if (compact_) {
+            k_pair_screen<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), control(), limit2(),
+                                                             kick, touching_.data(), touching_count_.data());
+            // Enough threads for the touching slots of a packing (about 1 in 5) in one pass.
+            k_pair_touching<<<std::max(1, blocks / 4), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(),
+                                                                               meta_.dt, touching_.data(), touching_count_.data());
+            return;
+        }
+        k_pair<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(), kick);
     }
+
+    // The compacted pair pass's counter, cleared by the particle kernel that follows it.
+    unsigned int* touching_counter() const { return compact_ ? touching_count_.data() : nullptr; }
 
     void launch_forces(bool kick, bool record) {
         launch_pair(kick, record);
-        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick);
+        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick,
+                                                            touching_counter());
     }
 
     void launch_rebuild_and_forces(bool kick, bool record) {
@@ -610,7 +660,8 @@ private:
             add_rebuild_branch(branch);
             launch_pair(true, false);
             if (k + 1 == steps || !fuse_) {
-                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true);
+                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
+                                                                    touching_counter());
                 if (k + 1 < steps) {  // unfused, for comparisons: begin as its own kernel
                     branch = new_branch();
                     k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
@@ -618,7 +669,7 @@ private:
             } else {
                 branch = new_branch();
                 k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
-                                                                          control(), limit2(), branch);
+                                                                          control(), limit2(), branch, touching_counter());
             }
         }
     }
@@ -800,6 +851,7 @@ private:
     bool use_conditional_ = true;
     bool fuse_ = true;
     bool persistent_ = false;  // SILO_CUDA_PERSISTENT=1: k_steps_persistent (comparison; not the default yet)
+    bool compact_ = false;     // SILO_CUDA_COMPACT=1: k_pair_screen + k_pair_touching (comparison; not with persistent)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;
@@ -816,6 +868,8 @@ private:
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<int> overflow_;
+    DeviceBuffer<int> touching_;  // compacted pair pass: the touching slots of this step
+    DeviceBuffer<unsigned int> touching_count_;
     DeviceBuffer<DeviceDiagnostics> diag_;
     DeviceBuffer<int> bounds_;
     CellGridView grid_;

@@ -8,30 +8,43 @@
 
 namespace silo {
 
+// Where the two cores come closest, and whether the swept spheres overlap there.
+struct Approach {
+    ClosestPoints cp;
+    double dist2 = 0.0;  // squared distance of the closest points
+    double reach = 0.0;  // r_a + r_b
+    bool touching = false;  // also when the distance is NaN
+};
+
+SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
+    Approach ap;
+    ap.reach = a.radius + b.radius;
+    // Centres further apart than the two half axes plus the reach: no point of one core comes
+    // within the reach of the other (a list with a skin holds many such pairs), so the segment
+    // algebra is skipped.
+    const double bound = ap.reach + a.half_axis + b.half_axis;
+    if (norm2(a.x - b.x) >= bound * bound) return ap;
+    // Two spheres: the closest points are the centres (same result, without the segment algebra).
+    ap.cp = (a.half_axis == 0.0 && b.half_axis == 0.0)
+                ? ClosestPoints{a.x, b.x}
+                : closest_points_segments(a.x, a.axis, a.half_axis, b.x, b.axis, b.half_axis);
+    ap.dist2 = norm2(ap.cp.p1 - ap.cp.p2);
+    ap.touching = !(ap.dist2 >= ap.reach * ap.reach);  // NaN (a blow-up) counts as touching: it must reach the sums
+    return ap;
+}
+
 // Callers always pass the lower-index particle as A, so that both sides of a pair are computed
 // from identical inputs in identical order (deterministic, exact action-reaction).
 SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState& a,
                                         const BodyState& b, Vec3& history, double dt) {
-    const double reach = a.radius + b.radius;
-    // Centres further apart than the two half axes plus the reach: no point of one core comes
-    // within the reach of the other (a list with a skin holds many such pairs), so the segment
-    // algebra is skipped.
-    const double bound = reach + a.half_axis + b.half_axis;
-    if (norm2(a.x - b.x) >= bound * bound) {
-        history = zero3();
-        return no_contact();
-    }
-    // Two spheres: the closest points are the centres (same result, without the segment algebra).
-    const ClosestPoints cp = (a.half_axis == 0.0 && b.half_axis == 0.0)
-                                 ? ClosestPoints{a.x, b.x}
-                                 : closest_points_segments(a.x, a.axis, a.half_axis, b.x, b.axis, b.half_axis);
-    const Vec3 sep = cp.p1 - cp.p2;
-    const double dist2 = norm2(sep);
-    if (dist2 >= reach * reach) {
+    const Approach ap = closest_approach(a, b);
+    if (!ap.touching) {
         history = zero3();  // contact open: its history is dropped
         return no_contact();
     }
-    const double dist = sqrt(dist2);
+    const Vec3 sep = ap.cp.p1 - ap.cp.p2;
+    const double reach = ap.reach;
+    const double dist = sqrt(ap.dist2);
     // Coincident cores (unphysical, only after a blow-up): push apart along the centre line.
     Vec3 n;
     if (dist > 1e-12 * reach) {
@@ -42,7 +55,7 @@ SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState&
         n = l > 0.0 ? (1.0 / l) * dc : Vec3{0.0, 0.0, 1.0};
     }
     const double overlap = reach - dist;
-    const Vec3 point = cp.p2 + (b.radius - 0.5 * overlap) * n;
+    const Vec3 point = ap.cp.p2 + (b.radius - 0.5 * overlap) * n;
     const Vec3 v_rel = velocity_at(a, point) - velocity_at(b, point);
     const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
     ContactOutcome out;
