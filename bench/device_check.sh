@@ -2,7 +2,8 @@
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
 # scripts/pack_device.sh here): bench_gpu first (the figures of bench/RESULTS.md), then the
 # /cuda instances of the physics and run tests, compute-sanitizer, (SILO_DEVICE_VARIANTS=1: the
-# plain-graph and unfused variants), and Nsight Compute over the step's kernels. ~6 minutes.
+# plain-graph and unfused variants), and Nsight Compute over the step's kernels, as far as
+# SILO_DEVICE_BUDGET_S allows (below).
 set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 B=.device/bin
@@ -12,44 +13,63 @@ OUT=${OUT:-/tmp/silo-device-out}
 FINAL_OUT=$OUT
 OUT=/tmp/silo-device-check
 mkdir -p "$OUT" "$FINAL_OUT"
+# A call may run 10 minutes: stages that would not fit in SILO_DEVICE_BUDGET_S (default 540 s)
+# are skipped, in this order of importance: bench, persistent and compact benches, tests,
+# memcheck, ncu. SILO_DEVICE_STAGES (default "bench persistent compact tests memcheck ncu")
+# picks stages, e.g. "tests memcheck ncu" for a second call.
+BUDGET=${SILO_DEVICE_BUDGET_S:-540}
+STAGES=" ${SILO_DEVICE_STAGES:-bench persistent compact tests memcheck ncu} "
+# stage NAME SECONDS: true when NAME is asked for and SECONDS more fit in the budget.
+stage() {
+  case $STAGES in *" $1 "*) ;; *) return 1 ;; esac
+  if [ $((SECONDS + $2)) -gt "$BUDGET" ]; then echo "skipped $1: ${SECONDS}s used of ${BUDGET}s"; return 1; fi
+  echo "$(date -u +%T) $1 (${SECONDS}s)"
+}
 save() { tar czf "$FINAL_OUT/device_check.tgz" -C "$OUT" . ; cp "$OUT"/bench*.json "$FINAL_OUT"/ 2>/dev/null; true; }
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > "$OUT/gpu.txt" 2>&1
 cat "$OUT/gpu.txt"
 state=.device/state/rods33-10k.ckpt
-timeout 200 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
-echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
+if stage bench 100; then
+  timeout 200 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
+  echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
+fi
 # The persistent-kernel variant (SILO_CUDA_PERSISTENT=1): same figures, same checks.
-SILO_CUDA_PERSISTENT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-pers --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
-  > "$OUT/bench_persistent.json" 2> "$OUT/bench_persistent.err"
-echo "bench persistent rc=$?"; cat "$OUT/bench_persistent.json"; tail -3 "$OUT/bench_persistent.err"; save
+if stage persistent 100; then
+  SILO_CUDA_PERSISTENT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-pers --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_persistent.json" 2> "$OUT/bench_persistent.err"
+  echo "bench persistent rc=$?"; cat "$OUT/bench_persistent.json"; tail -3 "$OUT/bench_persistent.err"; save
+fi
 # The compacted pair pass (SILO_CUDA_COMPACT=1: contact law only over the touching slots).
-SILO_CUDA_COMPACT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-comp --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
-  > "$OUT/bench_compact.json" 2> "$OUT/bench_compact.err"
-echo "bench compact rc=$?"; cat "$OUT/bench_compact.json"; tail -3 "$OUT/bench_compact.err"; save
-echo "$(date -u +%T) tests"
-# The test binaries at once: their one- and two-particle cases run at the launch floor for 1e5+
-# steps (FreeSymmetricTop ~160 s alone), so they overlap well on one GPU.
-for t in "$B"/test_*; do
-  timeout 400 "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
-done
-# ...and the run tests (resume exactness, CPU agreement) and collisions with the persistent
-# kernel and with the compacted pair pass.
-for t in test_runs test_collisions; do
-  SILO_CUDA_PERSISTENT=1 timeout 300 "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/persistent_$t.txt" 2>&1 &
-  SILO_CUDA_COMPACT=1 timeout 300 "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/compact_$t.txt" 2>&1 &
-done
-wait
-for name in $(cd "$OUT" && ls test_*.txt persistent_*.txt compact_*.txt | sed 's/\.txt$//'); do
-  echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
-  grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
-done
-save
-# SILO_DEVICE_QUICK=1 (little device time left): the figures and the tests only.
-if [ -n "${SILO_DEVICE_QUICK:-}" ]; then save; exit 0; fi
+if stage compact 100; then
+  SILO_CUDA_COMPACT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-comp --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_compact.json" 2> "$OUT/bench_compact.err"
+  echo "bench compact rc=$?"; cat "$OUT/bench_compact.json"; tail -3 "$OUT/bench_compact.err"; save
+fi
+if stage tests 120; then
+  # Every test binary at once: their one- and two-particle cases run at the launch floor for 1e5+
+  # steps (FreeSymmetricTop ~160 s alone), so they overlap on one GPU; a test cut off by the
+  # budget shows as killed, not as failed.
+  left=$((BUDGET - SECONDS - 15))
+  for t in "$B"/test_*; do
+    timeout "$left" "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
+  done
+  # ...and the run tests (resume exactness, CPU agreement) and collisions with the persistent
+  # kernel and with the compacted pair pass.
+  for t in test_runs test_collisions; do
+    SILO_CUDA_PERSISTENT=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/persistent_$t.txt" 2>&1 &
+    SILO_CUDA_COMPACT=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/compact_$t.txt" 2>&1 &
+  done
+  wait
+  for name in $(cd "$OUT" && ls test_*.txt persistent_*.txt compact_*.txt | sed 's/\.txt$//'); do
+    echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
+    grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
+    grep -q '^\[  PASSED  \]\|^\[  FAILED  \]' "$OUT/$name.txt" || echo "  (no verdict: cut off or crashed; last line: $(tail -1 "$OUT/$name.txt"))"
+  done
+  save
+fi
 # Out-of-bounds and uninitialised accesses of the kernels, on the small collision tests.
-if command -v compute-sanitizer > /dev/null; then
-  echo "$(date -u +%T) compute-sanitizer"
-  timeout 150 compute-sanitizer --tool memcheck --error-exitcode 9 "$B"/test_collisions --gtest_filter='*/cuda' \
+if command -v compute-sanitizer > /dev/null && stage memcheck 60; then
+  timeout $((BUDGET - SECONDS - 5)) compute-sanitizer --tool memcheck --error-exitcode 9 "$B"/test_collisions --gtest_filter='*/cuda' \
     > "$OUT/sanitizer.txt" 2>&1
   echo "memcheck rc=$?"; grep -E 'ERROR SUMMARY|Invalid|PASSED|FAILED' "$OUT/sanitizer.txt" | head -8; save
 fi
@@ -64,9 +84,8 @@ fi
 # nodes; --clock-control none keeps the card's own clocks, as in the timings above). ncu cannot
 # profile the kernel nodes of a graph with conditional nodes: the plain graph runs the same
 # pair and finish kernels (unfused: k_begin and k_finish apart).
-if command -v ncu > /dev/null; then
-  echo "$(date -u +%T) ncu"
-  SILO_CUDA_PLAIN_GRAPH=1 timeout 150 ncu --clock-control none -k 'regex:k_pair|k_finish|k_begin|k_rb_half|k_rb_reverse' \
+if command -v ncu > /dev/null && stage ncu 90; then
+  SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none -k 'regex:k_pair|k_finish|k_begin|k_rb_half|k_rb_reverse' \
     --launch-skip 400 --launch-count 8 --section SpeedOfLight --section MemoryWorkloadAnalysis \
     "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 2 --no-floor > "$OUT/ncu.txt" 2>&1
   echo "ncu rc=$?"
