@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
-# scripts/pack_device.sh here): bench_gpu first (the figures of bench/RESULTS.md), then the
-# /cuda instances of the physics and run tests, compute-sanitizer, (SILO_DEVICE_VARIANTS=1: the
-# plain-graph and unfused variants), and Nsight Compute over the step's kernels, as far as
-# SILO_DEVICE_BUDGET_S allows (below).
+# scripts/pack_device.sh here): bench_gpu for the default step (the figures of bench/RESULTS.md)
+# and for the persistent and compacted variants, the /cuda instances of the physics and run
+# tests (the run and collision tests with each variant too), compute-sanitizer, Nsight Compute
+# over the step's kernels, as far as SILO_DEVICE_BUDGET_S allows (below); SILO_DEVICE_VARIANTS=1
+# adds the older plain-graph and unfused variants. Results: $OUT/device_check.tgz.
 set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 B=.device/bin
