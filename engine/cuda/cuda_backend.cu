@@ -183,23 +183,26 @@ __global__ void k_rb_reverse(Control c, double limit2, ParticleView p, const Run
     if (j < p.n) build_reverse_list(p, runs, g, nb, j);
 }
 
+// The step's bookkeeping, by one thread of the pair pass: every reader of the rebuild words (the
+// rebuild kernels) ran before it, and the next writers (the next begin) run after it. The step
+// counter counts steps whose forces are done; the next begin reads it.
+__device__ void close_step_words(Control c, double limit2, bool step_done) {
+    if (rebuild_needed(c, limit2)) c.word[2] += 1;
+    c.word[0] = 0ULL;
+    c.word[1] = 0ULL;
+    if (step_done) c.word[3] += 1;
+}
+
 // One thread per slot (slot k of particle i, k-major like the layout): a warp works on
 // neighbouring memory, and the expensive contact geometry is spread over many more threads.
-// Thread 0 also closes the step's bookkeeping: every reader of the rebuild words (the rebuild
-// kernels) ran before, and the next writers (the next begin) run after this kernel. The step
-// counter counts steps whose forces are done; the next begin reads it.
+// Thread 0 also closes the step's bookkeeping.
 __global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                        Control c, double limit2, bool step_done) {
     const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
     const int i = static_cast<int>(t % p.n);
     const int k = static_cast<int>(t / p.n);
     if (k < nb.capacity && k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
-    if (t == 0) {
-        if (rebuild_needed(c, limit2)) c.word[2] += 1;
-        c.word[0] = 0ULL;
-        c.word[1] = 0ULL;
-        if (step_done) c.word[3] += 1;
-    }
+    if (t == 0) close_step_words(c, limit2, step_done);
 }
 
 // Compacted pair forces (SILO_CUDA_COMPACT=1): a screening pass over every slot stores the open
@@ -215,12 +218,7 @@ __global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* 
     const int k = static_cast<int>(t / p.n);
     if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k))
         touching[atomicAdd(touching_count, 1u)] = static_cast<int>(t);
-    if (t == 0) {
-        if (rebuild_needed(c, limit2)) c.word[2] += 1;
-        c.word[0] = 0ULL;
-        c.word[1] = 0ULL;
-        if (step_done) c.word[3] += 1;
-    }
+    if (t == 0) close_step_words(c, limit2, step_done);
 }
 
 __global__ void k_pair_touching(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
@@ -641,13 +639,39 @@ private:
         launch_rebuild_and_forces(true, record);
     }
 
-    cudaGraphConditionalHandle new_branch() {
+    // A conditional handle of the graph being captured on stream_ (reset to `initial` at each
+    // launch of the graph).
+    cudaGraphConditionalHandle new_branch(unsigned int initial = 0) {
         cudaStreamCaptureStatus status;
         cudaGraph_t graph;
         check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, nullptr, nullptr, nullptr), "capture info");
         cudaGraphConditionalHandle branch;
-        check(cudaGraphConditionalHandleCreate(&branch, graph, 0, cudaGraphCondAssignDefault), "conditional handle");
+        check(cudaGraphConditionalHandleCreate(&branch, graph, initial, cudaGraphCondAssignDefault), "conditional handle");
         return branch;
+    }
+
+    // Appends to the capture on stream_ a conditional node (if or while, on `handle`) whose
+    // body is what `launch_body(side_)` launches, captured on the side stream.
+    template <class LaunchBody>
+    void add_conditional_node(cudaGraphConditionalHandle handle, cudaGraphConditionalNodeType type,
+                              LaunchBody&& launch_body) {
+        cudaStreamCaptureStatus status;
+        cudaGraph_t graph;
+        const cudaGraphNode_t* deps = nullptr;
+        size_t ndeps = 0;
+        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, &deps, nullptr, &ndeps), "capture info");
+        cudaGraphNodeParams cp = {};
+        cp.type = cudaGraphNodeTypeConditional;
+        cp.conditional.handle = handle;
+        cp.conditional.type = type;
+        cp.conditional.size = 1;
+        cudaGraphNode_t node;
+        check(cudaGraphAddNode(&node, graph, deps, nullptr, ndeps, &cp), "conditional node");
+        cudaGraph_t body = cp.conditional.phGraph_out[0];
+        check(cudaStreamBeginCaptureToGraph(side_, body, nullptr, nullptr, 0, cudaStreamCaptureModeRelaxed), "body capture");
+        launch_body(side_);
+        check(cudaStreamEndCapture(side_, &body), "body capture end");
+        check(cudaStreamUpdateCaptureDependencies(stream_, &node, nullptr, 1, cudaStreamSetCaptureDependencies), "capture deps");
     }
 
     // `steps` steps with the rebuild as a conditional node (CUDA 12.4+ graphs) and the end of
@@ -657,7 +681,7 @@ private:
         cudaGraphConditionalHandle branch = new_branch();
         k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
         for (int k = 0; k < steps; ++k) {
-            add_rebuild_branch(branch);
+            add_conditional_node(branch, cudaGraphCondTypeIf, [this](cudaStream_t st) { launch_rebuild(st); });
             launch_pair(true, false);
             if (k + 1 == steps || !fuse_) {
                 k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
@@ -681,23 +705,15 @@ private:
         const double l2 = limit2();
         k_set_chunk_end<<<1, 1, 0, stream_>>>(c, steps);
         k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, c, l2, 0, 0);
-        cudaStreamCaptureStatus status;
-        cudaGraph_t graph;
-        const cudaGraphNode_t* deps = nullptr;
-        size_t ndeps = 0;
-        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, &deps, nullptr, &ndeps), "capture info");
-        cudaGraphConditionalHandle loop;
-        check(cudaGraphConditionalHandleCreate(&loop, graph, 1, cudaGraphCondAssignDefault), "conditional handle");
-        cudaGraphNodeParams cp = {};
-        cp.type = cudaGraphNodeTypeConditional;
-        cp.conditional.handle = loop;
-        cp.conditional.type = cudaGraphCondTypeWhile;
-        cp.conditional.size = 1;
-        cudaGraphNode_t node;
-        check(cudaGraphAddNode(&node, graph, deps, nullptr, ndeps, &cp), "while node");
-        cudaGraph_t body = cp.conditional.phGraph_out[0];
-        check(cudaStreamBeginCaptureToGraph(side_, body, nullptr, nullptr, 0, cudaStreamCaptureModeRelaxed), "body capture");
-        launch_rebuild(side_);
+        const cudaGraphConditionalHandle loop = new_branch(1);
+        add_conditional_node(loop, cudaGraphCondTypeWhile, [&](cudaStream_t st) {
+            launch_rebuild(st);
+            launch_persistent(st, loop);
+        });
+    }
+
+    // The persistent kernel, cooperative (its blocks all resident: grid barriers), on `st`.
+    void launch_persistent(cudaStream_t st, cudaGraphConditionalHandle loop) {
         int per_sm = 0, sms = 0;
         check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kThreads, 0), "occupancy");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
@@ -707,37 +723,15 @@ private:
         cudaLaunchConfig_t cfg = {};
         cfg.gridDim = dim3(blocks);
         cfg.blockDim = dim3(kThreads);
-        cfg.stream = side_;
+        cfg.stream = st;
         cudaLaunchAttribute attr[1];
         attr[0].id = cudaLaunchAttributeCooperative;
         attr[0].val.cooperative = 1;
         cfg.attrs = attr;
         cfg.numAttrs = 1;
-        check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, c, l2, loop),
+        check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, control(),
+                                 limit2(), loop),
               "persistent kernel");
-        check(cudaStreamEndCapture(side_, &body), "body capture end");
-        check(cudaStreamUpdateCaptureDependencies(stream_, &node, nullptr, 1, cudaStreamSetCaptureDependencies), "capture deps");
-    }
-
-    // The rebuild kernels as the body of a conditional node set by the kernel just captured.
-    void add_rebuild_branch(cudaGraphConditionalHandle branch) {
-        cudaStreamCaptureStatus status;
-        cudaGraph_t graph;
-        const cudaGraphNode_t* deps = nullptr;
-        size_t ndeps = 0;
-        check(cudaStreamGetCaptureInfo(stream_, &status, nullptr, &graph, &deps, nullptr, &ndeps), "capture info");
-        cudaGraphNodeParams cp = {};
-        cp.type = cudaGraphNodeTypeConditional;
-        cp.conditional.handle = branch;
-        cp.conditional.type = cudaGraphCondTypeIf;
-        cp.conditional.size = 1;
-        cudaGraphNode_t node;
-        check(cudaGraphAddNode(&node, graph, deps, nullptr, ndeps, &cp), "conditional node");
-        cudaGraph_t body = cp.conditional.phGraph_out[0];
-        check(cudaStreamBeginCaptureToGraph(side_, body, nullptr, nullptr, 0, cudaStreamCaptureModeRelaxed), "body capture");
-        launch_rebuild(side_);
-        check(cudaStreamEndCapture(side_, &body), "body capture end");
-        check(cudaStreamUpdateCaptureDependencies(stream_, &node, nullptr, 1, cudaStreamSetCaptureDependencies), "capture deps");
     }
 
     cudaGraphExec_t graph_of_steps(int steps) {
