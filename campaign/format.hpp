@@ -1,8 +1,11 @@
-// Small text helpers shared by the runner's progress display and `campaign status`.
+// Small text helpers shared by the runner's progress display, `campaign status` and the logs of
+// the runner and the Slurm worker.
 #pragma once
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "db/campaign_db.hpp"
@@ -21,6 +24,12 @@ inline std::string format_duration(double seconds) {
 
 // Now, as the database writes times (ISO 8601, UTC): for log lines beside its events.
 inline std::string utc_now() { return db::to_iso8601(db::Clock::now()); }
+
+// One line appended to a task's or a batch's log (simulate.log, batches/<name>.log).
+inline void append_line(const std::filesystem::path& path, const std::string& line) {
+    std::ofstream out(path, std::ios::app);
+    out << line << "\n";
+}
 
 // "[#######.............]"
 inline std::string progress_bar(long long done, long long total, int width = 30) {

@@ -47,12 +47,6 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 // runner on this directory may have been killed).
 constexpr auto kRecoveryInterval = std::chrono::seconds(10);
 
-void append_line(const fs::path& path, const std::string& line) {
-    std::ofstream out(path, std::ios::app);
-    out << line << "\n";
-}
-
-
 // Test aid (docs/campaign.md, "Testing aids"): SILO_CAMPAIGN_CRASH_AT=OPERATION[:N] kills the
 // whole runner with SIGKILL just before the N-th (default first) commit of that database
 // operation ("complete", "claim_next", "heartbeat", "fail"), i.e. while it holds the write lock.

@@ -49,7 +49,6 @@ namespace {
 void write_atomically(const fs::path& path, const std::string& text) {
     write_text_atomically(path, text, Durability::to_disk);
 }
-std::optional<json> read_json(const fs::path& path) { return read_json_file(path); }
 
 // ---- Running programs (argv arrays, no shell) -------------------------------------------------
 
@@ -227,7 +226,7 @@ db::TaskOutput output_from_json(const json& j) {
 //   "elements": {"0": {"task": id, "state": "submitted" | "done" | "failed" | "lost"}, ...}}]}
 
 json load_jobs(const fs::path& dir) {
-    auto j = read_json(layout::jobs(dir));
+    auto j = read_json_file(layout::jobs(dir));
     if (!j || !j->contains("submissions")) return json{{"submissions", json::array()}};
     return *j;
 }
@@ -274,7 +273,7 @@ int next_array_number(const fs::path& dir) {
 
 bool fill_finished_on_disk(const fs::path& campaign_dir, const std::string& fill_id) {
     const fs::path run = campaign::layout::run_dir(campaign::layout::task_dir(campaign_dir, fill_id));
-    const auto result = read_json(run / "result.json");
+    const auto result = read_json_file(run / "result.json");
     if (!result) return false;
     const std::string status = result->value("status", "");
     return (status == "completed" || status == "clogged") && fs::exists(run / "final_state.ckpt");
@@ -607,7 +606,7 @@ bool run_single(const WorkerContext& w, const Member& m) {
     const fs::path run = campaign::layout::run_dir(m.task_dir);
     const fs::path log = campaign::layout::task_log(m.task_dir);
     write_atomically(campaign::layout::task_config(m.task_dir), simulate_config_of(m.task).dump(2) + "\n");
-    std::optional<json> result = read_json(run / "result.json");
+    std::optional<json> result = read_json_file(run / "result.json");
     std::string failure;
     for (int start = 0; !result && start < 2; ++start) {
         if (g_worker_stop.load()) return false;
@@ -615,16 +614,13 @@ bool run_single(const WorkerContext& w, const Member& m) {
         std::vector<std::string> args = {"simulate", campaign::layout::config_from_tasks_root(m.task.id), "--out",
                                          campaign::layout::run_dir_from_tasks_root(m.task.id)};
         for (auto& a : simulate_tail(w)) args.push_back(a);
-        {
-            std::ofstream l(log, std::ios::app);
-            l << "== " << utc_now() << " slurm " << w.worker << (resuming ? ", resuming" : "") << ": silo";
-            for (const auto& a : args) l << " " << a;
-            l << "\n";
-        }
+        std::string command = "silo";
+        for (const auto& a : args) command += " " + a;
+        append_line(log, "== " + utc_now() + " slurm " + w.worker + (resuming ? ", resuming" : "") + ": " + command);
         ChildProcess child =
             ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(w.dir), log, {m.lock}});
         const int status = wait_forwarding_stop(child);
-        result = read_json(run / "result.json");
+        result = read_json_file(run / "result.json");
         if (result) break;
         const std::string why = describe_wait_status(status) + ": " + last_error_line(log);
         if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
@@ -653,16 +649,12 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
     for (auto& a : simulate_tail(w)) args.push_back(a);
     std::string command = "silo";
     for (const auto& a : args) command += " " + a;
-    for (const Member& m : members) {
-        std::ofstream l(campaign::layout::task_log(m.task_dir), std::ios::app);
-        l << "== " << utc_now() << " slurm " << w.worker << ", in a batch of " << members.size()
-          << (resume_step(w.dir, m.task.id) > 0 ? ", resuming" : "") << " (output in batches/"
-          << batch_log.filename().string() << "): " << command << "\n";
-    }
-    {
-        std::ofstream l(batch_log, std::ios::app);
-        l << "== " << utc_now() << " slurm " << w.worker << ": " << command << "\n";
-    }
+    for (const Member& m : members)
+        append_line(campaign::layout::task_log(m.task_dir),
+                    "== " + utc_now() + " slurm " + w.worker + ", in a batch of " + std::to_string(members.size()) +
+                        (resume_step(w.dir, m.task.id) > 0 ? ", resuming" : "") + " (output in batches/" +
+                        batch_log.filename().string() + "): " + command);
+    append_line(batch_log, "== " + utc_now() + " slurm " + w.worker + ": " + command);
     std::vector<int> fds;
     for (const Member& m : members) fds.push_back(m.lock);
     ChildProcess child =
@@ -671,7 +663,7 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
     const bool stopped = interrupted(status);
     bool all = true;
     for (const Member& m : members) {
-        const std::optional<json> result = read_json(campaign::layout::run_dir(m.task_dir) / "result.json");
+        const std::optional<json> result = read_json_file(campaign::layout::run_dir(m.task_dir) / "result.json");
         if (result) {
             write_task_result(w, m, result, "");
         } else if (stopped) {
@@ -698,7 +690,7 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
         if (n <= 0) throw std::invalid_argument("no manifest in " + layout::dir(dir).string());
         manifest_path = layout::manifest(dir, n);
     }
-    const auto manifest = read_json(manifest_path);
+    const auto manifest = read_json_file(manifest_path);
     if (!manifest) throw std::invalid_argument("--manifest " + manifest_path.string() + ": cannot read it");
     std::vector<db::Task> tasks;
     std::set<int> indices;
@@ -750,7 +742,7 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
     for (const Member& m : members) {
         const std::int64_t step = resume_step(dir, m.task.id);
         if (step < 0) {
-            write_task_result(w, m, read_json(campaign::layout::run_dir(m.task_dir) / "result.json"), "");
+            write_task_result(w, m, read_json_file(campaign::layout::run_dir(m.task_dir) / "result.json"), "");
             continue;
         }
         auto it = std::find_if(batches.begin(), batches.end(), [&](const auto& b) { return b.first == step; });
@@ -882,7 +874,7 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
     // 1. Results in task directories, whether or not jobs.json knows them.
     for (const db::Task& t : db.tasks()) {
         const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
-        const auto r = read_json(layout::result(task_dir));
+        const auto r = read_json_file(layout::result(task_dir));
         if (!r) continue;
         const std::string worker = r->value("worker", std::string("slurm"));
         bool ingested = false;
