@@ -23,6 +23,33 @@ wait_for_empty_queue() { for _ in $(seq 1 "$1"); do [ -z "$(squeue -h)" ] && ret
 # The per-task results of a campaign, for comparing a Slurm campaign with a local run.
 results_of() { sqlite3 "$1/campaign.db" "SELECT t.id, t.attempts, r.q_kg_s, r.q_err_kg_s, r.exits, r.window_begin,
                r.window_end FROM tasks t JOIN results r ON r.task_id = t.id ORDER BY t.id"; }
+# A single-node Slurm of the test's own (start_slurm.sh), stopped at exit; exit 77 (skip) where
+# none can be started.
+start_test_slurm() {
+  local env_line rc
+  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
+  eval "$env_line"
+  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+}
+# The Slurm element (JOB_INDEX) that ran task $1 of campaign $T/c, from the elements' logs.
+element_of() { grep -ho "task $1 .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://'; }
+# Submits $T/c again (options "$@" after the first two), waits and syncs: all 3 tasks done, each
+# of ids[] resumed (its simulate.log matches $2), and the results those of a local one-by-one
+# run of the campaign file $1.
+resubmit_and_compare_with_local() {
+  local cfg=$1 resumed=$2; shift 2
+  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00 "$@"
+  wait_for_empty_queue 300
+  "$SILO" campaign sync "$T/c" | tee "$T/sync2"
+  grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
+  for id in "${ids[@]}"; do
+    grep -q "$resumed" "$T/c/tasks/$id/simulate.log" || fail "$id did not resume ('$resumed' not in its log)"
+  done
+  "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
+  "$SILO" campaign run "$T/local" --workers 1 --threads 1 --batch-size 1 --progress none
+  [ "$(results_of "$T/c")" = "$(results_of "$T/local")" ] ||
+    { results_of "$T/c"; results_of "$T/local"; fail "Slurm results differ from the local run"; }
+}
 # Runs silo expecting exit 2 and a message matching $1.
 expect_bad() {
   local pattern=$1; shift
@@ -73,9 +100,7 @@ bad_options)
   ;;
 end_to_end)
   export SLURM_TEST_DIR=$T/slurm
-  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
-  eval "$env_line"
-  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+  start_test_slurm
   init "$T/local"; "$SILO" campaign run "$T/local" --workers 1 --threads 1 --progress none
   init "$T/c"
   out=$("$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00); echo "$out"
@@ -103,9 +128,7 @@ kill)
   # once it has written a checkpoint: sync finds both lost, the resubmitted tasks resume from
   # their checkpoints, and the results equal a local run; nothing is done twice.
   export SLURM_TEST_DIR=$T/slurm
-  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
-  eval "$env_line"
-  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+  start_test_slurm
   cfg=$HERE/kill_campaign.json
   "$SILO" campaign init "$cfg" --dir "$T/c" >/dev/null
   "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
@@ -116,7 +139,7 @@ kill)
     local dir=$T/c/tasks/$1
     for _ in $(seq 1 600); do
       if ls "$dir"/run/checkpoints/*.ckpt >/dev/null 2>&1; then
-        grep -ho "task $1 .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://'
+        element_of "$1"
         return 0
       fi
       sleep 0.1
@@ -143,17 +166,7 @@ kill)
   grep -q ' 2 lost' "$T/sync1" || fail "both elements should be lost"
   grep -q 'CANCELLED' "$T/sync1" || fail "the cancelled element"
   grep -q 'FAILED' "$T/sync1" || fail "the killed element"
-  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00
-  wait_for_empty_queue 300
-  "$SILO" campaign sync "$T/c" | tee "$T/sync2"
-  grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
-  for id in "${ids[@]}"; do
-    grep -q ', resuming: ' "$T/c/tasks/$id/simulate.log" || fail "$id did not resume from its checkpoint"
-  done
-  "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
-  "$SILO" campaign run "$T/local" --workers 1 --threads 1 --progress none
-  [ "$(results_of "$T/c")" = "$(results_of "$T/local")" ] ||
-    { results_of "$T/c"; results_of "$T/local"; fail "Slurm results differ from the local run"; }
+  resubmit_and_compare_with_local "$cfg" ', resuming: '
   ;;
 batched)
   export SLURM_TEST_DIR=$T/slurm
@@ -162,9 +175,7 @@ batched)
   out=$("$SILO" campaign submit "$T/c" --scheduler slurm --dry-run --runs-per-element 2)
   grep -q '^# silo campaign slurm-kill: 2 discharges in 1 element (2 runs batched per element)' <<<"$out" || fail "dry run: $out"
   [ "$(grep -c '^#SBATCH --array=0-0$' <<<"$out")" = 2 ] || fail "one element per array expected: $out"
-  env_line=$("$HERE/start_slurm.sh") || { rc=$?; [ $rc = 77 ] && { echo "SKIP: no Slurm"; exit 77; }; exit $rc; }
-  eval "$env_line"
-  trap '"$HERE/stop_slurm.sh"; cleanup' EXIT
+  start_test_slurm
   "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00 --runs-per-element 2
   mapfile -t ids < <(sqlite3 "$T/c/campaign.db" "SELECT id FROM tasks WHERE kind = 'discharge' ORDER BY id")
   [ ${#ids[@]} = 2 ] || fail "expected 2 discharges"
@@ -176,24 +187,14 @@ batched)
   for id in "${ids[@]}"; do
     grep -q 'in a batch of 2' "$T/c/tasks/$id/simulate.log" || fail "$id did not run in a batch"
   done
-  e=$(grep -ho "task ${ids[0]} .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://')
-  e1=$(grep -ho "task ${ids[1]} .* as slurm:[0-9]*_[0-9]*" "$T"/c/slurm/logs/*.out | sed 's/.*as slurm://')
+  e=$(element_of "${ids[0]}")
+  e1=$(element_of "${ids[1]}")
   [ -n "$e" ] && [ "$e" = "$e1" ] || fail "the discharges ran in elements '$e' and '$e1', not one"
   scancel "$e"
   wait_for_empty_queue 300
   "$SILO" campaign sync "$T/c" | tee "$T/sync1"
   grep -q ' 2 lost' "$T/sync1" || fail "both runs of the cancelled element should be lost"
-  "$SILO" campaign submit "$T/c" --scheduler slurm --time 10:00 --runs-per-element 2
-  wait_for_empty_queue 300
-  "$SILO" campaign sync "$T/c" | tee "$T/sync2"
-  grep -q 'campaign: 3/3 done' "$T/sync2" || fail "not all done"
-  for id in "${ids[@]}"; do
-    grep -q 'in a batch of 2, resuming' "$T/c/tasks/$id/simulate.log" || fail "$id did not resume in a batch"
-  done
-  "$SILO" campaign init "$cfg" --dir "$T/local" >/dev/null
-  "$SILO" campaign run "$T/local" --workers 1 --threads 1 --batch-size 1 --progress none
-  [ "$(results_of "$T/c")" = "$(results_of "$T/local")" ] ||
-    { results_of "$T/c"; results_of "$T/local"; fail "batched Slurm results differ from the local run"; }
+  resubmit_and_compare_with_local "$cfg" 'in a batch of 2, resuming' --runs-per-element 2
   ;;
 *) fail "unknown case $CASE" ;;
 esac
