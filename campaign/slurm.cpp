@@ -640,7 +640,8 @@ bool run_single(const WorkerContext& w, const Member& m) {
 // The members advanced together by one `silo simulate --batch` (same bits per run as alone).
 // A member left without a result by a batch that was not stopped runs again alone (the
 // single-run rules: a checkpoint that does not resume is set aside, a crash is a failure).
-bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
+// `resume_from`: the checkpoint step they all continue from (0: the start).
+bool run_batch(const WorkerContext& w, const std::vector<Member>& members, std::int64_t resume_from) {
     std::vector<db::Task> tasks;
     for (const Member& m : members) tasks.push_back(m.task);
     const fs::path batch_file = write_batch_file(w.dir, tasks);
@@ -652,7 +653,7 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
     for (const Member& m : members)
         append_line(campaign::layout::task_log(m.task_dir),
                     "== " + utc_now() + " slurm " + w.worker + ", in a batch of " + std::to_string(members.size()) +
-                        (resume_step(w.dir, m.task.id) > 0 ? ", resuming" : "") + " (output in batches/" +
+                        (resume_from > 0 ? ", resuming" : "") + " (output in batches/" +
                         batch_log.filename().string() + "): " + command);
     append_line(batch_log, "== " + utc_now() + " slurm " + w.worker + ": " + command);
     std::vector<int> fds;
@@ -754,7 +755,7 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
             all = false;
             break;
         }
-        all = (batch.size() == 1 ? run_single(w, batch[0]) : run_batch(w, batch)) && all;
+        all = (batch.size() == 1 ? run_single(w, batch[0]) : run_batch(w, batch, step)) && all;
     }
     for (const Member& m : members) close(m.lock);
     if (!all) return 1;
