@@ -28,9 +28,8 @@
 //  3. a profile: the same steps run by calling the step kernels of engine/core/step_kernels.hpp
 //     and engine/core/neighbor_kernels.hpp directly, in the same loops as the CPU backend,
 //     with a clock around each phase (begin_step, the rebuild's binning / half lists / reverse
-//     lists, pair_forces, finish_step). Its final state is compared bit for bit with the
-//     backend's, so the breakdown is of exactly the work the backend does. A separate loop
-//     estimates the wall-contact share of finish_step.
+//     lists, contact_forces' pair slots and walls, finish_step). Its final state is compared bit
+//     for bit with the backend's, so the breakdown is of exactly the work the backend does.
 // Targets (issue 2): spheres >= 1e7 particle-steps/s per core, L/d = 3.3 rods >= 2e6.
 #include <omp.h>
 #include <time.h>
@@ -225,11 +224,11 @@ Timing time_backend(const SimState& start, int threads, const Options& o) {
 
 struct PhaseTimes {
     double begin_step = 0, rebuild_bin = 0, rebuild_half = 0, rebuild_reverse = 0, rebuild_other = 0,
-           pair_forces = 0, finish_step = 0;
+           pair_forces = 0, wall_forces = 0, finish_step = 0;
     std::int64_t rebuilds = 0;
     double total() const {
         return begin_step + rebuild_bin + rebuild_half + rebuild_reverse + rebuild_other + pair_forces +
-               finish_step;
+               wall_forces + finish_step;
     }
 };
 
@@ -239,6 +238,7 @@ public:
         const std::size_t n = s_.x.size();
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
+        wall_sum_.assign(n, WallSum{});
         size_pair_scratch();
     }
 
@@ -281,34 +281,9 @@ public:
         return c;
     }
 
-    // Wall contacts alone (the share of finish_step), on copies of the histories.
-    double wall_seconds_per_evaluation(int reps) {
-        const int n = s_.size();
-        const ParticleView p = particle_view();
-        const RunParams* runs = s_.runs.data();
-        const double dt = s_.dt;
-        std::vector<Vec3> hist = s_.wall_history;
-        double sink = 0.0;
-        const auto t0 = Clock::now();
-        for (int r = 0; r < reps; ++r) {
-#pragma omp parallel for schedule(static) num_threads(threads_) reduction(+ : sink)
-            for (int i = 0; i < n; ++i) {
-                if (!is_active_particle(p, i)) continue;
-                const RunParams& rp = runs[p.run[i]];
-                const WallSum w = wall_contacts(rp.contact, rp.silo, body_of(p, rp, i),
-                                                (p.status[i] & kExited) != 0,
-                                                hist.data() + i * kWallSlots, nullptr, dt);
-                sink += w.max_overlap;
-            }
-        }
-        const double s = seconds_since(t0) / reps;
-        if (sink < 0) std::printf("%g", sink);  // keep the loop
-        return s;
-    }
-
 private:
     ParticleView particle_view() {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), nullptr);
+        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), nullptr, wall_sum_.data());
     }
 
     NeighborView neighbor_view() {
@@ -331,9 +306,15 @@ private:
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
         auto t0 = Clock::now();
+        // contact_forces, its two halves timed apart (independent: the same bits).
 #pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) pair_forces(p, nb, runs, i, dt);
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
         t.pair_forces += seconds_since(t0);
+        t0 = Clock::now();
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int i = 0; i < n; ++i) wall_forces(p, runs, i, dt);
+        t.wall_forces += seconds_since(t0);
         t0 = Clock::now();
 #pragma omp parallel for schedule(static) num_threads(threads_)
         for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
@@ -390,6 +371,7 @@ private:
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
+    std::vector<WallSum> wall_sum_;
     std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
     std::vector<double> pair_overlap_;
     std::vector<int> old_count_, old_partner_;
@@ -415,12 +397,10 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
     const bool same = s.step == backend_end.step && same_bits(s.x, backend_end.x) &&
                       same_bits(s.v, backend_end.v) && same_bits(s.q, backend_end.q) &&
                       same_bits(s.L, backend_end.L) && same_bits(s.history, backend_end.history);
-    const double walls = ps.wall_seconds_per_evaluation(std::max<long long>(1, std::min<long long>(o.steps, 200)));
     const double ps_count = static_cast<double>(o.steps) * start.size();
     auto phase = [&](double sec) {
         return json{{"seconds", sec}, {"fraction", sec / wall}, {"ns_per_particle_step", 1e9 * sec / ps_count}};
     };
-    const double walls_total = walls * static_cast<double>(o.steps);
     return {{"threads", threads},
             {"wall_seconds", wall},
             {"particle_steps_per_second", ps_count / wall},
@@ -434,9 +414,9 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
               {"rebuild: half lists + history carry-over", phase(t.rebuild_half)},
               {"rebuild: reverse lists", phase(t.rebuild_reverse)},
               {"rebuild: allocation", phase(t.rebuild_other)},
-              {"pair_forces (segment distance, contact law)", phase(t.pair_forces)},
-              {"finish_step (gather, walls, gravity, kick)", phase(t.finish_step)},
-              {"finish_step of which walls (estimate)", phase(std::min(walls_total, t.finish_step))},
+              {"contact_forces: pair slots (segment distance, contact law)", phase(t.pair_forces)},
+              {"contact_forces: walls", phase(t.wall_forces)},
+              {"finish_step (gather, gravity, kick)", phase(t.finish_step)},
               {"outside the phases (loop, clocks)", phase(std::max(0.0, wall - t.total()))}}}};
 }
 

@@ -87,9 +87,10 @@ fi
 # pair and finish kernels (unfused: k_begin and k_finish apart).
 if command -v ncu > /dev/null && stage ncu 90; then
   SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none -k 'regex:k_pair|k_finish|k_begin|k_rb_half|k_rb_reverse' \
-    --launch-skip 400 --launch-count 8 --section SpeedOfLight --section MemoryWorkloadAnalysis \
-    "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 2 --no-floor > "$OUT/ncu.txt" 2>&1
+    --launch-skip 400 --launch-count 8 --section SpeedOfLight --section LaunchStats --section Occupancy \
+    --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis --section MemoryWorkloadAnalysis \
+    "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 1 --no-floor > "$OUT/ncu.txt" 2>&1
   echo "ncu rc=$?"
-  grep -E '^  k_|Duration|DRAM Throughput|Memory Throughput|Compute \(SM\) Throughput' "$OUT/ncu.txt" | head -60
+  grep -E '^  k_|Duration|DRAM Throughput|L2 Hit|Compute \(SM\) Throughput|Registers Per|Achieved Occupancy|Theoretical Occupancy|Warp Cycles Per Issued|Stall|One or More Eligible' "$OUT/ncu.txt" | head -90
 fi
 save

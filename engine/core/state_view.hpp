@@ -7,6 +7,7 @@
 
 #include "engine/physics/body.hpp"
 #include "engine/physics/vec3.hpp"
+#include "engine/physics/walls.hpp"
 
 namespace silo {
 
@@ -32,6 +33,7 @@ struct ParticleView {
     double* max_overlap = nullptr;    // largest overlap of this particle in the last evaluation
     Vec3* wall_history = nullptr;     // n * kWallSlots
     ContactOutcome* wall_record = nullptr;  // n * kWallSlots, written only when non-null
+    WallSum* wall_sum = nullptr;            // this evaluation's wall contacts, per particle
 };
 
 // Half neighbour list: for particle i the partners j > i within reach + skin, sorted by j, with

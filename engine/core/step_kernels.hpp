@@ -4,8 +4,8 @@
 // Order of one step (t -> t + dt):
 //   begin_step     half kick with the old forces, drift, exit detection, displacement check
 //   [rebuild the neighbour lists if some end moved more than skin / 2]
-//   pair_forces    every slot of i's half list: contact law, history update
-//   finish_step    gather pair results in fixed order, walls, gravity, second half kick
+//   contact_forces every slot of i's half list and i's walls: contact law, history update
+//   finish_step    gather those results in fixed order, gravity, second half kick
 #pragma once
 
 #include "engine/core/run_params.hpp"
@@ -116,14 +116,27 @@ SILO_HD bool screen_pair_slot(const ParticleView& p, const NeighborView& nb, con
     return false;
 }
 
-// Contact forces of every slot in particle i's half list.
-SILO_HD void pair_forces(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                         int i, double dt) {
-    for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
+// Wall contacts of particle i, kept for finish_step. They need only the positions after
+// begin_step, like the pairs, so they belong to the pair pass: a GPU runs them in parallel with
+// the pair slots instead of at the end of the per-particle gather (the longest serial chain of
+// a step), and the gather adds them in the same order as before: the same bits.
+SILO_HD void wall_forces(const ParticleView& p, const RunParams* runs, int i, double dt) {
+    if (!is_active_particle(p, i)) return;  // finish_step reads nothing of inactive particles
+    const RunParams& rp = runs[p.run[i]];
+    p.wall_sum[i] = wall_contacts(rp.contact, rp.silo, body_of(p, rp, i), (p.status[i] & kExited) != 0,
+                                  p.wall_history + i * kWallSlots,
+                                  p.wall_record ? p.wall_record + i * kWallSlots : nullptr, dt);
 }
 
-// Second half of the step: total force and torque on i, then the closing half kick (skipped
-// when only evaluating forces at t = 0).
+// Every contact whose result particle i owns: the slots of its half list and its walls.
+SILO_HD void contact_forces(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                            int i, double dt) {
+    for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
+    wall_forces(p, runs, i, dt);
+}
+
+// Second half of the step: total force and torque on i (pairs in list order, then walls, then
+// gravity), then the closing half kick (skipped when only evaluating forces at t = 0).
 SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                          int i, double dt, bool kick) {
     if (!is_active_particle(p, i)) {
@@ -150,10 +163,7 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
         T += nb.pair_torque_b[slot];
         max_ov = fmax(max_ov, ov);
     }
-    const BodyState a = body_of(p, rp, i);
-    const WallSum w = wall_contacts(rp.contact, rp.silo, a, (p.status[i] & kExited) != 0,
-                                    p.wall_history + i * kWallSlots,
-                                    p.wall_record ? p.wall_record + i * kWallSlots : nullptr, dt);
+    const WallSum w = p.wall_sum[i];
     F += w.force;
     T += w.torque;
     F += rp.shape.mass * rp.gravity;

@@ -59,6 +59,7 @@ public:
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         wall_record_.assign(n * kWallSlots, no_contact());
+        wall_sum_.assign(n, WallSum{});
         size_pair_scratch();
     }
 
@@ -111,7 +112,7 @@ public:
 private:
     ParticleView particle_view(bool record) {
         return host_particle_view(s_, displacement2_.data(), max_overlap_.data(),
-                                  record ? wall_record_.data() : nullptr);
+                                  record ? wall_record_.data() : nullptr, wall_sum_.data());
     }
 
     NeighborView neighbor_view(bool record) {
@@ -136,7 +137,7 @@ private:
         const double dt = s_.dt;
         if (record) std::fill(wall_record_.begin(), wall_record_.end(), no_contact());
 #pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) pair_forces(p, nb, runs, i, dt);
+        for (int i = 0; i < n; ++i) contact_forces(p, nb, runs, i, dt);
 #pragma omp parallel for schedule(static) num_threads(threads_)
         for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
     }
@@ -185,6 +186,7 @@ private:
     std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, pair_point_;
     std::vector<double> pair_overlap_;
     std::vector<ContactOutcome> wall_record_;
+    std::vector<WallSum> wall_sum_;
     std::vector<int> old_count_, old_partner_;
     std::vector<Vec3> old_history_;
     HostNeighborGrid grid_;

@@ -193,15 +193,30 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
     if (step_done) c.word[3] += 1;
 }
 
-// One thread per slot (slot k of particle i, k-major like the layout): a warp works on
-// neighbouring memory, and the expensive contact geometry is spread over many more threads.
-// Thread 0 also closes the step's bookkeeping.
-__global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                       Control c, double limit2, bool step_done) {
-    const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+// Threads of the contact pass: one per slot (slot k of particle i, k-major like the layout, so
+// a warp works on neighbouring memory and the expensive contact geometry is spread over many
+// threads), and after the last slot column one per particle for its walls (k == capacity).
+__host__ __device__ long long contact_threads(const NeighborView& nb) {
+    return static_cast<long long>(nb.n) * (nb.capacity + 1);
+}
+
+// Thread t of the contact pass: slot k of particle i, or i's walls.
+__device__ void contact_thread(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                               long long t, double dt) {
     const int i = static_cast<int>(t % p.n);
     const int k = static_cast<int>(t / p.n);
-    if (k < nb.capacity && k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
+    if (k < nb.capacity) {
+        if (k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
+    } else if (k == nb.capacity) {
+        wall_forces(p, runs, i, dt);
+    }
+}
+
+// The contact pass; thread 0 also closes the step's bookkeeping.
+__global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
+                       Control c, double limit2, bool step_done) {
+    const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+    contact_thread(p, nb, runs, t, dt);
     if (t == 0) close_step_words(c, limit2, step_done);
 }
 
@@ -211,13 +226,16 @@ __global__ void k_pair(ParticleView p, NeighborView nb, const RunParams* runs, d
 // order follows the atomic counter, but each slot's result is its own: the same bits.
 // k_pair_screen does k_pair's step bookkeeping; the counter is cleared by the particle kernel
 // after the law pass.
-__global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* runs, Control c, double limit2,
+__global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c, double limit2,
                               bool step_done, int* touching, unsigned int* touching_count) {
     const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
     const int i = static_cast<int>(t % p.n);
     const int k = static_cast<int>(t / p.n);
-    if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k))
-        touching[atomicAdd(touching_count, 1u)] = static_cast<int>(t);
+    if (k < nb.capacity) {
+        if (k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k)) touching[atomicAdd(touching_count, 1u)] = static_cast<int>(t);
+    } else if (k == nb.capacity) {
+        wall_forces(p, runs, i, dt);
+    }
     if (t == 0) close_step_words(c, limit2, step_done);
 }
 
@@ -255,14 +273,10 @@ __global__ void k_steps_persistent(ParticleView p, NeighborView nb, const RunPar
     const long long nthreads = static_cast<long long>(grid.size());
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
-    const long long slots = static_cast<long long>(p.n) * nb.capacity;
+    const long long threads = contact_threads(nb);
     bool first = true;
     for (;;) {
-        for (long long t = tid; t < slots; t += nthreads) {
-            const int i = static_cast<int>(t % p.n);
-            const int k = static_cast<int>(t / p.n);
-            if (k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
-        }
+        for (long long t = tid; t < threads; t += nthreads) contact_thread(p, nb, runs, t, dt);
         grid.sync();
         ++done;
         if (tid == 0) {
@@ -382,6 +396,7 @@ public:
         disp2_.resize(n_); disp2_.zero();
         max_overlap_.resize(n_); max_overlap_.zero();
         wall_record_.resize(static_cast<std::size_t>(n_) * kWallSlots);
+        wall_sum_.resize(n_);
         setup_grid(s);
         // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
         int capacity = std::max(s.capacity, 24);
@@ -564,6 +579,7 @@ private:
         p.ref_end0 = ref0_.data(); p.ref_end1 = ref1_.data(); p.displacement2 = disp2_.data();
         p.max_overlap = max_overlap_.data(); p.wall_history = wall_history_.data();
         p.wall_record = record ? wall_record_.data() : nullptr;
+        p.wall_sum = wall_sum_.data();
         return p;
     }
 
@@ -607,10 +623,9 @@ private:
     }
 
     void launch_pair(bool kick, bool record) {
-        const long long slots = static_cast<long long>(n_) * capacity_;
-        const int blocks = static_cast<int>((slots + kThreads - 1) / kThreads);
+        const int blocks = static_cast<int>((contact_threads(nview(false)) + kThreads - 1) / kThreads);
         if (compact_) {
-            k_pair_screen<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), control(), limit2(),
+            k_pair_screen<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(),
                                                              kick, touching_.data(), touching_count_.data());
             // Enough threads for the touching slots of a packing (about 1 in 5) in one pass.
             k_pair_touching<<<std::max(1, blocks / 4), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(),
@@ -717,7 +732,7 @@ private:
         int per_sm = 0, sms = 0;
         check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kThreads, 0), "occupancy");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
-        const long long work = std::max<long long>(static_cast<long long>(n_) * capacity_, n_);
+        const long long work = contact_threads(nview(false));
         const int blocks = static_cast<int>(std::max<long long>(1, std::min<long long>(static_cast<long long>(per_sm) * sms,
                                                                                          (work + kThreads - 1) / kThreads)));
         cudaLaunchConfig_t cfg = {};
@@ -857,6 +872,7 @@ private:
     DeviceBuffer<std::int64_t> exit_step_;
     DeviceBuffer<double> disp2_, max_overlap_, pov_;
     DeviceBuffer<ContactOutcome> wall_record_;
+    DeviceBuffer<WallSum> wall_sum_;  // the contact pass's wall results, read by the particle kernel
     DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;

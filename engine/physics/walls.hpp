@@ -120,6 +120,18 @@ SILO_HD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g
     return sphere_wall_contact(c, a, p, n, a.radius - dist, g.bottom_omega, history, dt);
 }
 
+// Wall slot k of body a (WallSlot); a sphere (ends = 1) has no second end, whose slots stay
+// untouched.
+SILO_HD ContactOutcome wall_slot_contact(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
+                                         bool exited, int ends, int k, Vec3& history, double dt) {
+    if (k == kRim) return rim_contact(c, g, a, history, dt);
+    const int e = k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1;
+    if (e >= ends) return no_contact();
+    const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
+    return k == kSideEnd0 || k == kSideEnd1 ? side_wall_contact(c, g, a, p, history, dt)
+                                            : bottom_contact(c, g, a, p, exited, history, dt);
+}
+
 // All wall contacts of one particle. Spheres (a = 0) have a single end sphere. `history` points
 // at the particle's kWallSlots slots; `outcomes` (optional) receives each slot's result.
 struct WallSum {
@@ -141,20 +153,15 @@ SILO_HD WallSum wall_contacts(const ContactParams& c, const SiloGeometry& g, con
         }
         return sum;
     }
+    // Slot by slot, each result added as soon as it is known (in slot order): holding all five
+    // outcomes at once cost a GPU thread ~130 registers.
     const int ends = a.half_axis > 0.0 ? 2 : 1;
-    ContactOutcome o[kWallSlots];
-    for (int k = 0; k < kWallSlots; ++k) o[k] = no_contact();
-    for (int e = 0; e < ends; ++e) {
-        const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
-        o[kSideEnd0 + e] = side_wall_contact(c, g, a, p, history[kSideEnd0 + e], dt);
-        o[kBottomEnd0 + e] = bottom_contact(c, g, a, p, exited, history[kBottomEnd0 + e], dt);
-    }
-    o[kRim] = rim_contact(c, g, a, history[kRim], dt);
     for (int k = 0; k < kWallSlots; ++k) {
-        sum.force += o[k].force_on_a;
-        sum.torque += o[k].torque_on_a;
-        if (o[k].overlap > sum.max_overlap) sum.max_overlap = o[k].overlap;
-        if (outcomes) outcomes[k] = o[k];
+        const ContactOutcome o = wall_slot_contact(c, g, a, exited, ends, k, history[k], dt);
+        sum.force += o.force_on_a;
+        sum.torque += o.torque_on_a;
+        if (o.overlap > sum.max_overlap) sum.max_overlap = o.overlap;
+        if (outcomes) outcomes[k] = o;
     }
     return sum;
 }
