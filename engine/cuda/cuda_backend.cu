@@ -266,7 +266,7 @@ __device__ double read_displacement_word(const unsigned long long* w) {
     return __longlong_as_double(static_cast<long long>(*reinterpret_cast<const volatile unsigned long long*>(w)));
 }
 
-__global__ void k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
+__global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop) {
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
