@@ -59,6 +59,27 @@ SILO_HD void sin_cos(double h, double& s, double& c) {
     s = sin(h);
     c = cos(h);
 }
+// Cube root of x >= 0 by Newton's method from a start taken from the exponent (frexp and
+// ldexp are exact everywhere): plain arithmetic, hence the same bits on the CPU and the GPU,
+// whose library cbrt differ in the last bit (a rod at the orifice rim then moved differently on
+// the two). Within a few ulp of cbrt; 0, NaN and infinity are returned as they are.
+SILO_HD double cube_root(double x) {
+    if (!(x > 0.0) || x > 1.79e308) return x;
+    int e = 0;
+    const double m = frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
+    int q = e / 3, r = e % 3;
+    if (r < 0) {
+        r += 3;
+        q -= 1;
+    }
+    // cbrt(x) = cbrt(a) 2^q with a = m 2^r in [0.5, 4): Newton on a, whose cube root lies in
+    // [0.79, 1), [1, 1.26) or [1.26, 1.59): a start within 12%.
+    const double a = ldexp(m, r);
+    double y = r == 0 ? 0.9 : (r == 1 ? 1.13 : 1.42);
+    for (int k = 0; k < 6; ++k) y -= (y * y * y - a) / (3.0 * y * y);
+    y = ldexp(y, q);
+    return y;
+}
 // Rotation by angle `angle` about unit axis `u`.
 SILO_HD Quat axis_angle(Vec3 u, double angle) {
     double s, c;

@@ -197,4 +197,23 @@ TEST(SmallAngle, SeriesSinCosAgreeWithTheLibraryToAnUlp) {
     EXPECT_EQ(c, std::cos(0.5));
 }
 
+TEST(CubeRoot, WithinTwoUlpOfTheExtendedPrecisionRootOverEveryMagnitude) {
+    int checked = 0;
+    double worst = 0.0;
+    for (double x = 1e-300; x < 1e300; x *= 1.0137) {
+        // The 80-bit library root, rounded: glibc's double cbrt itself is up to 3 ulp off.
+        const double want = static_cast<double>(std::cbrt(static_cast<long double>(x)));
+        const double ulp = std::nextafter(want, 2.0 * want) - want;
+        worst = std::max(worst, std::fabs(silo::cube_root(x) - want) / ulp);
+        ++checked;
+    }
+    EXPECT_GT(checked, 90000);
+    EXPECT_LE(worst, 2.0);
+    // Exact cubes come out exact; zero stays zero.
+    EXPECT_EQ(silo::cube_root(8.0), 2.0);
+    EXPECT_EQ(silo::cube_root(27.0), 3.0);
+    EXPECT_EQ(silo::cube_root(1e-9), 1e-3);
+    EXPECT_EQ(silo::cube_root(0.0), 0.0);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, Rotation, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);
