@@ -49,6 +49,32 @@ __device__ bool rebuild_needed(const Control c, double limit2) {
 
 int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
+// The particle kernels gather a particle's pair results with kGatherLanes threads (the lanes of
+// step_kernels.hpp, combined by shuffles in the order gathered_contacts uses), then one thread
+// per particle finishes it: a block of kThreads threads handles kParticlesPerBlock particles.
+constexpr int kParticlesPerBlock = kThreads / kGatherLanes;
+
+int particle_blocks(int n) { return (n + kParticlesPerBlock - 1) / kParticlesPerBlock; }
+
+__device__ double shfl_down(double v, int w) { return __shfl_down_sync(0xffffffffu, v, w, kGatherLanes); }
+
+__device__ Vec3 shfl_down(Vec3 v, int w) { return {shfl_down(v.x, w), shfl_down(v.y, w), shfl_down(v.z, w)}; }
+
+// Pair sums of the block's particles first, first + 1, ... into sums[]: thread t gathers lane
+// t % kGatherLanes of particle first + t / kGatherLanes. Every thread of the block calls it.
+__device__ void gather_block(const ParticleView& p, const NeighborView& nb, int first, ContactSum* sums) {
+    const int i = first + static_cast<int>(threadIdx.x) / kGatherLanes;
+    const int lane = static_cast<int>(threadIdx.x) % kGatherLanes;
+    ContactSum s = no_contact_sum();
+    if (i < p.n && is_active_particle(p, i)) s = gather_lane(nb, i, lane);
+    for (int w = kGatherLanes / 2; w > 0; w /= 2) {
+        const ContactSum o{shfl_down(s.force, w), shfl_down(s.torque, w), shfl_down(s.max_overlap, w)};
+        s = combine(s, o);  // lane l with lane l + w
+    }
+    if (lane == 0) sums[threadIdx.x / kGatherLanes] = s;
+    __syncthreads();
+}
+
 // The largest end displacement of the block's particles goes into control word 0. In a graph,
 // the last block to finish then decides whether the rebuild branch (a conditional node) runs
 // next, so a step without rebuild costs no rebuild launches at all.
@@ -90,11 +116,14 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
 __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                                Control c, double limit2, cudaGraphConditionalHandle branch,
                                unsigned int* touching_count) {
-    const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i == 0 && touching_count) *touching_count = 0u;
+    __shared__ ContactSum sums[kParticlesPerBlock];
+    if (blockIdx.x == 0 && threadIdx.x == 0 && touching_count) *touching_count = 0u;
+    const int first = blockIdx.x * kParticlesPerBlock;
+    gather_block(p, nb, first, sums);
+    const int i = first + static_cast<int>(threadIdx.x);
     double d2 = 0.0;
-    if (i < p.n) {
-        finish_step(p, nb, runs, i, dt, true);
+    if (threadIdx.x < kParticlesPerBlock && i < p.n) {
+        finish_particle(p, runs, i, sums[threadIdx.x], dt, true);
         begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
         d2 = p.displacement2[i];
     }
@@ -193,22 +222,23 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
     if (step_done) c.word[3] += 1;
 }
 
-// Threads of the contact pass: one per slot (slot k of particle i, k-major like the layout, so
-// a warp works on neighbouring memory and the expensive contact geometry is spread over many
-// threads), and after the last slot column one per particle for its walls (k == capacity).
+// Threads of the contact pass: one per particle for its walls (column 0: their long chains start
+// first instead of trailing the pass), then one per slot (slot k of particle i in column k + 1,
+// k-major like the layout, so a warp works on neighbouring memory and the expensive contact
+// geometry is spread over many threads).
 __host__ __device__ long long contact_threads(const NeighborView& nb) {
     return static_cast<long long>(nb.n) * (nb.capacity + 1);
 }
 
-// Thread t of the contact pass: slot k of particle i, or i's walls.
+// Thread t of the contact pass: i's walls, or slot k of particle i.
 __device__ void contact_thread(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                                long long t, double dt) {
     const int i = static_cast<int>(t % p.n);
-    const int k = static_cast<int>(t / p.n);
-    if (k < nb.capacity) {
-        if (k < nb.count[i]) pair_force_slot(p, nb, runs, i, k, dt);
-    } else if (k == nb.capacity) {
+    const int k = static_cast<int>(t / p.n) - 1;
+    if (k < 0) {
         wall_forces(p, runs, i, dt);
+    } else if (k < nb.capacity && k < nb.count[i]) {
+        pair_force_slot(p, nb, runs, i, k, dt);
     }
 }
 
@@ -230,11 +260,11 @@ __global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* 
                               bool step_done, int* touching, unsigned int* touching_count) {
     const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
     const int i = static_cast<int>(t % p.n);
-    const int k = static_cast<int>(t / p.n);
-    if (k < nb.capacity) {
-        if (k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k)) touching[atomicAdd(touching_count, 1u)] = static_cast<int>(t);
-    } else if (k == nb.capacity) {
+    const int k = static_cast<int>(t / p.n) - 1;
+    if (k < 0) {
         wall_forces(p, runs, i, dt);
+    } else if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k)) {
+        touching[atomicAdd(touching_count, 1u)] = i + k * p.n;
     }
     if (t == 0) close_step_words(c, limit2, step_done);
 }
@@ -250,9 +280,12 @@ __global__ void k_pair_touching(ParticleView p, NeighborView nb, const RunParams
 
 __global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick,
                          unsigned int* touching_count) {
-    const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i == 0 && touching_count) *touching_count = 0u;  // the law pass before has read it
-    if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
+    __shared__ ContactSum sums[kParticlesPerBlock];
+    if (blockIdx.x == 0 && threadIdx.x == 0 && touching_count) *touching_count = 0u;  // the law pass before has read it
+    const int first = blockIdx.x * kParticlesPerBlock;
+    gather_block(p, nb, first, sums);
+    const int i = first + static_cast<int>(threadIdx.x);
+    if (threadIdx.x < kParticlesPerBlock && i < p.n) finish_particle(p, runs, i, sums[threadIdx.x], dt, kick);
 }
 
 // Persistent variant (SILO_CUDA_PERSISTENT=1): the steps between two rebuilds in one cooperative
@@ -268,6 +301,7 @@ __device__ double read_displacement_word(const unsigned long long* w) {
 
 __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop) {
+    __shared__ ContactSum sums[kParticlesPerBlock];
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
@@ -290,16 +324,25 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
             c.word[3] = static_cast<unsigned long long>(done);
         }
         first = false;
-        if (done == end) {
-            for (long long i = tid; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
+        // Particles in blocks of kParticlesPerBlock, gathered by lanes (the same loop for
+        // every thread of a block: its barriers are reached by all).
+        const bool last = done == end;
+        double d2 = 0.0;
+        for (int lead = blockIdx.x * kParticlesPerBlock; lead < p.n; lead += gridDim.x * kParticlesPerBlock) {
+            gather_block(p, nb, lead, sums);
+            const int i = lead + static_cast<int>(threadIdx.x);
+            if (threadIdx.x < kParticlesPerBlock && i < p.n) {
+                finish_particle(p, runs, i, sums[threadIdx.x], dt, true);
+                if (!last) {
+                    begin_step(p, runs, i, dt, done + 1);
+                    d2 = fmax(d2, p.displacement2[i]);
+                }
+            }
+            __syncthreads();  // sums[] is refilled next
+        }
+        if (last) {
             if (tid == 0) cudaGraphSetConditional(loop, 0u);
             return;
-        }
-        double d2 = 0.0;
-        for (long long i = tid; i < p.n; i += nthreads) {
-            finish_step(p, nb, runs, static_cast<int>(i), dt, true);
-            begin_step(p, runs, static_cast<int>(i), dt, done + 1);
-            d2 = fmax(d2, p.displacement2[i]);
         }
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
@@ -640,7 +683,7 @@ private:
 
     void launch_forces(bool kick, bool record) {
         launch_pair(kick, record);
-        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick,
+        k_finish<<<particle_blocks(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick,
                                                             touching_counter());
     }
 
@@ -699,7 +742,7 @@ private:
             add_conditional_node(branch, cudaGraphCondTypeIf, [this](cudaStream_t st) { launch_rebuild(st); });
             launch_pair(true, false);
             if (k + 1 == steps || !fuse_) {
-                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
+                k_finish<<<particle_blocks(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
                                                                     touching_counter());
                 if (k + 1 < steps) {  // unfused, for comparisons: begin as its own kernel
                     branch = new_branch();
@@ -707,7 +750,7 @@ private:
                 }
             } else {
                 branch = new_branch();
-                k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
+                k_finish_begin<<<particle_blocks(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
                                                                           control(), limit2(), branch, touching_counter());
             }
         }

@@ -128,8 +128,10 @@ inline Ran run_silo(const std::vector<std::string>& args, const fs::path& output
     return {code, p.out(), p.err()};
 }
 
-// The tiny campaign of the end-to-end tests: 60 spheres in a 4 cm silo, one fill and two
-// discharges of well under a second of simulated time each (seconds of CPU in all). dt = 1e-5
+// The tiny campaign of the end-to-end tests: 60 spheres in a 5 cm silo, one fill and two
+// discharges of well under a second of simulated time each (seconds of CPU in all). The orifice
+// is 4 grain diameters: at 3 a discharge at rest clogs after a few grains or not, depending on
+// round-off, and these tests need a flow rate. dt = 1e-5
 // is allowed for these spheres (a tenth of the contact time is 1.6e-5). Checkpoints are
 // frequent so that kills land in and between checkpoint writes.
 inline nlohmann::json tiny_campaign(const std::vector<double>& rotation_hz = {0.0, 0.5},
@@ -138,13 +140,13 @@ inline nlohmann::json tiny_campaign(const std::vector<double>& rotation_hz = {0.
       "name": "tiny",
       "base": {
         "particles": {"count": 60},
-        "silo": {"diameter": 0.04},
+        "silo": {"diameter": 0.05},
         "time": {"dt": 1e-5, "snapshot_interval": 0.05}
       },
       "fill_runs": {"time": {"max_time": 2.0}},
       "discharge_runs": {"time": {"max_time": 0.6}},
       "shapes": [{"label": "sphere", "particles": {"shape": "sphere", "diameter": 0.0099}}],
-      "matrix": {"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]},
+      "matrix": {"orifice_mm": [40], "rotation_hz": [0], "seeds": [1]},
       "analysis": {"flow_rate": {"min_exits": 5, "blocks": 4}}
     })")
         .patch(nlohmann::json::array(
