@@ -82,11 +82,12 @@ if [ -n "${SILO_DEVICE_VARIANTS:-}" ]; then  # the earlier graph variants (bench
   echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"; save
 fi
 # Per-kernel time and memory throughput of the step's kernels (Nsight Compute on graph kernel
-# nodes; --clock-control none keeps the card's own clocks, as in the timings above). ncu cannot
+# nodes; --clock-control none and --cache-control none keep the card's clocks and warm caches, as in
+# the timings above). ncu cannot
 # profile the kernel nodes of a graph with conditional nodes: the plain graph runs the same
 # pair and finish kernels (unfused: k_begin and k_finish apart).
 if command -v ncu > /dev/null && stage ncu 90; then
-  SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none -k 'regex:k_pair|k_finish|k_begin|k_rb_half|k_rb_reverse' \
+  SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none --cache-control none -k 'regex:k_pair|k_finish|k_begin|k_rb_half|k_rb_reverse' \
     --launch-skip 400 --launch-count 8 --section SpeedOfLight --section LaunchStats --section Occupancy \
     --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis --section MemoryWorkloadAnalysis \
     "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 1 --no-floor > "$OUT/ncu.txt" 2>&1
