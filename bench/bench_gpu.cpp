@@ -92,11 +92,11 @@ int main(int argc, char** argv) {
     cudaGetDeviceProperties(&prop, 0);
     r["device"] = prop.name;
     // The step variant (engine/cuda/cuda_backend.cu; a fallback to the plain graph says so on stderr).
-    r["variant"] = std::getenv("SILO_CUDA_PERSISTENT")    ? "persistent"
-                   : std::getenv("SILO_CUDA_COMPACT")     ? "compacted pair pass"
-                   : std::getenv("SILO_CUDA_PLAIN_GRAPH") ? "plain graph"
-                   : std::getenv("SILO_CUDA_UNFUSED")     ? "unfused"
-                                                          : "v3";
+    r["variant"] = std::getenv("SILO_CUDA_COMPACT")             ? "compacted pair pass"
+                   : std::getenv("SILO_CUDA_PLAIN_GRAPH")        ? "plain graph"
+                   : std::getenv("SILO_CUDA_UNFUSED")            ? "unfused"
+                   : std::getenv("SILO_CUDA_CONDITIONAL_GRAPH")  ? "conditional graph (v3)"
+                                                                 : "persistent (default)";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
     if (!no_floor) {

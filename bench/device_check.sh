@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
-# scripts/pack_device.sh here): bench_gpu for the default step (the figures of bench/RESULTS.md)
-# and for the persistent and compacted variants, the /cuda instances of the physics and run
-# tests (the run and collision tests with each variant too), compute-sanitizer, Nsight Compute
+# scripts/pack_device.sh here): bench_gpu for the default step (the persistent kernel: the
+# figures of bench/RESULTS.md) and for the conditional-graph and compacted variants, the /cuda
+# instances of the physics and run tests (the run and collision tests with each variant too), compute-sanitizer, Nsight Compute
 # over the step's kernels, as far as SILO_DEVICE_BUDGET_S allows (below); SILO_DEVICE_VARIANTS=1
 # adds the older plain-graph and unfused variants. Results: $OUT/device_check.tgz.
 set -u
@@ -15,11 +15,11 @@ FINAL_OUT=$OUT
 OUT=/tmp/silo-device-check
 mkdir -p "$OUT" "$FINAL_OUT"
 # A call may run 10 minutes: stages that would not fit in SILO_DEVICE_BUDGET_S (default 540 s)
-# are skipped, in this order of importance: bench, persistent and compact benches, tests,
-# memcheck, ncu. SILO_DEVICE_STAGES (default "bench persistent compact tests memcheck ncu")
+# are skipped, in this order of importance: bench, graph and compact benches, tests,
+# memcheck, ncu. SILO_DEVICE_STAGES (default "bench graph compact tests memcheck ncu")
 # picks stages, e.g. "tests memcheck ncu" for a second call.
 BUDGET=${SILO_DEVICE_BUDGET_S:-540}
-STAGES=" ${SILO_DEVICE_STAGES:-bench persistent compact tests memcheck ncu} "
+STAGES=" ${SILO_DEVICE_STAGES:-bench graph compact tests memcheck ncu} "
 # stage NAME SECONDS: true when NAME is asked for and SECONDS more fit in the budget.
 stage() {
   case $STAGES in *" $1 "*) ;; *) return 1 ;; esac
@@ -34,11 +34,11 @@ if stage bench 100; then
   timeout 200 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
   echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
 fi
-# The persistent-kernel variant (SILO_CUDA_PERSISTENT=1): same figures, same checks.
-if stage persistent 100; then
-  SILO_CUDA_PERSISTENT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-pers --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
-    > "$OUT/bench_persistent.json" 2> "$OUT/bench_persistent.err"
-  echo "bench persistent rc=$?"; cat "$OUT/bench_persistent.json"; tail -3 "$OUT/bench_persistent.err"; save
+# The conditional-graph variant (SILO_CUDA_CONDITIONAL_GRAPH=1, v3): same figures, same checks.
+if stage graph 100; then
+  SILO_CUDA_CONDITIONAL_GRAPH=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-graph --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_graph.json" 2> "$OUT/bench_graph.err"
+  echo "bench graph rc=$?"; cat "$OUT/bench_graph.json"; tail -3 "$OUT/bench_graph.err"; save
 fi
 # The compacted pair pass (SILO_CUDA_COMPACT=1: contact law only over the touching slots).
 if stage compact 100; then
@@ -54,14 +54,14 @@ if stage tests 120; then
   for t in "$B"/test_*; do
     timeout "$left" "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
   done
-  # ...and the run tests (resume exactness, CPU agreement) and collisions with the persistent
-  # kernel and with the compacted pair pass.
+  # ...and the run tests (resume exactness, CPU agreement) and collisions with the conditional
+  # graph and with the compacted pair pass.
   for t in test_runs test_collisions; do
-    SILO_CUDA_PERSISTENT=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/persistent_$t.txt" 2>&1 &
+    SILO_CUDA_CONDITIONAL_GRAPH=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/graph_$t.txt" 2>&1 &
     SILO_CUDA_COMPACT=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/compact_$t.txt" 2>&1 &
   done
   wait
-  for name in $(cd "$OUT" && ls test_*.txt persistent_*.txt compact_*.txt | sed 's/\.txt$//'); do
+  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt compact_*.txt | sed 's/\.txt$//'); do
     echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
     grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
     grep -q '^\[  PASSED  \]\|^\[  FAILED  \]' "$OUT/$name.txt" || echo "  (no verdict: cut off or crashed; last line: $(tail -1 "$OUT/$name.txt"))"

@@ -5,7 +5,7 @@
 //   begin_step     half kick with the old forces, drift, exit detection, displacement check
 //   [rebuild the neighbour lists if some end moved more than skin / 2]
 //   contact_forces every slot of i's half list and i's walls: contact law, history update
-//   finish_step    gather those results in a fixed order, gravity, second half kick
+//   finish_step    gather those results in fixed order, gravity, second half kick
 #pragma once
 
 #include "engine/core/run_params.hpp"
@@ -135,98 +135,41 @@ SILO_HD void contact_forces(const ParticleView& p, const NeighborView& nb, const
     wall_forces(p, runs, i, dt);
 }
 
-// A particle's contact results are summed in one order on every backend: kGatherLanes partial
-// sums, the contact with partner j going to lane j % kGatherLanes (forward slots in list order,
-// then reverse slots in list order), and the lanes added in a binary tree (lane l with lane
-// l + w, w = kGatherLanes / 2, ..., 1). The lane depends on the partner, not on the slot, so
-// that open slots (which a rebuild at another moment adds or drops) change no sum: a batch
-// member stays equal to the same run alone. A GPU runs the lanes as threads, reading a
-// particle's slots in parallel instead of in one chain of dependent loads; the CPU fills the
-// lanes in one pass.
-constexpr int kGatherLanes = 8;
-
-struct ContactSum {
-    Vec3 force;
-    Vec3 torque;
-    double max_overlap;
-};
-
-SILO_HD ContactSum no_contact_sum() { return {zero3(), zero3(), 0.0}; }
-
-SILO_HD ContactSum combine(const ContactSum& a, const ContactSum& b) {
-    return {a.force + b.force, a.torque + b.torque, fmax(a.max_overlap, b.max_overlap)};
-}
-
-SILO_HD int gather_lane_of(int partner) { return partner % kGatherLanes; }
-
-// The pair result of `slot` in i's sum: i is the slot's owner (forward) or its partner (reverse).
-// Open slots add nothing (their other results are stale); NaN goes on.
-SILO_HD void add_forward_slot(ContactSum& s, const NeighborView& nb, int slot) {
-    const double ov = nb.pair_overlap[slot];
-    if (ov == 0.0) return;
-    s.force += nb.pair_force[slot];
-    s.torque += nb.pair_torque_a[slot];
-    s.max_overlap = fmax(s.max_overlap, ov);
-}
-
-SILO_HD void add_reverse_slot(ContactSum& s, const NeighborView& nb, int slot) {
-    const double ov = nb.pair_overlap[slot];
-    if (ov == 0.0) return;
-    s.force -= nb.pair_force[slot];
-    s.torque += nb.pair_torque_b[slot];
-    s.max_overlap = fmax(s.max_overlap, ov);
-}
-
-// Lane `lane` of particle i's sum, on its own (a GPU thread's share).
-SILO_HD ContactSum gather_lane(const NeighborView& nb, int i, int lane) {
-    ContactSum s = no_contact_sum();
-    for (int k = 0; k < nb.count[i]; ++k) {
-        const int slot = slot_of(nb, i, k);
-        if (gather_lane_of(nb.partner[slot]) == lane) add_forward_slot(s, nb, slot);
-    }
-    for (int k = 0; k < nb.reverse_count[i]; ++k) {
-        const int slot = nb.reverse_slot[slot_of(nb, i, k)];
-        if (gather_lane_of(slot_owner(nb, slot)) == lane) add_reverse_slot(s, nb, slot);
-    }
-    return s;
-}
-
-// All of particle i's pair contacts, every lane filled in one pass (the CPU's way).
-SILO_HD ContactSum gathered_contacts(const NeighborView& nb, int i) {
-    ContactSum lane[kGatherLanes];
-    for (int l = 0; l < kGatherLanes; ++l) lane[l] = no_contact_sum();
-    for (int k = 0; k < nb.count[i]; ++k) {
-        const int slot = slot_of(nb, i, k);
-        add_forward_slot(lane[gather_lane_of(nb.partner[slot])], nb, slot);
-    }
-    for (int k = 0; k < nb.reverse_count[i]; ++k) {
-        const int slot = nb.reverse_slot[slot_of(nb, i, k)];
-        add_reverse_slot(lane[gather_lane_of(slot_owner(nb, slot))], nb, slot);
-    }
-    for (int w = kGatherLanes / 2; w > 0; w /= 2)
-        for (int l = 0; l < w; ++l) lane[l] = combine(lane[l], lane[l + w]);
-    return lane[0];
-}
-
-// Second half of the step, given the sum of i's pair contacts: total force and torque (pairs,
-// then walls, then gravity), then the closing half kick (skipped when only evaluating forces at
-// t = 0).
-SILO_HD void finish_particle(const ParticleView& p, const RunParams* runs, int i, const ContactSum& pairs,
-                             double dt, bool kick) {
+// Second half of the step: total force and torque on i (pairs in list order, then walls, then
+// gravity), then the closing half kick (skipped when only evaluating forces at t = 0).
+SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                         int i, double dt, bool kick) {
     if (!is_active_particle(p, i)) {
         p.max_overlap[i] = 0.0;
         return;
     }
     const RunParams& rp = runs[p.run[i]];
-    Vec3 F = pairs.force;
-    Vec3 T = pairs.torque;
+    Vec3 F = zero3();
+    Vec3 T = zero3();
+    double max_ov = 0.0;
+    for (int k = 0; k < nb.count[i]; ++k) {
+        const int slot = slot_of(nb, i, k);
+        const double ov = nb.pair_overlap[slot];
+        if (ov == 0.0) continue;  // open: no force (its other results are stale); NaN goes on
+        F += nb.pair_force[slot];
+        T += nb.pair_torque_a[slot];
+        max_ov = fmax(max_ov, ov);
+    }
+    for (int k = 0; k < nb.reverse_count[i]; ++k) {
+        const int slot = nb.reverse_slot[slot_of(nb, i, k)];
+        const double ov = nb.pair_overlap[slot];
+        if (ov == 0.0) continue;
+        F -= nb.pair_force[slot];
+        T += nb.pair_torque_b[slot];
+        max_ov = fmax(max_ov, ov);
+    }
     const WallSum w = p.wall_sum[i];
     F += w.force;
     T += w.torque;
     F += rp.shape.mass * rp.gravity;
     p.F[i] = F;
     p.T[i] = T;
-    p.max_overlap[i] = fmax(pairs.max_overlap, w.max_overlap);
+    p.max_overlap[i] = fmax(max_ov, w.max_overlap);
     if (kick) {
         Vec3 v = p.v[i];
         Vec3 L = p.L[i];
@@ -235,11 +178,6 @@ SILO_HD void finish_particle(const ParticleView& p, const RunParams* runs, int i
         p.L[i] = L;
         p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
     }
-}
-
-SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                         int i, double dt, bool kick) {
-    finish_particle(p, runs, i, is_active_particle(p, i) ? gathered_contacts(nb, i) : no_contact_sum(), dt, kick);
 }
 
 }  // namespace silo

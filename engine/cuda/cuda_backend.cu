@@ -49,32 +49,6 @@ __device__ bool rebuild_needed(const Control c, double limit2) {
 
 int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
-// The particle kernels gather a particle's pair results with kGatherLanes threads (the lanes of
-// step_kernels.hpp, combined by shuffles in the order gathered_contacts uses), then one thread
-// per particle finishes it: a block of kThreads threads handles kParticlesPerBlock particles.
-constexpr int kParticlesPerBlock = kThreads / kGatherLanes;
-
-int particle_blocks(int n) { return (n + kParticlesPerBlock - 1) / kParticlesPerBlock; }
-
-__device__ double shfl_down(double v, int w) { return __shfl_down_sync(0xffffffffu, v, w, kGatherLanes); }
-
-__device__ Vec3 shfl_down(Vec3 v, int w) { return {shfl_down(v.x, w), shfl_down(v.y, w), shfl_down(v.z, w)}; }
-
-// Pair sums of the block's particles first, first + 1, ... into sums[]: thread t gathers lane
-// t % kGatherLanes of particle first + t / kGatherLanes. Every thread of the block calls it.
-__device__ void gather_block(const ParticleView& p, const NeighborView& nb, int first, ContactSum* sums) {
-    const int i = first + static_cast<int>(threadIdx.x) / kGatherLanes;
-    const int lane = static_cast<int>(threadIdx.x) % kGatherLanes;
-    ContactSum s = no_contact_sum();
-    if (i < p.n && is_active_particle(p, i)) s = gather_lane(nb, i, lane);
-    for (int w = kGatherLanes / 2; w > 0; w /= 2) {
-        const ContactSum o{shfl_down(s.force, w), shfl_down(s.torque, w), shfl_down(s.max_overlap, w)};
-        s = combine(s, o);  // lane l with lane l + w
-    }
-    if (lane == 0) sums[threadIdx.x / kGatherLanes] = s;
-    __syncthreads();
-}
-
 // The largest end displacement of the block's particles goes into control word 0. In a graph,
 // the last block to finish then decides whether the rebuild branch (a conditional node) runs
 // next, so a step without rebuild costs no rebuild launches at all.
@@ -116,14 +90,11 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
 __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                                Control c, double limit2, cudaGraphConditionalHandle branch,
                                unsigned int* touching_count) {
-    __shared__ ContactSum sums[kParticlesPerBlock];
-    if (blockIdx.x == 0 && threadIdx.x == 0 && touching_count) *touching_count = 0u;
-    const int first = blockIdx.x * kParticlesPerBlock;
-    gather_block(p, nb, first, sums);
-    const int i = first + static_cast<int>(threadIdx.x);
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i == 0 && touching_count) *touching_count = 0u;
     double d2 = 0.0;
-    if (threadIdx.x < kParticlesPerBlock && i < p.n) {
-        finish_particle(p, runs, i, sums[threadIdx.x], dt, true);
+    if (i < p.n) {
+        finish_step(p, nb, runs, i, dt, true);
         begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
         d2 = p.displacement2[i];
     }
@@ -280,15 +251,12 @@ __global__ void k_pair_touching(ParticleView p, NeighborView nb, const RunParams
 
 __global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick,
                          unsigned int* touching_count) {
-    __shared__ ContactSum sums[kParticlesPerBlock];
-    if (blockIdx.x == 0 && threadIdx.x == 0 && touching_count) *touching_count = 0u;  // the law pass before has read it
-    const int first = blockIdx.x * kParticlesPerBlock;
-    gather_block(p, nb, first, sums);
-    const int i = first + static_cast<int>(threadIdx.x);
-    if (threadIdx.x < kParticlesPerBlock && i < p.n) finish_particle(p, runs, i, sums[threadIdx.x], dt, kick);
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i == 0 && touching_count) *touching_count = 0u;  // the law pass before has read it
+    if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
 }
 
-// Persistent variant (SILO_CUDA_PERSISTENT=1): the steps between two rebuilds in one cooperative
+// The default step (persistent kernel): the steps between two rebuilds in one cooperative
 // kernel, phases separated by grid-wide barriers instead of kernel boundaries, and the rebuild
 // decision taken by every thread from the same reduced word after a barrier. It leaves only when
 // a rebuild is due (the graph's while loop runs the rebuild kernels and enters it again) or the
@@ -301,7 +269,6 @@ __device__ double read_displacement_word(const unsigned long long* w) {
 
 __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop) {
-    __shared__ ContactSum sums[kParticlesPerBlock];
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
@@ -324,25 +291,16 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
             c.word[3] = static_cast<unsigned long long>(done);
         }
         first = false;
-        // Particles in blocks of kParticlesPerBlock, gathered by lanes (the same loop for
-        // every thread of a block: its barriers are reached by all).
-        const bool last = done == end;
-        double d2 = 0.0;
-        for (int lead = blockIdx.x * kParticlesPerBlock; lead < p.n; lead += gridDim.x * kParticlesPerBlock) {
-            gather_block(p, nb, lead, sums);
-            const int i = lead + static_cast<int>(threadIdx.x);
-            if (threadIdx.x < kParticlesPerBlock && i < p.n) {
-                finish_particle(p, runs, i, sums[threadIdx.x], dt, true);
-                if (!last) {
-                    begin_step(p, runs, i, dt, done + 1);
-                    d2 = fmax(d2, p.displacement2[i]);
-                }
-            }
-            __syncthreads();  // sums[] is refilled next
-        }
-        if (last) {
+        if (done == end) {
+            for (long long i = tid; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
             if (tid == 0) cudaGraphSetConditional(loop, 0u);
             return;
+        }
+        double d2 = 0.0;
+        for (long long i = tid; i < p.n; i += nthreads) {
+            finish_step(p, nb, runs, static_cast<int>(i), dt, true);
+            begin_step(p, runs, static_cast<int>(i), dt, done + 1);
+            d2 = fmax(d2, p.displacement2[i]);
         }
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
@@ -409,10 +367,15 @@ public:
         check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
         check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
         // For comparisons (bench/RESULTS.md): the graph variants before the current one.
+        // The default is the persistent kernel (the fastest, bench/RESULTS.md); the others are
+        // kept for comparisons: SILO_CUDA_CONDITIONAL_GRAPH=1 (graph kernels per step, the
+        // rebuild a conditional node), SILO_CUDA_COMPACT=1 (the same with a compacted pair
+        // pass), SILO_CUDA_UNFUSED=1 (begin and finish apart), SILO_CUDA_PLAIN_GRAPH=1 (every
+        // rebuild kernel launched each step, returning early).
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
-        persistent_ = std::getenv("SILO_CUDA_PERSISTENT") != nullptr;
-        compact_ = std::getenv("SILO_CUDA_COMPACT") != nullptr && !persistent_;
+        compact_ = std::getenv("SILO_CUDA_COMPACT") != nullptr;
+        persistent_ = use_conditional_ && fuse_ && !compact_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
         touching_count_.resize(1);
         touching_count_.zero();
         control_.resize(8);
@@ -683,7 +646,7 @@ private:
 
     void launch_forces(bool kick, bool record) {
         launch_pair(kick, record);
-        k_finish<<<particle_blocks(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick,
+        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick,
                                                             touching_counter());
     }
 
@@ -742,7 +705,7 @@ private:
             add_conditional_node(branch, cudaGraphCondTypeIf, [this](cudaStream_t st) { launch_rebuild(st); });
             launch_pair(true, false);
             if (k + 1 == steps || !fuse_) {
-                k_finish<<<particle_blocks(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
+                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
                                                                     touching_counter());
                 if (k + 1 < steps) {  // unfused, for comparisons: begin as its own kernel
                     branch = new_branch();
@@ -750,7 +713,7 @@ private:
                 }
             } else {
                 branch = new_branch();
-                k_finish_begin<<<particle_blocks(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
+                k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
                                                                           control(), limit2(), branch, touching_counter());
             }
         }
@@ -902,8 +865,8 @@ private:
     cudaStream_t side_{};  // captures the conditional rebuild branch
     bool use_conditional_ = true;
     bool fuse_ = true;
-    bool persistent_ = false;  // SILO_CUDA_PERSISTENT=1: k_steps_persistent (comparison; not the default yet)
-    bool compact_ = false;     // SILO_CUDA_COMPACT=1: k_pair_screen + k_pair_touching (comparison; not with persistent)
+    bool persistent_ = true;   // k_steps_persistent, unless a comparison variant is asked for
+    bool compact_ = false;     // SILO_CUDA_COMPACT=1: k_pair_screen + k_pair_touching (comparison)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;
