@@ -1,7 +1,7 @@
 // GPU benchmark and CPU/GPU cross-checks for the CUDA backend (issue 3). One invocation does
 // everything a `device` call needs and prints one JSON object:
 //   bench_gpu --out DIR [--n 10000] [--aspect 3.3] [--fill-state FILE] [--batch 32] [--steps 10000]
-//             [--no-floor]
+//             [--no-floor] [--batch-only]
 // 1. floor: the cost of one step of the kernel sequence on a 2-particle system (launch floor);
 // 2. a settled packing at paper parameters (a GPU fill, or --fill-state from an earlier one);
 // 3. steps/s of one run, static silo and discharging (D = 60 mm, f = 0.32 Hz);
@@ -86,6 +86,9 @@ int main(int argc, char** argv) {
     app.add_option("--steps", steps);
     bool no_floor = false;
     app.add_flag("--no-floor", no_floor, "Skip the 2-particle floor (profilers: the first kernels are then the 10k run's)");
+    bool batch_only = false;
+    app.add_flag("--batch-only", batch_only,
+                 "Only the batch of copies (profilers: the first kernels are then the batch's)");
     CLI11_PARSE(app, argc, argv);
     json r;
     cudaDeviceProp prop{};
@@ -99,7 +102,7 @@ int main(int argc, char** argv) {
                                                                  : "persistent (default)";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
-    if (!no_floor) {
+    if (!no_floor && !batch_only) {
         RunConfig c;
         c.particles.count = 2;
         SimState s;
@@ -154,15 +157,17 @@ int main(int argc, char** argv) {
                   {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds}, {"contacts", d.pair_contacts},
                   {"exited", d.exited}};
     };
-    time_single(settled, "single_static");
     SimState discharging = settled;
     discharging.runs[0].silo.orifice_radius = 0.03;
     discharging.runs[0].silo.bottom_omega = 2 * 3.14159265358979 * 0.32;
     discharging.forces_valid = false;
-    time_single(discharging, "single_discharge");
+    if (!batch_only) {
+        time_single(settled, "single_static");
+        time_single(discharging, "single_discharge");
+    }
 
     // 4. Determinism and CPU agreement over 2000 steps of the discharging state.
-    {
+    if (!batch_only) {
         auto b1 = gpu();
         auto b2 = gpu();
         const SimState g1 = advance_copy(discharging, *b1, 2000);

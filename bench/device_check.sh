@@ -92,6 +92,12 @@ if command -v ncu > /dev/null && stage ncu 90; then
     --section WarpStateStats --section SchedulerStats --section ComputeWorkloadAnalysis --section MemoryWorkloadAnalysis \
     "$B"/bench_gpu --out /tmp/bench-ncu --fill-state "$state" --steps 1000 --batch 1 --no-floor > "$OUT/ncu.txt" 2>&1
   echo "ncu rc=$?"
+  # The same kernels in a batch of 8 (throughput, not latency: the batch target).
+  SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none --cache-control none -k 'regex:k_pair|k_finish|k_begin' \
+    --launch-skip 60 --launch-count 6 --section SpeedOfLight --section LaunchStats --section Occupancy \
+    --section WarpStateStats --section MemoryWorkloadAnalysis \
+    "$B"/bench_gpu --out /tmp/bench-ncu-batch --fill-state "$state" --steps 1000 --batch 8 --batch-only > "$OUT/ncu_batch.txt" 2>&1
+  echo "ncu batch rc=$?"
   grep -E '^  k_|Duration|DRAM Throughput|L2 Hit|Compute \(SM\) Throughput|Registers Per|Achieved Occupancy|Theoretical Occupancy|Warp Cycles Per Issued|Stall|One or More Eligible' "$OUT/ncu.txt" | head -90
 fi
 save
