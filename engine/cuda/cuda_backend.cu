@@ -19,6 +19,7 @@
 #include "engine/core/contact_collection.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
+#include "engine/cuda/column_cursor.hpp"
 #include "engine/cuda/device_buffer.cuh"
 
 namespace silo {
@@ -193,19 +194,16 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
     if (step_done) c.word[3] += 1;
 }
 
-// Threads of the contact pass: one per particle for its walls (column 0: their long chains start
-// first instead of trailing the pass), then one per slot (slot k of particle i in column k + 1,
-// k-major like the layout, so a warp works on neighbouring memory and the expensive contact
-// geometry is spread over many threads).
-__host__ __device__ long long contact_threads(const NeighborView& nb) {
-    return static_cast<long long>(nb.n) * (nb.capacity + 1);
-}
+// The contact pass is a table of n rows (particles) and capacity + 1 columns: column 0 is
+// particle i's walls (their long chains start first instead of trailing the pass), column k + 1
+// its slot k (k-major like the layout, so a warp works on neighbouring memory and the expensive
+// contact geometry is spread over many threads). The graph kernels take the column from
+// blockIdx.y, the persistent kernel walks the table with a ColumnCursor: no division per cell.
+__host__ __device__ int contact_columns(const NeighborView& nb) { return nb.capacity + 1; }
 
-// Thread t of the contact pass: i's walls, or slot k of particle i.
-__device__ void contact_thread(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                               long long t, double dt) {
-    const int i = static_cast<int>(t % p.n);
-    const int k = static_cast<int>(t / p.n) - 1;
+__device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
+                             int column, double dt) {
+    const int k = column - 1;
     if (k < 0) {
         wall_forces(p, runs, i, dt);
     } else if (k < nb.capacity && k < nb.count[i]) {
@@ -213,12 +211,17 @@ __device__ void contact_thread(const ParticleView& p, const NeighborView& nb, co
     }
 }
 
-// The contact pass; thread 0 also closes the step's bookkeeping.
+__device__ bool first_thread_of_grid() {
+    return blockIdx.x == 0 && blockIdx.y == 0 && threadIdx.x == 0;
+}
+
+// The contact pass (grid: particle blocks x columns); the first thread also closes the step's
+// bookkeeping.
 __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                        Control c, double limit2, bool step_done) {
-    const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
-    contact_thread(p, nb, runs, t, dt);
-    if (t == 0) close_step_words(c, limit2, step_done);
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    if (i < p.n) contact_cell(p, nb, runs, i, static_cast<int>(blockIdx.y), dt);
+    if (first_thread_of_grid()) close_step_words(c, limit2, step_done);
 }
 
 // Compacted pair forces (SILO_CUDA_COMPACT=1): a screening pass over every slot stores the open
@@ -229,15 +232,16 @@ __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborVi
 // after the law pass.
 __global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c, double limit2,
                               bool step_done, int* touching, unsigned int* touching_count) {
-    const long long t = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
-    const int i = static_cast<int>(t % p.n);
-    const int k = static_cast<int>(t / p.n) - 1;
-    if (k < 0) {
-        wall_forces(p, runs, i, dt);
-    } else if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k)) {
-        touching[atomicAdd(touching_count, 1u)] = i + k * p.n;
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    const int k = static_cast<int>(blockIdx.y) - 1;
+    if (i < p.n) {
+        if (k < 0) {
+            wall_forces(p, runs, i, dt);
+        } else if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k)) {
+            touching[atomicAdd(touching_count, 1u)] = i + k * p.n;
+        }
     }
-    if (t == 0) close_step_words(c, limit2, step_done);
+    if (first_thread_of_grid()) close_step_words(c, limit2, step_done);
 }
 
 __global__ void k_pair_touching(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
@@ -274,10 +278,11 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
     const long long nthreads = static_cast<long long>(grid.size());
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
-    const long long threads = contact_threads(nb);
+    const int columns = contact_columns(nb);
+    const ColumnCursor start = column_cursor(tid, nthreads, p.n);
     bool first = true;
     for (;;) {
-        for (long long t = tid; t < threads; t += nthreads) contact_thread(p, nb, runs, t, dt);
+        for (ColumnCursor cell = start; cell.column < columns; advance(cell)) contact_cell(p, nb, runs, cell.i, cell.column, dt);
         grid.sync();
         ++done;
         if (tid == 0) {
@@ -629,12 +634,12 @@ private:
     }
 
     void launch_pair(bool kick, bool record) {
-        const int blocks = static_cast<int>((contact_threads(nview(false)) + kThreads - 1) / kThreads);
+        const dim3 blocks(blocks_for(n_), contact_columns(nview(false)));
         if (compact_) {
             k_pair_screen<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(),
                                                              kick, touching_.data(), touching_count_.data());
             // Enough threads for the touching slots of a packing (about 1 in 5) in one pass.
-            k_pair_touching<<<std::max(1, blocks / 4), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(),
+            k_pair_touching<<<std::max(1u, blocks.x * blocks.y / 4), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(),
                                                                                meta_.dt, touching_.data(), touching_count_.data());
             return;
         }
@@ -738,7 +743,7 @@ private:
         int per_sm = 0, sms = 0;
         check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kThreads, 0), "occupancy");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
-        const long long work = contact_threads(nview(false));
+        const long long work = static_cast<long long>(n_) * contact_columns(nview(false));
         const int blocks = static_cast<int>(std::max<long long>(1, std::min<long long>(static_cast<long long>(per_sm) * sms,
                                                                                          (work + kThreads - 1) / kThreads)));
         cudaLaunchConfig_t cfg = {};
