@@ -280,22 +280,18 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const int columns = contact_columns(nb);
     const ColumnCursor start = column_cursor(tid, nthreads, p.n);
-    bool first = true;
     for (;;) {
         for (ColumnCursor cell = start; cell.column < columns; advance(cell)) contact_cell(p, nb, runs, cell.i, cell.column, dt);
         grid.sync();
         ++done;
         if (tid == 0) {
             // Nobody reads these words until the next barrier: the rebuild before this pass is
-            // counted, the words it was decided by are cleared, and the begin word the last
-            // decision read is reset for the step after next.
-            if (first && rebuild_needed(c, limit2)) c.word[2] += 1;
-            c.word[0] = 0ULL;
-            c.word[1] = 0ULL;
+            // counted and the words it was decided by are cleared (the kernel's begins use words
+            // 5 and 6, so only its first pass can find a rebuild), the step is counted, and the
+            // begin word the last decision read is reset for the step after next.
+            close_step_words(c, limit2, true);
             c.word[5 + (done & 1)] = 0ULL;
-            c.word[3] = static_cast<unsigned long long>(done);
         }
-        first = false;
         if (done == end) {
             for (long long i = tid; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
             if (tid == 0) cudaGraphSetConditional(loop, 0u);
@@ -371,7 +367,6 @@ public:
         check(cudaSetDevice(device_), "cudaSetDevice");
         check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
         check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
-        // For comparisons (bench/RESULTS.md): the graph variants before the current one.
         // The default is the persistent kernel (the fastest, bench/RESULTS.md); the others are
         // kept for comparisons: SILO_CUDA_CONDITIONAL_GRAPH=1 (graph kernels per step, the
         // rebuild a conditional node), SILO_CUDA_COMPACT=1 (the same with a compacted pair
