@@ -95,11 +95,11 @@ int main(int argc, char** argv) {
     cudaGetDeviceProperties(&prop, 0);
     r["device"] = prop.name;
     // The step variant (engine/cuda/cuda_backend.cu; a fallback to the plain graph says so on stderr).
-    r["variant"] = std::getenv("SILO_CUDA_COMPACT")             ? "compacted pair pass"
-                   : std::getenv("SILO_CUDA_PLAIN_GRAPH")        ? "plain graph"
+    r["variant"] = std::getenv("SILO_CUDA_PLAIN_GRAPH")        ? "plain graph"
                    : std::getenv("SILO_CUDA_UNFUSED")            ? "unfused"
                    : std::getenv("SILO_CUDA_CONDITIONAL_GRAPH")  ? "conditional graph (v3)"
                                                                  : "persistent (default)";
+    if (std::getenv("SILO_CUDA_TABLE")) r["variant"] = r["variant"].get<std::string>() + ", whole table";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
     if (!no_floor && !batch_only) {
@@ -151,10 +151,11 @@ int main(int argc, char** argv) {
         auto b = gpu();
         b->upload(s);
         b->advance(1000, false);
+        const std::int64_t rebuilds_before = b->diagnostics().rebuilds;
         const double t = seconds_of([&] { b->advance(steps, false); });
         const Diagnostics d = b->diagnostics();
         r[key] = {{"steps_per_s", steps / t}, {"particle_steps_per_s", steps * double(s.size()) / t},
-                  {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds}, {"contacts", d.pair_contacts},
+                  {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds - rebuilds_before}, {"contacts", d.pair_contacts},
                   {"exited", d.exited}};
     };
     SimState discharging = settled;

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
 # scripts/pack_device.sh here): bench_gpu for the default step (the persistent kernel: the
-# figures of bench/RESULTS.md) and for the conditional-graph and compacted variants, the /cuda
-# instances of the physics and run tests (the run and collision tests with each variant too), compute-sanitizer, Nsight Compute
+# figures of bench/RESULTS.md), for the conditional-graph and whole-table variants and for a
+# baseline binary (.device/base/bench_gpu_*, an A/B on the same card), the /cuda instances of the
+# physics and run tests (the run and collision tests with each variant too), compute-sanitizer, Nsight Compute
 # over the step's kernels, as far as SILO_DEVICE_BUDGET_S allows (below); SILO_DEVICE_VARIANTS=1
 # adds the older plain-graph and unfused variants. Results: $OUT/device_check.tgz.
 set -u
@@ -15,11 +16,11 @@ FINAL_OUT=$OUT
 OUT=/tmp/silo-device-check
 mkdir -p "$OUT" "$FINAL_OUT"
 # A call may run 10 minutes: stages that would not fit in SILO_DEVICE_BUDGET_S (default 540 s)
-# are skipped, in this order of importance: bench, graph and compact benches, tests,
-# memcheck, ncu. SILO_DEVICE_STAGES (default "bench graph compact tests memcheck ncu")
+# are skipped, in this order of importance: bench, graph, table and base benches, tests,
+# memcheck, ncu. SILO_DEVICE_STAGES (default "bench graph table base tests memcheck ncu")
 # picks stages, e.g. "tests memcheck ncu" for a second call.
 BUDGET=${SILO_DEVICE_BUDGET_S:-540}
-STAGES=" ${SILO_DEVICE_STAGES:-bench graph compact tests memcheck ncu} "
+STAGES=" ${SILO_DEVICE_STAGES:-bench graph table base tests memcheck ncu} "
 # stage NAME SECONDS: true when NAME is asked for and SECONDS more fit in the budget.
 stage() {
   case $STAGES in *" $1 "*) ;; *) return 1 ;; esac
@@ -40,12 +41,22 @@ if stage graph 100; then
     > "$OUT/bench_graph.json" 2> "$OUT/bench_graph.err"
   echo "bench graph rc=$?"; cat "$OUT/bench_graph.json"; tail -3 "$OUT/bench_graph.err"; save
 fi
-# The compacted pair pass (SILO_CUDA_COMPACT=1: contact law only over the touching slots).
-if stage compact 100; then
-  SILO_CUDA_COMPACT=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-comp --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
-    > "$OUT/bench_compact.json" 2> "$OUT/bench_compact.err"
-  echo "bench compact rc=$?"; cat "$OUT/bench_compact.json"; tail -3 "$OUT/bench_compact.err"; save
+# The contact pass over the whole table instead of the work list (SILO_CUDA_TABLE=1).
+if stage table 100; then
+  SILO_CUDA_TABLE=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-table --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_table.json" 2> "$OUT/bench_table.err"
+  echo "bench table rc=$?"; cat "$OUT/bench_table.json"; tail -3 "$OUT/bench_table.err"; save
 fi
+# A baseline binary (an older commit's bench_gpu, copied to .device/base/ by hand): an A/B on
+# the same card in the same call.
+for base in .device/base/bench_gpu_*; do
+  [ -x "$base" ] || continue
+  stage base 100 || break
+  tag=${base##*/bench_gpu_}
+  timeout 120 "$base" --out /tmp/bench-base --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_base_$tag.json" 2> "$OUT/bench_base_$tag.err"
+  echo "bench base $tag rc=$?"; cat "$OUT/bench_base_$tag.json"; save
+done
 if stage tests 120; then
   # Every test binary at once: their one- and two-particle cases run at the launch floor for 1e5+
   # steps (FreeSymmetricTop ~160 s alone), so they overlap on one GPU; a test cut off by the
@@ -58,10 +69,10 @@ if stage tests 120; then
   # graph and with the compacted pair pass.
   for t in test_runs test_collisions; do
     SILO_CUDA_CONDITIONAL_GRAPH=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/graph_$t.txt" 2>&1 &
-    SILO_CUDA_COMPACT=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/compact_$t.txt" 2>&1 &
+    SILO_CUDA_TABLE=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/table_$t.txt" 2>&1 &
   done
   wait
-  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt compact_*.txt | sed 's/\.txt$//'); do
+  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt table_*.txt | sed 's/\.txt$//'); do
     echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
     grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
     grep -q '^\[  PASSED  \]\|^\[  FAILED  \]' "$OUT/$name.txt" || echo "  (no verdict: cut off or crashed; last line: $(tail -1 "$OUT/$name.txt"))"

@@ -89,10 +89,8 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
 // The end of one step and the start of the next in one pass over the particles (both are
 // per-particle; only the rebuild decision between them is global, and it comes last).
 __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                               Control c, double limit2, cudaGraphConditionalHandle branch,
-                               unsigned int* touching_count) {
+                               Control c, double limit2, cudaGraphConditionalHandle branch) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i == 0 && touching_count) *touching_count = 0u;
     double d2 = 0.0;
     if (i < p.n) {
         finish_step(p, nb, runs, i, dt, true);
@@ -118,10 +116,11 @@ __global__ void k_rb_count(Control c, double limit2, ParticleView p, const RunPa
     if (cell >= 0) atomicAdd(&cell_count[cell], 1);
 }
 
-// Exclusive scan of the cell counts in one block (a few thousand cells).
-__global__ void k_rb_scan(Control c, double limit2, const int* cell_count, int* cell_start,
+// Exclusive scan of `ncells` counts in one block (the grid's cells, the work list's chunks: a
+// few thousand to a few hundred thousand, once per rebuild); `cursor` (optional) gets a copy.
+__global__ void k_rb_scan(Control c, double limit2, bool always, const int* cell_count, int* cell_start,
                           int* cursor, int ncells) {
-    if (!rebuild_needed(c, limit2)) return;
+    if (!always && !rebuild_needed(c, limit2)) return;
     __shared__ int partial[kScanThreads];
     const int per = (ncells + kScanThreads - 1) / kScanThreads;
     const int lo = threadIdx.x * per;
@@ -143,7 +142,7 @@ __global__ void k_rb_scan(Control c, double limit2, const int* cell_count, int* 
     int run = partial[threadIdx.x];
     for (int k = lo; k < hi; ++k) {
         cell_start[k] = run;
-        cursor[k] = run;
+        if (cursor) cursor[k] = run;
         run += cell_count[k];
     }
 }
@@ -184,6 +183,12 @@ __global__ void k_rb_reverse(Control c, double limit2, ParticleView p, const Run
     if (j < p.n) build_reverse_list(p, runs, g, nb, j);
 }
 
+// Reverse ranks of lists that were not built here (uploaded, or restored after an overflow).
+__global__ void k_index_reverse_ranks(NeighborView nb) {
+    const int j = blockIdx.x * blockDim.x + threadIdx.x;
+    if (j < nb.n) index_reverse_ranks(nb, j);
+}
+
 // The step's bookkeeping, by one thread of the pair pass: every reader of the rebuild words (the
 // rebuild kernels) ran before it, and the next writers (the next begin) run after it. The step
 // counter counts steps whose forces are done; the next begin reads it.
@@ -211,6 +216,47 @@ __device__ void contact_cell(const ParticleView& p, const NeighborView& nb, cons
     }
 }
 
+__device__ bool is_contact_cell(const NeighborView& nb, int i, int column) {
+    return column == 0 || column - 1 < nb.count[i];
+}
+
+// The work list: the table's cells that hold a contact (walls and the slots k < count[i]), in
+// table order, built after each rebuild. The contact pass then runs over full warps: a table
+// walk leaves about half of each warp idle (lists are shorter than the capacity), and every
+// empty column is still visited. Built in chunks of 32 cells (a warp, one column) counted with
+// a ballot and placed by a scan: the same list whatever the timing.
+__host__ __device__ int work_chunks(const NeighborView& nb, int particle_blocks, int threads) {
+    return contact_columns(nb) * particle_blocks * (threads / 32);
+}
+
+__device__ int work_chunk() {
+    return static_cast<int>((blockIdx.y * gridDim.x + blockIdx.x) * (blockDim.x / 32) + threadIdx.x / 32);
+}
+
+__global__ void k_work_count(Control c, double limit2, bool always, NeighborView nb, int* chunk_count) {
+    if (!always && !rebuild_needed(c, limit2)) return;
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    const unsigned int on = __ballot_sync(0xffffffffu, i < nb.n && is_contact_cell(nb, i, static_cast<int>(blockIdx.y)));
+    if ((threadIdx.x & 31) == 0) chunk_count[work_chunk()] = __popc(on);
+}
+
+__global__ void k_work_fill(Control c, double limit2, bool always, NeighborView nb, const int* chunk_start, int2* work) {
+    if (!always && !rebuild_needed(c, limit2)) return;
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    const int column = static_cast<int>(blockIdx.y);
+    const bool mine = i < nb.n && is_contact_cell(nb, i, column);
+    const unsigned int on = __ballot_sync(0xffffffffu, mine);
+    const unsigned int lane = threadIdx.x & 31;
+    if (mine) work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = make_int2(i, column);
+}
+
+// What the contact pass walks: the work list (default) or, for comparisons
+// (SILO_CUDA_TABLE=1), the whole table.
+struct ContactWork {
+    const int2* cell = nullptr;  // nullptr: the whole table
+    const int* size = nullptr;   // on the device, set by the last build
+};
+
 __device__ bool first_thread_of_grid() {
     return blockIdx.x == 0 && blockIdx.y == 0 && threadIdx.x == 0;
 }
@@ -218,45 +264,19 @@ __device__ bool first_thread_of_grid() {
 // The contact pass (grid: particle blocks x columns); the first thread also closes the step's
 // bookkeeping.
 __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                       Control c, double limit2, bool step_done) {
-    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
-    if (i < p.n) contact_cell(p, nb, runs, i, static_cast<int>(blockIdx.y), dt);
-    if (first_thread_of_grid()) close_step_words(c, limit2, step_done);
-}
-
-// Compacted pair forces (SILO_CUDA_COMPACT=1): a screening pass over every slot stores the open
-// ones' results and lists the touching ones (about 1 in 5), then the contact law runs over that
-// list only, so no warp carries the law for one touching slot among 31 open ones. The list's
-// order follows the atomic counter, but each slot's result is its own: the same bits.
-// k_pair_screen does k_pair's step bookkeeping; the counter is cleared by the particle kernel
-// after the law pass.
-__global__ void k_pair_screen(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c, double limit2,
-                              bool step_done, int* touching, unsigned int* touching_count) {
-    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
-    const int k = static_cast<int>(blockIdx.y) - 1;
-    if (i < p.n) {
-        if (k < 0) {
-            wall_forces(p, runs, i, dt);
-        } else if (k < nb.capacity && k < nb.count[i] && screen_pair_slot(p, nb, runs, i, k)) {
-            touching[atomicAdd(touching_count, 1u)] = i + k * p.n;
-        }
+                       Control c, double limit2, bool step_done, ContactWork work) {
+    if (work.cell) {
+        const int u = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+        if (u < *work.size) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+    } else {
+        const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+        if (i < p.n) contact_cell(p, nb, runs, i, static_cast<int>(blockIdx.y), dt);
     }
     if (first_thread_of_grid()) close_step_words(c, limit2, step_done);
 }
 
-__global__ void k_pair_touching(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                                const int* touching, const unsigned int* touching_count) {
-    const unsigned int m = *touching_count;
-    for (unsigned int u = blockIdx.x * blockDim.x + threadIdx.x; u < m; u += gridDim.x * blockDim.x) {
-        const int t = touching[u];  // slot i + k n
-        pair_force_slot(p, nb, runs, t % p.n, t / p.n, dt);
-    }
-}
-
-__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick,
-                         unsigned int* touching_count) {
+__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i == 0 && touching_count) *touching_count = 0u;  // the law pass before has read it
     if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
 }
 
@@ -272,7 +292,7 @@ __device__ double read_displacement_word(const unsigned long long* w) {
 }
 
 __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
-                                   double limit2, cudaGraphConditionalHandle loop) {
+                                   double limit2, cudaGraphConditionalHandle loop, ContactWork work) {
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
@@ -280,8 +300,13 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const int columns = contact_columns(nb);
     const ColumnCursor start = column_cursor(tid, nthreads, p.n);
+    const long long cells = work.cell ? *work.size : 0;  // the lists do not change inside the kernel
     for (;;) {
-        for (ColumnCursor cell = start; cell.column < columns; advance(cell)) contact_cell(p, nb, runs, cell.i, cell.column, dt);
+        if (work.cell) {
+            for (long long u = tid; u < cells; u += nthreads) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+        } else {
+            for (ColumnCursor cell = start; cell.column < columns; advance(cell)) contact_cell(p, nb, runs, cell.i, cell.column, dt);
+        }
         grid.sync();
         ++done;
         if (tid == 0) {
@@ -367,17 +392,15 @@ public:
         check(cudaSetDevice(device_), "cudaSetDevice");
         check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
         check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
-        // The default is the persistent kernel (the fastest, bench/RESULTS.md); the others are
-        // kept for comparisons: SILO_CUDA_CONDITIONAL_GRAPH=1 (graph kernels per step, the
-        // rebuild a conditional node), SILO_CUDA_COMPACT=1 (the same with a compacted pair
-        // pass), SILO_CUDA_UNFUSED=1 (begin and finish apart), SILO_CUDA_PLAIN_GRAPH=1 (every
-        // rebuild kernel launched each step, returning early).
+        // The default is the persistent kernel over the work list (the fastest, bench/RESULTS.md);
+        // the others are kept for comparisons: SILO_CUDA_CONDITIONAL_GRAPH=1 (graph kernels per
+        // step, the rebuild a conditional node), SILO_CUDA_TABLE=1 (the contact pass walks the
+        // whole table instead of the work list), SILO_CUDA_UNFUSED=1 (begin and finish apart),
+        // SILO_CUDA_PLAIN_GRAPH=1 (every rebuild kernel launched each step, returning early).
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
-        compact_ = std::getenv("SILO_CUDA_COMPACT") != nullptr;
-        persistent_ = use_conditional_ && fuse_ && !compact_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
-        touching_count_.resize(1);
-        touching_count_.zero();
+        use_work_list_ = std::getenv("SILO_CUDA_TABLE") == nullptr;
+        persistent_ = use_conditional_ && fuse_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
         control_.resize(8);
         overflow_.resize(1);
     }
@@ -408,6 +431,7 @@ public:
         int capacity = std::max(s.capacity, 24);
         allocate_lists(capacity);
         if (s.capacity > 0 && !s.count.empty()) upload_lists(s);
+        index_lists();
         std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
                                                static_cast<unsigned long long>(s.rebuilds),
                                                static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL};
@@ -569,10 +593,13 @@ private:
         capacity_ = capacity;
         const std::size_t slots = static_cast<std::size_t>(n_) * capacity_;
         for (auto* b : {&count_, &rev_count_, &alt_count_}) { b->resize(n_); b->zero(); }
-        for (auto* b : {&partner_, &rev_slot_, &alt_partner_}) { b->resize(slots); b->zero(); }
-        for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &ptb_, &pp_}) { b->resize(slots); b->zero(); }
-        pov_.resize(slots); pov_.zero();
-        if (compact_) touching_.resize(slots);
+        for (auto* b : {&partner_, &rev_slot_, &rev_rank_, &alt_partner_}) { b->resize(slots); b->zero(); }
+        for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &rev_force_, &rev_torque_, &pp_}) { b->resize(slots); b->zero(); }
+        for (auto* b : {&pov_, &rev_overlap_}) { b->resize(slots); b->zero(); }
+        const NeighborView nb = nview(false);
+        work_.resize(static_cast<std::size_t>(n_) * contact_columns(nb));
+        work_chunk_count_.resize(work_chunks(nb, blocks_for(n_), kThreads));
+        work_chunk_start_.resize(work_chunks(nb, blocks_for(n_), kThreads) + 1);
         drop_graphs();
     }
 
@@ -596,9 +623,10 @@ private:
         nb.stride_i = 1;
         nb.stride_k = n_;
         nb.count = count_.data(); nb.partner = partner_.data(); nb.history = history_.data();
-        nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data(); nb.pair_torque_b = ptb_.data();
+        nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data();
         nb.pair_overlap = pov_.data(); nb.pair_point = record ? pp_.data() : nullptr;
-        nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data();
+        nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data(); nb.reverse_rank = rev_rank_.data();
+        nb.reverse_overlap = rev_overlap_.data(); nb.reverse_force = rev_force_.data(); nb.reverse_torque = rev_torque_.data();
         nb.overflow = overflow_.data();
         return nb;
     }
@@ -621,33 +649,52 @@ private:
         const RunParams* runs = runs_.data();
         k_rb_clear<<<std::max(1, std::min(1024, (ncells_ + kThreads - 1) / kThreads)), kThreads, 0, st>>>(c, l2, cell_count_.data(), ncells_);
         k_rb_count<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, cell_count_.data());
-        k_rb_scan<<<1, kScanThreads, 0, st>>>(c, l2, cell_count_.data(), cell_start_.data(), cell_cursor_.data(), ncells_);
+        k_rb_scan<<<1, kScanThreads, 0, st>>>(c, l2, false, cell_count_.data(), cell_start_.data(), cell_cursor_.data(), ncells_);
         k_rb_fill<<<b, kThreads, 0, st>>>(c, l2, n_, grid_, cell_cursor_.data());
         k_rb_half<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, nb, alt_view(), meta_.skin);
         k_rb_copy<<<b, kThreads, 0, st>>>(c, l2, alt_view(), nb);
         k_rb_reverse<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, nb);
+        launch_work_list(st, false);
     }
 
+    // Builds the work list of the current lists on `st`: always, or only where a rebuild is due.
+    void launch_work_list(cudaStream_t st, bool always) {
+        if (!use_work_list_) return;
+        const NeighborView nb = nview(false);
+        const dim3 table(blocks_for(n_), contact_columns(nb));
+        const int chunks = work_chunks(nb, blocks_for(n_), kThreads);
+        k_work_count<<<table, kThreads, 0, st>>>(control(), limit2(), always, nb, work_chunk_count_.data());
+        k_rb_scan<<<1, kScanThreads, 0, st>>>(control(), limit2(), always, work_chunk_count_.data(), work_chunk_start_.data(),
+                                              nullptr, chunks);
+        k_work_fill<<<table, kThreads, 0, st>>>(control(), limit2(), always, nb, work_chunk_start_.data(), work_.data());
+    }
+
+    // What every list that was not built by the rebuild kernels needs before a contact pass:
+    // its reverse ranks and its work list.
+    void index_lists() {
+        k_index_reverse_ranks<<<blocks_for(n_), kThreads, 0, stream_>>>(nview(false));
+        launch_work_list(stream_, true);
+        check(cudaGetLastError(), "list indexing");
+    }
+
+    ContactWork contact_work() const {
+        if (!use_work_list_) return {};
+        return {work_.data(), work_chunk_start_.data() + work_chunks(nview(false), blocks_for(n_), kThreads)};
+    }
+
+    // The contact pass. Over the work list its size is only known on the device: the grid covers
+    // the whole table, and the threads past the list's end return at once.
     void launch_pair(bool kick, bool record) {
-        const dim3 blocks(blocks_for(n_), contact_columns(nview(false)));
-        if (compact_) {
-            k_pair_screen<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(),
-                                                             kick, touching_.data(), touching_count_.data());
-            // Enough threads for the touching slots of a packing (about 1 in 5) in one pass.
-            k_pair_touching<<<std::max(1u, blocks.x * blocks.y / 4), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(),
-                                                                               meta_.dt, touching_.data(), touching_count_.data());
-            return;
-        }
-        k_pair<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(), kick);
+        const long long cells = static_cast<long long>(n_) * contact_columns(nview(false));
+        const dim3 blocks = use_work_list_ ? dim3(static_cast<unsigned int>((cells + kThreads - 1) / kThreads))
+                                           : dim3(blocks_for(n_), contact_columns(nview(false)));
+        k_pair<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(), kick,
+                                                 contact_work());
     }
-
-    // The compacted pair pass's counter, cleared by the particle kernel that follows it.
-    unsigned int* touching_counter() const { return compact_ ? touching_count_.data() : nullptr; }
 
     void launch_forces(bool kick, bool record) {
         launch_pair(kick, record);
-        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick,
-                                                            touching_counter());
+        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick);
     }
 
     void launch_rebuild_and_forces(bool kick, bool record) {
@@ -705,8 +752,7 @@ private:
             add_conditional_node(branch, cudaGraphCondTypeIf, [this](cudaStream_t st) { launch_rebuild(st); });
             launch_pair(true, false);
             if (k + 1 == steps || !fuse_) {
-                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true,
-                                                                    touching_counter());
+                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true);
                 if (k + 1 < steps) {  // unfused, for comparisons: begin as its own kernel
                     branch = new_branch();
                     k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
@@ -714,7 +760,7 @@ private:
             } else {
                 branch = new_branch();
                 k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
-                                                                          control(), limit2(), branch, touching_counter());
+                                                                          control(), limit2(), branch);
             }
         }
     }
@@ -751,7 +797,7 @@ private:
         cfg.attrs = attr;
         cfg.numAttrs = 1;
         check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, control(),
-                                 limit2(), loop),
+                                 limit2(), loop, contact_work()),
               "persistent kernel");
     }
 
@@ -855,6 +901,7 @@ private:
         };
         prefix(count_, s.count); prefix(partner_, s.partner); prefix(history_, s.hist);
         prefix(rev_count_, s.rc); prefix(rev_slot_, s.rs);
+        index_lists();
         check(cudaStreamSynchronize(stream_), "restore");
         overflow_.zero();
         saved_.reset();
@@ -865,8 +912,8 @@ private:
     cudaStream_t side_{};  // captures the conditional rebuild branch
     bool use_conditional_ = true;
     bool fuse_ = true;
-    bool persistent_ = true;   // k_steps_persistent, unless a comparison variant is asked for
-    bool compact_ = false;     // SILO_CUDA_COMPACT=1: k_pair_screen + k_pair_touching (comparison)
+    bool persistent_ = true;     // k_steps_persistent, unless a comparison variant is asked for
+    bool use_work_list_ = true;  // the contact pass over the work list (SILO_CUDA_TABLE=1: the table)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;
@@ -876,16 +923,16 @@ private:
     DeviceBuffer<int> run_;
     DeviceBuffer<std::uint8_t> status_;
     DeviceBuffer<std::int64_t> exit_step_;
-    DeviceBuffer<double> disp2_, max_overlap_, pov_;
+    DeviceBuffer<double> disp2_, max_overlap_, pov_, rev_overlap_;
     DeviceBuffer<ContactOutcome> wall_record_;
     DeviceBuffer<WallSum> wall_sum_;  // the contact pass's wall results, read by the particle kernel
-    DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
-    DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
+    DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, rev_rank_, alt_count_, alt_partner_;
+    DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, rev_force_, rev_torque_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<int> overflow_;
-    DeviceBuffer<int> touching_;  // compacted pair pass: the touching slots of this step
-    DeviceBuffer<unsigned int> touching_count_;
+    DeviceBuffer<int2> work_;                                 // the contact pass's cells (i, column)
+    DeviceBuffer<int> work_chunk_count_, work_chunk_start_;   // its build; the last start is its size
     DeviceBuffer<DeviceDiagnostics> diag_;
     DeviceBuffer<int> bounds_;
     CellGridView grid_;
