@@ -240,9 +240,6 @@ public:
         max_overlap_.assign(n, 0.0);
         wall_sum_.assign(n, WallSum{});
         size_pair_scratch();
-        reverse_rank_.assign(s_.partner.size(), 0);
-        const NeighborView nb = neighbor_view();
-        for (int j = 0; j < s_.size() && s_.capacity > 0; ++j) index_reverse_ranks(nb, j);
     }
 
     void advance(std::int64_t steps, PhaseTimes& t) {
@@ -290,20 +287,16 @@ private:
     }
 
     NeighborView neighbor_view() {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_overlap_.data(), nullptr,
-                                       reverse_rank_.data(), reverse_overlap_.data(), reverse_force_.data(),
-                                       reverse_torque_.data(), &overflow_});
+        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_torque_b_.data(),
+                                       pair_overlap_.data(), nullptr, &overflow_});
     }
 
     void size_pair_scratch() {
         const std::size_t slots = s_.partner.size();
         pair_force_.assign(slots, zero3());
         pair_torque_a_.assign(slots, zero3());
+        pair_torque_b_.assign(slots, zero3());
         pair_overlap_.assign(slots, 0.0);
-        reverse_force_.assign(slots, zero3());
-        reverse_torque_.assign(slots, zero3());
-        reverse_overlap_.assign(slots, 0.0);
-        reverse_rank_.resize(slots, 0);
     }
 
     void evaluate_forces(bool kick, PhaseTimes& t) {
@@ -351,7 +344,6 @@ private:
             s_.history.assign(slots, zero3());
             s_.reverse_count.assign(n, 0);
             s_.reverse_slot.assign(slots, 0);
-            reverse_rank_.assign(slots, 0);
             overflow_ = 0;
             const NeighborView nb = neighbor_view();
             t.rebuild_other += seconds_since(t0);
@@ -380,9 +372,8 @@ private:
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
     std::vector<WallSum> wall_sum_;
-    std::vector<Vec3> pair_force_, pair_torque_a_, reverse_force_, reverse_torque_;
-    std::vector<double> pair_overlap_, reverse_overlap_;
-    std::vector<int> reverse_rank_;
+    std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
+    std::vector<double> pair_overlap_;
     std::vector<int> old_count_, old_partner_;
     std::vector<Vec3> old_history_;
     HostNeighborGrid grid_;

@@ -86,6 +86,9 @@ int main(int argc, char** argv) {
     app.add_option("--steps", steps);
     bool no_floor = false;
     app.add_flag("--no-floor", no_floor, "Skip the 2-particle floor (profilers: the first kernels are then the 10k run's)");
+    bool discharge_only = false;
+    app.add_flag("--discharge-only", discharge_only,
+                 "Only the discharging run (profilers: its kernels, not the static packing's)");
     bool batch_only = false;
     app.add_flag("--batch-only", batch_only,
                  "Only the batch of copies (profilers: the first kernels are then the batch's)");
@@ -100,9 +103,10 @@ int main(int argc, char** argv) {
                    : std::getenv("SILO_CUDA_CONDITIONAL_GRAPH")  ? "conditional graph (v3)"
                                                                  : "persistent (default)";
     if (std::getenv("SILO_CUDA_TABLE")) r["variant"] = r["variant"].get<std::string>() + ", whole table";
+    if (std::getenv("SILO_CUDA_STATIC_SPLIT")) r["variant"] = r["variant"].get<std::string>() + ", static split";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
-    if (!no_floor && !batch_only) {
+    if (!no_floor && !batch_only && !discharge_only) {
         RunConfig c;
         c.particles.count = 2;
         SimState s;
@@ -163,8 +167,12 @@ int main(int argc, char** argv) {
     discharging.runs[0].silo.bottom_omega = 2 * 3.14159265358979 * 0.32;
     discharging.forces_valid = false;
     if (!batch_only) {
-        time_single(settled, "single_static");
+        if (!discharge_only) time_single(settled, "single_static");
         time_single(discharging, "single_discharge");
+    }
+    if (discharge_only) {
+        std::cout << r.dump(2) << "\n";
+        return 0;
     }
 
     // 4. Determinism and CPU agreement over 2000 steps of the discharging state.

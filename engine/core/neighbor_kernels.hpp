@@ -125,12 +125,6 @@ SILO_HD void build_half_list(const ParticleView& p, const RunParams* runs, const
     }
 }
 
-// Tells each forward slot in j's reverse list where it sits there (the pair pass stores its
-// results for j at that place). Every forward slot is in exactly one reverse list: no races.
-SILO_HD void index_reverse_ranks(const NeighborView& nb, int j) {
-    for (int r = 0; r < nb.reverse_count[j]; ++r) nb.reverse_rank[nb.reverse_slot[slot_of(nb, j, r)]] = r;
-}
-
 // Reverse list of particle j: the slots (i, k) with i < j whose partner is j, sorted by i.
 SILO_HD void build_reverse_list(const ParticleView& p, const RunParams* runs, const CellGridView& g,
                                 const NeighborView& nb, int j) {
@@ -159,7 +153,6 @@ SILO_HD void build_reverse_list(const ParticleView& p, const RunParams* runs, co
     insertion_sort(nb.reverse_slot + slot_of(nb, j, 0), cnt, nb.stride_k,
                    [&nb](int slot) { return slot_owner(nb, slot); });
     nb.reverse_count[j] = cnt;
-    index_reverse_ranks(nb, j);
 }
 
 }  // namespace silo

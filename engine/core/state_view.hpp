@@ -44,11 +44,6 @@ struct ParticleView {
 // Slot k of particle i lives at i * stride_i + k * stride_k: the CPU keeps a particle's slots
 // together (stride_i = capacity, stride_k = 1), the GPU keeps slot k of all particles together
 // (stride_i = 1, stride_k = n) so that a warp's accesses coalesce.
-//
-// A slot's results are stored twice: at the slot for its owner i (force and torque on i) and at
-// its place in the partner's reverse list for j (force and torque on j), so that each particle's
-// gather reads its own rows (coalesced on the GPU, contiguous on the CPU) instead of chasing
-// reverse_slot into other particles' rows.
 struct NeighborView {
     int n = 0;
     int capacity = 0;  // slots per particle in both lists
@@ -59,18 +54,11 @@ struct NeighborView {
     Vec3* history = nullptr;
     Vec3* pair_force = nullptr;     // on the lower-index particle
     Vec3* pair_torque_a = nullptr;  // on the lower-index particle
+    Vec3* pair_torque_b = nullptr;  // on the higher-index particle
     double* pair_overlap = nullptr;
     Vec3* pair_point = nullptr;  // written only when non-null (snapshot steps)
     int* reverse_count = nullptr;
     int* reverse_slot = nullptr;  // n * capacity, slot index i * capacity + k
-    // Per forward slot: its index r in the partner's reverse list. Always in [0, capacity) (0 before
-    // the first build), so that a chunk a GPU runs on after a list overflow, to redo it, writes
-    // stale results in bounds.
-    int* reverse_rank = nullptr;
-    // Per reverse slot (j, r): the results of forward slot reverse_slot[j, r] as j sees them.
-    double* reverse_overlap = nullptr;
-    Vec3* reverse_force = nullptr;   // the force on the lower-index particle (j subtracts it)
-    Vec3* reverse_torque = nullptr;  // the torque on j
     int* overflow = nullptr;      // set to 1 when a list did not fit
 };
 

@@ -70,20 +70,16 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     p.displacement2[i] = fmax(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
 }
 
-// The results of slot `slot` (partner j), stored for i at the slot and for j at the slot's place
-// in j's reverse list. Most slots of a list with a skin are not touching (about 4 in 5 in a
-// packing of rods): their results are only the overlap 0, and the gather below reads nothing
-// else of them. That halves the memory traffic of a step; the sums are the same bits (adding
-// +0.0 to a sum that starts at +0.0 never changes it).
-SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, int j, const ContactOutcome& o) {
-    const int mirror = slot_of(nb, j, nb.reverse_rank[slot]);
+// The results of slot `slot`. Most slots of a list with a skin are not touching (about 4 in 5
+// in a packing of rods): their results are only the overlap 0, and the gather below reads
+// nothing else of them. That halves the memory traffic of a step; the sums are the same bits
+// (adding +0.0 to a sum that starts at +0.0 never changes it).
+SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactOutcome& o) {
     nb.pair_overlap[slot] = o.overlap;
-    nb.reverse_overlap[mirror] = o.overlap;
     if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
         nb.pair_force[slot] = o.force_on_a;
         nb.pair_torque_a[slot] = o.torque_on_a;
-        nb.reverse_force[mirror] = o.force_on_a;
-        nb.reverse_torque[mirror] = o.torque_on_b;
+        nb.pair_torque_b[slot] = o.torque_on_b;
         if (nb.pair_point) nb.pair_point[slot] = o.point;
     }
 }
@@ -102,7 +98,7 @@ SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, cons
         nb.history[slot] = zero3();
         o = no_contact();
     }
-    store_pair_outcome(nb, slot, j, o);
+    store_pair_outcome(nb, slot, o);
 }
 
 // Wall contacts of particle i, kept for finish_step. They need only the positions after
@@ -124,26 +120,32 @@ SILO_HD void contact_forces(const ParticleView& p, const NeighborView& nb, const
     wall_forces(p, runs, i, dt);
 }
 
-// Adds rows k < count of particle i (results indexed by slot_of(nb, i, k)) in order, the force
-// with sign kSign. The overlaps of kAhead rows are loaded before any is tested, so that their
-// loads are in flight together instead of one dependent chain per row (the GPU's particle pass
-// waits on memory); the sums are the same, in the same order.
-template <int kSign>
-SILO_HD void gather_rows(const NeighborView& nb, int i, int count, const double* overlap, const Vec3* force,
-                         const Vec3* torque, Vec3& F, Vec3& T, double& max_ov) {
+// Adds the results of particle i's slots in list order: its half list's (kReverse false: the
+// force on i, torque_a) or its reverse list's (true: minus the force, torque_b). The slots and
+// overlaps of kAhead entries are loaded before any is tested, so that their loads are in flight
+// together instead of one dependent chain per entry (the GPU's particle pass waits on memory);
+// the sums are the same, in the same order.
+template <bool kReverse>
+SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3& F, Vec3& T, double& max_ov) {
     constexpr int kAhead = 4;
+    const int count = kReverse ? nb.reverse_count[i] : nb.count[i];
+    const Vec3* torque = kReverse ? nb.pair_torque_b : nb.pair_torque_a;
     for (int k0 = 0; k0 < count; k0 += kAhead) {
+        int slot[kAhead];
         double ov[kAhead];
-        for (int u = 0; u < kAhead; ++u) ov[u] = k0 + u < count ? overlap[slot_of(nb, i, k0 + u)] : 0.0;
         for (int u = 0; u < kAhead; ++u) {
-            if (ov[u] == 0.0) continue;  // open (or padding): no force, its other results are stale; NaN goes on
-            const int slot = slot_of(nb, i, k0 + u);
-            if (kSign > 0) {
-                F += force[slot];
+            const int row = slot_of(nb, i, k0 + u);
+            slot[u] = k0 + u >= count ? -1 : (kReverse ? nb.reverse_slot[row] : row);
+        }
+        for (int u = 0; u < kAhead; ++u) ov[u] = slot[u] >= 0 ? nb.pair_overlap[slot[u]] : 0.0;
+        for (int u = 0; u < kAhead; ++u) {
+            if (ov[u] == 0.0) continue;  // open (or past the end): no force, its other results are stale; NaN goes on
+            if (kReverse) {
+                F -= nb.pair_force[slot[u]];
             } else {
-                F -= force[slot];
+                F += nb.pair_force[slot[u]];
             }
-            T += torque[slot];
+            T += torque[slot[u]];
             max_ov = fmax(max_ov, ov[u]);
         }
     }
@@ -161,8 +163,8 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     Vec3 F = zero3();
     Vec3 T = zero3();
     double max_ov = 0.0;
-    gather_rows<+1>(nb, i, nb.count[i], nb.pair_overlap, nb.pair_force, nb.pair_torque_a, F, T, max_ov);
-    gather_rows<-1>(nb, i, nb.reverse_count[i], nb.reverse_overlap, nb.reverse_force, nb.reverse_torque, F, T, max_ov);
+    gather_slots<false>(nb, i, F, T, max_ov);
+    gather_slots<true>(nb, i, F, T, max_ov);
     const WallSum w = p.wall_sum[i];
     F += w.force;
     T += w.torque;

@@ -61,7 +61,6 @@ public:
         wall_record_.assign(n * kWallSlots, no_contact());
         wall_sum_.assign(n, WallSum{});
         size_pair_scratch();
-        index_uploaded_lists();
     }
 
     void download(SimState& s) override { s = s_; }
@@ -117,30 +116,17 @@ private:
     }
 
     NeighborView neighbor_view(bool record) {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_overlap_.data(),
-                                       record ? pair_point_.data() : nullptr, reverse_rank_.data(),
-                                       reverse_overlap_.data(), reverse_force_.data(), reverse_torque_.data(),
-                                       &overflow_});
+        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_torque_b_.data(),
+                                       pair_overlap_.data(), record ? pair_point_.data() : nullptr, &overflow_});
     }
 
-    // The pair results of the current lists (reverse_rank_ is set by the list build).
     void size_pair_scratch() {
         const std::size_t slots = s_.partner.size();
         pair_force_.assign(slots, zero3());
         pair_torque_a_.assign(slots, zero3());
+        pair_torque_b_.assign(slots, zero3());
         pair_point_.assign(slots, zero3());
         pair_overlap_.assign(slots, 0.0);
-        reverse_force_.assign(slots, zero3());
-        reverse_torque_.assign(slots, zero3());
-        reverse_overlap_.assign(slots, 0.0);
-        reverse_rank_.resize(slots, 0);
-    }
-
-    // Lists that came with the state (a resume) were not built here: index their reverse ranks.
-    void index_uploaded_lists() {
-        reverse_rank_.assign(s_.partner.size(), 0);
-        const NeighborView nb = neighbor_view(false);
-        for (int j = 0; j < s_.size() && s_.capacity > 0; ++j) index_reverse_ranks(nb, j);
     }
 
     void evaluate_forces(bool kick, bool record) {
@@ -177,7 +163,6 @@ private:
             s_.history.assign(slots, zero3());
             s_.reverse_count.assign(n, 0);
             s_.reverse_slot.assign(slots, 0);
-            reverse_rank_.assign(slots, 0);
             overflow_ = 0;
             const NeighborView nb = neighbor_view(false);
 #pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
@@ -198,9 +183,8 @@ private:
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
-    std::vector<Vec3> pair_force_, pair_torque_a_, pair_point_, reverse_force_, reverse_torque_;
-    std::vector<double> pair_overlap_, reverse_overlap_;
-    std::vector<int> reverse_rank_;
+    std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, pair_point_;
+    std::vector<double> pair_overlap_;
     std::vector<ContactOutcome> wall_record_;
     std::vector<WallSum> wall_sum_;
     std::vector<int> old_count_, old_partner_;

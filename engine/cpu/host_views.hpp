@@ -35,12 +35,9 @@ inline ParticleView host_particle_view(SimState& s, double* displacement2, doubl
 struct PairScratch {
     Vec3* force;
     Vec3* torque_a;
+    Vec3* torque_b;
     double* overlap;
     Vec3* point;  // nullptr: contact points not recorded
-    int* reverse_rank;
-    double* reverse_overlap;
-    Vec3* reverse_force;
-    Vec3* reverse_torque;
     int* overflow;
 };
 
@@ -55,14 +52,11 @@ inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) 
     nb.history = s.history.data();
     nb.pair_force = scratch.force;
     nb.pair_torque_a = scratch.torque_a;
+    nb.pair_torque_b = scratch.torque_b;
     nb.pair_overlap = scratch.overlap;
     nb.pair_point = scratch.point;
     nb.reverse_count = s.reverse_count.data();
     nb.reverse_slot = s.reverse_slot.data();
-    nb.reverse_rank = scratch.reverse_rank;
-    nb.reverse_overlap = scratch.reverse_overlap;
-    nb.reverse_force = scratch.reverse_force;
-    nb.reverse_torque = scratch.reverse_torque;
     nb.overflow = scratch.overflow;
     return nb;
 }

@@ -39,6 +39,7 @@ namespace cg = cooperative_groups;
 // control[5], [6]: persistent kernel: largest squared end displacement of the begins of even and
 //                  odd steps (double-buffered: one is reset while the next begin fills the other)
 // control[7]: persistent kernel: the step count at which the current chunk ends
+// control[8]: persistent kernel: work-list cells handed out in this contact pass (0 between passes)
 struct Control {
     unsigned long long* word;
     int* overflow;
@@ -183,12 +184,6 @@ __global__ void k_rb_reverse(Control c, double limit2, ParticleView p, const Run
     if (j < p.n) build_reverse_list(p, runs, g, nb, j);
 }
 
-// Reverse ranks of lists that were not built here (uploaded, or restored after an overflow).
-__global__ void k_index_reverse_ranks(NeighborView nb) {
-    const int j = blockIdx.x * blockDim.x + threadIdx.x;
-    if (j < nb.n) index_reverse_ranks(nb, j);
-}
-
 // The step's bookkeeping, by one thread of the pair pass: every reader of the rebuild words (the
 // rebuild kernels) ran before it, and the next writers (the next begin) run after it. The step
 // counter counts steps whose forces are done; the next begin reads it.
@@ -255,7 +250,32 @@ __global__ void k_work_fill(Control c, double limit2, bool always, NeighborView 
 struct ContactWork {
     const int2* cell = nullptr;  // nullptr: the whole table
     const int* size = nullptr;   // on the device, set by the last build
+    bool dynamic = false;        // persistent kernel: chunks taken from a counter, not fixed shares
 };
+
+// The persistent kernel's contact pass over the work list. Fixed shares (cell u to thread
+// u mod threads) leave the pass waiting on the warps that drew the expensive cells (walls near
+// the rotating bottom and the rim, touching slots); taking chunks of 32 cells from a counter as
+// warps get free balances that. Who computes a cell never changes its result: the same bits.
+constexpr int kWorkChunk = 32;
+
+__device__ void persistent_contact_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
+                                        const ContactWork& work, long long cells, unsigned long long* handed_out,
+                                        long long tid, long long nthreads) {
+    if (!work.dynamic) {
+        for (long long u = tid; u < cells; u += nthreads) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+        return;
+    }
+    const unsigned int lane = threadIdx.x & 31;
+    for (;;) {  // warp-uniform: every lane has the same base
+        unsigned long long base = 0;
+        if (lane == 0) base = atomicAdd(handed_out, static_cast<unsigned long long>(kWorkChunk));
+        base = __shfl_sync(0xffffffffu, base, 0);
+        if (static_cast<long long>(base) >= cells) return;
+        const long long u = static_cast<long long>(base) + lane;
+        if (u < cells) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+    }
+}
 
 __device__ bool first_thread_of_grid() {
     return blockIdx.x == 0 && blockIdx.y == 0 && threadIdx.x == 0;
@@ -263,6 +283,8 @@ __device__ bool first_thread_of_grid() {
 
 // The contact pass (grid: particle blocks x columns); the first thread also closes the step's
 // bookkeeping.
+// The contact kernels are compiled for 4 resident blocks per SM: 128 registers. Budgets of 80
+// and 64 registers (6 and 8 blocks) spill the contact law and were slower (bench/RESULTS.md).
 __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                        Control c, double limit2, bool step_done, ContactWork work) {
     if (work.cell) {
@@ -303,7 +325,7 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
     const long long cells = work.cell ? *work.size : 0;  // the lists do not change inside the kernel
     for (;;) {
         if (work.cell) {
-            for (long long u = tid; u < cells; u += nthreads) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+            persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8], tid, nthreads);
         } else {
             for (ColumnCursor cell = start; cell.column < columns; advance(cell)) contact_cell(p, nb, runs, cell.i, cell.column, dt);
         }
@@ -316,6 +338,7 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
             // begin word the last decision read is reset for the step after next.
             close_step_words(c, limit2, true);
             c.word[5 + (done & 1)] = 0ULL;
+            c.word[8] = 0ULL;  // the pass is over; the next starts after the next barrier
         }
         if (done == end) {
             for (long long i = tid; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
@@ -400,8 +423,9 @@ public:
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
         use_work_list_ = std::getenv("SILO_CUDA_TABLE") == nullptr;
+        dynamic_split_ = std::getenv("SILO_CUDA_STATIC_SPLIT") == nullptr;
         persistent_ = use_conditional_ && fuse_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
-        control_.resize(8);
+        control_.resize(9);
         overflow_.resize(1);
     }
     ~CudaBackend() override {
@@ -434,7 +458,7 @@ public:
         index_lists();
         std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
                                                static_cast<unsigned long long>(s.rebuilds),
-                                               static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL};
+                                               static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL, 0ULL};
         control_.upload(ctl);
         forces_valid_ = s.forces_valid;
         check(cudaDeviceSynchronize(), "upload");
@@ -593,9 +617,9 @@ private:
         capacity_ = capacity;
         const std::size_t slots = static_cast<std::size_t>(n_) * capacity_;
         for (auto* b : {&count_, &rev_count_, &alt_count_}) { b->resize(n_); b->zero(); }
-        for (auto* b : {&partner_, &rev_slot_, &rev_rank_, &alt_partner_}) { b->resize(slots); b->zero(); }
-        for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &rev_force_, &rev_torque_, &pp_}) { b->resize(slots); b->zero(); }
-        for (auto* b : {&pov_, &rev_overlap_}) { b->resize(slots); b->zero(); }
+        for (auto* b : {&partner_, &rev_slot_, &alt_partner_}) { b->resize(slots); b->zero(); }
+        for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &ptb_, &pp_}) { b->resize(slots); b->zero(); }
+        pov_.resize(slots); pov_.zero();
         const NeighborView nb = nview(false);
         work_.resize(static_cast<std::size_t>(n_) * contact_columns(nb));
         work_chunk_count_.resize(work_chunks(nb, blocks_for(n_), kThreads));
@@ -623,10 +647,9 @@ private:
         nb.stride_i = 1;
         nb.stride_k = n_;
         nb.count = count_.data(); nb.partner = partner_.data(); nb.history = history_.data();
-        nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data();
+        nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data(); nb.pair_torque_b = ptb_.data();
         nb.pair_overlap = pov_.data(); nb.pair_point = record ? pp_.data() : nullptr;
-        nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data(); nb.reverse_rank = rev_rank_.data();
-        nb.reverse_overlap = rev_overlap_.data(); nb.reverse_force = rev_force_.data(); nb.reverse_torque = rev_torque_.data();
+        nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data();
         nb.overflow = overflow_.data();
         return nb;
     }
@@ -670,16 +693,15 @@ private:
     }
 
     // What every list that was not built by the rebuild kernels needs before a contact pass:
-    // its reverse ranks and its work list.
+    // its work list.
     void index_lists() {
-        k_index_reverse_ranks<<<blocks_for(n_), kThreads, 0, stream_>>>(nview(false));
         launch_work_list(stream_, true);
         check(cudaGetLastError(), "list indexing");
     }
 
     ContactWork contact_work() const {
         if (!use_work_list_) return {};
-        return {work_.data(), work_chunk_start_.data() + work_chunks(nview(false), blocks_for(n_), kThreads)};
+        return {work_.data(), work_chunk_start_.data() + work_chunks(nview(false), blocks_for(n_), kThreads), dynamic_split_};
     }
 
     // The contact pass. Over the work list its size is only known on the device: the grid covers
@@ -914,6 +936,7 @@ private:
     bool fuse_ = true;
     bool persistent_ = true;     // k_steps_persistent, unless a comparison variant is asked for
     bool use_work_list_ = true;  // the contact pass over the work list (SILO_CUDA_TABLE=1: the table)
+    bool dynamic_split_ = true;  // persistent kernel: warps take the work list in chunks (SILO_CUDA_STATIC_SPLIT=1: fixed shares)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;
@@ -923,11 +946,11 @@ private:
     DeviceBuffer<int> run_;
     DeviceBuffer<std::uint8_t> status_;
     DeviceBuffer<std::int64_t> exit_step_;
-    DeviceBuffer<double> disp2_, max_overlap_, pov_, rev_overlap_;
+    DeviceBuffer<double> disp2_, max_overlap_, pov_;
     DeviceBuffer<ContactOutcome> wall_record_;
     DeviceBuffer<WallSum> wall_sum_;  // the contact pass's wall results, read by the particle kernel
-    DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, rev_rank_, alt_count_, alt_partner_;
-    DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, rev_force_, rev_torque_, pp_;
+    DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
+    DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<int> overflow_;
