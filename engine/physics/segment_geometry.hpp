@@ -85,31 +85,37 @@ SILO_HD RimPoint closest_rim_point(Vec3 p, double R) {
     return {q, dr * dr + p.z * p.z};
 }
 
-// Golden-section minimisation of the squared rim distance over [a, b] (fixed iteration count:
-// deterministic on every backend). Exact for a function that is convex on [a, b].
-SILO_HD double golden_rim_param(Vec3 c, Vec3 e, double R, double a, double b) {
-    constexpr double kInvPhi = 0.6180339887498949;
-    constexpr int kIterations = 48;  // shrinks the bracket by 1e-10: ~1e-12 m on a rod
-    double x1 = b - kInvPhi * (b - a);
-    double x2 = a + kInvPhi * (b - a);
-    double f1 = closest_rim_point(c + x1 * e, R).dist2;
-    double f2 = closest_rim_point(c + x2 * e, R).dist2;
-    for (int it = 0; it < kIterations; ++it) {
-        if (f1 < f2) {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - kInvPhi * (b - a);
-            f1 = closest_rim_point(c + x1 * e, R).dist2;
+// Minimum over [a, b] of the squared rim distance f along c + s e (|e| = 1) where f is convex
+// there: the root of g = f' / 2 = p.e - R w / rho (w = p_x e_x + p_y e_y), by Newton's method
+// (g' = 1 - R x^2 / rho^3, x = p_x e_y - p_y e_x) kept inside a bracket that every step
+// shrinks, bisecting where a Newton step would leave it. Converges to rounding in a handful of
+// steps (a golden section needed 48 evaluations for 1e-10 and was the longest chain of a GPU
+// contact pass). Where the minimum is at an end (g of one sign) any point of [a, b] is
+// returned: the caller compares the ends too.
+SILO_HD double convex_rim_param(Vec3 c, Vec3 e, double R, double a, double b) {
+    double lo = a, hi = b;
+    double s = 0.5 * (a + b);
+    for (int it = 0; it < 80; ++it) {
+        const Vec3 p = c + s * e;
+        const double rho = sqrt(p.x * p.x + p.y * p.y);
+        if (!(rho > 0.0)) return s;  // on the axis: a kink of f, only ever an end of [a, b]
+        const double w = p.x * e.x + p.y * e.y;
+        const double g = dot(p, e) - R * w / rho;
+        if (g > 0.0) {
+            hi = s;
+        } else if (g < 0.0) {
+            lo = s;
         } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + kInvPhi * (b - a);
-            f2 = closest_rim_point(c + x2 * e, R).dist2;
+            return s;
         }
+        const double x = p.x * e.y - p.y * e.x;
+        const double dg = 1.0 - R * x * x / (rho * rho * rho);
+        double next = dg > 0.0 ? s - g / dg : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (next == s || hi - lo <= 1e-15 * (fabs(a) + fabs(b))) return next;
+        s = next;
     }
-    return 0.5 * (a + b);
+    return s;
 }
 
 // Parameter s in [-h, h] of the point of segment c + s e (|e| = 1) closest to the rim circle.
@@ -118,7 +124,7 @@ SILO_HD double golden_rim_param(Vec3 c, Vec3 e, double R, double a, double b) {
 // parameter of the smallest rho0 and A = e_x^2 + e_y^2, rho'' = A rho0^2 / rho^3 falls as |s - s0|
 // grows, so f'' = 2 - 2 R rho'' rises: f is concave where rho < rho* = (R A rho0^2)^(1/3) (an
 // interval around s0, whose minimum is at its ends) and convex outside it (one well on each side,
-// found exactly by golden section). The best of those candidates is the global minimum.
+// found by a bracketed Newton iteration). The best of those candidates is the global minimum.
 SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) {
     if (h <= 0.0) return 0.0;
     const double A = e.x * e.x + e.y * e.y;
@@ -135,8 +141,8 @@ SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) 
         lo = hi = 0.0;  // vertical segment: rho is constant and f is convex
     }
     double cand[4] = {lo, hi, -h, h};
-    if (lo > -h) cand[2] = golden_rim_param(c, e, R, -h, lo);
-    if (hi < h) cand[3] = golden_rim_param(c, e, R, hi, h);
+    if (lo > -h) cand[2] = convex_rim_param(c, e, R, -h, lo);
+    if (hi < h) cand[3] = convex_rim_param(c, e, R, hi, h);
     double best_s = -h;
     double best_d = closest_rim_point(c + (-h) * e, R).dist2;
     for (int k = 0; k < 4; ++k) {
