@@ -85,35 +85,35 @@ SILO_HD RimPoint closest_rim_point(Vec3 p, double R) {
     return {q, dr * dr + p.z * p.z};
 }
 
-// Minimum over [a, b] of the squared rim distance f along c + s e (|e| = 1) where f is convex
-// there: the root of g = f' / 2 = p.e - R w / rho (w = p_x e_x + p_y e_y), by Newton's method
-// (g' = 1 - R x^2 / rho^3, x = p_x e_y - p_y e_x) kept inside a bracket that every step
-// shrinks, bisecting where a Newton step would leave it. Converges to rounding in a handful of
-// steps (a golden section needed 48 evaluations for 1e-10 and was the longest chain of a GPU
-// contact pass). Where the minimum is at an end (g of one sign) any point of [a, b] is
-// returned: the caller compares the ends too.
-SILO_HD double convex_rim_param(Vec3 c, Vec3 e, double R, double a, double b) {
-    double lo = a, hi = b;
-    double s = 0.5 * (a + b);
-    for (int it = 0; it < 80; ++it) {
+// Slope g = f' / 2 = p.e - R w / rho (w = p_x e_x + p_y e_y) of the squared rim distance f along
+// c + s e (|e| = 1); NaN on the axis (a kink of f, only ever the end of a well).
+SILO_HD double rim_slope(Vec3 c, Vec3 e, double R, double s) {
+    const Vec3 p = c + s * e;
+    const double rho = sqrt(p.x * p.x + p.y * p.y);
+    return dot(p, e) - R * (p.x * e.x + p.y * e.y) / rho;
+}
+
+// Minimum of f over a convex well [a, b]: the root of g by Newton's method (g' = 1 - R x^2 /
+// rho^3, x = p_x e_y - p_y e_x). On the well right of the concave interval g is convex, on the
+// left one concave, so Newton started at the far end (b, resp. a: `from_b`) approaches the root
+// from one side without overshooting and converges quadratically: 4 to 8 steps, against the
+// 48 of the golden section this replaces (the longest chain of a GPU contact pass in a
+// discharge). The same operations on every backend: the same bits.
+SILO_HD double convex_rim_param(Vec3 c, Vec3 e, double R, double a, double b, bool from_b) {
+    if (rim_slope(c, e, R, a) >= 0.0) return a;  // g rises over the well: the minimum is an end
+    if (rim_slope(c, e, R, b) <= 0.0) return b;
+    double s = from_b ? b : a;
+    for (int it = 0; it < 40; ++it) {
         const Vec3 p = c + s * e;
         const double rho = sqrt(p.x * p.x + p.y * p.y);
-        if (!(rho > 0.0)) return s;  // on the axis: a kink of f, only ever an end of [a, b]
-        const double w = p.x * e.x + p.y * e.y;
-        const double g = dot(p, e) - R * w / rho;
-        if (g > 0.0) {
-            hi = s;
-        } else if (g < 0.0) {
-            lo = s;
-        } else {
-            return s;
-        }
         const double x = p.x * e.y - p.y * e.x;
+        const double g = dot(p, e) - R * (p.x * e.x + p.y * e.y) / rho;
         const double dg = 1.0 - R * x * x / (rho * rho * rho);
-        double next = dg > 0.0 ? s - g / dg : 0.5 * (lo + hi);
-        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-        if (next == s || hi - lo <= 1e-15 * (fabs(a) + fabs(b))) return next;
-        s = next;
+        if (!(dg > 0.0)) return s;  // only by rounding at the well's inner end
+        const double next = s - g / dg;
+        // Converged when a step no longer moves towards the root (rounding at the last ulps).
+        if (from_b ? !(next < s) : !(next > s)) return s;
+        s = next < a ? a : (next > b ? b : next);
     }
     return s;
 }
@@ -124,7 +124,7 @@ SILO_HD double convex_rim_param(Vec3 c, Vec3 e, double R, double a, double b) {
 // parameter of the smallest rho0 and A = e_x^2 + e_y^2, rho'' = A rho0^2 / rho^3 falls as |s - s0|
 // grows, so f'' = 2 - 2 R rho'' rises: f is concave where rho < rho* = (R A rho0^2)^(1/3) (an
 // interval around s0, whose minimum is at its ends) and convex outside it (one well on each side,
-// found by a bracketed Newton iteration). The best of those candidates is the global minimum.
+// found by Newton's method from its far end). The best of those candidates is the global minimum.
 SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) {
     if (h <= 0.0) return 0.0;
     const double A = e.x * e.x + e.y * e.y;
@@ -141,8 +141,8 @@ SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) 
         lo = hi = 0.0;  // vertical segment: rho is constant and f is convex
     }
     double cand[4] = {lo, hi, -h, h};
-    if (lo > -h) cand[2] = convex_rim_param(c, e, R, -h, lo);
-    if (hi < h) cand[3] = convex_rim_param(c, e, R, hi, h);
+    if (lo > -h) cand[2] = convex_rim_param(c, e, R, -h, lo, false);
+    if (hi < h) cand[3] = convex_rim_param(c, e, R, hi, h, true);
     double best_s = -h;
     double best_d = closest_rim_point(c + (-h) * e, R).dist2;
     for (int k = 0; k < 4; ++k) {
