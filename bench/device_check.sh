@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One `device` call's worth of GPU checks (run on the GPU machine from the repository root, after
-# scripts/pack_device.sh here): bench_gpu for the default step (the persistent kernel: the
+# scripts/pack_device.sh --checks-only here): bench_gpu for the default step (the persistent kernel: the
 # figures of bench/RESULTS.md), for the conditional-graph and whole-table variants and for a
 # baseline binary (.device/base/bench_gpu_*, an A/B on the same card), the /cuda instances of the
 # physics and run tests (the run and collision tests with each variant too), compute-sanitizer, Nsight Compute
@@ -72,7 +72,7 @@ if stage tests 120; then
     timeout "$left" "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
   done
   # ...and the run tests (resume exactness, CPU agreement) and collisions with the conditional
-  # graph and with the compacted pair pass.
+  # graph and with the whole-table contact pass.
   for t in test_runs test_collisions; do
     SILO_CUDA_CONDITIONAL_GRAPH=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/graph_$t.txt" 2>&1 &
     SILO_CUDA_TABLE=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/table_$t.txt" 2>&1 &
