@@ -56,7 +56,7 @@
 #include "engine/core/config.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
-#include "engine/cpu/host_neighbor_grid.hpp"
+#include "engine/cpu/host_list_build.hpp"
 #include "engine/cpu/host_views.hpp"
 #include "engine/io/checkpoint.hpp"
 #include "engine/protocols/initial_state.hpp"
@@ -322,48 +322,18 @@ private:
     }
 
     void rebuild(PhaseTimes& t) {
-        const int n = s_.size();
-        const ParticleView p = particle_view();
         auto t0 = Clock::now();
-        grid_.bin(p, s_.runs, s_.skin);
-        t.rebuild_bin += seconds_since(t0);
-        const CellGridView g = grid_.view();
-        NeighborView old;
-        old_count_.swap(s_.count);
-        old_partner_.swap(s_.partner);
-        old_history_.swap(s_.history);
-        old = host_old_lists_view(n, s_.capacity, old_count_, old_partner_, old_history_);
-        if (s_.capacity == 0) s_.capacity = 16;
-        const RunParams* runs = s_.runs.data();
-        const double skin = s_.skin;
-        for (;;) {
+        auto phase_done = [&](ListPhase phase) {
+            double& slot = phase == ListPhase::bin    ? t.rebuild_bin
+                           : phase == ListPhase::half ? t.rebuild_half
+                           : phase == ListPhase::reverse ? t.rebuild_reverse
+                                                         : t.rebuild_other;
+            slot += seconds_since(t0);
             t0 = Clock::now();
-            const std::size_t slots = static_cast<std::size_t>(n) * s_.capacity;
-            s_.count.assign(n, 0);
-            s_.partner.assign(slots, 0);
-            s_.history.assign(slots, zero3());
-            s_.reverse_count.assign(n, 0);
-            s_.reverse_slot.assign(slots, 0);
-            overflow_ = 0;
-            const NeighborView nb = neighbor_view();
-            t.rebuild_other += seconds_since(t0);
-            t0 = Clock::now();
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
-            for (int i = 0; i < n; ++i) build_half_list(p, runs, g, old, nb, skin, i);
-            t.rebuild_half += seconds_since(t0);
-            if (!overflow_) {
-                t0 = Clock::now();
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
-                for (int j = 0; j < n; ++j) build_reverse_list(p, runs, g, nb, j);
-                t.rebuild_reverse += seconds_since(t0);
-            }
-            if (!overflow_) break;
-            s_.capacity += s_.capacity / 2;
-        }
-        t0 = Clock::now();
+        };
+        lists_.rebuild(s_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); }, phase_done);
         size_pair_scratch();
         t.rebuild_other += seconds_since(t0);
-        ++s_.rebuilds;
         ++t.rebuilds;
     }
 
@@ -374,9 +344,7 @@ private:
     std::vector<WallSum> wall_sum_;
     std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
     std::vector<double> pair_overlap_;
-    std::vector<int> old_count_, old_partner_;
-    std::vector<Vec3> old_history_;
-    HostNeighborGrid grid_;
+    HostListBuilder lists_;
 };
 
 template <class T>

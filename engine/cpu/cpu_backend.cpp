@@ -10,7 +10,7 @@
 #include "engine/core/contact_collection.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
-#include "engine/cpu/host_neighbor_grid.hpp"
+#include "engine/cpu/host_list_build.hpp"
 #include "engine/cpu/host_views.hpp"
 
 namespace silo {
@@ -143,41 +143,10 @@ private:
     }
 
     void rebuild() {
-        const int n = s_.size();
-        const ParticleView p = particle_view(false);
-        grid_.bin(p, s_.runs, s_.skin);
-        const CellGridView g = grid_.view();
-        // The current lists become the `old` lists whose histories are carried over.
-        NeighborView old;
-        old_count_.swap(s_.count);
-        old_partner_.swap(s_.partner);
-        old_history_.swap(s_.history);
-        old = host_old_lists_view(n, s_.capacity, old_count_, old_partner_, old_history_);
-        if (s_.capacity == 0) s_.capacity = 16;
-        const RunParams* runs = s_.runs.data();
-        const double skin = s_.skin;
-        for (;;) {
-            const std::size_t slots = static_cast<std::size_t>(n) * s_.capacity;
-            s_.count.assign(n, 0);
-            s_.partner.assign(slots, 0);
-            s_.history.assign(slots, zero3());
-            s_.reverse_count.assign(n, 0);
-            s_.reverse_slot.assign(slots, 0);
-            overflow_ = 0;
-            const NeighborView nb = neighbor_view(false);
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
-            for (int i = 0; i < n; ++i) build_half_list(p, runs, g, old, nb, skin, i);
-            if (!overflow_) {
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads_)
-                for (int j = 0; j < n; ++j) build_reverse_list(p, runs, g, nb, j);
-            }
-            if (!overflow_) break;
-            s_.capacity += s_.capacity / 2;  // grow and build again from the same old lists
-        }
+        lists_.rebuild(s_, particle_view(false), threads_, overflow_, [this] { return neighbor_view(false); },
+                       [](ListPhase) {});
         size_pair_scratch();
-        ++s_.rebuilds;
     }
-
 
     SimState s_;
     int threads_;
@@ -187,9 +156,7 @@ private:
     std::vector<double> pair_overlap_;
     std::vector<ContactOutcome> wall_record_;
     std::vector<WallSum> wall_sum_;
-    std::vector<int> old_count_, old_partner_;
-    std::vector<Vec3> old_history_;
-    HostNeighborGrid grid_;
+    HostListBuilder lists_;
 };
 
 }  // namespace
