@@ -595,6 +595,19 @@ std::vector<std::string> simulate_tail(const WorkerContext& w) {
     return {"--resume", "--quiet", "--threads", std::to_string(w.threads), "--backend", w.backend};
 }
 
+// A `silo simulate` call: `args` then the worker's common tail, and its command line as logged.
+struct SimulateCall {
+    std::vector<std::string> args;
+    std::string command;
+};
+
+SimulateCall simulate_call(const WorkerContext& w, std::vector<std::string> args) {
+    for (auto& a : simulate_tail(w)) args.push_back(a);
+    std::string command = "silo";
+    for (const auto& a : args) command += " " + a;
+    return {std::move(args), std::move(command)};
+}
+
 bool interrupted(int status) {
     return WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) == kSimulateInterrupted);
 }
@@ -611,14 +624,11 @@ bool run_single(const WorkerContext& w, const Member& m) {
     for (int start = 0; !result && start < 2; ++start) {
         if (g_worker_stop.load()) return false;
         const bool resuming = fs::exists(run);
-        std::vector<std::string> args = {"simulate", campaign::layout::config_from_tasks_root(m.task.id), "--out",
-                                         campaign::layout::run_dir_from_tasks_root(m.task.id)};
-        for (auto& a : simulate_tail(w)) args.push_back(a);
-        std::string command = "silo";
-        for (const auto& a : args) command += " " + a;
-        append_line(log, "== " + utc_now() + " slurm " + w.worker + (resuming ? ", resuming" : "") + ": " + command);
+        const SimulateCall call = simulate_call(w, {"simulate", campaign::layout::config_from_tasks_root(m.task.id), "--out",
+                                                    campaign::layout::run_dir_from_tasks_root(m.task.id)});
+        append_line(log, "== " + utc_now() + " slurm " + w.worker + (resuming ? ", resuming" : "") + ": " + call.command);
         ChildProcess child =
-            ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(w.dir), log, {m.lock}});
+            ChildProcess::spawn({"/proc/self/exe", call.args, campaign::layout::tasks_root(w.dir), log, {m.lock}});
         const int status = wait_forwarding_stop(child);
         result = read_json_file(run / "result.json");
         if (result) break;
@@ -646,10 +656,8 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members, std::
     for (const Member& m : members) tasks.push_back(m.task);
     const fs::path batch_file = write_batch_file(w.dir, tasks);
     const fs::path batch_log = fs::path(batch_file).replace_extension(".log");
-    std::vector<std::string> args = {"simulate", "--batch", batch_file.string()};
-    for (auto& a : simulate_tail(w)) args.push_back(a);
-    std::string command = "silo";
-    for (const auto& a : args) command += " " + a;
+    const SimulateCall call = simulate_call(w, {"simulate", "--batch", batch_file.string()});
+    const std::string& command = call.command;
     for (const Member& m : members)
         append_line(campaign::layout::task_log(m.task_dir),
                     "== " + utc_now() + " slurm " + w.worker + ", in a batch of " + std::to_string(members.size()) +
@@ -659,7 +667,7 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members, std::
     std::vector<int> fds;
     for (const Member& m : members) fds.push_back(m.lock);
     ChildProcess child =
-        ChildProcess::spawn({"/proc/self/exe", args, campaign::layout::tasks_root(w.dir), batch_log, fds});
+        ChildProcess::spawn({"/proc/self/exe", call.args, campaign::layout::tasks_root(w.dir), batch_log, fds});
     const int status = wait_forwarding_stop(child);
     const bool stopped = interrupted(status);
     bool all = true;
