@@ -281,10 +281,10 @@ __device__ bool first_thread_of_grid() {
     return blockIdx.x == 0 && blockIdx.y == 0 && threadIdx.x == 0;
 }
 
-// The contact pass (grid: particle blocks x columns); the first thread also closes the step's
-// bookkeeping.
-// The contact kernels are compiled for 4 resident blocks per SM: 128 registers. Budgets of 80
-// and 64 registers (6 and 8 blocks) spill the contact law and were slower (bench/RESULTS.md).
+// The contact pass of the graph variants, over the work list (a thread per cell) or the table
+// (grid: particle blocks x columns); the first thread also closes the step's bookkeeping. The
+// contact kernels are compiled for 4 resident blocks per SM: 128 registers. Budgets of 80 and
+// 64 registers (6 and 8 blocks) spill the contact law and were slower (bench/RESULTS.md).
 __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                        Control c, double limit2, bool step_done, ContactWork work) {
     if (work.cell) {
