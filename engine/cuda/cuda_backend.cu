@@ -101,6 +101,11 @@ __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams*
     reduce_displacement_and_decide(d2, c, limit2, branch, 1);
 }
 
+__global__ void k_pack_kinematics(ParticleView p) {
+    const int i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < p.n) pack_kinematics(p, i);
+}
+
 __global__ void k_rb_clear(Control c, double limit2, int* cell_count, int ncells) {
     if (!rebuild_needed(c, limit2)) return;
     for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < ncells; k += gridDim.x * blockDim.x)
@@ -450,6 +455,7 @@ public:
         max_overlap_.resize(n_); max_overlap_.zero();
         wall_record_.resize(static_cast<std::size_t>(n_) * kWallSlots);
         wall_sum_.resize(n_);
+        kinematics_.resize(n_);
         setup_grid(s);
         // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
         int capacity = std::max(s.capacity, 24);
@@ -637,6 +643,7 @@ private:
         p.max_overlap = max_overlap_.data(); p.wall_history = wall_history_.data();
         p.wall_record = record ? wall_record_.data() : nullptr;
         p.wall_sum = wall_sum_.data();
+        p.kinematics = kinematics_.data();
         return p;
     }
 
@@ -867,6 +874,7 @@ private:
 
     void run_steps(std::int64_t steps, bool record_last) {
         if (!forces_valid_) {
+            k_pack_kinematics<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false));
             launch_rebuild_and_forces(false, record_last && steps == 0);
             forces_valid_ = true;
         }
@@ -949,6 +957,7 @@ private:
     DeviceBuffer<double> disp2_, max_overlap_, pov_;
     DeviceBuffer<ContactOutcome> wall_record_;
     DeviceBuffer<WallSum> wall_sum_;  // the contact pass's wall results, read by the particle kernel
+    DeviceBuffer<Kinematics> kinematics_;  // x, axis, v, omega packed by each begin for the contact pass
     DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
