@@ -202,8 +202,9 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
 // The contact pass is a table of n rows (particles) and capacity + 1 columns: column 0 is
 // particle i's walls (their long chains start first instead of trailing the pass), column k + 1
 // its slot k (k-major like the layout, so a warp works on neighbouring memory and the expensive
-// contact geometry is spread over many threads). The graph kernels take the column from
-// blockIdx.y, the persistent kernel walks the table with a ColumnCursor: no division per cell.
+// contact geometry is spread over many threads). The pass walks the work list below, or for
+// comparisons (SILO_CUDA_TABLE=1) the whole table: the graph kernels then take the column from
+// blockIdx.y, the persistent kernel walks it with a ColumnCursor (no division per cell).
 __host__ __device__ int contact_columns(const NeighborView& nb) { return nb.capacity + 1; }
 
 __device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
@@ -261,7 +262,8 @@ struct ContactWork {
 // The persistent kernel's contact pass over the work list. Fixed shares (cell u to thread
 // u mod threads) leave the pass waiting on the warps that drew the expensive cells (walls near
 // the rotating bottom and the rim, touching slots); taking chunks of 32 cells from a counter as
-// warps get free balances that. Who computes a cell never changes its result: the same bits.
+// warps get free balances that (measured: within noise for one run, +2-4 % for a batch;
+// bench/RESULTS.md). Who computes a cell never changes its result: the same bits.
 constexpr int kWorkChunk = 32;
 
 __device__ void persistent_contact_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
