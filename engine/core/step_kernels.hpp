@@ -25,8 +25,6 @@ SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
 // one after an upload or a restore).
 SILO_HD void pack_kinematics(const ParticleView& p, int i) { p.kinematics[i] = {p.x[i], p.axis[i], p.v[i], p.omega[i]}; }
 
-
-
 // First half of the step. `next_step` is the index of the step being completed (its end time is
 // next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
 // orifice.

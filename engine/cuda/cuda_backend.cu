@@ -207,18 +207,19 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
 // blockIdx.y, the persistent kernel walks it with a ColumnCursor (no division per cell).
 __host__ __device__ int contact_columns(const NeighborView& nb) { return nb.capacity + 1; }
 
-__device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
-                             int column, double dt) {
-    const int k = column - 1;
-    if (k < 0) {
-        wall_forces(p, runs, i, dt);
-    } else if (k < nb.capacity && k < nb.count[i]) {
-        pair_force_slot(p, nb, runs, i, k, dt);
-    }
-}
-
+// Column 0 (walls) and the columns of i's slots k < count[i] (count <= capacity) hold a contact.
 __device__ bool is_contact_cell(const NeighborView& nb, int i, int column) {
     return column == 0 || column - 1 < nb.count[i];
+}
+
+__device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
+                             int column, double dt) {
+    if (!is_contact_cell(nb, i, column)) return;
+    if (column == 0) {
+        wall_forces(p, runs, i, dt);
+    } else {
+        pair_force_slot(p, nb, runs, i, column - 1, dt);
+    }
 }
 
 // The work list: the table's cells that hold a contact (walls and the slots k < count[i]), in
@@ -463,7 +464,7 @@ public:
         int capacity = std::max(s.capacity, 24);
         allocate_lists(capacity);
         if (s.capacity > 0 && !s.count.empty()) upload_lists(s);
-        index_lists();
+        launch_work_list(stream_, true);  // lists not built by the rebuild kernels
         std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
                                                static_cast<unsigned long long>(s.rebuilds),
                                                static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL, 0ULL};
@@ -699,13 +700,7 @@ private:
         k_rb_scan<<<1, kScanThreads, 0, st>>>(control(), limit2(), always, work_chunk_count_.data(), work_chunk_start_.data(),
                                               nullptr, chunks);
         k_work_fill<<<table, kThreads, 0, st>>>(control(), limit2(), always, nb, work_chunk_start_.data(), work_.data());
-    }
-
-    // What every list that was not built by the rebuild kernels needs before a contact pass:
-    // its work list.
-    void index_lists() {
-        launch_work_list(stream_, true);
-        check(cudaGetLastError(), "list indexing");
+        check(cudaGetLastError(), "work list");
     }
 
     ContactWork contact_work() const {
@@ -933,7 +928,7 @@ private:
         };
         prefix(count_, s.count); prefix(partner_, s.partner); prefix(history_, s.hist);
         prefix(rev_count_, s.rc); prefix(rev_slot_, s.rs);
-        index_lists();
+        launch_work_list(stream_, true);  // lists not built by the rebuild kernels
         check(cudaStreamSynchronize(stream_), "restore");
         overflow_.zero();
         saved_.reset();

@@ -86,31 +86,33 @@ SILO_HD RimPoint closest_rim_point(Vec3 p, double R) {
 }
 
 // Slope g = f' / 2 = p.e - R w / rho (w = p_x e_x + p_y e_y) of the squared rim distance f along
-// c + s e (|e| = 1); NaN on the axis (a kink of f, only ever the end of a well).
-SILO_HD double rim_slope(Vec3 c, Vec3 e, double R, double s) {
+// c + s e (|e| = 1) and its derivative g' = 1 - R x^2 / rho^3 (x = p_x e_y - p_y e_x); NaN on
+// the axis (a kink of f, only ever the end of a well).
+struct RimSlope {
+    double g, dg;
+};
+
+SILO_HD RimSlope rim_slope(Vec3 c, Vec3 e, double R, double s) {
     const Vec3 p = c + s * e;
     const double rho = sqrt(p.x * p.x + p.y * p.y);
-    return dot(p, e) - R * (p.x * e.x + p.y * e.y) / rho;
+    const double x = p.x * e.y - p.y * e.x;
+    return {dot(p, e) - R * (p.x * e.x + p.y * e.y) / rho, 1.0 - R * x * x / (rho * rho * rho)};
 }
 
-// Minimum of f over a convex well [a, b]: the root of g by Newton's method (g' = 1 - R x^2 /
-// rho^3, x = p_x e_y - p_y e_x). On the well right of the concave interval g is convex, on the
-// left one concave, so Newton started at the far end (b, resp. a: `from_b`) approaches the root
-// from one side without overshooting and converges quadratically: 4 to 8 steps, against the
-// 48 of the golden section this replaces (the longest chain of a GPU contact pass in a
-// discharge). The same operations on every backend: the same bits.
+// Minimum of f over a convex well [a, b]: the root of g by Newton's method. On the well right of
+// the concave interval g is convex, on the left one concave, so Newton started at the far end
+// (b, resp. a: `from_b`) approaches the root from one side without overshooting and converges
+// quadratically: 4 to 8 steps, against the 48 of the golden section this replaces (the longest
+// chain of a GPU contact pass in a discharge). The same operations on every backend: the same
+// bits.
 SILO_HD double convex_rim_param(Vec3 c, Vec3 e, double R, double a, double b, bool from_b) {
-    if (rim_slope(c, e, R, a) >= 0.0) return a;  // g rises over the well: the minimum is an end
-    if (rim_slope(c, e, R, b) <= 0.0) return b;
+    if (rim_slope(c, e, R, a).g >= 0.0) return a;  // g rises over the well: the minimum is an end
+    if (rim_slope(c, e, R, b).g <= 0.0) return b;
     double s = from_b ? b : a;
     for (int it = 0; it < 40; ++it) {
-        const Vec3 p = c + s * e;
-        const double rho = sqrt(p.x * p.x + p.y * p.y);
-        const double x = p.x * e.y - p.y * e.x;
-        const double g = dot(p, e) - R * (p.x * e.x + p.y * e.y) / rho;
-        const double dg = 1.0 - R * x * x / (rho * rho * rho);
-        if (!(dg > 0.0)) return s;  // only by rounding at the well's inner end
-        const double next = s - g / dg;
+        const RimSlope d = rim_slope(c, e, R, s);
+        if (!(d.dg > 0.0)) return s;  // only by rounding at the well's inner end
+        const double next = s - d.g / d.dg;
         // Converged when a step no longer moves towards the root (rounding at the last ulps).
         if (from_b ? !(next < s) : !(next > s)) return s;
         s = next < a ? a : (next > b ? b : next);
