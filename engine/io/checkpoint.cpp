@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cstddef>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -34,6 +35,20 @@ public:
         static_assert(std::is_trivially_copyable_v<T>);
         const char* p = reinterpret_cast<const char*>(&v);
         buf.insert(buf.end(), p, p + sizeof(T));
+    }
+    // Member by member into zeroed bytes (the same layout as the raw struct, which the reader
+    // takes): the padding after its bool would otherwise carry stack garbage, and two equal
+    // runs would write different files.
+    void pod(const DriverProgress& d) {
+        char raw[sizeof(DriverProgress)] = {};
+        const auto put = [&raw](std::size_t offset, const auto& member) { std::memcpy(raw + offset, &member, sizeof(member)); };
+        put(offsetof(DriverProgress, exits_logged), d.exits_logged);
+        put(offsetof(DriverProgress, next_snapshot), d.next_snapshot);
+        put(offsetof(DriverProgress, last_exit_step), d.last_exit_step);
+        put(offsetof(DriverProgress, fill_energy_risen), d.fill_energy_risen);
+        put(offsetof(DriverProgress, wall_seconds), d.wall_seconds);
+        put(offsetof(DriverProgress, file_extent), d.file_extent);
+        buf.insert(buf.end(), raw, raw + sizeof(raw));
     }
     template <class T>
     void vec(const std::vector<T>& v) {

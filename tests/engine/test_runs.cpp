@@ -23,6 +23,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <new>
 #include <random>
 #include <set>
 #include <sstream>
@@ -547,6 +548,30 @@ TEST(Checkpoint, ListsAreStoredCompactedAndComeBackExactly) {
             EXPECT_EQ(back.reverse_slot[i * s.capacity + k], s.reverse_slot[i * s.capacity + k]);
         for (int k = s.count[i]; k < s.capacity; ++k) EXPECT_EQ(back.partner[i * s.capacity + k], 0);
     }
+}
+
+// Two equal states make equal files: nothing of the writer's memory (a struct's padding) gets in.
+TEST(Checkpoint, EqualStatesWriteEqualBytes) {
+    TempDir tmp;
+    const SimState s = load_state_of_a_small_fill(tmp);
+    // The same progress built over memory of different contents, as a stack would leave it.
+    alignas(DriverProgress) unsigned char dirty_bytes[sizeof(DriverProgress)], clean_bytes[sizeof(DriverProgress)];
+    std::memset(dirty_bytes, 0xAB, sizeof(dirty_bytes));
+    std::memset(clean_bytes, 0x00, sizeof(clean_bytes));
+    DriverProgress* dirty = new (dirty_bytes) DriverProgress;
+    DriverProgress* clean = new (clean_bytes) DriverProgress;
+    for (DriverProgress* d : {dirty, clean}) {
+        d->exits_logged = 7;
+        d->fill_energy_risen = true;
+        d->wall_seconds = 12.5;
+    }
+    write_checkpoint(tmp.sub("a.ckpt"), s, *dirty, "{}");
+    write_checkpoint(tmp.sub("b.ckpt"), s, *clean, "{}");
+    const auto bytes = [](const std::string& path) {
+        std::ifstream in(path, std::ios::binary);
+        return std::vector<char>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    };
+    EXPECT_EQ(bytes(tmp.sub("a.ckpt")), bytes(tmp.sub("b.ckpt")));
 }
 
 // ---------------------------------------------------------------------------------------------
