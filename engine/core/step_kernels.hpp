@@ -90,21 +90,26 @@ SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactO
     }
 }
 
-// Contact force of slot k of particle i's half list (k < count[i]).
-SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                             int i, int k, double dt) {
-    const int slot = slot_of(nb, i, k);
-    const int j = nb.partner[slot];
+// Contact force of the pair (i, j) kept in slot `slot` of i's half list. Partners always belong
+// to i's run (the list build skips other runs), so both bodies take i's run parameters.
+SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int j,
+                        int slot, double dt) {
     ContactOutcome o;
     if (is_active_particle(p, i) && is_active_particle(p, j)) {
         const RunParams& rp = runs[p.run[i]];
-        o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, runs[p.run[j]], j),
-                             nb.history[slot], dt);
+        o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, rp, j), nb.history[slot], dt);
     } else {
         nb.history[slot] = zero3();
         o = no_contact();
     }
     store_pair_outcome(nb, slot, o);
+}
+
+// Contact force of slot k of particle i's half list (k < count[i]).
+SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                             int i, int k, double dt) {
+    const int slot = slot_of(nb, i, k);
+    pair_force(p, nb, runs, i, nb.partner[slot], slot, dt);
 }
 
 // Wall contacts of particle i, kept for finish_step. They need only the positions after
@@ -126,35 +131,63 @@ SILO_HD void contact_forces(const ParticleView& p, const NeighborView& nb, const
     wall_forces(p, runs, i, dt);
 }
 
-// Adds the results of particle i's slots in list order: its half list's (kReverse false: the
-// force on i, torque_a) or its reverse list's (true: minus the force, torque_b). The slots and
-// overlaps of kAhead entries are loaded before any is tested, so that their loads are in flight
-// together instead of one dependent chain per entry (the GPU's particle pass waits on memory);
-// the sums are the same, in the same order.
+// The gather below: kGatherAhead entries of a list whose slot indices and overlaps are loaded
+// before any of them is tested, so that their loads are in flight together instead of one
+// dependent chain per entry (the GPU's particle pass waits on memory).
+constexpr int kGatherAhead = 8;
+
+struct GatherEntries {
+    int slot[kGatherAhead];
+    double overlap[kGatherAhead];
+};
+
+// Entries k0 .. k0 + kGatherAhead of particle i's half list (kReverse false) or reverse list.
 template <bool kReverse>
-SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3& F, Vec3& T, double& max_ov) {
-    constexpr int kAhead = 4;
-    const int count = kReverse ? nb.reverse_count[i] : nb.count[i];
-    const Vec3* torque = kReverse ? nb.pair_torque_b : nb.pair_torque_a;
-    for (int k0 = 0; k0 < count; k0 += kAhead) {
-        int slot[kAhead];
-        double ov[kAhead];
-        for (int u = 0; u < kAhead; ++u) {
-            const int row = slot_of(nb, i, k0 + u);
-            slot[u] = k0 + u >= count ? -1 : (kReverse ? nb.reverse_slot[row] : row);
-        }
-        for (int u = 0; u < kAhead; ++u) ov[u] = slot[u] >= 0 ? nb.pair_overlap[slot[u]] : 0.0;
-        for (int u = 0; u < kAhead; ++u) {
-            if (ov[u] == 0.0) continue;  // open (or past the end): no force, its other results are stale; NaN goes on
-            if (kReverse) {
-                F -= nb.pair_force[slot[u]];
-            } else {
-                F += nb.pair_force[slot[u]];
-            }
-            T += torque[slot[u]];
-            max_ov = fmax(max_ov, ov[u]);
-        }
+SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int count) {
+    GatherEntries e;
+    for (int u = 0; u < kGatherAhead; ++u) {
+        const int row = slot_of(nb, i, k0 + u);
+        e.slot[u] = k0 + u >= count ? -1 : (kReverse ? nb.reverse_slot[row] : row);
     }
+    for (int u = 0; u < kGatherAhead; ++u) e.overlap[u] = e.slot[u] >= 0 ? nb.pair_overlap[e.slot[u]] : 0.0;
+    return e;
+}
+
+// Adds loaded entries in list order: the force on i and torque_a for the half list, minus the
+// force and torque_b for the reverse list.
+template <bool kReverse>
+SILO_HD void add_entries(const NeighborView& nb, const GatherEntries& e, Vec3& F, Vec3& T, double& max_ov) {
+    const Vec3* torque = kReverse ? nb.pair_torque_b : nb.pair_torque_a;
+    for (int u = 0; u < kGatherAhead; ++u) {
+        if (e.overlap[u] == 0.0) continue;  // open (or past the end): no force, its other results are stale; NaN goes on
+        if (kReverse) {
+            F -= nb.pair_force[e.slot[u]];
+        } else {
+            F += nb.pair_force[e.slot[u]];
+        }
+        T += torque[e.slot[u]];
+        max_ov = fmax(max_ov, e.overlap[u]);
+    }
+}
+
+// The rest of a list after its first kGatherAhead entries.
+template <bool kReverse>
+SILO_HD void gather_tail(const NeighborView& nb, int i, int count, Vec3& F, Vec3& T, double& max_ov) {
+    for (int k0 = kGatherAhead; k0 < count; k0 += kGatherAhead) add_entries<kReverse>(nb, load_entries<kReverse>(nb, i, k0, count), F, T, max_ov);
+}
+
+// Adds the results of particle i's slots in list order: all of its half list, then all of its
+// reverse list. The first entries of both lists are loaded together up front; the sums are the
+// same, in the same order, on both backends.
+SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3& F, Vec3& T, double& max_ov) {
+    const int count = nb.count[i];
+    const int reverse_count = nb.reverse_count[i];
+    const GatherEntries half = load_entries<false>(nb, i, 0, count);
+    const GatherEntries reverse = load_entries<true>(nb, i, 0, reverse_count);
+    add_entries<false>(nb, half, F, T, max_ov);
+    gather_tail<false>(nb, i, count, F, T, max_ov);
+    add_entries<true>(nb, reverse, F, T, max_ov);
+    gather_tail<true>(nb, i, reverse_count, F, T, max_ov);
 }
 
 // Second half of the step: total force and torque on i (pairs in list order, then walls, then
@@ -169,8 +202,7 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     Vec3 F = zero3();
     Vec3 T = zero3();
     double max_ov = 0.0;
-    gather_slots<false>(nb, i, F, T, max_ov);
-    gather_slots<true>(nb, i, F, T, max_ov);
+    gather_slots(nb, i, F, T, max_ov);
     const WallSum w = p.wall_sum[i];
     F += w.force;
     T += w.torque;

@@ -242,20 +242,34 @@ __global__ void k_work_count(Control c, double limit2, bool always, NeighborView
     if ((threadIdx.x & 31) == 0) chunk_count[work_chunk()] = __popc(on);
 }
 
-__global__ void k_work_fill(Control c, double limit2, bool always, NeighborView nb, const int* chunk_start, int2* work) {
+__global__ void k_work_fill(Control c, double limit2, bool always, NeighborView nb, const int* chunk_start, int4* work) {
     if (!always && !rebuild_needed(c, limit2)) return;
     const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
     const int column = static_cast<int>(blockIdx.y);
     const bool mine = i < nb.n && is_contact_cell(nb, i, column);
     const unsigned int on = __ballot_sync(0xffffffffu, mine);
     const unsigned int lane = threadIdx.x & 31;
-    if (mine) work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = make_int2(i, column);
+    if (!mine) return;
+    const int slot = column == 0 ? -1 : slot_of(nb, i, column - 1);
+    work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] =
+        make_int4(i, slot, slot < 0 ? -1 : nb.partner[slot], 0);
+}
+
+// One entry of the work list: particle i's walls (slot < 0) or the pair in slot `slot` with its
+// partner, read from the list when it was built: the pass starts every load of the contact at
+// once instead of after the count and the partner.
+__device__ void contact_entry(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int4 e, double dt) {
+    if (e.y < 0) {
+        wall_forces(p, runs, e.x, dt);
+    } else {
+        pair_force(p, nb, runs, e.x, e.z, e.y, dt);
+    }
 }
 
 // What the contact pass walks: the work list (default) or, for comparisons
 // (SILO_CUDA_TABLE=1), the whole table.
 struct ContactWork {
-    const int2* cell = nullptr;  // nullptr: the whole table
+    const int4* cell = nullptr;  // {i, slot (-1: walls), partner, 0}; nullptr: the whole table
     const int* size = nullptr;   // on the device, set by the last build
     bool dynamic = false;        // persistent kernel: chunks taken from a counter, not fixed shares
 };
@@ -271,7 +285,7 @@ __device__ void persistent_contact_pass(const ParticleView& p, const NeighborVie
                                         const ContactWork& work, long long cells, unsigned long long* handed_out,
                                         long long tid, long long nthreads) {
     if (!work.dynamic) {
-        for (long long u = tid; u < cells; u += nthreads) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+        for (long long u = tid; u < cells; u += nthreads) contact_entry(p, nb, runs, work.cell[u], dt);
         return;
     }
     const unsigned int lane = threadIdx.x & 31;
@@ -281,7 +295,7 @@ __device__ void persistent_contact_pass(const ParticleView& p, const NeighborVie
         base = __shfl_sync(0xffffffffu, base, 0);
         if (static_cast<long long>(base) >= cells) return;
         const long long u = static_cast<long long>(base) + lane;
-        if (u < cells) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+        if (u < cells) contact_entry(p, nb, runs, work.cell[u], dt);
     }
 }
 
@@ -297,7 +311,7 @@ __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborVi
                        Control c, double limit2, bool step_done, ContactWork work) {
     if (work.cell) {
         const int u = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
-        if (u < *work.size) contact_cell(p, nb, runs, work.cell[u].x, work.cell[u].y, dt);
+        if (u < *work.size) contact_entry(p, nb, runs, work.cell[u], dt);
     } else {
         const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
         if (i < p.n) contact_cell(p, nb, runs, i, static_cast<int>(blockIdx.y), dt);
@@ -960,7 +974,7 @@ private:
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<int> overflow_;
-    DeviceBuffer<int2> work_;                                 // the contact pass's cells (i, column)
+    DeviceBuffer<int4> work_;                                 // the contact pass's entries (contact_entry)
     DeviceBuffer<int> work_chunk_count_, work_chunk_start_;   // its build; the last start is its size
     DeviceBuffer<DeviceDiagnostics> diag_;
     DeviceBuffer<int> bounds_;
