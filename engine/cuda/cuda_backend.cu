@@ -19,7 +19,6 @@
 #include "engine/core/contact_collection.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
-#include "engine/cuda/column_cursor.hpp"
 #include "engine/cuda/device_buffer.cuh"
 
 namespace silo {
@@ -203,8 +202,8 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
 // particle i's walls (their long chains start first instead of trailing the pass), column k + 1
 // its slot k (k-major like the layout, so a warp works on neighbouring memory and the expensive
 // contact geometry is spread over many threads). The pass walks the work list below, or for
-// comparisons (SILO_CUDA_TABLE=1) the whole table: the graph kernels then take the column from
-// blockIdx.y, the persistent kernel walks it with a ColumnCursor (no division per cell).
+// comparisons (SILO_CUDA_TABLE=1, graph kernels only) the whole table, the column taken from
+// blockIdx.y (no division per cell).
 __host__ __device__ int contact_columns(const NeighborView& nb) { return nb.capacity + 1; }
 
 // Column 0 (walls) and the columns of i's slots k < count[i] (count <= capacity) hold a contact.
@@ -271,23 +270,19 @@ __device__ void contact_entry(const ParticleView& p, const NeighborView& nb, con
 struct ContactWork {
     const int4* cell = nullptr;  // {i, slot (-1: walls), partner, 0}; nullptr: the whole table
     const int* size = nullptr;   // on the device, set by the last build
-    bool dynamic = false;        // persistent kernel: chunks taken from a counter, not fixed shares
 };
 
-// The persistent kernel's contact pass over the work list. Fixed shares (cell u to thread
-// u mod threads) leave the pass waiting on the warps that drew the expensive cells (walls near
-// the rotating bottom and the rim, touching slots); taking chunks of 32 cells from a counter as
-// warps get free balances that (measured: within noise for one run, +2-4 % for a batch;
-// bench/RESULTS.md). Who computes a cell never changes its result: the same bits.
+// The persistent kernel's contact pass over the work list: warps take chunks of 32 entries from
+// a counter as they get free, so that the pass does not wait on the warps that drew the
+// expensive entries (walls near the rotating bottom and the rim, touching slots). Who computes an
+// entry never changes its result: the same bits. Fixed shares (entry u to thread u mod threads)
+// were within noise for one run and 2-4 % slower for a batch, and a second walk inlined beside
+// this one (fixed shares, the whole table) made the kernel spill; the table walk is left to the
+// graph variant (bench/RESULTS.md).
 constexpr int kWorkChunk = 32;
 
 __device__ void persistent_contact_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
-                                        const ContactWork& work, long long cells, unsigned long long* handed_out,
-                                        long long tid, long long nthreads) {
-    if (!work.dynamic) {
-        for (long long u = tid; u < cells; u += nthreads) contact_entry(p, nb, runs, work.cell[u], dt);
-        return;
-    }
+                                        const ContactWork& work, long long cells, unsigned long long* handed_out) {
     const unsigned int lane = threadIdx.x & 31;
     for (;;) {  // warp-uniform: every lane has the same base
         unsigned long long base = 0;
@@ -342,15 +337,9 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
     const long long nthreads = static_cast<long long>(grid.size());
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
-    const int columns = contact_columns(nb);
-    const ColumnCursor start = column_cursor(tid, nthreads, p.n);
-    const long long cells = work.cell ? *work.size : 0;  // the lists do not change inside the kernel
+    const long long cells = *work.size;  // the lists do not change inside the kernel
     for (;;) {
-        if (work.cell) {
-            persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8], tid, nthreads);
-        } else {
-            for (ColumnCursor cell = start; cell.column < columns; advance(cell)) contact_cell(p, nb, runs, cell.i, cell.column, dt);
-        }
+        persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8]);
         grid.sync();
         ++done;
         if (tid == 0) {
@@ -439,14 +428,14 @@ public:
         check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
         // The default is the persistent kernel over the work list (the fastest, bench/RESULTS.md);
         // the others are kept for comparisons: SILO_CUDA_CONDITIONAL_GRAPH=1 (graph kernels per
-        // step, the rebuild a conditional node), SILO_CUDA_TABLE=1 (the contact pass walks the
-        // whole table instead of the work list), SILO_CUDA_UNFUSED=1 (begin and finish apart),
-        // SILO_CUDA_PLAIN_GRAPH=1 (every rebuild kernel launched each step, returning early).
+        // step, the rebuild a conditional node), SILO_CUDA_TABLE=1 (graph kernels whose contact
+        // pass walks the whole table instead of the work list), SILO_CUDA_UNFUSED=1 (begin and
+        // finish apart), SILO_CUDA_PLAIN_GRAPH=1 (every rebuild kernel launched each step,
+        // returning early).
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
         use_work_list_ = std::getenv("SILO_CUDA_TABLE") == nullptr;
-        dynamic_split_ = std::getenv("SILO_CUDA_STATIC_SPLIT") == nullptr;
-        persistent_ = use_conditional_ && fuse_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
+        persistent_ = use_conditional_ && fuse_ && use_work_list_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
         control_.resize(9);
         overflow_.resize(1);
     }
@@ -719,7 +708,7 @@ private:
 
     ContactWork contact_work() const {
         if (!use_work_list_) return {};
-        return {work_.data(), work_chunk_start_.data() + work_chunks(nview(false), blocks_for(n_), kThreads), dynamic_split_};
+        return {work_.data(), work_chunk_start_.data() + work_chunks(nview(false), blocks_for(n_), kThreads)};
     }
 
     // The contact pass. Over the work list its size is only known on the device: the grid covers
@@ -955,7 +944,6 @@ private:
     bool fuse_ = true;
     bool persistent_ = true;     // k_steps_persistent, unless a comparison variant is asked for
     bool use_work_list_ = true;  // the contact pass over the work list (SILO_CUDA_TABLE=1: the table)
-    bool dynamic_split_ = true;  // persistent kernel: warps take the work list in chunks (SILO_CUDA_STATIC_SPLIT=1: fixed shares)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
     bool forces_valid_ = false;

@@ -7,3 +7,12 @@
 #else
 #define SILO_HD inline
 #endif
+
+// A rarely taken and register-hungry path (the rim contact): a real call on the GPU, so that its
+// registers are not reserved across the whole kernel that contains it (the contact pass spilled
+// once the rim search grew). The host compiler decides for itself; the arithmetic is the same.
+#if defined(__CUDACC__)
+#define SILO_HD_COLD __host__ __device__ __noinline__ inline
+#else
+#define SILO_HD_COLD inline
+#endif

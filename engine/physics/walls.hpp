@@ -77,7 +77,7 @@ SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry
 // Orifice rim contact: the closest point of the core segment to the rim circle. Counted only
 // where that point lies over the hole; over the plate the plane contact of the end spheres
 // already supports the particle, and counting the rim too would double the support.
-SILO_HD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
+SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
                                    const BodyState& a, Vec3& history, double dt) {
     const double R = g.orifice_radius;
     if (R <= 0.0) {
@@ -140,7 +140,9 @@ struct WallSum {
     double max_overlap;
 };
 
-SILO_HD WallSum wall_contacts(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
+// A call on the GPU (SILO_HD_COLD): inlined, its registers counted against the pair contacts
+// of the same kernel and the contact pass spilled (bench/RESULTS.md).
+SILO_HD_COLD WallSum wall_contacts(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
                               bool exited, Vec3* history, ContactOutcome* outcomes, double dt) {
     WallSum sum{zero3(), zero3(), 0.0};
     // Most particles touch no wall: a bounding-sphere test skips the contact geometry.
