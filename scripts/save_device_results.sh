@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Files the results of one bench/device_check.sh call into bench/results/: the bench JSON of
+# each variant and baseline, the test verdicts and the Nsight Compute extracts, named
+# gpu-<card>-<variant>-<commit>.*, and prints the figures of each bench as one line.
+# Usage: scripts/save_device_results.sh FILES_AT COMMIT   (FILES_AT: the run's files_at folder)
+set -euo pipefail
+from=$1
+commit=$2
+cd "$(dirname "$0")/.."
+work=$(mktemp -d)
+tar xzf "$from/device_check.tgz" -C "$work"
+card=$(grep -qi h200 "$work/gpu.txt" && echo h200 || echo h100)
+dest=bench/results
+save() { [ -f "$work/$1" ] && cp "$work/$1" "$dest/gpu-$card-$2-$commit.${1##*.}"; true; }
+save bench.json persistent
+save bench_graph.json graph
+save bench_table.json table
+for f in "$work"/bench_base_*.json; do
+  [ -f "$f" ] || continue
+  tag=$(basename "$f" .json); save "$(basename "$f")" "${tag#bench_}"
+done
+for f in "$work"/*test_*.txt; do
+  [ -f "$f" ] || continue
+  echo "$(basename "$f"): $(grep -E '^\[  (PASSED|FAILED) ' "$f" | tr '\n' ' ')"
+done > "$dest/gpu-$card-tests-$commit.txt"
+grep -h "ERROR SUMMARY" "$work"/sanitizer*.txt >> "$dest/gpu-$card-tests-$commit.txt" 2>/dev/null || true
+extract() {  # the per-kernel headline metrics of an ncu report
+  grep -E "^  [^ ].*\(|Duration|Elapsed Cycles|SM Active|DRAM Throughput|L2 Hit|Registers Per|Achieved Occ|Active Threads|Warp Cycles" "$1" || true
+}
+[ -f "$work/ncu.txt" ] && extract "$work/ncu.txt" > "$dest/gpu-$card-ncu-static-$commit.txt"
+[ -f "$work/ncu_discharge.txt" ] && extract "$work/ncu_discharge.txt" > "$dest/gpu-$card-ncu-discharge-$commit.txt"
+[ -f "$work/ncu_batch.txt" ] && extract "$work/ncu_batch.txt" > "$dest/gpu-$card-ncu-batch8-$commit.txt"
+python3 - "$work" <<'PY'
+import glob, json, os, sys
+for f in sorted(glob.glob(os.path.join(sys.argv[1], "bench*.json"))):
+    try:
+        d = json.load(open(f))
+    except ValueError:
+        print(os.path.basename(f), "unreadable"); continue
+    b, s, q = d.get("batch", {}), d.get("single_static", {}), d.get("single_discharge", {})
+    print(f"{os.path.basename(f):28s} {d.get('device','?')}: floor {d.get('floor_step_us',0):.2f} us, "
+          f"static {s.get('us_per_step',0):.2f} us, discharge {q.get('us_per_step',0):.2f} us, "
+          f"batch {b.get('particle_steps_per_s',0):.3e}, {b.get('gpu_mb_per_run',0):.1f} MB/run, "
+          f"batch==alone {b.get('run1_equals_alone')}, deterministic {d.get('gpu_deterministic')}, "
+          f"cpu-gpu {d.get('cpu_gpu_max_position_difference_m')} m")
+PY
+cat "$dest/gpu-$card-tests-$commit.txt"
+rm -rf "$work"
