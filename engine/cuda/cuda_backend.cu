@@ -330,18 +330,31 @@ __device__ double read_displacement_word(const unsigned long long* w) {
     return __longlong_as_double(static_cast<long long>(*reinterpret_cast<const volatile unsigned long long*>(w)));
 }
 
+// Where the persistent kernel's time goes (SILO_CUDA_PHASE_TIMES=1, diagnostics only): thread 0
+// stamps the global timer (ns) as it leaves each of the two barriers of step d, at
+// phase_ns[2 (d mod kPhaseRing)] and [... + 1]; stores only, nothing on the step's path waits.
+constexpr int kPhaseRing = 4096;
+__device__ unsigned long long global_ns() {
+    unsigned long long t;
+    asm volatile("mov.u64 %0, %%globaltimer;" : "=l"(t));
+    return t;
+}
+
 __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
-                                   double limit2, cudaGraphConditionalHandle loop, ContactWork work) {
+                                   double limit2, cudaGraphConditionalHandle loop, ContactWork work,
+                                   unsigned long long* phase_ns) {
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const long long cells = *work.size;  // the lists do not change inside the kernel
+    const bool timed = phase_ns != nullptr && tid == 0;
     for (;;) {
         persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8]);
         grid.sync();
         ++done;
+        if (timed) phase_ns[2 * (done % kPhaseRing)] = global_ns();
         if (tid == 0) {
             // Nobody reads these words until the next barrier: the rebuild before this pass is
             // counted and the words it was decided by are cleared (the kernel's begins use words
@@ -366,6 +379,7 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
         if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
         grid.sync();
+        if (timed) phase_ns[2 * (done % kPhaseRing) + 1] = global_ns();
         if (read_displacement_word(word) > limit2) {  // the same value for every thread: all leave
             if (tid == 0) c.word[1] = 1ULL;  // the while loop's rebuild kernels run, then this again
             return;
@@ -438,8 +452,13 @@ public:
         persistent_ = use_conditional_ && fuse_ && use_work_list_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
         control_.resize(9);
         overflow_.resize(1);
+        if (persistent_ && std::getenv("SILO_CUDA_PHASE_TIMES")) {
+            phase_ns_.resize(2 * kPhaseRing);
+            phase_ns_.zero();
+        }
     }
     ~CudaBackend() override {
+        report_phase_times();
         for (auto& [key, exec] : graphs_) cudaGraphExecDestroy(exec);
         cudaStreamDestroy(stream_);
         cudaStreamDestroy(side_);
@@ -826,8 +845,37 @@ private:
         cfg.attrs = attr;
         cfg.numAttrs = 1;
         check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, control(),
-                                 limit2(), loop, contact_work()),
+                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr),
               "persistent kernel");
+    }
+
+    // SILO_CUDA_PHASE_TIMES=1: the persistent kernel's phases, medians over the last steps of
+    // this backend (the ring of stamps), on stderr (bench_gpu). The contact pass of step d runs
+    // from the particle barrier of d - 1 to its own barrier; steps with a rebuild or a kernel
+    // entry between them are not consecutive stamps and fall out of the median's middle.
+    void report_phase_times() const noexcept {
+        if (!phase_ns_.size()) return;
+        std::vector<unsigned long long> t;
+        try {
+            phase_ns_.download(t);
+        } catch (...) {
+            return;
+        }
+        std::vector<double> contact, particle;
+        for (int d = 0; d < kPhaseRing; ++d) {
+            const int prev = (d + kPhaseRing - 1) % kPhaseRing;
+            const unsigned long long a = t[2 * d], b = t[2 * d + 1], b_prev = t[2 * prev + 1];
+            if (a == 0 || b < a) continue;
+            particle.push_back(1e-3 * static_cast<double>(b - a));
+            if (b_prev != 0 && a > b_prev) contact.push_back(1e-3 * static_cast<double>(a - b_prev));
+        }
+        const auto median = [](std::vector<double> v) {
+            if (v.empty()) return 0.0;
+            std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+            return v[v.size() / 2];
+        };
+        std::fprintf(stderr, "cuda phase times (median of %zu steps, %d particles): contact pass + barrier %.2f us, particle pass + barrier %.2f us\n",
+                     particle.size(), n_, median(contact), median(particle));
     }
 
     cudaGraphExec_t graph_of_steps(int steps) {
@@ -961,6 +1009,7 @@ private:
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
+    DeviceBuffer<unsigned long long> phase_ns_;  // SILO_CUDA_PHASE_TIMES=1 only (report_phase_times)
     DeviceBuffer<int> overflow_;
     DeviceBuffer<int4> work_;                                 // the contact pass's entries (contact_entry)
     DeviceBuffer<int> work_chunk_count_, work_chunk_start_;   // its build; the last start is its size
