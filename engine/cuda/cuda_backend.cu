@@ -342,10 +342,15 @@ __device__ unsigned long long global_ns() {
 
 __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop, ContactWork work,
-                                   unsigned long long* phase_ns) {
+                                   unsigned long long* phase_ns, bool spread) {
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
+    // The particle pass's first index: the grid's thread rank, or (spread, SILO_CUDA_SPREAD=1)
+    // warp-major over the blocks, so that a pass of fewer particles than threads puts one warp
+    // in each block before a second in any (every SM gets a share, whatever the block placement).
+    const long long first = spread ? (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31)
+                                   : tid;
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const long long cells = *work.size;  // the lists do not change inside the kernel
@@ -365,12 +370,12 @@ __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p
             c.word[8] = 0ULL;  // the pass is over; the next starts after the next barrier
         }
         if (done == end) {
-            for (long long i = tid; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
+            for (long long i = first; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
             if (tid == 0) cudaGraphSetConditional(loop, 0u);
             return;
         }
         double d2 = 0.0;
-        for (long long i = tid; i < p.n; i += nthreads) {
+        for (long long i = first; i < p.n; i += nthreads) {
             finish_step(p, nb, runs, static_cast<int>(i), dt, true);
             begin_step(p, runs, static_cast<int>(i), dt, done + 1);
             d2 = fmax(d2, p.displacement2[i]);
@@ -845,7 +850,7 @@ private:
         cfg.attrs = attr;
         cfg.numAttrs = 1;
         check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, control(),
-                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr),
+                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr, spread_),
               "persistent kernel");
     }
 
@@ -1009,6 +1014,7 @@ private:
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
+    bool spread_ = std::getenv("SILO_CUDA_SPREAD") != nullptr;  // the persistent particle pass warp-major over blocks
     DeviceBuffer<unsigned long long> phase_ns_;  // SILO_CUDA_PHASE_TIMES=1 only (report_phase_times)
     DeviceBuffer<int> overflow_;
     DeviceBuffer<int4> work_;                                 // the contact pass's entries (contact_entry)
