@@ -239,15 +239,12 @@ public:
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         wall_sum_.assign(n, WallSum{});
-        kinematics_.assign(n, Kinematics{});
         size_pair_scratch();
     }
 
     void advance(std::int64_t steps, PhaseTimes& t) {
         const int n = s_.size();
         if (!s_.forces_valid) {
-            const ParticleView p = particle_view();
-            for (int i = 0; i < n; ++i) pack_kinematics(p, i);
             if (s_.capacity == 0) rebuild(t);
             evaluate_forces(false, t);
             s_.forces_valid = true;
@@ -286,8 +283,7 @@ public:
 
 private:
     ParticleView particle_view() {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), nullptr, wall_sum_.data(),
-                                  kinematics_.data());
+        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), nullptr, wall_sum_.data());
     }
 
     NeighborView neighbor_view() {
@@ -346,7 +342,6 @@ private:
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
     std::vector<WallSum> wall_sum_;
-    std::vector<Kinematics> kinematics_;
     std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
     std::vector<double> pair_overlap_;
     HostListBuilder lists_;

@@ -103,7 +103,6 @@ int main(int argc, char** argv) {
                    : std::getenv("SILO_CUDA_CONDITIONAL_GRAPH")  ? "conditional graph (v3)"
                                                                  : "persistent (default)";
     if (std::getenv("SILO_CUDA_TABLE")) r["variant"] = r["variant"].get<std::string>() + ", whole table";
-    if (std::getenv("SILO_CUDA_SPREAD")) r["variant"] = r["variant"].get<std::string>() + ", spread particle pass";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
     if (!no_floor && !batch_only && !discharge_only) {

@@ -16,11 +16,11 @@ FINAL_OUT=$OUT
 OUT=/tmp/silo-device-check
 mkdir -p "$OUT" "$FINAL_OUT"
 # A call may run 10 minutes: stages that would not fit in SILO_DEVICE_BUDGET_S (default 540 s)
-# are skipped, in this order of importance: bench, graph, table, spread and base benches, tests,
-# memcheck, ncu. SILO_DEVICE_STAGES (default "bench graph table spread base tests memcheck ncu")
+# are skipped, in this order of importance: bench, graph, table and base benches, tests,
+# memcheck, ncu. SILO_DEVICE_STAGES (default "bench graph table base tests memcheck ncu")
 # picks stages, e.g. "tests memcheck ncu" for a second call.
 BUDGET=${SILO_DEVICE_BUDGET_S:-540}
-STAGES=" ${SILO_DEVICE_STAGES:-bench graph table spread base tests memcheck ncu} "
+STAGES=" ${SILO_DEVICE_STAGES:-bench graph table base tests memcheck ncu} "
 # stage NAME SECONDS: true when NAME is asked for and SECONDS more fit in the budget.
 stage() {
   case $STAGES in *" $1 "*) ;; *) return 1 ;; esac
@@ -46,12 +46,6 @@ if stage table 100; then
   SILO_CUDA_TABLE=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-table --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
     > "$OUT/bench_table.json" 2> "$OUT/bench_table.err"
   echo "bench table rc=$?"; cat "$OUT/bench_table.json"; tail -3 "$OUT/bench_table.err"; save
-fi
-# The persistent particle pass warp-major over the blocks (SILO_CUDA_SPREAD=1).
-if stage spread 60; then
-  SILO_CUDA_SPREAD=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-spread --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
-    > "$OUT/bench_spread.json" 2> "$OUT/bench_spread.err"
-  echo "bench spread rc=$?"; cat "$OUT/bench_spread.json"; tail -3 "$OUT/bench_spread.err"; save
 fi
 # A baseline binary (an older commit's bench_gpu, copied to .device/base/ by hand): an A/B on
 # the same card in the same call.

@@ -13,14 +13,6 @@ namespace silo {
 
 enum ParticleStatus : std::uint8_t { kActive = 1, kExited = 2 };
 
-// What the contact laws read of a particle, packed: 96 bytes on a 32-byte boundary, so that
-// fetching a partner touches three 32-byte sectors (GPU) or two cache lines (CPU) instead of
-// about six sectors spread over four arrays. Written by begin_step (and pack_kinematics before
-// a force evaluation that follows no begin_step); read only through body_of.
-struct alignas(32) Kinematics {
-    Vec3 x, axis, v, omega;
-};
-
 struct ParticleView {
     int n = 0;
     Vec3* x = nullptr;      // centre (run-local coordinates)
@@ -42,7 +34,6 @@ struct ParticleView {
     Vec3* wall_history = nullptr;     // n * kWallSlots
     ContactOutcome* wall_record = nullptr;  // n * kWallSlots, written only when non-null
     WallSum* wall_sum = nullptr;            // this evaluation's wall contacts, per particle
-    Kinematics* kinematics = nullptr;       // x, axis, v, omega packed for the contact pass
 };
 
 // Half neighbour list: for particle i the partners j > i within reach + skin, sorted by j, with

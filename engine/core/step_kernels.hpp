@@ -15,15 +15,11 @@
 
 namespace silo {
 
-// The body the contact laws see: the packed kinematics of the current evaluation.
+// The body the contact laws see. (A packed copy of x, axis, v, omega written by each begin_step,
+// 571d420, made the GPU's particle pass 5 us slower and the contact pass no faster: removed.)
 SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
-    const Kinematics& k = p.kinematics[i];
-    return {k.x, k.axis, k.v, k.omega, rp.shape.half_axis, rp.shape.radius};
+    return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
 }
-
-// Packs particle i's kinematics for a force evaluation that no begin_step precedes (the first
-// one after an upload or a restore).
-SILO_HD void pack_kinematics(const ParticleView& p, int i) { p.kinematics[i] = {p.x[i], p.axis[i], p.v[i], p.omega[i]}; }
 
 // First half of the step. `next_step` is the index of the step being completed (its end time is
 // next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
@@ -55,9 +51,7 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     p.q[i] = q;
     p.L[i] = L;
     p.axis[i] = axis;
-    const Vec3 omega = angular_velocity(axis, L, I);
-    p.omega[i] = omega;
-    p.kinematics[i] = {x, axis, v, omega};
+    p.omega[i] = angular_velocity(axis, L, I);
 
     const double ro = rp.silo.orifice_radius;
     if ((p.status[i] & kExited) == 0 && ro > 0.0 && z_before >= 0.0 && x.z < 0.0 &&

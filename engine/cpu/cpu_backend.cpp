@@ -60,7 +60,6 @@ public:
         max_overlap_.assign(n, 0.0);
         wall_record_.assign(n * kWallSlots, no_contact());
         wall_sum_.assign(n, WallSum{});
-        kinematics_.assign(n, Kinematics{});
         size_pair_scratch();
     }
 
@@ -69,8 +68,6 @@ public:
     void advance(std::int64_t steps, bool record_last) override {
         const int n = s_.size();
         if (!s_.forces_valid) {
-            const ParticleView p = particle_view(false);
-            for (int i = 0; i < n; ++i) pack_kinematics(p, i);
             if (s_.capacity == 0) rebuild();
             evaluate_forces(false, record_last && steps == 0);
             s_.forces_valid = true;
@@ -115,7 +112,7 @@ public:
 private:
     ParticleView particle_view(bool record) {
         return host_particle_view(s_, displacement2_.data(), max_overlap_.data(),
-                                  record ? wall_record_.data() : nullptr, wall_sum_.data(), kinematics_.data());
+                                  record ? wall_record_.data() : nullptr, wall_sum_.data());
     }
 
     NeighborView neighbor_view(bool record) {
@@ -159,7 +156,6 @@ private:
     std::vector<double> pair_overlap_;
     std::vector<ContactOutcome> wall_record_;
     std::vector<WallSum> wall_sum_;
-    std::vector<Kinematics> kinematics_;
     HostListBuilder lists_;
 };
 

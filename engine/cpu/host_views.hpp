@@ -7,7 +7,7 @@
 namespace silo {
 
 inline ParticleView host_particle_view(SimState& s, double* displacement2, double* max_overlap,
-                                       ContactOutcome* wall_record, WallSum* wall_sum, Kinematics* kinematics) {
+                                       ContactOutcome* wall_record, WallSum* wall_sum) {
     ParticleView p;
     p.n = s.size();
     p.x = s.x.data();
@@ -29,7 +29,6 @@ inline ParticleView host_particle_view(SimState& s, double* displacement2, doubl
     p.wall_history = s.wall_history.data();
     p.wall_record = wall_record;
     p.wall_sum = wall_sum;
-    p.kinematics = kinematics;
     return p;
 }
 

@@ -100,11 +100,6 @@ __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams*
     reduce_displacement_and_decide(d2, c, limit2, branch, 1);
 }
 
-__global__ void k_pack_kinematics(ParticleView p) {
-    const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < p.n) pack_kinematics(p, i);
-}
-
 __global__ void k_rb_clear(Control c, double limit2, int* cell_count, int ncells) {
     if (!rebuild_needed(c, limit2)) return;
     for (int k = blockIdx.x * blockDim.x + threadIdx.x; k < ncells; k += gridDim.x * blockDim.x)
@@ -342,15 +337,15 @@ __device__ unsigned long long global_ns() {
 
 __global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop, ContactWork work,
-                                   unsigned long long* phase_ns, bool spread) {
+                                   unsigned long long* phase_ns) {
     cg::grid_group grid = cg::this_grid();
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
-    // The particle pass's first index: the grid's thread rank, or (spread, SILO_CUDA_SPREAD=1)
-    // warp-major over the blocks, so that a pass of fewer particles than threads puts one warp
-    // in each block before a second in any (every SM gets a share, whatever the block placement).
-    const long long first = spread ? (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31)
-                                   : tid;
+    // The particle pass's first index, warp-major over the blocks: a pass of fewer particles
+    // than threads puts one warp in each block before a second in any, so that every SM gets a
+    // share. By grid rank (particles 0..10k on the first 79 of 528 blocks, evidently placed
+    // several to an SM) the particle pass of a 10k run took 17.5 us instead of 11.3 (H100).
+    const long long first = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const long long cells = *work.size;  // the lists do not change inside the kernel
@@ -485,7 +480,6 @@ public:
         max_overlap_.resize(n_); max_overlap_.zero();
         wall_record_.resize(static_cast<std::size_t>(n_) * kWallSlots);
         wall_sum_.resize(n_);
-        kinematics_.resize(n_);
         setup_grid(s);
         // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
         int capacity = std::max(s.capacity, 24);
@@ -673,7 +667,6 @@ private:
         p.max_overlap = max_overlap_.data(); p.wall_history = wall_history_.data();
         p.wall_record = record ? wall_record_.data() : nullptr;
         p.wall_sum = wall_sum_.data();
-        p.kinematics = kinematics_.data();
         return p;
     }
 
@@ -850,7 +843,7 @@ private:
         cfg.attrs = attr;
         cfg.numAttrs = 1;
         check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, control(),
-                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr, spread_),
+                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr),
               "persistent kernel");
     }
 
@@ -927,7 +920,6 @@ private:
 
     void run_steps(std::int64_t steps, bool record_last) {
         if (!forces_valid_) {
-            k_pack_kinematics<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false));
             launch_rebuild_and_forces(false, record_last && steps == 0);
             forces_valid_ = true;
         }
@@ -1009,12 +1001,10 @@ private:
     DeviceBuffer<double> disp2_, max_overlap_, pov_;
     DeviceBuffer<ContactOutcome> wall_record_;
     DeviceBuffer<WallSum> wall_sum_;  // the contact pass's wall results, read by the particle kernel
-    DeviceBuffer<Kinematics> kinematics_;  // x, axis, v, omega packed by each begin for the contact pass
     DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
-    bool spread_ = std::getenv("SILO_CUDA_SPREAD") != nullptr;  // the persistent particle pass warp-major over blocks
     DeviceBuffer<unsigned long long> phase_ns_;  // SILO_CUDA_PHASE_TIMES=1 only (report_phase_times)
     DeviceBuffer<int> overflow_;
     DeviceBuffer<int4> work_;                                 // the contact pass's entries (contact_entry)
