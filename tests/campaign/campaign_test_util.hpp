@@ -19,31 +19,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/common/temp_dir.hpp"
+
 extern char** environ;
 
 namespace silo::campaign::test {
 
 namespace fs = std::filesystem;
 
-class TempDir {
-public:
-    TempDir() {
-        std::string pattern = (fs::temp_directory_path() / "silo_campaign_test.XXXXXX").string();
-        if (!mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
-        path_ = pattern;
-    }
-    ~TempDir() {
-        if (!std::getenv("SILO_KEEP_TEST_DIRS")) {
-            std::error_code ignored;
-            fs::remove_all(path_, ignored);
-        }
-    }
-    const fs::path& path() const { return path_; }
-    fs::path operator/(const std::string& name) const { return path_ / name; }
-
-private:
-    fs::path path_;
-};
+using silo::test::TempDir;
 
 inline void write_file(const fs::path& path, const std::string& text) {
     std::ofstream out(path);

@@ -21,6 +21,8 @@
 #include "db/sqlite.hpp"
 #include "db/timestamp.hpp"
 
+#include "tests/common/temp_dir.hpp"
+
 namespace silo::db {
 namespace {
 
@@ -28,23 +30,7 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using nlohmann::json;
 
-// A fresh directory per test, removed with everything in it (database, -wal, -shm).
-class TempDir {
-public:
-    TempDir() {
-        static int counter = 0;
-        path_ = fs::temp_directory_path() /
-                ("silo_db_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-        fs::remove_all(path_);
-        fs::create_directories(path_);
-    }
-    ~TempDir() { fs::remove_all(path_); }
-    fs::path operator/(const std::string& name) const { return path_ / name; }
-    const fs::path& path() const { return path_; }
-
-private:
-    fs::path path_;
-};
+using silo::test::TempDir;
 
 // A clock the test moves by hand, for heartbeats and staleness.
 struct FakeClock {

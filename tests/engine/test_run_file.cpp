@@ -22,33 +22,14 @@
 #include <string>
 #include <vector>
 
+#include "tests/common/temp_dir.hpp"
+
 namespace fs = std::filesystem;
 using namespace silo;
 
 namespace {
 
-// A fresh directory under the system temp dir, removed with everything in it at the end.
-class TempDir {
-public:
-    TempDir() {
-        static std::atomic<int> counter{0};
-        std::random_device entropy;
-        path_ = fs::temp_directory_path() /
-                ("silo_test_run_file_" + std::to_string(::getpid()) + "_" +
-                 std::to_string(counter++) + "_" + std::to_string(entropy()));
-        fs::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::remove_all(path_, ignored);
-    }
-    TempDir(const TempDir&) = delete;
-    TempDir& operator=(const TempDir&) = delete;
-    std::string file(const std::string& name) const { return (path_ / name).string(); }
-
-private:
-    fs::path path_;
-};
+using silo::test::TempDir;
 
 // ---- Exact comparison: doubles by their bits, so -0.0, denormals and the last ulp count.
 
@@ -213,7 +194,7 @@ std::string read_text(const std::string& path) {
 
 TEST(RunFile, RoundTripsEverythingExactly) {
     TempDir dir;
-    const std::string path = dir.file("run.h5");
+    const std::string path = dir.sub("run.h5");
     const RunData d = make_run_data();
     {
         RunFileWriter writer = create_run_file(path);
@@ -255,7 +236,7 @@ TEST(RunFile, RoundTripsEverythingExactly) {
 
 TEST(RunFile, StoresTheVersionAndCompressesInChunks) {
     TempDir dir;
-    const std::string path = dir.file("run.h5");
+    const std::string path = dir.sub("run.h5");
     {
         RunFileWriter writer = create_run_file(path);
         writer.write_snapshot(make_snapshot(1, 10, 5, 0.0, 0));
@@ -296,7 +277,7 @@ TEST(RunFile, StoresTheVersionAndCompressesInChunks) {
 
 TEST(RunFile, CreateRefusesAnExistingFile) {
     TempDir dir;
-    const std::string path = dir.file("run.h5");
+    const std::string path = dir.sub("run.h5");
     {
         RunFileWriter writer = create_run_file(path);
         writer.append_exits(make_exits(1, 3));
@@ -309,7 +290,7 @@ TEST(RunFile, CreateRefusesAnExistingFile) {
     }
     EXPECT_EQ(RunFileReader(path).exits().size(), 3u);  // untouched
 
-    const std::string other = dir.file("notes.h5");
+    const std::string other = dir.sub("notes.h5");
     std::ofstream(other) << "not an HDF5 file";
     EXPECT_THROW(create_run_file(other), std::runtime_error);
     EXPECT_EQ(read_text(other), "not an HDF5 file");
@@ -317,7 +298,7 @@ TEST(RunFile, CreateRefusesAnExistingFile) {
 
 TEST(RunFile, BadArgumentsLeaveNoFileBehind) {
     TempDir dir;
-    const std::string path = dir.file("run.h5");
+    const std::string path = dir.sub("run.h5");
     EXPECT_THROW(RunFileWriter::create(path, kConfig, kParticle, {"time", "time"}),
                  std::invalid_argument);
     EXPECT_THROW(RunFileWriter::create(path, kConfig, kParticle, {"time", "a/b"}),
@@ -341,8 +322,8 @@ TEST(RunFile, BadArgumentsLeaveNoFileBehind) {
 // checkpoint. The file must end up as if the run had never been interrupted.
 TEST(RunFile, ReopenTruncatesExactlyAndContinuesLikeAStraightRun) {
     TempDir dir;
-    const std::string straight = dir.file("straight.h5");
-    const std::string resumed = dir.file("resumed.h5");
+    const std::string straight = dir.sub("straight.h5");
+    const std::string resumed = dir.sub("resumed.h5");
     const RunData d = make_run_data();
     {
         RunFileWriter writer = create_run_file(straight);
@@ -384,7 +365,7 @@ TEST(RunFile, ReopenTruncatesExactlyAndContinuesLikeAStraightRun) {
 
 TEST(RunFile, ReopenToZeroAndRefusingAnExtentTheFileNeverReached) {
     TempDir dir;
-    const std::string path = dir.file("run.h5");
+    const std::string path = dir.sub("run.h5");
     const RunData d = make_run_data();
     {
         RunFileWriter writer = create_run_file(path);
@@ -399,13 +380,13 @@ TEST(RunFile, ReopenToZeroAndRefusingAnExtentTheFileNeverReached) {
             EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
         }
     }
-    EXPECT_THROW(RunFileWriter::reopen(dir.file("missing.h5"), {}), std::runtime_error);
+    EXPECT_THROW(RunFileWriter::reopen(dir.sub("missing.h5"), {}), std::runtime_error);
     {
         RunFileWriter writer = RunFileWriter::reopen(path, RunFileExtent{});
         EXPECT_EQ(writer.extent().exits, 0);
         write_part(writer, d.exits_before, d.rows_before, d.snapshots_before);
     }
-    const std::string straight = dir.file("straight.h5");
+    const std::string straight = dir.sub("straight.h5");
     {
         RunFileWriter writer = create_run_file(straight);
         write_part(writer, d.exits_before, d.rows_before, d.snapshots_before);
@@ -417,10 +398,10 @@ TEST(RunFile, SameOutputGivesTheSameBytes) {
     TempDir dir;
     const RunData d = make_run_data();
     for (const char* name : {"a.h5", "b.h5"}) {
-        RunFileWriter writer = create_run_file(dir.file(name));
+        RunFileWriter writer = create_run_file(dir.sub(name));
         write_part(writer, d.exits_before, d.rows_before, d.snapshots_before);
     }
-    EXPECT_TRUE(read_text(dir.file("a.h5")) == read_text(dir.file("b.h5")));
+    EXPECT_TRUE(read_text(dir.sub("a.h5")) == read_text(dir.sub("b.h5")));
 }
 
 // Whether an absolute path names an object of the file, checked link by link (H5Lexists on a
@@ -462,8 +443,8 @@ int count_of(const std::string& text, const std::string& what) {
 
 TEST(RunFile, XdmfSidecarListsEverySnapshotWithExistingDatasets) {
     TempDir dir;
-    const std::string path = dir.file("run.h5");
-    const std::string xdmf = dir.file("run.xdmf");
+    const std::string path = dir.sub("run.h5");
+    const std::string xdmf = dir.sub("run.xdmf");
     const RunData d = make_run_data();
     {
         RunFileWriter writer = create_run_file(path);
@@ -515,7 +496,7 @@ TEST(RunFile, XdmfSidecarListsEverySnapshotWithExistingDatasets) {
 
 TEST(RunFile, ErrorsNameTheFileAndTheObject) {
     TempDir dir;
-    const std::string missing = dir.file("missing.h5");
+    const std::string missing = dir.sub("missing.h5");
     try {
         RunFileReader reader(missing);
         FAIL();
@@ -524,7 +505,7 @@ TEST(RunFile, ErrorsNameTheFileAndTheObject) {
     }
 
     // An HDF5 file that is not a run file.
-    const std::string foreign = dir.file("foreign.h5");
+    const std::string foreign = dir.sub("foreign.h5");
     H5Fclose(H5Fcreate(foreign.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT));
     RunFileReader reader(foreign);
     try {

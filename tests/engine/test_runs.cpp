@@ -43,6 +43,8 @@
 #include "engine/run/run_driver.hpp"
 #include "tests/engine/backend_param.hpp"
 
+#include "tests/common/temp_dir.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace silo;
@@ -52,33 +54,7 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Helpers
 
-// A fresh directory under the system temp dir, removed at the end (kept when
-// SILO_KEEP_TEST_DIRS is set, for post-mortems).
-class TempDir {
-public:
-    TempDir() {
-        static std::atomic<int> counter{0};
-        std::random_device entropy;
-        path_ = fs::temp_directory_path() /
-                ("silo_test_runs_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) +
-                 "_" + std::to_string(entropy()));
-        fs::create_directories(path_);
-    }
-    ~TempDir() {
-        if (std::getenv("SILO_KEEP_TEST_DIRS")) {
-            std::printf("kept %s\n", path_.c_str());
-            return;
-        }
-        std::error_code ignored;
-        fs::remove_all(path_, ignored);
-    }
-    TempDir(const TempDir&) = delete;
-    TempDir& operator=(const TempDir&) = delete;
-    std::string sub(const std::string& name) const { return (path_ / name).string(); }
-
-private:
-    fs::path path_;
-};
+using silo::test::TempDir;
 
 // Small CPU-sized systems. The fill gas is a lattice of spacing 1.05 L, so the silo diameter
 // sets how many particles share a layer (and so how tall the gas starts): 9 per layer here.
