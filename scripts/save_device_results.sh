@@ -15,7 +15,6 @@ save() { [ -f "$work/$1" ] && cp "$work/$1" "$dest/gpu-$card-$2-$commit.${1##*.}
 save bench.json persistent
 save bench_graph.json graph
 save bench_table.json table
-save bench_spread.json spread
 for f in "$work"/bench_base_*.json; do
   [ -f "$f" ] || continue
   tag=$(basename "$f" .json); save "$(basename "$f")" "${tag#bench_}"
