@@ -85,15 +85,12 @@ SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactO
 }
 
 // Contact force of the pair (i, j) kept in slot `slot` of i's half list. Partners always belong
-// to i's run (the list build skips other runs), so both bodies take i's run parameters. Most
-// slots are pairs whose centres are beyond reach: decided from the two centres alone, before the
-// axes, velocities and spins are fetched (the same test particle_contact makes: the same result).
+// to i's run (the list build skips other runs), so both bodies take i's run parameters.
 SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int j,
                         int slot, double dt) {
     ContactOutcome o;
-    const RunParams& rp = runs[p.run[i]];
-    const double h = rp.shape.half_axis, r = rp.shape.radius;
-    if (is_active_particle(p, i) && is_active_particle(p, j) && !centres_beyond_reach(p.x[i], h, r, p.x[j], h, r)) {
+    if (is_active_particle(p, i) && is_active_particle(p, j)) {
+        const RunParams& rp = runs[p.run[i]];
         o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, rp, j), nb.history[slot], dt);
     } else {
         nb.history[slot] = zero3();
