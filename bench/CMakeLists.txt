@@ -4,3 +4,9 @@ add_executable(bench_engine bench_engine.cpp)
 target_include_directories(bench_engine PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_engine PRIVATE silo_engine CLI11::CLI11)
 target_compile_options(bench_engine PRIVATE -Wall -Wextra)
+
+# list_stats: slots per particle, list lengths, touching fraction of a checkpoint (JSON).
+add_executable(list_stats list_stats.cpp)
+target_include_directories(list_stats PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(list_stats PRIVATE silo_engine nlohmann_json::nlohmann_json)
+target_compile_options(list_stats PRIVATE -Wall -Wextra)

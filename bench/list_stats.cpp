@@ -1,0 +1,58 @@
+// list_stats: what the neighbour lists of a checkpoint hold, the numbers a GPU work split
+// depends on: slots per particle, the lengths of the half and reverse lists, how many slots
+// touch and how many are beyond the centre bound. Prints JSON.
+//   list_stats STATE.ckpt
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/io/checkpoint.hpp"
+#include "engine/physics/particle_contact.hpp"
+
+int main(int argc, char** argv) {
+    using namespace silo;
+    if (argc != 2) {
+        std::fprintf(stderr, "usage: %s STATE.ckpt\n", argv[0]);
+        return 2;
+    }
+    SimState s;
+    DriverProgress progress;
+    std::string config;
+    read_checkpoint(argv[1], s, progress, config);
+    std::map<int, int> half, reverse;
+    long long slots = 0, beyond = 0, touching = 0;
+    for (int i = 0; i < s.size(); ++i) {
+        ++half[s.count[i]];
+        ++reverse[s.reverse_count[i]];
+        const ShapeProperties& sh = s.runs[s.run[i]].shape;
+        const BodyState a{s.x[i], s.axis[i], s.v[i], s.omega[i], sh.half_axis, sh.radius};
+        for (int k = 0; k < s.count[i]; ++k) {
+            const int j = s.partner[static_cast<std::size_t>(i) * s.capacity + k];
+            const ShapeProperties& sj = s.runs[s.run[j]].shape;
+            const BodyState b{s.x[j], s.axis[j], s.v[j], s.omega[j], sj.half_axis, sj.radius};
+            const double bound = a.radius + b.radius + a.half_axis + b.half_axis;
+            ++slots;
+            beyond += norm2(a.x - b.x) >= bound * bound;
+            touching += closest_approach(a, b).touching;
+        }
+    }
+    nlohmann::json r;
+    r["particles"] = s.size();
+    r["capacity"] = s.capacity;
+    r["slots"] = slots;
+    r["slots_per_particle"] = s.size() ? double(slots) / s.size() : 0.0;
+    r["touching_fraction"] = slots ? double(touching) / slots : 0.0;
+    r["beyond_centre_bound_fraction"] = slots ? double(beyond) / slots : 0.0;
+    // Entry k: how many particles have a list of length k.
+    const auto histogram = [](const std::map<int, int>& h) {
+        std::vector<int> v(h.empty() ? 0 : h.rbegin()->first + 1, 0);
+        for (const auto& [len, m] : h) v[len] = m;
+        return v;
+    };
+    r["half_list_lengths"] = histogram(half);
+    r["reverse_list_lengths"] = histogram(reverse);
+    std::printf("%s\n", r.dump(2).c_str());
+}
