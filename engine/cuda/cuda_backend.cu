@@ -26,6 +26,11 @@ namespace cuda {
 namespace {
 
 constexpr int kThreads = 128;
+// The persistent kernel's blocks: 4 of 128 threads per SM (128 registers a thread). The same
+// threads in fewer, larger blocks make a grid barrier cheaper (fewer blocks to gather); the
+// figures of each shape are in bench/RESULTS.md.
+constexpr int kPersistentThreads = 128;
+constexpr int kPersistentBlocksPerSm = 4;
 constexpr int kScanThreads = 1024;
 constexpr int kStepsPerGraph = 100;
 namespace cg = cooperative_groups;
@@ -335,7 +340,7 @@ __device__ unsigned long long global_ns() {
     return t;
 }
 
-__global__ void __launch_bounds__(kThreads, 4) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
+__global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop, ContactWork work,
                                    unsigned long long* phase_ns) {
     cg::grid_group grid = cg::this_grid();
@@ -828,14 +833,14 @@ private:
     // The persistent kernel, cooperative (its blocks all resident: grid barriers), on `st`.
     void launch_persistent(cudaStream_t st, cudaGraphConditionalHandle loop) {
         int per_sm = 0, sms = 0;
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kThreads, 0), "occupancy");
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kPersistentThreads, 0), "occupancy");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
         const long long work = static_cast<long long>(n_) * contact_columns(nview(false));
         const int blocks = static_cast<int>(std::max<long long>(1, std::min<long long>(static_cast<long long>(per_sm) * sms,
-                                                                                         (work + kThreads - 1) / kThreads)));
+                                                                                         (work + kPersistentThreads - 1) / kPersistentThreads)));
         cudaLaunchConfig_t cfg = {};
         cfg.gridDim = dim3(blocks);
-        cfg.blockDim = dim3(kThreads);
+        cfg.blockDim = dim3(kPersistentThreads);
         cfg.stream = st;
         cudaLaunchAttribute attr[1];
         attr[0].id = cudaLaunchAttributeCooperative;
