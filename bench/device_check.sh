@@ -8,6 +8,9 @@
 # adds the older plain-graph and unfused variants. Results: $OUT/device_check.tgz.
 set -u
 export LD_LIBRARY_PATH=$PWD/.device/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
+# The persistent kernel's phase stamps (stores by one thread; the medians go to each bench's .err,
+# in the order floor, static, discharge, two determinism runs, batch member alone, batch).
+export SILO_CUDA_PHASE_TIMES=${SILO_CUDA_PHASE_TIMES:-1}
 B=.device/bin
 OUT=${OUT:-/tmp/silo-device-out}
 # Everything is written to /tmp/silo-device-check and packed into $OUT/device_check.tgz after each stage (at most 8
@@ -117,4 +120,5 @@ if command -v ncu > /dev/null && stage ncu 90; then
   echo "ncu discharge rc=$?"
   grep -E '^  k_|Duration|DRAM Throughput|L2 Hit|Compute \(SM\) Throughput|Registers Per|Achieved Occupancy|Theoretical Occupancy|Warp Cycles Per Issued|Stall|One or More Eligible' "$OUT/ncu.txt" | head -90
 fi
+grep -H "phase times" "$OUT"/*.err 2>/dev/null | sed "s|$OUT/||"
 save

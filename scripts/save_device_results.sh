@@ -27,6 +27,7 @@ grep -h "ERROR SUMMARY" "$work"/sanitizer*.txt >> "$dest/gpu-$card-tests-$commit
 extract() {  # the per-kernel headline metrics of an ncu report
   grep -E "^  [^ ].*\(|Duration|Elapsed Cycles|SM Active|DRAM Throughput|L2 Hit|Registers Per|Achieved Occ|Active Threads|Warp Cycles" "$1" || true
 }
+grep -H "phase times" "$work"/*.err 2>/dev/null | sed "s|$work/||" > "$dest/gpu-$card-phases-$commit.txt" || rm -f "$dest/gpu-$card-phases-$commit.txt"
 [ -f "$work/ncu.txt" ] && extract "$work/ncu.txt" > "$dest/gpu-$card-ncu-static-$commit.txt"
 [ -f "$work/ncu_discharge.txt" ] && extract "$work/ncu_discharge.txt" > "$dest/gpu-$card-ncu-discharge-$commit.txt"
 [ -f "$work/ncu_batch.txt" ] && extract "$work/ncu_batch.txt" > "$dest/gpu-$card-ncu-batch8-$commit.txt"
