@@ -1,6 +1,7 @@
 // list_stats: what the neighbour lists of a checkpoint hold, the numbers a GPU work split
 // depends on: slots per particle, the lengths of the half and reverse lists, how many slots
-// touch and how many are beyond the centre bound. Prints JSON.
+// touch and how many are beyond the centre bound, and how many wall slots each particle touches
+// (a wall entry of the GPU's contact pass runs its five wall slots in series). Prints JSON.
 //   list_stats STATE.ckpt
 #include <cstdio>
 #include <map>
@@ -10,7 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/io/checkpoint.hpp"
+#include "engine/core/state_view.hpp"
 #include "engine/physics/particle_contact.hpp"
+#include "engine/physics/walls.hpp"
 
 int main(int argc, char** argv) {
     using namespace silo;
@@ -22,13 +25,21 @@ int main(int argc, char** argv) {
     DriverProgress progress;
     std::string config;
     read_checkpoint(argv[1], s, progress, config);
-    std::map<int, int> half, reverse;
+    std::map<int, int> half, reverse, walls_touching;
     long long slots = 0, beyond = 0, touching = 0;
     for (int i = 0; i < s.size(); ++i) {
         ++half[s.count[i]];
         ++reverse[s.reverse_count[i]];
         const ShapeProperties& sh = s.runs[s.run[i]].shape;
         const BodyState a{s.x[i], s.axis[i], s.v[i], s.omega[i], sh.half_axis, sh.radius};
+        const RunParams& rp = s.runs[s.run[i]];
+        int touching_walls = 0;
+        for (int k = 0; k < kWallSlots; ++k) {
+            Vec3 history = s.wall_history[static_cast<std::size_t>(i) * kWallSlots + k];  // a copy: the state is not stepped
+            touching_walls += wall_slot_contact(rp.contact, rp.silo, a, (s.status[i] & kExited) != 0,
+                                                sh.half_axis > 0.0 ? 2 : 1, k, history, s.dt).overlap > 0.0;
+        }
+        ++walls_touching[touching_walls];
         for (int k = 0; k < s.count[i]; ++k) {
             const int j = s.partner[static_cast<std::size_t>(i) * s.capacity + k];
             const ShapeProperties& sj = s.runs[s.run[j]].shape;
@@ -54,5 +65,6 @@ int main(int argc, char** argv) {
     };
     r["half_list_lengths"] = histogram(half);
     r["reverse_list_lengths"] = histogram(reverse);
+    r["wall_slots_touching"] = histogram(walls_touching);
     std::printf("%s\n", r.dump(2).c_str());
 }
