@@ -211,16 +211,6 @@ __device__ bool is_contact_cell(const NeighborView& nb, int i, int column) {
     return column == 0 || column - 1 < nb.count[i];
 }
 
-__device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
-                             int column, double dt) {
-    if (!is_contact_cell(nb, i, column)) return;
-    if (column == 0) {
-        wall_forces(p, runs, i, dt);
-    } else {
-        pair_force_slot(p, nb, runs, i, column - 1, dt);
-    }
-}
-
 // The work list: the table's cells that hold a contact (walls and the slots k < count[i]), in
 // table order, built after each rebuild. The contact pass then runs over full warps: a table
 // walk leaves about half of each warp idle (lists are shorter than the capacity), and every
@@ -228,6 +218,12 @@ __device__ void contact_cell(const ParticleView& p, const NeighborView& nb, cons
 // a ballot and placed by a scan: the same list whatever the timing.
 __host__ __device__ int work_chunks(const NeighborView& nb, int particle_blocks, int threads) {
     return contact_columns(nb) * particle_blocks * (threads / 32);
+}
+
+// The work-list entry of a contact cell: {i, slot (-1: walls), partner (-1: walls), 0}.
+__device__ int4 work_entry(const NeighborView& nb, int i, int column) {
+    const int slot = column == 0 ? -1 : slot_of(nb, i, column - 1);
+    return make_int4(i, slot, slot < 0 ? -1 : nb.partner[slot], 0);
 }
 
 __device__ int work_chunk() {
@@ -248,10 +244,7 @@ __global__ void k_work_fill(Control c, double limit2, bool always, NeighborView 
     const bool mine = i < nb.n && is_contact_cell(nb, i, column);
     const unsigned int on = __ballot_sync(0xffffffffu, mine);
     const unsigned int lane = threadIdx.x & 31;
-    if (!mine) return;
-    const int slot = column == 0 ? -1 : slot_of(nb, i, column - 1);
-    work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] =
-        make_int4(i, slot, slot < 0 ? -1 : nb.partner[slot], 0);
+    if (mine) work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = work_entry(nb, i, column);
 }
 
 // One entry of the work list: particle i's walls (slot < 0) or the pair in slot `slot` with its
@@ -263,6 +256,12 @@ __device__ void contact_entry(const ParticleView& p, const NeighborView& nb, con
     } else {
         pair_force(p, nb, runs, e.x, e.z, e.y, dt);
     }
+}
+
+// A cell of the table walk (SILO_CUDA_TABLE=1): the entry the work list would hold, if any.
+__device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
+                             int column, double dt) {
+    if (is_contact_cell(nb, i, column)) contact_entry(p, nb, runs, work_entry(nb, i, column), dt);
 }
 
 // What the contact pass walks: the work list (default) or, for comparisons
@@ -657,8 +656,8 @@ private:
         pov_.resize(slots); pov_.zero();
         const NeighborView nb = nview(false);
         work_.resize(static_cast<std::size_t>(n_) * contact_columns(nb));
-        work_chunk_count_.resize(work_chunks(nb, blocks_for(n_), kThreads));
-        work_chunk_start_.resize(work_chunks(nb, blocks_for(n_), kThreads) + 1);
+        work_chunk_count_.resize(work_list_chunks());
+        work_chunk_start_.resize(work_list_chunks() + 1);
         drop_graphs();
     }
 
@@ -720,7 +719,7 @@ private:
         if (!use_work_list_) return;
         const NeighborView nb = nview(false);
         const dim3 table(blocks_for(n_), contact_columns(nb));
-        const int chunks = work_chunks(nb, blocks_for(n_), kThreads);
+        const int chunks = work_list_chunks();
         k_work_count<<<table, kThreads, 0, st>>>(control(), limit2(), always, nb, work_chunk_count_.data());
         k_rb_scan<<<1, kScanThreads, 0, st>>>(control(), limit2(), always, work_chunk_count_.data(), work_chunk_start_.data(),
                                               nullptr, chunks);
@@ -730,8 +729,11 @@ private:
 
     ContactWork contact_work() const {
         if (!use_work_list_) return {};
-        return {work_.data(), work_chunk_start_.data() + work_chunks(nview(false), blocks_for(n_), kThreads)};
+        return {work_.data(), work_chunk_start_.data() + work_list_chunks()};
     }
+
+    // Warp-sized chunks of the table that the work list is built from (k_work_count's grid).
+    int work_list_chunks() const { return work_chunks(nview(false), blocks_for(n_), kThreads); }
 
     // The contact pass. Over the work list its size is only known on the device: the grid covers
     // the whole table, and the threads past the list's end return at once.
