@@ -238,7 +238,7 @@ public:
         const std::size_t n = s_.x.size();
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
-        wall_sum_.assign(n, WallSum{});
+        walls_.assign(n);
         size_pair_scratch();
     }
 
@@ -283,7 +283,7 @@ public:
 
 private:
     ParticleView particle_view() {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), nullptr, wall_sum_.data());
+        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_, false);
     }
 
     NeighborView neighbor_view() {
@@ -341,7 +341,7 @@ private:
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
-    std::vector<WallSum> wall_sum_;
+    HostWallResults walls_;
     std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
     std::vector<double> pair_overlap_;
     HostListBuilder lists_;

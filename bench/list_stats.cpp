@@ -36,8 +36,8 @@ int main(int argc, char** argv) {
         int touching_walls = 0;
         for (int k = 0; k < kWallSlots; ++k) {
             Vec3 history = s.wall_history[static_cast<std::size_t>(i) * kWallSlots + k];  // a copy: the state is not stepped
-            touching_walls += wall_slot_contact(rp.contact, rp.silo, a, (s.status[i] & kExited) != 0,
-                                                sh.half_axis > 0.0 ? 2 : 1, k, history, s.dt).overlap > 0.0;
+            touching_walls += wall_slot_contact(rp.contact, rp.silo, a, (s.status[i] & kExited) != 0, k,
+                                                history, s.dt).overlap > 0.0;
         }
         ++walls_touching[touching_walls];
         for (int k = 0; k < s.count[i]; ++k) {

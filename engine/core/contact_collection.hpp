@@ -21,7 +21,9 @@ inline std::vector<ContactRecord> collect_contacts(int n, int capacity, const st
                                                    const std::vector<double>& pair_overlap,
                                                    const std::vector<Vec3>& pair_point,
                                                    const std::vector<Vec3>& pair_force,
-                                                   const std::vector<ContactOutcome>& wall_record) {
+                                                   const std::vector<double>& wall_overlap,
+                                                   const std::vector<Vec3>& wall_point,
+                                                   const std::vector<Vec3>& wall_force) {
     std::vector<ContactRecord> out;
     for (int i = 0; i < n; ++i) {
         const int base = i * capacity;
@@ -29,8 +31,8 @@ inline std::vector<ContactRecord> collect_contacts(int n, int capacity, const st
             if (pair_overlap[base + k] > 0.0)
                 out.push_back({i, partner[base + k], pair_point[base + k], pair_force[base + k]});
         for (int w = 0; w < kWallSlots; ++w) {
-            const ContactOutcome& o = wall_record[i * kWallSlots + w];
-            if (o.overlap > 0.0) out.push_back({i, wall_code_of_slot(w), o.point, o.force_on_a});
+            const int slot = i * kWallSlots + w;
+            if (wall_overlap[slot] > 0.0) out.push_back({i, wall_code_of_slot(w), wall_point[slot], wall_force[slot]});
         }
     }
     return out;

@@ -31,9 +31,13 @@ struct ParticleView {
     Vec3* ref_end1 = nullptr;
     double* displacement2 = nullptr;  // squared largest end displacement since that build
     double* max_overlap = nullptr;    // largest overlap of this particle in the last evaluation
-    Vec3* wall_history = nullptr;     // n * kWallSlots
-    ContactOutcome* wall_record = nullptr;  // n * kWallSlots, written only when non-null
-    WallSum* wall_sum = nullptr;            // this evaluation's wall contacts, per particle
+    // Wall slot k of particle i at i * kWallSlots + k: its tangential history, and this
+    // evaluation's results stored like a pair slot's (force and torque only where touching).
+    Vec3* wall_history = nullptr;
+    double* wall_overlap = nullptr;
+    Vec3* wall_force = nullptr;
+    Vec3* wall_torque = nullptr;
+    Vec3* wall_point = nullptr;  // written only when non-null (snapshot steps)
 };
 
 // Half neighbour list: for particle i the partners j > i within reach + skin, sorted by j, with

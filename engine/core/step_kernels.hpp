@@ -106,16 +106,59 @@ SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, cons
     pair_force(p, nb, runs, i, nb.partner[slot], slot, dt);
 }
 
-// Wall contacts of particle i, kept for finish_step. They need only the positions after
-// begin_step, like the pairs, so they belong to the pair pass: a GPU runs them in parallel with
-// the pair slots instead of at the end of the per-particle gather (the longest serial chain of
-// a step), and the gather adds them in the same order as before: the same bits.
-SILO_HD void wall_forces(const ParticleView& p, const RunParams* runs, int i, double dt) {
-    if (!is_active_particle(p, i)) return;  // finish_step reads nothing of inactive particles
+// The results of wall slot w = i * kWallSlots + k, stored like a pair slot's (store_pair_outcome).
+SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutcome& o) {
+    p.wall_overlap[w] = o.overlap;
+    if (o.overlap != 0.0) {
+        p.wall_force[w] = o.force_on_a;
+        p.wall_torque[w] = o.torque_on_a;
+        if (p.wall_point) p.wall_point[w] = o.point;
+    }
+}
+
+// Wall slot k (WallSlot) of particle i. Walls need only the positions after begin_step, like the
+// pairs, so they belong to the contact pass: a GPU runs each slot as an entry of its own, in
+// parallel with the pair slots (five in series were the longest chain of the pass). An inactive
+// particle's slots hold no contact; their histories are kept. A call on the GPU (SILO_HD_COLD):
+// inlined, the wall geometry's registers count against the pair contact's in the same kernel.
+SILO_HD_COLD void wall_slot_force(const ParticleView& p, const RunParams* runs, int i, int k, double dt) {
+    const int w = i * kWallSlots + k;
+    if (!is_active_particle(p, i)) {
+        p.wall_overlap[w] = 0.0;
+        return;
+    }
     const RunParams& rp = runs[p.run[i]];
-    p.wall_sum[i] = wall_contacts(rp.contact, rp.silo, body_of(p, rp, i), (p.status[i] & kExited) != 0,
-                                  p.wall_history + i * kWallSlots,
-                                  p.wall_record ? p.wall_record + i * kWallSlots : nullptr, dt);
+    store_wall_outcome(p, w, wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), (p.status[i] & kExited) != 0, k,
+                                               p.wall_history[w], dt));
+}
+
+// A wall slot out of reach until the next list rebuild (wall_slot_listed says no): what
+// wall_slot_force would find there, no contact and no history, set once instead of every step.
+SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
+    const int w = i * kWallSlots + k;
+    p.wall_overlap[w] = 0.0;
+    if (is_active_particle(p, i)) p.wall_history[w] = zero3();
+}
+
+// Whether the GPU's contact pass lists wall slot k of particle i at a rebuild. `margin`: how far
+// any point of the particle may move before the next rebuild (the lists' skin, see the backend).
+SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
+    if (!is_active_particle(p, i)) return false;
+    const RunParams& rp = runs[p.run[i]];
+    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), (p.status[i] & kExited) != 0, k, margin);
+}
+
+// All wall slots of particle i, in slot order (the CPU backend). Particles beyond every wall (most
+// of a packing) skip the geometry: no contact and no history, as each slot would find.
+SILO_HD void wall_forces(const ParticleView& p, const RunParams* runs, int i, double dt) {
+    if (is_active_particle(p, i)) {
+        const RunParams& rp = runs[p.run[i]];
+        if (beyond_every_wall(rp.silo, body_of(p, rp, i))) {
+            for (int k = 0; k < kWallSlots; ++k) drop_wall_slot(p, i, k);
+            return;
+        }
+    }
+    for (int k = 0; k < kWallSlots; ++k) wall_slot_force(p, runs, i, k, dt);
 }
 
 // Every contact whose result particle i owns: the slots of its half list and its walls.
@@ -184,6 +227,27 @@ SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3& F, Vec3& T, doubl
     gather_tail<true>(nb, i, reverse_count, F, T, max_ov);
 }
 
+// The sum of particle i's wall contacts, slot by slot from zero. Open slots (overlap 0) are
+// skipped like open pair slots: adding their +0.0 would not change the sums' bits.
+struct WallSum {
+    Vec3 force;
+    Vec3 torque;
+    double max_overlap;
+};
+
+SILO_HD WallSum gather_walls(const ParticleView& p, int i) {
+    double overlap[kWallSlots];
+    for (int k = 0; k < kWallSlots; ++k) overlap[k] = p.wall_overlap[i * kWallSlots + k];
+    WallSum sum{zero3(), zero3(), 0.0};
+    for (int k = 0; k < kWallSlots; ++k) {
+        if (overlap[k] == 0.0) continue;  // NaN goes on: a blow-up must reach the force
+        sum.force += p.wall_force[i * kWallSlots + k];
+        sum.torque += p.wall_torque[i * kWallSlots + k];
+        if (overlap[k] > sum.max_overlap) sum.max_overlap = overlap[k];
+    }
+    return sum;
+}
+
 // Second half of the step: total force and torque on i (pairs in list order, then walls, then
 // gravity), then the closing half kick (skipped when only evaluating forces at t = 0).
 SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
@@ -197,7 +261,7 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     Vec3 T = zero3();
     double max_ov = 0.0;
     gather_slots(nb, i, F, T, max_ov);
-    const WallSum w = p.wall_sum[i];
+    const WallSum w = gather_walls(p, i);
     F += w.force;
     T += w.torque;
     F += rp.shape.mass * rp.gravity;

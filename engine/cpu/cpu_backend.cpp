@@ -58,8 +58,7 @@ public:
         const std::size_t n = s_.x.size();
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
-        wall_record_.assign(n * kWallSlots, no_contact());
-        wall_sum_.assign(n, WallSum{});
+        walls_.assign(n);
         size_pair_scratch();
     }
 
@@ -106,13 +105,13 @@ public:
 
     std::vector<ContactRecord> contacts() override {
         return collect_contacts(s_.size(), s_.capacity, s_.count, s_.partner, pair_overlap_, pair_point_,
-                                pair_force_, wall_record_);
+                                pair_force_, walls_.overlap, walls_.point,
+                                walls_.force);
     }
 
 private:
     ParticleView particle_view(bool record) {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(),
-                                  record ? wall_record_.data() : nullptr, wall_sum_.data());
+        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_, record);
     }
 
     NeighborView neighbor_view(bool record) {
@@ -135,7 +134,6 @@ private:
         const NeighborView nb = neighbor_view(record);
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
-        if (record) std::fill(wall_record_.begin(), wall_record_.end(), no_contact());
 #pragma omp parallel for schedule(static) num_threads(threads_)
         for (int i = 0; i < n; ++i) contact_forces(p, nb, runs, i, dt);
 #pragma omp parallel for schedule(static) num_threads(threads_)
@@ -154,8 +152,7 @@ private:
     std::vector<double> displacement2_, max_overlap_;
     std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, pair_point_;
     std::vector<double> pair_overlap_;
-    std::vector<ContactOutcome> wall_record_;
-    std::vector<WallSum> wall_sum_;
+    HostWallResults walls_;
     HostListBuilder lists_;
 };
 

@@ -6,8 +6,19 @@
 
 namespace silo {
 
+// This evaluation's wall-slot results (n * kWallSlots each, ParticleView::wall_overlap ...).
+struct HostWallResults {
+    std::vector<double> overlap;
+    std::vector<Vec3> force, torque, point;
+    void assign(std::size_t particles) {
+        overlap.assign(particles * kWallSlots, 0.0);
+        for (auto* v : {&force, &torque, &point}) v->assign(particles * kWallSlots, zero3());
+    }
+};
+
+// `record`: the contact points are written too (snapshot steps).
 inline ParticleView host_particle_view(SimState& s, double* displacement2, double* max_overlap,
-                                       ContactOutcome* wall_record, WallSum* wall_sum) {
+                                       HostWallResults& walls, bool record) {
     ParticleView p;
     p.n = s.size();
     p.x = s.x.data();
@@ -27,8 +38,10 @@ inline ParticleView host_particle_view(SimState& s, double* displacement2, doubl
     p.displacement2 = displacement2;
     p.max_overlap = max_overlap;
     p.wall_history = s.wall_history.data();
-    p.wall_record = wall_record;
-    p.wall_sum = wall_sum;
+    p.wall_overlap = walls.overlap.data();
+    p.wall_force = walls.force.data();
+    p.wall_torque = walls.torque.data();
+    p.wall_point = record ? walls.point.data() : nullptr;
     return p;
 }
 

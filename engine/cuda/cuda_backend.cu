@@ -198,21 +198,34 @@ __device__ void close_step_words(Control c, double limit2, bool step_done) {
     if (step_done) c.word[3] += 1;
 }
 
-// The contact pass is a table of n rows (particles) and capacity + 1 columns: column 0 is
-// particle i's walls (their long chains start first instead of trailing the pass), column k + 1
-// its slot k (k-major like the layout, so a warp works on neighbouring memory and the expensive
-// contact geometry is spread over many threads). The pass walks the work list below, or for
-// comparisons (SILO_CUDA_TABLE=1, graph kernels only) the whole table, the column taken from
-// blockIdx.y (no division per cell).
-__host__ __device__ int contact_columns(const NeighborView& nb) { return nb.capacity + 1; }
+// The contact pass is a table of n rows (particles) and kWallSlots + capacity columns: columns
+// 0 .. kWallSlots - 1 are particle i's wall slots (their long chains start first instead of
+// trailing the pass), column kWallSlots + k its pair slot k (k-major like the layout, so a warp
+// works on neighbouring memory and the expensive contact geometry is spread over many threads).
+// The pass walks the work list below, or for comparisons (SILO_CUDA_TABLE=1, graph kernels only)
+// the whole table, the column taken from blockIdx.y (no division per cell).
+__host__ __device__ int contact_columns(const NeighborView& nb) { return kWallSlots + nb.capacity; }
 
-// Column 0 (walls) and the columns of i's slots k < count[i] (count <= capacity) hold a contact.
+// The table walk's contact cells: every wall slot, and the pair slots k < count[i].
 __device__ bool is_contact_cell(const NeighborView& nb, int i, int column) {
-    return column == 0 || column - 1 < nb.count[i];
+    return column < kWallSlots || column - kWallSlots < nb.count[i];
 }
 
-// The work list: the table's cells that hold a contact (walls and the slots k < count[i]), in
-// table order, built after each rebuild. The contact pass then runs over full warps: a table
+// The work list's cells: the wall slots within reach until the next rebuild (wall_slot_listed;
+// about one particle in eight of a packing has any) and the pair slots k < count[i].
+__device__ bool is_listed_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double margin,
+                               int i, int column) {
+    return column < kWallSlots ? wall_slot_listed(p, runs, i, column, margin) : column - kWallSlots < nb.count[i];
+}
+
+// How far a point of a particle may be from where it was at a work-list build when the list is
+// used: ends move at most skin / 2 from the lists' reference (the rebuild rule), and a build that
+// is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
+// for rounding: a wall slot is left out only if no step before the next build can touch.
+double wall_list_margin(double skin) { return 2.0 * skin; }
+
+// The work list: the table's cells that may hold a contact (is_listed_cell), in table order, built
+// after each rebuild. The contact pass then runs over full warps: a table
 // walk leaves about half of each warp idle (lists are shorter than the capacity), and every
 // empty column is still visited. Built in chunks of 32 cells (a warp, one column) counted with
 // a ballot and placed by a scan: the same list whatever the timing.
@@ -220,39 +233,49 @@ __host__ __device__ int work_chunks(const NeighborView& nb, int particle_blocks,
     return contact_columns(nb) * particle_blocks * (threads / 32);
 }
 
-// The work-list entry of a contact cell: {i, slot (-1: walls), partner (-1: walls), 0}.
+// The work-list entry of a contact cell: {i, pair slot, partner, 0}, or {i, -1 - k, -1, 0} for
+// its wall slot k.
 __device__ int4 work_entry(const NeighborView& nb, int i, int column) {
-    const int slot = column == 0 ? -1 : slot_of(nb, i, column - 1);
-    return make_int4(i, slot, slot < 0 ? -1 : nb.partner[slot], 0);
+    if (column < kWallSlots) return make_int4(i, -1 - column, -1, 0);
+    const int slot = slot_of(nb, i, column - kWallSlots);
+    return make_int4(i, slot, nb.partner[slot], 0);
 }
 
 __device__ int work_chunk() {
     return static_cast<int>((blockIdx.y * gridDim.x + blockIdx.x) * (blockDim.x / 32) + threadIdx.x / 32);
 }
 
-__global__ void k_work_count(Control c, double limit2, bool always, NeighborView nb, int* chunk_count) {
+__global__ void k_work_count(Control c, double limit2, bool always, ParticleView p, NeighborView nb, const RunParams* runs,
+                             double margin, int* chunk_count) {
     if (!always && !rebuild_needed(c, limit2)) return;
     const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
-    const unsigned int on = __ballot_sync(0xffffffffu, i < nb.n && is_contact_cell(nb, i, static_cast<int>(blockIdx.y)));
+    const unsigned int on =
+        __ballot_sync(0xffffffffu, i < nb.n && is_listed_cell(p, nb, runs, margin, i, static_cast<int>(blockIdx.y)));
     if ((threadIdx.x & 31) == 0) chunk_count[work_chunk()] = __popc(on);
 }
 
-__global__ void k_work_fill(Control c, double limit2, bool always, NeighborView nb, const int* chunk_start, int4* work) {
+// Also sets the wall slots left out to what they would compute until the next build (drop_wall_slot).
+__global__ void k_work_fill(Control c, double limit2, bool always, ParticleView p, NeighborView nb, const RunParams* runs,
+                            double margin, const int* chunk_start, int4* work) {
     if (!always && !rebuild_needed(c, limit2)) return;
     const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
     const int column = static_cast<int>(blockIdx.y);
-    const bool mine = i < nb.n && is_contact_cell(nb, i, column);
+    const bool mine = i < nb.n && is_listed_cell(p, nb, runs, margin, i, column);
     const unsigned int on = __ballot_sync(0xffffffffu, mine);
     const unsigned int lane = threadIdx.x & 31;
-    if (mine) work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = work_entry(nb, i, column);
+    if (mine) {
+        work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = work_entry(nb, i, column);
+    } else if (i < nb.n && column < kWallSlots) {
+        drop_wall_slot(p, i, column);
+    }
 }
 
-// One entry of the work list: particle i's walls (slot < 0) or the pair in slot `slot` with its
-// partner, read from the list when it was built: the pass starts every load of the contact at
-// once instead of after the count and the partner.
+// One entry of the work list: wall slot -1 - slot of particle i (slot < 0) or the pair in slot
+// `slot` with its partner, read from the list when it was built: the pass starts every load of
+// the contact at once instead of after the count and the partner.
 __device__ void contact_entry(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int4 e, double dt) {
     if (e.y < 0) {
-        wall_forces(p, runs, e.x, dt);
+        wall_slot_force(p, runs, e.x, -1 - e.y, dt);
     } else {
         pair_force(p, nb, runs, e.x, e.z, e.y, dt);
     }
@@ -267,7 +290,7 @@ __device__ void contact_cell(const ParticleView& p, const NeighborView& nb, cons
 // What the contact pass walks: the work list (default) or, for comparisons
 // (SILO_CUDA_TABLE=1), the whole table.
 struct ContactWork {
-    const int4* cell = nullptr;  // {i, slot (-1: walls), partner, 0}; nullptr: the whole table
+    const int4* cell = nullptr;  // work_entry's; nullptr: the whole table
     const int* size = nullptr;   // on the device, set by the last build
 };
 
@@ -482,8 +505,12 @@ public:
         status_.upload(s.status); exit_step_.upload(s.exit_step); wall_history_.upload(s.wall_history);
         disp2_.resize(n_); disp2_.zero();
         max_overlap_.resize(n_); max_overlap_.zero();
-        wall_record_.resize(static_cast<std::size_t>(n_) * kWallSlots);
-        wall_sum_.resize(n_);
+        for (auto* b : {&wall_force_, &wall_torque_, &wall_point_}) {
+            b->resize(static_cast<std::size_t>(n_) * kWallSlots);
+            b->zero();
+        }
+        wall_overlap_.resize(static_cast<std::size_t>(n_) * kWallSlots);
+        wall_overlap_.zero();
         setup_grid(s);
         // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
         int capacity = std::max(s.capacity, 24);
@@ -564,13 +591,14 @@ public:
         std::vector<int> count, partner;
         std::vector<double> ov;
         std::vector<Vec3> pp, pf;
-        std::vector<ContactOutcome> wr;
-        count_.download(count); wall_record_.download(wr);
+        std::vector<double> wov;
+        std::vector<Vec3> wp, wf;
+        count_.download(count); wall_overlap_.download(wov); wall_point_.download(wp); wall_force_.download(wf);
         partner = to_particle_major(partner_);
         ov = to_particle_major(pov_);
         pp = to_particle_major(pp_);
         pf = to_particle_major(pf_);
-        return collect_contacts(n_, capacity_, count, partner, ov, pp, pf, wr);
+        return collect_contacts(n_, capacity_, count, partner, ov, pp, pf, wov, wp, wf);
     }
 
 private:
@@ -669,8 +697,8 @@ private:
         p.status = status_.data(); p.exit_step = exit_step_.data(); p.exit_velocity = exit_velocity_.data();
         p.ref_end0 = ref0_.data(); p.ref_end1 = ref1_.data(); p.displacement2 = disp2_.data();
         p.max_overlap = max_overlap_.data(); p.wall_history = wall_history_.data();
-        p.wall_record = record ? wall_record_.data() : nullptr;
-        p.wall_sum = wall_sum_.data();
+        p.wall_overlap = wall_overlap_.data(); p.wall_force = wall_force_.data(); p.wall_torque = wall_torque_.data();
+        p.wall_point = record ? wall_point_.data() : nullptr;
         return p;
     }
 
@@ -720,10 +748,14 @@ private:
         const NeighborView nb = nview(false);
         const dim3 table(blocks_for(n_), contact_columns(nb));
         const int chunks = work_list_chunks();
-        k_work_count<<<table, kThreads, 0, st>>>(control(), limit2(), always, nb, work_chunk_count_.data());
+        const ParticleView p = pview(false);
+        const double margin = wall_list_margin(meta_.skin);
+        k_work_count<<<table, kThreads, 0, st>>>(control(), limit2(), always, p, nb, runs_.data(), margin,
+                                                 work_chunk_count_.data());
         k_rb_scan<<<1, kScanThreads, 0, st>>>(control(), limit2(), always, work_chunk_count_.data(), work_chunk_start_.data(),
                                               nullptr, chunks);
-        k_work_fill<<<table, kThreads, 0, st>>>(control(), limit2(), always, nb, work_chunk_start_.data(), work_.data());
+        k_work_fill<<<table, kThreads, 0, st>>>(control(), limit2(), always, p, nb, runs_.data(), margin,
+                                                work_chunk_start_.data(), work_.data());
         check(cudaGetLastError(), "work list");
     }
 
@@ -1006,8 +1038,8 @@ private:
     DeviceBuffer<std::uint8_t> status_;
     DeviceBuffer<std::int64_t> exit_step_;
     DeviceBuffer<double> disp2_, max_overlap_, pov_;
-    DeviceBuffer<ContactOutcome> wall_record_;
-    DeviceBuffer<WallSum> wall_sum_;  // the contact pass's wall results, read by the particle kernel
+    DeviceBuffer<double> wall_overlap_;                   // the wall slots' results (ParticleView)
+    DeviceBuffer<Vec3> wall_force_, wall_torque_, wall_point_;
     DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;

@@ -120,52 +120,42 @@ SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeomet
     return sphere_wall_contact(c, a, p, n, a.radius - dist, g.bottom_omega, history, dt);
 }
 
-// Wall slot k of body a (WallSlot); a sphere (ends = 1) has no second end, whose slots stay
-// untouched.
+// End spheres of body a: a sphere (half_axis 0) has one, whose second end's slots stay untouched.
+SILO_HD int end_spheres(const BodyState& a) { return a.half_axis > 0.0 ? 2 : 1; }
+
+// Wall slot k of body a (WallSlot).
 SILO_HD ContactOutcome wall_slot_contact(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
-                                         bool exited, int ends, int k, Vec3& history, double dt) {
+                                         bool exited, int k, Vec3& history, double dt) {
     if (k == kRim) return rim_contact(c, g, a, history, dt);
     const int e = k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1;
-    if (e >= ends) return no_contact();
+    if (e >= end_spheres(a)) return no_contact();
     const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
     return k == kSideEnd0 || k == kSideEnd1 ? side_wall_contact(c, g, a, p, history, dt)
                                             : bottom_contact(c, g, a, p, exited, history, dt);
 }
 
-// All wall contacts of one particle. Spheres (a = 0) have a single end sphere. `history` points
-// at the particle's kWallSlots slots; `outcomes` (optional) receives each slot's result.
-struct WallSum {
-    Vec3 force;
-    Vec3 torque;
-    double max_overlap;
-};
-
-// A call on the GPU (SILO_HD_COLD): inlined, its registers counted against the pair contacts
-// of the same kernel and the contact pass spilled (bench/RESULTS.md).
-SILO_HD_COLD WallSum wall_contacts(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
-                              bool exited, Vec3* history, ContactOutcome* outcomes, double dt) {
-    WallSum sum{zero3(), zero3(), 0.0};
-    // Most particles touch no wall: a bounding-sphere test skips the contact geometry.
+// Whether any wall slot of body a can touch: most particles of a packing touch no wall, and
+// this bounding-sphere test spares them the contact geometry of all five slots.
+SILO_HD bool beyond_every_wall(const SiloGeometry& g, const BodyState& a) {
     const double reach = a.half_axis + a.radius;
     const double rho = sqrt(a.x.x * a.x.x + a.x.y * a.x.y);
-    if (a.x.z > reach && rho + reach < g.silo_radius) {
-        for (int k = 0; k < kWallSlots; ++k) {
-            history[k] = zero3();
-            if (outcomes) outcomes[k] = no_contact();
-        }
-        return sum;
+    return a.x.z > reach && rho + reach < g.silo_radius;
+}
+
+// Whether wall slot k of body a can touch its wall before any point of the body has moved more
+// than `margin` (conservative: a slot it says no to has no contact until then). The GPU lists only
+// those slots at each neighbour-list rebuild; `exited` particles have no bottom contact.
+SILO_HD bool wall_slot_in_reach(const SiloGeometry& g, const BodyState& a, bool exited, int k, double margin) {
+    if (k == kRim) {
+        if (g.orifice_radius <= 0.0) return false;
+        const double reach = a.half_axis + a.radius + margin;  // the rim test of rim_contact, widened
+        return closest_rim_point(a.x, g.orifice_radius).dist2 < reach * reach;
     }
-    // Slot by slot, each result added as soon as it is known (in slot order): holding all five
-    // outcomes at once cost a GPU thread ~130 registers.
-    const int ends = a.half_axis > 0.0 ? 2 : 1;
-    for (int k = 0; k < kWallSlots; ++k) {
-        const ContactOutcome o = wall_slot_contact(c, g, a, exited, ends, k, history[k], dt);
-        sum.force += o.force_on_a;
-        sum.torque += o.torque_on_a;
-        if (o.overlap > sum.max_overlap) sum.max_overlap = o.overlap;
-        if (outcomes) outcomes[k] = o;
-    }
-    return sum;
+    const int e = k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1;
+    if (e >= end_spheres(a)) return false;
+    const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
+    if (k == kSideEnd0 || k == kSideEnd1) return sqrt(p.x * p.x + p.y * p.y) + a.radius + margin > g.silo_radius;
+    return !exited && p.z < a.radius + margin;
 }
 
 }  // namespace silo
