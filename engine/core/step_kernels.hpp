@@ -21,22 +21,25 @@ SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
     return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
 }
 
-// First half of the step. `next_step` is the index of the step being completed (its end time is
-// next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
-// orifice.
-SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, double dt,
-                        std::int64_t next_step) {
-    if (!is_active_particle(p, i)) {
-        p.displacement2[i] = 0.0;
-        return;
-    }
-    const RunParams& rp = runs[p.run[i]];
+// What a step changes of one particle's motion, loaded together.
+struct Motion {
+    Vec3 x, v, L;
+    Quat q;
+    Vec3 axis;
+};
+
+SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i], p.L[i], p.q[i], p.axis[i]}; }
+
+// The first half of the step from i's motion m and the forces F, T of the last evaluation: half
+// kick, drift, exit detection, displacement since the lists were built.
+SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T, double dt,
+                          std::int64_t next_step) {
     const Inertia I = inertia_of(rp);
-    Vec3 v = p.v[i];
-    Vec3 L = p.L[i];
-    half_kick(v, L, p.F[i], p.T[i], 1.0 / rp.shape.mass, 0.5 * dt);
-    Vec3 x = p.x[i];
-    Quat q = p.q[i];
+    Vec3 v = m.v;
+    Vec3 L = m.L;
+    half_kick(v, L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
+    Vec3 x = m.x;
+    Quat q = m.q;
     const double z_before = x.z;
     // A sphere's orientation enters no force: it is not integrated (saves the rotation's
     // trigonometry on the hot path); its angular momentum still is.
@@ -45,7 +48,7 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     } else {
         x += dt * v;
     }
-    const Vec3 axis = rp.shape.half_axis > 0.0 ? body_axis(q) : p.axis[i];
+    const Vec3 axis = rp.shape.half_axis > 0.0 ? body_axis(q) : m.axis;
     p.x[i] = x;
     p.v[i] = v;
     p.q[i] = q;
@@ -68,6 +71,18 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
     Vec3 e0, e1;
     end_points(x, axis, rp.shape.half_axis, e0, e1);
     p.displacement2[i] = fmax(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
+}
+
+// First half of the step. `next_step` is the index of the step being completed (its end time is
+// next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
+// orifice.
+SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, double dt,
+                        std::int64_t next_step) {
+    if (!is_active_particle(p, i)) {
+        p.displacement2[i] = 0.0;
+        return;
+    }
+    begin_motion(p, runs[p.run[i]], i, load_motion(p, i), p.F[i], p.T[i], dt, next_step);
 }
 
 // The results of slot `slot`. Most slots of a list with a skin are not touching (about 4 in 5
@@ -248,17 +263,12 @@ SILO_HD WallSum gather_walls(const ParticleView& p, int i) {
     return sum;
 }
 
-// Second half of the step: total force and torque on i (pairs in list order, then walls, then
-// gravity), then the closing half kick (skipped when only evaluating forces at t = 0).
-SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                         int i, double dt, bool kick) {
-    if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
-        return;
-    }
-    const RunParams& rp = runs[p.run[i]];
-    Vec3 F = zero3();
-    Vec3 T = zero3();
+// Total force and torque on i (pairs in list order, then walls, then gravity), stored with i's
+// largest overlap.
+SILO_HD void gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3& F,
+                           Vec3& T) {
+    F = zero3();
+    T = zero3();
     double max_ov = 0.0;
     gather_slots(nb, i, F, T, max_ov);
     const WallSum w = gather_walls(p, i);
@@ -268,6 +278,19 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     p.F[i] = F;
     p.T[i] = T;
     p.max_overlap[i] = fmax(max_ov, w.max_overlap);
+}
+
+// Second half of the step: the forces, then the closing half kick (skipped when only evaluating
+// forces at t = 0).
+SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                         int i, double dt, bool kick) {
+    if (!is_active_particle(p, i)) {
+        p.max_overlap[i] = 0.0;
+        return;
+    }
+    const RunParams& rp = runs[p.run[i]];
+    Vec3 F, T;
+    gather_forces(p, nb, rp, i, F, T);
     if (kick) {
         Vec3 v = p.v[i];
         Vec3 L = p.L[i];
@@ -276,6 +299,26 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
         p.L[i] = L;
         p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
     }
+}
+
+// finish_step (with the kick) of one step and begin_step of the next, for a pass that does both
+// (the GPU's particle pass): the same arithmetic, the same final state. i's motion is loaded
+// before the gather: begin_step's loads would otherwise wait for finish_step's stores (the
+// arrays might alias), one more round trip to memory in the step's longest chain. The
+// angular velocity and momenta between the two halves are not stored: the second overwrites them.
+SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
+                              std::int64_t next_step) {
+    if (!is_active_particle(p, i)) {
+        p.max_overlap[i] = 0.0;
+        p.displacement2[i] = 0.0;
+        return;
+    }
+    const RunParams& rp = runs[p.run[i]];
+    Motion m = load_motion(p, i);
+    Vec3 F, T;
+    gather_forces(p, nb, rp, i, F, T);
+    half_kick(m.v, m.L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
+    begin_motion(p, rp, i, m, F, T, dt, next_step);
 }
 
 }  // namespace silo

@@ -98,8 +98,7 @@ __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams*
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
     double d2 = 0.0;
     if (i < p.n) {
-        finish_step(p, nb, runs, i, dt, true);
-        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
+        finish_and_begin(p, nb, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
         d2 = p.displacement2[i];
     }
     reduce_displacement_and_decide(d2, c, limit2, branch, 1);
@@ -398,8 +397,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
         }
         double d2 = 0.0;
         for (long long i = first; i < p.n; i += nthreads) {
-            finish_step(p, nb, runs, static_cast<int>(i), dt, true);
-            begin_step(p, runs, static_cast<int>(i), dt, done + 1);
+            finish_and_begin(p, nb, runs, static_cast<int>(i), dt, done + 1);
             d2 = fmax(d2, p.displacement2[i]);
         }
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
