@@ -1,7 +1,8 @@
 // list_stats: what the neighbour lists of a checkpoint hold, the numbers a GPU work split
 // depends on: slots per particle, the lengths of the half and reverse lists, how many slots
 // touch and how many are beyond the centre bound, and how many wall slots each particle touches
-// (a wall entry of the GPU's contact pass runs its five wall slots in series). Prints JSON.
+// (until 51496ca a wall entry of the GPU's contact pass ran a particle's five wall slots in
+// series; each listed slot is an entry of its own now). Prints JSON.
 //   list_stats STATE.ckpt
 #include <cstdio>
 #include <map>
