@@ -43,7 +43,8 @@ namespace cg = cooperative_groups;
 // control[5], [6]: persistent kernel: largest squared end displacement of the begins of even and
 //                  odd steps (double-buffered: one is reset while the next begin fills the other)
 // control[7]: persistent kernel: the step count at which the current chunk ends
-// control[8]: persistent kernel: work-list cells handed out in this contact pass (0 between passes)
+// control[8]: persistent kernel: work-list cells handed out beyond the first round of this contact
+//             pass (0 between passes)
 struct Control {
     unsigned long long* word;
     int* overflow;
@@ -293,25 +294,29 @@ struct ContactWork {
     const int* size = nullptr;   // on the device, set by the last build
 };
 
-// The persistent kernel's contact pass over the work list: warps take chunks of 32 entries from
-// a counter as they get free, so that the pass does not wait on the warps that drew the
-// expensive entries (walls near the rotating bottom and the rim, touching slots). Who computes an
-// entry never changes its result: the same bits. Fixed shares (entry u to thread u mod threads)
-// were within noise for one run and 2-4 % slower for a batch, and a second walk inlined beside
-// this one (fixed shares, the whole table) made the kernel spill; the table walk is left to the
-// graph variant (bench/RESULTS.md).
+// The persistent kernel's contact pass over the work list: every warp takes one chunk of 32
+// entries (warp-major over the blocks, like the particle pass, so that every SM gets a share), and
+// a list longer than that first round (a batch) is handed out in further chunks from a counter as
+// warps get free, so that the pass does not wait on the warps that drew the expensive entries.
+// One run's list (57k entries for 10k rods) fits in the first round: no atomics at all, where one
+// per warp and chunk (some 4,000 on one address) used to be. Who computes an entry never changes
+// its result: the same bits. (Fixed shares for the whole list were 2-4 % slower for a batch, and
+// a second walk inlined beside this one made the kernel spill; bench/RESULTS.md.)
 constexpr int kWorkChunk = 32;
 
 __device__ void persistent_contact_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
                                         const ContactWork& work, long long cells, unsigned long long* handed_out) {
     const unsigned int lane = threadIdx.x & 31;
+    const long long first_round = static_cast<long long>(gridDim.x) * (blockDim.x / 32) * kWorkChunk;
+    long long base = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * kWorkChunk;
     for (;;) {  // warp-uniform: every lane has the same base
-        unsigned long long base = 0;
-        if (lane == 0) base = atomicAdd(handed_out, static_cast<unsigned long long>(kWorkChunk));
-        base = __shfl_sync(0xffffffffu, base, 0);
-        if (static_cast<long long>(base) >= cells) return;
-        const long long u = static_cast<long long>(base) + lane;
+        if (base >= cells) return;
+        const long long u = base + lane;
         if (u < cells) contact_entry(p, nb, runs, work.cell[u], dt);
+        if (cells <= first_round) return;
+        unsigned long long taken = 0;
+        if (lane == 0) taken = atomicAdd(handed_out, static_cast<unsigned long long>(kWorkChunk));
+        base = first_round + static_cast<long long>(__shfl_sync(0xffffffffu, taken, 0));
     }
 }
 
