@@ -283,19 +283,17 @@ public:
 
 private:
     ParticleView particle_view() {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_, false);
+        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_);
     }
 
     NeighborView neighbor_view() {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_torque_b_.data(),
-                                       pair_overlap_.data(), nullptr, &overflow_});
+        return host_neighbor_view(s_, {pair_force_.data(), pair_point_.data(), pair_overlap_.data(), &overflow_});
     }
 
     void size_pair_scratch() {
         const std::size_t slots = s_.partner.size();
         pair_force_.assign(slots, zero3());
-        pair_torque_a_.assign(slots, zero3());
-        pair_torque_b_.assign(slots, zero3());
+        pair_point_.assign(slots, zero3());
         pair_overlap_.assign(slots, 0.0);
     }
 
@@ -342,7 +340,7 @@ private:
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
     HostWallResults walls_;
-    std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_;
+    std::vector<Vec3> pair_force_, pair_point_;
     std::vector<double> pair_overlap_;
     HostListBuilder lists_;
 };

@@ -32,12 +32,11 @@ struct ParticleView {
     double* displacement2 = nullptr;  // squared largest end displacement since that build
     double* max_overlap = nullptr;    // largest overlap of this particle in the last evaluation
     // Wall slot k of particle i at i * kWallSlots + k: its tangential history, and this
-    // evaluation's results stored like a pair slot's (force and torque only where touching).
+    // evaluation's results stored like a pair slot's (force and point only where touching).
     Vec3* wall_history = nullptr;
     double* wall_overlap = nullptr;
     Vec3* wall_force = nullptr;
-    Vec3* wall_torque = nullptr;
-    Vec3* wall_point = nullptr;  // written only when non-null (snapshot steps)
+    Vec3* wall_point = nullptr;
 };
 
 // Half neighbour list: for particle i the partners j > i within reach + skin, sorted by j, with
@@ -56,11 +55,9 @@ struct NeighborView {
     int* count = nullptr;
     int* partner = nullptr;  // n * capacity
     Vec3* history = nullptr;
-    Vec3* pair_force = nullptr;     // on the lower-index particle
-    Vec3* pair_torque_a = nullptr;  // on the lower-index particle
-    Vec3* pair_torque_b = nullptr;  // on the higher-index particle
+    Vec3* pair_force = nullptr;  // on the lower-index particle
+    Vec3* pair_point = nullptr;  // contact point: the gather takes each body's torque from it
     double* pair_overlap = nullptr;
-    Vec3* pair_point = nullptr;  // written only when non-null (snapshot steps)
     int* reverse_count = nullptr;
     int* reverse_slot = nullptr;  // n * capacity, slot index i * capacity + k
     int* overflow = nullptr;      // set to 1 when a list did not fit

@@ -89,13 +89,13 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
 // in a packing of rods): their results are only the overlap 0, and the gather below reads
 // nothing else of them. That halves the memory traffic of a step; the sums are the same bits
 // (adding +0.0 to a sum that starts at +0.0 never changes it).
+// The torques are the gather's (torque_about, with i's centre, which has not moved since the
+// contact pass): the contact pass's chain is two cross products shorter.
 SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactOutcome& o) {
     nb.pair_overlap[slot] = o.overlap;
     if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
         nb.pair_force[slot] = o.force_on_a;
-        nb.pair_torque_a[slot] = o.torque_on_a;
-        nb.pair_torque_b[slot] = o.torque_on_b;
-        if (nb.pair_point) nb.pair_point[slot] = o.point;
+        nb.pair_point[slot] = o.point;
     }
 }
 
@@ -126,8 +126,7 @@ SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutco
     p.wall_overlap[w] = o.overlap;
     if (o.overlap != 0.0) {
         p.wall_force[w] = o.force_on_a;
-        p.wall_torque[w] = o.torque_on_a;
-        if (p.wall_point) p.wall_point[w] = o.point;
+        p.wall_point[w] = o.point;
     }
 }
 
@@ -205,41 +204,44 @@ SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int co
     return e;
 }
 
-// Adds loaded entries in list order: the force on i and torque_a for the half list, minus the
-// force and torque_b for the reverse list.
+// Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
+// the half list (i is body A), minus it for the reverse list (i is body B).
 template <bool kReverse>
-SILO_HD void add_entries(const NeighborView& nb, const GatherEntries& e, Vec3& F, Vec3& T, double& max_ov) {
-    const Vec3* torque = kReverse ? nb.pair_torque_b : nb.pair_torque_a;
+SILO_HD void add_entries(const NeighborView& nb, Vec3 x, const GatherEntries& e, Vec3& F, Vec3& T, double& max_ov) {
     for (int u = 0; u < kGatherAhead; ++u) {
         if (e.overlap[u] == 0.0) continue;  // open (or past the end): no force, its other results are stale; NaN goes on
+        const Vec3 force = nb.pair_force[e.slot[u]];
+        const Vec3 point = nb.pair_point[e.slot[u]];
         if (kReverse) {
-            F -= nb.pair_force[e.slot[u]];
+            F -= force;
+            T += torque_about(x, point, -force);
         } else {
-            F += nb.pair_force[e.slot[u]];
+            F += force;
+            T += torque_about(x, point, force);
         }
-        T += torque[e.slot[u]];
         max_ov = fmax(max_ov, e.overlap[u]);
     }
 }
 
 // The rest of a list after its first kGatherAhead entries.
 template <bool kReverse>
-SILO_HD void gather_tail(const NeighborView& nb, int i, int count, Vec3& F, Vec3& T, double& max_ov) {
-    for (int k0 = kGatherAhead; k0 < count; k0 += kGatherAhead) add_entries<kReverse>(nb, load_entries<kReverse>(nb, i, k0, count), F, T, max_ov);
+SILO_HD void gather_tail(const NeighborView& nb, int i, Vec3 x, int count, Vec3& F, Vec3& T, double& max_ov) {
+    for (int k0 = kGatherAhead; k0 < count; k0 += kGatherAhead)
+        add_entries<kReverse>(nb, x, load_entries<kReverse>(nb, i, k0, count), F, T, max_ov);
 }
 
 // Adds the results of particle i's slots in list order: all of its half list, then all of its
 // reverse list. The first entries of both lists are loaded together up front; the sums are the
 // same, in the same order, on both backends.
-SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3& F, Vec3& T, double& max_ov) {
+SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3 x, Vec3& F, Vec3& T, double& max_ov) {
     const int count = nb.count[i];
     const int reverse_count = nb.reverse_count[i];
     const GatherEntries half = load_entries<false>(nb, i, 0, count);
     const GatherEntries reverse = load_entries<true>(nb, i, 0, reverse_count);
-    add_entries<false>(nb, half, F, T, max_ov);
-    gather_tail<false>(nb, i, count, F, T, max_ov);
-    add_entries<true>(nb, reverse, F, T, max_ov);
-    gather_tail<true>(nb, i, reverse_count, F, T, max_ov);
+    add_entries<false>(nb, x, half, F, T, max_ov);
+    gather_tail<false>(nb, i, x, count, F, T, max_ov);
+    add_entries<true>(nb, x, reverse, F, T, max_ov);
+    gather_tail<true>(nb, i, x, reverse_count, F, T, max_ov);
 }
 
 // The sum of particle i's wall contacts, slot by slot from zero. Open slots (overlap 0) are
@@ -250,28 +252,28 @@ struct WallSum {
     double max_overlap;
 };
 
-SILO_HD WallSum gather_walls(const ParticleView& p, int i) {
+SILO_HD WallSum gather_walls(const ParticleView& p, int i, Vec3 x) {
     double overlap[kWallSlots];
     for (int k = 0; k < kWallSlots; ++k) overlap[k] = p.wall_overlap[i * kWallSlots + k];
     WallSum sum{zero3(), zero3(), 0.0};
     for (int k = 0; k < kWallSlots; ++k) {
         if (overlap[k] == 0.0) continue;  // NaN goes on: a blow-up must reach the force
         sum.force += p.wall_force[i * kWallSlots + k];
-        sum.torque += p.wall_torque[i * kWallSlots + k];
+        sum.torque += torque_about(x, p.wall_point[i * kWallSlots + k], p.wall_force[i * kWallSlots + k]);
         if (overlap[k] > sum.max_overlap) sum.max_overlap = overlap[k];
     }
     return sum;
 }
 
-// Total force and torque on i (pairs in list order, then walls, then gravity), stored with i's
-// largest overlap.
-SILO_HD void gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3& F,
+// Total force and torque on i (centre x; pairs in list order, then walls, then gravity), stored
+// with i's largest overlap.
+SILO_HD void gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x, Vec3& F,
                            Vec3& T) {
     F = zero3();
     T = zero3();
     double max_ov = 0.0;
-    gather_slots(nb, i, F, T, max_ov);
-    const WallSum w = gather_walls(p, i);
+    gather_slots(nb, i, x, F, T, max_ov);
+    const WallSum w = gather_walls(p, i, x);
     F += w.force;
     T += w.torque;
     F += rp.shape.mass * rp.gravity;
@@ -290,7 +292,7 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
     }
     const RunParams& rp = runs[p.run[i]];
     Vec3 F, T;
-    gather_forces(p, nb, rp, i, F, T);
+    gather_forces(p, nb, rp, i, p.x[i], F, T);
     if (kick) {
         Vec3 v = p.v[i];
         Vec3 L = p.L[i];
@@ -316,7 +318,7 @@ SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, con
     const RunParams& rp = runs[p.run[i]];
     Motion m = load_motion(p, i);
     Vec3 F, T;
-    gather_forces(p, nb, rp, i, F, T);
+    gather_forces(p, nb, rp, i, m.x, F, T);
     half_kick(m.v, m.L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
     begin_motion(p, rp, i, m, F, T, dt, next_step);
 }

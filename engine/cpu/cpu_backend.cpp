@@ -64,17 +64,16 @@ public:
 
     void download(SimState& s) override { s = s_; }
 
-    void advance(std::int64_t steps, bool record_last) override {
+    void advance(std::int64_t steps, bool /*record_last: every evaluation keeps its contacts*/) override {
         const int n = s_.size();
         if (!s_.forces_valid) {
             if (s_.capacity == 0) rebuild();
-            evaluate_forces(false, record_last && steps == 0);
+            evaluate_forces(false);
             s_.forces_valid = true;
         }
         const double limit2 = 0.25 * s_.skin * s_.skin;
         for (std::int64_t k = 0; k < steps; ++k) {
-            const bool record = record_last && k == steps - 1;
-            const ParticleView p = particle_view(false);
+            const ParticleView p = particle_view();
             const RunParams* runs = s_.runs.data();
             const double dt = s_.dt;
             const std::int64_t next = s_.step + 1;
@@ -85,7 +84,7 @@ public:
                 worst = std::max(worst, p.displacement2[i]);
             }
             if (worst > limit2) rebuild();
-            evaluate_forces(true, record);
+            evaluate_forces(true);
             s_.step = next;
         }
     }
@@ -110,28 +109,25 @@ public:
     }
 
 private:
-    ParticleView particle_view(bool record) {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_, record);
-    }
+    ParticleView particle_view() { return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_); }
 
-    NeighborView neighbor_view(bool record) {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_torque_a_.data(), pair_torque_b_.data(),
-                                       pair_overlap_.data(), record ? pair_point_.data() : nullptr, &overflow_});
+    NeighborView neighbor_view() {
+        return host_neighbor_view(s_, {pair_force_.data(), pair_point_.data(), pair_overlap_.data(), &overflow_});
     }
 
     void size_pair_scratch() {
         const std::size_t slots = s_.partner.size();
         pair_force_.assign(slots, zero3());
-        pair_torque_a_.assign(slots, zero3());
-        pair_torque_b_.assign(slots, zero3());
         pair_point_.assign(slots, zero3());
         pair_overlap_.assign(slots, 0.0);
     }
 
-    void evaluate_forces(bool kick, bool record) {
+    // Every evaluation stores its contact points (the gather's torques come from them), so the
+    // contacts of a recorded step need nothing extra.
+    void evaluate_forces(bool kick) {
         const int n = s_.size();
-        const ParticleView p = particle_view(record);
-        const NeighborView nb = neighbor_view(record);
+        const ParticleView p = particle_view();
+        const NeighborView nb = neighbor_view();
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
 #pragma omp parallel for schedule(static) num_threads(threads_)
@@ -141,7 +137,7 @@ private:
     }
 
     void rebuild() {
-        lists_.rebuild(s_, particle_view(false), threads_, overflow_, [this] { return neighbor_view(false); },
+        lists_.rebuild(s_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); },
                        [](ListPhase) {});
         size_pair_scratch();
     }
@@ -150,7 +146,7 @@ private:
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
-    std::vector<Vec3> pair_force_, pair_torque_a_, pair_torque_b_, pair_point_;
+    std::vector<Vec3> pair_force_, pair_point_;
     std::vector<double> pair_overlap_;
     HostWallResults walls_;
     HostListBuilder lists_;

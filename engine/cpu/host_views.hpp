@@ -9,16 +9,15 @@ namespace silo {
 // This evaluation's wall-slot results (n * kWallSlots each, ParticleView::wall_overlap ...).
 struct HostWallResults {
     std::vector<double> overlap;
-    std::vector<Vec3> force, torque, point;
+    std::vector<Vec3> force, point;
     void assign(std::size_t particles) {
         overlap.assign(particles * kWallSlots, 0.0);
-        for (auto* v : {&force, &torque, &point}) v->assign(particles * kWallSlots, zero3());
+        for (auto* v : {&force, &point}) v->assign(particles * kWallSlots, zero3());
     }
 };
 
-// `record`: the contact points are written too (snapshot steps).
 inline ParticleView host_particle_view(SimState& s, double* displacement2, double* max_overlap,
-                                       HostWallResults& walls, bool record) {
+                                       HostWallResults& walls) {
     ParticleView p;
     p.n = s.size();
     p.x = s.x.data();
@@ -40,17 +39,14 @@ inline ParticleView host_particle_view(SimState& s, double* displacement2, doubl
     p.wall_history = s.wall_history.data();
     p.wall_overlap = walls.overlap.data();
     p.wall_force = walls.force.data();
-    p.wall_torque = walls.torque.data();
-    p.wall_point = record ? walls.point.data() : nullptr;
+    p.wall_point = walls.point.data();
     return p;
 }
 
 struct PairScratch {
     Vec3* force;
-    Vec3* torque_a;
-    Vec3* torque_b;
+    Vec3* point;
     double* overlap;
-    Vec3* point;  // nullptr: contact points not recorded
     int* overflow;
 };
 
@@ -64,8 +60,6 @@ inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) 
     nb.partner = s.partner.data();
     nb.history = s.history.data();
     nb.pair_force = scratch.force;
-    nb.pair_torque_a = scratch.torque_a;
-    nb.pair_torque_b = scratch.torque_b;
     nb.pair_overlap = scratch.overlap;
     nb.pair_point = scratch.point;
     nb.reverse_count = s.reverse_count.data();

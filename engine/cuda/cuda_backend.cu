@@ -508,7 +508,7 @@ public:
         status_.upload(s.status); exit_step_.upload(s.exit_step); wall_history_.upload(s.wall_history);
         disp2_.resize(n_); disp2_.zero();
         max_overlap_.resize(n_); max_overlap_.zero();
-        for (auto* b : {&wall_force_, &wall_torque_, &wall_point_}) {
+        for (auto* b : {&wall_force_, &wall_point_}) {
             b->resize(static_cast<std::size_t>(n_) * kWallSlots);
             b->zero();
         }
@@ -543,10 +543,10 @@ public:
         s.forces_valid = forces_valid_;
     }
 
-    void advance(std::int64_t steps, bool record_last) override {
+    void advance(std::int64_t steps, bool /*record_last: every evaluation keeps its contacts*/) override {
         for (;;) {
             save_for_retry();
-            run_steps(steps, record_last);
+            run_steps(steps);
             int overflow = 0;
             check(cudaMemcpyAsync(&overflow, overflow_.data(), sizeof(int), cudaMemcpyDeviceToHost, stream_), "overflow");
             check(cudaStreamSynchronize(stream_), "advance");
@@ -559,7 +559,7 @@ public:
 
     std::vector<Diagnostics> run_diagnostics() override {
         const int nruns = static_cast<int>(meta_.runs.size());
-        k_diagnostics<<<nruns, 256, 0, stream_>>>(pview(false), nview(false), runs_.data(), bounds_.data(), diag_.data());
+        k_diagnostics<<<nruns, 256, 0, stream_>>>(pview(), nview(), runs_.data(), bounds_.data(), diag_.data());
         check(cudaGetLastError(), "k_diagnostics");
         std::vector<DeviceDiagnostics> d;
         check(cudaStreamSynchronize(stream_), "diagnostics");
@@ -683,16 +683,16 @@ private:
         const std::size_t slots = static_cast<std::size_t>(n_) * capacity_;
         for (auto* b : {&count_, &rev_count_, &alt_count_}) { b->resize(n_); b->zero(); }
         for (auto* b : {&partner_, &rev_slot_, &alt_partner_}) { b->resize(slots); b->zero(); }
-        for (auto* b : {&history_, &alt_history_, &pf_, &pta_, &ptb_, &pp_}) { b->resize(slots); b->zero(); }
+        for (auto* b : {&history_, &alt_history_, &pf_, &pp_}) { b->resize(slots); b->zero(); }
         pov_.resize(slots); pov_.zero();
-        const NeighborView nb = nview(false);
+        const NeighborView nb = nview();
         work_.resize(static_cast<std::size_t>(n_) * contact_columns(nb));
         work_chunk_count_.resize(work_list_chunks());
         work_chunk_start_.resize(work_list_chunks() + 1);
         drop_graphs();
     }
 
-    ParticleView pview(bool record) const {
+    ParticleView pview() const {
         ParticleView p;
         p.n = n_;
         p.x = x_.data(); p.v = v_.data(); p.q = q_.data(); p.L = L_.data(); p.F = F_.data();
@@ -700,27 +700,25 @@ private:
         p.status = status_.data(); p.exit_step = exit_step_.data(); p.exit_velocity = exit_velocity_.data();
         p.ref_end0 = ref0_.data(); p.ref_end1 = ref1_.data(); p.displacement2 = disp2_.data();
         p.max_overlap = max_overlap_.data(); p.wall_history = wall_history_.data();
-        p.wall_overlap = wall_overlap_.data(); p.wall_force = wall_force_.data(); p.wall_torque = wall_torque_.data();
-        p.wall_point = record ? wall_point_.data() : nullptr;
+        p.wall_overlap = wall_overlap_.data(); p.wall_force = wall_force_.data(); p.wall_point = wall_point_.data();
         return p;
     }
 
-    NeighborView nview(bool record) const {
+    NeighborView nview() const {
         NeighborView nb;
         nb.n = n_;
         nb.capacity = capacity_;
         nb.stride_i = 1;
         nb.stride_k = n_;
         nb.count = count_.data(); nb.partner = partner_.data(); nb.history = history_.data();
-        nb.pair_force = pf_.data(); nb.pair_torque_a = pta_.data(); nb.pair_torque_b = ptb_.data();
-        nb.pair_overlap = pov_.data(); nb.pair_point = record ? pp_.data() : nullptr;
+        nb.pair_force = pf_.data(); nb.pair_point = pp_.data(); nb.pair_overlap = pov_.data();
         nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data();
         nb.overflow = overflow_.data();
         return nb;
     }
 
     NeighborView alt_view() const {
-        NeighborView nb = nview(false);
+        NeighborView nb = nview();
         nb.count = alt_count_.data(); nb.partner = alt_partner_.data(); nb.history = alt_history_.data();
         return nb;
     }
@@ -732,8 +730,8 @@ private:
         const int b = blocks_for(n_);
         const Control c = control();
         const double l2 = limit2();
-        const ParticleView p = pview(false);
-        const NeighborView nb = nview(false);
+        const ParticleView p = pview();
+        const NeighborView nb = nview();
         const RunParams* runs = runs_.data();
         k_rb_clear<<<std::max(1, std::min(1024, (ncells_ + kThreads - 1) / kThreads)), kThreads, 0, st>>>(c, l2, cell_count_.data(), ncells_);
         k_rb_count<<<b, kThreads, 0, st>>>(c, l2, p, runs, grid_, cell_count_.data());
@@ -748,10 +746,10 @@ private:
     // Builds the work list of the current lists on `st`: always, or only where a rebuild is due.
     void launch_work_list(cudaStream_t st, bool always) {
         if (!use_work_list_) return;
-        const NeighborView nb = nview(false);
+        const NeighborView nb = nview();
         const dim3 table(blocks_for(n_), contact_columns(nb));
         const int chunks = work_list_chunks();
-        const ParticleView p = pview(false);
+        const ParticleView p = pview();
         const double margin = wall_list_margin(meta_.skin);
         k_work_count<<<table, kThreads, 0, st>>>(control(), limit2(), always, p, nb, runs_.data(), margin,
                                                  work_chunk_count_.data());
@@ -768,31 +766,31 @@ private:
     }
 
     // Warp-sized chunks of the table that the work list is built from (k_work_count's grid).
-    int work_list_chunks() const { return work_chunks(nview(false), blocks_for(n_), kThreads); }
+    int work_list_chunks() const { return work_chunks(nview(), blocks_for(n_), kThreads); }
 
     // The contact pass. Over the work list its size is only known on the device: the grid covers
     // the whole table, and the threads past the list's end return at once.
-    void launch_pair(bool kick, bool record) {
-        const long long cells = static_cast<long long>(n_) * contact_columns(nview(false));
+    void launch_pair(bool kick) {
+        const long long cells = static_cast<long long>(n_) * contact_columns(nview());
         const dim3 blocks = use_work_list_ ? dim3(static_cast<unsigned int>((cells + kThreads - 1) / kThreads))
-                                           : dim3(blocks_for(n_), contact_columns(nview(false)));
-        k_pair<<<blocks, kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, control(), limit2(), kick,
+                                           : dim3(blocks_for(n_), contact_columns(nview()));
+        k_pair<<<blocks, kThreads, 0, stream_>>>(pview(), nview(), runs_.data(), meta_.dt, control(), limit2(), kick,
                                                  contact_work());
     }
 
-    void launch_forces(bool kick, bool record) {
-        launch_pair(kick, record);
-        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(record), nview(record), runs_.data(), meta_.dt, kick);
+    void launch_forces(bool kick) {
+        launch_pair(kick);
+        k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), nview(), runs_.data(), meta_.dt, kick);
     }
 
-    void launch_rebuild_and_forces(bool kick, bool record) {
+    void launch_rebuild_and_forces(bool kick) {
         launch_rebuild(stream_);
-        launch_forces(kick, record);
+        launch_forces(kick);
     }
 
-    void launch_step(bool record) {
-        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), 0, 0);
-        launch_rebuild_and_forces(true, record);
+    void launch_step() {
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), runs_.data(), meta_.dt, control(), limit2(), 0, 0);
+        launch_rebuild_and_forces(true);
     }
 
     // A conditional handle of the graph being captured on stream_ (reset to `initial` at each
@@ -835,19 +833,19 @@ private:
     // kernel, plus the rebuild branch when it is taken.
     void capture_steps_conditional(int steps) {
         cudaGraphConditionalHandle branch = new_branch();
-        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
         for (int k = 0; k < steps; ++k) {
             add_conditional_node(branch, cudaGraphCondTypeIf, [this](cudaStream_t st) { launch_rebuild(st); });
-            launch_pair(true, false);
+            launch_pair(true);
             if (k + 1 == steps || !fuse_) {
-                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt, true);
+                k_finish<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), nview(), runs_.data(), meta_.dt, true);
                 if (k + 1 < steps) {  // unfused, for comparisons: begin as its own kernel
                     branch = new_branch();
-                    k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
+                    k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), runs_.data(), meta_.dt, control(), limit2(), branch, 1);
                 }
             } else {
                 branch = new_branch();
-                k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), nview(false), runs_.data(), meta_.dt,
+                k_finish_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), nview(), runs_.data(), meta_.dt,
                                                                           control(), limit2(), branch);
             }
         }
@@ -859,7 +857,7 @@ private:
         const Control c = control();
         const double l2 = limit2();
         k_set_chunk_end<<<1, 1, 0, stream_>>>(c, steps);
-        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(false), runs_.data(), meta_.dt, c, l2, 0, 0);
+        k_begin<<<blocks_for(n_), kThreads, 0, stream_>>>(pview(), runs_.data(), meta_.dt, c, l2, 0, 0);
         const cudaGraphConditionalHandle loop = new_branch(1);
         add_conditional_node(loop, cudaGraphCondTypeWhile, [&](cudaStream_t st) {
             launch_rebuild(st);
@@ -872,7 +870,7 @@ private:
         int per_sm = 0, sms = 0;
         check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kPersistentThreads, 0), "occupancy");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
-        const long long work = static_cast<long long>(n_) * contact_columns(nview(false));
+        const long long work = static_cast<long long>(n_) * contact_columns(nview());
         const int blocks = static_cast<int>(std::max<long long>(1, std::min<long long>(static_cast<long long>(per_sm) * sms,
                                                                                          (work + kPersistentThreads - 1) / kPersistentThreads)));
         cudaLaunchConfig_t cfg = {};
@@ -884,7 +882,7 @@ private:
         attr[0].val.cooperative = 1;
         cfg.attrs = attr;
         cfg.numAttrs = 1;
-        check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(false), nview(false), runs_.data(), meta_.dt, control(),
+        check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(), nview(), runs_.data(), meta_.dt, control(),
                                  limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr),
               "persistent kernel");
     }
@@ -947,7 +945,7 @@ private:
             }
         }
         check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
-        for (int k = 0; k < steps; ++k) launch_step(false);
+        for (int k = 0; k < steps; ++k) launch_step();
         check(cudaStreamEndCapture(stream_, &g), "end capture");
         check(cudaGraphInstantiate(&exec, g, 0), "instantiate");
         cudaGraphDestroy(g);
@@ -960,19 +958,20 @@ private:
         graphs_.clear();
     }
 
-    void run_steps(std::int64_t steps, bool record_last) {
+    // Every evaluation stores its contact points (the gather's torques come from them): a step
+    // whose contacts are recorded runs like any other.
+    void run_steps(std::int64_t steps) {
         if (!forces_valid_) {
-            launch_rebuild_and_forces(false, record_last && steps == 0);
+            launch_rebuild_and_forces(false);
             forces_valid_ = true;
         }
-        std::int64_t left = steps - (record_last && steps > 0 ? 1 : 0);
+        std::int64_t left = steps;
         const cudaGraphExec_t chunk = left >= kStepsPerGraph ? graph_of_steps(kStepsPerGraph) : nullptr;
         while (left >= kStepsPerGraph) {
             check(cudaGraphLaunch(chunk, stream_), "graph launch");
             left -= kStepsPerGraph;
         }
         if (left > 0) check(cudaGraphLaunch(graph_of_steps(static_cast<int>(left)), stream_), "graph launch");
-        if (record_last && steps > 0) launch_step(true);
         check(cudaGetLastError(), "step kernels");
     }
 
@@ -1042,9 +1041,9 @@ private:
     DeviceBuffer<std::int64_t> exit_step_;
     DeviceBuffer<double> disp2_, max_overlap_, pov_;
     DeviceBuffer<double> wall_overlap_;                   // the wall slots' results (ParticleView)
-    DeviceBuffer<Vec3> wall_force_, wall_torque_, wall_point_;
+    DeviceBuffer<Vec3> wall_force_, wall_point_;
     DeviceBuffer<int> count_, partner_, rev_count_, rev_slot_, alt_count_, alt_partner_;
-    DeviceBuffer<Vec3> history_, alt_history_, pf_, pta_, ptb_, pp_;
+    DeviceBuffer<Vec3> history_, alt_history_, pf_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<unsigned long long> phase_ns_;  // SILO_CUDA_PHASE_TIMES=1 only (report_phase_times)

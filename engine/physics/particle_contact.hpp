@@ -60,8 +60,6 @@ SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState&
     const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
     ContactOutcome out;
     out.force_on_a = f.force;
-    out.torque_on_a = cross(point - a.x, f.force);
-    out.torque_on_b = cross(point - b.x, -f.force);
     out.point = point;
     out.overlap = overlap;
     return out;

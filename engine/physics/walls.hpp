@@ -40,8 +40,6 @@ SILO_HD ContactOutcome sphere_wall_contact(const ContactParams& c, const BodySta
     const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
     ContactOutcome out;
     out.force_on_a = f.force;
-    out.torque_on_a = cross(point - a.x, f.force);
-    out.torque_on_b = zero3();
     out.point = point;
     out.overlap = overlap;
     return out;
