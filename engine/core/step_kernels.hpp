@@ -265,21 +265,29 @@ SILO_HD WallSum gather_walls(const ParticleView& p, int i, Vec3 x) {
     return sum;
 }
 
-// Total force and torque on i (centre x; pairs in list order, then walls, then gravity), stored
-// with i's largest overlap.
-SILO_HD void gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x, Vec3& F,
-                           Vec3& T) {
-    F = zero3();
-    T = zero3();
+// Total force and torque on i (centre x; pairs in list order, then walls, then gravity) and i's
+// largest overlap.
+struct ForceSum {
+    Vec3 F, T;
+    double max_overlap;
+};
+
+SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
+    ForceSum f{zero3(), zero3(), 0.0};
     double max_ov = 0.0;
-    gather_slots(nb, i, x, F, T, max_ov);
+    gather_slots(nb, i, x, f.F, f.T, max_ov);
     const WallSum w = gather_walls(p, i, x);
-    F += w.force;
-    T += w.torque;
-    F += rp.shape.mass * rp.gravity;
-    p.F[i] = F;
-    p.T[i] = T;
-    p.max_overlap[i] = fmax(max_ov, w.max_overlap);
+    f.F += w.force;
+    f.T += w.torque;
+    f.F += rp.shape.mass * rp.gravity;
+    f.max_overlap = fmax(max_ov, w.max_overlap);
+    return f;
+}
+
+SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
+    p.F[i] = f.F;
+    p.T[i] = f.T;
+    p.max_overlap[i] = f.max_overlap;
 }
 
 // Second half of the step: the forces, then the closing half kick (skipped when only evaluating
@@ -291,12 +299,12 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
         return;
     }
     const RunParams& rp = runs[p.run[i]];
-    Vec3 F, T;
-    gather_forces(p, nb, rp, i, p.x[i], F, T);
+    const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
+    store_forces(p, i, f);
     if (kick) {
         Vec3 v = p.v[i];
         Vec3 L = p.L[i];
-        half_kick(v, L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
+        half_kick(v, L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
         p.v[i] = v;
         p.L[i] = L;
         p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
@@ -305,9 +313,10 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
 
 // finish_step (with the kick) of one step and begin_step of the next, for a pass that does both
 // (the GPU's particle pass): the same arithmetic, the same final state. i's motion is loaded
-// before the gather: begin_step's loads would otherwise wait for finish_step's stores (the
-// arrays might alias), one more round trip to memory in the step's longest chain. The
-// angular velocity and momenta between the two halves are not stored: the second overwrites them.
+// before anything of the step is stored: begin_step's loads would otherwise wait for
+// finish_step's stores (the arrays might alias), one more round trip to memory in the step's
+// longest chain. The angular velocity and momenta between the two halves are not stored: the
+// second overwrites them.
 SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
                               std::int64_t next_step) {
     if (!is_active_particle(p, i)) {
@@ -316,11 +325,11 @@ SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, con
         return;
     }
     const RunParams& rp = runs[p.run[i]];
+    const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
     Motion m = load_motion(p, i);
-    Vec3 F, T;
-    gather_forces(p, nb, rp, i, m.x, F, T);
-    half_kick(m.v, m.L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
-    begin_motion(p, rp, i, m, F, T, dt, next_step);
+    store_forces(p, i, f);
+    half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
+    begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
 }
 
 }  // namespace silo
