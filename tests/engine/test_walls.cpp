@@ -11,9 +11,12 @@
 //    for a particle against a fixed wall (m_eff = m);
 //  - the orifice: a sphere over the hole falls freely through it (exit recorded at the crossing
 //    time), one over the plate rests, one straddling the rim is pushed from the rim point
-//    towards its centre, and a rod bridging a narrow orifice rests on the plate.
+//    towards its centre, and a rod bridging a narrow orifice rests on the plate;
+//  - the reach test by which the GPU lists wall slots never leaves out a slot that can touch
+//    before the next list build.
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <vector>
 
 #include "tests/engine/backend_param.hpp"
@@ -486,3 +489,63 @@ TEST_P(Walls, RodLyingAcrossTheEdgeRestsOnEdgeAndEnd) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, Walls, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);
+
+// The GPU lists a wall slot only while wall_slot_in_reach says it may touch before any point of
+// the particle has moved `margin` (engine/physics/walls.hpp); a slot it leaves out is set to no
+// contact until the next list build. Checked here against the contact itself: random rods and
+// spheres near the walls, the orifice and its rim, each slot said out of reach is moved rigidly
+// (a translation and a turn, no point moving more than the margin) and must find no contact; and
+// every slot touching now is in reach with no margin at all.
+TEST(WallReach, SlotOutOfReachFindsNoContactWithinTheMargin) {
+    const ContactParams c = paper_params(ShapeKind::kSpherocylinder).contact;
+    const SiloGeometry g{0.04, 0.02, 2.0 * M_PI * 0.64};
+    const double margin = 0.002;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const auto unit = [&] {
+        for (;;) {
+            const Vec3 e{u(rng), u(rng), u(rng)};
+            if (norm2(e) > 1e-4 && norm2(e) <= 1.0) return (1.0 / norm(e)) * e;
+        }
+    };
+    int left_out = 0, near_misses = 0, touching = 0;
+    for (double half_axis : {0.0069, 0.0}) {
+        for (int trial = 0; trial < 4000; ++trial) {
+            BodyState a{};
+            const double rho = 0.045 * std::sqrt(0.5 * (u(rng) + 1.0)), phi = M_PI * u(rng);
+            a.x = {rho * std::cos(phi), rho * std::sin(phi), 0.015 * u(rng) + 0.005};
+            a.axis = unit();
+            a.half_axis = half_axis;
+            a.radius = 0.003;
+            for (int k = 0; k < kWallSlots; ++k) {
+                Vec3 history = zero3();
+                if (wall_slot_contact(c, g, a, false, k, history, 1e-6).overlap > 0.0) {
+                    ++touching;
+                    EXPECT_TRUE(wall_slot_in_reach(g, a, false, k, 0.0)) << "slot " << k << " touching but out of reach";
+                }
+                if (wall_slot_in_reach(g, a, false, k, margin)) continue;
+                ++left_out;
+                bool near = false;
+                for (int move = 0; move < 40; ++move) {
+                    // Ends move at most |shift| + half_axis * angle <= margin.
+                    BodyState b = a;
+                    b.x = a.x + (0.5 * margin * std::fabs(u(rng))) * unit();
+                    const Vec3 turn = unit();
+                    const double angle = half_axis > 0.0 ? 0.5 * margin / half_axis * std::fabs(u(rng)) : 0.0;
+                    const Vec3 w = cross(turn, a.axis);
+                    b.axis = (1.0 / norm(a.axis + angle * w)) * (a.axis + angle * w);  // a turn of <= angle
+                    Vec3 h = zero3();
+                    const ContactOutcome o = wall_slot_contact(c, g, b, false, k, h, 1e-6);
+                    EXPECT_EQ(o.overlap, 0.0) << "slot " << k << " left out but touching after a move within the margin";
+                    // Near misses: the slot would touch with a margin three times larger.
+                    near = near || wall_slot_in_reach(g, b, false, k, 3.0 * margin);
+                }
+                near_misses += near;
+            }
+        }
+    }
+    std::printf("wall reach: %d slots touching, %d left out (%d within three margins of their wall)\n", touching,
+                left_out, near_misses);
+    EXPECT_GT(touching, 500);
+    EXPECT_GT(near_misses, 500);  // the test must probe the edge of the reach, not only far slots
+}
