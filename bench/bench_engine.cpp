@@ -202,11 +202,11 @@ Timing time_backend(const SimState& start, int threads, const Options& o) {
     for (int r = 0; r < o.repeat; ++r) {
         auto backend = make_cpu_backend(threads);
         backend->upload(start);
-        backend->advance(o.warmup, false);
+        backend->advance(o.warmup);
         const std::int64_t r0 = backend->diagnostics().rebuilds;
         const auto t0 = Clock::now();
         const double c0 = process_cpu_seconds();
-        backend->advance(o.steps, false);
+        backend->advance(o.steps);
         walls.push_back(seconds_since(t0));
         cpus.push_back(process_cpu_seconds() - c0);
         t.rebuilds = backend->diagnostics().rebuilds - r0;

@@ -46,7 +46,7 @@ std::unique_ptr<Backend> gpu() {
 
 SimState advance_copy(const SimState& s, Backend& b, std::int64_t steps) {
     b.upload(s);
-    b.advance(steps, false);
+    b.advance(steps);
     SimState out;
     b.download(out);
     return out;
@@ -119,8 +119,8 @@ int main(int argc, char** argv) {
         for (int i = 0; i < 2; ++i) s.axis[i] = body_axis(s.q[i]);
         auto b = gpu();
         b->upload(s);
-        b->advance(1000, false);
-        const double t = seconds_of([&] { b->advance(20000, false); });
+        b->advance(1000);
+        const double t = seconds_of([&] { b->advance(20000); });
         r["floor_step_us"] = 1e6 * t / 20000;
     }
 
@@ -153,9 +153,9 @@ int main(int argc, char** argv) {
     auto time_single = [&](SimState s, const char* key) {
         auto b = gpu();
         b->upload(s);
-        b->advance(1000, false);
+        b->advance(1000);
         const std::int64_t rebuilds_before = b->diagnostics().rebuilds;
-        const double t = seconds_of([&] { b->advance(steps, false); });
+        const double t = seconds_of([&] { b->advance(steps); });
         const Diagnostics d = b->diagnostics();
         r[key] = {{"steps_per_s", steps / t}, {"particle_steps_per_s", steps * double(s.size()) / t},
                   {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds - rebuilds_before}, {"contacts", d.pair_contacts},
@@ -200,11 +200,11 @@ int main(int argc, char** argv) {
         cudaMemGetInfo(&free0, &total);
         auto b = gpu();
         b->upload(bs);
-        b->advance(200, false);
+        b->advance(200);
         size_t free1 = 0;
         cudaMemGetInfo(&free1, &total);
         const long long bsteps = std::max(200LL, steps / 5);
-        const double t = seconds_of([&] { b->advance(bsteps, false); });
+        const double t = seconds_of([&] { b->advance(bsteps); });
         r["batch"] = {{"runs", batch},
                       {"particle_steps_per_s", bsteps * double(bs.size()) / t},
                       {"steps_per_s", bsteps / t},

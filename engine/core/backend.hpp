@@ -20,16 +20,16 @@ public:
     virtual void upload(const SimState& s) = 0;
     // Copies the full state back (checkpoints, snapshots).
     virtual void download(SimState& s) = 0;
-    // Advances `steps` time steps. With record_last, the contacts of the last step are kept for
-    // contacts().
-    virtual void advance(std::int64_t steps, bool record_last) = 0;
+    // Advances `steps` time steps (0: only evaluates the forces if they are not yet valid). The
+    // contacts of the last evaluation are kept for contacts().
+    virtual void advance(std::int64_t steps) = 0;
     // Figures of each run of the state (one entry for a single run).
     virtual std::vector<Diagnostics> run_diagnostics() = 0;
     // All runs together.
     Diagnostics diagnostics() { return combine(run_diagnostics()); }
     // Exit step and velocity of every particle (exit_step -1: still inside).
     virtual void exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) = 0;
-    // Contacts of the last recorded step, particle-particle and particle-wall, as global indices.
+    // Contacts of the last evaluation, particle-particle and particle-wall, as global indices.
     virtual std::vector<ContactRecord> contacts() = 0;
 };
 

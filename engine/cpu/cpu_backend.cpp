@@ -64,7 +64,7 @@ public:
 
     void download(SimState& s) override { s = s_; }
 
-    void advance(std::int64_t steps, bool /*record_last: every evaluation keeps its contacts*/) override {
+    void advance(std::int64_t steps) override {
         const int n = s_.size();
         if (!s_.forces_valid) {
             if (s_.capacity == 0) rebuild();

@@ -543,7 +543,7 @@ public:
         s.forces_valid = forces_valid_;
     }
 
-    void advance(std::int64_t steps, bool /*record_last: every evaluation keeps its contacts*/) override {
+    void advance(std::int64_t steps) override {
         for (;;) {
             save_for_retry();
             run_steps(steps);

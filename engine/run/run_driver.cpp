@@ -106,7 +106,7 @@ public:
         auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
         if (current_step_ == 0 && snapshot_steps_ > 0 && any_live() && live_slot().progress.next_snapshot == 0) {
-            backend_.advance(0, true);
+            backend_.advance(0);
             write_snapshots(0);
         }
         while (any_live()) {
@@ -116,7 +116,7 @@ public:
             for (const RunSlot& r : slots_)
                 if (!r.done) target = std::min(target, max_steps(r));
             const bool snapshot_due = snapshot_steps_ > 0 && target % snapshot_steps_ == 0;
-            backend_.advance(target - step, snapshot_due);
+            backend_.advance(target - step);
             current_step_ = target;
             steps_this_session += target - step;
 

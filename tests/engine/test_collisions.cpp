@@ -82,7 +82,7 @@ Measured collide(Backend& backend, const RunParams& rp, Quat q, double reach, do
     double t_in = -1, t_out = -1;
     const std::int64_t max_steps = 20000;
     for (std::int64_t k = 1; k <= max_steps; ++k) {
-        backend.advance(1, false);
+        backend.advance(1);
         const Diagnostics d = backend.diagnostics();
         backend.download(s);
         if (d.pair_contacts > 0) ++out.contact_steps;

@@ -43,7 +43,7 @@ std::vector<Sample> run(Backend& backend, SimState s, const std::vector<double>&
     std::int64_t done = 0;
     for (double t : times) {
         const std::int64_t target = std::llround(t / s.dt);
-        backend.advance(target - done, false);
+        backend.advance(target - done);
         done = target;
         backend.download(s);
         out.push_back({t, s.x[0], s.v[0], s.omega[0], s.axis[0]});

@@ -67,10 +67,10 @@ Series spin(Backend& backend, double dt, std::int64_t steps, std::int64_t every)
     for (std::int64_t k = 0; k <= steps; k += every) {
         if (k > 0) {
             // Stop one step short to get the axis rate over the sample's last step.
-            backend.advance(every - 1, false);
+            backend.advance(every - 1);
             backend.download(s);
             const Vec3 e_a = s.axis[0], w_a = s.omega[0];
-            backend.advance(1, false);
+            backend.advance(1);
             backend.download(s);
             const Vec3 e_b = s.axis[0], w_b = s.omega[0];
             const Vec3 rate = (1.0 / dt) * (e_b - e_a);
@@ -162,7 +162,7 @@ TEST_P(Rotation, FreeSphereKeepsOmega) {
     s.L[0] = I * w;
     refresh_derived(s);
     backend->upload(s);
-    backend->advance(100000, false);
+    backend->advance(100000);
     backend->download(s);
     EXPECT_NEAR(norm(s.omega[0] - w), 0.0, 1e-12 * 13.0);
     EXPECT_NEAR(norm(s.L[0] - I * w), 0.0, 1e-15 * I * 13.0);

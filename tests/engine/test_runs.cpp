@@ -620,8 +620,8 @@ TEST(CpuAndGpu, SameDischargeAgreesParticleByParticleAndInFlowRate) {
         gpu->upload(start);
         double worst = 0.0;
         for (int chunk = 0; chunk < 3; ++chunk) {
-            cpu->advance(1000, false);
-            gpu->advance(1000, false);
+            cpu->advance(1000);
+            gpu->advance(1000);
             SimState a, b;
             cpu->download(a);
             gpu->download(b);

@@ -50,7 +50,7 @@ SimState one(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0}) {
 }
 
 std::vector<ContactRecord> contacts_now(Backend& b) {
-    b.advance(1, true);
+    b.advance(1);
     return b.contacts();
 }
 
@@ -124,12 +124,12 @@ TEST_P(Walls, SphereOnTurntableRollsAtTwoSeventhsOmega) {
     // Skip the slipping phase (ode.t_stick ~ 9 ms) and the settling of the tangential spring.
     const double dt = s.dt;
     const std::int64_t start = 30000, every = 10000, samples = 21;  // 30 ms .. 230 ms
-    backend->advance(start, false);
+    backend->advance(start);
     std::vector<double> t, ang;
     double prev_raw = 0;
     double max_slip = 0, max_cdev = 0, max_rdev = 0, max_omega_z = 0, speed0 = 0, max_speed_dev = 0;
     for (std::int64_t k = 0; k < samples; ++k) {
-        if (k > 0) backend->advance(every, false);
+        if (k > 0) backend->advance(every);
         backend->download(s);
         const Vec3 x = s.x[0], v = s.v[0], om = s.omega[0];
         // Contact point just below the centre, and the wall's velocity there.
@@ -183,7 +183,7 @@ Rest drop_rod(Backend& backend, const RunParams& rp, double height, double tilt,
     const Quat q = axis_angle({0, 1, 0}, 0.5 * kPi + tilt);
     SimState s = one(rp, {0.0, 0.0, r + height}, q);
     backend.upload(s);
-    backend.advance(std::llround(settle / s.dt) - 1, false);
+    backend.advance(std::llround(settle / s.dt) - 1);
     Rest out;
     out.contacts = contacts_now(backend);
     backend.download(s);
@@ -250,7 +250,7 @@ TEST_P(Walls, RodDroppedTiltedComesToRestFlat) {
     SimState s;
     backend->download(s);
     const Vec3 x0 = s.x[0];
-    backend->advance(50000, false);
+    backend->advance(50000);
     backend->download(s);
     std::printf("tilted drop: moved %.2e m in the next 50 ms, |omega| %.1e rad/s\n",
                 norm(s.x[0] - x0), norm(s.omega[0]));
@@ -296,7 +296,7 @@ TEST_P(Walls, SideWallRadialBounce) {
     backend->upload(s);
     int steps_in_contact = 0;
     for (int k = 0; k < 5000; ++k) {
-        backend->advance(1, false);
+        backend->advance(1);
         const Diagnostics d = backend->diagnostics();
         if (d.max_overlap > 0) ++steps_in_contact;
     }
@@ -327,7 +327,7 @@ TEST_P(Walls, SphereOverTheHoleFallsThrough) {
     backend->upload(s);
     // Free fall: crosses z = 0 at sqrt(2 z0 / g); 40 ms is just past it.
     const std::int64_t steps = 40000;
-    backend->advance(steps, false);
+    backend->advance(steps);
     backend->download(s);
     const double t = steps * s.dt;
     EXPECT_NEAR(s.x[0].z, z0 - 0.5 * kG * t * t, 1e-9);
@@ -341,7 +341,7 @@ TEST_P(Walls, SphereOverTheHoleFallsThrough) {
     EXPECT_NEAR(exit_step[0] * s.dt, t_cross, 1.01e-6);
     EXPECT_NEAR(exit_v[0].z, -kG * t_cross, 1e-5);
     // Far below it is removed.
-    backend->advance(60000, false);
+    backend->advance(60000);
     EXPECT_EQ(backend->diagnostics().active, 0);
     EXPECT_EQ(backend->diagnostics().exited, 1);
 }
@@ -355,7 +355,7 @@ TEST_P(Walls, SphereOverThePlateRests) {
     for (double rho : {0.05, 0.03 + 0.3 * r}) {
         SimState s = one(rp, {rho, 0.0, r - overlap});
         backend->upload(s);
-        backend->advance(50000 - 1, false);
+        backend->advance(50000 - 1);
         const auto cs = contacts_now(*backend);
         backend->download(s);
         EXPECT_NEAR(s.x[0].z, r - overlap, 1e-9) << rho;
@@ -397,7 +397,7 @@ TEST_P(Walls, SphereStraddlingTheRimIsPushedFromTheRimPoint) {
     // the edge into the hole and leaves.
     SimState s2 = one(rp, {rho * radial.x, rho * radial.y, std::sqrt(r * r - 0.09 * r * r)});
     backend->upload(s2);
-    backend->advance(100000, false);
+    backend->advance(100000);
     std::vector<std::int64_t> exit_step;
     std::vector<Vec3> exit_v;
     backend->exits(exit_step, exit_v);
@@ -415,7 +415,7 @@ TEST_P(Walls, RodBridgingNarrowOrificeRests) {
     const double overlap = m * kG / (2 * rp.contact.kn);
     SimState s = one(rp, {0.0, 0.0, r - overlap}, axis_angle({0, 1, 0}, 0.5 * kPi));
     backend->upload(s);
-    backend->advance(50000 - 1, false);
+    backend->advance(50000 - 1);
     const auto cs = contacts_now(*backend);
     backend->download(s);
     double fz = 0;
@@ -441,7 +441,7 @@ TEST_P(Walls, RodBridgingNarrowOrificeRests) {
     // Standing upright over the same hole it falls through.
     SimState up = one(rp, {0.0, 0.0, rp.shape.half_axis + r + 1e-3});
     backend->upload(up);
-    backend->advance(60000, false);  // the centre crosses z = 0 after 47 ms
+    backend->advance(60000);  // the centre crosses z = 0 after 47 ms
     backend->exits(exit_step, exit_v);
     EXPECT_GE(exit_step[0], 0);
 }
@@ -458,7 +458,7 @@ TEST_P(Walls, RodLyingAcrossTheEdgeRestsOnEdgeAndEnd) {
     SimState s = one(rp, {Ro + c, 0.0, r - m * kG / (2 * rp.contact.kn)},
                      axis_angle({0, 1, 0}, 0.5 * kPi));
     backend->upload(s);
-    backend->advance(100000 - 1, false);
+    backend->advance(100000 - 1);
     const auto cs = contacts_now(*backend);
     backend->download(s);
     double f_edge = 0, f_end = 0;
