@@ -154,8 +154,14 @@ SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
     if (is_active_particle(p, i)) p.wall_history[w] = zero3();
 }
 
-// Whether the GPU's contact pass lists wall slot k of particle i at a rebuild. `margin`: how far
-// any point of the particle may move before the next rebuild (the lists' skin, see the backend).
+// How far a point of a particle may be from where it was at a work-list build while the list is
+// used: ends move at most skin / 2 from the lists' reference (the rebuild rule), and a build that
+// is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
+// for rounding: a wall slot is left out only if no step before the next build can touch.
+SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
+
+// Whether the GPU's contact pass lists wall slot k of particle i at a list build (`margin`:
+// wall_list_margin).
 SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
     if (!is_active_particle(p, i)) return false;
     const RunParams& rp = runs[p.run[i]];

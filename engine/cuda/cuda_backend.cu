@@ -218,12 +218,6 @@ __device__ bool is_listed_cell(const ParticleView& p, const NeighborView& nb, co
     return column < kWallSlots ? wall_slot_listed(p, runs, i, column, margin) : column - kWallSlots < nb.count[i];
 }
 
-// How far a point of a particle may be from where it was at a work-list build when the list is
-// used: ends move at most skin / 2 from the lists' reference (the rebuild rule), and a build that
-// is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
-// for rounding: a wall slot is left out only if no step before the next build can touch.
-double wall_list_margin(double skin) { return 2.0 * skin; }
-
 // The work list: the table's cells that may hold a contact (is_listed_cell), in table order, built
 // after each rebuild. The contact pass then runs over full warps: a table
 // walk leaves about half of each warp idle (lists are shorter than the capacity), and every
