@@ -3,8 +3,9 @@
 //  - a settled fill has no overlap above 1 % of d, every particle inside the silo, and a
 //    packing fraction in the range of random packings;
 //  - the same run with 1 and 2 threads gives the same bits (final state and run.h5);
-//  - the GPU's scheme of listing wall slots at each list build, stepped on the host, gives the
-//    bits of computing every wall slot every step (a rotating discharge);
+//  - the GPU's scheme (wall slots listed at each list build, the end of a step and the begin of
+//    the next in one call), stepped on the host, gives the CPU backend's bits (a rotating
+//    discharge);
 //  - a run halted (as if killed) and resumed from its checkpoints equals an uninterrupted run
 //    bit for bit, for a fill and for a discharge with a rotating bottom;
 //  - a discharge logs every exit once, at the downward crossing of z = 0, in time order, with
@@ -496,17 +497,20 @@ INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_b
 // Checkpoint format: the lists are stored compacted (used slots only) and come back exactly
 
 // ---------------------------------------------------------------------------------------------
-// The GPU's wall list, stepped on the host
+// The GPU's step, stepped on the host
 
 // The GPU's contact pass computes only the wall slots that wall_slot_listed names at each list
-// build (within reach + twice the skin) and sets the others to no contact once (drop_wall_slot);
-// the CPU backend computes every wall slot of every particle near a wall at every step. This
-// stepper runs the GPU's scheme with the shared step functions on the host, so that the scheme
-// itself (the margin, the drop, when the list is built) is checked on every machine: a slot left
-// out that would have touched changes the bits.
-class HostWallListStepper {
+// build (within reach + twice the skin) and sets the others to no contact once (drop_wall_slot),
+// and its particle pass ends one step and begins the next in one call (finish_and_begin); the
+// CPU backend computes every wall slot of every particle near a wall at every step, and runs
+// begin_step and finish_step apart. This stepper runs the GPU's scheme in the GPU's order (one
+// begin, then per step: rebuild if due, contacts, finish_and_begin; the last step's finish
+// alone) with the shared step functions on the host, so that the scheme itself is checked on
+// every machine: a slot left out that would have touched, or a fused step that is not the two
+// halves, changes the bits.
+class HostGpuSchemeStepper {
 public:
-    explicit HostWallListStepper(const SimState& s) : s_(s) {
+    explicit HostGpuSchemeStepper(const SimState& s) : s_(s) {
         d2_.assign(s_.size(), 0.0);
         max_overlap_.assign(s_.size(), 0.0);
         walls_.assign(s_.size());
@@ -526,15 +530,21 @@ public:
         } else {
             build_wall_list();  // the GPU builds its work list at upload
         }
+        if (steps == 0) return;
+        const RunParams* runs = s_.runs.data();
+        for (int i = 0; i < s_.size(); ++i) begin_step(pview(), runs, i, s_.dt, s_.step + 1);
         for (std::int64_t k = 0; k < steps; ++k) {
             const ParticleView p = pview();
             double worst = 0.0;
-            for (int i = 0; i < s_.size(); ++i) {
-                begin_step(p, s_.runs.data(), i, s_.dt, s_.step + 1);
-                worst = std::max(worst, p.displacement2[i]);
-            }
+            for (int i = 0; i < s_.size(); ++i) worst = std::max(worst, p.displacement2[i]);
             if (worst > 0.25 * s_.skin * s_.skin) rebuild();
-            forces(true);
+            contacts();
+            const NeighborView nb = nview();
+            if (k + 1 < steps) {
+                for (int i = 0; i < s_.size(); ++i) finish_and_begin(p, nb, runs, i, s_.dt, s_.step + 2);
+            } else {
+                for (int i = 0; i < s_.size(); ++i) finish_step(p, nb, runs, i, s_.dt, true);
+            }
             ++s_.step;
         }
     }
@@ -572,7 +582,7 @@ private:
         build_wall_list();
     }
 
-    void forces(bool kick) {
+    void contacts() {
         const ParticleView p = pview();
         const NeighborView nb = nview();
         const RunParams* runs = s_.runs.data();
@@ -584,7 +594,12 @@ private:
                     wall_slot_force(p, runs, i, k, s_.dt);
                     ++listed_slot_steps;
                 }
-        for (int i = 0; i < s_.size(); ++i) finish_step(p, nb, runs, i, s_.dt, kick);
+    }
+
+    void forces(bool kick) {
+        contacts();
+        const NeighborView nb = nview();
+        for (int i = 0; i < s_.size(); ++i) finish_step(pview(), nb, s_.runs.data(), i, s_.dt, kick);
     }
 
     SimState s_;
@@ -596,7 +611,7 @@ private:
     int overflow_ = 0;
 };
 
-TEST(WallList, ListedWallSlotsGiveTheBitsOfEverySlotEveryStep) {
+TEST(GpuScheme, ListedWallSlotsAndFusedStepsGiveTheCpuBackendsBits) {
     TempDir tmp;
     const json fill = rod_fill(100, 11);
     ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
@@ -612,13 +627,13 @@ TEST(WallList, ListedWallSlotsGiveTheBitsOfEverySlotEveryStep) {
     cpu->advance(steps);
     SimState every_slot;
     cpu->download(every_slot);
-    HostWallListStepper listed(start);
+    HostGpuSchemeStepper listed(start);
     listed.advance(steps);
 
     int exits = 0;
     for (std::size_t i = 0; i < every_slot.exit_step.size(); ++i)
         exits += every_slot.exit_step[i] > start.step;
-    std::printf("wall list: %d exits and %lld rebuilds in %lld steps; %.2f listed wall slots per particle-step, "
+    std::printf("gpu scheme: %d exits and %lld rebuilds in %lld steps; %.2f listed wall slots per particle-step, "
                 "%lld slots dropped at the builds\n",
                 exits, static_cast<long long>(every_slot.rebuilds - start.rebuilds), static_cast<long long>(steps),
                 static_cast<double>(listed.listed_slot_steps) / (static_cast<double>(steps) * start.size()),
