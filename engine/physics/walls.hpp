@@ -121,15 +121,19 @@ SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeomet
 // End spheres of body a: a sphere (half_axis 0) has one, whose second end's slots stay untouched.
 SILO_HD int end_spheres(const BodyState& a) { return a.half_axis > 0.0 ? 2 : 1; }
 
+// The end sphere (0 or 1) of a side or bottom slot k, and its centre.
+SILO_HD int end_of_slot(int k) { return k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1; }
+SILO_HD bool is_side_slot(int k) { return k == kSideEnd0 || k == kSideEnd1; }
+SILO_HD Vec3 end_centre(const BodyState& a, int e) { return a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis; }
+
 // Wall slot k of body a (WallSlot).
 SILO_HD ContactOutcome wall_slot_contact(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
                                          bool exited, int k, Vec3& history, double dt) {
     if (k == kRim) return rim_contact(c, g, a, history, dt);
-    const int e = k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1;
+    const int e = end_of_slot(k);
     if (e >= end_spheres(a)) return no_contact();
-    const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
-    return k == kSideEnd0 || k == kSideEnd1 ? side_wall_contact(c, g, a, p, history, dt)
-                                            : bottom_contact(c, g, a, p, exited, history, dt);
+    const Vec3 p = end_centre(a, e);
+    return is_side_slot(k) ? side_wall_contact(c, g, a, p, history, dt) : bottom_contact(c, g, a, p, exited, history, dt);
 }
 
 // Whether any wall slot of body a can touch: most particles of a packing touch no wall, and
@@ -149,10 +153,10 @@ SILO_HD bool wall_slot_in_reach(const SiloGeometry& g, const BodyState& a, bool 
         const double reach = a.half_axis + a.radius + margin;  // the rim test of rim_contact, widened
         return closest_rim_point(a.x, g.orifice_radius).dist2 < reach * reach;
     }
-    const int e = k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1;
+    const int e = end_of_slot(k);
     if (e >= end_spheres(a)) return false;
-    const Vec3 p = a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis;
-    if (k == kSideEnd0 || k == kSideEnd1) return sqrt(p.x * p.x + p.y * p.y) + a.radius + margin > g.silo_radius;
+    const Vec3 p = end_centre(a, e);
+    if (is_side_slot(k)) return sqrt(p.x * p.x + p.y * p.y) + a.radius + margin > g.silo_radius;
     return !exited && p.z < a.radius + margin;
 }
 
