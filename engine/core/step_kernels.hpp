@@ -154,8 +154,12 @@ SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
     if (is_active_particle(p, i)) p.wall_history[w] = zero3();
 }
 
+// The rebuild rule: the lists are rebuilt before a step's contacts when some end has moved more
+// than skin / 2 since the last build (the squared limit of displacement2).
+SILO_HD double rebuild_limit2(double skin) { return 0.25 * skin * skin; }
+
 // How far a point of a particle may be from where it was at a work-list build while the list is
-// used: ends move at most skin / 2 from the lists' reference (the rebuild rule), and a build that
+// used: ends move at most skin / 2 from the lists' reference (rebuild_limit2), and a build that
 // is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
 // for rounding: a wall slot is left out only if no step before the next build can touch.
 SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
@@ -250,22 +254,23 @@ SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3 x, Vec3& F, Vec3& 
     gather_tail<true>(nb, i, x, reverse_count, F, T, max_ov);
 }
 
-// The sum of particle i's wall contacts, slot by slot from zero. Open slots (overlap 0) are
-// skipped like open pair slots: adding their +0.0 would not change the sums' bits.
-struct WallSum {
-    Vec3 force;
-    Vec3 torque;
+// A force, a torque and the largest overlap they came with.
+struct ForceSum {
+    Vec3 F, T;
     double max_overlap;
 };
 
-SILO_HD WallSum gather_walls(const ParticleView& p, int i, Vec3 x) {
+// The sum of particle i's wall contacts (centre x), slot by slot from zero. Open slots (overlap
+// 0) are skipped like open pair slots: adding their +0.0 would not change the sums' bits.
+SILO_HD ForceSum gather_walls(const ParticleView& p, int i, Vec3 x) {
     double overlap[kWallSlots];
     for (int k = 0; k < kWallSlots; ++k) overlap[k] = p.wall_overlap[i * kWallSlots + k];
-    WallSum sum{zero3(), zero3(), 0.0};
+    ForceSum sum{zero3(), zero3(), 0.0};
     for (int k = 0; k < kWallSlots; ++k) {
         if (overlap[k] == 0.0) continue;  // NaN goes on: a blow-up must reach the force
-        sum.force += p.wall_force[i * kWallSlots + k];
-        sum.torque += torque_about(x, p.wall_point[i * kWallSlots + k], p.wall_force[i * kWallSlots + k]);
+        const Vec3 force = p.wall_force[i * kWallSlots + k];
+        sum.F += force;
+        sum.T += torque_about(x, p.wall_point[i * kWallSlots + k], force);
         if (overlap[k] > sum.max_overlap) sum.max_overlap = overlap[k];
     }
     return sum;
@@ -273,18 +278,13 @@ SILO_HD WallSum gather_walls(const ParticleView& p, int i, Vec3 x) {
 
 // Total force and torque on i (centre x; pairs in list order, then walls, then gravity) and i's
 // largest overlap.
-struct ForceSum {
-    Vec3 F, T;
-    double max_overlap;
-};
-
 SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
     ForceSum f{zero3(), zero3(), 0.0};
     double max_ov = 0.0;
     gather_slots(nb, i, x, f.F, f.T, max_ov);
-    const WallSum w = gather_walls(p, i, x);
-    f.F += w.force;
-    f.T += w.torque;
+    const ForceSum w = gather_walls(p, i, x);
+    f.F += w.F;
+    f.T += w.T;
     f.F += rp.shape.mass * rp.gravity;
     f.max_overlap = fmax(max_ov, w.max_overlap);
     return f;

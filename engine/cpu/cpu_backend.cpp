@@ -71,7 +71,7 @@ public:
             evaluate_forces(false);
             s_.forces_valid = true;
         }
-        const double limit2 = 0.25 * s_.skin * s_.skin;
+        const double limit2 = rebuild_limit2(s_.skin);
         for (std::int64_t k = 0; k < steps; ++k) {
             const ParticleView p = particle_view();
             const RunParams* runs = s_.runs.data();

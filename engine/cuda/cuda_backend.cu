@@ -638,7 +638,7 @@ private:
         for (int& slot : s.reverse_slot) slot = (slot % n_) * capacity_ + slot / n_;
     }
 
-    double limit2() const { return 0.25 * meta_.skin * meta_.skin; }
+    double limit2() const { return rebuild_limit2(meta_.skin); }
 
     void setup_grid(const SimState& s) {
         double range = 0.0, rmax = 0.0;

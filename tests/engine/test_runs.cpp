@@ -537,7 +537,7 @@ public:
             const ParticleView p = pview();
             double worst = 0.0;
             for (int i = 0; i < s_.size(); ++i) worst = std::max(worst, p.displacement2[i]);
-            if (worst > 0.25 * s_.skin * s_.skin) rebuild();
+            if (worst > rebuild_limit2(s_.skin)) rebuild();
             contacts();
             const NeighborView nb = nview();
             if (k + 1 < steps) {
