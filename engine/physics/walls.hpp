@@ -72,6 +72,20 @@ SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry
     return sphere_wall_contact(c, a, p, Vec3{0.0, 0.0, 1.0}, overlap, g.bottom_omega, history, dt);
 }
 
+// Whether the core from e0 to e1 (squared distances from the axis rho0_2, rho1_2) stays farther
+// than `radius` from the rim circle by a bound alone: every rim point lies in the plane z = 0 at
+// distance R from the axis, so a point is at least |z| and |rho - R| from it. A core wholly above
+// or below the plane by more than the radius, or wholly inside the hole (rho is convex along it:
+// largest at an end) by more than it, has no rim contact, which rim_contact would otherwise find
+// only after its search along the core (two Newton solves: the longest chain of a discharge's
+// contact pass). The margin of 1e-9 radius keeps the answer that of the search despite rounding.
+SILO_HD bool core_clear_of_rim(Vec3 e0, Vec3 e1, double rho0_2, double rho1_2, double radius, double R) {
+    const double clear = radius * (1.0 + 1e-9);
+    if ((e0.z > clear && e1.z > clear) || (e0.z < -clear && e1.z < -clear)) return true;
+    const double inner = R - clear;
+    return inner > 0.0 && fmax(rho0_2, rho1_2) < inner * inner;
+}
+
 // Orifice rim contact: the closest point of the core segment to the rim circle. Counted only
 // where that point lies over the hole; over the plate the plane contact of the end spheres
 // already supports the particle, and counting the rim too would double the support.
@@ -98,8 +112,9 @@ SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeomet
         const Vec3 e0 = a.x - a.half_axis * a.axis;
         const Vec3 e1 = a.x + a.half_axis * a.axis;
         const double R2 = R * R;
-        if (e0.z >= 0.0 && e1.z >= 0.0 && e0.x * e0.x + e0.y * e0.y >= R2 &&
-            e1.x * e1.x + e1.y * e1.y >= R2) {
+        const double rho0_2 = e0.x * e0.x + e0.y * e0.y;
+        const double rho1_2 = e1.x * e1.x + e1.y * e1.y;
+        if ((e0.z >= 0.0 && e1.z >= 0.0 && rho0_2 >= R2 && rho1_2 >= R2) || core_clear_of_rim(e0, e1, rho0_2, rho1_2, a.radius, R)) {
             history = zero3();
             return no_contact();
         }

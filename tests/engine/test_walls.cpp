@@ -549,3 +549,39 @@ TEST(WallReach, SlotOutOfReachFindsNoContactWithinTheMargin) {
     EXPECT_GT(touching, 500);
     EXPECT_GT(near_misses, 500);  // the test must probe the edge of the reach, not only far slots
 }
+
+// rim_contact skips its search along the core where core_clear_of_rim bounds the core away from
+// the rim circle (engine/physics/walls.hpp). Checked against the distance itself, worked out here
+// without the search: 2001 points along the core, each at distance sqrt((rho - R)^2 + z^2) from
+// the circle. A core the bound clears must be farther than its radius at every sample; and the
+// bound must clear most of the cores that are (else it saves nothing).
+TEST(RimBound, CoreClearOfTheRimNeverTouchesIt) {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const double R = 0.02, radius = 0.003;
+    int cleared = 0, far = 0;
+    for (double half_axis : {0.0069, 0.0025, 0.0}) {
+        for (int trial = 0; trial < 20000; ++trial) {
+            const double rho = 0.035 * std::sqrt(0.5 * (u(rng) + 1.0)), phi = M_PI * u(rng);
+            const Vec3 x{rho * std::cos(phi), rho * std::sin(phi), 0.02 * u(rng)};
+            Vec3 e{u(rng), u(rng), u(rng)};
+            if (norm2(e) < 1e-4) continue;
+            e = (1.0 / norm(e)) * e;
+            const Vec3 e0 = x - half_axis * e, e1 = x + half_axis * e;
+            double nearest = 1e300;
+            for (int k = 0; k <= 2000; ++k) {
+                const Vec3 p = e0 + (k / 2000.0) * (e1 - e0);
+                const double dr = std::sqrt(p.x * p.x + p.y * p.y) - R;
+                nearest = std::min(nearest, std::sqrt(dr * dr + p.z * p.z));
+            }
+            const bool clear = core_clear_of_rim(e0, e1, e0.x * e0.x + e0.y * e0.y, e1.x * e1.x + e1.y * e1.y, radius, R);
+            if (clear) {
+                ++cleared;
+                EXPECT_GT(nearest, radius) << "cleared core at " << x.x << " " << x.y << " " << x.z;
+            }
+            far += nearest > radius;
+        }
+    }
+    std::printf("rim bound: %d of %d cores farther than the radius from the rim cleared\n", cleared, far);
+    EXPECT_GT(cleared, far / 2);
+}
