@@ -192,107 +192,102 @@ SILO_HD void contact_forces(const ParticleView& p, const NeighborView& nb, const
     wall_forces(p, runs, i, dt);
 }
 
+// The gather below: kGatherAhead entries of a list whose slot indices and overlaps are loaded
+// before any of them is tested, so that their loads are in flight together instead of one
+// dependent chain per entry (the GPU's particle pass waits on memory).
+constexpr int kGatherAhead = 8;
+
+struct GatherEntries {
+    int slot[kGatherAhead];
+    double overlap[kGatherAhead];
+};
+
+// Entries k0 .. k0 + kGatherAhead of particle i's half list (kReverse false) or reverse list.
+template <bool kReverse>
+SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int count) {
+    GatherEntries e;
+    for (int u = 0; u < kGatherAhead; ++u) {
+        const int row = slot_of(nb, i, k0 + u);
+        e.slot[u] = k0 + u >= count ? -1 : (kReverse ? nb.reverse_slot[row] : row);
+    }
+    for (int u = 0; u < kGatherAhead; ++u) e.overlap[u] = e.slot[u] >= 0 ? nb.pair_overlap[e.slot[u]] : 0.0;
+    return e;
+}
+
+// Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
+// the half list (i is body A), minus it for the reverse list (i is body B).
+template <bool kReverse>
+SILO_HD void add_entries(const NeighborView& nb, Vec3 x, const GatherEntries& e, Vec3& F, Vec3& T, double& max_ov) {
+    for (int u = 0; u < kGatherAhead; ++u) {
+        if (e.overlap[u] == 0.0) continue;  // open (or past the end): no force, its other results are stale; NaN goes on
+        const Vec3 force = nb.pair_force[e.slot[u]];
+        const Vec3 point = nb.pair_point[e.slot[u]];
+        if (kReverse) {
+            F -= force;
+            T += torque_about(x, point, -force);
+        } else {
+            F += force;
+            T += torque_about(x, point, force);
+        }
+        max_ov = fmax(max_ov, e.overlap[u]);
+    }
+}
+
+// The rest of a list after its first kGatherAhead entries.
+template <bool kReverse>
+SILO_HD void gather_tail(const NeighborView& nb, int i, Vec3 x, int count, Vec3& F, Vec3& T, double& max_ov) {
+    for (int k0 = kGatherAhead; k0 < count; k0 += kGatherAhead)
+        add_entries<kReverse>(nb, x, load_entries<kReverse>(nb, i, k0, count), F, T, max_ov);
+}
+
+// Adds the results of particle i's slots in list order: all of its half list, then all of its
+// reverse list. The first entries of both lists are loaded together up front; the sums are the
+// same, in the same order, on both backends.
+SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3 x, Vec3& F, Vec3& T, double& max_ov) {
+    const int count = nb.count[i];
+    const int reverse_count = nb.reverse_count[i];
+    const GatherEntries half = load_entries<false>(nb, i, 0, count);
+    const GatherEntries reverse = load_entries<true>(nb, i, 0, reverse_count);
+    add_entries<false>(nb, x, half, F, T, max_ov);
+    gather_tail<false>(nb, i, x, count, F, T, max_ov);
+    add_entries<true>(nb, x, reverse, F, T, max_ov);
+    gather_tail<true>(nb, i, x, reverse_count, F, T, max_ov);
+}
+
 // A force, a torque and the largest overlap they came with.
 struct ForceSum {
     Vec3 F, T;
     double max_overlap;
 };
 
-SILO_HD ForceSum no_force() { return {zero3(), zero3(), 0.0}; }
-
-// a + b, exactly b + a (IEEE addition and fmax commute): two GPU lanes that add each other's
-// partial sums hold the same bits.
-SILO_HD ForceSum add_sums(const ForceSum& a, const ForceSum& b) {
-    return {a.F + b.F, a.T + b.T, fmax(a.max_overlap, b.max_overlap)};
-}
-
-// The order of the gather. Particle i's contacts are summed in kGatherLanes partial sums: lanes
-// 0 and 1 take the entries of its half list whose partner j has j - i even (lane 0) or odd
-// (lane 1), lanes 2 and 3 those of its reverse list whose owner o has i - o even or odd, each in
-// list order (sorted by the other index); wall slot k goes to lane k mod kGatherLanes, after the
-// lane's pairs. The partial sums are then added pairwise: (P0 + P1) + (P2 + P3). The GPU's
-// particle pass runs the lanes on kGatherLanes threads and adds them with two shuffles (a
-// particle's chain of dependent loads is then that of a few entries instead of all of them); the
-// CPU runs them one after the other: the same sums in the same order, the same bits on both.
-// A lane's share depends only on the touching pairs (open entries add nothing) and on index
-// differences within the run: lists built at other times (a batch's rebuilds, a resume's) and a
-// run's place in a batch give the same sums.
-constexpr int kGatherLanes = 4;
-// Entries of a list loaded before any of them is tested.
-constexpr int kGatherAhead = 12;
-
-// Adds lane `lane`'s entries of i's half list (kReverse false: i is body A, the slot's force acts
-// on it) or reverse list (i is body B: minus the force), kGatherAhead at a time: their slots are
-// loaded, then their overlaps, before any is tested (loads in flight together).
-template <bool kReverse>
-SILO_HD void add_lane_entries(const NeighborView& nb, int i, Vec3 x, int count, int parity, ForceSum& sum) {
-    for (int k0 = 0; k0 < count; k0 += kGatherAhead) {
-        int slot[kGatherAhead];
-        double overlap[kGatherAhead];
-        for (int u = 0; u < kGatherAhead; ++u) {
-            const int row = slot_of(nb, i, k0 + u);
-            slot[u] = -1;
-            if (k0 + u < count) {
-                const int s = kReverse ? nb.reverse_slot[row] : row;
-                const int other = kReverse ? slot_owner(nb, s) : nb.partner[row];
-                if (((i - other) & 1) == parity) slot[u] = s;
-            }
-        }
-        for (int u = 0; u < kGatherAhead; ++u) overlap[u] = slot[u] >= 0 ? nb.pair_overlap[slot[u]] : 0.0;
-        for (int u = 0; u < kGatherAhead; ++u) {
-            if (overlap[u] == 0.0) continue;  // open (or not the lane's): no force, its other results are stale; NaN goes on
-            const Vec3 force = kReverse ? -nb.pair_force[slot[u]] : nb.pair_force[slot[u]];
-            sum.F += force;
-            sum.T += torque_about(x, nb.pair_point[slot[u]], force);
-            sum.max_overlap = fmax(sum.max_overlap, overlap[u]);
-        }
-    }
-}
-
-// Lane `lane`'s partial sum of particle i's contacts (centre x). Open wall slots (overlap 0) are
-// skipped like open pair slots: adding their +0.0 would not change the sums' bits.
-SILO_HD ForceSum gather_lane(const ParticleView& p, const NeighborView& nb, int i, Vec3 x, int lane) {
-    ForceSum sum = no_force();
-    if (lane < 2) {
-        add_lane_entries<false>(nb, i, x, nb.count[i], lane, sum);
-    } else {
-        add_lane_entries<true>(nb, i, x, nb.reverse_count[i], lane - 2, sum);
-    }
-    for (int k = lane; k < kWallSlots; k += kGatherLanes) {
-        const int w = i * kWallSlots + k;
-        const double overlap = p.wall_overlap[w];
-        if (overlap == 0.0) continue;  // NaN goes on: a blow-up must reach the force
-        const Vec3 force = p.wall_force[w];
+// The sum of particle i's wall contacts (centre x), slot by slot from zero. Open slots (overlap
+// 0) are skipped like open pair slots: adding their +0.0 would not change the sums' bits.
+SILO_HD ForceSum gather_walls(const ParticleView& p, int i, Vec3 x) {
+    double overlap[kWallSlots];
+    for (int k = 0; k < kWallSlots; ++k) overlap[k] = p.wall_overlap[i * kWallSlots + k];
+    ForceSum sum{zero3(), zero3(), 0.0};
+    for (int k = 0; k < kWallSlots; ++k) {
+        if (overlap[k] == 0.0) continue;  // NaN goes on: a blow-up must reach the force
+        const Vec3 force = p.wall_force[i * kWallSlots + k];
         sum.F += force;
-        sum.T += torque_about(x, p.wall_point[w], force);
-        sum.max_overlap = fmax(sum.max_overlap, overlap);
+        sum.T += torque_about(x, p.wall_point[i * kWallSlots + k], force);
+        if (overlap[k] > sum.max_overlap) sum.max_overlap = overlap[k];
     }
     return sum;
 }
 
-// The partial sums of the lanes added in the gather's order.
-static_assert(kGatherLanes == 4, "combine_lanes adds four partial sums");
-SILO_HD ForceSum combine_lanes(const ForceSum* part) {
-    return add_sums(add_sums(part[0], part[1]), add_sums(part[2], part[3]));
-}
-
-// The force on i of its contacts (centre x), lanes one after the other.
-SILO_HD ForceSum gather_contacts(const ParticleView& p, const NeighborView& nb, int i, Vec3 x) {
-    ForceSum part[kGatherLanes];
-    for (int lane = 0; lane < kGatherLanes; ++lane) part[lane] = gather_lane(p, nb, i, x, lane);
-    return combine_lanes(part);
-}
-
-// Gravity added to the contacts' sum: the total force on a particle of run rp.
-SILO_HD ForceSum with_gravity(ForceSum f, const RunParams& rp) {
-    f.F += rp.shape.mass * rp.gravity;
-    return f;
-}
-
-// Total force and torque on i (centre x; its contacts in the gather's order, then gravity) and
-// i's largest overlap.
+// Total force and torque on i (centre x; pairs in list order, then walls, then gravity) and i's
+// largest overlap.
 SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
-    return with_gravity(gather_contacts(p, nb, i, x), rp);
+    ForceSum f{zero3(), zero3(), 0.0};
+    double max_ov = 0.0;
+    gather_slots(nb, i, x, f.F, f.T, max_ov);
+    const ForceSum w = gather_walls(p, i, x);
+    f.F += w.F;
+    f.T += w.T;
+    f.F += rp.shape.mass * rp.gravity;
+    f.max_overlap = fmax(max_ov, w.max_overlap);
+    return f;
 }
 
 SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
@@ -323,31 +318,24 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
 }
 
 // finish_step (with the kick) of one step and begin_step of the next, for a pass that does both
-// (the GPU's particle pass), from `contacts`, the gather of i's contacts (gather_contacts): the
-// same arithmetic, the same final state. i's motion is loaded before anything of the step is
-// stored: begin_step's loads would otherwise wait for finish_step's stores (the arrays might
-// alias), one more round trip to memory in the step's longest chain. The angular velocity and
-// momenta between the two halves are not stored: the second overwrites them.
-SILO_HD void finish_and_begin_from(const ParticleView& p, const RunParams* runs, int i, double dt, std::int64_t next_step,
-                                   const ForceSum& contacts) {
+// (the GPU's particle pass): the same arithmetic, the same final state. i's motion is loaded
+// before anything of the step is stored: begin_step's loads would otherwise wait for
+// finish_step's stores (the arrays might alias), one more round trip to memory in the step's
+// longest chain. The angular velocity and momenta between the two halves are not stored: the
+// second overwrites them.
+SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
+                              std::int64_t next_step) {
     if (!is_active_particle(p, i)) {
         p.max_overlap[i] = 0.0;
         p.displacement2[i] = 0.0;
         return;
     }
     const RunParams& rp = runs[p.run[i]];
-    const ForceSum f = with_gravity(contacts, rp);
+    const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
     Motion m = load_motion(p, i);
     store_forces(p, i, f);
     half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
     begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
-}
-
-// The same with the gather in one thread (an inactive particle has no contacts to gather).
-SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
-                              std::int64_t next_step) {
-    const ForceSum contacts = is_active_particle(p, i) ? gather_contacts(p, nb, i, p.x[i]) : no_force();
-    finish_and_begin_from(p, runs, i, dt, next_step, contacts);
 }
 
 }  // namespace silo

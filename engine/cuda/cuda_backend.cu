@@ -314,38 +314,6 @@ __device__ void persistent_contact_pass(const ParticleView& p, const NeighborVie
     }
 }
 
-// A lane's partial sum swapped with the lane `mask` away (within a group of kGatherLanes).
-__device__ ForceSum shuffle_xor(const ForceSum& f, int mask) {
-    const auto x = [&](double v) { return __shfl_xor_sync(0xffffffffu, v, mask); };
-    return {{x(f.F.x), x(f.F.y), x(f.F.z)}, {x(f.T.x), x(f.T.y), x(f.T.z)}, x(f.max_overlap)};
-}
-
-// The persistent kernel's particle pass: finish_and_begin of every particle, its gather spread
-// over a group of kGatherLanes threads (gather_lane, one lane each; the two shuffles add them in
-// combine_lanes' order, so every lane of the group holds the CPU's bits), the rest by the
-// group's first lane. The warp's first particle `first` (warp-uniform, like the loop: every lane
-// takes part in the shuffles) and the stride in particles. Returns the largest displacement of
-// the lane's particles.
-__device__ double persistent_particle_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
-                                           std::int64_t next_step, long long first, long long stride) {
-    static_assert(kGatherLanes == 4, "two shuffles add four lanes");
-    const int lane = static_cast<int>(threadIdx.x & 31) % kGatherLanes;
-    const long long group = static_cast<long long>(threadIdx.x & 31) / kGatherLanes;
-    double d2 = 0.0;
-    for (long long base = first; base < p.n; base += stride) {
-        const long long i = base + group;
-        const bool gathers = i < p.n && is_active_particle(p, static_cast<int>(i));
-        ForceSum f = gathers ? gather_lane(p, nb, static_cast<int>(i), p.x[i], lane) : no_force();
-        f = add_sums(f, shuffle_xor(f, 1));  // lanes 0 and 1: P0 + P1 (the same bits as P1 + P0)
-        f = add_sums(f, shuffle_xor(f, 2));  // lane 0: (P0 + P1) + (P2 + P3)
-        if (i < p.n && lane == 0) {
-            finish_and_begin_from(p, runs, static_cast<int>(i), dt, next_step, f);
-            d2 = fmax(d2, p.displacement2[i]);
-        }
-    }
-    return d2;
-}
-
 __device__ bool first_thread_of_grid() {
     return blockIdx.x == 0 && blockIdx.y == 0 && threadIdx.x == 0;
 }
@@ -403,8 +371,6 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
     // share. By grid rank (particles 0..10k on the first 79 of 528 blocks, evidently placed
     // several to an SM) the particle pass of a 10k run took 17.5 us instead of 11.3 (H100).
     const long long first = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
-    // The same for the particle pass's groups of kGatherLanes threads: the first particle of the warp.
-    const long long first_group = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * (32 / kGatherLanes);
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const long long cells = *work.size;  // the lists do not change inside the kernel
@@ -428,7 +394,11 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
             if (tid == 0) cudaGraphSetConditional(loop, 0u);
             return;
         }
-        double d2 = persistent_particle_pass(p, nb, runs, dt, done + 1, first_group, nthreads / kGatherLanes);
+        double d2 = 0.0;
+        for (long long i = first; i < p.n; i += nthreads) {
+            finish_and_begin(p, nb, runs, static_cast<int>(i), dt, done + 1);
+            d2 = fmax(d2, p.displacement2[i]);
+        }
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
         if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
