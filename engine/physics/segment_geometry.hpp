@@ -102,41 +102,22 @@ SILO_HD RimSlope rim_slope(Vec3 c, Vec3 e, double R, double s) {
 // Minimum of f over a convex well [a, b]: the root of g by Newton's method. On the well right of
 // the concave interval g is convex, on the left one concave, so Newton started at the far end
 // (b, resp. a: `from_b`) approaches the root from one side without overshooting and converges
-// quadratically: 4 to 8 steps, against the 48 of the golden section this replaced. A segment's
-// two wells are searched in lockstep (rim_newton_step on each in the same loop): two independent
-// chains of square roots and divisions side by side instead of one after the other, the longest
-// chain of a GPU contact pass in a discharge. The same operations on every backend: the same bits.
-struct RimWell {
-    double a, b;  // the well
-    double s;     // the current iterate, or the minimum once `searching` is false
-    bool from_b, searching;
-};
-
-// The well [a, b] before its search: where g says the minimum is at an end, that end.
-SILO_HD RimWell rim_well(Vec3 c, Vec3 e, double R, double a, double b, bool from_b) {
-    const double ga = rim_slope(c, e, R, a).g;
-    const double gb = rim_slope(c, e, R, b).g;
-    if (ga >= 0.0) return {a, b, a, from_b, false};  // g rises over the well: the minimum is an end
-    if (gb <= 0.0) return {a, b, b, from_b, false};
-    return {a, b, from_b ? b : a, from_b, true};
-}
-
-// One Newton step of a well still searching. The slope is taken first either way, so that two
-// wells' steps are the same straight-line code side by side.
-SILO_HD void rim_newton_step(RimWell& w, Vec3 c, Vec3 e, double R) {
-    const RimSlope d = rim_slope(c, e, R, w.s);
-    if (!w.searching) return;
-    if (!(d.dg > 0.0)) {  // only by rounding at the well's inner end
-        w.searching = false;
-        return;
+// quadratically: 4 to 8 steps, against the 48 of the golden section this replaces (the longest
+// chain of a GPU contact pass in a discharge). The same operations on every backend: the same
+// bits.
+SILO_HD double convex_rim_param(Vec3 c, Vec3 e, double R, double a, double b, bool from_b) {
+    if (rim_slope(c, e, R, a).g >= 0.0) return a;  // g rises over the well: the minimum is an end
+    if (rim_slope(c, e, R, b).g <= 0.0) return b;
+    double s = from_b ? b : a;
+    for (int it = 0; it < 40; ++it) {
+        const RimSlope d = rim_slope(c, e, R, s);
+        if (!(d.dg > 0.0)) return s;  // only by rounding at the well's inner end
+        const double next = s - d.g / d.dg;
+        // Converged when a step no longer moves towards the root (rounding at the last ulps).
+        if (from_b ? !(next < s) : !(next > s)) return s;
+        s = next < a ? a : (next > b ? b : next);
     }
-    const double next = w.s - d.g / d.dg;
-    // Converged when a step no longer moves towards the root (rounding at the last ulps).
-    if (w.from_b ? !(next < w.s) : !(next > w.s)) {
-        w.searching = false;
-        return;
-    }
-    w.s = next < w.a ? w.a : (next > w.b ? w.b : next);
+    return s;
 }
 
 // Parameter s in [-h, h] of the point of segment c + s e (|e| = 1) closest to the rim circle.
@@ -161,13 +142,9 @@ SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) 
     } else {
         lo = hi = 0.0;  // vertical segment: rho is constant and f is convex
     }
-    RimWell left = lo > -h ? rim_well(c, e, R, -h, lo, false) : RimWell{-h, lo, -h, false, false};
-    RimWell right = hi < h ? rim_well(c, e, R, hi, h, true) : RimWell{hi, h, h, true, false};
-    for (int it = 0; it < 40 && (left.searching || right.searching); ++it) {  // at most 40 steps each
-        rim_newton_step(left, c, e, R);
-        rim_newton_step(right, c, e, R);
-    }
-    const double cand[4] = {lo, hi, left.s, right.s};
+    double cand[4] = {lo, hi, -h, h};
+    if (lo > -h) cand[2] = convex_rim_param(c, e, R, -h, lo, false);
+    if (hi < h) cand[3] = convex_rim_param(c, e, R, hi, h, true);
     double best_s = -h;
     double best_d = closest_rim_point(c + (-h) * e, R).dist2;
     for (int k = 0; k < 4; ++k) {
