@@ -214,28 +214,6 @@ SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int co
     return e;
 }
 
-// The first kGatherAhead entries of i's half or reverse list, loaded without waiting for the
-// list's count: every slot within the capacity is loaded whether it is in use or not (the list
-// arrays are zeroed when allocated and only ever hold valid slot indices, so a stale entry reads
-// some valid slot), and those at or past the count are masked once it has arrived. One round trip
-// to memory less in the particle's chain; the same entries as load_entries, the same sums.
-template <bool kReverse>
-SILO_HD GatherEntries load_first_entries(const NeighborView& nb, int i, int count) {
-    GatherEntries e;
-    for (int u = 0; u < kGatherAhead; ++u) {
-        const int row = slot_of(nb, i, u < nb.capacity ? u : 0);
-        e.slot[u] = kReverse ? nb.reverse_slot[row] : row;
-    }
-    for (int u = 0; u < kGatherAhead; ++u) e.overlap[u] = nb.pair_overlap[e.slot[u]];
-    for (int u = 0; u < kGatherAhead; ++u) {
-        if (u >= count) {
-            e.slot[u] = -1;
-            e.overlap[u] = 0.0;
-        }
-    }
-    return e;
-}
-
 // Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
 // the half list (i is body A), minus it for the reverse list (i is body B).
 template <bool kReverse>
@@ -268,8 +246,8 @@ SILO_HD void gather_tail(const NeighborView& nb, int i, Vec3 x, int count, Vec3&
 SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3 x, Vec3& F, Vec3& T, double& max_ov) {
     const int count = nb.count[i];
     const int reverse_count = nb.reverse_count[i];
-    const GatherEntries half = load_first_entries<false>(nb, i, count);
-    const GatherEntries reverse = load_first_entries<true>(nb, i, reverse_count);
+    const GatherEntries half = load_entries<false>(nb, i, 0, count);
+    const GatherEntries reverse = load_entries<true>(nb, i, 0, reverse_count);
     add_entries<false>(nb, x, half, F, T, max_ov);
     gather_tail<false>(nb, i, x, count, F, T, max_ov);
     add_entries<true>(nb, x, reverse, F, T, max_ov);
