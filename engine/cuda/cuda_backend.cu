@@ -92,23 +92,6 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
     reduce_displacement_and_decide(d2, c, limit2, branch, decide);
 }
 
-// Particle i's motion (what finish_and_begin loads after its gather, besides the centre) on its way
-// to the SM while the gather's loads are in flight: a prefetch holds no registers, where loading
-// the motion before the gather and holding it across made the persistent kernel spill 144 B.
-// Both ends of each element: a 24- or 32-byte element may straddle two cache lines.
-__device__ void prefetch_line(const void* a) { asm volatile("prefetch.global.L1 [%0];" ::"l"(a)); }
-template <class T>
-__device__ void prefetch_element(const T* a) {
-    prefetch_line(a);
-    prefetch_line(reinterpret_cast<const char*>(a + 1) - 1);
-}
-__device__ void prefetch_motion(const ParticleView& p, long long i) {
-    prefetch_element(p.v + i);
-    prefetch_element(p.L + i);
-    prefetch_element(p.q + i);
-    prefetch_element(p.axis + i);
-}
-
 // The end of one step and the start of the next in one pass over the particles (both are
 // per-particle; only the rebuild decision between them is global, and it comes last).
 __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
@@ -116,7 +99,6 @@ __global__ void k_finish_begin(ParticleView p, NeighborView nb, const RunParams*
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
     double d2 = 0.0;
     if (i < p.n) {
-        prefetch_motion(p, i);
         finish_and_begin(p, nb, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
         d2 = p.displacement2[i];
     }
@@ -414,7 +396,6 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
         }
         double d2 = 0.0;
         for (long long i = first; i < p.n; i += nthreads) {
-            prefetch_motion(p, i);
             finish_and_begin(p, nb, runs, static_cast<int>(i), dt, done + 1);
             d2 = fmax(d2, p.displacement2[i]);
         }
