@@ -215,21 +215,31 @@ SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int co
 }
 
 // Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
-// the half list (i is body A), minus it for the reverse list (i is body B).
+// the half list (i is body A), minus it for the reverse list (i is body B). The forces and points
+// of kGatherBatch entries are loaded (where touching) before any of them is added: all their
+// loads in flight together, not one round trip to memory per touching entry.
+constexpr int kGatherBatch = 2;
+
 template <bool kReverse>
 SILO_HD void add_entries(const NeighborView& nb, Vec3 x, const GatherEntries& e, Vec3& F, Vec3& T, double& max_ov) {
-    for (int u = 0; u < kGatherAhead; ++u) {
-        if (e.overlap[u] == 0.0) continue;  // open (or past the end): no force, its other results are stale; NaN goes on
-        const Vec3 force = nb.pair_force[e.slot[u]];
-        const Vec3 point = nb.pair_point[e.slot[u]];
-        if (kReverse) {
-            F -= force;
-            T += torque_about(x, point, -force);
-        } else {
-            F += force;
-            T += torque_about(x, point, force);
+    for (int u0 = 0; u0 < kGatherAhead; u0 += kGatherBatch) {
+        Vec3 force[kGatherBatch], point[kGatherBatch];
+        for (int u = 0; u < kGatherBatch; ++u) {
+            const bool touching = e.overlap[u0 + u] != 0.0;  // open (or past the end): its results are stale; NaN goes on
+            force[u] = touching ? nb.pair_force[e.slot[u0 + u]] : zero3();
+            point[u] = touching ? nb.pair_point[e.slot[u0 + u]] : x;
         }
-        max_ov = fmax(max_ov, e.overlap[u]);
+        for (int u = 0; u < kGatherBatch; ++u) {
+            if (e.overlap[u0 + u] == 0.0) continue;  // adds nothing
+            if (kReverse) {
+                F -= force[u];
+                T += torque_about(x, point[u], -force[u]);
+            } else {
+                F += force[u];
+                T += torque_about(x, point[u], force[u]);
+            }
+            max_ov = fmax(max_ov, e.overlap[u0 + u]);
+        }
     }
 }
 
