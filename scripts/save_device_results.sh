@@ -2,13 +2,15 @@
 # Files the results of one bench/device_check.sh call into bench/results/: the bench JSON of
 # each variant and baseline, the test verdicts and the Nsight Compute extracts, named
 # gpu-<card>-<variant>-<commit>.*, and prints the figures of each bench as one line.
-# Usage: scripts/save_device_results.sh FILES_AT COMMIT   (FILES_AT: the run's files_at folder)
+# Usage: scripts/save_device_results.sh FILES_AT COMMIT   (FILES_AT: the run's files_at folder,
+# from bench/device_check.sh or .device/quick.sh)
 set -euo pipefail
 from=$1
 commit=$2
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
-tar xzf "$from/device_check.tgz" -C "$work"
+# device_check.sh packs its files into device_check.tgz; .device/quick.sh writes them as they are.
+if [ -f "$from/device_check.tgz" ]; then tar xzf "$from/device_check.tgz" -C "$work"; else cp "$from"/* "$work"/; fi
 card=$(grep -qi h200 "$work/gpu.txt" && echo h200 || echo h100)
 dest=bench/results
 save() { [ -f "$work/$1" ] && cp "$work/$1" "$dest/gpu-$card-$2-$commit.${1##*.}"; true; }
