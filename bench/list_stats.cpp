@@ -2,8 +2,11 @@
 // depends on: slots per particle, the lengths of the half and reverse lists, how many slots
 // touch and how many are beyond the centre bound, and how many wall slots each particle touches
 // (until 51496ca a wall entry of the GPU's contact pass ran a particle's five wall slots in
-// series; each listed slot is an entry of its own now). Prints JSON.
-//   list_stats STATE.ckpt
+// series; each listed slot is an entry of its own now). With an orifice radius, the state's bottom
+// is opened to it (as bench_gpu's discharge does) and the rim slots are counted: listed for the
+// GPU's contact pass (wall_slot_in_reach, margin wall_list_margin), searched along the core
+// (rim_needs_search: past every bound) and touching. Prints JSON.
+//   list_stats STATE.ckpt [ORIFICE_RADIUS_M]
 #include <cstdio>
 #include <map>
 #include <string>
@@ -11,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/core/step_kernels.hpp"
 #include "engine/io/checkpoint.hpp"
 #include "engine/core/state_view.hpp"
 #include "engine/physics/particle_contact.hpp"
@@ -18,14 +22,17 @@
 
 int main(int argc, char** argv) {
     using namespace silo;
-    if (argc != 2) {
-        std::fprintf(stderr, "usage: %s STATE.ckpt\n", argv[0]);
+    if (argc != 2 && argc != 3) {
+        std::fprintf(stderr, "usage: %s STATE.ckpt [ORIFICE_RADIUS_M]\n", argv[0]);
         return 2;
     }
     SimState s;
     DriverProgress progress;
     std::string config;
     read_checkpoint(argv[1], s, progress, config);
+    if (argc == 3)
+        for (RunParams& rp : s.runs) rp.silo.orifice_radius = std::stod(argv[2]);
+    long long wall_listed = 0, rim_listed = 0, rim_searched = 0, rim_touching = 0;
     std::map<int, int> half, reverse, walls_touching;
     long long slots = 0, beyond = 0, touching = 0;
     for (int i = 0; i < s.size(); ++i) {
@@ -41,6 +48,14 @@ int main(int argc, char** argv) {
                                                 history, s.dt).overlap > 0.0;
         }
         ++walls_touching[touching_walls];
+        if ((s.status[i] & kActive) != 0) {
+            const bool exited = (s.status[i] & kExited) != 0;
+            for (int k = 0; k < kWallSlots; ++k) wall_listed += wall_slot_in_reach(rp.silo, a, exited, k, wall_list_margin(s.skin));
+            rim_listed += wall_slot_in_reach(rp.silo, a, exited, kRim, wall_list_margin(s.skin));
+            rim_searched += rim_needs_search(rp.silo, a);
+            Vec3 history = zero3();
+            rim_touching += wall_slot_contact(rp.contact, rp.silo, a, exited, kRim, history, s.dt).overlap > 0.0;
+        }
         for (int k = 0; k < s.count[i]; ++k) {
             const int j = s.partner[static_cast<std::size_t>(i) * s.capacity + k];
             const ShapeProperties& sj = s.runs[s.run[j]].shape;
@@ -67,5 +82,9 @@ int main(int argc, char** argv) {
     r["half_list_lengths"] = histogram(half);
     r["reverse_list_lengths"] = histogram(reverse);
     r["wall_slots_touching"] = histogram(walls_touching);
+    r["wall_slots_listed"] = wall_listed;
+    r["rim_slots_listed"] = rim_listed;
+    r["rim_slots_searched"] = rim_searched;
+    r["rim_slots_touching"] = rim_touching;
     std::printf("%s\n", r.dump(2).c_str());
 }

@@ -77,8 +77,8 @@ SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry
 // distance R from the axis, so a point is at least |z| and |rho - R| from it. A core wholly above
 // or below the plane by more than the radius, or wholly inside the hole (rho is convex along it:
 // largest at an end) by more than it, has no rim contact, which rim_contact would otherwise find
-// only after its search along the core (two Newton solves: the longest chain of a discharge's
-// contact pass). The margin of 1e-9 radius keeps the answer that of the search despite rounding.
+// only after its search along the core (two Newton solves). The margin of 1e-9 radius keeps the
+// answer that of the search despite rounding.
 SILO_HD bool core_clear_of_rim(Vec3 e0, Vec3 e1, double rho0_2, double rho1_2, double radius, double R) {
     const double clear = radius * (1.0 + 1e-9);
     if ((e0.z > clear && e1.z > clear) || (e0.z < -clear && e1.z < -clear)) return true;
@@ -86,39 +86,40 @@ SILO_HD bool core_clear_of_rim(Vec3 e0, Vec3 e1, double rho0_2, double rho1_2, d
     return inner > 0.0 && fmax(rho0_2, rho1_2) < inner * inner;
 }
 
-// Orifice rim contact: the closest point of the core segment to the rim circle. Counted only
-// where that point lies over the hole; over the plate the plane contact of the end spheres
-// already supports the particle, and counting the rim too would double the support.
-SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
-                                   const BodyState& a, Vec3& history, double dt) {
+// Whether rim_contact has to search along the core for its closest point to the rim: no where a
+// bound already rules the contact out (closed bottom, centre out of reach, both ends over the
+// plate, core_clear_of_rim). NaN searches: a blow-up must reach the sums.
+SILO_HD bool rim_needs_search(const SiloGeometry& g, const BodyState& a) {
     const double R = g.orifice_radius;
-    if (R <= 0.0) {
-        history = zero3();
-        return no_contact();
-    }
+    if (R <= 0.0) return false;
     // Every point of the core is within half_axis of the centre, and the distance to the circle
     // is 1-Lipschitz: a centre farther than half_axis + radius from the rim cannot touch it.
     const double reach = a.half_axis + a.radius;
-    if (closest_rim_point(a.x, R).dist2 >= reach * reach) {
-        history = zero3();
-        return no_contact();
-    }
+    if (closest_rim_point(a.x, R).dist2 >= reach * reach) return false;
     // With both end-sphere centres over the plate (rho >= R, z >= 0) the closest point of the core
     // to the rim is never strictly over the hole: z is linear along the core, so where the core is
     // inside the circle it is nowhere lower than where it crosses it. Only rounding at the tie
     // rho = R (a rod lying flat across the rim: the closest point is right above the edge) could
     // make it count, adding a spurious second support to the plate contacts of the two ends.
-    {
-        const Vec3 e0 = a.x - a.half_axis * a.axis;
-        const Vec3 e1 = a.x + a.half_axis * a.axis;
-        const double R2 = R * R;
-        const double rho0_2 = e0.x * e0.x + e0.y * e0.y;
-        const double rho1_2 = e1.x * e1.x + e1.y * e1.y;
-        if ((e0.z >= 0.0 && e1.z >= 0.0 && rho0_2 >= R2 && rho1_2 >= R2) || core_clear_of_rim(e0, e1, rho0_2, rho1_2, a.radius, R)) {
-            history = zero3();
-            return no_contact();
-        }
+    const Vec3 e0 = a.x - a.half_axis * a.axis;
+    const Vec3 e1 = a.x + a.half_axis * a.axis;
+    const double R2 = R * R;
+    const double rho0_2 = e0.x * e0.x + e0.y * e0.y;
+    const double rho1_2 = e1.x * e1.x + e1.y * e1.y;
+    const bool over_plate = e0.z >= 0.0 && e1.z >= 0.0 && rho0_2 >= R2 && rho1_2 >= R2;
+    return !(over_plate || core_clear_of_rim(e0, e1, rho0_2, rho1_2, a.radius, R));
+}
+
+// Orifice rim contact: the closest point of the core segment to the rim circle. Counted only
+// where that point lies over the hole; over the plate the plane contact of the end spheres
+// already supports the particle, and counting the rim too would double the support.
+SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
+                                   const BodyState& a, Vec3& history, double dt) {
+    if (!rim_needs_search(g, a)) {
+        history = zero3();
+        return no_contact();
     }
+    const double R = g.orifice_radius;
     const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, R);
     const Vec3 p = a.x + s * a.axis;
     const RimPoint rp = closest_rim_point(p, R);
