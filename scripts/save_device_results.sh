@@ -21,6 +21,10 @@ for f in "$work"/bench_base_*.json; do
   [ -f "$f" ] || continue
   tag=$(basename "$f" .json); save "$(basename "$f")" "${tag#bench_}"
 done
+for f in "$work"/bench_batch*.json; do  # .device/quick.sh's other batch sizes
+  [ -f "$f" ] || continue
+  tag=$(basename "$f" .json); save "$(basename "$f")" "persistent-${tag#bench_}"
+done
 for f in "$work"/*test_*.txt; do
   [ -f "$f" ] || continue
   echo "$(basename "$f"): $(grep -E '^\[  (PASSED|FAILED) ' "$f" | tr '\n' ' ')"
