@@ -3,13 +3,13 @@
 # each variant and baseline, the test verdicts and the Nsight Compute extracts, named
 # gpu-<card>-<variant>-<commit>.*, and prints the figures of each bench as one line.
 # Usage: scripts/save_device_results.sh FILES_AT COMMIT   (FILES_AT: the run's files_at folder,
-# from bench/device_check.sh or .device/quick.sh)
+# from bench/device_check.sh or bench/device_quick.sh)
 set -euo pipefail
 from=$1
 commit=$2
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
-# device_check.sh packs its files into device_check.tgz; .device/quick.sh writes them as they are.
+# device_check.sh packs its files into device_check.tgz; bench/device_quick.sh writes them as they are.
 if [ -f "$from/device_check.tgz" ]; then tar xzf "$from/device_check.tgz" -C "$work"; else cp "$from"/* "$work"/; fi
 card=$(grep -qi h200 "$work/gpu.txt" && echo h200 || echo h100)
 dest=bench/results
@@ -21,7 +21,7 @@ for f in "$work"/bench_base_*.json; do
   [ -f "$f" ] || continue
   tag=$(basename "$f" .json); save "$(basename "$f")" "${tag#bench_}"
 done
-for f in "$work"/bench_batch*.json; do  # .device/quick.sh's other batch sizes
+for f in "$work"/bench_batch*.json; do  # bench/device_quick.sh's other batch sizes
   [ -f "$f" ] || continue
   tag=$(basename "$f" .json); save "$(basename "$f")" "persistent-${tag#bench_}"
 done

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# A short device call (about 80 s on the card): bench_gpu of .device/bin (packed by
+# scripts/pack_device.sh --checks-only) and of every baseline in .device/base/, plus batches of 16 and
+# 64; the JSON and the phase times straight to $OUT (file them with scripts/save_device_results.sh).
+# Run from the repository root on the GPU machine: bash bench/device_quick.sh
+export LD_LIBRARY_PATH=$PWD/.device/lib
+export SILO_CUDA_PHASE_TIMES=1
+st=.device/state/rods33-10k.ckpt
+nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > $OUT/gpu.txt 2>&1
+timeout 60 .device/bin/bench_gpu --out /tmp/b0 --fill-state $st --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench rc=$?"
+for b in .device/base/bench_gpu_*; do
+  t=${b##*/bench_gpu_}
+  timeout 60 $b --out /tmp/b_$t --fill-state $st --steps 20000 > $OUT/bench_base_$t.json 2> $OUT/bench_base_$t.err; echo "base $t rc=$?"
+done
+# Larger and smaller batches of the tree (does 32 fill the card?).
+for nb in 16 64; do
+  timeout 60 .device/bin/bench_gpu --out /tmp/bb$nb --fill-state $st --steps 20000 --batch $nb --batch-only > $OUT/bench_batch$nb.json 2> $OUT/bench_batch$nb.err; echo "batch $nb rc=$?"
+done
+grep -H "phase times" $OUT/*.err | sed 's/cuda phase times (median of//;s|.*/||'
