@@ -585,3 +585,41 @@ TEST(RimBound, CoreClearOfTheRimNeverTouchesIt) {
     std::printf("rim bound: %d of %d cores farther than the radius from the rim cleared\n", cleared, far);
     EXPECT_GT(cleared, far / 2);
 }
+
+// rim_contact answers "no contact" without its search wherever rim_needs_search says no. The
+// search itself (closest point of the core to the rim, counted over the hole within the radius)
+// must then find no contact either: random rods and spheres around the rim, above, below and across
+// the plane.
+TEST(RimBound, NoSearchMeansTheSearchFindsNoContact) {
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const SiloGeometry g{0.04, 0.02, 0.0};
+    const double radius = 0.003;
+    int skipped = 0, searched = 0;
+    for (double half_axis : {0.0069, 0.0}) {
+        for (int trial = 0; trial < 20000; ++trial) {
+            BodyState a{};
+            const double rho = 0.035 * std::sqrt(0.5 * (u(rng) + 1.0)), phi = M_PI * u(rng);
+            a.x = {rho * std::cos(phi), rho * std::sin(phi), 0.012 * u(rng)};
+            Vec3 e{u(rng), u(rng), u(rng)};
+            if (norm2(e) < 1e-4) continue;
+            a.axis = (1.0 / norm(e)) * e;
+            a.half_axis = half_axis;
+            a.radius = radius;
+            if (rim_needs_search(g, a)) {
+                ++searched;
+                continue;
+            }
+            ++skipped;
+            const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, g.orifice_radius);
+            const Vec3 p = a.x + s * a.axis;
+            const double rho_p = std::sqrt(p.x * p.x + p.y * p.y);
+            const bool over_hole = rho_p < g.orifice_radius * (1.0 - 1e-9) || p.z < 0.0;
+            EXPECT_FALSE(over_hole && closest_rim_point(p, g.orifice_radius).dist2 < radius * radius)
+                << "skipped a rim contact at " << a.x.x << " " << a.x.y << " " << a.x.z;
+        }
+    }
+    std::printf("rim search: %d skipped by the bounds, %d searched\n", skipped, searched);
+    EXPECT_GT(searched, 1000);
+    EXPECT_GT(skipped, 10000);
+}
