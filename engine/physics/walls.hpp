@@ -72,6 +72,14 @@ SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry
     return sphere_wall_contact(c, a, p, Vec3{0.0, 0.0, 1.0}, overlap, g.bottom_omega, history, dt);
 }
 
+// End spheres of body a: a sphere (half_axis 0) has one, whose second end's slots stay untouched.
+SILO_HD int end_spheres(const BodyState& a) { return a.half_axis > 0.0 ? 2 : 1; }
+
+// The end sphere (0 or 1) of a side or bottom slot k, and its centre.
+SILO_HD int end_of_slot(int k) { return k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1; }
+SILO_HD bool is_side_slot(int k) { return k == kSideEnd0 || k == kSideEnd1; }
+SILO_HD Vec3 end_centre(const BodyState& a, int e) { return a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis; }
+
 // Whether the core from e0 to e1 (squared distances from the axis rho0_2, rho1_2) stays farther
 // than `radius` from the rim circle by a bound alone: every rim point lies in the plane z = 0 at
 // distance R from the axis, so a point is at least |z| and |rho - R| from it. A core wholly above
@@ -101,8 +109,8 @@ SILO_HD bool rim_needs_search(const SiloGeometry& g, const BodyState& a) {
     // inside the circle it is nowhere lower than where it crosses it. Only rounding at the tie
     // rho = R (a rod lying flat across the rim: the closest point is right above the edge) could
     // make it count, adding a spurious second support to the plate contacts of the two ends.
-    const Vec3 e0 = a.x - a.half_axis * a.axis;
-    const Vec3 e1 = a.x + a.half_axis * a.axis;
+    const Vec3 e0 = end_centre(a, 0);
+    const Vec3 e1 = end_centre(a, 1);
     const double R2 = R * R;
     const double rho0_2 = e0.x * e0.x + e0.y * e0.y;
     const double rho1_2 = e1.x * e1.x + e1.y * e1.y;
@@ -133,14 +141,6 @@ SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeomet
     const Vec3 n = dist > 0.0 ? (1.0 / dist) * (p - rp.q) : Vec3{0.0, 0.0, 1.0};
     return sphere_wall_contact(c, a, p, n, a.radius - dist, g.bottom_omega, history, dt);
 }
-
-// End spheres of body a: a sphere (half_axis 0) has one, whose second end's slots stay untouched.
-SILO_HD int end_spheres(const BodyState& a) { return a.half_axis > 0.0 ? 2 : 1; }
-
-// The end sphere (0 or 1) of a side or bottom slot k, and its centre.
-SILO_HD int end_of_slot(int k) { return k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1; }
-SILO_HD bool is_side_slot(int k) { return k == kSideEnd0 || k == kSideEnd1; }
-SILO_HD Vec3 end_centre(const BodyState& a, int e) { return a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis; }
 
 // Wall slot k of body a (WallSlot).
 SILO_HD ContactOutcome wall_slot_contact(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
