@@ -550,6 +550,24 @@ TEST(WallReach, SlotOutOfReachFindsNoContactWithinTheMargin) {
     EXPECT_GT(near_misses, 500);  // the test must probe the edge of the reach, not only far slots
 }
 
+// A rod (or sphere, half_axis 0) of radius 3 mm with its centre uniform in area within 35 mm of
+// the silo's axis, |z| < z_range, and a uniformly random axis: the region around a 20 mm rim.
+BodyState random_body_around_rim(std::mt19937_64& rng, double half_axis, double z_range) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    BodyState a{};
+    const double rho = 0.035 * std::sqrt(0.5 * (u(rng) + 1.0)), phi = M_PI * u(rng);
+    a.x = {rho * std::cos(phi), rho * std::sin(phi), z_range * u(rng)};
+    for (;;) {
+        const Vec3 e{u(rng), u(rng), u(rng)};
+        if (norm2(e) < 1e-4 || norm2(e) > 1.0) continue;
+        a.axis = (1.0 / norm(e)) * e;
+        break;
+    }
+    a.half_axis = half_axis;
+    a.radius = 0.003;
+    return a;
+}
+
 // rim_contact skips its search along the core where core_clear_of_rim bounds the core away from
 // the rim circle (engine/physics/walls.hpp). Checked against the distance itself, worked out here
 // without the search: 2001 points along the core, each at distance sqrt((rho - R)^2 + z^2) from
@@ -557,17 +575,13 @@ TEST(WallReach, SlotOutOfReachFindsNoContactWithinTheMargin) {
 // bound must clear most of the cores that are (else it saves nothing).
 TEST(RimBound, CoreClearOfTheRimNeverTouchesIt) {
     std::mt19937_64 rng(11);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
     const double R = 0.02, radius = 0.003;
     int cleared = 0, far = 0;
     for (double half_axis : {0.0069, 0.0025, 0.0}) {
         for (int trial = 0; trial < 20000; ++trial) {
-            const double rho = 0.035 * std::sqrt(0.5 * (u(rng) + 1.0)), phi = M_PI * u(rng);
-            const Vec3 x{rho * std::cos(phi), rho * std::sin(phi), 0.02 * u(rng)};
-            Vec3 e{u(rng), u(rng), u(rng)};
-            if (norm2(e) < 1e-4) continue;
-            e = (1.0 / norm(e)) * e;
-            const Vec3 e0 = x - half_axis * e, e1 = x + half_axis * e;
+            const BodyState a = random_body_around_rim(rng, half_axis, 0.02);
+            const Vec3 x = a.x;
+            const Vec3 e0 = x - half_axis * a.axis, e1 = x + half_axis * a.axis;
             double nearest = 1e300;
             for (int k = 0; k <= 2000; ++k) {
                 const Vec3 p = e0 + (k / 2000.0) * (e1 - e0);
@@ -592,20 +606,12 @@ TEST(RimBound, CoreClearOfTheRimNeverTouchesIt) {
 // the plane.
 TEST(RimBound, NoSearchMeansTheSearchFindsNoContact) {
     std::mt19937_64 rng(5);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
     const SiloGeometry g{0.04, 0.02, 0.0};
     const double radius = 0.003;
     int skipped = 0, searched = 0;
     for (double half_axis : {0.0069, 0.0}) {
         for (int trial = 0; trial < 20000; ++trial) {
-            BodyState a{};
-            const double rho = 0.035 * std::sqrt(0.5 * (u(rng) + 1.0)), phi = M_PI * u(rng);
-            a.x = {rho * std::cos(phi), rho * std::sin(phi), 0.012 * u(rng)};
-            Vec3 e{u(rng), u(rng), u(rng)};
-            if (norm2(e) < 1e-4) continue;
-            a.axis = (1.0 / norm(e)) * e;
-            a.half_axis = half_axis;
-            a.radius = radius;
+            const BodyState a = random_body_around_rim(rng, half_axis, 0.012);
             if (rim_needs_search(g, a)) {
                 ++searched;
                 continue;
