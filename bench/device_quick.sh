@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A short device call (about 80 s on the card): bench_gpu of .device/bin (packed by
+# A short device call (about 20 s on the card per binary and batch size): bench_gpu of .device/bin (packed by
 # scripts/pack_device.sh --checks-only) and of every baseline in .device/base/, plus batches of 16 and
 # 64; the JSON and the phase times straight to $OUT (file them with scripts/save_device_results.sh).
 # Run from the repository root on the GPU machine: bash bench/device_quick.sh

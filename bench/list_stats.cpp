@@ -50,8 +50,11 @@ int main(int argc, char** argv) {
         ++walls_touching[touching_walls];
         if ((s.status[i] & kActive) != 0) {
             const bool exited = (s.status[i] & kExited) != 0;
-            for (int k = 0; k < kWallSlots; ++k) wall_listed += wall_slot_in_reach(rp.silo, a, exited, k, wall_list_margin(s.skin));
-            rim_listed += wall_slot_in_reach(rp.silo, a, exited, kRim, wall_list_margin(s.skin));
+            for (int k = 0; k < kWallSlots; ++k) {
+                const bool listed = wall_slot_in_reach(rp.silo, a, exited, k, wall_list_margin(s.skin));
+                wall_listed += listed;
+                if (k == kRim) rim_listed += listed;
+            }
             rim_searched += rim_needs_search(rp.silo, a);
             Vec3 history = zero3();
             rim_touching += wall_slot_contact(rp.contact, rp.silo, a, exited, kRim, history, s.dt).overlap > 0.0;
