@@ -2,12 +2,21 @@
 # A short device call (about 20 s on the card per binary and batch size): bench_gpu of .device/bin (packed by
 # scripts/pack_device.sh --checks-only) and of every baseline in .device/base/, plus batches of 16 and
 # 64; the JSON and the phase times straight to $OUT (file them with scripts/save_device_results.sh).
-# Run from the repository root on the GPU machine: bash bench/device_quick.sh
+# Without .device/state/rods33-10k.ckpt the tree's bench fills it first and returns it in $OUT/state/.
+# Run from the repository root on the GPU machine: bash bench/device_quick.sh [tests]
+#   tests: also the /cuda instances of the engine tests (about 60 s), verdicts in $OUT/tests.txt
 export LD_LIBRARY_PATH=$PWD/.device/lib
 export SILO_CUDA_PHASE_TIMES=1
 st=.device/state/rods33-10k.ckpt
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > $OUT/gpu.txt 2>&1
-timeout 60 .device/bin/bench_gpu --out /tmp/b0 --fill-state $st --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench rc=$?"
+if [ ! -f $st ]; then
+  # No settled packing carried (a fresh checkout): the tree's bench fills one on the GPU first
+  # (about a minute) and it comes back in $OUT/state/ for the next calls.
+  timeout 400 .device/bin/bench_gpu --out /tmp/b0 --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench+fill rc=$?"
+  mkdir -p .device/state $OUT/state && cp /tmp/b0/fill/final_state.ckpt $st && cp $st $OUT/state/
+else
+  timeout 60 .device/bin/bench_gpu --out /tmp/b0 --fill-state $st --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench rc=$?"
+fi
 for b in .device/base/bench_gpu_*; do
   t=${b##*/bench_gpu_}
   timeout 60 $b --out /tmp/b_$t --fill-state $st --steps 20000 > $OUT/bench_base_$t.json 2> $OUT/bench_base_$t.err; echo "base $t rc=$?"
@@ -17,3 +26,10 @@ for nb in 16 64; do
   timeout 60 .device/bin/bench_gpu --out /tmp/bb$nb --fill-state $st --steps 20000 --batch $nb --batch-only > $OUT/bench_batch$nb.json 2> $OUT/bench_batch$nb.err; echo "batch $nb rc=$?"
 done
 grep -H "phase times" $OUT/*.err | sed 's/cuda phase times (median of//;s|.*/||'
+if [ "${1:-}" = tests ]; then
+  for t in .device/bin/test_*; do
+    timeout 200 $t --gtest_filter='*/cuda:CpuAndGpu.*' > $OUT/$(basename $t).txt 2>&1 &
+  done
+  wait
+  for f in $OUT/test_*.txt; do echo "$(basename $f .txt): $(grep -E '^\[  (PASSED|FAILED)' $f | tr '\n' ' ')"; done | tee $OUT/tests.txt
+fi
