@@ -32,8 +32,9 @@ if(NOT SILO_CUDA STREQUAL "OFF")
     if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES OR CMAKE_CUDA_ARCHITECTURES STREQUAL "52")
       set(CMAKE_CUDA_ARCHITECTURES 90)
     endif()
-    # CMake 3.25 does not know nvcc 13's C++20 switch: pass it directly.
-    set(CMAKE_CUDA_FLAGS "${CMAKE_CUDA_FLAGS} -std=c++20 -fmad=false --expt-relaxed-constexpr")
+    # CMake 3.25 does not know nvcc 13's C++20 switch: pass it directly. -lineinfo maps Nsight
+    # Compute's stall samples to source lines (it does not change the generated code).
+    set(CMAKE_CUDA_FLAGS "${CMAKE_CUDA_FLAGS} -std=c++20 -fmad=false --expt-relaxed-constexpr -lineinfo")
     set(SILO_HAVE_CUDA ON)
   elseif(SILO_CUDA STREQUAL "ON")
     message(FATAL_ERROR "SILO_CUDA=ON but no CUDA compiler was found")

@@ -3,8 +3,10 @@
 # scripts/pack_device.sh --checks-only) and of every baseline in .device/base/, plus batches of 16 and
 # 64; the JSON and the phase times straight to $OUT (file them with scripts/save_device_results.sh).
 # Without .device/state/rods33-10k.ckpt the tree's bench fills it first and returns it in $OUT/state/.
-# Run from the repository root on the GPU machine: bash bench/device_quick.sh [tests]
+# Run from the repository root on the GPU machine: bash bench/device_quick.sh [tests] [ncu]
 #   tests: also the /cuda instances of the engine tests (about 60 s), verdicts in $OUT/tests.txt
+#   ncu:   also Nsight Compute on the plain graph's k_pair and k_finish (a batch of 8 and the
+#          discharge), warp stall reasons and the source lines they sit on, in $OUT/ncu_*.txt
 export LD_LIBRARY_PATH=$PWD/.device/lib
 export SILO_CUDA_PHASE_TIMES=1
 st=.device/state/rods33-10k.ckpt
@@ -26,10 +28,20 @@ for nb in 16 64; do
   timeout 60 .device/bin/bench_gpu --out /tmp/bb$nb --fill-state $st --steps 20000 --batch $nb --batch-only > $OUT/bench_batch$nb.json 2> $OUT/bench_batch$nb.err; echo "batch $nb rc=$?"
 done
 grep -H "phase times" $OUT/*.err | sed 's/cuda phase times (median of//;s|.*/||'
-if [ "${1:-}" = tests ]; then
+if [[ " $* " == *" tests "* ]]; then
   for t in .device/bin/test_*; do
     timeout 200 $t --gtest_filter='*/cuda:CpuAndGpu.*' > $OUT/$(basename $t).txt 2>&1 &
   done
   wait
   for f in $OUT/test_*.txt; do echo "$(basename $f .txt): $(grep -E '^\[  (PASSED|FAILED)' $f | tr '\n' ' ')"; done | tee $OUT/tests.txt
+fi
+if [[ " $* " == *" ncu "* ]] && command -v ncu > /dev/null; then
+  for what in "batch8:--batch 8 --batch-only" "discharge:--discharge-only"; do
+    name=${what%%:*}
+    SILO_CUDA_PLAIN_GRAPH=1 timeout 150 ncu --clock-control none --cache-control none -k 'regex:k_pair|k_finish' \
+      --launch-skip 60 --launch-count 2 --section SpeedOfLight --section Occupancy --section WarpStateStats \
+      --section MemoryWorkloadAnalysis --section SourceCounters --print-details all \
+      .device/bin/bench_gpu --out /tmp/ncu_$name --fill-state $st --steps 300 --no-floor ${what#*:} > $OUT/ncu_$name.txt 2>&1
+    echo "ncu $name rc=$?"
+  done
 fi
