@@ -45,3 +45,6 @@ if [[ " $* " == *" ncu "* ]] && command -v ncu > /dev/null; then
     echo "ncu $name rc=$?"
   done
 fi
+# At most 8 files come back from a call: everything but the state in one archive.
+(cd $OUT && tar czf ../quick.tgz --exclude=state . && mv ../quick.tgz . && find . -maxdepth 1 -type f ! -name quick.tgz -delete)
+ls -la $OUT $OUT/state 2>/dev/null

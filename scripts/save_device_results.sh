@@ -9,8 +9,14 @@ from=$1
 commit=$2
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
-# device_check.sh packs its files into device_check.tgz; bench/device_quick.sh writes them as they are.
-if [ -f "$from/device_check.tgz" ]; then tar xzf "$from/device_check.tgz" -C "$work"; else cp "$from"/* "$work"/; fi
+# device_check.sh packs its files into device_check.tgz, bench/device_quick.sh into quick.tgz.
+if [ -f "$from/device_check.tgz" ]; then tar xzf "$from/device_check.tgz" -C "$work"
+elif [ -f "$from/quick.tgz" ]; then tar xzf "$from/quick.tgz" -C "$work"
+else cp "$from"/* "$work"/; fi
+# A settled packing filled on the card (device_quick.sh without one) goes where the next call reads it.
+if [ -f "$from/state/rods33-10k.ckpt" ] && [ ! -f .device/state/rods33-10k.ckpt ]; then
+  mkdir -p .device/state && cp "$from/state/rods33-10k.ckpt" .device/state/
+fi
 card=$(grep -qi h200 "$work/gpu.txt" && echo h200 || echo h100)
 dest=bench/results
 save() { [ -f "$work/$1" ] && cp "$work/$1" "$dest/gpu-$card-$2-$commit.${1##*.}"; true; }
@@ -37,6 +43,9 @@ grep -H "phase times" "$work"/*.err 2>/dev/null | sed "s|$work/||" > "$dest/gpu-
 [ -f "$work/ncu.txt" ] && extract "$work/ncu.txt" > "$dest/gpu-$card-ncu-static-$commit.txt"
 [ -f "$work/ncu_discharge.txt" ] && extract "$work/ncu_discharge.txt" > "$dest/gpu-$card-ncu-discharge-$commit.txt"
 [ -f "$work/ncu_batch.txt" ] && extract "$work/ncu_batch.txt" > "$dest/gpu-$card-ncu-batch8-$commit.txt"
+for f in "$work"/ncu_batch8.txt "$work"/ncu_discharge.txt; do  # device_quick.sh ncu: the whole report
+  [ -f "$f" ] && cp "$f" "$dest/gpu-$card-ncu-full-$(basename "$f" .txt | sed 's/ncu_//')-$commit.txt"
+done
 python3 - "$work" <<'PY'
 import glob, json, os, sys
 for f in sorted(glob.glob(os.path.join(sys.argv[1], "bench*.json"))):
