@@ -35,7 +35,7 @@ if [[ " $* " == *" tests "* ]]; then
   wait
   for f in $OUT/test_*.txt; do echo "$(basename $f .txt): $(grep -E '^\[  (PASSED|FAILED)' $f | tr '\n' ' ')"; done | tee $OUT/tests.txt
 fi
-if [[ " $* " == *" ncu "* ]] && command -v ncu > /dev/null; then
+if [[ " $* " == *" ncu "* ]] && command -v ncu > /dev/null && [ $SECONDS -lt ${SILO_QUICK_NCU_BEFORE_S:-330} ]; then  # a call has 600 s
   for what in "batch8:--batch 8 --batch-only" "discharge:--discharge-only"; do
     name=${what%%:*}
     SILO_CUDA_PLAIN_GRAPH=1 timeout 150 ncu --clock-control none --cache-control none -k 'regex:k_pair|k_finish' \
