@@ -99,18 +99,24 @@ SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactO
     }
 }
 
-// Contact force of the pair (i, j) kept in slot `slot` of i's half list. Partners always belong
-// to i's run (the list build skips other runs), so both bodies take i's run parameters.
+// Contact force of the pair (i, j) kept in slot `slot` of i's half list; `run` is i's run, whose
+// parameters both bodies take (partners always belong to it: the list build skips other runs).
+// Every load of the contact is issued at once, none waiting on another: both statuses, both
+// bodies, the run's parameters and the history. (Testing i's status before loading j's, and the
+// run index before its parameters, made the GPU's contact pass a chain of five round trips to
+// memory instead of two.) So a pair with an inactive particle is computed like any other and its
+// outcome dropped: no contact, no history, as before.
 SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int j,
-                        int slot, double dt) {
-    ContactOutcome o;
-    if (is_active_particle(p, i) && is_active_particle(p, j)) {
-        const RunParams& rp = runs[p.run[i]];
-        o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, rp, j), nb.history[slot], dt);
-    } else {
-        nb.history[slot] = zero3();
+                        int slot, int run, double dt) {
+    const bool active = is_active_particle(p, i) & is_active_particle(p, j);
+    const RunParams& rp = runs[run];
+    Vec3 history = nb.history[slot];
+    ContactOutcome o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, rp, j), history, dt);
+    if (!active) {
+        history = zero3();
         o = no_contact();
     }
+    nb.history[slot] = history;
     store_pair_outcome(nb, slot, o);
 }
 
@@ -118,7 +124,7 @@ SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const Run
 SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
                              int i, int k, double dt) {
     const int slot = slot_of(nb, i, k);
-    pair_force(p, nb, runs, i, nb.partner[slot], slot, dt);
+    pair_force(p, nb, runs, i, nb.partner[slot], slot, p.run[i], dt);
 }
 
 // The results of wall slot w = i * kWallSlots + k, stored like a pair slot's (store_pair_outcome).
@@ -135,7 +141,9 @@ SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutco
 // parallel with the pair slots (five in series were the longest chain of the pass). An inactive
 // particle's slots hold no contact; their histories are kept. A call on the GPU (SILO_HD_COLD):
 // inlined, the wall geometry's registers count against the pair contact's in the same kernel.
-SILO_HD_COLD void wall_slot_force(const ParticleView& p, const RunParams* runs, int i, int k, double dt) {
+// The view comes by value: a reference to the kernel's parameter made nvcc copy the whole view
+// to local memory, and every array address of the contact pass was then a load from there.
+SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, int k, double dt) {
     const int w = i * kWallSlots + k;
     if (!is_active_particle(p, i)) {
         p.wall_overlap[w] = 0.0;

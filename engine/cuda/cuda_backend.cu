@@ -227,12 +227,12 @@ __host__ __device__ int work_chunks(const NeighborView& nb, int particle_blocks,
     return contact_columns(nb) * particle_blocks * (threads / 32);
 }
 
-// The work-list entry of a contact cell: {i, pair slot, partner, 0}, or {i, -1 - k, -1, 0} for
-// its wall slot k.
-__device__ int4 work_entry(const NeighborView& nb, int i, int column) {
+// The work-list entry of a contact cell: {i, pair slot, partner, i's run}, or {i, -1 - k, -1, 0}
+// for its wall slot k.
+__device__ int4 work_entry(const ParticleView& p, const NeighborView& nb, int i, int column) {
     if (column < kWallSlots) return make_int4(i, -1 - column, -1, 0);
     const int slot = slot_of(nb, i, column - kWallSlots);
-    return make_int4(i, slot, nb.partner[slot], 0);
+    return make_int4(i, slot, nb.partner[slot], p.run[i]);
 }
 
 __device__ int work_chunk() {
@@ -258,27 +258,27 @@ __global__ void k_work_fill(Control c, double limit2, bool always, ParticleView 
     const unsigned int on = __ballot_sync(0xffffffffu, mine);
     const unsigned int lane = threadIdx.x & 31;
     if (mine) {
-        work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = work_entry(nb, i, column);
+        work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = work_entry(p, nb, i, column);
     } else if (i < nb.n && column < kWallSlots) {
         drop_wall_slot(p, i, column);
     }
 }
 
 // One entry of the work list: wall slot -1 - slot of particle i (slot < 0) or the pair in slot
-// `slot` with its partner, read from the list when it was built: the pass starts every load of
-// the contact at once instead of after the count and the partner.
+// `slot` with its partner and run, read from the list when it was built: the pass starts every
+// load of the contact at once instead of after the count, the partner and the run index.
 __device__ void contact_entry(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int4 e, double dt) {
     if (e.y < 0) {
         wall_slot_force(p, runs, e.x, -1 - e.y, dt);
     } else {
-        pair_force(p, nb, runs, e.x, e.z, e.y, dt);
+        pair_force(p, nb, runs, e.x, e.z, e.y, e.w, dt);
     }
 }
 
 // A cell of the table walk (SILO_CUDA_TABLE=1): the entry the work list would hold, if any.
 __device__ void contact_cell(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i,
                              int column, double dt) {
-    if (is_contact_cell(nb, i, column)) contact_entry(p, nb, runs, work_entry(nb, i, column), dt);
+    if (is_contact_cell(nb, i, column)) contact_entry(p, nb, runs, work_entry(p, nb, i, column), dt);
 }
 
 // What the contact pass walks: the work list (default) or, for comparisons
