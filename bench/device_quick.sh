@@ -27,6 +27,9 @@ done
 for nb in 16 64; do
   timeout 60 .device/bin/bench_gpu --out /tmp/bb$nb --fill-state $st --steps 20000 --batch $nb --batch-only > $OUT/bench_batch$nb.json 2> $OUT/bench_batch$nb.err; echo "batch $nb rc=$?"
 done
+# The batch of 32 with a contact kernel and a particle kernel per step (their own register budgets,
+# so more warps per SM for the contact pass) instead of the persistent kernel.
+SILO_CUDA_CONDITIONAL_GRAPH=1 timeout 60 .device/bin/bench_gpu --out /tmp/bbg --fill-state $st --steps 20000 --batch-only > $OUT/bench_graph.json 2> $OUT/bench_graph.err; echo "batch graph rc=$?"
 grep -H "phase times" $OUT/*.err | sed 's/cuda phase times (median of//;s|.*/||'
 if [[ " $* " == *" tests "* ]]; then
   for t in .device/bin/test_*; do
