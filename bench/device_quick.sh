@@ -18,8 +18,8 @@ nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm 
 if [ ! -f $st ]; then
   # No settled packing carried (a fresh checkout): the tree's bench fills one on the GPU first
   # (about a minute) and it comes back in $OUT/state/ for the next calls.
-  timeout 400 .device/bin/bench_gpu --out /tmp/b0 --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench+fill rc=$?"
-  mkdir -p .device/state $OUT/state && cp /tmp/b0/fill/final_state.ckpt $st && cp $st $OUT/state/
+  timeout $((budget - 30)) .device/bin/bench_gpu --out /tmp/b0 --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench+fill rc=$?"
+  mkdir -p .device/state $OUT/state && cp /tmp/b0/fill/final_state.ckpt $st && cp $st $OUT/state/ && cp /tmp/b0/fill/result.json $OUT/state/fill_result.json
 else
   timeout 60 .device/bin/bench_gpu --out /tmp/b0 --fill-state $st --steps 20000 > $OUT/bench.json 2> $OUT/bench.err; echo "bench rc=$?"
 fi
