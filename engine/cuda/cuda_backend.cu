@@ -303,24 +303,14 @@ __device__ void persistent_contact_pass(const ParticleView& p, const NeighborVie
     const unsigned int lane = threadIdx.x & 31;
     const long long first_round = static_cast<long long>(gridDim.x) * (blockDim.x / 32) * kWorkChunk;
     long long base = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * kWorkChunk;
-    // Beyond the first round (a batch), kChunksPerGrab chunks per atomic: a batch of 32 hands out
-    // 1.8M entries, 57k grabs of one chunk on one counter per step otherwise. One call site of
-    // contact_entry (two inlined copies spill).
-    constexpr int kChunksPerGrab = 4;
-    int in_hand = 1;  // chunks left from the last grab, this one included
     for (;;) {  // warp-uniform: every lane has the same base
         if (base >= cells) return;
         const long long u = base + lane;
         if (u < cells) contact_entry(p, nb, runs, work.cell[u], dt);
         if (cells <= first_round) return;
-        if (--in_hand > 0) {
-            base += kWorkChunk;
-            continue;
-        }
         unsigned long long taken = 0;
-        if (lane == 0) taken = atomicAdd(handed_out, static_cast<unsigned long long>(kWorkChunk * kChunksPerGrab));
+        if (lane == 0) taken = atomicAdd(handed_out, static_cast<unsigned long long>(kWorkChunk));
         base = first_round + static_cast<long long>(__shfl_sync(0xffffffffu, taken, 0));
-        in_hand = kChunksPerGrab;
     }
 }
 
