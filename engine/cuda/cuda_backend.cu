@@ -29,8 +29,8 @@ constexpr int kThreads = 128;
 // The persistent kernel's blocks: 4 of 128 threads per SM (128 registers a thread). The same
 // threads in fewer, larger blocks make a grid barrier cheaper (fewer blocks to gather); the
 // figures of each shape are in bench/RESULTS.md.
-constexpr int kPersistentThreads = 512;
-constexpr int kPersistentBlocksPerSm = 1;
+constexpr int kPersistentThreads = 128;
+constexpr int kPersistentBlocksPerSm = 4;
 constexpr int kScanThreads = 1024;
 constexpr int kStepsPerGraph = 100;
 namespace cg = cooperative_groups;
