@@ -19,21 +19,33 @@ FINAL_OUT=$OUT
 OUT=/tmp/silo-device-check
 mkdir -p "$OUT" "$FINAL_OUT"
 # A call may run 10 minutes: stages that would not fit in SILO_DEVICE_BUDGET_S (default 540 s)
-# are skipped, in this order of importance: bench, graph, table and base benches, tests,
-# memcheck, ncu. SILO_DEVICE_STAGES (default "bench graph table base tests memcheck ncu")
-# picks stages, e.g. "tests memcheck ncu" for a second call.
+# are skipped, in this order of importance: fill (only without a settled packing), bench, graph,
+# table and base benches, batches, tests, memcheck, ncu. SILO_DEVICE_STAGES (default "fill bench
+# graph table base batches tests memcheck ncu") picks stages, e.g. "tests memcheck ncu" for a
+# second call (bench/device_quick.sh: "fill bench base batches" and what it is asked for).
 BUDGET=${SILO_DEVICE_BUDGET_S:-540}
-STAGES=" ${SILO_DEVICE_STAGES:-bench graph table base tests memcheck ncu} "
+STAGES=" ${SILO_DEVICE_STAGES:-fill bench graph table base batches tests memcheck ncu} "
 # stage NAME SECONDS: true when NAME is asked for and SECONDS more fit in the budget.
 stage() {
   case $STAGES in *" $1 "*) ;; *) return 1 ;; esac
   if [ $((SECONDS + $2)) -gt "$BUDGET" ]; then echo "skipped $1: ${SECONDS}s used of ${BUDGET}s"; return 1; fi
   echo "$(date -u +%T) $1 (${SECONDS}s)"
 }
-save() { tar czf "$FINAL_OUT/device_check.tgz" -C "$OUT" . ; cp "$OUT"/bench*.json "$FINAL_OUT"/ 2>/dev/null; true; }
+# Beside the archive only the tree's bench.json (a call brings back 8 files at most; five
+# baselines and three batches would be more).
+save() { tar czf "$FINAL_OUT/device_check.tgz" -C "$OUT" . ; cp "$OUT"/bench.json "$FINAL_OUT"/ 2>/dev/null; true; }
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv > "$OUT/gpu.txt" 2>&1
 cat "$OUT/gpu.txt"
 state=.device/state/rods33-10k.ckpt
+# No settled packing carried (a fresh checkout: .device/ is not kept): the tree's bench_gpu fills
+# one on the GPU (about a minute; its own short bench is not kept) and it comes back in
+# $OUT/state/, where scripts/save_device_results.sh picks it up for the next calls.
+if [ ! -f "$state" ] && stage fill 150; then
+  timeout $((BUDGET - SECONDS - 30)) "$B"/bench_gpu --out /tmp/bench-fill --steps 1000 > "$OUT/fill_bench.json" 2> "$OUT/fill_bench.err"
+  echo "fill rc=$?"
+  mkdir -p .device/state "$FINAL_OUT/state" && cp /tmp/bench-fill/fill/final_state.ckpt "$state" && cp "$state" "$FINAL_OUT/state/" &&
+    cp /tmp/bench-fill/fill/result.json "$FINAL_OUT/state/fill_result.json"
+fi
 if stage bench 100; then
   timeout 200 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
   echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
@@ -60,6 +72,19 @@ for base in .device/base/bench_gpu_*; do
     > "$OUT/bench_base_$tag.json" 2> "$OUT/bench_base_$tag.err"
   echo "bench base $tag rc=$?"; cat "$OUT/bench_base_$tag.json"; save
 done
+# Smaller and larger batches of the tree (does 32 fill the card?), and the batch of 32 with the
+# conditional graph's two kernels (their own register budgets: more warps per SM for the contact
+# pass than the persistent kernel's).
+if stage batches 90; then
+  for nb in 16 64; do
+    timeout 60 "$B"/bench_gpu --out /tmp/bench-batch$nb --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" --batch $nb --batch-only \
+      > "$OUT/bench_batch$nb.json" 2> "$OUT/bench_batch$nb.err"
+    echo "bench batch $nb rc=$?"
+  done
+  SILO_CUDA_CONDITIONAL_GRAPH=1 timeout 60 "$B"/bench_gpu --out /tmp/bench-batch-graph --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" --batch-only \
+    > "$OUT/bench_batch_graph.json" 2> "$OUT/bench_batch_graph.err"
+  echo "bench batch graph rc=$?"; save
+fi
 if stage tests 120; then
   # Every test binary at once: their one- and two-particle cases run at the launch floor for 1e5+
   # steps (FreeSymmetricTop ~160 s alone), so they overlap on one GPU; a test cut off by the
@@ -95,7 +120,8 @@ if [ -n "${SILO_DEVICE_VARIANTS:-}" ]; then  # the earlier graph variants (bench
   SILO_CUDA_UNFUSED=1 "$B"/bench_gpu --out /tmp/bench-unfused --fill-state "$state" --steps 10000 --batch 8 > "$OUT/bench_unfused.json" 2> "$OUT/bench_unfused.err"
   echo "bench unfused rc=$?"; cat "$OUT/bench_unfused.json"; save
 fi
-# Per-kernel time and memory throughput of the step's kernels (Nsight Compute on graph kernel
+# Per-kernel time and memory throughput of the step's kernels, and for the batch and the
+# discharge the warp stall reasons by source line (-lineinfo) in full (Nsight Compute on graph kernel
 # nodes; --clock-control none and --cache-control none keep the card's clocks and warm caches, as in
 # the timings above). ncu cannot
 # profile the kernel nodes of a graph with conditional nodes: the plain graph runs the same
@@ -109,13 +135,13 @@ if command -v ncu > /dev/null && stage ncu 90; then
   # The same kernels in a batch of 8 (throughput, not latency: the batch target).
   SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none --cache-control none -k 'regex:k_pair|k_finish|k_begin' \
     --launch-skip 60 --launch-count 6 --section SpeedOfLight --section LaunchStats --section Occupancy \
-    --section WarpStateStats --section MemoryWorkloadAnalysis \
+    --section WarpStateStats --section MemoryWorkloadAnalysis --section SourceCounters --print-details all \
     "$B"/bench_gpu --out /tmp/bench-ncu-batch --fill-state "$state" --steps 1000 --batch 8 --batch-only > "$OUT/ncu_batch.txt" 2>&1
   echo "ncu batch rc=$?"
   # ...and of the discharging run (orifice open, bottom rotating: slower than the static packing).
   SILO_CUDA_PLAIN_GRAPH=1 timeout $((BUDGET - SECONDS - 5)) ncu --clock-control none --cache-control none -k 'regex:k_pair|k_finish|k_begin' \
     --launch-skip 400 --launch-count 6 --section SpeedOfLight --section LaunchStats --section Occupancy \
-    --section WarpStateStats --section SchedulerStats --section MemoryWorkloadAnalysis --section SourceCounters \
+    --section WarpStateStats --section SchedulerStats --section MemoryWorkloadAnalysis --section SourceCounters --print-details all \
     "$B"/bench_gpu --out /tmp/bench-ncu-dis --fill-state "$state" --steps 1000 --discharge-only > "$OUT/ncu_discharge.txt" 2>&1
   echo "ncu discharge rc=$?"
   grep -E '^  k_|Duration|DRAM Throughput|L2 Hit|Compute \(SM\) Throughput|Registers Per|Achieved Occupancy|Theoretical Occupancy|Warp Cycles Per Issued|Stall|One or More Eligible' "$OUT/ncu.txt" | head -90

@@ -9,11 +9,9 @@ from=$1
 commit=$2
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
-# device_check.sh packs its files into device_check.tgz, bench/device_quick.sh into quick.tgz.
-if [ -f "$from/device_check.tgz" ]; then tar xzf "$from/device_check.tgz" -C "$work"
-elif [ -f "$from/quick.tgz" ]; then tar xzf "$from/quick.tgz" -C "$work"
-else cp "$from"/* "$work"/; fi
-# A settled packing filled on the card (device_quick.sh without one) goes where the next call reads it.
+# device_check.sh (also through bench/device_quick.sh) packs its files into device_check.tgz.
+if [ -f "$from/device_check.tgz" ]; then tar xzf "$from/device_check.tgz" -C "$work"; else cp "$from"/* "$work"/; fi
+# A settled packing filled on the card (device_check.sh's fill stage) goes where the next call reads it.
 if [ -f "$from/state/rods33-10k.ckpt" ] && [ ! -f .device/state/rods33-10k.ckpt ]; then
   mkdir -p .device/state && cp "$from/state/rods33-10k.ckpt" .device/state/
 fi
@@ -28,9 +26,13 @@ for f in "$work"/bench_base_*.json; do
   [ -f "$f" ] || continue
   tag=$(basename "$f" .json); save "$(basename "$f")" "${tag#bench_}"
 done
-for f in "$work"/bench_batch*.json; do  # bench/device_quick.sh's other batch sizes
+for f in "$work"/bench_batch*.json; do  # device_check.sh's batches stage
   [ -f "$f" ] || continue
-  tag=$(basename "$f" .json); save "$(basename "$f")" "persistent-${tag#bench_}"
+  tag=$(basename "$f" .json)
+  case $tag in
+    bench_batch_graph) save "$(basename "$f")" graph-batch32 ;;
+    *) save "$(basename "$f")" "persistent-${tag#bench_}" ;;
+  esac
 done
 for f in "$work"/*test_*.txt; do
   [ -f "$f" ] || continue
@@ -44,7 +46,7 @@ grep -H "phase times" "$work"/*.err 2>/dev/null | sed "s|$work/||" > "$dest/gpu-
 [ -f "$work/ncu.txt" ] && extract "$work/ncu.txt" > "$dest/gpu-$card-ncu-static-$commit.txt"
 [ -f "$work/ncu_discharge.txt" ] && extract "$work/ncu_discharge.txt" > "$dest/gpu-$card-ncu-discharge-$commit.txt"
 [ -f "$work/ncu_batch.txt" ] && extract "$work/ncu_batch.txt" > "$dest/gpu-$card-ncu-batch8-$commit.txt"
-for f in "$work"/ncu_batch8.txt "$work"/ncu_discharge.txt; do  # device_quick.sh ncu: the whole report
+for f in "$work"/ncu_batch.txt "$work"/ncu_discharge.txt; do  # the whole report: stalls by source line
   [ -f "$f" ] && cp "$f" "$dest/gpu-$card-ncu-full-$(basename "$f" .txt | sed 's/ncu_//')-$commit.txt"
 done
 python3 - "$work" <<'PY'
