@@ -20,6 +20,7 @@
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cuda/device_buffer.cuh"
+#include "engine/cuda/grid_barrier.cuh"
 
 namespace silo {
 namespace cuda {
@@ -362,8 +363,18 @@ __device__ unsigned long long global_ns() {
 
 __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop, ContactWork work,
-                                   unsigned long long* phase_ns) {
+                                   unsigned long long* phase_ns, GridBarrier tree) {
     cg::grid_group grid = cg::this_grid();
+    // The grid barrier: cooperative_groups' grid.sync(), or with SILO_CUDA_TREE_BARRIER=1 the
+    // two-level one of grid_barrier.cuh (a comparison; the same guarantee). A uniform branch.
+    unsigned int generation = tree.words && threadIdx.x == 0 ? tree.current_generation() : 0u;
+    auto barrier = [&] {
+        if (tree.words) {
+            tree.sync(generation);
+        } else {
+            grid.sync();
+        }
+    };
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
     // The particle pass's first index, warp-major over the blocks: a pass of fewer particles
@@ -377,7 +388,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
     const bool timed = phase_ns != nullptr && tid == 0;
     for (;;) {
         persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8]);
-        grid.sync();
+        barrier();
         ++done;
         if (timed) phase_ns[2 * (done % kPhaseRing)] = global_ns();
         if (tid == 0) {
@@ -402,7 +413,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
         if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
-        grid.sync();
+        barrier();
         if (timed) phase_ns[2 * (done % kPhaseRing) + 1] = global_ns();
         if (read_displacement_word(word) > limit2) {  // the same value for every thread: all leave
             if (tid == 0) c.word[1] = 1ULL;  // the while loop's rebuild kernels run, then this again
@@ -469,13 +480,18 @@ public:
         // step, the rebuild a conditional node), SILO_CUDA_TABLE=1 (graph kernels whose contact
         // pass walks the whole table instead of the work list), SILO_CUDA_UNFUSED=1 (begin and
         // finish apart), SILO_CUDA_PLAIN_GRAPH=1 (every rebuild kernel launched each step,
-        // returning early).
+        // returning early); SILO_CUDA_TREE_BARRIER=1 gives the persistent kernel the two-level
+        // grid barrier of grid_barrier.cuh instead of cooperative_groups' grid.sync().
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
         use_work_list_ = std::getenv("SILO_CUDA_TABLE") == nullptr;
         persistent_ = use_conditional_ && fuse_ && use_work_list_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
         control_.resize(9);
         overflow_.resize(1);
+        if (persistent_ && std::getenv("SILO_CUDA_TREE_BARRIER")) {
+            tree_barrier_.resize(kBarrierWords);
+            tree_barrier_.zero();
+        }
         if (persistent_ && std::getenv("SILO_CUDA_PHASE_TIMES")) {
             phase_ns_.resize(2 * kPhaseRing);
             phase_ns_.zero();
@@ -877,7 +893,8 @@ private:
         cfg.attrs = attr;
         cfg.numAttrs = 1;
         check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(), nview(), runs_.data(), meta_.dt, control(),
-                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr),
+                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr,
+                                 GridBarrier{tree_barrier_.size() ? tree_barrier_.data() : nullptr}),
               "persistent kernel");
     }
 
@@ -1040,6 +1057,7 @@ private:
     DeviceBuffer<Vec3> history_, alt_history_, pf_, pp_;
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
+    DeviceBuffer<unsigned int> tree_barrier_;     // SILO_CUDA_TREE_BARRIER=1 only (GridBarrier)
     DeviceBuffer<unsigned long long> phase_ns_;  // SILO_CUDA_PHASE_TIMES=1 only (report_phase_times)
     DeviceBuffer<int> overflow_;
     DeviceBuffer<int4> work_;                                 // the contact pass's entries (contact_entry)
