@@ -136,22 +136,28 @@ SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutco
     }
 }
 
-// Wall slot k (WallSlot) of particle i. Walls need only the positions after begin_step, like the
-// pairs, so they belong to the contact pass: a GPU runs each slot as an entry of its own, in
-// parallel with the pair slots (five in series were the longest chain of the pass). An inactive
-// particle's slots hold no contact; their histories are kept. A call on the GPU (SILO_HD_COLD):
-// inlined, the wall geometry's registers count against the pair contact's in the same kernel.
-// The view comes by value: a reference to the kernel's parameter made nvcc copy the whole view
-// to local memory, and every array address of the contact pass was then a load from there.
-SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, int k, double dt) {
+// Wall slot k (WallSlot) of particle i, of run `run`. Walls need only the positions after
+// begin_step, like the pairs, so they belong to the contact pass: a GPU runs each slot as an entry
+// of its own, in parallel with the pair slots (five in series were the longest chain of the pass).
+// An inactive particle's slots hold no contact; their histories are kept. Like pair_force, every
+// load is issued at once (status, run parameters, body, history) and the outcome of an inactive
+// particle dropped. A call on the GPU (SILO_HD_COLD): inlined, the wall geometry's registers
+// count against the pair contact's in the same kernel. The view comes by value: a reference to
+// the kernel's parameter made nvcc copy the whole view to local memory, and every array address
+// of the contact pass was then a load from there.
+SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, int k, int run, double dt) {
     const int w = i * kWallSlots + k;
-    if (!is_active_particle(p, i)) {
+    const std::uint8_t status = p.status[i];
+    const RunParams& rp = runs[run];
+    Vec3 history = p.wall_history[w];
+    const ContactOutcome o =
+        wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), (status & kExited) != 0, k, history, dt);
+    if ((status & kActive) == 0) {
         p.wall_overlap[w] = 0.0;
         return;
     }
-    const RunParams& rp = runs[p.run[i]];
-    store_wall_outcome(p, w, wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), (p.status[i] & kExited) != 0, k,
-                                               p.wall_history[w], dt));
+    p.wall_history[w] = history;
+    store_wall_outcome(p, w, o);
 }
 
 // A wall slot out of reach until the next list rebuild (wall_slot_listed says no): what
@@ -181,16 +187,19 @@ SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int 
 }
 
 // All wall slots of particle i, in slot order (the CPU backend). Particles beyond every wall (most
-// of a packing) skip the geometry: no contact and no history, as each slot would find.
+// of a packing) skip the geometry: no contact and no history, as each slot would find. Inactive
+// ones skip it too: no contact, histories kept (what wall_slot_force gives them).
 SILO_HD void wall_forces(const ParticleView& p, const RunParams* runs, int i, double dt) {
-    if (is_active_particle(p, i)) {
-        const RunParams& rp = runs[p.run[i]];
-        if (beyond_every_wall(rp.silo, body_of(p, rp, i))) {
-            for (int k = 0; k < kWallSlots; ++k) drop_wall_slot(p, i, k);
-            return;
-        }
+    if (!is_active_particle(p, i)) {
+        for (int k = 0; k < kWallSlots; ++k) p.wall_overlap[i * kWallSlots + k] = 0.0;
+        return;
     }
-    for (int k = 0; k < kWallSlots; ++k) wall_slot_force(p, runs, i, k, dt);
+    const RunParams& rp = runs[p.run[i]];
+    if (beyond_every_wall(rp.silo, body_of(p, rp, i))) {
+        for (int k = 0; k < kWallSlots; ++k) drop_wall_slot(p, i, k);
+        return;
+    }
+    for (int k = 0; k < kWallSlots; ++k) wall_slot_force(p, runs, i, k, p.run[i], dt);
 }
 
 // Every contact whose result particle i owns: the slots of its half list and its walls.

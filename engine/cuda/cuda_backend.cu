@@ -228,10 +228,10 @@ __host__ __device__ int work_chunks(const NeighborView& nb, int particle_blocks,
     return contact_columns(nb) * particle_blocks * (threads / 32);
 }
 
-// The work-list entry of a contact cell: {i, pair slot, partner, i's run}, or {i, -1 - k, -1, 0}
-// for its wall slot k.
+// The work-list entry of a contact cell: {i, pair slot, partner, i's run}, or {i, -1 - k, -1, i's
+// run} for its wall slot k.
 __device__ int4 work_entry(const ParticleView& p, const NeighborView& nb, int i, int column) {
-    if (column < kWallSlots) return make_int4(i, -1 - column, -1, 0);
+    if (column < kWallSlots) return make_int4(i, -1 - column, -1, p.run[i]);
     const int slot = slot_of(nb, i, column - kWallSlots);
     return make_int4(i, slot, nb.partner[slot], p.run[i]);
 }
@@ -270,7 +270,7 @@ __global__ void k_work_fill(Control c, double limit2, bool always, ParticleView 
 // load of the contact at once instead of after the count, the partner and the run index.
 __device__ void contact_entry(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int4 e, double dt) {
     if (e.y < 0) {
-        wall_slot_force(p, runs, e.x, -1 - e.y, dt);
+        wall_slot_force(p, runs, e.x, -1 - e.y, e.w, dt);
     } else {
         pair_force(p, nb, runs, e.x, e.z, e.y, e.w, dt);
     }

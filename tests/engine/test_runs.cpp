@@ -591,7 +591,7 @@ private:
         for (int i = 0; i < s_.size(); ++i)
             for (int k = 0; k < kWallSlots; ++k)
                 if (listed_[static_cast<std::size_t>(i) * kWallSlots + k]) {
-                    wall_slot_force(p, runs, i, k, s_.dt);
+                    wall_slot_force(p, runs, i, k, p.run[i], s_.dt);
                     ++listed_slot_steps;
                 }
     }
