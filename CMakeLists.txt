@@ -33,8 +33,17 @@ if(NOT SILO_CUDA STREQUAL "OFF")
       set(CMAKE_CUDA_ARCHITECTURES 90)
     endif()
     # CMake 3.25 does not know nvcc 13's C++20 switch: pass it directly. -lineinfo maps Nsight
-    # Compute's stall samples to source lines (it does not change the generated code).
-    set(CMAKE_CUDA_FLAGS "${CMAKE_CUDA_FLAGS} -std=c++20 -fmad=false --expt-relaxed-constexpr -lineinfo")
+    # Compute's stall samples to source lines (it does not change the generated code). Without
+    # contractions (-fmad=false, like the CPU's -ffp-contract=off) both backends give the same
+    # bits; SILO_CUDA_FMAD=ON lets nvcc fuse multiply-adds (fewer FP64 instructions, other bits:
+    # a comparison build).
+    option(SILO_CUDA_FMAD "let nvcc contract multiply-adds (the GPU's bits then differ from the CPU's)" OFF)
+    if(SILO_CUDA_FMAD)
+      set(SILO_CUDA_FMAD_FLAG "-fmad=true")
+    else()
+      set(SILO_CUDA_FMAD_FLAG "-fmad=false")
+    endif()
+    set(CMAKE_CUDA_FLAGS "${CMAKE_CUDA_FLAGS} -std=c++20 ${SILO_CUDA_FMAD_FLAG} --expt-relaxed-constexpr -lineinfo")
     set(SILO_HAVE_CUDA ON)
   elseif(SILO_CUDA STREQUAL "ON")
     message(FATAL_ERROR "SILO_CUDA=ON but no CUDA compiler was found")
