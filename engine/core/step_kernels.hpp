@@ -66,6 +66,10 @@ SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Mot
     if ((p.status[i] & kExited) != 0 && x.z < -rp.removal_depth) {
         p.status[i] = kExited;  // no longer active: dropped from every loop
         p.displacement2[i] = 0.0;
+        // Its last forces, which no finish_step stores once it is inactive (finish_and_begin
+        // stores none): the same final state however the steps are split into stretches.
+        p.F[i] = F;
+        p.T[i] = T;
         return;
     }
     Vec3 e0, e1;
@@ -345,22 +349,23 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
 }
 
 // finish_step (with the kick) of one step and begin_step of the next, for a pass that does both
-// (the GPU's particle pass): the same arithmetic, the same final state. i's motion is loaded
-// before anything of the step is stored: begin_step's loads would otherwise wait for
-// finish_step's stores (the arrays might alias), one more round trip to memory in the step's
-// longest chain. The angular velocity and momenta between the two halves are not stored: the
-// second overwrites them.
+// (the GPU's particle pass): the same arithmetic, the same final state once the last step of the
+// stretch is a finish_step. i's motion is loaded before anything of the step is stored:
+// begin_step's loads would otherwise wait for finish_step's stores (the arrays might alias), one
+// more round trip to memory in the step's longest chain. Not stored, because the next pass
+// overwrites them before anything reads them: the angular velocity and momenta between the two
+// halves, and the forces, torques and largest overlap (read only by the begin_step that starts a
+// stretch of steps, by diagnostics and by checkpoints, all after a finish_step): 56 bytes a
+// particle-step fewer.
 SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
                               std::int64_t next_step) {
     if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
         p.displacement2[i] = 0.0;
         return;
     }
     const RunParams& rp = runs[p.run[i]];
     const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
     Motion m = load_motion(p, i);
-    store_forces(p, i, f);
     half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
     begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
 }
