@@ -31,10 +31,21 @@ struct Motion {
 SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i], p.L[i], p.q[i], p.axis[i]}; }
 
 // The first half of the step from i's motion m and the forces F, T of the last evaluation: half
-// kick, drift, exit detection, displacement since the lists were built.
+// kick, drift, exit detection, removal, displacement since the lists were built. Only particles
+// that had exited before this step can be removed in it (one that falls from z >= 0 below
+// -removal_depth in a single step is removed in the next).
 SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T, double dt,
                           std::int64_t next_step) {
     const Inertia I = inertia_of(rp);
+    const bool exited_before = (p.status[i] & kExited) != 0;
+    // A particle that may be removed in this step keeps the forces it leaves with: no finish_step
+    // stores any once it is inactive, and finish_and_begin none at all, so the final state is the
+    // same however the steps are split into stretches. Stored here, not at the removal, so that F
+    // and T need not stay live through the drift (registers).
+    if (exited_before) {
+        p.F[i] = F;
+        p.T[i] = T;
+    }
     Vec3 v = m.v;
     Vec3 L = m.L;
     half_kick(v, L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
@@ -57,19 +68,14 @@ SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Mot
     p.omega[i] = angular_velocity(axis, L, I);
 
     const double ro = rp.silo.orifice_radius;
-    if ((p.status[i] & kExited) == 0 && ro > 0.0 && z_before >= 0.0 && x.z < 0.0 &&
-        x.x * x.x + x.y * x.y < ro * ro) {
+    if (!exited_before && ro > 0.0 && z_before >= 0.0 && x.z < 0.0 && x.x * x.x + x.y * x.y < ro * ro) {
         p.status[i] |= kExited;
         p.exit_step[i] = next_step;
         p.exit_velocity[i] = v;
     }
-    if ((p.status[i] & kExited) != 0 && x.z < -rp.removal_depth) {
+    if (exited_before && x.z < -rp.removal_depth) {
         p.status[i] = kExited;  // no longer active: dropped from every loop
         p.displacement2[i] = 0.0;
-        // Its last forces, which no finish_step stores once it is inactive (finish_and_begin
-        // stores none): the same final state however the steps are split into stretches.
-        p.F[i] = F;
-        p.T[i] = T;
         return;
     }
     Vec3 e0, e1;
@@ -110,6 +116,21 @@ SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactO
 // run index before its parameters, made the GPU's contact pass a chain of five round trips to
 // memory instead of two.) So a pair with an inactive particle is computed like any other and its
 // outcome dropped: no contact, no history, as before.
+// The contact of the pair (a < b) of run `run` with its tangential history, updated in place.
+SILO_HD ContactOutcome pair_contact_update(const ParticleView& p, const RunParams* runs, int a, int b, int run,
+                                           Vec3& history, double dt) {
+    const bool active = is_active_particle(p, a) & is_active_particle(p, b);
+    const RunParams& rp = runs[run];
+    Vec3 h = history;
+    ContactOutcome o = particle_contact(rp.contact, body_of(p, rp, a), body_of(p, rp, b), h, dt);
+    if (!active) {
+        h = zero3();
+        o = no_contact();
+    }
+    history = h;
+    return o;
+}
+
 SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int j,
                         int slot, int run, double dt) {
     const bool active = is_active_particle(p, i) & is_active_particle(p, j);
@@ -149,19 +170,21 @@ SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutco
 // count against the pair contact's in the same kernel. The view comes by value: a reference to
 // the kernel's parameter made nvcc copy the whole view to local memory, and every array address
 // of the contact pass was then a load from there.
-SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, int k, int run, double dt) {
+SILO_HD ContactOutcome wall_contact_update(const ParticleView& p, const RunParams* runs, int i, int k, int run,
+                                           double dt) {
     const int w = i * kWallSlots + k;
     const std::uint8_t status = p.status[i];
     const RunParams& rp = runs[run];
     Vec3 history = p.wall_history[w];
     const ContactOutcome o =
         wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), (status & kExited) != 0, k, history, dt);
-    if ((status & kActive) == 0) {
-        p.wall_overlap[w] = 0.0;
-        return;
-    }
+    if ((status & kActive) == 0) return no_contact();
     p.wall_history[w] = history;
-    store_wall_outcome(p, w, o);
+    return o;
+}
+
+SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, int k, int run, double dt) {
+    store_wall_outcome(p, i * kWallSlots + k, wall_contact_update(p, runs, i, k, run, dt));
 }
 
 // A wall slot out of reach until the next list rebuild (wall_slot_listed says no): what
@@ -235,6 +258,22 @@ SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int co
     return e;
 }
 
+// Adds one pair contact's result to the force and torque on i (centre x) and to its largest
+// overlap: the force for a slot of i's half list (i is body A), minus it for one of its reverse
+// list (i is body B). Only touching results (overlap != 0, NaN included) are added.
+template <bool kReverse>
+SILO_HD void add_pair_result(Vec3 x, Vec3 force, Vec3 point, double overlap, Vec3& F, Vec3& T, double& max_ov) {
+    if (overlap == 0.0) return;  // adds nothing
+    if (kReverse) {
+        F -= force;
+        T += torque_about(x, point, -force);
+    } else {
+        F += force;
+        T += torque_about(x, point, force);
+    }
+    max_ov = fmax(max_ov, overlap);
+}
+
 // Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
 // the half list (i is body A), minus it for the reverse list (i is body B). The forces and points
 // of kGatherBatch entries are loaded (where touching) before any of them is added: all their
@@ -250,17 +289,7 @@ SILO_HD void add_entries(const NeighborView& nb, Vec3 x, const GatherEntries& e,
             force[u] = touching ? nb.pair_force[e.slot[u0 + u]] : zero3();
             point[u] = touching ? nb.pair_point[e.slot[u0 + u]] : x;
         }
-        for (int u = 0; u < kGatherBatch; ++u) {
-            if (e.overlap[u0 + u] == 0.0) continue;  // adds nothing
-            if (kReverse) {
-                F -= force[u];
-                T += torque_about(x, point[u], -force[u]);
-            } else {
-                F += force[u];
-                T += torque_about(x, point[u], force[u]);
-            }
-            max_ov = fmax(max_ov, e.overlap[u0 + u]);
-        }
+        for (int u = 0; u < kGatherBatch; ++u) add_pair_result<kReverse>(x, force[u], point[u], e.overlap[u0 + u], F, T, max_ov);
     }
 }
 
@@ -291,34 +320,45 @@ struct ForceSum {
     double max_overlap;
 };
 
-// The sum of particle i's wall contacts (centre x), slot by slot from zero. Open slots (overlap
+// Adds one wall contact's result to the sum of i's wall contacts (centre x). Open slots (overlap
 // 0) are skipped like open pair slots: adding their +0.0 would not change the sums' bits.
+SILO_HD void add_wall_result(Vec3 x, Vec3 force, Vec3 point, double overlap, ForceSum& sum) {
+    if (overlap == 0.0) return;  // NaN goes on: a blow-up must reach the force
+    sum.F += force;
+    sum.T += torque_about(x, point, force);
+    if (overlap > sum.max_overlap) sum.max_overlap = overlap;
+}
+
+// The sum of particle i's wall contacts (centre x), slot by slot from zero.
 SILO_HD ForceSum gather_walls(const ParticleView& p, int i, Vec3 x) {
     double overlap[kWallSlots];
     for (int k = 0; k < kWallSlots; ++k) overlap[k] = p.wall_overlap[i * kWallSlots + k];
     ForceSum sum{zero3(), zero3(), 0.0};
     for (int k = 0; k < kWallSlots; ++k) {
-        if (overlap[k] == 0.0) continue;  // NaN goes on: a blow-up must reach the force
-        const Vec3 force = p.wall_force[i * kWallSlots + k];
-        sum.F += force;
-        sum.T += torque_about(x, p.wall_point[i * kWallSlots + k], force);
-        if (overlap[k] > sum.max_overlap) sum.max_overlap = overlap[k];
+        if (overlap[k] == 0.0) continue;
+        add_wall_result(x, p.wall_force[i * kWallSlots + k], p.wall_point[i * kWallSlots + k], overlap[k], sum);
     }
     return sum;
 }
 
-// Total force and torque on i (centre x; pairs in list order, then walls, then gravity) and i's
-// largest overlap.
-SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
-    ForceSum f{zero3(), zero3(), 0.0};
-    double max_ov = 0.0;
-    gather_slots(nb, i, x, f.F, f.T, max_ov);
-    const ForceSum w = gather_walls(p, i, x);
-    f.F += w.F;
-    f.T += w.T;
+// Total force and torque on i: its pair contacts (summed in list order: F, T, largest overlap
+// max_ov), then its walls, then gravity; and i's largest overlap.
+SILO_HD ForceSum total_force(const RunParams& rp, Vec3 F, Vec3 T, double max_ov, const ForceSum& walls) {
+    ForceSum f{F, T, 0.0};
+    f.F += walls.F;
+    f.T += walls.T;
     f.F += rp.shape.mass * rp.gravity;
-    f.max_overlap = fmax(max_ov, w.max_overlap);
+    f.max_overlap = fmax(max_ov, walls.max_overlap);
     return f;
+}
+
+// Total force and torque on i (centre x; pairs in list order, then walls, then gravity) and i's
+// largest overlap, from the results the contact pass stored.
+SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
+    Vec3 F = zero3(), T = zero3();
+    double max_ov = 0.0;
+    gather_slots(nb, i, x, F, T, max_ov);
+    return total_force(rp, F, T, max_ov, gather_walls(p, i, x));
 }
 
 SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
@@ -354,18 +394,21 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
 // begin_step's loads would otherwise wait for finish_step's stores (the arrays might alias), one
 // more round trip to memory in the step's longest chain. Not stored, because the next pass
 // overwrites them before anything reads them: the angular velocity and momenta between the two
-// halves, and the forces, torques and largest overlap (read only by the begin_step that starts a
-// stretch of steps, by diagnostics and by checkpoints, all after a finish_step): 56 bytes a
-// particle-step fewer.
+// halves, and the forces and torques (read only by the begin_step that starts a stretch of steps
+// and by checkpoints, both after a finish_step; a removed particle's are kept by begin_motion):
+// 48 bytes a particle-step fewer. (The largest overlap is still stored: without that store ptxas
+// spills 20 bytes in the persistent kernel, nvcc 13.)
 SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
                               std::int64_t next_step) {
     if (!is_active_particle(p, i)) {
+        p.max_overlap[i] = 0.0;
         p.displacement2[i] = 0.0;
         return;
     }
     const RunParams& rp = runs[p.run[i]];
     const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
     Motion m = load_motion(p, i);
+    p.max_overlap[i] = f.max_overlap;
     half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
     begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
 }
