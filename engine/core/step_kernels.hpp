@@ -187,6 +187,11 @@ SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, 
     store_wall_outcome(p, i * kWallSlots + k, wall_contact_update(p, runs, i, k, run, dt));
 }
 
+// wall_contact_update as a call on the GPU, for the one-pass step (one_pass_step.hpp).
+SILO_HD_COLD ContactOutcome wall_contact(ParticleView p, const RunParams* runs, int i, int k, int run, double dt) {
+    return wall_contact_update(p, runs, i, k, run, dt);
+}
+
 // A wall slot out of reach until the next list rebuild (wall_slot_listed says no): what
 // wall_slot_force would find there, no contact and no history, set once instead of every step.
 SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {

@@ -39,6 +39,7 @@
 #include "engine/core/backend.hpp"
 #include "engine/core/config.hpp"
 #include "engine/core/sim_state.hpp"
+#include "engine/core/one_pass_step.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cpu/host_list_build.hpp"
 #include "engine/io/checkpoint.hpp"
@@ -508,13 +509,22 @@ INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_b
 // alone) with the shared step functions on the host, so that the scheme itself is checked on
 // every machine: a slot left out that would have touched, or a fused step that is not the two
 // halves, changes the bits.
+//
+// With Step::one_pass it runs the GPU's one-pass step instead (one_pass_step.hpp: every particle
+// computes all of its contacts, the body state double-buffered, a history copy per reverse
+// entry), in the order of its kernel: one begin, then per step the rebuild if due (the current
+// buffer copied back first), one pass from one buffer into the other; the current buffer copied
+// back at the end.
 class HostGpuSchemeStepper {
 public:
-    explicit HostGpuSchemeStepper(const SimState& s) : s_(s) {
+    enum class Step { two_pass, one_pass };
+
+    explicit HostGpuSchemeStepper(const SimState& s, Step mode = Step::two_pass) : s_(s), mode_(mode) {
         d2_.assign(s_.size(), 0.0);
         max_overlap_.assign(s_.size(), 0.0);
         walls_.assign(s_.size());
         listed_.assign(static_cast<std::size_t>(s_.size()) * kWallSlots, 0);
+        other_ = {s_.x, s_.axis, s_.v, s_.omega, s_.status};  // the GPU copies the state into both at upload
         size_scratch();
     }
 
@@ -523,12 +533,12 @@ public:
             if (s_.capacity == 0) {
                 rebuild();
             } else {
-                build_wall_list();
+                lists_changed();
             }
             forces(false);
             s_.forces_valid = true;
         } else {
-            build_wall_list();  // the GPU builds its work list at upload
+            lists_changed();  // the GPU builds its work list at upload
         }
         if (steps == 0) return;
         const RunParams* runs = s_.runs.data();
@@ -537,30 +547,81 @@ public:
             const ParticleView p = pview();
             double worst = 0.0;
             for (int i = 0; i < s_.size(); ++i) worst = std::max(worst, p.displacement2[i]);
-            if (worst > rebuild_limit2(s_.skin)) rebuild();
+            if (worst > rebuild_limit2(s_.skin)) {
+                copy_back();
+                rebuild();
+            }
+            const bool last = k + 1 == steps;
+            if (mode_ == Step::one_pass) {
+                const ParticleView now = buffer_view(current_), next = buffer_view(1 - current_);
+                const NeighborView nb = nview();
+                for (int i = 0; i < s_.size(); ++i)
+                    one_pass_step(now, next, nb, runs, listed_.data(), i, s_.dt, s_.step + 2, last);
+                current_ = 1 - current_;
+                ++s_.step;
+                continue;
+            }
             contacts();
             const NeighborView nb = nview();
-            if (k + 1 < steps) {
+            if (!last) {
                 for (int i = 0; i < s_.size(); ++i) finish_and_begin(p, nb, runs, i, s_.dt, s_.step + 2);
             } else {
                 for (int i = 0; i < s_.size(); ++i) finish_step(p, nb, runs, i, s_.dt, true);
             }
             ++s_.step;
         }
+        copy_back();
     }
 
     const SimState& state() const { return s_; }
     std::int64_t listed_slot_steps = 0, dropped_slots = 0;
 
 private:
+    // The second buffer of the body state that neighbours read (one_pass_step.hpp).
+    struct BodyBuffer {
+        std::vector<Vec3> x, axis, v, omega;
+        std::vector<std::uint8_t> status;
+    };
+
     ParticleView pview() { return host_particle_view(s_, d2_.data(), max_overlap_.data(), walls_); }
-    NeighborView nview() { return host_neighbor_view(s_, {force_.data(), point_.data(), overlap_.data(), &overflow_}); }
+    ParticleView buffer_view(int b) {
+        ParticleView p = pview();
+        if (b == 1) {
+            p.x = other_.x.data();
+            p.axis = other_.axis.data();
+            p.v = other_.v.data();
+            p.omega = other_.omega.data();
+            p.status = other_.status.data();
+        }
+        return p;
+    }
+    NeighborView nview() {
+        NeighborView nb = host_neighbor_view(s_, {force_.data(), point_.data(), overlap_.data(), &overflow_});
+        nb.reverse_history = reverse_history_.data();
+        return nb;
+    }
+    // The state back in the SimState's arrays, where the lists are built and the test reads it.
+    void copy_back() {
+        if (current_ == 0) return;
+        const ParticleView from = buffer_view(1), to = buffer_view(0);
+        for (int i = 0; i < s_.size(); ++i) copy_body(from, to, i);
+        current_ = 0;
+    }
 
     void size_scratch() {
         const std::size_t slots = s_.partner.size();
         force_.assign(slots, zero3());
         point_.assign(slots, zero3());
         overlap_.assign(slots, 0.0);
+        reverse_history_.assign(slots, zero3());
+    }
+
+    // After every list build or upload: the wall slots listed, and the reverse entries' history.
+    void lists_changed() {
+        build_wall_list();
+        if (mode_ != Step::one_pass) return;
+        const NeighborView nb = nview();
+        for (int j = 0; j < s_.size(); ++j) copy_reverse_history(nb, j);
     }
 
     void build_wall_list() {
@@ -579,7 +640,7 @@ private:
     void rebuild() {
         lists_.rebuild(s_, pview(), 1, overflow_, [this] { return nview(); }, [](ListPhase) {});
         size_scratch();
-        build_wall_list();
+        lists_changed();
     }
 
     void contacts() {
@@ -603,11 +664,14 @@ private:
     }
 
     SimState s_;
+    Step mode_;
     HostListBuilder lists_;
     HostWallResults walls_;
     std::vector<double> d2_, max_overlap_, overlap_;
-    std::vector<Vec3> force_, point_;
-    std::vector<char> listed_;
+    std::vector<Vec3> force_, point_, reverse_history_;
+    std::vector<std::uint8_t> listed_;
+    BodyBuffer other_;
+    int current_ = 0;  // which buffer holds the current body state (0: the SimState's)
     int overflow_ = 0;
 };
 
@@ -641,6 +705,13 @@ TEST(GpuScheme, ListedWallSlotsAndFusedStepsGiveTheCpuBackendsBits) {
     EXPECT_GT(exits, 5);
     EXPECT_GT(every_slot.rebuilds - start.rebuilds, 10);
     expect_identical_states(every_slot, listed.state());
+
+    // The one-pass step, in stretches of uneven lengths (odd and even: each ends in either buffer).
+    HostGpuSchemeStepper one_pass(start, HostGpuSchemeStepper::Step::one_pass);
+    one_pass.advance(7001);
+    one_pass.advance(12000);
+    one_pass.advance(steps - 19001);
+    expect_identical_states(every_slot, one_pass.state());
 }
 
 TEST(Checkpoint, ListsAreStoredCompactedAndComeBackExactly) {

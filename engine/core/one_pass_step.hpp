@@ -1,0 +1,108 @@
+// The one-pass step (the GPU's SILO_CUDA_ONE_PASS=1): each particle computes every contact it is
+// in, sums them, kicks and drifts in one pass, so that a step needs one grid barrier instead of
+// two and no contact result goes through memory. Shared by the CUDA kernel and the host test
+// that checks it against the CPU backend's bits (tests/engine/test_runs.cpp, GpuScheme).
+//
+// Why it gives the two-pass step's bits: a pair is still computed as particle_contact(lower,
+// higher) from the same inputs, by both of its particles; its history is kept twice, in the
+// owner's half-list slot and in the partner's reverse entry (copied from the owner's at each list
+// build, copy_reverse_history), and both copies see the same updates; and the sum keeps the
+// gather's order (half list, reverse list, walls, gravity).
+//
+// The body state a neighbour's contact reads (x, axis, v, omega, status) is double-buffered: a
+// pass reads the view `now` and writes the particle's next state into `next`, the same arrays
+// except those five, so no update races a neighbour's contact. Everything else (q, L, forces,
+// exit log, lists, histories) has one owner and one copy.
+#pragma once
+
+#include "engine/core/step_kernels.hpp"
+
+namespace silo {
+
+// At each list build: reverse entry k of particle j takes the history of the slot it names.
+SILO_HD void copy_reverse_history(const NeighborView& nb, int j) {
+    for (int k = 0; k < nb.reverse_count[j]; ++k) {
+        const int entry = slot_of(nb, j, k);
+        nb.reverse_history[entry] = nb.history[nb.reverse_slot[entry]];
+    }
+}
+
+// The body state of particle i that neighbours read, from one buffer into the other.
+SILO_HD void copy_body(const ParticleView& from, const ParticleView& to, int i) {
+    to.x[i] = from.x[i];
+    to.axis[i] = from.axis[i];
+    to.v[i] = from.v[i];
+    to.omega[i] = from.omega[i];
+    to.status[i] = from.status[i];
+}
+
+// Every contact of particle i, computed by i: its half list (i is body A), its reverse list (i
+// is body B: the owner's body and i's copy of the history), its wall slots listed at the last
+// build (wall_listed[i * kWallSlots + k]), then gravity: the gather's sum. With `store`, the
+// results of i's own slots (half list, walls) are stored as the contact pass would store them
+// (snapshots and diagnostics read them at the end of a stretch of steps).
+SILO_HD ForceSum own_contacts(const ParticleView& now, const NeighborView& nb, const RunParams* runs,
+                              const std::uint8_t* wall_listed, int i, double dt, bool store) {
+    const int run = now.run[i];
+    const Vec3 x = now.x[i];
+    Vec3 F = zero3(), T = zero3();
+    double max_ov = 0.0;
+    const int count = nb.count[i];
+    for (int k = 0; k < count; ++k) {
+        const int slot = slot_of(nb, i, k);
+        const ContactOutcome o = pair_contact_update(now, runs, i, nb.partner[slot], run, nb.history[slot], dt);
+        if (store) store_pair_outcome(nb, slot, o);
+        add_pair_result<false>(x, o.force_on_a, o.point, o.overlap, F, T, max_ov);
+    }
+    const int reverse_count = nb.reverse_count[i];
+    for (int k = 0; k < reverse_count; ++k) {
+        const int entry = slot_of(nb, i, k);
+        const int owner = slot_owner(nb, nb.reverse_slot[entry]);
+        const ContactOutcome o = pair_contact_update(now, runs, owner, i, run, nb.reverse_history[entry], dt);
+        add_pair_result<true>(x, o.force_on_a, o.point, o.overlap, F, T, max_ov);
+    }
+    ForceSum walls{zero3(), zero3(), 0.0};
+    for (int k = 0; k < kWallSlots; ++k) {
+        if (!wall_listed[i * kWallSlots + k]) continue;  // out of reach until the next build: no contact
+        const ContactOutcome o = wall_contact(now, runs, i, k, run, dt);
+        if (store) store_wall_outcome(now, i * kWallSlots + k, o);
+        add_wall_result(x, o.force_on_a, o.point, o.overlap, walls);
+    }
+    return total_force(runs[run], F, T, max_ov, walls);
+}
+
+// One step of particle i: its contacts at step n (`now`), the closing half kick, and, unless this
+// is the `last` step of the stretch, the begin of step n + 1 (`next_step`), written into `next`.
+// The last step ends like finish_step: forces stored, no drift, the body copied into `next`
+// (which becomes the current buffer). Returns i's squared end displacement (the rebuild test).
+SILO_HD double one_pass_step(const ParticleView& now, const ParticleView& next, const NeighborView& nb,
+                             const RunParams* runs, const std::uint8_t* wall_listed, int i, double dt,
+                             std::int64_t next_step, bool last) {
+    const ForceSum f = own_contacts(now, nb, runs, wall_listed, i, dt, last);
+    const std::uint8_t status = now.status[i];
+    if ((status & kActive) == 0) {
+        now.max_overlap[i] = 0.0;
+        now.displacement2[i] = 0.0;
+        // Removed in the last pass (written into `now` only): the other buffer catches up once.
+        if (next.status[i] != status) copy_body(now, next, i);
+        return 0.0;
+    }
+    const RunParams& rp = runs[now.run[i]];
+    Motion m = load_motion(now, i);
+    now.max_overlap[i] = f.max_overlap;
+    half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
+    next.status[i] = status;
+    if (last) {
+        store_forces(now, i, f);
+        next.x[i] = m.x;
+        next.axis[i] = m.axis;
+        next.v[i] = m.v;
+        next.L[i] = m.L;
+        next.omega[i] = angular_velocity(m.axis, m.L, inertia_of(rp));
+        return 0.0;
+    }
+    begin_motion(next, rp, i, m, f.F, f.T, dt, next_step);
+    return next.displacement2[i];
+}
+
+}  // namespace silo
