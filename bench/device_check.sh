@@ -19,12 +19,12 @@ FINAL_OUT=$OUT
 OUT=/tmp/silo-device-check
 mkdir -p "$OUT" "$FINAL_OUT"
 # A call may run 10 minutes: stages that would not fit in SILO_DEVICE_BUDGET_S (default 540 s)
-# are skipped, in this order of importance: fill (only without a settled packing), bench, barrier,
-# graph, table and base benches, batches, tests, memcheck, ncu. SILO_DEVICE_STAGES (default "fill
-# bench barrier graph table base batches tests memcheck ncu") picks stages, e.g. "tests memcheck ncu" for a
-# second call (bench/device_quick.sh: "fill bench barrier base batches" and what it is asked for).
+# are skipped, in this order of importance: fill (only without a settled packing), bench, onepass,
+# barrier, graph, table and base benches, batches, tests, memcheck, ncu. SILO_DEVICE_STAGES (default
+# "fill bench onepass barrier graph table base batches tests memcheck ncu") picks stages, e.g. "tests memcheck ncu" for a
+# second call (bench/device_quick.sh: "fill bench onepass barrier base batches" and what it is asked for).
 BUDGET=${SILO_DEVICE_BUDGET_S:-540}
-STAGES=" ${SILO_DEVICE_STAGES:-fill bench barrier graph table base batches tests memcheck ncu} "
+STAGES=" ${SILO_DEVICE_STAGES:-fill bench onepass barrier graph table base batches tests memcheck ncu} "
 # stage NAME SECONDS: true when NAME is asked for and SECONDS more fit in the budget.
 stage() {
   case $STAGES in *" $1 "*) ;; *) return 1 ;; esac
@@ -49,6 +49,13 @@ fi
 if stage bench 100; then
   timeout 200 "$B"/bench_gpu --out /tmp/bench-cond --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" > "$OUT/bench.json" 2> "$OUT/bench.err"
   echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
+fi
+# The one-pass step (SILO_CUDA_ONE_PASS=1, engine/core/one_pass_step.hpp): one grid barrier a step,
+# every particle computing all of its contacts; its phase times are whole steps.
+if stage onepass 100; then
+  SILO_CUDA_ONE_PASS=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-onepass --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_onepass.json" 2> "$OUT/bench_onepass.err"
+  echo "bench onepass rc=$?"; cat "$OUT/bench_onepass.json"; tail -3 "$OUT/bench_onepass.err"; save
 fi
 # The persistent kernel with the two-level grid barrier (SILO_CUDA_TREE_BARRIER=1, grid_barrier.cuh)
 # instead of cooperative_groups' grid.sync(): the floor and every figure, against the bench above.
@@ -101,14 +108,15 @@ if stage tests 120; then
     timeout "$left" "$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/$(basename "$t").txt" 2>&1 &
   done
   # ...and the run tests (resume exactness, CPU agreement) and collisions with the conditional
-  # graph, with the whole-table contact pass and with the two-level grid barrier.
+  # graph, with the whole-table contact pass, with the two-level grid barrier and with the one-pass step.
   for t in test_runs test_collisions; do
+    SILO_CUDA_ONE_PASS=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/onepass_$t.txt" 2>&1 &
     SILO_CUDA_TREE_BARRIER=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/barrier_$t.txt" 2>&1 &
     SILO_CUDA_CONDITIONAL_GRAPH=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/graph_$t.txt" 2>&1 &
     SILO_CUDA_TABLE=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/table_$t.txt" 2>&1 &
   done
   wait
-  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt table_*.txt barrier_*.txt | sed 's/\.txt$//'); do
+  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt table_*.txt barrier_*.txt onepass_*.txt | sed 's/\.txt$//'); do
     echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
     grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
     grep -q '^\[  PASSED  \]\|^\[  FAILED  \]' "$OUT/$name.txt" || echo "  (no verdict: cut off or crashed; last line: $(tail -1 "$OUT/$name.txt"))"

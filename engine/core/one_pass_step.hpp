@@ -48,18 +48,23 @@ SILO_HD ForceSum own_contacts(const ParticleView& now, const NeighborView& nb, c
     Vec3 F = zero3(), T = zero3();
     double max_ov = 0.0;
     const int count = nb.count[i];
-    for (int k = 0; k < count; ++k) {
-        const int slot = slot_of(nb, i, k);
-        const ContactOutcome o = pair_contact_update(now, runs, i, nb.partner[slot], run, nb.history[slot], dt);
-        if (store) store_pair_outcome(nb, slot, o);
-        add_pair_result<false>(x, o.force_on_a, o.point, o.overlap, F, T, max_ov);
-    }
-    const int reverse_count = nb.reverse_count[i];
-    for (int k = 0; k < reverse_count; ++k) {
-        const int entry = slot_of(nb, i, k);
-        const int owner = slot_owner(nb, nb.reverse_slot[entry]);
-        const ContactOutcome o = pair_contact_update(now, runs, owner, i, run, nb.reverse_history[entry], dt);
-        add_pair_result<true>(x, o.force_on_a, o.point, o.overlap, F, T, max_ov);
+    const int entries = count + nb.reverse_count[i];
+    // One loop over both lists (one copy of the contact code: registers on the GPU). For a reverse
+    // entry the force on i is minus the owner's, added: the same bits as the gather's subtraction.
+    for (int k = 0; k < entries; ++k) {
+        const bool reverse = k >= count;
+        const int row = slot_of(nb, i, reverse ? k - count : k);
+        const int slot = reverse ? nb.reverse_slot[row] : row;
+        const int a = reverse ? slot_owner(nb, slot) : i;
+        const int b = reverse ? i : nb.partner[slot];
+        Vec3& history = reverse ? nb.reverse_history[row] : nb.history[slot];
+        const ContactOutcome o = pair_contact_update(now, runs, a, b, run, history, dt);
+        if (store && !reverse) store_pair_outcome(nb, slot, o);
+        if (o.overlap == 0.0) continue;  // adds nothing (NaN goes on)
+        const Vec3 force_on_i = reverse ? -o.force_on_a : o.force_on_a;
+        F += force_on_i;
+        T += torque_about(x, o.point, force_on_i);
+        max_ov = fmax(max_ov, o.overlap);
     }
     ForceSum walls{zero3(), zero3(), 0.0};
     for (int k = 0; k < kWallSlots; ++k) {

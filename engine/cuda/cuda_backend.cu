@@ -18,6 +18,7 @@
 #include "engine/core/backend.hpp"
 #include "engine/core/contact_collection.hpp"
 #include "engine/core/neighbor_kernels.hpp"
+#include "engine/core/one_pass_step.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cuda/device_buffer.cuh"
 #include "engine/cuda/grid_barrier.cuh"
@@ -46,6 +47,8 @@ namespace cg = cooperative_groups;
 // control[7]: persistent kernel: the step count at which the current chunk ends
 // control[8]: persistent kernel: work-list cells handed out beyond the first round of this contact
 //             pass (0 between passes)
+// control[9..11]: one-pass kernel: largest squared end displacement of the begin of step s in
+//             word 9 + s mod 3 (one barrier a step: a word is cleared one step before its reuse)
 struct Control {
     unsigned long long* word;
     int* overflow;
@@ -249,9 +252,11 @@ __global__ void k_work_count(Control c, double limit2, bool always, ParticleView
     if ((threadIdx.x & 31) == 0) chunk_count[work_chunk()] = __popc(on);
 }
 
-// Also sets the wall slots left out to what they would compute until the next build (drop_wall_slot).
+// Also sets the wall slots left out to what they would compute until the next build (drop_wall_slot),
+// and for the one-pass kernel (wall_listed not null) which wall slots are listed and the reverse
+// entries' copies of the history (column 0).
 __global__ void k_work_fill(Control c, double limit2, bool always, ParticleView p, NeighborView nb, const RunParams* runs,
-                            double margin, const int* chunk_start, int4* work) {
+                            double margin, const int* chunk_start, int4* work, std::uint8_t* wall_listed) {
     if (!always && !rebuild_needed(c, limit2)) return;
     const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
     const int column = static_cast<int>(blockIdx.y);
@@ -262,6 +267,10 @@ __global__ void k_work_fill(Control c, double limit2, bool always, ParticleView 
         work[chunk_start[work_chunk()] + __popc(on & ((1u << lane) - 1u))] = work_entry(p, nb, i, column);
     } else if (i < nb.n && column < kWallSlots) {
         drop_wall_slot(p, i, column);
+    }
+    if (wall_listed && i < nb.n && column < kWallSlots) {
+        wall_listed[i * kWallSlots + column] = mine ? 1 : 0;
+        if (column == 0) copy_reverse_history(nb, i);
     }
 }
 
@@ -422,6 +431,76 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
     }
 }
 
+// The one-pass step (SILO_CUDA_ONE_PASS=1, one_pass_step.hpp), a comparison: the steps between
+// two rebuilds in one cooperative kernel like k_steps_persistent, but each step one pass over the
+// particles (every particle computes all of its contacts, sums, kicks and drifts from the body
+// buffer `now` into `next`) and one grid barrier. Entered with the begin of step word[3] + 1 done
+// into `a` (and its rebuild, if any), words 9..11 zero; leaves with the current state in `a`.
+__global__ void k_clear_one_pass_words(Control c) {
+    for (int k = 9; k < 12; ++k) c.word[k] = 0ULL;
+}
+
+// Compiled for 3 blocks of 128 per SM (168 registers): a particle's whole step (its contacts
+// summed in registers, then the integration) spills 94 bytes at 4 blocks' 128 registers. One run
+// has ~2.4 warps per SM anyway.
+constexpr int kOnePassBlocksPerSm = 3;
+
+__global__ void __launch_bounds__(kPersistentThreads, kOnePassBlocksPerSm)
+    k_steps_one_pass(ParticleView a, ParticleView b, NeighborView nb, const RunParams* runs, const std::uint8_t* wall_listed,
+                     double dt, Control c, double limit2, cudaGraphConditionalHandle loop, unsigned long long* phase_ns,
+                     GridBarrier tree) {
+    cg::grid_group grid = cg::this_grid();
+    unsigned int generation = tree.words && threadIdx.x == 0 ? tree.current_generation() : 0u;
+    auto barrier = [&] {
+        if (tree.words) {
+            tree.sync(generation);
+        } else {
+            grid.sync();
+        }
+    };
+    const long long tid = static_cast<long long>(grid.thread_rank());
+    const long long nthreads = static_cast<long long>(grid.size());
+    const long long first = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
+    std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
+    const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
+    const bool timed = phase_ns != nullptr && tid == 0;
+    bool in_b = false;  // the current body state is in b
+    for (;;) {
+        const bool last = done + 1 == end;
+        const ParticleView& now = in_b ? b : a;
+        const ParticleView& next = in_b ? a : b;
+        double d2 = 0.0;
+        for (long long i = first; i < a.n; i += nthreads)
+            d2 = fmax(d2, one_pass_step(now, next, nb, runs, wall_listed, static_cast<int>(i), dt, done + 2, last));
+        unsigned long long* word = &c.word[9 + (done + 2) % 3];
+        for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
+        if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
+        barrier();
+        ++done;
+        in_b = !in_b;
+        if (timed) phase_ns[2 * (done % kPhaseRing)] = phase_ns[2 * (done % kPhaseRing) + 1] = global_ns();
+        if (tid == 0) {
+            // The rebuild before this kernel is counted and its words cleared; the word the begin
+            // of step done + 3 will fill was last read before this barrier: cleared for it.
+            close_step_words(c, limit2, true);
+            c.word[9 + (done + 3) % 3] = 0ULL;
+        }
+        const bool finished = done == end;
+        if (finished || read_displacement_word(word) > limit2) {  // the same value for every thread
+            if (in_b)
+                for (long long i = first; i < a.n; i += nthreads) copy_body(b, a, static_cast<int>(i));
+            if (tid == 0) {
+                if (finished) {
+                    cudaGraphSetConditional(loop, 0u);
+                } else {
+                    c.word[1] = 1ULL;  // the while loop's rebuild kernels run, then this again
+                }
+            }
+            return;
+        }
+    }
+}
+
 // Whole-system figures in one block: strided per-thread sums, then a fixed tree: deterministic.
 struct DeviceDiagnostics {
     double ke_t, ke_r, max_ov, max_ratio, max_z;
@@ -481,14 +560,16 @@ public:
         // pass walks the whole table instead of the work list), SILO_CUDA_UNFUSED=1 (begin and
         // finish apart), SILO_CUDA_PLAIN_GRAPH=1 (every rebuild kernel launched each step,
         // returning early); SILO_CUDA_TREE_BARRIER=1 gives the persistent kernel the two-level
-        // grid barrier of grid_barrier.cuh instead of cooperative_groups' grid.sync().
+        // grid barrier of grid_barrier.cuh instead of cooperative_groups' grid.sync();
+        // SILO_CUDA_ONE_PASS=1 runs the one-pass step (k_steps_one_pass) instead of the two passes.
         use_conditional_ = std::getenv("SILO_CUDA_PLAIN_GRAPH") == nullptr;
         fuse_ = std::getenv("SILO_CUDA_UNFUSED") == nullptr;
         use_work_list_ = std::getenv("SILO_CUDA_TABLE") == nullptr;
         persistent_ = use_conditional_ && fuse_ && use_work_list_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
-        control_.resize(9);
+        one_pass_ = persistent_ && std::getenv("SILO_CUDA_ONE_PASS") != nullptr;
+        control_.resize(12);
         overflow_.resize(1);
-        if (persistent_ && std::getenv("SILO_CUDA_TREE_BARRIER")) {
+        if (persistent_ && std::getenv("SILO_CUDA_TREE_BARRIER")) {  // also for the one-pass kernel
             tree_barrier_.resize(kBarrierWords);
             tree_barrier_.zero();
         }
@@ -525,6 +606,11 @@ public:
         wall_overlap_.resize(static_cast<std::size_t>(n_) * kWallSlots);
         wall_overlap_.zero();
         setup_grid(s);
+        if (one_pass_) {
+            wall_listed_.resize(static_cast<std::size_t>(n_) * kWallSlots);
+            wall_listed_.zero();
+            sync_second_buffer();
+        }
         // A generous capacity avoids regrowing; the CPU's is a lower bound for these particles.
         int capacity = std::max(s.capacity, 24);
         allocate_lists(capacity);
@@ -532,7 +618,8 @@ public:
         launch_work_list(stream_, true);  // lists not built by the rebuild kernels
         std::vector<unsigned long long> ctl = {0ULL, s.capacity > 0 ? 0ULL : 1ULL,
                                                static_cast<unsigned long long>(s.rebuilds),
-                                               static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL, 0ULL};
+                                               static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL, 0ULL,
+                                               0ULL, 0ULL, 0ULL};
         control_.upload(ctl);
         forces_valid_ = s.forces_valid;
         check(cudaDeviceSynchronize(), "upload");
@@ -695,6 +782,7 @@ private:
         for (auto* b : {&partner_, &rev_slot_, &alt_partner_}) { b->resize(slots); b->zero(); }
         for (auto* b : {&history_, &alt_history_, &pf_, &pp_}) { b->resize(slots); b->zero(); }
         pov_.resize(slots); pov_.zero();
+        if (one_pass_) { rev_history_.resize(slots); rev_history_.zero(); }
         const NeighborView nb = nview();
         work_.resize(static_cast<std::size_t>(n_) * contact_columns(nb));
         work_chunk_count_.resize(work_list_chunks());
@@ -723,8 +811,23 @@ private:
         nb.count = count_.data(); nb.partner = partner_.data(); nb.history = history_.data();
         nb.pair_force = pf_.data(); nb.pair_point = pp_.data(); nb.pair_overlap = pov_.data();
         nb.reverse_count = rev_count_.data(); nb.reverse_slot = rev_slot_.data();
+        nb.reverse_history = rev_history_.data();  // one-pass kernel only (else null)
         nb.overflow = overflow_.data();
         return nb;
+    }
+
+    // The one-pass kernel's second buffer of the body state neighbours read (one_pass_step.hpp).
+    ParticleView pview_second() const {
+        ParticleView p = pview();
+        p.x = x2_.data(); p.axis = axis2_.data(); p.v = v2_.data(); p.omega = omega2_.data(); p.status = status2_.data();
+        return p;
+    }
+
+    // The second buffer equal to the first (after an upload or a restore): a particle inactive in
+    // both then has the same state in both, which the one-pass step relies on.
+    void sync_second_buffer() {
+        x2_.copy_from(x_, stream_); axis2_.copy_from(axis_, stream_); v2_.copy_from(v_, stream_);
+        omega2_.copy_from(omega_, stream_); status2_.copy_from(status_, stream_);
     }
 
     NeighborView alt_view() const {
@@ -766,7 +869,7 @@ private:
         k_rb_scan<<<1, kScanThreads, 0, st>>>(control(), limit2(), always, work_chunk_count_.data(), work_chunk_start_.data(),
                                               nullptr, chunks);
         k_work_fill<<<table, kThreads, 0, st>>>(control(), limit2(), always, p, nb, runs_.data(), margin,
-                                                work_chunk_start_.data(), work_.data());
+                                                work_chunk_start_.data(), work_.data(), wall_listed_.data());
         check(cudaGetLastError(), "work list");
     }
 
@@ -871,8 +974,36 @@ private:
         const cudaGraphConditionalHandle loop = new_branch(1);
         add_conditional_node(loop, cudaGraphCondTypeWhile, [&](cudaStream_t st) {
             launch_rebuild(st);
-            launch_persistent(st, loop);
+            if (one_pass_) {
+                k_clear_one_pass_words<<<1, 1, 0, st>>>(c);
+                launch_one_pass(st, loop);
+            } else {
+                launch_persistent(st, loop);
+            }
         });
+    }
+
+    // The one-pass kernel (SILO_CUDA_ONE_PASS=1), cooperative like the persistent kernel: at
+    // least one block per SM (its particles spread warp-major over them), at most what fits.
+    void launch_one_pass(cudaStream_t st, cudaGraphConditionalHandle loop) {
+        int per_sm = 0, sms = 0;
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_one_pass, kPersistentThreads, 0), "occupancy");
+        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
+        const int blocks = std::min(per_sm * sms, std::max(sms, (n_ + kPersistentThreads - 1) / kPersistentThreads));
+        cudaLaunchConfig_t cfg = {};
+        cfg.gridDim = dim3(blocks);
+        cfg.blockDim = dim3(kPersistentThreads);
+        cfg.stream = st;
+        cudaLaunchAttribute attr[1];
+        attr[0].id = cudaLaunchAttributeCooperative;
+        attr[0].val.cooperative = 1;
+        cfg.attrs = attr;
+        cfg.numAttrs = 1;
+        check(cudaLaunchKernelEx(&cfg, k_steps_one_pass, pview(), pview_second(), nview(), runs_.data(),
+                                 static_cast<const std::uint8_t*>(wall_listed_.data()), meta_.dt, control(), limit2(), loop,
+                                 phase_ns_.size() ? phase_ns_.data() : nullptr,
+                                 GridBarrier{tree_barrier_.size() ? tree_barrier_.data() : nullptr}),
+              "one-pass kernel");
     }
 
     // The persistent kernel, cooperative (its blocks all resident: grid barriers), on `st`.
@@ -1029,6 +1160,7 @@ private:
         prefix(count_, s.count); prefix(partner_, s.partner); prefix(history_, s.hist);
         prefix(rev_count_, s.rc); prefix(rev_slot_, s.rs);
         launch_work_list(stream_, true);  // lists not built by the rebuild kernels
+        if (one_pass_) sync_second_buffer();
         check(cudaStreamSynchronize(stream_), "restore");
         overflow_.zero();
         saved_.reset();
@@ -1040,6 +1172,7 @@ private:
     bool use_conditional_ = true;
     bool fuse_ = true;
     bool persistent_ = true;     // k_steps_persistent, unless a comparison variant is asked for
+    bool one_pass_ = false;      // SILO_CUDA_ONE_PASS=1: k_steps_one_pass instead (a comparison)
     bool use_work_list_ = true;  // the contact pass over the work list (SILO_CUDA_TABLE=1: the table)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
@@ -1058,6 +1191,10 @@ private:
     DeviceBuffer<int> cell_count_, cell_start_, cell_cursor_, cell_particles_, particle_cell_;
     DeviceBuffer<unsigned long long> control_;
     DeviceBuffer<unsigned int> tree_barrier_;     // SILO_CUDA_TREE_BARRIER=1 only (GridBarrier)
+    // SILO_CUDA_ONE_PASS=1 only: the second body buffer, the reverse entries' histories, the
+    // wall slots listed at the last build.
+    DeviceBuffer<Vec3> x2_, axis2_, v2_, omega2_, rev_history_;
+    DeviceBuffer<std::uint8_t> status2_, wall_listed_;
     DeviceBuffer<unsigned long long> phase_ns_;  // SILO_CUDA_PHASE_TIMES=1 only (report_phase_times)
     DeviceBuffer<int> overflow_;
     DeviceBuffer<int4> work_;                                 // the contact pass's entries (contact_entry)
