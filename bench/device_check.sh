@@ -51,12 +51,14 @@ if stage bench 100; then
   echo "bench rc=$?"; cat "$OUT/bench.json"; tail -3 "$OUT/bench.err"; save
 fi
 # The one-pass step (SILO_CUDA_ONE_PASS=1, engine/core/one_pass_step.hpp): one grid barrier a step,
-# every particle computing all of its contacts; its phase times are whole steps.
-if stage onepass 100; then
-  SILO_CUDA_ONE_PASS=1 timeout 120 "$B"/bench_gpu --out /tmp/bench-onepass --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
-    > "$OUT/bench_onepass.json" 2> "$OUT/bench_onepass.err"
-  echo "bench onepass rc=$?"; cat "$OUT/bench_onepass.json"; tail -3 "$OUT/bench_onepass.err"; save
-fi
+# every particle computing all of its contacts, one lane a particle (1) or four (4); its phase
+# times are whole steps.
+for lanes in 1 4; do
+  stage onepass 100 || break
+  SILO_CUDA_ONE_PASS=$lanes timeout 120 "$B"/bench_gpu --out /tmp/bench-onepass --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+    > "$OUT/bench_onepass$lanes.json" 2> "$OUT/bench_onepass$lanes.err"
+  echo "bench onepass $lanes rc=$?"; cat "$OUT/bench_onepass$lanes.json"; tail -3 "$OUT/bench_onepass$lanes.err"; save
+done
 # The persistent kernel with the two-level grid barrier (SILO_CUDA_TREE_BARRIER=1, grid_barrier.cuh)
 # instead of cooperative_groups' grid.sync(): the floor and every figure, against the bench above.
 if stage barrier 100; then
@@ -110,13 +112,14 @@ if stage tests 120; then
   # ...and the run tests (resume exactness, CPU agreement) and collisions with the conditional
   # graph, with the whole-table contact pass, with the two-level grid barrier and with the one-pass step.
   for t in test_runs test_collisions; do
-    SILO_CUDA_ONE_PASS=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/onepass_$t.txt" 2>&1 &
+    SILO_CUDA_ONE_PASS=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/onepass1_$t.txt" 2>&1 &
+    SILO_CUDA_ONE_PASS=4 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/onepass4_$t.txt" 2>&1 &
     SILO_CUDA_TREE_BARRIER=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/barrier_$t.txt" 2>&1 &
     SILO_CUDA_CONDITIONAL_GRAPH=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/graph_$t.txt" 2>&1 &
     SILO_CUDA_TABLE=1 timeout "$left" "$B/$t" --gtest_filter="${SILO_TEST_FILTER:-*/cuda:CpuAndGpu.*}" > "$OUT/table_$t.txt" 2>&1 &
   done
   wait
-  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt table_*.txt barrier_*.txt onepass_*.txt | sed 's/\.txt$//'); do
+  for name in $(cd "$OUT" && ls test_*.txt graph_*.txt table_*.txt barrier_*.txt onepass*_*.txt | sed 's/\.txt$//'); do
     echo "$name $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$name.txt" | tr '\n' ' ')"
     grep -E '^\[  FAILED  \]|Failure|SKIPPED|exception' "$OUT/$name.txt" | head -5
     grep -q '^\[  PASSED  \]\|^\[  FAILED  \]' "$OUT/$name.txt" || echo "  (no verdict: cut off or crashed; last line: $(tail -1 "$OUT/$name.txt"))"

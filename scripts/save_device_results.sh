@@ -21,7 +21,8 @@ save() { [ -f "$work/$1" ] && cp "$work/$1" "$dest/gpu-$card-$2-$commit.${1##*.}
 [ -f "$from/state/fill_result.json" ] && cp "$from/state/fill_result.json" "$dest/gpu-$card-fill-$commit.json"
 save bench.json persistent
 save bench_barrier.json tree-barrier
-save bench_onepass.json one-pass
+save bench_onepass1.json one-pass1
+save bench_onepass4.json one-pass4
 save bench_graph.json graph
 save bench_table.json table
 for f in "$work"/bench_base_*.json; do

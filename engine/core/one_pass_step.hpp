@@ -36,11 +36,54 @@ SILO_HD void copy_body(const ParticleView& from, const ParticleView& to, int i) 
     to.status[i] = from.status[i];
 }
 
-// Every contact of particle i, computed by i: its half list (i is body A), its reverse list (i
-// is body B: the owner's body and i's copy of the history), its wall slots listed at the last
-// build (wall_listed[i * kWallSlots + k]), then gravity: the gather's sum. With `store`, the
-// results of i's own slots (half list, walls) are stored as the contact pass would store them
-// (snapshots and diagnostics read them at the end of a stretch of steps).
+// Entry k of particle i's contacts in the one-pass step (k < count + reverse_count; `count`: its
+// half list's length): half-list slot k (i is body A), else reverse entry k - count (i is body B:
+// the owner's body and i's copy of the history). The contact is computed and its history
+// updated; with `store` (the last step of a stretch) a half-list slot's result is stored as the
+// contact pass would (snapshots and diagnostics read it).
+struct EntryResult {
+    Vec3 force_on_i, point;
+    double overlap;
+};
+
+SILO_HD EntryResult own_entry(const ParticleView& now, const NeighborView& nb, const RunParams* runs, int i, int run,
+                              int count, int k, double dt, bool store) {
+    const bool reverse = k >= count;
+    const int row = slot_of(nb, i, reverse ? k - count : k);
+    const int slot = reverse ? nb.reverse_slot[row] : row;
+    const int a = reverse ? slot_owner(nb, slot) : i;
+    const int b = reverse ? i : nb.partner[slot];
+    Vec3& history = reverse ? nb.reverse_history[row] : nb.history[slot];
+    const ContactOutcome o = pair_contact_update(now, runs, a, b, run, history, dt);
+    if (store && !reverse) store_pair_outcome(nb, slot, o);
+    // For a reverse entry the force on i is minus the owner's, added: the same bits as the
+    // gather's subtraction.
+    return {reverse ? -o.force_on_a : o.force_on_a, o.point, o.overlap};
+}
+
+// Adds an entry's result to the force and torque on i (centre x), as the gather does.
+SILO_HD void add_entry(Vec3 x, const EntryResult& e, Vec3& F, Vec3& T, double& max_ov) {
+    if (e.overlap == 0.0) return;  // adds nothing (NaN goes on)
+    F += e.force_on_i;
+    T += torque_about(x, e.point, e.force_on_i);
+    max_ov = fmax(max_ov, e.overlap);
+}
+
+// Particle i's wall slots listed at the last build (wall_listed[i * kWallSlots + k]), summed.
+SILO_HD ForceSum own_walls(const ParticleView& now, const RunParams* runs, const std::uint8_t* wall_listed, int i, int run,
+                           Vec3 x, double dt, bool store) {
+    ForceSum walls{zero3(), zero3(), 0.0};
+    for (int k = 0; k < kWallSlots; ++k) {
+        if (!wall_listed[i * kWallSlots + k]) continue;  // out of reach until the next build: no contact
+        const ContactOutcome o = wall_contact(now, runs, i, k, run, dt);
+        if (store) store_wall_outcome(now, i * kWallSlots + k, o);
+        add_wall_result(x, o.force_on_a, o.point, o.overlap, walls);
+    }
+    return walls;
+}
+
+// Every contact of particle i, computed by i, in the gather's order: half list, reverse list,
+// walls, then gravity.
 SILO_HD ForceSum own_contacts(const ParticleView& now, const NeighborView& nb, const RunParams* runs,
                               const std::uint8_t* wall_listed, int i, double dt, bool store) {
     const int run = now.run[i];
@@ -49,41 +92,16 @@ SILO_HD ForceSum own_contacts(const ParticleView& now, const NeighborView& nb, c
     double max_ov = 0.0;
     const int count = nb.count[i];
     const int entries = count + nb.reverse_count[i];
-    // One loop over both lists (one copy of the contact code: registers on the GPU). For a reverse
-    // entry the force on i is minus the owner's, added: the same bits as the gather's subtraction.
-    for (int k = 0; k < entries; ++k) {
-        const bool reverse = k >= count;
-        const int row = slot_of(nb, i, reverse ? k - count : k);
-        const int slot = reverse ? nb.reverse_slot[row] : row;
-        const int a = reverse ? slot_owner(nb, slot) : i;
-        const int b = reverse ? i : nb.partner[slot];
-        Vec3& history = reverse ? nb.reverse_history[row] : nb.history[slot];
-        const ContactOutcome o = pair_contact_update(now, runs, a, b, run, history, dt);
-        if (store && !reverse) store_pair_outcome(nb, slot, o);
-        if (o.overlap == 0.0) continue;  // adds nothing (NaN goes on)
-        const Vec3 force_on_i = reverse ? -o.force_on_a : o.force_on_a;
-        F += force_on_i;
-        T += torque_about(x, o.point, force_on_i);
-        max_ov = fmax(max_ov, o.overlap);
-    }
-    ForceSum walls{zero3(), zero3(), 0.0};
-    for (int k = 0; k < kWallSlots; ++k) {
-        if (!wall_listed[i * kWallSlots + k]) continue;  // out of reach until the next build: no contact
-        const ContactOutcome o = wall_contact(now, runs, i, k, run, dt);
-        if (store) store_wall_outcome(now, i * kWallSlots + k, o);
-        add_wall_result(x, o.force_on_a, o.point, o.overlap, walls);
-    }
-    return total_force(runs[run], F, T, max_ov, walls);
+    for (int k = 0; k < entries; ++k) add_entry(x, own_entry(now, nb, runs, i, run, count, k, dt, store), F, T, max_ov);
+    return total_force(runs[run], F, T, max_ov, own_walls(now, runs, wall_listed, i, run, x, dt, store));
 }
 
-// One step of particle i: its contacts at step n (`now`), the closing half kick, and, unless this
-// is the `last` step of the stretch, the begin of step n + 1 (`next_step`), written into `next`.
-// The last step ends like finish_step: forces stored, no drift, the body copied into `next`
-// (which becomes the current buffer). Returns i's squared end displacement (the rebuild test).
-SILO_HD double one_pass_step(const ParticleView& now, const ParticleView& next, const NeighborView& nb,
-                             const RunParams* runs, const std::uint8_t* wall_listed, int i, double dt,
-                             std::int64_t next_step, bool last) {
-    const ForceSum f = own_contacts(now, nb, runs, wall_listed, i, dt, last);
+// The rest of particle i's step once its force f is known: the closing half kick and, unless this
+// is the `last` step of the stretch, the begin of step `next_step`, written into `next`. The last
+// step ends like finish_step: forces stored, no drift, the body copied into `next` (which becomes
+// the current buffer). Returns i's squared end displacement (the rebuild test).
+SILO_HD double one_pass_finish(const ParticleView& now, const ParticleView& next, const RunParams* runs, int i,
+                               const ForceSum& f, double dt, std::int64_t next_step, bool last) {
     const std::uint8_t status = now.status[i];
     if ((status & kActive) == 0) {
         now.max_overlap[i] = 0.0;
@@ -108,6 +126,14 @@ SILO_HD double one_pass_step(const ParticleView& now, const ParticleView& next, 
     }
     begin_motion(next, rp, i, m, f.F, f.T, dt, next_step);
     return next.displacement2[i];
+}
+
+// One step of particle i: its contacts at step n (`now`), then one_pass_finish.
+SILO_HD double one_pass_step(const ParticleView& now, const ParticleView& next, const NeighborView& nb,
+                             const RunParams* runs, const std::uint8_t* wall_listed, int i, double dt,
+                             std::int64_t next_step, bool last) {
+    const ForceSum f = own_contacts(now, nb, runs, wall_listed, i, dt, last);
+    return one_pass_finish(now, next, runs, i, f, dt, next_step, last);
 }
 
 }  // namespace silo

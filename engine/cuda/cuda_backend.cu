@@ -445,6 +445,55 @@ __global__ void k_clear_one_pass_words(Control c) {
 // has ~2.4 warps per SM anyway.
 constexpr int kOnePassBlocksPerSm = 3;
 
+__device__ Vec3 shfl_vec3(Vec3 v, int from) {
+    return {__shfl_sync(0xffffffffu, v.x, from), __shfl_sync(0xffffffffu, v.y, from), __shfl_sync(0xffffffffu, v.z, from)};
+}
+
+// One particle's step by kLanes lanes of a warp: with 4, lane l of the particle's group computes
+// its entries l, l + 4, ... a round at a time (its chain is a quarter as long), and each round's
+// four results go in list order to the group's first lane, which sums them as own_contacts does
+// (the same bits), adds the walls and integrates. `i` may be past the end (lanes of the warp's
+// last particles): every lane must take part in the shuffles.
+template <int kLanes>
+__device__ double one_pass_particle(const ParticleView& now, const ParticleView& next, const NeighborView& nb,
+                                    const RunParams* runs, const std::uint8_t* wall_listed, long long i, double dt,
+                                    std::int64_t next_step, bool last) {
+    if constexpr (kLanes == 1) {
+        return i < now.n ? one_pass_step(now, next, nb, runs, wall_listed, static_cast<int>(i), dt, next_step, last) : 0.0;
+    } else {
+        const unsigned int lane = threadIdx.x & 31;
+        const unsigned int sub = lane % kLanes;
+        const int lead = static_cast<int>(lane - sub);
+        const bool valid = i < now.n;
+        const int p = valid ? static_cast<int>(i) : 0;
+        int run = 0, count = 0, entries = 0;
+        Vec3 x = zero3();
+        if (valid) {
+            run = now.run[p];
+            x = now.x[p];
+            count = nb.count[p];
+            entries = count + nb.reverse_count[p];
+        }
+        const int rounds = __reduce_max_sync(0xffffffffu, (entries + kLanes - 1) / kLanes);
+        Vec3 F = zero3(), T = zero3();
+        double max_ov = 0.0;
+        for (int r = 0; r < rounds; ++r) {
+            const int k = kLanes * r + static_cast<int>(sub);
+            EntryResult e{zero3(), zero3(), 0.0};
+            if (k < entries) e = own_entry(now, nb, runs, p, run, count, k, dt, last);
+            for (int u = 0; u < kLanes; ++u) {
+                const EntryResult got{shfl_vec3(e.force_on_i, lead + u), shfl_vec3(e.point, lead + u),
+                                      __shfl_sync(0xffffffffu, e.overlap, lead + u)};
+                if (sub == 0 && kLanes * r + u < entries) add_entry(x, got, F, T, max_ov);
+            }
+        }
+        if (!valid || sub != 0) return 0.0;
+        const ForceSum f = total_force(runs[run], F, T, max_ov, own_walls(now, runs, wall_listed, p, run, x, dt, last));
+        return one_pass_finish(now, next, runs, p, f, dt, next_step, last);
+    }
+}
+
+template <int kLanes>
 __global__ void __launch_bounds__(kPersistentThreads, kOnePassBlocksPerSm)
     k_steps_one_pass(ParticleView a, ParticleView b, NeighborView nb, const RunParams* runs, const std::uint8_t* wall_listed,
                      double dt, Control c, double limit2, cudaGraphConditionalHandle loop, unsigned long long* phase_ns,
@@ -469,9 +518,11 @@ __global__ void __launch_bounds__(kPersistentThreads, kOnePassBlocksPerSm)
         const bool last = done + 1 == end;
         const ParticleView& now = in_b ? b : a;
         const ParticleView& next = in_b ? a : b;
+        // kLanes lanes a particle; the loop's bound is the warp's first particle (warp-uniform).
         double d2 = 0.0;
-        for (long long i = first; i < a.n; i += nthreads)
-            d2 = fmax(d2, one_pass_step(now, next, nb, runs, wall_listed, static_cast<int>(i), dt, done + 2, last));
+        for (long long w = (first & ~31LL) / kLanes; w < a.n; w += nthreads / kLanes)
+            d2 = fmax(d2, one_pass_particle<kLanes>(now, next, nb, runs, wall_listed, w + (threadIdx.x & 31) / kLanes, dt,
+                                                    done + 2, last));
         unsigned long long* word = &c.word[9 + (done + 2) % 3];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
         if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
@@ -567,6 +618,7 @@ public:
         use_work_list_ = std::getenv("SILO_CUDA_TABLE") == nullptr;
         persistent_ = use_conditional_ && fuse_ && use_work_list_ && std::getenv("SILO_CUDA_CONDITIONAL_GRAPH") == nullptr;
         one_pass_ = persistent_ && std::getenv("SILO_CUDA_ONE_PASS") != nullptr;
+        if (one_pass_) one_pass_lanes_ = std::atoi(std::getenv("SILO_CUDA_ONE_PASS")) == 4 ? 4 : 1;
         control_.resize(12);
         overflow_.resize(1);
         if (persistent_ && std::getenv("SILO_CUDA_TREE_BARRIER")) {  // also for the one-pass kernel
@@ -983,13 +1035,25 @@ private:
         });
     }
 
-    // The one-pass kernel (SILO_CUDA_ONE_PASS=1), cooperative like the persistent kernel: at
-    // least one block per SM (its particles spread warp-major over them), at most what fits.
+    // The one-pass kernel (SILO_CUDA_ONE_PASS=1: a lane a particle; =4: four lanes a particle),
+    // cooperative like the persistent kernel: at least one block per SM (its particles spread
+    // warp-major over them), at most what fits.
     void launch_one_pass(cudaStream_t st, cudaGraphConditionalHandle loop) {
+        if (one_pass_lanes_ == 4) {
+            launch_one_pass_kernel(k_steps_one_pass<4>, 4, st, loop);
+        } else {
+            launch_one_pass_kernel(k_steps_one_pass<1>, 1, st, loop);
+        }
+    }
+
+    template <class Kernel>
+    void launch_one_pass_kernel(Kernel kernel, int lanes, cudaStream_t st, cudaGraphConditionalHandle loop) {
         int per_sm = 0, sms = 0;
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_one_pass, kPersistentThreads, 0), "occupancy");
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentThreads, 0), "occupancy");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
-        const int blocks = std::min(per_sm * sms, std::max(sms, (n_ + kPersistentThreads - 1) / kPersistentThreads));
+        const long long threads = static_cast<long long>(n_) * lanes;
+        const int blocks = static_cast<int>(std::min<long long>(
+            static_cast<long long>(per_sm) * sms, std::max<long long>(sms, (threads + kPersistentThreads - 1) / kPersistentThreads)));
         cudaLaunchConfig_t cfg = {};
         cfg.gridDim = dim3(blocks);
         cfg.blockDim = dim3(kPersistentThreads);
@@ -999,7 +1063,7 @@ private:
         attr[0].val.cooperative = 1;
         cfg.attrs = attr;
         cfg.numAttrs = 1;
-        check(cudaLaunchKernelEx(&cfg, k_steps_one_pass, pview(), pview_second(), nview(), runs_.data(),
+        check(cudaLaunchKernelEx(&cfg, kernel, pview(), pview_second(), nview(), runs_.data(),
                                  static_cast<const std::uint8_t*>(wall_listed_.data()), meta_.dt, control(), limit2(), loop,
                                  phase_ns_.size() ? phase_ns_.data() : nullptr,
                                  GridBarrier{tree_barrier_.size() ? tree_barrier_.data() : nullptr}),
@@ -1172,7 +1236,8 @@ private:
     bool use_conditional_ = true;
     bool fuse_ = true;
     bool persistent_ = true;     // k_steps_persistent, unless a comparison variant is asked for
-    bool one_pass_ = false;      // SILO_CUDA_ONE_PASS=1: k_steps_one_pass instead (a comparison)
+    bool one_pass_ = false;      // SILO_CUDA_ONE_PASS=1 (or 4): k_steps_one_pass instead (a comparison)
+    int one_pass_lanes_ = 1;     // lanes a particle in it (SILO_CUDA_ONE_PASS=4: four)
     bool use_work_list_ = true;  // the contact pass over the work list (SILO_CUDA_TABLE=1: the table)
     SimState meta_;
     int n_ = 0, capacity_ = 0, ncells_ = 0;
