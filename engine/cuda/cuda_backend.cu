@@ -474,7 +474,8 @@ __device__ double one_pass_particle(const ParticleView& now, const ParticleView&
             count = nb.count[p];
             entries = count + nb.reverse_count[p];
         }
-        const int rounds = __reduce_max_sync(0xffffffffu, (entries + kLanes - 1) / kLanes);
+        int rounds = (entries + kLanes - 1) / kLanes;  // the warp's largest (every build: no sm_80 reduce)
+        for (int off = 16; off > 0; off >>= 1) rounds = max(rounds, __shfl_xor_sync(0xffffffffu, rounds, off));
         Vec3 F = zero3(), T = zero3();
         double max_ov = 0.0;
         for (int r = 0; r < rounds; ++r) {
