@@ -29,6 +29,9 @@ if(NOT SILO_CUDA STREQUAL "OFF")
   if(CMAKE_CUDA_COMPILER)
     enable_language(CUDA)
     find_package(CUDAToolkit REQUIRED)
+    # Unset, CMake takes nvcc's default (nvcc 13: sm_75 with its PTX, which the driver compiles
+    # for any newer GPU at first use; CI builds that). Older CMake's 52 becomes 90. Benchmarks and
+    # the device scripts configure -DCMAKE_CUDA_ARCHITECTURES=90 (H100, H200).
     if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES OR CMAKE_CUDA_ARCHITECTURES STREQUAL "52")
       set(CMAKE_CUDA_ARCHITECTURES 90)
     endif()
