@@ -370,34 +370,30 @@ __device__ unsigned long long global_ns() {
     return t;
 }
 
+// A thread's first particle in a persistent kernel's particle pass, warp-major over the blocks: a
+// pass of fewer particles than threads puts one warp in each block before a second in any, so
+// that every SM gets a share. By grid rank (particles 0..10k on the first 79 of 528 blocks,
+// evidently placed several to an SM) the particle pass of a 10k run took 17.5 us instead of 11.3
+// (H100).
+__device__ long long spread_index() {
+    return (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
+}
+
 __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c,
                                    double limit2, cudaGraphConditionalHandle loop, ContactWork work,
                                    unsigned long long* phase_ns, GridBarrier tree) {
     cg::grid_group grid = cg::this_grid();
-    // The grid barrier: cooperative_groups' grid.sync(), or with SILO_CUDA_TREE_BARRIER=1 the
-    // two-level one of grid_barrier.cuh (a comparison; the same guarantee). A uniform branch.
-    unsigned int generation = tree.words && threadIdx.x == 0 ? tree.current_generation() : 0u;
-    auto barrier = [&] {
-        if (tree.words) {
-            tree.sync(generation);
-        } else {
-            grid.sync();
-        }
-    };
+    KernelBarrier barrier(tree);
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
-    // The particle pass's first index, warp-major over the blocks: a pass of fewer particles
-    // than threads puts one warp in each block before a second in any, so that every SM gets a
-    // share. By grid rank (particles 0..10k on the first 79 of 528 blocks, evidently placed
-    // several to an SM) the particle pass of a 10k run took 17.5 us instead of 11.3 (H100).
-    const long long first = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
+    const long long first = spread_index();
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const long long cells = *work.size;  // the lists do not change inside the kernel
     const bool timed = phase_ns != nullptr && tid == 0;
     for (;;) {
         persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8]);
-        barrier();
+        barrier.sync();
         ++done;
         if (timed) phase_ns[2 * (done % kPhaseRing)] = global_ns();
         if (tid == 0) {
@@ -422,7 +418,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
         if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
-        barrier();
+        barrier.sync();
         if (timed) phase_ns[2 * (done % kPhaseRing) + 1] = global_ns();
         if (read_displacement_word(word) > limit2) {  // the same value for every thread: all leave
             if (tid == 0) c.word[1] = 1ULL;  // the while loop's rebuild kernels run, then this again
@@ -500,17 +496,10 @@ __global__ void __launch_bounds__(kPersistentThreads, kOnePassBlocksPerSm)
                      double dt, Control c, double limit2, cudaGraphConditionalHandle loop, unsigned long long* phase_ns,
                      GridBarrier tree) {
     cg::grid_group grid = cg::this_grid();
-    unsigned int generation = tree.words && threadIdx.x == 0 ? tree.current_generation() : 0u;
-    auto barrier = [&] {
-        if (tree.words) {
-            tree.sync(generation);
-        } else {
-            grid.sync();
-        }
-    };
+    KernelBarrier barrier(tree);
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
-    const long long first = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
+    const long long first = spread_index();
     std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
     const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
     const bool timed = phase_ns != nullptr && tid == 0;
@@ -527,7 +516,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kOnePassBlocksPerSm)
         unsigned long long* word = &c.word[9 + (done + 2) % 3];
         for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
         if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
-        barrier();
+        barrier.sync();
         ++done;
         in_b = !in_b;
         if (timed) phase_ns[2 * (done % kPhaseRing)] = phase_ns[2 * (done % kPhaseRing) + 1] = global_ns();
@@ -1036,9 +1025,8 @@ private:
         });
     }
 
-    // The one-pass kernel (SILO_CUDA_ONE_PASS=1: a lane a particle; =4: four lanes a particle),
-    // cooperative like the persistent kernel: at least one block per SM (its particles spread
-    // warp-major over them), at most what fits.
+    // The one-pass kernel (SILO_CUDA_ONE_PASS=1: a lane a particle; =4: four lanes a particle):
+    // at least one block per SM (its particles spread warp-major over them), at most what fits.
     void launch_one_pass(cudaStream_t st, cudaGraphConditionalHandle loop) {
         if (one_pass_lanes_ == 4) {
             launch_one_pass_kernel(k_steps_one_pass<4>, 4, st, loop);
@@ -1049,36 +1037,43 @@ private:
 
     template <class Kernel>
     void launch_one_pass_kernel(Kernel kernel, int lanes, cudaStream_t st, cudaGraphConditionalHandle loop) {
-        int per_sm = 0, sms = 0;
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentThreads, 0), "occupancy");
-        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
         const long long threads = static_cast<long long>(n_) * lanes;
         const int blocks = static_cast<int>(std::min<long long>(
-            static_cast<long long>(per_sm) * sms, std::max<long long>(sms, (threads + kPersistentThreads - 1) / kPersistentThreads)));
-        cudaLaunchConfig_t cfg = {};
-        cfg.gridDim = dim3(blocks);
-        cfg.blockDim = dim3(kPersistentThreads);
-        cfg.stream = st;
-        cudaLaunchAttribute attr[1];
-        attr[0].id = cudaLaunchAttributeCooperative;
-        attr[0].val.cooperative = 1;
-        cfg.attrs = attr;
-        cfg.numAttrs = 1;
-        check(cudaLaunchKernelEx(&cfg, kernel, pview(), pview_second(), nview(), runs_.data(),
-                                 static_cast<const std::uint8_t*>(wall_listed_.data()), meta_.dt, control(), limit2(), loop,
-                                 phase_ns_.size() ? phase_ns_.data() : nullptr,
-                                 GridBarrier{tree_barrier_.size() ? tree_barrier_.data() : nullptr}),
-              "one-pass kernel");
+            resident_blocks(kernel), std::max<long long>(sm_count(), (threads + kPersistentThreads - 1) / kPersistentThreads)));
+        launch_cooperative(kernel, blocks, st, "one-pass kernel", pview(), pview_second(), nview(), runs_.data(),
+                           static_cast<const std::uint8_t*>(wall_listed_.data()), meta_.dt, control(), limit2(), loop,
+                           phase_ns_.size() ? phase_ns_.data() : nullptr, tree_barrier());
     }
 
-    // The persistent kernel, cooperative (its blocks all resident: grid barriers), on `st`.
+    // The persistent kernel: a block for every 128 cells of the contact table, at most what fits.
     void launch_persistent(cudaStream_t st, cudaGraphConditionalHandle loop) {
-        int per_sm = 0, sms = 0;
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kPersistentThreads, 0), "occupancy");
-        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
         const long long work = static_cast<long long>(n_) * contact_columns(nview());
-        const int blocks = static_cast<int>(std::max<long long>(1, std::min<long long>(static_cast<long long>(per_sm) * sms,
-                                                                                         (work + kPersistentThreads - 1) / kPersistentThreads)));
+        const int blocks = static_cast<int>(std::max<long long>(
+            1, std::min<long long>(resident_blocks(k_steps_persistent), (work + kPersistentThreads - 1) / kPersistentThreads)));
+        launch_cooperative(k_steps_persistent, blocks, st, "persistent kernel", pview(), nview(), runs_.data(), meta_.dt,
+                           control(), limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr,
+                           tree_barrier());
+    }
+
+    int sm_count() const {
+        int sms = 0;
+        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device_), "SM count");
+        return sms;
+    }
+
+    // How many blocks of kPersistentThreads of `kernel` can be resident at once on the card.
+    template <class Kernel>
+    long long resident_blocks(Kernel kernel) const {
+        int per_sm = 0;
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kPersistentThreads, 0), "occupancy");
+        return static_cast<long long>(per_sm) * sm_count();
+    }
+
+    GridBarrier tree_barrier() const { return GridBarrier{tree_barrier_.size() ? tree_barrier_.data() : nullptr}; }
+
+    // A cooperative launch (all blocks resident: grid barriers) of blocks x kPersistentThreads on `st`.
+    template <class Kernel, class... Args>
+    void launch_cooperative(Kernel kernel, int blocks, cudaStream_t st, const char* what, Args... args) {
         cudaLaunchConfig_t cfg = {};
         cfg.gridDim = dim3(blocks);
         cfg.blockDim = dim3(kPersistentThreads);
@@ -1088,10 +1083,7 @@ private:
         attr[0].val.cooperative = 1;
         cfg.attrs = attr;
         cfg.numAttrs = 1;
-        check(cudaLaunchKernelEx(&cfg, k_steps_persistent, pview(), nview(), runs_.data(), meta_.dt, control(),
-                                 limit2(), loop, contact_work(), phase_ns_.size() ? phase_ns_.data() : nullptr,
-                                 GridBarrier{tree_barrier_.size() ? tree_barrier_.data() : nullptr}),
-              "persistent kernel");
+        check(cudaLaunchKernelEx(&cfg, kernel, args...), what);
     }
 
     // SILO_CUDA_PHASE_TIMES=1: the persistent kernel's phases, medians over the last steps of

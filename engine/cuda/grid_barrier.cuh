@@ -9,6 +9,7 @@
 // visible after it to every thread (release on arrival, acquire on the generation).
 #pragma once
 
+#include <cooperative_groups.h>
 #include <cuda/atomic>
 
 namespace silo::cuda {
@@ -59,6 +60,25 @@ struct GridBarrier {
         }
         __syncthreads();
     }
+};
+
+// The barrier of a cooperative kernel: cooperative_groups' grid.sync(), or the two-level
+// GridBarrier when one is given (SILO_CUDA_TREE_BARRIER=1; the same guarantee). A uniform branch.
+class KernelBarrier {
+public:
+    __device__ explicit KernelBarrier(GridBarrier tree)
+        : tree_(tree), generation_(tree.words && threadIdx.x == 0 ? tree.current_generation() : 0u) {}
+    __device__ void sync() {
+        if (tree_.words) {
+            tree_.sync(generation_);
+        } else {
+            cooperative_groups::this_grid().sync();
+        }
+    }
+
+private:
+    GridBarrier tree_;
+    unsigned int generation_;
 };
 
 }  // namespace silo::cuda
