@@ -109,14 +109,13 @@ SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactO
     }
 }
 
-// Contact force of the pair (i, j) kept in slot `slot` of i's half list; `run` is i's run, whose
-// parameters both bodies take (partners always belong to it: the list build skips other runs).
+// The contact of the pair (a < b) of run `run` (whose parameters both bodies take: partners always
+// belong to it, the list build skips other runs) with its tangential history, updated in place.
 // Every load of the contact is issued at once, none waiting on another: both statuses, both
-// bodies, the run's parameters and the history. (Testing i's status before loading j's, and the
+// bodies, the run's parameters and the history. (Testing a's status before loading b's, and the
 // run index before its parameters, made the GPU's contact pass a chain of five round trips to
 // memory instead of two.) So a pair with an inactive particle is computed like any other and its
-// outcome dropped: no contact, no history, as before.
-// The contact of the pair (a < b) of run `run` with its tangential history, updated in place.
+// outcome dropped: no contact, no history.
 SILO_HD ContactOutcome pair_contact_update(const ParticleView& p, const RunParams* runs, int a, int b, int run,
                                            Vec3& history, double dt) {
     const bool active = is_active_particle(p, a) & is_active_particle(p, b);
@@ -131,18 +130,10 @@ SILO_HD ContactOutcome pair_contact_update(const ParticleView& p, const RunParam
     return o;
 }
 
+// Contact force of the pair (i, j) kept in slot `slot` of i's half list; `run` is i's run.
 SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int j,
                         int slot, int run, double dt) {
-    const bool active = is_active_particle(p, i) & is_active_particle(p, j);
-    const RunParams& rp = runs[run];
-    Vec3 history = nb.history[slot];
-    ContactOutcome o = particle_contact(rp.contact, body_of(p, rp, i), body_of(p, rp, j), history, dt);
-    if (!active) {
-        history = zero3();
-        o = no_contact();
-    }
-    nb.history[slot] = history;
-    store_pair_outcome(nb, slot, o);
+    store_pair_outcome(nb, slot, pair_contact_update(p, runs, i, j, run, nb.history[slot], dt));
 }
 
 // Contact force of slot k of particle i's half list (k < count[i]).
