@@ -41,11 +41,6 @@ SILO_HD void copy_body(const ParticleView& from, const ParticleView& to, int i) 
 // the owner's body and i's copy of the history). The contact is computed and its history
 // updated; with `store` (the last step of a stretch) a half-list slot's result is stored as the
 // contact pass would (snapshots and diagnostics read it).
-struct EntryResult {
-    Vec3 force_on_i, point;
-    double overlap;
-};
-
 SILO_HD EntryResult own_entry(const ParticleView& now, const NeighborView& nb, const RunParams* runs, int i, int run,
                               int count, int k, double dt, bool store) {
     const bool reverse = k >= count;
@@ -56,17 +51,7 @@ SILO_HD EntryResult own_entry(const ParticleView& now, const NeighborView& nb, c
     Vec3& history = reverse ? nb.reverse_history[row] : nb.history[slot];
     const ContactOutcome o = pair_contact_update(now, runs, a, b, run, history, dt);
     if (store && !reverse) store_pair_outcome(nb, slot, o);
-    // For a reverse entry the force on i is minus the owner's, added: the same bits as the
-    // gather's subtraction.
     return {reverse ? -o.force_on_a : o.force_on_a, o.point, o.overlap};
-}
-
-// Adds an entry's result to the force and torque on i (centre x), as the gather does.
-SILO_HD void add_entry(Vec3 x, const EntryResult& e, Vec3& F, Vec3& T, double& max_ov) {
-    if (e.overlap == 0.0) return;  // adds nothing (NaN goes on)
-    F += e.force_on_i;
-    T += torque_about(x, e.point, e.force_on_i);
-    max_ov = fmax(max_ov, e.overlap);
 }
 
 // Particle i's wall slots listed at the last build (wall_listed[i * kWallSlots + k]), summed.

@@ -254,20 +254,21 @@ SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int co
     return e;
 }
 
-// Adds one pair contact's result to the force and torque on i (centre x) and to its largest
-// overlap: the force for a slot of i's half list (i is body A), minus it for one of its reverse
-// list (i is body B). Only touching results (overlap != 0, NaN included) are added.
-template <bool kReverse>
-SILO_HD void add_pair_result(Vec3 x, Vec3 force, Vec3 point, double overlap, Vec3& F, Vec3& T, double& max_ov) {
-    if (overlap == 0.0) return;  // adds nothing
-    if (kReverse) {
-        F -= force;
-        T += torque_about(x, point, -force);
-    } else {
-        F += force;
-        T += torque_about(x, point, force);
-    }
-    max_ov = fmax(max_ov, overlap);
+// One pair contact's result as particle i sees it: the force on i (the slot's force where i is
+// body A, minus it where i is body B: adding the negation gives the bits of subtracting), the
+// contact point and the overlap.
+struct EntryResult {
+    Vec3 force_on_i, point;
+    double overlap;
+};
+
+// Adds an entry's result to the force and torque on i (centre x) and to its largest overlap. Only
+// touching results (overlap != 0, NaN included: a blow-up must reach the sums) are added.
+SILO_HD void add_entry(Vec3 x, const EntryResult& e, Vec3& F, Vec3& T, double& max_ov) {
+    if (e.overlap == 0.0) return;  // adds nothing
+    F += e.force_on_i;
+    T += torque_about(x, e.point, e.force_on_i);
+    max_ov = fmax(max_ov, e.overlap);
 }
 
 // Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
@@ -285,7 +286,8 @@ SILO_HD void add_entries(const NeighborView& nb, Vec3 x, const GatherEntries& e,
             force[u] = touching ? nb.pair_force[e.slot[u0 + u]] : zero3();
             point[u] = touching ? nb.pair_point[e.slot[u0 + u]] : x;
         }
-        for (int u = 0; u < kGatherBatch; ++u) add_pair_result<kReverse>(x, force[u], point[u], e.overlap[u0 + u], F, T, max_ov);
+        for (int u = 0; u < kGatherBatch; ++u)
+            add_entry(x, {kReverse ? -force[u] : force[u], point[u], e.overlap[u0 + u]}, F, T, max_ov);
     }
 }
 
