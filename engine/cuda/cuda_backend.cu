@@ -60,14 +60,19 @@ __device__ bool rebuild_needed(const Control c, double limit2) {
 
 int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
+// The warp's largest squared displacement d2 into `word` (the bits of a non-negative double order
+// like the double: an integer atomicMax, exact and order-free).
+__device__ void max_displacement_into(unsigned long long* word, double d2) {
+    for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
+    if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
+}
+
 // The largest end displacement of the block's particles goes into control word 0. In a graph,
 // the last block to finish then decides whether the rebuild branch (a conditional node) runs
 // next, so a step without rebuild costs no rebuild launches at all.
 __device__ void reduce_displacement_and_decide(double d2, Control c, double limit2,
                                                cudaGraphConditionalHandle branch, int decide) {
-    for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
-    if ((threadIdx.x & 31) == 0 && d2 > 0.0)
-        atomicMax(&c.word[0], static_cast<unsigned long long>(__double_as_longlong(d2)));
+    max_displacement_into(&c.word[0], d2);
     if (!decide) return;
     __shared__ bool last;
     __syncthreads();
@@ -416,8 +421,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm) k_
             d2 = fmax(d2, p.displacement2[i]);
         }
         unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
-        for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
-        if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
+        max_displacement_into(word, d2);
         barrier.sync();
         if (timed) phase_ns[2 * (done % kPhaseRing) + 1] = global_ns();
         if (read_displacement_word(word) > limit2) {  // the same value for every thread: all leave
@@ -514,8 +518,7 @@ __global__ void __launch_bounds__(kPersistentThreads, kOnePassBlocksPerSm)
             d2 = fmax(d2, one_pass_particle<kLanes>(now, next, nb, runs, wall_listed, w + (threadIdx.x & 31) / kLanes, dt,
                                                     done + 2, last));
         unsigned long long* word = &c.word[9 + (done + 2) % 3];
-        for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
-        if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
+        max_displacement_into(word, d2);
         barrier.sync();
         ++done;
         in_b = !in_b;
