@@ -80,7 +80,7 @@ SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Mot
     }
     Vec3 e0, e1;
     end_points(x, axis, rp.shape.half_axis, e0, e1);
-    p.displacement2[i] = fmax(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
+    p.displacement2[i] = larger(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
 }
 
 // First half of the step. `next_step` is the index of the step being completed (its end time is
@@ -268,7 +268,7 @@ SILO_HD void add_entry(Vec3 x, const EntryResult& e, Vec3& F, Vec3& T, double& m
     if (e.overlap == 0.0) return;  // adds nothing
     F += e.force_on_i;
     T += torque_about(x, e.point, e.force_on_i);
-    max_ov = fmax(max_ov, e.overlap);
+    max_ov = larger(max_ov, e.overlap);
 }
 
 // Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
@@ -346,7 +346,7 @@ SILO_HD ForceSum total_force(const RunParams& rp, Vec3 F, Vec3 T, double max_ov,
     f.F += walls.F;
     f.T += walls.T;
     f.F += rp.shape.mass * rp.gravity;
-    f.max_overlap = fmax(max_ov, walls.max_overlap);
+    f.max_overlap = larger(max_ov, walls.max_overlap);
     return f;
 }
 

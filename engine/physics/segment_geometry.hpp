@@ -30,22 +30,21 @@ SILO_HD SegmentPair closest_segment_params(Vec3 c1, Vec3 e1, double h1, Vec3 c2,
     const double d2 = dot(e2, w);
     const double sin2 = 1.0 - b * b;
 
-    // Parallel answer: the middle of the overlap of segment 2's projection with segment 1.
-    const double ab = b < 0.0 ? -b : b;
-    const double lo = fmax(-h1, -d1 - ab * h2);
-    const double hi = fmin(h1, -d1 + ab * h2);
-    double s_par = lo <= hi ? 0.5 * (lo + hi) : clampd(-d1, -h1, h1);
-
     double s;
-    if (sin2 <= kParallelSin2Low) {
-        s = s_par;
-    } else {
-        double s_gen = clampd((b * d2 - d1) / sin2, -h1, h1);
-        if (sin2 < kParallelSin2High) {
+    if (sin2 >= kParallelSin2High) {
+        s = clampd((b * d2 - d1) / sin2, -h1, h1);
+    } else {  // rare: only near-parallel axes need the parallel answer
+        // Parallel answer: the middle of the overlap of segment 2's projection with segment 1.
+        const double ab = b < 0.0 ? -b : b;
+        const double lo = fmax(-h1, -d1 - ab * h2);
+        const double hi = fmin(h1, -d1 + ab * h2);
+        const double s_par = lo <= hi ? 0.5 * (lo + hi) : clampd(-d1, -h1, h1);
+        if (sin2 <= kParallelSin2Low) {
+            s = s_par;
+        } else {
+            const double s_gen = clampd((b * d2 - d1) / sin2, -h1, h1);
             const double wgt = (sin2 - kParallelSin2Low) / (kParallelSin2High - kParallelSin2Low);
             s = wgt * s_gen + (1.0 - wgt) * s_par;
-        } else {
-            s = s_gen;
         }
     }
     // Two clamping passes: the best t for this s, then the best s for that t.

@@ -27,6 +27,9 @@ SILO_HD Vec3 cross(Vec3 a, Vec3 b) {
 SILO_HD double norm2(Vec3 a) { return dot(a, a); }
 SILO_HD double norm(Vec3 a) { return sqrt(dot(a, a)); }
 SILO_HD Vec3 zero3() { return {0.0, 0.0, 0.0}; }
+// max(a, b) inline: the host compiler makes fmax a library call (x86 has no max instruction with
+// fmax's NaN rule) and the gather takes one per contact. Equal to fmax unless a is NaN.
+SILO_HD double larger(double a, double b) { return a < b ? b : a; }
 
 // Unit quaternion (w, x, y, z) rotating body-frame vectors into the space frame.
 struct Quat {
