@@ -135,7 +135,7 @@ SILO_HD double closest_segment_param_to_rim(Vec3 c, Vec3 e, double h, double R) 
         const double px = c.x + s0 * e.x, py = c.y + s0 * e.y;
         const double rho0_2 = px * px + py * py;
         const double rho_star = cube_root(R * A * rho0_2);
-        const double u = sqrt(fmax(rho_star * rho_star - rho0_2, 0.0) / A);
+        const double u = sqrt(larger(rho_star * rho_star - rho0_2, 0.0) / A);
         lo = clampd(s0 - u, -h, h);
         hi = clampd(s0 + u, -h, h);
     } else {

@@ -91,7 +91,7 @@ SILO_HD bool core_clear_of_rim(Vec3 e0, Vec3 e1, double rho0_2, double rho1_2, d
     const double clear = radius * (1.0 + 1e-9);
     if ((e0.z > clear && e1.z > clear) || (e0.z < -clear && e1.z < -clear)) return true;
     const double inner = R - clear;
-    return inner > 0.0 && fmax(rho0_2, rho1_2) < inner * inner;
+    return inner > 0.0 && larger(rho0_2, rho1_2) < inner * inner;
 }
 
 // Whether rim_contact has to search along the core for its closest point to the rim: no where a
