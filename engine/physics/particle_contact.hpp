@@ -58,11 +58,7 @@ SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState&
     const Vec3 point = ap.cp.p2 + (b.radius - 0.5 * overlap) * n;
     const Vec3 v_rel = velocity_at(a, point) - velocity_at(b, point);
     const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
-    ContactOutcome out;
-    out.force_on_a = f.force;
-    out.point = point;
-    out.overlap = overlap;
-    return out;
+    return {f.force, point, overlap};
 }
 
 }  // namespace silo

@@ -38,11 +38,7 @@ SILO_HD ContactOutcome sphere_wall_contact(const ContactParams& c, const BodySta
     const Vec3 point = p - (a.radius - 0.5 * overlap) * n;
     const Vec3 v_rel = velocity_at(a, point) - bottom_velocity(omega_wall, point);
     const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
-    ContactOutcome out;
-    out.force_on_a = f.force;
-    out.point = point;
-    out.overlap = overlap;
-    return out;
+    return {f.force, point, overlap};
 }
 
 // Side wall contact of end sphere p. The wall is at rest.
