@@ -19,7 +19,7 @@ struct RunParams {
 };
 
 SILO_HD Inertia inertia_of(const RunParams& p) {
-    return {p.shape.inertia_parallel, p.shape.inertia_perpendicular};
+    return symmetric_top(p.shape.inertia_parallel, p.shape.inertia_perpendicular);
 }
 
 }  // namespace silo

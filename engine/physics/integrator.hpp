@@ -9,10 +9,20 @@
 
 namespace silo {
 
+// A symmetric top's principal moments and the inverses the step uses, divided once per particle-
+// step (inertia_of) instead of in each formula: the same bits, since each inverse is the 1.0 / I
+// that the formulas wrote before; a division is a long software sequence on the GPU.
 struct Inertia {
     double parallel;
     double perpendicular;
+    double inv_perpendicular;  // 1 / I_perp
+    double spin_coefficient;   // 1 / I_par - 1 / I_perp
 };
+
+SILO_HD Inertia symmetric_top(double parallel, double perpendicular) {
+    const double inv_perpendicular = 1.0 / perpendicular;
+    return {parallel, perpendicular, inv_perpendicular, 1.0 / parallel - inv_perpendicular};
+}
 
 // Half kick: v += F/m * h, L += T * h (L is the space-frame angular momentum).
 SILO_HD void half_kick(Vec3& v, Vec3& L, Vec3 F, Vec3 T, double inv_mass, double half_dt) {
@@ -26,7 +36,7 @@ SILO_HD Quat free_rotation(Quat q, Vec3 L, Inertia I, double dt) {
     const double lmag = norm(L);
     if (lmag > 0.0) {
         const Vec3 e = body_axis(q);
-        const double spin_rate = dot(L, e) * (1.0 / I.parallel - 1.0 / I.perpendicular);
+        const double spin_rate = dot(L, e) * I.spin_coefficient;
         const Quat q_space = axis_angle((1.0 / lmag) * L, lmag * dt / I.perpendicular);
         const Quat q_body = axis_angle(Vec3{0.0, 0.0, 1.0}, spin_rate * dt);
         q = q_space * q * q_body;
@@ -41,8 +51,7 @@ SILO_HD void drift(Vec3& x, Quat& q, Vec3 v, Vec3 L, Inertia I, double dt) {
 
 // omega = L / I_perp + (L.e)(1/I_par - 1/I_perp) e  (space frame).
 SILO_HD Vec3 angular_velocity(Vec3 e, Vec3 L, Inertia I) {
-    return (1.0 / I.perpendicular) * L +
-           (dot(L, e) * (1.0 / I.parallel - 1.0 / I.perpendicular)) * e;
+    return I.inv_perpendicular * L + (dot(L, e) * I.spin_coefficient) * e;
 }
 
 SILO_HD double rotational_energy(Vec3 e, Vec3 L, Inertia I) {
