@@ -55,7 +55,7 @@ fi
 # times are whole steps.
 for lanes in 1 4; do
   stage onepass 100 || break
-  SILO_CUDA_ONE_PASS=$lanes timeout 120 "$B"/bench_gpu --out /tmp/bench-onepass --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
+  SILO_CUDA_ONE_PASS=$lanes timeout 75 "$B"/bench_gpu --out /tmp/bench-onepass --fill-state "$state" --steps "${SILO_BENCH_STEPS:-20000}" \
     > "$OUT/bench_onepass$lanes.json" 2> "$OUT/bench_onepass$lanes.err"
   echo "bench onepass $lanes rc=$?"; cat "$OUT/bench_onepass$lanes.json"; tail -3 "$OUT/bench_onepass$lanes.err"; save
 done
