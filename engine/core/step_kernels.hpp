@@ -318,13 +318,10 @@ struct ForceSum {
     double max_overlap;
 };
 
-// Adds one wall contact's result to the sum of i's wall contacts (centre x). Open slots (overlap
-// 0) are skipped like open pair slots: adding their +0.0 would not change the sums' bits.
+// Adds one wall contact's result to the sum of i's wall contacts (centre x): as a pair entry is
+// added (add_entry: open slots skipped, NaN goes on).
 SILO_HD void add_wall_result(Vec3 x, Vec3 force, Vec3 point, double overlap, ForceSum& sum) {
-    if (overlap == 0.0) return;  // NaN goes on: a blow-up must reach the force
-    sum.F += force;
-    sum.T += torque_about(x, point, force);
-    if (overlap > sum.max_overlap) sum.max_overlap = overlap;
+    add_entry(x, {force, point, overlap}, sum.F, sum.T, sum.max_overlap);
 }
 
 // The sum of particle i's wall contacts (centre x), slot by slot from zero.
