@@ -90,7 +90,10 @@ FlowRateResult measure_flow_rate(const DischargeLog& log, const FlowRateOptions&
     const double start_reached = time_mass_reached(exits, options.start_mass_fraction * reference_mass);
     const double end_reached = time_mass_reached(exits, options.end_mass_fraction * reference_mass);
     r.t_begin = std::max(start_reached, options.min_start_time);
-    r.t_end = std::min({end_reached, options.max_end_time, log.end_time});
+    // A run that stopped on a permanent clog flowed until its last exit: what follows is the clog
+    // itself (clog_time long, which may be shorter than clog_gap_threshold), not flowing time.
+    const double flow_end = log.ended_clogged ? exits.back().time : log.end_time;
+    r.t_end = std::min({end_reached, options.max_end_time, flow_end});
     if (!std::isfinite(r.t_begin)) {
         r.t_begin = r.t_end = log.end_time;
         r.note = "start_mass_fraction of the reference mass never left: empty window";

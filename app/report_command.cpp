@@ -1,8 +1,9 @@
-// `silo report DIR --out OUT [--experiment FILE.csv]`: see reports/report.hpp.
+// `silo report DIR --out OUT [--experiment FILE.csv] [--times T1,T2,...]`: see reports/report.hpp.
 #include "app/report_command.hpp"
 
 #include <iostream>
 #include <memory>
+#include <vector>
 
 #include "app/commands.hpp"
 #include "reports/report.hpp"
@@ -18,6 +19,8 @@ struct ReportArgs {
     int jobs = 0;
     std::string gnuplot = "gnuplot";
     double bulk_packing_fraction = 0.6;
+    std::vector<double> times;
+    double half_width = 0.5;
 };
 
 int run_report(const ReportArgs& a) {
@@ -29,6 +32,8 @@ int run_report(const ReportArgs& a) {
     options.gnuplot.jobs = a.jobs;
     options.gnuplot.program = a.gnuplot;
     options.summary.bulk_packing_fraction = a.bulk_packing_fraction;
+    options.fields.times = a.times;
+    options.fields.half_width = a.half_width;
     reports::ReportOutcome outcome;
     try {
         outcome = reports::write_report(options);
@@ -61,6 +66,12 @@ void register_report(CLI::App& app) {
     sub->add_option("--gnuplot", args->gnuplot, "gnuplot executable");
     sub->add_option("--bulk-packing-fraction", args->bulk_packing_fraction,
                     "rho_b / rho_p in the Beverloo fit (only C depends on it)")->check(CLI::Range(0.01, 1.0));
+    sub->add_option("--times", args->times, "Instants of the field maps (s since the discharge started), e.g. "
+                                            "0.5,2,4 as in the paper; default: the CG files' frames")
+        ->delimiter(',')
+        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--half-width", args->half_width, "Each instant averages [t - h, t + h); h in s, default 0.5")
+        ->check(CLI::PositiveNumber);
     sub->callback([args] { set_exit_code(run_report(*args)); });
 }
 

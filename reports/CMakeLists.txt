@@ -18,13 +18,21 @@ add_library(silo_reports STATIC
   tables.cpp
   gnuplot.cpp
   figures.cpp
+  orifice_figures.cpp
+  field_frames.cpp
   field_figures.cpp
+  silo_picture.cpp
+  bottom_layer.cpp
   claims.cpp
+  claims_flow.cpp
+  claims_fields.cpp
+  claims_experiment.cpp
   report_tables.cpp
   report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_claims.cpp
 )
 target_include_directories(silo_reports PUBLIC ${PROJECT_SOURCE_DIR})
-# silo_io: the run files (run.h5) for the picture of the silo, and HDF5 for the CG field files.
-target_link_libraries(silo_reports PUBLIC silo_db silo_io Eigen3::Eigen nlohmann_json::nlohmann_json)
+# silo_io: the run files (run.h5) for the picture of the silo, and HDF5 for the CG field files;
+# silo_analysis: coarse graining at the instants asked for, streamlines, the bottom layer's angle.
+target_link_libraries(silo_reports PUBLIC silo_db silo_io silo_analysis Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(silo_reports PRIVATE -Wall -Wextra)

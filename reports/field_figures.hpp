@@ -1,14 +1,15 @@
 // Figures drawn from per-run files rather than from the database: colour maps of the
-// coarse-grained fields (artifact kind "cg_fields", the HDF5 file of analysis/cg_output.hpp) and
-// a picture of the silo with its particles (the run file run.h5, engine/io/run_file.hpp).
-// Runs without those artifacts simply do not contribute; with none at all, the figures are
-// listed as missing with the reason.
+// coarse-grained fields (artifact kind "cg_fields", the HDF5 file of analysis/cg_output.hpp, or
+// the run file itself, coarse grained at the instants asked for) and a picture of the silo with
+// its particles (the run file run.h5, engine/io/run_file.hpp). Runs without those artifacts
+// simply do not contribute; with none at all, the figures are listed as missing with the reason.
 #pragma once
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "reports/field_frames.hpp"
 #include "reports/figures.hpp"
 
 namespace silo::reports {
@@ -18,41 +19,56 @@ namespace silo::reports {
 inline constexpr const char* kCgFieldsArtifact = "cg_fields";
 inline constexpr const char* kRunFileArtifacts[] = {"run_file", "run_h5"};
 
-// One time frame of an azimuthally averaged CG file, the fields the maps need. Arrays are
-// [nz][nr] (z slowest), as in the file.
-struct CgFrame {
-    double time = 0.0;
-    std::vector<double> phi, v_r, v_z, o_zz, s;
-};
-struct CgFile {
-    std::vector<double> r, z;  // node positions (m)
-    int frame_count = 0;
-    std::vector<CgFrame> frames;  // the ones asked for
+// The run file of a run, if it recorded one.
+const db::Artifact* run_file_artifact(const RunData& run);
+
+struct FieldMapOptions {
+    // Instants (s since the discharge started) of the map columns, as the paper's "t = 0.5, 2,
+    // 4 s"; empty: the frames of the CG files (the instants the campaign chose).
+    std::vector<double> times;
+    double half_width = 0.5;  // each instant averages [t - h, t + h): the paper's 1 s windows
+    int max_groups = 6;       // (shape, D) groups drawn
 };
 
-// Reads the grid and the frames with the given indices (negative: counted from the end;
-// out-of-range indices are skipped). Throws std::runtime_error for a missing or malformed file.
-CgFile read_cg_file(const std::filesystem::path& path, const std::vector<int>& frames);
-
-// How much of the silo flows: the phi-weighted mean |V_z| near the side wall (r > 0.6 R) over
-// that near the axis (r < 0.3 R), between z = R/2 and 1.5 R, in the middle frame. About 0 for
-// funnel flow (stagnant zone at the wall), about 1 for mass flow.
+// Measurements on the maps' frames (the middle instant shown), for the claims.
 struct MassFlowIndex {
     std::string shape;
     double orifice_mm = 0.0;
     double rotation_hz = 0.0;
-    double index = 0.0;
+    double index = 0.0;  // mass_flow_index
 };
-double mass_flow_index(const CgFile& file, const CgFrame& frame);
+struct SurfaceShape {
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    double depression_over_r = 0.0;  // TopSurface::depression / silo radius
+};
 
+// The in-plane angle of the rods on the rotating bottom to its motion (analysis/bottom_alignment.hpp).
+struct BottomAngle {
+    std::string shape;
+    double orifice_mm = 0.0;
+    double rotation_hz = 0.0;
+    int rods = 0;
+    double mean_deg = 0.0, stderr_deg = 0.0;
+};
+
+// What the claims take from the per-run files.
 struct FieldFigureResult {
     std::vector<MassFlowIndex> mass_flow;
+    std::vector<SurfaceShape> surfaces;
+    std::vector<BottomAngle> bottom_angles;
 };
 
-// Figs. 6, 7 and the supplement's O_zz and S maps: for each (shape, D) with CG files (at most
-// max_groups of them), rows of frequencies (f = 0, 0.32 Hz and the fastest where present) and
-// columns of instants (first, middle, last frame). Also the mass-flow index of every CG file.
-FieldFigureResult add_field_maps(const CampaignSummary& summary, FigurePlan& plan, int max_groups = 6);
+// The bottom layer's angle of every rotating rod run with a run file (lowest seed of each
+// (shape, D, f)), over up to `snapshots` snapshots of its stationary window.
+std::vector<BottomAngle> measure_bottom_angles(const CampaignSummary& summary, int snapshots = 20);
+
+// Figs. 6, 7 and the supplement's O_zz and S maps (Fig. S1): for each (shape, D) with CG files
+// or run files (at most max_groups of them), rows of frequencies (f = 0, 0.32 Hz and the fastest
+// where present) and columns of instants. Fig. 7 carries the streamlines of (v_r, v_z)
+// (analysis/streamlines.hpp) in white.
+FieldFigureResult add_field_maps(const CampaignSummary& summary, FigurePlan& plan, const FieldMapOptions& options = {});
 
 // The picture of the silo: a vertical cut through the axis of one run's snapshot (the last one
 // still holding at least half the particles, so that the silo is not shown empty), particles

@@ -27,13 +27,8 @@ std::string join_clauses(const std::vector<std::string>& clauses) {
     return s;
 }
 
-std::string index_clause(int block, const std::string& columns, const std::string& style) {
-    return "data index " + std::to_string(block) + " using " + columns + " " + style;
-}
 
-std::string title_of(const std::string& text) { return "title " + gnuplot_quote(text) + " noenhanced"; }
 
-double error_or_zero(const SeedMean& m, double scale) { return m.error ? scale * *m.error : 0.0; }
 
 // Tics for a logarithmic D axis: round values inside the range (gnuplot's defaults on a
 // range narrower than a decade show a single label).
@@ -79,6 +74,38 @@ std::string number_slug(double value) {
         if (c == '.') c = 'p';
         else if (c == '-') c = 'm';
     return s;
+}
+
+std::string index_clause(int block, const std::string& columns, const std::string& style) {
+    return "data index " + std::to_string(block) + " using " + columns + " " + style;
+}
+
+std::string title_of(const std::string& text) { return "title " + gnuplot_quote(text) + " noenhanced"; }
+
+double error_or_zero(const SeedMean& m, double scale) { return m.error ? scale * *m.error : 0.0; }
+
+// Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
+std::string frequency_axis(const std::vector<double>& frequencies) {
+    Extent e;
+    for (double f : frequencies) e.add(f);
+    if (e.empty()) return "";
+    const double hi = std::max(e.hi, 0.1);
+    char b[120];
+    std::snprintf(b, sizeof b, "set xrange [%.4g:%.4g]\nset xtics 0,%.4g\n", -0.06 * hi, 1.06 * hi, nice_step(hi, 3));
+    return b;
+}
+
+std::string key_above(int entries, double width_cm, double& top_cm) {
+    // Entries of about 2 cm at 6 pt; the rows they need sit above the panels, clear of the data.
+    const int per_row = std::max(1, static_cast<int>(width_cm / 2.1));
+    const int rows = std::max(1, (entries + per_row - 1) / per_row);
+    top_cm += 0.32 * rows;
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "set key at screen 0.5, screen 0.995 center top horizontal maxcols %d maxrows %d Left reverse "
+                  "samplen 1.5 width -1 spacing 0.9 font \",6\"\n",
+                  per_row, rows);
+    return b;
 }
 
 double PanelGrid::panel_width_cm() const {
@@ -178,20 +205,6 @@ std::string log_axis(char axis, const Extent& e, double pad_high) {
 
 // ------------------------------------------------------------------------------------------------
 
-namespace {
-
-// Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
-std::string frequency_axis(const std::vector<double>& frequencies) {
-    Extent e;
-    for (double f : frequencies) e.add(f);
-    if (e.empty()) return "";
-    const double hi = std::max(e.hi, 0.1);
-    char b[120];
-    std::snprintf(b, sizeof b, "set xrange [%.4g:%.4g]\nset xtics 0,%.4g\n", -0.06 * hi, 1.06 * hi, nice_step(hi, 3));
-    return b;
-}
-
-}  // namespace
 
 void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
     const std::string name = "fig02_q_vs_f", title = "Flow rate against rotation frequency (paper Fig. 2)";
@@ -208,7 +221,8 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
 
     DataBlocks data;
     const int panels = static_cast<int>(s.data.shapes.size()), columns = columns_for(panels), rows = rows_for(panels);
-    const PanelMargins margins;
+    PanelMargins margins;
+    const std::string key = key_above(static_cast<int>(drawn_d.size()) + (s.experiment.empty() ? 0 : 1), kSingleColumnCm, margins.top_cm);
     const double height = grid_height(rows, 3.4, margins);
     const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
     std::string body = grid.layout();
@@ -258,8 +272,8 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
                     clauses.push_back("keyentry with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
                                       title_of("D = " + number_text(D) + " mm"));
         body += panel_reset() + panel_label(k, shape_title(shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
-        body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, key_drawn ? 0.08 : 0.06 + 0.09 * drawn_d.size());
-        body += key_drawn ? "unset key\n" : "set key top left\n";
+        body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, 0.08);
+        body += key_drawn ? "unset key\n" : key;
         body += plot_or_empty(clauses, "no finished runs");
         key_drawn = true;
     }
@@ -364,7 +378,11 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
     for (int semilog = 0; semilog < 2; ++semilog) {
         DataBlocks data;
         const int panels = static_cast<int>(s.frequencies.size()), columns = columns_for(panels), rows = rows_for(panels);
-        const PanelMargins margins;
+        PanelMargins margins;
+        // Entries: the shapes, their experiments, the D^(5/2) line.
+        int entries = static_cast<int>(s.data.shapes.size()) + (semilog ? 0 : 1);
+        for (const ShapeInfo& shape : s.data.shapes) entries += !experiment_for(s, shape.label).empty();
+        const std::string key = key_above(entries, kSingleColumnCm, margins.top_cm);
         const double height = grid_height(rows, 3.2, margins);
         const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
         std::string body = grid.layout();
@@ -417,7 +435,7 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                     const int block = data.begin(shape.label + ", experiment, f = " + number_text(f) + " Hz: D, Q, error");
                     for (const ExperimentPoint* e : measured) data.row({e->orifice_mm, e->q_g_s, e->error_g_s.value_or(0.0)});
                     clauses.push_back(index_clause(block, "1:2:3", "with yerrorbars ls " + ls + " pt 6 ps 0.6 " +
-                                                                       title_of(shape.label + " (exp.)")));
+                                                                       (key_drawn ? "notitle" : title_of(shape.label + " (exp.)"))));
                 }
             }
             if (!semilog && log_count > 0) {
@@ -430,9 +448,9 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                                                                  (key_drawn ? "notitle" : "title '{/:Italic D}^{5/2}'")));
             }
             body += panel_reset() + panel_label(k, "f = " + number_text(f) + " Hz") + grid.outer_labels(k, panels, kDLabel, kQLabel);
-            if (semilog) body += linear_axis('x', x_all, 0.05, 0.05, 4) + log_axis('y', y_all, 0.25);
-            else body += log_axis('x', x_all) + log_orifice_tics(x_all.lo, x_all.hi) + log_axis('y', y_all, 0.25);
-            body += key_drawn ? "unset key\n" : "set key top left\n";
+            if (semilog) body += linear_axis('x', x_all, 0.05, 0.05, 4) + log_axis('y', y_all, 0.05);
+            else body += log_axis('x', x_all) + log_orifice_tics(x_all.lo, x_all.hi) + log_axis('y', y_all, 0.05);
+            body += key_drawn ? "unset key\n" : key;
             body += plot_or_empty(clauses, "no data at this f");
             if (!clauses.empty()) key_drawn = true;
         }
@@ -447,132 +465,6 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                       "Q against D in log-log, one panel per f, one colour per shape. Dashed: D^(5/2) through the panel's "
                       "points; dotted: the Beverloo fit of spheres. Open symbols: experiment.",
                       kSingleColumnCm, height, data.str(), body});
-    }
-}
-
-// ------------------------------------------------------------------------------------------------
-
-void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
-    struct Quantity {
-        const char* key;
-        const char* label;
-    };
-    static const Quantity fig8[] = {{"phi", "<φ>"}, {"v_z", "<{/:Italic v}_z> (m s^{-1})"}, {"p_k", "<{/:Italic p}_k> (Pa)"}};
-    static const Quantity fig9[] = {{"O_zz", "<{/:Italic O}_{zz}>"}, {"O_rr", "<{/:Italic O}_{rr}>"},
-                                    {"O_tt", "<{/:Italic O}_{θθ}>"}, {"S", "<{/:Italic S}>"}};
-    std::set<double> orifices;
-    for (const OrificePoint& p : s.orifice) orifices.insert(p.orifice_mm);
-    if (orifices.empty()) {
-        plan.skip("fig08_orifice", "Orifice averages <phi>, <v_z>, <p_k> against f (paper Fig. 8)",
-                  "no finished run recorded orifice averages (coarse-grained analysis)");
-        plan.skip("fig09_orientation", "Orientation at the orifice <O_zz>, <O_rr>, <O_tt>, <S> against f (paper Fig. 9)",
-                  "no finished run recorded orifice averages (coarse-grained analysis)");
-        return;
-    }
-    for (double D : orifices) {
-        for (int which = 0; which < 2; ++which) {
-            const Quantity* quantities = which == 0 ? fig8 : fig9;
-            const int count = which == 0 ? 3 : 4, columns = which == 0 ? 1 : 2;
-            // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
-            const PanelMargins margins = which == 0 ? PanelMargins{1.75, 0.25, 1.1, 0.15, 1.2, 0.2} : PanelMargins{};
-            const int rows = which == 0 ? 3 : 2;
-            const double height = grid_height(rows, which == 0 ? 2.6 : 2.9, margins);
-            const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
-            DataBlocks data;
-            std::string body = grid.layout();
-            for (int q = 0; q < count; ++q) {
-                std::vector<std::string> clauses;
-                Extent y;
-                for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
-                    const ShapeInfo& shape = s.data.shapes[j];
-                    std::vector<std::pair<double, SeedMean>> curve;
-                    for (const OrificePoint& p : s.orifice)
-                        if (p.shape == shape.label && p.orifice_mm == D)
-                            if (const auto it = p.quantities.find(quantities[q].key); it != p.quantities.end())
-                                curve.emplace_back(p.rotation_hz, it->second);
-                    if (curve.empty()) continue;
-                    const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">: f, mean, error");
-                    for (const auto& [f, m] : curve) {
-                        data.row({f, m.mean, error_or_zero(m, 1)});
-                        y.add(m.mean, error_or_zero(m, 1));
-                    }
-                    clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + std::to_string(line_style(j)) +
-                                                                       " " + (q == 0 ? title_of(shape.label) : "notitle")));
-                }
-                body += panel_reset() + grid.outer_labels(q, count, kFLabel, quantities[q].label);
-                body += which == 0 ? "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 0.98,0.86 right front\n"
-                                   : panel_label(q, "");
-                if (which == 1 && q % 2 == 1) body += grid.ylabel(quantities[q].label);  // every panel its own quantity
-                if (which == 0 && q < count - 1) body += "set format x ''\n";  // stacked panels share the f axis
-                body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, q == 0 ? 0.1 + 0.12 * s.data.shapes.size() : 0.1, 3);
-                body += q == 0 ? "set key top left\n" : "unset key\n";
-                body += plot_or_empty(clauses, std::string("no <") + quantities[q].key + ">");
-            }
-            body += "unset multiplot\n";
-            const std::string d = number_text(D);
-            if (which == 0)
-                plan.add({"fig08_orifice_D" + number_slug(D), "Orifice averages against f at D = " + d + " mm (paper Fig. 8)",
-                          "(a) <phi>, (b) <v_z> (negative: downwards), (c) <p_k> = Tr sigma_k (negative in this sign "
-                          "convention), phi-weighted over the cylinder of diameter D and height 1 cm on the orifice, mean "
-                          "over seeds with standard errors; one curve per shape.",
-                          kSingleColumnCm, height, data.str(), body});
-            else
-                plan.add({"fig09_orientation_D" + number_slug(D), "Orientation at the orifice against f at D = " + d + " mm (paper Fig. 9)",
-                          "(a) <O_zz>, (b) <O_rr>, (c) <O_tt>, (d) nematic order <S> at the orifice, mean over seeds; one "
-                          "curve per shape.",
-                          kSingleColumnCm, height, data.str(), body});
-        }
-    }
-}
-
-// ------------------------------------------------------------------------------------------------
-
-void add_acceleration_profiles(const CampaignSummary& s, FigurePlan& plan) {
-    std::set<double> orifices;
-    for (const AeffCurve& c : s.aeff) orifices.insert(c.orifice_mm);
-    if (orifices.empty())
-        return plan.skip("fig10_aeff", "Effective acceleration a_eff/g against z/D (paper Fig. 10)",
-                         "no finished run recorded an a_eff profile");
-    for (double D : orifices) {
-        DataBlocks data;
-        std::vector<std::string> clauses;
-        Extent x, y;
-        for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
-            const ShapeInfo& shape = s.data.shapes[j];
-            const AeffCurve* rest = nullptr;
-            const AeffCurve* rotating = nullptr;
-            for (const AeffCurve& c : s.aeff) {
-                if (c.shape != shape.label || c.orifice_mm != D) continue;
-                if (same_value(c.rotation_hz, 0.0)) rest = &c;
-                // The paper's 0.32 Hz when there is one, else the slowest rotation.
-                else if (!rotating || same_value(c.rotation_hz, 0.32) ||
-                         (!same_value(rotating->rotation_hz, 0.32) && c.rotation_hz < rotating->rotation_hz))
-                    rotating = &c;
-            }
-            for (const AeffCurve* c : {rest, rotating}) {
-                if (!c) continue;
-                const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->rotation_hz) +
-                                             " Hz: z/D, a_eff/g");
-                for (std::size_t i = 0; i < c->z_over_d.size(); ++i) {
-                    data.row({c->z_over_d[i], c->a_over_g[i]});
-                    x.add(c->z_over_d[i]);
-                    y.add(c->a_over_g[i]);
-                }
-                clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) +
-                                                                 (c == rotating ? " dt 2 " : " ") +
-                                                                 title_of(shape.label + ", " + number_text(c->rotation_hz) + " Hz")));
-            }
-        }
-        const PanelGrid grid{1, 1, kSingleColumnCm, 6.0, PanelMargins{}};
-        const double height = grid.height_cm;
-        std::string body = grid.layout() + panel_reset();
-        body += grid.xlabel("{/:Italic z}/{/:Italic D}") + grid.ylabel("{/:Italic a}_{eff} / {/:Italic g}");
-        body += linear_axis('x', x, 0.02, 0.02, 5) + linear_axis('y', y, 0.35, 0.06, 4) + "set key bottom right\n";
-        body += plot_or_empty(clauses, "no profiles") + "unset multiplot\n";
-        plan.add({"fig10_aeff_D" + number_slug(D), "Effective acceleration on the axis at D = " + number_text(D) + " mm (paper Fig. 10)",
-                  "a_eff/g (mean change of v_z over 50 ms of the particles in the central cylinder of diameter D/2, "
-                  "over seeds) against z/D; solid: static bottom, dashed: rotating (0.32 Hz where run).",
-                  kSingleColumnCm, height, data.str(), body});
     }
 }
 

@@ -87,6 +87,16 @@ double nice_step(double span, int target);
 std::string linear_axis(char axis, const Extent& extent, double pad_low = 0.06, double pad_high = 0.06, int tics = 4);
 // `set logscale` with a padded range; pad_high in decades of the data's span.
 std::string log_axis(char axis, const Extent& extent, double pad_high = 0.0);
+// One clause of a plot command: `data index BLOCK using COLUMNS STYLE`.
+std::string index_clause(int block, const std::string& columns, const std::string& style);
+// `title "TEXT" noenhanced` (names may hold markup characters).
+std::string title_of(const std::string& text);
+double error_or_zero(const SeedMean& m, double scale);
+// Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
+std::string frequency_axis(const std::vector<double>& frequencies);
+// A key of `entries` entries in rows above the panel grid, outside every panel, so that it never
+// covers data; adds the height it needs to top_cm (the grid's top margin).
+std::string key_above(int entries, double width_cm, double& top_cm);
 // A `plot` command of the clauses, or an empty panel that says `empty_text`.
 std::string plot_or_empty(const std::vector<std::string>& clauses, const std::string& empty_text);
 

@@ -23,8 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kPngDpi = 150.0;     // quick-look PNGs; the PDF is for print
-constexpr double kPointsPerCm = 72.0 / 2.54;
+constexpr const char* kFont = "Helvetica";  // cairo falls back to the closest installed sans
 
 struct Style {
     const char* colour;
@@ -135,32 +134,41 @@ void DataBlocks::row(std::initializer_list<double> values) {
 
 void DataBlocks::blank_line() { out_ << "\n"; }
 
-std::string gnuplot_script(const Figure& f) {
-    const double png_w = std::round(f.width_cm / 2.54 * kPngDpi), png_h = std::round(f.height_cm / 2.54 * kPngDpi);
-    const double png_scale = kPngDpi / 72.0;
+std::string style_file() {
     std::ostringstream s;
-    s << "# " << one_line(f.title) << "\n"
-      << "# Written by `silo report`. Edit freely; `gnuplot " << f.name << ".gp` in this folder rewrites\n"
-      << "# " << f.name << ".pdf (vector, " << f.width_cm << " cm wide), " << f.name << ".png and " << f.name
-      << ".svg from " << f.name << ".dat.\n"
-      << "set encoding utf8\n"
-      << "data = '" << f.name << ".dat'\n"
-      << "do for [fmt in \"pdf png svg\"] {\n"
-      << "reset\n"
-      << "if (fmt eq \"pdf\") { set terminal pdfcairo enhanced color "
-      << format("size %.2fcm,%.2fcm", f.width_cm, f.height_cm) << " font \"Helvetica,8\" linewidth 1 }\n"
-      << "if (fmt eq \"png\") { set terminal pngcairo enhanced color " << format("size %.0f,%.0f", png_w, png_h)
-      << " font \"Helvetica,8\" " << format("fontscale %.3f linewidth %.3f", png_scale, png_scale) << " }\n"
-      << "if (fmt eq \"svg\") { set terminal svg enhanced "
-      << format("size %.0f,%.0f", f.width_cm * kPointsPerCm, f.height_cm * kPointsPerCm)
-      << " font \"Helvetica,8\" background rgb '#ffffff' }\n"
-      << "set output '" << f.name << ".'.fmt\n";
+    s << "# The look of every figure of this report, loaded by each NAME.gp after it set fmt (pdf, png\n"
+      << "# or svg), width_cm and height_cm. Edit here to restyle them all.\n"
+      << "dpi = " << kPngDpi << "\n"
+      << "if (fmt eq \"pdf\") { set terminal pdfcairo enhanced color size width_cm/2.54, height_cm/2.54 font \""
+      << kFont << ",8\" linewidth 1 }\n"
+      << "if (fmt eq \"png\") { set terminal pngcairo enhanced color size int(width_cm/2.54*dpi+0.5), "
+         "int(height_cm/2.54*dpi+0.5) font \"" << kFont << ",8\" fontscale dpi/72 linewidth dpi/72 }\n"
+      << "if (fmt eq \"svg\") { set terminal svg enhanced size width_cm/2.54*72, height_cm/2.54*72 font \"" << kFont
+      << ",8\" background rgb '#ffffff' }\n";
     for (std::size_t i = 0; i < std::size(kStyles); ++i)
         s << "set style line " << i + 1 << " lc rgb '" << kStyles[i].colour << "' pt " << kStyles[i].point_type
           << " ps 0.45 lw 1.2\n";
-    s << "set style line 100 lc rgb '#000000' dt 2 lw 1\n"  // reference lines
+    s << "set style line 100 lc rgb '#000000' dt 2 lw 1\n"      // reference lines
       << "set style line 101 lc rgb '#000000' pt 6 ps 0.6 lw 1\n"  // experiment: open circles
       << "set tics scale 0.6 font \",7\"\nset key samplen 1.5 spacing 0.9 font \",6\"\n"
+      // Viridis (perceptually uniform, readable in grey) for every colour map.
+      << "set palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', 3 '#5ec962', 4 '#fde725')\n";
+    return s.str();
+}
+
+std::string gnuplot_script(const Figure& f) {
+    std::ostringstream s;
+    s << "# " << one_line(f.title) << "\n"
+      << "# Written by `silo report`. Edit freely; `gnuplot " << f.name << ".gp` in this folder rewrites\n"
+      << "# " << f.name << ".pdf (vector, " << f.width_cm << " cm wide), " << f.name << ".png (" << kPngDpi
+      << " dpi) and " << f.name << ".svg from " << f.name << ".dat; " << kStyleFile << " holds the style.\n"
+      << "set encoding utf8\n"
+      << "data = '" << f.name << ".dat'\n"
+      << format("width_cm = %.3f; height_cm = %.3f\n", f.width_cm, f.height_cm)
+      << "do for [fmt in \"pdf png svg\"] {\n"
+      << "reset\n"
+      << "load '" << kStyleFile << "'\n"
+      << "set output '" << f.name << ".'.fmt\n"
       << f.body << "\nset output\n}\n";
     return s.str();
 }
@@ -182,6 +190,7 @@ bool looks_like_svg(const fs::path& path) {
 std::vector<RenderedFigure> render_figures(const std::vector<Figure>& figures, const fs::path& dir,
                                            const GnuplotOptions& options) {
     fs::create_directories(dir);
+    write_file(dir / kStyleFile, style_file());
     for (const Figure& f : figures) {
         write_file(dir / (f.name + ".dat"), f.data);
         write_file(dir / (f.name + ".gp"), gnuplot_script(f));

@@ -1,7 +1,9 @@
 // Figures drawn by gnuplot. Each figure is a data file and a script in OUT/figures/, kept so that
 // people can tweak and re-run them (`cd OUT/figures && gnuplot NAME.gp`); one run of the script
-// writes NAME.pdf (vector, for the paper), NAME.png (quick look) and NAME.svg (for the HTML
-// page). Sizes are for a two-column journal page: 8.6 cm for one column, 17.8 cm for two.
+// writes NAME.pdf (vector, for the paper), NAME.png (300 dpi, print quality for slides and
+// manuscripts) and NAME.svg (for the HTML page). Every script loads one style file (kStyleFile:
+// terminals, fonts, line styles, palette) written beside them, so that all figures match.
+// Sizes are for a two-column journal page: 8.5 cm for one column, 17 cm for two.
 #pragma once
 
 #include <filesystem>
@@ -12,8 +14,10 @@
 
 namespace silo::reports {
 
-constexpr double kSingleColumnCm = 8.6;
-constexpr double kDoubleColumnCm = 17.8;
+constexpr double kSingleColumnCm = 8.5;
+constexpr double kDoubleColumnCm = 17.0;
+constexpr double kPngDpi = 300.0;
+constexpr const char* kStyleFile = "silo_style.gp";
 
 struct Figure {
     std::string name;     // file stem, [a-z0-9_-]
@@ -25,8 +29,10 @@ struct Figure {
     std::string body;  // gnuplot commands that draw; the data file name is the variable `data`
 };
 
-// The full script: for each of pdf, png, svg: reset, terminal, line styles, body.
+// The full script: for each of pdf, png, svg: reset, the style file, body.
 std::string gnuplot_script(const Figure& figure);
+// The style file's text.
+std::string style_file();
 
 // Gnuplot's `index` blocks of one data file: blocks separated by two blank lines.
 class DataBlocks {

@@ -166,7 +166,8 @@ ReportOutcome write_report(const ReportOptions& options) {
     add_flow_rate_vs_frequency(s, plan);
     add_drop_and_rise(s, plan);
     add_flow_rate_vs_orifice(s, plan);
-    const FieldFigureResult fields = add_field_maps(s, plan, options.max_cg_groups);
+    FieldFigureResult fields = add_field_maps(s, plan, options.fields);
+    fields.bottom_angles = measure_bottom_angles(s);
     add_orifice_averages(s, plan);
     add_acceleration_profiles(s, plan);
 

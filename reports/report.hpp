@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "reports/field_figures.hpp"
 #include "reports/figures.hpp"
 #include "reports/gnuplot.hpp"
 #include "reports/summary.hpp"
@@ -25,7 +26,7 @@ struct ReportOptions {
     std::optional<std::filesystem::path> claims;      // reference data other than the built-in
     GnuplotOptions gnuplot;
     SummaryOptions summary;
-    int max_cg_groups = 6;  // (shape, D) groups drawn as colour maps
+    FieldMapOptions fields;  // the colour maps: instants, window, groups drawn
 };
 
 struct ReportOutcome {

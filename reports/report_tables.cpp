@@ -56,19 +56,21 @@ Table progress_table(const CampaignSummary& s) {
 Table flow_rate_table(const CampaignSummary& s) {
     Table t{"flow_rates", "Flow rate Q for every (shape, D, f)",
             "Q: mean over the finished seeds with a stationary flow rate; error: standard error over seeds (a single "
-            "seed: that run's own error, marked in 'error_kind'). no_flow: finished seeds that clogged for good or did "
-            "not flow.",
+            "seed: that run's own error, marked in 'error_kind'). before_clog: of the seeds used, those that ended in a "
+            "permanent clog; their Q is the rate before it (window closed at the last exit, with enough exits). "
+            "no_flow: finished seeds without a flow rate (too few exits).",
             {}, {}};
     t.columns = {{"shape", "shape", "", -1},         {"L_over_d", "L/d", "$L/d$", 2},
                  {"D_mm", "D (mm)", "$D$ (mm)", 1},  {"D_over_dstar", "D/d*", "$D/d^*$", 2},
                  {"f_hz", "f (Hz)", "$f$ (Hz)", 2},  {"seeds_used", "seeds", "seeds", 0},
                  {"seeds_done", "done", "done", 0},  {"seeds_planned", "planned", "planned", 0},
+                 {"before_clog", "before clog", "before clog", 0},
                  {"no_flow", "no flow", "no flow", 0}, {"Q_g_s", "Q (g/s)", "$Q$ (g/s)", 2},
                  {"Q_err_g_s", "error (g/s)", "$\\sigma_Q$ (g/s)", 2}, {"error_kind", "error kind", "", -1}};
     for (const FlowPoint& p : s.points) {
         std::string kind = !p.q_kg_s.valid() ? "" : p.q_kg_s.single_run_error ? "single run" : p.q_kg_s.error ? "over seeds" : "none";
         t.add_row({p.shape, aspect(s, p.shape), p.orifice_mm, p.orifice_mm / d_star(s, p.shape), p.rotation_hz,
-                   p.q_kg_s.n, p.finished, p.planned, p.no_flow, mean_cell(p.q_kg_s, 1e3), error_cell(p.q_kg_s, 1e3), kind});
+                   p.q_kg_s.n, p.finished, p.planned, p.before_clog, p.no_flow, mean_cell(p.q_kg_s, 1e3), error_cell(p.q_kg_s, 1e3), kind});
     }
     return t;
 }

@@ -56,9 +56,15 @@ SeedMean ratio(const SeedMean& a, const SeedMean& b) {
 }
 
 bool has_stationary_flow_rate(const RunData& run) {
+    // A flow rate is stored only when its window held min_exits exits; a run that ended in a
+    // permanent clog keeps the rate it flowed with before (its window closes at the last exit,
+    // analysis/flow_rate.hpp), as the paper removes only the clogged intervals.
     if (!run.result.q_kg_s || !std::isfinite(*run.result.q_kg_s)) return false;
-    const std::string c = run.result.classification.value_or("");
-    return c != "permanent_clog" && c != "no_flow";
+    return run.result.classification.value_or("") != "no_flow";
+}
+
+bool flowed_before_clog(const RunData& run) {
+    return has_stationary_flow_rate(run) && run.result.classification.value_or("") == "permanent_clog";
 }
 
 std::vector<FlowPoint> flow_points(const CampaignData& data) {
@@ -77,6 +83,7 @@ std::vector<FlowPoint> flow_points(const CampaignData& data) {
                 ++p.finished;
                 if (run->result.classification.value_or("") == "continuous") ++p.continuous;
                 if (has_stationary_flow_rate(*run)) {
+                    p.before_clog += flowed_before_clog(*run);
                     q.push_back(*run->result.q_kg_s);
                     q_err.push_back(run->result.q_err_kg_s);
                 } else {
@@ -202,6 +209,11 @@ std::vector<OrificePoint> orifice_points(const CampaignData& data) {
         std::tie(p.shape, p.orifice_mm, p.rotation_hz) = key;
         for (const auto& [quantity, samples] : sums[key])
             p.quantities[quantity] = mean_over_seeds(samples.first, samples.second);
+        // The database holds <Tr sigma_k>, <= 0 with sigma_k = -sum m v' v' phi
+        // (analysis/orifice_averages.hpp). The paper reads <p_k> as a granular temperature,
+        // proportional to the velocity fluctuations squared: the report's <p_k> is its magnitude,
+        // -<Tr sigma_k> = <sum m v'.v' phi> >= 0.
+        if (auto it = p.quantities.find("p_k"); it != p.quantities.end()) it->second.mean = -it->second.mean;
         out.push_back(std::move(p));
     }
     return out;

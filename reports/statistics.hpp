@@ -36,14 +36,17 @@ struct FlowPoint {
     double rotation_hz = 0.0;
     int planned = 0;     // discharge tasks of the campaign at this point
     int finished = 0;    // of those, done
-    int no_flow = 0;     // done, but without a stationary flow rate (clogged for good, no flow)
+    int no_flow = 0;     // done, but without a flow rate (too few exits before a clog, no flow)
+    int before_clog = 0; // of the runs in q_kg_s, those that ended in a permanent clog (Q before it)
     int continuous = 0;  // done and classified continuous
     SeedMean q_kg_s;     // over the finished runs with a flow rate
 };
 
-// Runs that count towards Q: a flow rate was measured and the run did not end clogged for good
-// or without flow (those have no stationary Q; they are counted in FlowPoint::no_flow).
+// Runs that count towards Q: a flow rate was measured (its window held enough exits), also in a
+// run that ended in a permanent clog (the rate before the clog; FlowPoint::before_clog counts
+// them). The others are counted in FlowPoint::no_flow.
 bool has_stationary_flow_rate(const RunData& run);
+bool flowed_before_clog(const RunData& run);
 
 // One point per (shape, D, f) the campaign plans, in the order of CampaignData::shapes, D, f.
 std::vector<FlowPoint> flow_points(const CampaignData& data);
@@ -77,7 +80,8 @@ struct RatioAtRelativeOrifice {
 std::vector<RatioAtRelativeOrifice> ratios_at_fixed_relative_orifice(const CampaignData& data,
                                                                      const std::vector<DropRise>& curves);
 
-// The orifice averages of one (shape, D, f), each quantity over seeds.
+// The orifice averages of one (shape, D, f), each quantity over seeds. p_k is the paper's
+// kinetic pressure -<Tr sigma_k> >= 0 (the database stores <Tr sigma_k> <= 0).
 struct OrificePoint {
     std::string shape;
     double orifice_mm = 0.0;

@@ -190,7 +190,7 @@ TEST(FlowRate, TimeBoundsAreHonoured) {
 
 TEST(FlowRate, RunEndingClogged) {
     // 1000 of 2000 kg left in 10 s, then nothing until the run stopped at 30 s. Window: from 10 %
-    // (200th exit, 2 s) to the run's end, since 60 % never left; the final 20 s are a gap.
+    // (200th exit, 2 s) to the last exit, since 60 % never left: the 20 s after it are the clog.
     DischargeLog log = regular_log(1000);
     log.end_time = 30.0;
     log.ended_clogged = true;
@@ -199,10 +199,21 @@ TEST(FlowRate, RunEndingClogged) {
     EXPECT_EQ(r.classification, FlowClassification::permanent_clog);
     ASSERT_TRUE(r.has_flow_rate);  // it flowed before clogging
     EXPECT_DOUBLE_EQ(r.t_begin, 2.0);
-    EXPECT_DOUBLE_EQ(r.t_end, 30.0);
-    EXPECT_EQ(r.excluded_gaps, 1u);
-    EXPECT_NEAR(r.excluded_time, 20.0, 1e-9);
+    EXPECT_DOUBLE_EQ(r.t_end, 10.0);  // the last exit: the 20 s after it are the clog
+    EXPECT_EQ(r.excluded_gaps, 0u);
+    EXPECT_NEAR(r.excluded_time, 0.0, 1e-9);
     EXPECT_EQ(r.exits_in_window, 800u);
+    EXPECT_NEAR(r.q_particles_per_s, 100.0, 1e-9);
+
+    // A clog detected after less than clog_gap_threshold (a campaign's clog_time of 0.8 s): the
+    // trailing 0.8 s without exits would otherwise count as flowing and lower Q by 10 %.
+    log = regular_log(1000);
+    log.end_time = 10.8;
+    log.ended_clogged = true;
+    log.initial_mass = 2000.0;
+    r = measure_flow_rate(log);
+    ASSERT_TRUE(r.has_flow_rate);
+    EXPECT_DOUBLE_EQ(r.t_end, 10.0);
     EXPECT_NEAR(r.q_particles_per_s, 100.0, 1e-9);
 
     // Clogged after a handful of exits: still permanent_clog, but no flow rate.

@@ -1,0 +1,42 @@
+#include "analysis/bottom_alignment.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace silo::analysis {
+
+void BottomAlignmentSums::add(std::span<const CgParticle> particles) {
+    const BottomLayerOptions& o = options_;
+    if (!(o.half_axis > 0)) return;
+    const double to_deg = 180.0 / std::numbers::pi;
+    const double min_horizontal = std::cos(o.max_tilt_deg / to_deg);
+    for (const CgParticle& p : particles) {
+        const Eigen::Vector3d a = p.axis.normalized();
+        const double lowest = p.x.z() - o.half_axis * std::abs(a.z()) - o.radius;
+        if (lowest > o.contact_tolerance * o.radius || p.x.z() < 0) continue;
+        const double rho = std::hypot(p.x.x(), p.x.y());
+        if (rho <= 0.5 * o.orifice_diameter) continue;
+        const double horizontal = std::hypot(a.x(), a.y());
+        if (horizontal < min_horizontal) continue;
+        // e_theta = (-y, x) / rho: the direction in which the bottom moves under the rod.
+        const double along = std::abs(-p.x.y() * a.x() + p.x.x() * a.y()) / (rho * horizontal);
+        const double theta = std::acos(std::min(1.0, along)) * to_deg;
+        ++n_;
+        sum_ += theta;
+        sum2_ += theta * theta;
+    }
+}
+
+BottomAlignment BottomAlignmentSums::finish() const {
+    BottomAlignment b;
+    b.rods = n_;
+    if (n_ == 0) return b;
+    b.mean_angle_deg = sum_ / n_;
+    if (n_ > 1) {
+        const double var = std::max(0.0, (sum2_ - n_ * b.mean_angle_deg * b.mean_angle_deg) / (n_ - 1));
+        b.angle_stderr_deg = std::sqrt(var / n_);
+    }
+    return b;
+}
+
+}  // namespace silo::analysis

@@ -1,0 +1,44 @@
+#pragma once
+// Orientation of the rods lying on the rotating bottom (To et al., PRE 103, 062905 (2021): the
+// pegs at the bottom align at a mean angle <theta> of about 15 degrees to the bottom's motion).
+// theta is the angle, in the horizontal plane, between a rod's projected axis and the local
+// direction of the bottom's motion e_theta (the azimuth); an axis has no sign, so theta lies in
+// [0, 90] degrees. Rods in random orientation give a mean of 45 degrees.
+
+#include <span>
+
+#include "analysis/coarse_graining.hpp"
+
+namespace silo::analysis {
+
+struct BottomLayerOptions {
+    double radius = 0.0;           // r of the spherocylinder (m)
+    double half_axis = 0.0;        // half the segment length a / 2 (m)
+    double orifice_diameter = 0.0; // rods above the orifice touch no bottom: left out
+    // A rod touches the bottom when its lowest point is within this fraction of r of z = 0.
+    double contact_tolerance = 0.1;
+    // Rods steeper than this (degrees from the horizontal) have no meaningful in-plane angle.
+    double max_tilt_deg = 30.0;
+};
+
+struct BottomAlignment {
+    int rods = 0;                  // rods counted (over all snapshots given)
+    double mean_angle_deg = 0.0;   // <theta>
+    double angle_stderr_deg = 0.0; // sample std / sqrt(rods) (rods within a snapshot are correlated: a floor)
+};
+
+// Adds the rods of one snapshot that touch the bottom to `sums` (call once per snapshot, then
+// finish()). Spheres (half_axis 0) have no axis: nothing is counted.
+class BottomAlignmentSums {
+public:
+    explicit BottomAlignmentSums(const BottomLayerOptions& options) : options_(options) {}
+    void add(std::span<const CgParticle> particles);
+    BottomAlignment finish() const;
+
+private:
+    BottomLayerOptions options_;
+    int n_ = 0;
+    double sum_ = 0.0, sum2_ = 0.0;
+};
+
+}  // namespace silo::analysis

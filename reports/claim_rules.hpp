@@ -1,0 +1,150 @@
+// What the claim rules share (reports/claims*.cpp): the context a rule sees, its judgement and
+// small helpers. Internal to the claims; the interface is reports/claims.hpp.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "reports/claims.hpp"
+
+namespace silo::reports::claim_rules {
+
+struct Judgement {
+    std::string value;
+    Verdict verdict = Verdict::not_enough_data;
+    std::string rule;
+};
+
+struct Context {
+    const CampaignSummary& s;
+    const FieldFigureResult& fields;
+    const nlohmann::json& claim;
+
+    double number(const char* key, double fallback) const {
+        return claim.contains(key) && claim[key].is_number() ? claim[key].get<double>() : fallback;
+    }
+    std::pair<double, double> range(double lo, double hi) const {
+        if (claim.contains("range") && claim["range"].is_array() && claim["range"].size() == 2)
+            return {claim["range"][0].get<double>(), claim["range"][1].get<double>()};
+        return {lo, hi};
+    }
+    bool is_rod(const std::string& shape) const {
+        const ShapeInfo* info = s.data.shape(shape);
+        return info && !info->is_sphere;
+    }
+    bool is_sphere(const std::string& shape) const {
+        const ShapeInfo* info = s.data.shape(shape);
+        return info && info->is_sphere;
+    }
+};
+
+inline std::string fixed(double v, int decimals) {
+    char b[48];
+    std::snprintf(b, sizeof b, "%.*f", decimals, v);
+    return b;
+}
+inline std::string percent(double fraction) { return fixed(100 * fraction, 0) + " %"; }
+inline std::string g4(double v) {
+    char b[48];
+    std::snprintf(b, sizeof b, "%.4g", v);
+    return b;
+}
+inline std::string pm(double v, double e, int decimals) {
+    return std::isfinite(e) ? fixed(v, decimals) + " ± " + fixed(e, decimals) : fixed(v, decimals);
+}
+
+inline Verdict majority(int yes, int total) {
+    if (total == 0) return Verdict::not_enough_data;
+    return 2 * yes > total ? Verdict::agrees : Verdict::disagrees;
+}
+
+inline std::string count_text(int yes, int total, const std::string& what) {
+    return std::to_string(yes) + " of " + std::to_string(total) + " " + what;
+}
+
+inline std::vector<const DropRise*> curves_where(const Context& c, const std::function<bool(const DropRise&)>& keep) {
+    std::vector<const DropRise*> out;
+    for (const DropRise& curve : c.s.curves)
+        if (keep(curve)) out.push_back(&curve);
+    return out;
+}
+
+inline const ShapeInfo* longest_rod(const Context& c, const std::set<std::string>& among) {
+    const ShapeInfo* best = nullptr;
+    for (const ShapeInfo& s : c.s.data.shapes)
+        if (!s.is_sphere && among.count(s.label) && (!best || s.aspect_ratio > best->aspect_ratio)) best = &s;
+    return best;
+}
+
+inline const ShapeInfo* shortest_rod(const Context& c, const std::set<std::string>& among) {
+    const ShapeInfo* best = nullptr;
+    for (const ShapeInfo& s : c.s.data.shapes)
+        if (!s.is_sphere && among.count(s.label) && (!best || s.aspect_ratio < best->aspect_ratio)) best = &s;
+    return best;
+}
+
+// Mean over a rod shape's curves of a ratio (drop or rise).
+inline std::map<std::string, double> mean_by_shape(const std::vector<const DropRise*>& curves, bool rise) {
+    std::map<std::string, std::pair<double, int>> sums;
+    for (const DropRise* c : curves) {
+        const SeedMean& m = rise ? c->rise : c->drop;
+        if (!m.valid()) continue;
+        sums[c->shape].first += m.mean;
+        ++sums[c->shape].second;
+    }
+    std::map<std::string, double> out;
+    for (const auto& [shape, sum] : sums) out[shape] = sum.first / sum.second;
+    return out;
+}
+
+inline const SeedMean* orifice_value(const Context& c, const std::string& shape, double D, double f, const std::string& q) {
+    for (const OrificePoint& p : c.s.orifice)
+        if (p.shape == shape && same_value(p.orifice_mm, D) && same_value(p.rotation_hz, f))
+            if (const auto it = p.quantities.find(q); it != p.quantities.end() && it->second.valid()) return &it->second;
+    return nullptr;
+}
+
+// Frequencies of a (shape, D) with an orifice value of q, sorted.
+inline std::vector<double> orifice_frequencies(const Context& c, const std::string& shape, double D, const std::string& q) {
+    std::vector<double> out;
+    for (const OrificePoint& p : c.s.orifice)
+        if (p.shape == shape && same_value(p.orifice_mm, D) && p.quantities.count(q)) out.push_back(p.rotation_hz);
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+// The rod (shape, D) pairs that have orifice averages.
+inline std::set<std::pair<std::string, double>> rod_orifice_groups(const Context& c) {
+    std::set<std::pair<std::string, double>> out;
+    for (const OrificePoint& p : c.s.orifice)
+        if (c.is_rod(p.shape)) out.insert({p.shape, p.orifice_mm});
+    return out;
+}
+
+// Mean and standard error of a list of fitted parameter values (the error of a single fit
+// when there is one value).
+inline std::pair<double, double> mean_and_error(const std::vector<std::pair<double, double>>& values) {
+    if (values.empty()) return {NAN, NAN};
+    if (values.size() == 1) return values.front();
+    double sum = 0;
+    for (const auto& [v, e] : values) sum += v;
+    const double mean = sum / values.size();
+    double squares = 0;
+    for (const auto& [v, e] : values) squares += (v - mean) * (v - mean);
+    return {mean, std::sqrt(squares / (values.size() - 1) / values.size())};
+}
+
+
+using Rule = std::function<Judgement(const Context&)>;
+
+// The rules of each file, by claim id.
+void add_flow_rules(std::map<std::string, Rule>& table);
+void add_field_rules(std::map<std::string, Rule>& table);
+void add_experiment_rules(std::map<std::string, Rule>& table);
+
+}  // namespace silo::reports::claim_rules

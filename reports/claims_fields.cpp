@@ -1,0 +1,304 @@
+// The claims about the fields (Figs. 6 to 10): orifice averages, a_eff, maps.
+#include <algorithm>
+#include <tuple>
+
+#include "reports/claim_rules.hpp"
+
+namespace silo::reports::claim_rules {
+
+namespace {
+
+// Rod (shape, D) groups compared between two frequencies of their orifice data.
+Judgement orifice_shift(const Context& c, const std::string& quantity, bool magnitude, bool expect_lower,
+                        const std::string& from_text, const std::string& to_text,
+                        const std::function<std::pair<double, double>(const std::string&, double, const std::vector<double>&)>& pick) {
+    Judgement j;
+    j.rule = "agrees if, for more than half of the rod (shape, D) with orifice averages, " + std::string(magnitude ? "|<" : "<") +
+             quantity + (magnitude ? ">|" : ">") + " at " + to_text + (expect_lower ? " is below" : " is above") +
+             " its value at " + from_text;
+    int yes = 0, total = 0;
+    for (const auto& [shape, D] : rod_orifice_groups(c)) {
+        const auto fs = orifice_frequencies(c, shape, D, quantity);
+        const auto [f_from, f_to] = pick(shape, D, fs);
+        if (f_from < 0 || f_to < 0 || same_value(f_from, f_to)) continue;
+        const SeedMean* a = orifice_value(c, shape, D, f_from, quantity);
+        const SeedMean* b = orifice_value(c, shape, D, f_to, quantity);
+        if (!a || !b) continue;
+        const double va = magnitude ? std::abs(a->mean) : a->mean, vb = magnitude ? std::abs(b->mean) : b->mean;
+        ++total;
+        yes += expect_lower ? vb < va : vb > va;
+        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + g4(va) + " (" + g4(f_from) + " Hz) → " +
+                   g4(vb) + " (" + g4(f_to) + " Hz)";
+    }
+    if (total == 0) return j.value = "no rod orifice averages at the two frequencies", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+// f = 0 and the slowest rotation with data.
+std::pair<double, double> rest_and_slowest(const std::vector<double>& fs) {
+    if (fs.size() < 2 || !same_value(fs.front(), 0.0)) return {-1, -1};
+    return {fs[0], fs[1]};
+}
+
+Judgement orifice_vz_drops(const Context& c) {
+    return orifice_shift(c, "v_z", true, true, "f = 0", "the f of Q's minimum (the slowest rotation if Q is lowest at f = 0)",
+                         [&](const std::string& shape, double D, const std::vector<double>& fs) -> std::pair<double, double> {
+                             if (fs.size() < 2 || !same_value(fs.front(), 0.0)) return {-1, -1};
+                             for (const DropRise& d : c.s.curves)
+                                 if (d.shape == shape && same_value(d.orifice_mm, D) && d.f_min > 0 &&
+                                     std::count_if(fs.begin(), fs.end(), [&](double f) { return same_value(f, d.f_min); }))
+                                     return {0.0, d.f_min};
+                             return {0.0, fs[1]};
+                         });
+}
+
+Judgement orifice_phi_rises(const Context& c) {
+    return orifice_shift(c, "phi", false, false, "the f of Q's minimum", "the fastest rotation",
+                         [&](const std::string& shape, double D, const std::vector<double>& fs) -> std::pair<double, double> {
+                             if (fs.size() < 2) return {-1, -1};
+                             for (const DropRise& d : c.s.curves)
+                                 if (d.shape == shape && same_value(d.orifice_mm, D) &&
+                                     std::count_if(fs.begin(), fs.end(), [&](double f) { return same_value(f, d.f_min); }))
+                                     return {d.f_min, fs.back()};
+                             return {-1, -1};
+                         });
+}
+
+Judgement orifice_ozz_drops(const Context& c) {
+    return orifice_shift(c, "O_zz", false, true, "f = 0", "the slowest rotation",
+                         [](const std::string&, double, const std::vector<double>& fs) { return rest_and_slowest(fs); });
+}
+
+Judgement orifice_orr_rises(const Context& c) {
+    return orifice_shift(c, "O_rr", false, false, "f = 0", "the slowest rotation",
+                         [](const std::string&, double, const std::vector<double>& fs) { return rest_and_slowest(fs); });
+}
+
+Judgement acceleration_region_shrinks(const Context& c) {
+    Judgement j;
+    j.rule = "area = integral of |a_eff/g| over z/D (trapezoids over the profile's bins); agrees if, for more than half "
+             "of the rod (shape, D) with profiles at f = 0 and under rotation (0.32 Hz, else the slowest), the rotating "
+             "area is smaller";
+    const auto area = [](const AeffCurve& a) {
+        double s = 0;
+        for (std::size_t i = 1; i < a.z_over_d.size(); ++i)
+            s += 0.5 * (std::abs(a.a_over_g[i]) + std::abs(a.a_over_g[i - 1])) * (a.z_over_d[i] - a.z_over_d[i - 1]);
+        return s;
+    };
+    int yes = 0, total = 0;
+    std::set<std::pair<std::string, double>> groups;
+    for (const AeffCurve& a : c.s.aeff)
+        if (c.is_rod(a.shape)) groups.insert({a.shape, a.orifice_mm});
+    for (const auto& [shape, D] : groups) {
+        const AeffCurve* rest = nullptr;
+        const AeffCurve* rotating = nullptr;
+        for (const AeffCurve& a : c.s.aeff) {
+            if (a.shape != shape || a.orifice_mm != D) continue;
+            if (same_value(a.rotation_hz, 0.0)) rest = &a;
+            else if (!rotating || same_value(a.rotation_hz, 0.32) ||
+                     (!same_value(rotating->rotation_hz, 0.32) && a.rotation_hz < rotating->rotation_hz))
+                rotating = &a;
+        }
+        if (!rest || !rotating) continue;
+        ++total;
+        yes += area(*rotating) < area(*rest);
+        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + fixed(area(*rest), 2) + " → " +
+                   fixed(area(*rotating), 2) + " (" + g4(rotating->rotation_hz) + " Hz)";
+    }
+    if (total == 0) return j.value = "no rod a_eff profiles at f = 0 and under rotation", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+Judgement funnel_to_mass_flow(const Context& c) {
+    Judgement j;
+    j.rule = "mass-flow index = phi-weighted mean |V_z| near the wall (r > 0.6 R) / near the axis (r < 0.3 R) for "
+             "R/2 < z < 1.5 R in the middle CG frame (0: funnel, 1: mass flow); agrees if, for more than half of the "
+             "(shape, D) with CG files at f = 0 and f > 0, the fastest rotation has the larger index";
+    std::map<std::pair<std::string, double>, std::map<double, double>> groups;
+    for (const MassFlowIndex& m : c.fields.mass_flow) groups[{m.shape, m.orifice_mm}][m.rotation_hz] = m.index;
+    int yes = 0, total = 0;
+    for (const auto& [key, by_f] : groups) {
+        if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
+        ++total;
+        const double rest = by_f.begin()->second, fast = by_f.rbegin()->second;
+        yes += fast > rest;
+        j.value += (j.value.empty() ? "" : "; ") + key.first + ", D = " + g4(key.second) + ": " + fixed(rest, 2) + " → " +
+                   fixed(fast, 2) + " (" + g4(by_f.rbegin()->first) + " Hz)";
+    }
+    if (total == 0) return j.value = "needs CG field files (artifact 'cg_fields') at f = 0 and f > 0", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+
+// The area under |a_eff/g| over z/D (trapezoids over the profile's bins).
+double aeff_area(const AeffCurve& a) {
+    double s = 0;
+    for (std::size_t i = 1; i < a.z_over_d.size(); ++i)
+        s += 0.5 * (std::abs(a.a_over_g[i]) + std::abs(a.a_over_g[i - 1])) * (a.z_over_d[i] - a.z_over_d[i - 1]);
+    return s;
+}
+
+// f = 0 and the rotating profile of Fig. 10 (0.32 Hz, else the slowest) of a (shape, D).
+std::pair<const AeffCurve*, const AeffCurve*> rest_and_rotating(const Context& c, const std::string& shape, double D) {
+    const AeffCurve* rest = nullptr;
+    const AeffCurve* rotating = nullptr;
+    for (const AeffCurve& a : c.s.aeff) {
+        if (a.shape != shape || a.orifice_mm != D) continue;
+        if (same_value(a.rotation_hz, 0.0)) rest = &a;
+        else if (!rotating || same_value(a.rotation_hz, 0.32) ||
+                 (!same_value(rotating->rotation_hz, 0.32) && a.rotation_hz < rotating->rotation_hz))
+            rotating = &a;
+    }
+    return {rest, rotating};
+}
+
+// The spheres' a_eff changes less under rotation than the rods' (Fig. 10 inset).
+Judgement aeff_change_smaller_for_spheres(const Context& c) {
+    Judgement j;
+    j.rule = "relative change of the area under |a_eff/g| between f = 0 and the rotating profile of Fig. 10, "
+             "|A_rot - A_0| / A_0; agrees if its mean over the spheres' (D) is below its mean over the rods' (shape, D); "
+             "needs both";
+    double sphere_sum = 0, rod_sum = 0;
+    int spheres = 0, rods = 0;
+    std::set<std::pair<std::string, double>> groups;
+    for (const AeffCurve& a : c.s.aeff) groups.insert({a.shape, a.orifice_mm});
+    for (const auto& [shape, D] : groups) {
+        const auto [rest, rotating] = rest_and_rotating(c, shape, D);
+        if (!rest || !rotating || !(aeff_area(*rest) > 0)) continue;
+        const double change = std::abs(aeff_area(*rotating) - aeff_area(*rest)) / aeff_area(*rest);
+        if (c.is_sphere(shape)) sphere_sum += change, ++spheres;
+        else if (c.is_rod(shape)) rod_sum += change, ++rods;
+    }
+    if (spheres == 0 || rods == 0) return j.value = "needs a_eff profiles at f = 0 and under rotation of spheres and of rods", j;
+    j.value = "spheres " + percent(sphere_sum / spheres) + " (" + std::to_string(spheres) + "), rods " + percent(rod_sum / rods) +
+              " (" + std::to_string(rods) + ")";
+    j.verdict = sphere_sum / spheres < rod_sum / rods ? Verdict::agrees : Verdict::disagrees;
+    return j;
+}
+
+// Rod (shape, D) groups with orifice data of q at f = 0 and at least two rotations.
+std::vector<std::tuple<std::string, double, std::vector<double>>> rod_curves_of(const Context& c, const std::string& q) {
+    std::vector<std::tuple<std::string, double, std::vector<double>>> out;
+    for (const auto& [shape, D] : rod_orifice_groups(c)) {
+        const auto fs = orifice_frequencies(c, shape, D, q);
+        if (fs.size() >= 3 && same_value(fs.front(), 0.0)) out.emplace_back(shape, D, fs);
+    }
+    return out;
+}
+
+Judgement orifice_s_drops_then_rises(const Context& c) {
+    Judgement j;
+    j.rule = "agrees if, for more than half of the rod (shape, D) with <S> at f = 0 and at least two rotations, <S> at "
+             "the slowest rotation is below <S>(0) and <S> at the fastest is above the smallest <S> under rotation";
+    int yes = 0, total = 0;
+    for (const auto& [shape, D, fs] : rod_curves_of(c, "S")) {
+        const double s0 = orifice_value(c, shape, D, 0.0, "S")->mean, s1 = orifice_value(c, shape, D, fs[1], "S")->mean;
+        const double top = orifice_value(c, shape, D, fs.back(), "S")->mean;
+        double lowest = s1;
+        for (std::size_t k = 1; k < fs.size(); ++k) lowest = std::min(lowest, orifice_value(c, shape, D, fs[k], "S")->mean);
+        ++total;
+        yes += s1 < s0 && top > lowest;
+        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + fixed(s0, 3) + " → " + fixed(s1, 3) +
+                   " (" + g4(fs[1]) + " Hz) → " + fixed(top, 3) + " (" + g4(fs.back()) + " Hz)";
+    }
+    if (total == 0) return j.value = "no rod <S> at f = 0 and two or more rotations", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+// Pearson correlation of two equally long lists (0 when either is constant).
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+    double ma = 0, mb = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
+    ma /= a.size(), mb /= b.size();
+    double ab = 0, aa = 0, bb = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) ab += (a[i] - ma) * (b[i] - mb), aa += (a[i] - ma) * (a[i] - ma), bb += (b[i] - mb) * (b[i] - mb);
+    return aa > 0 && bb > 0 ? ab / std::sqrt(aa * bb) : 0.0;
+}
+
+Judgement orifice_pk_follows_q(const Context& c) {
+    Judgement j;
+    j.rule = "<p_k> = -Tr<sigma_k> >= 0; agrees if, for more than half of the rod (shape, D) with <p_k> and Q at three "
+             "or more common f, the correlation of <p_k>(f) with Q(f) over those f is positive";
+    int yes = 0, total = 0;
+    for (const auto& [shape, D] : rod_orifice_groups(c)) {
+        std::vector<double> pk, q;
+        for (double f : orifice_frequencies(c, shape, D, "p_k"))
+            if (const FlowPoint* p = c.s.point(shape, D, f); p && p->q_kg_s.valid())
+                pk.push_back(orifice_value(c, shape, D, f, "p_k")->mean), q.push_back(p->q_kg_s.mean);
+        if (pk.size() < 3) continue;
+        const double r = correlation(pk, q);
+        ++total;
+        yes += r > 0;
+        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f)";
+    }
+    if (total == 0) return j.value = "no rod (shape, D) with <p_k> and Q at three frequencies", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+Judgement orifice_ott_low_and_growing(const Context& c) {
+    Judgement j;
+    j.rule = "agrees if, for more than half of the rod (shape, D) with orifice averages at f = 0 and under rotation, "
+             "<O_tt>(0) is below <O_zz>(0) (low magnitude) and <O_tt> at the fastest rotation is above <O_tt>(0)";
+    int yes = 0, total = 0;
+    for (const auto& [shape, D] : rod_orifice_groups(c)) {
+        const auto fs = orifice_frequencies(c, shape, D, "O_tt");
+        if (fs.size() < 2 || !same_value(fs.front(), 0.0)) continue;
+        const SeedMean* zz = orifice_value(c, shape, D, 0.0, "O_zz");
+        if (!zz) continue;
+        const double t0 = orifice_value(c, shape, D, 0.0, "O_tt")->mean, top = orifice_value(c, shape, D, fs.back(), "O_tt")->mean;
+        ++total;
+        yes += t0 < zz->mean && top > t0;
+        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": O_tt " + fixed(t0, 3) + " → " + fixed(top, 3) +
+                   " (" + g4(fs.back()) + " Hz), O_zz(0) " + fixed(zz->mean, 3);
+    }
+    if (total == 0) return j.value = "no rod orifice averages at f = 0 and under rotation", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+Judgement flat_top_surface(const Context& c) {
+    const double flat = c.number("tolerance", 0.05);
+    Judgement j;
+    j.rule = "top surface from the maps' middle frame: the height where phi falls through 0.25; depression = mean "
+             "height at 0.6 R < r < 0.9 R minus that at r < 0.3 R, over R. Agrees if, for more than half of the "
+             "(shape, D, f > 0) with a surface at f = 0 too, |depression| is below that at f = 0 or below " + g4(flat);
+    std::map<std::pair<std::string, double>, std::map<double, double>> groups;
+    for (const SurfaceShape& s : c.fields.surfaces) groups[{s.shape, s.orifice_mm}][s.rotation_hz] = s.depression_over_r;
+    int yes = 0, total = 0;
+    for (const auto& [key, by_f] : groups) {
+        if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
+        const double rest = std::abs(by_f.begin()->second);
+        j.value += (j.value.empty() ? "" : "; ") + key.first + ", D = " + g4(key.second) + ": " + fixed(by_f.begin()->second, 3);
+        for (auto it = std::next(by_f.begin()); it != by_f.end(); ++it) {
+            ++total;
+            yes += std::abs(it->second) < rest || std::abs(it->second) < flat;
+            j.value += " → " + fixed(it->second, 3) + " (" + g4(it->first) + " Hz)";
+        }
+    }
+    if (total == 0) return j.value = "needs field maps (CG or run files) at f = 0 and f > 0", j;
+    j.verdict = majority(yes, total);
+    return j;
+}
+
+}  // namespace
+
+void add_field_rules(std::map<std::string, Rule>& t) {
+    t["orifice_vz_drops"] = orifice_vz_drops;
+    t["orifice_phi_rises_at_larger_f"] = orifice_phi_rises;
+    t["orifice_ozz_drops"] = orifice_ozz_drops;
+    t["orifice_orr_rises"] = orifice_orr_rises;
+    t["orifice_s_drops_then_rises"] = orifice_s_drops_then_rises;
+    t["orifice_pk_follows_q"] = orifice_pk_follows_q;
+    t["orifice_ott_low_and_growing"] = orifice_ott_low_and_growing;
+    t["acceleration_region_shrinks"] = acceleration_region_shrinks;
+    t["aeff_change_smaller_for_spheres"] = aeff_change_smaller_for_spheres;
+    t["funnel_to_mass_flow"] = funnel_to_mass_flow;
+    t["flat_top_surface"] = flat_top_surface;
+}
+
+}  // namespace silo::reports::claim_rules

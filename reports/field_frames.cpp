@@ -1,0 +1,270 @@
+#include "reports/field_frames.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/coarse_graining.hpp"
+#include "analysis/run_snapshots.hpp"
+#include "engine/io/run_file.hpp"
+
+namespace silo::reports {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// HDF5 prints its error stack to stderr by default; a missing dataset is an ordinary outcome
+// here, reported as an exception, so the printing is off while this file reads.
+class QuietHdf5 {
+public:
+    QuietHdf5() {
+        H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    }
+    ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+    QuietHdf5(const QuietHdf5&) = delete;
+    QuietHdf5& operator=(const QuietHdf5&) = delete;
+
+private:
+    H5E_auto2_t func_ = nullptr;
+    void* data_ = nullptr;
+};
+
+// Closes an HDF5 handle on scope exit; a negative id throws.
+class Handle {
+public:
+    Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
+        if (id_ < 0) throw std::runtime_error("CG file: cannot open " + what);
+    }
+    ~Handle() { close_(id_); }
+    Handle(const Handle&) = delete;
+    Handle& operator=(const Handle&) = delete;
+    operator hid_t() const { return id_; }
+
+private:
+    hid_t id_;
+    herr_t (*close_)(hid_t);
+};
+
+std::vector<double> read_doubles(hid_t file, const std::string& path, std::size_t expected) {
+    const Handle set(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose, path);
+    const Handle space(H5Dget_space(set), H5Sclose, path + " (dataspace)");
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    if (n < 0 || (expected && static_cast<std::size_t>(n) != expected))
+        throw std::runtime_error("CG file: " + path + " has " + std::to_string(n) + " values, expected " +
+                                 std::to_string(expected));
+    std::vector<double> values(static_cast<std::size_t>(n));
+    if (H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+        throw std::runtime_error("CG file: cannot read " + path);
+    return values;
+}
+
+double read_double_attribute(hid_t object, const char* name, double fallback) {
+    if (H5Aexists(object, name) <= 0) return fallback;
+    const Handle attribute(H5Aopen(object, name, H5P_DEFAULT), H5Aclose, name);
+    double v = fallback;
+    if (H5Aread(attribute, H5T_NATIVE_DOUBLE, &v) < 0) return fallback;
+    return v;
+}
+
+std::string frame_group(int k) {
+    char b[32];
+    std::snprintf(b, sizeof b, "/frame_%04d", k);
+    return b;
+}
+
+// A frame of the file with the window it averaged.
+struct FileFrame {
+    CgFrame frame;
+    double first = 0.0, last = 0.0;
+};
+
+std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>& wanted, CgFile& grid) {
+    QuietHdf5 quiet;
+    if (!fs::is_regular_file(path)) throw std::runtime_error("CG file " + path.string() + " does not exist");
+    const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path.string());
+    grid.r = read_doubles(file, "/grid/r", 0);
+    grid.z = read_doubles(file, "/grid/z", 0);
+    grid.frame_count = 0;
+    while (H5Lexists(file, frame_group(grid.frame_count).c_str() + 1, H5P_DEFAULT) > 0) ++grid.frame_count;
+    std::vector<int> indices = wanted;
+    if (indices.empty())
+        for (int k = 0; k < grid.frame_count; ++k) indices.push_back(k);
+    const std::size_t nodes = grid.r.size() * grid.z.size();
+    std::vector<FileFrame> out;
+    std::set<int> done;
+    for (int k : indices) {
+        if (k < 0) k += grid.frame_count;
+        if (k < 0 || k >= grid.frame_count || !done.insert(k).second) continue;
+        const std::string g = frame_group(k);
+        const Handle group(H5Gopen2(file, g.c_str(), H5P_DEFAULT), H5Gclose, g);
+        FileFrame f;
+        f.frame.time = read_double_attribute(group, "time", 0.0);
+        f.first = read_double_attribute(group, "time_first", f.frame.time);
+        f.last = read_double_attribute(group, "time_last", f.frame.time);
+        f.frame.source = "CG file";
+        f.frame.phi = read_doubles(file, g + "/packing_fraction", nodes);
+        f.frame.v_r = read_doubles(file, g + "/velocity_r", nodes);
+        f.frame.v_z = read_doubles(file, g + "/velocity_z", nodes);
+        f.frame.o_zz = read_doubles(file, g + "/orientation_zz", nodes);
+        f.frame.s = read_doubles(file, g + "/nematic_order", nodes);
+        out.push_back(std::move(f));
+    }
+    return out;
+}
+
+CgFrame frame_of(const analysis::CgFields& f, double time) {
+    CgFrame out;
+    out.time = time;
+    out.source = "run file";
+    const analysis::CgGrid& g = f.grid;
+    for (int iz = 0; iz < g.nz; ++iz)
+        for (int ir = 0; ir < g.nr; ++ir) {
+            const int n = g.index(ir, iz);
+            out.phi.push_back(f.packing_fraction[n]);
+            out.v_r.push_back(f.velocity[n](0));
+            out.v_z.push_back(f.velocity[n](2));
+            out.o_zz.push_back(f.orientation[n](2, 2));
+            out.s.push_back(f.nematic_order[n]);
+        }
+    return out;
+}
+
+// Frames coarse grained from the run file's snapshots, on the CG file's grid when there is one
+// (so that every panel of a figure shares it), else on the campaign's default grid.
+std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vector<double>& times, double h, CgFile& grid) {
+    RunFileReader reader(path.string());
+    const ParticleAttributes particle = reader.particle();
+    const nlohmann::json config = nlohmann::json::parse(reader.config_json(), nullptr, false);
+    const std::vector<double> snapshot_times = reader.snapshot_times();
+    if (snapshot_times.empty()) return {};
+    analysis::CgOptions cg;
+    cg.d_star = particle.equivalent_diameter;
+    if (!grid.r.empty() && grid.r.size() > 1 && grid.z.size() > 1) {
+        const double dr = grid.r[1] - grid.r[0], dz = grid.z[1] - grid.z[0];
+        cg.grid = {static_cast<int>(grid.r.size()), static_cast<int>(grid.z.size()), grid.r.back() + 0.5 * dr,
+                   grid.z.front() - 0.5 * dz, grid.z.back() + 0.5 * dz};
+    } else {
+        cg.grid.r_max = config.is_object() && config.contains("silo") ? 0.5 * config["silo"].value("diameter", 0.19) : 0.095;
+        double top = 0.0;
+        for (const Vec3& x : reader.snapshot(0).position) top = std::max(top, x.z);
+        cg.grid.z_max = top + particle.half_axis + particle.radius + 2.0 * particle.equivalent_diameter;
+        grid.r.clear();
+        grid.z.clear();
+        for (int ir = 0; ir < cg.grid.nr; ++ir) grid.r.push_back(cg.grid.r(ir));
+        for (int iz = 0; iz < cg.grid.nz; ++iz) grid.z.push_back(cg.grid.z(iz));
+    }
+    std::vector<analysis::CgAverager> sums(times.size(), analysis::CgAverager(cg));
+    analysis::CoarseGrainer grain(cg);
+    analysis::CgFields fields;
+    for (std::size_t k = 0; k < snapshot_times.size(); ++k) {
+        std::vector<std::size_t> windows;
+        for (std::size_t w = 0; w < times.size(); ++w)
+            if (snapshot_times[k] >= times[w] - h && snapshot_times[k] < times[w] + h) windows.push_back(w);
+        if (windows.empty()) continue;
+        grain(analysis::to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, false), fields);
+        for (std::size_t w : windows) sums[w].add(fields);
+    }
+    std::vector<CgFrame> out(times.size());
+    for (std::size_t w = 0; w < times.size(); ++w)
+        // An instant the run did not reach has no frame, even if its window began before the end.
+        if (sums[w].count() > 0 && times[w] <= snapshot_times.back()) out[w] = frame_of(sums[w].result(), times[w]);
+    return out;
+}
+
+}  // namespace
+
+CgFile read_cg_file(const fs::path& path, const std::vector<int>& frames) {
+    CgFile out;
+    for (FileFrame& f : read_frames(path, frames, out)) out.frames.push_back(std::move(f.frame));
+    return out;
+}
+
+CgFile frames_at(const FrameSources& sources, const std::vector<double>& times, double h) {
+    CgFile out;
+    std::vector<FileFrame> in_file;
+    if (sources.cg_file) in_file = read_frames(*sources.cg_file, {}, out);
+    if (times.empty()) {
+        for (FileFrame& f : in_file) out.frames.push_back(std::move(f.frame));
+        return out;
+    }
+    // A file frame serves an instant when it is centred on it and spans about its window.
+    std::vector<std::optional<CgFrame>> found(times.size());
+    std::vector<double> missing;
+    for (std::size_t w = 0; w < times.size(); ++w) {
+        for (const FileFrame& f : in_file)
+            if (std::abs(0.5 * (f.first + f.last) - times[w]) <= 0.2 * h && f.last - f.first <= 2 * h &&
+                f.last - f.first >= 1.5 * h) {
+                found[w] = f.frame;
+                found[w]->time = times[w];
+            }
+        if (!found[w]) missing.push_back(times[w]);
+    }
+    if (!missing.empty() && sources.run_file) {
+        const std::vector<CgFrame> computed = frames_from_run_file(*sources.run_file, missing, h, out);
+        for (std::size_t w = 0, m = 0; w < times.size(); ++w)
+            if (!found[w] && !computed[m++].phi.empty()) found[w] = computed[m - 1];
+    }
+    for (auto& f : found)
+        if (f) out.frames.push_back(std::move(*f));
+    if (out.r.empty() || out.z.empty()) throw std::runtime_error("no CG file and no run file to coarse grain");
+    return out;
+}
+
+double grid_radius(const CgFile& file) {
+    if (file.r.empty()) return 0.0;
+    return file.r.back() + 0.5 * (file.r.size() > 1 ? file.r[1] - file.r[0] : file.r[0]);
+}
+
+double mass_flow_index(const CgFile& file, const CgFrame& frame) {
+    if (file.r.empty() || file.z.empty()) return 0.0;
+    const double R = grid_radius(file);
+    double wall = 0, wall_w = 0, axis = 0, axis_w = 0;
+    for (std::size_t iz = 0; iz < file.z.size(); ++iz) {
+        if (file.z[iz] < 0.5 * R || file.z[iz] > 1.5 * R) continue;
+        for (std::size_t ir = 0; ir < file.r.size(); ++ir) {
+            const std::size_t n = iz * file.r.size() + ir;
+            const double w = frame.phi[n] * file.r[ir];  // phi dV, dV ~ r dr dz
+            if (file.r[ir] > 0.6 * R) wall += w * std::abs(frame.v_z[n]), wall_w += w;
+            else if (file.r[ir] < 0.3 * R) axis += w * std::abs(frame.v_z[n]), axis_w += w;
+        }
+    }
+    if (wall_w <= 0 || axis_w <= 0 || axis <= 0) return 0.0;
+    return (wall / wall_w) / (axis / axis_w);
+}
+
+TopSurface top_surface(const CgFile& file, const CgFrame& frame, double threshold) {
+    TopSurface t;
+    const std::size_t nr = file.r.size(), nz = file.z.size();
+    t.height.assign(nr, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t ir = 0; ir < nr; ++ir)
+        for (std::size_t iz = nz; iz-- > 1;) {
+            const double above = frame.phi[iz * nr + ir], below = frame.phi[(iz - 1) * nr + ir];
+            if (above < threshold && below >= threshold) {
+                t.height[ir] = file.z[iz - 1] + (below - threshold) / (below - above) * (file.z[iz] - file.z[iz - 1]);
+                break;
+            }
+        }
+    const double R = grid_radius(file);
+    double outer = 0, inner = 0;
+    int n_outer = 0, n_inner = 0;
+    for (std::size_t ir = 0; ir < nr; ++ir) {
+        if (!std::isfinite(t.height[ir])) continue;
+        if (file.r[ir] < 0.3 * R) inner += t.height[ir], ++n_inner;
+        else if (file.r[ir] > 0.6 * R && file.r[ir] < 0.9 * R) outer += t.height[ir], ++n_outer;
+    }
+    if (n_inner == 0 || n_outer == 0) return t;
+    t.found = true;
+    t.depression = outer / n_outer - inner / n_inner;
+    return t;
+}
+
+}  // namespace silo::reports

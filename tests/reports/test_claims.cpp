@@ -1,0 +1,258 @@
+// Each claim rule on summaries built by hand to agree, to disagree, and to lack the data: the
+// verdicts follow from the numbers put in, worked out here independently of the rules' code.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <initializer_list>
+#include <map>
+#include <string>
+
+#include "reports/claims.hpp"
+
+namespace silo::reports {
+namespace {
+
+CampaignSummary campaign() {
+    CampaignSummary s;
+    ShapeInfo sphere{"sphere", 1.0, true, 9.9, 9.9, 9.9};
+    ShapeInfo rod{"rod3.3", 3.3, false, 6.06, 20.0, 9.97};
+    ShapeInfo long_rod{"rod4", 4.0, false, 5.0, 20.0, 8.83};
+    s.data.shapes = {sphere, rod, long_rod};
+    return s;
+}
+
+SeedMean value(double v) {
+    SeedMean m;
+    m.n = 1;
+    m.mean = v;
+    return m;
+}
+
+// Q (g/s) at (shape, D, f), one finished seed, continuous unless said otherwise.
+void point(CampaignSummary& s, const std::string& shape, double D, double f, double q_g_s, bool continuous = true) {
+    FlowPoint p;
+    p.shape = shape, p.orifice_mm = D, p.rotation_hz = f;
+    p.planned = p.finished = 1;
+    p.continuous = continuous;
+    p.q_kg_s = value(1e-3 * q_g_s);
+    s.points.push_back(p);
+}
+
+// A Q(f) curve from its points (all at one (shape, D), f ascending from 0), as drop_and_rise makes it.
+void curve(CampaignSummary& s, const std::string& shape, double D, std::initializer_list<std::pair<double, double>> f_q,
+           bool continuous = true) {
+    DropRise d;
+    d.shape = shape, d.orifice_mm = D;
+    double q_min = INFINITY;
+    for (const auto& [f, q] : f_q) {
+        point(s, shape, D, f, q, continuous);
+        if (f == 0) d.q0 = value(q);
+        if (q < q_min) q_min = q, d.f_min = f;
+        d.f_top = f, d.q_top = value(q);
+    }
+    d.q_min = value(q_min);
+    d.drop = value(q_min / d.q0.mean);
+    d.rise = value(d.q_top.mean / q_min);
+    s.curves.push_back(d);
+}
+
+void orifice(CampaignSummary& s, const std::string& shape, double D, double f, std::map<std::string, double> q) {
+    OrificePoint p;
+    p.shape = shape, p.orifice_mm = D, p.rotation_hz = f;
+    for (const auto& [k, v] : q) p.quantities[k] = value(v);
+    s.orifice.push_back(p);
+}
+
+void aeff(CampaignSummary& s, const std::string& shape, double D, double f, std::vector<double> a) {
+    AeffCurve c;
+    c.shape = shape, c.orifice_mm = D, c.rotation_hz = f, c.seeds = 1;
+    for (std::size_t i = 0; i < a.size(); ++i) c.z_over_d.push_back(0.5 * i);
+    c.a_over_g = std::move(a);
+    s.aeff.push_back(c);
+}
+
+void exponential_fit(CampaignSummary& s, const std::string& shape, double f, double kappa, double error) {
+    ShapeFits fits;
+    fits.shape = shape, fits.rotation_hz = f, fits.points = 4;
+    fits.exponential.ok = true;
+    fits.exponential.parameters = {{"A", 1.0, 0.1}, {"kappa", kappa, error}};
+    s.fits.push_back(fits);
+}
+
+Verdict judge(const CampaignSummary& s, const std::string& id, const FieldFigureResult& fields = {}) {
+    nlohmann::json reference = builtin_paper_claims();
+    nlohmann::json only = nlohmann::json::array();
+    for (const auto& c : reference["claims"])
+        if (c["id"] == id) only.push_back(c);
+    EXPECT_EQ(only.size(), 1u) << id << " is not a built-in claim";
+    reference["claims"] = only;
+    const auto results = judge_claims(reference, s, fields);
+    EXPECT_EQ(results.size(), 1u);
+    EXPECT_EQ(results.front().rule.find("no rule"), std::string::npos) << id;
+    return results.empty() ? Verdict::not_enough_data : results.front().verdict;
+}
+
+TEST(Claims, KappaOfTheSimulationIsJudgedAgainstThePapersSimulationValue) {
+    CampaignSummary s = campaign();
+    EXPECT_EQ(judge(s, "kappa_sim"), Verdict::not_enough_data);
+    exponential_fit(s, "rod3.3", 0.32, 0.086, 0.004);
+    exponential_fit(s, "rod4", 0.32, 0.082, 0.004);  // mean 0.084: the paper's own value
+    EXPECT_EQ(judge(s, "kappa_sim"), Verdict::agrees);
+    // The experiment's 0.13 is not the simulation's target: without measured points, no verdict.
+    EXPECT_EQ(judge(s, "kappa_exp"), Verdict::not_enough_data);
+    CampaignSummary far = campaign();
+    exponential_fit(far, "rod3.3", 0.32, 0.13, 0.004);
+    exponential_fit(far, "rod4", 0.32, 0.13, 0.004);  // 55 % above 0.084, far beyond 20 % and two errors
+    EXPECT_EQ(judge(far, "kappa_sim"), Verdict::disagrees);
+}
+
+TEST(Claims, KappaOfTheExperimentIsJudgedOnTheMeasuredPoints) {
+    for (double kappa : {0.13, 0.084}) {
+        CampaignSummary s = campaign();
+        for (double D : {20.0, 25.0, 30.0, 35.0}) s.experiment.push_back({"rod3.3", D, 0.32, 2.0 * std::exp(kappa * D), 0.0});
+        // Q = 2 exp(kappa D) exactly: the fit returns kappa; 0.084 is 35 % below 0.13.
+        EXPECT_EQ(judge(s, "kappa_exp"), kappa == 0.13 ? Verdict::agrees : Verdict::disagrees) << kappa;
+    }
+}
+
+TEST(Claims, RotationLowersQForEveryRodCurve) {
+    CampaignSummary s = campaign();
+    curve(s, "sphere", 40, {{0, 100}, {0.32, 105}});  // spheres are not asked
+    EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::not_enough_data);
+    curve(s, "rod3.3", 30, {{0, 50}, {0.32, 25}, {1.28, 30}});
+    curve(s, "rod4", 30, {{0, 40}, {0.32, 39}, {1.28, 45}});
+    EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::agrees);
+    curve(s, "rod4", 36, {{0, 60}, {0.32, 61}, {1.28, 70}});  // one curve that never drops
+    EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::disagrees);
+}
+
+TEST(Claims, NematicOrderDropsThenRises) {
+    CampaignSummary s = campaign();
+    orifice(s, "rod3.3", 60, 0, {{"S", 0.60}});
+    orifice(s, "rod3.3", 60, 0.32, {{"S", 0.50}});
+    EXPECT_EQ(judge(s, "orifice_s_drops_then_rises"), Verdict::not_enough_data);  // two f only
+    orifice(s, "rod3.3", 60, 1.28, {{"S", 0.55}});
+    EXPECT_EQ(judge(s, "orifice_s_drops_then_rises"), Verdict::agrees);
+    CampaignSummary rising = campaign();
+    for (auto [f, S] : {std::pair{0.0, 0.60}, {0.32, 0.65}, {1.28, 0.70}}) orifice(rising, "rod3.3", 60, f, {{"S", S}});
+    EXPECT_EQ(judge(rising, "orifice_s_drops_then_rises"), Verdict::disagrees);
+}
+
+TEST(Claims, KineticPressureFollowsQ) {
+    for (bool follows : {true, false}) {
+        CampaignSummary s = campaign();
+        curve(s, "rod3.3", 60, {{0, 100}, {0.32, 50}, {1.28, 60}});
+        // p_k >= 0 (the report's convention): high where Q is high, or the reverse.
+        const double pk[] = {follows ? 3.0 : 1.0, follows ? 1.0 : 3.0, 2.0};
+        int k = 0;
+        for (double f : {0.0, 0.32, 1.28}) orifice(s, "rod3.3", 60, f, {{"p_k", pk[k++]}});
+        EXPECT_EQ(judge(s, "orifice_pk_follows_q"), follows ? Verdict::agrees : Verdict::disagrees);
+    }
+    EXPECT_EQ(judge(campaign(), "orifice_pk_follows_q"), Verdict::not_enough_data);
+}
+
+TEST(Claims, TangentialOrientationLowAndGrowing) {
+    for (double top : {0.15, 0.08}) {
+        CampaignSummary s = campaign();
+        orifice(s, "rod3.3", 60, 0, {{"O_tt", 0.10}, {"O_zz", 0.5}});
+        orifice(s, "rod3.3", 60, 1.28, {{"O_tt", top}, {"O_zz", 0.4}});
+        EXPECT_EQ(judge(s, "orifice_ott_low_and_growing"), top > 0.10 ? Verdict::agrees : Verdict::disagrees);
+    }
+    EXPECT_EQ(judge(campaign(), "orifice_ott_low_and_growing"), Verdict::not_enough_data);
+}
+
+TEST(Claims, SpheresChangeTheirAccelerationLessThanRods) {
+    // Areas (trapezoids, bins 0.5 apart): {-1, -0.5, -0.1} -> 0.55; {-1, -0.2, 0} -> 0.35.
+    const std::vector<double> rest{-1, -0.5, -0.1}, shrunk{-1, -0.2, 0}, almost{-1, -0.45, -0.1};
+    for (bool spheres_steady : {true, false}) {
+        CampaignSummary s = campaign();
+        aeff(s, "rod3.3", 60, 0, rest);
+        aeff(s, "rod3.3", 60, 0.32, spheres_steady ? shrunk : almost);
+        aeff(s, "sphere", 60, 0, rest);
+        aeff(s, "sphere", 60, 0.32, spheres_steady ? almost : shrunk);
+        EXPECT_EQ(judge(s, "aeff_change_smaller_for_spheres"), spheres_steady ? Verdict::agrees : Verdict::disagrees);
+    }
+    CampaignSummary rods_only = campaign();
+    aeff(rods_only, "rod3.3", 60, 0, rest);
+    aeff(rods_only, "rod3.3", 60, 0.32, shrunk);
+    EXPECT_EQ(judge(rods_only, "aeff_change_smaller_for_spheres"), Verdict::not_enough_data);
+}
+
+TEST(Claims, TopSurfaceFlattensUnderRotation) {
+    const CampaignSummary s = campaign();
+    FieldFigureResult fields;
+    EXPECT_EQ(judge(s, "flat_top_surface", fields), Verdict::not_enough_data);
+    fields.surfaces = {{"rod3.3", 54, 0, 0.20}, {"rod3.3", 54, 0.32, 0.01}, {"rod3.3", 54, 1.28, -0.02}};
+    EXPECT_EQ(judge(s, "flat_top_surface", fields), Verdict::agrees);
+    fields.surfaces = {{"rod3.3", 54, 0, 0.10}, {"rod3.3", 54, 0.32, 0.25}, {"rod3.3", 54, 1.28, 0.3}};
+    EXPECT_EQ(judge(s, "flat_top_surface", fields), Verdict::disagrees);
+}
+
+TEST(Claims, ExperimentRotationHalvesTheContinuousFlowThenStaysFlat) {
+    CampaignSummary s = campaign();
+    curve(s, "rod3.3", 60, {{0, 100}, {0.32, 40}, {1.28, 45}});  // drop 57.5 %, spread 12.5 %
+    EXPECT_EQ(judge(s, "exp_rotation_lowers_rod_flow_by_half"), Verdict::agrees);
+    EXPECT_EQ(judge(s, "exp_rate_hardly_depends_on_rotation"), Verdict::agrees);
+    CampaignSummary weak = campaign();
+    curve(weak, "rod3.3", 60, {{0, 100}, {0.32, 70}, {1.28, 95}});  // drop 17.5 %, spread 36 %
+    EXPECT_EQ(judge(weak, "exp_rotation_lowers_rod_flow_by_half"), Verdict::disagrees);
+    EXPECT_EQ(judge(weak, "exp_rate_hardly_depends_on_rotation"), Verdict::disagrees);
+    CampaignSummary clogging = campaign();
+    curve(clogging, "rod3.3", 30, {{0, 10}, {0.32, 4}, {1.28, 5}}, false);  // f = 0 not continuous
+    EXPECT_EQ(judge(clogging, "exp_rotation_lowers_rod_flow_by_half"), Verdict::not_enough_data);
+}
+
+TEST(Claims, ExperimentExponentialBelowThreeDiameters) {
+    CampaignSummary s = campaign();
+    // rod3.3: d* = 9.97 mm, so D <= 3.5 d* = 34.9 mm counts.
+    for (double D : {20.0, 25.0, 30.0}) point(s, "rod3.3", D, 0.32, 3.0 * std::exp(0.1 * D));
+    point(s, "rod3.3", 60.0, 0.32, 1.0);  // far above: left out
+    EXPECT_EQ(judge(s, "exp_exponential_below_3_d"), Verdict::agrees);
+    CampaignSummary zigzag = campaign();
+    for (auto [D, q] : {std::pair{20.0, 10.0}, {25.0, 2.0}, {30.0, 10.0}}) point(zigzag, "rod3.3", D, 0.32, q);
+    EXPECT_EQ(judge(zigzag, "exp_exponential_below_3_d"), Verdict::disagrees);
+    CampaignSummary wide = campaign();
+    for (double D : {40.0, 50.0, 60.0}) point(wide, "rod3.3", D, 0.32, D);
+    EXPECT_EQ(judge(wide, "exp_exponential_below_3_d"), Verdict::not_enough_data);
+}
+
+TEST(Claims, ExperimentBottomAlignment) {
+    const CampaignSummary s = campaign();
+    FieldFigureResult fields;
+    EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::not_enough_data);
+    fields.bottom_angles = {{"rod3.3", 40, 0.32, 120, 17.0, 1.0}, {"rod3.3", 40, 1.28, 150, 12.0, 1.0}};
+    EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::agrees);
+    fields.bottom_angles = {{"rod3.3", 40, 0.32, 120, 44.0, 1.0}};  // random orientation
+    EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::disagrees);
+}
+
+// The older rules, each shown to disagree on data built against it.
+TEST(Claims, OlderRulesDisagreeOnCounterexamples) {
+    CampaignSummary s = campaign();
+    curve(s, "rod3.3", 60, {{0, 100}, {0.32, 90}, {1.28, 95}});  // a drop of 10 %, not ~70 %
+    EXPECT_EQ(judge(s, "rods_drop_up_to_70"), Verdict::disagrees);
+    EXPECT_EQ(judge(s, "rods_minimum_at_016_032"), Verdict::agrees);
+    CampaignSummary late = campaign();
+    curve(late, "rod3.3", 60, {{0, 100}, {0.32, 90}, {1.28, 80}});  // minimum at the fastest f
+    EXPECT_EQ(judge(late, "rods_minimum_at_016_032"), Verdict::disagrees);
+    EXPECT_EQ(judge(late, "rods_rise_after_minimum"), Verdict::disagrees);  // Q(f_top)/Q_min = 1
+
+    CampaignSummary o = campaign();
+    orifice(o, "rod3.3", 60, 0, {{"v_z", -0.5}, {"O_zz", 0.5}, {"O_rr", 0.2}});
+    orifice(o, "rod3.3", 60, 0.32, {{"v_z", -0.6}, {"O_zz", 0.6}, {"O_rr", 0.1}});  // all the wrong way
+    EXPECT_EQ(judge(o, "orifice_vz_drops"), Verdict::disagrees);
+    EXPECT_EQ(judge(o, "orifice_ozz_drops"), Verdict::disagrees);
+    EXPECT_EQ(judge(o, "orifice_orr_rises"), Verdict::disagrees);
+
+    CampaignSummary a = campaign();
+    aeff(a, "rod3.3", 60, 0, {-1, -0.2, 0});
+    aeff(a, "rod3.3", 60, 0.32, {-1, -0.5, -0.1});  // the region grows
+    EXPECT_EQ(judge(a, "acceleration_region_shrinks"), Verdict::disagrees);
+
+    FieldFigureResult fields;
+    fields.mass_flow = {{"rod3.3", 54, 0, 0.8}, {"rod3.3", 54, 1.28, 0.3}};
+    EXPECT_EQ(judge(campaign(), "funnel_to_mass_flow", fields), Verdict::disagrees);
+}
+
+}  // namespace
+}  // namespace silo::reports
