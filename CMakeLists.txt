@@ -55,7 +55,7 @@ endif()
 message(STATUS "silo: CUDA backend ${SILO_HAVE_CUDA}")
 
 add_subdirectory(engine)
-foreach(module analysis db campaign reports)
+foreach(module validation analysis db campaign reports)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

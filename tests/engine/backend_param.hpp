@@ -10,6 +10,7 @@
 #include "engine/core/backend.hpp"
 #include "engine/core/config.hpp"
 #include "engine/core/sim_state.hpp"
+#include "validation/setup.hpp"
 
 namespace silo::test {
 
@@ -28,33 +29,11 @@ inline std::unique_ptr<Backend> make_backend_or_skip(const std::string& name, in
         GTEST_SKIP() << "backend " << name << " not available: " << why_;             \
     }
 
-// Paper parameters for the given shape, as a RunParams (walls from `silo`).
-inline RunParams paper_params(ShapeKind shape, double aspect_ratio = 3.3) {
-    RunConfig c;
-    c.particles.shape = shape;
-    c.particles.aspect_ratio = aspect_ratio;
-    return make_run_params(c);
-}
-
-// A state of n particles at rest at the origin, orientation identity (axis +z); the caller
-// places them. Neighbour lists are built by the backend on first advance.
-inline SimState make_state(const RunParams& rp, int n, double skin, double dt = 1e-6) {
-    SimState s;
-    s.runs = {rp};
-    s.dt = dt;
-    s.skin = skin;
-    s.resize(n);
-    for (int i = 0; i < n; ++i) s.axis[i] = body_axis(s.q[i]);
-    return s;
-}
-
-// Recompute the cached axis / omega after the test changed q or L.
-inline void refresh_derived(SimState& s) {
-    for (int i = 0; i < s.size(); ++i) {
-        s.axis[i] = body_axis(s.q[i]);
-        s.omega[i] = angular_velocity(s.axis[i], s.L[i], inertia_of(s.runs[s.run[i]]));
-    }
-}
+// Paper parameters, a state of n particles, the derived axis and omega: the validation checks'
+// own helpers (validation/setup.hpp).
+using validation::make_state;
+using validation::paper_params;
+using validation::refresh_derived;
 
 // Test names end in /cpu or /cuda (filter with --gtest_filter='*/cuda').
 inline std::string backend_name(const ::testing::TestParamInfo<std::string>& info) { return info.param; }

@@ -1,172 +1,32 @@
-// A free symmetric top (rod L/d = 3.3, no gravity, no contacts) against Euler's equations.
-// Body frame (e1, e2, e3 = symmetry axis), I1 = I2 = I_perp, I3 = I_par:
-//   I1 w1' = (I1 - I3) w2 w3,  I1 w2' = (I3 - I1) w3 w1,  w3 = const,
-// so (w1, w2) turns about e3 at Omega_b = w3 (I3 - I1) / I1 (negative for a rod: I3 < I1).
-// In space L is constant and the axis precesses about it at |L| / I1 at a fixed angle.
-// Also: |L| and the kinetic energy 1/2 omega . L conserved, omega consistent with de/dt.
+// A free symmetric top (rod L/d = 3.3) against Euler's equations, and a free sphere keeping its
+// angular velocity: the checks of validation/free_rotation.hpp (its header states the theory),
+// the same rows that `silo selftest` prints. Below them, the small-angle sine and cosine and the
+// cube root the step uses instead of the library's.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
-#include <vector>
 
+#include "tests/common/expect_rows.hpp"
 #include "tests/engine/backend_param.hpp"
-#include "tests/engine/least_squares.hpp"
+#include "validation/free_rotation.hpp"
 
 using namespace silo;
 using namespace silo::test;
+using namespace silo::validation;
 
 namespace {
-
 class Rotation : public ::testing::TestWithParam<std::string> {};
-
-RunParams free_params() {
-    RunParams rp = paper_params(ShapeKind::kSpherocylinder, 3.3);
-    rp.gravity = {0.0, 0.0, 0.0};
-    rp.silo.silo_radius = 100.0;
-    rp.silo.orifice_radius = 0.0;
-    rp.silo.bottom_omega = 0.0;
-    return rp;
-}
-
-// Unwrapped angle sequence.
-double unwrap(double prev_unwrapped, double prev_raw, double raw) {
-    double d = raw - prev_raw;
-    while (d > kPi) d -= 2 * kPi;
-    while (d < -kPi) d += 2 * kPi;
-    return prev_unwrapped + d;
-}
-
-struct Series {
-    std::vector<double> t, body_angle, space_angle, w3, cone_cos, energy, lmag;
-    std::vector<Vec3> L;
-    double max_axis_rate_error = 0.0;  // |de/dt - omega x e| / |omega| (central difference)
-};
-
-Series spin(Backend& backend, double dt, std::int64_t steps, std::int64_t every) {
-    const RunParams rp = free_params();
-    const double I1 = rp.shape.inertia_perpendicular, I3 = rp.shape.inertia_parallel;
-    SimState s = make_state(rp, 1, 0.15 * 2 * rp.shape.radius, dt);
-    s.x[0] = {0.0, 0.0, 1.0};
-    // A generic orientation and body angular velocity w = (30, -20, 50) rad/s.
-    s.q[0] = normalized(Quat{0.9, 0.2, -0.3, 0.25});
-    const Vec3 w_body{30.0, -20.0, 50.0};
-    const Vec3 L_body{I1 * w_body.x, I1 * w_body.y, I3 * w_body.z};
-    s.L[0] = rotate(s.q[0], L_body);
-    refresh_derived(s);
-    backend.upload(s);
-
-    // Space frame around L: u1, u2 perpendicular to L.
-    const Vec3 L0 = s.L[0];
-    const Vec3 lhat = (1.0 / norm(L0)) * L0;
-    Vec3 u1 = cross(lhat, Vec3{1, 0, 0});
-    u1 = (1.0 / norm(u1)) * u1;
-    const Vec3 u2 = cross(lhat, u1);
-
-    Series out;
-    double prev_body_raw = 0, prev_space_raw = 0;
-    for (std::int64_t k = 0; k <= steps; k += every) {
-        if (k > 0) {
-            // Stop one step short to get the axis rate over the sample's last step.
-            backend.advance(every - 1);
-            backend.download(s);
-            const Vec3 e_a = s.axis[0], w_a = s.omega[0];
-            backend.advance(1);
-            backend.download(s);
-            const Vec3 e_b = s.axis[0], w_b = s.omega[0];
-            const Vec3 rate = (1.0 / dt) * (e_b - e_a);
-            const Vec3 mid = cross(0.5 * (w_a + w_b), 0.5 * (e_a + e_b));
-            out.max_axis_rate_error =
-                std::max(out.max_axis_rate_error, norm(rate - mid) / norm(w_b));
-        }
-        const Vec3 e = s.axis[0];
-        const Vec3 w_b = rotate_inverse(s.q[0], s.omega[0]);
-        const double body_raw = std::atan2(w_b.y, w_b.x);
-        const Vec3 ep = e - dot(e, lhat) * lhat;
-        const double space_raw = std::atan2(dot(ep, u2), dot(ep, u1));
-        out.t.push_back(k * dt);
-        out.body_angle.push_back(k == 0 ? body_raw : unwrap(out.body_angle.back(), prev_body_raw, body_raw));
-        out.space_angle.push_back(k == 0 ? space_raw : unwrap(out.space_angle.back(), prev_space_raw, space_raw));
-        prev_body_raw = body_raw;
-        prev_space_raw = space_raw;
-        out.w3.push_back(w_b.z);
-        out.cone_cos.push_back(dot(e, lhat));
-        out.energy.push_back(0.5 * dot(s.omega[0], s.L[0]));
-        out.lmag.push_back(norm(s.L[0]));
-        out.L.push_back(s.L[0]);
-    }
-    return out;
-}
-
-using silo::test::slope;
-
-double max_rel_dev(const std::vector<double>& y) {
-    double worst = 0;
-    for (double v : y) worst = std::max(worst, std::fabs(v - y.front()) / std::fabs(y.front()));
-    return worst;
-}
-
 }  // namespace
 
 TEST_P(Rotation, FreeSymmetricTop) {
     SILO_BACKEND_OR_SKIP(backend, GetParam());
-    const RunParams rp = free_params();
-    const double I1 = rp.shape.inertia_perpendicular, I3 = rp.shape.inertia_parallel;
-    for (double dt : {1e-6, 1e-4}) {
-        const std::int64_t steps = dt < 1e-5 ? 100000 : 2000;  // 0.1 s and 0.2 s
-        const Series sr = spin(*backend, dt, steps, steps / 100);
-        const double w3 = sr.w3.front();
-        const double omega_b = w3 * (I3 - I1) / I1;
-        const double lmag = sr.lmag.front();
-        const double omega_s = lmag / I1;
-        const double body_rate = slope(sr.t, sr.body_angle);
-        const double space_rate = slope(sr.t, sr.space_angle);
-        double l_drift = 0;
-        for (const Vec3& L : sr.L) l_drift = std::max(l_drift, norm(L - sr.L.front()) / lmag);
-        std::printf("dt = %.0e s: body precession %.9f rad/s (Euler %.9f), space precession "
-                    "%.9f rad/s (|L|/I_perp %.9f); max relative drift: L %.1e, energy %.1e, w3 "
-                    "%.1e, cone angle cos %.1e; axis rate vs omega x e %.1e\n",
-                    dt, body_rate, omega_b, space_rate, omega_s, l_drift, max_rel_dev(sr.energy),
-                    max_rel_dev(sr.w3), max_rel_dev(sr.cone_cos), sr.max_axis_rate_error);
-        EXPECT_LT(omega_b, 0.0);  // a rod: I3 < I1, (w1, w2) turns backwards about e3
-        EXPECT_NEAR(body_rate / omega_b, 1.0, 1e-9) << "dt " << dt;
-        EXPECT_NEAR(space_rate / omega_s, 1.0, 1e-9) << "dt " << dt;
-        // L changes only by torques: none. The orientation is rounded once per step (one
-        // quaternion product and normalisation), so quantities that depend on it (L . e, hence
-        // w3, the cone angle and the energy) may drift by up to ~ steps * eps.
-        const double rounding = static_cast<double>(steps) * std::numeric_limits<double>::epsilon();
-        EXPECT_LE(l_drift, 1e-12) << "dt " << dt;
-        EXPECT_LE(max_rel_dev(sr.energy), rounding) << "dt " << dt;
-        EXPECT_LE(max_rel_dev(sr.w3), rounding) << "dt " << dt;
-        EXPECT_LE(max_rel_dev(sr.cone_cos), rounding) << "dt " << dt;
-        // Central difference over one step: error O((|omega| dt)^2).
-        const double wdt = norm(Vec3{30, -20, 50}) * dt;
-        EXPECT_LT(sr.max_axis_rate_error, 1.0 * wdt * wdt + 1e-8) << "dt " << dt;
-        // The precession angles covered must be substantial for the rates to mean something.
-        EXPECT_GT(std::fabs(sr.body_angle.back() - sr.body_angle.front()), 1.0);
-        EXPECT_GT(std::fabs(sr.space_angle.back() - sr.space_angle.front()), 1.0);
-    }
+    expect_all_pass(symmetric_top(*backend, 1e-6, 100000));  // 0.1 s
+    expect_all_pass(symmetric_top(*backend, 1e-4, 2000));    // 0.2 s
 }
 
-// A free sphere (I_par = I_perp) keeps its angular velocity and angular momentum. (Its
-// orientation enters no force and the engine does not integrate it for spheres, so only omega
-// and L are checked.)
 TEST_P(Rotation, FreeSphereKeepsOmega) {
     SILO_BACKEND_OR_SKIP(backend, GetParam());
-    RunParams rp = paper_params(ShapeKind::kSphere);
-    rp.gravity = {0.0, 0.0, 0.0};
-    rp.silo.silo_radius = 100.0;
-    SimState s = make_state(rp, 1, 0.15 * 2 * rp.shape.radius);
-    s.x[0] = {0.0, 0.0, 1.0};
-    const double I = rp.shape.inertia_parallel;
-    const Vec3 w{3.0, 4.0, 12.0};  // |w| = 13 rad/s
-    s.L[0] = I * w;
-    refresh_derived(s);
-    backend->upload(s);
-    backend->advance(100000);
-    backend->download(s);
-    EXPECT_NEAR(norm(s.omega[0] - w), 0.0, 1e-12 * 13.0);
-    EXPECT_NEAR(norm(s.L[0] - I * w), 0.0, 1e-15 * I * 13.0);
-    EXPECT_NEAR(norm(s.x[0] - Vec3{0.0, 0.0, 1.0}), 0.0, 1e-15);
+    expect_all_pass(free_sphere(*backend));
 }
 
 // The small-angle sine and cosine of a time step's rotation (plain + and *, the same bits on

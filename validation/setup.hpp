@@ -1,0 +1,80 @@
+// What every check needs to set up a few particles on a backend: the paper's parameters, walls
+// moved out of the way, a state of n particles, and small fits of time series.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include "engine/core/config.hpp"
+#include "engine/core/sim_state.hpp"
+
+namespace silo::validation {
+
+constexpr double kG = 9.8;
+constexpr double kMu = 0.5;  // the paper's friction coefficient, the default of the config
+
+// Paper parameters for the given shape, as the config's defaults derive them.
+inline RunParams paper_params(ShapeKind shape, double aspect_ratio = 3.3) {
+    RunConfig c;
+    c.particles.shape = shape;
+    c.particles.aspect_ratio = aspect_ratio;
+    return make_run_params(c);
+}
+
+// Side wall far away, closed static bottom, no gravity: free particles high above the bottom.
+inline RunParams free_space_params(ShapeKind shape, double aspect_ratio = 3.3) {
+    RunParams rp = paper_params(shape, aspect_ratio);
+    rp.gravity = {0.0, 0.0, 0.0};
+    rp.silo.silo_radius = 100.0;
+    rp.silo.orifice_radius = 0.0;
+    rp.silo.bottom_omega = 0.0;
+    return rp;
+}
+
+// A state of n particles at rest at the origin, orientation identity (axis +z); the caller
+// places them. Neighbour lists are built by the backend on first advance.
+inline SimState make_state(const RunParams& rp, int n, double skin, double dt = 1e-6) {
+    SimState s;
+    s.runs = {rp};
+    s.dt = dt;
+    s.skin = skin;
+    s.resize(n);
+    for (int i = 0; i < n; ++i) s.axis[i] = body_axis(s.q[i]);
+    return s;
+}
+
+// The usual skin (0.15 d) for particles of these parameters.
+inline double default_skin(const RunParams& rp) { return 0.15 * 2 * rp.shape.radius; }
+
+// Recompute the cached axis and omega after q or L changed.
+inline void refresh_derived(SimState& s) {
+    for (int i = 0; i < s.size(); ++i) {
+        s.axis[i] = body_axis(s.q[i]);
+        s.omega[i] = angular_velocity(s.axis[i], s.L[i], inertia_of(s.runs[s.run[i]]));
+    }
+}
+
+// Slope of the least-squares line through (t[i], y[i]).
+inline double slope(const std::vector<double>& t, const std::vector<double>& y) {
+    double st = 0, sy = 0, stt = 0, sty = 0;
+    const double n = static_cast<double>(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        st += t[i];
+        sy += y[i];
+        stt += t[i] * t[i];
+        sty += t[i] * y[i];
+    }
+    return (n * sty - st * sy) / (n * stt - st * st);
+}
+
+// Continues an unwrapped angle sequence by the raw angle `raw` (in (-pi, pi]).
+inline double unwrap(double prev_unwrapped, double prev_raw, double raw) {
+    double d = raw - prev_raw;
+    while (d > kPi) d -= 2 * kPi;
+    while (d < -kPi) d += 2 * kPi;
+    return prev_unwrapped + d;
+}
+
+inline double degrees(double d) { return d * kPi / 180.0; }
+
+}  // namespace silo::validation

@@ -1,0 +1,26 @@
+// Bit-for-bit comparison of two states: how many values differ, in which field first, and the
+// largest position difference (to say how far apart they are when they are not the same bits).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "engine/core/sim_state.hpp"
+
+namespace silo::validation {
+
+struct StateDifference {
+    std::int64_t values = 0;        // scalars (or list entries) whose bits differ
+    std::string first_field;        // the first field with a difference ("" if none)
+    double max_position = 0.0;      // largest |x_a - x_b| (m) over particles
+};
+
+// Particle fields (x, v, q, L, F, T, status, exits, wall histories) and the step; with
+// `lists`, also the neighbour lists, their histories and the counters (the same backend only:
+// another backend may size its lists differently).
+StateDifference compare_states(const SimState& a, const SimState& b, bool lists);
+
+// "identical" or "3 values differ, first in v, positions up to 1.2e-15 m".
+std::string describe(const StateDifference& d);
+
+}  // namespace silo::validation
