@@ -58,13 +58,13 @@ FrameSources sources_of(const RunData& run, const fs::path& campaign_dir) {
     return s;
 }
 
-// Tic step for the mirrored r axis: ticks at -step, 0, step (1, 2, 2.5 or 5 times a power of
-// ten, at most R), so that the narrow panels carry three readable values in mm.
+// Tic step for the mirrored r axis: ticks at -step, 0, step (1, 2 or 5 times a power of ten, at
+// most 0.8 R so that the values of neighbouring panels do not touch), three values in mm.
 double radius_step(double R_mm) {
-    const double magnitude = std::pow(10.0, std::floor(std::log10(R_mm)));
+    const double limit = 0.8 * R_mm, magnitude = std::pow(10.0, std::floor(std::log10(limit)));
     double best = magnitude;
-    for (double m : {1.0, 2.0, 2.5, 5.0})
-        if (m * magnitude <= R_mm * 1.0001) best = m * magnitude;
+    for (double m : {1.0, 2.0, 5.0})
+        if (m * magnitude <= limit * 1.0001) best = m * magnitude;
     return best;
 }
 
@@ -86,11 +86,14 @@ double colour_top(const std::vector<const CgFrame*>& frames, const std::string& 
     return hi > 0 ? hi : 1.0;
 }
 
-// White streamlines over the speed map: seeds along a horizontal line at 3/4 of the column's
-// height, each traced up to the surface and down to the orifice, mirrored to the left half.
-int add_streamlines(DataBlocks& data, const CgFile& file, const CgFrame& frame, double z_column) {
+// White streamlines over the speed map: seeds along a horizontal line at 3/4 of this frame's
+// column height, each traced up to the surface and down to the orifice, mirrored to the left half.
+int add_streamlines(DataBlocks& data, const CgFile& file, const CgFrame& frame) {
     const analysis::PlaneField field{file.r, file.z, frame.v_r, frame.v_z, frame.phi, 0.1};
     const double R = grid_radius(file);
+    double z_column = 0;
+    for (std::size_t n = 0; n < frame.phi.size(); ++n)
+        if (frame.phi[n] > 0.1) z_column = std::max(z_column, file.z[n / file.r.size()]);
     const auto lines = analysis::streamlines_from_line(field, {0.1 * R, 0.75 * z_column}, {0.9 * R, 0.75 * z_column}, 6);
     if (lines.empty()) return -1;
     const int block = data.begin("streamlines of (v_r, v_z): r (mm), z (mm); one line per paragraph, both halves");
@@ -199,7 +202,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         const int nrows = static_cast<int>(rows.size()), ncols = static_cast<int>(times.size());
         // Room: y tick values and label left, the row's f right, the instants above, the x tick
         // values, label and the horizontal colour bar with its label below.
-        const PanelMargins margins{1.35, 0.5, 2.3, 0.45, 0.2, 0.2};
+        const PanelMargins margins{1.75, 0.55, 2.5, 0.6, 0.2, 0.2};
         const double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
         const double panel_w = (width - margins.left_cm - margins.right_cm - (ncols - 1) * margins.x_spacing_cm) / ncols;
         const double panel_h = panel_w * z_top / (2 * R);
@@ -219,22 +222,24 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                     body += panel_reset();
                     body += "set size ratio -1\nset xrange [" + number_text(-1e3 * R) + ":" + number_text(1e3 * R) + "]\n";
                     body += "set yrange [0:" + number_text(1e3 * z_top) + "]\nset cbrange [" + number_text(lo) + ":" + number_text(hi) + "]\n";
-                    body += "set tics font \",6\" front\nset xtics " + number_text(x_step) + "\nset ytics " + number_text(y_step) + "\n";
+                    body += "set tics font \",6\" front\nset xtics " + number_text(x_step) + "\nset ytics 0, " + number_text(y_step) + ", " +
+                            // no value at the very top: it would touch the 0 of the panel above
+                            number_text(1e3 * z_top - 0.3 * y_step) + "\n";
                     body += row == nrows - 1 ? layout.xlabel("{/:Italic r} (mm)") : "set format x ''\n";
                     body += col == 0 ? layout.ylabel("{/:Italic z} (mm)") : "set format y ''\n";
                     if (row == 0)
                         body += "set label 5 " + gnuplot_quote("{/:Italic t} = " + number_text(times[col]) + " s") +
-                                " at graph 0.5, graph 1.04 center bottom font \",7\"\n";
+                                " at graph 0.5, graph 1 center offset 0, 0.7 font \",7\"\n";
                     if (col == ncols - 1)
                         body += "set label 6 " + gnuplot_quote(number_text(f) + " Hz") +
-                                " at graph 1.08, graph 0.5 center rotate by -90 font \",7\"\n";
+                                " at graph 1, graph 0.5 center rotate by -90 offset 1.3, 0 font \",7\"\n";
                     if (row == nrows - 1 && col == ncols - 1) {
                         // One horizontal colour bar under the whole grid.
                         const double x0 = margins.left_cm / width, w = 1 - (margins.left_cm + margins.right_cm) / width;
                         body += "set colorbox horizontal user origin screen " + number_text(x0 + 0.15 * w) + ", screen " +
-                                number_text(0.85 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
+                                number_text(1.05 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
                                 number_text(0.22 / height) + "\nset cblabel " + gnuplot_quote(q.label) +
-                                " font \",7\" offset 0,0.3\nset cbtics font \",6\" scale 0.5\n";
+                                " font \",7\" offset 0, 0.4\nset cbtics font \",6\" scale 0.5\n";
                         body += "set cbtics " + number_text(nice_step(hi - lo, 4)) + "\n";
                     } else {
                         body += "unset colorbox\n";
@@ -258,7 +263,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                     }
                     std::string plot = "plot data index " + std::to_string(block) + " using 1:2:3 with image notitle";
                     if (quantity == "speed") {
-                        const int lines = add_streamlines(data, file, frame, z_top);
+                        const int lines = add_streamlines(data, file, frame);
                         if (lines >= 0)
                             plot += ", data index " + std::to_string(lines) + " using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle";
                     }

@@ -196,13 +196,14 @@ CgFile frames_at(const FrameSources& sources, const std::vector<double>& times, 
         for (FileFrame& f : in_file) out.frames.push_back(std::move(f.frame));
         return out;
     }
-    // A file frame serves an instant when it is centred on it and spans about its window.
+    // A file frame serves an instant when it is centred on it and its window is no wider than
+    // the one asked for (a file written before time_first / time_last existed has neither, and
+    // is taken at its word).
     std::vector<std::optional<CgFrame>> found(times.size());
     std::vector<double> missing;
     for (std::size_t w = 0; w < times.size(); ++w) {
         for (const FileFrame& f : in_file)
-            if (std::abs(0.5 * (f.first + f.last) - times[w]) <= 0.2 * h && f.last - f.first <= 2 * h &&
-                f.last - f.first >= 1.5 * h) {
+            if (std::abs(0.5 * (f.first + f.last) - times[w]) <= 0.2 * h && f.last - f.first <= 2 * h) {
                 found[w] = f.frame;
                 found[w]->time = times[w];
             }

@@ -102,9 +102,11 @@ std::string key_above(int entries, double width_cm, double& top_cm) {
     top_cm += 0.32 * rows;
     char b[200];
     std::snprintf(b, sizeof b,
-                  "set key at screen 0.5, screen 0.995 center top horizontal maxcols %d maxrows %d Left reverse "
+                  // Vertical with maxrows: gnuplot fills the columns it needs (a horizontal key placed
+                  // `at` a point ignores maxcols).
+                  "set key at screen 0.5, screen 0.995 center top vertical maxrows %d Left reverse "
                   "samplen 1.5 width -1 spacing 0.9 font \",6\"\n",
-                  per_row, rows);
+                  rows);
     return b;
 }
 

@@ -169,12 +169,15 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
             if (!shape.is_sphere) rods.push_back(&shape);
         }
         orifice_figure(s, plan, D, false, all);
-        if (rods.empty())
-            plan.skip("fig09_orientation_D" + number_slug(D), "Orientation of the rods at the orifice at D = " + number_text(D) + " mm (paper Fig. 9)",
-                      "no rod has orifice averages at this D (spheres have no axis to order)");
-        else
-            orifice_figure(s, plan, D, true, rods);
+        // An orifice only spheres ran has no Fig. 9 (their axes are not integrated): not missing.
+        if (!rods.empty()) orifice_figure(s, plan, D, true, rods);
     }
+    if (std::none_of(s.orifice.begin(), s.orifice.end(), [&](const OrificePoint& p) {
+            const ShapeInfo* shape = s.data.shape(p.shape);
+            return shape && !shape->is_sphere;
+        }))
+        plan.skip("fig09_orientation", "Orientation of the rods at the orifice (paper Fig. 9)",
+                  "no rod has orifice averages (spheres have no axis to order)");
 }
 
 void add_acceleration_profiles(const CampaignSummary& s, FigurePlan& plan) {

@@ -128,7 +128,7 @@ TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
             EXPECT_TRUE(names.count(prefix + D)) << prefix << D;
     EXPECT_TRUE(report["missing_figures"].empty()) << report["missing_figures"].dump(1);
     // The CG maps have a row for the fastest rotation, whose file is found beside run.h5.
-    EXPECT_NE(read(out / "figures" / "fig06_phi_s1_D60.gp").find("'1.28 Hz, "), std::string::npos);
+    EXPECT_NE(read(out / "figures" / "fig06_phi_s1_D60.gp").find("'1.28 Hz'"), std::string::npos);
 
     // Each figure is a valid PDF, PNG and SVG, with its script and data beside it.
     for (const std::string& name : names) {
