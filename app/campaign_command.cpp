@@ -11,10 +11,12 @@
 #include "campaign/campaign_dir.hpp"
 #include "campaign/campaign_file.hpp"
 #include "campaign/devices.hpp"
+#include "campaign/integrity.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/runner.hpp"
 #include "campaign/slurm.hpp"  // Slurm scale-out (issue 7)
 #include "db/campaign_db.hpp"
+#include "engine/core/names.hpp"
 
 namespace silo::cli {
 namespace {
@@ -28,7 +30,7 @@ int report_bad_input(const std::exception& e) {
     std::size_t begin = 0;
     while (begin <= text.size()) {
         const auto end = text.find('\n', begin);
-        std::cerr << "silo: " << text.substr(begin, end == std::string::npos ? end : end - begin) << "\n";
+        std::cerr << "silo: " << printable(text.substr(begin, end == std::string::npos ? end : end - begin)) << "\n";
         if (end == std::string::npos) break;
         begin = end + 1;
     }
@@ -147,11 +149,13 @@ int run_run(const RunArgs& a) {
 struct DirArgs {
     std::string dir;
     bool failed = false;
+    bool check = false;
 };
 
 int run_status(const DirArgs& a) {
     try {
         campaign::print_status(a.dir, std::cout);
+        if (a.check) campaign::check_campaign(a.dir, std::cout);
         return 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);
@@ -253,9 +257,11 @@ void register_slurm(CLI::App* campaign) {
     c->add_option("--time", submit->o.time, "Time limit of each array element (Slurm format, e.g. 2:00:00)");
     c->add_option("--gpus-per-task", submit->o.gpus_per_task, "GPUs of each element (> 0: backend cuda)");
     c->add_option("--cpus-per-task", submit->o.cpus_per_task, "Cores of each element (its --threads)");
-    c->add_option("--max-running", submit->o.max_running, "Elements of an array running at once (%K)");
+    c->add_option("--max-running", submit->o.max_running, "Elements of an array running at once (%K)")
+        ->check(CLI::Range(1, 1000000));
     c->add_option("--runs-per-element", submit->o.runs_per_element,
-                  "Runs batched in one process per element (default: 16 with GPUs, 1 without)");
+                  "Runs batched in one process per element (default: 16 with GPUs, 1 without)")
+        ->check(CLI::Range(1, 4096));
     c->add_option("--max-array-size", submit->o.max_array_size, "Override the site's MaxArraySize")->group("");
     c->add_flag("--dry-run", submit->o.dry_run, "Print the scripts; write and submit nothing");
     c->callback([submit] { set_exit_code(run_submit(*submit)); });
@@ -289,8 +295,8 @@ void register_campaign(CLI::App& app) {
     auto run = std::make_shared<RunArgs>();
     CLI::App* c_run = campaign->add_subcommand("run", "Run the campaign's tasks (resuming interrupted ones)");
     c_run->add_option("dir", run->dir, "Campaign directory")->required();
-    c_run->add_option("--workers", run->workers, "Tasks run at once (default: 1, or one per GPU)")->check(CLI::PositiveNumber);
-    c_run->add_option("--threads", run->threads, "Threads of each task (default: cores / workers)")->check(CLI::PositiveNumber);
+    c_run->add_option("--workers", run->workers, "Tasks run at once (default: 1, or one per GPU)")->check(CLI::Range(1, 4096));
+    c_run->add_option("--threads", run->threads, "Threads of each task (default: cores / workers)")->check(CLI::Range(1, 1024));
     c_run->add_option("--batch-size", run->batch_size,
                       "Runs per simulate process, advanced together (default: 16 with cuda, else 1)")
         ->check(CLI::PositiveNumber);
@@ -309,6 +315,8 @@ void register_campaign(CLI::App& app) {
     auto status = std::make_shared<DirArgs>();
     CLI::App* c_status = campaign->add_subcommand("status", "Counts by state, running and failed tasks");
     c_status->add_option("dir", status->dir, "Campaign directory")->required();
+    c_status->add_flag("--check", status->check,
+                       "Also run SQLite's integrity_check and compare every artifact with its recorded SHA-256");
     c_status->callback([status] { set_exit_code(run_status(*status)); });
 
     auto retry = std::make_shared<DirArgs>();

@@ -6,7 +6,10 @@
 
 #include <filesystem>
 #include <iostream>
+#include <cmath>
 #include <limits>
+#include <optional>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -25,13 +28,64 @@ struct CgArgs {
     double half_width = 0.5;
     double t_begin = 0.0, t_end = std::numeric_limits<double>::infinity();
     int nr = 40, nz = 120;
-    double z_max = 0.0;  // 0: the top of the highest particle in the first snapshot
+    std::optional<double> z_max;  // default: the top of the highest particle in the first snapshot
+    double z_max_given = 0.0;     // what --z-max said, if it was given
     double width = 0.0;  // 0: d*/2
     bool contacts = true;
+    bool force = false;
 };
+
+// Bad options as one line naming the option; "" when all are fine. NaN passes CLI11's range
+// checks (every comparison with it is false), so finiteness is checked here.
+std::string option_problem(const CgArgs& a) {
+    auto number = [](double v) {
+        std::ostringstream s;
+        s << v;
+        return s.str();
+    };
+    for (double t : a.at)
+        if (!std::isfinite(t)) return "--at " + number(t) + ": must be a finite time (s)";
+    if (!std::isfinite(a.half_width)) return "--half-width " + number(a.half_width) + ": must be a finite time (s)";
+    if (!std::isfinite(a.t_begin)) return "--t-begin " + number(a.t_begin) + ": must be a finite time (s)";
+    if (std::isnan(a.t_end) || a.t_end <= a.t_begin)
+        return "--t-end " + number(a.t_end) + ": must be later than --t-begin " + number(a.t_begin);
+    if (a.z_max && !(std::isfinite(*a.z_max) && *a.z_max > 0))
+        return "--z-max " + number(*a.z_max) + ": must be a height > 0 (m)";
+    if (!std::isfinite(a.width)) return "--width " + number(a.width) + ": must be finite (m)";
+    return "";
+}
+
+// The output file. The default, RUN_DIR/cg_fields.h5, may be an artifact that a campaign
+// recorded (with its SHA-256) when the task finished: it is replaced only with --force, else
+// the fields go to the first free cg_fields-N.h5. An explicit --out that exists needs --force.
+std::filesystem::path output_path(const CgArgs& a, std::string& problem) {
+    namespace fs = std::filesystem;
+    auto taken = [](const fs::path& h5) { return fs::exists(h5) || fs::exists(analysis::xdmf_path_for(h5)); };
+    if (!a.out.empty()) {
+        if (taken(a.out) && !a.force)
+            problem = "--out '" + a.out + "' exists (or its .xdmf does): pass --force to replace it";
+        return a.out;
+    }
+    const fs::path standard = fs::path(a.run_dir) / "cg_fields.h5";
+    if (a.force || !taken(standard)) return standard;
+    for (int k = 1;; ++k) {
+        const fs::path next = fs::path(a.run_dir) / ("cg_fields-" + std::to_string(k) + ".h5");
+        if (!taken(next)) return next;
+    }
+}
 
 int run_cg(const CgArgs& a) {
     namespace fs = std::filesystem;
+    if (const std::string problem = option_problem(a); !problem.empty()) {
+        std::cerr << "silo: " << problem << "\n";
+        return 2;
+    }
+    std::string out_problem;
+    const fs::path out = output_path(a, out_problem);
+    if (!out_problem.empty()) {
+        std::cerr << "silo: " << out_problem << "\n";
+        return 2;
+    }
     const fs::path h5 = fs::path(a.run_dir) / "run.h5";
     if (!fs::exists(h5)) {
         std::cerr << "silo: '" << h5.string() << "' does not exist (is RUN_DIR a run directory?)\n";
@@ -51,8 +105,8 @@ int run_cg(const CgArgs& a) {
     opt.grid.nr = a.nr;
     opt.grid.nz = a.nz;
     opt.grid.r_max = 0.5 * cfg["silo"]["diameter"].get<double>();
-    double z_top = a.z_max;
-    if (z_top <= 0.0) {
+    double z_top = a.z_max.value_or(0.0);
+    if (!a.z_max) {
         const Snapshot first = reader.snapshot(0);
         for (const Vec3& x : first.position) z_top = std::max(z_top, x.z);
         z_top += particle.half_axis + particle.radius + 2.0 * particle.equivalent_diameter;
@@ -87,7 +141,6 @@ int run_cg(const CgArgs& a) {
         }
         report.push_back(j);
     }
-    const fs::path out = a.out.empty() ? fs::path(a.run_dir) / "cg_fields.h5" : fs::path(a.out);
     analysis::write_cg_fields(out, frames);
     std::cout << nlohmann::json{{"fields", out.string()},
                                 {"xdmf", analysis::xdmf_path_for(out).string()},
@@ -102,17 +155,20 @@ void register_cg(CLI::App& app) {
     auto a = std::make_shared<CgArgs>();
     CLI::App* sub = app.add_subcommand("cg", "Coarse-grained fields of a run on an (r, z) grid");
     sub->add_option("run_dir", a->run_dir, "Run directory (holding run.h5)")->required();
-    sub->add_option("--out", a->out, "Output HDF5 (default RUN_DIR/cg_fields.h5; XDMF beside it)");
+    sub->add_option("--out", a->out,
+                    "Output HDF5 (default RUN_DIR/cg_fields.h5, or cg_fields-N.h5 if that exists; XDMF beside it)");
+    sub->add_flag("--force", a->force, "Replace an existing output file (a campaign's recorded artifact, say)");
     sub->add_option("--at", a->at, "Instants (s): one frame each, averaging [T-h, T+h)");
     sub->add_option("--half-width", a->half_width, "h (s), default 0.5")->check(CLI::PositiveNumber);
     sub->add_option("--t-begin", a->t_begin, "Window start (s) when no --at is given");
     sub->add_option("--t-end", a->t_end, "Window end (s) when no --at is given");
     sub->add_option("--nr", a->nr, "Radial nodes (default 40)")->check(CLI::PositiveNumber);
     sub->add_option("--nz", a->nz, "Vertical nodes (default 120)")->check(CLI::PositiveNumber);
-    sub->add_option("--z-max", a->z_max, "Grid top (m); default: above the highest particle");
+    CLI::Option* z_max = sub->add_option("--z-max", a->z_max_given, "Grid top (m); default: above the highest particle");
     sub->add_option("--width", a->width, "Kernel width w (m); default d*/2")->check(CLI::NonNegativeNumber);
     sub->add_flag("!--no-contacts", a->contacts, "Skip the contact stress (faster)");
-    sub->callback([a] {
+    sub->callback([a, z_max] {
+        if (z_max->count() > 0) a->z_max = a->z_max_given;
         try {
             set_exit_code(run_cg(*a));
         } catch (const std::exception& e) {

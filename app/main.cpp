@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "engine/core/names.hpp"
 #include "engine/version.hpp"
 
 int main(int argc, char** argv) {
@@ -16,7 +17,10 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e) == 0 ? 0 : 2;
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+        // One line, like every other bad input (CLI11's own adds a second: "Run with --help").
+        std::cerr << "silo: " << silo::printable(e.what()) << " (see --help)\n";
+        return 2;
     }
     return silo::cli::exit_code();
 }

@@ -1,11 +1,16 @@
 // `silo report DIR --out OUT [--experiment FILE.csv] [--times T1,T2,...]`: see reports/report.hpp.
 #include "app/report_command.hpp"
 
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <vector>
 
 #include "app/commands.hpp"
+#include "campaign/integrity.hpp"
+#include "campaign/layout.hpp"
+#include "db/campaign_db.hpp"
+#include "engine/core/names.hpp"
 #include "reports/report.hpp"
 
 namespace silo::cli {
@@ -23,7 +28,35 @@ struct ReportArgs {
     double half_width = 0.5;
 };
 
+// Hashing every run.h5 of a paper campaign would take minutes: files above this size are
+// compared by size only here (`silo campaign status --check` hashes them all).
+constexpr std::uint64_t kHashedArtifactBytes = 64ull << 20;
+
+// The database must be sound, and the recorded artifacts the report reads unchanged: a field
+// map drawn from a cg_fields.h5 rewritten after the campaign recorded it would not be the
+// campaign's result. Returns false (after saying why) when the report must not be made.
+bool check_campaign_data(const std::filesystem::path& given) {
+    namespace fs = std::filesystem;
+    const fs::path database = fs::is_directory(given) ? campaign::layout::database(given) : given;
+    const fs::path dir = fs::is_directory(given) ? given : given.parent_path();
+    try {
+        campaign::require_sound_database(database);
+        db::CampaignDb db = db::CampaignDb::open(database);
+        const campaign::ArtifactCheck check = campaign::check_artifacts(dir, db, kHashedArtifactBytes);
+        for (const std::string& changed : check.changed)
+            std::cerr << "silo report: warning: artifact " << printable(changed, 300) << "\n";
+        if (!check.changed.empty())
+            std::cerr << "silo report: warning: " << check.changed.size() << " of " << check.checked
+                      << " artifacts changed after the campaign recorded them; the report uses the files as they are now\n";
+    } catch (const std::exception& e) {
+        std::cerr << "silo: " << printable(e.what()) << "\n";
+        return false;
+    }
+    return true;
+}
+
 int run_report(const ReportArgs& a) {
+    if (!check_campaign_data(a.campaign)) return 2;
     reports::ReportOptions options;
     options.campaign = a.campaign;
     options.out = a.out;

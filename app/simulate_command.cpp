@@ -11,11 +11,15 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "app/commands.hpp"
 #include "app/progress_line.hpp"
 #include "engine/core/backend.hpp"
 #include "engine/core/config.hpp"
+#include "engine/core/memory_estimate.hpp"
+#include "engine/core/names.hpp"
+#include "engine/io/json_input.hpp"
 #include "engine/run/run_driver.hpp"
 
 namespace silo::cli {
@@ -47,31 +51,73 @@ struct SimulateArgs {
     bool quiet = false;
     long long checkpoint_every_steps = 0;
     long long halt_after_steps = 0;
+    long long memory_limit_mib = 0;  // 0: MemAvailable
+    bool skip_memory_check = false;
 };
+
+// More threads than this is a typo (OpenMP would try to start them all, and fail hard).
+constexpr int kMaxThreads = 1024;
+
+// Printed to the terminal: the text may quote names and values from input files.
+void say(const std::string& message) { std::cerr << "silo: " << printable(message) << "\n"; }
+
+// What a run writes into its directory (engine/run/run_driver.hpp), with their temporary files;
+// a directory holding anything else is not a run directory.
+bool written_by_runs(const std::string& name) {
+    static const char* const kOwn[] = {"config.json", "run.h5", "run.xdmf", "progress.json", "result.json",
+                                       "final_state.ckpt", "checkpoints", "cg_fields.h5", "cg_fields.xdmf"};
+    for (const char* own : kOwn) {
+        const std::string o = own;
+        if (name == o || name.rfind(o + ".tmp", 0) == 0) return true;
+    }
+    return false;
+}
+
+// An existing --out must be a run directory (or empty): `--out .` or `--out ~/project` would
+// otherwise overwrite a config.json and a run.h5 that are not the run's.
+std::string out_dir_problem(const std::filesystem::path& dir, const std::vector<std::string>& inputs) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(dir, ec);
+    if (ec || !fs::exists(st)) return "";
+    if (!fs::is_directory(fs::status(dir, ec)))
+        return "--out '" + dir.string() + "' exists and is not a directory";
+    for (const std::string& input : inputs)
+        if (fs::equivalent(input, dir / "config.json", ec))
+            return "--out '" + dir.string() + "' holds the input config '" + input +
+                   "' as its config.json, which the run would overwrite: choose another --out";
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (!written_by_runs(name))
+            return "--out '" + dir.string() + "' exists and is not a run directory (it holds '" + name +
+                   "'): give a new or empty directory, or the directory of an earlier run";
+    }
+    if (ec) return "--out '" + dir.string() + "': " + ec.message();
+    return "";
+}
 
 // The runs to do: CONFIG... with --out DIR (one config: DIR is the run directory; several:
 // DIR/<name>), or --batch FILE listing {"config": path, "out": dir} objects.
 bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::vector<std::string>& dirs) {
     std::vector<std::pair<std::string, std::string>> runs;
     if (!a.batch_file.empty()) {
-        std::ifstream in(a.batch_file);
         nlohmann::json j;
         try {
-            in >> j;
+            j = read_json_strictly(a.batch_file);
         } catch (const std::exception& e) {
-            std::cerr << "silo: batch file '" << a.batch_file << "' is not valid JSON: " << e.what() << "\n";
+            say("batch file '" + a.batch_file + "' is not valid JSON: " + e.what());
             return false;
         }
         if (!j.is_array()) {
-            std::cerr << "silo: batch file '" << a.batch_file << "' must be an array of {\"config\", \"out\"}\n";
+            say("batch file '" + a.batch_file + "' must be an array of {\"config\", \"out\"}");
             return false;
         }
         const auto base = std::filesystem::path(a.batch_file).parent_path();
         for (std::size_t k = 0; k < j.size(); ++k) {
             if (!j[k].is_object() || !j[k].contains("config") || !j[k].contains("out") ||
                 !j[k]["config"].is_string() || !j[k]["out"].is_string()) {
-                std::cerr << "silo: batch file '" << a.batch_file << "' entry [" << k
-                          << "] must be {\"config\": path, \"out\": dir}\n";
+                say("batch file '" + a.batch_file + "' entry [" + std::to_string(k) +
+                    "] must be {\"config\": path, \"out\": dir}");
                 return false;
             }
             // Relative to the batch file, handed on relative to the working directory: a run
@@ -86,23 +132,39 @@ bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::v
         for (const std::string& c : a.configs) runs.push_back({c, ""});
     }
     if (runs.empty()) {
-        std::cerr << "silo: give a CONFIG.json or --batch FILE\n";
+        say("give a CONFIG.json or --batch FILE");
         return false;
     }
+    std::vector<std::string> inputs;
+    for (const auto& run : runs) inputs.push_back(run.first);
     for (auto& [path, dir] : runs) {
         try {
             configs.push_back(load_run_config(path));
         } catch (const ConfigError& e) {
-            std::cerr << "silo: " << path << ": " << e.what() << "\n";
+            say(path + ": " + e.what());
             return false;
         }
-        if (dir.empty()) dir = runs.size() == 1 ? a.out : (std::filesystem::path(a.out) / configs.back().name).string();
+        if (dir.empty() && runs.size() > 1) {
+            // The name becomes a directory under --out: one safe component, never "../x" or "/x".
+            const std::string& name = configs.back().name;
+            if (auto problem = name_problem(name, NameRule::component)) {
+                say(path + ": config: 'name' = \"" + name + "\": several configs run in --out/<name>, so the name " +
+                    *problem);
+                return false;
+            }
+            dir = (std::filesystem::path(a.out) / name).string();
+        }
+        if (dir.empty()) dir = a.out;
         if (dir.empty()) {
-            std::cerr << "silo: --out is required\n";
+            say("--out is required");
             return false;
         }
         if (std::find(dirs.begin(), dirs.end(), dir) != dirs.end()) {
-            std::cerr << "silo: two runs would share the directory '" << dir << "' (give the configs distinct names)\n";
+            say("two runs would share the directory '" + dir + "' (give the configs distinct names)");
+            return false;
+        }
+        if (const std::string problem = out_dir_problem(dir, inputs); !problem.empty()) {
+            say(problem);
             return false;
         }
         dirs.push_back(dir);
@@ -110,10 +172,35 @@ bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::v
     return true;
 }
 
+// Refuses runs that would not fit in memory, before anything is allocated or written.
+bool memory_fits(const SimulateArgs& a, const std::vector<RunConfig>& configs) {
+    if (a.skip_memory_check) return true;
+    const std::uint64_t need = estimate_run_bytes(configs);
+    std::optional<std::uint64_t> have = available_memory_bytes();
+    std::string source = "available (MemAvailable of /proc/meminfo)";
+    if (a.memory_limit_mib > 0) {
+        have = static_cast<std::uint64_t>(a.memory_limit_mib) << 20;
+        source = "allowed by --memory-limit";
+    }
+    if (!have || need <= *have) return true;
+    std::uint64_t particles = 0;
+    for (const RunConfig& c : configs) particles += static_cast<std::uint64_t>(c.particles.count);
+    say("'particles.count' = " + std::to_string(particles) + (configs.size() > 1 ? " (all runs)" : "") +
+        ": the run needs about " + format_bytes(need) + ", more than the " + format_bytes(*have) + " " + source +
+        " (--skip-memory-check runs it anyway)");
+    return false;
+}
+
 int run_simulate(const SimulateArgs& a) {
     std::vector<RunConfig> configs;
     std::vector<std::string> dirs;
-    if (!collect_runs(a, configs, dirs)) return 2;
+    try {
+        if (!collect_runs(a, configs, dirs)) return 2;
+    } catch (const std::exception& e) {
+        say(e.what());
+        return 2;
+    }
+    if (!memory_fits(a, configs)) return 2;
     std::unique_ptr<Backend> backend;
     if (a.backend == "cpu") {
         backend = make_cpu_backend(a.threads);
@@ -121,7 +208,7 @@ int run_simulate(const SimulateArgs& a) {
         std::string why;
         backend = make_cuda_backend(a.device, why);
         if (!backend) {
-            std::cerr << "silo: --backend cuda is not available: " << why << "\n";
+            say("--backend cuda is not available: " + why);
             return 2;
         }
     }
@@ -141,11 +228,11 @@ int run_simulate(const SimulateArgs& a) {
     try {
         summaries = configs.size() == 1 ? std::vector<RunSummary>{run_protocol(configs[0], *backend, opt)}
                                         : run_batch(configs, dirs, *backend, opt);
-    } catch (const ConfigError& e) {
-        std::cerr << "silo: " << e.what() << "\n";
-        return 2;
     } catch (const std::exception& e) {
-        std::cerr << "silo: " << e.what() << "\n";
+        // Bad input found late (a fill that does not match) or an I/O error (disk full): the
+        // message names the file.
+        for (auto& l : lines) l->done();
+        say(e.what());
         return 2;
     }
     for (auto& l : lines) l->done();
@@ -171,9 +258,14 @@ void register_simulate(CLI::App& app) {
     sub->add_option("--out", args->out, "Run directory (several configs: DIR/<name>)");
     sub->add_option("--batch", args->batch_file, "JSON list of {\"config\", \"out\"}: one batched ensemble")
         ->check(CLI::ExistingFile);
-    sub->add_option("--threads", args->threads, "OpenMP threads (cpu backend; 0 = all)")->check(CLI::NonNegativeNumber);
+    sub->add_option("--threads", args->threads, "OpenMP threads (cpu backend; 0 = all)")
+        ->check(CLI::Range(0, kMaxThreads));
+    sub->add_option("--memory-limit", args->memory_limit_mib,
+                    "Refuse runs estimated to need more than this many MiB (default: the available memory)")
+        ->check(CLI::Range(1LL, 1LL << 40));
+    sub->add_flag("--skip-memory-check", args->skip_memory_check, "Run even if the memory estimate exceeds the limit");
     sub->add_option("--backend", args->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-    sub->add_option("--device", args->device, "CUDA device index")->check(CLI::NonNegativeNumber);
+    sub->add_option("--device", args->device, "CUDA device index")->check(CLI::Range(0, 1023));
     sub->add_flag("--resume", args->resume, "Continue from the newest checkpoint in --out");
     sub->add_flag("--quiet", args->quiet, "No progress line");
     sub->add_option("--checkpoint-every-steps", args->checkpoint_every_steps,

@@ -6,6 +6,7 @@ add_library(silo_campaign STATIC
   campaign_dir.cpp
   child_process.cpp
   devices.cpp
+  integrity.cpp
   recovery.cpp
   run_analysis.cpp
   orifice_measurement.cpp

@@ -10,9 +10,11 @@
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
+#include "campaign/integrity.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/layout.hpp"
 #include "db/campaign_db.hpp"
+#include "engine/core/names.hpp"
 #include "engine/version.hpp"
 
 namespace silo::campaign {
@@ -24,6 +26,7 @@ void require_campaign_dir(const fs::path& dir) {
         throw std::runtime_error("no campaign in '" + dir.string() +
                                  "' (no campaign.db): create one with `silo campaign init CONFIG.json --dir " +
                                  dir.string() + "`");
+    require_sound_database(layout::database(dir));
 }
 
 InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir) {
@@ -38,6 +41,7 @@ InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir) {
         throw std::runtime_error("'" + dir.string() +
                                  "' exists and is not a campaign directory (no campaign.db): "
                                  "give a new or empty directory");
+    if (has_db) require_sound_database(layout::database(dir));
     report.created = !has_db;
     fs::create_directories(dir);
 
@@ -107,7 +111,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
     require_campaign_dir(dir);
     db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
     const auto info = db.campaign();
-    out << "campaign " << (info ? info->name : "?") << " in " << dir.string();
+    out << "campaign " << printable(info ? info->name : "?", 100) << " in " << dir.string();
     if (info) out << " (initialised " << db::to_iso8601(info->updated_at) << " by silo " << info->code_version << ")";
     out << "\n";
 
@@ -140,7 +144,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
         for (const db::Task& t : running) {
             const double age = t.heartbeat_at ? std::chrono::duration<double>(now - *t.heartbeat_at).count() : -1;
             const bool gone = t.worker && worker_is_dead_on_this_host(*t.worker);
-            out << "  " << t.id << "  " << describe_point(t) << "  " << t.worker.value_or("?") << ", heartbeat "
+            out << "  " << t.id << "  " << describe_point(t) << "  " << printable(t.worker.value_or("?"), 100) << ", heartbeat "
                 << format_duration(age) << " ago" << (gone ? " (worker gone: `run` resumes it)" : "") << ", "
                 << progress_of(dir, t) << "\n";
         }
@@ -151,7 +155,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
             << header << "  attempts  reason\n";
         for (const db::Task& t : failed)
             out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
-                << t.error.value_or("?") << "\n";
+                << printable(t.error.value_or("?"), 300) << "\n";
     }
     std::vector<db::Task> retrying;
     for (db::Task& t : db.tasks(db::TaskState::pending))
@@ -160,7 +164,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
         out << "\npending after an interruption or a failed attempt:\n" << header << "  attempts  last error\n";
         for (const db::Task& t : retrying)
             out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
-                << *t.error << "\n";
+                << printable(*t.error, 300) << "\n";
     }
     slurm::print_status(dir, out);  // nothing unless the campaign was submitted to Slurm
 }

@@ -11,6 +11,8 @@
 #include "campaign/layout.hpp"
 #include "db/sha256.hpp"
 #include "engine/core/config.hpp"
+#include "engine/core/names.hpp"
+#include "engine/io/json_input.hpp"
 
 namespace silo::campaign {
 namespace {
@@ -39,7 +41,12 @@ private:
     std::set<std::string> seen_;
 };
 
-std::string quoted(const std::string& field) { return "'" + field + "'"; }
+std::string quoted(const std::string& field) { return "'" + printable(field, 200) + "'"; }
+
+// A value quoted in a message: as JSON, non-ASCII escaped, long text cut.
+std::string shown(const json& v) {
+    return printable(v.dump(-1, ' ', true, json::error_handler_t::replace), 120);
+}
 
 std::string number_text(double value) {
     char text[32];
@@ -57,7 +64,7 @@ std::string join(const std::vector<std::string>& items) {
 bool check_object(const json& j, const std::string& field, const std::vector<std::string>& allowed,
                   Problems& problems) {
     if (!j.is_object()) {
-        problems.add("campaign: " + quoted(field) + " = " + j.dump() + ": must be a JSON object");
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) + ": must be a JSON object");
         return false;
     }
     for (auto it = j.begin(); it != j.end(); ++it) {
@@ -91,7 +98,7 @@ NumberList read_number_list(const json& j, const std::string& field, double mini
                             bool minimum_allowed, const std::string& unit, Problems& problems) {
     NumberList list{{}, field};
     if (!j.is_array() || j.empty()) {
-        problems.add("campaign: " + quoted(field) + " = " + j.dump() +
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) +
                      ": must be a non-empty array of numbers (" + unit + ")");
         return list;
     }
@@ -99,19 +106,19 @@ NumberList read_number_list(const json& j, const std::string& field, double mini
         const std::string item = field + "[" + std::to_string(k) + "]";
         const json& v = j[k];
         if (!v.is_number()) {
-            problems.add("campaign: " + quoted(item) + " = " + v.dump() + ": must be a number (" +
+            problems.add("campaign: " + quoted(item) + " = " + shown(v) + ": must be a number (" +
                          unit + ")");
             continue;
         }
         const double x = v.get<double>();
         if (!std::isfinite(x) || x < minimum || (!minimum_allowed && x == minimum)) {
-            problems.add("campaign: " + quoted(item) + " = " + v.dump() + ": must be " +
+            problems.add("campaign: " + quoted(item) + " = " + shown(v) + ": must be " +
                          (minimum_allowed ? ">= " : "> ") + number_text(minimum) + " (" + unit + ")");
             continue;
         }
         for (std::size_t e = 0; e < list.values.size(); ++e)
             if (list.values[e] == x)
-                problems.add("campaign: " + quoted(item) + " = " + v.dump() +
+                problems.add("campaign: " + quoted(item) + " = " + shown(v) +
                              ": appears twice in " + quoted(field) + " (a duplicate run)");
         list.values.push_back(x);
     }
@@ -121,21 +128,21 @@ NumberList read_number_list(const json& j, const std::string& field, double mini
 SeedList read_seed_list(const json& j, const std::string& field, Problems& problems) {
     SeedList list{{}, field};
     if (!j.is_array() || j.empty()) {
-        problems.add("campaign: " + quoted(field) + " = " + j.dump() +
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) +
                      ": must be a non-empty array of non-negative integers");
         return list;
     }
     for (std::size_t k = 0; k < j.size(); ++k) {
         const std::string item = field + "[" + std::to_string(k) + "]";
-        if (!j[k].is_number_unsigned()) {
-            problems.add("campaign: " + quoted(item) + " = " + j[k].dump() +
-                         ": must be a non-negative integer");
+        if (!j[k].is_number_unsigned() || j[k].get<std::uint64_t>() > kMaxSeed) {
+            problems.add("campaign: " + quoted(item) + " = " + shown(j[k]) +
+                         ": must be an integer in [0, " + std::to_string(kMaxSeed) + "]");
             continue;
         }
         const auto seed = j[k].get<std::uint64_t>();
         for (auto s : list.values)
             if (s == seed)
-                problems.add("campaign: " + quoted(item) + " = " + j[k].dump() +
+                problems.add("campaign: " + quoted(item) + " = " + shown(j[k]) +
                              ": appears twice in " + quoted(field) + " (a duplicate run)");
         list.values.push_back(seed);
     }
@@ -203,7 +210,7 @@ const json* find_path(const json& j, const std::string& dotted) {
 // parse_run_config once merged, here only what the campaign reserves.
 void check_fragment(const json& j, const std::string& field, bool kind_specific, Problems& problems) {
     if (!j.is_object()) {
-        problems.add("campaign: " + quoted(field) + " = " + j.dump() +
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) +
                      ": must be a JSON object of run parameters (see docs/campaign.md)");
         return;
     }
@@ -231,12 +238,10 @@ struct Shape {
     Matrix matrix;
 };
 
+// A shape label becomes the first part of every task label (and of report file names).
+constexpr std::size_t kMaxShapeLabel = 40;
 bool valid_label(const std::string& label) {
-    if (label.empty() || label.size() > 40) return false;
-    for (char c : label)
-        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'))
-            return false;
-    return true;
+    return label.size() <= kMaxShapeLabel && !name_problem(label, NameRule::component);
 }
 
 AnalysisOptions read_analysis(const json& j, Problems& problems) {
@@ -247,7 +252,7 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
         if (!obj.contains(key)) return;
         const json& v = obj[key];
         if (!v.is_number() || !ok(v.get<double>()))
-            problems.add("campaign: " + quoted(child(field, key)) + " = " + v.dump() + ": " + allowed);
+            problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) + ": " + allowed);
         else
             out = v.get<double>();
     };
@@ -256,7 +261,7 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
         if (!obj.contains(key)) return;
         const json& v = obj[key];
         if (!v.is_number_integer() || v.get<long long>() < minimum)
-            problems.add("campaign: " + quoted(child(field, key)) + " = " + v.dump() +
+            problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) +
                          ": must be an integer >= " + std::to_string(minimum));
         else
             out = static_cast<std::remove_reference_t<decltype(out)>>(v.get<long long>());
@@ -291,7 +296,7 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
         if (check_object(o, field, {"enabled", "height", "aeff_bins", "aeff_z_over_d_max"}, problems)) {
             if (o.contains("enabled")) {
                 if (!o["enabled"].is_boolean())
-                    problems.add("campaign: 'analysis.orifice.enabled' = " + o["enabled"].dump() +
+                    problems.add("campaign: 'analysis.orifice.enabled' = " + shown(o["enabled"]) +
                                  ": must be true or false");
                 else
                     a.orifice.enabled = o["enabled"].get<bool>();
@@ -308,7 +313,7 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
         if (check_object(f, field, {"enabled", "frames", "half_width", "nr", "nz"}, problems)) {
             if (f.contains("enabled")) {
                 if (!f["enabled"].is_boolean())
-                    problems.add("campaign: 'analysis.fields.enabled' = " + f["enabled"].dump() +
+                    problems.add("campaign: 'analysis.fields.enabled' = " + shown(f["enabled"]) +
                                  ": must be true or false");
                 else
                     a.fields.enabled = f["enabled"].get<bool>();
@@ -500,18 +505,21 @@ CampaignPlan plan_campaign(const json& file) {
 
     if (!file.contains("name"))
         problems.add("campaign: 'name' is required (a short name for the campaign)");
-    else if (!file["name"].is_string() || file["name"].get<std::string>().empty())
-        problems.add("campaign: 'name' = " + file["name"].dump() + ": must be a non-empty string");
+    else if (!file["name"].is_string())
+        problems.add("campaign: 'name' = " + shown(file["name"]) + ": must be a string");
+    else if (auto problem = name_problem(file["name"].get<std::string>(), NameRule::component))
+        // The name becomes Slurm job names and a line of every sbatch script.
+        problems.add("campaign: 'name' = " + shown(file["name"]) + ": " + *problem);
     else
         plan.name = file["name"].get<std::string>();
     if (file.contains("description") && !file["description"].is_string())
-        problems.add("campaign: 'description' = " + file["description"].dump() + ": must be a string");
+        problems.add("campaign: 'description' = " + shown(file["description"]) + ": must be a string");
 
     int max_attempts = 3;
     if (file.contains("max_attempts")) {
         const json& v = file["max_attempts"];
         if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 1000)
-            problems.add("campaign: 'max_attempts' = " + v.dump() + ": must be an integer in [1, 1000]");
+            problems.add("campaign: 'max_attempts' = " + shown(v) + ": must be an integer in [1, 1000]");
         else
             max_attempts = v.get<int>();
     }
@@ -531,7 +539,7 @@ CampaignPlan plan_campaign(const json& file) {
     std::vector<Shape> shapes;
     if (!file.contains("shapes") || !file["shapes"].is_array() || file["shapes"].empty()) {
         problems.add("campaign: 'shapes' " +
-                     std::string(file.contains("shapes") ? "= " + file["shapes"].dump() + ": must be"
+                     std::string(file.contains("shapes") ? "= " + shown(file["shapes"]) + ": must be"
                                                          : "is required:") +
                      " a non-empty array of {\"label\": ..., \"particles\": {...}}");
     } else {
@@ -548,8 +556,8 @@ CampaignPlan plan_campaign(const json& file) {
             if (!s.contains("label") || !s["label"].is_string() ||
                 !valid_label(s["label"].get<std::string>())) {
                 problems.add("campaign: " + quoted(shape.field + ".label") + " = " +
-                             (s.contains("label") ? s["label"].dump() : std::string("(missing)")) +
-                             ": must be 1 to 40 letters, digits, '-', '_' or '.'");
+                             (s.contains("label") ? shown(s["label"]) : std::string("(missing)")) +
+                             ": must be 1 to 40 letters, digits, '-', '_' or '.', starting with a letter or digit");
             } else {
                 shape.label = s["label"].get<std::string>();
                 if (!labels.insert(shape.label).second)
@@ -643,13 +651,11 @@ CampaignPlan plan_campaign(const json& file) {
 }
 
 CampaignPlan load_campaign_file(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    if (!in) throw CampaignError({"campaign: cannot open '" + path.string() + "'"});
     json file;
     try {
-        in >> file;
-    } catch (const json::parse_error& e) {
-        throw CampaignError({"campaign: '" + path.string() + "' is not valid JSON: " + e.what()});
+        file = read_json_strictly(path);
+    } catch (const JsonInputError& e) {
+        throw CampaignError({"campaign: '" + printable(path.string(), 200) + "' is not valid JSON: " + e.what()});
     }
     return plan_campaign(file);
 }

@@ -34,6 +34,7 @@
 #include "db/campaign_db.hpp"
 #include "db/sqlite.hpp"
 #include "db/timestamp.hpp"
+#include "engine/core/names.hpp"
 #include "engine/io/json_file.hpp"
 
 extern char** environ;
@@ -345,12 +346,15 @@ void validate(const SubmitOptions& o) {
     if (o.max_running < 0)
         throw std::invalid_argument("--max-running " + std::to_string(o.max_running) + ": must be at least 1");
     if (o.max_array_size < 0) throw std::invalid_argument("--max-array-size must be at least 1");
-    if (o.runs_per_element < 0 || o.runs_per_element > 4096)
+    if (o.runs_per_element < 0 || o.runs_per_element > 4096)  // 0: the default, chosen by the backend
         throw std::invalid_argument("--runs-per-element " + std::to_string(o.runs_per_element) + ": must be 1 to 4096");
     const std::string dir = fs::absolute(o.campaign_dir).string();
-    if (dir.find_first_of(" \t\n'\"\\%$`") != std::string::npos)
-        throw std::invalid_argument("campaign directory '" + dir +
-                                    "': Slurm's #SBATCH lines cannot hold a path with blanks, quotes, '%' or '$'");
+    const bool control = std::any_of(dir.begin(), dir.end(), [](char c) {
+        return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+    });
+    if (control || dir.find_first_of(" \t\n'\"\\%$`") != std::string::npos)
+        throw std::invalid_argument("campaign directory '" + printable(dir) +
+                                    "': Slurm's #SBATCH lines cannot hold a path with blanks, quotes, control characters, '%' or '$'");
 }
 
 int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
@@ -419,6 +423,14 @@ int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
     std::string exe = o.silo_executable;
     if (exe.empty()) exe = fs::read_symlink("/proc/self/exe").string();
     const std::string threads = std::to_string(o.cpus_per_task);
+    // The name is checked when the campaign file is read (engine/core/names.hpp); a database
+    // from before that rule may hold anything, and the name goes into script text: keep only
+    // the safe characters (docs/security.md).
+    std::string safe_name;
+    for (char ch : campaign_name)
+        safe_name += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '.' ? ch : '_';
+    if (safe_name.size() > kMaxNameLength) safe_name.resize(kMaxNameLength);
+    campaign_name = safe_name;
     std::string job_prefix = "silo-";
     for (char ch : campaign_name) job_prefix += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
 
@@ -487,7 +499,7 @@ int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
                     << script;
                 for (const auto& e : manifest["tasks"])
                     out << "#   index " << e["index"].get<int>() << " -> " << e["id"].get<std::string>() << " "
-                        << e["params"].value("label", "") << "\n";
+                        << printable(e["params"].value("label", "")) << "\n";
                 continue;
             }
             write_atomically(manifest_path, manifest.dump(2) + "\n");

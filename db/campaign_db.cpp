@@ -2,7 +2,10 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <charconv>
+#include <cstring>
+#include <fstream>
 #include <ostream>
 #include <stdexcept>
 #include <utility>
@@ -587,6 +590,46 @@ bool CampaignDb::integrity_ok() {
         return false;
     Statement foreign_keys = connection_.prepare("PRAGMA foreign_key_check");
     return !foreign_keys.step();  // any row is a dangling reference
+}
+
+std::vector<std::string> CampaignDb::integrity_problems(bool thorough, int limit) {
+    std::lock_guard lock(*mutex_);
+    std::vector<std::string> problems;
+    // The limit is a constant of the call, never outside text.
+    Statement check = connection_.prepare(std::string(thorough ? "PRAGMA integrity_check(" : "PRAGMA quick_check(") +
+                                          std::to_string(std::max(1, limit)) + ")");
+    while (check.step()) {
+        std::string line = check.get<std::string>(0);
+        if (line != "ok") problems.push_back(std::move(line));
+    }
+    if (thorough) {
+        Statement foreign_keys = connection_.prepare("PRAGMA foreign_key_check");
+        while (foreign_keys.step() && static_cast<int>(problems.size()) < limit)
+            problems.push_back("dangling reference in table " + foreign_keys.get<std::string>(0) + " (row " +
+                               std::to_string(foreign_keys.get<int64_t>(1)) + ") to " +
+                               foreign_keys.get<std::string>(2));
+    }
+    return problems;
+}
+
+void check_database_file(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw std::runtime_error("'" + path.string() + "' does not exist");
+    if (!fs::is_regular_file(path, ec))
+        throw std::runtime_error("'" + path.string() + "' is not a regular file, so not a campaign database");
+    const auto size = fs::file_size(path, ec);
+    if (ec) throw std::runtime_error("'" + path.string() + "': " + ec.message());
+    if (size == 0)
+        throw std::runtime_error("'" + path.string() +
+                                 "' is empty (0 bytes), not a campaign database; it is not re-created: restore it "
+                                 "from a backup, or move it away and run `silo campaign init` again");
+    std::ifstream in(path, std::ios::binary);
+    char header[16] = {};
+    in.read(header, sizeof header);
+    static constexpr char kMagic[16] = {'S', 'Q', 'L', 'i', 't', 'e', ' ', 'f', 'o', 'r', 'm', 'a', 't', ' ', '3', '\0'};
+    if (!in || std::memcmp(header, kMagic, sizeof kMagic) != 0)
+        throw std::runtime_error("'" + path.string() + "' is not an SQLite database (" + std::to_string(size) +
+                                 " bytes of something else), so not a campaign database; it is left as it is");
 }
 
 std::vector<std::string> CampaignDb::exportable_tables() {

@@ -206,6 +206,9 @@ public:
 
     // PRAGMA integrity_check and PRAGMA foreign_key_check both clean.
     bool integrity_ok();
+    // What PRAGMA quick_check (thorough = false: the b-trees and records, in a fraction of the
+    // time) or integrity_check plus foreign_key_check (thorough) find; empty when clean.
+    std::vector<std::string> integrity_problems(bool thorough, int limit = 20);
 
     // Writes a table or view (see exportable_tables) as CSV (RFC 4180 quoting, a header row,
     // empty field for NULL) or as a JSON array of objects (JSON columns embedded as JSON).
@@ -244,6 +247,11 @@ private:
 // file while holding the write lock would stall every other worker.
 Artifact describe_artifact(std::string kind, const std::filesystem::path& campaign_dir,
                            const std::filesystem::path& relative_path);
+
+// Throws std::runtime_error naming the file unless it exists and starts with SQLite's header:
+// a zero-byte or foreign file is an error and is never initialised as a new database (opening
+// would make it one). Call it before opening an existing campaign's database.
+void check_database_file(const std::filesystem::path& path);
 
 // One CSV field, quoted when it holds a comma, a quote, CR or LF (quotes doubled).
 std::string csv_field(std::string_view text);

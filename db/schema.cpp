@@ -141,6 +141,17 @@ MigrationResult apply_migrations(Connection& connection, std::span<const Migrati
                               " is newer than this build knows (" + std::to_string(target) +
                               "); use a newer silo",
                           "PRAGMA user_version");
+    if (current == 0) {
+        // A file at version 0 is new only if it holds nothing: migrating another program's
+        // database would add our tables to it (and then misread it as a campaign).
+        Statement objects = connection.prepare("SELECT COUNT(*) FROM sqlite_master");
+        objects.step();
+        if (objects.get<int64_t>(0) > 0)
+            throw SqliteError(SQLITE_ERROR,
+                              "the file is an SQLite database of another program (it has tables but no "
+                              "campaign schema version); it is left as it is",
+                              "PRAGMA user_version");
+    }
     int previous = 0;
     for (const Migration& migration : migrations) {
         if (migration.version <= previous)

@@ -15,7 +15,10 @@ add_library(silo_engine STATIC
   protocols/initial_state.cpp
   run/run_driver.cpp
   core/backend_factory.cpp
-  core/batch.cpp)
+  core/batch.cpp
+  core/names.cpp
+  core/memory_estimate.cpp
+  io/json_input.cpp)
 target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(silo_engine PUBLIC silo_cpu silo_io nlohmann_json::nlohmann_json)
 target_compile_options(silo_engine PRIVATE -Wall -Wextra)

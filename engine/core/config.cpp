@@ -1,11 +1,16 @@
 #include "engine/core/config.hpp"
 
+#include <limits>
+
 #include <cmath>
 #include <functional>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+
+#include "engine/core/names.hpp"
+#include "engine/io/json_input.hpp"
 
 namespace silo {
 namespace {
@@ -27,6 +32,27 @@ public:
         read(*it, field(key), out);
     }
 
+    // An integer in [lo, hi], checked before it is narrowed: 4294967396 must not wrap to 100.
+    template <class T>
+    void get_integer(const char* key, T& out, std::uint64_t lo, std::uint64_t hi) {
+        known_.insert(key);
+        auto it = j_.find(key);
+        if (it == j_.end()) return;
+        const json& v = *it;
+        const std::string allowed = "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+        if (!v.is_number_integer()) fail(field(key), "= " + shown(v) + ": " + allowed);
+        if (v.is_number_unsigned()) {
+            const auto u = v.get<std::uint64_t>();
+            if (u < lo || u > hi) fail(field(key), "= " + shown(v) + ": " + allowed);
+            out = static_cast<T>(u);
+        } else {
+            const auto i = v.get<std::int64_t>();
+            if (i < 0 || static_cast<std::uint64_t>(i) < lo || static_cast<std::uint64_t>(i) > hi)
+                fail(field(key), "= " + shown(v) + ": " + allowed);
+            out = static_cast<T>(i);
+        }
+    }
+
     void object(const char* key, const std::function<void(ObjectReader&)>& body) {
         known_.insert(key);
         auto it = j_.find(key);
@@ -41,7 +67,7 @@ public:
             if (known_.count(it.key())) continue;
             std::string allowed;
             for (const auto& k : known_) allowed += (allowed.empty() ? "" : ", ") + k;
-            throw ConfigError("config: unknown key '" + field(it.key().c_str()) +
+            throw ConfigError("config: unknown key '" + printable(field(it.key().c_str()), 120) +
                               "' (allowed here: " + allowed + ")");
         }
     }
@@ -52,21 +78,18 @@ public:
         throw ConfigError("config: '" + f + "' " + what);
     }
 
+    // A value as JSON for a message: non-ASCII escaped (no terminal controls), long text cut.
+    static std::string shown(const json& v) {
+        return printable(v.dump(-1, ' ', true, json::error_handler_t::replace), 120);
+    }
+
 private:
     static void read(const json& v, const std::string& f, double& out) {
-        if (!v.is_number()) fail(f, "= " + v.dump() + ": must be a number");
+        if (!v.is_number()) fail(f, "= " + shown(v) + ": must be a number");
         out = v.get<double>();
     }
-    static void read(const json& v, const std::string& f, int& out) {
-        if (!v.is_number_integer()) fail(f, "= " + v.dump() + ": must be an integer");
-        out = v.get<int>();
-    }
-    static void read(const json& v, const std::string& f, std::uint64_t& out) {
-        if (!v.is_number_unsigned()) fail(f, "= " + v.dump() + ": must be a non-negative integer");
-        out = v.get<std::uint64_t>();
-    }
     static void read(const json& v, const std::string& f, std::string& out) {
-        if (!v.is_string()) fail(f, "= " + v.dump() + ": must be a string");
+        if (!v.is_string()) fail(f, "= " + shown(v) + ": must be a string");
         out = v.get<std::string>();
     }
 
@@ -100,6 +123,9 @@ void validate(const RunConfig& c) {
     require(c.silo.diameter > 0, "silo.diameter", c.silo.diameter, "must be > 0 (m)");
     require(c.silo.diameter > 2.0 * len, "silo.diameter", c.silo.diameter,
             "must exceed twice the particle length " + num(len) + " m");
+    // The fill's gas lattice has (D / L)^2 sites a layer.
+    require(c.silo.diameter <= kMaxSiloOverLength * len, "silo.diameter", c.silo.diameter,
+            "must be at most " + num(kMaxSiloOverLength) + " particle lengths (" + num(kMaxSiloOverLength * len) + " m)");
     if (c.protocol == Protocol::kDischarge) {
         require(c.silo.orifice_diameter > 0, "silo.orifice_diameter", c.silo.orifice_diameter,
                 "must be > 0 (m)");
@@ -110,7 +136,7 @@ void validate(const RunConfig& c) {
             ObjectReader::fail("discharge.initial_state", "is required for protocol 'discharge'");
         if (!std::filesystem::exists(c.discharge.initial_state))
             ObjectReader::fail("discharge.initial_state",
-                               "= \"" + c.discharge.initial_state + "\": file does not exist");
+                               "= " + ObjectReader::shown(c.discharge.initial_state) + ": file does not exist");
     }
     require(c.contact.restitution > 0 && c.contact.restitution <= 1, "contact.restitution",
             c.contact.restitution, "must be in (0, 1]");
@@ -126,11 +152,19 @@ void validate(const RunConfig& c) {
     require(c.time.dt <= tc / 10.0, "time.dt", c.time.dt,
             "must be at most a tenth of the contact time " + num(tc) + " s");
     require(c.time.max_time > 0, "time.max_time", c.time.max_time, "must be > 0 (s)");
+    // Step counts are 64-bit integers (llround of interval / dt): keep them far from overflow.
+    const std::string steps = " (" + num(kMaxSteps) + " steps of time.dt = " + num(c.time.dt) + " s)";
+    require(c.time.max_time / c.time.dt <= kMaxSteps, "time.max_time", c.time.max_time,
+            "must be at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
     require(c.time.sample_interval >= c.time.dt, "time.sample_interval", c.time.sample_interval,
             "must be >= time.dt");
+    require(c.time.sample_interval / c.time.dt <= kMaxSteps, "time.sample_interval", c.time.sample_interval,
+            "must be at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
     require(c.time.snapshot_interval >= 0, "time.snapshot_interval", c.time.snapshot_interval, "must be >= 0 (s)");
-    require(c.time.checkpoint_wall_interval > 0, "time.checkpoint_wall_interval",
-            c.time.checkpoint_wall_interval, "must be > 0 (s)");
+    require(c.time.snapshot_interval / c.time.dt <= kMaxSteps, "time.snapshot_interval", c.time.snapshot_interval,
+            "must be at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
+    require(c.time.checkpoint_wall_interval > 0 && c.time.checkpoint_wall_interval <= 1e9,
+            "time.checkpoint_wall_interval", c.time.checkpoint_wall_interval, "must be in (0, 1e9] (s)");
     require(c.skin_ratio > 0 && c.skin_ratio <= 2, "neighbor.skin_ratio", c.skin_ratio, "must be in (0, 2]");
     require(c.max_overlap_ratio > 0, "max_overlap_ratio", c.max_overlap_ratio, "must be > 0");
     require(c.fill.settle_energy_ratio > 0, "fill.settle_energy_ratio", c.fill.settle_energy_ratio, "must be > 0");
@@ -186,22 +220,24 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
     ObjectReader top(j, "");
     std::string protocol = "fill";
     top.get("name", c.name);
+    if (auto problem = name_problem(c.name, NameRule::label))
+        ObjectReader::fail("name", "= " + ObjectReader::shown(c.name) + ": " + *problem);
     top.get("protocol", protocol);
     if (protocol == "fill") c.protocol = Protocol::kFill;
     else if (protocol == "discharge") c.protocol = Protocol::kDischarge;
-    else ObjectReader::fail("protocol", "= \"" + protocol + "\": allowed: \"fill\", \"discharge\"");
-    top.get("seed", c.seed);
+    else ObjectReader::fail("protocol", "= " + ObjectReader::shown(protocol) + ": allowed: \"fill\", \"discharge\"");
+    top.get_integer("seed", c.seed, 0, kMaxSeed);
     top.object("particles", [&](ObjectReader& r) {
         std::string shape = "spherocylinder";
         r.get("shape", shape);
         if (shape == "sphere") c.particles.shape = ShapeKind::kSphere;
         else if (shape == "spherocylinder") c.particles.shape = ShapeKind::kSpherocylinder;
-        else ObjectReader::fail("particles.shape", "= \"" + shape + "\": allowed: \"sphere\", \"spherocylinder\"");
+        else ObjectReader::fail("particles.shape", "= " + ObjectReader::shown(shape) + ": allowed: \"sphere\", \"spherocylinder\"");
         r.get("aspect_ratio", c.particles.aspect_ratio);
         r.get("length", c.particles.length);
         r.get("diameter", c.particles.diameter);
         r.get("density", c.particles.density);
-        r.get("count", c.particles.count);
+        r.get_integer("count", c.particles.count, 1, kMaxParticles);
     });
     top.object("silo", [&](ObjectReader& r) {
         r.get("diameter", c.silo.diameter);
@@ -245,13 +281,11 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
 }
 
 RunConfig load_run_config(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw ConfigError("config: cannot open '" + path + "'");
     json j;
     try {
-        in >> j;
-    } catch (const json::parse_error& e) {
-        throw ConfigError("config: '" + path + "' is not valid JSON: " + e.what());
+        j = read_json_strictly(path);
+    } catch (const JsonInputError& e) {
+        throw ConfigError("config: '" + printable(path, 200) + "' is not valid JSON: " + e.what());
     }
     return parse_run_config(j, std::filesystem::path(path).parent_path().string());
 }

@@ -17,6 +17,13 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+// Explicit ranges of the numbers that size or count something (docs/security.md).
+inline constexpr std::uint64_t kMaxParticles = 1'000'000'000;
+// Seeds are stored as signed 64-bit integers (the campaign database): at most 2^63 - 1.
+inline constexpr std::uint64_t kMaxSeed = 9'223'372'036'854'775'807ull;
+inline constexpr double kMaxSteps = 1e12;          // max_time, sample and snapshot intervals / dt
+inline constexpr double kMaxSiloOverLength = 1000;  // silo.diameter / particle length
+
 enum class Protocol { kFill, kDischarge };
 enum class ShapeKind { kSphere, kSpherocylinder };
 

@@ -12,7 +12,9 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,6 +36,15 @@ static_assert(sizeof(Vec3) == 3 * sizeof(double) && std::is_trivially_copyable_v
               std::is_standard_layout_v<Vec3>);
 
 namespace {
+
+// HDF5 closes what is still open when the process exits. A file whose writes failed (disk
+// full, quota) cannot be closed, and HDF5 1.10 then crashes in that exit handler, after the
+// error was reported. Every handle here is closed by its owner, so the handler has nothing to
+// do: it is switched off before the first HDF5 call (H5dont_atexit must precede H5open).
+const bool kNoHdf5ExitHandler = [] {
+    H5dont_atexit();
+    return true;
+}();
 
 // 4096 rows: 32 KiB per chunk for a column of doubles, 96 KiB for an n x 3 table; large enough
 // for deflate to work well, small enough that appending one time-series row stays cheap.
@@ -87,7 +98,17 @@ std::string file_name_of(hid_t object) {
 // `near`: any open object of the file concerned (for its name), or a negative id when there is
 // no open file yet (then `object` should be the file's path).
 [[noreturn]] void fail(hid_t near, const char* action, const std::string& object) {
-    const std::string detail = innermost_hdf5_message();
+    std::string detail = innermost_hdf5_message();
+    // A failed write reads "file write failed: time = <ctime>\n, filename = ..., errno = 27,
+    // error message = 'File too large', buf = ...": keep what it did and the system's message.
+    const std::string os_key = "error message = '";
+    if (const auto os = detail.find(os_key); os != std::string::npos) {
+        const auto end = detail.find('\'', os + os_key.size());
+        const auto what_end = detail.find(": time =");
+        detail = detail.substr(0, std::min(what_end, detail.find(','))) + ": " +
+                 detail.substr(os + os_key.size(), end == std::string::npos ? end : end - os - os_key.size());
+    }
+    std::replace(detail.begin(), detail.end(), '\n', ' ');
     std::string message = near >= 0 ? "run file " + file_name_of(near) + ": " : std::string();
     message += std::string(action) + " " + object;
     if (!detail.empty()) message += " (HDF5: " + detail + ")";
@@ -813,9 +834,13 @@ void RunFileWriter::write_xdmf() const {
         std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
         file << out.str();
         file.close();
-        if (!file)
+        if (!file) {
+            const std::string why = std::strerror(errno);
+            std::error_code ignored;
+            std::filesystem::remove(temporary, ignored);  // no half-written sidecar left behind
             throw std::runtime_error("run file " + impl_->path + ": cannot write " +
-                                     temporary.string());
+                                     temporary.string() + ": " + why);
+        }
     }
     std::error_code error;
     std::filesystem::rename(temporary, xdmf, error);

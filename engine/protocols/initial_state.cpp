@@ -1,5 +1,7 @@
 #include "engine/protocols/initial_state.hpp"
 
+#include <sstream>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -101,6 +103,16 @@ SimState make_discharge_start(const RunConfig& c) {
         !close(have.mass, want.shape.mass))
         throw ConfigError("config: 'discharge.initial_state' = \"" + c.discharge.initial_state +
                           "\": its particles differ from 'particles' of this config");
+    // The packing fills the fill's silo: in a wider one it would collapse, in a narrower one the
+    // particles would start inside the wall.
+    if (!close(s.runs[0].silo.silo_radius, want.silo.silo_radius))
+    {
+        std::ostringstream m;
+        m << "config: 'silo.diameter' = " << c.silo.diameter
+          << ": the fill in 'discharge.initial_state' was made in a silo of diameter "
+          << 2.0 * s.runs[0].silo.silo_radius << " m; a discharge must use its fill's";
+        throw ConfigError(m.str());
+    }
     if (s.size() != c.particles.count)
         throw ConfigError("config: 'particles.count' = " + std::to_string(c.particles.count) +
                           ": the fill in 'discharge.initial_state' has " + std::to_string(s.size()));

@@ -1,0 +1,37 @@
+// Is a campaign directory's data what was recorded? The database file must be an SQLite
+// database that passes its own checks, and every artifact (a run's files, recorded with size
+// and SHA-256 when the task finished) must still be the file that was recorded: results and
+// reports are computed from them, so a changed file must not go unnoticed (docs/security.md).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "db/campaign_db.hpp"
+
+namespace silo::campaign {
+
+// The database file is an SQLite file and PRAGMA quick_check finds nothing; throws
+// std::runtime_error naming the file and the first problems otherwise. Run whenever a campaign
+// is opened (require_campaign_dir): a damaged file must not be read as data nor written to.
+void require_sound_database(const std::filesystem::path& database);
+
+struct ArtifactCheck {
+    int checked = 0;
+    int hashed = 0;                    // of those, compared by SHA-256 (the others by size)
+    std::vector<std::string> changed;  // "tasks/<id>/run/cg_fields.h5: ... since it was recorded"
+};
+
+// Compares every recorded artifact with its file: missing, another size, or (for files up to
+// `max_hash_bytes`; 0: all) another SHA-256.
+ArtifactCheck check_artifacts(const std::filesystem::path& campaign_dir, db::CampaignDb& db,
+                              std::uint64_t max_hash_bytes = 0);
+
+// `silo campaign status DIR --check`: PRAGMA integrity_check and foreign_key_check, and every
+// artifact by SHA-256. Prints what was checked; throws std::runtime_error listing the problems.
+void check_campaign(const std::filesystem::path& campaign_dir, std::ostream& out);
+
+}  // namespace silo::campaign

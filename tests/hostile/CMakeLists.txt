@@ -1,0 +1,21 @@
+# Hostile and broken input (issue 24, docs/security.md): the table of command-line cases
+# (cases.txt, one ctest test per row), the rules behind them, and the fuzzing of the parsers.
+# Rows hold ';', which CMake lists would split on: only the names are taken out.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt silo_hostile_table)
+string(REGEX MATCHALL "\n[a-z0-9_]+ *\\|" silo_hostile_names "\n${silo_hostile_table}")
+foreach(match IN LISTS silo_hostile_names)
+  string(REGEX MATCH "[a-z0-9_]+" case "${match}")
+  add_test(NAME hostile.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh $<TARGET_FILE:silo>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt ${case})
+  set_tests_properties(hostile.${case} PROPERTIES TIMEOUT 120 LABELS hostile)
+endforeach()
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt)
+
+silo_add_test(test_input_rules test_input_rules.cpp)
+target_link_libraries(test_input_rules PRIVATE silo_campaign)
+
+silo_add_test(test_fuzz_inputs test_fuzz_inputs.cpp)
+target_link_libraries(test_fuzz_inputs PRIVATE silo_campaign)
+target_compile_definitions(test_fuzz_inputs PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_fuzz_inputs silo)

@@ -1,0 +1,109 @@
+# Helpers for the rows of cases.txt (sourced by test_hostile.sh, which sets SILO, W and IO).
+# They write the inputs they make into gen/, which the before/after comparison leaves out.
+
+# Files that no command may touch: a victim run directory beside the target and the inputs.
+bystanders() {
+    mkdir -p victim in gen
+    echo '{"name": "victim"}' > victim/config.json
+    echo 'not an HDF5 file, but nobody may overwrite it' > victim/run.h5
+    echo 'notes of the user' > in/notes.txt
+}
+
+# A small valid fill (60 spheres, 1 s) with extra top-level JSON members: small_fill '"seed": 3'.
+small_fill() {
+    echo "{\"name\": \"${NAME:-small}\", \"protocol\": \"fill\", \"seed\": 2${1:+, $1},
+ \"particles\": {\"shape\": \"sphere\", \"diameter\": 0.0099, \"count\": 60},
+ \"silo\": {\"diameter\": 0.05},
+ \"time\": {\"dt\": 1e-5, \"max_time\": 1.0, \"snapshot_interval\": ${SNAPSHOTS:-0}}}"
+}
+
+# sim JSON [OPTION...]: the config as gen/c.json, run into out/.
+sim() {
+    printf '%s\n' "$1" > gen/c.json
+    shift
+    "$SILO" simulate gen/c.json --out out --quiet --threads 1 "$@"
+}
+
+# sim_raw TEXT: like sim, the text written as it is (bytes that are not JSON, say).
+sim_raw() {
+    printf "$1" > gen/c.json
+    "$SILO" simulate gen/c.json --out out --quiet --threads 1
+}
+
+# Two runs of one batch named $1 and $2, into out/<name>.
+sim_two() {
+    NAME=$1 small_fill > gen/a.json
+    NAME=$2 small_fill > gen/b.json
+    "$SILO" simulate gen/a.json gen/b.json --out out --quiet --threads 1
+}
+
+# The fill the discharge and cg rows start from (fill/, with snapshots for cg).
+make_fill() {
+    SNAPSHOTS=0.1 small_fill > gen/fill.json
+    "$SILO" simulate gen/fill.json --out fill --quiet --threads 1 > /dev/null
+}
+
+# A discharge of make_fill's packing; $1 = the silo object.
+discharge() {
+    printf '%s\n' "{\"name\": \"d\", \"protocol\": \"discharge\", \"seed\": 2,
+ \"particles\": {\"shape\": \"sphere\", \"diameter\": 0.0099, \"count\": 60},
+ \"silo\": $1, \"time\": {\"dt\": 1e-5, \"max_time\": 0.05, \"snapshot_interval\": 0},
+ \"discharge\": {\"initial_state\": \"../fill/final_state.ckpt\"}}" > gen/d.json
+    "$SILO" simulate gen/d.json --out out --quiet --threads 1
+}
+
+# A small valid campaign file; $1 replaces its name (JSON text), $2 its seeds, $3 its label.
+campaign_file() {
+    echo "{\"name\": ${1:-\"tiny\"},
+ \"base\": {\"particles\": {\"count\": 60}, \"silo\": {\"diameter\": 0.04},
+          \"time\": {\"dt\": 1e-5, \"max_time\": 0.5, \"snapshot_interval\": 0.05}},
+ \"shapes\": [{\"label\": ${3:-\"sphere\"}, \"particles\": {\"shape\": \"sphere\", \"diameter\": 0.0099}}],
+ \"matrix\": {\"orifice_mm\": [30], \"rotation_hz\": [0], \"seeds\": ${2:-[1]}}}"
+}
+
+# campaign_init [NAME SEEDS LABEL]: into out/.
+campaign_init() {
+    campaign_file "$@" > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir out
+}
+
+# A campaign in camp/ (setup of the database rows).
+make_campaign() {
+    campaign_file > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir camp > /dev/null
+}
+
+# Overwrites page $1 (4096 bytes) of camp/campaign.db with a pattern: a damaged database.
+damage_page() {
+    head -c 4096 /dev/zero | tr '\0' '\132' | dd of=camp/campaign.db bs=4096 seek="$1" conv=notrunc status=none
+}
+
+# A JSON array nested $1 deep.
+deep_json() {
+    head -c "$1" /dev/zero | tr '\0' '['
+}
+
+# 'cg' twice on out/ (a copy of make_fill's run) with the default output: the first file stays as it was (a campaign may have
+# recorded it), the second goes to cg_fields-1.h5; --force replaces the first.
+cg_twice() {
+    "$SILO" cg out --nr 4 --nz 6 > /dev/null || return 10
+    local first
+    first=$(sha256sum < out/cg_fields.h5)
+    "$SILO" cg out --nr 5 --nz 6 || return 11
+    [ "$(sha256sum < out/cg_fields.h5)" = "$first" ] || { echo "cg_fields.h5 was overwritten" >&2; return 12; }
+    [ -f out/cg_fields-1.h5 ] || { echo "no cg_fields-1.h5" >&2; return 13; }
+    "$SILO" cg out --nr 5 --nz 6 --force > /dev/null || return 14
+    [ "$(sha256sum < out/cg_fields.h5)" != "$first" ] || { echo "--force did not replace it" >&2; return 15; }
+    return 0
+}
+
+# A write that fails half-way: files may not grow beyond $1 KiB (SIGXFSZ ignored, so the write
+# fails with EFBIG as on a full disk). No temporary file may be left behind, no result.json.
+sim_file_limit() {
+    small_fill > gen/c.json
+    (trap '' XFSZ; ulimit -f "$1"; exec "$SILO" simulate gen/c.json --out out --quiet --threads 1)
+    local rc=$?
+    if find out -name '*.tmp*' | grep -q .; then echo "temporary files left: $(find out -name '*.tmp*')" >&2; return 20; fi
+    [ ! -e out/result.json ] || { echo "result.json written" >&2; return 21; }
+    return "$rc"
+}
