@@ -96,8 +96,9 @@ std::string frequency_axis(const std::vector<double>& frequencies) {
 }
 
 std::string key_above(int entries, double width_cm, double& top_cm) {
-    // Entries of about 2 cm at 6 pt; the rows they need sit above the panels, clear of the data.
-    const int per_row = std::max(1, static_cast<int>(width_cm / 2.1));
+    // Entries of up to 2.6 cm at 6 pt ("D = 40 mm" and its sample); the rows they need sit above
+    // the panels, clear of the data.
+    const int per_row = std::max(1, static_cast<int>(width_cm / 2.6));
     const int rows = std::max(1, (entries + per_row - 1) / per_row);
     top_cm += 0.32 * rows;
     char b[200];

@@ -27,7 +27,8 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
     const Quantity* quantities = orientation ? fig9 : fig8;
     const int count = orientation ? 4 : 3, columns = orientation ? 2 : 1, rows = orientation ? 2 : 3;
     // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
-    PanelMargins margins = orientation ? PanelMargins{} : PanelMargins{1.75, 0.25, 1.1, 0.15, 1.2, 0.2};
+    // Fig. 8's panel letters sit right of the panels, outside the data.
+    PanelMargins margins = orientation ? PanelMargins{} : PanelMargins{1.75, 0.6, 1.1, 0.15, 1.2, 0.2};
     const std::string key = key_above(static_cast<int>(shapes.size()), kSingleColumnCm, margins.top_cm);
     if (orientation) margins.top_cm += 0.1;  // the panel letters sit above the panels, under the key
     const double height = grid_height(rows, orientation ? 2.9 : 2.6, margins);
@@ -55,7 +56,7 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         }
         body += panel_reset() + grid.outer_labels(q, count, kFLabel, quantities[q].label);
         body += orientation ? panel_label(q, "")
-                            : "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 0.98,0.86 right front\n";
+                            : "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 1.02,0.9 left front\n";
         if (orientation && q % 2 == 1) body += grid.ylabel(quantities[q].label);  // every panel its own quantity
         if (!orientation && q < count - 1) body += "set format x ''\n";         // stacked panels share the f axis
         body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, 0.1, 3);
