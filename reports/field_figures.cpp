@@ -247,7 +247,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                     const auto at = std::find_if(file.frames.begin(), file.frames.end(),
                                                  [&](const CgFrame& fr) { return same_value(fr.time, times[col]); });
                     if (at == file.frames.end()) {
-                        body += "set label 2 'run ended' at graph 0.5, graph 0.5 center font \",6\"\nplot NaN notitle\n";
+                        body += "set label 2 'no frame at this t' at graph 0.5, graph 0.5 center font \",6\"\nplot NaN notitle\n";
                         continue;
                     }
                     const CgFrame& frame = *at;

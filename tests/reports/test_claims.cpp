@@ -226,6 +226,28 @@ TEST(Claims, ExperimentBottomAlignment) {
     EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::disagrees);
 }
 
+// The top surface of a frame whose phi is 0.6 below a known height and 0 above: the 0.25
+// crossing lies at 0.35/0.6 of the way from the last full node to the first empty one.
+TEST(FieldMeasurements, TopSurfaceFindsTheCentralDepression) {
+    CgFile file;
+    for (int k = 0; k < 10; ++k) file.r.push_back((k + 0.5) * 0.01);  // R = 0.1 m
+    for (int k = 0; k < 40; ++k) file.z.push_back((k + 0.5) * 0.01);
+    CgFrame frame;
+    frame.phi.assign(400, 0.0);
+    for (int iz = 0; iz < 40; ++iz)
+        for (int ir = 0; ir < 10; ++ir) {
+            const int top = file.r[ir] < 0.03 ? 20 : 30;  // nodes 0..top-1 full: a dip near the axis
+            frame.phi[iz * 10 + ir] = iz < top ? 0.6 : 0.0;
+        }
+    frame.v_r = frame.v_z = frame.o_zz = frame.s = frame.phi;
+    const TopSurface t = top_surface(file, frame);
+    ASSERT_TRUE(t.found);
+    const double dz = 0.01 * 0.35 / 0.6;
+    EXPECT_NEAR(t.height[0], file.z[19] + dz, 1e-12);
+    EXPECT_NEAR(t.height[9], file.z[29] + dz, 1e-12);
+    EXPECT_NEAR(t.depression, 0.10, 1e-12);  // outer (r = 0.065..0.085) minus inner (r < 0.03)
+}
+
 // The older rules, each shown to disagree on data built against it.
 TEST(Claims, OlderRulesDisagreeOnCounterexamples) {
     CampaignSummary s = campaign();

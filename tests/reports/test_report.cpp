@@ -203,6 +203,40 @@ TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
     EXPECT_EQ(verdict["spheres_beverloo"], "agrees");
 }
 
+// The map columns are the instants asked for: t = 1 s is a frame of the CG files (written at 1,
+// 3, 5, 7 s), t = 2 s none holds, so it is coarse grained from the run file (only the 1.28 Hz run
+// has one, snapshots at 0 and 2 s); the other rows say they have no frame there.
+TEST(Report, FieldMapsAtTheInstantsAskedFor) {
+    TempDir dir;
+    SyntheticCampaign spec = small_campaign();
+    spec.shapes = {{"rods", 3.3}};
+    spec.unfinished_shapes.clear();
+    spec.artifacts_shape = "rods";
+    build_synthetic_campaign(dir / "campaign", spec);
+    ReportOptions options;
+    options.campaign = dir / "campaign";
+    options.out = dir / "out";
+    options.gnuplot.jobs = 2;
+    options.fields.times = {1.0, 2.0};
+    options.fields.half_width = 0.5;
+    const ReportOutcome outcome = write_report(options);
+    for (const RenderedFigure& f : outcome.figures) EXPECT_TRUE(f.ok) << f.name << ": " << f.message;
+    const std::string gp = read(dir / "out" / "figures" / "fig07_speed_s0_D60.gp");
+    const std::string dat = read(dir / "out" / "figures" / "fig07_speed_s0_D60.dat");
+    EXPECT_NE(gp.find("'{/:Italic t} = 1 s'"), std::string::npos);
+    EXPECT_NE(gp.find("'{/:Italic t} = 2 s'"), std::string::npos);
+    EXPECT_NE(dat.find("f = 0 Hz, t = 1 s (CG file)"), std::string::npos);
+    EXPECT_NE(dat.find("f = 1.28 Hz, t = 2 s (run file)"), std::string::npos);
+    EXPECT_EQ(dat.find("f = 0 Hz, t = 2 s"), std::string::npos);
+    EXPECT_NE(gp.find("'no frame at this t'"), std::string::npos);
+    // Streamlines of the CG frames: the synthetic flow goes down everywhere under rotation.
+    EXPECT_NE(dat.find("streamlines of (v_r, v_z)"), std::string::npos);
+    EXPECT_NE(gp.find("with lines lc rgb '#ffffff'"), std::string::npos);
+    // Colour bar labelled with its unit; tick values in mm on the mirrored r axis.
+    EXPECT_NE(gp.find("set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})'"), std::string::npos);
+    EXPECT_NE(gp.find("set xtics 50"), std::string::npos);
+}
+
 TEST(Report, CampaignWithNothingFinishedGivesAPartialReport) {
     TempDir dir;
     SyntheticCampaign spec;
