@@ -21,13 +21,16 @@ using nlohmann::json;
 namespace silo::validation {
 namespace {
 
-// dt 1e-5 s: a tenth of the rods' contact time, as the small test configs use.
+// dt 1e-5 s: a tenth of the rods' contact time, as the small test configs use. The pile is
+// dropped with e_n = 0.3, so that it comes nearly to rest within a few tenths of a second (a
+// start with contacts everywhere, a bed about 3 cm deep); the discharge has the paper's e_n.
 json fill_json(int count) {
     return {{"name", "selftest-pile"},
             {"protocol", "fill"},
             {"seed", 7},
             {"particles", {{"shape", "spherocylinder"}, {"aspect_ratio", 3.3}, {"count", count}}},
             {"silo", {{"diameter", 0.08}}},
+            {"contact", {{"restitution", 0.3}}},
             {"time", {{"dt", 1e-5}, {"max_time", 1.0}, {"snapshot_interval", 0.0}}}};
 }
 
@@ -103,6 +106,7 @@ ShortDischarge make_short_discharge(const std::string& work_dir, int count, doub
     write_checkpoint(pile_path, pile, DriverProgress{}, to_json(fill).dump());
 
     json dj = fj;
+    dj.erase("contact");
     dj["name"] = "selftest-discharge";
     dj["protocol"] = "discharge";
     dj["silo"]["orifice_diameter"] = 0.04;
@@ -122,7 +126,7 @@ Rows backends_agree(const std::string& label, Backend& a, Backend& b, const SimS
     if (tamper_b) tamper_b(start_b);
     a.upload(start);
     b.upload(start_b);
-    std::int64_t worst = 0;
+    std::int64_t worst = 0, fewest_contacts = -1;
     StateDifference last;
     SimState sa, sb;
     for (int c = 0; c < chunks; ++c) {
@@ -132,12 +136,19 @@ Rows backends_agree(const std::string& label, Backend& a, Backend& b, const SimS
         b.download(sb);
         last = compare_states(sa, sb, lists);
         worst = std::max(worst, last.values);
+        const std::int64_t contacts = a.diagnostics().pair_contacts;
+        fewest_contacts = fewest_contacts < 0 ? contacts : std::min(fewest_contacts, contacts);
     }
     std::int64_t exits = 0;
     for (std::int64_t e : sa.exit_step) exits += e >= 0;
     const std::string what = label + ", " + std::to_string(chunks * steps) + " steps";
     Rows rows = {at_most(what + ": values differing", 0.0, static_cast<double>(worst), 0.0),
-                 above(what + ": exits (the orifice acts)", std::nan(""), static_cast<double>(exits), 0.0)};
+                 above(what + ": exits (the orifice acts)", std::nan(""), static_cast<double>(exits), 0.0),
+                 // A bed, not a gas (a dropped gas has a few contacts in all): a settled bed of
+                 // these rods has about 2 a particle, the discharge (orifice open, bottom
+                 // turning) loosens it to about 0.5-1.
+                 above(what + ": fewest pair contacts / particle", std::nan(""),
+                       static_cast<double>(fewest_contacts) / start.size(), 0.25)};
     rows[0].note = describe(last);
     return rows;
 }

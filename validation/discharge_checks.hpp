@@ -20,12 +20,12 @@ struct ShortDischarge {
     SimState start;    // its first state: orifice open, bottom rotating
 };
 
-// The fill gas of `count` rods dropped for `settle_seconds` on one CPU thread (always the CPU,
-// so that every backend starts from the same bits), written to work_dir/pile.ckpt, and a
-// discharge from it lasting `seconds`. The pile is still moving: contacts of every kind, exits
-// at once.
+// The fill gas of `count` rods dropped (with e_n = 0.3, to come nearly to rest quickly) for
+// `settle_seconds` on one CPU thread (always the CPU, so that every backend starts from the same
+// bits), written to work_dir/pile.ckpt, and a discharge from it lasting `seconds`: contacts of
+// every kind (pairs, side wall, rotating bottom, rim), exits at once.
 ShortDischarge make_short_discharge(const std::string& work_dir, int count = 150,
-                                    double settle_seconds = 0.25, double seconds = 0.05);
+                                    double settle_seconds = 0.45, double seconds = 0.05);
 
 // A deliberate fault in a state (tests: prove that a comparison can fail).
 using StateTamper = std::function<void(SimState&)>;

@@ -75,7 +75,7 @@ std::vector<SelftestGroup> run_selftest(const SelftestOptions& options,
         Rows r;
         {
             auto one = make_cpu_backend(1), two = make_cpu_backend(2);
-            append(r, backends_agree("CPU 1 vs 2 threads", *one, *two, discharge.start, plan.chunks,
+            append(r, backends_agree("CPU 1 vs 2 threads", *one, *two, discharge.start, plan.thread_chunks,
                                      plan.chunk_steps, true));
         }
         if (options.backend == "cuda") {

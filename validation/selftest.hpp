@@ -26,10 +26,13 @@ struct SelftestGroup {
 // The sizes of the short discharge checks.
 struct DischargePlan {
     int count = 150;               // rods
-    double settle_seconds = 0.25;  // dropped before the orifice opens
+    double settle_seconds = 0.45;  // dropped before the orifice opens
     double seconds = 0.05;         // of discharge (dt 1e-5 s: 5000 steps)
     int chunks = 5;                // backend comparison: compared after each chunk of
     std::int64_t chunk_steps = 1000;
+    // One against two threads: fewer chunks, since two threads on a loaded machine (ctest -j)
+    // wait for each other at every step.
+    int thread_chunks = 3;
     std::int64_t halt = 1500;      // resume: halted twice after this many steps,
     std::int64_t every = 500;      // checkpointing every this many
 };

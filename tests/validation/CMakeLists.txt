@@ -7,11 +7,13 @@ target_link_libraries(test_checks_can_fail PRIVATE silo_validation)
 silo_add_test(test_discharge_checks test_discharge_checks.cpp)
 target_link_libraries(test_discharge_checks PRIVATE silo_validation)
 
+# Alone (RUN_SERIAL): the command compares one CPU thread with two, which on cores shared with
+# other tests wait for each other at every step; alone it takes about ten seconds on two cores.
 add_test(NAME selftest.cpu COMMAND $<TARGET_FILE:silo> selftest --backend cpu)
-set_tests_properties(selftest.cpu PROPERTIES TIMEOUT 120 LABELS selftest)
+set_tests_properties(selftest.cpu PROPERTIES TIMEOUT 120 LABELS selftest RUN_SERIAL TRUE)
 # Without a GPU (or a CUDA build) the command says the backend is not available: a skip.
 add_test(NAME selftest.cuda COMMAND $<TARGET_FILE:silo> selftest --backend cuda)
-set_tests_properties(selftest.cuda PROPERTIES TIMEOUT 120 LABELS selftest
+set_tests_properties(selftest.cuda PROPERTIES TIMEOUT 120 LABELS selftest RUN_SERIAL TRUE
                      SKIP_REGULAR_EXPRESSION "--backend cuda is not available")
 foreach(case bad_backend bad_device extra_argument)
   add_test(NAME selftest.cli.${case}

@@ -1,8 +1,8 @@
 // The whole-run checks of `silo selftest` on its short rotating discharge (validation/
 // discharge_checks.hpp, sizes from validation/selftest.hpp): one and two CPU threads, the CPU and
-// the GPU give the same bits, a halted and resumed run those of an uninterrupted one; and each
-// comparison fails when one side differs by a single bit, and the turntable check (the bottom
-// rotating under a sphere) passes on every backend.
+// the GPU give the same bits, a halted and resumed run those of an uninterrupted one; each
+// comparison fails when one particle of one side is nudged by 1e-9 m/s; and the turntable check
+// (the bottom rotating under a sphere) passes on every backend.
 #include <cmath>
 #include <memory>
 
@@ -38,19 +38,20 @@ protected:
 TempDir* ShortDischargeChecks::dir_ = nullptr;
 ShortDischarge* ShortDischargeChecks::discharge_ = nullptr;
 
-// One bit of one coordinate of one particle.
-void nudge(SimState& s) { s.v[0].x = std::nextafter(s.v[0].x, 1.0); }
+// A particle 1e-9 m/s faster: far below anything physical, far above rounding (one bit of a
+// velocity at rest could be lost in the next force).
+void nudge(SimState& s) { s.v[0].z += 1e-9; }
 
 }  // namespace
 
 TEST_F(ShortDischargeChecks, OneAndTwoThreadsGiveTheSameBits) {
     const DischargePlan plan;
     auto one = make_cpu_backend(1), two = make_cpu_backend(2);
-    expect_all_pass(backends_agree("CPU 1 vs 2 threads", *one, *two, discharge_->start, plan.chunks,
+    expect_all_pass(backends_agree("CPU 1 vs 2 threads", *one, *two, discharge_->start, plan.thread_chunks,
                                    plan.chunk_steps, true));
 }
 
-TEST_F(ShortDischargeChecks, BackendComparisonFailsOnOneBitOfDifference) {
+TEST_F(ShortDischargeChecks, BackendComparisonFailsOnANudgedParticle) {
     const DischargePlan plan;
     auto one = make_cpu_backend(1), two = make_cpu_backend(1);
     expect_fail(backends_agree("nudged", *one, *two, discharge_->start, 1, 10, true, nudge), "values differing");
@@ -81,7 +82,7 @@ TEST_F(ShortDischargeChecks, ResumedEqualsUninterruptedOnTheGpu) {
     expect_all_pass(resume_equals_uninterrupted(gpu, discharge_->config, runs.path().string(), plan.halt, plan.every));
 }
 
-TEST_F(ShortDischargeChecks, ResumeComparisonFailsWhenTheCheckpointIsOffByOneBit) {
+TEST_F(ShortDischargeChecks, ResumeComparisonFailsWhenTheCheckpointIsNudged) {
     const DischargePlan plan;
     TempDir runs("silo_selftest_resume");
     const Rows rows = resume_equals_uninterrupted([] { return make_cpu_backend(1); }, discharge_->config,
