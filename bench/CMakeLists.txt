@@ -10,3 +10,9 @@ add_executable(list_stats list_stats.cpp)
 target_include_directories(list_stats PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(list_stats PRIVATE silo_engine nlohmann_json::nlohmann_json)
 target_compile_options(list_stats PRIVATE -Wall -Wextra)
+
+# plate_events: how often the bottom plate seen from below and the rim rule act in a discharge.
+add_executable(plate_events plate_events.cpp)
+target_include_directories(plate_events PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(plate_events PRIVATE silo_engine CLI11::CLI11)
+target_compile_options(plate_events PRIVATE -Wall -Wextra)

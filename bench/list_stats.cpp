@@ -44,20 +44,18 @@ int main(int argc, char** argv) {
         int touching_walls = 0;
         for (int k = 0; k < kWallSlots; ++k) {
             Vec3 history = s.wall_history[static_cast<std::size_t>(i) * kWallSlots + k];  // a copy: the state is not stepped
-            touching_walls += wall_slot_contact(rp.contact, rp.silo, a, (s.status[i] & kExited) != 0, k,
-                                                history, s.dt).overlap > 0.0;
+            touching_walls += wall_slot_contact(rp.contact, rp.silo, a, k, history, s.dt).overlap > 0.0;
         }
         ++walls_touching[touching_walls];
         if ((s.status[i] & kActive) != 0) {
-            const bool exited = (s.status[i] & kExited) != 0;
             for (int k = 0; k < kWallSlots; ++k) {
-                const bool listed = wall_slot_in_reach(rp.silo, a, exited, k, wall_list_margin(s.skin));
+                const bool listed = wall_slot_in_reach(rp.silo, a, k, wall_list_margin(s.skin));
                 wall_listed += listed;
                 if (k == kRim) rim_listed += listed;
             }
             rim_searched += rim_needs_search(rp.silo, a);
             Vec3 history = zero3();
-            rim_touching += wall_slot_contact(rp.contact, rp.silo, a, exited, kRim, history, s.dt).overlap > 0.0;
+            rim_touching += wall_slot_contact(rp.contact, rp.silo, a, kRim, history, s.dt).overlap > 0.0;
         }
         for (int k = 0; k < s.count[i]; ++k) {
             const int j = s.partner[static_cast<std::size_t>(i) * s.capacity + k];

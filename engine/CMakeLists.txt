@@ -3,7 +3,7 @@ add_library(silo_physics INTERFACE)
 target_include_directories(silo_physics INTERFACE ${PROJECT_SOURCE_DIR})
 
 # CPU (OpenMP) backend.
-add_library(silo_cpu STATIC cpu/cpu_backend.cpp)
+add_library(silo_cpu STATIC cpu/cpu_backend.cpp cpu/list_restore.cpp)
 target_include_directories(silo_cpu PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(silo_cpu PUBLIC silo_physics OpenMP::OpenMP_CXX)
 target_compile_options(silo_cpu PRIVATE -Wall -Wextra)
@@ -20,7 +20,10 @@ add_library(silo_engine STATIC
   core/memory_estimate.cpp
   io/json_input.cpp)
 target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(silo_engine PUBLIC silo_cpu silo_io nlohmann_json::nlohmann_json)
+# Checkpoints are zstd-compressed (Debian: libzstd-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
+target_link_libraries(silo_engine PUBLIC silo_cpu silo_io nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 target_compile_options(silo_engine PRIVATE -Wall -Wextra)
 
 if(SILO_HAVE_CUDA)

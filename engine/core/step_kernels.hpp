@@ -168,7 +168,7 @@ SILO_HD ContactOutcome wall_contact_update(const ParticleView& p, const RunParam
     const RunParams& rp = runs[run];
     Vec3 history = p.wall_history[w];
     const ContactOutcome o =
-        wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), (status & kExited) != 0, k, history, dt);
+        wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), k, history, dt);
     if ((status & kActive) == 0) return no_contact();
     p.wall_history[w] = history;
     return o;
@@ -206,7 +206,7 @@ SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
 SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
     if (!is_active_particle(p, i)) return false;
     const RunParams& rp = runs[p.run[i]];
-    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), (p.status[i] & kExited) != 0, k, margin);
+    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), k, margin);
 }
 
 // All wall slots of particle i, in slot order (the CPU backend). Particles beyond every wall (most

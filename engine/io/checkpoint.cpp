@@ -11,13 +11,45 @@
 #include <type_traits>
 #include <vector>
 
+#include <zstd.h>
+
+#include "engine/cpu/list_restore.hpp"
+#include "engine/io/byte_stream.hpp"
+#include "engine/physics/integrator.hpp"
+
 namespace silo {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', 'T'};
-// 2: neighbour lists stored compacted (count[i] entries per particle, not `capacity`): a
-// 10k-rod state takes about half the space. 1 (padded lists) is still read.
-constexpr std::uint32_t kVersion = 2;
+// 3: only what cannot be recomputed, byte-shuffled and zstd-compressed, lists rebuilt on load.
+// 2 (compacted lists) and 1 (padded lists) are still read.
+constexpr std::uint32_t kVersion = 3;
+constexpr int kZstdLevel = 19;  // a 10k-particle state compresses in well under a second
+constexpr unsigned long long kMaxPayload = 1ULL << 36;  // 64 GiB: a corrupt size is refused, not allocated
+
+// The bits of a XOR b: the lists' reference of an end is stored against the end's current position,
+// which the loader recomputes exactly; nearby values share their high bytes, which then vanish.
+Vec3 xor_bits(const Vec3& a, const Vec3& b) {
+    std::uint64_t u[3], w[3];
+    std::memcpy(u, &a, sizeof u);
+    std::memcpy(w, &b, sizeof w);
+    for (int k = 0; k < 3; ++k) u[k] ^= w[k];
+    Vec3 out;
+    std::memcpy(&out, u, sizeof u);
+    return out;
+}
+
+// Each particle's end points from its centre and axis (the lists' reference is taken there).
+void ends_of(const SimState& s, std::vector<Vec3>& e0, std::vector<Vec3>& e1) {
+    e0.resize(s.x.size());
+    e1.resize(s.x.size());
+    for (std::size_t i = 0; i < s.x.size(); ++i) end_points(s.x[i], s.axis[i], s.runs[s.run[i]].shape.half_axis, e0[i], e1[i]);
+}
+
+bool is_zero(const Vec3& v) {
+    static constexpr Vec3 zero{0.0, 0.0, 0.0};
+    return std::memcmp(&v, &zero, sizeof(Vec3)) == 0;  // bits: a -0.0 history is kept as such
+}
 
 std::uint64_t fnv1a(const std::vector<char>& bytes, std::size_t n) {
     std::uint64_t h = 1469598103934665603ULL;
@@ -28,159 +60,230 @@ std::uint64_t fnv1a(const std::vector<char>& bytes, std::size_t n) {
     return h;
 }
 
-class ByteWriter {
-public:
-    template <class T>
-    void pod(const T& v) {
-        static_assert(std::is_trivially_copyable_v<T>);
-        const char* p = reinterpret_cast<const char*>(&v);
-        buf.insert(buf.end(), p, p + sizeof(T));
+// The padded (v1) and compacted (v2) neighbour lists of the older versions, read only.
+void read_full_lists(ByteReader& io, SimState& s, std::uint32_t version) {
+    if (version < 2) {
+        io.vec(s.count);
+        io.vec(s.partner);
+        io.vec(s.reverse_count);
+        io.vec(s.reverse_slot);
+        io.vec(s.history);
+        return;
     }
-    // Member by member into zeroed bytes (the same layout as the raw struct, which the reader
-    // takes): the padding after its bool would otherwise carry stack garbage, and two equal
-    // runs would write different files.
-    void pod(const DriverProgress& d) {
-        char raw[sizeof(DriverProgress)] = {};
-        const auto put = [&raw](std::size_t offset, const auto& member) { std::memcpy(raw + offset, &member, sizeof(member)); };
-        put(offsetof(DriverProgress, exits_logged), d.exits_logged);
-        put(offsetof(DriverProgress, next_snapshot), d.next_snapshot);
-        put(offsetof(DriverProgress, last_exit_step), d.last_exit_step);
-        put(offsetof(DriverProgress, fill_energy_risen), d.fill_energy_risen);
-        put(offsetof(DriverProgress, wall_seconds), d.wall_seconds);
-        put(offsetof(DriverProgress, file_extent), d.file_extent);
-        buf.insert(buf.end(), raw, raw + sizeof(raw));
-    }
-    template <class T>
-    void vec(const std::vector<T>& v) {
-        pod<std::uint64_t>(v.size());
-        const char* p = reinterpret_cast<const char*>(v.data());
-        buf.insert(buf.end(), p, p + v.size() * sizeof(T));
-    }
-    void str(const std::string& s) {
-        pod<std::uint64_t>(s.size());
-        buf.insert(buf.end(), s.begin(), s.end());
-    }
-    // The used slots of every particle's lists, in order (the rest of `capacity` is unused).
-    void lists(const SimState& s) {
-        vec(s.count);
-        vec(s.reverse_count);
-        std::vector<int> partner, reverse_slot;
-        std::vector<Vec3> history;
-        for (std::size_t i = 0; i < s.count.size(); ++i) {
-            const std::size_t base = i * static_cast<std::size_t>(s.capacity);
-            for (int k = 0; k < s.count[i]; ++k) {
-                partner.push_back(s.partner[base + k]);
-                history.push_back(s.history[base + k]);
-            }
-            for (int k = 0; k < s.reverse_count[i]; ++k) reverse_slot.push_back(s.reverse_slot[base + k]);
+    io.vec(s.count);
+    io.vec(s.reverse_count);
+    std::vector<int> partner, reverse_slot;
+    std::vector<Vec3> history;
+    io.vec(partner);
+    io.vec(history);
+    io.vec(reverse_slot);
+    const std::size_t slots = s.count.size() * static_cast<std::size_t>(s.capacity);
+    s.partner.assign(slots, 0);
+    s.history.assign(slots, zero3());
+    s.reverse_slot.assign(slots, 0);
+    std::size_t used = 0, rused = 0;
+    for (std::size_t i = 0; i < s.count.size(); ++i) {
+        const std::size_t base = i * static_cast<std::size_t>(s.capacity);
+        if (s.count[i] < 0 || s.count[i] > s.capacity || s.reverse_count[i] < 0 || s.reverse_count[i] > s.capacity ||
+            used + s.count[i] > partner.size() || rused + s.reverse_count[i] > reverse_slot.size())
+            io.fail("has inconsistent neighbour lists");
+        for (int k = 0; k < s.count[i]; ++k, ++used) {
+            s.partner[base + k] = partner[used];
+            s.history[base + k] = history[used];
         }
-        vec(partner);
-        vec(history);
-        vec(reverse_slot);
+        for (int k = 0; k < s.reverse_count[i]; ++k, ++rused) s.reverse_slot[base + k] = reverse_slot[rused];
     }
-    std::vector<char> buf;
-};
+    if (used != partner.size() || used != history.size() || rused != reverse_slot.size())
+        io.fail("has inconsistent neighbour lists");
+    if (s.capacity == 0 && s.count.empty()) s.partner.clear(), s.history.clear(), s.reverse_slot.clear();
+}
 
-class ByteReader {
-public:
-    ByteReader(const std::vector<char>& b, std::size_t end, std::string path)
-        : buf_(b), end_(end), path_(std::move(path)) {}
-    template <class T>
-    void pod(T& v) {
-        need(sizeof(T));
-        std::memcpy(&v, buf_.data() + pos_, sizeof(T));
-        pos_ += sizeof(T);
-    }
-    template <class T>
-    void vec(std::vector<T>& v) {
-        std::uint64_t n = 0;
-        pod(n);
-        need(n * sizeof(T));
-        v.resize(n);
-        std::memcpy(v.data(), buf_.data() + pos_, n * sizeof(T));
-        pos_ += n * sizeof(T);
-    }
-    void str(std::string& s) {
-        std::uint64_t n = 0;
-        pod(n);
-        need(n);
-        s.assign(buf_.data() + pos_, n);
-        pos_ += n;
-    }
-    void lists(SimState& s) {
-        vec(s.count);
-        vec(s.reverse_count);
-        std::vector<int> partner, reverse_slot;
-        std::vector<Vec3> history;
-        vec(partner);
-        vec(history);
-        vec(reverse_slot);
-        const std::size_t slots = s.count.size() * static_cast<std::size_t>(s.capacity);
-        s.partner.assign(slots, 0);
-        s.history.assign(slots, zero3());
-        s.reverse_slot.assign(slots, 0);
-        std::size_t used = 0, rused = 0;
-        for (std::size_t i = 0; i < s.count.size(); ++i) {
-            const std::size_t base = i * static_cast<std::size_t>(s.capacity);
-            if (s.count[i] < 0 || s.count[i] > s.capacity || s.reverse_count[i] < 0 || s.reverse_count[i] > s.capacity ||
-                used + s.count[i] > partner.size() || rused + s.reverse_count[i] > reverse_slot.size())
-                throw std::runtime_error("checkpoint '" + path_ + "' has inconsistent neighbour lists");
-            for (int k = 0; k < s.count[i]; ++k, ++used) {
-                s.partner[base + k] = partner[used];
-                s.history[base + k] = history[used];
-            }
-            for (int k = 0; k < s.reverse_count[i]; ++k, ++rused) s.reverse_slot[base + k] = reverse_slot[rused];
-        }
-        if (used != partner.size() || used != history.size() || rused != reverse_slot.size())
-            throw std::runtime_error("checkpoint '" + path_ + "' has inconsistent neighbour lists");
-        if (s.capacity == 0 && s.count.empty()) s.partner.clear(), s.history.clear(), s.reverse_slot.clear();
-    }
+// The driver's progress member by member into zeroed bytes (the layout of the raw struct, which
+// the reader takes): the padding after its bool would otherwise carry stack garbage, and two
+// equal runs would write different files.
+void put_progress(ByteWriter& w, const DriverProgress& d) {
+    char raw[sizeof(DriverProgress)] = {};
+    const auto put = [&raw](std::size_t offset, const auto& member) { std::memcpy(raw + offset, &member, sizeof(member)); };
+    put(offsetof(DriverProgress, exits_logged), d.exits_logged);
+    put(offsetof(DriverProgress, next_snapshot), d.next_snapshot);
+    put(offsetof(DriverProgress, last_exit_step), d.last_exit_step);
+    put(offsetof(DriverProgress, fill_energy_risen), d.fill_energy_risen);
+    put(offsetof(DriverProgress, wall_seconds), d.wall_seconds);
+    put(offsetof(DriverProgress, file_extent), d.file_extent);
+    w.buf.insert(w.buf.end(), raw, raw + sizeof(raw));
+}
 
-private:
-    void need(std::size_t n) const {
-        if (pos_ + n > end_) throw std::runtime_error("checkpoint '" + path_ + "' is truncated");
-    }
-    const std::vector<char>& buf_;
-    std::size_t pos_ = sizeof(kMagic) + sizeof(std::uint32_t);
-    std::size_t end_;
-    std::string path_;
-};
-
-// One field list for both directions keeps writer and reader in step.
-template <class IO>
-void fields(IO& io, auto& s, auto& d, std::uint32_t version = kVersion) {
+// Versions 1 and 2: every array of the state, the neighbour lists whole.
+void read_full_fields(ByteReader& io, SimState& s, DriverProgress& d, std::uint32_t version) {
     io.vec(s.runs);
     io.pod(s.dt);
     io.pod(s.skin);
     io.pod(s.step);
     io.pod(s.forces_valid);
-    io.vec(s.x);
-    io.vec(s.v);
-    io.vec(s.L);
-    io.vec(s.F);
-    io.vec(s.T);
-    io.vec(s.axis);
-    io.vec(s.omega);
-    io.vec(s.exit_velocity);
-    io.vec(s.ref_end0);
-    io.vec(s.ref_end1);
+    for (std::vector<Vec3>* v : {&s.x, &s.v, &s.L, &s.F, &s.T, &s.axis, &s.omega, &s.exit_velocity, &s.ref_end0, &s.ref_end1})
+        io.vec(*v);
     io.vec(s.q);
     io.vec(s.run);
     io.vec(s.status);
     io.vec(s.exit_step);
     io.vec(s.wall_history);
     io.pod(s.capacity);
-    if (version >= 2) {
-        io.lists(s);
-    } else {
-        io.vec(s.count);
-        io.vec(s.partner);
-        io.vec(s.reverse_count);
-        io.vec(s.reverse_slot);
-        io.vec(s.history);
-    }
+    read_full_lists(io, s, version);
     io.pod(s.rebuilds);
     io.pod(d);
+}
+
+// Version 3: only what cannot be recomputed. Axis and angular velocity follow from q and L (the
+// integrator derives them with the same functions after every step); exits, wall histories and
+// pair histories are stored where they are not zero (a zero history is what a new contact has);
+// the neighbour lists are rebuilt on load (restore_neighbor_lists). The list reference (each
+// end where the lists were last built) stays, so the next rebuild comes at the same step.
+void write_compact_fields(ByteWriter& io, const SimState& s, const DriverProgress& d) {
+    const std::size_t n = s.x.size();
+    io.vec(s.runs);
+    io.pod(s.dt);
+    io.pod(s.skin);
+    io.pod(s.step);
+    io.pod(s.forces_valid);
+    for (const std::vector<Vec3>* v : {&s.x, &s.v, &s.L, &s.F, &s.T}) io.shuffled(*v);
+    io.shuffled(s.q);
+    io.vec(s.run);
+    io.vec(s.status);
+    std::vector<Vec3> e0, e1;
+    ends_of(s, e0, e1);
+    for (std::size_t i = 0; i < n; ++i) {
+        e0[i] = xor_bits(s.ref_end0[i], e0[i]);
+        e1[i] = xor_bits(s.ref_end1[i], e1[i]);
+    }
+    io.shuffled(e0);
+    io.shuffled(e1);
+    std::vector<int> exited;
+    std::vector<std::int64_t> exit_step;
+    std::vector<Vec3> exit_velocity;
+    for (std::size_t i = 0; i < n; ++i)
+        if (s.exit_step[i] >= 0 || !is_zero(s.exit_velocity[i])) {
+            exited.push_back(static_cast<int>(i));
+            exit_step.push_back(s.exit_step[i]);
+            exit_velocity.push_back(s.exit_velocity[i]);
+        }
+    io.vec(exited);
+    io.vec(exit_step);
+    io.shuffled(exit_velocity);
+    std::vector<int> wall_slot;
+    std::vector<Vec3> wall_history;
+    for (std::size_t w = 0; w < s.wall_history.size(); ++w)
+        if (!is_zero(s.wall_history[w])) {
+            wall_slot.push_back(static_cast<int>(w));
+            wall_history.push_back(s.wall_history[w]);
+        }
+    io.vec(wall_slot);
+    io.shuffled(wall_history);
+    // Pairs with a tangential history, by owner (count per particle) and partner, in list order.
+    std::vector<int> held(s.count.empty() ? 0 : n, 0), partner;
+    std::vector<Vec3> history;
+    for (std::size_t i = 0; i < s.count.size(); ++i)
+        for (int k = 0; k < s.count[i]; ++k) {
+            const std::size_t slot = i * static_cast<std::size_t>(s.capacity) + k;
+            if (is_zero(s.history[slot])) continue;
+            ++held[i];
+            partner.push_back(s.partner[slot]);
+            history.push_back(s.history[slot]);
+        }
+    io.pod(s.capacity);
+    io.vec(held);
+    io.vec(partner);
+    io.shuffled(history);
+    io.pod(s.rebuilds);
+    put_progress(io, d);
+}
+
+void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
+    io.vec(s.runs);
+    io.pod(s.dt);
+    io.pod(s.skin);
+    io.pod(s.step);
+    io.pod(s.forces_valid);
+    for (std::vector<Vec3>* v : {&s.x, &s.v, &s.L, &s.F, &s.T}) io.shuffled(*v);
+    io.shuffled(s.q);
+    io.vec(s.run);
+    io.vec(s.status);
+    io.shuffled(s.ref_end0);  // XOR the ends, undone below
+    io.shuffled(s.ref_end1);
+    const std::size_t n = s.x.size();
+    for (const std::size_t m : {s.v.size(), s.L.size(), s.F.size(), s.T.size(), s.ref_end0.size(), s.ref_end1.size(),
+                                s.q.size(), s.run.size(), s.status.size()})
+        if (m != n) io.fail("has arrays of different lengths");
+    for (const int r : s.run)
+        if (r < 0 || static_cast<std::size_t>(r) >= s.runs.size()) io.fail("names a run that it does not hold");
+    std::vector<int> exited;
+    std::vector<std::int64_t> exit_step;
+    std::vector<Vec3> exit_velocity;
+    io.vec(exited);
+    io.vec(exit_step);
+    io.shuffled(exit_velocity);
+    s.exit_step.assign(n, -1);
+    s.exit_velocity.assign(n, zero3());
+    if (exit_step.size() != exited.size() || exit_velocity.size() != exited.size()) io.fail("has inconsistent exits");
+    for (std::size_t k = 0; k < exited.size(); ++k) {
+        if (exited[k] < 0 || static_cast<std::size_t>(exited[k]) >= n) io.fail("has inconsistent exits");
+        s.exit_step[exited[k]] = exit_step[k];
+        s.exit_velocity[exited[k]] = exit_velocity[k];
+    }
+    std::vector<int> wall_slot;
+    std::vector<Vec3> wall_history;
+    io.vec(wall_slot);
+    io.shuffled(wall_history);
+    s.wall_history.assign(n * kWallSlots, zero3());
+    if (wall_history.size() != wall_slot.size()) io.fail("has inconsistent wall histories");
+    for (std::size_t k = 0; k < wall_slot.size(); ++k) {
+        if (wall_slot[k] < 0 || static_cast<std::size_t>(wall_slot[k]) >= s.wall_history.size())
+            io.fail("has inconsistent wall histories");
+        s.wall_history[wall_slot[k]] = wall_history[k];
+    }
+    std::vector<int> held, partner;
+    std::vector<Vec3> history;
+    io.pod(s.capacity);
+    io.vec(held);
+    io.vec(partner);
+    io.shuffled(history);
+    if (s.capacity < 0 || (!held.empty() && held.size() != n) || partner.size() != history.size())
+        io.fail("has inconsistent neighbour lists");
+    // The pairs with a history, as lists of their own (sorted by partner like every list): the
+    // rebuild on load carries their histories over as a rebuild carries a live list's.
+    int widest = 0;
+    for (const int h : held) widest = h > widest ? h : widest;
+    s.capacity = held.empty() ? 0 : (s.capacity > widest ? s.capacity : widest);
+    s.count = held;
+    s.partner.assign(held.size() * static_cast<std::size_t>(s.capacity), 0);
+    s.history.assign(s.partner.size(), zero3());
+    s.reverse_count.assign(held.size(), 0);
+    s.reverse_slot.assign(s.partner.size(), 0);
+    std::size_t used = 0;
+    for (std::size_t i = 0; i < held.size(); ++i) {
+        if (held[i] < 0 || used + held[i] > partner.size()) io.fail("has inconsistent neighbour lists");
+        for (int k = 0; k < held[i]; ++k, ++used) {
+            const int j = partner[used];
+            if (j <= static_cast<int>(i) || static_cast<std::size_t>(j) >= n || (k > 0 && j <= partner[used - 1]))
+                io.fail("has inconsistent neighbour lists");
+            s.partner[i * s.capacity + k] = j;
+            s.history[i * s.capacity + k] = history[used];
+        }
+    }
+    if (used != partner.size()) io.fail("has inconsistent neighbour lists");
+    io.pod(s.rebuilds);
+    io.pod(d);
+    s.axis.resize(n);
+    s.omega.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        s.axis[i] = body_axis(s.q[i]);
+        s.omega[i] = angular_velocity(s.axis[i], s.L[i], inertia_of(s.runs[s.run[i]]));
+    }
+    std::vector<Vec3> e0, e1;
+    ends_of(s, e0, e1);
+    for (std::size_t i = 0; i < n; ++i) {
+        s.ref_end0[i] = xor_bits(s.ref_end0[i], e0[i]);
+        s.ref_end1[i] = xor_bits(s.ref_end1[i], e1[i]);
+    }
 }
 
 void write_all_synced(const std::string& path, const std::vector<char>& bytes) {
@@ -204,15 +307,25 @@ void write_all_synced(const std::string& path, const std::vector<char>& bytes) {
 
 void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
                       const std::string& config_json) {
-    ByteWriter w;
-    w.buf.insert(w.buf.end(), kMagic, kMagic + sizeof(kMagic));
-    w.pod(kVersion);
-    w.str(config_json);
-    fields(w, s, d);
-    const std::uint64_t sum = fnv1a(w.buf, w.buf.size());
-    w.pod(sum);
+    ByteWriter payload;
+    payload.str(config_json);
+    write_compact_fields(payload, s, d);
+    std::vector<char> file(kMagic, kMagic + sizeof(kMagic));
+    const std::uint32_t version = kVersion;
+    file.insert(file.end(), reinterpret_cast<const char*>(&version), reinterpret_cast<const char*>(&version) + sizeof(version));
+    const std::size_t head = file.size();
+    file.resize(head + ZSTD_compressBound(payload.buf.size()));
+    ZSTD_CCtx* cctx = ZSTD_createCCtx();
+    ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, kZstdLevel);
+    const std::size_t packed = ZSTD_compress2(cctx, file.data() + head, file.size() - head, payload.buf.data(), payload.buf.size());
+    ZSTD_freeCCtx(cctx);
+    if (ZSTD_isError(packed))
+        throw std::runtime_error("cannot compress checkpoint '" + path + "': " + ZSTD_getErrorName(packed));
+    file.resize(head + packed);
+    const std::uint64_t sum = fnv1a(file, file.size());
+    file.insert(file.end(), reinterpret_cast<const char*>(&sum), reinterpret_cast<const char*>(&sum) + sizeof(sum));
     const std::string tmp = path + ".tmp";
-    write_all_synced(tmp, w.buf);
+    write_all_synced(tmp, file);
     std::filesystem::rename(tmp, path);
     // Make the rename itself durable.
     const std::string dir = std::filesystem::path(path).parent_path().string();
@@ -241,9 +354,24 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
     std::memcpy(&stored, buf.data() + body, sizeof(stored));
     if (stored != fnv1a(buf, body))
         throw std::runtime_error("checkpoint '" + path + "' is corrupt (checksum mismatch)");
-    ByteReader r(buf, body, path);
+    if (version < 3) {
+        ByteReader r(buf.data(), head, body, path);
+        r.str(config_json);
+        read_full_fields(r, s, d, version);
+        return;
+    }
+    const unsigned long long raw = ZSTD_getFrameContentSize(buf.data() + head, body - head);
+    if (raw == ZSTD_CONTENTSIZE_ERROR || raw == ZSTD_CONTENTSIZE_UNKNOWN || raw > kMaxPayload)
+        throw std::runtime_error("checkpoint '" + path + "' is corrupt (bad compressed frame)");
+    std::vector<char> payload(raw);
+    const std::size_t got = ZSTD_decompress(payload.data(), payload.size(), buf.data() + head, body - head);
+    if (ZSTD_isError(got) || got != raw)
+        throw std::runtime_error("checkpoint '" + path + "' is corrupt (cannot decompress)");
+    ByteReader r(payload.data(), 0, payload.size(), path);
     r.str(config_json);
-    fields(r, s, d, version);
+    read_compact_fields(r, s, d);
+    if (!r.at_end()) r.fail("has bytes after its last field");
+    restore_neighbor_lists(s);
 }
 
 }  // namespace silo

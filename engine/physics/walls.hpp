@@ -54,18 +54,22 @@ SILO_HD ContactOutcome side_wall_contact(const ContactParams& c, const SiloGeome
     return sphere_wall_contact(c, a, p, n, overlap, 0.0, history, dt);
 }
 
-// Bottom plane contact of end sphere p; none where the sphere's centre is over the orifice (the
-// rim contact covers that case) or once the particle has left through it.
+// Contact of end sphere p with the bottom plate, a plate of zero thickness in the plane z = 0
+// outside the orifice (rho >= R_o). An end over the plate is pushed up, an end under it (a rod
+// leaving through the orifice at an angle can put its lower end there) is pushed down: the normal
+// points from the plane to the centre and the overlap is r - |z|, so nothing is ever pushed
+// through. Over the hole there is no plate; the rim contact covers the edge. A particle that has
+// left still meets the plate from below.
 SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry& g,
-                                      const BodyState& a, Vec3 p, bool exited, Vec3& history,
-                                      double dt) {
-    const double overlap = a.radius - p.z;
+                                      const BodyState& a, Vec3 p, Vec3& history, double dt) {
+    const double overlap = a.radius - fabs(p.z);
     const double rho2 = p.x * p.x + p.y * p.y;
-    if (exited || overlap <= 0.0 || rho2 < g.orifice_radius * g.orifice_radius) {
+    if (overlap <= 0.0 || rho2 < g.orifice_radius * g.orifice_radius) {
         history = zero3();
         return no_contact();
     }
-    return sphere_wall_contact(c, a, p, Vec3{0.0, 0.0, 1.0}, overlap, g.bottom_omega, history, dt);
+    const Vec3 n{0.0, 0.0, p.z >= 0.0 ? 1.0 : -1.0};
+    return sphere_wall_contact(c, a, p, n, overlap, g.bottom_omega, history, dt);
 }
 
 // End spheres of body a: a sphere (half_axis 0) has one, whose second end's slots stay untouched.
@@ -100,23 +104,41 @@ SILO_HD bool rim_needs_search(const SiloGeometry& g, const BodyState& a) {
     // is 1-Lipschitz: a centre farther than half_axis + radius from the rim cannot touch it.
     const double reach = a.half_axis + a.radius;
     if (closest_rim_point(a.x, R).dist2 >= reach * reach) return false;
-    // With both end-sphere centres over the plate (rho >= R, z >= 0) the closest point of the core
-    // to the rim is never strictly over the hole: z is linear along the core, so where the core is
-    // inside the circle it is nowhere lower than where it crosses it. Only rounding at the tie
-    // rho = R (a rod lying flat across the rim: the closest point is right above the edge) could
-    // make it count, adding a spurious second support to the plate contacts of the two ends.
+    // With both end-sphere centres beside the plate on one side (rho >= R, both z >= 0 or both
+    // z < 0) the plate contacts of the ends cover the core (plate_covers: z is linear along it, so
+    // one end is nearest the plane). Only rounding at the tie rho = R (a rod lying flat across the
+    // rim: the closest point is right at the edge) could make the search count, adding a spurious
+    // second support to the plate contacts of the two ends.
     const Vec3 e0 = end_centre(a, 0);
     const Vec3 e1 = end_centre(a, 1);
     const double R2 = R * R;
     const double rho0_2 = e0.x * e0.x + e0.y * e0.y;
     const double rho1_2 = e1.x * e1.x + e1.y * e1.y;
-    const bool over_plate = e0.z >= 0.0 && e1.z >= 0.0 && rho0_2 >= R2 && rho1_2 >= R2;
-    return !(over_plate || core_clear_of_rim(e0, e1, rho0_2, rho1_2, a.radius, R));
+    const bool one_side = (e0.z >= 0.0) == (e1.z >= 0.0);
+    const bool beside_plate = one_side && rho0_2 >= R2 && rho1_2 >= R2;
+    return !(beside_plate || core_clear_of_rim(e0, e1, rho0_2, rho1_2, a.radius, R));
 }
 
-// Orifice rim contact: the closest point of the core segment to the rim circle. Counted only
-// where that point lies over the hole; over the plate the plane contact of the end spheres
-// already supports the particle, and counting the rim too would double the support.
+// Whether the plate contact of an end sphere already supports the core at its point p (beyond the
+// rim radius): an end beside the plate (rho >= R) on p's side of the plane and no farther from it
+// than p. The distance from a core point beside the plate to the plate is |z|, linear along the
+// core, so it is smallest at an end or where the core crosses the cylinder rho = R; in the first
+// case the end's plate contact is the contact, in the second the rim's closest point is.
+SILO_HD bool plate_covers(const SiloGeometry& g, const BodyState& a, Vec3 p) {
+    const double R2 = g.orifice_radius * g.orifice_radius;
+    for (int e = 0; e < end_spheres(a); ++e) {
+        const Vec3 q = end_centre(a, e);
+        const bool same_side = (q.z >= 0.0) == (p.z >= 0.0);
+        if (same_side && q.x * q.x + q.y * q.y >= R2 && fabs(q.z) <= fabs(p.z)) return true;
+    }
+    return false;
+}
+
+// Orifice rim contact: the closest point of the core segment to the rim circle, a circle in the
+// plane z = 0, met from above, from below or from the hole's side. Counted where that point lies
+// over the hole, or beyond the rim radius where no end's plate contact covers it (a rod threaded
+// through the orifice, leaning on the edge from above or from below); otherwise the plate
+// contact already supports the particle there, and counting the rim too would double the support.
 SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
                                    const BodyState& a, Vec3& history, double dt) {
     if (!rim_needs_search(g, a)) {
@@ -128,8 +150,8 @@ SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeomet
     const Vec3 p = a.x + s * a.axis;
     const RimPoint rp = closest_rim_point(p, R);
     const double rho = sqrt(p.x * p.x + p.y * p.y);
-    const bool over_hole = rho < R * (1.0 - 1e-9) || p.z < 0.0;
-    if (!over_hole || rp.dist2 >= a.radius * a.radius) {
+    const bool counted = rho < R * (1.0 - 1e-9) || !plate_covers(g, a, p);
+    if (!counted || rp.dist2 >= a.radius * a.radius) {
         history = zero3();
         return no_contact();
     }
@@ -140,12 +162,12 @@ SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeomet
 
 // Wall slot k of body a (WallSlot).
 SILO_HD ContactOutcome wall_slot_contact(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
-                                         bool exited, int k, Vec3& history, double dt) {
+                                         int k, Vec3& history, double dt) {
     if (k == kRim) return rim_contact(c, g, a, history, dt);
     const int e = end_of_slot(k);
     if (e >= end_spheres(a)) return no_contact();
     const Vec3 p = end_centre(a, e);
-    return is_side_slot(k) ? side_wall_contact(c, g, a, p, history, dt) : bottom_contact(c, g, a, p, exited, history, dt);
+    return is_side_slot(k) ? side_wall_contact(c, g, a, p, history, dt) : bottom_contact(c, g, a, p, history, dt);
 }
 
 // Whether any wall slot of body a can touch: most particles of a packing touch no wall, and
@@ -158,8 +180,8 @@ SILO_HD bool beyond_every_wall(const SiloGeometry& g, const BodyState& a) {
 
 // Whether wall slot k of body a can touch its wall before any point of the body has moved more
 // than `margin` (conservative: a slot it says no to has no contact until then). The GPU lists only
-// those slots at each neighbour-list rebuild; `exited` particles have no bottom contact.
-SILO_HD bool wall_slot_in_reach(const SiloGeometry& g, const BodyState& a, bool exited, int k, double margin) {
+// those slots at each neighbour-list rebuild.
+SILO_HD bool wall_slot_in_reach(const SiloGeometry& g, const BodyState& a, int k, double margin) {
     if (k == kRim) {
         if (g.orifice_radius <= 0.0) return false;
         const double reach = a.half_axis + a.radius + margin;  // the rim test of rim_contact, widened
@@ -169,7 +191,7 @@ SILO_HD bool wall_slot_in_reach(const SiloGeometry& g, const BodyState& a, bool 
     if (e >= end_spheres(a)) return false;
     const Vec3 p = end_centre(a, e);
     if (is_side_slot(k)) return sqrt(p.x * p.x + p.y * p.y) + a.radius + margin > g.silo_radius;
-    return !exited && p.z < a.radius + margin;
+    return fabs(p.z) < a.radius + margin;
 }
 
 }  // namespace silo

@@ -495,7 +495,7 @@ TEST_P(Resume, RotatingDischargeHaltedTwiceAndResumedIsBitIdentical) {
 INSTANTIATE_TEST_SUITE_P(Backends, Resume, ::testing::ValuesIn(silo::test::all_backends()), silo::test::backend_name);
 
 // ---------------------------------------------------------------------------------------------
-// Checkpoint format: the lists are stored compacted (used slots only) and come back exactly
+// Checkpoint format (the compact version itself: test_checkpoint.cpp)
 
 // ---------------------------------------------------------------------------------------------
 // The GPU's step, stepped on the host
@@ -712,41 +712,6 @@ TEST(GpuScheme, ListedWallSlotsAndFusedStepsGiveTheCpuBackendsBits) {
     one_pass.advance(12000);
     one_pass.advance(steps - 19001);
     expect_identical_states(every_slot, one_pass.state());
-}
-
-TEST(Checkpoint, ListsAreStoredCompactedAndComeBackExactly) {
-    TempDir tmp;
-    SimState s = load_state_of_a_small_fill(tmp);
-    ASSERT_GT(s.capacity, 0);
-    // Unused slots hold leftovers of longer lists in a live state; they must not matter.
-    SimState dirty = s;
-    for (std::size_t i = 0; i < dirty.count.size(); ++i)
-        for (int k = dirty.count[i]; k < dirty.capacity; ++k) {
-            dirty.partner[i * dirty.capacity + k] = 12345;
-            dirty.history[i * dirty.capacity + k] = Vec3{1.0, 2.0, 3.0};
-        }
-    DriverProgress progress;
-    write_checkpoint(tmp.sub("dirty.ckpt"), dirty, progress, "{}");
-    write_checkpoint(tmp.sub("clean.ckpt"), s, progress, "{}");
-    EXPECT_EQ(fs::file_size(tmp.sub("dirty.ckpt")), fs::file_size(tmp.sub("clean.ckpt")));
-    std::size_t used = 0;
-    for (int c : s.count) used += static_cast<std::size_t>(c);
-    EXPECT_LT(used, s.count.size() * static_cast<std::size_t>(s.capacity)) << "the test needs unused slots";
-    const SimState back = load_state(tmp.sub("dirty.ckpt"));
-    expect_identical_physics(back, s);
-    ASSERT_EQ(back.capacity, s.capacity);
-    EXPECT_EQ(back.count, s.count);
-    EXPECT_EQ(back.reverse_count, s.reverse_count);
-    for (std::size_t i = 0; i < s.count.size(); ++i) {
-        for (int k = 0; k < s.count[i]; ++k) {
-            const std::size_t slot = i * s.capacity + k;
-            EXPECT_EQ(back.partner[slot], s.partner[slot]);
-            EXPECT_EQ(std::memcmp(&back.history[slot], &s.history[slot], sizeof(Vec3)), 0);
-        }
-        for (int k = 0; k < s.reverse_count[i]; ++k)
-            EXPECT_EQ(back.reverse_slot[i * s.capacity + k], s.reverse_slot[i * s.capacity + k]);
-        for (int k = s.count[i]; k < s.capacity; ++k) EXPECT_EQ(back.partner[i * s.capacity + k], 0);
-    }
 }
 
 // Two equal states make equal files: nothing of the writer's memory (a struct's padding) gets in.

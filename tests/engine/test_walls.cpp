@@ -519,11 +519,11 @@ TEST(WallReach, SlotOutOfReachFindsNoContactWithinTheMargin) {
             a.radius = 0.003;
             for (int k = 0; k < kWallSlots; ++k) {
                 Vec3 history = zero3();
-                if (wall_slot_contact(c, g, a, false, k, history, 1e-6).overlap > 0.0) {
+                if (wall_slot_contact(c, g, a, k, history, 1e-6).overlap > 0.0) {
                     ++touching;
-                    EXPECT_TRUE(wall_slot_in_reach(g, a, false, k, 0.0)) << "slot " << k << " touching but out of reach";
+                    EXPECT_TRUE(wall_slot_in_reach(g, a, k, 0.0)) << "slot " << k << " touching but out of reach";
                 }
-                if (wall_slot_in_reach(g, a, false, k, margin)) continue;
+                if (wall_slot_in_reach(g, a, k, margin)) continue;
                 ++left_out;
                 bool near = false;
                 for (int move = 0; move < 40; ++move) {
@@ -535,10 +535,10 @@ TEST(WallReach, SlotOutOfReachFindsNoContactWithinTheMargin) {
                     const Vec3 w = cross(turn, a.axis);
                     b.axis = (1.0 / norm(a.axis + angle * w)) * (a.axis + angle * w);  // a turn of <= angle
                     Vec3 h = zero3();
-                    const ContactOutcome o = wall_slot_contact(c, g, b, false, k, h, 1e-6);
+                    const ContactOutcome o = wall_slot_contact(c, g, b, k, h, 1e-6);
                     EXPECT_EQ(o.overlap, 0.0) << "slot " << k << " left out but touching after a move within the margin";
                     // Near misses: the slot would touch with a margin three times larger.
-                    near = near || wall_slot_in_reach(g, b, false, k, 3.0 * margin);
+                    near = near || wall_slot_in_reach(g, b, k, 3.0 * margin);
                 }
                 near_misses += near;
             }
@@ -601,8 +601,8 @@ TEST(RimBound, CoreClearOfTheRimNeverTouchesIt) {
 }
 
 // rim_contact answers "no contact" without its search wherever rim_needs_search says no. The
-// search itself (closest point of the core to the rim, counted over the hole within the radius)
-// must then find no contact either: random rods and spheres around the rim, above, below and across
+// search itself (closest point of the core to the rim, counted within the radius over the hole
+// or where no end's plate contact covers it) must then find no contact either: random rods and spheres around the rim, above, below and across
 // the plane.
 TEST(RimBound, NoSearchMeansTheSearchFindsNoContact) {
     std::mt19937_64 rng(5);
@@ -620,8 +620,8 @@ TEST(RimBound, NoSearchMeansTheSearchFindsNoContact) {
             const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, g.orifice_radius);
             const Vec3 p = a.x + s * a.axis;
             const double rho_p = std::sqrt(p.x * p.x + p.y * p.y);
-            const bool over_hole = rho_p < g.orifice_radius * (1.0 - 1e-9) || p.z < 0.0;
-            EXPECT_FALSE(over_hole && closest_rim_point(p, g.orifice_radius).dist2 < radius * radius)
+            const bool counted = rho_p < g.orifice_radius * (1.0 - 1e-9) || !plate_covers(g, a, p);
+            EXPECT_FALSE(counted && closest_rim_point(p, g.orifice_radius).dist2 < radius * radius)
                 << "skipped a rim contact at " << a.x.x << " " << a.x.y << " " << a.x.z;
         }
     }

@@ -1,0 +1,33 @@
+#include "engine/cpu/list_restore.hpp"
+
+#include <omp.h>
+
+#include <vector>
+
+#include "engine/cpu/host_list_build.hpp"
+#include "engine/cpu/host_views.hpp"
+
+namespace silo {
+
+void restore_neighbor_lists(SimState& s) {
+    if (s.capacity == 0) return;
+    const int n = s.size();
+    const std::vector<Vec3> ref0 = s.ref_end0, ref1 = s.ref_end1;
+    const std::int64_t rebuilds = s.rebuilds;
+    const double skin = s.skin;
+    std::vector<double> displacement2(n, 0.0), max_overlap(n, 0.0);
+    HostWallResults walls;
+    walls.assign(static_cast<std::size_t>(n));
+    int overflow = 0;
+    s.skin = 2.0 * skin;
+    HostListBuilder builder;
+    const ParticleView p = host_particle_view(s, displacement2.data(), max_overlap.data(), walls);
+    builder.rebuild(s, p, omp_get_max_threads(), overflow, [&] { return host_neighbor_view(s, {nullptr, nullptr, nullptr, &overflow}); },
+                    [](ListPhase) {});
+    s.skin = skin;
+    s.ref_end0 = ref0;
+    s.ref_end1 = ref1;
+    s.rebuilds = rebuilds;
+}
+
+}  // namespace silo
