@@ -21,8 +21,11 @@ std::int64_t differing(const std::vector<T>& a, const std::vector<T>& b) {
 
 StateDifference compare_states(const SimState& a, const SimState& b, bool lists) {
     StateDifference out;
+    // The name is kept as a pointer and copied once at the end: GCC 12 warns (-Wrestrict, a
+    // false positive) about a std::string assigned inside this inlined lambda.
+    const char* first = nullptr;
     auto add = [&](const char* field, std::int64_t n) {
-        if (n > 0 && out.first_field.empty()) out.first_field = field;
+        if (n > 0 && !first) first = field;
         out.values += n;
     };
     add("size", a.size() != b.size());
@@ -46,6 +49,7 @@ StateDifference compare_states(const SimState& a, const SimState& b, bool lists)
         add("partner", differing(a.partner, b.partner));
         add("history", differing(a.history, b.history));
     }
+    if (first) out.first_field = first;
     const std::size_t n = std::min(a.x.size(), b.x.size());
     for (std::size_t i = 0; i < n; ++i) out.max_position = std::max(out.max_position, norm(a.x[i] - b.x[i]));
     return out;
