@@ -65,12 +65,12 @@ void say(const std::string& message) { std::cerr << "silo: " << printable(messag
 // a directory holding anything else is not a run directory.
 bool written_by_runs(const std::string& name) {
     static const char* const kOwn[] = {"config.json", "run.h5", "run.xdmf", "progress.json", "result.json",
-                                       "final_state.ckpt", "checkpoints", "cg_fields.h5", "cg_fields.xdmf"};
+                                       "final_state.ckpt", "checkpoints"};
     for (const char* own : kOwn) {
         const std::string o = own;
         if (name == o || name.rfind(o + ".tmp", 0) == 0) return true;
     }
-    return false;
+    return name.rfind("cg_fields", 0) == 0;  // `silo cg RUN_DIR` and the campaign's analysis
 }
 
 // An existing --out must be a run directory (or empty): `--out .` or `--out ~/project` would

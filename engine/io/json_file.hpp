@@ -5,6 +5,8 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -26,8 +28,15 @@ inline void write_text_atomically(const std::filesystem::path& path, const std::
     {
         std::ofstream out(tmp, std::ios::trunc);
         out << text;
-        out.flush();
-        if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
+        out.close();
+        if (!out) {
+            // Disk full, quota, a read-only directory: say which file and why, and leave no
+            // half-written temporary behind.
+            const std::string why = std::strerror(errno);
+            std::error_code ignored;
+            std::filesystem::remove(tmp, ignored);
+            throw std::runtime_error("cannot write '" + path.string() + "': " + why);
+        }
     }
     if (durability == Durability::to_disk) {
         if (const int fd = open(tmp.c_str(), O_RDONLY); fd >= 0) {

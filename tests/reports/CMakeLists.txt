@@ -10,7 +10,8 @@ target_link_libraries(test_report PRIVATE silo_reports)
 silo_add_test(test_report_command test_report_command.cpp synthetic_campaign.cpp
               ${PROJECT_SOURCE_DIR}/app/report_command.cpp)
 target_include_directories(test_report_command PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_report_command PRIVATE silo_reports CLI11::CLI11)
+# report_command.cpp checks the database and the artifacts first (campaign/integrity.hpp).
+target_link_libraries(test_report_command PRIVATE silo_reports silo_campaign CLI11::CLI11)
 
 silo_add_test(test_claims test_claims.cpp)
 target_link_libraries(test_claims PRIVATE silo_reports)
