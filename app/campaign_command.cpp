@@ -13,6 +13,7 @@
 #include "campaign/devices.hpp"
 #include "campaign/integrity.hpp"
 #include "campaign/layout.hpp"
+#include "campaign/campaign_pack.hpp"
 #include "campaign/runner.hpp"
 #include "campaign/slurm.hpp"  // Slurm scale-out (issue 7)
 #include "db/campaign_db.hpp"
@@ -69,6 +70,7 @@ struct RunArgs {
     double stale_after = 120;
     double heartbeat = 5;
     std::string display = "auto";
+    std::string for_duration;  // --for: wall budget
 };
 
 void on_stop_signal(int) { campaign::request_runner_stop(); }
@@ -98,6 +100,7 @@ int run_run(const RunArgs& a) {
         // One 10k-particle run leaves a GPU mostly idle: batch there by default (bench/RESULTS.md).
         o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
         o.max_tasks = a.max_tasks;
+        if (!a.for_duration.empty()) o.wall_budget = campaign::parse_duration(a.for_duration);
         o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
         o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
         using D = campaign::RunnerOptions::Display;
@@ -128,6 +131,11 @@ int run_run(const RunArgs& a) {
     std::cerr << "this run: " << r.completed << " tasks done, " << r.failed_attempts << " failed attempts; campaign: "
               << c.done << "/" << c.total() << " done, " << c.failed << " failed, " << c.pending << " pending, "
               << c.running << " running elsewhere\n";
+    if (r.budget_spent) {
+        std::cerr << "paused: the wall budget is spent and every running task is checkpointed; `silo campaign run "
+                  << a.dir << "` continues (also elsewhere, after `silo campaign pack` / `unpack`)\n";
+        return 0;
+    }
     if (r.stopped) {
         std::cerr << "stopped: the interrupted tasks resume from their checkpoints with `silo campaign run "
                   << a.dir << "`\n";
@@ -156,6 +164,40 @@ int run_status(const DirArgs& a) {
     try {
         campaign::print_status(a.dir, std::cout);
         if (a.check) campaign::check_campaign(a.dir, std::cout);
+        return 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+struct PackArgs {
+    std::string dir;
+    std::string out;
+    bool with_outputs = false;
+};
+
+int run_pack(const PackArgs& a) {
+    try {
+        const campaign::PackSummary s = campaign::pack_campaign(a.dir, a.out, a.with_outputs);
+        std::uintmax_t raw = 0;
+        for (const auto& [role, bytes] : s.bytes_by_role) {
+            std::cout << "  " << role << ": " << s.files_by_role.at(role) << " files, " << campaign::format_size(bytes) << "\n";
+            raw += bytes;
+        }
+        std::cout << "packed " << a.dir << " into " << a.out << ": " << campaign::format_size(raw) << " -> "
+                  << campaign::format_size(s.packed_bytes) << "; continue elsewhere with `silo campaign unpack " << a.out
+                  << " --dir DIR` and `silo campaign run DIR`\n";
+        return 0;
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+}
+
+int run_unpack(const PackArgs& a) {
+    try {
+        const int n = campaign::unpack_campaign(a.out, a.dir);
+        std::cout << "unpacked " << n << " files into " << a.dir << "; `silo campaign status " << a.dir
+                  << "` shows where it stands\n";
         return 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);
@@ -302,6 +344,8 @@ void register_campaign(CLI::App& app) {
         ->check(CLI::PositiveNumber);
     c_run->add_option("--max-tasks", run->max_tasks, "Claim at most N tasks, finish them and stop")
         ->check(CLI::PositiveNumber);
+    c_run->add_option("--for", run->for_duration,
+                      "Wall budget (e.g. 9m, 2h, 1h30m): then checkpoint every running task and exit 0");
     c_run->add_option("--backend", run->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
     c_run->add_option("--gpus", run->gpus, "GPUs for the workers, round robin: 'all' or a list such as 0,1 (cuda)");
     c_run->add_option("--stale-after", run->stale_after,
@@ -320,6 +364,20 @@ void register_campaign(CLI::App& app) {
     c_status->callback([status] { set_exit_code(run_status(*status)); });
 
     auto retry = std::make_shared<DirArgs>();
+    auto pack = std::make_shared<PackArgs>();
+    CLI::App* c_pack = campaign->add_subcommand("pack", "Pack the campaign's live state into one .tar.zst (to continue elsewhere)");
+    c_pack->add_option("dir", pack->dir, "Campaign directory")->required();
+    c_pack->add_option("--out", pack->out, "Archive to write (FILE.tar.zst; must not exist)")->required();
+    c_pack->add_flag("--with-outputs", pack->with_outputs,
+                     "Also run files, snapshots and final states of finished runs, all checkpoints, failed attempts");
+    c_pack->callback([pack] { set_exit_code(run_pack(*pack)); });
+
+    auto unpack = std::make_shared<PackArgs>();
+    CLI::App* c_unpack = campaign->add_subcommand("unpack", "Unpack a campaign pack into a new directory");
+    c_unpack->add_option("file", unpack->out, "Archive written by `campaign pack`")->required();
+    c_unpack->add_option("--dir", unpack->dir, "Directory to create (must not exist or be empty)")->required();
+    c_unpack->callback([unpack] { set_exit_code(run_unpack(*unpack)); });
+
     CLI::App* c_retry = campaign->add_subcommand("retry", "Put failed tasks back to pending (attempts reset)");
     c_retry->add_option("dir", retry->dir, "Campaign directory")->required();
     c_retry->add_flag("--failed", retry->failed, "Retry the failed tasks (the default and only choice)");

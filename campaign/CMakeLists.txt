@@ -2,6 +2,7 @@
 # status and recovery. docs/campaign.md.
 add_library(silo_campaign STATIC
   campaign_file.cpp
+  campaign_pack.cpp
   batching.cpp
   campaign_dir.cpp
   child_process.cpp
@@ -14,6 +15,9 @@ add_library(silo_campaign STATIC
   slurm.cpp
 )
 target_include_directories(silo_campaign PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(silo_campaign PUBLIC silo_engine silo_db silo_analysis Threads::Threads)
+# Packs are tar + zstd through libarchive (Debian: libarchive-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBARCHIVE REQUIRED IMPORTED_TARGET GLOBAL libarchive)
+target_link_libraries(silo_campaign PUBLIC silo_engine silo_db silo_analysis Threads::Threads PkgConfig::LIBARCHIVE)
 target_compile_options(silo_campaign PRIVATE -Wall -Wextra)
 

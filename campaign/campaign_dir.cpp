@@ -157,9 +157,19 @@ void print_status(const fs::path& dir, std::ostream& out) {
             out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
                 << printable(t.error.value_or("?"), 300) << "\n";
     }
-    std::vector<db::Task> retrying;
-    for (db::Task& t : db.tasks(db::TaskState::pending))
-        if (t.error) retrying.push_back(std::move(t));
+    std::vector<db::Task> retrying, paused;
+    for (db::Task& t : db.tasks(db::TaskState::pending)) {
+        if (t.error && t.error->rfind("paused:", 0) == 0) {
+            paused.push_back(std::move(t));
+        } else if (t.error) {
+            retrying.push_back(std::move(t));
+        }
+    }
+    if (!paused.empty()) {
+        out << "\npaused (the wall budget of `run --for` was spent; `silo campaign run " << dir.string()
+            << "` continues them from their checkpoints):\n" << header << "  progress\n";
+        for (const db::Task& t : paused) out << "  " << t.id << "  " << describe_point(t) << "  " << progress_of(dir, t) << "\n";
+    }
     if (!retrying.empty()) {
         out << "\npending after an interruption or a failed attempt:\n" << header << "  attempts  last error\n";
         for (const db::Task& t : retrying)

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <cctype>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -39,6 +40,14 @@ namespace {
 
 // Set from a signal handler: a lock-free atomic store is async-signal-safe.
 std::atomic<bool> g_stop{false};
+// Set with g_stop when the stop is the wall budget's (`--for`), not a signal's.
+std::atomic<bool> g_budget_spent{false};
+
+// Why a stopped runner gave a task back, for its record and `campaign status`.
+std::string stop_note() {
+    return g_budget_spent ? "paused: the wall budget (--for) was spent; it resumes from its checkpoint"
+                          : "interrupted by a signal; it resumes from its checkpoint";
+}
 // How long a stopped runner waits for a child to write its checkpoint before killing it.
 constexpr int kStopGraceMs = 60000;
 static_assert(std::atomic<bool>::is_always_lock_free);
@@ -172,6 +181,7 @@ public:
         supervise(db);
         for (auto& t : workers) t.join();
         report_.stopped = g_stop.load();
+        report_.budget_spent = g_budget_spent.load();
         report_.counts = db.counts_by_state();
         return report_;
     }
@@ -221,8 +231,7 @@ private:
                 const Ending ending = run_task_safely(db, worker, index, claim_batch_mates(db, worker, *task));
                 if (ending == Ending::stopped) break;
             }
-            if (g_stop) requeue_tasks_of_worker(db, worker, "the runner was stopped while the task ran; "
-                                                            "it resumes from its last checkpoint");
+            if (g_stop) requeue_tasks_of_worker(db, worker, stop_note());
         } catch (const std::exception& e) {
             post("error: worker w" + std::to_string(index) + " stopped: " + e.what());
         }
@@ -461,7 +470,7 @@ private:
             std::this_thread::sleep_for(std::chrono::milliseconds(300));
             if (g_stop) return Ending::stopped;
             for (const db::Task& t : unfinished)
-                requeue_task(db, t.id, worker, "interrupted by a signal; it resumes from its checkpoint");
+                requeue_task(db, t.id, worker, stop_note());
             post("note   batch " + name + ": interrupted by a signal; its runs were requeued");
             return Ending::lost;
         }
@@ -619,7 +628,7 @@ private:
                 // was handled above, but the signal may reach both at once).
                 std::this_thread::sleep_for(std::chrono::milliseconds(300));
                 if (g_stop) return Ending::stopped;
-                requeue_tasks_of_worker(db, worker, "interrupted by a signal; it resumes from its checkpoint");
+                requeue_tasks_of_worker(db, worker, stop_note());
                 post("note   " + task_label(task) + " (" + task.id + "): interrupted by a signal; requeued");
                 return Ending::lost;
             }
@@ -743,6 +752,13 @@ private:
                 finished = active_workers_ == 0;
             }
             const auto now = SteadyClock::now();
+            if (!finished && options_.wall_budget.count() > 0 && now - started_ >= options_.wall_budget && !g_stop) {
+                // The same path as SIGTERM: children checkpoint at the end of their chunk.
+                g_budget_spent.store(true);
+                g_stop.store(true);
+                messages.push_back("note   the wall budget of " + format_duration(static_cast<double>(options_.wall_budget.count())) +
+                                   " is spent: checkpointing the running tasks");
+            }
             if (!finished && now - last_recovery > kRecoveryInterval) {
                 last_recovery = now;
                 if (const auto n = recover(db); n > 0)
@@ -798,6 +814,41 @@ private:
 
 void request_runner_stop() { g_stop.store(true); }
 
+std::chrono::seconds parse_duration(const std::string& text) {
+    const auto bad = [&text] {
+        return std::invalid_argument("--for " + text.substr(0, 40) +
+                                     ": not a duration (a number of seconds, or parts such as 90s, 9m, 2h, 1h30m, 1d)");
+    };
+    static constexpr long long kMax = 366LL * 86400;  // a year: no run asks for more
+    if (text.empty() || text.size() > 32) throw bad();
+    long long total = 0;
+    std::size_t pos = 0;
+    while (pos < text.size()) {
+        std::size_t digits = pos;
+        while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
+        if (digits == pos || digits - pos > 9) throw bad();
+        const long long value = std::stoll(text.substr(pos, digits - pos));
+        long long unit = 1;
+        if (digits < text.size()) {
+            switch (text[digits]) {
+                case 's': unit = 1; break;
+                case 'm': unit = 60; break;
+                case 'h': unit = 3600; break;
+                case 'd': unit = 86400; break;
+                default: throw bad();
+            }
+            ++digits;
+        } else if (pos != 0) {
+            throw bad();  // "1h30": a unit is missing
+        }
+        total += value * unit;
+        if (total > kMax) throw std::invalid_argument("--for " + text + ": at most 366 days");
+        pos = digits;
+    }
+    if (total <= 0) throw std::invalid_argument("--for " + text + ": must be longer than 0 s");
+    return std::chrono::seconds(total);
+}
+
 RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display) {
     if (!fs::exists(layout::database(options.campaign_dir)))
         throw std::runtime_error("no campaign in '" + options.campaign_dir.string() +
@@ -807,6 +858,7 @@ RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display) {
     if (options.stale_after <= 2 * options.heartbeat_interval)
         throw std::invalid_argument("the stale limit must be well above the heartbeat interval");
     g_stop.store(false);
+    g_budget_spent.store(false);
     Runner runner(options, display);
     return runner.run();
 }

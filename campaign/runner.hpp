@@ -25,6 +25,9 @@ struct RunnerOptions {
     // Claim at most this many tasks, then finish them and return (0: no limit). For a run that
     // must end within a time slot: a device session, a test of the timing.
     int max_tasks = 0;
+    // Wall-clock budget (`--for`, 0: none): once spent, the runner stops as on SIGTERM (no new
+    // claims, every running task checkpointed and given back as pending) and reports it.
+    std::chrono::seconds wall_budget{0};
     std::string backend = "cpu";
     // Worker k passes --device devices[k % size] to its children; empty: no --device.
     std::vector<int> devices;
@@ -44,9 +47,14 @@ struct RunnerReport {
     int completed = 0;  // by this runner
     int failed_attempts = 0;
     int requeued_at_start = 0;  // left running by dead workers
-    bool stopped = false;       // SIGINT / SIGTERM
+    bool stopped = false;       // SIGINT / SIGTERM, or the wall budget spent
+    bool budget_spent = false;  // stopped because the wall budget was spent
     db::StateCounts counts;     // at the end
 };
+
+// "90s", "9m", "2h", "1h30m", "1d" (or plain seconds) as seconds; throws std::invalid_argument
+// naming the text and the accepted forms otherwise.
+std::chrono::seconds parse_duration(const std::string& text);
 
 // Throws std::runtime_error if the directory holds no campaign.
 RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display);

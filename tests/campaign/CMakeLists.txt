@@ -9,3 +9,8 @@ target_link_libraries(test_campaign_run PRIVATE silo_campaign)
 target_compile_definitions(test_campaign_run PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_campaign_run silo)
+
+silo_add_test(test_campaign_pack test_campaign_pack.cpp)
+target_link_libraries(test_campaign_pack PRIVATE silo_campaign)
+target_compile_definitions(test_campaign_pack PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_campaign_pack silo)

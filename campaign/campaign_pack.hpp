@@ -1,0 +1,40 @@
+// `silo campaign pack` / `unpack`: a campaign's live state in one .tar.zst (libarchive, zstd), to
+// stop on one machine and continue on another (a workstation, a cluster, the next time-limited
+// GPU allocation). docs/campaign.md, "Moving a campaign".
+//
+// The pack holds what a continuation needs and what the report is made from: a consistent copy
+// of the database, the campaign file, every task's config, log, result and analysis outputs,
+// the final states of the fills (pending discharges start from them), and for every task not yet
+// done its newest checkpoint and run file (a paused run appends to it). Run files, snapshots and
+// final states of finished discharges, older checkpoints and the run directories of failed
+// attempts come only with `with_outputs`. Paths inside the campaign are relative, so the unpacked
+// directory works wherever it lies.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace silo::campaign {
+
+struct PackSummary {
+    // Bytes before compression by what they are (database, configs and logs, checkpoints, ...).
+    std::map<std::string, std::uintmax_t> bytes_by_role;
+    std::map<std::string, int> files_by_role;
+    std::uintmax_t packed_bytes = 0;  // the archive's size
+};
+
+// Refuses (std::invalid_argument) while tasks are running, and when `out` exists: nothing is
+// overwritten. Writes out through a temporary file renamed at the end.
+PackSummary pack_campaign(const std::filesystem::path& dir, const std::filesystem::path& out, bool with_outputs);
+
+// Unpacks into `dir`, which must not exist or be empty. Only plain files and folders with
+// relative paths inside `dir` are accepted (no "..", no absolute paths, no links or devices):
+// anything else refuses the whole archive, and nothing is left behind. Returns the file count.
+int unpack_campaign(const std::filesystem::path& file, const std::filesystem::path& dir);
+
+// "12.3 MB" for a summary line.
+std::string format_size(std::uintmax_t bytes);
+
+}  // namespace silo::campaign

@@ -1,0 +1,198 @@
+// Campaigns carried across short allocations, through the `silo` binary on a small system:
+//  - `run --for 1s` over and over, each time packed (`campaign pack`), unpacked into a new
+//    directory (`campaign unpack`) and continued there, ends with results bit for bit equal to the
+//    same campaign run once, in one place; the budget stops pause running tasks (status lists them
+//    as paused) and exit 0;
+//  - a pack leaves out the run files of finished discharges unless --with-outputs;
+//  - bad durations, an existing --out, a non-empty --dir and archives with hostile entries
+//    ("../", absolute paths, links) are refused with exit 2, and nothing is written.
+#include <gtest/gtest.h>
+
+#include <archive.h>
+#include <archive_entry.h>
+
+#include <map>
+#include <regex>
+
+#include "campaign/layout.hpp"
+#include "campaign_test_util.hpp"
+#include "db/sqlite.hpp"
+
+namespace silo::campaign {
+namespace {
+
+using nlohmann::json;
+using test::TempDir;
+namespace fs = std::filesystem;
+
+// Big enough that a discharge takes a few seconds of CPU, so that a one-second budget stops
+// runs in the middle.
+json movable_campaign() {
+    json c = test::tiny_campaign({0.0, 0.5}, 0.2);
+    c["name"] = "movable";
+    c["base"]["particles"]["count"] = 240;
+    c["base"]["silo"]["diameter"] = 0.08;
+    c["discharge_runs"]["time"]["max_time"] = 1.0;
+    return c;
+}
+
+fs::path init_dir(const TempDir& tmp, const std::string& name, const json& campaign) {
+    const fs::path file = tmp / (name + ".json");
+    test::write_file(file, campaign.dump(2));
+    const fs::path dir = tmp / name;
+    const auto r = test::run_silo({"campaign", "init", file.string(), "--dir", dir.string()}, tmp / (name + "-init"));
+    EXPECT_EQ(r.code, 0) << r.err;
+    return dir;
+}
+
+long long scalar(const fs::path& dir, const std::string& sql) {
+    db::Connection c = db::Connection::open(layout::database(dir));
+    db::Statement s = c.prepare(sql);
+    return s.step() ? s.get<long long>(0) : -1;
+}
+
+// Every number a result holds about the physics, written exactly (see test_campaign_run.cpp).
+std::map<std::string, std::string> physics_results(const fs::path& dir) {
+    db::Connection c = db::Connection::open(layout::database(dir));
+    std::map<std::string, std::string> by_task;
+    db::Statement r = c.prepare(
+        "SELECT r.task_id, quote(r.q_kg_s), quote(r.q_err_kg_s), quote(r.exits), quote(r.window_begin), "
+        "quote(r.window_end), json_extract(r.json, '$.run.simulated_time'), "
+        "(SELECT group_concat(quantity || '=' || quote(value), ';') FROM "
+        "   (SELECT quantity, value FROM orifice_averages o WHERE o.task_id = r.task_id ORDER BY quantity)) "
+        "FROM results r ORDER BY r.task_id");
+    while (r.step()) {
+        std::string row;
+        for (int k = 1; k < r.column_count(); ++k) row += (r.is_null(k) ? std::string("NULL") : r.get<std::string>(k)) + " | ";
+        by_task[r.get<std::string>(0)] = row;
+    }
+    return by_task;
+}
+
+std::map<std::string, std::string> checksums_under(const fs::path& dir) {
+    std::map<std::string, std::string> out;
+    if (!fs::exists(dir)) return out;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.is_regular_file()) out[e.path().string()] = test::read_file(e.path());
+    return out;
+}
+
+// A .tar.zst with one entry of the given name and type (for the hostile archives).
+void write_archive(const fs::path& file, const std::string& name, bool as_link = false) {
+    archive* a = archive_write_new();
+    archive_write_add_filter_zstd(a);
+    archive_write_set_format_pax_restricted(a);
+    ASSERT_EQ(archive_write_open_filename(a, file.c_str()), ARCHIVE_OK);
+    archive_entry* e = archive_entry_new();
+    archive_entry_set_pathname(e, name.c_str());
+    if (as_link) {
+        archive_entry_set_filetype(e, AE_IFLNK);
+        archive_entry_set_symlink(e, "/etc/passwd");
+        archive_write_header(a, e);
+    } else {
+        archive_entry_set_filetype(e, AE_IFREG);
+        archive_entry_set_perm(e, 0644);
+        archive_entry_set_size(e, 4);
+        archive_write_header(a, e);
+        archive_write_data(a, "evil", 4);
+    }
+    archive_entry_free(e);
+    archive_write_close(a);
+    archive_write_free(a);
+}
+
+}  // namespace
+
+TEST(CampaignPack, PausedPackedMovedAndContinuedEqualsNeverMoved) {
+    TempDir tmp;
+    const json campaign = movable_campaign();
+    const fs::path reference = init_dir(tmp, "reference", campaign);
+    ASSERT_EQ(test::run_silo({"campaign", "run", reference.string(), "--threads", "1", "--progress", "none"},
+                             tmp / "reference-run").code, 0);
+
+    fs::path here = init_dir(tmp, "site0", campaign);
+    int pauses = 0, moves = 0;
+    for (int session = 0; session < 60; ++session) {
+        const auto r = test::run_silo({"campaign", "run", here.string(), "--threads", "1", "--progress", "none", "--for", "1s"},
+                                      tmp / ("run" + std::to_string(session)));
+        ASSERT_EQ(r.code, 0) << r.err;
+        const bool paused = scalar(here, "SELECT COUNT(*) FROM tasks WHERE state = 'pending' AND error LIKE 'paused:%'") > 0;
+        if (paused) {
+            ++pauses;
+            const auto status = test::run_silo({"campaign", "status", here.string()}, tmp / ("status" + std::to_string(session)));
+            EXPECT_NE(status.out.find("paused"), std::string::npos) << status.out;
+            EXPECT_NE(status.out.find(" t "), std::string::npos) << "a paused task shows its progress:\n" << status.out;
+        }
+        if (scalar(here, "SELECT COUNT(*) FROM tasks WHERE state != 'done'") == 0) break;
+        // Carry it to a new place, as to the next allocation.
+        const fs::path pack = tmp / ("pack" + std::to_string(session) + ".tar.zst");
+        const auto p = test::run_silo({"campaign", "pack", here.string(), "--out", pack.string()}, tmp / ("pack" + std::to_string(session)));
+        ASSERT_EQ(p.code, 0) << p.err;
+        if (paused) EXPECT_NE(p.out.find("checkpoints"), std::string::npos) << p.out;
+        const fs::path there = tmp / ("site" + std::to_string(session + 1));
+        const auto u = test::run_silo({"campaign", "unpack", pack.string(), "--dir", there.string()}, tmp / ("unpack" + std::to_string(session)));
+        ASSERT_EQ(u.code, 0) << u.err;
+        fs::remove_all(here);  // the old place is gone: the pack must hold everything needed
+        here = there;
+        ++moves;
+    }
+    std::printf("%d moves, %d budget stops that paused running tasks\n", moves, pauses);
+    EXPECT_GE(pauses, 2) << "the budget never stopped a running task: the test did not test the pause";
+    EXPECT_EQ(scalar(here, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 3);
+    EXPECT_EQ(physics_results(here), physics_results(reference)) << "moving the campaign changed its results";
+
+    // Finished discharges' run files stay behind unless asked for.
+    const fs::path lean = tmp / "lean.tar.zst", full = tmp / "full.tar.zst";
+    ASSERT_EQ(test::run_silo({"campaign", "pack", here.string(), "--out", lean.string()}, tmp / "lean").code, 0);
+    ASSERT_EQ(test::run_silo({"campaign", "pack", here.string(), "--out", full.string(), "--with-outputs"}, tmp / "full").code, 0);
+    EXPECT_LT(fs::file_size(lean), fs::file_size(full));
+    const fs::path unpacked = tmp / "lean-unpacked";
+    ASSERT_EQ(test::run_silo({"campaign", "unpack", lean.string(), "--dir", unpacked.string()}, tmp / "lean-unpack").code, 0);
+    int h5 = 0;
+    for (const auto& e : fs::recursive_directory_iterator(unpacked)) h5 += e.path().filename() == "run.h5";
+    EXPECT_EQ(h5, 0);
+    // The report needs no run file: it is made from the database and the analysis outputs.
+    EXPECT_EQ(physics_results(unpacked), physics_results(reference));
+}
+
+TEST(CampaignPack, BadRequestsExitTwoAndWriteNothing) {
+    TempDir tmp;
+    const fs::path dir = init_dir(tmp, "c", test::tiny_campaign());
+    for (const std::string bad : {"0", "5x", "1h30", "-3m", "99999999999s", "1.5h"}) {
+        const auto r = test::run_silo({"campaign", "run", dir.string(), "--for", bad}, tmp / "bad-for");
+        EXPECT_EQ(r.code, 2) << "--for '" << bad << "': " << r.err;
+        EXPECT_NE(r.err.find("--for"), std::string::npos) << r.err;
+    }
+    EXPECT_EQ(scalar(dir, "SELECT COUNT(*) FROM events WHERE kind = 'started'"), 0);
+
+    const fs::path existing = tmp / "existing.tar.zst";
+    test::write_file(existing, "keep me");
+    auto r = test::run_silo({"campaign", "pack", dir.string(), "--out", existing.string()}, tmp / "pack-existing");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(test::read_file(existing), "keep me");
+
+    const fs::path pack = tmp / "good.tar.zst";
+    ASSERT_EQ(test::run_silo({"campaign", "pack", dir.string(), "--out", pack.string()}, tmp / "pack").code, 0);
+    const fs::path occupied = tmp / "occupied";
+    fs::create_directories(occupied);
+    test::write_file(occupied / "mine.txt", "mine");
+    r = test::run_silo({"campaign", "unpack", pack.string(), "--dir", occupied.string()}, tmp / "unpack-occupied");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("not empty"), std::string::npos) << r.err;
+    EXPECT_EQ(checksums_under(occupied).size(), 1u);
+
+    int k = 0;
+    for (const auto& [name, link] : std::vector<std::pair<std::string, bool>>{
+             {"../escaped.txt", false}, {"/tmp/absolute.txt", false}, {"tasks/../../escaped.txt", false}, {"link", true}}) {
+        const fs::path evil = tmp / ("evil" + std::to_string(k) + ".tar.zst");
+        write_archive(evil, name, link);
+        const fs::path target = tmp / ("target" + std::to_string(k++));
+        r = test::run_silo({"campaign", "unpack", evil.string(), "--dir", target.string()}, tmp / "unpack-evil");
+        EXPECT_EQ(r.code, 2) << name << ": " << r.err;
+        EXPECT_FALSE(fs::exists(target)) << name;
+        EXPECT_FALSE(fs::exists(tmp.path().parent_path() / "escaped.txt")) << name;
+        EXPECT_FALSE(fs::exists("/tmp/absolute.txt")) << name;
+    }
+}
+
+}  // namespace silo::campaign
