@@ -7,4 +7,6 @@ add_library(silo_db STATIC
   campaign_db.cpp
 )
 target_include_directories(silo_db PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(silo_db PUBLIC SQLite::SQLite3 nlohmann_json::nlohmann_json)
+# SHA-256 from OpenSSL's libcrypto (Debian: libssl-dev).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+target_link_libraries(silo_db PUBLIC SQLite::SQLite3 nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)

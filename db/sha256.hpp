@@ -1,14 +1,17 @@
-// SHA-256 (FIPS 180-4), for the checksums of a campaign's artifacts: a finished run's files can
-// be verified later against what the database recorded. Small and dependency-free; speed is
-// that of a plain implementation (a few hundred MB/s), enough for checkpoints and logs.
+// SHA-256 for the checksums of a campaign's artifacts (a finished run's files can be verified
+// later against what the database recorded) and for task ids: OpenSSL's libcrypto (EVP), the
+// maintained implementation already in the dependency tree through HDF5 and curl.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
+
+typedef struct evp_md_ctx_st EVP_MD_CTX;
 
 namespace silo::db {
 
@@ -24,12 +27,10 @@ public:
     static std::string to_hex(const Digest& digest);
 
 private:
-    void compress(const uint8_t* block);
-
-    std::array<uint32_t, 8> state_;
-    std::array<uint8_t, 64> buffer_{};
-    size_t buffered_ = 0;
-    uint64_t total_bytes_ = 0;
+    struct Free {
+        void operator()(EVP_MD_CTX* c) const;
+    };
+    std::unique_ptr<EVP_MD_CTX, Free> ctx_;
 };
 
 std::string sha256_hex(std::string_view data);
