@@ -48,6 +48,12 @@ bool check_campaign_data(const std::filesystem::path& given) {
         if (!check.changed.empty())
             std::cerr << "silo report: warning: " << check.changed.size() << " of " << check.checked
                       << " artifacts changed after the campaign recorded them; the report uses the files as they are now\n";
+        // A campaign packed without its outputs (`campaign pack`) lacks run files by design: the
+        // report is made from the database and the analysis outputs, and says what it could not draw.
+        if (!check.absent.empty())
+            std::cerr << "silo report: note: " << check.absent.size() << " of " << check.checked
+                      << " recorded artifacts are not in this directory (packed without --with-outputs, or removed), e.g. "
+                      << printable(check.absent.front(), 200) << "\n";
     } catch (const std::exception& e) {
         std::cerr << "silo: " << printable(e.what()) << "\n";
         return false;

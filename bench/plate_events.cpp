@@ -93,6 +93,10 @@ int main(int argc, char** argv) {
                     particles[k].insert(i);
                 }
         }
+        // A running tally on stderr: a long run cut short still says what it saw.
+        if ((done / every) % 100 == 99)
+            std::fprintf(stderr, "t %.4f s: under_plate %zu, left_under %zu, rim_changed %zu particles\n",
+                         (done + every) * s.dt, particles[0].size(), particles[1].size(), particles[2].size());
     }
     long long exits = 0;
     for (int i = 0; i < s.size(); ++i) exits += s.exit_step[i] >= 0;

@@ -310,7 +310,7 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
     if (j.contains("fields")) {
         const json& f = j["fields"];
         const std::string field = "analysis.fields";
-        if (check_object(f, field, {"enabled", "frames", "half_width", "nr", "nz"}, problems)) {
+        if (check_object(f, field, {"enabled", "frames", "times", "half_width", "nr", "nz"}, problems)) {
             if (f.contains("enabled")) {
                 if (!f["enabled"].is_boolean())
                     problems.add("campaign: 'analysis.fields.enabled' = " + shown(f["enabled"]) +
@@ -321,6 +321,22 @@ AnalysisOptions read_analysis(const json& j, Problems& problems) {
             auto positive = [](double x) { return x > 0 && std::isfinite(x); };
             number(f, field, "half_width", a.fields.half_width, positive, "must be > 0 (s)");
             integer(f, field, "frames", a.fields.frames, 1);
+            if (f.contains("times")) {
+                // The paper's instants (e.g. 0.5, 2, 4 s), the same for every run of the campaign.
+                const json& t = f["times"];
+                bool ok = t.is_array() && !t.empty() && t.size() <= 50;
+                std::vector<double> times;
+                for (std::size_t k = 0; ok && k < t.size(); ++k) {
+                    ok = t[k].is_number() && std::isfinite(t[k].get<double>()) && t[k].get<double>() >= 0 &&
+                         (k == 0 || t[k].get<double>() > times.back());
+                    if (ok) times.push_back(t[k].get<double>());
+                }
+                if (ok)
+                    a.fields.times = times;
+                else
+                    problems.add("campaign: 'analysis.fields.times' = " + shown(t) +
+                                 ": must be an increasing list of 1 to 50 times >= 0 (s since the discharge started)");
+            }
             integer(f, field, "nr", a.fields.nr, 2);
             integer(f, field, "nz", a.fields.nz, 2);
         }
@@ -459,16 +475,18 @@ json to_json(const AnalysisOptions& a) {
                  {"min_exits", a.flow_rate.min_exits}};
     // JSON has no infinity: an open end is written as the key's absence.
     if (std::isfinite(a.flow_rate.max_end_time)) flow["max_end_time"] = a.flow_rate.max_end_time;
+    json fields = {{"enabled", a.fields.enabled},
+                   {"frames", a.fields.frames},
+                   {"half_width", a.fields.half_width},
+                   {"nr", a.fields.nr},
+                   {"nz", a.fields.nz}};
+    if (!a.fields.times.empty()) fields["times"] = a.fields.times;  // absent: the frames spread evenly
     return {{"flow_rate", flow},
             {"orifice", {{"enabled", a.orifice.enabled},
                          {"height", a.orifice.height},
                          {"aeff_bins", a.orifice.aeff_bins},
                          {"aeff_z_over_d_max", a.orifice.aeff_z_over_d_max}}},
-            {"fields", {{"enabled", a.fields.enabled},
-                        {"frames", a.fields.frames},
-                        {"half_width", a.fields.half_width},
-                        {"nr", a.fields.nr},
-                        {"nz", a.fields.nz}}}};
+            {"fields", fields}};
 }
 
 AnalysisOptions analysis_options_from_json(const json& j) {

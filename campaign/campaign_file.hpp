@@ -38,7 +38,8 @@ struct OrificeAnalysisOptions {
 // (written as cg_fields.h5 beside run.h5, artifact kind "cg_fields").
 struct FieldFramesOptions {
     bool enabled = true;
-    int frames = 3;            // instants evenly spread over the discharge's snapshots
+    int frames = 3;            // instants evenly spread over the discharge's snapshots...
+    std::vector<double> times; // ...or these (s since the discharge started): the same for every run
     double half_width = 0.5;   // s: each frame averages [t - h, t + h), the paper's 1 s windows
     int nr = 40, nz = 120;     // grid nodes over the silo radius and the column height
 };

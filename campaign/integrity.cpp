@@ -48,7 +48,7 @@ ArtifactCheck check_artifacts(const fs::path& campaign_dir, db::CampaignDb& db, 
         std::error_code ec;
         const auto now = fs::file_size(file, ec);
         if (ec) {
-            check.changed.push_back(path + ": missing (" + ec.message() + ")");
+            check.absent.push_back(path + ": " + ec.message());
             continue;
         }
         if (now != size) {
@@ -73,7 +73,8 @@ void check_campaign(const fs::path& dir, std::ostream& out) {
         throw std::runtime_error("the campaign database '" + database.string() +
                                  "' is damaged (SQLite's integrity_check):" + join_lines(problems, 20));
     out << "database: ok (integrity_check, foreign_key_check)\n";
-    const ArtifactCheck artifacts = check_artifacts(dir, db);
+    ArtifactCheck artifacts = check_artifacts(dir, db);
+    for (const std::string& a : artifacts.absent) artifacts.changed.push_back(a + " (missing)");
     if (!artifacts.changed.empty())
         throw std::runtime_error(std::to_string(artifacts.changed.size()) + " of " + std::to_string(artifacts.checked) +
                                  " artifacts changed after they were recorded:" + join_lines(artifacts.changed, 20));

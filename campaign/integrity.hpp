@@ -23,6 +23,7 @@ struct ArtifactCheck {
     int checked = 0;
     int hashed = 0;                    // of those, compared by SHA-256 (the others by size)
     std::vector<std::string> changed;  // "tasks/<id>/run/cg_fields.h5: ... since it was recorded"
+    std::vector<std::string> absent;   // recorded, not in this directory (a pack without outputs)
 };
 
 // Compares every recorded artifact with its file: missing, another size, or (for files up to

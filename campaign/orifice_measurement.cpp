@@ -132,7 +132,19 @@ FieldFrames write_field_frames(const std::filesystem::path& run_h5, const std::f
         for (int k = 0; k < options.frames; ++k)
             centres.push_back(first + h + k * (last - first - 2 * h) / (options.frames - 1));
     }
-    const double half = h > 0 ? h : 0.5 * options.half_width;
+    double half = h > 0 ? h : 0.5 * options.half_width;
+    if (!options.times.empty()) {
+        // The instants asked for, each over its full window; those the run did not reach are left
+        // out (a run that ended early has fewer frames).
+        centres.clear();
+        half = options.half_width;
+        for (const double t : options.times)
+            if (t - half < last && t + half > first) centres.push_back(t);
+        if (centres.empty()) {
+            result.note = "no snapshot near the instants of analysis.fields.times";
+            return result;
+        }
+    }
 
     analysis::CgOptions cg;
     cg.d_star = particle.equivalent_diameter;

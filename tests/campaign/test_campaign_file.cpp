@@ -254,6 +254,25 @@ TEST(CampaignInit, RefusesADirectoryThatIsNotACampaign) {
     EXPECT_FALSE(fs::exists(tmp / "busy" / "campaign.db"));
 }
 
+// The paper's instants for the field maps: stored with each task's analysis options, read back
+// as given; without them the stored options stay as before (no "times" key).
+TEST(CampaignAnalysis, FieldTimesAreKeptAndAbsentByDefault) {
+    json file = small_campaign();
+    file["analysis"] = {{"fields", {{"times", {0.5, 2.0, 4.0}}, {"half_width", 0.5}}}};
+    const CampaignPlan with = plan_campaign(file);
+    const CampaignPlan without = plan_campaign(small_campaign());
+    bool seen = false;
+    for (const auto& t : with.tasks) {
+        if (t.kind != db::TaskKind::discharge) continue;
+        const AnalysisOptions a = analysis_options_from_json(t.params.at("analysis"));
+        EXPECT_EQ(a.fields.times, (std::vector<double>{0.5, 2.0, 4.0}));
+        seen = true;
+    }
+    EXPECT_TRUE(seen);
+    for (const auto& t : without.tasks)
+        if (t.kind == db::TaskKind::discharge) EXPECT_FALSE(t.params.at("analysis").at("fields").contains("times"));
+}
+
 // ---- Bad campaign files -----------------------------------------------------------------------
 
 struct BadFile {
@@ -329,6 +348,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"window_fractions_inverted",
                 op("add", "/analysis", {{"flow_rate", {{"start_mass_fraction", 0.7}}}}),
                 {"'analysis.flow_rate.start_mass_fraction' = 0.7: must be below"}},
+        BadFile{"field_times_decreasing", op("add", "/analysis", {{"fields", {{"times", {2.0, 0.5}}}}}),
+                {"'analysis.fields.times' = [2.0,0.5]", "increasing"}},
+        BadFile{"field_times_negative", op("add", "/analysis", {{"fields", {{"times", {-1.0}}}}}),
+                {"'analysis.fields.times'", ">= 0"}},
+        BadFile{"field_times_not_a_list", op("add", "/analysis", {{"fields", {{"times", "0.5,2"}}}}),
+                {"'analysis.fields.times'", "list"}},
         BadFile{"zero_max_attempts", op("add", "/max_attempts", 0), {"'max_attempts' = 0"}},
         BadFile{"no_shapes", op("replace", "/shapes", json::array()), {"'shapes' = []"}},
         BadFile{"malformed_json", nullptr, {"is not valid JSON"}, "{\"name\": \"x\", \"matrix\": {"}),
