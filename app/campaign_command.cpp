@@ -97,7 +97,7 @@ int run_run(const RunArgs& a) {
         o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
         const int cores = std::max(1u, std::thread::hardware_concurrency());
         o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
-        // One 10k-particle run leaves a GPU mostly idle: batch there by default (bench/RESULTS.md).
+        // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
         o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
         o.max_tasks = a.max_tasks;
         if (!a.for_duration.empty()) o.wall_budget = campaign::parse_duration(a.for_duration);

@@ -30,7 +30,7 @@ namespace {
 constexpr int kThreads = 128;
 // The persistent kernel's blocks: 4 of 128 threads per SM (128 registers a thread). The same
 // threads in fewer, larger blocks make a grid barrier cheaper (fewer blocks to gather); the
-// figures of each shape are in bench/RESULTS.md.
+// figures of each shape are in docs/decisions/cuda-step-scheme.md.
 constexpr int kPersistentThreads = 128;
 constexpr int kPersistentBlocksPerSm = 4;
 constexpr int kScanThreads = 1024;
@@ -310,7 +310,7 @@ struct ContactWork {
 // One run's list (57k entries for 10k rods) fits in the first round: no atomics at all, where one
 // per warp and chunk (some 4,000 on one address) used to be. Who computes an entry never changes
 // its result: the same bits. (Fixed shares for the whole list were 2-4 % slower for a batch, and
-// a second walk inlined beside this one made the kernel spill; bench/RESULTS.md.)
+// a second walk inlined beside this one made the kernel spill; docs/decisions/cuda-step-scheme.md.)
 constexpr int kWorkChunk = 32;
 
 __device__ void persistent_contact_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
@@ -336,7 +336,7 @@ __device__ bool first_thread_of_grid() {
 // The contact pass of the graph variants, over the work list (a thread per cell) or the table
 // (grid: particle blocks x columns); the first thread also closes the step's bookkeeping. The
 // contact kernels are compiled for 4 resident blocks per SM: 128 registers. Budgets of 80 and
-// 64 registers (6 and 8 blocks) spill the contact law and were slower (bench/RESULTS.md).
+// 64 registers (6 and 8 blocks) spill the contact law and were slower (docs/decisions/cuda-step-scheme.md).
 __global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
                        Control c, double limit2, bool step_done, ContactWork work) {
     if (work.cell) {
@@ -598,7 +598,7 @@ public:
         check(cudaSetDevice(device_), "cudaSetDevice");
         check(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking), "cudaStreamCreate");
         check(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking), "cudaStreamCreate");
-        // The default is the persistent kernel over the work list (the fastest, bench/RESULTS.md);
+        // The default is the persistent kernel over the work list (the fastest, docs/decisions/cuda-step-scheme.md);
         // the others are kept for comparisons: SILO_CUDA_CONDITIONAL_GRAPH=1 (graph kernels per
         // step, the rebuild a conditional node), SILO_CUDA_TABLE=1 (graph kernels whose contact
         // pass walks the whole table instead of the work list), SILO_CUDA_UNFUSED=1 (begin and
