@@ -1,7 +1,11 @@
 #include "analysis/bottom_alignment.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
+
+#include "analysis/run_snapshots.hpp"
 
 namespace silo::analysis {
 
@@ -37,6 +41,26 @@ BottomAlignment BottomAlignmentSums::finish() const {
         b.angle_stderr_deg = std::sqrt(var / n_);
     }
     return b;
+}
+
+BottomAlignment measure_bottom_alignment(RunFileReader& reader, double orifice_diameter, double t0, double t1,
+                                         int snapshots) {
+    const ParticleAttributes particle = reader.particle();
+    const std::vector<double> times = reader.snapshot_times();
+    std::vector<std::size_t> in_window;
+    for (std::size_t k = 0; k < times.size(); ++k)
+        if (times[k] >= t0 && times[k] <= t1) in_window.push_back(k);
+    BottomLayerOptions o;
+    o.radius = particle.radius;
+    o.half_axis = particle.half_axis;
+    o.orifice_diameter = orifice_diameter;
+    BottomAlignmentSums sums(o);
+    const std::size_t take = std::min<std::size_t>(in_window.size(), static_cast<std::size_t>(std::max(1, snapshots)));
+    for (std::size_t i = 0; i < take; ++i) {
+        const std::size_t k = in_window[i * in_window.size() / take];
+        sums.add(to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, false).particles);
+    }
+    return sums.finish();
 }
 
 }  // namespace silo::analysis

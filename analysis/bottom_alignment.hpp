@@ -8,6 +8,7 @@
 #include <span>
 
 #include "analysis/coarse_graining.hpp"
+#include "engine/io/run_file.hpp"
 
 namespace silo::analysis {
 
@@ -40,5 +41,11 @@ private:
     int n_ = 0;
     double sum_ = 0.0, sum2_ = 0.0;
 };
+
+// The alignment over up to `snapshots` snapshots of a run file, picked evenly from those in
+// [t0, t1] (the flow-rate window: the stationary flow). Measured where the run finishes and stored
+// with its result, so a campaign moved without its run files still has it.
+BottomAlignment measure_bottom_alignment(RunFileReader& reader, double orifice_diameter, double t0, double t1,
+                                         int snapshots = 20);
 
 }  // namespace silo::analysis

@@ -1,7 +1,9 @@
 #include "campaign/run_analysis.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
+#include "analysis/bottom_alignment.hpp"
 #include "analysis/flow_rate.hpp"
 #include "campaign/campaign_file.hpp"
 #include "campaign/layout.hpp"
@@ -66,6 +68,13 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
                          {"height", options.orifice.height}};
     if (!orifice.note.empty()) r.json["orifice"]["note"] = orifice.note;
     r.json["analysis"] = task.params.at("analysis");
+    if (particle.half_axis > 0) {
+        // Rods on the rotating bottom (To et al. 2021), over the stationary window.
+        const analysis::BottomAlignment b = analysis::measure_bottom_alignment(
+            reader, window.orifice_diameter, q.has_flow_rate ? q.t_begin : 0.0, q.has_flow_rate ? q.t_end : INFINITY);
+        r.json["bottom_alignment"] = {{"rods", b.rods}, {"mean_angle_deg", b.mean_angle_deg},
+                                      {"angle_stderr_deg", b.angle_stderr_deg}};
+    }
 
     const FieldFrames fields =
         write_field_frames(run_dir / "run.h5", run_dir / kFieldsFile, window.silo_diameter, options.fields);
