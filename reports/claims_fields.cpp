@@ -70,6 +70,11 @@ Judgement orifice_ozz_drops(const Context& c) {
                          [](const std::string&, double, const std::vector<double>& fs) { return rest_and_slowest(fs); });
 }
 
+// f = 0 and the rotating profile of Fig. 10 (0.32 Hz, else the slowest) of a (shape, D).
+std::pair<const AeffCurve*, const AeffCurve*> rest_and_rotating(const Context& c, const std::string& shape, double D) {
+    return {resting_profile(c.s.aeff, shape, D), rotating_profile(c.s.aeff, shape, D, kFigure10RotationHz, true)};
+}
+
 Judgement orifice_orr_rises(const Context& c) {
     return orifice_shift(c, "O_rr", false, false, "f = 0", "the slowest rotation",
                          [](const std::string&, double, const std::vector<double>& fs) { return rest_and_slowest(fs); });
@@ -91,15 +96,7 @@ Judgement acceleration_region_shrinks(const Context& c) {
     for (const AeffCurve& a : c.s.aeff)
         if (c.is_rod(a.shape)) groups.insert({a.shape, a.orifice_mm});
     for (const auto& [shape, D] : groups) {
-        const AeffCurve* rest = nullptr;
-        const AeffCurve* rotating = nullptr;
-        for (const AeffCurve& a : c.s.aeff) {
-            if (a.shape != shape || a.orifice_mm != D) continue;
-            if (same_value(a.rotation_hz, 0.0)) rest = &a;
-            else if (!rotating || same_value(a.rotation_hz, 0.32) ||
-                     (!same_value(rotating->rotation_hz, 0.32) && a.rotation_hz < rotating->rotation_hz))
-                rotating = &a;
-        }
+        const auto [rest, rotating] = rest_and_rotating(c, shape, D);
         if (!rest || !rotating) continue;
         ++total;
         yes += area(*rotating) < area(*rest);
@@ -132,27 +129,12 @@ Judgement funnel_to_mass_flow(const Context& c) {
     return j;
 }
 
-
 // The area under |a_eff/g| over z/D (trapezoids over the profile's bins).
 double aeff_area(const AeffCurve& a) {
     double s = 0;
     for (std::size_t i = 1; i < a.z_over_d.size(); ++i)
         s += 0.5 * (std::abs(a.a_over_g[i]) + std::abs(a.a_over_g[i - 1])) * (a.z_over_d[i] - a.z_over_d[i - 1]);
     return s;
-}
-
-// f = 0 and the rotating profile of Fig. 10 (0.32 Hz, else the slowest) of a (shape, D).
-std::pair<const AeffCurve*, const AeffCurve*> rest_and_rotating(const Context& c, const std::string& shape, double D) {
-    const AeffCurve* rest = nullptr;
-    const AeffCurve* rotating = nullptr;
-    for (const AeffCurve& a : c.s.aeff) {
-        if (a.shape != shape || a.orifice_mm != D) continue;
-        if (same_value(a.rotation_hz, 0.0)) rest = &a;
-        else if (!rotating || same_value(a.rotation_hz, 0.32) ||
-                 (!same_value(rotating->rotation_hz, 0.32) && a.rotation_hz < rotating->rotation_hz))
-            rotating = &a;
-    }
-    return {rest, rotating};
 }
 
 // The spheres' a_eff changes less under rotation than the rods' (Fig. 10 inset).

@@ -80,20 +80,8 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
                   kSingleColumnCm, height, data.str(), body});
 }
 
-// The rotating profile a figure shows: exactly `target` when run, else the closest end of the
-// range (the slowest rotation for 0.32 Hz, the fastest for 1.28 Hz).
-const AeffCurve* rotating_profile(const CampaignSummary& s, const std::string& shape, double D, double target, bool slowest) {
-    const AeffCurve* best = nullptr;
-    for (const AeffCurve& c : s.aeff) {
-        if (c.shape != shape || c.orifice_mm != D || same_value(c.rotation_hz, 0.0)) continue;
-        if (same_value(c.rotation_hz, target)) return &c;
-        if (!best || (slowest ? c.rotation_hz < best->rotation_hz : c.rotation_hz > best->rotation_hz)) best = &c;
-    }
-    return best;
-}
-
 void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supplement) {
-    const double target = supplement ? 1.28 : 0.32;
+    const double target = supplement ? kFigureS4RotationHz : kFigure10RotationHz;
     DataBlocks data;
     std::vector<std::string> clauses;
     Extent x, y;
@@ -101,10 +89,8 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
     std::set<double> rotating_f;
     for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
         const ShapeInfo& shape = s.data.shapes[j];
-        const AeffCurve* rest = nullptr;
-        for (const AeffCurve& c : s.aeff)
-            if (c.shape == shape.label && c.orifice_mm == D && same_value(c.rotation_hz, 0.0)) rest = &c;
-        const AeffCurve* rotating = rotating_profile(s, shape.label, D, target, !supplement);
+        const AeffCurve* rest = resting_profile(s.aeff, shape.label, D);
+        const AeffCurve* rotating = rotating_profile(s.aeff, shape.label, D, target, !supplement);
         if (rotating) rotating_f.insert(rotating->rotation_hz);
         for (const AeffCurve* c : {rest, rotating}) {
             if (!c) continue;
@@ -125,7 +111,7 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
     if (supplement) {
         std::set<double> fig10_f;
         for (const ShapeInfo& shape : s.data.shapes)
-            if (const AeffCurve* c = rotating_profile(s, shape.label, D, 0.32, true)) fig10_f.insert(c->rotation_hz);
+            if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, kFigure10RotationHz, true)) fig10_f.insert(c->rotation_hz);
         if (rotating_f.empty() || rotating_f == fig10_f) return;
     }
     PanelMargins margins;

@@ -267,4 +267,22 @@ std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points) {
     return {values.begin(), values.end()};
 }
 
+const AeffCurve* resting_profile(const std::vector<AeffCurve>& curves, const std::string& shape, double D) {
+    const AeffCurve* rest = nullptr;
+    for (const AeffCurve& c : curves)
+        if (c.shape == shape && c.orifice_mm == D && same_value(c.rotation_hz, 0.0)) rest = &c;
+    return rest;
+}
+
+const AeffCurve* rotating_profile(const std::vector<AeffCurve>& curves, const std::string& shape, double D, double target,
+                                  bool slowest) {
+    const AeffCurve* best = nullptr;
+    for (const AeffCurve& c : curves) {
+        if (c.shape != shape || c.orifice_mm != D || same_value(c.rotation_hz, 0.0)) continue;
+        if (same_value(c.rotation_hz, target)) return &c;
+        if (!best || (slowest ? c.rotation_hz < best->rotation_hz : c.rotation_hz > best->rotation_hz)) best = &c;
+    }
+    return best;
+}
+
 }  // namespace silo::reports

@@ -100,6 +100,17 @@ struct AeffCurve {
 };
 std::vector<AeffCurve> aeff_curves(const CampaignData& data);
 
+// The paper's rotations for the a_eff profiles: Fig. 10 at 0.32 Hz, Fig. S4 at 1.28 Hz.
+inline constexpr double kFigure10RotationHz = 0.32;
+inline constexpr double kFigureS4RotationHz = 1.28;
+
+// The profile of (shape, D) at rest, or null.
+const AeffCurve* resting_profile(const std::vector<AeffCurve>& curves, const std::string& shape, double D);
+// The rotating profile a figure or claim uses: exactly `target` where it was run, else the
+// slowest rotation (`slowest`) or the fastest; null when (shape, D) has no rotating profile.
+const AeffCurve* rotating_profile(const std::vector<AeffCurve>& curves, const std::string& shape, double D, double target,
+                                  bool slowest);
+
 // The distinct values, sorted.
 std::vector<double> distinct_orifices(const std::vector<FlowPoint>& points);
 std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points);
