@@ -5,10 +5,10 @@
 // The pack holds what a continuation needs and what the report is made from: a consistent copy
 // of the database, the campaign file, every task's config, log, result and analysis outputs,
 // the final states of the fills (pending discharges start from them), and for every task not yet
-// done its newest checkpoint and run file (a paused run appends to it). Run files, snapshots and
-// final states of finished discharges, older checkpoints and the run directories of failed
-// attempts come only with `with_outputs`. Paths inside the campaign are relative, so the unpacked
-// directory works wherever it lies.
+// done its newest checkpoint and the copy of its run file taken with it (a resumed run starts from
+// that copy and appends to it). Run files, snapshots and final states of finished discharges,
+// older checkpoints and the run directories of failed attempts come only with `with_outputs`.
+// Paths inside the campaign are relative, so the unpacked directory works wherever it lies.
 #pragma once
 
 #include <cstdint>
