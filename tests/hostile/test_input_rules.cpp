@@ -175,9 +175,13 @@ TEST(Artifacts, AChangeAfterRecordingIsFound) {
     EXPECT_NE(check.changed[0].find("cg_fields.h5"), std::string::npos);
     EXPECT_NE(check.changed[0].find("SHA-256"), std::string::npos);
 
+    // A file that is gone is absent, not changed (a campaign packed without its outputs); `status
+    // --check` still counts it as a problem.
     fs::remove(dir / "tasks/t1/run/result.json");
     check = silo::campaign::check_artifacts(dir.path(), db);
-    EXPECT_EQ(check.changed.size(), 2u);
+    EXPECT_EQ(check.changed.size(), 1u);
+    ASSERT_EQ(check.absent.size(), 1u);
+    EXPECT_NE(check.absent[0].find("result.json"), std::string::npos);
 
     std::ostringstream out;
     EXPECT_THROW(silo::campaign::check_campaign(dir.path(), out), std::runtime_error);
