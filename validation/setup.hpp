@@ -54,6 +54,15 @@ inline void refresh_derived(SimState& s) {
     }
 }
 
+// One particle at rest at x with orientation q, with the usual skin.
+inline SimState one_particle(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0}) {
+    SimState s = make_state(rp, 1, default_skin(rp));
+    s.x[0] = x;
+    s.q[0] = q;
+    refresh_derived(s);
+    return s;
+}
+
 // Slope of the least-squares line through (t[i], y[i]).
 inline double slope(const std::vector<double>& t, const std::vector<double>& y) {
     double st = 0, sy = 0, stt = 0, sty = 0;

@@ -11,14 +11,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "db/sqlite.hpp"
 #include "tests/common/temp_dir.hpp"
 
 extern char** environ;
@@ -136,6 +139,39 @@ inline nlohmann::json tiny_campaign(const std::vector<double>& rotation_hz = {0.
         .patch(nlohmann::json::array(
             {{{"op", "replace"}, {"path", "/matrix/rotation_hz"}, {"value", rotation_hz}},
              {{"op", "add"}, {"path", "/base/time/checkpoint_wall_interval"}, {"value", checkpoint_interval_s}}}));
+}
+
+// A campaign directory initialised from a campaign file written into `tmp`.
+inline fs::path init_dir(const TempDir& tmp, const std::string& name, const nlohmann::json& campaign) {
+    const fs::path file = tmp / (name + ".json");
+    write_file(file, campaign.dump(2));
+    const fs::path dir = tmp / name;
+    const auto r = run_silo({"campaign", "init", file.string(), "--dir", dir.string()}, tmp / (name + "-init"));
+    EXPECT_EQ(r.code, 0) << r.err;
+    return dir;
+}
+
+// Everything a task's result says about the physics (not wall times), as text with every
+// double written exactly: equal text means bit-for-bit equal numbers.
+inline std::map<std::string, std::string> physics_results(db::Connection& c) {
+    std::map<std::string, std::string> by_task;
+    db::Statement r = c.prepare(
+        "SELECT r.task_id, quote(r.q_kg_s), quote(r.q_err_kg_s), quote(r.q_particles_s), "
+        "quote(r.window_begin), quote(r.window_end), quote(r.excluded_time), quote(r.clog_count), "
+        "quote(r.exits), quote(r.classification), "
+        "json_extract(r.json, '$.run.simulated_time'), json_extract(r.json, '$.run.packing_fraction'), "
+        "(SELECT group_concat(quantity || '=' || quote(value), ';') FROM "
+        "   (SELECT quantity, value FROM orifice_averages o WHERE o.task_id = r.task_id ORDER BY quantity)), "
+        "(SELECT group_concat(quote(z_over_d) || ':' || quote(a_eff_over_g), ';') FROM "
+        "   (SELECT z_over_d, a_eff_over_g FROM aeff_profiles a WHERE a.task_id = r.task_id ORDER BY z_over_d)) "
+        "FROM results r ORDER BY r.task_id");
+    while (r.step()) {
+        std::string row;
+        for (int k = 1; k < r.column_count(); ++k)
+            row += (k > 1 ? " | " : "") + (r.is_null(k) ? std::string("NULL") : r.get<std::string>(k));
+        by_task[r.get<std::string>(0)] = row;
+    }
+    return by_task;
 }
 
 }  // namespace silo::campaign::test

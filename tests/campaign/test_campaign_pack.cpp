@@ -23,6 +23,7 @@ namespace {
 
 using nlohmann::json;
 using test::TempDir;
+using test::init_dir;
 namespace fs = std::filesystem;
 
 // Big enough that a discharge takes a few seconds of CPU, so that a one-second budget stops
@@ -36,37 +37,16 @@ json movable_campaign() {
     return c;
 }
 
-fs::path init_dir(const TempDir& tmp, const std::string& name, const json& campaign) {
-    const fs::path file = tmp / (name + ".json");
-    test::write_file(file, campaign.dump(2));
-    const fs::path dir = tmp / name;
-    const auto r = test::run_silo({"campaign", "init", file.string(), "--dir", dir.string()}, tmp / (name + "-init"));
-    EXPECT_EQ(r.code, 0) << r.err;
-    return dir;
-}
-
 long long scalar(const fs::path& dir, const std::string& sql) {
     db::Connection c = db::Connection::open(layout::database(dir));
     db::Statement s = c.prepare(sql);
     return s.step() ? s.get<long long>(0) : -1;
 }
 
-// Every number a result holds about the physics, written exactly (see test_campaign_run.cpp).
+// Every number a result holds about the physics, written exactly (test::physics_results).
 std::map<std::string, std::string> physics_results(const fs::path& dir) {
     db::Connection c = db::Connection::open(layout::database(dir));
-    std::map<std::string, std::string> by_task;
-    db::Statement r = c.prepare(
-        "SELECT r.task_id, quote(r.q_kg_s), quote(r.q_err_kg_s), quote(r.exits), quote(r.window_begin), "
-        "quote(r.window_end), json_extract(r.json, '$.run.simulated_time'), "
-        "(SELECT group_concat(quantity || '=' || quote(value), ';') FROM "
-        "   (SELECT quantity, value FROM orifice_averages o WHERE o.task_id = r.task_id ORDER BY quantity)) "
-        "FROM results r ORDER BY r.task_id");
-    while (r.step()) {
-        std::string row;
-        for (int k = 1; k < r.column_count(); ++k) row += (r.is_null(k) ? std::string("NULL") : r.get<std::string>(k)) + " | ";
-        by_task[r.get<std::string>(0)] = row;
-    }
-    return by_task;
+    return test::physics_results(c);
 }
 
 std::map<std::string, std::string> checksums_under(const fs::path& dir) {

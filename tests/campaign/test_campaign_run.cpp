@@ -28,17 +28,9 @@ namespace {
 using nlohmann::json;
 using test::Process;
 using test::TempDir;
+using test::init_dir;
+using test::physics_results;
 namespace fs = std::filesystem;
-
-// A campaign directory initialised from a campaign file written into `tmp`.
-fs::path init_dir(const TempDir& tmp, const std::string& name, const json& campaign) {
-    const fs::path file = tmp / (name + ".json");
-    test::write_file(file, campaign.dump(2));
-    const fs::path dir = tmp / name;
-    const auto r = test::run_silo({"campaign", "init", file.string(), "--dir", dir.string()}, tmp / (name + "-init"));
-    EXPECT_EQ(r.code, 0) << r.err;
-    return dir;
-}
 
 std::vector<std::string> run_args(const fs::path& dir, std::vector<std::string> extra = {}) {
     std::vector<std::string> args = {test::silo_binary(), "campaign", "run", dir.string(),
@@ -65,29 +57,6 @@ long long scalar(db::Connection& c, const std::string& sql) {
 bool integrity_ok(db::Connection& c) {
     db::Statement s = c.prepare("PRAGMA integrity_check");
     return s.step() && s.get<std::string>(0) == "ok" && !s.step();
-}
-
-// Everything a task's result says about the physics (not wall times), as text with every
-// double written exactly: equal text means bit-for-bit equal numbers.
-std::map<std::string, std::string> physics_results(db::Connection& c) {
-    std::map<std::string, std::string> by_task;
-    db::Statement r = c.prepare(
-        "SELECT r.task_id, quote(r.q_kg_s), quote(r.q_err_kg_s), quote(r.q_particles_s), "
-        "quote(r.window_begin), quote(r.window_end), quote(r.excluded_time), quote(r.clog_count), "
-        "quote(r.exits), quote(r.classification), "
-        "json_extract(r.json, '$.run.simulated_time'), json_extract(r.json, '$.run.packing_fraction'), "
-        "(SELECT group_concat(quantity || '=' || quote(value), ';') FROM "
-        "   (SELECT quantity, value FROM orifice_averages o WHERE o.task_id = r.task_id ORDER BY quantity)), "
-        "(SELECT group_concat(quote(z_over_d) || ':' || quote(a_eff_over_g), ';') FROM "
-        "   (SELECT z_over_d, a_eff_over_g FROM aeff_profiles a WHERE a.task_id = r.task_id ORDER BY z_over_d)) "
-        "FROM results r ORDER BY r.task_id");
-    while (r.step()) {
-        std::string row;
-        for (int k = 1; k < r.column_count(); ++k)
-            row += (k > 1 ? " | " : "") + (r.is_null(k) ? std::string("NULL") : r.get<std::string>(k));
-        by_task[r.get<std::string>(0)] = row;
-    }
-    return by_task;
 }
 
 // `silo simulate` children left behind would keep writing: their lock is held.

@@ -34,6 +34,7 @@ inline std::unique_ptr<Backend> make_backend_or_skip(const std::string& name, in
 using validation::make_state;
 using validation::paper_params;
 using validation::refresh_derived;
+using validation::one_particle;
 
 // Test names end in /cpu or /cuda (filter with --gtest_filter='*/cuda').
 inline std::string backend_name(const ::testing::TestParamInfo<std::string>& info) { return info.param; }

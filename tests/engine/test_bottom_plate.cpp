@@ -34,14 +34,6 @@ RunParams params(ShapeKind shape, double gravity) {
     return rp;
 }
 
-SimState one(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0}) {
-    SimState s = make_state(rp, 1, 0.15 * 2 * rp.shape.radius);
-    s.x[0] = x;
-    s.q[0] = q;
-    refresh_derived(s);
-    return s;
-}
-
 double kinetic_energy(const SimState& s) {
     const RunParams& rp = s.runs[0];
     return 0.5 * rp.shape.mass * dot(s.v[0], s.v[0]) + 0.5 * dot(s.omega[0], s.L[0]);
@@ -76,7 +68,7 @@ TEST_P(BottomPlate, EndUnderThePlateIsPushedDownWithTheHookeForce) {
     for (const double side : {-1.0, 1.0}) {
         for (const double rho : {kRo + 0.2 * r, kRo + r, kRo + 3 * r, 0.08}) {
             SILO_BACKEND_OR_SKIP(backend, GetParam());
-            SimState s = one(rp, {rho * std::cos(0.7), rho * std::sin(0.7), side * (r - delta)});
+            SimState s = one_particle(rp, {rho * std::cos(0.7), rho * std::sin(0.7), side * (r - delta)});
             backend->upload(s);
             backend->advance(1);
             double fz = 0.0;
@@ -101,7 +93,7 @@ TEST_P(BottomPlate, BounceOffTheUndersideRestitutesTheFixedWallValue) {
     const double e_wall = std::exp(-kPi * zeta / std::sqrt(rp.contact.kn / m - zeta * zeta));
     for (const double side : {-1.0, 1.0}) {
         SILO_BACKEND_OR_SKIP(backend, GetParam());
-        SimState s = one(rp, {0.05, 0.01, side * (r + 1e-4)});
+        SimState s = one_particle(rp, {0.05, 0.01, side * (r + 1e-4)});
         s.v[0] = {0.0, 0.0, -side * v0};
         backend->upload(s);
         backend->advance(3000);
@@ -128,7 +120,7 @@ TEST_P(BottomPlate, TiltedRodsPassingTheRimNeverCrossThePlate) {
                 // reach of the plate on the given side and moves towards it near the rim.
                 const Quat q = axis_angle({0, 1, 0}, tilt);
                 const double reach = h * std::fabs(std::cos(tilt)) + r;
-                SimState s = one(rp, {kRo + offset * h, 0.0, side * (reach + 1e-3)}, q);
+                SimState s = one_particle(rp, {kRo + offset * h, 0.0, side * (reach + 1e-3)}, q);
                 s.v[0] = {0.0, 0.0, -side * 0.4};
                 backend->upload(s);
                 backend->download(s);
@@ -168,7 +160,7 @@ TEST_P(BottomPlate, RodThreadedThroughTheOrificeIsPushedDownOrOutNeverUp) {
         const Vec3 axis = body_axis(q);
         const Vec3 lower{kRo + 0.3 * r + 0.5 * r, 0.0, -(r - 1e-5)};
         const Vec3 centre = lower - h * axis;
-        SimState s = one(rp, centre, q);
+        SimState s = one_particle(rp, centre, q);
         backend->upload(s);
         backend->advance(1);
         double fz_plate = 0.0;

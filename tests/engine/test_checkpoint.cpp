@@ -21,6 +21,7 @@
 
 #include "engine/core/backend.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "validation/state_compare.hpp"
 #include "tests/common/temp_dir.hpp"
 
 using namespace silo;
@@ -46,22 +47,14 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 
 #define EXPECT_SAME(a, b, field) EXPECT_TRUE(same_bits((a).field, (b).field)) << #field " differs"
 
+// The particle fields and the step (validation::compare_states), and what the compact format
+// derives or keeps beside them: axis, angular velocity and the rebuild counter.
 void expect_same_physics(const SimState& a, const SimState& b) {
-    ASSERT_EQ(a.size(), b.size());
-    EXPECT_EQ(a.step, b.step);
+    const validation::StateDifference d = validation::compare_states(a, b, false);
+    EXPECT_EQ(d.values, 0) << validation::describe(d);
     EXPECT_EQ(a.rebuilds, b.rebuilds);
-    EXPECT_SAME(a, b, x);
-    EXPECT_SAME(a, b, v);
-    EXPECT_SAME(a, b, q);
-    EXPECT_SAME(a, b, L);
-    EXPECT_SAME(a, b, F);
-    EXPECT_SAME(a, b, T);
     EXPECT_SAME(a, b, axis);
     EXPECT_SAME(a, b, omega);
-    EXPECT_SAME(a, b, status);
-    EXPECT_SAME(a, b, exit_step);
-    EXPECT_SAME(a, b, exit_velocity);
-    EXPECT_SAME(a, b, wall_history);
 }
 
 // Every pair (i, j) with a nonzero tangential history, with its bits.

@@ -41,14 +41,6 @@ RunParams params(ShapeKind shape, double silo_radius, double orifice_radius, dou
     return rp;
 }
 
-SimState one(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0}) {
-    SimState s = make_state(rp, 1, 0.15 * 2 * rp.shape.radius);
-    s.x[0] = x;
-    s.q[0] = q;
-    refresh_derived(s);
-    return s;
-}
-
 std::vector<ContactRecord> contacts_now(Backend& b) {
     b.advance(1);
     return b.contacts();
@@ -116,7 +108,7 @@ TEST_P(Walls, SphereOnTurntableRollsAtTwoSeventhsOmega) {
     const RunParams rp = params(ShapeKind::kSphere, 100.0, 0.0, Omega);
     const double r = rp.shape.radius;
     const double overlap = rp.shape.mass * kG / rp.contact.kn;
-    SimState s = one(rp, {R, 0.0, r - overlap});
+    SimState s = one_particle(rp, {R, 0.0, r - overlap});
     backend->upload(s);
 
     const Circle ode = turntable_ode(R, Omega, kMu, kG);
@@ -181,7 +173,7 @@ Rest drop_rod(Backend& backend, const RunParams& rp, double height, double tilt,
     const double r = rp.shape.radius;
     // Axis along x, tilted by `tilt` about y (the +x end lower for tilt > 0).
     const Quat q = axis_angle({0, 1, 0}, 0.5 * kPi + tilt);
-    SimState s = one(rp, {0.0, 0.0, r + height}, q);
+    SimState s = one_particle(rp, {0.0, 0.0, r + height}, q);
     backend.upload(s);
     backend.advance(std::llround(settle / s.dt) - 1);
     Rest out;
@@ -269,7 +261,7 @@ TEST_P(Walls, SideWallPushesRadiallyInward) {
     const double phi = 0.7, delta = 1e-5;
     const Vec3 out{std::cos(phi), std::sin(phi), 0.0};
     const double rho = rp.silo.silo_radius - r + delta;
-    SimState s = one(rp, {rho * out.x, rho * out.y, 0.5});
+    SimState s = one_particle(rp, {rho * out.x, rho * out.y, 0.5});
     backend->upload(s);
     const auto cs = contacts_now(*backend);
     ASSERT_EQ(cs.size(), 1u);
@@ -291,7 +283,7 @@ TEST_P(Walls, SideWallRadialBounce) {
     const Vec3 out{std::cos(phi), std::sin(phi), 0.0};
     const double v0 = 0.5;
     const double rho0 = rp.silo.silo_radius - r - 2e-4;
-    SimState s = one(rp, {rho0 * out.x, rho0 * out.y, 0.5});
+    SimState s = one_particle(rp, {rho0 * out.x, rho0 * out.y, 0.5});
     s.v[0] = v0 * out;
     backend->upload(s);
     int steps_in_contact = 0;
@@ -323,7 +315,7 @@ TEST_P(Walls, SphereOverTheHoleFallsThrough) {
     const RunParams rp = params(ShapeKind::kSphere, 0.095, 0.03, 0.0);
     const double z0 = rp.shape.radius + 2e-3;
     const Vec3 x0{0.004, -0.003, z0};
-    SimState s = one(rp, x0);
+    SimState s = one_particle(rp, x0);
     backend->upload(s);
     // Free fall: crosses z = 0 at sqrt(2 z0 / g); 40 ms is just past it.
     const std::int64_t steps = 40000;
@@ -353,7 +345,7 @@ TEST_P(Walls, SphereOverThePlateRests) {
     const double overlap = m * kG / rp.contact.kn;
     // Centre over the plate but close to the edge: the plate supports it, the rim does not.
     for (double rho : {0.05, 0.03 + 0.3 * r}) {
-        SimState s = one(rp, {rho, 0.0, r - overlap});
+        SimState s = one_particle(rp, {rho, 0.0, r - overlap});
         backend->upload(s);
         backend->advance(50000 - 1);
         const auto cs = contacts_now(*backend);
@@ -383,7 +375,7 @@ TEST_P(Walls, SphereStraddlingTheRimIsPushedFromTheRimPoint) {
     const Vec3 x{rho * radial.x, rho * radial.y, z};
     const Vec3 q = Ro * radial;
     const Vec3 n = (1.0 / norm(x - q)) * (x - q);
-    SimState s = one(rp, x);
+    SimState s = one_particle(rp, x);
     backend->upload(s);
     const auto cs = contacts_now(*backend);
     ASSERT_EQ(cs.size(), 1u);
@@ -395,7 +387,7 @@ TEST_P(Walls, SphereStraddlingTheRimIsPushedFromTheRimPoint) {
     EXPECT_NEAR(norm(cs[0].point - (q - (0.5 * delta) * n)), 0.0, 1e-9);
     // A single edge cannot hold a sphere whose centre is not above it: released, it rolls over
     // the edge into the hole and leaves.
-    SimState s2 = one(rp, {rho * radial.x, rho * radial.y, std::sqrt(r * r - 0.09 * r * r)});
+    SimState s2 = one_particle(rp, {rho * radial.x, rho * radial.y, std::sqrt(r * r - 0.09 * r * r)});
     backend->upload(s2);
     backend->advance(100000);
     std::vector<std::int64_t> exit_step;
@@ -413,7 +405,7 @@ TEST_P(Walls, RodBridgingNarrowOrificeRests) {
     const RunParams rp = params(ShapeKind::kSpherocylinder, 0.095, Ro, 0.0);
     const double r = rp.shape.radius, m = rp.shape.mass;
     const double overlap = m * kG / (2 * rp.contact.kn);
-    SimState s = one(rp, {0.0, 0.0, r - overlap}, axis_angle({0, 1, 0}, 0.5 * kPi));
+    SimState s = one_particle(rp, {0.0, 0.0, r - overlap}, axis_angle({0, 1, 0}, 0.5 * kPi));
     backend->upload(s);
     backend->advance(50000 - 1);
     const auto cs = contacts_now(*backend);
@@ -439,7 +431,7 @@ TEST_P(Walls, RodBridgingNarrowOrificeRests) {
     backend->exits(exit_step, exit_v);
     EXPECT_EQ(exit_step[0], -1);
     // Standing upright over the same hole it falls through.
-    SimState up = one(rp, {0.0, 0.0, rp.shape.half_axis + r + 1e-3});
+    SimState up = one_particle(rp, {0.0, 0.0, rp.shape.half_axis + r + 1e-3});
     backend->upload(up);
     backend->advance(60000);  // the centre crosses z = 0 after 47 ms
     backend->exits(exit_step, exit_v);
@@ -455,7 +447,7 @@ TEST_P(Walls, RodLyingAcrossTheEdgeRestsOnEdgeAndEnd) {
     const double Ro = 0.03, c = 0.002;
     const RunParams rp = params(ShapeKind::kSpherocylinder, 0.095, Ro, 0.0);
     const double r = rp.shape.radius, m = rp.shape.mass, h = rp.shape.half_axis;
-    SimState s = one(rp, {Ro + c, 0.0, r - m * kG / (2 * rp.contact.kn)},
+    SimState s = one_particle(rp, {Ro + c, 0.0, r - m * kG / (2 * rp.contact.kn)},
                      axis_angle({0, 1, 0}, 0.5 * kPi));
     backend->upload(s);
     backend->advance(100000 - 1);
