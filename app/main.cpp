@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", std::string("silo ") + silo::kSiloVersion);
     app.require_subcommand(1);
     silo::cli::register_simulate(app);
+    silo::cli::register_export(app);
     silo::cli::register_extra_commands(app);
     try {
         app.parse(argc, argv);

@@ -12,6 +12,7 @@ target_compile_options(silo_cpu PRIVATE -Wall -Wextra)
 add_library(silo_engine STATIC
   core/config.cpp
   io/checkpoint.cpp
+  io/lammps_data.cpp
   protocols/initial_state.cpp
   run/run_driver.cpp
   core/backend_factory.cpp
