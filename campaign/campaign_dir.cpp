@@ -77,11 +77,11 @@ namespace {
 std::string describe_point(const db::Task& t) {
     char text[128];
     if (t.kind == db::TaskKind::fill)
-        std::snprintf(text, sizeof text, "%-9s %-10s %-8s %-8s %4lld", "fill", t.shape.c_str(), "", "",
-                      static_cast<long long>(t.seed));
+        std::snprintf(text, sizeof text, "%-9s %-10s %-8s %-8s %4lld", "fill", t.point.shape.c_str(), "", "",
+                      static_cast<long long>(t.point.seed));
     else
-        std::snprintf(text, sizeof text, "%-9s %-10s %-8g %-8g %4lld", "discharge", t.shape.c_str(),
-                      t.orifice_mm.value_or(0), t.rotation_hz.value_or(0), static_cast<long long>(t.seed));
+        std::snprintf(text, sizeof text, "%-9s %-10s %-8g %-8g %4lld", "discharge", t.point.shape.c_str(),
+                      t.point.orifice_mm, t.point.rotation_hz, static_cast<long long>(t.point.seed));
     return text;
 }
 

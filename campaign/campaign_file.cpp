@@ -362,11 +362,12 @@ struct Fragment {
     const json* value;
 };
 
+// One run to put together: its shape's fragments and its point (the L/d is known once the
+// run's config is resolved).
 struct RunRequest {
     const Shape* shape;
     db::TaskKind kind;
-    std::uint64_t seed;
-    double orifice_mm = 0, rotation_hz = 0;
+    CampaignPoint point;
     std::size_t orifice_index = 0, rotation_index = 0;
 };
 
@@ -386,11 +387,11 @@ std::string campaign_problem(const std::string& config_error, const RunRequest& 
     if (run.kind == db::TaskKind::discharge && field == "silo.orifice_diameter")
         return "campaign: " +
                quoted(run.shape->matrix.orifice_mm.field + "[" + std::to_string(run.orifice_index) + "]") +
-               " = " + number_text(run.orifice_mm) + " (mm, " + what + "): " + message;
+               " = " + number_text(run.point.orifice_mm) + " (mm, " + what + "): " + message;
     if (run.kind == db::TaskKind::discharge && field == "silo.rotation_hz")
         return "campaign: " +
                quoted(run.shape->matrix.rotation_hz.field + "[" + std::to_string(run.rotation_index) + "]") +
-               " = " + number_text(run.rotation_hz) + " (Hz, " + what + "): " + message;
+               " = " + number_text(run.point.rotation_hz) + " (Hz, " + what + "): " + message;
     // The highest-precedence fragment that sets the field is the one whose value was used.
     for (auto it = fragments.rbegin(); it != fragments.rend(); ++it) {
         if (find_path(*it->value, field))
@@ -400,9 +401,9 @@ std::string campaign_problem(const std::string& config_error, const RunRequest& 
 }
 
 std::string task_label(const RunRequest& r) {
-    const std::string seed = "s" + std::to_string(r.seed);
-    if (r.kind == db::TaskKind::fill) return r.shape->label + "/fill/" + seed;
-    return r.shape->label + "/D" + number_text(r.orifice_mm) + "/f" + number_text(r.rotation_hz) + "/" + seed;
+    const std::string seed = "s" + std::to_string(r.point.seed);
+    if (r.kind == db::TaskKind::fill) return r.point.shape + "/fill/" + seed;
+    return r.point.shape + "/D" + number_text(r.point.orifice_mm) + "/f" + number_text(r.point.rotation_hz) + "/" + seed;
 }
 
 // Builds, validates (parse_run_config) and writes out in full one run's config. Returns false
@@ -433,10 +434,10 @@ bool resolve_run(const json& file, const RunRequest& r, json& resolved, double& 
     cfg.erase(fill ? "discharge" : "fill");
     cfg["name"] = task_label(r);
     cfg["protocol"] = fill ? "fill" : "discharge";
-    cfg["seed"] = r.seed;
+    cfg["seed"] = static_cast<std::uint64_t>(r.point.seed);
     if (!fill) {
-        cfg["silo"]["orifice_diameter"] = r.orifice_mm / 1000.0;  // division: the nearest double
-        cfg["silo"]["rotation_hz"] = r.rotation_hz;
+        cfg["silo"]["orifice_diameter"] = r.point.orifice_mm / 1000.0;  // division: the nearest double
+        cfg["silo"]["rotation_hz"] = r.point.rotation_hz;
         cfg["discharge"]["initial_state"] = kInitialStateStandIn;
     }
     try {
@@ -618,7 +619,9 @@ CampaignPlan plan_campaign(const json& file) {
         for (const Shape& shape : shapes) {
             if (seed_index >= shape.matrix.seeds.values.size()) continue;
             const std::uint64_t seed = shape.matrix.seeds.values[seed_index];
-            RunRequest fill_run{&shape, db::TaskKind::fill, seed};
+            // The seed was checked against kMaxSeed, the largest int64_t.
+            const CampaignPoint fill_point{shape.label, 1.0, 0.0, 0.0, static_cast<int64_t>(seed)};
+            RunRequest fill_run{&shape, db::TaskKind::fill, fill_point};
             json fill_resolved;
             double aspect_ratio = 1.0;
             if (!resolve_run(file, fill_run, fill_resolved, aspect_ratio, problems)) continue;
@@ -626,16 +629,16 @@ CampaignPlan plan_campaign(const json& file) {
             fill.kind = db::TaskKind::fill;
             fill.params = {{"kind", "fill"}, {"label", task_label(fill_run)}, {"run", fill_resolved}};
             fill.id = task_id_of(fill.params);
-            fill.shape = shape.label;
-            fill.aspect_ratio = aspect_ratio;
-            fill.seed = static_cast<int64_t>(seed);
+            fill.point = fill_point;
+            fill.point.aspect_ratio = aspect_ratio;
             fill.max_attempts = max_attempts;
             fill.run_dir = layout::task_dir_relative(fill.id);
             for (std::size_t di = 0; di < shape.matrix.orifice_mm.values.size(); ++di) {
                 for (std::size_t fi = 0; fi < shape.matrix.rotation_hz.values.size(); ++fi) {
-                    RunRequest run{&shape, db::TaskKind::discharge, seed,
-                                   shape.matrix.orifice_mm.values[di], shape.matrix.rotation_hz.values[fi],
-                                   di, fi};
+                    CampaignPoint point = fill.point;
+                    point.orifice_mm = shape.matrix.orifice_mm.values[di];
+                    point.rotation_hz = shape.matrix.rotation_hz.values[fi];
+                    RunRequest run{&shape, db::TaskKind::discharge, point, di, fi};
                     json resolved;
                     double ignored = 0;
                     if (!resolve_run(file, run, resolved, ignored, problems)) continue;
@@ -644,11 +647,7 @@ CampaignPlan plan_campaign(const json& file) {
                     d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},
                                 {"analysis", analysis_json}, {"fill_task", fill.id}};
                     d.id = task_id_of(d.params);
-                    d.shape = shape.label;
-                    d.aspect_ratio = aspect_ratio;
-                    d.orifice_mm = run.orifice_mm;
-                    d.rotation_hz = run.rotation_hz;
-                    d.seed = static_cast<int64_t>(seed);
+                    d.point = point;
                     d.depends_on = fill.id;
                     d.max_attempts = max_attempts;
                     d.run_dir = layout::task_dir_relative(d.id);

@@ -81,11 +81,11 @@ Task read_task(const Statement& row) {
     task.id = row.get<std::string>(0);
     task.kind = task_kind_from_string(row.get<std::string>(1));
     task.params = json::parse(row.get<std::string>(2));
-    task.shape = row.get<std::string>(3);
-    task.aspect_ratio = row.get<double>(4);
-    task.orifice_mm = row.get<std::optional<double>>(5);
-    task.rotation_hz = row.get<std::optional<double>>(6);
-    task.seed = row.get<int64_t>(7);
+    task.point.shape = row.get<std::string>(3);
+    task.point.aspect_ratio = row.get<double>(4);
+    task.point.orifice_mm = row.get<std::optional<double>>(5).value_or(0.0);
+    task.point.rotation_hz = row.get<std::optional<double>>(6).value_or(0.0);
+    task.point.seed = row.get<int64_t>(7);
     task.depends_on = row.get<std::optional<std::string>>(8);
     task.max_attempts = row.get<int>(9);
     task.run_dir = row.get<std::optional<std::string>>(10);
@@ -243,10 +243,14 @@ int CampaignDb::upsert_tasks(const std::vector<TaskSpec>& specs) {
     int added = 0;
     for (const TaskSpec& spec : specs) {
         if (spec.id.empty()) throw std::invalid_argument("a task needs an id");
+        // A fill has no orifice and no rotation of its own: NULL, as the schema says.
+        const bool discharge = spec.kind == TaskKind::discharge;
+        const std::optional<double> orifice_mm = discharge ? std::optional(spec.point.orifice_mm) : std::nullopt;
+        const std::optional<double> rotation_hz = discharge ? std::optional(spec.point.rotation_hz) : std::nullopt;
         insert.reset();
         insert
-            .bind_all(spec.id, to_string(spec.kind), spec.params.dump(), spec.shape,
-                      spec.aspect_ratio, spec.orifice_mm, spec.rotation_hz, spec.seed,
+            .bind_all(spec.id, to_string(spec.kind), spec.params.dump(), spec.point.shape,
+                      spec.point.aspect_ratio, orifice_mm, rotation_hz, spec.point.seed,
                       spec.depends_on, spec.max_attempts, spec.run_dir, now)
             .run();
         if (connection_.changes() == 1) {

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "db/campaign_point.hpp"
 #include "db/sqlite.hpp"
 #include "db/timestamp.hpp"
 
@@ -48,11 +49,7 @@ struct TaskSpec {
     std::string id;  // stable, derived by the caller from the resolved parameters
     TaskKind kind = TaskKind::discharge;
     nlohmann::json params = nlohmann::json::object();  // the resolved parameters
-    std::string shape;                                  // shape label
-    double aspect_ratio = 1.0;                          // L/d
-    std::optional<double> orifice_mm;                   // discharges only
-    std::optional<double> rotation_hz;                  // discharges only
-    int64_t seed = 0;
+    CampaignPoint point;  // a fill's D and f are stored as NULL: it has neither
     std::optional<std::string> depends_on;  // id of the task that must be done first (the fill)
     int max_attempts = 3;
     std::optional<std::string> run_dir;  // relative to the campaign directory

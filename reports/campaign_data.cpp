@@ -134,9 +134,10 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
             const auto kind = db::task_kind_from_string(q.get<std::string>(1));
             const auto state = db::task_state_from_string(q.get<std::string>(7));
             const std::string shape = q.get<std::string>(2);
-            if (!shapes.count(shape)) {
+            auto info = shapes.find(shape);
+            if (info == shapes.end()) {
                 nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
-                shapes.emplace(shape, shape_from_params(shape, q.get<double>(3), params));
+                info = shapes.emplace(shape, shape_from_params(shape, q.get<double>(3), params)).first;
             }
             if (kind == db::TaskKind::fill) {
                 count_state(data.fills, state);
@@ -144,22 +145,20 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
             }
             count_state(data.discharges, state);
             count_state(data.discharges_by_shape[shape], state);
-            const double D = normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0));
-            const double f = normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0));
-            ++data.planned_seeds[{shape, D, f}];
+            const CampaignPoint point{shape, info->second.aspect_ratio,
+                                      normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0)),
+                                      normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0)),
+                                      q.get<int64_t>(6)};
+            ++data.planned_seeds[point.over_seeds()];
             if (state == db::TaskState::done) {
                 RunData run;
                 run.task_id = q.get<std::string>(0);
-                run.shape = shape;
-                run.orifice_mm = D;
-                run.rotation_hz = f;
-                run.seed = q.get<int64_t>(6);
+                run.point = point;
                 run.run_dir = q.get<std::optional<std::string>>(10);
                 run_index[run.task_id] = data.runs.size();
                 data.runs.push_back(std::move(run));
             } else {
-                data.unfinished.push_back({q.get<std::string>(0), shape, D, f, q.get<int64_t>(6), state,
-                                           q.get<std::optional<std::string>>(8)});
+                data.unfinished.push_back({q.get<std::string>(0), point, state, q.get<std::optional<std::string>>(8)});
             }
         }
     }
@@ -206,13 +205,9 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
     std::sort(data.shapes.begin(), data.shapes.end(), [](const ShapeInfo& a, const ShapeInfo& b) {
         return std::tie(a.aspect_ratio, a.label) < std::tie(b.aspect_ratio, b.label);
     });
-    // Runs in the order of the shapes (by L/d), then D, f, seed.
-    std::map<std::string, std::size_t> shape_order;
-    for (std::size_t i = 0; i < data.shapes.size(); ++i) shape_order[data.shapes[i].label] = i;
-    std::stable_sort(data.runs.begin(), data.runs.end(), [&](const RunData& a, const RunData& b) {
-        return std::tie(shape_order[a.shape], a.orifice_mm, a.rotation_hz, a.seed) <
-               std::tie(shape_order[b.shape], b.orifice_mm, b.rotation_hz, b.seed);
-    });
+    // Runs in the order of their points: that of the shapes (by L/d, then label), D, f, seed.
+    std::stable_sort(data.runs.begin(), data.runs.end(),
+                     [](const RunData& a, const RunData& b) { return a.point < b.point; });
     return data;
 }
 

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "db/campaign_db.hpp"
+#include "db/campaign_point.hpp"
 
 namespace silo::reports {
 
@@ -28,13 +29,11 @@ struct ShapeInfo {
     double silo_diameter_mm = 190.0;
 };
 
-// One finished discharge with what it measured.
+// One finished discharge with what it measured. Its point's L/d is the shape's as the report
+// reads it (ShapeInfo), so that points sort in the order of CampaignData::shapes.
 struct RunData {
     std::string task_id;
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
-    int64_t seed = 0;
+    CampaignPoint point;
     db::ResultRecord result;
     std::map<std::string, db::OrificeAverage> orifice;  // by quantity
     std::vector<db::AeffPoint> aeff;                     // by z/D
@@ -48,10 +47,7 @@ struct RunData {
 // A discharge task that has not finished (pending, running or failed), for "what is missing".
 struct UnfinishedTask {
     std::string task_id;
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
-    int64_t seed = 0;
+    CampaignPoint point;
     db::TaskState state = db::TaskState::pending;
     std::optional<std::string> error;
 };
@@ -63,17 +59,17 @@ struct CampaignData {
     db::StateCounts fills, discharges;
     std::map<std::string, db::StateCounts> discharges_by_shape;
     std::vector<ShapeInfo> shapes;  // by L/d, then label
-    std::vector<RunData> runs;      // finished discharges, by shape, D, f, seed
+    std::vector<RunData> runs;      // finished discharges, by point (shape, D, f, seed)
     std::vector<UnfinishedTask> unfinished;
-    // Planned discharges per point (shape, D, f): how many seeds the campaign asks for.
-    std::map<std::tuple<std::string, double, double>, int> planned_seeds;
+    // Planned discharges per point over seeds: how many seeds the campaign asks for.
+    std::map<CampaignPoint, int> planned_seeds;
 
     const ShapeInfo* shape(const std::string& label) const;
     bool complete() const { return discharges.total() > 0 && discharges.done == discharges.total(); }
 };
 
 // D (mm) and f (Hz) as stored are rounded to 1e-6 on reading so that points of the same
-// parameter compare equal exactly, whatever arithmetic produced them.
+// parameter compare equal exactly (and within same_value), whatever arithmetic produced them.
 double normalized_parameter(double value);
 
 // Reads DIR/campaign.db (or the database file itself when given one). Throws

@@ -104,7 +104,7 @@ inline std::map<std::string, double> mean_by_shape(const std::vector<const DropR
 
 inline const SeedMean* orifice_value(const Context& c, const std::string& shape, double D, double f, const std::string& q) {
     for (const OrificePoint& p : c.s.orifice)
-        if (p.shape == shape && same_value(p.orifice_mm, D) && same_value(p.rotation_hz, f))
+        if (p.point.shape == shape && same_value(p.point.orifice_mm, D) && same_value(p.point.rotation_hz, f))
             if (const auto it = p.quantities.find(q); it != p.quantities.end() && it->second.valid()) return &it->second;
     return nullptr;
 }
@@ -113,7 +113,7 @@ inline const SeedMean* orifice_value(const Context& c, const std::string& shape,
 inline std::vector<double> orifice_frequencies(const Context& c, const std::string& shape, double D, const std::string& q) {
     std::vector<double> out;
     for (const OrificePoint& p : c.s.orifice)
-        if (p.shape == shape && same_value(p.orifice_mm, D) && p.quantities.count(q)) out.push_back(p.rotation_hz);
+        if (p.point.shape == shape && same_value(p.point.orifice_mm, D) && p.quantities.count(q)) out.push_back(p.point.rotation_hz);
     std::sort(out.begin(), out.end());
     return out;
 }
@@ -122,7 +122,7 @@ inline std::vector<double> orifice_frequencies(const Context& c, const std::stri
 inline std::set<std::pair<std::string, double>> rod_orifice_groups(const Context& c) {
     std::set<std::pair<std::string, double>> out;
     for (const OrificePoint& p : c.s.orifice)
-        if (c.is_rod(p.shape)) out.insert({p.shape, p.orifice_mm});
+        if (c.is_rod(p.point.shape)) out.insert({p.point.shape, p.point.orifice_mm});
     return out;
 }
 

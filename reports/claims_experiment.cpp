@@ -24,7 +24,7 @@ std::vector<ContinuousCurve> continuous_rod_curves(const Context& c) {
         double sum = 0, lo = INFINITY, hi = 0;
         int n = 0;
         for (const FlowPoint& p : c.s.points)
-            if (p.shape == d.shape && same_value(p.orifice_mm, d.orifice_mm) && p.rotation_hz > 0 && p.q_kg_s.valid()) {
+            if (p.point.shape == d.shape && same_value(p.point.orifice_mm, d.orifice_mm) && p.point.rotation_hz > 0 && p.q_kg_s.valid()) {
                 sum += p.q_kg_s.mean, ++n;
                 lo = std::min(lo, p.q_kg_s.mean), hi = std::max(hi, p.q_kg_s.mean);
             }
@@ -80,9 +80,9 @@ Judgement exponential_below_3(const Context& c) {
         if (shape.is_sphere) continue;
         std::map<double, DataSeries> by_f;
         for (const FlowPoint& p : c.s.points)
-            if (p.shape == shape.label && p.q_kg_s.valid() && p.q_kg_s.mean > 0 && p.orifice_mm / shape.d_star_mm <= limit + 0.5) {
-                by_f[p.rotation_hz].x.push_back(p.orifice_mm);
-                by_f[p.rotation_hz].y.push_back(1e3 * p.q_kg_s.mean);
+            if (p.point.shape == shape.label && p.q_kg_s.valid() && p.q_kg_s.mean > 0 && p.point.orifice_mm / shape.d_star_mm <= limit + 0.5) {
+                by_f[p.point.rotation_hz].x.push_back(p.point.orifice_mm);
+                by_f[p.point.rotation_hz].y.push_back(1e3 * p.q_kg_s.mean);
             }
         for (const auto& [f, series] : by_f) {
             if (series.x.size() < 3) continue;
@@ -112,7 +112,7 @@ Judgement bottom_alignment(const Context& c) {
     for (const BottomAngle& b : c.fields.bottom_angles) {
         if (b.rods == 0) continue;
         sum += b.mean_deg, ++n;
-        j.value += (j.value.empty() ? "" : "; ") + b.shape + ", D = " + g4(b.orifice_mm) + ", " + g4(b.rotation_hz) + " Hz: " +
+        j.value += (j.value.empty() ? "" : "; ") + b.point.shape + ", D = " + g4(b.point.orifice_mm) + ", " + g4(b.point.rotation_hz) + " Hz: " +
                    fixed(b.mean_deg, 1) + " ± " + fixed(b.stderr_deg, 1) + " deg (" + std::to_string(b.rods) + " rods)";
     }
     if (n == 0) return j.value = "needs run files of rotating rod runs (artifact 'run_file')", j;

@@ -94,14 +94,14 @@ Judgement acceleration_region_shrinks(const Context& c) {
     int yes = 0, total = 0;
     std::set<std::pair<std::string, double>> groups;
     for (const AeffCurve& a : c.s.aeff)
-        if (c.is_rod(a.shape)) groups.insert({a.shape, a.orifice_mm});
+        if (c.is_rod(a.point.shape)) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(c, shape, D);
         if (!rest || !rotating) continue;
         ++total;
         yes += area(*rotating) < area(*rest);
         j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + fixed(area(*rest), 2) + " → " +
-                   fixed(area(*rotating), 2) + " (" + g4(rotating->rotation_hz) + " Hz)";
+                   fixed(area(*rotating), 2) + " (" + g4(rotating->point.rotation_hz) + " Hz)";
     }
     if (total == 0) return j.value = "no rod a_eff profiles at f = 0 and under rotation", j;
     j.verdict = majority(yes, total);
@@ -114,7 +114,7 @@ Judgement funnel_to_mass_flow(const Context& c) {
              "R/2 < z < 1.5 R in the middle CG frame (0: funnel, 1: mass flow); agrees if, for more than half of the "
              "(shape, D) with CG files at f = 0 and f > 0, the fastest rotation has the larger index";
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
-    for (const MassFlowIndex& m : c.fields.mass_flow) groups[{m.shape, m.orifice_mm}][m.rotation_hz] = m.index;
+    for (const MassFlowIndex& m : c.fields.mass_flow) groups[{m.point.shape, m.point.orifice_mm}][m.point.rotation_hz] = m.index;
     int yes = 0, total = 0;
     for (const auto& [key, by_f] : groups) {
         if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
@@ -146,7 +146,7 @@ Judgement aeff_change_smaller_for_spheres(const Context& c) {
     double sphere_sum = 0, rod_sum = 0;
     int spheres = 0, rods = 0;
     std::set<std::pair<std::string, double>> groups;
-    for (const AeffCurve& a : c.s.aeff) groups.insert({a.shape, a.orifice_mm});
+    for (const AeffCurve& a : c.s.aeff) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(c, shape, D);
         if (!rest || !rotating || !(aeff_area(*rest) > 0)) continue;
@@ -250,7 +250,7 @@ Judgement flat_top_surface(const Context& c) {
              "height at 0.6 R < r < 0.9 R minus that at r < 0.3 R, over R. Agrees if, for more than half of the "
              "(shape, D, f > 0) with a surface at f = 0 too, |depression| is below that at f = 0 or below " + g4(flat);
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
-    for (const SurfaceShape& s : c.fields.surfaces) groups[{s.shape, s.orifice_mm}][s.rotation_hz] = s.depression_over_r;
+    for (const SurfaceShape& s : c.fields.surfaces) groups[{s.point.shape, s.point.orifice_mm}][s.point.rotation_hz] = s.depression_over_r;
     int yes = 0, total = 0;
     for (const auto& [key, by_f] : groups) {
         if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;

@@ -48,7 +48,7 @@ Judgement rods_minimum_at(const Context& c) {
         if (!c.is_rod(d.shape)) continue;
         int n = 0;
         for (const FlowPoint& p : c.s.points)
-            if (p.shape == d.shape && p.orifice_mm == d.orifice_mm && p.q_kg_s.valid()) ++n;
+            if (p.point.shape == d.shape && p.point.orifice_mm == d.orifice_mm && p.q_kg_s.valid()) ++n;
         if (n < 3) continue;
         ++total;
         ++where[d.f_min];
@@ -164,8 +164,8 @@ Judgement no_stationary_flow(const Context& c) {
     for (const ShapeInfo& shape : c.s.data.shapes) {
         double lo = -1, hi = -1;  // largest D/d* without, smallest with stationary flow
         for (const FlowPoint& p : c.s.points) {
-            if (p.shape != shape.label || !same_value(p.rotation_hz, 0.0) || p.finished == 0) continue;
-            const double x = p.orifice_mm / shape.d_star_mm;
+            if (p.point.shape != shape.label || !same_value(p.point.rotation_hz, 0.0) || p.finished == 0) continue;
+            const double x = p.point.orifice_mm / shape.d_star_mm;
             const bool flows = 2 * p.continuous > p.finished;
             if (flows && (hi < 0 || x < hi)) hi = x;
             if (!flows && x > lo) lo = x;
@@ -197,8 +197,8 @@ std::vector<std::pair<double, double>> measured_kappas(const Context& c) {
     std::map<std::pair<std::string, double>, DataSeries> measured;
     for (const ExperimentPoint& e : c.s.experiment)
         if (e.q_g_s > 0) {
-            DataSeries& series = measured[{e.shape, e.rotation_hz}];
-            series.x.push_back(e.orifice_mm);
+            DataSeries& series = measured[{e.point.shape, e.point.rotation_hz}];
+            series.x.push_back(e.point.orifice_mm);
             series.y.push_back(e.q_g_s);
         }
     std::vector<std::pair<double, double>> values;

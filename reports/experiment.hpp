@@ -17,9 +17,9 @@
 namespace silo::reports {
 
 struct ExperimentPoint {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    // The shape label as the file writes it (match_experiment_shape finds the campaign's), D
+    // and f; the file gives no L/d or seed, so those keep their defaults.
+    CampaignPoint point;
     double q_g_s = 0.0;
     std::optional<double> error_g_s;
     int line = 0;  // in the file, for messages

@@ -128,9 +128,9 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         if (!src.cg_file && !(src.run_file && !options.times.empty())) continue;
         sources[&run] = src;
         std::size_t k = 0;
-        while (k < s.data.shapes.size() && s.data.shapes[k].label != run.shape) ++k;
-        auto& slot = groups[{k, run.orifice_mm}][run.rotation_hz];
-        if (!slot || run.seed < slot->seed) slot = &run;
+        while (k < s.data.shapes.size() && s.data.shapes[k].label != run.point.shape) ++k;
+        auto& slot = groups[{k, run.point.orifice_mm}][run.point.rotation_hz];
+        if (!slot || run.point.seed < slot->point.seed) slot = &run;
     }
     if (groups.empty()) {
         for (const MapQuantity& q : kMaps)
@@ -176,9 +176,9 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                 CgFile file = frames_at(sources.at(run), times, options.half_width);
                 if (file.frames.empty()) throw std::runtime_error("no frame at the instants asked for");
                 const CgFrame& centre = file.frames[file.frames.size() / 2];
-                result.mass_flow.push_back({shape.label, D, f, mass_flow_index(file, centre)});
+                result.mass_flow.push_back({run->point, mass_flow_index(file, centre)});
                 const TopSurface top = top_surface(file, centre);
-                if (top.found) result.surfaces.push_back({shape.label, D, f, top.depression / grid_radius(file)});
+                if (top.found) result.surfaces.push_back({run->point, top.depression / grid_radius(file)});
                 rows.push_back({f, std::move(file)});
             } catch (const std::exception& e) {
                 problems.push_back(run->task_id + ": " + e.what());

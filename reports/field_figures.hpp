@@ -32,23 +32,17 @@ struct FieldMapOptions {
 
 // Measurements on the maps' frames (the middle instant shown), for the claims.
 struct MassFlowIndex {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    CampaignPoint point;  // of the run drawn (lowest seed)
     double index = 0.0;  // mass_flow_index
 };
 struct SurfaceShape {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    CampaignPoint point;  // of the run drawn (lowest seed)
     double depression_over_r = 0.0;  // TopSurface::depression / silo radius
 };
 
 // The in-plane angle of the rods on the rotating bottom to its motion (analysis/bottom_alignment.hpp).
 struct BottomAngle {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    CampaignPoint point;  // of the run measured (lowest seed)
     int rods = 0;
     double mean_deg = 0.0, stderr_deg = 0.0;
 };

@@ -49,7 +49,7 @@ std::string log_orifice_tics(double lo, double hi) {
 std::vector<const ExperimentPoint*> experiment_for(const CampaignSummary& s, const std::string& shape) {
     std::vector<const ExperimentPoint*> out;
     for (const ExperimentPoint& e : s.experiment)
-        if (const ShapeInfo* m = match_experiment_shape(s.data, e.shape); m && m->label == shape) out.push_back(&e);
+        if (const ShapeInfo* m = match_experiment_shape(s.data, e.point.shape); m && m->label == shape) out.push_back(&e);
     return out;
 }
 
@@ -220,7 +220,7 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
     for (double D : s.orifices) style_of_d[D] = line_style(style_of_d.size());
     std::set<double> drawn_d;
     for (const FlowPoint& p : s.points)
-        if (p.q_kg_s.valid()) drawn_d.insert(p.orifice_mm);
+        if (p.q_kg_s.valid()) drawn_d.insert(p.point.orifice_mm);
 
     DataBlocks data;
     const int panels = static_cast<int>(s.data.shapes.size()), columns = columns_for(panels), rows = rows_for(panels);
@@ -238,12 +238,12 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
         for (double D : s.orifices) {
             std::vector<const FlowPoint*> curve;
             for (const FlowPoint& p : s.points)
-                if (p.shape == shape.label && p.orifice_mm == D && p.q_kg_s.valid()) curve.push_back(&p);
+                if (p.point.shape == shape.label && p.point.orifice_mm == D && p.q_kg_s.valid()) curve.push_back(&p);
             if (curve.empty()) continue;
             in_panel.insert(D);
             const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm: f (Hz), Q (g/s), error (g/s)");
             for (const FlowPoint* p : curve) {
-                data.row({p->rotation_hz, 1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3)});
+                data.row({p->point.rotation_hz, 1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3)});
                 y.add(1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3));
             }
             clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
@@ -255,11 +255,11 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
         }
         bool first_experiment = true;
         std::map<double, std::vector<const ExperimentPoint*>> measured;
-        for (const ExperimentPoint* e : experiment_for(s, shape.label)) measured[e->orifice_mm].push_back(e);
+        for (const ExperimentPoint* e : experiment_for(s, shape.label)) measured[e->point.orifice_mm].push_back(e);
         for (const auto& [D, list] : measured) {
             const int block = data.begin(shape.label + ", experiment, D = " + number_text(D) + " mm: f, Q, error");
             for (const ExperimentPoint* e : list) {
-                data.row({e->rotation_hz, e->q_g_s, e->error_g_s.value_or(0.0)});
+                data.row({e->point.rotation_hz, e->q_g_s, e->error_g_s.value_or(0.0)});
                 y.add(e->q_g_s, e->error_g_s.value_or(0.0));
             }
             int style = 7;
@@ -374,9 +374,9 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
     // The same axes in every panel, so that panels compare at a glance.
     Extent x_all, y_all;
     for (const FlowPoint& p : s.points)
-        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) x_all.add(p.orifice_mm), y_all.add(1e3 * p.q_kg_s.mean);
+        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) x_all.add(p.point.orifice_mm), y_all.add(1e3 * p.q_kg_s.mean);
     for (const ExperimentPoint& e : s.experiment)
-        if (e.q_g_s > 0) x_all.add(e.orifice_mm), y_all.add(e.q_g_s);
+        if (e.q_g_s > 0) x_all.add(e.point.orifice_mm), y_all.add(e.q_g_s);
 
     for (int semilog = 0; semilog < 2; ++semilog) {
         DataBlocks data;
@@ -400,13 +400,13 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                 const std::string ls = std::to_string(line_style(j));
                 std::vector<const FlowPoint*> curve;
                 for (const FlowPoint& p : s.points)
-                    if (p.shape == shape.label && same_value(p.rotation_hz, f) && p.q_kg_s.valid() && p.q_kg_s.mean > 0)
+                    if (p.point.shape == shape.label && same_value(p.point.rotation_hz, f) && p.q_kg_s.valid() && p.q_kg_s.mean > 0)
                         curve.push_back(&p);
                 if (!curve.empty()) {
                     const int block = data.begin(shape.label + ", f = " + number_text(f) + " Hz: D (mm), Q (g/s), error");
                     for (const FlowPoint* p : curve) {
-                        data.row({p->orifice_mm, 1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3)});
-                        log_sum += std::log(1e3 * p->q_kg_s.mean) - 2.5 * std::log(p->orifice_mm);
+                        data.row({p->point.orifice_mm, 1e3 * p->q_kg_s.mean, error_or_zero(p->q_kg_s, 1e3)});
+                        log_sum += std::log(1e3 * p->q_kg_s.mean) - 2.5 * std::log(p->point.orifice_mm);
                         ++log_count;
                     }
                     clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + ls + " " +
@@ -433,10 +433,10 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                 }
                 std::vector<const ExperimentPoint*> measured;
                 for (const ExperimentPoint* e : experiment_for(s, shape.label))
-                    if (std::abs(e->rotation_hz - f) <= 0.005 && e->q_g_s > 0) measured.push_back(e);
+                    if (std::abs(e->point.rotation_hz - f) <= 0.005 && e->q_g_s > 0) measured.push_back(e);
                 if (!measured.empty()) {
                     const int block = data.begin(shape.label + ", experiment, f = " + number_text(f) + " Hz: D, Q, error");
-                    for (const ExperimentPoint* e : measured) data.row({e->orifice_mm, e->q_g_s, e->error_g_s.value_or(0.0)});
+                    for (const ExperimentPoint* e : measured) data.row({e->point.orifice_mm, e->q_g_s, e->error_g_s.value_or(0.0)});
                     clauses.push_back(index_clause(block, "1:2:3", "with yerrorbars ls " + ls + " pt 6 ps 0.6 " +
                                                                        (key_drawn ? "notitle" : title_of(shape.label + " (exp.)"))));
                 }

@@ -42,9 +42,9 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
             const std::size_t j = static_cast<std::size_t>(shape - s.data.shapes.data());
             std::vector<std::pair<double, SeedMean>> curve;
             for (const OrificePoint& p : s.orifice)
-                if (p.shape == shape->label && p.orifice_mm == D)
+                if (p.point.shape == shape->label && p.point.orifice_mm == D)
                     if (const auto it = p.quantities.find(quantities[q].key); it != p.quantities.end())
-                        curve.emplace_back(p.rotation_hz, it->second);
+                        curve.emplace_back(p.point.rotation_hz, it->second);
             if (curve.empty()) continue;
             const int block = data.begin(shape->label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">: f, mean, error");
             for (const auto& [f, m] : curve) {
@@ -91,10 +91,10 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
         const ShapeInfo& shape = s.data.shapes[j];
         const AeffCurve* rest = resting_profile(s.aeff, shape.label, D);
         const AeffCurve* rotating = rotating_profile(s.aeff, shape.label, D, target, !supplement);
-        if (rotating) rotating_f.insert(rotating->rotation_hz);
+        if (rotating) rotating_f.insert(rotating->point.rotation_hz);
         for (const AeffCurve* c : {rest, rotating}) {
             if (!c) continue;
-            const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->rotation_hz) +
+            const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->point.rotation_hz) +
                                          " Hz: z/D, a_eff/g");
             for (std::size_t i = 0; i < c->z_over_d.size(); ++i) {
                 data.row({c->z_over_d[i], c->a_over_g[i]});
@@ -104,14 +104,14 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
             ++entries;
             clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) +
                                                              (c == rotating ? " dt 2 " : " ") +
-                                                             title_of(shape.label + ", " + number_text(c->rotation_hz) + " Hz")));
+                                                             title_of(shape.label + ", " + number_text(c->point.rotation_hz) + " Hz")));
         }
     }
     // The supplement's figure only where it shows another rotation than Fig. 10.
     if (supplement) {
         std::set<double> fig10_f;
         for (const ShapeInfo& shape : s.data.shapes)
-            if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, kFigure10RotationHz, true)) fig10_f.insert(c->rotation_hz);
+            if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, kFigure10RotationHz, true)) fig10_f.insert(c->point.rotation_hz);
         if (rotating_f.empty() || rotating_f == fig10_f) return;
     }
     PanelMargins margins;
@@ -138,7 +138,7 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
 
 void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
     std::set<double> orifices;
-    for (const OrificePoint& p : s.orifice) orifices.insert(p.orifice_mm);
+    for (const OrificePoint& p : s.orifice) orifices.insert(p.point.orifice_mm);
     if (orifices.empty()) {
         plan.skip("fig08_orifice", "Orifice averages <phi>, <v_z>, <p_k> against f (paper Fig. 8)",
                   "no finished run recorded orifice averages (coarse-grained analysis)");
@@ -150,7 +150,7 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
         std::vector<const ShapeInfo*> all, rods;
         for (const ShapeInfo& shape : s.data.shapes) {
             const bool has = std::any_of(s.orifice.begin(), s.orifice.end(),
-                                         [&](const OrificePoint& p) { return p.shape == shape.label && p.orifice_mm == D; });
+                                         [&](const OrificePoint& p) { return p.point.shape == shape.label && p.point.orifice_mm == D; });
             if (!has) continue;
             all.push_back(&shape);
             if (!shape.is_sphere) rods.push_back(&shape);
@@ -160,7 +160,7 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
         if (!rods.empty()) orifice_figure(s, plan, D, true, rods);
     }
     if (std::none_of(s.orifice.begin(), s.orifice.end(), [&](const OrificePoint& p) {
-            const ShapeInfo* shape = s.data.shape(p.shape);
+            const ShapeInfo* shape = s.data.shape(p.point.shape);
             return shape && !shape->is_sphere;
         }))
         plan.skip("fig09_orientation", "Orientation of the rods at the orifice (paper Fig. 9)",
@@ -169,7 +169,7 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
 
 void add_acceleration_profiles(const CampaignSummary& s, FigurePlan& plan) {
     std::set<double> orifices;
-    for (const AeffCurve& c : s.aeff) orifices.insert(c.orifice_mm);
+    for (const AeffCurve& c : s.aeff) orifices.insert(c.point.orifice_mm);
     if (orifices.empty())
         return plan.skip("fig10_aeff", "Effective acceleration a_eff/g against z/D (paper Fig. 10)",
                          "no finished run recorded an a_eff profile");

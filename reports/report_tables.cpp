@@ -69,7 +69,7 @@ Table flow_rate_table(const CampaignSummary& s) {
                  {"Q_err_g_s", "error (g/s)", "$\\sigma_Q$ (g/s)", 2}, {"error_kind", "error kind", "", -1}};
     for (const FlowPoint& p : s.points) {
         std::string kind = !p.q_kg_s.valid() ? "" : p.q_kg_s.single_run_error ? "single run" : p.q_kg_s.error ? "over seeds" : "none";
-        t.add_row({p.shape, aspect(s, p.shape), p.orifice_mm, p.orifice_mm / d_star(s, p.shape), p.rotation_hz,
+        t.add_row({p.point.shape, aspect(s, p.point.shape), p.point.orifice_mm, p.point.orifice_mm / d_star(s, p.point.shape), p.point.rotation_hz,
                    p.q_kg_s.n, p.finished, p.planned, p.before_clog, p.no_flow, mean_cell(p.q_kg_s, 1e3), error_cell(p.q_kg_s, 1e3), kind});
     }
     return t;
@@ -199,7 +199,7 @@ Table orifice_table(const CampaignSummary& s) {
         t.columns.push_back({std::string(q) + "_err", "error", "$\\sigma$", 4});
     }
     for (const OrificePoint& p : s.orifice) {
-        std::vector<Cell> row = {p.shape, p.orifice_mm, p.rotation_hz};
+        std::vector<Cell> row = {p.point.shape, p.point.orifice_mm, p.point.rotation_hz};
         int seeds = 0;
         for (const auto& [q, m] : p.quantities) seeds = std::max(seeds, m.n);
         row.push_back(seeds);
@@ -237,12 +237,12 @@ Table experiment_table(const CampaignSummary& s) {
                  {"Q_sim_err", "error", "$\\sigma$", 2}, {"ratio", "sim/exp", "sim/exp", 3},
                  {"deviation", "deviation (sigma)", "dev. ($\\sigma$)", 2}};
     for (const ExperimentPoint& e : s.experiment) {
-        const ShapeInfo* shape = match_experiment_shape(s.data, e.shape);
+        const ShapeInfo* shape = match_experiment_shape(s.data, e.point.shape);
         const FlowPoint* sim = nullptr;
         if (shape)
             for (const FlowPoint& p : s.points)
-                if (p.shape == shape->label && std::abs(p.orifice_mm - e.orifice_mm) <= 0.5 &&
-                    std::abs(p.rotation_hz - e.rotation_hz) <= 0.005 && p.q_kg_s.valid())
+                if (p.point.shape == shape->label && std::abs(p.point.orifice_mm - e.point.orifice_mm) <= 0.5 &&
+                    std::abs(p.point.rotation_hz - e.point.rotation_hz) <= 0.005 && p.q_kg_s.valid())
                     sim = &p;
         Cell ratio_cell, deviation;
         if (sim && e.q_g_s > 0) ratio_cell = 1e3 * sim->q_kg_s.mean / e.q_g_s;
@@ -250,7 +250,7 @@ Table experiment_table(const CampaignSummary& s) {
             const double es = sim->q_kg_s.error ? 1e3 * *sim->q_kg_s.error : 0.0, ee = e.error_g_s.value_or(0.0);
             if (es > 0 || ee > 0) deviation = (1e3 * sim->q_kg_s.mean - e.q_g_s) / std::hypot(es, ee);
         }
-        t.add_row({e.line, e.shape, shape ? shape->label : "(no match)", e.orifice_mm, e.rotation_hz, e.q_g_s, maybe(e.error_g_s),
+        t.add_row({e.line, e.point.shape, shape ? shape->label : "(no match)", e.point.orifice_mm, e.point.rotation_hz, e.q_g_s, maybe(e.error_g_s),
                    sim ? mean_cell(sim->q_kg_s, 1e3) : Cell(), sim ? error_cell(sim->q_kg_s, 1e3) : Cell(), ratio_cell, deviation});
     }
     return t;
@@ -261,7 +261,7 @@ Table missing_points_table(const CampaignSummary& s) {
     t.columns = {{"shape", "shape", "", -1}, {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2},
                  {"done", "done", "", 0},    {"planned", "planned", "", 0}};
     for (const FlowPoint& p : s.points)
-        if (p.finished < p.planned) t.add_row({p.shape, p.orifice_mm, p.rotation_hz, p.finished, p.planned});
+        if (p.finished < p.planned) t.add_row({p.point.shape, p.point.orifice_mm, p.point.rotation_hz, p.finished, p.planned});
     return t;
 }
 
@@ -272,7 +272,7 @@ Table failed_tasks_table(const CampaignSummary& s) {
                  {"error", "error", "", -1}};
     for (const UnfinishedTask& u : s.data.unfinished)
         if (u.state == db::TaskState::failed || u.error)
-            t.add_row({u.task_id, u.shape, u.orifice_mm, u.rotation_hz, static_cast<double>(u.seed),
+            t.add_row({u.task_id, u.point.shape, u.point.orifice_mm, u.point.rotation_hz, static_cast<double>(u.point.seed),
                        std::string(db::to_string(u.state)), u.error.value_or("")});
     return t;
 }

@@ -17,9 +17,8 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan) {
     // The run closest to the paper's picture: L/d = 3.3, rotating.
     const auto run_file = [](const RunData& r) { return run_file_artifact(r); };
     const RunData* chosen = nullptr;
-    const auto score = [&](const RunData& r) {
-        const ShapeInfo* shape = s.data.shape(r.shape);
-        return std::abs((shape ? shape->aspect_ratio : 1.0) - 3.3) + (r.rotation_hz > 0 ? 0.0 : 0.5);
+    const auto score = [](const RunData& r) {
+        return std::abs(r.point.aspect_ratio - 3.3) + (r.point.rotation_hz > 0 ? 0.0 : 0.5);
     };
     for (const RunData& run : s.data.runs)
         if (run_file(run) && (!chosen || score(run) < score(*chosen))) chosen = &run;
@@ -32,7 +31,7 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan) {
         if (count == 0) return plan.skip(name, title, "the run file " + path.string() + " holds no snapshot");
         const ParticleAttributes particle = reader.particle();
         const nlohmann::json config = nlohmann::json::parse(reader.config_json(), nullptr, false);
-        double R = 0.095, orifice = 1e-3 * chosen->orifice_mm;
+        double R = 0.095, orifice = 1e-3 * chosen->point.orifice_mm;
         if (config.is_object() && config.contains("silo")) {
             R = 0.5 * config["silo"].value("diameter", 0.19);
             orifice = config["silo"].value("orifice_diameter", orifice);
@@ -80,8 +79,8 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan) {
         body += "set arrow 2 from " + Rm + ",0 to " + Rm + "," + top + " nohead lw 1.5 front\n";
         body += "set arrow 3 from -" + Rm + ",0 to -" + Dh + ",0 nohead lw 1.5 front\n";
         body += "set arrow 4 from " + Dh + ",0 to " + Rm + ",0 nohead lw 1.5 front\n";
-        body += "set label 1 " + gnuplot_quote(chosen->shape + ", D = " + number_text(chosen->orifice_mm) + " mm, f = " +
-                                               number_text(chosen->rotation_hz) + " Hz, t = " + number_text(snap.time) + " s") +
+        body += "set label 1 " + gnuplot_quote(chosen->point.shape + ", D = " + number_text(chosen->point.orifice_mm) + " mm, f = " +
+                                               number_text(chosen->point.rotation_hz) + " Hz, t = " + number_text(snap.time) + " s") +
                 " at screen 0.02,0.985 left font \",6\" noenhanced\n";
         body += "set style fill solid 1.0 noborder\n";
         body += "plot data index " + std::to_string(block) + " using 1:2:3:4 with circles lc palette notitle\n";

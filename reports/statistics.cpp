@@ -9,19 +9,9 @@ namespace silo::reports {
 
 namespace {
 
-using PointKey = std::tuple<std::string, double, double>;
-
-std::map<std::string, std::size_t> shape_order(const CampaignData& data) {
-    std::map<std::string, std::size_t> order;
-    for (std::size_t i = 0; i < data.shapes.size(); ++i) order[data.shapes[i].label] = i;
-    return order;
-}
-
 SeedMean invalid() { return {}; }
 
 }  // namespace
-
-bool same_value(double a, double b) { return std::abs(a - b) < 1e-6; }
 
 SeedMean mean_over_seeds(std::span<const double> values, std::span<const std::optional<double>> run_errors) {
     SeedMean m;
@@ -68,13 +58,14 @@ bool flowed_before_clog(const RunData& run) {
 }
 
 std::vector<FlowPoint> flow_points(const CampaignData& data) {
-    std::map<PointKey, std::vector<const RunData*>> runs;
-    for (const RunData& run : data.runs) runs[{run.shape, run.orifice_mm, run.rotation_hz}].push_back(&run);
+    std::map<CampaignPoint, std::vector<const RunData*>> runs;
+    for (const RunData& run : data.runs) runs[run.point.over_seeds()].push_back(&run);
 
+    // planned_seeds is a map by CampaignPoint: the points come out in their order.
     std::vector<FlowPoint> points;
     for (const auto& [key, planned] : data.planned_seeds) {
         FlowPoint p;
-        std::tie(p.shape, p.orifice_mm, p.rotation_hz) = key;
+        p.point = key;
         p.planned = planned;
         std::vector<double> q;
         std::vector<std::optional<double>> q_err;
@@ -94,11 +85,6 @@ std::vector<FlowPoint> flow_points(const CampaignData& data) {
         p.q_kg_s = mean_over_seeds(q, q_err);
         points.push_back(std::move(p));
     }
-    const auto order = shape_order(data);
-    std::stable_sort(points.begin(), points.end(), [&](const FlowPoint& a, const FlowPoint& b) {
-        return std::tie(order.at(a.shape), a.orifice_mm, a.rotation_hz) <
-               std::tie(order.at(b.shape), b.orifice_mm, b.rotation_hz);
-    });
     return points;
 }
 
@@ -106,26 +92,26 @@ std::vector<DropRise> drop_and_rise(const CampaignData& data, const std::vector<
     std::vector<DropRise> curves;
     for (std::size_t begin = 0; begin < points.size();) {
         std::size_t end = begin;
-        while (end < points.size() && points[end].shape == points[begin].shape &&
-               points[end].orifice_mm == points[begin].orifice_mm)
+        while (end < points.size() && points[end].point.shape == points[begin].point.shape &&
+               points[end].point.orifice_mm == points[begin].point.orifice_mm)
             ++end;
         std::vector<const FlowPoint*> curve;
         for (std::size_t i = begin; i < end; ++i)
             if (points[i].q_kg_s.valid()) curve.push_back(&points[i]);
         const FlowPoint& first = points[begin];
         begin = end;
-        if (curve.size() < 2 || !same_value(curve.front()->rotation_hz, 0.0)) continue;
+        if (curve.size() < 2 || !same_value(curve.front()->point.rotation_hz, 0.0)) continue;
 
         DropRise c;
-        c.shape = first.shape;
-        c.orifice_mm = first.orifice_mm;
+        c.shape = first.point.shape;
+        c.orifice_mm = first.point.orifice_mm;
         const ShapeInfo* shape = data.shape(c.shape);
         c.d_over_dstar = shape && shape->d_star_mm > 0 ? c.orifice_mm / shape->d_star_mm : 0.0;
         const FlowPoint* lowest = *std::min_element(curve.begin(), curve.end(), [](auto* a, auto* b) {
             return a->q_kg_s.mean < b->q_kg_s.mean;
         });
-        c.f_min = lowest->rotation_hz;
-        c.f_top = curve.back()->rotation_hz;
+        c.f_min = lowest->point.rotation_hz;
+        c.f_top = curve.back()->point.rotation_hz;
         c.q0 = curve.front()->q_kg_s;
         c.q_min = lowest->q_kg_s;
         c.q_top = curve.back()->q_kg_s;
@@ -192,11 +178,11 @@ std::vector<RatioAtRelativeOrifice> ratios_at_fixed_relative_orifice(const Campa
 
 std::vector<OrificePoint> orifice_points(const CampaignData& data) {
     std::vector<OrificePoint> out;
-    std::map<PointKey, std::map<std::string, std::pair<std::vector<double>, std::vector<std::optional<double>>>>> sums;
-    std::vector<PointKey> order;
+    std::map<CampaignPoint, std::map<std::string, std::pair<std::vector<double>, std::vector<std::optional<double>>>>> sums;
+    std::vector<CampaignPoint> order;  // of the runs
     for (const RunData& run : data.runs) {
         if (run.orifice.empty()) continue;
-        const PointKey key{run.shape, run.orifice_mm, run.rotation_hz};
+        const CampaignPoint key = run.point.over_seeds();
         if (!sums.count(key)) order.push_back(key);
         for (const auto& [quantity, average] : run.orifice) {
             auto& [values, errors] = sums[key][quantity];
@@ -204,9 +190,9 @@ std::vector<OrificePoint> orifice_points(const CampaignData& data) {
             errors.push_back(average.error);
         }
     }
-    for (const PointKey& key : order) {
+    for (const CampaignPoint& key : order) {
         OrificePoint p;
-        std::tie(p.shape, p.orifice_mm, p.rotation_hz) = key;
+        p.point = key;
         for (const auto& [quantity, samples] : sums[key])
             p.quantities[quantity] = mean_over_seeds(samples.first, samples.second);
         // The database holds <Tr sigma_k>, <= 0 with sigma_k = -sum m v' v' phi
@@ -224,11 +210,11 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
         double weighted = 0.0, weight = 0.0, plain = 0.0;
         int entries = 0;
     };
-    std::map<PointKey, std::pair<int, std::map<double, Bin>>> sums;
-    std::vector<PointKey> order;
+    std::map<CampaignPoint, std::pair<int, std::map<double, Bin>>> sums;
+    std::vector<CampaignPoint> order;  // of the runs
     for (const RunData& run : data.runs) {
         if (run.aeff.empty()) continue;
-        const PointKey key{run.shape, run.orifice_mm, run.rotation_hz};
+        const CampaignPoint key = run.point.over_seeds();
         if (!sums.count(key)) order.push_back(key);
         auto& [seeds, bins] = sums[key];
         ++seeds;
@@ -241,9 +227,9 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
         }
     }
     std::vector<AeffCurve> out;
-    for (const PointKey& key : order) {
+    for (const CampaignPoint& key : order) {
         AeffCurve c;
-        std::tie(c.shape, c.orifice_mm, c.rotation_hz) = key;
+        c.point = key;
         c.seeds = sums[key].first;
         for (const auto& [z, b] : sums[key].second) {
             c.z_over_d.push_back(z);
@@ -257,20 +243,20 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
 
 std::vector<double> distinct_orifices(const std::vector<FlowPoint>& points) {
     std::set<double> values;
-    for (const FlowPoint& p : points) values.insert(p.orifice_mm);
+    for (const FlowPoint& p : points) values.insert(p.point.orifice_mm);
     return {values.begin(), values.end()};
 }
 
 std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points) {
     std::set<double> values;
-    for (const FlowPoint& p : points) values.insert(p.rotation_hz);
+    for (const FlowPoint& p : points) values.insert(p.point.rotation_hz);
     return {values.begin(), values.end()};
 }
 
 const AeffCurve* resting_profile(const std::vector<AeffCurve>& curves, const std::string& shape, double D) {
     const AeffCurve* rest = nullptr;
     for (const AeffCurve& c : curves)
-        if (c.shape == shape && c.orifice_mm == D && same_value(c.rotation_hz, 0.0)) rest = &c;
+        if (c.point.shape == shape && c.point.orifice_mm == D && same_value(c.point.rotation_hz, 0.0)) rest = &c;
     return rest;
 }
 
@@ -278,9 +264,10 @@ const AeffCurve* rotating_profile(const std::vector<AeffCurve>& curves, const st
                                   bool slowest) {
     const AeffCurve* best = nullptr;
     for (const AeffCurve& c : curves) {
-        if (c.shape != shape || c.orifice_mm != D || same_value(c.rotation_hz, 0.0)) continue;
-        if (same_value(c.rotation_hz, target)) return &c;
-        if (!best || (slowest ? c.rotation_hz < best->rotation_hz : c.rotation_hz > best->rotation_hz)) best = &c;
+        const CampaignPoint& p = c.point;
+        if (p.shape != shape || p.orifice_mm != D || same_value(p.rotation_hz, 0.0)) continue;
+        if (same_value(p.rotation_hz, target)) return &c;
+        if (!best || (slowest ? p.rotation_hz < best->point.rotation_hz : p.rotation_hz > best->point.rotation_hz)) best = &c;
     }
     return best;
 }

@@ -29,11 +29,9 @@ SeedMean mean_over_seeds(std::span<const double> values, std::span<const std::op
 // A ratio a / b with first-order error propagation (independent errors).
 SeedMean ratio(const SeedMean& a, const SeedMean& b);
 
-// Q at one (shape, D, f).
+// Q at one point, over its seeds.
 struct FlowPoint {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    CampaignPoint point;
     int planned = 0;     // discharge tasks of the campaign at this point
     int finished = 0;    // of those, done
     int no_flow = 0;     // done, but without a flow rate (too few exits before a clog, no flow)
@@ -48,7 +46,8 @@ struct FlowPoint {
 bool has_stationary_flow_rate(const RunData& run);
 bool flowed_before_clog(const RunData& run);
 
-// One point per (shape, D, f) the campaign plans, in the order of CampaignData::shapes, D, f.
+// One point per (shape, D, f) the campaign plans, in the order of CampaignPoint (that of
+// CampaignData::shapes, then D, f).
 std::vector<FlowPoint> flow_points(const CampaignData& data);
 
 // Q(f) of one (shape, D): the drop to the minimum and the rise after it (the paper's Fig. 3).
@@ -83,18 +82,14 @@ std::vector<RatioAtRelativeOrifice> ratios_at_fixed_relative_orifice(const Campa
 // The orifice averages of one (shape, D, f), each quantity over seeds. p_k is the paper's
 // kinetic pressure -<Tr sigma_k> >= 0 (the database stores <Tr sigma_k> <= 0).
 struct OrificePoint {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    CampaignPoint point;
     std::map<std::string, SeedMean> quantities;
 };
 std::vector<OrificePoint> orifice_points(const CampaignData& data);
 
 // The a_eff/g profile of one (shape, D, f): bin-wise mean over seeds, weighted by the samples.
 struct AeffCurve {
-    std::string shape;
-    double orifice_mm = 0.0;
-    double rotation_hz = 0.0;
+    CampaignPoint point;
     int seeds = 0;
     std::vector<double> z_over_d, a_over_g;
 };
@@ -115,7 +110,7 @@ const AeffCurve* rotating_profile(const std::vector<AeffCurve>& curves, const st
 std::vector<double> distinct_orifices(const std::vector<FlowPoint>& points);
 std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points);
 
-// Frequencies compare with a tolerance of 1e-6 Hz (they were normalised on reading).
-bool same_value(double a, double b);
+// D and f compare with silo::same_value (db/campaign_point.hpp): a tolerance of 1e-6, the
+// rounding of normalized_parameter.
 
 }  // namespace silo::reports

@@ -12,8 +12,8 @@ DataSeries q_of_d(const std::vector<FlowPoint>& points, const std::string& shape
     DataSeries s;
     bool all_errors = true;
     for (const FlowPoint& p : points) {
-        if (p.shape != shape || !same_value(p.rotation_hz, f) || !p.q_kg_s.valid() || !(p.q_kg_s.mean > 0)) continue;
-        s.x.push_back(p.orifice_mm);
+        if (p.point.shape != shape || !same_value(p.point.rotation_hz, f) || !p.q_kg_s.valid() || !(p.q_kg_s.mean > 0)) continue;
+        s.x.push_back(p.point.orifice_mm);
         s.y.push_back(1e3 * p.q_kg_s.mean);
         all_errors = all_errors && p.q_kg_s.error && *p.q_kg_s.error > 0;
         s.sigma.push_back(p.q_kg_s.error ? 1e3 * *p.q_kg_s.error : 0.0);
@@ -55,7 +55,7 @@ std::pair<std::size_t, std::size_t> small_large_split(std::size_t n) {
 
 const FlowPoint* CampaignSummary::point(const std::string& shape, double D, double f) const {
     for (const FlowPoint& p : points)
-        if (p.shape == shape && same_value(p.orifice_mm, D) && same_value(p.rotation_hz, f)) return &p;
+        if (p.point.is_at(shape, D, f)) return &p;
     return nullptr;
 }
 

@@ -42,7 +42,7 @@ struct CampaignSummary {
     std::vector<ShapeFits> fits;
     std::vector<ExperimentPoint> experiment;
 
-    // The (shape, D, f) point, or nullptr.
+    // The point at (shape, D, f) (CampaignPoint::is_at), or nullptr.
     const FlowPoint* point(const std::string& shape, double orifice_mm, double rotation_hz) const;
     const ShapeFits* fit(const std::string& shape, double rotation_hz) const;
 };

@@ -61,23 +61,23 @@ TEST(CampaignExpansion, PaperMatrixHasTwelveFillsAnd576Discharges) {
     for (const auto& t : plan.tasks) {
         const json& run = t.params.at("run");
         const int count = run["particles"]["count"].get<int>();
-        EXPECT_EQ(count, t.shape == "rod4" ? 22500 : 10000) << t.shape;
+        EXPECT_EQ(count, t.point.shape == "rod4" ? 22500 : 10000) << t.point.shape;
         EXPECT_EQ(run["silo"]["diameter"].get<double>(), 0.19);
         EXPECT_EQ(run["time"]["dt"].get<double>(), 1e-6);
         if (t.kind == db::TaskKind::fill) continue;
         // Every discharge starts from the fill of its shape and seed.
         ASSERT_TRUE(t.depends_on);
         ASSERT_TRUE(fills.count(*t.depends_on));
-        EXPECT_EQ(fills[*t.depends_on]->shape, t.shape);
-        EXPECT_EQ(fills[*t.depends_on]->seed, t.seed);
+        EXPECT_EQ(fills[*t.depends_on]->point.shape, t.point.shape);
+        EXPECT_EQ(fills[*t.depends_on]->point.seed, t.point.seed);
         EXPECT_EQ(t.params.at("fill_task"), *t.depends_on);
-        EXPECT_EQ(run["silo"]["orifice_diameter"].get<double>(), *t.orifice_mm / 1000.0);
+        EXPECT_EQ(run["silo"]["orifice_diameter"].get<double>(), t.point.orifice_mm / 1000.0);
     }
     // Fills come first: each unlocks many discharges.
     EXPECT_TRUE(std::is_partitioned(plan.tasks.begin(), plan.tasks.end(),
                                     [](const db::TaskSpec& t) { return t.kind == db::TaskKind::fill; }));
     std::set<double> aspect;
-    for (const auto& t : plan.tasks) aspect.insert(t.aspect_ratio);
+    for (const auto& t : plan.tasks) aspect.insert(t.point.aspect_ratio);
     EXPECT_EQ(aspect, (std::set<double>{1.0, 2.5, 3.3, 4.0}));
 }
 
@@ -161,10 +161,10 @@ TEST(CampaignExpansion, ShapeOverridesApplyToTheirShapeOnly) {
     EXPECT_EQ(plan.discharges, 2 * 2 + 1 * 2);
     for (const auto& t : plan.tasks) {
         const json& run = t.params["run"];
-        EXPECT_EQ(run["particles"]["count"].get<int>(), t.shape == "rod" ? 250 : 100);
+        EXPECT_EQ(run["particles"]["count"].get<int>(), t.point.shape == "rod" ? 250 : 100);
         if (t.kind == db::TaskKind::discharge) {
-            EXPECT_EQ(run["time"]["max_time"].get<double>(), t.shape == "rod" ? 7.0 : 30.0);
-            if (t.shape == "rod") EXPECT_EQ(*t.orifice_mm, 60.0);
+            EXPECT_EQ(run["time"]["max_time"].get<double>(), t.point.shape == "rod" ? 7.0 : 30.0);
+            if (t.point.shape == "rod") EXPECT_EQ(t.point.orifice_mm, 60.0);
         }
     }
 }
@@ -224,8 +224,9 @@ TEST(CampaignInit, AddingValuesAddsOnlyTheNewTasksAndKeepsFinishedOnes) {
     for (const db::Task& t : db.tasks()) {
         if (a_ids.count(t.id)) continue;
         // Only runs with a new value are new.
-        const bool new_value = t.seed == 2 || (t.orifice_mm && *t.orifice_mm == 50) ||
-                               (t.rotation_hz && *t.rotation_hz == 1.0);
+        const bool is_discharge = t.kind == db::TaskKind::discharge;
+        const bool new_value = t.point.seed == 2 || (is_discharge && t.point.orifice_mm == 50) ||
+                               (is_discharge && t.point.rotation_hz == 1.0);
         EXPECT_TRUE(new_value) << t.params["label"];
     }
     EXPECT_EQ(db.tasks().size(), static_cast<std::size_t>(total));

@@ -1,2 +1,4 @@
 silo_add_test(test_db test_db.cpp)
 target_link_libraries(test_db PRIVATE silo_db)
+silo_add_test(test_campaign_point test_campaign_point.cpp)
+target_link_libraries(test_campaign_point PRIVATE silo_db)

@@ -49,9 +49,9 @@ TaskSpec fill_spec(const std::string& shape, int64_t seed) {
     spec.id = "fill-" + shape + "-s" + std::to_string(seed);
     spec.kind = TaskKind::fill;
     spec.params = {{"shape", shape}, {"seed", seed}, {"N", 1000}};
-    spec.shape = shape;
-    spec.aspect_ratio = shape == "sphere" ? 1.0 : 2.5;
-    spec.seed = seed;
+    spec.point.shape = shape;
+    spec.point.aspect_ratio = shape == "sphere" ? 1.0 : 2.5;
+    spec.point.seed = seed;
     return spec;
 }
 
@@ -62,8 +62,8 @@ TaskSpec discharge_spec(const TaskSpec& fill, double orifice_mm, double rotation
     spec.id.replace(0, 4, "dis");
     spec.params["D_mm"] = orifice_mm;
     spec.params["f_hz"] = rotation_hz;
-    spec.orifice_mm = orifice_mm;
-    spec.rotation_hz = rotation_hz;
+    spec.point.orifice_mm = orifice_mm;
+    spec.point.rotation_hz = rotation_hz;
     spec.depends_on = fill.id;
     return spec;
 }
@@ -309,6 +309,26 @@ TEST(CampaignDb, UpsertAddsOnlyNewIdsAndNeverTouchesFinishedWork) {
     EXPECT_FALSE(db.task("fill-cube-s0"));
 }
 
+TEST(CampaignDb, TaskPointsRoundTripAndAFillHasNoOrificeOrRotation) {
+    TempDir dir;
+    CampaignDb db = CampaignDb::open(dir / "c.db");
+    TaskSpec fill = fill_spec("rod", 7);
+    fill.point.orifice_mm = 99;  // a fill has neither: stored as NULL whatever the point says
+    fill.point.rotation_hz = 9;
+    const TaskSpec discharge = discharge_spec(fill_spec("rod", 7), 36.5, 0.16);
+    db.upsert_tasks({fill, discharge});
+
+    const auto stored_fill = db.task(fill.id), stored_discharge = db.task(discharge.id);
+    ASSERT_TRUE(stored_fill && stored_discharge);
+    EXPECT_EQ(stored_fill->point, (silo::CampaignPoint{"rod", 2.5, 0.0, 0.0, 7}));
+    EXPECT_EQ(stored_discharge->point, (silo::CampaignPoint{"rod", 2.5, 36.5, 0.16, 7}));
+    Statement q = db.connection().prepare("SELECT orifice_mm IS NULL, rotation_hz IS NULL FROM tasks WHERE id = ?1");
+    q.bind_all(fill.id);
+    ASSERT_TRUE(q.step());
+    EXPECT_EQ(q.get<int>(0), 1);
+    EXPECT_EQ(q.get<int>(1), 1);
+}
+
 TEST(CampaignDb, UpsertChecksDependenciesAtCommit) {
     TempDir dir;
     CampaignDb db = CampaignDb::open(dir / "c.db");
@@ -370,7 +390,7 @@ TEST(CampaignDb, CompleteWritesResultsAndStateTogether) {
     const std::vector<ResultRow> rows = db.results();
     ASSERT_EQ(rows.size(), 1u);
     EXPECT_EQ(rows[0].task.id, task->id);
-    EXPECT_EQ(rows[0].task.shape, "rod");
+    EXPECT_EQ(rows[0].task.point.shape, "rod");
     EXPECT_EQ(rows[0].result.q_kg_s, 0.25);
     EXPECT_EQ(rows[0].result.exits, 4321);
     EXPECT_EQ(rows[0].result.classification, "intermittent");

@@ -156,9 +156,7 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
             fill.id = "fill-" + std::to_string(shape_index) + "-" + std::to_string(seed);
             fill.kind = db::TaskKind::fill;
             fill.params = run_params(*s, 0, 0, seed);
-            fill.shape = s->label;
-            fill.aspect_ratio = s->aspect_ratio;
-            fill.seed = seed;
+            fill.point = {s->label, s->aspect_ratio, 0.0, 0.0, seed};
             tasks.push_back(fill);
             for (double D : spec.orifices_mm)
                 for (double f : spec.frequencies_hz) {
@@ -168,11 +166,7 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
                     t.id = id;
                     t.kind = db::TaskKind::discharge;
                     t.params = run_params(*s, D, f, seed);
-                    t.shape = s->label;
-                    t.aspect_ratio = s->aspect_ratio;
-                    t.orifice_mm = D;
-                    t.rotation_hz = f;
-                    t.seed = seed;
+                    t.point = {s->label, s->aspect_ratio, D, f, seed};
                     t.depends_on = fill.id;
                     t.max_attempts = 1;
                     t.run_dir = std::string("runs/") + id;
@@ -190,20 +184,20 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
             database.complete(task->id, "test-worker", {});
             continue;
         }
-        if (spec.unfinished_shapes.count(task->shape)) {
+        if (spec.unfinished_shapes.count(task->point.shape)) {
             // One stays running, one fails, the rest stay pending.
             if (unfinished_claimed++ == 1) database.fail(task->id, "test-worker", "synthetic failure: <bad & \"worse\">");
             if (unfinished_claimed >= 2) break;
             continue;
         }
-        const double D = *task->orifice_mm, f = *task->rotation_hz;
-        const double d_star = synthetic_d_star_mm(task->aspect_ratio);
+        const double D = task->point.orifice_mm, f = task->point.rotation_hz;
+        const double d_star = synthetic_d_star_mm(task->point.aspect_ratio);
         db::TaskOutput out;
         if (f == 0.0 && D / d_star < kSyntheticClogBelow) {
             out.result.classification = "permanent_clog";
             out.result.exits = 10;
         } else {
-            const double q = model_q(task->aspect_ratio, D, f) * (1 + 0.03 * noise(rng));
+            const double q = model_q(task->point.aspect_ratio, D, f) * (1 + 0.03 * noise(rng));
             out.result.q_kg_s = q;
             out.result.q_err_kg_s = 0.02 * q;
             out.result.classification = "continuous";
@@ -213,7 +207,7 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
         }
         if (spec.orifice_averages) {
             const double g = f / (f + 0.05);
-            const double rod = is_sphere(task->aspect_ratio) ? 0.0 : 1.0;
+            const double rod = is_sphere(task->point.aspect_ratio) ? 0.0 : 1.0;
             const auto jitter = [&](double v) { return v * (1 + 0.01 * noise(rng)); };
             out.orifice_averages = {{"phi", jitter(0.5 + 0.03 * f), 0.002},
                                     {"v_z", jitter(-0.5 * (1 - 0.3 * rod * g)), 0.01},
@@ -230,7 +224,7 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
                 out.aeff_profile.push_back({z, -std::exp(-z / reach), 100});
             }
         }
-        if (task->shape == spec.artifacts_shape && std::abs(D - spec.artifacts_orifice_mm) < 1e-9 && task->seed == 1) {
+        if (task->point.shape == spec.artifacts_shape && std::abs(D - spec.artifacts_orifice_mm) < 1e-9 && task->point.seed == 1) {
             if (f != spec.frequencies_hz.back()) {
                 const fs::path cg = fs::path("runs") / (task->id + "_cg.h5");
                 write_cg_file(dir / cg, f);
@@ -239,7 +233,7 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
                 // As `silo cg RUN_DIR` leaves it: cg_fields.h5 beside run.h5, not in the database.
                 write_cg_file(dir / "runs" / "cg_fields.h5", f);
                 const fs::path run = fs::path("runs") / (task->id + "_run.h5");
-                write_run_file(dir / run, SyntheticShape{task->shape, task->aspect_ratio}, D, f);
+                write_run_file(dir / run, SyntheticShape{task->point.shape, task->point.aspect_ratio}, D, f);
                 out.artifacts.push_back(db::describe_artifact("run_file", dir, run));
             }
         }

@@ -21,6 +21,12 @@ CampaignSummary campaign() {
     return s;
 }
 
+// The point of (shape, D, f) with the L/d of campaign()'s shape of that label.
+CampaignPoint at(const std::string& shape, double D, double f) {
+    const double aspect_ratio = shape == "rod3.3" ? 3.3 : shape == "rod4" ? 4.0 : 1.0;
+    return {shape, aspect_ratio, D, f, 0};
+}
+
 SeedMean value(double v) {
     SeedMean m;
     m.n = 1;
@@ -31,7 +37,7 @@ SeedMean value(double v) {
 // Q (g/s) at (shape, D, f), one finished seed, continuous unless said otherwise.
 void point(CampaignSummary& s, const std::string& shape, double D, double f, double q_g_s, bool continuous = true) {
     FlowPoint p;
-    p.shape = shape, p.orifice_mm = D, p.rotation_hz = f;
+    p.point = at(shape, D, f);
     p.planned = p.finished = 1;
     p.continuous = continuous;
     p.q_kg_s = value(1e-3 * q_g_s);
@@ -58,14 +64,14 @@ void curve(CampaignSummary& s, const std::string& shape, double D, std::initiali
 
 void orifice(CampaignSummary& s, const std::string& shape, double D, double f, std::map<std::string, double> q) {
     OrificePoint p;
-    p.shape = shape, p.orifice_mm = D, p.rotation_hz = f;
+    p.point = at(shape, D, f);
     for (const auto& [k, v] : q) p.quantities[k] = value(v);
     s.orifice.push_back(p);
 }
 
 void aeff(CampaignSummary& s, const std::string& shape, double D, double f, std::vector<double> a) {
     AeffCurve c;
-    c.shape = shape, c.orifice_mm = D, c.rotation_hz = f, c.seeds = 1;
+    c.point = at(shape, D, f), c.seeds = 1;
     for (std::size_t i = 0; i < a.size(); ++i) c.z_over_d.push_back(0.5 * i);
     c.a_over_g = std::move(a);
     s.aeff.push_back(c);
@@ -109,7 +115,7 @@ TEST(Claims, KappaOfTheSimulationIsJudgedAgainstThePapersSimulationValue) {
 TEST(Claims, KappaOfTheExperimentIsJudgedOnTheMeasuredPoints) {
     for (double kappa : {0.13, 0.084}) {
         CampaignSummary s = campaign();
-        for (double D : {20.0, 25.0, 30.0, 35.0}) s.experiment.push_back({"rod3.3", D, 0.32, 2.0 * std::exp(kappa * D), 0.0});
+        for (double D : {20.0, 25.0, 30.0, 35.0}) s.experiment.push_back({at("rod3.3", D, 0.32), 2.0 * std::exp(kappa * D), 0.0});
         // Q = 2 exp(kappa D) exactly: the fit returns kappa; 0.084 is 35 % below 0.13.
         EXPECT_EQ(judge(s, "kappa_exp"), kappa == 0.13 ? Verdict::agrees : Verdict::disagrees) << kappa;
     }
@@ -182,9 +188,9 @@ TEST(Claims, TopSurfaceFlattensUnderRotation) {
     const CampaignSummary s = campaign();
     FieldFigureResult fields;
     EXPECT_EQ(judge(s, "flat_top_surface", fields), Verdict::not_enough_data);
-    fields.surfaces = {{"rod3.3", 54, 0, 0.20}, {"rod3.3", 54, 0.32, 0.01}, {"rod3.3", 54, 1.28, -0.02}};
+    fields.surfaces = {{at("rod3.3", 54, 0), 0.20}, {at("rod3.3", 54, 0.32), 0.01}, {at("rod3.3", 54, 1.28), -0.02}};
     EXPECT_EQ(judge(s, "flat_top_surface", fields), Verdict::agrees);
-    fields.surfaces = {{"rod3.3", 54, 0, 0.10}, {"rod3.3", 54, 0.32, 0.25}, {"rod3.3", 54, 1.28, 0.3}};
+    fields.surfaces = {{at("rod3.3", 54, 0), 0.10}, {at("rod3.3", 54, 0.32), 0.25}, {at("rod3.3", 54, 1.28), 0.3}};
     EXPECT_EQ(judge(s, "flat_top_surface", fields), Verdict::disagrees);
 }
 
@@ -220,9 +226,9 @@ TEST(Claims, ExperimentBottomAlignment) {
     const CampaignSummary s = campaign();
     FieldFigureResult fields;
     EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::not_enough_data);
-    fields.bottom_angles = {{"rod3.3", 40, 0.32, 120, 17.0, 1.0}, {"rod3.3", 40, 1.28, 150, 12.0, 1.0}};
+    fields.bottom_angles = {{at("rod3.3", 40, 0.32), 120, 17.0, 1.0}, {at("rod3.3", 40, 1.28), 150, 12.0, 1.0}};
     EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::agrees);
-    fields.bottom_angles = {{"rod3.3", 40, 0.32, 120, 44.0, 1.0}};  // random orientation
+    fields.bottom_angles = {{at("rod3.3", 40, 0.32), 120, 44.0, 1.0}};  // random orientation
     EXPECT_EQ(judge(s, "exp_bottom_alignment_15_deg", fields), Verdict::disagrees);
 }
 
@@ -272,7 +278,7 @@ TEST(Claims, OlderRulesDisagreeOnCounterexamples) {
     EXPECT_EQ(judge(a, "acceleration_region_shrinks"), Verdict::disagrees);
 
     FieldFigureResult fields;
-    fields.mass_flow = {{"rod3.3", 54, 0, 0.8}, {"rod3.3", 54, 1.28, 0.3}};
+    fields.mass_flow = {{at("rod3.3", 54, 0), 0.8}, {at("rod3.3", 54, 1.28), 0.3}};
     EXPECT_EQ(judge(campaign(), "funnel_to_mass_flow", fields), Verdict::disagrees);
 }
 

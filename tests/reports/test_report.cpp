@@ -297,9 +297,9 @@ TEST(Report, GnuplotMissingListsTheFiguresInsteadOfFailing) {
 TEST(Experiment, ParsesTheDocumentedColumnsAndNamesBadLines) {
     const auto points = parse_experiment_csv("shape,D,f,Q,error\r\nrods,60,0.16,120.5,3\n\"a, \"\"b\"\"\",40,0,80,\n", "x.csv");
     ASSERT_EQ(points.size(), 2u);
-    EXPECT_EQ(points[0].shape, "rods");
+    EXPECT_EQ(points[0].point.shape, "rods");
     EXPECT_DOUBLE_EQ(points[0].q_g_s, 120.5);
-    EXPECT_EQ(points[1].shape, "a, \"b\"");
+    EXPECT_EQ(points[1].point.shape, "a, \"b\"");
     EXPECT_FALSE(points[1].error_g_s);
     try {
         parse_experiment_csv("shape,D,f,Q,error\nrods,60,zero,1,1\n", "x.csv");
