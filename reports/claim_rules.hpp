@@ -67,6 +67,28 @@ inline std::string count_text(int yes, int total, const std::string& what) {
     return std::to_string(yes) + " of " + std::to_string(total) + " " + what;
 }
 
+// Adds one item to a value that lists items, "; " between them.
+inline void list_item(std::string& value, const std::string& item) { value += (value.empty() ? "" : "; ") + item; }
+
+// The vote most rules take over the cases that have their data: each case agrees or not and is
+// listed in the value; more than half agreeing agrees, no case at all is not enough data.
+struct Vote {
+    int yes = 0, total = 0;
+    std::string cases;
+
+    void count(bool agrees) { ++total, yes += agrees; }
+    void list(const std::string& item) { list_item(cases, item); }
+    void add(bool agrees, const std::string& item) { count(agrees), list(item); }
+
+    // `j` (its rule) with the listed cases and the majority, or `no_case` as the value.
+    Judgement judge(Judgement j, const std::string& no_case) const {
+        if (total == 0) return j.value = no_case, j;
+        j.value = cases;
+        j.verdict = majority(yes, total);
+        return j;
+    }
+};
+
 inline std::vector<const DropRise*> curves_where(const Context& c, const std::function<bool(const DropRise&)>& keep) {
     std::vector<const DropRise*> out;
     for (const DropRise& curve : c.s.curves)

@@ -39,16 +39,12 @@ Judgement rotation_halves_rod_flow(const Context& c) {
     j.rule = "rod curves whose f = 0 runs flow continuously (most seeds): agrees if for more than half of them the "
              "mean Q over the rotating frequencies is below " + fixed(1 - value, 2) + " Q(0), i.e. a drop of more "
              "than " + percent(value);
-    int yes = 0, total = 0;
+    Vote vote;
     for (const ContinuousCurve& k : continuous_rod_curves(c)) {
         const double drop = 1 - k.mean_rotating / k.q0;
-        ++total;
-        yes += drop > value;
-        j.value += (j.value.empty() ? "" : "; ") + k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + percent(drop);
+        vote.add(drop > value, k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + percent(drop));
     }
-    if (total == 0) return j.value = "no rod curve flowing continuously at f = 0 with rotating runs", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod curve flowing continuously at f = 0 with rotating runs");
 }
 
 Judgement rate_hardly_depends_on_rotation(const Context& c) {
@@ -56,17 +52,13 @@ Judgement rate_hardly_depends_on_rotation(const Context& c) {
     Judgement j;
     j.rule = "the same curves with two or more rotating frequencies: agrees if for more than half of them the "
              "largest rotating Q exceeds the smallest by at most " + percent(tol);
-    int yes = 0, total = 0;
+    Vote vote;
     for (const ContinuousCurve& k : continuous_rod_curves(c)) {
         if (!(k.highest > k.lowest)) continue;  // a single rotating f: nothing to compare
         const double spread = k.highest / k.lowest - 1;
-        ++total;
-        yes += spread <= tol;
-        j.value += (j.value.empty() ? "" : "; ") + k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + percent(spread);
+        vote.add(spread <= tol, k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + percent(spread));
     }
-    if (total == 0) return j.value = "no continuously flowing rod curve with two rotating frequencies", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no continuously flowing rod curve with two rotating frequencies");
 }
 
 Judgement exponential_below_3(const Context& c) {
@@ -75,7 +67,7 @@ Judgement exponential_below_3(const Context& c) {
     j.rule = "rods, each shape and f with three or more orifices at D/d* <= " + g4(limit + 0.5) + ": Q = A exp(kappa D) "
              "fitted there; agrees if more than half of the fits converge with an rms relative residual of at most " +
              percent(tol);
-    int yes = 0, total = 0;
+    Vote vote;
     for (const ShapeInfo& shape : c.s.data.shapes) {
         if (shape.is_sphere) continue;
         std::map<double, DataSeries> by_f;
@@ -87,17 +79,13 @@ Judgement exponential_below_3(const Context& c) {
         for (const auto& [f, series] : by_f) {
             if (series.x.size() < 3) continue;
             const FitResult fit = fit_exponential(series);
-            ++total;
-            const bool good = fit.ok && fit.rms_relative_residual <= tol;
-            yes += good;
-            j.value += (j.value.empty() ? "" : "; ") + shape.label + ", " + g4(f) + " Hz: " +
-                       (fit.ok ? "kappa " + fixed(fit.parameters[1].value, 3) + " /mm, rms " + percent(fit.rms_relative_residual)
-                               : "no fit");
+            vote.add(fit.ok && fit.rms_relative_residual <= tol,
+                     shape.label + ", " + g4(f) + " Hz: " +
+                         (fit.ok ? "kappa " + fixed(fit.parameters[1].value, 3) + " /mm, rms " + percent(fit.rms_relative_residual)
+                                 : "no fit"));
         }
     }
-    if (total == 0) return j.value = "no rod with three orifices at D/d* <= " + g4(limit + 0.5), j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod with three orifices at D/d* <= " + g4(limit + 0.5));
 }
 
 Judgement bottom_alignment(const Context& c) {
@@ -112,8 +100,8 @@ Judgement bottom_alignment(const Context& c) {
     for (const BottomAngle& b : c.fields.bottom_angles) {
         if (b.rods == 0) continue;
         sum += b.mean_deg, ++n;
-        j.value += (j.value.empty() ? "" : "; ") + b.point.shape + ", D = " + g4(b.point.orifice_mm) + ", " + g4(b.point.rotation_hz) + " Hz: " +
-                   fixed(b.mean_deg, 1) + " ± " + fixed(b.stderr_deg, 1) + " deg (" + std::to_string(b.rods) + " rods)";
+        list_item(j.value, b.point.shape + ", D = " + g4(b.point.orifice_mm) + ", " + g4(b.point.rotation_hz) + " Hz: " +
+                               fixed(b.mean_deg, 1) + " ± " + fixed(b.stderr_deg, 1) + " deg (" + std::to_string(b.rods) + " rods)");
     }
     if (n == 0) return j.value = "needs run files of rotating rod runs (artifact 'run_file')", j;
     const double mean = sum / n;

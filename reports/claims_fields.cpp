@@ -16,7 +16,7 @@ Judgement orifice_shift(const Context& c, const std::string& quantity, bool magn
     j.rule = "agrees if, for more than half of the rod (shape, D) with orifice averages, " + std::string(magnitude ? "|<" : "<") +
              quantity + (magnitude ? ">|" : ">") + " at " + to_text + (expect_lower ? " is below" : " is above") +
              " its value at " + from_text;
-    int yes = 0, total = 0;
+    Vote vote;
     for (const auto& [shape, D] : rod_orifice_groups(c)) {
         const auto fs = orifice_frequencies(c, shape, D, quantity);
         const auto [f_from, f_to] = pick(shape, D, fs);
@@ -25,14 +25,10 @@ Judgement orifice_shift(const Context& c, const std::string& quantity, bool magn
         const SeedMean* b = orifice_value(c, shape, D, f_to, quantity);
         if (!a || !b) continue;
         const double va = magnitude ? std::abs(a->mean) : a->mean, vb = magnitude ? std::abs(b->mean) : b->mean;
-        ++total;
-        yes += expect_lower ? vb < va : vb > va;
-        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + g4(va) + " (" + g4(f_from) + " Hz) → " +
-                   g4(vb) + " (" + g4(f_to) + " Hz)";
+        vote.add(expect_lower ? vb < va : vb > va,
+                 shape + ", D = " + g4(D) + ": " + g4(va) + " (" + g4(f_from) + " Hz) → " + g4(vb) + " (" + g4(f_to) + " Hz)");
     }
-    if (total == 0) return j.value = "no rod orifice averages at the two frequencies", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod orifice averages at the two frequencies");
 }
 
 // f = 0 and the slowest rotation with data.
@@ -91,21 +87,17 @@ Judgement acceleration_region_shrinks(const Context& c) {
             s += 0.5 * (std::abs(a.a_over_g[i]) + std::abs(a.a_over_g[i - 1])) * (a.z_over_d[i] - a.z_over_d[i - 1]);
         return s;
     };
-    int yes = 0, total = 0;
+    Vote vote;
     std::set<std::pair<std::string, double>> groups;
     for (const AeffCurve& a : c.s.aeff)
         if (c.is_rod(a.point.shape)) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(c, shape, D);
         if (!rest || !rotating) continue;
-        ++total;
-        yes += area(*rotating) < area(*rest);
-        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + fixed(area(*rest), 2) + " → " +
-                   fixed(area(*rotating), 2) + " (" + g4(rotating->point.rotation_hz) + " Hz)";
+        vote.add(area(*rotating) < area(*rest), shape + ", D = " + g4(D) + ": " + fixed(area(*rest), 2) + " → " +
+                                                    fixed(area(*rotating), 2) + " (" + g4(rotating->point.rotation_hz) + " Hz)");
     }
-    if (total == 0) return j.value = "no rod a_eff profiles at f = 0 and under rotation", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod a_eff profiles at f = 0 and under rotation");
 }
 
 Judgement funnel_to_mass_flow(const Context& c) {
@@ -115,18 +107,14 @@ Judgement funnel_to_mass_flow(const Context& c) {
              "(shape, D) with CG files at f = 0 and f > 0, the fastest rotation has the larger index";
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
     for (const MassFlowIndex& m : c.fields.mass_flow) groups[{m.point.shape, m.point.orifice_mm}][m.point.rotation_hz] = m.index;
-    int yes = 0, total = 0;
+    Vote vote;
     for (const auto& [key, by_f] : groups) {
         if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
-        ++total;
         const double rest = by_f.begin()->second, fast = by_f.rbegin()->second;
-        yes += fast > rest;
-        j.value += (j.value.empty() ? "" : "; ") + key.first + ", D = " + g4(key.second) + ": " + fixed(rest, 2) + " → " +
-                   fixed(fast, 2) + " (" + g4(by_f.rbegin()->first) + " Hz)";
+        vote.add(fast > rest, key.first + ", D = " + g4(key.second) + ": " + fixed(rest, 2) + " → " + fixed(fast, 2) + " (" +
+                                  g4(by_f.rbegin()->first) + " Hz)");
     }
-    if (total == 0) return j.value = "needs CG field files (artifact 'cg_fields') at f = 0 and f > 0", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "needs CG field files (artifact 'cg_fields') at f = 0 and f > 0");
 }
 
 // The area under |a_eff/g| over z/D (trapezoids over the profile's bins).
@@ -175,20 +163,16 @@ Judgement orifice_s_drops_then_rises(const Context& c) {
     Judgement j;
     j.rule = "agrees if, for more than half of the rod (shape, D) with <S> at f = 0 and at least two rotations, <S> at "
              "the slowest rotation is below <S>(0) and <S> at the fastest is above the smallest <S> under rotation";
-    int yes = 0, total = 0;
+    Vote vote;
     for (const auto& [shape, D, fs] : rod_curves_of(c, "S")) {
         const double s0 = orifice_value(c, shape, D, 0.0, "S")->mean, s1 = orifice_value(c, shape, D, fs[1], "S")->mean;
         const double top = orifice_value(c, shape, D, fs.back(), "S")->mean;
         double lowest = s1;
         for (std::size_t k = 1; k < fs.size(); ++k) lowest = std::min(lowest, orifice_value(c, shape, D, fs[k], "S")->mean);
-        ++total;
-        yes += s1 < s0 && top > lowest;
-        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": " + fixed(s0, 3) + " → " + fixed(s1, 3) +
-                   " (" + g4(fs[1]) + " Hz) → " + fixed(top, 3) + " (" + g4(fs.back()) + " Hz)";
+        vote.add(s1 < s0 && top > lowest, shape + ", D = " + g4(D) + ": " + fixed(s0, 3) + " → " + fixed(s1, 3) + " (" +
+                                              g4(fs[1]) + " Hz) → " + fixed(top, 3) + " (" + g4(fs.back()) + " Hz)");
     }
-    if (total == 0) return j.value = "no rod <S> at f = 0 and two or more rotations", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod <S> at f = 0 and two or more rotations");
 }
 
 // Pearson correlation of two equally long lists (0 when either is constant).
@@ -205,7 +189,7 @@ Judgement orifice_pk_follows_q(const Context& c) {
     Judgement j;
     j.rule = "<p_k> = -Tr<sigma_k> >= 0; agrees if, for more than half of the rod (shape, D) with <p_k> and Q at three "
              "or more common f, the correlation of <p_k>(f) with Q(f) over those f is positive";
-    int yes = 0, total = 0;
+    Vote vote;
     for (const auto& [shape, D] : rod_orifice_groups(c)) {
         std::vector<double> pk, q;
         for (double f : orifice_frequencies(c, shape, D, "p_k"))
@@ -213,34 +197,26 @@ Judgement orifice_pk_follows_q(const Context& c) {
                 pk.push_back(orifice_value(c, shape, D, f, "p_k")->mean), q.push_back(p->q_kg_s.mean);
         if (pk.size() < 3) continue;
         const double r = correlation(pk, q);
-        ++total;
-        yes += r > 0;
-        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f)";
+        vote.add(r > 0, shape + ", D = " + g4(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f)");
     }
-    if (total == 0) return j.value = "no rod (shape, D) with <p_k> and Q at three frequencies", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod (shape, D) with <p_k> and Q at three frequencies");
 }
 
 Judgement orifice_ott_low_and_growing(const Context& c) {
     Judgement j;
     j.rule = "agrees if, for more than half of the rod (shape, D) with orifice averages at f = 0 and under rotation, "
              "<O_tt>(0) is below <O_zz>(0) (low magnitude) and <O_tt> at the fastest rotation is above <O_tt>(0)";
-    int yes = 0, total = 0;
+    Vote vote;
     for (const auto& [shape, D] : rod_orifice_groups(c)) {
         const auto fs = orifice_frequencies(c, shape, D, "O_tt");
         if (fs.size() < 2 || !same_value(fs.front(), 0.0)) continue;
         const SeedMean* zz = orifice_value(c, shape, D, 0.0, "O_zz");
         if (!zz) continue;
         const double t0 = orifice_value(c, shape, D, 0.0, "O_tt")->mean, top = orifice_value(c, shape, D, fs.back(), "O_tt")->mean;
-        ++total;
-        yes += t0 < zz->mean && top > t0;
-        j.value += (j.value.empty() ? "" : "; ") + shape + ", D = " + g4(D) + ": O_tt " + fixed(t0, 3) + " → " + fixed(top, 3) +
-                   " (" + g4(fs.back()) + " Hz), O_zz(0) " + fixed(zz->mean, 3);
+        vote.add(t0 < zz->mean && top > t0, shape + ", D = " + g4(D) + ": O_tt " + fixed(t0, 3) + " → " + fixed(top, 3) +
+                                                " (" + g4(fs.back()) + " Hz), O_zz(0) " + fixed(zz->mean, 3));
     }
-    if (total == 0) return j.value = "no rod orifice averages at f = 0 and under rotation", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod orifice averages at f = 0 and under rotation");
 }
 
 Judgement flat_top_surface(const Context& c) {
@@ -251,20 +227,18 @@ Judgement flat_top_surface(const Context& c) {
              "(shape, D, f > 0) with a surface at f = 0 too, |depression| is below that at f = 0 or below " + g4(flat);
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
     for (const SurfaceShape& s : c.fields.surfaces) groups[{s.point.shape, s.point.orifice_mm}][s.point.rotation_hz] = s.depression_over_r;
-    int yes = 0, total = 0;
+    Vote vote;  // a case per rotating f, listed per (shape, D)
     for (const auto& [key, by_f] : groups) {
         if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
         const double rest = std::abs(by_f.begin()->second);
-        j.value += (j.value.empty() ? "" : "; ") + key.first + ", D = " + g4(key.second) + ": " + fixed(by_f.begin()->second, 3);
+        std::string item = key.first + ", D = " + g4(key.second) + ": " + fixed(by_f.begin()->second, 3);
         for (auto it = std::next(by_f.begin()); it != by_f.end(); ++it) {
-            ++total;
-            yes += std::abs(it->second) < rest || std::abs(it->second) < flat;
-            j.value += " → " + fixed(it->second, 3) + " (" + g4(it->first) + " Hz)";
+            vote.count(std::abs(it->second) < rest || std::abs(it->second) < flat);
+            item += " → " + fixed(it->second, 3) + " (" + g4(it->first) + " Hz)";
         }
+        vote.list(item);
     }
-    if (total == 0) return j.value = "needs field maps (CG or run files) at f = 0 and f > 0", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "needs field maps (CG or run files) at f = 0 and f > 0");
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ Judgement rods_drop_largest_for_longest(const Context& c) {
     const auto means = mean_by_shape(rods, false);
     if (means.size() < 2) return j.value = "fewer than two rod shapes with drop data", j;
     std::set<std::string> shapes;
-    for (const auto& [shape, m] : means) shapes.insert(shape), j.value += (j.value.empty() ? "" : "; ") + shape + ": " + percent(1 - m);
+    for (const auto& [shape, m] : means) shapes.insert(shape), list_item(j.value, shape + ": " + percent(1 - m));
     const std::string longest = longest_rod(c, shapes)->label;
     const auto largest = std::min_element(means.begin(), means.end(), [](auto& a, auto& b) { return a.second < b.second; });
     j.verdict = largest->first == longest ? Verdict::agrees : Verdict::disagrees;
@@ -89,7 +89,7 @@ Judgement rods_rise_larger_for_longer(const Context& c) {
     const auto means = mean_by_shape(rods, true);
     if (means.size() < 2) return j.value = "fewer than two rod shapes with rise data", j;
     std::set<std::string> shapes;
-    for (const auto& [shape, m] : means) shapes.insert(shape), j.value += (j.value.empty() ? "" : "; ") + shape + ": " + fixed(m, 2);
+    for (const auto& [shape, m] : means) shapes.insert(shape), list_item(j.value, shape + ": " + fixed(m, 2));
     j.verdict = means.at(longest_rod(c, shapes)->label) > means.at(shortest_rod(c, shapes)->label) ? Verdict::agrees
                                                                                                     : Verdict::disagrees;
     return j;
@@ -99,20 +99,16 @@ Judgement rods_rise_larger_for_smaller_orifices(const Context& c) {
     Judgement j;
     j.rule = "agrees if, for more than half of the rod shapes with two or more orifices, the rise Q(f_top)/Q_min at the "
              "smallest D exceeds that at the largest D";
-    int yes = 0, total = 0;
+    Vote vote;
     for (const ShapeInfo& shape : c.s.data.shapes) {
         if (shape.is_sphere) continue;
         const auto list = curves_where(c, [&](const DropRise& d) { return d.shape == shape.label && d.rise.valid(); });
         if (list.size() < 2) continue;
-        ++total;
         const bool larger = list.front()->rise.mean > list.back()->rise.mean;  // curves are sorted by D
-        yes += larger;
-        j.value += (j.value.empty() ? "" : "; ") + shape.label + ": " + fixed(list.front()->rise.mean, 2) + " at " +
-                   g4(list.front()->orifice_mm) + " mm, " + fixed(list.back()->rise.mean, 2) + " at " + g4(list.back()->orifice_mm) + " mm";
+        vote.add(larger, shape.label + ": " + fixed(list.front()->rise.mean, 2) + " at " + g4(list.front()->orifice_mm) +
+                             " mm, " + fixed(list.back()->rise.mean, 2) + " at " + g4(list.back()->orifice_mm) + " mm");
     }
-    if (total == 0) return j.value = "no rod shape with rise data at two orifices", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no rod shape with rise data at two orifices");
 }
 
 Judgement spheres_rise_small_orifices(const Context& c) {
@@ -121,18 +117,14 @@ Judgement spheres_rise_small_orifices(const Context& c) {
     Judgement j;
     j.rule = "agrees if more than half of the sphere curves with D < " + g4(limit) + " mm have " + g4(lo) +
              " < Q(f_top)/Q(0) <= " + g4(hi);
-    int yes = 0, total = 0;
+    Vote vote;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_sphere(d.shape) || d.orifice_mm >= limit) continue;
         const SeedMean r = ratio(d.q_top, d.q0);
         if (!r.valid()) continue;
-        ++total;
-        yes += r.mean > lo && r.mean <= hi;
-        j.value += (j.value.empty() ? "" : "; ") + std::string("D = ") + g4(d.orifice_mm) + " mm: " + fixed(r.mean, 3);
+        vote.add(r.mean > lo && r.mean <= hi, "D = " + g4(d.orifice_mm) + " mm: " + fixed(r.mean, 3));
     }
-    if (total == 0) return j.value = "no sphere curve with D < " + g4(limit) + " mm", j;
-    j.verdict = majority(yes, total);
-    return j;
+    return vote.judge(j, "no sphere curve with D < " + g4(limit) + " mm");
 }
 
 Judgement spheres_weak_dependence(const Context& c) {
@@ -177,7 +169,7 @@ Judgement no_stationary_flow(const Context& c) {
         std::string text = lo < 0 ? "flows at every D (from D/d* = " + fixed(hi, 1) + ")"
                            : hi < 0 ? "no flow at any D (up to D/d* = " + fixed(lo, 1) + ")"
                                     : "no flow up to D/d* = " + fixed(lo, 1) + ", flows from " + fixed(hi, 1);
-        j.value += (j.value.empty() ? "" : "; ") + shape.label + ": " + text;
+        list_item(j.value, shape.label + ": " + text);
     }
     if (j.value.empty()) return j.value = "no finished run at f = 0", j;
     j.verdict = counter ? Verdict::disagrees : below && above ? Verdict::agrees : Verdict::not_enough_data;
@@ -318,21 +310,17 @@ Judgement spheres_beverloo(const Context& c) {
     Judgement j;
     j.rule = "agrees if more than half of the spheres' Beverloo fits (one per f) converge with " + g4(k_lo) + " <= k <= " +
              g4(k_hi) + " and an rms relative residual of at most " + percent(tol);
-    int yes = 0, total = 0;
+    Vote vote;
     for (const ShapeFits& f : c.s.fits) {
         if (!c.is_sphere(f.shape) || f.points < 3) continue;
-        ++total;
-        const bool good = f.beverloo.ok && f.beverloo.parameters[1].value >= k_lo && f.beverloo.parameters[1].value <= k_hi &&
-                          f.beverloo.rms_relative_residual <= tol;
-        yes += good;
+        vote.count(f.beverloo.ok && f.beverloo.parameters[1].value >= k_lo && f.beverloo.parameters[1].value <= k_hi &&
+                   f.beverloo.rms_relative_residual <= tol);
         if (f.beverloo.ok)
-            j.value += (j.value.empty() ? "" : "; ") + std::string("f = ") + g4(f.rotation_hz) + ": k = " +
-                       pm(f.beverloo.parameters[1].value, f.beverloo.parameters[1].error, 2) + ", rms " +
-                       fixed(100 * f.beverloo.rms_relative_residual, 1) + " %";
+            vote.list("f = " + g4(f.rotation_hz) + ": k = " + pm(f.beverloo.parameters[1].value, f.beverloo.parameters[1].error, 2) +
+                      ", rms " + fixed(100 * f.beverloo.rms_relative_residual, 1) + " %");
     }
-    if (total == 0) return j.value = "no sphere data at three or more orifices", j;
-    j.value = count_text(yes, total, "fits; ") + j.value;
-    j.verdict = majority(yes, total);
+    j = vote.judge(j, "no sphere data at three or more orifices");
+    if (vote.total > 0) j.value = count_text(vote.yes, vote.total, "fits; ") + j.value;
     return j;
 }
 
