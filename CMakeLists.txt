@@ -29,24 +29,27 @@ if(NOT SILO_CUDA STREQUAL "OFF")
   if(CMAKE_CUDA_COMPILER)
     enable_language(CUDA)
     find_package(CUDAToolkit REQUIRED)
+    # The step graph's while node needs CUDA 12.4 (docs/decisions/cuda-step-scheme.md).
+    if(CUDAToolkit_VERSION VERSION_LESS 12.4)
+      if(SILO_CUDA STREQUAL "ON")
+        message(FATAL_ERROR "SILO_CUDA=ON: the CUDA backend needs CUDA 12.4 or newer (found ${CUDAToolkit_VERSION})")
+      endif()
+      message(STATUS "silo: CUDA ${CUDAToolkit_VERSION} is older than 12.4: building without the CUDA backend")
+      set(SILO_CUDA_TOO_OLD ON)
+    endif()
+  endif()
+  if(CMAKE_CUDA_COMPILER AND NOT SILO_CUDA_TOO_OLD)
     # Unset, CMake takes nvcc's default (nvcc 13: sm_75 with its PTX, which the driver compiles
     # for any newer GPU at first use; CI builds that). Older CMake's 52 becomes 90. Benchmarks and
     # the device scripts configure -DCMAKE_CUDA_ARCHITECTURES=90 (H100, H200).
     if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES OR CMAKE_CUDA_ARCHITECTURES STREQUAL "52")
       set(CMAKE_CUDA_ARCHITECTURES 90)
     endif()
-    # CMake 3.25 does not know nvcc 13's C++20 switch: pass it directly. -lineinfo maps Nsight
-    # Compute's stall samples to source lines (it does not change the generated code). Without
-    # contractions (-fmad=false, like the CPU's -ffp-contract=off) both backends give the same
-    # bits; SILO_CUDA_FMAD=ON lets nvcc fuse multiply-adds (fewer FP64 instructions, other bits:
-    # a comparison build).
-    option(SILO_CUDA_FMAD "let nvcc contract multiply-adds (the GPU's bits then differ from the CPU's)" OFF)
-    if(SILO_CUDA_FMAD)
-      set(SILO_CUDA_FMAD_FLAG "-fmad=true")
-    else()
-      set(SILO_CUDA_FMAD_FLAG "-fmad=false")
-    endif()
-    set(CMAKE_CUDA_FLAGS "${CMAKE_CUDA_FLAGS} -std=c++20 ${SILO_CUDA_FMAD_FLAG} --expt-relaxed-constexpr -lineinfo")
+    # -lineinfo maps Nsight Compute's stall samples to source lines (it does not change the
+    # generated code). No contractions (-fmad=false, like the CPU's -ffp-contract=off): both
+    # backends then round the same operations the same way and give the same bits. The CUDA
+    # sources are C++17 (engine/CMakeLists.txt).
+    set(CMAKE_CUDA_FLAGS "${CMAKE_CUDA_FLAGS} -fmad=false --expt-relaxed-constexpr -lineinfo")
     set(SILO_HAVE_CUDA ON)
   elseif(SILO_CUDA STREQUAL "ON")
     message(FATAL_ERROR "SILO_CUDA=ON but no CUDA compiler was found")

@@ -97,12 +97,6 @@ int main(int argc, char** argv) {
     cudaDeviceProp prop{};
     cudaGetDeviceProperties(&prop, 0);
     r["device"] = prop.name;
-    // The step variant (engine/cuda/cuda_backend.cu; a fallback to the plain graph says so on stderr).
-    r["variant"] = std::getenv("SILO_CUDA_PLAIN_GRAPH")        ? "plain graph"
-                   : std::getenv("SILO_CUDA_UNFUSED")            ? "unfused"
-                   : std::getenv("SILO_CUDA_CONDITIONAL_GRAPH")  ? "conditional graph (v3)"
-                                                                 : "persistent (default)";
-    if (std::getenv("SILO_CUDA_TABLE")) r["variant"] = r["variant"].get<std::string>() + ", whole table";
 
     // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
     if (!no_floor && !batch_only && !discharge_only) {

@@ -29,7 +29,9 @@ target_compile_options(silo_engine PRIVATE -Wall -Wextra)
 
 if(SILO_HAVE_CUDA)
   # The CUDA backend compiles the same physics headers with nvcc.
-  add_library(silo_cuda STATIC cuda/cuda_backend.cu)
+  add_library(silo_cuda STATIC
+    cuda/cuda_backend.cu cuda/device_state.cu cuda/diagnostics.cu cuda/list_build.cu cuda/persistent_step.cu
+    cuda/step_graph.cu cuda/work_list.cu)
   target_include_directories(silo_cuda PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(silo_cuda PUBLIC silo_physics CUDA::cudart_static)
   set_target_properties(silo_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF CUDA_STANDARD 17 CUDA_EXTENSIONS OFF)

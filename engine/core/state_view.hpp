@@ -60,7 +60,6 @@ struct NeighborView {
     double* pair_overlap = nullptr;
     int* reverse_count = nullptr;
     int* reverse_slot = nullptr;  // n * capacity, slot index i * capacity + k
-    Vec3* reverse_history = nullptr;  // the GPU's one-pass step only: each reverse entry's copy of the history
     int* overflow = nullptr;      // set to 1 when a list did not fit
 };
 

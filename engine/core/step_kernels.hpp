@@ -15,8 +15,8 @@
 
 namespace silo {
 
-// The body the contact laws see. (A packed copy of x, axis, v, omega written by each begin_step,
-// 571d420, made the GPU's particle pass 5 us slower and the contact pass no faster: removed.)
+// The body the contact laws see, read from the arrays where it is needed (a packed copy written by
+// each begin_step made the GPU's particle pass slower and its contact pass no faster).
 SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
     return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
 }
@@ -178,11 +178,6 @@ SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, 
     store_wall_outcome(p, i * kWallSlots + k, wall_contact_update(p, runs, i, k, run, dt));
 }
 
-// wall_contact_update as a call on the GPU, for the one-pass step (one_pass_step.hpp).
-SILO_HD_COLD ContactOutcome wall_contact(ParticleView p, const RunParams* runs, int i, int k, int run, double dt) {
-    return wall_contact_update(p, runs, i, k, run, dt);
-}
-
 // A wall slot out of reach until the next list rebuild (wall_slot_listed says no): what
 // wall_slot_force would find there, no contact and no history, set once instead of every step.
 SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
@@ -194,20 +189,6 @@ SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
 // The rebuild rule: the lists are rebuilt before a step's contacts when some end has moved more
 // than skin / 2 since the last build (the squared limit of displacement2).
 SILO_HD double rebuild_limit2(double skin) { return 0.25 * skin * skin; }
-
-// How far a point of a particle may be from where it was at a work-list build while the list is
-// used: ends move at most skin / 2 from the lists' reference (rebuild_limit2), and a build that
-// is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
-// for rounding: a wall slot is left out only if no step before the next build can touch.
-SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
-
-// Whether the GPU's contact pass lists wall slot k of particle i at a list build (`margin`:
-// wall_list_margin).
-SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
-    if (!is_active_particle(p, i)) return false;
-    const RunParams& rp = runs[p.run[i]];
-    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), k, margin);
-}
 
 // All wall slots of particle i, in slot order (the CPU backend). Particles beyond every wall (most
 // of a packing) skip the geometry: no contact and no history, as each slot would find. Inactive
@@ -381,31 +362,6 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
         p.L[i] = L;
         p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
     }
-}
-
-// finish_step (with the kick) of one step and begin_step of the next, for a pass that does both
-// (the GPU's particle pass): the same arithmetic, the same final state once the last step of the
-// stretch is a finish_step. i's motion is loaded before anything of the step is stored:
-// begin_step's loads would otherwise wait for finish_step's stores (the arrays might alias), one
-// more round trip to memory in the step's longest chain. Not stored, because the next pass
-// overwrites them before anything reads them: the angular velocity and momenta between the two
-// halves, and the forces and torques (read only by the begin_step that starts a stretch of steps
-// and by checkpoints, both after a finish_step; a removed particle's are kept by begin_motion):
-// 48 bytes a particle-step fewer. (The largest overlap is still stored: without that store ptxas
-// spills 20 bytes in the persistent kernel, nvcc 13.)
-SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
-                              std::int64_t next_step) {
-    if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
-        p.displacement2[i] = 0.0;
-        return;
-    }
-    const RunParams& rp = runs[p.run[i]];
-    const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
-    Motion m = load_motion(p, i);
-    p.max_overlap[i] = f.max_overlap;
-    half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
-    begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
 }
 
 }  // namespace silo

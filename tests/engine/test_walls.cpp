@@ -21,6 +21,7 @@
 
 #include "tests/engine/backend_param.hpp"
 #include "tests/engine/least_squares.hpp"
+#include "validation/turntable.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -46,47 +47,10 @@ std::vector<ContactRecord> contacts_now(Backend& b) {
     return b.contacts();
 }
 
-// ---- Rigid sphere on a turntable with Coulomb friction (independent of the engine).
-// Horizontal state: x, v and the slip velocity u of the contact point relative to the wall.
-// dv/dt = F/m, d(omega)/dt x (-r e_z) = (r^2 / I) F = 5/2 F/m, so
-// du/dt = 7/2 F/m - Omega e_z x v; F = -mu m g u/|u| while slipping.
-struct Circle {
-    double cx, cy, radius, t_stick;
-};
-
-Circle turntable_ode(double R, double Omega, double mu, double g) {
-    struct S {
-        double x, y, vx, vy, ux, uy;
-    };
-    auto deriv = [&](const S& s) {
-        const double un = std::hypot(s.ux, s.uy);
-        const double fx = -mu * g * s.ux / un, fy = -mu * g * s.uy / un;
-        return S{s.vx, s.vy, fx, fy, 3.5 * fx + Omega * s.vy, 3.5 * fy - Omega * s.vx};
-    };
-    auto add = [](const S& a, const S& b, double h) {
-        return S{a.x + h * b.x, a.y + h * b.y, a.vx + h * b.vx, a.vy + h * b.vy, a.ux + h * b.ux,
-                 a.uy + h * b.uy};
-    };
-    S s{R, 0.0, 0.0, 0.0, 0.0, -Omega * R};
-    const double h = 1e-7;
-    double t = 0;
-    while (std::hypot(s.ux, s.uy) > 4.0 * 3.5 * mu * g * h) {
-        const S k1 = deriv(s);
-        const S k2 = deriv(add(s, k1, h / 2));
-        const S k3 = deriv(add(s, k2, h / 2));
-        const S k4 = deriv(add(s, k3, h));
-        s = {s.x + h / 6 * (k1.x + 2 * k2.x + 2 * k3.x + k4.x),
-             s.y + h / 6 * (k1.y + 2 * k2.y + 2 * k3.y + k4.y),
-             s.vx + h / 6 * (k1.vx + 2 * k2.vx + 2 * k3.vx + k4.vx),
-             s.vy + h / 6 * (k1.vy + 2 * k2.vy + 2 * k3.vy + k4.vy),
-             s.ux + h / 6 * (k1.ux + 2 * k2.ux + 2 * k3.ux + k4.ux),
-             s.uy + h / 6 * (k1.uy + 2 * k2.uy + 2 * k3.uy + k4.uy)};
-        t += h;
-    }
-    // Rolling: v turns at w = 2/7 Omega about the centre c = x + e_z x v / w.
-    const double w = 2.0 / 7.0 * Omega;
-    return {s.x - s.vy / w, s.y + s.vx / w, std::hypot(s.vx, s.vy) / w, t};
-}
+// The rigid sphere on a turntable with Coulomb friction, an ODE independent of the engine, is
+// validation::turntable_ode (shared with `silo selftest`).
+using Circle = silo::validation::TurntableCircle;
+using silo::validation::turntable_ode;
 
 double unwrap(double prev_unwrapped, double prev_raw, double raw) {
     double d = raw - prev_raw;

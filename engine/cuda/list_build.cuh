@@ -1,0 +1,20 @@
+// The neighbour-list rebuild on the device, as kernels that each return at once unless the device
+// decided to rebuild (the control words): a graph can hold them unconditionally.
+#pragma once
+
+#include <cuda_runtime.h>
+
+#include "engine/cuda/device_state.cuh"
+
+namespace silo::cuda {
+
+// Cell counts, a scan, the cell fill, the half lists (carrying the histories over), their copy
+// and the reverse lists, on `st`.
+void launch_list_rebuild(const DeviceState& d, double limit2, double skin, cudaStream_t st);
+
+// Exclusive scan of `n` counts into starts[0..n] (starts[n]: the total), and into `cursor` if not
+// null; only where a rebuild is due unless `always`.
+void launch_exclusive_scan(Control c, double limit2, bool always, const int* counts, int* starts, int* cursor, int n,
+                           cudaStream_t st);
+
+}  // namespace silo::cuda
