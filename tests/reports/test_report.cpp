@@ -19,6 +19,7 @@
 #include "reports/experiment.hpp"
 #include "reports/gnuplot.hpp"
 #include "reports/report.hpp"
+#include "reports/statistics.hpp"
 #include "reports/tables.hpp"
 #include "reports/text_escape.hpp"
 #include "synthetic_campaign.hpp"
@@ -325,6 +326,36 @@ TEST(CampaignData, ShapeGeometryFromTheRunnersParams) {
     const ShapeInfo sphere = shape_from_params("spheres", 1.0, nlohmann::json::object());
     EXPECT_TRUE(sphere.is_sphere);
     EXPECT_NEAR(sphere.d_star_mm, 9.9, 1e-9);
+}
+
+// Runs and Q points come in the order of their campaign points: by L/d, whatever the labels
+// say, then D, f and seed; each point carries its shape's L/d.
+TEST(CampaignData, RunsAndPointsInTheOrderOfTheirPoints) {
+    TempDir dir;
+    SyntheticCampaign spec;
+    spec.shapes = {{"b long", 4.0}, {"spheres", 1.0}, {"a short", 2.5}};
+    spec.orifices_mm = {60, 40};
+    spec.frequencies_hz = {0.32, 0};
+    spec.seeds = 2;
+    spec.orifice_averages = spec.aeff_profiles = false;
+    build_synthetic_campaign(dir / "campaign", spec);
+    const CampaignData data = load_campaign(dir / "campaign");
+
+    std::vector<CampaignPoint> expected;
+    for (const auto& [label, ratio] : std::vector<std::pair<std::string, double>>{{"spheres", 1.0}, {"a short", 2.5}, {"b long", 4.0}})
+        for (double D : {40.0, 60.0})
+            for (double f : {0.0, 0.32})
+                for (int64_t seed : {1, 2}) expected.push_back({label, ratio, D, f, seed});
+    std::vector<CampaignPoint> runs;
+    for (const RunData& run : data.runs) runs.push_back(run.point);
+    EXPECT_EQ(runs, expected);
+
+    const std::vector<FlowPoint> points = flow_points(data);
+    ASSERT_EQ(points.size(), expected.size() / 2);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        EXPECT_EQ(points[i].point, expected[2 * i].over_seeds());
+        EXPECT_EQ(points[i].planned, 2);
+    }
 }
 
 TEST(TextEscape, EveryFormat) {
