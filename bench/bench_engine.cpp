@@ -58,6 +58,7 @@
 #include "engine/core/step_kernels.hpp"
 #include "engine/cpu/host_list_build.hpp"
 #include "engine/cpu/host_views.hpp"
+#include "engine/cpu/reference_stepper.hpp"
 #include "engine/io/checkpoint.hpp"
 #include "engine/protocols/initial_state.hpp"
 #include "engine/run/run_driver.hpp"
@@ -103,6 +104,7 @@ struct Options {
     std::string state;
     std::string state_dir;
     bool profile = true;
+    bool reference = true;
 };
 
 // ---- 1. The settled packing
@@ -186,37 +188,6 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
                 {"packing_fraction", sum.packing_fraction},
                 {"column_height", sum.column_height}};
     return out;
-}
-
-// ---- 2. Backend::advance
-
-struct Timing {
-    double best = 0.0, median = 0.0, cpu_best = 0.0;
-    std::int64_t rebuilds = 0;
-    SimState end;
-};
-
-Timing time_backend(const SimState& start, int threads, const Options& o) {
-    std::vector<double> walls, cpus;
-    Timing t;
-    for (int r = 0; r < o.repeat; ++r) {
-        auto backend = make_cpu_backend(threads);
-        backend->upload(start);
-        backend->advance(o.warmup);
-        const std::int64_t r0 = backend->diagnostics().rebuilds;
-        const auto t0 = Clock::now();
-        const double c0 = process_cpu_seconds();
-        backend->advance(o.steps);
-        walls.push_back(seconds_since(t0));
-        cpus.push_back(process_cpu_seconds() - c0);
-        t.rebuilds = backend->diagnostics().rebuilds - r0;
-        if (r == 0) backend->download(t.end);
-    }
-    std::sort(walls.begin(), walls.end());
-    t.best = walls.front();
-    t.median = walls[walls.size() / 2];
-    t.cpu_best = *std::min_element(cpus.begin(), cpus.end());
-    return t;
 }
 
 // ---- 3. The profile: the CPU backend's loops (engine/cpu/cpu_backend.cpp), kernel by kernel,
@@ -350,6 +321,63 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
     return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
+// The same state to the bit: motion, forces, contact histories, statuses.
+bool same_state(const SimState& a, const SimState& b) {
+    return a.step == b.step && same_bits(a.x, b.x) && same_bits(a.v, b.v) && same_bits(a.q, b.q) &&
+           same_bits(a.L, b.L) && same_bits(a.F, b.F) && same_bits(a.T, b.T) && same_bits(a.omega, b.omega) &&
+           same_bits(a.axis, b.axis) && same_bits(a.history, b.history) && same_bits(a.wall_history, b.wall_history) &&
+           same_bits(a.status, b.status) && same_bits(a.exit_step, b.exit_step);
+}
+
+// ---- 2. Backend::advance, alternating with the reference stepper (engine/cpu/reference_stepper.hpp:
+// the shared kernels in one loop each, the backend's loops before its one-pass step; the baseline
+// of docs/decisions/cpu-backend-speed.md)
+
+struct Timing {
+    double best = 0.0, median = 0.0, cpu_best = 0.0;
+    double reference_best = 0.0, reference_median = 0.0;
+    std::int64_t rebuilds = 0;
+    SimState end, reference_end;
+};
+
+double median_of(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+Timing time_backend(const SimState& start, int threads, const Options& o) {
+    std::vector<double> walls, cpus, reference_walls;
+    Timing t;
+    for (int r = 0; r < o.repeat; ++r) {
+        auto backend = make_cpu_backend(threads);
+        backend->upload(start);
+        backend->advance(o.warmup);
+        const std::int64_t r0 = backend->diagnostics().rebuilds;
+        auto t0 = Clock::now();
+        const double c0 = process_cpu_seconds();
+        backend->advance(o.steps);
+        walls.push_back(seconds_since(t0));
+        cpus.push_back(process_cpu_seconds() - c0);
+        t.rebuilds = backend->diagnostics().rebuilds - r0;
+        if (r == 0) backend->download(t.end);
+        if (!o.reference) continue;
+        ReferenceStepper ref(start, threads);
+        ref.advance(o.warmup);
+        t0 = Clock::now();
+        ref.advance(o.steps);
+        reference_walls.push_back(seconds_since(t0));
+        if (r == 0) t.reference_end = ref.state();
+    }
+    t.best = *std::min_element(walls.begin(), walls.end());
+    t.median = median_of(walls);
+    t.cpu_best = *std::min_element(cpus.begin(), cpus.end());
+    if (!reference_walls.empty()) {
+        t.reference_best = *std::min_element(reference_walls.begin(), reference_walls.end());
+        t.reference_median = median_of(reference_walls);
+    }
+    return t;
+}
+
 json profile(const SimState& start, int threads, const Options& o, const SimState& backend_end) {
     // Warm up exactly as the timed backend run did, then time the same steps.
     ProfiledStepper ps(start, threads);
@@ -360,9 +388,7 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
     ps.advance(o.steps, t);
     const double wall = seconds_since(t0);
     const SimState& s = ps.state();
-    const bool same = s.step == backend_end.step && same_bits(s.x, backend_end.x) &&
-                      same_bits(s.v, backend_end.v) && same_bits(s.q, backend_end.q) &&
-                      same_bits(s.L, backend_end.L) && same_bits(s.history, backend_end.history);
+    const bool same = same_state(s, backend_end);
     const double ps_count = static_cast<double>(o.steps) * start.size();
     auto phase = [&](double sec) {
         return json{{"seconds", sec}, {"fraction", sec / wall}, {"ns_per_particle_step", 1e9 * sec / ps_count}};
@@ -424,10 +450,17 @@ json bench_shape(bool sphere, const Options& o) {
                   {"cpu_seconds_best", t.cpu_best},
                   {"particle_steps_per_cpu_second", static_cast<double>(o.steps) * start.size() / t.cpu_best},
                   {"neighbor_rebuilds", t.rebuilds},
+                  {"reference_particle_steps_per_second_per_core",
+                   t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0},
+                  {"reference_particle_steps_per_second_per_core_median",
+                   t.reference_median > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_median / th : -1.0},
+                  {"speedup_over_reference", t.reference_best > 0 ? t.reference_best / t.best : -1.0},
+                  {"same_bits_as_reference", o.reference ? json(same_state(t.end, t.reference_end)) : json(nullptr)},
                   {"steps_per_rebuild", t.rebuilds > 0 ? static_cast<double>(o.steps) / t.rebuilds : -1.0},
                   {"meets_target_per_core", pss / th >= target}};
-        std::fprintf(stderr, "  %.3e particle-steps/s (%.3e per core), %lld rebuilds\n", pss, pss / th,
-                     static_cast<long long>(t.rebuilds));
+        std::fprintf(stderr, "  %.3e particle-steps/s (%.3e per core), %lld rebuilds; reference %.3e per core\n",
+                     pss, pss / th, static_cast<long long>(t.rebuilds),
+                     t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0);
         if (th == 1) per_core_1 = pss, total_1 = pss;
         if (th == 2) total_2 = pss;
         timings.push_back(j);
@@ -436,7 +469,7 @@ json bench_shape(bool sphere, const Options& o) {
     // Same bits for every thread count (a by-product worth checking here too).
     bool same_threads = true;
     for (std::size_t k = 1; k < ends.size(); ++k)
-        same_threads = same_threads && same_bits(ends[k].x, ends[0].x) && same_bits(ends[k].v, ends[0].v);
+        same_threads = same_threads && same_state(ends[k], ends[0]);
 
     json profiles = json::array();
     if (o.profile)
@@ -487,6 +520,9 @@ int main(int argc, char** argv) {
     app.add_option("--state", o.state, "settled state file of one shape: read if present, written if not");
     app.add_option("--state-dir", o.state_dir, "directory caching the settled states");
     app.add_flag("--no-profile{false}", o.profile, "skip the phase breakdown");
+    app.add_flag("--no-reference{false}", o.reference,
+                 "skip the reference stepper timed alternately with the backend (the shared kernels in the "
+                 "backend's former loops)");
     CLI11_PARSE(app, argc, argv);
     if (!o.state.empty() && o.shape == "both") {
         std::cerr << "bench_engine: --state holds one shape; pass --shape sphere|rod, or --state-dir\n";
@@ -516,6 +552,9 @@ int main(int argc, char** argv) {
                         {"per_core", t["particle_steps_per_second_per_core"]},
                         {"steps_per_second", t["steps_per_second"]},
                         {"per_cpu_second", t["particle_steps_per_cpu_second"]},
+                        {"reference_per_core", t["reference_particle_steps_per_second_per_core"]},
+                        {"speedup_over_reference", t["speedup_over_reference"]},
+                        {"same_bits_as_reference", t["same_bits_as_reference"]},
                         {"rebuilds", t["neighbor_rebuilds"]},
                         {"meets_target", t["meets_target_per_core"]}};
             }

@@ -1,5 +1,6 @@
-// OpenMP backend: each step kernel is an `omp parallel for` over particles. Every loop writes
-// only its own particle's data, so results do not depend on the thread count.
+// OpenMP backend: one pass over the particles a step (engine/cpu/cpu_step.hpp), each thread
+// taking a chunk of them (engine/cpu/step_schedule.hpp). Every contact is computed once and every
+// sum taken in the shared kernels' order, so results do not depend on the thread count.
 #include <omp.h>
 
 #include <algorithm>
@@ -10,8 +11,10 @@
 #include "engine/core/contact_collection.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
+#include "engine/cpu/cpu_step.hpp"
 #include "engine/cpu/host_list_build.hpp"
 #include "engine/cpu/host_views.hpp"
+#include "engine/cpu/step_schedule.hpp"
 
 namespace silo {
 namespace {
@@ -19,7 +22,7 @@ namespace {
 // Sums over fixed blocks of particles [first, end), then over the blocks in order: the same bits
 // for any thread count, and for a run alone or inside a batch.
 Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max_overlap,
-                               const std::vector<double>& pair_overlap, int first, int end) {
+                               const std::vector<PairResult>& pairs, int first, int end) {
     constexpr int kBlock = 4096;
     std::vector<Diagnostics> blocks;
     for (int b0 = first; b0 < end; b0 += kBlock) {
@@ -37,8 +40,8 @@ Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max
             const double sum = s.x[i].x + s.x[i].y + s.x[i].z + s.v[i].x + s.v[i].y + s.v[i].z +
                                s.L[i].x + s.L[i].y + s.L[i].z;
             if (!std::isfinite(sum)) d.finite = false;
-            if (!pair_overlap.empty())
-                for (int k = 0; k < s.count[i]; ++k) d.pair_contacts += pair_overlap[i * s.capacity + k] > 0.0;
+            if (!pairs.empty())
+                for (int k = 0; k < s.count[i]; ++k) d.pair_contacts += pairs[i * s.capacity + k].overlap > 0.0;
         }
         blocks.push_back(d);
     }
@@ -59,32 +62,27 @@ public:
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         walls_.assign(n);
-        size_pair_scratch();
+        bodies_.resize(n);
+        const ParticleView p = particle_view();
+        for (int i = 0; i < s_.size(); ++i) pack_body(p, s_.runs.data(), bodies_.data(), i);
+        lists_changed();
     }
 
     void download(SimState& s) override { s = s_; }
 
     void advance(std::int64_t steps) override {
-        const int n = s_.size();
         if (!s_.forces_valid) {
             if (s_.capacity == 0) rebuild();
-            evaluate_forces(false);
+            step_pass(false, false, 0);
             s_.forces_valid = true;
         }
+        if (steps <= 0) return;
         const double limit2 = rebuild_limit2(s_.skin);
+        double worst = begin_all(s_.step + 1);
         for (std::int64_t k = 0; k < steps; ++k) {
-            const ParticleView p = particle_view();
-            const RunParams* runs = s_.runs.data();
-            const double dt = s_.dt;
             const std::int64_t next = s_.step + 1;
-            double worst = 0.0;
-#pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
-            for (int i = 0; i < n; ++i) {
-                begin_step(p, runs, i, dt, next);
-                worst = std::max(worst, p.displacement2[i]);
-            }
             if (worst > limit2) rebuild();
-            evaluate_forces(true);
+            worst = step_pass(true, k + 1 < steps, next + 1);
             s_.step = next;
         }
     }
@@ -93,7 +91,7 @@ public:
         const std::vector<int> bounds = run_boundaries(s_);
         std::vector<Diagnostics> out;
         for (std::size_t k = 0; k + 1 < bounds.size(); ++k)
-            out.push_back(reduce_diagnostics(s_, max_overlap_, pair_overlap_, bounds[k], bounds[k + 1]));
+            out.push_back(reduce_diagnostics(s_, max_overlap_, pairs_, bounds[k], bounds[k + 1]));
         return out;
     }
 
@@ -103,53 +101,94 @@ public:
     }
 
     std::vector<ContactRecord> contacts() override {
-        return collect_contacts(s_.size(), s_.capacity, s_.count, s_.partner, pair_overlap_, pair_point_,
-                                pair_force_, walls_.overlap, walls_.point,
-                                walls_.force);
+        std::vector<Vec3> force(pairs_.size()), point(pairs_.size());
+        std::vector<double> overlap(pairs_.size());
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            force[k] = pairs_[k].force;
+            point[k] = pairs_[k].point;
+            overlap[k] = pairs_[k].overlap;
+        }
+        return collect_contacts(s_.size(), s_.capacity, s_.count, s_.partner, overlap, point, force,
+                                walls_.overlap, walls_.point, walls_.force);
     }
 
 private:
     ParticleView particle_view() { return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_); }
 
-    NeighborView neighbor_view() {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_point_.data(), pair_overlap_.data(), &overflow_});
+    // The pair results live in pairs_, not in the view's arrays (the list builder needs none).
+    NeighborView neighbor_view() { return host_neighbor_view(s_, {nullptr, nullptr, nullptr, &overflow_}); }
+
+    // After an upload or a rebuild: results sized to the lists, the schedule planned anew (a
+    // state without lists gets them, and its schedule, at the first advance).
+    void lists_changed() {
+        pairs_.assign(s_.partner.size(), PairResult{zero3(), zero3(), 0.0});
+        if (s_.capacity > 0 && s_.count.size() == s_.x.size())
+            schedule_.plan(particle_view(), neighbor_view(), s_.runs.data(), s_.skin, threads_);
     }
 
-    void size_pair_scratch() {
-        const std::size_t slots = s_.partner.size();
-        pair_force_.assign(slots, zero3());
-        pair_point_.assign(slots, zero3());
-        pair_overlap_.assign(slots, 0.0);
-    }
-
-    // Every evaluation stores its contact points (the gather's torques come from them), so the
-    // contacts of a recorded step need nothing extra.
-    void evaluate_forces(bool kick) {
+    // The first half of step `next` for every particle; the largest squared end displacement.
+    double begin_all(std::int64_t next) {
         const int n = s_.size();
         const ParticleView p = particle_view();
-        const NeighborView nb = neighbor_view();
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
-#pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) contact_forces(p, nb, runs, i, dt);
-#pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
+        double worst = 0.0;
+#pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
+        for (int i = 0; i < n; ++i) {
+            begin_step(p, runs, i, dt, next);
+            pack_body(p, runs, bodies_.data(), i);
+            worst = std::max(worst, p.displacement2[i]);
+        }
+        return worst;
+    }
+
+    // The contacts, the finish (with the kick unless only evaluating the forces) and, with
+    // begin_next, the first half of step next_step: the cross slots, a barrier, then each chunk
+    // in ascending order. Returns the largest squared end displacement of the begun step.
+    double step_pass(bool kick, bool begin_next, std::int64_t next_step) {
+        const ParticleView p = particle_view();
+        const NeighborView nb = neighbor_view();
+        const FusedStep st{s_.runs.data(), bodies_.data(), pairs_.data(), schedule_.wall_listed(), schedule_.drop_unlisted(),
+                           s_.dt,          kick,          begin_next,               next_step};
+        const StepSchedule& sc = schedule_;
+        const int chunks = sc.chunks();
+        double worst = 0.0;
+        if (chunks == 1) {
+            for (int i = 0; i < p.n; ++i) worst = std::max(worst, cpu_fused_particle(p, nb, st, i, p.n));
+        } else {
+#pragma omp parallel num_threads(threads_) reduction(max : worst)
+            {
+#pragma omp for schedule(static, 1)
+                for (int t = 0; t < chunks; ++t)
+                    for (int c = sc.cross_begin(t); c < sc.cross_end(t); ++c)
+                        cpu_pair_slot(p, nb, st.bodies, st.runs, st.results, sc.cross_owner(c), sc.cross_slot(c), st.dt);
+#pragma omp for schedule(static, 1)
+                for (int t = 0; t < chunks; ++t) {
+                    const int end = sc.chunk_end(t);
+                    for (int i = sc.chunk_begin(t); i < end; ++i)
+                        worst = std::max(worst, cpu_fused_particle(p, nb, st, i, end));
+                }
+            }
+        }
+        schedule_.unlisted_dropped();
+        return worst;
     }
 
     void rebuild() {
         lists_.rebuild(s_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); },
                        [](ListPhase) {});
-        size_pair_scratch();
+        lists_changed();
     }
 
     SimState s_;
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
-    std::vector<Vec3> pair_force_, pair_point_;
-    std::vector<double> pair_overlap_;
+    std::vector<PackedBody> bodies_;
+    std::vector<PairResult> pairs_;
     HostWallResults walls_;
     HostListBuilder lists_;
+    StepSchedule schedule_;
 };
 
 }  // namespace

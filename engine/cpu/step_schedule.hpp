@@ -1,0 +1,102 @@
+// Who computes what in the CPU backend's step (engine/cpu/cpu_step.hpp), set at each list build:
+// contiguous chunks of particles, one per thread, of about equal work; the cross slots (pair
+// slots whose partner lies beyond the owner's chunk), split evenly among the threads; and the wall
+// slots of each particle that can touch before the next listing. None of it changes a result:
+// every contact is computed once, from the same inputs, whoever computes it.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/step_kernels.hpp"
+
+namespace silo {
+
+// How far a point of a particle may move from where it was at a listing while the lists are used:
+// ends move at most skin / 2 from the lists' reference before a rebuild, and a listing that is not
+// at a rebuild (an upload) finds them up to skin / 2 from it already. Twice that, for rounding.
+inline double cpu_wall_margin(double skin) { return 2.0 * skin; }
+
+class StepSchedule {
+public:
+    // Lists from the particles `p` and lists `nb` for `chunks` threads.
+    void plan(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double skin, int chunks) {
+        const int n = p.n;
+        list_walls(p, runs, skin);
+        split(p, nb, n, chunks);
+        collect_cross_slots(nb);
+        drop_unlisted_ = true;
+    }
+
+    int chunks() const { return static_cast<int>(bounds_.size()) - 1; }
+    int chunk_begin(int c) const { return bounds_[c]; }
+    int chunk_end(int c) const { return bounds_[c + 1]; }
+
+    // The cross slots of thread t (of chunks()): a contiguous share of all of them.
+    int cross_begin(int t) const { return static_cast<int>(cross_.size() * static_cast<std::size_t>(t) / chunks()); }
+    int cross_end(int t) const { return cross_begin(t + 1); }
+    int cross_slot(int c) const { return cross_[c]; }
+    int cross_owner(int c) const { return cross_owner_[c]; }
+    std::size_t cross_slots() const { return cross_.size(); }
+
+    const unsigned* wall_listed() const { return wall_listed_.data(); }
+    // True until one evaluation after the listing has dropped the unlisted wall slots.
+    bool drop_unlisted() const { return drop_unlisted_; }
+    void unlisted_dropped() { drop_unlisted_ = false; }
+
+private:
+    void list_walls(const ParticleView& p, const RunParams* runs, double skin) {
+        const double margin = cpu_wall_margin(skin);
+        wall_listed_.assign(p.n, 0u);
+        for (int i = 0; i < p.n; ++i) {
+            if (!is_active_particle(p, i)) continue;
+            const RunParams& rp = runs[p.run[i]];
+            const BodyState b = body_of(p, rp, i);
+            unsigned mask = 0;
+            for (int k = 0; k < kWallSlots; ++k)
+                if (wall_slot_in_reach(rp.silo, b, k, margin)) mask |= 1u << k;
+            wall_listed_[i] = mask;
+        }
+    }
+
+    // Chunk bounds at equal shares of an estimate of each particle's work: its pair slots (the
+    // contact law), its reverse entries (gather only) and its listed wall slots.
+    void split(const ParticleView& p, const NeighborView& nb, int n, int chunks) {
+        std::vector<std::int64_t> prefix(n + 1, 0);
+        for (int i = 0; i < n; ++i) {
+            const int walls = __builtin_popcount(wall_listed_[i]);
+            const std::int64_t work =
+                is_active_particle(p, i) ? 2 + 4 * nb.count[i] + nb.reverse_count[i] + 4 * walls : 1;
+            prefix[i + 1] = prefix[i] + work;
+        }
+        bounds_.assign(chunks + 1, n);
+        bounds_[0] = 0;
+        for (int c = 1; c < chunks; ++c) {
+            const std::int64_t share = prefix[n] * c / chunks;
+            bounds_[c] = static_cast<int>(std::lower_bound(prefix.begin(), prefix.end(), share) - prefix.begin());
+            bounds_[c] = std::clamp(bounds_[c], bounds_[c - 1], n);
+        }
+    }
+
+    void collect_cross_slots(const NeighborView& nb) {
+        cross_.clear();
+        cross_owner_.clear();
+        for (int c = 0; c < chunks(); ++c)
+            for (int i = bounds_[c]; i < bounds_[c + 1]; ++i)
+                for (int k = 0; k < nb.count[i]; ++k) {
+                    const int slot = slot_of(nb, i, k);
+                    if (nb.partner[slot] >= bounds_[c + 1]) {
+                        cross_.push_back(slot);
+                        cross_owner_.push_back(i);
+                    }
+                }
+    }
+
+    std::vector<int> bounds_{0, 0};
+    std::vector<int> cross_, cross_owner_;
+    std::vector<unsigned> wall_listed_;
+    bool drop_unlisted_ = true;
+};
+
+}  // namespace silo

@@ -1,0 +1,101 @@
+// The CPU backend's one-pass step (engine/cpu/cpu_step.hpp) against the shared kernels in their
+// plain loops (engine/cpu/reference_stepper.hpp), the order the GPU follows too: bit for bit, for
+// 1, 2 and 3 threads, on the settled beds of bench/states with the orifice open and the bottom
+// rotating, particles falling through the hole (exits, removals, lists rebuilt), in stretches of
+// steps. And the comparison itself: a state one ulp away in one velocity is found different.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "engine/core/backend.hpp"
+#include "engine/cpu/reference_stepper.hpp"
+#include "engine/io/checkpoint.hpp"
+
+namespace silo {
+namespace {
+
+const std::string kStates = std::string(SILO_SOURCE_DIR) + "/bench/states/";
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// Every array a step writes that a later step or a checkpoint reads.
+bool same_state(const SimState& a, const SimState& b) {
+    return a.step == b.step && a.rebuilds == b.rebuilds && same_bits(a.x, b.x) && same_bits(a.v, b.v) &&
+           same_bits(a.q, b.q) && same_bits(a.L, b.L) && same_bits(a.F, b.F) && same_bits(a.T, b.T) &&
+           same_bits(a.axis, b.axis) && same_bits(a.omega, b.omega) && same_bits(a.history, b.history) &&
+           same_bits(a.wall_history, b.wall_history) && same_bits(a.status, b.status) &&
+           same_bits(a.exit_step, b.exit_step) && same_bits(a.exit_velocity, b.exit_velocity);
+}
+
+// A settled bed with a 60 mm orifice opened under it, the bottom at 0.64 Hz, the particles over
+// the hole thrown down at 20 m/s (they cross z = 0 within a few hundred steps) and a shallow
+// removal depth, so that a short run has exits, removals and rebuilds.
+SimState discharging_bed(const std::string& file) {
+    SimState s;
+    DriverProgress progress;
+    std::string config;
+    read_checkpoint(kStates + file, s, progress, config);
+    RunParams& rp = s.runs.at(0);
+    rp.silo.orifice_radius = 0.03;
+    rp.silo.bottom_omega = 2.0 * M_PI * 0.64;
+    rp.removal_depth = 0.002;
+    for (int i = 0; i < s.size(); ++i)
+        if (s.x[i].x * s.x[i].x + s.x[i].y * s.x[i].y < 0.03 * 0.03 && s.x[i].z < 0.02) s.v[i].z -= 20.0;
+    s.forces_valid = false;  // the opened orifice changes the forces
+    return s;
+}
+
+SimState run_backend(const SimState& start, int threads, const std::vector<int>& stretches) {
+    auto b = make_cpu_backend(threads);
+    b->upload(start);
+    for (int steps : stretches) b->advance(steps);
+    SimState end;
+    b->download(end);
+    return end;
+}
+
+SimState run_reference(const SimState& start, int threads, const std::vector<int>& stretches) {
+    ReferenceStepper r(start, threads);
+    for (int steps : stretches) r.advance(steps);
+    return r.state();
+}
+
+class OnePass : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(OnePass, SameBitsAsTheSharedKernelsInTheirOwnLoops) {
+    const SimState start = discharging_bed(GetParam());
+    const std::vector<int> stretches = {1, 150, 199};
+    const SimState ref = run_reference(start, 1, stretches);
+    // The scenario does what it is meant to: particles left, some were removed, lists rebuilt.
+    int exited = 0, removed = 0;
+    for (int i = 0; i < ref.size(); ++i) {
+        exited += ref.exit_step[i] >= 0;
+        removed += !(ref.status[i] & kActive);
+    }
+    EXPECT_GT(exited, 5);
+    EXPECT_GT(removed, 0);
+    EXPECT_GT(ref.rebuilds, start.rebuilds);
+    for (int threads : {1, 2, 3}) {
+        EXPECT_TRUE(same_state(run_backend(start, threads, stretches), ref)) << threads << " thread(s)";
+    }
+}
+
+TEST_P(OnePass, AStateOneUlpAwayIsFoundDifferent) {
+    const SimState start = discharging_bed(GetParam());
+    SimState nudged = start;
+    nudged.v[start.size() / 2].x = std::nextafter(nudged.v[start.size() / 2].x, 1.0);
+    const std::vector<int> stretches = {50};
+    EXPECT_FALSE(same_state(run_backend(nudged, 2, stretches), run_reference(start, 1, stretches)));
+}
+
+INSTANTIATE_TEST_SUITE_P(Beds, OnePass, ::testing::Values("spheres_n2000_seed1.ckpt", "rods3.3_n2000_seed1.ckpt"),
+                         [](const auto& info) { return std::string(info.param[0] == 's' ? "spheres" : "rods"); });
+
+}  // namespace
+}  // namespace silo
