@@ -14,8 +14,9 @@ Definitions (the same for both codes):
   Q                 exits counted on one grid of sample times (LAMMPS prints its count every
                     sample interval; silo's exit times are counted on the same grid); the window
                     runs from the first sample with 10 % of the particles out to the first with
-                    40 % out; Q = exited mass in the window / its duration; the error is the
-                    standard error of Q over 5 equal time blocks of the window.
+                    40 % out (or to the run's last sample, if it ended before); Q = exited mass in
+                    the window / its duration; the error is the standard error of Q over 5 equal
+                    time blocks of the window.
 """
 import json
 import math
@@ -100,6 +101,8 @@ def flow_rate(grid, counts, n0, mass, lo_frac=0.1, hi_frac=0.4, blocks=5):
         return None
 
     a, b = first_at(lo_frac), first_at(hi_frac)
+    if a is not None and b is None and grid:
+        b = (grid[-1], counts[-1])  # the run ended first (max_time): the window ends with it
     result = {'exited': counts[-1] if counts else 0, 'end_time': grid[-1] if grid else 0.0}
     if a is None or b is None or b[0] <= a[0]:
         result['q'] = None
