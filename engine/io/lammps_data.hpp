@@ -29,8 +29,8 @@ struct LammpsDataSummary {
 // The data file's text. Atom ids are 1, 2, ... in the order of the state's particles (the
 // n-th written particle gets id n). Numbers are written with 17 significant digits, so they
 // read back as the same doubles. The box spans the silo's cross-section and, in z, from
-// `depth_below` under the bottom plate (room for particles leaving the orifice) to a diameter
-// above the highest particle.
+// depth_below_in_diameters particle diameters under the bottom plate (room for particles
+// leaving the orifice) to a diameter above the highest particle.
 std::string lammps_data_text(const SimState& s, const std::string& title, LammpsDataSummary* summary = nullptr,
                              double depth_below_in_diameters = 10.0);
 
