@@ -98,12 +98,27 @@ struct FusedStep {
     std::int64_t next_step;
 };
 
+// How many particles ahead of the one being stepped prefetch_particle looks.
+constexpr int kPrefetchAhead = 2;
+
+// Asks the caches for what particle i's step will read first and the hardware prefetchers do not
+// foresee: the results of its reverse entries (scattered over the owners' slots) and its
+// histories. No effect on any value.
+inline void prefetch_particle(const NeighborView& nb, const PairResult* results, int i) {
+    const int base = slot_of(nb, i, 0);
+    const int reverse_count = nb.reverse_count[i];
+    for (int k = 0; k < reverse_count; ++k) __builtin_prefetch(&results[nb.reverse_slot[base + k]]);
+    __builtin_prefetch(&nb.history[base]);
+    __builtin_prefetch(&nb.history[base] + 2);
+}
+
 // Particle i's whole step in one go: its pair slots (partners below chunk_end computed here,
 // those beyond read from the cross-slot phase), its walls, the gather of its reverse entries
 // (all owners below i are done), walls, gravity, the closing half kick (finish_step), and the
 // first half of the next step (begin_step). Returns i's squared end displacement (0 unless begun).
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
+    if (i + kPrefetchAhead < chunk_end) prefetch_particle(nb, st.results, i + kPrefetchAhead);
     const Vec3 x = p.x[i];
     Vec3 F = zero3(), T = zero3();
     double max_ov = 0.0;
