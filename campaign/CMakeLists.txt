@@ -12,7 +12,10 @@ add_library(silo_campaign STATIC
   run_analysis.cpp
   orifice_measurement.cpp
   runner.cpp
-  slurm.cpp
+  slurm_records.cpp
+  slurm_submit.cpp
+  slurm_sync.cpp
+  slurm_worker.cpp
 )
 target_include_directories(silo_campaign PUBLIC ${PROJECT_SOURCE_DIR})
 # Packs are tar + zstd through libarchive (Debian: libarchive-dev).

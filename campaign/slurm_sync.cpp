@@ -1,0 +1,239 @@
+// `silo campaign sync` and the Slurm part of `silo campaign status`: results from the task
+// directories into the database, squeue / sacct about the rest, lost elements (slurm.hpp).
+
+#include <map>
+#include <ostream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "campaign/format.hpp"
+#include "campaign/layout.hpp"
+#include "campaign/slurm.hpp"
+#include "campaign/slurm_internal.hpp"
+#include "db/campaign_db.hpp"
+#include "db/sqlite.hpp"
+#include "engine/io/json_file.hpp"
+
+namespace silo::campaign::slurm {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Slurm's state of the elements that jobs.json lists as submitted: squeue (-t all also shows
+// those that ended within MinJobAge), then sacct for the ones that left the queue.
+struct QueueStates {
+    bool known = true;                         // false: squeue could not be asked
+    std::map<std::string, std::string> state;  // "job_index" (or "job" / "job_[a-b]") -> state
+};
+
+QueueStates query_queue(const json& jobs) {
+    QueueStates r;
+    std::set<std::string> job_ids;
+    for (const auto& s : jobs["submissions"])
+        for (const auto& [i, e] : s["elements"].items())
+            if (e.value("state", "") == "submitted") job_ids.insert(s.at("job_id").get<std::string>());
+    if (job_ids.empty()) return r;
+    std::string list;
+    for (const auto& j : job_ids) list += (list.empty() ? "" : ",") + j;
+    const Captured q = run_program({"squeue", "-h", "-r", "-t", "all", "-o", "%i %T", "-j", list});
+    // squeue fails ("Invalid job id specified") once every job has left.
+    if (!q.started || (!q.ok() && q.err.find("Invalid job id") == std::string::npos)) r.known = false;
+    std::istringstream lines(q.out);
+    std::string id, state;
+    while (lines >> id >> state) r.state[id] = state;
+    const Captured a = run_program({"sacct", "-n", "-P", "-X", "-o", "JobID,State", "-j", list});
+    if (a.ok()) {
+        std::istringstream al(a.out);
+        std::string line;
+        while (std::getline(al, line)) {
+            const auto bar = line.find('|');
+            if (bar == std::string::npos) continue;
+            const std::string jid = line.substr(0, bar);
+            std::string st = line.substr(bar + 1);
+            if (const auto sp = st.find(' '); sp != std::string::npos) st.resize(sp);  // "CANCELLED by 0"
+            if (!r.state.count(jid)) r.state[jid] = st;
+        }
+    }
+    return r;
+}
+
+// The state Slurm gives element `index` of `job`: its own line, the whole array's, or a
+// non-expanded pending range.
+std::string element_state(const QueueStates& q, const std::string& job, const std::string& index) {
+    if (auto it = q.state.find(job + "_" + index); it != q.state.end()) return it->second;
+    if (auto it = q.state.find(job); it != q.state.end()) return it->second;
+    for (const auto& [id, st] : q.state)
+        if (id.rfind(job + "_[", 0) == 0) return st;
+    return q.known ? "gone from the queue" : "unknown (squeue unavailable)";
+}
+
+}  // namespace
+
+void print_status(const fs::path& campaign_dir, std::ostream& out) {
+    const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
+    if (!fs::exists(layout::jobs(dir))) return;
+    const json jobs = load_jobs(dir);
+    const QueueStates queue = query_queue(jobs);
+    std::map<std::string, int> by_state;  // jobs.json state, or Slurm's for submitted elements
+    std::vector<std::string> running;
+    int total = 0;
+    for (const auto& s : jobs["submissions"]) {
+        const std::string job = s.at("job_id").get<std::string>();
+        for (const auto& [index, e] : s["elements"].items()) {
+            ++total;
+            std::string st = e.value("state", "?");
+            if (st == "submitted") {
+                st = element_state(queue, job, array_index_of(index));
+                const bool has_result = fs::exists(layout::result(campaign::layout::task_dir(dir, e.value("task", ""))));
+                if (has_result) st += ", result waiting for sync";
+                if (st == "RUNNING")
+                    running.push_back("  " + job + "_" + array_index_of(index) + "  task " + e.value("task", "?"));
+            } else {
+                st = "synced: " + st;
+            }
+            ++by_state[st];
+        }
+    }
+    out << "\nSlurm (" << jobs["submissions"].size() << " submission" << (jobs["submissions"].size() == 1 ? "" : "s")
+        << ", " << total << " elements):";
+    for (const auto& [st, n] : by_state) out << "\n  " << n << " " << st;
+    out << "\n";
+    if (!running.empty()) {
+        out << "running in Slurm:\n";
+        for (const auto& line : running) out << line << "\n";
+    }
+    if (by_state.count("gone from the queue"))
+        out << "elements gone from the queue without a result: `silo campaign sync " << campaign_dir.string()
+            << "` marks them lost, `submit` sends them again\n";
+}
+
+SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
+    const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
+    if (!fs::exists(campaign::layout::database(dir)))
+        throw std::runtime_error("no campaign in '" + dir.string() + "' (no campaign.db)");
+    SyncReport report;
+    json jobs = load_jobs(dir);
+
+    // Ask Slurm first, read the results after: an element that is not in the queue any more and
+    // has left no result then really ended without one.
+    const QueueStates queue = query_queue(jobs);
+    const std::map<std::string, std::string>& queue_state = queue.state;
+    const bool queue_known = queue.known;
+    static const std::set<std::string> active = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED",
+                                                 "RESIZING", "SUSPENDED", "REQUEUE_HOLD", "REQUEUE_FED", "SIGNALING",
+                                                 "STAGE_OUT", "RESV_DEL_HOLD"};
+
+    db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
+    // 1. Results in task directories, whether or not jobs.json knows them.
+    for (const db::Task& t : db.tasks()) {
+        const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
+        const auto r = read_json_file(layout::result(task_dir));
+        if (!r) continue;
+        const std::string worker = r->value("worker", std::string("slurm"));
+        bool ingested = false;
+        if (t.state == db::TaskState::pending) {
+            // Running under the element's synthetic worker id, then complete / fail as the local
+            // runner's workers do (same checks, same single transaction for the results).
+            db::Connection& c = db.connection();
+            {
+                db::Transaction tx(c);
+                const std::string now = utc_now();
+                c.prepare("UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
+                          "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
+                    .bind_all(worker, now, t.id)
+                    .run();
+                if (c.changes() != 1) continue;  // taken meanwhile (a local runner): left alone
+                c.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)")
+                    .bind_all(now, t.id, worker, std::string("slurm_ingest"),
+                              "result of Slurm job " + r->value("job", std::string("?")))
+                    .run();
+                tx.commit();
+            }
+            if (r->value("status", "") == "done") {
+                ingested = db.complete(t.id, worker, output_from_json(r->at("output")));
+                if (ingested) {
+                    ++report.done;
+                    out << "done   " << t.params.value("label", "") << " (" << t.id << ")\n";
+                }
+            } else {
+                const auto state = db.fail(t.id, worker, r->value("reason", std::string("failed in Slurm")));
+                ingested = state.has_value();
+                if (ingested) {
+                    ++report.failed;
+                    out << "failed " << t.params.value("label", "") << " (" << t.id << "): "
+                        << r->value("reason", std::string("")) << "\n";
+                }
+            }
+        } else if (t.state == db::TaskState::done || t.state == db::TaskState::failed) {
+            ingested = true;  // recorded already (an earlier sync stopped before the rename)
+        }
+        if (ingested) {
+            fs::rename(layout::result(task_dir), layout::ingested(task_dir));
+            std::error_code ignored;
+            fs::remove(layout::marker(task_dir), ignored);
+        }
+    }
+
+    // 2. Elements still listed as submitted.
+    std::map<std::string, db::TaskState> state_of;
+    for (const auto& t : db.tasks()) state_of[t.id] = t.state;
+    for (auto& s : jobs["submissions"]) {
+        const std::string job = s.at("job_id").get<std::string>();
+        for (auto& [index, e] : s["elements"].items()) {
+            if (e.value("state", "") != "submitted") continue;
+            const std::string task = e.at("task").get<std::string>();
+            const auto st = state_of.find(task);
+            if (st != state_of.end() && st->second == db::TaskState::done) {
+                e["state"] = "done";
+                continue;
+            }
+            if (st != state_of.end() && st->second == db::TaskState::failed) {
+                e["state"] = "failed";
+                continue;
+            }
+            const std::string element = job + "_" + array_index_of(index);
+            auto q = queue_state.find(element);
+            if (q == queue_state.end()) q = queue_state.find(job);  // a whole array still pending
+            if (q == queue_state.end()) {
+                // squeue -r lists pending array elements one by one; a non-expanded "123_[0-4]"
+                // shows up when the array is held: treat any entry of the job as in flight.
+                for (auto it = queue_state.begin(); it != queue_state.end(); ++it)
+                    if (it->first.rfind(job + "_[", 0) == 0) q = it;
+            }
+            const bool pending_now = st != state_of.end() && st->second == db::TaskState::pending;
+            if (q != queue_state.end() && active.count(q->second)) {
+                ++report.in_flight;
+                continue;
+            }
+            if (!queue_known) {
+                ++report.in_flight;  // squeue unavailable: cannot tell
+                continue;
+            }
+            if (!pending_now) continue;  // running under a local runner, say
+            const std::string why = q != queue_state.end() ? q->second : std::string("gone from the queue");
+            e["state"] = "lost";
+            e["slurm_state"] = why;
+            ++report.lost;
+            const std::string message = "Slurm job " + element + " ended without a result (" + why +
+                                        "); pending again, `silo campaign submit` sends it again and it resumes "
+                                        "from its checkpoints";
+            db.log_event("slurm_lost", message, task);
+            {
+                db::Connection& c = db.connection();
+                c.prepare("UPDATE tasks SET error = ?1 WHERE id = ?2 AND state = 'pending'").bind_all(message, task).run();
+            }
+            out << "lost   " << element << " (task " << task << "): " << why << "\n";
+        }
+    }
+    if (fs::exists(layout::jobs(dir))) save_jobs(dir, jobs);
+    const db::StateCounts c = db.counts_by_state();
+    out << "sync: " << report.done << " done, " << report.failed << " failed, " << report.in_flight
+        << " in Slurm, " << report.lost << " lost; campaign: " << c.done << "/" << c.total() << " done, " << c.pending
+        << " pending, " << c.failed << " failed\n";
+    return report;
+}
+
+}  // namespace silo::campaign::slurm
