@@ -1,0 +1,311 @@
+// What the run file's sources share: the HDF5 layer (run_file_hdf5.cpp: handles, typed tables,
+// attributes, the layout's names), used by the writer (run_file_writer.cpp) and the reader
+// (run_file_reader.cpp), and the XDMF sidecar the writer rewrites (run_file_xdmf.cpp). Internal
+// to engine/io/: other modules use engine/io/run_file.hpp.
+//
+// Conventions:
+//  - Every HDF5 handle lives in a Hid, which closes it, so no early return or exception leaks one.
+//  - Every public entry point silences HDF5's automatic error-stack printing for its duration
+//    (QuietHdf5Errors) and every failing HDF5 call becomes a std::runtime_error naming the file,
+//    the object and HDF5's own innermost message (check()).
+//  - Datasets are addressed by absolute paths from the file id, so the path used for the call is
+//    also the one quoted in an error message.
+#pragma once
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "engine/io/run_file.hpp"
+
+namespace silo::run_file_internal {
+
+// Vec3 arrays are written and read as n x 3 doubles straight from the vector's storage.
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && std::is_trivially_copyable_v<Vec3> &&
+              std::is_standard_layout_v<Vec3>);
+
+// 4096 rows: 32 KiB per chunk for a column of doubles, 96 KiB for an n x 3 table; large enough
+// for deflate to work well, small enough that appending one time-series row stays cheap.
+inline constexpr hsize_t kChunkRows = 4096;
+inline constexpr unsigned kDeflateLevel = 4;
+inline constexpr int kSnapshotNameDigits = 6;
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+
+// Keeps HDF5 from printing its error stack to stderr while we are inside the library; failures
+// are reported as exceptions instead. Restores whatever handler was installed before, so that
+// other HDF5 users in the process are unaffected (the handler is per thread in thread-safe builds).
+class QuietHdf5Errors {
+public:
+    QuietHdf5Errors() {
+        H5Eget_auto2(H5E_DEFAULT, &previous_func_, &previous_data_);
+        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    }
+    ~QuietHdf5Errors() { H5Eset_auto2(H5E_DEFAULT, previous_func_, previous_data_); }
+    QuietHdf5Errors(const QuietHdf5Errors&) = delete;
+    QuietHdf5Errors& operator=(const QuietHdf5Errors&) = delete;
+
+private:
+    H5E_auto2_t previous_func_ = nullptr;
+    void* previous_data_ = nullptr;
+};
+
+// The name of the file that `object` belongs to ("?" if HDF5 cannot tell).
+std::string file_name_of(hid_t object);
+
+// Throws the std::runtime_error for a failed HDF5 call, with HDF5's innermost message.
+// `near`: any open object of the file concerned (for its name), or a negative id when there is
+// no open file yet (then `object` should be the file's path).
+[[noreturn]] void fail(hid_t near, const char* action, const std::string& object);
+
+// HDF5 calls signal failure with a negative hid_t, herr_t or htri_t.
+template <class Result>
+Result check(Result result, hid_t near, const char* action, const std::string& object) {
+    if (result < 0) fail(near, action, object);
+    return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Handles
+
+// Owns one HDF5 identifier of any kind and closes it with the matching H5?close.
+class Hid {
+public:
+    Hid() = default;
+    explicit Hid(hid_t id) : id_(id) {}
+    Hid(Hid&& other) noexcept : id_(std::exchange(other.id_, H5I_INVALID_HID)) {}
+    Hid& operator=(Hid&& other) noexcept {
+        if (this != &other) {
+            reset();
+            id_ = std::exchange(other.id_, H5I_INVALID_HID);
+        }
+        return *this;
+    }
+    Hid(const Hid&) = delete;
+    Hid& operator=(const Hid&) = delete;
+    ~Hid() { reset(); }
+
+    operator hid_t() const { return id_; }  // NOLINT: pass straight to the C API
+    bool valid() const { return id_ >= 0; }
+
+    void reset() {
+        if (id_ < 0) return;
+        switch (H5Iget_type(id_)) {
+            case H5I_FILE: H5Fclose(id_); break;
+            case H5I_GROUP: H5Gclose(id_); break;
+            case H5I_DATASET: H5Dclose(id_); break;
+            case H5I_DATASPACE: H5Sclose(id_); break;
+            case H5I_DATATYPE: H5Tclose(id_); break;
+            case H5I_ATTR: H5Aclose(id_); break;
+            case H5I_GENPROP_LST: H5Pclose(id_); break;
+            default: H5Idec_ref(id_); break;
+        }
+        id_ = H5I_INVALID_HID;
+    }
+
+private:
+    hid_t id_ = H5I_INVALID_HID;
+};
+
+// A dataset together with its path, for error messages.
+struct Table {
+    Hid id;
+    std::string path;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Element types: how each C++ element type is stored (file type, little-endian so files are
+// portable) and handed to HDF5 (memory type). Vec3 is a row of three doubles.
+
+template <class T>
+struct Element;
+template <>
+struct Element<double> {
+    static hid_t file_type() { return H5T_IEEE_F64LE; }
+    static hid_t memory_type() { return H5T_NATIVE_DOUBLE; }
+    static constexpr int columns = 1;
+};
+template <>
+struct Element<std::int64_t> {
+    static hid_t file_type() { return H5T_STD_I64LE; }
+    static hid_t memory_type() { return H5T_NATIVE_INT64; }
+    static constexpr int columns = 1;
+};
+template <>
+struct Element<int> {
+    static hid_t file_type() { return H5T_STD_I32LE; }
+    static hid_t memory_type() { return H5T_NATIVE_INT; }
+    static constexpr int columns = 1;
+};
+template <>
+struct Element<Vec3> {
+    static hid_t file_type() { return H5T_IEEE_F64LE; }
+    static hid_t memory_type() { return H5T_NATIVE_DOUBLE; }
+    static constexpr int columns = 3;
+};
+
+// Rank of a table of T: 1-D for scalars, rows x columns for vectors.
+template <class T>
+inline constexpr int table_rank = Element<T>::columns == 1 ? 1 : 2;
+
+// A dataspace of `rows` rows of element type T.
+template <class T>
+Hid table_space(hid_t near, hsize_t rows, hsize_t max_rows, const std::string& path) {
+    const hsize_t dims[2] = {rows, Element<T>::columns};
+    const hsize_t max_dims[2] = {max_rows, Element<T>::columns};
+    return Hid(check(H5Screate_simple(table_rank<T>, dims, max_dims), near,
+                     "cannot create a dataspace for", path));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Datasets ("tables": one row per exit, time-series sample, particle or contact)
+
+hsize_t row_count(const Table& table);
+
+// Every table is chunked along its rows with an unlimited row count, shuffled and deflated:
+// the growing ones need it to be extendible, and snapshot tables (written once, at their full
+// size) share the code path and simply never grow.
+template <class T>
+Table create_table(hid_t file, const std::string& path, hsize_t rows) {
+    Hid space = table_space<T>(file, rows, H5S_UNLIMITED, path);
+    Hid properties(check(H5Pcreate(H5P_DATASET_CREATE), file, "cannot create", path));
+    const hsize_t chunk_rows = rows == 0 ? kChunkRows : std::min(rows, kChunkRows);
+    const hsize_t chunk[2] = {chunk_rows, Element<T>::columns};
+    check(H5Pset_chunk(properties, table_rank<T>, chunk), file, "cannot chunk", path);
+    check(H5Pset_shuffle(properties), file, "cannot set the shuffle filter on", path);
+    check(H5Pset_deflate(properties, kDeflateLevel), file, "cannot set deflate on", path);
+    // No time stamps in object headers: the same run then gives the same bytes.
+    check(H5Pset_obj_track_times(properties, false), file, "cannot create", path);
+    Hid dataset(check(H5Dcreate2(file, path.c_str(), Element<T>::file_type(), space, H5P_DEFAULT,
+                                 properties, H5P_DEFAULT),
+                      file, "cannot create dataset", path));
+    return Table{std::move(dataset), path};
+}
+
+Table open_table(hid_t file, const std::string& path);
+
+// Writes rows [first, first + count) of the table from `data`, which holds `count` rows.
+template <class T>
+void write_rows(const Table& table, hsize_t first, hsize_t count, const T* data) {
+    if (count == 0) return;
+    Hid file_space(check(H5Dget_space(table.id), table.id, "cannot write", table.path));
+    const hsize_t start[2] = {first, 0};
+    const hsize_t size[2] = {count, Element<T>::columns};
+    check(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, size, nullptr),
+          table.id, "cannot select rows of", table.path);
+    Hid memory_space = table_space<T>(table.id, count, count, table.path);
+    check(H5Dwrite(table.id, Element<T>::memory_type(), memory_space, file_space, H5P_DEFAULT,
+                   data),
+          table.id, "cannot write dataset", table.path);
+}
+
+template <class T>
+void append_rows(const Table& table, const T* data, hsize_t count) {
+    if (count == 0) return;
+    const hsize_t old_rows = row_count(table);
+    const hsize_t new_dims[2] = {old_rows + count, Element<T>::columns};
+    check(H5Dset_extent(table.id, new_dims), table.id, "cannot extend dataset", table.path);
+    write_rows(table, old_rows, count, data);
+}
+
+template <class T>
+void append_rows(const Table& table, const std::vector<T>& rows) {
+    append_rows(table, rows.data(), rows.size());
+}
+
+void truncate_rows(const Table& table, hsize_t rows);
+
+// A table written once at its full size (snapshot arrays).
+template <class T>
+void write_table(hid_t file, const std::string& path, const std::vector<T>& rows) {
+    const Table table = create_table<T>(file, path, rows.size());
+    write_rows(table, 0, rows.size(), rows.data());
+}
+
+template <class T>
+std::vector<T> read_table(hid_t file, const std::string& path) {
+    const Table table = open_table(file, path);
+    std::vector<T> rows(row_count(table));
+    if (rows.empty()) return rows;
+    check(H5Dread(table.id, Element<T>::memory_type(), H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()),
+          file, "cannot read dataset", path);
+    return rows;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Groups and attributes
+
+Hid create_group(hid_t file, const std::string& path);
+Hid open_group(hid_t file, const std::string& path);
+std::string attribute_path(const std::string& object, const char* name);
+
+// Variable-length UTF-8 strings: any length (a config is far larger than the 64 KiB an
+// attribute could hold inline) and readable as plain str by h5py.
+Hid utf8_string_type(hid_t near);
+
+void write_attribute(hid_t object, const std::string& object_path, const char* name,
+                     hid_t file_type, hid_t memory_type, hid_t space, const void* value);
+
+template <class T>
+void write_scalar_attribute(hid_t object, const std::string& object_path, const char* name,
+                            T value) {
+    static_assert(Element<T>::columns == 1);
+    Hid space(check(H5Screate(H5S_SCALAR), object, "cannot create attribute", name));
+    write_attribute(object, object_path, name, Element<T>::file_type(), Element<T>::memory_type(),
+                    space, &value);
+}
+
+void write_string_attribute(hid_t object, const std::string& object_path, const char* name,
+                            const std::string& value);
+void write_string_list_attribute(hid_t object, const std::string& object_path, const char* name,
+                                 const std::vector<std::string>& values);
+Hid open_attribute(hid_t object, const std::string& object_path, const char* name);
+
+template <class T>
+T read_scalar_attribute(hid_t object, const std::string& object_path, const char* name) {
+    Hid attribute = open_attribute(object, object_path, name);
+    T value{};
+    check(H5Aread(attribute, Element<T>::memory_type(), &value), object,
+          "cannot read attribute", attribute_path(object_path, name));
+    return value;
+}
+
+// Reads a scalar or 1-D string attribute, whether stored variable-length (as we write it) or
+// fixed-length (as other tools may).
+std::vector<std::string> read_strings(hid_t object, const std::string& object_path,
+                                      const char* name);
+std::string read_string_attribute(hid_t object, const std::string& object_path,
+                                  const char* name);
+
+// ---------------------------------------------------------------------------------------------
+// The layout's names
+
+inline const std::string kParticleGroup = "/particle";
+inline const std::string kExitsGroup = "/exits";
+inline const std::string kTimeseriesGroup = "/timeseries";
+inline const std::string kSnapshotsGroup = "/snapshots";
+inline constexpr const char* kParticleAttributes[] = {"radius", "half_axis", "volume", "mass",
+                                                      "equivalent_diameter"};
+
+std::string snapshot_path(std::int64_t index);
+std::string column_path(const std::string& column);
+
+// Indices of the snapshot groups present, parsed from their names (not assumed contiguous: a
+// run killed mid-write may have left a partial group behind).
+std::vector<std::int64_t> snapshot_indices(hid_t file);
+std::int64_t snapshot_group_count(hid_t file);
+
+// ---------------------------------------------------------------------------------------------
+// The XDMF sidecar
+
+// Rewrites the sidecar of the run file at `h5_path` (open as `h5_file`, holding `snapshots`
+// snapshot groups): RunFileWriter::write_xdmf.
+void write_xdmf_sidecar(hid_t h5_file, const std::string& h5_path, std::int64_t snapshots);
+
+}  // namespace silo::run_file_internal

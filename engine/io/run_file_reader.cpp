@@ -1,0 +1,121 @@
+// RunFileReader: reading run.h5 back (analysis, coarse graining, tests).
+#include <algorithm>
+#include <stdexcept>
+
+#include "engine/io/run_file.hpp"
+#include "engine/io/run_file_internal.hpp"
+
+namespace silo {
+
+using namespace run_file_internal;
+
+static_assert(sizeof(hid_t) == sizeof(long long), "RunFileReader stores a hid_t as long long");
+
+RunFileReader::RunFileReader(const std::string& path) {
+    QuietHdf5Errors quiet;
+    file_ = check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), -1, "cannot open run file",
+                  path);
+}
+
+RunFileReader::~RunFileReader() {
+    QuietHdf5Errors quiet;
+    if (file_ >= 0) H5Fclose(file_);
+}
+
+std::string RunFileReader::config_json() const {
+    QuietHdf5Errors quiet;
+    return read_string_attribute(file_, "/", "config");
+}
+
+ParticleAttributes RunFileReader::particle() const {
+    QuietHdf5Errors quiet;
+    Hid group = open_group(file_, kParticleGroup);
+    auto read = [&](const char* name) {
+        return read_scalar_attribute<double>(group, kParticleGroup, name);
+    };
+    return ParticleAttributes{read(kParticleAttributes[0]), read(kParticleAttributes[1]),
+                              read(kParticleAttributes[2]), read(kParticleAttributes[3]),
+                              read(kParticleAttributes[4])};
+}
+
+std::vector<ExitRecord> RunFileReader::exits() const {
+    QuietHdf5Errors quiet;
+    const auto particle = read_table<std::int64_t>(file_, kExitsGroup + "/particle");
+    const auto time = read_table<double>(file_, kExitsGroup + "/time");
+    const auto mass = read_table<double>(file_, kExitsGroup + "/mass");
+    const auto velocity = read_table<Vec3>(file_, kExitsGroup + "/velocity");
+    const std::size_t n = particle.size();
+    if (time.size() != n || mass.size() != n || velocity.size() != n)
+        throw std::runtime_error("run file " + file_name_of(file_) + ": the datasets of " +
+                                 kExitsGroup + " differ in length");
+    std::vector<ExitRecord> exits(n);
+    for (std::size_t k = 0; k < n; ++k) exits[k] = {particle[k], time[k], mass[k], velocity[k]};
+    return exits;
+}
+
+std::vector<std::string> RunFileReader::timeseries_columns() const {
+    QuietHdf5Errors quiet;
+    Hid group = open_group(file_, kTimeseriesGroup);
+    return read_strings(group, kTimeseriesGroup, "columns");
+}
+
+std::vector<double> RunFileReader::timeseries(const std::string& column) const {
+    const std::vector<std::string> columns = timeseries_columns();
+    QuietHdf5Errors quiet;
+    if (std::find(columns.begin(), columns.end(), column) == columns.end())
+        throw std::runtime_error("run file " + file_name_of(file_) + ": no time-series column '" +
+                                 column + "'");
+    return read_table<double>(file_, column_path(column));
+}
+
+std::int64_t RunFileReader::snapshot_count() const {
+    QuietHdf5Errors quiet;
+    return snapshot_group_count(file_);
+}
+
+Snapshot RunFileReader::snapshot(std::int64_t index) const {
+    const std::int64_t count = snapshot_count();
+    QuietHdf5Errors quiet;
+    if (index < 0 || index >= count)
+        throw std::out_of_range("run file " + file_name_of(file_) + ": snapshot " +
+                                std::to_string(index) + " does not exist (" +
+                                std::to_string(count) + " snapshots)");
+    const std::string path = snapshot_path(index);
+    Snapshot s;
+    {
+        Hid group = open_group(file_, path);
+        s.time = read_scalar_attribute<double>(group, path, "time");
+        s.step = read_scalar_attribute<std::int64_t>(group, path, "step");
+    }
+    s.id = read_table<std::int64_t>(file_, path + "/id");
+    s.position = read_table<Vec3>(file_, path + "/position");
+    s.velocity = read_table<Vec3>(file_, path + "/velocity");
+    s.axis = read_table<Vec3>(file_, path + "/axis");
+    s.angular_velocity = read_table<Vec3>(file_, path + "/angular_velocity");
+
+    const std::string contacts = path + "/contacts";
+    const auto i = read_table<int>(file_, contacts + "/i");
+    const auto j = read_table<int>(file_, contacts + "/j");
+    const auto point = read_table<Vec3>(file_, contacts + "/point");
+    const auto force = read_table<Vec3>(file_, contacts + "/force");
+    if (j.size() != i.size() || point.size() != i.size() || force.size() != i.size())
+        throw std::runtime_error("run file " + file_name_of(file_) + ": the datasets of " +
+                                 contacts + " differ in length");
+    s.contacts.resize(i.size());
+    for (std::size_t k = 0; k < i.size(); ++k) s.contacts[k] = {i[k], j[k], point[k], force[k]};
+    return s;
+}
+
+std::vector<double> RunFileReader::snapshot_times() const {
+    const std::int64_t count = snapshot_count();
+    QuietHdf5Errors quiet;
+    std::vector<double> times;
+    for (std::int64_t k = 0; k < count; ++k) {
+        const std::string path = snapshot_path(k);
+        Hid group = open_group(file_, path);
+        times.push_back(read_scalar_attribute<double>(group, path, "time"));
+    }
+    return times;
+}
+
+}  // namespace silo
