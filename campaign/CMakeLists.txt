@@ -12,6 +12,10 @@ add_library(silo_campaign STATIC
   run_analysis.cpp
   orifice_measurement.cpp
   runner.cpp
+  runner_batch.cpp
+  runner_stop.cpp
+  runner_supervisor.cpp
+  runner_task.cpp
   slurm_records.cpp
   slurm_submit.cpp
   slurm_sync.cpp

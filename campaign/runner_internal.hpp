@@ -1,0 +1,222 @@
+// The runner of `silo campaign run` (runner.hpp), shared by its sources: runner.cpp (the
+// workers: claims, one task or a batch per claim, recovery of dead workers' tasks),
+// runner_task.cpp (one task's `silo simulate` child, its heartbeat and record), runner_batch.cpp
+// (batched children), runner_supervisor.cpp (display, wall budget, periodic recovery) and
+// runner_stop.cpp (stop requests, `--for`). Internal to campaign/.
+#pragma once
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <future>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "campaign/batching.hpp"
+#include "campaign/runner.hpp"
+#include "db/campaign_db.hpp"
+
+namespace silo::campaign::runner_internal {
+namespace fs = std::filesystem;
+using SteadyClock = std::chrono::steady_clock;
+
+// Set from a signal handler: a lock-free atomic store is async-signal-safe.
+extern std::atomic<bool> g_stop;
+// Set with g_stop when the stop is the wall budget's (`--for`), not a signal's.
+extern std::atomic<bool> g_budget_spent;
+
+// Why a stopped runner gave a task back, for its record and `campaign status`.
+std::string stop_note();
+// How long a stopped runner waits for a child to write its checkpoint before killing it.
+constexpr int kStopGraceMs = 60000;
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+// The run directory's lock, held by the runner's worker and by its `silo simulate` child (the
+// child inherits it as fd 3). flock locks belong to the open file, so it stays held until both
+// are gone: a new attempt cannot start while a child of a dead runner is still writing.
+class RunLock {
+public:
+    static std::optional<RunLock> try_acquire(const fs::path& path) {
+        const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd < 0) throw std::runtime_error("cannot open '" + path.string() + "': " + std::strerror(errno));
+        if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+            close(fd);
+            return std::nullopt;
+        }
+        return RunLock(fd);
+    }
+    RunLock(RunLock&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+    RunLock& operator=(RunLock&&) = delete;
+    ~RunLock() {
+        if (fd_ >= 0) close(fd_);
+    }
+    int fd() const { return fd_; }
+    // For people looking at a stuck directory: who holds it.
+    void note_holder(pid_t pid) const {
+        const std::string text = std::to_string(pid) + "\n";
+        if (ftruncate(fd_, 0) == 0) (void)!pwrite(fd_, text.data(), text.size(), 0);
+    }
+
+private:
+    explicit RunLock(int fd) : fd_(fd) {}
+    int fd_;
+};
+
+enum class Ending { done, failed, lost, stopped };
+
+// What one worker is doing, for the display.
+struct Slot {
+    bool busy = false;
+    std::vector<db::Task> tasks;  // one, or the members of a batch
+    int device = -1;
+    SteadyClock::time_point since{};
+};
+
+class Runner {
+public:
+    Runner(const RunnerOptions& options, std::ostream& display)
+        : options_(options), display_(display), slots_(static_cast<std::size_t>(options.workers)) {
+        claims_left_.store(options.max_tasks > 0 ? options.max_tasks : std::numeric_limits<int>::max());
+        live_ = options.display == RunnerOptions::Display::live ||
+                (options.display == RunnerOptions::Display::automatic && isatty(STDERR_FILENO));
+        quiet_ = options.display == RunnerOptions::Display::none;
+    }
+
+    RunnerReport run();
+
+private:
+    // Tasks of dead workers go back to pending: on this host at once, elsewhere once their
+    // heartbeat is stale.
+    std::size_t recover(db::CampaignDb& db);
+
+    void post(std::string message) {
+        {
+            std::lock_guard lock(mutex_);
+            messages_.push_back(std::move(message));
+        }
+        wake_.notify_all();
+    }
+
+    void worker_main(int index);
+
+    // A busy database is no reason to stop: that question is asked again.
+    static bool nothing_left_to_wait_for(db::CampaignDb& db);
+
+    Ending run_task_safely(db::CampaignDb& db, const std::string& worker, int index,
+                           const std::vector<db::Task>& tasks);
+
+    void count_ending(Ending ending) {
+        std::lock_guard lock(mutex_);
+        if (ending == Ending::done) ++report_.completed;
+        if (ending == Ending::failed) ++report_.failed_attempts;
+    }
+
+    // One unit of the --max-tasks budget; false when it is spent.
+    bool take_claim() {
+        if (claims_left_.fetch_sub(1) > 0) return true;
+        claims_left_.fetch_add(1);
+        return false;
+    }
+
+    // ---- Batches (runner_batch.cpp) ---------------------------------------------------------
+
+    std::int64_t resume_step(const std::string& id) const { return campaign::resume_step(options_.campaign_dir, id); }
+
+    // `first` and, with batch_size > 1, more pending tasks that can run in the same process.
+    std::vector<db::Task> claim_batch_mates(db::CampaignDb& db, const std::string& worker, const db::Task& first);
+
+    // Runs the tasks as one batched `silo simulate --batch` process. Each finished member is
+    // analysed and recorded as soon as its result.json appears, while the others go on.
+    Ending run_batch(db::CampaignDb& db, const std::string& worker, int index, std::vector<db::Task> tasks);
+
+    // ---- One task (runner_task.cpp) ---------------------------------------------------------
+
+    int device_of(int index) const {
+        if (options_.devices.empty()) return -1;
+        return options_.devices[static_cast<std::size_t>(index) % options_.devices.size()];
+    }
+
+    // Heartbeat; false when the task was taken away from this worker (requeued as stale).
+    // A busy database is not a lost task: the next beat tries again.
+    bool beat(db::CampaignDb& db, const std::string& task_id, const std::string& worker);
+
+    enum class Wait { ended, lost, stopped, timed_out };
+
+    // Calls `ready` every 100 ms, heartbeating, until it returns true, the task is lost, the
+    // runner stops, or `limit` passes.
+    // With `stoppable` false a stop request is ignored (work that only needs finishing).
+    template <class Ready>
+    Wait wait_heartbeating(db::CampaignDb& db, const db::Task& task, const std::string& worker,
+                           Ready ready, std::optional<SteadyClock::duration> limit = std::nullopt,
+                           bool stoppable = true) {
+        const auto start = SteadyClock::now();
+        auto next_beat = start + options_.heartbeat_interval;
+        for (;;) {
+            if (ready()) return Wait::ended;
+            if (stoppable && g_stop) return Wait::stopped;
+            const auto now = SteadyClock::now();
+            if (limit && now - start > *limit) return Wait::timed_out;
+            if (now >= next_beat) {
+                if (!beat(db, task.id, worker)) return Wait::lost;
+                next_beat = now + options_.heartbeat_interval;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+    }
+
+    // Fake devices (SILO_FAKE_GPUS) exist only for the assignment: their runs use the CPU.
+    std::string child_backend() const { return options_.fake_devices ? "cpu" : options_.backend; }
+
+    // What every child gets after its run(s): resume, quiet, threads, backend, device.
+    void append_common_args(std::vector<std::string>& args, int index) const;
+
+    // Run from DIR/tasks (layout.hpp).
+    std::vector<std::string> simulate_args(int index, const std::string& id) const;
+
+    Ending run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task);
+
+    // A finished run's analysis, recorded: its results and the state done in one transaction,
+    // or a failed attempt if the analysis threw. A finished run never resumes: its checkpoints go.
+    Ending record_analysis(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                           const fs::path& task_dir, std::future<db::TaskOutput>& analysis);
+
+    Ending record_failure(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                          const fs::path& task_dir, const std::string& reason);
+
+    // ---- Display (runner_supervisor.cpp) ----------------------------------------------------
+
+    std::string slot_line(int index, const Slot& slot, const db::Task& task) const;
+
+    std::vector<std::string> board(const db::StateCounts& c);
+
+    void supervise(db::CampaignDb& db);
+
+    const RunnerOptions& options_;
+    std::ostream& display_;
+    bool live_ = false, quiet_ = false;
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    std::deque<std::string> messages_;
+    std::vector<Slot> slots_;
+    int active_workers_ = 0;
+    std::atomic<int> claims_left_{0};
+    RunnerReport report_;
+    SteadyClock::time_point started_{};
+};
+
+}  // namespace silo::campaign::runner_internal

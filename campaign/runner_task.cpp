@@ -1,0 +1,209 @@
+// One task's `silo simulate` child: its directory lock, its arguments, the wait with a
+// heartbeat, resuming or starting afresh, and the record of its result or failure.
+#include <sys/wait.h>
+
+#include <csignal>
+#include <cstdio>
+#include <sstream>
+
+#include "campaign/campaign_dir.hpp"
+#include "campaign/campaign_file.hpp"
+#include "campaign/child_process.hpp"
+#include "campaign/format.hpp"
+#include "campaign/layout.hpp"
+#include "campaign/recovery.hpp"
+#include "campaign/run_analysis.hpp"
+#include "campaign/runner_internal.hpp"
+#include "engine/io/json_file.hpp"
+
+namespace silo::campaign::runner_internal {
+using nlohmann::json;
+
+namespace {
+
+std::string describe_result(const db::Task& task, const db::TaskOutput& out) {
+    const db::ResultRecord& r = out.result;
+    std::ostringstream s;
+    s << "done   " << task_label(task) << " (" << task.id << ")";
+    if (task.kind == db::TaskKind::fill) {
+        const json& run = r.json.value("run", json::object());
+        if (run.contains("packing_fraction"))
+            s << ": packing fraction " << run["packing_fraction"].get<double>() << ", column "
+              << 100 * run.value("column_height", 0.0) << " cm";
+        return s.str();
+    }
+    char q[96];
+    if (r.q_kg_s)
+        std::snprintf(q, sizeof q, ": Q = %.2f +- %.2f g/s", 1e3 * *r.q_kg_s, 1e3 * r.q_err_kg_s.value_or(0));
+    else
+        std::snprintf(q, sizeof q, ": no flow rate");
+    s << q << ", " << r.classification.value_or("?") << ", " << r.exits.value_or(0) << " out";
+    return s.str();
+}
+
+}  // namespace
+
+bool Runner::beat(db::CampaignDb& db, const std::string& task_id, const std::string& worker) {
+    try {
+        return db.heartbeat(task_id, worker);
+    } catch (const db::SqliteError& e) {
+        post(std::string("warning: heartbeat failed, will retry: ") + e.what());
+        return true;
+    }
+}
+
+void Runner::append_common_args(std::vector<std::string>& args, int index) const {
+    for (const std::string a : {"--resume", "--quiet", "--threads"}) args.push_back(a);
+    args.push_back(std::to_string(options_.threads_per_task));
+    args.push_back("--backend");
+    args.push_back(child_backend());
+    if (const int device = device_of(index); device >= 0) {
+        args.push_back("--device");
+        args.push_back(std::to_string(device));
+    }
+}
+
+std::vector<std::string> Runner::simulate_args(int index, const std::string& id) const {
+    std::vector<std::string> args = {"simulate", layout::config_from_tasks_root(id), "--out",
+                                     layout::run_dir_from_tasks_root(id)};
+    append_common_args(args, index);
+    return args;
+}
+
+Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
+    const fs::path task_dir = layout::task_dir(options_.campaign_dir, task.id);
+    const fs::path run = layout::run_dir(task_dir);
+    const fs::path log = layout::task_log(task_dir);
+    fs::create_directories(task_dir);
+
+    std::optional<RunLock> lock;
+    const Wait locked = wait_heartbeating(
+        db, task, worker,
+        [&] {
+            if (auto acquired = RunLock::try_acquire(layout::task_lock(task_dir))) lock.emplace(std::move(*acquired));
+            return lock.has_value();
+        },
+        options_.stale_after);
+    if (locked == Wait::lost) return Ending::lost;
+    if (locked == Wait::stopped) return Ending::stopped;
+    if (locked == Wait::timed_out)
+        return record_failure(db, worker, task, task_dir,
+                              "the run directory is still locked by another process (pid in " +
+                                  layout::task_lock(task_dir).string() + ")");
+
+    write_json_atomically(layout::task_config(task_dir), simulate_config_of(task));
+    // A result.json already there: an earlier worker finished the run and died before
+    // recording it. The run is not repeated, only analysed.
+    std::optional<json> result = read_json_file(run / "result.json");
+    std::string failure;
+    for (int start = 0; !result && start < 2; ++start) {
+        const bool resuming = fs::exists(run);
+        const auto args = simulate_args(index, task.id);
+        std::string command = options_.simulate_executable;
+        for (const auto& a : args) command += " " + a;
+        append_line(log, "== " + utc_now() + " attempt " + std::to_string(task.attempts) + " by " + worker +
+                             (resuming ? ", resuming" : "") + ": " + command);
+        ChildProcess child = ChildProcess::spawn(
+            {options_.simulate_executable, args, layout::tasks_root(options_.campaign_dir), log, {lock->fd()}});
+        lock->note_holder(child.pid());
+        try {
+            const int device = device_of(index);
+            db.log_event("started",
+                         "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
+                             (device >= 0 ? ", device " + std::to_string(device) : std::string()) +
+                             (resuming ? ", resuming" : ""),
+                         task.id, worker);
+        } catch (const db::SqliteError&) {
+            // Only the history misses a line; the run goes on.
+        }
+        std::optional<int> status;
+        const Wait waited = wait_heartbeating(db, task, worker, [&] { return (status = child.poll()).has_value(); });
+        if (waited == Wait::lost) {
+            child.kill(SIGKILL);
+            child.wait();
+            post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; stopped here");
+            return Ending::lost;
+        }
+        if (waited == Wait::stopped) {
+            // The child checkpoints on SIGTERM at the end of its current chunk; give it time.
+            child.terminate(kStopGraceMs);
+            return Ending::stopped;
+        }
+        if (WIFSIGNALED(*status)) {
+            // A Ctrl-C reaches the runner and its children together; give the handler a
+            // moment so that an interruption is not recorded as a failure.
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));
+            if (g_stop) return Ending::stopped;
+        }
+        result = read_json_file(run / "result.json");
+        if (result) break;
+        if (WIFEXITED(*status) && WEXITSTATUS(*status) == kSimulateInterrupted) {
+            // It checkpointed on a SIGTERM that came from outside (the runner's own stop
+            // was handled above, but the signal may reach both at once).
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));
+            if (g_stop) return Ending::stopped;
+            requeue_tasks_of_worker(db, worker, stop_note());
+            post("note   " + task_label(task) + " (" + task.id + "): interrupted by a signal; requeued");
+            return Ending::lost;
+        }
+        const std::string why = describe_wait_status(*status) + ": " + last_error_line(log);
+        if (resuming && start == 0 && WIFEXITED(*status) && WEXITSTATUS(*status) == 2) {
+            // It could not continue from its checkpoint (say, run.h5 damaged by a kill in
+            // the middle of a write). Starting over gives the same result, only later.
+            archive_run(task_dir, "unresumable");
+            db.log_event("resume_failed", why + "; starting the run afresh", task.id, worker);
+            post("note   " + task_label(task) + " (" + task.id + "): could not resume (" + why +
+                 "); starting afresh");
+            continue;
+        }
+        failure = why;
+    }
+    if (result && result->value("status", "") == "failed")
+        failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
+    if (!failure.empty()) return record_failure(db, worker, task, task_dir, failure);
+
+    // The analysis of a large run (coarse graining its snapshots, hashing its files) can take
+    // minutes: it runs beside the heartbeat, or the task would look dead meanwhile.
+    auto analysis = std::async(std::launch::async, [&] {
+        return analyse_finished_run(task, options_.campaign_dir, *result);
+    });
+    // A stop request waits for it: the run is finished, only its record is missing.
+    const Wait analysed = wait_heartbeating(
+        db, task, worker,
+        [&] { return analysis.wait_for(std::chrono::seconds(0)) == std::future_status::ready; },
+        std::nullopt, /*stoppable=*/false);
+    analysis.wait();  // cannot be cancelled; it only reads
+    if (analysed == Wait::lost) return Ending::lost;
+    return record_analysis(db, worker, task, task_dir, analysis);
+}
+
+Ending Runner::record_analysis(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                               const fs::path& task_dir, std::future<db::TaskOutput>& analysis) {
+    db::TaskOutput output;
+    try {
+        output = analysis.get();
+    } catch (const std::exception& e) {
+        return record_failure(db, worker, task, task_dir, std::string("analysis failed: ") + e.what());
+    }
+    if (!db.complete(task.id, worker, output)) {
+        post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; result dropped");
+        return Ending::lost;
+    }
+    std::error_code ignored;
+    fs::remove_all(layout::run_dir(task_dir) / "checkpoints", ignored);
+    post(describe_result(task, output));
+    return Ending::done;
+}
+
+Ending Runner::record_failure(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                              const fs::path& task_dir, const std::string& reason) {
+    archive_run(task_dir, "failed");
+    const auto state = db.fail(task.id, worker, reason);
+    if (!state) return Ending::lost;
+    post(std::string(*state == db::TaskState::failed ? "FAILED " : "failed ") + task_label(task) + " (" +
+         task.id + "), attempt " + std::to_string(task.attempts) + " of " + std::to_string(task.max_attempts) +
+         (*state == db::TaskState::failed ? ", giving up" : ", will retry") + ": " + reason);
+    return Ending::failed;
+}
+
+}  // namespace silo::campaign::runner_internal
