@@ -5,6 +5,9 @@ add_library(silo_db STATIC
   timestamp.cpp
   sha256.cpp
   campaign_db.cpp
+  campaign_db_export.cpp
+  campaign_db_queries.cpp
+  campaign_db_tasks.cpp
 )
 target_include_directories(silo_db PUBLIC ${PROJECT_SOURCE_DIR})
 # SHA-256 from OpenSSL's libcrypto (Debian: libssl-dev).
