@@ -2,6 +2,8 @@
 # status and recovery. docs/campaign.md.
 add_library(silo_campaign STATIC
   campaign_file.cpp
+  campaign_file_pieces.cpp
+  campaign_file_runs.cpp
   campaign_pack.cpp
   batching.cpp
   campaign_dir.cpp

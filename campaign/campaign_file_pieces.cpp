@@ -1,0 +1,298 @@
+// Reading the parts of a campaign file: number and seed lists, matrices, run-config fragments
+// (and what the campaign reserves in them), shape labels, analysis options; the wording of
+// their messages.
+#include <charconv>
+#include <cmath>
+#include <functional>
+
+#include "campaign/campaign_file_internal.hpp"
+#include "engine/core/config.hpp"
+#include "engine/core/names.hpp"
+
+namespace silo::campaign::campaign_file_internal {
+
+std::string quoted(const std::string& field) { return "'" + printable(field, 200) + "'"; }
+
+std::string shown(const json& v) {
+    return printable(v.dump(-1, ' ', true, json::error_handler_t::replace), 120);
+}
+
+std::string number_text(double value) {
+    char text[32];
+    const auto [end, ec] = std::to_chars(text, text + sizeof text, value);
+    return ec == std::errc() ? std::string(text, end) : std::string("?");
+}
+
+namespace {
+
+std::string join(const std::vector<std::string>& items) {
+    std::string out;
+    for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
+    return out;
+}
+
+
+}  // namespace
+
+bool check_object(const json& j, const std::string& field, const std::vector<std::string>& allowed,
+                  Problems& problems) {
+    if (!j.is_object()) {
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) + ": must be a JSON object");
+        return false;
+    }
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        bool known = false;
+        for (const auto& key : allowed) known = known || key == it.key();
+        if (!known)
+            problems.add("campaign: unknown key " +
+                         quoted(field.empty() ? it.key() : field + "." + it.key()) +
+                         " (allowed here: " + join(allowed) + ")");
+    }
+    return true;
+}
+
+std::string child(const std::string& parent, const std::string& key) {
+    return parent.empty() ? key : parent + "." + key;
+}
+
+// ---- Reading the pieces -------------------------------------------------------------------------
+
+namespace {
+
+NumberList read_number_list(const json& j, const std::string& field, double minimum,
+                            bool minimum_allowed, const std::string& unit, Problems& problems) {
+    NumberList list{{}, field};
+    if (!j.is_array() || j.empty()) {
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) +
+                     ": must be a non-empty array of numbers (" + unit + ")");
+        return list;
+    }
+    for (std::size_t k = 0; k < j.size(); ++k) {
+        const std::string item = field + "[" + std::to_string(k) + "]";
+        const json& v = j[k];
+        if (!v.is_number()) {
+            problems.add("campaign: " + quoted(item) + " = " + shown(v) + ": must be a number (" +
+                         unit + ")");
+            continue;
+        }
+        const double x = v.get<double>();
+        if (!std::isfinite(x) || x < minimum || (!minimum_allowed && x == minimum)) {
+            problems.add("campaign: " + quoted(item) + " = " + shown(v) + ": must be " +
+                         (minimum_allowed ? ">= " : "> ") + number_text(minimum) + " (" + unit + ")");
+            continue;
+        }
+        for (std::size_t e = 0; e < list.values.size(); ++e)
+            if (list.values[e] == x)
+                problems.add("campaign: " + quoted(item) + " = " + shown(v) +
+                             ": appears twice in " + quoted(field) + " (a duplicate run)");
+        list.values.push_back(x);
+    }
+    return list;
+}
+
+SeedList read_seed_list(const json& j, const std::string& field, Problems& problems) {
+    SeedList list{{}, field};
+    if (!j.is_array() || j.empty()) {
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) +
+                     ": must be a non-empty array of non-negative integers");
+        return list;
+    }
+    for (std::size_t k = 0; k < j.size(); ++k) {
+        const std::string item = field + "[" + std::to_string(k) + "]";
+        if (!j[k].is_number_unsigned() || j[k].get<std::uint64_t>() > kMaxSeed) {
+            problems.add("campaign: " + quoted(item) + " = " + shown(j[k]) +
+                         ": must be an integer in [0, " + std::to_string(kMaxSeed) + "]");
+            continue;
+        }
+        const auto seed = j[k].get<std::uint64_t>();
+        for (auto s : list.values)
+            if (s == seed)
+                problems.add("campaign: " + quoted(item) + " = " + shown(j[k]) +
+                             ": appears twice in " + quoted(field) + " (a duplicate run)");
+        list.values.push_back(seed);
+    }
+    return list;
+}
+
+// Run parameters the campaign sets itself; a fragment that sets them would be overridden
+// silently, so it is an error instead.
+struct Reserved {
+    const char* path;
+    const char* why;
+};
+constexpr Reserved kReserved[] = {
+    {"name", "the campaign names every run after its task"},
+    {"protocol", "the campaign makes one fill per shape and seed and one discharge per D and f"},
+    {"seed", "seeds come from 'matrix.seeds'"},
+    {"silo.orifice_diameter", "orifice diameters come from 'matrix.orifice_mm'"},
+    {"silo.rotation_hz", "rotation frequencies come from 'matrix.rotation_hz'"},
+    {"discharge.initial_state", "a discharge starts from the final state of its fill"},
+};
+
+}  // namespace
+
+Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallback,
+                   Problems& problems) {
+    Matrix m;
+    if (fallback) m = *fallback;
+    if (!check_object(j, field, {"orifice_mm", "rotation_hz", "seeds"}, problems)) return m;
+    auto need = [&](const char* key) {
+        if (fallback || j.contains(key)) return true;
+        problems.add("campaign: " + quoted(child(field, key)) + " is required");
+        return false;
+    };
+    if (need("orifice_mm") && j.contains("orifice_mm"))
+        m.orifice_mm = read_number_list(j["orifice_mm"], child(field, "orifice_mm"), 0.0, false,
+                                        "orifice diameters in mm", problems);
+    if (need("rotation_hz") && j.contains("rotation_hz"))
+        m.rotation_hz = read_number_list(j["rotation_hz"], child(field, "rotation_hz"), 0.0, true,
+                                         "bottom rotation frequencies in Hz", problems);
+    if (need("seeds") && j.contains("seeds"))
+        m.seeds = read_seed_list(j["seeds"], child(field, "seeds"), problems);
+    return m;
+}
+
+const json* find_path(const json& j, const std::string& dotted) {
+    const json* node = &j;
+    std::size_t begin = 0;
+    while (true) {
+        const std::size_t dot = dotted.find('.', begin);
+        const std::string key = dotted.substr(begin, dot == std::string::npos ? dotted.npos : dot - begin);
+        if (!node->is_object()) return nullptr;
+        auto it = node->find(key);
+        if (it == node->end()) return nullptr;
+        node = &*it;
+        if (dot == std::string::npos) return node;
+        begin = dot + 1;
+    }
+}
+
+
+void check_fragment(const json& j, const std::string& field, bool kind_specific, Problems& problems) {
+    if (!j.is_object()) {
+        problems.add("campaign: " + quoted(field) + " = " + shown(j) +
+                     ": must be a JSON object of run parameters (see docs/campaign.md)");
+        return;
+    }
+    for (const Reserved& r : kReserved)
+        if (find_path(j, r.path))
+            problems.add("campaign: " + quoted(child(field, r.path)) + " must not be set: " + r.why);
+    if (kind_specific) {
+        // A discharge continues its fill's packing: the particles and the silo must be the same.
+        if (j.contains("particles"))
+            problems.add("campaign: " + quoted(child(field, "particles")) +
+                         " must not be set here: a fill and its discharges share their particles; "
+                         "set them in 'base' or in the shape");
+        if (find_path(j, "silo.diameter"))
+            problems.add("campaign: " + quoted(child(field, "silo.diameter")) +
+                         " must not be set here: a fill and its discharges share their silo; "
+                         "set it in 'base' or in the shape's 'base'");
+    }
+}
+
+constexpr std::size_t kMaxShapeLabel = 40;
+bool valid_label(const std::string& label) {
+    return label.size() <= kMaxShapeLabel && !name_problem(label, NameRule::component);
+}
+
+AnalysisOptions read_analysis(const json& j, Problems& problems) {
+    AnalysisOptions a;
+    if (!check_object(j, "analysis", {"flow_rate", "orifice", "fields"}, problems)) return a;
+    auto number = [&](const json& obj, const std::string& field, const char* key, double& out,
+                      const std::function<bool(double)>& ok, const char* allowed) {
+        if (!obj.contains(key)) return;
+        const json& v = obj[key];
+        if (!v.is_number() || !ok(v.get<double>()))
+            problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) + ": " + allowed);
+        else
+            out = v.get<double>();
+    };
+    auto integer = [&](const json& obj, const std::string& field, const char* key, auto& out,
+                       long long minimum) {
+        if (!obj.contains(key)) return;
+        const json& v = obj[key];
+        if (!v.is_number_integer() || v.get<long long>() < minimum)
+            problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) +
+                         ": must be an integer >= " + std::to_string(minimum));
+        else
+            out = static_cast<std::remove_reference_t<decltype(out)>>(v.get<long long>());
+    };
+    if (j.contains("flow_rate")) {
+        const json& f = j["flow_rate"];
+        const std::string field = "analysis.flow_rate";
+        if (check_object(f, field,
+                         {"clog_gap_threshold", "start_mass_fraction", "end_mass_fraction",
+                          "min_start_time", "max_end_time", "blocks", "min_exits"},
+                         problems)) {
+            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+            auto fraction = [](double x) { return x >= 0 && x <= 1; };
+            auto non_negative = [](double x) { return x >= 0 && std::isfinite(x); };
+            number(f, field, "clog_gap_threshold", a.flow_rate.clog_gap_threshold, positive, "must be > 0 (s)");
+            number(f, field, "start_mass_fraction", a.flow_rate.start_mass_fraction, fraction, "must be in [0, 1]");
+            number(f, field, "end_mass_fraction", a.flow_rate.end_mass_fraction, fraction, "must be in [0, 1]");
+            number(f, field, "min_start_time", a.flow_rate.min_start_time, non_negative, "must be >= 0 (s)");
+            number(f, field, "max_end_time", a.flow_rate.max_end_time, positive, "must be > 0 (s)");
+            integer(f, field, "blocks", a.flow_rate.blocks, 2);
+            integer(f, field, "min_exits", a.flow_rate.min_exits, 1);
+            if (a.flow_rate.start_mass_fraction >= a.flow_rate.end_mass_fraction)
+                problems.add("campaign: 'analysis.flow_rate.start_mass_fraction' = " +
+                             number_text(a.flow_rate.start_mass_fraction) +
+                             ": must be below 'analysis.flow_rate.end_mass_fraction' = " +
+                             number_text(a.flow_rate.end_mass_fraction));
+        }
+    }
+    if (j.contains("orifice")) {
+        const json& o = j["orifice"];
+        const std::string field = "analysis.orifice";
+        if (check_object(o, field, {"enabled", "height", "aeff_bins", "aeff_z_over_d_max"}, problems)) {
+            if (o.contains("enabled")) {
+                if (!o["enabled"].is_boolean())
+                    problems.add("campaign: 'analysis.orifice.enabled' = " + shown(o["enabled"]) +
+                                 ": must be true or false");
+                else
+                    a.orifice.enabled = o["enabled"].get<bool>();
+            }
+            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+            number(o, field, "height", a.orifice.height, positive, "must be > 0 (m)");
+            number(o, field, "aeff_z_over_d_max", a.orifice.aeff_z_over_d_max, positive, "must be > 0");
+            integer(o, field, "aeff_bins", a.orifice.aeff_bins, 1);
+        }
+    }
+    if (j.contains("fields")) {
+        const json& f = j["fields"];
+        const std::string field = "analysis.fields";
+        if (check_object(f, field, {"enabled", "frames", "times", "half_width", "nr", "nz"}, problems)) {
+            if (f.contains("enabled")) {
+                if (!f["enabled"].is_boolean())
+                    problems.add("campaign: 'analysis.fields.enabled' = " + shown(f["enabled"]) +
+                                 ": must be true or false");
+                else
+                    a.fields.enabled = f["enabled"].get<bool>();
+            }
+            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+            number(f, field, "half_width", a.fields.half_width, positive, "must be > 0 (s)");
+            integer(f, field, "frames", a.fields.frames, 1);
+            if (f.contains("times")) {
+                // The paper's instants (e.g. 0.5, 2, 4 s), the same for every run of the campaign.
+                const json& t = f["times"];
+                bool ok = t.is_array() && !t.empty() && t.size() <= 50;
+                std::vector<double> times;
+                for (std::size_t k = 0; ok && k < t.size(); ++k) {
+                    ok = t[k].is_number() && std::isfinite(t[k].get<double>()) && t[k].get<double>() >= 0 &&
+                         (k == 0 || t[k].get<double>() > times.back());
+                    if (ok) times.push_back(t[k].get<double>());
+                }
+                if (ok)
+                    a.fields.times = times;
+                else
+                    problems.add("campaign: 'analysis.fields.times' = " + shown(t) +
+                                 ": must be an increasing list of 1 to 50 times >= 0 (s since the discharge started)");
+            }
+            integer(f, field, "nr", a.fields.nr, 2);
+            integer(f, field, "nz", a.fields.nz, 2);
+        }
+    }
+    return a;
+}
+
+}  // namespace silo::campaign::campaign_file_internal
