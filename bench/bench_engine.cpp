@@ -12,7 +12,7 @@
 // Options: --shape sphere|rod|both, --aspect L/d, --n N, --steps timed steps, --warmup steps,
 // --repeat (best of), --threads 1,2, --dt (timed runs; paper 1e-6), --settle-dt (the fill, up
 // to a tenth of the contact time), --settle-threads, --state FILE (one shape) or
-// --state-dir DIR (cache), --no-profile.
+// --state-dir DIR (cache), --no-profile, --no-reference.
 // The machine is shared: the JSON records the load average before and after, and each timing
 // is the best of --repeat runs (the median is given too). With more runnable threads than
 // cores, OpenMP's spinning barriers make 2-thread numbers collapse (OMP_WAIT_POLICY=passive
@@ -25,11 +25,16 @@
 //     in the paper silo, or the cached final state of an earlier fill;
 //  2. `Backend::advance` of --steps steps of the closed silo (no orifice, bottom at rest) at
 //     dt = 1e-6 for each thread count: particle-steps/s, per core, steps/s, neighbour rebuilds;
+//     each repetition followed by the same steps of the reference stepper
+//     (engine/cpu/reference_stepper.hpp: the shared kernels in one loop each, the backend's loops
+//     before its one-pass step), so that the baseline is timed alternately in the same process
+//     under the same load (speedup_over_reference), and the two final states compared bit for bit
+//     (same_bits_as_reference);
 //  3. a profile: the same steps run by calling the step kernels of engine/core/step_kernels.hpp
-//     and engine/core/neighbor_kernels.hpp directly, in the same loops as the CPU backend,
+//     and engine/core/neighbor_kernels.hpp directly, in the reference stepper's loops,
 //     with a clock around each phase (begin_step, the rebuild's binning / half lists / reverse
 //     lists, contact_forces' pair slots and walls, finish_step). Its final state is compared bit
-//     for bit with the backend's, so the breakdown is of exactly the work the backend does.
+//     for bit with the backend's: the breakdown is of the same arithmetic, in the former loops.
 // Targets (issue 2): spheres >= 1e7 particle-steps/s per core, L/d = 3.3 rods >= 2e6.
 #include <omp.h>
 #include <time.h>
