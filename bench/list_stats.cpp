@@ -15,7 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/core/state_view.hpp"
-#include "engine/cuda/gpu_step.hpp"
+#include "engine/core/step_kernels.hpp"
 #include "engine/io/checkpoint.hpp"
 #include "engine/physics/particle_contact.hpp"
 #include "engine/physics/walls.hpp"

@@ -4,7 +4,8 @@
 //   cmake --build build --target cg_speed && build/analysis/cg_speed
 // or, without CMake, from the repository root:
 //   g++ -std=c++20 -O2 -fopenmp -I. -I/usr/include/eigen3 analysis/tools/cg_speed.cpp
-//       analysis/coarse_graining.cpp -o /tmp/cg_speed && /tmp/cg_speed
+//       analysis/coarse_graining.cpp analysis/cg_kernel.cpp analysis/cg_fields.cpp analysis/cg_reference.cpp
+//       -o /tmp/cg_speed && /tmp/cg_speed
 
 #include "analysis/coarse_graining.hpp"
 

@@ -68,18 +68,25 @@ struct Diagnostics {
     std::int64_t rebuilds = 0;
 };
 
-inline Diagnostics combine(const std::vector<Diagnostics>& runs) {
+// The sum of two partial diagnostics (counts and energies added, largest values kept), the step
+// of every reduction: the CPU's blocks, the GPU's tree, the runs of a batch.
+SILO_HD void add_diagnostics(Diagnostics& a, const Diagnostics& b) {
+    a.kinetic_translational += b.kinetic_translational;
+    a.kinetic_rotational += b.kinetic_rotational;
+    a.max_overlap = larger(a.max_overlap, b.max_overlap);
+    a.max_overlap_ratio = larger(a.max_overlap_ratio, b.max_overlap_ratio);
+    a.max_height = larger(a.max_height, b.max_height);
+    a.active += b.active;
+    a.exited += b.exited;
+    a.pair_contacts += b.pair_contacts;
+    a.finite = a.finite && b.finite;
+}
+
+// Diagnostics of several parts in order; the rebuild count is the last part's (one counter).
+inline Diagnostics combine(const std::vector<Diagnostics>& parts) {
     Diagnostics t;
-    for (const Diagnostics& d : runs) {
-        t.kinetic_translational += d.kinetic_translational;
-        t.kinetic_rotational += d.kinetic_rotational;
-        t.max_overlap = d.max_overlap > t.max_overlap ? d.max_overlap : t.max_overlap;
-        t.max_overlap_ratio = d.max_overlap_ratio > t.max_overlap_ratio ? d.max_overlap_ratio : t.max_overlap_ratio;
-        t.max_height = d.max_height > t.max_height ? d.max_height : t.max_height;
-        t.active += d.active;
-        t.exited += d.exited;
-        t.pair_contacts += d.pair_contacts;
-        t.finite = t.finite && d.finite;
+    for (const Diagnostics& d : parts) {
+        add_diagnostics(t, d);
         t.rebuilds = d.rebuilds;
     }
     return t;

@@ -190,7 +190,22 @@ SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
 // than skin / 2 since the last build (the squared limit of displacement2).
 SILO_HD double rebuild_limit2(double skin) { return 0.25 * skin * skin; }
 
-// All wall slots of particle i, in slot order (the CPU backend). Particles beyond every wall (most
+// Both backends list, at each neighbour-list build, the wall slots a particle can touch before the
+// next build, and compute only those. How far a point of a particle may be from where it was at
+// a listing while the list is used: ends move at most skin / 2 from the lists' reference (rebuild_limit2), and a build that
+// is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
+// for rounding: a wall slot is left out only if no step before the next build can touch.
+SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
+
+// Whether wall slot k of particle i is listed at a list build (`margin`: wall_list_margin).
+SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
+    if (!is_active_particle(p, i)) return false;
+    const RunParams& rp = runs[p.run[i]];
+    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), k, margin);
+}
+
+// All wall slots of particle i, in slot order (the shared kernels in plain loops: the reference
+// the backends are checked against). Particles beyond every wall (most
 // of a packing) skip the geometry: no contact and no history, as each slot would find. Inactive
 // ones skip it too: no contact, histories kept (what wall_slot_force gives them).
 SILO_HD void wall_forces(const ParticleView& p, const RunParams* runs, int i, double dt) {

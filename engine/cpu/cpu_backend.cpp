@@ -9,6 +9,7 @@
 
 #include "engine/core/backend.hpp"
 #include "engine/core/contact_collection.hpp"
+#include "engine/core/diagnostics_sum.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cpu/cpu_step.hpp"
@@ -21,27 +22,17 @@ namespace {
 
 // Sums over fixed blocks of particles [first, end), then over the blocks in order: the same bits
 // for any thread count, and for a run alone or inside a batch.
-Diagnostics reduce_diagnostics(const SimState& s, const std::vector<double>& max_overlap,
-                               const std::vector<PairResult>& pairs, int first, int end) {
+Diagnostics reduce_diagnostics(const ParticleView& p, const SimState& s, const std::vector<PairResult>& pairs,
+                               int first, int end) {
     constexpr int kBlock = 4096;
     std::vector<Diagnostics> blocks;
     for (int b0 = first; b0 < end; b0 += kBlock) {
         Diagnostics d;
         for (int i = b0; i < std::min(end, b0 + kBlock); ++i) {
-            if (s.exit_step[i] >= 0) ++d.exited;
-            if (!(s.status[i] & kActive)) continue;
-            const RunParams& rp = s.runs[s.run[i]];
-            ++d.active;
-            d.kinetic_translational += 0.5 * rp.shape.mass * norm2(s.v[i]);
-            d.kinetic_rotational += rotational_energy(s.axis[i], s.L[i], inertia_of(rp));
-            d.max_overlap = std::max(d.max_overlap, max_overlap[i]);
-            d.max_overlap_ratio = std::max(d.max_overlap_ratio, max_overlap[i] / (2.0 * rp.shape.radius));
-            d.max_height = std::max(d.max_height, s.x[i].z);
-            const double sum = s.x[i].x + s.x[i].y + s.x[i].z + s.v[i].x + s.v[i].y + s.v[i].z +
-                               s.L[i].x + s.L[i].y + s.L[i].z;
-            if (!std::isfinite(sum)) d.finite = false;
+            int touching = 0;
             if (!pairs.empty())
-                for (int k = 0; k < s.count[i]; ++k) d.pair_contacts += pairs[i * s.capacity + k].overlap > 0.0;
+                for (int k = 0; k < s.count[i]; ++k) touching += pairs[i * s.capacity + k].overlap > 0.0;
+            add_particle_diagnostics(d, p, s.runs.data(), i, touching);
         }
         blocks.push_back(d);
     }
@@ -91,7 +82,7 @@ public:
         const std::vector<int> bounds = run_boundaries(s_);
         std::vector<Diagnostics> out;
         for (std::size_t k = 0; k + 1 < bounds.size(); ++k)
-            out.push_back(reduce_diagnostics(s_, max_overlap_, pairs_, bounds[k], bounds[k + 1]));
+            out.push_back(reduce_diagnostics(particle_view(), s_, pairs_, bounds[k], bounds[k + 1]));
         return out;
     }
 

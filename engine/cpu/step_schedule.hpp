@@ -13,11 +13,6 @@
 
 namespace silo {
 
-// How far a point of a particle may move from where it was at a listing while the lists are used:
-// ends move at most skin / 2 from the lists' reference before a rebuild, and a listing that is not
-// at a rebuild (an upload) finds them up to skin / 2 from it already. Twice that, for rounding.
-inline double cpu_wall_margin(double skin) { return 2.0 * skin; }
-
 class StepSchedule {
 public:
     // Lists from the particles `p` and lists `nb` for `chunks` threads.
@@ -47,7 +42,7 @@ public:
 
 private:
     void list_walls(const ParticleView& p, const RunParams* runs, double skin) {
-        const double margin = cpu_wall_margin(skin);
+        const double margin = wall_list_margin(skin);
         wall_listed_.assign(p.n, 0u);
         for (int i = 0; i < p.n; ++i) {
             if (!is_active_particle(p, i)) continue;

@@ -15,8 +15,11 @@ __global__ void k_diagnostics(ParticleView p, NeighborView nb, const RunParams* 
     __shared__ alignas(Diagnostics) unsigned char storage[kDiagnosticsThreads * sizeof(Diagnostics)];
     Diagnostics* sh = reinterpret_cast<Diagnostics*>(storage);
     Diagnostics d;
-    for (int i = bounds[blockIdx.x] + threadIdx.x; i < bounds[blockIdx.x + 1]; i += blockDim.x)
-        add_particle_diagnostics(d, p, nb, runs, i);
+    for (int i = bounds[blockIdx.x] + threadIdx.x; i < bounds[blockIdx.x + 1]; i += blockDim.x) {
+        int touching = 0;
+        for (int k = 0; k < nb.count[i]; ++k) touching += nb.pair_overlap[slot_of(nb, i, k)] > 0.0;
+        add_particle_diagnostics(d, p, runs, i, touching);
+    }
     sh[threadIdx.x] = d;
     __syncthreads();
     for (int stride = blockDim.x / 2; stride > 0; stride >>= 1) {

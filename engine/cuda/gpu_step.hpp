@@ -1,26 +1,12 @@
 // What the GPU's step does beyond the shared step kernels (engine/core/step_kernels.hpp), as
-// SILO_HD functions over them: which wall slots its contact pass lists, and its particle pass
-// (the end of one step and the start of the next together). Plain C++ so that a host test can
+// SILO_HD functions over them: its particle pass (the end of one step and the start of the next
+// together). Plain C++ so that a host test can
 // run the GPU's schedule and check its bits against the CPU backend's on any machine.
 #pragma once
 
 #include "engine/core/step_kernels.hpp"
 
 namespace silo {
-
-// How far a point of a particle may be from where it was at a work-list build while the list is
-// used: ends move at most skin / 2 from the lists' reference (rebuild_limit2), and a build that
-// is not a rebuild (upload, overflow retry) finds them up to skin / 2 from it already. Twice that,
-// for rounding: a wall slot is left out only if no step before the next build can touch.
-SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
-
-// Whether the GPU's contact pass lists wall slot k of particle i at a list build (`margin`:
-// wall_list_margin).
-SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
-    if (!is_active_particle(p, i)) return false;
-    const RunParams& rp = runs[p.run[i]];
-    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), k, margin);
-}
 
 // finish_step (with the kick) of one step and begin_step of the next, for a pass that does both
 // (the GPU's particle pass): the same arithmetic, the same final state once the last step of the

@@ -20,13 +20,12 @@ using silo::test::TempDir;
 
 // The GPU's contact pass computes only the wall slots that wall_slot_listed names at each list
 // build (within reach + twice the skin) and sets the others to no contact once (drop_wall_slot),
-// and its particle pass ends one step and begins the next in one call (finish_and_begin); the
-// CPU backend computes every wall slot of every particle near a wall at every step, and runs
-// begin_step and finish_step apart. This stepper runs the GPU's scheme in the GPU's order (one
-// begin, then per step: rebuild if due, contacts, finish_and_begin; the last step's finish
-// alone) with the shared step functions on the host, so that the scheme itself is checked on
-// every machine: a slot left out that would have touched, or a fused step that is not the two
-// halves, changes the bits.
+// and its particle pass ends one step and begins the next in one call (finish_and_begin). This
+// stepper runs the GPU's scheme in the GPU's order (one begin, then per step: rebuild if due, all
+// contacts, finish_and_begin for every particle; the last step's finish alone) with the shared
+// step functions on the host, against the CPU backend (its own one-pass schedule,
+// engine/cpu/cpu_step.hpp), so that the scheme itself is checked on every machine: a slot left
+// out that would have touched, or a fused step that is not the two halves, changes the bits.
 class HostGpuSchemeStepper {
 public:
     explicit HostGpuSchemeStepper(const SimState& s) : s_(s) {
