@@ -62,6 +62,7 @@ std::optional<fs::path> newest_checkpoint(const fs::path& dir) {
 // One run of a batch: its config, directory, run file and progress.
 struct RunSlot {
     RunConfig cfg;
+    RunParams params;  // derived once from cfg (mass, radius, contact constants)
     fs::path dir;
     std::string config_text;
     std::optional<RunFileWriter> file;
@@ -88,6 +89,7 @@ public:
                                          "time.snapshot_interval; '" + configs[k].name + "' differs");
             RunSlot slot;
             slot.cfg = configs[k];
+            slot.params = make_run_params(configs[k]);
             slot.dir = dirs[k];
             slot.config_text = to_json(configs[k]).dump();
             slots_.push_back(std::move(slot));
@@ -279,7 +281,7 @@ private:
     }
 
     double settle_threshold(const RunSlot& r) const {
-        const RunParams p = make_run_params(r.cfg);
+        const RunParams& p = r.params;
         return r.cfg.fill.settle_energy_ratio * p.shape.mass * r.cfg.gravity * 2.0 * p.shape.radius;
     }
 
@@ -302,7 +304,7 @@ private:
         for (int i = 0; i < r.count; ++i)
             if (step[r.first + i] >= 0) all.push_back({step[r.first + i], i});
         std::sort(all.begin(), all.end());
-        const double mass = make_run_params(r.cfg).shape.mass;
+        const double mass = r.params.shape.mass;
         std::vector<ExitRecord> rec;
         for (std::size_t k = static_cast<std::size_t>(r.progress.exits_logged); k < all.size(); ++k) {
             const auto [s, id] = all[k];
@@ -377,7 +379,7 @@ private:
         p.max_time = r.cfg.time.max_time;
         p.exits = d.exited;
         p.remaining = r.cfg.particles.count - d.exited;
-        p.flow_rate_kg_s = p.simulated_time > 0 ? d.exited * make_run_params(r.cfg).shape.mass / p.simulated_time : 0.0;
+        p.flow_rate_kg_s = p.simulated_time > 0 ? d.exited * r.params.shape.mass / p.simulated_time : 0.0;
         p.kinetic_energy = d.kinetic_translational + d.kinetic_rotational;
         p.wall_seconds = wall;
         const double rate = p.simulated_time / std::max(1e-9, wall);
