@@ -2,7 +2,7 @@
 # parameters and prints JSON; see the top of bench_engine.cpp for how to run it.
 add_executable(bench_engine bench_engine.cpp)
 target_include_directories(bench_engine PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench_engine PRIVATE silo_engine CLI11::CLI11)
+target_link_libraries(bench_engine PRIVATE silo_engine silo_validation CLI11::CLI11)
 target_compile_options(bench_engine PRIVATE -Wall -Wextra)
 
 # list_stats: slots per particle, list lengths, touching fraction of a checkpoint (JSON).

@@ -44,7 +44,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -67,6 +66,7 @@
 #include "engine/io/checkpoint.hpp"
 #include "engine/protocols/initial_state.hpp"
 #include "engine/run/run_driver.hpp"
+#include "validation/state_compare.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -195,144 +195,8 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
     return out;
 }
 
-// ---- 3. The profile: the CPU backend's loops (engine/cpu/cpu_backend.cpp), kernel by kernel,
-// with a clock around each phase.
-
-struct PhaseTimes {
-    double begin_step = 0, rebuild_bin = 0, rebuild_half = 0, rebuild_reverse = 0, rebuild_other = 0,
-           pair_forces = 0, wall_forces = 0, finish_step = 0;
-    std::int64_t rebuilds = 0;
-    double total() const {
-        return begin_step + rebuild_bin + rebuild_half + rebuild_reverse + rebuild_other + pair_forces +
-               wall_forces + finish_step;
-    }
-};
-
-class ProfiledStepper {
-public:
-    ProfiledStepper(const SimState& s, int threads) : s_(s), threads_(threads) {
-        const std::size_t n = s_.x.size();
-        displacement2_.assign(n, 0.0);
-        max_overlap_.assign(n, 0.0);
-        walls_.assign(n);
-        size_pair_scratch();
-    }
-
-    void advance(std::int64_t steps, PhaseTimes& t) {
-        const int n = s_.size();
-        if (!s_.forces_valid) {
-            if (s_.capacity == 0) rebuild(t);
-            evaluate_forces(false, t);
-            s_.forces_valid = true;
-        }
-        const double limit2 = rebuild_limit2(s_.skin);
-        for (std::int64_t k = 0; k < steps; ++k) {
-            const ParticleView p = particle_view();
-            const RunParams* runs = s_.runs.data();
-            const double dt = s_.dt;
-            const std::int64_t next = s_.step + 1;
-            double worst = 0.0;
-            auto t0 = Clock::now();
-#pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
-            for (int i = 0; i < n; ++i) {
-                begin_step(p, runs, i, dt, next);
-                worst = std::max(worst, p.displacement2[i]);
-            }
-            t.begin_step += seconds_since(t0);
-            if (worst > limit2) rebuild(t);
-            evaluate_forces(true, t);
-            s_.step = next;
-        }
-    }
-
-    const SimState& state() const { return s_; }
-    double mean_list_length() const {
-        double c = 0;
-        for (int v : s_.count) c += v;
-        return c / std::max(1, s_.size());
-    }
-    std::int64_t touching_pairs() const {
-        std::int64_t c = 0;
-        for (double o : pair_overlap_) c += o > 0.0;
-        return c;
-    }
-
-private:
-    ParticleView particle_view() {
-        return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_);
-    }
-
-    NeighborView neighbor_view() {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_point_.data(), pair_overlap_.data(), &overflow_});
-    }
-
-    void size_pair_scratch() {
-        const std::size_t slots = s_.partner.size();
-        pair_force_.assign(slots, zero3());
-        pair_point_.assign(slots, zero3());
-        pair_overlap_.assign(slots, 0.0);
-    }
-
-    void evaluate_forces(bool kick, PhaseTimes& t) {
-        const int n = s_.size();
-        const ParticleView p = particle_view();
-        const NeighborView nb = neighbor_view();
-        const RunParams* runs = s_.runs.data();
-        const double dt = s_.dt;
-        auto t0 = Clock::now();
-        // contact_forces, its two halves timed apart (independent: the same bits).
-#pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i)
-            for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
-        t.pair_forces += seconds_since(t0);
-        t0 = Clock::now();
-#pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) wall_forces(p, runs, i, dt);
-        t.wall_forces += seconds_since(t0);
-        t0 = Clock::now();
-#pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
-        t.finish_step += seconds_since(t0);
-    }
-
-    void rebuild(PhaseTimes& t) {
-        auto t0 = Clock::now();
-        auto phase_done = [&](ListPhase phase) {
-            double& slot = phase == ListPhase::bin    ? t.rebuild_bin
-                           : phase == ListPhase::half ? t.rebuild_half
-                           : phase == ListPhase::reverse ? t.rebuild_reverse
-                                                         : t.rebuild_other;
-            slot += seconds_since(t0);
-            t0 = Clock::now();
-        };
-        lists_.rebuild(s_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); }, phase_done);
-        size_pair_scratch();
-        t.rebuild_other += seconds_since(t0);
-        ++t.rebuilds;
-    }
-
-    SimState s_;
-    int threads_;
-    int overflow_ = 0;
-    std::vector<double> displacement2_, max_overlap_;
-    HostWallResults walls_;
-    std::vector<Vec3> pair_force_, pair_point_;
-    std::vector<double> pair_overlap_;
-    HostListBuilder lists_;
-};
-
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-// The same state to the bit: motion, forces, contact histories, statuses.
-bool same_state(const SimState& a, const SimState& b) {
-    return a.step == b.step && same_bits(a.x, b.x) && same_bits(a.v, b.v) && same_bits(a.q, b.q) &&
-           same_bits(a.L, b.L) && same_bits(a.F, b.F) && same_bits(a.T, b.T) && same_bits(a.omega, b.omega) &&
-           same_bits(a.axis, b.axis) && same_bits(a.history, b.history) && same_bits(a.wall_history, b.wall_history) &&
-           same_bits(a.status, b.status) && same_bits(a.exit_step, b.exit_step);
-}
+// The same state to the bit: motion, forces, contact histories, statuses, lists and counters.
+bool same_state(const SimState& a, const SimState& b) { return validation::compare_states(a, b, true).values == 0; }
 
 // ---- 2. Backend::advance, alternating with the reference stepper (engine/cpu/reference_stepper.hpp:
 // the shared kernels in one loop each, the backend's loops before its one-pass step; the baseline
@@ -383,14 +247,23 @@ Timing time_backend(const SimState& start, int threads, const Options& o) {
     return t;
 }
 
+// ---- 3. The profile: the reference stepper's loops (engine/cpu/reference_stepper.hpp), kernel by
+// kernel, with a clock around each phase.
+
+double mean_list_length(const SimState& s) {
+    double c = 0;
+    for (int v : s.count) c += v;
+    return c / std::max(1, s.size());
+}
+
 json profile(const SimState& start, int threads, const Options& o, const SimState& backend_end) {
     // Warm up exactly as the timed backend run did, then time the same steps.
-    ProfiledStepper ps(start, threads);
-    PhaseTimes warm;
-    ps.advance(o.warmup, warm);
-    PhaseTimes t;
+    ReferenceStepper ps(start, threads);
+    ReferencePhaseTimes warm;
+    ps.advance(o.warmup, &warm);
+    ReferencePhaseTimes t;
     const auto t0 = Clock::now();
-    ps.advance(o.steps, t);
+    ps.advance(o.steps, &t);
     const double wall = seconds_since(t0);
     const SimState& s = ps.state();
     const bool same = same_state(s, backend_end);
@@ -403,7 +276,7 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
             {"particle_steps_per_second", ps_count / wall},
             {"matches_backend_bit_for_bit", same},
             {"rebuilds", t.rebuilds},
-            {"mean_half_list_length", ps.mean_list_length()},
+            {"mean_half_list_length", mean_list_length(s)},
             {"touching_pairs_per_particle", static_cast<double>(ps.touching_pairs()) / start.size()},
             {"phases",
              {{"begin_step (kick, drift, exits, displacement check)", phase(t.begin_step)},

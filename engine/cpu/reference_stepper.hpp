@@ -1,10 +1,12 @@
 // The shared step kernels (engine/core/step_kernels.hpp) in the plainest loops: one loop per
 // kernel over all particles, begin_step, the rebuild check, contact_forces, finish_step, the
 // order they were written for. The CPU backend's one-pass step (engine/cpu/cpu_step.hpp) must
-// give exactly its bits; tests and bench_engine hold the backend against it.
+// give exactly its bits; tests and bench_engine hold the backend against it, and bench_engine's
+// profile times its loops one by one (ReferencePhaseTimes).
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <vector>
 
@@ -14,6 +16,18 @@
 #include "engine/cpu/host_views.hpp"
 
 namespace silo {
+
+// Seconds spent in each loop of the reference step, and the list rebuilds, summed over advance()
+// calls that were given them.
+struct ReferencePhaseTimes {
+    double begin_step = 0, rebuild_bin = 0, rebuild_half = 0, rebuild_reverse = 0, rebuild_other = 0,
+           pair_forces = 0, wall_forces = 0, finish_step = 0;
+    std::int64_t rebuilds = 0;
+    double total() const {
+        return begin_step + rebuild_bin + rebuild_half + rebuild_reverse + rebuild_other + pair_forces +
+               wall_forces + finish_step;
+    }
+};
 
 class ReferenceStepper {
 public:
@@ -25,8 +39,9 @@ public:
         size_pair_scratch();
     }
 
-    // Backend::advance.
-    void advance(std::int64_t steps) {
+    // Backend::advance; with `times`, each loop is timed into it (clocks only then).
+    void advance(std::int64_t steps, ReferencePhaseTimes* times = nullptr) {
+        times_ = times;
         const int n = s_.size();
         if (!s_.forces_valid) {
             if (s_.capacity == 0) rebuild();
@@ -40,20 +55,42 @@ public:
             const double dt = s_.dt;
             const std::int64_t next = s_.step + 1;
             double worst = 0.0;
+            start_clock();
 #pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
             for (int i = 0; i < n; ++i) {
                 begin_step(p, runs, i, dt, next);
                 worst = std::max(worst, p.displacement2[i]);
             }
+            lap(&ReferencePhaseTimes::begin_step);
             if (worst > limit2) rebuild();
             evaluate_forces(true);
             s_.step = next;
         }
+        times_ = nullptr;
     }
 
     const SimState& state() const { return s_; }
+    // Touching pair slots of the last evaluation.
+    std::int64_t touching_pairs() const {
+        std::int64_t c = 0;
+        for (double o : pair_overlap_) c += o > 0.0;
+        return c;
+    }
 
 private:
+    using Clock = std::chrono::steady_clock;
+
+    void start_clock() {
+        if (times_) lap_start_ = Clock::now();
+    }
+    // The seconds since the last start or lap into `field`, and the clock restarted.
+    void lap(double ReferencePhaseTimes::*field) {
+        if (!times_) return;
+        const Clock::time_point now = Clock::now();
+        times_->*field += std::chrono::duration<double>(now - lap_start_).count();
+        lap_start_ = now;
+    }
+
     ParticleView particle_view() { return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_); }
 
     NeighborView neighbor_view() {
@@ -67,22 +104,39 @@ private:
         pair_overlap_.assign(slots, 0.0);
     }
 
+    // contact_forces in its two halves, each a loop of its own so that a profile times them apart
+    // (independent: every particle's slots and walls write only its own results, the same bits).
     void evaluate_forces(bool kick) {
         const int n = s_.size();
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
+        start_clock();
 #pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) contact_forces(p, nb, runs, i, dt);
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
+        lap(&ReferencePhaseTimes::pair_forces);
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (int i = 0; i < n; ++i) wall_forces(p, runs, i, dt);
+        lap(&ReferencePhaseTimes::wall_forces);
 #pragma omp parallel for schedule(static) num_threads(threads_)
         for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
+        lap(&ReferencePhaseTimes::finish_step);
     }
 
     void rebuild() {
+        start_clock();
         lists_.rebuild(s_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); },
-                       [](ListPhase) {});
+                       [this](ListPhase phase) {
+                           lap(phase == ListPhase::bin       ? &ReferencePhaseTimes::rebuild_bin
+                               : phase == ListPhase::half    ? &ReferencePhaseTimes::rebuild_half
+                               : phase == ListPhase::reverse ? &ReferencePhaseTimes::rebuild_reverse
+                                                             : &ReferencePhaseTimes::rebuild_other);
+                       });
         size_pair_scratch();
+        lap(&ReferencePhaseTimes::rebuild_other);
+        if (times_) ++times_->rebuilds;
     }
 
     SimState s_;
@@ -93,6 +147,8 @@ private:
     std::vector<double> pair_overlap_;
     HostWallResults walls_;
     HostListBuilder lists_;
+    ReferencePhaseTimes* times_ = nullptr;  // during advance(), if timed
+    Clock::time_point lap_start_{};
 };
 
 }  // namespace silo

@@ -6,32 +6,22 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <string>
 #include <vector>
 
 #include "engine/core/backend.hpp"
 #include "engine/cpu/reference_stepper.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "validation/state_compare.hpp"
 
 namespace silo {
 namespace {
 
 const std::string kStates = std::string(SILO_SOURCE_DIR) + "/bench/states/";
 
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-// Every array a step writes that a later step or a checkpoint reads.
-bool same_state(const SimState& a, const SimState& b) {
-    return a.step == b.step && a.rebuilds == b.rebuilds && same_bits(a.x, b.x) && same_bits(a.v, b.v) &&
-           same_bits(a.q, b.q) && same_bits(a.L, b.L) && same_bits(a.F, b.F) && same_bits(a.T, b.T) &&
-           same_bits(a.axis, b.axis) && same_bits(a.omega, b.omega) && same_bits(a.history, b.history) &&
-           same_bits(a.wall_history, b.wall_history) && same_bits(a.status, b.status) &&
-           same_bits(a.exit_step, b.exit_step) && same_bits(a.exit_velocity, b.exit_velocity);
-}
+// Every array a step writes that a later step or a checkpoint reads, the lists and counters too
+// (both sides build their lists with the same builder).
+bool same_state(const SimState& a, const SimState& b) { return validation::compare_states(a, b, true).values == 0; }
 
 // A settled bed with a 60 mm orifice opened under it, the bottom at 0.64 Hz, the particles over
 // the hole thrown down at 20 m/s (they cross z = 0 within a few hundred steps) and a shallow
