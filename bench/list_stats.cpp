@@ -26,10 +26,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: %s STATE.ckpt [ORIFICE_RADIUS_M]\n", argv[0]);
         return 2;
     }
-    SimState s;
-    DriverProgress progress;
-    std::string config;
-    read_checkpoint(argv[1], s, progress, config);
+    SimState s = read_checkpoint_state(argv[1]);
     if (argc == 3)
         for (RunParams& rp : s.runs) rp.silo.orifice_radius = std::stod(argv[2]);
     long long wall_listed = 0, rim_listed = 0, rim_searched = 0, rim_touching = 0;

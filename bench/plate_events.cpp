@@ -49,10 +49,7 @@ int main(int argc, char** argv) {
     app.add_option("--backend", backend_name)->check(CLI::IsMember({"cpu", "cuda"}));
     CLI11_PARSE(app, argc, argv);
 
-    SimState s;
-    DriverProgress progress;
-    std::string config;
-    read_checkpoint(state_file, s, progress, config);
+    SimState s = read_checkpoint_state(state_file);
     for (RunParams& rp : s.runs) {
         rp.silo.orifice_radius = 0.5e-3 * orifice_mm;
         rp.silo.bottom_omega = 2.0 * kPi * hz;

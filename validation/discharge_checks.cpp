@@ -42,14 +42,6 @@ std::int64_t differing(const std::vector<T>& a, const std::vector<T>& b) {
     return d;
 }
 
-SimState load_state(const std::string& path) {
-    SimState s;
-    DriverProgress d;
-    std::string cfg;
-    read_checkpoint(path, s, d, cfg);
-    return s;
-}
-
 struct FileDifference {
     std::int64_t exits = 0, timeseries = 0, snapshots = 0;
 };
@@ -179,7 +171,8 @@ Rows resume_equals_uninterrupted(const BackendFactory& make_backend, const RunCo
     const RunSummary fin = run(config, *make_backend(), halted, true, 0, 0);
 
     const StateDifference state =
-        compare_states(load_state(straight + "/final_state.ckpt"), load_state(halted + "/final_state.ckpt"), true);
+        compare_states(read_checkpoint_state(straight + "/final_state.ckpt"),
+                       read_checkpoint_state(halted + "/final_state.ckpt"), true);
     const FileDifference file = compare_run_files(straight + "/run.h5", halted + "/run.h5");
     const std::string what = "resume = uninterrupted";
     Rows rows = {

@@ -374,4 +374,12 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
     restore_neighbor_lists(s);
 }
 
+SimState read_checkpoint_state(const std::string& path) {
+    SimState s;
+    DriverProgress progress;
+    std::string config;
+    read_checkpoint(path, s, progress, config);
+    return s;
+}
+
 }  // namespace silo

@@ -26,5 +26,7 @@ void write_checkpoint(const std::string& path, const SimState& s, const DriverPr
 // Throws std::runtime_error naming the file if it is truncated, corrupt or of another version.
 void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
                      std::string& config_json);
+// The state alone (tools and tests that need neither the driver's progress nor the config).
+SimState read_checkpoint_state(const std::string& path);
 
 }  // namespace silo

@@ -94,13 +94,7 @@ inline RunSummary run(const RunConfig& cfg, const std::string& dir, int threads 
     return run_protocol(cfg, *backend, opt);
 }
 
-inline SimState load_state(const std::string& path) {
-    SimState s;
-    DriverProgress d;
-    std::string cfg;
-    read_checkpoint(path, s, d, cfg);
-    return s;
-}
+inline SimState load_state(const std::string& path) { return read_checkpoint_state(path); }
 
 // The final state of a settled 100-rod fill (neighbour lists and histories included).
 inline SimState load_state_of_a_small_fill(const TempDir& tmp) {

@@ -32,13 +32,6 @@ namespace {
 
 const std::string kRodState = std::string(SILO_SOURCE_DIR) + "/bench/states/rods3.3_n2000_seed1.ckpt";
 
-SimState load(const std::string& path) {
-    SimState s;
-    DriverProgress d;
-    std::string cfg;
-    read_checkpoint(path, s, d, cfg);
-    return s;
-}
 
 template <class T>
 bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
@@ -83,11 +76,11 @@ void expect_same_histories(const SimState& a, const SimState& b) {
 
 TEST(CompactCheckpoint, OlderVersionLoadsAndComesBackExactlyInAThirdOfTheBytes) {
     TempDir tmp;
-    const SimState v2 = load(kRodState);
+    const SimState v2 = read_checkpoint_state(kRodState);
     ASSERT_GT(v2.capacity, 0);
     ASSERT_GT(histories(v2).size(), 1000u) << "a settled packing has many contacts";
     write_checkpoint(tmp.sub("v3.ckpt"), v2, DriverProgress{}, "{}");
-    const SimState v3 = load(tmp.sub("v3.ckpt"));
+    const SimState v3 = read_checkpoint_state(tmp.sub("v3.ckpt"));
     expect_same_physics(v2, v3);
     EXPECT_SAME(v2, v3, ref_end0);
     EXPECT_SAME(v2, v3, ref_end1);
@@ -112,7 +105,7 @@ TEST(CompactCheckpoint, OlderVersionLoadsAndComesBackExactlyInAThirdOfTheBytes) 
 
 TEST(CompactCheckpoint, SteppingOnFromTheReloadedStateGivesTheSameBits) {
     TempDir tmp;
-    SimState s = load(kRodState);
+    SimState s = read_checkpoint_state(kRodState);
     // Disturb the packing so that the lists are rebuilt many times in a short stretch, and open
     // the orifice under a rotating bottom: walls, rim and exits all take part.
     std::mt19937_64 rng(5);
@@ -133,7 +126,7 @@ TEST(CompactCheckpoint, SteppingOnFromTheReloadedStateGivesTheSameBits) {
     straight->download(a);
 
     auto resumed = make_cpu_backend(2);
-    resumed->upload(load(tmp.sub("mid.ckpt")));
+    resumed->upload(read_checkpoint_state(tmp.sub("mid.ckpt")));
     resumed->advance(800);
     SimState b;
     resumed->download(b);
@@ -144,7 +137,7 @@ TEST(CompactCheckpoint, SteppingOnFromTheReloadedStateGivesTheSameBits) {
 
 TEST(CompactCheckpoint, CorruptOrTruncatedFilesAreRefusedByName) {
     TempDir tmp;
-    write_checkpoint(tmp.sub("good.ckpt"), load(kRodState), DriverProgress{}, "{}");
+    write_checkpoint(tmp.sub("good.ckpt"), read_checkpoint_state(kRodState), DriverProgress{}, "{}");
     std::vector<char> bytes;
     {
         std::ifstream in(tmp.sub("good.ckpt"), std::ios::binary);
@@ -159,7 +152,7 @@ TEST(CompactCheckpoint, CorruptOrTruncatedFilesAreRefusedByName) {
     const std::vector<char> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(bytes.size() / 2));
     for (const std::string& path : {write("flipped.ckpt", flipped), write("cut.ckpt", cut)}) {
         try {
-            load(path);
+            read_checkpoint_state(path);
             ADD_FAILURE() << path << " was accepted";
         } catch (const std::runtime_error& e) {
             EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();

@@ -27,10 +27,7 @@ bool same_state(const SimState& a, const SimState& b) { return validation::compa
 // the hole thrown down at 20 m/s (they cross z = 0 within a few hundred steps) and a shallow
 // removal depth, so that a short run has exits, removals and rebuilds.
 SimState discharging_bed(const std::string& file) {
-    SimState s;
-    DriverProgress progress;
-    std::string config;
-    read_checkpoint(kStates + file, s, progress, config);
+    SimState s = read_checkpoint_state(kStates + file);
     RunParams& rp = s.runs.at(0);
     rp.silo.orifice_radius = 0.03;
     rp.silo.bottom_omega = 2.0 * M_PI * 0.64;

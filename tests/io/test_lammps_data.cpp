@@ -32,13 +32,6 @@ namespace {
 const std::string kSphereState = std::string(SILO_SOURCE_DIR) + "/bench/states/spheres_n2000_seed1.ckpt";
 const std::string kRodState = std::string(SILO_SOURCE_DIR) + "/bench/states/rods3.3_n2000_seed1.ckpt";
 
-SimState load(const std::string& path) {
-    SimState s;
-    DriverProgress d;
-    std::string cfg;
-    read_checkpoint(path, s, d, cfg);
-    return s;
-}
 
 struct DataAtom {
     int id = 0, type = 0;
@@ -117,7 +110,7 @@ int run_silo(const std::string& args) {
 }
 
 TEST(LammpsData, SphereBedReadsBackBitForBit) {
-    const SimState s = load(kSphereState);
+    const SimState s = read_checkpoint_state(kSphereState);
     ASSERT_GT(s.size(), 0);
     const ShapeProperties& shape = s.runs[0].shape;
     const double d = 2.0 * shape.radius;
@@ -159,7 +152,7 @@ TEST(LammpsData, SphereBedReadsBackBitForBit) {
 }
 
 TEST(LammpsData, ExitedAndRemovedParticlesAreLeftOut) {
-    SimState s = load(kSphereState);
+    SimState s = read_checkpoint_state(kSphereState);
     for (int i = 0; i < s.size(); ++i) s.status[i] = kActive;
     for (int i = 0; i < 10; ++i) s.status[i] = kActive | kExited;  // left, still falling
     for (int i = 10; i < 15; ++i) s.status[i] = 0;                  // removed far below
@@ -176,7 +169,7 @@ TEST(LammpsData, ExitedAndRemovedParticlesAreLeftOut) {
 }
 
 TEST(LammpsData, SpherocylindersAreRefused) {
-    const SimState s = load(kRodState);
+    const SimState s = read_checkpoint_state(kRodState);
     try {
         lammps_data_text(s, "test");
         FAIL() << "a rod state was written";
@@ -192,7 +185,7 @@ TEST(LammpsData, CommandWritesOnlyNewFilesOfSphereStates) {
     const std::string out = dir.sub("bed.data");
     ASSERT_EQ(run_silo("export " + kSphereState + " --format lammps-data --out " + out), 0);
     const DataFile f = parse(read_file(out));
-    const SimState s = load(kSphereState);
+    const SimState s = read_checkpoint_state(kSphereState);
     ASSERT_EQ(static_cast<int>(f.atoms.size()), inside_count(s));
     int first = 0;
     while (!is_inside(s, first)) ++first;
