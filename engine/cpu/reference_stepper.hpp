@@ -104,22 +104,28 @@ private:
         pair_overlap_.assign(slots, 0.0);
     }
 
-    // contact_forces in its two halves, each a loop of its own so that a profile times them apart
-    // (independent: every particle's slots and walls write only its own results, the same bits).
+    // Untimed, contact_forces as the former backend ran it (the speed baseline); timed, its two
+    // halves in loops of their own so that they are timed apart (independent: every particle's
+    // slots and walls write only its own results, the same bits).
     void evaluate_forces(bool kick) {
         const int n = s_.size();
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
-        start_clock();
+        if (!times_) {
 #pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i)
-            for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
-        lap(&ReferencePhaseTimes::pair_forces);
+            for (int i = 0; i < n; ++i) contact_forces(p, nb, runs, i, dt);
+        } else {
+            start_clock();
 #pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) wall_forces(p, runs, i, dt);
-        lap(&ReferencePhaseTimes::wall_forces);
+            for (int i = 0; i < n; ++i)
+                for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
+            lap(&ReferencePhaseTimes::pair_forces);
+#pragma omp parallel for schedule(static) num_threads(threads_)
+            for (int i = 0; i < n; ++i) wall_forces(p, runs, i, dt);
+            lap(&ReferencePhaseTimes::wall_forces);
+        }
 #pragma omp parallel for schedule(static) num_threads(threads_)
         for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
         lap(&ReferencePhaseTimes::finish_step);
