@@ -11,8 +11,8 @@
 
 #include <cuda_runtime.h>
 
+#include "engine/core/step_kernels.hpp"
 #include "engine/cuda/device_state.cuh"
-#include "engine/cuda/gpu_step.hpp"
 
 namespace silo::cuda {
 
