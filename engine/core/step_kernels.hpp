@@ -5,7 +5,7 @@
 //   begin_step     half kick with the old forces, drift, exit detection, displacement check
 //   [rebuild the neighbour lists if some end moved more than skin / 2]
 //   contact_forces every slot of i's half list and i's walls: contact law, history update
-//   finish_step    gather those results in fixed order, gravity, second half kick
+//   finish_step    gather those results in fixed order (gather_slots), gravity, second half kick
 #pragma once
 
 #include "engine/core/run_params.hpp"
@@ -294,18 +294,21 @@ SILO_HD void gather_tail(const NeighborView& nb, int i, Vec3 x, int count, Vec3&
         add_entries<kReverse>(nb, x, load_entries<kReverse>(nb, i, k0, count), F, T, max_ov);
 }
 
-// Adds the results of particle i's slots in list order: all of its half list, then all of its
-// reverse list. The first entries of both lists are loaded together up front; the sums are the
-// same, in the same order, on both backends.
+// Adds the results of particle i's slots in list order: all of its reverse list (owners
+// ascending), then all of its half list (partners ascending). The first entries of both lists are
+// loaded together up front; the sums are the same, in the same order, on both backends. Reverse
+// entries first is the order in which a pass over the particles in ascending order meets them:
+// the CPU adds each pair's reaction to its partner's sum as the owner computes it
+// (engine/cpu/cpu_step.hpp), with no stored result to gather.
 SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3 x, Vec3& F, Vec3& T, double& max_ov) {
     const int count = nb.count[i];
     const int reverse_count = nb.reverse_count[i];
     const GatherEntries half = load_entries<false>(nb, i, 0, count);
     const GatherEntries reverse = load_entries<true>(nb, i, 0, reverse_count);
-    add_entries<false>(nb, x, half, F, T, max_ov);
-    gather_tail<false>(nb, i, x, count, F, T, max_ov);
     add_entries<true>(nb, x, reverse, F, T, max_ov);
     gather_tail<true>(nb, i, x, reverse_count, F, T, max_ov);
+    add_entries<false>(nb, x, half, F, T, max_ov);
+    gather_tail<false>(nb, i, x, count, F, T, max_ov);
 }
 
 // A force, a torque and the largest overlap they came with.
@@ -332,8 +335,8 @@ SILO_HD ForceSum gather_walls(const ParticleView& p, int i, Vec3 x) {
     return sum;
 }
 
-// Total force and torque on i: its pair contacts (summed in list order: F, T, largest overlap
-// max_ov), then its walls, then gravity; and i's largest overlap.
+// Total force and torque on i: its pair contacts (summed in list order, gather_slots: F, T,
+// largest overlap max_ov), then its walls, then gravity; and i's largest overlap.
 SILO_HD ForceSum total_force(const RunParams& rp, Vec3 F, Vec3 T, double max_ov, const ForceSum& walls) {
     ForceSum f{F, T, 0.0};
     f.F += walls.F;
@@ -343,7 +346,7 @@ SILO_HD ForceSum total_force(const RunParams& rp, Vec3 F, Vec3 T, double max_ov,
     return f;
 }
 
-// Total force and torque on i (centre x; pairs in list order, then walls, then gravity) and i's
+// Total force and torque on i (centre x; pairs in gather_slots' order, then walls, then gravity) and i's
 // largest overlap, from the results the contact pass stored.
 SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
     Vec3 F = zero3(), T = zero3();

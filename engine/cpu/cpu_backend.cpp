@@ -54,6 +54,7 @@ public:
         max_overlap_.assign(n, 0.0);
         walls_.assign(n);
         bodies_.resize(n);
+        sums_.assign(n, ContactSum{zero3(), zero3(), 0.0});
         const ParticleView p = particle_view();
         for (int i = 0; i < s_.size(); ++i) pack_body(p, s_.runs.data(), bodies_.data(), i);
         lists_changed();
@@ -139,8 +140,8 @@ private:
     double step_pass(bool kick, bool begin_next, std::int64_t next_step) {
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
-        const FusedStep st{s_.runs.data(), bodies_.data(), pairs_.data(), schedule_.wall_listed(), schedule_.drop_unlisted(),
-                           s_.dt,          kick,          begin_next,               next_step};
+        const FusedStep st{s_.runs.data(), bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
+                           schedule_.wall_listed(), schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
         const StepSchedule& sc = schedule_;
         const int chunks = sc.chunks();
         double worst = 0.0;
@@ -156,6 +157,8 @@ private:
 #pragma omp for schedule(static, 1)
                 for (int t = 0; t < chunks; ++t) {
                     const int end = sc.chunk_end(t);
+                    for (int c = sc.incoming_begin(t); c < sc.incoming_end(t); ++c)
+                        add_incoming(p, nb, st, sc.incoming_slot(c));
                     for (int i = sc.chunk_begin(t); i < end; ++i)
                         worst = std::max(worst, cpu_fused_particle(p, nb, st, i, end));
                 }
@@ -176,6 +179,7 @@ private:
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
     std::vector<PackedBody> bodies_;
+    std::vector<ContactSum> sums_;
     std::vector<PairResult> pairs_;
     HostWallResults walls_;
     HostListBuilder lists_;

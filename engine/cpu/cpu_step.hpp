@@ -2,16 +2,20 @@
 // where the shared kernels' loop order (engine/core/step_kernels.hpp: a contact pass over all
 // particles, then a gather pass) would take two. The arithmetic is that of the shared functions,
 // called in the same order on the same values, so the bits are those of step_kernels.hpp (and of
-// the GPU):
-//   - particle i's own pair slots (partners j > i, ascending) are added to its sums as they are
-//     computed, in slot order: the sums the gather would form from the stored results;
-//   - each result is stored for the partner, whose gather adds its reverse entries in owner order;
-//   - in ascending order, when particle i is reached, every owner k < i has computed its slots,
-//     and no later particle reads i's body in this step (a particle reads only partners above
-//     it), so i's step can be finished and the next one begun at once.
+// the GPU). The gather's order (gather_slots: reverse entries by ascending owner, then the half
+// list by ascending partner) is the order in which an ascending pass meets the contacts:
+//   - when owner k computes its slot with partner j > k, it adds the reaction to j's ContactSum at
+//     once; j's sum thus receives its reverse entries in owner order, and nothing is stored for a
+//     gather;
+//   - when particle i is reached, every owner k < i has added its share, so i's sum holds all its
+//     reverse entries; i's own slots are added to it in slot order as they are computed;
+//   - no later particle reads i's body in this step (a particle reads only partners above it), so
+//     i's step can be finished and the next one begun at once.
 // With several threads each takes a contiguous chunk of particles (engine/cpu/step_schedule.hpp);
 // the slots whose partner lies beyond the owner's chunk ("cross slots") are computed first, in a
-// phase of their own before a barrier, and only read in the fused pass.
+// phase of their own before a barrier, and their results stored: the owner reads them for its own
+// sum, and the partner's chunk adds them to its sums before any of its own owners does (their
+// owners all lie below the chunk).
 #pragma once
 
 #include <cstdint>
@@ -20,20 +24,28 @@
 
 namespace silo {
 
-// A pair slot's result as its partner's gather reads it: the force on the lower-index particle,
-// the contact point and the overlap, together in one place (one or two cache lines, not three).
-// The force and the point are stored only where touching (overlap != 0), as store_pair_outcome.
+// A pair slot's result: the force on the lower-index particle, the contact point and the overlap,
+// together in one place (one or two cache lines, not three).
 struct PairResult {
     Vec3 force, point;
     double overlap;
 };
 
-inline void store_pair_result(PairResult& r, const ContactOutcome& o) {
-    r.overlap = o.overlap;
-    if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
-        r.force = o.force_on_a;
-        r.point = o.point;
-    }
+// Stored whole, touching or not (no_contact: zero force at the origin).
+inline void store_pair_result(PairResult& r, const ContactOutcome& o) { r = {o.force_on_a, o.point, o.overlap}; }
+
+// The pair contacts of a particle added so far: force, torque and largest overlap, the three sums
+// gather_slots forms, in its order. Zero between steps: the particle's step takes it and clears it.
+struct alignas(64) ContactSum {
+    Vec3 F, T;
+    double max_overlap;
+};
+
+// Adds a contact's result to a sum (centre x), as gather_slots' add_entry does.
+inline void add_to_sum(ContactSum& sum, Vec3 x, Vec3 force, Vec3 point, double overlap) {
+    sum.F += force;
+    sum.T += torque_about(x, point, force);
+    sum.max_overlap = larger(sum.max_overlap, overlap);
 }
 
 // A copy of the body the contact laws see (body_of), packed in two cache lines: a partner's body
@@ -89,7 +101,9 @@ inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, 
 struct FusedStep {
     const RunParams* runs;
     PackedBody* bodies;
-    PairResult* results;       // per pair slot (i * capacity + k)
+    ContactSum* sums;          // per particle, zero between steps
+    PairResult* results;       // per pair slot (i * capacity + k): cross slots always, all when `record`
+    bool record;               // store every slot's result (for contacts() and the diagnostics)
     const unsigned* wall_listed;
     bool drop_unlisted;
     double dt;
@@ -98,51 +112,111 @@ struct FusedStep {
     std::int64_t next_step;
 };
 
+// How many slots cpu_own_slots_of takes at a time (its buffers live on the stack).
+constexpr int kSlotBlock = 16;
+
+// Particle i's own pair slots whose partner lies below chunk_end (the others are cross slots,
+// at the end of i's list: partners ascend), histories updated, each touching one added to i's sum
+// (centre x) and its reaction to the partner's. In two stages, with the arithmetic of
+// cpu_pair_contact: first every slot's closest approach, the open ones (or those with an inactive
+// particle) given no contact and no history, the touching ones listed in slot order; then the
+// contact law on the listed ones. No branch depends on which slots touch, which is random (about
+// half of a sphere packing's slots). Spheres keep only the slot between the stages: their closest
+// points are the centres (sphere_approach). Returns the number of slots done.
+template <bool kSpheres>
+inline int cpu_own_slots_of(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+                            int chunk_end, ContactSum& mine) {
+    const int count = nb.count[i];
+    const int base = slot_of(nb, i, 0);
+    const ContactParams& c = st.runs[p.run[i]].contact;
+    const BodyState& a = st.bodies[i].body;
+    const bool a_active = is_active_particle(p, i);
+    int k = 0;
+    while (k < count) {
+        Approach approach[kSpheres ? 1 : kSlotBlock];
+        int touching_slot[kSlotBlock];
+        int m = 0;
+        const int k1 = count < k + kSlotBlock ? count : k + kSlotBlock;
+        for (; k < k1; ++k) {
+            const int slot = base + k;
+            const int j = nb.partner[slot];
+            if (j >= chunk_end) break;
+            const BodyState& b = st.bodies[j].body;
+            const Approach ap = kSpheres ? sphere_approach(a, b) : closest_approach(a, b);
+            const bool touching = ap.touching & a_active & is_active_particle(p, j);
+            if constexpr (!kSpheres) approach[m] = ap;
+            touching_slot[m] = slot;
+            m += touching;
+            const Vec3 h = nb.history[slot];
+            nb.history[slot] = touching ? h : zero3();
+            if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
+        }
+        for (int u = 0; u < m; ++u) {
+            const int slot = touching_slot[u];
+            const int j = nb.partner[slot];
+            const BodyState& b = st.bodies[j].body;
+            const Approach ap = kSpheres ? sphere_approach(a, b) : approach[u];
+            const ContactOutcome o = touching_contact(c, a, b, ap, nb.history[slot], st.dt);
+            add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
+            add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
+            if (st.record) store_pair_result(st.results[slot], o);
+        }
+        if (k < k1) break;  // reached the cross slots
+    }
+    return k;
+}
+
+inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
+                         ContactSum& mine) {
+    return st.runs[p.run[i]].shape.half_axis == 0.0 ? cpu_own_slots_of<true>(p, nb, st, i, chunk_end, mine)
+                                                    : cpu_own_slots_of<false>(p, nb, st, i, chunk_end, mine);
+}
+
+// Adds cross slot `slot`'s reaction to its partner's sum: the step of the partner's chunk does so,
+// for all its incoming slots (StepSchedule), before any of its particles.
+inline void add_incoming(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int slot) {
+    const int j = nb.partner[slot];
+    const PairResult& r = st.results[slot];
+    if (r.overlap != 0.0) add_to_sum(st.sums[j], p.x[j], -r.force, r.point, r.overlap);
+}
+
 // How many particles ahead of the one being stepped prefetch_particle looks.
 constexpr int kPrefetchAhead = 2;
 
 // Asks the caches for what particle i's step will read first and the hardware prefetchers do not
-// foresee: the results of its reverse entries (scattered over the owners' slots) and its
-// histories. No effect on any value.
-inline void prefetch_particle(const NeighborView& nb, const PairResult* results, int i) {
+// foresee: its partners' bodies and sums (scattered) and its histories. No effect on any value.
+inline void prefetch_particle(const NeighborView& nb, const FusedStep& st, int i) {
     const int base = slot_of(nb, i, 0);
-    const int reverse_count = nb.reverse_count[i];
-    for (int k = 0; k < reverse_count; ++k) __builtin_prefetch(&results[nb.reverse_slot[base + k]]);
+    const int count = nb.count[i];
+    for (int k = 0; k < count; ++k) {
+        const int j = nb.partner[base + k];
+        __builtin_prefetch(&st.bodies[j]);
+        __builtin_prefetch(&st.sums[j]);
+    }
     __builtin_prefetch(&nb.history[base]);
     __builtin_prefetch(&nb.history[base] + 2);
 }
 
-// Particle i's whole step in one go: its pair slots (partners below chunk_end computed here,
-// those beyond read from the cross-slot phase), its walls, the gather of its reverse entries
-// (all owners below i are done), walls, gravity, the closing half kick (finish_step), and the
-// first half of the next step (begin_step). Returns i's squared end displacement (0 unless begun).
+// Particle i's whole step in one go: its sum of reverse entries (all owners below i are done), its
+// own pair slots in slot order (partners below chunk_end computed here, those beyond read from the
+// cross-slot phase), its walls, gravity, the closing half kick (finish_step), and the first half
+// of the next step (begin_step). Returns i's squared end displacement (0 unless begun).
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
-    if (i + kPrefetchAhead < chunk_end) prefetch_particle(nb, st.results, i + kPrefetchAhead);
-    const Vec3 x = p.x[i];
-    Vec3 F = zero3(), T = zero3();
-    double max_ov = 0.0;
+    if (i + kPrefetchAhead < chunk_end) prefetch_particle(nb, st, i + kPrefetchAhead);
+    ContactSum mine = st.sums[i];
+    st.sums[i] = {zero3(), zero3(), 0.0};
     const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
-    for (int k = 0; k < count; ++k) {
-        const int slot = base + k;
-        if (nb.partner[slot] < chunk_end) {
-            const ContactOutcome o = cpu_pair_slot(p, nb, st.bodies, st.runs, st.results, i, slot, st.dt);
-            add_entry(x, {o.force_on_a, o.point, o.overlap}, F, T, max_ov);
-        } else {
-            const PairResult& r = st.results[slot];
-            if (r.overlap != 0.0) add_entry(x, {r.force, r.point, r.overlap}, F, T, max_ov);
-        }
+    const Vec3 x = p.x[i];
+    for (int k = cpu_own_slots(p, nb, st, i, chunk_end, mine); k < count; ++k) {
+        const PairResult& r = st.results[base + k];
+        if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
     cpu_wall_slots(p, st.runs, i, st.wall_listed[i], st.drop_unlisted, st.dt);
     if (is_active_particle(p, i)) {
-        const int reverse_count = nb.reverse_count[i];
-        for (int k = 0; k < reverse_count; ++k) {
-            const PairResult& r = st.results[nb.reverse_slot[base + k]];
-            if (r.overlap != 0.0) add_entry(x, {-r.force, r.point, r.overlap}, F, T, max_ov);
-        }
         const RunParams& rp = st.runs[p.run[i]];
-        const ForceSum f = total_force(rp, F, T, max_ov, gather_walls(p, i, x));
+        const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, gather_walls(p, i, x));
         store_forces(p, i, f);
         if (st.kick) {
             Vec3 v = p.v[i];

@@ -1,12 +1,14 @@
 // Who computes what in the CPU backend's step (engine/cpu/cpu_step.hpp), set at each list build:
 // contiguous chunks of particles, one per thread, of about equal work; the cross slots (pair
-// slots whose partner lies beyond the owner's chunk), split evenly among the threads; and the wall
-// slots of each particle that can touch before the next listing. None of it changes a result:
+// slots whose partner lies beyond the owner's chunk), split evenly among the threads, and, per
+// chunk, those whose partner it holds ("incoming"), in the order their reactions enter the
+// partners' sums; and the wall slots of each particle that can touch before the next listing. None of it changes a result:
 // every contact is computed once, from the same inputs, whoever computes it.
 #pragma once
 
 #include <algorithm>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "engine/core/step_kernels.hpp"
@@ -34,6 +36,11 @@ public:
     int cross_slot(int c) const { return cross_[c]; }
     int cross_owner(int c) const { return cross_owner_[c]; }
     std::size_t cross_slots() const { return cross_.size(); }
+
+    // The cross slots whose partner lies in chunk t, by partner, then by owner (both ascending).
+    int incoming_begin(int t) const { return incoming_bounds_[t]; }
+    int incoming_end(int t) const { return incoming_bounds_[t + 1]; }
+    int incoming_slot(int c) const { return incoming_[c]; }
 
     const unsigned* wall_listed() const { return wall_listed_.data(); }
     // True until one evaluation after the listing has dropped the unlisted wall slots.
@@ -77,6 +84,7 @@ private:
     void collect_cross_slots(const NeighborView& nb) {
         cross_.clear();
         cross_owner_.clear();
+        std::vector<std::pair<int, int>> by_partner;  // (partner, slot); slots ascend with their owner
         for (int c = 0; c < chunks(); ++c)
             for (int i = bounds_[c]; i < bounds_[c + 1]; ++i)
                 for (int k = 0; k < nb.count[i]; ++k) {
@@ -84,12 +92,23 @@ private:
                     if (nb.partner[slot] >= bounds_[c + 1]) {
                         cross_.push_back(slot);
                         cross_owner_.push_back(i);
+                        by_partner.push_back({nb.partner[slot], slot});
                     }
                 }
+        std::stable_sort(by_partner.begin(), by_partner.end(),
+                         [](const auto& a, const auto& b) { return a.first < b.first; });
+        incoming_.clear();
+        for (const auto& entry : by_partner) incoming_.push_back(entry.second);
+        incoming_bounds_.assign(chunks() + 1, static_cast<int>(incoming_.size()));
+        for (int t = 0; t < chunks(); ++t)
+            incoming_bounds_[t] = static_cast<int>(
+                std::lower_bound(by_partner.begin(), by_partner.end(), std::make_pair(bounds_[t], -1)) -
+                by_partner.begin());
     }
 
     std::vector<int> bounds_{0, 0};
     std::vector<int> cross_, cross_owner_;
+    std::vector<int> incoming_, incoming_bounds_{0, 0};
     std::vector<unsigned> wall_listed_;
     bool drop_unlisted_ = true;
 };

@@ -33,15 +33,23 @@ SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
     return ap;
 }
 
-// Callers always pass the lower-index particle as A, so that both sides of a pair are computed
-// from identical inputs in identical order (deterministic, exact action-reaction).
-SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState& a,
-                                        const BodyState& b, Vec3& history, double dt) {
-    const Approach ap = closest_approach(a, b);
-    if (!ap.touching) {
-        history = zero3();  // contact open: its history is dropped
-        return no_contact();
-    }
+// The Approach closest_approach gives two spheres (half axes 0), without its early exit for
+// bodies out of reach: the closest points are the centres.
+SILO_HD Approach sphere_approach(const BodyState& a, const BodyState& b) {
+    Approach ap;
+    ap.reach = a.radius + b.radius;
+    ap.cp = ClosestPoints{a.x, b.x};
+    ap.dist2 = norm2(ap.cp.p1 - ap.cp.p2);
+    ap.touching = !(ap.dist2 >= ap.reach * ap.reach);
+    return ap;
+}
+
+// The contact law at the closest approach `ap` of two touching bodies (ap.touching), history
+// updated in place. Callers always pass the lower-index particle as A, so that both sides of a
+// pair are computed from identical inputs in identical order (deterministic, exact
+// action-reaction).
+SILO_HD ContactOutcome touching_contact(const ContactParams& c, const BodyState& a, const BodyState& b,
+                                        const Approach& ap, Vec3& history, double dt) {
     const Vec3 sep = ap.cp.p1 - ap.cp.p2;
     const double reach = ap.reach;
     const double dist = sqrt(ap.dist2);
@@ -59,6 +67,18 @@ SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState&
     const Vec3 v_rel = velocity_at(a, point) - velocity_at(b, point);
     const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
     return {f.force, point, overlap};
+}
+
+// The contact of a and b (A the lower-index particle): the law where they touch; where they do
+// not, no contact and the history dropped.
+SILO_HD ContactOutcome particle_contact(const ContactParams& c, const BodyState& a, const BodyState& b,
+                                        Vec3& history, double dt) {
+    const Approach ap = closest_approach(a, b);
+    if (!ap.touching) {
+        history = zero3();  // contact open: its history is dropped
+        return no_contact();
+    }
+    return touching_contact(c, a, b, ap, history, dt);
 }
 
 }  // namespace silo

@@ -75,8 +75,10 @@ TEST_P(OnePass, SameBitsAsTheSharedKernelsInTheirOwnLoops) {
 
 TEST_P(OnePass, AStateOneUlpAwayIsFoundDifferent) {
     const SimState start = discharging_bed(GetParam());
+    // Every velocity one ulp up: a single particle's nudge can be rounded away within the steps
+    // (a free-falling particle's kicks absorb it), but not those of the particles in contact.
     SimState nudged = start;
-    nudged.v[start.size() / 2].x = std::nextafter(nudged.v[start.size() / 2].x, 1.0);
+    for (Vec3& v : nudged.v) v.x = std::nextafter(v.x, 1.0);
     const std::vector<int> stretches = {50};
     EXPECT_FALSE(same_state(run_backend(nudged, 2, stretches), run_reference(start, 1, stretches)));
 }

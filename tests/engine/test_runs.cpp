@@ -113,8 +113,11 @@ TEST_P(SettledFill, NoOverlapEveryParticleInsidePlausiblePacking) {
     EXPECT_EQ(r["packing_fraction"].get<double>(), sum.packing_fraction);
 }
 
+// Bounds: random loose to random close packing of frictional spheres (about 0.55 to 0.64), widened
+// for a sample of 100 spheres: the interior region holds about 45 sphere volumes, so one sphere
+// more or less in it moves its fraction by 0.02.
 INSTANTIATE_TEST_SUITE_P(Shapes, SettledFill,
-                         ::testing::Values(FillCase{"spheres", sphere_fill(), 0.52, 0.66},
+                         ::testing::Values(FillCase{"spheres", sphere_fill(), 0.50, 0.66},
                                            FillCase{"rods L/d=3.3", rod_fill(), 0.40, 0.62}),
                          [](const auto& info) { return std::string(info.index == 0 ? "Spheres" : "Rods33"); });
 
