@@ -116,6 +116,12 @@ private:
         pairs_.assign(s_.partner.size(), PairResult{zero3(), zero3(), 0.0});
         if (s_.capacity > 0 && s_.count.size() == s_.x.size())
             schedule_.plan(particle_view(), neighbor_view(), s_.runs.data(), s_.skin, threads_);
+        reset_chunk_times();
+    }
+
+    void reset_chunk_times() {
+        chunk_seconds_.assign(threads_, 0.0);
+        steps_timed_ = 0;
     }
 
     // The first half of step `next` for every particle; the largest squared end displacement.
@@ -156,15 +162,21 @@ private:
                         cpu_pair_slot(p, nb, st.bodies, st.runs, st.results, sc.cross_owner(c), sc.cross_slot(c), st.dt);
 #pragma omp for schedule(static, 1)
                 for (int t = 0; t < chunks; ++t) {
+                    const double start = omp_get_wtime();
                     const int end = sc.chunk_end(t);
                     for (int c = sc.incoming_begin(t); c < sc.incoming_end(t); ++c)
                         add_incoming(p, nb, st, sc.incoming_slot(c));
                     for (int i = sc.chunk_begin(t); i < end; ++i)
                         worst = std::max(worst, cpu_fused_particle(p, nb, st, i, end));
+                    chunk_seconds_[t] += omp_get_wtime() - start;
                 }
             }
         }
         schedule_.unlisted_dropped();
+        if (chunks > 1 && ++steps_timed_ == kRebalanceSteps) {
+            schedule_.rebalance(nb, chunk_seconds_.data(), kRebalanceTolerance);
+            reset_chunk_times();
+        }
         return worst;
     }
 
@@ -174,8 +186,16 @@ private:
         lists_changed();
     }
 
+    // Every kRebalanceSteps steps with the same lists, the chunks are re-split by their measured
+    // times when the slowest took more than kRebalanceTolerance times the mean (StepSchedule::
+    // rebalance): the work estimate alone left one of two threads a third slower than the other.
+    static constexpr int kRebalanceSteps = 50;
+    static constexpr double kRebalanceTolerance = 1.02;
+
     SimState s_;
     int threads_;
+    std::vector<double> chunk_seconds_;
+    int steps_timed_ = 0;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
     std::vector<PackedBody> bodies_;

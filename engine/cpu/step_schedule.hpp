@@ -26,6 +26,39 @@ public:
         drop_unlisted_ = true;
     }
 
+    // New chunk bounds from the seconds each chunk's pass took since the last plan or rebalance
+    // (`seconds[c]`, c < chunks()), when the slowest chunk took more than `tolerance` times the
+    // mean: each particle's weight is scaled by its chunk's time over its chunk's weight, so that
+    // the next split gives every thread the same measured share. The estimate misses much (where
+    // partners' bodies are in cache, which particles touch); the correction stays with the
+    // particle indices across later plans. Returns whether the bounds moved. No result depends on
+    // the bounds.
+    bool rebalance(const NeighborView& nb, const double* seconds, double tolerance) {
+        const int c_count = chunks();
+        double mean = 0.0, slowest = 0.0;
+        for (int c = 0; c < c_count; ++c) {
+            mean += seconds[c] / c_count;
+            slowest = std::max(slowest, seconds[c]);
+        }
+        if (c_count < 2 || !(slowest > tolerance * mean)) return false;
+        const int n = static_cast<int>(estimate_.size());
+        for (int c = 0; c < c_count; ++c) {
+            double weight = 0.0;
+            for (int i = bounds_[c]; i < bounds_[c + 1]; ++i) weight += estimate_[i] * correction_[i];
+            if (weight <= 0.0 || !(seconds[c] > 0.0)) continue;
+            const double scale = seconds[c] / weight;
+            for (int i = bounds_[c]; i < bounds_[c + 1]; ++i) correction_[i] *= scale;
+        }
+        double total = 0.0;  // keep the corrections near 1
+        for (int i = 0; i < n; ++i) total += correction_[i];
+        if (total > 0.0)
+            for (int i = 0; i < n; ++i) correction_[i] *= n / total;
+        const std::vector<int> before = bounds_;
+        split_weights(n, c_count);
+        collect_cross_slots(nb);
+        return bounds_ != before;
+    }
+
     int chunks() const { return static_cast<int>(bounds_.size()) - 1; }
     int chunk_begin(int c) const { return bounds_[c]; }
     int chunk_end(int c) const { return bounds_[c + 1]; }
@@ -62,20 +95,26 @@ private:
         }
     }
 
-    // Chunk bounds at equal shares of an estimate of each particle's work: its pair slots (the
-    // contact law), its reverse entries (gather only) and its listed wall slots.
+    // Chunk bounds at equal shares of each particle's weight: an estimate of its work (its pair
+    // slots, where it runs the contact law and adds the reactions, and its listed wall slots)
+    // times the correction learned from the chunks' measured times (rebalance).
     void split(const ParticleView& p, const NeighborView& nb, int n, int chunks) {
-        std::vector<std::int64_t> prefix(n + 1, 0);
+        estimate_.assign(n, 1.0);
+        if (correction_.size() != static_cast<std::size_t>(n)) correction_.assign(n, 1.0);
         for (int i = 0; i < n; ++i) {
             const int walls = __builtin_popcount(wall_listed_[i]);
-            const std::int64_t work =
-                is_active_particle(p, i) ? 2 + 4 * nb.count[i] + nb.reverse_count[i] + 4 * walls : 1;
-            prefix[i + 1] = prefix[i] + work;
+            if (is_active_particle(p, i)) estimate_[i] = 2.0 + 4.0 * nb.count[i] + 4.0 * walls;
         }
+        split_weights(n, chunks);
+    }
+
+    void split_weights(int n, int chunks) {
+        std::vector<double> prefix(n + 1, 0.0);
+        for (int i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + estimate_[i] * correction_[i];
         bounds_.assign(chunks + 1, n);
         bounds_[0] = 0;
         for (int c = 1; c < chunks; ++c) {
-            const std::int64_t share = prefix[n] * c / chunks;
+            const double share = prefix[n] * c / chunks;
             bounds_[c] = static_cast<int>(std::lower_bound(prefix.begin(), prefix.end(), share) - prefix.begin());
             bounds_[c] = std::clamp(bounds_[c], bounds_[c - 1], n);
         }
@@ -110,6 +149,7 @@ private:
     std::vector<int> cross_, cross_owner_;
     std::vector<int> incoming_, incoming_bounds_{0, 0};
     std::vector<unsigned> wall_listed_;
+    std::vector<double> estimate_, correction_;  // per particle: work estimate, learned correction
     bool drop_unlisted_ = true;
 };
 
