@@ -22,3 +22,6 @@ target_compile_definitions(test_checkpoint PRIVATE SILO_SOURCE_DIR="${PROJECT_SO
 silo_add_test(test_cpu_one_pass test_cpu_one_pass.cpp)
 target_link_libraries(test_cpu_one_pass PRIVATE silo_engine silo_validation)
 target_compile_definitions(test_cpu_one_pass PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+silo_add_test(test_step_schedule test_step_schedule.cpp)
+target_link_libraries(test_step_schedule PRIVATE silo_engine)
+target_compile_definitions(test_step_schedule PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
