@@ -8,28 +8,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 # No -ffast-math: results must be reproducible bit for bit, and FMA contraction is switched off
-# so that the same source gives the same rounding on every host compiler, and on every x86-64
-# level: each operation is then the same IEEE operation whatever instructions carry it.
-# SILO_CPU_ARCH is the -march of the CPU code. Left empty, it is x86-64-v3 (AVX2) where the build
-# machine runs such code, x86-64-v2 elsewhere: the three-operand AVX forms make the CPU step about
-# 7 % faster, with the same bits as x86-64-v2. Set it to build for other machines than this one.
-set(SILO_CPU_ARCH "" CACHE STRING "-march of the CPU code (empty: x86-64-v3 if the build machine has it, else x86-64-v2)")
-if(SILO_CPU_ARCH STREQUAL "")
-  include(CheckCXXSourceRuns)
-  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"x86-64-v3\") ? 0 : 1; }" SILO_HOST_HAS_X86_64_V3)
-  if(SILO_HOST_HAS_X86_64_V3)
-    set(SILO_CPU_ARCH_USED x86-64-v3)
-  else()
-    set(SILO_CPU_ARCH_USED x86-64-v2)
-  endif()
-else()
-  if(NOT SILO_CPU_ARCH MATCHES "^[A-Za-z0-9._-]+$")
-    message(FATAL_ERROR "SILO_CPU_ARCH='${SILO_CPU_ARCH}': expected a -march name such as x86-64-v2, x86-64-v3 or native")
-  endif()
-  set(SILO_CPU_ARCH_USED ${SILO_CPU_ARCH})
-endif()
-message(STATUS "silo: CPU code built for -march=${SILO_CPU_ARCH_USED}")
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=${SILO_CPU_ARCH_USED} -ffp-contract=off")
+# so that the same source gives the same rounding on every host compiler. x86-64-v2, not v3:
+# with AVX2 and FMA available GCC 12's vectorizer fuses the multiply and alternating add/subtract
+# of some vector expressions (vfmsubadd) even with contraction off, which changed the bits of rod
+# axes (docs/decisions/cpu-backend-speed.md).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=x86-64-v2 -ffp-contract=off")
 
 set(SILO_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (if nvcc is found), ON, OFF")
 set_property(CACHE SILO_CUDA PROPERTY STRINGS AUTO ON OFF)

@@ -112,19 +112,20 @@ struct FusedStep {
     std::int64_t next_step;
 };
 
-// How many slots cpu_own_slots_of takes at a time (its buffers live on the stack).
+// How many slots cpu_sphere_slots takes at a time (its buffer lives on the stack).
 constexpr int kSlotBlock = 16;
 
 // Particle i's own pair slots whose partner lies below chunk_end (the others are cross slots,
 // at the end of i's list: partners ascend), histories updated, each touching one added to i's sum
-// (centre x) and its reaction to the partner's. In two stages, with the arithmetic of
-// cpu_pair_contact: first every slot's closest approach, the open ones (or those with an inactive
-// particle) given no contact and no history, the touching ones listed in slot order; then the
-// contact law on the listed ones. No branch depends on which slots touch, which is random (about
-// half of a sphere packing's slots). Spheres keep only the slot between the stages: their closest
-// points are the centres (sphere_approach). Returns the number of slots done.
-template <bool kSpheres>
-inline int cpu_own_slots_of(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+// and its reaction to the partner's. With the arithmetic of cpu_pair_contact: an open slot (or
+// one with an inactive particle) gets no contact and no history. Returns the number of slots done.
+//
+// Spheres, in two stages: first every slot's distance, the open ones handled, the touching ones
+// listed in slot order; then the contact law on the listed ones. About half the slots of a sphere
+// packing touch, and which half is random: a branch on it was mispredicted about every other
+// slot. Only the slot is kept between the stages (sphere_approach: the centres are the closest
+// points).
+inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                             int chunk_end, ContactSum& mine) {
     const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
@@ -133,7 +134,6 @@ inline int cpu_own_slots_of(const ParticleView& p, const NeighborView& nb, const
     const bool a_active = is_active_particle(p, i);
     int k = 0;
     while (k < count) {
-        Approach approach[kSpheres ? 1 : kSlotBlock];
         int touching_slot[kSlotBlock];
         int m = 0;
         const int k1 = count < k + kSlotBlock ? count : k + kSlotBlock;
@@ -141,10 +141,7 @@ inline int cpu_own_slots_of(const ParticleView& p, const NeighborView& nb, const
             const int slot = base + k;
             const int j = nb.partner[slot];
             if (j >= chunk_end) break;
-            const BodyState& b = st.bodies[j].body;
-            const Approach ap = kSpheres ? sphere_approach(a, b) : closest_approach(a, b);
-            const bool touching = ap.touching & a_active & is_active_particle(p, j);
-            if constexpr (!kSpheres) approach[m] = ap;
+            const bool touching = sphere_approach(a, st.bodies[j].body).touching & a_active & is_active_particle(p, j);
             touching_slot[m] = slot;
             m += touching;
             const Vec3 h = nb.history[slot];
@@ -155,8 +152,7 @@ inline int cpu_own_slots_of(const ParticleView& p, const NeighborView& nb, const
             const int slot = touching_slot[u];
             const int j = nb.partner[slot];
             const BodyState& b = st.bodies[j].body;
-            const Approach ap = kSpheres ? sphere_approach(a, b) : approach[u];
-            const ContactOutcome o = touching_contact(c, a, b, ap, nb.history[slot], st.dt);
+            const ContactOutcome o = touching_contact(c, a, b, sphere_approach(a, b), nb.history[slot], st.dt);
             add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
             add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
             if (st.record) store_pair_result(st.results[slot], o);
@@ -166,10 +162,39 @@ inline int cpu_own_slots_of(const ParticleView& p, const NeighborView& nb, const
     return k;
 }
 
+// Rods, slot by slot: about 4 in 5 listed rod pairs do not touch, a branch predicted well enough
+// that the two stages (which must keep each slot's closest points between them) were 5 % slower.
+inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
+                         ContactSum& mine) {
+    const int count = nb.count[i];
+    const int base = slot_of(nb, i, 0);
+    const ContactParams& c = st.runs[p.run[i]].contact;
+    const BodyState& a = st.bodies[i].body;
+    const bool a_active = is_active_particle(p, i);
+    int k = 0;
+    for (; k < count; ++k) {
+        const int slot = base + k;
+        const int j = nb.partner[slot];
+        if (j >= chunk_end) break;
+        const BodyState& b = st.bodies[j].body;
+        const Approach ap = closest_approach(a, b);
+        if (!(ap.touching & a_active & is_active_particle(p, j))) {
+            nb.history[slot] = zero3();
+            if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
+            continue;
+        }
+        const ContactOutcome o = touching_contact(c, a, b, ap, nb.history[slot], st.dt);
+        add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
+        add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
+        if (st.record) store_pair_result(st.results[slot], o);
+    }
+    return k;
+}
+
 inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
                          ContactSum& mine) {
-    return st.runs[p.run[i]].shape.half_axis == 0.0 ? cpu_own_slots_of<true>(p, nb, st, i, chunk_end, mine)
-                                                    : cpu_own_slots_of<false>(p, nb, st, i, chunk_end, mine);
+    return st.runs[p.run[i]].shape.half_axis == 0.0 ? cpu_sphere_slots(p, nb, st, i, chunk_end, mine)
+                                                    : cpu_rod_slots(p, nb, st, i, chunk_end, mine);
 }
 
 // Adds cross slot `slot`'s reaction to its partner's sum: the step of the partner's chunk does so,
