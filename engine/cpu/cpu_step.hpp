@@ -115,6 +115,15 @@ struct FusedStep {
 // How many slots cpu_sphere_slots takes at a time (its buffer lives on the stack).
 constexpr int kSlotBlock = 16;
 
+// A touching pair's outcome `o` (slot `slot`, owner body a, partner j with body b): added to the
+// owner's sum and, as the reaction, to the partner's; stored when the step records.
+inline void add_pair(const FusedStep& st, int slot, int j, const BodyState& a, const BodyState& b,
+                     const ContactOutcome& o, ContactSum& mine) {
+    add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
+    add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
+    if (st.record) store_pair_result(st.results[slot], o);
+}
+
 // Particle i's own pair slots whose partner lies below chunk_end (the others are cross slots,
 // at the end of i's list: partners ascend), histories updated, each touching one added to i's sum
 // and its reaction to the partner's. With the arithmetic of cpu_pair_contact: an open slot (or
@@ -152,10 +161,8 @@ inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const
             const int slot = touching_slot[u];
             const int j = nb.partner[slot];
             const BodyState& b = st.bodies[j].body;
-            const ContactOutcome o = touching_contact(c, a, b, sphere_approach(a, b), nb.history[slot], st.dt);
-            add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
-            add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
-            if (st.record) store_pair_result(st.results[slot], o);
+            add_pair(st, slot, j, a, b, touching_contact(c, a, b, sphere_approach(a, b), nb.history[slot], st.dt),
+                     mine);
         }
         if (k < k1) break;  // reached the cross slots
     }
@@ -183,10 +190,7 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
             if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
             continue;
         }
-        const ContactOutcome o = touching_contact(c, a, b, ap, nb.history[slot], st.dt);
-        add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
-        add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
-        if (st.record) store_pair_result(st.results[slot], o);
+        add_pair(st, slot, j, a, b, touching_contact(c, a, b, ap, nb.history[slot], st.dt), mine);
     }
     return k;
 }
