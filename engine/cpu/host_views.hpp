@@ -50,6 +50,19 @@ struct PairScratch {
     int* overflow;
 };
 
+// Pair-slot results stored per slot for a later gather (the shared kernels' own loops; the CPU
+// backend's step needs none), sized to the lists.
+struct HostPairResults {
+    std::vector<Vec3> force, point;
+    std::vector<double> overlap;
+    void assign(std::size_t slots) {
+        force.assign(slots, zero3());
+        point.assign(slots, zero3());
+        overlap.assign(slots, 0.0);
+    }
+    PairScratch scratch(int* overflow) { return {force.data(), point.data(), overlap.data(), overflow}; }
+};
+
 inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) {
     NeighborView nb;
     nb.n = s.size();

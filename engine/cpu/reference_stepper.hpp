@@ -36,7 +36,7 @@ public:
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         walls_.assign(n);
-        size_pair_scratch();
+        pairs_.assign(s_.partner.size());
     }
 
     // Backend::advance; with `times`, each loop is timed into it (clocks only then).
@@ -73,7 +73,7 @@ public:
     // Touching pair slots of the last evaluation.
     std::int64_t touching_pairs() const {
         std::int64_t c = 0;
-        for (double o : pair_overlap_) c += o > 0.0;
+        for (double o : pairs_.overlap) c += o > 0.0;
         return c;
     }
 
@@ -94,14 +94,7 @@ private:
     ParticleView particle_view() { return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_); }
 
     NeighborView neighbor_view() {
-        return host_neighbor_view(s_, {pair_force_.data(), pair_point_.data(), pair_overlap_.data(), &overflow_});
-    }
-
-    void size_pair_scratch() {
-        const std::size_t slots = s_.partner.size();
-        pair_force_.assign(slots, zero3());
-        pair_point_.assign(slots, zero3());
-        pair_overlap_.assign(slots, 0.0);
+        return host_neighbor_view(s_, pairs_.scratch(&overflow_));
     }
 
     // Untimed, contact_forces as the former backend ran it (the speed baseline); timed, its two
@@ -140,7 +133,7 @@ private:
                                : phase == ListPhase::reverse ? &ReferencePhaseTimes::rebuild_reverse
                                                              : &ReferencePhaseTimes::rebuild_other);
                        });
-        size_pair_scratch();
+        pairs_.assign(s_.partner.size());
         lap(&ReferencePhaseTimes::rebuild_other);
         if (times_) ++times_->rebuilds;
     }
@@ -149,8 +142,7 @@ private:
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
-    std::vector<Vec3> pair_force_, pair_point_;
-    std::vector<double> pair_overlap_;
+    HostPairResults pairs_;
     HostWallResults walls_;
     HostListBuilder lists_;
     ReferencePhaseTimes* times_ = nullptr;  // during advance(), if timed

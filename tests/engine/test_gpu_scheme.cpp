@@ -33,7 +33,7 @@ public:
         max_overlap_.assign(s_.size(), 0.0);
         walls_.assign(s_.size());
         listed_.assign(static_cast<std::size_t>(s_.size()) * kWallSlots, 0);
-        size_scratch();
+        pairs_.assign(s_.partner.size());
     }
 
     void advance(std::int64_t steps) {
@@ -74,14 +74,7 @@ public:
 private:
     ParticleView pview() { return host_particle_view(s_, d2_.data(), max_overlap_.data(), walls_); }
     NeighborView nview() {
-        return host_neighbor_view(s_, {force_.data(), point_.data(), overlap_.data(), &overflow_});
-    }
-
-    void size_scratch() {
-        const std::size_t slots = s_.partner.size();
-        force_.assign(slots, zero3());
-        point_.assign(slots, zero3());
-        overlap_.assign(slots, 0.0);
+        return host_neighbor_view(s_, pairs_.scratch(&overflow_));
     }
 
     // After every list build or upload: the wall slots listed.
@@ -102,7 +95,7 @@ private:
 
     void rebuild() {
         lists_.rebuild(s_, pview(), 1, overflow_, [this] { return nview(); }, [](ListPhase) {});
-        size_scratch();
+        pairs_.assign(s_.partner.size());
         lists_changed();
     }
 
@@ -129,8 +122,8 @@ private:
     SimState s_;
     HostListBuilder lists_;
     HostWallResults walls_;
-    std::vector<double> d2_, max_overlap_, overlap_;
-    std::vector<Vec3> force_, point_;
+    std::vector<double> d2_, max_overlap_;
+    HostPairResults pairs_;
     std::vector<std::uint8_t> listed_;
     int overflow_ = 0;
 };
