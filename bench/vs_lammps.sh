@@ -44,6 +44,7 @@ if ! command -v lmp >/dev/null; then
 fi
 silo="$(cd "$(dirname "$silo")" && pwd)/$(basename "$silo")"
 state="$(cd "$(dirname "$state")" && pwd)/$(basename "$state")"
+shown="${state#"$root"/}"  # the state as printed: relative to the project where it lies inside it
 work="$(mktemp -d "${TMPDIR:-/tmp}/silo_vs_lammps.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 export OMP_NUM_THREADS=1
@@ -135,7 +136,7 @@ for rep in $(seq "$repeats"); do
 done
 load_after="$(cut -d' ' -f1-3 /proc/loadavg)"
 
-python3 - "$results" "$state" "$atoms" "$steps" "$load_before" "$load_after" <<'PY'
+python3 - "$results" "$shown" "$atoms" "$steps" "$load_before" "$load_after" <<'PY'
 import statistics, sys
 rows = [l.split() for l in open(sys.argv[1])]
 print(f'state {sys.argv[2]}: {sys.argv[3]} spheres, {sys.argv[4]} steps of dt = 1e-6 s per run')
