@@ -88,6 +88,7 @@ inline ContactOutcome cpu_pair_slot(const ParticleView& p, const NeighborView& n
 // of wall_forces would find them; later evaluations leave them as they are.
 inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, unsigned listed,
                            bool drop_unlisted, double dt) {
+    if (listed == 0 && !drop_unlisted) return;
     for (int k = 0; k < kWallSlots; ++k) {
         if (listed & (1u << k)) {
             wall_slot_force(p, runs, i, k, p.run[i], dt);
@@ -141,6 +142,7 @@ inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const
     const ContactParams& c = st.runs[p.run[i]].contact;
     const BodyState& a = st.bodies[i].body;
     const bool a_active = is_active_particle(p, i);
+    const double reach = a.radius + a.radius;  // partners are of i's run: the same radius
     int k = 0;
     while (k < count) {
         int touching_slot[kSlotBlock];
@@ -150,7 +152,7 @@ inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const
             const int slot = base + k;
             const int j = nb.partner[slot];
             if (j >= chunk_end) break;
-            const bool touching = sphere_approach(a, st.bodies[j].body).touching & a_active & is_active_particle(p, j);
+            const bool touching = spheres_touch(a.x, p.x[j], reach) & a_active & is_active_particle(p, j);
             touching_slot[m] = slot;
             m += touching;
             const Vec3 h = nb.history[slot];
@@ -214,11 +216,12 @@ constexpr int kPrefetchAhead = 2;
 
 // Asks the caches for what particle i's step will read first and the hardware prefetchers do not
 // foresee: its partners' bodies and sums (scattered) and its histories. No effect on any value.
-inline void prefetch_particle(const NeighborView& nb, const FusedStep& st, int i) {
+inline void prefetch_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i) {
     const int base = slot_of(nb, i, 0);
     const int count = nb.count[i];
     for (int k = 0; k < count; ++k) {
         const int j = nb.partner[base + k];
+        __builtin_prefetch(&p.x[j]);
         __builtin_prefetch(&st.bodies[j]);
         __builtin_prefetch(&st.sums[j]);
     }
@@ -232,7 +235,7 @@ inline void prefetch_particle(const NeighborView& nb, const FusedStep& st, int i
 // of the next step (begin_step). Returns i's squared end displacement (0 unless begun).
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
-    if (i + kPrefetchAhead < chunk_end) prefetch_particle(nb, st, i + kPrefetchAhead);
+    if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
     ContactSum mine = st.sums[i];
     st.sums[i] = {zero3(), zero3(), 0.0};
     const int count = nb.count[i];
@@ -242,10 +245,14 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
         const PairResult& r = st.results[base + k];
         if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
-    cpu_wall_slots(p, st.runs, i, st.wall_listed[i], st.drop_unlisted, st.dt);
+    const unsigned listed = st.wall_listed[i];
+    cpu_wall_slots(p, st.runs, i, listed, st.drop_unlisted, st.dt);
     if (is_active_particle(p, i)) {
         const RunParams& rp = st.runs[p.run[i]];
-        const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, gather_walls(p, i, x));
+        // No wall slot listed (most of a packing): every one holds no contact, and the sum of
+        // i's walls is the zero gather_walls would form.
+        const ForceSum walls = listed != 0 ? gather_walls(p, i, x) : ForceSum{zero3(), zero3(), 0.0};
+        const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, walls);
         store_forces(p, i, f);
         if (st.kick) {
             Vec3 v = p.v[i];

@@ -33,6 +33,10 @@ SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
     return ap;
 }
 
+// Whether two spheres with centres xa and xb and radii summing to `reach` overlap: sphere_approach's
+// test (NaN, a blow-up, counts as touching: it must reach the sums).
+SILO_HD bool spheres_touch(Vec3 xa, Vec3 xb, double reach) { return !(norm2(xa - xb) >= reach * reach); }
+
 // The Approach closest_approach gives two spheres (half axes 0), without its early exit for
 // bodies out of reach: the closest points are the centres.
 SILO_HD Approach sphere_approach(const BodyState& a, const BodyState& b) {
