@@ -10,16 +10,24 @@
 //                the rim radius, below the plane, or threaded past the edge)
 // Prints JSON: samples and distinct particles of each case, exits, simulated time.
 //   plate_events STATE.ckpt --orifice-mm 60 --hz 0.32 --seconds 1 [--every 50] [--backend cpu|cuda]
+// A discharge longer than one sitting: --wall-seconds stops it after that much wall time and
+// --save PREFIX writes where it stood (PREFIX.ckpt, the state; PREFIX.json, the tallies so far and
+// the step the discharge began at); --resume PREFIX goes on from there, to the same --seconds of
+// discharge, and prints the tallies of the whole. The state argument is then not read.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <set>
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "engine/core/backend.hpp"
 #include "engine/core/state_view.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "engine/io/json_file.hpp"
 #include "engine/physics/walls.hpp"
 
 namespace {
@@ -40,16 +48,52 @@ int main(int argc, char** argv) {
     std::string state_file, backend_name = "cpu";
     double orifice_mm = 60, hz = 0.32, seconds = 1.0;
     int every = 50;
+    double wall_seconds = 0.0;
+    std::string save_prefix, resume_prefix;
     CLI::App app{"Counts the discharge events where the bottom plate's rules matter"};
-    app.add_option("state", state_file)->required();
+    app.add_option("state", state_file);
     app.add_option("--orifice-mm", orifice_mm);
     app.add_option("--hz", hz);
     app.add_option("--seconds", seconds);
     app.add_option("--every", every)->check(CLI::PositiveNumber);
     app.add_option("--backend", backend_name)->check(CLI::IsMember({"cpu", "cuda"}));
+    app.add_option("--wall-seconds", wall_seconds, "stop after this wall time (0: run to the end)")->check(CLI::NonNegativeNumber);
+    app.add_option("--save", save_prefix, "write PREFIX.ckpt and PREFIX.json where the run stops");
+    app.add_option("--resume", resume_prefix, "go on from PREFIX.ckpt and PREFIX.json of --save");
     CLI11_PARSE(app, argc, argv);
+    if (state_file.empty() == resume_prefix.empty()) {
+        std::fprintf(stderr, "plate_events: give either a state file or --resume PREFIX\n");
+        return 2;
+    }
 
-    SimState s = read_checkpoint_state(state_file);
+    SimState s = read_checkpoint_state(resume_prefix.empty() ? state_file : resume_prefix + ".ckpt");
+    long long samples[3] = {0, 0, 0};
+    std::set<int> particles[3];
+    static const char* kCase[3] = {"under_plate", "left_under", "rim_changed"};
+    std::int64_t start_step = s.step;
+    if (!resume_prefix.empty()) {
+        const std::optional<nlohmann::json> saved = read_json_file(resume_prefix + ".json");
+        if (!saved) {
+            std::fprintf(stderr, "plate_events: no tallies at %s.json\n", resume_prefix.c_str());
+            return 2;
+        }
+        const nlohmann::json& t = *saved;
+        // The discharge goes on only under the settings it began with.
+        const double given[3] = {orifice_mm, hz, double(every)};
+        static const char* kSetting[3] = {"orifice_mm", "hz", "every"};
+        for (int k = 0; k < 3; ++k)
+            if (t.at(kSetting[k]).get<double>() != given[k]) {
+                std::fprintf(stderr, "plate_events: --%s %g differs from the saved run's %g; resume with the same settings\n",
+                             kSetting[k] == std::string("orifice_mm") ? "orifice-mm" : kSetting[k], given[k],
+                             t.at(kSetting[k]).get<double>());
+                return 2;
+            }
+        start_step = t.at("start_step").get<std::int64_t>();
+        for (int k = 0; k < 3; ++k) {
+            samples[k] = t.at(kCase[k]).at("samples").get<long long>();
+            for (int i : t.at(kCase[k]).at("particle_ids").get<std::vector<int>>()) particles[k].insert(i);
+        }
+    }
     for (RunParams& rp : s.runs) {
         rp.silo.orifice_radius = 0.5e-3 * orifice_mm;
         rp.silo.bottom_omega = 2.0 * kPi * hz;
@@ -62,9 +106,11 @@ int main(int argc, char** argv) {
     }
     backend->upload(s);
     const auto steps = static_cast<long long>(seconds / s.dt);
-    long long samples[3] = {0, 0, 0};
-    std::set<int> particles[3];
-    for (long long done = 0; done < steps; done += every) {
+    const auto began = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count(); };
+    long long done = s.step - start_step;
+    for (; done < steps; done += every) {
+        if (wall_seconds > 0.0 && elapsed() > wall_seconds) break;
         backend->advance(every);
         backend->download(s);
         for (int i = 0; i < s.size(); ++i) {
@@ -95,12 +141,19 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "t %.4f s: under_plate %zu, left_under %zu, rim_changed %zu particles\n",
                          (done + every) * s.dt, particles[0].size(), particles[1].size(), particles[2].size());
     }
+    if (!save_prefix.empty()) {
+        nlohmann::json t = {{"start_step", start_step}, {"step", s.step}, {"orifice_mm", orifice_mm}, {"hz", hz}, {"every", every}};
+        for (int k = 0; k < 3; ++k)
+            t[kCase[k]] = {{"samples", samples[k]}, {"particle_ids", std::vector<int>(particles[k].begin(), particles[k].end())}};
+        write_checkpoint(save_prefix + ".ckpt", s, DriverProgress{}, "{}");
+        write_json_atomically(save_prefix + ".json", t);
+    }
     long long exits = 0;
     for (int i = 0; i < s.size(); ++i) exits += s.exit_step[i] >= 0;
     std::printf("{\"particles\": %d, \"half_axis\": %.6g, \"orifice_mm\": %g, \"hz\": %g, \"simulated_s\": %.4f, "
                 "\"every_steps\": %d, \"exits\": %lld, \"under_plate\": {\"samples\": %lld, \"particles\": %zu}, "
                 "\"left_under\": {\"samples\": %lld, \"particles\": %zu}, \"rim_changed\": {\"samples\": %lld, \"particles\": %zu}}\n",
-                s.size(), s.runs[0].shape.half_axis, orifice_mm, hz, steps * s.dt, every, exits, samples[0], particles[0].size(),
+                s.size(), s.runs[0].shape.half_axis, orifice_mm, hz, (done < steps ? done : steps) * s.dt, every, exits, samples[0], particles[0].size(),
                 samples[1], particles[1].size(), samples[2], particles[2].size());
     return 0;
 }
