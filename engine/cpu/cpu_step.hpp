@@ -152,7 +152,7 @@ inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const
             const int slot = base + k;
             const int j = nb.partner[slot];
             if (j >= chunk_end) break;
-            const bool touching = spheres_touch(a.x, p.x[j], reach) & a_active & is_active_particle(p, j);
+            const bool touching = within_reach(norm2(a.x - p.x[j]), reach) & a_active & is_active_particle(p, j);
             touching_slot[m] = slot;
             m += touching;
             const Vec3 h = nb.history[slot];

@@ -16,6 +16,10 @@ struct Approach {
     bool touching = false;  // also when the distance is NaN
 };
 
+// Whether closest points dist2 (squared) apart lie within `reach` (r_a + r_b) of each other: the
+// swept spheres overlap. NaN (a blow-up) counts as touching: it must reach the sums.
+SILO_HD bool within_reach(double dist2, double reach) { return !(dist2 >= reach * reach); }
+
 SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
     Approach ap;
     ap.reach = a.radius + b.radius;
@@ -29,13 +33,9 @@ SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
                 ? ClosestPoints{a.x, b.x}
                 : closest_points_segments(a.x, a.axis, a.half_axis, b.x, b.axis, b.half_axis);
     ap.dist2 = norm2(ap.cp.p1 - ap.cp.p2);
-    ap.touching = !(ap.dist2 >= ap.reach * ap.reach);  // NaN (a blow-up) counts as touching: it must reach the sums
+    ap.touching = within_reach(ap.dist2, ap.reach);
     return ap;
 }
-
-// Whether two spheres with centres xa and xb and radii summing to `reach` overlap: sphere_approach's
-// test (NaN, a blow-up, counts as touching: it must reach the sums).
-SILO_HD bool spheres_touch(Vec3 xa, Vec3 xb, double reach) { return !(norm2(xa - xb) >= reach * reach); }
 
 // The Approach closest_approach gives two spheres (half axes 0), without its early exit for
 // bodies out of reach: the closest points are the centres.
@@ -44,7 +44,7 @@ SILO_HD Approach sphere_approach(const BodyState& a, const BodyState& b) {
     ap.reach = a.radius + b.radius;
     ap.cp = ClosestPoints{a.x, b.x};
     ap.dist2 = norm2(ap.cp.p1 - ap.cp.p2);
-    ap.touching = !(ap.dist2 >= ap.reach * ap.reach);
+    ap.touching = within_reach(ap.dist2, ap.reach);
     return ap;
 }
 
