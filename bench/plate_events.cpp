@@ -78,20 +78,27 @@ int main(int argc, char** argv) {
             return 2;
         }
         const nlohmann::json& t = *saved;
-        // The discharge goes on only under the settings it began with.
-        const double given[3] = {orifice_mm, hz, double(every)};
-        static const char* kSetting[3] = {"orifice_mm", "hz", "every"};
-        for (int k = 0; k < 3; ++k)
-            if (t.at(kSetting[k]).get<double>() != given[k]) {
-                std::fprintf(stderr, "plate_events: --%s %g differs from the saved run's %g; resume with the same settings\n",
-                             kSetting[k] == std::string("orifice_mm") ? "orifice-mm" : kSetting[k], given[k],
-                             t.at(kSetting[k]).get<double>());
-                return 2;
+        try {
+            // The discharge goes on only under the settings it began with.
+            const double given[3] = {orifice_mm, hz, double(every)};
+            static const char* kSetting[3] = {"orifice_mm", "hz", "every"};
+            static const char* kOption[3] = {"orifice-mm", "hz", "every"};
+            for (int k = 0; k < 3; ++k) {
+                const double was = t.at(kSetting[k]).get<double>();
+                if (was != given[k]) {
+                    std::fprintf(stderr, "plate_events: --%s %g differs from the saved run's %g; resume with the same settings\n",
+                                 kOption[k], given[k], was);
+                    return 2;
+                }
             }
-        start_step = t.at("start_step").get<std::int64_t>();
-        for (int k = 0; k < 3; ++k) {
-            samples[k] = t.at(kCase[k]).at("samples").get<long long>();
-            for (int i : t.at(kCase[k]).at("particle_ids").get<std::vector<int>>()) particles[k].insert(i);
+            start_step = t.at("start_step").get<std::int64_t>();
+            for (int k = 0; k < 3; ++k) {
+                samples[k] = t.at(kCase[k]).at("samples").get<long long>();
+                for (int i : t.at(kCase[k]).at("particle_ids").get<std::vector<int>>()) particles[k].insert(i);
+            }
+        } catch (const nlohmann::json::exception& e) {
+            std::fprintf(stderr, "plate_events: %s.json is not a tally of --save: %s\n", resume_prefix.c_str(), e.what());
+            return 2;
         }
     }
     for (RunParams& rp : s.runs) {
