@@ -34,7 +34,7 @@ SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i
 // kick, drift, exit detection, removal, displacement since the lists were built. Only particles
 // that had exited before this step can be removed in it (one that falls from z >= 0 below
 // -removal_depth in a single step is removed in the next).
-SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T, double dt,
+SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T, double dt,
                           std::int64_t next_step) {
     const Inertia I = inertia_of(rp);
     const bool exited_before = (p.status[i] & kExited) != 0;
@@ -50,21 +50,23 @@ SILO_HD void begin_motion(const ParticleView& p, const RunParams& rp, int i, Mot
     Vec3 L = m.L;
     half_kick(v, L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
     Vec3 x = m.x;
-    Quat q = m.q;
     const double z_before = x.z;
     // A sphere's orientation enters no force: it is not integrated (saves the rotation's
-    // trigonometry on the hot path); its angular momentum still is.
+    // trigonometry on the hot path), and its q and axis keep their stored values; its angular
+    // momentum still is integrated.
+    Vec3 axis = m.axis;
     if (rp.shape.half_axis > 0.0) {
+        Quat q = m.q;
         drift(x, q, v, L, I, dt);
+        axis = body_axis(q);
+        p.q[i] = q;
+        p.axis[i] = axis;
     } else {
         x += dt * v;
     }
-    const Vec3 axis = rp.shape.half_axis > 0.0 ? body_axis(q) : m.axis;
     p.x[i] = x;
     p.v[i] = v;
-    p.q[i] = q;
     p.L[i] = L;
-    p.axis[i] = axis;
     p.omega[i] = angular_velocity(axis, L, I);
 
     const double ro = rp.silo.orifice_radius;
@@ -359,6 +361,20 @@ SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
     p.F[i] = f.F;
     p.T[i] = f.T;
     p.max_overlap[i] = f.max_overlap;
+}
+
+// The closing half kick of one step with i's total force f, and begin_motion of the next, the
+// motion m (loaded before anything of the step was stored) kept in registers between them: the
+// same arithmetic and the same final state as finish_step then begin_step, once the last step of
+// a stretch is a finish_step. Not stored, because begin_motion overwrites them or nothing reads
+// them before the next finish_step: the angular velocity and momenta between the two halves, and
+// the forces and torques (read only by the begin_step that starts a stretch of steps and by
+// checkpoints, both after a finish_step; a removed particle's are kept by begin_motion).
+SILO_HD_INLINE void kick_and_begin(const ParticleView& p, const RunParams& rp, int i, const ForceSum& f, Motion m,
+                            double dt, std::int64_t next_step) {
+    p.max_overlap[i] = f.max_overlap;
+    half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
+    begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
 }
 
 // Second half of the step: the forces, then the closing half kick (skipped when only evaluating

@@ -231,8 +231,10 @@ inline void prefetch_particle(const ParticleView& p, const NeighborView& nb, con
 
 // Particle i's whole step in one go: its sum of reverse entries (all owners below i are done), its
 // own pair slots in slot order (partners below chunk_end computed here, those beyond read from the
-// cross-slot phase), its walls, gravity, the closing half kick (finish_step), and the first half
-// of the next step (begin_step). Returns i's squared end displacement (0 unless begun).
+// cross-slot phase), its walls, gravity, then the closing half kick and the first half of the
+// next step with the motion kept in registers (kick_and_begin, as the GPU's particle pass), or
+// the part of finish_step and begin_step the pass does when it does not both kick and begin.
+// Returns i's squared end displacement (0 unless begun).
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
     if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
@@ -253,6 +255,11 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
         // i's walls is the zero gather_walls would form.
         const ForceSum walls = listed != 0 ? gather_walls(p, i, x) : ForceSum{zero3(), zero3(), 0.0};
         const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, walls);
+        if (st.kick && st.begin_next) {
+            kick_and_begin(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
+            pack_body(p, st.runs, st.bodies, i);
+            return p.displacement2[i];
+        }
         store_forces(p, i, f);
         if (st.kick) {
             Vec3 v = p.v[i];
