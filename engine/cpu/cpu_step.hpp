@@ -248,7 +248,9 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
         if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
     const unsigned listed = st.wall_listed[i];
-    cpu_wall_slots(p, st.runs, i, listed, st.drop_unlisted, st.dt);
+    // Tested here as well as in cpu_wall_slots: the compiler keeps that function out of line, and
+    // most particles of a packing would pay its call for nothing.
+    if (listed != 0 || st.drop_unlisted) cpu_wall_slots(p, st.runs, i, listed, st.drop_unlisted, st.dt);
     if (is_active_particle(p, i)) {
         const RunParams& rp = st.runs[p.run[i]];
         // No wall slot listed (most of a packing): every one holds no contact, and the sum of
