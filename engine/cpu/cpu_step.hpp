@@ -125,10 +125,18 @@ inline void add_pair(const FusedStep& st, int slot, int j, const BodyState& a, c
     if (st.record) store_pair_result(st.results[slot], o);
 }
 
-// Particle i's own pair slots whose partner lies below chunk_end (the others are cross slots,
-// at the end of i's list: partners ascend), histories updated, each touching one added to i's sum
-// and its reaction to the partner's. With the arithmetic of cpu_pair_contact: an open slot (or
-// one with an inactive particle) gets no contact and no history. Returns the number of slots done.
+// How many of particle i's slots (from `base`, `count` of them) are its own in a chunk ending at
+// chunk_end: partners ascend, so the cross slots (partner at or beyond chunk_end) are the last ones.
+inline int own_slot_count(const NeighborView& nb, int base, int count, int chunk_end) {
+    int own = count;
+    while (own > 0 && nb.partner[base + own - 1] >= chunk_end) --own;
+    return own;
+}
+
+// Particle i's own pair slots (partner below chunk_end; the others are cross slots, at the end of
+// i's list), histories updated, each touching one added to i's sum and its reaction to the
+// partner's. With the arithmetic of cpu_pair_contact: an open slot (or one with an inactive
+// particle) gets no contact and no history. Returns the number of slots done.
 //
 // Spheres, in two stages: first every slot's distance, the open ones handled, the touching ones
 // listed in slot order; then the contact law on the listed ones. About half the slots of a sphere
@@ -137,28 +145,26 @@ inline void add_pair(const FusedStep& st, int slot, int j, const BodyState& a, c
 // points).
 inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                             int chunk_end, ContactSum& mine) {
-    const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
+    const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
     const ContactParams& c = st.runs[p.run[i]].contact;
     const BodyState& a = st.bodies[i].body;
     const bool a_active = is_active_particle(p, i);
     const double reach = a.radius + a.radius;  // partners are of i's run: the same radius
-    int k = 0;
-    while (k < count) {
+    for (int k0 = 0; k0 < own; k0 += kSlotBlock) {
+        const int k1 = own < k0 + kSlotBlock ? own : k0 + kSlotBlock;
         int touching_slot[kSlotBlock];
         int m = 0;
-        const int k1 = count < k + kSlotBlock ? count : k + kSlotBlock;
-        for (; k < k1; ++k) {
-            const int slot = base + k;
+        for (int slot = base + k0; slot < base + k1; ++slot) {
             const int j = nb.partner[slot];
-            if (j >= chunk_end) break;
             const bool touching = within_reach(norm2(a.x - p.x[j]), reach) & a_active & is_active_particle(p, j);
             touching_slot[m] = slot;
             m += touching;
             const Vec3 h = nb.history[slot];
             nb.history[slot] = touching ? h : zero3();
-            if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
         }
+        if (st.record)
+            for (int slot = base + k0; slot < base + k1; ++slot) st.results[slot] = {zero3(), zero3(), 0.0};
         for (int u = 0; u < m; ++u) {
             const int slot = touching_slot[u];
             const int j = nb.partner[slot];
@@ -166,25 +172,21 @@ inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const
             add_pair(st, slot, j, a, b, touching_contact(c, a, b, sphere_approach(a, b), nb.history[slot], st.dt),
                      mine);
         }
-        if (k < k1) break;  // reached the cross slots
     }
-    return k;
+    return own;
 }
 
 // Rods, slot by slot: about 4 in 5 listed rod pairs do not touch, a branch predicted well enough
 // that the two stages (which must keep each slot's closest points between them) were 5 % slower.
 inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
                          ContactSum& mine) {
-    const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
+    const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
     const ContactParams& c = st.runs[p.run[i]].contact;
     const BodyState& a = st.bodies[i].body;
     const bool a_active = is_active_particle(p, i);
-    int k = 0;
-    for (; k < count; ++k) {
-        const int slot = base + k;
+    for (int slot = base; slot < base + own; ++slot) {
         const int j = nb.partner[slot];
-        if (j >= chunk_end) break;
         const BodyState& b = st.bodies[j].body;
         const Approach ap = closest_approach(a, b);
         if (!(ap.touching & a_active & is_active_particle(p, j))) {
@@ -194,7 +196,7 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
         }
         add_pair(st, slot, j, a, b, touching_contact(c, a, b, ap, nb.history[slot], st.dt), mine);
     }
-    return k;
+    return own;
 }
 
 inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
