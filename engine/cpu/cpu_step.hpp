@@ -109,7 +109,7 @@ struct FusedStep {
     bool drop_unlisted;
     double dt;
     bool kick;                 // false: only evaluate the forces (t = 0)
-    bool begin_next;           // begin the next step (index next_step) after finishing this one
+    bool begin_next;           // begin the next step (index next_step) after finishing this one (needs kick)
     std::int64_t next_step;
 };
 
@@ -180,13 +180,16 @@ inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const
 // that the two stages (which must keep each slot's closest points between them) were 5 % slower.
 inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
                          ContactSum& mine) {
+    const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
-    const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
     const ContactParams& c = st.runs[p.run[i]].contact;
     const BodyState& a = st.bodies[i].body;
     const bool a_active = is_active_particle(p, i);
-    for (int slot = base; slot < base + own; ++slot) {
+    int k = 0;
+    for (; k < count; ++k) {
+        const int slot = base + k;
         const int j = nb.partner[slot];
+        if (j >= chunk_end) break;
         const BodyState& b = st.bodies[j].body;
         const Approach ap = closest_approach(a, b);
         if (!(ap.touching & a_active & is_active_particle(p, j))) {
@@ -196,7 +199,7 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
         }
         add_pair(st, slot, j, a, b, touching_contact(c, a, b, ap, nb.history[slot], st.dt), mine);
     }
-    return own;
+    return k;
 }
 
 inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
@@ -253,17 +256,19 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
     // Tested here as well as in cpu_wall_slots: the compiler keeps that function out of line, and
     // most particles of a packing would pay its call for nothing.
     if (listed != 0 || st.drop_unlisted) cpu_wall_slots(p, st.runs, i, listed, st.drop_unlisted, st.dt);
-    if (is_active_particle(p, i)) {
-        const RunParams& rp = st.runs[p.run[i]];
-        // No wall slot listed (most of a packing): every one holds no contact, and the sum of
-        // i's walls is the zero gather_walls would form.
-        const ForceSum walls = listed != 0 ? gather_walls(p, i, x) : ForceSum{zero3(), zero3(), 0.0};
-        const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, walls);
-        if (st.kick && st.begin_next) {
-            kick_and_begin(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
-            pack_body(p, st.runs, st.bodies, i);
-            return p.displacement2[i];
-        }
+    if (!is_active_particle(p, i)) {
+        p.max_overlap[i] = 0.0;
+        if (!st.begin_next) return 0.0;
+        p.displacement2[i] = 0.0;  // begin_step of a particle no longer active
+        pack_body(p, st.runs, st.bodies, i);
+        return 0.0;
+    }
+    const RunParams& rp = st.runs[p.run[i]];
+    // No wall slot listed (most of a packing): every one holds no contact, and the sum of i's
+    // walls is the zero gather_walls would form.
+    const ForceSum walls = listed != 0 ? gather_walls(p, i, x) : ForceSum{zero3(), zero3(), 0.0};
+    const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, walls);
+    if (!st.begin_next) {
         store_forces(p, i, f);
         if (st.kick) {
             Vec3 v = p.v[i];
@@ -273,11 +278,10 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
             p.L[i] = L;
             p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
         }
-    } else {
-        p.max_overlap[i] = 0.0;
+        return 0.0;
     }
-    if (!st.begin_next) return 0.0;
-    begin_step(p, st.runs, i, st.dt, st.next_step);
+    // One place for begin_motion (it is forced inline: a second copy made the rods' step longer).
+    kick_and_begin(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
     pack_body(p, st.runs, st.bodies, i);
     return p.displacement2[i];
 }
