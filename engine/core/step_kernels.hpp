@@ -34,8 +34,8 @@ SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i
 // kick, drift, exit detection, removal, displacement since the lists were built. Only particles
 // that had exited before this step can be removed in it (one that falls from z >= 0 below
 // -removal_depth in a single step is removed in the next).
-SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T, double dt,
-                          std::int64_t next_step) {
+SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T,
+                                 double dt, std::int64_t next_step) {
     const Inertia I = inertia_of(rp);
     const bool exited_before = (p.status[i] & kExited) != 0;
     // A particle that may be removed in this step keeps the forces it leaves with: no finish_step
@@ -371,7 +371,7 @@ SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
 // the forces and torques (read only by the begin_step that starts a stretch of steps and by
 // checkpoints, both after a finish_step; a removed particle's are kept by begin_motion).
 SILO_HD_INLINE void kick_and_begin(const ParticleView& p, const RunParams& rp, int i, const ForceSum& f, Motion m,
-                            double dt, std::int64_t next_step) {
+                                   double dt, std::int64_t next_step) {
     p.max_overlap[i] = f.max_overlap;
     half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
     begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);

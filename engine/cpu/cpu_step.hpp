@@ -237,9 +237,9 @@ inline void prefetch_particle(const ParticleView& p, const NeighborView& nb, con
 // Particle i's whole step in one go: its sum of reverse entries (all owners below i are done), its
 // own pair slots in slot order (partners below chunk_end computed here, those beyond read from the
 // cross-slot phase), its walls, gravity, then the closing half kick and the first half of the
-// next step with the motion kept in registers (kick_and_begin, as the GPU's particle pass), or
-// the part of finish_step and begin_step the pass does when it does not both kick and begin.
-// Returns i's squared end displacement (0 unless begun).
+// next step with the motion kept in registers (kick_and_begin, as the GPU's particle pass); in
+// the last pass of a stretch, which begins no step, finish_step's part instead. Returns i's
+// squared end displacement (0 unless begun).
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
     if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
