@@ -12,18 +12,28 @@ namespace silo {
 void restore_neighbor_lists(SimState& s) {
     if (s.capacity == 0) return;
     const int n = s.size();
+    const std::vector<Vec3> x = s.x, axis = s.axis;
     const std::vector<Vec3> ref0 = s.ref_end0, ref1 = s.ref_end1;
     const std::int64_t rebuilds = s.rebuilds;
     const double skin = s.skin;
+    // The configuration of the last listing, recovered from its ends: the centre between them and,
+    // for a rod, the axis along them (a sphere's two ends are its centre).
+    for (int i = 0; i < n; ++i) {
+        const double h = s.runs[s.run[i]].shape.half_axis;
+        s.x[i] = h > 0.0 ? 0.5 * (ref0[i] + ref1[i]) : ref0[i];
+        if (h > 0.0) s.axis[i] = (0.5 / h) * (ref1[i] - ref0[i]);
+    }
+    s.skin = skin * (1.0 + kRestoreSkinMargin);
     std::vector<double> displacement2(n, 0.0), max_overlap(n, 0.0);
     HostWallResults walls;
     walls.assign(static_cast<std::size_t>(n));
     int overflow = 0;
-    s.skin = 2.0 * skin;
     HostListBuilder builder;
     const ParticleView p = host_particle_view(s, displacement2.data(), max_overlap.data(), walls);
     builder.rebuild(s, p, omp_get_max_threads(), overflow, [&] { return host_neighbor_view(s, {nullptr, nullptr, nullptr, &overflow}); },
                     [](ListPhase) {});
+    s.x = x;
+    s.axis = axis;
     s.skin = skin;
     s.ref_end0 = ref0;
     s.ref_end1 = ref1;

@@ -6,14 +6,23 @@
 
 namespace silo {
 
-// Rebuilds s's lists from its positions, carrying the stored histories over, while keeping the
-// lists' reference (ref_end0/1) and the rebuild counter as they were: the run then rebuilds at
-// the same step as it would have without the checkpoint. Until then every end stays within
-// skin / 2 of the reference, so within one skin of where it is now, and two particles approach
-// by at most twice the skin: lists built now with twice the skin hold every pair that can touch
-// before that rebuild. Forces do not depend on the other pairs a list holds (only touching
-// slots are added, in partner order), so the run continues bit for bit. A state whose lists
-// were never built is left for the backend to build.
+// The relative widening of the skin with which the lists are rebuilt at the recovered listing:
+// the centres and axes recovered from the ends differ from the listed ones by a few rounding
+// errors (about 1e-17 m), far inside this margin (1.5e-9 m for a skin of 1.5 mm), so no pair of
+// the listing is lost to a borderline comparison.
+constexpr double kRestoreSkinMargin = 1e-6;
+
+// Rebuilds s's lists as they were built at the last listing, carrying the stored histories over,
+// while keeping the lists' reference (ref_end0/1) and the rebuild counter as they were: the run
+// then rebuilds at the same step as it would have without the checkpoint. The reference holds
+// each particle's ends at that listing, so the lists are built from the centres and axes those
+// ends give (and a skin wider by kRestoreSkinMargin), not from where the particles are now: the
+// same pairs as the lists of the uninterrupted run, where lists built now would need twice the
+// skin to be sure of holding them (every end within skin / 2 of its reference) and would carry
+// their extra slots, none of which touch, until the next rebuild. Forces do not depend on the
+// pairs a list holds beyond the touching ones (only touching slots are added, in partner order),
+// so the run continues bit for bit either way. A state whose lists were never built is left for
+// the backend to build.
 void restore_neighbor_lists(SimState& s);
 
 }  // namespace silo

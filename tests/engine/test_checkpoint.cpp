@@ -1,8 +1,8 @@
 // The compact checkpoint (version 3) against the complete state it stands for:
 //  - an older (version 2) file of a settled 2000-rod packing still loads, and written again as
 //    version 3 it comes back with every physical array, the derived axis and angular velocity,
-//    the lists' reference and every nonzero pair history bit for bit, in under a third of the
-//    bytes;
+//    the lists' reference and every nonzero pair history bit for bit, and the lists themselves
+//    (rebuilt on load at the listing the reference records), in under a third of the bytes;
 //  - stepping a disturbed packing on from the reloaded state (lists rebuilt on load) gives the
 //    same bits, rebuild count included, as stepping on without the checkpoint;
 //  - a flipped byte or a truncated file is refused with a message naming the file.
@@ -85,17 +85,21 @@ TEST(CompactCheckpoint, OlderVersionLoadsAndComesBackExactlyInAThirdOfTheBytes) 
     EXPECT_SAME(v2, v3, ref_end0);
     EXPECT_SAME(v2, v3, ref_end1);
     expect_same_histories(v2, v3);
-    // The lists rebuilt with twice the skin hold every pair of the stored lists (ends are within
-    // skin / 2 of the reference the stored lists were built at).
-    std::size_t missing = 0;
-    for (std::size_t i = 0; i < v2.count.size(); ++i)
+    // The lists rebuilt at the configuration the reference ends record are the stored lists:
+    // every pair, in the same order, and no other (lists built from the present positions would
+    // need twice the skin to hold them all, and would hold many more).
+    std::size_t missing = 0, extra = 0;
+    for (std::size_t i = 0; i < v2.count.size(); ++i) {
         for (int k = 0; k < v2.count[i]; ++k) {
             const int j = v2.partner[i * v2.capacity + k];
             bool found = false;
             for (int m = 0; m < v3.count[i] && !found; ++m) found = v3.partner[i * v3.capacity + m] == j;
             missing += !found;
         }
+        extra += v3.count[i] > v2.count[i] ? v3.count[i] - v2.count[i] : 0;
+    }
     EXPECT_EQ(missing, 0u);
+    EXPECT_EQ(extra, 0u);
     const auto old_bytes = fs::file_size(kRodState), new_bytes = fs::file_size(tmp.sub("v3.ckpt"));
     std::printf("2000 settled rods: version 2 %ju bytes, version 3 %ju bytes (%.1f B per particle)\n",
                 static_cast<std::uintmax_t>(old_bytes), static_cast<std::uintmax_t>(new_bytes),
