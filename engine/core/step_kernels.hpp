@@ -377,16 +377,10 @@ SILO_HD_INLINE void kick_and_begin(const ParticleView& p, const RunParams& rp, i
     begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
 }
 
-// Second half of the step: the forces, then the closing half kick (skipped when only evaluating
-// forces at t = 0).
-SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                         int i, double dt, bool kick) {
-    if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
-        return;
-    }
-    const RunParams& rp = runs[p.run[i]];
-    const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
+// The end of the step for i with its total force f: the forces stored, then the closing half kick
+// (skipped when only evaluating forces at t = 0).
+SILO_HD void store_and_kick(const ParticleView& p, const RunParams& rp, int i, const ForceSum& f, double dt,
+                            bool kick) {
     store_forces(p, i, f);
     if (kick) {
         Vec3 v = p.v[i];
@@ -396,6 +390,17 @@ SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const Ru
         p.L[i] = L;
         p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
     }
+}
+
+// Second half of the step: the forces, then the closing half kick (store_and_kick).
+SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
+                         int i, double dt, bool kick) {
+    if (!is_active_particle(p, i)) {
+        p.max_overlap[i] = 0.0;
+        return;
+    }
+    const RunParams& rp = runs[p.run[i]];
+    store_and_kick(p, rp, i, gather_forces(p, nb, rp, i, p.x[i]), dt, kick);
 }
 
 }  // namespace silo

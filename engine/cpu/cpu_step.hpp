@@ -88,7 +88,6 @@ inline ContactOutcome cpu_pair_slot(const ParticleView& p, const NeighborView& n
 // of wall_forces would find them; later evaluations leave them as they are.
 inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, unsigned listed,
                            bool drop_unlisted, double dt) {
-    if (listed == 0 && !drop_unlisted) return;
     for (int k = 0; k < kWallSlots; ++k) {
         if (listed & (1u << k)) {
             wall_slot_force(p, runs, i, k, p.run[i], dt);
@@ -253,8 +252,8 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
         if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
     const unsigned listed = st.wall_listed[i];
-    // Tested here as well as in cpu_wall_slots: the compiler keeps that function out of line, and
-    // most particles of a packing would pay its call for nothing.
+    // Tested before the call: the compiler keeps cpu_wall_slots out of line, and most particles of
+    // a packing (no slot listed, none to drop) would pay its call for nothing.
     if (listed != 0 || st.drop_unlisted) cpu_wall_slots(p, st.runs, i, listed, st.drop_unlisted, st.dt);
     if (!is_active_particle(p, i)) {
         p.max_overlap[i] = 0.0;
@@ -269,15 +268,7 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
     const ForceSum walls = listed != 0 ? gather_walls(p, i, x) : ForceSum{zero3(), zero3(), 0.0};
     const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, walls);
     if (!st.begin_next) {
-        store_forces(p, i, f);
-        if (st.kick) {
-            Vec3 v = p.v[i];
-            Vec3 L = p.L[i];
-            half_kick(v, L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * st.dt);
-            p.v[i] = v;
-            p.L[i] = L;
-            p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
-        }
+        store_and_kick(p, rp, i, f, st.dt, st.kick);
         return 0.0;
     }
     // One place for begin_motion (it is forced inline: a second copy made the rods' step longer).

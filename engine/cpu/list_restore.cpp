@@ -20,8 +20,12 @@ void restore_neighbor_lists(SimState& s) {
     // for a rod, the axis along them (a sphere's two ends are its centre).
     for (int i = 0; i < n; ++i) {
         const double h = s.runs[s.run[i]].shape.half_axis;
-        s.x[i] = h > 0.0 ? 0.5 * (ref0[i] + ref1[i]) : ref0[i];
-        if (h > 0.0) s.axis[i] = (0.5 / h) * (ref1[i] - ref0[i]);
+        if (h > 0.0) {
+            s.x[i] = 0.5 * (ref0[i] + ref1[i]);
+            s.axis[i] = (0.5 / h) * (ref1[i] - ref0[i]);
+        } else {
+            s.x[i] = ref0[i];
+        }
     }
     s.skin = skin * (1.0 + kRestoreSkinMargin);
     std::vector<double> displacement2(n, 0.0), max_overlap(n, 0.0);

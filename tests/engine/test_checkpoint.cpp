@@ -86,8 +86,8 @@ TEST(CompactCheckpoint, OlderVersionLoadsAndComesBackExactlyInAThirdOfTheBytes) 
     EXPECT_SAME(v2, v3, ref_end1);
     expect_same_histories(v2, v3);
     // The lists rebuilt at the configuration the reference ends record are the stored lists:
-    // every pair, in the same order, and no other (lists built from the present positions would
-    // need twice the skin to hold them all, and would hold many more).
+    // every pair and no other (both sorted by partner, so in the same order; lists built from the
+    // present positions would need twice the skin to hold them all, and would hold many more).
     std::size_t missing = 0, extra = 0;
     for (std::size_t i = 0; i < v2.count.size(); ++i) {
         for (int k = 0; k < v2.count[i]; ++k) {
