@@ -157,9 +157,17 @@ private:
 #pragma omp parallel num_threads(threads_) reduction(max : worst)
             {
 #pragma omp for schedule(static, 1)
-                for (int t = 0; t < chunks; ++t)
-                    for (int c = sc.cross_begin(t); c < sc.cross_end(t); ++c)
+                for (int t = 0; t < chunks; ++t) {
+                    const int end = sc.cross_end(t);
+                    for (int c = sc.cross_begin(t); c < end; ++c) {
+                        // Half of these bodies were last written on the other core.
+                        if (c + kCrossAhead < end) {
+                            __builtin_prefetch(&st.bodies[sc.cross_owner(c + kCrossAhead)]);
+                            __builtin_prefetch(&st.bodies[nb.partner[sc.cross_slot(c + kCrossAhead)]]);
+                        }
                         cpu_pair_slot(p, nb, st.bodies, st.runs, st.results, sc.cross_owner(c), sc.cross_slot(c), st.dt);
+                    }
+                }
 #pragma omp for schedule(static, 1)
                 for (int t = 0; t < chunks; ++t) {
                     const double start = omp_get_wtime();

@@ -233,6 +233,20 @@ inline void prefetch_particle(const ParticleView& p, const NeighborView& nb, con
     __builtin_prefetch(&nb.history[base] + 2);
 }
 
+// How many cross slots, or particles, ahead the prefetches of lines that another core wrote look:
+// such a line takes several times as long as one from memory on some machines (about 190 ns one
+// way between the two cores of the VM of docs/performance.md), so from further ahead than
+// kPrefetchAhead.
+constexpr int kCrossAhead = 16;
+
+// Asks for the results of particle i's cross slots (at the end of its list), which the cross-slot
+// phase may have computed on another core. No effect on any value.
+inline void prefetch_cross_results(const NeighborView& nb, const FusedStep& st, int i, int chunk_end) {
+    const int base = slot_of(nb, i, 0);
+    for (int k = nb.count[i] - 1; k >= 0 && nb.partner[base + k] >= chunk_end; --k)
+        __builtin_prefetch(&st.results[base + k]);
+}
+
 // Particle i's whole step in one go: its sum of reverse entries (all owners below i are done), its
 // own pair slots in slot order (partners below chunk_end computed here, those beyond read from the
 // cross-slot phase), its walls, gravity, then the closing half kick and the first half of the
@@ -242,6 +256,8 @@ inline void prefetch_particle(const ParticleView& p, const NeighborView& nb, con
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
     if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
+    // The last chunk (the whole pass, with one thread) holds no cross slots.
+    if (chunk_end < p.n && i + kCrossAhead < chunk_end) prefetch_cross_results(nb, st, i + kCrossAhead, chunk_end);
     ContactSum mine = st.sums[i];
     st.sums[i] = {zero3(), zero3(), 0.0};
     const int count = nb.count[i];
