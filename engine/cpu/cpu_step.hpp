@@ -97,9 +97,20 @@ inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, 
     }
 }
 
+// The shapes of a state's runs: with one shape only (a single run, or a batch of one shape), the
+// step of each particle is chosen without looking at its run.
+enum class RunShapes { kSpheres, kRods, kMixed };
+
+inline RunShapes run_shapes(const RunParams* runs, int run_count) {
+    int spheres = 0;
+    for (int r = 0; r < run_count; ++r) spheres += runs[r].shape.half_axis == 0.0;
+    return spheres == run_count ? RunShapes::kSpheres : spheres == 0 ? RunShapes::kRods : RunShapes::kMixed;
+}
+
 // What the fused pass of one particle needs besides the views.
 struct FusedStep {
     const RunParams* runs;
+    RunShapes shapes;
     PackedBody* bodies;
     ContactSum* sums;          // per particle, zero between steps
     PairResult* results;       // per pair slot (i * capacity + k): cross slots always, all when `record`
@@ -142,7 +153,7 @@ inline int own_slot_count(const NeighborView& nb, int base, int count, int chunk
 // packing touch, and which half is random: a branch on it was mispredicted about every other
 // slot. Only the slot is kept between the stages (sphere_approach: the centres are the closest
 // points).
-inline int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+SILO_HD_INLINE int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                             int chunk_end, ContactSum& mine) {
     const int base = slot_of(nb, i, 0);
     const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
@@ -201,10 +212,15 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
     return k;
 }
 
+// Particle i's own pair slots, by shape (kSpheres: i's run is of spheres).
+template <bool kSpheres>
 inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
                          ContactSum& mine) {
-    return st.runs[p.run[i]].shape.half_axis == 0.0 ? cpu_sphere_slots(p, nb, st, i, chunk_end, mine)
-                                                    : cpu_rod_slots(p, nb, st, i, chunk_end, mine);
+    if constexpr (kSpheres) {
+        return cpu_sphere_slots(p, nb, st, i, chunk_end, mine);
+    } else {
+        return cpu_rod_slots(p, nb, st, i, chunk_end, mine);
+    }
 }
 
 // Adds cross slot `slot`'s reaction to its partner's sum: the step of the partner's chunk does so,
@@ -252,9 +268,12 @@ inline void prefetch_cross_results(const NeighborView& nb, const FusedStep& st, 
 // cross-slot phase), its walls, gravity, then the closing half kick and the first half of the
 // next step with the motion kept in registers (kick_and_begin, as the GPU's particle pass); in
 // the last pass of a stretch, which begins no step, finish_step's part instead. Returns i's
-// squared end displacement (0 unless begun).
-inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                                 int chunk_end) {
+// squared end displacement (0 unless begun). One copy per shape (kSpheres: i's run is of spheres),
+// each out of line with its own register allocation: in one step for both shapes, the rods' step
+// took 6 % more instructions.
+template <bool kSpheres>
+__attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, const NeighborView& nb,
+                                                       const FusedStep& st, int i, int chunk_end) {
     if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
     // The last chunk (the whole pass, with one thread) holds no cross slots.
     if (chunk_end < p.n && i + kCrossAhead < chunk_end) prefetch_cross_results(nb, st, i + kCrossAhead, chunk_end);
@@ -263,7 +282,7 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
     const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
     const Vec3 x = p.x[i];
-    for (int k = cpu_own_slots(p, nb, st, i, chunk_end, mine); k < count; ++k) {
+    for (int k = cpu_own_slots<kSpheres>(p, nb, st, i, chunk_end, mine); k < count; ++k) {
         const PairResult& r = st.results[base + k];
         if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
@@ -291,6 +310,15 @@ inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, 
     kick_and_begin(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
     pack_body(p, st.runs, st.bodies, i);
     return p.displacement2[i];
+}
+
+// cpu_fused_particle_of for i's shape, chosen without reading i's run where all runs have one.
+inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+                                 int chunk_end) {
+    const bool sphere = st.shapes == RunShapes::kSpheres ||
+                        (st.shapes == RunShapes::kMixed && st.runs[p.run[i]].shape.half_axis == 0.0);
+    return sphere ? cpu_fused_particle_of<true>(p, nb, st, i, chunk_end)
+                  : cpu_fused_particle_of<false>(p, nb, st, i, chunk_end);
 }
 
 }  // namespace silo
