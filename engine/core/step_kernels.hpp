@@ -21,6 +21,9 @@ SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
     return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
 }
 
+// What a step function knows of the particle's shape before reading its run (begin_motion).
+enum class RunShape { kAny, kSpheres, kRods };
+
 // What a step changes of one particle's motion, loaded together.
 struct Motion {
     Vec3 x, v, L;
@@ -34,6 +37,11 @@ SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i
 // kick, drift, exit detection, removal, displacement since the lists were built. Only particles
 // that had exited before this step can be removed in it (one that falls from z >= 0 below
 // -removal_depth in a single step is removed in the next).
+//
+// kShape: what the caller knows of i's run: kAny (the run's half axis decides), kSpheres (half axis
+// 0) or kRods (half axis > 0), so that a caller with a copy of its step per shape compiles only
+// that shape's drift. The same arithmetic either way.
+template <RunShape kShape = RunShape::kAny>
 SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T,
                                  double dt, std::int64_t next_step) {
     const Inertia I = inertia_of(rp);
@@ -55,7 +63,7 @@ SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int
     // trigonometry on the hot path), and its q and axis keep their stored values; its angular
     // momentum still is integrated.
     Vec3 axis = m.axis;
-    if (rp.shape.half_axis > 0.0) {
+    if (kShape == RunShape::kAny ? rp.shape.half_axis > 0.0 : kShape == RunShape::kRods) {
         Quat q = m.q;
         drift(x, q, v, L, I, dt);
         axis = body_axis(q);
@@ -370,11 +378,13 @@ SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
 // them before the next finish_step: the angular velocity and momenta between the two halves, and
 // the forces and torques (read only by the begin_step that starts a stretch of steps and by
 // checkpoints, both after a finish_step; a removed particle's are kept by begin_motion).
+// kShape as for begin_motion.
+template <RunShape kShape = RunShape::kAny>
 SILO_HD_INLINE void kick_and_begin(const ParticleView& p, const RunParams& rp, int i, const ForceSum& f, Motion m,
                                    double dt, std::int64_t next_step) {
     p.max_overlap[i] = f.max_overlap;
     half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
-    begin_motion(p, rp, i, m, f.F, f.T, dt, next_step);
+    begin_motion<kShape>(p, rp, i, m, f.F, f.T, dt, next_step);
 }
 
 // The end of the step for i with its total force f: the forces stored, then the closing half kick

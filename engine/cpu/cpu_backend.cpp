@@ -146,7 +146,7 @@ private:
     double step_pass(bool kick, bool begin_next, std::int64_t next_step) {
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
-        const RunShapes shapes = run_shapes(s_.runs.data(), static_cast<int>(s_.runs.size()));
+        const RunShape shapes = run_shapes(s_.runs.data(), static_cast<int>(s_.runs.size()));
         const FusedStep st{s_.runs.data(), shapes, bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
                            schedule_.wall_listed(), schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
         const StepSchedule& sc = schedule_;

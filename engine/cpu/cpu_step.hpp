@@ -97,20 +97,19 @@ inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, 
     }
 }
 
-// The shapes of a state's runs: with one shape only (a single run, or a batch of one shape), the
-// step of each particle is chosen without looking at its run.
-enum class RunShapes { kSpheres, kRods, kMixed };
-
-inline RunShapes run_shapes(const RunParams* runs, int run_count) {
+// The shape all of a state's runs have (RunShape::kAny where they differ): with one shape only (a
+// single run, or a batch of one shape), the step of each particle is chosen without looking at its
+// run.
+inline RunShape run_shapes(const RunParams* runs, int run_count) {
     int spheres = 0;
     for (int r = 0; r < run_count; ++r) spheres += runs[r].shape.half_axis == 0.0;
-    return spheres == run_count ? RunShapes::kSpheres : spheres == 0 ? RunShapes::kRods : RunShapes::kMixed;
+    return spheres == run_count ? RunShape::kSpheres : spheres == 0 ? RunShape::kRods : RunShape::kAny;
 }
 
 // What the fused pass of one particle needs besides the views.
 struct FusedStep {
     const RunParams* runs;
-    RunShapes shapes;
+    RunShape shapes;  // of every run (run_shapes)
     PackedBody* bodies;
     ContactSum* sums;          // per particle, zero between steps
     PairResult* results;       // per pair slot (i * capacity + k): cross slots always, all when `record`
@@ -306,8 +305,11 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
         store_and_kick(p, rp, i, f, st.dt, st.kick);
         return 0.0;
     }
-    // One place for begin_motion (it is forced inline: a second copy made the rods' step longer).
-    kick_and_begin(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
+    // One place for begin_motion (it is forced inline: a second copy made the rods' step longer),
+    // compiled for this copy's shape only (the sphere's step without the rods' rotation: 1,264 ->
+    // 1,204 instructions per particle-step).
+    constexpr RunShape kShape = kSpheres ? RunShape::kSpheres : RunShape::kRods;
+    kick_and_begin<kShape>(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
     pack_body(p, st.runs, st.bodies, i);
     return p.displacement2[i];
 }
@@ -315,8 +317,8 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
 // cpu_fused_particle_of for i's shape, chosen without reading i's run where all runs have one.
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
-    const bool sphere = st.shapes == RunShapes::kSpheres ||
-                        (st.shapes == RunShapes::kMixed && st.runs[p.run[i]].shape.half_axis == 0.0);
+    const bool sphere = st.shapes == RunShape::kSpheres ||
+                        (st.shapes == RunShape::kAny && st.runs[p.run[i]].shape.half_axis == 0.0);
     return sphere ? cpu_fused_particle_of<true>(p, nb, st, i, chunk_end)
                   : cpu_fused_particle_of<false>(p, nb, st, i, chunk_end);
 }
