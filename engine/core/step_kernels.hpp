@@ -88,6 +88,13 @@ SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int
         p.displacement2[i] = 0.0;
         return;
     }
+    if (kShape == RunShape::kSpheres) {
+        // Both ends of a sphere are its centre plus or minus 0 times its (unit) axis: they and the
+        // reference ends differ from the centres at most in the sign of a zero, which no squared
+        // distance keeps, so the two distances are one, and the larger of them is it.
+        p.displacement2[i] = norm2(x - p.ref_end0[i]);
+        return;
+    }
     Vec3 e0, e1;
     end_points(x, axis, rp.shape.half_axis, e0, e1);
     p.displacement2[i] = larger(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));

@@ -59,6 +59,15 @@ inline void pack_body(const ParticleView& p, const RunParams* runs, PackedBody* 
     bodies[i].body = body_of(p, runs[p.run[i]], i);
 }
 
+// pack_body after a sphere's step: of its body only the centre, velocity and angular velocity
+// change (its axis is never turned, its radius and half axis are its run's).
+inline void pack_sphere_motion(const ParticleView& p, PackedBody* bodies, int i) {
+    BodyState& b = bodies[i].body;
+    b.x = p.x[i];
+    b.v = p.v[i];
+    b.omega = p.omega[i];
+}
+
 // pair_contact_update with the packed bodies: the same contact of the same values (partners share
 // the owner's run, so a partner's own body_of is the one pair_contact_update forms).
 inline ContactOutcome cpu_pair_contact(const ParticleView& p, const PackedBody* bodies, const RunParams* runs, int a,
@@ -310,7 +319,11 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
     // 1,204 instructions per particle-step).
     constexpr RunShape kShape = kSpheres ? RunShape::kSpheres : RunShape::kRods;
     kick_and_begin<kShape>(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
-    pack_body(p, st.runs, st.bodies, i);
+    if constexpr (kSpheres) {
+        pack_sphere_motion(p, st.bodies, i);
+    } else {
+        pack_body(p, st.runs, st.bodies, i);
+    }
     return p.displacement2[i];
 }
 
