@@ -162,7 +162,7 @@ inline int own_slot_count(const NeighborView& nb, int base, int count, int chunk
 // slot. Only the slot is kept between the stages (sphere_approach: the centres are the closest
 // points).
 SILO_HD_INLINE int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                            int chunk_end, ContactSum& mine) {
+                                    int chunk_end, ContactSum& mine) {
     const int base = slot_of(nb, i, 0);
     const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
     const ContactParams& c = st.runs[p.run[i]].contact;
@@ -315,8 +315,8 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
         return 0.0;
     }
     // One place for begin_motion (it is forced inline: a second copy made the rods' step longer),
-    // compiled for this copy's shape only (the sphere's step without the rods' rotation: 1,264 ->
-    // 1,204 instructions per particle-step).
+    // compiled for this copy's shape only: the sphere's step holds no rotation and loads no
+    // quaternion.
     constexpr RunShape kShape = kSpheres ? RunShape::kSpheres : RunShape::kRods;
     kick_and_begin<kShape>(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
     if constexpr (kSpheres) {
