@@ -146,8 +146,8 @@ private:
     double step_pass(bool kick, bool begin_next, std::int64_t next_step) {
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
-        const RunShape shapes = run_shapes(s_.runs.data(), static_cast<int>(s_.runs.size()));
-        const FusedStep st{s_.runs.data(), shapes, bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
+        const RunShape run_shape = shape_of_runs(s_.runs.data(), static_cast<int>(s_.runs.size()));
+        const FusedStep st{s_.runs.data(), run_shape, bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
                            schedule_.wall_listed(), schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
         const StepSchedule& sc = schedule_;
         const int chunks = sc.chunks();

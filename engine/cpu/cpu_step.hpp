@@ -109,7 +109,7 @@ inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, 
 // The shape all of a state's runs have (RunShape::kAny where they differ): with one shape only (a
 // single run, or a batch of one shape), the step of each particle is chosen without looking at its
 // run.
-inline RunShape run_shapes(const RunParams* runs, int run_count) {
+inline RunShape shape_of_runs(const RunParams* runs, int run_count) {
     int spheres = 0;
     for (int r = 0; r < run_count; ++r) spheres += runs[r].shape.half_axis == 0.0;
     return spheres == run_count ? RunShape::kSpheres : spheres == 0 ? RunShape::kRods : RunShape::kAny;
@@ -118,7 +118,7 @@ inline RunShape run_shapes(const RunParams* runs, int run_count) {
 // What the fused pass of one particle needs besides the views.
 struct FusedStep {
     const RunParams* runs;
-    RunShape shapes;  // of every run (run_shapes)
+    RunShape run_shape;  // of every run (shape_of_runs)
     PackedBody* bodies;
     ContactSum* sums;          // per particle, zero between steps
     PairResult* results;       // per pair slot (i * capacity + k): cross slots always, all when `record`
@@ -220,11 +220,11 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
     return k;
 }
 
-// Particle i's own pair slots, by shape (kSpheres: i's run is of spheres).
-template <bool kSpheres>
+// Particle i's own pair slots, for the shape of i's run (kSpheres or kRods).
+template <RunShape kShape>
 inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
                          ContactSum& mine) {
-    if constexpr (kSpheres) {
+    if constexpr (kShape == RunShape::kSpheres) {
         return cpu_sphere_slots(p, nb, st, i, chunk_end, mine);
     } else {
         return cpu_rod_slots(p, nb, st, i, chunk_end, mine);
@@ -276,10 +276,10 @@ inline void prefetch_cross_results(const NeighborView& nb, const FusedStep& st, 
 // cross-slot phase), its walls, gravity, then the closing half kick and the first half of the
 // next step with the motion kept in registers (kick_and_begin, as the GPU's particle pass); in
 // the last pass of a stretch, which begins no step, finish_step's part instead. Returns i's
-// squared end displacement (0 unless begun). One copy per shape (kSpheres: i's run is of spheres),
+// squared end displacement (0 unless begun). One copy per shape of i's run (kSpheres or kRods),
 // each out of line with its own register allocation: in one step for both shapes, the rods' step
 // took 6 % more instructions.
-template <bool kSpheres>
+template <RunShape kShape>
 __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, const NeighborView& nb,
                                                        const FusedStep& st, int i, int chunk_end) {
     if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
@@ -290,7 +290,7 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
     const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
     const Vec3 x = p.x[i];
-    for (int k = cpu_own_slots<kSpheres>(p, nb, st, i, chunk_end, mine); k < count; ++k) {
+    for (int k = cpu_own_slots<kShape>(p, nb, st, i, chunk_end, mine); k < count; ++k) {
         const PairResult& r = st.results[base + k];
         if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
@@ -317,9 +317,8 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
     // One place for begin_motion (it is forced inline: a second copy made the rods' step longer),
     // compiled for this copy's shape only: the sphere's step holds no rotation and loads no
     // quaternion.
-    constexpr RunShape kShape = kSpheres ? RunShape::kSpheres : RunShape::kRods;
     kick_and_begin<kShape>(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
-    if constexpr (kSpheres) {
+    if constexpr (kShape == RunShape::kSpheres) {
         pack_sphere_motion(p, st.bodies, i);
     } else {
         pack_body(p, st.runs, st.bodies, i);
@@ -330,10 +329,10 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
 // cpu_fused_particle_of for i's shape, chosen without reading i's run where all runs have one.
 inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                  int chunk_end) {
-    const bool sphere = st.shapes == RunShape::kSpheres ||
-                        (st.shapes == RunShape::kAny && st.runs[p.run[i]].shape.half_axis == 0.0);
-    return sphere ? cpu_fused_particle_of<true>(p, nb, st, i, chunk_end)
-                  : cpu_fused_particle_of<false>(p, nb, st, i, chunk_end);
+    const bool sphere = st.run_shape == RunShape::kSpheres ||
+                        (st.run_shape == RunShape::kAny && st.runs[p.run[i]].shape.half_axis == 0.0);
+    return sphere ? cpu_fused_particle_of<RunShape::kSpheres>(p, nb, st, i, chunk_end)
+                  : cpu_fused_particle_of<RunShape::kRods>(p, nb, st, i, chunk_end);
 }
 
 }  // namespace silo
