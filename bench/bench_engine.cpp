@@ -110,6 +110,7 @@ struct Options {
     std::string state_dir;
     bool profile = true;
     bool reference = true;
+    CpuVectors vectors = best_cpu_vectors();
 };
 
 // ---- 1. The settled packing
@@ -218,7 +219,7 @@ Timing time_backend(const SimState& start, int threads, const Options& o) {
     std::vector<double> walls, cpus, reference_walls;
     Timing t;
     for (int r = 0; r < o.repeat; ++r) {
-        auto backend = make_cpu_backend(threads);
+        auto backend = make_cpu_backend(threads, o.vectors);
         backend->upload(start);
         backend->advance(o.warmup);
         const std::int64_t r0 = backend->diagnostics().rebuilds;
@@ -401,7 +402,12 @@ int main(int argc, char** argv) {
     app.add_flag("--no-reference{false}", o.reference,
                  "skip the reference stepper timed alternately with the backend (the shared kernels in the "
                  "backend's former loops)");
+    std::string vectors = "best";
+    app.add_option("--vectors", vectors,
+                   "the sphere contacts' instructions: best (AVX2 where the CPU has it) or baseline (SSE)")
+        ->check(CLI::IsMember({"best", "baseline"}));
     CLI11_PARSE(app, argc, argv);
+    if (vectors == "baseline") o.vectors = CpuVectors::kBaseline;
     if (!o.state.empty() && o.shape == "both") {
         std::cerr << "bench_engine: --state holds one shape; pass --shape sphere|rod, or --state-dir\n";
         return 2;
@@ -413,7 +419,8 @@ int main(int argc, char** argv) {
                           {"loadavg_at_start", loadavg()}};
         out["options"] = {{"n", o.n}, {"steps", o.steps}, {"warmup", o.warmup}, {"repeat", o.repeat},
                           {"settle_threads", o.settle_threads},
-                          {"threads", o.threads}, {"dt", o.dt}, {"settle_dt", o.settle_dt}};
+                          {"threads", o.threads}, {"dt", o.dt}, {"settle_dt", o.settle_dt},
+                          {"cpu_vectors", cpu_vectors_name(o.vectors)}};
         json cases = json::array();
         if (o.shape != "rod") cases.push_back(bench_shape(true, o));
         if (o.shape != "sphere") cases.push_back(bench_shape(false, o));

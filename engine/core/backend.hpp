@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/core/cpu_vectors.hpp"
 #include "engine/core/sim_state.hpp"
 #include "engine/io/run_file.hpp"
 
@@ -33,7 +34,9 @@ public:
     virtual std::vector<ContactRecord> contacts() = 0;
 };
 
-std::unique_ptr<Backend> make_cpu_backend(int threads);
+// `threads` 0: all the machine's. `vectors`: the sphere contacts' instructions (the same bits
+// either way; a choice only to compare them).
+std::unique_ptr<Backend> make_cpu_backend(int threads, CpuVectors vectors = best_cpu_vectors());
 // Returns nullptr with a reason when the build or the machine has no CUDA device.
 std::unique_ptr<Backend> make_cuda_backend(int device, std::string& why_not);
 

@@ -43,7 +43,8 @@ Diagnostics reduce_diagnostics(const ParticleView& p, const SimState& s, const s
 
 class CpuBackend final : public Backend {
 public:
-    explicit CpuBackend(int threads) : threads_(threads > 0 ? threads : omp_get_max_threads()) {}
+    CpuBackend(int threads, CpuVectors vectors)
+        : threads_(threads > 0 ? threads : omp_get_max_threads()), vectors_(vectors) {}
 
     std::string name() const override { return "cpu"; }
 
@@ -114,6 +115,8 @@ private:
     // state without lists gets them, and its schedule, at the first advance).
     void lists_changed() {
         pairs_.assign(s_.partner.size(), PairResult{zero3(), zero3(), 0.0});
+        scratch_.resize(threads_);
+        for (SphereBlockScratch& b : scratch_) b.size_for(kBlockOwners * s_.capacity);
         if (s_.capacity > 0 && s_.count.size() == s_.x.size())
             schedule_.plan(particle_view(), neighbor_view(), s_.runs.data(), s_.skin, threads_);
         reset_chunk_times();
@@ -147,13 +150,13 @@ private:
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
         const RunShape run_shape = shape_of_runs(s_.runs.data(), static_cast<int>(s_.runs.size()));
-        const FusedStep st{s_.runs.data(), run_shape, bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
+        const FusedStep st{s_.runs.data(), run_shape, vectors_, bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
                            schedule_.wall_listed(), schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
         const StepSchedule& sc = schedule_;
         const int chunks = sc.chunks();
         double worst = 0.0;
         if (chunks == 1) {
-            for (int i = 0; i < p.n; ++i) worst = std::max(worst, cpu_fused_particle(p, nb, st, i, p.n));
+            worst = cpu_fused_range(p, nb, st, 0, p.n, p.n, scratch_[0]);
         } else {
 #pragma omp parallel num_threads(threads_) reduction(max : worst)
             {
@@ -175,8 +178,7 @@ private:
                     const int end = sc.chunk_end(t);
                     for (int c = sc.incoming_begin(t); c < sc.incoming_end(t); ++c)
                         add_incoming(p, nb, st, sc.incoming_slot(c));
-                    for (int i = sc.chunk_begin(t); i < end; ++i)
-                        worst = std::max(worst, cpu_fused_particle(p, nb, st, i, end));
+                    worst = std::max(worst, cpu_fused_range(p, nb, st, sc.chunk_begin(t), end, end, scratch_[t]));
                     chunk_seconds_[t] += omp_get_wtime() - start;
                 }
             }
@@ -203,7 +205,9 @@ private:
 
     SimState s_;
     int threads_;
+    CpuVectors vectors_;
     std::vector<double> chunk_seconds_;
+    std::vector<SphereBlockScratch> scratch_;  // per thread (cpu_fused_range)
     int steps_timed_ = 0;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
@@ -217,8 +221,10 @@ private:
 
 }  // namespace
 
-std::unique_ptr<Backend> make_cpu_backend(int threads) {
-    return std::make_unique<CpuBackend>(threads);
+std::unique_ptr<Backend> make_cpu_backend(int threads, CpuVectors vectors) {
+    // AVX2 asked of a CPU without it would stop at the first block with an illegal instruction.
+    if (vectors == CpuVectors::kAvx2 && best_cpu_vectors() != CpuVectors::kAvx2) vectors = CpuVectors::kBaseline;
+    return std::make_unique<CpuBackend>(threads, vectors);
 }
 
 }  // namespace silo

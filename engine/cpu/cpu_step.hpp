@@ -20,7 +20,9 @@
 
 #include <cstdint>
 
+#include "engine/core/cpu_vectors.hpp"
 #include "engine/core/step_kernels.hpp"
+#include "engine/cpu/sphere_lanes.hpp"
 
 namespace silo {
 
@@ -42,7 +44,7 @@ struct alignas(64) ContactSum {
 };
 
 // Adds a contact's result to a sum (centre x), as gather_slots' add_entry does.
-inline void add_to_sum(ContactSum& sum, Vec3 x, Vec3 force, Vec3 point, double overlap) {
+SILO_HD_INLINE void add_to_sum(ContactSum& sum, Vec3 x, Vec3 force, Vec3 point, double overlap) {
     sum.F += force;
     sum.T += torque_about(x, point, force);
     sum.max_overlap = larger(sum.max_overlap, overlap);
@@ -119,6 +121,7 @@ inline RunShape shape_of_runs(const RunParams* runs, int run_count) {
 struct FusedStep {
     const RunParams* runs;
     RunShape run_shape;  // of every run (shape_of_runs)
+    CpuVectors vectors;  // which instructions the sphere blocks use
     PackedBody* bodies;
     ContactSum* sums;          // per particle, zero between steps
     PairResult* results;       // per pair slot (i * capacity + k): cross slots always, all when `record`
@@ -131,9 +134,6 @@ struct FusedStep {
     std::int64_t next_step;
 };
 
-// How many slots cpu_sphere_slots takes at a time (its buffer lives on the stack).
-constexpr int kSlotBlock = 16;
-
 // A touching pair's outcome `o` (slot `slot`, owner body a, partner j with body b): added to the
 // owner's sum and, as the reaction, to the partner's; stored when the step records.
 inline void add_pair(const FusedStep& st, int slot, int j, const BodyState& a, const BodyState& b,
@@ -145,57 +145,18 @@ inline void add_pair(const FusedStep& st, int slot, int j, const BodyState& a, c
 
 // How many of particle i's slots (from `base`, `count` of them) are its own in a chunk ending at
 // chunk_end: partners ascend, so the cross slots (partner at or beyond chunk_end) are the last ones.
-inline int own_slot_count(const NeighborView& nb, int base, int count, int chunk_end) {
+SILO_HD_INLINE int own_slot_count(const NeighborView& nb, int base, int count, int chunk_end) {
     int own = count;
     while (own > 0 && nb.partner[base + own - 1] >= chunk_end) --own;
     return own;
 }
 
 // Particle i's own pair slots (partner below chunk_end; the others are cross slots, at the end of
-// i's list), histories updated, each touching one added to i's sum and its reaction to the
-// partner's. With the arithmetic of cpu_pair_contact: an open slot (or one with an inactive
-// particle) gets no contact and no history. Returns the number of slots done.
-//
-// Spheres, in two stages: first every slot's distance, the open ones handled, the touching ones
-// listed in slot order; then the contact law on the listed ones. About half the slots of a sphere
-// packing touch, and which half is random: a branch on it was mispredicted about every other
-// slot. Only the slot is kept between the stages (sphere_approach: the centres are the closest
-// points).
-SILO_HD_INLINE int cpu_sphere_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                                    int chunk_end, ContactSum& mine) {
-    const int base = slot_of(nb, i, 0);
-    const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
-    const ContactParams& c = st.runs[p.run[i]].contact;
-    const BodyState& a = st.bodies[i].body;
-    const bool a_active = is_active_particle(p, i);
-    const double reach = a.radius + a.radius;  // partners are of i's run: the same radius
-    for (int k0 = 0; k0 < own; k0 += kSlotBlock) {
-        const int k1 = own < k0 + kSlotBlock ? own : k0 + kSlotBlock;
-        int touching_slot[kSlotBlock];
-        int m = 0;
-        for (int slot = base + k0; slot < base + k1; ++slot) {
-            const int j = nb.partner[slot];
-            const bool touching = within_reach(norm2(a.x - p.x[j]), reach) & a_active & is_active_particle(p, j);
-            touching_slot[m] = slot;
-            m += touching;
-            const Vec3 h = nb.history[slot];
-            nb.history[slot] = touching ? h : zero3();
-        }
-        if (st.record)
-            for (int slot = base + k0; slot < base + k1; ++slot) st.results[slot] = {zero3(), zero3(), 0.0};
-        for (int u = 0; u < m; ++u) {
-            const int slot = touching_slot[u];
-            const int j = nb.partner[slot];
-            const BodyState& b = st.bodies[j].body;
-            add_pair(st, slot, j, a, b, touching_contact(c, a, b, sphere_approach(a, b), nb.history[slot], st.dt),
-                     mine);
-        }
-    }
-    return own;
-}
-
-// Rods, slot by slot: about 4 in 5 listed rod pairs do not touch, a branch predicted well enough
-// that the two stages (which must keep each slot's closest points between them) were 5 % slower.
+// i's list) for rods, histories updated, each touching one added to i's sum and its reaction to
+// the partner's. With the arithmetic of cpu_pair_contact: an open slot (or one with an inactive
+// particle) gets no contact and no history. Returns the number of slots done. Slot by slot: about
+// 4 in 5 listed rod pairs do not touch, a branch predicted well enough that the two stages (which
+// must keep each slot's closest points between them) were 5 % slower.
 inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
                          ContactSum& mine) {
     const int count = nb.count[i];
@@ -220,17 +181,6 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
     return k;
 }
 
-// Particle i's own pair slots, for the shape of i's run (kSpheres or kRods).
-template <RunShape kShape>
-inline int cpu_own_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
-                         ContactSum& mine) {
-    if constexpr (kShape == RunShape::kSpheres) {
-        return cpu_sphere_slots(p, nb, st, i, chunk_end, mine);
-    } else {
-        return cpu_rod_slots(p, nb, st, i, chunk_end, mine);
-    }
-}
-
 // Adds cross slot `slot`'s reaction to its partner's sum: the step of the partner's chunk does so,
 // for all its incoming slots (StepSchedule), before any of its particles.
 inline void add_incoming(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int slot) {
@@ -244,7 +194,7 @@ constexpr int kPrefetchAhead = 2;
 
 // Asks the caches for what particle i's step will read first and the hardware prefetchers do not
 // foresee: its partners' bodies and sums (scattered) and its histories. No effect on any value.
-inline void prefetch_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i) {
+SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i) {
     const int base = slot_of(nb, i, 0);
     const int count = nb.count[i];
     for (int k = 0; k < count; ++k) {
@@ -265,32 +215,26 @@ constexpr int kCrossAhead = 16;
 
 // Asks for the results of particle i's cross slots (at the end of its list), which the cross-slot
 // phase may have computed on another core. No effect on any value.
-inline void prefetch_cross_results(const NeighborView& nb, const FusedStep& st, int i, int chunk_end) {
+SILO_HD_INLINE void prefetch_cross_results(const NeighborView& nb, const FusedStep& st, int i, int chunk_end) {
     const int base = slot_of(nb, i, 0);
     for (int k = nb.count[i] - 1; k >= 0 && nb.partner[base + k] >= chunk_end; --k)
         __builtin_prefetch(&st.results[base + k]);
 }
 
-// Particle i's whole step in one go: its sum of reverse entries (all owners below i are done), its
-// own pair slots in slot order (partners below chunk_end computed here, those beyond read from the
-// cross-slot phase), its walls, gravity, then the closing half kick and the first half of the
-// next step with the motion kept in registers (kick_and_begin, as the GPU's particle pass); in
-// the last pass of a stretch, which begins no step, finish_step's part instead. Returns i's
-// squared end displacement (0 unless begun). One copy per shape of i's run (kSpheres or kRods),
-// each out of line with its own register allocation: in one step for both shapes, the rods' step
-// took 6 % more instructions.
+// The rest of particle i's step once its own pair slots (the first `own` of its list) are in its
+// sum `mine` (which then holds all its reverse entries too): the results of its cross slots (the
+// cross-slot phase computed them), its walls, gravity, then the closing half kick and the first
+// half of the next step with the motion kept in registers (kick_and_begin, as the GPU's particle
+// pass); in the last pass of a stretch, which begins no step, finish_step's part instead. Returns
+// i's squared end displacement (0 unless begun). Compiled for the shape of i's run (kSpheres or
+// kRods).
 template <RunShape kShape>
-__attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, const NeighborView& nb,
-                                                       const FusedStep& st, int i, int chunk_end) {
-    if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
-    // The last chunk (the whole pass, with one thread) holds no cross slots.
-    if (chunk_end < p.n && i + kCrossAhead < chunk_end) prefetch_cross_results(nb, st, i + kCrossAhead, chunk_end);
-    ContactSum mine = st.sums[i];
-    st.sums[i] = {zero3(), zero3(), 0.0};
+SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+                                          int own, ContactSum& mine) {
     const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
     const Vec3 x = p.x[i];
-    for (int k = cpu_own_slots<kShape>(p, nb, st, i, chunk_end, mine); k < count; ++k) {
+    for (int k = own; k < count; ++k) {
         const PairResult& r = st.results[base + k];
         if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
     }
@@ -326,13 +270,142 @@ __attribute__((noinline)) double cpu_fused_particle_of(const ParticleView& p, co
     return p.displacement2[i];
 }
 
-// cpu_fused_particle_of for i's shape, chosen without reading i's run where all runs have one.
-inline double cpu_fused_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                                 int chunk_end) {
-    const bool sphere = st.run_shape == RunShape::kSpheres ||
-                        (st.run_shape == RunShape::kAny && st.runs[p.run[i]].shape.half_axis == 0.0);
-    return sphere ? cpu_fused_particle_of<RunShape::kSpheres>(p, nb, st, i, chunk_end)
-                  : cpu_fused_particle_of<RunShape::kRods>(p, nb, st, i, chunk_end);
+// The prefetches at the start of particle i's step (chunk ending at chunk_end).
+SILO_HD_INLINE void prefetch_ahead_of(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+                              int chunk_end) {
+    if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
+    // The last chunk (the whole pass, with one thread) holds no cross slots.
+    if (chunk_end < p.n && i + kCrossAhead < chunk_end) prefetch_cross_results(nb, st, i + kCrossAhead, chunk_end);
+}
+
+// A rod's whole step in one go: its sum of reverse entries (all owners below i are done), its own
+// pair slots in slot order, then cpu_finish_particle. Out of line with its own register
+// allocation: in one step for both shapes, the rods' step took 6 % more instructions.
+__attribute__((noinline)) inline double cpu_rod_step(const ParticleView& p, const NeighborView& nb,
+                                                     const FusedStep& st, int i, int chunk_end) {
+    prefetch_ahead_of(p, nb, st, i, chunk_end);
+    ContactSum mine = st.sums[i];
+    st.sums[i] = {zero3(), zero3(), 0.0};
+    const int own = cpu_rod_slots(p, nb, st, i, chunk_end, mine);
+    return cpu_finish_particle<RunShape::kRods>(p, nb, st, i, own, mine);
+}
+
+// How many owners cpu_sphere_block steps together: their touching pairs (about two each) fill the
+// lanes of the contact law.
+constexpr int kBlockOwners = 16;
+
+// Appends particle i's touching own sphere slots (partner below chunk_end) to pairs[m...], in slot
+// order; an open slot (or one with an inactive particle) gets no history, and no result when the
+// step records. Returns the number of own slots. Branch-free: about half the slots of a sphere
+// packing touch, and which half is random (a branch on it was mispredicted about every other slot).
+SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+                                         int chunk_end, TouchingPair* pairs, int& m) {
+    const int base = slot_of(nb, i, 0);
+    const int own = own_slot_count(nb, base, nb.count[i], chunk_end);
+    const Vec3 x = st.bodies[i].body.x;
+    const double r = st.bodies[i].body.radius;
+    const double reach = r + r;  // partners are of i's run: the same radius (sphere_approach's sum)
+    const bool active = is_active_particle(p, i);
+    for (int slot = base; slot < base + own; ++slot) {
+        const int j = nb.partner[slot];
+        const bool touching = within_reach(norm2(x - p.x[j]), reach) & active & is_active_particle(p, j);
+        pairs[m] = {slot, i, j};
+        m += touching;
+        const Vec3 h = nb.history[slot];
+        nb.history[slot] = touching ? h : zero3();
+        if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
+    }
+    return own;
+}
+
+// The steps of owners i0 ... i1 - 1 (spheres of one run), in three stages: every owner's touching
+// pairs listed (list_touching_spheres), their contact law in lanes (sphere_contacts_in_lanes), then
+// owner by owner in ascending order its sum formed as cpu_fused_particle's order has it (reverse
+// entries, then its pairs in slot order, each reaction added to the partner's sum) and its step
+// finished. The contact law of the whole block sees the bodies of the step's start: no owner of
+// the block reads the body of one below it, and none is finished before the law is done. Returns
+// the largest squared end displacement.
+SILO_HD_INLINE double sphere_block_steps(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i0,
+                                         int i1, int chunk_end, SphereBlockScratch& scratch) {
+    int own[kBlockOwners], pair_end[kBlockOwners];
+    TouchingPair* pairs = scratch.pairs.data();
+    int m = 0;
+    for (int i = i0; i < i1; ++i) {
+        prefetch_ahead_of(p, nb, st, i, chunk_end);
+        own[i - i0] = list_touching_spheres(p, nb, st, i, chunk_end, pairs, m);
+        pair_end[i - i0] = m;
+    }
+    const auto body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
+    SphereLaneRows& rows = scratch.rows;
+    gather_sphere_pairs(body, nb.history, pairs, m, rows);
+    // Partners are of the owner's run, and the block's owners of one run: one radius.
+    sphere_contacts_in_lanes(st.runs[p.run[i0]].contact, st.bodies[i0].body.radius, m, st.dt, rows);
+    using R = SphereLaneRows;
+    double worst = 0.0;
+    int u = 0;
+    for (int i = i0; i < i1; ++i) {
+        ContactSum mine = st.sums[i];
+        st.sums[i] = {zero3(), zero3(), 0.0};
+        for (; u < pair_end[i - i0]; ++u) {
+            const double* col = rows.column(u);
+            const Vec3 force = get3(col, R::kForce);
+            const double overlap = col[R::kOverlap * kLanes];
+            mine.F += force;
+            mine.T += get3(col, R::kTorqueOwner);
+            mine.max_overlap = larger(mine.max_overlap, overlap);
+            ContactSum& theirs = st.sums[pairs[u].partner];
+            theirs.F += -force;
+            theirs.T += get3(col, R::kTorquePartner);
+            theirs.max_overlap = larger(theirs.max_overlap, overlap);
+            nb.history[pairs[u].slot] = get3(col, R::kHistory);
+            if (st.record) st.results[pairs[u].slot] = {force, get3(col, R::kPoint), overlap};
+        }
+        const double d2 = cpu_finish_particle<RunShape::kSpheres>(p, nb, st, i, own[i - i0], mine);
+        worst = worst < d2 ? d2 : worst;
+    }
+    return worst;
+}
+
+// sphere_block_steps for any x86-64 (the build's baseline, SSE: each lane operation takes two
+// instructions), and compiled for AVX2 without FMA (one instruction; no multiply-add, so the same
+// bits) where the CPU has it (CpuVectors).
+__attribute__((noinline)) inline double cpu_sphere_block(const ParticleView& p, const NeighborView& nb,
+                                                         const FusedStep& st, int i0, int i1, int chunk_end,
+                                                         SphereBlockScratch& scratch) {
+    return sphere_block_steps(p, nb, st, i0, i1, chunk_end, scratch);
+}
+__attribute__((noinline, target("avx2"))) inline double cpu_sphere_block_avx2(const ParticleView& p,
+                                                                            const NeighborView& nb,
+                                                                            const FusedStep& st, int i0, int i1,
+                                                                            int chunk_end,
+                                                                            SphereBlockScratch& scratch) {
+    return sphere_block_steps(p, nb, st, i0, i1, chunk_end, scratch);
+}
+
+// The fused steps of particles begin ... end - 1 of a chunk ending at chunk_end, in ascending
+// order: spheres in blocks of one run (cpu_sphere_block), rods one by one (cpu_rod_step). The
+// scratch holds kBlockOwners particles' slots. Returns the largest squared end displacement.
+inline double cpu_fused_range(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int begin, int end,
+                              int chunk_end, SphereBlockScratch& scratch) {
+    double worst = 0.0;
+    for (int i = begin; i < end;) {
+        const int run = p.run[i];
+        const bool sphere = st.run_shape == RunShape::kSpheres ||
+                            (st.run_shape == RunShape::kAny && st.runs[run].shape.half_axis == 0.0);
+        double d2;
+        if (sphere) {
+            int i1 = i + 1;
+            while (i1 < end && i1 - i < kBlockOwners && p.run[i1] == run) ++i1;
+            d2 = st.vectors == CpuVectors::kAvx2 ? cpu_sphere_block_avx2(p, nb, st, i, i1, chunk_end, scratch)
+                                                 : cpu_sphere_block(p, nb, st, i, i1, chunk_end, scratch);
+            i = i1;
+        } else {
+            d2 = cpu_rod_step(p, nb, st, i, chunk_end);
+            ++i;
+        }
+        worst = worst < d2 ? d2 : worst;
+    }
+    return worst;
 }
 
 }  // namespace silo

@@ -5,24 +5,30 @@
 
 namespace silo {
 
-struct BodyState {
-    Vec3 x;      // centre of mass
-    Vec3 axis;   // unit symmetry axis (space frame)
-    Vec3 v;      // velocity of the centre
-    Vec3 omega;  // angular velocity (space frame)
-    double half_axis;  // a / 2
-    double radius;     // d / 2
+// Of doubles (BodyState), or of lanes (several bodies at once, engine/cpu/lanes.hpp).
+template <class R>
+struct BodyStateT {
+    Vec3T<R> x;      // centre of mass
+    Vec3T<R> axis;   // unit symmetry axis (space frame)
+    Vec3T<R> v;      // velocity of the centre
+    Vec3T<R> omega;  // angular velocity (space frame)
+    R half_axis;     // a / 2
+    R radius;        // d / 2
 };
+using BodyState = BodyStateT<double>;
 
-SILO_HD Vec3 velocity_at(const BodyState& b, Vec3 p) { return b.v + cross(b.omega, p - b.x); }
+template <class R>
+SILO_HD Vec3T<R> velocity_at(const BodyStateT<R>& b, Vec3T<R> p) { return b.v + cross(b.omega, p - b.x); }
 
 // Result of one contact, expressed for body A (the other side receives -force at the same
 // point). The torques follow from the point: torque_about.
-struct ContactOutcome {
-    Vec3 force_on_a;
-    Vec3 point;
-    double overlap;  // > 0 when touching
+template <class R>
+struct ContactOutcomeT {
+    Vec3T<R> force_on_a;
+    Vec3T<R> point;
+    R overlap;  // > 0 when touching
 };
+using ContactOutcome = ContactOutcomeT<double>;
 
 SILO_HD ContactOutcome no_contact() { return {zero3(), zero3(), 0.0}; }
 
@@ -30,6 +36,7 @@ SILO_HD ContactOutcome no_contact() { return {zero3(), zero3(), 0.0}; }
 // on body A, torque_about(b.x, point, -force) on body B. The backends store a contact's force and
 // point and take the torques in the per-particle gather (a third fewer bytes per contact than
 // storing both torques, and the same operations on the same values wherever it is computed).
-SILO_HD Vec3 torque_about(Vec3 x, Vec3 point, Vec3 force) { return cross(point - x, force); }
+template <class R>
+SILO_HD Vec3T<R> torque_about(Vec3T<R> x, Vec3T<R> point, Vec3T<R> force) { return cross(point - x, force); }
 
 }  // namespace silo

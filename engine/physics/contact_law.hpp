@@ -8,31 +8,38 @@
 
 namespace silo {
 
-struct ContactForce {
-    Vec3 force;   // on body A, acting at the contact point
-    double normal_force;  // |F_n| after clamping (>= 0)
+template <class R>
+struct ContactForceT {
+    Vec3T<R> force;  // on body A, acting at the contact point
+    R normal_force;  // |F_n| after clamping (>= 0)
 };
+using ContactForce = ContactForceT<double>;
 
 // n: unit normal pointing from body B towards body A (the direction A is pushed).
 // overlap: delta_n > 0. v_rel: velocity of A minus velocity of B at the contact point.
 // history: tangential spring elongation delta_t, updated in place (projected onto the current
 // tangent plane, integrated with v_t, reset to the Coulomb-capped value when sliding).
-SILO_HD ContactForce contact_force(const ContactParams& c, Vec3 n, double overlap, Vec3 v_rel,
-                                   Vec3& history, double dt) {
-    const double vn = dot(v_rel, n);  // > 0: separating, so d(delta_n)/dt = -vn
-    double fn = c.kn * overlap - c.gamma_n * vn;
-    if (fn < 0.0) fn = 0.0;  // never attractive
+// R is double, or lanes of contacts computed at once (engine/cpu/lanes.hpp): the conditions are
+// choices, so every lane takes the operations one double would.
+template <class R>
+SILO_HD_INLINE ContactForceT<R> contact_force(const ContactParams& c, Vec3T<R> n, R overlap, Vec3T<R> v_rel,
+                                       Vec3T<R>& history, double dt) {
+    const R vn = dot(v_rel, n);  // > 0: separating, so d(delta_n)/dt = -vn
+    R fn = c.kn * overlap - c.gamma_n * vn;
+    fn = choose(fn < 0.0, R(0.0), fn);  // never attractive
 
-    const Vec3 vt = v_rel - vn * n;
-    Vec3 h = history - dot(history, n) * n;
+    const Vec3T<R> vt = v_rel - vn * n;
+    Vec3T<R> h = history - dot(history, n) * n;
     h += dt * vt;
-    Vec3 ft = -c.kt * h - c.gamma_t * vt;
-    const double ft2 = norm2(ft);
-    const double cap = c.mu * fn;
-    if (ft2 > cap * cap) {
-        ft = ft2 > 0.0 ? (cap / sqrt(ft2)) * ft : zero3();
+    Vec3T<R> ft = -c.kt * h - c.gamma_t * vt;
+    const R ft2 = norm2(ft);
+    const R cap = c.mu * fn;
+    const MaskOf<R> sliding = ft2 > cap * cap;
+    if (any_lane(sliding)) {
+        const Vec3T<R> capped = choose(ft2 > 0.0, (cap / sqrt(ft2)) * ft, Vec3T<R>{0.0, 0.0, 0.0});
         // Reset the spring so that -kt h - gamma_t vt equals the capped force.
-        h = (-1.0 / c.kt) * (ft + c.gamma_t * vt);
+        h = choose(sliding, (-1.0 / c.kt) * (capped + c.gamma_t * vt), h);
+        ft = choose(sliding, capped, ft);
     }
     history = h;
     return {fn * n + ft, fn};

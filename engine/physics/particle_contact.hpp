@@ -8,17 +8,21 @@
 
 namespace silo {
 
-// Where the two cores come closest, and whether the swept spheres overlap there.
-struct Approach {
-    ClosestPoints cp;
-    double dist2 = 0.0;  // squared distance of the closest points
-    double reach = 0.0;  // r_a + r_b
-    bool touching = false;  // also when the distance is NaN
+// Where the two cores come closest, and whether the swept spheres overlap there (of doubles, or
+// of lanes: engine/cpu/lanes.hpp).
+template <class R>
+struct ApproachT {
+    ClosestPointsT<R> cp;
+    R dist2 = 0.0;  // squared distance of the closest points
+    R reach = 0.0;  // r_a + r_b
+    MaskOf<R> touching{};  // also when the distance is NaN
 };
+using Approach = ApproachT<double>;
 
 // Whether closest points dist2 (squared) apart lie within `reach` (r_a + r_b) of each other: the
 // swept spheres overlap. NaN (a blow-up) counts as touching: it must reach the sums.
-SILO_HD bool within_reach(double dist2, double reach) { return !(dist2 >= reach * reach); }
+template <class R>
+SILO_HD MaskOf<R> within_reach(R dist2, R reach) { return !(dist2 >= reach * reach); }
 
 SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
     Approach ap;
@@ -39,10 +43,11 @@ SILO_HD Approach closest_approach(const BodyState& a, const BodyState& b) {
 
 // The Approach closest_approach gives two spheres (half axes 0), without its early exit for
 // bodies out of reach: the closest points are the centres.
-SILO_HD Approach sphere_approach(const BodyState& a, const BodyState& b) {
-    Approach ap;
+template <class R>
+SILO_HD ApproachT<R> sphere_approach(const BodyStateT<R>& a, const BodyStateT<R>& b) {
+    ApproachT<R> ap;
     ap.reach = a.radius + b.radius;
-    ap.cp = ClosestPoints{a.x, b.x};
+    ap.cp = ClosestPointsT<R>{a.x, b.x};
     ap.dist2 = norm2(ap.cp.p1 - ap.cp.p2);
     ap.touching = within_reach(ap.dist2, ap.reach);
     return ap;
@@ -51,25 +56,25 @@ SILO_HD Approach sphere_approach(const BodyState& a, const BodyState& b) {
 // The contact law at the closest approach `ap` of two touching bodies (ap.touching), history
 // updated in place. Callers always pass the lower-index particle as A, so that both sides of a
 // pair are computed from identical inputs in identical order (deterministic, exact
-// action-reaction).
-SILO_HD ContactOutcome touching_contact(const ContactParams& c, const BodyState& a, const BodyState& b,
-                                        const Approach& ap, Vec3& history, double dt) {
-    const Vec3 sep = ap.cp.p1 - ap.cp.p2;
-    const double reach = ap.reach;
-    const double dist = sqrt(ap.dist2);
+// action-reaction). Of doubles, or of lanes of touching pairs (each lane as one double).
+template <class R>
+SILO_HD_INLINE ContactOutcomeT<R> touching_contact(const ContactParams& c, const BodyStateT<R>& a, const BodyStateT<R>& b,
+                                            const ApproachT<R>& ap, Vec3T<R>& history, double dt) {
+    const Vec3T<R> sep = ap.cp.p1 - ap.cp.p2;
+    const R reach = ap.reach;
+    const R dist = sqrt(ap.dist2);
+    Vec3T<R> n = (1.0 / dist) * sep;
     // Coincident cores (unphysical, only after a blow-up): push apart along the centre line.
-    Vec3 n;
-    if (dist > 1e-12 * reach) {
-        n = (1.0 / dist) * sep;
-    } else {
-        const Vec3 dc = a.x - b.x;
-        const double l = norm(dc);
-        n = l > 0.0 ? (1.0 / l) * dc : Vec3{0.0, 0.0, 1.0};
+    const MaskOf<R> apart = dist > 1e-12 * reach;
+    if (!all_lanes(apart)) {
+        const Vec3T<R> dc = a.x - b.x;
+        const R l = norm(dc);
+        n = choose(apart, n, choose(l > 0.0, (1.0 / l) * dc, Vec3T<R>{0.0, 0.0, 1.0}));
     }
-    const double overlap = reach - dist;
-    const Vec3 point = ap.cp.p2 + (b.radius - 0.5 * overlap) * n;
-    const Vec3 v_rel = velocity_at(a, point) - velocity_at(b, point);
-    const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
+    const R overlap = reach - dist;
+    const Vec3T<R> point = ap.cp.p2 + (b.radius - 0.5 * overlap) * n;
+    const Vec3T<R> v_rel = velocity_at(a, point) - velocity_at(b, point);
+    const ContactForceT<R> f = contact_force(c, n, overlap, v_rel, history, dt);
     return {f.force, point, overlap};
 }
 

@@ -54,9 +54,11 @@ SILO_HD SegmentPair closest_segment_params(Vec3 c1, Vec3 e1, double h1, Vec3 c2,
 }
 
 // Closest points of the two segments.
-struct ClosestPoints {
-    Vec3 p1, p2;
+template <class R>
+struct ClosestPointsT {
+    Vec3T<R> p1, p2;
 };
+using ClosestPoints = ClosestPointsT<double>;
 
 SILO_HD ClosestPoints closest_points_segments(Vec3 c1, Vec3 e1, double h1, Vec3 c2, Vec3 e2,
                                               double h2) {

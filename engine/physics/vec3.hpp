@@ -9,23 +9,58 @@
 
 namespace silo {
 
-struct Vec3 {
-    double x, y, z;
+// A 3-vector of R: of doubles (Vec3) everywhere, and of lanes of doubles where the CPU backend
+// computes several contacts at once (engine/cpu/lanes.hpp) with the same functions, and so the
+// same operations on each lane as on one double.
+template <class R>
+struct Vec3T {
+    R x, y, z;
 };
+using Vec3 = Vec3T<double>;
 
-SILO_HD Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-SILO_HD Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-SILO_HD Vec3 operator-(Vec3 a) { return {-a.x, -a.y, -a.z}; }
-SILO_HD Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
-SILO_HD Vec3 operator*(Vec3 a, double s) { return {s * a.x, s * a.y, s * a.z}; }
-SILO_HD Vec3& operator+=(Vec3& a, Vec3 b) { a.x += b.x; a.y += b.y; a.z += b.z; return a; }
-SILO_HD Vec3& operator-=(Vec3& a, Vec3 b) { a.x -= b.x; a.y -= b.y; a.z -= b.z; return a; }
-SILO_HD double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-SILO_HD Vec3 cross(Vec3 a, Vec3 b) {
+// The scalar of a product deduced from the vector alone (a double constant times lanes).
+template <class R>
+struct ScalarOf {
+    using type = R;
+};
+template <class R>
+using ScalarOfT = typename ScalarOf<R>::type;
+
+template <class R>
+SILO_HD Vec3T<R> operator+(Vec3T<R> a, Vec3T<R> b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+template <class R>
+SILO_HD Vec3T<R> operator-(Vec3T<R> a, Vec3T<R> b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+template <class R>
+SILO_HD Vec3T<R> operator-(Vec3T<R> a) { return {-a.x, -a.y, -a.z}; }
+template <class R>
+SILO_HD Vec3T<R> operator*(ScalarOfT<R> s, Vec3T<R> a) { return {s * a.x, s * a.y, s * a.z}; }
+template <class R>
+SILO_HD Vec3T<R> operator*(Vec3T<R> a, ScalarOfT<R> s) { return {s * a.x, s * a.y, s * a.z}; }
+template <class R>
+SILO_HD Vec3T<R>& operator+=(Vec3T<R>& a, Vec3T<R> b) { a.x += b.x; a.y += b.y; a.z += b.z; return a; }
+template <class R>
+SILO_HD Vec3T<R>& operator-=(Vec3T<R>& a, Vec3T<R> b) { a.x -= b.x; a.y -= b.y; a.z -= b.z; return a; }
+template <class R>
+SILO_HD R dot(Vec3T<R> a, Vec3T<R> b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+template <class R>
+SILO_HD Vec3T<R> cross(Vec3T<R> a, Vec3T<R> b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-SILO_HD double norm2(Vec3 a) { return dot(a, a); }
-SILO_HD double norm(Vec3 a) { return sqrt(dot(a, a)); }
+template <class R>
+SILO_HD R norm2(Vec3T<R> a) { return dot(a, a); }
+template <class R>
+SILO_HD R norm(Vec3T<R> a) { return sqrt(dot(a, a)); }
+
+// What a comparison of two R gives: bool for doubles, a mask for lanes.
+template <class R>
+using MaskOf = decltype(R{} < R{});
+// The branch-free forms of the lane-generic physics: for one double a plain choice, any_lane and
+// all_lanes the condition itself (engine/cpu/lanes.hpp has the lanes' forms).
+template <class T>
+SILO_HD T choose(bool m, T if_true, T if_false) { return m ? if_true : if_false; }
+SILO_HD bool any_lane(bool m) { return m; }
+SILO_HD bool all_lanes(bool m) { return m; }
+
 SILO_HD Vec3 zero3() { return {0.0, 0.0, 0.0}; }
 // max(a, b) inline: the host compiler makes fmax a library call (x86 has no max instruction with
 // fmax's NaN rule) and the gather takes one per contact. Equal to fmax unless a is NaN.

@@ -1,6 +1,6 @@
 // The CPU backend's one-pass step (engine/cpu/cpu_step.hpp) against the shared kernels in their
 // plain loops (engine/cpu/reference_stepper.hpp), the order the GPU follows too: bit for bit, for
-// 1, 2 and 3 threads, on the settled beds of bench/states with the orifice open and the bottom
+// 1, 2 and 3 threads and either vector instructions, on the settled beds of bench/states with the orifice open and the bottom
 // rotating, particles falling through the hole (exits, removals, lists rebuilt), in stretches of
 // steps. And the comparison itself: a state one ulp away in one velocity is found different.
 #include <gtest/gtest.h>
@@ -38,8 +38,9 @@ SimState discharging_bed(const std::string& file) {
     return s;
 }
 
-SimState run_backend(const SimState& start, int threads, const std::vector<int>& stretches) {
-    auto b = make_cpu_backend(threads);
+SimState run_backend(const SimState& start, int threads, const std::vector<int>& stretches,
+                     CpuVectors vectors = best_cpu_vectors()) {
+    auto b = make_cpu_backend(threads, vectors);
     b->upload(start);
     for (int steps : stretches) b->advance(steps);
     SimState end;
@@ -68,9 +69,12 @@ TEST_P(OnePass, SameBitsAsTheSharedKernelsInTheirOwnLoops) {
     EXPECT_GT(exited, 5);
     EXPECT_GT(removed, 0);
     EXPECT_GT(ref.rebuilds, start.rebuilds);
-    for (int threads : {1, 2, 3}) {
-        EXPECT_TRUE(same_state(run_backend(start, threads, stretches), ref)) << threads << " thread(s)";
-    }
+    // The sphere contacts in lanes of the baseline's instructions and of AVX2 (where the CPU has
+    // it): the same bits as the reference's one contact at a time.
+    for (CpuVectors vectors : {CpuVectors::kBaseline, best_cpu_vectors()})
+        for (int threads : {1, 2, 3})
+            EXPECT_TRUE(same_state(run_backend(start, threads, stretches, vectors), ref))
+                << threads << " thread(s), " << cpu_vectors_name(vectors);
 }
 
 TEST_P(OnePass, AStateOneUlpAwayIsFoundDifferent) {
