@@ -11,7 +11,8 @@ endif()
 # so that the same source gives the same rounding on every host compiler. x86-64-v2, not v3:
 # with AVX2 and FMA available GCC 12's vectorizer fuses the multiply and alternating add/subtract
 # of some vector expressions (vfmsubadd) even with contraction off, which changed the bits of rod
-# axes (docs/decisions/cpu-backend-speed.md).
+# axes (docs/decisions/cpu-backend-speed.md). The CPU backend's sphere blocks have a second copy
+# for AVX2 without FMA, chosen at run time (engine/core/cpu_vectors.hpp).
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=x86-64-v2 -ffp-contract=off")
 
 set(SILO_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (if nvcc is found), ON, OFF")
