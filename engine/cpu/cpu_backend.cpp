@@ -54,10 +54,13 @@ public:
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         walls_.assign(n);
-        bodies_.resize(n);
         sums_.assign(n, ContactSum{zero3(), zero3(), 0.0});
         const ParticleView p = particle_view();
-        for (int i = 0; i < s_.size(); ++i) pack_body(p, s_.runs.data(), bodies_.data(), i);
+        // Both buffers whole: a sphere's step rewrites only its motion.
+        for (std::vector<PackedBody>& b : bodies_) {
+            b.resize(n);
+            for (int i = 0; i < s_.size(); ++i) pack_body(p, s_.runs.data(), b.data(), i);
+        }
         lists_changed();
     }
 
@@ -117,9 +120,19 @@ private:
         pairs_.assign(s_.partner.size(), PairResult{zero3(), zero3(), 0.0});
         scratch_.resize(threads_);
         for (SphereBlockScratch& b : scratch_) b.size_for(kBlockOwners * s_.capacity);
-        if (s_.capacity > 0 && s_.count.size() == s_.x.size())
+        if (s_.capacity > 0 && s_.count.size() == s_.x.size()) {
             schedule_.plan(particle_view(), neighbor_view(), s_.runs.data(), s_.skin, threads_);
+            copy_incoming_histories();
+        }
         reset_chunk_times();
+    }
+
+    // The partners' chunks' copies of their incoming slots' histories, from the owners' (after a
+    // plan or a rebalance; from then on both are updated alike).
+    void copy_incoming_histories() {
+        incoming_history_.resize(schedule_.incoming_end(schedule_.chunks() - 1));
+        for (std::size_t c = 0; c < incoming_history_.size(); ++c)
+            incoming_history_[c] = s_.history[schedule_.incoming_slot(static_cast<int>(c))];
     }
 
     void reset_chunk_times() {
@@ -137,55 +150,45 @@ private:
 #pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
         for (int i = 0; i < n; ++i) {
             begin_step(p, runs, i, dt, next);
-            pack_body(p, runs, bodies_.data(), i);
+            pack_body(p, runs, bodies_[current_].data(), i);
             worst = std::max(worst, p.displacement2[i]);
         }
         return worst;
     }
 
     // The contacts, the finish (with the kick unless only evaluating the forces) and, with
-    // begin_next, the first half of step next_step: the cross slots, a barrier, then each chunk
-    // in ascending order. Returns the largest squared end displacement of the begun step.
+    // begin_next, the first half of step next_step: each chunk in ascending order, its incoming
+    // slots first. Returns the largest squared end displacement of the begun step.
     double step_pass(bool kick, bool begin_next, std::int64_t next_step) {
         const ParticleView p = particle_view();
         const NeighborView nb = neighbor_view();
         const RunShape run_shape = shape_of_runs(s_.runs.data(), static_cast<int>(s_.runs.size()));
-        const FusedStep st{s_.runs.data(), run_shape, vectors_, bodies_.data(), sums_.data(), pairs_.data(), !begin_next,
-                           schedule_.wall_listed(), schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
         const StepSchedule& sc = schedule_;
         const int chunks = sc.chunks();
+        // One chunk rewrites each body in place (no later particle reads it in the step); several
+        // write the other buffer, as another chunk may still read the body of the step's start.
+        const int next = chunks == 1 ? current_ : current_ ^ 1;
+        const FusedStep st{s_.runs.data(), run_shape, vectors_, bodies_[current_].data(), bodies_[next].data(),
+                           sums_.data(), pairs_.data(), !begin_next, schedule_.wall_listed(),
+                           schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
         double worst = 0.0;
         if (chunks == 1) {
             worst = cpu_fused_range(p, nb, st, 0, p.n, p.n, scratch_[0]);
         } else {
-#pragma omp parallel num_threads(threads_) reduction(max : worst)
-            {
-#pragma omp for schedule(static, 1)
-                for (int t = 0; t < chunks; ++t) {
-                    const int end = sc.cross_end(t);
-                    for (int c = sc.cross_begin(t); c < end; ++c) {
-                        // Half of these bodies were last written on the other core.
-                        if (c + kCrossAhead < end) {
-                            __builtin_prefetch(&st.bodies[sc.cross_owner(c + kCrossAhead)]);
-                            __builtin_prefetch(&st.bodies[nb.partner[sc.cross_slot(c + kCrossAhead)]]);
-                        }
-                        cpu_pair_slot(p, nb, st.bodies, st.runs, st.results, sc.cross_owner(c), sc.cross_slot(c), st.dt);
-                    }
-                }
-#pragma omp for schedule(static, 1)
-                for (int t = 0; t < chunks; ++t) {
-                    const double start = omp_get_wtime();
-                    const int end = sc.chunk_end(t);
-                    for (int c = sc.incoming_begin(t); c < sc.incoming_end(t); ++c)
-                        add_incoming(p, nb, st, sc.incoming_slot(c));
-                    worst = std::max(worst, cpu_fused_range(p, nb, st, sc.chunk_begin(t), end, end, scratch_[t]));
-                    chunk_seconds_[t] += omp_get_wtime() - start;
-                }
+#pragma omp parallel for schedule(static, 1) num_threads(threads_) reduction(max : worst)
+            for (int t = 0; t < chunks; ++t) {
+                const double start = omp_get_wtime();
+                cpu_incoming_range(p, nb, st, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
+                                   sc.incoming_begin(t), sc.incoming_end(t), scratch_[t]);
+                worst = std::max(worst, cpu_fused_range(p, nb, st, sc.chunk_begin(t), sc.chunk_end(t),
+                                                        sc.chunk_end(t), scratch_[t]));
+                chunk_seconds_[t] += omp_get_wtime() - start;
             }
         }
+        if (begin_next) current_ = next;
         schedule_.unlisted_dropped();
         if (chunks > 1 && ++steps_timed_ == kRebalanceSteps) {
-            schedule_.rebalance(nb, chunk_seconds_.data(), kRebalanceTolerance);
+            if (schedule_.rebalance(nb, chunk_seconds_.data(), kRebalanceTolerance)) copy_incoming_histories();
             reset_chunk_times();
         }
         return worst;
@@ -211,7 +214,9 @@ private:
     int steps_timed_ = 0;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;
-    std::vector<PackedBody> bodies_;
+    std::vector<PackedBody> bodies_[2];  // at the step's start (current_) and of the step begun
+    int current_ = 0;
+    std::vector<Vec3> incoming_history_;  // by incoming slot (StepSchedule)
     std::vector<ContactSum> sums_;
     std::vector<PairResult> pairs_;
     HostWallResults walls_;

@@ -11,11 +11,16 @@
 //     reverse entries; i's own slots are added to it in slot order as they are computed;
 //   - no later particle reads i's body in this step (a particle reads only partners above it), so
 //     i's step can be finished and the next one begun at once.
-// With several threads each takes a contiguous chunk of particles (engine/cpu/step_schedule.hpp);
-// the slots whose partner lies beyond the owner's chunk ("cross slots") are computed first, in a
-// phase of their own before a barrier, and their results stored: the owner reads them for its own
-// sum, and the partner's chunk adds them to its sums before any of its own owners does (their
-// owners all lie below the chunk).
+// With several threads each takes a contiguous chunk of particles (engine/cpu/step_schedule.hpp).
+// A slot whose partner lies beyond the owner's chunk (a "cross slot") is computed by both chunks,
+// as LAMMPS computes a pair across two domains on both ranks (newton off): by the partner's chunk
+// before any of its particles, for the reaction on its particle (whose other owners all lie in the
+// chunk, above the cross slot's owner), and by the owner's chunk in its pass, for the owner's sum.
+// The two computations have the same inputs (bodies of the step's start, the same history: the
+// partner's chunk keeps its own copy, updated as the owner updates the slot's) and give the same
+// bits, so nothing computed crosses between the threads; only the bodies do, which each step
+// reads from one buffer and writes to the other (FusedStep::bodies, next_bodies), so that no chunk
+// reads a body another chunk is rewriting.
 #pragma once
 
 #include <cstdint>
@@ -50,48 +55,30 @@ SILO_HD_INLINE void add_to_sum(ContactSum& sum, Vec3 x, Vec3 force, Vec3 point, 
     sum.max_overlap = larger(sum.max_overlap, overlap);
 }
 
-// A copy of the body the contact laws see (body_of), packed in two cache lines: a partner's body
-// is then two lines from memory, not one line from each of four arrays. Written whenever begin_step
-// moves the particle.
+// A copy of the body the contact laws see (body_of) and of whether the particle is active, packed
+// in two cache lines: a partner's body is then two lines from memory, not one line from each of
+// four arrays. Written whenever begin_step moves the particle.
 struct alignas(64) PackedBody {
     BodyState body;
+    int active;  // is_active_particle at the step's start
 };
 
 inline void pack_body(const ParticleView& p, const RunParams* runs, PackedBody* bodies, int i) {
     bodies[i].body = body_of(p, runs[p.run[i]], i);
+    bodies[i].active = is_active_particle(p, i);
 }
 
-// pack_body after a sphere's step: of its body only the centre, velocity and angular velocity
-// change (its axis is never turned, its radius and half axis are its run's).
+// pack_body after a sphere's step, into a buffer that holds the sphere's body of an earlier step:
+// of its body only the centre, velocity and angular velocity change (its axis is never turned, its
+// radius and half axis are its run's), and its activity.
 inline void pack_sphere_motion(const ParticleView& p, PackedBody* bodies, int i) {
     BodyState& b = bodies[i].body;
     b.x = p.x[i];
     b.v = p.v[i];
     b.omega = p.omega[i];
+    bodies[i].active = is_active_particle(p, i);
 }
 
-// pair_contact_update with the packed bodies: the same contact of the same values (partners share
-// the owner's run, so a partner's own body_of is the one pair_contact_update forms).
-inline ContactOutcome cpu_pair_contact(const ParticleView& p, const PackedBody* bodies, const RunParams* runs, int a,
-                                       int b, int run, Vec3& history, double dt) {
-    const bool active = is_active_particle(p, a) & is_active_particle(p, b);
-    Vec3 h = history;
-    ContactOutcome o = particle_contact(runs[run].contact, bodies[a].body, bodies[b].body, h, dt);
-    if (!active) {
-        h = zero3();
-        o = no_contact();
-    }
-    history = h;
-    return o;
-}
-
-// The pair of slot `slot` (owner i, partner j), history updated in place, result stored.
-inline ContactOutcome cpu_pair_slot(const ParticleView& p, const NeighborView& nb, const PackedBody* bodies,
-                                    const RunParams* runs, PairResult* results, int i, int slot, double dt) {
-    const ContactOutcome o = cpu_pair_contact(p, bodies, runs, i, nb.partner[slot], p.run[i], nb.history[slot], dt);
-    store_pair_result(results[slot], o);
-    return o;
-}
 
 // The wall slots of particle i that the schedule lists (bit k of `listed`: wall_slot_in_reach at
 // the last listing); the others hold no contact until the next listing. `drop_unlisted` on the
@@ -122,9 +109,10 @@ struct FusedStep {
     const RunParams* runs;
     RunShape run_shape;  // of every run (shape_of_runs)
     CpuVectors vectors;  // which instructions the sphere blocks use
-    PackedBody* bodies;
+    const PackedBody* bodies;  // at the step's start: what every contact of the step reads
+    PackedBody* next_bodies;   // written as each particle begins the next step
     ContactSum* sums;          // per particle, zero between steps
-    PairResult* results;       // per pair slot (i * capacity + k): cross slots always, all when `record`
+    PairResult* results;       // per pair slot (i * capacity + k), when `record`
     bool record;               // store every slot's result (for contacts() and the diagnostics)
     const unsigned* wall_listed;
     bool drop_unlisted;
@@ -133,6 +121,22 @@ struct FusedStep {
     bool begin_next;           // begin the next step (index next_step) after finishing this one (needs kick)
     std::int64_t next_step;
 };
+
+// pair_contact_update of the pair (a, b) (a the owner, of run `run`) with the packed bodies and
+// their activity at the step's start: the same contact of the same values (partners share the
+// owner's run, so a partner's own body_of is the one pair_contact_update forms), whichever chunk
+// computes it.
+inline ContactOutcome cross_pair_contact(const FusedStep& st, int a, int b, int run, Vec3& history) {
+    const bool active = st.bodies[a].active & st.bodies[b].active;
+    Vec3 h = history;
+    ContactOutcome o = particle_contact(st.runs[run].contact, st.bodies[a].body, st.bodies[b].body, h, st.dt);
+    if (!active) {
+        h = zero3();
+        o = no_contact();
+    }
+    history = h;
+    return o;
+}
 
 // A touching pair's outcome `o` (slot `slot`, owner body a, partner j with body b): added to the
 // owner's sum and, as the reaction, to the partner's; stored when the step records.
@@ -181,12 +185,14 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
     return k;
 }
 
-// Adds cross slot `slot`'s reaction to its partner's sum: the step of the partner's chunk does so,
-// for all its incoming slots (StepSchedule), before any of its particles.
-inline void add_incoming(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int slot) {
+// Cross slot `slot` (owner i) computed for its partner's sum, with the partner's chunk's copy of
+// its history: the step of the partner's chunk does so, for all its incoming slots
+// (StepSchedule), before any of its particles.
+inline void add_incoming(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int slot,
+                         Vec3& history) {
     const int j = nb.partner[slot];
-    const PairResult& r = st.results[slot];
-    if (r.overlap != 0.0) add_to_sum(st.sums[j], p.x[j], -r.force, r.point, r.overlap);
+    const ContactOutcome o = cross_pair_contact(st, i, j, p.run[i], history);
+    if (o.overlap != 0.0) add_to_sum(st.sums[j], p.x[j], -o.force_on_a, o.point, o.overlap);
 }
 
 // How many particles ahead of the one being stepped prefetch_particle looks.
@@ -194,36 +200,34 @@ constexpr int kPrefetchAhead = 2;
 
 // Asks the caches for what particle i's step will read first and the hardware prefetchers do not
 // foresee: its partners' bodies and sums (scattered) and its histories. No effect on any value.
-SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i) {
+template <bool kCross>
+SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
+                                      int chunk_end) {
     const int base = slot_of(nb, i, 0);
     const int count = nb.count[i];
     for (int k = 0; k < count; ++k) {
         const int j = nb.partner[base + k];
-        __builtin_prefetch(&p.x[j]);
         __builtin_prefetch(&st.bodies[j]);
-        __builtin_prefetch(&st.sums[j]);
+        // Not a partner's position and sum in another chunk: i's step reads neither, and that
+        // chunk's thread writes both (the prefetch would pull its lines away every step).
+        if (!kCross || j < chunk_end) {
+            __builtin_prefetch(&p.x[j]);
+            __builtin_prefetch(&st.sums[j]);
+        }
     }
     __builtin_prefetch(&nb.history[base]);
     __builtin_prefetch(&nb.history[base] + 2);
 }
 
-// How many cross slots, or particles, ahead the prefetches of lines that another core wrote look:
-// such a line takes several times as long as one from memory on some machines (about 190 ns one
-// way between the two cores of the VM of docs/performance.md), so from further ahead than
-// kPrefetchAhead.
+// How many incoming slots ahead the prefetches of the owners' bodies look: another core wrote
+// them, and such a line takes several times as long as one from memory on some machines (about
+// 190 ns one way between the two cores of the VM of docs/performance.md), so from further ahead
+// than kPrefetchAhead.
 constexpr int kCrossAhead = 16;
 
-// Asks for the results of particle i's cross slots (at the end of its list), which the cross-slot
-// phase may have computed on another core. No effect on any value.
-SILO_HD_INLINE void prefetch_cross_results(const NeighborView& nb, const FusedStep& st, int i, int chunk_end) {
-    const int base = slot_of(nb, i, 0);
-    for (int k = nb.count[i] - 1; k >= 0 && nb.partner[base + k] >= chunk_end; --k)
-        __builtin_prefetch(&st.results[base + k]);
-}
-
 // The rest of particle i's step once its own pair slots (the first `own` of its list) are in its
-// sum `mine` (which then holds all its reverse entries too): the results of its cross slots (the
-// cross-slot phase computed them), its walls, gravity, then the closing half kick and the first
+// sum `mine` (which then holds all its reverse entries too): its cross slots (partners beyond the
+// chunk, at the end of its list: history updated, result stored when the step records), its walls, gravity, then the closing half kick and the first
 // half of the next step with the motion kept in registers (kick_and_begin, as the GPU's particle
 // pass); in the last pass of a stretch, which begins no step, finish_step's part instead. Returns
 // i's squared end displacement (0 unless begun). Compiled for the shape of i's run (kSpheres or
@@ -234,9 +238,10 @@ SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborV
     const int count = nb.count[i];
     const int base = slot_of(nb, i, 0);
     const Vec3 x = p.x[i];
-    for (int k = own; k < count; ++k) {
-        const PairResult& r = st.results[base + k];
-        if (r.overlap != 0.0) add_to_sum(mine, x, r.force, r.point, r.overlap);
+    for (int slot = base + own; slot < base + count; ++slot) {
+        const ContactOutcome o = cross_pair_contact(st, i, nb.partner[slot], p.run[i], nb.history[slot]);
+        if (st.record) store_pair_result(st.results[slot], o);
+        if (o.overlap != 0.0) add_to_sum(mine, x, o.force_on_a, o.point, o.overlap);
     }
     const unsigned listed = st.wall_listed[i];
     // Tested before the call: the compiler keeps cpu_wall_slots out of line, and most particles of
@@ -246,7 +251,7 @@ SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborV
         p.max_overlap[i] = 0.0;
         if (!st.begin_next) return 0.0;
         p.displacement2[i] = 0.0;  // begin_step of a particle no longer active
-        pack_body(p, st.runs, st.bodies, i);
+        pack_body(p, st.runs, st.next_bodies, i);
         return 0.0;
     }
     const RunParams& rp = st.runs[p.run[i]];
@@ -263,19 +268,18 @@ SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborV
     // quaternion.
     kick_and_begin<kShape>(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
     if constexpr (kShape == RunShape::kSpheres) {
-        pack_sphere_motion(p, st.bodies, i);
+        pack_sphere_motion(p, st.next_bodies, i);
     } else {
-        pack_body(p, st.runs, st.bodies, i);
+        pack_body(p, st.runs, st.next_bodies, i);
     }
     return p.displacement2[i];
 }
 
 // The prefetches at the start of particle i's step (chunk ending at chunk_end).
+template <bool kCross>
 SILO_HD_INLINE void prefetch_ahead_of(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                               int chunk_end) {
-    if (i + kPrefetchAhead < chunk_end) prefetch_particle(p, nb, st, i + kPrefetchAhead);
-    // The last chunk (the whole pass, with one thread) holds no cross slots.
-    if (chunk_end < p.n && i + kCrossAhead < chunk_end) prefetch_cross_results(nb, st, i + kCrossAhead, chunk_end);
+    if (i + kPrefetchAhead < chunk_end) prefetch_particle<kCross>(p, nb, st, i + kPrefetchAhead, chunk_end);
 }
 
 // A rod's whole step in one go: its sum of reverse entries (all owners below i are done), its own
@@ -283,7 +287,7 @@ SILO_HD_INLINE void prefetch_ahead_of(const ParticleView& p, const NeighborView&
 // allocation: in one step for both shapes, the rods' step took 6 % more instructions.
 __attribute__((noinline)) inline double cpu_rod_step(const ParticleView& p, const NeighborView& nb,
                                                      const FusedStep& st, int i, int chunk_end) {
-    prefetch_ahead_of(p, nb, st, i, chunk_end);
+    prefetch_ahead_of<true>(p, nb, st, i, chunk_end);
     ContactSum mine = st.sums[i];
     st.sums[i] = {zero3(), zero3(), 0.0};
     const int own = cpu_rod_slots(p, nb, st, i, chunk_end, mine);
@@ -294,10 +298,14 @@ __attribute__((noinline)) inline double cpu_rod_step(const ParticleView& p, cons
 // lanes of the contact law.
 constexpr int kBlockOwners = 16;
 
-// Appends particle i's touching own sphere slots (partner below chunk_end) to pairs[m...], in slot
-// order; an open slot (or one with an inactive particle) gets no history, and no result when the
-// step records. Returns the number of own slots. Branch-free: about half the slots of a sphere
-// packing touch, and which half is random (a branch on it was mispredicted about every other slot).
+// Appends particle i's touching sphere slots to pairs[m...], in slot order; an open slot (or one
+// with an inactive particle) gets no history, and no result when the step records. The partners in
+// i's chunk (below chunk_end) have not begun the next step, so their positions and states are read
+// where they are; those beyond (the cross slots, at the end of the list) from the packed bodies of
+// the step's start, as their chunk's thread moves them on. Returns the number of slots (all of
+// them). Branch-free: about half the slots of a sphere packing touch, and which half is random (a
+// branch on it was mispredicted about every other slot).
+template <bool kCross>
 SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                          int chunk_end, TouchingPair* pairs, int& m) {
     const int base = slot_of(nb, i, 0);
@@ -315,7 +323,19 @@ SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborVi
         nb.history[slot] = touching ? h : zero3();
         if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
     }
-    return own;
+    if constexpr (!kCross) return own;
+    const int count = nb.count[i];
+    for (int slot = base + own; slot < base + count; ++slot) {
+        const int j = nb.partner[slot];
+        const PackedBody& b = st.bodies[j];
+        const bool touching = within_reach(norm2(x - b.body.x), reach) & active & (b.active != 0);
+        pairs[m] = {slot, i, j};
+        m += touching;
+        const Vec3 h = nb.history[slot];
+        nb.history[slot] = touching ? h : zero3();
+        if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
+    }
+    return count;
 }
 
 // The steps of owners i0 ... i1 - 1 (spheres of one run), in three stages: every owner's touching
@@ -325,14 +345,15 @@ SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborVi
 // finished. The contact law of the whole block sees the bodies of the step's start: no owner of
 // the block reads the body of one below it, and none is finished before the law is done. Returns
 // the largest squared end displacement.
+template <bool kCross>
 SILO_HD_INLINE double sphere_block_steps(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i0,
                                          int i1, int chunk_end, SphereBlockScratch& scratch) {
     int own[kBlockOwners], pair_end[kBlockOwners];
     TouchingPair* pairs = scratch.pairs.data();
     int m = 0;
     for (int i = i0; i < i1; ++i) {
-        prefetch_ahead_of(p, nb, st, i, chunk_end);
-        own[i - i0] = list_touching_spheres(p, nb, st, i, chunk_end, pairs, m);
+        prefetch_ahead_of<kCross>(p, nb, st, i, chunk_end);
+        own[i - i0] = list_touching_spheres<kCross>(p, nb, st, i, chunk_end, pairs, m);
         pair_end[i - i0] = m;
     }
     const auto body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
@@ -353,10 +374,13 @@ SILO_HD_INLINE double sphere_block_steps(const ParticleView& p, const NeighborVi
             mine.F += force;
             mine.T += get3(col, R::kTorqueOwner);
             mine.max_overlap = larger(mine.max_overlap, overlap);
-            ContactSum& theirs = st.sums[pairs[u].partner];
-            theirs.F += -force;
-            theirs.T += get3(col, R::kTorquePartner);
-            theirs.max_overlap = larger(theirs.max_overlap, overlap);
+            // A partner beyond the chunk gets its reaction from its own chunk (cpu_incoming_range).
+            if (!kCross || pairs[u].partner < chunk_end) {
+                ContactSum& theirs = st.sums[pairs[u].partner];
+                theirs.F += -force;
+                theirs.T += get3(col, R::kTorquePartner);
+                theirs.max_overlap = larger(theirs.max_overlap, overlap);
+            }
             nb.history[pairs[u].slot] = get3(col, R::kHistory);
             if (st.record) st.results[pairs[u].slot] = {force, get3(col, R::kPoint), overlap};
         }
@@ -369,17 +393,106 @@ SILO_HD_INLINE double sphere_block_steps(const ParticleView& p, const NeighborVi
 // sphere_block_steps for any x86-64 (the build's baseline, SSE: each lane operation takes two
 // instructions), and compiled for AVX2 without FMA (one instruction; no multiply-add, so the same
 // bits) where the CPU has it (CpuVectors).
-__attribute__((noinline)) inline double cpu_sphere_block(const ParticleView& p, const NeighborView& nb,
-                                                         const FusedStep& st, int i0, int i1, int chunk_end,
-                                                         SphereBlockScratch& scratch) {
-    return sphere_block_steps(p, nb, st, i0, i1, chunk_end, scratch);
+template <bool kCross>
+__attribute__((noinline)) double cpu_sphere_block(const ParticleView& p, const NeighborView& nb, const FusedStep& st,
+                                                  int i0, int i1, int chunk_end, SphereBlockScratch& scratch) {
+    return sphere_block_steps<kCross>(p, nb, st, i0, i1, chunk_end, scratch);
 }
-__attribute__((noinline, target("avx2"))) inline double cpu_sphere_block_avx2(const ParticleView& p,
-                                                                            const NeighborView& nb,
-                                                                            const FusedStep& st, int i0, int i1,
-                                                                            int chunk_end,
-                                                                            SphereBlockScratch& scratch) {
-    return sphere_block_steps(p, nb, st, i0, i1, chunk_end, scratch);
+template <bool kCross>
+__attribute__((noinline, target("avx2"))) double cpu_sphere_block_avx2(const ParticleView& p, const NeighborView& nb,
+                                                                       const FusedStep& st, int i0, int i1,
+                                                                       int chunk_end, SphereBlockScratch& scratch) {
+    return sphere_block_steps<kCross>(p, nb, st, i0, i1, chunk_end, scratch);
+}
+
+// cpu_sphere_block with the instructions of st.vectors, compiled with or without the cross slots'
+// tests (the last chunk, the whole pass with one thread, has none).
+inline double cpu_sphere_block_of(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i0, int i1,
+                                  int chunk_end, SphereBlockScratch& scratch) {
+    const bool cross = chunk_end < p.n;
+    if (st.vectors == CpuVectors::kAvx2)
+        return cross ? cpu_sphere_block_avx2<true>(p, nb, st, i0, i1, chunk_end, scratch)
+                     : cpu_sphere_block_avx2<false>(p, nb, st, i0, i1, chunk_end, scratch);
+    return cross ? cpu_sphere_block<true>(p, nb, st, i0, i1, chunk_end, scratch)
+                 : cpu_sphere_block<false>(p, nb, st, i0, i1, chunk_end, scratch);
+}
+
+// Incoming slots `first` ... `last` - 1 of a chunk (StepSchedule: owners[c], slots[c], the chunk's
+// copies of their histories history[c]), all of one sphere run, their reactions added to the
+// partners' sums in that order, in lanes as the owners' chunks compute them (list_touching_spheres,
+// sphere_block_steps): the same bits as add_incoming.
+SILO_HD_INLINE void sphere_incoming_steps(const ParticleView& p, const NeighborView& nb, const FusedStep& st,
+                                          const int* owners, const int* slots, Vec3* history, int first, int last,
+                                          SphereBlockScratch& scratch) {
+    TouchingPair* pairs = scratch.pairs.data();
+    const int room = static_cast<int>(scratch.pairs.size());
+    const int run = p.run[owners[first]];
+    const double r = st.bodies[owners[first]].body.radius;
+    const double reach = r + r;
+    const auto body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
+    using R = SphereLaneRows;
+    for (int c0 = first; c0 < last; c0 += room) {
+        const int c1 = last - c0 < room ? last : c0 + room;
+        int m = 0;
+        for (int c = c0; c < c1; ++c) {
+            const int i = owners[c], j = nb.partner[slots[c]];
+            const PackedBody& a = st.bodies[i];
+            const PackedBody& b = st.bodies[j];
+            const bool touching =
+                within_reach(norm2(a.body.x - b.body.x), reach) & (a.active != 0) & (b.active != 0);
+            pairs[m] = {c, i, j};
+            m += touching;
+            const Vec3 h = history[c];
+            history[c] = touching ? h : zero3();
+        }
+        SphereLaneRows& rows = scratch.rows;
+        gather_sphere_pairs(body, history, pairs, m, rows);
+        sphere_contacts_in_lanes(st.runs[run].contact, r, m, st.dt, rows);
+        for (int u = 0; u < m; ++u) {
+            const double* col = rows.column(u);
+            const double overlap = col[R::kOverlap * kLanes];
+            ContactSum& theirs = st.sums[pairs[u].partner];
+            theirs.F += -get3(col, R::kForce);
+            theirs.T += get3(col, R::kTorquePartner);
+            theirs.max_overlap = larger(theirs.max_overlap, overlap);
+            history[pairs[u].slot] = get3(col, R::kHistory);
+        }
+    }
+}
+__attribute__((noinline)) inline void cpu_sphere_incoming(const ParticleView& p, const NeighborView& nb,
+                                                          const FusedStep& st, const int* owners, const int* slots,
+                                                          Vec3* history, int first, int last,
+                                                          SphereBlockScratch& scratch) {
+    sphere_incoming_steps(p, nb, st, owners, slots, history, first, last, scratch);
+}
+__attribute__((noinline, target("avx2"))) inline void cpu_sphere_incoming_avx2(
+    const ParticleView& p, const NeighborView& nb, const FusedStep& st, const int* owners, const int* slots,
+    Vec3* history, int first, int last, SphereBlockScratch& scratch) {
+    sphere_incoming_steps(p, nb, st, owners, slots, history, first, last, scratch);
+}
+
+// A chunk's incoming slots `first` ... `last` - 1 (StepSchedule; history[c]: the chunk's copies),
+// their reactions added to the partners' sums in that order: sphere runs in lanes, rods one by one.
+inline void cpu_incoming_range(const ParticleView& p, const NeighborView& nb, const FusedStep& st, const int* owners,
+                               const int* slots, Vec3* history, int first, int last, SphereBlockScratch& scratch) {
+    for (int c = first; c < last;) {
+        const int run = p.run[owners[c]];
+        int c1 = c + 1;
+        while (c1 < last && p.run[owners[c1]] == run) ++c1;
+        if (st.runs[run].shape.half_axis == 0.0) {
+            if (st.vectors == CpuVectors::kAvx2)
+                cpu_sphere_incoming_avx2(p, nb, st, owners, slots, history, c, c1, scratch);
+            else
+                cpu_sphere_incoming(p, nb, st, owners, slots, history, c, c1, scratch);
+        } else {
+            for (int k = c; k < c1; ++k) {
+                // Another core wrote these bodies at its last step.
+                if (k + kCrossAhead < c1) __builtin_prefetch(&st.bodies[owners[k + kCrossAhead]]);
+                add_incoming(p, nb, st, owners[k], slots[k], history[k]);
+            }
+        }
+        c = c1;
+    }
 }
 
 // The fused steps of particles begin ... end - 1 of a chunk ending at chunk_end, in ascending
@@ -396,8 +509,7 @@ inline double cpu_fused_range(const ParticleView& p, const NeighborView& nb, con
         if (sphere) {
             int i1 = i + 1;
             while (i1 < end && i1 - i < kBlockOwners && p.run[i1] == run) ++i1;
-            d2 = st.vectors == CpuVectors::kAvx2 ? cpu_sphere_block_avx2(p, nb, st, i, i1, chunk_end, scratch)
-                                                 : cpu_sphere_block(p, nb, st, i, i1, chunk_end, scratch);
+            d2 = cpu_sphere_block_of(p, nb, st, i, i1, chunk_end, scratch);
             i = i1;
         } else {
             d2 = cpu_rod_step(p, nb, st, i, chunk_end);

@@ -1,9 +1,10 @@
 // Who computes what in the CPU backend's step (engine/cpu/cpu_step.hpp), set at each list build:
 // contiguous chunks of particles, one per thread, of about equal work; the cross slots (pair
-// slots whose partner lies beyond the owner's chunk), split evenly among the threads, and, per
-// chunk, those whose partner it holds ("incoming"), in the order their reactions enter the
-// partners' sums; and the wall slots of each particle that can touch before the next listing. None of it changes a result:
-// every contact is computed once, from the same inputs, whoever computes it.
+// slots whose partner lies beyond the owner's chunk) and, per chunk, those whose partner it holds
+// ("incoming", computed again there for the partners' sums), in the order their reactions enter
+// the partners' sums; and the wall slots of each particle that can touch before the next listing.
+// None of it changes a result: a contact gives the same bits from the same inputs, whoever
+// computes it.
 #pragma once
 
 #include <algorithm>
@@ -63,17 +64,20 @@ public:
     int chunk_begin(int c) const { return bounds_[c]; }
     int chunk_end(int c) const { return bounds_[c + 1]; }
 
-    // The cross slots of thread t (of chunks()): a contiguous share of all of them.
-    int cross_begin(int t) const { return static_cast<int>(cross_.size() * static_cast<std::size_t>(t) / chunks()); }
-    int cross_end(int t) const { return cross_begin(t + 1); }
+    // The cross slots (partner beyond the owner's chunk), by owner; those of chunk t's owners.
     int cross_slot(int c) const { return cross_[c]; }
-    int cross_owner(int c) const { return cross_owner_[c]; }
     std::size_t cross_slots() const { return cross_.size(); }
+    int cross_begin(int t) const { return cross_bounds_[t]; }
+    int cross_end(int t) const { return cross_bounds_[t + 1]; }
 
-    // The cross slots whose partner lies in chunk t, by partner, then by owner (both ascending).
+    // The cross slots whose partner lies in chunk t, by partner, then by owner (both ascending):
+    // the order their reactions enter the partners' sums.
     int incoming_begin(int t) const { return incoming_bounds_[t]; }
     int incoming_end(int t) const { return incoming_bounds_[t + 1]; }
     int incoming_slot(int c) const { return incoming_[c]; }
+    int incoming_owner(int c) const { return incoming_owner_[c]; }
+    const int* incoming_slots() const { return incoming_.data(); }
+    const int* incoming_owners() const { return incoming_owner_.data(); }
 
     const unsigned* wall_listed() const { return wall_listed_.data(); }
     // True until one evaluation after the listing has dropped the unlisted wall slots.
@@ -122,22 +126,27 @@ private:
 
     void collect_cross_slots(const NeighborView& nb) {
         cross_.clear();
-        cross_owner_.clear();
         std::vector<std::pair<int, int>> by_partner;  // (partner, slot); slots ascend with their owner
-        for (int c = 0; c < chunks(); ++c)
+        std::vector<int> owner_of;                     // by cross slot
+        cross_bounds_.assign(chunks() + 1, 0);
+        for (int c = 0; c < chunks(); ++c, cross_bounds_[c] = static_cast<int>(cross_.size()))
             for (int i = bounds_[c]; i < bounds_[c + 1]; ++i)
                 for (int k = 0; k < nb.count[i]; ++k) {
                     const int slot = slot_of(nb, i, k);
                     if (nb.partner[slot] >= bounds_[c + 1]) {
+                        by_partner.push_back({nb.partner[slot], static_cast<int>(cross_.size())});
                         cross_.push_back(slot);
-                        cross_owner_.push_back(i);
-                        by_partner.push_back({nb.partner[slot], slot});
+                        owner_of.push_back(i);
                     }
                 }
         std::stable_sort(by_partner.begin(), by_partner.end(),
                          [](const auto& a, const auto& b) { return a.first < b.first; });
         incoming_.clear();
-        for (const auto& entry : by_partner) incoming_.push_back(entry.second);
+        incoming_owner_.clear();
+        for (const auto& entry : by_partner) {
+            incoming_.push_back(cross_[entry.second]);
+            incoming_owner_.push_back(owner_of[entry.second]);
+        }
         incoming_bounds_.assign(chunks() + 1, static_cast<int>(incoming_.size()));
         for (int t = 0; t < chunks(); ++t)
             incoming_bounds_[t] = static_cast<int>(
@@ -146,8 +155,8 @@ private:
     }
 
     std::vector<int> bounds_{0, 0};
-    std::vector<int> cross_, cross_owner_;
-    std::vector<int> incoming_, incoming_bounds_{0, 0};
+    std::vector<int> cross_, cross_bounds_{0, 0};
+    std::vector<int> incoming_, incoming_owner_, incoming_bounds_{0, 0};
     std::vector<unsigned> wall_listed_;
     std::vector<double> estimate_, correction_;  // per particle: work estimate, learned correction
     bool drop_unlisted_ = true;
