@@ -12,6 +12,7 @@
 #include "engine/core/diagnostics_sum.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
+#include "engine/cpu/cpu_pass.hpp"
 #include "engine/cpu/cpu_step.hpp"
 #include "engine/cpu/host_list_build.hpp"
 #include "engine/cpu/host_views.hpp"

@@ -1,7 +1,7 @@
 // The contact law of touching sphere pairs, kLanes pairs at a time (engine/cpu/lanes.hpp): the
 // shared touching_contact and torque_about of lanes, each lane a pair of the list, so each pair's
 // result has the bits touching_contact gives it alone. Pairs of several owners fill the lanes
-// (engine/cpu/cpu_step.hpp, cpu_sphere_block): one owner has about two touching pairs.
+// (engine/cpu/sphere_block.hpp): one owner has about two touching pairs.
 //
 // The pairs' inputs are first copied into rows, one per component (the owner's and the partner's
 // centre, velocity and angular velocity, the history), so that the lanes load whole rows; the
