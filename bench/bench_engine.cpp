@@ -12,7 +12,8 @@
 // Options: --shape sphere|rod|both, --aspect L/d, --n N, --steps timed steps, --warmup steps,
 // --repeat (best of), --threads 1,2, --dt (timed runs; paper 1e-6), --settle-dt (the fill, up
 // to a tenth of the contact time), --settle-threads, --state FILE (one shape) or
-// --state-dir DIR (cache), --no-profile, --no-reference.
+// --state-dir DIR (cache), --no-profile, --no-reference, --vectors best|baseline (the sphere
+// contacts with AVX2 where the CPU has it, or the SSE baseline: the same bits, timed side by side).
 // The machine is shared: the JSON records the load average before and after, and each timing
 // is the best of --repeat runs (the median is given too). With more runnable threads than
 // cores, OpenMP's spinning barriers make 2-thread numbers collapse (OMP_WAIT_POLICY=passive
