@@ -156,7 +156,7 @@ SILO_HD_INLINE int own_slot_count(const NeighborView& nb, int base, int count, i
 
 // Particle i's own pair slots (partner below chunk_end; the others are cross slots, at the end of
 // i's list) for rods, histories updated, each touching one added to i's sum and its reaction to
-// the partner's. With the arithmetic of cpu_pair_contact: an open slot (or one with an inactive
+// the partner's. With the arithmetic of cross_pair_contact: an open slot (or one with an inactive
 // particle) gets no contact and no history. Returns the number of slots done. Slot by slot: about
 // 4 in 5 listed rod pairs do not touch, a branch predicted well enough that the two stages (which
 // must keep each slot's closest points between them) were 5 % slower.
@@ -224,13 +224,13 @@ SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView&
 // than kPrefetchAhead.
 constexpr int kCrossAhead = 16;
 
-// The rest of particle i's step once its own pair slots (the first `own` of its list) are in its
-// sum `mine` (which then holds all its reverse entries too): its cross slots (partners beyond the
-// chunk, at the end of its list: history updated, result stored when the step records), its walls, gravity, then the closing half kick and the first
-// half of the next step with the motion kept in registers (kick_and_begin, as the GPU's particle
-// pass); in the last pass of a stretch, which begins no step, finish_step's part instead. Returns
-// i's squared end displacement (0 unless begun). Compiled for the shape of i's run (kSpheres or
-// kRods).
+// The rest of particle i's step once its first `own` pair slots are in its sum `mine` (which then
+// holds all its reverse entries too): its remaining cross slots (partners beyond the chunk, at the
+// end of its list: history updated, result stored when the step records), its walls, gravity,
+// then the closing half kick and the first half of the next step with the motion kept in
+// registers (kick_and_begin, as the GPU's particle pass); in the last pass of a stretch, which
+// begins no step, finish_step's part instead. Returns i's squared end displacement (0 unless
+// begun). Compiled for the shape of i's run (kSpheres or kRods).
 template <RunShape kShape>
 SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
                                           int own, ContactSum& mine) {

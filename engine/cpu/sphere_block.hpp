@@ -13,6 +13,18 @@ namespace silo {
 // lanes of the contact law.
 constexpr int kBlockOwners = 16;
 
+// Lists the pair `key` (owner i at xi, partner j at xj, both active or not) for the lanes when the
+// spheres touch, without a branch on it: pairs[m] is written either way and m advances only when
+// touching; an open pair's history is dropped.
+SILO_HD_INLINE void list_if_touching(TouchingPair* pairs, int& m, int key, int i, int j, Vec3 xi, Vec3 xj,
+                                     double reach, bool active, Vec3& history) {
+    const bool touching = within_reach(norm2(xi - xj), reach) & active;
+    pairs[m] = {key, i, j};
+    m += touching;
+    const Vec3 h = history;
+    history = touching ? h : zero3();
+}
+
 // Appends particle i's touching sphere slots to pairs[m...], in slot order; an open slot (or one
 // with an inactive particle) gets no history, and no result when the step records. The partners in
 // i's chunk (below chunk_end) have not begun the next step, so their positions and states are read
@@ -31,11 +43,7 @@ SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborVi
     const bool active = is_active_particle(p, i);
     for (int slot = base; slot < base + own; ++slot) {
         const int j = nb.partner[slot];
-        const bool touching = within_reach(norm2(x - p.x[j]), reach) & active & is_active_particle(p, j);
-        pairs[m] = {slot, i, j};
-        m += touching;
-        const Vec3 h = nb.history[slot];
-        nb.history[slot] = touching ? h : zero3();
+        list_if_touching(pairs, m, slot, i, j, x, p.x[j], reach, active & is_active_particle(p, j), nb.history[slot]);
         if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
     }
     if constexpr (!kCross) return own;
@@ -43,11 +51,7 @@ SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborVi
     for (int slot = base + own; slot < base + count; ++slot) {
         const int j = nb.partner[slot];
         const PackedBody& b = st.bodies[j];
-        const bool touching = within_reach(norm2(x - b.body.x), reach) & active & (b.active != 0);
-        pairs[m] = {slot, i, j};
-        m += touching;
-        const Vec3 h = nb.history[slot];
-        nb.history[slot] = touching ? h : zero3();
+        list_if_touching(pairs, m, slot, i, j, x, b.body.x, reach, active & (b.active != 0), nb.history[slot]);
         if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
     }
     return count;
@@ -55,9 +59,9 @@ SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborVi
 
 // The steps of owners i0 ... i1 - 1 (spheres of one run), in three stages: every owner's touching
 // pairs listed (list_touching_spheres), their contact law in lanes (sphere_contacts_in_lanes), then
-// owner by owner in ascending order its sum formed as cpu_fused_particle's order has it (reverse
-// entries, then its pairs in slot order, each reaction added to the partner's sum) and its step
-// finished. The contact law of the whole block sees the bodies of the step's start: no owner of
+// owner by owner in ascending order its sum formed in the one-pass order (engine/cpu/cpu_step.hpp:
+// reverse entries, then its pairs in slot order, each reaction added to the partner's sum) and its
+// step finished. The contact law of the whole block sees the bodies of the step's start: no owner of
 // the block reads the body of one below it, and none is finished before the law is done. Returns
 // the largest squared end displacement.
 template <bool kCross>
@@ -153,12 +157,8 @@ SILO_HD_INLINE void sphere_incoming_steps(const ParticleView& p, const NeighborV
             const int i = owners[c], j = nb.partner[slots[c]];
             const PackedBody& a = st.bodies[i];
             const PackedBody& b = st.bodies[j];
-            const bool touching =
-                within_reach(norm2(a.body.x - b.body.x), reach) & (a.active != 0) & (b.active != 0);
-            pairs[m] = {c, i, j};
-            m += touching;
-            const Vec3 h = history[c];
-            history[c] = touching ? h : zero3();
+            list_if_touching(pairs, m, c, i, j, a.body.x, b.body.x, reach, (a.active != 0) & (b.active != 0),
+                             history[c]);
         }
         SphereLaneRows& rows = scratch.rows;
         gather_sphere_pairs(body, history, pairs, m, rows);

@@ -64,18 +64,15 @@ public:
     int chunk_begin(int c) const { return bounds_[c]; }
     int chunk_end(int c) const { return bounds_[c + 1]; }
 
-    // The cross slots (partner beyond the owner's chunk), by owner; those of chunk t's owners.
+    // The cross slots (partner beyond the owner's chunk), by owner.
     int cross_slot(int c) const { return cross_[c]; }
     std::size_t cross_slots() const { return cross_.size(); }
-    int cross_begin(int t) const { return cross_bounds_[t]; }
-    int cross_end(int t) const { return cross_bounds_[t + 1]; }
 
     // The cross slots whose partner lies in chunk t, by partner, then by owner (both ascending):
     // the order their reactions enter the partners' sums.
     int incoming_begin(int t) const { return incoming_bounds_[t]; }
     int incoming_end(int t) const { return incoming_bounds_[t + 1]; }
     int incoming_slot(int c) const { return incoming_[c]; }
-    int incoming_owner(int c) const { return incoming_owner_[c]; }
     const int* incoming_slots() const { return incoming_.data(); }
     const int* incoming_owners() const { return incoming_owner_.data(); }
 
@@ -128,8 +125,7 @@ private:
         cross_.clear();
         std::vector<std::pair<int, int>> by_partner;  // (partner, slot); slots ascend with their owner
         std::vector<int> owner_of;                     // by cross slot
-        cross_bounds_.assign(chunks() + 1, 0);
-        for (int c = 0; c < chunks(); ++c, cross_bounds_[c] = static_cast<int>(cross_.size()))
+        for (int c = 0; c < chunks(); ++c)
             for (int i = bounds_[c]; i < bounds_[c + 1]; ++i)
                 for (int k = 0; k < nb.count[i]; ++k) {
                     const int slot = slot_of(nb, i, k);
@@ -155,7 +151,7 @@ private:
     }
 
     std::vector<int> bounds_{0, 0};
-    std::vector<int> cross_, cross_bounds_{0, 0};
+    std::vector<int> cross_;
     std::vector<int> incoming_, incoming_owner_, incoming_bounds_{0, 0};
     std::vector<unsigned> wall_listed_;
     std::vector<double> estimate_, correction_;  // per particle: work estimate, learned correction

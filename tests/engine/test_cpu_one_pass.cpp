@@ -1,8 +1,8 @@
 // The CPU backend's one-pass step (engine/cpu/cpu_step.hpp) against the shared kernels in their
 // plain loops (engine/cpu/reference_stepper.hpp), the order the GPU follows too: bit for bit, for
-// 1, 2 and 3 threads and either vector instructions, on the settled beds of bench/states with the orifice open and the bottom
-// rotating, particles falling through the hole (exits, removals, lists rebuilt), in stretches of
-// steps. And the comparison itself: a state one ulp away in one velocity is found different.
+// 1, 2 and 3 threads and either vector instructions, on the settled beds of bench/states with the
+// orifice open and the bottom rotating, particles falling through the hole (exits, removals, lists
+// rebuilt), in stretches of steps. And the comparison itself: a state one ulp away in one velocity is found different.
 #include <gtest/gtest.h>
 
 #include <cmath>
