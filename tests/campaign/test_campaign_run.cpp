@@ -151,7 +151,10 @@ TEST(CampaignRun, TinyCampaignEndToEndResultsInTheDatabase) {
 // their checkpoints, written every 20 ms so that kills also land inside checkpoint writes).
 TEST(CampaignRun, KillNineAtRandomMomentsThenResumeGivesIdenticalResults) {
     TempDir tmp;
-    const json campaign = test::tiny_campaign({0.0, 0.25, 0.5, 0.75}, 0.02);
+    json campaign = test::tiny_campaign({0.0, 0.25, 0.5, 0.75}, 0.02);
+    // Discharges long enough that the campaign outlasts several random kills (with the tiny
+    // campaign's 0.6 s the whole campaign ran within two on one core).
+    campaign["discharge_runs"]["time"]["max_time"] = 1.5;
     const fs::path reference = init_dir(tmp, "reference", campaign);
     ASSERT_EQ(run_to_end(reference, tmp / "reference-run"), 0);
 
