@@ -3,7 +3,7 @@ add_library(silo_physics INTERFACE)
 target_include_directories(silo_physics INTERFACE ${PROJECT_SOURCE_DIR})
 
 # CPU (OpenMP) backend.
-add_library(silo_cpu STATIC cpu/cpu_backend.cpp cpu/list_restore.cpp)
+add_library(silo_cpu STATIC cpu/cpu_backend.cpp cpu/boundary_bodies.cpp cpu/list_restore.cpp)
 target_include_directories(silo_cpu PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(silo_cpu PUBLIC silo_physics OpenMP::OpenMP_CXX)
 target_compile_options(silo_cpu PRIVATE -Wall -Wextra)

@@ -12,6 +12,7 @@
 #include "engine/core/diagnostics_sum.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
+#include "engine/cpu/boundary_bodies.hpp"
 #include "engine/cpu/cpu_pass.hpp"
 #include "engine/cpu/cpu_step.hpp"
 #include "engine/cpu/host_list_build.hpp"
@@ -123,17 +124,20 @@ private:
         for (SphereBlockScratch& b : scratch_) b.size_for(kBlockOwners * s_.capacity);
         if (s_.capacity > 0 && s_.count.size() == s_.x.size()) {
             schedule_.plan(particle_view(), neighbor_view(), s_.runs.data(), s_.skin, threads_);
-            copy_incoming_histories();
+            chunks_planned();
         }
         reset_chunk_times();
     }
 
-    // The partners' chunks' copies of their incoming slots' histories, from the owners' (after a
-    // plan or a rebalance; from then on both are updated alike).
-    void copy_incoming_histories() {
+    // After a plan or a rebalance: the partners' chunks' copies of their incoming slots' histories,
+    // from the owners' (from then on both are updated alike), and which bodies cross between the
+    // chunks.
+    void chunks_planned() {
         incoming_history_.resize(schedule_.incoming_end(schedule_.chunks() - 1));
         for (std::size_t c = 0; c < incoming_history_.size(); ++c)
             incoming_history_[c] = s_.history[schedule_.incoming_slot(static_cast<int>(c))];
+        boundary_.plan(schedule_, s_.partner.data(), s_.size());
+        boundary_primed_ = false;
     }
 
     void reset_chunk_times() {
@@ -148,6 +152,7 @@ private:
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
         double worst = 0.0;
+        boundary_primed_ = false;  // the bodies are packed anew
 #pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
         for (int i = 0; i < n; ++i) {
             begin_step(p, runs, i, dt, next);
@@ -176,20 +181,30 @@ private:
         if (chunks == 1) {
             worst = cpu_fused_range(p, nb, st, 0, p.n, p.n, scratch_[0]);
         } else {
+            if (!boundary_primed_) boundary_.prime(st.bodies, parity_);
+            boundary_primed_ = begin_next;  // a pass that begins no step leaves the outboxes as they were
 #pragma omp parallel for schedule(static, 1) num_threads(threads_) reduction(max : worst)
             for (int t = 0; t < chunks; ++t) {
                 const double start = omp_get_wtime();
-                cpu_incoming_range(p, nb, st, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
+                boundary_.gather(t, parity_);
+                FusedStep mine = st;
+                mine.ghosts = boundary_.ghosts(t);
+                mine.ghost_of = boundary_.ghost_of(t);
+                cpu_incoming_range(p, nb, mine, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
                                    sc.incoming_begin(t), sc.incoming_end(t), scratch_[t]);
-                worst = std::max(worst, cpu_fused_range(p, nb, st, sc.chunk_begin(t), sc.chunk_end(t),
+                worst = std::max(worst, cpu_fused_range(p, nb, mine, sc.chunk_begin(t), sc.chunk_end(t),
                                                         sc.chunk_end(t), scratch_[t]));
+                if (begin_next) boundary_.publish(t, mine.next_bodies, parity_ ^ 1);
                 chunk_seconds_[t] += omp_get_wtime() - start;
             }
         }
-        if (begin_next) current_ = next;
+        if (begin_next) {
+            current_ = next;
+            parity_ ^= 1;
+        }
         schedule_.unlisted_dropped();
         if (chunks > 1 && ++steps_timed_ == kRebalanceSteps) {
-            if (schedule_.rebalance(nb, chunk_seconds_.data(), kRebalanceTolerance)) copy_incoming_histories();
+            if (schedule_.rebalance(nb, chunk_seconds_.data(), kRebalanceTolerance)) chunks_planned();
             reset_chunk_times();
         }
         return worst;
@@ -218,6 +233,9 @@ private:
     std::vector<PackedBody> bodies_[2];  // at the step's start (current_) and of the step begun
     int current_ = 0;
     std::vector<Vec3> incoming_history_;  // by incoming slot (StepSchedule)
+    BoundaryBodies boundary_;             // the bodies that cross between the chunks
+    bool boundary_primed_ = false;        // its outboxes of parity_ hold the bodies of current_
+    int parity_ = 0;
     std::vector<ContactSum> sums_;
     std::vector<PairResult> pairs_;
     HostWallResults walls_;

@@ -23,8 +23,7 @@ inline void cpu_incoming_range(const ParticleView& p, const NeighborView& nb, co
                 cpu_sphere_incoming(p, nb, st, owners, slots, history, c, c1, scratch);
         } else {
             for (int k = c; k < c1; ++k) {
-                // Another core wrote these bodies at its last step.
-                if (k + kCrossAhead < c1) __builtin_prefetch(&st.bodies[owners[k + kCrossAhead]]);
+                if (k + kCrossAhead < c1) __builtin_prefetch(&other_chunk_body(st, owners[k + kCrossAhead]));
                 add_incoming(p, nb, st, owners[k], slots[k], history[k]);
             }
         }

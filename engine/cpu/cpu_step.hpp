@@ -18,9 +18,11 @@
 // chunk, above the cross slot's owner), and by the owner's chunk in its pass, for the owner's sum.
 // The two computations have the same inputs (bodies of the step's start, the same history: the
 // partner's chunk keeps its own copy, updated as the owner updates the slot's) and give the same
-// bits, so nothing computed crosses between the threads; only the bodies do, which each step
-// reads from one buffer and writes to the other (FusedStep::bodies, next_bodies), so that no chunk
-// reads a body another chunk is rewriting.
+// bits, so nothing computed crosses between the threads; only the bodies do, copied in bulk once a
+// step (engine/cpu/boundary_bodies.hpp): a chunk reads another chunk's bodies only from its own
+// copies (FusedStep::ghosts). Each step reads the packed bodies from one buffer and writes them to
+// the other (FusedStep::bodies, next_bodies), so that the copies are taken from bodies no chunk is
+// rewriting.
 #pragma once
 
 #include <cstdint>
@@ -119,16 +121,24 @@ struct FusedStep {
     bool kick;                 // false: only evaluate the forces (t = 0)
     bool begin_next;           // begin the next step (index next_step) after finishing this one (needs kick)
     std::int64_t next_step;
+    // With several chunks, the pass's chunk's copies of the bodies it reads from other chunks
+    // (engine/cpu/boundary_bodies.hpp) and, by particle, where each lies among them.
+    const PackedBody* ghosts = nullptr;
+    const int* ghost_of = nullptr;
 };
+
+// The body at the step's start of particle k of another chunk than the pass's: the chunk's copy.
+SILO_HD_INLINE const PackedBody& other_chunk_body(const FusedStep& st, int k) { return st.ghosts[st.ghost_of[k]]; }
 
 // pair_contact_update of the pair (a, b) (a the owner, of run `run`) with the packed bodies and
 // their activity at the step's start: the same contact of the same values (partners share the
 // owner's run, so a partner's own body_of is the one pair_contact_update forms), whichever chunk
 // computes it.
-inline ContactOutcome cross_pair_contact(const FusedStep& st, int a, int b, int run, Vec3& history) {
-    const bool active = st.bodies[a].active & st.bodies[b].active;
+inline ContactOutcome cross_pair_contact(const FusedStep& st, const PackedBody& a, const PackedBody& b, int run,
+                                         Vec3& history) {
+    const bool active = a.active & b.active;
     Vec3 h = history;
-    ContactOutcome o = particle_contact(st.runs[run].contact, st.bodies[a].body, st.bodies[b].body, h, st.dt);
+    ContactOutcome o = particle_contact(st.runs[run].contact, a.body, b.body, h, st.dt);
     if (!active) {
         h = zero3();
         o = no_contact();
@@ -190,7 +200,7 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
 inline void add_incoming(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int slot,
                          Vec3& history) {
     const int j = nb.partner[slot];
-    const ContactOutcome o = cross_pair_contact(st, i, j, p.run[i], history);
+    const ContactOutcome o = cross_pair_contact(st, other_chunk_body(st, i), st.bodies[j], p.run[i], history);
     if (o.overlap != 0.0) add_to_sum(st.sums[j], p.x[j], -o.force_on_a, o.point, o.overlap);
 }
 
@@ -206,12 +216,14 @@ SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView&
     const int count = nb.count[i];
     for (int k = 0; k < count; ++k) {
         const int j = nb.partner[base + k];
-        __builtin_prefetch(&st.bodies[j]);
-        // Not a partner's position and sum in another chunk: i's step reads neither, and that
-        // chunk's thread writes both (the prefetch would pull its lines away every step).
         if (!kCross || j < chunk_end) {
+            __builtin_prefetch(&st.bodies[j]);
             __builtin_prefetch(&p.x[j]);
             __builtin_prefetch(&st.sums[j]);
+        } else {
+            // A partner in another chunk: i's step reads only its copy (and that chunk's thread
+            // writes its body, position and sum: a prefetch would pull those lines away).
+            __builtin_prefetch(&other_chunk_body(st, j));
         }
     }
     __builtin_prefetch(&nb.history[base]);
@@ -238,7 +250,8 @@ SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborV
     const int base = slot_of(nb, i, 0);
     const Vec3 x = p.x[i];
     for (int slot = base + own; slot < base + count; ++slot) {
-        const ContactOutcome o = cross_pair_contact(st, i, nb.partner[slot], p.run[i], nb.history[slot]);
+        const ContactOutcome o =
+            cross_pair_contact(st, st.bodies[i], other_chunk_body(st, nb.partner[slot]), p.run[i], nb.history[slot]);
         if (st.record) store_pair_result(st.results[slot], o);
         if (o.overlap != 0.0) add_to_sum(mine, x, o.force_on_a, o.point, o.overlap);
     }

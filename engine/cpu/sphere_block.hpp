@@ -28,8 +28,8 @@ SILO_HD_INLINE void list_if_touching(TouchingPair* pairs, int& m, int key, int i
 // Appends particle i's touching sphere slots to pairs[m...], in slot order; an open slot (or one
 // with an inactive particle) gets no history, and no result when the step records. The partners in
 // i's chunk (below chunk_end) have not begun the next step, so their positions and states are read
-// where they are; those beyond (the cross slots, at the end of the list) from the packed bodies of
-// the step's start, as their chunk's thread moves them on. Returns the number of slots (all of
+// where they are; those beyond (the cross slots, at the end of the list) from the chunk's copies of
+// their bodies at the step's start, as their chunk's thread moves them on. Returns the number of slots (all of
 // them). Branch-free: about half the slots of a sphere packing touch, and which half is random (a
 // branch on it was mispredicted about every other slot).
 template <bool kCross>
@@ -50,7 +50,7 @@ SILO_HD_INLINE int list_touching_spheres(const ParticleView& p, const NeighborVi
     const int count = nb.count[i];
     for (int slot = base + own; slot < base + count; ++slot) {
         const int j = nb.partner[slot];
-        const PackedBody& b = st.bodies[j];
+        const PackedBody& b = other_chunk_body(st, j);
         list_if_touching(pairs, m, slot, i, j, x, b.body.x, reach, active & (b.active != 0), nb.history[slot]);
         if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
     }
@@ -75,9 +75,12 @@ SILO_HD_INLINE double sphere_block_steps(const ParticleView& p, const NeighborVi
         own[i - i0] = list_touching_spheres<kCross>(p, nb, st, i, chunk_end, pairs, m);
         pair_end[i - i0] = m;
     }
-    const auto body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
+    const auto owner_body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
+    const auto partner_body = [&st, chunk_end](int k) -> const BodyState& {
+        return kCross && k >= chunk_end ? other_chunk_body(st, k).body : st.bodies[k].body;
+    };
     SphereLaneRows& rows = scratch.rows;
-    gather_sphere_pairs(body, nb.history, pairs, m, rows);
+    gather_sphere_pairs(owner_body, partner_body, nb.history, pairs, m, rows);
     // Partners are of the owner's run, and the block's owners of one run: one radius.
     sphere_contacts_in_lanes(st.runs[p.run[i0]].contact, st.bodies[i0].body.radius, m, st.dt, rows);
     using R = SphereLaneRows;
@@ -146,22 +149,23 @@ SILO_HD_INLINE void sphere_incoming_steps(const ParticleView& p, const NeighborV
     TouchingPair* pairs = scratch.pairs.data();
     const int room = static_cast<int>(scratch.pairs.size());
     const int run = p.run[owners[first]];
-    const double r = st.bodies[owners[first]].body.radius;
+    const double r = other_chunk_body(st, owners[first]).body.radius;
     const double reach = r + r;
-    const auto body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
+    const auto owner_body = [&st](int k) -> const BodyState& { return other_chunk_body(st, k).body; };
+    const auto partner_body = [&st](int k) -> const BodyState& { return st.bodies[k].body; };
     using R = SphereLaneRows;
     for (int c0 = first; c0 < last; c0 += room) {
         const int c1 = last - c0 < room ? last : c0 + room;
         int m = 0;
         for (int c = c0; c < c1; ++c) {
             const int i = owners[c], j = nb.partner[slots[c]];
-            const PackedBody& a = st.bodies[i];
+            const PackedBody& a = other_chunk_body(st, i);
             const PackedBody& b = st.bodies[j];
             list_if_touching(pairs, m, c, i, j, a.body.x, b.body.x, reach, (a.active != 0) & (b.active != 0),
                              history[c]);
         }
         SphereLaneRows& rows = scratch.rows;
-        gather_sphere_pairs(body, history, pairs, m, rows);
+        gather_sphere_pairs(owner_body, partner_body, history, pairs, m, rows);
         sphere_contacts_in_lanes(st.runs[run].contact, r, m, st.dt, rows);
         for (int u = 0; u < m; ++u) {
             const double* col = rows.column(u);

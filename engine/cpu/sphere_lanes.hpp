@@ -62,16 +62,17 @@ SILO_HD_INLINE void store3(double* group, int r, Vec3T<Lanes> a) {
 }
 
 // The pairs' inputs copied into the rows (u < m), the last lanes' filled with pair 0's (their
-// results are never read): `body(k)` is particle k's body as the step's contact law sees it.
-template <class Bodies>
-SILO_HD_INLINE void gather_sphere_pairs(const Bodies& body, const Vec3* history, const TouchingPair* pairs, int m,
-                                SphereLaneRows& rows) {
+// results are never read): `owner_body(k)` and `partner_body(k)` are particle k's body as the
+// step's contact law sees it, in either role (one of them may be another chunk's copy).
+template <class OwnerBodies, class PartnerBodies>
+SILO_HD_INLINE void gather_sphere_pairs(const OwnerBodies& owner_body, const PartnerBodies& partner_body,
+                                        const Vec3* history, const TouchingPair* pairs, int m, SphereLaneRows& rows) {
     using R = SphereLaneRows;
     const int padded = (m + kLanes - 1) / kLanes * kLanes;
     for (int u = 0; u < padded; ++u) {
         const TouchingPair& t = pairs[u < m ? u : 0];
-        const BodyState& a = body(t.owner);
-        const BodyState& b = body(t.partner);
+        const BodyState& a = owner_body(t.owner);
+        const BodyState& b = partner_body(t.partner);
         double* col = rows.column(u);
         put3(col, R::kOwnerX, a.x);
         put3(col, R::kOwnerV, a.v);
