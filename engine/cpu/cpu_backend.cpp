@@ -77,11 +77,10 @@ public:
         if (steps <= 0) return;
         const double limit2 = rebuild_limit2(s_.skin);
         double worst = begin_all(s_.step + 1);
-        for (std::int64_t k = 0; k < steps; ++k) {
-            const std::int64_t next = s_.step + 1;
+        for (std::int64_t k = 0; k < steps;) {
             if (worst > limit2) rebuild();
-            worst = step_pass(true, k + 1 < steps, next + 1);
-            s_.step = next;
+            k += schedule_.chunks() == 1 ? stretch_one_chunk(steps - k, limit2, worst)
+                                         : stretch_in_chunks(steps - k, limit2, worst);
         }
     }
 
@@ -166,48 +165,133 @@ private:
     // begin_next, the first half of step next_step: each chunk in ascending order, its incoming
     // slots first. Returns the largest squared end displacement of the begun step.
     double step_pass(bool kick, bool begin_next, std::int64_t next_step) {
-        const ParticleView p = particle_view();
-        const NeighborView nb = neighbor_view();
-        const RunShape run_shape = shape_of_runs(s_.runs.data(), static_cast<int>(s_.runs.size()));
-        const StepSchedule& sc = schedule_;
-        const int chunks = sc.chunks();
+        const int chunks = schedule_.chunks();
         // One chunk rewrites each body in place (no later particle reads it in the step); several
         // write the other buffer, as another chunk may still read the body of the step's start.
         const int next = chunks == 1 ? current_ : current_ ^ 1;
-        const FusedStep st{s_.runs.data(), run_shape, vectors_, bodies_[current_].data(), bodies_[next].data(),
-                           sums_.data(), pairs_.data(), !begin_next, schedule_.wall_listed(),
-                           schedule_.drop_unlisted(), s_.dt, kick, begin_next, next_step};
+        const FusedStep st = fused_step(current_, next, kick, begin_next, next_step, schedule_.drop_unlisted());
         double worst = 0.0;
         if (chunks == 1) {
-            worst = cpu_fused_range(p, nb, st, 0, p.n, p.n, scratch_[0]);
+            const ParticleView p = particle_view();
+            worst = cpu_fused_range(p, neighbor_view(), st, 0, p.n, p.n, scratch_[0]);
         } else {
             if (!boundary_primed_) boundary_.prime(st.bodies, parity_);
             boundary_primed_ = begin_next;  // a pass that begins no step leaves the outboxes as they were
 #pragma omp parallel for schedule(static, 1) num_threads(threads_) reduction(max : worst)
-            for (int t = 0; t < chunks; ++t) {
-                const double start = omp_get_wtime();
-                boundary_.gather(t, parity_);
-                FusedStep mine = st;
-                mine.ghosts = boundary_.ghosts(t);
-                mine.ghost_of = boundary_.ghost_of(t);
-                cpu_incoming_range(p, nb, mine, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
-                                   sc.incoming_begin(t), sc.incoming_end(t), scratch_[t]);
-                worst = std::max(worst, cpu_fused_range(p, nb, mine, sc.chunk_begin(t), sc.chunk_end(t),
-                                                        sc.chunk_end(t), scratch_[t]));
-                if (begin_next) boundary_.publish(t, mine.next_bodies, parity_ ^ 1);
-                chunk_seconds_[t] += omp_get_wtime() - start;
-            }
+            for (int t = 0; t < chunks; ++t) worst = std::max(worst, chunk_pass(t, st, parity_));
         }
         if (begin_next) {
             current_ = next;
             parity_ ^= 1;
         }
         schedule_.unlisted_dropped();
-        if (chunks > 1 && ++steps_timed_ == kRebalanceSteps) {
-            if (schedule_.rebalance(nb, chunk_seconds_.data(), kRebalanceTolerance)) chunks_planned();
-            reset_chunk_times();
-        }
+        if (chunks > 1 && ++steps_timed_ == kRebalanceSteps) rebalance();
         return worst;
+    }
+
+    // What every chunk's pass of a step needs: from the packed bodies of buffer `from`, beginning
+    // the next step (if begin_next, step index next_step) into buffer `to`.
+    FusedStep fused_step(int from, int to, bool kick, bool begin_next, std::int64_t next_step, bool drop_unlisted) {
+        const RunShape run_shape = shape_of_runs(s_.runs.data(), static_cast<int>(s_.runs.size()));
+        return FusedStep{s_.runs.data(), run_shape, vectors_, bodies_[from].data(), bodies_[to].data(),
+                         sums_.data(), pairs_.data(), !begin_next, schedule_.wall_listed(), drop_unlisted,
+                         s_.dt, kick, begin_next, next_step};
+    }
+
+    // Chunk t's pass of a step (with several chunks): the bodies it imports copied from the
+    // outboxes of `parity`, its incoming slots, its particles, then the bodies it exports into the
+    // outboxes of the next parity. Returns the largest squared end displacement of the begun step.
+    double chunk_pass(int t, const FusedStep& st, int parity) {
+        const double start = omp_get_wtime();
+        const ParticleView p = particle_view();
+        const NeighborView nb = neighbor_view();
+        const StepSchedule& sc = schedule_;
+        boundary_.gather(t, parity);
+        FusedStep mine = st;
+        mine.ghosts = boundary_.ghosts(t);
+        mine.ghost_of = boundary_.ghost_of(t);
+        cpu_incoming_range(p, nb, mine, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
+                           sc.incoming_begin(t), sc.incoming_end(t), scratch_[t]);
+        const double worst = cpu_fused_range(p, nb, mine, sc.chunk_begin(t), sc.chunk_end(t), sc.chunk_end(t), scratch_[t]);
+        if (st.begin_next) boundary_.publish(t, mine.next_bodies, parity ^ 1);
+        chunk_seconds_[t] += omp_get_wtime() - start;
+        return worst;
+    }
+
+    void rebalance() {
+        if (schedule_.rebalance(neighbor_view(), chunk_seconds_.data(), kRebalanceTolerance)) chunks_planned();
+        reset_chunk_times();
+    }
+
+    // Steps from s_.step + 1 on with one chunk: at most `most`, each beginning the next but the
+    // last of them (advance's last), stopping after one whose largest squared displacement `worst`
+    // calls for a rebuild before the next. Returns how many were taken.
+    std::int64_t stretch_one_chunk(std::int64_t most, double limit2, double& worst) {
+        std::int64_t k = 0;
+        do {
+            const std::int64_t next = s_.step + 1;
+            worst = step_pass(true, k + 1 < most, next + 1);
+            s_.step = next;
+            ++k;
+        } while (k < most && !(worst > limit2));
+        return k;
+    }
+
+    // stretch_one_chunk with several chunks, in one parallel region: a fork and a join per step cost
+    // about as much as the barrier between the steps twice over. Every thread keeps the same
+    // account of the steps (buffers, parity, the largest displacement of all chunks, read after
+    // the barrier from per-chunk slots of the step's parity, which no thread rewrites before the
+    // next barrier), so they stop together; the rebalance, every kRebalanceSteps steps, is done by
+    // one thread between two barriers.
+    std::int64_t stretch_in_chunks(std::int64_t most, double limit2, double& worst) {
+        const int chunks = schedule_.chunks();
+        if (!boundary_primed_) boundary_.prime(bodies_[current_].data(), parity_);
+        worst_slots_.assign(2 * chunks, PaddedDouble{});
+        const bool drop_first = schedule_.drop_unlisted();
+        std::int64_t taken = 0;
+        double last_worst = 0.0;
+#pragma omp parallel num_threads(chunks)
+        {
+            const int tid = omp_get_thread_num(), team = omp_get_num_threads();
+            int from = current_, parity = parity_, timed = steps_timed_;
+            for (std::int64_t k = 0;; ++k) {
+                const bool begin_next = k + 1 < most;
+                const FusedStep st = fused_step(from, from ^ 1, true, begin_next, s_.step + k + 2, drop_first && k == 0);
+                for (int t = tid; t < chunks; t += team) worst_slots_[parity * chunks + t].value = chunk_pass(t, st, parity);
+#pragma omp barrier
+                double all = 0.0;
+                for (int t = 0; t < chunks; ++t) all = std::max(all, worst_slots_[parity * chunks + t].value);
+                if (begin_next) {
+                    from ^= 1;
+                    parity ^= 1;
+                }
+                const bool stop = !begin_next || all > limit2;
+                if (++timed == kRebalanceSteps) {
+                    timed = 0;
+#pragma omp single
+                    {
+                        rebalance();
+                        if (!stop) boundary_.prime(bodies_[from].data(), parity);
+                    }
+                }
+                if (stop) {
+#pragma omp single nowait
+                    {
+                        taken = k + 1;
+                        last_worst = all;
+                        current_ = from;
+                        parity_ = parity;
+                        steps_timed_ = timed;
+                    }
+                    break;
+                }
+            }
+        }
+        s_.step += taken;
+        worst = last_worst;
+        boundary_primed_ = false;  // the stretch ends with advance's last step (which begins none) or a rebuild
+        schedule_.unlisted_dropped();
+        return taken;
     }
 
     void rebuild() {
@@ -234,6 +318,10 @@ private:
     int current_ = 0;
     std::vector<Vec3> incoming_history_;  // by incoming slot (StepSchedule)
     BoundaryBodies boundary_;             // the bodies that cross between the chunks
+    struct alignas(64) PaddedDouble {
+        double value = 0.0;
+    };
+    std::vector<PaddedDouble> worst_slots_;  // stretch_in_chunks: by parity, then chunk
     bool boundary_primed_ = false;        // its outboxes of parity_ hold the bodies of current_
     int parity_ = 0;
     std::vector<ContactSum> sums_;
