@@ -212,7 +212,8 @@ private:
         mine.ghost_of = boundary_.ghost_of(t);
         cpu_incoming_range(p, nb, mine, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
                            sc.incoming_begin(t), sc.incoming_end(t), scratch_[t]);
-        const double worst = cpu_fused_range(p, nb, mine, sc.chunk_begin(t), sc.chunk_end(t), sc.chunk_end(t), scratch_[t]);
+        const double worst =
+            cpu_fused_range(p, nb, mine, sc.chunk_begin(t), sc.chunk_end(t), sc.chunk_end(t), scratch_[t]);
         if (st.begin_next) boundary_.publish(t, mine.next_bodies, parity ^ 1);
         chunk_seconds_[t] += omp_get_wtime() - start;
         return worst;
@@ -256,8 +257,10 @@ private:
             int from = current_, parity = parity_, timed = steps_timed_;
             for (std::int64_t k = 0;; ++k) {
                 const bool begin_next = k + 1 < most;
-                const FusedStep st = fused_step(from, from ^ 1, true, begin_next, s_.step + k + 2, drop_first && k == 0);
-                for (int t = tid; t < chunks; t += team) worst_slots_[parity * chunks + t].value = chunk_pass(t, st, parity);
+                const FusedStep st =
+                    fused_step(from, from ^ 1, true, begin_next, s_.step + k + 2, drop_first && k == 0);
+                for (int t = tid; t < chunks; t += team)
+                    worst_slots_[parity * chunks + t].value = chunk_pass(t, st, parity);
 #pragma omp barrier
                 double all = 0.0;
                 for (int t = 0; t < chunks; ++t) all = std::max(all, worst_slots_[parity * chunks + t].value);
