@@ -6,8 +6,9 @@
 
 namespace silo {
 
-void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n) {
+void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, bool spheres_only) {
     const int chunks = sc.chunks();
+    spheres_only_ = spheres_only;
     chunks_.assign(chunks, Chunk{});
     const auto chunk_of = [&sc, chunks](int i) {
         int c = 0;
@@ -28,7 +29,8 @@ void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n) {
             std::sort(list->begin(), list->end());
             list->erase(std::unique(list->begin(), list->end()), list->end());
         }
-        for (std::vector<PackedBody>& box : ch.outbox) box.resize(ch.exports.size());
+        for (std::vector<PackedBody>& box : ch.outbox) box.resize(spheres_only ? 0 : ch.exports.size());
+        for (std::vector<SphereMotion>& box : ch.motions) box.resize(spheres_only ? ch.exports.size() : 0);
         ch.ghosts.resize(ch.imports.size());
         ch.ghost_of.assign(n, -1);
         for (std::size_t q = 0; q < ch.imports.size(); ++q) ch.ghost_of[ch.imports[q]] = static_cast<int>(q);

@@ -135,7 +135,9 @@ private:
         incoming_history_.resize(schedule_.incoming_end(schedule_.chunks() - 1));
         for (std::size_t c = 0; c < incoming_history_.size(); ++c)
             incoming_history_[c] = s_.history[schedule_.incoming_slot(static_cast<int>(c))];
-        boundary_.plan(schedule_, s_.partner.data(), s_.size());
+        const bool spheres_only =
+            shape_of_runs(s_.runs.data(), static_cast<int>(s_.runs.size())) == RunShape::kSpheres;
+        boundary_.plan(schedule_, s_.partner.data(), s_.size(), spheres_only);
         boundary_primed_ = false;
     }
 
