@@ -230,10 +230,10 @@ SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView&
     __builtin_prefetch(&nb.history[base] + 2);
 }
 
-// How many incoming slots ahead the prefetches of the owners' bodies look: another core wrote
-// them, and such a line takes several times as long as one from memory on some machines (about
-// 190 ns one way between the two cores of the VM of docs/performance.md), so from further ahead
-// than kPrefetchAhead.
+// How many incoming slots ahead the rods' incoming pass (cpu_incoming_range) prefetches the
+// owners' bodies: the chunk's copies of them (engine/cpu/boundary_bodies.hpp), met in partner
+// order and so scattered over the copies. Without the prefetch two threads on rods were no faster
+// (docs/decisions/cpu-backend-speed.md).
 constexpr int kCrossAhead = 16;
 
 // The rest of particle i's step once its first `own` pair slots are in its sum `mine` (which then
