@@ -13,7 +13,9 @@
 // --repeat (best of), --threads 1,2, --dt (timed runs; paper 1e-6), --settle-dt (the fill, up
 // to a tenth of the contact time), --settle-threads, --state FILE (one shape) or
 // --state-dir DIR (cache), --no-profile, --no-reference, --vectors best|baseline (the sphere
-// contacts with AVX2 where the CPU has it, or the SSE baseline: the same bits, timed side by side).
+// contacts with AVX2 where the CPU has it, or the SSE baseline: the same bits, timed side by side),
+// --order discharge|fill (the packing numbered as a discharge starts from it, by slab_order, or in
+// the fill's order).
 // The machine is shared: the JSON records the load average before and after, and each timing
 // is the best of --repeat runs (the median is given too). With more runnable threads than
 // cores, OpenMP's spinning barriers make 2-thread numbers collapse (OMP_WAIT_POLICY=passive
@@ -65,6 +67,7 @@
 #include "engine/cpu/host_views.hpp"
 #include "engine/cpu/reference_stepper.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "engine/protocols/particle_order.hpp"
 #include "engine/protocols/initial_state.hpp"
 #include "engine/run/run_driver.hpp"
 #include "validation/state_compare.hpp"
@@ -109,6 +112,7 @@ struct Options {
     std::uint64_t seed = 1;
     std::string state;
     std::string state_dir;
+    std::string order = "discharge";
     bool profile = true;
     bool reference = true;
     CpuVectors vectors = best_cpu_vectors();
@@ -307,6 +311,9 @@ json bench_shape(bool sphere, const Options& o) {
     Settled st = settled_packing(sphere, o, cache);
     SimState start = st.state;
     start.dt = o.dt;  // the timed runs use the paper's step
+    // A discharge numbers its fill's state by slab_order (make_discharge_start); --order fill times
+    // the fill's own order (the particles as they were stacked in the gas).
+    if (o.order == "discharge") renumber_particles(start, slab_order(start));
     const RunParams& rp = start.runs[0];
     const double target = sphere ? 1e7 : 2e6;
 
@@ -366,6 +373,7 @@ json bench_shape(bool sphere, const Options& o) {
             {"silo_diameter", 2 * rp.silo.silo_radius},
             {"dt", start.dt},
             {"skin", start.skin},
+            {"particle_order", o.order},
             {"settled_packing", st.info},
             {"timings", timings},
             {"same_bits_all_thread_counts", same_threads},
@@ -403,6 +411,10 @@ int main(int argc, char** argv) {
     app.add_flag("--no-reference{false}", o.reference,
                  "skip the reference stepper timed alternately with the backend (the shared kernels in the "
                  "backend's former loops)");
+    app.add_option("--order", o.order,
+                   "the particles' order in the timed runs: discharge (as a discharge numbers them: slab_order) or "
+                   "fill (the fill's)")
+        ->check(CLI::IsMember({"discharge", "fill"}));
     std::string vectors = "best";
     app.add_option("--vectors", vectors,
                    "the sphere contacts' instructions: best (AVX2 where the CPU has it) or baseline (SSE)")

@@ -14,6 +14,7 @@ add_library(silo_engine STATIC
   io/checkpoint.cpp
   io/lammps_data.cpp
   protocols/initial_state.cpp
+  protocols/particle_order.cpp
   run/run_driver.cpp
   core/backend_factory.cpp
   core/batch.cpp

@@ -17,6 +17,7 @@
 #include "engine/cpu/cpu_step.hpp"
 #include "engine/cpu/host_list_build.hpp"
 #include "engine/cpu/host_views.hpp"
+#include "engine/cpu/spin_barrier.hpp"
 #include "engine/cpu/step_schedule.hpp"
 
 namespace silo {
@@ -263,7 +264,7 @@ private:
                     fused_step(from, from ^ 1, true, begin_next, s_.step + k + 2, drop_first && k == 0);
                 for (int t = tid; t < chunks; t += team)
                     worst_slots_[parity * chunks + t].value = chunk_pass(t, st, parity);
-#pragma omp barrier
+                barrier_.wait(team);
                 double all = 0.0;
                 for (int t = 0; t < chunks; ++t) all = std::max(all, worst_slots_[parity * chunks + t].value);
                 if (begin_next) {
@@ -327,6 +328,7 @@ private:
         double value = 0.0;
     };
     std::vector<PaddedDouble> worst_slots_;  // stretch_in_chunks: by parity, then chunk
+    SpinBarrier barrier_;                    // stretch_in_chunks: between its steps
     bool boundary_primed_ = false;        // its outboxes of parity_ hold the bodies of current_
     int parity_ = 0;
     std::vector<ContactSum> sums_;

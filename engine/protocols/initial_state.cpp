@@ -1,4 +1,5 @@
 #include "engine/protocols/initial_state.hpp"
+#include "engine/protocols/particle_order.hpp"
 
 #include <sstream>
 
@@ -121,6 +122,10 @@ SimState make_discharge_start(const RunConfig& c) {
     s.step = 0;
     s.forces_valid = false;  // the walls changed: evaluate forces afresh
     std::fill(s.exit_step.begin(), s.exit_step.end(), -1);
+    // Numbered by vertical slabs where the bed is wider than tall: the fill's gas is numbered
+    // upwards, and the CPU's contiguous chunks of particles would then cut such a bed across its
+    // widest section (engine/protocols/particle_order.hpp).
+    renumber_particles(s, slab_order(s));
     return s;
 }
 

@@ -28,7 +28,8 @@ private:
 SimState make_fill_gas(const RunConfig& c);
 
 // Loads the final state of a fill (its final_state.ckpt), checks that the particles are the
-// ones this config describes, opens the orifice, starts the rotation and resets the clock.
+// ones this config describes, opens the orifice, starts the rotation, resets the clock and numbers
+// the particles of a bed wider than tall by vertical slabs (engine/protocols/particle_order.hpp).
 SimState make_discharge_start(const RunConfig& c);
 
 // Packing fraction of the settled bed (particle volume of centres in a central slab over the

@@ -25,3 +25,6 @@ target_compile_definitions(test_cpu_one_pass PRIVATE SILO_SOURCE_DIR="${PROJECT_
 silo_add_test(test_step_schedule test_step_schedule.cpp)
 target_link_libraries(test_step_schedule PRIVATE silo_engine)
 target_compile_definitions(test_step_schedule PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+silo_add_test(test_particle_order test_particle_order.cpp)
+target_link_libraries(test_particle_order PRIVATE silo_engine)
+target_compile_definitions(test_particle_order PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -12,6 +12,7 @@
 #include "engine/core/backend.hpp"
 #include "engine/cpu/reference_stepper.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "engine/protocols/particle_order.hpp"
 #include "validation/state_compare.hpp"
 
 namespace silo {
@@ -25,9 +26,13 @@ bool same_state(const SimState& a, const SimState& b) { return validation::compa
 
 // A settled bed with a 60 mm orifice opened under it, the bottom at 0.64 Hz, the particles over
 // the hole thrown down at 20 m/s (they cross z = 0 within a few hundred steps) and a shallow
-// removal depth, so that a short run has exits, removals and rebuilds.
-SimState discharging_bed(const std::string& file) {
-    SimState s = read_checkpoint_state(kStates + file);
+// removal depth, so that a short run has exits, removals and rebuilds. "slabs:" before the file
+// name: numbered by slab_order first, as a discharge numbers its fill's bed (other chunk bounds,
+// other pairs across them).
+SimState discharging_bed(const std::string& name) {
+    const bool slabs = name.rfind("slabs:", 0) == 0;
+    SimState s = read_checkpoint_state(kStates + (slabs ? name.substr(6) : name));
+    if (slabs) renumber_particles(s, slab_order(s));
     RunParams& rp = s.runs.at(0);
     rp.silo.orifice_radius = 0.03;
     rp.silo.bottom_omega = 2.0 * M_PI * 0.64;
@@ -87,8 +92,15 @@ TEST_P(OnePass, AStateOneUlpAwayIsFoundDifferent) {
     EXPECT_FALSE(same_state(run_backend(nudged, 2, stretches), run_reference(start, 1, stretches)));
 }
 
-INSTANTIATE_TEST_SUITE_P(Beds, OnePass, ::testing::Values("spheres_n2000_seed1.ckpt", "rods3.3_n2000_seed1.ckpt"),
-                         [](const auto& info) { return std::string(info.param[0] == 's' ? "spheres" : "rods"); });
+INSTANTIATE_TEST_SUITE_P(Beds, OnePass,
+                         ::testing::Values("spheres_n2000_seed1.ckpt", "rods3.3_n2000_seed1.ckpt",
+                                           "slabs:spheres_n2000_seed1.ckpt", "slabs:rods3.3_n2000_seed1.ckpt"),
+                         [](const auto& info) {
+                             const std::string name = info.param;
+                             const bool slabs = name.rfind("slabs:", 0) == 0;
+                             const bool spheres = name[slabs ? 6 : 0] == 's';
+                             return std::string(slabs ? "slabs_" : "") + (spheres ? "spheres" : "rods");
+                         });
 
 }  // namespace
 }  // namespace silo
