@@ -2,45 +2,49 @@
 // step's translation unit.
 #include "engine/cpu/boundary_bodies.hpp"
 
-#include <algorithm>
-
 namespace silo {
 
 void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, bool spheres_only) {
     const int chunks = sc.chunks();
     spheres_only_ = spheres_only;
-    chunks_.assign(chunks, Chunk{});
-    const auto chunk_of = [&sc, chunks](int i) {
-        int c = 0;
-        while (c + 1 < chunks && i >= sc.chunk_end(c)) ++c;
-        return c;
-    };
+    // Marks instead of sorted lists: a re-split every few dozen steps replans this on one thread
+    // while the others wait, so it is kept to a few passes over the particles. The chunks' arrays
+    // are reused (cleared, not freed), so their pages are not faulted in anew.
+    chunks_.resize(chunks);
+    std::vector<int> chunk_of(n), place(n, -1);  // a particle's chunk; its place in its chunk's outbox
+    for (int c = 0; c < chunks; ++c)
+        for (int i = sc.chunk_begin(c); i < sc.chunk_end(c); ++i) chunk_of[i] = c;
+    for (Chunk& ch : chunks_) ch.ghost_of.assign(n, -1);  // -1: not imported; first a mark
     for (int u = 0; u < chunks; ++u)
         for (int c = sc.incoming_begin(u); c < sc.incoming_end(u); ++c) {
-            const int owner = sc.incoming_owners()[c];  // in an earlier chunk
+            const int owner = sc.incoming_owners()[c];      // in an earlier chunk
             const int mine = partner[sc.incoming_slot(c)];  // in chunk u
-            chunks_[chunk_of(owner)].exports.push_back(owner);
-            chunks_[u].imports.push_back(owner);
-            chunks_[u].exports.push_back(mine);
-            chunks_[chunk_of(owner)].imports.push_back(mine);
+            place[owner] = place[mine] = 0;                 // both exported by their chunks
+            chunks_[u].ghost_of[owner] = 0;
+            chunks_[chunk_of[owner]].ghost_of[mine] = 0;
         }
+    for (int c = 0; c < chunks; ++c) {
+        Chunk& ch = chunks_[c];
+        ch.exports.clear();
+        for (int i = sc.chunk_begin(c); i < sc.chunk_end(c); ++i)
+            if (place[i] == 0) {
+                place[i] = static_cast<int>(ch.exports.size());
+                ch.exports.push_back(i);
+            }
+    }
     for (Chunk& ch : chunks_) {
-        for (std::vector<int>* list : {&ch.exports, &ch.imports}) {
-            std::sort(list->begin(), list->end());
-            list->erase(std::unique(list->begin(), list->end()), list->end());
-        }
+        ch.imports.clear();
+        ch.source.clear();
+        for (int i = 0; i < n; ++i)
+            if (ch.ghost_of[i] == 0) {
+                ch.ghost_of[i] = static_cast<int>(ch.imports.size());
+                ch.imports.push_back(i);
+                ch.source.push_back({chunk_of[i], place[i]});
+            }
         for (std::vector<PackedBody>& box : ch.outbox) box.resize(spheres_only ? 0 : ch.exports.size());
         for (std::vector<SphereMotion>& box : ch.motions) box.resize(spheres_only ? ch.exports.size() : 0);
         ch.ghosts.resize(ch.imports.size());
-        ch.ghost_of.assign(n, -1);
-        for (std::size_t q = 0; q < ch.imports.size(); ++q) ch.ghost_of[ch.imports[q]] = static_cast<int>(q);
     }
-    for (Chunk& ch : chunks_)
-        for (int i : ch.imports) {
-            const Chunk& from = chunks_[chunk_of(i)];
-            const auto at = std::lower_bound(from.exports.begin(), from.exports.end(), i);
-            ch.source.push_back({chunk_of(i), static_cast<int>(at - from.exports.begin())});
-        }
 }
 
 }  // namespace silo

@@ -123,31 +123,32 @@ private:
 
     void collect_cross_slots(const NeighborView& nb) {
         cross_.clear();
-        std::vector<std::pair<int, int>> by_partner;  // (partner, slot); slots ascend with their owner
-        std::vector<int> owner_of;                     // by cross slot
+        std::vector<int> owner_of;  // by cross slot
+        const int n = bounds_.back();
+        std::vector<int> first_of_partner(n + 1, 0);  // counted, then where each partner's entries begin
         for (int c = 0; c < chunks(); ++c)
             for (int i = bounds_[c]; i < bounds_[c + 1]; ++i)
                 for (int k = 0; k < nb.count[i]; ++k) {
                     const int slot = slot_of(nb, i, k);
                     if (nb.partner[slot] >= bounds_[c + 1]) {
-                        by_partner.push_back({nb.partner[slot], static_cast<int>(cross_.size())});
                         cross_.push_back(slot);
                         owner_of.push_back(i);
+                        ++first_of_partner[nb.partner[slot] + 1];
                     }
                 }
-        std::stable_sort(by_partner.begin(), by_partner.end(),
-                         [](const auto& a, const auto& b) { return a.first < b.first; });
-        incoming_.clear();
-        incoming_owner_.clear();
-        for (const auto& entry : by_partner) {
-            incoming_.push_back(cross_[entry.second]);
-            incoming_owner_.push_back(owner_of[entry.second]);
+        // By partner, then by owner: a counting sort over the partners, stable in the cross
+        // slots' order (ascending owners); a re-split replans this on one thread.
+        for (int j = 0; j < n; ++j) first_of_partner[j + 1] += first_of_partner[j];
+        incoming_.assign(cross_.size(), 0);
+        incoming_owner_.assign(cross_.size(), 0);
+        std::vector<int> next = first_of_partner;
+        for (std::size_t c = 0; c < cross_.size(); ++c) {
+            const int at = next[nb.partner[cross_[c]]]++;
+            incoming_[at] = cross_[c];
+            incoming_owner_[at] = owner_of[c];
         }
         incoming_bounds_.assign(chunks() + 1, static_cast<int>(incoming_.size()));
-        for (int t = 0; t < chunks(); ++t)
-            incoming_bounds_[t] = static_cast<int>(
-                std::lower_bound(by_partner.begin(), by_partner.end(), std::make_pair(bounds_[t], -1)) -
-                by_partner.begin());
+        for (int t = 0; t < chunks(); ++t) incoming_bounds_[t] = first_of_partner[bounds_[t]];
     }
 
     std::vector<int> bounds_{0, 0};
