@@ -18,8 +18,8 @@
 // the fill's order).
 // The machine is shared: the JSON records the load average before and after, and each timing
 // is the best of --repeat runs (the median is given too). With more runnable threads than
-// cores, OpenMP's spinning barriers make 2-thread numbers collapse (OMP_WAIT_POLICY=passive
-// softens that); read them with the load in mind. particle_steps_per_cpu_second divides by the
+// cores, the spinning barrier between steps makes 2-thread numbers collapse; read them with the
+// load in mind. particle_steps_per_cpu_second divides by the
 // process CPU time instead of the wall time: the single-thread figure is then close to what an
 // idle core gives.
 //
