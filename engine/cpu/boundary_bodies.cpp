@@ -11,23 +11,24 @@ void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, boo
     // while the others wait, so it is kept to a few passes over the particles. The chunks' arrays
     // are reused (cleared, not freed), so their pages are not faulted in anew.
     chunks_.resize(chunks);
+    constexpr int kMarked = -2;  // exported (place) or imported (ghost_of), its index not yet given
     std::vector<int> chunk_of(n), place(n, -1);  // a particle's chunk; its place in its chunk's outbox
     for (int c = 0; c < chunks; ++c)
         for (int i = sc.chunk_begin(c); i < sc.chunk_end(c); ++i) chunk_of[i] = c;
-    for (Chunk& ch : chunks_) ch.ghost_of.assign(n, -1);  // -1: not imported; first a mark
+    for (Chunk& ch : chunks_) ch.ghost_of.assign(n, -1);  // -1: not imported
     for (int u = 0; u < chunks; ++u)
         for (int c = sc.incoming_begin(u); c < sc.incoming_end(u); ++c) {
             const int owner = sc.incoming_owners()[c];      // in an earlier chunk
             const int mine = partner[sc.incoming_slot(c)];  // in chunk u
-            place[owner] = place[mine] = 0;                 // both exported by their chunks
-            chunks_[u].ghost_of[owner] = 0;
-            chunks_[chunk_of[owner]].ghost_of[mine] = 0;
+            place[owner] = place[mine] = kMarked;           // both exported by their chunks
+            chunks_[u].ghost_of[owner] = kMarked;
+            chunks_[chunk_of[owner]].ghost_of[mine] = kMarked;
         }
     for (int c = 0; c < chunks; ++c) {
         Chunk& ch = chunks_[c];
         ch.exports.clear();
         for (int i = sc.chunk_begin(c); i < sc.chunk_end(c); ++i)
-            if (place[i] == 0) {
+            if (place[i] == kMarked) {
                 place[i] = static_cast<int>(ch.exports.size());
                 ch.exports.push_back(i);
             }
@@ -36,7 +37,7 @@ void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, boo
         ch.imports.clear();
         ch.source.clear();
         for (int i = 0; i < n; ++i)
-            if (ch.ghost_of[i] == 0) {
+            if (ch.ghost_of[i] == kMarked) {
                 ch.ghost_of[i] = static_cast<int>(ch.imports.size());
                 ch.imports.push_back(i);
                 ch.source.push_back({chunk_of[i], place[i]});
