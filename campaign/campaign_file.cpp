@@ -172,15 +172,19 @@ CampaignPlan plan_campaign(const json& file) {
 
     const json analysis_json = to_json(analysis);
     std::vector<db::TaskSpec> fills, discharges;
-    std::uint64_t max_seeds = 0;
-    for (const Shape& s : shapes) max_seeds = std::max<std::uint64_t>(max_seeds, s.matrix.seeds.values.size());
+    std::vector<std::vector<std::uint64_t>> shape_seeds;
+    std::size_t max_seeds = 0;
+    for (const Shape& s : shapes) {
+        shape_seeds.push_back(matrix_seeds(s.matrix));
+        max_seeds = std::max(max_seeds, shape_seeds.back().size());
+    }
     // Ordered so that the first results to arrive cover the whole matrix once (all of seed 1)
     // before the repeats.
     for (std::size_t seed_index = 0; seed_index < max_seeds; ++seed_index) {
-        for (const Shape& shape : shapes) {
-            if (seed_index >= shape.matrix.seeds.values.size()) continue;
-            const std::uint64_t seed = shape.matrix.seeds.values[seed_index];
-            // The seed was checked against kMaxSeed, the largest int64_t.
+        for (std::size_t si = 0; si < shapes.size(); ++si) {
+            const Shape& shape = shapes[si];
+            if (seed_index >= shape_seeds[si].size()) continue;
+            const std::uint64_t seed = shape_seeds[si][seed_index];
             const CampaignPoint fill_point{shape.label, 1.0, 0.0, 0.0, static_cast<int64_t>(seed)};
             RunRequest fill_run{&shape, db::TaskKind::fill, fill_point};
             json fill_resolved;
@@ -194,26 +198,24 @@ CampaignPlan plan_campaign(const json& file) {
             fill.point.aspect_ratio = aspect_ratio;
             fill.max_attempts = max_attempts;
             fill.run_dir = layout::task_dir_relative(fill.id);
-            for (std::size_t di = 0; di < shape.matrix.orifice_mm.values.size(); ++di) {
-                for (std::size_t fi = 0; fi < shape.matrix.rotation_hz.values.size(); ++fi) {
-                    CampaignPoint point = fill.point;
-                    point.orifice_mm = shape.matrix.orifice_mm.values[di];
-                    point.rotation_hz = shape.matrix.rotation_hz.values[fi];
-                    RunRequest run{&shape, db::TaskKind::discharge, point, di, fi};
-                    json resolved;
-                    double ignored = 0;
-                    if (!resolve_run(file, run, resolved, ignored, problems)) continue;
-                    db::TaskSpec d;
-                    d.kind = db::TaskKind::discharge;
-                    d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},
-                                {"analysis", analysis_json}, {"fill_task", fill.id}};
-                    d.id = task_id_of(d.params);
-                    d.point = point;
-                    d.depends_on = fill.id;
-                    d.max_attempts = max_attempts;
-                    d.run_dir = layout::task_dir_relative(d.id);
-                    discharges.push_back(std::move(d));
-                }
+            for (const MatrixPoint& mp : matrix_points(shape.matrix, seed)) {
+                CampaignPoint point = fill.point;
+                point.orifice_mm = mp.orifice_mm;
+                point.rotation_hz = mp.rotation_hz;
+                RunRequest run{&shape, db::TaskKind::discharge, point, mp.orifice_field, mp.rotation_field};
+                json resolved;
+                double ignored = 0;
+                if (!resolve_run(file, run, resolved, ignored, problems)) continue;
+                db::TaskSpec d;
+                d.kind = db::TaskKind::discharge;
+                d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},
+                            {"analysis", analysis_json}, {"fill_task", fill.id}};
+                d.id = task_id_of(d.params);
+                d.point = point;
+                d.depends_on = fill.id;
+                d.max_attempts = max_attempts;
+                d.run_dir = layout::task_dir_relative(d.id);
+                discharges.push_back(std::move(d));
             }
             fills.push_back(std::move(fill));
         }

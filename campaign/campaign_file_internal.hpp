@@ -62,14 +62,34 @@ struct SeedList {
     std::string field;
 };
 
-struct Matrix {
+// One rectangle of runs: every D with every f, for every seed.
+struct MatrixBlock {
     NumberList orifice_mm, rotation_hz;
     SeedList seeds;
 };
 
-// Reads `matrix` objects; `fallback` supplies what a shape's own matrix leaves out.
+// A matrix is one block (a JSON object) or the union of several (an array of objects): the
+// paper's own matrix is not a rectangle (more orifices at some rotations, more rotations at one
+// orifice). A point that two blocks share is one run.
+struct Matrix {
+    std::vector<MatrixBlock> blocks;
+};
+
+// Reads `matrix` (an object or an array of objects); `fallback` supplies what a shape's own
+// single-block matrix leaves out, when the campaign's matrix is a single block.
 Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallback,
                    Problems& problems);
+
+// One discharge point of a matrix: D, f and the fields they came from (for messages).
+struct MatrixPoint {
+    double orifice_mm = 0, rotation_hz = 0;
+    std::string orifice_field, rotation_field;  // "matrix[1].orifice_mm[2]"
+};
+
+// The seeds of a matrix in order of first appearance, and the points of one seed in block
+// order, each point once.
+std::vector<std::uint64_t> matrix_seeds(const Matrix& m);
+std::vector<MatrixPoint> matrix_points(const Matrix& m, std::uint64_t seed);
 
 // The object at a dotted path ("silo.diameter"), or nullptr.
 const json* find_path(const json& j, const std::string& dotted);
@@ -99,7 +119,7 @@ struct RunRequest {
     const Shape* shape;
     db::TaskKind kind;
     CampaignPoint point;
-    std::size_t orifice_index = 0, rotation_index = 0;
+    std::string orifice_field, rotation_field;  // a discharge's D and f in the file, for messages
 };
 
 // "shape/fill/s1", "shape/D25/f0.5/s1": the run's name and label.

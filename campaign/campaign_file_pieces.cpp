@@ -1,6 +1,7 @@
 // Reading the parts of a campaign file: number and seed lists, matrices, run-config fragments
 // (and what the campaign reserves in them), shape labels, analysis options; the wording of
 // their messages.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -131,14 +132,16 @@ constexpr Reserved kReserved[] = {
 
 }  // namespace
 
-Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallback,
-                   Problems& problems) {
-    Matrix m;
+namespace {
+
+MatrixBlock read_block(const json& j, const std::string& field, const MatrixBlock* fallback,
+                       const char* why_required, Problems& problems) {
+    MatrixBlock m;
     if (fallback) m = *fallback;
     if (!check_object(j, field, {"orifice_mm", "rotation_hz", "seeds"}, problems)) return m;
     auto need = [&](const char* key) {
         if (fallback || j.contains(key)) return true;
-        problems.add("campaign: " + quoted(child(field, key)) + " is required");
+        problems.add("campaign: " + quoted(child(field, key)) + " is required" + why_required);
         return false;
     };
     if (need("orifice_mm") && j.contains("orifice_mm"))
@@ -150,6 +153,58 @@ Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallba
     if (need("seeds") && j.contains("seeds"))
         m.seeds = read_seed_list(j["seeds"], child(field, "seeds"), problems);
     return m;
+}
+
+}  // namespace
+
+Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallback,
+                   Problems& problems) {
+    const MatrixBlock* single =
+        fallback && fallback->blocks.size() == 1 ? &fallback->blocks.front() : nullptr;
+    const char* why = fallback && !single
+                          ? " (the campaign's matrix is a list of blocks, so a shape's matrix gives every key)"
+                          : "";
+    Matrix m;
+    if (j.is_array()) {
+        if (j.empty() || j.size() > 1000) {
+            problems.add("campaign: " + quoted(field) +
+                         " = []: must be an object {\"orifice_mm\": [...], \"rotation_hz\": [...], "
+                         "\"seeds\": [...]} or a list of 1 to 1000 such blocks");
+            return m;
+        }
+        for (std::size_t k = 0; k < j.size(); ++k)
+            m.blocks.push_back(read_block(j[k], field + "[" + std::to_string(k) + "]", nullptr,
+                                          " (each block of a list gives every key)", problems));
+        return m;
+    }
+    m.blocks.push_back(read_block(j, field, single, why, problems));
+    return m;
+}
+
+std::vector<std::uint64_t> matrix_seeds(const Matrix& m) {
+    std::vector<std::uint64_t> seeds;
+    for (const MatrixBlock& b : m.blocks)
+        for (std::uint64_t s : b.seeds.values)
+            if (std::find(seeds.begin(), seeds.end(), s) == seeds.end()) seeds.push_back(s);
+    return seeds;
+}
+
+std::vector<MatrixPoint> matrix_points(const Matrix& m, std::uint64_t seed) {
+    std::vector<MatrixPoint> points;
+    for (const MatrixBlock& b : m.blocks) {
+        if (std::find(b.seeds.values.begin(), b.seeds.values.end(), seed) == b.seeds.values.end()) continue;
+        for (std::size_t di = 0; di < b.orifice_mm.values.size(); ++di)
+            for (std::size_t fi = 0; fi < b.rotation_hz.values.size(); ++fi) {
+                const double d = b.orifice_mm.values[di], f = b.rotation_hz.values[fi];
+                const bool seen = std::any_of(points.begin(), points.end(), [&](const MatrixPoint& p) {
+                    return p.orifice_mm == d && p.rotation_hz == f;
+                });
+                if (seen) continue;
+                points.push_back({d, f, b.orifice_mm.field + "[" + std::to_string(di) + "]",
+                                  b.rotation_hz.field + "[" + std::to_string(fi) + "]"});
+            }
+    }
+    return points;
 }
 
 const json* find_path(const json& j, const std::string& dotted) {

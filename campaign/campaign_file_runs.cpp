@@ -44,11 +44,11 @@ std::string campaign_problem(const std::string& config_error, const RunRequest& 
 
     if (run.kind == db::TaskKind::discharge && field == "silo.orifice_diameter")
         return "campaign: " +
-               quoted(run.shape->matrix.orifice_mm.field + "[" + std::to_string(run.orifice_index) + "]") +
+               quoted(run.orifice_field) +
                " = " + number_text(run.point.orifice_mm) + " (mm, " + what + "): " + message;
     if (run.kind == db::TaskKind::discharge && field == "silo.rotation_hz")
         return "campaign: " +
-               quoted(run.shape->matrix.rotation_hz.field + "[" + std::to_string(run.rotation_index) + "]") +
+               quoted(run.rotation_field) +
                " = " + number_text(run.point.rotation_hz) + " (Hz, " + what + "): " + message;
     // The highest-precedence fragment that sets the field is the one whose value was used.
     for (auto it = fragments.rbegin(); it != fragments.rend(); ++it) {

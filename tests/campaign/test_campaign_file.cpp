@@ -169,6 +169,60 @@ TEST(CampaignExpansion, ShapeOverridesApplyToTheirShapeOnly) {
     }
 }
 
+// The paper's matrix is not a rectangle: a list of blocks is their union, a point two blocks
+// share is one run with the id it has in a single-block file, and the blocks' order is the
+// order of the runs.
+TEST(CampaignExpansion, MatrixBlocksAreTheUnionOfTheirRectangles) {
+    json file = small_campaign();
+    file["matrix"] = json::parse(R"([
+      {"orifice_mm": [30, 40], "rotation_hz": [0], "seeds": [1]},
+      {"orifice_mm": [40], "rotation_hz": [0, 0.5], "seeds": [1, 2]}
+    ])");
+    const CampaignPlan plan = plan_campaign(file);
+    // Seed 1: (30, 0), (40, 0), (40, 0.5); seed 2: (40, 0), (40, 0.5); for each of 2 shapes.
+    EXPECT_EQ(plan.fills, 2 * 2);
+    EXPECT_EQ(plan.discharges, 2 * (3 + 2));
+    EXPECT_EQ(ids_of(plan).size(), plan.tasks.size()) << "a shared point is one run";
+    std::vector<std::pair<double, double>> seed1_sphere;
+    for (const auto& t : plan.tasks)
+        if (t.kind == db::TaskKind::discharge && t.point.shape == "sphere" && t.point.seed == 1)
+            seed1_sphere.emplace_back(t.point.orifice_mm, t.point.rotation_hz);
+    EXPECT_EQ(seed1_sphere, (std::vector<std::pair<double, double>>{{30, 0}, {40, 0}, {40, 0.5}}));
+
+    // The same runs as the rectangle that contains them: the ids do not depend on the blocks.
+    const auto rectangle = ids_of(plan_campaign(small_campaign()), db::TaskKind::discharge);
+    for (const auto& t : plan.tasks)
+        if (t.kind == db::TaskKind::discharge && t.point.seed == 1) EXPECT_TRUE(rectangle.count(t.id));
+    // (30, 0.5) is in the rectangle and in no block.
+    EXPECT_EQ(ids_of(plan, db::TaskKind::discharge).size() - 2 * 2, rectangle.size() - 2);
+}
+
+TEST(CampaignExpansion, ABlockOfAListGivesEveryKeyAndNamesItsField) {
+    json file = small_campaign();
+    file["matrix"] = json::parse(R"([{"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]},
+                                     {"orifice_mm": [40, -2], "seeds": [1]}])");
+    try {
+        plan_campaign(file);
+        FAIL() << "a bad block was accepted";
+    } catch (const CampaignError& e) {
+        const std::string all = e.what();
+        EXPECT_NE(all.find("'matrix[1].rotation_hz' is required"), std::string::npos) << all;
+        EXPECT_NE(all.find("'matrix[1].orifice_mm[1]' = -2: must be > 0"), std::string::npos) << all;
+    }
+    file["matrix"] = json::array();
+    EXPECT_THROW(plan_campaign(file), CampaignError);
+    // A shape's partial matrix needs a single-block campaign matrix to take the rest from.
+    file["matrix"] = json::parse(R"([{"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]}])");
+    file["shapes"][1]["matrix"] = {{"orifice_mm", {60}}};
+    try {
+        plan_campaign(file);
+        FAIL() << "a shape's partial matrix over a list of blocks was accepted";
+    } catch (const CampaignError& e) {
+        EXPECT_NE(std::string(e.what()).find("'shapes[1].matrix.rotation_hz' is required"), std::string::npos)
+            << e.what();
+    }
+}
+
 TEST(CampaignExpansion, DischargeConfigPointsAtItsFillRelativeToTheTaskDirectory) {
     const CampaignPlan plan = plan_campaign(small_campaign());
     for (const auto& spec : plan.tasks) {
