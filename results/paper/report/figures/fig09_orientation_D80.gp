@@ -1,0 +1,97 @@
+# Orientation of the rods at the orifice against f at D = 80 mm (paper Fig. 9)
+# Written by `silo report`. Edit freely; `gnuplot fig09_orientation_D80.gp` in this folder rewrites
+# fig09_orientation_D80.pdf (vector, 8.5 cm wide), fig09_orientation_D80.png (300 dpi) and fig09_orientation_D80.svg from fig09_orientation_D80.dat; silo_style.gp holds the style.
+set encoding utf8
+data = 'fig09_orientation_D80.dat'
+width_cm = 8.500; height_cm = 8.620
+do for [fmt in "pdf png svg"] {
+reset
+load 'silo_style.gp'
+set output 'fig09_orientation_D80.'.fmt
+set multiplot layout 2,2 margins 0.2059,0.9706,0.1276,0.8991 spacing 0.1882,0.0986
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set label 4 '<{/:Italic O}_{zz}>' at graph -0.5714, graph 0.5 center rotate by 90
+set label 1 '(a) ' at graph 0,1.06 left front noenhanced font ",7"
+set xrange [-0.0768:1.357]
+set xtics 0,0.5
+set yrange [0.42214:0.729882]
+set ytics 0.1
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+plot data index 0 using 1:2:3 with yerrorlines ls 2 title 'rod3.3' noenhanced
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set label 1 '(b) ' at graph 0,1.06 left front noenhanced font ",7"
+set label 4 '<{/:Italic O}_{rr}>' at graph -0.5714, graph 0.5 center rotate by 90
+set xrange [-0.0768:1.357]
+set xtics 0,0.5
+set yrange [0.143412:0.390495]
+set ytics 0.1
+unset key
+plot data index 1 using 1:2:3 with yerrorlines ls 2 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2931 center
+set label 4 '<{/:Italic O}_{θθ}>' at graph -0.5714, graph 0.5 center rotate by 90
+set label 1 '(c) ' at graph 0,1.06 left front noenhanced font ",7"
+set xrange [-0.0768:1.357]
+set xtics 0,0.5
+set yrange [0.125875:0.196507]
+set ytics 0.02
+unset key
+plot data index 2 using 1:2:3 with yerrorlines ls 2 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2931 center
+set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
+set label 4 '<{/:Italic S}>' at graph -0.5714, graph 0.5 center rotate by 90
+set xrange [-0.0768:1.357]
+set xtics 0,0.5
+set yrange [0.608617:0.72982]
+set ytics 0.05
+unset key
+plot data index 3 using 1:2:3 with yerrorlines ls 2 notitle
+unset multiplot
+
+set output
+}
