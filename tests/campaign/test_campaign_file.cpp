@@ -212,7 +212,8 @@ TEST(CampaignExpansion, ABlockOfAListGivesEveryKeyAndNamesItsField) {
     file["matrix"] = json::array();
     EXPECT_THROW(plan_campaign(file), CampaignError);
     // A shape's partial matrix needs a single-block campaign matrix to take the rest from.
-    file["matrix"] = json::parse(R"([{"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]}])");
+    file["matrix"] = json::parse(R"([{"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]},
+                                     {"orifice_mm": [40], "rotation_hz": [0.5], "seeds": [1]}])");
     file["shapes"][1]["matrix"] = {{"orifice_mm", {60}}};
     try {
         plan_campaign(file);
