@@ -59,6 +59,20 @@ AnalysisOptions analysis_options_from_json(const json& j) {
     return a;
 }
 
+// A discharge's stop on precision measures Q as the analysis will (the run ends on the Q the
+// database gets): its window, blocks and clog rule must be the campaign's analysis.flow_rate.
+static void check_precision_window(const json& run, const json& analysis, const std::string& label, Problems& problems) {
+    const json* precision = find_path(run, "discharge.precision");
+    if (!precision) return;
+    const json& flow = analysis.at("flow_rate");
+    for (const char* key : {"start_mass_fraction", "blocks", "clog_gap_threshold"}) {
+        if (precision->at(key).get<double>() == flow.at(key).get<double>()) continue;
+        problems.add("campaign: 'discharge.precision." + std::string(key) + "' = " + shown(precision->at(key)) +
+                     " (run " + label + ") differs from 'analysis.flow_rate." + key + "' = " + shown(flow.at(key)) +
+                     ": the stop on precision measures Q over the analysis's own window");
+    }
+}
+
 std::string task_id_of(const json& params) {
     // json objects keep their keys sorted, so dump() is canonical; doubles print as the
     // shortest text that reads back exactly.
@@ -206,6 +220,7 @@ CampaignPlan plan_campaign(const json& file) {
                 json resolved;
                 double ignored = 0;
                 if (!resolve_run(file, run, resolved, ignored, problems)) continue;
+                check_precision_window(resolved, analysis_json, task_label(run), problems);
                 db::TaskSpec d;
                 d.kind = db::TaskKind::discharge;
                 d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},

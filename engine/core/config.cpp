@@ -175,6 +175,17 @@ void validate(const RunConfig& c) {
     require(c.discharge.clog_time > 0, "discharge.clog_time", c.discharge.clog_time, "must be > 0 (s)");
     require(c.discharge.removal_depth_ratio > 0, "discharge.removal_depth_ratio",
             c.discharge.removal_depth_ratio, "must be > 0");
+    const PrecisionStop& q = c.discharge.precision;
+    if (q.enabled()) {
+        require(q.relative_error < 1, "discharge.precision.relative_error", q.relative_error, "must be in (0, 1)");
+        require(q.start_mass_fraction >= 0 && q.start_mass_fraction < 1, "discharge.precision.start_mass_fraction",
+                q.start_mass_fraction, "must be in [0, 1)");
+        require(q.clog_gap_threshold > 0, "discharge.precision.clog_gap_threshold", q.clog_gap_threshold,
+                "must be > 0 (s)");
+        require(q.check_interval >= c.time.sample_interval && q.check_interval <= 1e3,
+                "discharge.precision.check_interval", q.check_interval,
+                "must be at least time.sample_interval = " + num(c.time.sample_interval) + " s and at most 1000 s");
+    }
     (void)d;
 }
 
@@ -270,6 +281,18 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
         r.get("stop_remaining_fraction", c.discharge.stop_remaining_fraction);
         r.get("clog_time", c.discharge.clog_time);
         r.get("removal_depth_ratio", c.discharge.removal_depth_ratio);
+        r.object("precision", [&](ObjectReader& q) {
+            PrecisionStop& p = c.discharge.precision;
+            q.get("relative_error", p.relative_error);
+            q.get_integer("min_exits", p.min_exits, 2, 100000000);
+            q.get("start_mass_fraction", p.start_mass_fraction);
+            q.get_integer("blocks", p.blocks, 2, 10000);
+            q.get("clog_gap_threshold", p.clog_gap_threshold);
+            q.get("check_interval", p.check_interval);
+            if (!p.enabled())
+                ObjectReader::fail("discharge.precision.relative_error", "= " + num(p.relative_error) +
+                     ": must be in (0, 1) when discharge.precision is given (leave the block out for no precision stop)");
+        });
     });
     top.finish();
     if (!c.discharge.initial_state.empty()) {
@@ -329,6 +352,16 @@ json to_json(const RunConfig& c) {
                       {"stop_remaining_fraction", c.discharge.stop_remaining_fraction},
                       {"clog_time", c.discharge.clog_time},
                       {"removal_depth_ratio", c.discharge.removal_depth_ratio}};
+    // Written only when on: runs that do not use it keep the ids (campaign/campaign_file.cpp)
+    // of the runs made before it existed.
+    const PrecisionStop& q = c.discharge.precision;
+    if (q.enabled())
+        j["discharge"]["precision"] = {{"relative_error", q.relative_error},
+                                       {"min_exits", q.min_exits},
+                                       {"start_mass_fraction", q.start_mass_fraction},
+                                       {"blocks", q.blocks},
+                                       {"clog_gap_threshold", q.clog_gap_threshold},
+                                       {"check_interval", q.check_interval}};
     return j;
 }
 

@@ -65,11 +65,29 @@ struct FillConfig {
     double lattice_spacing_ratio = 1.05;  // gas lattice spacing / L (bounding sphere)
 };
 
+// An optional stop on precision: the discharge ends once Q over its stationary window (opened
+// when start_mass_fraction of the grains have left, closed at the present) has a relative block
+// error of at most relative_error with at least min_exits exits in the window, or at
+// stop_remaining_fraction, whichever comes first. The window, blocks and clog rule are those of
+// the flow-rate analysis (analysis/flow_rate.hpp), so the Q that ends the run is the Q measured.
+// It is checked every check_interval of simulated time, at steps that do not depend on where a
+// run was resumed. Off (relative_error = 0) by default: the paper's protocol runs to a fraction.
+struct PrecisionStop {
+    double relative_error = 0.0;  // 0: off
+    std::int64_t min_exits = 1000;
+    double start_mass_fraction = 0.1;
+    int blocks = 20;
+    double clog_gap_threshold = 1.0;  // s
+    double check_interval = 0.1;      // s
+    bool enabled() const { return relative_error > 0; }
+};
+
 struct DischargeConfig {
     std::string initial_state;          // final_state.ckpt of a fill run
     double stop_remaining_fraction = 0.0;  // stop when this fraction of particles is left
     double clog_time = 5.0;             // no exit for this long: permanent clog
     double removal_depth_ratio = 1.0;   // remove exited particles below z = -ratio * L
+    PrecisionStop precision;
 };
 
 struct RunConfig {

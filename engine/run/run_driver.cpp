@@ -14,6 +14,7 @@
 #include "engine/io/json_file.hpp"
 #include "engine/io/run_file.hpp"
 #include "engine/protocols/initial_state.hpp"
+#include "engine/run/precision_stop.hpp"
 #include "engine/version.hpp"
 
 namespace silo {
@@ -72,6 +73,7 @@ struct RunSlot {
     RunSummary summary;
     int first = 0, count = 0;  // its particles in the batch state
     std::chrono::steady_clock::time_point last_progress_write{};
+    PrecisionEstimate precision;  // the last check of discharge.precision (none yet: not measured)
 };
 
 class Driver {
@@ -115,8 +117,15 @@ public:
             const std::int64_t step = current_step_;
             std::int64_t target = (step / sample_steps_ + 1) * sample_steps_;
             if (snapshot_steps_ > 0) target = std::min(target, (step / snapshot_steps_ + 1) * snapshot_steps_);
-            for (const RunSlot& r : slots_)
-                if (!r.done) target = std::min(target, max_steps(r));
+            for (const RunSlot& r : slots_) {
+                if (r.done) continue;
+                target = std::min(target, max_steps(r));
+                const PrecisionStop& q = r.cfg.discharge.precision;
+                if (r.cfg.protocol == Protocol::kDischarge && q.enabled()) {
+                    const std::int64_t every = std::max<std::int64_t>(1, std::llround(q.check_interval / dt_));
+                    target = std::min(target, (step / every + 1) * every);
+                }
+            }
             const bool snapshot_due = snapshot_steps_ > 0 && target % snapshot_steps_ == 0;
             backend_.advance(target - step);
             current_step_ = target;
@@ -135,6 +144,12 @@ public:
                     if (!exits_loaded) backend_.exits(exit_step, exit_velocity);
                     exits_loaded = true;
                     log_new_exits(r, exit_step, exit_velocity);
+                }
+                if (r.cfg.protocol == Protocol::kDischarge &&
+                    precision_check_due(r.cfg.discharge.precision, dt_, step, target)) {
+                    if (!exits_loaded) backend_.exits(exit_step, exit_velocity);
+                    exits_loaded = true;
+                    check_precision(r, exit_step);
                 }
             }
             if (snapshot_due) write_snapshots(target);
@@ -299,6 +314,16 @@ private:
     }
 
     // Every exit of the run so far in (step, particle) order; the new ones follow those logged.
+    // discharge.precision: Q over the window so far, from the exit steps of the run's grains.
+    void check_precision(RunSlot& r, const std::vector<std::int64_t>& exit_step) {
+        std::vector<double> times;
+        for (int i = 0; i < r.count; ++i)
+            if (exit_step[r.first + i] >= 0) times.push_back(static_cast<double>(exit_step[r.first + i]) * dt_);
+        std::sort(times.begin(), times.end());
+        r.precision = estimate_precision(r.cfg.discharge.precision, times, r.params.shape.mass,
+                                         r.cfg.particles.count, current_step_ * dt_);
+    }
+
     void log_new_exits(RunSlot& r, const std::vector<std::int64_t>& step, const std::vector<Vec3>& vel) {
         std::vector<std::pair<std::int64_t, std::int64_t>> all;
         for (int i = 0; i < r.count; ++i)
@@ -358,6 +383,7 @@ private:
         }
         const std::int64_t inside = r.cfg.particles.count - d.exited;
         if (inside <= r.cfg.discharge.stop_remaining_fraction * r.cfg.particles.count) return "discharged";
+        if (r.precision.met) return precision_stop_reason(r.cfg.discharge.precision, r.precision);
         const double last_exit = r.progress.last_exit_step >= 0 ? r.progress.last_exit_step * dt_ : 0.0;
         if (current_step_ * dt_ - last_exit > r.cfg.discharge.clog_time) return "clogged";
         if (current_step_ >= max_steps(r)) return "max_time";
@@ -385,7 +411,13 @@ private:
         const double rate = p.simulated_time / std::max(1e-9, wall);
         p.eta_seconds = rate > 0 ? (r.cfg.time.max_time - p.simulated_time) / rate : -1.0;
         if (r.cfg.protocol == Protocol::kDischarge && d.exited > 0 && p.simulated_time > 0 && rate > 0) {
-            const double t_left = p.remaining / (d.exited / p.simulated_time);
+            // To the run's own stop: the grains still to leave before stop_remaining_fraction is
+            // reached, and the precision target where there is one.
+            const double to_leave = static_cast<double>(p.remaining) -
+                                    r.cfg.discharge.stop_remaining_fraction * static_cast<double>(r.cfg.particles.count);
+            double t_left = std::max(0.0, to_leave) / (d.exited / p.simulated_time);
+            const double t_precision = precision_time_left(r.cfg.discharge.precision, r.precision, p.simulated_time);
+            if (r.cfg.discharge.precision.enabled() && t_precision >= 0) t_left = std::min(t_left, t_precision);
             p.eta_seconds = std::min(p.eta_seconds, t_left / rate);
         }
         const auto now = std::chrono::steady_clock::now();

@@ -224,6 +224,34 @@ TEST(CampaignExpansion, ABlockOfAListGivesEveryKeyAndNamesItsField) {
     }
 }
 
+// A stop on precision measures Q as the analysis does: same window, blocks and clog rule.
+TEST(CampaignExpansion, APrecisionStopMustUseTheAnalysisWindow) {
+    json file = small_campaign();
+    file["discharge_runs"] = {{"discharge", {{"precision", {{"relative_error", 0.03}}}}}};
+    const CampaignPlan plan = plan_campaign(file);
+    for (const auto& t : plan.tasks)
+        if (t.kind == db::TaskKind::discharge)
+            EXPECT_EQ(t.params["run"]["discharge"]["precision"]["relative_error"], 0.03);
+    file["discharge_runs"]["discharge"]["precision"]["blocks"] = 10;
+    try {
+        plan_campaign(file);
+        FAIL() << "a precision stop over other blocks than the analysis's was accepted";
+    } catch (const CampaignError& e) {
+        EXPECT_NE(std::string(e.what()).find("'discharge.precision.blocks' = 10"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("'analysis.flow_rate.blocks' = 20"), std::string::npos) << e.what();
+    }
+}
+
+// The ids of a campaign file are those that an earlier build gave it: results/paper/campaign.db
+// was made before the stop on precision existed, and its tasks must still be the file's.
+TEST(CampaignExpansion, IdsEqualThoseOfTheCommittedPaperCampaign) {
+    TempDir tmp;
+    fs::copy_file(fs::path(SILO_SOURCE_DIR) / "results/paper/campaign.db", tmp / "campaign.db");
+    std::set<std::string> stored;
+    for (const db::Task& t : db::CampaignDb::open(tmp / "campaign.db").tasks()) stored.insert(t.id);
+    EXPECT_EQ(ids_of(load_campaign_file(kConfigs / "paper-campaign.json")), stored);
+}
+
 TEST(CampaignExpansion, DischargeConfigPointsAtItsFillRelativeToTheTaskDirectory) {
     const CampaignPlan plan = plan_campaign(small_campaign());
     for (const auto& spec : plan.tasks) {
