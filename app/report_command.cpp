@@ -26,6 +26,7 @@ struct ReportArgs {
     double bulk_packing_fraction = 0.6;
     std::vector<double> times;
     double half_width = 0.5;
+    std::string picture;
 };
 
 // Hashing every run.h5 of a paper campaign would take minutes: files above this size are
@@ -73,6 +74,7 @@ int run_report(const ReportArgs& a) {
     options.summary.bulk_packing_fraction = a.bulk_packing_fraction;
     options.fields.times = a.times;
     options.fields.half_width = a.half_width;
+    if (!a.picture.empty()) options.picture_run_file = a.picture;
     reports::ReportOutcome outcome;
     try {
         outcome = reports::write_report(options);
@@ -111,6 +113,9 @@ void register_report(CLI::App& app) {
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--half-width", args->half_width, "Each instant averages [t - h, t + h); h in s, default 0.5")
         ->check(CLI::PositiveNumber);
+    sub->add_option("--picture", args->picture, "Run file (run.h5) for Fig. 1 when the campaign's own run files are "
+                                                "not in DIR (a short discharge from the same fill)")
+        ->check(CLI::ExistingFile);
     sub->callback([args] { set_exit_code(run_report(*args)); });
 }
 

@@ -27,6 +27,7 @@ add_library(silo_reports STATIC
   claims_flow.cpp
   claims_fields.cpp
   claims_experiment.cpp
+  nematic_baseline.cpp
   report_tables.cpp
   report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_claims.cpp

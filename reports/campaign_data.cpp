@@ -155,6 +155,10 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
                 run.task_id = q.get<std::string>(0);
                 run.point = point;
                 run.run_dir = q.get<std::optional<std::string>>(10);
+                const nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
+                if (const nlohmann::json* time = config_section(params, "time"))
+                    if (time->contains("snapshot_interval") && (*time)["snapshot_interval"].is_number())
+                        run.snapshot_interval_s = (*time)["snapshot_interval"].get<double>();
                 run_index[run.task_id] = data.runs.size();
                 data.runs.push_back(std::move(run));
             } else {

@@ -39,6 +39,9 @@ struct RunData {
     std::vector<db::AeffPoint> aeff;                     // by z/D
     std::vector<db::Artifact> artifacts;
     std::optional<std::string> run_dir;
+    // The interval between the run's snapshots (s, run.time.snapshot_interval): the Δt of its
+    // a_eff, which differences the velocities of consecutive snapshots.
+    std::optional<double> snapshot_interval_s;
 
     // The artifact of this kind, if the run recorded one.
     const db::Artifact* artifact(const std::string& kind) const;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "reports/claims.hpp"
+#include "reports/nematic_baseline.hpp"
 
 namespace silo::reports::claim_rules {
 
@@ -88,6 +89,87 @@ struct Vote {
         return j;
     }
 };
+
+// ------------------------------------------------------------------------------------------------
+// Differences judged by their errors. A difference counts only beyond kSigmas of its combined
+// error (independent errors added in quadrature); without an error (one seed of a quantity that
+// stores none) nothing is resolved, and the rule says so instead of reading the bare numbers.
+
+inline constexpr double kSigmas = 2.0;
+
+// A value with its error (NaN: none).
+struct Measured {
+    double value = NAN, error = NAN;
+    bool has_error() const { return std::isfinite(error); }
+};
+inline Measured measured(const SeedMean& m) { return {m.mean, m.error ? *m.error : NAN}; }
+inline Measured difference(const Measured& b, const Measured& a) {  // b - a
+    return {b.value - a.value, std::hypot(a.error, b.error)};
+}
+inline Measured minus_one(const Measured& m) { return {m.value - 1, m.error}; }
+
+// Where a value lies against a threshold, given its error.
+enum class Side { above, below, within, no_error };
+inline Side side(const Measured& m, double threshold, double k = kSigmas) {
+    if (!m.has_error()) return Side::no_error;
+    if (m.value - threshold > k * m.error) return Side::above;
+    if (threshold - m.value > k * m.error) return Side::below;
+    return Side::within;
+}
+// The value in units of its error, for the listing ("2.2 σ").
+inline std::string sigma_text(const Measured& m) {
+    if (!m.has_error()) return "no error";
+    if (!(m.error > 0)) return "exact";
+    char b[48];
+    std::snprintf(b, sizeof b, "%.1f σ", std::abs(m.value) / m.error);
+    return b;
+}
+inline std::string pm_text(const Measured& m, int decimals) { return pm(m.value, m.error, decimals); }
+inline std::string pm_percent(const Measured& m) {
+    return m.has_error() ? fixed(100 * m.value, 1) + " ± " + fixed(100 * m.error, 1) + " %" : fixed(100 * m.value, 1) + " % (no error)";
+}
+
+// The outcome of one case of a rule.
+enum class Outcome { agrees, disagrees, unresolved };
+
+// Cases with outcomes. The majority is over all cases the rule looks at: more than half must
+// agree (or disagree) beyond the errors; cases within the errors vote for neither, so a rule
+// whose cases are mostly unresolved says "not enough data".
+struct Tally {
+    int agree = 0, disagree = 0, unresolved = 0;
+    std::string cases;
+
+    int total() const { return agree + disagree + unresolved; }
+    void add(Outcome o, const std::string& item) {
+        (o == Outcome::agrees ? agree : o == Outcome::disagrees ? disagree : unresolved) += 1;
+        list_item(cases, item + (o == Outcome::unresolved ? " [unresolved]" : ""));
+    }
+    std::string counts() const {
+        return std::to_string(total()) + " cases: " + std::to_string(agree) + " agree, " + std::to_string(disagree) +
+               " disagree, " + std::to_string(unresolved) + " unresolved";
+    }
+    // A majority over the cases; below `needed` cases, not enough data.
+    Judgement majority_of(Judgement j, const std::string& no_case, int needed = 1) const {
+        if (total() == 0) return j.value = no_case, j;
+        j.value = cases + " (" + counts() + ")";
+        if (total() < needed) return j;
+        j.verdict = 2 * agree > total() ? Verdict::agrees : 2 * disagree > total() ? Verdict::disagrees : Verdict::not_enough_data;
+        return j;
+    }
+    // "Every case": disagrees on one resolved counterexample; agrees once `needed` cases (the
+    // paper's count) all agree; short of them, consistent so far (n of N cases).
+    Judgement every(Judgement j, const std::string& no_case, int needed) const {
+        if (total() == 0) return j.value = no_case, j;
+        j.value = cases + " (" + counts() + ")";
+        if (disagree > 0) j.verdict = Verdict::disagrees;
+        else if (agree >= needed && unresolved == 0) j.verdict = Verdict::agrees;
+        else if (agree > 0) j.verdict = Verdict::consistent, j.value += "; consistent (" + std::to_string(agree) + " of " + std::to_string(needed) + " cases)";
+        return j;
+    }
+};
+
+// The paper's count of cases for a claim over all of them ("cases" in the reference file).
+inline int paper_cases(const Context& c, int fallback) { return static_cast<int>(c.number("cases", fallback)); }
 
 inline std::vector<const DropRise*> curves_where(const Context& c, const std::function<bool(const DropRise&)>& keep) {
     std::vector<const DropRise*> out;

@@ -43,6 +43,7 @@ std::string to_string(Verdict v) {
         case Verdict::agrees: return "agrees";
         case Verdict::disagrees: return "disagrees";
         case Verdict::not_enough_data: return "not enough data";
+        case Verdict::consistent: return "consistent";
     }
     return "?";
 }

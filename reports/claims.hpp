@@ -13,8 +13,10 @@
 
 namespace silo::reports {
 
-enum class Verdict { agrees, disagrees, not_enough_data };
-std::string to_string(Verdict verdict);  // "agrees", "disagrees", "not enough data"
+// consistent: a claim over all of the paper's cases (a maximum, "every case") that the cases run
+// so far bear out, while the others are still missing.
+enum class Verdict { agrees, disagrees, not_enough_data, consistent };
+std::string to_string(Verdict verdict);  // "agrees", "disagrees", "not enough data", "consistent"
 
 struct ClaimResult {
     std::string id;

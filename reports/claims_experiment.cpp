@@ -10,10 +10,11 @@ namespace silo::reports::claim_rules {
 namespace {
 
 // Rod curves whose f = 0 point flows continuously (the experiment's continuous regime), with
-// the mean Q over their rotating frequencies and its spread.
+// the mean Q over their rotating frequencies and its extremes, each with its error.
 struct ContinuousCurve {
     const DropRise* curve;
-    double q0, mean_rotating, lowest, highest;
+    Measured q0, mean_rotating, lowest, highest;
+    int rotating = 0;
 };
 std::vector<ContinuousCurve> continuous_rod_curves(const Context& c) {
     std::vector<ContinuousCurve> out;
@@ -21,44 +22,59 @@ std::vector<ContinuousCurve> continuous_rod_curves(const Context& c) {
         if (!c.is_rod(d.shape)) continue;
         const FlowPoint* rest = c.s.point(d.shape, d.orifice_mm, 0.0);
         if (!rest || !rest->q_kg_s.valid() || 2 * rest->continuous <= rest->finished) continue;
-        double sum = 0, lo = INFINITY, hi = 0;
-        int n = 0;
+        ContinuousCurve k{&d, measured(rest->q_kg_s), {0, 0}, {INFINITY, NAN}, {-INFINITY, NAN}};
         for (const FlowPoint& p : c.s.points)
             if (p.point.shape == d.shape && same_value(p.point.orifice_mm, d.orifice_mm) && p.point.rotation_hz > 0 && p.q_kg_s.valid()) {
-                sum += p.q_kg_s.mean, ++n;
-                lo = std::min(lo, p.q_kg_s.mean), hi = std::max(hi, p.q_kg_s.mean);
+                const Measured q = measured(p.q_kg_s);
+                k.mean_rotating.value += q.value, k.mean_rotating.error += q.error * q.error, ++k.rotating;
+                if (q.value < k.lowest.value) k.lowest = q;
+                if (q.value > k.highest.value) k.highest = q;
             }
-        if (n > 0) out.push_back({&d, rest->q_kg_s.mean, sum / n, lo, hi});
+        if (k.rotating == 0) continue;
+        k.mean_rotating = {k.mean_rotating.value / k.rotating, std::sqrt(k.mean_rotating.error) / k.rotating};
+        out.push_back(k);
     }
     return out;
+}
+
+// a / b with first-order errors.
+Measured quotient(const Measured& a, const Measured& b) {
+    const double r = a.value / b.value;
+    return {r, std::abs(r) * std::hypot(a.error / a.value, b.error / b.value)};
 }
 
 Judgement rotation_halves_rod_flow(const Context& c) {
     const double value = c.number("value", 0.5);
     Judgement j;
-    j.rule = "rod curves whose f = 0 runs flow continuously (most seeds): agrees if for more than half of them the "
-             "mean Q over the rotating frequencies is below " + fixed(1 - value, 2) + " Q(0), i.e. a drop of more "
-             "than " + percent(value);
-    Vote vote;
+    j.rule = "rod curves whose f = 0 runs flow continuously (most seeds): drop = 1 - (mean rotating Q)/Q(0) with its "
+             "error; agrees if above " + percent(value) + " by more than 2 σ, disagrees if below by 2 σ; majority";
+    Tally tally;
     for (const ContinuousCurve& k : continuous_rod_curves(c)) {
-        const double drop = 1 - k.mean_rotating / k.q0;
-        vote.add(drop > value, k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + percent(drop));
+        Measured drop = minus_one(quotient(k.mean_rotating, k.q0));
+        drop.value = -drop.value;
+        const Side where = side(drop, value);
+        tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
+                  k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + pm_percent(drop));
     }
-    return vote.judge(j, "no rod curve flowing continuously at f = 0 with rotating runs");
+    return tally.majority_of(j, "no rod curve flowing continuously at f = 0 with rotating runs");
 }
 
 Judgement rate_hardly_depends_on_rotation(const Context& c) {
     const double tol = c.number("tolerance", 0.25);
     Judgement j;
-    j.rule = "the same curves with two or more rotating frequencies: agrees if for more than half of them the "
-             "largest rotating Q exceeds the smallest by at most " + percent(tol);
-    Vote vote;
+    j.rule = "the same curves with two or more rotating frequencies: spread = largest / smallest rotating Q - 1 with "
+             "its error; agrees if below " + percent(tol) + " by more than 2 σ, disagrees if above by 2 σ, else "
+             "unresolved (one point can decide neither); majority";
+    Tally tally;
     for (const ContinuousCurve& k : continuous_rod_curves(c)) {
-        if (!(k.highest > k.lowest)) continue;  // a single rotating f: nothing to compare
-        const double spread = k.highest / k.lowest - 1;
-        vote.add(spread <= tol, k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + percent(spread));
+        if (k.rotating < 2) continue;  // a single rotating f: nothing to compare
+        const Measured spread = minus_one(quotient(k.highest, k.lowest));
+        const Side where = side(spread, tol);
+        tally.add(where == Side::below ? Outcome::agrees : where == Side::above ? Outcome::disagrees : Outcome::unresolved,
+                  k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + pm_percent(spread) + " over " +
+                      std::to_string(k.rotating) + " rotations");
     }
-    return vote.judge(j, "no continuously flowing rod curve with two rotating frequencies");
+    return tally.majority_of(j, "no continuously flowing rod curve with two rotating frequencies");
 }
 
 Judgement exponential_below_3(const Context& c) {

@@ -8,15 +8,17 @@ namespace silo::reports::claim_rules {
 
 namespace {
 
-// Rod (shape, D) groups compared between two frequencies of their orifice data.
+// Rod (shape, D) groups compared between two frequencies of their orifice data, beyond 2 σ of
+// the combined error (the standard error over seeds; one seed has none: unresolved).
 Judgement orifice_shift(const Context& c, const std::string& quantity, bool magnitude, bool expect_lower,
                         const std::string& from_text, const std::string& to_text,
                         const std::function<std::pair<double, double>(const std::string&, double, const std::vector<double>&)>& pick) {
     Judgement j;
-    j.rule = "agrees if, for more than half of the rod (shape, D) with orifice averages, " + std::string(magnitude ? "|<" : "<") +
-             quantity + (magnitude ? ">|" : ">") + " at " + to_text + (expect_lower ? " is below" : " is above") +
-             " its value at " + from_text;
-    Vote vote;
+    j.rule = "for each rod (shape, D) with orifice averages, " + std::string(magnitude ? "|<" : "<") + quantity +
+             (magnitude ? ">|" : ">") + " at " + to_text + " against its value at " + from_text + "; a change counts "
+             "beyond 2 σ of the combined standard errors over seeds (needs two seeds: one run's orifice averages carry "
+             "no error); agrees if more than half are " + (expect_lower ? "lower" : "higher") + " beyond 2 σ";
+    Tally tally;
     for (const auto& [shape, D] : rod_orifice_groups(c)) {
         const auto fs = orifice_frequencies(c, shape, D, quantity);
         const auto [f_from, f_to] = pick(shape, D, fs);
@@ -24,11 +26,16 @@ Judgement orifice_shift(const Context& c, const std::string& quantity, bool magn
         const SeedMean* a = orifice_value(c, shape, D, f_from, quantity);
         const SeedMean* b = orifice_value(c, shape, D, f_to, quantity);
         if (!a || !b) continue;
-        const double va = magnitude ? std::abs(a->mean) : a->mean, vb = magnitude ? std::abs(b->mean) : b->mean;
-        vote.add(expect_lower ? vb < va : vb > va,
-                 shape + ", D = " + g4(D) + ": " + g4(va) + " (" + g4(f_from) + " Hz) → " + g4(vb) + " (" + g4(f_to) + " Hz)");
+        Measured ma = measured(*a), mb = measured(*b);
+        if (magnitude) ma.value = std::abs(ma.value), mb.value = std::abs(mb.value);
+        const Measured change = difference(mb, ma);
+        const Side where = side(change, 0.0);
+        const bool lower = where == Side::below, higher = where == Side::above;
+        tally.add(lower || higher ? ((expect_lower ? lower : higher) ? Outcome::agrees : Outcome::disagrees) : Outcome::unresolved,
+                  shape + ", D = " + g4(D) + ": " + pm_text(ma, 3) + " (" + g4(f_from) + " Hz) → " + pm_text(mb, 3) + " (" +
+                      g4(f_to) + " Hz), " + sigma_text(change));
     }
-    return vote.judge(j, "no rod orifice averages at the two frequencies");
+    return tally.majority_of(j, "no rod orifice averages at the two frequencies");
 }
 
 // f = 0 and the slowest rotation with data.
@@ -78,26 +85,24 @@ Judgement orifice_orr_rises(const Context& c) {
 
 Judgement acceleration_region_shrinks(const Context& c) {
     Judgement j;
-    j.rule = "area = integral of |a_eff/g| over z/D (trapezoids over the profile's bins); agrees if, for more than half "
-             "of the rod (shape, D) with profiles at f = 0 and under rotation (0.32 Hz, else the slowest), the rotating "
-             "area is smaller";
-    const auto area = [](const AeffCurve& a) {
-        double s = 0;
-        for (std::size_t i = 1; i < a.z_over_d.size(); ++i)
-            s += 0.5 * (std::abs(a.a_over_g[i]) + std::abs(a.a_over_g[i - 1])) * (a.z_over_d[i] - a.z_over_d[i - 1]);
-        return s;
-    };
-    Vote vote;
+    j.rule = "area = integral of |a_eff/g| over z/D (trapezoids over each run's bins), mean and standard error over "
+             "seeds (one seed: no error, the database stores none per run); for each rod (shape, D) with profiles at "
+             "f = 0 and under rotation (0.32 Hz, else the slowest), agrees if the rotating area is smaller by more "
+             "than 2 σ; majority";
+    Tally tally;
     std::set<std::pair<std::string, double>> groups;
     for (const AeffCurve& a : c.s.aeff)
         if (c.is_rod(a.point.shape)) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(c, shape, D);
         if (!rest || !rotating) continue;
-        vote.add(area(*rotating) < area(*rest), shape + ", D = " + g4(D) + ": " + fixed(area(*rest), 2) + " → " +
-                                                    fixed(area(*rotating), 2) + " (" + g4(rotating->point.rotation_hz) + " Hz)");
+        const Measured change = difference(measured(rotating->area), measured(rest->area));
+        const Side where = side(change, 0.0);
+        tally.add(where == Side::below ? Outcome::agrees : where == Side::above ? Outcome::disagrees : Outcome::unresolved,
+                  shape + ", D = " + g4(D) + ": " + pm_text(measured(rest->area), 3) + " → " + pm_text(measured(rotating->area), 3) +
+                      " (" + g4(rotating->point.rotation_hz) + " Hz), " + sigma_text(change));
     }
-    return vote.judge(j, "no rod a_eff profiles at f = 0 and under rotation");
+    return tally.majority_of(j, "no rod a_eff profiles at f = 0 and under rotation");
 }
 
 Judgement funnel_to_mass_flow(const Context& c) {
@@ -117,35 +122,34 @@ Judgement funnel_to_mass_flow(const Context& c) {
     return vote.judge(j, "needs CG field files (artifact 'cg_fields') at f = 0 and f > 0");
 }
 
-// The area under |a_eff/g| over z/D (trapezoids over the profile's bins).
-double aeff_area(const AeffCurve& a) {
-    double s = 0;
-    for (std::size_t i = 1; i < a.z_over_d.size(); ++i)
-        s += 0.5 * (std::abs(a.a_over_g[i]) + std::abs(a.a_over_g[i - 1])) * (a.z_over_d[i] - a.z_over_d[i - 1]);
-    return s;
-}
-
 // The spheres' a_eff changes less under rotation than the rods' (Fig. 10 inset).
 Judgement aeff_change_smaller_for_spheres(const Context& c) {
     Judgement j;
     j.rule = "relative change of the area under |a_eff/g| between f = 0 and the rotating profile of Fig. 10, "
-             "|A_rot - A_0| / A_0; agrees if its mean over the spheres' (D) is below its mean over the rods' (shape, D); "
-             "needs both";
-    double sphere_sum = 0, rod_sum = 0;
-    int spheres = 0, rods = 0;
+             "(A_rot - A_0) / A_0 with its error from the seeds' areas; agrees if the mean |change| of the spheres' (D) "
+             "is below that of the rods' (shape, D) by more than 2 σ, disagrees if above by 2 σ; needs both, and two "
+             "seeds for an error";
+    std::vector<Measured> spheres, rods;
     std::set<std::pair<std::string, double>> groups;
     for (const AeffCurve& a : c.s.aeff) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(c, shape, D);
-        if (!rest || !rotating || !(aeff_area(*rest) > 0)) continue;
-        const double change = std::abs(aeff_area(*rotating) - aeff_area(*rest)) / aeff_area(*rest);
-        if (c.is_sphere(shape)) sphere_sum += change, ++spheres;
-        else if (c.is_rod(shape)) rod_sum += change, ++rods;
+        if (!rest || !rotating || !(rest->area.mean > 0)) continue;
+        Measured change = minus_one(measured(ratio(rotating->area, rest->area)));
+        change.value = std::abs(change.value);
+        (c.is_sphere(shape) ? spheres : rods).push_back(change);
     }
-    if (spheres == 0 || rods == 0) return j.value = "needs a_eff profiles at f = 0 and under rotation of spheres and of rods", j;
-    j.value = "spheres " + percent(sphere_sum / spheres) + " (" + std::to_string(spheres) + "), rods " + percent(rod_sum / rods) +
-              " (" + std::to_string(rods) + ")";
-    j.verdict = sphere_sum / spheres < rod_sum / rods ? Verdict::agrees : Verdict::disagrees;
+    if (spheres.empty() || rods.empty()) return j.value = "needs a_eff profiles at f = 0 and under rotation of spheres and of rods", j;
+    const auto mean = [](const std::vector<Measured>& v) {
+        Measured m{0, 0};
+        for (const Measured& x : v) m.value += x.value, m.error += x.error * x.error;
+        return Measured{m.value / v.size(), std::sqrt(m.error) / v.size()};
+    };
+    const Measured ms = mean(spheres), mr = mean(rods), gap = difference(ms, mr);
+    j.value = "spheres " + pm_percent(ms) + " (" + std::to_string(spheres.size()) + "), rods " + pm_percent(mr) + " (" +
+              std::to_string(rods.size()) + "), " + sigma_text(gap);
+    const Side where = side(gap, 0.0);
+    j.verdict = where == Side::below ? Verdict::agrees : where == Side::above ? Verdict::disagrees : Verdict::not_enough_data;
     return j;
 }
 
@@ -161,18 +165,29 @@ std::vector<std::tuple<std::string, double, std::vector<double>>> rod_curves_of(
 
 Judgement orifice_s_drops_then_rises(const Context& c) {
     Judgement j;
-    j.rule = "agrees if, for more than half of the rod (shape, D) with <S> at f = 0 and at least two rotations, <S> at "
-             "the slowest rotation is below <S>(0) and <S> at the fastest is above the smallest <S> under rotation";
-    Vote vote;
+    j.rule = "rod (shape, D) with <S> at f = 0 and at least two rotations: the smallest rotating <S> below <S>(0) and "
+             "<S> at the fastest rotation above that smallest, each by more than 2 σ of the combined standard errors "
+             "over seeds (one run: no error); the minimum at the fastest rotation disagrees; majority. Beside each <S>: "
+             "what S reads for random orientations at the region's grain count (the estimator's floor, not 1/3)";
+    Tally tally;
     for (const auto& [shape, D, fs] : rod_curves_of(c, "S")) {
-        const double s0 = orifice_value(c, shape, D, 0.0, "S")->mean, s1 = orifice_value(c, shape, D, fs[1], "S")->mean;
-        const double top = orifice_value(c, shape, D, fs.back(), "S")->mean;
-        double lowest = s1;
-        for (std::size_t k = 1; k < fs.size(); ++k) lowest = std::min(lowest, orifice_value(c, shape, D, fs[k], "S")->mean);
-        vote.add(s1 < s0 && top > lowest, shape + ", D = " + g4(D) + ": " + fixed(s0, 3) + " → " + fixed(s1, 3) + " (" +
-                                              g4(fs[1]) + " Hz) → " + fixed(top, 3) + " (" + g4(fs.back()) + " Hz)");
+        const Measured s0 = measured(*orifice_value(c, shape, D, 0.0, "S"));
+        double f_low = fs[1];
+        for (std::size_t k = 1; k < fs.size(); ++k)
+            if (orifice_value(c, shape, D, fs[k], "S")->mean < orifice_value(c, shape, D, f_low, "S")->mean) f_low = fs[k];
+        const Measured low = measured(*orifice_value(c, shape, D, f_low, "S")), top = measured(*orifice_value(c, shape, D, fs.back(), "S"));
+        std::string item = shape + ", D = " + g4(D) + ": " + pm_text(s0, 3) + " (0 Hz) → " + pm_text(low, 3) + " (" + g4(f_low) +
+                           " Hz) → " + pm_text(top, 3) + " (" + g4(fs.back()) + " Hz)";
+        if (const SeedMean* phi = orifice_value(c, shape, D, f_low, "phi"); phi && c.s.data.shape(shape))
+            item += "; random orientations read " + fixed(random_orientation_order(phi->mean, D, *c.s.data.shape(shape)), 3);
+        if (same_value(f_low, fs.back())) { tally.add(Outcome::disagrees, item + " (minimum at the fastest)"); continue; }
+        const Side drop = side(difference(low, s0), 0.0), rise = side(difference(top, low), 0.0);
+        const Outcome o = drop == Side::above || rise == Side::below ? Outcome::disagrees
+                          : drop == Side::below && rise == Side::above ? Outcome::agrees
+                                                                       : Outcome::unresolved;
+        tally.add(o, item);
     }
-    return vote.judge(j, "no rod <S> at f = 0 and two or more rotations");
+    return tally.majority_of(j, "no rod <S> at f = 0 and two or more rotations");
 }
 
 // Pearson correlation of two equally long lists (0 when either is constant).
@@ -204,19 +219,24 @@ Judgement orifice_pk_follows_q(const Context& c) {
 
 Judgement orifice_ott_low_and_growing(const Context& c) {
     Judgement j;
-    j.rule = "agrees if, for more than half of the rod (shape, D) with orifice averages at f = 0 and under rotation, "
-             "<O_tt>(0) is below <O_zz>(0) (low magnitude) and <O_tt> at the fastest rotation is above <O_tt>(0)";
-    Vote vote;
+    j.rule = "rod (shape, D) with orifice averages at f = 0 and under rotation: <O_tt>(0) below <O_zz>(0) (low) and "
+             "<O_tt> at the fastest rotation above <O_tt>(0), each by more than 2 σ of the combined standard errors "
+             "over seeds (one run: no error); majority";
+    Tally tally;
     for (const auto& [shape, D] : rod_orifice_groups(c)) {
         const auto fs = orifice_frequencies(c, shape, D, "O_tt");
         if (fs.size() < 2 || !same_value(fs.front(), 0.0)) continue;
         const SeedMean* zz = orifice_value(c, shape, D, 0.0, "O_zz");
         if (!zz) continue;
-        const double t0 = orifice_value(c, shape, D, 0.0, "O_tt")->mean, top = orifice_value(c, shape, D, fs.back(), "O_tt")->mean;
-        vote.add(t0 < zz->mean && top > t0, shape + ", D = " + g4(D) + ": O_tt " + fixed(t0, 3) + " → " + fixed(top, 3) +
-                                                " (" + g4(fs.back()) + " Hz), O_zz(0) " + fixed(zz->mean, 3));
+        const Measured t0 = measured(*orifice_value(c, shape, D, 0.0, "O_tt")), top = measured(*orifice_value(c, shape, D, fs.back(), "O_tt"));
+        const Side low = side(difference(t0, measured(*zz)), 0.0), grows = side(difference(top, t0), 0.0);
+        const Outcome o = low == Side::above || grows == Side::below ? Outcome::disagrees
+                          : low == Side::below && grows == Side::above ? Outcome::agrees
+                                                                       : Outcome::unresolved;
+        tally.add(o, shape + ", D = " + g4(D) + ": O_tt " + pm_text(t0, 3) + " → " + pm_text(top, 3) + " (" + g4(fs.back()) +
+                         " Hz), O_zz(0) " + pm_text(measured(*zz), 3));
     }
-    return vote.judge(j, "no rod orifice averages at f = 0 and under rotation");
+    return tally.majority_of(j, "no rod orifice averages at f = 0 and under rotation");
 }
 
 Judgement flat_top_surface(const Context& c) {

@@ -7,143 +7,218 @@ namespace silo::reports::claim_rules {
 
 namespace {
 
+// The mean of measured values; its error from theirs (NaN if one has none).
+Measured mean_of(const std::vector<Measured>& values) {
+    Measured m{0, 0};
+    for (const Measured& v : values) m.value += v.value, m.error += v.error * v.error;
+    m.value /= values.size();
+    m.error = std::sqrt(m.error) / values.size();
+    return m;
+}
+
+// The Q(f) points of one curve with a flow rate, by f.
+std::vector<const FlowPoint*> curve_points(const Context& c, const std::string& shape, double D) {
+    std::vector<const FlowPoint*> out;
+    for (const FlowPoint& p : c.s.points)
+        if (p.point.shape == shape && same_value(p.point.orifice_mm, D) && p.q_kg_s.valid()) out.push_back(&p);
+    return out;
+}
+
+std::string curve_name(const DropRise& d) { return d.shape + ", D = " + g4(d.orifice_mm) + " mm"; }
+
+// A maximum over all of the paper's cases: the paper's value is the largest drop of its rod
+// curves (Fig. 3a), so a campaign with fewer curves can bear it out ("consistent") or refute it
+// (a larger drop beyond the errors), and agree only with as many curves as the paper ran.
 Judgement rods_drop_up_to_70(const Context& c) {
-    const double value = c.number("value", 0.70), tol = c.number("tolerance", 0.15);
+    const double value = c.number("value", 0.70), tol = c.number("tolerance", 0.05);
+    const int needed = paper_cases(c, 12);
     Judgement j;
-    j.rule = "agrees if the largest drop 1 - Q_min/Q(0) over all rod (shape, D) curves is within ±" + percent(tol) +
-             " (absolute) of " + percent(value);
-    const auto rods = curves_where(c, [&](const DropRise& d) { return c.is_rod(d.shape) && d.drop.valid(); });
-    if (rods.empty()) return j.value = "no rod curve with Q at f = 0 and f > 0", j;
-    // The largest drop is the smallest ratio Q_min / Q(0).
-    const DropRise* best = *std::min_element(rods.begin(), rods.end(), [](auto* a, auto* b) { return a->drop.mean < b->drop.mean; });
-    const double drop = 1 - best->drop.mean;
-    j.value = percent(drop) + " (" + best->shape + ", D = " + g4(best->orifice_mm) + " mm, f_min = " + g4(best->f_min) + " Hz)";
-    j.verdict = std::abs(drop - value) <= tol ? Verdict::agrees : Verdict::disagrees;
+    j.rule = "drop = 1 - Q_min/Q(0) of each rod (shape, D) curve, with its error. The paper's value is a maximum over "
+             "its " + std::to_string(needed) + " rod curves (3 L/d x 4 D, Fig. 3a): with fewer curves, a largest drop "
+             "within 2 σ + " + percent(tol) + " (reading of Fig. 3a) of " + percent(value) + " or below it is "
+             "consistent (n of N cases), one above it by more disagrees; with all of them, agrees if the largest is "
+             "within 2 σ + " + percent(tol) + " of " + percent(value);
+    std::vector<std::pair<const DropRise*, Measured>> drops;
+    for (const DropRise& d : c.s.curves)
+        if (c.is_rod(d.shape) && d.drop.valid()) drops.push_back({&d, minus_one(measured(d.drop))});
+    if (drops.empty()) return j.value = "no rod curve with Q at f = 0 and f > 0", j;
+    for (auto& [d, m] : drops) m.value = -m.value;  // 1 - ratio
+    const auto best = *std::max_element(drops.begin(), drops.end(), [](auto& a, auto& b) { return a.second.value < b.second.value; });
+    const Measured& drop = best.second;
+    const double margin = (drop.has_error() ? kSigmas * drop.error : 0.0) + tol;
+    j.value = "largest drop " + pm_percent(drop) + " (" + curve_name(*best.first) + ", f_min = " + g4(best.first->f_min) +
+              " Hz), " + std::to_string(drops.size()) + " of " + std::to_string(needed) + " curves";
+    if (!drop.has_error()) return j.value += "; no error", j;
+    if (drop.value - value > margin) j.verdict = Verdict::disagrees;
+    else if (static_cast<int>(drops.size()) >= needed) j.verdict = std::abs(drop.value - value) <= margin ? Verdict::agrees : Verdict::disagrees;
+    else j.verdict = Verdict::consistent, j.value += "; consistent (" + std::to_string(drops.size()) + " of " + std::to_string(needed) + " cases)";
+    return j;
+}
+
+// Mean over a rod shape's curves of a ratio (drop or rise), with its error.
+std::map<std::string, Measured> measured_by_shape(const Context& c, bool rise) {
+    std::map<std::string, std::vector<Measured>> lists;
+    for (const DropRise& d : c.s.curves)
+        if (c.is_rod(d.shape) && (rise ? d.rise : d.drop).valid()) lists[d.shape].push_back(measured(rise ? d.rise : d.drop));
+    std::map<std::string, Measured> out;
+    for (const auto& [shape, list] : lists) out[shape] = mean_of(list);
+    return out;
+}
+
+// The longest against the shortest rod: a trend over L/d needs two rod shapes, and a
+// difference beyond the errors.
+Judgement longest_against_shortest(const Context& c, bool rise, Judgement j) {
+    const auto means = measured_by_shape(c, rise);
+    if (means.size() < 2) return j.value = "needs two rod shapes with " + std::string(rise ? "rise" : "drop") + " data; has " + std::to_string(means.size()), j;
+    std::set<std::string> shapes;
+    for (const auto& [shape, m] : means) shapes.insert(shape), list_item(j.value, shape + ": " + pm_text(m, 3));
+    const Measured longest = means.at(longest_rod(c, shapes)->label), shortest = means.at(shortest_rod(c, shapes)->label);
+    // Drop: a smaller Q_min/Q(0) is a larger drop; rise: a larger Q(f_top)/Q_min.
+    const Measured d = rise ? difference(longest, shortest) : difference(shortest, longest);
+    j.value += "; longest minus shortest " + pm_text(d, 3) + " (" + sigma_text(d) + ")";
+    const Side where = side(d, 0.0);
+    j.verdict = where == Side::above ? Verdict::agrees : where == Side::below ? Verdict::disagrees : Verdict::not_enough_data;
     return j;
 }
 
 Judgement rods_drop_largest_for_longest(const Context& c) {
     Judgement j;
-    j.rule = "agrees if the rod shape with the largest L/d has the largest mean drop (mean of 1 - Q_min/Q(0) over its "
-             "orifices) among the rods; needs two rod shapes";
-    const auto rods = curves_where(c, [&](const DropRise& d) { return c.is_rod(d.shape); });
-    const auto means = mean_by_shape(rods, false);
-    if (means.size() < 2) return j.value = "fewer than two rod shapes with drop data", j;
-    std::set<std::string> shapes;
-    for (const auto& [shape, m] : means) shapes.insert(shape), list_item(j.value, shape + ": " + percent(1 - m));
-    const std::string longest = longest_rod(c, shapes)->label;
-    const auto largest = std::min_element(means.begin(), means.end(), [](auto& a, auto& b) { return a.second < b.second; });
-    j.verdict = largest->first == longest ? Verdict::agrees : Verdict::disagrees;
-    return j;
+    j.rule = "mean drop (1 - Q_min/Q(0) over a shape's orifices, with its error) of the longest against the shortest rod; "
+             "needs two rod shapes; agrees if the longest drops more by over 2 σ, disagrees if less by over 2 σ";
+    return longest_against_shortest(c, false, j);
 }
 
 Judgement rods_minimum_at(const Context& c) {
     const auto [lo, hi] = c.range(0.16, 0.32);
     Judgement j;
-    j.rule = "agrees if more than half of the rod (shape, D) curves with at least three frequencies have their smallest "
-             "mean Q at " + g4(lo) + " <= f <= " + g4(hi) + " Hz";
-    int yes = 0, total = 0;
-    std::map<double, int> where;
+    j.rule = "rod (shape, D) curves with at least three frequencies: the minimum lies in " + g4(lo) + "-" + g4(hi) +
+             " Hz if the lowest Q there is below every Q outside by more than 2 σ, outside if some Q outside is below "
+             "every Q inside by more than 2 σ (or the curve has no f inside); majority of the curves";
+    Tally tally;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_rod(d.shape)) continue;
-        int n = 0;
-        for (const FlowPoint& p : c.s.points)
-            if (p.point.shape == d.shape && p.point.orifice_mm == d.orifice_mm && p.q_kg_s.valid()) ++n;
-        if (n < 3) continue;
-        ++total;
-        ++where[d.f_min];
-        if (d.f_min >= lo - 1e-6 && d.f_min <= hi + 1e-6) ++yes;
+        const auto points = curve_points(c, d.shape, d.orifice_mm);
+        if (points.size() < 3) continue;
+        const auto inside = [&](const FlowPoint* p) { return p->point.rotation_hz >= lo - 1e-6 && p->point.rotation_hz <= hi + 1e-6; };
+        const FlowPoint *low_in = nullptr, *low_out = nullptr;
+        for (const FlowPoint* p : points) {
+            const FlowPoint*& slot = inside(p) ? low_in : low_out;
+            if (!slot || p->q_kg_s.mean < slot->q_kg_s.mean) slot = p;
+        }
+        const std::string name = curve_name(d) + ": f_min " + g4(d.f_min) + " Hz";
+        if (!low_in) { tally.add(Outcome::disagrees, name + " (no f in the range)"); continue; }
+        if (!low_out) { tally.add(Outcome::agrees, name); continue; }
+        const Measured gap = difference(measured(low_out->q_kg_s), measured(low_in->q_kg_s));  // > 0: inside lower
+        const Side where = side(gap, 0.0);
+        tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
+                  name + " (next lowest outside: " + g4(low_out->point.rotation_hz) + " Hz, " + sigma_text(gap) + ")");
     }
-    if (total == 0) return j.value = "no rod curve with three or more frequencies", j;
-    j.value = count_text(yes, total, "curves; f_min:");
-    for (const auto& [f, n] : where) j.value += " " + g4(f) + " Hz (" + std::to_string(n) + ")";
-    j.verdict = majority(yes, total);
-    return j;
+    return tally.majority_of(j, "no rod curve with three or more frequencies");
 }
 
+// "Modest": the paper's own numbers bound it. The rods' rise is "much larger" than the spheres'
+// (about 5 %), so it must be resolved above 1; and it recovers only part of the drop (Q at
+// 1.28 Hz stays below Q(0) in Fig. 2), so Q(f_top)/Q(0) must stay below 1.
 Judgement rods_rise_after_minimum(const Context& c) {
-    const auto [lo, hi] = c.range(1.0, 2.0);
     Judgement j;
-    j.rule = "agrees if more than half of the rod curves have " + g4(lo) + " < Q(f_top)/Q_min <= " + g4(hi) +
-             " (f_top: the fastest rotation run)";
-    int yes = 0, total = 0;
-    double smallest = INFINITY, largest = 0;
+    j.rule = "modest rise, bounded by the paper's numbers: Q(f_top)/Q_min - 1 above 0 by more than 2 σ (a rise at all) "
+             "and Q(f_top)/Q(0) below 1 by more than 2 σ (a partial recovery, as in Fig. 2); disagrees on no rise "
+             "(Q(f_top) = Q_min, or the rise below 0 by 2 σ) or on a full recovery (Q(f_top)/Q(0) above 1 by 2 σ); "
+             "majority of the rod curves with a minimum below f_top";
+    Tally tally;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_rod(d.shape) || !d.rise.valid()) continue;
-        ++total;
-        smallest = std::min(smallest, d.rise.mean);
-        largest = std::max(largest, d.rise.mean);
-        if (d.rise.mean > lo && d.rise.mean <= hi) ++yes;
+        const Measured rise = minus_one(measured(d.rise)), recovery = minus_one(measured(ratio(d.q_top, d.q0)));
+        const std::string name = curve_name(d) + ": rise " + pm_percent(rise) + ", Q(f_top)/Q(0) - 1 " + pm_percent(recovery);
+        if (same_value(d.f_min, d.f_top)) { tally.add(Outcome::disagrees, name + " (minimum at f_top)"); continue; }
+        const Side r = side(rise, 0.0), full = side(recovery, 0.0);
+        if (r == Side::below || full == Side::above) tally.add(Outcome::disagrees, name);
+        else if (r == Side::above && full == Side::below) tally.add(Outcome::agrees, name);
+        else tally.add(Outcome::unresolved, name);
     }
-    if (total == 0) return j.value = "no rod curve", j;
-    j.value = count_text(yes, total, "curves; Q(f_top)/Q_min from ") + fixed(smallest, 2) + " to " + fixed(largest, 2);
-    j.verdict = majority(yes, total);
-    return j;
+    return tally.majority_of(j, "no rod curve with a rise");
 }
 
 Judgement rods_rise_larger_for_longer(const Context& c) {
     Judgement j;
-    j.rule = "agrees if the mean rise Q(f_top)/Q_min (over its orifices) of the longest rod exceeds that of the "
-             "shortest rod; needs two rod shapes";
-    const auto rods = curves_where(c, [&](const DropRise& d) { return c.is_rod(d.shape); });
-    const auto means = mean_by_shape(rods, true);
-    if (means.size() < 2) return j.value = "fewer than two rod shapes with rise data", j;
-    std::set<std::string> shapes;
-    for (const auto& [shape, m] : means) shapes.insert(shape), list_item(j.value, shape + ": " + fixed(m, 2));
-    j.verdict = means.at(longest_rod(c, shapes)->label) > means.at(shortest_rod(c, shapes)->label) ? Verdict::agrees
-                                                                                                    : Verdict::disagrees;
-    return j;
+    j.rule = "mean rise (Q(f_top)/Q_min over a shape's orifices, with its error) of the longest against the shortest "
+             "rod; needs two rod shapes; agrees if the longest rises more by over 2 σ, disagrees if less by over 2 σ";
+    return longest_against_shortest(c, true, j);
 }
 
 Judgement rods_rise_larger_for_smaller_orifices(const Context& c) {
     Judgement j;
-    j.rule = "agrees if, for more than half of the rod shapes with two or more orifices, the rise Q(f_top)/Q_min at the "
-             "smallest D exceeds that at the largest D";
-    Vote vote;
+    j.rule = "rod shapes with rise data at two or more orifices: the rise Q(f_top)/Q_min at the smallest D against "
+             "that at the largest, beyond 2 σ of their combined error; majority of the shapes";
+    Tally tally;
     for (const ShapeInfo& shape : c.s.data.shapes) {
         if (shape.is_sphere) continue;
         const auto list = curves_where(c, [&](const DropRise& d) { return d.shape == shape.label && d.rise.valid(); });
         if (list.size() < 2) continue;
-        const bool larger = list.front()->rise.mean > list.back()->rise.mean;  // curves are sorted by D
-        vote.add(larger, shape.label + ": " + fixed(list.front()->rise.mean, 2) + " at " + g4(list.front()->orifice_mm) +
-                             " mm, " + fixed(list.back()->rise.mean, 2) + " at " + g4(list.back()->orifice_mm) + " mm");
+        // Smallest D minus largest (curves are sorted by D): above 0 where the smaller orifice rises more.
+        const Measured gap = difference(measured(list.front()->rise), measured(list.back()->rise));
+        const Side where = side(gap, 0.0);
+        tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
+                  shape.label + ": " + pm_text(measured(list.front()->rise), 2) + " at " + g4(list.front()->orifice_mm) +
+                      " mm, " + pm_text(measured(list.back()->rise), 2) + " at " + g4(list.back()->orifice_mm) + " mm");
     }
-    return vote.judge(j, "no rod shape with rise data at two orifices");
+    return tally.majority_of(j, "no rod shape with rise data at two orifices");
+}
+
+// A weak change of the paper's size (about `expected`, bounded by `bound`): resolved above 0 and
+// at most the bound (within the errors) agrees; above the bound by 2 σ disagrees, and so does
+// a flat one whose errors would have shown a change of the paper's size; otherwise unresolved.
+Outcome weak_change(const Measured& m, double expected, double bound) {
+    const Side zero = side(m, 0.0);
+    if (zero == Side::no_error) return Outcome::unresolved;
+    if (side(m, bound) == Side::above) return Outcome::disagrees;
+    if (zero == Side::above) return Outcome::agrees;
+    return side(m, expected) == Side::below ? Outcome::disagrees : Outcome::unresolved;
 }
 
 Judgement spheres_rise_small_orifices(const Context& c) {
     const double limit = c.number("value", 48);
-    const auto [lo, hi] = c.range(1.0, 1.3);
+    const auto [lo, hi] = c.range(1.0, 1.10);
     Judgement j;
-    j.rule = "agrees if more than half of the sphere curves with D < " + g4(limit) + " mm have " + g4(lo) +
-             " < Q(f_top)/Q(0) <= " + g4(hi);
-    Vote vote;
+    j.rule = "sphere curves with D < " + g4(limit) + " mm: r = Q(f_top)/Q(0) - 1 with its error. \"Slight\" from the "
+             "paper's own number for spheres (about 5 %): r above " + percent(lo - 1) + " by more than 2 σ and at most " +
+             percent(hi - 1) + " (twice 5 %) within 2 σ agrees; above that, or flat where 2 σ would have shown 5 %, "
+             "disagrees; majority of the curves";
+    Tally tally;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_sphere(d.shape) || d.orifice_mm >= limit) continue;
         const SeedMean r = ratio(d.q_top, d.q0);
         if (!r.valid()) continue;
-        vote.add(r.mean > lo && r.mean <= hi, "D = " + g4(d.orifice_mm) + " mm: " + fixed(r.mean, 3));
+        const Measured m = minus_one(measured(r));
+        tally.add(weak_change({m.value - (lo - 1), m.error}, 0.05, hi - lo), "D = " + g4(d.orifice_mm) + " mm: " + pm_percent(m));
     }
-    return vote.judge(j, "no sphere curve with D < " + g4(limit) + " mm");
+    return tally.majority_of(j, "no sphere curve with D < " + g4(limit) + " mm");
 }
 
 Judgement spheres_weak_dependence(const Context& c) {
-    const double limit = c.number("value", 48), tol = c.number("tolerance", 0.10);
+    const double limit = c.number("value", 48), expected = 0.05, tol = c.number("tolerance", 0.10);
     Judgement j;
-    j.rule = "agrees if every sphere curve with D >= " + g4(limit) + " mm has a drop 1 - Q_min/Q(0) and a rise "
-             "Q(f_top)/Q_min - 1 both at most " + percent(tol) + " (twice the paper's 5 %)";
-    double drop = 0, rise = 0;
-    int total = 0;
+    j.rule = "sphere curves with D >= " + g4(limit) + " mm: dip 1 - Q_min/Q(0) and rise Q(f_top)/Q_min - 1, each with "
+             "its error. Weak, from the paper's own numbers (about 5 % each): both above 0 by more than 2 σ and at "
+             "most " + percent(tol) + " (twice 5 %) within 2 σ agrees; one above " + percent(tol) + " by 2 σ, or flat "
+             "(below 5 % by 2 σ), disagrees; otherwise unresolved. Every curve must agree";
+    Tally tally;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_sphere(d.shape) || d.orifice_mm < limit || !d.drop.valid() || !d.rise.valid()) continue;
-        ++total;
-        drop = std::max(drop, 1 - d.drop.mean);
-        rise = std::max(rise, d.rise.mean - 1);
+        Measured dip = minus_one(measured(d.drop));
+        dip.value = -dip.value;
+        const Measured rise = minus_one(measured(d.rise));
+        const Outcome a = weak_change(dip, expected, tol), b = weak_change(rise, expected, tol);
+        const Outcome both = a == Outcome::disagrees || b == Outcome::disagrees ? Outcome::disagrees
+                             : a == Outcome::agrees && b == Outcome::agrees     ? Outcome::agrees
+                                                                                : Outcome::unresolved;
+        tally.add(both, "D = " + g4(d.orifice_mm) + " mm: dip " + pm_percent(dip) + " (" + sigma_text(dip) + "), rise " +
+                            pm_percent(rise) + " (" + sigma_text(rise) + ")");
     }
-    if (total == 0) return j.value = "no sphere curve with D >= " + g4(limit) + " mm", j;
-    j.value = "largest drop " + percent(drop) + ", largest rise " + percent(rise) + " (" + std::to_string(total) + " curves)";
-    j.verdict = drop <= tol && rise <= tol ? Verdict::agrees : Verdict::disagrees;
-    return j;
+    Judgement out = tally.majority_of(j, "no sphere curve with D >= " + g4(limit) + " mm");
+    if (tally.disagree > 0) out.verdict = Verdict::disagrees;
+    else if (tally.unresolved > 0) out.verdict = Verdict::not_enough_data;
+    return out;
 }
 
 Judgement no_stationary_flow(const Context& c) {
@@ -252,23 +327,22 @@ Judgement kappa_exp(const Context& c) {
 }
 
 // Rods: every curve has some f > 0 with a lower Q than at f = 0 (Fig. 2: the drop is seen for
-// every L/d and D the paper ran).
+// every L/d and D the paper ran, its "cases").
 Judgement rods_rotation_lowers_q(const Context& c) {
+    const int needed = paper_cases(c, 12);
     Judgement j;
-    j.rule = "agrees if every rod (shape, D) curve with Q at f = 0 and f > 0 has Q_min/Q(0) < 1 (some rotation lowers "
-             "the mean Q); disagrees on a curve whose every rotating Q is at least Q(0)";
-    int lower = 0, total = 0;
-    std::string counter;
+    j.rule = "each rod (shape, D) curve: lowered if 1 - Q_min/Q(0) exceeds 2 σ, a counterexample if every rotating Q "
+             "is at least Q(0) (Q_min = Q(0)); disagrees on a counterexample, agrees when all of the paper's " +
+             std::to_string(needed) + " curves (3 L/d x 4 D) are lowered, consistent (n of N cases) before";
+    Tally tally;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_rod(d.shape) || !d.drop.valid()) continue;
-        ++total;
-        if (d.drop.mean < 1) ++lower;
-        else counter += (counter.empty() ? "" : ", ") + d.shape + " D = " + g4(d.orifice_mm) + " mm";
+        Measured drop = minus_one(measured(d.drop));
+        drop.value = -drop.value;
+        const Outcome o = !(drop.value > 0) ? Outcome::disagrees : side(drop, 0.0) == Side::above ? Outcome::agrees : Outcome::unresolved;
+        tally.add(o, curve_name(d) + ": drop " + pm_percent(drop) + " (" + sigma_text(drop) + ")");
     }
-    if (total == 0) return j.value = "no rod curve with Q at f = 0 and f > 0", j;
-    j.value = count_text(lower, total, "rod curves drop") + (counter.empty() ? "" : "; not: " + counter);
-    j.verdict = lower == total ? Verdict::agrees : Verdict::disagrees;
-    return j;
+    return tally.every(j, "no rod curve with Q at f = 0 and f > 0", needed);
 }
 
 Judgement small_orifice_exponent(const Context& c) {

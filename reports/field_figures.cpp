@@ -202,7 +202,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         const int nrows = static_cast<int>(rows.size()), ncols = static_cast<int>(times.size());
         // Room: y tick values and label left, the row's f right, the instants above, the x tick
         // values, label and the horizontal colour bar with its label below.
-        const PanelMargins margins{1.75, 0.55, 2.5, 0.6, 0.2, 0.2};
+        const PanelMargins margins{1.75, 0.85, 2.3, 0.6, 0.2, 0.2};
         const double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
         const double panel_w = (width - margins.left_cm - margins.right_cm - (ncols - 1) * margins.x_spacing_cm) / ncols;
         const double panel_h = panel_w * z_top / (2 * R);
@@ -210,8 +210,24 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         const PanelGrid layout{nrows, ncols, width, height, margins};
         const double x_step = radius_step(1e3 * R), y_step = nice_step(1e3 * z_top, 3);
 
+        // The panel that carries the figure's one colour bar: the last one with a frame (gnuplot
+        // draws a colour box only with a plot that uses the palette).
+        int carrier = -1;
+        for (int row = 0; row < nrows; ++row)
+            for (int col = 0; col < ncols; ++col)
+                if (std::any_of(rows[row].file.frames.begin(), rows[row].file.frames.end(),
+                                [&](const CgFrame& fr) { return same_value(fr.time, times[col]); }))
+                    carrier = row * ncols + col;
+        bool some_missing = false;
+        for (int row = 0; row < nrows; ++row) some_missing = some_missing || static_cast<int>(rows[row].file.frames.size()) < ncols;
+        // Mirrored r: the tick values are distances from the axis on both sides, as the paper draws them.
+        const std::string x_tics = "set xtics (\"" + number_text(x_step) + "\" " + number_text(-x_step) + ", \"0\" 0, \"" +
+                                   number_text(x_step) + "\" " + number_text(x_step) + ")\n";
+
         for (const MapQuantity& q : kMaps) {
             const std::string quantity = q.key;
+            // A sphere has no axis: its orientation maps would show the noise of random axes.
+            if (shape.is_sphere && (quantity == "o_zz" || quantity == "s")) continue;
             DataBlocks data;
             const double lo = quantity == "s" ? 1.0 / 3.0 : 0.0;
             const double hi = quantity == "o_zz" || quantity == "s" ? 1.0 : colour_top(all_frames, quantity);
@@ -222,7 +238,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                     body += panel_reset();
                     body += "set size ratio -1\nset xrange [" + number_text(-1e3 * R) + ":" + number_text(1e3 * R) + "]\n";
                     body += "set yrange [0:" + number_text(1e3 * z_top) + "]\nset cbrange [" + number_text(lo) + ":" + number_text(hi) + "]\n";
-                    body += "set tics font \",6\" front\nset xtics " + number_text(x_step) + "\nset ytics 0, " + number_text(y_step) + ", " +
+                    body += "set tics font \",6\" front\n" + x_tics + "set ytics 0, " + number_text(y_step) + ", " +
                             // no value at the very top: it would touch the 0 of the panel above
                             number_text(1e3 * z_top - 0.3 * y_step) + "\n";
                     body += row == nrows - 1 ? layout.xlabel("{/:Italic r} (mm)") : "set format x ''\n";
@@ -232,8 +248,8 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                                 " at graph 0.5, graph 1 center offset 0, 0.7 font \",7\"\n";
                     if (col == ncols - 1)
                         body += "set label 6 " + gnuplot_quote(number_text(f) + " Hz") +
-                                " at graph 1, graph 0.5 center rotate by -90 offset 1.3, 0 font \",7\"\n";
-                    if (row == nrows - 1 && col == ncols - 1) {
+                                " at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font \",7\"\n";
+                    if (row * ncols + col == carrier) {
                         // One horizontal colour bar under the whole grid.
                         const double x0 = margins.left_cm / width, w = 1 - (margins.left_cm + margins.right_cm) / width;
                         body += "set colorbox horizontal user origin screen " + number_text(x0 + 0.15 * w) + ", screen " +
@@ -247,7 +263,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                     const auto at = std::find_if(file.frames.begin(), file.frames.end(),
                                                  [&](const CgFrame& fr) { return same_value(fr.time, times[col]); });
                     if (at == file.frames.end()) {
-                        body += "set label 2 'no frame at this t' at graph 0.5, graph 0.5 center font \",6\"\nplot NaN notitle\n";
+                        body += "set label 2 'no data' at graph 0.5, graph 0.5 center font \",6\"\nplot NaN notitle\n";
                         continue;
                     }
                     const CgFrame& frame = *at;
@@ -275,7 +291,12 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
             std::string caption =
                 "Azimuthally averaged coarse-grained field in the (r, z) plane, mirrored about the axis, true aspect "
                 "ratio; rows: rotation frequency of the bottom, columns: time since the discharge started, each the "
-                "average over ±" + number_text(options.half_width) + " s around it (lowest seed).";
+                "average over ±" + number_text(options.half_width) + " s around it (lowest seed). Tick values of r are "
+                "distances from the axis on either side. One colour scale for all panels, " + number_text(lo) + " to " +
+                number_text(hi) + (quantity == "s" ? " (1/3: isotropic)" : "") + ".";
+            if (some_missing)
+                caption += " 'no data': that run has no frame centred on this instant (it ended before, or its CG "
+                           "frames lie at other instants of its own discharge).";
             if (quantity == "speed")
                 caption += " White: streamlines of (v_r, v_z), RK4 on the grid from seeds at 3/4 of the column's height. "
                            "Colour scale capped at the 98th percentile of the material's speed (the jet below the "

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,9 +65,13 @@ std::vector<BottomAngle> measure_bottom_angles(const CampaignSummary& summary, i
 // (analysis/streamlines.hpp) in white.
 FieldFigureResult add_field_maps(const CampaignSummary& summary, FigurePlan& plan, const FieldMapOptions& options = {});
 
-// The picture of the silo: a vertical cut through the axis of one run's snapshot (the last one
-// still holding at least half the particles, so that the silo is not shown empty), particles
-// drawn as their silhouettes coloured by speed, walls and orifice outlined.
-void add_silo_picture(const CampaignSummary& summary, FigurePlan& plan);
+// The picture of the silo (paper Fig. 1): a vertical cut through the axis of one run's snapshot,
+// the spherocylinders drawn as their silhouettes (discs along the projected axis), coloured by
+// speed where the grains flow, else by the tilt of their axes; walls, the rotating bottom and
+// the orifice marked. The run: `run_file` if given, else the campaign's run closest to
+// L/d = 3.3 under rotation. The snapshot: the one nearest the first of `times` that the run
+// holds, else the last that still holds half of the particles (a discharge ends empty).
+void add_silo_picture(const CampaignSummary& summary, FigurePlan& plan,
+                      const std::optional<std::filesystem::path>& run_file = {}, const std::vector<double>& times = {});
 
 }  // namespace silo::reports

@@ -53,14 +53,43 @@ std::vector<const ExperimentPoint*> experiment_for(const CampaignSummary& s, con
     return out;
 }
 
-std::string shape_title(const ShapeInfo& shape) {
-    // The L/d unless the label already says it.
-    const std::string ratio = number_text(shape.aspect_ratio);
-    if (shape.is_sphere || shape.label.find(ratio) != std::string::npos) return shape.label;
-    return shape.label + " (L/d = " + ratio + ")";
-}
 
 }  // namespace
+
+std::string shape_notation(const CampaignSummary& s, const ShapeInfo& shape) {
+    std::string text = shape.is_sphere ? "spheres" : "L/d = " + number_text(shape.aspect_ratio);
+    // Two shapes of one L/d (rods of other diameters, say) keep their labels apart.
+    const auto same = std::count_if(s.data.shapes.begin(), s.data.shapes.end(), [&](const ShapeInfo& o) {
+        return o.is_sphere == shape.is_sphere && (shape.is_sphere || number_text(o.aspect_ratio) == number_text(shape.aspect_ratio));
+    });
+    return same > 1 ? text + " (" + shape.label + ")" : text;
+}
+
+std::string shape_notation(const CampaignSummary& s, const std::string& label) {
+    const ShapeInfo* shape = s.data.shape(label);
+    return shape ? shape_notation(s, *shape) : label;
+}
+
+std::string error_kind_text(const std::vector<SeedMean>& values) {
+    int single = 0, over_seeds = 0, none = 0;
+    std::set<int> seeds;
+    for (const SeedMean& m : values) {
+        if (!m.valid()) continue;
+        if (!m.error) ++none;
+        else if (m.single_run_error) ++single;
+        else ++over_seeds, seeds.insert(m.n);
+    }
+    std::string n_text;
+    for (int n : seeds) n_text += (n_text.empty() ? "" : ", ") + std::to_string(n);
+    std::vector<std::string> parts;
+    if (over_seeds) parts.push_back("standard error over n = " + n_text + " seeds");
+    if (single) parts.push_back(std::string(over_seeds ? "where one seed ran, " : "") +
+                                "the block error of that single run (its own window, not the seed-to-seed scatter)");
+    if (none) parts.push_back(std::string(over_seeds || single ? "none where " : "none: ") + "no error was computed (one seed)");
+    std::string out;
+    for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? "; " : "") + parts[i];
+    return out.empty() ? "none" : out;
+}
 
 std::string number_text(double value) {
     char b[32];
@@ -142,6 +171,17 @@ std::string PanelGrid::ylabel(const std::string& text) const {
 std::string PanelGrid::outer_labels(int panel, int panels, const std::string& x, const std::string& y) const {
     const bool nothing_below = panel + columns >= panels;
     return (nothing_below ? xlabel(x) : std::string()) + (panel % columns == 0 ? ylabel(y) : std::string());
+}
+
+std::string PanelGrid::inset(int panel, double x0, double x1, double y0, double y1) const {
+    const int row = panel / columns, col = panel % columns;
+    const double pw = panel_width_cm(), ph = panel_height_cm();
+    const double left = margins.left_cm + col * (pw + margins.x_spacing_cm);
+    const double bottom = height_cm - margins.top_cm - row * (ph + margins.y_spacing_cm) - ph;
+    char b[240];
+    std::snprintf(b, sizeof b, "set lmargin at screen %.4f\nset rmargin at screen %.4f\nset bmargin at screen %.4f\nset tmargin at screen %.4f\n",
+                  (left + x0 * pw) / width_cm, (left + x1 * pw) / width_cm, (bottom + y0 * ph) / height_cm, (bottom + y1 * ph) / height_cm);
+    return b;
 }
 
 double grid_height(int rows, double panel_height_cm, const PanelMargins& m) {
@@ -250,7 +290,7 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
                                                                (key_drawn ? "notitle" : title_of("D = " + number_text(D) + " mm"))));
         }
         if (clauses.empty()) {
-            body += panel_reset() + panel_label(k, shape_title(shape)) + plot_or_empty({}, "no finished runs");
+            body += panel_reset() + panel_label(k, shape_notation(s, shape)) + plot_or_empty({}, "no finished runs");
             continue;
         }
         bool first_experiment = true;
@@ -274,16 +314,21 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
                 if (!in_panel.count(D))
                     clauses.push_back("keyentry with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
                                       title_of("D = " + number_text(D) + " mm"));
-        body += panel_reset() + panel_label(k, shape_title(shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
+        body += panel_reset() + panel_label(k, shape_notation(s, shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
         body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, 0.08);
         body += key_drawn ? "unset key\n" : key;
         body += plot_or_empty(clauses, "no finished runs");
         key_drawn = true;
     }
     body += "unset multiplot\n";
+    std::vector<SeedMean> drawn;
+    for (const FlowPoint& p : s.points) drawn.push_back(p.q_kg_s);
+    std::string orifices;
+    for (double D : drawn_d) orifices += (orifices.empty() ? "" : ", ") + number_text(D);
     plan.add({name, title,
-              "Q (mean over seeds, error bars: standard error over seeds) against the bottom's rotation frequency f; "
-              "one panel per shape, one colour per orifice diameter D (key in the first panel). Open symbols: "
+              "Q (mean over seeds) against the bottom's rotation frequency f; one panel per shape (L/d), one colour per "
+              "orifice diameter D (" + orifices + " mm; key above). Error bars: " + error_kind_text(drawn) +
+              ". Each panel has its own Q range (a tick step of a few g/s is not a large change). Open symbols: "
               "experiment (--experiment).",
               kSingleColumnCm, height, data.str(), body});
 }
@@ -309,6 +354,7 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
         std::string title;
         bool dashed;
         int style;
+        std::size_t points;
     };
     std::vector<Series> series;
     Extent x, drop, rise;
@@ -322,7 +368,7 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
     for (const auto& [ratio, list] : by_relative) {
         const int block = data.begin("fixed D/d* = " + number_text(ratio) + ": L/d, Qmin/Q0, error, Qtop/Qmin, error");
         for (const RatioAtRelativeOrifice* r : list) add_row(r->aspect_ratio, r->drop, r->rise);
-        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++)});
+        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++), list.size()});
     }
     for (const auto& [D, list] : by_orifice) {
         const int block = data.begin("fixed D = " + number_text(D) + " mm: L/d, Qmin/Q0, error, Qtop/Qmin, error");
@@ -330,34 +376,49 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
             const ShapeInfo* shape = s.data.shape(c->shape);
             add_row(shape ? shape->aspect_ratio : 0.0, c->drop, c->rise);
         }
-        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++)});
+        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++), list.size()});
     }
     double f_top = 0;
     for (const DropRise& c : s.curves) f_top = std::max(f_top, c.f_top);
 
-    const PanelMargins margins{1.75, 2.6, 1.1, 0.45, 1.2, 0.85};  // the key sits right of the panels
+    PanelMargins margins{1.75, 0.3, 1.1, 0.45, 1.2, 0.85};
+    const std::string key = key_above(static_cast<int>(series.size()), kSingleColumnCm, margins.top_cm);
     const double height = grid_height(2, 3.2, margins);
     const PanelGrid grid{2, 1, kSingleColumnCm, height, margins};
     std::string body = grid.layout();
+    bool few_points = false;
     for (int panel = 0; panel < 2; ++panel) {
         std::vector<std::string> clauses;
-        for (const Series& ser : series)
-            clauses.push_back(index_clause(ser.block, panel == 0 ? "1:2:3" : "1:4:5",
-                                           "with yerrorlines ls " + std::to_string(ser.style) + (ser.dashed ? " dt 2 " : " ") +
-                                               (panel == 0 ? title_of(ser.title) : "notitle")));
+        for (const Series& ser : series) {
+            const std::string columns = panel == 0 ? "1:2:3" : "1:4:5", ls = std::to_string(ser.style);
+            // Solid error bars always; a line (dashed at fixed D) only through three or more
+            // points: two points joined would suggest a trend that two points cannot show.
+            if (ser.points >= 3)
+                clauses.push_back(index_clause(ser.block, panel == 0 ? "1:2" : "1:4",
+                                               "with lines ls " + ls + (ser.dashed ? " dt 2" : "") + " notitle"));
+            else few_points = true;
+            clauses.push_back(index_clause(ser.block, columns, "with yerrorbars ls " + ls + " " +
+                                                                   (panel == 0 ? title_of(ser.title) : "notitle")));
+        }
         body += panel_reset() + panel_label(panel, panel == 0 ? "drop" : "rise");
         if (panel == 1) body += grid.xlabel("{/:Italic L}/{/:Italic d}");
         body += grid.ylabel(panel == 0 ? "{/:Italic Q}_{min} / {/:Italic Q}_0"
                                        : "{/:Italic Q}_{" + number_text(f_top) + " Hz} / {/:Italic Q}_{min}");
         body += linear_axis('x', x, 0.08, 0.08, 4) + linear_axis('y', panel == 0 ? drop : rise, 0.1, 0.1, 4);
-        body += panel == 0 ? "set key at screen 0.99, screen 0.97 right top\n" : "unset key\n";
+        body += panel == 0 ? key : "unset key\n";
         body += plot_or_empty(clauses, "no data");
     }
     body += "unset multiplot\n";
-    plan.add({name, title,
-              "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q over f. Lines: "
-              "fixed D/d* (linearly interpolated in D/d* between the campaign's orifices); dashed: fixed D.",
-              kSingleColumnCm, height, data.str(), body});
+    std::vector<SeedMean> ratios;
+    for (const DropRise& c : s.curves) ratios.push_back(c.drop), ratios.push_back(c.rise);
+    std::string caption = "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q over "
+                          "f, f_top = " + number_text(f_top) + " Hz. Lines: fixed D/d* (linearly interpolated in D/d* "
+                          "between the campaign's orifices); dashed: fixed D. Error bars: propagated from Q's errors (" +
+                          error_kind_text(ratios) + ").";
+    if (by_relative.empty())
+        caption += " No fixed-D/d* series: it needs, for two shapes, orifices on both sides of a whole D/d*.";
+    if (few_points) caption += " A series of fewer than three L/d is drawn as points without a line.";
+    plan.add({name, title, caption, kSingleColumnCm, height, data.str(), body});
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -377,6 +438,13 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
         if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) x_all.add(p.point.orifice_mm), y_all.add(1e3 * p.q_kg_s.mean);
     for (const ExperimentPoint& e : s.experiment)
         if (e.q_g_s > 0) x_all.add(e.point.orifice_mm), y_all.add(e.q_g_s);
+    // A campaign of one orifice (or a narrow range) still gets a readable D axis, and the
+    // D^(5/2) line a visible length: at least a factor of two in D.
+    const bool one_orifice = x_all.hi < 1.05 * x_all.lo;
+    if (x_all.hi < 2 * x_all.lo) {
+        const double centre = std::sqrt(x_all.lo * x_all.hi), half = std::sqrt(2.0);
+        x_all.add(centre / half), x_all.add(centre * half);
+    }
 
     for (int semilog = 0; semilog < 2; ++semilog) {
         DataBlocks data;
@@ -409,8 +477,8 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                         log_sum += std::log(1e3 * p->q_kg_s.mean) - 2.5 * std::log(p->point.orifice_mm);
                         ++log_count;
                     }
-                    clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + ls + " " +
-                                                                       (key_drawn ? "notitle" : title_of(shape.label))));
+                    clauses.push_back(index_clause(block, "1:2:3", std::string(curve.size() >= 2 ? "with yerrorlines" : "with yerrorbars") +
+                                                                       " ls " + ls + " " + (key_drawn ? "notitle" : title_of(shape_notation(s, shape)))));
                 }
                 // The shape's fit: Beverloo for spheres (log-log), the exponential for rods (semilog).
                 if (const ShapeFits* fits = s.fit(shape.label, f)) {
@@ -438,7 +506,7 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                     const int block = data.begin(shape.label + ", experiment, f = " + number_text(f) + " Hz: D, Q, error");
                     for (const ExperimentPoint* e : measured) data.row({e->point.orifice_mm, e->q_g_s, e->error_g_s.value_or(0.0)});
                     clauses.push_back(index_clause(block, "1:2:3", "with yerrorbars ls " + ls + " pt 6 ps 0.6 " +
-                                                                       (key_drawn ? "notitle" : title_of(shape.label + " (exp.)"))));
+                                                                       (key_drawn ? "notitle" : title_of(shape_notation(s, shape) + " (exp.)"))));
                 }
             }
             if (!semilog && log_count > 0) {
@@ -458,15 +526,23 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
             if (!clauses.empty()) key_drawn = true;
         }
         body += "unset multiplot\n";
+        std::vector<SeedMean> drawn;
+        for (const FlowPoint& p : s.points) drawn.push_back(p.q_kg_s);
+        const std::string errors = " Error bars: " + error_kind_text(drawn) + ".";
+        const std::string single = one_orifice ? " The campaign ran one orifice (D = " + number_text(std::sqrt(x_all.lo * x_all.hi)) +
+                                                     " mm): no dependence on D can be read from it, and no fit is made."
+                                               : "";
         if (semilog)
             plan.add({exp_name, exp_title,
                       "Q against D on a logarithmic Q axis, one panel per f, one colour per shape. Dotted: the exponential "
-                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table). Open symbols: experiment.",
+                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table). Open symbols: experiment." +
+                          errors + single,
                       kSingleColumnCm, height, data.str(), body});
         else
             plan.add({log_name, log_title,
-                      "Q against D in log-log, one panel per f, one colour per shape. Dashed: D^(5/2) through the panel's "
-                      "points; dotted: the Beverloo fit of spheres. Open symbols: experiment.",
+                      "Q against D in log-log, one panel per f, one colour per shape. Dashed: the slope D^(5/2), through "
+                      "the geometric mean of the panel's points; dotted: the Beverloo fit of spheres. Open symbols: "
+                      "experiment." + errors + single,
                       kSingleColumnCm, height, data.str(), body});
     }
 }

@@ -39,6 +39,14 @@ void add_orifice_averages(const CampaignSummary& summary, FigurePlan& plan);
 // Fig. 10, one per D: a_eff/g against z/D, f = 0 (solid) against a rotating bottom (dashed).
 void add_acceleration_profiles(const CampaignSummary& summary, FigurePlan& plan);
 
+// A shape in the paper's notation: "spheres", "L/d = 3.3" (with the label when two shapes of
+// the campaign share it).
+std::string shape_notation(const CampaignSummary& s, const ShapeInfo& shape);
+std::string shape_notation(const CampaignSummary& s, const std::string& label);
+// What the error bars of these values are, for a caption: "standard error over n = 3 seeds",
+// "the block error of that single run ...", "none ..." (one kind or a list of them).
+std::string error_kind_text(const std::vector<SeedMean>& values);
+
 // Number text for labels and file names: "%.4g" ("60", "54.5", "0.16").
 std::string number_text(double value);
 // For file names: "54.5" -> "54p5".
@@ -48,7 +56,7 @@ std::string number_slug(double value);
 // labels and axis labels at 8 pt).
 struct PanelMargins {
     double left_cm = 1.75, right_cm = 0.25, bottom_cm = 1.1, top_cm = 0.45;
-    double x_spacing_cm = 1.6, y_spacing_cm = 0.85;  // tick labels below, the next panel's label above
+    double x_spacing_cm = 1.6, y_spacing_cm = 1.05;  // tick labels below, the next panel's label above
 };
 // A rows x columns grid of equal panels on a figure of the given size.
 struct PanelGrid {
@@ -65,6 +73,9 @@ struct PanelGrid {
     std::string ylabel(const std::string& text) const;
     // x label on the panels with none below them, y label on the left column.
     std::string outer_labels(int panel, int panels, const std::string& x, const std::string& y) const;
+    // Margins `at screen` that put the next plot inside panel `panel` (row by row), over the
+    // fractions [x0, x1] x [y0, y1] of its area: an inset. Drawn after the grid's panels.
+    std::string inset(int panel, double x0, double x1, double y0, double y1) const;
 };
 
 // Height of a grid of `rows` panels each panel_height_cm high, margins included.

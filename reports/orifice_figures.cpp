@@ -5,6 +5,7 @@
 #include <set>
 
 #include "reports/figures.hpp"
+#include "reports/nematic_baseline.hpp"
 #include "reports/text_escape.hpp"
 
 namespace silo::reports {
@@ -18,6 +19,36 @@ struct Quantity {
     const char* label;
 };
 
+// One curve of orifice averages: error bars where every point has an error, else a plain line
+// with points (a bar of zero length would claim an error that was never computed).
+struct OrificeCurve {
+    std::vector<std::pair<double, SeedMean>> points;
+    bool with_errors() const {
+        return !points.empty() && std::all_of(points.begin(), points.end(), [](const auto& p) { return p.second.error.has_value(); });
+    }
+};
+
+OrificeCurve orifice_curve(const CampaignSummary& s, const ShapeInfo& shape, double D, const std::string& key) {
+    OrificeCurve c;
+    for (const OrificePoint& p : s.orifice)
+        if (p.point.shape == shape.label && p.point.orifice_mm == D)
+            if (const auto it = p.quantities.find(key); it != p.quantities.end()) c.points.emplace_back(p.point.rotation_hz, it->second);
+    return c;
+}
+
+// The data block and plot clause of one curve.
+std::string orifice_clause(DataBlocks& data, Extent& y, const OrificeCurve& curve, const std::string& comment, int style,
+                           const std::string& title) {
+    const int block = data.begin(comment + ": f, mean, error");
+    for (const auto& [f, m] : curve.points) {
+        data.row({f, m.mean, error_or_zero(m, 1)});
+        y.add(m.mean, error_or_zero(m, 1));
+    }
+    const std::string ls = std::to_string(style);
+    return curve.with_errors() ? index_clause(block, "1:2:3", "with yerrorlines ls " + ls + " " + title)
+                               : index_clause(block, "1:2", "with linespoints ls " + ls + " " + title);
+}
+
 // One figure of orifice averages at one D: a panel per quantity, a curve per shape.
 void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool orientation,
                     const std::vector<const ShapeInfo*>& shapes) {
@@ -29,31 +60,38 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
     // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
     // Fig. 8's panel letters sit right of the panels, outside the data.
     PanelMargins margins = orientation ? PanelMargins{} : PanelMargins{1.75, 0.6, 1.1, 0.15, 1.2, 0.2};
-    const std::string key = key_above(static_cast<int>(shapes.size()), kSingleColumnCm, margins.top_cm);
+    const std::string key = key_above(static_cast<int>(shapes.size()) + (orientation ? 1 : 0), kSingleColumnCm, margins.top_cm);
     if (orientation) margins.top_cm += 0.1;  // the panel letters sit above the panels, under the key
     const double height = grid_height(rows, orientation ? 2.9 : 2.6, margins);
     const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
     DataBlocks data;
     std::string body = grid.layout();
+    std::vector<SeedMean> drawn;
     for (int q = 0; q < count; ++q) {
         std::vector<std::string> clauses;
         Extent y;
         for (const ShapeInfo* shape : shapes) {
             const std::size_t j = static_cast<std::size_t>(shape - s.data.shapes.data());
-            std::vector<std::pair<double, SeedMean>> curve;
-            for (const OrificePoint& p : s.orifice)
-                if (p.point.shape == shape->label && p.point.orifice_mm == D)
-                    if (const auto it = p.quantities.find(quantities[q].key); it != p.quantities.end())
-                        curve.emplace_back(p.point.rotation_hz, it->second);
-            if (curve.empty()) continue;
-            const int block = data.begin(shape->label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">: f, mean, error");
-            for (const auto& [f, m] : curve) {
-                data.row({f, m.mean, error_or_zero(m, 1)});
-                y.add(m.mean, error_or_zero(m, 1));
+            const OrificeCurve curve = orifice_curve(s, *shape, D, quantities[q].key);
+            if (curve.points.empty()) continue;
+            for (const auto& [f, m] : curve.points) drawn.push_back(m);
+            clauses.push_back(orifice_clause(data, y, curve, shape->label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">",
+                                             line_style(j), q == 0 ? title_of(shape_notation(s, *shape)) : "notitle"));
+            if (orientation && std::string(quantities[q].key) == "S") {
+                // What S reads for random axes at the grains' count in the region (its floor).
+                const OrificeCurve phi = orifice_curve(s, *shape, D, "phi");
+                if (!phi.points.empty()) {
+                    const int block = data.begin(shape->label + ", D = " + number_text(D) + " mm: f, S of random orientations at <phi>(f)");
+                    for (const auto& [f, m] : phi.points) {
+                        const double floor = random_orientation_order(m.mean, D, *shape);
+                        data.row({f, floor});
+                        y.add(floor);
+                    }
+                    clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) + " dt 3 lw 0.8 notitle"));
+                }
             }
-            clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + std::to_string(line_style(j)) + " " +
-                                                               (q == 0 ? title_of(shape->label) : "notitle")));
         }
+        if (orientation && q == 0) clauses.push_back("keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'");
         body += panel_reset() + grid.outer_labels(q, count, kFLabel, quantities[q].label);
         body += orientation ? panel_label(q, "")
                             : "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 1.02,0.9 left front\n";
@@ -63,50 +101,105 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         body += q == 0 ? key : "unset key\n";
         body += plot_or_empty(clauses, std::string("no <") + quantities[q].key + ">");
     }
+    if (orientation) {
+        // The paper's inset: <O_rr> in panel (a), beside the drop of <O_zz> it mirrors.
+        std::vector<std::string> clauses;
+        Extent y;
+        for (const ShapeInfo* shape : shapes) {
+            const OrificeCurve curve = orifice_curve(s, *shape, D, "O_rr");
+            if (!curve.points.empty())
+                clauses.push_back(orifice_clause(data, y, curve, shape->label + ", D = " + number_text(D) + " mm, <O_rr> (inset)",
+                                                 line_style(static_cast<std::size_t>(shape - s.data.shapes.data())), "notitle"));
+        }
+        if (!clauses.empty()) {
+            body += panel_reset() + grid.inset(0, 0.42, 0.96, 0.5, 0.94) + "unset key\nset tics font \",5\" scale 0.4\n";
+            body += "set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder\n";
+            body += "set label 2 '<{/:Italic O}_{rr}>' at graph 0.04, graph 0.85 left font \",6\"\n";
+            body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, 0.1, 2) + "set format x ''\n";
+            body += "plot " + [&] {
+                std::string joined;
+                for (std::size_t i = 0; i < clauses.size(); ++i) joined += (i ? ", " : "") + clauses[i];
+                return joined;
+            }() + "\nunset object 1\n";
+        }
+    }
     body += "unset multiplot\n";
-    const std::string d = number_text(D);
+    const std::string d = number_text(D), errors = " Error bars: " + error_kind_text(drawn) + ".";
+    const bool any_bare = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return !m.error; });
+    const std::string bare = any_bare ? " Curves without bars have no error: one seed, and a single run's orifice averages carry none." : "";
     if (!orientation)
         plan.add({"fig08_orifice_D" + number_slug(D), "Orifice averages against f at D = " + d + " mm (paper Fig. 8)",
                   "(a) <phi>, (b) <v_z> (negative: downwards), (c) the kinetic pressure <p_k> = -Tr<sigma_k> = "
                   "<sum m v'.v' phi> >= 0, read as a granular temperature as in the paper, phi-weighted over the "
-                  "cylinder of diameter D and height 1 cm on the orifice, mean over seeds with standard errors; one "
-                  "curve per shape.",
+                  "cylinder of diameter D and height 1 cm on the orifice, mean over seeds; one curve per shape." +
+                      errors + bare,
                   kSingleColumnCm, height, data.str(), body});
     else
         plan.add({"fig09_orientation_D" + number_slug(D), "Orientation of the rods at the orifice against f at D = " + d +
                                                               " mm (paper Fig. 9)",
-                  "(a) <O_zz>, (b) <O_rr>, (c) <O_tt>, (d) nematic order <S> of the rods at the orifice, mean over "
-                  "seeds; one curve per rod shape (spheres have no axis to order).",
+                  "(a) <O_zz> with <O_rr> in the inset, as in the paper, (b) <O_rr>, (c) <O_tt>, (d) nematic order <S> "
+                  "of the rods at the orifice, mean over seeds; one curve per rod shape (spheres have no axis to "
+                  "order). Dotted in (d): what S reads for randomly oriented grains at the region's grain count "
+                  "(phi of the orifice, kernel width d*/2): S's floor, well above the 1/3 of an infinite isotropic "
+                  "sample." + errors + bare,
                   kSingleColumnCm, height, data.str(), body});
 }
 
-void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supplement) {
-    const double target = supplement ? kFigureS4RotationHz : kFigure10RotationHz;
-    DataBlocks data;
+// The a_eff/g profiles of some shapes at one D as plot clauses (f = 0 solid, rotating dashed).
+struct AeffPlot {
     std::vector<std::string> clauses;
     Extent x, y;
     int entries = 0;
-    std::set<double> rotating_f;
+};
+
+void aeff_clauses(const CampaignSummary& s, DataBlocks& data, AeffPlot& plot, double D, double target, bool slowest,
+                  bool spheres) {
     for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
         const ShapeInfo& shape = s.data.shapes[j];
+        if (shape.is_sphere != spheres) continue;
         const AeffCurve* rest = resting_profile(s.aeff, shape.label, D);
-        const AeffCurve* rotating = rotating_profile(s.aeff, shape.label, D, target, !supplement);
-        if (rotating) rotating_f.insert(rotating->point.rotation_hz);
+        const AeffCurve* rotating = rotating_profile(s.aeff, shape.label, D, target, slowest);
         for (const AeffCurve* c : {rest, rotating}) {
             if (!c) continue;
             const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->point.rotation_hz) +
                                          " Hz: z/D, a_eff/g");
             for (std::size_t i = 0; i < c->z_over_d.size(); ++i) {
                 data.row({c->z_over_d[i], c->a_over_g[i]});
-                x.add(c->z_over_d[i]);
-                y.add(c->a_over_g[i]);
+                plot.x.add(c->z_over_d[i]);
+                plot.y.add(c->a_over_g[i]);
             }
-            ++entries;
-            clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) +
-                                                             (c == rotating ? " dt 2 " : " ") +
-                                                             title_of(shape.label + ", " + number_text(c->point.rotation_hz) + " Hz")));
+            ++plot.entries;
+            plot.clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) +
+                                                                  (c == rotating ? " dt 2 " : " ") +
+                                                                  title_of(shape_notation(s, shape) + ", " + number_text(c->point.rotation_hz) + " Hz")));
         }
     }
+}
+
+// The Δt of the profiles at D: the snapshot intervals of the runs that measured them.
+std::string aeff_interval_text(const CampaignSummary& s, double D) {
+    std::set<double> intervals;
+    bool unknown = false;
+    for (const RunData& run : s.data.runs)
+        if (!run.aeff.empty() && same_value(run.point.orifice_mm, D)) {
+            if (run.snapshot_interval_s) intervals.insert(*run.snapshot_interval_s);
+            else unknown = true;
+        }
+    std::string text;
+    for (double dt : intervals) text += (text.empty() ? "" : ", ") + (dt < 1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s");
+    if (text.empty()) return "the snapshot interval of the runs (not recorded in the tasks)";
+    return text + (unknown ? " (and unrecorded intervals)" : "") + " (the runs' snapshot interval; the paper's is 50 ms)";
+}
+
+void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supplement) {
+    const double target = supplement ? kFigureS4RotationHz : kFigure10RotationHz;
+    DataBlocks data;
+    AeffPlot rods, spheres;
+    aeff_clauses(s, data, rods, D, target, !supplement, false);
+    aeff_clauses(s, data, spheres, D, target, !supplement, true);
+    std::set<double> rotating_f;
+    for (const ShapeInfo& shape : s.data.shapes)
+        if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, target, !supplement)) rotating_f.insert(c->point.rotation_hz);
     // The supplement's figure only where it shows another rotation than Fig. 10.
     if (supplement) {
         std::set<double> fig10_f;
@@ -114,23 +207,52 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
             if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, kFigure10RotationHz, true)) fig10_f.insert(c->point.rotation_hz);
         if (rotating_f.empty() || rotating_f == fig10_f) return;
     }
+    // As the paper: the rods in the main panel, the spheres in an inset; a campaign of one kind
+    // draws it in the main panel.
+    const bool inset = !rods.clauses.empty() && !spheres.clauses.empty();
+    AeffPlot& main = rods.clauses.empty() ? spheres : rods;
     PanelMargins margins;
-    const std::string key = key_above(entries, kSingleColumnCm, margins.top_cm);
+    const std::string key = key_above(main.entries + (inset ? spheres.entries : 0), kSingleColumnCm, margins.top_cm);
     const PanelGrid grid{1, 1, kSingleColumnCm, 5.6 + margins.top_cm, margins};
     std::string body = grid.layout() + panel_reset();
     body += grid.xlabel("{/:Italic z}/{/:Italic D}") + grid.ylabel("{/:Italic a}_{eff} / {/:Italic g}");
-    body += linear_axis('x', x, 0.02, 0.02, 5) + linear_axis('y', y, 0.06, 0.06, 4) + key;
-    body += plot_or_empty(clauses, "no profiles") + "unset multiplot\n";
+    Extent x = main.x;
+    if (inset) x.add(spheres.x.lo), x.add(spheres.x.hi);
+    body += linear_axis('x', x, 0.02, 0.02, 5) + linear_axis('y', main.y, 0.06, 0.06, 4) + key;
+    std::vector<std::string> all = main.clauses;
+    if (inset)  // the key lists the inset's curves too
+        for (const std::string& c : spheres.clauses) {
+            const std::size_t at = c.find(" title ");
+            all.push_back("keyentry " + c.substr(c.find("with"), at - c.find("with")) + c.substr(at));
+        }
+    body += plot_or_empty(all, "no profiles");
+    if (inset) {
+        body += panel_reset() + grid.inset(0, 0.5, 0.97, 0.1, 0.55) + "unset key\nset tics font \",5\" scale 0.4\n";
+        body += "set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder\n";
+        body += "set label 2 'spheres' at graph 0.05, graph 0.15 left font \",6\"\n";
+        body += linear_axis('x', x, 0.02, 0.02, 3) + linear_axis('y', spheres.y, 0.1, 0.1, 2);
+        std::string joined;
+        for (std::size_t i = 0; i < spheres.clauses.size(); ++i) {
+            std::string c = spheres.clauses[i];
+            c = c.substr(0, c.find(" title ")) + " notitle";
+            joined += (i ? ", " : "") + c;
+        }
+        body += "plot " + joined + "\nunset object 1\n";
+    }
+    body += "unset multiplot\n";
     const std::string f_text = supplement ? "1.28 Hz where run, else the fastest rotation" : "0.32 Hz where run, else the slowest rotation";
+    const std::string how = "a_eff/g: the mean change of v_z between consecutive snapshots, Δt = " + aeff_interval_text(s, D) +
+                            ", of the particles in the central cylinder of diameter D/2, mean over seeds (no error is "
+                            "stored per run: no bars), against z/D";
+    const std::string layout = inset ? "; rods in the main panel, spheres in the inset (its own a_eff range)" : "";
     if (supplement)
         plan.add({"figS4_aeff_D" + number_slug(D), "Effective acceleration on the axis, fast rotation, D = " + number_text(D) +
                                                        " mm (supplement Fig. S4)",
-                  "As Fig. 10 with the rotating bottom at " + f_text + " (dashed); solid: static bottom.",
+                  "As Fig. 10 with the rotating bottom at " + f_text + " (dashed); solid: static bottom. " + how + layout + ".",
                   kSingleColumnCm, grid.height_cm, data.str(), body});
     else
         plan.add({"fig10_aeff_D" + number_slug(D), "Effective acceleration on the axis at D = " + number_text(D) + " mm (paper Fig. 10)",
-                  "a_eff/g (mean change of v_z over 50 ms of the particles in the central cylinder of diameter D/2, "
-                  "over seeds) against z/D; solid: static bottom, dashed: rotating (" + f_text + ").",
+                  how + "; solid: static bottom, dashed: rotating (" + f_text + ")" + layout + ".",
                   kSingleColumnCm, grid.height_cm, data.str(), body});
 }
 

@@ -69,7 +69,7 @@ std::string html_page(const CampaignSummary& s, const std::vector<Figure>& figur
       << "caption{text-align:left;font-weight:bold;padding:.3rem 0} .note{font-size:.85rem;color:#555;max-width:60rem}\n"
       << ".partial{background:#fff4d6;border:1px solid #e0b84b;padding:.6rem} .complete{background:#e6f4e6;"
       << "border:1px solid #7bb67b;padding:.6rem} .files a{margin-right:.6rem}\n"
-      << ".agrees{color:#17702a;font-weight:bold} .disagrees{color:#b3261e;font-weight:bold} .not-enough-data{color:#777}\n"
+      << ".agrees{color:#17702a;font-weight:bold} .disagrees{color:#b3261e;font-weight:bold} .not-enough-data{color:#777} .consistent{color:#4a6b8a}\n"
       << "</style>\n</head>\n<body>\n";
     h << "<h1>Campaign " << html_escape(name) << "</h1>\n";
     h << "<p>Generated " << html_escape(utc_now()) << " by silo " << html_escape(kSiloVersion) << " from <code>"
@@ -104,7 +104,7 @@ std::string html_page(const CampaignSummary& s, const std::vector<Figure>& figur
         std::string html = to_html(w.table);
         if (w.table.name == "claims") {
             // Colour the verdict cells.
-            for (const char* v : {"agrees", "disagrees", "not enough data"}) {
+            for (const char* v : {"agrees", "disagrees", "not enough data", "consistent"}) {
                 const std::string cell = std::string("<td>") + v + "</td>";
                 const std::string cls = std::string(v) == "not enough data" ? "not-enough-data" : v;
                 for (std::size_t p = html.find(cell); p != std::string::npos; p = html.find(cell, p + 1))
@@ -162,7 +162,7 @@ ReportOutcome write_report(const ReportOptions& options) {
     fs::create_directories(table_dir);
 
     FigurePlan plan;
-    add_silo_picture(s, plan);
+    add_silo_picture(s, plan, options.picture_run_file, options.fields.times);
     add_flow_rate_vs_frequency(s, plan);
     add_drop_and_rise(s, plan);
     add_flow_rate_vs_orifice(s, plan);

@@ -27,6 +27,9 @@ struct ReportOptions {
     GnuplotOptions gnuplot;
     SummaryOptions summary;
     FieldMapOptions fields;  // the colour maps: instants, window, groups drawn
+    // Fig. 1 from this run file instead of the campaign's (whose run files may not travel with
+    // the database); the caption names it.
+    std::optional<std::filesystem::path> picture_run_file;
 };
 
 struct ReportOutcome {

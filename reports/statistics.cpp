@@ -204,12 +204,19 @@ std::vector<OrificePoint> orifice_points(const CampaignData& data) {
     return out;
 }
 
+double aeff_area(const std::vector<double>& z, const std::vector<double>& a) {
+    double s = 0;
+    for (std::size_t i = 1; i < z.size() && i < a.size(); ++i) s += 0.5 * (std::abs(a[i]) + std::abs(a[i - 1])) * (z[i] - z[i - 1]);
+    return s;
+}
+
 std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
     struct Bin {
         double weighted = 0.0, weight = 0.0, plain = 0.0;
         int entries = 0;
     };
     std::map<CampaignPoint, std::pair<int, std::map<double, Bin>>> sums;
+    std::map<CampaignPoint, std::vector<double>> areas;
     std::vector<CampaignPoint> order;  // of the runs
     for (const RunData& run : data.runs) {
         if (run.aeff.empty()) continue;
@@ -217,6 +224,9 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
         if (!sums.count(key)) order.push_back(key);
         auto& [seeds, bins] = sums[key];
         ++seeds;
+        std::vector<double> z, a;
+        for (const db::AeffPoint& p : run.aeff) z.push_back(p.z_over_d), a.push_back(p.a_eff_over_g);
+        areas[key].push_back(aeff_area(z, a));
         for (const db::AeffPoint& p : run.aeff) {
             Bin& b = bins[normalized_parameter(p.z_over_d)];
             b.weighted += p.a_eff_over_g * static_cast<double>(p.count);
@@ -235,6 +245,7 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
             // Weighted by samples; a profile that recorded no counts gets the plain mean.
             c.a_over_g.push_back(b.weight > 0 ? b.weighted / b.weight : b.plain / b.entries);
         }
+        c.area = mean_over_seeds(areas[key], {});
         out.push_back(std::move(c));
     }
     return out;

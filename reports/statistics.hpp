@@ -92,7 +92,13 @@ struct AeffCurve {
     CampaignPoint point;
     int seeds = 0;
     std::vector<double> z_over_d, a_over_g;
+    // The area under |a_eff/g| over z/D (trapezoids over each run's bins), over seeds: the
+    // claims compare areas with the seed-to-seed error (one seed: no error, none is stored).
+    SeedMean area;
 };
+
+// The area under |a_eff/g| over z/D of one profile (trapezoids between its bins).
+double aeff_area(const std::vector<double>& z_over_d, const std::vector<double>& a_over_g);
 std::vector<AeffCurve> aeff_curves(const CampaignData& data);
 
 // The paper's rotations for the a_eff profiles: Fig. 10 at 0.32 Hz, Fig. S4 at 1.28 Hz.

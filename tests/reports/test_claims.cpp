@@ -8,6 +8,7 @@
 #include <string>
 
 #include "reports/claims.hpp"
+#include "reports/nematic_baseline.hpp"
 
 namespace silo::reports {
 namespace {
@@ -27,53 +28,59 @@ CampaignPoint at(const std::string& shape, double D, double f) {
     return {shape, aspect_ratio, D, f, 0};
 }
 
-SeedMean value(double v) {
+// One seed's value with its error (NaN: none, as a single run's orifice averages).
+SeedMean value(double v, double error = NAN) {
     SeedMean m;
     m.n = 1;
     m.mean = v;
+    if (std::isfinite(error)) m.error = error, m.single_run_error = true;
     return m;
 }
 
-// Q (g/s) at (shape, D, f), one finished seed, continuous unless said otherwise.
-void point(CampaignSummary& s, const std::string& shape, double D, double f, double q_g_s, bool continuous = true) {
+// Q (g/s) at (shape, D, f), one finished seed with a relative error, continuous unless said otherwise.
+SeedMean point(CampaignSummary& s, const std::string& shape, double D, double f, double q_g_s, bool continuous = true,
+               double relative_error = 0.01) {
     FlowPoint p;
     p.point = at(shape, D, f);
     p.planned = p.finished = 1;
     p.continuous = continuous;
-    p.q_kg_s = value(1e-3 * q_g_s);
+    p.q_kg_s = value(1e-3 * q_g_s, 1e-3 * q_g_s * relative_error);
     s.points.push_back(p);
+    return p.q_kg_s;
 }
 
-// A Q(f) curve from its points (all at one (shape, D), f ascending from 0), as drop_and_rise makes it.
+// A Q(f) curve from its points (all at one (shape, D), f ascending from 0), as drop_and_rise
+// makes it; the ratios' errors from the points' by first-order propagation (statistics.hpp).
 void curve(CampaignSummary& s, const std::string& shape, double D, std::initializer_list<std::pair<double, double>> f_q,
-           bool continuous = true) {
+           bool continuous = true, double relative_error = 0.01) {
     DropRise d;
     d.shape = shape, d.orifice_mm = D;
-    double q_min = INFINITY;
     for (const auto& [f, q] : f_q) {
-        point(s, shape, D, f, q, continuous);
-        if (f == 0) d.q0 = value(q);
-        if (q < q_min) q_min = q, d.f_min = f;
-        d.f_top = f, d.q_top = value(q);
+        const SeedMean m = point(s, shape, D, f, q, continuous, relative_error);
+        if (f == 0) d.q0 = m;
+        if (!d.q_min.valid() || m.mean < d.q_min.mean) d.q_min = m, d.f_min = f;
+        d.f_top = f, d.q_top = m;
     }
-    d.q_min = value(q_min);
-    d.drop = value(q_min / d.q0.mean);
-    d.rise = value(d.q_top.mean / q_min);
+    d.drop = ratio(d.q_min, d.q0);
+    d.rise = ratio(d.q_top, d.q_min);
     s.curves.push_back(d);
 }
 
-void orifice(CampaignSummary& s, const std::string& shape, double D, double f, std::map<std::string, double> q) {
+// Orifice averages of one run, each with the same error (NaN: none).
+void orifice(CampaignSummary& s, const std::string& shape, double D, double f, std::map<std::string, double> q, double error = 0.005) {
     OrificePoint p;
     p.point = at(shape, D, f);
-    for (const auto& [k, v] : q) p.quantities[k] = value(v);
+    for (const auto& [k, v] : q) p.quantities[k] = value(v, error);
     s.orifice.push_back(p);
 }
 
-void aeff(CampaignSummary& s, const std::string& shape, double D, double f, std::vector<double> a) {
+// A profile with its area's error over seeds (NaN: one seed, none).
+void aeff(CampaignSummary& s, const std::string& shape, double D, double f, std::vector<double> a, double area_error = 0.01) {
     AeffCurve c;
     c.point = at(shape, D, f), c.seeds = 1;
     for (std::size_t i = 0; i < a.size(); ++i) c.z_over_d.push_back(0.5 * i);
     c.a_over_g = std::move(a);
+    c.area = value(aeff_area(c.z_over_d, c.a_over_g), area_error);
     s.aeff.push_back(c);
 }
 
@@ -121,15 +128,165 @@ TEST(Claims, KappaOfTheExperimentIsJudgedOnTheMeasuredPoints) {
     }
 }
 
+// Q with 1 % errors: 50 -> 25 g/s is a drop of 50 ± 0.7 %, 40 -> 39.6 one of 1 ± 1.4 % (unresolved).
 TEST(Claims, RotationLowersQForEveryRodCurve) {
     CampaignSummary s = campaign();
     curve(s, "sphere", 40, {{0, 100}, {0.32, 105}});  // spheres are not asked
     EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::not_enough_data);
     curve(s, "rod3.3", 30, {{0, 50}, {0.32, 25}, {1.28, 30}});
-    curve(s, "rod4", 30, {{0, 40}, {0.32, 39}, {1.28, 45}});
-    EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::agrees);
-    curve(s, "rod4", 36, {{0, 60}, {0.32, 61}, {1.28, 70}});  // one curve that never drops
-    EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::disagrees);
+    curve(s, "rod4", 30, {{0, 40}, {0.32, 39.6}, {1.28, 45}});
+    // One resolved drop of the paper's 12 curves: consistent so far, not yet agreeing.
+    EXPECT_EQ(judge(s, "rods_rotation_lowers_q_every_case"), Verdict::consistent);
+    CampaignSummary all = campaign();
+    for (int k = 0; k < 12; ++k) curve(all, k % 2 ? "rod4" : "rod3.3", 30 + 2 * k, {{0, 50}, {0.32, 25}, {1.28, 30}});
+    EXPECT_EQ(judge(all, "rods_rotation_lowers_q_every_case"), Verdict::agrees);
+    curve(all, "rod4", 36, {{0, 60}, {0.32, 61}, {1.28, 70}});  // one curve that never drops
+    EXPECT_EQ(judge(all, "rods_rotation_lowers_q_every_case"), Verdict::disagrees);
+}
+
+// The largest drop is a maximum over the paper's 12 rod curves (1 - Q_min/Q(0) with 1 % Q errors).
+TEST(Claims, LargestDropIsAMaximumOverThePapersCases) {
+    CampaignSummary s = campaign();
+    EXPECT_EQ(judge(s, "rods_drop_up_to_70"), Verdict::not_enough_data);
+    curve(s, "rod3.3", 60, {{0, 100}, {0.16, 33}, {1.28, 50}});  // 67 ± 0.5 %: within 5 points + 2 σ of 70 %
+    EXPECT_EQ(judge(s, "rods_drop_up_to_70"), Verdict::consistent);
+    CampaignSummary small = campaign();
+    curve(small, "rod3.3", 60, {{0, 100}, {0.16, 90}, {1.28, 95}});  // 10 %: the maximum may lie in another curve
+    EXPECT_EQ(judge(small, "rods_drop_up_to_70"), Verdict::consistent);
+    CampaignSummary deep = campaign();
+    curve(deep, "rod3.3", 60, {{0, 100}, {0.16, 10}, {1.28, 20}});  // 90 %: beyond "up to 70 %"
+    EXPECT_EQ(judge(deep, "rods_drop_up_to_70"), Verdict::disagrees);
+    CampaignSummary bare = campaign();
+    curve(bare, "rod3.3", 60, {{0, 100}, {0.16, 33}, {1.28, 50}}, true, NAN);  // no errors: nothing resolved
+    EXPECT_EQ(judge(bare, "rods_drop_up_to_70"), Verdict::not_enough_data);
+    for (double lowest : {31.0, 60.0}) {  // all 12 curves: the largest drop 69 % agrees, 40 % does not
+        CampaignSummary all = campaign();
+        for (int k = 0; k < 12; ++k) curve(all, "rod3.3", 30 + 2 * k, {{0, 100}, {0.16, k == 0 ? lowest : 80.0}, {1.28, 90}});
+        EXPECT_EQ(judge(all, "rods_drop_up_to_70"), lowest < 50 ? Verdict::agrees : Verdict::disagrees) << lowest;
+    }
+}
+
+// Spheres at D >= 48 mm: dip and rise of about 5 % each. Q errors 0.5 %: 100 -> 95 -> 100 is a
+// dip of 5.0 ± 0.7 % and a rise of 5.3 ± 0.7 %.
+TEST(Claims, SpheresWeakDipAndRiseNeedBothResolved) {
+    const auto verdict = [](std::initializer_list<std::pair<double, double>> f_q, double error) {
+        CampaignSummary s = campaign();
+        curve(s, "sphere", 60, f_q, true, error);
+        return judge(s, "spheres_weak_dependence_large_orifices");
+    };
+    EXPECT_EQ(verdict({{0, 100}, {0.32, 95}, {1.28, 100}}, 0.005), Verdict::agrees);
+    EXPECT_EQ(verdict({{0, 100}, {0.32, 100}, {1.28, 100.2}}, 0.005), Verdict::disagrees);  // flat: 5 % would show
+    EXPECT_EQ(verdict({{0, 100}, {0.32, 80}, {1.28, 84}}, 0.005), Verdict::disagrees);      // a 20 % dip is not weak
+    // The slice's spheres: 240.7 ± 3.1 -> 235.0 ± 3.3 g/s, a dip of 2.4 ± 1.8 %: 1.3 σ, unresolved,
+    // and 5 % lies within 2 σ of it: neither way.
+    EXPECT_EQ(verdict({{0, 240.7}, {0.16, 237.3}, {0.32, 235.0}, {1.28, 256.1}}, 0.0132), Verdict::not_enough_data);
+    EXPECT_EQ(judge(campaign(), "spheres_weak_dependence_large_orifices"), Verdict::not_enough_data);
+}
+
+// Spheres at D < 48 mm: "slight" is at most twice the paper's 5 % for spheres, and resolved.
+TEST(Claims, SpheresSlightRiseAtSmallOrifices) {
+    const auto verdict = [](double top, double error) {
+        CampaignSummary s = campaign();
+        curve(s, "sphere", 40, {{0, 100}, {0.32, 100}, {1.28, top}}, true, error);
+        return judge(s, "spheres_rise_small_orifices");
+    };
+    EXPECT_EQ(verdict(105, 0.005), Verdict::agrees);
+    EXPECT_EQ(verdict(130, 0.005), Verdict::disagrees);    // 30 %: not slight
+    EXPECT_EQ(verdict(100.1, 0.005), Verdict::disagrees);  // flat where 5 % would show
+    EXPECT_EQ(verdict(104, 0.05), Verdict::not_enough_data);  // 4 ± 7 %: neither
+}
+
+TEST(Claims, RodsModestRiseIsResolvedAndPartial) {
+    const auto verdict = [](double top, double error) {
+        CampaignSummary s = campaign();
+        curve(s, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, top}}, true, error);
+        return judge(s, "rods_rise_after_minimum");
+    };
+    EXPECT_EQ(verdict(45, 0.01), Verdict::agrees);           // rise 50 %, Q(f_top) = 0.45 Q(0)
+    EXPECT_EQ(verdict(110, 0.01), Verdict::disagrees);       // a full recovery, not a modest rise
+    EXPECT_EQ(verdict(31, 0.05), Verdict::not_enough_data);  // 3 ± 7 %
+    EXPECT_EQ(verdict(29, 0.01), Verdict::disagrees);        // the minimum at f_top: no rise
+}
+
+TEST(Claims, MinimumLocationNeedsItsNeighboursBeyondTheErrors) {
+    const auto verdict = [](double at_016, double at_128, double error) {
+        CampaignSummary s = campaign();
+        curve(s, "rod3.3", 60, {{0, 100}, {0.16, at_016}, {1.28, at_128}}, true, error);
+        return judge(s, "rods_minimum_at_016_032");
+    };
+    EXPECT_EQ(verdict(30, 45, 0.01), Verdict::agrees);
+    EXPECT_EQ(verdict(45, 30, 0.01), Verdict::disagrees);
+    EXPECT_EQ(verdict(50, 51, 0.02), Verdict::not_enough_data);  // 1 g/s apart with 1 g/s errors
+}
+
+TEST(Claims, TrendsOverAspectRatioAndOrificeNeedTwoCasesBeyondTheErrors) {
+    const auto summary = [](double drop_short, double drop_long, double error) {
+        CampaignSummary s = campaign();
+        curve(s, "rod3.3", 60, {{0, 100}, {0.16, 100 * drop_short}, {1.28, 100}}, true, error);
+        curve(s, "rod4", 60, {{0, 100}, {0.16, 100 * drop_long}, {1.28, 100}}, true, error);
+        return s;
+    };
+    // Q_min/Q(0) 0.5 (L/d = 3.3) against 0.3 (L/d = 4): the longer rod drops more; its rise
+    // (1/0.3) is larger too.
+    EXPECT_EQ(judge(summary(0.5, 0.3, 0.01), "rods_drop_largest_for_longest"), Verdict::agrees);
+    EXPECT_EQ(judge(summary(0.5, 0.3, 0.01), "rods_rise_larger_for_longer"), Verdict::agrees);
+    EXPECT_EQ(judge(summary(0.3, 0.5, 0.01), "rods_drop_largest_for_longest"), Verdict::disagrees);
+    EXPECT_EQ(judge(summary(0.3, 0.5, 0.01), "rods_rise_larger_for_longer"), Verdict::disagrees);
+    EXPECT_EQ(judge(summary(0.50, 0.49, 0.02), "rods_drop_largest_for_longest"), Verdict::not_enough_data);
+    CampaignSummary one = campaign();
+    curve(one, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, 60}});
+    EXPECT_EQ(judge(one, "rods_drop_largest_for_longest"), Verdict::not_enough_data);  // one rod shape
+    for (bool smaller_rises_more : {true, false}) {
+        CampaignSummary s = campaign();
+        curve(s, "rod3.3", 30, {{0, 100}, {0.16, 30}, {1.28, smaller_rises_more ? 60.0 : 40.0}});
+        curve(s, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, smaller_rises_more ? 40.0 : 60.0}});
+        EXPECT_EQ(judge(s, "rods_rise_larger_for_smaller_orifices"), smaller_rises_more ? Verdict::agrees : Verdict::disagrees);
+    }
+    EXPECT_EQ(judge(one, "rods_rise_larger_for_smaller_orifices"), Verdict::not_enough_data);
+}
+
+// Orifice averages: a change counts beyond 2 σ; one run's averages carry no error.
+TEST(Claims, OrificeShiftsNeedErrors) {
+    for (double error : {0.005, 0.08, double(NAN)}) {
+        CampaignSummary s = campaign();
+        orifice(s, "rod3.3", 60, 0, {{"v_z", -0.40}, {"O_zz", 0.60}, {"O_rr", 0.20}}, error);
+        orifice(s, "rod3.3", 60, 0.32, {{"v_z", -0.20}, {"O_zz", 0.35}, {"O_rr", 0.45}}, error);
+        // 0.005: every change far beyond 2 σ; 0.08: |v_z| changes by 0.2 < 2 x 0.11; none: nothing.
+        const Verdict expected = error == 0.005 ? Verdict::agrees : Verdict::not_enough_data;
+        EXPECT_EQ(judge(s, "orifice_vz_drops"), expected) << error;
+        EXPECT_EQ(judge(s, "orifice_ozz_drops"), error == 0.08 ? Verdict::agrees : expected) << error;
+        EXPECT_EQ(judge(s, "orifice_orr_rises"), error == 0.08 ? Verdict::agrees : expected) << error;
+    }
+}
+
+TEST(Claims, ExperimentSpreadOfTheRotatingRateIsJudgedWithItsError) {
+    // The slice's rods: 69.65 ± 7.25, 90.43 ± 5.83, 104.31 ± 5.19 g/s: spread 50 ± 17 %, less
+    // than 2 σ above 25 %: one point decides neither way.
+    CampaignSummary s = campaign();
+    point(s, "rod3.3", 60, 0, 212.0, true, 11.13 / 212.0);
+    point(s, "rod3.3", 60, 0.16, 69.65, true, 7.25 / 69.65);
+    point(s, "rod3.3", 60, 0.32, 90.43, true, 5.83 / 90.43);
+    point(s, "rod3.3", 60, 1.28, 104.31, true, 5.19 / 104.31);
+    DropRise d;
+    d.shape = "rod3.3", d.orifice_mm = 60;
+    s.curves.push_back(d);
+    EXPECT_EQ(judge(s, "exp_rate_hardly_depends_on_rotation"), Verdict::not_enough_data);
+    EXPECT_EQ(judge(s, "exp_rotation_lowers_rod_flow_by_half"), Verdict::agrees);  // 58 ± 3 % > 50 %
+}
+
+// S of random axes: one grain reads 1, two read (1 + <|cos|>)/2 = 3/4 exactly (<|cos|> = 1/2
+// for isotropic axes), many tend to 1/3 as 1/sqrt(n).
+TEST(NematicBaseline, RandomOrientationsReadTheTextbookValues) {
+    EXPECT_NEAR(random_orientation_order(1), 1.0, 1e-12);
+    EXPECT_NEAR(random_orientation_order(2, 4000), 0.75, 0.01);
+    EXPECT_NEAR(random_orientation_order(3000, 40), 1.0 / 3.0, 0.02);
+    EXPECT_GT(random_orientation_order(3000, 40), 1.0 / 3.0);
+    // At the orifice (D = 60 mm, d* = 9.9 mm): well above 1/3, lower at the denser packing.
+    ShapeInfo rod{"rod3.3", 3.3, false, 6.06, 20.0, 9.9};
+    const double loose = random_orientation_order(0.32, 60, rod), dense = random_orientation_order(0.40, 60, rod);
+    EXPECT_GT(loose, dense);
+    EXPECT_GT(dense, 0.36);
+    EXPECT_LT(loose, 0.5);
 }
 
 TEST(Claims, NematicOrderDropsThenRises) {
@@ -139,6 +296,12 @@ TEST(Claims, NematicOrderDropsThenRises) {
     EXPECT_EQ(judge(s, "orifice_s_drops_then_rises"), Verdict::not_enough_data);  // two f only
     orifice(s, "rod3.3", 60, 1.28, {{"S", 0.55}});
     EXPECT_EQ(judge(s, "orifice_s_drops_then_rises"), Verdict::agrees);
+    CampaignSummary bare = campaign();  // one run's averages: no error, nothing resolved
+    for (auto [f, S] : {std::pair{0.0, 0.60}, {0.32, 0.50}, {1.28, 0.55}}) orifice(bare, "rod3.3", 60, f, {{"S", S}}, NAN);
+    EXPECT_EQ(judge(bare, "orifice_s_drops_then_rises"), Verdict::not_enough_data);
+    CampaignSummary late = campaign();  // the smallest rotating S at the fastest rotation
+    for (auto [f, S] : {std::pair{0.0, 0.60}, {0.32, 0.55}, {1.28, 0.50}}) orifice(late, "rod3.3", 60, f, {{"S", S}});
+    EXPECT_EQ(judge(late, "orifice_s_drops_then_rises"), Verdict::disagrees);
     CampaignSummary rising = campaign();
     for (auto [f, S] : {std::pair{0.0, 0.60}, {0.32, 0.65}, {1.28, 0.70}}) orifice(rising, "rod3.3", 60, f, {{"S", S}});
     EXPECT_EQ(judge(rising, "orifice_s_drops_then_rises"), Verdict::disagrees);
@@ -257,8 +420,7 @@ TEST(FieldMeasurements, TopSurfaceFindsTheCentralDepression) {
 // The older rules, each shown to disagree on data built against it.
 TEST(Claims, OlderRulesDisagreeOnCounterexamples) {
     CampaignSummary s = campaign();
-    curve(s, "rod3.3", 60, {{0, 100}, {0.32, 90}, {1.28, 95}});  // a drop of 10 %, not ~70 %
-    EXPECT_EQ(judge(s, "rods_drop_up_to_70"), Verdict::disagrees);
+    curve(s, "rod3.3", 60, {{0, 100}, {0.32, 90}, {1.28, 95}});
     EXPECT_EQ(judge(s, "rods_minimum_at_016_032"), Verdict::agrees);
     CampaignSummary late = campaign();
     curve(late, "rod3.3", 60, {{0, 100}, {0.32, 90}, {1.28, 80}});  // minimum at the fastest f
@@ -276,6 +438,14 @@ TEST(Claims, OlderRulesDisagreeOnCounterexamples) {
     aeff(a, "rod3.3", 60, 0, {-1, -0.2, 0});
     aeff(a, "rod3.3", 60, 0.32, {-1, -0.5, -0.1});  // the region grows
     EXPECT_EQ(judge(a, "acceleration_region_shrinks"), Verdict::disagrees);
+    CampaignSummary one_seed = campaign();  // the areas of one seed carry no error
+    aeff(one_seed, "rod3.3", 60, 0, {-1, -0.5, -0.1}, NAN);
+    aeff(one_seed, "rod3.3", 60, 0.32, {-1, -0.2, 0}, NAN);
+    EXPECT_EQ(judge(one_seed, "acceleration_region_shrinks"), Verdict::not_enough_data);
+    CampaignSummary shrinks = campaign();
+    aeff(shrinks, "rod3.3", 60, 0, {-1, -0.5, -0.1});
+    aeff(shrinks, "rod3.3", 60, 0.32, {-1, -0.2, 0});  // 0.525 -> 0.35 ± 0.01
+    EXPECT_EQ(judge(shrinks, "acceleration_region_shrinks"), Verdict::agrees);
 
     FieldFigureResult fields;
     fields.mass_flow = {{at("rod3.3", 54, 0), 0.8}, {at("rod3.3", 54, 1.28), 0.3}};

@@ -37,6 +37,12 @@ const std::string kOddName = "<rods & \"L/d=3.3\">";
 
 using silo::test::TempDir;
 
+std::size_t count_of(const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    return n;
+}
+
 std::string read(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
     std::ostringstream s;
@@ -143,7 +149,8 @@ TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
         const std::string svg = read(base.string() + ".svg");
         EXPECT_EQ(svg.find(kOddName), std::string::npos) << name << " holds the raw name";
     }
-    EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.svg").find("&lt;rods &amp;"), std::string::npos);
+    // Panels in the paper's notation, not the campaign's label.
+    EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.svg").find("L/d = 3.3"), std::string::npos);
 
     // Tables: rows as the campaign defines them.
     const std::size_t points = spec.shapes.size() * spec.orifices_mm.size() * spec.frequencies_hz.size();
@@ -229,13 +236,17 @@ TEST(Report, FieldMapsAtTheInstantsAskedFor) {
     EXPECT_NE(dat.find("f = 0 Hz, t = 1 s (CG file)"), std::string::npos);
     EXPECT_NE(dat.find("f = 1.28 Hz, t = 2 s (run file)"), std::string::npos);
     EXPECT_EQ(dat.find("f = 0 Hz, t = 2 s"), std::string::npos);
-    EXPECT_NE(gp.find("'no frame at this t'"), std::string::npos);
+    EXPECT_NE(gp.find("'no data'"), std::string::npos);
+    // One colour bar, on a panel that has an image (the f = 0 row has no frame at t = 2 s).
+    EXPECT_EQ(count_of(gp, "set colorbox horizontal user"), 1u);
     // Streamlines of the CG frames: the synthetic flow goes down everywhere under rotation.
     EXPECT_NE(dat.find("streamlines of (v_r, v_z)"), std::string::npos);
     EXPECT_NE(gp.find("with lines lc rgb '#ffffff'"), std::string::npos);
     // Colour bar labelled with its unit; tick values in mm on the mirrored r axis.
     EXPECT_NE(gp.find("set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})'"), std::string::npos);
-    EXPECT_NE(gp.find("set xtics 50"), std::string::npos);
+    EXPECT_NE(gp.find("set xtics (\"50\" -50, \"0\" 0, \"50\" 50)"), std::string::npos);  // |r| on both sides
+    // Rods only: spheres have no orientation maps (the synthetic CG files are of the rods here).
+    EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "figS_nematic_s0_D60.png"));
 }
 
 TEST(Report, CampaignWithNothingFinishedGivesAPartialReport) {
