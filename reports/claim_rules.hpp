@@ -145,8 +145,8 @@ struct Tally {
         list_item(cases, item + (o == Outcome::unresolved ? " [unresolved]" : ""));
     }
     std::string counts() const {
-        return std::to_string(total()) + " cases: " + std::to_string(agree) + " agree, " + std::to_string(disagree) +
-               " disagree, " + std::to_string(unresolved) + " unresolved";
+        return std::to_string(total()) + (total() == 1 ? " case: " : " cases: ") + std::to_string(agree) + " agree, " +
+               std::to_string(disagree) + " disagree, " + std::to_string(unresolved) + " unresolved";
     }
     // A majority over the cases; below `needed` cases, not enough data.
     Judgement majority_of(Judgement j, const std::string& no_case, int needed = 1) const {

@@ -202,19 +202,30 @@ double correlation(const std::vector<double>& a, const std::vector<double>& b) {
 
 Judgement orifice_pk_follows_q(const Context& c) {
     Judgement j;
-    j.rule = "<p_k> = -Tr<sigma_k> >= 0; agrees if, for more than half of the rod (shape, D) with <p_k> and Q at three "
-             "or more common f, the correlation of <p_k>(f) with Q(f) over those f is positive";
-    Vote vote;
+    j.rule = "<p_k> = -Tr<sigma_k> >= 0; rod (shape, D) with <p_k> and Q at three or more common f: the correlation of "
+             "<p_k>(f) with Q(f) over those f; it counts only where every <p_k> has an error (two seeds: one run's "
+             "orifice averages carry none) and <p_k> varies by more than 2 σ over f; agrees if positive, majority";
+    Tally tally;
     for (const auto& [shape, D] : rod_orifice_groups(c)) {
         std::vector<double> pk, q;
+        bool errors = true;
+        Measured low{INFINITY, NAN}, high{-INFINITY, NAN};
         for (double f : orifice_frequencies(c, shape, D, "p_k"))
-            if (const FlowPoint* p = c.s.point(shape, D, f); p && p->q_kg_s.valid())
-                pk.push_back(orifice_value(c, shape, D, f, "p_k")->mean), q.push_back(p->q_kg_s.mean);
+            if (const FlowPoint* p = c.s.point(shape, D, f); p && p->q_kg_s.valid()) {
+                const Measured m = measured(*orifice_value(c, shape, D, f, "p_k"));
+                pk.push_back(m.value), q.push_back(p->q_kg_s.mean);
+                errors = errors && m.has_error();
+                if (m.value < low.value) low = m;
+                if (m.value > high.value) high = m;
+            }
         if (pk.size() < 3) continue;
         const double r = correlation(pk, q);
-        vote.add(r > 0, shape + ", D = " + g4(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f)");
+        const bool varies = errors && side(difference(high, low), 0.0) == Side::above;
+        tally.add(!varies ? Outcome::unresolved : r > 0 ? Outcome::agrees : Outcome::disagrees,
+                  shape + ", D = " + g4(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f" +
+                      (errors ? "" : ", no error") + ")");
     }
-    return vote.judge(j, "no rod (shape, D) with <p_k> and Q at three frequencies");
+    return tally.majority_of(j, "no rod (shape, D) with <p_k> and Q at three frequencies");
 }
 
 Judgement orifice_ott_low_and_growing(const Context& c) {

@@ -202,7 +202,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         const int nrows = static_cast<int>(rows.size()), ncols = static_cast<int>(times.size());
         // Room: y tick values and label left, the row's f right, the instants above, the x tick
         // values, label and the horizontal colour bar with its label below.
-        const PanelMargins margins{1.75, 0.85, 2.3, 0.6, 0.2, 0.2};
+        const PanelMargins margins{1.75, 0.85, 2.6, 0.6, 0.2, 0.2};
         const double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
         const double panel_w = (width - margins.left_cm - margins.right_cm - (ncols - 1) * margins.x_spacing_cm) / ncols;
         const double panel_h = panel_w * z_top / (2 * R);
@@ -221,8 +221,11 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         bool some_missing = false;
         for (int row = 0; row < nrows; ++row) some_missing = some_missing || static_cast<int>(rows[row].file.frames.size()) < ncols;
         // Mirrored r: the tick values are distances from the axis on both sides, as the paper draws them.
-        const std::string x_tics = "set xtics (\"" + number_text(x_step) + "\" " + number_text(-x_step) + ", \"0\" 0, \"" +
-                                   number_text(x_step) + "\" " + number_text(x_step) + ")\n";
+        // Explicit tic labels ignore `set format`: the rows above the bottom one get empty ones.
+        const auto x_tics = [&](bool labelled) {
+            const std::string a = labelled ? number_text(x_step) : "", zero = labelled ? "0" : "";
+            return "set xtics (\"" + a + "\" " + number_text(-x_step) + ", \"" + zero + "\" 0, \"" + a + "\" " + number_text(x_step) + ")\n";
+        };
 
         for (const MapQuantity& q : kMaps) {
             const std::string quantity = q.key;
@@ -238,7 +241,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                     body += panel_reset();
                     body += "set size ratio -1\nset xrange [" + number_text(-1e3 * R) + ":" + number_text(1e3 * R) + "]\n";
                     body += "set yrange [0:" + number_text(1e3 * z_top) + "]\nset cbrange [" + number_text(lo) + ":" + number_text(hi) + "]\n";
-                    body += "set tics font \",6\" front\n" + x_tics + "set ytics 0, " + number_text(y_step) + ", " +
+                    body += "set tics font \",6\" front\n" + x_tics(row == nrows - 1) + "set ytics 0, " + number_text(y_step) + ", " +
                             // no value at the very top: it would touch the 0 of the panel above
                             number_text(1e3 * z_top - 0.3 * y_step) + "\n";
                     body += row == nrows - 1 ? layout.xlabel("{/:Italic r} (mm)") : "set format x ''\n";
@@ -253,7 +256,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                         // One horizontal colour bar under the whole grid.
                         const double x0 = margins.left_cm / width, w = 1 - (margins.left_cm + margins.right_cm) / width;
                         body += "set colorbox horizontal user origin screen " + number_text(x0 + 0.15 * w) + ", screen " +
-                                number_text(1.05 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
+                                number_text(0.95 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
                                 number_text(0.22 / height) + "\nset cblabel " + gnuplot_quote(q.label) +
                                 " font \",7\" offset 0, 0.4\nset cbtics font \",6\" scale 0.5\n";
                         body += "set cbtics " + number_text(nice_step(hi - lo, 4)) + "\n";

@@ -124,10 +124,10 @@ std::string frequency_axis(const std::vector<double>& frequencies) {
     return b;
 }
 
-std::string key_above(int entries, double width_cm, double& top_cm) {
-    // Entries of up to 2.6 cm at 6 pt ("D = 40 mm" and its sample); the rows they need sit above
-    // the panels, clear of the data.
-    const int per_row = std::max(1, static_cast<int>(width_cm / 2.6));
+std::string key_above(int entries, double width_cm, double& top_cm, double entry_cm) {
+    // Entries of up to entry_cm at 6 pt ("D = 40 mm" and its sample: 2.6 cm); the rows they need
+    // sit above the panels, clear of the data.
+    const int per_row = std::max(1, static_cast<int>(width_cm / entry_cm));
     const int rows = std::max(1, (entries + per_row - 1) / per_row);
     top_cm += 0.32 * rows;
     char b[200];
@@ -513,8 +513,11 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                 // D^(5/2) through the geometric mean of the panel's points.
                 const double a = std::exp(log_sum / log_count);
                 const int block = data.begin("f = " + number_text(f) + " Hz: reference line Q = A D^(5/2)");
-                data.row({x_all.lo, a * std::pow(x_all.lo, 2.5)});
-                data.row({x_all.hi, a * std::pow(x_all.hi, 2.5)});
+                // Many points: gnuplot leaves out a segment whose two ends both lie outside the panel.
+                for (int i = 0; i <= 40; ++i) {
+                    const double D = x_all.lo * std::pow(x_all.hi / x_all.lo, i / 40.0);
+                    data.row({D, a * std::pow(D, 2.5)});
+                }
                 clauses.push_back(index_clause(block, "1:2", std::string("with lines ls 100 ") +
                                                                  (key_drawn ? "notitle" : "title '{/:Italic D}^{5/2}'")));
             }

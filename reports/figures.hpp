@@ -107,7 +107,7 @@ double error_or_zero(const SeedMean& m, double scale);
 std::string frequency_axis(const std::vector<double>& frequencies);
 // A key of `entries` entries in rows above the panel grid, outside every panel, so that it never
 // covers data; adds the height it needs to top_cm (the grid's top margin).
-std::string key_above(int entries, double width_cm, double& top_cm);
+std::string key_above(int entries, double width_cm, double& top_cm, double entry_cm = 2.6);
 // A `plot` command of the clauses, or an empty panel that says `empty_text`.
 std::string plot_or_empty(const std::vector<std::string>& clauses, const std::string& empty_text);
 

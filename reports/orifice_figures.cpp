@@ -114,7 +114,7 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         if (!clauses.empty()) {
             body += panel_reset() + grid.inset(0, 0.42, 0.96, 0.5, 0.94) + "unset key\nset tics font \",5\" scale 0.4\n";
             body += "set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder\n";
-            body += "set label 2 '<{/:Italic O}_{rr}>' at graph 0.04, graph 0.85 left font \",6\"\n";
+            body += "set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font \",6\"\n";
             body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, 0.1, 2) + "set format x ''\n";
             body += "plot " + [&] {
                 std::string joined;
@@ -212,7 +212,7 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
     const bool inset = !rods.clauses.empty() && !spheres.clauses.empty();
     AeffPlot& main = rods.clauses.empty() ? spheres : rods;
     PanelMargins margins;
-    const std::string key = key_above(main.entries + (inset ? spheres.entries : 0), kSingleColumnCm, margins.top_cm);
+    const std::string key = key_above(main.entries + (inset ? spheres.entries : 0), kSingleColumnCm, margins.top_cm, 3.9);
     const PanelGrid grid{1, 1, kSingleColumnCm, 5.6 + margins.top_cm, margins};
     std::string body = grid.layout() + panel_reset();
     body += grid.xlabel("{/:Italic z}/{/:Italic D}") + grid.ylabel("{/:Italic a}_{eff} / {/:Italic g}");
@@ -227,9 +227,9 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
         }
     body += plot_or_empty(all, "no profiles");
     if (inset) {
-        body += panel_reset() + grid.inset(0, 0.5, 0.97, 0.1, 0.55) + "unset key\nset tics font \",5\" scale 0.4\n";
+        body += panel_reset() + grid.inset(0, 0.5, 0.97, 0.2, 0.62) + "unset key\nset tics font \",5\" scale 0.4\n";
         body += "set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder\n";
-        body += "set label 2 'spheres' at graph 0.05, graph 0.15 left font \",6\"\n";
+        body += "set label 2 'spheres' at graph 0.95, graph 0.15 right font \",6\"\n";
         body += linear_axis('x', x, 0.02, 0.02, 3) + linear_axis('y', spheres.y, 0.1, 0.1, 2);
         std::string joined;
         for (std::size_t i = 0; i < spheres.clauses.size(); ++i) {

@@ -90,10 +90,10 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::opt
         std::vector<double> sorted = speeds;
         std::sort(sorted.begin(), sorted.end());
         const double v98 = sorted.empty() ? 0.0 : sorted[static_cast<std::size_t>(0.98 * (sorted.size() - 1))];
-        const bool by_speed = v98 > 0.02 || half == 0;
+        const bool by_speed = v98 > 0.05 || half == 0;
         DataBlocks data;
         const int block = data.begin("cut |y| < " + number_text(1e3 * slab / 2) + " mm: x (mm), z (mm), disc radius (mm), " +
-                                     (by_speed ? "speed (m/s)" : "|u_z|") + "; each grain a row of discs along its projected axis");
+                                     (by_speed ? "speed (m/s)" : "|u_z|") + "; each grain a row of discs along its projected axis, first 15 % wider with colour -1000 (its outline)");
         double z_top = 0;
         int grains = 0;
         for (std::size_t i = 0; i < snap.id.size(); ++i) {
@@ -105,39 +105,49 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::opt
             // The silhouette of a capsule is the union of discs along its projected axis.
             const double projected = 2 * half * std::hypot(a.x, a.z);
             const int discs = 1 + static_cast<int>(std::ceil(projected / (0.4 * r)));
-            for (int k = 0; k < discs; ++k) {
-                const double t = discs == 1 ? 0.0 : -half + 2 * half * k / (discs - 1);
-                data.row({1e3 * (c.x + t * a.x), 1e3 * (c.z + t * a.z), 1e3 * r, colour});
-            }
+            // First a slightly larger silhouette below the colour range (drawn in the palette's
+            // darkest colour: the grain's outline), then the grain; grain by grain, so that a
+            // grain in front covers the one behind.
+            for (double radius : {1.15 * r, r})
+                for (int k = 0; k < discs; ++k) {
+                    const double t = discs == 1 ? 0.0 : -half + 2 * half * k / (discs - 1);
+                    data.row({1e3 * (c.x + t * a.x), 1e3 * (c.z + t * a.z), 1e3 * radius, radius > r ? -1e3 : colour});
+                }
             z_top = std::max(z_top, c.z + half + r);
         }
         z_top = std::max(z_top, R) + 0.015;
         const std::string Rm = number_text(1e3 * R), Dh = number_text(0.5e3 * orifice), top = number_text(1e3 * z_top);
+        // The plot area's size in cm: the width fixed, the height from the true aspect ratio.
+        const double width = kSingleColumnCm, left_cm = 1.4, right_cm = 2.2, bottom_cm = 1.2, top_cm = 0.5;
+        const double x_span = 2e3 * R + 12, y_span = 1e3 * z_top + 46;
+        const double plot_h = (width - left_cm - right_cm) * y_span / x_span, height = std::min(18.0, plot_h + bottom_cm + top_cm);
         std::string body = panel_reset();  // the palette is the style file's
-        body += "set size ratio -1\nset lmargin 7\nset rmargin 9\nset tmargin 1.5\nset bmargin 3.5\n";
+        char margins[240];
+        std::snprintf(margins, sizeof margins,
+                      "set lmargin at screen %.4f\nset rmargin at screen %.4f\nset bmargin at screen %.4f\nset tmargin at screen %.4f\n",
+                      left_cm / width, 1 - right_cm / width, bottom_cm / height, 1 - top_cm / height);
+        body += std::string("set size ratio -1\n") + margins;
         body += "set xrange [" + number_text(-1e3 * R - 6) + ":" + number_text(1e3 * R + 6) + "]\n";
-        body += "set yrange [-34:" + top + "]\n";
+        body += "set yrange [-46:" + top + "]\n";
         body += "set cbrange [0:" + number_text(by_speed ? (v98 > 0 ? v98 : 1.0) : 1.0) + "]\n";
-        body += "set xtics 50 font \",6\"\nset ytics 0, 50 font \",6\"\nset mxtics 5\n";
+        body += "set xtics 50 font \",6\"\nset ytics 0, 50 font \",6\"\nset mxtics 5\nset xtics out nomirror\nset ytics out nomirror\n";
         body += "set xlabel '{/:Italic x} (mm)' offset 0, 0.6\nset ylabel '{/:Italic z} (mm)' offset 1.5, 0\n";
         body += std::string("set cblabel ") + (by_speed ? "'speed |{/:Italic v}| (m s^{-1})'" : "'axis tilt |{/:Italic u}_z| (0: horizontal)'") +
-                " font \",7\"\nset cbtics font \",6\"\nset colorbox user origin graph 1.04, graph 0.25 size graph 0.05, graph 0.5\n";
+                " font \",7\" offset -0.5, 0\nset cbtics font \",6\"\nset colorbox user origin graph 1.05, graph 0.3 size graph 0.05, graph 0.45\n";
         // The side wall, the rotating bottom (thick, with its frequency) and the orifice.
         body += "set arrow 1 from -" + Rm + ",0 to -" + Rm + "," + top + " nohead lw 1.5 front\n";
         body += "set arrow 2 from " + Rm + ",0 to " + Rm + "," + top + " nohead lw 1.5 front\n";
         body += "set arrow 3 from -" + Rm + ",0 to -" + Dh + ",0 nohead lw 4 lc rgb '#555555' front\n";
         body += "set arrow 4 from " + Dh + ",0 to " + Rm + ",0 nohead lw 4 lc rgb '#555555' front\n";
-        body += "set arrow 5 from -" + Dh + ",-9 to " + Dh + ",-9 heads size 2,30 lw 0.8 front\n";
-        body += "set label 2 " + gnuplot_quote("orifice D = " + number_text(1e3 * orifice) + " mm") + " at 0,-17 center font \",6\" front\n";
+        body += "set arrow 5 from -" + Dh + ",-8 to " + Dh + ",-8 heads size 2,30 lw 0.8 front\n";
+        body += "set label 2 " + gnuplot_quote("orifice D = " + number_text(1e3 * orifice) + " mm") + " at 0,-19 center font \",6\" front\n";
         body += "set label 3 " + gnuplot_quote(run.rotation_hz > 0 ? "rotating bottom, f = " + number_text(run.rotation_hz) + " Hz"
                                                                      : "bottom at rest") +
-                " at 0,-27 center font \",6\" front\n";
+                " at 0,-35 center font \",6\" front\n";
         body += "set label 1 " + gnuplot_quote(run.shape + ", N = " + std::to_string(snap.id.size()) + ", t = " + number_text(snap.time) + " s") +
                 " at graph 0, graph 1.02 left font \",6\" noenhanced\n";
-        body += "set style fill solid 1.0 border lc rgb '#303030'\nunset key\n";
-        body += "plot data index " + std::to_string(block) + " using 1:2:3:4 with circles lc palette lw 0.15 notitle\n";
-        const double width = kSingleColumnCm;
-        const double plot_w = width - 2.6, height = std::min(16.0, plot_w * (1e3 * z_top + 34) / (2e3 * R + 12) + 2.0);
+        body += "set style fill solid 1.0 noborder\nunset key\n";
+        body += "plot data index " + std::to_string(block) + " using 1:2:3:4 with circles lc palette notitle\n";
         plan.add({name, title,
                   "Side view of the silo: a vertical cut through its axis (" + std::to_string(grains) + " grains with "
                   "|y| below half a particle length) of one snapshot of " + run.origin + ", t = " + number_text(snap.time) +

@@ -318,6 +318,10 @@ TEST(Claims, KineticPressureFollowsQ) {
         EXPECT_EQ(judge(s, "orifice_pk_follows_q"), follows ? Verdict::agrees : Verdict::disagrees);
     }
     EXPECT_EQ(judge(campaign(), "orifice_pk_follows_q"), Verdict::not_enough_data);
+    CampaignSummary bare = campaign();  // one run's p_k: no error, no verdict however well it follows
+    curve(bare, "rod3.3", 60, {{0, 100}, {0.32, 50}, {1.28, 60}});
+    for (auto [f, pk] : {std::pair{0.0, 3.0}, {0.32, 1.0}, {1.28, 2.0}}) orifice(bare, "rod3.3", 60, f, {{"p_k", pk}}, NAN);
+    EXPECT_EQ(judge(bare, "orifice_pk_follows_q"), Verdict::not_enough_data);
 }
 
 TEST(Claims, TangentialOrientationLowAndGrowing) {

@@ -245,6 +245,7 @@ TEST(Report, FieldMapsAtTheInstantsAskedFor) {
     // Colour bar labelled with its unit; tick values in mm on the mirrored r axis.
     EXPECT_NE(gp.find("set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})'"), std::string::npos);
     EXPECT_NE(gp.find("set xtics (\"50\" -50, \"0\" 0, \"50\" 50)"), std::string::npos);  // |r| on both sides
+    EXPECT_NE(gp.find("set xtics (\"\" -50, \"\" 0, \"\" 50)"), std::string::npos);      // rows above: none
     // Rods only: spheres have no orientation maps (the synthetic CG files are of the rods here).
     EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "figS_nematic_s0_D60.png"));
 }
