@@ -66,7 +66,7 @@ std::vector<BottomAngle> measure_bottom_angles(const CampaignSummary& summary, i
 FieldFigureResult add_field_maps(const CampaignSummary& summary, FigurePlan& plan, const FieldMapOptions& options = {});
 
 // The picture of the silo (paper Fig. 1): a vertical cut through the axis of one run's snapshot,
-// the spherocylinders drawn as their silhouettes (discs along the projected axis), coloured by
+// the spherocylinders drawn as their silhouettes (the stadium the capsule projects to), coloured by
 // speed where the grains flow, else by the tilt of their axes; walls, the rotating bottom and
 // the orifice marked. The run: `run_file` if given, else the campaign's run closest to
 // L/d = 3.3 under rotation. The snapshot: the one nearest the first of `times` that the run

@@ -32,17 +32,17 @@ std::string join_clauses(const std::vector<std::string>& clauses) {
 
 // Tics for a logarithmic D axis: round values inside the range (gnuplot's defaults on a
 // range narrower than a decade show a single label).
-std::string log_orifice_tics(double lo, double hi) {
-    static const double nice[] = {2, 3, 5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200, 300, 500};
-    std::string s = "set xtics (";
+std::string log_orifice_tics(double lo, double hi, char axis = 'x') {
+    static const double nice[] = {2, 3, 5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200, 300, 500, 1000, 2000, 5000};
+    std::string s = std::string("set ") + axis + "tics (";
     bool first = true;
     for (double v : nice)
         if (v >= lo / 1.15 && v <= hi * 1.15) {
             s += (first ? "" : ", ") + number_text(v);
             first = false;
         }
-    if (first) return "set xtics\n";
-    return s + ")\nset mxtics 10\n";
+    if (first) return std::string("set ") + axis + "tics\n";
+    return s + ")\nset m" + axis + "tics 10\n";
 }
 
 // Experimental points matched to a campaign shape, if any.
@@ -83,8 +83,8 @@ std::string error_kind_text(const std::vector<SeedMean>& values) {
     for (int n : seeds) n_text += (n_text.empty() ? "" : ", ") + std::to_string(n);
     std::vector<std::string> parts;
     if (over_seeds) parts.push_back("standard error over n = " + n_text + " seeds");
-    if (single) parts.push_back(std::string(over_seeds ? "where one seed ran, " : "") +
-                                "the block error of that single run (its own window, not the seed-to-seed scatter)");
+    if (single) parts.push_back(over_seeds ? "where one seed ran, the block error of that run"
+                                           : "one seed: the block error of each point's own run, not the seed-to-seed scatter");
     if (none) parts.push_back(std::string(over_seeds || single ? "none where " : "none: ") + "no error was computed (one seed)");
     std::string out;
     for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? "; " : "") + parts[i];
@@ -328,8 +328,8 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
     plan.add({name, title,
               "Q (mean over seeds) against the bottom's rotation frequency f; one panel per shape (L/d), one colour per "
               "orifice diameter D (" + orifices + " mm; key above). Error bars: " + error_kind_text(drawn) +
-              ". Each panel has its own Q range (a tick step of a few g/s is not a large change). Open symbols: "
-              "experiment (--experiment).",
+              ". Each panel has its own Q range (a tick step of a few g/s is not a large change)." +
+                  std::string(s.experiment.empty() ? "" : " Open symbols: experiment (--experiment)."),
               kSingleColumnCm, height, data.str(), body});
 }
 
@@ -413,8 +413,8 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
     for (const DropRise& c : s.curves) ratios.push_back(c.drop), ratios.push_back(c.rise);
     std::string caption = "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q over "
                           "f, f_top = " + number_text(f_top) + " Hz. Lines: fixed D/d* (linearly interpolated in D/d* "
-                          "between the campaign's orifices); dashed: fixed D. Error bars: propagated from Q's errors (" +
-                          error_kind_text(ratios) + ").";
+                          "between the campaign's orifices); dashed: fixed D. Error bars: propagated from Q's errors; " +
+                          error_kind_text(ratios) + ".";
     if (by_relative.empty())
         caption += " No fixed-D/d* series: it needs, for two shapes, orifices on both sides of a whole D/d*.";
     if (few_points) caption += " A series of fewer than three L/d is drawn as points without a line.";
@@ -435,7 +435,12 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
     // The same axes in every panel, so that panels compare at a glance.
     Extent x_all, y_all;
     for (const FlowPoint& p : s.points)
-        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) x_all.add(p.point.orifice_mm), y_all.add(1e3 * p.q_kg_s.mean);
+        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) {
+            x_all.add(p.point.orifice_mm);
+            // The error bars inside the panel, where the log axis allows (a bar reaching 0 does not).
+            const double e = error_or_zero(p.q_kg_s, 1e3), q = 1e3 * p.q_kg_s.mean;
+            y_all.add(q, e < q ? e : 0.0);
+        }
     for (const ExperimentPoint& e : s.experiment)
         if (e.q_g_s > 0) x_all.add(e.point.orifice_mm), y_all.add(e.q_g_s);
     // A campaign of one orifice (or a narrow range) still gets a readable D axis, and the
@@ -524,6 +529,8 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
             body += panel_reset() + panel_label(k, "f = " + number_text(f) + " Hz") + grid.outer_labels(k, panels, kDLabel, kQLabel);
             if (semilog) body += linear_axis('x', x_all, 0.05, 0.05, 4) + log_axis('y', y_all, 0.05);
             else body += log_axis('x', x_all) + log_orifice_tics(x_all.lo, x_all.hi) + log_axis('y', y_all, 0.05);
+            // Round Q values on a log axis spanning less than a decade (gnuplot's own show one).
+            if (!y_all.empty() && y_all.hi < 10 * y_all.lo) body += log_orifice_tics(y_all.lo, y_all.hi, 'y');
             body += key_drawn ? "unset key\n" : key;
             body += plot_or_empty(clauses, "no data at this f");
             if (!clauses.empty()) key_drawn = true;
@@ -532,20 +539,19 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
         std::vector<SeedMean> drawn;
         for (const FlowPoint& p : s.points) drawn.push_back(p.q_kg_s);
         const std::string errors = " Error bars: " + error_kind_text(drawn) + ".";
+        const std::string measured = s.experiment.empty() ? "" : " Open symbols: experiment.";
         const std::string single = one_orifice ? " The campaign ran one orifice (D = " + number_text(std::sqrt(x_all.lo * x_all.hi)) +
                                                      " mm): no dependence on D can be read from it, and no fit is made."
                                                : "";
         if (semilog)
             plan.add({exp_name, exp_title,
                       "Q against D on a logarithmic Q axis, one panel per f, one colour per shape. Dotted: the exponential "
-                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table). Open symbols: experiment." +
-                          errors + single,
+                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table)." + measured + errors + single,
                       kSingleColumnCm, height, data.str(), body});
         else
             plan.add({log_name, log_title,
                       "Q against D in log-log, one panel per f, one colour per shape. Dashed: the slope D^(5/2), through "
-                      "the geometric mean of the panel's points; dotted: the Beverloo fit of spheres. Open symbols: "
-                      "experiment." + errors + single,
+                      "the geometric mean of the panel's points; dotted: the Beverloo fit of spheres." + measured + errors + single,
                       kSingleColumnCm, height, data.str(), body});
     }
 }

@@ -124,9 +124,12 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         }
     }
     body += "unset multiplot\n";
-    const std::string d = number_text(D), errors = " Error bars: " + error_kind_text(drawn) + ".";
+    const bool any_error = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return m.error.has_value(); });
     const bool any_bare = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return !m.error; });
-    const std::string bare = any_bare ? " Curves without bars have no error: one seed, and a single run's orifice averages carry none." : "";
+    const std::string d = number_text(D), errors = any_error ? " Error bars: " + error_kind_text(drawn) + "." : "";
+    const std::string bare = !any_bare ? ""
+                             : any_error ? " Curves without bars have no error: one seed, and a single run's orifice averages carry none."
+                                         : " No error bars: one seed, and a single run's orifice averages carry no error.";
     if (!orientation)
         plan.add({"fig08_orifice_D" + number_slug(D), "Orifice averages against f at D = " + d + " mm (paper Fig. 8)",
                   "(a) <phi>, (b) <v_z> (negative: downwards), (c) the kinetic pressure <p_k> = -Tr<sigma_k> = "

@@ -92,28 +92,35 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::opt
         const double v98 = sorted.empty() ? 0.0 : sorted[static_cast<std::size_t>(0.98 * (sorted.size() - 1))];
         const bool by_speed = v98 > 0.05 || half == 0;
         DataBlocks data;
-        const int block = data.begin("cut |y| < " + number_text(1e3 * slab / 2) + " mm: x (mm), z (mm), disc radius (mm), " +
-                                     (by_speed ? "speed (m/s)" : "|u_z|") + "; each grain a row of discs along its projected axis, first 15 % wider with colour -1000 (its outline)");
+        const int block = data.begin("cut |y| < " + number_text(1e3 * slab / 2) + " mm: x (mm), z (mm), " +
+                                     (by_speed ? "speed (m/s)" : "|u_z|") + "; each grain its silhouette in the x-z plane (a "
+                                     "stadium), first 15 % wider with colour -1000 (its outline)");
         double z_top = 0;
         int grains = 0;
+        constexpr int kArc = 6;  // polygon segments per end cap
         for (std::size_t i = 0; i < snap.id.size(); ++i) {
             const Vec3& c = snap.position[i];
             if (std::abs(c.y) > slab / 2 || c.z < -0.05) continue;
             ++grains;
             const Vec3& a = snap.axis[i];
             const double colour = by_speed ? speeds[i] : std::abs(a.z);
-            // The silhouette of a capsule is the union of discs along its projected axis.
-            const double projected = 2 * half * std::hypot(a.x, a.z);
-            const int discs = 1 + static_cast<int>(std::ceil(projected / (0.4 * r)));
-            // First a slightly larger silhouette below the colour range (drawn in the palette's
-            // darkest colour: the grain's outline), then the grain; grain by grain, so that a
-            // grain in front covers the one behind.
-            for (double radius : {1.15 * r, r})
-                for (int k = 0; k < discs; ++k) {
-                    const double t = discs == 1 ? 0.0 : -half + 2 * half * k / (discs - 1);
-                    data.row({1e3 * (c.x + t * a.x), 1e3 * (c.z + t * a.z), 1e3 * radius, radius > r ? -1e3 : colour});
+            // The projection of a spherocylinder on the x-z plane is exactly a stadium: the
+            // projected axis segment widened by the radius. The wider one first: the outline.
+            const double px = half * a.x, pz = half * a.z, length = std::hypot(px, pz);
+            const double angle = length > 0 ? std::atan2(pz, px) : 0.0;
+            for (double radius : {1.15 * r, r}) {
+                for (int end = 0; end < 2; ++end) {
+                    const double sign = end == 0 ? 1.0 : -1.0, ex = c.x + sign * px, ez = c.z + sign * pz;
+                    for (int k = 0; k <= kArc; ++k) {
+                        const double phi = angle + (end == 0 ? -0.5 : 0.5) * M_PI + M_PI * k / kArc;
+                        data.row({1e3 * (ex + radius * std::cos(phi)), 1e3 * (ez + radius * std::sin(phi)), radius > r ? -1e3 : colour});
+                    }
                 }
-            z_top = std::max(z_top, c.z + half + r);
+                const double phi0 = angle - 0.5 * M_PI;  // close the polygon
+                data.row({1e3 * (c.x + px + radius * std::cos(phi0)), 1e3 * (c.z + pz + radius * std::sin(phi0)), radius > r ? -1e3 : colour});
+                data.blank_line();
+            }
+            z_top = std::max(z_top, c.z + length + r);
         }
         z_top = std::max(z_top, R) + 0.015;
         const std::string Rm = number_text(1e3 * R), Dh = number_text(0.5e3 * orifice), top = number_text(1e3 * z_top);
@@ -147,11 +154,11 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::opt
         body += "set label 1 " + gnuplot_quote(run.shape + ", N = " + std::to_string(snap.id.size()) + ", t = " + number_text(snap.time) + " s") +
                 " at graph 0, graph 1.02 left font \",6\" noenhanced\n";
         body += "set style fill solid 1.0 noborder\nunset key\n";
-        body += "plot data index " + std::to_string(block) + " using 1:2:3:4 with circles lc palette notitle\n";
+        body += "plot data index " + std::to_string(block) + " using 1:2:3 with filledcurves closed fc palette notitle\n";
         plan.add({name, title,
                   "Side view of the silo: a vertical cut through its axis (" + std::to_string(grains) + " grains with "
                   "|y| below half a particle length) of one snapshot of " + run.origin + ", t = " + number_text(snap.time) +
-                  " s after the orifice opened; each spherocylinder drawn as its silhouette in the cut plane, coloured by " +
+                  " s after the orifice opened; each spherocylinder drawn as its exact silhouette in the cut plane (a stadium), coloured by " +
                   (by_speed ? "its speed (scale capped at the 98th percentile)" : "the tilt of its axis |u_z| (the grains "
                                                                                  "are still nearly at rest)") +
                   ". Thick grey: the rotating bottom; the arrow spans the orifice.",
