@@ -189,7 +189,7 @@ std::string aeff_interval_text(const CampaignSummary& s, double D) {
             else unknown = true;
         }
     std::string text;
-    for (double dt : intervals) text += (text.empty() ? "" : ", ") + (dt < 1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s");
+    for (double dt : intervals) text += (text.empty() ? "" : ", ") + (dt < 0.1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s");
     if (text.empty()) return "the snapshot interval of the runs (not recorded in the tasks)";
     return text + (unknown ? " (and unrecorded intervals)" : "") + " (the runs' snapshot interval; the paper's is 50 ms)";
 }

@@ -152,7 +152,7 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::opt
                                                                      : "bottom at rest") +
                 " at 0,-35 center font \",6\" front\n";
         body += "set label 1 " + gnuplot_quote(run.shape + ", N = " + std::to_string(snap.id.size()) + ", t = " + number_text(snap.time) + " s") +
-                " at graph 0, graph 1.02 left font \",6\" noenhanced\n";
+                " at graph 0, graph 1 left offset 0, 0.7 font \",6\" noenhanced\n";
         body += "set style fill solid 1.0 noborder\nunset key\n";
         body += "plot data index " + std::to_string(block) + " using 1:2:3 with filledcurves closed fc palette notitle\n";
         plan.add({name, title,

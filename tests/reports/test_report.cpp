@@ -250,6 +250,49 @@ TEST(Report, FieldMapsAtTheInstantsAskedFor) {
     EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "figS_nematic_s0_D60.png"));
 }
 
+// A sphere has no axis: its maps are phi and the speed only. Fig. 1 from a run file given to
+// the report draws the campaign's silo even when the campaign's own run files are absent.
+TEST(Report, SphereMapsLeaveOutOrientationAndThePictureTakesAGivenRunFile) {
+    TempDir dir;
+    SyntheticCampaign spec = small_campaign();
+    spec.unfinished_shapes = {kOddName, "rods L/d=4"};
+    spec.artifacts_shape = "spheres";
+    build_synthetic_campaign(dir / "spheres", spec);
+    ReportOptions options;
+    options.campaign = dir / "spheres";
+    options.out = dir / "out";
+    options.gnuplot.jobs = 2;
+    write_report(options);
+    const fs::path figures = options.out / "figures";
+    EXPECT_TRUE(fs::exists(figures / "fig06_phi_s0_D60.png"));
+    EXPECT_TRUE(fs::exists(figures / "fig07_speed_s0_D60.png"));
+    EXPECT_FALSE(fs::exists(figures / "figS_ozz_s0_D60.png"));
+    EXPECT_FALSE(fs::exists(figures / "figS_nematic_s0_D60.png"));
+
+    fs::path run_file;
+    for (const auto& e : fs::recursive_directory_iterator(dir / "spheres"))
+        if (e.path().filename().string().ends_with("_run.h5")) run_file = e.path();
+    ASSERT_FALSE(run_file.empty());
+    spec.artifacts_shape.clear();
+    build_synthetic_campaign(dir / "bare", spec);
+    ReportOptions bare;
+    bare.campaign = dir / "bare";
+    bare.out = dir / "bare_out";
+    bare.gnuplot.jobs = 2;
+    write_report(bare);
+    bool missing = false;
+    const nlohmann::json bare_report = report_json(bare.out);
+    for (const auto& m : bare_report["missing_figures"]) missing = missing || m["name"] == "fig01_silo";
+    EXPECT_TRUE(missing);
+    bare.picture_run_file = run_file;
+    bare.out = dir / "picture_out";
+    write_report(bare);
+    EXPECT_TRUE(looks_like_png(bare.out / "figures" / "fig01_silo.png"));
+    EXPECT_NE(read(bare.out / "report.md").find("given to the report (--picture)"), std::string::npos);
+    // Spheres: drawn as discs (a stadium of zero length), coloured by speed.
+    EXPECT_NE(read(bare.out / "figures" / "fig01_silo.gp").find("with filledcurves closed fc palette"), std::string::npos);
+}
+
 TEST(Report, CampaignWithNothingFinishedGivesAPartialReport) {
     TempDir dir;
     SyntheticCampaign spec;

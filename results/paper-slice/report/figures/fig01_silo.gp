@@ -45,7 +45,7 @@ set arrow 4 from 30,0 to 95,0 nohead lw 4 lc rgb '#555555' front
 set arrow 5 from -30,-8 to 30,-8 heads size 2,30 lw 0.8 front
 set label 2 'orifice D = 60 mm' at 0,-19 center font ",6" front
 set label 3 'rotating bottom, f = 0.32 Hz' at 0,-35 center font ",6" front
-set label 1 'L/d = 3.3, N = 10000, t = 0.02 s' at graph 0, graph 1.02 left font ",6" noenhanced
+set label 1 'L/d = 3.3, N = 10000, t = 0.02 s' at graph 0, graph 1 left offset 0, 0.7 font ",6" noenhanced
 set style fill solid 1.0 noborder
 unset key
 plot data index 0 using 1:2:3 with filledcurves closed fc palette notitle
