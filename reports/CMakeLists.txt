@@ -17,6 +17,7 @@ add_library(silo_reports STATIC
   experiment.cpp
   tables.cpp
   gnuplot.cpp
+  figure_layout.cpp
   figures.cpp
   orifice_figures.cpp
   field_frames.cpp
