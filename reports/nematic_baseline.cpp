@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <mutex>
+#include <tuple>
 
 #include <Eigen/Eigenvalues>
 
@@ -53,8 +56,17 @@ double random_orientation_order(double phi, double orifice_mm, const ShapeInfo& 
     constexpr double height = 0.01;  // m, the paper's orifice region
     constexpr int samples = 400;
     const double d_star = 1e-3 * (shape.d_star_mm > 0 ? shape.d_star_mm : 9.9), w = d_star / 2, a = 0.5e-3 * orifice_mm;
-    // Grains beyond 4 w of the region add nothing; the box of centres reaches that far.
-    const double R = a + 4 * w, z0 = -4 * w, z1 = height + 4 * w;
+    // Tables, figures and claims ask for the same points: each is computed once.
+    static std::mutex guard;
+    static std::map<std::tuple<double, double, double>, double> known;
+    const std::tuple<double, double, double> key{phi, orifice_mm, d_star};
+    {
+        const std::lock_guard<std::mutex> lock(guard);
+        if (const auto it = known.find(key); it != known.end()) return it->second;
+    }
+    // Grains beyond 3 w of the region add less than 0.2 % of a weight; the box of centres
+    // reaches that far.
+    const double R = a + 3 * w, z0 = -3 * w, z1 = height + 3 * w;
     const double volume = M_PI * R * R * (z1 - z0), grain = M_PI / 6 * d_star * d_star * d_star;
     const int n = static_cast<int>(std::lround(std::max(0.0, phi) * volume / grain));
     if (n <= 0) return 1.0;
@@ -73,7 +85,8 @@ double random_orientation_order(double phi, double orifice_mm, const ShapeInfo& 
         }
         sum += total > 0 ? largest_eigenvalue(t / total) : 1.0;
     }
-    return sum / samples;
+    const std::lock_guard<std::mutex> lock(guard);
+    return known[key] = sum / samples;
 }
 
 }  // namespace silo::reports

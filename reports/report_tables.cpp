@@ -1,5 +1,7 @@
 #include "reports/report_tables.hpp"
 
+#include "reports/nematic_baseline.hpp"
+
 #include <cmath>
 #include <set>
 
@@ -190,7 +192,9 @@ Table orifice_table(const CampaignSummary& s) {
     static const char* quantities[] = {"phi", "v_z", "p_k", "O_rr", "O_tt", "O_zz", "S"};
     Table t{"orifice_averages", "Orifice averages per (shape, D, f)",
             "phi-weighted means over the cylinder of diameter D and height 1 cm on the orifice, time-averaged over the "
-            "stationary window; mean over seeds, errors: standard error over seeds. v_z in m/s (negative: down), p_k in Pa.",
+            "stationary window; mean over seeds, errors: standard error over seeds (empty with one seed: a single run's "
+            "averages carry none). v_z in m/s (negative: down), p_k in Pa. S_random: what S reads for randomly oriented "
+            "grains at this <phi> in the region (S's floor, docs/reports.md); spheres read about it.",
             {}, {}};
     t.columns = {{"shape", "shape", "", -1}, {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2},
                  {"seeds", "seeds", "", 0}};
@@ -198,6 +202,7 @@ Table orifice_table(const CampaignSummary& s) {
         t.columns.push_back({q, std::string("<") + q + ">", "", 4});
         t.columns.push_back({std::string(q) + "_err", "error", "$\\sigma$", 4});
     }
+    t.columns.push_back({"S_random", "S of random axes", "$S_\\mathrm{random}$", 3});
     for (const OrificePoint& p : s.orifice) {
         std::vector<Cell> row = {p.point.shape, p.point.orifice_mm, p.point.rotation_hz};
         int seeds = 0;
@@ -208,6 +213,10 @@ Table orifice_table(const CampaignSummary& s) {
             row.push_back(it == p.quantities.end() ? Cell() : mean_cell(it->second));
             row.push_back(it == p.quantities.end() ? Cell() : error_cell(it->second));
         }
+        const auto phi = p.quantities.find("phi");
+        const ShapeInfo* shape = s.data.shape(p.point.shape);
+        row.push_back(phi != p.quantities.end() && shape ? Cell(random_orientation_order(phi->second.mean, p.point.orifice_mm, *shape))
+                                                         : Cell());
         t.add_row(std::move(row));
     }
     return t;
@@ -215,8 +224,10 @@ Table orifice_table(const CampaignSummary& s) {
 
 Table claims_table(const std::vector<ClaimResult>& claims) {
     Table t{"claims", "Published claims against this campaign",
-            "Verdicts follow the stated rule of each claim; 'not enough data' where the campaign lacks the runs the rule "
-            "needs. Sources: see the reference list.",
+            "Verdicts follow the stated rule of each claim: a difference counts beyond 2 sigma of its combined error; "
+            "'not enough data' where the campaign lacks the runs, seeds or errors the rule needs or the result lies "
+            "within its errors; 'consistent (n of N cases)' for a claim over all of the paper's cases that the cases "
+            "run so far bear out. Sources: see the reference list.",
             {}, {}};
     t.columns = {{"id", "claim", "", -1},          {"statement", "statement", "", -1}, {"published", "published", "", -1},
                  {"campaign", "campaign", "", -1}, {"verdict", "verdict", "", -1},     {"rule", "rule", "", -1},

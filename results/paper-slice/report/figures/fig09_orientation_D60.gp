@@ -88,7 +88,7 @@ set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic S}>' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.380654:0.698227]
+set yrange [0.379998:0.698286]
 set ytics 0.1
 unset key
 plot data index 3 using 1:2 with linespoints ls 2 notitle, \
