@@ -156,9 +156,16 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
                 run.point = point;
                 run.run_dir = q.get<std::optional<std::string>>(10);
                 const nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
-                if (const nlohmann::json* time = config_section(params, "time"))
-                    if (time->contains("snapshot_interval") && (*time)["snapshot_interval"].is_number())
-                        run.snapshot_interval_s = (*time)["snapshot_interval"].get<double>();
+                const auto number_at = [](const nlohmann::json* section, const char* key) -> std::optional<double> {
+                    if (section && section->contains(key) && (*section)[key].is_number()) return (*section)[key].get<double>();
+                    return std::nullopt;
+                };
+                run.snapshot_interval_s = number_at(config_section(params, "time"), "snapshot_interval");
+                if (const auto n = number_at(particles_section(params), "count")) run.particle_count = static_cast<int>(*n);
+                const nlohmann::json* analysis = params.is_object() && params.contains("analysis") ? &params["analysis"] : nullptr;
+                const nlohmann::json* flow = analysis && analysis->is_object() && analysis->contains("flow_rate") ? &(*analysis)["flow_rate"] : nullptr;
+                run.window_start_fraction = number_at(flow, "start_mass_fraction");
+                run.window_end_fraction = number_at(flow, "end_mass_fraction");
                 run_index[run.task_id] = data.runs.size();
                 data.runs.push_back(std::move(run));
             } else {

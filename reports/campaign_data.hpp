@@ -42,6 +42,10 @@ struct RunData {
     // The interval between the run's snapshots (s, run.time.snapshot_interval): the Δt of its
     // a_eff, which differences the velocities of consecutive snapshots.
     std::optional<double> snapshot_interval_s;
+    // For the captions: the grains the discharge started with (run.particles.count) and the
+    // flow-rate window as fractions of the discharged mass (analysis.flow_rate).
+    std::optional<int> particle_count;
+    std::optional<double> window_start_fraction, window_end_fraction;
 
     // The artifact of this kind, if the run recorded one.
     const db::Artifact* artifact(const std::string& kind) const;

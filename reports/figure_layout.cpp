@@ -55,6 +55,32 @@ std::string error_kind_text(const std::vector<SeedMean>& values) {
     return out.empty() ? "none" : out;
 }
 
+std::string run_setup_text(const CampaignSummary& s) {
+    std::set<int> counts, seeds;
+    std::set<std::pair<double, double>> windows;
+    for (const RunData& run : s.data.runs) {
+        if (run.particle_count) counts.insert(*run.particle_count);
+        if (run.window_start_fraction && run.window_end_fraction) windows.insert({*run.window_start_fraction, *run.window_end_fraction});
+    }
+    for (const FlowPoint& p : s.points)
+        if (p.q_kg_s.valid()) seeds.insert(p.q_kg_s.n);
+    const auto list = [](const auto& values, const auto& text) {
+        std::string out;
+        for (const auto& v : values) out += (out.empty() ? "" : ", ") + text(v);
+        return out;
+    };
+    std::vector<std::string> parts;
+    if (!counts.empty()) parts.push_back("N = " + list(counts, [](int n) { return std::to_string(n); }) + " grains");
+    if (!windows.empty())
+        parts.push_back("Q over " + list(windows, [](const std::pair<double, double>& w) {
+                            return number_text(100 * w.first) + "-" + number_text(100 * w.second) + " %";
+                        }) + " of the discharged mass (clog intervals excluded)");
+    if (!seeds.empty()) parts.push_back(list(seeds, [](int n) { return std::to_string(n); }) + " seed(s) per point");
+    std::string out;
+    for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? "; " : "") + parts[i];
+    return out.empty() ? "" : " " + out + ".";
+}
+
 std::string number_text(double value) {
     char b[32];
     std::snprintf(b, sizeof b, "%.4g", value);

@@ -133,7 +133,7 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
     plan.add({name, title,
               "Q (mean over seeds) against the bottom's rotation frequency f; one panel per shape (L/d), one colour per "
               "orifice diameter D (" + orifices + " mm; key above). Error bars: " + error_kind_text(drawn) +
-              ". Each panel has its own Q range (a tick step of a few g/s is not a large change)." +
+              ". Each panel has its own Q range (a tick step of a few g/s is not a large change)." + run_setup_text(s) +
                   std::string(s.experiment.empty() ? "" : " Open symbols: experiment (--experiment)."),
               kSingleColumnCm, height, data.str(), body});
 }
@@ -343,7 +343,7 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
         body += "unset multiplot\n";
         std::vector<SeedMean> drawn;
         for (const FlowPoint& p : s.points) drawn.push_back(p.q_kg_s);
-        const std::string errors = " Error bars: " + error_kind_text(drawn) + ".";
+        const std::string errors = " Error bars: " + error_kind_text(drawn) + "." + run_setup_text(s);
         const std::string measured = s.experiment.empty() ? "" : " Open symbols: experiment.";
         const std::string single = one_orifice ? " The campaign ran one orifice (D = " + number_text(std::sqrt(x_all.lo * x_all.hi)) +
                                                      " mm): no dependence on D can be read from it, and no fit is made."

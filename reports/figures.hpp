@@ -46,6 +46,9 @@ std::string shape_notation(const CampaignSummary& s, const std::string& label);
 // What the error bars of these values are, for a caption: "standard error over n = 3 seeds",
 // "the block error of that single run ...", "none ..." (one kind or a list of them).
 std::string error_kind_text(const std::vector<SeedMean>& values);
+// What the runs behind Q are, for a caption: "N = 10000 grains; Q over 10-40 % of the mass;
+// 1 seed per point" (only what the tasks' parameters say).
+std::string run_setup_text(const CampaignSummary& s);
 
 // Number text for labels and file names: "%.4g" ("60", "54.5", "0.16").
 std::string number_text(double value);

@@ -24,13 +24,17 @@ double sphero_diameter(double aspect_ratio) { return is_sphere(aspect_ratio) ? 0
 
 json run_params(const SyntheticShape& shape, double D_mm, double f_hz, int seed) {
     json particles = is_sphere(shape.aspect_ratio)
-                         ? json{{"shape", "sphere"}, {"diameter", 0.0099}, {"density", 620.0}}
-                         : json{{"shape", "spherocylinder"}, {"aspect_ratio", shape.aspect_ratio}, {"length", 0.020}, {"density", 620.0}};
+                         ? json{{"shape", "sphere"}, {"diameter", 0.0099}, {"density", 620.0}, {"count", 600}}
+                         : json{{"shape", "spherocylinder"}, {"aspect_ratio", shape.aspect_ratio}, {"length", 0.020}, {"density", 620.0},
+                                {"count", 600}};
     // Nested under "run", as the campaign runner stores the resolved config.
     const json config = {{"particles", particles},
                          {"silo", {{"diameter", 0.19}, {"orifice_diameter", 1e-3 * D_mm}, {"rotation_hz", f_hz}}},
+                         {"time", {{"snapshot_interval", 0.05}}},
                          {"seed", seed}};
-    return {{"kind", D_mm > 0 ? "discharge" : "fill"}, {"run", config}};
+    // The campaign runner's analysis settings sit beside "run".
+    const json analysis = {{"flow_rate", {{"start_mass_fraction", 0.1}, {"end_mass_fraction", 0.4}}}};
+    return {{"kind", D_mm > 0 ? "discharge" : "fill"}, {"run", config}, {"analysis", analysis}};
 }
 
 // Q (kg/s): Beverloo in D for every shape, times a rotation factor with a minimum near 0.2 Hz

@@ -149,6 +149,13 @@ TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
         const std::string svg = read(base.string() + ".svg");
         EXPECT_EQ(svg.find(kOddName), std::string::npos) << name << " holds the raw name";
     }
+    // Captions say what the runs were, from the tasks' parameters: N, the window, the seeds, the
+    // a_eff interval (the snapshot interval, 50 ms here as in the paper).
+    const std::string captions = read(out / "report.md");
+    EXPECT_NE(captions.find("N = 600 grains; Q over 10-40 % of the discharged mass"), std::string::npos);
+    EXPECT_NE(captions.find("2 seed(s) per point"), std::string::npos);
+    EXPECT_NE(captions.find("Δt = 50 ms"), std::string::npos);
+    EXPECT_NE(captions.find("Error bars: standard error over n = 2 seeds"), std::string::npos);
     // Panels in the paper's notation, not the campaign's label.
     EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.svg").find("L/d = 3.3"), std::string::npos);
 
