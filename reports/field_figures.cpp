@@ -202,7 +202,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         const int nrows = static_cast<int>(rows.size()), ncols = static_cast<int>(times.size());
         // Room: y tick values and label left, the row's f right, the instants above, the x tick
         // values, label and the horizontal colour bar with its label below.
-        const PanelMargins margins{1.75, 0.85, 2.6, 0.6, 0.2, 0.2};
+        const PanelMargins margins{1.75, 0.85, 2.85, 0.6, 0.2, 0.2};
         const double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
         const double panel_w = (width - margins.left_cm - margins.right_cm - (ncols - 1) * margins.x_spacing_cm) / ncols;
         const double panel_h = panel_w * z_top / (2 * R);
@@ -256,7 +256,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
                         // One horizontal colour bar under the whole grid.
                         const double x0 = margins.left_cm / width, w = 1 - (margins.left_cm + margins.right_cm) / width;
                         body += "set colorbox horizontal user origin screen " + number_text(x0 + 0.15 * w) + ", screen " +
-                                number_text(0.95 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
+                                number_text(1.25 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
                                 number_text(0.22 / height) + "\nset cblabel " + gnuplot_quote(q.label) +
                                 " font \",7\" offset 0, 0.4\nset cbtics font \",6\" scale 0.5\n";
                         body += "set cbtics " + number_text(nice_step(hi - lo, 4)) + "\n";
