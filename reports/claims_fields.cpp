@@ -109,7 +109,9 @@ Judgement funnel_to_mass_flow(const Context& c) {
     Judgement j;
     j.rule = "mass-flow index = phi-weighted mean |V_z| near the wall (r > 0.6 R) / near the axis (r < 0.3 R) for "
              "R/2 < z < 1.5 R in the middle CG frame (0: funnel, 1: mass flow); agrees if, for more than half of the "
-             "(shape, D) with CG files at f = 0 and f > 0, the fastest rotation has the larger index";
+             "(shape, D) with CG files at f = 0 and f > 0, the fastest rotation has the larger index. The maps are "
+             "of one run (the lowest seed): the index carries no error, so this verdict reads the flow pattern, "
+             "not a difference beyond 2 σ";
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
     for (const MassFlowIndex& m : c.fields.mass_flow) groups[{m.point.shape, m.point.orifice_mm}][m.point.rotation_hz] = m.index;
     Vote vote;
@@ -255,7 +257,8 @@ Judgement flat_top_surface(const Context& c) {
     Judgement j;
     j.rule = "top surface from the maps' middle frame: the height where phi falls through 0.25; depression = mean "
              "height at 0.6 R < r < 0.9 R minus that at r < 0.3 R, over R. Agrees if, for more than half of the "
-             "(shape, D, f > 0) with a surface at f = 0 too, |depression| is below that at f = 0 or below " + g4(flat);
+             "(shape, D, f > 0) with a surface at f = 0 too, |depression| is below that at f = 0 or below " + g4(flat) +
+             ". One run (the lowest seed) per map: no error, the verdict reads the surface's shape";
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
     for (const SurfaceShape& s : c.fields.surfaces) groups[{s.point.shape, s.point.orifice_mm}][s.point.rotation_hz] = s.depression_over_r;
     Vote vote;  // a case per rotating f, listed per (shape, D)

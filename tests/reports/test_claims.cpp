@@ -274,6 +274,71 @@ TEST(Claims, ExperimentSpreadOfTheRotatingRateIsJudgedWithItsError) {
     EXPECT_EQ(judge(s, "exp_rotation_lowers_rod_flow_by_half"), Verdict::agrees);  // 58 ± 3 % > 50 %
 }
 
+// A power-law (or Beverloo) fit of one shape at one f, as summarize makes them.
+void power_fits(CampaignSummary& s, const std::string& shape, double f, double small_n, double large_n, double error) {
+    ShapeFits fits;
+    fits.shape = shape, fits.rotation_hz = f, fits.points = 6;
+    fits.power_small.ok = fits.power_large.ok = true;
+    fits.power_small.parameters = {{"A", 1.0, 0.1}, {"n", small_n, error}};
+    fits.power_large.parameters = {{"A", 1.0, 0.1}, {"n", large_n, error}};
+    s.fits.push_back(fits);
+}
+
+TEST(Claims, OrificeExponentsAreJudgedWithTheirErrors) {
+    CampaignSummary none = campaign();
+    EXPECT_EQ(judge(none, "rods_small_orifice_exponent_above_5_2"), Verdict::not_enough_data);
+    EXPECT_EQ(judge(none, "large_orifice_exponent_5_2"), Verdict::not_enough_data);
+    const auto with = [](double small_n, double large_n, double error) {
+        CampaignSummary s = campaign();
+        power_fits(s, "rod3.3", 0.32, small_n, large_n, error);
+        return s;
+    };
+    EXPECT_EQ(judge(with(3.4, 2.55, 0.1), "rods_small_orifice_exponent_above_5_2"), Verdict::agrees);    // 9 errors above
+    EXPECT_EQ(judge(with(2.3, 2.55, 0.1), "rods_small_orifice_exponent_above_5_2"), Verdict::disagrees);
+    EXPECT_EQ(judge(with(2.6, 2.55, 0.1), "rods_small_orifice_exponent_above_5_2"), Verdict::not_enough_data);  // 1 error
+    EXPECT_EQ(judge(with(3.4, 2.55, 0.1), "large_orifice_exponent_5_2"), Verdict::agrees);
+    EXPECT_EQ(judge(with(3.4, 3.5, 0.1), "large_orifice_exponent_5_2"), Verdict::disagrees);  // 10 errors and 1.0 off
+}
+
+TEST(Claims, SpheresFollowBeverlooWhenTheFitsConverge) {
+    for (double k : {1.5, 6.0}) {
+        CampaignSummary s = campaign();
+        ShapeFits fits;
+        fits.shape = "sphere", fits.rotation_hz = 0, fits.points = 5;
+        fits.beverloo.ok = true;
+        fits.beverloo.parameters = {{"C", 0.58, 0.02}, {"k", k, 0.2}};
+        fits.beverloo.rms_relative_residual = 0.02;
+        s.fits.push_back(fits);
+        EXPECT_EQ(judge(s, "spheres_beverloo"), k <= 4 ? Verdict::agrees : Verdict::disagrees) << k;  // k in [0, 4]
+    }
+    EXPECT_EQ(judge(campaign(), "spheres_beverloo"), Verdict::not_enough_data);
+}
+
+// D/d* of the sphere (d* = 9.9 mm): 30 mm is 3.0, 40 mm 4.0, 70 mm 7.1.
+TEST(Claims, NoStationaryFlowBelowFiveDiameters) {
+    CampaignSummary s = campaign();
+    point(s, "sphere", 30, 0, 10, false);
+    EXPECT_EQ(judge(s, "no_stationary_flow_below_5_dstar"), Verdict::not_enough_data);  // one side only
+    point(s, "sphere", 70, 0, 400, true);
+    EXPECT_EQ(judge(s, "no_stationary_flow_below_5_dstar"), Verdict::agrees);
+    point(s, "sphere", 35, 0, 60, true);  // flows at D/d* = 3.5 < 4
+    EXPECT_EQ(judge(s, "no_stationary_flow_below_5_dstar"), Verdict::disagrees);
+}
+
+TEST(Claims, PackingAtTheOrificeRisesAfterTheMinimum) {
+    for (double error : {0.003, double(NAN)}) {
+        for (double top : {0.40, 0.30}) {
+            CampaignSummary s = campaign();
+            curve(s, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, 45}});  // Q's minimum at 0.16 Hz
+            orifice(s, "rod3.3", 60, 0, {{"phi", 0.33}}, error);
+            orifice(s, "rod3.3", 60, 0.16, {{"phi", 0.32}}, error);
+            orifice(s, "rod3.3", 60, 1.28, {{"phi", top}}, error);
+            const Verdict expected = std::isnan(error) ? Verdict::not_enough_data : top > 0.32 ? Verdict::agrees : Verdict::disagrees;
+            EXPECT_EQ(judge(s, "orifice_phi_rises_at_larger_f"), expected) << error << " " << top;
+        }
+    }
+}
+
 // S of random axes: one grain reads 1, two read (1 + <|cos|>)/2 = 3/4 exactly (<|cos|> = 1/2
 // for isotropic axes), many tend to 1/3 as 1/sqrt(n).
 TEST(NematicBaseline, RandomOrientationsReadTheTextbookValues) {
