@@ -192,20 +192,6 @@ inline const ShapeInfo* shortest_rod(const Context& c, const std::set<std::strin
     return best;
 }
 
-// Mean over a rod shape's curves of a ratio (drop or rise).
-inline std::map<std::string, double> mean_by_shape(const std::vector<const DropRise*>& curves, bool rise) {
-    std::map<std::string, std::pair<double, int>> sums;
-    for (const DropRise* c : curves) {
-        const SeedMean& m = rise ? c->rise : c->drop;
-        if (!m.valid()) continue;
-        sums[c->shape].first += m.mean;
-        ++sums[c->shape].second;
-    }
-    std::map<std::string, double> out;
-    for (const auto& [shape, sum] : sums) out[shape] = sum.first / sum.second;
-    return out;
-}
-
 inline const SeedMean* orifice_value(const Context& c, const std::string& shape, double D, double f, const std::string& q) {
     for (const OrificePoint& p : c.s.orifice)
         if (p.point.shape == shape && same_value(p.point.orifice_mm, D) && same_value(p.point.rotation_hz, f))
