@@ -17,6 +17,7 @@ add_library(silo_reports STATIC
   experiment.cpp
   tables.cpp
   gnuplot.cpp
+  figure_layout.cpp
   figures.cpp
   orifice_figures.cpp
   field_frames.cpp
@@ -27,6 +28,7 @@ add_library(silo_reports STATIC
   claims_flow.cpp
   claims_fields.cpp
   claims_experiment.cpp
+  nematic_baseline.cpp
   report_tables.cpp
   report.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_claims.cpp

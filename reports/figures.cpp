@@ -21,28 +21,23 @@ int rows_for(std::size_t panels) {
     return std::max(1, static_cast<int>((panels + columns_for(panels) - 1) / columns_for(panels)));
 }
 
-std::string join_clauses(const std::vector<std::string>& clauses) {
-    std::string s;
-    for (std::size_t i = 0; i < clauses.size(); ++i) s += (i ? ", \\\n     " : "") + clauses[i];
-    return s;
-}
 
 
 
 
 // Tics for a logarithmic D axis: round values inside the range (gnuplot's defaults on a
 // range narrower than a decade show a single label).
-std::string log_orifice_tics(double lo, double hi) {
-    static const double nice[] = {2, 3, 5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200, 300, 500};
-    std::string s = "set xtics (";
+std::string log_orifice_tics(double lo, double hi, char axis = 'x') {
+    static const double nice[] = {2, 3, 5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200, 300, 500, 1000, 2000, 5000};
+    std::string s = std::string("set ") + axis + "tics (";
     bool first = true;
     for (double v : nice)
         if (v >= lo / 1.15 && v <= hi * 1.15) {
             s += (first ? "" : ", ") + number_text(v);
             first = false;
         }
-    if (first) return "set xtics\n";
-    return s + ")\nset mxtics 10\n";
+    if (first) return std::string("set ") + axis + "tics\n";
+    return s + ")\nset m" + axis + "tics 10\n";
 }
 
 // Experimental points matched to a campaign shape, if any.
@@ -53,158 +48,8 @@ std::vector<const ExperimentPoint*> experiment_for(const CampaignSummary& s, con
     return out;
 }
 
-std::string shape_title(const ShapeInfo& shape) {
-    // The L/d unless the label already says it.
-    const std::string ratio = number_text(shape.aspect_ratio);
-    if (shape.is_sphere || shape.label.find(ratio) != std::string::npos) return shape.label;
-    return shape.label + " (L/d = " + ratio + ")";
-}
 
 }  // namespace
-
-std::string number_text(double value) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.4g", value);
-    return b;
-}
-
-std::string number_slug(double value) {
-    std::string s = number_text(value);
-    for (char& c : s)
-        if (c == '.') c = 'p';
-        else if (c == '-') c = 'm';
-    return s;
-}
-
-std::string index_clause(int block, const std::string& columns, const std::string& style) {
-    return "data index " + std::to_string(block) + " using " + columns + " " + style;
-}
-
-std::string title_of(const std::string& text) { return "title " + gnuplot_quote(text) + " noenhanced"; }
-
-double error_or_zero(const SeedMean& m, double scale) { return m.error ? scale * *m.error : 0.0; }
-
-// Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
-std::string frequency_axis(const std::vector<double>& frequencies) {
-    Extent e;
-    for (double f : frequencies) e.add(f);
-    if (e.empty()) return "";
-    const double hi = std::max(e.hi, 0.1);
-    char b[120];
-    std::snprintf(b, sizeof b, "set xrange [%.4g:%.4g]\nset xtics 0,%.4g\n", -0.06 * hi, 1.06 * hi, nice_step(hi, 3));
-    return b;
-}
-
-std::string key_above(int entries, double width_cm, double& top_cm) {
-    // Entries of up to 2.6 cm at 6 pt ("D = 40 mm" and its sample); the rows they need sit above
-    // the panels, clear of the data.
-    const int per_row = std::max(1, static_cast<int>(width_cm / 2.6));
-    const int rows = std::max(1, (entries + per_row - 1) / per_row);
-    top_cm += 0.32 * rows;
-    char b[200];
-    std::snprintf(b, sizeof b,
-                  // Vertical with maxrows: gnuplot fills the columns it needs (a horizontal key placed
-                  // `at` a point ignores maxcols).
-                  "set key at screen 0.5, screen 0.995 center top vertical maxrows %d Left reverse "
-                  "samplen 1.5 width -1 spacing 0.9 font \",6\"\n",
-                  rows);
-    return b;
-}
-
-double PanelGrid::panel_width_cm() const {
-    return (width_cm - margins.left_cm - margins.right_cm - (columns - 1) * margins.x_spacing_cm) / columns;
-}
-
-double PanelGrid::panel_height_cm() const {
-    return (height_cm - margins.bottom_cm - margins.top_cm - (rows - 1) * margins.y_spacing_cm) / rows;
-}
-
-std::string PanelGrid::layout() const {
-    char b[200];
-    std::snprintf(b, sizeof b, "set multiplot layout %d,%d margins %.4f,%.4f,%.4f,%.4f spacing %.4f,%.4f\n", rows,
-                  columns, margins.left_cm / width_cm, 1 - margins.right_cm / width_cm, margins.bottom_cm / height_cm,
-                  1 - margins.top_cm / height_cm, margins.x_spacing_cm / width_cm, margins.y_spacing_cm / height_cm);
-    return b;
-}
-
-std::string PanelGrid::xlabel(const std::string& text) const {
-    char at[64];
-    std::snprintf(at, sizeof at, " at graph 0.5, graph %.4f center", -0.85 / panel_height_cm());
-    return "set label 3 " + gnuplot_quote(text) + at + "\n";
-}
-
-std::string PanelGrid::ylabel(const std::string& text) const {
-    char at[64];
-    std::snprintf(at, sizeof at, " at graph %.4f, graph 0.5 center rotate by 90", -1.4 / panel_width_cm());
-    return "set label 4 " + gnuplot_quote(text) + at + "\n";
-}
-
-std::string PanelGrid::outer_labels(int panel, int panels, const std::string& x, const std::string& y) const {
-    const bool nothing_below = panel + columns >= panels;
-    return (nothing_below ? xlabel(x) : std::string()) + (panel % columns == 0 ? ylabel(y) : std::string());
-}
-
-double grid_height(int rows, double panel_height_cm, const PanelMargins& m) {
-    return rows * panel_height_cm + (rows - 1) * m.y_spacing_cm + m.bottom_cm + m.top_cm;
-}
-
-std::string panel_reset() {
-    return "unset label\nunset logscale\nunset arrow\nset autoscale\nset xtics autofreq\nset ytics autofreq\n"
-           "unset mxtics\nunset mytics\nset key default\n"
-           "set key top right Left reverse samplen 1.5 spacing 0.9 font \",6\"\nset format x '%h'\nset format y '%h'\n";
-}
-
-std::string panel_label(int index, const std::string& text) {
-    const std::string letter = index >= 0 && index < 26 ? std::string("(") + static_cast<char>('a' + index) + ") " : "";
-    // Above the panel's top-left corner, outside the data (PanelMargins leave room for it).
-    return "set label 1 " + gnuplot_quote(letter + text) + " at graph 0,1.06 left front noenhanced font \",7\"\n";
-}
-
-std::string plot_or_empty(const std::vector<std::string>& clauses, const std::string& empty_text) {
-    if (clauses.empty())
-        return "unset logscale\nset xrange [0:1]\nset yrange [0:1]\nunset xtics\nunset ytics\nunset xlabel\nset label 2 " +
-               gnuplot_quote(empty_text) + " at graph 0.5,0.5 center noenhanced\nplot NaN notitle\nset xtics\nset ytics\n";
-    return "plot " + join_clauses(clauses) + "\n";
-}
-
-void Extent::add(double value, double error) {
-    if (!std::isfinite(value)) return;
-    const double e = std::isfinite(error) ? std::abs(error) : 0.0;
-    lo = std::min(lo, value - e);
-    hi = std::max(hi, value + e);
-}
-
-double nice_step(double span, int target) {
-    if (!(span > 0)) return 1.0;
-    const double raw = span / target, magnitude = std::pow(10.0, std::floor(std::log10(raw)));
-    const double n = raw / magnitude;
-    return (n < 1.5 ? 1 : n < 3 ? 2 : n < 7 ? 5 : 10) * magnitude;
-}
-
-std::string linear_axis(char axis, const Extent& e, double pad_low, double pad_high, int tics) {
-    if (e.empty()) return "";
-    double lo = e.lo, hi = e.hi;
-    if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
-        const double half = std::max(0.05 * std::abs(hi), 1e-6);
-        lo -= half, hi += half;
-    }
-    const double span = hi - lo;
-    lo -= pad_low * span;
-    hi += pad_high * span;
-    char b[160];
-    std::snprintf(b, sizeof b, "set %crange [%.6g:%.6g]\nset %ctics %.6g\n", axis, lo, hi, axis, nice_step(hi - lo, tics));
-    return b;
-}
-
-std::string log_axis(char axis, const Extent& e, double pad_high) {
-    if (e.empty() || !(e.lo > 0)) return std::string("set logscale ") + axis + "\n";
-    const double factor = std::pow(e.hi / e.lo, 0.06) * 1.02;
-    char b[160];
-    std::snprintf(b, sizeof b, "set logscale %c\nset %crange [%.6g:%.6g]\nset m%ctics 10\n", axis, axis, e.lo / factor,
-                  e.hi * factor * std::pow(e.hi / e.lo, pad_high), axis);
-    return b;
-}
-
 
 // ------------------------------------------------------------------------------------------------
 
@@ -250,7 +95,7 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
                                                                (key_drawn ? "notitle" : title_of("D = " + number_text(D) + " mm"))));
         }
         if (clauses.empty()) {
-            body += panel_reset() + panel_label(k, shape_title(shape)) + plot_or_empty({}, "no finished runs");
+            body += panel_reset() + panel_label(k, shape_notation(s, shape)) + plot_or_empty({}, "no finished runs");
             continue;
         }
         bool first_experiment = true;
@@ -274,17 +119,22 @@ void add_flow_rate_vs_frequency(const CampaignSummary& s, FigurePlan& plan) {
                 if (!in_panel.count(D))
                     clauses.push_back("keyentry with yerrorlines ls " + std::to_string(style_of_d[D]) + " " +
                                       title_of("D = " + number_text(D) + " mm"));
-        body += panel_reset() + panel_label(k, shape_title(shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
+        body += panel_reset() + panel_label(k, shape_notation(s, shape)) + grid.outer_labels(k, panels, kFLabel, kQLabel);
         body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.06, 0.08);
         body += key_drawn ? "unset key\n" : key;
         body += plot_or_empty(clauses, "no finished runs");
         key_drawn = true;
     }
     body += "unset multiplot\n";
+    std::vector<SeedMean> drawn;
+    for (const FlowPoint& p : s.points) drawn.push_back(p.q_kg_s);
+    std::string orifices;
+    for (double D : drawn_d) orifices += (orifices.empty() ? "" : ", ") + number_text(D);
     plan.add({name, title,
-              "Q (mean over seeds, error bars: standard error over seeds) against the bottom's rotation frequency f; "
-              "one panel per shape, one colour per orifice diameter D (key in the first panel). Open symbols: "
-              "experiment (--experiment).",
+              "Q (mean over seeds) against the bottom's rotation frequency f; one panel per shape (L/d), one colour per "
+              "orifice diameter D (" + orifices + " mm; key above). Error bars: " + error_kind_text(drawn) +
+              ". Each panel has its own Q range (a tick step of a few g/s is not a large change)." + run_setup_text(s) +
+                  std::string(s.experiment.empty() ? "" : " Open symbols: experiment (--experiment)."),
               kSingleColumnCm, height, data.str(), body});
 }
 
@@ -309,6 +159,7 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
         std::string title;
         bool dashed;
         int style;
+        std::size_t points;
     };
     std::vector<Series> series;
     Extent x, drop, rise;
@@ -322,7 +173,7 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
     for (const auto& [ratio, list] : by_relative) {
         const int block = data.begin("fixed D/d* = " + number_text(ratio) + ": L/d, Qmin/Q0, error, Qtop/Qmin, error");
         for (const RatioAtRelativeOrifice* r : list) add_row(r->aspect_ratio, r->drop, r->rise);
-        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++)});
+        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++), list.size()});
     }
     for (const auto& [D, list] : by_orifice) {
         const int block = data.begin("fixed D = " + number_text(D) + " mm: L/d, Qmin/Q0, error, Qtop/Qmin, error");
@@ -330,34 +181,49 @@ void add_drop_and_rise(const CampaignSummary& s, FigurePlan& plan) {
             const ShapeInfo* shape = s.data.shape(c->shape);
             add_row(shape ? shape->aspect_ratio : 0.0, c->drop, c->rise);
         }
-        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++)});
+        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++), list.size()});
     }
     double f_top = 0;
     for (const DropRise& c : s.curves) f_top = std::max(f_top, c.f_top);
 
-    const PanelMargins margins{1.75, 2.6, 1.1, 0.45, 1.2, 0.85};  // the key sits right of the panels
+    PanelMargins margins{1.75, 0.3, 1.1, 0.45, 1.2, 0.85};
+    const std::string key = key_above(static_cast<int>(series.size()), kSingleColumnCm, margins.top_cm);
     const double height = grid_height(2, 3.2, margins);
     const PanelGrid grid{2, 1, kSingleColumnCm, height, margins};
     std::string body = grid.layout();
+    bool few_points = false;
     for (int panel = 0; panel < 2; ++panel) {
         std::vector<std::string> clauses;
-        for (const Series& ser : series)
-            clauses.push_back(index_clause(ser.block, panel == 0 ? "1:2:3" : "1:4:5",
-                                           "with yerrorlines ls " + std::to_string(ser.style) + (ser.dashed ? " dt 2 " : " ") +
-                                               (panel == 0 ? title_of(ser.title) : "notitle")));
+        for (const Series& ser : series) {
+            const std::string columns = panel == 0 ? "1:2:3" : "1:4:5", ls = std::to_string(ser.style);
+            // Solid error bars always; a line (dashed at fixed D) only through three or more
+            // points: two points joined would suggest a trend that two points cannot show.
+            if (ser.points >= 3)
+                clauses.push_back(index_clause(ser.block, panel == 0 ? "1:2" : "1:4",
+                                               "with lines ls " + ls + (ser.dashed ? " dt 2" : "") + " notitle"));
+            else few_points = true;
+            clauses.push_back(index_clause(ser.block, columns, "with yerrorbars ls " + ls + " " +
+                                                                   (panel == 0 ? title_of(ser.title) : "notitle")));
+        }
         body += panel_reset() + panel_label(panel, panel == 0 ? "drop" : "rise");
         if (panel == 1) body += grid.xlabel("{/:Italic L}/{/:Italic d}");
         body += grid.ylabel(panel == 0 ? "{/:Italic Q}_{min} / {/:Italic Q}_0"
                                        : "{/:Italic Q}_{" + number_text(f_top) + " Hz} / {/:Italic Q}_{min}");
         body += linear_axis('x', x, 0.08, 0.08, 4) + linear_axis('y', panel == 0 ? drop : rise, 0.1, 0.1, 4);
-        body += panel == 0 ? "set key at screen 0.99, screen 0.97 right top\n" : "unset key\n";
+        body += panel == 0 ? key : "unset key\n";
         body += plot_or_empty(clauses, "no data");
     }
     body += "unset multiplot\n";
-    plan.add({name, title,
-              "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q over f. Lines: "
-              "fixed D/d* (linearly interpolated in D/d* between the campaign's orifices); dashed: fixed D.",
-              kSingleColumnCm, height, data.str(), body});
+    std::vector<SeedMean> ratios;
+    for (const DropRise& c : s.curves) ratios.push_back(c.drop), ratios.push_back(c.rise);
+    std::string caption = "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q over "
+                          "f, f_top = " + number_text(f_top) + " Hz. Lines: fixed D/d* (linearly interpolated in D/d* "
+                          "between the campaign's orifices); dashed: fixed D. Error bars: propagated from Q's errors; " +
+                          error_kind_text(ratios) + ".";
+    if (by_relative.empty())
+        caption += " No fixed-D/d* series: it needs, for two shapes, orifices on both sides of a whole D/d*.";
+    if (few_points) caption += " A series of fewer than three L/d is drawn as points without a line.";
+    plan.add({name, title, caption, kSingleColumnCm, height, data.str(), body});
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -374,9 +240,21 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
     // The same axes in every panel, so that panels compare at a glance.
     Extent x_all, y_all;
     for (const FlowPoint& p : s.points)
-        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) x_all.add(p.point.orifice_mm), y_all.add(1e3 * p.q_kg_s.mean);
+        if (p.q_kg_s.valid() && p.q_kg_s.mean > 0) {
+            x_all.add(p.point.orifice_mm);
+            // The error bars inside the panel, where the log axis allows (a bar reaching 0 does not).
+            const double e = error_or_zero(p.q_kg_s, 1e3), q = 1e3 * p.q_kg_s.mean;
+            y_all.add(q, e < q ? e : 0.0);
+        }
     for (const ExperimentPoint& e : s.experiment)
         if (e.q_g_s > 0) x_all.add(e.point.orifice_mm), y_all.add(e.q_g_s);
+    // A campaign of one orifice (or a narrow range) still gets a readable D axis, and the
+    // D^(5/2) line a visible length: at least a factor of two in D.
+    const bool one_orifice = x_all.hi < 1.05 * x_all.lo;
+    if (x_all.hi < 2 * x_all.lo) {
+        const double centre = std::sqrt(x_all.lo * x_all.hi), half = std::sqrt(2.0);
+        x_all.add(centre / half), x_all.add(centre * half);
+    }
 
     for (int semilog = 0; semilog < 2; ++semilog) {
         DataBlocks data;
@@ -409,8 +287,8 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                         log_sum += std::log(1e3 * p->q_kg_s.mean) - 2.5 * std::log(p->point.orifice_mm);
                         ++log_count;
                     }
-                    clauses.push_back(index_clause(block, "1:2:3", "with yerrorlines ls " + ls + " " +
-                                                                       (key_drawn ? "notitle" : title_of(shape.label))));
+                    clauses.push_back(index_clause(block, "1:2:3", std::string(curve.size() >= 2 ? "with yerrorlines" : "with yerrorbars") +
+                                                                       " ls " + ls + " " + (key_drawn ? "notitle" : title_of(shape_notation(s, shape)))));
                 }
                 // The shape's fit: Beverloo for spheres (log-log), the exponential for rods (semilog).
                 if (const ShapeFits* fits = s.fit(shape.label, f)) {
@@ -438,35 +316,47 @@ void add_flow_rate_vs_orifice(const CampaignSummary& s, FigurePlan& plan) {
                     const int block = data.begin(shape.label + ", experiment, f = " + number_text(f) + " Hz: D, Q, error");
                     for (const ExperimentPoint* e : measured) data.row({e->point.orifice_mm, e->q_g_s, e->error_g_s.value_or(0.0)});
                     clauses.push_back(index_clause(block, "1:2:3", "with yerrorbars ls " + ls + " pt 6 ps 0.6 " +
-                                                                       (key_drawn ? "notitle" : title_of(shape.label + " (exp.)"))));
+                                                                       (key_drawn ? "notitle" : title_of(shape_notation(s, shape) + " (exp.)"))));
                 }
             }
             if (!semilog && log_count > 0) {
                 // D^(5/2) through the geometric mean of the panel's points.
                 const double a = std::exp(log_sum / log_count);
                 const int block = data.begin("f = " + number_text(f) + " Hz: reference line Q = A D^(5/2)");
-                data.row({x_all.lo, a * std::pow(x_all.lo, 2.5)});
-                data.row({x_all.hi, a * std::pow(x_all.hi, 2.5)});
+                // Many points: gnuplot leaves out a segment whose two ends both lie outside the panel.
+                for (int i = 0; i <= 40; ++i) {
+                    const double D = x_all.lo * std::pow(x_all.hi / x_all.lo, i / 40.0);
+                    data.row({D, a * std::pow(D, 2.5)});
+                }
                 clauses.push_back(index_clause(block, "1:2", std::string("with lines ls 100 ") +
                                                                  (key_drawn ? "notitle" : "title '{/:Italic D}^{5/2}'")));
             }
             body += panel_reset() + panel_label(k, "f = " + number_text(f) + " Hz") + grid.outer_labels(k, panels, kDLabel, kQLabel);
             if (semilog) body += linear_axis('x', x_all, 0.05, 0.05, 4) + log_axis('y', y_all, 0.05);
             else body += log_axis('x', x_all) + log_orifice_tics(x_all.lo, x_all.hi) + log_axis('y', y_all, 0.05);
+            // Round Q values on a log axis spanning less than a decade (gnuplot's own show one).
+            if (!y_all.empty() && y_all.hi < 10 * y_all.lo) body += log_orifice_tics(y_all.lo, y_all.hi, 'y');
             body += key_drawn ? "unset key\n" : key;
             body += plot_or_empty(clauses, "no data at this f");
             if (!clauses.empty()) key_drawn = true;
         }
         body += "unset multiplot\n";
+        std::vector<SeedMean> drawn;
+        for (const FlowPoint& p : s.points) drawn.push_back(p.q_kg_s);
+        const std::string errors = " Error bars: " + error_kind_text(drawn) + "." + run_setup_text(s);
+        const std::string measured = s.experiment.empty() ? "" : " Open symbols: experiment.";
+        const std::string single = one_orifice ? " The campaign ran one orifice (D = " + number_text(std::sqrt(x_all.lo * x_all.hi)) +
+                                                     " mm): no dependence on D can be read from it, and no fit is made."
+                                               : "";
         if (semilog)
             plan.add({exp_name, exp_title,
                       "Q against D on a logarithmic Q axis, one panel per f, one colour per shape. Dotted: the exponential "
-                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table). Open symbols: experiment.",
+                      "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table)." + measured + errors + single,
                       kSingleColumnCm, height, data.str(), body});
         else
             plan.add({log_name, log_title,
-                      "Q against D in log-log, one panel per f, one colour per shape. Dashed: D^(5/2) through the panel's "
-                      "points; dotted: the Beverloo fit of spheres. Open symbols: experiment.",
+                      "Q against D in log-log, one panel per f, one colour per shape. Dashed: the slope D^(5/2), through "
+                      "the geometric mean of the panel's points; dotted: the Beverloo fit of spheres." + measured + errors + single,
                       kSingleColumnCm, height, data.str(), body});
     }
 }

@@ -37,6 +37,12 @@ const std::string kOddName = "<rods & \"L/d=3.3\">";
 
 using silo::test::TempDir;
 
+std::size_t count_of(const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    return n;
+}
+
 std::string read(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
     std::ostringstream s;
@@ -143,7 +149,15 @@ TEST(Report, SmallCampaignWritesEveryFigureAndTable) {
         const std::string svg = read(base.string() + ".svg");
         EXPECT_EQ(svg.find(kOddName), std::string::npos) << name << " holds the raw name";
     }
-    EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.svg").find("&lt;rods &amp;"), std::string::npos);
+    // Captions say what the runs were, from the tasks' parameters: N, the window, the seeds, the
+    // a_eff interval (the snapshot interval, 50 ms here as in the paper).
+    const std::string captions = read(out / "report.md");
+    EXPECT_NE(captions.find("N = 600 grains; Q over 10-40 % of the discharged mass"), std::string::npos);
+    EXPECT_NE(captions.find("2 seed(s) per point"), std::string::npos);
+    EXPECT_NE(captions.find("Δt = 50 ms"), std::string::npos);
+    EXPECT_NE(captions.find("Error bars: standard error over n = 2 seeds"), std::string::npos);
+    // Panels in the paper's notation, not the campaign's label.
+    EXPECT_NE(read(out / "figures" / "fig02_q_vs_f.svg").find("L/d = 3.3"), std::string::npos);
 
     // Tables: rows as the campaign defines them.
     const std::size_t points = spec.shapes.size() * spec.orifices_mm.size() * spec.frequencies_hz.size();
@@ -229,13 +243,61 @@ TEST(Report, FieldMapsAtTheInstantsAskedFor) {
     EXPECT_NE(dat.find("f = 0 Hz, t = 1 s (CG file)"), std::string::npos);
     EXPECT_NE(dat.find("f = 1.28 Hz, t = 2 s (run file)"), std::string::npos);
     EXPECT_EQ(dat.find("f = 0 Hz, t = 2 s"), std::string::npos);
-    EXPECT_NE(gp.find("'no frame at this t'"), std::string::npos);
+    EXPECT_NE(gp.find("'no data'"), std::string::npos);
+    // One colour bar, on a panel that has an image (the f = 0 row has no frame at t = 2 s).
+    EXPECT_EQ(count_of(gp, "set colorbox horizontal user"), 1u);
     // Streamlines of the CG frames: the synthetic flow goes down everywhere under rotation.
     EXPECT_NE(dat.find("streamlines of (v_r, v_z)"), std::string::npos);
     EXPECT_NE(gp.find("with lines lc rgb '#ffffff'"), std::string::npos);
     // Colour bar labelled with its unit; tick values in mm on the mirrored r axis.
     EXPECT_NE(gp.find("set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})'"), std::string::npos);
-    EXPECT_NE(gp.find("set xtics 50"), std::string::npos);
+    EXPECT_NE(gp.find("set xtics (\"50\" -50, \"0\" 0, \"50\" 50)"), std::string::npos);  // |r| on both sides
+    EXPECT_NE(gp.find("set xtics (\"\" -50, \"\" 0, \"\" 50)"), std::string::npos);      // rows above: none
+    // Rods only: spheres have no orientation maps (the synthetic CG files are of the rods here).
+    EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "figS_nematic_s0_D60.png"));
+}
+
+// A sphere has no axis: its maps are phi and the speed only. Fig. 1 from a run file given to
+// the report draws the campaign's silo even when the campaign's own run files are absent.
+TEST(Report, SphereMapsLeaveOutOrientationAndThePictureTakesAGivenRunFile) {
+    TempDir dir;
+    SyntheticCampaign spec = small_campaign();
+    spec.unfinished_shapes = {kOddName, "rods L/d=4"};
+    spec.artifacts_shape = "spheres";
+    build_synthetic_campaign(dir / "spheres", spec);
+    ReportOptions options;
+    options.campaign = dir / "spheres";
+    options.out = dir / "out";
+    options.gnuplot.jobs = 2;
+    write_report(options);
+    const fs::path figures = options.out / "figures";
+    EXPECT_TRUE(fs::exists(figures / "fig06_phi_s0_D60.png"));
+    EXPECT_TRUE(fs::exists(figures / "fig07_speed_s0_D60.png"));
+    EXPECT_FALSE(fs::exists(figures / "figS_ozz_s0_D60.png"));
+    EXPECT_FALSE(fs::exists(figures / "figS_nematic_s0_D60.png"));
+
+    fs::path run_file;
+    for (const auto& e : fs::recursive_directory_iterator(dir / "spheres"))
+        if (e.path().filename().string().ends_with("_run.h5")) run_file = e.path();
+    ASSERT_FALSE(run_file.empty());
+    spec.artifacts_shape.clear();
+    build_synthetic_campaign(dir / "bare", spec);
+    ReportOptions bare;
+    bare.campaign = dir / "bare";
+    bare.out = dir / "bare_out";
+    bare.gnuplot.jobs = 2;
+    write_report(bare);
+    bool missing = false;
+    const nlohmann::json bare_report = report_json(bare.out);
+    for (const auto& m : bare_report["missing_figures"]) missing = missing || m["name"] == "fig01_silo";
+    EXPECT_TRUE(missing);
+    bare.picture_run_file = run_file;
+    bare.out = dir / "picture_out";
+    write_report(bare);
+    EXPECT_TRUE(looks_like_png(bare.out / "figures" / "fig01_silo.png"));
+    EXPECT_NE(read(bare.out / "report.md").find("given to the report (--picture)"), std::string::npos);
+    // Spheres: drawn as discs (a stadium of zero length), coloured by speed.
+    EXPECT_NE(read(bare.out / "figures" / "fig01_silo.gp").find("with filledcurves closed fc palette"), std::string::npos);
 }
 
 TEST(Report, CampaignWithNothingFinishedGivesAPartialReport) {
