@@ -205,6 +205,12 @@ Judgement spheres_weak_dependence(const Context& c) {
     Tally tally;
     for (const DropRise& d : c.s.curves) {
         if (!c.is_sphere(d.shape) || d.orifice_mm < limit || !d.drop.valid() || !d.rise.valid()) continue;
+        if (!(d.f_top > d.f_min)) {
+            // The minimum is at the fastest rotation run: the rise after it is not measured.
+            tally.add(Outcome::unresolved, "D = " + g4(d.orifice_mm) + " mm: no rotation faster than f_min = " +
+                                               g4(d.f_min) + " Hz, so no rise");
+            continue;
+        }
         Measured dip = minus_one(measured(d.drop));
         dip.value = -dip.value;
         const Measured rise = minus_one(measured(d.rise));

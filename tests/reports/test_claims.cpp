@@ -181,6 +181,9 @@ TEST(Claims, SpheresWeakDipAndRiseNeedBothResolved) {
     // and 5 % lies within 2 σ of it: neither way.
     EXPECT_EQ(verdict({{0, 240.7}, {0.16, 237.3}, {0.32, 235.0}, {1.28, 256.1}}, 0.0132), Verdict::not_enough_data);
     EXPECT_EQ(judge(campaign(), "spheres_weak_dependence_large_orifices"), Verdict::not_enough_data);
+    // A curve whose fastest rotation is its minimum (f = 0 and 0.32 Hz only) has no rise to judge:
+    // it neither agrees nor is flat.
+    EXPECT_EQ(verdict({{0, 100}, {0.32, 95}}, 0.005), Verdict::not_enough_data);
 }
 
 // Spheres at D < 48 mm: "slight" is at most twice the paper's 5 % for spheres, and resolved.

@@ -8,7 +8,7 @@ do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig02_q_vs_f.'.fmt
-set multiplot layout 1,2 margins 0.2059,0.9706,0.1968,0.8050 spacing 0.1882,0.1521
+set multiplot layout 1,2 margins 0.2059,0.9706,0.1968,0.8050 spacing 0.1882,0.1878
 unset label
 unset logscale
 unset arrow
@@ -21,7 +21,7 @@ set key default
 set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
-set label 1 '(a) sphere' at graph 0,1.06 left front noenhanced font ",7"
+set label 1 '(a) spheres' at graph 0,1.06 left front noenhanced font ",7"
 set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2500 center
 set label 4 '{/:Italic Q} (g s^{-1})' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
@@ -47,7 +47,7 @@ set key default
 set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
-set label 1 '(b) rod3.3' at graph 0,1.06 left front noenhanced font ",7"
+set label 1 '(b) L/d = 3.3' at graph 0,1.06 left front noenhanced font ",7"
 set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2500 center
 set xrange [-0.0768:1.357]
 set xtics 0,0.5

@@ -3,12 +3,12 @@
 # fig07_speed_s0_D48.pdf (vector, 8.5 cm wide), fig07_speed_s0_D48.png (300 dpi) and fig07_speed_s0_D48.svg from fig07_speed_s0_D48.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig07_speed_s0_D48.dat'
-width_cm = 8.500; height_cm = 10.130
+width_cm = 8.500; height_cm = 10.127
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig07_speed_s0_D48.'.fmt
-set multiplot layout 2,3 margins 0.2059,0.9353,0.2468,0.9408 spacing 0.0235,0.0197
+set multiplot layout 2,3 margins 0.2059,0.9000,0.2814,0.9408 spacing 0.0235,0.0197
 unset label
 unset logscale
 unset arrow
@@ -26,10 +26,10 @@ set xrange [-95:95]
 set yrange [0:335.6]
 set cbrange [0:0.09856]
 set tics font ",6" front
-set xtics 50
+set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 305.6
 set format x ''
-set label 4 '{/:Italic z} (mm)' at graph -0.7241, graph 0.5 center rotate by 90
+set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
 set label 5 '{/:Italic t} = 0.25 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
 unset colorbox
 plot data index 0 using 1:2:3 with image notitle, data index 1 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
@@ -50,7 +50,7 @@ set xrange [-95:95]
 set yrange [0:335.6]
 set cbrange [0:0.09856]
 set tics font ",6" front
-set xtics 50
+set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 305.6
 set format x ''
 set format y ''
@@ -74,12 +74,12 @@ set xrange [-95:95]
 set yrange [0:335.6]
 set cbrange [0:0.09856]
 set tics font ",6" front
-set xtics 50
+set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 305.6
 set format x ''
 set format y ''
 set label 5 '{/:Italic t} = 11.25 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
-set label 6 '0 Hz' at graph 1, graph 0.5 center rotate by -90 offset 1.3, 0 font ",7"
+set label 6 '0 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
 unset colorbox
 plot data index 4 using 1:2:3 with image notitle, data index 5 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
 unset label
@@ -99,11 +99,14 @@ set xrange [-95:95]
 set yrange [0:335.6]
 set cbrange [0:0.09856]
 set tics font ",6" front
-set xtics 50
+set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 100, 305.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2489 center
-set label 4 '{/:Italic z} (mm)' at graph -0.7241, graph 0.5 center rotate by 90
-unset colorbox
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2625 center
+set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
+set colorbox horizontal user origin screen 0.31, screen 0.1234 size screen 0.4859, screen 0.02172
+set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})' font ",7" offset 0, 0.4
+set cbtics font ",6" scale 0.5
+set cbtics 0.02
 plot data index 6 using 1:2:3 with image notitle, data index 7 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
 unset label
 unset logscale
@@ -122,12 +125,12 @@ set xrange [-95:95]
 set yrange [0:335.6]
 set cbrange [0:0.09856]
 set tics font ",6" front
-set xtics 50
+set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 100, 305.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2489 center
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2625 center
 set format y ''
 unset colorbox
-set label 2 'no frame at this t' at graph 0.5, graph 0.5 center font ",6"
+set label 2 'no data' at graph 0.5, graph 0.5 center font ",6"
 plot NaN notitle
 unset label
 unset logscale
@@ -146,16 +149,13 @@ set xrange [-95:95]
 set yrange [0:335.6]
 set cbrange [0:0.09856]
 set tics font ",6" front
-set xtics 50
+set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 100, 305.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2489 center
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2625 center
 set format y ''
-set label 6 '0.32 Hz' at graph 1, graph 0.5 center rotate by -90 offset 1.3, 0 font ",7"
-set colorbox horizontal user origin screen 0.3153, screen 0.1036 size screen 0.5106, screen 0.02172
-set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})' font ",7" offset 0, 0.4
-set cbtics font ",6" scale 0.5
-set cbtics 0.02
-set label 2 'no frame at this t' at graph 0.5, graph 0.5 center font ",6"
+set label 6 '0.32 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
+unset colorbox
+set label 2 'no data' at graph 0.5, graph 0.5 center font ",6"
 plot NaN notitle
 unset multiplot
 

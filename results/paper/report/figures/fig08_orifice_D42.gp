@@ -29,7 +29,7 @@ set xtics 0,0.5
 set yrange [0.348708:0.364786]
 set ytics 0.005
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'sphere' noenhanced
+plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced
 unset label
 unset logscale
 unset arrow
@@ -50,7 +50,7 @@ set xtics 0,0.5
 set yrange [-0.222003:-0.176865]
 set ytics 0.02
 unset key
-plot data index 1 using 1:2:3 with yerrorlines ls 1 notitle
+plot data index 1 using 1:2 with linespoints ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -71,7 +71,7 @@ set xtics 0,0.5
 set yrange [6.43051:7.76569]
 set ytics 0.5
 unset key
-plot data index 2 using 1:2:3 with yerrorlines ls 1 notitle
+plot data index 2 using 1:2 with linespoints ls 1 notitle
 unset multiplot
 
 set output

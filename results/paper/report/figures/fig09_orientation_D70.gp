@@ -3,12 +3,12 @@
 # fig09_orientation_D70.pdf (vector, 8.5 cm wide), fig09_orientation_D70.png (300 dpi) and fig09_orientation_D70.svg from fig09_orientation_D70.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig09_orientation_D70.dat'
-width_cm = 8.500; height_cm = 8.620
+width_cm = 8.500; height_cm = 8.820
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig09_orientation_D70.'.fmt
-set multiplot layout 2,2 margins 0.2059,0.9706,0.1276,0.8991 spacing 0.1882,0.0986
+set multiplot layout 2,2 margins 0.2059,0.9706,0.1247,0.9014 spacing 0.1882,0.1190
 unset label
 unset logscale
 unset arrow
@@ -28,7 +28,8 @@ set xtics 0,0.5
 set yrange [0.604508:0.68168]
 set ytics 0.02
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2:3 with yerrorlines ls 2 title 'rod3.3' noenhanced
+plot data index 0 using 1:2 with linespoints ls 2 title 'L/d = 3.3' noenhanced, \
+     keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
 unset label
 unset logscale
 unset arrow
@@ -48,7 +49,7 @@ set xtics 0,0.5
 set yrange [0.201587:0.227321]
 set ytics 0.01
 unset key
-plot data index 1 using 1:2:3 with yerrorlines ls 2 notitle
+plot data index 1 using 1:2 with linespoints ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -69,7 +70,7 @@ set xtics 0,0.5
 set yrange [0.133905:0.150999]
 set ytics 0.005
 unset key
-plot data index 2 using 1:2:3 with yerrorlines ls 2 notitle
+plot data index 2 using 1:2 with linespoints ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -87,10 +88,38 @@ set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic S}>' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.66269:0.747288]
-set ytics 0.02
+set yrange [0.375673:0.734927]
+set ytics 0.1
 unset key
-plot data index 3 using 1:2:3 with yerrorlines ls 2 notitle
+plot data index 3 using 1:2 with linespoints ls 2 notitle, \
+     data index 4 using 1:2 with lines ls 2 dt 3 lw 0.8 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set lmargin at screen 0.3269
+set rmargin at screen 0.4826
+set bmargin at screen 0.7370
+set tmargin at screen 0.8816
+unset key
+set tics font ",5" scale 0.4
+set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder
+set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font ",6"
+set xrange [-0.0768:1.357]
+set xtics 0,0.5
+set yrange [0.201587:0.227321]
+set ytics 0.01
+set format x ''
+plot data index 5 using 1:2 with linespoints ls 2 notitle
+unset object 1
 unset multiplot
 
 set output

@@ -8,7 +8,7 @@ do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig10_aeff_D42.'.fmt
-set multiplot layout 1,1 margins 0.2059,0.9706,0.1727,0.8791 spacing 0.1882,0.1334
+set multiplot layout 1,1 margins 0.2059,0.9706,0.1727,0.8791 spacing 0.1882,0.1648
 unset label
 unset logscale
 unset arrow
@@ -28,8 +28,8 @@ set xtics 1
 set yrange [-0.0623508:0.00360936]
 set ytics 0.02
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with lines ls 1 title 'sphere, 0 Hz' noenhanced, \
-     data index 1 using 1:2 with lines ls 1 dt 2 title 'sphere, 0.32 Hz' noenhanced
+plot data index 0 using 1:2 with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
+     data index 1 using 1:2 with lines ls 1 dt 2 title 'spheres, 0.32 Hz' noenhanced
 unset multiplot
 
 set output

@@ -3,12 +3,12 @@
 # fig10_aeff_D60.pdf (vector, 8.5 cm wide), fig10_aeff_D60.png (300 dpi) and fig10_aeff_D60.svg from fig10_aeff_D60.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig10_aeff_D60.dat'
-width_cm = 8.500; height_cm = 6.370
+width_cm = 8.500; height_cm = 6.690
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig10_aeff_D60.'.fmt
-set multiplot layout 1,1 margins 0.2059,0.9706,0.1727,0.8791 spacing 0.1882,0.1334
+set multiplot layout 1,1 margins 0.2059,0.9706,0.1644,0.8371 spacing 0.1882,0.1570
 unset label
 unset logscale
 unset arrow
@@ -27,10 +27,36 @@ set xrange [1.05:4.95]
 set xtics 1
 set yrange [-0.0920834:0.00624753]
 set ytics 0.02
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with lines ls 1 title 'sphere, 0 Hz' noenhanced, \
-     data index 1 using 1:2 with lines ls 1 dt 2 title 'sphere, 0.32 Hz' noenhanced, \
-     data index 2 using 1:2 with lines ls 2 title 'rod3.3, 0 Hz' noenhanced
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+plot data index 0 using 1:2 with lines ls 2 title 'L/d = 3.3, 0 Hz' noenhanced, \
+     keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
+     keyentry with lines ls 1 dt 2 title 'spheres, 0.32 Hz' noenhanced
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set lmargin at screen 0.5882
+set rmargin at screen 0.9476
+set bmargin at screen 0.2990
+set tmargin at screen 0.5815
+unset key
+set tics font ",5" scale 0.4
+set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder
+set label 2 'spheres' at graph 0.95, graph 0.15 right font ",6"
+set xrange [1.05:4.95]
+set xtics 1
+set yrange [-0.0837981:0.0081109]
+set ytics 0.05
+plot data index 1 using 1:2 with lines ls 1 notitle, data index 2 using 1:2 with lines ls 1 dt 2 notitle
+unset object 1
 unset multiplot
 
 set output

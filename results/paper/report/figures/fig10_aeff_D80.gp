@@ -8,7 +8,7 @@ do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig10_aeff_D80.'.fmt
-set multiplot layout 1,1 margins 0.2059,0.9706,0.1644,0.8371 spacing 0.1882,0.1271
+set multiplot layout 1,1 margins 0.2059,0.9706,0.1644,0.8371 spacing 0.1882,0.1570
 unset label
 unset logscale
 unset arrow
@@ -28,10 +28,36 @@ set xtics 0.5
 set yrange [-0.177289:0.0111791]
 set ytics 0.05
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with lines ls 1 title 'sphere, 0 Hz' noenhanced, \
-     data index 1 using 1:2 with lines ls 1 dt 2 title 'sphere, 0.32 Hz' noenhanced, \
-     data index 2 using 1:2 with lines ls 2 title 'rod3.3, 0 Hz' noenhanced, \
-     data index 3 using 1:2 with lines ls 2 dt 2 title 'rod3.3, 0.32 Hz' noenhanced
+plot data index 0 using 1:2 with lines ls 2 title 'L/d = 3.3, 0 Hz' noenhanced, \
+     data index 1 using 1:2 with lines ls 2 dt 2 title 'L/d = 3.3, 0.32 Hz' noenhanced, \
+     keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
+     keyentry with lines ls 1 dt 2 title 'spheres, 0.32 Hz' noenhanced
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set lmargin at screen 0.5882
+set rmargin at screen 0.9476
+set bmargin at screen 0.2990
+set tmargin at screen 0.5815
+unset key
+set tics font ",5" scale 0.4
+set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder
+set label 2 'spheres' at graph 0.95, graph 0.15 right font ",6"
+set xrange [0.82:3.68]
+set xtics 1
+set yrange [-0.150739:0.012913]
+set ytics 0.1
+plot data index 2 using 1:2 with lines ls 1 notitle, data index 3 using 1:2 with lines ls 1 dt 2 notitle
+unset object 1
 unset multiplot
 
 set output
