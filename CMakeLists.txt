@@ -13,7 +13,10 @@ endif()
 # of some vector expressions (vfmsubadd) even with contraction off, which changed the bits of rod
 # axes (docs/decisions/cpu-backend-speed.md). The CPU backend's sphere blocks have a second copy
 # for AVX2 without FMA, chosen at run time (engine/core/cpu_vectors.hpp).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=x86-64-v2 -ffp-contract=off")
+# In every build type (a Debug build must give the bits a Release build gives;
+# tests/engine/test_build_flags.cpp fails without them).
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=x86-64-v2> $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3")
 
 set(SILO_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (if nvcc is found), ON, OFF")
 set_property(CACHE SILO_CUDA PROPERTY STRINGS AUTO ON OFF)
