@@ -37,6 +37,18 @@ void check_region(const CgGrid& grid, const OrificeRegion& region) {
 
 }  // namespace
 
+CgOptions orifice_cg_options(double d_star, const OrificeRegion& region) {
+    CgOptions cg;
+    cg.d_star = d_star;
+    const double cell = 0.25 * d_star;
+    cg.grid.r_max = 0.5 * region.diameter;
+    cg.grid.nr = std::max(4, static_cast<int>(std::ceil(cg.grid.r_max / cell)));
+    cg.grid.z_min = 0.0;
+    cg.grid.z_max = region.height;
+    cg.grid.nz = std::max(4, static_cast<int>(std::ceil(region.height / cell)));
+    return cg;
+}
+
 OrificeAverages orifice_average(const CgFields& fields, const OrificeRegion& region) {
     const CgGrid& grid = fields.grid;
     check_region(grid, region);
@@ -142,49 +154,68 @@ const AccelerationProfileOptions& checked(const AccelerationProfileOptions& o) {
 
 }  // namespace
 
-AccelerationProfileBuilder::AccelerationProfileBuilder(const AccelerationProfileOptions& options)
-    : options_(checked(options)),
-      sum_(options.bins, 0.0),
-      sum2_(options.bins, 0.0),
-      count_(options.bins, 0) {}
-
-void AccelerationProfileBuilder::add_pair(const CgSnapshot& earlier, const CgSnapshot& later) {
-    const double dt = later.time - earlier.time;
-    if (!(dt > 0.0)) throw std::invalid_argument("acceleration profile: snapshots not in time order");
-    std::unordered_map<long, const CgParticle*> by_id;
-    by_id.reserve(later.particles.size());
-    for (const CgParticle& p : later.particles) by_id.emplace(p.id, &p);
-
-    const double d = options_.orifice_diameter;
-    const double central = options_.central_diameter > 0.0 ? options_.central_diameter : 0.5 * d;
-    const double radius2 = 0.25 * central * central;
-    const double bin_width = (options_.z_over_d_max - options_.z_over_d_min) / options_.bins;
-    for (const CgParticle& p : earlier.particles) {
-        if (p.x.x() * p.x.x() + p.x.y() * p.x.y() >= radius2) continue;
-        const double u = (p.x.z() / d - options_.z_over_d_min) / bin_width;
-        if (!(u >= 0.0) || u >= options_.bins) continue;
-        const auto it = by_id.find(p.id);
-        if (it == by_id.end()) continue;  // left (or was removed) in between
-        const double a = (it->second->v.z() - p.v.z()) / dt;
-        const int bin = std::min(static_cast<int>(u), options_.bins - 1);
-        sum_[bin] += a;
-        sum2_[bin] += a * a;
-        ++count_[bin];
+void AccelerationBins::add(const AccelerationBins& other) {
+    if (other.count.size() != count.size()) throw std::invalid_argument("AccelerationBins::add: other bins");
+    for (std::size_t b = 0; b < count.size(); ++b) {
+        sum[b] += other.sum[b];
+        sum2[b] += other.sum2[b];
+        count[b] += other.count[b];
     }
 }
 
-AccelerationProfile AccelerationProfileBuilder::result() const {
+std::vector<CentralGrain> central_grains(const CgSnapshot& state, const AccelerationProfileOptions& o) {
+    checked(o);
+    const double d = o.orifice_diameter;
+    const double central = o.central_diameter > 0.0 ? o.central_diameter : 0.5 * d;
+    const double radius2 = 0.25 * central * central;
+    const double bin_width = (o.z_over_d_max - o.z_over_d_min) / o.bins;
+    std::vector<CentralGrain> out;
+    for (const CgParticle& p : state.particles) {
+        if (p.x.x() * p.x.x() + p.x.y() * p.x.y() >= radius2) continue;
+        const double u = (p.x.z() / d - o.z_over_d_min) / bin_width;
+        if (!(u >= 0.0) || u >= o.bins) continue;
+        out.push_back({p.id, std::min(static_cast<int>(u), o.bins - 1), p.v.z()});
+    }
+    return out;
+}
+
+void add_accelerations(std::span<const CentralGrain> earlier, double t_earlier, const CgSnapshot& later,
+                       std::span<const LeavingGrain> left, AccelerationBins& bins) {
+    const double dt = later.time - t_earlier;
+    if (!(dt > 0.0)) throw std::invalid_argument("acceleration profile: states not in time order");
+    std::unordered_map<long, double> later_v_z;
+    later_v_z.reserve(later.particles.size());
+    for (const CgParticle& p : later.particles) later_v_z.emplace(p.id, p.v.z());
+    std::unordered_map<long, const LeavingGrain*> exits;
+    for (const LeavingGrain& g : left)
+        if (g.time > t_earlier && g.time <= later.time) exits.emplace(g.id, &g);
+    for (const CentralGrain& g : earlier) {
+        double a = 0.0;
+        if (const auto it = later_v_z.find(g.id); it != later_v_z.end()) {
+            a = (it->second - g.v_z) / dt;
+        } else if (const auto e = exits.find(g.id); e != exits.end() && e->second->time > t_earlier) {
+            a = (e->second->v_z - g.v_z) / (e->second->time - t_earlier);
+        } else {
+            continue;  // removed in between for another reason (none in a discharge)
+        }
+        bins.sum[g.bin] += a;
+        bins.sum2[g.bin] += a * a;
+        ++bins.count[g.bin];
+    }
+}
+
+AccelerationProfile profile_of(const AccelerationBins& bins, const AccelerationProfileOptions& options) {
     AccelerationProfile profile;
-    const double bin_width = (options_.z_over_d_max - options_.z_over_d_min) / options_.bins;
-    for (int b = 0; b < options_.bins; ++b) {
-        const long n = count_[b];
-        const double mean = n > 0 ? sum_[b] / n : 0.0;
+    const double bin_width = (options.z_over_d_max - options.z_over_d_min) / options.bins;
+    for (int b = 0; b < options.bins; ++b) {
+        const long n = bins.count[b];
+        const double mean = n > 0 ? bins.sum[b] / n : 0.0;
         double error = 0.0;
         if (n > 1) {
-            const double variance = std::max(sum2_[b] - n * mean * mean, 0.0) / (n - 1);
+            const double variance = std::max(bins.sum2[b] - n * mean * mean, 0.0) / (n - 1);
             error = std::sqrt(variance / n);
         }
-        profile.z_over_d.push_back(options_.z_over_d_min + (b + 0.5) * bin_width);
+        profile.z_over_d.push_back(options.z_over_d_min + (b + 0.5) * bin_width);
         profile.mean.push_back(mean);
         profile.standard_error.push_back(error);
         profile.count.push_back(n);
@@ -192,10 +223,23 @@ AccelerationProfile AccelerationProfileBuilder::result() const {
     return profile;
 }
 
+AccelerationProfileBuilder::AccelerationProfileBuilder(const AccelerationProfileOptions& options)
+    : options_(checked(options)), bins_(options.bins) {}
+
+void AccelerationProfileBuilder::add_pair(const CgSnapshot& earlier, const CgSnapshot& later,
+                                          std::span<const LeavingGrain> left) {
+    if (!(later.time - earlier.time > 0.0))
+        throw std::invalid_argument("acceleration profile: snapshots not in time order");
+    add_accelerations(central_grains(earlier, options_), earlier.time, later, left, bins_);
+}
+
+AccelerationProfile AccelerationProfileBuilder::result() const { return profile_of(bins_, options_); }
+
 AccelerationProfile acceleration_profile(std::span<const CgSnapshot> snapshots,
-                                         const AccelerationProfileOptions& options) {
+                                         const AccelerationProfileOptions& options,
+                                         std::span<const LeavingGrain> left) {
     AccelerationProfileBuilder builder(options);
-    for (std::size_t k = 1; k < snapshots.size(); ++k) builder.add_pair(snapshots[k - 1], snapshots[k]);
+    for (std::size_t k = 1; k < snapshots.size(); ++k) builder.add_pair(snapshots[k - 1], snapshots[k], left);
     return builder.result();
 }
 

@@ -43,10 +43,19 @@ OrificeAverages orifice_time_average(std::span<const CgFields> fields, const Ori
 OrificeAverages orifice_time_average(std::span<const CgSnapshot> snapshots,
                                      const CgOptions& options, const OrificeRegion& region);
 
+// The coarse graining of the orifice averages: a grid just covering the cylinder, cells a quarter
+// of d* (half the kernel width), default kernel. The one grid of both the snapshot path
+// (campaign/orifice_measurement.cpp) and the in-run analysis (analysis/in_run_analysis.hpp).
+CgOptions orifice_cg_options(double d_star, const OrificeRegion& region);
+
 // ---------------------------------------------------------------------------------------------
-// Effective acceleration a_eff(z / D): (v_z(t + dt) - v_z(t)) / dt of the particles present
-// (same id) in two consecutive snapshots, taken in the central cylinder (radius of the first
-// position below central_diameter / 2) and binned by the first position's z / D.
+// Effective acceleration a_eff(z / D), the paper's: (v_z(t + dt) - v_z(t)) / dt of each particle
+// (same id) between two consecutive states, taken in the central cylinder (radius of the first
+// position below central_diameter / 2) and binned by the first position's z / D. A particle that
+// left through the orifice in between and was removed before the later state is taken from its
+// exit record instead: (v_z(exit) - v_z(t)) / (t_exit - t), the mean acceleration over the part
+// of the interval it was there. Dropping it instead would empty the bins nearest the orifice,
+// where the fastest particles are the ones that leave.
 
 struct AccelerationProfileOptions {
     double orifice_diameter = 0.0;  // D (m)
@@ -63,23 +72,58 @@ struct AccelerationProfile {
     std::vector<long> count;             // particle pairs in the bin
 };
 
+// A particle's exit through the orifice (its centre crossing z = 0): run.h5's exit log.
+struct LeavingGrain {
+    long id;
+    double time;  // s
+    double v_z;   // m/s at the crossing
+};
+
+// A particle of the earlier state inside the central cylinder and the bins' range.
+struct CentralGrain {
+    long id;
+    int bin;
+    double v_z;
+};
+
+// The additive sums of one or more pairs of states, per bin.
+struct AccelerationBins {
+    std::vector<double> sum, sum2;  // of a (m/s^2) and a^2
+    std::vector<long> count;
+    explicit AccelerationBins(int bins = 0) : sum(bins, 0.0), sum2(bins, 0.0), count(bins, 0) {}
+    void add(const AccelerationBins& other);  // bin by bin, in this order
+};
+
+// The earlier state's particles in the central cylinder, in the state's order.
+std::vector<CentralGrain> central_grains(const CgSnapshot& state, const AccelerationProfileOptions& options);
+
+// Adds one pair of states: `earlier` (its central grains, at time t_earlier) and `later`;
+// `left` may hold any exits (in any order): those of particles missing from `later` that
+// happened in (t_earlier, later.time] are used. Throws std::invalid_argument unless
+// later.time > t_earlier.
+void add_accelerations(std::span<const CentralGrain> earlier, double t_earlier, const CgSnapshot& later,
+                       std::span<const LeavingGrain> left, AccelerationBins& bins);
+
+// The profile of summed bins (mean, standard error over particles, count).
+AccelerationProfile profile_of(const AccelerationBins& bins, const AccelerationProfileOptions& options);
+
 // Streaming accumulation over pairs of consecutive snapshots.
 class AccelerationProfileBuilder {
 public:
     explicit AccelerationProfileBuilder(const AccelerationProfileOptions& options);
     // Throws std::invalid_argument unless later.time > earlier.time.
-    void add_pair(const CgSnapshot& earlier, const CgSnapshot& later);
+    void add_pair(const CgSnapshot& earlier, const CgSnapshot& later, std::span<const LeavingGrain> left = {});
     AccelerationProfile result() const;
 
 private:
     AccelerationProfileOptions options_;
-    std::vector<double> sum_, sum2_;
-    std::vector<long> count_;
+    AccelerationBins bins_;
 };
 
-// All consecutive pairs of a time-ordered list of snapshots.
+// All consecutive pairs of a time-ordered list of snapshots (with the run's exits, if given).
 AccelerationProfile acceleration_profile(std::span<const CgSnapshot> snapshots,
-                                         const AccelerationProfileOptions& options);
+                                         const AccelerationProfileOptions& options,
+                                         std::span<const LeavingGrain> left = {});
 
 // For the database and the reports: an object with the members' names as keys (SI units).
 std::string to_json(const OrificeAverages& averages);

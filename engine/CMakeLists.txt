@@ -25,7 +25,7 @@ target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
 # Checkpoints are zstd-compressed (Debian: libzstd-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
-target_link_libraries(silo_engine PUBLIC silo_cpu silo_io nlohmann_json::nlohmann_json PkgConfig::ZSTD)
+target_link_libraries(silo_engine PUBLIC silo_cpu silo_io silo_analysis nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 target_compile_options(silo_engine PRIVATE -Wall -Wextra)
 
 if(SILO_HAVE_CUDA)

@@ -1,5 +1,6 @@
 #include "engine/core/config.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include <cmath>
@@ -88,6 +89,14 @@ private:
         if (!v.is_number()) fail(f, "= " + shown(v) + ": must be a number");
         out = v.get<double>();
     }
+    static void read(const json& v, const std::string& f, std::vector<double>& out) {
+        if (!v.is_array() || v.size() > 1000) fail(f, "= " + shown(v) + ": must be an array of at most 1000 numbers");
+        out.clear();
+        for (const json& x : v) {
+            if (!x.is_number()) fail(f, "= " + shown(v) + ": must be an array of numbers");
+            out.push_back(x.get<double>());
+        }
+    }
     static void read(const json& v, const std::string& f, std::string& out) {
         if (!v.is_string()) fail(f, "= " + shown(v) + ": must be a string");
         out = v.get<std::string>();
@@ -175,6 +184,27 @@ void validate(const RunConfig& c) {
     require(c.discharge.clog_time > 0, "discharge.clog_time", c.discharge.clog_time, "must be > 0 (s)");
     require(c.discharge.removal_depth_ratio > 0, "discharge.removal_depth_ratio",
             c.discharge.removal_depth_ratio, "must be > 0");
+    const AnalysisConfig& a = c.analysis;
+    require(a.interval >= 0 && a.interval / c.time.dt <= kMaxSteps, "analysis.interval", a.interval,
+            "must be >= 0 (s; 0 = off) and at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
+    if (a.enabled()) {
+        require(c.protocol == Protocol::kDischarge, "analysis.interval", a.interval,
+                "the in-run analysis is of discharges: must be 0 for a fill");
+        // Analysis instants fall on time-series rows, so that switching the analysis on changes
+        // neither the rows nor the steps at which the stop conditions are checked.
+        const long long sample_steps = std::max(1LL, std::llround(c.time.sample_interval / c.time.dt));
+        const long long analysis_steps = std::llround(a.interval / c.time.dt);
+        require(analysis_steps > 0 && analysis_steps % sample_steps == 0, "analysis.interval", a.interval,
+                "must be a multiple of time.sample_interval = " + num(c.time.sample_interval) + " s");
+        require(a.orifice_height > 0 && std::isfinite(a.orifice_height), "analysis.orifice.height",
+                a.orifice_height, "must be > 0 (m)");
+        require(a.aeff_z_over_d_max > 0 && std::isfinite(a.aeff_z_over_d_max), "analysis.orifice.aeff_z_over_d_max",
+                a.aeff_z_over_d_max, "must be > 0");
+        require(a.field_half_width > 0 && std::isfinite(a.field_half_width), "analysis.fields.half_width",
+                a.field_half_width, "must be > 0 (s)");
+        for (const double t : a.field_times)
+            require(t >= 0 && std::isfinite(t), "analysis.fields.times", t, "must be >= 0 (s)");
+    }
     (void)d;
 }
 
@@ -271,6 +301,20 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
         r.get("clog_time", c.discharge.clog_time);
         r.get("removal_depth_ratio", c.discharge.removal_depth_ratio);
     });
+    top.object("analysis", [&](ObjectReader& r) {
+        r.get("interval", c.analysis.interval);
+        r.object("orifice", [&](ObjectReader& o) {
+            o.get("height", c.analysis.orifice_height);
+            o.get_integer("aeff_bins", c.analysis.aeff_bins, 1, 10000);
+            o.get("aeff_z_over_d_max", c.analysis.aeff_z_over_d_max);
+        });
+        r.object("fields", [&](ObjectReader& f) {
+            f.get("times", c.analysis.field_times);
+            f.get("half_width", c.analysis.field_half_width);
+            f.get_integer("nr", c.analysis.field_nr, 1, 10000);
+            f.get_integer("nz", c.analysis.field_nz, 1, 10000);
+        });
+    });
     top.finish();
     if (!c.discharge.initial_state.empty()) {
         std::filesystem::path p(c.discharge.initial_state);
@@ -329,6 +373,17 @@ json to_json(const RunConfig& c) {
                       {"stop_remaining_fraction", c.discharge.stop_remaining_fraction},
                       {"clog_time", c.discharge.clog_time},
                       {"removal_depth_ratio", c.discharge.removal_depth_ratio}};
+    // Written only when on: the resolved config of a run without it (and so its checkpoints'
+    // config text and a campaign's task ids) is what it was before the key existed.
+    if (c.analysis.enabled())
+        j["analysis"] = {{"interval", c.analysis.interval},
+                         {"orifice", {{"height", c.analysis.orifice_height},
+                                      {"aeff_bins", c.analysis.aeff_bins},
+                                      {"aeff_z_over_d_max", c.analysis.aeff_z_over_d_max}}},
+                         {"fields", {{"times", c.analysis.field_times},
+                                     {"half_width", c.analysis.field_half_width},
+                                     {"nr", c.analysis.field_nr},
+                                     {"nz", c.analysis.field_nz}}}};
     return j;
 }
 

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -72,6 +73,20 @@ struct DischargeConfig {
     double removal_depth_ratio = 1.0;   // remove exited particles below z = -ratio * L
 };
 
+// Analyses computed while a discharge runs, from its state every `interval` seconds
+// (analysis/in_run_analysis.hpp), written to analysis.h5; off (interval 0) unless asked for, and
+// then absent from the resolved config, so that configs without it read as they always did.
+struct AnalysisConfig {
+    double interval = 0.0;          // s between analysis instants (the paper's 0.05); 0 = off
+    double orifice_height = 0.01;   // m, the cylinder of the orifice averages
+    int aeff_bins = 20;             // a_eff(z/D) bins over [0, aeff_z_over_d_max)
+    double aeff_z_over_d_max = 5.0;
+    std::vector<double> field_times;  // s: (r, z) fields averaged over [t - h, t + h) around each
+    double field_half_width = 0.5;    // h (s)
+    int field_nr = 40, field_nz = 120;  // grid nodes over the silo radius and the column height
+    bool enabled() const { return interval > 0; }
+};
+
 struct RunConfig {
     std::string name = "run";
     Protocol protocol = Protocol::kFill;
@@ -85,6 +100,7 @@ struct RunConfig {
     double max_overlap_ratio = 0.2;  // overlap / d beyond which the run is failed as blown up
     FillConfig fill;
     DischargeConfig discharge;
+    AnalysisConfig analysis;
 
     nlohmann::json source;  // the file as given
 };

@@ -22,8 +22,11 @@ namespace {
 
 constexpr char kMagic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', 'T'};
 // 3: only what cannot be recomputed, byte-shuffled and zstd-compressed, lists rebuilt on load.
-// 2 (compacted lists) and 1 (padded lists) are still read.
-constexpr std::uint32_t kVersion = 3;
+// 4: version 3 followed by the in-run analyses' state; written only by runs that have one, so
+// that a run without it writes the files it always did. 2 (compacted lists) and 1 (padded
+// lists) are still read.
+constexpr std::uint32_t kVersion = 4;
+constexpr std::uint32_t kVersionWithoutAnalysis = 3;
 constexpr int kZstdLevel = 19;  // a 10k-particle state compresses in well under a second
 constexpr unsigned long long kMaxPayload = 1ULL << 36;  // 64 GiB: a corrupt size is refused, not allocated
 
@@ -306,12 +309,13 @@ void write_all_synced(const std::string& path, const std::vector<char>& bytes) {
 }  // namespace
 
 void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
-                      const std::string& config_json) {
+                      const std::string& config_json, const std::string& analysis_state) {
     ByteWriter payload;
     payload.str(config_json);
     write_compact_fields(payload, s, d);
+    if (!analysis_state.empty()) payload.str(analysis_state);
     std::vector<char> file(kMagic, kMagic + sizeof(kMagic));
-    const std::uint32_t version = kVersion;
+    const std::uint32_t version = analysis_state.empty() ? kVersionWithoutAnalysis : kVersion;
     file.insert(file.end(), reinterpret_cast<const char*>(&version), reinterpret_cast<const char*>(&version) + sizeof(version));
     const std::size_t head = file.size();
     file.resize(head + ZSTD_compressBound(payload.buf.size()));
@@ -338,6 +342,13 @@ void write_checkpoint(const std::string& path, const SimState& s, const DriverPr
 
 void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
                      std::string& config_json) {
+    std::string analysis_state;
+    read_checkpoint(path, s, d, config_json, analysis_state);
+}
+
+void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
+                     std::string& config_json, std::string& analysis_state) {
+    analysis_state.clear();
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("cannot open checkpoint '" + path + "'");
     std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -370,6 +381,7 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
     ByteReader r(payload.data(), 0, payload.size(), path);
     r.str(config_json);
     read_compact_fields(r, s, d);
+    if (version >= 4) r.str(analysis_state);
     if (!r.at_end()) r.fail("has bytes after its last field");
     restore_neighbor_lists(s);
 }

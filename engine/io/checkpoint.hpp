@@ -21,11 +21,16 @@ struct DriverProgress {
     RunFileExtent file_extent;           // what run.h5 held at this checkpoint
 };
 
+// analysis_state: the in-run analyses' state (analysis/in_run_analysis.hpp), opaque here; empty
+// when the run has none, and then the file is of the version that knew no such state.
 void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
-                      const std::string& config_json);
+                      const std::string& config_json, const std::string& analysis_state = {});
 // Throws std::runtime_error naming the file if it is truncated, corrupt or of another version.
 void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
                      std::string& config_json);
+// The same with the in-run analyses' state (empty when the checkpoint holds none).
+void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
+                     std::string& config_json, std::string& analysis_state);
 // The state alone (tools and tests that need neither the driver's progress nor the config).
 SimState read_checkpoint_state(const std::string& path);
 

@@ -9,6 +9,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "analysis/in_run_analysis.hpp"
+#include "analysis/run_snapshots.hpp"
 #include "engine/core/batch.hpp"
 #include "engine/io/checkpoint.hpp"
 #include "engine/io/json_file.hpp"
@@ -71,6 +73,9 @@ struct RunSlot {
     bool done = false;
     RunSummary summary;
     int first = 0, count = 0;  // its particles in the batch state
+    std::int64_t analysis_steps = 0;  // steps between in-run analysis instants (0: none)
+    std::optional<analysis::InRunAnalysis> analysis;
+    ParticleAttributes particle{};  // of its state (what run.h5 records)
     std::chrono::steady_clock::time_point last_progress_write{};
 };
 
@@ -92,6 +97,9 @@ public:
             slot.params = make_run_params(configs[k]);
             slot.dir = dirs[k];
             slot.config_text = to_json(configs[k]).dump();
+            // A multiple of the sample steps (config validation): instants fall on samples.
+            if (configs[k].analysis.enabled())
+                slot.analysis_steps = std::max<std::int64_t>(1, std::llround(configs[k].analysis.interval / t.dt));
             slots_.push_back(std::move(slot));
         }
         dt_ = t.dt;
@@ -111,6 +119,7 @@ public:
             backend_.advance(0);
             write_snapshots(0);
         }
+        if (current_step_ == 0 && any_analysis_due(0)) analyse(0);
         while (any_live()) {
             const std::int64_t step = current_step_;
             std::int64_t target = (step / sample_steps_ + 1) * sample_steps_;
@@ -138,6 +147,7 @@ public:
                 }
             }
             if (snapshot_due) write_snapshots(target);
+            if (any_analysis_due(target)) analyse(target);
 
             std::vector<std::pair<std::size_t, std::pair<std::string, std::string>>> ending;
             for (std::size_t k = 0; k < slots_.size(); ++k) {
@@ -250,11 +260,18 @@ private:
         }
         const auto ckpt = newest_checkpoint(r.dir / "checkpoints");
         if (opt_.resume && ckpt) {
-            std::string saved;
-            read_checkpoint(ckpt->string(), st, r.progress, saved);
+            std::string saved, analysis_state;
+            read_checkpoint(ckpt->string(), st, r.progress, saved, analysis_state);
             if (saved != r.config_text)
                 throw std::runtime_error("config differs from the one of the checkpointed run in '" +
                                          r.dir.string() + "'; refusing to resume with another config");
+            r.particle = attributes_of(st.runs[0].shape);
+            if (r.analysis_steps > 0) {
+                r.analysis.emplace(in_run_options(r.cfg, st.runs[0].shape));
+                if (analysis_state.empty())
+                    throw std::runtime_error("checkpoint '" + ckpt->string() + "' holds no in-run analysis state");
+                r.analysis->restore_state(analysis_state);
+            }
             const fs::path copy = fs::path(*ckpt).replace_extension(".h5");
             if (fs::exists(copy)) {  // the run file as it was at the checkpoint
                 fs::copy_file(copy, h5.string() + ".tmp", fs::copy_options::overwrite_existing);
@@ -274,9 +291,9 @@ private:
         fs::create_directories(r.dir);
         write_json_atomically(r.dir / "config.json", to_json(r.cfg));
         const ShapeProperties& sp = st.runs[0].shape;
-        r.file.emplace(RunFileWriter::create(
-            h5.string(), r.config_text,
-            ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter}, kColumns));
+        r.particle = attributes_of(sp);
+        r.file.emplace(RunFileWriter::create(h5.string(), r.config_text, r.particle, kColumns));
+        if (r.analysis_steps > 0) r.analysis.emplace(in_run_options(r.cfg, sp));
         return true;
     }
 
@@ -315,26 +332,78 @@ private:
         if (!all.empty()) r.progress.last_exit_step = all.back().first;
     }
 
+    // The run's active particles at `step`, numbered within the run; local[i]: particle i's
+    // position in the snapshot (-1: not active). The one picture of a state of both the
+    // snapshots and the in-run analysis.
+    Snapshot particles_of(const RunSlot& r, const SimState& s, std::int64_t step, std::vector<int>& local) const {
+        Snapshot snap;
+        snap.time = step * dt_;
+        snap.step = step;
+        local.assign(r.count, -1);
+        for (int i = 0; i < r.count; ++i) {
+            const int g = r.first + i;
+            if (!(s.status[g] & kActive)) continue;
+            local[i] = static_cast<int>(snap.id.size());
+            snap.id.push_back(i);
+            snap.position.push_back(s.x[g]);
+            snap.velocity.push_back(s.v[g]);
+            snap.axis.push_back(s.axis[g]);
+            snap.angular_velocity.push_back(s.omega[g]);
+        }
+        return snap;
+    }
+
+    bool any_analysis_due(std::int64_t step) const {
+        return std::any_of(slots_.begin(), slots_.end(), [&](const RunSlot& r) {
+            return !r.done && r.analysis && step % r.analysis_steps == 0;
+        });
+    }
+
+    // One in-run analysis instant of every live run due at `step`: the state as a snapshot would
+    // hold it (without contacts: no in-run analysis needs them) and the exits since the last one.
+    void analyse(std::int64_t step) {
+        SimState s;
+        backend_.download(s);
+        std::vector<std::int64_t> exit_step;
+        std::vector<Vec3> exit_velocity;
+        backend_.exits(exit_step, exit_velocity);
+        std::vector<int> local;
+        for (RunSlot& r : slots_) {
+            if (r.done || !r.analysis || step % r.analysis_steps != 0) continue;
+            const analysis::CgSnapshot state = analysis::to_cg_snapshot(particles_of(r, s, step, local), r.particle, false);
+            std::vector<analysis::LeavingGrain> left;
+            for (int i = 0; i < r.count; ++i) {
+                const std::int64_t e = exit_step[r.first + i];
+                if (e > step - r.analysis_steps && e <= step) left.push_back({i, e * dt_, exit_velocity[r.first + i].z});
+            }
+            r.analysis->add_instant(state, left);
+        }
+    }
+
+    static ParticleAttributes attributes_of(const ShapeProperties& sp) {
+        return ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter};
+    }
+
+    static analysis::InRunOptions in_run_options(const RunConfig& c, const ShapeProperties& sp) {
+        analysis::InRunOptions o;
+        o.interval = c.analysis.interval;
+        o.d_star = sp.equivalent_diameter;
+        o.region = {c.silo.orifice_diameter, c.analysis.orifice_height};
+        o.aeff.orifice_diameter = c.silo.orifice_diameter;
+        o.aeff.z_over_d_min = 0.0;
+        o.aeff.z_over_d_max = c.analysis.aeff_z_over_d_max;
+        o.aeff.bins = c.analysis.aeff_bins;
+        return o;
+    }
+
     void write_snapshots(std::int64_t step) {
         SimState s;
         backend_.download(s);
         const std::vector<ContactRecord> contacts = backend_.contacts();
         for (RunSlot& r : slots_) {
             if (r.done) continue;
-            Snapshot snap;
-            snap.time = step * dt_;
-            snap.step = step;
-            std::vector<int> local(r.count, -1);
-            for (int i = 0; i < r.count; ++i) {
-                const int g = r.first + i;
-                if (!(s.status[g] & kActive)) continue;
-                local[i] = static_cast<int>(snap.id.size());
-                snap.id.push_back(i);
-                snap.position.push_back(s.x[g]);
-                snap.velocity.push_back(s.v[g]);
-                snap.axis.push_back(s.axis[g]);
-                snap.angular_velocity.push_back(s.omega[g]);
-            }
+            std::vector<int> local;
+            Snapshot snap = particles_of(r, s, step, local);
             for (ContactRecord c : contacts) {
                 if (c.i < r.first || c.i >= r.first + r.count) continue;
                 c.i = local[c.i - r.first];
@@ -428,7 +497,8 @@ private:
             const fs::path copy = cdir / (std::string(name, std::strlen(name) - 5) + ".h5");
             fs::copy_file(r.dir / "run.h5", copy.string() + ".tmp", fs::copy_options::overwrite_existing);
             fs::rename(copy.string() + ".tmp", copy);
-            write_checkpoint((cdir / name).string(), single_state(whole, k), prog, r.config_text);
+            write_checkpoint((cdir / name).string(), single_state(whole, k), prog, r.config_text,
+                             r.analysis ? r.analysis->save_state() : std::string());
             // Keep the two newest (with their run-file copies).
             std::vector<fs::path> all;
             for (const auto& e : fs::directory_iterator(cdir))
@@ -451,6 +521,7 @@ private:
         r.file->flush();
         r.file->write_xdmf();
         write_checkpoint((r.dir / "final_state.ckpt").string(), mine, prog, r.config_text);
+        if (r.analysis) analysis::write_in_run_series(r.dir / "analysis.h5", r.analysis->series());
         RunSummary& s = r.summary;
         s.status = status;
         s.stop_reason = reason;

@@ -14,3 +14,7 @@ silo_add_test(test_campaign_pack test_campaign_pack.cpp)
 target_link_libraries(test_campaign_pack PRIVATE silo_campaign)
 target_compile_definitions(test_campaign_pack PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_campaign_pack silo)
+
+silo_add_test(test_task_ids_kept test_task_ids_kept.cpp)
+target_link_libraries(test_task_ids_kept PRIVATE silo_campaign)
+target_compile_definitions(test_task_ids_kept PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

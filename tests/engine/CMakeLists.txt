@@ -28,3 +28,5 @@ target_compile_definitions(test_step_schedule PRIVATE SILO_SOURCE_DIR="${PROJECT
 silo_add_test(test_particle_order test_particle_order.cpp)
 target_link_libraries(test_particle_order PRIVATE silo_engine)
 target_compile_definitions(test_particle_order PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+silo_add_test(test_in_run_analysis_runs test_in_run_analysis_runs.cpp)
+target_link_libraries(test_in_run_analysis_runs PRIVATE silo_engine)

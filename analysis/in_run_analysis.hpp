@@ -1,0 +1,91 @@
+#pragma once
+// Analyses of a discharge computed while it runs, from its state at fixed analysis instants (the
+// paper's 50 ms), so that no snapshot has to be kept for them (docs/analysis-in-run.md):
+//   - the orifice averages of every instant (orifice_average of the instant's fields),
+//   - the a_eff sums of every pair of consecutive instants (add_accelerations),
+// each by the same functions the snapshot path uses (campaign/orifice_measurement.cpp), so that
+// both give the same bits on the same instants. Any window is averaged after the run
+// (orifice_window, aeff_window) with block errors. The state between instants (the series and
+// the previous instant's central grains) is saved in the run's checkpoints, so that a resumed run
+// gives the same series as an uninterrupted one.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "analysis/coarse_graining.hpp"
+#include "analysis/orifice_averages.hpp"
+
+namespace silo::analysis {
+
+struct InRunOptions {
+    double interval = 0.05;          // s between instants (recorded in the output)
+    double d_star = 0.0;             // equivalent diameter of the particles (m)
+    OrificeRegion region;            // D and the cylinder's height
+    AccelerationProfileOptions aeff; // D, bins
+};
+
+// What analysis.h5 holds: one row per instant, one set of a_eff sums per pair of instants.
+struct InRunSeries {
+    InRunOptions options;
+    std::vector<double> time;               // instants (s since the discharge started)
+    std::vector<OrificeAverages> orifice;   // one per instant (samples = 0: nobody in the region)
+    std::vector<double> pair_begin, pair_end;
+    std::vector<AccelerationBins> aeff;     // one per pair of consecutive instants
+};
+
+class InRunAnalysis {
+public:
+    explicit InRunAnalysis(const InRunOptions& options);
+    // One instant: the particles present (ids stable over the run, time = the instant) and the
+    // run's exits (any; those since the previous instant are used). Instants must increase.
+    void add_instant(const CgSnapshot& state, std::span<const LeavingGrain> exits);
+    const InRunSeries& series() const { return series_; }
+
+    // Everything needed to continue (for a checkpoint), and its inverse: restore() throws
+    // std::runtime_error when the bytes are not such a state or were made with other options.
+    std::string save_state() const;
+    void restore_state(const std::string& bytes);
+
+private:
+    InRunOptions options_;
+    CoarseGrainer grain_;
+    CgFields fields_;  // the grainer's output, reused
+    InRunSeries series_;
+    std::vector<CentralGrain> previous_;  // the last instant's particles in the central cylinder
+};
+
+// analysis.h5 (layout in docs/analysis-in-run.md). Throws std::runtime_error on HDF5 failures.
+void write_in_run_series(const std::filesystem::path& path, const InRunSeries& series);
+InRunSeries read_in_run_series(const std::filesystem::path& path);
+
+// A quantity's mean over a window and its block error: the instants in [t_begin, t_end) split
+// into `blocks` consecutive blocks of equal count, error = sample standard deviation of the block
+// means / sqrt(blocks) (0 with fewer than two blocks holding data).
+struct WindowMean {
+    double mean = 0.0;
+    double error = 0.0;
+    int blocks = 0;  // blocks that held data
+};
+
+struct OrificeWindowMeans {
+    OrificeAverages mean;  // the mean over the window's instants with particles in the region
+    WindowMean phi, phi_volume_mean, v_z, p_k, O_rr, O_tt, O_zz, S;
+    int instants = 0;      // instants in the window
+};
+OrificeWindowMeans orifice_window(const InRunSeries& series, double t_begin, double t_end, int blocks);
+
+// a_eff over the pairs with both instants in [t_begin, t_end): profile (mean, standard error
+// over particles, count) and per bin the block error over the pairs (blocks of equal pair count;
+// a block's value is its summed a over its summed count).
+struct AeffWindow {
+    AccelerationProfile profile;
+    std::vector<double> block_error;  // m/s^2, per bin
+    int pairs = 0;
+};
+AeffWindow aeff_window(const InRunSeries& series, double t_begin, double t_end, int blocks);
+
+}  // namespace silo::analysis

@@ -1,0 +1,223 @@
+// analysis.h5, the in-run analyses of one run (in_run_analysis.hpp; layout in
+// docs/analysis-in-run.md). Written once at the end of the run, atomically (temporary file, then
+// rename), so that a reader never meets half of one.
+#include <hdf5.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "analysis/in_run_analysis.hpp"
+
+namespace silo::analysis {
+
+namespace {
+
+constexpr const char* kFormat = "silo in-run analysis, version 1";
+
+class H5Handle {
+public:
+    H5Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
+        if (id_ < 0) throw std::runtime_error("HDF5: cannot " + what);
+    }
+    ~H5Handle() { close_(id_); }
+    H5Handle(const H5Handle&) = delete;
+    H5Handle& operator=(const H5Handle&) = delete;
+    operator hid_t() const { return id_; }
+
+private:
+    hid_t id_;
+    herr_t (*close_)(hid_t);
+};
+
+void check(herr_t status, const std::string& what) {
+    if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
+}
+
+template <class T>
+hid_t file_type() {
+    return std::is_same_v<T, double> ? H5T_IEEE_F64LE : H5T_STD_I64LE;
+}
+template <class T>
+hid_t memory_type() {
+    return std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;
+}
+
+template <class T>
+void write_array(hid_t loc, const std::string& name, std::vector<hsize_t> dims, const std::vector<T>& values) {
+    const H5Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
+                         "create dataspace for " + name);
+    const H5Handle set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                       H5Dclose, "create dataset " + name);
+    if (!values.empty())
+        check(H5Dwrite(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "write dataset " + name);
+}
+
+template <class T>
+std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expected) {
+    const H5Handle set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
+    const H5Handle space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    if (n < 0 || static_cast<std::size_t>(n) != expected)
+        throw std::runtime_error("analysis file: dataset " + name + " holds " + std::to_string(n) +
+                                 " values, expected " + std::to_string(expected));
+    std::vector<T> out(expected);
+    if (expected > 0)
+        check(H5Dread(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read dataset " + name);
+    return out;
+}
+
+std::size_t length_of(hid_t loc, const std::string& name) {
+    const H5Handle set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
+    const H5Handle space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    if (n < 0) throw std::runtime_error("HDF5: cannot read the shape of " + name);
+    return static_cast<std::size_t>(n);
+}
+
+void write_number(hid_t loc, const char* name, double value) {
+    const H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
+    const H5Handle attr(H5Acreate2(loc, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                        std::string("create attribute ") + name);
+    check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), std::string("write attribute ") + name);
+}
+
+double read_number(hid_t loc, const char* name) {
+    const H5Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
+    double value = 0.0;
+    check(H5Aread(attr, H5T_NATIVE_DOUBLE, &value), std::string("read attribute ") + name);
+    return value;
+}
+
+void write_text(hid_t loc, const char* name, const std::string& value) {
+    const H5Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
+    check(H5Tset_size(type, value.size() + 1), "size string type");
+    const H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
+    const H5Handle attr(H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                        std::string("create attribute ") + name);
+    check(H5Awrite(attr, type, value.c_str()), std::string("write attribute ") + name);
+}
+
+std::string read_text(hid_t loc, const char* name) {
+    const H5Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
+    const H5Handle type(H5Aget_type(attr), H5Tclose, "read attribute type");
+    const std::size_t size = H5Tget_size(type);
+    if (size == 0 || size > 4096) throw std::runtime_error(std::string("analysis file: attribute ") + name + " is not a short text");
+    std::string out(size, '\0');
+    check(H5Aread(attr, type, out.data()), std::string("read attribute ") + name);
+    return out.substr(0, out.find('\0'));
+}
+
+// The orifice averages' columns, in the file's names.
+struct Column {
+    const char* name;
+    double OrificeAverages::*member;
+};
+constexpr Column kColumns[] = {{"phi", &OrificeAverages::phi},   {"phi_volume_mean", &OrificeAverages::phi_volume_mean},
+                               {"v_z", &OrificeAverages::v_z},   {"p_k", &OrificeAverages::p_k},
+                               {"O_rr", &OrificeAverages::O_rr}, {"O_tt", &OrificeAverages::O_tt},
+                               {"O_zz", &OrificeAverages::O_zz}, {"S", &OrificeAverages::S}};
+
+}  // namespace
+
+void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s) {
+    const std::filesystem::path tmp = path.string() + ".tmp";
+    {
+        const H5Handle file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                            "create " + tmp.string());
+        const InRunOptions& o = s.options;
+        write_text(file, "format", kFormat);
+        write_number(file, "interval", o.interval);
+        write_number(file, "d_star", o.d_star);
+        write_number(file, "orifice_diameter", o.region.diameter);
+        write_number(file, "orifice_height", o.region.height);
+
+        const H5Handle orifice(H5Gcreate2(file, "orifice", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                               "create group orifice");
+        const hsize_t n = s.time.size();
+        write_array(orifice, "time", {n}, s.time);
+        for (const Column& c : kColumns) {
+            std::vector<double> v;
+            for (const OrificeAverages& a : s.orifice) v.push_back(a.*c.member);
+            write_array(orifice, c.name, {n}, v);
+        }
+        std::vector<std::int64_t> samples;
+        for (const OrificeAverages& a : s.orifice) samples.push_back(a.samples);
+        write_array(orifice, "samples", {n}, samples);
+
+        const H5Handle aeff(H5Gcreate2(file, "aeff", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                            "create group aeff");
+        write_number(aeff, "central_diameter", o.aeff.central_diameter);
+        write_number(aeff, "z_over_d_min", o.aeff.z_over_d_min);
+        write_number(aeff, "z_over_d_max", o.aeff.z_over_d_max);
+        write_number(aeff, "bins", o.aeff.bins);
+        const hsize_t pairs = s.aeff.size(), bins = static_cast<hsize_t>(o.aeff.bins);
+        write_array(aeff, "pair_begin", {pairs}, s.pair_begin);
+        write_array(aeff, "pair_end", {pairs}, s.pair_end);
+        std::vector<double> sum, sum2;
+        std::vector<std::int64_t> count;
+        for (const AccelerationBins& b : s.aeff) {
+            sum.insert(sum.end(), b.sum.begin(), b.sum.end());
+            sum2.insert(sum2.end(), b.sum2.begin(), b.sum2.end());
+            count.insert(count.end(), b.count.begin(), b.count.end());
+        }
+        write_array(aeff, "sum", {pairs, bins}, sum);
+        write_array(aeff, "sum2", {pairs, bins}, sum2);
+        write_array(aeff, "count", {pairs, bins}, count);
+    }
+    std::filesystem::rename(tmp, path);
+}
+
+InRunSeries read_in_run_series(const std::filesystem::path& path) {
+    const H5Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
+    if (read_text(file, "format") != kFormat)
+        throw std::runtime_error("'" + path.string() + "' is not a " + std::string(kFormat) + " file");
+    InRunSeries s;
+    InRunOptions& o = s.options;
+    o.interval = read_number(file, "interval");
+    o.d_star = read_number(file, "d_star");
+    o.region.diameter = read_number(file, "orifice_diameter");
+    o.region.height = read_number(file, "orifice_height");
+    o.aeff.orifice_diameter = o.region.diameter;
+
+    const H5Handle orifice(H5Gopen2(file, "orifice", H5P_DEFAULT), H5Gclose, "open group orifice");
+    const std::size_t n = length_of(orifice, "time");
+    s.time = read_array<double>(orifice, "time", n);
+    s.orifice.resize(n);
+    for (const Column& c : kColumns) {
+        const std::vector<double> v = read_array<double>(orifice, c.name, n);
+        for (std::size_t k = 0; k < n; ++k) s.orifice[k].*c.member = v[k];
+    }
+    const std::vector<std::int64_t> samples = read_array<std::int64_t>(orifice, "samples", n);
+    for (std::size_t k = 0; k < n; ++k) s.orifice[k].samples = static_cast<int>(samples[k]);
+
+    const H5Handle aeff(H5Gopen2(file, "aeff", H5P_DEFAULT), H5Gclose, "open group aeff");
+    o.aeff.central_diameter = read_number(aeff, "central_diameter");
+    o.aeff.z_over_d_min = read_number(aeff, "z_over_d_min");
+    o.aeff.z_over_d_max = read_number(aeff, "z_over_d_max");
+    const double bins = read_number(aeff, "bins");
+    if (!(bins >= 1 && bins <= 1e6)) throw std::runtime_error("'" + path.string() + "': aeff bins out of range");
+    o.aeff.bins = static_cast<int>(bins);
+    const std::size_t pairs = length_of(aeff, "pair_begin");
+    s.pair_begin = read_array<double>(aeff, "pair_begin", pairs);
+    s.pair_end = read_array<double>(aeff, "pair_end", pairs);
+    const std::size_t cells = pairs * static_cast<std::size_t>(o.aeff.bins);
+    const std::vector<double> sum = read_array<double>(aeff, "sum", cells);
+    const std::vector<double> sum2 = read_array<double>(aeff, "sum2", cells);
+    const std::vector<std::int64_t> count = read_array<std::int64_t>(aeff, "count", cells);
+    for (std::size_t p = 0; p < pairs; ++p) {
+        AccelerationBins b(o.aeff.bins);
+        for (int k = 0; k < o.aeff.bins; ++k) {
+            const std::size_t at = p * static_cast<std::size_t>(o.aeff.bins) + static_cast<std::size_t>(k);
+            b.sum[k] = sum[at];
+            b.sum2[k] = sum2[at];
+            b.count[k] = static_cast<long>(count[at]);
+        }
+        s.aeff.push_back(std::move(b));
+    }
+    return s;
+}
+
+}  // namespace silo::analysis

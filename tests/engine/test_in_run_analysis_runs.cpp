@@ -1,0 +1,157 @@
+// The in-run analyses of a real (small, CPU) discharge:
+//  - they equal the snapshot-based computation (the functions campaign/orifice_measurement.cpp
+//    applies to run.h5) on the same instants, bit for bit: snapshots taken at the analysis
+//    interval, each coarse grained on the orifice grid, a_eff from consecutive snapshots and the
+//    exit log;
+//  - switching them on changes nothing of the physics (final state, exits);
+//  - a run halted and resumed from its checkpoints writes the same analysis.h5 as an
+//    uninterrupted one;
+//  - a config without the analysis resolves without the key, as before it existed.
+#include "tests/engine/run_test_helpers.hpp"
+
+#include "analysis/in_run_analysis.hpp"
+#include "tests/common/orifice_rows.hpp"
+#include "analysis/run_snapshots.hpp"
+
+namespace silo::run_test {
+namespace {
+
+using namespace silo::analysis;
+
+template <class T>
+bool bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return same_bits(a, b);
+}
+
+void expect_same_series(const InRunSeries& x, const InRunSeries& y) {
+    EXPECT_TRUE(bits(x.time, y.time));
+    EXPECT_TRUE(silo::test::same_orifice_rows(x.orifice, y.orifice));
+    EXPECT_TRUE(bits(x.pair_begin, y.pair_begin));
+    ASSERT_EQ(x.aeff.size(), y.aeff.size());
+    for (std::size_t k = 0; k < x.aeff.size(); ++k) {
+        EXPECT_TRUE(bits(x.aeff[k].sum, y.aeff[k].sum)) << "pair " << k;
+        EXPECT_TRUE(bits(x.aeff[k].count, y.aeff[k].count)) << "pair " << k;
+    }
+}
+
+class InRunDischarge : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        tmp_ = new TempDir;
+        const json fill = sphere_fill(100, 3);
+        ASSERT_EQ(run(parse_run_config(fill), tmp_->sub("fill")).status, "completed");
+        discharge_ = discharge_of(fill, tmp_->sub("fill/final_state.ckpt"), 0.04, 0.5, 0.6);
+    }
+    static void TearDownTestSuite() { delete tmp_; }
+    static json with_analysis(json j) {
+        j["analysis"] = {{"interval", 0.05}, {"orifice", {{"aeff_bins", 10}, {"aeff_z_over_d_max", 2.5}}}};
+        return j;
+    }
+    static TempDir* tmp_;
+    static json discharge_;
+};
+TempDir* InRunDischarge::tmp_ = nullptr;
+json InRunDischarge::discharge_;
+
+TEST_F(InRunDischarge, EqualsTheSnapshotComputationOnTheSameInstants) {
+    json dj = with_analysis(discharge_);
+    dj["time"]["snapshot_interval"] = 0.05;
+    const RunConfig cfg = parse_run_config(dj);
+    const std::string dir = tmp_->sub("with-snapshots");
+    const RunSummary sum = run(cfg, dir);
+    ASSERT_NE(sum.status, "failed") << sum.stop_reason;
+    const InRunSeries series = read_in_run_series(dir + "/analysis.h5");
+
+    RunFileReader f(dir + "/run.h5");
+    const ParticleAttributes particle = f.particle();
+    const std::vector<double> times = f.snapshot_times();
+    ASSERT_EQ(times.size(), series.time.size());
+    ASSERT_GE(times.size(), 10u);
+    std::vector<LeavingGrain> left;
+    for (const ExitRecord& e : f.exits()) left.push_back({static_cast<long>(e.particle), e.time, e.velocity.z});
+    ASSERT_GT(left.size(), 10u) << "the discharge should let particles out";
+
+    const OrificeRegion region{0.04, 0.01};
+    CoarseGrainer grain(orifice_cg_options(particle.equivalent_diameter, region));
+    AccelerationProfileOptions aeff;
+    aeff.orifice_diameter = 0.04;
+    aeff.z_over_d_max = 2.5;
+    aeff.bins = 10;
+    std::optional<CgSnapshot> previous;
+    int populated = 0;
+    long with_exits = 0, without_exits = 0;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+        EXPECT_EQ(times[k], series.time[k]);
+        const CgSnapshot snap = to_cg_snapshot(f.snapshot(static_cast<std::int64_t>(k)), particle, false);
+        CgFields fields;
+        grain(snap, fields);
+        const OrificeAverages a = orifice_average(fields, region);
+        EXPECT_TRUE(silo::test::same_bits(a, series.orifice[k])) << "instant " << k;
+        populated += a.samples;
+        if (previous) {
+            AccelerationProfileBuilder one(aeff), dropped(aeff);
+            one.add_pair(*previous, snap, left);
+            dropped.add_pair(*previous, snap);
+            const AccelerationProfile p = one.result();
+            const AccelerationProfile q = profile_of(series.aeff[k - 1], aeff);
+            EXPECT_TRUE(bits(p.mean, q.mean)) << "pair " << k - 1;
+            EXPECT_TRUE(bits(p.count, q.count)) << "pair " << k - 1;
+            for (long c : p.count) with_exits += c;
+            for (long c : dropped.result().count) without_exits += c;
+        }
+        previous = snap;
+    }
+    std::printf("%zu instants, %zu exits; a_eff samples %ld with the exit records, %ld without\n", times.size(),
+                left.size(), with_exits, without_exits);
+    EXPECT_GT(populated, 5) << "particles stand above the orifice at most instants";
+    EXPECT_GT(with_exits, without_exits) << "particles that left between instants are counted";
+}
+
+TEST_F(InRunDischarge, ChangesNoPhysicsAndResumesToTheSameSeries) {
+    const std::string off = tmp_->sub("off"), straight = tmp_->sub("straight"), halted = tmp_->sub("halted");
+    const RunConfig plain = parse_run_config(discharge_);
+    EXPECT_FALSE(to_json(plain).contains("analysis")) << "no analysis: the resolved config is as before";
+    const RunConfig cfg = parse_run_config(with_analysis(discharge_));
+    ASSERT_TRUE(to_json(cfg).contains("analysis"));
+    EXPECT_EQ(parse_run_config(to_json(cfg)).analysis.aeff_bins, 10);
+
+    const RunSummary a = run(plain, off);
+    const RunSummary b = run(cfg, straight);
+    EXPECT_EQ(a.steps, b.steps);
+    EXPECT_EQ(a.exits, b.exits);
+    expect_identical_physics(load_state(off + "/final_state.ckpt"), load_state(straight + "/final_state.ckpt"));
+    EXPECT_FALSE(fs::exists(off + "/analysis.h5"));
+
+    // Halted twice (checkpoints between instants and on them), resumed to the end.
+    RunSummary s = run(cfg, halted, 1, false, 17000, 6000);
+    ASSERT_EQ(s.status, "interrupted");
+    s = run(cfg, halted, 1, true, 17000, 6000);
+    ASSERT_EQ(s.status, "interrupted");
+    const RunSummary fin = run(cfg, halted, 1, true);
+    EXPECT_EQ(fin.steps, b.steps);
+    expect_same_series(read_in_run_series(straight + "/analysis.h5"), read_in_run_series(halted + "/analysis.h5"));
+    EXPECT_EQ(slurp(straight + "/analysis.h5").size(), slurp(halted + "/analysis.h5").size());
+}
+
+TEST_F(InRunDischarge, BadValuesNameTheField) {
+    json j = sphere_fill(100, 3);
+    j["analysis"] = {{"interval", 0.05}};
+    EXPECT_THROW(parse_run_config(j), ConfigError) << "a fill has no in-run analysis";
+    json d = discharge_;
+    d["analysis"] = {{"interval", 0.0505}};
+    try {
+        parse_run_config(d);
+        ADD_FAILURE() << "an interval off the sample grid was accepted";
+    } catch (const ConfigError& e) {
+        EXPECT_NE(std::string(e.what()).find("analysis.interval"), std::string::npos) << e.what();
+    }
+    d["analysis"] = {{"interval", 0.05}, {"orifice", {{"height", -1.0}}}};
+    EXPECT_THROW(parse_run_config(d), ConfigError);
+    d["analysis"] = {{"interval", 0.05}, {"unknown", 1}};
+    EXPECT_THROW(parse_run_config(d), ConfigError);
+    d["analysis"] = {{"interval", 0.05}};
+    EXPECT_EQ(parse_run_config(d).analysis.interval, 0.05);
+}
+
+}  // namespace
+}  // namespace silo::run_test
