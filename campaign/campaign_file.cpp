@@ -43,17 +43,72 @@ json to_json(const AnalysisOptions& a) {
                    {"nr", a.fields.nr},
                    {"nz", a.fields.nz}};
     if (!a.fields.times.empty()) fields["times"] = a.fields.times;  // absent: the frames spread evenly
-    return {{"flow_rate", flow},
-            {"orifice", {{"enabled", a.orifice.enabled},
-                         {"height", a.orifice.height},
+    json out = {{"flow_rate", flow},
+                {"orifice", {{"enabled", a.orifice.enabled},
+                             {"height", a.orifice.height},
+                             {"aeff_bins", a.orifice.aeff_bins},
+                             {"aeff_z_over_d_max", a.orifice.aeff_z_over_d_max}}},
+                {"fields", fields}};
+    // Absent when off: the stored analysis options, and so the discharges' ids, are then those
+    // of a campaign file from before the key.
+    if (a.in_run.enabled) out["in_run"] = {{"interval", a.in_run.interval}};
+    return out;
+}
+
+namespace {
+
+// The analysis block, its "in_run" part read here (the rest by read_analysis).
+AnalysisOptions read_analysis_block(const json& j, Problems& problems) {
+    if (!j.is_object() || !j.contains("in_run")) return read_analysis(j, problems);
+    json rest = j;
+    rest.erase("in_run");
+    AnalysisOptions a = read_analysis(rest, problems);
+    const json& r = j["in_run"];
+    if (!check_object(r, "analysis.in_run", {"enabled", "interval"}, problems)) return a;
+    a.in_run.enabled = true;
+    if (r.contains("enabled")) {
+        if (!r["enabled"].is_boolean())
+            problems.add("campaign: 'analysis.in_run.enabled' = " + shown(r["enabled"]) + ": must be true or false");
+        else
+            a.in_run.enabled = r["enabled"].get<bool>();
+    }
+    if (r.contains("interval")) {
+        const json& v = r["interval"];
+        if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()))
+            problems.add("campaign: 'analysis.in_run.interval' = " + shown(v) + ": must be > 0 (s)");
+        else
+            a.in_run.interval = v.get<double>();
+    }
+    return a;
+}
+
+// Objects merge key by key, anything else is replaced (as the run fragments merge).
+void overlay(json& target, const json& patch) {
+    for (auto it = patch.begin(); it != patch.end(); ++it) {
+        if (it.value().is_object() && target.contains(it.key()) && target[it.key()].is_object())
+            overlay(target[it.key()], it.value());
+        else
+            target[it.key()] = it.value();
+    }
+}
+
+// The run config's "analysis" block of a discharge (engine/core/config.hpp, AnalysisConfig).
+json run_analysis_block(const AnalysisOptions& a) {
+    return {{"interval", a.in_run.interval},
+            {"orifice", {{"height", a.orifice.height},
                          {"aeff_bins", a.orifice.aeff_bins},
                          {"aeff_z_over_d_max", a.orifice.aeff_z_over_d_max}}},
-            {"fields", fields}};
+            {"fields", {{"times", a.fields.times},
+                        {"half_width", a.fields.half_width},
+                        {"nr", a.fields.nr},
+                        {"nz", a.fields.nz}}}};
 }
+
+}  // namespace
 
 AnalysisOptions analysis_options_from_json(const json& j) {
     Problems problems;
-    AnalysisOptions a = read_analysis(j, problems);
+    AnalysisOptions a = read_analysis_block(j, problems);
     if (!problems.empty())
         throw std::invalid_argument("stored analysis options are not valid: " + j.dump());
     return a;
@@ -114,7 +169,7 @@ CampaignPlan plan_campaign(const json& file) {
         matrix = read_matrix(file["matrix"], "matrix", nullptr, problems);
 
     const AnalysisOptions analysis =
-        file.contains("analysis") ? read_analysis(file["analysis"], problems) : AnalysisOptions{};
+        file.contains("analysis") ? read_analysis_block(file["analysis"], problems) : AnalysisOptions{};
 
     std::vector<Shape> shapes;
     if (!file.contains("shapes") || !file["shapes"].is_array() || file["shapes"].empty()) {
@@ -171,6 +226,14 @@ CampaignPlan plan_campaign(const json& file) {
     if (!problems.empty()) problems.throw_all();
 
     const json analysis_json = to_json(analysis);
+    // The discharges' run configs carry the in-run analysis as their lowest-precedence
+    // discharge fragment, validated with the rest of the run (parse_run_config).
+    json discharge_file = file;
+    if (analysis.in_run.enabled && (!file.contains("discharge_runs") || file["discharge_runs"].is_object())) {
+        json block = {{"analysis", run_analysis_block(analysis)}};
+        if (file.contains("discharge_runs")) overlay(block, file["discharge_runs"]);
+        discharge_file["discharge_runs"] = block;
+    }
     std::vector<db::TaskSpec> fills, discharges;
     std::uint64_t max_seeds = 0;
     for (const Shape& s : shapes) max_seeds = std::max<std::uint64_t>(max_seeds, s.matrix.seeds.values.size());
@@ -202,7 +265,7 @@ CampaignPlan plan_campaign(const json& file) {
                     RunRequest run{&shape, db::TaskKind::discharge, point, di, fi};
                     json resolved;
                     double ignored = 0;
-                    if (!resolve_run(file, run, resolved, ignored, problems)) continue;
+                    if (!resolve_run(discharge_file, run, resolved, ignored, problems)) continue;
                     db::TaskSpec d;
                     d.kind = db::TaskKind::discharge;
                     d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},

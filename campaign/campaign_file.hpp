@@ -44,10 +44,19 @@ struct FieldFramesOptions {
     int nr = 40, nz = 120;     // grid nodes over the silo radius and the column height
 };
 
+// The analyses computed while each discharge runs (analysis/in_run_analysis.hpp), opt in:
+// "in_run": {"interval": 0.05}. The orifice options above then apply to them; a campaign file
+// without the key expands to the tasks (and ids) it always did.
+struct InRunAnalysisOptions {
+    bool enabled = false;
+    double interval = 0.05;  // s between analysis instants, the paper's printing interval
+};
+
 struct AnalysisOptions {
     analysis::FlowRateOptions flow_rate;
     OrificeAnalysisOptions orifice;
     FieldFramesOptions fields;
+    InRunAnalysisOptions in_run;
 };
 
 nlohmann::json to_json(const AnalysisOptions& options);

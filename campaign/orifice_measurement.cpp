@@ -6,6 +6,7 @@
 
 #include "analysis/cg_output.hpp"
 #include "analysis/coarse_graining.hpp"
+#include "analysis/in_run_analysis.hpp"
 #include "analysis/orifice_averages.hpp"
 #include "analysis/run_snapshots.hpp"
 #include "engine/io/run_file.hpp"
@@ -36,17 +37,8 @@ OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const Or
     const ParticleAttributes particle = reader.particle();
     const std::vector<double> times = reader.snapshot_times();
 
-    // A grid just covering the averaging cylinder, cells a quarter of d* (half the kernel
-    // width): the fields elsewhere are not needed here.
-    analysis::CgOptions cg;
-    cg.d_star = particle.equivalent_diameter;
-    const double cell = 0.25 * particle.equivalent_diameter;
-    cg.grid.r_max = 0.5 * window.orifice_diameter;
-    cg.grid.nr = std::max(4, static_cast<int>(std::ceil(cg.grid.r_max / cell)));
-    cg.grid.z_min = 0.0;
-    cg.grid.z_max = options.height;
-    cg.grid.nz = std::max(4, static_cast<int>(std::ceil(options.height / cell)));
     const analysis::OrificeRegion region{window.orifice_diameter, options.height};
+    const analysis::CgOptions cg = analysis::orifice_cg_options(particle.equivalent_diameter, region);
     analysis::CoarseGrainer grain(cg);
     analysis::CgFields fields;
 
@@ -56,6 +48,9 @@ OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const Or
     aeff_options.z_over_d_max = options.aeff_z_over_d_max;
     aeff_options.bins = options.aeff_bins;
     analysis::AccelerationProfileBuilder aeff(aeff_options);
+    // Particles that leave between two snapshots count through their exit record.
+    std::vector<analysis::LeavingGrain> left;
+    for (const ExitRecord& e : reader.exits()) left.push_back({static_cast<long>(e.particle), e.time, e.velocity.z});
 
     // The time average is the mean of the per-snapshot averages over the snapshots with
     // particles in the region, as analysis::orifice_time_average defines it; computed here one
@@ -80,7 +75,7 @@ OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const Or
             s += a.S;
             ++samples;
         }
-        if (previous) aeff.add_pair(*previous, snapshot);
+        if (previous) aeff.add_pair(*previous, snapshot, left);
         previous = std::move(snapshot);
     }
     if (samples == 0) {
@@ -90,6 +85,7 @@ OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const Or
     }
     const double n = samples;
     m.measured = true;
+    m.source = "snapshots";
     m.averages = {{"phi", phi / n, std::nullopt},           {"phi_volume_mean", phi_volume / n, std::nullopt},
                   {"v_z", v_z / n, std::nullopt},           {"p_k", p_k / n, std::nullopt},
                   {"O_rr", o_rr / n, std::nullopt},         {"O_tt", o_tt / n, std::nullopt},
@@ -104,6 +100,46 @@ OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const Or
     if (samples < m.snapshots)
         m.note = std::to_string(m.snapshots - samples) + " of " + std::to_string(m.snapshots) +
                  " snapshots had no particle above the orifice";
+    return m;
+}
+
+OrificeMeasurement measure_orifice_in_run(const std::filesystem::path& analysis_h5, const OrificeWindow& window,
+                                          const OrificeAnalysisOptions& options, int blocks) {
+    OrificeMeasurement m;
+    m.source = "in-run";
+    if (!options.enabled) {
+        m.note = "orifice analysis disabled (analysis.orifice.enabled = false)";
+        return m;
+    }
+    if (!(window.t_end > window.t_begin)) {
+        m.note = "no stationary window: no orifice averages";
+        return m;
+    }
+    const analysis::InRunSeries series = analysis::read_in_run_series(analysis_h5);
+    const analysis::OrificeWindowMeans w = analysis::orifice_window(series, window.t_begin, window.t_end, blocks);
+    m.snapshots = w.instants;
+    if (w.mean.samples == 0) {
+        m.note = w.instants == 0 ? "no analysis instant in the stationary window"
+                                 : "no particle above the orifice at any instant of the window";
+        return m;
+    }
+    m.measured = true;
+    const std::pair<const char*, const analysis::WindowMean*> quantities[] = {
+        {"phi", &w.phi}, {"phi_volume_mean", &w.phi_volume_mean}, {"v_z", &w.v_z}, {"p_k", &w.p_k},
+        {"O_rr", &w.O_rr}, {"O_tt", &w.O_tt}, {"O_zz", &w.O_zz}, {"S", &w.S}};
+    for (const auto& [name, q] : quantities)
+        m.averages.push_back({name, q->mean, q->blocks >= 2 ? std::optional<double>(q->error) : std::nullopt});
+    const analysis::AeffWindow a = analysis::aeff_window(series, window.t_begin, window.t_end, blocks);
+    m.pairs = a.pairs;
+    for (std::size_t b = 0; b < a.profile.z_over_d.size(); ++b) {
+        if (a.profile.count[b] == 0) continue;
+        m.aeff_profile.push_back({a.profile.z_over_d[b], a.profile.mean[b] / window.gravity,
+                                  static_cast<int64_t>(a.profile.count[b])});
+        m.aeff_error_over_g.push_back(a.block_error[b] / window.gravity);
+    }
+    if (w.mean.samples < w.instants)
+        m.note = std::to_string(w.instants - w.mean.samples) + " of " + std::to_string(w.instants) +
+                 " instants had no particle above the orifice";
     return m;
 }
 

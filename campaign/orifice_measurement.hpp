@@ -17,7 +17,10 @@ struct OrificeMeasurement {
     bool measured = false;
     std::vector<db::OrificeAverage> averages;
     std::vector<db::AeffPoint> aeff_profile;
-    int snapshots = 0;   // snapshots in the window
+    std::vector<double> aeff_error_over_g;  // block error of each aeff_profile point (in-run only)
+    int snapshots = 0;   // snapshots (or in-run instants) in the window
+    int pairs = 0;       // pairs of consecutive instants in the a_eff average
+    std::string source;  // "snapshots" or "in-run"
     std::string note;    // why nothing was measured, or anything odd
 };
 
@@ -31,6 +34,11 @@ struct OrificeWindow {
 // Streams the snapshots (one in memory at a time, plus the previous one for a_eff).
 OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const OrificeWindow& window,
                                    const OrificeAnalysisOptions& options);
+
+// The same from the in-run series (analysis.h5, analysis/in_run_analysis.hpp) over the window,
+// each average with its block error over `blocks` blocks of the window's instants.
+OrificeMeasurement measure_orifice_in_run(const std::filesystem::path& analysis_h5, const OrificeWindow& window,
+                                          const OrificeAnalysisOptions& options, int blocks);
 
 struct FieldFrames {
     bool written = false;

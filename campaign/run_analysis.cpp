@@ -18,6 +18,8 @@ namespace {
 
 // Where the reports look for a run's coarse-grained fields (reports/field_figures.cpp).
 constexpr const char* kFieldsFile = "cg_fields.h5";
+// The in-run analyses of a run that had them (engine/run/run_driver.cpp).
+constexpr const char* kInRunFile = "analysis.h5";
 
 template <class T>
 std::optional<T> optional_field(const json& j, const char* key) {
@@ -61,11 +63,26 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
     window.orifice_diameter = run.at("silo").at("orifice_diameter").get<double>();
     window.silo_diameter = run.at("silo").at("diameter").get<double>();
     window.gravity = run.at("gravity").get<double>() > 0 ? run.at("gravity").get<double>() : 9.8;
-    OrificeMeasurement orifice = measure_orifice(run_dir / "run.h5", window, options.orifice);
-    out.orifice_averages = std::move(orifice.averages);
-    out.aeff_profile = std::move(orifice.aeff_profile);
+    // The in-run series where the run computed them (analysis.in_run), else the snapshots.
+    const fs::path in_run = run_dir / kInRunFile;
+    OrificeMeasurement orifice = fs::exists(in_run)
+                                     ? measure_orifice_in_run(in_run, window, options.orifice, options.flow_rate.blocks)
+                                     : measure_orifice(run_dir / "run.h5", window, options.orifice);
     r.json["orifice"] = {{"measured", orifice.measured}, {"snapshots", orifice.snapshots},
                          {"height", options.orifice.height}};
+    if (!orifice.source.empty()) r.json["orifice"]["source"] = orifice.source;
+    if (!orifice.aeff_error_over_g.empty()) {
+        // The schema's a_eff rows have no error column: the block errors go beside them.
+        json points = json::array();
+        for (std::size_t k = 0; k < orifice.aeff_profile.size(); ++k)
+            points.push_back({{"z_over_d", orifice.aeff_profile[k].z_over_d},
+                              {"error_over_g", orifice.aeff_error_over_g[k]}});
+        r.json["orifice"]["aeff_block_errors"] = points;
+        r.json["orifice"]["aeff_pairs"] = orifice.pairs;
+        r.json["orifice"]["blocks"] = options.flow_rate.blocks;
+    }
+    out.orifice_averages = std::move(orifice.averages);
+    out.aeff_profile = std::move(orifice.aeff_profile);
     if (!orifice.note.empty()) r.json["orifice"]["note"] = orifice.note;
     r.json["analysis"] = task.params.at("analysis");
     if (particle.half_axis > 0) {
@@ -100,7 +117,7 @@ db::TaskOutput analyse_finished_run(const db::Task& task, const fs::path& campai
     const std::pair<const char*, const char*> files[] = {
         {"result", "result.json"},   {"config", "config.json"}, {"run_file", "run.h5"},
         {"xdmf", "run.xdmf"},        {"final_state", "final_state.ckpt"},
-        {"cg_fields", kFieldsFile},  {"cg_fields_xdmf", "cg_fields.xdmf"}};
+        {"cg_fields", kFieldsFile},  {"cg_fields_xdmf", "cg_fields.xdmf"}, {"in_run_analysis", kInRunFile}};
     for (const auto& [kind, name] : files)
         if (fs::exists(run_dir / name))
             out.artifacts.push_back(db::describe_artifact(kind, campaign_dir, run_rel + name));

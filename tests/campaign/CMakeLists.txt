@@ -18,3 +18,6 @@ add_dependencies(test_campaign_pack silo)
 silo_add_test(test_task_ids_kept test_task_ids_kept.cpp)
 target_link_libraries(test_task_ids_kept PRIVATE silo_campaign)
 target_compile_definitions(test_task_ids_kept PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+silo_add_test(test_in_run_measurement test_in_run_measurement.cpp)
+target_link_libraries(test_in_run_measurement PRIVATE silo_campaign silo_engine)

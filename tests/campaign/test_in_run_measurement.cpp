@@ -1,0 +1,64 @@
+// The campaign's orifice measurement from a run's in-run series (analysis.h5) against the same
+// measurement from its snapshots (run.h5), on one small CPU discharge with snapshots at the
+// analysis interval: the same averages over the same window (the same sums in the same order,
+// so the same bits), the same a_eff counts and means to rounding (summed per pair first), and
+// block errors that only the in-run series has.
+#include "tests/engine/run_test_helpers.hpp"
+
+#include "campaign/orifice_measurement.hpp"
+
+namespace silo::campaign {
+namespace {
+
+using namespace silo::run_test;
+
+TEST(InRunMeasurement, EqualsTheSnapshotMeasurementAndAddsBlockErrors) {
+    TempDir tmp;
+    const json fill = sphere_fill(100, 3);
+    ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
+    json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), 0.04, 0.5, 0.6);
+    dj["time"]["snapshot_interval"] = 0.05;
+    dj["analysis"] = {{"interval", 0.05}};
+    const std::string dir = tmp.sub("discharge");
+    ASSERT_NE(run(parse_run_config(dj), dir).status, "failed");
+
+    OrificeWindow window;
+    window.t_begin = 0.1;
+    window.t_end = 0.55;
+    window.orifice_diameter = 0.04;
+    window.silo_diameter = 0.05;
+    const OrificeAnalysisOptions options;  // the defaults of both the campaign and the run config
+    const OrificeMeasurement snapshots = measure_orifice(dir + "/run.h5", window, options);
+    const OrificeMeasurement in_run = measure_orifice_in_run(dir + "/analysis.h5", window, options, 4);
+    ASSERT_TRUE(snapshots.measured) << snapshots.note;
+    ASSERT_TRUE(in_run.measured) << in_run.note;
+    EXPECT_EQ(in_run.source, "in-run");
+    EXPECT_EQ(in_run.snapshots, snapshots.snapshots);
+    ASSERT_EQ(in_run.averages.size(), snapshots.averages.size());
+    int with_error = 0;
+    for (std::size_t k = 0; k < in_run.averages.size(); ++k) {
+        EXPECT_EQ(in_run.averages[k].quantity, snapshots.averages[k].quantity);
+        EXPECT_EQ(in_run.averages[k].value, snapshots.averages[k].value) << in_run.averages[k].quantity;
+        EXPECT_FALSE(snapshots.averages[k].error.has_value());
+        if (in_run.averages[k].error && *in_run.averages[k].error > 0) ++with_error;
+    }
+    EXPECT_GE(with_error, 6) << "the averages that vary over the window have a block error";
+    ASSERT_EQ(in_run.aeff_profile.size(), snapshots.aeff_profile.size());
+    ASSERT_EQ(in_run.aeff_error_over_g.size(), in_run.aeff_profile.size());
+    for (std::size_t b = 0; b < in_run.aeff_profile.size(); ++b) {
+        EXPECT_EQ(in_run.aeff_profile[b].z_over_d, snapshots.aeff_profile[b].z_over_d);
+        EXPECT_EQ(in_run.aeff_profile[b].count, snapshots.aeff_profile[b].count);
+        EXPECT_NEAR(in_run.aeff_profile[b].a_eff_over_g, snapshots.aeff_profile[b].a_eff_over_g,
+                    1e-12 * (1.0 + std::abs(snapshots.aeff_profile[b].a_eff_over_g)));
+    }
+    EXPECT_GT(in_run.pairs, 3);
+
+    // Another window measures something else: the comparison can fail.
+    OrificeWindow later = window;
+    later.t_begin = 0.3;
+    const OrificeMeasurement other = measure_orifice_in_run(dir + "/analysis.h5", later, options, 4);
+    EXPECT_NE(other.averages[0].value, snapshots.averages[0].value);
+}
+
+}  // namespace
+}  // namespace silo::campaign
