@@ -148,6 +148,25 @@ void CgAverager::add(const CgFields& fields) {
     sum_.snapshot_count += weight;
 }
 
+void CgAverager::restore(CgFields sums, double time_sum) {
+    if (sums.grid != sum_.grid || sums.packing_fraction.size() != sum_.packing_fraction.size())
+        throw std::invalid_argument("CgAverager::restore: grid differs");
+    sum_ = std::move(sums);
+    time_sum_ = time_sum;
+}
+
+CgOptions column_cg_options(double d_star, double silo_diameter, double column_top, double half_axis,
+                            double radius, int nr, int nz) {
+    CgOptions cg;
+    cg.d_star = d_star;
+    cg.grid.nr = nr;
+    cg.grid.nz = nz;
+    cg.grid.r_max = 0.5 * silo_diameter;
+    cg.grid.z_min = 0.0;
+    cg.grid.z_max = column_top + half_axis + radius + 2.0 * d_star;
+    return cg;
+}
+
 CgFields CgAverager::result() const {
     if (sum_.snapshot_count == 0) throw std::logic_error("CgAverager: no snapshot added");
     CgFields mean = sum_;

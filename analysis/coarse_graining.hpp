@@ -179,11 +179,30 @@ public:
     void add(const CgFields& fields);
     int count() const { return sum_.snapshot_count; }
     CgFields result() const;  // throws std::logic_error when nothing was added
+    // The running sums (snapshot_count, time_first, time_last and the additive fields) and the
+    // sum of the times, for saving an average under way; restore() takes what they returned.
+    const CgFields& sums() const { return sum_; }
+    double time_sum() const { return time_sum_; }
+    void restore(CgFields sums, double time_sum);  // throws std::invalid_argument for another grid
 
 private:
     CgFields sum_;
     double time_sum_ = 0.0;
 };
+
+// The grid of the (r, z) field maps of a discharge: nr x nz nodes over the silo radius and the
+// column, from the bottom to the top of the bed (highest centre column_top) plus a particle's
+// reach (half_axis + radius) and 2 d*. The one grid of the maps from snapshots
+// (campaign/orifice_measurement.cpp) and from the in-run analysis.
+CgOptions column_cg_options(double d_star, double silo_diameter, double column_top, double half_axis,
+                            double radius, int nr, int nz);
+
+// Whether the instant t belongs to the field window around `centre`: [centre - half,
+// centre + half), its end closed (to 1e-12 s) when it is the run's only window, a frame over
+// all of the run's snapshots.
+inline bool in_field_window(double t, double centre, double half, bool only_window) {
+    return t >= centre - half && t < centre + half + (only_window ? 1e-12 : 0);
+}
 
 // Brute-force reference for validation: the 3-D Cartesian fields, with the Gaussian taken over
 // all space (no cutoff) and the branch line integral done exactly (error function), evaluated at

@@ -31,6 +31,13 @@ void put_options(ByteWriter& w, const InRunOptions& o) {
     w.pod(o.aeff.z_over_d_min);
     w.pod(o.aeff.z_over_d_max);
     w.pod(o.aeff.bins);
+    w.vec(o.fields.times);
+    w.pod(o.fields.half_width);
+    w.pod(o.fields.nr);
+    w.pod(o.fields.nz);
+    w.pod(o.fields.silo_diameter);
+    w.pod(o.fields.half_axis);
+    w.pod(o.fields.radius);
 }
 
 // Column by column: the structs have padding, whose bytes would make equal states differ.
@@ -93,6 +100,60 @@ void get_grains(ByteReader& r, std::vector<CentralGrain>& grains, int bins) {
     }
 }
 
+// A field average under way: its counters and additive sums, the vectors and tensors as flat
+// doubles (byte-shuffled: neighbouring nodes share their high bytes).
+template <class M>
+std::vector<double> flat(const std::vector<M>& v) {
+    std::vector<double> out;
+    out.reserve(v.size() * M::SizeAtCompileTime);
+    for (const M& m : v)
+        for (int k = 0; k < M::SizeAtCompileTime; ++k) out.push_back(m.data()[k]);
+    return out;
+}
+
+template <class M>
+void unflat(ByteReader& r, std::vector<M>& v) {
+    std::vector<double> d;
+    r.shuffled(d);
+    if (d.size() != v.size() * M::SizeAtCompileTime) r.fail("holds field sums of another grid");
+    for (std::size_t n = 0; n < v.size(); ++n)
+        for (int k = 0; k < M::SizeAtCompileTime; ++k) v[n].data()[k] = d[n * M::SizeAtCompileTime + k];
+}
+
+void put_sums(ByteWriter& w, const CgAverager& a) {
+    const CgFields& f = a.sums();
+    w.pod(f.snapshot_count);
+    w.pod(f.time_first);
+    w.pod(f.time_last);
+    w.pod(a.time_sum());
+    w.shuffled(f.number_density);
+    w.shuffled(f.packing_fraction);
+    w.shuffled(f.density);
+    w.shuffled(flat(f.momentum));
+    w.shuffled(flat(f.momentum_flux));
+    w.shuffled(flat(f.orientation_sum));
+    w.shuffled(flat(f.contact_stress));
+}
+
+void get_sums(ByteReader& r, CgAverager& a) {
+    CgFields f = a.sums();  // the grid and sizes
+    double time_sum = 0.0;
+    r.pod(f.snapshot_count);
+    r.pod(f.time_first);
+    r.pod(f.time_last);
+    r.pod(time_sum);
+    const std::size_t n = f.packing_fraction.size();
+    for (std::vector<double>* v : {&f.number_density, &f.packing_fraction, &f.density}) {
+        r.shuffled(*v);
+        if (v->size() != n) r.fail("holds field sums of another grid");
+    }
+    unflat(r, f.momentum);
+    unflat(r, f.momentum_flux);
+    unflat(r, f.orientation_sum);
+    unflat(r, f.contact_stress);
+    a.restore(std::move(f), time_sum);
+}
+
 }  // namespace
 
 InRunAnalysis::InRunAnalysis(const InRunOptions& options)
@@ -116,6 +177,35 @@ void InRunAnalysis::add_instant(const CgSnapshot& state, std::span<const Leaving
     series_.time.push_back(state.time);
     series_.orifice.push_back(averages);
     previous_ = central_grains(state, options_.aeff);
+
+    const InRunFieldOptions& f = options_.fields;
+    if (f.times.empty()) return;
+    if (!column_top_) {
+        double top = 0.0;  // as the snapshot path takes it from the first snapshot
+        for (const CgParticle& p : state.particles) top = std::max(top, p.x.z());
+        start_fields(top);
+    }
+    std::vector<std::size_t> windows;
+    for (std::size_t w = 0; w < f.times.size(); ++w)
+        if (in_field_window(state.time, f.times[w], f.half_width, f.times.size() == 1)) windows.push_back(w);
+    if (windows.empty()) return;
+    (*field_grain_)(state, field_work_);
+    for (const std::size_t w : windows) field_sums_[w].add(field_work_);
+}
+
+void InRunAnalysis::start_fields(double column_top) {
+    const InRunFieldOptions& f = options_.fields;
+    const CgOptions cg = column_cg_options(options_.d_star, f.silo_diameter, column_top, f.half_axis, f.radius, f.nr, f.nz);
+    column_top_ = column_top;
+    field_grain_.emplace(cg);
+    field_sums_.assign(f.times.size(), CgAverager(cg));
+}
+
+std::vector<FieldFrame> InRunAnalysis::field_frames() const {
+    std::vector<FieldFrame> out;
+    for (std::size_t w = 0; w < field_sums_.size(); ++w)
+        if (field_sums_[w].count() > 0) out.push_back({options_.fields.times[w], field_sums_[w].result()});
+    return out;
 }
 
 std::string InRunAnalysis::save_state() const {
@@ -132,6 +222,12 @@ std::string InRunAnalysis::save_state() const {
         w.vec(b.count);
     }
     put_grains(w, previous_);
+    const std::uint8_t fields = column_top_ ? 1 : 0;
+    w.pod(fields);
+    if (column_top_) {
+        w.pod(*column_top_);
+        for (const CgAverager& a : field_sums_) put_sums(w, a);
+    }
     return std::string(w.buf.begin(), w.buf.end());
 }
 
@@ -160,6 +256,17 @@ void InRunAnalysis::restore_state(const std::string& bytes) {
     }
     std::vector<CentralGrain> previous;
     get_grains(r, previous, options_.aeff.bins);
+    std::uint8_t fields = 0;
+    r.pod(fields);
+    column_top_.reset();
+    field_grain_.reset();
+    field_sums_.clear();
+    if (fields) {
+        double top = 0.0;
+        r.pod(top);
+        start_fields(top);
+        for (CgAverager& a : field_sums_) get_sums(r, a);
+    }
     if (!r.at_end() || s.pair_end.size() != s.pair_begin.size())
         r.fail("holds an inconsistent in-run analysis state");
     series_ = std::move(s);

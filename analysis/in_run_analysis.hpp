@@ -21,11 +21,28 @@
 
 namespace silo::analysis {
 
+// The (r, z) field maps averaged over the instants in [t - h, t + h) around each named t, on
+// the grid of column_cg_options (fixed by the first instant's bed).
+struct InRunFieldOptions {
+    std::vector<double> times;  // none: no field maps
+    double half_width = 0.5;    // h (s)
+    int nr = 40, nz = 120;
+    double silo_diameter = 0.0;  // m
+    double half_axis = 0.0, radius = 0.0;  // of the particles (m)
+};
+
 struct InRunOptions {
     double interval = 0.05;          // s between instants (recorded in the output)
     double d_star = 0.0;             // equivalent diameter of the particles (m)
     OrificeRegion region;            // D and the cylinder's height
     AccelerationProfileOptions aeff; // D, bins
+    InRunFieldOptions fields;
+};
+
+// One field map: the average of the window around `centre`.
+struct FieldFrame {
+    double centre;
+    CgFields fields;
 };
 
 // What analysis.h5 holds: one row per instant, one set of a_eff sums per pair of instants.
@@ -35,6 +52,7 @@ struct InRunSeries {
     std::vector<OrificeAverages> orifice;   // one per instant (samples = 0: nobody in the region)
     std::vector<double> pair_begin, pair_end;
     std::vector<AccelerationBins> aeff;     // one per pair of consecutive instants
+    std::vector<double> field_centres;      // of the field maps written beside (cg_fields.h5)
 };
 
 class InRunAnalysis {
@@ -44,6 +62,8 @@ public:
     // run's exits (any; those since the previous instant are used). Instants must increase.
     void add_instant(const CgSnapshot& state, std::span<const LeavingGrain> exits);
     const InRunSeries& series() const { return series_; }
+    // The field maps of the windows that held an instant, in the order of the named times.
+    std::vector<FieldFrame> field_frames() const;
 
     // Everything needed to continue (for a checkpoint), and its inverse: restore() throws
     // std::runtime_error when the bytes are not such a state or were made with other options.
@@ -56,6 +76,12 @@ private:
     CgFields fields_;  // the grainer's output, reused
     InRunSeries series_;
     std::vector<CentralGrain> previous_;  // the last instant's particles in the central cylinder
+    // Field windows: their grid is fixed by the first instant's bed (its highest centre).
+    void start_fields(double column_top);
+    std::optional<double> column_top_;
+    std::optional<CoarseGrainer> field_grain_;
+    std::vector<CgAverager> field_sums_;  // one per named time
+    CgFields field_work_;
 };
 
 // analysis.h5 (layout in docs/analysis-in-run.md). Throws std::runtime_error on HDF5 failures.

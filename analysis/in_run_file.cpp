@@ -166,6 +166,11 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         write_array(aeff, "sum", {pairs, bins}, sum);
         write_array(aeff, "sum2", {pairs, bins}, sum2);
         write_array(aeff, "count", {pairs, bins}, count);
+
+        const H5Handle fields(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                              "create group fields");
+        write_array(fields, "centres", {static_cast<hsize_t>(s.field_centres.size())}, s.field_centres);
+        write_number(fields, "half_width", o.fields.half_width);
     }
     std::filesystem::rename(tmp, path);
 }
@@ -217,6 +222,9 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
         }
         s.aeff.push_back(std::move(b));
     }
+    const H5Handle fields(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, "open group fields");
+    s.field_centres = read_array<double>(fields, "centres", length_of(fields, "centres"));
+    o.fields.half_width = read_number(fields, "half_width");
     return s;
 }
 

@@ -182,23 +182,17 @@ FieldFrames write_field_frames(const std::filesystem::path& run_h5, const std::f
         }
     }
 
-    analysis::CgOptions cg;
-    cg.d_star = particle.equivalent_diameter;
-    cg.grid.nr = options.nr;
-    cg.grid.nz = options.nz;
-    cg.grid.r_max = 0.5 * silo_diameter;
-    cg.grid.z_min = 0.0;
     double top = 0.0;
     for (const Vec3& x : reader.snapshot(0).position) top = std::max(top, x.z);
-    cg.grid.z_max = top + particle.half_axis + particle.radius + 2.0 * particle.equivalent_diameter;
+    const analysis::CgOptions cg = analysis::column_cg_options(
+        particle.equivalent_diameter, silo_diameter, top, particle.half_axis, particle.radius, options.nr, options.nz);
     analysis::CoarseGrainer grain(cg);
     std::vector<analysis::CgAverager> averages(centres.size(), analysis::CgAverager(cg));
     analysis::CgFields fields;
     for (std::size_t k = 0; k < times.size(); ++k) {
         std::vector<std::size_t> windows;
         for (std::size_t w = 0; w < centres.size(); ++w)
-            if (times[k] >= centres[w] - half && times[k] < centres[w] + half + (centres.size() == 1 ? 1e-12 : 0))
-                windows.push_back(w);
+            if (analysis::in_field_window(times[k], centres[w], half, centres.size() == 1)) windows.push_back(w);
         if (windows.empty()) continue;
         grain(to_cg(reader.snapshot(static_cast<std::int64_t>(k)), particle), fields);
         for (std::size_t w : windows) averages[w].add(fields);

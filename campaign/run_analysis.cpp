@@ -5,6 +5,7 @@
 
 #include "analysis/bottom_alignment.hpp"
 #include "analysis/flow_rate.hpp"
+#include "analysis/in_run_analysis.hpp"
 #include "campaign/campaign_file.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/orifice_measurement.hpp"
@@ -93,10 +94,18 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
                                       {"angle_stderr_deg", b.angle_stderr_deg}};
     }
 
-    const FieldFrames fields =
-        write_field_frames(run_dir / "run.h5", run_dir / kFieldsFile, window.silo_diameter, options.fields);
-    r.json["fields"] = {{"written", fields.written}, {"times", fields.times}};
-    if (!fields.note.empty()) r.json["fields"]["note"] = fields.note;
+    // Field maps the run averaged itself (analysis.fields.times with the in-run analysis) are
+    // already beside it; otherwise they come from the snapshots.
+    const std::vector<double> in_run_fields =
+        fs::exists(in_run) ? analysis::read_in_run_series(in_run).field_centres : std::vector<double>{};
+    if (!in_run_fields.empty() && fs::exists(run_dir / kFieldsFile)) {
+        r.json["fields"] = {{"written", true}, {"times", in_run_fields}, {"source", "in-run"}};
+    } else {
+        const FieldFrames fields =
+            write_field_frames(run_dir / "run.h5", run_dir / kFieldsFile, window.silo_diameter, options.fields);
+        r.json["fields"] = {{"written", fields.written}, {"times", fields.times}};
+        if (!fields.note.empty()) r.json["fields"]["note"] = fields.note;
+    }
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "analysis/cg_output.hpp"
 #include "analysis/in_run_analysis.hpp"
 #include "analysis/run_snapshots.hpp"
 #include "engine/core/batch.hpp"
@@ -380,6 +381,21 @@ private:
         }
     }
 
+    // analysis.h5, and the field maps (cg_fields.h5 + .xdmf, where the reports look) if any.
+    static void write_analysis_outputs(const RunSlot& r) {
+        analysis::InRunSeries series = r.analysis->series();
+        const std::vector<analysis::FieldFrame> frames = r.analysis->field_frames();
+        if (!frames.empty()) {
+            std::vector<analysis::CgFields> fields;
+            for (const analysis::FieldFrame& f : frames) {
+                series.field_centres.push_back(f.centre);
+                fields.push_back(f.fields);
+            }
+            analysis::write_cg_fields(r.dir / "cg_fields.h5", fields);
+        }
+        analysis::write_in_run_series(r.dir / "analysis.h5", series);
+    }
+
     static ParticleAttributes attributes_of(const ShapeProperties& sp) {
         return ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter};
     }
@@ -393,6 +409,13 @@ private:
         o.aeff.z_over_d_min = 0.0;
         o.aeff.z_over_d_max = c.analysis.aeff_z_over_d_max;
         o.aeff.bins = c.analysis.aeff_bins;
+        o.fields.times = c.analysis.field_times;
+        o.fields.half_width = c.analysis.field_half_width;
+        o.fields.nr = c.analysis.field_nr;
+        o.fields.nz = c.analysis.field_nz;
+        o.fields.silo_diameter = c.silo.diameter;
+        o.fields.half_axis = sp.half_axis;
+        o.fields.radius = sp.radius;
         return o;
     }
 
@@ -521,7 +544,7 @@ private:
         r.file->flush();
         r.file->write_xdmf();
         write_checkpoint((r.dir / "final_state.ckpt").string(), mine, prog, r.config_text);
-        if (r.analysis) analysis::write_in_run_series(r.dir / "analysis.h5", r.analysis->series());
+        if (r.analysis) write_analysis_outputs(r);
         RunSummary& s = r.summary;
         s.status = status;
         s.stop_reason = reason;

@@ -2,10 +2,12 @@
 // measurement from its snapshots (run.h5), on one small CPU discharge with snapshots at the
 // analysis interval: the same averages over the same window (the same sums in the same order,
 // so the same bits), the same a_eff counts and means to rounding (summed per pair first), and
-// block errors that only the in-run series has.
+// block errors that only the in-run series has; and the field maps the run averaged around the
+// named instants equal those write_field_frames averages from the snapshots, bit for bit.
 #include "tests/engine/run_test_helpers.hpp"
 
 #include "campaign/orifice_measurement.hpp"
+#include "tests/common/hdf5_dataset.hpp"
 
 namespace silo::campaign {
 namespace {
@@ -18,7 +20,7 @@ TEST(InRunMeasurement, EqualsTheSnapshotMeasurementAndAddsBlockErrors) {
     ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
     json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), 0.04, 0.5, 0.6);
     dj["time"]["snapshot_interval"] = 0.05;
-    dj["analysis"] = {{"interval", 0.05}};
+    dj["analysis"] = {{"interval", 0.05}, {"fields", {{"times", {0.15, 0.4}}, {"half_width", 0.1}}}};
     const std::string dir = tmp.sub("discharge");
     ASSERT_NE(run(parse_run_config(dj), dir).status, "failed");
 
@@ -52,6 +54,24 @@ TEST(InRunMeasurement, EqualsTheSnapshotMeasurementAndAddsBlockErrors) {
                     1e-12 * (1.0 + std::abs(snapshots.aeff_profile[b].a_eff_over_g)));
     }
     EXPECT_GT(in_run.pairs, 3);
+
+    // Field maps: the run's against the snapshots' (same instants, same grid, same sums).
+    FieldFramesOptions frames;
+    frames.times = {0.15, 0.4};
+    frames.half_width = 0.1;
+    const FieldFrames from_snapshots = write_field_frames(dir + "/run.h5", tmp.sub("snapshot_fields.h5"), 0.05, frames);
+    ASSERT_TRUE(from_snapshots.written) << from_snapshots.note;
+    ASSERT_TRUE(fs::exists(dir + "/cg_fields.h5"));
+    for (const char* frame : {"/frame_0000/", "/frame_0001/"})
+        for (const char* field : {"packing_fraction", "velocity_z", "velocity_r", "nematic_order", "kinetic_stress_zz"}) {
+            const std::vector<double> a = silo::test::read_hdf5_doubles(dir + "/cg_fields.h5", std::string(frame) + field);
+            const std::vector<double> b =
+                silo::test::read_hdf5_doubles(tmp.sub("snapshot_fields.h5"), std::string(frame) + field);
+            EXPECT_TRUE(same_bits(a, b)) << frame << field;
+        }
+    const std::vector<double> phi0 = silo::test::read_hdf5_doubles(dir + "/cg_fields.h5", "/frame_0000/packing_fraction");
+    const std::vector<double> phi1 = silo::test::read_hdf5_doubles(dir + "/cg_fields.h5", "/frame_0001/packing_fraction");
+    EXPECT_FALSE(same_bits(phi0, phi1)) << "the two instants differ: the comparison can fail";
 
     // Another window measures something else: the comparison can fail.
     OrificeWindow later = window;

@@ -12,6 +12,7 @@
 #include "analysis/in_run_analysis.hpp"
 #include "tests/common/orifice_rows.hpp"
 #include "analysis/run_snapshots.hpp"
+#include "tests/common/hdf5_dataset.hpp"
 
 namespace silo::run_test {
 namespace {
@@ -44,7 +45,9 @@ protected:
     }
     static void TearDownTestSuite() { delete tmp_; }
     static json with_analysis(json j) {
-        j["analysis"] = {{"interval", 0.05}, {"orifice", {{"aeff_bins", 10}, {"aeff_z_over_d_max", 2.5}}}};
+        j["analysis"] = {{"interval", 0.05},
+                         {"orifice", {{"aeff_bins", 10}, {"aeff_z_over_d_max", 2.5}}},
+                         {"fields", {{"times", {0.15, 0.3}}, {"half_width", 0.1}}}};
         return j;
     }
     static TempDir* tmp_;
@@ -131,6 +134,12 @@ TEST_F(InRunDischarge, ChangesNoPhysicsAndResumesToTheSameSeries) {
     EXPECT_EQ(fin.steps, b.steps);
     expect_same_series(read_in_run_series(straight + "/analysis.h5"), read_in_run_series(halted + "/analysis.h5"));
     EXPECT_EQ(slurp(straight + "/analysis.h5").size(), slurp(halted + "/analysis.h5").size());
+    // The field windows [0.05, 0.25) and [0.2, 0.4) are each under way at a halt (0.17 s, 0.34 s):
+    // their sums come through the checkpoints.
+    for (const char* d : {"/frame_0000/packing_fraction", "/frame_0001/packing_fraction", "/frame_0001/velocity_z"})
+        EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + "/cg_fields.h5", d),
+                              silo::test::read_hdf5_doubles(halted + "/cg_fields.h5", d)))
+            << d;
 }
 
 TEST_F(InRunDischarge, BadValuesNameTheField) {
