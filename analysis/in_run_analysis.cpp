@@ -41,15 +41,10 @@ void put_options(ByteWriter& w, const InRunOptions& o) {
 }
 
 // Column by column: the structs have padding, whose bytes would make equal states differ.
-constexpr double OrificeAverages::*kMembers[] = {&OrificeAverages::phi,  &OrificeAverages::phi_volume_mean,
-                                                 &OrificeAverages::v_z,  &OrificeAverages::p_k,
-                                                 &OrificeAverages::O_rr, &OrificeAverages::O_tt,
-                                                 &OrificeAverages::O_zz, &OrificeAverages::S};
-
 void put_orifice(ByteWriter& w, const std::vector<OrificeAverages>& rows) {
-    for (const auto member : kMembers) {
+    for (const OrificeQuantity& q : kOrificeQuantities) {
         std::vector<double> column;
-        for (const OrificeAverages& a : rows) column.push_back(a.*member);
+        for (const OrificeAverages& a : rows) column.push_back(a.*q.member);
         w.vec(column);
     }
     std::vector<std::int32_t> samples;
@@ -59,11 +54,11 @@ void put_orifice(ByteWriter& w, const std::vector<OrificeAverages>& rows) {
 
 void get_orifice(ByteReader& r, std::vector<OrificeAverages>& rows, std::size_t n) {
     rows.assign(n, OrificeAverages{});
-    for (const auto member : kMembers) {
+    for (const OrificeQuantity& q : kOrificeQuantities) {
         std::vector<double> column;
         r.vec(column);
         if (column.size() != n) r.fail("holds an inconsistent in-run analysis state");
-        for (std::size_t k = 0; k < n; ++k) rows[k].*member = column[k];
+        for (std::size_t k = 0; k < n; ++k) rows[k].*q.member = column[k];
     }
     std::vector<std::int32_t> samples;
     r.vec(samples);
@@ -326,7 +321,8 @@ OrificeWindowMeans orifice_window(const InRunSeries& series, double t_begin, dou
     w.O_tt = column(&OrificeAverages::O_tt);
     w.O_zz = column(&OrificeAverages::O_zz);
     w.S = column(&OrificeAverages::S);
-    // The mean as analysis::orifice_time_average forms it (a sum in instant order, then / n).
+    // The mean as the snapshot path forms it (campaign/orifice_measurement.cpp: a sum in instant
+    // order, then / n).
     w.mean.phi = w.phi.mean;
     w.mean.phi_volume_mean = w.phi_volume_mean.mean;
     w.mean.v_z = w.v_z.mean;

@@ -110,16 +110,6 @@ std::string read_text(hid_t loc, const char* name) {
     return out.substr(0, out.find('\0'));
 }
 
-// The orifice averages' columns, in the file's names.
-struct Column {
-    const char* name;
-    double OrificeAverages::*member;
-};
-constexpr Column kColumns[] = {{"phi", &OrificeAverages::phi},   {"phi_volume_mean", &OrificeAverages::phi_volume_mean},
-                               {"v_z", &OrificeAverages::v_z},   {"p_k", &OrificeAverages::p_k},
-                               {"O_rr", &OrificeAverages::O_rr}, {"O_tt", &OrificeAverages::O_tt},
-                               {"O_zz", &OrificeAverages::O_zz}, {"S", &OrificeAverages::S}};
-
 }  // namespace
 
 void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s) {
@@ -138,7 +128,7 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
                                "create group orifice");
         const hsize_t n = s.time.size();
         write_array(orifice, "time", {n}, s.time);
-        for (const Column& c : kColumns) {
+        for (const OrificeQuantity& c : kOrificeQuantities) {
             std::vector<double> v;
             for (const OrificeAverages& a : s.orifice) v.push_back(a.*c.member);
             write_array(orifice, c.name, {n}, v);
@@ -191,7 +181,7 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     const std::size_t n = length_of(orifice, "time");
     s.time = read_array<double>(orifice, "time", n);
     s.orifice.resize(n);
-    for (const Column& c : kColumns) {
+    for (const OrificeQuantity& c : kOrificeQuantities) {
         const std::vector<double> v = read_array<double>(orifice, c.name, n);
         for (std::size_t k = 0; k < n; ++k) s.orifice[k].*c.member = v[k];
     }

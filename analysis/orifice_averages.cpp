@@ -193,7 +193,7 @@ void add_accelerations(std::span<const CentralGrain> earlier, double t_earlier, 
         double a = 0.0;
         if (const auto it = later_v_z.find(g.id); it != later_v_z.end()) {
             a = (it->second - g.v_z) / dt;
-        } else if (const auto e = exits.find(g.id); e != exits.end() && e->second->time > t_earlier) {
+        } else if (const auto e = exits.find(g.id); e != exits.end()) {
             a = (e->second->v_z - g.v_z) / (e->second->time - t_earlier);
         } else {
             continue;  // removed in between for another reason (none in a discharge)

@@ -30,6 +30,17 @@ struct OrificeAverages {
     int samples = 0;               // field sets averaged (0: no particle in the region)
 };
 
+// The averaged quantities by name (the database's and analysis.h5's), in the order above.
+struct OrificeQuantity {
+    const char* name;
+    double OrificeAverages::*member;
+};
+inline constexpr OrificeQuantity kOrificeQuantities[] = {
+    {"phi", &OrificeAverages::phi},   {"phi_volume_mean", &OrificeAverages::phi_volume_mean},
+    {"v_z", &OrificeAverages::v_z},   {"p_k", &OrificeAverages::p_k},
+    {"O_rr", &OrificeAverages::O_rr}, {"O_tt", &OrificeAverages::O_tt},
+    {"O_zz", &OrificeAverages::O_zz}, {"S", &OrificeAverages::S}};
+
 // One set of fields (a snapshot or an already time-averaged field). Throws
 // std::invalid_argument if the grid does not cover the region.
 OrificeAverages orifice_average(const CgFields& fields, const OrificeRegion& region);

@@ -10,13 +10,8 @@
 namespace silo::test {
 
 inline bool same_bits(const analysis::OrificeAverages& a, const analysis::OrificeAverages& b) {
-    const double analysis::OrificeAverages::*members[] = {
-        &analysis::OrificeAverages::phi,  &analysis::OrificeAverages::phi_volume_mean,
-        &analysis::OrificeAverages::v_z,  &analysis::OrificeAverages::p_k,
-        &analysis::OrificeAverages::O_rr, &analysis::OrificeAverages::O_tt,
-        &analysis::OrificeAverages::O_zz, &analysis::OrificeAverages::S};
-    for (const auto m : members)
-        if (std::memcmp(&(a.*m), &(b.*m), sizeof(double)) != 0) return false;
+    for (const analysis::OrificeQuantity& q : analysis::kOrificeQuantities)
+        if (std::memcmp(&(a.*q.member), &(b.*q.member), sizeof(double)) != 0) return false;
     return a.samples == b.samples;
 }
 

@@ -6,6 +6,9 @@
 //  - switching them on changes nothing of the physics (final state, exits);
 //  - a run halted and resumed from its checkpoints writes the same analysis.h5 as an
 //    uninterrupted one;
+//  - in a batch, each run's analysis equals the run's alone (its particles and exits are found
+//    among the batch's), also through a resume, and a run without the analysis beside them
+//    writes none;
 //  - a config without the analysis resolves without the key, as before it existed.
 #include "tests/engine/run_test_helpers.hpp"
 
@@ -140,6 +143,48 @@ TEST_F(InRunDischarge, ChangesNoPhysicsAndResumesToTheSameSeries) {
         EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + "/cg_fields.h5", d),
                               silo::test::read_hdf5_doubles(halted + "/cg_fields.h5", d)))
             << d;
+}
+
+TEST_F(InRunDischarge, RunsOfABatchHaveTheAnalysisOfTheRunsAlone) {
+    std::vector<RunConfig> configs;
+    std::vector<std::string> alone, batched;
+    const double rates[] = {0.0, 0.5, 1.28};
+    const double orifices[] = {0.04, 0.045, 0.035};
+    for (int k = 0; k < 3; ++k) {
+        json dj = discharge_;
+        dj["name"] = "b" + std::to_string(k);
+        dj["silo"]["orifice_diameter"] = orifices[k];
+        dj["silo"]["rotation_hz"] = rates[k];
+        dj["time"]["max_time"] = 0.2;
+        if (k != 1) dj = with_analysis(dj);
+        configs.push_back(parse_run_config(dj));
+        alone.push_back(tmp_->sub("batch-alone" + std::to_string(k)));
+        batched.push_back(tmp_->sub("batch-batched" + std::to_string(k)));
+        ASSERT_NE(run(configs.back(), alone.back()).status, "failed");
+    }
+    auto cpu = make_cpu_backend(1);
+    RunOptions opt;
+    opt.halt_after_steps = 12000;
+    opt.checkpoint_every_steps = 5000;
+    for (const RunSummary& s : run_batch(configs, batched, *cpu, opt)) EXPECT_EQ(s.status, "interrupted");
+    opt.resume = true;
+    opt.halt_after_steps = 0;
+    run_batch(configs, batched, *cpu, opt);
+    for (int k = 0; k < 3; ++k) {
+        SCOPED_TRACE("run " + std::to_string(k));
+        expect_identical_physics(load_state(alone[k] + "/final_state.ckpt"), load_state(batched[k] + "/final_state.ckpt"));
+        if (k == 1) {
+            EXPECT_FALSE(fs::exists(batched[k] + "/analysis.h5"));
+            continue;
+        }
+        const InRunSeries a = read_in_run_series(alone[k] + "/analysis.h5");
+        const InRunSeries b = read_in_run_series(batched[k] + "/analysis.h5");
+        EXPECT_GE(a.time.size(), 4u);
+        expect_same_series(a, b);
+    }
+    // The runs differ from one another: the comparison can fail.
+    EXPECT_FALSE(silo::test::same_orifice_rows(read_in_run_series(alone[0] + "/analysis.h5").orifice,
+                                               read_in_run_series(alone[2] + "/analysis.h5").orifice));
 }
 
 TEST_F(InRunDischarge, BadValuesNameTheField) {
