@@ -31,6 +31,28 @@ void BottomAlignmentSums::add(std::span<const CgParticle> particles) {
     }
 }
 
+void BottomAlignmentSums::add(const BottomAlignmentSums& other) {
+    n_ += other.n_;
+    sum_ += other.sum_;
+    sum2_ += other.sum2_;
+}
+
+void BottomAlignmentSums::restore(int count, double sum, double sum_of_squares) {
+    n_ = count;
+    sum_ = sum;
+    sum2_ = sum_of_squares;
+}
+
+std::vector<std::size_t> alignment_instants(std::span<const double> times, double t0, double t1, int count) {
+    std::vector<std::size_t> in_window;
+    for (std::size_t k = 0; k < times.size(); ++k)
+        if (times[k] >= t0 && times[k] <= t1) in_window.push_back(k);
+    const std::size_t take = std::min<std::size_t>(in_window.size(), static_cast<std::size_t>(std::max(1, count)));
+    std::vector<std::size_t> picked;
+    for (std::size_t i = 0; i < take; ++i) picked.push_back(in_window[i * in_window.size() / take]);
+    return picked;
+}
+
 BottomAlignment BottomAlignmentSums::finish() const {
     BottomAlignment b;
     b.rods = n_;
@@ -46,20 +68,13 @@ BottomAlignment BottomAlignmentSums::finish() const {
 BottomAlignment measure_bottom_alignment(RunFileReader& reader, double orifice_diameter, double t0, double t1,
                                          int snapshots) {
     const ParticleAttributes particle = reader.particle();
-    const std::vector<double> times = reader.snapshot_times();
-    std::vector<std::size_t> in_window;
-    for (std::size_t k = 0; k < times.size(); ++k)
-        if (times[k] >= t0 && times[k] <= t1) in_window.push_back(k);
     BottomLayerOptions o;
     o.radius = particle.radius;
     o.half_axis = particle.half_axis;
     o.orifice_diameter = orifice_diameter;
     BottomAlignmentSums sums(o);
-    const std::size_t take = std::min<std::size_t>(in_window.size(), static_cast<std::size_t>(std::max(1, snapshots)));
-    for (std::size_t i = 0; i < take; ++i) {
-        const std::size_t k = in_window[i * in_window.size() / take];
+    for (const std::size_t k : alignment_instants(reader.snapshot_times(), t0, t1, snapshots))
         sums.add(to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, false).particles);
-    }
     return sums.finish();
 }
 

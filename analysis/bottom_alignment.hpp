@@ -6,6 +6,7 @@
 // [0, 90] degrees. Rods in random orientation give a mean of 45 degrees.
 
 #include <span>
+#include <vector>
 
 #include "analysis/coarse_graining.hpp"
 #include "engine/io/run_file.hpp"
@@ -34,13 +35,23 @@ class BottomAlignmentSums {
 public:
     explicit BottomAlignmentSums(const BottomLayerOptions& options) : options_(options) {}
     void add(std::span<const CgParticle> particles);
+    // Another's sums (of other snapshots) added to these: the in-run series keeps one per instant.
+    void add(const BottomAlignmentSums& other);
     BottomAlignment finish() const;
+    int count() const { return n_; }
+    double sum() const { return sum_; }
+    double sum_of_squares() const { return sum2_; }
+    void restore(int count, double sum, double sum_of_squares);
 
 private:
     BottomLayerOptions options_;
     int n_ = 0;
     double sum_ = 0.0, sum2_ = 0.0;
 };
+
+// The instants (indices into times) the alignment takes: up to `count` picked evenly from those
+// in [t0, t1]. The one rule of the snapshots and of the in-run series.
+std::vector<std::size_t> alignment_instants(std::span<const double> times, double t0, double t1, int count = 20);
 
 // The alignment over up to `snapshots` snapshots of a run file, picked evenly from those in
 // [t0, t1] (the flow-rate window: the stationary flow). Measured where the run finishes and stored

@@ -24,6 +24,8 @@ const InRunOptions& checked(const InRunOptions& o) {
 void put_options(ByteWriter& w, const InRunOptions& o) {
     w.pod(o.interval);
     w.pod(o.d_star);
+    w.pod(o.radius);
+    w.pod(o.half_axis);
     w.pod(o.region.diameter);
     w.pod(o.region.height);
     w.pod(o.aeff.orifice_diameter);
@@ -36,8 +38,6 @@ void put_options(ByteWriter& w, const InRunOptions& o) {
     w.pod(o.fields.nr);
     w.pod(o.fields.nz);
     w.pod(o.fields.silo_diameter);
-    w.pod(o.fields.half_axis);
-    w.pod(o.fields.radius);
 }
 
 // Column by column: the structs have padding, whose bytes would make equal states differ.
@@ -172,6 +172,15 @@ void InRunAnalysis::add_instant(const CgSnapshot& state, std::span<const Leaving
     series_.time.push_back(state.time);
     series_.orifice.push_back(averages);
     previous_ = central_grains(state, options_.aeff);
+    BottomLayerOptions bottom;
+    bottom.radius = options_.radius;
+    bottom.half_axis = options_.half_axis;
+    bottom.orifice_diameter = options_.region.diameter;
+    BottomAlignmentSums rods(bottom);
+    rods.add(state.particles);
+    series_.bottom_rods.push_back(rods.count());
+    series_.bottom_sum.push_back(rods.sum());
+    series_.bottom_sum2.push_back(rods.sum_of_squares());
 
     const InRunFieldOptions& f = options_.fields;
     if (f.times.empty()) return;
@@ -190,7 +199,8 @@ void InRunAnalysis::add_instant(const CgSnapshot& state, std::span<const Leaving
 
 void InRunAnalysis::start_fields(double column_top) {
     const InRunFieldOptions& f = options_.fields;
-    const CgOptions cg = column_cg_options(options_.d_star, f.silo_diameter, column_top, f.half_axis, f.radius, f.nr, f.nz);
+    const CgOptions cg =
+        column_cg_options(options_.d_star, f.silo_diameter, column_top, options_.half_axis, options_.radius, f.nr, f.nz);
     column_top_ = column_top;
     field_grain_.emplace(cg);
     field_sums_.assign(f.times.size(), CgAverager(cg));
@@ -211,6 +221,9 @@ std::string InRunAnalysis::save_state() const {
     put_orifice(w, series_.orifice);
     w.vec(series_.pair_begin);
     w.vec(series_.pair_end);
+    w.vec(series_.bottom_rods);
+    w.vec(series_.bottom_sum);
+    w.vec(series_.bottom_sum2);
     for (const AccelerationBins& b : series_.aeff) {
         w.vec(b.sum);
         w.vec(b.sum2);
@@ -242,6 +255,12 @@ void InRunAnalysis::restore_state(const std::string& bytes) {
     get_orifice(r, s.orifice, s.time.size());
     r.vec(s.pair_begin);
     r.vec(s.pair_end);
+    r.vec(s.bottom_rods);
+    r.vec(s.bottom_sum);
+    r.vec(s.bottom_sum2);
+    if (s.bottom_rods.size() != s.time.size() || s.bottom_sum.size() != s.time.size() ||
+        s.bottom_sum2.size() != s.time.size())
+        r.fail("holds an inconsistent in-run analysis state");
     s.aeff.resize(s.pair_begin.size());
     for (AccelerationBins& b : s.aeff) {
         r.vec(b.sum);
@@ -359,6 +378,16 @@ AeffWindow aeff_window(const InRunSeries& series, double t_begin, double t_end, 
         w.block_error[bin] = block_mean(means, static_cast<int>(means.size())).error;
     }
     return w;
+}
+
+BottomAlignment bottom_alignment_window(const InRunSeries& series, double t0, double t1, int count) {
+    BottomAlignmentSums sums(BottomLayerOptions{});
+    for (const std::size_t k : alignment_instants(series.time, t0, t1, count)) {
+        BottomAlignmentSums one(BottomLayerOptions{});
+        one.restore(static_cast<int>(series.bottom_rods[k]), series.bottom_sum[k], series.bottom_sum2[k]);
+        sums.add(one);
+    }
+    return sums.finish();
 }
 
 }  // namespace silo::analysis

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/bottom_alignment.hpp"
 #include "analysis/coarse_graining.hpp"
 #include "analysis/orifice_averages.hpp"
 
@@ -28,12 +29,12 @@ struct InRunFieldOptions {
     double half_width = 0.5;    // h (s)
     int nr = 40, nz = 120;
     double silo_diameter = 0.0;  // m
-    double half_axis = 0.0, radius = 0.0;  // of the particles (m)
 };
 
 struct InRunOptions {
     double interval = 0.05;          // s between instants (recorded in the output)
     double d_star = 0.0;             // equivalent diameter of the particles (m)
+    double radius = 0.0, half_axis = 0.0;  // of the particles (m; half_axis 0: spheres)
     OrificeRegion region;            // D and the cylinder's height
     AccelerationProfileOptions aeff; // D, bins
     InRunFieldOptions fields;
@@ -53,6 +54,9 @@ struct InRunSeries {
     std::vector<double> pair_begin, pair_end;
     std::vector<AccelerationBins> aeff;     // one per pair of consecutive instants
     std::vector<double> field_centres;      // of the field maps written beside (cg_fields.h5)
+    // The rods lying on the bottom (analysis/bottom_alignment.hpp), one sum per instant.
+    std::vector<std::int64_t> bottom_rods;
+    std::vector<double> bottom_sum, bottom_sum2;  // of their angles (degrees) and its square
 };
 
 class InRunAnalysis {
@@ -113,5 +117,9 @@ struct AeffWindow {
     int pairs = 0;
 };
 AeffWindow aeff_window(const InRunSeries& series, double t_begin, double t_end, int blocks);
+
+// The bottom alignment over the instants alignment_instants picks in [t0, t1], as
+// measure_bottom_alignment over snapshots at those instants (to rounding: summed per instant).
+BottomAlignment bottom_alignment_window(const InRunSeries& series, double t0, double t1, int count = 20);
 
 }  // namespace silo::analysis

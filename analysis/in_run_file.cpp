@@ -121,6 +121,8 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         write_text(file, "format", kFormat);
         write_number(file, "interval", o.interval);
         write_number(file, "d_star", o.d_star);
+        write_number(file, "radius", o.radius);
+        write_number(file, "half_axis", o.half_axis);
         write_number(file, "orifice_diameter", o.region.diameter);
         write_number(file, "orifice_height", o.region.height);
 
@@ -136,6 +138,12 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         std::vector<std::int64_t> samples;
         for (const OrificeAverages& a : s.orifice) samples.push_back(a.samples);
         write_array(orifice, "samples", {n}, samples);
+
+        const H5Handle bottom(H5Gcreate2(file, "bottom", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                              "create group bottom");
+        write_array(bottom, "rods", {n}, s.bottom_rods);
+        write_array(bottom, "angle_sum", {n}, s.bottom_sum);
+        write_array(bottom, "angle_sum2", {n}, s.bottom_sum2);
 
         const H5Handle aeff(H5Gcreate2(file, "aeff", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                             "create group aeff");
@@ -173,6 +181,8 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     InRunOptions& o = s.options;
     o.interval = read_number(file, "interval");
     o.d_star = read_number(file, "d_star");
+    o.radius = read_number(file, "radius");
+    o.half_axis = read_number(file, "half_axis");
     o.region.diameter = read_number(file, "orifice_diameter");
     o.region.height = read_number(file, "orifice_height");
     o.aeff.orifice_diameter = o.region.diameter;
@@ -187,6 +197,10 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     }
     const std::vector<std::int64_t> samples = read_array<std::int64_t>(orifice, "samples", n);
     for (std::size_t k = 0; k < n; ++k) s.orifice[k].samples = static_cast<int>(samples[k]);
+    const H5Handle bottom(H5Gopen2(file, "bottom", H5P_DEFAULT), H5Gclose, "open group bottom");
+    s.bottom_rods = read_array<std::int64_t>(bottom, "rods", n);
+    s.bottom_sum = read_array<double>(bottom, "angle_sum", n);
+    s.bottom_sum2 = read_array<double>(bottom, "angle_sum2", n);
 
     const H5Handle aeff(H5Gopen2(file, "aeff", H5P_DEFAULT), H5Gclose, "open group aeff");
     o.aeff.central_diameter = read_number(aeff, "central_diameter");

@@ -88,8 +88,10 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
     r.json["analysis"] = task.params.at("analysis");
     if (particle.half_axis > 0) {
         // Rods on the rotating bottom (To et al. 2021), over the stationary window.
-        const analysis::BottomAlignment b = analysis::measure_bottom_alignment(
-            reader, window.orifice_diameter, q.has_flow_rate ? q.t_begin : 0.0, q.has_flow_rate ? q.t_end : INFINITY);
+        const double t0 = q.has_flow_rate ? q.t_begin : 0.0, t1 = q.has_flow_rate ? q.t_end : INFINITY;
+        const analysis::BottomAlignment b =
+            fs::exists(in_run) ? analysis::bottom_alignment_window(analysis::read_in_run_series(in_run), t0, t1)
+                               : analysis::measure_bottom_alignment(reader, window.orifice_diameter, t0, t1);
         r.json["bottom_alignment"] = {{"rods", b.rods}, {"mean_angle_deg", b.mean_angle_deg},
                                       {"angle_stderr_deg", b.angle_stderr_deg}};
     }

@@ -414,8 +414,8 @@ private:
         o.fields.nr = c.analysis.field_nr;
         o.fields.nz = c.analysis.field_nz;
         o.fields.silo_diameter = c.silo.diameter;
-        o.fields.half_axis = sp.half_axis;
-        o.fields.radius = sp.radius;
+        o.radius = sp.radius;
+        o.half_axis = sp.half_axis;
         return o;
     }
 

@@ -6,6 +6,9 @@
 // named instants equal those write_field_frames averages from the snapshots, bit for bit.
 #include "tests/engine/run_test_helpers.hpp"
 
+#include <tuple>
+
+#include "analysis/in_run_analysis.hpp"
 #include "campaign/orifice_measurement.hpp"
 #include "tests/common/hdf5_dataset.hpp"
 
@@ -78,6 +81,33 @@ TEST(InRunMeasurement, EqualsTheSnapshotMeasurementAndAddsBlockErrors) {
     later.t_begin = 0.3;
     const OrificeMeasurement other = measure_orifice_in_run(dir + "/analysis.h5", later, options, 4);
     EXPECT_NE(other.averages[0].value, snapshots.averages[0].value);
+}
+
+// Rods on the rotating bottom: the in-run series' alignment over a window equals
+// measure_bottom_alignment over the snapshots at the same instants (the same rods; the angles
+// summed per instant first, so to rounding).
+TEST(InRunMeasurement, BottomAlignmentEqualsTheSnapshotMeasurement) {
+    TempDir tmp;
+    const json fill = rod_fill(100, 13);
+    ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
+    json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), 0.04, 1.0, 0.4);
+    dj["time"]["snapshot_interval"] = 0.05;
+    dj["analysis"] = {{"interval", 0.05}};
+    const std::string dir = tmp.sub("discharge");
+    ASSERT_NE(run(parse_run_config(dj), dir).status, "failed");
+    const analysis::InRunSeries series = analysis::read_in_run_series(dir + "/analysis.h5");
+    RunFileReader reader(dir + "/run.h5");
+    for (const auto& [t0, t1, count] : {std::tuple{0.0, 0.4, 20}, std::tuple{0.1, 0.3, 3}}) {
+        SCOPED_TRACE(std::to_string(t0) + " to " + std::to_string(t1));
+        const analysis::BottomAlignment a = analysis::measure_bottom_alignment(reader, 0.04, t0, t1, count);
+        const analysis::BottomAlignment b = analysis::bottom_alignment_window(series, t0, t1, count);
+        EXPECT_GT(a.rods, 20);
+        EXPECT_EQ(a.rods, b.rods);
+        EXPECT_NEAR(a.mean_angle_deg, b.mean_angle_deg, 1e-9);
+        EXPECT_NEAR(a.angle_stderr_deg, b.angle_stderr_deg, 1e-9);
+    }
+    EXPECT_NE(analysis::bottom_alignment_window(series, 0.0, 0.4).rods,
+              analysis::bottom_alignment_window(series, 0.1, 0.3, 3).rods);
 }
 
 }  // namespace

@@ -31,6 +31,9 @@ void expect_same_series(const InRunSeries& x, const InRunSeries& y) {
     EXPECT_TRUE(bits(x.time, y.time));
     EXPECT_TRUE(silo::test::same_orifice_rows(x.orifice, y.orifice));
     EXPECT_TRUE(bits(x.pair_begin, y.pair_begin));
+    EXPECT_TRUE(bits(x.bottom_rods, y.bottom_rods));
+    EXPECT_TRUE(bits(x.bottom_sum, y.bottom_sum));
+    EXPECT_TRUE(bits(x.bottom_sum2, y.bottom_sum2));
     ASSERT_EQ(x.aeff.size(), y.aeff.size());
     for (std::size_t k = 0; k < x.aeff.size(); ++k) {
         EXPECT_TRUE(bits(x.aeff[k].sum, y.aeff[k].sum)) << "pair " << k;
