@@ -202,6 +202,9 @@ void validate(const RunConfig& c) {
                 a.aeff_z_over_d_max, "must be > 0");
         require(a.field_half_width > 0 && std::isfinite(a.field_half_width), "analysis.fields.half_width",
                 a.field_half_width, "must be > 0 (s)");
+        // Each window holds its field sums (about 1.3 MB on the default grid) in memory and checkpoints.
+        require(a.field_times.size() <= 50, "analysis.fields.times", static_cast<double>(a.field_times.size()),
+                "holds that many instants: at most 50");
         for (const double t : a.field_times)
             require(t >= 0 && std::isfinite(t), "analysis.fields.times", t, "must be >= 0 (s)");
     }
@@ -311,8 +314,8 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
         r.object("fields", [&](ObjectReader& f) {
             f.get("times", c.analysis.field_times);
             f.get("half_width", c.analysis.field_half_width);
-            f.get_integer("nr", c.analysis.field_nr, 1, 10000);
-            f.get_integer("nz", c.analysis.field_nz, 1, 10000);
+            f.get_integer("nr", c.analysis.field_nr, 1, 1000);
+            f.get_integer("nz", c.analysis.field_nz, 1, 1000);
         });
     });
     top.finish();
