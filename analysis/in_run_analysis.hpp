@@ -3,11 +3,14 @@
 // paper's 50 ms), so that no snapshot has to be kept for them (docs/analysis-in-run.md):
 //   - the orifice averages of every instant (orifice_average of the instant's fields),
 //   - the a_eff sums of every pair of consecutive instants (add_accelerations),
-// each by the same functions the snapshot path uses (campaign/orifice_measurement.cpp), so that
-// both give the same bits on the same instants. Any window is averaged after the run
-// (orifice_window, aeff_window) with block errors. The state between instants (the series and
-// the previous instant's central grains) is saved in the run's checkpoints, so that a resumed run
-// gives the same series as an uninterrupted one.
+//   - the rods lying on the bottom of every instant (BottomAlignmentSums),
+//   - the (r, z) field maps averaged around named instants (CgAverager),
+// each by the same functions the snapshot path uses (campaign/orifice_measurement.cpp,
+// analysis/bottom_alignment.cpp), so that both give the same results on the same instants. Any
+// window is averaged after the run (orifice_window, aeff_window, bottom_alignment_window), with
+// block errors. The state between instants (the series, the previous instant's central grains,
+// the field sums under way) is saved in the run's checkpoints, so that a resumed run gives the
+// same outputs as an uninterrupted one.
 
 #include <cstdint>
 #include <filesystem>
