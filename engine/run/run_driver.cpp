@@ -5,6 +5,7 @@
 #include <cstring>
 #include <cmath>
 #include <filesystem>
+#include <future>
 #include <fstream>
 #include <optional>
 #include <stdexcept>
@@ -199,6 +200,7 @@ public:
                 break;
             }
         }
+        wait_for_analysis();
         std::vector<RunSummary> out;
         for (const RunSlot& r : slots_) out.push_back(r.summary);
         return out;
@@ -362,23 +364,43 @@ private:
 
     // One in-run analysis instant of every live run due at `step`: the state as a snapshot would
     // hold it (without contacts: no in-run analysis needs them) and the exits since the last one.
+    // With overlap, the instant is analysed on a host thread while the next chunk runs; whoever
+    // reads an analysis (the next instant, a checkpoint, the end of a run) waits for it first.
     void analyse(std::int64_t step) {
+        wait_for_analysis();
         SimState s;
         backend_.download(s);
         std::vector<std::int64_t> exit_step;
         std::vector<Vec3> exit_velocity;
         backend_.exits(exit_step, exit_velocity);
+        struct Job {
+            analysis::InRunAnalysis* analysis;
+            analysis::CgSnapshot state;
+            std::vector<analysis::LeavingGrain> left;
+        };
+        std::vector<Job> jobs;
         std::vector<int> local;
         for (RunSlot& r : slots_) {
             if (r.done || !r.analysis || step % r.analysis_steps != 0) continue;
-            const analysis::CgSnapshot state = analysis::to_cg_snapshot(particles_of(r, s, step, local), r.particle, false);
-            std::vector<analysis::LeavingGrain> left;
+            Job job{&*r.analysis, analysis::to_cg_snapshot(particles_of(r, s, step, local), r.particle, false), {}};
             for (int i = 0; i < r.count; ++i) {
                 const std::int64_t e = exit_step[r.first + i];
-                if (e > step - r.analysis_steps && e <= step) left.push_back({i, e * dt_, exit_velocity[r.first + i].z});
+                if (e > step - r.analysis_steps && e <= step) job.left.push_back({i, e * dt_, exit_velocity[r.first + i].z});
             }
-            r.analysis->add_instant(state, left);
+            jobs.push_back(std::move(job));
         }
+        auto work = [jobs = std::move(jobs)] {
+            for (const Job& j : jobs) j.analysis->add_instant(j.state, j.left);
+        };
+        if (opt_.overlap_analysis.value_or(opt_.backend_label != "cpu"))
+            pending_analysis_ = std::async(std::launch::async, std::move(work));
+        else
+            work();
+    }
+
+    // Rethrows what the analysis thread threw.
+    void wait_for_analysis() {
+        if (pending_analysis_.valid()) pending_analysis_.get();
     }
 
     // analysis.h5, and the field maps (cg_fields.h5 + .xdmf, where the reports look) if any.
@@ -502,6 +524,7 @@ private:
     }
 
     void checkpoint(double session_wall) {
+        wait_for_analysis();
         SimState whole;
         backend_.download(whole);
         for (std::size_t k = 0; k < slots_.size(); ++k) {
@@ -536,6 +559,7 @@ private:
 
     void finish(RunSlot& r, const SimState& whole, int k, const std::string& status, const std::string& reason,
                 double session_wall, std::int64_t session_steps) {
+        wait_for_analysis();
         const SimState mine = single_state(whole, static_cast<std::size_t>(k));
         DriverProgress prog = r.progress;
         const double wall = prog.wall_seconds + session_wall;
@@ -582,6 +606,7 @@ private:
     double checkpoint_wall_interval_ = 600.0;
     std::int64_t current_step_ = 0;
     std::int64_t sample_steps_ = 1, snapshot_steps_ = 0;
+    std::future<void> pending_analysis_;  // the instant being analysed beside the stepping
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -47,6 +48,10 @@ struct RunOptions {
     const std::atomic<bool>* stop_request = nullptr;
     std::string backend_label = "cpu";
     int threads = 0;
+    // The in-run analysis of an instant on a host thread of its own while the next chunk of steps
+    // runs, instead of before it. Unset: on unless the backend is the CPU's (whose threads are all
+    // stepping; a GPU's host thread only waits). The outputs are the same either way.
+    std::optional<bool> overlap_analysis;
 };
 
 struct RunSummary {

@@ -7,8 +7,8 @@
 //  - a run halted and resumed from its checkpoints writes the same analysis.h5 as an
 //    uninterrupted one;
 //  - in a batch, each run's analysis equals the run's alone (its particles and exits are found
-//    among the batch's), also through a resume, and a run without the analysis beside them
-//    writes none;
+//    among the batch's), also through a resume and with the instants analysed on a thread beside
+//    the stepping, and a run without the analysis beside them writes none;
 //  - a config without the analysis resolves without the key, as before it existed.
 #include "tests/engine/run_test_helpers.hpp"
 
@@ -167,6 +167,7 @@ TEST_F(InRunDischarge, RunsOfABatchHaveTheAnalysisOfTheRunsAlone) {
     }
     auto cpu = make_cpu_backend(1);
     RunOptions opt;
+    opt.overlap_analysis = true;  // the batch's instants analysed beside the stepping, the runs alone's before it
     opt.halt_after_steps = 12000;
     opt.checkpoint_every_steps = 5000;
     for (const RunSummary& s : run_batch(configs, batched, *cpu, opt)) EXPECT_EQ(s.status, "interrupted");
