@@ -392,7 +392,7 @@ private:
         auto work = [jobs = std::move(jobs)] {
             for (const Job& j : jobs) j.analysis->add_instant(j.state, j.left);
         };
-        if (opt_.overlap_analysis.value_or(opt_.backend_label != "cpu"))
+        if (opt_.overlap_analysis.value_or(backend_.name() != "cpu"))
             pending_analysis_ = std::async(std::launch::async, std::move(work));
         else
             work();
