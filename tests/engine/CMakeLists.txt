@@ -31,3 +31,5 @@ target_compile_definitions(test_particle_order PRIVATE SILO_SOURCE_DIR="${PROJEC
 silo_add_test(test_precision_stop test_precision_stop.cpp)
 target_link_libraries(test_precision_stop PRIVATE silo_engine)
 silo_add_test(test_build_flags test_build_flags.cpp)
+silo_add_test(test_in_run_analysis_runs test_in_run_analysis_runs.cpp)
+target_link_libraries(test_in_run_analysis_runs PRIVATE silo_engine)
