@@ -279,7 +279,7 @@ CampaignPlan plan_campaign(const json& file) {
                 CampaignPoint point = fill.point;
                 point.orifice_mm = mp.orifice_mm;
                 point.rotation_hz = mp.rotation_hz;
-                RunRequest run{&shape, db::TaskKind::discharge, point, mp.orifice_field, mp.rotation_field};
+                RunRequest run{&shape, db::TaskKind::discharge, point, mp.orifice_field, mp.rotation_field, mp.block};
                 json resolved;
                 double ignored = 0;
                 if (!resolve_run(discharge_file, run, resolved, ignored, problems)) continue;

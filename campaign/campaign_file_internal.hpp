@@ -62,10 +62,13 @@ struct SeedList {
     std::string field;
 };
 
-// One rectangle of runs: every D with every f, for every seed.
+// One rectangle of runs: every D with every f, for every seed; optionally with run parameters of
+// its own for these discharges (over the shape's `discharge_runs`).
 struct MatrixBlock {
     NumberList orifice_mm, rotation_hz;
     SeedList seeds;
+    json discharge_runs = json::object();
+    std::string field;  // "matrix[1]"
 };
 
 // A matrix is one block (a JSON object) or the union of several (an array of objects): the
@@ -80,14 +83,16 @@ struct Matrix {
 Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallback,
                    Problems& problems);
 
-// One discharge point of a matrix: D, f and the fields they came from (for messages).
+// One discharge of a matrix: D, f, the fields they came from (for messages) and its block.
 struct MatrixPoint {
     double orifice_mm = 0, rotation_hz = 0;
     std::string orifice_field, rotation_field;  // "matrix[1].orifice_mm[2]"
+    const MatrixBlock* block = nullptr;
 };
 
-// The seeds of a matrix in order of first appearance, and the points of one seed in block
-// order, each point once.
+// The seeds of a matrix in order of first appearance, and the discharges of one seed in block
+// order: a point that blocks of the same run parameters share once, a point of blocks with
+// different ones once per distinct parameters (other runs of the same D and f).
 std::vector<std::uint64_t> matrix_seeds(const Matrix& m);
 std::vector<MatrixPoint> matrix_points(const Matrix& m, std::uint64_t seed);
 
@@ -120,6 +125,7 @@ struct RunRequest {
     db::TaskKind kind;
     CampaignPoint point;
     std::string orifice_field, rotation_field;  // a discharge's D and f in the file, for messages
+    const MatrixBlock* block = nullptr;           // a discharge's block (its own run parameters)
 };
 
 // "shape/fill/s1", "shape/D25/f0.5/s1": the run's name and label.

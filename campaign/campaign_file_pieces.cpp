@@ -138,7 +138,12 @@ MatrixBlock read_block(const json& j, const std::string& field, const MatrixBloc
                        const char* why_required, Problems& problems) {
     MatrixBlock m;
     if (fallback) m = *fallback;
-    if (!check_object(j, field, {"orifice_mm", "rotation_hz", "seeds"}, problems)) return m;
+    m.field = field;
+    if (!check_object(j, field, {"orifice_mm", "rotation_hz", "seeds", "discharge_runs"}, problems)) return m;
+    if (j.contains("discharge_runs")) {
+        check_fragment(j["discharge_runs"], child(field, "discharge_runs"), true, problems);
+        if (j["discharge_runs"].is_object()) m.discharge_runs = j["discharge_runs"];
+    }
     auto need = [&](const char* key) {
         if (fallback || j.contains(key)) return true;
         problems.add("campaign: " + quoted(child(field, key)) + " is required" + why_required);
@@ -197,11 +202,11 @@ std::vector<MatrixPoint> matrix_points(const Matrix& m, std::uint64_t seed) {
             for (std::size_t fi = 0; fi < b.rotation_hz.values.size(); ++fi) {
                 const double d = b.orifice_mm.values[di], f = b.rotation_hz.values[fi];
                 const bool seen = std::any_of(points.begin(), points.end(), [&](const MatrixPoint& p) {
-                    return p.orifice_mm == d && p.rotation_hz == f;
+                    return p.orifice_mm == d && p.rotation_hz == f && p.block->discharge_runs == b.discharge_runs;
                 });
                 if (seen) continue;
                 points.push_back({d, f, b.orifice_mm.field + "[" + std::to_string(di) + "]",
-                                  b.rotation_hz.field + "[" + std::to_string(fi) + "]"});
+                                  b.rotation_hz.field + "[" + std::to_string(fi) + "]", &b});
             }
     }
     return points;

@@ -80,6 +80,8 @@ bool resolve_run(const json& file, const RunRequest& r, json& resolved, double& 
         {shape.field + ".base", &shape.base},
         {shape.field + "." + kind_key, fill ? &shape.fill_runs : &shape.discharge_runs},
     };
+    if (!fill && r.block && !r.block->discharge_runs.empty())
+        fragments.push_back({r.block->field + ".discharge_runs", &r.block->discharge_runs});
     json cfg = json::object();
     for (const Fragment& f : fragments) merge_into(cfg, *f.value);
     json particles_patch = json{{"particles", shape.particles}};

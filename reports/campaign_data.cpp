@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <stdexcept>
 #include <tuple>
 
@@ -125,6 +126,7 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
     }
 
     std::map<std::string, std::size_t> run_index;  // task id -> data.runs
+    std::set<CampaignPoint> planned_points;         // a point of two tasks is planned once
     std::map<std::string, ShapeInfo> shapes;
     {
         Statement q = c.prepare(
@@ -149,7 +151,7 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
                                       normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0)),
                                       normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0)),
                                       q.get<int64_t>(6)};
-            ++data.planned_seeds[point.over_seeds()];
+            if (planned_points.insert(point).second) ++data.planned_seeds[point.over_seeds()];
             if (state == db::TaskState::done) {
                 RunData run;
                 run.task_id = q.get<std::string>(0);
@@ -166,6 +168,8 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
                 const nlohmann::json* flow = analysis && analysis->is_object() && analysis->contains("flow_rate") ? &(*analysis)["flow_rate"] : nullptr;
                 run.window_start_fraction = number_at(flow, "start_mass_fraction");
                 run.window_end_fraction = number_at(flow, "end_mass_fraction");
+                const nlohmann::json* run_config = params.is_object() && params.contains("run") ? &params["run"] : nullptr;
+                run.in_run_analysis = run_config && run_config->is_object() && run_config->contains("analysis");
                 run_index[run.task_id] = data.runs.size();
                 data.runs.push_back(std::move(run));
             } else {
@@ -217,8 +221,18 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
         return std::tie(a.aspect_ratio, a.label) < std::tie(b.aspect_ratio, b.label);
     });
     // Runs in the order of their points: that of the shapes (by L/d, then label), D, f, seed.
-    std::stable_sort(data.runs.begin(), data.runs.end(),
-                     [](const RunData& a, const RunData& b) { return a.point < b.point; });
+    std::stable_sort(data.runs.begin(), data.runs.end(), [](const RunData& a, const RunData& b) {
+        if (a.point < b.point || b.point < a.point) return a.point < b.point;
+        return a.in_run_analysis && !b.in_run_analysis;  // of one point, the in-run one first
+    });
+    std::vector<RunData> kept;
+    for (RunData& run : data.runs) {
+        if (!kept.empty() && !(kept.back().point < run.point) && !(run.point < kept.back().point))
+            data.superseded_runs.push_back(run.task_id);
+        else
+            kept.push_back(std::move(run));
+    }
+    data.runs = std::move(kept);
     return data;
 }
 

@@ -46,6 +46,8 @@ struct RunData {
     // flow-rate window as fractions of the discharged mass (analysis.flow_rate).
     std::optional<int> particle_count;
     std::optional<double> window_start_fraction, window_end_fraction;
+    // The run computed the in-run analysis (run.analysis, docs/analysis-in-run.md).
+    bool in_run_analysis = false;
 
     // The artifact of this kind, if the run recorded one.
     const db::Artifact* artifact(const std::string& kind) const;
@@ -70,6 +72,11 @@ struct CampaignData {
     std::vector<UnfinishedTask> unfinished;
     // Planned discharges per point over seeds: how many seeds the campaign asks for.
     std::map<CampaignPoint, int> planned_seeds;
+    // Finished runs left out because another run of the same (shape, D, f, seed) was kept: two
+    // matrix blocks with other run parameters (say, the in-run analysis) run the same point from
+    // the same fill, and a point counts once. The run kept is the one with the in-run analysis,
+    // else the first in task order.
+    std::vector<std::string> superseded_runs;
 
     const ShapeInfo* shape(const std::string& label) const;
     bool complete() const { return discharges.total() > 0 && discharges.done == discharges.total(); }

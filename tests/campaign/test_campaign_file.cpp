@@ -197,6 +197,54 @@ TEST(CampaignExpansion, MatrixBlocksAreTheUnionOfTheirRectangles) {
     EXPECT_EQ(ids_of(plan, db::TaskKind::discharge).size() - 2 * 2, rectangle.size() - 2);
 }
 
+// A block may carry run parameters of its own (over the shape's discharge_runs): its points are
+// other runs where it shares them with a block of other parameters, one run where not.
+TEST(CampaignExpansion, ABlocksOwnRunParametersMakeOtherRunsOfItsPoints) {
+    json file = small_campaign();
+    file["matrix"] = json::parse(R"([
+      {"orifice_mm": [30, 40], "rotation_hz": [0], "seeds": [1]},
+      {"orifice_mm": [40], "rotation_hz": [0, 0.5], "seeds": [1],
+       "discharge_runs": {"time": {"snapshot_interval": 0}}},
+      {"orifice_mm": [40], "rotation_hz": [0.5], "seeds": [1],
+       "discharge_runs": {"time": {"snapshot_interval": 0}}}
+    ])");
+    const CampaignPlan plan = plan_campaign(file);
+    // Per shape: (30, 0) and (40, 0) of block 0; (40, 0) and (40, 0.5) of blocks 1 and 2.
+    EXPECT_EQ(plan.discharges, 2 * 4);
+    EXPECT_EQ(ids_of(plan).size(), plan.tasks.size());
+    int without_snapshots = 0, at_40_0 = 0;
+    for (const auto& t : plan.tasks) {
+        if (t.kind != db::TaskKind::discharge) continue;
+        const bool none = t.params["run"]["time"]["snapshot_interval"].get<double>() == 0.0;
+        without_snapshots += none;
+        if (t.point.shape == "sphere" && t.point.orifice_mm == 40 && t.point.rotation_hz == 0) ++at_40_0;
+        if (t.point.orifice_mm == 30) EXPECT_FALSE(none) << "block 0 keeps the campaign's snapshots";
+    }
+    EXPECT_EQ(without_snapshots, 2 * 2);
+    EXPECT_EQ(at_40_0, 2) << "(40, 0) with and without snapshots are two runs";
+    // The rectangle's ids are kept for block 0.
+    const auto rectangle = ids_of(plan_campaign(small_campaign()), db::TaskKind::discharge);
+    for (const auto& t : plan.tasks)
+        if (t.kind == db::TaskKind::discharge && t.params["run"]["time"]["snapshot_interval"].get<double>() != 0.0)
+            EXPECT_TRUE(rectangle.count(t.id));
+
+    // A block's run parameters are checked as a discharge_runs fragment, named by the block.
+    file["matrix"][1]["discharge_runs"] = {{"particles", {{"count", 5}}}};
+    try {
+        plan_campaign(file);
+        FAIL() << "a block that sets particles was accepted";
+    } catch (const CampaignError& e) {
+        EXPECT_NE(std::string(e.what()).find("matrix[1].discharge_runs"), std::string::npos) << e.what();
+    }
+    file["matrix"][1]["discharge_runs"] = {{"time", {{"dt", 1.0}}}};
+    try {
+        plan_campaign(file);
+        FAIL() << "a block with a bad time step was accepted";
+    } catch (const CampaignError& e) {
+        EXPECT_NE(std::string(e.what()).find("'matrix[1].discharge_runs.time.dt'"), std::string::npos) << e.what();
+    }
+}
+
 TEST(CampaignExpansion, ABlockOfAListGivesEveryKeyAndNamesItsField) {
     json file = small_campaign();
     file["matrix"] = json::parse(R"([{"orifice_mm": [30], "rotation_hz": [0], "seeds": [1]},

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "db/campaign_db.hpp"
 #include "reports/campaign_data.hpp"
 #include "reports/claims.hpp"
 #include "reports/experiment.hpp"
@@ -418,6 +419,47 @@ TEST(CampaignData, RunsAndPointsInTheOrderOfTheirPoints) {
         EXPECT_EQ(points[i].point, expected[2 * i].over_seeds());
         EXPECT_EQ(points[i].planned, 2);
     }
+}
+
+// Two matrix blocks with other run parameters run the same (shape, D, f, seed) twice (say, once
+// with the in-run analysis): the point counts once, planned once, and keeps the in-run run.
+TEST(CampaignData, APointRunTwiceCountsOnceAndKeepsTheInRunAnalysis) {
+    TempDir dir;
+    fs::create_directories(dir / "campaign");
+    {
+        db::CampaignDb database = db::CampaignDb::open(dir / "campaign" / "campaign.db");
+        database.set_campaign({"twice", nlohmann::json{{"name", "twice"}}, "test", "localhost", {}, {}});
+        const nlohmann::json plain = {{"kind", "discharge"}, {"run", {{"particles", {{"shape", "sphere"}}}}}};
+        nlohmann::json in_run = plain;
+        in_run["run"]["analysis"] = {{"interval", 0.05}};
+        std::vector<db::TaskSpec> tasks(3);
+        tasks[0].id = "fill";
+        tasks[0].kind = db::TaskKind::fill;
+        tasks[0].params = {{"kind", "fill"}};
+        tasks[0].point = {"sphere", 1.0, 0.0, 0.0, 1};
+        for (int k : {1, 2}) {
+            tasks[k].id = k == 1 ? "snapshots" : "in-run";
+            tasks[k].kind = db::TaskKind::discharge;
+            tasks[k].params = k == 1 ? plain : in_run;
+            tasks[k].point = {"sphere", 1.0, 60.0, 0.0, 1};
+            tasks[k].depends_on = "fill";
+        }
+        database.upsert_tasks(tasks);
+        while (auto task = database.claim_next("w")) {
+            db::TaskOutput out;
+            if (task->kind == db::TaskKind::discharge) out.result.q_kg_s = 0.24;
+            ASSERT_TRUE(database.complete(task->id, "w", out));
+        }
+    }
+    const CampaignData data = load_campaign(dir / "campaign");
+    ASSERT_EQ(data.runs.size(), 1u);
+    EXPECT_EQ(data.runs[0].task_id, "in-run");
+    EXPECT_TRUE(data.runs[0].in_run_analysis);
+    EXPECT_EQ(data.superseded_runs, std::vector<std::string>{"snapshots"});
+    const std::vector<FlowPoint> points = flow_points(data);
+    ASSERT_EQ(points.size(), 1u);
+    EXPECT_EQ(points[0].planned, 1);
+    EXPECT_EQ(points[0].finished, 1);
 }
 
 TEST(TextEscape, EveryFormat) {
