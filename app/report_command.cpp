@@ -11,6 +11,8 @@
 #include "campaign/layout.hpp"
 #include "db/campaign_db.hpp"
 #include "engine/core/names.hpp"
+#include "engine/io/json_file.hpp"
+#include "reports/experiment.hpp"
 #include "reports/report.hpp"
 
 namespace silo::cli {
@@ -26,7 +28,37 @@ struct ReportArgs {
     double bulk_packing_fraction = 0.6;
     std::vector<double> times;
     double half_width = 0.5;
+    bool force = false;
 };
+
+// An existing --out must be empty or an earlier report (its report.json names a campaign and its
+// figures): a report writes index.html, report.md, report.json, figures/ and tables/, which in
+// another directory may be the user's own. No input may lie where the report writes, --force or not.
+std::string report_out_problem(const ReportArgs& a) {
+    namespace fs = std::filesystem;
+    const fs::path out = a.out;
+    std::error_code ec;
+    if (!fs::exists(out, ec)) return "";
+    if (!fs::is_directory(out, ec)) return "--out '" + a.out + "' exists and is not a directory";
+    const fs::path campaign_dir = fs::is_directory(a.campaign, ec) ? fs::path(a.campaign) : fs::path(a.campaign).parent_path();
+    for (const fs::path& written : {out, out / "figures", out / "tables"}) {
+        if (fs::equivalent(written, campaign_dir.empty() ? fs::path(".") : campaign_dir, ec))
+            return "--out '" + a.out + "' is the campaign directory: choose another directory";
+        for (const std::string& input : {a.experiment, a.claims})
+            if (!input.empty() && fs::equivalent(fs::path(input).parent_path().empty() ? fs::path(".") : fs::path(input).parent_path(), written, ec))
+                return "--out '" + a.out + "' holds the input '" + input + "', which the report could overwrite: choose another directory";
+    }
+    if (a.force || fs::is_empty(out, ec)) return "";
+    const auto earlier = read_json_file(out / "report.json");
+    if (earlier && earlier->is_object() && earlier->contains("campaign") && earlier->contains("figures")) return "";
+    std::string example;
+    for (const auto& entry : fs::directory_iterator(out, ec)) {
+        example = entry.path().filename().string();
+        break;
+    }
+    return "--out '" + a.out + "' exists and is not a report directory (it holds '" + example +
+           "'): give a new or empty directory, or pass --force to write into it";
+}
 
 // Hashing every run.h5 of a paper campaign would take minutes: files above this size are
 // compared by size only here (`silo campaign status --check` hashes them all).
@@ -42,6 +74,14 @@ bool check_campaign_data(const std::filesystem::path& given) {
     try {
         campaign::require_sound_database(database);
         db::CampaignDb db = db::CampaignDb::open(database);
+        // The report opens run files by the paths the database holds: one that is not the
+        // campaign's (an id "../../x", an artifact "/etc/passwd") refuses the whole report.
+        if (const auto refused = campaign::refused_database_paths(dir, db); !refused.empty())
+            throw std::runtime_error(std::to_string(refused.size()) + (refused.size() == 1 ? " path" : " paths") + " in " + database.string() +
+                                     " refused, nothing read or written: " + refused.front());
+        if (const std::string where = campaign::first_text_not_utf8(db); !where.empty())
+            throw std::runtime_error(database.string() + ": " + where +
+                                     " is not valid UTF-8 text; the report is not made from it");
         const campaign::ArtifactCheck check = campaign::check_artifacts(dir, db, kHashedArtifactBytes);
         for (const std::string& changed : check.changed)
             std::cerr << "silo report: warning: artifact " << printable(changed, 300) << "\n";
@@ -62,7 +102,26 @@ bool check_campaign_data(const std::filesystem::path& given) {
 }
 
 int run_report(const ReportArgs& a) {
+    // Each instant is a field map of every run with CG files: 200 of them write 200 MB.
+    constexpr std::size_t kMaxInstants = 24;
+    if (a.times.size() > kMaxInstants) {
+        std::cerr << "silo: --times: " << a.times.size() << " instants, at most " << kMaxInstants << "\n";
+        return 2;
+    }
+    if (const std::string problem = report_out_problem(a); !problem.empty()) {
+        std::cerr << "silo: " << printable(problem) << "\n";
+        return 2;
+    }
     if (!check_campaign_data(a.campaign)) return 2;
+    // The experiment table is read before anything is written: a bad one leaves no half report.
+    if (!a.experiment.empty()) {
+        try {
+            (void)reports::read_experiment_csv(a.experiment);
+        } catch (const std::exception& e) {
+            std::cerr << "silo: --experiment " << printable(e.what(), 300) << "\n";
+            return 2;
+        }
+    }
     reports::ReportOptions options;
     options.campaign = a.campaign;
     options.out = a.out;
@@ -77,7 +136,7 @@ int run_report(const ReportArgs& a) {
     try {
         outcome = reports::write_report(options);
     } catch (const std::exception& e) {
-        std::cerr << "silo: " << e.what() << "\n";
+        std::cerr << "silo: " << printable(e.what(), 300) << "\n";
         return 2;
     }
     std::size_t drawn = 0;
@@ -86,7 +145,8 @@ int run_report(const ReportArgs& a) {
     std::cerr << "silo report: " << drawn << " figures, " << outcome.tables.size() << " tables, "
               << outcome.missing.size() << " figures missing" << (outcome.partial ? " (partial report)" : "") << ", "
               << outcome.seconds << " s\n";
-    for (const auto& m : outcome.missing) std::cerr << "  missing " << m.name << ": " << m.reason << "\n";
+    for (const auto& m : outcome.missing)
+        std::cerr << "  missing " << printable(m.name, 100) << ": " << printable(m.reason, 300) << "\n";
     return 0;
 }
 
@@ -111,6 +171,7 @@ void register_report(CLI::App& app) {
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--half-width", args->half_width, "Each instant averages [t - h, t + h); h in s, default 0.5")
         ->check(CLI::PositiveNumber);
+    sub->add_flag("--force", args->force, "Write into an existing --out that is not an earlier report");
     sub->callback([args] { set_exit_code(run_report(*args)); });
 }
 

@@ -82,10 +82,11 @@ std::string describe_point(const db::Task& t) {
     else
         std::snprintf(text, sizeof text, "%-9s %-10s %-8g %-8g %4lld", "discharge", t.point.shape.c_str(),
                       t.point.orifice_mm, t.point.rotation_hz, static_cast<long long>(t.point.seed));
-    return text;
+    return printable(text);
 }
 
 std::string progress_of(const fs::path& dir, const db::Task& t) {
+    if (layout::task_id_problem(t.id)) return "not a task id: its directory is not read";
     std::ifstream in(layout::run_dir(layout::task_dir(dir, t.id)) / "progress.json");
     if (!in) return "starting";
     json p;
@@ -144,7 +145,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
         for (const db::Task& t : running) {
             const double age = t.heartbeat_at ? std::chrono::duration<double>(now - *t.heartbeat_at).count() : -1;
             const bool gone = t.worker && worker_is_dead_on_this_host(*t.worker);
-            out << "  " << t.id << "  " << describe_point(t) << "  " << printable(t.worker.value_or("?"), 100) << ", heartbeat "
+            out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << printable(t.worker.value_or("?"), 100) << ", heartbeat "
                 << format_duration(age) << " ago" << (gone ? " (worker gone: `run` resumes it)" : "") << ", "
                 << progress_of(dir, t) << "\n";
         }
@@ -154,7 +155,7 @@ void print_status(const fs::path& dir, std::ostream& out) {
         out << "\nfailed (`silo campaign retry " << dir.string() << " --failed` runs them again):\n"
             << header << "  attempts  reason\n";
         for (const db::Task& t : failed)
-            out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
+            out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
                 << printable(t.error.value_or("?"), 300) << "\n";
     }
     std::vector<db::Task> retrying, paused;
@@ -168,12 +169,12 @@ void print_status(const fs::path& dir, std::ostream& out) {
     if (!paused.empty()) {
         out << "\npaused (the wall budget of `run --for` was spent; `silo campaign run " << dir.string()
             << "` continues them from their checkpoints):\n" << header << "  progress\n";
-        for (const db::Task& t : paused) out << "  " << t.id << "  " << describe_point(t) << "  " << progress_of(dir, t) << "\n";
+        for (const db::Task& t : paused) out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << progress_of(dir, t) << "\n";
     }
     if (!retrying.empty()) {
         out << "\npending after an interruption or a failed attempt:\n" << header << "  attempts  last error\n";
         for (const db::Task& t : retrying)
-            out << "  " << t.id << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
+            out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
                 << printable(*t.error, 300) << "\n";
     }
     slurm::print_status(dir, out);  // nothing unless the campaign was submitted to Slurm

@@ -31,6 +31,7 @@ std::string Runner::slot_line(int index, const Slot& slot, const db::Task& task)
     s << "  w" << index;
     if (slot.device >= 0) s << " gpu" << slot.device;
     s << "  " << (task.kind == db::TaskKind::fill ? "fill      " : "discharge ") << task_label(task);
+    if (layout::task_id_problem(task.id)) return s.str() + "  (not a task id: refused)";
     const fs::path run = layout::run_dir(layout::task_dir(options_.campaign_dir, task.id));
     if (slot.tasks.size() > 1 && fs::exists(run / "result.json")) return s.str() + "  finished (batch goes on)";
     const auto p = read_json_file(run / "progress.json");
@@ -106,20 +107,21 @@ void Runner::supervise(db::CampaignDb& db) {
         }
         if (live_) {
             if (drawn > 0) display_ << "\x1b[" << drawn << "F\x1b[J";  // back to the board's top, clear
-            for (const auto& m : messages) display_ << m << "\n";
+            for (const auto& m : messages) display_ << printable(m) << "\n";
             drawn = 0;
             if (!finished) {
                 for (std::string line : board(counts)) {
+                    line = printable(line);
                     if (static_cast<int>(line.size()) >= width) line.resize(static_cast<std::size_t>(width - 1));
                     display_ << line << "\n";
                     ++drawn;
                 }
             }
         } else {
-            for (const auto& m : messages) display_ << m << "\n";
+            for (const auto& m : messages) display_ << printable(m) << "\n";
             if (!finished && now - last_board >= std::chrono::duration<double>(options_.lines_interval_s)) {
                 last_board = now;
-                for (const auto& line : board(counts)) display_ << line << "\n";
+                for (const auto& line : board(counts)) display_ << printable(line) << "\n";
             }
         }
         display_.flush();

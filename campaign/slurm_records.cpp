@@ -11,6 +11,7 @@
 #include <optional>
 #include <thread>
 
+#include "campaign/layout.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
 #include "engine/io/json_file.hpp"
@@ -90,10 +91,10 @@ json task_to_json(const db::Task& t) {
 
 db::Task task_from_json(const json& j) {
     db::Task t;
-    t.id = j.at("id").get<std::string>();
+    t.id = campaign::layout::checked_task_id(j.at("id").get<std::string>());
     t.kind = db::task_kind_from_string(j.at("kind").get<std::string>());
     t.params = j.at("params");
-    if (j.contains("depends_on")) t.depends_on = j["depends_on"].get<std::string>();
+    if (j.contains("depends_on")) t.depends_on = campaign::layout::checked_task_id(j["depends_on"].get<std::string>());
     return t;
 }
 

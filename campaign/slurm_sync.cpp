@@ -87,10 +87,12 @@ void print_status(const fs::path& campaign_dir, std::ostream& out) {
             std::string st = e.value("state", "?");
             if (st == "submitted") {
                 st = element_state(queue, job, array_index_of(index));
-                const bool has_result = fs::exists(layout::result(campaign::layout::task_dir(dir, e.value("task", ""))));
+                const std::string task = e.value("task", "");
+                const bool has_result = !campaign::layout::task_id_problem(task) &&
+                                        fs::exists(layout::result(campaign::layout::task_dir(dir, task)));
                 if (has_result) st += ", result waiting for sync";
                 if (st == "RUNNING")
-                    running.push_back("  " + job + "_" + array_index_of(index) + "  task " + e.value("task", "?"));
+                    running.push_back("  " + job + "_" + array_index_of(index) + "  task " + printable(e.value("task", "?"), 80));
             } else {
                 st = "synced: " + st;
             }
@@ -129,6 +131,10 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
     db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
     // 1. Results in task directories, whether or not jobs.json knows them.
     for (const db::Task& t : db.tasks()) {
+        if (campaign::layout::task_id_problem(t.id)) {
+            out << "refused: task id '" << printable(t.id, 80) << "' is not a task id; nothing read for it\n";
+            continue;
+        }
         const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
         const auto r = read_json_file(layout::result(task_dir));
         if (!r) continue;

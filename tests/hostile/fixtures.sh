@@ -107,3 +107,44 @@ sim_file_limit() {
     [ ! -e out/result.json ] || { echo "result.json written" >&2; return 21; }
     return "$rc"
 }
+
+# ---- Crafted campaign databases and run files (what comes back from disk is input too) --------
+
+# sql DIR STATEMENTS: runs SQL on DIR/campaign.db as another program (or a hand) could.
+sql() {
+    sqlite3 "$1/campaign.db" "$2"
+}
+
+# The id of the campaign's fill in DIR.
+fill_id() {
+    sql "$1" "SELECT id FROM tasks WHERE kind = 'fill' LIMIT 1"
+}
+
+# set_fill_id DIR NEW: the fill's id (and every reference to it) becomes NEW.
+set_fill_id() {
+    local old
+    old=$(fill_id "$1")
+    sql "$1" "PRAGMA foreign_keys = OFF;
+      UPDATE tasks SET depends_on = '$2' WHERE depends_on = '$old';
+      UPDATE events SET task_id = '$2' WHERE task_id = '$old';
+      UPDATE tasks SET id = '$2', run_dir = NULL WHERE id = '$old';"
+}
+
+# add_artifact DIR PATH: an artifact of the fill recorded at PATH.
+add_artifact() {
+    sql "$1" "INSERT INTO artifacts (task_id, kind, path, size_bytes, sha256)
+              VALUES ('$(fill_id "$1")', 'run_file', '$2', 18, 'ab')"
+}
+
+# A campaign in DIR ($1, default out) made by make_campaign's file.
+campaign_in() {
+    campaign_file > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir "${1:-out}" > /dev/null
+}
+
+# A Slurm manifest in gen/m.json whose one task has the id $1.
+bad_manifest() {
+    echo "{\"backend\": \"cpu\", \"threads\": 1, \"runs_per_element\": 1,
+ \"tasks\": [{\"index\": 0, \"id\": \"$1\", \"kind\": \"fill\", \"params\": {}}]}" > gen/m.json
+}
+
