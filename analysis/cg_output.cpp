@@ -4,7 +4,11 @@
 
 #include <hdf5.h>
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <stdexcept>
@@ -199,11 +203,13 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
     }
 }
 
-void write_xdmf(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
+// `path`: where the XDMF text goes (a temporary name); it refers to the HDF5 file by the name
+// of h5_path, its final one.
+void write_xdmf(const std::filesystem::path& h5_path, std::span<const CgFields> frames,
+                const std::filesystem::path& path) {
     const CgGrid& g = frames.front().grid;
     const std::string h5 = xml_escaped(h5_path.filename().string());
     const std::string nz = std::to_string(g.nz), nr = std::to_string(g.nr);
-    const std::filesystem::path path = xdmf_path_for(h5_path);
     std::ofstream x(path);
     if (!x) throw std::runtime_error("cannot write " + path.string());
     const auto item = [&](const std::string& dims, const std::string& dataset) {
@@ -253,8 +259,32 @@ void write_cg_fields(const std::filesystem::path& h5_path, std::span<const CgFie
         if (f.packing_fraction.size() != static_cast<std::size_t>(f.grid.size()))
             throw std::invalid_argument("write_cg_fields: fields do not match their grid");
     }
-    write_hdf5(h5_path, frames);
-    write_xdmf(h5_path, frames);
+    // Both files are written under temporary names and renamed at the end: a reader (or a
+    // campaign's recorded artifact) sees the old files or the whole new ones, and a failed write
+    // (a full disk) leaves neither half a file nor HDF5's error stack on the terminal.
+    const std::string suffix = ".tmp." + std::to_string(::getpid());
+    const std::filesystem::path h5_tmp = h5_path.string() + suffix;
+    const std::filesystem::path xdmf_tmp = xdmf_path_for(h5_path).string() + suffix;
+    H5E_auto2_t handler = nullptr;
+    void* handler_data = nullptr;
+    H5Eget_auto2(H5E_DEFAULT, &handler, &handler_data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    errno = 0;
+    try {
+        write_hdf5(h5_tmp, frames);
+        write_xdmf(h5_path, frames, xdmf_tmp);
+        std::filesystem::rename(h5_tmp, h5_path);
+        std::filesystem::rename(xdmf_tmp, xdmf_path_for(h5_path));
+    } catch (const std::exception& e) {
+        const int error = errno;  // the system's reason, when a write failed (ENOSPC, EDQUOT)
+        H5Eset_auto2(H5E_DEFAULT, handler, handler_data);
+        std::error_code ignored;
+        std::filesystem::remove(h5_tmp, ignored);
+        std::filesystem::remove(xdmf_tmp, ignored);
+        throw std::runtime_error("cannot write " + h5_path.string() + " (" + e.what() +
+                                 (error != 0 ? std::string(": ") + std::strerror(error) : std::string()) + ")");
+    }
+    H5Eset_auto2(H5E_DEFAULT, handler, handler_data);
 }
 
 void write_cg_fields(const std::filesystem::path& h5_path, const CgFields& fields) {

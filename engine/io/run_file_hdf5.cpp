@@ -69,10 +69,64 @@ std::string file_name_of(hid_t object) {
 
 hsize_t row_count(const Table& table) {
     Hid space(check(H5Dget_space(table.id), table.id, "cannot get the extent of", table.path));
-    hsize_t dims[2] = {0, 0};
+    hsize_t dims[H5S_MAX_RANK] = {};  // room for any rank a file may declare
     check(H5Sget_simple_extent_dims(space, dims, nullptr), table.id, "cannot get the extent of",
           table.path);
     return dims[0];
+}
+
+namespace {
+
+[[noreturn]] void bad_shape(const Table& table, const std::string& what) {
+    throw std::runtime_error("run file " + file_name_of(table.id) + ": dataset " + table.path + " " + what);
+}
+
+std::string shape_text(int rank, const hsize_t* dims) {
+    std::string text;
+    for (int k = 0; k < rank; ++k) text += (k ? " x " : "") + std::to_string(dims[k]);
+    return rank == 0 ? "a scalar" : text;
+}
+
+}  // namespace
+
+hsize_t checked_row_count(const Table& table, int rank, hsize_t columns, bool floating, std::size_t row_bytes) {
+    Hid space(check(H5Dget_space(table.id), table.id, "cannot get the extent of", table.path));
+    const int stored_rank = check(H5Sget_simple_extent_ndims(space), table.id, "cannot get the extent of", table.path);
+    hsize_t dims[H5S_MAX_RANK] = {};
+    check(H5Sget_simple_extent_dims(space, dims, nullptr), table.id, "cannot get the extent of", table.path);
+    const std::string expected = rank == 1 ? "n" : "n x " + std::to_string(columns);
+    if (stored_rank != rank || (rank == 2 && dims[1] != columns))
+        bad_shape(table, "is " + shape_text(stored_rank, dims) + ", expected " + expected);
+    Hid type(check(H5Dget_type(table.id), table.id, "cannot get the type of", table.path));
+    const H5T_class_t type_class = H5Tget_class(type);
+    if (type_class != (floating ? H5T_FLOAT : H5T_INTEGER))
+        bad_shape(table, std::string("holds ") +
+                             (type_class == H5T_FLOAT     ? "floating-point numbers"
+                              : type_class == H5T_INTEGER ? "integers"
+                                                          : "neither integers nor floating-point numbers") +
+                             ", expected " + (floating ? "floating-point numbers" : "integers"));
+    // What the file can hold: deflate packs at most about 1032:1, so no dataset of this file
+    // decodes to more than ~1100 times the file's size (unwritten chunks read as fill values
+    // and would otherwise claim any size).
+    hsize_t file_bytes = 0;
+    Hid file(check(H5Iget_file_id(table.id), table.id, "cannot get the file of", table.path));
+    check(H5Fget_filesize(file, &file_bytes), table.id, "cannot get the size of the file of", table.path);
+    const long double bytes = static_cast<long double>(dims[0]) * static_cast<long double>(row_bytes);
+    const long double limit = 1100.0L * static_cast<long double>(file_bytes) + (1 << 20);
+    if (bytes > limit)
+        bad_shape(table, "declares " + std::to_string(dims[0]) + " rows, more than a file of " +
+                             std::to_string(file_bytes) + " bytes can hold");
+    return dims[0];
+}
+
+void require_one_number(hid_t attribute, hid_t object, const std::string& path) {
+    Hid space(check(H5Aget_space(attribute), object, "cannot read attribute", path));
+    const hssize_t points = check(H5Sget_simple_extent_npoints(space), object, "cannot read attribute", path);
+    Hid type(check(H5Aget_type(attribute), object, "cannot read attribute", path));
+    const H5T_class_t type_class = H5Tget_class(type);
+    if (points != 1 || (type_class != H5T_INTEGER && type_class != H5T_FLOAT))
+        throw std::runtime_error("run file " + file_name_of(object) + ": attribute " + path +
+                                 " is not one number (" + std::to_string(points) + " values)");
 }
 
 Table open_table(hid_t file, const std::string& path) {

@@ -228,10 +228,19 @@ void write_table(hid_t file, const std::string& path, const std::vector<T>& rows
     write_rows(table, 0, rows.size(), rows.data());
 }
 
+// The rows of a stored table after its shape was checked against what the reader expects:
+// `rank` (1, or 2 with `columns` columns), the element class (integer or float), and a size that
+// the file can hold. A damaged or hostile file may declare any extent ("position" with 3000
+// columns, a 2-D "/exits/time", 10^15 rows of fill values): nothing is sized before this check
+// (docs/security.md).
+hsize_t checked_row_count(const Table& table, int rank, hsize_t columns, bool floating,
+                          std::size_t row_bytes);
+
 template <class T>
 std::vector<T> read_table(hid_t file, const std::string& path) {
     const Table table = open_table(file, path);
-    std::vector<T> rows(row_count(table));
+    std::vector<T> rows(checked_row_count(table, table_rank<T>, Element<T>::columns,
+                                          Element<T>::file_type() == H5T_IEEE_F64LE, sizeof(T)));
     if (rows.empty()) return rows;
     check(H5Dread(table.id, Element<T>::memory_type(), H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()),
           file, "cannot read dataset", path);
@@ -267,9 +276,13 @@ void write_string_list_attribute(hid_t object, const std::string& object_path, c
                                  const std::vector<std::string>& values);
 Hid open_attribute(hid_t object, const std::string& object_path, const char* name);
 
+// Throws unless the attribute holds exactly one number (a stored array would be read past `value`).
+void require_one_number(hid_t attribute, hid_t object, const std::string& path);
+
 template <class T>
 T read_scalar_attribute(hid_t object, const std::string& object_path, const char* name) {
     Hid attribute = open_attribute(object, object_path, name);
+    require_one_number(attribute, object, attribute_path(object_path, name));
     T value{};
     check(H5Aread(attribute, Element<T>::memory_type(), &value), object,
           "cannot read attribute", attribute_path(object_path, name));

@@ -92,6 +92,13 @@ Snapshot RunFileReader::snapshot(std::int64_t index) const {
     s.velocity = read_table<Vec3>(file_, path + "/velocity");
     s.axis = read_table<Vec3>(file_, path + "/axis");
     s.angular_velocity = read_table<Vec3>(file_, path + "/angular_velocity");
+    // One row per particle in every table of the snapshot: readers index them all by one k.
+    for (const auto& [name, rows] : {std::pair{"position", s.position.size()}, {"velocity", s.velocity.size()},
+                                     {"axis", s.axis.size()}, {"angular_velocity", s.angular_velocity.size()}})
+        if (rows != s.id.size())
+            throw std::runtime_error("run file " + file_name_of(file_) + ": " + path + "/" + name + " has " +
+                                     std::to_string(rows) + " rows, " + path + "/id " +
+                                     std::to_string(s.id.size()));
 
     const std::string contacts = path + "/contacts";
     const auto i = read_table<int>(file_, contacts + "/i");
@@ -101,6 +108,13 @@ Snapshot RunFileReader::snapshot(std::int64_t index) const {
     if (j.size() != i.size() || point.size() != i.size() || force.size() != i.size())
         throw std::runtime_error("run file " + file_name_of(file_) + ": the datasets of " +
                                  contacts + " differ in length");
+    // Partners index this snapshot's particles (or name a wall): checked before anyone indexes.
+    const auto n = static_cast<long long>(s.id.size());
+    for (std::size_t k = 0; k < i.size(); ++k)
+        if (i[k] < 0 || i[k] >= n || j[k] < kWallRim || j[k] >= n)
+            throw std::runtime_error("run file " + file_name_of(file_) + ": contact " + std::to_string(k) + " of " +
+                                     contacts + " joins " + std::to_string(i[k]) + " and " + std::to_string(j[k]) +
+                                     ", not particles of the " + std::to_string(n) + " in the snapshot");
     s.contacts.resize(i.size());
     for (std::size_t k = 0; k < i.size(); ++k) s.contacts[k] = {i[k], j[k], point[k], force[k]};
     return s;

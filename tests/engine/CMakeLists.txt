@@ -1,5 +1,7 @@
 silo_add_test(test_run_file test_run_file.cpp)
 target_link_libraries(test_run_file PRIVATE silo_io)
+silo_add_test(test_run_file_hostile test_run_file_hostile.cpp)
+target_link_libraries(test_run_file_hostile PRIVATE silo_io)
 silo_add_test(test_runs test_runs.cpp)
 target_link_libraries(test_runs PRIVATE silo_engine)
 silo_add_test(test_gpu_scheme test_gpu_scheme.cpp)

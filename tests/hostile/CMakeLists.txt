@@ -8,8 +8,13 @@ foreach(match IN LISTS silo_hostile_names)
   add_test(NAME hostile.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh $<TARGET_FILE:silo>
                    ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt ${case})
-  set_tests_properties(hostile.${case} PROPERTIES TIMEOUT 120 LABELS hostile)
+  set_tests_properties(hostile.${case} PROPERTIES TIMEOUT 120 LABELS hostile
+                       ENVIRONMENT "SILO_MUTATE_RUN_FILE=$<TARGET_FILE:mutate_run_file>")
 endforeach()
+# Rewrites one object of a valid run.h5 as a damaged or hostile file would hold it (cases.txt).
+add_executable(mutate_run_file mutate_run_file.cpp)
+target_include_directories(mutate_run_file PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(mutate_run_file PRIVATE ${HDF5_C_LIBRARIES})
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt)
 
 silo_add_test(test_input_rules test_input_rules.cpp)

@@ -148,3 +148,8 @@ bad_manifest() {
  \"tasks\": [{\"index\": 0, \"id\": \"$1\", \"kind\": \"fill\", \"params\": {}}]}" > gen/m.json
 }
 
+# mutate FILE MUTATION: tests/hostile/mutate_run_file.cpp.
+mutate() {
+    "${SILO_MUTATE_RUN_FILE:?built with the tests}" "$@"
+}
+
