@@ -93,6 +93,10 @@ std::string out_dir_problem(const std::filesystem::path& dir, const std::vector<
                    "'): give a new or empty directory, or the directory of an earlier run";
     }
     if (ec) return "--out '" + dir.string() + "': " + ec.message();
+    // A run writes its config.json and run.h5 together: a config.json alone is someone else's.
+    if (fs::exists(dir / "config.json", ec) && !fs::exists(dir / "run.h5", ec))
+        return "--out '" + dir.string() +
+               "' holds a config.json but no run.h5, which is not a run's: give a new or empty directory";
     return "";
 }
 
