@@ -3,7 +3,11 @@
 #include <archive.h>
 #include <archive_entry.h>
 
+#include <stdlib.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -203,18 +207,29 @@ PackSummary pack_campaign(const fs::path& dir, const fs::path& out, bool with_ou
     return summary;
 }
 
-int unpack_campaign(const fs::path& file, const fs::path& dir) {
+int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintmax_t max_bytes) {
     if (!fs::is_regular_file(file)) throw std::invalid_argument(file.string() + ": no such file");
+    // "new/", "new/." and "./new" are one directory: its name is the last part that is a name.
+    fs::path dir = fs::absolute(given_dir).lexically_normal();
+    while (!dir.has_filename() && dir.has_parent_path() && dir != dir.parent_path()) dir = dir.parent_path();
+    if (dir.filename().empty() || dir == dir.root_path())
+        throw std::invalid_argument("--dir " + given_dir.string() + ": not a directory name");
     if (fs::exists(dir) && !(fs::is_directory(dir) && fs::is_empty(dir)))
-        throw std::invalid_argument("--dir " + dir.string() + ": exists and is not empty; nothing is overwritten");
-    const fs::path parent = fs::absolute(dir).parent_path();
+        throw std::invalid_argument("--dir " + given_dir.string() + ": exists and is not empty; nothing is overwritten");
+    const std::uintmax_t archive_bytes = fs::file_size(file);
+    const std::uintmax_t limit =
+        max_bytes > 0 ? max_bytes : std::max<std::uintmax_t>(kUnpackFloorBytes, kUnpackRatio * archive_bytes);
+    const fs::path parent = dir.parent_path();
     fs::create_directories(parent);
-    const fs::path staging = parent / ("." + dir.filename().string() + ".unpacking");
+    // The staging directory is this unpack's own: created exclusively under a fresh name, so that
+    // a directory of the user's (or of another unpack to the same place) is never touched.
+    std::string pattern = (parent / ("." + dir.filename().string() + ".unpacking-XXXXXX")).string();
+    if (!::mkdtemp(pattern.data()))
+        throw std::runtime_error("cannot create a staging directory in " + parent.string() + ": " + std::strerror(errno));
+    const fs::path staging = pattern;
     std::error_code ignored;
-    fs::remove_all(staging, ignored);
     int count = 0;
     try {
-        fs::create_directory(staging);
         ArchivePtr a(archive_read_new(), archive_read_free);
         archive_read_support_filter_zstd(a.get());
         archive_read_support_format_tar(a.get());
@@ -223,6 +238,12 @@ int unpack_campaign(const fs::path& file, const fs::path& dir) {
         archive_entry* e = nullptr;
         int r;
         std::vector<char> buf(1 << 20);
+        std::uintmax_t written = 0;
+        auto too_big = [&](const std::string& at) {
+            return std::invalid_argument(file.string() + " unpacks to more than " + format_size(limit) + " (at " + at +
+                                         "; the archive is " + format_size(archive_bytes) +
+                                         "): refused, nothing is kept; --max-size MIB allows more");
+        };
         while ((r = archive_read_next_header(a.get(), &e)) == ARCHIVE_OK) {
             const fs::path rel = safe_member(archive_entry_pathname(e));
             const fs::path target = staging / rel;
@@ -234,10 +255,17 @@ int unpack_campaign(const fs::path& file, const fs::path& dir) {
             if (type != AE_IFREG || archive_entry_hardlink(e) || archive_entry_symlink(e))
                 throw std::invalid_argument("entry '" + rel.string() + "' is not a plain file");
             if (fs::exists(target)) throw std::invalid_argument("entry '" + rel.string() + "' appears twice");
+            // The declared size is checked before anything of the entry is written, the bytes as they come.
+            const la_int64_t declared = archive_entry_size_is_set(e) ? archive_entry_size(e) : 0;
+            if (declared < 0 || written + static_cast<std::uintmax_t>(declared) > limit) throw too_big(rel.string());
             fs::create_directories(target.parent_path());
             std::ofstream o(target, std::ios::binary);
             la_ssize_t got;
-            while ((got = archive_read_data(a.get(), buf.data(), buf.size())) > 0) o.write(buf.data(), got);
+            while ((got = archive_read_data(a.get(), buf.data(), buf.size())) > 0) {
+                written += static_cast<std::uintmax_t>(got);
+                if (written > limit) throw too_big(rel.string());
+                o.write(buf.data(), got);
+            }
             if (got < 0) throw std::invalid_argument(archive_error(a.get(), file.string() + " is damaged at " + rel.string()));
             o.close();
             if (!o) throw std::runtime_error("cannot write " + target.string());
@@ -246,12 +274,16 @@ int unpack_campaign(const fs::path& file, const fs::path& dir) {
         if (r != ARCHIVE_EOF) throw std::invalid_argument(archive_error(a.get(), file.string() + " is damaged"));
         require_campaign_dir(staging);
         db::CampaignDb::open(layout::database(staging));  // a sound database, or the archive is refused
+        if (fs::exists(dir)) fs::remove(dir);  // empty, checked above (a non-empty one throws)
+        fs::rename(staging, dir);
+    } catch (const fs::filesystem_error& e) {
+        fs::remove_all(staging, ignored);
+        throw std::runtime_error("cannot unpack into " + dir.string() + ": " + e.code().message() +
+                                 " (the directory was taken meanwhile, or the disk is full); nothing is kept");
     } catch (...) {
         fs::remove_all(staging, ignored);
         throw;
     }
-    if (fs::exists(dir)) fs::remove(dir);  // empty, checked above
-    fs::rename(staging, dir);
     return count;
 }
 

@@ -32,7 +32,12 @@ PackSummary pack_campaign(const std::filesystem::path& dir, const std::filesyste
 // Unpacks into `dir`, which must not exist or be empty. Only plain files and folders with
 // relative paths inside `dir` are accepted (no "..", no absolute paths, no links or devices):
 // anything else refuses the whole archive, and nothing is left behind. Returns the file count.
-int unpack_campaign(const std::filesystem::path& file, const std::filesystem::path& dir);
+// The unpacked bytes are capped (an archive of zeros packs 1 GB into 40 kB): at `max_bytes`, or
+// by default kUnpackRatio times the archive's size, at least kUnpackFloorBytes. The staging
+// directory beside `dir` is created exclusively and removed on every failure.
+inline constexpr std::uintmax_t kUnpackRatio = 100;
+inline constexpr std::uintmax_t kUnpackFloorBytes = 256ull << 20;
+int unpack_campaign(const std::filesystem::path& file, const std::filesystem::path& dir, std::uintmax_t max_bytes = 0);
 
 // "12.3 MB" for a summary line.
 std::string format_size(std::uintmax_t bytes);

@@ -153,3 +153,10 @@ mutate() {
     "${SILO_MUTATE_RUN_FILE:?built with the tests}" "$@"
 }
 
+# zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
+zero_pack() {
+    mkdir -p gen/zero
+    head -c "$(( $2 * 1048576 ))" /dev/zero > gen/zero/campaign.db
+    tar -C gen/zero -cf - campaign.db | zstd -q -19 -o "$1"
+    rm -rf gen/zero
+}
