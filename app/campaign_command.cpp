@@ -5,9 +5,12 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
 #include <thread>
 
 #include "app/commands.hpp"
+#include "app/output_file.hpp"
 #include "campaign/campaign_dir.hpp"
 #include "campaign/campaign_file.hpp"
 #include "campaign/devices.hpp"
@@ -18,6 +21,7 @@
 #include "campaign/slurm.hpp"  // Slurm scale-out (issue 7)
 #include "db/campaign_db.hpp"
 #include "engine/core/names.hpp"
+#include "engine/io/json_file.hpp"
 
 namespace silo::cli {
 namespace {
@@ -70,7 +74,7 @@ struct RunArgs {
     double stale_after = 120;
     double heartbeat = 5;
     std::string display = "auto";
-    std::string for_duration;  // --for: wall budget
+    std::optional<std::string> for_duration;  // --for: wall budget (given empty: refused)
 };
 
 void on_stop_signal(int) { campaign::request_runner_stop(); }
@@ -96,11 +100,17 @@ int run_run(const RunArgs& a) {
         // One worker per GPU, else one; a worker's child uses the cores left to it.
         o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
         const int cores = std::max(1u, std::thread::hardware_concurrency());
+        // Each worker runs a `silo simulate` child: more than a few per core (or GPU) only
+        // thrash, and hundreds exhaust the threads and processes a user may start.
+        const int most_workers = std::max(4 * cores, static_cast<int>(o.devices.size()));
+        if (o.workers > most_workers)
+            throw std::invalid_argument("--workers " + std::to_string(o.workers) + ": at most " +
+                                        std::to_string(most_workers) + " on this machine (4 per core)");
         o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
         // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
         o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
         o.max_tasks = a.max_tasks;
-        if (!a.for_duration.empty()) o.wall_budget = campaign::parse_duration(a.for_duration);
+        if (a.for_duration) o.wall_budget = campaign::parse_duration(*a.for_duration);
         o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
         o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
         using D = campaign::RunnerOptions::Display;
@@ -131,6 +141,12 @@ int run_run(const RunArgs& a) {
     std::cerr << "this run: " << r.completed << " tasks done, " << r.failed_attempts << " failed attempts; campaign: "
               << c.done << "/" << c.total() << " done, " << c.failed << " failed, " << c.pending << " pending, "
               << c.running << " running elsewhere\n";
+    if (r.disk_full) {
+        // One message and its own exit code: nothing failed, the runner cannot go on until space is freed.
+        std::cerr << "paused: the disk holding " << a.dir << " is full; free space, then `silo campaign run " << a.dir
+                  << "` continues (no attempt was charged)\n";
+        return 3;
+    }
     if (r.budget_spent) {
         std::cerr << "paused: the wall budget is spent and every running task is checkpointed; `silo campaign run "
                   << a.dir << "` continues (also elsewhere, after `silo campaign pack` / `unpack`)\n";
@@ -174,6 +190,7 @@ struct PackArgs {
     std::string dir;
     std::string out;
     bool with_outputs = false;
+    double max_size_mib = 0;  // unpack: 0 = the default cap
 };
 
 int run_pack(const PackArgs& a) {
@@ -195,7 +212,7 @@ int run_pack(const PackArgs& a) {
 
 int run_unpack(const PackArgs& a) {
     try {
-        const int n = campaign::unpack_campaign(a.out, a.dir);
+        const int n = campaign::unpack_campaign(a.out, a.dir, static_cast<std::uintmax_t>(a.max_size_mib * 1048576.0));
         std::cout << "unpacked " << n << " files into " << a.dir << "; `silo campaign status " << a.dir
                   << "` shows where it stands\n";
         return 0;
@@ -220,6 +237,7 @@ struct ExportArgs {
     std::string format = "csv";
     std::string table = "results_with_params";
     std::string out;
+    bool force = false;
 };
 
 int run_export(const ExportArgs& a) {
@@ -237,9 +255,15 @@ int run_export(const ExportArgs& a) {
         if (a.out.empty() || a.out == "-") {
             db.export_table(a.table, format, std::cout);
         } else {
-            std::ofstream file(a.out);
-            if (!file) throw std::invalid_argument("--out " + a.out + ": cannot write it");
-            db.export_table(a.table, format, file);
+            const fs::path database = campaign::layout::database(a.dir);
+            const std::string problem = output_file_problem(
+                "--out", a.out, a.force,
+                {database, database.string() + "-wal", database.string() + "-shm", database.string() + "-journal"});
+            if (!problem.empty()) throw std::invalid_argument(problem);
+            // Written whole to a temporary file and renamed: a failed export leaves no half file.
+            std::ostringstream text;
+            db.export_table(a.table, format, text);
+            write_text_atomically(a.out, text.str());
         }
         return 0;
     } catch (const std::exception& e) {
@@ -376,6 +400,9 @@ void register_campaign(CLI::App& app) {
     CLI::App* c_unpack = campaign->add_subcommand("unpack", "Unpack a campaign pack into a new directory");
     c_unpack->add_option("file", unpack->out, "Archive written by `campaign pack`")->required();
     c_unpack->add_option("--dir", unpack->dir, "Directory to create (must not exist or be empty)")->required();
+    c_unpack->add_option("--max-size", unpack->max_size_mib,
+                         "Most MiB the archive may unpack to (default: 100 times its size, at least 256 MiB)")
+        ->check(CLI::Range(1.0, 1e9));
     c_unpack->callback([unpack] { set_exit_code(run_unpack(*unpack)); });
 
     CLI::App* c_retry = campaign->add_subcommand("retry", "Put failed tasks back to pending (attempts reset)");
@@ -388,7 +415,8 @@ void register_campaign(CLI::App& app) {
     c_export->add_option("dir", exp->dir, "Campaign directory")->required();
     c_export->add_option("--format", exp->format, "csv or json")->required()->check(CLI::IsMember({"csv", "json"}));
     c_export->add_option("--table", exp->table, "Table or view (default: results_with_params)");
-    c_export->add_option("--out", exp->out, "File to write (default: stdout)");
+    c_export->add_option("--out", exp->out, "File to write (default: stdout; an existing one needs --force)");
+    c_export->add_flag("--force", exp->force, "Replace an existing --out file");
     c_export->callback([exp] { set_exit_code(run_export(*exp)); });
 
     register_slurm(campaign);  // Slurm scale-out (issue 7)

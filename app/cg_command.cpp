@@ -6,7 +6,9 @@
 
 #include <filesystem>
 #include <iostream>
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -17,6 +19,7 @@
 #include "analysis/orifice_averages.hpp"
 #include "analysis/run_snapshots.hpp"
 #include "app/commands.hpp"
+#include "engine/core/memory_estimate.hpp"
 #include "engine/io/run_file.hpp"
 
 namespace silo::cli {
@@ -33,7 +36,42 @@ struct CgArgs {
     double width = 0.0;  // 0: d*/2
     bool contacts = true;
     bool force = false;
+    long long memory_limit_mib = 0;
+    bool skip_memory_check = false;
 };
+
+// Host bytes of a grid node: the kernel's lattices and sums (particle and contact components),
+// the fields of the frame being averaged and their derived fields, with a margin; plus one
+// CgFields (55 doubles a node) for each frame kept until the file is written.
+constexpr std::uint64_t kCgBytesPerNode = 4096;
+constexpr std::uint64_t kCgBytesPerNodeAndFrame = 55 * sizeof(double);
+// Node indices are ints in the kernel: the grid stays far below 2^31 nodes.
+constexpr std::uint64_t kCgMaxNodes = 1ull << 28;
+
+// The grid that cannot fit is refused before anything is allocated, as `silo simulate` refuses
+// a run (engine/core/memory_estimate.hpp): "" when it fits.
+std::string memory_problem(const CgArgs& a) {
+    const std::uint64_t nodes = static_cast<std::uint64_t>(a.nr) * static_cast<std::uint64_t>(a.nz);
+    if (nodes > kCgMaxNodes)
+        return "--nr " + std::to_string(a.nr) + " --nz " + std::to_string(a.nz) + ": " + std::to_string(nodes) +
+               " grid nodes, at most " + std::to_string(kCgMaxNodes);
+    if (a.skip_memory_check) return "";
+    const std::uint64_t frames = std::max<std::size_t>(1, a.at.size());
+    const std::uint64_t need = nodes * (kCgBytesPerNode + frames * kCgBytesPerNodeAndFrame) + (64ull << 20);
+    std::optional<std::uint64_t> have = available_memory_bytes();
+    std::string source = "available (MemAvailable of /proc/meminfo)";
+    if (a.memory_limit_mib > 0) {
+        have = static_cast<std::uint64_t>(a.memory_limit_mib) << 20;
+        source = "allowed by --memory-limit";
+    }
+    if (!have || need <= *have) return "";
+    return "--nr " + std::to_string(a.nr) + " --nz " + std::to_string(a.nz) + ": the fields need about " +
+           format_bytes(need) + ", more than the " + format_bytes(*have) + " " + source +
+           " (--skip-memory-check runs it anyway)";
+}
+
+// Frames of one call: each is a whole field file's worth of data.
+constexpr std::size_t kMaxInstants = 100;
 
 // Bad options as one line naming the option; "" when all are fine. NaN passes CLI11's range
 // checks (every comparison with it is false), so finiteness is checked here.
@@ -43,6 +81,8 @@ std::string option_problem(const CgArgs& a) {
         s << v;
         return s.str();
     };
+    if (a.at.size() > kMaxInstants)
+        return "--at: " + std::to_string(a.at.size()) + " instants, at most " + std::to_string(kMaxInstants);
     for (double t : a.at)
         if (!std::isfinite(t)) return "--at " + number(t) + ": must be a finite time (s)";
     if (!std::isfinite(a.half_width)) return "--half-width " + number(a.half_width) + ": must be a finite time (s)";
@@ -77,6 +117,10 @@ std::filesystem::path output_path(const CgArgs& a, std::string& problem) {
 int run_cg(const CgArgs& a) {
     namespace fs = std::filesystem;
     if (const std::string problem = option_problem(a); !problem.empty()) {
+        std::cerr << "silo: " << problem << "\n";
+        return 2;
+    }
+    if (const std::string problem = memory_problem(a); !problem.empty()) {
         std::cerr << "silo: " << problem << "\n";
         return 2;
     }
@@ -167,6 +211,10 @@ void register_cg(CLI::App& app) {
     CLI::Option* z_max = sub->add_option("--z-max", a->z_max_given, "Grid top (m); default: above the highest particle");
     sub->add_option("--width", a->width, "Kernel width w (m); default d*/2")->check(CLI::NonNegativeNumber);
     sub->add_flag("!--no-contacts", a->contacts, "Skip the contact stress (faster)");
+    sub->add_option("--memory-limit", a->memory_limit_mib,
+                    "Refuse grids estimated to need more than this many MiB (default: the available memory)")
+        ->check(CLI::Range(1LL, 1LL << 40));
+    sub->add_flag("--skip-memory-check", a->skip_memory_check, "Run even if the memory estimate exceeds the limit");
     sub->callback([a, z_max] {
         if (z_max->count() > 0) a->z_max = a->z_max_given;
         try {

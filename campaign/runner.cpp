@@ -4,6 +4,7 @@
 
 #include <csignal>
 #include <cstdlib>
+#include <system_error>
 
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
@@ -61,11 +62,24 @@ RunnerReport Runner::run() {
     }
     active_workers_ = options_.workers;
     std::vector<std::thread> workers;
-    for (int k = 0; k < options_.workers; ++k) workers.emplace_back([this, k] { worker_main(k); });
+    try {
+        for (int k = 0; k < options_.workers; ++k) workers.emplace_back([this, k] { worker_main(k); });
+    } catch (const std::system_error& e) {
+        // No more threads to be had: the started workers put back what they claimed and stop.
+        g_stop.store(true);
+        {
+            std::lock_guard lock(mutex_);
+            active_workers_ = static_cast<int>(workers.size());
+        }
+        for (auto& t : workers) t.join();
+        throw std::runtime_error("cannot start " + std::to_string(options_.workers) + " workers (" +
+                                 std::to_string(workers.size()) + " started: " + e.what() + "); use fewer --workers");
+    }
     supervise(db);
     for (auto& t : workers) t.join();
     report_.stopped = g_stop.load();
     report_.budget_spent = g_budget_spent.load();
+    report_.disk_full = g_disk_full.load();
     report_.counts = db.counts_by_state();
     return report_;
 }
@@ -142,17 +156,21 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
             ending = run_batch(db, worker, index, tasks);  // counts its members itself
         }
     } catch (const std::exception& e) {
-        // A problem of the runner, not of the task's physics; still recorded so that a
-        // broken task cannot loop forever.
-        const std::string reason = std::string("runner error: ") + e.what();
-        ending = Ending::failed;
-        count_ending(ending);
-        for (const db::Task& task : tasks) {
-            try {
-                if (!db.fail(task.id, worker, reason) && tasks.size() == 1) ending = Ending::lost;
-            } catch (const std::exception&) {
+        if (is_disk_full(e.what())) {
+            ending = pause_for_full_disk(db, worker, e.what());
+        } else {
+            // A problem of the runner, not of the task's physics; still recorded so that a
+            // broken task cannot loop forever.
+            const std::string reason = std::string("runner error: ") + e.what();
+            ending = Ending::failed;
+            count_ending(ending);
+            for (const db::Task& task : tasks) {
+                try {
+                    if (!db.fail(task.id, worker, reason) && tasks.size() == 1) ending = Ending::lost;
+                } catch (const std::exception&) {
+                }
+                post("failed " + task_label(task) + " (" + task.id + "): " + reason);
             }
-            post("failed " + task_label(task) + " (" + task.id + "): " + reason);
         }
     }
     {
@@ -178,6 +196,7 @@ RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display) {
         throw std::invalid_argument("the stale limit must be well above the heartbeat interval");
     runner_internal::g_stop.store(false);
     runner_internal::g_budget_spent.store(false);
+    runner_internal::g_disk_full.store(false);
     runner_internal::Runner runner(options, display);
     return runner.run();
 }

@@ -49,6 +49,7 @@ struct RunnerReport {
     int requeued_at_start = 0;  // left running by dead workers
     bool stopped = false;       // SIGINT / SIGTERM, or the wall budget spent
     bool budget_spent = false;  // stopped because the wall budget was spent
+    bool disk_full = false;     // paused because a write found no space (no attempt charged)
     db::StateCounts counts;     // at the end
 };
 

@@ -24,6 +24,7 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -39,6 +40,12 @@ using SteadyClock = std::chrono::steady_clock;
 extern std::atomic<bool> g_stop;
 // Set with g_stop when the stop is the wall budget's (`--for`), not a signal's.
 extern std::atomic<bool> g_budget_spent;
+
+// Set with g_stop when a write failed for want of space (ENOSPC, EDQUOT, EFBIG, SQLITE_FULL):
+// the runner pauses, its tasks go back to pending without an attempt charged.
+extern std::atomic<bool> g_disk_full;
+// Whether a failure's text is the system's (or SQLite's) "no space" message.
+bool is_disk_full(std::string_view reason);
 
 // Why a stopped runner gave a task back, for its record and `campaign status`.
 std::string stop_note();
@@ -195,8 +202,15 @@ private:
     Ending record_analysis(db::CampaignDb& db, const std::string& worker, const db::Task& task,
                            const fs::path& task_dir, std::future<db::TaskOutput>& analysis);
 
+    // A failed attempt, recorded; unless the reason is a full disk (is_disk_full): then the
+    // runner pauses (pause_for_full_disk) and the attempt is not charged.
     Ending record_failure(db::CampaignDb& db, const std::string& worker, const db::Task& task,
                           const fs::path& task_dir, const std::string& reason);
+
+    // Stops the runner once, with one message: the tasks of `worker` go back to pending with
+    // their attempts given back, a finished run's directory stays as it is (the next start
+    // only analyses it again).
+    Ending pause_for_full_disk(db::CampaignDb& db, const std::string& worker, const std::string& reason);
 
     // ---- Display (runner_supervisor.cpp) ----------------------------------------------------
 

@@ -47,6 +47,12 @@ bool Runner::beat(db::CampaignDb& db, const std::string& task_id, const std::str
     try {
         return db.heartbeat(task_id, worker);
     } catch (const db::SqliteError& e) {
+        if (is_disk_full(e.what())) {
+            // The database cannot grow: stop (the children checkpoint) rather than warn forever.
+            if (!g_disk_full.exchange(true)) post(std::string("paused: the disk is full (") + e.what() + ")");
+            g_stop.store(true);
+            return true;
+        }
         post(std::string("warning: heartbeat failed, will retry: ") + e.what());
         return true;
     }
@@ -147,6 +153,8 @@ Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index
             return Ending::lost;
         }
         const std::string why = describe_wait_status(*status) + ": " + last_error_line(log);
+        // No space to write: not the run's fault, and starting it afresh would lose its checkpoints.
+        if (is_disk_full(why)) return pause_for_full_disk(db, worker, why);
         if (resuming && start == 0 && WIFEXITED(*status) && WEXITSTATUS(*status) == 2) {
             // It could not continue from its checkpoint (say, run.h5 damaged by a kill in
             // the middle of a write). Starting over gives the same result, only later.
@@ -195,8 +203,21 @@ Ending Runner::record_analysis(db::CampaignDb& db, const std::string& worker, co
     return Ending::done;
 }
 
+Ending Runner::pause_for_full_disk(db::CampaignDb& db, const std::string& worker, const std::string& reason) {
+    const bool first = !g_disk_full.exchange(true);
+    g_stop.store(true);
+    try {
+        requeue_tasks_of_worker(db, worker, stop_note());
+    } catch (const std::exception&) {
+        // The database may be on the full disk too: the next start gives the task back (recovery).
+    }
+    if (first) post("paused: the disk is full (" + reason + ")");
+    return Ending::stopped;
+}
+
 Ending Runner::record_failure(db::CampaignDb& db, const std::string& worker, const db::Task& task,
                               const fs::path& task_dir, const std::string& reason) {
+    if (is_disk_full(reason)) return pause_for_full_disk(db, worker, reason);
     archive_run(task_dir, "failed");
     const auto state = db.fail(task.id, worker, reason);
     if (!state) return Ending::lost;

@@ -3,6 +3,9 @@
 // campaign_db_queries.cpp; checks and export: campaign_db_export.cpp.
 #include "db/campaign_db.hpp"
 
+#include <sqlite3.h>
+#include <unistd.h>
+
 #include <stdexcept>
 #include <utility>
 
@@ -55,7 +58,22 @@ CampaignDb::CampaignDb(fs::path path, Connection connection, CampaignDbOptions o
     : path_(std::move(path)), connection_(std::move(connection)), options_(std::move(options)) {}
 
 CampaignDb CampaignDb::open(const fs::path& path, CampaignDbOptions options) {
+    // A campaign that this user cannot write (a read-only mount, another user's) is still
+    // readable: status, export and report only read. Writers then fail naming the read-only file.
+    const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+    if (fs::exists(path) && (::access(path.c_str(), W_OK) != 0 || ::access(parent.c_str(), W_OK) != 0))
+        options.connection.read_only = true;
     Connection connection = Connection::open(path, options.connection);
+    if (options.connection.read_only) {
+        if (schema_version(connection) != latest_schema_version())
+            throw SqliteError(SQLITE_READONLY,
+                              "the database is read-only and at schema version " +
+                                  std::to_string(schema_version(connection)) + ", not " +
+                                  std::to_string(latest_schema_version()) +
+                                  " as this build needs: open it once where it can be written",
+                              "PRAGMA user_version");
+        return CampaignDb(path, std::move(connection), std::move(options));
+    }
     apply_migrations(connection);
     return CampaignDb(path, std::move(connection), std::move(options));
 }

@@ -1,5 +1,8 @@
 #include "db/sqlite.hpp"
 
+#include <cstdio>
+#include <filesystem>
+
 #include <sqlite3.h>
 
 #include <thread>
@@ -52,6 +55,29 @@ SqliteError::SqliteError(int code, std::string message, std::string sql)
 
 Connection Connection::open(const std::filesystem::path& path, const ConnectionOptions& options) {
     sqlite3* raw = nullptr;
+    if (options.read_only) {
+        std::error_code ec;
+        const bool has_wal = std::filesystem::exists(path.string() + "-wal", ec);
+        // A URI: the path with '%', '?' and '#' escaped, so that a name cannot add parameters.
+        std::string uri = "file:";
+        for (const char c : std::filesystem::absolute(path).string()) {
+            if (c == '%' || c == '?' || c == '#') {
+                char hex[4];
+                std::snprintf(hex, sizeof hex, "%%%02X", static_cast<unsigned char>(c));
+                uri += hex;
+            } else {
+                uri += c;
+            }
+        }
+        if (!has_wal) uri += "?immutable=1";
+        const int rc = sqlite3_open_v2(uri.c_str(), &raw, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+        Connection connection(raw);
+        if (rc != SQLITE_OK) throw_error(raw, rc, "open " + path.string() + " (read-only)");
+        sqlite3_extended_result_codes(raw, 1);
+        sqlite3_busy_timeout(raw, static_cast<int>(options.busy_timeout.count()));
+        connection.exec("PRAGMA foreign_keys=ON;");
+        return connection;
+    }
     const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
                                    nullptr);
     Connection connection(raw);  // owns the handle even when opening failed

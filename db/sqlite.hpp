@@ -38,6 +38,10 @@ struct ConnectionOptions {
     // How long a writer waits for another process's write lock before SQLITE_BUSY. Writers
     // hold the lock for milliseconds; 10 s only runs out if something is badly wrong.
     std::chrono::milliseconds busy_timeout{10'000};
+    // Opened for reading only (a campaign on a read-only mount, or of another user): no WAL
+    // switch, no writes; without a -wal file beside it the file is opened as immutable, since
+    // SQLite could not create the -shm file that WAL readers otherwise need.
+    bool read_only = false;
 };
 
 class Statement;

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstring>
 #include <filesystem>
+#include <new>
 #include <fstream>
 #include <stdexcept>
 #include <type_traits>
@@ -26,6 +27,12 @@ constexpr char kMagic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', 'T'};
 constexpr std::uint32_t kVersion = 3;
 constexpr int kZstdLevel = 19;  // a 10k-particle state compresses in well under a second
 constexpr unsigned long long kMaxPayload = 1ULL << 36;  // 64 GiB: a corrupt size is refused, not allocated
+// A state's doubles compress a few times at most (zeros of a resting packing more): a frame that
+// declares more than this many times its compressed size is not a state this code wrote.
+constexpr unsigned long long kMaxCompressionRatio = 1000;
+// Slots of a particle's neighbour list: lists hold the pairs within the skin, a few dozen; a
+// stored capacity above this sizes n x capacity arrays for nothing.
+constexpr int kMaxListCapacity = 4096;
 
 // The bits of a XOR b: the lists' reference of an end is stored against the end's current position,
 // which the loader recomputes exactly; nearby values share their high bytes, which then vanish.
@@ -77,6 +84,7 @@ void read_full_lists(ByteReader& io, SimState& s, std::uint32_t version) {
     io.vec(partner);
     io.vec(history);
     io.vec(reverse_slot);
+    if (s.capacity < 0 || s.capacity > kMaxListCapacity) io.fail("has inconsistent neighbour lists");
     const std::size_t slots = s.count.size() * static_cast<std::size_t>(s.capacity);
     s.partner.assign(slots, 0);
     s.history.assign(slots, zero3());
@@ -246,7 +254,8 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
     io.vec(held);
     io.vec(partner);
     io.shuffled(history);
-    if (s.capacity < 0 || (!held.empty() && held.size() != n) || partner.size() != history.size())
+    if (s.capacity < 0 || s.capacity > kMaxListCapacity || (!held.empty() && held.size() != n) ||
+        partner.size() != history.size())
         io.fail("has inconsistent neighbour lists");
     // The pairs with a history, as lists of their own (sorted by partner like every list): the
     // rebuild on load carries their histories over as a rebuild carries a live list's.
@@ -336,8 +345,7 @@ void write_checkpoint(const std::string& path, const SimState& s, const DriverPr
     }
 }
 
-void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
-                     std::string& config_json) {
+static void read_checkpoint_unchecked(const std::string& path, SimState& s, DriverProgress& d, std::string& config_json) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("cannot open checkpoint '" + path + "'");
     std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -361,7 +369,8 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
         return;
     }
     const unsigned long long raw = ZSTD_getFrameContentSize(buf.data() + head, body - head);
-    if (raw == ZSTD_CONTENTSIZE_ERROR || raw == ZSTD_CONTENTSIZE_UNKNOWN || raw > kMaxPayload)
+    if (raw == ZSTD_CONTENTSIZE_ERROR || raw == ZSTD_CONTENTSIZE_UNKNOWN || raw > kMaxPayload ||
+        raw > kMaxCompressionRatio * (body - head) + (1ULL << 20))
         throw std::runtime_error("checkpoint '" + path + "' is corrupt (bad compressed frame)");
     std::vector<char> payload(raw);
     const std::size_t got = ZSTD_decompress(payload.data(), payload.size(), buf.data() + head, body - head);
@@ -372,6 +381,21 @@ void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d,
     read_compact_fields(r, s, d);
     if (!r.at_end()) r.fail("has bytes after its last field");
     restore_neighbor_lists(s);
+}
+
+// Every size in a checkpoint is checked against the bytes that hold it, but counts multiply
+// (particles x list capacity): a file that still decodes to more than memory holds is refused by
+// name instead of ending the program with std::bad_alloc.
+void read_checkpoint(const std::string& path, SimState& s, DriverProgress& d, std::string& config_json) {
+    try {
+        read_checkpoint_unchecked(path, s, d, config_json);
+    } catch (const std::bad_alloc&) {
+        s = SimState{};
+        throw std::runtime_error("checkpoint '" + path + "' is corrupt (it decodes to arrays larger than memory)");
+    } catch (const std::length_error&) {
+        s = SimState{};
+        throw std::runtime_error("checkpoint '" + path + "' is corrupt (it decodes to impossible array sizes)");
+    }
 }
 
 SimState read_checkpoint_state(const std::string& path) {

@@ -160,3 +160,17 @@ zero_pack() {
     tar -C gen/zero -cf - campaign.db | zstd -q -19 -o "$1"
     rm -rf gen/zero
 }
+
+
+# runner_file_limit KIB: `campaign run out` while files may not grow beyond KIB KiB (a full disk,
+# as sim_file_limit): it must pause (exit 3) with no attempt charged and every task pending, and
+# once there is room again the next run goes on from there.
+runner_file_limit() {
+    (trap '' XFSZ; ulimit -f "$1"; exec "$SILO" campaign run out --threads 1 --progress lines)
+    local rc=$?
+    [ "$(sql out "SELECT SUM(attempts) FROM tasks")" = 0 ] || { echo "an attempt was charged" >&2; return 30; }
+    [ "$(sql out "SELECT COUNT(*) FROM tasks WHERE state = 'pending'")" = 2 ] || { echo "not all pending" >&2; return 31; }
+    "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || { echo "no resume" >&2; return 32; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 33; }
+    return "$rc"
+}
