@@ -250,7 +250,8 @@ Artifact describe_artifact(std::string kind, const std::filesystem::path& campai
 // would make it one). Call it before opening an existing campaign's database.
 void check_database_file(const std::filesystem::path& path);
 
-// One CSV field, quoted when it holds a comma, a quote, CR or LF (quotes doubled).
+// One CSV field, quoted when it holds a comma, a quote, CR or LF (quotes doubled); text that a
+// spreadsheet would run as a formula (starting with = + - @, tab or CR) quoted behind a '.
 std::string csv_field(std::string_view text);
 
 }  // namespace silo::db

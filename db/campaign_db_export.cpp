@@ -78,8 +78,11 @@ std::vector<std::string> CampaignDb::exportable_tables() {
 }
 
 std::string csv_field(std::string_view text) {
-    if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
-    std::string quoted = "\"";
+    // A spreadsheet runs a cell that starts with '=', '+', '-' or '@' (or tab or CR, which it
+    // skips before them) as a formula: such text is written as text, behind a single quote.
+    const bool formula = !text.empty() && std::string_view("=+-@\t\r").find(text.front()) != std::string_view::npos;
+    if (!formula && text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
+    std::string quoted = formula ? "\"'" : "\"";
     for (char c : text) {
         if (c == '"') quoted += '"';
         quoted += c;
@@ -162,7 +165,8 @@ void CampaignDb::export_table(std::string_view table, ExportFormat format, std::
         while (rows.step()) {
             auto object = nlohmann::ordered_json::object();
             for (int c = 0; c < columns; ++c) object[rows.column_name(c)] = cell_as_json(rows, c);
-            out << (first ? "\n" : ",\n") << object.dump();
+            // Text from the database that is not UTF-8 is written with U+FFFD, not refused half-way.
+            out << (first ? "\n" : ",\n") << object.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
             first = false;
         }
         out << (first ? "]\n" : "\n]\n");

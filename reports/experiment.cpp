@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -76,8 +77,16 @@ std::string column_key(const std::string& header) {
     return trimmed(h.substr(0, cut));
 }
 
+// A shape's label or name in the table: the campaign's labels are at most 160 characters.
+constexpr std::size_t kMaxShapeText = 160;
+// A measured value is a few digits; a longer text is shown shortened and refused.
+constexpr std::size_t kMaxNumberText = 40;
+
 double parse_number(const std::string& text, const std::string& where) {
     const std::string t = trimmed(text);
+    if (t.size() > kMaxNumberText)
+        throw std::runtime_error(where + ": '" + t.substr(0, 20) + "...' (" + std::to_string(t.size()) +
+                                 " characters) is not a measured value");
     std::size_t used = 0;
     double v = 0;
     try {
@@ -123,6 +132,9 @@ std::vector<ExperimentPoint> parse_experiment_csv(std::string_view text, const s
         p.line = line;
         p.point.shape = trimmed(field("shape"));
         if (p.point.shape.empty()) throw std::runtime_error(where + ": empty shape");
+        if (p.point.shape.size() > kMaxShapeText)
+            throw std::runtime_error(where + ": the shape has " + std::to_string(p.point.shape.size()) +
+                                     " characters, at most " + std::to_string(kMaxShapeText));
         p.point.orifice_mm = parse_number(field("d"), where + " (D)");
         p.point.rotation_hz = parse_number(field("f"), where + " (f)");
         p.q_g_s = parse_number(field("q"), where + " (Q)");
@@ -139,6 +151,11 @@ std::vector<ExperimentPoint> parse_experiment_csv(std::string_view text, const s
 std::vector<ExperimentPoint> read_experiment_csv(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("cannot read experiment file " + path.string());
+    constexpr std::uintmax_t kMaxBytes = 16ull << 20;  // a table of measurements is a few kB
+    std::error_code ec;
+    if (const auto bytes = std::filesystem::file_size(path, ec); !ec && bytes > kMaxBytes)
+        throw std::runtime_error("experiment file " + path.string() + " has " + std::to_string(bytes) +
+                                 " bytes, at most 16 MiB");
     std::ostringstream text;
     text << in.rdbuf();
     return parse_experiment_csv(text.str(), path.string());
@@ -148,10 +165,19 @@ const ShapeInfo* match_experiment_shape(const CampaignData& data, const std::str
     const std::string wanted = lower(trimmed(label));
     for (const ShapeInfo& s : data.shapes)
         if (lower(trimmed(s.label)) == wanted) return &s;
-    static const std::regex number(R"((\d+(\.\d+)?))");
-    std::smatch m;
-    if (!std::regex_search(wanted, m, number)) return nullptr;
-    const double ratio = std::stod(m[1].str());
+    // The first number in the label ("rods 3.3" -> 3.3), scanned by hand: std::regex recurses
+    // per character and a 50 000-digit label overflowed the stack; a number of more than 12
+    // characters is no aspect ratio.
+    const auto digit = [&](std::size_t k) { return k < wanted.size() && std::isdigit(static_cast<unsigned char>(wanted[k])); };
+    std::size_t begin = 0;
+    while (begin < wanted.size() && !digit(begin)) ++begin;
+    if (begin == wanted.size()) return nullptr;
+    std::size_t end = begin;
+    while (digit(end)) ++end;
+    if (end < wanted.size() && wanted[end] == '.' && digit(end + 1))
+        for (++end; digit(end);) ++end;
+    if (end - begin > 12) return nullptr;
+    const double ratio = std::strtod(wanted.substr(begin, end - begin).c_str(), nullptr);
     const ShapeInfo* best = nullptr;
     for (const ShapeInfo& s : data.shapes)
         if (std::abs(s.aspect_ratio - ratio) <= 0.05 && (!best || std::abs(s.aspect_ratio - ratio) < std::abs(best->aspect_ratio - ratio)))

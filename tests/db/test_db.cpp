@@ -712,6 +712,18 @@ TEST(Export, CsvFieldQuoting) {
     EXPECT_EQ(csv_field("cr\r"), "\"cr\r\"");
 }
 
+// What a spreadsheet would run as a formula is written as text (docs/security.md, rule 6); the
+// same characters inside a cell, or a cell that only looks like a number, stay as they are.
+TEST(Export, CsvFormulasAreWrittenAsText) {
+    EXPECT_EQ(csv_field("=HYPERLINK(\"http://x\")"), "\"'=HYPERLINK(\"\"http://x\"\")\"");
+    EXPECT_EQ(csv_field("+1+2"), "\"'+1+2\"");
+    EXPECT_EQ(csv_field("-2+3"), "\"'-2+3\"");
+    EXPECT_EQ(csv_field("@SUM(A1)"), "\"'@SUM(A1)\"");
+    EXPECT_EQ(csv_field("\t=1"), "\"'\t=1\"");
+    EXPECT_EQ(csv_field("a=b+c@d-e"), "a=b+c@d-e");
+    EXPECT_EQ(csv_field("3.3"), "3.3");
+}
+
 TEST(Export, CsvRoundTripsAwkwardText) {
     TempDir dir;
     CampaignDb db = CampaignDb::open(dir / "c.db");

@@ -24,3 +24,7 @@ silo_add_test(test_fuzz_inputs test_fuzz_inputs.cpp)
 target_link_libraries(test_fuzz_inputs PRIVATE silo_campaign)
 target_compile_definitions(test_fuzz_inputs PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_fuzz_inputs silo)
+
+# Run files and packs read back from disk, mutated (issue 41).
+silo_add_test(test_fuzz_files test_fuzz_files.cpp)
+target_link_libraries(test_fuzz_files PRIVATE silo_campaign)

@@ -161,6 +161,10 @@ zero_pack() {
     rm -rf gen/zero
 }
 
+# experiment_table SHAPE Q: an --experiment table of one row.
+experiment_table() {
+    printf 'shape,D,f,Q,error\n%s,30,0,%s,1\n' "$1" "$2"
+}
 
 # runner_file_limit KIB: `campaign run out` while files may not grow beyond KIB KiB (a full disk,
 # as sim_file_limit): it must pause (exit 3) with no attempt charged and every task pending, and
