@@ -93,10 +93,14 @@ std::string out_dir_problem(const std::filesystem::path& dir, const std::vector<
                    "'): give a new or empty directory, or the directory of an earlier run";
     }
     if (ec) return "--out '" + dir.string() + "': " + ec.message();
-    // A run writes its config.json and run.h5 together: a config.json alone is someone else's.
-    if (fs::exists(dir / "config.json", ec) && !fs::exists(dir / "run.h5", ec))
+    // A run writes its config.json and run.h5 together; one moved by `campaign pack` keeps its
+    // checkpoints (with their copy of run.h5) or its result: a config.json alone is someone else's.
+    bool run_files = false;
+    for (const char* name : {"run.h5", "checkpoints", "result.json", "final_state.ckpt", "progress.json"})
+        run_files = run_files || fs::exists(dir / name, ec);
+    if (fs::exists(dir / "config.json", ec) && !run_files)
         return "--out '" + dir.string() +
-               "' holds a config.json but no run.h5, which is not a run's: give a new or empty directory";
+               "' holds a config.json and nothing else a run writes, so it is not a run's: give a new or empty directory";
     return "";
 }
 

@@ -4,6 +4,7 @@
 #include <archive_entry.h>
 
 #include <stdlib.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -227,6 +228,10 @@ int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintma
     if (!::mkdtemp(pattern.data()))
         throw std::runtime_error("cannot create a staging directory in " + parent.string() + ": " + std::strerror(errno));
     const fs::path staging = pattern;
+    // mkdtemp makes it 0700; the campaign directory gets the mode any new directory gets.
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    ::chmod(staging.c_str(), 0777 & ~mask);
     std::error_code ignored;
     int count = 0;
     try {

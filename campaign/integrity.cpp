@@ -88,12 +88,9 @@ std::string artifact_path_problem(const fs::path& campaign_dir, const std::strin
     const fs::path p(path);
     if (path.empty() || p.is_absolute()) return "not a relative path";
     if (path.find('\0') != std::string::npos) return "holds a NUL byte";
-    bool first = true;
     for (const fs::path& part : p) {
         const std::string s = part.string();
         if (s.empty() || s == "." || s == "..") return "has a '" + s + "' part";
-        if (first && s != "tasks") return "is not under tasks/";
-        first = false;
     }
     // Symbolic links inside the campaign may point anywhere: the resolved path must still be inside.
     std::error_code ec;
@@ -117,9 +114,9 @@ std::vector<std::string> refused_database_paths(const fs::path& campaign_dir, db
                 continue;
             }
             const auto run_dir = q.get<std::optional<std::string>>(1);
-            if (run_dir && *run_dir != layout::task_dir_relative(id))
-                refused.push_back("run_dir '" + printable(*run_dir, 120) + "' of task " + id + ": not " +
-                                  layout::task_dir_relative(id));
+            if (run_dir)
+                if (const std::string why = artifact_path_problem(campaign_dir, *run_dir); !why.empty())
+                    refused.push_back("run_dir '" + printable(*run_dir, 120) + "' of task " + id + ": " + why);
         }
     }
     db::Statement q = db.connection().prepare("SELECT task_id, path FROM artifacts ORDER BY task_id, path");

@@ -25,7 +25,7 @@ void require_sound_database(const std::filesystem::path& database);
 std::vector<std::string> refused_database_paths(const std::filesystem::path& campaign_dir, db::CampaignDb& db);
 
 // What is wrong with `path`, read from the database as relative to the campaign directory, or
-// an empty string: absolute, a "." or ".." part, not under tasks/, or resolving outside.
+// an empty string: absolute, a "." or ".." part, or resolving (links followed) outside.
 std::string artifact_path_problem(const std::filesystem::path& campaign_dir, const std::string& path);
 
 // The first text value of the database that is not valid UTF-8 ("tasks.params of row 3"), or

@@ -178,3 +178,12 @@ runner_file_limit() {
     [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 33; }
     return "$rc"
 }
+
+# read_only DIR: DIR cannot be written by the command that follows (run through as_reader):
+# as root, which may write anywhere, that command runs as nobody.
+read_only() {
+    chmod -R a+rX "$W" && chmod -R a-w "$1"
+}
+as_reader() {
+    if [ "$(id -u)" = 0 ]; then setpriv --reuid=65534 --regid=65534 --clear-groups -- "$@"; else "$@"; fi
+}
