@@ -187,3 +187,18 @@ read_only() {
 as_reader() {
     if [ "$(id -u)" = 0 ]; then setpriv --reuid=65534 --regid=65534 --clear-groups -- "$@"; else "$@"; fi
 }
+
+# The campaign in out/ run to the end, then its discharge put back to pending with its finished
+# run directory (as after a runner that died before recording it) and its run.h5 rewritten by
+# mutate ($1): the next run's analysis must fail that attempt with the reason, not crash, and the
+# campaign go on (the next attempt runs the discharge again).
+analysis_of_bad_run() {
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
+    local d
+    d=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    sql out "DELETE FROM results WHERE task_id = '$d'; DELETE FROM artifacts WHERE task_id = '$d';
+             DELETE FROM orifice_averages WHERE task_id = '$d'; DELETE FROM aeff_profiles WHERE task_id = '$d';
+             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$d'" || return 41
+    mutate "out/tasks/$d/run/run.h5" "$1" || return 42
+    "$SILO" campaign run out --threads 1 --progress lines
+}
