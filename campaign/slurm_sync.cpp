@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign/format.hpp"
+#include "campaign/integrity.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
@@ -158,19 +159,29 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
                     .run();
                 tx.commit();
             }
+            // A result file is input: the artifact paths it names must lie inside the campaign.
+            std::optional<db::TaskOutput> output;
+            std::string refused;
             if (r->value("status", "") == "done") {
-                ingested = db.complete(t.id, worker, output_from_json(r->at("output")));
+                output = output_from_json(r->at("output"));
+                for (const db::Artifact& a : output->artifacts)
+                    if (const std::string why = campaign::artifact_path_problem(dir, a.path); !why.empty() && refused.empty())
+                        refused = "its result names the artifact '" + printable(a.path, 120) + "', which " + why;
+            }
+            if (output && refused.empty()) {
+                ingested = db.complete(t.id, worker, *output);
                 if (ingested) {
                     ++report.done;
-                    out << "done   " << t.params.value("label", "") << " (" << t.id << ")\n";
+                    out << "done   " << printable(t.params.value("label", ""), 160) << " (" << t.id << ")\n";
                 }
             } else {
-                const auto state = db.fail(t.id, worker, r->value("reason", std::string("failed in Slurm")));
+                const std::string reason = refused.empty() ? r->value("reason", std::string("failed in Slurm")) : refused;
+                const auto state = db.fail(t.id, worker, reason);
                 ingested = state.has_value();
                 if (ingested) {
                     ++report.failed;
-                    out << "failed " << t.params.value("label", "") << " (" << t.id << "): "
-                        << r->value("reason", std::string("")) << "\n";
+                    out << "failed " << printable(t.params.value("label", ""), 160) << " (" << t.id << "): "
+                        << printable(reason, 300) << "\n";
                 }
             }
         } else if (t.state == db::TaskState::done || t.state == db::TaskState::failed) {

@@ -202,3 +202,15 @@ analysis_of_bad_run() {
     mutate "out/tasks/$d/run/run.h5" "$1" || return 42
     "$SILO" campaign run out --threads 1 --progress lines
 }
+
+# slurm_result_with_artifact DIR PATH: a Slurm element's result for the fill of DIR that names
+# the artifact PATH.
+slurm_result_with_artifact() {
+    local d
+    d="$1/tasks/$(fill_id "$1")"
+    shift
+    mkdir -p "$d"
+    echo "{\"status\": \"done\", \"worker\": \"slurm:1_0:h\", \"job\": \"1_0\",
+ \"output\": {\"result\": {}, \"orifice_averages\": [], \"aeff_profile\": [],
+  \"artifacts\": [{\"kind\": \"run_file\", \"path\": \"$1\", \"size_bytes\": 1, \"sha256\": \"ab\"}]}}" > "$d/slurm_result.json"
+}
