@@ -30,3 +30,5 @@ target_compile_definitions(test_step_schedule PRIVATE SILO_SOURCE_DIR="${PROJECT
 silo_add_test(test_particle_order test_particle_order.cpp)
 target_link_libraries(test_particle_order PRIVATE silo_engine)
 target_compile_definitions(test_particle_order PRIVATE SILO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+silo_add_test(test_checkpoint_hostile test_checkpoint_hostile.cpp)
+target_link_libraries(test_checkpoint_hostile PRIVATE silo_engine)
