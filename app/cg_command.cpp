@@ -40,10 +40,11 @@ struct CgArgs {
     bool skip_memory_check = false;
 };
 
-// Host bytes of a grid node: the kernel's lattices and sums (particle and contact components),
-// the fields of the frame being averaged and their derived fields, with a margin; plus one
-// CgFields (55 doubles a node) for each frame kept until the file is written.
-constexpr std::uint64_t kCgBytesPerNode = 4096;
+// Host bytes of a grid node: the kernel's lattices and sums, the frame being averaged and its
+// derived fields: twice the 1.1 KiB a node measured (peak RSS of one frame on 400 x 1000 nodes,
+// 464 MB, less that of 100 x 250, 50 MB); plus one CgFields (55 doubles) a node for each frame
+// kept until the file is written.
+constexpr std::uint64_t kCgBytesPerNode = 2048;
 constexpr std::uint64_t kCgBytesPerNodeAndFrame = 55 * sizeof(double);
 // Node indices are ints in the kernel: the grid stays far below 2^31 nodes.
 constexpr std::uint64_t kCgMaxNodes = 1ull << 28;
