@@ -214,3 +214,27 @@ slurm_result_with_artifact() {
  \"output\": {\"result\": {}, \"orifice_averages\": [], \"aeff_profile\": [],
   \"artifacts\": [{\"kind\": \"run_file\", \"path\": \"$1\", \"size_bytes\": 1, \"sha256\": \"ab\"}]}}" > "$d/slurm_result.json"
 }
+
+# The campaign in out/ run to the end, its discharge put back to pending with its finished run
+# (as after a runner that died before recording it), then run again while files may not grow
+# beyond $1 KiB: the analysis cannot write cg_fields.h5. The runner must pause (exit 3) with the
+# finished run kept as it is and no attempt charged; with room again it is only analysed.
+analysis_on_full_disk() {
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
+    local d
+    d=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    sql out "DELETE FROM results WHERE task_id = '$d'; DELETE FROM artifacts WHERE task_id = '$d';
+             DELETE FROM orifice_averages WHERE task_id = '$d'; DELETE FROM aeff_profiles WHERE task_id = '$d';
+             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$d'" || return 41
+    rm -f "out/tasks/$d/run/cg_fields.h5" "out/tasks/$d/run/cg_fields.xdmf"
+    local run_h5
+    run_h5=$(sha256sum < "out/tasks/$d/run/run.h5")
+    (trap '' XFSZ; ulimit -f "$1"; exec "$SILO" campaign run out --threads 1 --progress lines)
+    local rc=$?
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = pending0 ] || { echo "attempt charged" >&2; return 43; }
+    [ -f "out/tasks/$d/run/result.json" ] && [ ! -e "out/tasks/$d/failed-1" ] || { echo "finished run moved" >&2; return 44; }
+    [ "$(sha256sum < "out/tasks/$d/run/run.h5")" = "$run_h5" ] || { echo "run.h5 changed" >&2; return 45; }
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || { echo "no analysis" >&2; return 46; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = done1 ] || { echo "not done" >&2; return 47; }
+    return "$rc"
+}
