@@ -40,13 +40,15 @@ std::string report_out_problem(const ReportArgs& a) {
     std::error_code ec;
     if (!fs::exists(out, ec)) return "";
     if (!fs::is_directory(out, ec)) return "--out '" + a.out + "' exists and is not a directory";
-    const fs::path campaign_dir = fs::is_directory(a.campaign, ec) ? fs::path(a.campaign) : fs::path(a.campaign).parent_path();
+    const auto folder_of = [](const fs::path& file) { return file.has_parent_path() ? file.parent_path() : fs::path("."); };
+    const fs::path campaign_dir = fs::is_directory(a.campaign, ec) ? fs::path(a.campaign) : folder_of(a.campaign);
     for (const fs::path& written : {out, out / "figures", out / "tables"}) {
-        if (fs::equivalent(written, campaign_dir.empty() ? fs::path(".") : campaign_dir, ec))
+        if (fs::equivalent(written, campaign_dir, ec))
             return "--out '" + a.out + "' is the campaign directory: choose another directory";
         for (const std::string& input : {a.experiment, a.claims})
-            if (!input.empty() && fs::equivalent(fs::path(input).parent_path().empty() ? fs::path(".") : fs::path(input).parent_path(), written, ec))
-                return "--out '" + a.out + "' holds the input '" + input + "', which the report could overwrite: choose another directory";
+            if (!input.empty() && fs::equivalent(folder_of(input), written, ec))
+                return "--out '" + a.out + "' holds the input '" + input +
+                       "', which the report could overwrite: choose another directory";
     }
     if (a.force || fs::is_empty(out, ec)) return "";
     const auto earlier = read_json_file(out / "report.json");
@@ -77,7 +79,8 @@ bool check_campaign_data(const std::filesystem::path& given) {
         // The report opens run files by the paths the database holds: one that is not the
         // campaign's (an id "../../x", an artifact "/etc/passwd") refuses the whole report.
         if (const auto refused = campaign::refused_database_paths(dir, db); !refused.empty())
-            throw std::runtime_error(std::to_string(refused.size()) + (refused.size() == 1 ? " path" : " paths") + " in " + database.string() +
+            throw std::runtime_error(std::to_string(refused.size()) + (refused.size() == 1 ? " path" : " paths") +
+                                     " in " + database.string() +
                                      " refused, nothing read or written: " + refused.front());
         if (const std::string where = campaign::first_text_not_utf8(db); !where.empty())
             throw std::runtime_error(database.string() + ": " + where +

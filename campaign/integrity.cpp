@@ -26,7 +26,11 @@ bool valid_utf8(const std::string& text) {
     std::size_t k = 0;
     while (k < text.size()) {
         const auto c = static_cast<unsigned char>(text[k]);
-        const std::size_t length = c < 0x80 ? 1 : c >= 0xc2 && c < 0xe0 ? 2 : c >= 0xe0 && c < 0xf0 ? 3 : c >= 0xf0 && c < 0xf5 ? 4 : 0;
+        const std::size_t length = c < 0x80                ? 1
+                                   : c >= 0xc2 && c < 0xe0 ? 2
+                                   : c >= 0xe0 && c < 0xf0 ? 3
+                                   : c >= 0xf0 && c < 0xf5 ? 4
+                                                           : 0;
         if (length == 0 || k + length > text.size()) return false;
         for (std::size_t m = 1; m < length; ++m)
             if ((static_cast<unsigned char>(text[k + m]) & 0xc0) != 0x80) return false;
@@ -49,7 +53,8 @@ std::string first_text_not_utf8(db::CampaignDb& db) {
     std::vector<std::string> tables;
     {
         db::Statement q = db.connection().prepare(
-            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite\\_%' ESCAPE '\\' ORDER BY name");
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite\\_%' ESCAPE '\\' "
+            "ORDER BY name");
         while (q.step()) tables.push_back(q.get<std::string>(0));
     }
     for (const std::string& table : tables) {

@@ -51,8 +51,8 @@ std::chrono::seconds parse_duration(const std::string& text) {
         if (digits < text.size()) {
             // One number per unit, the larger units first ("1h30m"; not "9m9m" nor "30m1h").
             if (std::string_view("dhms").find(text[digits]) == std::string_view::npos) throw bad();
-            if (last_unit != 0 && std::string_view("dhms").find(text[digits]) <= std::string_view("dhms").find(last_unit))
-                throw bad();
+            constexpr std::string_view kUnits = "dhms";
+            if (last_unit != 0 && kUnits.find(text[digits]) <= kUnits.find(last_unit)) throw bad();
             last_unit = text[digits];
             switch (text[digits]) {
                 case 's': unit = 1; break;

@@ -165,7 +165,8 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
             if (r->value("status", "") == "done") {
                 output = output_from_json(r->at("output"));
                 for (const db::Artifact& a : output->artifacts)
-                    if (const std::string why = campaign::artifact_path_problem(dir, a.path); !why.empty() && refused.empty())
+                    if (const std::string why = campaign::artifact_path_problem(dir, a.path);
+                        !why.empty() && refused.empty())
                         refused = "its result names the artifact '" + printable(a.path, 120) + "', which " + why;
             }
             if (output && refused.empty()) {

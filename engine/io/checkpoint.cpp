@@ -345,7 +345,8 @@ void write_checkpoint(const std::string& path, const SimState& s, const DriverPr
     }
 }
 
-static void read_checkpoint_unchecked(const std::string& path, SimState& s, DriverProgress& d, std::string& config_json) {
+static void read_checkpoint_unchecked(const std::string& path, SimState& s, DriverProgress& d,
+                                      std::string& config_json) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("cannot open checkpoint '" + path + "'");
     std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -97,7 +97,8 @@ int main(int argc, char** argv) {
         ok = replace(file, kSnap + "/contacts/i", H5T_STD_I32LE, {1}, 0) &&
              replace(file, kSnap + "/contacts/j", H5T_STD_I32LE, {1}, static_cast<double>(n + 5)) &&
              replace(file, kSnap + "/contacts/point", H5T_IEEE_F64LE, {1, 3}, 0) &&
-             replace(file, kSnap + "/contacts/force", H5T_IEEE_F64LE, {1, 3}, 1); else if (mutation == "time_array") ok = time_array(file);
+             replace(file, kSnap + "/contacts/force", H5T_IEEE_F64LE, {1, 3}, 1);
+    else if (mutation == "time_array") ok = time_array(file);
     else if (mutation == "exits_time_2d") ok = replace(file, "/exits/time", H5T_IEEE_F64LE, {exits, 2}, 0.1);
     else if (mutation == "id_strings") {
         const hid_t type = H5Tcopy(H5T_C_S1);
