@@ -217,7 +217,10 @@ Ending Runner::pause_for_full_disk(db::CampaignDb& db, const std::string& worker
 
 Ending Runner::record_failure(db::CampaignDb& db, const std::string& worker, const db::Task& task,
                               const fs::path& task_dir, const std::string& reason) {
-    if (is_disk_full(reason)) return pause_for_full_disk(db, worker, reason);
+    // A run's own stop reason ("run failed: ...", from its result.json) is the physics' verdict:
+    // it fails the attempt whatever its words.
+    if (reason.rfind("run failed: ", 0) != 0 && is_disk_full(reason))
+        return pause_for_full_disk(db, worker, reason);
     archive_run(task_dir, "failed");
     const auto state = db.fail(task.id, worker, reason);
     if (!state) return Ending::lost;
