@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -201,6 +202,55 @@ TEST(FuzzFiles, ArchivesAreUnpackedOrRefusedInsideTheirTarget) {
         EXPECT_FALSE(fs::exists("/tmp/abs/campaign.json"));
         fs::remove_all(work);
     }
+}
+
+}  // namespace
+
+namespace {
+
+// The default cap: 100 times the archive, at least 256 MiB. 300 MiB of zeros pack into a few
+// kB: refused by the declared size before a byte is written, nothing left behind; 2 MiB of
+// zeros (above 100 times their pack, below the floor) unpack as far as the database check.
+void write_zeros_pack(const fs::path& path, la_int64_t bytes) {
+    archive* a = archive_write_new();
+    archive_write_add_filter_zstd(a);
+    archive_write_set_format_pax_restricted(a);
+    ASSERT_EQ(archive_write_open_filename(a, path.c_str()), ARCHIVE_OK);
+    archive_entry* e = archive_entry_new();
+    archive_entry_set_pathname(e, "campaign.db");
+    archive_entry_set_filetype(e, AE_IFREG);
+    archive_entry_set_perm(e, 0644);
+    archive_entry_set_size(e, bytes);
+    archive_write_header(a, e);
+    std::vector<char> zeros(1 << 20, 0);
+    for (la_int64_t left = bytes; left > 0; left -= static_cast<la_int64_t>(zeros.size()))
+        archive_write_data(a, zeros.data(), static_cast<std::size_t>(std::min<la_int64_t>(left, zeros.size())));
+    archive_entry_free(e);
+    archive_write_close(a);
+    archive_write_free(a);
+}
+
+TEST(FuzzFiles, TheDefaultCapRefusesAPackOfZeros) {
+    TempDir dir("zeros_pack");
+    write_zeros_pack(dir / "big.tar.zst", la_int64_t(300) << 20);
+    EXPECT_LT(fs::file_size(dir / "big.tar.zst"), 100000u);
+    try {
+        silo::campaign::unpack_campaign(dir / "big.tar.zst", dir / "new");
+        ADD_FAILURE() << "unpacked";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("unpacks to more than"), std::string::npos) << e.what();
+    }
+    write_zeros_pack(dir / "small.tar.zst", la_int64_t(2) << 20);
+    try {
+        silo::campaign::unpack_campaign(dir / "small.tar.zst", dir / "new");
+        ADD_FAILURE() << "2 MiB of zeros is no campaign";
+    } catch (const std::exception& e) {
+        EXPECT_EQ(std::string(e.what()).find("unpacks to more than"), std::string::npos) << e.what();
+    }
+    std::vector<std::string> left;
+    for (const auto& entry : fs::directory_iterator(dir.path())) left.push_back(entry.path().filename().string());
+    std::sort(left.begin(), left.end());
+    EXPECT_EQ(left, (std::vector<std::string>{"big.tar.zst", "small.tar.zst"}));
 }
 
 }  // namespace
