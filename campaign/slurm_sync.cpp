@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign/format.hpp"
+#include "campaign/integrity.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
@@ -87,10 +88,12 @@ void print_status(const fs::path& campaign_dir, std::ostream& out) {
             std::string st = e.value("state", "?");
             if (st == "submitted") {
                 st = element_state(queue, job, array_index_of(index));
-                const bool has_result = fs::exists(layout::result(campaign::layout::task_dir(dir, e.value("task", ""))));
+                const std::string task = e.value("task", "");
+                const bool has_result = !campaign::layout::task_id_problem(task) &&
+                                        fs::exists(layout::result(campaign::layout::task_dir(dir, task)));
                 if (has_result) st += ", result waiting for sync";
                 if (st == "RUNNING")
-                    running.push_back("  " + job + "_" + array_index_of(index) + "  task " + e.value("task", "?"));
+                    running.push_back("  " + job + "_" + array_index_of(index) + "  task " + printable(e.value("task", "?"), 80));
             } else {
                 st = "synced: " + st;
             }
@@ -129,6 +132,10 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
     db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
     // 1. Results in task directories, whether or not jobs.json knows them.
     for (const db::Task& t : db.tasks()) {
+        if (campaign::layout::task_id_problem(t.id)) {
+            out << "refused: task id '" << printable(t.id, 80) << "' is not a task id; nothing read for it\n";
+            continue;
+        }
         const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
         const auto r = read_json_file(layout::result(task_dir));
         if (!r) continue;
@@ -152,19 +159,30 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
                     .run();
                 tx.commit();
             }
+            // A result file is input: the artifact paths it names must lie inside the campaign.
+            std::optional<db::TaskOutput> output;
+            std::string refused;
             if (r->value("status", "") == "done") {
-                ingested = db.complete(t.id, worker, output_from_json(r->at("output")));
+                output = output_from_json(r->at("output"));
+                for (const db::Artifact& a : output->artifacts)
+                    if (const std::string why = campaign::artifact_path_problem(dir, a.path);
+                        !why.empty() && refused.empty())
+                        refused = "its result names the artifact '" + printable(a.path, 120) + "', which " + why;
+            }
+            if (output && refused.empty()) {
+                ingested = db.complete(t.id, worker, *output);
                 if (ingested) {
                     ++report.done;
-                    out << "done   " << t.params.value("label", "") << " (" << t.id << ")\n";
+                    out << "done   " << printable(t.params.value("label", ""), 160) << " (" << t.id << ")\n";
                 }
             } else {
-                const auto state = db.fail(t.id, worker, r->value("reason", std::string("failed in Slurm")));
+                const std::string reason = refused.empty() ? r->value("reason", std::string("failed in Slurm")) : refused;
+                const auto state = db.fail(t.id, worker, reason);
                 ingested = state.has_value();
                 if (ingested) {
                     ++report.failed;
-                    out << "failed " << t.params.value("label", "") << " (" << t.id << "): "
-                        << r->value("reason", std::string("")) << "\n";
+                    out << "failed " << printable(t.params.value("label", ""), 160) << " (" << t.id << "): "
+                        << printable(reason, 300) << "\n";
                 }
             }
         } else if (t.state == db::TaskState::done || t.state == db::TaskState::failed) {

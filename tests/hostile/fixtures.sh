@@ -107,3 +107,134 @@ sim_file_limit() {
     [ ! -e out/result.json ] || { echo "result.json written" >&2; return 21; }
     return "$rc"
 }
+
+# ---- Crafted campaign databases and run files (what comes back from disk is input too) --------
+
+# sql DIR STATEMENTS: runs SQL on DIR/campaign.db as another program (or a hand) could.
+sql() {
+    sqlite3 "$1/campaign.db" "$2"
+}
+
+# The id of the campaign's fill in DIR.
+fill_id() {
+    sql "$1" "SELECT id FROM tasks WHERE kind = 'fill' LIMIT 1"
+}
+
+# set_fill_id DIR NEW: the fill's id (and every reference to it) becomes NEW.
+set_fill_id() {
+    local old
+    old=$(fill_id "$1")
+    sql "$1" "PRAGMA foreign_keys = OFF;
+      UPDATE tasks SET depends_on = '$2' WHERE depends_on = '$old';
+      UPDATE events SET task_id = '$2' WHERE task_id = '$old';
+      UPDATE tasks SET id = '$2', run_dir = NULL WHERE id = '$old';"
+}
+
+# add_artifact DIR PATH: an artifact of the fill recorded at PATH.
+add_artifact() {
+    sql "$1" "INSERT INTO artifacts (task_id, kind, path, size_bytes, sha256)
+              VALUES ('$(fill_id "$1")', 'run_file', '$2', 18, 'ab')"
+}
+
+# A campaign in DIR ($1, default out) made by make_campaign's file.
+campaign_in() {
+    campaign_file > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir "${1:-out}" > /dev/null
+}
+
+# A Slurm manifest in gen/m.json whose one task has the id $1.
+bad_manifest() {
+    echo "{\"backend\": \"cpu\", \"threads\": 1, \"runs_per_element\": 1,
+ \"tasks\": [{\"index\": 0, \"id\": \"$1\", \"kind\": \"fill\", \"params\": {}}]}" > gen/m.json
+}
+
+# mutate FILE MUTATION: tests/hostile/mutate_run_file.cpp.
+mutate() {
+    "${SILO_MUTATE_RUN_FILE:?built with the tests}" "$@"
+}
+
+# zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
+zero_pack() {
+    mkdir -p gen/zero
+    head -c "$(( $2 * 1048576 ))" /dev/zero > gen/zero/campaign.db
+    tar -C gen/zero -cf - campaign.db | zstd -q -19 -o "$1"
+    rm -rf gen/zero
+}
+
+# experiment_table SHAPE Q: an --experiment table of one row.
+experiment_table() {
+    printf 'shape,D,f,Q,error\n%s,30,0,%s,1\n' "$1" "$2"
+}
+
+# runner_file_limit KIB: `campaign run out` while files may not grow beyond KIB KiB (a full disk,
+# as sim_file_limit): it must pause (exit 3) with no attempt charged and every task pending, and
+# once there is room again the next run goes on from there.
+runner_file_limit() {
+    (trap '' XFSZ; ulimit -f "$1"; exec "$SILO" campaign run out --threads 1 --progress lines)
+    local rc=$?
+    [ "$(sql out "SELECT SUM(attempts) FROM tasks")" = 0 ] || { echo "an attempt was charged" >&2; return 30; }
+    [ "$(sql out "SELECT COUNT(*) FROM tasks WHERE state = 'pending'")" = 2 ] || { echo "not all pending" >&2; return 31; }
+    "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || { echo "no resume" >&2; return 32; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 33; }
+    return "$rc"
+}
+
+# read_only DIR: DIR cannot be written by the command that follows (run through as_reader):
+# as root, which may write anywhere, that command runs as nobody.
+read_only() {
+    chmod -R a+rX "$W" && chmod -R a-w "$1"
+}
+as_reader() {
+    if [ "$(id -u)" = 0 ]; then setpriv --reuid=65534 --regid=65534 --clear-groups -- "$@"; else "$@"; fi
+}
+
+# The campaign in out/ run to the end, then its discharge put back to pending with its finished
+# run directory (as after a runner that died before recording it) and its run.h5 rewritten by
+# mutate ($1): the next run's analysis must fail that attempt with the reason, not crash, and the
+# campaign go on (the next attempt runs the discharge again).
+analysis_of_bad_run() {
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
+    local d
+    d=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    sql out "DELETE FROM results WHERE task_id = '$d'; DELETE FROM artifacts WHERE task_id = '$d';
+             DELETE FROM orifice_averages WHERE task_id = '$d'; DELETE FROM aeff_profiles WHERE task_id = '$d';
+             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$d'" || return 41
+    mutate "out/tasks/$d/run/run.h5" "$1" || return 42
+    "$SILO" campaign run out --threads 1 --progress lines
+}
+
+# slurm_result_with_artifact DIR PATH: a Slurm element's result for the fill of DIR that names
+# the artifact PATH.
+slurm_result_with_artifact() {
+    local d
+    d="$1/tasks/$(fill_id "$1")"
+    shift
+    mkdir -p "$d"
+    echo "{\"status\": \"done\", \"worker\": \"slurm:1_0:h\", \"job\": \"1_0\",
+ \"output\": {\"result\": {}, \"orifice_averages\": [], \"aeff_profile\": [],
+  \"artifacts\": [{\"kind\": \"run_file\", \"path\": \"$1\", \"size_bytes\": 1, \"sha256\": \"ab\"}]}}" > "$d/slurm_result.json"
+}
+
+# The campaign in out/ run to the end, its discharge put back to pending with its finished run
+# (as after a runner that died before recording it), then run again while files may not grow
+# beyond $1 KiB: the analysis cannot write cg_fields.h5. The runner must pause (exit 3) with the
+# finished run kept as it is and no attempt charged; with room again it is only analysed.
+analysis_on_full_disk() {
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
+    local d
+    d=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    sql out "DELETE FROM results WHERE task_id = '$d'; DELETE FROM artifacts WHERE task_id = '$d';
+             DELETE FROM orifice_averages WHERE task_id = '$d'; DELETE FROM aeff_profiles WHERE task_id = '$d';
+             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$d'" || return 41
+    rm -f "out/tasks/$d/run/cg_fields.h5" "out/tasks/$d/run/cg_fields.xdmf"
+    local run_h5
+    run_h5=$(sha256sum < "out/tasks/$d/run/run.h5")
+    (trap '' XFSZ; ulimit -f "$1"; exec "$SILO" campaign run out --threads 1 --progress lines)
+    local rc=$?
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = pending0 ] || { echo "attempt charged" >&2; return 43; }
+    [ -f "out/tasks/$d/run/result.json" ] && [ ! -e "out/tasks/$d/failed-1" ] || { echo "finished run moved" >&2; return 44; }
+    [ "$(sha256sum < "out/tasks/$d/run/run.h5")" = "$run_h5" ] || { echo "run.h5 changed" >&2; return 45; }
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || { echo "no analysis" >&2; return 46; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = done1 ] || { echo "not done" >&2; return 47; }
+    return "$rc"
+}
