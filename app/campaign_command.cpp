@@ -44,14 +44,17 @@ int report_bad_input(const std::exception& e) {
 
 struct InitArgs {
     std::string config, dir;
+    bool prune = false;
 };
 
 int run_init(const InitArgs& a) {
     try {
-        const campaign::InitReport r = campaign::init_campaign(a.config, a.dir);
+        const campaign::InitReport r = campaign::init_campaign(a.config, a.dir, a.prune);
         std::cout << (r.created ? "created" : "updated") << " campaign " << r.name << " in " << a.dir << ": "
                   << r.fills + r.discharges << " tasks (" << r.fills << " fills, " << r.discharges
                   << " discharges), " << r.added << " new, " << r.already_done << " already done\n";
+        if (r.pruned > 0)
+            std::cout << "pruned: " << r.pruned << " tasks that the file no longer makes and that never started\n";
         if (r.not_in_file > 0)
             std::cout << "note: " << r.not_in_file
                       << " tasks in the database are not made by this file (from an earlier version of it); "
@@ -356,6 +359,8 @@ void register_campaign(CLI::App& app) {
     CLI::App* c_init = campaign->add_subcommand("init", "Validate a campaign file and create (or update) its directory");
     c_init->add_option("config", init->config, "Campaign file (JSON, docs/campaign.md)")->required()->check(CLI::ExistingFile);
     c_init->add_option("--dir", init->dir, "Campaign directory")->required();
+    c_init->add_flag("--prune", init->prune,
+                     "Remove the tasks that the file no longer makes and that never started (finished ones are kept)");
     c_init->callback([init] { set_exit_code(run_init(*init)); });
 
     auto run = std::make_shared<RunArgs>();

@@ -29,7 +29,7 @@ void require_campaign_dir(const fs::path& dir) {
     require_sound_database(layout::database(dir));
 }
 
-InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir) {
+InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir, bool prune) {
     // Everything is checked before the first file is created.
     const CampaignPlan plan = load_campaign_file(campaign_file);
     InitReport report;
@@ -55,6 +55,10 @@ InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir) {
         else if (state == db::TaskState::done) ++report.already_done;
     }
     report.added = db.upsert_tasks(plan.tasks);
+    if (prune) {
+        report.pruned = static_cast<int>(db.drop_unstarted(planned).size());
+        report.not_in_file -= report.pruned;
+    }
     db.set_campaign({plan.name, plan.source, kSiloVersion, host_name()});
     {
         const fs::path copy = layout::campaign_copy(dir);

@@ -14,13 +14,17 @@ struct InitReport {
     int added = 0;                  // new in the database
     int already_done = 0;           // of the file's tasks
     int not_in_file = 0;            // tasks in the database that the file no longer makes
+    int pruned = 0;                 // of those, never started and removed (init with prune)
     bool created = false;           // the directory is new
 };
 
 // Validates the whole file first (CampaignError: nothing is created or changed), then creates
 // the directory and database if needed and adds the tasks that are new. Re-running it after
 // adding values to the matrix adds only the new tasks; finished ones are kept.
-InitReport init_campaign(const std::filesystem::path& campaign_file, const std::filesystem::path& dir);
+// With `prune`, the tasks of the database that the file no longer makes and that never started
+// are removed (a finished, running or failed task is always kept).
+InitReport init_campaign(const std::filesystem::path& campaign_file, const std::filesystem::path& dir,
+                         bool prune = false);
 
 // Counts by kind and state, the running tasks (worker, heartbeat, progress) and the failed
 // ones with their reasons. Throws std::runtime_error if `dir` holds no campaign.

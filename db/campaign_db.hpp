@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -187,6 +188,11 @@ public:
 
     // Failed tasks go back to pending with attempts reset. Returns how many.
     int retry_failed();
+
+    // Removes the tasks that never started (pending, no attempt, never claimed) whose ids are not
+    // in `keep`, except a fill that a remaining task depends on. For `campaign init --prune`: a
+    // campaign file that replaces runs not yet made. Returns the ids removed.
+    std::vector<std::string> drop_unstarted(const std::set<std::string>& keep);
 
     StateCounts counts_by_state();
     std::vector<Task> tasks(std::optional<TaskState> state = std::nullopt);  // oldest first

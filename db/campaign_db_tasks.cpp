@@ -294,4 +294,33 @@ int CampaignDb::retry_failed() {
     return count;
 }
 
+std::vector<std::string> CampaignDb::drop_unstarted(const std::set<std::string>& keep) {
+    std::lock_guard lock(*mutex_);
+    Transaction transaction(connection_);
+    std::vector<std::string> candidates;
+    {
+        Statement q = connection_.prepare(
+            "SELECT id FROM tasks WHERE state = 'pending' AND attempts = 0 AND started_at IS NULL "
+            "ORDER BY kind = 'fill', rowid");  // discharges first: they free their fills
+        while (q.step())
+            if (!keep.count(q.get<std::string>(0))) candidates.push_back(q.get<std::string>(0));
+    }
+    std::vector<std::string> dropped;
+    for (const std::string& id : candidates) {
+        Statement dependents = connection_.prepare("SELECT COUNT(*) FROM tasks WHERE depends_on = ?1");
+        dependents.bind(1, id);
+        if (dependents.step() && dependents.get<int64_t>(0) > 0) continue;
+        Statement del = connection_.prepare("DELETE FROM tasks WHERE id = ?1");
+        del.bind(1, id);
+        del.step();
+        dropped.push_back(id);
+    }
+    if (!dropped.empty())
+        insert_event("drop_unstarted", std::to_string(dropped.size()) + " never-started tasks not in the campaign file removed",
+                     std::nullopt, std::nullopt);
+    before_commit("drop_unstarted");
+    transaction.commit();
+    return dropped;
+}
+
 }  // namespace silo::db

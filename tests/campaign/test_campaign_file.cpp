@@ -316,6 +316,44 @@ TEST(CampaignExpansion, DischargeConfigPointsAtItsFillRelativeToTheTaskDirectory
     }
 }
 
+// init --prune replaces the runs not made yet: tasks the file no longer makes are removed if they
+// never started; a finished one, and a fill that a remaining task needs, stay.
+TEST(CampaignInit, PruneRemovesOnlyTasksThatNeverStarted) {
+    TempDir tmp;
+    const fs::path dir = tmp / "campaign";
+    test::write_file(tmp / "a.json", small_campaign().dump());
+    init_campaign(tmp / "a.json", dir);
+    std::string done_id;
+    {
+        db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+        for (int k = 0; k < 3; ++k) {  // two fills, then the first discharge
+            const auto task = db.claim_next("test:1:1:w0");
+            ASSERT_TRUE(task);
+            ASSERT_TRUE(db.complete(task->id, "test:1:1:w0", {}));
+            done_id = task->id;
+        }
+        ASSERT_EQ(db.task(done_id)->kind, db::TaskKind::discharge);
+    }
+    // The same points with another clog time: every discharge is another run.
+    json changed = small_campaign();
+    changed["discharge_runs"] = {{"discharge", {{"clog_time", 7.0}}}};
+    test::write_file(tmp / "b.json", changed.dump());
+
+    const InitReport kept = init_campaign(tmp / "b.json", dir);  // without --prune: all kept
+    EXPECT_EQ(kept.pruned, 0);
+    EXPECT_EQ(kept.not_in_file, 2 * 2 * 2);
+
+    const InitReport pruned = init_campaign(tmp / "b.json", dir, true);
+    EXPECT_EQ(pruned.pruned, 2 * 2 * 2 - 1) << "every old discharge but the finished one";
+    EXPECT_EQ(pruned.not_in_file, 1);
+    db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    EXPECT_EQ(db.task(done_id)->state, db::TaskState::done);
+    std::set<std::string> in_db;
+    for (const db::Task& t : db.tasks()) in_db.insert(t.id);
+    for (const std::string& id : ids_of(plan_campaign(changed))) EXPECT_TRUE(in_db.count(id));
+    EXPECT_EQ(in_db.size(), ids_of(plan_campaign(changed)).size() + 1);
+}
+
 TEST(CampaignInit, AddingValuesAddsOnlyTheNewTasksAndKeepsFinishedOnes) {
     TempDir tmp;
     const fs::path dir = tmp / "campaign";

@@ -3,12 +3,12 @@
 # fig02_q_vs_f.pdf (vector, 8.5 cm wide), fig02_q_vs_f.png (300 dpi) and fig02_q_vs_f.svg from fig02_q_vs_f.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig02_q_vs_f.dat'
-width_cm = 8.500; height_cm = 5.590
+width_cm = 8.500; height_cm = 10.040
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig02_q_vs_f.'.fmt
-set multiplot layout 1,2 margins 0.2059,0.9706,0.1968,0.8050 spacing 0.1882,0.1878
+set multiplot layout 2,2 margins 0.2059,0.9706,0.1096,0.8914 spacing 0.1882,0.1046
 unset label
 unset logscale
 unset arrow
@@ -22,7 +22,6 @@ set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
 set label 1 '(a) spheres' at graph 0,1.06 left front noenhanced font ",7"
-set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2500 center
 set label 4 '{/:Italic Q} (g s^{-1})' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
@@ -47,8 +46,32 @@ set key default
 set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
-set label 1 '(b) L/d = 3.3' at graph 0,1.06 left front noenhanced font ",7"
+set label 1 '(b) L/d = 2.5' at graph 0,1.06 left front noenhanced font ",7"
+unset logscale
+set xrange [0:1]
+set yrange [0:1]
+unset xtics
+unset ytics
+unset xlabel
+set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced
+plot NaN notitle
+set xtics
+set ytics
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set label 1 '(c) L/d = 3.3' at graph 0,1.06 left front noenhanced font ",7"
 set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2500 center
+set label 4 '{/:Italic Q} (g s^{-1})' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [101.633:577.306]
@@ -58,6 +81,29 @@ plot data index 6 using 1:2:3 with yerrorlines ls 3 notitle, \
      data index 7 using 1:2:3 with yerrorlines ls 4 notitle, \
      data index 8 using 1:2:3 with yerrorlines ls 5 notitle, \
      data index 9 using 1:2:3 with yerrorlines ls 6 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set label 1 '(d) L/d = 4' at graph 0,1.06 left front noenhanced font ",7"
+unset logscale
+set xrange [0:1]
+set yrange [0:1]
+unset xtics
+unset ytics
+unset xlabel
+set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced
+plot NaN notitle
+set xtics
+set ytics
 unset multiplot
 
 set output

@@ -30,7 +30,7 @@ set yrange [0.317815:0.396539]
 set ytics 0.02
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced, \
-     data index 1 using 1:2 with linespoints ls 2 title 'L/d = 3.3' noenhanced
+     data index 1 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced
 unset label
 unset logscale
 unset arrow
@@ -52,7 +52,7 @@ set yrange [-0.322775:-0.263433]
 set ytics 0.02
 unset key
 plot data index 2 using 1:2 with linespoints ls 1 notitle, \
-     data index 3 using 1:2 with linespoints ls 2 notitle
+     data index 3 using 1:2 with linespoints ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -74,7 +74,7 @@ set yrange [7.06779:9.52115]
 set ytics 1
 unset key
 plot data index 4 using 1:2 with linespoints ls 1 notitle, \
-     data index 5 using 1:2 with linespoints ls 2 notitle
+     data index 5 using 1:2 with linespoints ls 3 notitle
 unset multiplot
 
 set output

@@ -28,7 +28,7 @@ set xtics 0,0.5
 set yrange [0.579257:0.653204]
 set ytics 0.02
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with linespoints ls 2 title 'L/d = 3.3' noenhanced, \
+plot data index 0 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced, \
      keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
 unset label
 unset logscale
@@ -49,7 +49,7 @@ set xtics 0,0.5
 set yrange [0.211527:0.23853]
 set ytics 0.01
 unset key
-plot data index 1 using 1:2 with linespoints ls 2 notitle
+plot data index 1 using 1:2 with linespoints ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -70,7 +70,7 @@ set xtics 0,0.5
 set yrange [0.149217:0.168266]
 set ytics 0.005
 unset key
-plot data index 2 using 1:2 with linespoints ls 2 notitle
+plot data index 2 using 1:2 with linespoints ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -91,8 +91,8 @@ set xtics 0,0.5
 set yrange [0.401011:0.674017]
 set ytics 0.1
 unset key
-plot data index 3 using 1:2 with linespoints ls 2 notitle, \
-     data index 4 using 1:2 with lines ls 2 dt 3 lw 0.8 notitle
+plot data index 3 using 1:2 with linespoints ls 3 notitle, \
+     data index 4 using 1:2 with lines ls 3 dt 3 lw 0.8 notitle
 unset label
 unset logscale
 unset arrow
@@ -118,7 +118,7 @@ set xtics 0,0.5
 set yrange [0.211527:0.23853]
 set ytics 0.01
 set format x ''
-plot data index 5 using 1:2 with linespoints ls 2 notitle
+plot data index 5 using 1:2 with linespoints ls 3 notitle
 unset object 1
 unset multiplot
 
