@@ -54,10 +54,17 @@ private:
     herr_t (*close_)(hid_t);
 };
 
+// A grid axis of a CG file has at most this many nodes (silo cg caps a grid at 2^28 nodes in all):
+// a file declaring more is refused before any buffer is sized.
+constexpr std::size_t kMaxAxisNodes = 1u << 20;
+
 std::vector<double> read_doubles(hid_t file, const std::string& path, std::size_t expected) {
     const Handle set(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose, path);
     const Handle space(H5Dget_space(set), H5Sclose, path + " (dataspace)");
     const hssize_t n = H5Sget_simple_extent_npoints(space);
+    if (!expected && (H5Sget_simple_extent_ndims(space) != 1 || n < 0 || static_cast<std::size_t>(n) > kMaxAxisNodes))
+        throw std::runtime_error("CG file: " + path + " must be a list of at most " + std::to_string(kMaxAxisNodes) +
+                                 " values (it declares " + std::to_string(n) + ")");
     if (n < 0 || (expected && static_cast<std::size_t>(n) != expected))
         throw std::runtime_error("CG file: " + path + " has " + std::to_string(n) + " values, expected " +
                                  std::to_string(expected));
@@ -99,6 +106,9 @@ std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>&
     if (indices.empty())
         for (int k = 0; k < grid.frame_count; ++k) indices.push_back(k);
     const std::size_t nodes = grid.r.size() * grid.z.size();
+    if (nodes > (std::size_t{1} << 28))
+        throw std::runtime_error("CG file " + path.string() + ": a grid of " + std::to_string(grid.r.size()) + " x " +
+                                 std::to_string(grid.z.size()) + " nodes is more than 2^28");
     std::vector<FileFrame> out;
     std::set<int> done;
     for (int k : indices) {

@@ -12,12 +12,14 @@
 #include <set>
 #include <sstream>
 
+#include <hdf5.h>
 #include <nlohmann/json.hpp>
 
 #include "db/campaign_db.hpp"
 #include "reports/campaign_data.hpp"
 #include "reports/claims.hpp"
 #include "reports/experiment.hpp"
+#include "reports/field_frames.hpp"
 #include "reports/gnuplot.hpp"
 #include "reports/report.hpp"
 #include "reports/statistics.hpp"
@@ -460,6 +462,42 @@ TEST(CampaignData, APointRunTwiceCountsOnceAndKeepsTheInRunAnalysis) {
     ASSERT_EQ(points.size(), 1u);
     EXPECT_EQ(points[0].planned, 1);
     EXPECT_EQ(points[0].finished, 1);
+}
+
+// A CG file is input too: one that declares a grid axis of 2^30 nodes (chunked and never
+// written, so the file is tiny) is refused by name before a buffer is sized; a sound axis reads.
+TEST(FieldFrames, ACgFileDeclaringAHugeGridIsRefusedByName) {
+    TempDir dir;
+    const auto write = [&](const fs::path& path, hsize_t r_nodes) {
+        const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+        const hid_t g = H5Gcreate2(f, "/grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        for (const char* name : {"r", "z"}) {
+            const hsize_t n = std::string(name) == "r" ? r_nodes : 8;
+            const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+            const hsize_t chunk = std::min<hsize_t>(64, n);  // a chunk no larger than the dataset
+            H5Pset_chunk(plist, 1, &chunk);
+            const hid_t space = H5Screate_simple(1, &n, nullptr);
+            const hid_t set = H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+            H5Dclose(set);
+            H5Sclose(space);
+            H5Pclose(plist);
+        }
+        H5Gclose(g);
+        H5Fclose(f);
+    };
+    write(dir / "huge.h5", hsize_t{1} << 30);
+    EXPECT_LT(fs::file_size(dir / "huge.h5"), 100000u);
+    try {
+        (void)read_cg_file(dir / "huge.h5", {});
+        FAIL() << "a grid of 2^30 nodes was read";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("/grid/r"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("1073741824"), std::string::npos) << e.what();
+    }
+    write(dir / "small.h5", 16);
+    const CgFile small = read_cg_file(dir / "small.h5", {});
+    EXPECT_EQ(small.r.size(), 16u);
+    EXPECT_EQ(small.frame_count, 0);
 }
 
 TEST(TextEscape, EveryFormat) {
