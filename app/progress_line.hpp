@@ -7,18 +7,12 @@
 #include <cstdio>
 #include <string>
 
+#include "campaign/format.hpp"
 #include "engine/run/run_driver.hpp"
 
 namespace silo::cli {
 
-inline std::string format_duration(double s) {
-    if (s < 0) return "?";
-    char b[32];
-    if (s < 120) std::snprintf(b, sizeof b, "%.0fs", s);
-    else if (s < 7200) std::snprintf(b, sizeof b, "%.0fm", s / 60);
-    else std::snprintf(b, sizeof b, "%.1fh", s / 3600);
-    return b;
-}
+using campaign::format_duration;  // one format of durations for every display
 
 class ProgressLine {
 public:

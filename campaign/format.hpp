@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,8 +13,9 @@
 
 namespace silo::campaign {
 
+// "45s", "12m", "3.5h", "2.1d"; "?" for a negative, NaN or infinite duration (unknown).
 inline std::string format_duration(double seconds) {
-    if (!(seconds >= 0)) return "?";
+    if (!(seconds >= 0) || !std::isfinite(seconds)) return "?";
     char text[32];
     if (seconds < 120) std::snprintf(text, sizeof text, "%.0fs", seconds);
     else if (seconds < 7200) std::snprintf(text, sizeof text, "%.0fm", seconds / 60);

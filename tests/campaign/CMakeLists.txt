@@ -21,3 +21,5 @@ target_compile_definitions(test_task_ids_kept PRIVATE SILO_SOURCE_DIR="${PROJECT
 
 silo_add_test(test_in_run_measurement test_in_run_measurement.cpp)
 target_link_libraries(test_in_run_measurement PRIVATE silo_campaign silo_engine)
+silo_add_test(test_format test_format.cpp)
+target_link_libraries(test_format PRIVATE silo_campaign)
