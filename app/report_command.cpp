@@ -1,9 +1,11 @@
 // `silo report DIR --out OUT [--experiment FILE.csv] [--times T1,T2,...]`: see reports/report.hpp.
 #include "app/report_command.hpp"
 
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "app/commands.hpp"
@@ -35,6 +37,12 @@ struct ReportArgs {
 // An existing --out must be empty or an earlier report (its report.json names a campaign and its
 // figures): a report writes index.html, report.md, report.json, figures/ and tables/, which in
 // another directory may be the user's own. No input may lie where the report writes, --force or not.
+// A directory that `silo report` wrote: its report.json names the campaign and the figures.
+bool holds_earlier_report(const std::filesystem::path& dir) {
+    const auto earlier = read_json_file(dir / "report.json");
+    return earlier && earlier->is_object() && earlier->contains("campaign") && earlier->contains("figures");
+}
+
 std::string report_out_problem(const ReportArgs& a) {
     namespace fs = std::filesystem;
     const fs::path out = a.out;
@@ -51,9 +59,7 @@ std::string report_out_problem(const ReportArgs& a) {
                 return "--out '" + a.out + "' holds the input '" + input +
                        "', which the report could overwrite: choose another directory";
     }
-    if (a.force || fs::is_empty(out, ec)) return "";
-    const auto earlier = read_json_file(out / "report.json");
-    if (earlier && earlier->is_object() && earlier->contains("campaign") && earlier->contains("figures")) return "";
+    if (a.force || fs::is_empty(out, ec) || holds_earlier_report(out)) return "";
     std::string example;
     for (const auto& entry : fs::directory_iterator(out, ec)) {
         example = entry.path().filename().string();
@@ -137,10 +143,45 @@ int run_report(const ReportArgs& a) {
     options.fields.times = a.times;
     options.fields.half_width = a.half_width;
     if (!a.picture.empty()) options.picture_run_file = a.picture;
+    // The report is written into a staging directory beside --out and moved into place whole: a
+    // report that fails half-way leaves the earlier one (or nothing) where it was, and a figure
+    // the new report no longer draws does not linger from the old one. With --force into a
+    // directory of other files the report is written in place: that directory is not the
+    // report's to replace.
+    namespace fs = std::filesystem;
+    fs::path out = a.out;
+    if (out.filename().empty()) out = out.parent_path();  // "dir/"
+    std::error_code ec;
+    const bool in_place = fs::exists(out, ec) && !fs::is_empty(out, ec) && !holds_earlier_report(out);
+    fs::path staging;
+    if (!in_place) {
+        const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+        std::string name = (parent / ("." + out.filename().string() + ".report-XXXXXX")).string();
+        if (!::mkdtemp(name.data())) {
+            std::cerr << "silo: --out '" << printable(a.out, 200) << "': cannot create a staging directory beside it\n";
+            return 2;
+        }
+        staging = name;
+        options.out = staging;
+    }
     reports::ReportOutcome outcome;
     try {
         outcome = reports::write_report(options);
+        if (!in_place) {
+            if (fs::exists(out)) {
+                const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+                std::string old = (parent / ("." + out.filename().string() + ".old-XXXXXX")).string();
+                if (!::mkdtemp(old.data())) throw std::runtime_error("cannot set the earlier report aside");
+                fs::rename(out, old);  // onto the empty directory just made
+                fs::rename(staging, out);
+                fs::remove_all(old, ec);
+            } else {
+                fs::rename(staging, out);
+            }
+            outcome.index_html = out / "index.html";
+        }
     } catch (const std::exception& e) {
+        if (!staging.empty()) fs::remove_all(staging, ec);
         std::cerr << "silo: " << printable(e.what(), 300) << "\n";
         return 2;
     }

@@ -60,6 +60,23 @@ TEST(ReportCommand, WritesTheReportAndRejectsBadInput) {
               2);
     EXPECT_EQ(run_cli({"report", (dir / "nowhere").string(), "--out", (dir / "out3").string()}), 2);
     EXPECT_EQ(run_cli({"report", (dir / "campaign").string()}), 2);  // --out is required
+
+    // Written again over the earlier report: moved into place whole, so a file the earlier
+    // report had and the new one does not write is gone, and no staging is left beside it.
+    std::ofstream(dir / "out" / "figures" / "fig99_stale.png") << "old";
+    EXPECT_EQ(run_cli({"report", (dir / "campaign").string(), "--out", (dir / "out").string() + "/", "--jobs", "2"}), 0);
+    EXPECT_TRUE(fs::is_regular_file(dir / "out" / "index.html"));
+    EXPECT_FALSE(fs::exists(dir / "out" / "figures" / "fig99_stale.png"));
+    // A report that fails (claims that are not a claims file) leaves the earlier one as it was.
+    std::ofstream(dir / "claims.json") << "[1, 2]";
+    const auto before = fs::last_write_time(dir / "out" / "index.html");
+    EXPECT_EQ(run_cli({"report", (dir / "campaign").string(), "--out", (dir / "out").string(), "--claims",
+                       (dir / "claims.json").string()}),
+              2);
+    EXPECT_TRUE(fs::is_regular_file(dir / "out" / "figures" / "fig02_q_vs_f.pdf"));
+    EXPECT_EQ(fs::last_write_time(dir / "out" / "index.html"), before);
+    for (const auto& entry : fs::directory_iterator(dir))
+        EXPECT_EQ(entry.path().filename().string().find(".out."), std::string::npos) << entry.path();
     fs::remove_all(dir);
 }
 
