@@ -15,63 +15,16 @@
 #include <string>
 #include <vector>
 
+#include "analysis/hdf5_helpers.hpp"
+
 namespace silo::analysis {
 
 namespace {
 
-// Closes an HDF5 identifier when it goes out of scope; a negative id (failure) throws.
-class H5Id {
-public:
-    H5Id(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-        if (id_ < 0) throw std::runtime_error("HDF5: cannot " + what);
-    }
-    ~H5Id() { close_(id_); }
-    H5Id(const H5Id&) = delete;
-    H5Id& operator=(const H5Id&) = delete;
-    operator hid_t() const { return id_; }
+using hdf5::check;
+using hdf5::write_attribute;
 
-private:
-    hid_t id_;
-    herr_t (*close_)(hid_t);
-};
-
-void check(herr_t status, const std::string& what) {
-    if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
-}
-
-void write_dataset(hid_t loc, const std::string& name, const std::vector<hsize_t>& dims,
-                   const std::vector<double>& values) {
-    const H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                     H5Sclose, "create dataspace for " + name);
-    const H5Id set(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                              H5P_DEFAULT),
-                   H5Dclose, "create dataset " + name);
-    check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-          "write dataset " + name);
-}
-
-void write_attribute(hid_t loc, const std::string& name, double value) {
-    const H5Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const H5Id attr(H5Acreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
-                    H5Aclose, "create attribute " + name);
-    check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "write attribute " + name);
-}
-
-void write_attribute(hid_t loc, const std::string& name, long value) {
-    const H5Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const H5Id attr(H5Acreate2(loc, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT),
-                    H5Aclose, "create attribute " + name);
-    check(H5Awrite(attr, H5T_NATIVE_LONG, &value), "write attribute " + name);
-}
-
-void write_attribute(hid_t loc, const std::string& name, const std::string& value) {
-    const H5Id type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
-    check(H5Tset_size(type, value.size() + 1), "size string type");
-    const H5Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const H5Id attr(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                    "create attribute " + name);
-    check(H5Awrite(attr, type, value.c_str()), "write attribute " + name);
-}
+using hdf5::write_array;
 
 // One [nz][nr] field of a frame, named as in the file.
 struct NamedField {
@@ -167,20 +120,20 @@ std::string xml_escaped(const std::string& s) {
 void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
     const CgFields& first = frames.front();
     const CgGrid& g = first.grid;
-    const H5Id file(H5Fcreate(h5_path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+    const hdf5::Id file(H5Fcreate(h5_path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
                     H5Fclose, "create " + h5_path.string());
     write_attribute(file, "format", std::string("silo coarse-grained fields, version 1"));
     write_attribute(file, "kernel_width", first.width);
     write_attribute(file, "cutoff", first.cutoff);
     write_attribute(file, "frames", static_cast<long>(frames.size()));
 
-    const H5Id grid(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+    const hdf5::Id grid(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                     "create group grid");
     std::vector<double> r(g.nr), z(g.nz);
     for (int ir = 0; ir < g.nr; ++ir) r[ir] = g.r(ir);
     for (int iz = 0; iz < g.nz; ++iz) z[iz] = g.z(iz);
-    write_dataset(grid, "r", {static_cast<hsize_t>(g.nr)}, r);
-    write_dataset(grid, "z", {static_cast<hsize_t>(g.nz)}, z);
+    write_array(grid, "r", {static_cast<hsize_t>(g.nr)}, r);
+    write_array(grid, "z", {static_cast<hsize_t>(g.nz)}, z);
     write_attribute(grid, "nr", static_cast<long>(g.nr));
     write_attribute(grid, "nz", static_cast<long>(g.nz));
     write_attribute(grid, "r_max", g.r_max);
@@ -192,14 +145,14 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
     for (std::size_t k = 0; k < frames.size(); ++k) {
         const CgFields& f = frames[k];
         const std::string name = frame_name(k);
-        const H5Id group(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+        const hdf5::Id group(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                          H5Gclose, "create group " + name);
         write_attribute(group, "time", f.time);
         write_attribute(group, "time_first", f.time_first);
         write_attribute(group, "time_last", f.time_last);
         write_attribute(group, "snapshot_count", static_cast<long>(f.snapshot_count));
-        for (const NamedField& field : frame_fields(f)) write_dataset(group, field.name, dims, field.values);
-        write_dataset(group, "velocity_rz", {dims[0], dims[1], 3}, in_plane_velocity(f));
+        for (const NamedField& field : frame_fields(f)) write_array(group, field.name, dims, field.values);
+        write_array(group, "velocity_rz", {dims[0], dims[1], 3}, in_plane_velocity(f));
     }
 }
 

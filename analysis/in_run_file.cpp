@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/hdf5_helpers.hpp"
 #include "analysis/in_run_analysis.hpp"
 
 namespace silo::analysis {
@@ -17,48 +18,15 @@ namespace {
 
 constexpr const char* kFormat = "silo in-run analysis, version 1";
 
-class H5Handle {
-public:
-    H5Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-        if (id_ < 0) throw std::runtime_error("HDF5: cannot " + what);
-    }
-    ~H5Handle() { close_(id_); }
-    H5Handle(const H5Handle&) = delete;
-    H5Handle& operator=(const H5Handle&) = delete;
-    operator hid_t() const { return id_; }
-
-private:
-    hid_t id_;
-    herr_t (*close_)(hid_t);
-};
-
-void check(herr_t status, const std::string& what) {
-    if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
-}
-
-template <class T>
-hid_t file_type() {
-    return std::is_same_v<T, double> ? H5T_IEEE_F64LE : H5T_STD_I64LE;
-}
-template <class T>
-hid_t memory_type() {
-    return std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;
-}
-
-template <class T>
-void write_array(hid_t loc, const std::string& name, std::vector<hsize_t> dims, const std::vector<T>& values) {
-    const H5Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
-                         "create dataspace for " + name);
-    const H5Handle set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                       H5Dclose, "create dataset " + name);
-    if (!values.empty())
-        check(H5Dwrite(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "write dataset " + name);
-}
+using hdf5::check;
+using hdf5::memory_type;
+using hdf5::write_array;
+using hdf5::write_attribute;
 
 template <class T>
 std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expected) {
-    const H5Handle set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
-    const H5Handle space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const hdf5::Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
+    const hdf5::Id space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (n < 0 || static_cast<std::size_t>(n) != expected)
         throw std::runtime_error("analysis file: dataset " + name + " holds " + std::to_string(n) +
@@ -70,39 +38,23 @@ std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expect
 }
 
 std::size_t length_of(hid_t loc, const std::string& name) {
-    const H5Handle set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
-    const H5Handle space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const hdf5::Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
+    const hdf5::Id space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (n < 0) throw std::runtime_error("HDF5: cannot read the shape of " + name);
     return static_cast<std::size_t>(n);
 }
 
-void write_number(hid_t loc, const char* name, double value) {
-    const H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const H5Handle attr(H5Acreate2(loc, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                        std::string("create attribute ") + name);
-    check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), std::string("write attribute ") + name);
-}
-
 double read_number(hid_t loc, const char* name) {
-    const H5Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
+    const hdf5::Id attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
     double value = 0.0;
     check(H5Aread(attr, H5T_NATIVE_DOUBLE, &value), std::string("read attribute ") + name);
     return value;
 }
 
-void write_text(hid_t loc, const char* name, const std::string& value) {
-    const H5Handle type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
-    check(H5Tset_size(type, value.size() + 1), "size string type");
-    const H5Handle space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const H5Handle attr(H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                        std::string("create attribute ") + name);
-    check(H5Awrite(attr, type, value.c_str()), std::string("write attribute ") + name);
-}
-
 std::string read_text(hid_t loc, const char* name) {
-    const H5Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
-    const H5Handle type(H5Aget_type(attr), H5Tclose, "read attribute type");
+    const hdf5::Id attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
+    const hdf5::Id type(H5Aget_type(attr), H5Tclose, "read attribute type");
     const std::size_t size = H5Tget_size(type);
     if (size == 0 || size > 4096) throw std::runtime_error(std::string("analysis file: attribute ") + name + " is not a short text");
     std::string out(size, '\0');
@@ -115,18 +67,18 @@ std::string read_text(hid_t loc, const char* name) {
 void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s) {
     const std::filesystem::path tmp = path.string() + ".tmp";
     {
-        const H5Handle file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+        const hdf5::Id file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
                             "create " + tmp.string());
         const InRunOptions& o = s.options;
-        write_text(file, "format", kFormat);
-        write_number(file, "interval", o.interval);
-        write_number(file, "d_star", o.d_star);
-        write_number(file, "radius", o.radius);
-        write_number(file, "half_axis", o.half_axis);
-        write_number(file, "orifice_diameter", o.region.diameter);
-        write_number(file, "orifice_height", o.region.height);
+        write_attribute(file, "format", kFormat);
+        write_attribute(file, "interval", o.interval);
+        write_attribute(file, "d_star", o.d_star);
+        write_attribute(file, "radius", o.radius);
+        write_attribute(file, "half_axis", o.half_axis);
+        write_attribute(file, "orifice_diameter", o.region.diameter);
+        write_attribute(file, "orifice_height", o.region.height);
 
-        const H5Handle orifice(H5Gcreate2(file, "orifice", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+        const hdf5::Id orifice(H5Gcreate2(file, "orifice", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                                "create group orifice");
         const hsize_t n = s.time.size();
         write_array(orifice, "time", {n}, s.time);
@@ -139,18 +91,18 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         for (const OrificeAverages& a : s.orifice) samples.push_back(a.samples);
         write_array(orifice, "samples", {n}, samples);
 
-        const H5Handle bottom(H5Gcreate2(file, "bottom", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+        const hdf5::Id bottom(H5Gcreate2(file, "bottom", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                               "create group bottom");
         write_array(bottom, "rods", {n}, s.bottom_rods);
         write_array(bottom, "angle_sum", {n}, s.bottom_sum);
         write_array(bottom, "angle_sum2", {n}, s.bottom_sum2);
 
-        const H5Handle aeff(H5Gcreate2(file, "aeff", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+        const hdf5::Id aeff(H5Gcreate2(file, "aeff", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                             "create group aeff");
-        write_number(aeff, "central_diameter", o.aeff.central_diameter);
-        write_number(aeff, "z_over_d_min", o.aeff.z_over_d_min);
-        write_number(aeff, "z_over_d_max", o.aeff.z_over_d_max);
-        write_number(aeff, "bins", o.aeff.bins);
+        write_attribute(aeff, "central_diameter", o.aeff.central_diameter);
+        write_attribute(aeff, "z_over_d_min", o.aeff.z_over_d_min);
+        write_attribute(aeff, "z_over_d_max", o.aeff.z_over_d_max);
+        write_attribute(aeff, "bins", static_cast<double>(o.aeff.bins));
         const hsize_t pairs = s.aeff.size(), bins = static_cast<hsize_t>(o.aeff.bins);
         write_array(aeff, "pair_begin", {pairs}, s.pair_begin);
         write_array(aeff, "pair_end", {pairs}, s.pair_end);
@@ -165,16 +117,16 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         write_array(aeff, "sum2", {pairs, bins}, sum2);
         write_array(aeff, "count", {pairs, bins}, count);
 
-        const H5Handle fields(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+        const hdf5::Id fields(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                               "create group fields");
         write_array(fields, "centres", {static_cast<hsize_t>(s.field_centres.size())}, s.field_centres);
-        write_number(fields, "half_width", o.fields.half_width);
+        write_attribute(fields, "half_width", o.fields.half_width);
     }
     std::filesystem::rename(tmp, path);
 }
 
 InRunSeries read_in_run_series(const std::filesystem::path& path) {
-    const H5Handle file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
+    const hdf5::Id file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
     if (read_text(file, "format") != kFormat)
         throw std::runtime_error("'" + path.string() + "' is not a " + std::string(kFormat) + " file");
     InRunSeries s;
@@ -187,7 +139,7 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     o.region.height = read_number(file, "orifice_height");
     o.aeff.orifice_diameter = o.region.diameter;
 
-    const H5Handle orifice(H5Gopen2(file, "orifice", H5P_DEFAULT), H5Gclose, "open group orifice");
+    const hdf5::Id orifice(H5Gopen2(file, "orifice", H5P_DEFAULT), H5Gclose, "open group orifice");
     const std::size_t n = length_of(orifice, "time");
     s.time = read_array<double>(orifice, "time", n);
     s.orifice.resize(n);
@@ -197,12 +149,12 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     }
     const std::vector<std::int64_t> samples = read_array<std::int64_t>(orifice, "samples", n);
     for (std::size_t k = 0; k < n; ++k) s.orifice[k].samples = static_cast<int>(samples[k]);
-    const H5Handle bottom(H5Gopen2(file, "bottom", H5P_DEFAULT), H5Gclose, "open group bottom");
+    const hdf5::Id bottom(H5Gopen2(file, "bottom", H5P_DEFAULT), H5Gclose, "open group bottom");
     s.bottom_rods = read_array<std::int64_t>(bottom, "rods", n);
     s.bottom_sum = read_array<double>(bottom, "angle_sum", n);
     s.bottom_sum2 = read_array<double>(bottom, "angle_sum2", n);
 
-    const H5Handle aeff(H5Gopen2(file, "aeff", H5P_DEFAULT), H5Gclose, "open group aeff");
+    const hdf5::Id aeff(H5Gopen2(file, "aeff", H5P_DEFAULT), H5Gclose, "open group aeff");
     o.aeff.central_diameter = read_number(aeff, "central_diameter");
     o.aeff.z_over_d_min = read_number(aeff, "z_over_d_min");
     o.aeff.z_over_d_max = read_number(aeff, "z_over_d_max");
@@ -226,7 +178,7 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
         }
         s.aeff.push_back(std::move(b));
     }
-    const H5Handle fields(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, "open group fields");
+    const hdf5::Id fields(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, "open group fields");
     s.field_centres = read_array<double>(fields, "centres", length_of(fields, "centres"));
     o.fields.half_width = read_number(fields, "half_width");
     return s;
