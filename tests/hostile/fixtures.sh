@@ -189,16 +189,24 @@ as_reader() {
 }
 
 # The campaign in out/ run to the end, then its discharge put back to pending with its finished
+# run directory (as after a runner that died before recording it); sets D to its id.
+# Returns 40 if the campaign does not finish, 41 if the database cannot be changed.
+finished_discharge_back_to_pending() {
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
+    D=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    sql out "DELETE FROM results WHERE task_id = '$D'; DELETE FROM artifacts WHERE task_id = '$D';
+             DELETE FROM orifice_averages WHERE task_id = '$D'; DELETE FROM aeff_profiles WHERE task_id = '$D';
+             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$D'" || return 41
+}
+
+# The campaign in out/ run to the end, then its discharge put back to pending with its finished
 # run directory (as after a runner that died before recording it) and its run.h5 rewritten by
 # mutate ($1): the next run's analysis must fail that attempt with the reason, not crash, and the
 # campaign go on (the next attempt runs the discharge again).
 analysis_of_bad_run() {
-    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
-    local d
-    d=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
-    sql out "DELETE FROM results WHERE task_id = '$d'; DELETE FROM artifacts WHERE task_id = '$d';
-             DELETE FROM orifice_averages WHERE task_id = '$d'; DELETE FROM aeff_profiles WHERE task_id = '$d';
-             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$d'" || return 41
+    local D d
+    finished_discharge_back_to_pending || return
+    d=$D
     mutate "out/tasks/$d/run/run.h5" "$1" || return 42
     "$SILO" campaign run out --threads 1 --progress lines
 }
@@ -220,12 +228,9 @@ slurm_result_with_artifact() {
 # beyond $1 KiB: the analysis cannot write cg_fields.h5. The runner must pause (exit 3) with the
 # finished run kept as it is and no attempt charged; with room again it is only analysed.
 analysis_on_full_disk() {
-    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 40
-    local d
-    d=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
-    sql out "DELETE FROM results WHERE task_id = '$d'; DELETE FROM artifacts WHERE task_id = '$d';
-             DELETE FROM orifice_averages WHERE task_id = '$d'; DELETE FROM aeff_profiles WHERE task_id = '$d';
-             UPDATE tasks SET state = 'pending', worker = NULL, attempts = 0 WHERE id = '$d'" || return 41
+    local D d
+    finished_discharge_back_to_pending || return
+    d=$D
     rm -f "out/tasks/$d/run/cg_fields.h5" "out/tasks/$d/run/cg_fields.xdmf"
     local run_h5
     run_h5=$(sha256sum < "out/tasks/$d/run/run.h5")
