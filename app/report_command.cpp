@@ -153,9 +153,9 @@ int run_report(const ReportArgs& a) {
     if (out.filename().empty()) out = out.parent_path();  // "dir/"
     std::error_code ec;
     const bool in_place = fs::exists(out, ec) && !fs::is_empty(out, ec) && !holds_earlier_report(out);
+    const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
     fs::path staging;
     if (!in_place) {
-        const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
         std::string name = (parent / ("." + out.filename().string() + ".report-XXXXXX")).string();
         if (!::mkdtemp(name.data())) {
             std::cerr << "silo: --out '" << printable(a.out, 200) << "': cannot create a staging directory beside it\n";
@@ -169,7 +169,6 @@ int run_report(const ReportArgs& a) {
         outcome = reports::write_report(options);
         if (!in_place) {
             if (fs::exists(out)) {
-                const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
                 std::string old = (parent / ("." + out.filename().string() + ".old-XXXXXX")).string();
                 if (!::mkdtemp(old.data())) throw std::runtime_error("cannot set the earlier report aside");
                 fs::rename(out, old);  // onto the empty directory just made

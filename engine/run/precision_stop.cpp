@@ -32,9 +32,13 @@ PrecisionEstimate estimate_precision(const PrecisionStop& rule, const std::vecto
     return e;
 }
 
+std::int64_t precision_check_steps(const PrecisionStop& rule, double dt) {
+    return std::max<std::int64_t>(1, std::llround(rule.check_interval / dt));
+}
+
 bool precision_check_due(const PrecisionStop& rule, double dt, std::int64_t before, std::int64_t after) {
     if (!rule.enabled()) return false;
-    const std::int64_t every = std::max<std::int64_t>(1, std::llround(rule.check_interval / dt));
+    const std::int64_t every = precision_check_steps(rule, dt);
     return after / every > before / every;
 }
 

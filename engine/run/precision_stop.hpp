@@ -24,6 +24,9 @@ struct PrecisionEstimate {
 PrecisionEstimate estimate_precision(const PrecisionStop& rule, const std::vector<double>& exit_times,
                                      double grain_mass, std::int64_t grains, double now);
 
+// The rule's check interval in steps of dt (at least 1): the driver ends a chunk at each multiple.
+std::int64_t precision_check_steps(const PrecisionStop& rule, double dt);
+
 // Whether a multiple of the rule's check interval (in steps) lies in (before, after]: the checks
 // fall on steps that do not depend on where a run was paused and resumed.
 bool precision_check_due(const PrecisionStop& rule, double dt, std::int64_t before, std::int64_t after);

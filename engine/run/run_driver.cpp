@@ -133,7 +133,7 @@ public:
                 target = std::min(target, max_steps(r));
                 const PrecisionStop& q = r.cfg.discharge.precision;
                 if (r.cfg.protocol == Protocol::kDischarge && q.enabled()) {
-                    const std::int64_t every = std::max<std::int64_t>(1, std::llround(q.check_interval / dt_));
+                    const std::int64_t every = precision_check_steps(q, dt_);
                     target = std::min(target, (step / every + 1) * every);
                 }
             }
