@@ -62,16 +62,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no data at this f' at graph 0.5,0.5 center noenhanced
-plot NaN notitle
-set xtics
-set ytics
+plot data index 4 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 5 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -97,10 +89,10 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 4 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 5 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
-     data index 6 using 1:2:3 with yerrorbars ls 3 notitle, \
-     data index 7 using 1:2 with lines ls 100 notitle
+plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 7 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
+     data index 8 using 1:2:3 with yerrorbars ls 3 notitle, \
+     data index 9 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -125,16 +117,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no data at this f' at graph 0.5,0.5 center noenhanced
-plot NaN notitle
-set xtics
-set ytics
+plot data index 10 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 11 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -161,16 +145,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no data at this f' at graph 0.5,0.5 center noenhanced
-plot NaN notitle
-set xtics
-set ytics
+plot data index 12 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 13 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -196,9 +172,9 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 8 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 9 using 1:2:3 with yerrorbars ls 3 notitle, \
-     data index 10 using 1:2 with lines ls 100 notitle
+plot data index 14 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 15 using 1:2:3 with yerrorbars ls 3 notitle, \
+     data index 16 using 1:2 with lines ls 100 notitle
 unset multiplot
 
 set output

@@ -55,16 +55,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no data at this f' at graph 0.5,0.5 center noenhanced
-plot NaN notitle
-set xtics
-set ytics
+plot data index 3 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -87,8 +78,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 3 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 4 using 1:2:3 with yerrorbars ls 3 notitle
+plot data index 4 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 5 using 1:2:3 with yerrorbars ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -110,16 +101,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no data at this f' at graph 0.5,0.5 center noenhanced
-plot NaN notitle
-set xtics
-set ytics
+plot data index 6 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -143,16 +125,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no data at this f' at graph 0.5,0.5 center noenhanced
-plot NaN notitle
-set xtics
-set ytics
+plot data index 7 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -175,8 +148,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 5 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 6 using 1:2:3 with yerrorbars ls 3 notitle
+plot data index 8 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 9 using 1:2:3 with yerrorbars ls 3 notitle
 unset multiplot
 
 set output

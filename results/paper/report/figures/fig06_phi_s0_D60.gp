@@ -3,12 +3,12 @@
 # fig06_phi_s0_D60.pdf (vector, 8.5 cm wide), fig06_phi_s0_D60.png (300 dpi) and fig06_phi_s0_D60.svg from fig06_phi_s0_D60.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig06_phi_s0_D60.dat'
-width_cm = 8.500; height_cm = 13.566
+width_cm = 8.500; height_cm = 13.481
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig06_phi_s0_D60.'.fmt
-set multiplot layout 3,3 margins 0.2059,0.9000,0.2101,0.9558 spacing 0.0235,0.0147
+set multiplot layout 3,3 margins 0.2059,0.9000,0.2114,0.9555 spacing 0.0235,0.0148
 unset label
 unset logscale
 unset arrow
@@ -23,14 +23,14 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
-set ytics 0, 100, 305.6
+set ytics 0, 100, 302.7
 set format x ''
 set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
-set label 5 '{/:Italic t} = 0.25 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
+set label 5 '{/:Italic t} = 0.475 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
 unset colorbox
 plot data index 0 using 1:2:3 with image notitle
 unset label
@@ -47,14 +47,14 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
-set ytics 0, 100, 305.6
+set ytics 0, 100, 302.7
 set format x ''
 set format y ''
-set label 5 '{/:Italic t} = 2.75 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
+set label 5 '{/:Italic t} = 2.475 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
 unset colorbox
 plot data index 1 using 1:2:3 with image notitle
 unset label
@@ -71,14 +71,14 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
-set ytics 0, 100, 305.6
+set ytics 0, 100, 302.7
 set format x ''
 set format y ''
-set label 5 '{/:Italic t} = 4.75 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
+set label 5 '{/:Italic t} = 4.975 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
 set label 6 '0 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
 unset colorbox
 plot data index 2 using 1:2:3 with image notitle
@@ -96,11 +96,11 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
-set ytics 0, 100, 305.6
+set ytics 0, 100, 302.7
 set format x ''
 set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
 unset colorbox
@@ -119,11 +119,11 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
-set ytics 0, 100, 305.6
+set ytics 0, 100, 302.7
 set format x ''
 set format y ''
 unset colorbox
@@ -142,11 +142,11 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
-set ytics 0, 100, 305.6
+set ytics 0, 100, 302.7
 set format x ''
 set format y ''
 set label 6 '0.32 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
@@ -166,12 +166,12 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
-set ytics 0, 100, 305.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2625 center
+set ytics 0, 100, 302.7
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2648 center
 set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
 unset colorbox
 plot data index 6 using 1:2:3 with image notitle
@@ -189,12 +189,12 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
-set ytics 0, 100, 305.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2625 center
+set ytics 0, 100, 302.7
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2648 center
 set format y ''
 unset colorbox
 plot data index 7 using 1:2:3 with image notitle
@@ -212,15 +212,15 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:335.6]
-set cbrange [0:0.6524]
+set yrange [0:332.7]
+set cbrange [0:0.6499]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
-set ytics 0, 100, 305.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2625 center
+set ytics 0, 100, 302.7
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2648 center
 set format y ''
 set label 6 '1.28 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
-set colorbox horizontal user origin screen 0.31, screen 0.09214 size screen 0.4859, screen 0.01622
+set colorbox horizontal user origin screen 0.31, screen 0.09272 size screen 0.4859, screen 0.01632
 set cblabel 'packing fraction φ' font ",7" offset 0, 0.4
 set cbtics font ",6" scale 0.5
 set cbtics 0.2

@@ -26,10 +26,10 @@ set label 1 '(a)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.274344:0.412428]
+set yrange [0.273517:0.421521]
 set ytics 0.05
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced, \
+plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'spheres' noenhanced, \
      data index 1 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced
 unset label
 unset logscale
@@ -48,10 +48,10 @@ set label 1 '(b)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [-0.397917:-0.295038]
+set yrange [-0.397769:-0.296669]
 set ytics 0.05
 unset key
-plot data index 2 using 1:2 with linespoints ls 1 notitle, \
+plot data index 2 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 3 using 1:2 with linespoints ls 3 notitle
 unset label
 unset logscale
@@ -70,10 +70,10 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [6.87146:10.9578]
+set yrange [6.83866:11.3185]
 set ytics 1
 unset key
-plot data index 4 using 1:2 with linespoints ls 1 notitle, \
+plot data index 4 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 5 using 1:2 with linespoints ls 3 notitle
 unset multiplot
 

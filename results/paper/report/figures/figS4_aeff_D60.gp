@@ -23,7 +23,7 @@ set format x '%h'
 set format y '%h'
 set label 3 '{/:Italic z}/{/:Italic D}' at graph 0.5, graph -0.1889 center
 set label 4 '{/:Italic a}_{eff} / {/:Italic g}' at graph -0.2154, graph 0.5 center rotate by 90
-set xrange [1.05:4.95]
+set xrange [0.03:4.97]
 set xtics 1
 set yrange [-0.0920834:0.00624753]
 set ytics 0.02
@@ -51,10 +51,10 @@ unset key
 set tics font ",5" scale 0.4
 set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder
 set label 2 'spheres' at graph 0.95, graph 0.15 right font ",6"
-set xrange [1.05:4.95]
-set xtics 1
-set yrange [-0.0845021:0.0158553]
-set ytics 0.05
+set xrange [0.03:4.97]
+set xtics 2
+set yrange [-1.13545:0.103744]
+set ytics 0.5
 plot data index 1 using 1:2 with lines ls 1 notitle, data index 2 using 1:2 with lines ls 1 dt 2 notitle
 unset object 1
 unset multiplot
