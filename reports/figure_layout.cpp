@@ -125,7 +125,7 @@ std::string key_above(int entries, double width_cm, double& top_cm, double entry
                   // Vertical with maxrows: gnuplot fills the columns it needs (a horizontal key placed
                   // `at` a point ignores maxcols).
                   "set key at screen 0.5, screen 0.995 center top vertical maxrows %d Left reverse "
-                  "samplen 1.5 width -1 spacing 0.9 font \",6\"\n",
+                  "samplen 1.5 width 1 spacing 0.9 font \",6\"\n",
                   rows);
     return b;
 }
@@ -193,7 +193,7 @@ std::string panel_label(int index, const std::string& text) {
 std::string plot_or_empty(const std::vector<std::string>& clauses, const std::string& empty_text) {
     if (clauses.empty())
         return "unset logscale\nset xrange [0:1]\nset yrange [0:1]\nunset xtics\nunset ytics\nunset xlabel\nset label 2 " +
-               gnuplot_quote(empty_text) + " at graph 0.5,0.5 center noenhanced\nplot NaN notitle\nset xtics\nset ytics\n";
+               gnuplot_quote(empty_text) + " at graph 0.5,0.5 center noenhanced font \",6\"\nplot NaN notitle\nset xtics\nset ytics\n";
     return "plot " + join_clauses(clauses) + "\n";
 }
 

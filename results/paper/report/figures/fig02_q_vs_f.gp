@@ -27,7 +27,7 @@ set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [36.4265:677.416]
 set ytics 200
-set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'D = 42 mm' noenhanced, \
      data index 1 using 1:2:3 with yerrorlines ls 2 title 'D = 48 mm' noenhanced, \
      data index 2 using 1:2:3 with yerrorlines ls 3 title 'D = 54 mm' noenhanced, \
@@ -53,7 +53,7 @@ set yrange [0:1]
 unset xtics
 unset ytics
 unset xlabel
-set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced
+set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced font ",6"
 plot NaN notitle
 set xtics
 set ytics
@@ -100,7 +100,7 @@ set yrange [0:1]
 unset xtics
 unset ytics
 unset xlabel
-set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced
+set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced font ",6"
 plot NaN notitle
 set xtics
 set ytics

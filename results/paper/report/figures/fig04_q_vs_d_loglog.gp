@@ -33,7 +33,7 @@ set yrange [60.2854:821.591]
 set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
-set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'spheres' noenhanced, \
      data index 1 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
      data index 2 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced, \

@@ -27,7 +27,7 @@ set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [0.604508:0.68168]
 set ytics 0.02
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced, \
      keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
 unset label

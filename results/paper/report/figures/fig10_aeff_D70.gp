@@ -27,7 +27,7 @@ set xrange [1.065:4.185]
 set xtics 0.5
 set yrange [-0.164385:0.0109018]
 set ytics 0.05
-set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with lines ls 3 title 'L/d = 3.3, 0 Hz' noenhanced, \
      keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
      keyentry with lines ls 1 dt 2 title 'spheres, 0.32 Hz' noenhanced

@@ -27,7 +27,7 @@ set xrange [0.03:4.97]
 set xtics 1
 set yrange [-0.0920834:0.00624753]
 set ytics 0.02
-set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with lines ls 3 title 'L/d = 3.3, 0 Hz' noenhanced, \
      keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
      keyentry with lines ls 1 dt 2 title 'spheres, 1.28 Hz' noenhanced
