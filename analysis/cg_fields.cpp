@@ -148,6 +148,21 @@ void CgAverager::add(const CgFields& fields) {
     sum_.snapshot_count += weight;
 }
 
+void CgAverager::merge(const CgAverager& other) {
+    if (other.sum_.grid != sum_.grid) throw std::invalid_argument("CgAverager: grid differs");
+    if (other.count() == 0) return;
+    add_sums(sum_, other.sum_, 1.0);
+    time_sum_ += other.time_sum_;
+    if (sum_.snapshot_count == 0) {
+        sum_.time_first = other.sum_.time_first;
+        sum_.time_last = other.sum_.time_last;
+    } else {
+        sum_.time_first = std::min(sum_.time_first, other.sum_.time_first);
+        sum_.time_last = std::max(sum_.time_last, other.sum_.time_last);
+    }
+    sum_.snapshot_count += other.sum_.snapshot_count;
+}
+
 void CgAverager::restore(CgFields sums, double time_sum) {
     if (sums.grid != sum_.grid || sums.packing_fraction.size() != sum_.packing_fraction.size())
         throw std::invalid_argument("CgAverager::restore: grid differs");

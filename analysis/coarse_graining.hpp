@@ -177,6 +177,8 @@ class CgAverager {
 public:
     explicit CgAverager(const CgOptions& options);
     void add(const CgFields& fields);
+    // Adds another average's sums (the same grid): the average of both sets of snapshots.
+    void merge(const CgAverager& other);
     int count() const { return sum_.snapshot_count; }
     CgFields result() const;  // throws std::logic_error when nothing was added
     // The running sums (snapshot_count, time_first, time_last and the additive fields) and the

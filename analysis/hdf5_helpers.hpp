@@ -5,6 +5,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -44,14 +45,66 @@ hid_t memory_type() {
     return std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;
 }
 
+// Datasets of at least this many values are chunked, byte-shuffled and deflated: a field map's
+// neighbouring nodes share their high bytes, and empty cells are runs of zeros, so a map shrinks
+// several-fold, losslessly; every HDF5 reader (h5py, ParaView through XDMF) inflates them on
+// reading without being told. Smaller ones stay contiguous, where a chunk index would cost more
+// than it saves.
+inline constexpr hsize_t kCompressFrom = 256;
+// Chunks of at most about this many values (whole rows of the slowest dimension).
+inline constexpr hsize_t kChunkValues = 1 << 17;
+inline constexpr unsigned kDeflateLevel = 6;
+
+// The creation properties of a dataset of these dimensions: compressed as above, or the
+// default (contiguous) when small or when this HDF5 has no deflate filter.
+inline hid_t dataset_properties(const std::vector<hsize_t>& dims) {
+    hsize_t values = 1;
+    for (const hsize_t d : dims) values *= d;
+    if (dims.empty() || values < kCompressFrom || H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0) return H5Pcreate(H5P_DATASET_CREATE);
+    std::vector<hsize_t> chunk = dims;
+    const hsize_t row = values / dims[0];  // values per index of the slowest dimension
+    chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], kChunkValues / std::max<hsize_t>(row, 1)));
+    const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+    if (plist < 0) return plist;
+    if (H5Pset_chunk(plist, static_cast<int>(chunk.size()), chunk.data()) < 0 || H5Pset_shuffle(plist) < 0 ||
+        H5Pset_deflate(plist, kDeflateLevel) < 0) {
+        H5Pclose(plist);
+        return -1;
+    }
+    return plist;
+}
+
 template <class T>
 void write_array(hid_t loc, const std::string& name, const std::vector<hsize_t>& dims, const std::vector<T>& values) {
     const Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
                    "create dataspace for " + name);
-    const Id set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+    const Id properties(dataset_properties(dims), H5Pclose, "set the storage of " + name);
+    const Id set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, properties, H5P_DEFAULT),
                  H5Dclose, "create dataset " + name);
     if (!values.empty())
         check(H5Dwrite(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "write dataset " + name);
+}
+
+// A dataset of exactly `expected` values (any shape), read whole.
+template <class T>
+std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expected) {
+    const Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
+    const Id space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    if (n < 0 || static_cast<std::size_t>(n) != expected)
+        throw std::runtime_error("HDF5: dataset " + name + " holds " + std::to_string(n) + " values, expected " +
+                                 std::to_string(expected));
+    std::vector<T> out(expected);
+    if (expected > 0)
+        check(H5Dread(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read dataset " + name);
+    return out;
+}
+
+inline double read_number(hid_t loc, const char* name) {
+    const Id attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
+    double value = 0.0;
+    check(H5Aread(attr, H5T_NATIVE_DOUBLE, &value), std::string("read attribute ") + name);
+    return value;
 }
 
 inline void write_attribute(hid_t loc, const std::string& name, double value) {

@@ -6,13 +6,16 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "analysis/cg_output.hpp"
 #include "engine/io/byte_stream.hpp"
 
 namespace silo::analysis {
 
 namespace {
 
-constexpr std::uint32_t kStateVersion = 1;
+// 2: the options and the state of version 1, then the field bins. A state of version 1 (written
+// before the bins existed) still restores, into an analysis whose bins are then incomplete.
+constexpr std::uint32_t kStateVersion = 2;
 
 const InRunOptions& checked(const InRunOptions& o) {
     if (!(o.interval > 0.0) || !(o.d_star > 0.0))
@@ -21,7 +24,7 @@ const InRunOptions& checked(const InRunOptions& o) {
 }
 
 // The options as bytes: a saved state is only restored into an analysis with the same ones.
-void put_options(ByteWriter& w, const InRunOptions& o) {
+void put_options(ByteWriter& w, const InRunOptions& o, std::uint32_t version) {
     w.pod(o.interval);
     w.pod(o.d_star);
     w.pod(o.radius);
@@ -38,6 +41,10 @@ void put_options(ByteWriter& w, const InRunOptions& o) {
     w.pod(o.fields.nr);
     w.pod(o.fields.nz);
     w.pod(o.fields.silo_diameter);
+    if (version < 2) return;
+    w.pod(o.fields.bin_width);
+    w.pod(o.fields.max_bins);
+    w.pod(o.fields.frames);
 }
 
 // Column by column: the structs have padding, whose bytes would make equal states differ.
@@ -95,60 +102,6 @@ void get_grains(ByteReader& r, std::vector<CentralGrain>& grains, int bins) {
     }
 }
 
-// A field average under way: its counters and additive sums, the vectors and tensors as flat
-// doubles (byte-shuffled: neighbouring nodes share their high bytes).
-template <class M>
-std::vector<double> flat(const std::vector<M>& v) {
-    std::vector<double> out;
-    out.reserve(v.size() * M::SizeAtCompileTime);
-    for (const M& m : v)
-        for (int k = 0; k < M::SizeAtCompileTime; ++k) out.push_back(m.data()[k]);
-    return out;
-}
-
-template <class M>
-void unflat(ByteReader& r, std::vector<M>& v) {
-    std::vector<double> d;
-    r.shuffled(d);
-    if (d.size() != v.size() * M::SizeAtCompileTime) r.fail("holds field sums of another grid");
-    for (std::size_t n = 0; n < v.size(); ++n)
-        for (int k = 0; k < M::SizeAtCompileTime; ++k) v[n].data()[k] = d[n * M::SizeAtCompileTime + k];
-}
-
-void put_sums(ByteWriter& w, const CgAverager& a) {
-    const CgFields& f = a.sums();
-    w.pod(f.snapshot_count);
-    w.pod(f.time_first);
-    w.pod(f.time_last);
-    w.pod(a.time_sum());
-    w.shuffled(f.number_density);
-    w.shuffled(f.packing_fraction);
-    w.shuffled(f.density);
-    w.shuffled(flat(f.momentum));
-    w.shuffled(flat(f.momentum_flux));
-    w.shuffled(flat(f.orientation_sum));
-    w.shuffled(flat(f.contact_stress));
-}
-
-void get_sums(ByteReader& r, CgAverager& a) {
-    CgFields f = a.sums();  // the grid and sizes
-    double time_sum = 0.0;
-    r.pod(f.snapshot_count);
-    r.pod(f.time_first);
-    r.pod(f.time_last);
-    r.pod(time_sum);
-    const std::size_t n = f.packing_fraction.size();
-    for (std::vector<double>* v : {&f.number_density, &f.packing_fraction, &f.density}) {
-        r.shuffled(*v);
-        if (v->size() != n) r.fail("holds field sums of another grid");
-    }
-    unflat(r, f.momentum);
-    unflat(r, f.momentum_flux);
-    unflat(r, f.orientation_sum);
-    unflat(r, f.contact_stress);
-    a.restore(std::move(f), time_sum);
-}
-
 }  // namespace
 
 InRunAnalysis::InRunAnalysis(const InRunOptions& options)
@@ -183,7 +136,7 @@ void InRunAnalysis::add_instant(const CgSnapshot& state, std::span<const Leaving
     series_.bottom_sum2.push_back(rods.sum_of_squares());
 
     const InRunFieldOptions& f = options_.fields;
-    if (f.times.empty()) return;
+    if (f.times.empty() && !(f.bin_width > 0)) return;
     if (!column_top_) {
         double top = 0.0;  // as the snapshot path takes it from the first snapshot
         for (const CgParticle& p : state.particles) top = std::max(top, p.x.z());
@@ -192,9 +145,10 @@ void InRunAnalysis::add_instant(const CgSnapshot& state, std::span<const Leaving
     std::vector<std::size_t> windows;
     for (std::size_t w = 0; w < f.times.size(); ++w)
         if (in_field_window(state.time, f.times[w], f.half_width, f.times.size() == 1)) windows.push_back(w);
-    if (windows.empty()) return;
+    if (windows.empty() && !field_bins_) return;
     (*field_grain_)(state, field_work_);
     for (const std::size_t w : windows) field_sums_[w].add(field_work_);
+    if (field_bins_) field_bins_->add(state.time, field_work_);
 }
 
 void InRunAnalysis::start_fields(double column_top) {
@@ -204,19 +158,38 @@ void InRunAnalysis::start_fields(double column_top) {
     column_top_ = column_top;
     field_grain_.emplace(cg);
     field_sums_.assign(f.times.size(), CgAverager(cg));
+    if (f.bin_width > 0 && !bins_incomplete_) field_bins_.emplace(cg, f.bin_width, f.max_bins);
 }
 
 std::vector<FieldFrame> InRunAnalysis::field_frames() const {
     std::vector<FieldFrame> out;
     for (std::size_t w = 0; w < field_sums_.size(); ++w)
         if (field_sums_[w].count() > 0) out.push_back({options_.fields.times[w], field_sums_[w].result()});
+    if (options_.fields.times.empty() && field_bins_)
+        for (auto& [centre, fields] : field_bins_->evenly_spread(options_.fields.frames, options_.fields.half_width))
+            out.push_back({centre, std::move(fields)});
     return out;
+}
+
+void InRunAnalysis::write_outputs(const std::filesystem::path& dir) const {
+    InRunSeries series = series_;
+    const std::vector<FieldFrame> frames = field_frames();
+    if (!frames.empty()) {
+        std::vector<CgFields> fields;
+        for (const FieldFrame& f : frames) {
+            series.field_centres.push_back(f.centre);
+            fields.push_back(f.fields);
+        }
+        write_cg_fields(dir / "cg_fields.h5", fields);
+    }
+    if (field_bins_ && !field_bins_->empty()) field_bins_->write(dir / kFieldBinsFile);
+    write_in_run_series(dir / "analysis.h5", series);
 }
 
 std::string InRunAnalysis::save_state() const {
     ByteWriter w;
     w.pod(kStateVersion);
-    put_options(w, options_);
+    put_options(w, options_, kStateVersion);
     w.vec(series_.time);
     put_orifice(w, series_.orifice);
     w.vec(series_.pair_begin);
@@ -234,8 +207,11 @@ std::string InRunAnalysis::save_state() const {
     w.pod(fields);
     if (column_top_) {
         w.pod(*column_top_);
-        for (const CgAverager& a : field_sums_) put_sums(w, a);
+        for (const CgAverager& a : field_sums_) put_field_sums(w, a);
     }
+    const std::uint8_t bins = field_bins_ ? 1 : bins_incomplete_ ? 2 : 0;
+    w.pod(bins);
+    if (field_bins_) field_bins_->save(w);
     return std::string(w.buf.begin(), w.buf.end());
 }
 
@@ -243,9 +219,9 @@ void InRunAnalysis::restore_state(const std::string& bytes) {
     ByteReader r(bytes.data(), 0, bytes.size(), "(in-run analysis state)");
     std::uint32_t version = 0;
     r.pod(version);
-    if (version != kStateVersion) r.fail("holds an in-run analysis state of another version");
+    if (version != kStateVersion && version != 1) r.fail("holds an in-run analysis state of another version");
     ByteWriter mine;
-    put_options(mine, options_);
+    put_options(mine, options_, version);
     std::vector<char> theirs(mine.buf.size());
     for (char& c : theirs) r.pod(c);
     if (theirs != mine.buf) r.fail("holds an in-run analysis made with other options");
@@ -275,11 +251,21 @@ void InRunAnalysis::restore_state(const std::string& bytes) {
     column_top_.reset();
     field_grain_.reset();
     field_sums_.clear();
+    field_bins_.reset();
+    // Version 1 had no bins: those of the instants before the checkpoint are lost for good.
+    bins_incomplete_ = version < 2 && !s.time.empty();
     if (fields) {
         double top = 0.0;
         r.pod(top);
         start_fields(top);
-        for (CgAverager& a : field_sums_) get_sums(r, a);
+        for (CgAverager& a : field_sums_) get_field_sums(r, a);
+    }
+    if (version >= 2) {
+        std::uint8_t bins = 0;
+        r.pod(bins);
+        if (bins > 2 || (bins == 1) != field_bins_.has_value()) r.fail("holds field bins that do not fit its fields");
+        if (bins == 1) field_bins_->restore(r);
+        if (bins == 2) field_bins_.reset(), bins_incomplete_ = true;
     }
     if (!r.at_end() || s.pair_end.size() != s.pair_begin.size())
         r.fail("holds an inconsistent in-run analysis state");

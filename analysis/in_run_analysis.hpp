@@ -21,17 +21,24 @@
 
 #include "analysis/bottom_alignment.hpp"
 #include "analysis/coarse_graining.hpp"
+#include "analysis/field_bins.hpp"
 #include "analysis/orifice_averages.hpp"
 
 namespace silo::analysis {
 
 // The (r, z) field maps averaged over the instants in [t - h, t + h) around each named t, on
 // the grid of column_cg_options (fixed by the first instant's bed).
+// Besides, every instant's fields are summed in time bins of bin_width (FieldBins), for the map
+// of the stationary window after the run and, without named times, `frames` frames of 2 h evenly
+// spread over the run.
 struct InRunFieldOptions {
-    std::vector<double> times;  // none: no field maps
+    std::vector<double> times;  // none: the evenly spread frames (from the bins, if any)
     double half_width = 0.5;    // h (s)
     int nr = 40, nz = 120;
     double silo_diameter = 0.0;  // m
+    double bin_width = 0.5;      // s; 0: no bins
+    int max_bins = 240;          // instants at or past max_bins * bin_width are not binned
+    int frames = 3;
 };
 
 struct InRunOptions {
@@ -69,8 +76,15 @@ public:
     // run's exits (any; those since the previous instant are used). Instants must increase.
     void add_instant(const CgSnapshot& state, std::span<const LeavingGrain> exits);
     const InRunSeries& series() const { return series_; }
-    // The field maps of the windows that held an instant, in the order of the named times.
+    // The field maps of the windows that held an instant, in the order of the named times; with
+    // none named, the frames evenly spread over the run from the bins.
     std::vector<FieldFrame> field_frames() const;
+    // The time bins of the fields (null without bins, before the first instant, or when the run
+    // resumed from a checkpoint written before the bins existed: then they are incomplete).
+    const FieldBins* field_bins() const { return field_bins_ ? &*field_bins_ : nullptr; }
+    // Writes analysis.h5, and where there are any, cg_fields.h5 (+ .xdmf) with field_frames()
+    // and field_bins.h5, into dir (the run's directory).
+    void write_outputs(const std::filesystem::path& dir) const;
 
     // Everything needed to continue (for a checkpoint), and its inverse: restore() throws
     // std::runtime_error when the bytes are not such a state or were made with other options.
@@ -88,6 +102,8 @@ private:
     std::optional<double> column_top_;
     std::optional<CoarseGrainer> field_grain_;
     std::vector<CgAverager> field_sums_;  // one per named time
+    std::optional<FieldBins> field_bins_;
+    bool bins_incomplete_ = false;         // resumed from a state without bins
     CgFields field_work_;
 };
 

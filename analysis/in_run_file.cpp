@@ -20,22 +20,10 @@ constexpr const char* kFormat = "silo in-run analysis, version 1";
 
 using hdf5::check;
 using hdf5::memory_type;
+using hdf5::read_array;
+using hdf5::read_number;
 using hdf5::write_array;
 using hdf5::write_attribute;
-
-template <class T>
-std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expected) {
-    const hdf5::Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
-    const hdf5::Id space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
-    const hssize_t n = H5Sget_simple_extent_npoints(space);
-    if (n < 0 || static_cast<std::size_t>(n) != expected)
-        throw std::runtime_error("analysis file: dataset " + name + " holds " + std::to_string(n) +
-                                 " values, expected " + std::to_string(expected));
-    std::vector<T> out(expected);
-    if (expected > 0)
-        check(H5Dread(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read dataset " + name);
-    return out;
-}
 
 std::size_t length_of(hid_t loc, const std::string& name) {
     const hdf5::Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
@@ -43,13 +31,6 @@ std::size_t length_of(hid_t loc, const std::string& name) {
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (n < 0) throw std::runtime_error("HDF5: cannot read the shape of " + name);
     return static_cast<std::size_t>(n);
-}
-
-double read_number(hid_t loc, const char* name) {
-    const hdf5::Id attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
-    double value = 0.0;
-    check(H5Aread(attr, H5T_NATIVE_DOUBLE, &value), std::string("read attribute ") + name);
-    return value;
 }
 
 std::string read_text(hid_t loc, const char* name) {

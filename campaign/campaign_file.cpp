@@ -94,7 +94,7 @@ void overlay(json& target, const json& patch) {
 
 // The run config's "analysis" block of a discharge (engine/core/config.hpp, AnalysisConfig).
 json run_analysis_block(const AnalysisOptions& a) {
-    return {{"interval", a.in_run.interval},
+    json block = {{"interval", a.in_run.interval},
             {"orifice", {{"height", a.orifice.height},
                          {"aeff_bins", a.orifice.aeff_bins},
                          {"aeff_z_over_d_max", a.orifice.aeff_z_over_d_max}}},
@@ -102,6 +102,10 @@ json run_analysis_block(const AnalysisOptions& a) {
                         {"half_width", a.fields.half_width},
                         {"nr", a.fields.nr},
                         {"nz", a.fields.nz}}}};
+    // The evenly spread frames (without times) as many as the snapshot path makes; named only
+    // when not the run config's default, so that the tasks of a file without the key keep their ids.
+    if (a.fields.frames != 3) block["fields"]["frames"] = a.fields.frames;
+    return block;
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <stdexcept>
 
 #include "analysis/bottom_alignment.hpp"
+#include "analysis/cg_output.hpp"
+#include "analysis/field_bins.hpp"
 #include "analysis/flow_rate.hpp"
 #include "analysis/in_run_analysis.hpp"
 #include "campaign/campaign_file.hpp"
@@ -21,11 +23,30 @@ namespace {
 constexpr const char* kFieldsFile = "cg_fields.h5";
 // The in-run analyses of a run that had them (engine/run/run_driver.cpp).
 constexpr const char* kInRunFile = "analysis.h5";
+// The fields averaged over the stationary window (from the field bins of an in-run analysis).
+constexpr const char* kWindowFile = "cg_window.h5";
 
 template <class T>
 std::optional<T> optional_field(const json& j, const char* key) {
     if (!j.contains(key) || j[key].is_null()) return std::nullopt;
     return j[key].get<T>();
+}
+
+// The map of the stationary window [t_begin, t_end) from the run's field bins (field_bins.h5,
+// analysis/field_bins.hpp), written as cg_window.h5 (+ .xdmf) beside them; what was done, for
+// results.json.
+json write_window_map(const fs::path& run_dir, double t_begin, double t_end) {
+    const fs::path bins_file = run_dir / analysis::kFieldBinsFile;
+    if (!fs::exists(bins_file)) return {{"written", false}, {"note", "no field bins (analysis.fields.bin_width = 0)"}};
+    const analysis::FieldBins bins = analysis::FieldBins::read(bins_file);
+    const std::optional<analysis::CgAverager> sum = bins.window(t_begin, t_end);
+    if (!sum) return {{"written", false}, {"note", "no field bin lies inside the stationary window"}};
+    const analysis::CgFields map = sum->result();
+    analysis::write_cg_fields(run_dir / kWindowFile, map);
+    json out = {{"written", true},           {"t_begin", map.time_first}, {"t_end", map.time_last},
+                {"instants", map.snapshot_count}, {"bin_width", bins.width()}};
+    if (bins.overflowed()) out["note"] = "instants past analysis.fields.max_bins bins were not binned";
+    return out;
 }
 
 void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& result_json,
@@ -102,6 +123,7 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
         fs::exists(in_run) ? analysis::read_in_run_series(in_run).field_centres : std::vector<double>{};
     if (!in_run_fields.empty() && fs::exists(run_dir / kFieldsFile)) {
         r.json["fields"] = {{"written", true}, {"times", in_run_fields}, {"source", "in-run"}};
+        if (q.has_flow_rate) r.json["fields"]["window"] = write_window_map(run_dir, q.t_begin, q.t_end);
     } else {
         const FieldFrames fields =
             write_field_frames(run_dir / "run.h5", run_dir / kFieldsFile, window.silo_diameter, options.fields);
@@ -128,7 +150,8 @@ db::TaskOutput analyse_finished_run(const db::Task& task, const fs::path& campai
     const std::pair<const char*, const char*> files[] = {
         {"result", "result.json"},   {"config", "config.json"}, {"run_file", "run.h5"},
         {"xdmf", "run.xdmf"},        {"final_state", "final_state.ckpt"},
-        {"cg_fields", kFieldsFile},  {"cg_fields_xdmf", "cg_fields.xdmf"}, {"in_run_analysis", kInRunFile}};
+        {"cg_fields", kFieldsFile},  {"cg_fields_xdmf", "cg_fields.xdmf"}, {"in_run_analysis", kInRunFile},
+        {"field_bins", analysis::kFieldBinsFile}, {"cg_window", kWindowFile}, {"cg_window_xdmf", "cg_window.xdmf"}};
     for (const auto& [kind, name] : files)
         if (fs::exists(run_dir / name))
             out.artifacts.push_back(db::describe_artifact(kind, campaign_dir, run_rel + name));

@@ -61,6 +61,24 @@ db::ResultRecord read_result(const Statement& q) {
     return r;
 }
 
+// The block errors of a profile's bins from results.json `orifice.aeff_block_errors` (a list of
+// {z_over_d, error_over_g}), matched to the bins by z/D; none where the run recorded none.
+std::vector<std::optional<double>> aeff_block_errors(const nlohmann::json& result, const std::vector<db::AeffPoint>& bins) {
+    std::vector<std::optional<double>> errors(bins.size());
+    if (!result.is_object() || !result.contains("orifice") || !result["orifice"].is_object()) return errors;
+    const nlohmann::json& list = result["orifice"].value("aeff_block_errors", nlohmann::json());
+    if (!list.is_array()) return errors;
+    std::map<double, double> by_z;
+    for (const nlohmann::json& e : list)
+        if (e.is_object() && e.contains("z_over_d") && e["z_over_d"].is_number() && e.contains("error_over_g") &&
+            e["error_over_g"].is_number())
+            // 0 is what a bin of fewer than two blocks with data records: no error was computed.
+            if (e["error_over_g"].get<double>() > 0) by_z[normalized_parameter(e["z_over_d"].get<double>())] = e["error_over_g"].get<double>();
+    for (std::size_t k = 0; k < bins.size(); ++k)
+        if (const auto it = by_z.find(normalized_parameter(bins[k].z_over_d)); it != by_z.end()) errors[k] = it->second;
+    return errors;
+}
+
 }  // namespace
 
 const db::Artifact* RunData::artifact(const std::string& kind) const {
@@ -170,6 +188,7 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
                 run.window_end_fraction = number_at(flow, "end_mass_fraction");
                 const nlohmann::json* run_config = params.is_object() && params.contains("run") ? &params["run"] : nullptr;
                 run.in_run_analysis = run_config && run_config->is_object() && run_config->contains("analysis");
+                if (run.in_run_analysis) run.analysis_interval_s = number_at(&(*run_config)["analysis"], "interval");
                 run_index[run.task_id] = data.runs.size();
                 data.runs.push_back(std::move(run));
             } else {
@@ -207,6 +226,7 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
             if (RunData* run = run_of(q.get<std::string>(0)))
                 run->aeff.push_back({q.get<double>(1), q.get<double>(2), q.get<int64_t>(3)});
     }
+    for (RunData& run : data.runs) run.aeff_error = aeff_block_errors(run.result.json, run.aeff);
     {
         Statement q = c.prepare("SELECT task_id, kind, path, size_bytes, sha256 FROM artifacts ORDER BY task_id, path");
         while (q.step())

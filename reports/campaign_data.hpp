@@ -37,11 +37,17 @@ struct RunData {
     db::ResultRecord result;
     std::map<std::string, db::OrificeAverage> orifice;  // by quantity
     std::vector<db::AeffPoint> aeff;                     // by z/D
+    // Per entry of `aeff`, its block error / g where the run recorded one (an in-run analysis
+    // keeps them in results.json `orifice.aeff_block_errors`: the schema has no column for them).
+    std::vector<std::optional<double>> aeff_error;
     std::vector<db::Artifact> artifacts;
     std::optional<std::string> run_dir;
-    // The interval between the run's snapshots (s, run.time.snapshot_interval): the Δt of its
-    // a_eff, which differences the velocities of consecutive snapshots.
+    // The interval between the run's snapshots (s, run.time.snapshot_interval) and between its
+    // in-run analysis instants (run.analysis.interval): the Δt of its a_eff, which differences the
+    // velocities of consecutive snapshots, or of consecutive instants in-run.
     std::optional<double> snapshot_interval_s;
+    std::optional<double> analysis_interval_s;
+    std::optional<double> aeff_interval_s() const { return in_run_analysis ? analysis_interval_s : snapshot_interval_s; }
     // For the captions: the grains the discharge started with (run.particles.count) and the
     // flow-rate window as fractions of the discharged mass (analysis.flow_rate).
     std::optional<int> particle_count;

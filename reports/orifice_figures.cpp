@@ -149,8 +149,11 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
 }
 
 // The a_eff/g profiles of some shapes at one D as plot clauses (f = 0 solid, rotating dashed).
+// `clauses` draw the lines (with the key's titles), `bars` the error bars of the bins that have an
+// error (notitle; a bin without one has NaN there, which gnuplot skips: no bar of zero length).
 struct AeffPlot {
-    std::vector<std::string> clauses;
+    std::vector<std::string> clauses, bars;
+    std::vector<SeedMean> errors;  // of the bins drawn, for the caption
     Extent x, y;
     int entries = 0;
 };
@@ -165,16 +168,22 @@ void aeff_clauses(const CampaignSummary& s, DataBlocks& data, AeffPlot& plot, do
         for (const AeffCurve* c : {rest, rotating}) {
             if (!c) continue;
             const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->point.rotation_hz) +
-                                         " Hz: z/D, a_eff/g");
+                                         " Hz: z/D, a_eff/g, error (NaN: none)");
+            bool any_error = false;
             for (std::size_t i = 0; i < c->z_over_d.size(); ++i) {
-                data.row({c->z_over_d[i], c->a_over_g[i]});
+                const SeedMean* e = i < c->a_error.size() ? &c->a_error[i] : nullptr;
+                const double error = e && e->error ? *e->error : NAN;
+                data.row({c->z_over_d[i], c->a_over_g[i], error});
                 plot.x.add(c->z_over_d[i]);
-                plot.y.add(c->a_over_g[i]);
+                plot.y.add(c->a_over_g[i], std::isfinite(error) ? error : 0.0);
+                if (e) plot.errors.push_back(*e);
+                any_error = any_error || std::isfinite(error);
             }
             ++plot.entries;
-            plot.clauses.push_back(index_clause(block, "1:2", "with lines ls " + std::to_string(line_style(j)) +
-                                                                  (c == rotating ? " dt 2 " : " ") +
+            const std::string style = "ls " + std::to_string(line_style(j));
+            plot.clauses.push_back(index_clause(block, "1:2", "with lines " + style + (c == rotating ? " dt 2 " : " ") +
                                                                   title_of(shape_notation(s, shape) + ", " + number_text(c->point.rotation_hz) + " Hz")));
+            if (any_error) plot.bars.push_back(index_clause(block, "1:2:3", "with yerrorbars " + style + " pt 0 notitle"));
         }
     }
 }
@@ -185,13 +194,14 @@ std::string aeff_interval_text(const CampaignSummary& s, double D) {
     bool unknown = false;
     for (const RunData& run : s.data.runs)
         if (!run.aeff.empty() && same_value(run.point.orifice_mm, D)) {
-            if (run.snapshot_interval_s) intervals.insert(*run.snapshot_interval_s);
+            if (const auto dt = run.aeff_interval_s()) intervals.insert(*dt);
             else unknown = true;
         }
     std::string text;
     for (double dt : intervals) text += (text.empty() ? "" : ", ") + (dt < 0.1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s");
     if (text.empty()) return "the snapshot interval of the runs (not recorded in the tasks)";
-    return text + (unknown ? " (and unrecorded intervals)" : "") + " (the runs' snapshot interval; the paper's is 50 ms)";
+    return text + (unknown ? " (and unrecorded intervals)" : "") +
+           " (the runs' snapshot or in-run analysis interval; the paper's is 50 ms)";
 }
 
 void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supplement) {
@@ -223,6 +233,7 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
     if (inset) x.add(spheres.x.lo), x.add(spheres.x.hi);
     body += linear_axis('x', x, 0.02, 0.02, 5) + linear_axis('y', main.y, 0.06, 0.06, 4) + key;
     std::vector<std::string> all = main.clauses;
+    all.insert(all.end(), main.bars.begin(), main.bars.end());
     if (inset)  // the key lists the inset's curves too
         for (const std::string& c : spheres.clauses) {
             const std::size_t at = c.find(" title ");
@@ -240,13 +251,19 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
             c = c.substr(0, c.find(" title ")) + " notitle";
             joined += (i ? ", " : "") + c;
         }
+        for (const std::string& c : spheres.bars) joined += ", " + c;
         body += "plot " + joined + "\nunset object 1\n";
     }
     body += "unset multiplot\n";
     const std::string f_text = supplement ? "1.28 Hz where run, else the fastest rotation" : "0.32 Hz where run, else the slowest rotation";
-    const std::string how = "a_eff/g: the mean change of v_z between consecutive snapshots, Δt = " + aeff_interval_text(s, D) +
-                            ", of the particles in the central cylinder of diameter D/2, mean over seeds (no error is "
-                            "stored per run: no bars), against z/D";
+    std::vector<SeedMean> drawn = rods.errors;
+    drawn.insert(drawn.end(), spheres.errors.begin(), spheres.errors.end());
+    const bool any_error = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return m.error.has_value(); });
+    const std::string errors = !any_error ? " (no bars: one seed, and no run recorded block errors)"
+                               : " (bars: " + error_kind_text(drawn) + ")";
+    const std::string how = "a_eff/g: the mean change of v_z between consecutive states, Δt = " + aeff_interval_text(s, D) +
+                            ", of the particles in the central cylinder of diameter D/2, weighted mean over seeds" + errors +
+                            ", against z/D";
     const std::string layout = inset ? "; rods in the main panel, spheres in the inset (its own a_eff range)" : "";
     if (supplement)
         plan.add({"figS4_aeff_D" + number_slug(D), "Effective acceleration on the axis, fast rotation, D = " + number_text(D) +

@@ -183,6 +183,7 @@ ReportOutcome write_report(const ReportOptions& options) {
         {progress_table(s), "Tables"},          {flow_rate_table(s), "Tables"},     {drop_rise_table(s), "Tables"},
         {drop_rise_relative_table(s), "Tables"}, {power_law_table(s), "Tables"},    {exponential_table(s), "Tables"},
         {beverloo_table(s), "Tables"},          {janda_table(s), "Tables"},         {orifice_table(s), "Tables"},
+        {aeff_table(s), "Tables"},
     };
     if (!s.experiment.empty()) tables.push_back({experiment_table(s), "Tables"});
     tables.push_back({claims_table(claims), "Claims"});

@@ -3,6 +3,8 @@
 #include "reports/nematic_baseline.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <map>
 #include <set>
 
 namespace silo::reports {
@@ -192,8 +194,8 @@ Table orifice_table(const CampaignSummary& s) {
     static const char* quantities[] = {"phi", "v_z", "p_k", "O_rr", "O_tt", "O_zz", "S"};
     Table t{"orifice_averages", "Orifice averages per (shape, D, f)",
             "phi-weighted means over the cylinder of diameter D and height 1 cm on the orifice, time-averaged over the "
-            "stationary window; mean over seeds, errors: standard error over seeds (empty with one seed: a single run's "
-            "averages carry none). v_z in m/s (negative: down), p_k in Pa. S_random: what S reads for randomly oriented "
+            "stationary window; mean over seeds, errors: standard error over seeds, or with one seed that run's block error "
+            "over the window (in-run analysis; empty where the run's averages carry none, as from snapshots). v_z in m/s (negative: down), p_k in Pa. S_random: what S reads for randomly oriented "
             "grains at this <phi> in the region (S's floor, docs/reports.md); spheres read about it.",
             {}, {}};
     t.columns = {{"shape", "shape", "", -1}, {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2},
@@ -218,6 +220,30 @@ Table orifice_table(const CampaignSummary& s) {
         row.push_back(phi != p.quantities.end() && shape ? Cell(random_orientation_order(phi->second.mean, p.point.orifice_mm, *shape))
                                                          : Cell());
         t.add_row(std::move(row));
+    }
+    return t;
+}
+
+Table aeff_table(const CampaignSummary& s) {
+    Table t{"aeff_profiles", "Effective acceleration on the axis per (shape, D, f) (paper Figs. 10, S4)",
+            "a_eff/g per bin of z/D (bin centres) in the central cylinder of diameter D/2: the mean over seeds weighted by "
+            "the samples; error: the standard error over the seeds that populated the bin, or with one seed that run's "
+            "block error over the stationary window (in-run analysis); empty where none was computed. samples: particle "
+            "samples in the bin, summed over seeds.",
+            {}, {}};
+    t.columns = {{"shape", "shape", "", -1},          {"D_mm", "D (mm)", "$D$ (mm)", 1}, {"f_hz", "f (Hz)", "$f$ (Hz)", 2},
+                 {"seeds", "seeds", "", 0},           {"z_over_d", "z/D", "$z/D$", 3},   {"a_eff_over_g", "a_eff/g", "$a_\\mathrm{eff}/g$", 4},
+                 {"a_eff_over_g_err", "error", "$\\sigma$", 4}, {"samples", "samples", "", 0}};
+    for (const AeffCurve& c : s.aeff) {
+        std::map<double, std::int64_t> samples;
+        for (const RunData& run : s.data.runs)
+            if (!(run.point.over_seeds() < c.point) && !(c.point < run.point.over_seeds()))
+                for (const db::AeffPoint& p : run.aeff) samples[normalized_parameter(p.z_over_d)] += p.count;
+        for (std::size_t i = 0; i < c.z_over_d.size(); ++i) {
+            const SeedMean error = i < c.a_error.size() ? c.a_error[i] : SeedMean{};
+            t.add_row({c.point.shape, c.point.orifice_mm, c.point.rotation_hz, c.seeds, c.z_over_d[i], c.a_over_g[i],
+                       error_cell(error), Cell(static_cast<double>(samples[c.z_over_d[i]]))});
+        }
     }
     return t;
 }

@@ -25,6 +25,8 @@ Table beverloo_table(const CampaignSummary& s);
 Table janda_table(const CampaignSummary& s);
 // Orifice averages per (shape, D, f), mean over seeds with standard errors.
 Table orifice_table(const CampaignSummary& s);
+// The a_eff/g profiles per (shape, D, f) and bin, with their errors and samples.
+Table aeff_table(const CampaignSummary& s);
 // Published claims beside the campaign's values.
 Table claims_table(const std::vector<ClaimResult>& claims);
 // Every measured point beside the simulated one at the same shape, D (within 0.5 mm) and f

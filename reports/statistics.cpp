@@ -214,6 +214,8 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
     struct Bin {
         double weighted = 0.0, weight = 0.0, plain = 0.0;
         int entries = 0;
+        std::vector<double> values;                 // one per seed
+        std::vector<std::optional<double>> errors;  // its block error
     };
     std::map<CampaignPoint, std::pair<int, std::map<double, Bin>>> sums;
     std::map<CampaignPoint, std::vector<double>> areas;
@@ -227,8 +229,11 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
         std::vector<double> z, a;
         for (const db::AeffPoint& p : run.aeff) z.push_back(p.z_over_d), a.push_back(p.a_eff_over_g);
         areas[key].push_back(aeff_area(z, a));
-        for (const db::AeffPoint& p : run.aeff) {
+        for (std::size_t k = 0; k < run.aeff.size(); ++k) {
+            const db::AeffPoint& p = run.aeff[k];
             Bin& b = bins[normalized_parameter(p.z_over_d)];
+            b.values.push_back(p.a_eff_over_g);
+            b.errors.push_back(k < run.aeff_error.size() ? run.aeff_error[k] : std::nullopt);
             b.weighted += p.a_eff_over_g * static_cast<double>(p.count);
             b.weight += static_cast<double>(p.count);
             b.plain += p.a_eff_over_g;
@@ -244,6 +249,7 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
             c.z_over_d.push_back(z);
             // Weighted by samples; a profile that recorded no counts gets the plain mean.
             c.a_over_g.push_back(b.weight > 0 ? b.weighted / b.weight : b.plain / b.entries);
+            c.a_error.push_back(mean_over_seeds(b.values, b.errors));
         }
         c.area = mean_over_seeds(areas[key], {});
         out.push_back(std::move(c));

@@ -92,6 +92,9 @@ struct AeffCurve {
     CampaignPoint point;
     int seeds = 0;
     std::vector<double> z_over_d, a_over_g;
+    // Per bin, its error: the standard error over the seeds that populated it, or the one run's
+    // block error (single_run_error) where one seed did and recorded it; none otherwise.
+    std::vector<SeedMean> a_error;
     // The area under |a_eff/g| over z/D (trapezoids over each run's bins), over seeds: the
     // claims compare areas with the seed-to-seed error (one seed: no error, none is stored).
     SeedMean area;

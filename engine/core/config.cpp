@@ -218,6 +218,8 @@ void validate(const RunConfig& c) {
                 "holds that many instants: at most 50");
         for (const double t : a.field_times)
             require(t >= 0 && std::isfinite(t), "analysis.fields.times", t, "must be >= 0 (s)");
+        require(a.field_bin_width >= 0 && std::isfinite(a.field_bin_width), "analysis.fields.bin_width",
+                a.field_bin_width, "must be >= 0 (s; 0 = no bins)");
     }
     (void)d;
 }
@@ -339,6 +341,11 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
             f.get("half_width", c.analysis.field_half_width);
             f.get_integer("nr", c.analysis.field_nr, 1, 1000);
             f.get_integer("nz", c.analysis.field_nz, 1, 1000);
+            f.get("bin_width", c.analysis.field_bin_width);
+            // Each bin holds its field sums (about 1.3 MB on the default grid) in memory and in
+            // the checkpoints.
+            f.get_integer("max_bins", c.analysis.field_max_bins, 1, 1000);
+            f.get_integer("frames", c.analysis.field_frames, 1, 50);
         });
     });
     top.finish();
@@ -420,6 +427,15 @@ json to_json(const RunConfig& c) {
                                      {"half_width", c.analysis.field_half_width},
                                      {"nr", c.analysis.field_nr},
                                      {"nz", c.analysis.field_nz}}}};
+    // The bins' keys only where they differ from the defaults: configs (and task ids) of runs
+    // made before the keys existed read as they did.
+    const AnalysisConfig plain;
+    if (c.analysis.enabled()) {
+        json& f = j["analysis"]["fields"];
+        if (c.analysis.field_bin_width != plain.field_bin_width) f["bin_width"] = c.analysis.field_bin_width;
+        if (c.analysis.field_max_bins != plain.field_max_bins) f["max_bins"] = c.analysis.field_max_bins;
+        if (c.analysis.field_frames != plain.field_frames) f["frames"] = c.analysis.field_frames;
+    }
     return j;
 }
 

@@ -428,20 +428,9 @@ private:
         if (pending_analysis_.valid()) pending_analysis_.get();
     }
 
-    // analysis.h5, and the field maps (cg_fields.h5 + .xdmf, where the reports look) if any.
-    static void write_analysis_outputs(const RunSlot& r) {
-        analysis::InRunSeries series = r.analysis->series();
-        const std::vector<analysis::FieldFrame> frames = r.analysis->field_frames();
-        if (!frames.empty()) {
-            std::vector<analysis::CgFields> fields;
-            for (const analysis::FieldFrame& f : frames) {
-                series.field_centres.push_back(f.centre);
-                fields.push_back(f.fields);
-            }
-            analysis::write_cg_fields(r.dir / "cg_fields.h5", fields);
-        }
-        analysis::write_in_run_series(r.dir / "analysis.h5", series);
-    }
+    // analysis.h5, the field maps (cg_fields.h5 + .xdmf, where the reports look) and the field
+    // bins (field_bins.h5).
+    static void write_analysis_outputs(const RunSlot& r) { r.analysis->write_outputs(r.dir); }
 
     static ParticleAttributes attributes_of(const ShapeProperties& sp) {
         return ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter};
@@ -460,6 +449,9 @@ private:
         o.fields.half_width = c.analysis.field_half_width;
         o.fields.nr = c.analysis.field_nr;
         o.fields.nz = c.analysis.field_nz;
+        o.fields.bin_width = c.analysis.field_bin_width;
+        o.fields.max_bins = c.analysis.field_max_bins;
+        o.fields.frames = c.analysis.field_frames;
         o.fields.silo_diameter = c.silo.diameter;
         o.radius = sp.radius;
         o.half_axis = sp.half_axis;

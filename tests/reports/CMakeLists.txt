@@ -2,6 +2,9 @@
 silo_add_test(test_report_fits test_fits.cpp)
 target_link_libraries(test_report_fits PRIVATE silo_reports)
 
+silo_add_test(test_report_aeff_errors test_aeff_errors.cpp)
+target_link_libraries(test_report_aeff_errors PRIVATE silo_reports)
+
 silo_add_test(test_report test_report.cpp synthetic_campaign.cpp)
 target_include_directories(test_report PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_report PRIVATE silo_reports)

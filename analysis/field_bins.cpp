@@ -1,0 +1,281 @@
+// The time-binned field sums: see field_bins.hpp.
+#include "analysis/field_bins.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "analysis/hdf5_helpers.hpp"
+
+namespace silo::analysis {
+
+namespace {
+
+constexpr const char* kFormat = "silo time-binned field sums, version 1";
+constexpr double kEdgeSlack = 1e-9;  // s: an instant on a bin edge belongs to the later bin
+
+// The vectors and tensors as flat doubles, node after node.
+template <class M>
+std::vector<double> flat(const std::vector<M>& v) {
+    std::vector<double> out;
+    out.reserve(v.size() * M::SizeAtCompileTime);
+    for (const M& m : v)
+        for (int k = 0; k < M::SizeAtCompileTime; ++k) out.push_back(m.data()[k]);
+    return out;
+}
+
+template <class M>
+void unflat(const std::vector<double>& d, std::vector<M>& v, std::size_t offset = 0) {
+    for (std::size_t n = 0; n < v.size(); ++n)
+        for (int k = 0; k < M::SizeAtCompileTime; ++k) v[n].data()[k] = d[offset + n * M::SizeAtCompileTime + k];
+}
+
+template <class M>
+void unflat_checked(ByteReader& r, std::vector<M>& v) {
+    std::vector<double> d;
+    r.shuffled(d);
+    if (d.size() != v.size() * M::SizeAtCompileTime) r.fail("holds field sums of another grid");
+    unflat(d, v);
+}
+
+}  // namespace
+
+void put_field_sums(ByteWriter& w, const CgAverager& a) {
+    const CgFields& f = a.sums();
+    w.pod(f.snapshot_count);
+    w.pod(f.time_first);
+    w.pod(f.time_last);
+    w.pod(a.time_sum());
+    w.shuffled(f.number_density);
+    w.shuffled(f.packing_fraction);
+    w.shuffled(f.density);
+    w.shuffled(flat(f.momentum));
+    w.shuffled(flat(f.momentum_flux));
+    w.shuffled(flat(f.orientation_sum));
+    w.shuffled(flat(f.contact_stress));
+}
+
+void get_field_sums(ByteReader& r, CgAverager& a) {
+    CgFields f = a.sums();  // the grid and sizes
+    double time_sum = 0.0;
+    r.pod(f.snapshot_count);
+    r.pod(f.time_first);
+    r.pod(f.time_last);
+    r.pod(time_sum);
+    const std::size_t n = f.packing_fraction.size();
+    for (std::vector<double>* v : {&f.number_density, &f.packing_fraction, &f.density}) {
+        r.shuffled(*v);
+        if (v->size() != n) r.fail("holds field sums of another grid");
+    }
+    unflat_checked(r, f.momentum);
+    unflat_checked(r, f.momentum_flux);
+    unflat_checked(r, f.orientation_sum);
+    unflat_checked(r, f.contact_stress);
+    a.restore(std::move(f), time_sum);
+}
+
+FieldBins::FieldBins(const CgOptions& options, double width, int max_bins)
+    : options_(options), width_(width), max_bins_(max_bins) {
+    if (!(width > 0) || !std::isfinite(width) || max_bins < 1)
+        throw std::invalid_argument("FieldBins: the width must be > 0 and there must be at least one bin");
+    make_empty_fields(options_);  // checks the grid now
+}
+
+void FieldBins::add(double time, const CgFields& fields) {
+    const double k = std::floor(time / width_ + kEdgeSlack);
+    if (!(k >= 0) || k >= max_bins_) {
+        overflowed_ = true;
+        return;
+    }
+    const int bin = static_cast<int>(k);
+    auto it = bins_.find(bin);
+    if (it == bins_.end()) it = bins_.emplace(bin, CgAverager(options_)).first;
+    it->second.add(fields);
+}
+
+std::optional<CgAverager> FieldBins::window(double t_begin, double t_end) const {
+    std::optional<CgAverager> sum;
+    for (const auto& [k, bin] : bins_) {
+        if (k * width_ < t_begin - kEdgeSlack || (k + 1) * width_ > t_end + kEdgeSlack) continue;
+        if (!sum) sum.emplace(options_);
+        sum->merge(bin);
+    }
+    if (sum && sum->count() == 0) sum.reset();
+    return sum;
+}
+
+std::vector<std::pair<double, CgFields>> FieldBins::evenly_spread(int count, double half_width) const {
+    std::vector<std::pair<double, CgFields>> out;
+    if (bins_.empty() || count < 1) return out;
+    const int lo = bins_.begin()->first, hi = bins_.rbegin()->first;  // first and last bin with instants
+    const int span = hi - lo + 1;
+    const int per_frame = std::max(1, static_cast<int>(std::lround(2 * half_width / width_)));
+    std::vector<int> starts;
+    if (count == 1 || span <= per_frame) {
+        starts.push_back(lo);
+    } else {
+        for (int k = 0; k < count; ++k)
+            starts.push_back(lo + static_cast<int>(std::lround(static_cast<double>(k) * (span - per_frame) / (count - 1))));
+        starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
+    }
+    for (const int s : starts) {
+        const int e = std::min(s + per_frame, hi + 1);  // one past the frame's last bin
+        CgAverager sum(options_);
+        for (auto it = bins_.lower_bound(s); it != bins_.end() && it->first < e; ++it) sum.merge(it->second);
+        if (sum.count() > 0) out.emplace_back(0.5 * (s + e) * width_, sum.result());
+    }
+    return out;
+}
+
+void FieldBins::save(ByteWriter& w) const {
+    w.pod(width_);
+    w.pod(max_bins_);
+    const std::uint8_t overflowed = overflowed_ ? 1 : 0;
+    w.pod(overflowed);
+    w.pod(static_cast<std::uint32_t>(bins_.size()));
+    for (const auto& [k, bin] : bins_) {
+        w.pod(static_cast<std::int32_t>(k));
+        put_field_sums(w, bin);
+    }
+}
+
+void FieldBins::restore(ByteReader& r) {
+    double width = 0.0;
+    int max_bins = 0;
+    std::uint8_t overflowed = 0;
+    std::uint32_t n = 0;
+    r.pod(width);
+    r.pod(max_bins);
+    r.pod(overflowed);
+    if (width != width_ || max_bins != max_bins_) r.fail("holds field bins of another width or count");
+    r.pod(n);
+    if (n > static_cast<std::uint32_t>(max_bins_)) r.fail("holds more field bins than allowed");
+    std::map<int, CgAverager> bins;
+    for (std::uint32_t i = 0; i < n; ++i) {
+        std::int32_t k = 0;
+        r.pod(k);
+        if (k < 0 || k >= max_bins_ || bins.count(k)) r.fail("holds a field bin out of range");
+        CgAverager a(options_);
+        get_field_sums(r, a);
+        bins.emplace(k, std::move(a));
+    }
+    bins_ = std::move(bins);
+    overflowed_ = overflowed != 0;
+}
+
+void FieldBins::write(const std::filesystem::path& path) const {
+    const std::filesystem::path tmp = path.string() + ".tmp";
+    const CgGrid& g = options_.grid;
+    const hsize_t nodes = static_cast<hsize_t>(g.size()), n = bins_.size();
+    {
+        const hdf5::Id file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                            "create " + tmp.string());
+        hdf5::write_attribute(file, "format", std::string(kFormat));
+        hdf5::write_attribute(file, "bin_width", width_);
+        hdf5::write_attribute(file, "max_bins", static_cast<long>(max_bins_));
+        hdf5::write_attribute(file, "overflowed", static_cast<long>(overflowed_ ? 1 : 0));
+        hdf5::write_attribute(file, "kernel_width", options_.kernel_width());
+        hdf5::write_attribute(file, "cutoff", options_.cutoff_distance());
+        hdf5::write_attribute(file, "nr", static_cast<long>(g.nr));
+        hdf5::write_attribute(file, "nz", static_cast<long>(g.nz));
+        hdf5::write_attribute(file, "r_max", g.r_max);
+        hdf5::write_attribute(file, "z_min", g.z_min);
+        hdf5::write_attribute(file, "z_max", g.z_max);
+        std::vector<std::int64_t> index, count;
+        std::vector<double> time_sum, first, last, nd, pf, rho, p, m, o, c;
+        for (const auto& [k, bin] : bins_) {
+            const CgFields& f = bin.sums();
+            index.push_back(k);
+            count.push_back(f.snapshot_count);
+            time_sum.push_back(bin.time_sum());
+            first.push_back(f.time_first);
+            last.push_back(f.time_last);
+            nd.insert(nd.end(), f.number_density.begin(), f.number_density.end());
+            pf.insert(pf.end(), f.packing_fraction.begin(), f.packing_fraction.end());
+            rho.insert(rho.end(), f.density.begin(), f.density.end());
+            for (const auto& [to, from] : {std::pair{&p, flat(f.momentum)}, std::pair{&m, flat(f.momentum_flux)},
+                                           std::pair{&o, flat(f.orientation_sum)}, std::pair{&c, flat(f.contact_stress)}})
+                to->insert(to->end(), from.begin(), from.end());
+        }
+        hdf5::write_array(file, "index", {n}, index);
+        hdf5::write_array(file, "snapshot_count", {n}, count);
+        hdf5::write_array(file, "time_sum", {n}, time_sum);
+        hdf5::write_array(file, "time_first", {n}, first);
+        hdf5::write_array(file, "time_last", {n}, last);
+        hdf5::write_array(file, "number_density", {n, nodes}, nd);
+        hdf5::write_array(file, "packing_fraction", {n, nodes}, pf);
+        hdf5::write_array(file, "density", {n, nodes}, rho);
+        hdf5::write_array(file, "momentum", {n, nodes, 3}, p);
+        hdf5::write_array(file, "momentum_flux", {n, nodes, 9}, m);
+        hdf5::write_array(file, "orientation_sum", {n, nodes, 9}, o);
+        hdf5::write_array(file, "contact_stress", {n, nodes, 9}, c);
+    }
+    std::filesystem::rename(tmp, path);
+}
+
+FieldBins FieldBins::read(const std::filesystem::path& path) {
+    const hdf5::Id file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
+    const auto integer = [&](const char* name) {
+        const double v = hdf5::read_number(file, name);
+        if (!(v >= 1 && v <= 1 << 20) || v != std::floor(v))
+            throw std::runtime_error(path.string() + ": attribute " + name + " is not a sound count");
+        return static_cast<int>(v);
+    };
+    CgOptions options;
+    options.width = hdf5::read_number(file, "kernel_width");
+    options.cutoff = hdf5::read_number(file, "cutoff");
+    options.grid.nr = integer("nr");
+    options.grid.nz = integer("nz");
+    options.grid.r_max = hdf5::read_number(file, "r_max");
+    options.grid.z_min = hdf5::read_number(file, "z_min");
+    options.grid.z_max = hdf5::read_number(file, "z_max");
+    if (static_cast<long long>(options.grid.nr) * options.grid.nz > (1LL << 24))
+        throw std::runtime_error(path.string() + ": a grid of more nodes than a field map has");
+    options.d_star = 2 * options.width;
+    FieldBins bins(options, hdf5::read_number(file, "bin_width"), integer("max_bins"));
+    bins.overflowed_ = hdf5::read_number(file, "overflowed") != 0;
+    const hsize_t nodes = static_cast<hsize_t>(options.grid.size());
+    const hdf5::Id set(H5Dopen2(file, "index", H5P_DEFAULT), H5Dclose, "open dataset index");
+    const hdf5::Id space(H5Dget_space(set), H5Sclose, "read the shape of index");
+    const hssize_t count = H5Sget_simple_extent_npoints(space);
+    if (count < 0 || count > bins.max_bins_) throw std::runtime_error(path.string() + ": more bins than max_bins");
+    const std::size_t n = static_cast<std::size_t>(count);
+    const auto index = hdf5::read_array<std::int64_t>(file, "index", n);
+    const auto snapshots = hdf5::read_array<std::int64_t>(file, "snapshot_count", n);
+    const auto time_sum = hdf5::read_array<double>(file, "time_sum", n);
+    const auto first = hdf5::read_array<double>(file, "time_first", n);
+    const auto last = hdf5::read_array<double>(file, "time_last", n);
+    const auto nd = hdf5::read_array<double>(file, "number_density", n * nodes);
+    const auto pf = hdf5::read_array<double>(file, "packing_fraction", n * nodes);
+    const auto rho = hdf5::read_array<double>(file, "density", n * nodes);
+    const auto p = hdf5::read_array<double>(file, "momentum", n * nodes * 3);
+    const auto m = hdf5::read_array<double>(file, "momentum_flux", n * nodes * 9);
+    const auto o = hdf5::read_array<double>(file, "orientation_sum", n * nodes * 9);
+    const auto c = hdf5::read_array<double>(file, "contact_stress", n * nodes * 9);
+    for (std::size_t b = 0; b < n; ++b) {
+        if (index[b] < 0 || index[b] >= bins.max_bins_ || bins.bins_.count(static_cast<int>(index[b])) ||
+            snapshots[b] < 1 || snapshots[b] > (1 << 30))
+            throw std::runtime_error(path.string() + ": bin " + std::to_string(b) + " is out of range");
+        CgAverager a(options);
+        CgFields f = a.sums();
+        f.snapshot_count = static_cast<int>(snapshots[b]);
+        f.time_first = first[b];
+        f.time_last = last[b];
+        const std::size_t at = b * nodes;
+        std::copy_n(nd.begin() + at, nodes, f.number_density.begin());
+        std::copy_n(pf.begin() + at, nodes, f.packing_fraction.begin());
+        std::copy_n(rho.begin() + at, nodes, f.density.begin());
+        unflat(p, f.momentum, at * 3);
+        unflat(m, f.momentum_flux, at * 9);
+        unflat(o, f.orientation_sum, at * 9);
+        unflat(c, f.contact_stress, at * 9);
+        a.restore(std::move(f), time_sum[b]);
+        bins.bins_.emplace(static_cast<int>(index[b]), std::move(a));
+    }
+    return bins;
+}
+
+}  // namespace silo::analysis

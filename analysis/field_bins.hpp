@@ -1,0 +1,69 @@
+#pragma once
+// The (r, z) field sums of a discharge in fixed time bins, kept by the in-run analysis
+// (docs/analysis-in-run.md, "Field maps"): bin k sums the instants in [k w, (k + 1) w). The
+// stationary window is known only after the run (from the mass fractions of the exit log), so
+// the run keeps its bins (field_bins.h5) and the window's map is summed from the bins inside it
+// afterwards; frames evenly spread over the run come from them too, without named instants.
+// A map summed from bins equals the average of the same instants to rounding (the sums are
+// grouped by bin), not bit for bit.
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "analysis/coarse_graining.hpp"
+#include "engine/io/byte_stream.hpp"
+
+namespace silo::analysis {
+
+// Beside run.h5, where the campaign looks for a run's bins.
+inline constexpr const char* kFieldBinsFile = "field_bins.h5";
+
+class FieldBins {
+public:
+    // width > 0 (s); instants at or beyond max_bins * width are not binned (overflowed() says so).
+    FieldBins(const CgOptions& options, double width, int max_bins);
+
+    void add(double time, const CgFields& fields);
+    double width() const { return width_; }
+    int max_bins() const { return max_bins_; }
+    bool overflowed() const { return overflowed_; }
+    bool empty() const { return bins_.empty(); }
+    const std::map<int, CgAverager>& bins() const { return bins_; }
+    const CgOptions& options() const { return options_; }
+
+    // The sums of the bins lying wholly inside [t_begin, t_end) (to 1e-9 s), in bin order; none
+    // when no such bin holds an instant.
+    std::optional<CgAverager> window(double t_begin, double t_end) const;
+
+    // `count` frames of 2 h each, evenly spread over the binned instants (their windows start and
+    // end on bin edges, so a frame's centre is a multiple of w / 2); one over everything when the
+    // run is shorter than 2 h. Returns (centre, average) pairs.
+    std::vector<std::pair<double, CgFields>> evenly_spread(int count, double half_width) const;
+
+    // For checkpoints (the bins that hold instants, each as CgAverager sums) and their inverse.
+    void save(ByteWriter& w) const;
+    void restore(ByteReader& r);
+
+    // field_bins.h5: the grid, the width and per bin its index, counts, times and the additive
+    // sums, compressed (docs/analysis-in-run.md). read() throws std::runtime_error for a file
+    // that is not one.
+    void write(const std::filesystem::path& path) const;
+    static FieldBins read(const std::filesystem::path& path);
+
+private:
+    CgOptions options_;
+    double width_;
+    int max_bins_;
+    bool overflowed_ = false;
+    std::map<int, CgAverager> bins_;
+};
+
+// A CgAverager's state as bytes (counters, times, the additive sums byte-shuffled) and back;
+// get_field_sums fails the reader for sums of another grid.
+void put_field_sums(ByteWriter& w, const CgAverager& a);
+void get_field_sums(ByteReader& r, CgAverager& a);
+
+}  // namespace silo::analysis
