@@ -9,6 +9,8 @@
 #include <tuple>
 
 #include "analysis/in_run_analysis.hpp"
+#include "analysis/cg_output.hpp"
+#include "analysis/field_bins.hpp"
 #include "campaign/orifice_measurement.hpp"
 #include "tests/common/hdf5_dataset.hpp"
 
@@ -81,6 +83,55 @@ TEST(InRunMeasurement, EqualsTheSnapshotMeasurementAndAddsBlockErrors) {
     later.t_begin = 0.3;
     const OrificeMeasurement other = measure_orifice_in_run(dir + "/analysis.h5", later, options, 4);
     EXPECT_NE(other.averages[0].value, snapshots.averages[0].value);
+}
+
+// Without named instants the run keeps its fields in time bins: the map of a window summed from
+// the bins inside it equals the snapshots' average over the same instants (write_field_frames
+// with one frame over that window) to rounding, and the run's frames are spread over it.
+TEST(InRunMeasurement, TheWindowMapFromTheBinsEqualsTheSnapshotAverage) {
+    TempDir tmp;
+    const json fill = sphere_fill(100, 3);
+    ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
+    json dj = discharge_of(fill, tmp.sub("fill/final_state.ckpt"), 0.04, 0.5, 0.6);
+    dj["time"]["snapshot_interval"] = 0.05;
+    dj["analysis"] = {{"interval", 0.05}, {"fields", {{"bin_width", 0.1}, {"half_width", 0.1}}}};
+    const std::string dir = tmp.sub("discharge");
+    ASSERT_NE(run(parse_run_config(dj), dir).status, "failed");
+    ASSERT_TRUE(fs::exists(dir + "/field_bins.h5"));
+    const analysis::FieldBins bins = analysis::FieldBins::read(dir + "/field_bins.h5");
+    const std::optional<analysis::CgAverager> window = bins.window(0.1, 0.4);
+    ASSERT_TRUE(window);
+    const analysis::CgFields map = window->result();
+    EXPECT_EQ(map.snapshot_count, 6);  // 0.1, 0.15, ..., 0.35
+
+    FieldFramesOptions frames;
+    frames.times = {0.25};
+    frames.half_width = 0.15;  // [0.1, 0.4)
+    ASSERT_TRUE(write_field_frames(dir + "/run.h5", tmp.sub("snapshots.h5"), 0.05, frames).written);
+    analysis::write_cg_fields(tmp.sub("bins.h5"), map);
+    const auto close = [](const std::vector<double>& a, const std::vector<double>& b) {
+        if (a.size() != b.size() || a.empty()) return false;
+        double scale = 0.0;
+        for (const double v : b) scale = std::max(scale, std::abs(v));
+        for (std::size_t k = 0; k < a.size(); ++k)
+            if (std::abs(a[k] - b[k]) > 1e-12 * scale) return false;
+        return true;
+    };
+    for (const char* field : {"packing_fraction", "velocity_z", "velocity_r", "kinetic_stress_zz", "nematic_order"}) {
+        const std::string d = std::string("/frame_0000/") + field;
+        EXPECT_TRUE(close(silo::test::read_hdf5_doubles(tmp.sub("bins.h5"), d),
+                          silo::test::read_hdf5_doubles(tmp.sub("snapshots.h5"), d)))
+            << field;
+    }
+    // A window of other instants is another map: the comparison can fail.
+    const analysis::CgFields later = bins.window(0.2, 0.5)->result();
+    EXPECT_FALSE(close(later.packing_fraction, map.packing_fraction));
+
+    // The run's own frames: three of 2 h = 0.2 s spread over it, their centres in analysis.h5.
+    const std::vector<double> centres = analysis::read_in_run_series(dir + "/analysis.h5").field_centres;
+    ASSERT_EQ(centres.size(), 3u);
+    EXPECT_NEAR(centres.front(), 0.1, 1e-12);
+    EXPECT_TRUE(fs::exists(dir + "/cg_fields.h5"));
 }
 
 // Rods on the rotating bottom: the in-run series' alignment over a window equals

@@ -146,6 +146,11 @@ TEST_F(InRunDischarge, ChangesNoPhysicsAndResumesToTheSameSeries) {
         EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + "/cg_fields.h5", d),
                               silo::test::read_hdf5_doubles(halted + "/cg_fields.h5", d)))
             << d;
+    // The field bins (the default 0.5 s: the bin [0, 0.5) is under way at both halts) as well.
+    for (const char* d : {"/packing_fraction", "/momentum", "/time_sum", "/snapshot_count"})
+        EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + "/field_bins.h5", d),
+                              silo::test::read_hdf5_doubles(halted + "/field_bins.h5", d)))
+            << d;
 }
 
 TEST_F(InRunDischarge, RunsOfABatchHaveTheAnalysisOfTheRunsAlone) {
