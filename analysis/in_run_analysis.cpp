@@ -136,7 +136,10 @@ void InRunAnalysis::add_instant(const CgSnapshot& state, std::span<const Leaving
     series_.bottom_sum2.push_back(rods.sum_of_squares());
 
     const InRunFieldOptions& f = options_.fields;
-    if (f.times.empty() && !(f.bin_width > 0)) return;
+    // The bins need the maps' grid, that is the silo's diameter (an analysis of the orifice alone
+    // has none).
+    const bool binned = f.bin_width > 0 && f.silo_diameter > 0;
+    if (f.times.empty() && !binned) return;
     if (!column_top_) {
         double top = 0.0;  // as the snapshot path takes it from the first snapshot
         for (const CgParticle& p : state.particles) top = std::max(top, p.x.z());
@@ -158,7 +161,7 @@ void InRunAnalysis::start_fields(double column_top) {
     column_top_ = column_top;
     field_grain_.emplace(cg);
     field_sums_.assign(f.times.size(), CgAverager(cg));
-    if (f.bin_width > 0 && !bins_incomplete_) field_bins_.emplace(cg, f.bin_width, f.max_bins);
+    if (f.bin_width > 0 && f.silo_diameter > 0 && !bins_incomplete_) field_bins_.emplace(cg, f.bin_width, f.max_bins);
 }
 
 std::vector<FieldFrame> InRunAnalysis::field_frames() const {

@@ -105,8 +105,8 @@ TEST(InRunMeasurement, TheWindowMapFromTheBinsEqualsTheSnapshotAverage) {
     EXPECT_EQ(map.snapshot_count, 6);  // 0.1, 0.15, ..., 0.35
 
     FieldFramesOptions frames;
-    frames.times = {0.25};
-    frames.half_width = 0.15;  // [0.1, 0.4)
+    frames.times = {0.25, 0.45};
+    frames.half_width = 0.15;  // [0.1, 0.4), open at its end as the bins (a single window would be closed)
     ASSERT_TRUE(write_field_frames(dir + "/run.h5", tmp.sub("snapshots.h5"), 0.05, frames).written);
     analysis::write_cg_fields(tmp.sub("bins.h5"), map);
     const auto close = [](const std::vector<double>& a, const std::vector<double>& b) {
