@@ -154,6 +154,7 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
         for (const NamedField& field : frame_fields(f)) write_array(group, field.name, dims, field.values);
         write_array(group, "velocity_rz", {dims[0], dims[1], 3}, in_plane_velocity(f));
     }
+    hdf5::flush(file, "write " + h5_path.string());
 }
 
 // `path`: where the XDMF text goes (a temporary name); it refers to the HDF5 file by the name

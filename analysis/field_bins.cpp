@@ -212,6 +212,7 @@ void FieldBins::write(const std::filesystem::path& path) const {
         hdf5::write_array(file, "momentum_flux", {n, nodes, 9}, m);
         hdf5::write_array(file, "orientation_sum", {n, nodes, 9}, o);
         hdf5::write_array(file, "contact_stress", {n, nodes, 9}, c);
+        hdf5::flush(file, "write " + tmp.string());
     }
     std::filesystem::rename(tmp, path);
 }

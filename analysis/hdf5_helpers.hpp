@@ -15,12 +15,22 @@
 namespace silo::analysis::hdf5 {
 
 // Closes an HDF5 identifier when it goes out of scope; a negative id (failure) throws.
+// A writer closes its datasets and its file with close(): HDF5 keeps compressed chunks and the
+// metadata in its caches until then, so a full disk shows only there, and the destructor (which
+// cannot throw) would let a truncated file pass for a written one.
 class Id {
 public:
     Id(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
         if (id_ < 0) throw std::runtime_error("HDF5: cannot " + what);
     }
-    ~Id() { close_(id_); }
+    ~Id() {
+        if (id_ >= 0) close_(id_);
+    }
+    void close(const std::string& what) {
+        const herr_t status = close_(id_);
+        id_ = -1;
+        if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
+    }
     Id(const Id&) = delete;
     Id& operator=(const Id&) = delete;
     operator hid_t() const { return id_; }
@@ -33,6 +43,10 @@ private:
 inline void check(herr_t status, const std::string& what) {
     if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
 }
+
+// Writes out everything of the file that HDF5 still caches (chunks, metadata): the last step of a
+// writer, so that a full disk fails the write instead of truncating the file unnoticed.
+inline void flush(hid_t file, const std::string& what) { check(H5Fflush(file, H5F_SCOPE_GLOBAL), what); }
 
 // Doubles as IEEE little-endian 64-bit floats, integers as 64-bit little-endian integers.
 template <class T>
@@ -79,10 +93,11 @@ void write_array(hid_t loc, const std::string& name, const std::vector<hsize_t>&
     const Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
                    "create dataspace for " + name);
     const Id properties(dataset_properties(dims), H5Pclose, "set the storage of " + name);
-    const Id set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, properties, H5P_DEFAULT),
-                 H5Dclose, "create dataset " + name);
+    Id set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, properties, H5P_DEFAULT), H5Dclose,
+           "create dataset " + name);
     if (!values.empty())
         check(H5Dwrite(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "write dataset " + name);
+    set.close("write dataset " + name);
 }
 
 // A dataset of exactly `expected` values (any shape), read whole.

@@ -102,6 +102,7 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
                               "create group fields");
         write_array(fields, "centres", {static_cast<hsize_t>(s.field_centres.size())}, s.field_centres);
         write_attribute(fields, "half_width", o.fields.half_width);
+        hdf5::flush(file, "write " + tmp.string());
     }
     std::filesystem::rename(tmp, path);
 }

@@ -104,8 +104,9 @@ struct AnalysisConfig {
     int field_nr = 40, field_nz = 120;  // grid nodes over the silo radius and the column height
     // Every instant's fields summed in bins of this width (s; 0 = none), at most field_max_bins
     // of them, for the stationary window's map after the run; without field_times, field_frames
-    // frames evenly spread over the run come from them.
-    double field_bin_width = 0.5;
+    // frames evenly spread over the run come from them. Off by default: each bin is about 1.3 MB
+    // of sums on the default grid, carried by every checkpoint of the run.
+    double field_bin_width = 0.0;
     int field_max_bins = 240;
     int field_frames = 3;
     bool enabled() const { return interval > 0; }

@@ -53,7 +53,7 @@ protected:
     static json with_analysis(json j) {
         j["analysis"] = {{"interval", 0.05},
                          {"orifice", {{"aeff_bins", 10}, {"aeff_z_over_d_max", 2.5}}},
-                         {"fields", {{"times", {0.15, 0.3}}, {"half_width", 0.1}}}};
+                         {"fields", {{"times", {0.15, 0.3}}, {"half_width", 0.1}, {"bin_width", 0.1}}}};
         return j;
     }
     static TempDir* tmp_;
