@@ -150,6 +150,12 @@ int run_run(const RunArgs& a) {
                   << "` continues (no attempt was charged)\n";
         return 3;
     }
+    if (!r.cannot_start.empty()) {
+        // Its own line and the exit code of a pause: no task is at fault, none was charged.
+        std::cerr << "paused: " << printable(r.cannot_start, 300) << "; no attempt was charged: once `silo` can be "
+                  << "started again, `silo campaign run " << a.dir << "` continues\n";
+        return 3;
+    }
     if (r.budget_spent) {
         std::cerr << "paused: the wall budget is spent and every running task is checkpointed; `silo campaign run "
                   << a.dir << "` continues (also elsewhere, after `silo campaign pack` / `unpack`)\n";

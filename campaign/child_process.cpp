@@ -82,13 +82,26 @@ namespace {
 
 // Between fork and exec only async-signal-safe calls are allowed (the parent has threads, any
 // of which may hold a malloc or stdio lock): everything is prepared before the fork.
-[[noreturn]] void child_fail(const char* what) {
-    const char* reason = std::strerror(errno);
+//
+// What a child that could not exec tells its parent through the error pipe: the step that
+// failed and its errno. The pipe is close-on-exec, so a successful exec closes it unread.
+struct StartFailure {
+    int error = 0;
+    char step[32] = {};
+};
+
+[[noreturn]] void child_fail(int error_fd, const char* what) {
+    const int error = errno;
+    const char* reason = std::strerror(error);
     (void)!write(2, "silo campaign: cannot start the task: ", 38);
     (void)!write(2, what, std::strlen(what));
     (void)!write(2, ": ", 2);
     (void)!write(2, reason, std::strlen(reason));
     (void)!write(2, "\n", 1);
+    StartFailure failure;
+    failure.error = error;
+    for (std::size_t k = 0; k + 1 < sizeof failure.step && what[k]; ++k) failure.step[k] = what[k];
+    (void)!write(error_fd, &failure, sizeof failure);
     _exit(127);
 }
 
@@ -124,18 +137,29 @@ ChildProcess ChildProcess::spawn(const ChildSpec& spec) {
         close(log_fd);
         throw std::runtime_error(std::string("cannot open /dev/null: ") + std::strerror(errno));
     }
+    int error_pipe[2];
+    if (pipe2(error_pipe, O_CLOEXEC) != 0) {
+        const int e = errno;
+        close(log_fd);
+        close(null_fd);
+        throw ChildNotStarted(std::string("cannot start a child process (pipe: ") + std::strerror(e) + ")");
+    }
+    const int high_base = 4 + static_cast<int>(spec.pass_fds.size());
     const pid_t parent = getpid();
     const pid_t pid = fork();
     if (pid < 0) {
         const int e = errno;
         close(log_fd);
         close(null_fd);
-        throw std::runtime_error(std::string("fork failed: ") + std::strerror(e));
+        close(error_pipe[0]);
+        close(error_pipe[1]);
+        throw ChildNotStarted(std::string("cannot start a child process (fork: ") + std::strerror(e) + ")");
     }
     if (pid == 0) {
+        int error_fd = error_pipe[1];
         // The child dies with the runner: a runner killed with -9 leaves no orphan writing
         // into a run directory that the next runner will resume.
-        if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0) child_fail("prctl");
+        if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0) child_fail(error_fd, "prctl");
         if (getppid() != parent) _exit(127);  // the parent died before prctl took effect
         // Its own process group: a Ctrl-C in the terminal reaches the runner only, which then
         // stops its children itself and gives their tasks back.
@@ -145,24 +169,51 @@ ChildProcess ChildProcess::spawn(const ChildSpec& spec) {
         sigprocmask(SIG_SETMASK, &none, nullptr);  // a blocked mask survives exec
         signal(SIGINT, SIG_DFL);
         signal(SIGTERM, SIG_DFL);
-        if (dup2(null_fd, 0) < 0 || dup2(log_fd, 1) < 0 || dup2(log_fd, 2) < 0) child_fail("dup2");
-        // Out of the way first (a source may sit where another one goes), then into place;
-        // dup2 clears close-on-exec, and everything above the passed fds is closed.
+        if (dup2(null_fd, 0) < 0 || dup2(log_fd, 1) < 0 || dup2(log_fd, 2) < 0) child_fail(error_fd, "dup2");
+        // Out of the way first, above every place they go to (a source may sit where another
+        // one goes), then into place; dup2 clears close-on-exec, and everything above the
+        // passed fds and the error pipe is closed. (Not a fixed high number: it must stay below
+        // RLIMIT_NOFILE, often 1024.)
+        error_fd = fcntl(error_pipe[1], F_DUPFD_CLOEXEC, high_base);
+        if (error_fd < 0) child_fail(error_pipe[1], "fcntl");
         std::vector<int> high;
         for (int fd : spec.pass_fds) {
-            const int h = fcntl(fd, F_DUPFD, 1024);
-            if (h < 0) child_fail("fcntl");
+            const int h = fcntl(fd, F_DUPFD, high_base);
+            if (h < 0) child_fail(error_fd, "fcntl");
             high.push_back(h);
         }
         for (std::size_t k = 0; k < high.size(); ++k)
-            if (dup2(high[k], 3 + static_cast<int>(k)) < 0) child_fail("dup2");
-        close_from(3 + static_cast<long>(high.size()));
-        if (chdir(cwd.c_str()) != 0) child_fail("chdir");
+            if (dup2(high[k], 3 + static_cast<int>(k)) < 0) child_fail(error_fd, "dup2");
+        const int error_slot = 3 + static_cast<int>(high.size());
+        if (dup2(error_fd, error_slot) < 0 || fcntl(error_slot, F_SETFD, FD_CLOEXEC) != 0)
+            child_fail(error_fd, "dup2");
+        error_fd = error_slot;
+        close_from(error_slot + 1);
+        if (chdir(cwd.c_str()) != 0) child_fail(error_fd, "chdir");
         execv(argv[0], argv.data());
-        child_fail(argv[0]);
+        child_fail(error_fd, "exec");
     }
     close(log_fd);
     close(null_fd);
+    close(error_pipe[1]);
+    // Nothing to read (end of file) once the exec succeeded; a failure report otherwise. Another
+    // thread's child forked meanwhile may hold the write end until its own exec: a short wait.
+    StartFailure failure;
+    ssize_t n;
+    do {
+        n = read(error_pipe[0], &failure, sizeof failure);
+    } while (n < 0 && errno == EINTR);
+    close(error_pipe[0]);
+    if (n > 0) {
+        int status = 0;
+        while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+        }
+        failure.step[sizeof failure.step - 1] = 0;
+        const std::string step = failure.step;
+        throw ChildNotStarted("cannot start '" + spec.executable + "' (" +
+                              (step == "chdir" ? "chdir to '" + cwd + "'" : step) + ": " +
+                              std::strerror(failure.error) + ")");
+    }
     return ChildProcess(pid);
 }
 

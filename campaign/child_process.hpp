@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -49,9 +50,19 @@ struct ChildSpec {
     std::vector<int> pass_fds;
 };
 
+// The child could not be started: fork failed, or the exec of the executable (missing, not
+// executable, not a program) or the setup just before it (its working directory, its files).
+// That is the environment's fault and the same for every task, never the task's own.
+class ChildNotStarted : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 class ChildProcess {
 public:
-    // Throws std::runtime_error (with errno's text) if the child cannot be started.
+    // Throws ChildNotStarted (with errno's text and the step that failed) if the child cannot be
+    // started: the call returns only once the child runs the executable. Throws
+    // std::runtime_error if the log file cannot be opened.
     static ChildProcess spawn(const ChildSpec& spec);
 
     ChildProcess(ChildProcess&& other) noexcept;

@@ -80,6 +80,7 @@ RunnerReport Runner::run() {
     report_.stopped = g_stop.load();
     report_.budget_spent = g_budget_spent.load();
     report_.disk_full = g_disk_full.load();
+    if (!g_cannot_start) report_.cannot_start.clear();
     report_.counts = db.counts_by_state();
     return report_;
 }
@@ -129,6 +130,24 @@ void Runner::worker_main(int index) {
     wake_.notify_all();
 }
 
+Ending Runner::pause_for_unstartable_child(db::CampaignDb& db, const std::string& worker,
+                                           const std::vector<db::Task>& tasks, const std::string& reason) {
+    const bool first = !g_cannot_start.exchange(true);
+    g_stop.store(true);
+    {
+        std::lock_guard lock(mutex_);
+        if (first) report_.cannot_start = reason;
+    }
+    try {
+        for (const db::Task& t : tasks) db.log_event("not_started", reason + "; given back, no attempt charged", t.id, worker);
+        requeue_tasks_of_worker(db, worker, stop_note());
+    } catch (const std::exception&) {
+        // The next start gives the tasks back (recovery of a dead worker's tasks).
+    }
+    if (first) post("paused: " + reason);
+    return Ending::stopped;
+}
+
 bool Runner::nothing_left_to_wait_for(db::CampaignDb& db) {
     try {
         return pending_tasks_that_can_run(db) == 0;
@@ -155,6 +174,8 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
         } else {
             ending = run_batch(db, worker, index, tasks);  // counts its members itself
         }
+    } catch (const ChildNotStarted& e) {
+        ending = pause_for_unstartable_child(db, worker, tasks, e.what());
     } catch (const std::exception& e) {
         if (is_disk_full(e.what())) {
             ending = pause_for_full_disk(db, worker, e.what());
@@ -197,6 +218,7 @@ RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display) {
     runner_internal::g_stop.store(false);
     runner_internal::g_budget_spent.store(false);
     runner_internal::g_disk_full.store(false);
+    runner_internal::g_cannot_start.store(false);
     runner_internal::Runner runner(options, display);
     return runner.run();
 }

@@ -50,6 +50,8 @@ struct RunnerReport {
     bool stopped = false;       // SIGINT / SIGTERM, or the wall budget spent
     bool budget_spent = false;  // stopped because the wall budget was spent
     bool disk_full = false;     // paused because a write found no space (no attempt charged)
+    // Paused because a `silo simulate` child could not be started (no attempt charged): why.
+    std::string cannot_start;
     db::StateCounts counts;     // at the end
 };
 

@@ -44,6 +44,10 @@ extern std::atomic<bool> g_budget_spent;
 // Set with g_stop when a write failed for want of space (ENOSPC, EDQUOT, EFBIG, SQLITE_FULL):
 // the runner pauses, its tasks go back to pending without an attempt charged.
 extern std::atomic<bool> g_disk_full;
+// Set with g_stop when a `silo simulate` child could not be started (ChildNotStarted): the
+// binary or the campaign directory is the problem, the same for every task, so the runner
+// pauses as for a full disk instead of failing task after task.
+extern std::atomic<bool> g_cannot_start;
 // Whether a failure's text is the system's (or SQLite's) "no space" message.
 bool is_disk_full(std::string_view reason);
 
@@ -211,6 +215,11 @@ private:
     // their attempts given back, a finished run's directory stays as it is (the next start
     // only analyses it again).
     Ending pause_for_full_disk(db::CampaignDb& db, const std::string& worker, const std::string& reason);
+
+    // The same when a child could not be started (g_cannot_start): the reason goes into the
+    // report and the event log of each task given back.
+    Ending pause_for_unstartable_child(db::CampaignDb& db, const std::string& worker,
+                                       const std::vector<db::Task>& tasks, const std::string& reason);
 
     // ---- Display (runner_supervisor.cpp) ----------------------------------------------------
 

@@ -12,6 +12,7 @@ namespace silo::campaign::runner_internal {
 std::atomic<bool> g_stop{false};
 std::atomic<bool> g_budget_spent{false};
 std::atomic<bool> g_disk_full{false};
+std::atomic<bool> g_cannot_start{false};
 
 bool is_disk_full(std::string_view reason) {
     for (const std::string_view sign : {"No space left on device", "Disk quota exceeded", "File too large",
@@ -22,6 +23,8 @@ bool is_disk_full(std::string_view reason) {
 
 std::string stop_note() {
     if (g_disk_full) return "paused: the disk was full; it resumes from its checkpoint (no attempt charged)";
+    if (g_cannot_start)
+        return "paused: `silo simulate` could not be started; it resumes from its checkpoint (no attempt charged)";
     return g_budget_spent ? "paused: the wall budget (--for) was spent; it resumes from its checkpoint"
                           : "interrupted by a signal; it resumes from its checkpoint";
 }

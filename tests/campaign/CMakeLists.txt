@@ -23,3 +23,9 @@ silo_add_test(test_in_run_measurement test_in_run_measurement.cpp)
 target_link_libraries(test_in_run_measurement PRIVATE silo_campaign silo_engine)
 silo_add_test(test_format test_format.cpp)
 target_link_libraries(test_format PRIVATE silo_campaign)
+
+# Children that cannot be started: spawn's message and the runner's pause (issue 41).
+silo_add_test(test_child_start test_child_start.cpp)
+target_link_libraries(test_child_start PRIVATE silo_campaign)
+target_compile_definitions(test_child_start PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_child_start silo)
