@@ -81,6 +81,12 @@ void require_sound_database(const fs::path& database) {
         db::CampaignDb db = db::CampaignDb::open(database);
         problems = db.integrity_problems(/*thorough=*/false, 5);
     } catch (const db::SqliteError& e) {
+        // Only SQLite's verdicts on the file's content mean damage; a file that cannot be
+        // opened or locked (a read-only copy, a busy writer) is no reason to restore a backup.
+        const int primary = e.code() & 0xff;
+        if (primary != SQLITE_CORRUPT && primary != SQLITE_NOTADB)
+            throw std::runtime_error("cannot read the campaign database '" + database.string() +
+                                     "': " + printable(e.sqlite_message(), 400));
         problems.push_back(e.sqlite_message());
     }
     if (!problems.empty())

@@ -2,6 +2,8 @@
 // claims the next until nothing is left, the claims are spent or the runner stops.
 #include "campaign/runner.hpp"
 
+#include <sqlite3.h>
+
 #include <csignal>
 #include <cstdlib>
 #include <system_error>
@@ -39,6 +41,12 @@ void install_crash_hook(db::CampaignDb& db) {
 RunnerReport Runner::run() {
     const fs::path db_path = layout::database(options_.campaign_dir);
     db::CampaignDb db = db::CampaignDb::open(db_path);
+    // Every claim writes: a runner that cannot write would only retry forever.
+    if (db.read_only())
+        throw std::runtime_error("'" + db_path.string() +
+                                 "' cannot be written by this user (a read-only mount, or another user's "
+                                 "files): `campaign run` records every step there; `campaign status`, `export` "
+                                 "and `silo report` read it as it is");
     const auto info = db.campaign();
     report_.requeued_at_start = static_cast<int>(recover(db));
     const db::StateCounts counts = db.counts_by_state();
@@ -107,6 +115,13 @@ void Runner::worker_main(int index) {
             try {
                 task = db.claim_next(worker);
             } catch (const db::SqliteError& e) {
+                // Read-only since the start (remounted, permissions changed): no retry helps.
+                if ((e.code() & 0xff) == SQLITE_READONLY) {
+                    post("error: w" + std::to_string(index) + " stopped: the campaign database became read-only (" +
+                         e.sqlite_message() + ")");
+                    g_stop.store(true);
+                    break;
+                }
                 post("warning: w" + std::to_string(index) + " could not claim: " + e.what());
             }
             if (!task) {

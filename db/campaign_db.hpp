@@ -227,6 +227,8 @@ public:
     // other methods: do not share it between threads.
     Connection& connection() { return connection_; }
     const std::filesystem::path& path() const { return path_; }
+    // Opened for reading only: the file or its directory cannot be written by this user.
+    bool read_only() const { return options_.connection.read_only; }
 
 private:
     CampaignDb(std::filesystem::path path, Connection connection, CampaignDbOptions options);

@@ -1,5 +1,7 @@
 #include "db/sqlite.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -9,6 +11,7 @@
 #include <utility>
 
 namespace silo::db {
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -69,6 +72,17 @@ Connection Connection::open(const std::filesystem::path& path, const ConnectionO
                 uri += c;
             }
         }
+        // A -wal without its -shm (a copy that left it behind, a crash before a read-only
+        // mount): SQLite must create the -shm to read the log, and cannot here. The log may
+        // hold the newest commits, so it is not ignored either: say what is needed.
+        const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+        if (has_wal && !fs::exists(path.string() + "-shm", ec) && ::access(dir.c_str(), W_OK) != 0)
+            throw SqliteError(SQLITE_CANTOPEN,
+                              "its write-ahead log (" + path.filename().string() +
+                                  "-wal: commits not yet in the database) needs a " + path.filename().string() +
+                                  "-shm, which is missing and cannot be made in this read-only directory; "
+                                  "open the campaign once where it can be written, or copy it",
+                              "");
         if (!has_wal) uri += "?immutable=1";
         const int rc = sqlite3_open_v2(uri.c_str(), &raw, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
         Connection connection(raw);

@@ -8,7 +8,7 @@ foreach(match IN LISTS silo_hostile_names)
   add_test(NAME hostile.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh $<TARGET_FILE:silo>
                    ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt ${case})
-  set_tests_properties(hostile.${case} PROPERTIES TIMEOUT 120 LABELS hostile
+  set_tests_properties(hostile.${case} PROPERTIES TIMEOUT 120 LABELS hostile SKIP_RETURN_CODE 77
                        ENVIRONMENT "SILO_MUTATE_RUN_FILE=$<TARGET_FILE:mutate_run_file>")
 endforeach()
 # Rewrites one object of a valid run.h5 as a damaged or hostile file would hold it (cases.txt).

@@ -179,13 +179,54 @@ runner_file_limit() {
     return "$rc"
 }
 
+# skip REASON: the row cannot be tried here; ctest reports it skipped (SKIP_RETURN_CODE 77).
+skip() {
+    echo "SKIPPED: $*" >&2
+    exit 77
+}
+
 # read_only DIR: DIR cannot be written by the command that follows (run through as_reader):
-# as root, which may write anywhere, that command runs as nobody.
+# as root, which may write anywhere, that command runs as nobody. Skipped where nobody cannot
+# be become or cannot reach the work directory (closed parents): a chmod alone proves nothing
+# to root.
 read_only() {
-    chmod -R a+rX "$W" && chmod -R a-w "$1"
+    chmod -R a+rX "$W" && chmod -R a-w "$1" || return
+    if [ "$(id -u)" = 0 ]; then
+        as_reader true 2> /dev/null || skip "cannot run as nobody (setpriv) here"
+        as_reader test -r "$1" || skip "nobody cannot reach $W (a parent directory is closed)"
+    fi
 }
 as_reader() {
     if [ "$(id -u)" = 0 ]; then setpriv --reuid=65534 --regid=65534 --clear-groups -- "$@"; else "$@"; fi
+}
+
+# on_read_only_mount DIR COMMAND...: COMMAND with DIR bind-mounted read-only over itself in a
+# mount namespace of its own, so that even root gets EROFS. Check with can_mount_read_only.
+on_read_only_mount() {
+    local dir=$1
+    shift
+    unshare -m -- sh -c 'mount --bind "$1" "$1" && mount -o remount,bind,ro "$1" && shift && exec "$@"' sh "$dir" "$@"
+}
+can_mount_read_only() {
+    mkdir -p gen/ro && on_read_only_mount gen/ro sh -c '! touch gen/ro/x 2> /dev/null' 2> /dev/null ||
+        skip "no read-only bind mount here (needs a mount namespace: unshare -m and mount as root)"
+}
+
+# wal_left_behind DIR SQL: SQL committed to DIR/campaign.db by a process killed before it
+# closed the database, as a runner killed with -9 leaves it: the commit is only in
+# campaign.db-wal (beside its -shm).
+wal_left_behind() {
+    local pid k
+    mkfifo gen/sql.fifo
+    sqlite3 "$1/campaign.db" < gen/sql.fifo > gen/sql.out &
+    pid=$!
+    exec 9> gen/sql.fifo
+    echo "$2; SELECT 'committed';" >&9
+    for k in $(seq 100); do grep -q committed gen/sql.out 2> /dev/null && break; sleep 0.05; done
+    kill -9 "$pid"
+    wait "$pid" 2> /dev/null
+    exec 9>&-
+    [ -s "$1/campaign.db-wal" ] || { echo "no -wal left" >&2; return 1; }
 }
 
 # The campaign in out/ run to the end, then its discharge put back to pending with its finished
