@@ -11,6 +11,7 @@ add_library(silo_campaign STATIC
   devices.cpp
   integrity.cpp
   recovery.cpp
+  resume_state.cpp
   run_analysis.cpp
   orifice_measurement.cpp
   runner.cpp

@@ -13,6 +13,7 @@
 #include "campaign/integrity.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/layout.hpp"
+#include "campaign/resume_state.hpp"
 #include "db/campaign_db.hpp"
 #include "engine/core/names.hpp"
 #include "engine/version.hpp"
@@ -110,6 +111,12 @@ std::string progress_of(const fs::path& dir, const db::Task& t) {
     return text;
 }
 
+// "" when a pending task resumes from its newest checkpoint or starts as planned.
+std::string resume_note(const fs::path& dir, const db::Task& t) {
+    if (layout::task_id_problem(t.id)) return "";
+    return resume_state(layout::run_dir(layout::task_dir(dir, t.id))).note();
+}
+
 }  // namespace
 
 void print_status(const fs::path& dir, std::ostream& out) {
@@ -171,15 +178,24 @@ void print_status(const fs::path& dir, std::ostream& out) {
         }
     }
     if (!paused.empty()) {
-        out << "\npaused (the wall budget of `run --for` was spent; `silo campaign run " << dir.string()
-            << "` continues them from their checkpoints):\n" << header << "  progress\n";
-        for (const db::Task& t : paused) out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << progress_of(dir, t) << "\n";
+        out << "\npaused (`silo campaign run " << dir.string()
+            << "` continues them from their checkpoints, unless said otherwise):\n" << header << "  progress\n";
+        for (const db::Task& t : paused) {
+            // The checkpoint may be gone or damaged since (a copy that left it behind): then
+            // the progress is not where the run goes on from.
+            const std::string resume = resume_note(dir, t);
+            out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  "
+                << (resume.empty() ? progress_of(dir, t) : printable(resume, 300) + " (was at " + progress_of(dir, t) + ")")
+                << "\n";
+        }
     }
     if (!retrying.empty()) {
         out << "\npending after an interruption or a failed attempt:\n" << header << "  attempts  last error\n";
-        for (const db::Task& t : retrying)
+        for (const db::Task& t : retrying) {
+            const std::string resume = resume_note(dir, t);
             out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
-                << printable(*t.error, 300) << "\n";
+                << printable(*t.error, 300) << (resume.empty() ? "" : "; " + printable(resume, 300)) << "\n";
+        }
     }
     slurm::print_status(dir, out);  // nothing unless the campaign was submitted to Slurm
 }

@@ -181,13 +181,16 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
         slot.device = device_of(index);
         slot.since = SteadyClock::now();
     }
-    Ending ending;
+    Ending ending = Ending::lost;
     try {
-        if (tasks.size() == 1) {
-            ending = run_task(db, worker, index, tasks[0]);
+        const std::vector<db::Task> prepared = prepare_resumes(db, worker, tasks);
+        if (prepared.empty()) {
+            // All given back (their checkpoints changed): claimed again on their own.
+        } else if (prepared.size() == 1) {
+            ending = run_task(db, worker, index, prepared[0]);
             count_ending(ending);
         } else {
-            ending = run_batch(db, worker, index, tasks);  // counts its members itself
+            ending = run_batch(db, worker, index, prepared);  // counts its members itself
         }
     } catch (const ChildNotStarted& e) {
         ending = pause_for_unstartable_child(db, worker, tasks, e.what());

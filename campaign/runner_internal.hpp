@@ -201,6 +201,14 @@ private:
 
     Ending run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task);
 
+    // Before a child resumes them (resume_state.hpp): a run whose checkpoint state is gone or
+    // unreadable is archived as unresumable-K and starts afresh, a damaged newest checkpoint
+    // is set aside so that the run continues from the older one; each is an event and a note,
+    // never a silent restart. A batch member whose starting point changed so is given back, to
+    // be claimed apart from its batch. Returns the tasks to run.
+    std::vector<db::Task> prepare_resumes(db::CampaignDb& db, const std::string& worker,
+                                          const std::vector<db::Task>& tasks);
+
     // A finished run's analysis, recorded: its results and the state done in one transaction,
     // or a failed attempt if the analysis threw. A finished run never resumes: its checkpoints go.
     Ending record_analysis(db::CampaignDb& db, const std::string& worker, const db::Task& task,

@@ -12,6 +12,7 @@
 #include "campaign/format.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/recovery.hpp"
+#include "campaign/resume_state.hpp"
 #include "campaign/run_analysis.hpp"
 #include "campaign/runner_internal.hpp"
 #include "engine/io/json_file.hpp"
@@ -183,6 +184,56 @@ Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index
     analysis.wait();  // cannot be cancelled; it only reads
     if (analysed == Wait::lost) return Ending::lost;
     return record_analysis(db, worker, task, task_dir, analysis);
+}
+
+std::vector<db::Task> Runner::prepare_resumes(db::CampaignDb& db, const std::string& worker,
+                                              const std::vector<db::Task>& tasks) {
+    std::vector<db::Task> ready;
+    for (const db::Task& task : tasks) {
+        if (layout::task_id_problem(task.id)) {  // refused by name in run_task / run_batch
+            ready.push_back(task);
+            continue;
+        }
+        const fs::path task_dir = layout::task_dir(options_.campaign_dir, task.id);
+        const fs::path run = layout::run_dir(task_dir);
+        // Looked at only under the run's lock: a child of a runner that died may still write.
+        std::optional<RunLock> lock =
+            fs::exists(run) ? RunLock::try_acquire(layout::task_lock(task_dir)) : std::optional<RunLock>();
+        if (!lock) {
+            ready.push_back(task);
+            continue;
+        }
+        const ResumeState state = resume_state(run);
+        std::string event, note;
+        if (state.kind == ResumeState::Kind::missing || state.kind == ResumeState::Kind::unreadable) {
+            int k = 1;
+            while (fs::exists(task_dir / ("unresumable-" + std::to_string(k)))) ++k;
+            archive_run(task_dir, "unresumable");
+            event = "resume_failed";
+            note = state.note() + "; the run's files are kept in unresumable-" + std::to_string(k);
+        } else if (state.kind == ResumeState::Kind::resumable && !state.damaged.empty()) {
+            const fs::path aside = set_damaged_checkpoints_aside(task_dir, state);
+            event = "resume_fallback";
+            note = state.note() + " (" + state.damaged.front().reason + "); the damaged files are kept in " +
+                   aside.filename().string();
+        }
+        lock.reset();
+        if (!event.empty()) {
+            try {
+                db.log_event(event, note, task.id, worker);
+            } catch (const db::SqliteError&) {
+                // Only the history misses a line; the note below still says it.
+            }
+            post("note   " + task_label(task) + " (" + task.id + "): " + note);
+            if (tasks.size() > 1) {
+                // Its starting step is no longer the batch's: it runs on its own, claimed anew.
+                requeue_task(db, task.id, worker, "its checkpoints changed before the start: " + note);
+                continue;
+            }
+        }
+        ready.push_back(task);
+    }
+    return ready;
 }
 
 Ending Runner::record_analysis(db::CampaignDb& db, const std::string& worker, const db::Task& task,

@@ -55,7 +55,10 @@ std::optional<fs::path> newest_checkpoint(const fs::path& dir) {
     for (const auto& e : fs::directory_iterator(dir)) {
         const std::string n = e.path().filename().string();
         if (n.rfind("ckpt_", 0) != 0 || e.path().extension() != ".ckpt") continue;
-        const std::int64_t step = std::stoll(n.substr(5, n.size() - 10));
+        // Only the names it writes (ckpt_<digits>.ckpt): another file is not a checkpoint.
+        const std::string digits = n.substr(5, n.size() - 10);
+        if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+        const std::int64_t step = std::stoll(digits);
         if (step > best_step) {
             best_step = step;
             best = e.path();

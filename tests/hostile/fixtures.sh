@@ -284,3 +284,36 @@ analysis_on_full_disk() {
     [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = done1 ] || { echo "not done" >&2; return 47; }
     return "$rc"
 }
+
+# The campaign in out/ with its fill done and its 3 s discharge (checkpoints every 0.2 s of wall
+# time) paused by the wall budget after 1 s, as `run --for` leaves it; sets D to its id.
+paused_discharge() {
+    campaign_file | sed 's/"max_time": 0.5, /"max_time": 3, "checkpoint_wall_interval": 0.2, /' > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir out > /dev/null || return 50
+    "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || return 51
+    "$SILO" campaign run out --threads 1 --progress none --for 1s > /dev/null 2>&1 || return 52
+    D=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge' AND error LIKE 'paused:%'")
+    [ -n "$D" ] || { echo "the discharge was not paused" >&2; return 53; }
+    [ "$(ls out/tasks/"$D"/run/checkpoints/*.ckpt | wc -l)" = 2 ] || { echo "not two checkpoints" >&2; return 54; }
+}
+
+# resume_after DAMAGE EVENT HOW: the paused discharge's checkpoints damaged by DAMAGE (a command
+# run in its checkpoints/), then status, and a run of one more second: both must say what
+# happens, the runner must record EVENT, and the child must start as HOW says ("resuming" or
+# "afresh").
+resume_after() {
+    local started
+    paused_discharge || return
+    (cd "out/tasks/$D/run/checkpoints" && eval "$1") || return 55
+    "$SILO" campaign status out || return 56
+    "$SILO" campaign run out --threads 1 --progress lines --for 1s 2>&1 || return 57
+    [ "$2" = - ] || [ "$(sql out "SELECT COUNT(*) FROM events WHERE kind = '$2' AND task_id = '$D'")" = 1 ] ||
+        { echo "no $2 event" >&2; return 58; }
+    started=$(sql out "SELECT message FROM events WHERE kind = 'started' AND task_id = '$D' ORDER BY id DESC LIMIT 1")
+    case "$3:$started" in
+    resuming:*resuming*) ;;
+    afresh:*resuming*) echo "resumed: $started" >&2; return 59 ;;
+    afresh:*) ;;
+    *) echo "did not resume: $started" >&2; return 59 ;;
+    esac
+}
