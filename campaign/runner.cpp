@@ -2,6 +2,8 @@
 // claims the next until nothing is left, the claims are spent or the runner stops.
 #include "campaign/runner.hpp"
 
+#include <sqlite3.h>
+
 #include <csignal>
 #include <cstdlib>
 #include <system_error>
@@ -39,6 +41,12 @@ void install_crash_hook(db::CampaignDb& db) {
 RunnerReport Runner::run() {
     const fs::path db_path = layout::database(options_.campaign_dir);
     db::CampaignDb db = db::CampaignDb::open(db_path);
+    // Every claim writes: a runner that cannot write would only retry forever.
+    if (db.read_only())
+        throw std::runtime_error("'" + db_path.string() +
+                                 "' cannot be written by this user (a read-only mount, or another user's "
+                                 "files): `campaign run` records every step there; `campaign status`, `export` "
+                                 "and `silo report` read it as it is");
     const auto info = db.campaign();
     report_.requeued_at_start = static_cast<int>(recover(db));
     const db::StateCounts counts = db.counts_by_state();
@@ -80,6 +88,7 @@ RunnerReport Runner::run() {
     report_.stopped = g_stop.load();
     report_.budget_spent = g_budget_spent.load();
     report_.disk_full = g_disk_full.load();
+    if (!g_cannot_start) report_.cannot_start.clear();
     report_.counts = db.counts_by_state();
     return report_;
 }
@@ -106,6 +115,13 @@ void Runner::worker_main(int index) {
             try {
                 task = db.claim_next(worker);
             } catch (const db::SqliteError& e) {
+                // Read-only since the start (remounted, permissions changed): no retry helps.
+                if ((e.code() & 0xff) == SQLITE_READONLY) {
+                    post("error: w" + std::to_string(index) + " stopped: the campaign database became read-only (" +
+                         e.sqlite_message() + ")");
+                    g_stop.store(true);
+                    break;
+                }
                 post("warning: w" + std::to_string(index) + " could not claim: " + e.what());
             }
             if (!task) {
@@ -129,6 +145,24 @@ void Runner::worker_main(int index) {
     wake_.notify_all();
 }
 
+Ending Runner::pause_for_unstartable_child(db::CampaignDb& db, const std::string& worker,
+                                           const std::vector<db::Task>& tasks, const std::string& reason) {
+    const bool first = !g_cannot_start.exchange(true);
+    g_stop.store(true);
+    {
+        std::lock_guard lock(mutex_);
+        if (first) report_.cannot_start = reason;
+    }
+    try {
+        for (const db::Task& t : tasks) db.log_event("not_started", reason + "; given back, no attempt charged", t.id, worker);
+        requeue_tasks_of_worker(db, worker, stop_note());
+    } catch (const std::exception&) {
+        // The next start gives the tasks back (recovery of a dead worker's tasks).
+    }
+    if (first) post("paused: " + reason);
+    return Ending::stopped;
+}
+
 bool Runner::nothing_left_to_wait_for(db::CampaignDb& db) {
     try {
         return pending_tasks_that_can_run(db) == 0;
@@ -147,14 +181,19 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
         slot.device = device_of(index);
         slot.since = SteadyClock::now();
     }
-    Ending ending;
+    Ending ending = Ending::lost;
     try {
-        if (tasks.size() == 1) {
-            ending = run_task(db, worker, index, tasks[0]);
+        const std::vector<db::Task> prepared = prepare_resumes(db, worker, tasks);
+        if (prepared.empty()) {
+            // All given back (their checkpoints changed): claimed again on their own.
+        } else if (prepared.size() == 1) {
+            ending = run_task(db, worker, index, prepared[0]);
             count_ending(ending);
         } else {
-            ending = run_batch(db, worker, index, tasks);  // counts its members itself
+            ending = run_batch(db, worker, index, prepared);  // counts its members itself
         }
+    } catch (const ChildNotStarted& e) {
+        ending = pause_for_unstartable_child(db, worker, tasks, e.what());
     } catch (const std::exception& e) {
         if (is_disk_full(e.what())) {
             ending = pause_for_full_disk(db, worker, e.what());
@@ -197,6 +236,7 @@ RunnerReport run_campaign(const RunnerOptions& options, std::ostream& display) {
     runner_internal::g_stop.store(false);
     runner_internal::g_budget_spent.store(false);
     runner_internal::g_disk_full.store(false);
+    runner_internal::g_cannot_start.store(false);
     runner_internal::Runner runner(options, display);
     return runner.run();
 }

@@ -179,13 +179,54 @@ runner_file_limit() {
     return "$rc"
 }
 
+# skip REASON: the row cannot be tried here; ctest reports it skipped (SKIP_RETURN_CODE 77).
+skip() {
+    echo "SKIPPED: $*" >&2
+    exit 77
+}
+
 # read_only DIR: DIR cannot be written by the command that follows (run through as_reader):
-# as root, which may write anywhere, that command runs as nobody.
+# as root, which may write anywhere, that command runs as nobody. Skipped where nobody cannot
+# be become or cannot reach the work directory (closed parents): a chmod alone proves nothing
+# to root.
 read_only() {
-    chmod -R a+rX "$W" && chmod -R a-w "$1"
+    chmod -R a+rX "$W" && chmod -R a-w "$1" || return
+    if [ "$(id -u)" = 0 ]; then
+        as_reader true 2> /dev/null || skip "cannot run as nobody (setpriv) here"
+        as_reader test -r "$1" || skip "nobody cannot reach $W (a parent directory is closed)"
+    fi
 }
 as_reader() {
     if [ "$(id -u)" = 0 ]; then setpriv --reuid=65534 --regid=65534 --clear-groups -- "$@"; else "$@"; fi
+}
+
+# on_read_only_mount DIR COMMAND...: COMMAND with DIR bind-mounted read-only over itself in a
+# mount namespace of its own, so that even root gets EROFS. Check with can_mount_read_only.
+on_read_only_mount() {
+    local dir=$1
+    shift
+    unshare -m -- sh -c 'mount --bind "$1" "$1" && mount -o remount,bind,ro "$1" && shift && exec "$@"' sh "$dir" "$@"
+}
+can_mount_read_only() {
+    mkdir -p gen/ro && on_read_only_mount gen/ro sh -c '! touch gen/ro/x 2> /dev/null' 2> /dev/null ||
+        skip "no read-only bind mount here (needs a mount namespace: unshare -m and mount as root)"
+}
+
+# wal_left_behind DIR SQL: SQL committed to DIR/campaign.db by a process killed before it
+# closed the database, as a runner killed with -9 leaves it: the commit is only in
+# campaign.db-wal (beside its -shm).
+wal_left_behind() {
+    local pid k
+    mkfifo gen/sql.fifo
+    sqlite3 "$1/campaign.db" < gen/sql.fifo > gen/sql.out &
+    pid=$!
+    exec 9> gen/sql.fifo
+    echo "$2; SELECT 'committed';" >&9
+    for k in $(seq 100); do grep -q committed gen/sql.out 2> /dev/null && break; sleep 0.05; done
+    kill -9 "$pid"
+    wait "$pid" 2> /dev/null
+    exec 9>&-
+    [ -s "$1/campaign.db-wal" ] || { echo "no -wal left" >&2; return 1; }
 }
 
 # The campaign in out/ run to the end, then its discharge put back to pending with its finished
@@ -242,4 +283,37 @@ analysis_on_full_disk() {
     "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || { echo "no analysis" >&2; return 46; }
     [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = done1 ] || { echo "not done" >&2; return 47; }
     return "$rc"
+}
+
+# The campaign in out/ with its fill done and its 3 s discharge (checkpoints every 0.2 s of wall
+# time) paused by the wall budget after 1 s, as `run --for` leaves it; sets D to its id.
+paused_discharge() {
+    campaign_file | sed 's/"max_time": 0.5, /"max_time": 3, "checkpoint_wall_interval": 0.2, /' > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir out > /dev/null || return 50
+    "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || return 51
+    "$SILO" campaign run out --threads 1 --progress none --for 1s > /dev/null 2>&1 || return 52
+    D=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge' AND error LIKE 'paused:%'")
+    [ -n "$D" ] || { echo "the discharge was not paused" >&2; return 53; }
+    [ "$(ls out/tasks/"$D"/run/checkpoints/*.ckpt | wc -l)" = 2 ] || { echo "not two checkpoints" >&2; return 54; }
+}
+
+# resume_after DAMAGE EVENT HOW: the paused discharge's checkpoints damaged by DAMAGE (a command
+# run in its checkpoints/), then status, and a run of one more second: both must say what
+# happens, the runner must record EVENT, and the child must start as HOW says ("resuming" or
+# "afresh").
+resume_after() {
+    local started
+    paused_discharge || return
+    (cd "out/tasks/$D/run/checkpoints" && eval "$1") || return 55
+    "$SILO" campaign status out || return 56
+    "$SILO" campaign run out --threads 1 --progress lines --for 1s 2>&1 || return 57
+    [ "$2" = - ] || [ "$(sql out "SELECT COUNT(*) FROM events WHERE kind = '$2' AND task_id = '$D'")" = 1 ] ||
+        { echo "no $2 event" >&2; return 58; }
+    started=$(sql out "SELECT message FROM events WHERE kind = 'started' AND task_id = '$D' ORDER BY id DESC LIMIT 1")
+    case "$3:$started" in
+    resuming:*resuming*) ;;
+    afresh:*resuming*) echo "resumed: $started" >&2; return 59 ;;
+    afresh:*) ;;
+    *) echo "did not resume: $started" >&2; return 59 ;;
+    esac
 }
