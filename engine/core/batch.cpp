@@ -22,7 +22,8 @@ SimState make_batch(const std::vector<SimState>& runs) {
     // is at least its own (only the rebuilds differ).
     b.skin = 0.0;
     for (const SimState& r : runs) b.skin = std::max(b.skin, r.skin);
-    b.step = runs[0].step;
+    b.step = 0;
+    for (const SimState& r : runs) b.step = std::max(b.step, r.step);
     // Forces stay valid if every run's are (a resumed batch): computing them again would
     // advance the tangential springs a second time, and the resume would not be exact.
     b.forces_valid = true;
@@ -30,9 +31,10 @@ SimState make_batch(const std::vector<SimState>& runs) {
     for (const SimState& r : runs) {
         b.forces_valid = b.forces_valid && r.forces_valid;
         if (r.runs.size() != 1) throw std::invalid_argument("make_batch: inputs must be single runs");
-        if (r.dt != b.dt || r.step != b.step)
-            throw std::invalid_argument("make_batch: runs differ in dt or step");
+        if (r.dt != b.dt) throw std::invalid_argument("make_batch: runs differ in dt");
         capacity = std::max(capacity, r.capacity);
+        // The counter of list builds only labels the time series; it never goes back.
+        b.rebuilds = std::max(b.rebuilds, r.rebuilds);
     }
     b.capacity = capacity;
     double x_offset = 0.0;
@@ -44,12 +46,16 @@ SimState make_batch(const std::vector<SimState>& runs) {
         rp.grid_offset = Vec3{x_offset + 0.5 * width, 0.0, 0.0};
         x_offset += width;
         b.runs.push_back(rp);
+        const std::int64_t offset = b.step - r.step;
+        b.step_offset.push_back(offset);
         append(b.x, r.x); append(b.v, r.v); append(b.L, r.L); append(b.F, r.F); append(b.T, r.T);
         append(b.axis, r.axis); append(b.omega, r.omega); append(b.exit_velocity, r.exit_velocity);
         append(b.ref_end0, r.ref_end0); append(b.ref_end1, r.ref_end1); append(b.q, r.q);
         append(b.status, r.status); append(b.exit_step, r.exit_step); append(b.wall_history, r.wall_history);
         for (int i = 0; i < r.size(); ++i) b.run.push_back(static_cast<int>(k));
         const int n = r.size();
+        for (std::size_t i = b.exit_step.size() - n; i < b.exit_step.size(); ++i)
+            if (b.exit_step[i] >= 0) b.exit_step[i] += offset;
         const std::size_t base = b.count.size();
         b.count.resize(base + n, 0);
         b.reverse_count.resize(base + n, 0);
@@ -91,7 +97,7 @@ SimState extract_run(const SimState& b, int k) {
     r.runs[0].grid_offset = zero3();
     r.dt = b.dt;
     r.skin = b.skin;
-    r.step = b.step;
+    r.step = own_step(b, k);
     r.forces_valid = b.forces_valid;
     r.rebuilds = b.rebuilds;
     auto slice = [&](const auto& v, std::size_t per) {
@@ -102,6 +108,9 @@ SimState extract_run(const SimState& b, int k) {
     r.axis = slice(b.axis, 1); r.omega = slice(b.omega, 1); r.exit_velocity = slice(b.exit_velocity, 1);
     r.ref_end0 = slice(b.ref_end0, 1); r.ref_end1 = slice(b.ref_end1, 1); r.q = slice(b.q, 1);
     r.status = slice(b.status, 1); r.exit_step = slice(b.exit_step, 1);
+    const std::int64_t offset = b.step - r.step;
+    for (std::int64_t& e : r.exit_step)
+        if (e >= 0) e -= offset;
     r.wall_history = slice(b.wall_history, kWallSlots);
     r.run.assign(n, 0);
     r.capacity = b.capacity;

@@ -32,6 +32,13 @@ struct SimState {
     std::vector<Vec3> history;
     std::int64_t rebuilds = 0;
 
+    // Runs of a batch at different steps of their own (a run that joined a running batch, paused
+    // runs resumed together): per run, the batch's step at the run's own step 0, so that the
+    // run's own step is step - step_offset[k]. Empty: every run at the batch's step. The physics
+    // never reads the time (the bottom turns at a constant rate: its velocity is omega x r), only
+    // the exit steps are counted, in the batch's steps (make_batch and extract_run convert them).
+    std::vector<std::int64_t> step_offset;
+
     int size() const { return static_cast<int>(x.size()); }
     void resize(int n);  // particles; neighbour lists are sized by the backend
 };

@@ -319,6 +319,12 @@ void write_all_synced(const std::string& path, const std::vector<char>& bytes) {
 
 void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
                       const std::string& config_json, const std::string& analysis_state) {
+    // A checkpoint holds one step: a batch whose runs are at steps of their own is written run by
+    // run (extract_run), each at its own step, and such runs resume together (make_batch).
+    for (const std::int64_t offset : s.step_offset)
+        if (offset != 0)
+            throw std::invalid_argument("write_checkpoint: the runs of this batch are at different steps; "
+                                        "write each run's own state");
     ByteWriter payload;
     payload.str(config_json);
     write_compact_fields(payload, s, d);

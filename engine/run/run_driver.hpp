@@ -34,6 +34,15 @@ struct Progress {
     double eta_seconds;  // wall seconds to the end, -1 if unknown
 };
 
+// A run offered to a running batch (run_batch): it joins at the end of the current chunk of steps
+// if it can (its time settings are the batch's, its start state loads), or is refused with the
+// reason. `answer` is called once either way, after the run was set up or refused.
+struct JoinOffer {
+    RunConfig config;
+    std::string out_dir;
+    std::function<void(bool joined, const std::string& why_not)> answer;
+};
+
 struct RunOptions {
     std::string out_dir;
     bool resume = false;
@@ -52,6 +61,10 @@ struct RunOptions {
     // runs, instead of before it. Unset: on unless the backend is the CPU's (whose threads are all
     // stepping; a GPU's host thread only waits). The outputs are the same either way.
     std::optional<bool> overlap_analysis;
+    // Asked at each end of a chunk of steps of a batch for runs to join it (none: an empty list).
+    // A joining run starts or resumes (from its checkpoint) at its own step while the others go
+    // on; it gives the same bits as alone. Called once more when the last run has ended.
+    std::function<std::vector<JoinOffer>()> join_offers;
 };
 
 struct RunSummary {
@@ -74,9 +87,11 @@ RunSummary run_protocol(const RunConfig& config, Backend& backend, const RunOpti
 
 // A batched ensemble: several independent runs advanced together on one backend (one GPU), each
 // with its own directory, outputs, stop conditions and checkpoints. The runs must share dt,
-// sample_interval and snapshot_interval. A run that stops is written out and its particles are
-// dropped from the batch while the others go on. options.out_dir is ignored: out_dirs[k] is
-// run k's directory. With resume, runs already finished are skipped (their summary is read).
+// sample_interval and snapshot_interval; they may be at different steps of their own (paused
+// runs resumed together). A run that stops is written out and its particles are dropped from the
+// batch while the others go on; runs offered by options.join_offers join it. options.out_dir is
+// ignored: out_dirs[k] is run k's directory. With resume, runs already finished are skipped
+// (their summary is read). The summaries: one per run, those of the runs that joined last.
 std::vector<RunSummary> run_batch(const std::vector<RunConfig>& configs,
                                   const std::vector<std::string>& out_dirs, Backend& backend,
                                   const RunOptions& options);
