@@ -15,6 +15,7 @@
 
 #include "app/commands.hpp"
 #include "app/progress_line.hpp"
+#include "campaign/batch_joins.hpp"
 #include "engine/core/backend.hpp"
 #include "engine/core/config.hpp"
 #include "engine/core/memory_estimate.hpp"
@@ -43,6 +44,8 @@ void install_stop_handlers() {
 struct SimulateArgs {
     std::vector<std::string> configs;
     std::string batch_file;
+    std::string join_dir;  // with --batch: where runs to join it are asked for (campaign/batch_joins.hpp)
+    int batch_size = 16;   // with --join-dir: the most runs going at once
     std::string out;
     int threads = 0;
     std::string backend = "cpu";
@@ -104,6 +107,42 @@ std::string out_dir_problem(const std::filesystem::path& dir, const std::vector<
     return "";
 }
 
+// One {"config": path, "out": dir} entry of a batch file, its paths relative to the batch file's
+// directory `base`, handed on relative to the working directory: a run resolves its own paths
+// (discharge.initial_state) to the same text in a batch as alone, so its checkpoints resume
+// either way. None: not such an entry.
+std::optional<std::pair<std::string, std::string>> batch_entry(const nlohmann::json& e, const std::filesystem::path& base) {
+    if (!e.is_object() || !e.contains("config") || !e.contains("out") || !e["config"].is_string() ||
+        !e["out"].is_string())
+        return std::nullopt;
+    auto rel = [&](const std::string& p) {
+        return std::filesystem::path(p).is_relative() ? std::filesystem::proximate(base / p).string() : p;
+    };
+    return std::make_pair(rel(e["config"].get<std::string>()), rel(e["out"].get<std::string>()));
+}
+
+// A run asked to join the batch (a request of --join-dir): the same entry as one of the batch
+// file, which may name only files under the working directory (the campaign's DIR/tasks). Throws
+// with what is wrong.
+std::pair<RunConfig, std::string> join_request_run(const campaign::batch_joins::TakenRequest& request,
+                                                   const std::filesystem::path& base) {
+    if (!request.entry) throw std::runtime_error(request.problem);
+    const auto run = batch_entry(*request.entry, base);
+    if (!run) throw std::runtime_error("a join request must be {\"config\": path, \"out\": dir}");
+    for (const std::string& path : {run->first, run->second}) {
+        const std::filesystem::path p = std::filesystem::path(path).lexically_normal();
+        if (p.is_absolute() || p.empty() || *p.begin() == "..")
+            throw std::runtime_error("join request: '" + path + "' lies outside the working directory of the batch");
+    }
+    if (const std::string problem = out_dir_problem(run->second, {run->first}); !problem.empty())
+        throw std::runtime_error(problem);
+    try {
+        return {load_run_config(run->first), run->second};
+    } catch (const ConfigError& e) {
+        throw std::runtime_error(run->first + ": " + e.what());
+    }
+}
+
 // The runs to do: CONFIG... with --out DIR (one config: DIR is the run directory; several:
 // DIR/<name>), or --batch FILE listing {"config": path, "out": dir} objects.
 bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::vector<std::string>& dirs) {
@@ -122,19 +161,13 @@ bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::v
         }
         const auto base = std::filesystem::path(a.batch_file).parent_path();
         for (std::size_t k = 0; k < j.size(); ++k) {
-            if (!j[k].is_object() || !j[k].contains("config") || !j[k].contains("out") ||
-                !j[k]["config"].is_string() || !j[k]["out"].is_string()) {
+            auto run = batch_entry(j[k], base);
+            if (!run) {
                 say("batch file '" + a.batch_file + "' entry [" + std::to_string(k) +
                     "] must be {\"config\": path, \"out\": dir}");
                 return false;
             }
-            // Relative to the batch file, handed on relative to the working directory: a run
-            // resolves its own paths (discharge.initial_state) to the same text in a batch as
-            // alone, so its checkpoints resume either way.
-            auto rel = [&](const std::string& p) {
-                return std::filesystem::path(p).is_relative() ? std::filesystem::proximate(base / p).string() : p;
-            };
-            runs.push_back({rel(j[k]["config"]), rel(j[k]["out"])});
+            runs.push_back(*run);
         }
     } else {
         for (const std::string& c : a.configs) runs.push_back({c, ""});
@@ -202,6 +235,10 @@ bool memory_fits(const SimulateArgs& a, const std::vector<RunConfig>& configs) {
 int run_simulate(const SimulateArgs& a) {
     std::vector<RunConfig> configs;
     std::vector<std::string> dirs;
+    if (!a.join_dir.empty() && a.batch_file.empty()) {
+        say("--join-dir is for a batch: give --batch FILE too");
+        return 2;
+    }
     try {
         if (!collect_runs(a, configs, dirs)) return 2;
     } catch (const std::exception& e) {
@@ -232,9 +269,36 @@ int run_simulate(const SimulateArgs& a) {
     std::vector<std::unique_ptr<ProgressLine>> lines;
     for (const RunConfig& c : configs) lines.push_back(std::make_unique<ProgressLine>(c.name, !a.quiet));
     opt.on_progress = [&](const Progress& p) { lines[p.run_index]->update(p); };
+    if (!a.join_dir.empty()) {
+        namespace joins = campaign::batch_joins;
+        const std::filesystem::path base = std::filesystem::path(a.batch_file).parent_path();
+        opt.join_offers = [&, base](int running) {
+            std::vector<JoinOffer> offers;
+            if (running >= a.batch_size) return offers;
+            for (const joins::TakenRequest& request : joins::take_requests(a.join_dir, a.batch_size - running)) {
+                const int n = request.n;
+                auto answer = [&, n](const std::string& name, bool joined, const std::string& why) {
+                    // Run k of the batch is reported as progress line k: the runs join in the
+                    // order of their answers.
+                    if (joined) lines.push_back(std::make_unique<ProgressLine>(name, !a.quiet));
+                    joins::write_answer(a.join_dir, n, joined, why);
+                    if (!joined) say("a run asked to join the batch (request " + std::to_string(n) + ") was refused: " + why);
+                };
+                try {
+                    auto [config, dir] = join_request_run(request, base);
+                    const std::string name = config.name;
+                    offers.push_back({std::move(config), dir,
+                                      [answer, name](bool joined, const std::string& why) { answer(name, joined, why); }});
+                } catch (const std::exception& e) {
+                    answer("", false, e.what());
+                }
+            }
+            return offers;
+        };
+    }
     std::vector<RunSummary> summaries;
     try {
-        summaries = configs.size() == 1 ? std::vector<RunSummary>{run_protocol(configs[0], *backend, opt)}
+        summaries = configs.size() == 1 && a.join_dir.empty() ? std::vector<RunSummary>{run_protocol(configs[0], *backend, opt)}
                                         : run_batch(configs, dirs, *backend, opt);
     } catch (const std::exception& e) {
         // Bad input found late (a fill that does not match) or an I/O error (disk full): the
@@ -266,6 +330,12 @@ void register_simulate(CLI::App& app) {
     sub->add_option("--out", args->out, "Run directory (several configs: DIR/<name>)");
     sub->add_option("--batch", args->batch_file, "JSON list of {\"config\", \"out\"}: one batched ensemble")
         ->check(CLI::ExistingFile);
+    sub->add_option("--join-dir", args->join_dir,
+                    "With --batch: a directory where runs to join the running batch are asked for (the campaign runner's)")
+        ->group("");
+    sub->add_option("--batch-size", args->batch_size, "With --join-dir: the most runs the batch holds at once")
+        ->check(CLI::Range(1, 4096))
+        ->group("");
     sub->add_option("--threads", args->threads, "OpenMP threads (cpu backend; 0 = all)")
         ->check(CLI::Range(0, kMaxThreads));
     sub->add_option("--memory-limit", args->memory_limit_mib,

@@ -6,6 +6,7 @@ add_library(silo_campaign STATIC
   campaign_file_runs.cpp
   campaign_pack.cpp
   batching.cpp
+  batch_joins.cpp
   campaign_dir.cpp
   child_process.cpp
   devices.cpp

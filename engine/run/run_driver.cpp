@@ -170,16 +170,25 @@ public:
                 if (!failure.empty()) ending.push_back({k, {"failed", failure}});
                 else if (!stop.empty()) ending.push_back({k, {status_of(stop), stop}});
             }
-            std::vector<JoinOffer> offers;
             const bool stop_asked = opt_.stop_request && opt_.stop_request->load();
-            if (opt_.join_offers && !stop_asked) offers = opt_.join_offers();
+            std::optional<SimState> whole;
+            if (!ending.empty()) {
+                whole.emplace();
+                backend_.download(*whole);
+                for (const auto& [k, what] : ending) finish(slots_[k], *whole, what.first, what.second, elapsed());
+            }
+            std::vector<JoinOffer> offers;
+            if (opt_.join_offers && !stop_asked) {
+                const auto live = std::count_if(slots_.begin(), slots_.end(), [](const RunSlot& r) { return !r.done; });
+                offers = opt_.join_offers(static_cast<int>(live));
+            }
             if (!ending.empty() || !offers.empty()) {
-                SimState whole;
-                backend_.download(whole);
-                for (const auto& [k, what] : ending) finish(slots_[k], whole, what.first, what.second, elapsed());
-                if (!any_live() && offers.empty() && opt_.join_offers) offers = opt_.join_offers();
+                if (!whole) {
+                    whole.emplace();
+                    backend_.download(*whole);
+                }
                 // The finished runs leave, the offered ones join; the others continue unchanged.
-                rebatch(whole, std::move(offers));
+                rebatch(*whole, std::move(offers));
                 continue;
             }
             const bool halt = stop_asked || (opt_.halt_after_steps > 0 && steps_this_session >= opt_.halt_after_steps);

@@ -61,10 +61,12 @@ struct RunOptions {
     // runs, instead of before it. Unset: on unless the backend is the CPU's (whose threads are all
     // stepping; a GPU's host thread only waits). The outputs are the same either way.
     std::optional<bool> overlap_analysis;
-    // Asked at each end of a chunk of steps of a batch for runs to join it (none: an empty list).
-    // A joining run starts or resumes (from its checkpoint) at its own step while the others go
-    // on; it gives the same bits as alone. Called once more when the last run has ended.
-    std::function<std::vector<JoinOffer>()> join_offers;
+    // Asked at each end of a chunk of steps of a batch, with the number of runs going on (those
+    // that ended at this end have left), for runs to join it (none: an empty list). A joining
+    // run starts or resumes (from its checkpoint) at its own step while the others go on; it
+    // gives the same bits as alone. Asked also when the last run has ended: the batch ends only
+    // if none comes.
+    std::function<std::vector<JoinOffer>(int running)> join_offers;
 };
 
 struct RunSummary {

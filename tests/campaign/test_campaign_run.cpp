@@ -294,6 +294,56 @@ TEST(CampaignRun, BatchedDischargesEqualOneByOneAlsoAfterAStopInTheMiddle) {
     EXPECT_EQ(got, want) << "batched results differ from the runs alone";
 }
 
+// Refilling batches: with --batch-size 2 and four discharges, a task joins the running batch
+// each time a member finishes (the child takes it in at the end of a chunk of steps) instead of
+// waiting for the batch to end; each joined run's results equal the run alone, bit for bit.
+TEST(CampaignRun, PendingDischargesJoinTheRunningBatchAndEqualTheRunsAlone) {
+    TempDir tmp;
+    // Different rotation rates: the runs end at different times.
+    const json campaign = test::tiny_campaign({0.0, 0.25, 0.5, 0.75}, 10.0);
+    const fs::path reference = init_dir(tmp, "alone", campaign);
+    ASSERT_EQ(run_to_end(reference, tmp / "alone-run"), 0);
+    const fs::path dir = init_dir(tmp, "refilled", campaign);
+    ASSERT_EQ(run_to_end(dir, tmp / "refilled-run", {"--batch-size", "2"}), 0);
+    db::Connection c = open_db(dir);
+    db::Connection r = open_db(reference);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'done'"), 5) << "every task done exactly once";
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 2%'"), 2);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%joined batch%'"), 2)
+        << "the two discharges left over joined the first batch";
+    std::vector<fs::path> batch_files;
+    for (const auto& f : fs::directory_iterator(dir / "batches"))
+        if (f.path().extension() == ".json") batch_files.push_back(f.path());
+    ASSERT_EQ(batch_files.size(), 1u) << "one batch process ran all four discharges";
+    const fs::path joins = batch_files[0].parent_path() / (batch_files[0].stem().string() + ".joins");
+    EXPECT_TRUE(fs::is_empty(joins)) << "every join request answered and put away";
+    const auto want = physics_results(r);
+    const auto got = physics_results(c);
+    ASSERT_EQ(want.size(), 5u);
+    EXPECT_EQ(got, want) << "joined runs differ from the runs alone";
+}
+
+// A batch mate whose id is not a task id (an altered database) fails alone, with the reason,
+// and the other members of its batch run to the end.
+TEST(CampaignRun, ABatchMateWithABadIdFailsAloneAndTheOthersRun) {
+    TempDir tmp;
+    const fs::path dir = init_dir(tmp, "bad-mate", test::tiny_campaign({0.0, 0.25, 0.5}, 10.0));
+    {
+        db::Connection c = open_db(dir);
+        c.exec("PRAGMA foreign_keys = OFF");
+        c.exec("UPDATE events SET task_id = '../../victim' WHERE task_id = "
+               "(SELECT MAX(id) FROM tasks WHERE kind = 'discharge')");
+        c.exec("UPDATE tasks SET id = '../../victim', run_dir = NULL WHERE id = "
+               "(SELECT MAX(id) FROM tasks WHERE kind = 'discharge')");
+    }
+    run_to_end(dir, tmp / "run", {"--batch-size", "3"});
+    db::Connection c = open_db(dir);
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 3) << "the fill and the two sound discharges";
+    EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE state = 'failed' AND id = '../../victim' AND "
+                        "error LIKE '%not a task id%'"), 1);
+    EXPECT_FALSE(fs::exists(tmp / "victim"));
+}
+
 // --max-tasks: a runner that must end within a time slot claims that many tasks (a batch counts
 // its members) and returns once they are done.
 TEST(CampaignRun, MaxTasksClaimsThatManyFinishesThemAndReturns) {

@@ -87,7 +87,7 @@ TEST(BatchRefill, RunsJoiningARunningBatchEqualTheRunsAlone) {
     RunOptions opt;
     int asked = 0;
     std::vector<std::string> answers;
-    opt.join_offers = [&] {
+    opt.join_offers = [&](int) {
         std::vector<JoinOffer> offers;
         ++asked;
         auto answer = [&](bool joined, const std::string& why) { answers.push_back(joined ? "joined" : why); };
@@ -133,7 +133,7 @@ TEST(BatchRefill, AnOfferThatCannotJoinIsRefusedAndTheBatchGoesOn) {
     RunOptions opt;
     int asked = 0;
     std::vector<std::pair<bool, std::string>> answers;
-    opt.join_offers = [&] {
+    opt.join_offers = [&](int) {
         std::vector<JoinOffer> offers;
         if (++asked != 5) return offers;
         auto answer = [&](bool joined, const std::string& why) { answers.push_back({joined, why}); };
