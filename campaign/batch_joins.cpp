@@ -60,7 +60,8 @@ std::vector<TakenRequest> take_requests(const fs::path& dir, int most) {
     std::vector<int> numbers;
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(dir, ec)) {
-        if (!e.is_regular_file(ec)) continue;  // a link or a directory is not one of the runner's files
+        // A link or a directory is not one of the runner's files.
+        if (e.symlink_status(ec).type() != fs::file_type::regular) continue;
         if (const auto n = request_number(e.path().filename().string(), ".request.json")) numbers.push_back(*n);
     }
     std::sort(numbers.begin(), numbers.end());

@@ -1,8 +1,10 @@
 #include "campaign/campaign_dir.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <set>
 #include <stdexcept>
@@ -143,10 +145,22 @@ void print_status(const fs::path& dir, std::ostream& out) {
 
     const std::string header = "  id                kind      shape      D (mm)   f (Hz)   seed";
     const auto now = db::Clock::now();
-    const auto running = db.tasks(db::TaskState::running);
+    auto running = db.tasks(db::TaskState::running);
+    // A worker runs one task or one batch at a time: its running tasks are the batch's members
+    // (those that joined it as others finished included), listed together.
+    std::map<std::string, int> per_worker;
+    for (const db::Task& t : running) ++per_worker[t.worker.value_or("?")];
+    std::stable_sort(running.begin(), running.end(), [](const db::Task& a, const db::Task& b) {
+        return a.worker.value_or("?") < b.worker.value_or("?");
+    });
     if (!running.empty()) {
         out << "\nrunning:\n" << header << "  worker / heartbeat / progress\n";
+        std::optional<std::string> last_worker;
         for (const db::Task& t : running) {
+            const std::string w = t.worker.value_or("?");
+            if (per_worker[w] > 1 && last_worker != w)
+                out << "  batch of " << per_worker[w] << " runs in one process, by " << printable(w, 100) << ":\n";
+            last_worker = w;
             const double age = t.heartbeat_at ? std::chrono::duration<double>(now - *t.heartbeat_at).count() : -1;
             const bool gone = t.worker && worker_is_dead_on_this_host(*t.worker);
             out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << printable(t.worker.value_or("?"), 100) << ", heartbeat "

@@ -23,3 +23,8 @@ silo_add_test(test_in_run_measurement test_in_run_measurement.cpp)
 target_link_libraries(test_in_run_measurement PRIVATE silo_campaign silo_engine)
 silo_add_test(test_format test_format.cpp)
 target_link_libraries(test_format PRIVATE silo_campaign)
+
+silo_add_test(test_batch_joins test_batch_joins.cpp)
+target_link_libraries(test_batch_joins PRIVATE silo_campaign)
+target_compile_definitions(test_batch_joins PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_batch_joins silo)
