@@ -15,16 +15,16 @@
 namespace silo::campaign {
 
 // The run settings every member of a batch must share: time step, sampling and snapshot
-// intervals, protocol (fill or discharge). Equal signatures: the tasks may share a batch.
+// intervals, protocol (fill or discharge). Equal signatures: the tasks may share a batch, also
+// one that is running (a task joins it when a member has finished). Fills and discharges do not
+// mix: it would be exact too, but a discharge waits for its fill, so a batch of fills would only
+// take in discharges once they are nearly all done, and a fill's batch is short.
 nlohmann::json batch_signature(const db::Task& task);
 
 // Where a task's run would continue from: the step of its newest checkpoint (0: from the
-// start), or -1 when it has finished (result.json) and only needs analysing. One process
-// advances all the runs of a batch together, so they must continue from the same step.
+// start), or -1 when it has finished (result.json) and only needs analysing. The runs of one
+// batch may continue from different steps: each keeps its own (engine/core/batch.hpp).
 std::int64_t resume_step(const std::filesystem::path& campaign_dir, const std::string& id);
-
-// True when runs continuing from these steps can be advanced together (-1: nothing to advance).
-inline bool same_start(std::int64_t a, std::int64_t b) { return a == b || a < 0 || b < 0; }
 
 // Writes each member's task.json and DIR/batches/<first id>-x<N>.json listing them (paths
 // relative to the batch file, which `silo simulate --batch` resolves against the working

@@ -192,8 +192,8 @@ bool run_single(const WorkerContext& w, const Member& m) {
 // The members advanced together by one `silo simulate --batch` (same bits per run as alone).
 // A member left without a result by a batch that was not stopped runs again alone (the
 // single-run rules: a checkpoint that does not resume is set aside, a crash is a failure).
-// `resume_from`: the checkpoint step they all continue from (0: the start).
-bool run_batch(const WorkerContext& w, const std::vector<Member>& members, std::int64_t resume_from) {
+// The members may continue from different steps (each keeps its own in the batch).
+bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
     std::vector<db::Task> tasks;
     for (const Member& m : members) tasks.push_back(m.task);
     const fs::path batch_file = write_batch_file(w.dir, tasks);
@@ -203,7 +203,7 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members, std::
     for (const Member& m : members)
         append_line(campaign::layout::task_log(m.task_dir),
                     "== " + utc_now() + " slurm " + w.worker + ", in a batch of " + std::to_string(members.size()) +
-                        (resume_from > 0 ? ", resuming" : "") + " (output in batches/" +
+                        (resume_step(w.dir, m.task.id) > 0 ? ", resuming" : "") + " (output in batches/" +
                         batch_log.filename().string() + "): " + command);
     append_line(batch_log, "== " + utc_now() + " slurm " + w.worker + ": " + command);
     std::vector<int> fds;
@@ -286,26 +286,20 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
         members.push_back(m);
     }
 
-    // Finished runs are only analysed; the others go in batches of runs continuing from the same
-    // step (a batch advances its runs together), each batch after the other.
+    // Finished runs are only analysed; the others go in one batch, whatever step each continues
+    // from (a batch keeps each run's own step).
     bool all = true;
-    std::vector<std::pair<std::int64_t, std::vector<Member>>> batches;
+    std::vector<Member> batch;
     for (const Member& m : members) {
-        const std::int64_t step = resume_step(dir, m.task.id);
-        if (step < 0) {
+        if (resume_step(dir, m.task.id) < 0) {
             write_task_result(w, m, read_json_file(campaign::layout::run_dir(m.task_dir) / "result.json"), "");
             continue;
         }
-        auto it = std::find_if(batches.begin(), batches.end(), [&](const auto& b) { return b.first == step; });
-        if (it == batches.end()) it = batches.insert(batches.end(), {step, {}});
-        it->second.push_back(m);
+        batch.push_back(m);
     }
-    for (const auto& [step, batch] : batches) {
-        if (g_worker_stop.load()) {
-            all = false;
-            break;
-        }
-        all = (batch.size() == 1 ? run_single(w, batch[0]) : run_batch(w, batch, step)) && all;
+    if (!batch.empty()) {
+        if (g_worker_stop.load()) all = false;
+        else all = batch.size() == 1 ? run_single(w, batch[0]) : run_batch(w, batch);
     }
     for (const Member& m : members) close(m.lock);
     if (!all) return 1;
