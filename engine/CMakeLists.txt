@@ -16,6 +16,7 @@ add_library(silo_engine STATIC
   protocols/initial_state.cpp
   protocols/particle_order.cpp
   run/run_driver.cpp
+  run/run_outputs.cpp
   run/precision_stop.cpp
   core/backend_factory.cpp
   core/batch.cpp

@@ -21,50 +21,14 @@
 #include "engine/protocols/initial_state.hpp"
 #include "engine/run/precision_stop.hpp"
 #include "engine/run/run_chunk_ends.hpp"
+#include "engine/run/run_outputs.hpp"
 #include "engine/version.hpp"
 
 namespace silo {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-json RunSummary::to_json() const {
-    json j = {{"status", status},
-              {"stop_reason", stop_reason},
-              {"exits", exits},
-              {"remaining", remaining},
-              {"simulated_time", simulated_time},
-              {"steps", steps},
-              {"wall_seconds", wall_seconds},
-              {"particle_steps_per_second", particle_steps_per_second}};
-    if (column_height > 0) {
-        j["column_height"] = column_height;
-        j["packing_fraction"] = packing_fraction;
-    }
-    return j;
-}
-
 namespace {
-
-const std::vector<std::string> kColumns = {"time",          "kinetic_translational",
-                                           "kinetic_rotational", "active",
-                                           "exited",        "pair_contacts",
-                                           "max_overlap_ratio", "rebuilds"};
-
-std::optional<fs::path> newest_checkpoint(const fs::path& dir) {
-    std::optional<fs::path> best;
-    std::int64_t best_step = -1;
-    if (!fs::exists(dir)) return best;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        const std::string n = e.path().filename().string();
-        if (n.rfind("ckpt_", 0) != 0 || e.path().extension() != ".ckpt") continue;
-        const std::int64_t step = std::stoll(n.substr(5, n.size() - 10));
-        if (step > best_step) {
-            best_step = step;
-            best = e.path();
-        }
-    }
-    return best;
-}
 
 // One run of a batch: its config, directory, run file and progress.
 struct RunSlot {
@@ -406,7 +370,7 @@ private:
         write_json_atomically(r.dir / "config.json", to_json(r.cfg));
         const ShapeProperties& sp = st.runs[0].shape;
         r.particle = attributes_of(sp);
-        r.file.emplace(RunFileWriter::create(h5.string(), r.config_text, r.particle, kColumns));
+        r.file.emplace(RunFileWriter::create(h5.string(), r.config_text, r.particle, time_series_columns()));
         if (r.analysis_steps > 0) r.analysis.emplace(in_run_options(r.cfg, sp));
         return true;
     }
@@ -537,44 +501,6 @@ private:
         if (pending_analysis_.valid()) pending_analysis_.get();
     }
 
-    // analysis.h5, and the field maps (cg_fields.h5 + .xdmf, where the reports look) if any.
-    static void write_analysis_outputs(const RunSlot& r) {
-        analysis::InRunSeries series = r.analysis->series();
-        const std::vector<analysis::FieldFrame> frames = r.analysis->field_frames();
-        if (!frames.empty()) {
-            std::vector<analysis::CgFields> fields;
-            for (const analysis::FieldFrame& f : frames) {
-                series.field_centres.push_back(f.centre);
-                fields.push_back(f.fields);
-            }
-            analysis::write_cg_fields(r.dir / "cg_fields.h5", fields);
-        }
-        analysis::write_in_run_series(r.dir / "analysis.h5", series);
-    }
-
-    static ParticleAttributes attributes_of(const ShapeProperties& sp) {
-        return ParticleAttributes{sp.radius, sp.half_axis, sp.volume, sp.mass, sp.equivalent_diameter};
-    }
-
-    static analysis::InRunOptions in_run_options(const RunConfig& c, const ShapeProperties& sp) {
-        analysis::InRunOptions o;
-        o.interval = c.analysis.interval;
-        o.d_star = sp.equivalent_diameter;
-        o.region = {c.silo.orifice_diameter, c.analysis.orifice_height};
-        o.aeff.orifice_diameter = c.silo.orifice_diameter;
-        o.aeff.z_over_d_min = 0.0;
-        o.aeff.z_over_d_max = c.analysis.aeff_z_over_d_max;
-        o.aeff.bins = c.analysis.aeff_bins;
-        o.fields.times = c.analysis.field_times;
-        o.fields.half_width = c.analysis.field_half_width;
-        o.fields.nr = c.analysis.field_nr;
-        o.fields.nz = c.analysis.field_nz;
-        o.fields.silo_diameter = c.silo.diameter;
-        o.radius = sp.radius;
-        o.half_axis = sp.half_axis;
-        return o;
-    }
-
     void write_snapshots(const std::vector<std::size_t>& due) {
         SimState s;
         backend_.download(s);
@@ -673,26 +599,7 @@ private:
             prog.wall_seconds = wall_of(r, session_wall);
             prog.file_extent = r.file->extent();
             r.file->flush();
-            const fs::path cdir = r.dir / "checkpoints";
-            fs::create_directories(cdir);
-            char name[64];
-            std::snprintf(name, sizeof name, "ckpt_%012lld.ckpt", static_cast<long long>(mine.step));
-            // HDF5 is not crash-safe: a kill between checkpoints can leave run.h5 unreadable. A
-            // copy of the flushed file taken with each checkpoint is what a resume starts from.
-            const fs::path copy = cdir / (std::string(name, std::strlen(name) - 5) + ".h5");
-            fs::copy_file(r.dir / "run.h5", copy.string() + ".tmp", fs::copy_options::overwrite_existing);
-            fs::rename(copy.string() + ".tmp", copy);
-            write_checkpoint((cdir / name).string(), mine, prog, r.config_text,
-                             r.analysis ? r.analysis->save_state() : std::string());
-            // Keep the two newest (with their run-file copies).
-            std::vector<fs::path> all;
-            for (const auto& e : fs::directory_iterator(cdir))
-                if (e.path().extension() == ".ckpt") all.push_back(e.path());
-            std::sort(all.begin(), all.end());
-            for (std::size_t m = 0; m + 2 < all.size(); ++m) {
-                fs::remove(all[m]);
-                fs::remove(fs::path(all[m]).replace_extension(".h5"));
-            }
+            write_run_checkpoint(r.dir, mine, prog, r.config_text, r.analysis ? r.analysis->save_state() : std::string());
         }
     }
 
@@ -709,7 +616,7 @@ private:
         r.file->flush();
         r.file->write_xdmf();
         write_checkpoint((r.dir / "final_state.ckpt").string(), mine, prog, r.config_text);
-        if (r.analysis) write_analysis_outputs(r);
+        if (r.analysis) write_analysis_outputs(r.dir, *r.analysis);
         RunSummary& s = r.summary;
         s.status = status;
         s.stop_reason = reason;
@@ -730,7 +637,8 @@ private:
         j["protocol"] = r.cfg.protocol == Protocol::kFill ? "fill" : "discharge";
         j["backend"] = opt_.backend_label;
         j["threads"] = opt_.threads;
-        j["batch_size"] = slots_.size();
+        // The runs that shared the device when it ended (a refilled batch takes in more over time).
+        j["batch_size"] = std::count_if(slots_.begin(), slots_.end(), [](const RunSlot& o) { return in_batch(o); });
         j["silo_version"] = kSiloVersion;
         // Closed before result.json appears: in a batch the other runs go on, and whoever reads
         // a finished run (the campaign runner's analysis) must find run.h5 complete and unlocked.
