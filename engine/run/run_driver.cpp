@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
 #include <cstring>
 #include <cmath>
 #include <filesystem>
@@ -243,9 +244,10 @@ private:
         backend_.advance(0);
         backend_.download(st);
         if (st.step != 0) return;
+        // On the backend alone, at its own step 0, while the batch's count goes on.
         r.first = 0;
         r.count = st.size();
-        r.offset = 0;
+        r.offset = current_step_;
         r.batch_run = 0;
         if (snapshot_steps_ > 0 && r.progress.next_snapshot == 0) write_snapshot(r, st, backend_.contacts(), 0);
         if (analysis_due_at(r, 0)) {
@@ -269,22 +271,27 @@ private:
         }
         for (JoinOffer& offer : offers) {
             std::string why_not;
+            bool added = false;
             try {
-                RunSlot slot = make_slot(offer.config, offer.out_dir);
+                RunSlot candidate = make_slot(offer.config, offer.out_dir);
                 for (const RunSlot& r : slots_)
-                    if (fs::weakly_canonical(r.dir) == fs::weakly_canonical(slot.dir))
-                        throw std::runtime_error("the run directory '" + slot.dir.string() + "' is already in this batch");
-                if (fs::exists(slot.dir / "result.json"))
-                    throw std::runtime_error("run directory '" + slot.dir.string() + "' holds a finished run (result.json)");
+                    if (fs::weakly_canonical(r.dir) == fs::weakly_canonical(candidate.dir))
+                        throw std::runtime_error("the run directory '" + candidate.dir.string() + "' is already in this batch");
+                if (fs::exists(candidate.dir / "result.json"))
+                    throw std::runtime_error("run directory '" + candidate.dir.string() + "' holds a finished run (result.json)");
+                slots_.push_back(std::move(candidate));
+                added = true;
+                RunSlot& slot = slots_.back();
                 SimState st;
                 load_or_create(slot, st, true);
                 make_ready(slot, st, elapsed());
                 states.push_back(std::move(st));
-                slots_.push_back(std::move(slot));
                 members.push_back(slots_.size() - 1);
             } catch (const std::exception& e) {
                 why_not = e.what();
                 if (why_not.empty()) why_not = "it could not be set up";
+                wait_for_analysis();
+                if (added) slots_.pop_back();
             }
             if (offer.answer) offer.answer(why_not.empty(), why_not);
         }
@@ -650,7 +657,9 @@ private:
 
     Backend& backend_;
     const RunOptions& opt_;
-    std::vector<RunSlot> slots_;
+    // A deque: a run that joins never moves the others (an analysis being run on a host thread
+    // holds on to its run's).
+    std::deque<RunSlot> slots_;
     TimeConfig time_;  // what every run of the batch shares
     std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
     double dt_ = 1e-6;

@@ -191,6 +191,52 @@ TEST_F(InRunDischarge, RunsOfABatchHaveTheAnalysisOfTheRunsAlone) {
                                                read_in_run_series(alone[2] + "/analysis.h5").orifice));
 }
 
+// Runs with in-run analyses that join a running batch midway (one of them after a member has
+// left) have the analyses of the runs alone: the instants fall on their own steps.
+TEST_F(InRunDischarge, RunsJoiningARunningBatchHaveTheAnalysisOfTheRunsAlone) {
+    std::vector<RunConfig> configs;
+    std::vector<std::string> alone, batched;
+    const double rates[] = {0.0, 0.5, 1.28};
+    const double lengths[] = {0.08, 0.2, 0.15};
+    for (int k = 0; k < 3; ++k) {
+        json dj = discharge_;
+        dj["name"] = "j" + std::to_string(k);
+        dj["silo"]["rotation_hz"] = rates[k];
+        dj["time"]["max_time"] = lengths[k];
+        if (k != 0) dj = with_analysis(dj);
+        configs.push_back(parse_run_config(dj));
+        alone.push_back(tmp_->sub("join-alone" + std::to_string(k)));
+        batched.push_back(tmp_->sub("join-batched" + std::to_string(k)));
+        ASSERT_NE(run(configs.back(), alone.back()).status, "failed");
+    }
+    auto cpu = make_cpu_backend(1);
+    RunOptions opt;
+    opt.overlap_analysis = true;
+    int asked = 0, joined = 0;
+    opt.join_offers = [&](int) {
+        std::vector<JoinOffer> offers;
+        ++asked;
+        auto answer = [&](bool ok, const std::string& why) {
+            EXPECT_TRUE(ok) << why;
+            joined += ok;
+        };
+        if (asked == 13) offers.push_back({configs[1], batched[1], answer});
+        if (asked == 90) offers.push_back({configs[2], batched[2], answer});  // after run 0 has ended
+        return offers;
+    };
+    run_batch({configs[0]}, {batched[0]}, *cpu, opt);
+    EXPECT_EQ(joined, 2);
+    for (int k = 0; k < 3; ++k) {
+        SCOPED_TRACE("run " + std::to_string(k));
+        expect_identical_physics(load_state(alone[k] + "/final_state.ckpt"), load_state(batched[k] + "/final_state.ckpt"));
+        if (k == 0) continue;
+        const InRunSeries a = read_in_run_series(alone[k] + "/analysis.h5");
+        const InRunSeries b = read_in_run_series(batched[k] + "/analysis.h5");
+        EXPECT_GE(a.time.size(), 3u);
+        expect_same_series(a, b);
+    }
+}
+
 TEST_F(InRunDischarge, BadValuesNameTheField) {
     json j = sphere_fill(100, 3);
     j["analysis"] = {{"interval", 0.05}};
