@@ -71,6 +71,7 @@ struct RunArgs {
     int workers = 0;
     int threads = 0;
     int batch_size = 0;
+    bool fixed_batches = false;
     int max_tasks = 0;
     std::string backend = "cpu";
     std::string gpus;
@@ -112,6 +113,7 @@ int run_run(const RunArgs& a) {
         o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
         // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
         o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
+        o.refill_batches = !a.fixed_batches;
         o.max_tasks = a.max_tasks;
         if (a.for_duration) o.wall_budget = campaign::parse_duration(*a.for_duration);
         o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
@@ -371,6 +373,8 @@ void register_campaign(CLI::App& app) {
     c_run->add_option("--batch-size", run->batch_size,
                       "Runs per simulate process, advanced together (default: 16 with cuda, else 1)")
         ->check(CLI::PositiveNumber);
+    c_run->add_flag("--fixed-batches", run->fixed_batches,
+                    "A batch keeps the runs it started with (default: pending tasks join as members finish)");
     c_run->add_option("--max-tasks", run->max_tasks, "Claim at most N tasks, finish them and stop")
         ->check(CLI::PositiveNumber);
     c_run->add_option("--for", run->for_duration,

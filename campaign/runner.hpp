@@ -20,8 +20,11 @@ struct RunnerOptions {
     int workers = 1;
     int threads_per_task = 1;  // --threads of each child
     // Runs per `silo simulate` process: > 1 packs compatible tasks (same kind, same time step and
-    // sampling, same checkpoint step) into one batched ensemble, which fills a GPU.
+    // sampling) into one batched ensemble, which fills a GPU.
     int batch_size = 1;
+    // Pending tasks join a running batch as its members finish (docs/campaign.md). Off: a batch
+    // is the fixed set it started with (to measure what refilling gains).
+    bool refill_batches = true;
     // Claim at most this many tasks, then finish them and return (0: no limit). For a run that
     // must end within a time slot: a device session, a test of the timing.
     int max_tasks = 0;

@@ -108,7 +108,8 @@ Ending Runner::run_batch(db::CampaignDb& db, const std::string& worker, int inde
     fs::remove_all(joins);  // what an earlier batch of this name left
     fs::create_directories(joins);
     std::vector<std::string> args = {"simulate", "--batch", fs::absolute(batch_file).string()};
-    if (options_.batch_size > 1) {
+    const bool refill = options_.batch_size > 1 && options_.refill_batches;
+    if (refill) {
         args.push_back("--join-dir");
         args.push_back(fs::absolute(joins).string());
         args.push_back("--batch-size");
@@ -216,7 +217,7 @@ Ending Runner::run_batch(db::CampaignDb& db, const std::string& worker, int inde
     int next_request = 0;
     auto next_join_try = SteadyClock::now();
     auto offer_a_place = [&] {
-        if (options_.batch_size <= 1 || g_stop || SteadyClock::now() < next_join_try) return;
+        if (!refill || g_stop || SteadyClock::now() < next_join_try) return;
         int waiting = 0;
         for (const Member& m : members) waiting += m.phase == Member::Phase::joining;
         if (waiting >= batch_joins::waiting_requests(options_.batch_size) || !take_claim()) return;

@@ -321,6 +321,14 @@ TEST(CampaignRun, PendingDischargesJoinTheRunningBatchAndEqualTheRunsAlone) {
     const auto got = physics_results(c);
     ASSERT_EQ(want.size(), 5u);
     EXPECT_EQ(got, want) << "joined runs differ from the runs alone";
+
+    // --fixed-batches: the same campaign in two batches of the two runs each started with.
+    const fs::path fixed = init_dir(tmp, "fixed", campaign);
+    ASSERT_EQ(run_to_end(fixed, tmp / "fixed-run", {"--batch-size", "2", "--fixed-batches"}), 0);
+    db::Connection f = open_db(fixed);
+    EXPECT_EQ(scalar(f, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%joined batch%'"), 0);
+    EXPECT_EQ(scalar(f, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 2%'"), 4);
+    EXPECT_EQ(physics_results(f), want);
 }
 
 // A batch mate whose id is not a task id (an altered database) fails alone, with the reason,
