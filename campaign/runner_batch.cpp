@@ -180,6 +180,13 @@ Ending Runner::run_batch(db::CampaignDb& db, const std::string& worker, int inde
                 batch_joins::remove_request(joins, m.request);
                 changed = true;
                 if (!answer->joined) {
+                    if (fs::exists(layout::run_dir(m.task_dir) / "result.json")) {
+                        // Finished meanwhile by someone else: analysed by the next claim, never set aside.
+                        m.phase = Member::Phase::recorded;
+                        requeue_task(db, m.task.id, worker, "its run had finished; it is analysed next");
+                        m.lock.reset();
+                        continue;
+                    }
                     fail_member(m, "could not join batch " + name + ": " + answer->reason);
                     continue;
                 }
@@ -223,7 +230,11 @@ Ending Runner::run_batch(db::CampaignDb& db, const std::string& worker, int inde
         if (waiting >= batch_joins::waiting_requests(options_.batch_size) || !take_claim()) return;
         std::optional<db::Task> task;
         try {
-            task = db.claim_next(worker, kind, [&](const db::Task& t) { return batch_signature(t) == signature; });
+            // Not a finished run waiting to be analysed (a runner stopped before it recorded
+            // it): that is the next claim's, never a batch's to run again.
+            task = db.claim_next(worker, kind, [&](const db::Task& t) {
+                return !layout::task_id_problem(t.id) && batch_signature(t) == signature && resume_step(t.id) >= 0;
+            });
         } catch (const db::SqliteError&) {
         }
         if (!task) {

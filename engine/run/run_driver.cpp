@@ -274,8 +274,9 @@ private:
             bool added = false;
             try {
                 RunSlot candidate = make_slot(offer.config, offer.out_dir);
+                // A run that ended here may come again (its failed attempt put aside, retried).
                 for (const RunSlot& r : slots_)
-                    if (fs::weakly_canonical(r.dir) == fs::weakly_canonical(candidate.dir))
+                    if (!r.done && fs::weakly_canonical(r.dir) == fs::weakly_canonical(candidate.dir))
                         throw std::runtime_error("the run directory '" + candidate.dir.string() + "' is already in this batch");
                 if (fs::exists(candidate.dir / "result.json"))
                     throw std::runtime_error("run directory '" + candidate.dir.string() + "' holds a finished run (result.json)");
