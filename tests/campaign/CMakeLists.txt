@@ -29,3 +29,8 @@ silo_add_test(test_child_start test_child_start.cpp)
 target_link_libraries(test_child_start PRIVATE silo_campaign)
 target_compile_definitions(test_child_start PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_child_start silo)
+
+silo_add_test(test_batch_joins test_batch_joins.cpp)
+target_link_libraries(test_batch_joins PRIVATE silo_campaign)
+target_compile_definitions(test_batch_joins PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
+add_dependencies(test_batch_joins silo)
