@@ -6,6 +6,8 @@
 
 #include <unsupported/Eigen/NonLinearOptimization>
 
+#include "analysis/sample_statistics.hpp"
+
 namespace silo::reports {
 
 namespace {
@@ -51,19 +53,11 @@ bool all_positive(const std::vector<double>& v) {
     return std::all_of(v.begin(), v.end(), [](double s) { return s > 0 && std::isfinite(s); });
 }
 
-// Straight line y = a + b x by ordinary least squares: {a, b}.
+// The straight line through the points that starts a fit, {a, b} of y = a + b x: the
+// least-squares line, flat at the mean where all x are equal.
 std::pair<double, double> straight_line(const std::vector<double>& x, const std::vector<double>& y) {
-    const double n = static_cast<double>(x.size());
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-        sx += x[i];
-        sy += y[i];
-        sxx += x[i] * x[i];
-        sxy += x[i] * y[i];
-    }
-    const double denominator = n * sxx - sx * sx;
-    const double b = denominator != 0 ? (n * sxy - sx * sy) / denominator : 0.0;
-    return {(sy - b * sx) / n, b};
+    const analysis::StraightLine line = analysis::least_squares_line(x, y);
+    return {line.intercept, line.determined ? line.slope : 0.0};
 }
 
 FitResult failure(const std::string& model, const DataSeries& data, const std::string& why) {

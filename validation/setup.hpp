@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "analysis/sample_statistics.hpp"
 #include "engine/core/config.hpp"
 #include "engine/core/sim_state.hpp"
 
@@ -63,17 +64,9 @@ inline SimState one_particle(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0})
     return s;
 }
 
-// Slope of the least-squares line through (t[i], y[i]).
+// Slope of the least-squares line through (t[i], y[i]); NaN where all t are equal.
 inline double slope(const std::vector<double>& t, const std::vector<double>& y) {
-    double st = 0, sy = 0, stt = 0, sty = 0;
-    const double n = static_cast<double>(t.size());
-    for (std::size_t i = 0; i < t.size(); ++i) {
-        st += t[i];
-        sy += y[i];
-        stt += t[i] * t[i];
-        sty += t[i] * y[i];
-    }
-    return (n * sty - st * sy) / (n * stt - st * st);
+    return analysis::least_squares_line(t, y).slope;
 }
 
 // Continues an unwrapped angle sequence by the raw angle `raw` (in (-pi, pi]).
