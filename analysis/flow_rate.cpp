@@ -1,4 +1,5 @@
 #include "analysis/flow_rate.hpp"
+#include "analysis/sample_statistics.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -189,13 +190,11 @@ SeedAverage average_over_seeds(const std::vector<FlowRateResult>& runs) {
         particles.push_back(run.q_particles_per_s);
     }
     a.seeds_used = kg.size();
-    if (kg.empty()) return a;
-    a.mean_q_kg_per_s = mean_of(kg, 0, kg.size());
-    a.mean_q_particles_per_s = mean_of(particles, 0, particles.size());
-    if (kg.size() < 2) return a;
-    const double root_n = std::sqrt(static_cast<double>(kg.size()));
-    a.stderr_q_kg_per_s = sample_std(kg, a.mean_q_kg_per_s) / root_n;
-    a.stderr_q_particles_per_s = sample_std(particles, a.mean_q_particles_per_s) / root_n;
+    const MeanAndError q_kg = mean_and_standard_error(kg), q_particles = mean_and_standard_error(particles);
+    a.mean_q_kg_per_s = q_kg.mean;
+    a.stderr_q_kg_per_s = q_kg.standard_error;
+    a.mean_q_particles_per_s = q_particles.mean;
+    a.stderr_q_particles_per_s = q_particles.standard_error;
     return a;
 }
 

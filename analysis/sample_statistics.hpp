@@ -1,13 +1,39 @@
 #pragma once
 // Small statistics of samples that the analysis, the reports and the validation checks share:
-// the least-squares straight line. Header-only, so that the validation checks (which link the
+// the mean over seeds with its standard error, and the least-squares straight line. Header-only, so that the validation checks (which link the
 // engine, not the analysis) use the same operations in the same order.
 
+#include <cmath>
 #include <cstddef>
 #include <limits>
+#include <span>
 #include <vector>
 
 namespace silo::analysis {
+
+// The mean of n values and its standard error, the sample standard deviation / sqrt(n): over
+// seeds, the scatter includes the different initial packings. NaN mean with no value, NaN
+// error with fewer than two.
+struct MeanAndError {
+    std::size_t n = 0;
+    double mean = std::numeric_limits<double>::quiet_NaN();
+    double standard_error = std::numeric_limits<double>::quiet_NaN();
+};
+
+inline MeanAndError mean_and_standard_error(std::span<const double> values) {
+    MeanAndError m;
+    m.n = values.size();
+    if (m.n == 0) return m;
+    double sum = 0.0;
+    for (double v : values) sum += v;
+    const double n = static_cast<double>(m.n);
+    m.mean = sum / n;
+    if (m.n < 2) return m;
+    double squares = 0.0;
+    for (double v : values) squares += (v - m.mean) * (v - m.mean);
+    m.standard_error = std::sqrt(squares / (n - 1.0) / n);
+    return m;
+}
 
 // y = intercept + slope x by ordinary least squares. Where all x are equal (or there are none)
 // no slope is determined: `determined` is false, `slope` NaN and `intercept` the mean of y.

@@ -1,5 +1,7 @@
 #include "reports/statistics.hpp"
 
+#include "analysis/sample_statistics.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -14,15 +16,12 @@ SeedMean invalid() { return {}; }
 
 SeedMean mean_over_seeds(std::span<const double> values, std::span<const std::optional<double>> run_errors) {
     SeedMean m;
-    m.n = static_cast<int>(values.size());
+    const analysis::MeanAndError over_seeds = analysis::mean_and_standard_error(values);
+    m.n = static_cast<int>(over_seeds.n);
     if (m.n == 0) return m;
-    double sum = 0.0;
-    for (double v : values) sum += v;
-    m.mean = sum / m.n;
+    m.mean = over_seeds.mean;
     if (m.n >= 2) {
-        double squares = 0.0;
-        for (double v : values) squares += (v - m.mean) * (v - m.mean);
-        m.error = std::sqrt(squares / (m.n - 1) / m.n);
+        m.error = over_seeds.standard_error;
     } else if (!run_errors.empty() && run_errors[0]) {
         m.error = run_errors[0];
         m.single_run_error = true;

@@ -2,6 +2,7 @@
 #include "analysis/sample_statistics.hpp"
 
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -28,4 +29,24 @@ TEST(LeastSquaresLine, EqualAbscissaeDetermineNoSlope) {
     EXPECT_FALSE(line.determined);
     EXPECT_TRUE(std::isnan(line.slope));
     EXPECT_EQ(line.intercept, 3.0);  // the mean of y
+}
+
+TEST(MeanAndStandardError, HandExample) {
+    // 1, 2, 4: mean 7/3, sample variance ((4/3)^2 + (1/3)^2 + (5/3)^2) / 2 = 7/3, standard
+    // error sqrt(7/3 / 3) = sqrt(7) / 3.
+    const std::vector<double> q{1.0, 2.0, 4.0};
+    const MeanAndError m = mean_and_standard_error(q);
+    EXPECT_EQ(m.n, 3u);
+    EXPECT_DOUBLE_EQ(m.mean, 7.0 / 3.0);
+    EXPECT_DOUBLE_EQ(m.standard_error, std::sqrt(7.0) / 3.0);
+}
+
+TEST(MeanAndStandardError, OneValueHasNoErrorAndNoneHasNoMean) {
+    const std::vector<double> one{2.5};
+    const MeanAndError m = mean_and_standard_error(one);
+    EXPECT_EQ(m.mean, 2.5);
+    EXPECT_TRUE(std::isnan(m.standard_error));
+    const MeanAndError none = mean_and_standard_error({});
+    EXPECT_EQ(none.n, 0u);
+    EXPECT_TRUE(std::isnan(none.mean));
 }
