@@ -20,6 +20,7 @@
 #include "campaign/runner.hpp"
 #include "campaign/slurm.hpp"  // Slurm scale-out (issue 7)
 #include "db/campaign_db.hpp"
+#include "engine/core/backend.hpp"
 #include "engine/core/names.hpp"
 #include "engine/io/json_file.hpp"
 
@@ -375,7 +376,7 @@ void register_campaign(CLI::App& app) {
         ->check(CLI::PositiveNumber);
     c_run->add_option("--for", run->for_duration,
                       "Wall budget (e.g. 9m, 2h, 1h30m): then checkpoint every running task and exit 0");
-    c_run->add_option("--backend", run->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+    c_run->add_option("--backend", run->backend, "cpu or cuda")->check(CLI::IsMember(backend_names()));
     c_run->add_option("--gpus", run->gpus, "GPUs for the workers, round robin: 'all' or a list such as 0,1 (cuda)");
     c_run->add_option("--stale-after", run->stale_after,
                       "Seconds without heartbeat after which a task of another host's worker is presumed dead")

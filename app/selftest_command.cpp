@@ -9,6 +9,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "engine/core/backend.hpp"
 #include "validation/selftest.hpp"
 
 namespace silo::cli {
@@ -74,7 +75,7 @@ void register_selftest(CLI::App& app) {
     CLI::App* sub = app.add_subcommand(
         "selftest", "Check this build against analytic results (collisions, friction, turntable, free top) "
                     "and for bitwise reproducibility (threads, CPU vs GPU, resume); under a minute");
-    sub->add_option("--backend", args->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+    sub->add_option("--backend", args->backend, "cpu or cuda")->check(CLI::IsMember(backend_names()));
     sub->add_option("--device", args->device, "CUDA device index")->check(CLI::NonNegativeNumber);
     sub->callback([args] { set_exit_code(run_selftest_command(*args)); });
 }

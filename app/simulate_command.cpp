@@ -210,15 +210,11 @@ int run_simulate(const SimulateArgs& a) {
     }
     if (!memory_fits(a, configs)) return 2;
     std::unique_ptr<Backend> backend;
-    if (a.backend == "cpu") {
-        backend = make_cpu_backend(a.threads);
-    } else {
-        std::string why;
-        backend = make_cuda_backend(a.device, why);
-        if (!backend) {
-            say("--backend cuda is not available: " + why);
-            return 2;
-        }
+    try {
+        backend = make_backend(a.backend, a.threads, a.device);
+    } catch (const std::exception& e) {
+        say(e.what());
+        return 2;
     }
     RunOptions opt;
     opt.out_dir = dirs[0];
@@ -272,7 +268,7 @@ void register_simulate(CLI::App& app) {
                     "Refuse runs estimated to need more than this many MiB (default: the available memory)")
         ->check(CLI::Range(1LL, 1LL << 40));
     sub->add_flag("--skip-memory-check", args->skip_memory_check, "Run even if the memory estimate exceeds the limit");
-    sub->add_option("--backend", args->backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+    sub->add_option("--backend", args->backend, "cpu or cuda")->check(CLI::IsMember(backend_names()));
     sub->add_option("--device", args->device, "CUDA device index")->check(CLI::Range(0, 1023));
     sub->add_flag("--resume", args->resume, "Continue from the newest checkpoint in --out");
     sub->add_flag("--quiet", args->quiet, "No progress line");

@@ -37,12 +37,7 @@ double seconds_of(const std::function<void()>& f) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::unique_ptr<Backend> gpu() {
-    std::string why;
-    auto b = make_cuda_backend(0, why);
-    if (!b) throw std::runtime_error("no CUDA backend: " + why);
-    return b;
-}
+std::unique_ptr<Backend> gpu() { return make_backend("cuda", 0, 0); }
 
 SimState advance_copy(const SimState& s, Backend& b, std::int64_t steps) {
     b.upload(s);

@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
     app.add_option("--hz", hz);
     app.add_option("--seconds", seconds);
     app.add_option("--every", every)->check(CLI::PositiveNumber);
-    app.add_option("--backend", backend_name)->check(CLI::IsMember({"cpu", "cuda"}));
+    app.add_option("--backend", backend_name)->check(CLI::IsMember(backend_names()));
     app.add_option("--wall-seconds", wall_seconds, "stop after this wall time (0: run to the end)")->check(CLI::NonNegativeNumber);
     app.add_option("--save", save_prefix, "write PREFIX.ckpt and PREFIX.json where the run stops");
     app.add_option("--resume", resume_prefix, "go on from PREFIX.ckpt and PREFIX.json of --save");
@@ -105,10 +105,11 @@ int main(int argc, char** argv) {
         rp.silo.orifice_radius = 0.5e-3 * orifice_mm;
         rp.silo.bottom_omega = 2.0 * kPi * hz;
     }
-    std::string why;
-    auto backend = backend_name == "cpu" ? make_cpu_backend(0) : make_cuda_backend(0, why);
-    if (!backend) {
-        std::fprintf(stderr, "no %s backend: %s\n", backend_name.c_str(), why.c_str());
+    std::unique_ptr<Backend> backend;
+    try {
+        backend = make_backend(backend_name, 0, 0);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "plate_events: %s\n", e.what());
         return 2;
     }
     backend->upload(s);

@@ -16,16 +16,8 @@ namespace {
 
 // The single-particle checks run on one thread: their cost is per step, not per particle.
 BackendFactory factory(const SelftestOptions& o) {
-    if (o.backend == "cpu") return [] { return make_cpu_backend(1); };
-    if (o.backend != "cuda")
-        throw std::runtime_error("selftest: backend '" + o.backend + "' is not one of cpu, cuda");
-    const int device = o.device;
-    return [device] {
-        std::string why;
-        auto b = make_cuda_backend(device, why);
-        if (!b) throw std::runtime_error("--backend cuda is not available: " + why);
-        return b;
-    };
+    check_backend_name(o.backend);
+    return [name = o.backend, device = o.device] { return make_backend(name, 1, device); };
 }
 
 }  // namespace

@@ -40,4 +40,13 @@ std::unique_ptr<Backend> make_cpu_backend(int threads, CpuVectors vectors = best
 // Returns nullptr with a reason when the build or the machine has no CUDA device.
 std::unique_ptr<Backend> make_cuda_backend(int device, std::string& why_not);
 
+// The backends by the names the command line, the campaigns and the checks give them.
+const std::vector<std::string>& backend_names();
+// Throws std::invalid_argument naming `name` and the names allowed unless it is one of them.
+void check_backend_name(const std::string& name);
+// The backend called `name`: "cpu" on `threads` threads (0: all the machine's), "cuda" on GPU
+// `device`. Throws std::invalid_argument for another name (check_backend_name), and
+// std::runtime_error with the reason where the CUDA backend is not available.
+std::unique_ptr<Backend> make_backend(const std::string& name, int threads, int device);
+
 }  // namespace silo

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "engine/core/backend.hpp"
@@ -14,11 +15,13 @@
 
 namespace silo::test {
 
+// nullptr where the backend is not available: the caller skips with the reason.
 inline std::unique_ptr<Backend> make_backend_or_skip(const std::string& name, int threads = 1) {
-    if (name == "cpu") return make_cpu_backend(threads);
-    std::string why;
-    auto b = make_cuda_backend(0, why);
-    return b;  // nullptr: caller skips with `why`
+    try {
+        return make_backend(name, threads, 0);
+    } catch (const std::runtime_error&) {
+        return nullptr;
+    }
 }
 
 #define SILO_BACKEND_OR_SKIP(var, name)                                              \
