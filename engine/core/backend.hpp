@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "engine/core/contact_record.hpp"
 #include "engine/core/cpu_vectors.hpp"
 #include "engine/core/sim_state.hpp"
-#include "engine/io/run_file.hpp"
 
 namespace silo {
 

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "engine/io/run_file.hpp"
+#include "engine/core/contact_record.hpp"
 #include "engine/physics/walls.hpp"
 
 namespace silo {

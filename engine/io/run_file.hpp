@@ -20,25 +20,16 @@
 #include <string>
 #include <vector>
 
+#include "engine/core/contact_record.hpp"
 #include "engine/physics/vec3.hpp"
 
 namespace silo {
-
-// Partner codes of wall contacts in the snapshot contact list.
-enum WallId : int { kWallSide = -1, kWallBottom = -2, kWallRim = -3 };
 
 struct ExitRecord {
     std::int64_t particle;
     double time;
     double mass;
     Vec3 velocity;
-};
-
-struct ContactRecord {
-    int i;  // index into the snapshot's particle arrays
-    int j;  // partner index, or a WallId
-    Vec3 point;
-    Vec3 force;  // on i
 };
 
 struct Snapshot {
