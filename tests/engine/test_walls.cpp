@@ -1,10 +1,5 @@
-// Walls against independent expectations:
-//  - a sphere set down at rest on the rotating bottom (a turntable) first slips, then rolls
-//    without slipping; rolling on a turntable, its centre obeys dv/dt = (2/7) Omega e_z x v
-//    (friction is the only horizontal force, I = 2/5 m r^2), i.e. it runs on a circle at the
-//    angular rate (2/7) Omega with its contact point moving with the wall. The circle follows
-//    from the slipping phase, integrated here as a rigid sphere with Coulomb friction (an
-//    independent ODE);
+// Walls against independent expectations (the sphere rolling on the rotating bottom is a
+// validation check, validation/turntable.hpp):
 //  - a rod dropped flat (or slightly tilted) on the static bottom comes to rest flat on both end
 //    spheres, each carrying m g / 2, without drift or spin;
 //  - the side wall pushes radially inwards; a radial bounce restitutes the spring-dashpot value
@@ -20,8 +15,6 @@
 #include <vector>
 
 #include "tests/engine/backend_param.hpp"
-#include "tests/engine/least_squares.hpp"
-#include "validation/turntable.hpp"
 
 using namespace silo;
 using namespace silo::test;
@@ -47,82 +40,11 @@ std::vector<ContactRecord> contacts_now(Backend& b) {
     return b.contacts();
 }
 
-// The rigid sphere on a turntable with Coulomb friction, an ODE independent of the engine, is
-// validation::turntable_ode (shared with `silo selftest`).
-using Circle = silo::validation::TurntableCircle;
-using silo::validation::turntable_ode;
-
-double unwrap(double prev_unwrapped, double prev_raw, double raw) {
-    double d = raw - prev_raw;
-    while (d > kPi) d -= 2 * kPi;
-    while (d < -kPi) d += 2 * kPi;
-    return prev_unwrapped + d;
-}
-
-using silo::test::slope;
-
 }  // namespace
 
-// ------------------------------------------------------------------ rotating bottom
-
-TEST_P(Walls, SphereOnTurntableRollsAtTwoSeventhsOmega) {
-    SILO_BACKEND_OR_SKIP(backend, GetParam());
-    const double Omega = 2 * kPi * 0.5;
-    const double R = 0.05;
-    const RunParams rp = params(ShapeKind::kSphere, 100.0, 0.0, Omega);
-    const double r = rp.shape.radius;
-    const double overlap = rp.shape.mass * kG / rp.contact.kn;
-    SimState s = one_particle(rp, {R, 0.0, r - overlap});
-    backend->upload(s);
-
-    const Circle ode = turntable_ode(R, Omega, kMu, kG);
-    const double w = 2.0 / 7.0 * Omega;
-    // Skip the slipping phase (ode.t_stick ~ 9 ms) and the settling of the tangential spring.
-    const double dt = s.dt;
-    const std::int64_t start = 30000, every = 10000, samples = 21;  // 30 ms .. 230 ms
-    backend->advance(start);
-    std::vector<double> t, ang;
-    double prev_raw = 0;
-    double max_slip = 0, max_cdev = 0, max_rdev = 0, max_omega_z = 0, speed0 = 0, max_speed_dev = 0;
-    for (std::int64_t k = 0; k < samples; ++k) {
-        if (k > 0) backend->advance(every);
-        backend->download(s);
-        const Vec3 x = s.x[0], v = s.v[0], om = s.omega[0];
-        // Contact point just below the centre, and the wall's velocity there.
-        const Vec3 p{x.x, x.y, 0.0};
-        const Vec3 vp = v + cross(om, p - x);
-        const Vec3 wall = bottom_velocity(Omega, p);
-        max_slip = std::max(max_slip, norm(vp - wall));
-        const double raw = std::atan2(v.y, v.x);
-        t.push_back((start + k * every) * dt);
-        ang.push_back(k == 0 ? raw : unwrap(ang.back(), prev_raw, raw));
-        prev_raw = raw;
-        // Circle of the rolling motion: centre x + e_z x v / w, radius |v| / w.
-        const double cx = x.x - v.y / w, cy = x.y + v.x / w;
-        max_cdev = std::max(max_cdev, std::hypot(cx - ode.cx, cy - ode.cy));
-        max_rdev = std::max(max_rdev, std::fabs(std::hypot(v.x, v.y) / w - ode.radius));
-        const double speed = std::hypot(v.x, v.y);
-        if (k == 0) speed0 = speed;
-        max_speed_dev = std::max(max_speed_dev, std::fabs(speed - speed0) / speed0);
-        max_omega_z = std::max(max_omega_z, std::fabs(om.z));
-    }
-    const double rate = slope(t, ang);
-    std::printf("turntable: v turns at %.5f rad/s (2/7 Omega = %.5f, ratio %.5f); |v| %.5f m/s "
-                "(2/7 Omega R = %.5f; |v| varies by %.1e); circle centre off the ODE's (%.2e, "
-                "%.2e) by at most %.2e m, radius %.5f vs ODE %.5f (max dev %.1e m); contact slip "
-                "%.1e m/s (Omega R = %.3f); |omega_z| %.1e; ODE stick at %.2f ms\n",
-                rate, w, rate / w, speed0, w * R, max_speed_dev, ode.cx, ode.cy, max_cdev,
-                speed0 / w, ode.radius, max_rdev, max_slip, Omega * R, max_omega_z,
-                ode.t_stick * 1e3);
-    EXPECT_NEAR(rate / w, 1.0, 0.01);
-    EXPECT_LT(max_speed_dev, 0.01);
-    EXPECT_LT(max_slip, 1e-3 * Omega * R);  // contact point moves with the wall
-    EXPECT_LT(max_cdev, 0.01 * R);
-    EXPECT_LT(max_rdev, 0.01 * R);
-    EXPECT_LT(max_omega_z, 1e-9);
-    // It really is moving: far from the wall speed Omega R, near (2/7) Omega R.
-    EXPECT_NEAR(speed0 / (w * R), 1.0, 0.05);
-}
+// The sphere on the rotating bottom (a turntable), rolling at (2/7) Omega on the circle an
+// independent ODE predicts, is validation::sphere_on_turntable: asserted on every backend by
+// tests/validation/test_discharge_checks.cpp and printed by `silo selftest`.
 
 // ------------------------------------------------------------------ rod dropped on the bottom
 
