@@ -3,33 +3,54 @@
 // at download; no kernel in between needs the host.
 #pragma once
 
+#include <cstdint>
+
 #include "engine/cuda/device_buffer.cuh"
 
 namespace silo::cuda {
 
 constexpr int kThreads = 128;
 
-// word[0]: largest squared end displacement of the last begin outside the persistent kernel
-//          (double bits; the bits of a non-negative double order like the double)
-// word[1]: rebuild forced (start, resume, capacity change, or asked by the persistent kernel)
-// word[2]: neighbour-list rebuilds done
-// word[3]: steps completed
-// word[4]: unused
-// word[5], [6]: the persistent kernel's largest squared end displacement of the begins of even
-//          and odd steps (double-buffered: one is reset while the next begin fills the other)
-// word[7]: the step count at which the current chunk of steps ends
-// word[8]: work-list entries handed out beyond the first round of the current contact pass
+// The words, by their index in the one allocation. The squared displacements are double bits in
+// an integer word: the bits of a non-negative double order like the double, so that an integer
+// atomicMax takes their maximum.
+enum ControlWord : int {
+    kBeginDisplacement2 = 0,       // largest squared end displacement of the last begin outside
+                                   // the persistent kernel
+    kRebuildForced = 1,            // start, resume, capacity change, or asked by the persistent kernel
+    kRebuilds = 2,                 // neighbour-list rebuilds done
+    kStepsDone = 3,                // steps completed
+    kPersistentDisplacement2 = 5,  // and 6: the persistent kernel's largest squared end
+                                   // displacement of the begins of even and odd steps (double-
+                                   // buffered: one is reset while the next begin fills the other)
+    kChunkEndStep = 7,             // the step count at which the current chunk of steps ends
+    kWorkHandedOut = 8,            // work-list entries handed out beyond the first round of the
+                                   // current contact pass
+};
+// Word 4 is unused: the words after it keep the offsets the kernels were measured with.
 constexpr int kControlWords = 9;
 
+// What the kernels take: the words by name, and the list-overflow flag.
 struct Control {
     unsigned long long* word;
     int* overflow;
+
+    __device__ unsigned long long& begin_displacement2() const { return word[kBeginDisplacement2]; }
+    __device__ unsigned long long& rebuild_forced() const { return word[kRebuildForced]; }
+    __device__ unsigned long long& rebuilds() const { return word[kRebuilds]; }
+    __device__ unsigned long long& steps_done() const { return word[kStepsDone]; }
+    // parity: 0 for the begins of even steps, 1 for odd ones.
+    __device__ unsigned long long& persistent_displacement2(std::int64_t parity) const {
+        return word[kPersistentDisplacement2 + parity];
+    }
+    __device__ unsigned long long& chunk_end_step() const { return word[kChunkEndStep]; }
+    __device__ unsigned long long& work_handed_out() const { return word[kWorkHandedOut]; }
 };
 
 inline int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
 __device__ inline bool rebuild_needed(const Control c, double limit2) {
-    return c.word[1] != 0ULL || __longlong_as_double(static_cast<long long>(c.word[0])) > limit2;
+    return c.rebuild_forced() != 0ULL || __longlong_as_double(static_cast<long long>(c.begin_displacement2())) > limit2;
 }
 
 // The warp's largest squared displacement d2 into `word`: an integer atomicMax on the bits, exact
@@ -43,10 +64,10 @@ __device__ inline void max_displacement_into(unsigned long long* word, double d2
 // words (the rebuild kernels) ran before it, and the next writers (the next begin) run after it.
 // The step counter counts steps whose forces are done; the next begin reads it.
 __device__ inline void close_step_words(Control c, double limit2, bool step_done) {
-    if (rebuild_needed(c, limit2)) c.word[2] += 1;
-    c.word[0] = 0ULL;
-    c.word[1] = 0ULL;
-    if (step_done) c.word[3] += 1;
+    if (rebuild_needed(c, limit2)) c.rebuilds() += 1;
+    c.begin_displacement2() = 0ULL;
+    c.rebuild_forced() = 0ULL;
+    if (step_done) c.steps_done() += 1;
 }
 
 }  // namespace silo::cuda

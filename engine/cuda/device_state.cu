@@ -31,8 +31,11 @@ void DeviceState::upload(const SimState& s, int min_capacity) {
     setup_grid(s);
     allocate_lists(std::max(s.capacity, min_capacity));
     if (s.capacity > 0 && !s.count.empty()) upload_lists(s);
-    control_.upload({0ULL, s.capacity > 0 ? 0ULL : 1ULL, static_cast<unsigned long long>(s.rebuilds),
-                     static_cast<unsigned long long>(s.step), 0ULL, 0ULL, 0ULL, 0ULL, 0ULL});
+    std::vector<unsigned long long> words(kControlWords, 0ULL);
+    words[kRebuildForced] = s.capacity > 0 ? 0ULL : 1ULL;
+    words[kRebuilds] = static_cast<unsigned long long>(s.rebuilds);
+    words[kStepsDone] = static_cast<unsigned long long>(s.step);
+    control_.upload(words);
 }
 
 void DeviceState::download(SimState& s) const {
@@ -48,8 +51,8 @@ void DeviceState::download(SimState& s) const {
     s.reverse_slot = to_particle_major(rev_slot_);
     for (int& slot : s.reverse_slot) slot = (slot % n_) * capacity_ + slot / n_;
     const std::vector<unsigned long long> ctl = control_words();
-    s.rebuilds = static_cast<std::int64_t>(ctl[2]);
-    s.step = static_cast<std::int64_t>(ctl[3]);
+    s.rebuilds = static_cast<std::int64_t>(ctl[kRebuilds]);
+    s.step = static_cast<std::int64_t>(ctl[kStepsDone]);
 }
 
 void DeviceState::download_exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) const {

@@ -39,7 +39,7 @@ std::vector<Diagnostics> run_diagnostics(const DeviceState& d, DeviceBuffer<Diag
     check(cudaStreamSynchronize(st), "diagnostics");
     std::vector<Diagnostics> runs;
     out.download(runs);
-    const std::int64_t rebuilds = static_cast<std::int64_t>(d.control_words()[2]);
+    const std::int64_t rebuilds = static_cast<std::int64_t>(d.control_words()[kRebuilds]);
     for (Diagnostics& r : runs) r.rebuilds = rebuilds;
     return runs;
 }

@@ -22,10 +22,10 @@ __global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Contro
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
     double d2 = 0.0;
     if (i < p.n) {
-        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.word[3]) + 1);
+        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.steps_done()) + 1);
         d2 = p.displacement2[i];
     }
-    max_displacement_into(&c.word[0], d2);
+    max_displacement_into(&c.begin_displacement2(), d2);
 }
 
 __device__ bool first_thread_of_grid() {
@@ -47,7 +47,9 @@ __global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs,
     if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
 }
 
-__global__ void k_set_chunk_end(Control c, long long steps) { c.word[7] = c.word[3] + static_cast<unsigned long long>(steps); }
+__global__ void k_set_chunk_end(Control c, long long steps) {
+    c.chunk_end_step() = c.steps_done() + static_cast<unsigned long long>(steps);
+}
 
 __device__ double read_displacement_word(const unsigned long long* w) {
     return __longlong_as_double(static_cast<long long>(*reinterpret_cast<const volatile unsigned long long*>(w)));
@@ -84,7 +86,7 @@ __device__ long long spread_index() {
     return (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * 32 + (threadIdx.x & 31);
 }
 
-// Entered with the begin of step word[3] + 1 done (and its rebuild, if any).
+// Entered with the begin of step steps_done + 1 done (and its rebuild, if any).
 __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm)
     k_steps_persistent(ParticleView p, NeighborView nb, const RunParams* runs, double dt, Control c, double limit2,
                        cudaGraphConditionalHandle loop, ContactWork work) {
@@ -92,11 +94,11 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm)
     const long long tid = static_cast<long long>(grid.thread_rank());
     const long long nthreads = static_cast<long long>(grid.size());
     const long long first = spread_index();
-    std::int64_t done = static_cast<std::int64_t>(c.word[3]);  // read before thread 0 writes it (after the first barrier)
-    const std::int64_t end = static_cast<std::int64_t>(c.word[7]);
+    std::int64_t done = static_cast<std::int64_t>(c.steps_done());  // read before thread 0 writes it (after the first barrier)
+    const std::int64_t end = static_cast<std::int64_t>(c.chunk_end_step());
     const long long cells = *work.size;  // the lists do not change inside the kernel
     for (;;) {
-        persistent_contact_pass(p, nb, runs, dt, work, cells, &c.word[8]);
+        persistent_contact_pass(p, nb, runs, dt, work, cells, &c.work_handed_out());
         grid.sync();
         ++done;
         if (tid == 0) {
@@ -105,8 +107,8 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm)
             // 5 and 6, so only its first pass can find a rebuild), the step is counted, and the
             // begin word the last decision read is reset for the step after next.
             close_step_words(c, limit2, true);
-            c.word[5 + (done & 1)] = 0ULL;
-            c.word[8] = 0ULL;  // the pass is over; the next starts after the next barrier
+            c.persistent_displacement2(done & 1) = 0ULL;
+            c.work_handed_out() = 0ULL;  // the pass is over; the next starts after the next barrier
         }
         if (done == end) {
             for (long long i = first; i < p.n; i += nthreads) finish_step(p, nb, runs, static_cast<int>(i), dt, true);
@@ -118,11 +120,11 @@ __global__ void __launch_bounds__(kPersistentThreads, kPersistentBlocksPerSm)
             finish_and_begin(p, nb, runs, static_cast<int>(i), dt, done + 1);
             d2 = fmax(d2, p.displacement2[i]);
         }
-        unsigned long long* word = &c.word[5 + ((done + 1) & 1)];
+        unsigned long long* word = &c.persistent_displacement2((done + 1) & 1);
         max_displacement_into(word, d2);
         grid.sync();
         if (read_displacement_word(word) > limit2) {  // the same value for every thread: all leave
-            if (tid == 0) c.word[1] = 1ULL;  // the while loop's rebuild kernels run, then this again
+            if (tid == 0) c.rebuild_forced() = 1ULL;  // the while loop's rebuild kernels run, then this again
             return;
         }
     }

@@ -12,7 +12,8 @@
 
 namespace silo::cuda {
 
-// The first half of step word[3] + 1 for every particle, its largest displacement into word[0].
+// The first half of step steps_done + 1 for every particle, its largest displacement into
+// begin_displacement2.
 void launch_begin(const DeviceState& d, double dt, cudaStream_t st);
 
 // The forces of the current positions (contact pass and gather), with the closing half kick if
