@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <regex>
 #include <set>
@@ -102,198 +103,283 @@ void validate(const SubmitOptions& o) {
                                     "': Slurm's #SBATCH lines cannot hold a path with blanks, quotes, control characters, '%' or '$'");
 }
 
+namespace {
+
+// The campaign's name and its tasks as the database has them.
+struct CampaignTasks {
+    std::string name = "campaign";
+    std::vector<db::Task> pending;
+    std::map<std::string, db::TaskState> state_of;
+};
+
+CampaignTasks read_tasks(const fs::path& dir) {
+    CampaignTasks c;
+    db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
+    if (auto info = db.campaign()) c.name = info->name;
+    for (const auto& t : db.tasks()) {
+        c.state_of[t.id] = t.state;
+        if (t.state == db::TaskState::pending) c.pending.push_back(t);
+    }
+    return c;
+}
+
+// What goes out now: the pending tasks neither in Slurm nor finished, a discharge only where its
+// fill is done, goes out now, or is in flight (then its job is a dependency).
+struct Selection {
+    std::vector<db::Task> fills, discharges;
+    std::set<std::string> fill_dependencies;  // job ids of fills submitted earlier, still in flight
+    int skipped_in_flight = 0, skipped_blocked = 0;
+};
+
+Selection select_tasks(const fs::path& dir, const CampaignTasks& c, const std::map<std::string, std::string>& in_flight) {
+    Selection sel;
+    const auto gone = [&](const db::Task& t) {
+        return in_flight.count(t.id) || fs::exists(layout::result(campaign::layout::task_dir(dir, t.id)));
+    };
+    std::set<std::string> fills_now;
+    for (const auto& t : c.pending) {
+        if (gone(t)) {
+            ++sel.skipped_in_flight;
+            continue;
+        }
+        if (t.kind == db::TaskKind::fill) {
+            sel.fills.push_back(t);
+            fills_now.insert(t.id);
+        }
+    }
+    for (const auto& t : c.pending) {
+        if (t.kind != db::TaskKind::discharge || gone(t)) continue;
+        const std::string fill = t.depends_on.value_or("");
+        if (!fill.empty() && !fills_now.count(fill)) {
+            const auto s = c.state_of.find(fill);
+            const bool done = s != c.state_of.end() && s->second == db::TaskState::done;
+            if (!done) {
+                if (auto f = in_flight.find(fill); f != in_flight.end()) {
+                    sel.fill_dependencies.insert(f->second);
+                } else {
+                    ++sel.skipped_blocked;  // its fill failed (or waits for a sync): not now
+                    continue;
+                }
+            }
+        }
+        sel.discharges.push_back(t);
+    }
+    return sel;
+}
+
+// The name is checked when the campaign file is read (engine/core/names.hpp); a database from
+// before that rule may hold anything, and the name goes into script text: keep only the safe
+// characters (docs/security.md).
+std::string script_safe_name(const std::string& name) {
+    std::string safe;
+    for (char ch : name) safe += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '.' ? ch : '_';
+    if (safe.size() > kMaxNameLength) safe.resize(kMaxNameLength);
+    return safe;
+}
+
+// The job names' prefix: letters and digits of the name only.
+std::string job_name_prefix(const std::string& safe_name) {
+    std::string prefix = "silo-";
+    for (char ch : safe_name) prefix += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+    return prefix;
+}
+
+// What one submission shares between its arrays.
+struct Submission {
+    const SubmitOptions& o;
+    fs::path dir;
+    std::string campaign_name, job_prefix, exe;
+    int per_element = 1;
+    Selection selection;
+    json jobs;
+    std::vector<std::string> fill_jobs;  // of this submission
+};
+
+// One job array: elements [begin, end) of one pass.
+struct JobArray {
+    int number = 0;
+    const char* kind = "fill";
+    bool discharges = false;
+    json manifest;
+    std::size_t tasks = 0;
+    int elements = 0;
+    std::string dependency, what;
+};
+
+JobArray plan_array(const Submission& sub, int number, bool discharges, const std::vector<Element>& elements,
+                    std::size_t begin, std::size_t end) {
+    const SubmitOptions& o = sub.o;
+    JobArray a;
+    a.number = number;
+    a.discharges = discharges;
+    a.kind = discharges ? "discharge" : "fill";
+    a.manifest = {{"campaign_dir", sub.dir.string()}, {"array", number}, {"kind", a.kind},
+                  {"threads", o.cpus_per_task}, {"backend", o.gpus_per_task > 0 ? "cuda" : "cpu"},
+                  {"runs_per_element", sub.per_element}, {"tasks", json::array()}};
+    for (std::size_t k = begin; k < end; ++k) {
+        for (const db::Task& t : elements[k]) {
+            json e = task_to_json(t);
+            e["index"] = static_cast<int>(k - begin);
+            a.manifest["tasks"].push_back(e);
+            ++a.tasks;
+        }
+    }
+    a.elements = static_cast<int>(end - begin);
+    if (discharges) {
+        std::set<std::string> deps = sub.selection.fill_dependencies;
+        for (const auto& j : sub.fill_jobs) deps.insert(j);
+        // afterany, not afterok: one failed fill must not block every discharge of the array;
+        // the worker checks that its own fill is finished (exit 3 if not).
+        for (const auto& j : deps) a.dependency += (a.dependency.empty() ? "afterany:" : ":") + j;
+        if (o.dry_run && !sub.selection.fills.empty())
+            a.dependency += (a.dependency.empty() ? "afterany:" : ":") + std::string("<job id of the fill array(s)>");
+    }
+    const int count = a.elements;
+    a.what = std::to_string(a.tasks) + " " + a.kind + (a.tasks == 1 ? "" : "s") +
+             (static_cast<int>(a.tasks) == count
+                  ? std::string()
+                  : " in " + std::to_string(count) + (count == 1 ? " element (" : " elements (") +
+                        std::to_string(sub.per_element) + " runs batched per element)");
+    return a;
+}
+
+std::string sbatch_script(const Submission& sub, const JobArray& a) {
+    const SubmitOptions& o = sub.o;
+    const fs::path& dir = sub.dir;
+    const int n = a.number;
+    std::ostringstream s;
+    s << "#!/bin/bash\n"
+      << "# silo campaign " << sub.campaign_name << ": " << a.what << ", array " << n
+      << " (written by `silo campaign submit`)\n"
+      << "# array index -> task id: " << layout::manifest(dir, n).string() << "\n";
+    if (!a.dependency.empty()) s << "# submitted with --dependency=" << a.dependency << "\n";
+    s << "#SBATCH --job-name=" << sub.job_prefix << "-" << a.kind << "-" << n << "\n"
+      << "#SBATCH --array=0-" << a.elements - 1;
+    if (o.max_running > 0) s << "%" << o.max_running;
+    s << "\n"
+      << "#SBATCH --ntasks=1\n"
+      << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n";
+    if (o.gpus_per_task > 0) s << "#SBATCH --gpus-per-task=" << o.gpus_per_task << "\n";
+    if (!o.partition.empty()) s << "#SBATCH --partition=" << o.partition << "\n";
+    if (!o.account.empty()) s << "#SBATCH --account=" << o.account << "\n";
+    if (!o.time.empty()) s << "#SBATCH --time=" << o.time << "\n";
+    s << "#SBATCH --output=" << (layout::dir(dir) / "logs").string() << "/array-" << n << "_%a.out\n"
+      << "#SBATCH --chdir=" << dir.string() << "\n"
+      << "exec " << shell_quote(sub.exe) << " campaign worker " << shell_quote(dir.string())
+      << " --index \"$SLURM_ARRAY_TASK_ID\" --manifest " << shell_quote(layout::manifest(dir, n).string()) << "\n";
+    return s.str();
+}
+
+void print_dry_run(const Submission& sub, const JobArray& a, const std::string& script, std::ostream& out) {
+    out << "==== " << layout::script(sub.dir, a.number).string() << " (dry run: not written, not submitted)\n"
+        << script;
+    for (const auto& e : a.manifest["tasks"])
+        out << "#   index " << e["index"].get<int>() << " -> " << e["id"].get<std::string>() << " "
+            << printable(e["params"].value("label", "")) << "\n";
+}
+
+// sbatch's job id, or nothing with the reason on `err`.
+std::optional<std::string> run_sbatch(const fs::path& script, const std::string& dependency, std::ostream& err) {
+    std::vector<std::string> argv = {"sbatch", "--parsable"};
+    if (!dependency.empty()) argv.push_back("--dependency=" + dependency);
+    argv.push_back(script.string());
+    const Captured c = run_program(argv);
+    if (!c.ok()) {
+        err << "silo: campaign submit: sbatch failed for " << script.string() << " ("
+            << (c.started ? describe_wait_status(c.status) : "not started") << "): " << trim(c.err) << "\n";
+        return std::nullopt;
+    }
+    std::string job = trim(c.out);
+    if (const auto semi = job.find(';'); semi != std::string::npos) job.resize(semi);
+    if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos) {
+        err << "silo: campaign submit: cannot read the job id from sbatch's output '" << trim(c.out) << "'\n";
+        return std::nullopt;
+    }
+    return job;
+}
+
+// The array's entry in jobs.json: one element key per task, "INDEX", or "INDEX/K" for the K-th
+// run of a batched element.
+json jobs_entry(const Submission& sub, const JobArray& a, const std::string& job) {
+    const int n = a.number;
+    json entry = {{"array", n}, {"job_id", job}, {"kind", a.kind},
+                  {"script", layout::script(sub.dir, n).string()}, {"manifest", layout::manifest(sub.dir, n).string()},
+                  {"dependency", a.dependency.empty() ? json(nullptr) : json(a.dependency)},
+                  {"submitted_at", utc_now()}, {"elements", json::object()}};
+    std::map<int, int> runs_of;
+    for (const auto& e : a.manifest["tasks"]) ++runs_of[e["index"].get<int>()];
+    std::map<int, int> next;
+    for (const auto& e : a.manifest["tasks"]) {
+        const int index = e["index"].get<int>();
+        const std::string key = runs_of[index] == 1 ? std::to_string(index)
+                                                    : std::to_string(index) + "/" + std::to_string(next[index]++);
+        entry["elements"][key] = {{"task", e["id"]}, {"state", "submitted"}};
+    }
+    return entry;
+}
+
+// Writes the manifest and the script, submits, and records the job: 0, or 1 where sbatch failed.
+int submit_array(Submission& sub, const JobArray& a, std::ostream& out, std::ostream& err) {
+    const std::string script = sbatch_script(sub, a);
+    if (sub.o.dry_run) {
+        print_dry_run(sub, a, script, out);
+        return 0;
+    }
+    const int n = a.number;
+    write_atomically(layout::manifest(sub.dir, n), a.manifest.dump(2) + "\n");
+    write_atomically(layout::script(sub.dir, n), script);
+    const std::optional<std::string> job = run_sbatch(layout::script(sub.dir, n), a.dependency, err);
+    if (!job) return 1;
+    if (!a.discharges) sub.fill_jobs.push_back(*job);
+    sub.jobs["submissions"].push_back(jobs_entry(sub, a, *job));
+    save_jobs(sub.dir, sub.jobs);
+    {
+        db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(sub.dir));
+        db.log_event("slurm_submitted", "job " + *job + ": array " + std::to_string(n) + " of " + a.what +
+                                            (a.dependency.empty() ? "" : ", --dependency=" + a.dependency));
+    }
+    out << "submitted job " << *job << ": " << a.what << " (" << layout::script(sub.dir, n).string() << ")\n";
+    return 0;
+}
+
+}  // namespace
+
 int submit(const SubmitOptions& o, std::ostream& out, std::ostream& err) {
     validate(o);
     const fs::path dir = fs::absolute(o.campaign_dir).lexically_normal();
     if (!fs::exists(campaign::layout::database(dir)))
         throw std::runtime_error("no campaign in '" + dir.string() + "' (no campaign.db): run `silo campaign init` first");
     // Results of earlier arrays first, and the lost elements: only what is not done goes out.
-    if (!o.dry_run && fs::exists(layout::jobs(dir))) {
-        const SyncReport r = sync(dir, out);
-        (void)r;
-    }
-    std::string campaign_name = "campaign";
-    std::vector<db::Task> pending;
-    std::map<std::string, db::TaskState> state_of;
-    {
-        db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
-        if (auto info = db.campaign()) campaign_name = info->name;
-        for (const auto& t : db.tasks()) {
-            state_of[t.id] = t.state;
-            if (t.state == db::TaskState::pending) pending.push_back(t);
-        }
-    }
+    if (!o.dry_run && fs::exists(layout::jobs(dir))) (void)sync(dir, out);
+    const CampaignTasks tasks = read_tasks(dir);
     json jobs = load_jobs(dir);
-    const auto in_flight = tasks_in_flight(jobs);
-
-    std::vector<db::Task> fills, discharges;
-    std::set<std::string> fill_dependencies;  // job ids of fills submitted earlier, still in flight
-    int skipped_in_flight = 0, skipped_blocked = 0;
-    std::set<std::string> fills_now;
-    for (const auto& t : pending) {
-        if (in_flight.count(t.id) || fs::exists(layout::result(campaign::layout::task_dir(dir, t.id)))) {
-            ++skipped_in_flight;
-            continue;
-        }
-        if (t.kind == db::TaskKind::fill) {
-            fills.push_back(t);
-            fills_now.insert(t.id);
-        }
-    }
-    for (const auto& t : pending) {
-        if (t.kind != db::TaskKind::discharge) continue;
-        if (in_flight.count(t.id) || fs::exists(layout::result(campaign::layout::task_dir(dir, t.id)))) continue;
-        const std::string fill = t.depends_on.value_or("");
-        if (!fill.empty() && !fills_now.count(fill)) {
-            const auto s = state_of.find(fill);
-            const bool done = s != state_of.end() && s->second == db::TaskState::done;
-            if (!done) {
-                if (auto f = in_flight.find(fill); f != in_flight.end()) {
-                    fill_dependencies.insert(f->second);
-                } else {
-                    ++skipped_blocked;  // its fill failed (or waits for a sync): not now
-                    continue;
-                }
-            }
-        }
-        discharges.push_back(t);
-    }
-    if (fills.empty() && discharges.empty()) {
-        out << "nothing to submit: " << skipped_in_flight << " tasks in Slurm or waiting for `silo campaign sync`, "
-            << skipped_blocked << " waiting for a fill that is not done\n";
+    Selection sel = select_tasks(dir, tasks, tasks_in_flight(jobs));
+    if (sel.fills.empty() && sel.discharges.empty()) {
+        out << "nothing to submit: " << sel.skipped_in_flight << " tasks in Slurm or waiting for `silo campaign sync`, "
+            << sel.skipped_blocked << " waiting for a fill that is not done\n";
         return 0;
     }
-
     const int max_array = o.max_array_size > 0 ? o.max_array_size : site_max_array_size();
-    std::string exe = o.silo_executable;
-    if (exe.empty()) exe = fs::read_symlink("/proc/self/exe").string();
-    const std::string threads = std::to_string(o.cpus_per_task);
-    // The name is checked when the campaign file is read (engine/core/names.hpp); a database
-    // from before that rule may hold anything, and the name goes into script text: keep only
-    // the safe characters (docs/security.md).
-    std::string safe_name;
-    for (char ch : campaign_name)
-        safe_name += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '.' ? ch : '_';
-    if (safe_name.size() > kMaxNameLength) safe_name.resize(kMaxNameLength);
-    campaign_name = safe_name;
-    std::string job_prefix = "silo-";
-    for (char ch : campaign_name) job_prefix += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
-
+    const std::string exe =
+        o.silo_executable.empty() ? fs::read_symlink("/proc/self/exe").string() : o.silo_executable;
+    const std::string name = script_safe_name(tasks.name);
+    const int per_element = o.runs_per_element > 0 ? o.runs_per_element : (o.gpus_per_task > 0 ? 16 : 1);
+    Submission sub{o, dir, name, job_name_prefix(name), exe, per_element, std::move(sel), std::move(jobs), {}};
     if (!o.dry_run) fs::create_directories(layout::dir(dir) / "logs");
     int number = next_array_number(dir);
-    std::vector<std::string> fill_jobs;  // of this submission
     int arrays = 0;
-    const int per_element = o.runs_per_element > 0 ? o.runs_per_element : (o.gpus_per_task > 0 ? 16 : 1);
-    for (int pass = 0; pass < 2; ++pass) {
-        const std::vector<Element> elements = group_into_elements(pass == 0 ? fills : discharges, per_element);
-        const char* kind = pass == 0 ? "fill" : "discharge";
+    const Selection& chosen = sub.selection;
+    for (const bool discharges : {false, true}) {
+        const std::vector<Element> elements =
+            group_into_elements(discharges ? chosen.discharges : chosen.fills, per_element);
         for (std::size_t begin = 0; begin < elements.size(); begin += static_cast<std::size_t>(max_array)) {
             const std::size_t end = std::min(elements.size(), begin + static_cast<std::size_t>(max_array));
-            const int n = number++;
             ++arrays;
-            json manifest = {{"campaign_dir", dir.string()}, {"array", n}, {"kind", kind},
-                             {"threads", o.cpus_per_task}, {"backend", o.gpus_per_task > 0 ? "cuda" : "cpu"},
-                             {"runs_per_element", per_element}, {"tasks", json::array()}};
-            std::size_t tasks = 0;
-            for (std::size_t k = begin; k < end; ++k) {
-                for (const db::Task& t : elements[k]) {
-                    json e = task_to_json(t);
-                    e["index"] = static_cast<int>(k - begin);
-                    manifest["tasks"].push_back(e);
-                    ++tasks;
-                }
-            }
-            const int count = static_cast<int>(end - begin);  // elements
-            std::string dependency;
-            if (pass == 1) {
-                std::set<std::string> deps = fill_dependencies;
-                for (const auto& j : fill_jobs) deps.insert(j);
-                // afterany, not afterok: one failed fill must not block every discharge of the
-                // array; the worker checks that its own fill is finished (exit 3 if not).
-                for (const auto& j : deps) dependency += (dependency.empty() ? "afterany:" : ":") + j;
-                if (o.dry_run && !fills.empty())
-                    dependency += (dependency.empty() ? "afterany:" : ":") + std::string("<job id of the fill array(s)>");
-            }
-            const fs::path manifest_path = layout::manifest(dir, n);
-            std::ostringstream s;
-            const std::string what = std::to_string(tasks) + " " + kind + (tasks == 1 ? "" : "s") +
-                                     (static_cast<int>(tasks) == count ? std::string()
-                                                                       : " in " + std::to_string(count) + (count == 1 ? " element (" : " elements (") +
-                                                                             std::to_string(per_element) + " runs batched per element)");
-            s << "#!/bin/bash\n"
-              << "# silo campaign " << campaign_name << ": " << what << ", array " << n << " (written by `silo campaign submit`)\n"
-              << "# array index -> task id: " << manifest_path.string() << "\n";
-            if (!dependency.empty()) s << "# submitted with --dependency=" << dependency << "\n";
-            s << "#SBATCH --job-name=" << job_prefix << "-" << kind << "-" << n << "\n"
-              << "#SBATCH --array=0-" << count - 1;
-            if (o.max_running > 0) s << "%" << o.max_running;
-            s << "\n"
-              << "#SBATCH --ntasks=1\n"
-              << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n";
-            if (o.gpus_per_task > 0) s << "#SBATCH --gpus-per-task=" << o.gpus_per_task << "\n";
-            if (!o.partition.empty()) s << "#SBATCH --partition=" << o.partition << "\n";
-            if (!o.account.empty()) s << "#SBATCH --account=" << o.account << "\n";
-            if (!o.time.empty()) s << "#SBATCH --time=" << o.time << "\n";
-            s << "#SBATCH --output=" << (layout::dir(dir) / "logs").string() << "/array-" << n << "_%a.out\n"
-              << "#SBATCH --chdir=" << dir.string() << "\n"
-              << "exec " << shell_quote(exe) << " campaign worker " << shell_quote(dir.string())
-              << " --index \"$SLURM_ARRAY_TASK_ID\" --manifest " << shell_quote(manifest_path.string()) << "\n";
-            const std::string script = s.str();
-            if (o.dry_run) {
-                out << "==== " << layout::script(dir, n).string() << " (dry run: not written, not submitted)\n"
-                    << script;
-                for (const auto& e : manifest["tasks"])
-                    out << "#   index " << e["index"].get<int>() << " -> " << e["id"].get<std::string>() << " "
-                        << printable(e["params"].value("label", "")) << "\n";
-                continue;
-            }
-            write_atomically(manifest_path, manifest.dump(2) + "\n");
-            write_atomically(layout::script(dir, n), script);
-            std::vector<std::string> argv = {"sbatch", "--parsable"};
-            if (!dependency.empty()) argv.push_back("--dependency=" + dependency);
-            argv.push_back(layout::script(dir, n).string());
-            const Captured c = run_program(argv);
-            if (!c.ok()) {
-                err << "silo: campaign submit: sbatch failed for " << layout::script(dir, n).string() << " ("
-                    << (c.started ? describe_wait_status(c.status) : "not started") << "): " << trim(c.err) << "\n";
-                return 1;
-            }
-            std::string job = trim(c.out);
-            if (const auto semi = job.find(';'); semi != std::string::npos) job.resize(semi);
-            if (job.empty() || job.find_first_not_of("0123456789") != std::string::npos) {
-                err << "silo: campaign submit: cannot read the job id from sbatch's output '" << trim(c.out) << "'\n";
-                return 1;
-            }
-            if (pass == 0) fill_jobs.push_back(job);
-            json entry = {{"array", n}, {"job_id", job}, {"kind", kind},
-                          {"script", layout::script(dir, n).string()}, {"manifest", manifest_path.string()},
-                          {"dependency", dependency.empty() ? json(nullptr) : json(dependency)},
-                          {"submitted_at", utc_now()}, {"elements", json::object()}};
-            {
-                // One key per task: "INDEX", or "INDEX/K" for the K-th run of a batched element.
-                std::map<int, int> runs_of;
-                for (const auto& e : manifest["tasks"]) ++runs_of[e["index"].get<int>()];
-                std::map<int, int> next;
-                for (const auto& e : manifest["tasks"]) {
-                    const int index = e["index"].get<int>();
-                    const std::string key = runs_of[index] == 1 ? std::to_string(index)
-                                                                : std::to_string(index) + "/" + std::to_string(next[index]++);
-                    entry["elements"][key] = {{"task", e["id"]}, {"state", "submitted"}};
-                }
-            }
-            jobs["submissions"].push_back(entry);
-            save_jobs(dir, jobs);
-            {
-                db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
-                db.log_event("slurm_submitted",
-                             "job " + job + ": array " + std::to_string(n) + " of " + what +
-                                 (dependency.empty() ? "" : ", --dependency=" + dependency));
-            }
-            out << "submitted job " << job << ": " << what << " (" << layout::script(dir, n).string() << ")\n";
+            if (submit_array(sub, plan_array(sub, number++, discharges, elements, begin, end), out, err) != 0) return 1;
         }
     }
     if (o.dry_run)
-        out << "dry run: " << arrays << " array(s), " << fills.size() << " fills and " << discharges.size()
+        out << "dry run: " << arrays << " array(s), " << chosen.fills.size() << " fills and " << chosen.discharges.size()
             << " discharges; nothing written or submitted (MaxArraySize " << max_array << ")\n";
     return 0;
 }
