@@ -113,24 +113,67 @@ void print_status(const fs::path& campaign_dir, std::ostream& out) {
             << "` marks them lost, `submit` sends them again\n";
 }
 
-SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
-    const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
-    if (!fs::exists(campaign::layout::database(dir)))
-        throw std::runtime_error("no campaign in '" + dir.string() + "' (no campaign.db)");
-    SyncReport report;
-    json jobs = load_jobs(dir);
+namespace {
 
-    // Ask Slurm first, read the results after: an element that is not in the queue any more and
-    // has left no result then really ended without one.
-    const QueueStates queue = query_queue(jobs);
-    const std::map<std::string, std::string>& queue_state = queue.state;
-    const bool queue_known = queue.known;
+// Slurm's states of a job that is not over.
+bool active_in_slurm(const std::string& state) {
     static const std::set<std::string> active = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED",
                                                  "RESIZING", "SUSPENDED", "REQUEUE_HOLD", "REQUEUE_FED", "SIGNALING",
                                                  "STAGE_OUT", "RESV_DEL_HOLD"};
+    return active.count(state) > 0;
+}
 
-    db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
-    // 1. Results in task directories, whether or not jobs.json knows them.
+// The pending task, running under the element's synthetic worker id, as the local runner's
+// workers claim theirs; false where it was taken meanwhile (a local runner): left alone.
+bool claim_for_ingest(db::CampaignDb& db, const db::Task& t, const std::string& worker, const json& result) {
+    db::Connection& c = db.connection();
+    db::Transaction tx(c);
+    const std::string now = utc_now();
+    c.prepare("UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
+              "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
+        .bind_all(worker, now, t.id)
+        .run();
+    if (c.changes() != 1) return false;
+    c.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)")
+        .bind_all(now, t.id, worker, std::string("slurm_ingest"),
+                  "result of Slurm job " + result.value("job", std::string("?")))
+        .run();
+    tx.commit();
+    return true;
+}
+
+// A pending task's result into the database, completed or failed as the local runner's workers
+// do (same checks, same single transaction for the results): whether it was recorded.
+bool ingest_result(db::CampaignDb& db, const fs::path& dir, const db::Task& t, const json& r, SyncReport& report,
+                   std::ostream& out) {
+    const std::string worker = r.value("worker", std::string("slurm"));
+    if (!claim_for_ingest(db, t, worker, r)) return false;
+    // A result file is input: the artifact paths it names must lie inside the campaign.
+    std::optional<db::TaskOutput> output;
+    std::string refused;
+    if (r.value("status", "") == "done") {
+        output = output_from_json(r.at("output"));
+        for (const db::Artifact& a : output->artifacts)
+            if (const std::string why = campaign::artifact_path_problem(dir, a.path); !why.empty() && refused.empty())
+                refused = "its result names the artifact '" + printable(a.path, 120) + "', which " + why;
+    }
+    if (output && refused.empty()) {
+        if (!db.complete(t.id, worker, *output)) return false;
+        ++report.done;
+        out << "done   " << printable(t.params.value("label", ""), 160) << " (" << t.id << ")\n";
+        return true;
+    }
+    const std::string reason = refused.empty() ? r.value("reason", std::string("failed in Slurm")) : refused;
+    if (!db.fail(t.id, worker, reason).has_value()) return false;
+    ++report.failed;
+    out << "failed " << printable(t.params.value("label", ""), 160) << " (" << t.id << "): " << printable(reason, 300)
+        << "\n";
+    return true;
+}
+
+// 1. Results in task directories, whether or not jobs.json knows them; each recorded result is
+// renamed to its ingested name.
+void ingest_results(db::CampaignDb& db, const fs::path& dir, SyncReport& report, std::ostream& out) {
     for (const db::Task& t : db.tasks()) {
         if (campaign::layout::task_id_problem(t.id)) {
             out << "refused: task id '" << printable(t.id, 80) << "' is not a task id; nothing read for it\n";
@@ -139,63 +182,49 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
         const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
         const auto r = read_json_file(layout::result(task_dir));
         if (!r) continue;
-        const std::string worker = r->value("worker", std::string("slurm"));
         bool ingested = false;
-        if (t.state == db::TaskState::pending) {
-            // Running under the element's synthetic worker id, then complete / fail as the local
-            // runner's workers do (same checks, same single transaction for the results).
-            db::Connection& c = db.connection();
-            {
-                db::Transaction tx(c);
-                const std::string now = utc_now();
-                c.prepare("UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
-                          "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
-                    .bind_all(worker, now, t.id)
-                    .run();
-                if (c.changes() != 1) continue;  // taken meanwhile (a local runner): left alone
-                c.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)")
-                    .bind_all(now, t.id, worker, std::string("slurm_ingest"),
-                              "result of Slurm job " + r->value("job", std::string("?")))
-                    .run();
-                tx.commit();
-            }
-            // A result file is input: the artifact paths it names must lie inside the campaign.
-            std::optional<db::TaskOutput> output;
-            std::string refused;
-            if (r->value("status", "") == "done") {
-                output = output_from_json(r->at("output"));
-                for (const db::Artifact& a : output->artifacts)
-                    if (const std::string why = campaign::artifact_path_problem(dir, a.path);
-                        !why.empty() && refused.empty())
-                        refused = "its result names the artifact '" + printable(a.path, 120) + "', which " + why;
-            }
-            if (output && refused.empty()) {
-                ingested = db.complete(t.id, worker, *output);
-                if (ingested) {
-                    ++report.done;
-                    out << "done   " << printable(t.params.value("label", ""), 160) << " (" << t.id << ")\n";
-                }
-            } else {
-                const std::string reason = refused.empty() ? r->value("reason", std::string("failed in Slurm")) : refused;
-                const auto state = db.fail(t.id, worker, reason);
-                ingested = state.has_value();
-                if (ingested) {
-                    ++report.failed;
-                    out << "failed " << printable(t.params.value("label", ""), 160) << " (" << t.id << "): "
-                        << printable(reason, 300) << "\n";
-                }
-            }
-        } else if (t.state == db::TaskState::done || t.state == db::TaskState::failed) {
+        if (t.state == db::TaskState::pending)
+            ingested = ingest_result(db, dir, t, *r, report, out);
+        else if (t.state == db::TaskState::done || t.state == db::TaskState::failed)
             ingested = true;  // recorded already (an earlier sync stopped before the rename)
-        }
         if (ingested) {
             fs::rename(layout::result(task_dir), layout::ingested(task_dir));
             std::error_code ignored;
             fs::remove(layout::marker(task_dir), ignored);
         }
     }
+}
 
-    // 2. Elements still listed as submitted.
+// Slurm's entry for an element: its own, the whole array's while it is pending, or, where squeue
+// shows a held array as a non-expanded "123_[0-4]", any entry of the job.
+std::map<std::string, std::string>::const_iterator queue_entry(const std::map<std::string, std::string>& queue_state,
+                                                               const std::string& job, const std::string& element) {
+    auto q = queue_state.find(element);
+    if (q == queue_state.end()) q = queue_state.find(job);
+    if (q == queue_state.end()) {
+        for (auto it = queue_state.begin(); it != queue_state.end(); ++it)
+            if (it->first.rfind(job + "_[", 0) == 0) q = it;
+    }
+    return q;
+}
+
+// Marks an element that left Slurm without a result lost; its task is pending again.
+void mark_lost(db::CampaignDb& db, json& e, const std::string& element, const std::string& task,
+               const std::string& why, SyncReport& report, std::ostream& out) {
+    e["state"] = "lost";
+    e["slurm_state"] = why;
+    ++report.lost;
+    const std::string message = "Slurm job " + element + " ended without a result (" + why +
+                                "); pending again, `silo campaign submit` sends it again and it resumes "
+                                "from its checkpoints";
+    db.log_event("slurm_lost", message, task);
+    db.connection().prepare("UPDATE tasks SET error = ?1 WHERE id = ?2 AND state = 'pending'").bind_all(message, task).run();
+    out << "lost   " << element << " (task " << task << "): " << why << "\n";
+}
+
+// 2. Elements still listed as submitted: done or failed by their task's state, in flight while
+// Slurm lists them (or cannot be asked), else lost.
+void update_elements(db::CampaignDb& db, json& jobs, const QueueStates& queue, SyncReport& report, std::ostream& out) {
     std::map<std::string, db::TaskState> state_of;
     for (const auto& t : db.tasks()) state_of[t.id] = t.state;
     for (auto& s : jobs["submissions"]) {
@@ -213,39 +242,33 @@ SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
                 continue;
             }
             const std::string element = job + "_" + array_index_of(index);
-            auto q = queue_state.find(element);
-            if (q == queue_state.end()) q = queue_state.find(job);  // a whole array still pending
-            if (q == queue_state.end()) {
-                // squeue -r lists pending array elements one by one; a non-expanded "123_[0-4]"
-                // shows up when the array is held: treat any entry of the job as in flight.
-                for (auto it = queue_state.begin(); it != queue_state.end(); ++it)
-                    if (it->first.rfind(job + "_[", 0) == 0) q = it;
-            }
+            const auto q = queue_entry(queue.state, job, element);
             const bool pending_now = st != state_of.end() && st->second == db::TaskState::pending;
-            if (q != queue_state.end() && active.count(q->second)) {
-                ++report.in_flight;
-                continue;
-            }
-            if (!queue_known) {
-                ++report.in_flight;  // squeue unavailable: cannot tell
+            if ((q != queue.state.end() && active_in_slurm(q->second)) || !queue.known) {
+                ++report.in_flight;  // !queue.known: squeue unavailable, cannot tell
                 continue;
             }
             if (!pending_now) continue;  // running under a local runner, say
-            const std::string why = q != queue_state.end() ? q->second : std::string("gone from the queue");
-            e["state"] = "lost";
-            e["slurm_state"] = why;
-            ++report.lost;
-            const std::string message = "Slurm job " + element + " ended without a result (" + why +
-                                        "); pending again, `silo campaign submit` sends it again and it resumes "
-                                        "from its checkpoints";
-            db.log_event("slurm_lost", message, task);
-            {
-                db::Connection& c = db.connection();
-                c.prepare("UPDATE tasks SET error = ?1 WHERE id = ?2 AND state = 'pending'").bind_all(message, task).run();
-            }
-            out << "lost   " << element << " (task " << task << "): " << why << "\n";
+            mark_lost(db, e, element, task, q != queue.state.end() ? q->second : std::string("gone from the queue"),
+                      report, out);
         }
     }
+}
+
+}  // namespace
+
+SyncReport sync(const fs::path& campaign_dir, std::ostream& out) {
+    const fs::path dir = fs::absolute(campaign_dir).lexically_normal();
+    if (!fs::exists(campaign::layout::database(dir)))
+        throw std::runtime_error("no campaign in '" + dir.string() + "' (no campaign.db)");
+    SyncReport report;
+    json jobs = load_jobs(dir);
+    // Ask Slurm first, read the results after: an element that is not in the queue any more and
+    // has left no result then really ended without one.
+    const QueueStates queue = query_queue(jobs);
+    db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(dir));
+    ingest_results(db, dir, report, out);
+    update_elements(db, jobs, queue, report, out);
     if (fs::exists(layout::jobs(dir))) save_jobs(dir, jobs);
     const db::StateCounts c = db.counts_by_state();
     out << "sync: " << report.done << " done, " << report.failed << " failed, " << report.in_flight
