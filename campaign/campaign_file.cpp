@@ -3,6 +3,7 @@
 #include "campaign/campaign_file.hpp"
 
 #include <cmath>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -142,16 +143,10 @@ json simulate_config_of(const db::Task& task) {
     return config;
 }
 
-CampaignPlan plan_campaign(const json& file) {
-    Problems problems;
-    CampaignPlan plan;
-    plan.source = file;
-    if (!check_object(file, "",
-                      {"name", "description", "base", "fill_runs", "discharge_runs", "shapes",
-                       "matrix", "max_attempts", "analysis"},
-                      problems))
-        problems.throw_all();
+namespace {
 
+// The campaign's name and description; max_attempts (3 where not given).
+int read_header(const json& file, CampaignPlan& plan, Problems& problems) {
     if (!file.contains("name"))
         problems.add("campaign: 'name' is required (a short name for the campaign)");
     else if (!file["name"].is_string())
@@ -172,83 +167,151 @@ CampaignPlan plan_campaign(const json& file) {
         else
             max_attempts = v.get<int>();
     }
+    return max_attempts;
+}
 
-    for (const char* key : {"base", "fill_runs", "discharge_runs"})
-        if (file.contains(key)) check_fragment(file[key], key, std::string(key) != "base", problems);
+// shapes[k]; nothing where it is not an object of the known keys. `labels`: those seen so far.
+std::optional<Shape> read_shape(const json& s, std::size_t k, const Matrix& matrix, std::set<std::string>& labels,
+                                Problems& problems) {
+    Shape shape;
+    shape.field = "shapes[" + std::to_string(k) + "]";
+    shape.matrix = matrix;
+    if (!check_object(s, shape.field, {"label", "particles", "base", "fill_runs", "discharge_runs", "matrix"},
+                      problems))
+        return std::nullopt;
+    if (!s.contains("label") || !s["label"].is_string() || !valid_label(s["label"].get<std::string>())) {
+        problems.add("campaign: " + quoted(shape.field + ".label") + " = " +
+                     (s.contains("label") ? shown(s["label"]) : std::string("(missing)")) +
+                     ": must be 1 to 40 letters, digits, '-', '_' or '.', starting with a letter or digit");
+    } else {
+        shape.label = s["label"].get<std::string>();
+        if (!labels.insert(shape.label).second)
+            problems.add("campaign: " + quoted(shape.field + ".label") + " = \"" + shape.label +
+                         "\": another shape has the same label");
+    }
+    if (!s.contains("particles") || !s["particles"].is_object()) {
+        problems.add("campaign: " + quoted(shape.field + ".particles") +
+                     " is required: an object with at least \"shape\" (sphere or spherocylinder)");
+    } else {
+        shape.particles = s["particles"];
+        if (!shape.particles.contains("shape"))
+            problems.add("campaign: " + quoted(shape.field + ".particles.shape") +
+                         " is required (\"sphere\" or \"spherocylinder\")");
+    }
+    if (s.contains("base")) {
+        check_fragment(s["base"], shape.field + ".base", false, problems);
+        if (s["base"].is_object()) shape.base = s["base"];
+    }
+    for (const char* key : {"fill_runs", "discharge_runs"}) {
+        if (!s.contains(key)) continue;
+        check_fragment(s[key], shape.field + "." + key, true, problems);
+        if (s[key].is_object()) (std::string(key) == "fill_runs" ? shape.fill_runs : shape.discharge_runs) = s[key];
+    }
+    if (s.contains("matrix")) shape.matrix = read_matrix(s["matrix"], shape.field + ".matrix", &matrix, problems);
+    return shape;
+}
 
-    Matrix matrix;
-    if (!file.contains("matrix"))
-        problems.add("campaign: 'matrix' is required ({\"orifice_mm\": [...], \"rotation_hz\": [...], \"seeds\": [...]})");
-    else
-        matrix = read_matrix(file["matrix"], "matrix", nullptr, problems);
-
-    const AnalysisOptions analysis =
-        file.contains("analysis") ? read_analysis_block(file["analysis"], problems) : AnalysisOptions{};
-
+std::vector<Shape> read_shapes(const json& file, const Matrix& matrix, Problems& problems) {
     std::vector<Shape> shapes;
     if (!file.contains("shapes") || !file["shapes"].is_array() || file["shapes"].empty()) {
         problems.add("campaign: 'shapes' " +
                      std::string(file.contains("shapes") ? "= " + shown(file["shapes"]) + ": must be"
                                                          : "is required:") +
                      " a non-empty array of {\"label\": ..., \"particles\": {...}}");
-    } else {
-        std::set<std::string> labels;
-        for (std::size_t k = 0; k < file["shapes"].size(); ++k) {
-            const json& s = file["shapes"][k];
-            Shape shape;
-            shape.field = "shapes[" + std::to_string(k) + "]";
-            shape.matrix = matrix;
-            if (!check_object(s, shape.field,
-                              {"label", "particles", "base", "fill_runs", "discharge_runs", "matrix"},
-                              problems))
-                continue;
-            if (!s.contains("label") || !s["label"].is_string() ||
-                !valid_label(s["label"].get<std::string>())) {
-                problems.add("campaign: " + quoted(shape.field + ".label") + " = " +
-                             (s.contains("label") ? shown(s["label"]) : std::string("(missing)")) +
-                             ": must be 1 to 40 letters, digits, '-', '_' or '.', starting with a letter or digit");
-            } else {
-                shape.label = s["label"].get<std::string>();
-                if (!labels.insert(shape.label).second)
-                    problems.add("campaign: " + quoted(shape.field + ".label") + " = \"" + shape.label +
-                                 "\": another shape has the same label");
-            }
-            if (!s.contains("particles") || !s["particles"].is_object()) {
-                problems.add("campaign: " + quoted(shape.field + ".particles") +
-                             " is required: an object with at least \"shape\" (sphere or spherocylinder)");
-            } else {
-                shape.particles = s["particles"];
-                if (!shape.particles.contains("shape"))
-                    problems.add("campaign: " + quoted(shape.field + ".particles.shape") +
-                                 " is required (\"sphere\" or \"spherocylinder\")");
-            }
-            if (s.contains("base")) {
-                check_fragment(s["base"], shape.field + ".base", false, problems);
-                if (s["base"].is_object()) shape.base = s["base"];
-            }
-            for (const char* key : {"fill_runs", "discharge_runs"}) {
-                if (!s.contains(key)) continue;
-                check_fragment(s[key], shape.field + "." + key, true, problems);
-                if (s[key].is_object()) (std::string(key) == "fill_runs" ? shape.fill_runs : shape.discharge_runs) = s[key];
-            }
-            if (s.contains("matrix"))
-                shape.matrix = read_matrix(s["matrix"], shape.field + ".matrix", &matrix, problems);
-            shapes.push_back(std::move(shape));
-        }
+        return shapes;
     }
-    // The structure must be sound before runs can be put together from it.
-    if (!problems.empty()) problems.throw_all();
+    std::set<std::string> labels;
+    for (std::size_t k = 0; k < file["shapes"].size(); ++k)
+        if (std::optional<Shape> shape = read_shape(file["shapes"][k], k, matrix, labels, problems))
+            shapes.push_back(std::move(*shape));
+    return shapes;
+}
 
-    const json analysis_json = to_json(analysis);
-    // The discharges' run configs carry the in-run analysis as their lowest-precedence
-    // discharge fragment, validated with the rest of the run (parse_run_config).
-    json discharge_file = file;
+// What the tasks are put together from, besides the file and its shapes.
+struct Expansion {
+    const json& file;
+    // The file with the in-run analysis as the discharges' lowest-precedence fragment, validated
+    // with the rest of the run (parse_run_config).
+    json discharge_file;
+    json analysis_json;
+    int max_attempts = 3;
+    std::vector<db::TaskSpec> fills, discharges;
+};
+
+Expansion start_expansion(const json& file, const AnalysisOptions& analysis, int max_attempts) {
+    Expansion e{file, file, to_json(analysis), max_attempts, {}, {}};
     if (analysis.in_run.enabled && (!file.contains("discharge_runs") || file["discharge_runs"].is_object())) {
         json block = {{"analysis", run_analysis_block(analysis)}};
         if (file.contains("discharge_runs")) overlay(block, file["discharge_runs"]);
-        discharge_file["discharge_runs"] = block;
+        e.discharge_file["discharge_runs"] = block;
     }
-    std::vector<db::TaskSpec> fills, discharges;
+    return e;
+}
+
+// The fill of `shape` with `seed` and the discharges from it, one per point of its matrix.
+void expand_fill(Expansion& e, const Shape& shape, std::uint64_t seed, Problems& problems) {
+    const CampaignPoint fill_point{shape.label, 1.0, 0.0, 0.0, static_cast<int64_t>(seed)};
+    RunRequest fill_run{&shape, db::TaskKind::fill, fill_point};
+    json fill_resolved;
+    double aspect_ratio = 1.0;
+    if (!resolve_run(e.file, fill_run, fill_resolved, aspect_ratio, problems)) return;
+    db::TaskSpec fill;
+    fill.kind = db::TaskKind::fill;
+    fill.params = {{"kind", "fill"}, {"label", task_label(fill_run)}, {"run", fill_resolved}};
+    fill.id = task_id_of(fill.params);
+    fill.point = fill_point;
+    fill.point.aspect_ratio = aspect_ratio;
+    fill.max_attempts = e.max_attempts;
+    fill.run_dir = layout::task_dir_relative(fill.id);
+    for (const MatrixPoint& mp : matrix_points(shape.matrix, seed)) {
+        CampaignPoint point = fill.point;
+        point.orifice_mm = mp.orifice_mm;
+        point.rotation_hz = mp.rotation_hz;
+        RunRequest run{&shape, db::TaskKind::discharge, point, mp.orifice_field, mp.rotation_field, mp.block};
+        json resolved;
+        double ignored = 0;
+        if (!resolve_run(e.discharge_file, run, resolved, ignored, problems)) continue;
+        check_precision_window(resolved, e.analysis_json, task_label(run), problems);
+        db::TaskSpec d;
+        d.kind = db::TaskKind::discharge;
+        d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},
+                    {"analysis", e.analysis_json}, {"fill_task", fill.id}};
+        d.id = task_id_of(d.params);
+        d.point = point;
+        d.depends_on = fill.id;
+        d.max_attempts = e.max_attempts;
+        d.run_dir = layout::task_dir_relative(d.id);
+        e.discharges.push_back(std::move(d));
+    }
+    e.fills.push_back(std::move(fill));
+}
+
+}  // namespace
+
+CampaignPlan plan_campaign(const json& file) {
+    Problems problems;
+    CampaignPlan plan;
+    plan.source = file;
+    if (!check_object(file, "",
+                      {"name", "description", "base", "fill_runs", "discharge_runs", "shapes",
+                       "matrix", "max_attempts", "analysis"},
+                      problems))
+        problems.throw_all();
+    const int max_attempts = read_header(file, plan, problems);
+    for (const char* key : {"base", "fill_runs", "discharge_runs"})
+        if (file.contains(key)) check_fragment(file[key], key, std::string(key) != "base", problems);
+    Matrix matrix;
+    if (!file.contains("matrix"))
+        problems.add("campaign: 'matrix' is required ({\"orifice_mm\": [...], \"rotation_hz\": [...], \"seeds\": [...]})");
+    else
+        matrix = read_matrix(file["matrix"], "matrix", nullptr, problems);
+    const AnalysisOptions analysis =
+        file.contains("analysis") ? read_analysis_block(file["analysis"], problems) : AnalysisOptions{};
+    const std::vector<Shape> shapes = read_shapes(file, matrix, problems);
+    // The structure must be sound before runs can be put together from it.
+    if (!problems.empty()) problems.throw_all();
+
+    Expansion e = start_expansion(file, analysis, max_attempts);
     std::vector<std::vector<std::uint64_t>> shape_seeds;
     std::size_t max_seeds = 0;
     for (const Shape& s : shapes) {
@@ -257,54 +320,16 @@ CampaignPlan plan_campaign(const json& file) {
     }
     // Ordered so that the first results to arrive cover the whole matrix once (all of seed 1)
     // before the repeats.
-    for (std::size_t seed_index = 0; seed_index < max_seeds; ++seed_index) {
-        for (std::size_t si = 0; si < shapes.size(); ++si) {
-            const Shape& shape = shapes[si];
-            if (seed_index >= shape_seeds[si].size()) continue;
-            const std::uint64_t seed = shape_seeds[si][seed_index];
-            const CampaignPoint fill_point{shape.label, 1.0, 0.0, 0.0, static_cast<int64_t>(seed)};
-            RunRequest fill_run{&shape, db::TaskKind::fill, fill_point};
-            json fill_resolved;
-            double aspect_ratio = 1.0;
-            if (!resolve_run(file, fill_run, fill_resolved, aspect_ratio, problems)) continue;
-            db::TaskSpec fill;
-            fill.kind = db::TaskKind::fill;
-            fill.params = {{"kind", "fill"}, {"label", task_label(fill_run)}, {"run", fill_resolved}};
-            fill.id = task_id_of(fill.params);
-            fill.point = fill_point;
-            fill.point.aspect_ratio = aspect_ratio;
-            fill.max_attempts = max_attempts;
-            fill.run_dir = layout::task_dir_relative(fill.id);
-            for (const MatrixPoint& mp : matrix_points(shape.matrix, seed)) {
-                CampaignPoint point = fill.point;
-                point.orifice_mm = mp.orifice_mm;
-                point.rotation_hz = mp.rotation_hz;
-                RunRequest run{&shape, db::TaskKind::discharge, point, mp.orifice_field, mp.rotation_field, mp.block};
-                json resolved;
-                double ignored = 0;
-                if (!resolve_run(discharge_file, run, resolved, ignored, problems)) continue;
-                check_precision_window(resolved, analysis_json, task_label(run), problems);
-                db::TaskSpec d;
-                d.kind = db::TaskKind::discharge;
-                d.params = {{"kind", "discharge"}, {"label", task_label(run)}, {"run", resolved},
-                            {"analysis", analysis_json}, {"fill_task", fill.id}};
-                d.id = task_id_of(d.params);
-                d.point = point;
-                d.depends_on = fill.id;
-                d.max_attempts = max_attempts;
-                d.run_dir = layout::task_dir_relative(d.id);
-                discharges.push_back(std::move(d));
-            }
-            fills.push_back(std::move(fill));
-        }
-    }
+    for (std::size_t seed_index = 0; seed_index < max_seeds; ++seed_index)
+        for (std::size_t si = 0; si < shapes.size(); ++si)
+            if (seed_index < shape_seeds[si].size()) expand_fill(e, shapes[si], shape_seeds[si][seed_index], problems);
     if (!problems.empty()) problems.throw_all();
 
-    plan.fills = static_cast<int>(fills.size());
-    plan.discharges = static_cast<int>(discharges.size());
-    plan.tasks = std::move(fills);
-    plan.tasks.insert(plan.tasks.end(), std::make_move_iterator(discharges.begin()),
-                      std::make_move_iterator(discharges.end()));
+    plan.fills = static_cast<int>(e.fills.size());
+    plan.discharges = static_cast<int>(e.discharges.size());
+    plan.tasks = std::move(e.fills);
+    plan.tasks.insert(plan.tasks.end(), std::make_move_iterator(e.discharges.begin()),
+                      std::make_move_iterator(e.discharges.end()));
     return plan;
 }
 
