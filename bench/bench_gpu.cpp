@@ -65,27 +65,129 @@ double max_position_difference(const SimState& a, const SimState& b) {
     return m;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    CLI::App app{"silo GPU benchmark"};
+struct Options {
     std::string out = "bench-gpu-out", fill_state;
     int n = 10000, batch = 32;
     double aspect = 3.3;
     long long steps = 10000;
-    app.add_option("--out", out);
-    app.add_option("--n", n);
-    app.add_option("--aspect", aspect);
-    app.add_option("--fill-state", fill_state);
-    app.add_option("--batch", batch);
-    app.add_option("--steps", steps);
-    bool no_floor = false;
-    app.add_flag("--no-floor", no_floor, "Skip the 2-particle floor (profilers: the first kernels are then the 10k run's)");
-    bool discharge_only = false;
-    app.add_flag("--discharge-only", discharge_only,
+    bool no_floor = false, discharge_only = false, batch_only = false;
+};
+
+// 1. Floor: two particles far apart: the step is pure launch / graph overhead (us per step).
+double floor_step_us() {
+    RunConfig c;
+    c.particles.count = 2;
+    SimState s;
+    s.runs = {make_run_params(c)};
+    s.dt = 1e-6;
+    s.skin = 1e-3;
+    s.resize(2);
+    s.x[0] = {0.0, 0.0, 0.5};
+    s.x[1] = {0.05, 0.0, 0.5};
+    s.runs[0].gravity = zero3();
+    for (int i = 0; i < 2; ++i) s.axis[i] = body_axis(s.q[i]);
+    auto b = gpu();
+    b->upload(s);
+    b->advance(1000);
+    const double t = seconds_of([&] { b->advance(20000); });
+    return 1e6 * t / 20000;
+}
+
+// 2. Settled packing: a GPU fill at paper parameters into OUT/fill; its final state's path.
+std::string fill_on_gpu(const Options& opt, json& r) {
+    RunConfig c;
+    c.name = "bench-fill";
+    c.particles.aspect_ratio = opt.aspect;
+    c.particles.count = opt.n;
+    c.time.max_time = 6.0;
+    c.time.snapshot_interval = 0.0;
+    auto b = gpu();
+    RunOptions o;
+    o.out_dir = opt.out + "/fill";
+    o.backend_label = "cuda";
+    RunSummary s;
+    const double t = seconds_of([&] { s = run_protocol(c, *b, o); });
+    r["fill"] = s.to_json();
+    r["fill"]["wall_seconds_measured"] = t;
+    return o.out_dir + "/final_state.ckpt";
+}
+
+// 3. One run of `s` for `steps` steps after 1000 of warm-up.
+json time_single(const SimState& s, long long steps) {
+    auto b = gpu();
+    b->upload(s);
+    b->advance(1000);
+    const std::int64_t rebuilds_before = b->diagnostics().rebuilds;
+    const double t = seconds_of([&] { b->advance(steps); });
+    const Diagnostics d = b->diagnostics();
+    return {{"steps_per_s", steps / t}, {"particle_steps_per_s", steps * double(s.size()) / t},
+            {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds - rebuilds_before}, {"contacts", d.pair_contacts},
+            {"exited", d.exited}};
+}
+
+// 4. Determinism and CPU agreement over 2000 steps of the discharging state.
+void check_agreement(const SimState& discharging, json& r) {
+    auto b1 = gpu();
+    auto b2 = gpu();
+    const SimState g1 = advance_copy(discharging, *b1, 2000);
+    const SimState g2 = advance_copy(discharging, *b2, 2000);
+    r["gpu_deterministic"] = same_bits(g1, g2);
+    auto cpu = make_cpu_backend(0);
+    SimState c1;
+    const double tc = seconds_of([&] { c1 = advance_copy(discharging, *cpu, 2000); });
+    r["cpu_gpu_max_position_difference_m"] = max_position_difference(g1, c1);
+    r["cpu_seconds_2000_steps"] = tc;
+}
+
+// 5. Batch of copies at the paper's rotation rates (a batch of equal runs would rebuild in step
+// and could hide a dependence on the batch's rebuilds).
+json time_batch(const SimState& discharging, int batch, long long steps) {
+    std::vector<SimState> copies(batch, discharging);
+    const double rates[] = {0.32, 0.0, 0.16, 1.28};
+    for (int k = 0; k < batch; ++k) copies[k].runs[0].silo.bottom_omega = 2 * 3.14159265358979 * rates[k % 4];
+    SimState bs = make_batch(copies);
+    size_t free0 = 0, total = 0;
+    cudaMemGetInfo(&free0, &total);
+    auto b = gpu();
+    b->upload(bs);
+    b->advance(200);
+    size_t free1 = 0;
+    cudaMemGetInfo(&free1, &total);
+    const long long bsteps = std::max(200LL, steps / 5);
+    const double t = seconds_of([&] { b->advance(bsteps); });
+    json result = {{"runs", batch},
+                   {"particle_steps_per_s", bsteps * double(bs.size()) / t},
+                   {"steps_per_s", bsteps / t},
+                   {"gpu_mb_per_run", (double(free0) - double(free1)) / batch / 1e6}};
+    SimState after;
+    b->download(after);
+    // Run 1 (bottom at rest) against the same run alone after 200 + bsteps steps (lists differ:
+    // the batch rebuilds when any of its runs needs it).
+    auto solo = gpu();
+    const int k = std::min(1, batch - 1);
+    const SimState alone = advance_copy(copies[k], *solo, 200 + bsteps);
+    const SimState mine = extract_run(after, k);
+    result["run1_equals_alone"] = same_motion(mine, alone);
+    result["run1_max_position_difference_m"] = max_position_difference(mine, alone);
+    return result;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"silo GPU benchmark"};
+    Options opt;
+    app.add_option("--out", opt.out);
+    app.add_option("--n", opt.n);
+    app.add_option("--aspect", opt.aspect);
+    app.add_option("--fill-state", opt.fill_state);
+    app.add_option("--batch", opt.batch);
+    app.add_option("--steps", opt.steps);
+    app.add_flag("--no-floor", opt.no_floor,
+                 "Skip the 2-particle floor (profilers: the first kernels are then the 10k run's)");
+    app.add_flag("--discharge-only", opt.discharge_only,
                  "Only the discharging run (profilers: its kernels, not the static packing's)");
-    bool batch_only = false;
-    app.add_flag("--batch-only", batch_only,
+    app.add_flag("--batch-only", opt.batch_only,
                  "Only the batch of copies (profilers: the first kernels are then the batch's)");
     CLI11_PARSE(app, argc, argv);
     json r;
@@ -93,44 +195,9 @@ int main(int argc, char** argv) {
     cudaGetDeviceProperties(&prop, 0);
     r["device"] = prop.name;
 
-    // 1. Floor: two particles far apart: the step is pure launch / graph overhead.
-    if (!no_floor && !batch_only && !discharge_only) {
-        RunConfig c;
-        c.particles.count = 2;
-        SimState s;
-        s.runs = {make_run_params(c)};
-        s.dt = 1e-6;
-        s.skin = 1e-3;
-        s.resize(2);
-        s.x[0] = {0.0, 0.0, 0.5};
-        s.x[1] = {0.05, 0.0, 0.5};
-        s.runs[0].gravity = zero3();
-        for (int i = 0; i < 2; ++i) s.axis[i] = body_axis(s.q[i]);
-        auto b = gpu();
-        b->upload(s);
-        b->advance(1000);
-        const double t = seconds_of([&] { b->advance(20000); });
-        r["floor_step_us"] = 1e6 * t / 20000;
-    }
-
-    // 2. Settled packing.
-    if (fill_state.empty() || !std::filesystem::exists(fill_state)) {
-        RunConfig c;
-        c.name = "bench-fill";
-        c.particles.aspect_ratio = aspect;
-        c.particles.count = n;
-        c.time.max_time = 6.0;
-        c.time.snapshot_interval = 0.0;
-        auto b = gpu();
-        RunOptions o;
-        o.out_dir = out + "/fill";
-        o.backend_label = "cuda";
-        RunSummary s;
-        const double t = seconds_of([&] { s = run_protocol(c, *b, o); });
-        r["fill"] = s.to_json();
-        r["fill"]["wall_seconds_measured"] = t;
-        fill_state = o.out_dir + "/final_state.ckpt";
-    }
+    if (!opt.no_floor && !opt.batch_only && !opt.discharge_only) r["floor_step_us"] = floor_step_us();
+    std::string fill_state = opt.fill_state;
+    if (fill_state.empty() || !std::filesystem::exists(fill_state)) fill_state = fill_on_gpu(opt, r);
     SimState settled;
     DriverProgress dp;
     std::string cfg;
@@ -138,78 +205,20 @@ int main(int argc, char** argv) {
     settled.step = 0;
     r["n"] = settled.size();
 
-    // 3. One run: static and discharging.
-    auto time_single = [&](SimState s, const char* key) {
-        auto b = gpu();
-        b->upload(s);
-        b->advance(1000);
-        const std::int64_t rebuilds_before = b->diagnostics().rebuilds;
-        const double t = seconds_of([&] { b->advance(steps); });
-        const Diagnostics d = b->diagnostics();
-        r[key] = {{"steps_per_s", steps / t}, {"particle_steps_per_s", steps * double(s.size()) / t},
-                  {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds - rebuilds_before}, {"contacts", d.pair_contacts},
-                  {"exited", d.exited}};
-    };
     SimState discharging = settled;
     discharging.runs[0].silo.orifice_radius = 0.03;
     discharging.runs[0].silo.bottom_omega = 2 * 3.14159265358979 * 0.32;
     discharging.forces_valid = false;
-    if (!batch_only) {
-        if (!discharge_only) time_single(settled, "single_static");
-        time_single(discharging, "single_discharge");
+    if (!opt.batch_only) {
+        if (!opt.discharge_only) r["single_static"] = time_single(settled, opt.steps);
+        r["single_discharge"] = time_single(discharging, opt.steps);
     }
-    if (discharge_only) {
+    if (opt.discharge_only) {
         std::cout << r.dump(2) << "\n";
         return 0;
     }
-
-    // 4. Determinism and CPU agreement over 2000 steps of the discharging state.
-    if (!batch_only) {
-        auto b1 = gpu();
-        auto b2 = gpu();
-        const SimState g1 = advance_copy(discharging, *b1, 2000);
-        const SimState g2 = advance_copy(discharging, *b2, 2000);
-        r["gpu_deterministic"] = same_bits(g1, g2);
-        auto cpu = make_cpu_backend(0);
-        SimState c1;
-        const double tc = seconds_of([&] { c1 = advance_copy(discharging, *cpu, 2000); });
-        r["cpu_gpu_max_position_difference_m"] = max_position_difference(g1, c1);
-        r["cpu_seconds_2000_steps"] = tc;
-    }
-
-    // 5. Batch of copies.
-    {
-        // Copies at the paper's rotation rates (a batch of equal runs would rebuild in step and
-        // could hide a dependence on the batch's rebuilds).
-        std::vector<SimState> copies(batch, discharging);
-        const double rates[] = {0.32, 0.0, 0.16, 1.28};
-        for (int k = 0; k < batch; ++k) copies[k].runs[0].silo.bottom_omega = 2 * 3.14159265358979 * rates[k % 4];
-        SimState bs = make_batch(copies);
-        size_t free0 = 0, total = 0;
-        cudaMemGetInfo(&free0, &total);
-        auto b = gpu();
-        b->upload(bs);
-        b->advance(200);
-        size_t free1 = 0;
-        cudaMemGetInfo(&free1, &total);
-        const long long bsteps = std::max(200LL, steps / 5);
-        const double t = seconds_of([&] { b->advance(bsteps); });
-        r["batch"] = {{"runs", batch},
-                      {"particle_steps_per_s", bsteps * double(bs.size()) / t},
-                      {"steps_per_s", bsteps / t},
-                      {"gpu_mb_per_run", (double(free0) - double(free1)) / batch / 1e6}};
-        SimState after;
-        b->download(after);
-        // Same runs alone: run 0 of the batch after 200 + bsteps steps.
-        auto solo = gpu();
-        // Run 1 (bottom at rest) against the same run alone (lists differ: the batch rebuilds
-        // when any of its runs needs it).
-        const int k = std::min(1, batch - 1);
-        const SimState alone = advance_copy(copies[k], *solo, 200 + bsteps);
-        const SimState mine = extract_run(after, k);
-        r["batch"]["run1_equals_alone"] = same_motion(mine, alone);
-        r["batch"]["run1_max_position_difference_m"] = max_position_difference(mine, alone);
-    }
+    if (!opt.batch_only) check_agreement(discharging, r);
+    r["batch"] = time_batch(discharging, opt.batch, opt.steps);
     std::cout << r.dump(2) << std::endl;
     return 0;
 }
