@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "engine/core/contact_record.hpp"
 #include "engine/core/cpu_vectors.hpp"
 #include "engine/core/sim_state.hpp"
-#include "engine/io/run_file.hpp"
 
 namespace silo {
 
@@ -39,5 +39,14 @@ public:
 std::unique_ptr<Backend> make_cpu_backend(int threads, CpuVectors vectors = best_cpu_vectors());
 // Returns nullptr with a reason when the build or the machine has no CUDA device.
 std::unique_ptr<Backend> make_cuda_backend(int device, std::string& why_not);
+
+// The backends by the names the command line, the campaigns and the checks give them.
+const std::vector<std::string>& backend_names();
+// Throws std::invalid_argument naming `name` and the names allowed unless it is one of them.
+void check_backend_name(const std::string& name);
+// The backend called `name`: "cpu" on `threads` threads (0: all the machine's), "cuda" on GPU
+// `device`. Throws std::invalid_argument for another name (check_backend_name), and
+// std::runtime_error with the reason where the CUDA backend is not available.
+std::unique_ptr<Backend> make_backend(const std::string& name, int threads, int device);
 
 }  // namespace silo

@@ -1,5 +1,7 @@
 silo_add_test(test_flow_rate test_flow_rate.cpp)
 target_link_libraries(test_flow_rate PRIVATE silo_analysis)
+silo_add_test(test_sample_statistics test_sample_statistics.cpp)
+target_link_libraries(test_sample_statistics PRIVATE silo_flow_rate)
 silo_add_test(test_coarse_graining test_coarse_graining.cpp)
 target_link_libraries(test_coarse_graining PRIVATE silo_analysis)
 silo_add_test(test_streamlines test_streamlines.cpp)
