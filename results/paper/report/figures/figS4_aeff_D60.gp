@@ -53,9 +53,9 @@ set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '
 set label 2 'spheres' at graph 0.95, graph 0.15 right font ",6"
 set xrange [0.03:4.97]
 set xtics 2
-set yrange [-1.13545:0.103744]
+set yrange [-1.15692:0.112546]
 set ytics 0.5
-plot data index 1 using 1:2 with lines ls 1 notitle, data index 2 using 1:2 with lines ls 1 dt 2 notitle
+plot data index 1 using 1:2 with lines ls 1 notitle, data index 2 using 1:2 with lines ls 1 dt 2 notitle, data index 1 using 1:2:3 with yerrorbars ls 1 pt 0 notitle, data index 2 using 1:2:3 with yerrorbars ls 1 pt 0 notitle
 unset object 1
 unset multiplot
 
