@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -244,6 +245,18 @@ FieldBins FieldBins::read(const std::filesystem::path& path) {
     const hssize_t count = H5Sget_simple_extent_npoints(space);
     if (count < 0 || count > bins.max_bins_) throw std::runtime_error(path.string() + ": more bins than max_bins");
     const std::size_t n = static_cast<std::size_t>(count);
+    // A file can declare datasets far larger than itself (chunks never written read as zeros):
+    // bound the memory of the sums before any is read. A paper-sized map (40 x 120 nodes) keeps
+    // its most bins (1000) in a twelfth of this.
+    constexpr double kValuesPerNode = 33;  // 3 scalars, a vector and three tensors
+    constexpr double kMaxValues = 1 << 28;  // 2 GiB of doubles
+    const double values = static_cast<double>(n) * static_cast<double>(nodes) * kValuesPerNode;
+    if (values > kMaxValues) {
+        char why[200];
+        std::snprintf(why, sizeof why, ": %zu bins of %llu nodes would take %.3g GB of memory (at most %.3g GB)", n,
+                      static_cast<unsigned long long>(nodes), values * 8 / 1e9, kMaxValues * 8 / 1e9);
+        throw std::runtime_error(path.string() + why);
+    }
     const auto index = hdf5::read_array<std::int64_t>(file, "index", n);
     const auto snapshots = hdf5::read_array<std::int64_t>(file, "snapshot_count", n);
     const auto time_sum = hdf5::read_array<double>(file, "time_sum", n);

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "analysis/field_bins.hpp"
+#include "analysis/hdf5_helpers.hpp"
 #include "tests/common/temp_dir.hpp"
 
 namespace silo::analysis {
@@ -101,6 +102,32 @@ TEST(FieldBins, CheckpointAndFileRoundTripsAreExact) {
     FieldBins other(small_grid(), 0.5, 100);
     ByteReader again(w.buf.data(), 0, w.buf.size(), "(test)");
     EXPECT_THROW(other.restore(again), std::runtime_error);
+}
+
+// A field-bin file is input from disk: one whose grid and bins would need more memory than any
+// map's bins (2048 x 2048 nodes, 2 bins: 8.9 GB of sums) is refused by name before a buffer is
+// sized, while the sound file above reads back.
+TEST(FieldBins, AFileDeclaringMoreSumsThanMemoryIsRefused) {
+    silo::test::TempDir dir;
+    const std::string path = (dir / "huge.h5").string();
+    {
+        const hdf5::Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create");
+        for (const auto& [name, v] : {std::pair{"kernel_width", 0.005}, std::pair{"cutoff", 0.015},
+                                      std::pair{"r_max", 0.05}, std::pair{"z_min", 0.0}, std::pair{"z_max", 0.2},
+                                      std::pair{"bin_width", 0.25}})
+            hdf5::write_attribute(file, name, v);
+        for (const auto& [name, v] : {std::pair{"nr", 2048L}, std::pair{"nz", 2048L}, std::pair{"max_bins", 100L},
+                                      std::pair{"overflowed", 0L}})
+            hdf5::write_attribute(file, name, v);
+        hdf5::write_array<std::int64_t>(file, "index", {2}, {0, 1});
+        hdf5::flush(file, "write");
+    }
+    try {
+        (void)FieldBins::read(path);
+        FAIL() << "read a file declaring 8.9 GB of sums";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("2 bins of 4194304 nodes would take"), std::string::npos) << e.what();
+    }
 }
 
 }  // namespace
