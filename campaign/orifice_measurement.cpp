@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "analysis/cg_output.hpp"
 #include "analysis/coarse_graining.hpp"
@@ -20,17 +22,20 @@ analysis::CgSnapshot to_cg(const Snapshot& s, const ParticleAttributes& particle
     return analysis::to_cg_snapshot(s, particle, false);
 }
 
+// Why a run has no orifice averages whatever its files hold, or nothing: the same for both paths.
+std::optional<std::string> nothing_to_measure(const OrificeWindow& window, const OrificeAnalysisOptions& options) {
+    if (!options.enabled) return "orifice analysis disabled (analysis.orifice.enabled = false)";
+    if (!(window.t_end > window.t_begin)) return "no stationary window: no orifice averages";
+    return std::nullopt;
+}
+
 }  // namespace
 
 OrificeMeasurement measure_orifice(const std::filesystem::path& run_h5, const OrificeWindow& window,
                                    const OrificeAnalysisOptions& options) {
     OrificeMeasurement m;
-    if (!options.enabled) {
-        m.note = "orifice analysis disabled (analysis.orifice.enabled = false)";
-        return m;
-    }
-    if (!(window.t_end > window.t_begin)) {
-        m.note = "no stationary window: no orifice averages";
+    if (const std::optional<std::string> why = nothing_to_measure(window, options)) {
+        m.note = *why;
         return m;
     }
     RunFileReader reader(run_h5.string());
@@ -107,12 +112,8 @@ OrificeMeasurement measure_orifice_in_run(const std::filesystem::path& analysis_
                                           const OrificeAnalysisOptions& options, int blocks) {
     OrificeMeasurement m;
     m.source = "in-run";
-    if (!options.enabled) {
-        m.note = "orifice analysis disabled (analysis.orifice.enabled = false)";
-        return m;
-    }
-    if (!(window.t_end > window.t_begin)) {
-        m.note = "no stationary window: no orifice averages";
+    if (const std::optional<std::string> why = nothing_to_measure(window, options)) {
+        m.note = *why;
         return m;
     }
     const analysis::InRunSeries series = analysis::read_in_run_series(analysis_h5);

@@ -125,8 +125,7 @@ void Runner::worker_main(int index) {
                 // The database cannot grow: pause as a full disk does anywhere else, instead of
                 // retrying the claim forever.
                 if (is_disk_full(e.what())) {
-                    if (!g_disk_full.exchange(true)) post(std::string("paused: the disk is full (") + e.what() + ")");
-                    g_stop.store(true);
+                    pause_for_full_disk(db, worker, e.what());
                     break;
                 }
                 post("warning: w" + std::to_string(index) + " could not claim: " + e.what());
