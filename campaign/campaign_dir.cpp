@@ -95,7 +95,7 @@ std::string describe_point(const db::Task& t) {
 std::string progress_of(const fs::path& dir, const db::Task& t) {
     if (layout::task_id_problem(t.id)) return "not a task id: its directory is not read";
     std::ifstream in(layout::run_dir(layout::task_dir(dir, t.id)) / "progress.json");
-    if (!in) return "starting";
+    if (!in) return t.state == db::TaskState::running ? "starting" : "not started";
     json p;
     try {
         in >> p;

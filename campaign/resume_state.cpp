@@ -37,7 +37,9 @@ ResumeState resume_state(const fs::path& run_dir) {
         return state;
     }
     std::vector<std::pair<std::int64_t, fs::path>> checkpoints;
-    bool run_files = fs::exists(run_dir / "run.h5", ec);
+    // progress.json counts too: a run directory moved without its checkpoints (a pack taken
+    // elsewhere, a copy of the database and logs) still says how far the run had come.
+    bool run_files = fs::exists(run_dir / "run.h5", ec) || fs::exists(run_dir / "progress.json", ec);
     for (const auto& e : fs::directory_iterator(run_dir / "checkpoints", ec)) {
         if (const std::int64_t step = checkpoint_step(e.path()); step >= 0) checkpoints.emplace_back(step, e.path());
         if (e.path().extension() == ".h5") run_files = true;
@@ -69,7 +71,7 @@ std::string ResumeState::note() const {
             if (damaged.empty()) return "";
             return "newest checkpoint " + damaged.front().file.filename().string() +
                    " cannot be read: resumes from the older one at step " + std::to_string(step);
-        case Kind::missing: return "checkpoint missing (run files but no checkpoints/ckpt_*.ckpt): starts afresh";
+        case Kind::missing: return "checkpoint missing (run files or progress but no checkpoints/ckpt_*.ckpt): starts afresh";
         case Kind::unreadable:
             return "no checkpoint can be read (" + damaged.front().reason + "): starts afresh";
     }

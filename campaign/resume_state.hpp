@@ -18,7 +18,7 @@ struct ResumeState {
         fresh,        // nothing there yet: the run starts at t = 0 as planned
         finished,     // result.json: nothing to resume
         resumable,    // a checkpoint that reads: the run continues from `step`
-        missing,      // run files (run.h5, ckpt_*.h5 copies) but no checkpoint state
+        missing,      // run files (run.h5, ckpt_*.h5 copies, progress.json) but no checkpoint state
         unreadable,   // checkpoints, none of which reads
     };
     Kind kind = Kind::fresh;
