@@ -64,6 +64,7 @@ if(NOT SILO_CUDA STREQUAL "OFF")
 endif()
 message(STATUS "silo: CUDA backend ${SILO_HAVE_CUDA}")
 
+add_subdirectory(process)
 add_subdirectory(engine)
 foreach(module validation analysis db campaign reports)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)

@@ -29,6 +29,6 @@ target_include_directories(silo_campaign PUBLIC ${PROJECT_SOURCE_DIR})
 # Packs are tar + zstd through libarchive (Debian: libarchive-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBARCHIVE REQUIRED IMPORTED_TARGET GLOBAL libarchive)
-target_link_libraries(silo_campaign PUBLIC silo_engine silo_db silo_analysis Threads::Threads PkgConfig::LIBARCHIVE)
+target_link_libraries(silo_campaign PUBLIC silo_engine silo_db silo_analysis silo_process Threads::Threads PkgConfig::LIBARCHIVE)
 target_compile_options(silo_campaign PRIVATE -Wall -Wextra)
 

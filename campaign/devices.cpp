@@ -1,11 +1,14 @@
 #include "campaign/devices.hpp"
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cstdlib>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
-#include "campaign/child_process.hpp"
+#include "process/child_process.hpp"
 
 namespace silo::campaign {
 namespace {
@@ -38,6 +41,23 @@ int parse_index(const std::string& item, const std::string& context) {
     return value;
 }
 
+// `nvidia-smi -L`'s list, nullopt where it cannot be run or fails (no driver, no GPU).
+std::optional<std::string> nvidia_smi_list() {
+    ChildSpec spec;
+    spec.executable = "nvidia-smi";
+    spec.args = {"-L"};
+    spec.stdout_to = ChildOutput::captured;
+    spec.stderr_to = ChildOutput::discarded;
+    spec.find_in_path = true;
+    spec.tied_to_parent = false;
+    try {
+        const ChildOutputText listed = run_to_end(spec);
+        if (WIFEXITED(listed.status) && WEXITSTATUS(listed.status) == 0) return listed.out;
+    } catch (const std::exception&) {  // not started: no GPU to be found this way
+    }
+    return std::nullopt;
+}
+
 }  // namespace
 
 VisibleDevices visible_devices() {
@@ -60,7 +80,7 @@ VisibleDevices visible_devices() {
         return found;
     }
     found.source = "nvidia-smi -L";
-    if (const auto out = capture_output({"nvidia-smi", "-L"})) {
+    if (const auto out = nvidia_smi_list()) {
         std::istringstream lines(*out);
         std::string line;
         int n = 0;

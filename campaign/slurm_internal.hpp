@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "db/campaign_db.hpp"
+#include "process/child_process.hpp"
 
 namespace silo::campaign::slurm {
 
@@ -20,10 +21,9 @@ void write_atomically(const std::filesystem::path& path, const std::string& text
 
 // ---- Running programs (argv arrays, no shell) -------------------------------------------------
 
-struct Captured {
+// A Slurm command's output; `err` says why where it did not start.
+struct Captured : ChildOutputText {
     bool started = false;
-    int status = -1;  // wait status
-    std::string out, err;
     bool ok() const;
 };
 

@@ -1,22 +1,16 @@
 // The Slurm files' shared pieces (slurm_internal.hpp): running sbatch / squeue / sacct /
 // scontrol, tasks and results as JSON, jobs.json.
 
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <cstring>
 #include <optional>
-#include <thread>
 
 #include "campaign/layout.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
 #include "engine/io/json_file.hpp"
-
-extern char** environ;
+#include "process/child_process.hpp"
 
 namespace silo::campaign::slurm {
 namespace fs = std::filesystem;
@@ -31,46 +25,22 @@ void write_atomically(const fs::path& path, const std::string& text) {
 bool Captured::ok() const { return started && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
 
 Captured run_program(const std::vector<std::string>& argv) {
+    ChildSpec spec;
+    spec.executable = argv.at(0);
+    spec.args.assign(argv.begin() + 1, argv.end());
+    spec.stdout_to = ChildOutput::captured;
+    spec.stderr_to = ChildOutput::captured;
+    spec.find_in_path = true;
+    spec.tied_to_parent = false;
     Captured c;
-    int out_pipe[2], err_pipe[2];
-    if (pipe2(out_pipe, O_CLOEXEC) != 0) return c;
-    if (pipe2(err_pipe, O_CLOEXEC) != 0) {
-        close(out_pipe[0]);
-        close(out_pipe[1]);
-        return c;
-    }
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
-    posix_spawn_file_actions_adddup2(&actions, err_pipe[1], 2);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    pid_t pid = -1;
-    const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    close(out_pipe[1]);
-    close(err_pipe[1]);
-    if (rc == 0) {
+    try {
+        static_cast<ChildOutputText&>(c) = run_to_end(spec);
         c.started = true;
-        // Read both pipes without deadlocking on a full one.
-        std::thread err_reader([&] {
-            char buf[4096];
-            ssize_t n;
-            while ((n = read(err_pipe[0], buf, sizeof buf)) > 0) c.err.append(buf, static_cast<std::size_t>(n));
-        });
-        char buf[4096];
-        ssize_t n;
-        while ((n = read(out_pipe[0], buf, sizeof buf)) > 0) c.out.append(buf, static_cast<std::size_t>(n));
-        err_reader.join();
-        while (waitpid(pid, &c.status, 0) < 0 && errno == EINTR) {
-        }
-    } else {
-        c.err = std::string("cannot run ") + argv[0] + ": " + std::strerror(rc);
+    } catch (const ChildNotStarted& e) {
+        c.err = "cannot run " + argv[0] + ": " + std::strerror(e.error());
+    } catch (const std::exception& e) {  // /dev/null could not be opened
+        c.err = "cannot run " + argv[0] + ": " + e.what();
     }
-    close(out_pipe[0]);
-    close(err_pipe[0]);
     return c;
 }
 

@@ -36,5 +36,5 @@ add_library(silo_reports STATIC
 target_include_directories(silo_reports PUBLIC ${PROJECT_SOURCE_DIR})
 # silo_io: the run files (run.h5) for the picture of the silo, and HDF5 for the CG field files;
 # silo_analysis: coarse graining at the instants asked for, streamlines, the bottom layer's angle.
-target_link_libraries(silo_reports PUBLIC silo_db silo_io silo_analysis Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(silo_reports PUBLIC silo_db silo_io silo_analysis silo_process Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(silo_reports PRIVATE -Wall -Wextra)

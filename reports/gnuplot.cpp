@@ -1,10 +1,7 @@
 #include "reports/gnuplot.hpp"
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -12,10 +9,11 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <list>
 #include <stdexcept>
 #include <thread>
 
-extern char** environ;
+#include "process/child_process.hpp"
 
 namespace silo::reports {
 
@@ -72,25 +70,27 @@ std::string one_line(std::string text) {
 // One running gnuplot.
 struct Job {
     std::size_t figure;
-    pid_t pid;
+    ChildProcess process;
     std::chrono::steady_clock::time_point started;
 };
 
-// Starts gnuplot NAME.gp in dir, stdout and stderr to NAME.log. Returns the pid, or -errno.
-pid_t spawn_gnuplot(const std::string& program, const fs::path& dir, const std::string& name) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    const std::string log = name + ".log", script = name + ".gp";
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    std::string arg0 = program, arg1 = script;
-    char* argv[] = {arg0.data(), arg1.data(), nullptr};
-    pid_t pid = -1;
-    const int error = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv, environ);
-    posix_spawn_file_actions_destroy(&actions);
-    return error == 0 ? pid : -error;
+// Starts gnuplot NAME.gp in dir, stdout and stderr to NAME.log (started afresh).
+ChildProcess spawn_gnuplot(const std::string& program, const fs::path& dir, const std::string& name) {
+    ChildSpec spec;
+    spec.executable = program;
+    spec.args = {name + ".gp"};
+    spec.working_dir = dir;
+    spec.log_file = dir / (name + ".log");
+    spec.append_to_log = false;
+    spec.find_in_path = true;
+    spec.tied_to_parent = false;
+    return ChildProcess::spawn(spec);
+}
+
+// Why gnuplot could not be started, for the figure's entry.
+std::string start_failure(const std::string& program, const std::exception& failure) {
+    const auto* not_started = dynamic_cast<const ChildNotStarted*>(&failure);
+    return "cannot run " + program + ": " + (not_started ? std::strerror(not_started->error()) : failure.what());
 }
 
 RenderedFigure check_outputs(const fs::path& dir, const std::string& name, int exit_status) {
@@ -198,33 +198,31 @@ std::vector<RenderedFigure> render_figures(const std::vector<Figure>& figures, c
     }
     std::vector<RenderedFigure> results(figures.size());
     const int jobs = options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
-    std::vector<Job> running;
+    std::list<Job> running;  // erased from the middle; a ChildProcess is not assignable
     std::size_t next = 0;
     while (next < figures.size() || !running.empty()) {
         while (next < figures.size() && static_cast<int>(running.size()) < jobs) {
-            const pid_t pid = spawn_gnuplot(options.program, dir, figures[next].name);
-            if (pid < 0) {
-                results[next] = {figures[next].name, false,
-                                 "cannot run " + options.program + ": " + std::strerror(-pid)};
-            } else {
-                running.push_back({next, pid, std::chrono::steady_clock::now()});
+            try {
+                running.push_back(
+                    {next, spawn_gnuplot(options.program, dir, figures[next].name), std::chrono::steady_clock::now()});
+            } catch (const std::exception& e) {
+                results[next] = {figures[next].name, false, start_failure(options.program, e)};
             }
             ++next;
         }
         bool progressed = false;
         for (auto it = running.begin(); it != running.end();) {
-            int status = 0;
-            const pid_t done = waitpid(it->pid, &status, WNOHANG);
+            const std::optional<int> status = it->process.poll();
             const double age = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->started).count();
-            if (done == 0 && age > options.timeout_s) {
-                kill(it->pid, SIGKILL);  // our own child, by its pid
-                waitpid(it->pid, &status, 0);
+            if (!status && age > options.timeout_s) {
+                it->process.kill(SIGKILL);
+                it->process.wait();
                 results[it->figure] = {figures[it->figure].name, false, "gnuplot timed out"};
-            } else if (done == 0) {
+            } else if (!status) {
                 ++it;
                 continue;
             } else {
-                const int exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+                const int exit_status = WIFEXITED(*status) ? WEXITSTATUS(*status) : 128 + WTERMSIG(*status);
                 results[it->figure] = check_outputs(dir, figures[it->figure].name, exit_status);
             }
             it = running.erase(it);

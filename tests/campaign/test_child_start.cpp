@@ -43,7 +43,8 @@ TEST(ChildStart, AMissingExecutableIsNamedWithTheSystemsReason) {
     EXPECT_NE(why.find(missing), std::string::npos) << why;
     EXPECT_NE(why.find("exec: No such file or directory"), std::string::npos) << why;
     // The task's log says it too, for whoever reads the log and not the runner's output.
-    EXPECT_NE(read_file(tmp / "log").find("cannot start the task: exec: No such file or directory"), std::string::npos);
+    EXPECT_NE(read_file(tmp / "log").find("cannot start '" + missing + "': exec: No such file or directory"),
+              std::string::npos);
 }
 
 TEST(ChildStart, AFileWithoutExecutePermissionIsRefusedEvenToRoot) {

@@ -1,0 +1,2 @@
+silo_add_test(test_child_process test_child_process.cpp)
+target_link_libraries(test_child_process PRIVATE silo_process)
