@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "campaign/batching.hpp"
+#include "campaign/run_lock.hpp"
 #include "campaign/runner.hpp"
 #include "db/campaign_db.hpp"
 
@@ -56,37 +57,6 @@ std::string stop_note();
 // How long a stopped runner waits for a child to write its checkpoint before killing it.
 constexpr int kStopGraceMs = 60000;
 static_assert(std::atomic<bool>::is_always_lock_free);
-
-// The run directory's lock, held by the runner's worker and by its `silo simulate` child (the
-// child inherits it as fd 3). flock locks belong to the open file, so it stays held until both
-// are gone: a new attempt cannot start while a child of a dead runner is still writing.
-class RunLock {
-public:
-    static std::optional<RunLock> try_acquire(const fs::path& path) {
-        const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-        if (fd < 0) throw std::runtime_error("cannot open '" + path.string() + "': " + std::strerror(errno));
-        if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
-            close(fd);
-            return std::nullopt;
-        }
-        return RunLock(fd);
-    }
-    RunLock(RunLock&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
-    RunLock& operator=(RunLock&&) = delete;
-    ~RunLock() {
-        if (fd_ >= 0) close(fd_);
-    }
-    int fd() const { return fd_; }
-    // For people looking at a stuck directory: who holds it.
-    void note_holder(pid_t pid) const {
-        const std::string text = std::to_string(pid) + "\n";
-        if (ftruncate(fd_, 0) == 0) (void)!pwrite(fd_, text.data(), text.size(), 0);
-    }
-
-private:
-    explicit RunLock(int fd) : fd_(fd) {}
-    int fd_;
-};
 
 enum class Ending { done, failed, lost, stopped };
 

@@ -13,6 +13,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <set>
@@ -27,6 +28,7 @@
 #include "campaign/format.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/run_analysis.hpp"
+#include "campaign/run_lock.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
 #include "db/campaign_db.hpp"
@@ -46,7 +48,6 @@ bool fill_finished_on_disk(const fs::path& campaign_dir, const std::string& fill
     return (status == "completed" || status == "clogged") && fs::exists(run / "final_state.ckpt");
 }
 
-// The flock of the task directory, as the local runner takes it; kept by the child (fd 3).
 // Slurm signals a job's processes (SIGTERM) at its time limit or at scancel: the worker passes it
 // on to its `silo simulate`, which checkpoints and exits, and waits for that instead of dying
 // first (the child dies with its parent).
@@ -70,18 +71,6 @@ int wait_forwarding_stop(ChildProcess& child) {
     }
 }
 
-int lock_task_dir(const fs::path& task_dir, int wait_s) {
-    const fs::path path = campaign::layout::task_lock(task_dir);
-    const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::runtime_error("cannot open '" + path.string() + "': " + std::strerror(errno));
-    for (int k = 0; k < 10 * wait_s; ++k) {
-        if (flock(fd, LOCK_EX | LOCK_NB) == 0) return fd;
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    close(fd);
-    return -1;
-}
-
 std::string env_or(const char* name, const std::string& fallback) {
     const char* v = std::getenv(name);
     return v && *v ? std::string(v) : fallback;
@@ -91,7 +80,7 @@ std::string env_or(const char* name, const std::string& fallback) {
 struct Member {
     db::Task task;
     fs::path task_dir;
-    int lock = -1;
+    std::shared_ptr<const RunLock> lock;  // shared by the copies of the member in a batch
 };
 
 struct WorkerContext {
@@ -169,8 +158,8 @@ bool run_single(const WorkerContext& w, const Member& m) {
         const SimulateCall call = simulate_call(w, {"simulate", campaign::layout::config_from_tasks_root(m.task.id), "--out",
                                                     campaign::layout::run_dir_from_tasks_root(m.task.id)});
         append_line(log, "== " + utc_now() + " slurm " + w.worker + (resuming ? ", resuming" : "") + ": " + call.command);
-        ChildProcess child =
-            ChildProcess::spawn({"/proc/self/exe", call.args, campaign::layout::tasks_root(w.dir), log, {m.lock}});
+        ChildProcess child = ChildProcess::spawn(
+            {"/proc/self/exe", call.args, campaign::layout::tasks_root(w.dir), log, {m.lock->fd()}});
         const int status = wait_forwarding_stop(child);
         result = read_json_file(run / "result.json");
         if (result) break;
@@ -207,7 +196,7 @@ bool run_batch(const WorkerContext& w, const std::vector<Member>& members) {
                         batch_log.filename().string() + "): " + command);
     append_line(batch_log, "== " + utc_now() + " slurm " + w.worker + ": " + command);
     std::vector<int> fds;
-    for (const Member& m : members) fds.push_back(m.lock);
+    for (const Member& m : members) fds.push_back(m.lock->fd());
     ChildProcess child =
         ChildProcess::spawn({"/proc/self/exe", call.args, campaign::layout::tasks_root(w.dir), batch_log, fds});
     const int status = wait_forwarding_stop(child);
@@ -262,7 +251,7 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
     std::vector<Member> members;
     int waiting = 0;
     for (const db::Task& t : tasks) {
-        Member m{t, campaign::layout::task_dir(dir, t.id), -1};
+        Member m{t, campaign::layout::task_dir(dir, t.id), nullptr};
         fs::create_directories(m.task_dir);
         err << "silo campaign worker: task " << t.id << " (" << t.params.value("label", "") << ") as " << w.worker
             << "\n";
@@ -276,13 +265,14 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
             ++waiting;
             continue;
         }
-        m.lock = lock_task_dir(m.task_dir, 120);
-        if (m.lock < 0) {
+        auto lock = RunLock::acquire_within(campaign::layout::task_lock(m.task_dir), std::chrono::seconds(120));
+        if (!lock) {
             err << "silo: campaign worker: " << campaign::layout::task_lock(m.task_dir).string()
                 << " is held by another process; " << t.id << " not run\n";
             ++waiting;
             continue;
         }
+        m.lock = std::make_shared<const RunLock>(std::move(*lock));
         members.push_back(m);
     }
 
@@ -301,7 +291,6 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
         if (g_worker_stop.load()) all = false;
         else all = batch.size() == 1 ? run_single(w, batch[0]) : run_batch(w, batch);
     }
-    for (const Member& m : members) close(m.lock);
     if (!all) return 1;
     return waiting > 0 ? 3 : 0;
 }

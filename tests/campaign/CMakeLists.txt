@@ -34,3 +34,6 @@ silo_add_test(test_batch_joins test_batch_joins.cpp)
 target_link_libraries(test_batch_joins PRIVATE silo_campaign)
 target_compile_definitions(test_batch_joins PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_batch_joins silo)
+
+silo_add_test(test_run_lock test_run_lock.cpp)
+target_link_libraries(test_run_lock PRIVATE silo_campaign)
