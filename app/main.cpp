@@ -8,8 +8,8 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "engine/core/json_input.hpp"
 #include "engine/core/names.hpp"
-#include "engine/io/json_input.hpp"
 #include "engine/version.hpp"
 
 namespace {

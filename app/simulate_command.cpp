@@ -18,9 +18,9 @@
 #include "campaign/batch_joins.hpp"
 #include "engine/core/backend.hpp"
 #include "engine/core/config.hpp"
+#include "engine/core/json_input.hpp"
 #include "engine/core/memory_estimate.hpp"
 #include "engine/core/names.hpp"
-#include "engine/io/json_input.hpp"
 #include "engine/run/run_driver.hpp"
 
 namespace silo::cli {

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <system_error>
 
+#include "engine/core/json_input.hpp"
 #include "engine/io/json_file.hpp"
-#include "engine/io/json_input.hpp"
 
 namespace silo::campaign::batch_joins {
 namespace fs = std::filesystem;

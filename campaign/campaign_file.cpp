@@ -10,8 +10,8 @@
 #include "campaign/campaign_file_internal.hpp"
 #include "campaign/layout.hpp"
 #include "db/sha256.hpp"
+#include "engine/core/json_input.hpp"
 #include "engine/core/names.hpp"
-#include "engine/io/json_input.hpp"
 
 namespace silo::campaign {
 

@@ -22,7 +22,7 @@ add_library(silo_engine STATIC
   core/batch.cpp
   core/names.cpp
   core/memory_estimate.cpp
-  io/json_input.cpp)
+  core/json_input.cpp)
 target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
 # Checkpoints are zstd-compressed (Debian: libzstd-dev).
 find_package(PkgConfig REQUIRED)

@@ -10,8 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "engine/core/json_input.hpp"
 #include "engine/core/names.hpp"
-#include "engine/io/json_input.hpp"
 
 namespace silo {
 namespace {

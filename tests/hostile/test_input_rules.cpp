@@ -12,8 +12,8 @@
 #include "campaign/layout.hpp"
 #include "campaign/slurm.hpp"
 #include "db/campaign_db.hpp"
+#include "engine/core/json_input.hpp"
 #include "engine/core/names.hpp"
-#include "engine/io/json_input.hpp"
 
 namespace {
 

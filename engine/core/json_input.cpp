@@ -1,4 +1,4 @@
-#include "engine/io/json_input.hpp"
+#include "engine/core/json_input.hpp"
 
 #include <cerrno>
 #include <cstring>
