@@ -8,11 +8,23 @@ target_include_directories(silo_cpu PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_
 target_link_libraries(silo_cpu PUBLIC silo_physics OpenMP::OpenMP_CXX)
 target_compile_options(silo_cpu PRIVATE -Wall -Wextra)
 
-# Configuration, protocols, checkpoints and the run driver (backend-independent).
+# Checkpoints are zstd-compressed (Debian: libzstd-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
+
+# All of engine/io: run.h5 and its XDMF sidecar, checkpoints, LAMMPS data. The analysis links it
+# without the engine; a checkpoint's load rebuilds the lists with the CPU's list_restore, which
+# needs nothing of the engine above engine/core's headers.
+add_library(silo_io STATIC
+  io/run_file_hdf5.cpp io/run_file_reader.cpp io/run_file_writer.cpp io/run_file_xdmf.cpp
+  io/checkpoint.cpp io/lammps_data.cpp)
+target_include_directories(silo_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(silo_io PUBLIC silo_physics ${HDF5_C_LIBRARIES} PRIVATE silo_cpu PkgConfig::ZSTD)
+target_compile_options(silo_io PRIVATE -Wall -Wextra)
+
+# Configuration, protocols and the run driver (backend-independent).
 add_library(silo_engine STATIC
   core/config.cpp
-  io/checkpoint.cpp
-  io/lammps_data.cpp
   protocols/initial_state.cpp
   protocols/particle_order.cpp
   run/run_driver.cpp
@@ -24,10 +36,7 @@ add_library(silo_engine STATIC
   core/memory_estimate.cpp
   core/json_input.cpp)
 target_include_directories(silo_engine PUBLIC ${PROJECT_SOURCE_DIR})
-# Checkpoints are zstd-compressed (Debian: libzstd-dev).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
-target_link_libraries(silo_engine PUBLIC silo_cpu silo_io silo_flow_rate silo_analysis nlohmann_json::nlohmann_json PkgConfig::ZSTD)
+target_link_libraries(silo_engine PUBLIC silo_cpu silo_io silo_flow_rate silo_analysis nlohmann_json::nlohmann_json)
 target_compile_options(silo_engine PRIVATE -Wall -Wextra)
 
 if(SILO_HAVE_CUDA)
@@ -41,10 +50,3 @@ if(SILO_HAVE_CUDA)
   target_compile_definitions(silo_engine PUBLIC SILO_HAVE_CUDA=1)
   target_link_libraries(silo_engine PUBLIC silo_cuda)
 endif()
-
-# The per-run HDF5 file and its XDMF sidecar.
-add_library(silo_io STATIC
-  io/run_file_hdf5.cpp io/run_file_reader.cpp io/run_file_writer.cpp io/run_file_xdmf.cpp)
-target_include_directories(silo_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(silo_io PUBLIC silo_physics ${HDF5_C_LIBRARIES})
-target_compile_options(silo_io PRIVATE -Wall -Wextra)
