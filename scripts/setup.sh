@@ -10,9 +10,10 @@ mode=${1:-build}
 build=${BUILD_DIR:-build}
 jobs=${JOBS:-$(nproc)}
 
+# clang-format: the format check of the test suite (scripts/check_format.sh).
 packages=(build-essential cmake libeigen3-dev libhdf5-dev hdf5-tools libsqlite3-dev sqlite3
           nlohmann-json3-dev libcli11-dev libomp-dev googletest libgtest-dev gnuplot-nox
-          libzstd-dev libarchive-dev libssl-dev pkg-config)
+          libzstd-dev libarchive-dev libssl-dev pkg-config clang-format)
 missing=()
 for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

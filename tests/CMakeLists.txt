@@ -8,7 +8,7 @@ function(silo_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module process engine io validation analysis db campaign reports cli slurm hostile)
+foreach(module process engine io validation analysis db campaign reports cli slurm hostile format)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
