@@ -5,6 +5,9 @@ target_link_libraries(test_report_fits PRIVATE silo_reports)
 silo_add_test(test_report_aeff_errors test_aeff_errors.cpp)
 target_link_libraries(test_report_aeff_errors PRIVATE silo_reports)
 
+silo_add_test(test_gnuplot_runs test_gnuplot_runs.cpp)
+target_link_libraries(test_gnuplot_runs PRIVATE silo_reports)
+
 silo_add_test(test_report test_report.cpp synthetic_campaign.cpp)
 target_include_directories(test_report PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_report PRIVATE silo_reports)
