@@ -43,13 +43,8 @@ int parse_index(const std::string& item, const std::string& context) {
 
 // `nvidia-smi -L`'s list, nullopt where it cannot be run or fails (no driver, no GPU).
 std::optional<std::string> nvidia_smi_list() {
-    ChildSpec spec;
-    spec.executable = "nvidia-smi";
-    spec.args = {"-L"};
-    spec.stdout_to = ChildOutput::captured;
+    ChildSpec spec = captured_command({"nvidia-smi", "-L"});
     spec.stderr_to = ChildOutput::discarded;
-    spec.find_in_path = true;
-    spec.tied_to_parent = false;
     try {
         const ChildOutputText listed = run_to_end(spec);
         if (WIFEXITED(listed.status) && WEXITSTATUS(listed.status) == 0) return listed.out;

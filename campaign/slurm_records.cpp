@@ -25,16 +25,9 @@ void write_atomically(const fs::path& path, const std::string& text) {
 bool Captured::ok() const { return started && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
 
 Captured run_program(const std::vector<std::string>& argv) {
-    ChildSpec spec;
-    spec.executable = argv.at(0);
-    spec.args.assign(argv.begin() + 1, argv.end());
-    spec.stdout_to = ChildOutput::captured;
-    spec.stderr_to = ChildOutput::captured;
-    spec.find_in_path = true;
-    spec.tied_to_parent = false;
     Captured c;
     try {
-        static_cast<ChildOutputText&>(c) = run_to_end(spec);
+        static_cast<ChildOutputText&>(c) = run_to_end(captured_command(argv));
         c.started = true;
     } catch (const ChildNotStarted& e) {
         c.err = "cannot run " + argv[0] + ": " + std::strerror(e.error());

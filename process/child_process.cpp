@@ -313,6 +313,17 @@ ChildOutputText ChildProcess::read_to_end() {
     return text;
 }
 
+ChildSpec captured_command(const std::vector<std::string>& argv) {
+    ChildSpec spec;
+    spec.executable = argv.at(0);
+    spec.args.assign(argv.begin() + 1, argv.end());
+    spec.stdout_to = ChildOutput::captured;
+    spec.stderr_to = ChildOutput::captured;
+    spec.find_in_path = true;
+    spec.tied_to_parent = false;
+    return spec;
+}
+
 ChildOutputText run_to_end(const ChildSpec& spec) { return ChildProcess::spawn(spec).read_to_end(); }
 
 std::string describe_wait_status(int status) {

@@ -88,6 +88,10 @@ private:
     int stdout_pipe_ = -1, stderr_pipe_ = -1;  // read ends of the captured streams
 };
 
+// A short command (sbatch, nvidia-smi): argv[0] looked up in PATH, stdout and stderr captured, not
+// tied to the parent.
+ChildSpec captured_command(const std::vector<std::string>& argv);
+
 // Runs a program to its end with its output captured (ChildOutput::captured streams); throws
 // ChildNotStarted as spawn does.
 ChildOutputText run_to_end(const ChildSpec& spec);

@@ -21,13 +21,11 @@ namespace {
 namespace fs = std::filesystem;
 using test::TempDir;
 
+// A path, not looked up in PATH (captured_command looks it up).
 ChildSpec captured(const std::string& executable, std::vector<std::string> args) {
-    ChildSpec spec;
-    spec.executable = executable;
-    spec.args = std::move(args);
-    spec.stdout_to = ChildOutput::captured;
-    spec.stderr_to = ChildOutput::captured;
-    spec.tied_to_parent = false;
+    args.insert(args.begin(), executable);
+    ChildSpec spec = captured_command(args);
+    spec.find_in_path = false;
     return spec;
 }
 
