@@ -13,12 +13,14 @@
 #include <sstream>
 
 #include "process/child_process.hpp"
+#include "tests/common/read_file.hpp"
 #include "tests/common/temp_dir.hpp"
 
 namespace silo {
 namespace {
 
 namespace fs = std::filesystem;
+using test::read_file;
 using test::TempDir;
 
 // A path, not looked up in PATH (captured_command looks it up).
@@ -27,13 +29,6 @@ ChildSpec captured(const std::string& executable, std::vector<std::string> args)
     ChildSpec spec = captured_command(args);
     spec.find_in_path = false;
     return spec;
-}
-
-std::string read_file(const fs::path& path) {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
 }
 
 int exit_code(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }

@@ -6,15 +6,16 @@
 
 #include <chrono>
 #include <fstream>
-#include <sstream>
 
 #include "reports/gnuplot.hpp"
+#include "tests/common/read_file.hpp"
 #include "tests/common/temp_dir.hpp"
 
 namespace silo::reports {
 namespace {
 
 namespace fs = std::filesystem;
+using test::read_file;
 using test::TempDir;
 
 fs::path write_program(const fs::path& path, const std::string& body) {
@@ -28,13 +29,6 @@ const char* kDraws =
     "printf '\\211PNG\\r\\n\\032\\n' > $name.png\n"
     "printf '<?xml version=\"1.0\"?>\\n<svg></svg>\\n' > $name.svg\n"
     "echo drew $name\n";
-
-std::string read_file(const fs::path& path) {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
 
 std::vector<Figure> one_figure() { return {Figure{"flow", "Flow", "", kSingleColumnCm, 6.5, "1 2\n", "plot data"}}; }
 
