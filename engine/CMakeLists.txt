@@ -16,6 +16,10 @@ add_library(silo_engine STATIC
   protocols/initial_state.cpp
   protocols/particle_order.cpp
   run/run_driver.cpp
+  run/batch_members.cpp
+  run/run_records.cpp
+  run/run_stop_rules.cpp
+  run/run_persistence.cpp
   run/run_outputs.cpp
   run/precision_stop.cpp
   core/backend_factory.cpp

@@ -1,4 +1,4 @@
-// What the run driver (run_driver.cpp) writes into a run directory besides the time loop's
+// What the run driver (batch_driver.hpp) writes into a run directory besides the time loop's
 // own records: the run file's columns, the checkpoints with their copies of run.h5, the in-run
 // analyses' files, and the in-run analysis options a config asks for. Internal to engine/run.
 #pragma once
