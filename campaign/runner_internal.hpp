@@ -90,6 +90,8 @@ private:
 
 enum class Ending { done, failed, lost, stopped };
 
+class BatchRun;  // the steps of Runner::run_batch (runner_batch.cpp)
+
 // What one worker is doing, for the display.
 struct Slot {
     bool busy = false;
@@ -99,6 +101,8 @@ struct Slot {
 };
 
 class Runner {
+    friend class BatchRun;
+
 public:
     Runner(const RunnerOptions& options, std::ostream& display)
         : options_(options), display_(display), slots_(static_cast<std::size_t>(options.workers)) {
