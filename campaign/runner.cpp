@@ -186,6 +186,8 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
         slot.tasks = tasks;
         slot.device = device_of(index);
         slot.since = SteadyClock::now();
+        slot.batch.clear();
+        slot.joining.clear();
     }
     Ending ending = Ending::lost;
     try {

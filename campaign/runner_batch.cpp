@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <deque>
+#include <map>
 
 #include "campaign/batch_joins.hpp"
 #include "campaign/batching.hpp"
@@ -33,6 +34,7 @@ struct Member {
     std::optional<RunLock> lock;
     Phase phase = Phase::running;
     int request = -1;  // its join request's number (-1: in the batch file)
+    SteadyClock::time_point asked{};  // when it was asked to join
     std::optional<std::future<db::TaskOutput>> analysis;
 };
 
@@ -206,6 +208,7 @@ void BatchRun::start() {
     for (const Member& m : members_) log_started(m, "batch of " + std::to_string(members_.size()));
     signature_ = batch_signature(members_.front().task);
     kind_ = members_.front().task.kind;
+    show_members();
 }
 
 void BatchRun::log_started(const Member& m, const std::string& how) {
@@ -222,10 +225,17 @@ void BatchRun::log_started(const Member& m, const std::string& how) {
 
 void BatchRun::show_members() {
     std::vector<db::Task> now;
-    for (const Member& m : members_)
-        if (m.phase != Member::Phase::recorded) now.push_back(m.task);
+    std::map<std::string, SteadyClock::time_point> joining;
+    for (const Member& m : members_) {
+        if (m.phase == Member::Phase::recorded) continue;
+        now.push_back(m.task);
+        if (m.phase == Member::Phase::joining) joining[m.task.id] = m.asked;
+    }
     std::lock_guard lock(r_.mutex_);
-    r_.slots_[static_cast<std::size_t>(index_)].tasks = now;
+    Slot& slot = r_.slots_[static_cast<std::size_t>(index_)];
+    slot.tasks = now;
+    slot.batch = name_;
+    slot.joining = joining;
 }
 
 void BatchRun::record(Member& m) {
@@ -334,6 +344,7 @@ void BatchRun::ask_to_join(const db::Task& task) {
     m.lock->note_holder(child_->pid());
     m.phase = Member::Phase::joining;
     m.request = next_request_++;
+    m.asked = SteadyClock::now();
     write_json_atomically(layout::task_config(m.task_dir), simulate_config_of(m.task));
     batch_joins::write_request(joins_, m.request,
                                {{"config", "../tasks/" + layout::config_from_tasks_root(m.task.id)},

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <future>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <ostream>
@@ -98,6 +99,10 @@ struct Slot {
     std::vector<db::Task> tasks;  // one, or the members of a batch
     int device = -1;
     SteadyClock::time_point since{};
+    // A batch's name, and the tasks claimed to join it that its child has not taken in yet (no
+    // place is free until a member finishes), by id, with when each was asked to join.
+    std::string batch;
+    std::map<std::string, SteadyClock::time_point> joining;
 };
 
 class Runner {

@@ -32,6 +32,11 @@ std::string Runner::slot_line(int index, const Slot& slot, const db::Task& task)
     if (slot.device >= 0) s << " gpu" << slot.device;
     s << "  " << (task.kind == db::TaskKind::fill ? "fill      " : "discharge ") << task_label(task);
     if (layout::task_id_problem(task.id)) return s.str() + "  (not a task id: refused)";
+    // Before progress.json: that of a paused run waiting to join is its last attempt's.
+    if (const auto asked = slot.joining.find(task.id); asked != slot.joining.end()) {
+        const double waiting_for = std::chrono::duration<double>(SteadyClock::now() - asked->second).count();
+        return s.str() + "  waiting to join batch " + slot.batch + " (" + format_duration(waiting_for) + ")";
+    }
     const fs::path run = layout::run_dir(layout::task_dir(options_.campaign_dir, task.id));
     if (slot.tasks.size() > 1 && fs::exists(run / "result.json")) return s.str() + "  finished (batch goes on)";
     const auto p = read_json_file(run / "progress.json");

@@ -16,6 +16,7 @@
 #include <random>
 #include <regex>
 #include <set>
+#include <sstream>
 
 #include "campaign/devices.hpp"
 #include "campaign/layout.hpp"
@@ -329,6 +330,44 @@ TEST(CampaignRun, PendingDischargesJoinTheRunningBatchAndEqualTheRunsAlone) {
     EXPECT_EQ(scalar(f, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%joined batch%'"), 0);
     EXPECT_EQ(scalar(f, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 2%'"), 4);
     EXPECT_EQ(physics_results(f), want);
+}
+
+// The live board names a task that was claimed to join a running batch and waits for a free
+// place as such, for as long as it waits; once it has joined, it shows its progress like the
+// members that started the batch, which are never shown waiting.
+TEST(CampaignRun, TheBoardShowsATaskWaitingToJoinTheBatchUntilItJoins) {
+    TempDir tmp;
+    // Two discharges fill the batch for about 2 s of simulated time each (the orifice clogs but
+    // clog_time lets them go on): the third waits that long, over several redraws of the board.
+    json campaign = test::tiny_campaign({0.0, 0.5, 1.0}, 10.0);
+    campaign["matrix"]["orifice_mm"] = {30};
+    campaign["discharge_runs"] = {{"time", {{"max_time", 2.0}}}, {"discharge", {{"clog_time", 10.0}}}};
+    const fs::path dir = init_dir(tmp, "waiting", campaign);
+    Process p({test::silo_binary(), "campaign", "run", dir.string(), "--threads", "1", "--batch-size", "2",
+               "--progress", "live"},
+              tmp / "waiting-run");
+    ASSERT_EQ(p.exit_code(), 0) << p.err();
+    std::string batch;
+    for (const auto& f : fs::directory_iterator(dir / "batches"))
+        if (f.path().extension() == ".json") batch = f.path().stem().string();
+    ASSERT_FALSE(batch.empty());
+    const std::string waiting = "waiting to join batch " + batch + " (";
+    const std::string joiner = "sphere/D30/f1/s1", first_member = "sphere/D30/f0/s1";
+    // The board's lines, one per task shown, in the order they were drawn.
+    std::vector<std::string> joiner_lines, first_member_lines;
+    std::istringstream err(p.err());
+    for (std::string line; std::getline(err, line);) {
+        if (line.find("  discharge " + joiner + "  ") != std::string::npos) joiner_lines.push_back(line);
+        if (line.find("  discharge " + first_member + "  ") != std::string::npos) first_member_lines.push_back(line);
+    }
+    ASSERT_FALSE(joiner_lines.empty()) << p.err();
+    EXPECT_NE(joiner_lines.front().find(waiting), std::string::npos) << joiner_lines.front();
+    EXPECT_EQ(joiner_lines.front().find("starting"), std::string::npos) << joiner_lines.front();
+    EXPECT_EQ(joiner_lines.back().find("waiting"), std::string::npos)
+        << "a joined run is no longer waiting: " << joiner_lines.back();
+    EXPECT_NE(joiner_lines.back().find(" t "), std::string::npos) << joiner_lines.back();
+    ASSERT_FALSE(first_member_lines.empty());
+    for (const std::string& line : first_member_lines) EXPECT_EQ(line.find("waiting"), std::string::npos) << line;
 }
 
 // A batch mate whose id is not a task id (an altered database) fails alone, with the reason,
