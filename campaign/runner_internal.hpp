@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <future>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <ostream>
@@ -60,15 +61,23 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 
 enum class Ending { done, failed, lost, stopped };
 
+class BatchRun;  // the steps of Runner::run_batch (runner_batch.cpp)
+
 // What one worker is doing, for the display.
 struct Slot {
     bool busy = false;
     std::vector<db::Task> tasks;  // one, or the members of a batch
     int device = -1;
     SteadyClock::time_point since{};
+    // A batch's name, and the tasks claimed to join it that its child has not taken in yet (no
+    // place is free until a member finishes), by id, with when each was asked to join.
+    std::string batch;
+    std::map<std::string, SteadyClock::time_point> joining;
 };
 
 class Runner {
+    friend class BatchRun;
+
 public:
     Runner(const RunnerOptions& options, std::ostream& display)
         : options_(options), display_(display), slots_(static_cast<std::size_t>(options.workers)) {
