@@ -21,6 +21,7 @@ add_library(silo_reports STATIC
   figures.cpp
   orifice_figures.cpp
   field_frames.cpp
+  field_map_grid.cpp
   field_figures.cpp
   silo_picture.cpp
   bottom_layer.cpp
