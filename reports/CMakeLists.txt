@@ -23,6 +23,7 @@ add_library(silo_reports STATIC
   field_frames.cpp
   field_map_grid.cpp
   field_figures.cpp
+  field_bin_figures.cpp
   silo_picture.cpp
   bottom_layer.cpp
   claims.cpp

@@ -8,6 +8,7 @@
 #include <limits>
 #include <set>
 #include <stdexcept>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -131,10 +132,12 @@ std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>&
     return out;
 }
 
-CgFrame frame_of(const analysis::CgFields& f, double time) {
+}  // namespace
+
+CgFrame frame_of(const analysis::CgFields& f, double time, std::string source) {
     CgFrame out;
     out.time = time;
-    out.source = "run file";
+    out.source = std::move(source);
     const analysis::CgGrid& g = f.grid;
     for (int iz = 0; iz < g.nz; ++iz)
         for (int ir = 0; ir < g.nr; ++ir) {
@@ -148,6 +151,8 @@ CgFrame frame_of(const analysis::CgFields& f, double time) {
     return out;
 }
 
+namespace {
+
 // Frames coarse grained from the run file's snapshots, on the CG file's grid when there is one
 // (so that every panel of a figure shares it), else on the campaign's default grid.
 std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vector<double>& times, double h, CgFile& grid) {
@@ -155,7 +160,8 @@ std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vecto
     const ParticleAttributes particle = reader.particle();
     const nlohmann::json config = nlohmann::json::parse(reader.config_json(), nullptr, false);
     const std::vector<double> snapshot_times = reader.snapshot_times();
-    if (snapshot_times.empty()) return {};
+    // One entry per instant, as the caller pairs them: none found.
+    if (snapshot_times.empty()) return std::vector<CgFrame>(times.size());
     analysis::CgOptions cg;
     cg.d_star = particle.equivalent_diameter;
     if (!grid.r.empty() && grid.r.size() > 1 && grid.z.size() > 1) {
@@ -186,7 +192,8 @@ std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vecto
     std::vector<CgFrame> out(times.size());
     for (std::size_t w = 0; w < times.size(); ++w)
         // An instant the run did not reach has no frame, even if its window began before the end.
-        if (sums[w].count() > 0 && times[w] <= snapshot_times.back()) out[w] = frame_of(sums[w].result(), times[w]);
+        if (sums[w].count() > 0 && times[w] <= snapshot_times.back())
+            out[w] = frame_of(sums[w].result(), times[w], "run file");
     return out;
 }
 

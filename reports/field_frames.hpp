@@ -10,6 +10,10 @@
 #include <string>
 #include <vector>
 
+namespace silo::analysis {
+struct CgFields;
+}
+
 namespace silo::reports {
 
 // One time frame, the fields the maps need. Arrays are [nz][nr] (z slowest), as in the file.
@@ -23,6 +27,10 @@ struct CgFile {
     int frame_count = 0;       // frames in the file
     std::vector<CgFrame> frames;
 };
+
+// The map fields of coarse-grained fields (the derived ones: finalize_fields has run), as a frame
+// of the instant `time`; `source` says where they came from, for the figures' data blocks.
+CgFrame frame_of(const analysis::CgFields& fields, double time, std::string source);
 
 // Reads the grid and the frames with the given indices (negative: counted from the end;
 // out-of-range indices are skipped); an empty list reads every frame. Throws

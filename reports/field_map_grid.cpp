@@ -60,6 +60,9 @@ int add_streamlines(DataBlocks& data, const CgFile& file, const CgFrame& frame) 
     return block;
 }
 
+// The tallest figure printed (cm): a page less its margins and caption.
+constexpr double kMaxHeightCm = 24.0;
+
 // The panels' common geometry: the silo radius, the top of the column shown, the layout.
 struct GridGeometry {
     double R = 0.0, z_top = 0.0;
@@ -84,11 +87,18 @@ GridGeometry grid_geometry(const MapGrid& grid) {
     const int nrows = static_cast<int>(grid.rows.size()), ncols = static_cast<int>(grid.column_titles.size());
     // Room: y tick values and label left, the row's f right, the instants above, the x tick
     // values, label and the horizontal colour bar with its label below.
-    const double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
-    const double panel_w =
-        (width - g.margins.left_cm - g.margins.right_cm - (ncols - 1) * g.margins.x_spacing_cm) / ncols;
-    const double panel_h = panel_w * g.z_top / (2 * g.R);
-    const double height = std::min(24.0, grid_height(nrows, panel_h, g.margins));
+    double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
+    double panel_w = (width - g.margins.left_cm - g.margins.right_cm - (ncols - 1) * g.margins.x_spacing_cm) / ncols;
+    double panel_h = panel_w * g.z_top / (2 * g.R);
+    const double height = std::min(kMaxHeightCm, grid_height(nrows, panel_h, g.margins));
+    if (grid_height(nrows, panel_h, g.margins) > kMaxHeightCm) {
+        // A column too tall for the page: narrower panels and figure. Panels of the full width
+        // would be shrunk by gnuplot's true aspect ratio inside their cells, and the y label, set
+        // at a distance in cm from the cell, would then sit on the tick values.
+        panel_h = (kMaxHeightCm - grid_height(nrows, 0.0, g.margins)) / nrows;
+        panel_w = panel_h * 2 * g.R / g.z_top;
+        width = ncols * panel_w + (ncols - 1) * g.margins.x_spacing_cm + g.margins.left_cm + g.margins.right_cm;
+    }
     g.layout = PanelGrid{nrows, ncols, width, height, g.margins};
     g.x_step = radius_step(1e3 * g.R);
     g.y_step = nice_step(1e3 * g.z_top, 3);

@@ -10,6 +10,7 @@
 
 #include "engine/version.hpp"
 #include "reports/claims.hpp"
+#include "reports/field_bin_figures.hpp"
 #include "reports/field_figures.hpp"
 #include "reports/report_tables.hpp"
 #include "reports/text_escape.hpp"
@@ -167,6 +168,7 @@ ReportOutcome write_report(const ReportOptions& options) {
     add_drop_and_rise(s, plan);
     add_flow_rate_vs_orifice(s, plan);
     FieldFigureResult fields = add_field_maps(s, plan, options.fields);
+    add_field_bin_maps(s, plan, options.fields);
     fields.bottom_angles = measure_bottom_angles(s);
     add_orifice_averages(s, plan);
     add_acceleration_profiles(s, plan);

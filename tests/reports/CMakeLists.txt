@@ -10,6 +10,10 @@ target_include_directories(test_report PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_report PRIVATE silo_reports)
 
 # The subcommand, compiled here from app/ until it is part of the silo executable.
+silo_add_test(test_field_maps test_field_maps.cpp synthetic_campaign.cpp)
+target_include_directories(test_field_maps PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_field_maps PRIVATE silo_reports)
+
 silo_add_test(test_report_command test_report_command.cpp synthetic_campaign.cpp
               ${PROJECT_SOURCE_DIR}/app/report_command.cpp)
 target_include_directories(test_report_command PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -241,6 +241,9 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
                 out.artifacts.push_back(db::describe_artifact("run_file", dir, run));
             }
         }
+        if (spec.extra_artifacts)
+            for (const auto& [kind, path] : spec.extra_artifacts(dir, task->point))
+                out.artifacts.push_back(db::describe_artifact(kind, dir, path));
         if (!database.complete(task->id, "test-worker", out)) throw std::runtime_error("complete refused");
     }
 }

@@ -4,9 +4,13 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "db/campaign_point.hpp"
 
 namespace silo::reports::testing {
 
@@ -29,6 +33,11 @@ struct SyntheticCampaign {
     std::string artifacts_shape;
     double artifacts_orifice_mm = 0.0;
     unsigned noise_seed = 7;
+    // Called for every finished discharge with the campaign directory and its point: the
+    // artifacts (kind, path relative to the directory) the test wrote for it, recorded with it.
+    std::function<std::vector<std::pair<std::string, std::filesystem::path>>(const std::filesystem::path&,
+                                                                             const CampaignPoint&)>
+        extra_artifacts;
 };
 
 // d* of the synthetic shapes (mm), as the report computes it.
