@@ -16,7 +16,6 @@ namespace silo::analysis {
 namespace {
 
 constexpr const char* kFormat = "silo time-binned field sums, version 1";
-constexpr double kEdgeSlack = 1e-9;  // s: an instant on a bin edge belongs to the later bin
 
 // The vectors and tensors as flat doubles, node after node.
 template <class M>
@@ -86,7 +85,7 @@ FieldBins::FieldBins(const CgOptions& options, double width, int max_bins)
 }
 
 void FieldBins::add(double time, const CgFields& fields) {
-    const double k = std::floor(time / width_ + kEdgeSlack);
+    const double k = std::floor(time / width_ + kBinEdgeSlack);
     if (!(k >= 0) || k >= max_bins_) {
         overflowed_ = true;
         return;
@@ -100,7 +99,7 @@ void FieldBins::add(double time, const CgFields& fields) {
 std::optional<CgAverager> FieldBins::window(double t_begin, double t_end) const {
     std::optional<CgAverager> sum;
     for (const auto& [k, bin] : bins_) {
-        if (k * width_ < t_begin - kEdgeSlack || (k + 1) * width_ > t_end + kEdgeSlack) continue;
+        if (k * width_ < t_begin - kBinEdgeSlack || (k + 1) * width_ > t_end + kBinEdgeSlack) continue;
         if (!sum) sum.emplace(options_);
         sum->merge(bin);
     }

@@ -21,6 +21,10 @@ namespace silo::analysis {
 // Beside run.h5, where the campaign looks for a run's bins.
 inline constexpr const char* kFieldBinsFile = "field_bins.h5";
 
+// s: an instant within this below a bin edge belongs to the later bin, and a window's bound this
+// close to an edge is on it.
+inline constexpr double kBinEdgeSlack = 1e-9;
+
 class FieldBins {
 public:
     // width > 0 (s); instants at or beyond max_bins * width are not binned (overflowed() says so).

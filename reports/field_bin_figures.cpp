@@ -25,9 +25,6 @@ constexpr MapQuantity kBinMaps[] = {
     {"s", "figT_nematic", "Nematic order S(r, z) at common instants, from field bins", "nematic order {/:Italic S}"},
 };
 
-// A bin edge and a window's bound agree to this (s), as the bins' own edges do (field_bins.cpp).
-constexpr double kEdgeSlack = 1e-9;
-
 // The run's file of this artifact kind, else the file of that name in its run directory.
 std::optional<fs::path> run_output(const RunData& run, const fs::path& campaign_dir, const char* kind,
                                    const char* name) {
@@ -58,7 +55,7 @@ std::vector<BinRow> read_rows(const std::map<double, const RunData*>& by_f, cons
                        analysis::FieldBins::read(
                            *run_output(*run, campaign_dir, kFieldBinsArtifact, analysis::kFieldBinsFile))};
             if (row.bins.empty()) throw std::runtime_error("no bin holds an instant");
-            if (!rows.empty() && std::abs(row.bins.width() - rows.front().bins.width()) > kEdgeSlack)
+            if (!rows.empty() && std::abs(row.bins.width() - rows.front().bins.width()) > analysis::kBinEdgeSlack)
                 throw std::runtime_error("bins of " + number_text(row.bins.width()) + " s, not the " +
                                          number_text(rows.front().bins.width()) + " s of the first row");
             if (!rows.empty() && !(row.bins.options().grid == rows.front().bins.options().grid))
@@ -87,7 +84,9 @@ bool whole_bin(const analysis::FieldBins& bins, int k) {
 std::optional<CgFrame> frame_at_instant(const analysis::FieldBins& bins, double t, double h) {
     const double w = bins.width(), a = (t - h) / w, b = (t + h) / w;
     const long first = std::lround(a), end = std::lround(b);
-    if (std::abs(a - first) * w > kEdgeSlack || std::abs(b - end) * w > kEdgeSlack || end <= first) return std::nullopt;
+    if (std::abs(a - first) * w > analysis::kBinEdgeSlack || std::abs(b - end) * w > analysis::kBinEdgeSlack ||
+        end <= first)
+        return std::nullopt;
     for (long k = first; k < end; ++k)
         if (!whole_bin(bins, static_cast<int>(k))) return std::nullopt;
     const std::optional<analysis::CgAverager> sum = bins.window(t - h, t + h);

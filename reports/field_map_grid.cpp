@@ -62,6 +62,8 @@ int add_streamlines(DataBlocks& data, const CgFile& file, const CgFrame& frame) 
 
 // The tallest figure printed (cm): a page less its margins and caption.
 constexpr double kMaxHeightCm = 24.0;
+// The shortest panel that holds its rotated labels, "z (mm)" and "1.28 Hz" at 7 pt (cm).
+constexpr double kMinPanelHeightCm = 2.0;
 
 // The panels' common geometry: the silo radius, the top of the column shown, the layout.
 struct GridGeometry {
@@ -88,8 +90,18 @@ GridGeometry grid_geometry(const MapGrid& grid) {
     // Room: y tick values and label left, the row's f right, the instants above, the x tick
     // values, label and the horizontal colour bar with its label below.
     double width = ncols > 3 ? kDoubleColumnCm : kSingleColumnCm;
-    double panel_w = (width - g.margins.left_cm - g.margins.right_cm - (ncols - 1) * g.margins.x_spacing_cm) / ncols;
+    const auto panel_width = [&] {
+        return (width - g.margins.left_cm - g.margins.right_cm - (ncols - 1) * g.margins.x_spacing_cm) / ncols;
+    };
+    double panel_w = panel_width();
     double panel_h = panel_w * g.z_top / (2 * g.R);
+    if (panel_h < kMinPanelHeightCm && width < kDoubleColumnCm) {
+        // A bed flatter than wide: the rotated z label and the row's f would be longer than a
+        // single column's panels are high, and overlap those of the next row.
+        width = kDoubleColumnCm;
+        panel_w = panel_width();
+        panel_h = panel_w * g.z_top / (2 * g.R);
+    }
     const double height = std::min(kMaxHeightCm, grid_height(nrows, panel_h, g.margins));
     if (grid_height(nrows, panel_h, g.margins) > kMaxHeightCm) {
         // A column too tall for the page: narrower panels and figure. Panels of the full width
