@@ -21,7 +21,9 @@ add_library(silo_reports STATIC
   figures.cpp
   orifice_figures.cpp
   field_frames.cpp
+  field_map_grid.cpp
   field_figures.cpp
+  field_bin_figures.cpp
   silo_picture.cpp
   bottom_layer.cpp
   claims.cpp
