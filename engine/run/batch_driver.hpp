@@ -41,13 +41,13 @@ struct RunSlot {
     Diagnostics last;
     bool done = false;
     RunSummary summary;
-    int first = 0, count = 0;  // its particles in the batch state
-    int batch_run = -1;        // its run in the uploaded state (-1: not in it)
-    std::int64_t offset = 0;   // the batch's step at the run's own step 0
-    RunChunkEnds ends;         // where its chunks end, in its own steps
-    std::int64_t last_end = 0;       // its own step at its last chunk end (or its start)
-    std::int64_t session_start = 0;  // its own step when this process took it up
-    double wall_start = 0.0;         // this process's wall seconds when it took it up
+    int first = 0, count = 0;         // its particles in the batch state
+    int batch_run = -1;               // its run in the uploaded state (-1: not in it)
+    std::int64_t offset = 0;          // the batch's step at the run's own step 0
+    RunChunkEnds ends;                // where its chunks end, in its own steps
+    std::int64_t last_end = 0;        // its own step at its last chunk end (or its start)
+    std::int64_t session_start = 0;   // its own step when this process took it up
+    double wall_start = 0.0;          // this process's wall seconds when it took it up
     std::int64_t analysis_steps = 0;  // steps between in-run analysis instants (0: none)
     std::optional<analysis::InRunAnalysis> analysis;
     ParticleAttributes particle{};  // of its state (what run.h5 records)

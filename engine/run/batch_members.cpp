@@ -12,9 +12,12 @@ namespace fs = std::filesystem;
 
 RunSlot Driver::make_slot(const RunConfig& cfg, const std::string& dir) const {
     const TimeConfig& tk = cfg.time;
-    if (tk.dt != time_.dt || tk.sample_interval != time_.sample_interval || tk.snapshot_interval != time_.snapshot_interval)
-        throw std::runtime_error("runs of one batch must share time.dt, time.sample_interval and "
-                                 "time.snapshot_interval; '" + cfg.name + "' differs");
+    if (tk.dt != time_.dt || tk.sample_interval != time_.sample_interval ||
+        tk.snapshot_interval != time_.snapshot_interval)
+        throw std::runtime_error(
+            "runs of one batch must share time.dt, time.sample_interval and "
+            "time.snapshot_interval; '" +
+            cfg.name + "' differs");
     RunSlot slot;
     slot.cfg = cfg;
     slot.params = make_run_params(cfg);
@@ -97,7 +100,8 @@ std::string Driver::take_in(const JoinOffer& offer, std::vector<SimState>& state
             if (!r.done && fs::weakly_canonical(r.dir) == fs::weakly_canonical(candidate.dir))
                 throw std::runtime_error("the run directory '" + candidate.dir.string() + "' is already in this batch");
         if (fs::exists(candidate.dir / "result.json"))
-            throw std::runtime_error("run directory '" + candidate.dir.string() + "' holds a finished run (result.json)");
+            throw std::runtime_error("run directory '" + candidate.dir.string() +
+                                     "' holds a finished run (result.json)");
         slots_.push_back(std::move(candidate));
         added = true;
         RunSlot& slot = slots_.back();
@@ -134,7 +138,8 @@ void Driver::install(std::vector<SimState> states, const std::vector<std::size_t
     backend_.upload(batch);
 }
 
-std::vector<std::int64_t> Driver::own_exit_steps(const RunSlot& r, const std::vector<std::int64_t>& batch_exit_step) const {
+std::vector<std::int64_t> Driver::own_exit_steps(const RunSlot& r,
+                                                 const std::vector<std::int64_t>& batch_exit_step) const {
     std::vector<std::int64_t> own(static_cast<std::size_t>(r.count));
     for (int i = 0; i < r.count; ++i) {
         const std::int64_t e = batch_exit_step[static_cast<std::size_t>(r.first + i)];

@@ -77,7 +77,8 @@ void Driver::create_run(RunSlot& r, SimState& st) {
     write_json_atomically(r.dir / "config.json", to_json(r.cfg));
     const ShapeProperties& sp = st.runs[0].shape;
     r.particle = attributes_of(sp);
-    r.file.emplace(RunFileWriter::create((r.dir / "run.h5").string(), r.config_text, r.particle, time_series_columns()));
+    r.file.emplace(
+        RunFileWriter::create((r.dir / "run.h5").string(), r.config_text, r.particle, time_series_columns()));
     if (r.analysis_steps > 0) r.analysis.emplace(in_run_options(r.cfg, sp));
 }
 
@@ -146,9 +147,9 @@ void Driver::mark_interrupted(bool stop_asked) {
         if (r.done) continue;
         const std::int64_t steps = own_step(r) - r.session_start;
         r.summary.status = "interrupted";
-        r.summary.stop_reason = stop_asked ? "stopped on request (signal) after " + std::to_string(steps) +
-                                                 " steps; resume continues it"
-                                           : "halted after " + std::to_string(steps) + " steps";
+        r.summary.stop_reason =
+            stop_asked ? "stopped on request (signal) after " + std::to_string(steps) + " steps; resume continues it"
+                       : "halted after " + std::to_string(steps) + " steps";
         r.summary.steps = own_step(r);
         r.summary.simulated_time = own_step(r) * dt_;
     }

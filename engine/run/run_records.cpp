@@ -25,8 +25,8 @@ void Driver::check_precision(RunSlot& r, const std::vector<std::int64_t>& own_ex
     for (const std::int64_t e : own_exit)
         if (e >= 0) times.push_back(static_cast<double>(e) * dt_);
     std::sort(times.begin(), times.end());
-    r.precision = estimate_precision(r.cfg.discharge.precision, times, r.params.shape.mass,
-                                     r.cfg.particles.count, own_step(r) * dt_);
+    r.precision = estimate_precision(r.cfg.discharge.precision, times, r.params.shape.mass, r.cfg.particles.count,
+                                     own_step(r) * dt_);
 }
 
 // Every exit of the run so far in (step, particle) order; the new ones follow those logged.
@@ -102,7 +102,8 @@ void Driver::add_analysis_jobs(const std::vector<RunSlot*>& runs, const SimState
         const std::vector<std::int64_t> own = own_exit_steps(r, exit_step);
         for (int i = 0; i < r.count; ++i) {
             const std::int64_t e = own[static_cast<std::size_t>(i)];
-            if (e > step - r.analysis_steps && e <= step) job.left.push_back({i, e * dt_, exit_velocity[r.first + i].z});
+            if (e > step - r.analysis_steps && e <= step)
+                job.left.push_back({i, e * dt_, exit_velocity[r.first + i].z});
         }
         jobs.push_back(std::move(job));
     }
@@ -127,7 +128,8 @@ void Driver::write_snapshots(const std::vector<std::size_t>& due) {
 }
 
 // Run r's snapshot at its own step `step`, from the state s on the backend and its contacts.
-void Driver::write_snapshot(RunSlot& r, const SimState& s, const std::vector<ContactRecord>& contacts, std::int64_t step) {
+void Driver::write_snapshot(RunSlot& r, const SimState& s, const std::vector<ContactRecord>& contacts,
+                            std::int64_t step) {
     std::vector<int> local;
     Snapshot snap = particles_of(r, s, step, local);
     for (ContactRecord c : contacts) {

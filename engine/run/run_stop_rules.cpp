@@ -65,11 +65,13 @@ Progress Driver::progress_of(RunSlot& r, int index, double session_wall) {
     const auto now = std::chrono::steady_clock::now();
     if (now - r.last_progress_write >= std::chrono::seconds(2)) {
         r.last_progress_write = now;
-        write_json_atomically(r.dir / "progress.json",
-                              {{"simulated_time", p.simulated_time}, {"max_time", p.max_time},
-                               {"exits", p.exits}, {"remaining", p.remaining},
-                               {"flow_rate_kg_s", p.flow_rate_kg_s}, {"wall_seconds", p.wall_seconds},
-                               {"eta_seconds", p.eta_seconds}});
+        write_json_atomically(r.dir / "progress.json", {{"simulated_time", p.simulated_time},
+                                                        {"max_time", p.max_time},
+                                                        {"exits", p.exits},
+                                                        {"remaining", p.remaining},
+                                                        {"flow_rate_kg_s", p.flow_rate_kg_s},
+                                                        {"wall_seconds", p.wall_seconds},
+                                                        {"eta_seconds", p.eta_seconds}});
     }
     return p;
 }
