@@ -120,15 +120,15 @@ std::string xml_escaped(const std::string& s) {
 void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> frames) {
     const CgFields& first = frames.front();
     const CgGrid& g = first.grid;
-    const hdf5::Id file(H5Fcreate(h5_path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                    H5Fclose, "create " + h5_path.string());
+    const hdf5::Handle file = hdf5::handle(H5Fcreate(h5_path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                                           "create " + h5_path.string());
     write_attribute(file, "format", std::string("silo coarse-grained fields, version 1"));
     write_attribute(file, "kernel_width", first.width);
     write_attribute(file, "cutoff", first.cutoff);
     write_attribute(file, "frames", static_cast<long>(frames.size()));
 
-    const hdf5::Id grid(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                    "create group grid");
+    const hdf5::Handle grid =
+        hdf5::handle(H5Gcreate2(file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group grid");
     std::vector<double> r(g.nr), z(g.nz);
     for (int ir = 0; ir < g.nr; ++ir) r[ir] = g.r(ir);
     for (int iz = 0; iz < g.nz; ++iz) z[iz] = g.z(iz);
@@ -145,8 +145,8 @@ void write_hdf5(const std::filesystem::path& h5_path, std::span<const CgFields> 
     for (std::size_t k = 0; k < frames.size(); ++k) {
         const CgFields& f = frames[k];
         const std::string name = frame_name(k);
-        const hdf5::Id group(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                         H5Gclose, "create group " + name);
+        const hdf5::Handle group =
+            hdf5::handle(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
         write_attribute(group, "time", f.time);
         write_attribute(group, "time_first", f.time_first);
         write_attribute(group, "time_last", f.time_last);

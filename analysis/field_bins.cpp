@@ -172,8 +172,8 @@ void FieldBins::write(const std::filesystem::path& path) const {
     const CgGrid& g = options_.grid;
     const hsize_t nodes = static_cast<hsize_t>(g.size()), n = bins_.size();
     {
-        const hdf5::Id file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
-                            "create " + tmp.string());
+        const hdf5::Handle file = hdf5::handle(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                                               "create " + tmp.string());
         hdf5::write_attribute(file, "format", std::string(kFormat));
         hdf5::write_attribute(file, "bin_width", width_);
         hdf5::write_attribute(file, "max_bins", static_cast<long>(max_bins_));
@@ -219,7 +219,8 @@ void FieldBins::write(const std::filesystem::path& path) const {
 }
 
 FieldBins FieldBins::read(const std::filesystem::path& path) {
-    const hdf5::Id file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
+    const hdf5::Handle file =
+        hdf5::handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + path.string());
     const auto integer = [&](const char* name) {
         const double v = hdf5::read_number(file, name);
         if (!(v >= 1 && v <= 1 << 20) || v != std::floor(v))
@@ -240,8 +241,8 @@ FieldBins FieldBins::read(const std::filesystem::path& path) {
     FieldBins bins(options, hdf5::read_number(file, "bin_width"), integer("max_bins"));
     bins.overflowed_ = hdf5::read_number(file, "overflowed") != 0;
     const hsize_t nodes = static_cast<hsize_t>(options.grid.size());
-    const hdf5::Id set(H5Dopen2(file, "index", H5P_DEFAULT), H5Dclose, "open dataset index");
-    const hdf5::Id space(H5Dget_space(set), H5Sclose, "read the shape of index");
+    const hdf5::Handle set = hdf5::handle(H5Dopen2(file, "index", H5P_DEFAULT), "open dataset index");
+    const hdf5::Handle space = hdf5::handle(H5Dget_space(set), "read the shape of index");
     const hssize_t count = H5Sget_simple_extent_npoints(space);
     if (count < 0 || count > bins.max_bins_) throw std::runtime_error(path.string() + ": more bins than max_bins");
     const std::size_t n = static_cast<std::size_t>(count);

@@ -1,5 +1,5 @@
-// The small HDF5 pieces the analysis files share (cg_fields.h5, analysis.h5): an identifier
-// closed on scope exit, a status check, datasets and scalar attributes. Every failure throws
+// The small HDF5 pieces the analysis files share (cg_fields.h5, analysis.h5): an owned identifier
+// that throws when the call failed, a status check, datasets and scalar attributes. Every failure throws
 // std::runtime_error("HDF5: cannot <what>").
 #pragma once
 
@@ -12,33 +12,16 @@
 #include <type_traits>
 #include <vector>
 
+#include "engine/io/hdf5_handle.hpp"
+
 namespace silo::analysis::hdf5 {
 
-// Closes an HDF5 identifier when it goes out of scope; a negative id (failure) throws.
-// A writer closes its datasets and its file with close(): HDF5 keeps compressed chunks and the
-// metadata in its caches until then, so a full disk shows only there, and the destructor (which
-// cannot throw) would let a truncated file pass for a written one.
-class Id {
-public:
-    Id(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-        if (id_ < 0) throw std::runtime_error("HDF5: cannot " + what);
-    }
-    ~Id() {
-        if (id_ >= 0) close_(id_);
-    }
-    void close(const std::string& what) {
-        const herr_t status = close_(id_);
-        id_ = -1;
-        if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
-    }
-    Id(const Id&) = delete;
-    Id& operator=(const Id&) = delete;
-    operator hid_t() const { return id_; }
+using silo::hdf5::Handle;
+using silo::hdf5::QuietErrors;
 
-private:
-    hid_t id_;
-    herr_t (*close_)(hid_t);
-};
+// The identifier an HDF5 call returned, owned (engine/io/hdf5_handle.hpp); a failed call throws
+// std::runtime_error("HDF5: cannot " + what).
+inline Handle handle(hid_t id, const std::string& what) { return silo::hdf5::owned(id, "HDF5: cannot " + what); }
 
 inline void check(herr_t status, const std::string& what) {
     if (status < 0) throw std::runtime_error("HDF5: cannot " + what);
@@ -90,21 +73,21 @@ inline hid_t dataset_properties(const std::vector<hsize_t>& dims) {
 
 template <class T>
 void write_array(hid_t loc, const std::string& name, const std::vector<hsize_t>& dims, const std::vector<T>& values) {
-    const Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
-                   "create dataspace for " + name);
-    const Id properties(dataset_properties(dims), H5Pclose, "set the storage of " + name);
-    Id set(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, properties, H5P_DEFAULT), H5Dclose,
-           "create dataset " + name);
+    const Handle space =
+        handle(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), "create dataspace for " + name);
+    const Handle properties = handle(dataset_properties(dims), "set the storage of " + name);
+    Handle set = handle(H5Dcreate2(loc, name.c_str(), file_type<T>(), space, H5P_DEFAULT, properties, H5P_DEFAULT),
+                        "create dataset " + name);
     if (!values.empty())
         check(H5Dwrite(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "write dataset " + name);
-    set.close("write dataset " + name);
+    check(set.close(), "write dataset " + name);
 }
 
 // A dataset of exactly `expected` values (any shape), read whole.
 template <class T>
 std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expected) {
-    const Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
-    const Id space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const Handle set = handle(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open dataset " + name);
+    const Handle space = handle(H5Dget_space(set), "read the shape of " + name);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (n < 0 || static_cast<std::size_t>(n) != expected)
         throw std::runtime_error("HDF5: dataset " + name + " holds " + std::to_string(n) + " values, expected " +
@@ -116,32 +99,32 @@ std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expect
 }
 
 inline double read_number(hid_t loc, const char* name) {
-    const Id attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
+    const Handle attr = handle(H5Aopen(loc, name, H5P_DEFAULT), std::string("open attribute ") + name);
     double value = 0.0;
     check(H5Aread(attr, H5T_NATIVE_DOUBLE, &value), std::string("read attribute ") + name);
     return value;
 }
 
 inline void write_attribute(hid_t loc, const std::string& name, double value) {
-    const Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const Id attr(H5Acreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                  "create attribute " + name);
+    const Handle space = handle(H5Screate(H5S_SCALAR), "create dataspace");
+    const Handle attr = handle(H5Acreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
+                               "create attribute " + name);
     check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "write attribute " + name);
 }
 
 inline void write_attribute(hid_t loc, const std::string& name, long value) {
-    const Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const Id attr(H5Acreate2(loc, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                  "create attribute " + name);
+    const Handle space = handle(H5Screate(H5S_SCALAR), "create dataspace");
+    const Handle attr = handle(H5Acreate2(loc, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT),
+                               "create attribute " + name);
     check(H5Awrite(attr, H5T_NATIVE_LONG, &value), "write attribute " + name);
 }
 
 inline void write_attribute(hid_t loc, const std::string& name, const std::string& value) {
-    const Id type(H5Tcopy(H5T_C_S1), H5Tclose, "copy string type");
+    const Handle type = handle(H5Tcopy(H5T_C_S1), "copy string type");
     check(H5Tset_size(type, value.size() + 1), "size string type");
-    const Id space(H5Screate(H5S_SCALAR), H5Sclose, "create dataspace");
-    const Id attr(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                  "create attribute " + name);
+    const Handle space = handle(H5Screate(H5S_SCALAR), "create dataspace");
+    const Handle attr =
+        handle(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name);
     check(H5Awrite(attr, type, value.c_str()), "write attribute " + name);
 }
 

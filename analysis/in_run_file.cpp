@@ -26,16 +26,16 @@ using hdf5::write_array;
 using hdf5::write_attribute;
 
 std::size_t length_of(hid_t loc, const std::string& name) {
-    const hdf5::Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + name);
-    const hdf5::Id space(H5Dget_space(set), H5Sclose, "read the shape of " + name);
+    const hdf5::Handle set = hdf5::handle(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open dataset " + name);
+    const hdf5::Handle space = hdf5::handle(H5Dget_space(set), "read the shape of " + name);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (n < 0) throw std::runtime_error("HDF5: cannot read the shape of " + name);
     return static_cast<std::size_t>(n);
 }
 
 std::string read_text(hid_t loc, const char* name) {
-    const hdf5::Id attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, std::string("open attribute ") + name);
-    const hdf5::Id type(H5Aget_type(attr), H5Tclose, "read attribute type");
+    const hdf5::Handle attr = hdf5::handle(H5Aopen(loc, name, H5P_DEFAULT), std::string("open attribute ") + name);
+    const hdf5::Handle type = hdf5::handle(H5Aget_type(attr), "read attribute type");
     const std::size_t size = H5Tget_size(type);
     if (size == 0 || size > 4096) throw std::runtime_error(std::string("analysis file: attribute ") + name + " is not a short text");
     std::string out(size, '\0');
@@ -48,8 +48,8 @@ std::string read_text(hid_t loc, const char* name) {
 void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s) {
     const std::filesystem::path tmp = path.string() + ".tmp";
     {
-        const hdf5::Id file(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
-                            "create " + tmp.string());
+        const hdf5::Handle file = hdf5::handle(H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                                               "create " + tmp.string());
         const InRunOptions& o = s.options;
         write_attribute(file, "format", kFormat);
         write_attribute(file, "interval", o.interval);
@@ -59,8 +59,8 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         write_attribute(file, "orifice_diameter", o.region.diameter);
         write_attribute(file, "orifice_height", o.region.height);
 
-        const hdf5::Id orifice(H5Gcreate2(file, "orifice", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                               "create group orifice");
+        const hdf5::Handle orifice =
+            hdf5::handle(H5Gcreate2(file, "orifice", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group orifice");
         const hsize_t n = s.time.size();
         write_array(orifice, "time", {n}, s.time);
         for (const OrificeQuantity& c : kOrificeQuantities) {
@@ -72,14 +72,14 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         for (const OrificeAverages& a : s.orifice) samples.push_back(a.samples);
         write_array(orifice, "samples", {n}, samples);
 
-        const hdf5::Id bottom(H5Gcreate2(file, "bottom", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                              "create group bottom");
+        const hdf5::Handle bottom =
+            hdf5::handle(H5Gcreate2(file, "bottom", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group bottom");
         write_array(bottom, "rods", {n}, s.bottom_rods);
         write_array(bottom, "angle_sum", {n}, s.bottom_sum);
         write_array(bottom, "angle_sum2", {n}, s.bottom_sum2);
 
-        const hdf5::Id aeff(H5Gcreate2(file, "aeff", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                            "create group aeff");
+        const hdf5::Handle aeff =
+            hdf5::handle(H5Gcreate2(file, "aeff", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group aeff");
         write_attribute(aeff, "central_diameter", o.aeff.central_diameter);
         write_attribute(aeff, "z_over_d_min", o.aeff.z_over_d_min);
         write_attribute(aeff, "z_over_d_max", o.aeff.z_over_d_max);
@@ -98,8 +98,8 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
         write_array(aeff, "sum2", {pairs, bins}, sum2);
         write_array(aeff, "count", {pairs, bins}, count);
 
-        const hdf5::Id fields(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                              "create group fields");
+        const hdf5::Handle fields =
+            hdf5::handle(H5Gcreate2(file, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group fields");
         write_array(fields, "centres", {static_cast<hsize_t>(s.field_centres.size())}, s.field_centres);
         write_attribute(fields, "half_width", o.fields.half_width);
         hdf5::flush(file, "write " + tmp.string());
@@ -108,7 +108,8 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
 }
 
 InRunSeries read_in_run_series(const std::filesystem::path& path) {
-    const hdf5::Id file(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "open " + path.string());
+    const hdf5::Handle file =
+        hdf5::handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + path.string());
     if (read_text(file, "format") != kFormat)
         throw std::runtime_error("'" + path.string() + "' is not a " + std::string(kFormat) + " file");
     InRunSeries s;
@@ -121,7 +122,7 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     o.region.height = read_number(file, "orifice_height");
     o.aeff.orifice_diameter = o.region.diameter;
 
-    const hdf5::Id orifice(H5Gopen2(file, "orifice", H5P_DEFAULT), H5Gclose, "open group orifice");
+    const hdf5::Handle orifice = hdf5::handle(H5Gopen2(file, "orifice", H5P_DEFAULT), "open group orifice");
     const std::size_t n = length_of(orifice, "time");
     s.time = read_array<double>(orifice, "time", n);
     s.orifice.resize(n);
@@ -131,12 +132,12 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     }
     const std::vector<std::int64_t> samples = read_array<std::int64_t>(orifice, "samples", n);
     for (std::size_t k = 0; k < n; ++k) s.orifice[k].samples = static_cast<int>(samples[k]);
-    const hdf5::Id bottom(H5Gopen2(file, "bottom", H5P_DEFAULT), H5Gclose, "open group bottom");
+    const hdf5::Handle bottom = hdf5::handle(H5Gopen2(file, "bottom", H5P_DEFAULT), "open group bottom");
     s.bottom_rods = read_array<std::int64_t>(bottom, "rods", n);
     s.bottom_sum = read_array<double>(bottom, "angle_sum", n);
     s.bottom_sum2 = read_array<double>(bottom, "angle_sum2", n);
 
-    const hdf5::Id aeff(H5Gopen2(file, "aeff", H5P_DEFAULT), H5Gclose, "open group aeff");
+    const hdf5::Handle aeff = hdf5::handle(H5Gopen2(file, "aeff", H5P_DEFAULT), "open group aeff");
     o.aeff.central_diameter = read_number(aeff, "central_diameter");
     o.aeff.z_over_d_min = read_number(aeff, "z_over_d_min");
     o.aeff.z_over_d_max = read_number(aeff, "z_over_d_max");
@@ -160,7 +161,7 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
         }
         s.aeff.push_back(std::move(b));
     }
-    const hdf5::Id fields(H5Gopen2(file, "fields", H5P_DEFAULT), H5Gclose, "open group fields");
+    const hdf5::Handle fields = hdf5::handle(H5Gopen2(file, "fields", H5P_DEFAULT), "open group fields");
     s.field_centres = read_array<double>(fields, "centres", length_of(fields, "centres"));
     o.fields.half_width = read_number(fields, "half_width");
     return s;

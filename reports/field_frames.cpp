@@ -13,6 +13,7 @@
 
 #include "analysis/coarse_graining.hpp"
 #include "analysis/run_snapshots.hpp"
+#include "engine/io/hdf5_handle.hpp"
 #include "engine/io/run_file.hpp"
 
 namespace silo::reports {
@@ -21,46 +22,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// HDF5 prints its error stack to stderr by default; a missing dataset is an ordinary outcome
-// here, reported as an exception, so the printing is off while this file reads.
-class QuietHdf5 {
-public:
-    QuietHdf5() {
-        H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    }
-    ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-    QuietHdf5(const QuietHdf5&) = delete;
-    QuietHdf5& operator=(const QuietHdf5&) = delete;
-
-private:
-    H5E_auto2_t func_ = nullptr;
-    void* data_ = nullptr;
-};
-
-// Closes an HDF5 handle on scope exit; a negative id throws.
-class Handle {
-public:
-    Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-        if (id_ < 0) throw std::runtime_error("CG file: cannot open " + what);
-    }
-    ~Handle() { close_(id_); }
-    Handle(const Handle&) = delete;
-    Handle& operator=(const Handle&) = delete;
-    operator hid_t() const { return id_; }
-
-private:
-    hid_t id_;
-    herr_t (*close_)(hid_t);
-};
-
 // A grid axis of a CG file has at most this many nodes (silo cg caps a grid at 2^28 nodes in all):
 // a file declaring more is refused before any buffer is sized.
 constexpr std::size_t kMaxAxisNodes = 1u << 20;
 
 std::vector<double> read_doubles(hid_t file, const std::string& path, std::size_t expected) {
-    const Handle set(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose, path);
-    const Handle space(H5Dget_space(set), H5Sclose, path + " (dataspace)");
+    const hdf5::Handle set = hdf5::owned(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "CG file: cannot open " + path);
+    const hdf5::Handle space = hdf5::owned(H5Dget_space(set), "CG file: cannot open " + path + " (dataspace)");
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (!expected && (H5Sget_simple_extent_ndims(space) != 1 || n < 0 || static_cast<std::size_t>(n) > kMaxAxisNodes))
         throw std::runtime_error("CG file: " + path + " must be a list of at most " + std::to_string(kMaxAxisNodes) +
@@ -76,7 +44,8 @@ std::vector<double> read_doubles(hid_t file, const std::string& path, std::size_
 
 double read_double_attribute(hid_t object, const char* name, double fallback) {
     if (H5Aexists(object, name) <= 0) return fallback;
-    const Handle attribute(H5Aopen(object, name, H5P_DEFAULT), H5Aclose, name);
+    const hdf5::Handle attribute =
+        hdf5::owned(H5Aopen(object, name, H5P_DEFAULT), std::string("CG file: cannot open ") + name);
     double v = fallback;
     if (H5Aread(attribute, H5T_NATIVE_DOUBLE, &v) < 0) return fallback;
     return v;
@@ -95,9 +64,10 @@ struct FileFrame {
 };
 
 std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>& wanted, CgFile& grid) {
-    QuietHdf5 quiet;
+    const hdf5::QuietErrors quiet;
     if (!fs::is_regular_file(path)) throw std::runtime_error("CG file " + path.string() + " does not exist");
-    const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, path.string());
+    const hdf5::Handle file =
+        hdf5::owned(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "CG file: cannot open " + path.string());
     grid.r = read_doubles(file, "/grid/r", 0);
     grid.z = read_doubles(file, "/grid/z", 0);
     grid.frame_count = 0;
@@ -115,7 +85,7 @@ std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>&
         if (k < 0) k += grid.frame_count;
         if (k < 0 || k >= grid.frame_count || !done.insert(k).second) continue;
         const std::string g = frame_group(k);
-        const Handle group(H5Gopen2(file, g.c_str(), H5P_DEFAULT), H5Gclose, g);
+        const hdf5::Handle group = hdf5::owned(H5Gopen2(file, g.c_str(), H5P_DEFAULT), "CG file: cannot open " + g);
         FileFrame f;
         f.frame.time = read_double_attribute(group, "time", 0.0);
         f.first = read_double_attribute(group, "time_first", f.frame.time);

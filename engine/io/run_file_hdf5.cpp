@@ -68,7 +68,7 @@ std::string file_name_of(hid_t object) {
 // Datasets
 
 hsize_t row_count(const Table& table) {
-    Hid space(check(H5Dget_space(table.id), table.id, "cannot get the extent of", table.path));
+    Handle space(check(H5Dget_space(table.id), table.id, "cannot get the extent of", table.path));
     hsize_t dims[H5S_MAX_RANK] = {};  // room for any rank a file may declare
     check(H5Sget_simple_extent_dims(space, dims, nullptr), table.id, "cannot get the extent of",
           table.path);
@@ -90,14 +90,14 @@ std::string shape_text(int rank, const hsize_t* dims) {
 }  // namespace
 
 hsize_t checked_row_count(const Table& table, int rank, hsize_t columns, bool floating, std::size_t row_bytes) {
-    Hid space(check(H5Dget_space(table.id), table.id, "cannot get the extent of", table.path));
+    Handle space(check(H5Dget_space(table.id), table.id, "cannot get the extent of", table.path));
     const int stored_rank = check(H5Sget_simple_extent_ndims(space), table.id, "cannot get the extent of", table.path);
     hsize_t dims[H5S_MAX_RANK] = {};
     check(H5Sget_simple_extent_dims(space, dims, nullptr), table.id, "cannot get the extent of", table.path);
     const std::string expected = rank == 1 ? "n" : "n x " + std::to_string(columns);
     if (stored_rank != rank || (rank == 2 && dims[1] != columns))
         bad_shape(table, "is " + shape_text(stored_rank, dims) + ", expected " + expected);
-    Hid type(check(H5Dget_type(table.id), table.id, "cannot get the type of", table.path));
+    Handle type(check(H5Dget_type(table.id), table.id, "cannot get the type of", table.path));
     const H5T_class_t type_class = H5Tget_class(type);
     if (type_class != (floating ? H5T_FLOAT : H5T_INTEGER))
         bad_shape(table, std::string("holds ") +
@@ -109,7 +109,7 @@ hsize_t checked_row_count(const Table& table, int rank, hsize_t columns, bool fl
     // decodes to more than ~1100 times the file's size (unwritten chunks read as fill values
     // and would otherwise claim any size).
     hsize_t file_bytes = 0;
-    Hid file(check(H5Iget_file_id(table.id), table.id, "cannot get the file of", table.path));
+    Handle file(check(H5Iget_file_id(table.id), table.id, "cannot get the file of", table.path));
     check(H5Fget_filesize(file, &file_bytes), table.id, "cannot get the size of the file of", table.path);
     const long double bytes = static_cast<long double>(dims[0]) * static_cast<long double>(row_bytes);
     const long double limit = 1100.0L * static_cast<long double>(file_bytes) + (1 << 20);
@@ -120,9 +120,9 @@ hsize_t checked_row_count(const Table& table, int rank, hsize_t columns, bool fl
 }
 
 void require_one_number(hid_t attribute, hid_t object, const std::string& path) {
-    Hid space(check(H5Aget_space(attribute), object, "cannot read attribute", path));
+    Handle space(check(H5Aget_space(attribute), object, "cannot read attribute", path));
     const hssize_t points = check(H5Sget_simple_extent_npoints(space), object, "cannot read attribute", path);
-    Hid type(check(H5Aget_type(attribute), object, "cannot read attribute", path));
+    Handle type(check(H5Aget_type(attribute), object, "cannot read attribute", path));
     const H5T_class_t type_class = H5Tget_class(type);
     if (points != 1 || (type_class != H5T_INTEGER && type_class != H5T_FLOAT))
         throw std::runtime_error("run file " + file_name_of(object) + ": attribute " + path +
@@ -130,8 +130,7 @@ void require_one_number(hid_t attribute, hid_t object, const std::string& path) 
 }
 
 Table open_table(hid_t file, const std::string& path) {
-    Hid dataset(check(H5Dopen2(file, path.c_str(), H5P_DEFAULT), file, "cannot open dataset",
-                      path));
+    Handle dataset(check(H5Dopen2(file, path.c_str(), H5P_DEFAULT), file, "cannot open dataset", path));
     return Table{std::move(dataset), path};
 }
 
@@ -143,23 +142,23 @@ void truncate_rows(const Table& table, hsize_t rows) {
 // ---------------------------------------------------------------------------------------------
 // Groups and attributes
 
-Hid create_group(hid_t file, const std::string& path) {
-    Hid properties(check(H5Pcreate(H5P_GROUP_CREATE), file, "cannot create group", path));
+Handle create_group(hid_t file, const std::string& path) {
+    Handle properties(check(H5Pcreate(H5P_GROUP_CREATE), file, "cannot create group", path));
     check(H5Pset_obj_track_times(properties, false), file, "cannot create group", path);
-    return Hid(check(H5Gcreate2(file, path.c_str(), H5P_DEFAULT, properties, H5P_DEFAULT), file,
-                     "cannot create group", path));
+    return Handle(
+        check(H5Gcreate2(file, path.c_str(), H5P_DEFAULT, properties, H5P_DEFAULT), file, "cannot create group", path));
 }
 
-Hid open_group(hid_t file, const std::string& path) {
-    return Hid(check(H5Gopen2(file, path.c_str(), H5P_DEFAULT), file, "cannot open group", path));
+Handle open_group(hid_t file, const std::string& path) {
+    return Handle(check(H5Gopen2(file, path.c_str(), H5P_DEFAULT), file, "cannot open group", path));
 }
 
 std::string attribute_path(const std::string& object, const char* name) {
     return object + (object == "/" ? "" : "/") + "@" + name;
 }
 
-Hid utf8_string_type(hid_t near) {
-    Hid type(check(H5Tcopy(H5T_C_S1), near, "cannot create", "a string type"));
+Handle utf8_string_type(hid_t near) {
+    Handle type(check(H5Tcopy(H5T_C_S1), near, "cannot create", "a string type"));
     check(H5Tset_size(type, H5T_VARIABLE), near, "cannot create", "a string type");
     check(H5Tset_cset(type, H5T_CSET_UTF8), near, "cannot create", "a string type");
     return type;
@@ -168,41 +167,40 @@ Hid utf8_string_type(hid_t near) {
 void write_attribute(hid_t object, const std::string& object_path, const char* name,
                      hid_t file_type, hid_t memory_type, hid_t space, const void* value) {
     const std::string path = attribute_path(object_path, name);
-    Hid attribute(check(H5Acreate2(object, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT),
-                        object, "cannot create attribute", path));
+    Handle attribute(check(H5Acreate2(object, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT), object,
+                           "cannot create attribute", path));
     check(H5Awrite(attribute, memory_type, value), object, "cannot write attribute", path);
 }
 
 void write_string_attribute(hid_t object, const std::string& object_path, const char* name,
                             const std::string& value) {
-    Hid type = utf8_string_type(object);
-    Hid space(check(H5Screate(H5S_SCALAR), object, "cannot create attribute", name));
+    Handle type = utf8_string_type(object);
+    Handle space(check(H5Screate(H5S_SCALAR), object, "cannot create attribute", name));
     const char* text = value.c_str();
     write_attribute(object, object_path, name, type, type, space, &text);
 }
 
 void write_string_list_attribute(hid_t object, const std::string& object_path, const char* name,
                                  const std::vector<std::string>& values) {
-    Hid type = utf8_string_type(object);
+    Handle type = utf8_string_type(object);
     const hsize_t count = values.size();
-    Hid space(check(H5Screate_simple(1, &count, nullptr), object, "cannot create attribute",
-                    name));
+    Handle space(check(H5Screate_simple(1, &count, nullptr), object, "cannot create attribute", name));
     std::vector<const char*> texts;
     for (const std::string& value : values) texts.push_back(value.c_str());
     write_attribute(object, object_path, name, type, type, space, texts.data());
 }
 
-Hid open_attribute(hid_t object, const std::string& object_path, const char* name) {
-    return Hid(check(H5Aopen(object, name, H5P_DEFAULT), object, "cannot open attribute",
-                     attribute_path(object_path, name)));
+Handle open_attribute(hid_t object, const std::string& object_path, const char* name) {
+    return Handle(
+        check(H5Aopen(object, name, H5P_DEFAULT), object, "cannot open attribute", attribute_path(object_path, name)));
 }
 
 std::vector<std::string> read_strings(hid_t object, const std::string& object_path,
                                       const char* name) {
     const std::string path = attribute_path(object_path, name);
-    Hid attribute = open_attribute(object, object_path, name);
-    Hid stored_type(check(H5Aget_type(attribute), object, "cannot read attribute", path));
-    Hid space(check(H5Aget_space(attribute), object, "cannot read attribute", path));
+    Handle attribute = open_attribute(object, object_path, name);
+    Handle stored_type(check(H5Aget_type(attribute), object, "cannot read attribute", path));
+    Handle space(check(H5Aget_space(attribute), object, "cannot read attribute", path));
     const hssize_t count = check(H5Sget_simple_extent_npoints(space), object,
                                  "cannot read attribute", path);
     if (H5Tget_class(stored_type) != H5T_STRING)
@@ -210,7 +208,7 @@ std::vector<std::string> read_strings(hid_t object, const std::string& object_pa
                                  " is not a string");
     std::vector<std::string> values;
     if (H5Tis_variable_str(stored_type) > 0) {
-        Hid memory_type = utf8_string_type(object);
+        Handle memory_type = utf8_string_type(object);
         std::vector<char*> texts(static_cast<std::size_t>(count), nullptr);
         check(H5Aread(attribute, memory_type, texts.data()), object, "cannot read attribute",
               path);
@@ -253,7 +251,7 @@ std::string snapshot_path(std::int64_t index) {
 std::string column_path(const std::string& column) { return kTimeseriesGroup + "/" + column; }
 
 std::vector<std::int64_t> snapshot_indices(hid_t file) {
-    Hid group = open_group(file, kSnapshotsGroup);
+    Handle group = open_group(file, kSnapshotsGroup);
     std::vector<std::string> names;
     auto collect = [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
         static_cast<std::vector<std::string>*>(out)->emplace_back(name);
@@ -275,7 +273,7 @@ std::vector<std::int64_t> snapshot_indices(hid_t file) {
 }
 
 std::int64_t snapshot_group_count(hid_t file) {
-    Hid group = open_group(file, kSnapshotsGroup);
+    Handle group = open_group(file, kSnapshotsGroup);
     H5G_info_t info{};
     check(H5Gget_info(group, &info), file, "cannot count the groups in", kSnapshotsGroup);
     return static_cast<std::int64_t>(info.nlinks);

@@ -4,9 +4,10 @@
 // to engine/io/: other modules use engine/io/run_file.hpp.
 //
 // Conventions:
-//  - Every HDF5 handle lives in a Hid, which closes it, so no early return or exception leaks one.
+//  - Every HDF5 handle lives in a Handle (engine/io/hdf5_handle.hpp), which closes it, so no
+//    early return or exception leaks one.
 //  - Every public entry point silences HDF5's automatic error-stack printing for its duration
-//    (QuietHdf5Errors) and every failing HDF5 call becomes a std::runtime_error naming the file,
+//    (QuietErrors) and every failing HDF5 call becomes a std::runtime_error naming the file,
 //    the object and HDF5's own innermost message (check()).
 //  - Datasets are addressed by absolute paths from the file id, so the path used for the call is
 //    also the one quoted in an error message.
@@ -21,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/io/hdf5_handle.hpp"
 #include "engine/io/run_file.hpp"
 
 namespace silo::run_file_internal {
@@ -37,24 +39,6 @@ inline constexpr int kSnapshotNameDigits = 6;
 
 // ---------------------------------------------------------------------------------------------
 // Errors
-
-// Keeps HDF5 from printing its error stack to stderr while we are inside the library; failures
-// are reported as exceptions instead. Restores whatever handler was installed before, so that
-// other HDF5 users in the process are unaffected (the handler is per thread in thread-safe builds).
-class QuietHdf5Errors {
-public:
-    QuietHdf5Errors() {
-        H5Eget_auto2(H5E_DEFAULT, &previous_func_, &previous_data_);
-        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    }
-    ~QuietHdf5Errors() { H5Eset_auto2(H5E_DEFAULT, previous_func_, previous_data_); }
-    QuietHdf5Errors(const QuietHdf5Errors&) = delete;
-    QuietHdf5Errors& operator=(const QuietHdf5Errors&) = delete;
-
-private:
-    H5E_auto2_t previous_func_ = nullptr;
-    void* previous_data_ = nullptr;
-};
 
 // The name of the file that `object` belongs to ("?" if HDF5 cannot tell).
 std::string file_name_of(hid_t object);
@@ -74,48 +58,12 @@ Result check(Result result, hid_t near, const char* action, const std::string& o
 // ---------------------------------------------------------------------------------------------
 // Handles
 
-// Owns one HDF5 identifier of any kind and closes it with the matching H5?close.
-class Hid {
-public:
-    Hid() = default;
-    explicit Hid(hid_t id) : id_(id) {}
-    Hid(Hid&& other) noexcept : id_(std::exchange(other.id_, H5I_INVALID_HID)) {}
-    Hid& operator=(Hid&& other) noexcept {
-        if (this != &other) {
-            reset();
-            id_ = std::exchange(other.id_, H5I_INVALID_HID);
-        }
-        return *this;
-    }
-    Hid(const Hid&) = delete;
-    Hid& operator=(const Hid&) = delete;
-    ~Hid() { reset(); }
-
-    operator hid_t() const { return id_; }  // NOLINT: pass straight to the C API
-    bool valid() const { return id_ >= 0; }
-
-    void reset() {
-        if (id_ < 0) return;
-        switch (H5Iget_type(id_)) {
-            case H5I_FILE: H5Fclose(id_); break;
-            case H5I_GROUP: H5Gclose(id_); break;
-            case H5I_DATASET: H5Dclose(id_); break;
-            case H5I_DATASPACE: H5Sclose(id_); break;
-            case H5I_DATATYPE: H5Tclose(id_); break;
-            case H5I_ATTR: H5Aclose(id_); break;
-            case H5I_GENPROP_LST: H5Pclose(id_); break;
-            default: H5Idec_ref(id_); break;
-        }
-        id_ = H5I_INVALID_HID;
-    }
-
-private:
-    hid_t id_ = H5I_INVALID_HID;
-};
+using hdf5::Handle;
+using hdf5::QuietErrors;
 
 // A dataset together with its path, for error messages.
 struct Table {
-    Hid id;
+    Handle id;
     std::string path;
 };
 
@@ -156,11 +104,10 @@ inline constexpr int table_rank = Element<T>::columns == 1 ? 1 : 2;
 
 // A dataspace of `rows` rows of element type T.
 template <class T>
-Hid table_space(hid_t near, hsize_t rows, hsize_t max_rows, const std::string& path) {
+Handle table_space(hid_t near, hsize_t rows, hsize_t max_rows, const std::string& path) {
     const hsize_t dims[2] = {rows, Element<T>::columns};
     const hsize_t max_dims[2] = {max_rows, Element<T>::columns};
-    return Hid(check(H5Screate_simple(table_rank<T>, dims, max_dims), near,
-                     "cannot create a dataspace for", path));
+    return Handle(check(H5Screate_simple(table_rank<T>, dims, max_dims), near, "cannot create a dataspace for", path));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -173,8 +120,8 @@ hsize_t row_count(const Table& table);
 // size) share the code path and simply never grow.
 template <class T>
 Table create_table(hid_t file, const std::string& path, hsize_t rows) {
-    Hid space = table_space<T>(file, rows, H5S_UNLIMITED, path);
-    Hid properties(check(H5Pcreate(H5P_DATASET_CREATE), file, "cannot create", path));
+    Handle space = table_space<T>(file, rows, H5S_UNLIMITED, path);
+    Handle properties(check(H5Pcreate(H5P_DATASET_CREATE), file, "cannot create", path));
     const hsize_t chunk_rows = rows == 0 ? kChunkRows : std::min(rows, kChunkRows);
     const hsize_t chunk[2] = {chunk_rows, Element<T>::columns};
     check(H5Pset_chunk(properties, table_rank<T>, chunk), file, "cannot chunk", path);
@@ -182,9 +129,9 @@ Table create_table(hid_t file, const std::string& path, hsize_t rows) {
     check(H5Pset_deflate(properties, kDeflateLevel), file, "cannot set deflate on", path);
     // No time stamps in object headers: the same run then gives the same bytes.
     check(H5Pset_obj_track_times(properties, false), file, "cannot create", path);
-    Hid dataset(check(H5Dcreate2(file, path.c_str(), Element<T>::file_type(), space, H5P_DEFAULT,
-                                 properties, H5P_DEFAULT),
-                      file, "cannot create dataset", path));
+    Handle dataset(
+        check(H5Dcreate2(file, path.c_str(), Element<T>::file_type(), space, H5P_DEFAULT, properties, H5P_DEFAULT),
+              file, "cannot create dataset", path));
     return Table{std::move(dataset), path};
 }
 
@@ -194,12 +141,12 @@ Table open_table(hid_t file, const std::string& path);
 template <class T>
 void write_rows(const Table& table, hsize_t first, hsize_t count, const T* data) {
     if (count == 0) return;
-    Hid file_space(check(H5Dget_space(table.id), table.id, "cannot write", table.path));
+    Handle file_space(check(H5Dget_space(table.id), table.id, "cannot write", table.path));
     const hsize_t start[2] = {first, 0};
     const hsize_t size[2] = {count, Element<T>::columns};
     check(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, size, nullptr),
           table.id, "cannot select rows of", table.path);
-    Hid memory_space = table_space<T>(table.id, count, count, table.path);
+    Handle memory_space = table_space<T>(table.id, count, count, table.path);
     check(H5Dwrite(table.id, Element<T>::memory_type(), memory_space, file_space, H5P_DEFAULT,
                    data),
           table.id, "cannot write dataset", table.path);
@@ -250,13 +197,13 @@ std::vector<T> read_table(hid_t file, const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // Groups and attributes
 
-Hid create_group(hid_t file, const std::string& path);
-Hid open_group(hid_t file, const std::string& path);
+Handle create_group(hid_t file, const std::string& path);
+Handle open_group(hid_t file, const std::string& path);
 std::string attribute_path(const std::string& object, const char* name);
 
 // Variable-length UTF-8 strings: any length (a config is far larger than the 64 KiB an
 // attribute could hold inline) and readable as plain str by h5py.
-Hid utf8_string_type(hid_t near);
+Handle utf8_string_type(hid_t near);
 
 void write_attribute(hid_t object, const std::string& object_path, const char* name,
                      hid_t file_type, hid_t memory_type, hid_t space, const void* value);
@@ -265,7 +212,7 @@ template <class T>
 void write_scalar_attribute(hid_t object, const std::string& object_path, const char* name,
                             T value) {
     static_assert(Element<T>::columns == 1);
-    Hid space(check(H5Screate(H5S_SCALAR), object, "cannot create attribute", name));
+    Handle space(check(H5Screate(H5S_SCALAR), object, "cannot create attribute", name));
     write_attribute(object, object_path, name, Element<T>::file_type(), Element<T>::memory_type(),
                     space, &value);
 }
@@ -274,14 +221,14 @@ void write_string_attribute(hid_t object, const std::string& object_path, const 
                             const std::string& value);
 void write_string_list_attribute(hid_t object, const std::string& object_path, const char* name,
                                  const std::vector<std::string>& values);
-Hid open_attribute(hid_t object, const std::string& object_path, const char* name);
+Handle open_attribute(hid_t object, const std::string& object_path, const char* name);
 
 // Throws unless the attribute holds exactly one number (a stored array would be read past `value`).
 void require_one_number(hid_t attribute, hid_t object, const std::string& path);
 
 template <class T>
 T read_scalar_attribute(hid_t object, const std::string& object_path, const char* name) {
-    Hid attribute = open_attribute(object, object_path, name);
+    Handle attribute = open_attribute(object, object_path, name);
     require_one_number(attribute, object, attribute_path(object_path, name));
     T value{};
     check(H5Aread(attribute, Element<T>::memory_type(), &value), object,

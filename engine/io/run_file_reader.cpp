@@ -12,24 +12,24 @@ using namespace run_file_internal;
 static_assert(sizeof(hid_t) == sizeof(long long), "RunFileReader stores a hid_t as long long");
 
 RunFileReader::RunFileReader(const std::string& path) {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     file_ = check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), -1, "cannot open run file",
                   path);
 }
 
 RunFileReader::~RunFileReader() {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     if (file_ >= 0) H5Fclose(file_);
 }
 
 std::string RunFileReader::config_json() const {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     return read_string_attribute(file_, "/", "config");
 }
 
 ParticleAttributes RunFileReader::particle() const {
-    QuietHdf5Errors quiet;
-    Hid group = open_group(file_, kParticleGroup);
+    QuietErrors quiet;
+    Handle group = open_group(file_, kParticleGroup);
     auto read = [&](const char* name) {
         return read_scalar_attribute<double>(group, kParticleGroup, name);
     };
@@ -39,7 +39,7 @@ ParticleAttributes RunFileReader::particle() const {
 }
 
 std::vector<ExitRecord> RunFileReader::exits() const {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     const auto particle = read_table<std::int64_t>(file_, kExitsGroup + "/particle");
     const auto time = read_table<double>(file_, kExitsGroup + "/time");
     const auto mass = read_table<double>(file_, kExitsGroup + "/mass");
@@ -54,14 +54,14 @@ std::vector<ExitRecord> RunFileReader::exits() const {
 }
 
 std::vector<std::string> RunFileReader::timeseries_columns() const {
-    QuietHdf5Errors quiet;
-    Hid group = open_group(file_, kTimeseriesGroup);
+    QuietErrors quiet;
+    Handle group = open_group(file_, kTimeseriesGroup);
     return read_strings(group, kTimeseriesGroup, "columns");
 }
 
 std::vector<double> RunFileReader::timeseries(const std::string& column) const {
     const std::vector<std::string> columns = timeseries_columns();
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     if (std::find(columns.begin(), columns.end(), column) == columns.end())
         throw std::runtime_error("run file " + file_name_of(file_) + ": no time-series column '" +
                                  column + "'");
@@ -69,13 +69,13 @@ std::vector<double> RunFileReader::timeseries(const std::string& column) const {
 }
 
 std::int64_t RunFileReader::snapshot_count() const {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     return snapshot_group_count(file_);
 }
 
 Snapshot RunFileReader::snapshot(std::int64_t index) const {
     const std::int64_t count = snapshot_count();
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     if (index < 0 || index >= count)
         throw std::out_of_range("run file " + file_name_of(file_) + ": snapshot " +
                                 std::to_string(index) + " does not exist (" +
@@ -83,7 +83,7 @@ Snapshot RunFileReader::snapshot(std::int64_t index) const {
     const std::string path = snapshot_path(index);
     Snapshot s;
     {
-        Hid group = open_group(file_, path);
+        Handle group = open_group(file_, path);
         s.time = read_scalar_attribute<double>(group, path, "time");
         s.step = read_scalar_attribute<std::int64_t>(group, path, "step");
     }
@@ -122,11 +122,11 @@ Snapshot RunFileReader::snapshot(std::int64_t index) const {
 
 std::vector<double> RunFileReader::snapshot_times() const {
     const std::int64_t count = snapshot_count();
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     std::vector<double> times;
     for (std::int64_t k = 0; k < count; ++k) {
         const std::string path = snapshot_path(k);
-        Hid group = open_group(file_, path);
+        Handle group = open_group(file_, path);
         times.push_back(read_scalar_attribute<double>(group, path, "time"));
     }
     return times;

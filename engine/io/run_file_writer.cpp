@@ -48,7 +48,7 @@ void write_root_attributes(hid_t file, const std::string& config_json) {
 }
 
 void write_particle_group(hid_t file, const ParticleAttributes& particle) {
-    Hid group = create_group(file, kParticleGroup);
+    Handle group = create_group(file, kParticleGroup);
     const double values[] = {particle.radius, particle.half_axis, particle.volume, particle.mass,
                              particle.equivalent_diameter};
     for (std::size_t k = 0; k < std::size(values); ++k)
@@ -59,7 +59,7 @@ void write_particle_group(hid_t file, const ParticleAttributes& particle) {
 
 struct RunFileWriter::Impl {
     std::string path;
-    Hid file;  // declared before the tables, so it is closed after them
+    Handle file;  // declared before the tables, so it is closed after them
     Table exit_particle, exit_time, exit_mass, exit_velocity;
     std::vector<std::string> column_names;
     std::vector<Table> columns;  // in column_names order
@@ -75,7 +75,7 @@ struct RunFileWriter::Impl {
 
     // The column order is kept in an attribute: HDF5 lists links by name, not by creation.
     void create_timeseries(const std::vector<std::string>& names) {
-        Hid group = create_group(file, kTimeseriesGroup);
+        Handle group = create_group(file, kTimeseriesGroup);
         write_string_list_attribute(group, kTimeseriesGroup, "columns", names);
         column_names = names;
         for (const std::string& name : names)
@@ -88,7 +88,7 @@ struct RunFileWriter::Impl {
         exit_mass = open_table(file, kExitsGroup + "/mass");
         exit_velocity = open_table(file, kExitsGroup + "/velocity");
         {
-            Hid group = open_group(file, kTimeseriesGroup);
+            Handle group = open_group(file, kTimeseriesGroup);
             column_names = read_strings(group, kTimeseriesGroup, "columns");
         }
         columns.clear();
@@ -133,7 +133,7 @@ void delete_snapshots_from(hid_t file, std::int64_t keep, const std::string& fil
 }
 
 void write_snapshot_groups(hid_t file, const std::string& path, const Snapshot& s) {
-    Hid group = create_group(file, path);
+    Handle group = create_group(file, path);
     write_scalar_attribute(group, path, "time", s.time);
     write_scalar_attribute(group, path, "step", s.step);
     write_table(file, path + "/id", s.id);
@@ -165,21 +165,21 @@ RunFileWriter::RunFileWriter(RunFileWriter&& other) noexcept
     : impl_(std::exchange(other.impl_, nullptr)) {}
 RunFileWriter& RunFileWriter::operator=(RunFileWriter&& other) noexcept {
     if (this != &other) {
-        QuietHdf5Errors quiet;
+        QuietErrors quiet;
         delete impl_;
         impl_ = std::exchange(other.impl_, nullptr);
     }
     return *this;
 }
 RunFileWriter::~RunFileWriter() {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     delete impl_;  // closes every handle
 }
 
 RunFileWriter RunFileWriter::create(const std::string& path, const std::string& config_json,
                                     const ParticleAttributes& particle,
                                     const std::vector<std::string>& columns) {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     validate_columns(columns);
     if (std::filesystem::exists(path))
         throw std::runtime_error("run file " + path +
@@ -187,8 +187,8 @@ RunFileWriter RunFileWriter::create(const std::string& path, const std::string& 
     auto impl = std::make_unique<Impl>();
     impl->path = path;
     // H5F_ACC_EXCL also guards against a file appearing since the check above.
-    impl->file = Hid(check(H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT), -1,
-                           "cannot create run file", path));
+    impl->file = Handle(
+        check(H5Fcreate(path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT), -1, "cannot create run file", path));
     try {
         write_root_attributes(impl->file, config_json);
         write_particle_group(impl->file, particle);
@@ -206,15 +206,14 @@ RunFileWriter RunFileWriter::create(const std::string& path, const std::string& 
 }
 
 RunFileWriter RunFileWriter::reopen(const std::string& path, const RunFileExtent& keep) {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     if (keep.exits < 0 || keep.timeseries_rows < 0 || keep.snapshots < 0)
         throw std::invalid_argument("run file " + path + ": negative extent to resume at");
     if (!std::filesystem::exists(path))
         throw std::runtime_error("run file " + path + " does not exist; cannot resume it");
     auto impl = std::make_unique<Impl>();
     impl->path = path;
-    impl->file = Hid(check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), -1,
-                           "cannot open run file", path));
+    impl->file = Handle(check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), -1, "cannot open run file", path));
     impl->open_tables();
     for (const Table* table : impl->exit_tables()) cut_back(*table, keep.exits, path);
     for (const Table& column : impl->columns) cut_back(column, keep.timeseries_rows, path);
@@ -225,7 +224,7 @@ RunFileWriter RunFileWriter::reopen(const std::string& path, const RunFileExtent
 }
 
 void RunFileWriter::append_exits(const std::vector<ExitRecord>& exits) {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     std::vector<std::int64_t> particle;
     std::vector<double> time, mass;
     std::vector<Vec3> velocity;
@@ -242,7 +241,7 @@ void RunFileWriter::append_exits(const std::vector<ExitRecord>& exits) {
 }
 
 void RunFileWriter::append_timeseries(const std::vector<double>& row) {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     if (row.size() != impl_->columns.size())
         throw std::invalid_argument("run file " + impl_->path + ": time-series row has " +
                                     std::to_string(row.size()) + " values for " +
@@ -251,7 +250,7 @@ void RunFileWriter::append_timeseries(const std::vector<double>& row) {
 }
 
 void RunFileWriter::write_snapshot(const Snapshot& s) {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     validate_snapshot(s);
     const std::string path = snapshot_path(impl_->snapshots);
     try {
@@ -266,12 +265,12 @@ void RunFileWriter::write_snapshot(const Snapshot& s) {
 }
 
 void RunFileWriter::flush() {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     check(H5Fflush(impl_->file, H5F_SCOPE_LOCAL), impl_->file, "cannot flush", impl_->path);
 }
 
 RunFileExtent RunFileWriter::extent() const {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     RunFileExtent e;
     e.exits = static_cast<std::int64_t>(row_count(impl_->exit_particle));
     e.timeseries_rows = static_cast<std::int64_t>(row_count(impl_->columns.front()));
@@ -280,7 +279,7 @@ RunFileExtent RunFileWriter::extent() const {
 }
 
 void RunFileWriter::write_xdmf() const {
-    QuietHdf5Errors quiet;
+    QuietErrors quiet;
     write_xdmf_sidecar(impl_->file, impl_->path, impl_->snapshots);
 }
 

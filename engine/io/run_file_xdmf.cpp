@@ -85,7 +85,7 @@ void write_xdmf_sidecar(hid_t h5_file, const std::string& h5_path, std::int64_t 
         << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (std::int64_t k = 0; k < snapshots; ++k) {
         const std::string group = snapshot_path(k);
-        Hid snapshot = open_group(h5_file, group);
+        Handle snapshot = open_group(h5_file, group);
         const double time = read_scalar_attribute<double>(snapshot, group, "time");
         const auto particles =
             static_cast<std::int64_t>(row_count(open_table(h5_file, group + "/id")));

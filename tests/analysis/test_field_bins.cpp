@@ -111,7 +111,8 @@ TEST(FieldBins, AFileDeclaringMoreSumsThanMemoryIsRefused) {
     silo::test::TempDir dir;
     const std::string path = (dir / "huge.h5").string();
     {
-        const hdf5::Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "create");
+        const hdf5::Handle file =
+            hdf5::handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create");
         for (const auto& [name, v] : {std::pair{"kernel_width", 0.005}, std::pair{"cutoff", 0.015},
                                       std::pair{"r_max", 0.05}, std::pair{"z_min", 0.0}, std::pair{"z_max", 0.2},
                                       std::pair{"bin_width", 0.25}})
