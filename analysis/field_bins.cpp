@@ -218,34 +218,55 @@ void FieldBins::write(const std::filesystem::path& path) const {
     std::filesystem::rename(tmp, path);
 }
 
-FieldBins FieldBins::read(const std::filesystem::path& path) {
-    const hdf5::Handle file =
-        hdf5::handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + path.string());
-    const auto integer = [&](const char* name) {
-        const double v = hdf5::read_number(file, name);
-        if (!(v >= 1 && v <= 1 << 20) || v != std::floor(v))
-            throw std::runtime_error(path.string() + ": attribute " + name + " is not a sound count");
-        return static_cast<int>(v);
-    };
+namespace {
+
+// The attribute `name`: a count in [1, 2^20] (a grid's nodes, bins) or a length > 0.
+double read_attribute(hid_t file, const char* name, bool count) {
+    const double v = hdf5::read_number(file, name);
+    if (count ? !(v >= 1 && v <= 1 << 20) || v != std::floor(v) : !(v > 0)) {
+        char text[40];
+        std::snprintf(text, sizeof text, " is %g, expected ", v);
+        throw std::runtime_error(hdf5::where(file, "attribute", name) + text +
+                                 (count ? "a whole number in [1, 2^20]" : "a length > 0"));
+    }
+    return v;
+}
+double read_count(hid_t file, const char* name) { return read_attribute(file, name, true); }
+double read_length(hid_t file, const char* name) { return read_attribute(file, name, false); }
+
+// The coarse-graining options the bins were summed with: counts in [1, 2^20], lengths finite
+// (read_number) and of a sound sign, a grid of at most 2^24 nodes.
+CgOptions read_cg_options(hid_t file, const std::string& path) {
     CgOptions options;
-    options.width = hdf5::read_number(file, "kernel_width");
-    options.cutoff = hdf5::read_number(file, "cutoff");
-    options.grid.nr = integer("nr");
-    options.grid.nz = integer("nz");
-    options.grid.r_max = hdf5::read_number(file, "r_max");
+    options.width = read_length(file, "kernel_width");
+    options.cutoff = read_length(file, "cutoff");
+    options.grid.nr = static_cast<int>(read_count(file, "nr"));
+    options.grid.nz = static_cast<int>(read_count(file, "nz"));
+    options.grid.r_max = read_length(file, "r_max");
     options.grid.z_min = hdf5::read_number(file, "z_min");
     options.grid.z_max = hdf5::read_number(file, "z_max");
+    if (!(options.grid.z_max > options.grid.z_min))
+        throw std::runtime_error(path + ": attributes z_min and z_max are not an interval (z_max must exceed z_min)");
     if (static_cast<long long>(options.grid.nr) * options.grid.nz > (1LL << 24))
-        throw std::runtime_error(path.string() + ": a grid of more nodes than a field map has");
+        throw std::runtime_error(path + ": a grid of more nodes than a field map has");
     options.d_star = 2 * options.width;
-    FieldBins bins(options, hdf5::read_number(file, "bin_width"), integer("max_bins"));
+    return options;
+}
+
+}  // namespace
+
+FieldBins FieldBins::read(const std::filesystem::path& path) {
+    const hdf5::QuietErrors quiet;
+    if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path.string() + " is not a file");
+    const hdf5::Handle file = silo::hdf5::owned(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),
+                                                path.string() + " cannot be opened as HDF5 (damaged or truncated)");
+    const CgOptions options = read_cg_options(file, path.string());
+    FieldBins bins(options, read_length(file, "bin_width"), static_cast<int>(read_count(file, "max_bins")));
     bins.overflowed_ = hdf5::read_number(file, "overflowed") != 0;
     const hsize_t nodes = static_cast<hsize_t>(options.grid.size());
-    const hdf5::Handle set = hdf5::handle(H5Dopen2(file, "index", H5P_DEFAULT), "open dataset index");
-    const hdf5::Handle space = hdf5::handle(H5Dget_space(set), "read the shape of index");
-    const hssize_t count = H5Sget_simple_extent_npoints(space);
-    if (count < 0 || count > bins.max_bins_) throw std::runtime_error(path.string() + ": more bins than max_bins");
-    const std::size_t n = static_cast<std::size_t>(count);
+    const std::size_t n = hdf5::series_length(file, "index", false, sizeof(std::int64_t));
+    if (n > static_cast<std::size_t>(bins.max_bins_))
+        throw std::runtime_error(path.string() + ": more bins than max_bins");
     // A file can declare datasets far larger than itself (chunks never written read as zeros):
     // bound the memory of the sums before any is read. A paper-sized map (40 x 120 nodes) keeps
     // its most bins (1000) in a twelfth of this.
@@ -258,18 +279,21 @@ FieldBins FieldBins::read(const std::filesystem::path& path) {
                       static_cast<unsigned long long>(nodes), values * 8 / 1e9, kMaxValues * 8 / 1e9);
         throw std::runtime_error(path.string() + why);
     }
-    const auto index = hdf5::read_array<std::int64_t>(file, "index", n);
-    const auto snapshots = hdf5::read_array<std::int64_t>(file, "snapshot_count", n);
-    const auto time_sum = hdf5::read_array<double>(file, "time_sum", n);
-    const auto first = hdf5::read_array<double>(file, "time_first", n);
-    const auto last = hdf5::read_array<double>(file, "time_last", n);
-    const auto nd = hdf5::read_array<double>(file, "number_density", n * nodes);
-    const auto pf = hdf5::read_array<double>(file, "packing_fraction", n * nodes);
-    const auto rho = hdf5::read_array<double>(file, "density", n * nodes);
-    const auto p = hdf5::read_array<double>(file, "momentum", n * nodes * 3);
-    const auto m = hdf5::read_array<double>(file, "momentum_flux", n * nodes * 9);
-    const auto o = hdf5::read_array<double>(file, "orientation_sum", n * nodes * 9);
-    const auto c = hdf5::read_array<double>(file, "contact_stress", n * nodes * 9);
+    const hsize_t rows = n;
+    const auto index = hdf5::read_array<std::int64_t>(file, "index", {rows});
+    const auto snapshots = hdf5::read_array<std::int64_t>(file, "snapshot_count", {rows});
+    const auto time_sum = hdf5::read_array<double>(file, "time_sum", {rows});
+    const auto first = hdf5::read_array<double>(file, "time_first", {rows});
+    const auto last = hdf5::read_array<double>(file, "time_last", {rows});
+    for (const auto& [name, times] : {std::pair{"time_sum", &time_sum}, {"time_first", &first}, {"time_last", &last}})
+        hdf5::require_finite(file, name, *times);
+    const auto nd = hdf5::read_array<double>(file, "number_density", {rows, nodes});
+    const auto pf = hdf5::read_array<double>(file, "packing_fraction", {rows, nodes});
+    const auto rho = hdf5::read_array<double>(file, "density", {rows, nodes});
+    const auto p = hdf5::read_array<double>(file, "momentum", {rows, nodes, 3});
+    const auto m = hdf5::read_array<double>(file, "momentum_flux", {rows, nodes, 9});
+    const auto o = hdf5::read_array<double>(file, "orientation_sum", {rows, nodes, 9});
+    const auto c = hdf5::read_array<double>(file, "contact_stress", {rows, nodes, 9});
     for (std::size_t b = 0; b < n; ++b) {
         if (index[b] < 0 || index[b] >= bins.max_bins_ || bins.bins_.count(static_cast<int>(index[b])) ||
             snapshots[b] < 1 || snapshots[b] > (1 << 30))

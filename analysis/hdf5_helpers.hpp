@@ -83,27 +83,52 @@ void write_array(hid_t loc, const std::string& name, const std::vector<hsize_t>&
     check(set.close(), "write dataset " + name);
 }
 
-// A dataset of exactly `expected` values (any shape), read whole.
+// ---- Reading back: what comes back from disk is input (docs/security.md) --------------------
+// Every failure below throws std::runtime_error naming the file, the dataset or attribute, what
+// was found and what was expected; the caller holds a QuietErrors for the whole read.
+
+// "<file>: dataset <group>/<name>" (or "attribute"), for messages.
+std::string where(hid_t loc, const char* kind, const std::string& name);
+
+// Opens the dataset or group `name` of the group `loc`; a missing one throws naming it.
+Handle open_dataset(hid_t loc, const std::string& name);
+Handle open_group(hid_t loc, const std::string& name);
+
+// Throws unless the dataset holds numbers (floating point for `floating`, else integers) in
+// exactly the extent `dims`, of at most what the file can hold at `value_bytes` a value.
+void require_shape(hid_t set, hid_t loc, const std::string& name, const std::vector<hsize_t>& dims, bool floating,
+                   std::size_t value_bytes);
+
+// The length of the 1-D dataset of numbers `name`, after its shape and its size against the file
+// were checked.
+std::size_t series_length(hid_t loc, const std::string& name, bool floating, std::size_t value_bytes);
+
+// A dataset of numbers of exactly the extent `dims`, read whole.
 template <class T>
-std::vector<T> read_array(hid_t loc, const std::string& name, std::size_t expected) {
-    const Handle set = handle(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open dataset " + name);
-    const Handle space = handle(H5Dget_space(set), "read the shape of " + name);
-    const hssize_t n = H5Sget_simple_extent_npoints(space);
-    if (n < 0 || static_cast<std::size_t>(n) != expected)
-        throw std::runtime_error("HDF5: dataset " + name + " holds " + std::to_string(n) + " values, expected " +
-                                 std::to_string(expected));
-    std::vector<T> out(expected);
-    if (expected > 0)
-        check(H5Dread(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read dataset " + name);
+std::vector<T> read_array(hid_t loc, const std::string& name, const std::vector<hsize_t>& dims) {
+    const Handle set = open_dataset(loc, name);
+    require_shape(set, loc, name, dims, std::is_same_v<T, double>, sizeof(T));
+    std::size_t values = 1;
+    for (const hsize_t d : dims) values *= static_cast<std::size_t>(d);
+    std::vector<T> out(values);
+    if (values > 0 && H5Dread(set, memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+        throw std::runtime_error(where(loc, "dataset", name) + " cannot be read (a damaged or truncated file)");
     return out;
 }
 
-inline double read_number(hid_t loc, const char* name) {
-    const Handle attr = handle(H5Aopen(loc, name, H5P_DEFAULT), std::string("open attribute ") + name);
-    double value = 0.0;
-    check(H5Aread(attr, H5T_NATIVE_DOUBLE, &value), std::string("read attribute ") + name);
-    return value;
+// The one-dimensional series `name`, of any length the file can hold.
+template <class T>
+std::vector<T> read_series(hid_t loc, const std::string& name) {
+    const std::size_t n = series_length(loc, name, std::is_same_v<T, double>, sizeof(T));
+    return read_array<T>(loc, name, {static_cast<hsize_t>(n)});
 }
+
+// Throws unless every value is finite, naming the dataset and the first that is not.
+void require_finite(hid_t loc, const std::string& name, const std::vector<double>& values);
+
+// The attribute `name`: one finite number (an array would be read past the value, and NaN or
+// infinite parameters reach loops and grid indices).
+double read_number(hid_t loc, const char* name);
 
 inline void write_attribute(hid_t loc, const std::string& name, double value) {
     const Handle space = handle(H5Screate(H5S_SCALAR), "create dataspace");

@@ -3,8 +3,10 @@
 // rename), so that a reader never meets half of one.
 #include <hdf5.h>
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,24 +24,24 @@ using hdf5::check;
 using hdf5::memory_type;
 using hdf5::read_array;
 using hdf5::read_number;
+using hdf5::read_series;
 using hdf5::write_array;
 using hdf5::write_attribute;
 
-std::size_t length_of(hid_t loc, const std::string& name) {
-    const hdf5::Handle set = hdf5::handle(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open dataset " + name);
-    const hdf5::Handle space = hdf5::handle(H5Dget_space(set), "read the shape of " + name);
-    const hssize_t n = H5Sget_simple_extent_npoints(space);
-    if (n < 0) throw std::runtime_error("HDF5: cannot read the shape of " + name);
-    return static_cast<std::size_t>(n);
-}
-
+// A short fixed-length text attribute, as the writer stores the format's name (a longer one, an
+// array, or a variable-length string is not this file's).
 std::string read_text(hid_t loc, const char* name) {
-    const hdf5::Handle attr = hdf5::handle(H5Aopen(loc, name, H5P_DEFAULT), std::string("open attribute ") + name);
-    const hdf5::Handle type = hdf5::handle(H5Aget_type(attr), "read attribute type");
-    const std::size_t size = H5Tget_size(type);
-    if (size == 0 || size > 4096) throw std::runtime_error(std::string("analysis file: attribute ") + name + " is not a short text");
+    const std::string what = hdf5::where(loc, "attribute", name);
+    if (H5Aexists(loc, name) <= 0) throw std::runtime_error(what + " is missing");
+    const hdf5::Handle attr = silo::hdf5::owned(H5Aopen(loc, name, H5P_DEFAULT), what + " cannot be opened");
+    const hdf5::Handle type(H5Aget_type(attr));
+    const hdf5::Handle space(H5Aget_space(attr));
+    const std::size_t size = type.valid() ? H5Tget_size(type) : 0;
+    if (!space.valid() || H5Sget_simple_extent_npoints(space) != 1 || H5Tget_class(type) != H5T_STRING ||
+        H5Tis_variable_str(type) != 0 || size == 0 || size > 4096)
+        throw std::runtime_error(what + " is not one short text");
     std::string out(size, '\0');
-    check(H5Aread(attr, type, out.data()), std::string("read attribute ") + name);
+    if (H5Aread(attr, type, out.data()) < 0) throw std::runtime_error(what + " cannot be read");
     return out.substr(0, out.find('\0'));
 }
 
@@ -107,13 +109,20 @@ void write_in_run_series(const std::filesystem::path& path, const InRunSeries& s
     std::filesystem::rename(tmp, path);
 }
 
-InRunSeries read_in_run_series(const std::filesystem::path& path) {
-    const hdf5::Handle file =
-        hdf5::handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + path.string());
-    if (read_text(file, "format") != kFormat)
-        throw std::runtime_error("'" + path.string() + "' is not a " + std::string(kFormat) + " file");
-    InRunSeries s;
-    InRunOptions& o = s.options;
+namespace {
+
+// Counts stored as 64-bit integers that the series keeps as int or long: never negative, and
+// small enough to narrow.
+void require_counts(hid_t loc, const std::string& name, const std::vector<std::int64_t>& values) {
+    for (std::size_t k = 0; k < values.size(); ++k)
+        if (values[k] < 0 || values[k] > std::numeric_limits<int>::max())
+            throw std::runtime_error(hdf5::where(loc, "dataset", name) + " holds " + std::to_string(values[k]) +
+                                     " at " + std::to_string(k) + ", expected a count in [0, 2^31)");
+}
+
+// The options the analyses ran with (finite numbers, checked by read_number).
+InRunOptions read_options(hid_t file, hid_t aeff, hid_t fields) {
+    InRunOptions o;
     o.interval = read_number(file, "interval");
     o.d_star = read_number(file, "d_star");
     o.radius = read_number(file, "radius");
@@ -121,49 +130,82 @@ InRunSeries read_in_run_series(const std::filesystem::path& path) {
     o.region.diameter = read_number(file, "orifice_diameter");
     o.region.height = read_number(file, "orifice_height");
     o.aeff.orifice_diameter = o.region.diameter;
-
-    const hdf5::Handle orifice = hdf5::handle(H5Gopen2(file, "orifice", H5P_DEFAULT), "open group orifice");
-    const std::size_t n = length_of(orifice, "time");
-    s.time = read_array<double>(orifice, "time", n);
-    s.orifice.resize(n);
-    for (const OrificeQuantity& c : kOrificeQuantities) {
-        const std::vector<double> v = read_array<double>(orifice, c.name, n);
-        for (std::size_t k = 0; k < n; ++k) s.orifice[k].*c.member = v[k];
-    }
-    const std::vector<std::int64_t> samples = read_array<std::int64_t>(orifice, "samples", n);
-    for (std::size_t k = 0; k < n; ++k) s.orifice[k].samples = static_cast<int>(samples[k]);
-    const hdf5::Handle bottom = hdf5::handle(H5Gopen2(file, "bottom", H5P_DEFAULT), "open group bottom");
-    s.bottom_rods = read_array<std::int64_t>(bottom, "rods", n);
-    s.bottom_sum = read_array<double>(bottom, "angle_sum", n);
-    s.bottom_sum2 = read_array<double>(bottom, "angle_sum2", n);
-
-    const hdf5::Handle aeff = hdf5::handle(H5Gopen2(file, "aeff", H5P_DEFAULT), "open group aeff");
     o.aeff.central_diameter = read_number(aeff, "central_diameter");
     o.aeff.z_over_d_min = read_number(aeff, "z_over_d_min");
     o.aeff.z_over_d_max = read_number(aeff, "z_over_d_max");
     const double bins = read_number(aeff, "bins");
-    if (!(bins >= 1 && bins <= 1e6)) throw std::runtime_error("'" + path.string() + "': aeff bins out of range");
+    if (!(bins >= 1 && bins <= 1e6) || bins != std::floor(bins))
+        throw std::runtime_error(hdf5::where(aeff, "attribute", "bins") + " is " + std::to_string(bins) +
+                                 ", expected a whole number in [1, 10^6]");
     o.aeff.bins = static_cast<int>(bins);
-    const std::size_t pairs = length_of(aeff, "pair_begin");
-    s.pair_begin = read_array<double>(aeff, "pair_begin", pairs);
-    s.pair_end = read_array<double>(aeff, "pair_end", pairs);
-    const std::size_t cells = pairs * static_cast<std::size_t>(o.aeff.bins);
-    const std::vector<double> sum = read_array<double>(aeff, "sum", cells);
-    const std::vector<double> sum2 = read_array<double>(aeff, "sum2", cells);
-    const std::vector<std::int64_t> count = read_array<std::int64_t>(aeff, "count", cells);
+    o.fields.half_width = read_number(fields, "half_width");
+    return o;
+}
+
+// The orifice series and the bottom's, one row per sample time (finite and in order).
+void read_samples(hid_t file, InRunSeries& s) {
+    const hdf5::Handle orifice = hdf5::open_group(file, "orifice");
+    s.time = read_series<double>(orifice, "time");
+    hdf5::require_finite(orifice, "time", s.time);
+    for (std::size_t k = 1; k < s.time.size(); ++k)
+        if (s.time[k] < s.time[k - 1])
+            throw std::runtime_error(hdf5::where(orifice, "dataset", "time") + " goes back in time at " +
+                                     std::to_string(k) + ", expected times in order");
+    const hsize_t n = s.time.size();
+    s.orifice.resize(n);
+    for (const OrificeQuantity& c : kOrificeQuantities) {
+        const std::vector<double> v = read_array<double>(orifice, c.name, {n});
+        for (std::size_t k = 0; k < n; ++k) s.orifice[k].*c.member = v[k];
+    }
+    const std::vector<std::int64_t> samples = read_array<std::int64_t>(orifice, "samples", {n});
+    require_counts(orifice, "samples", samples);
+    for (std::size_t k = 0; k < n; ++k) s.orifice[k].samples = static_cast<int>(samples[k]);
+    const hdf5::Handle bottom = hdf5::open_group(file, "bottom");
+    s.bottom_rods = read_array<std::int64_t>(bottom, "rods", {n});
+    require_counts(bottom, "rods", s.bottom_rods);
+    s.bottom_sum = read_array<double>(bottom, "angle_sum", {n});
+    s.bottom_sum2 = read_array<double>(bottom, "angle_sum2", {n});
+}
+
+// The acceleration profiles: one row of bins per pair of sample times.
+void read_aeff(hid_t aeff, InRunSeries& s) {
+    s.pair_begin = read_series<double>(aeff, "pair_begin");
+    const hsize_t pairs = s.pair_begin.size(), bins = static_cast<hsize_t>(s.options.aeff.bins);
+    s.pair_end = read_array<double>(aeff, "pair_end", {pairs});
+    hdf5::require_finite(aeff, "pair_begin", s.pair_begin);
+    hdf5::require_finite(aeff, "pair_end", s.pair_end);
+    const std::vector<double> sum = read_array<double>(aeff, "sum", {pairs, bins});
+    const std::vector<double> sum2 = read_array<double>(aeff, "sum2", {pairs, bins});
+    const std::vector<std::int64_t> count = read_array<std::int64_t>(aeff, "count", {pairs, bins});
     for (std::size_t p = 0; p < pairs; ++p) {
-        AccelerationBins b(o.aeff.bins);
-        for (int k = 0; k < o.aeff.bins; ++k) {
-            const std::size_t at = p * static_cast<std::size_t>(o.aeff.bins) + static_cast<std::size_t>(k);
+        AccelerationBins b(s.options.aeff.bins);
+        for (std::size_t k = 0; k < bins; ++k) {
+            const std::size_t at = p * bins + k;
             b.sum[k] = sum[at];
             b.sum2[k] = sum2[at];
             b.count[k] = static_cast<long>(count[at]);
         }
         s.aeff.push_back(std::move(b));
     }
-    const hdf5::Handle fields = hdf5::handle(H5Gopen2(file, "fields", H5P_DEFAULT), "open group fields");
-    s.field_centres = read_array<double>(fields, "centres", length_of(fields, "centres"));
-    o.fields.half_width = read_number(fields, "half_width");
+}
+
+}  // namespace
+
+InRunSeries read_in_run_series(const std::filesystem::path& path) {
+    const hdf5::QuietErrors quiet;
+    if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path.string() + " is not a file");
+    const hdf5::Handle file = silo::hdf5::owned(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),
+                                                path.string() + " cannot be opened as HDF5 (damaged or truncated)");
+    if (read_text(file, "format") != kFormat)
+        throw std::runtime_error("'" + path.string() + "' is not a " + std::string(kFormat) + " file");
+    const hdf5::Handle aeff = hdf5::open_group(file, "aeff");
+    const hdf5::Handle fields = hdf5::open_group(file, "fields");
+    InRunSeries s;
+    s.options = read_options(file, aeff, fields);
+    read_samples(file, s);
+    read_aeff(aeff, s);
+    s.field_centres = read_series<double>(fields, "centres");
+    hdf5::require_finite(fields, "centres", s.field_centres);
     return s;
 }
 

@@ -44,7 +44,7 @@ endif()
 
 # The per-run HDF5 file and its XDMF sidecar.
 add_library(silo_io STATIC
-  io/run_file_hdf5.cpp io/run_file_reader.cpp io/run_file_writer.cpp io/run_file_xdmf.cpp)
+  io/hdf5_shape.cpp io/run_file_hdf5.cpp io/run_file_reader.cpp io/run_file_writer.cpp io/run_file_xdmf.cpp)
 target_include_directories(silo_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(silo_io PUBLIC silo_physics ${HDF5_C_LIBRARIES})
 target_compile_options(silo_io PRIVATE -Wall -Wextra)

@@ -6,14 +6,15 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <set>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
 #include "analysis/coarse_graining.hpp"
+#include "analysis/hdf5_helpers.hpp"
 #include "analysis/run_snapshots.hpp"
 #include "engine/io/hdf5_handle.hpp"
+#include "engine/io/hdf5_shape.hpp"
 #include "engine/io/run_file.hpp"
 
 namespace silo::reports {
@@ -25,35 +26,28 @@ namespace {
 // A grid axis of a CG file has at most this many nodes (silo cg caps a grid at 2^28 nodes in all):
 // a file declaring more is refused before any buffer is sized.
 constexpr std::size_t kMaxAxisNodes = 1u << 20;
+// The fields of a frame that the maps read (packing fraction, two velocities, orientation, order).
+constexpr int kFieldsPerFrame = 5;
 
-std::vector<double> read_doubles(hid_t file, const std::string& path, std::size_t expected) {
-    const hdf5::Handle set = hdf5::owned(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "CG file: cannot open " + path);
-    const hdf5::Handle space = hdf5::owned(H5Dget_space(set), "CG file: cannot open " + path + " (dataspace)");
-    const hssize_t n = H5Sget_simple_extent_npoints(space);
-    if (!expected && (H5Sget_simple_extent_ndims(space) != 1 || n < 0 || static_cast<std::size_t>(n) > kMaxAxisNodes))
-        throw std::runtime_error("CG file: " + path + " must be a list of at most " + std::to_string(kMaxAxisNodes) +
-                                 " values (it declares " + std::to_string(n) + ")");
-    if (n < 0 || (expected && static_cast<std::size_t>(n) != expected))
-        throw std::runtime_error("CG file: " + path + " has " + std::to_string(n) + " values, expected " +
-                                 std::to_string(expected));
-    std::vector<double> values(static_cast<std::size_t>(n));
-    if (H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-        throw std::runtime_error("CG file: cannot read " + path);
+// A grid axis: a list of at most kMaxAxisNodes finite numbers.
+std::vector<double> read_axis(hid_t grid, const char* name) {
+    const std::size_t n = analysis::hdf5::series_length(grid, name, true, sizeof(double));
+    if (n > kMaxAxisNodes)
+        throw std::runtime_error(analysis::hdf5::where(grid, "dataset", name) + " declares " + std::to_string(n) +
+                                 " nodes, at most " + std::to_string(kMaxAxisNodes));
+    std::vector<double> values = analysis::hdf5::read_array<double>(grid, name, {static_cast<hsize_t>(n)});
+    analysis::hdf5::require_finite(grid, name, values);
     return values;
 }
 
-double read_double_attribute(hid_t object, const char* name, double fallback) {
-    if (H5Aexists(object, name) <= 0) return fallback;
-    const hdf5::Handle attribute =
-        hdf5::owned(H5Aopen(object, name, H5P_DEFAULT), std::string("CG file: cannot open ") + name);
-    double v = fallback;
-    if (H5Aread(attribute, H5T_NATIVE_DOUBLE, &v) < 0) return fallback;
-    return v;
+// A frame's time attribute: one finite number where present (read_number), else `fallback`.
+double read_time(hid_t group, const char* name, double fallback) {
+    return H5Aexists(group, name) > 0 ? analysis::hdf5::read_number(group, name) : fallback;
 }
 
 std::string frame_group(int k) {
     char b[32];
-    std::snprintf(b, sizeof b, "/frame_%04d", k);
+    std::snprintf(b, sizeof b, "frame_%04d", k);
     return b;
 }
 
@@ -67,35 +61,47 @@ std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>&
     const hdf5::QuietErrors quiet;
     if (!fs::is_regular_file(path)) throw std::runtime_error("CG file " + path.string() + " does not exist");
     const hdf5::Handle file =
-        hdf5::owned(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "CG file: cannot open " + path.string());
-    grid.r = read_doubles(file, "/grid/r", 0);
-    grid.z = read_doubles(file, "/grid/z", 0);
+        hdf5::owned(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),
+                    "CG file " + path.string() + " cannot be opened as HDF5 (damaged or truncated)");
+    {
+        const hdf5::Handle axes = analysis::hdf5::open_group(file, "grid");
+        grid.r = read_axis(axes, "r");
+        grid.z = read_axis(axes, "z");
+    }
     grid.frame_count = 0;
-    while (H5Lexists(file, frame_group(grid.frame_count).c_str() + 1, H5P_DEFAULT) > 0) ++grid.frame_count;
-    std::vector<int> indices = wanted;
-    if (indices.empty())
+    while (H5Lexists(file, frame_group(grid.frame_count).c_str(), H5P_DEFAULT) > 0) ++grid.frame_count;
+    std::vector<int> indices;
+    for (int k : wanted) {
+        if (k < 0) k += grid.frame_count;
+        if (k >= 0 && k < grid.frame_count && std::find(indices.begin(), indices.end(), k) == indices.end())
+            indices.push_back(k);
+    }
+    if (wanted.empty())
         for (int k = 0; k < grid.frame_count; ++k) indices.push_back(k);
+    const hsize_t nr = grid.r.size(), nz = grid.z.size();
     const std::size_t nodes = grid.r.size() * grid.z.size();
     if (nodes > (std::size_t{1} << 28))
         throw std::runtime_error("CG file " + path.string() + ": a grid of " + std::to_string(grid.r.size()) + " x " +
                                  std::to_string(grid.z.size()) + " nodes is more than 2^28");
+    // Each dataset is bounded by what the file can hold, and so are all of them together: unwritten
+    // chunks let a file of a few kB declare many frames of the largest grid.
+    const long double bytes = static_cast<long double>(indices.size()) * kFieldsPerFrame * nodes * sizeof(double);
+    if (bytes > silo::hdf5::decodable_bytes(file))
+        throw std::runtime_error("CG file " + path.string() + ": " + std::to_string(indices.size()) + " frames of " +
+                                 std::to_string(nodes) + " nodes are more than this file can hold");
     std::vector<FileFrame> out;
-    std::set<int> done;
-    for (int k : indices) {
-        if (k < 0) k += grid.frame_count;
-        if (k < 0 || k >= grid.frame_count || !done.insert(k).second) continue;
-        const std::string g = frame_group(k);
-        const hdf5::Handle group = hdf5::owned(H5Gopen2(file, g.c_str(), H5P_DEFAULT), "CG file: cannot open " + g);
+    for (const int k : indices) {
+        const hdf5::Handle group = analysis::hdf5::open_group(file, frame_group(k));
         FileFrame f;
-        f.frame.time = read_double_attribute(group, "time", 0.0);
-        f.first = read_double_attribute(group, "time_first", f.frame.time);
-        f.last = read_double_attribute(group, "time_last", f.frame.time);
+        f.frame.time = read_time(group, "time", 0.0);
+        f.first = read_time(group, "time_first", f.frame.time);
+        f.last = read_time(group, "time_last", f.frame.time);
         f.frame.source = "CG file";
-        f.frame.phi = read_doubles(file, g + "/packing_fraction", nodes);
-        f.frame.v_r = read_doubles(file, g + "/velocity_r", nodes);
-        f.frame.v_z = read_doubles(file, g + "/velocity_z", nodes);
-        f.frame.o_zz = read_doubles(file, g + "/orientation_zz", nodes);
-        f.frame.s = read_doubles(file, g + "/nematic_order", nodes);
+        f.frame.phi = analysis::hdf5::read_array<double>(group, "packing_fraction", {nz, nr});
+        f.frame.v_r = analysis::hdf5::read_array<double>(group, "velocity_r", {nz, nr});
+        f.frame.v_z = analysis::hdf5::read_array<double>(group, "velocity_z", {nz, nr});
+        f.frame.o_zz = analysis::hdf5::read_array<double>(group, "orientation_zz", {nz, nr});
+        f.frame.s = analysis::hdf5::read_array<double>(group, "nematic_order", {nz, nr});
         out.push_back(std::move(f));
     }
     return out;

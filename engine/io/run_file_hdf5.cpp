@@ -35,15 +35,6 @@ std::string innermost_hdf5_message() {
 
 }  // namespace
 
-std::string file_name_of(hid_t object) {
-    const ssize_t length = H5Fget_name(object, nullptr, 0);
-    if (length <= 0) return "?";
-    std::string name(static_cast<std::size_t>(length) + 1, '\0');
-    H5Fget_name(object, name.data(), name.size());
-    name.resize(static_cast<std::size_t>(length));
-    return name;
-}
-
 // `near`: any open object of the file concerned (for its name), or a negative id when there is
 // no open file yet (then `object` should be the file's path).
 [[noreturn]] void fail(hid_t near, const char* action, const std::string& object) {
@@ -105,17 +96,10 @@ hsize_t checked_row_count(const Table& table, int rank, hsize_t columns, bool fl
                               : type_class == H5T_INTEGER ? "integers"
                                                           : "neither integers nor floating-point numbers") +
                              ", expected " + (floating ? "floating-point numbers" : "integers"));
-    // What the file can hold: deflate packs at most about 1032:1, so no dataset of this file
-    // decodes to more than ~1100 times the file's size (unwritten chunks read as fill values
-    // and would otherwise claim any size).
-    hsize_t file_bytes = 0;
-    Handle file(check(H5Iget_file_id(table.id), table.id, "cannot get the file of", table.path));
-    check(H5Fget_filesize(file, &file_bytes), table.id, "cannot get the size of the file of", table.path);
+    // Unwritten chunks read as fill values and would otherwise claim any size.
     const long double bytes = static_cast<long double>(dims[0]) * static_cast<long double>(row_bytes);
-    const long double limit = 1100.0L * static_cast<long double>(file_bytes) + (1 << 20);
-    if (bytes > limit)
-        bad_shape(table, "declares " + std::to_string(dims[0]) + " rows, more than a file of " +
-                             std::to_string(file_bytes) + " bytes can hold");
+    if (bytes > hdf5::decodable_bytes(table.id))
+        bad_shape(table, "declares " + std::to_string(dims[0]) + " rows, more than this file can hold");
     return dims[0];
 }
 

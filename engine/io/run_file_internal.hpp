@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "engine/io/hdf5_handle.hpp"
+#include "engine/io/hdf5_shape.hpp"
 #include "engine/io/run_file.hpp"
 
 namespace silo::run_file_internal {
@@ -40,8 +41,7 @@ inline constexpr int kSnapshotNameDigits = 6;
 // ---------------------------------------------------------------------------------------------
 // Errors
 
-// The name of the file that `object` belongs to ("?" if HDF5 cannot tell).
-std::string file_name_of(hid_t object);
+using hdf5::file_name_of;
 
 // Throws the std::runtime_error for a failed HDF5 call, with HDF5's innermost message.
 // `near`: any open object of the file concerned (for its name), or a negative id when there is

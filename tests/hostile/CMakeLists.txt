@@ -9,12 +9,12 @@ foreach(match IN LISTS silo_hostile_names)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh $<TARGET_FILE:silo>
                    ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt ${case})
   set_tests_properties(hostile.${case} PROPERTIES TIMEOUT 120 LABELS hostile SKIP_RETURN_CODE 77
-                       ENVIRONMENT "SILO_MUTATE_RUN_FILE=$<TARGET_FILE:mutate_run_file>")
+                       ENVIRONMENT "SILO_MUTATE_HDF5_FILE=$<TARGET_FILE:mutate_hdf5_file>")
 endforeach()
-# Rewrites one object of a valid run.h5 as a damaged or hostile file would hold it (cases.txt).
-add_executable(mutate_run_file mutate_run_file.cpp)
-target_include_directories(mutate_run_file PRIVATE ${HDF5_INCLUDE_DIRS})
-target_link_libraries(mutate_run_file PRIVATE ${HDF5_C_LIBRARIES})
+# Rewrites one object of a valid run.h5 or analysis file as a damaged or hostile file would hold it.
+add_executable(mutate_hdf5_file mutate_hdf5_file.cpp)
+target_include_directories(mutate_hdf5_file PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(mutate_hdf5_file PRIVATE ${HDF5_C_LIBRARIES})
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt)
 
 silo_add_test(test_input_rules test_input_rules.cpp)
@@ -28,3 +28,9 @@ add_dependencies(test_fuzz_inputs silo)
 # Run files and packs read back from disk, mutated (issue 41).
 silo_add_test(test_fuzz_files test_fuzz_files.cpp)
 target_link_libraries(test_fuzz_files PRIVATE silo_campaign)
+
+# The analysis files read back from disk, each damaged one way (issue 41).
+silo_add_test(test_analysis_files test_analysis_files.cpp)
+target_link_libraries(test_analysis_files PRIVATE silo_reports)
+target_compile_definitions(test_analysis_files PRIVATE MUTATE_HDF5_FILE="$<TARGET_FILE:mutate_hdf5_file>")
+add_dependencies(test_analysis_files mutate_hdf5_file)

@@ -148,9 +148,9 @@ bad_manifest() {
  \"tasks\": [{\"index\": 0, \"id\": \"$1\", \"kind\": \"fill\", \"params\": {}}]}" > gen/m.json
 }
 
-# mutate FILE MUTATION: tests/hostile/mutate_run_file.cpp.
+# mutate FILE MUTATION: tests/hostile/mutate_hdf5_file.cpp.
 mutate() {
-    "${SILO_MUTATE_RUN_FILE:?built with the tests}" "$@"
+    "${SILO_MUTATE_HDF5_FILE:?built with the tests}" "$@"
 }
 
 # zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
@@ -241,15 +241,39 @@ finished_discharge_back_to_pending() {
 }
 
 # The campaign in out/ run to the end, then its discharge put back to pending with its finished
-# run directory (as after a runner that died before recording it) and its run.h5 rewritten by
-# mutate ($1): the next run's analysis must fail that attempt with the reason, not crash, and the
-# campaign go on (the next attempt runs the discharge again).
-analysis_of_bad_run() {
-    local D d
+# run directory (as after a runner that died before recording it) and its file $1 (run.h5,
+# analysis.h5) rewritten by mutate (the rest of the arguments): the next run's analysis must fail
+# that attempt with the reason, not crash, and the campaign go on (the next attempt runs the
+# discharge again).
+analysis_of_bad_file() {
+    local D d file=$1
+    shift
     finished_discharge_back_to_pending || return
     d=$D
-    mutate "out/tasks/$d/run/run.h5" "$1" || return 42
+    mutate "out/tasks/$d/run/$file" "$@" || return 42
     "$SILO" campaign run out --threads 1 --progress lines
+}
+analysis_of_bad_run() {
+    analysis_of_bad_file run.h5 "$@"
+}
+
+# A campaign in out/ whose discharge runs the in-run analysis (analysis.h5 and its field maps,
+# cg_fields.h5, written by the run itself).
+in_run_campaign_in() {
+    campaign_file | sed 's/"matrix"/"analysis": {"in_run": {"interval": 0.05}, "fields": {"times": [0.2, 0.4], "half_width": 0.1}},\n "matrix"/' > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir out > /dev/null
+}
+
+# The campaign in out/ run to the end, the discharge's file $1 rewritten by mutate (the rest of
+# the arguments), then `silo report` into out/rep: a run whose file cannot be read is left out of
+# its figures with the reason, and the report is written.
+report_of_bad_file() {
+    local D file=$1
+    shift
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 60
+    D=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    mutate "out/tasks/$D/run/$file" "$@" || return 61
+    "$SILO" report out --out out/rep
 }
 
 # slurm_result_with_artifact DIR PATH: a Slurm element's result for the fill of DIR that names
