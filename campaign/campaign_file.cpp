@@ -2,6 +2,7 @@
 // the stored form of the analysis options, task ids.
 #include "campaign/campaign_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <set>
@@ -313,6 +314,13 @@ CampaignPlan plan_campaign(const json& file) {
         file.contains("analysis") ? read_analysis_block(file["analysis"], problems) : AnalysisOptions{};
     const std::vector<Shape> shapes = read_shapes(file, matrix, problems);
     // The structure must be sound before runs can be put together from it.
+    if (!problems.empty()) problems.throw_all();
+    constexpr std::size_t kRunsShownAtMost = std::size_t{1} << 50;  // no overflow however many shapes
+    std::size_t runs = 0;
+    for (const Shape& s : shapes) runs = std::min(runs + matrix_runs_bound(s.matrix), kRunsShownAtMost);
+    if (runs > kMaxCampaignRuns)
+        problems.add("campaign: 'matrix' (with the shapes' own) expands to " + std::to_string(runs) + " runs over " +
+                     std::to_string(shapes.size()) + " shapes, at most " + std::to_string(kMaxCampaignRuns));
     if (!problems.empty()) problems.throw_all();
 
     Expansion e = start_expansion(file, analysis, max_attempts);

@@ -96,6 +96,15 @@ struct MatrixPoint {
 std::vector<std::uint64_t> matrix_seeds(const Matrix& m);
 std::vector<MatrixPoint> matrix_points(const Matrix& m, std::uint64_t seed);
 
+// At most this many values in one list of a matrix, and at most kMaxCampaignRuns runs (fills
+// and discharges of every shape) in a campaign: 170 times the paper's 588.
+inline constexpr std::size_t kMaxMatrixValues = 1000;
+inline constexpr std::size_t kMaxCampaignRuns = 100000;
+// The runs a matrix can expand to (its fills and the discharges of its blocks, points that
+// blocks share counted once per block; at most 10^12 with lists of kMaxMatrixValues and 1000
+// blocks): bounded before anything is expanded.
+std::size_t matrix_runs_bound(const Matrix& m);
+
 // The object at a dotted path ("silo.diameter"), or nullptr.
 const json* find_path(const json& j, const std::string& dotted);
 

@@ -5,6 +5,8 @@
 #include <charconv>
 #include <cmath>
 #include <functional>
+#include <set>
+#include <tuple>
 
 #include "campaign/campaign_file_internal.hpp"
 #include "engine/core/config.hpp"
@@ -60,6 +62,16 @@ std::string child(const std::string& parent, const std::string& key) {
 
 namespace {
 
+// A list of a matrix holds at most kMaxMatrixValues values: each is checked against every
+// earlier one for duplicates, and the runs multiply (a list of millions would take hours before
+// anything is refused).
+bool short_enough(const json& list, const std::string& field, Problems& problems) {
+    if (list.size() <= kMaxMatrixValues) return true;
+    problems.add("campaign: " + quoted(field) + " holds " + std::to_string(list.size()) + " values, at most " +
+                 std::to_string(kMaxMatrixValues));
+    return false;
+}
+
 NumberList read_number_list(const json& j, const std::string& field, double minimum,
                             bool minimum_allowed, const std::string& unit, Problems& problems) {
     NumberList list{{}, field};
@@ -68,6 +80,7 @@ NumberList read_number_list(const json& j, const std::string& field, double mini
                      ": must be a non-empty array of numbers (" + unit + ")");
         return list;
     }
+    if (!short_enough(j, field, problems)) return list;
     for (std::size_t k = 0; k < j.size(); ++k) {
         const std::string item = field + "[" + std::to_string(k) + "]";
         const json& v = j[k];
@@ -98,6 +111,7 @@ SeedList read_seed_list(const json& j, const std::string& field, Problems& probl
                      ": must be a non-empty array of non-negative integers");
         return list;
     }
+    if (!short_enough(j, field, problems)) return list;
     for (std::size_t k = 0; k < j.size(); ++k) {
         const std::string item = field + "[" + std::to_string(k) + "]";
         if (!j[k].is_number_unsigned() || j[k].get<std::uint64_t>() > kMaxSeed) {
@@ -186,6 +200,13 @@ Matrix read_matrix(const json& j, const std::string& field, const Matrix* fallba
     return m;
 }
 
+std::size_t matrix_runs_bound(const Matrix& m) {
+    std::size_t runs = matrix_seeds(m).size();  // the fills
+    for (const MatrixBlock& b : m.blocks)
+        runs += b.orifice_mm.values.size() * b.rotation_hz.values.size() * b.seeds.values.size();
+    return runs;
+}
+
 std::vector<std::uint64_t> matrix_seeds(const Matrix& m) {
     std::vector<std::uint64_t> seeds;
     for (const MatrixBlock& b : m.blocks)
@@ -196,15 +217,16 @@ std::vector<std::uint64_t> matrix_seeds(const Matrix& m) {
 
 std::vector<MatrixPoint> matrix_points(const Matrix& m, std::uint64_t seed) {
     std::vector<MatrixPoint> points;
+    // (D, f, the block's run parameters) of the points so far: a set, since a matrix may hold
+    // 10^5 points and comparing each with all before it would take minutes.
+    std::set<std::tuple<double, double, std::string>> seen;
     for (const MatrixBlock& b : m.blocks) {
         if (std::find(b.seeds.values.begin(), b.seeds.values.end(), seed) == b.seeds.values.end()) continue;
+        const std::string runs = b.discharge_runs.dump();
         for (std::size_t di = 0; di < b.orifice_mm.values.size(); ++di)
             for (std::size_t fi = 0; fi < b.rotation_hz.values.size(); ++fi) {
                 const double d = b.orifice_mm.values[di], f = b.rotation_hz.values[fi];
-                const bool seen = std::any_of(points.begin(), points.end(), [&](const MatrixPoint& p) {
-                    return p.orifice_mm == d && p.rotation_hz == f && p.block->discharge_runs == b.discharge_runs;
-                });
-                if (seen) continue;
+                if (!seen.emplace(d, f, runs).second) continue;
                 points.push_back({d, f, b.orifice_mm.field + "[" + std::to_string(di) + "]",
                                   b.rotation_hz.field + "[" + std::to_string(fi) + "]", &b});
             }
