@@ -9,6 +9,8 @@
 #include <set>
 #include <stdexcept>
 
+#include <unistd.h>
+
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
@@ -32,6 +34,27 @@ void require_campaign_dir(const fs::path& dir) {
     require_sound_database(layout::database(dir));
 }
 
+void require_writable(bool read_only, const fs::path& path, const std::string& command,
+                      const std::string& what_it_writes) {
+    if (!read_only) return;
+    const bool database = path.filename() == layout::database(".").filename();
+    throw std::runtime_error("'" + path.string() + "' cannot be written by this user (a read-only mount, or another " +
+                             "user's files): `campaign " + command + "` " + what_it_writes +
+                             (database ? "; `campaign status`, `export` and `silo report` read it as it is" : ""));
+}
+
+namespace {
+
+// The nearest directory of `dir` and those above it that exists: where a new campaign's
+// directories and database would be created.
+fs::path nearest_existing(const fs::path& dir) {
+    fs::path at = dir;
+    while (!at.empty() && !fs::exists(at)) at = at.parent_path();
+    return at.empty() ? fs::path(".") : at;
+}
+
+}  // namespace
+
 InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir, bool prune) {
     // Everything is checked before the first file is created.
     const CampaignPlan plan = load_campaign_file(campaign_file);
@@ -45,10 +68,16 @@ InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir, boo
                                  "' exists and is not a campaign directory (no campaign.db): "
                                  "give a new or empty directory");
     if (has_db) require_sound_database(layout::database(dir));
+    if (!has_db) {
+        const fs::path parent = nearest_existing(dir);
+        require_writable(::access(parent.c_str(), W_OK) != 0, parent, "init",
+                         "creates " + layout::database(dir).string() + " there");
+    }
     report.created = !has_db;
     fs::create_directories(dir);
 
     db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    require_writable(db.read_only(), layout::database(dir), "init", "records the planned tasks there");
     std::set<std::string> planned;
     for (const auto& t : plan.tasks) planned.insert(t.id);
     std::map<std::string, db::TaskState> existing;
@@ -76,6 +105,7 @@ InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir, boo
 int retry_failed_tasks(const fs::path& dir) {
     require_campaign_dir(dir);
     db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    require_writable(db.read_only(), layout::database(dir), "retry", "puts the failed tasks back to pending there");
     return db.retry_failed();
 }
 

@@ -40,4 +40,12 @@ void archive_run(const std::filesystem::path& task_dir, const std::string& prefi
 // Throws std::runtime_error naming the directory and the way out if it holds no campaign.db.
 void require_campaign_dir(const std::filesystem::path& dir);
 
+// Throws std::runtime_error naming `path` (a campaign's database, opened read-only because it
+// cannot be written, or the directory a new one would go in) and what `command` would write
+// there, before a command that writes starts: SQLite's own "attempt to write a readonly
+// database" names neither the file nor the way out. `read_only`: whether it cannot be written;
+// for a database the message says which commands still read it.
+void require_writable(bool read_only, const std::filesystem::path& path, const std::string& command,
+                      const std::string& what_it_writes);
+
 }  // namespace silo::campaign

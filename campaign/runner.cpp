@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <system_error>
 
+#include "campaign/campaign_dir.hpp"
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
 #include "campaign/layout.hpp"
@@ -42,11 +43,7 @@ RunnerReport Runner::run() {
     const fs::path db_path = layout::database(options_.campaign_dir);
     db::CampaignDb db = db::CampaignDb::open(db_path);
     // Every claim writes: a runner that cannot write would only retry forever.
-    if (db.read_only())
-        throw std::runtime_error("'" + db_path.string() +
-                                 "' cannot be written by this user (a read-only mount, or another user's "
-                                 "files): `campaign run` records every step there; `campaign status`, `export` "
-                                 "and `silo report` read it as it is");
+    require_writable(db.read_only(), db_path, "run", "records every step there");
     const auto info = db.campaign();
     report_.requeued_at_start = static_cast<int>(recover(db));
     const db::StateCounts counts = db.counts_by_state();
