@@ -120,8 +120,11 @@ void Runner::worker_main(int index) {
                     break;
                 }
                 // The database cannot grow: pause as a full disk does anywhere else, instead of
-                // retrying the claim forever.
-                if (is_disk_full(e.what())) {
+                // retrying the claim forever. A write to its log that the system refuses (a full
+                // disk, a quota, a file-size limit) reaches SQLite as SQLITE_IOERR_WRITE, "disk
+                // I/O error", without the system's message: no retry can succeed before an
+                // operator acts either.
+                if (is_disk_full(e.what()) || e.code() == SQLITE_IOERR_WRITE) {
                     pause_for_full_disk(db, worker, e.what());
                     break;
                 }

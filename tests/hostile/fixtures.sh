@@ -179,6 +179,30 @@ runner_file_limit() {
     return "$rc"
 }
 
+# claim_on_full_disk KIB: `campaign run out` while files may not grow beyond KIB KiB and another
+# reader holds the database open (so its -shm exists and only the write-ahead log must grow, as
+# on a disk that fills between two claims): the claim itself cannot be written. The runner must
+# pause (exit 3) with every task pending and no attempt charged, not retry the claim forever;
+# with room again the next run goes on.
+claim_on_full_disk() {
+    local pid rc
+    mkfifo gen/claim.fifo
+    sqlite3 out/campaign.db < gen/claim.fifo > /dev/null &
+    pid=$!
+    exec 9> gen/claim.fifo
+    echo "SELECT COUNT(*) FROM tasks;" >&9
+    sleep 0.3
+    (trap '' XFSZ; ulimit -f "$1"; exec timeout 60 "$SILO" campaign run out --threads 1 --progress lines)
+    rc=$?
+    exec 9>&-
+    wait "$pid"
+    [ "$(sql out "SELECT SUM(attempts) FROM tasks")" = 0 ] || { echo "an attempt was charged" >&2; return 70; }
+    [ "$(sql out "SELECT COUNT(*) FROM tasks WHERE state = 'pending'")" = 2 ] || { echo "not all pending" >&2; return 71; }
+    "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || { echo "no resume" >&2; return 72; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 73; }
+    return "$rc"
+}
+
 # skip REASON: the row cannot be tried here; ctest reports it skipped (SKIP_RETURN_CODE 77).
 skip() {
     echo "SKIPPED: $*" >&2
