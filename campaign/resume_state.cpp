@@ -4,6 +4,8 @@
 #include <cctype>
 #include <system_error>
 
+#include "campaign/campaign_dir.hpp"
+#include "campaign/layout.hpp"
 #include "engine/io/checkpoint.hpp"
 
 namespace silo::campaign {
@@ -91,6 +93,22 @@ fs::path set_damaged_checkpoints_aside(const fs::path& task_dir, const ResumeSta
         if (fs::exists(copy)) fs::rename(copy, to / copy.filename());
     }
     return to;
+}
+
+ResumePreparation prepare_resume(const fs::path& task_dir) {
+    const ResumeState state = resume_state(layout::run_dir(task_dir));
+    if (state.kind == ResumeState::Kind::missing || state.kind == ResumeState::Kind::unreadable) {
+        int k = 1;
+        while (fs::exists(task_dir / ("unresumable-" + std::to_string(k)))) ++k;
+        archive_run(task_dir, "unresumable");
+        return {"resume_failed", state.note() + "; the run's files are kept in unresumable-" + std::to_string(k)};
+    }
+    if (state.kind == ResumeState::Kind::resumable && !state.damaged.empty()) {
+        const fs::path aside = set_damaged_checkpoints_aside(task_dir, state);
+        return {"resume_fallback", state.note() + " (" + state.damaged.front().reason +
+                                       "); the damaged files are kept in " + aside.filename().string()};
+    }
+    return {};
 }
 
 }  // namespace silo::campaign

@@ -45,4 +45,15 @@ ResumeState resume_state(const std::filesystem::path& run_dir);
 std::filesystem::path set_damaged_checkpoints_aside(const std::filesystem::path& task_dir,
                                                     const ResumeState& state);
 
+// What a runner does with a task's run directory before its child starts, the local runner
+// (Runner::prepare_resumes) and the Slurm worker alike: a run whose checkpoint state is gone or
+// unreadable is archived as `task_dir`/unresumable-K (it then starts afresh), a damaged newest
+// checkpoint is set aside (the run continues from the older one). The caller holds the task's
+// lock. `event` ("resume_failed", "resume_fallback") and `note` (for people) say what was done;
+// both are empty when the run resumes or starts as planned.
+struct ResumePreparation {
+    std::string event, note;
+};
+ResumePreparation prepare_resume(const std::filesystem::path& task_dir);
+
 }  // namespace silo::campaign

@@ -203,20 +203,7 @@ std::vector<db::Task> Runner::prepare_resumes(db::CampaignDb& db, const std::str
             ready.push_back(task);
             continue;
         }
-        const ResumeState state = resume_state(run);
-        std::string event, note;
-        if (state.kind == ResumeState::Kind::missing || state.kind == ResumeState::Kind::unreadable) {
-            int k = 1;
-            while (fs::exists(task_dir / ("unresumable-" + std::to_string(k)))) ++k;
-            archive_run(task_dir, "unresumable");
-            event = "resume_failed";
-            note = state.note() + "; the run's files are kept in unresumable-" + std::to_string(k);
-        } else if (state.kind == ResumeState::Kind::resumable && !state.damaged.empty()) {
-            const fs::path aside = set_damaged_checkpoints_aside(task_dir, state);
-            event = "resume_fallback";
-            note = state.note() + " (" + state.damaged.front().reason + "); the damaged files are kept in " +
-                   aside.filename().string();
-        }
+        const auto [event, note] = prepare_resume(task_dir);
         lock.reset();
         if (!event.empty()) {
             try {

@@ -26,6 +26,7 @@
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
 #include "campaign/layout.hpp"
+#include "campaign/resume_state.hpp"
 #include "campaign/run_analysis.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
@@ -131,6 +132,19 @@ void write_task_result(const WorkerContext& w, const Member& m, const std::optio
     }
     w.err << "silo campaign worker: " << m.task.id << " " << out["status"].get<std::string>()
           << (failure.empty() ? "" : ": " + failure) << "\n";
+}
+
+// Before its child starts, under its lock: a run whose checkpoint state is gone or unreadable is
+// archived and starts afresh, a damaged newest checkpoint is set aside, as the local runner does
+// (resume_state.hpp), and the Slurm log and the task's log say so; `silo simulate --resume` alone
+// would start such a run afresh without a word.
+void prepare_member(const WorkerContext& w, const Member& m) {
+    if (!fs::exists(campaign::layout::run_dir(m.task_dir))) return;
+    const ResumePreparation done = prepare_resume(m.task_dir);
+    if (done.event.empty()) return;
+    append_line(campaign::layout::task_log(m.task_dir),
+                "== " + utc_now() + " slurm " + w.worker + ", " + done.event + ": " + done.note);
+    w.err << "silo campaign worker: note " << m.task.id << ": " << done.note << "\n";
 }
 
 std::vector<std::string> simulate_tail(const WorkerContext& w) {
@@ -291,6 +305,7 @@ int run_worker(const WorkerOptions& o, std::ostream& err) {
     bool all = true;
     std::vector<Member> batch;
     for (const Member& m : members) {
+        prepare_member(w, m);
         if (resume_step(dir, m.task.id) < 0) {
             write_task_result(w, m, read_json_file(campaign::layout::run_dir(m.task_dir) / "result.json"), "");
             continue;

@@ -34,3 +34,7 @@ silo_add_test(test_batch_joins test_batch_joins.cpp)
 target_link_libraries(test_batch_joins PRIVATE silo_campaign)
 target_compile_definitions(test_batch_joins PRIVATE SILO_BINARY="$<TARGET_FILE:silo>")
 add_dependencies(test_batch_joins silo)
+
+# What the local runner and the Slurm worker do with an unfinished run before a child starts.
+silo_add_test(test_resume_state test_resume_state.cpp)
+target_link_libraries(test_resume_state PRIVATE silo_campaign)

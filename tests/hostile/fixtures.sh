@@ -179,6 +179,20 @@ runner_file_limit() {
     return "$rc"
 }
 
+# worker_after DAMAGE: the paused discharge's checkpoints damaged by DAMAGE (run in its
+# checkpoints/), submitted to a Slurm that is a script printing a job id (gen/bin/sbatch), then its
+# element run by `silo campaign worker` as a compute node would: the worker must say what it does
+# with the run (resume_state.hpp) and archive what cannot be resumed, as the local runner does.
+worker_after() {
+    paused_discharge || return
+    (cd "out/tasks/$D/run/checkpoints" && eval "$1") || return 80
+    mkdir -p gen/bin && printf '#!/bin/sh\necho 4242\n' > gen/bin/sbatch && chmod +x gen/bin/sbatch
+    PATH="$W/gen/bin:$PATH" "$SILO" campaign submit out --scheduler slurm > /dev/null 2>&1 || return 81
+    "$SILO" campaign worker out --index 0 --manifest out/slurm/manifest-1.json || return 82
+    [ -d "out/tasks/$D/unresumable-1" ] || { echo "nothing archived" >&2; return 83; }
+    grep -q "checkpoint missing" "out/tasks/$D/simulate.log" || { echo "simulate.log does not say it" >&2; return 84; }
+}
+
 # claim_on_full_disk KIB: `campaign run out` while files may not grow beyond KIB KiB and another
 # reader holds the database open (so its -shm exists and only the write-ahead log must grow, as
 # on a disk that fills between two claims): the claim itself cannot be written. The runner must
