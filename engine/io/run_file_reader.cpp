@@ -1,5 +1,7 @@
 // RunFileReader: reading run.h5 back (analysis, coarse graining, tests).
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "engine/io/run_file.hpp"
@@ -10,6 +12,25 @@ namespace silo {
 using namespace run_file_internal;
 
 static_assert(sizeof(hid_t) == sizeof(long long), "RunFileReader stores a hid_t as long long");
+
+namespace {
+
+std::string number_text(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
+}
+
+// A snapshot's time picks the snapshots of a window and orders frames: a finite number.
+double read_snapshot_time(hid_t group, const std::string& path) {
+    const double time = read_scalar_attribute<double>(group, path, "time");
+    if (!std::isfinite(time))
+        throw std::runtime_error("run file " + file_name_of(group) + ": attribute " + attribute_path(path, "time") +
+                                 " is " + number_text(time) + ", expected a finite time");
+    return time;
+}
+
+}  // namespace
 
 RunFileReader::RunFileReader(const std::string& path) {
     QuietErrors quiet;
@@ -30,8 +51,16 @@ std::string RunFileReader::config_json() const {
 ParticleAttributes RunFileReader::particle() const {
     QuietErrors quiet;
     Handle group = open_group(file_, kParticleGroup);
+    // Sizes and masses divide and size grids downstream: each finite and > 0 (a sphere's
+    // half_axis is 0).
     auto read = [&](const char* name) {
-        return read_scalar_attribute<double>(group, kParticleGroup, name);
+        const double value = read_scalar_attribute<double>(group, kParticleGroup, name);
+        const bool may_be_zero = std::string(name) == "half_axis";
+        if (!std::isfinite(value) || value < 0 || (value == 0 && !may_be_zero))
+            throw std::runtime_error("run file " + file_name_of(file_) + ": attribute " +
+                                     attribute_path(kParticleGroup, name) + " is " + number_text(value) +
+                                     ", expected a finite number " + (may_be_zero ? ">= 0" : "> 0"));
+        return value;
     };
     return ParticleAttributes{read(kParticleAttributes[0]), read(kParticleAttributes[1]),
                               read(kParticleAttributes[2]), read(kParticleAttributes[3]),
@@ -84,7 +113,7 @@ Snapshot RunFileReader::snapshot(std::int64_t index) const {
     Snapshot s;
     {
         Handle group = open_group(file_, path);
-        s.time = read_scalar_attribute<double>(group, path, "time");
+        s.time = read_snapshot_time(group, path);
         s.step = read_scalar_attribute<std::int64_t>(group, path, "step");
     }
     s.id = read_table<std::int64_t>(file_, path + "/id");
@@ -127,7 +156,7 @@ std::vector<double> RunFileReader::snapshot_times() const {
     for (std::int64_t k = 0; k < count; ++k) {
         const std::string path = snapshot_path(k);
         Handle group = open_group(file_, path);
-        times.push_back(read_scalar_attribute<double>(group, path, "time"));
+        times.push_back(read_snapshot_time(group, path));
     }
     return times;
 }
