@@ -37,3 +37,6 @@ add_dependencies(test_batch_joins silo)
 
 silo_add_test(test_run_lock test_run_lock.cpp)
 target_link_libraries(test_run_lock PRIVATE silo_campaign)
+# What the local runner and the Slurm worker do with an unfinished run before a child starts.
+silo_add_test(test_resume_state test_resume_state.cpp)
+target_link_libraries(test_resume_state PRIVATE silo_campaign)

@@ -148,9 +148,9 @@ bad_manifest() {
  \"tasks\": [{\"index\": 0, \"id\": \"$1\", \"kind\": \"fill\", \"params\": {}}]}" > gen/m.json
 }
 
-# mutate FILE MUTATION: tests/hostile/mutate_run_file.cpp.
+# mutate FILE MUTATION: tests/hostile/mutate_hdf5_file.cpp.
 mutate() {
-    "${SILO_MUTATE_RUN_FILE:?built with the tests}" "$@"
+    "${SILO_MUTATE_HDF5_FILE:?built with the tests}" "$@"
 }
 
 # zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
@@ -176,6 +176,44 @@ runner_file_limit() {
     [ "$(sql out "SELECT COUNT(*) FROM tasks WHERE state = 'pending'")" = 2 ] || { echo "not all pending" >&2; return 31; }
     "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || { echo "no resume" >&2; return 32; }
     [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 33; }
+    return "$rc"
+}
+
+# worker_after DAMAGE: the paused discharge's checkpoints damaged by DAMAGE (run in its
+# checkpoints/), submitted to a Slurm that is a script printing a job id (gen/bin/sbatch), then its
+# element run by `silo campaign worker` as a compute node would: the worker must say what it does
+# with the run (resume_state.hpp) and archive what cannot be resumed, as the local runner does.
+worker_after() {
+    paused_discharge || return
+    (cd "out/tasks/$D/run/checkpoints" && eval "$1") || return 80
+    mkdir -p gen/bin && printf '#!/bin/sh\necho 4242\n' > gen/bin/sbatch && chmod +x gen/bin/sbatch
+    PATH="$W/gen/bin:$PATH" "$SILO" campaign submit out --scheduler slurm > /dev/null 2>&1 || return 81
+    "$SILO" campaign worker out --index 0 --manifest out/slurm/manifest-1.json || return 82
+    [ -d "out/tasks/$D/unresumable-1" ] || { echo "nothing archived" >&2; return 83; }
+    grep -q "checkpoint missing" "out/tasks/$D/simulate.log" || { echo "simulate.log does not say it" >&2; return 84; }
+}
+
+# claim_on_full_disk KIB: `campaign run out` while files may not grow beyond KIB KiB and another
+# reader holds the database open (so its -shm exists and only the write-ahead log must grow, as
+# on a disk that fills between two claims): the claim itself cannot be written. The runner must
+# pause (exit 3) with every task pending and no attempt charged, not retry the claim forever;
+# with room again the next run goes on.
+claim_on_full_disk() {
+    local pid rc
+    mkfifo gen/claim.fifo
+    sqlite3 out/campaign.db < gen/claim.fifo > /dev/null &
+    pid=$!
+    exec 9> gen/claim.fifo
+    echo "SELECT COUNT(*) FROM tasks;" >&9
+    sleep 0.3
+    (trap '' XFSZ; ulimit -f "$1"; exec timeout 60 "$SILO" campaign run out --threads 1 --progress lines)
+    rc=$?
+    exec 9>&-
+    wait "$pid"
+    [ "$(sql out "SELECT SUM(attempts) FROM tasks")" = 0 ] || { echo "an attempt was charged" >&2; return 70; }
+    [ "$(sql out "SELECT COUNT(*) FROM tasks WHERE state = 'pending'")" = 2 ] || { echo "not all pending" >&2; return 71; }
+    "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || { echo "no resume" >&2; return 72; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 73; }
     return "$rc"
 }
 
@@ -241,15 +279,39 @@ finished_discharge_back_to_pending() {
 }
 
 # The campaign in out/ run to the end, then its discharge put back to pending with its finished
-# run directory (as after a runner that died before recording it) and its run.h5 rewritten by
-# mutate ($1): the next run's analysis must fail that attempt with the reason, not crash, and the
-# campaign go on (the next attempt runs the discharge again).
-analysis_of_bad_run() {
-    local D d
+# run directory (as after a runner that died before recording it) and its file $1 (run.h5,
+# analysis.h5) rewritten by mutate (the rest of the arguments): the next run's analysis must fail
+# that attempt with the reason, not crash, and the campaign go on (the next attempt runs the
+# discharge again).
+analysis_of_bad_file() {
+    local D d file=$1
+    shift
     finished_discharge_back_to_pending || return
     d=$D
-    mutate "out/tasks/$d/run/run.h5" "$1" || return 42
+    mutate "out/tasks/$d/run/$file" "$@" || return 42
     "$SILO" campaign run out --threads 1 --progress lines
+}
+analysis_of_bad_run() {
+    analysis_of_bad_file run.h5 "$@"
+}
+
+# A campaign in out/ whose discharge runs the in-run analysis (analysis.h5 and its field maps,
+# cg_fields.h5, written by the run itself).
+in_run_campaign_in() {
+    campaign_file | sed 's/"matrix"/"analysis": {"in_run": {"interval": 0.05}, "fields": {"times": [0.2, 0.4], "half_width": 0.1}},\n "matrix"/' > gen/campaign.json
+    "$SILO" campaign init gen/campaign.json --dir out > /dev/null
+}
+
+# The campaign in out/ run to the end, the discharge's file $1 rewritten by mutate (the rest of
+# the arguments), then `silo report` into out/rep: a run whose file cannot be read is left out of
+# its figures with the reason, and the report is written.
+report_of_bad_file() {
+    local D file=$1
+    shift
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || return 60
+    D=$(sql out "SELECT id FROM tasks WHERE kind = 'discharge'")
+    mutate "out/tasks/$D/run/$file" "$@" || return 61
+    "$SILO" report out --out out/rep
 }
 
 # slurm_result_with_artifact DIR PATH: a Slurm element's result for the fill of DIR that names
