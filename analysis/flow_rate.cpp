@@ -66,28 +66,17 @@ FlowClassification classify(const DischargeLog& log, const FlowRateResult& r) {
     return FlowClassification::continuous;
 }
 
-}  // namespace
-
-FlowRateResult measure_flow_rate(const DischargeLog& log, const FlowRateOptions& options) {
-    validate(log, options);
-    FlowRateResult r;
-
-    std::vector<ExitEvent> exits = log.exits;
-    std::stable_sort(exits.begin(), exits.end(),
+std::vector<ExitEvent> sorted_by_time(const std::vector<ExitEvent>& exits) {
+    std::vector<ExitEvent> sorted = exits;
+    std::stable_sort(sorted.begin(), sorted.end(),
                      [](const ExitEvent& a, const ExitEvent& b) { return a.time < b.time; });
+    return sorted;
+}
 
-    double logged_mass = 0.0;
-    for (const ExitEvent& e : exits) logged_mass += e.mass;
-    const double reference_mass = log.initial_mass > 0.0 ? log.initial_mass : logged_mass;
-
-    if (exits.empty()) {
-        r.note = "no exits in the log";
-        r.classification = classify(log, r);
-        return r;
-    }
-
-    // Window: the stricter of the mass-fraction bounds and the absolute time bounds, never past
-    // the run's end.
+// The window: the stricter of the mass-fraction bounds and the absolute time bounds, never past
+// the run's end. False (with the note) when it is empty.
+bool open_window(const DischargeLog& log, const FlowRateOptions& options, const std::vector<ExitEvent>& exits,
+                 double reference_mass, FlowRateResult& r) {
     const double start_reached = time_mass_reached(exits, options.start_mass_fraction * reference_mass);
     const double end_reached = time_mass_reached(exits, options.end_mass_fraction * reference_mass);
     r.t_begin = std::max(start_reached, options.min_start_time);
@@ -98,27 +87,32 @@ FlowRateResult measure_flow_rate(const DischargeLog& log, const FlowRateOptions&
     if (!std::isfinite(r.t_begin)) {
         r.t_begin = r.t_end = log.end_time;
         r.note = "start_mass_fraction of the reference mass never left: empty window";
-        r.classification = classify(log, r);
-        return r;
+        return false;
     }
     if (!(r.t_end > r.t_begin)) {
         r.t_end = r.t_begin;
         r.note = "the window closes before it opens: empty window";
-        r.classification = classify(log, r);
-        return r;
+        return false;
     }
+    return true;
+}
 
-    // Exits counted in (t_begin, t_end]: when the window opens on an exit, that exit closes the
-    // first interval of the previous stretch, so each counted exit ends one interval inside.
+// Exits counted in (t_begin, t_end]: when the window opens on an exit, that exit closes the
+// first interval of the previous stretch, so each counted exit ends one interval inside.
+std::vector<ExitEvent> exits_in_window(const std::vector<ExitEvent>& exits, FlowRateResult& r) {
     const auto before = [](double t, const ExitEvent& e) { return t < e.time; };
     const auto first = std::upper_bound(exits.begin(), exits.end(), r.t_begin, before);
     const auto last = std::upper_bound(first, exits.end(), r.t_end, before);
     const std::vector<ExitEvent> in_window(first, last);
     r.exits_in_window = in_window.size();
     for (const ExitEvent& e : in_window) r.mass_in_window += e.mass;
+    return in_window;
+}
 
-    // Clog exclusion over the marks t_begin, exits..., t_end. Each exit's flowing-time
-    // coordinate (time since t_begin minus the gaps before it) places it in a block.
+// Clog exclusion over the marks t_begin, exits..., t_end. Returns each exit's flowing-time
+// coordinate (time since t_begin minus the gaps before it), which places it in a block.
+std::vector<double> exclude_clogs(const std::vector<ExitEvent>& in_window, const FlowRateOptions& options,
+                                  FlowRateResult& r) {
     std::vector<double> flowing_clock;
     flowing_clock.reserve(in_window.size());
     double previous = r.t_begin;
@@ -137,7 +131,40 @@ FlowRateResult measure_flow_rate(const DischargeLog& log, const FlowRateOptions&
     const double window_time = r.t_end - r.t_begin;
     r.flowing_time = std::max(0.0, window_time - r.excluded_time);
     r.flowing_fraction = r.flowing_time / window_time;
+    return flowing_clock;
+}
 
+// Block averaging: equal blocks of flowing time, one rate per block, standard error of their
+// mean. Blocks much longer than the correlation time of the exits (arches forming and breaking)
+// are independent, so this holds for correlated flows too, where the Poisson formula
+// sqrt(Q / T) would not. Also the drift between the first and the second half of the blocks.
+void block_errors(const std::vector<ExitEvent>& in_window, const std::vector<double>& flowing_clock,
+                  const FlowRateOptions& options, FlowRateResult& r) {
+    const auto n_blocks = static_cast<std::size_t>(options.blocks);
+    const double block_time = r.flowing_time / static_cast<double>(n_blocks);
+    std::vector<double> block_kg(n_blocks, 0.0), block_particles(n_blocks, 0.0);
+    for (std::size_t i = 0; i < in_window.size(); ++i) {
+        const auto b = std::min(n_blocks - 1, static_cast<std::size_t>(std::max(0.0, flowing_clock[i] / block_time)));
+        block_kg[b] += in_window[i].mass / block_time;
+        block_particles[b] += 1.0 / block_time;
+    }
+    const double root_n = std::sqrt(static_cast<double>(n_blocks));
+    const double std_kg = sample_std(block_kg, r.q_kg_per_s);
+    r.q_kg_per_s_stderr = std_kg / root_n;
+    r.q_particles_per_s_stderr = sample_std(block_particles, r.q_particles_per_s) / root_n;
+
+    const std::size_t half = n_blocks / 2;
+    r.relative_drift = (mean_of(block_kg, n_blocks - half, n_blocks) - mean_of(block_kg, 0, half)) / r.q_kg_per_s;
+    const double drift_stderr = std::sqrt(2.0 / static_cast<double>(half)) * std_kg / r.q_kg_per_s;
+    if (drift_stderr > 0.0 && std::abs(r.relative_drift) > 3.0 * drift_stderr) {
+        r.note = "the rate drifts across the window (relative drift " + std::to_string(r.relative_drift) +
+                 "): the window may not be stationary";
+    }
+}
+
+// Q over the window's flowing time with its block error, or the note saying why there is none.
+void rate_in_window(const std::vector<ExitEvent>& in_window, const std::vector<double>& flowing_clock,
+                    const FlowRateOptions& options, FlowRateResult& r) {
     if (r.exits_in_window < options.min_exits) {
         r.note = "too few exits in the window (" + std::to_string(r.exits_in_window) + " < min_exits " +
                  std::to_string(options.min_exits) + "): no flow rate";
@@ -147,32 +174,27 @@ FlowRateResult measure_flow_rate(const DischargeLog& log, const FlowRateOptions&
         r.has_flow_rate = true;
         r.q_kg_per_s = r.mass_in_window / r.flowing_time;
         r.q_particles_per_s = static_cast<double>(r.exits_in_window) / r.flowing_time;
+        block_errors(in_window, flowing_clock, options, r);
+    }
+}
 
-        // Block averaging: equal blocks of flowing time, one rate per block, standard error of
-        // their mean. Blocks much longer than the correlation time of the exits (arches forming
-        // and breaking) are independent, so this holds for correlated flows too, where the
-        // Poisson formula sqrt(Q / T) would not.
-        const auto n_blocks = static_cast<std::size_t>(options.blocks);
-        const double block_time = r.flowing_time / static_cast<double>(n_blocks);
-        std::vector<double> block_kg(n_blocks, 0.0), block_particles(n_blocks, 0.0);
-        for (std::size_t i = 0; i < in_window.size(); ++i) {
-            const auto b = std::min(n_blocks - 1, static_cast<std::size_t>(std::max(0.0, flowing_clock[i] / block_time)));
-            block_kg[b] += in_window[i].mass / block_time;
-            block_particles[b] += 1.0 / block_time;
-        }
-        const double root_n = std::sqrt(static_cast<double>(n_blocks));
-        const double std_kg = sample_std(block_kg, r.q_kg_per_s);
-        r.q_kg_per_s_stderr = std_kg / root_n;
-        r.q_particles_per_s_stderr = sample_std(block_particles, r.q_particles_per_s) / root_n;
+}  // namespace
 
-        const std::size_t half = n_blocks / 2;
-        r.relative_drift =
-            (mean_of(block_kg, n_blocks - half, n_blocks) - mean_of(block_kg, 0, half)) / r.q_kg_per_s;
-        const double drift_stderr = std::sqrt(2.0 / static_cast<double>(half)) * std_kg / r.q_kg_per_s;
-        if (drift_stderr > 0.0 && std::abs(r.relative_drift) > 3.0 * drift_stderr) {
-            r.note = "the rate drifts across the window (relative drift " + std::to_string(r.relative_drift) +
-                     "): the window may not be stationary";
-        }
+FlowRateResult measure_flow_rate(const DischargeLog& log, const FlowRateOptions& options) {
+    validate(log, options);
+    FlowRateResult r;
+
+    const std::vector<ExitEvent> exits = sorted_by_time(log.exits);
+    double logged_mass = 0.0;
+    for (const ExitEvent& e : exits) logged_mass += e.mass;
+    const double reference_mass = log.initial_mass > 0.0 ? log.initial_mass : logged_mass;
+
+    if (exits.empty()) {
+        r.note = "no exits in the log";
+    } else if (open_window(log, options, exits, reference_mass, r)) {
+        const std::vector<ExitEvent> in_window = exits_in_window(exits, r);
+        const std::vector<double> flowing_clock = exclude_clogs(in_window, options, r);
+        rate_in_window(in_window, flowing_clock, options, r);
     }
     r.classification = classify(log, r);
     return r;
