@@ -79,6 +79,155 @@ std::vector<std::optional<double>> aeff_block_errors(const nlohmann::json& resul
     return errors;
 }
 
+// The database of a campaign directory, or the directory of a database file. Opening would create
+// an empty database: a typo in DIR must be an error, not a new file.
+void locate_database(const fs::path& dir_or_database, CampaignData& data) {
+    if (fs::is_directory(dir_or_database)) {
+        data.directory = dir_or_database;
+        data.database = dir_or_database / "campaign.db";
+    } else {
+        data.database = dir_or_database;
+        data.directory = dir_or_database.parent_path();
+    }
+    if (!fs::is_regular_file(data.database))
+        throw std::runtime_error("no campaign database at " + data.database.string());
+}
+
+void read_campaign_name(db::Connection& c, CampaignData& data) {
+    Statement q = c.prepare("SELECT name FROM campaign WHERE id = 1");
+    if (q.step()) data.name = q.get<std::string>(0);
+}
+
+// A finished discharge as the tasks table holds it (columns as read_tasks selects them): its
+// point, run directory and what its parameters say about sampling and the flow-rate window.
+RunData finished_run(const Statement& q, const CampaignPoint& point) {
+    RunData run;
+    run.task_id = q.get<std::string>(0);
+    run.point = point;
+    run.run_dir = q.get<std::optional<std::string>>(10);
+    const nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
+    const auto number_at = [](const nlohmann::json* section, const char* key) -> std::optional<double> {
+        if (section && section->contains(key) && (*section)[key].is_number()) return (*section)[key].get<double>();
+        return std::nullopt;
+    };
+    run.snapshot_interval_s = number_at(config_section(params, "time"), "snapshot_interval");
+    if (const auto n = number_at(particles_section(params), "count")) run.particle_count = static_cast<int>(*n);
+    const nlohmann::json* analysis = params.is_object() && params.contains("analysis") ? &params["analysis"] : nullptr;
+    const nlohmann::json* flow =
+        analysis && analysis->is_object() && analysis->contains("flow_rate") ? &(*analysis)["flow_rate"] : nullptr;
+    run.window_start_fraction = number_at(flow, "start_mass_fraction");
+    run.window_end_fraction = number_at(flow, "end_mass_fraction");
+    const nlohmann::json* run_config = params.is_object() && params.contains("run") ? &params["run"] : nullptr;
+    run.in_run_analysis = run_config && run_config->is_object() && run_config->contains("analysis");
+    if (run.in_run_analysis) run.analysis_interval_s = number_at(&(*run_config)["analysis"], "interval");
+    return run;
+}
+
+// Where each finished discharge's task id is in data.runs (before the runs are ordered).
+using RunIndex = std::map<std::string, std::size_t>;
+
+RunData* run_of(CampaignData& data, const RunIndex& index, const std::string& id) {
+    const auto it = index.find(id);
+    return it == index.end() ? nullptr : &data.runs[it->second];
+}
+
+// The tasks: state counts, planned seeds, the finished discharges (data.runs, indexed by task id)
+// and the unfinished ones. Returns the shapes by label, from the first task of each.
+std::map<std::string, ShapeInfo> read_tasks(db::Connection& c, CampaignData& data, RunIndex& run_index) {
+    std::set<CampaignPoint> planned_points;  // a point of two tasks is planned once
+    std::map<std::string, ShapeInfo> shapes;
+    Statement q = c.prepare(
+        "SELECT id, kind, shape, aspect_ratio, orifice_mm, rotation_hz, seed, state, error, "
+        "params, run_dir FROM tasks ORDER BY shape, aspect_ratio, orifice_mm, rotation_hz, seed");
+    while (q.step()) {
+        const auto kind = db::task_kind_from_string(q.get<std::string>(1));
+        const auto state = db::task_state_from_string(q.get<std::string>(7));
+        const std::string shape = q.get<std::string>(2);
+        auto info = shapes.find(shape);
+        if (info == shapes.end()) {
+            nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
+            info = shapes.emplace(shape, shape_from_params(shape, q.get<double>(3), params)).first;
+        }
+        if (kind == db::TaskKind::fill) {
+            count_state(data.fills, state);
+            continue;
+        }
+        count_state(data.discharges, state);
+        count_state(data.discharges_by_shape[shape], state);
+        const CampaignPoint point{
+            shape, info->second.aspect_ratio, normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0)),
+            normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0)), q.get<int64_t>(6)};
+        if (planned_points.insert(point).second) ++data.planned_seeds[point.over_seeds()];
+        if (state == db::TaskState::done) {
+            run_index[q.get<std::string>(0)] = data.runs.size();
+            data.runs.push_back(finished_run(q, point));
+        } else {
+            data.unfinished.push_back({q.get<std::string>(0), point, state, q.get<std::optional<std::string>>(8)});
+        }
+    }
+    return shapes;
+}
+
+// What the analysis recorded of the finished runs: results, orifice averages, a_eff profiles
+// (with their block errors from the results' json) and artifacts.
+void read_run_records(db::Connection& c, CampaignData& data, const RunIndex& run_index) {
+    {
+        Statement q = c.prepare(
+            "SELECT task_id, q_kg_s, q_err_kg_s, q_particles_s, window_begin, window_end, excluded_time, "
+            "clog_count, flowing_fraction, exits, classification, wall_time_s, particle_steps_per_s, json "
+            "FROM results");
+        while (q.step())
+            if (RunData* run = run_of(data, run_index, q.get<std::string>(0))) {
+                run->result = read_result(q);
+                run->result.json = nlohmann::json::parse(q.get<std::string>(13), nullptr, false);
+            }
+    }
+    {
+        Statement q = c.prepare("SELECT task_id, quantity, value, error FROM orifice_averages");
+        while (q.step())
+            if (RunData* run = run_of(data, run_index, q.get<std::string>(0))) {
+                db::OrificeAverage a{q.get<std::string>(1), q.get<double>(2), q.get<std::optional<double>>(3)};
+                run->orifice[a.quantity] = a;
+            }
+    }
+    {
+        Statement q = c.prepare("SELECT task_id, z_over_d, a_eff_over_g, count FROM aeff_profiles "
+                                "ORDER BY task_id, z_over_d");
+        while (q.step())
+            if (RunData* run = run_of(data, run_index, q.get<std::string>(0)))
+                run->aeff.push_back({q.get<double>(1), q.get<double>(2), q.get<int64_t>(3)});
+    }
+    for (RunData& run : data.runs) run.aeff_error = aeff_block_errors(run.result.json, run.aeff);
+    {
+        Statement q = c.prepare("SELECT task_id, kind, path, size_bytes, sha256 FROM artifacts ORDER BY task_id, path");
+        while (q.step())
+            if (RunData* run = run_of(data, run_index, q.get<std::string>(0)))
+                run->artifacts.push_back({q.get<std::string>(1), q.get<std::string>(2), q.get<int64_t>(3),
+                                          q.get<std::string>(4)});
+    }
+}
+
+// The shapes by L/d, then label; the runs in the order of their points: that of the shapes,
+// D, f, seed. Of two runs of one point the in-run one is kept, the other listed as superseded.
+void order_shapes_and_runs(const std::map<std::string, ShapeInfo>& shapes, CampaignData& data) {
+    for (auto& [label, info] : shapes) data.shapes.push_back(info);
+    std::sort(data.shapes.begin(), data.shapes.end(), [](const ShapeInfo& a, const ShapeInfo& b) {
+        return std::tie(a.aspect_ratio, a.label) < std::tie(b.aspect_ratio, b.label);
+    });
+    std::stable_sort(data.runs.begin(), data.runs.end(), [](const RunData& a, const RunData& b) {
+        if (a.point < b.point || b.point < a.point) return a.point < b.point;
+        return a.in_run_analysis && !b.in_run_analysis;  // of one point, the in-run one first
+    });
+    std::vector<RunData> kept;
+    for (RunData& run : data.runs) {
+        if (!kept.empty() && !(kept.back().point < run.point) && !(run.point < kept.back().point))
+            data.superseded_runs.push_back(run.task_id);
+        else
+            kept.push_back(std::move(run));
+    }
+    data.runs = std::move(kept);
+}
+
 }  // namespace
 
 const db::Artifact* RunData::artifact(const std::string& kind) const {
@@ -122,137 +271,17 @@ ShapeInfo shape_from_params(const std::string& label, double aspect_ratio, const
 
 CampaignData load_campaign(const fs::path& dir_or_database) {
     CampaignData data;
-    if (fs::is_directory(dir_or_database)) {
-        data.directory = dir_or_database;
-        data.database = dir_or_database / "campaign.db";
-    } else {
-        data.database = dir_or_database;
-        data.directory = dir_or_database.parent_path();
-    }
-    // Opening would create an empty database: a typo in DIR must be an error, not a new file.
-    if (!fs::is_regular_file(data.database))
-        throw std::runtime_error("no campaign database at " + data.database.string());
-
+    locate_database(dir_or_database, data);
     db::CampaignDb database = db::CampaignDb::open(data.database);
     db::Connection& c = database.connection();
     // One snapshot for every query: workers may commit while the report reads.
     db::Transaction snapshot(c, db::Transaction::Mode::deferred);
-
-    {
-        Statement q = c.prepare("SELECT name FROM campaign WHERE id = 1");
-        if (q.step()) data.name = q.get<std::string>(0);
-    }
-
-    std::map<std::string, std::size_t> run_index;  // task id -> data.runs
-    std::set<CampaignPoint> planned_points;         // a point of two tasks is planned once
-    std::map<std::string, ShapeInfo> shapes;
-    {
-        Statement q = c.prepare(
-            "SELECT id, kind, shape, aspect_ratio, orifice_mm, rotation_hz, seed, state, error, "
-            "params, run_dir FROM tasks ORDER BY shape, aspect_ratio, orifice_mm, rotation_hz, seed");
-        while (q.step()) {
-            const auto kind = db::task_kind_from_string(q.get<std::string>(1));
-            const auto state = db::task_state_from_string(q.get<std::string>(7));
-            const std::string shape = q.get<std::string>(2);
-            auto info = shapes.find(shape);
-            if (info == shapes.end()) {
-                nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
-                info = shapes.emplace(shape, shape_from_params(shape, q.get<double>(3), params)).first;
-            }
-            if (kind == db::TaskKind::fill) {
-                count_state(data.fills, state);
-                continue;
-            }
-            count_state(data.discharges, state);
-            count_state(data.discharges_by_shape[shape], state);
-            const CampaignPoint point{shape, info->second.aspect_ratio,
-                                      normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0)),
-                                      normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0)),
-                                      q.get<int64_t>(6)};
-            if (planned_points.insert(point).second) ++data.planned_seeds[point.over_seeds()];
-            if (state == db::TaskState::done) {
-                RunData run;
-                run.task_id = q.get<std::string>(0);
-                run.point = point;
-                run.run_dir = q.get<std::optional<std::string>>(10);
-                const nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
-                const auto number_at = [](const nlohmann::json* section, const char* key) -> std::optional<double> {
-                    if (section && section->contains(key) && (*section)[key].is_number()) return (*section)[key].get<double>();
-                    return std::nullopt;
-                };
-                run.snapshot_interval_s = number_at(config_section(params, "time"), "snapshot_interval");
-                if (const auto n = number_at(particles_section(params), "count")) run.particle_count = static_cast<int>(*n);
-                const nlohmann::json* analysis = params.is_object() && params.contains("analysis") ? &params["analysis"] : nullptr;
-                const nlohmann::json* flow = analysis && analysis->is_object() && analysis->contains("flow_rate") ? &(*analysis)["flow_rate"] : nullptr;
-                run.window_start_fraction = number_at(flow, "start_mass_fraction");
-                run.window_end_fraction = number_at(flow, "end_mass_fraction");
-                const nlohmann::json* run_config = params.is_object() && params.contains("run") ? &params["run"] : nullptr;
-                run.in_run_analysis = run_config && run_config->is_object() && run_config->contains("analysis");
-                if (run.in_run_analysis) run.analysis_interval_s = number_at(&(*run_config)["analysis"], "interval");
-                run_index[run.task_id] = data.runs.size();
-                data.runs.push_back(std::move(run));
-            } else {
-                data.unfinished.push_back({q.get<std::string>(0), point, state, q.get<std::optional<std::string>>(8)});
-            }
-        }
-    }
-    const auto run_of = [&](const std::string& id) -> RunData* {
-        const auto it = run_index.find(id);
-        return it == run_index.end() ? nullptr : &data.runs[it->second];
-    };
-    {
-        Statement q = c.prepare(
-            "SELECT task_id, q_kg_s, q_err_kg_s, q_particles_s, window_begin, window_end, excluded_time, "
-            "clog_count, flowing_fraction, exits, classification, wall_time_s, particle_steps_per_s, json "
-            "FROM results");
-        while (q.step())
-            if (RunData* run = run_of(q.get<std::string>(0))) {
-                run->result = read_result(q);
-                run->result.json = nlohmann::json::parse(q.get<std::string>(13), nullptr, false);
-            }
-    }
-    {
-        Statement q = c.prepare("SELECT task_id, quantity, value, error FROM orifice_averages");
-        while (q.step())
-            if (RunData* run = run_of(q.get<std::string>(0))) {
-                db::OrificeAverage a{q.get<std::string>(1), q.get<double>(2), q.get<std::optional<double>>(3)};
-                run->orifice[a.quantity] = a;
-            }
-    }
-    {
-        Statement q = c.prepare("SELECT task_id, z_over_d, a_eff_over_g, count FROM aeff_profiles "
-                                "ORDER BY task_id, z_over_d");
-        while (q.step())
-            if (RunData* run = run_of(q.get<std::string>(0)))
-                run->aeff.push_back({q.get<double>(1), q.get<double>(2), q.get<int64_t>(3)});
-    }
-    for (RunData& run : data.runs) run.aeff_error = aeff_block_errors(run.result.json, run.aeff);
-    {
-        Statement q = c.prepare("SELECT task_id, kind, path, size_bytes, sha256 FROM artifacts ORDER BY task_id, path");
-        while (q.step())
-            if (RunData* run = run_of(q.get<std::string>(0)))
-                run->artifacts.push_back({q.get<std::string>(1), q.get<std::string>(2), q.get<int64_t>(3),
-                                          q.get<std::string>(4)});
-    }
+    read_campaign_name(c, data);
+    RunIndex run_index;
+    const std::map<std::string, ShapeInfo> shapes = read_tasks(c, data, run_index);
+    read_run_records(c, data, run_index);
     snapshot.commit();
-
-    for (auto& [label, info] : shapes) data.shapes.push_back(info);
-    std::sort(data.shapes.begin(), data.shapes.end(), [](const ShapeInfo& a, const ShapeInfo& b) {
-        return std::tie(a.aspect_ratio, a.label) < std::tie(b.aspect_ratio, b.label);
-    });
-    // Runs in the order of their points: that of the shapes (by L/d, then label), D, f, seed.
-    std::stable_sort(data.runs.begin(), data.runs.end(), [](const RunData& a, const RunData& b) {
-        if (a.point < b.point || b.point < a.point) return a.point < b.point;
-        return a.in_run_analysis && !b.in_run_analysis;  // of one point, the in-run one first
-    });
-    std::vector<RunData> kept;
-    for (RunData& run : data.runs) {
-        if (!kept.empty() && !(kept.back().point < run.point) && !(run.point < kept.back().point))
-            data.superseded_runs.push_back(run.task_id);
-        else
-            kept.push_back(std::move(run));
-    }
-    data.runs = std::move(kept);
+    order_shapes_and_runs(shapes, data);
     return data;
 }
 
