@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -111,27 +112,33 @@ bool check_campaign_data(const std::filesystem::path& given) {
     return true;
 }
 
-int run_report(const ReportArgs& a) {
+// The checks made before anything is written: false (after saying why) when the report must not
+// be made.
+bool report_can_start(const ReportArgs& a) {
     // Each instant is a field map of every run with CG files: 200 of them write 200 MB.
     constexpr std::size_t kMaxInstants = 24;
     if (a.times.size() > kMaxInstants) {
         std::cerr << "silo: --times: " << a.times.size() << " instants, at most " << kMaxInstants << "\n";
-        return 2;
+        return false;
     }
     if (const std::string problem = report_out_problem(a); !problem.empty()) {
         std::cerr << "silo: " << printable(problem) << "\n";
-        return 2;
+        return false;
     }
-    if (!check_campaign_data(a.campaign)) return 2;
+    if (!check_campaign_data(a.campaign)) return false;
     // The experiment table is read before anything is written: a bad one leaves no half report.
     if (!a.experiment.empty()) {
         try {
             (void)reports::read_experiment_csv(a.experiment);
         } catch (const std::exception& e) {
             std::cerr << "silo: --experiment " << printable(e.what(), 300) << "\n";
-            return 2;
+            return false;
         }
     }
+    return true;
+}
+
+reports::ReportOptions report_options(const ReportArgs& a) {
     reports::ReportOptions options;
     options.campaign = a.campaign;
     options.out = a.out;
@@ -143,11 +150,15 @@ int run_report(const ReportArgs& a) {
     options.fields.times = a.times;
     options.fields.half_width = a.half_width;
     if (!a.picture.empty()) options.picture_run_file = a.picture;
-    // The report is written into a staging directory beside --out and moved into place whole: a
-    // report that fails half-way leaves the earlier one (or nothing) where it was, and a figure
-    // the new report no longer draws does not linger from the old one. With --force into a
-    // directory of other files the report is written in place: that directory is not the
-    // report's to replace.
+    return options;
+}
+
+// The report is written into a staging directory beside --out and moved into place whole: a
+// report that fails half-way leaves the earlier one (or nothing) where it was, and a figure
+// the new report no longer draws does not linger from the old one. With --force into a
+// directory of other files the report is written in place: that directory is not the
+// report's to replace. Nullopt (after saying why) when no report was written.
+std::optional<reports::ReportOutcome> write_report_into_place(const ReportArgs& a, reports::ReportOptions options) {
     namespace fs = std::filesystem;
     fs::path out = a.out;
     if (out.filename().empty()) out = out.parent_path();  // "dir/"
@@ -159,7 +170,7 @@ int run_report(const ReportArgs& a) {
         std::string name = (parent / ("." + out.filename().string() + ".report-XXXXXX")).string();
         if (!::mkdtemp(name.data())) {
             std::cerr << "silo: --out '" << printable(a.out, 200) << "': cannot create a staging directory beside it\n";
-            return 2;
+            return std::nullopt;
         }
         staging = name;
         options.out = staging;
@@ -182,8 +193,12 @@ int run_report(const ReportArgs& a) {
     } catch (const std::exception& e) {
         if (!staging.empty()) fs::remove_all(staging, ec);
         std::cerr << "silo: " << printable(e.what(), 300) << "\n";
-        return 2;
+        return std::nullopt;
     }
+    return outcome;
+}
+
+void print_report_outcome(const reports::ReportOutcome& outcome) {
     std::size_t drawn = 0;
     for (const auto& f : outcome.figures) drawn += f.ok;
     std::cout << outcome.index_html.string() << "\n";
@@ -192,6 +207,13 @@ int run_report(const ReportArgs& a) {
               << outcome.seconds << " s\n";
     for (const auto& m : outcome.missing)
         std::cerr << "  missing " << printable(m.name, 100) << ": " << printable(m.reason, 300) << "\n";
+}
+
+int run_report(const ReportArgs& a) {
+    if (!report_can_start(a)) return 2;
+    const std::optional<reports::ReportOutcome> outcome = write_report_into_place(a, report_options(a));
+    if (!outcome) return 2;
+    print_report_outcome(*outcome);
     return 0;
 }
 
