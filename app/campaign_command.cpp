@@ -86,45 +86,55 @@ void on_stop_signal(int) { campaign::request_runner_stop(); }
 
 constexpr int kDefaultGpuBatch = 16;
 
-int run_run(const RunArgs& a) {
-    campaign::RunnerOptions o;
-    try {
-        campaign::require_campaign_dir(a.dir);
-        o.campaign_dir = a.dir;
-        // The children run the very binary of the runner, found through /proc/self/exe even if
-        // the file was rebuilt or replaced meanwhile: all tasks of one runner run the same code.
-        o.simulate_executable = "/proc/self/exe";
-        o.backend = a.backend;
-        if (!a.gpus.empty() || a.backend == "cuda") {
-            const campaign::VisibleDevices visible = campaign::visible_devices();
-            if (a.backend != "cuda" && !visible.fake)
-                throw std::invalid_argument("--gpus " + a.gpus + " needs --backend cuda");
-            o.devices = campaign::parse_gpu_list(a.gpus.empty() ? "all" : a.gpus, visible);
-            o.fake_devices = visible.fake;
-        }
-        // One worker per GPU, else one; a worker's child uses the cores left to it.
-        o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
-        const int cores = std::max(1u, std::thread::hardware_concurrency());
-        // Each worker runs a `silo simulate` child: more than a few per core (or GPU) only
-        // thrash, and hundreds exhaust the threads and processes a user may start.
-        const int most_workers = std::max(4 * cores, static_cast<int>(o.devices.size()));
-        if (o.workers > most_workers)
-            throw std::invalid_argument("--workers " + std::to_string(o.workers) + ": at most " +
-                                        std::to_string(most_workers) + " on this machine (4 per core)");
-        o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
-        // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
-        o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
-        o.refill_batches = !a.fixed_batches;
-        o.max_tasks = a.max_tasks;
-        if (a.for_duration) o.wall_budget = campaign::parse_duration(*a.for_duration);
-        o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
-        o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
-        using D = campaign::RunnerOptions::Display;
-        o.display = a.display == "live" ? D::live : a.display == "lines" ? D::lines : a.display == "none" ? D::none : D::automatic;
-    } catch (const std::exception& e) {
-        return report_bad_input(e);
+// The GPUs of --gpus / --backend cuda (or fake ones a test sets up), and one worker per GPU,
+// else one, unless --workers says; a worker's child uses the cores left to it.
+void choose_devices_and_workers(const RunArgs& a, campaign::RunnerOptions& o) {
+    if (!a.gpus.empty() || a.backend == "cuda") {
+        const campaign::VisibleDevices visible = campaign::visible_devices();
+        if (a.backend != "cuda" && !visible.fake)
+            throw std::invalid_argument("--gpus " + a.gpus + " needs --backend cuda");
+        o.devices = campaign::parse_gpu_list(a.gpus.empty() ? "all" : a.gpus, visible);
+        o.fake_devices = visible.fake;
     }
+    o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
+    const int cores = std::max(1u, std::thread::hardware_concurrency());
+    // Each worker runs a `silo simulate` child: more than a few per core (or GPU) only
+    // thrash, and hundreds exhaust the threads and processes a user may start.
+    const int most_workers = std::max(4 * cores, static_cast<int>(o.devices.size()));
+    if (o.workers > most_workers)
+        throw std::invalid_argument("--workers " + std::to_string(o.workers) + ": at most " +
+                                    std::to_string(most_workers) + " on this machine (4 per core)");
+    o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
+}
 
+// The runner's options from the command line; throws on bad input.
+campaign::RunnerOptions runner_options(const RunArgs& a) {
+    campaign::RunnerOptions o;
+    campaign::require_campaign_dir(a.dir);
+    o.campaign_dir = a.dir;
+    // The children run the very binary of the runner, found through /proc/self/exe even if
+    // the file was rebuilt or replaced meanwhile: all tasks of one runner run the same code.
+    o.simulate_executable = "/proc/self/exe";
+    o.backend = a.backend;
+    choose_devices_and_workers(a, o);
+    // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
+    o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
+    o.refill_batches = !a.fixed_batches;
+    o.max_tasks = a.max_tasks;
+    if (a.for_duration) o.wall_budget = campaign::parse_duration(*a.for_duration);
+    o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
+    o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
+    using D = campaign::RunnerOptions::Display;
+    o.display = a.display == "live"    ? D::live
+                : a.display == "lines" ? D::lines
+                : a.display == "none"  ? D::none
+                                       : D::automatic;
+    return o;
+}
+
+// The runner, with SIGINT, SIGTERM and SIGHUP asking it to stop (checkpointing its tasks) while
+// it runs. Nullopt (after saying why) when the runner could not run.
+std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOptions& o) {
     struct sigaction action {};
     action.sa_handler = on_stop_signal;
     sigemptyset(&action.sa_mask);
@@ -137,12 +147,18 @@ int run_run(const RunArgs& a) {
         r = campaign::run_campaign(o, std::cerr);
     } catch (const std::exception& e) {
         std::cerr << "silo: campaign run: " << e.what() << "\n";
-        return 2;
+        return std::nullopt;
     }
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
     sigaction(SIGHUP, &old_hup, nullptr);
+    return r;
+}
 
+// What this run did and where the campaign stands, and the exit code that says it: 0 done (or
+// paused by --for, --max-tasks), 1 stopped, failed or tasks left, 3 paused for want of disk or of
+// a `silo` that starts.
+int report_runner_outcome(const RunArgs& a, const campaign::RunnerOptions& o, const campaign::RunnerReport& r) {
     const auto& c = r.counts;
     std::cerr << "this run: " << r.completed << " tasks done, " << r.failed_attempts << " failed attempts; campaign: "
               << c.done << "/" << c.total() << " done, " << c.failed << " failed, " << c.pending << " pending, "
@@ -180,6 +196,19 @@ int run_run(const RunArgs& a) {
     }
     if (c.pending > 0) return 1;  // blocked (by a failed fill) or left for another runner
     return 0;
+}
+
+// `silo campaign run DIR`: runs the campaign's tasks until all are done, or it is stopped or paused.
+int run_campaign_command(const RunArgs& a) {
+    campaign::RunnerOptions o;
+    try {
+        o = runner_options(a);
+    } catch (const std::exception& e) {
+        return report_bad_input(e);
+    }
+    const std::optional<campaign::RunnerReport> r = run_until_stopped(o);
+    if (!r) return 2;
+    return report_runner_outcome(a, o, *r);
 }
 
 struct DirArgs {
@@ -394,7 +423,7 @@ void register_campaign(CLI::App& app) {
     c_run->add_option("--heartbeat", run->heartbeat, "Seconds between heartbeats")->check(CLI::Range(0.1, 3600.0))->group("");
     c_run->add_option("--progress", run->display, "auto, live (redrawn), lines (appended) or none")
         ->check(CLI::IsMember({"auto", "live", "lines", "none"}));
-    c_run->callback([run] { set_exit_code(run_run(*run)); });
+    c_run->callback([run] { set_exit_code(run_campaign_command(*run)); });
 
     auto status = std::make_shared<DirArgs>();
     CLI::App* c_status = campaign->add_subcommand("status", "Counts by state, running and failed tasks");
