@@ -19,6 +19,7 @@ add_library(silo_reports STATIC
   gnuplot.cpp
   figure_layout.cpp
   figures.cpp
+  flow_rate_vs_orifice_figures.cpp
   orifice_figures.cpp
   field_frames.cpp
   field_map_grid.cpp

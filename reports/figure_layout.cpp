@@ -20,6 +20,20 @@ std::string join_clauses(const std::vector<std::string>& clauses) {
 
 }  // namespace
 
+int panel_grid_columns(std::size_t panels) { return panels <= 1 ? 1 : 2; }
+
+int panel_grid_rows(std::size_t panels) {
+    return std::max(1, static_cast<int>((panels + panel_grid_columns(panels) - 1) / panel_grid_columns(panels)));
+}
+
+std::vector<const ExperimentPoint*> experiment_of_shape(const CampaignSummary& s, const std::string& shape) {
+    std::vector<const ExperimentPoint*> out;
+    for (const ExperimentPoint& e : s.experiment)
+        if (const ShapeInfo* m = match_experiment_shape(s.data, e.point.shape); m && m->label == shape)
+            out.push_back(&e);
+    return out;
+}
+
 std::string shape_notation(const CampaignSummary& s, const ShapeInfo& shape) {
     std::string text = shape.is_sphere ? "spheres" : "L/d = " + number_text(shape.aspect_ratio);
     // Two shapes of one L/d (rods of other diameters, say) keep their labels apart.

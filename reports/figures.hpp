@@ -81,6 +81,15 @@ struct PanelGrid {
     std::string inset(int panel, double x0, double x1, double y0, double y1) const;
 };
 
+// Columns and rows of the grid of a figure of `panels` equal panels: one column for one panel,
+// else two.
+int panel_grid_columns(std::size_t panels);
+int panel_grid_rows(std::size_t panels);
+// The label of a Q axis in g/s.
+inline constexpr const char* kFlowRateAxisLabel = "{/:Italic Q} (g s^{-1})";
+// The experimental points (--experiment) matched to a campaign shape, if any.
+std::vector<const ExperimentPoint*> experiment_of_shape(const CampaignSummary& s, const std::string& shape);
+
 // Height of a grid of `rows` panels each panel_height_cm high, margins included.
 double grid_height(int rows, double panel_height_cm, const PanelMargins& margins);
 
