@@ -180,6 +180,24 @@ private:
 
     Ending run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task);
 
+    // The steps of run_task. The task directory's lock, waited for with a heartbeat; the
+    // task's end here when it cannot be had (lost, stopped, or a failure recorded).
+    std::optional<Ending> acquire_task_lock(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                                            const fs::path& task_dir, std::optional<RunLock>& lock);
+    // Up to two starts of the child (the second after an unresumable checkpoint or a failure):
+    // the run's result or the last failure's reason, or the task's end here.
+    std::optional<Ending> run_attempts(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task,
+                                       const fs::path& task_dir, RunLock& lock, std::optional<nlohmann::json>& result,
+                                       std::string& failure);
+    // One start of the child, logged, waited for: its wait status, or the task's end here.
+    std::optional<Ending> start_and_wait(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task,
+                                         const fs::path& task_dir, RunLock& lock, bool resuming, int& status);
+    // A child that checkpointed on a SIGTERM from outside: its worker's tasks go back to pending.
+    Ending requeue_interrupted(db::CampaignDb& db, const std::string& worker, const db::Task& task);
+    // The finished run's analysis, beside the heartbeat, and its record.
+    Ending analyse_beside_heartbeat(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                                    const fs::path& task_dir, const nlohmann::json& result);
+
     // Before a child resumes them (resume_state.hpp): a run whose checkpoint state is gone or
     // unreadable is archived as unresumable-K and starts afresh, a damaged newest checkpoint
     // is set aside so that the run continues from the older one; each is an event and a note,

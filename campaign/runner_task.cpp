@@ -77,13 +77,8 @@ std::vector<std::string> Runner::simulate_args(int index, const std::string& id)
     return args;
 }
 
-Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
-    const fs::path task_dir = layout::task_dir(options_.campaign_dir, task.id);
-    const fs::path run = layout::run_dir(task_dir);
-    const fs::path log = layout::task_log(task_dir);
-    fs::create_directories(task_dir);
-
-    std::optional<RunLock> lock;
+std::optional<Ending> Runner::acquire_task_lock(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                                                const fs::path& task_dir, std::optional<RunLock>& lock) {
     const Wait locked = wait_heartbeating(
         db, task, worker,
         [&] {
@@ -97,46 +92,67 @@ Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index
         return record_failure(db, worker, task, task_dir,
                               "the run directory is still locked by another process (pid in " +
                                   layout::task_lock(task_dir).string() + ")");
+    return std::nullopt;
+}
 
-    write_json_atomically(layout::task_config(task_dir), simulate_config_of(task));
-    // A result.json already there: an earlier worker finished the run and died before
-    // recording it. The run is not repeated, only analysed.
-    std::optional<json> result = read_json_file(run / "result.json");
-    std::string failure;
+std::optional<Ending> Runner::start_and_wait(db::CampaignDb& db, const std::string& worker, int index,
+                                             const db::Task& task, const fs::path& task_dir, RunLock& lock,
+                                             bool resuming, int& status) {
+    const fs::path log = layout::task_log(task_dir);
+    const auto args = simulate_args(index, task.id);
+    std::string command = options_.simulate_executable;
+    for (const auto& a : args) command += " " + a;
+    append_line(log, "== " + utc_now() + " attempt " + std::to_string(task.attempts) + " by " + worker +
+                         (resuming ? ", resuming" : "") + ": " + command);
+    ChildProcess child = ChildProcess::spawn(
+        {options_.simulate_executable, args, layout::tasks_root(options_.campaign_dir), log, {lock.fd()}});
+    lock.note_holder(child.pid());
+    try {
+        const int device = device_of(index);
+        db.log_event("started",
+                     "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
+                         (device >= 0 ? ", device " + std::to_string(device) : std::string()) +
+                         (resuming ? ", resuming" : ""),
+                     task.id, worker);
+    } catch (const db::SqliteError&) {
+        // Only the history misses a line; the run goes on.
+    }
+    std::optional<int> polled;
+    const Wait waited = wait_heartbeating(db, task, worker, [&] { return (polled = child.poll()).has_value(); });
+    if (waited == Wait::lost) {
+        child.kill(SIGKILL);
+        child.wait();
+        post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; stopped here");
+        return Ending::lost;
+    }
+    if (waited == Wait::stopped) {
+        // The child checkpoints on SIGTERM at the end of its current chunk; give it time.
+        child.terminate(kStopGraceMs);
+        return Ending::stopped;
+    }
+    status = *polled;
+    return std::nullopt;
+}
+
+Ending Runner::requeue_interrupted(db::CampaignDb& db, const std::string& worker, const db::Task& task) {
+    // It checkpointed on a SIGTERM that came from outside (the runner's own stop
+    // was handled above, but the signal may reach both at once).
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    if (g_stop) return Ending::stopped;
+    requeue_tasks_of_worker(db, worker, stop_note());
+    post("note   " + task_label(task) + " (" + task.id + "): interrupted by a signal; requeued");
+    return Ending::lost;
+}
+
+std::optional<Ending> Runner::run_attempts(db::CampaignDb& db, const std::string& worker, int index,
+                                           const db::Task& task, const fs::path& task_dir, RunLock& lock,
+                                           std::optional<json>& result, std::string& failure) {
+    const fs::path run = layout::run_dir(task_dir);
     for (int start = 0; !result && start < 2; ++start) {
         const bool resuming = fs::exists(run);
-        const auto args = simulate_args(index, task.id);
-        std::string command = options_.simulate_executable;
-        for (const auto& a : args) command += " " + a;
-        append_line(log, "== " + utc_now() + " attempt " + std::to_string(task.attempts) + " by " + worker +
-                             (resuming ? ", resuming" : "") + ": " + command);
-        ChildProcess child = ChildProcess::spawn(
-            {options_.simulate_executable, args, layout::tasks_root(options_.campaign_dir), log, {lock->fd()}});
-        lock->note_holder(child.pid());
-        try {
-            const int device = device_of(index);
-            db.log_event("started",
-                         "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
-                             (device >= 0 ? ", device " + std::to_string(device) : std::string()) +
-                             (resuming ? ", resuming" : ""),
-                         task.id, worker);
-        } catch (const db::SqliteError&) {
-            // Only the history misses a line; the run goes on.
-        }
-        std::optional<int> status;
-        const Wait waited = wait_heartbeating(db, task, worker, [&] { return (status = child.poll()).has_value(); });
-        if (waited == Wait::lost) {
-            child.kill(SIGKILL);
-            child.wait();
-            post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; stopped here");
-            return Ending::lost;
-        }
-        if (waited == Wait::stopped) {
-            // The child checkpoints on SIGTERM at the end of its current chunk; give it time.
-            child.terminate(kStopGraceMs);
-            return Ending::stopped;
-        }
-        if (WIFSIGNALED(*status)) {
+        int status = 0;
+        if (const auto ended = start_and_wait(db, worker, index, task, task_dir, lock, resuming, status)) return ended;
+        if (WIFSIGNALED(status)) {
             // A Ctrl-C reaches the runner and its children together; give the handler a
             // moment so that an interruption is not recorded as a failure.
             std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -144,19 +160,12 @@ Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index
         }
         result = read_json_file(run / "result.json");
         if (result) break;
-        if (WIFEXITED(*status) && WEXITSTATUS(*status) == kSimulateInterrupted) {
-            // It checkpointed on a SIGTERM that came from outside (the runner's own stop
-            // was handled above, but the signal may reach both at once).
-            std::this_thread::sleep_for(std::chrono::milliseconds(300));
-            if (g_stop) return Ending::stopped;
-            requeue_tasks_of_worker(db, worker, stop_note());
-            post("note   " + task_label(task) + " (" + task.id + "): interrupted by a signal; requeued");
-            return Ending::lost;
-        }
-        const std::string why = describe_wait_status(*status) + ": " + last_error_line(log);
+        if (WIFEXITED(status) && WEXITSTATUS(status) == kSimulateInterrupted)
+            return requeue_interrupted(db, worker, task);
+        const std::string why = describe_wait_status(status) + ": " + last_error_line(layout::task_log(task_dir));
         // No space to write: not the run's fault, and starting it afresh would lose its checkpoints.
         if (is_disk_full(why)) return pause_for_full_disk(db, worker, why);
-        if (resuming && start == 0 && WIFEXITED(*status) && WEXITSTATUS(*status) == 2) {
+        if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
             // It could not continue from its checkpoint (say, run.h5 damaged by a kill in
             // the middle of a write). Starting over gives the same result, only later.
             archive_run(task_dir, "unresumable");
@@ -167,15 +176,15 @@ Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index
         }
         failure = why;
     }
-    if (result && result->value("status", "") == "failed")
-        failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
-    if (!failure.empty()) return record_failure(db, worker, task, task_dir, failure);
+    return std::nullopt;
+}
 
+Ending Runner::analyse_beside_heartbeat(db::CampaignDb& db, const std::string& worker, const db::Task& task,
+                                        const fs::path& task_dir, const json& result) {
     // The analysis of a large run (coarse graining its snapshots, hashing its files) can take
     // minutes: it runs beside the heartbeat, or the task would look dead meanwhile.
-    auto analysis = std::async(std::launch::async, [&] {
-        return analyse_finished_run(task, options_.campaign_dir, *result);
-    });
+    auto analysis =
+        std::async(std::launch::async, [&] { return analyse_finished_run(task, options_.campaign_dir, result); });
     // A stop request waits for it: the run is finished, only its record is missing.
     const Wait analysed = wait_heartbeating(
         db, task, worker,
@@ -184,6 +193,26 @@ Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index
     analysis.wait();  // cannot be cancelled; it only reads
     if (analysed == Wait::lost) return Ending::lost;
     return record_analysis(db, worker, task, task_dir, analysis);
+}
+
+Ending Runner::run_task(db::CampaignDb& db, const std::string& worker, int index, const db::Task& task) {
+    const fs::path task_dir = layout::task_dir(options_.campaign_dir, task.id);
+    const fs::path run = layout::run_dir(task_dir);
+    fs::create_directories(task_dir);
+
+    std::optional<RunLock> lock;
+    if (const auto ended = acquire_task_lock(db, worker, task, task_dir, lock)) return *ended;
+
+    write_json_atomically(layout::task_config(task_dir), simulate_config_of(task));
+    // A result.json already there: an earlier worker finished the run and died before
+    // recording it. The run is not repeated, only analysed.
+    std::optional<json> result = read_json_file(run / "result.json");
+    std::string failure;
+    if (const auto ended = run_attempts(db, worker, index, task, task_dir, *lock, result, failure)) return *ended;
+    if (result && result->value("status", "") == "failed")
+        failure = "run failed: " + result->value("stop_reason", std::string("(no reason given)"));
+    if (!failure.empty()) return record_failure(db, worker, task, task_dir, failure);
+    return analyse_beside_heartbeat(db, worker, task, task_dir, *result);
 }
 
 std::vector<db::Task> Runner::prepare_resumes(db::CampaignDb& db, const std::string& worker,
