@@ -117,8 +117,12 @@ void require(bool ok, const std::string& field, double value, const std::string&
     if (!ok) ObjectReader::fail(field, "= " + num(value) + ": " + allowed);
 }
 
-void validate(const RunConfig& c) {
-    const ParticleConfig& p = c.particles;
+// What an interval's upper limit means in steps, said after it. Step counts are 64-bit integers
+// (llround of interval / dt): the limits keep them far from overflow.
+std::string steps_note(double dt) { return " (" + num(kMaxSteps) + " steps of time.dt = " + num(dt) + " s)"; }
+
+// The particles: count, density, and the size of their shape.
+void validate_particles(const ParticleConfig& p) {
     require(p.count > 0, "particles.count", p.count, "must be > 0");
     require(p.density > 0, "particles.density", p.density, "must be > 0");
     if (p.shape == ShapeKind::kSpherocylinder) {
@@ -127,8 +131,11 @@ void validate(const RunConfig& c) {
     } else {
         require(p.diameter > 0, "particles.diameter", p.diameter, "must be > 0 (m)");
     }
-    const double d = sphero_diameter(p);
-    const double len = particle_length(p);
+}
+
+// The silo against the particle length; its orifice, rotation and initial state for a discharge.
+void validate_silo(const RunConfig& c) {
+    const double len = particle_length(c.particles);
     require(c.silo.diameter > 0, "silo.diameter", c.silo.diameter, "must be > 0 (m)");
     require(c.silo.diameter > 2.0 * len, "silo.diameter", c.silo.diameter,
             "must exceed twice the particle length " + num(len) + " m");
@@ -147,6 +154,10 @@ void validate(const RunConfig& c) {
             ObjectReader::fail("discharge.initial_state",
                                "= " + ObjectReader::shown(c.discharge.initial_state) + ": file does not exist");
     }
+}
+
+// The contact law's parameters and gravity.
+void validate_contact(const RunConfig& c) {
     require(c.contact.restitution > 0 && c.contact.restitution <= 1, "contact.restitution",
             c.contact.restitution, "must be in (0, 1]");
     require(c.contact.friction >= 0, "contact.friction", c.contact.friction, "must be >= 0");
@@ -156,13 +167,16 @@ void validate(const RunConfig& c) {
     require(c.contact.tangential_damping_ratio >= 0, "contact.tangential_damping_ratio",
             c.contact.tangential_damping_ratio, "must be >= 0");
     require(c.gravity >= 0, "gravity", c.gravity, "must be >= 0 (m/s^2)");
+}
+
+// The time step against the contact time; the intervals against the time step.
+void validate_time(const RunConfig& c) {
     require(c.time.dt > 0, "time.dt", c.time.dt, "must be > 0 (s)");
     const double tc = contact_time(make_run_params(c));
     require(c.time.dt <= tc / 10.0, "time.dt", c.time.dt,
             "must be at most a tenth of the contact time " + num(tc) + " s");
     require(c.time.max_time > 0, "time.max_time", c.time.max_time, "must be > 0 (s)");
-    // Step counts are 64-bit integers (llround of interval / dt): keep them far from overflow.
-    const std::string steps = " (" + num(kMaxSteps) + " steps of time.dt = " + num(c.time.dt) + " s)";
+    const std::string steps = steps_note(c.time.dt);
     require(c.time.max_time / c.time.dt <= kMaxSteps, "time.max_time", c.time.max_time,
             "must be at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
     require(c.time.sample_interval >= c.time.dt, "time.sample_interval", c.time.sample_interval,
@@ -174,6 +188,10 @@ void validate(const RunConfig& c) {
             "must be at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
     require(c.time.checkpoint_wall_interval > 0 && c.time.checkpoint_wall_interval <= 1e9,
             "time.checkpoint_wall_interval", c.time.checkpoint_wall_interval, "must be in (0, 1e9] (s)");
+}
+
+// The neighbour skin, the overlap limit, the fill's and the discharge's stop rules.
+void validate_fill_and_discharge(const RunConfig& c) {
     require(c.skin_ratio > 0 && c.skin_ratio <= 2, "neighbor.skin_ratio", c.skin_ratio, "must be in (0, 2]");
     require(c.max_overlap_ratio > 0, "max_overlap_ratio", c.max_overlap_ratio, "must be > 0");
     require(c.fill.settle_energy_ratio > 0, "fill.settle_energy_ratio", c.fill.settle_energy_ratio, "must be > 0");
@@ -195,6 +213,11 @@ void validate(const RunConfig& c) {
                 "discharge.precision.check_interval", q.check_interval,
                 "must be at least time.sample_interval = " + num(c.time.sample_interval) + " s and at most 1000 s");
     }
+}
+
+// The in-run analysis: on a discharge only, its instants on time-series rows.
+void validate_analysis(const RunConfig& c) {
+    const std::string steps = steps_note(c.time.dt);
     const AnalysisConfig& a = c.analysis;
     require(a.interval >= 0 && a.interval / c.time.dt <= kMaxSteps, "analysis.interval", a.interval,
             "must be >= 0 (s; 0 = off) and at most " + num(kMaxSteps * c.time.dt) + " s" + steps);
@@ -221,7 +244,82 @@ void validate(const RunConfig& c) {
         require(a.field_bin_width >= 0 && std::isfinite(a.field_bin_width), "analysis.fields.bin_width",
                 a.field_bin_width, "must be >= 0 (s; 0 = no bins)");
     }
-    (void)d;
+}
+
+void validate(const RunConfig& c) {
+    validate_particles(c.particles);
+    validate_silo(c);
+    validate_contact(c);
+    validate_time(c);
+    validate_fill_and_discharge(c);
+    validate_analysis(c);
+}
+
+// The particles block: shape, size, density, count.
+void read_particles(ObjectReader& top, RunConfig& c) {
+    top.object("particles", [&](ObjectReader& r) {
+        std::string shape = "spherocylinder";
+        r.get("shape", shape);
+        if (shape == "sphere")
+            c.particles.shape = ShapeKind::kSphere;
+        else if (shape == "spherocylinder")
+            c.particles.shape = ShapeKind::kSpherocylinder;
+        else
+            ObjectReader::fail("particles.shape",
+                               "= " + ObjectReader::shown(shape) + ": allowed: \"sphere\", \"spherocylinder\"");
+        r.get("aspect_ratio", c.particles.aspect_ratio);
+        r.get("length", c.particles.length);
+        r.get("diameter", c.particles.diameter);
+        r.get("density", c.particles.density);
+        r.get_integer("count", c.particles.count, 1, kMaxParticles);
+    });
+}
+
+// The discharge block, its precision stop within.
+void read_discharge(ObjectReader& top, RunConfig& c) {
+    top.object("discharge", [&](ObjectReader& r) {
+        r.get("initial_state", c.discharge.initial_state);
+        r.get("stop_remaining_fraction", c.discharge.stop_remaining_fraction);
+        r.get("clog_time", c.discharge.clog_time);
+        r.get("removal_depth_ratio", c.discharge.removal_depth_ratio);
+        r.object("precision", [&](ObjectReader& q) {
+            PrecisionStop& p = c.discharge.precision;
+            q.get("relative_error", p.relative_error);
+            q.get_integer("min_exits", p.min_exits, 2, 100000000);
+            q.get("start_mass_fraction", p.start_mass_fraction);
+            q.get_integer("blocks", p.blocks, 2, 10000);
+            q.get("clog_gap_threshold", p.clog_gap_threshold);
+            q.get("check_interval", p.check_interval);
+            if (!p.enabled())
+                ObjectReader::fail("discharge.precision.relative_error",
+                                   "= " + num(p.relative_error) +
+                                       ": must be in (0, 1) when discharge.precision is given (leave the block out for "
+                                       "no precision stop)");
+        });
+    });
+}
+
+// The in-run analysis block: its interval, orifice and field maps.
+void read_in_run_analysis(ObjectReader& top, RunConfig& c) {
+    top.object("analysis", [&](ObjectReader& r) {
+        r.get("interval", c.analysis.interval);
+        r.object("orifice", [&](ObjectReader& o) {
+            o.get("height", c.analysis.orifice_height);
+            o.get_integer("aeff_bins", c.analysis.aeff_bins, 1, 10000);
+            o.get("aeff_z_over_d_max", c.analysis.aeff_z_over_d_max);
+        });
+        r.object("fields", [&](ObjectReader& f) {
+            f.get("times", c.analysis.field_times);
+            f.get("half_width", c.analysis.field_half_width);
+            f.get_integer("nr", c.analysis.field_nr, 1, 1000);
+            f.get_integer("nz", c.analysis.field_nz, 1, 1000);
+            f.get("bin_width", c.analysis.field_bin_width);
+            // Each bin holds its field sums (about 1.3 MB on the default grid) in memory and in
+            // the checkpoints.
+            f.get_integer("max_bins", c.analysis.field_max_bins, 1, 1000);
+            f.get_integer("frames", c.analysis.field_frames, 1, 50);
+        });
+    });
 }
 
 }  // namespace
@@ -273,18 +371,7 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
     else if (protocol == "discharge") c.protocol = Protocol::kDischarge;
     else ObjectReader::fail("protocol", "= " + ObjectReader::shown(protocol) + ": allowed: \"fill\", \"discharge\"");
     top.get_integer("seed", c.seed, 0, kMaxSeed);
-    top.object("particles", [&](ObjectReader& r) {
-        std::string shape = "spherocylinder";
-        r.get("shape", shape);
-        if (shape == "sphere") c.particles.shape = ShapeKind::kSphere;
-        else if (shape == "spherocylinder") c.particles.shape = ShapeKind::kSpherocylinder;
-        else ObjectReader::fail("particles.shape", "= " + ObjectReader::shown(shape) + ": allowed: \"sphere\", \"spherocylinder\"");
-        r.get("aspect_ratio", c.particles.aspect_ratio);
-        r.get("length", c.particles.length);
-        r.get("diameter", c.particles.diameter);
-        r.get("density", c.particles.density);
-        r.get_integer("count", c.particles.count, 1, kMaxParticles);
-    });
+    read_particles(top, c);
     top.object("silo", [&](ObjectReader& r) {
         r.get("diameter", c.silo.diameter);
         r.get("orifice_diameter", c.silo.orifice_diameter);
@@ -311,43 +398,8 @@ RunConfig parse_run_config(const json& j, const std::string& base_dir) {
         r.get("settle_energy_ratio", c.fill.settle_energy_ratio);
         r.get("lattice_spacing_ratio", c.fill.lattice_spacing_ratio);
     });
-    top.object("discharge", [&](ObjectReader& r) {
-        r.get("initial_state", c.discharge.initial_state);
-        r.get("stop_remaining_fraction", c.discharge.stop_remaining_fraction);
-        r.get("clog_time", c.discharge.clog_time);
-        r.get("removal_depth_ratio", c.discharge.removal_depth_ratio);
-        r.object("precision", [&](ObjectReader& q) {
-            PrecisionStop& p = c.discharge.precision;
-            q.get("relative_error", p.relative_error);
-            q.get_integer("min_exits", p.min_exits, 2, 100000000);
-            q.get("start_mass_fraction", p.start_mass_fraction);
-            q.get_integer("blocks", p.blocks, 2, 10000);
-            q.get("clog_gap_threshold", p.clog_gap_threshold);
-            q.get("check_interval", p.check_interval);
-            if (!p.enabled())
-                ObjectReader::fail("discharge.precision.relative_error", "= " + num(p.relative_error) +
-                     ": must be in (0, 1) when discharge.precision is given (leave the block out for no precision stop)");
-        });
-    });
-    top.object("analysis", [&](ObjectReader& r) {
-        r.get("interval", c.analysis.interval);
-        r.object("orifice", [&](ObjectReader& o) {
-            o.get("height", c.analysis.orifice_height);
-            o.get_integer("aeff_bins", c.analysis.aeff_bins, 1, 10000);
-            o.get("aeff_z_over_d_max", c.analysis.aeff_z_over_d_max);
-        });
-        r.object("fields", [&](ObjectReader& f) {
-            f.get("times", c.analysis.field_times);
-            f.get("half_width", c.analysis.field_half_width);
-            f.get_integer("nr", c.analysis.field_nr, 1, 1000);
-            f.get_integer("nz", c.analysis.field_nz, 1, 1000);
-            f.get("bin_width", c.analysis.field_bin_width);
-            // Each bin holds its field sums (about 1.3 MB on the default grid) in memory and in
-            // the checkpoints.
-            f.get_integer("max_bins", c.analysis.field_max_bins, 1, 1000);
-            f.get_integer("frames", c.analysis.field_frames, 1, 50);
-        });
-    });
+    read_discharge(top, c);
+    read_in_run_analysis(top, c);
     top.finish();
     if (!c.discharge.initial_state.empty()) {
         std::filesystem::path p(c.discharge.initial_state);
