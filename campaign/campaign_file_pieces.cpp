@@ -277,103 +277,108 @@ bool valid_label(const std::string& label) {
     return label.size() <= kMaxShapeLabel && !name_problem(label, NameRule::component);
 }
 
+namespace {
+
+// An optional number of an analysis block that `ok` accepts; else a problem saying what is allowed.
+void read_number(const json& obj, const std::string& field, const char* key, double& out,
+                 const std::function<bool(double)>& ok, const char* allowed, Problems& problems) {
+    if (!obj.contains(key)) return;
+    const json& v = obj[key];
+    if (!v.is_number() || !ok(v.get<double>()))
+        problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) + ": " + allowed);
+    else
+        out = v.get<double>();
+}
+
+// An optional integer of an analysis block, at least `minimum`.
+template <class Integer>
+void read_integer(const json& obj, const std::string& field, const char* key, Integer& out, long long minimum,
+                  Problems& problems) {
+    if (!obj.contains(key)) return;
+    const json& v = obj[key];
+    if (!v.is_number_integer() || v.get<long long>() < minimum)
+        problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) +
+                     ": must be an integer >= " + std::to_string(minimum));
+    else
+        out = static_cast<Integer>(v.get<long long>());
+}
+
+// An optional "enabled" switch of an analysis block.
+void read_enabled(const json& obj, const std::string& field, bool& out, Problems& problems) {
+    if (!obj.contains("enabled")) return;
+    if (!obj["enabled"].is_boolean())
+        problems.add("campaign: '" + field + ".enabled' = " + shown(obj["enabled"]) + ": must be true or false");
+    else
+        out = obj["enabled"].get<bool>();
+}
+
+bool positive(double x) { return x > 0 && std::isfinite(x); }
+
+void read_flow_rate(const json& f, analysis::FlowRateOptions& out, Problems& problems) {
+    const std::string field = "analysis.flow_rate";
+    if (!check_object(f, field,
+                      {"clog_gap_threshold", "start_mass_fraction", "end_mass_fraction", "min_start_time",
+                       "max_end_time", "blocks", "min_exits"},
+                      problems))
+        return;
+    auto fraction = [](double x) { return x >= 0 && x <= 1; };
+    auto non_negative = [](double x) { return x >= 0 && std::isfinite(x); };
+    read_number(f, field, "clog_gap_threshold", out.clog_gap_threshold, positive, "must be > 0 (s)", problems);
+    read_number(f, field, "start_mass_fraction", out.start_mass_fraction, fraction, "must be in [0, 1]", problems);
+    read_number(f, field, "end_mass_fraction", out.end_mass_fraction, fraction, "must be in [0, 1]", problems);
+    read_number(f, field, "min_start_time", out.min_start_time, non_negative, "must be >= 0 (s)", problems);
+    read_number(f, field, "max_end_time", out.max_end_time, positive, "must be > 0 (s)", problems);
+    read_integer(f, field, "blocks", out.blocks, 2, problems);
+    read_integer(f, field, "min_exits", out.min_exits, 1, problems);
+    if (out.start_mass_fraction >= out.end_mass_fraction)
+        problems.add("campaign: 'analysis.flow_rate.start_mass_fraction' = " + number_text(out.start_mass_fraction) +
+                     ": must be below 'analysis.flow_rate.end_mass_fraction' = " + number_text(out.end_mass_fraction));
+}
+
+void read_orifice(const json& o, OrificeAnalysisOptions& out, Problems& problems) {
+    const std::string field = "analysis.orifice";
+    if (!check_object(o, field, {"enabled", "height", "aeff_bins", "aeff_z_over_d_max"}, problems)) return;
+    read_enabled(o, field, out.enabled, problems);
+    read_number(o, field, "height", out.height, positive, "must be > 0 (m)", problems);
+    read_number(o, field, "aeff_z_over_d_max", out.aeff_z_over_d_max, positive, "must be > 0", problems);
+    read_integer(o, field, "aeff_bins", out.aeff_bins, 1, problems);
+}
+
+// The paper's instants (e.g. 0.5, 2, 4 s), the same for every run of the campaign.
+void read_field_times(const json& t, std::vector<double>& out, Problems& problems) {
+    bool ok = t.is_array() && !t.empty() && t.size() <= 50;
+    std::vector<double> times;
+    for (std::size_t k = 0; ok && k < t.size(); ++k) {
+        ok = t[k].is_number() && std::isfinite(t[k].get<double>()) && t[k].get<double>() >= 0 &&
+             (k == 0 || t[k].get<double>() > times.back());
+        if (ok) times.push_back(t[k].get<double>());
+    }
+    if (ok)
+        out = times;
+    else
+        problems.add("campaign: 'analysis.fields.times' = " + shown(t) +
+                     ": must be an increasing list of 1 to 50 times >= 0 (s since the discharge started)");
+}
+
+void read_field_maps(const json& f, FieldFramesOptions& out, Problems& problems) {
+    const std::string field = "analysis.fields";
+    if (!check_object(f, field, {"enabled", "frames", "times", "half_width", "nr", "nz"}, problems)) return;
+    read_enabled(f, field, out.enabled, problems);
+    read_number(f, field, "half_width", out.half_width, positive, "must be > 0 (s)", problems);
+    read_integer(f, field, "frames", out.frames, 1, problems);
+    if (f.contains("times")) read_field_times(f["times"], out.times, problems);
+    read_integer(f, field, "nr", out.nr, 2, problems);
+    read_integer(f, field, "nz", out.nz, 2, problems);
+}
+
+}  // namespace
+
 AnalysisOptions read_analysis(const json& j, Problems& problems) {
     AnalysisOptions a;
     if (!check_object(j, "analysis", {"flow_rate", "orifice", "fields"}, problems)) return a;
-    auto number = [&](const json& obj, const std::string& field, const char* key, double& out,
-                      const std::function<bool(double)>& ok, const char* allowed) {
-        if (!obj.contains(key)) return;
-        const json& v = obj[key];
-        if (!v.is_number() || !ok(v.get<double>()))
-            problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) + ": " + allowed);
-        else
-            out = v.get<double>();
-    };
-    auto integer = [&](const json& obj, const std::string& field, const char* key, auto& out,
-                       long long minimum) {
-        if (!obj.contains(key)) return;
-        const json& v = obj[key];
-        if (!v.is_number_integer() || v.get<long long>() < minimum)
-            problems.add("campaign: " + quoted(child(field, key)) + " = " + shown(v) +
-                         ": must be an integer >= " + std::to_string(minimum));
-        else
-            out = static_cast<std::remove_reference_t<decltype(out)>>(v.get<long long>());
-    };
-    if (j.contains("flow_rate")) {
-        const json& f = j["flow_rate"];
-        const std::string field = "analysis.flow_rate";
-        if (check_object(f, field,
-                         {"clog_gap_threshold", "start_mass_fraction", "end_mass_fraction",
-                          "min_start_time", "max_end_time", "blocks", "min_exits"},
-                         problems)) {
-            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
-            auto fraction = [](double x) { return x >= 0 && x <= 1; };
-            auto non_negative = [](double x) { return x >= 0 && std::isfinite(x); };
-            number(f, field, "clog_gap_threshold", a.flow_rate.clog_gap_threshold, positive, "must be > 0 (s)");
-            number(f, field, "start_mass_fraction", a.flow_rate.start_mass_fraction, fraction, "must be in [0, 1]");
-            number(f, field, "end_mass_fraction", a.flow_rate.end_mass_fraction, fraction, "must be in [0, 1]");
-            number(f, field, "min_start_time", a.flow_rate.min_start_time, non_negative, "must be >= 0 (s)");
-            number(f, field, "max_end_time", a.flow_rate.max_end_time, positive, "must be > 0 (s)");
-            integer(f, field, "blocks", a.flow_rate.blocks, 2);
-            integer(f, field, "min_exits", a.flow_rate.min_exits, 1);
-            if (a.flow_rate.start_mass_fraction >= a.flow_rate.end_mass_fraction)
-                problems.add("campaign: 'analysis.flow_rate.start_mass_fraction' = " +
-                             number_text(a.flow_rate.start_mass_fraction) +
-                             ": must be below 'analysis.flow_rate.end_mass_fraction' = " +
-                             number_text(a.flow_rate.end_mass_fraction));
-        }
-    }
-    if (j.contains("orifice")) {
-        const json& o = j["orifice"];
-        const std::string field = "analysis.orifice";
-        if (check_object(o, field, {"enabled", "height", "aeff_bins", "aeff_z_over_d_max"}, problems)) {
-            if (o.contains("enabled")) {
-                if (!o["enabled"].is_boolean())
-                    problems.add("campaign: 'analysis.orifice.enabled' = " + shown(o["enabled"]) +
-                                 ": must be true or false");
-                else
-                    a.orifice.enabled = o["enabled"].get<bool>();
-            }
-            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
-            number(o, field, "height", a.orifice.height, positive, "must be > 0 (m)");
-            number(o, field, "aeff_z_over_d_max", a.orifice.aeff_z_over_d_max, positive, "must be > 0");
-            integer(o, field, "aeff_bins", a.orifice.aeff_bins, 1);
-        }
-    }
-    if (j.contains("fields")) {
-        const json& f = j["fields"];
-        const std::string field = "analysis.fields";
-        if (check_object(f, field, {"enabled", "frames", "times", "half_width", "nr", "nz"}, problems)) {
-            if (f.contains("enabled")) {
-                if (!f["enabled"].is_boolean())
-                    problems.add("campaign: 'analysis.fields.enabled' = " + shown(f["enabled"]) +
-                                 ": must be true or false");
-                else
-                    a.fields.enabled = f["enabled"].get<bool>();
-            }
-            auto positive = [](double x) { return x > 0 && std::isfinite(x); };
-            number(f, field, "half_width", a.fields.half_width, positive, "must be > 0 (s)");
-            integer(f, field, "frames", a.fields.frames, 1);
-            if (f.contains("times")) {
-                // The paper's instants (e.g. 0.5, 2, 4 s), the same for every run of the campaign.
-                const json& t = f["times"];
-                bool ok = t.is_array() && !t.empty() && t.size() <= 50;
-                std::vector<double> times;
-                for (std::size_t k = 0; ok && k < t.size(); ++k) {
-                    ok = t[k].is_number() && std::isfinite(t[k].get<double>()) && t[k].get<double>() >= 0 &&
-                         (k == 0 || t[k].get<double>() > times.back());
-                    if (ok) times.push_back(t[k].get<double>());
-                }
-                if (ok)
-                    a.fields.times = times;
-                else
-                    problems.add("campaign: 'analysis.fields.times' = " + shown(t) +
-                                 ": must be an increasing list of 1 to 50 times >= 0 (s since the discharge started)");
-            }
-            integer(f, field, "nr", a.fields.nr, 2);
-            integer(f, field, "nz", a.fields.nz, 2);
-        }
-    }
+    if (j.contains("flow_rate")) read_flow_rate(j["flow_rate"], a.flow_rate, problems);
+    if (j.contains("orifice")) read_orifice(j["orifice"], a.orifice, problems);
+    if (j.contains("fields")) read_field_maps(j["fields"], a.fields, problems);
     return a;
 }
 
