@@ -149,17 +149,11 @@ std::string resume_note(const fs::path& dir, const db::Task& t) {
     return resume_state(layout::run_dir(layout::task_dir(dir, t.id))).note();
 }
 
-}  // namespace
+// The columns that name a task in each list of print_status.
+constexpr char kTaskColumns[] = "  id                kind      shape      D (mm)   f (Hz)   seed";
 
-void print_status(const fs::path& dir, std::ostream& out) {
-    require_campaign_dir(dir);
-    db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
-    const auto info = db.campaign();
-    out << "campaign " << printable(info ? info->name : "?", 100) << " in " << dir.string();
-    if (info) out << " (initialised " << db::to_iso8601(info->updated_at) << " by silo " << info->code_version << ")";
-    out << "\n";
-
-    // Counts by kind and state.
+// Counts by kind and state, and a progress bar of all.
+void print_counts(db::CampaignDb& db, std::ostream& out) {
     std::map<std::string, std::map<std::string, long long>> counts;
     {
         db::Statement q = db.connection().prepare("SELECT kind, state, COUNT(*) FROM tasks GROUP BY kind, state");
@@ -179,8 +173,9 @@ void print_status(const fs::path& dir, std::ostream& out) {
                   static_cast<long long>(all.running), static_cast<long long>(all.done),
                   static_cast<long long>(all.failed), static_cast<long long>(all.total()));
     out << line << progress_bar(all.done, all.total()) << " " << all.done << "/" << all.total() << " done\n";
+}
 
-    const std::string header = "  id                kind      shape      D (mm)   f (Hz)   seed";
+void print_running(db::CampaignDb& db, const fs::path& dir, std::ostream& out) {
     const auto now = db::Clock::now();
     auto running = db.tasks(db::TaskState::running);
     // A worker runs one task or one batch at a time: its running tasks are the batch's members
@@ -190,29 +185,35 @@ void print_status(const fs::path& dir, std::ostream& out) {
     std::stable_sort(running.begin(), running.end(), [](const db::Task& a, const db::Task& b) {
         return a.worker.value_or("?") < b.worker.value_or("?");
     });
-    if (!running.empty()) {
-        out << "\nrunning:\n" << header << "  worker / heartbeat / progress\n";
-        std::optional<std::string> last_worker;
-        for (const db::Task& t : running) {
-            const std::string w = t.worker.value_or("?");
-            if (per_worker[w] > 1 && last_worker != w)
-                out << "  batch of " << per_worker[w] << " runs in one process, by " << printable(w, 100) << ":\n";
-            last_worker = w;
-            const double age = t.heartbeat_at ? std::chrono::duration<double>(now - *t.heartbeat_at).count() : -1;
-            const bool gone = t.worker && worker_is_dead_on_this_host(*t.worker);
-            out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << printable(t.worker.value_or("?"), 100) << ", heartbeat "
-                << format_duration(age) << " ago" << (gone ? " (worker gone: `run` resumes it)" : "") << ", "
-                << progress_of(dir, t) << "\n";
-        }
+    if (running.empty()) return;
+    out << "\nrunning:\n" << kTaskColumns << "  worker / heartbeat / progress\n";
+    std::optional<std::string> last_worker;
+    for (const db::Task& t : running) {
+        const std::string w = t.worker.value_or("?");
+        if (per_worker[w] > 1 && last_worker != w)
+            out << "  batch of " << per_worker[w] << " runs in one process, by " << printable(w, 100) << ":\n";
+        last_worker = w;
+        const double age = t.heartbeat_at ? std::chrono::duration<double>(now - *t.heartbeat_at).count() : -1;
+        const bool gone = t.worker && worker_is_dead_on_this_host(*t.worker);
+        out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  "
+            << printable(t.worker.value_or("?"), 100) << ", heartbeat " << format_duration(age) << " ago"
+            << (gone ? " (worker gone: `run` resumes it)" : "") << ", " << progress_of(dir, t) << "\n";
     }
+}
+
+void print_failed(db::CampaignDb& db, const fs::path& dir, std::ostream& out) {
     const auto failed = db.tasks(db::TaskState::failed);
-    if (!failed.empty()) {
-        out << "\nfailed (`silo campaign retry " << dir.string() << " --failed` runs them again):\n"
-            << header << "  attempts  reason\n";
-        for (const db::Task& t : failed)
-            out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
-                << printable(t.error.value_or("?"), 300) << "\n";
-    }
+    if (failed.empty()) return;
+    out << "\nfailed (`silo campaign retry " << dir.string() << " --failed` runs them again):\n"
+        << kTaskColumns << "  attempts  reason\n";
+    for (const db::Task& t : failed)
+        out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts
+            << "  " << printable(t.error.value_or("?"), 300) << "\n";
+}
+
+// Pending tasks with an error: those paused ("paused: ..."), then those after an interruption or a
+// failed attempt.
+void print_interrupted(db::CampaignDb& db, const fs::path& dir, std::ostream& out) {
     std::vector<db::Task> retrying, paused;
     for (db::Task& t : db.tasks(db::TaskState::pending)) {
         if (t.error && t.error->rfind("paused:", 0) == 0) {
@@ -223,7 +224,8 @@ void print_status(const fs::path& dir, std::ostream& out) {
     }
     if (!paused.empty()) {
         out << "\npaused (`silo campaign run " << dir.string()
-            << "` continues them from their checkpoints, unless said otherwise):\n" << header << "  progress\n";
+            << "` continues them from their checkpoints, unless said otherwise):\n"
+            << kTaskColumns << "  progress\n";
         for (const db::Task& t : paused) {
             // The checkpoint may be gone or damaged since (a copy that left it behind): then
             // the progress is not where the run goes on from.
@@ -234,13 +236,28 @@ void print_status(const fs::path& dir, std::ostream& out) {
         }
     }
     if (!retrying.empty()) {
-        out << "\npending after an interruption or a failed attempt:\n" << header << "  attempts  last error\n";
+        out << "\npending after an interruption or a failed attempt:\n" << kTaskColumns << "  attempts  last error\n";
         for (const db::Task& t : retrying) {
             const std::string resume = resume_note(dir, t);
             out << "  " << printable(t.id, 80) << "  " << describe_point(t) << "  " << t.attempts << "/" << t.max_attempts << "  "
                 << printable(*t.error, 300) << (resume.empty() ? "" : "; " + printable(resume, 300)) << "\n";
         }
     }
+}
+
+}  // namespace
+
+void print_status(const fs::path& dir, std::ostream& out) {
+    require_campaign_dir(dir);
+    db::CampaignDb db = db::CampaignDb::open(layout::database(dir));
+    const auto info = db.campaign();
+    out << "campaign " << printable(info ? info->name : "?", 100) << " in " << dir.string();
+    if (info) out << " (initialised " << db::to_iso8601(info->updated_at) << " by silo " << info->code_version << ")";
+    out << "\n";
+    print_counts(db, out);
+    print_running(db, dir, out);
+    print_failed(db, dir, out);
+    print_interrupted(db, dir, out);
     slurm::print_status(dir, out);  // nothing unless the campaign was submitted to Slurm
 }
 
