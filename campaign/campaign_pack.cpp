@@ -208,23 +208,26 @@ PackSummary pack_campaign(const fs::path& dir, const fs::path& out, bool with_ou
     return summary;
 }
 
-int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintmax_t max_bytes) {
-    if (!fs::is_regular_file(file)) throw std::invalid_argument(file.string() + ": no such file");
-    // "new/", "new/." and "./new" are one directory: its name is the last part that is a name.
+namespace {
+
+// "new/", "new/." and "./new" are one directory: its name is the last part that is a name.
+fs::path unpack_target(const fs::path& given_dir) {
     fs::path dir = fs::absolute(given_dir).lexically_normal();
     while (!dir.has_filename() && dir.has_parent_path() && dir != dir.parent_path()) dir = dir.parent_path();
     if (dir.filename().empty() || dir == dir.root_path())
         throw std::invalid_argument("--dir " + given_dir.string() + ": not a directory name");
     if (fs::exists(dir) && !(fs::is_directory(dir) && fs::is_empty(dir)))
         throw std::invalid_argument("--dir " + given_dir.string() + ": exists and is not empty; nothing is overwritten");
-    const std::uintmax_t archive_bytes = fs::file_size(file);
-    const std::uintmax_t limit =
-        max_bytes > 0 ? max_bytes : std::max<std::uintmax_t>(kUnpackFloorBytes, kUnpackRatio * archive_bytes);
+    return dir;
+}
+
+// The staging directory is this unpack's own: created exclusively under a fresh name, so that
+// a directory of the user's (or of another unpack to the same place) is never touched.
+fs::path make_staging_dir(const fs::path& dir) {
     const fs::path parent = dir.parent_path();
     fs::create_directories(parent);
-    // The staging directory is this unpack's own: created exclusively under a fresh name, so that
-    // a directory of the user's (or of another unpack to the same place) is never touched.
-    std::string pattern = (parent / ("." + dir.filename().string() + ".unpacking-XXXXXX")).string();
+    std::string pattern =
+        (parent / std::string(".").append(dir.filename().string()).append(".unpacking-XXXXXX")).string();
     if (!::mkdtemp(pattern.data()))
         throw std::runtime_error("cannot create a staging directory in " + parent.string() + ": " + std::strerror(errno));
     const fs::path staging = pattern;
@@ -232,55 +235,91 @@ int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintma
     const mode_t mask = ::umask(0);
     ::umask(mask);
     ::chmod(staging.c_str(), 0777 & ~mask);
-    std::error_code ignored;
+    return staging;
+}
+
+// How much an archive may unpack to, what it has so far, and the refusal once it is more.
+struct UnpackBudget {
+    const fs::path& file;
+    std::uintmax_t limit;
+    std::uintmax_t archive_bytes;
+    std::uintmax_t written = 0;
+
+    std::invalid_argument too_big(const std::string& at) const {
+        return std::invalid_argument(file.string() + " unpacks to more than " + format_size(limit) + " (at " + at +
+                                     "; the archive is " + format_size(archive_bytes) +
+                                     "): refused, nothing is kept; --max-size MIB allows more");
+    }
+};
+
+// One plain file of the archive to `target`, its bytes counted against the budget.
+void extract_file(archive* a, archive_entry* e, const fs::path& rel, const fs::path& target, UnpackBudget& budget,
+                  std::vector<char>& buf) {
+    // The declared size is checked before anything of the entry is written, the bytes as they come.
+    const la_int64_t declared = archive_entry_size_is_set(e) ? archive_entry_size(e) : 0;
+    if (declared < 0 || budget.written + static_cast<std::uintmax_t>(declared) > budget.limit)
+        throw budget.too_big(rel.string());
+    fs::create_directories(target.parent_path());
+    std::ofstream o(target, std::ios::binary);
+    la_ssize_t got;
+    while ((got = archive_read_data(a, buf.data(), buf.size())) > 0) {
+        budget.written += static_cast<std::uintmax_t>(got);
+        if (budget.written > budget.limit) throw budget.too_big(rel.string());
+        o.write(buf.data(), got);
+    }
+    if (got < 0) throw std::invalid_argument(archive_error(a, budget.file.string() + " is damaged at " + rel.string()));
+    o.close();
+    if (!o) throw std::runtime_error("cannot write " + target.string());
+}
+
+// The archive's members into `staging`: directories and plain files only, each once. Returns
+// the number of files.
+int extract_members(const fs::path& file, const fs::path& staging, UnpackBudget& budget) {
+    ArchivePtr a(archive_read_new(), archive_read_free);
+    archive_read_support_filter_zstd(a.get());
+    archive_read_support_format_tar(a.get());
+    if (archive_read_open_filename(a.get(), file.c_str(), 1 << 16) != ARCHIVE_OK)
+        throw std::invalid_argument(archive_error(a.get(), file.string() + " is not a campaign pack"));
+    archive_entry* e = nullptr;
+    int r;
+    std::vector<char> buf(1 << 20);
     int count = 0;
-    try {
-        ArchivePtr a(archive_read_new(), archive_read_free);
-        archive_read_support_filter_zstd(a.get());
-        archive_read_support_format_tar(a.get());
-        if (archive_read_open_filename(a.get(), file.c_str(), 1 << 16) != ARCHIVE_OK)
-            throw std::invalid_argument(archive_error(a.get(), file.string() + " is not a campaign pack"));
-        archive_entry* e = nullptr;
-        int r;
-        std::vector<char> buf(1 << 20);
-        std::uintmax_t written = 0;
-        auto too_big = [&](const std::string& at) {
-            return std::invalid_argument(file.string() + " unpacks to more than " + format_size(limit) + " (at " + at +
-                                         "; the archive is " + format_size(archive_bytes) +
-                                         "): refused, nothing is kept; --max-size MIB allows more");
-        };
-        while ((r = archive_read_next_header(a.get(), &e)) == ARCHIVE_OK) {
-            const fs::path rel = safe_member(archive_entry_pathname(e));
-            const fs::path target = staging / rel;
-            const auto type = archive_entry_filetype(e);
-            if (type == AE_IFDIR) {
-                fs::create_directories(target);
-                continue;
-            }
-            if (type != AE_IFREG || archive_entry_hardlink(e) || archive_entry_symlink(e))
-                throw std::invalid_argument("entry '" + rel.string() + "' is not a plain file");
-            if (fs::exists(target)) throw std::invalid_argument("entry '" + rel.string() + "' appears twice");
-            // The declared size is checked before anything of the entry is written, the bytes as they come.
-            const la_int64_t declared = archive_entry_size_is_set(e) ? archive_entry_size(e) : 0;
-            if (declared < 0 || written + static_cast<std::uintmax_t>(declared) > limit) throw too_big(rel.string());
-            fs::create_directories(target.parent_path());
-            std::ofstream o(target, std::ios::binary);
-            la_ssize_t got;
-            while ((got = archive_read_data(a.get(), buf.data(), buf.size())) > 0) {
-                written += static_cast<std::uintmax_t>(got);
-                if (written > limit) throw too_big(rel.string());
-                o.write(buf.data(), got);
-            }
-            if (got < 0) throw std::invalid_argument(archive_error(a.get(), file.string() + " is damaged at " + rel.string()));
-            o.close();
-            if (!o) throw std::runtime_error("cannot write " + target.string());
-            ++count;
+    while ((r = archive_read_next_header(a.get(), &e)) == ARCHIVE_OK) {
+        const fs::path rel = safe_member(archive_entry_pathname(e));
+        const fs::path target = staging / rel;
+        const auto type = archive_entry_filetype(e);
+        if (type == AE_IFDIR) {
+            fs::create_directories(target);
+            continue;
         }
-        if (r != ARCHIVE_EOF) throw std::invalid_argument(archive_error(a.get(), file.string() + " is damaged"));
+        if (type != AE_IFREG || archive_entry_hardlink(e) || archive_entry_symlink(e))
+            throw std::invalid_argument("entry '" + rel.string() + "' is not a plain file");
+        if (fs::exists(target)) throw std::invalid_argument("entry '" + rel.string() + "' appears twice");
+        extract_file(a.get(), e, rel, target, budget, buf);
+        ++count;
+    }
+    if (r != ARCHIVE_EOF) throw std::invalid_argument(archive_error(a.get(), file.string() + " is damaged"));
+    return count;
+}
+
+}  // namespace
+
+int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintmax_t max_bytes) {
+    if (!fs::is_regular_file(file)) throw std::invalid_argument(file.string() + ": no such file");
+    const fs::path dir = unpack_target(given_dir);
+    const std::uintmax_t archive_bytes = fs::file_size(file);
+    UnpackBudget budget{
+        file, max_bytes > 0 ? max_bytes : std::max<std::uintmax_t>(kUnpackFloorBytes, kUnpackRatio * archive_bytes),
+        archive_bytes};
+    const fs::path staging = make_staging_dir(dir);
+    std::error_code ignored;
+    try {
+        const int count = extract_members(file, staging, budget);
         require_campaign_dir(staging);
         db::CampaignDb::open(layout::database(staging));  // a sound database, or the archive is refused
         if (fs::exists(dir)) fs::remove(dir);  // empty, checked above (a non-empty one throws)
         fs::rename(staging, dir);
+        return count;
     } catch (const fs::filesystem_error& e) {
         fs::remove_all(staging, ignored);
         throw std::runtime_error("cannot unpack into " + dir.string() + ": " + e.code().message() +
@@ -289,7 +328,6 @@ int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintma
         fs::remove_all(staging, ignored);
         throw;
     }
-    return count;
 }
 
 }  // namespace silo::campaign
