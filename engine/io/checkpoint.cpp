@@ -208,7 +208,9 @@ void write_compact_fields(ByteWriter& io, const SimState& s, const DriverProgres
     put_progress(io, d);
 }
 
-void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
+// The runs, the step and the per-particle arrays: all of one length, each particle in a run held.
+// Returns the number of particles.
+std::size_t read_compact_particles(ByteReader& io, SimState& s) {
     io.vec(s.runs);
     io.pod(s.dt);
     io.pod(s.skin);
@@ -218,7 +220,7 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
     io.shuffled(s.q);
     io.vec(s.run);
     io.vec(s.status);
-    io.shuffled(s.ref_end0);  // XOR the ends, undone below
+    io.shuffled(s.ref_end0);  // XOR the ends, undone by derive_axes_and_ends
     io.shuffled(s.ref_end1);
     const std::size_t n = s.x.size();
     for (const std::size_t m : {s.v.size(), s.L.size(), s.F.size(), s.T.size(), s.ref_end0.size(), s.ref_end1.size(),
@@ -226,6 +228,11 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
         if (m != n) io.fail("has arrays of different lengths");
     for (const int r : s.run)
         if (r < 0 || static_cast<std::size_t>(r) >= s.runs.size()) io.fail("names a run that it does not hold");
+    return n;
+}
+
+// The exits, stored for the particles that left only.
+void read_compact_exits(ByteReader& io, SimState& s, std::size_t n) {
     std::vector<int> exited;
     std::vector<std::int64_t> exit_step;
     std::vector<Vec3> exit_velocity;
@@ -240,6 +247,10 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
         s.exit_step[exited[k]] = exit_step[k];
         s.exit_velocity[exited[k]] = exit_velocity[k];
     }
+}
+
+// The wall histories, stored for the slots that hold one only.
+void read_compact_wall_histories(ByteReader& io, SimState& s, std::size_t n) {
     std::vector<int> wall_slot;
     std::vector<Vec3> wall_history;
     io.vec(wall_slot);
@@ -251,6 +262,10 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
             io.fail("has inconsistent wall histories");
         s.wall_history[wall_slot[k]] = wall_history[k];
     }
+}
+
+// The neighbour pairs that carry a tangential history, checked (partners above i, increasing).
+void read_compact_lists(ByteReader& io, SimState& s, std::size_t n) {
     std::vector<int> held, partner;
     std::vector<Vec3> history;
     io.pod(s.capacity);
@@ -282,8 +297,11 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
         }
     }
     if (used != partner.size()) io.fail("has inconsistent neighbour lists");
-    io.pod(s.rebuilds);
-    io.pod(d);
+}
+
+// What the compact format leaves out because it follows from the rest: body axes, angular
+// velocities, and the reference ends (XORed with the ends on writing).
+void derive_axes_and_ends(SimState& s, std::size_t n) {
     s.axis.resize(n);
     s.omega.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -296,6 +314,16 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
         s.ref_end0[i] = xor_bits(s.ref_end0[i], e0[i]);
         s.ref_end1[i] = xor_bits(s.ref_end1[i], e1[i]);
     }
+}
+
+void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
+    const std::size_t n = read_compact_particles(io, s);
+    read_compact_exits(io, s, n);
+    read_compact_wall_histories(io, s, n);
+    read_compact_lists(io, s, n);
+    io.pod(s.rebuilds);
+    io.pod(d);
+    derive_axes_and_ends(s, n);
 }
 
 void write_all_synced(const std::string& path, const std::vector<char>& bytes) {
