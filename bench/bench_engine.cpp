@@ -296,7 +296,8 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
               {"outside the phases (loop, clocks)", phase(std::max(0.0, wall - t.total()))}}}};
 }
 
-json bench_shape(bool sphere, const Options& o) {
+// Where the settled packing of this shape is kept between runs (--state, or a name in --state-dir).
+std::string state_cache_path(bool sphere, const Options& o) {
     std::string cache = o.state;
     if (cache.empty() && !o.state_dir.empty()) {
         char name[128];
@@ -308,7 +309,46 @@ json bench_shape(bool sphere, const Options& o) {
                           static_cast<unsigned long long>(o.seed));
         cache = (fs::path(o.state_dir) / name).string();
     }
-    Settled st = settled_packing(sphere, o, cache);
+    return cache;
+}
+
+// One thread count's timing as JSON, and its line on stderr.
+json timing_json(const Timing& t, int th, const SimState& start, const Options& o, double target) {
+    const double pss = static_cast<double>(o.steps) * start.size() / t.best;
+    json j = {
+        {"threads", th},
+        {"steps", o.steps},
+        {"wall_seconds_best", t.best},
+        {"wall_seconds_median", t.median},
+        {"steps_per_second", o.steps / t.best},
+        {"particle_steps_per_second", pss},
+        {"particle_steps_per_second_per_core", pss / th},
+        {"particle_steps_per_second_per_core_median", static_cast<double>(o.steps) * start.size() / t.median / th},
+        {"cpu_seconds_best", t.cpu_best},
+        {"particle_steps_per_cpu_second", static_cast<double>(o.steps) * start.size() / t.cpu_best},
+        {"neighbor_rebuilds", t.rebuilds},
+        {"reference_particle_steps_per_second_per_core",
+         t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0},
+        {"reference_particle_steps_per_second_per_core_median",
+         t.reference_median > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_median / th : -1.0},
+        {"speedup_over_reference", t.reference_best > 0 ? t.reference_best / t.best : -1.0},
+        {"same_bits_as_reference", o.reference ? json(same_state(t.end, t.reference_end)) : json(nullptr)},
+        {"steps_per_rebuild", t.rebuilds > 0 ? static_cast<double>(o.steps) / t.rebuilds : -1.0},
+        {"meets_target_per_core", pss / th >= target}};
+    std::fprintf(stderr, "  %.3e particle-steps/s (%.3e per core), %lld rebuilds; reference %.3e per core\n", pss,
+                 pss / th, static_cast<long long>(t.rebuilds),
+                 t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0);
+    return j;
+}
+
+double best_per_core(const json& timings) {
+    double b = 0;
+    for (const auto& t : timings) b = std::max(b, t["particle_steps_per_second_per_core"].get<double>());
+    return b;
+}
+
+json bench_shape(bool sphere, const Options& o) {
+    Settled st = settled_packing(sphere, o, state_cache_path(sphere, o));
     SimState start = st.state;
     start.dt = o.dt;  // the timed runs use the paper's step
     // A discharge numbers its fill's state by slab_order (make_discharge_start); --order fill times
@@ -325,32 +365,9 @@ json bench_shape(bool sphere, const Options& o) {
                      sphere ? "spheres" : "rods", th, o.steps, o.repeat);
         const Timing t = time_backend(start, th, o);
         const double pss = static_cast<double>(o.steps) * start.size() / t.best;
-        json j = {{"threads", th},
-                  {"steps", o.steps},
-                  {"wall_seconds_best", t.best},
-                  {"wall_seconds_median", t.median},
-                  {"steps_per_second", o.steps / t.best},
-                  {"particle_steps_per_second", pss},
-                  {"particle_steps_per_second_per_core", pss / th},
-                  {"particle_steps_per_second_per_core_median",
-                   static_cast<double>(o.steps) * start.size() / t.median / th},
-                  {"cpu_seconds_best", t.cpu_best},
-                  {"particle_steps_per_cpu_second", static_cast<double>(o.steps) * start.size() / t.cpu_best},
-                  {"neighbor_rebuilds", t.rebuilds},
-                  {"reference_particle_steps_per_second_per_core",
-                   t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0},
-                  {"reference_particle_steps_per_second_per_core_median",
-                   t.reference_median > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_median / th : -1.0},
-                  {"speedup_over_reference", t.reference_best > 0 ? t.reference_best / t.best : -1.0},
-                  {"same_bits_as_reference", o.reference ? json(same_state(t.end, t.reference_end)) : json(nullptr)},
-                  {"steps_per_rebuild", t.rebuilds > 0 ? static_cast<double>(o.steps) / t.rebuilds : -1.0},
-                  {"meets_target_per_core", pss / th >= target}};
-        std::fprintf(stderr, "  %.3e particle-steps/s (%.3e per core), %lld rebuilds; reference %.3e per core\n",
-                     pss, pss / th, static_cast<long long>(t.rebuilds),
-                     t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0);
         if (th == 1) per_core_1 = pss, total_1 = pss;
         if (th == 2) total_2 = pss;
-        timings.push_back(j);
+        timings.push_back(timing_json(t, th, start, o, target));
         ends.push_back(t.end);
     }
     // Same bits for every thread count (a by-product worth checking here too).
@@ -379,11 +396,7 @@ json bench_shape(bool sphere, const Options& o) {
             {"same_bits_all_thread_counts", same_threads},
             {"scaling_1_to_2", total_1 > 0 && total_2 > 0 ? total_2 / total_1 : -1.0},
             {"target_particle_steps_per_second_per_core", target},
-            {"best_per_core", [&] {
-                 double b = 0;
-                 for (const auto& t : timings) b = std::max(b, t["particle_steps_per_second_per_core"].get<double>());
-                 return b;
-             }()},
+            {"best_per_core", best_per_core(timings)},
             {"single_thread_per_core", per_core_1},
             {"profiles", profiles}};
 }
