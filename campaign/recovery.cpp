@@ -9,18 +9,19 @@
 namespace silo::campaign {
 namespace {
 
-struct Held {
+// A running task: its id and the worker that holds it.
+struct RunningTask {
     std::string id, worker;
 };
 
 // One IMMEDIATE transaction: the tasks are read and requeued with no other writer in between,
 // so a task claimed by a live worker meanwhile is never touched.
-std::vector<std::string> requeue_where(db::CampaignDb& db, const std::function<bool(const Held&)>& select,
-                                       const std::function<std::string(const Held&)>& reason,
+std::vector<std::string> requeue_where(db::CampaignDb& db, const std::function<bool(const RunningTask&)>& select,
+                                       const std::function<std::string(const RunningTask&)>& reason,
                                        const std::string& event_kind) {
     db::Connection& c = db.connection();
     db::Transaction transaction(c);
-    std::vector<Held> running;
+    std::vector<RunningTask> running;
     {
         db::Statement find = c.prepare(
             "SELECT id, worker FROM tasks WHERE state = 'running' ORDER BY rowid");
@@ -33,7 +34,7 @@ std::vector<std::string> requeue_where(db::CampaignDb& db, const std::function<b
         "WHERE id = ?2 AND state = 'running' AND worker = ?3");
     db::Statement event = c.prepare(
         "INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)");
-    for (const Held& task : running) {
+    for (const RunningTask& task : running) {
         if (!select(task)) continue;
         const std::string why = reason(task);
         update.reset();
@@ -51,23 +52,23 @@ std::vector<std::string> requeue_where(db::CampaignDb& db, const std::function<b
 
 std::vector<std::string> requeue_dead_workers(db::CampaignDb& db) {
     return requeue_where(
-        db, [](const Held& t) { return worker_is_dead_on_this_host(t.worker); },
-        [](const Held& t) { return "worker " + t.worker + " is gone (its process no longer exists)"; },
+        db, [](const RunningTask& t) { return worker_is_dead_on_this_host(t.worker); },
+        [](const RunningTask& t) { return "worker " + t.worker + " is gone (its process no longer exists)"; },
         "requeued_dead_worker");
 }
 
 std::vector<std::string> requeue_tasks_of_worker(db::CampaignDb& db, const std::string& worker,
                                                  const std::string& reason) {
     return requeue_where(
-        db, [&](const Held& t) { return t.worker == worker; }, [&](const Held&) { return reason; },
+        db, [&](const RunningTask& t) { return t.worker == worker; }, [&](const RunningTask&) { return reason; },
         "requeued_by_runner");
 }
 
 bool requeue_task(db::CampaignDb& db, const std::string& task_id, const std::string& worker,
                   const std::string& reason) {
     return !requeue_where(
-                db, [&](const Held& t) { return t.id == task_id && t.worker == worker; },
-                [&](const Held&) { return reason; }, "requeued_by_runner")
+                db, [&](const RunningTask& t) { return t.id == task_id && t.worker == worker; },
+                [&](const RunningTask&) { return reason; }, "requeued_by_runner")
                 .empty();
 }
 

@@ -14,7 +14,7 @@ using namespace rows;
 namespace {
 
 // Who holds a task now, read inside the caller's write transaction.
-struct Holder {
+struct TaskHolder {
     bool exists = false;
     std::string state;
     std::optional<std::string> worker;
@@ -22,11 +22,11 @@ struct Holder {
     int max_attempts = 0;
 };
 
-Holder holder_of(Connection& connection, const std::string& task_id) {
+TaskHolder holder_of(Connection& connection, const std::string& task_id) {
     Statement query = connection.prepare(
         "SELECT state, worker, attempts, max_attempts FROM tasks WHERE id = ?1");
     query.bind_all(task_id);
-    Holder holder;
+    TaskHolder holder;
     if (!query.step()) return holder;
     holder.exists = true;
     holder.state = query.get<std::string>(0);
@@ -36,11 +36,11 @@ Holder holder_of(Connection& connection, const std::string& task_id) {
     return holder;
 }
 
-bool is_held_by(const Holder& holder, const std::string& worker) {
+bool is_held_by(const TaskHolder& holder, const std::string& worker) {
     return holder.exists && holder.state == "running" && holder.worker == worker;
 }
 
-std::string describe_holder(const std::string& task_id, const Holder& holder) {
+std::string describe_holder(const std::string& task_id, const TaskHolder& holder) {
     if (!holder.exists) return "no task " + task_id;
     return "task " + task_id + " is " + holder.state +
            (holder.worker ? " (worker " + *holder.worker + ")" : std::string());
@@ -168,7 +168,7 @@ bool CampaignDb::complete(const std::string& task_id, const std::string& worker,
                           const TaskOutput& output) {
     std::lock_guard lock(*mutex_);
     Transaction transaction(connection_);
-    const Holder holder = holder_of(connection_, task_id);
+    const TaskHolder holder = holder_of(connection_, task_id);
     if (!is_held_by(holder, worker)) {
         // Typically a worker that was presumed dead and requeued: its results are dropped, the
         // task runs again elsewhere. Keep a trace of it.
@@ -226,7 +226,7 @@ std::optional<TaskState> CampaignDb::fail(const std::string& task_id, const std:
                                           const std::string& reason) {
     std::lock_guard lock(*mutex_);
     Transaction transaction(connection_);
-    const Holder holder = holder_of(connection_, task_id);
+    const TaskHolder holder = holder_of(connection_, task_id);
     if (!is_held_by(holder, worker)) return std::nullopt;
 
     const TaskState next =
