@@ -15,6 +15,8 @@ namespace {
 // Requests are numbered by the runner from 0; a larger number, or a name of another form, is
 // not one of its files.
 constexpr int kMaxRequest = 999999999;
+// Far above a request's one {"config", "out"} entry; a larger file is not one of the runner's.
+constexpr std::uintmax_t kMaxRequestBytes = 64 * 1024;
 
 std::optional<int> request_number(const std::string& name, const std::string& suffix) {
     if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
@@ -54,6 +56,24 @@ std::optional<Answer> read_answer(const fs::path& dir, int n) {
 void remove_request(const fs::path& dir, int n) {
     std::error_code ec;
     for (const char* suffix : {".request.json", ".taken", ".answer.json"}) fs::remove(file(dir, n, suffix), ec);
+}
+
+std::optional<std::string> awaited_batch(const fs::path& batches_dir, const std::string& out) {
+    std::error_code ec;
+    for (const auto& d : fs::directory_iterator(batches_dir, ec)) {
+        if (d.symlink_status(ec).type() != fs::file_type::directory || d.path().extension() != ".joins") continue;
+        for (const auto& e : fs::directory_iterator(d.path(), ec)) {
+            if (e.symlink_status(ec).type() != fs::file_type::regular) continue;
+            const std::string name = e.path().filename().string();
+            auto n = request_number(name, ".request.json");
+            if (!n) n = request_number(name, ".taken");
+            if (!n || fs::exists(file(d.path(), *n, ".answer.json"), ec)) continue;
+            if (e.file_size(ec) > kMaxRequestBytes) continue;  // one entry is a few hundred bytes
+            const auto j = read_json_file(e.path());
+            if (j && j->is_object() && j->value("out", std::string()) == out) return d.path().stem().string();
+        }
+    }
+    return std::nullopt;
 }
 
 std::vector<TakenRequest> take_requests(const fs::path& dir, int most) {

@@ -47,6 +47,11 @@ std::optional<Answer> read_answer(const std::filesystem::path& dir, int n);
 // Removes request n (as written or taken) and its answer.
 void remove_request(const std::filesystem::path& dir, int n);
 
+// The batch that a run waits to join, for `campaign status`: the name of the join directory under
+// `batches_dir` holding a request (written or taken) whose "out" is `out` and that has no answer
+// yet; none if no such request exists.
+std::optional<std::string> awaited_batch(const std::filesystem::path& batches_dir, const std::string& out);
+
 // ---- The child's side --------------------------------------------------------------------------
 
 struct TakenRequest {

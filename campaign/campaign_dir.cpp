@@ -11,13 +11,14 @@
 
 #include <unistd.h>
 
+#include "campaign/batch_joins.hpp"
 #include "campaign/campaign_file.hpp"
 #include "campaign/child_process.hpp"
 #include "campaign/format.hpp"
 #include "campaign/integrity.hpp"
-#include "campaign/slurm.hpp"
 #include "campaign/layout.hpp"
 #include "campaign/resume_state.hpp"
+#include "campaign/slurm.hpp"
 #include "db/campaign_db.hpp"
 #include "engine/core/names.hpp"
 #include "engine/version.hpp"
@@ -124,6 +125,12 @@ std::string describe_point(const db::Task& t) {
 
 std::string progress_of(const fs::path& dir, const db::Task& t) {
     if (layout::task_id_problem(t.id)) return "not a task id: its directory is not read";
+    if (t.state == db::TaskState::running) {
+        // Claimed to join a running batch, not yet taken in (its progress, if any, is old).
+        const auto batch =
+            batch_joins::awaited_batch(dir / "batches", "../tasks/" + layout::run_dir_from_tasks_root(t.id));
+        if (batch) return "waiting to join batch " + printable(*batch, 80);
+    }
     std::ifstream in(layout::run_dir(layout::task_dir(dir, t.id)) / "progress.json");
     if (!in) return t.state == db::TaskState::running ? "starting" : "not started";
     json p;

@@ -88,3 +88,31 @@ TEST(BatchJoins, TheChildRefusesHostileRequestsIgnoresStrangeFilesAndTakesTheSou
 
 }  // namespace
 }  // namespace silo::campaign
+
+namespace silo::campaign {
+namespace {
+
+// `campaign status` names the batch a claimed run waits to join while its request has no answer:
+// written or taken by the child, not once answered, not for another run, not from a file that
+// cannot be one of the runner's.
+TEST(BatchJoins, StatusNamesTheBatchARunWaitsForUntilItsRequestIsAnswered) {
+    test::TempDir tmp;
+    const fs::path batches = tmp / "batches";
+    const fs::path joins = batches / "b-x4.joins";
+    const std::string out = "../tasks/0123456789abcdef/run";
+    batch_joins::write_request(joins, 0, {{"config", "../tasks/0123456789abcdef/run/config.json"}, {"out", out}});
+    EXPECT_EQ(batch_joins::awaited_batch(batches, out).value_or("none"), "b-x4");
+    EXPECT_FALSE(batch_joins::awaited_batch(batches, "../tasks/fedcba9876543210/run"));
+    fs::rename(joins / "0.request.json", joins / "0.taken");
+    EXPECT_EQ(batch_joins::awaited_batch(batches, out).value_or("none"), "b-x4");
+    batch_joins::write_answer(joins, 0, true, "");
+    EXPECT_FALSE(batch_joins::awaited_batch(batches, out));
+    // Not the runner's: a name of another form, and a file far larger than a request.
+    test::write_file(joins / "x.request.json", nlohmann::json{{"out", out}}.dump());
+    test::write_file(joins / "1.request.json", nlohmann::json{{"out", out}, {"pad", std::string(100000, ' ')}}.dump());
+    EXPECT_FALSE(batch_joins::awaited_batch(batches, out));
+    EXPECT_FALSE(batch_joins::awaited_batch(tmp / "no-such-dir", out));
+}
+
+}  // namespace
+}  // namespace silo::campaign
