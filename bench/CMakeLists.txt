@@ -16,3 +16,9 @@ add_executable(plate_events plate_events.cpp)
 target_include_directories(plate_events PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(plate_events PRIVATE silo_engine CLI11::CLI11)
 target_compile_options(plate_events PRIVATE -Wall -Wextra)
+
+# precision_replay: what discharge.precision would have saved a campaign's finished discharges.
+add_executable(precision_replay precision_replay.cpp)
+target_include_directories(precision_replay PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(precision_replay PRIVATE silo_campaign CLI11::CLI11)
+target_compile_options(precision_replay PRIVATE -Wall -Wextra)
