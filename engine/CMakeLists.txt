@@ -17,7 +17,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
 # needs nothing of the engine above engine/core's headers.
 add_library(silo_io STATIC
   io/hdf5_shape.cpp io/run_file_hdf5.cpp io/run_file_reader.cpp io/run_file_writer.cpp io/run_file_xdmf.cpp
-  io/checkpoint.cpp io/lammps_data.cpp)
+  io/checkpoint.cpp io/sealed_file.cpp io/lammps_data.cpp)
 target_include_directories(silo_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(silo_io PUBLIC silo_physics ${HDF5_C_LIBRARIES} PRIVATE silo_cpu PkgConfig::ZSTD)
 target_compile_options(silo_io PRIVATE -Wall -Wextra)

@@ -1,38 +1,27 @@
 #include "engine/io/checkpoint.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cstddef>
 #include <cstring>
-#include <filesystem>
 #include <new>
-#include <fstream>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
 
-#include <zstd.h>
-
 #include "engine/cpu/list_restore.hpp"
 #include "engine/io/byte_stream.hpp"
+#include "engine/io/sealed_file.hpp"
 #include "engine/physics/integrator.hpp"
 
 namespace silo {
 namespace {
 
-constexpr char kMagic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', 'T'};
 // 3: only what cannot be recomputed, byte-shuffled and zstd-compressed, lists rebuilt on load.
 // 4: version 3 followed by the in-run analyses' state; written only by runs that have one, so
 // that a run without it writes the files it always did. 2 (compacted lists) and 1 (padded
 // lists) are still read.
 constexpr std::uint32_t kVersion = 4;
 constexpr std::uint32_t kVersionWithoutAnalysis = 3;
-constexpr int kZstdLevel = 19;  // a 10k-particle state compresses in well under a second
-constexpr unsigned long long kMaxPayload = 1ULL << 36;  // 64 GiB: a corrupt size is refused, not allocated
-// A state's doubles compress a few times at most (zeros of a resting packing more): a frame that
-// declares more than this many times its compressed size is not a state this code wrote.
-constexpr unsigned long long kMaxCompressionRatio = 1000;
+constexpr SealedKind kCheckpoint = {{'S', 'I', 'L', 'O', 'C', 'K', 'P', 'T'}, "checkpoint", 1, kVersion, 3};
 // Slots of a particle's neighbour list: lists hold the pairs within the skin, a few dozen; a
 // stored capacity above this sizes n x capacity arrays for nothing.
 constexpr int kMaxListCapacity = 4096;
@@ -59,15 +48,6 @@ void ends_of(const SimState& s, std::vector<Vec3>& e0, std::vector<Vec3>& e1) {
 bool is_zero(const Vec3& v) {
     static constexpr Vec3 zero{0.0, 0.0, 0.0};
     return std::memcmp(&v, &zero, sizeof(Vec3)) == 0;  // bits: a -0.0 history is kept as such
-}
-
-std::uint64_t fnv1a(const std::vector<char>& bytes, std::size_t n) {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (std::size_t i = 0; i < n; ++i) {
-        h ^= static_cast<unsigned char>(bytes[i]);
-        h *= 1099511628211ULL;
-    }
-    return h;
 }
 
 // The padded (v1) and compacted (v2) neighbour lists of the older versions, read only.
@@ -326,23 +306,6 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
     derive_axes_and_ends(s, n);
 }
 
-void write_all_synced(const std::string& path, const std::vector<char>& bytes) {
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) throw std::runtime_error("cannot write checkpoint '" + path + "': " + std::strerror(errno));
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (w < 0) {
-            const std::string why = std::strerror(errno);
-            ::close(fd);
-            throw std::runtime_error("cannot write checkpoint '" + path + "': " + why);
-        }
-        done += static_cast<std::size_t>(w);
-    }
-    if (::fsync(fd) != 0 || ::close(fd) != 0)
-        throw std::runtime_error("cannot sync checkpoint '" + path + "': " + std::strerror(errno));
-}
-
 }  // namespace
 
 void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
@@ -357,69 +320,22 @@ void write_checkpoint(const std::string& path, const SimState& s, const DriverPr
     payload.str(config_json);
     write_compact_fields(payload, s, d);
     if (!analysis_state.empty()) payload.str(analysis_state);
-    std::vector<char> file(kMagic, kMagic + sizeof(kMagic));
-    const std::uint32_t version = analysis_state.empty() ? kVersionWithoutAnalysis : kVersion;
-    file.insert(file.end(), reinterpret_cast<const char*>(&version), reinterpret_cast<const char*>(&version) + sizeof(version));
-    const std::size_t head = file.size();
-    file.resize(head + ZSTD_compressBound(payload.buf.size()));
-    ZSTD_CCtx* cctx = ZSTD_createCCtx();
-    ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, kZstdLevel);
-    const std::size_t packed = ZSTD_compress2(cctx, file.data() + head, file.size() - head, payload.buf.data(), payload.buf.size());
-    ZSTD_freeCCtx(cctx);
-    if (ZSTD_isError(packed))
-        throw std::runtime_error("cannot compress checkpoint '" + path + "': " + ZSTD_getErrorName(packed));
-    file.resize(head + packed);
-    const std::uint64_t sum = fnv1a(file, file.size());
-    file.insert(file.end(), reinterpret_cast<const char*>(&sum), reinterpret_cast<const char*>(&sum) + sizeof(sum));
-    const std::string tmp = path + ".tmp";
-    write_all_synced(tmp, file);
-    std::filesystem::rename(tmp, path);
-    // Make the rename itself durable.
-    const std::string dir = std::filesystem::path(path).parent_path().string();
-    const int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-    if (dfd >= 0) {
-        ::fsync(dfd);
-        ::close(dfd);
-    }
+    write_sealed_file(path, kCheckpoint, analysis_state.empty() ? kVersionWithoutAnalysis : kVersion, payload.buf);
 }
 
 static void read_checkpoint_unchecked(const std::string& path, SimState& s, DriverProgress& d,
                                       std::string& config_json, std::string& analysis_state) {
     analysis_state.clear();
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("cannot open checkpoint '" + path + "'");
-    std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::size_t head = sizeof(kMagic) + sizeof(std::uint32_t);
-    if (buf.size() < head + sizeof(std::uint64_t) || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0)
-        throw std::runtime_error("'" + path + "' is not a silo checkpoint");
-    std::uint32_t version = 0;
-    std::memcpy(&version, buf.data() + sizeof(kMagic), sizeof(version));
-    if (version < 1 || version > kVersion)
-        throw std::runtime_error("checkpoint '" + path + "' has version " + std::to_string(version) +
-                                 ", this silo reads versions 1 to " + std::to_string(kVersion));
-    const std::size_t body = buf.size() - sizeof(std::uint64_t);
-    std::uint64_t stored = 0;
-    std::memcpy(&stored, buf.data() + body, sizeof(stored));
-    if (stored != fnv1a(buf, body))
-        throw std::runtime_error("checkpoint '" + path + "' is corrupt (checksum mismatch)");
-    if (version < 3) {
-        ByteReader r(buf.data(), head, body, path);
+    const SealedFile file = read_sealed_file(path, kCheckpoint);
+    ByteReader r(file.payload.data(), 0, file.payload.size(), path);
+    if (file.version < 3) {
         r.str(config_json);
-        read_full_fields(r, s, d, version);
+        read_full_fields(r, s, d, file.version);
         return;
     }
-    const unsigned long long raw = ZSTD_getFrameContentSize(buf.data() + head, body - head);
-    if (raw == ZSTD_CONTENTSIZE_ERROR || raw == ZSTD_CONTENTSIZE_UNKNOWN || raw > kMaxPayload ||
-        raw > kMaxCompressionRatio * (body - head) + (1ULL << 20))
-        throw std::runtime_error("checkpoint '" + path + "' is corrupt (bad compressed frame)");
-    std::vector<char> payload(raw);
-    const std::size_t got = ZSTD_decompress(payload.data(), payload.size(), buf.data() + head, body - head);
-    if (ZSTD_isError(got) || got != raw)
-        throw std::runtime_error("checkpoint '" + path + "' is corrupt (cannot decompress)");
-    ByteReader r(payload.data(), 0, payload.size(), path);
     r.str(config_json);
     read_compact_fields(r, s, d);
-    if (version >= 4) r.str(analysis_state);
+    if (file.version >= 4) r.str(analysis_state);
     if (!r.at_end()) r.fail("has bytes after its last field");
     restore_neighbor_lists(s);
 }
