@@ -205,6 +205,10 @@ CgOptions column_cg_options(double d_star, double silo_diameter, double column_t
 inline bool in_field_window(double t, double centre, double half, bool only_window) {
     return t >= centre - half && t < centre + half + (only_window ? 1e-12 : 0);
 }
+// Whether an instant at t, and so every later one, lies past that window: its sums are final.
+inline bool past_field_window(double t, double centre, double half, bool only_window) {
+    return !(t < centre + half + (only_window ? 1e-12 : 0));
+}
 
 // Brute-force reference for validation: the 3-D Cartesian fields, with the Gaussian taken over
 // all space (no cutoff) and the branch line integral done exactly (error function), evaluated at

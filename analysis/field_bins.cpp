@@ -33,49 +33,7 @@ void unflat(const std::vector<double>& d, std::vector<M>& v, std::size_t offset 
         for (int k = 0; k < M::SizeAtCompileTime; ++k) v[n].data()[k] = d[offset + n * M::SizeAtCompileTime + k];
 }
 
-template <class M>
-void unflat_checked(ByteReader& r, std::vector<M>& v) {
-    std::vector<double> d;
-    r.shuffled(d);
-    if (d.size() != v.size() * M::SizeAtCompileTime) r.fail("holds field sums of another grid");
-    unflat(d, v);
-}
-
 }  // namespace
-
-void put_field_sums(ByteWriter& w, const CgAverager& a) {
-    const CgFields& f = a.sums();
-    w.pod(f.snapshot_count);
-    w.pod(f.time_first);
-    w.pod(f.time_last);
-    w.pod(a.time_sum());
-    w.shuffled(f.number_density);
-    w.shuffled(f.packing_fraction);
-    w.shuffled(f.density);
-    w.shuffled(flat(f.momentum));
-    w.shuffled(flat(f.momentum_flux));
-    w.shuffled(flat(f.orientation_sum));
-    w.shuffled(flat(f.contact_stress));
-}
-
-void get_field_sums(ByteReader& r, CgAverager& a) {
-    CgFields f = a.sums();  // the grid and sizes
-    double time_sum = 0.0;
-    r.pod(f.snapshot_count);
-    r.pod(f.time_first);
-    r.pod(f.time_last);
-    r.pod(time_sum);
-    const std::size_t n = f.packing_fraction.size();
-    for (std::vector<double>* v : {&f.number_density, &f.packing_fraction, &f.density}) {
-        r.shuffled(*v);
-        if (v->size() != n) r.fail("holds field sums of another grid");
-    }
-    unflat_checked(r, f.momentum);
-    unflat_checked(r, f.momentum_flux);
-    unflat_checked(r, f.orientation_sum);
-    unflat_checked(r, f.contact_stress);
-    a.restore(std::move(f), time_sum);
-}
 
 FieldBins::FieldBins(const CgOptions& options, double width, int max_bins)
     : options_(options), width_(width), max_bins_(max_bins) {
@@ -85,7 +43,7 @@ FieldBins::FieldBins(const CgOptions& options, double width, int max_bins)
 }
 
 void FieldBins::add(double time, const CgFields& fields) {
-    const double k = std::floor(time / width_ + kBinEdgeSlack);
+    const double k = bin_of(time);
     if (!(k >= 0) || k >= max_bins_) {
         overflowed_ = true;
         return;
@@ -94,6 +52,21 @@ void FieldBins::add(double time, const CgFields& fields) {
     auto it = bins_.find(bin);
     if (it == bins_.end()) it = bins_.emplace(bin, CgAverager(options_)).first;
     it->second.add(fields);
+}
+
+CgAverager FieldBins::take(int k) {
+    const auto it = bins_.find(k);
+    if (it == bins_.end()) throw std::logic_error("FieldBins::take: no bin " + std::to_string(k));
+    CgAverager sums = std::move(it->second);
+    bins_.erase(it);
+    return sums;
+}
+
+void FieldBins::put(int k, CgAverager sums) {
+    if (k < 0 || k >= max_bins_ || bins_.count(k) || sums.sums().grid != options_.grid)
+        throw std::logic_error("FieldBins::put: bin " + std::to_string(k) +
+                               " is out of range, held or of another grid");
+    bins_.emplace(k, std::move(sums));
 }
 
 std::optional<CgAverager> FieldBins::window(double t_begin, double t_end) const {
@@ -142,7 +115,7 @@ void FieldBins::save(ByteWriter& w) const {
     }
 }
 
-void FieldBins::restore(ByteReader& r) {
+void FieldBins::restore(ByteReader& r, SumsLayout layout) {
     double width = 0.0;
     int max_bins = 0;
     std::uint8_t overflowed = 0;
@@ -159,7 +132,7 @@ void FieldBins::restore(ByteReader& r) {
         r.pod(k);
         if (k < 0 || k >= max_bins_ || bins.count(k)) r.fail("holds a field bin out of range");
         CgAverager a(options_);
-        get_field_sums(r, a);
+        get_field_sums(r, a, layout);
         bins.emplace(k, std::move(a));
     }
     bins_ = std::move(bins);

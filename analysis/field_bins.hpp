@@ -7,6 +7,7 @@
 // A map summed from bins equals the average of the same instants to rounding (the sums are
 // grouped by bin), not bit for bit.
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "analysis/coarse_graining.hpp"
+#include "analysis/field_sums_bytes.hpp"
 #include "engine/io/byte_stream.hpp"
 
 namespace silo::analysis {
@@ -31,6 +33,12 @@ public:
     FieldBins(const CgOptions& options, double width, int max_bins);
 
     void add(double time, const CgFields& fields);
+    // The bin an instant at `time` belongs to (out of [0, max_bins) for one add() does not bin):
+    // a bin below it receives nothing from this instant on.
+    double bin_of(double time) const { return std::floor(time / width_ + kBinEdgeSlack); }
+    // Takes bin k out (its sums, kept elsewhere once no instant can reach it) and puts one back.
+    CgAverager take(int k);
+    void put(int k, CgAverager sums);
     double width() const { return width_; }
     int max_bins() const { return max_bins_; }
     bool overflowed() const { return overflowed_; }
@@ -47,9 +55,10 @@ public:
     // run is shorter than 2 h. Returns (centre, average) pairs.
     std::vector<std::pair<double, CgFields>> evenly_spread(int count, double half_width) const;
 
-    // For checkpoints (the bins that hold instants, each as CgAverager sums) and their inverse.
+    // For checkpoints (the bins that hold instants, each as CgAverager sums, field_sums_bytes.hpp)
+    // and their inverse, from sums in either layout.
     void save(ByteWriter& w) const;
-    void restore(ByteReader& r);
+    void restore(ByteReader& r, SumsLayout layout = SumsLayout::by_component);
 
     // field_bins.h5: the grid, the width and per bin its index, counts, times and the additive
     // sums, compressed (docs/analysis-in-run.md). read() throws std::runtime_error for a file
@@ -64,10 +73,5 @@ private:
     bool overflowed_ = false;
     std::map<int, CgAverager> bins_;
 };
-
-// A CgAverager's state as bytes (counters, times, the additive sums byte-shuffled) and back;
-// get_field_sums fails the reader for sums of another grid.
-void put_field_sums(ByteWriter& w, const CgAverager& a);
-void get_field_sums(ByteReader& r, CgAverager& a);
 
 }  // namespace silo::analysis

@@ -10,7 +10,8 @@
 // window is averaged after the run (orifice_window, aeff_window, bottom_alignment_window), with
 // block errors. The state between instants (the series, the previous instant's central grains,
 // the field sums under way) is saved in the run's checkpoints, so that a resumed run gives the
-// same outputs as an uninterrupted one.
+// same outputs as an uninterrupted one; field sums that no later instant can change are kept in
+// files of their own instead (closed_field_sums.hpp).
 
 #include <cstdint>
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "analysis/bottom_alignment.hpp"
+#include "analysis/closed_field_sums.hpp"
 #include "analysis/coarse_graining.hpp"
 #include "analysis/field_bins.hpp"
 #include "analysis/orifice_averages.hpp"
@@ -71,7 +73,11 @@ struct InRunSeries {
 
 class InRunAnalysis {
 public:
-    explicit InRunAnalysis(const InRunOptions& options);
+    // closed_dir: where field sums go once no later instant can change them (a named window
+    // past its end, a bin below the instant's), as files (closed_field_sums.hpp; the run's
+    // checkpoints folder), so that a checkpoint holds only the sums under way. Empty: they stay
+    // in the state until the end.
+    explicit InRunAnalysis(const InRunOptions& options, std::filesystem::path closed_dir = {});
     // One instant: the particles present (ids stable over the run, time = the instant) and the
     // run's exits (any; those since the previous instant are used). Instants must increase.
     void add_instant(const CgSnapshot& state, std::span<const LeavingGrain> exits);
@@ -79,17 +85,22 @@ public:
     // The field maps of the windows that held an instant, in the order of the named times; with
     // none named, the frames evenly spread over the run from the bins.
     std::vector<FieldFrame> field_frames() const;
-    // The time bins of the fields (null without bins, before the first instant, or when the run
-    // resumed from a checkpoint written before the bins existed: then they are incomplete).
-    const FieldBins* field_bins() const { return field_bins_ ? &*field_bins_ : nullptr; }
     // Writes analysis.h5, and where there are any, cg_fields.h5 (+ .xdmf) with field_frames()
-    // and field_bins.h5, into dir (the run's directory).
+    // and field_bins.h5, into dir (the run's directory), the closed sums read back from their
+    // files.
     void write_outputs(const std::filesystem::path& dir) const;
+    // Removes the closed sums' files: once the run is finished (its result written), when no
+    // resume can need them.
+    void remove_closed_files() const { closed_.remove_files(); }
 
     // Everything needed to continue (for a checkpoint), and its inverse: restore() throws
-    // std::runtime_error when the bytes are not such a state or were made with other options.
+    // std::runtime_error when the bytes are not such a state or were made with other options, or
+    // a closed sum's file is missing or not the one the state lists. Layout and versions:
+    // in_run_state.cpp.
     std::string save_state() const;
     void restore_state(const std::string& bytes);
+    // The closed sums in files (for the tests and `campaign pack`'s accounting).
+    const ClosedFieldSums& closed_sums() const { return closed_; }
 
 private:
     InRunOptions options_;
@@ -99,12 +110,25 @@ private:
     std::vector<CentralGrain> previous_;  // the last instant's particles in the central cylinder
     // Field windows: their grid is fixed by the first instant's bed (its highest centre).
     void start_fields(double column_top);
+    void add_fields(const CgSnapshot& state);
+    // Moves the sums that no instant from `time` on can change into their files.
+    void close_passed(double time);
+    // The bins with those closed into files read back (none without bins).
+    std::optional<FieldBins> all_bins() const;
     std::optional<double> column_top_;
+    std::optional<CgOptions> field_cg_;
     std::optional<CoarseGrainer> field_grain_;
-    std::vector<CgAverager> field_sums_;  // one per named time
-    std::optional<FieldBins> field_bins_;
+    // One per named time: none before its first instant, and none once closed into a file.
+    std::vector<std::optional<CgAverager>> field_sums_;
+    std::optional<FieldBins> field_bins_;  // the bins not closed into files
     bool bins_incomplete_ = false;         // resumed from a state without bins
+    ClosedFieldSums closed_;
     CgFields field_work_;
+    // The state's parts (in_run_state.cpp).
+    void save_fields(ByteWriter& w) const;
+    void restore_windows(ByteReader& r, std::uint32_t version);
+    void restore_bins(ByteReader& r, std::uint32_t version);
+    void check_closed_keys(ByteReader& r) const;
 };
 
 // analysis.h5 (layout in docs/analysis-in-run.md). Throws std::runtime_error on HDF5 failures.

@@ -17,6 +17,7 @@
 #include <system_error>
 #include <vector>
 
+#include "analysis/closed_field_sums.hpp"
 #include "campaign/campaign_dir.hpp"
 #include "campaign/layout.hpp"
 #include "db/campaign_db.hpp"
@@ -63,6 +64,11 @@ std::string role_of(const fs::path& rel, const std::map<std::string, TaskFacts>&
         if (name == "final_state.ckpt") return fill || with_outputs ? "final states" : "";
         if (with_outputs) return "checkpoints";
         return !done && newest_checkpoints.count(rel) ? "checkpoints" : "";
+    }
+    if (in_checkpoints && rel.extension() == analysis::kClosedSumsExtension) {
+        // The in-run analysis's sums that its checkpoints list rather than hold: a resume needs them.
+        if (with_outputs) return "checkpoints";
+        return !done ? "checkpoints" : "";
     }
     if (in_checkpoints && rel.extension() == ".h5") {
         // The run file as it was at that checkpoint: a resume starts from this copy.

@@ -306,6 +306,16 @@ void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
     derive_axes_and_ends(s, n);
 }
 
+// The config, the compact state, and the analysis's state where there is one.
+std::vector<char> payload_of(const std::string& config_json, const SimState& s, const DriverProgress& d,
+                             const std::string& analysis_state) {
+    ByteWriter payload;
+    payload.str(config_json);
+    write_compact_fields(payload, s, d);
+    if (!analysis_state.empty()) payload.str(analysis_state);
+    return std::move(payload.buf);
+}
+
 }  // namespace
 
 void write_checkpoint(const std::string& path, const SimState& s, const DriverProgress& d,
@@ -316,11 +326,8 @@ void write_checkpoint(const std::string& path, const SimState& s, const DriverPr
         if (offset != 0)
             throw std::invalid_argument("write_checkpoint: the runs of this batch are at different steps; "
                                         "write each run's own state");
-    ByteWriter payload;
-    payload.str(config_json);
-    write_compact_fields(payload, s, d);
-    if (!analysis_state.empty()) payload.str(analysis_state);
-    write_sealed_file(path, kCheckpoint, analysis_state.empty() ? kVersionWithoutAnalysis : kVersion, payload.buf);
+    write_sealed_file(path, kCheckpoint, analysis_state.empty() ? kVersionWithoutAnalysis : kVersion,
+                      payload_of(config_json, s, d, analysis_state));
 }
 
 static void read_checkpoint_unchecked(const std::string& path, SimState& s, DriverProgress& d,

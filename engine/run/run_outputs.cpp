@@ -56,7 +56,7 @@ std::optional<fs::path> newest_checkpoint(const fs::path& dir) {
 
 void write_run_checkpoint(const fs::path& run_dir, const SimState& state, const DriverProgress& progress,
                           const std::string& config_text, const std::string& analysis_state) {
-    const fs::path cdir = run_dir / "checkpoints";
+    const fs::path cdir = checkpoint_dir(run_dir);
     fs::create_directories(cdir);
     char name[64];
     std::snprintf(name, sizeof name, "ckpt_%012lld.ckpt", static_cast<long long>(state.step));

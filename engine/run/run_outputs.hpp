@@ -19,6 +19,10 @@ namespace silo {
 // The time series' columns of run.h5.
 const std::vector<std::string>& time_series_columns();
 
+// A run's checkpoints/ directory: its checkpoints, their copies of run.h5, and the in-run
+// analysis's closed field sums (analysis/closed_field_sums.hpp).
+inline std::filesystem::path checkpoint_dir(const std::filesystem::path& run_dir) { return run_dir / "checkpoints"; }
+
 // The newest checkpoint in a run's checkpoints/ directory, if any.
 std::optional<std::filesystem::path> newest_checkpoint(const std::filesystem::path& dir);
 

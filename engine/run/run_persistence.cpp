@@ -32,7 +32,7 @@ bool Driver::load_or_create(RunSlot& r, SimState& st, bool resume) {
         throw std::runtime_error("run directory '" + r.dir.string() +
                                  "' holds a finished run (result.json); refusing to overwrite it");
     }
-    const auto ckpt = newest_checkpoint(r.dir / "checkpoints");
+    const auto ckpt = newest_checkpoint(checkpoint_dir(r.dir));
     if (resume && ckpt) {
         resume_from(r, st, *ckpt);
         return true;
@@ -57,7 +57,7 @@ void Driver::resume_from(RunSlot& r, SimState& st, const fs::path& ckpt) {
                                  "'; refusing to resume with another config");
     r.particle = attributes_of(st.runs[0].shape);
     if (r.analysis_steps > 0) {
-        r.analysis.emplace(in_run_options(r.cfg, st.runs[0].shape));
+        r.analysis.emplace(in_run_options(r.cfg, st.runs[0].shape), checkpoint_dir(r.dir));
         if (analysis_state.empty())
             throw std::runtime_error("checkpoint '" + ckpt.string() + "' holds no in-run analysis state");
         r.analysis->restore_state(analysis_state);
@@ -79,7 +79,7 @@ void Driver::create_run(RunSlot& r, SimState& st) {
     r.particle = attributes_of(sp);
     r.file.emplace(
         RunFileWriter::create((r.dir / "run.h5").string(), r.config_text, r.particle, time_series_columns()));
-    if (r.analysis_steps > 0) r.analysis.emplace(in_run_options(r.cfg, sp));
+    if (r.analysis_steps > 0) r.analysis.emplace(in_run_options(r.cfg, sp), checkpoint_dir(r.dir));
 }
 
 void Driver::checkpoint(double session_wall) {
@@ -138,6 +138,8 @@ void Driver::finish(RunSlot& r, const SimState& whole, const std::string& status
     // a finished run (the campaign runner's analysis) must find run.h5 complete and unlocked.
     r.file.reset();
     write_json_atomically(r.dir / "result.json", j, Durability::to_disk);  // marks finished work
+    // Only now: a run resumed before result.json existed needs them for its outputs.
+    if (r.analysis) r.analysis->remove_closed_files();
     r.done = true;
     r.batch_run = -1;
 }

@@ -3,6 +3,8 @@
 //    directory (`campaign unpack`) and continued there, ends with results bit for bit equal to the
 //    same campaign run once, in one place; the budget stops pause running tasks (status lists them
 //    as paused) and exit 0;
+//    and so are the in-run analysis's field maps, whose closed windows travel as files beside the
+//    paused runs' checkpoints;
 //  - a pack leaves out the run files of finished discharges unless --with-outputs;
 //  - bad durations, an existing --out, a non-empty --dir and archives with hostile entries
 //    ("../", absolute paths, links) are refused with exit 2, and nothing is written.
@@ -11,12 +13,14 @@
 #include <archive.h>
 #include <archive_entry.h>
 
+#include <cstring>
 #include <map>
 #include <regex>
 
 #include "campaign/layout.hpp"
 #include "campaign_test_util.hpp"
 #include "db/sqlite.hpp"
+#include "tests/common/hdf5_dataset.hpp"
 
 namespace silo::campaign {
 namespace {
@@ -27,14 +31,44 @@ using test::init_dir;
 namespace fs = std::filesystem;
 
 // Big enough that a discharge takes a few seconds of CPU, so that a one-second budget stops
-// runs in the middle.
+// runs in the middle. The in-run analysis's field windows [0.05, 0.35) and [0.45, 0.75) are
+// under way at some stops and closed at others (their sums then in checkpoints/*.sums).
 json movable_campaign() {
     json c = test::tiny_campaign({0.0, 0.5}, 0.2);
     c["name"] = "movable";
     c["base"]["particles"]["count"] = 240;
     c["base"]["silo"]["diameter"] = 0.08;
     c["discharge_runs"]["time"]["max_time"] = 1.0;
+    c["analysis"]["in_run"] = {{"interval", 0.05}};
+    c["analysis"]["fields"] = {{"times", {0.2, 0.6}}, {"half_width", 0.15}, {"nr", 10}, {"nz", 30}};
     return c;
+}
+
+// Whether a run of the campaign holds closed field sums beside its checkpoints.
+bool holds_closed_sums(const fs::path& dir) {
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.path().extension() == ".sums" && e.path().parent_path().filename() == "checkpoints") return true;
+    return false;
+}
+
+// The in-run analysis's outputs of every discharge, dataset by dataset, equal in both campaigns.
+void expect_same_in_run_outputs(const fs::path& a, const fs::path& b) {
+    int compared = 0;
+    for (const auto& task : fs::directory_iterator(a / "tasks"))
+        for (const char* file : {"cg_fields.h5", "analysis.h5"}) {
+            const fs::path x = task.path() / "run" / file, y = b / "tasks" / task.path().filename() / "run" / file;
+            if (!fs::exists(x)) continue;
+            ASSERT_TRUE(fs::exists(y)) << y;
+            EXPECT_EQ(silo::test::hdf5_dataset_names(x.string()), silo::test::hdf5_dataset_names(y.string())) << y;
+            for (const std::string& d : silo::test::hdf5_dataset_names(x.string())) {
+                const std::vector<double> u = silo::test::read_hdf5_doubles(x.string(), d);
+                const std::vector<double> v = silo::test::read_hdf5_doubles(y.string(), d);
+                EXPECT_TRUE(u.size() == v.size() && std::memcmp(u.data(), v.data(), u.size() * sizeof(double)) == 0)
+                    << y << d;
+            }
+            ++compared;
+        }
+    EXPECT_EQ(compared, 4) << "two discharges, each with its field maps and analysis.h5";
 }
 
 long long scalar(const fs::path& dir, const std::string& sql) {
@@ -91,7 +125,7 @@ TEST(CampaignPack, PausedPackedMovedAndContinuedEqualsNeverMoved) {
                              tmp / "reference-run").code, 0);
 
     fs::path here = init_dir(tmp, "site0", campaign);
-    int pauses = 0, moves = 0;
+    int pauses = 0, moves = 0, carried_closed_sums = 0;
     for (int session = 0; session < 60; ++session) {
         const auto r = test::run_silo({"campaign", "run", here.string(), "--threads", "1", "--progress", "none", "--for", "1s"},
                                       tmp / ("run" + std::to_string(session)));
@@ -109,6 +143,7 @@ TEST(CampaignPack, PausedPackedMovedAndContinuedEqualsNeverMoved) {
         const auto p = test::run_silo({"campaign", "pack", here.string(), "--out", pack.string()}, tmp / ("pack" + std::to_string(session)));
         ASSERT_EQ(p.code, 0) << p.err;
         if (paused) EXPECT_NE(p.out.find("checkpoints"), std::string::npos) << p.out;
+        carried_closed_sums += holds_closed_sums(here);
         const fs::path there = tmp / ("site" + std::to_string(session + 1));
         const auto u = test::run_silo({"campaign", "unpack", pack.string(), "--dir", there.string()}, tmp / ("unpack" + std::to_string(session)));
         ASSERT_EQ(u.code, 0) << u.err;
@@ -120,6 +155,9 @@ TEST(CampaignPack, PausedPackedMovedAndContinuedEqualsNeverMoved) {
     EXPECT_GE(pauses, 2) << "the budget never stopped a running task: the test did not test the pause";
     EXPECT_EQ(scalar(here, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 3);
     EXPECT_EQ(physics_results(here), physics_results(reference)) << "moving the campaign changed its results";
+    EXPECT_GE(carried_closed_sums, 1) << "no pack carried a closed field window: the test did not test them";
+    expect_same_in_run_outputs(reference, here);
+    EXPECT_FALSE(holds_closed_sums(here)) << "a finished run keeps no closed sums";
 
     // Finished discharges' run files stay behind unless asked for.
     const fs::path lean = tmp / "lean.tar.zst", full = tmp / "full.tar.zst";

@@ -134,23 +134,34 @@ TEST_F(InRunDischarge, ChangesNoPhysicsAndResumesToTheSameSeries) {
     // Halted twice (checkpoints between instants and on them), resumed to the end.
     RunSummary s = run(cfg, halted, 1, false, 17000, 6000);
     ASSERT_EQ(s.status, "interrupted");
+    // At 0.17 s the window [0.05, 0.25) is under way (in the checkpoint), [0.2, 0.4) not opened.
+    EXPECT_FALSE(fs::exists(halted + "/checkpoints/field_window_0.sums"));
     s = run(cfg, halted, 1, true, 17000, 6000);
     ASSERT_EQ(s.status, "interrupted");
+    // At 0.34 s the first has closed: its sums are in a file the checkpoints list; the second is
+    // under way, and the bins below [0.3, 0.4) are closed too.
+    EXPECT_TRUE(fs::exists(halted + "/checkpoints/field_window_0.sums"));
+    EXPECT_FALSE(fs::exists(halted + "/checkpoints/field_window_1.sums"));
+    EXPECT_TRUE(fs::exists(halted + "/checkpoints/field_bin_2.sums"));
     const RunSummary fin = run(cfg, halted, 1, true);
     EXPECT_EQ(fin.steps, b.steps);
     expect_same_series(read_in_run_series(straight + "/analysis.h5"), read_in_run_series(halted + "/analysis.h5"));
     EXPECT_EQ(slurp(straight + "/analysis.h5").size(), slurp(halted + "/analysis.h5").size());
-    // The field windows [0.05, 0.25) and [0.2, 0.4) are each under way at a halt (0.17 s, 0.34 s):
-    // their sums come through the checkpoints.
-    for (const char* d : {"/frame_0000/packing_fraction", "/frame_0001/packing_fraction", "/frame_0001/velocity_z"})
-        EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + "/cg_fields.h5", d),
-                              silo::test::read_hdf5_doubles(halted + "/cg_fields.h5", d)))
-            << d;
-    // The field bins (the default 0.5 s: the bin [0, 0.5) is under way at both halts) as well.
-    for (const char* d : {"/packing_fraction", "/momentum", "/time_sum", "/snapshot_count"})
-        EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + "/field_bins.h5", d),
-                              silo::test::read_hdf5_doubles(halted + "/field_bins.h5", d)))
-            << d;
+    // Every dataset of the outputs, the field maps and bins included.
+    for (const char* file : {"/analysis.h5", "/cg_fields.h5", "/field_bins.h5"}) {
+        const std::set<std::string> names = silo::test::hdf5_dataset_names(straight + file);
+        EXPECT_EQ(names, silo::test::hdf5_dataset_names(halted + file)) << file;
+        for (const std::string& d : names)
+            EXPECT_TRUE(same_bits(silo::test::read_hdf5_doubles(straight + file, d),
+                                  silo::test::read_hdf5_doubles(halted + file, d)))
+                << file << d;
+    }
+    EXPECT_FALSE(same_bits(silo::test::read_hdf5_doubles(straight + "/cg_fields.h5", "/frame_0000/packing_fraction"),
+                           silo::test::read_hdf5_doubles(straight + "/cg_fields.h5", "/frame_0001/packing_fraction")))
+        << "the two windows differ: the comparison can fail";
+    // The finished run keeps no closed sums beside its checkpoints.
+    for (const auto& e : fs::directory_iterator(halted + "/checkpoints"))
+        EXPECT_NE(e.path().extension(), ".sums") << e.path();
 }
 
 TEST_F(InRunDischarge, RunsOfABatchHaveTheAnalysisOfTheRunsAlone) {
