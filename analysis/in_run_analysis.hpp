@@ -99,7 +99,7 @@ public:
     // in_run_state.cpp.
     std::string save_state() const;
     void restore_state(const std::string& bytes);
-    // The closed sums in files (for the tests and `campaign pack`'s accounting).
+    // The sums closed into files so far (which windows and bins, with their digests).
     const ClosedFieldSums& closed_sums() const { return closed_; }
 
 private:
