@@ -13,13 +13,14 @@
 #include "app/output_file.hpp"
 #include "campaign/campaign_dir.hpp"
 #include "campaign/campaign_file.hpp"
+#include "campaign/campaign_pack.hpp"
 #include "campaign/devices.hpp"
 #include "campaign/integrity.hpp"
 #include "campaign/layout.hpp"
-#include "campaign/campaign_pack.hpp"
 #include "campaign/runner.hpp"
 #include "campaign/slurm.hpp"  // Slurm scale-out (issue 7)
 #include "db/campaign_db.hpp"
+#include "db/disk_full.hpp"
 #include "engine/core/backend.hpp"
 #include "engine/core/names.hpp"
 #include "engine/io/json_file.hpp"
@@ -29,9 +30,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A write that found no space (db::is_disk_full) is nobody's bad input: one line saying so, and
+// the exit code of a pause, 3, as `campaign run` ends on a full disk.
+int report_full_disk(const std::exception& e) {
+    std::cerr << "silo: paused: the disk is full (" << printable(e.what(), 300)
+              << "); what was not written is written again once there is room: free space and run the command again\n";
+    return 3;
+}
+
 // Every failure of a campaign command is a message for people on stderr; the exit code says
-// what kind: 1 the work did not all succeed, 2 bad input (a file, a directory, an option).
+// what kind: 1 the work did not all succeed, 2 bad input (a file, a directory, an option), 3 a
+// full disk.
 int report_bad_input(const std::exception& e) {
+    if (db::is_disk_full(e)) return report_full_disk(e);
     std::string text = e.what();
     std::size_t begin = 0;
     while (begin <= text.size()) {
@@ -133,8 +144,8 @@ campaign::RunnerOptions runner_options(const RunArgs& a) {
 }
 
 // The runner, with SIGINT, SIGTERM and SIGHUP asking it to stop (checkpointing its tasks) while
-// it runs. Nullopt (after saying why) when the runner could not run.
-std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOptions& o) {
+// it runs. Nullopt (after saying why, and the exit code in `failed`) when the runner could not run.
+std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOptions& o, int& failed) {
     struct sigaction action {};
     action.sa_handler = on_stop_signal;
     sigemptyset(&action.sa_mask);
@@ -146,7 +157,8 @@ std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOp
     try {
         r = campaign::run_campaign(o, std::cerr);
     } catch (const std::exception& e) {
-        std::cerr << "silo: campaign run: " << e.what() << "\n";
+        failed = db::is_disk_full(e) ? report_full_disk(e) : 2;
+        if (failed == 2) std::cerr << "silo: campaign run: " << e.what() << "\n";
         return std::nullopt;
     }
     sigaction(SIGINT, &old_int, nullptr);
@@ -206,8 +218,9 @@ int run_campaign_command(const RunArgs& a) {
     } catch (const std::exception& e) {
         return report_bad_input(e);
     }
-    const std::optional<campaign::RunnerReport> r = run_until_stopped(o);
-    if (!r) return 2;
+    int failed = 2;
+    const std::optional<campaign::RunnerReport> r = run_until_stopped(o, failed);
+    if (!r) return failed;
     return report_runner_outcome(a, o, *r);
 }
 

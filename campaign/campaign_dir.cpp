@@ -21,6 +21,7 @@
 #include "campaign/slurm.hpp"
 #include "db/campaign_db.hpp"
 #include "engine/core/names.hpp"
+#include "engine/io/json_file.hpp"
 #include "engine/version.hpp"
 
 namespace silo::campaign {
@@ -93,13 +94,8 @@ InitReport init_campaign(const fs::path& campaign_file, const fs::path& dir, boo
         report.not_in_file -= report.pruned;
     }
     db.set_campaign({plan.name, plan.source, kSiloVersion, host_name()});
-    {
-        const fs::path copy = layout::campaign_copy(dir);
-        std::ofstream out(copy.string() + ".tmp");
-        out << plan.source.dump(2) << "\n";
-        out.close();
-        fs::rename(copy.string() + ".tmp", copy);
-    }
+    // Checked and renamed: a full disk must not leave half a copy in place of the whole one.
+    write_json_atomically(layout::campaign_copy(dir), plan.source);
     return report;
 }
 

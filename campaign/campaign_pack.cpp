@@ -28,9 +28,14 @@ namespace {
 
 using ArchivePtr = std::unique_ptr<archive, int (*)(archive*)>;
 
+// libarchive's words and, where it has one, the system's reason ("Write error" alone does not say
+// that the disk was full).
 std::string archive_error(archive* a, const std::string& what) {
     const char* why = archive_error_string(a);
-    return what + ": " + (why ? why : "unknown error");
+    std::string text = what + ": " + (why ? why : "unknown error");
+    if (const int code = archive_errno(a); code > 0 && text.find(std::strerror(code)) == std::string::npos)
+        text += " (" + std::string(std::strerror(code)) + ")";
+    return text;
 }
 
 // What a file of the campaign directory is, for the summary; "" leaves it out of the pack.
@@ -154,9 +159,16 @@ PackSummary pack_campaign(const fs::path& dir, const fs::path& out, bool with_ou
             throw std::invalid_argument(std::to_string(running) + " tasks are running: stop `silo campaign run` (or let "
                                         "`run --for` end) before packing");
         fs::remove(snapshot);
-        db::Statement copy = db.connection().prepare("VACUUM INTO ?");
-        copy.bind(1, snapshot.string());
-        copy.step();
+        try {
+            db::Statement copy = db.connection().prepare("VACUUM INTO ?");
+            copy.bind(1, snapshot.string());
+            copy.step();
+        } catch (...) {
+            // A full disk stops the copy half-way: nothing of it is left beside --out.
+            std::error_code ignored;
+            fs::remove(snapshot, ignored);
+            throw;
+        }
     }
     // The newest checkpoint of every run directory (names sort by step).
     std::set<fs::path> newest;
@@ -269,7 +281,8 @@ void extract_file(archive* a, archive_entry* e, const fs::path& rel, const fs::p
     }
     if (got < 0) throw std::invalid_argument(archive_error(a, budget.file.string() + " is damaged at " + rel.string()));
     o.close();
-    if (!o) throw std::runtime_error("cannot write " + target.string());
+    // The system's reason (a full disk: "No space left on device") decides the exit code.
+    if (!o) throw std::runtime_error("cannot write " + target.string() + ": " + std::strerror(errno));
 }
 
 // The archive's members into `staging`: directories and plain files only, each once. Returns

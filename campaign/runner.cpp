@@ -96,7 +96,10 @@ std::size_t Runner::recover(db::CampaignDb& db) {
         n += requeue_dead_workers(db).size();
         n += db.requeue_stale(options_.stale_after).size();
     } catch (const std::exception& e) {
-        post(std::string("warning: could not look for tasks of dead workers: ") + e.what());
+        if (is_disk_full(e))
+            stop_for_full_disk(e.what());
+        else
+            post(std::string("warning: could not look for tasks of dead workers: ") + e.what());
     }
     return n;
 }
@@ -120,11 +123,8 @@ void Runner::worker_main(int index) {
                     break;
                 }
                 // The database cannot grow: pause as a full disk does anywhere else, instead of
-                // retrying the claim forever. A write to its log that the system refuses (a full
-                // disk, a quota, a file-size limit) reaches SQLite as SQLITE_IOERR_WRITE, "disk
-                // I/O error", without the system's message: no retry can succeed before an
-                // operator acts either.
-                if (is_disk_full(e.what()) || e.code() == SQLITE_IOERR_WRITE) {
+                // retrying the claim forever.
+                if (is_disk_full(e)) {
                     pause_for_full_disk(db, worker, e.what());
                     break;
                 }
@@ -142,7 +142,12 @@ void Runner::worker_main(int index) {
         }
         if (g_stop) requeue_tasks_of_worker(db, worker, stop_note());
     } catch (const std::exception& e) {
-        post("error: worker w" + std::to_string(index) + " stopped: " + e.what());
+        // A full disk is said once (the tasks it kept running are a dead worker's at the next
+        // start, their attempts given back by the recovery).
+        if (is_disk_full(e))
+            stop_for_full_disk(e.what());
+        else
+            post("error: worker w" + std::to_string(index) + " stopped: " + e.what());
     }
     {
         std::lock_guard lock(mutex_);
@@ -191,8 +196,12 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
     }
     Ending ending = Ending::lost;
     try {
-        const std::vector<db::Task> prepared = prepare_resumes(db, worker, tasks);
-        if (prepared.empty()) {
+        // Stopped while its batch was claimed (a full disk, a signal): no child is started, the
+        // worker gives the tasks back.
+        const std::vector<db::Task> prepared = g_stop ? std::vector<db::Task>{} : prepare_resumes(db, worker, tasks);
+        if (g_stop) {
+            ending = Ending::stopped;
+        } else if (prepared.empty()) {
             // All given back (their checkpoints changed): claimed again on their own.
         } else if (prepared.size() == 1) {
             ending = run_task(db, worker, index, prepared[0]);
@@ -203,7 +212,7 @@ Ending Runner::run_task_safely(db::CampaignDb& db, const std::string& worker, in
     } catch (const ChildNotStarted& e) {
         ending = pause_for_unstartable_child(db, worker, tasks, e.what());
     } catch (const std::exception& e) {
-        if (is_disk_full(e.what())) {
+        if (is_disk_full(e)) {
             ending = pause_for_full_disk(db, worker, e.what());
         } else {
             // A problem of the runner, not of the task's physics; still recorded so that a

@@ -115,8 +115,9 @@ std::vector<db::Task> Runner::claim_batch_mates(db::CampaignDb& db, const std::s
         try {
             // Runs at different steps of their own share a batch (each keeps its own step).
             mate = db.claim_next(worker, first.kind, [&](const db::Task& t) { return batch_signature(t) == signature; });
-        } catch (const db::SqliteError&) {
+        } catch (const db::SqliteError& e) {
             claims_left_.fetch_add(1);
+            if (is_disk_full(e)) stop_for_full_disk(e.what());  // the batch then stops at once
             break;  // busy: run what we have
         }
         if (!mate) {
@@ -213,14 +214,11 @@ void BatchRun::start() {
 
 void BatchRun::log_started(const Member& m, const std::string& how) {
     const int device = r_.device_of(index_);
-    try {
-        db_.log_event("started",
-                      "pid " + std::to_string(child_->pid()) + ", backend " + r_.child_backend() +
-                          (device >= 0 ? ", device " + std::to_string(device) : std::string()) + ", " + how +
-                          (r_.resume_step(m.task.id) > 0 ? ", resuming" : ""),
-                      m.task.id, worker_);
-    } catch (const db::SqliteError&) {
-    }
+    r_.note_event(db_, "started",
+                  "pid " + std::to_string(child_->pid()) + ", backend " + r_.child_backend() +
+                      (device >= 0 ? ", device " + std::to_string(device) : std::string()) + ", " + how +
+                      (r_.resume_step(m.task.id) > 0 ? ", resuming" : ""),
+                  m.task, worker_);
 }
 
 void BatchRun::show_members() {
@@ -249,9 +247,9 @@ void BatchRun::record(Member& m) {
 
 void BatchRun::fail_member(Member& m, const std::string& reason) {
     m.phase = Member::Phase::recorded;
-    r_.record_failure(db_, worker_, m.task, m.task_dir, reason);
-    r_.count_ending(Ending::failed);
-    any_failed_ = true;
+    const Ending e = r_.record_failure(db_, worker_, m.task, m.task_dir, reason);
+    r_.count_ending(e);
+    any_failed_ = any_failed_ || e == Ending::failed;
     m.lock.reset();
 }
 
@@ -319,7 +317,8 @@ void BatchRun::offer_a_place() {
         task = db_.claim_next(worker_, kind_, [&](const db::Task& t) {
             return !layout::task_id_problem(t.id) && batch_signature(t) == signature_ && r_.resume_step(t.id) >= 0;
         });
-    } catch (const db::SqliteError&) {
+    } catch (const db::SqliteError& e) {
+        if (is_disk_full(e)) r_.stop_for_full_disk(e.what());
     }
     if (!task) {
         r_.claims_left_.fetch_add(1);

@@ -33,6 +33,7 @@
 #include "campaign/run_lock.hpp"
 #include "campaign/runner.hpp"
 #include "db/campaign_db.hpp"
+#include "db/disk_full.hpp"
 
 namespace silo::campaign::runner_internal {
 namespace fs = std::filesystem;
@@ -43,15 +44,14 @@ extern std::atomic<bool> g_stop;
 // Set with g_stop when the stop is the wall budget's (`--for`), not a signal's.
 extern std::atomic<bool> g_budget_spent;
 
-// Set with g_stop when a write failed for want of space (ENOSPC, EDQUOT, EFBIG, SQLITE_FULL):
-// the runner pauses, its tasks go back to pending without an attempt charged.
+// Set with g_stop when a write failed for want of space (db::is_disk_full): the runner pauses,
+// its tasks go back to pending without an attempt charged.
 extern std::atomic<bool> g_disk_full;
 // Set with g_stop when a `silo simulate` child could not be started (ChildNotStarted): the
 // binary or the campaign directory is the problem, the same for every task, so the runner
 // pauses as for a full disk instead of failing task after task.
 extern std::atomic<bool> g_cannot_start;
-// Whether a failure's text is the system's (or SQLite's) "no space" message.
-bool is_disk_full(std::string_view reason);
+using db::is_disk_full;
 
 // Why a stopped runner gave a task back, for its record and `campaign status`.
 std::string stop_note();
@@ -218,8 +218,17 @@ private:
 
     // Stops the runner once, with one message: the tasks of `worker` go back to pending with
     // their attempts given back, a finished run's directory stays as it is (the next start
-    // only analyses it again).
+    // only analyses it again). Where the database cannot take even that, the tasks stay
+    // running under this worker, and the next start gives them back as a dead worker's
+    // (recovery.hpp), the attempt given back as well.
     Ending pause_for_full_disk(db::CampaignDb& db, const std::string& worker, const std::string& reason);
+    // The stop of pause_for_full_disk alone (the flags and its one message), where the caller
+    // winds down by itself: a batch whose child must checkpoint first, a heartbeat, an event.
+    void stop_for_full_disk(const std::string& reason);
+    // An event of the task's history. One that cannot be written is only a missing line, but a
+    // full disk stops the runner as anywhere else (stop_for_full_disk).
+    void note_event(db::CampaignDb& db, std::string_view kind, const std::string& message, const db::Task& task,
+                    const std::string& worker);
 
     // The same when a child could not be started (g_cannot_start): the reason goes into the
     // report and the event log of each task given back.

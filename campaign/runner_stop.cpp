@@ -14,13 +14,6 @@ std::atomic<bool> g_budget_spent{false};
 std::atomic<bool> g_disk_full{false};
 std::atomic<bool> g_cannot_start{false};
 
-bool is_disk_full(std::string_view reason) {
-    for (const std::string_view sign : {"No space left on device", "Disk quota exceeded", "File too large",
-                                        "database or disk is full"})
-        if (reason.find(sign) != std::string_view::npos) return true;
-    return false;
-}
-
 std::string stop_note() {
     if (g_disk_full) return "paused: the disk was full; it resumes from its checkpoint (no attempt charged)";
     if (g_cannot_start)

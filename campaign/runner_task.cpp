@@ -48,14 +48,21 @@ bool Runner::beat(db::CampaignDb& db, const std::string& task_id, const std::str
     try {
         return db.heartbeat(task_id, worker);
     } catch (const db::SqliteError& e) {
-        if (is_disk_full(e.what())) {
-            // The database cannot grow: stop (the children checkpoint) rather than warn forever.
-            if (!g_disk_full.exchange(true)) post(std::string("paused: the disk is full (") + e.what() + ")");
-            g_stop.store(true);
-            return true;
-        }
-        post(std::string("warning: heartbeat failed, will retry: ") + e.what());
+        // The database cannot grow: stop (the children checkpoint) rather than warn forever.
+        if (is_disk_full(e))
+            stop_for_full_disk(e.what());
+        else
+            post(std::string("warning: heartbeat failed, will retry: ") + e.what());
         return true;
+    }
+}
+
+void Runner::note_event(db::CampaignDb& db, std::string_view kind, const std::string& message, const db::Task& task,
+                        const std::string& worker) {
+    try {
+        db.log_event(kind, message, task.id, worker);
+    } catch (const db::SqliteError& e) {
+        if (is_disk_full(e)) stop_for_full_disk(e.what());
     }
 }
 
@@ -107,16 +114,12 @@ std::optional<Ending> Runner::start_and_wait(db::CampaignDb& db, const std::stri
     ChildProcess child = ChildProcess::spawn(
         {options_.simulate_executable, args, layout::tasks_root(options_.campaign_dir), log, {lock.fd()}});
     lock.note_holder(child.pid());
-    try {
-        const int device = device_of(index);
-        db.log_event("started",
-                     "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
-                         (device >= 0 ? ", device " + std::to_string(device) : std::string()) +
-                         (resuming ? ", resuming" : ""),
-                     task.id, worker);
-    } catch (const db::SqliteError&) {
-        // Only the history misses a line; the run goes on.
-    }
+    const int device = device_of(index);
+    note_event(db, "started",
+               "pid " + std::to_string(child.pid()) + ", backend " + child_backend() +
+                   (device >= 0 ? ", device " + std::to_string(device) : std::string()) +
+                   (resuming ? ", resuming" : ""),
+               task, worker);
     std::optional<int> polled;
     const Wait waited = wait_heartbeating(db, task, worker, [&] { return (polled = child.poll()).has_value(); });
     if (waited == Wait::lost) {
@@ -169,7 +172,8 @@ std::optional<Ending> Runner::run_attempts(db::CampaignDb& db, const std::string
             // It could not continue from its checkpoint (say, run.h5 damaged by a kill in
             // the middle of a write). Starting over gives the same result, only later.
             archive_run(task_dir, "unresumable");
-            db.log_event("resume_failed", why + "; starting the run afresh", task.id, worker);
+            note_event(db, "resume_failed", why + "; starting the run afresh", task, worker);
+            if (g_stop) return Ending::stopped;
             post("note   " + task_label(task) + " (" + task.id + "): could not resume (" + why +
                  "); starting afresh");
             continue;
@@ -235,11 +239,7 @@ std::vector<db::Task> Runner::prepare_resumes(db::CampaignDb& db, const std::str
         const auto [event, note] = prepare_resume(task_dir);
         lock.reset();
         if (!event.empty()) {
-            try {
-                db.log_event(event, note, task.id, worker);
-            } catch (const db::SqliteError&) {
-                // Only the history misses a line; the note below still says it.
-            }
+            note_event(db, event, note, task, worker);
             post("note   " + task_label(task) + " (" + task.id + "): " + note);
             if (tasks.size() > 1) {
                 // Its starting step is no longer the batch's: it runs on its own, claimed anew.
@@ -260,7 +260,17 @@ Ending Runner::record_analysis(db::CampaignDb& db, const std::string& worker, co
     } catch (const std::exception& e) {
         return record_failure(db, worker, task, task_dir, std::string("analysis failed: ") + e.what());
     }
-    if (!db.complete(task.id, worker, output)) {
+    bool recorded = false;
+    try {
+        recorded = db.complete(task.id, worker, output);
+    } catch (const db::SqliteError& e) {
+        if (!is_disk_full(e)) throw;
+        // Rolled back as a whole: the run stays finished on disk (result.json, its checkpoints)
+        // and the next start analyses and records it without running it again.
+        stop_for_full_disk(e.what());
+        return Ending::stopped;
+    }
+    if (!recorded) {
         post("lost   " + task_label(task) + " (" + task.id + "): requeued by another runner; result dropped");
         return Ending::lost;
     }
@@ -270,15 +280,19 @@ Ending Runner::record_analysis(db::CampaignDb& db, const std::string& worker, co
     return Ending::done;
 }
 
-Ending Runner::pause_for_full_disk(db::CampaignDb& db, const std::string& worker, const std::string& reason) {
+void Runner::stop_for_full_disk(const std::string& reason) {
     const bool first = !g_disk_full.exchange(true);
     g_stop.store(true);
+    if (first) post("paused: the disk is full (" + reason + ")");
+}
+
+Ending Runner::pause_for_full_disk(db::CampaignDb& db, const std::string& worker, const std::string& reason) {
+    stop_for_full_disk(reason);
     try {
         requeue_tasks_of_worker(db, worker, stop_note());
     } catch (const std::exception&) {
         // The database may be on the full disk too: the next start gives the task back (recovery).
     }
-    if (first) post("paused: the disk is full (" + reason + ")");
     return Ending::stopped;
 }
 
@@ -289,7 +303,15 @@ Ending Runner::record_failure(db::CampaignDb& db, const std::string& worker, con
     if (reason.rfind("run failed: ", 0) != 0 && is_disk_full(reason))
         return pause_for_full_disk(db, worker, reason);
     archive_run(task_dir, "failed");
-    const auto state = db.fail(task.id, worker, reason);
+    std::optional<db::TaskState> state;
+    try {
+        state = db.fail(task.id, worker, reason);
+    } catch (const db::SqliteError& e) {
+        // The failure is not recorded and the attempt not charged: the run, archived as failed,
+        // starts afresh at the next start.
+        if (is_disk_full(e)) return pause_for_full_disk(db, worker, e.what());
+        throw;
+    }
     if (!state) return Ending::lost;
     post(std::string(*state == db::TaskState::failed ? "FAILED " : "failed ") + task_label(task) + " (" +
          task.id + "), attempt " + std::to_string(task.attempts) + " of " + std::to_string(task.max_attempts) +

@@ -123,51 +123,34 @@ bool active_in_slurm(const std::string& state) {
     return active.count(state) > 0;
 }
 
-// The pending task, running under the element's synthetic worker id, as the local runner's
-// workers claim theirs; false where it was taken meanwhile (a local runner): left alone.
-bool claim_for_ingest(db::CampaignDb& db, const db::Task& t, const std::string& worker, const json& result) {
-    db::Connection& c = db.connection();
-    db::Transaction tx(c);
-    const std::string now = utc_now();
-    c.prepare("UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
-              "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
-        .bind_all(worker, now, t.id)
-        .run();
-    if (c.changes() != 1) return false;
-    c.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)")
-        .bind_all(now, t.id, worker, std::string("slurm_ingest"),
-                  "result of Slurm job " + result.value("job", std::string("?")))
-        .run();
-    tx.commit();
-    return true;
-}
-
 // A pending task's result into the database, completed or failed as the local runner's workers
-// do (same checks, same single transaction for the results): whether it was recorded.
+// do (same checks, the claim and the results in one transaction): whether it was recorded.
 bool ingest_result(db::CampaignDb& db, const fs::path& dir, const db::Task& t, const json& r, SyncReport& report,
                    std::ostream& out) {
-    const std::string worker = r.value("worker", std::string("slurm"));
-    if (!claim_for_ingest(db, t, worker, r)) return false;
+    db::ExternalResult external;
+    external.worker = r.value("worker", std::string("slurm"));
+    external.claim_kind = "slurm_ingest";
+    external.claim_message = "result of Slurm job " + r.value("job", std::string("?"));
     // A result file is input: the artifact paths it names must lie inside the campaign.
-    std::optional<db::TaskOutput> output;
     std::string refused;
     if (r.value("status", "") == "done") {
-        output = output_from_json(r.at("output"));
-        for (const db::Artifact& a : output->artifacts)
+        external.output = output_from_json(r.at("output"));
+        for (const db::Artifact& a : external.output->artifacts)
             if (const std::string why = campaign::artifact_path_problem(dir, a.path); !why.empty() && refused.empty())
                 refused = "its result names the artifact '" + printable(a.path, 120) + "', which " + why;
     }
-    if (output && refused.empty()) {
-        if (!db.complete(t.id, worker, *output)) return false;
+    if (!refused.empty()) external.output.reset();
+    external.reason = refused.empty() ? r.value("reason", std::string("failed in Slurm")) : refused;
+    const std::optional<db::TaskState> state = db.record_external(t.id, external);
+    if (!state) return false;  // taken meanwhile (a local runner): left alone
+    const std::string label = printable(t.params.value("label", ""), 160);
+    if (*state == db::TaskState::done) {
         ++report.done;
-        out << "done   " << printable(t.params.value("label", ""), 160) << " (" << t.id << ")\n";
-        return true;
+        out << "done   " << label << " (" << t.id << ")\n";
+    } else {
+        ++report.failed;
+        out << "failed " << label << " (" << t.id << "): " << printable(external.reason, 300) << "\n";
     }
-    const std::string reason = refused.empty() ? r.value("reason", std::string("failed in Slurm")) : refused;
-    if (!db.fail(t.id, worker, reason).has_value()) return false;
-    ++report.failed;
-    out << "failed " << printable(t.params.value("label", ""), 160) << " (" << t.id << "): " << printable(reason, 300)
-        << "\n";
     return true;
 }
 

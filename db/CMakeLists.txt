@@ -1,6 +1,7 @@
 # The campaign database: SQLite schema, task queue and results (docs/database.md).
 add_library(silo_db STATIC
   sqlite.cpp
+  disk_full.cpp
   schema.cpp
   timestamp.cpp
   sha256.cpp

@@ -148,6 +148,28 @@ void CampaignDb::log_event(std::string_view kind, std::string_view message,
     transaction.commit();
 }
 
+int CampaignDb::import_events(const std::vector<Event>& events) {
+    std::lock_guard lock(*mutex_);
+    Transaction transaction(connection_);
+    Statement known = connection_.prepare(
+        "SELECT 1 FROM events WHERE at = ?1 AND task_id IS ?2 AND worker IS ?3 AND kind = ?4 AND message = ?5");
+    Statement insert =
+        connection_.prepare("INSERT INTO events (at, task_id, worker, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)");
+    int added = 0;
+    for (const Event& e : events) {
+        const std::string at = to_iso8601(e.at);
+        known.reset();
+        known.bind_all(at, e.task_id, e.worker, e.kind, e.message);
+        if (known.step()) continue;
+        insert.reset();
+        insert.bind_all(at, e.task_id, e.worker, e.kind, e.message).run();
+        ++added;
+    }
+    before_commit("import_events");
+    transaction.commit();
+    return added;
+}
+
 std::vector<Event> CampaignDb::events(const std::optional<std::string>& task_id) {
     std::lock_guard lock(*mutex_);
     Statement query = connection_.prepare(

@@ -131,6 +131,15 @@ struct Event {
     std::string message;
 };
 
+// A task's result computed where the database is never opened (a Slurm element, docs/slurm.md),
+// for CampaignDb::record_external.
+struct ExternalResult {
+    std::string worker;                     // who computed it (a Slurm element's synthetic worker id)
+    std::string claim_kind, claim_message;  // the event of its claim ("slurm_ingest", ...)
+    std::optional<TaskOutput> output;       // done; nullopt: failed with `reason`
+    std::string reason;
+};
+
 enum class ExportFormat { csv, json };
 ExportFormat export_format_from_string(std::string_view text);  // "csv" | "json"
 
@@ -181,6 +190,13 @@ public:
     std::optional<TaskState> fail(const std::string& task_id, const std::string& worker,
                                   const std::string& reason);
 
+    // A pending task's result from elsewhere, recorded as claim_next and then complete (or
+    // fail) would record it, in one transaction: claimed by result.worker (one attempt), then
+    // done with its output or failed with its reason. A disk that fills on the way leaves the
+    // task pending, never claimed without its result. Returns the new state, or nullopt
+    // (nothing written) if the task is not pending.
+    std::optional<TaskState> record_external(const std::string& task_id, const ExternalResult& result);
+
     // Running tasks whose heartbeat is older than `older_than` go back to pending: their worker
     // died (kill -9, reboot). The lost attempt is not counted against max_attempts: the death of
     // a worker says nothing about the task. Returns the ids requeued.
@@ -206,6 +222,11 @@ public:
                    const std::optional<std::string>& task_id = std::nullopt,
                    const std::optional<std::string>& worker = std::nullopt);
     std::vector<Event> events(const std::optional<std::string>& task_id = std::nullopt);
+    // Events written down elsewhere (a Slurm worker's notes), each with its own time and
+    // worker, in one transaction. One the log holds already (same time, task, worker, kind and
+    // message) is not added again: the same notes read twice are in the log once. Returns how
+    // many were added.
+    int import_events(const std::vector<Event>& events);
 
     // PRAGMA integrity_check and PRAGMA foreign_key_check both clean.
     bool integrity_ok();
@@ -237,6 +258,10 @@ private:
     void insert_event(std::string_view kind, std::string_view message,
                       const std::optional<std::string>& task_id,
                       const std::optional<std::string>& worker);
+    // complete's and fail's writes, inside the caller's transaction.
+    void write_output(const std::string& task_id, const std::string& worker, const TaskOutput& output);
+    TaskState write_failure(const std::string& task_id, const std::string& worker, int attempts, int max_attempts,
+                            const std::string& reason);
 
     std::filesystem::path path_;
     Connection connection_;

@@ -178,6 +178,49 @@ bool CampaignDb::complete(const std::string& task_id, const std::string& worker,
         return false;
     }
 
+    write_output(task_id, worker, output);
+    before_commit("complete");
+    transaction.commit();
+    return true;
+}
+
+std::optional<TaskState> CampaignDb::fail(const std::string& task_id, const std::string& worker,
+                                          const std::string& reason) {
+    std::lock_guard lock(*mutex_);
+    Transaction transaction(connection_);
+    const TaskHolder holder = holder_of(connection_, task_id);
+    if (!is_held_by(holder, worker)) return std::nullopt;
+    const TaskState next = write_failure(task_id, worker, holder.attempts, holder.max_attempts, reason);
+    before_commit("fail");
+    transaction.commit();
+    return next;
+}
+
+std::optional<TaskState> CampaignDb::record_external(const std::string& task_id, const ExternalResult& result) {
+    std::lock_guard lock(*mutex_);
+    Transaction transaction(connection_);
+    const std::string now = now_text();
+    connection_
+        .prepare(
+            "UPDATE tasks SET state = 'running', attempts = attempts + 1, worker = ?1, "
+            "started_at = ?2, heartbeat_at = ?2, finished_at = NULL WHERE id = ?3 AND state = 'pending'")
+        .bind_all(result.worker, now, task_id)
+        .run();
+    if (connection_.changes() != 1) return std::nullopt;  // taken meanwhile (a local runner): left alone
+    insert_event(result.claim_kind, result.claim_message, task_id, result.worker);
+    std::optional<TaskState> state = TaskState::done;
+    if (result.output) {
+        write_output(task_id, result.worker, *result.output);
+    } else {
+        const TaskHolder holder = holder_of(connection_, task_id);
+        state = write_failure(task_id, result.worker, holder.attempts, holder.max_attempts, result.reason);
+    }
+    before_commit("record_external");
+    transaction.commit();
+    return state;
+}
+
+void CampaignDb::write_output(const std::string& task_id, const std::string& worker, const TaskOutput& output) {
     const ResultRecord& r = output.result;
     connection_
         .prepare("INSERT INTO results (task_id, q_kg_s, q_err_kg_s, q_particles_s, window_begin, "
@@ -217,31 +260,17 @@ bool CampaignDb::complete(const std::string& task_id, const std::string& worker,
         .bind_all(now, task_id)
         .run();
     insert_event("done", "", task_id, worker);
-    before_commit("complete");
-    transaction.commit();
-    return true;
 }
 
-std::optional<TaskState> CampaignDb::fail(const std::string& task_id, const std::string& worker,
-                                          const std::string& reason) {
-    std::lock_guard lock(*mutex_);
-    Transaction transaction(connection_);
-    const TaskHolder holder = holder_of(connection_, task_id);
-    if (!is_held_by(holder, worker)) return std::nullopt;
-
-    const TaskState next =
-        holder.attempts < holder.max_attempts ? TaskState::pending : TaskState::failed;
+TaskState CampaignDb::write_failure(const std::string& task_id, const std::string& worker, int attempts,
+                                    int max_attempts, const std::string& reason) {
+    const TaskState next = attempts < max_attempts ? TaskState::pending : TaskState::failed;
     connection_
         .prepare("UPDATE tasks SET state = ?1, error = ?2, finished_at = ?3 WHERE id = ?4")
         .bind_all(to_string(next), reason, now_text(), task_id)
         .run();
-    const std::string attempts =
-        " (attempt " + std::to_string(holder.attempts) + " of " +
-        std::to_string(holder.max_attempts) + ")";
-    insert_event(next == TaskState::pending ? "failed_will_retry" : "failed", reason + attempts,
-                 task_id, worker);
-    before_commit("fail");
-    transaction.commit();
+    const std::string of = " (attempt " + std::to_string(attempts) + " of " + std::to_string(max_attempts) + ")";
+    insert_event(next == TaskState::pending ? "failed_will_retry" : "failed", reason + of, task_id, worker);
     return next;
 }
 

@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include <sqlite3.h>
@@ -15,16 +17,28 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string describe(int code, const std::string& message, const std::string& sql) {
+std::string describe(int code, const std::string& message, const std::string& sql, int system_errno) {
     std::string text = "sqlite error " + std::to_string(code) + " (" + sqlite3_errstr(code) +
                        "): " + message;
+    if (system_errno != 0) text += " (" + std::string(std::strerror(system_errno)) + ")";
     if (!sql.empty()) text += " [SQL: " + sql + "]";
     return text;
 }
 
-[[noreturn]] void throw_error(sqlite3* db, int code, std::string_view sql) {
+// The system's errno behind an I/O error or a file that cannot be opened; 0 for any other error.
+// `errno_after` is errno as the failed call left it (set to 0 before it): SQLite's own record,
+// sqlite3_system_errno, stays 0 after a write to the write-ahead log that the system refused
+// (SQLite 3.40), so it only stands in where the call left none.
+int system_errno_of(sqlite3* db, int code, int errno_after) {
+    const int primary = code & 0xff;
+    if (primary != SQLITE_IOERR && primary != SQLITE_CANTOPEN) return 0;
+    if (errno_after != 0) return errno_after;
+    return db ? sqlite3_system_errno(db) : 0;
+}
+
+[[noreturn]] void throw_error(sqlite3* db, int code, std::string_view sql, int errno_after) {
     const std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(code);
-    throw SqliteError(code, message, std::string(sql));
+    throw SqliteError(code, message, std::string(sql), system_errno_of(db, code, errno_after));
 }
 
 // Switching a new file to WAL needs an exclusive lock, and SQLite reports SQLITE_BUSY for it
@@ -48,11 +62,12 @@ std::string switch_to_wal(Connection& connection, std::chrono::milliseconds time
 
 }  // namespace
 
-SqliteError::SqliteError(int code, std::string message, std::string sql)
-    : std::runtime_error(describe(code, message, sql)),
+SqliteError::SqliteError(int code, std::string message, std::string sql, int system_errno)
+    : std::runtime_error(describe(code, message, sql, system_errno)),
       code_(code),
       message_(std::move(message)),
-      sql_(std::move(sql)) {}
+      sql_(std::move(sql)),
+      system_errno_(system_errno) {}
 
 // ---- Connection -------------------------------------------------------------------------------
 
@@ -84,18 +99,22 @@ Connection Connection::open(const std::filesystem::path& path, const ConnectionO
                                   "open the campaign once where it can be written, or copy it",
                               "");
         if (!has_wal) uri += "?immutable=1";
+        errno = 0;
         const int rc = sqlite3_open_v2(uri.c_str(), &raw, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+        const int errno_after = errno;
         Connection connection(raw);
-        if (rc != SQLITE_OK) throw_error(raw, rc, "open " + path.string() + " (read-only)");
+        if (rc != SQLITE_OK) throw_error(raw, rc, "open " + path.string() + " (read-only)", errno_after);
         sqlite3_extended_result_codes(raw, 1);
         sqlite3_busy_timeout(raw, static_cast<int>(options.busy_timeout.count()));
         connection.exec("PRAGMA foreign_keys=ON;");
         return connection;
     }
+    errno = 0;
     const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
                                    nullptr);
+    const int errno_after = errno;
     Connection connection(raw);  // owns the handle even when opening failed
-    if (rc != SQLITE_OK) throw_error(raw, rc, "open " + path.string());
+    if (rc != SQLITE_OK) throw_error(raw, rc, "open " + path.string(), errno_after);
 
     sqlite3_extended_result_codes(raw, 1);
     // The busy timeout first: switching to WAL needs a lock that another process opening the
@@ -133,11 +152,13 @@ Connection::~Connection() {
 void Connection::exec(std::string_view sql) {
     const std::string text(sql);
     char* message = nullptr;
+    errno = 0;
     const int rc = sqlite3_exec(db_, text.c_str(), nullptr, nullptr, &message);
+    const int errno_after = errno;
     if (rc != SQLITE_OK) {
         const std::string what = message ? message : sqlite3_errstr(rc);
         sqlite3_free(message);
-        throw SqliteError(rc, what, text);
+        throw SqliteError(rc, what, text, system_errno_of(db_, rc, errno_after));
     }
 }
 
@@ -154,9 +175,10 @@ bool Connection::in_transaction() const { return sqlite3_get_autocommit(db_) == 
 Statement::Statement(Connection& connection, std::string_view sql)
     : db_(connection.handle()), sql_(sql) {
     const char* tail = nullptr;
+    errno = 0;
     const int rc = sqlite3_prepare_v2(db_, sql_.c_str(), static_cast<int>(sql_.size()), &stmt_,
                                       &tail);
-    if (rc != SQLITE_OK) fail(rc);
+    if (rc != SQLITE_OK) fail(rc, errno);
     // A second statement in the text would be silently ignored: treat it as a bug.
     for (; tail && *tail; ++tail)
         if (*tail != ' ' && *tail != '\n' && *tail != '\t' && *tail != ';')
@@ -170,7 +192,7 @@ Statement::~Statement() {
     if (stmt_) sqlite3_finalize(stmt_);
 }
 
-void Statement::fail(int code) const { throw_error(db_, code, sql_); }
+void Statement::fail(int code, int errno_after) const { throw_error(db_, code, sql_, errno_after); }
 
 Statement& Statement::bind(int index, std::nullptr_t) {
     if (const int rc = sqlite3_bind_null(stmt_, index); rc != SQLITE_OK) fail(rc);
@@ -203,10 +225,12 @@ int Statement::parameter_index(std::string_view name) const {
 }
 
 bool Statement::step() {
+    errno = 0;
     const int rc = sqlite3_step(stmt_);
+    const int errno_after = errno;
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
-    fail(rc);
+    fail(rc, errno_after);
 }
 
 void Statement::run() {

@@ -19,19 +19,23 @@ struct sqlite3_stmt;
 namespace silo::db {
 
 // Any SQLite failure. Carries the result code, SQLite's own message and the SQL that failed,
-// so a log line says what went wrong and where.
+// so a log line says what went wrong and where; for an I/O error also the system's errno, which
+// SQLite's "disk I/O error" leaves out: EFBIG and EDQUOT reach SQLite as SQLITE_IOERR_WRITE, and
+// only the errno says that the disk was full.
 class SqliteError : public std::runtime_error {
 public:
-    SqliteError(int code, std::string message, std::string sql);
+    SqliteError(int code, std::string message, std::string sql, int system_errno = 0);
 
     int code() const { return code_; }  // extended result code (SQLITE_BUSY, ...)
     const std::string& sqlite_message() const { return message_; }
     const std::string& sql() const { return sql_; }
+    int system_errno() const { return system_errno_; }  // 0: none known
 
 private:
     int code_;
     std::string message_;
     std::string sql_;
+    int system_errno_;
 };
 
 struct ConnectionOptions {
@@ -147,7 +151,8 @@ private:
     int64_t get_int64(int column) const;
     double get_double(int column) const;
     std::string get_text(int column) const;
-    [[noreturn]] void fail(int code) const;
+    // errno_after: errno as the failed call left it (SqliteError::system_errno).
+    [[noreturn]] void fail(int code, int errno_after = 0) const;
 
     sqlite3* db_;
     sqlite3_stmt* stmt_ = nullptr;

@@ -199,21 +199,83 @@ worker_after() {
 # pause (exit 3) with every task pending and no attempt charged, not retry the claim forever;
 # with room again the next run goes on.
 claim_on_full_disk() {
-    local pid rc
-    mkfifo gen/claim.fifo
-    sqlite3 out/campaign.db < gen/claim.fifo > /dev/null &
-    pid=$!
-    exec 9> gen/claim.fifo
-    echo "SELECT COUNT(*) FROM tasks;" >&9
-    sleep 0.3
+    local rc
+    hold_database_open out
     (trap '' XFSZ; ulimit -f "$1"; exec timeout 60 "$SILO" campaign run out --threads 1 --progress lines)
     rc=$?
-    exec 9>&-
-    wait "$pid"
+    release_database
     [ "$(sql out "SELECT SUM(attempts) FROM tasks")" = 0 ] || { echo "an attempt was charged" >&2; return 70; }
     [ "$(sql out "SELECT COUNT(*) FROM tasks WHERE state = 'pending'")" = 2 ] || { echo "not all pending" >&2; return 71; }
     "$SILO" campaign run out --threads 1 --progress none --max-tasks 1 > /dev/null 2>&1 || { echo "no resume" >&2; return 72; }
     [ "$(sql out "SELECT state || attempts FROM tasks WHERE kind = 'fill'")" = done1 ] || { echo "fill not done" >&2; return 73; }
+    return "$rc"
+}
+
+# hold_database_open DIR: an sqlite3 reader keeps DIR/campaign.db open (until release_database), so
+# that its -shm exists and a runner under a file-size limit need not create one: only the
+# write-ahead log must grow, as on a disk that fills while a campaign runs.
+hold_database_open() {
+    mkfifo gen/hold.fifo
+    sqlite3 "$1/campaign.db" < gen/hold.fifo > /dev/null &
+    HOLDER=$!
+    exec 9> gen/hold.fifo
+    echo "SELECT COUNT(*) FROM tasks;" >&9
+    sleep 0.3
+}
+release_database() {
+    exec 9>&-
+    wait "$HOLDER"
+}
+
+# The discharge of the campaign in out/ (made by in_run_campaign_in with no field bins, whose
+# analysis writes no file) run to the end, put back to pending with its finished run, then run again while
+# files may not grow beyond $1 KiB and a reader holds the database open: the claim fits in the
+# write-ahead log, the result (complete) does not, and SQLite says only "disk I/O error". The
+# runner must pause (exit 3) with no attempt charged, the finished run kept as it is; the next
+# start records it from its result.json without running it again.
+record_on_full_disk() {
+    local d run_h5 attempts rc
+    finished_discharge_back_to_pending || return
+    d=$D
+    run_h5=$(sha256sum < "out/tasks/$d/run/run.h5")
+    attempts=$(grep -c ' attempt ' "out/tasks/$d/simulate.log")
+    hold_database_open out
+    (trap '' XFSZ; ulimit -f "$1"; exec timeout 60 "$SILO" campaign run out --threads 1 --progress lines)
+    rc=$?
+    release_database
+    [ "$(sql out "SELECT COUNT(*) FROM results WHERE task_id = '$d'")" = 0 ] || { echo "recorded after all" >&2; return 90; }
+    [ -f "out/tasks/$d/run/result.json" ] && [ ! -e "out/tasks/$d/failed-1" ] || { echo "finished run moved" >&2; return 91; }
+    "$SILO" campaign run out --threads 1 --progress none > /dev/null 2>&1 || { echo "not recorded at the next start" >&2; return 92; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$d'")" = done1 ] || { echo "attempt charged" >&2; return 93; }
+    [ "$(sha256sum < "out/tasks/$d/run/run.h5")" = "$run_h5" ] || { echo "run.h5 changed" >&2; return 94; }
+    [ "$(grep -c ' attempt ' "out/tasks/$d/simulate.log")" = "$attempts" ] || { echo "the discharge ran again" >&2; return 95; }
+    return "$rc"
+}
+
+# slurm_done_result DIR: a Slurm element's result of the fill of DIR, done, naming no artifact.
+slurm_done_result() {
+    local d
+    d="$1/tasks/$(fill_id "$1")"
+    mkdir -p "$d"
+    echo '{"status": "done", "worker": "slurm:1_0:h", "job": "1_0",
+ "output": {"result": {}, "orifice_averages": [], "aeff_profile": [], "artifacts": []}}' > "$d/slurm_result.json"
+}
+
+# sync_on_full_disk KIB: `campaign sync out` while files may not grow beyond KIB KiB and a reader
+# holds the database open: the fill's Slurm result cannot be recorded. sync must end with exit 3,
+# the task pending with no attempt (not claimed without its result) and the result waiting; with
+# room the next sync records it.
+sync_on_full_disk() {
+    local f rc
+    f=$(fill_id out)
+    hold_database_open out
+    (trap '' XFSZ; ulimit -f "$1"; exec "$SILO" campaign sync out)
+    rc=$?
+    release_database
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$f'")" = pending0 ] || { echo "claimed without its result" >&2; return 100; }
+    [ -f "out/tasks/$f/slurm_result.json" ] || { echo "the result was moved" >&2; return 101; }
+    "$SILO" campaign sync out > /dev/null || { echo "no sync with room" >&2; return 102; }
+    [ "$(sql out "SELECT state || attempts FROM tasks WHERE id = '$f'")" = done1 ] || { echo "not recorded" >&2; return 103; }
     return "$rc"
 }
 
@@ -296,9 +358,10 @@ analysis_of_bad_run() {
 }
 
 # A campaign in out/ whose discharge runs the in-run analysis (analysis.h5 and its field maps,
-# cg_fields.h5, written by the run itself).
+# cg_fields.h5, written by the run itself); $1: more members of the campaign file, each followed by
+# a comma.
 in_run_campaign_in() {
-    campaign_file | sed 's/"matrix"/"analysis": {"in_run": {"interval": 0.05}, "fields": {"times": [0.2, 0.4], "half_width": 0.1}},\n "matrix"/' > gen/campaign.json
+    campaign_file | sed 's/"matrix"/"analysis": {"in_run": {"interval": 0.05}, "fields": {"times": [0.2, 0.4], "half_width": 0.1}},\n '"${1:-}"' "matrix"/' > gen/campaign.json
     "$SILO" campaign init gen/campaign.json --dir out > /dev/null
 }
 
