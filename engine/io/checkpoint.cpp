@@ -3,13 +3,16 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <new>
 #include <fstream>
+#include <new>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <zstd.h>
@@ -59,6 +62,12 @@ void ends_of(const SimState& s, std::vector<Vec3>& e0, std::vector<Vec3>& e1) {
 bool is_zero(const Vec3& v) {
     static constexpr Vec3 zero{0.0, 0.0, 0.0};
     return std::memcmp(&v, &zero, sizeof(Vec3)) == 0;  // bits: a -0.0 history is kept as such
+}
+
+std::string number_text(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
 }
 
 std::uint64_t fnv1a(const std::vector<char>& bytes, std::size_t n) {
@@ -316,8 +325,29 @@ void derive_axes_and_ends(SimState& s, std::size_t n) {
     }
 }
 
+// A state is numbers that stepping multiplies into every neighbour's forces and that the lists
+// bin into cells: a NaN or an infinity, whatever the checksum says, is not a state a run wrote
+// (one that blows up stops as failed before its checkpoint), and is refused naming the particle.
+void require_finite_state(const ByteReader& io, const SimState& s) {
+    const auto finite = [](const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+    const std::pair<const char*, const std::vector<Vec3>*> arrays[] = {
+        {"position", &s.x}, {"velocity", &s.v}, {"angular momentum", &s.L}, {"force", &s.F}, {"torque", &s.T}};
+    for (const auto& [name, values] : arrays)
+        for (std::size_t i = 0; i < values->size(); ++i)
+            if (!finite((*values)[i]))
+                io.fail(std::string("holds a non-finite ") + name + " of particle " + std::to_string(i) + " (" +
+                        number_text((*values)[i].x) + ", " + number_text((*values)[i].y) + ", " +
+                        number_text((*values)[i].z) + ")");
+    for (std::size_t i = 0; i < s.q.size(); ++i) {
+        const Quat& q = s.q[i];
+        if (!(std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z)))
+            io.fail("holds a non-finite orientation of particle " + std::to_string(i));
+    }
+}
+
 void read_compact_fields(ByteReader& io, SimState& s, DriverProgress& d) {
     const std::size_t n = read_compact_particles(io, s);
+    require_finite_state(io, s);
     read_compact_exits(io, s, n);
     read_compact_wall_histories(io, s, n);
     read_compact_lists(io, s, n);
@@ -406,6 +436,7 @@ static void read_checkpoint_unchecked(const std::string& path, SimState& s, Driv
         ByteReader r(buf.data(), head, body, path);
         r.str(config_json);
         read_full_fields(r, s, d, version);
+        require_finite_state(r, s);
         return;
     }
     const unsigned long long raw = ZSTD_getFrameContentSize(buf.data() + head, body - head);

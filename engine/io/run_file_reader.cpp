@@ -30,6 +30,19 @@ double read_snapshot_time(hid_t group, const std::string& path) {
     return time;
 }
 
+// A particle's position, velocity, axis and angular velocity place it in the cells of a grid and
+// sum into its fields: a NaN or an infinity is a damaged or hostile file (no run writes one: a run
+// that blows up stops as failed), named with its row and value rather than skipped or summed.
+void require_finite_rows(hid_t file, const std::string& dataset, const std::vector<Vec3>& rows) {
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        const Vec3& v = rows[k];
+        if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) continue;
+        throw std::runtime_error("run file " + file_name_of(file) + ": dataset " + dataset + " row " +
+                                 std::to_string(k) + " is (" + number_text(v.x) + ", " + number_text(v.y) + ", " +
+                                 number_text(v.z) + "), expected finite numbers");
+    }
+}
+
 }  // namespace
 
 RunFileReader::RunFileReader(const std::string& path) {
@@ -128,6 +141,11 @@ Snapshot RunFileReader::snapshot(std::int64_t index) const {
             throw std::runtime_error("run file " + file_name_of(file_) + ": " + path + "/" + name + " has " +
                                      std::to_string(rows) + " rows, " + path + "/id " +
                                      std::to_string(s.id.size()));
+    for (const auto& [name, rows] : {std::pair{"position", &s.position},
+                                     {"velocity", &s.velocity},
+                                     {"axis", &s.axis},
+                                     {"angular_velocity", &s.angular_velocity}})
+        require_finite_rows(file_, path + "/" + name, *rows);
 
     const std::string contacts = path + "/contacts";
     const auto i = read_table<int>(file_, contacts + "/i");

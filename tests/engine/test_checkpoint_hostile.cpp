@@ -3,9 +3,11 @@
 // built here byte by byte in the layout engine/io/checkpoint.cpp reads, with FNV-1a-64 sums.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -103,6 +105,44 @@ TEST(HostileCheckpoint, AnOrdinaryCapacityOfNoParticlesReads) {
 TEST(HostileCheckpoint, AFrameDeclaringFarMoreThanItHoldsIsRefusedByName) {
     silo::test::TempDir dir("ckpt_hostile");
     expect_refused(v3_declaring(dir.sub("frame.ckpt"), 32ull << 30), "bad compressed frame");
+}
+
+// A state whose checksum is right may still hold a NaN or an infinity (a crafted file, memory
+// damaged before the write): a run continued from it would step NaN through every neighbour's
+// forces, or bin a particle into a cell index of NaN. It is refused at load, naming the file,
+// the particle and the array; the same state without the bad value reads.
+const std::string kRodState = std::string(SILO_SOURCE_DIR) + "/bench/states/rods3.3_n2000_seed1.ckpt";
+
+std::string written_with(const std::string& path, const std::function<void(silo::SimState&)>& damage) {
+    silo::SimState s = silo::read_checkpoint_state(kRodState);
+    damage(s);
+    silo::write_checkpoint(path, s, silo::DriverProgress{}, "{}");
+    return path;
+}
+
+TEST(HostileCheckpoint, ANanPositionIsRefusedByName) {
+    silo::test::TempDir dir("ckpt_hostile");
+    expect_refused(written_with(dir.sub("x.ckpt"), [](silo::SimState& s) { s.x[7].z = std::nan(""); }),
+                   "holds a non-finite position of particle 7");
+}
+
+TEST(HostileCheckpoint, NonFiniteVelocitiesMomentaAndOrientationsAreRefusedByName) {
+    silo::test::TempDir dir("ckpt_hostile");
+    expect_refused(written_with(dir.sub("v.ckpt"), [](silo::SimState& s) { s.v[0].x = INFINITY; }),
+                   "non-finite velocity of particle 0");
+    expect_refused(written_with(dir.sub("L.ckpt"), [](silo::SimState& s) { s.L[1999].y = -INFINITY; }),
+                   "non-finite angular momentum of particle 1999");
+    expect_refused(written_with(dir.sub("q.ckpt"), [](silo::SimState& s) { s.q[5].w = std::nan(""); }),
+                   "non-finite orientation of particle 5");
+    expect_refused(written_with(dir.sub("F.ckpt"), [](silo::SimState& s) { s.F[3].z = std::nan(""); }),
+                   "non-finite force of particle 3");
+}
+
+TEST(HostileCheckpoint, TheSameStateWithFiniteValuesReads) {
+    silo::test::TempDir dir("ckpt_hostile");
+    const silo::SimState s = silo::read_checkpoint_state(
+        written_with(dir.sub("ok.ckpt"), [](silo::SimState& state) { state.x[7].z += 1e-9; }));
+    EXPECT_EQ(s.x.size(), 2000u);
 }
 
 }  // namespace

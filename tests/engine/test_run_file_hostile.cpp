@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -82,6 +83,25 @@ void replace_time_attribute(const std::string& file_path, hsize_t values) {
     H5Fclose(file);
 }
 
+// Sets column `column` of row `row` of the n x 3 dataset `path` to `value`, the rest as written.
+void set_value(const std::string& file_path, const std::string& path, hsize_t row, int column, double value) {
+    const hid_t file = H5Fopen(file_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hid_t set = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
+    ASSERT_GE(set, 0);
+    const hid_t space = H5Dget_space(set);
+    hsize_t dims[2] = {};
+    ASSERT_EQ(H5Sget_simple_extent_ndims(space), 2);
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    std::vector<double> data(dims[0] * dims[1]);
+    ASSERT_GE(H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), 0);
+    data.at(row * dims[1] + static_cast<hsize_t>(column)) = value;
+    ASSERT_GE(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), 0);
+    H5Sclose(space);
+    H5Dclose(set);
+    H5Fclose(file);
+}
+
 // The reader's call `read` throws std::runtime_error whose text holds every one of `words`.
 void expect_refused(const std::function<void()>& read, const std::vector<std::string>& words) {
     try {
@@ -148,6 +168,35 @@ TEST_F(HostileRunFile, ContactsPastTheParticlesAreRefused) {
 TEST_F(HostileRunFile, IntegersWhereFloatsBelongAreRefused) {
     replace(path, kSnap + "/position", H5T_STD_I64LE, {5, 3}, 1);
     expect_refused([&] { RunFileReader(path).snapshot(0); }, {kSnap + "/position", "holds integers"});
+}
+
+// The coarse graining skipped a NaN position and summed a NaN velocity into its fields: the
+// reader refuses both, naming the file, the dataset, the row and the value.
+TEST_F(HostileRunFile, ANanPositionIsRefusedWithItsRow) {
+    set_value(path, kSnap + "/position", 3, 2, std::nan(""));
+    expect_refused([&] { RunFileReader(path).snapshot(0); },
+                   {"run.h5", "dataset " + kSnap + "/position row 3", "(0.003, 0, nan)", "expected finite numbers"});
+}
+
+TEST_F(HostileRunFile, AnInfiniteVelocityIsRefusedWithItsRow) {
+    set_value(path, kSnap + "/velocity", 4, 0, -INFINITY);
+    expect_refused([&] { RunFileReader(path).snapshot(0); }, {kSnap + "/velocity row 4", "(-inf, 0, -0.1)"});
+}
+
+TEST_F(HostileRunFile, NonFiniteAxesAndAngularVelocitiesAreRefused) {
+    set_value(path, kSnap + "/angular_velocity", 0, 1, INFINITY);
+    expect_refused([&] { RunFileReader(path).snapshot(0); }, {kSnap + "/angular_velocity row 0", "inf"});
+    set_value(path, kSnap + "/angular_velocity", 0, 1, 0.0);
+    set_value(path, kSnap + "/axis", 2, 2, std::nan(""));
+    expect_refused([&] { RunFileReader(path).snapshot(0); }, {kSnap + "/axis row 2", "nan"});
+}
+
+TEST_F(HostileRunFile, LargeFiniteValuesReadBack) {
+    set_value(path, kSnap + "/position", 3, 2, 1e300);
+    set_value(path, kSnap + "/velocity", 4, 0, -1e300);
+    const Snapshot s = RunFileReader(path).snapshot(0);
+    EXPECT_EQ(s.position[3].z, 1e300);
+    EXPECT_EQ(s.velocity[4].x, -1e300);
 }
 
 TEST_F(HostileRunFile, AnArrayAsTheTimeAttributeIsRefused) {

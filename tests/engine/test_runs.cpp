@@ -453,12 +453,23 @@ TEST(Failure, NonFiniteStateEndsFailedWithoutThrowing) {
     TempDir tmp;
     const json fill = sphere_fill(100, 3);
     ASSERT_EQ(run(parse_run_config(fill), tmp.sub("fill")).status, "completed");
-    // A start state with one corrupted velocity (as a broken upstream step would leave it).
+    // A start state with one velocity that no step can carry, 1e308 m/s along x and y (as a
+    // broken upstream step would leave it): finite, so its checkpoint loads, and its sums are not.
+    // A NaN in the state itself is refused at load, naming the file (test_checkpoint_hostile.cpp).
     SimState s;
     DriverProgress prog;
     std::string text;
     read_checkpoint(tmp.sub("fill/final_state.ckpt"), s, prog, text);
     s.v[42] = Vec3{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0};
+    write_checkpoint(tmp.sub("nan.ckpt"), s, prog, text);
+    try {
+        run(parse_run_config(discharge_of(fill, tmp.sub("nan.ckpt"), 0.03, 0.0, 0.2)), tmp.sub("refused"));
+        ADD_FAILURE() << "a start state holding a NaN was run";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("nan.ckpt' holds a non-finite velocity of particle 42"), std::string::npos)
+            << e.what();
+    }
+    s.v[42] = Vec3{1e308, 1e308, 0.0};
     write_checkpoint(tmp.sub("corrupt.ckpt"), s, prog, text);
     const RunConfig cfg = parse_run_config(discharge_of(fill, tmp.sub("corrupt.ckpt"), 0.03, 0.0, 0.2));
     RunSummary sum;

@@ -15,6 +15,8 @@
 //   short PATH        one row shorter, of its own element type
 //   strings PATH      fixed-length strings of its extent
 //   nan PATH          its extent, every value NaN
+//   nan_at PATH ROW   the last column of row ROW NaN, every other value as it was
+//   inf_at PATH ROW   the same with +infinity
 //   attr_array PATH NAME  the attribute as 1000 doubles
 //   attr_nan PATH NAME    the attribute as one NaN
 //   truncate          the file cut to half its size (as a full disk or an interrupted copy leaves it)
@@ -24,6 +26,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -113,12 +116,31 @@ bool replace_attribute(hid_t file, const std::string& path, const char* name, hs
 
 bool time_array(hid_t file) { return replace_attribute(file, kSnap, "time", 1000, 0.25); }
 
+// The last column of row `row` of the floating-point dataset `path` set to `value` in place.
+bool set_in_row(hid_t file, const std::string& path, const char* row_text, double value) {
+    const std::vector<hsize_t> dims = dims_of(file, path);
+    const hsize_t row = std::strtoull(row_text, nullptr, 10);
+    if (dims.empty() || row >= dims[0]) return false;
+    hsize_t n = 1;
+    for (hsize_t d : dims) n *= d;
+    const hsize_t columns = n / dims[0];
+    std::vector<double> data(n);
+    const hid_t set = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
+    bool ok = set >= 0 && H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) >= 0;
+    data[row * columns + columns - 1] = value;
+    ok = ok && H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) >= 0;
+    if (set >= 0) H5Dclose(set);
+    return ok;
+}
+
 // The mutations of any file's dataset `path` (or attribute `name` of it).
 bool mutate_object(hid_t file, const std::string& mutation, const std::string& path, const char* name) {
     std::vector<hsize_t> dims = dims_of(file, path);
     if (mutation == "attr_array") return replace_attribute(file, path, name, 1000, 0.25);
     if (mutation == "attr_nan") return replace_attribute(file, path, name, 1, std::nan(""));
     if (mutation == "drop") return H5Ldelete(file, path.c_str(), H5P_DEFAULT) >= 0;
+    if (mutation == "nan_at") return set_in_row(file, path, name, std::nan(""));
+    if (mutation == "inf_at") return set_in_row(file, path, name, INFINITY);
     if (mutation == "huge")
         return replace(file, path, is_integer(file, path) ? H5T_STD_I64LE : H5T_IEEE_F64LE, {1ull << 40}, 0,
                        /*chunked_unwritten=*/true);
