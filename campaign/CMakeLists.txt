@@ -20,6 +20,7 @@ add_library(silo_campaign STATIC
   runner_stop.cpp
   runner_supervisor.cpp
   runner_task.cpp
+  slurm_notes.cpp
   slurm_records.cpp
   slurm_submit.cpp
   slurm_sync.cpp

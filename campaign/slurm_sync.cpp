@@ -13,6 +13,7 @@
 #include "campaign/layout.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
+#include "campaign/slurm_notes.hpp"
 #include "db/campaign_db.hpp"
 #include "db/sqlite.hpp"
 #include "engine/io/json_file.hpp"
@@ -163,6 +164,8 @@ void ingest_results(db::CampaignDb& db, const fs::path& dir, SyncReport& report,
             continue;
         }
         const fs::path task_dir = campaign::layout::task_dir(dir, t.id);
+        // The worker's notes first: they tell what happened before its result.
+        import_worker_notes(db, task_dir, t.id, out);
         const auto r = read_json_file(layout::result(task_dir));
         if (!r) continue;
         bool ingested = false;

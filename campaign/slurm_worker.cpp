@@ -32,6 +32,7 @@
 #include "campaign/run_lock.hpp"
 #include "campaign/slurm.hpp"
 #include "campaign/slurm_internal.hpp"
+#include "campaign/slurm_notes.hpp"
 #include "db/campaign_db.hpp"
 #include "engine/io/json_file.hpp"
 
@@ -123,6 +124,20 @@ void write_task_result(const WorkerContext& w, const Member& m, const std::optio
           << (failure.empty() ? "" : ": " + failure) << "\n";
 }
 
+// What the worker did with a task's run directory, where the local runner would write an event:
+// in the Slurm log, the task's log and its notes, which `campaign sync` makes events
+// (slurm_notes.hpp). A note that cannot be written is not worth the run: the logs still say it.
+void note(const WorkerContext& w, const Member& m, const std::string& event, const std::string& text) {
+    append_line(campaign::layout::task_log(m.task_dir),
+                "== " + utc_now() + " slurm " + w.worker + ", " + event + ": " + text);
+    w.err << "silo campaign worker: note " << m.task.id << ": " << text << "\n";
+    try {
+        add_worker_note(m.task_dir, w.worker, {event, text});
+    } catch (const std::exception& e) {
+        w.err << "silo: campaign worker: " << e.what() << "\n";
+    }
+}
+
 // Before its child starts, under its lock: a run whose checkpoint state is gone or unreadable is
 // archived and starts afresh, a damaged newest checkpoint is set aside, as the local runner does
 // (resume_state.hpp), and the Slurm log and the task's log say so; `silo simulate --resume` alone
@@ -130,10 +145,7 @@ void write_task_result(const WorkerContext& w, const Member& m, const std::optio
 void prepare_member(const WorkerContext& w, const Member& m) {
     if (!fs::exists(campaign::layout::run_dir(m.task_dir))) return;
     const ResumePreparation done = prepare_resume(m.task_dir);
-    if (done.event.empty()) return;
-    append_line(campaign::layout::task_log(m.task_dir),
-                "== " + utc_now() + " slurm " + w.worker + ", " + done.event + ": " + done.note);
-    w.err << "silo campaign worker: note " << m.task.id << ": " << done.note << "\n";
+    if (!done.event.empty()) note(w, m, done.event, done.note);
 }
 
 std::vector<std::string> simulate_tail(const WorkerContext& w) {
@@ -180,6 +192,7 @@ bool run_single(const WorkerContext& w, const Member& m) {
         const std::string why = describe_wait_status(status) + ": " + last_error_line(log);
         if (resuming && start == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 2) {
             archive_run(m.task_dir, "unresumable");
+            note(w, m, "resume_failed", why + "; starting the run afresh");
             continue;
         }
         if (interrupted(status)) {

@@ -40,3 +40,6 @@ target_link_libraries(test_run_lock PRIVATE silo_campaign)
 # What the local runner and the Slurm worker do with an unfinished run before a child starts.
 silo_add_test(test_resume_state test_resume_state.cpp)
 target_link_libraries(test_resume_state PRIVATE silo_campaign)
+# The Slurm worker's notes, read back by sync as hostile input (issue 41).
+silo_add_test(test_slurm_notes test_slurm_notes.cpp)
+target_link_libraries(test_slurm_notes PRIVATE silo_campaign)

@@ -193,6 +193,18 @@ worker_after() {
     grep -q "checkpoint missing" "out/tasks/$D/simulate.log" || { echo "simulate.log does not say it" >&2; return 84; }
 }
 
+# worker_notes_synced: worker_after's run of the paused discharge without its checkpoint state
+# (the worker archives it and starts it afresh), then `campaign sync` twice: the worker's note is
+# an event of the task (resume_failed, the worker's id), once, and its notes file is gone.
+worker_notes_synced() {
+    worker_after 'rm ./*.ckpt' > /dev/null 2>&1 || return
+    "$SILO" campaign sync out || return 85
+    "$SILO" campaign sync out > /dev/null || return 86
+    [ ! -e "out/tasks/$D/slurm_notes.json" ] || { echo "notes file left" >&2; return 87; }
+    echo "resume_failed events: $(sql out "SELECT COUNT(*) FROM events WHERE kind = 'resume_failed' AND task_id = '$D'
+                                            AND worker LIKE 'slurm:%' AND message LIKE 'checkpoint missing%'")"
+}
+
 # claim_on_full_disk KIB: `campaign run out` while files may not grow beyond KIB KiB and another
 # reader holds the database open (so its -shm exists and only the write-ahead log must grow, as
 # on a disk that fills between two claims): the claim itself cannot be written. The runner must
