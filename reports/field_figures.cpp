@@ -45,37 +45,61 @@ FrameSources sources_of(const RunData& run, const fs::path& campaign_dir) {
 
 using SourcesByRun = std::map<const RunData*, FrameSources>;
 
-// Columns: the instants asked for, else the CG frames of the shortest run (so that every row
-// reaches them); the other rows match or coarse grain them.
+// How many of `times` a file has a frame centred on.
+std::size_t frames_matched(const CgFile& file, const std::vector<double>& times) {
+    std::size_t n = 0;
+    for (double t : times)
+        n += std::any_of(file.frames.begin(), file.frames.end(),
+                         [&](const CgFrame& fr) { return same_value(fr.time, t); });
+    return n;
+}
+
+// Columns: the instants asked for, else the CG frames of one row's run: the set that the most
+// panels of the grid have a frame for (runs made with snapshots have frames at instants of their
+// own discharge, in-run maps at the campaign's common instants, and a grid of one set cannot show
+// both), the shortest run among equals (so that every row reaches them); the other rows match or
+// coarse grain them.
 std::vector<double> column_times(const std::map<double, const RunData*>& by_f, const std::vector<double>& wanted_f,
                                  const SourcesByRun& sources, const FieldMapOptions& options) {
-    std::vector<double> times = options.times;
-    if (!times.empty()) return times;
-    double shortest = INFINITY;
+    if (!options.times.empty()) return options.times;
+    std::vector<CgFile> files;
     for (double f : wanted_f) {
         try {
-            const CgFile file = frames_at(sources.at(by_f.at(f)), {}, options.half_width);
-            if (!file.frames.empty() && file.frames.back().time < shortest) {
-                shortest = file.frames.back().time;
-                times.clear();
-                for (const CgFrame& fr : file.frames) times.push_back(fr.time);
-            }
+            files.push_back(frames_at(sources.at(by_f.at(f)), {}, options.half_width));
         } catch (const std::exception&) {}
     }
-    return times;
+    std::vector<double> best;
+    std::size_t best_matched = 0;
+    double best_last = INFINITY;
+    for (const CgFile& candidate : files) {
+        if (candidate.frames.empty()) continue;
+        std::vector<double> times;
+        for (const CgFrame& fr : candidate.frames) times.push_back(fr.time);
+        std::size_t matched = 0;
+        for (const CgFile& file : files) matched += frames_matched(file, times);
+        const double last = times.back();
+        if (matched > best_matched || (matched == best_matched && last < best_last)) {
+            best = std::move(times);
+            best_matched = matched;
+            best_last = last;
+        }
+    }
+    return best;
 }
 
 // Each row's frames at the instants, with the claims' measurements on its middle frame; a run
-// whose frames cannot be read is left out and named in `problems`.
+// whose frames cannot be read, or that has none at the instants, is left out and named in
+// `problems` and, by its frequency, in `left_out` (for the caption).
 std::vector<MapRow> rows_at(const std::map<double, const RunData*>& by_f, const std::vector<double>& wanted_f,
                             const std::vector<double>& times, const SourcesByRun& sources, double half_width,
-                            FieldFigureResult& result, std::vector<std::string>& problems) {
+                            FieldFigureResult& result, std::vector<std::string>& problems,
+                            std::vector<std::string>& left_out) {
     std::vector<MapRow> rows;
     for (double f : wanted_f) {
         const RunData* run = by_f.at(f);
         try {
             CgFile file = frames_at(sources.at(run), times, half_width);
-            if (file.frames.empty()) throw std::runtime_error("no frame at the instants asked for");
+            if (file.frames.empty()) throw std::runtime_error("no coarse-grained frame centred on these instants");
             const CgFrame& centre = file.frames[file.frames.size() / 2];
             result.mass_flow.push_back({run->point, mass_flow_index(file, centre)});
             const TopSurface top = top_surface(file, centre);
@@ -91,6 +115,7 @@ std::vector<MapRow> rows_at(const std::map<double, const RunData*>& by_f, const 
             rows.push_back(std::move(row));
         } catch (const std::exception& e) {
             problems.push_back(run->task_id + ": " + e.what());
+            left_out.push_back("f = " + number_text(f) + " Hz (" + e.what() + ")");
         }
     }
     return rows;
@@ -99,7 +124,7 @@ std::vector<MapRow> rows_at(const std::map<double, const RunData*>& by_f, const 
 // The group's figures, one per quantity (a sphere has no axis: its orientation maps would show
 // the noise of random axes).
 void add_group_maps(FigurePlan& plan, const ShapeInfo& shape, std::size_t shape_index, double D, const MapGrid& grid,
-                    const FieldMapOptions& options) {
+                    const std::vector<std::string>& left_out, const FieldMapOptions& options) {
     for (const MapQuantity& q : kMaps) {
         const std::string quantity = q.key;
         if (shape.is_sphere && (quantity == "o_zz" || quantity == "s")) continue;
@@ -118,6 +143,8 @@ void add_group_maps(FigurePlan& plan, const ShapeInfo& shape, std::size_t shape_
             caption +=
                 " 'no data': that run has no frame centred on this instant (it ended before, or its CG "
                 "frames lie at other instants of its own discharge).";
+        for (std::size_t i = 0; i < left_out.size(); ++i)
+            caption += (i == 0 ? " Runs not shown: " : "; ") + left_out[i] + (i + 1 == left_out.size() ? "." : "");
         if (quantity == "speed")
             caption +=
                 " White: streamlines of (v_r, v_z), RK4 on the grid from seeds at 3/4 of the column's height. "
@@ -158,13 +185,14 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         const std::vector<double> wanted_f = row_frequencies(by_f);
         const std::vector<double> times = column_times(by_f, wanted_f, sources, options);
         MapGrid grid;
-        grid.rows = rows_at(by_f, wanted_f, times, sources, options.half_width, result, problems);
+        std::vector<std::string> left_out;
+        grid.rows = rows_at(by_f, wanted_f, times, sources, options.half_width, result, problems, left_out);
         if (grid.rows.empty() || drawn >= options.max_groups) continue;
         ++drawn;
         for (double t : times) grid.column_titles.push_back("{/:Italic t} = " + number_text(t) + " s");
         const ShapeInfo& shape = s.data.shapes.at(key.first);
         grid.block_title = shape.label + ", D = " + number_text(key.second) + " mm";
-        add_group_maps(plan, shape, key.first, key.second, grid, options);
+        add_group_maps(plan, shape, key.first, key.second, grid, left_out, options);
     }
     if (drawn == 0)
         for (const MapQuantity& q : kMaps)

@@ -65,7 +65,7 @@ void write_dataset(hid_t file, const std::string& path, std::vector<hsize_t> dim
 
 // A CG file in the layout of analysis/cg_output.cpp: /grid/r, /grid/z, /frame_NNNN/<field>
 // [nz][nr]. A funnel at f = 0 (flow only near the axis), mass flow under rotation.
-void write_cg_file(const fs::path& path, double f) {
+void write_cg_file(const fs::path& path, double f, const std::vector<double>& times) {
     const int nr = 20, nz = 60;
     const double R = 0.095, z_max = 0.36;
     const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -76,11 +76,11 @@ void write_cg_file(const fs::path& path, double f) {
     H5Gclose(grid);
     write_dataset(file, "/grid/r", {nr}, r);
     write_dataset(file, "/grid/z", {nz}, z);
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < static_cast<int>(times.size()); ++k) {
         char name[32];
         std::snprintf(name, sizeof name, "/frame_%04d", k);
         const hid_t group = H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-        write_attribute(group, "time", 1.0 + 2.0 * k);
+        write_attribute(group, "time", times[k]);
         H5Gclose(group);
         const double top = 0.3 - 0.05 * k;
         std::vector<double> phi(nr * nz), vr(nr * nz), vz(nr * nz), ozz(nr * nz), s(nr * nz);
@@ -231,11 +231,12 @@ void build_synthetic_campaign(const fs::path& dir, const SyntheticCampaign& spec
         if (task->point.shape == spec.artifacts_shape && std::abs(D - spec.artifacts_orifice_mm) < 1e-9 && task->point.seed == 1) {
             if (f != spec.frequencies_hz.back()) {
                 const fs::path cg = fs::path("runs") / (task->id + "_cg.h5");
-                write_cg_file(dir / cg, f);
+                const bool first = f == spec.frequencies_hz.front() && !spec.first_row_cg_times.empty();
+                write_cg_file(dir / cg, f, first ? spec.first_row_cg_times : spec.cg_times);
                 out.artifacts.push_back(db::describe_artifact("cg_fields", dir, cg));
             } else {
                 // As `silo cg RUN_DIR` leaves it: cg_fields.h5 beside run.h5, not in the database.
-                write_cg_file(dir / "runs" / "cg_fields.h5", f);
+                write_cg_file(dir / "runs" / "cg_fields.h5", f, spec.cg_times);
                 const fs::path run = fs::path("runs") / (task->id + "_run.h5");
                 write_run_file(dir / run, SyntheticShape{task->point.shape, task->point.aspect_ratio}, D, f);
                 out.artifacts.push_back(db::describe_artifact("run_file", dir, run));

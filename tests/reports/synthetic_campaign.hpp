@@ -32,6 +32,10 @@ struct SyntheticCampaign {
     // For this shape and orifice (if set): CG field files at every f, and a run.h5 at the last f.
     std::string artifacts_shape;
     double artifacts_orifice_mm = 0.0;
+    // The CG frames' instants (s), and those of the first f's file if given (a row made another
+    // way: snapshot frames at instants of its own discharge beside in-run maps at common ones).
+    std::vector<double> cg_times = {1.0, 3.0, 5.0, 7.0};
+    std::vector<double> first_row_cg_times;
     unsigned noise_seed = 7;
     // Called for every finished discharge with the campaign directory and its point: the
     // artifacts (kind, path relative to the directory) the test wrote for it, recorded with it.

@@ -260,6 +260,35 @@ TEST(Report, FieldMapsAtTheInstantsAskedFor) {
     EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "figS_nematic_s0_D60.png"));
 }
 
+// A row whose CG frames lie at instants of its own discharge (made with snapshots) beside rows
+// with maps at common instants: the columns are the instants most panels have, not those of the
+// shortest run, and the row that has none of them is named in the caption, not dropped unsaid.
+TEST(Report, FieldMapColumnsAreTheInstantsMostRowsHave) {
+    TempDir dir;
+    SyntheticCampaign spec = small_campaign();
+    spec.shapes = {{"rods", 3.3}};
+    spec.unfinished_shapes.clear();
+    spec.artifacts_shape = "rods";
+    spec.first_row_cg_times = {0.5, 1.5, 2.5};  // ends first: the shortest run
+    build_synthetic_campaign(dir / "campaign", spec);
+    ReportOptions options;
+    options.campaign = dir / "campaign";
+    options.out = dir / "out";
+    options.gnuplot.jobs = 2;
+    const ReportOutcome outcome = write_report(options);
+    for (const RenderedFigure& f : outcome.figures) EXPECT_TRUE(f.ok) << f.name << ": " << f.message;
+    const std::string gp = read(dir / "out" / "figures" / "fig06_phi_s0_D60.gp");
+    for (const char* t : {"1", "3", "5", "7"})
+        EXPECT_NE(gp.find(std::string("'{/:Italic t} = ") + t + " s'"), std::string::npos) << t;
+    EXPECT_EQ(gp.find("'{/:Italic t} = 0.5 s'"), std::string::npos);
+    EXPECT_EQ(gp.find("'0 Hz'"), std::string::npos);  // no row of its own
+    EXPECT_NE(gp.find("'0.32 Hz'"), std::string::npos);
+    EXPECT_NE(gp.find("'1.28 Hz'"), std::string::npos);
+    const std::string md = read(dir / "out" / "report.md");
+    EXPECT_NE(md.find("Runs not shown: f = 0 Hz (no coarse-grained frame centred on these instants)"),
+              std::string::npos);
+}
+
 // A sphere has no axis: its maps are phi and the speed only. Fig. 1 from a run file given to
 // the report draws the campaign's silo even when the campaign's own run files are absent.
 TEST(Report, SphereMapsLeaveOutOrientationAndThePictureTakesAGivenRunFile) {

@@ -47,16 +47,12 @@ set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
 set label 1 '(b) L/d = 2.5' at graph 0,1.06 left front noenhanced font ",7"
-unset logscale
-set xrange [0:1]
-set yrange [0:1]
-unset xtics
-unset ytics
-unset xlabel
-set label 2 'no finished runs' at graph 0.5,0.5 center noenhanced font ",6"
-plot NaN notitle
-set xtics
-set ytics
+set xrange [-0.0768:1.357]
+set xtics 0,0.5
+set yrange [196.867:214.031]
+set ytics 5
+unset key
+plot data index 6 using 1:2:3 with yerrorlines ls 4 notitle
 unset label
 unset logscale
 unset arrow
@@ -77,10 +73,10 @@ set xtics 0,0.5
 set yrange [101.633:577.306]
 set ytics 100
 unset key
-plot data index 6 using 1:2:3 with yerrorlines ls 3 notitle, \
-     data index 7 using 1:2:3 with yerrorlines ls 4 notitle, \
-     data index 8 using 1:2:3 with yerrorlines ls 5 notitle, \
-     data index 9 using 1:2:3 with yerrorlines ls 6 notitle
+plot data index 7 using 1:2:3 with yerrorlines ls 3 notitle, \
+     data index 8 using 1:2:3 with yerrorlines ls 4 notitle, \
+     data index 9 using 1:2:3 with yerrorlines ls 5 notitle, \
+     data index 10 using 1:2:3 with yerrorlines ls 6 notitle
 unset label
 unset logscale
 unset arrow

@@ -36,8 +36,9 @@ set mytics 10
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'spheres' noenhanced, \
      data index 1 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
-     data index 2 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced, \
-     data index 3 using 1:2 with lines ls 100 title '{/:Italic D}^{5/2}'
+     data index 2 using 1:2:3 with yerrorbars ls 2 title 'L/d = 2.5' noenhanced, \
+     data index 3 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced, \
+     data index 4 using 1:2 with lines ls 100 title '{/:Italic D}^{5/2}'
 unset label
 unset logscale
 unset arrow
@@ -62,8 +63,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 4 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 5 using 1:2 with lines ls 100 notitle
+plot data index 5 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 6 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -89,10 +90,10 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 7 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
-     data index 8 using 1:2:3 with yerrorbars ls 3 notitle, \
-     data index 9 using 1:2 with lines ls 100 notitle
+plot data index 7 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 8 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
+     data index 9 using 1:2:3 with yerrorbars ls 3 notitle, \
+     data index 10 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -117,8 +118,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 10 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 11 using 1:2 with lines ls 100 notitle
+plot data index 11 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 12 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -145,8 +146,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 12 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 13 using 1:2 with lines ls 100 notitle
+plot data index 13 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 14 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -172,9 +173,10 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 14 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 15 using 1:2:3 with yerrorbars ls 3 notitle, \
-     data index 16 using 1:2 with lines ls 100 notitle
+plot data index 15 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 16 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
+     data index 17 using 1:2:3 with yerrorbars ls 3 notitle, \
+     data index 18 using 1:2 with lines ls 100 notitle
 unset multiplot
 
 set output

@@ -32,8 +32,9 @@ set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'spheres' noenhanced, \
-     data index 1 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced, \
-     data index 2 using 1:2 with lines ls 3 lw 0.8 dt 3 notitle
+     data index 1 using 1:2:3 with yerrorbars ls 2 title 'L/d = 2.5' noenhanced, \
+     data index 2 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced, \
+     data index 3 using 1:2 with lines ls 3 lw 0.8 dt 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -55,7 +56,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 3 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 4 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -78,8 +79,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 4 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 5 using 1:2:3 with yerrorbars ls 3 notitle
+plot data index 5 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 6 using 1:2:3 with yerrorbars ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -101,7 +102,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 6 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 7 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -125,7 +126,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 7 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 8 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -148,8 +149,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 8 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 9 using 1:2:3 with yerrorbars ls 3 notitle
+plot data index 9 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 10 using 1:2:3 with yerrorbars ls 3 notitle
 unset multiplot
 
 set output

@@ -26,7 +26,7 @@ set label 1 '(a)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.364409:0.387357]
+set yrange [0.363235:0.400272]
 set ytics 0.01
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced
@@ -68,8 +68,8 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [7.64469:8.19479]
-set ytics 0.2
+set yrange [7.4978:9.81062]
+set ytics 1
 unset key
 plot data index 2 using 1:2 with linespoints ls 1 notitle
 unset multiplot

@@ -25,10 +25,12 @@ set label 3 '{/:Italic z}/{/:Italic D}' at graph 0.5, graph -0.1889 center
 set label 4 '{/:Italic a}_{eff} / {/:Italic g}' at graph -0.2154, graph 0.5 center rotate by 90
 set xrange [0.03:4.97]
 set xtics 1
-set yrange [-0.0920834:0.00624753]
-set ytics 0.02
+set yrange [-0.978542:0.0566896]
+set ytics 0.2
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with lines ls 3 title 'L/d = 3.3, 0 Hz' noenhanced, \
+plot data index 0 using 1:2 with lines ls 2 title 'L/d = 2.5, 0 Hz' noenhanced, \
+     data index 1 using 1:2 with lines ls 3 title 'L/d = 3.3, 0 Hz' noenhanced, \
+     data index 0 using 1:2:3 with yerrorbars ls 2 pt 0 notitle, \
      keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
      keyentry with lines ls 1 dt 2 title 'spheres, 1.28 Hz' noenhanced
 unset label
@@ -55,7 +57,7 @@ set xrange [0.03:4.97]
 set xtics 2
 set yrange [-1.15692:0.112546]
 set ytics 0.5
-plot data index 1 using 1:2 with lines ls 1 notitle, data index 2 using 1:2 with lines ls 1 dt 2 notitle, data index 1 using 1:2:3 with yerrorbars ls 1 pt 0 notitle, data index 2 using 1:2:3 with yerrorbars ls 1 pt 0 notitle
+plot data index 2 using 1:2 with lines ls 1 notitle, data index 3 using 1:2 with lines ls 1 dt 2 notitle, data index 2 using 1:2:3 with yerrorbars ls 1 pt 0 notitle, data index 3 using 1:2:3 with yerrorbars ls 1 pt 0 notitle
 unset object 1
 unset multiplot
 
