@@ -61,14 +61,14 @@
 
 #include "engine/core/backend.hpp"
 #include "engine/core/config.hpp"
+#include "engine/core/host_views.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
-#include "engine/cpu/host_list_build.hpp"
-#include "engine/cpu/host_views.hpp"
 #include "engine/cpu/reference_stepper.hpp"
 #include "engine/io/checkpoint.hpp"
-#include "engine/protocols/particle_order.hpp"
+#include "engine/lists/host_list_build.hpp"
 #include "engine/protocols/initial_state.hpp"
+#include "engine/protocols/particle_order.hpp"
 #include "engine/run/run_driver.hpp"
 #include "validation/state_compare.hpp"
 

@@ -10,15 +10,15 @@
 #include "engine/core/backend.hpp"
 #include "engine/core/contact_collection.hpp"
 #include "engine/core/diagnostics_sum.hpp"
+#include "engine/core/host_views.hpp"
 #include "engine/core/neighbor_kernels.hpp"
 #include "engine/core/step_kernels.hpp"
 #include "engine/cpu/boundary_bodies.hpp"
 #include "engine/cpu/cpu_pass.hpp"
 #include "engine/cpu/cpu_step.hpp"
-#include "engine/cpu/host_list_build.hpp"
-#include "engine/cpu/host_views.hpp"
 #include "engine/cpu/spin_barrier.hpp"
 #include "engine/cpu/step_schedule.hpp"
+#include "engine/lists/host_list_build.hpp"
 
 namespace silo {
 namespace {

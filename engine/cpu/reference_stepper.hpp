@@ -10,10 +10,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/core/host_views.hpp"
 #include "engine/core/sim_state.hpp"
 #include "engine/core/step_kernels.hpp"
-#include "engine/cpu/host_list_build.hpp"
-#include "engine/cpu/host_views.hpp"
+#include "engine/lists/host_list_build.hpp"
 
 namespace silo {
 

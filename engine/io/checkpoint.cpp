@@ -14,8 +14,8 @@
 
 #include <zstd.h>
 
-#include "engine/cpu/list_restore.hpp"
 #include "engine/io/byte_stream.hpp"
+#include "engine/lists/list_restore.hpp"
 #include "engine/physics/integrator.hpp"
 
 namespace silo {

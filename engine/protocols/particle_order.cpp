@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "engine/cpu/list_restore.hpp"
+#include "engine/lists/list_restore.hpp"
 
 namespace silo {
 namespace {

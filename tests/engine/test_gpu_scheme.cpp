@@ -7,9 +7,9 @@
 #include <memory>
 #include <vector>
 
-#include "engine/cpu/host_list_build.hpp"
-#include "engine/cpu/host_views.hpp"
+#include "engine/core/host_views.hpp"
 #include "engine/cuda/gpu_step.hpp"
+#include "engine/lists/host_list_build.hpp"
 #include "tests/engine/run_test_helpers.hpp"
 
 namespace {

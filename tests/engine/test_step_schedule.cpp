@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "engine/cpu/host_list_build.hpp"
-#include "engine/cpu/host_views.hpp"
+#include "engine/core/host_views.hpp"
 #include "engine/cpu/step_schedule.hpp"
 #include "engine/io/checkpoint.hpp"
+#include "engine/lists/host_list_build.hpp"
 
 namespace silo {
 namespace {

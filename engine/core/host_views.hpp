@@ -1,5 +1,6 @@
-// Views of a host SimState for the shared kernels (CPU layout: a particle's slots together).
-// The per-step scratch (displacements, pair results) is owned by the caller.
+// Views of a host SimState for the shared kernels, in the state's own layout (a particle's list
+// slots together: the CPU backend steps in it, the CUDA backend transposes it on upload). The
+// per-step scratch (displacements, pair results) is owned by the caller.
 #pragma once
 
 #include "engine/core/sim_state.hpp"
@@ -82,8 +83,8 @@ inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) 
 }
 
 // The previous lists (moved out of the state before a rebuild), read for history carry-over.
-inline NeighborView host_old_lists_view(int n, int capacity, std::vector<int>& count,
-                                        std::vector<int>& partner, std::vector<Vec3>& history) {
+inline NeighborView host_old_lists_view(int n, int capacity, std::vector<int>& count, std::vector<int>& partner,
+                                        std::vector<Vec3>& history) {
     NeighborView old;
     old.n = n;
     old.capacity = capacity;

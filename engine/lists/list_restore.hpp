@@ -1,5 +1,6 @@
 // Neighbour lists of a state read from a compact checkpoint, which stores only the pairs with a
-// tangential history (engine/io/checkpoint.cpp).
+// tangential history (engine/io/checkpoint.cpp), or renumbered (engine/protocols/particle_order.cpp):
+// backend-neutral, on the host state, whichever backend then steps it.
 #pragma once
 
 #include "engine/core/sim_state.hpp"

@@ -1,14 +1,16 @@
-// The CPU's neighbour-list rebuild: the shared list builders (engine/core/neighbor_kernels.hpp)
-// in OpenMP loops over particles, growing the capacity until every list fits. Used by the CPU
-// backend and by bench_engine's phase-timed stepper, which is told when each phase ends.
+// The neighbour-list rebuild of a host SimState: the shared list builders
+// (engine/core/neighbor_kernels.hpp) in OpenMP loops over particles, growing the capacity until
+// every list fits. Used by the CPU backend, by the lists' restore when a checkpoint is loaded or
+// a state renumbered (list_restore.hpp), and by bench_engine's phase-timed stepper, which is told
+// when each phase ends.
 #pragma once
 
 #include <cstddef>
 #include <vector>
 
+#include "engine/core/host_views.hpp"
 #include "engine/core/sim_state.hpp"
-#include "engine/cpu/host_neighbor_grid.hpp"
-#include "engine/cpu/host_views.hpp"
+#include "engine/lists/host_neighbor_grid.hpp"
 
 namespace silo {
 

@@ -1,11 +1,11 @@
-#include "engine/cpu/list_restore.hpp"
+#include "engine/lists/list_restore.hpp"
 
 #include <omp.h>
 
 #include <vector>
 
-#include "engine/cpu/host_list_build.hpp"
-#include "engine/cpu/host_views.hpp"
+#include "engine/core/host_views.hpp"
+#include "engine/lists/host_list_build.hpp"
 
 namespace silo {
 
@@ -34,8 +34,8 @@ void restore_neighbor_lists(SimState& s) {
     int overflow = 0;
     HostListBuilder builder;
     const ParticleView p = host_particle_view(s, displacement2.data(), max_overlap.data(), walls);
-    builder.rebuild(s, p, omp_get_max_threads(), overflow, [&] { return host_neighbor_view(s, {nullptr, nullptr, nullptr, &overflow}); },
-                    [](ListPhase) {});
+    const auto lists = [&] { return host_neighbor_view(s, {nullptr, nullptr, nullptr, &overflow}); };
+    builder.rebuild(s, p, omp_get_max_threads(), overflow, lists, [](ListPhase) {});
     s.x = x;
     s.axis = axis;
     s.skin = skin;

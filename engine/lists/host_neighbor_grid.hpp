@@ -1,4 +1,4 @@
-// Cell grid of the CPU backend: bounding box of the active particles, cells of side
+// The cell grid of a host list build: bounding box of the active particles, cells of side
 // L + skin, and a counting sort that lists each cell's particles in index order.
 #pragma once
 
@@ -15,8 +15,7 @@ class HostNeighborGrid {
 public:
     void bin(const ParticleView& p, const std::vector<RunParams>& runs, double skin) {
         double range = 0.0;
-        for (const RunParams& r : runs)
-            range = std::max(range, 2.0 * (r.shape.radius + r.shape.half_axis) + skin);
+        for (const RunParams& r : runs) range = std::max(range, 2.0 * (r.shape.radius + r.shape.half_axis) + skin);
         Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
                 std::numeric_limits<double>::max()};
         Vec3 hi{-lo.x, -lo.y, -lo.z};
