@@ -36,10 +36,11 @@ void close_fd(int& fd) {
 
 // The descriptors a spawn opens in the parent, closed on every way out.
 struct SpawnFds {
-    int log = -1, null = -1;
+    int log = -1, error_log = -1, null = -1;
     int out[2] = {-1, -1}, err[2] = {-1, -1}, error[2] = {-1, -1};
     ~SpawnFds() {
-        for (int* fd : {&log, &null, &out[0], &out[1], &err[0], &err[1], &error[0], &error[1]}) close_fd(*fd);
+        for (int* fd : {&log, &error_log, &null, &out[0], &out[1], &err[0], &err[1], &error[0], &error[1]})
+            close_fd(*fd);
     }
 };
 
@@ -47,6 +48,8 @@ struct SpawnFds {
 struct ChildPlan {
     std::vector<std::string> argv_text;
     std::vector<char*> argv;
+    std::vector<std::string> env_text;
+    std::vector<char*> envp;              // the parent's environ where the spec adds nothing
     std::vector<std::string> exec_paths;  // tried in order, as execvp tries PATH
     std::string cwd;
     std::string failure_line;  // "silo: cannot start 'X': ", for the child's stderr
@@ -145,7 +148,7 @@ int arrange_fds(ChildPlan& plan, int error_fd) {
     // not be run is remembered, so that "Permission denied" wins over "No such file".
     bool denied = false;
     for (const std::string& path : plan.exec_paths) {
-        execv(path.c_str(), plan.argv.data());
+        execve(path.c_str(), plan.argv.data(), plan.envp.data());
         if (errno == EACCES)
             denied = true;
         else if (errno != ENOENT && errno != ENOTDIR)
@@ -173,10 +176,26 @@ void pipe_or_throw(int ends[2]) {
 int stream_fd(ChildOutput to, const SpawnFds& fds, int pipe_write_end) {
     switch (to) {
         case ChildOutput::log_file: return fds.log;
+        case ChildOutput::error_file: return fds.error_log;
         case ChildOutput::captured: return pipe_write_end;
         case ChildOutput::discarded: break;
     }
     return fds.null;
+}
+
+// The parent's environment with the spec's entries added, each replacing the parent's entry of
+// its name.
+void plan_environment(const ChildSpec& spec, ChildPlan& plan) {
+    for (char** entry = environ; *entry; ++entry) {
+        const std::string text = *entry;
+        const std::string name = text.substr(0, text.find('='));
+        bool replaced = false;
+        for (const std::string& added : spec.environment) replaced = replaced || added.rfind(name + "=", 0) == 0;
+        if (!replaced) plan.env_text.push_back(text);
+    }
+    plan.env_text.insert(plan.env_text.end(), spec.environment.begin(), spec.environment.end());
+    for (std::string& entry : plan.env_text) plan.envp.push_back(entry.data());
+    plan.envp.push_back(nullptr);
 }
 
 ChildPlan plan_child(const ChildSpec& spec, SpawnFds& fds) {
@@ -188,8 +207,12 @@ ChildPlan plan_child(const ChildSpec& spec, SpawnFds& fds) {
     plan.exec_paths = exec_paths(spec);
     plan.cwd = spec.working_dir.string();
     plan.failure_line = "silo: cannot start '" + spec.executable + "': ";
+    plan_environment(spec, plan);
+    const int log_flags = O_WRONLY | O_CREAT | (spec.append_to_log ? O_APPEND : O_TRUNC);
     if (spec.stdout_to == ChildOutput::log_file || spec.stderr_to == ChildOutput::log_file)
-        fds.log = open_or_throw(spec.log_file, O_WRONLY | O_CREAT | (spec.append_to_log ? O_APPEND : O_TRUNC));
+        fds.log = open_or_throw(spec.log_file, log_flags);
+    if (spec.stdout_to == ChildOutput::error_file || spec.stderr_to == ChildOutput::error_file)
+        fds.error_log = open_or_throw(spec.error_file, log_flags);
     fds.null = open_or_throw("/dev/null", O_RDWR);
     if (spec.stdout_to == ChildOutput::captured) pipe_or_throw(fds.out);
     if (spec.stderr_to == ChildOutput::captured) pipe_or_throw(fds.err);
@@ -215,7 +238,7 @@ ChildProcess ChildProcess::spawn(const ChildSpec& spec) {
         throw ChildNotStarted(std::string("cannot start a child process (fork: ") + std::strerror(e) + ")", e);
     }
     if (pid == 0) run_child(plan, fds.error[1]);
-    for (int* fd : {&fds.log, &fds.null, &fds.out[1], &fds.err[1], &fds.error[1]}) close_fd(*fd);
+    for (int* fd : {&fds.log, &fds.error_log, &fds.null, &fds.out[1], &fds.err[1], &fds.error[1]}) close_fd(*fd);
     // Nothing to read (end of file) once the exec succeeded; a failure report otherwise. Another
     // thread's child forked meanwhile may hold the write end until its own exec: a short wait.
     StartFailure failure;

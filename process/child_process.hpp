@@ -16,9 +16,10 @@ namespace silo {
 
 // Where a child's stdout or stderr goes.
 enum class ChildOutput {
-    log_file,  // ChildSpec::log_file (stdout and stderr share it)
-    captured,  // a pipe the parent reads (ChildProcess::read_to_end)
-    discarded  // /dev/null
+    log_file,    // ChildSpec::log_file (stdout and stderr share it unless one goes elsewhere)
+    error_file,  // ChildSpec::error_file, for stderr kept apart from stdout's log
+    captured,    // a pipe the parent reads (ChildProcess::read_to_end)
+    discarded    // /dev/null
 };
 
 struct ChildSpec {
@@ -38,6 +39,12 @@ struct ChildSpec {
     // group (a Ctrl-C in the terminal reaches the parent only, which stops its children itself)
     // and starts with no signal blocked. For children that must not outlive the parent's work.
     bool tied_to_parent = true;
+    // With initialisers, so that a caller's positional initialiser of the first members may leave
+    // these out without a warning (-Wmissing-field-initializers).
+    std::filesystem::path error_file{};  // opened as log_file is (append_to_log)
+    // "NAME=value" entries the child's environment has besides the parent's (replacing the
+    // parent's value of NAME); empty: the parent's environment as it is.
+    std::vector<std::string> environment{};
 };
 
 // The child could not be started: fork failed, or the exec of the executable (missing, not

@@ -1,11 +1,8 @@
-// Helpers of the campaign tests: temporary directories, files, and `silo` child processes.
+// Helpers of the campaign tests: temporary directories, files, and `silo` child processes
+// (tests/common/child_runs.hpp).
 #pragma once
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -22,14 +19,17 @@
 #include <nlohmann/json.hpp>
 
 #include "db/sqlite.hpp"
+#include "tests/common/child_runs.hpp"
+#include "tests/common/read_file.hpp"
 #include "tests/common/temp_dir.hpp"
-
-extern char** environ;
 
 namespace silo::campaign::test {
 
 namespace fs = std::filesystem;
 
+using silo::test::Process;
+using silo::test::Ran;
+using silo::test::read_file;
 using silo::test::TempDir;
 
 inline void write_file(const fs::path& path, const std::string& text) {
@@ -37,75 +37,9 @@ inline void write_file(const fs::path& path, const std::string& text) {
     out << text;
 }
 
-inline std::string read_file(const fs::path& path) {
-    std::ifstream in(path);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-// A child process with stdout and stderr in files.
-class Process {
-public:
-    Process(const std::vector<std::string>& argv, const fs::path& output_prefix,
-            const std::vector<std::string>& extra_env = {})
-        : out_(output_prefix.string() + ".out"), err_(output_prefix.string() + ".err") {
-        std::vector<std::string> env_text;
-        for (char** e = environ; *e; ++e) env_text.emplace_back(*e);
-        env_text.insert(env_text.end(), extra_env.begin(), extra_env.end());
-        std::vector<char*> envp;
-        for (auto& e : env_text) envp.push_back(e.data());
-        envp.push_back(nullptr);
-        std::vector<std::string> args = argv;
-        std::vector<char*> argp;
-        for (auto& a : args) argp.push_back(a.data());
-        argp.push_back(nullptr);
-        posix_spawn_file_actions_t actions;
-        posix_spawn_file_actions_init(&actions);
-        posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (posix_spawn(&pid_, argp[0], &actions, nullptr, argp.data(), envp.data()) != 0)
-            throw std::runtime_error("cannot start " + argv[0]);
-        posix_spawn_file_actions_destroy(&actions);
-    }
-    ~Process() {
-        if (!status_) {
-            kill(SIGKILL);
-            wait();
-        }
-    }
-    void kill(int signal) {
-        if (!status_) ::kill(pid_, signal);
-    }
-    int wait() {
-        if (!status_) {
-            int status = 0;
-            while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
-            }
-            status_ = status;
-        }
-        return *status_;
-    }
-    // Exit code, or 128 + signal.
-    int exit_code() {
-        const int s = wait();
-        return WIFEXITED(s) ? WEXITSTATUS(s) : 128 + WTERMSIG(s);
-    }
-    std::string out() const { return read_file(out_); }
-    std::string err() const { return read_file(err_); }
-    pid_t pid() const { return pid_; }
-
-private:
-    pid_t pid_ = -1;
-    std::optional<int> status_;
-    fs::path out_, err_;
-};
-
 inline std::string silo_binary() { return SILO_BINARY; }
 
 // Runs `silo ARGS...` to its end; returns the exit code, with stdout and stderr.
-struct Ran {
-    int code;
-    std::string out, err;
-};
 inline Ran run_silo(const std::vector<std::string>& args, const fs::path& output_prefix,
                     const std::vector<std::string>& env = {}) {
     std::vector<std::string> argv = {silo_binary()};

@@ -2,6 +2,7 @@
 // directory that is gone, fork refused by a process limit. ChildProcess::spawn must say which
 // step failed and why, and the runner must pause with its tasks given back (no attempt charged)
 // instead of failing every task of the campaign one after the other.
+#include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>

@@ -8,17 +8,17 @@
 // file's word (std::bad_alloc is not a runtime_error, so it fails the test).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
-#include "../common/temp_dir.hpp"
 #include "analysis/cg_output.hpp"
 #include "analysis/field_bins.hpp"
 #include "analysis/in_run_analysis.hpp"
 #include "reports/field_frames.hpp"
+#include "tests/common/child_runs.hpp"
+#include "tests/common/temp_dir.hpp"
 
 namespace {
 
@@ -155,9 +155,10 @@ void damage(const fs::path& path, const Case& c) {
         fs::resize_file(path, fs::file_size(path) / 2);
         return;
     }
-    const std::string command = std::string(MUTATE_HDF5_FILE) + " '" + path.string() + "' " + c.mutation + " '" +
-                                c.path + "'" + (*c.name ? std::string(" ") + c.name : std::string());
-    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    std::vector<std::string> argv = {MUTATE_HDF5_FILE, path.string(), c.mutation, c.path};
+    if (*c.name) argv.push_back(c.name);
+    const silo::test::Ran ran = silo::test::run_to_end(argv);
+    ASSERT_EQ(ran.code, 0) << path << " " << c.mutation << " " << c.path << " " << c.name << ": " << ran.err;
 }
 
 TEST(AnalysisFiles, EachValidFileReads) {

@@ -4,20 +4,19 @@
 // CampaignError in-process, exit code 0 or 2 for the binary); anything else, a crash above all,
 // fails. The seed is fixed, so a failure repeats; the time is bounded.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <string>
 #include <vector>
 
-#include "../common/temp_dir.hpp"
 #include "campaign/campaign_file.hpp"
 #include "engine/core/config.hpp"
 #include "engine/core/memory_estimate.hpp"
 #include "engine/protocols/initial_state.hpp"
+#include "tests/common/child_runs.hpp"
+#include "tests/common/temp_dir.hpp"
 
 namespace {
 
@@ -158,10 +157,9 @@ TEST(FuzzInputs, CampaignFilesAreAcceptedOrRefusedAsBadInput) {
 }
 
 // The binary: exit code 0 or 2, never a signal. Valid configs run one step (a tiny budget).
-int run_silo(const std::string& args) {
-    const int status = std::system((std::string(SILO_BINARY) + " " + args + " > /dev/null 2>&1").c_str());
-    if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+int run_silo(std::vector<std::string> args) {
+    args.insert(args.begin(), SILO_BINARY);
+    return silo::test::run_to_end(args).code;
 }
 
 TEST(FuzzInputs, TheBinaryExitsWithZeroOrTwo) {
@@ -175,9 +173,9 @@ TEST(FuzzInputs, TheBinaryExitsWithZeroOrTwo) {
         const fs::path out = dir / ("out" + std::to_string(k));
         const std::string text = mutate(config ? kConfig : kCampaign, rng);
         write(in, text);
-        const int rc = config ? run_silo("simulate '" + in.string() + "' --out '" + out.string() +
-                                         "' --quiet --threads 1 --memory-limit 200 --halt-after-steps 1")
-                              : run_silo("campaign init '" + in.string() + "' --dir '" + out.string() + "'");
+        const int rc = config ? run_silo({"simulate", in.string(), "--out", out.string(), "--quiet", "--threads", "1",
+                                          "--memory-limit", "200", "--halt-after-steps", "1"})
+                              : run_silo({"campaign", "init", in.string(), "--dir", out.string()});
         if (rc == 0) ++zero;
         else if (rc == 2) ++two;
         else ADD_FAILURE() << "exit code " << rc << " for input: " << text;

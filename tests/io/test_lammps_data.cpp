@@ -12,7 +12,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -21,6 +20,7 @@
 
 #include "engine/io/checkpoint.hpp"
 #include "engine/io/lammps_data.hpp"
+#include "tests/common/child_runs.hpp"
 #include "tests/common/temp_dir.hpp"
 
 using namespace silo;
@@ -104,9 +104,9 @@ int inside_count(const SimState& s) {
     return n;
 }
 
-int run_silo(const std::string& args) {
-    const int status = std::system((std::string(SILO_EXE) + " " + args + " >/dev/null 2>&1").c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+int run_silo(std::vector<std::string> args) {
+    args.insert(args.begin(), SILO_EXE);
+    return silo::test::run_to_end(args).code;
 }
 
 TEST(LammpsData, SphereBedReadsBackBitForBit) {
@@ -183,7 +183,7 @@ TEST(LammpsData, SpherocylindersAreRefused) {
 TEST(LammpsData, CommandWritesOnlyNewFilesOfSphereStates) {
     TempDir dir("silo_lammps_data");
     const std::string out = dir.sub("bed.data");
-    ASSERT_EQ(run_silo("export " + kSphereState + " --format lammps-data --out " + out), 0);
+    ASSERT_EQ(run_silo({"export", kSphereState, "--format", "lammps-data", "--out", out}), 0);
     const DataFile f = parse(read_file(out));
     const SimState s = read_checkpoint_state(kSphereState);
     ASSERT_EQ(static_cast<int>(f.atoms.size()), inside_count(s));
@@ -193,15 +193,15 @@ TEST(LammpsData, CommandWritesOnlyNewFilesOfSphereStates) {
 
     // An existing --out stays as it was.
     const std::string before = read_file(out);
-    EXPECT_EQ(run_silo("export " + kSphereState + " --format lammps-data --out " + out), 2);
+    EXPECT_EQ(run_silo({"export", kSphereState, "--format", "lammps-data", "--out", out}), 2);
     EXPECT_EQ(read_file(out), before);
 
     // A rod state and an unknown format: exit 2, nothing written.
     const std::string rods = dir.sub("rods.data");
-    EXPECT_EQ(run_silo("export " + kRodState + " --format lammps-data --out " + rods), 2);
+    EXPECT_EQ(run_silo({"export", kRodState, "--format", "lammps-data", "--out", rods}), 2);
     EXPECT_FALSE(fs::exists(rods));
     const std::string xyz = dir.sub("bed.xyz");
-    EXPECT_EQ(run_silo("export " + kSphereState + " --format xyz --out " + xyz), 2);
+    EXPECT_EQ(run_silo({"export", kSphereState, "--format", "xyz", "--out", xyz}), 2);
     EXPECT_FALSE(fs::exists(xyz));
 }
 

@@ -1,6 +1,7 @@
-// Starting programs (process/child_process.hpp) as its four kinds of callers need it: the
-// runner's tasks (log, passed locks, tied to the runner), the Slurm commands (both streams
-// captured), nvidia-smi (found in PATH) and gnuplot (a fresh log in a working directory).
+// Starting programs (process/child_process.hpp) as its callers need it: the runner's tasks (log,
+// passed locks, tied to the runner), the Slurm commands (both streams captured), nvidia-smi
+// (found in PATH), gnuplot (a fresh log in a working directory) and the tests' `silo` children
+// (stdout and stderr in files of their own, variables added to the environment).
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -99,6 +100,33 @@ TEST(ChildProcess, AppendsToTheLogOrStartsItAfresh) {
     spec.append_to_log = false;
     ChildProcess::spawn(spec).wait();
     EXPECT_EQ(read_file(tmp / "log"), "new\nproblem\n");
+}
+
+TEST(ChildProcess, KeepsStderrApartInAFileOfItsOwn) {
+    TempDir tmp;
+    ChildSpec spec;
+    spec.executable = "/bin/sh";
+    spec.args = {"-c", "echo new; echo problem >&2"};
+    spec.log_file = tmp / "out";
+    spec.error_file = tmp / "err";
+    spec.stderr_to = ChildOutput::error_file;
+    spec.append_to_log = false;
+    spec.tied_to_parent = false;
+    std::ofstream(tmp / "err") << "old\n";
+    ChildProcess::spawn(spec).wait();
+    EXPECT_EQ(read_file(tmp / "out"), "new\n");
+    EXPECT_EQ(read_file(tmp / "err"), "problem\n");
+}
+
+TEST(ChildProcess, AddsToTheEnvironmentReplacingTheParentsValueOfAName) {
+    setenv("SILO_TEST_INHERITED", "parent", 1);
+    setenv("SILO_TEST_REPLACED", "parent", 1);
+    ChildSpec spec = captured("/bin/sh", {"-c", "env | grep '^SILO_TEST_' | sort"});
+    EXPECT_EQ(run_to_end(spec).out, "SILO_TEST_INHERITED=parent\nSILO_TEST_REPLACED=parent\n");
+    spec.environment = {"SILO_TEST_REPLACED=child", "SILO_TEST_ADDED=1"};
+    EXPECT_EQ(run_to_end(spec).out, "SILO_TEST_ADDED=1\nSILO_TEST_INHERITED=parent\nSILO_TEST_REPLACED=child\n");
+    unsetenv("SILO_TEST_INHERITED");
+    unsetenv("SILO_TEST_REPLACED");
 }
 
 TEST(ChildProcess, RunsInTheWorkingDirectoryGiven) {
