@@ -7,21 +7,13 @@
 
 #include "analysis/field_bins.hpp"
 #include "analysis/hdf5_helpers.hpp"
+#include "tests/common/cg_grid.hpp"
 #include "tests/common/temp_dir.hpp"
 
 namespace silo::analysis {
 namespace {
 
-CgOptions small_grid() {
-    CgOptions o;
-    o.d_star = 0.01;
-    o.grid.nr = 3;
-    o.grid.nz = 4;
-    o.grid.r_max = 0.05;
-    o.grid.z_min = 0.0;
-    o.grid.z_max = 0.2;
-    return o;
-}
+using silo::test::small_grid;
 
 CgFields at(const CgOptions& o, double t) {
     CgFields f = make_empty_fields(o);

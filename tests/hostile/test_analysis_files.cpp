@@ -17,6 +17,7 @@
 #include "analysis/field_bins.hpp"
 #include "analysis/in_run_analysis.hpp"
 #include "reports/field_frames.hpp"
+#include "tests/common/cg_grid.hpp"
 #include "tests/common/child_runs.hpp"
 #include "tests/common/temp_dir.hpp"
 
@@ -25,17 +26,7 @@ namespace {
 using silo::test::TempDir;
 namespace fs = std::filesystem;
 using namespace silo::analysis;
-
-CgOptions small_grid() {
-    CgOptions o;
-    o.d_star = 0.01;
-    o.grid.nr = 3;
-    o.grid.nz = 4;
-    o.grid.r_max = 0.05;
-    o.grid.z_min = 0.0;
-    o.grid.z_max = 0.2;
-    return o;
-}
+using silo::test::small_grid;
 
 CgFields fields_at(const CgOptions& o, double t) {
     CgFields f = make_empty_fields(o);
