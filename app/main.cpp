@@ -83,7 +83,10 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     silo::cli::register_simulate(app);
     silo::cli::register_export(app);
-    silo::cli::register_extra_commands(app);
+    silo::cli::register_campaign(app);
+    silo::cli::register_cg(app);
+    silo::cli::register_selftest(app);
+    silo::cli::register_report(app);
     refuse_nan_and_empty(app);
     try {
         app.parse(argc, argv);

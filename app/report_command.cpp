@@ -1,6 +1,4 @@
 // `silo report DIR --out OUT [--experiment FILE.csv] [--times T1,T2,...]`: see reports/report.hpp.
-#include "app/report_command.hpp"
-
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>

@@ -1,5 +1,5 @@
-// The `silo report` subcommand, parsed and run as the silo executable does (app/main.cpp),
-// before it is wired into the executable.
+// The `silo report` subcommand, parsed and run as the silo executable does (app/main.cpp), in a
+// test that links the report command alone.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -7,7 +7,6 @@
 #include <fstream>
 
 #include "app/commands.hpp"
-#include "app/report_command.hpp"
 #include "synthetic_campaign.hpp"
 
 // The executable defines these in simulate_command.cpp; this test links only the report command.
