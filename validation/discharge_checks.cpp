@@ -34,14 +34,6 @@ json fill_json(int count) {
             {"time", {{"dt", 1e-5}, {"max_time", 1.0}, {"snapshot_interval", 0.0}}}};
 }
 
-template <class T>
-std::int64_t differing(const std::vector<T>& a, const std::vector<T>& b) {
-    const std::size_t n = std::min(a.size(), b.size());
-    std::int64_t d = static_cast<std::int64_t>(std::max(a.size(), b.size()) - n);
-    for (std::size_t i = 0; i < n; ++i) d += std::memcmp(&a[i], &b[i], sizeof(T)) != 0;
-    return d;
-}
-
 struct FileDifference {
     std::int64_t exits = 0, timeseries = 0, snapshots = 0;
 };
@@ -57,14 +49,15 @@ FileDifference compare_run_files(const std::string& a_path, const std::string& b
                    std::memcmp(&ea[k].velocity, &eb[k].velocity, sizeof(Vec3)) != 0;
     const auto cols = a.timeseries_columns();
     d.timeseries += cols != b.timeseries_columns();
-    for (const auto& c : cols) d.timeseries += differing(a.timeseries(c), b.timeseries(c));
+    for (const auto& c : cols) d.timeseries += differing_values(a.timeseries(c), b.timeseries(c));
     const std::int64_t n = std::min(a.snapshot_count(), b.snapshot_count());
     d.snapshots = std::max(a.snapshot_count(), b.snapshot_count()) - n;
     for (std::int64_t k = 0; k < n; ++k) {
         const Snapshot sa = a.snapshot(k), sb = b.snapshot(k);
-        d.snapshots += (sa.step != sb.step) + differing(sa.id, sb.id) + differing(sa.position, sb.position) +
-                       differing(sa.velocity, sb.velocity) + differing(sa.axis, sb.axis) +
-                       differing(sa.angular_velocity, sb.angular_velocity) + differing(sa.contacts, sb.contacts);
+        d.snapshots += (sa.step != sb.step) + differing_values(sa.id, sb.id) +
+                       differing_values(sa.position, sb.position) + differing_values(sa.velocity, sb.velocity) +
+                       differing_values(sa.axis, sb.axis) + differing_values(sa.angular_velocity, sb.angular_velocity) +
+                       differing_values(sa.contacts, sb.contacts);
     }
     return d;
 }

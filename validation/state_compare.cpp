@@ -6,18 +6,6 @@
 #include <vector>
 
 namespace silo::validation {
-namespace {
-
-template <class T>
-std::int64_t differing(const std::vector<T>& a, const std::vector<T>& b) {
-    // Different lengths: every entry of the longer one counts.
-    const std::size_t n = std::min(a.size(), b.size());
-    std::int64_t d = static_cast<std::int64_t>(std::max(a.size(), b.size()) - n);
-    for (std::size_t i = 0; i < n; ++i) d += std::memcmp(&a[i], &b[i], sizeof(T)) != 0;
-    return d;
-}
-
-}  // namespace
 
 StateDifference compare_states(const SimState& a, const SimState& b, bool lists) {
     StateDifference out;
@@ -30,24 +18,24 @@ StateDifference compare_states(const SimState& a, const SimState& b, bool lists)
     };
     add("size", a.size() != b.size());
     add("step", a.step != b.step);
-    add("x", differing(a.x, b.x));
-    add("v", differing(a.v, b.v));
-    add("q", differing(a.q, b.q));
-    add("L", differing(a.L, b.L));
-    add("F", differing(a.F, b.F));
-    add("T", differing(a.T, b.T));
-    add("status", differing(a.status, b.status));
-    add("exit_step", differing(a.exit_step, b.exit_step));
-    add("exit_velocity", differing(a.exit_velocity, b.exit_velocity));
-    add("wall_history", differing(a.wall_history, b.wall_history));
+    add("x", differing_values(a.x, b.x));
+    add("v", differing_values(a.v, b.v));
+    add("q", differing_values(a.q, b.q));
+    add("L", differing_values(a.L, b.L));
+    add("F", differing_values(a.F, b.F));
+    add("T", differing_values(a.T, b.T));
+    add("status", differing_values(a.status, b.status));
+    add("exit_step", differing_values(a.exit_step, b.exit_step));
+    add("exit_velocity", differing_values(a.exit_velocity, b.exit_velocity));
+    add("wall_history", differing_values(a.wall_history, b.wall_history));
     if (lists) {
         add("rebuilds", a.rebuilds != b.rebuilds);
         add("capacity", a.capacity != b.capacity);
-        add("omega", differing(a.omega, b.omega));
-        add("axis", differing(a.axis, b.axis));
-        add("count", differing(a.count, b.count));
-        add("partner", differing(a.partner, b.partner));
-        add("history", differing(a.history, b.history));
+        add("omega", differing_values(a.omega, b.omega));
+        add("axis", differing_values(a.axis, b.axis));
+        add("count", differing_values(a.count, b.count));
+        add("partner", differing_values(a.partner, b.partner));
+        add("history", differing_values(a.history, b.history));
     }
     if (first) out.first_field = first;
     const std::size_t n = std::min(a.x.size(), b.x.size());
