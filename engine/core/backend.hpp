@@ -18,9 +18,9 @@ public:
     virtual ~Backend() = default;
     virtual std::string name() const = 0;
     // Takes the state (positions, velocities, lists, histories) as the starting point.
-    virtual void upload(const SimState& s) = 0;
+    virtual void upload(const SimState& state) = 0;
     // Copies the full state back (checkpoints, snapshots).
-    virtual void download(SimState& s) = 0;
+    virtual void download(SimState& state) = 0;
     // Advances `steps` time steps (0: only evaluates the forces if they are not yet valid). The
     // contacts of the last evaluation are kept for contacts().
     virtual void advance(std::int64_t steps) = 0;

@@ -41,11 +41,11 @@ SimState make_batch(const std::vector<SimState>& runs) {
     int first = 0;
     for (std::size_t k = 0; k < runs.size(); ++k) {
         const SimState& r = runs[k];
-        RunParams rp = r.runs[0];
-        const double width = 2.0 * rp.silo.silo_radius + 8.0 * (rp.shape.radius + rp.shape.half_axis);
-        rp.grid_offset = Vec3{x_offset + 0.5 * width, 0.0, 0.0};
+        RunParams params = r.runs[0];
+        const double width = 2.0 * params.silo.silo_radius + 8.0 * (params.shape.radius + params.shape.half_axis);
+        params.grid_offset = Vec3{x_offset + 0.5 * width, 0.0, 0.0};
         x_offset += width;
-        b.runs.push_back(rp);
+        b.runs.push_back(params);
         const std::int64_t offset = b.step - r.step;
         b.step_offset.push_back(offset);
         append(b.x, r.x); append(b.v, r.v); append(b.L, r.L); append(b.F, r.F); append(b.T, r.T);
@@ -86,41 +86,52 @@ SimState make_batch(const std::vector<SimState>& runs) {
     return b;
 }
 
-SimState extract_run(const SimState& b, int k) {
+SimState extract_run(const SimState& batch, int k) {
     int first = 0, n = 0;
-    for (int i = 0; i < b.size(); ++i) {
-        if (b.run[i] < k) ++first;
-        else if (b.run[i] == k) ++n;
+    for (int i = 0; i < batch.size(); ++i) {
+        if (batch.run[i] < k)
+            ++first;
+        else if (batch.run[i] == k)
+            ++n;
     }
     SimState r;
-    r.runs = {b.runs.at(k)};
+    r.runs = {batch.runs.at(k)};
     r.runs[0].grid_offset = zero3();
-    r.dt = b.dt;
-    r.skin = b.skin;
-    r.step = own_step(b, k);
-    r.forces_valid = b.forces_valid;
-    r.rebuilds = b.rebuilds;
+    r.dt = batch.dt;
+    r.skin = batch.skin;
+    r.step = own_step(batch, k);
+    r.forces_valid = batch.forces_valid;
+    r.rebuilds = batch.rebuilds;
     auto slice = [&](const auto& v, std::size_t per) {
         using V = std::decay_t<decltype(v)>;
         return V(v.begin() + first * per, v.begin() + (first + n) * per);
     };
-    r.x = slice(b.x, 1); r.v = slice(b.v, 1); r.L = slice(b.L, 1); r.F = slice(b.F, 1); r.T = slice(b.T, 1);
-    r.axis = slice(b.axis, 1); r.omega = slice(b.omega, 1); r.exit_velocity = slice(b.exit_velocity, 1);
-    r.ref_end0 = slice(b.ref_end0, 1); r.ref_end1 = slice(b.ref_end1, 1); r.q = slice(b.q, 1);
-    r.status = slice(b.status, 1); r.exit_step = slice(b.exit_step, 1);
-    const std::int64_t offset = b.step - r.step;
+    r.x = slice(batch.x, 1);
+    r.v = slice(batch.v, 1);
+    r.L = slice(batch.L, 1);
+    r.F = slice(batch.F, 1);
+    r.T = slice(batch.T, 1);
+    r.axis = slice(batch.axis, 1);
+    r.omega = slice(batch.omega, 1);
+    r.exit_velocity = slice(batch.exit_velocity, 1);
+    r.ref_end0 = slice(batch.ref_end0, 1);
+    r.ref_end1 = slice(batch.ref_end1, 1);
+    r.q = slice(batch.q, 1);
+    r.status = slice(batch.status, 1);
+    r.exit_step = slice(batch.exit_step, 1);
+    const std::int64_t offset = batch.step - r.step;
     for (std::int64_t& e : r.exit_step)
         if (e >= 0) e -= offset;
-    r.wall_history = slice(b.wall_history, kWallSlots);
+    r.wall_history = slice(batch.wall_history, kWallSlots);
     r.run.assign(n, 0);
-    r.capacity = b.capacity;
-    if (b.capacity > 0 && !b.count.empty()) {
-        const int cap = b.capacity;
-        r.count = slice(b.count, 1);
-        r.reverse_count = slice(b.reverse_count, 1);
-        r.partner = slice(b.partner, cap);
-        r.history = slice(b.history, cap);
-        r.reverse_slot = slice(b.reverse_slot, cap);
+    r.capacity = batch.capacity;
+    if (batch.capacity > 0 && !batch.count.empty()) {
+        const int cap = batch.capacity;
+        r.count = slice(batch.count, 1);
+        r.reverse_count = slice(batch.reverse_count, 1);
+        r.partner = slice(batch.partner, cap);
+        r.history = slice(batch.history, cap);
+        r.reverse_slot = slice(batch.reverse_slot, cap);
         for (int i = 0; i < n; ++i) {
             for (int s = 0; s < r.count[i]; ++s) r.partner[i * cap + s] -= first;
             for (int s = 0; s < r.reverse_count[i]; ++s) r.reverse_slot[i * cap + s] -= first * cap;

@@ -131,14 +131,14 @@ struct RunConfig {
 };
 
 // Parses and validates; `base_dir` resolves relative paths (discharge.initial_state).
-RunConfig parse_run_config(const nlohmann::json& j, const std::string& base_dir = ".");
+RunConfig parse_run_config(const nlohmann::json& claim, const std::string& base_dir = ".");
 RunConfig load_run_config(const std::string& path);
-nlohmann::json to_json(const RunConfig& c);  // fully resolved, every default written out
+nlohmann::json to_json(const RunConfig& config);  // fully resolved, every default written out
 
 // Derived physical parameters of the run (shape, contact coefficients, walls).
-RunParams make_run_params(const RunConfig& c);
-double sphero_diameter(const ParticleConfig& p);
-double particle_length(const ParticleConfig& p);  // L, end to end
-double contact_time(const RunParams& p);          // of two equal particles, reduced mass m / 2
+RunParams make_run_params(const RunConfig& config);
+double sphero_diameter(const ParticleConfig& particles);
+double particle_length(const ParticleConfig& particles);  // L, end to end
+double contact_time(const RunParams& params);             // of two equal particles, reduced mass m / 2
 
 }  // namespace silo

@@ -13,20 +13,22 @@ namespace silo {
 
 // Particle i's share; `touching_pairs`: how many of its half-list slots touch in the last
 // evaluation (each backend keeps its pair results in its own layout).
-SILO_HD void add_particle_diagnostics(Diagnostics& d, const ParticleView& p, const RunParams* runs, int i,
-                                      int touching_pairs) {
-    if (p.exit_step[i] >= 0) ++d.exited;
-    if (!is_active_particle(p, i)) return;
-    const RunParams& rp = runs[p.run[i]];
-    ++d.active;
-    d.kinetic_translational += 0.5 * rp.shape.mass * norm2(p.v[i]);
-    d.kinetic_rotational += rotational_energy(p.axis[i], p.L[i], inertia_of(rp));
-    d.max_overlap = larger(d.max_overlap, p.max_overlap[i]);
-    d.max_overlap_ratio = larger(d.max_overlap_ratio, p.max_overlap[i] / (2.0 * rp.shape.radius));
-    d.max_height = larger(d.max_height, p.x[i].z);
-    const double sum = p.x[i].x + p.x[i].y + p.x[i].z + p.v[i].x + p.v[i].y + p.v[i].z + p.L[i].x + p.L[i].y + p.L[i].z;
-    if (!(sum - sum == 0.0)) d.finite = false;  // NaN or Inf: x - x is 0 for every finite x only
-    d.pair_contacts += touching_pairs;
+SILO_HD void add_particle_diagnostics(Diagnostics& diagnostics, const ParticleView& particles, const RunParams* runs,
+                                      int i, int touching_pairs) {
+    if (particles.exit_step[i] >= 0) ++diagnostics.exited;
+    if (!is_active_particle(particles, i)) return;
+    const RunParams& params = runs[particles.run[i]];
+    ++diagnostics.active;
+    diagnostics.kinetic_translational += 0.5 * params.shape.mass * norm2(particles.v[i]);
+    diagnostics.kinetic_rotational += rotational_energy(particles.axis[i], particles.L[i], inertia_of(params));
+    diagnostics.max_overlap = larger(diagnostics.max_overlap, particles.max_overlap[i]);
+    diagnostics.max_overlap_ratio =
+        larger(diagnostics.max_overlap_ratio, particles.max_overlap[i] / (2.0 * params.shape.radius));
+    diagnostics.max_height = larger(diagnostics.max_height, particles.x[i].z);
+    const double sum = particles.x[i].x + particles.x[i].y + particles.x[i].z + particles.v[i].x + particles.v[i].y +
+                       particles.v[i].z + particles.L[i].x + particles.L[i].y + particles.L[i].z;
+    if (!(sum - sum == 0.0)) diagnostics.finite = false;  // NaN or Inf: x - x is 0 for every finite x only
+    diagnostics.pair_contacts += touching_pairs;
 }
 
 }  // namespace silo

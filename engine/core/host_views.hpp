@@ -17,31 +17,31 @@ struct HostWallResults {
     }
 };
 
-inline ParticleView host_particle_view(SimState& s, double* displacement2, double* max_overlap,
+inline ParticleView host_particle_view(SimState& state, double* displacement2, double* max_overlap,
                                        HostWallResults& walls) {
-    ParticleView p;
-    p.n = s.size();
-    p.x = s.x.data();
-    p.v = s.v.data();
-    p.q = s.q.data();
-    p.L = s.L.data();
-    p.F = s.F.data();
-    p.T = s.T.data();
-    p.axis = s.axis.data();
-    p.omega = s.omega.data();
-    p.run = s.run.data();
-    p.status = s.status.data();
-    p.exit_step = s.exit_step.data();
-    p.exit_velocity = s.exit_velocity.data();
-    p.ref_end0 = s.ref_end0.data();
-    p.ref_end1 = s.ref_end1.data();
-    p.displacement2 = displacement2;
-    p.max_overlap = max_overlap;
-    p.wall_history = s.wall_history.data();
-    p.wall_overlap = walls.overlap.data();
-    p.wall_force = walls.force.data();
-    p.wall_point = walls.point.data();
-    return p;
+    ParticleView particles;
+    particles.n = state.size();
+    particles.x = state.x.data();
+    particles.v = state.v.data();
+    particles.q = state.q.data();
+    particles.L = state.L.data();
+    particles.F = state.F.data();
+    particles.T = state.T.data();
+    particles.axis = state.axis.data();
+    particles.omega = state.omega.data();
+    particles.run = state.run.data();
+    particles.status = state.status.data();
+    particles.exit_step = state.exit_step.data();
+    particles.exit_velocity = state.exit_velocity.data();
+    particles.ref_end0 = state.ref_end0.data();
+    particles.ref_end1 = state.ref_end1.data();
+    particles.displacement2 = displacement2;
+    particles.max_overlap = max_overlap;
+    particles.wall_history = state.wall_history.data();
+    particles.wall_overlap = walls.overlap.data();
+    particles.wall_force = walls.force.data();
+    particles.wall_point = walls.point.data();
+    return particles;
 }
 
 struct PairScratch {
@@ -64,22 +64,22 @@ struct HostPairResults {
     PairScratch scratch(int* overflow) { return {force.data(), point.data(), overlap.data(), overflow}; }
 };
 
-inline NeighborView host_neighbor_view(SimState& s, const PairScratch& scratch) {
-    NeighborView nb;
-    nb.n = s.size();
-    nb.capacity = s.capacity;
-    nb.stride_i = s.capacity;
-    nb.stride_k = 1;
-    nb.count = s.count.data();
-    nb.partner = s.partner.data();
-    nb.history = s.history.data();
-    nb.pair_force = scratch.force;
-    nb.pair_overlap = scratch.overlap;
-    nb.pair_point = scratch.point;
-    nb.reverse_count = s.reverse_count.data();
-    nb.reverse_slot = s.reverse_slot.data();
-    nb.overflow = scratch.overflow;
-    return nb;
+inline NeighborView host_neighbor_view(SimState& state, const PairScratch& scratch) {
+    NeighborView lists;
+    lists.n = state.size();
+    lists.capacity = state.capacity;
+    lists.stride_i = state.capacity;
+    lists.stride_k = 1;
+    lists.count = state.count.data();
+    lists.partner = state.partner.data();
+    lists.history = state.history.data();
+    lists.pair_force = scratch.force;
+    lists.pair_overlap = scratch.overlap;
+    lists.pair_point = scratch.point;
+    lists.reverse_count = state.reverse_count.data();
+    lists.reverse_slot = state.reverse_slot.data();
+    lists.overflow = scratch.overflow;
+    return lists;
 }
 
 // The previous lists (moved out of the state before a rebuild), read for history carry-over.

@@ -73,23 +73,23 @@ private:
         return w.empty() ? "(top level)" : w;
     }
 
-    bool put(json&& v) {
-        place(std::move(v));
+    bool put(json&& value) {
+        place(std::move(value));
         return true;
     }
 
-    json* place(json&& v) {
+    json* place(json&& value) {
         if (stack_.empty()) {
-            root = std::move(v);
+            root = std::move(value);
             return &root;
         }
         json& parent = *stack_.back();
         if (parent.is_array()) {
-            parent.push_back(std::move(v));
+            parent.push_back(std::move(value));
             return &parent.back();
         }
         json& slot = parent[pending_key_];
-        slot = std::move(v);
+        slot = std::move(value);
         return &slot;
     }
 

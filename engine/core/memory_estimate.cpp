@@ -18,8 +18,8 @@ constexpr std::uint64_t kBytesPerRun = 64ull << 20;  // the process, HDF5 and Op
 
 std::uint64_t estimate_run_bytes(const std::vector<RunConfig>& runs) {
     std::uint64_t bytes = 0;
-    for (const RunConfig& c : runs)
-        bytes += kBytesPerRun + kBytesPerParticle * static_cast<std::uint64_t>(c.particles.count);
+    for (const RunConfig& config : runs)
+        bytes += kBytesPerRun + kBytesPerParticle * static_cast<std::uint64_t>(config.particles.count);
     return bytes;
 }
 

@@ -12,17 +12,17 @@ namespace silo {
 
 SILO_HD int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-SILO_HD void cell_coords(const CellGridView& g, Vec3 pos, int& cx, int& cy, int& cz) {
-    cx = clampi(static_cast<int>(floor((pos.x - g.origin.x) / g.cell_size)), 0, g.nx - 1);
-    cy = clampi(static_cast<int>(floor((pos.y - g.origin.y) / g.cell_size)), 0, g.ny - 1);
-    cz = clampi(static_cast<int>(floor((pos.z - g.origin.z) / g.cell_size)), 0, g.nz - 1);
+SILO_HD void cell_coords(const CellGridView& grid, Vec3 pos, int& cx, int& cy, int& cz) {
+    cx = clampi(static_cast<int>(floor((pos.x - grid.origin.x) / grid.cell_size)), 0, grid.nx - 1);
+    cy = clampi(static_cast<int>(floor((pos.y - grid.origin.y) / grid.cell_size)), 0, grid.ny - 1);
+    cz = clampi(static_cast<int>(floor((pos.z - grid.origin.z) / grid.cell_size)), 0, grid.nz - 1);
 }
 
-SILO_HD int cell_of(const ParticleView& p, const RunParams* runs, const CellGridView& g, int i) {
-    if (!is_active_particle(p, i)) return -1;
+SILO_HD int cell_of(const ParticleView& particles, const RunParams* runs, const CellGridView& grid, int i) {
+    if (!is_active_particle(particles, i)) return -1;
     int cx, cy, cz;
-    cell_coords(g, p.x[i] + runs[p.run[i]].grid_offset, cx, cy, cz);
-    return (cz * g.ny + cy) * g.nx + cx;
+    cell_coords(grid, particles.x[i] + runs[particles.run[i]].grid_offset, cx, cy, cz);
+    return (cz * grid.ny + cy) * grid.nx + cx;
 }
 
 // The cells over the box [lo, hi]: side `range` (the largest interaction range), or a power of
@@ -30,27 +30,27 @@ SILO_HD int cell_of(const ParticleView& p, const RunParams* runs, const CellGrid
 // particle or a silo wider than its packing (a 100 m "no wall" silo in a collision test) keeps
 // the grid small. Larger cells stay correct, they only hold more candidates. Host code of
 // both backends (the CPU bins its particles' box at each rebuild, the GPU a fixed box).
-inline void size_cell_grid(CellGridView& g, Vec3 lo, Vec3 hi, double range, long long particles) {
+inline void size_cell_grid(CellGridView& grid, Vec3 lo, Vec3 hi, double range, long long particles) {
     double cell = range;
     auto cells_along = [&](double extent) { return static_cast<long long>(extent / cell) + 1; };
     const long long limit = 64LL * particles + 100000;
     while (cells_along(hi.x - lo.x) * cells_along(hi.y - lo.y) * cells_along(hi.z - lo.z) > limit) cell *= 2.0;
-    g.origin = lo;
-    g.cell_size = cell;
-    g.nx = static_cast<int>(cells_along(hi.x - lo.x));
-    g.ny = static_cast<int>(cells_along(hi.y - lo.y));
-    g.nz = static_cast<int>(cells_along(hi.z - lo.z));
+    grid.origin = lo;
+    grid.cell_size = cell;
+    grid.nx = static_cast<int>(cells_along(hi.x - lo.x));
+    grid.ny = static_cast<int>(cells_along(hi.y - lo.y));
+    grid.nz = static_cast<int>(cells_along(hi.z - lo.z));
 }
 
 // Do the cores of i and j come within reach + skin?
-SILO_HD bool within_reach(const ParticleView& p, const RunParams& ri, const RunParams& rj, int i,
+SILO_HD bool within_reach(const ParticleView& particles, const RunParams& params_i, const RunParams& params_j, int i,
                           int j, double skin) {
-    const double reach = ri.shape.radius + rj.shape.radius + skin;
-    const double bound = reach + ri.shape.half_axis + rj.shape.half_axis;
-    const Vec3 d = p.x[i] - p.x[j];
+    const double reach = params_i.shape.radius + params_j.shape.radius + skin;
+    const double bound = reach + params_i.shape.half_axis + params_j.shape.half_axis;
+    const Vec3 d = particles.x[i] - particles.x[j];
     if (norm2(d) >= bound * bound) return false;
-    const ClosestPoints cp = closest_points_segments(p.x[i], p.axis[i], ri.shape.half_axis, p.x[j],
-                                                     p.axis[j], rj.shape.half_axis);
+    const ClosestPoints cp = closest_points_segments(particles.x[i], particles.axis[i], params_i.shape.half_axis,
+                                                     particles.x[j], particles.axis[j], params_j.shape.half_axis);
     return norm2(cp.p1 - cp.p2) < reach * reach;
 }
 
@@ -71,18 +71,18 @@ SILO_HD void insertion_sort(int* a, int n, int stride, Key key) {
 
 // Visit every particle in the 27 cells around particle i's cell.
 template <class Visit>
-SILO_HD void for_each_candidate(const ParticleView& p, const RunParams* runs, const CellGridView& g,
-                                int i, Visit&& visit) {
+SILO_HD void for_each_candidate(const ParticleView& particles, const RunParams* runs, const CellGridView& grid, int i,
+                                Visit&& visit) {
     int cx, cy, cz;
-    cell_coords(g, p.x[i] + runs[p.run[i]].grid_offset, cx, cy, cz);
+    cell_coords(grid, particles.x[i] + runs[particles.run[i]].grid_offset, cx, cy, cz);
     for (int z = cz - 1; z <= cz + 1; ++z) {
-        if (z < 0 || z >= g.nz) continue;
+        if (z < 0 || z >= grid.nz) continue;
         for (int y = cy - 1; y <= cy + 1; ++y) {
-            if (y < 0 || y >= g.ny) continue;
+            if (y < 0 || y >= grid.ny) continue;
             for (int x = cx - 1; x <= cx + 1; ++x) {
-                if (x < 0 || x >= g.nx) continue;
-                const int c = (z * g.ny + y) * g.nx + x;
-                for (int m = g.cell_start[c]; m < g.cell_start[c + 1]; ++m) visit(g.cell_particles[m]);
+                if (x < 0 || x >= grid.nx) continue;
+                const int c = (z * grid.ny + y) * grid.nx + x;
+                for (int m = grid.cell_start[c]; m < grid.cell_start[c + 1]; ++m) visit(grid.cell_particles[m]);
             }
         }
     }
@@ -90,69 +90,72 @@ SILO_HD void for_each_candidate(const ParticleView& p, const RunParams* runs, co
 
 // Builds particle i's half list (partners j > i of the same run, sorted by j) and carries each
 // surviving pair's tangential history over from the previous list `old`.
-SILO_HD void build_half_list(const ParticleView& p, const RunParams* runs, const CellGridView& g,
-                             const NeighborView& old, const NeighborView& nb, double skin, int i) {
-    const RunParams& ri = runs[p.run[i]];
+SILO_HD void build_half_list(const ParticleView& particles, const RunParams* runs, const CellGridView& grid,
+                             const NeighborView& old, const NeighborView& lists, double skin, int i) {
+    const RunParams& params_i = runs[particles.run[i]];
     Vec3 e0, e1;
-    end_points(p.x[i], p.axis[i], ri.shape.half_axis, e0, e1);
-    p.ref_end0[i] = e0;
-    p.ref_end1[i] = e1;
-    p.displacement2[i] = 0.0;
+    end_points(particles.x[i], particles.axis[i], params_i.shape.half_axis, e0, e1);
+    particles.ref_end0[i] = e0;
+    particles.ref_end1[i] = e1;
+    particles.displacement2[i] = 0.0;
     int cnt = 0;
-    if (is_active_particle(p, i)) {
-        for_each_candidate(p, runs, g, i, [&](int j) {
-            if (j <= i || p.run[j] != p.run[i]) return;
-            if (!within_reach(p, ri, runs[p.run[j]], i, j, skin)) return;
-            if (cnt < nb.capacity) {
-                nb.partner[slot_of(nb, i, cnt)] = j;
+    if (is_active_particle(particles, i)) {
+        for_each_candidate(particles, runs, grid, i, [&](int j) {
+            if (j <= i || particles.run[j] != particles.run[i]) return;
+            if (!within_reach(particles, params_i, runs[particles.run[j]], i, j, skin)) return;
+            if (cnt < lists.capacity) {
+                lists.partner[slot_of(lists, i, cnt)] = j;
             } else {
-                *nb.overflow = 1;
+                *lists.overflow = 1;
             }
             ++cnt;
         });
     }
-    if (cnt > nb.capacity) cnt = nb.capacity;
-    insertion_sort(nb.partner + slot_of(nb, i, 0), cnt, nb.stride_k, [](int j) { return j; });
-    nb.count[i] = cnt;
+    if (cnt > lists.capacity) cnt = lists.capacity;
+    insertion_sort(lists.partner + slot_of(lists, i, 0), cnt, lists.stride_k, [](int j) { return j; });
+    lists.count[i] = cnt;
     // Both lists are sorted by partner: merge to find the surviving pairs.
     const int ocnt = old.count ? old.count[i] : 0;
     int m = 0;
     for (int k = 0; k < cnt; ++k) {
-        const int j = nb.partner[slot_of(nb, i, k)];
+        const int j = lists.partner[slot_of(lists, i, k)];
         while (m < ocnt && old.partner[slot_of(old, i, m)] < j) ++m;
-        nb.history[slot_of(nb, i, k)] =
+        lists.history[slot_of(lists, i, k)] =
             (m < ocnt && old.partner[slot_of(old, i, m)] == j) ? old.history[slot_of(old, i, m)] : zero3();
     }
 }
 
 // Reverse list of particle j: the slots (i, k) with i < j whose partner is j, sorted by i.
-SILO_HD void build_reverse_list(const ParticleView& p, const RunParams* runs, const CellGridView& g,
-                                const NeighborView& nb, int j) {
+SILO_HD void build_reverse_list(const ParticleView& particles, const RunParams* runs, const CellGridView& grid,
+                                const NeighborView& lists, int j) {
     int cnt = 0;
-    if (is_active_particle(p, j)) {
-        for_each_candidate(p, runs, g, j, [&](int i) {
-            if (i >= j || p.run[i] != p.run[j]) return;
+    if (is_active_particle(particles, j)) {
+        for_each_candidate(particles, runs, grid, j, [&](int i) {
+            if (i >= j || particles.run[i] != particles.run[j]) return;
             // Binary search for j in i's sorted half list.
-            int lo = 0, hi = nb.count[i];
+            int lo = 0, hi = lists.count[i];
             while (lo < hi) {
                 const int mid = (lo + hi) / 2;
-                if (nb.partner[slot_of(nb, i, mid)] < j) lo = mid + 1; else hi = mid;
+                if (lists.partner[slot_of(lists, i, mid)] < j)
+                    lo = mid + 1;
+                else
+                    hi = mid;
             }
-            if (lo < nb.count[i] && nb.partner[slot_of(nb, i, lo)] == j) {
-                if (cnt < nb.capacity) {
-                    nb.reverse_slot[slot_of(nb, j, cnt)] = slot_of(nb, i, lo);
+            if (lo < lists.count[i] && lists.partner[slot_of(lists, i, lo)] == j) {
+                if (cnt < lists.capacity) {
+                    lists.reverse_slot[slot_of(lists, j, cnt)] = slot_of(lists, i, lo);
                 } else {
-                    *nb.overflow = 1;
+                    *lists.overflow = 1;
                 }
                 ++cnt;
             }
         });
     }
-    if (cnt > nb.capacity) cnt = nb.capacity;
+    if (cnt > lists.capacity) cnt = lists.capacity;
     // In order of the owning particle, the same on every backend whatever the slot layout.
-    insertion_sort(nb.reverse_slot + slot_of(nb, j, 0), cnt, nb.stride_k,
-                   [&nb](int slot) { return slot_owner(nb, slot); });
-    nb.reverse_count[j] = cnt;
+    insertion_sort(lists.reverse_slot + slot_of(lists, j, 0), cnt, lists.stride_k,
+                   [&lists](int slot) { return slot_owner(lists, slot); });
+    lists.reverse_count[j] = cnt;
 }
 
 }  // namespace silo

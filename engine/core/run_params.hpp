@@ -18,8 +18,8 @@ struct RunParams {
     Vec3 grid_offset;      // where this run's silo sits in the shared cell grid of a batch
 };
 
-SILO_HD Inertia inertia_of(const RunParams& p) {
-    return symmetric_top(p.shape.inertia_parallel, p.shape.inertia_perpendicular);
+SILO_HD Inertia inertia_of(const RunParams& params) {
+    return symmetric_top(params.shape.inertia_parallel, params.shape.inertia_perpendicular);
 }
 
 }  // namespace silo

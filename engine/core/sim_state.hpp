@@ -92,18 +92,18 @@ SILO_HD void add_diagnostics(Diagnostics& a, const Diagnostics& b) {
 // Diagnostics of several parts in order; the rebuild count is the last part's (one counter).
 inline Diagnostics combine(const std::vector<Diagnostics>& parts) {
     Diagnostics t;
-    for (const Diagnostics& d : parts) {
-        add_diagnostics(t, d);
-        t.rebuilds = d.rebuilds;
+    for (const Diagnostics& diagnostics : parts) {
+        add_diagnostics(t, diagnostics);
+        t.rebuilds = diagnostics.rebuilds;
     }
     return t;
 }
 
 // First particle of each run and one past the last (runs are contiguous in a state).
-inline std::vector<int> run_boundaries(const SimState& s) {
-    std::vector<int> b(s.runs.size() + 1, s.size());
-    for (int i = s.size() - 1; i >= 0; --i) b[s.run[i]] = i;
-    for (int k = static_cast<int>(s.runs.size()) - 1; k >= 0; --k)
+inline std::vector<int> run_boundaries(const SimState& state) {
+    std::vector<int> b(state.runs.size() + 1, state.size());
+    for (int i = state.size() - 1; i >= 0; --i) b[state.run[i]] = i;
+    for (int k = static_cast<int>(state.runs.size()) - 1; k >= 0; --k)
         if (b[k] > b[k + 1]) b[k] = b[k + 1];  // a run without particles
     return b;
 }

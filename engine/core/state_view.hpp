@@ -74,20 +74,18 @@ struct CellGridView {
     int* particle_cell = nullptr;  // cell of each particle, -1 if inactive
 };
 
-SILO_HD int slot_of(const NeighborView& nb, int i, int k) { return i * nb.stride_i + k * nb.stride_k; }
+SILO_HD int slot_of(const NeighborView& lists, int i, int k) { return i * lists.stride_i + k * lists.stride_k; }
 
 // The particle a slot index belongs to (either layout).
-SILO_HD int slot_owner(const NeighborView& nb, int slot) {
-    return nb.stride_k == 1 ? slot / nb.stride_i : slot % nb.stride_k;
+SILO_HD int slot_owner(const NeighborView& lists, int slot) {
+    return lists.stride_k == 1 ? slot / lists.stride_i : slot % lists.stride_k;
 }
 
-SILO_HD bool is_active_particle(const ParticleView& p, int i) {
-    return (p.status[i] & kActive) != 0;
-}
+SILO_HD bool is_active_particle(const ParticleView& particles, int i) { return (particles.status[i] & kActive) != 0; }
 
-SILO_HD void end_points(Vec3 x, Vec3 axis, double h, Vec3& e0, Vec3& e1) {
-    e0 = x - h * axis;
-    e1 = x + h * axis;
+SILO_HD void end_points(Vec3 x, Vec3 axis, double half_axis, Vec3& end0, Vec3& end1) {
+    end0 = x - half_axis * axis;
+    end1 = x + half_axis * axis;
 }
 
 }  // namespace silo

@@ -17,8 +17,9 @@ namespace silo {
 
 // The body the contact laws see, read from the arrays where it is needed (a packed copy written by
 // each begin_step made the GPU's particle pass slower and its contact pass no faster).
-SILO_HD BodyState body_of(const ParticleView& p, const RunParams& rp, int i) {
-    return {p.x[i], p.axis[i], p.v[i], p.omega[i], rp.shape.half_axis, rp.shape.radius};
+SILO_HD BodyState body_of(const ParticleView& particles, const RunParams& params, int i) {
+    return {particles.x[i],     particles.axis[i],      particles.v[i],
+            particles.omega[i], params.shape.half_axis, params.shape.radius};
 }
 
 // What a step function knows of the particle's shape before reading its run (begin_motion).
@@ -31,9 +32,11 @@ struct Motion {
     Vec3 axis;
 };
 
-SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i], p.L[i], p.q[i], p.axis[i]}; }
+SILO_HD Motion load_motion(const ParticleView& particles, int i) {
+    return {particles.x[i], particles.v[i], particles.L[i], particles.q[i], particles.axis[i]};
+}
 
-// The first half of the step from i's motion m and the forces F, T of the last evaluation: half
+// The first half of the step from i's `motion` and the forces F, T of the last evaluation: half
 // kick, drift, exit detection, removal, displacement since the lists were built. Only particles
 // that had exited before this step can be removed in it (one that falls from z >= 0 below
 // -removal_depth in a single step is removed in the next).
@@ -42,74 +45,75 @@ SILO_HD Motion load_motion(const ParticleView& p, int i) { return {p.x[i], p.v[i
 // 0) or kRods (half axis > 0), so that a caller with a copy of its step per shape compiles only
 // that shape's drift. The same arithmetic either way.
 template <RunShape kShape = RunShape::kAny>
-SILO_HD_INLINE void begin_motion(const ParticleView& p, const RunParams& rp, int i, Motion m, Vec3 F, Vec3 T,
-                                 double dt, std::int64_t next_step) {
-    const Inertia I = inertia_of(rp);
-    const bool exited_before = (p.status[i] & kExited) != 0;
+SILO_HD_INLINE void begin_motion(const ParticleView& particles, const RunParams& params, int i, Motion motion, Vec3 F,
+                                 Vec3 T, double dt, std::int64_t next_step) {
+    const Inertia I = inertia_of(params);
+    const bool exited_before = (particles.status[i] & kExited) != 0;
     // A particle that may be removed in this step keeps the forces it leaves with: no finish_step
     // stores any once it is inactive, and finish_and_begin none at all, so the final state is the
     // same however the steps are split into stretches. Stored here, not at the removal, so that F
     // and T need not stay live through the drift (registers).
     if (exited_before) {
-        p.F[i] = F;
-        p.T[i] = T;
+        particles.F[i] = F;
+        particles.T[i] = T;
     }
-    Vec3 v = m.v;
-    Vec3 L = m.L;
-    half_kick(v, L, F, T, 1.0 / rp.shape.mass, 0.5 * dt);
-    Vec3 x = m.x;
+    Vec3 v = motion.v;
+    Vec3 L = motion.L;
+    half_kick(v, L, F, T, 1.0 / params.shape.mass, 0.5 * dt);
+    Vec3 x = motion.x;
     const double z_before = x.z;
     // A sphere's orientation enters no force: it is not integrated (saves the rotation's
     // trigonometry on the hot path), and its q and axis keep their stored values; its angular
     // momentum still is integrated.
-    Vec3 axis = m.axis;
-    if (kShape == RunShape::kAny ? rp.shape.half_axis > 0.0 : kShape == RunShape::kRods) {
-        Quat q = m.q;
+    Vec3 axis = motion.axis;
+    if (kShape == RunShape::kAny ? params.shape.half_axis > 0.0 : kShape == RunShape::kRods) {
+        Quat q = motion.q;
         drift(x, q, v, L, I, dt);
         axis = body_axis(q);
-        p.q[i] = q;
-        p.axis[i] = axis;
+        particles.q[i] = q;
+        particles.axis[i] = axis;
     } else {
         x += dt * v;
     }
-    p.x[i] = x;
-    p.v[i] = v;
-    p.L[i] = L;
-    p.omega[i] = angular_velocity(axis, L, I);
+    particles.x[i] = x;
+    particles.v[i] = v;
+    particles.L[i] = L;
+    particles.omega[i] = angular_velocity(axis, L, I);
 
-    const double ro = rp.silo.orifice_radius;
+    const double ro = params.silo.orifice_radius;
     if (!exited_before && ro > 0.0 && z_before >= 0.0 && x.z < 0.0 && x.x * x.x + x.y * x.y < ro * ro) {
-        p.status[i] |= kExited;
-        p.exit_step[i] = next_step;
-        p.exit_velocity[i] = v;
+        particles.status[i] |= kExited;
+        particles.exit_step[i] = next_step;
+        particles.exit_velocity[i] = v;
     }
-    if (exited_before && x.z < -rp.removal_depth) {
-        p.status[i] = kExited;  // no longer active: dropped from every loop
-        p.displacement2[i] = 0.0;
+    if (exited_before && x.z < -params.removal_depth) {
+        particles.status[i] = kExited;  // no longer active: dropped from every loop
+        particles.displacement2[i] = 0.0;
         return;
     }
     if (kShape == RunShape::kSpheres) {
         // Both ends of a sphere are its centre plus or minus 0 times its (unit) axis: they and the
         // reference ends differ from the centres at most in the sign of a zero, which no squared
         // distance keeps, so the two distances are one, and the larger of them is it.
-        p.displacement2[i] = norm2(x - p.ref_end0[i]);
+        particles.displacement2[i] = norm2(x - particles.ref_end0[i]);
         return;
     }
     Vec3 e0, e1;
-    end_points(x, axis, rp.shape.half_axis, e0, e1);
-    p.displacement2[i] = larger(norm2(e0 - p.ref_end0[i]), norm2(e1 - p.ref_end1[i]));
+    end_points(x, axis, params.shape.half_axis, e0, e1);
+    particles.displacement2[i] = larger(norm2(e0 - particles.ref_end0[i]), norm2(e1 - particles.ref_end1[i]));
 }
 
 // First half of the step. `next_step` is the index of the step being completed (its end time is
 // next_step * dt), recorded as the exit step of particles whose centre crosses z = 0 inside the
 // orifice.
-SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, double dt,
+SILO_HD void begin_step(const ParticleView& particles, const RunParams* runs, int i, double dt,
                         std::int64_t next_step) {
-    if (!is_active_particle(p, i)) {
-        p.displacement2[i] = 0.0;
+    if (!is_active_particle(particles, i)) {
+        particles.displacement2[i] = 0.0;
         return;
     }
-    begin_motion(p, runs[p.run[i]], i, load_motion(p, i), p.F[i], p.T[i], dt, next_step);
+    begin_motion(particles, runs[particles.run[i]], i, load_motion(particles, i), particles.F[i], particles.T[i], dt,
+                 next_step);
 }
 
 // The results of slot `slot`. Most slots of a list with a skin are not touching (about 4 in 5
@@ -118,11 +122,11 @@ SILO_HD void begin_step(const ParticleView& p, const RunParams* runs, int i, dou
 // (adding +0.0 to a sum that starts at +0.0 never changes it).
 // The torques are the gather's (torque_about, with i's centre, which has not moved since the
 // contact pass): the contact pass's chain is two cross products shorter.
-SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactOutcome& o) {
-    nb.pair_overlap[slot] = o.overlap;
-    if (o.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
-        nb.pair_force[slot] = o.force_on_a;
-        nb.pair_point[slot] = o.point;
+SILO_HD void store_pair_outcome(const NeighborView& lists, int slot, const ContactOutcome& outcome) {
+    lists.pair_overlap[slot] = outcome.overlap;
+    if (outcome.overlap != 0.0) {  // touching, or NaN after a blow-up (it must reach the sums)
+        lists.pair_force[slot] = outcome.force_on_a;
+        lists.pair_point[slot] = outcome.point;
     }
 }
 
@@ -133,39 +137,40 @@ SILO_HD void store_pair_outcome(const NeighborView& nb, int slot, const ContactO
 // run index before its parameters, made the GPU's contact pass a chain of five round trips to
 // memory instead of two.) So a pair with an inactive particle is computed like any other and its
 // outcome dropped: no contact, no history.
-SILO_HD ContactOutcome pair_contact_update(const ParticleView& p, const RunParams* runs, int a, int b, int run,
+SILO_HD ContactOutcome pair_contact_update(const ParticleView& particles, const RunParams* runs, int a, int b, int run,
                                            Vec3& history, double dt) {
-    const bool active = is_active_particle(p, a) & is_active_particle(p, b);
-    const RunParams& rp = runs[run];
+    const bool active = is_active_particle(particles, a) & is_active_particle(particles, b);
+    const RunParams& params = runs[run];
     Vec3 h = history;
-    ContactOutcome o = particle_contact(rp.contact, body_of(p, rp, a), body_of(p, rp, b), h, dt);
+    ContactOutcome outcome =
+        particle_contact(params.contact, body_of(particles, params, a), body_of(particles, params, b), h, dt);
     if (!active) {
         h = zero3();
-        o = no_contact();
+        outcome = no_contact();
     }
     history = h;
-    return o;
+    return outcome;
 }
 
 // Contact force of the pair (i, j) kept in slot `slot` of i's half list; `run` is i's run.
-SILO_HD void pair_force(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, int j,
+SILO_HD void pair_force(const ParticleView& particles, const NeighborView& lists, const RunParams* runs, int i, int j,
                         int slot, int run, double dt) {
-    store_pair_outcome(nb, slot, pair_contact_update(p, runs, i, j, run, nb.history[slot], dt));
+    store_pair_outcome(lists, slot, pair_contact_update(particles, runs, i, j, run, lists.history[slot], dt));
 }
 
 // Contact force of slot k of particle i's half list (k < count[i]).
-SILO_HD void pair_force_slot(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                             int i, int k, double dt) {
-    const int slot = slot_of(nb, i, k);
-    pair_force(p, nb, runs, i, nb.partner[slot], slot, p.run[i], dt);
+SILO_HD void pair_force_slot(const ParticleView& particles, const NeighborView& lists, const RunParams* runs, int i,
+                             int k, double dt) {
+    const int slot = slot_of(lists, i, k);
+    pair_force(particles, lists, runs, i, lists.partner[slot], slot, particles.run[i], dt);
 }
 
 // The results of wall slot w = i * kWallSlots + k, stored like a pair slot's (store_pair_outcome).
-SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutcome& o) {
-    p.wall_overlap[w] = o.overlap;
-    if (o.overlap != 0.0) {
-        p.wall_force[w] = o.force_on_a;
-        p.wall_point[w] = o.point;
+SILO_HD void store_wall_outcome(const ParticleView& particles, int w, const ContactOutcome& outcome) {
+    particles.wall_overlap[w] = outcome.overlap;
+    if (outcome.overlap != 0.0) {
+        particles.wall_force[w] = outcome.force_on_a;
+        particles.wall_point[w] = outcome.point;
     }
 }
 
@@ -178,29 +183,29 @@ SILO_HD void store_wall_outcome(const ParticleView& p, int w, const ContactOutco
 // count against the pair contact's in the same kernel. The view comes by value: a reference to
 // the kernel's parameter made nvcc copy the whole view to local memory, and every array address
 // of the contact pass was then a load from there.
-SILO_HD ContactOutcome wall_contact_update(const ParticleView& p, const RunParams* runs, int i, int k, int run,
+SILO_HD ContactOutcome wall_contact_update(const ParticleView& particles, const RunParams* runs, int i, int k, int run,
                                            double dt) {
     const int w = i * kWallSlots + k;
-    const std::uint8_t status = p.status[i];
-    const RunParams& rp = runs[run];
-    Vec3 history = p.wall_history[w];
-    const ContactOutcome o =
-        wall_slot_contact(rp.contact, rp.silo, body_of(p, rp, i), k, history, dt);
+    const std::uint8_t status = particles.status[i];
+    const RunParams& params = runs[run];
+    Vec3 history = particles.wall_history[w];
+    const ContactOutcome outcome =
+        wall_slot_contact(params.contact, params.silo, body_of(particles, params, i), k, history, dt);
     if ((status & kActive) == 0) return no_contact();
-    p.wall_history[w] = history;
-    return o;
+    particles.wall_history[w] = history;
+    return outcome;
 }
 
-SILO_HD_COLD void wall_slot_force(ParticleView p, const RunParams* runs, int i, int k, int run, double dt) {
-    store_wall_outcome(p, i * kWallSlots + k, wall_contact_update(p, runs, i, k, run, dt));
+SILO_HD_COLD void wall_slot_force(ParticleView particles, const RunParams* runs, int i, int k, int run, double dt) {
+    store_wall_outcome(particles, i * kWallSlots + k, wall_contact_update(particles, runs, i, k, run, dt));
 }
 
 // A wall slot out of reach until the next list rebuild (wall_slot_listed says no): what
 // wall_slot_force would find there, no contact and no history, set once instead of every step.
-SILO_HD void drop_wall_slot(const ParticleView& p, int i, int k) {
+SILO_HD void drop_wall_slot(const ParticleView& particles, int i, int k) {
     const int w = i * kWallSlots + k;
-    p.wall_overlap[w] = 0.0;
-    if (is_active_particle(p, i)) p.wall_history[w] = zero3();
+    particles.wall_overlap[w] = 0.0;
+    if (is_active_particle(particles, i)) particles.wall_history[w] = zero3();
 }
 
 // The rebuild rule: the lists are rebuilt before a step's contacts when some end has moved more
@@ -215,34 +220,34 @@ SILO_HD double rebuild_limit2(double skin) { return 0.25 * skin * skin; }
 SILO_HD double wall_list_margin(double skin) { return 2.0 * skin; }
 
 // Whether wall slot k of particle i is listed at a list build (`margin`: wall_list_margin).
-SILO_HD bool wall_slot_listed(const ParticleView& p, const RunParams* runs, int i, int k, double margin) {
-    if (!is_active_particle(p, i)) return false;
-    const RunParams& rp = runs[p.run[i]];
-    return wall_slot_in_reach(rp.silo, body_of(p, rp, i), k, margin);
+SILO_HD bool wall_slot_listed(const ParticleView& particles, const RunParams* runs, int i, int k, double margin) {
+    if (!is_active_particle(particles, i)) return false;
+    const RunParams& params = runs[particles.run[i]];
+    return wall_slot_in_reach(params.silo, body_of(particles, params, i), k, margin);
 }
 
 // All wall slots of particle i, in slot order (the shared kernels in plain loops: the reference
 // the backends are checked against). Particles beyond every wall (most
 // of a packing) skip the geometry: no contact and no history, as each slot would find. Inactive
 // ones skip it too: no contact, histories kept (what wall_slot_force gives them).
-SILO_HD void wall_forces(const ParticleView& p, const RunParams* runs, int i, double dt) {
-    if (!is_active_particle(p, i)) {
-        for (int k = 0; k < kWallSlots; ++k) p.wall_overlap[i * kWallSlots + k] = 0.0;
+SILO_HD void wall_forces(const ParticleView& particles, const RunParams* runs, int i, double dt) {
+    if (!is_active_particle(particles, i)) {
+        for (int k = 0; k < kWallSlots; ++k) particles.wall_overlap[i * kWallSlots + k] = 0.0;
         return;
     }
-    const RunParams& rp = runs[p.run[i]];
-    if (beyond_every_wall(rp.silo, body_of(p, rp, i))) {
-        for (int k = 0; k < kWallSlots; ++k) drop_wall_slot(p, i, k);
+    const RunParams& params = runs[particles.run[i]];
+    if (beyond_every_wall(params.silo, body_of(particles, params, i))) {
+        for (int k = 0; k < kWallSlots; ++k) drop_wall_slot(particles, i, k);
         return;
     }
-    for (int k = 0; k < kWallSlots; ++k) wall_slot_force(p, runs, i, k, p.run[i], dt);
+    for (int k = 0; k < kWallSlots; ++k) wall_slot_force(particles, runs, i, k, particles.run[i], dt);
 }
 
 // Every contact whose result particle i owns: the slots of its half list and its walls.
-SILO_HD void contact_forces(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                            int i, double dt) {
-    for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
-    wall_forces(p, runs, i, dt);
+SILO_HD void contact_forces(const ParticleView& particles, const NeighborView& lists, const RunParams* runs, int i,
+                            double dt) {
+    for (int k = 0; k < lists.count[i]; ++k) pair_force_slot(particles, lists, runs, i, k, dt);
+    wall_forces(particles, runs, i, dt);
 }
 
 // The gather below: kGatherAhead entries of a list whose slot indices and overlaps are loaded
@@ -257,14 +262,15 @@ struct GatherEntries {
 
 // Entries k0 .. k0 + kGatherAhead of particle i's half list (kReverse false) or reverse list.
 template <bool kReverse>
-SILO_HD GatherEntries load_entries(const NeighborView& nb, int i, int k0, int count) {
-    GatherEntries e;
+SILO_HD GatherEntries load_entries(const NeighborView& lists, int i, int first_slot, int count) {
+    GatherEntries entries;
     for (int u = 0; u < kGatherAhead; ++u) {
-        const int row = slot_of(nb, i, k0 + u);
-        e.slot[u] = k0 + u >= count ? -1 : (kReverse ? nb.reverse_slot[row] : row);
+        const int row = slot_of(lists, i, first_slot + u);
+        entries.slot[u] = first_slot + u >= count ? -1 : (kReverse ? lists.reverse_slot[row] : row);
     }
-    for (int u = 0; u < kGatherAhead; ++u) e.overlap[u] = e.slot[u] >= 0 ? nb.pair_overlap[e.slot[u]] : 0.0;
-    return e;
+    for (int u = 0; u < kGatherAhead; ++u)
+        entries.overlap[u] = entries.slot[u] >= 0 ? lists.pair_overlap[entries.slot[u]] : 0.0;
+    return entries;
 }
 
 // One pair contact's result as particle i sees it: the force on i (the slot's force where i is
@@ -277,11 +283,11 @@ struct EntryResult {
 
 // Adds an entry's result to the force and torque on i (centre x) and to its largest overlap. Only
 // touching results (overlap != 0, NaN included: a blow-up must reach the sums) are added.
-SILO_HD void add_entry(Vec3 x, const EntryResult& e, Vec3& F, Vec3& T, double& max_ov) {
-    if (e.overlap == 0.0) return;  // adds nothing
-    F += e.force_on_i;
-    T += torque_about(x, e.point, e.force_on_i);
-    max_ov = larger(max_ov, e.overlap);
+SILO_HD void add_entry(Vec3 x, const EntryResult& entry, Vec3& F, Vec3& T, double& max_ov) {
+    if (entry.overlap == 0.0) return;  // adds nothing
+    F += entry.force_on_i;
+    T += torque_about(x, entry.point, entry.force_on_i);
+    max_ov = larger(max_ov, entry.overlap);
 }
 
 // Adds loaded entries in list order to the force and torque on i (centre x): the slot's force for
@@ -291,24 +297,26 @@ SILO_HD void add_entry(Vec3 x, const EntryResult& e, Vec3& F, Vec3& T, double& m
 constexpr int kGatherBatch = 2;
 
 template <bool kReverse>
-SILO_HD void add_entries(const NeighborView& nb, Vec3 x, const GatherEntries& e, Vec3& F, Vec3& T, double& max_ov) {
+SILO_HD void add_entries(const NeighborView& lists, Vec3 x, const GatherEntries& entries, Vec3& F, Vec3& T,
+                         double& max_ov) {
     for (int u0 = 0; u0 < kGatherAhead; u0 += kGatherBatch) {
         Vec3 force[kGatherBatch], point[kGatherBatch];
         for (int u = 0; u < kGatherBatch; ++u) {
-            const bool touching = e.overlap[u0 + u] != 0.0;  // open (or past the end): its results are stale; NaN goes on
-            force[u] = touching ? nb.pair_force[e.slot[u0 + u]] : zero3();
-            point[u] = touching ? nb.pair_point[e.slot[u0 + u]] : x;
+            const bool touching =
+                entries.overlap[u0 + u] != 0.0;  // open (or past the end): its results are stale; NaN goes on
+            force[u] = touching ? lists.pair_force[entries.slot[u0 + u]] : zero3();
+            point[u] = touching ? lists.pair_point[entries.slot[u0 + u]] : x;
         }
         for (int u = 0; u < kGatherBatch; ++u)
-            add_entry(x, {kReverse ? -force[u] : force[u], point[u], e.overlap[u0 + u]}, F, T, max_ov);
+            add_entry(x, {kReverse ? -force[u] : force[u], point[u], entries.overlap[u0 + u]}, F, T, max_ov);
     }
 }
 
 // The rest of a list after its first kGatherAhead entries.
 template <bool kReverse>
-SILO_HD void gather_tail(const NeighborView& nb, int i, Vec3 x, int count, Vec3& F, Vec3& T, double& max_ov) {
+SILO_HD void gather_tail(const NeighborView& lists, int i, Vec3 x, int count, Vec3& F, Vec3& T, double& max_ov) {
     for (int k0 = kGatherAhead; k0 < count; k0 += kGatherAhead)
-        add_entries<kReverse>(nb, x, load_entries<kReverse>(nb, i, k0, count), F, T, max_ov);
+        add_entries<kReverse>(lists, x, load_entries<kReverse>(lists, i, k0, count), F, T, max_ov);
 }
 
 // Adds the results of particle i's slots in list order: all of its reverse list (owners
@@ -317,15 +325,15 @@ SILO_HD void gather_tail(const NeighborView& nb, int i, Vec3 x, int count, Vec3&
 // entries first is the order in which a pass over the particles in ascending order meets them:
 // the CPU adds each pair's reaction to its partner's sum as the owner computes it
 // (engine/cpu/cpu_step.hpp), with no stored result to gather.
-SILO_HD void gather_slots(const NeighborView& nb, int i, Vec3 x, Vec3& F, Vec3& T, double& max_ov) {
-    const int count = nb.count[i];
-    const int reverse_count = nb.reverse_count[i];
-    const GatherEntries half = load_entries<false>(nb, i, 0, count);
-    const GatherEntries reverse = load_entries<true>(nb, i, 0, reverse_count);
-    add_entries<true>(nb, x, reverse, F, T, max_ov);
-    gather_tail<true>(nb, i, x, reverse_count, F, T, max_ov);
-    add_entries<false>(nb, x, half, F, T, max_ov);
-    gather_tail<false>(nb, i, x, count, F, T, max_ov);
+SILO_HD void gather_slots(const NeighborView& lists, int i, Vec3 x, Vec3& F, Vec3& T, double& max_ov) {
+    const int count = lists.count[i];
+    const int reverse_count = lists.reverse_count[i];
+    const GatherEntries half = load_entries<false>(lists, i, 0, count);
+    const GatherEntries reverse = load_entries<true>(lists, i, 0, reverse_count);
+    add_entries<true>(lists, x, reverse, F, T, max_ov);
+    gather_tail<true>(lists, i, x, reverse_count, F, T, max_ov);
+    add_entries<false>(lists, x, half, F, T, max_ov);
+    gather_tail<false>(lists, i, x, count, F, T, max_ov);
 }
 
 // A force, a torque and the largest overlap they came with.
@@ -341,45 +349,47 @@ SILO_HD void add_wall_result(Vec3 x, Vec3 force, Vec3 point, double overlap, For
 }
 
 // The sum of particle i's wall contacts (centre x), slot by slot from zero.
-SILO_HD ForceSum gather_walls(const ParticleView& p, int i, Vec3 x) {
+SILO_HD ForceSum gather_walls(const ParticleView& particles, int i, Vec3 x) {
     double overlap[kWallSlots];
-    for (int k = 0; k < kWallSlots; ++k) overlap[k] = p.wall_overlap[i * kWallSlots + k];
+    for (int k = 0; k < kWallSlots; ++k) overlap[k] = particles.wall_overlap[i * kWallSlots + k];
     ForceSum sum{zero3(), zero3(), 0.0};
     for (int k = 0; k < kWallSlots; ++k) {
         if (overlap[k] == 0.0) continue;
-        add_wall_result(x, p.wall_force[i * kWallSlots + k], p.wall_point[i * kWallSlots + k], overlap[k], sum);
+        add_wall_result(x, particles.wall_force[i * kWallSlots + k], particles.wall_point[i * kWallSlots + k],
+                        overlap[k], sum);
     }
     return sum;
 }
 
 // Total force and torque on i: its pair contacts (summed in list order, gather_slots: F, T,
 // largest overlap max_ov), then its walls, then gravity; and i's largest overlap.
-SILO_HD ForceSum total_force(const RunParams& rp, Vec3 F, Vec3 T, double max_ov, const ForceSum& walls) {
-    ForceSum f{F, T, 0.0};
-    f.F += walls.F;
-    f.T += walls.T;
-    f.F += rp.shape.mass * rp.gravity;
-    f.max_overlap = larger(max_ov, walls.max_overlap);
-    return f;
+SILO_HD ForceSum total_force(const RunParams& params, Vec3 F, Vec3 T, double max_ov, const ForceSum& walls) {
+    ForceSum forces{F, T, 0.0};
+    forces.F += walls.F;
+    forces.T += walls.T;
+    forces.F += params.shape.mass * params.gravity;
+    forces.max_overlap = larger(max_ov, walls.max_overlap);
+    return forces;
 }
 
 // Total force and torque on i (centre x; pairs in gather_slots' order, then walls, then gravity) and i's
 // largest overlap, from the results the contact pass stored.
-SILO_HD ForceSum gather_forces(const ParticleView& p, const NeighborView& nb, const RunParams& rp, int i, Vec3 x) {
+SILO_HD ForceSum gather_forces(const ParticleView& particles, const NeighborView& lists, const RunParams& params, int i,
+                               Vec3 x) {
     Vec3 F = zero3(), T = zero3();
     double max_ov = 0.0;
-    gather_slots(nb, i, x, F, T, max_ov);
-    return total_force(rp, F, T, max_ov, gather_walls(p, i, x));
+    gather_slots(lists, i, x, F, T, max_ov);
+    return total_force(params, F, T, max_ov, gather_walls(particles, i, x));
 }
 
-SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
-    p.F[i] = f.F;
-    p.T[i] = f.T;
-    p.max_overlap[i] = f.max_overlap;
+SILO_HD void store_forces(const ParticleView& particles, int i, const ForceSum& forces) {
+    particles.F[i] = forces.F;
+    particles.T[i] = forces.T;
+    particles.max_overlap[i] = forces.max_overlap;
 }
 
-// The closing half kick of one step with i's total force f, and begin_motion of the next, the
-// motion m (loaded before anything of the step was stored) kept in registers between them: the
+// The closing half kick of one step with i's total `forces`, and begin_motion of the next, the
+// `motion` (loaded before anything of the step was stored) kept in registers between them: the
 // same arithmetic and the same final state as finish_step then begin_step, once the last step of
 // a stretch is a finish_step. Not stored, because begin_motion overwrites them or nothing reads
 // them before the next finish_step: the angular velocity and momenta between the two halves, and
@@ -387,37 +397,37 @@ SILO_HD void store_forces(const ParticleView& p, int i, const ForceSum& f) {
 // checkpoints, both after a finish_step; a removed particle's are kept by begin_motion).
 // kShape as for begin_motion.
 template <RunShape kShape = RunShape::kAny>
-SILO_HD_INLINE void kick_and_begin(const ParticleView& p, const RunParams& rp, int i, const ForceSum& f, Motion m,
-                                   double dt, std::int64_t next_step) {
-    p.max_overlap[i] = f.max_overlap;
-    half_kick(m.v, m.L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
-    begin_motion<kShape>(p, rp, i, m, f.F, f.T, dt, next_step);
+SILO_HD_INLINE void kick_and_begin(const ParticleView& particles, const RunParams& params, int i,
+                                   const ForceSum& forces, Motion motion, double dt, std::int64_t next_step) {
+    particles.max_overlap[i] = forces.max_overlap;
+    half_kick(motion.v, motion.L, forces.F, forces.T, 1.0 / params.shape.mass, 0.5 * dt);
+    begin_motion<kShape>(particles, params, i, motion, forces.F, forces.T, dt, next_step);
 }
 
-// The end of the step for i with its total force f: the forces stored, then the closing half kick
+// The end of the step for i with its total `forces`: the forces stored, then the closing half kick
 // (skipped when only evaluating forces at t = 0).
-SILO_HD void store_and_kick(const ParticleView& p, const RunParams& rp, int i, const ForceSum& f, double dt,
-                            bool kick) {
-    store_forces(p, i, f);
+SILO_HD void store_and_kick(const ParticleView& particles, const RunParams& params, int i, const ForceSum& forces,
+                            double dt, bool kick) {
+    store_forces(particles, i, forces);
     if (kick) {
-        Vec3 v = p.v[i];
-        Vec3 L = p.L[i];
-        half_kick(v, L, f.F, f.T, 1.0 / rp.shape.mass, 0.5 * dt);
-        p.v[i] = v;
-        p.L[i] = L;
-        p.omega[i] = angular_velocity(p.axis[i], L, inertia_of(rp));
+        Vec3 v = particles.v[i];
+        Vec3 L = particles.L[i];
+        half_kick(v, L, forces.F, forces.T, 1.0 / params.shape.mass, 0.5 * dt);
+        particles.v[i] = v;
+        particles.L[i] = L;
+        particles.omega[i] = angular_velocity(particles.axis[i], L, inertia_of(params));
     }
 }
 
 // Second half of the step: the forces, then the closing half kick (store_and_kick).
-SILO_HD void finish_step(const ParticleView& p, const NeighborView& nb, const RunParams* runs,
-                         int i, double dt, bool kick) {
-    if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
+SILO_HD void finish_step(const ParticleView& particles, const NeighborView& lists, const RunParams* runs, int i,
+                         double dt, bool kick) {
+    if (!is_active_particle(particles, i)) {
+        particles.max_overlap[i] = 0.0;
         return;
     }
-    const RunParams& rp = runs[p.run[i]];
-    store_and_kick(p, rp, i, gather_forces(p, nb, rp, i, p.x[i]), dt, kick);
+    const RunParams& params = runs[particles.run[i]];
+    store_and_kick(particles, params, i, gather_forces(particles, lists, params, i, particles.x[i]), dt, kick);
 }
 
 }  // namespace silo

@@ -4,8 +4,8 @@
 
 namespace silo {
 
-void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, bool spheres_only) {
-    const int chunks = sc.chunks();
+void BoundaryBodies::plan(const StepSchedule& schedule, const int* partner, int n, bool spheres_only) {
+    const int chunks = schedule.chunks();
     spheres_only_ = spheres_only;
     // Marks instead of sorted lists: a re-split every few dozen steps replans this on one thread
     // while the others wait, so it is kept to a few passes over the particles. The chunks' arrays
@@ -14,12 +14,12 @@ void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, boo
     constexpr int kMarked = -2;  // exported (place) or imported (ghost_of), its index not yet given
     std::vector<int> chunk_of(n), place(n, -1);  // a particle's chunk; its place in its chunk's outbox
     for (int c = 0; c < chunks; ++c)
-        for (int i = sc.chunk_begin(c); i < sc.chunk_end(c); ++i) chunk_of[i] = c;
+        for (int i = schedule.chunk_begin(c); i < schedule.chunk_end(c); ++i) chunk_of[i] = c;
     for (Chunk& ch : chunks_) ch.ghost_of.assign(n, -1);  // -1: not imported
     for (int u = 0; u < chunks; ++u)
-        for (int c = sc.incoming_begin(u); c < sc.incoming_end(u); ++c) {
-            const int owner = sc.incoming_owners()[c];      // in an earlier chunk
-            const int mine = partner[sc.incoming_slot(c)];  // in chunk u
+        for (int c = schedule.incoming_begin(u); c < schedule.incoming_end(u); ++c) {
+            const int owner = schedule.incoming_owners()[c];      // in an earlier chunk
+            const int mine = partner[schedule.incoming_slot(c)];  // in chunk u
             place[owner] = place[mine] = kMarked;           // both exported by their chunks
             chunks_[u].ghost_of[owner] = kMarked;
             chunks_[chunk_of[owner]].ghost_of[mine] = kMarked;
@@ -27,7 +27,7 @@ void BoundaryBodies::plan(const StepSchedule& sc, const int* partner, int n, boo
     for (int c = 0; c < chunks; ++c) {
         Chunk& ch = chunks_[c];
         ch.exports.clear();
-        for (int i = sc.chunk_begin(c); i < sc.chunk_end(c); ++i)
+        for (int i = schedule.chunk_begin(c); i < schedule.chunk_end(c); ++i)
             if (place[i] == kMarked) {
                 place[i] = static_cast<int>(ch.exports.size());
                 ch.exports.push_back(i);

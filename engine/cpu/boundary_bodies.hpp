@@ -32,7 +32,7 @@ public:
     // Which bodies each chunk exports and imports, from the schedule's cross slots (after each
     // plan or rebalance); `partner` is the lists' partner array, n the particle count;
     // `spheres_only`: every run is of spheres. The outboxes are then empty until prime().
-    void plan(const StepSchedule& sc, const int* partner, int n, bool spheres_only);
+    void plan(const StepSchedule& schedule, const int* partner, int n, bool spheres_only);
 
     // Fills the outboxes of `parity` from `bodies` (those of the step about to be computed), where
     // no chunk's last pass has: after a plan, and when the step's bodies were packed anew.
@@ -48,9 +48,9 @@ public:
         }
     }
 
-    // At the start of chunk t's pass: its ghost copies from the outboxes of `parity`.
-    void gather(int t, int parity) {
-        Chunk& ch = chunks_[t];
+    // At the start of the pass of `chunk`: its ghost copies from the outboxes of `parity`.
+    void gather(int chunk, int parity) {
+        Chunk& ch = chunks_[chunk];
         if (spheres_only_) {
             for (std::size_t q = 0; q < ch.source.size(); ++q) {
                 const SphereMotion& m = chunks_[ch.source[q].first].motions[parity][ch.source[q].second];
@@ -66,10 +66,10 @@ public:
         }
     }
 
-    // At the end of chunk t's pass: the bodies it exports, of the step it began (next_bodies),
+    // At the end of the pass of `chunk`: the bodies it exports, of the step it began (next_bodies),
     // into its outbox of `parity` (the next step's).
-    void publish(int t, const PackedBody* next_bodies, int parity) {
-        Chunk& ch = chunks_[t];
+    void publish(int chunk, const PackedBody* next_bodies, int parity) {
+        Chunk& ch = chunks_[chunk];
         if (spheres_only_) {
             for (std::size_t k = 0; k < ch.exports.size(); ++k)
                 ch.motions[parity][k] = motion_of(next_bodies[ch.exports[k]]);
@@ -78,9 +78,9 @@ public:
         }
     }
 
-    // Chunk t's ghost copies and, by particle, where a particle of another chunk lies among them.
-    const PackedBody* ghosts(int t) const { return chunks_[t].ghosts.data(); }
-    const int* ghost_of(int t) const { return chunks_[t].ghost_of.data(); }
+    // The ghost copies of `chunk` and, by particle, where a particle of another chunk lies among them.
+    const PackedBody* ghosts(int chunk) const { return chunks_[chunk].ghosts.data(); }
+    const int* ghost_of(int chunk) const { return chunks_[chunk].ghost_of.data(); }
 
 private:
     // What a sphere's step changes of its packed body.

@@ -25,22 +25,22 @@ namespace {
 
 // Sums over fixed blocks of particles [first, end), then over the blocks in order: the same bits
 // for any thread count, and for a run alone or inside a batch.
-Diagnostics reduce_diagnostics(const ParticleView& p, const SimState& s, const std::vector<PairResult>& pairs,
-                               int first, int end) {
+Diagnostics reduce_diagnostics(const ParticleView& particles, const SimState& state,
+                               const std::vector<PairResult>& pairs, int first, int end) {
     constexpr int kBlock = 4096;
     std::vector<Diagnostics> blocks;
     for (int b0 = first; b0 < end; b0 += kBlock) {
-        Diagnostics d;
+        Diagnostics diagnostics;
         for (int i = b0; i < std::min(end, b0 + kBlock); ++i) {
             int touching = 0;
             if (!pairs.empty())
-                for (int k = 0; k < s.count[i]; ++k) touching += pairs[i * s.capacity + k].overlap > 0.0;
-            add_particle_diagnostics(d, p, s.runs.data(), i, touching);
+                for (int k = 0; k < state.count[i]; ++k) touching += pairs[i * state.capacity + k].overlap > 0.0;
+            add_particle_diagnostics(diagnostics, particles, state.runs.data(), i, touching);
         }
-        blocks.push_back(d);
+        blocks.push_back(diagnostics);
     }
     Diagnostics total = combine(blocks);
-    total.rebuilds = s.rebuilds;
+    total.rebuilds = state.rebuilds;
     return total;
 }
 
@@ -51,23 +51,23 @@ public:
 
     std::string name() const override { return "cpu"; }
 
-    void upload(const SimState& s) override {
-        s_ = s;
+    void upload(const SimState& state) override {
+        s_ = state;
         const std::size_t n = s_.x.size();
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         walls_.assign(n);
         sums_.assign(n, ContactSum{zero3(), zero3(), 0.0});
-        const ParticleView p = particle_view();
+        const ParticleView particles = particle_view();
         // Both buffers whole: a sphere's step rewrites only its motion.
         for (std::vector<PackedBody>& b : bodies_) {
             b.resize(n);
-            for (int i = 0; i < s_.size(); ++i) pack_body(p, s_.runs.data(), b.data(), i);
+            for (int i = 0; i < s_.size(); ++i) pack_body(particles, s_.runs.data(), b.data(), i);
         }
         lists_changed();
     }
 
-    void download(SimState& s) override { s = s_; }
+    void download(SimState& state) override { state = s_; }
 
     void advance(std::int64_t steps) override {
         if (!s_.forces_valid) {
@@ -150,16 +150,16 @@ private:
     // The first half of step `next` for every particle; the largest squared end displacement.
     double begin_all(std::int64_t next) {
         const int n = s_.size();
-        const ParticleView p = particle_view();
+        const ParticleView particles = particle_view();
         const RunParams* runs = s_.runs.data();
         const double dt = s_.dt;
         double worst = 0.0;
         boundary_primed_ = false;  // the bodies are packed anew
 #pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
         for (int i = 0; i < n; ++i) {
-            begin_step(p, runs, i, dt, next);
-            pack_body(p, runs, bodies_[current_].data(), i);
-            worst = std::max(worst, p.displacement2[i]);
+            begin_step(particles, runs, i, dt, next);
+            pack_body(particles, runs, bodies_[current_].data(), i);
+            worst = std::max(worst, particles.displacement2[i]);
         }
         return worst;
     }
@@ -172,16 +172,16 @@ private:
         // One chunk rewrites each body in place (no later particle reads it in the step); several
         // write the other buffer, as another chunk may still read the body of the step's start.
         const int next = chunks == 1 ? current_ : current_ ^ 1;
-        const FusedStep st = fused_step(current_, next, kick, begin_next, next_step, schedule_.drop_unlisted());
+        const FusedStep step = fused_step(current_, next, kick, begin_next, next_step, schedule_.drop_unlisted());
         double worst = 0.0;
         if (chunks == 1) {
-            const ParticleView p = particle_view();
-            worst = cpu_fused_range(p, neighbor_view(), st, 0, p.n, p.n, scratch_[0]);
+            const ParticleView particles = particle_view();
+            worst = cpu_fused_range(particles, neighbor_view(), step, 0, particles.n, particles.n, scratch_[0]);
         } else {
-            if (!boundary_primed_) boundary_.prime(st.bodies, parity_);
+            if (!boundary_primed_) boundary_.prime(step.bodies, parity_);
             boundary_primed_ = begin_next;  // a pass that begins no step leaves the outboxes as they were
 #pragma omp parallel for schedule(static, 1) num_threads(threads_) reduction(max : worst)
-            for (int t = 0; t < chunks; ++t) worst = std::max(worst, chunk_pass(t, st, parity_));
+            for (int t = 0; t < chunks; ++t) worst = std::max(worst, chunk_pass(t, step, parity_));
         }
         if (begin_next) {
             current_ = next;
@@ -201,24 +201,25 @@ private:
                          s_.dt, kick, begin_next, next_step};
     }
 
-    // Chunk t's pass of a step (with several chunks): the bodies it imports copied from the
+    // The pass of `chunk` in a step (with several chunks): the bodies it imports copied from the
     // outboxes of `parity`, its incoming slots, its particles, then the bodies it exports into the
     // outboxes of the next parity. Returns the largest squared end displacement of the begun step.
-    double chunk_pass(int t, const FusedStep& st, int parity) {
+    double chunk_pass(int chunk, const FusedStep& step, int parity) {
         const double start = omp_get_wtime();
-        const ParticleView p = particle_view();
-        const NeighborView nb = neighbor_view();
-        const StepSchedule& sc = schedule_;
-        boundary_.gather(t, parity);
-        FusedStep mine = st;
-        mine.ghosts = boundary_.ghosts(t);
-        mine.ghost_of = boundary_.ghost_of(t);
-        cpu_incoming_range(p, nb, mine, sc.incoming_owners(), sc.incoming_slots(), incoming_history_.data(),
-                           sc.incoming_begin(t), sc.incoming_end(t), scratch_[t]);
-        const double worst =
-            cpu_fused_range(p, nb, mine, sc.chunk_begin(t), sc.chunk_end(t), sc.chunk_end(t), scratch_[t]);
-        if (st.begin_next) boundary_.publish(t, mine.next_bodies, parity ^ 1);
-        chunk_seconds_[t] += omp_get_wtime() - start;
+        const ParticleView particles = particle_view();
+        const NeighborView lists = neighbor_view();
+        const StepSchedule& schedule = schedule_;
+        boundary_.gather(chunk, parity);
+        FusedStep mine = step;
+        mine.ghosts = boundary_.ghosts(chunk);
+        mine.ghost_of = boundary_.ghost_of(chunk);
+        cpu_incoming_range(particles, lists, mine, schedule.incoming_owners(), schedule.incoming_slots(),
+                           incoming_history_.data(), schedule.incoming_begin(chunk), schedule.incoming_end(chunk),
+                           scratch_[chunk]);
+        const double worst = cpu_fused_range(particles, lists, mine, schedule.chunk_begin(chunk),
+                                             schedule.chunk_end(chunk), schedule.chunk_end(chunk), scratch_[chunk]);
+        if (step.begin_next) boundary_.publish(chunk, mine.next_bodies, parity ^ 1);
+        chunk_seconds_[chunk] += omp_get_wtime() - start;
         return worst;
     }
 
@@ -260,10 +261,10 @@ private:
             int from = current_, parity = parity_, timed = steps_timed_;
             for (std::int64_t k = 0;; ++k) {
                 const bool begin_next = k + 1 < most;
-                const FusedStep st =
+                const FusedStep step =
                     fused_step(from, from ^ 1, true, begin_next, s_.step + k + 2, drop_first && k == 0);
                 for (int t = tid; t < chunks; t += team)
-                    worst_slots_[parity * chunks + t].value = chunk_pass(t, st, parity);
+                    worst_slots_[parity * chunks + t].value = chunk_pass(t, step, parity);
                 barrier_.wait(team);
                 double all = 0.0;
                 for (int t = 0; t < chunks; ++t) all = std::max(all, worst_slots_[parity * chunks + t].value);

@@ -40,7 +40,9 @@ struct PairResult {
 };
 
 // Stored whole, touching or not (no_contact: zero force at the origin).
-inline void store_pair_result(PairResult& r, const ContactOutcome& o) { r = {o.force_on_a, o.point, o.overlap}; }
+inline void store_pair_result(PairResult& result, const ContactOutcome& outcome) {
+    result = {outcome.force_on_a, outcome.point, outcome.overlap};
+}
 
 // The pair contacts of a particle added so far: force, torque and largest overlap, the three sums
 // gather_slots forms, in its order. Zero between steps: the particle's step takes it and clears it.
@@ -64,34 +66,33 @@ struct alignas(64) PackedBody {
     int active;  // is_active_particle at the step's start
 };
 
-inline void pack_body(const ParticleView& p, const RunParams* runs, PackedBody* bodies, int i) {
-    bodies[i].body = body_of(p, runs[p.run[i]], i);
-    bodies[i].active = is_active_particle(p, i);
+inline void pack_body(const ParticleView& particles, const RunParams* runs, PackedBody* bodies, int i) {
+    bodies[i].body = body_of(particles, runs[particles.run[i]], i);
+    bodies[i].active = is_active_particle(particles, i);
 }
 
 // pack_body after a sphere's step, into a buffer that holds the sphere's body of an earlier step:
 // of its body only the centre, velocity and angular velocity change (its axis is never turned, its
 // radius and half axis are its run's), and its activity.
-inline void pack_sphere_motion(const ParticleView& p, PackedBody* bodies, int i) {
+inline void pack_sphere_motion(const ParticleView& particles, PackedBody* bodies, int i) {
     BodyState& b = bodies[i].body;
-    b.x = p.x[i];
-    b.v = p.v[i];
-    b.omega = p.omega[i];
-    bodies[i].active = is_active_particle(p, i);
+    b.x = particles.x[i];
+    b.v = particles.v[i];
+    b.omega = particles.omega[i];
+    bodies[i].active = is_active_particle(particles, i);
 }
-
 
 // The wall slots of particle i that the schedule lists (bit k of `listed`: wall_slot_in_reach at
 // the last listing); the others hold no contact until the next listing. `drop_unlisted` on the
 // first evaluation after a listing sets those to no contact (drop_wall_slot), as every evaluation
 // of wall_forces would find them; later evaluations leave them as they are.
-inline void cpu_wall_slots(const ParticleView& p, const RunParams* runs, int i, unsigned listed,
+inline void cpu_wall_slots(const ParticleView& particles, const RunParams* runs, int i, unsigned listed,
                            bool drop_unlisted, double dt) {
     for (int k = 0; k < kWallSlots; ++k) {
         if (listed & (1u << k)) {
-            wall_slot_force(p, runs, i, k, p.run[i], dt);
+            wall_slot_force(particles, runs, i, k, particles.run[i], dt);
         } else if (drop_unlisted) {
-            drop_wall_slot(p, i, k);
+            drop_wall_slot(particles, i, k);
         }
     }
 }
@@ -128,39 +129,41 @@ struct FusedStep {
 };
 
 // The body at the step's start of particle k of another chunk than the pass's: the chunk's copy.
-SILO_HD_INLINE const PackedBody& other_chunk_body(const FusedStep& st, int k) { return st.ghosts[st.ghost_of[k]]; }
+SILO_HD_INLINE const PackedBody& other_chunk_body(const FusedStep& step, int k) {
+    return step.ghosts[step.ghost_of[k]];
+}
 
 // pair_contact_update of the pair (a, b) (a the owner, of run `run`) with the packed bodies and
 // their activity at the step's start: the same contact of the same values (partners share the
 // owner's run, so a partner's own body_of is the one pair_contact_update forms), whichever chunk
 // computes it.
-inline ContactOutcome cross_pair_contact(const FusedStep& st, const PackedBody& a, const PackedBody& b, int run,
+inline ContactOutcome cross_pair_contact(const FusedStep& step, const PackedBody& a, const PackedBody& b, int run,
                                          Vec3& history) {
     const bool active = a.active & b.active;
     Vec3 h = history;
-    ContactOutcome o = particle_contact(st.runs[run].contact, a.body, b.body, h, st.dt);
+    ContactOutcome outcome = particle_contact(step.runs[run].contact, a.body, b.body, h, step.dt);
     if (!active) {
         h = zero3();
-        o = no_contact();
+        outcome = no_contact();
     }
     history = h;
-    return o;
+    return outcome;
 }
 
-// A touching pair's outcome `o` (slot `slot`, owner body a, partner j with body b): added to the
+// A touching pair's `outcome` (slot `slot`, owner body a, partner j with body b): added to the
 // owner's sum and, as the reaction, to the partner's; stored when the step records.
-inline void add_pair(const FusedStep& st, int slot, int j, const BodyState& a, const BodyState& b,
-                     const ContactOutcome& o, ContactSum& mine) {
-    add_to_sum(mine, a.x, o.force_on_a, o.point, o.overlap);
-    add_to_sum(st.sums[j], b.x, -o.force_on_a, o.point, o.overlap);
-    if (st.record) store_pair_result(st.results[slot], o);
+inline void add_pair(const FusedStep& step, int slot, int j, const BodyState& a, const BodyState& b,
+                     const ContactOutcome& outcome, ContactSum& mine) {
+    add_to_sum(mine, a.x, outcome.force_on_a, outcome.point, outcome.overlap);
+    add_to_sum(step.sums[j], b.x, -outcome.force_on_a, outcome.point, outcome.overlap);
+    if (step.record) store_pair_result(step.results[slot], outcome);
 }
 
 // How many of particle i's slots (from `base`, `count` of them) are its own in a chunk ending at
 // chunk_end: partners ascend, so the cross slots (partner at or beyond chunk_end) are the last ones.
-SILO_HD_INLINE int own_slot_count(const NeighborView& nb, int base, int count, int chunk_end) {
+SILO_HD_INLINE int own_slot_count(const NeighborView& lists, int base, int count, int chunk_end) {
     int own = count;
-    while (own > 0 && nb.partner[base + own - 1] >= chunk_end) --own;
+    while (own > 0 && lists.partner[base + own - 1] >= chunk_end) --own;
     return own;
 }
 
@@ -170,26 +173,26 @@ SILO_HD_INLINE int own_slot_count(const NeighborView& nb, int base, int count, i
 // particle) gets no contact and no history. Returns the number of slots done. Slot by slot: about
 // 4 in 5 listed rod pairs do not touch, a branch predicted well enough that the two stages (which
 // must keep each slot's closest points between them) were 5 % slower.
-inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int chunk_end,
-                         ContactSum& mine) {
-    const int count = nb.count[i];
-    const int base = slot_of(nb, i, 0);
-    const ContactParams& c = st.runs[p.run[i]].contact;
-    const BodyState& a = st.bodies[i].body;
-    const bool a_active = is_active_particle(p, i);
+inline int cpu_rod_slots(const ParticleView& particles, const NeighborView& lists, const FusedStep& step, int i,
+                         int chunk_end, ContactSum& mine) {
+    const int count = lists.count[i];
+    const int base = slot_of(lists, i, 0);
+    const ContactParams& params = step.runs[particles.run[i]].contact;
+    const BodyState& a = step.bodies[i].body;
+    const bool a_active = is_active_particle(particles, i);
     int k = 0;
     for (; k < count; ++k) {
         const int slot = base + k;
-        const int j = nb.partner[slot];
+        const int j = lists.partner[slot];
         if (j >= chunk_end) break;
-        const BodyState& b = st.bodies[j].body;
-        const Approach ap = closest_approach(a, b);
-        if (!(ap.touching & a_active & is_active_particle(p, j))) {
-            nb.history[slot] = zero3();
-            if (st.record) st.results[slot] = {zero3(), zero3(), 0.0};
+        const BodyState& b = step.bodies[j].body;
+        const Approach approach = closest_approach(a, b);
+        if (!(approach.touching & a_active & is_active_particle(particles, j))) {
+            lists.history[slot] = zero3();
+            if (step.record) step.results[slot] = {zero3(), zero3(), 0.0};
             continue;
         }
-        add_pair(st, slot, j, a, b, touching_contact(c, a, b, ap, nb.history[slot], st.dt), mine);
+        add_pair(step, slot, j, a, b, touching_contact(params, a, b, approach, lists.history[slot], step.dt), mine);
     }
     return k;
 }
@@ -197,11 +200,13 @@ inline int cpu_rod_slots(const ParticleView& p, const NeighborView& nb, const Fu
 // Cross slot `slot` (owner i) computed for its partner's sum, with the partner's chunk's copy of
 // its history: the step of the partner's chunk does so, for all its incoming slots
 // (StepSchedule), before any of its particles.
-inline void add_incoming(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i, int slot,
-                         Vec3& history) {
-    const int j = nb.partner[slot];
-    const ContactOutcome o = cross_pair_contact(st, other_chunk_body(st, i), st.bodies[j], p.run[i], history);
-    if (o.overlap != 0.0) add_to_sum(st.sums[j], p.x[j], -o.force_on_a, o.point, o.overlap);
+inline void add_incoming(const ParticleView& particles, const NeighborView& lists, const FusedStep& step, int i,
+                         int slot, Vec3& history) {
+    const int j = lists.partner[slot];
+    const ContactOutcome outcome =
+        cross_pair_contact(step, other_chunk_body(step, i), step.bodies[j], particles.run[i], history);
+    if (outcome.overlap != 0.0)
+        add_to_sum(step.sums[j], particles.x[j], -outcome.force_on_a, outcome.point, outcome.overlap);
 }
 
 // How many particles ahead of the one being stepped prefetch_particle looks.
@@ -210,24 +215,24 @@ constexpr int kPrefetchAhead = 2;
 // Asks the caches for what particle i's step will read first and the hardware prefetchers do not
 // foresee: its partners' bodies and sums (scattered) and its histories. No effect on any value.
 template <bool kCross>
-SILO_HD_INLINE void prefetch_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                                      int chunk_end) {
-    const int base = slot_of(nb, i, 0);
-    const int count = nb.count[i];
+SILO_HD_INLINE void prefetch_particle(const ParticleView& particles, const NeighborView& lists, const FusedStep& step,
+                                      int i, int chunk_end) {
+    const int base = slot_of(lists, i, 0);
+    const int count = lists.count[i];
     for (int k = 0; k < count; ++k) {
-        const int j = nb.partner[base + k];
+        const int j = lists.partner[base + k];
         if (!kCross || j < chunk_end) {
-            __builtin_prefetch(&st.bodies[j]);
-            __builtin_prefetch(&p.x[j]);
-            __builtin_prefetch(&st.sums[j]);
+            __builtin_prefetch(&step.bodies[j]);
+            __builtin_prefetch(&particles.x[j]);
+            __builtin_prefetch(&step.sums[j]);
         } else {
             // A partner in another chunk: i's step reads only its copy (and that chunk's thread
             // writes its body, position and sum: a prefetch would pull those lines away).
-            __builtin_prefetch(&other_chunk_body(st, j));
+            __builtin_prefetch(&other_chunk_body(step, j));
         }
     }
-    __builtin_prefetch(&nb.history[base]);
-    __builtin_prefetch(&nb.history[base] + 2);
+    __builtin_prefetch(&lists.history[base]);
+    __builtin_prefetch(&lists.history[base] + 2);
 }
 
 // How many incoming slots ahead the rods' incoming pass (cpu_incoming_range) prefetches the
@@ -244,66 +249,67 @@ constexpr int kCrossAhead = 16;
 // begins no step, finish_step's part instead. Returns i's squared end displacement (0 unless
 // begun). Compiled for the shape of i's run (kSpheres or kRods).
 template <RunShape kShape>
-SILO_HD_INLINE double cpu_finish_particle(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                                          int own, ContactSum& mine) {
-    const int count = nb.count[i];
-    const int base = slot_of(nb, i, 0);
-    const Vec3 x = p.x[i];
+SILO_HD_INLINE double cpu_finish_particle(const ParticleView& particles, const NeighborView& lists,
+                                          const FusedStep& step, int i, int own, ContactSum& mine) {
+    const int count = lists.count[i];
+    const int base = slot_of(lists, i, 0);
+    const Vec3 x = particles.x[i];
     for (int slot = base + own; slot < base + count; ++slot) {
-        const ContactOutcome o =
-            cross_pair_contact(st, st.bodies[i], other_chunk_body(st, nb.partner[slot]), p.run[i], nb.history[slot]);
-        if (st.record) store_pair_result(st.results[slot], o);
-        if (o.overlap != 0.0) add_to_sum(mine, x, o.force_on_a, o.point, o.overlap);
+        const ContactOutcome outcome = cross_pair_contact(
+            step, step.bodies[i], other_chunk_body(step, lists.partner[slot]), particles.run[i], lists.history[slot]);
+        if (step.record) store_pair_result(step.results[slot], outcome);
+        if (outcome.overlap != 0.0) add_to_sum(mine, x, outcome.force_on_a, outcome.point, outcome.overlap);
     }
-    const unsigned listed = st.wall_listed[i];
+    const unsigned listed = step.wall_listed[i];
     // Tested before the call: the compiler keeps cpu_wall_slots out of line, and most particles of
     // a packing (no slot listed, none to drop) would pay its call for nothing.
-    if (listed != 0 || st.drop_unlisted) cpu_wall_slots(p, st.runs, i, listed, st.drop_unlisted, st.dt);
-    if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
-        if (!st.begin_next) return 0.0;
-        p.displacement2[i] = 0.0;  // begin_step of a particle no longer active
-        pack_body(p, st.runs, st.next_bodies, i);
+    if (listed != 0 || step.drop_unlisted) cpu_wall_slots(particles, step.runs, i, listed, step.drop_unlisted, step.dt);
+    if (!is_active_particle(particles, i)) {
+        particles.max_overlap[i] = 0.0;
+        if (!step.begin_next) return 0.0;
+        particles.displacement2[i] = 0.0;  // begin_step of a particle no longer active
+        pack_body(particles, step.runs, step.next_bodies, i);
         return 0.0;
     }
-    const RunParams& rp = st.runs[p.run[i]];
+    const RunParams& params = step.runs[particles.run[i]];
     // No wall slot listed (most of a packing): every one holds no contact, and the sum of i's
     // walls is the zero gather_walls would form.
-    const ForceSum walls = listed != 0 ? gather_walls(p, i, x) : ForceSum{zero3(), zero3(), 0.0};
-    const ForceSum f = total_force(rp, mine.F, mine.T, mine.max_overlap, walls);
-    if (!st.begin_next) {
-        store_and_kick(p, rp, i, f, st.dt, st.kick);
+    const ForceSum walls = listed != 0 ? gather_walls(particles, i, x) : ForceSum{zero3(), zero3(), 0.0};
+    const ForceSum forces = total_force(params, mine.F, mine.T, mine.max_overlap, walls);
+    if (!step.begin_next) {
+        store_and_kick(particles, params, i, forces, step.dt, step.kick);
         return 0.0;
     }
     // One place for begin_motion (it is forced inline: a second copy made the rods' step longer),
     // compiled for this copy's shape only: the sphere's step holds no rotation and loads no
     // quaternion.
-    kick_and_begin<kShape>(p, rp, i, f, load_motion(p, i), st.dt, st.next_step);
+    kick_and_begin<kShape>(particles, params, i, forces, load_motion(particles, i), step.dt, step.next_step);
     if constexpr (kShape == RunShape::kSpheres) {
-        pack_sphere_motion(p, st.next_bodies, i);
+        pack_sphere_motion(particles, step.next_bodies, i);
     } else {
-        pack_body(p, st.runs, st.next_bodies, i);
+        pack_body(particles, step.runs, step.next_bodies, i);
     }
-    return p.displacement2[i];
+    return particles.displacement2[i];
 }
 
 // The prefetches at the start of particle i's step (chunk ending at chunk_end).
 template <bool kCross>
-SILO_HD_INLINE void prefetch_ahead_of(const ParticleView& p, const NeighborView& nb, const FusedStep& st, int i,
-                              int chunk_end) {
-    if (i + kPrefetchAhead < chunk_end) prefetch_particle<kCross>(p, nb, st, i + kPrefetchAhead, chunk_end);
+SILO_HD_INLINE void prefetch_ahead_of(const ParticleView& particles, const NeighborView& lists, const FusedStep& step,
+                                      int i, int chunk_end) {
+    if (i + kPrefetchAhead < chunk_end)
+        prefetch_particle<kCross>(particles, lists, step, i + kPrefetchAhead, chunk_end);
 }
 
 // A rod's whole step in one go: its sum of reverse entries (all owners below i are done), its own
 // pair slots in slot order, then cpu_finish_particle. Out of line with its own register
 // allocation: in one step for both shapes, the rods' step took 6 % more instructions.
-__attribute__((noinline)) inline double cpu_rod_step(const ParticleView& p, const NeighborView& nb,
-                                                     const FusedStep& st, int i, int chunk_end) {
-    prefetch_ahead_of<true>(p, nb, st, i, chunk_end);
-    ContactSum mine = st.sums[i];
-    st.sums[i] = {zero3(), zero3(), 0.0};
-    const int own = cpu_rod_slots(p, nb, st, i, chunk_end, mine);
-    return cpu_finish_particle<RunShape::kRods>(p, nb, st, i, own, mine);
+__attribute__((noinline)) inline double cpu_rod_step(const ParticleView& particles, const NeighborView& lists,
+                                                     const FusedStep& step, int i, int chunk_end) {
+    prefetch_ahead_of<true>(particles, lists, step, i, chunk_end);
+    ContactSum mine = step.sums[i];
+    step.sums[i] = {zero3(), zero3(), 0.0};
+    const int own = cpu_rod_slots(particles, lists, step, i, chunk_end, mine);
+    return cpu_finish_particle<RunShape::kRods>(particles, lists, step, i, own, mine);
 }
 
 }  // namespace silo

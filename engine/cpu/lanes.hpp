@@ -52,20 +52,23 @@ SILO_HD_INLINE Lanes& operator-=(Lanes& a, Lanes b) { a.v -= b.v; return a; }
 SILO_HD_INLINE LaneMask operator<(Lanes a, Lanes b) { return {a.v < b.v}; }
 SILO_HD_INLINE LaneMask operator>(Lanes a, Lanes b) { return {a.v > b.v}; }
 SILO_HD_INLINE LaneMask operator>=(Lanes a, Lanes b) { return {a.v >= b.v}; }
-SILO_HD_INLINE LaneMask operator!(LaneMask m) { return {~m.bits}; }
+SILO_HD_INLINE LaneMask operator!(LaneMask mask) { return {~mask.bits}; }
 
-SILO_HD_INLINE Lanes choose(LaneMask m, Lanes if_true, Lanes if_false) { return Lanes(m.bits ? if_true.v : if_false.v); }
-SILO_HD_INLINE Vec3T<Lanes> choose(LaneMask m, Vec3T<Lanes> if_true, Vec3T<Lanes> if_false) {
-    return {choose(m, if_true.x, if_false.x), choose(m, if_true.y, if_false.y), choose(m, if_true.z, if_false.z)};
+SILO_HD_INLINE Lanes choose(LaneMask mask, Lanes if_true, Lanes if_false) {
+    return Lanes(mask.bits ? if_true.v : if_false.v);
 }
-SILO_HD_INLINE bool any_lane(LaneMask m) {
+SILO_HD_INLINE Vec3T<Lanes> choose(LaneMask mask, Vec3T<Lanes> if_true, Vec3T<Lanes> if_false) {
+    return {choose(mask, if_true.x, if_false.x), choose(mask, if_true.y, if_false.y),
+            choose(mask, if_true.z, if_false.z)};
+}
+SILO_HD_INLINE bool any_lane(LaneMask mask) {
     bool any = false;
-    for (int l = 0; l < kLanes; ++l) any |= m.bits[l] != 0;
+    for (int l = 0; l < kLanes; ++l) any |= mask.bits[l] != 0;
     return any;
 }
-SILO_HD_INLINE bool all_lanes(LaneMask m) {
+SILO_HD_INLINE bool all_lanes(LaneMask mask) {
     bool all = true;
-    for (int l = 0; l < kLanes; ++l) all &= m.bits[l] != 0;
+    for (int l = 0; l < kLanes; ++l) all &= mask.bits[l] != 0;
     return all;
 }
 

@@ -31,45 +31,45 @@ struct ReferencePhaseTimes {
 
 class ReferenceStepper {
 public:
-    ReferenceStepper(const SimState& s, int threads) : s_(s), threads_(threads) {
-        const std::size_t n = s_.x.size();
+    ReferenceStepper(const SimState& start, int threads) : state_(start), threads_(threads) {
+        const std::size_t n = state_.x.size();
         displacement2_.assign(n, 0.0);
         max_overlap_.assign(n, 0.0);
         walls_.assign(n);
-        pairs_.assign(s_.partner.size());
+        pairs_.assign(state_.partner.size());
     }
 
     // Backend::advance; with `times`, each loop is timed into it (clocks only then).
     void advance(std::int64_t steps, ReferencePhaseTimes* times = nullptr) {
         times_ = times;
-        const int n = s_.size();
-        if (!s_.forces_valid) {
-            if (s_.capacity == 0) rebuild();
+        const int n = state_.size();
+        if (!state_.forces_valid) {
+            if (state_.capacity == 0) rebuild();
             evaluate_forces(false);
-            s_.forces_valid = true;
+            state_.forces_valid = true;
         }
-        const double limit2 = rebuild_limit2(s_.skin);
+        const double limit2 = rebuild_limit2(state_.skin);
         for (std::int64_t k = 0; k < steps; ++k) {
-            const ParticleView p = particle_view();
-            const RunParams* runs = s_.runs.data();
-            const double dt = s_.dt;
-            const std::int64_t next = s_.step + 1;
+            const ParticleView particles = particle_view();
+            const RunParams* runs = state_.runs.data();
+            const double dt = state_.dt;
+            const std::int64_t next = state_.step + 1;
             double worst = 0.0;
             start_clock();
 #pragma omp parallel for schedule(static) num_threads(threads_) reduction(max : worst)
             for (int i = 0; i < n; ++i) {
-                begin_step(p, runs, i, dt, next);
-                worst = std::max(worst, p.displacement2[i]);
+                begin_step(particles, runs, i, dt, next);
+                worst = std::max(worst, particles.displacement2[i]);
             }
             lap(&ReferencePhaseTimes::begin_step);
             if (worst > limit2) rebuild();
             evaluate_forces(true);
-            s_.step = next;
+            state_.step = next;
         }
         times_ = nullptr;
     }
 
-    const SimState& state() const { return s_; }
+    const SimState& state() const { return state_; }
     // Touching pair slots of the last evaluation.
     std::int64_t touching_pairs() const {
         std::int64_t c = 0;
@@ -91,54 +91,55 @@ private:
         lap_start_ = now;
     }
 
-    ParticleView particle_view() { return host_particle_view(s_, displacement2_.data(), max_overlap_.data(), walls_); }
-
-    NeighborView neighbor_view() {
-        return host_neighbor_view(s_, pairs_.scratch(&overflow_));
+    ParticleView particle_view() {
+        return host_particle_view(state_, displacement2_.data(), max_overlap_.data(), walls_);
     }
+
+    NeighborView neighbor_view() { return host_neighbor_view(state_, pairs_.scratch(&overflow_)); }
 
     // Untimed, contact_forces as the former backend ran it (the speed baseline); timed, its two
     // halves in loops of their own so that they are timed apart (independent: every particle's
     // slots and walls write only its own results, the same bits).
     void evaluate_forces(bool kick) {
-        const int n = s_.size();
-        const ParticleView p = particle_view();
-        const NeighborView nb = neighbor_view();
-        const RunParams* runs = s_.runs.data();
-        const double dt = s_.dt;
+        const int n = state_.size();
+        const ParticleView particles = particle_view();
+        const NeighborView lists = neighbor_view();
+        const RunParams* runs = state_.runs.data();
+        const double dt = state_.dt;
         if (!times_) {
 #pragma omp parallel for schedule(static) num_threads(threads_)
-            for (int i = 0; i < n; ++i) contact_forces(p, nb, runs, i, dt);
+            for (int i = 0; i < n; ++i) contact_forces(particles, lists, runs, i, dt);
         } else {
             start_clock();
 #pragma omp parallel for schedule(static) num_threads(threads_)
             for (int i = 0; i < n; ++i)
-                for (int k = 0; k < nb.count[i]; ++k) pair_force_slot(p, nb, runs, i, k, dt);
+                for (int k = 0; k < lists.count[i]; ++k) pair_force_slot(particles, lists, runs, i, k, dt);
             lap(&ReferencePhaseTimes::pair_forces);
 #pragma omp parallel for schedule(static) num_threads(threads_)
-            for (int i = 0; i < n; ++i) wall_forces(p, runs, i, dt);
+            for (int i = 0; i < n; ++i) wall_forces(particles, runs, i, dt);
             lap(&ReferencePhaseTimes::wall_forces);
         }
 #pragma omp parallel for schedule(static) num_threads(threads_)
-        for (int i = 0; i < n; ++i) finish_step(p, nb, runs, i, dt, kick);
+        for (int i = 0; i < n; ++i) finish_step(particles, lists, runs, i, dt, kick);
         lap(&ReferencePhaseTimes::finish_step);
     }
 
     void rebuild() {
         start_clock();
-        lists_.rebuild(s_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); },
-                       [this](ListPhase phase) {
-                           lap(phase == ListPhase::bin       ? &ReferencePhaseTimes::rebuild_bin
-                               : phase == ListPhase::half    ? &ReferencePhaseTimes::rebuild_half
-                               : phase == ListPhase::reverse ? &ReferencePhaseTimes::rebuild_reverse
-                                                             : &ReferencePhaseTimes::rebuild_other);
-                       });
-        pairs_.assign(s_.partner.size());
+        lists_.rebuild(
+            state_, particle_view(), threads_, overflow_, [this] { return neighbor_view(); },
+            [this](ListPhase phase) {
+                lap(phase == ListPhase::bin       ? &ReferencePhaseTimes::rebuild_bin
+                    : phase == ListPhase::half    ? &ReferencePhaseTimes::rebuild_half
+                    : phase == ListPhase::reverse ? &ReferencePhaseTimes::rebuild_reverse
+                                                  : &ReferencePhaseTimes::rebuild_other);
+            });
+        pairs_.assign(state_.partner.size());
         lap(&ReferencePhaseTimes::rebuild_other);
         if (times_) ++times_->rebuilds;
     }
 
-    SimState s_;
+    SimState state_;
     int threads_;
     int overflow_ = 0;
     std::vector<double> displacement2_, max_overlap_;

@@ -45,32 +45,36 @@ private:
     std::vector<double> data_;
 };
 
-// Pair u's vector in rows r, r + 1, r + 2 of its column, and a group's.
-SILO_HD_INLINE void put3(double* col, int r, Vec3 a) {
-    col[r * kLanes] = a.x;
-    col[(r + 1) * kLanes] = a.y;
-    col[(r + 2) * kLanes] = a.z;
+// Pair u's vector in rows row, row + 1, row + 2 of its column, and a group's.
+SILO_HD_INLINE void put3(double* col, int row, Vec3 a) {
+    col[row * kLanes] = a.x;
+    col[(row + 1) * kLanes] = a.y;
+    col[(row + 2) * kLanes] = a.z;
 }
-SILO_HD_INLINE Vec3 get3(const double* col, int r) { return {col[r * kLanes], col[(r + 1) * kLanes], col[(r + 2) * kLanes]}; }
-SILO_HD_INLINE Vec3T<Lanes> load3(const double* group, int r) {
-    return {load_lanes(group + r * kLanes), load_lanes(group + (r + 1) * kLanes), load_lanes(group + (r + 2) * kLanes)};
+SILO_HD_INLINE Vec3 get3(const double* col, int row) {
+    return {col[row * kLanes], col[(row + 1) * kLanes], col[(row + 2) * kLanes]};
 }
-SILO_HD_INLINE void store3(double* group, int r, Vec3T<Lanes> a) {
-    store_lanes(group + r * kLanes, a.x);
-    store_lanes(group + (r + 1) * kLanes, a.y);
-    store_lanes(group + (r + 2) * kLanes, a.z);
+SILO_HD_INLINE Vec3T<Lanes> load3(const double* group, int row) {
+    return {load_lanes(group + row * kLanes), load_lanes(group + (row + 1) * kLanes),
+            load_lanes(group + (row + 2) * kLanes)};
+}
+SILO_HD_INLINE void store3(double* group, int row, Vec3T<Lanes> a) {
+    store_lanes(group + row * kLanes, a.x);
+    store_lanes(group + (row + 1) * kLanes, a.y);
+    store_lanes(group + (row + 2) * kLanes, a.z);
 }
 
-// The pairs' inputs copied into the rows (u < m), the last lanes' filled with pair 0's (their
+// The pairs' inputs copied into the rows (u < pair_count), the last lanes' filled with pair 0's (their
 // results are never read): `owner_body(k)` and `partner_body(k)` are particle k's body as the
 // step's contact law sees it, in either role (one of them may be another chunk's copy).
 template <class OwnerBodies, class PartnerBodies>
 SILO_HD_INLINE void gather_sphere_pairs(const OwnerBodies& owner_body, const PartnerBodies& partner_body,
-                                        const Vec3* history, const TouchingPair* pairs, int m, SphereLaneRows& rows) {
+                                        const Vec3* history, const TouchingPair* pairs, int pair_count,
+                                        SphereLaneRows& rows) {
     using R = SphereLaneRows;
-    const int padded = (m + kLanes - 1) / kLanes * kLanes;
+    const int padded = (pair_count + kLanes - 1) / kLanes * kLanes;
     for (int u = 0; u < padded; ++u) {
-        const TouchingPair& t = pairs[u < m ? u : 0];
+        const TouchingPair& t = pairs[u < pair_count ? u : 0];
         const BodyState& a = owner_body(t.owner);
         const BodyState& b = partner_body(t.partner);
         double* col = rows.column(u);
@@ -84,11 +88,12 @@ SILO_HD_INLINE void gather_sphere_pairs(const OwnerBodies& owner_body, const Par
     }
 }
 
-// The contact law of the m gathered pairs, all of radius `radius` (one run), in lanes: for each,
+// The contact law of the pair_count gathered pairs, all of radius `radius` (one run), in lanes: for each,
 // the force on the owner, the torques of both, the point, the overlap and the updated history.
-SILO_HD_INLINE void sphere_contacts_in_lanes(const ContactParams& c, double radius, int m, double dt, SphereLaneRows& rows) {
+SILO_HD_INLINE void sphere_contacts_in_lanes(const ContactParams& params, double radius, int pair_count, double dt,
+                                             SphereLaneRows& rows) {
     using R = SphereLaneRows;
-    for (int u = 0; u < m; u += kLanes) {
+    for (int u = 0; u < pair_count; u += kLanes) {
         double* g = rows.column(u);
         BodyStateT<Lanes> a{}, b{};
         a.x = load3(g, R::kOwnerX);
@@ -100,7 +105,7 @@ SILO_HD_INLINE void sphere_contacts_in_lanes(const ContactParams& c, double radi
         b.omega = load3(g, R::kPartnerOmega);
         b.radius = radius;
         Vec3T<Lanes> h = load3(g, R::kHistory);
-        const ContactOutcomeT<Lanes> o = touching_contact(c, a, b, sphere_approach(a, b), h, dt);
+        const ContactOutcomeT<Lanes> o = touching_contact(params, a, b, sphere_approach(a, b), h, dt);
         store3(g, R::kHistory, h);
         store3(g, R::kForce, o.force_on_a);
         store3(g, R::kTorqueOwner, torque_about(a.x, o.point, o.force_on_a));

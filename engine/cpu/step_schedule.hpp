@@ -18,12 +18,13 @@ namespace silo {
 
 class StepSchedule {
 public:
-    // Lists from the particles `p` and lists `nb` for `chunks` threads.
-    void plan(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double skin, int chunks) {
-        const int n = p.n;
-        list_walls(p, runs, skin);
-        split(p, nb, n, chunks);
-        collect_cross_slots(nb);
+    // Lists from the `particles` and their `lists` for `chunks` threads.
+    void plan(const ParticleView& particles, const NeighborView& lists, const RunParams* runs, double skin,
+              int chunks) {
+        const int n = particles.n;
+        list_walls(particles, runs, skin);
+        split(particles, lists, n, chunks);
+        collect_cross_slots(lists);
         drop_unlisted_ = true;
     }
 
@@ -34,7 +35,7 @@ public:
     // partners' bodies are in cache, which particles touch); the correction stays with the
     // particle indices across later plans. Returns whether the bounds moved. No result depends on
     // the bounds.
-    bool rebalance(const NeighborView& nb, const double* seconds, double tolerance) {
+    bool rebalance(const NeighborView& lists, const double* seconds, double tolerance) {
         const int c_count = chunks();
         double mean = 0.0, slowest = 0.0;
         for (int c = 0; c < c_count; ++c) {
@@ -56,23 +57,23 @@ public:
             for (int i = 0; i < n; ++i) correction_[i] *= n / total;
         const std::vector<int> before = bounds_;
         split_weights(n, c_count);
-        collect_cross_slots(nb);
+        collect_cross_slots(lists);
         return bounds_ != before;
     }
 
     int chunks() const { return static_cast<int>(bounds_.size()) - 1; }
-    int chunk_begin(int c) const { return bounds_[c]; }
-    int chunk_end(int c) const { return bounds_[c + 1]; }
+    int chunk_begin(int chunk) const { return bounds_[chunk]; }
+    int chunk_end(int chunk) const { return bounds_[chunk + 1]; }
 
     // The cross slots (partner beyond the owner's chunk), by owner.
-    int cross_slot(int c) const { return cross_[c]; }
+    int cross_slot(int index) const { return cross_[index]; }
     std::size_t cross_slots() const { return cross_.size(); }
 
-    // The cross slots whose partner lies in chunk t, by partner, then by owner (both ascending):
+    // The cross slots whose partner lies in `chunk`, by partner, then by owner (both ascending):
     // the order their reactions enter the partners' sums.
-    int incoming_begin(int t) const { return incoming_bounds_[t]; }
-    int incoming_end(int t) const { return incoming_bounds_[t + 1]; }
-    int incoming_slot(int c) const { return incoming_[c]; }
+    int incoming_begin(int chunk) const { return incoming_bounds_[chunk]; }
+    int incoming_end(int chunk) const { return incoming_bounds_[chunk + 1]; }
+    int incoming_slot(int index) const { return incoming_[index]; }
     const int* incoming_slots() const { return incoming_.data(); }
     const int* incoming_owners() const { return incoming_owner_.data(); }
 
@@ -82,16 +83,16 @@ public:
     void unlisted_dropped() { drop_unlisted_ = false; }
 
 private:
-    void list_walls(const ParticleView& p, const RunParams* runs, double skin) {
+    void list_walls(const ParticleView& particles, const RunParams* runs, double skin) {
         const double margin = wall_list_margin(skin);
-        wall_listed_.assign(p.n, 0u);
-        for (int i = 0; i < p.n; ++i) {
-            if (!is_active_particle(p, i)) continue;
-            const RunParams& rp = runs[p.run[i]];
-            const BodyState b = body_of(p, rp, i);
+        wall_listed_.assign(particles.n, 0u);
+        for (int i = 0; i < particles.n; ++i) {
+            if (!is_active_particle(particles, i)) continue;
+            const RunParams& params = runs[particles.run[i]];
+            const BodyState b = body_of(particles, params, i);
             unsigned mask = 0;
             for (int k = 0; k < kWallSlots; ++k)
-                if (wall_slot_in_reach(rp.silo, b, k, margin)) mask |= 1u << k;
+                if (wall_slot_in_reach(params.silo, b, k, margin)) mask |= 1u << k;
             wall_listed_[i] = mask;
         }
     }
@@ -99,12 +100,12 @@ private:
     // Chunk bounds at equal shares of each particle's weight: an estimate of its work (its pair
     // slots, where it runs the contact law and adds the reactions, and its listed wall slots)
     // times the correction learned from the chunks' measured times (rebalance).
-    void split(const ParticleView& p, const NeighborView& nb, int n, int chunks) {
+    void split(const ParticleView& particles, const NeighborView& lists, int n, int chunks) {
         estimate_.assign(n, 1.0);
         if (correction_.size() != static_cast<std::size_t>(n)) correction_.assign(n, 1.0);
         for (int i = 0; i < n; ++i) {
             const int walls = __builtin_popcount(wall_listed_[i]);
-            if (is_active_particle(p, i)) estimate_[i] = 2.0 + 4.0 * nb.count[i] + 4.0 * walls;
+            if (is_active_particle(particles, i)) estimate_[i] = 2.0 + 4.0 * lists.count[i] + 4.0 * walls;
         }
         split_weights(n, chunks);
     }
@@ -121,19 +122,19 @@ private:
         }
     }
 
-    void collect_cross_slots(const NeighborView& nb) {
+    void collect_cross_slots(const NeighborView& lists) {
         cross_.clear();
         std::vector<int> owner_of;  // by cross slot
         const int n = bounds_.back();
         std::vector<int> first_of_partner(n + 1, 0);  // counted, then where each partner's entries begin
         for (int c = 0; c < chunks(); ++c)
             for (int i = bounds_[c]; i < bounds_[c + 1]; ++i)
-                for (int k = 0; k < nb.count[i]; ++k) {
-                    const int slot = slot_of(nb, i, k);
-                    if (nb.partner[slot] >= bounds_[c + 1]) {
+                for (int k = 0; k < lists.count[i]; ++k) {
+                    const int slot = slot_of(lists, i, k);
+                    if (lists.partner[slot] >= bounds_[c + 1]) {
                         cross_.push_back(slot);
                         owner_of.push_back(i);
-                        ++first_of_partner[nb.partner[slot] + 1];
+                        ++first_of_partner[lists.partner[slot] + 1];
                     }
                 }
         // By partner, then by owner: a counting sort over the partners, stable in the cross
@@ -143,7 +144,7 @@ private:
         incoming_owner_.assign(cross_.size(), 0);
         std::vector<int> next = first_of_partner;
         for (std::size_t c = 0; c < cross_.size(); ++c) {
-            const int at = next[nb.partner[cross_[c]]]++;
+            const int at = next[lists.partner[cross_[c]]]++;
             incoming_[at] = cross_[c];
             incoming_owner_[at] = owner_of[c];
         }

@@ -49,25 +49,28 @@ struct Control {
 
 inline int blocks_for(int n) { return (n + kThreads - 1) / kThreads; }
 
-__device__ inline bool rebuild_needed(const Control c, double limit2) {
-    return c.rebuild_forced() != 0ULL || __longlong_as_double(static_cast<long long>(c.begin_displacement2())) > limit2;
+__device__ inline bool rebuild_needed(const Control control, double limit2) {
+    return control.rebuild_forced() != 0ULL ||
+           __longlong_as_double(static_cast<long long>(control.begin_displacement2())) > limit2;
 }
 
-// The warp's largest squared displacement d2 into `word`: an integer atomicMax on the bits, exact
+// The warp's largest squared displacement (displacement2) into `word`: an integer atomicMax on the bits, exact
 // and order-free.
-__device__ inline void max_displacement_into(unsigned long long* word, double d2) {
-    for (int off = 16; off > 0; off >>= 1) d2 = fmax(d2, __shfl_down_sync(0xffffffffu, d2, off));
-    if ((threadIdx.x & 31) == 0 && d2 > 0.0) atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(d2)));
+__device__ inline void max_displacement_into(unsigned long long* word, double displacement2) {
+    for (int off = 16; off > 0; off >>= 1)
+        displacement2 = fmax(displacement2, __shfl_down_sync(0xffffffffu, displacement2, off));
+    if ((threadIdx.x & 31) == 0 && displacement2 > 0.0)
+        atomicMax(word, static_cast<unsigned long long>(__double_as_longlong(displacement2)));
 }
 
 // The step's bookkeeping, by one thread after the contact pass: every reader of the rebuild
 // words (the rebuild kernels) ran before it, and the next writers (the next begin) run after it.
 // The step counter counts steps whose forces are done; the next begin reads it.
-__device__ inline void close_step_words(Control c, double limit2, bool step_done) {
-    if (rebuild_needed(c, limit2)) c.rebuilds() += 1;
-    c.begin_displacement2() = 0ULL;
-    c.rebuild_forced() = 0ULL;
-    if (step_done) c.steps_done() += 1;
+__device__ inline void close_step_words(Control control, double limit2, bool step_done) {
+    if (rebuild_needed(control, limit2)) control.rebuilds() += 1;
+    control.begin_displacement2() = 0ULL;
+    control.rebuild_forced() = 0ULL;
+    if (step_done) control.steps_done() += 1;
 }
 
 }  // namespace silo::cuda

@@ -43,21 +43,21 @@ public:
 
     std::string name() const override { return "cuda"; }
 
-    void upload(const SimState& s) override {
-        meta_ = s;  // keeps the scalars; the arrays live on the device
-        settings_ = {s.dt, rebuild_limit2(s.skin), s.skin, wall_list_margin(s.skin), device_};
+    void upload(const SimState& state) override {
+        meta_ = state;  // keeps the scalars; the arrays live on the device
+        settings_ = {state.dt, rebuild_limit2(state.skin), state.skin, wall_list_margin(state.skin), device_};
         graphs_->clear();
-        dev_.upload(s, kMinCapacity);
+        dev_.upload(state, kMinCapacity);
         launch_work_list(dev_, settings_.limit2, settings_.wall_margin, true, stream_);
-        forces_valid_ = s.forces_valid;
+        forces_valid_ = state.forces_valid;
         check(cudaDeviceSynchronize(), "upload");
     }
 
-    void download(SimState& s) override {
+    void download(SimState& state) override {
         check(cudaStreamSynchronize(stream_), "sync");
-        s = meta_;
-        dev_.download(s);
-        s.forces_valid = forces_valid_;
+        state = meta_;
+        dev_.download(state);
+        state.forces_valid = forces_valid_;
     }
 
     void advance(std::int64_t steps) override {

@@ -9,9 +9,9 @@
 
 namespace silo::cuda {
 
-inline void check(cudaError_t e, const char* what) {
-    if (e != cudaSuccess)
-        throw std::runtime_error(std::string("CUDA error in ") + what + ": " + cudaGetErrorString(e));
+inline void check(cudaError_t error, const char* what) {
+    if (error != cudaSuccess)
+        throw std::runtime_error(std::string("CUDA error in ") + what + ": " + cudaGetErrorString(error));
 }
 
 template <class T>
@@ -22,7 +22,10 @@ public:
     ~DeviceBuffer() { release(); }
     DeviceBuffer(const DeviceBuffer&) = delete;
     DeviceBuffer& operator=(const DeviceBuffer&) = delete;
-    DeviceBuffer(DeviceBuffer&& o) noexcept : p_(o.p_), n_(o.n_) { o.p_ = nullptr; o.n_ = 0; }
+    DeviceBuffer(DeviceBuffer&& other) noexcept : p_(other.p_), n_(other.n_) {
+        other.p_ = nullptr;
+        other.n_ = 0;
+    }
 
     void resize(std::size_t n) {
         if (n == n_) return;
@@ -30,20 +33,20 @@ public:
         if (n > 0) check(cudaMalloc(&p_, n * sizeof(T)), "cudaMalloc");
         n_ = n;
     }
-    void upload(const std::vector<T>& h) {
-        resize(h.size());
-        if (n_) check(cudaMemcpy(p_, h.data(), n_ * sizeof(T), cudaMemcpyHostToDevice), "upload");
+    void upload(const std::vector<T>& host) {
+        resize(host.size());
+        if (n_) check(cudaMemcpy(p_, host.data(), n_ * sizeof(T), cudaMemcpyHostToDevice), "upload");
     }
-    void download(std::vector<T>& h) const {
-        h.resize(n_);
-        if (n_) check(cudaMemcpy(h.data(), p_, n_ * sizeof(T), cudaMemcpyDeviceToHost), "download");
+    void download(std::vector<T>& host) const {
+        host.resize(n_);
+        if (n_) check(cudaMemcpy(host.data(), p_, n_ * sizeof(T), cudaMemcpyDeviceToHost), "download");
     }
     void zero() {
         if (n_) check(cudaMemset(p_, 0, n_ * sizeof(T)), "cudaMemset");
     }
-    void copy_from(const DeviceBuffer& o, cudaStream_t s) {
-        resize(o.n_);
-        if (n_) check(cudaMemcpyAsync(p_, o.p_, n_ * sizeof(T), cudaMemcpyDeviceToDevice, s), "copy");
+    void copy_from(const DeviceBuffer& other, cudaStream_t stream) {
+        resize(other.n_);
+        if (n_) check(cudaMemcpyAsync(p_, other.p_, n_ * sizeof(T), cudaMemcpyDeviceToDevice, stream), "copy");
     }
     T* data() const { return p_; }
     std::size_t size() const { return n_; }

@@ -17,10 +17,10 @@ namespace silo::cuda {
 
 class DeviceState {
 public:
-    // Takes the arrays, the lists (if built) and the counters of `s`; sizes the grid for its runs.
-    void upload(const SimState& s, int min_capacity);
-    // The arrays, lists and counters into `s` (its scalars and runs are left as they are).
-    void download(SimState& s) const;
+    // Takes the arrays, the lists (if built) and the counters of `state`; sizes the grid for its runs.
+    void upload(const SimState& state, int min_capacity);
+    // The arrays, lists and counters into `state` (its scalars and runs are left as they are).
+    void download(SimState& state) const;
     // Exit steps and velocities only.
     void download_exits(std::vector<std::int64_t>& exit_step, std::vector<Vec3>& velocity) const;
     // The contacts of the last evaluation, in the host's particle-major layout.
@@ -32,8 +32,8 @@ public:
     // The snapshot of everything a chunk of steps changes, and its restore with lists grown to
     // `capacity` (slot k of particle i sits at i + k * n whatever the capacity, so the saved lists
     // are the prefix of the larger arrays).
-    void save(cudaStream_t st);
-    void restore(int capacity, cudaStream_t st);
+    void save(cudaStream_t stream);
+    void restore(int capacity, cudaStream_t stream);
 
     ParticleView particles() const;
     NeighborView lists() const;
@@ -55,15 +55,15 @@ public:
     int* work_chunk_start() const { return work_chunk_start_.data(); }
     int work_chunks() const;
 
-    bool overflowed(cudaStream_t st) const;
+    bool overflowed(cudaStream_t stream) const;
     void clear_overflow() { overflow_.zero(); }
     std::vector<unsigned long long> control_words() const;
 
 private:
-    void setup_grid(const SimState& s);
-    void upload_lists(const SimState& s);
+    void setup_grid(const SimState& state);
+    void upload_lists(const SimState& state);
     template <class T>
-    std::vector<T> to_particle_major(const DeviceBuffer<T>& d) const;
+    std::vector<T> to_particle_major(const DeviceBuffer<T>& buffer) const;
 
     int n_ = 0, nruns_ = 0, capacity_ = 0, ncells_ = 0;
     DeviceBuffer<RunParams> runs_;

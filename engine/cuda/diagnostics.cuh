@@ -11,6 +11,7 @@ namespace silo::cuda {
 
 // Blocking: one entry per run, with the rebuild count of the control words (`out`: the device's
 // results, kept between calls).
-std::vector<Diagnostics> run_diagnostics(const DeviceState& d, DeviceBuffer<Diagnostics>& out, cudaStream_t st);
+std::vector<Diagnostics> run_diagnostics(const DeviceState& device, DeviceBuffer<Diagnostics>& out,
+                                         cudaStream_t stream);
 
 }  // namespace silo::cuda

@@ -14,16 +14,16 @@ namespace silo {
 // arrays might alias), one more round trip to memory in the step's longest chain. kick_and_begin
 // stores 48 bytes a particle-step fewer than the two halves would. (The largest overlap is still
 // stored: without that store ptxas spills 20 bytes in the persistent kernel, nvcc 13.)
-SILO_HD void finish_and_begin(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int i, double dt,
-                              std::int64_t next_step) {
-    if (!is_active_particle(p, i)) {
-        p.max_overlap[i] = 0.0;
-        p.displacement2[i] = 0.0;
+SILO_HD void finish_and_begin(const ParticleView& particles, const NeighborView& lists, const RunParams* runs, int i,
+                              double dt, std::int64_t next_step) {
+    if (!is_active_particle(particles, i)) {
+        particles.max_overlap[i] = 0.0;
+        particles.displacement2[i] = 0.0;
         return;
     }
-    const RunParams& rp = runs[p.run[i]];
-    const ForceSum f = gather_forces(p, nb, rp, i, p.x[i]);
-    kick_and_begin(p, rp, i, f, load_motion(p, i), dt, next_step);
+    const RunParams& params = runs[particles.run[i]];
+    const ForceSum forces = gather_forces(particles, lists, params, i, particles.x[i]);
+    kick_and_begin(particles, params, i, forces, load_motion(particles, i), dt, next_step);
 }
 
 }  // namespace silo

@@ -18,14 +18,14 @@ namespace cg = cooperative_groups;
 constexpr int kPersistentThreads = 128;
 constexpr int kPersistentBlocksPerSm = 4;
 
-__global__ void k_begin(ParticleView p, const RunParams* runs, double dt, Control c) {
+__global__ void k_begin(ParticleView particles, const RunParams* runs, double dt, Control control) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
     double d2 = 0.0;
-    if (i < p.n) {
-        begin_step(p, runs, i, dt, static_cast<std::int64_t>(c.steps_done()) + 1);
-        d2 = p.displacement2[i];
+    if (i < particles.n) {
+        begin_step(particles, runs, i, dt, static_cast<std::int64_t>(control.steps_done()) + 1);
+        d2 = particles.displacement2[i];
     }
-    max_displacement_into(&c.begin_displacement2(), d2);
+    max_displacement_into(&control.begin_displacement2(), d2);
 }
 
 __device__ bool first_thread_of_grid() {
@@ -35,24 +35,25 @@ __device__ bool first_thread_of_grid() {
 // The contact pass outside the persistent kernel (the start of a run), a thread per work-list
 // entry; the first thread also closes the step's bookkeeping. Compiled for 4 resident blocks per
 // SM: 128 registers. Budgets of 80 and 64 registers (6 and 8 blocks) spill the contact law.
-__global__ void __launch_bounds__(kThreads, 4) k_pair(ParticleView p, NeighborView nb, const RunParams* runs, double dt,
-                                                      Control c, double limit2, bool step_done, ContactWork work) {
+__global__ void __launch_bounds__(kThreads, 4)
+    k_pair(ParticleView particles, NeighborView lists, const RunParams* runs, double dt, Control control, double limit2,
+           bool step_done, ContactWork work) {
     const int u = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
-    if (u < *work.size) contact_entry(p, nb, runs, work.cell[u], dt);
-    if (first_thread_of_grid()) close_step_words(c, limit2, step_done);
+    if (u < *work.size) contact_entry(particles, lists, runs, work.cell[u], dt);
+    if (first_thread_of_grid()) close_step_words(control, limit2, step_done);
 }
 
-__global__ void k_finish(ParticleView p, NeighborView nb, const RunParams* runs, double dt, bool kick) {
+__global__ void k_finish(ParticleView particles, NeighborView lists, const RunParams* runs, double dt, bool kick) {
     const int i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < p.n) finish_step(p, nb, runs, i, dt, kick);
+    if (i < particles.n) finish_step(particles, lists, runs, i, dt, kick);
 }
 
-__global__ void k_set_chunk_end(Control c, long long steps) {
-    c.chunk_end_step() = c.steps_done() + static_cast<unsigned long long>(steps);
+__global__ void k_set_chunk_end(Control control, long long steps) {
+    control.chunk_end_step() = control.steps_done() + static_cast<unsigned long long>(steps);
 }
 
-__device__ double read_displacement_word(const unsigned long long* w) {
-    return __longlong_as_double(static_cast<long long>(*reinterpret_cast<const volatile unsigned long long*>(w)));
+__device__ double read_displacement_word(const unsigned long long* word) {
+    return __longlong_as_double(static_cast<long long>(*reinterpret_cast<const volatile unsigned long long*>(word)));
 }
 
 // The contact pass over the work list: every warp takes one chunk of 32 entries (warp-major over
@@ -63,15 +64,16 @@ __device__ double read_displacement_word(const unsigned long long* w) {
 // its result.
 constexpr int kWorkChunk = 32;
 
-__device__ void persistent_contact_pass(const ParticleView& p, const NeighborView& nb, const RunParams* runs, double dt,
-                                        const ContactWork& work, long long cells, unsigned long long* handed_out) {
+__device__ void persistent_contact_pass(const ParticleView& particles, const NeighborView& lists, const RunParams* runs,
+                                        double dt, const ContactWork& work, long long cells,
+                                        unsigned long long* handed_out) {
     const unsigned int lane = threadIdx.x & 31;
     const long long first_round = static_cast<long long>(gridDim.x) * (blockDim.x / 32) * kWorkChunk;
     long long base = (static_cast<long long>(threadIdx.x / 32) * gridDim.x + blockIdx.x) * kWorkChunk;
     for (;;) {  // warp-uniform: every lane has the same base
         if (base >= cells) return;
         const long long u = base + lane;
-        if (u < cells) contact_entry(p, nb, runs, work.cell[u], dt);
+        if (u < cells) contact_entry(particles, lists, runs, work.cell[u], dt);
         if (cells <= first_round) return;
         unsigned long long taken = 0;
         if (lane == 0) taken = atomicAdd(handed_out, static_cast<unsigned long long>(kWorkChunk));
@@ -138,44 +140,46 @@ int sm_count(int device) {
 
 }  // namespace
 
-void launch_begin(const DeviceState& d, double dt, cudaStream_t st) {
-    k_begin<<<blocks_for(d.n()), kThreads, 0, st>>>(d.particles(), d.runs(), dt, d.control());
+void launch_begin(const DeviceState& device, double dt, cudaStream_t stream) {
+    k_begin<<<blocks_for(device.n()), kThreads, 0, stream>>>(device.particles(), device.runs(), dt, device.control());
 }
 
 // Over the work list its size is only known on the device: the grid covers the whole table, and
 // the threads past the list's end return at once.
-void launch_forces(const DeviceState& d, double dt, double limit2, bool kick, cudaStream_t st) {
-    const long long cells = static_cast<long long>(d.n()) * contact_columns(d.lists());
+void launch_forces(const DeviceState& device, double dt, double limit2, bool kick, cudaStream_t stream) {
+    const long long cells = static_cast<long long>(device.n()) * contact_columns(device.lists());
     const dim3 blocks(static_cast<unsigned int>((cells + kThreads - 1) / kThreads));
-    k_pair<<<blocks, kThreads, 0, st>>>(d.particles(), d.lists(), d.runs(), dt, d.control(), limit2, kick, contact_work(d));
-    k_finish<<<blocks_for(d.n()), kThreads, 0, st>>>(d.particles(), d.lists(), d.runs(), dt, kick);
+    k_pair<<<blocks, kThreads, 0, stream>>>(device.particles(), device.lists(), device.runs(), dt, device.control(),
+                                            limit2, kick, contact_work(device));
+    k_finish<<<blocks_for(device.n()), kThreads, 0, stream>>>(device.particles(), device.lists(), device.runs(), dt,
+                                                              kick);
 }
 
-void launch_set_chunk_end(const DeviceState& d, long long steps, cudaStream_t st) {
-    k_set_chunk_end<<<1, 1, 0, st>>>(d.control(), steps);
+void launch_set_chunk_end(const DeviceState& device, long long steps, cudaStream_t stream) {
+    k_set_chunk_end<<<1, 1, 0, stream>>>(device.control(), steps);
 }
 
 // A block for every 128 cells of the contact table, at most what can be resident at once (a
 // cooperative launch: all blocks resident, for the grid barriers).
-void launch_persistent(const DeviceState& d, double dt, double limit2, cudaGraphConditionalHandle loop, int device,
-                       cudaStream_t st) {
+void launch_persistent(const DeviceState& device_state, double dt, double limit2, cudaGraphConditionalHandle loop,
+                       int device, cudaStream_t stream) {
     int per_sm = 0;
     check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, k_steps_persistent, kPersistentThreads, 0), "occupancy");
     const long long resident = static_cast<long long>(per_sm) * sm_count(device);
-    const long long work = static_cast<long long>(d.n()) * contact_columns(d.lists());
+    const long long work = static_cast<long long>(device_state.n()) * contact_columns(device_state.lists());
     const int blocks = static_cast<int>(
         std::max<long long>(1, std::min<long long>(resident, (work + kPersistentThreads - 1) / kPersistentThreads)));
     cudaLaunchConfig_t cfg = {};
     cfg.gridDim = dim3(blocks);
     cfg.blockDim = dim3(kPersistentThreads);
-    cfg.stream = st;
+    cfg.stream = stream;
     cudaLaunchAttribute attr[1];
     attr[0].id = cudaLaunchAttributeCooperative;
     attr[0].val.cooperative = 1;
     cfg.attrs = attr;
     cfg.numAttrs = 1;
-    check(cudaLaunchKernelEx(&cfg, k_steps_persistent, d.particles(), d.lists(), d.runs(), dt, d.control(), limit2, loop,
-                             contact_work(d)),
+    check(cudaLaunchKernelEx(&cfg, k_steps_persistent, device_state.particles(), device_state.lists(),
+                             device_state.runs(), dt, device_state.control(), limit2, loop, contact_work(device_state)),
           "persistent kernel");
 }
 

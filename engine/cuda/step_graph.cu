@@ -42,23 +42,23 @@ void add_while_node(cudaStream_t stream, cudaStream_t side, cudaGraphConditional
 
 }  // namespace
 
-void launch_rebuild(const DeviceState& d, const StepSettings& s, cudaStream_t st) {
-    launch_list_rebuild(d, s.limit2, s.skin, st);
-    launch_work_list(d, s.limit2, s.wall_margin, false, st);
+void launch_rebuild(const DeviceState& device, const StepSettings& settings, cudaStream_t stream) {
+    launch_list_rebuild(device, settings.limit2, settings.skin, stream);
+    launch_work_list(device, settings.limit2, settings.wall_margin, false, stream);
 }
 
-cudaGraphExec_t StepGraphs::of(int steps, const DeviceState& d, const StepSettings& s) {
+cudaGraphExec_t StepGraphs::of(int steps, const DeviceState& device, const StepSettings& settings) {
     auto it = graphs_.find(steps);
     if (it != graphs_.end()) return it->second;
     cudaGraph_t g = nullptr;
     check(cudaStreamBeginCapture(stream_, cudaStreamCaptureModeRelaxed), "capture");
     try {
-        launch_set_chunk_end(d, steps, stream_);
-        launch_begin(d, s.dt, stream_);
+        launch_set_chunk_end(device, steps, stream_);
+        launch_begin(device, settings.dt, stream_);
         const cudaGraphConditionalHandle loop = new_condition(stream_, 1);
-        add_while_node(stream_, side_, loop, [&](cudaStream_t st) {
-            launch_rebuild(d, s, st);
-            launch_persistent(d, s.dt, s.limit2, loop, s.device, st);
+        add_while_node(stream_, side_, loop, [&](cudaStream_t stream) {
+            launch_rebuild(device, settings, stream);
+            launch_persistent(device, settings.dt, settings.limit2, loop, settings.device, stream);
         });
     } catch (...) {
         // Leave the stream usable (out of capture) for whoever reports the error.

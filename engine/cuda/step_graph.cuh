@@ -21,8 +21,8 @@ struct StepSettings {
     int device = 0;
 };
 
-// The rebuild kernels and the work list's, on `st` (they return at once unless a rebuild is due).
-void launch_rebuild(const DeviceState& d, const StepSettings& s, cudaStream_t st);
+// The rebuild kernels and the work list's, on `stream` (they return at once unless a rebuild is due).
+void launch_rebuild(const DeviceState& device, const StepSettings& settings, cudaStream_t stream);
 
 // The graphs of chunks of steps by length, captured at first use. They hold the device state's
 // addresses: clear() after any reallocation (upload, list growth).
@@ -33,7 +33,7 @@ public:
     StepGraphs(const StepGraphs&) = delete;
     StepGraphs& operator=(const StepGraphs&) = delete;
 
-    cudaGraphExec_t of(int steps, const DeviceState& d, const StepSettings& s);
+    cudaGraphExec_t of(int steps, const DeviceState& device, const StepSettings& settings);
     void clear();
 
 private:

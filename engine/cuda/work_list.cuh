@@ -16,11 +16,11 @@
 
 namespace silo::cuda {
 
-__host__ __device__ inline int contact_columns(const NeighborView& nb) { return kWallSlots + nb.capacity; }
+__host__ __device__ inline int contact_columns(const NeighborView& lists) { return kWallSlots + lists.capacity; }
 
 // Warp-sized chunks of the table (32 cells of one column) that the list is built from.
-__host__ __device__ inline int work_chunks(const NeighborView& nb, int particle_blocks, int threads) {
-    return contact_columns(nb) * particle_blocks * (threads / 32);
+__host__ __device__ inline int work_chunks(const NeighborView& lists, int particle_blocks, int threads) {
+    return contact_columns(lists) * particle_blocks * (threads / 32);
 }
 
 // What the contact pass walks: the entries, and their number (on the device, set by the build).
@@ -32,22 +32,22 @@ struct ContactWork {
 // One entry: {i, pair slot, partner, i's run} of a pair, or {i, -1 - k, -1, i's run} of i's wall
 // slot k, read from the list when it was built: the pass starts every load of the contact at once
 // instead of after the count, the partner and the run index.
-__device__ inline void contact_entry(const ParticleView& p, const NeighborView& nb, const RunParams* runs, int4 e,
-                                     double dt) {
-    if (e.y < 0) {
-        wall_slot_force(p, runs, e.x, -1 - e.y, e.w, dt);
+__device__ inline void contact_entry(const ParticleView& particles, const NeighborView& lists, const RunParams* runs,
+                                     int4 entry, double dt) {
+    if (entry.y < 0) {
+        wall_slot_force(particles, runs, entry.x, -1 - entry.y, entry.w, dt);
     } else {
-        pair_force(p, nb, runs, e.x, e.z, e.y, e.w, dt);
+        pair_force(particles, lists, runs, entry.x, entry.z, entry.y, entry.w, dt);
     }
 }
 
-// Builds the work list of the current lists on `st`: always (lists not built by the rebuild
+// Builds the work list of the current lists on `stream`: always (lists not built by the rebuild
 // kernels: upload, overflow retry), or only where a rebuild is due. Wall slots left out are set
 // to what they would compute until the next build (drop_wall_slot).
-void launch_work_list(const DeviceState& d, double limit2, double margin, bool always, cudaStream_t st);
+void launch_work_list(const DeviceState& device, double limit2, double margin, bool always, cudaStream_t stream);
 
-inline ContactWork contact_work(const DeviceState& d) {
-    return {d.work(), d.work_chunk_start() + d.work_chunks()};
+inline ContactWork contact_work(const DeviceState& device) {
+    return {device.work(), device.work_chunk_start() + device.work_chunks()};
 }
 
 }  // namespace silo::cuda

@@ -13,7 +13,7 @@ namespace silo {
 // the listing is lost to a borderline comparison.
 constexpr double kRestoreSkinMargin = 1e-6;
 
-// Rebuilds s's lists as they were built at the last listing, carrying the stored histories over,
+// Rebuilds the state's lists as they were built at the last listing, carrying the stored histories over,
 // while keeping the lists' reference (ref_end0/1) and the rebuild counter as they were: the run
 // then rebuilds at the same step as it would have without the checkpoint. The reference holds
 // each particle's ends at that listing, so the lists are built from the centres and axes those
@@ -24,6 +24,6 @@ constexpr double kRestoreSkinMargin = 1e-6;
 // pairs a list holds beyond the touching ones (only touching slots are added, in partner order),
 // so the run continues bit for bit either way. A state whose lists were never built is left for
 // the backend to build.
-void restore_neighbor_lists(SimState& s);
+void restore_neighbor_lists(SimState& state);
 
 }  // namespace silo

@@ -22,23 +22,23 @@ using ContactForce = ContactForceT<double>;
 // R is double, or lanes of contacts computed at once (engine/cpu/lanes.hpp): the conditions are
 // choices, so every lane takes the operations one double would.
 template <class R>
-SILO_HD_INLINE ContactForceT<R> contact_force(const ContactParams& c, Vec3T<R> n, R overlap, Vec3T<R> v_rel,
-                                       Vec3T<R>& history, double dt) {
+SILO_HD_INLINE ContactForceT<R> contact_force(const ContactParams& params, Vec3T<R> n, R overlap, Vec3T<R> v_rel,
+                                              Vec3T<R>& history, double dt) {
     const R vn = dot(v_rel, n);  // > 0: separating, so d(delta_n)/dt = -vn
-    R fn = c.kn * overlap - c.gamma_n * vn;
+    R fn = params.kn * overlap - params.gamma_n * vn;
     fn = choose(fn < 0.0, R(0.0), fn);  // never attractive
 
     const Vec3T<R> vt = v_rel - vn * n;
     Vec3T<R> h = history - dot(history, n) * n;
     h += dt * vt;
-    Vec3T<R> ft = -c.kt * h - c.gamma_t * vt;
+    Vec3T<R> ft = -params.kt * h - params.gamma_t * vt;
     const R ft2 = norm2(ft);
-    const R cap = c.mu * fn;
+    const R cap = params.mu * fn;
     const MaskOf<R> sliding = ft2 > cap * cap;
     if (any_lane(sliding)) {
         const Vec3T<R> capped = choose(ft2 > 0.0, (cap / sqrt(ft2)) * ft, Vec3T<R>{0.0, 0.0, 0.0});
         // Reset the spring so that -kt h - gamma_t vt equals the capped force.
-        h = choose(sliding, (-1.0 / c.kt) * (capped + c.gamma_t * vt), h);
+        h = choose(sliding, (-1.0 / params.kt) * (capped + params.gamma_t * vt), h);
         ft = choose(sliding, capped, ft);
     }
     history = h;

@@ -20,14 +20,14 @@ struct ContactParams {
 SILO_HD ContactParams derive_contact_params(double mass, double d, double g, double kn_factor,
                                             double restitution, double kt_over_kn,
                                             double gammat_over_gamman, double mu) {
-    ContactParams c{};
-    c.kn = kn_factor * mass * g / d;
+    ContactParams params{};
+    params.kn = kn_factor * mass * g / d;
     const double pl = 3.14159265358979323846 / log(restitution);
-    c.gamma_n = sqrt(2.0 * c.kn * mass / (pl * pl + 1.0));
-    c.kt = kt_over_kn * c.kn;
-    c.gamma_t = gammat_over_gamman * c.gamma_n;
-    c.mu = mu;
-    return c;
+    params.gamma_n = sqrt(2.0 * params.kn * mass / (pl * pl + 1.0));
+    params.kt = kt_over_kn * params.kn;
+    params.gamma_t = gammat_over_gamman * params.gamma_n;
+    params.mu = mu;
+    return params;
 }
 
 }  // namespace silo

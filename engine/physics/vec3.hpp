@@ -57,9 +57,11 @@ using MaskOf = decltype(R{} < R{});
 // The branch-free forms of the lane-generic physics: for one double a plain choice, any_lane and
 // all_lanes the condition itself (engine/cpu/lanes.hpp has the lanes' forms).
 template <class T>
-SILO_HD T choose(bool m, T if_true, T if_false) { return m ? if_true : if_false; }
-SILO_HD bool any_lane(bool m) { return m; }
-SILO_HD bool all_lanes(bool m) { return m; }
+SILO_HD T choose(bool mask, T if_true, T if_false) {
+    return mask ? if_true : if_false;
+}
+SILO_HD bool any_lane(bool mask) { return mask; }
+SILO_HD bool all_lanes(bool mask) { return mask; }
 
 SILO_HD Vec3 zero3() { return {0.0, 0.0, 0.0}; }
 // max(a, b) inline: the host compiler makes fmax a library call (x86 has no max instruction with

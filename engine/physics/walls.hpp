@@ -32,26 +32,25 @@ SILO_HD Vec3 bottom_velocity(double omega, Vec3 p) { return {-omega * p.y, omega
 
 // Contact of the end sphere (centre p, radius r) of body a with a wall surface, given the unit
 // normal n from the wall towards the particle, the overlap and the wall velocity at the point.
-SILO_HD ContactOutcome sphere_wall_contact(const ContactParams& c, const BodyState& a, Vec3 p,
-                                           Vec3 n, double overlap, double omega_wall,
-                                           Vec3& history, double dt) {
+SILO_HD ContactOutcome sphere_wall_contact(const ContactParams& params, const BodyState& a, Vec3 p, Vec3 n,
+                                           double overlap, double omega_wall, Vec3& history, double dt) {
     const Vec3 point = p - (a.radius - 0.5 * overlap) * n;
     const Vec3 v_rel = velocity_at(a, point) - bottom_velocity(omega_wall, point);
-    const ContactForce f = contact_force(c, n, overlap, v_rel, history, dt);
+    const ContactForce f = contact_force(params, n, overlap, v_rel, history, dt);
     return {f.force, point, overlap};
 }
 
 // Side wall contact of end sphere p. The wall is at rest.
-SILO_HD ContactOutcome side_wall_contact(const ContactParams& c, const SiloGeometry& g,
-                                         const BodyState& a, Vec3 p, Vec3& history, double dt) {
+SILO_HD ContactOutcome side_wall_contact(const ContactParams& params, const SiloGeometry& geometry, const BodyState& a,
+                                         Vec3 p, Vec3& history, double dt) {
     const double rho = sqrt(p.x * p.x + p.y * p.y);
-    const double overlap = rho + a.radius - g.silo_radius;
+    const double overlap = rho + a.radius - geometry.silo_radius;
     if (overlap <= 0.0 || rho <= 0.0) {
         history = zero3();
         return no_contact();
     }
     const Vec3 n{-p.x / rho, -p.y / rho, 0.0};
-    return sphere_wall_contact(c, a, p, n, overlap, 0.0, history, dt);
+    return sphere_wall_contact(params, a, p, n, overlap, 0.0, history, dt);
 }
 
 // Contact of end sphere p with the bottom plate, a plate of zero thickness in the plane z = 0
@@ -60,16 +59,16 @@ SILO_HD ContactOutcome side_wall_contact(const ContactParams& c, const SiloGeome
 // points from the plane to the centre and the overlap is r - |z|, so nothing is ever pushed
 // through. Over the hole there is no plate; the rim contact covers the edge. A particle that has
 // left still meets the plate from below.
-SILO_HD ContactOutcome bottom_contact(const ContactParams& c, const SiloGeometry& g,
-                                      const BodyState& a, Vec3 p, Vec3& history, double dt) {
+SILO_HD ContactOutcome bottom_contact(const ContactParams& params, const SiloGeometry& geometry, const BodyState& a,
+                                      Vec3 p, Vec3& history, double dt) {
     const double overlap = a.radius - fabs(p.z);
     const double rho2 = p.x * p.x + p.y * p.y;
-    if (overlap <= 0.0 || rho2 < g.orifice_radius * g.orifice_radius) {
+    if (overlap <= 0.0 || rho2 < geometry.orifice_radius * geometry.orifice_radius) {
         history = zero3();
         return no_contact();
     }
     const Vec3 n{0.0, 0.0, p.z >= 0.0 ? 1.0 : -1.0};
-    return sphere_wall_contact(c, a, p, n, overlap, g.bottom_omega, history, dt);
+    return sphere_wall_contact(params, a, p, n, overlap, geometry.bottom_omega, history, dt);
 }
 
 // End spheres of body a: a sphere (half_axis 0) has one, whose second end's slots stay untouched.
@@ -78,7 +77,7 @@ SILO_HD int end_spheres(const BodyState& a) { return a.half_axis > 0.0 ? 2 : 1; 
 // The end sphere (0 or 1) of a side or bottom slot k, and its centre.
 SILO_HD int end_of_slot(int k) { return k == kSideEnd0 || k == kBottomEnd0 ? 0 : 1; }
 SILO_HD bool is_side_slot(int k) { return k == kSideEnd0 || k == kSideEnd1; }
-SILO_HD Vec3 end_centre(const BodyState& a, int e) { return a.x + (e == 0 ? -a.half_axis : a.half_axis) * a.axis; }
+SILO_HD Vec3 end_centre(const BodyState& a, int end) { return a.x + (end == 0 ? -a.half_axis : a.half_axis) * a.axis; }
 
 // Whether the core from e0 to e1 (squared distances from the axis rho0_2, rho1_2) stays farther
 // than `radius` from the rim circle by a bound alone: every rim point lies in the plane z = 0 at
@@ -97,8 +96,8 @@ SILO_HD bool core_clear_of_rim(Vec3 e0, Vec3 e1, double rho0_2, double rho1_2, d
 // Whether rim_contact has to search along the core for its closest point to the rim: no where a
 // bound already rules the contact out (closed bottom, centre out of reach, both ends over the
 // plate, core_clear_of_rim). NaN searches: a blow-up must reach the sums.
-SILO_HD bool rim_needs_search(const SiloGeometry& g, const BodyState& a) {
-    const double R = g.orifice_radius;
+SILO_HD bool rim_needs_search(const SiloGeometry& geometry, const BodyState& a) {
+    const double R = geometry.orifice_radius;
     if (R <= 0.0) return false;
     // Every point of the core is within half_axis of the centre, and the distance to the circle
     // is 1-Lipschitz: a centre farther than half_axis + radius from the rim cannot touch it.
@@ -124,8 +123,8 @@ SILO_HD bool rim_needs_search(const SiloGeometry& g, const BodyState& a) {
 // than p. The distance from a core point beside the plate to the plate is |z|, linear along the
 // core, so it is smallest at an end or where the core crosses the cylinder rho = R; in the first
 // case the end's plate contact is the contact, in the second the rim's closest point is.
-SILO_HD bool plate_covers(const SiloGeometry& g, const BodyState& a, Vec3 p) {
-    const double R2 = g.orifice_radius * g.orifice_radius;
+SILO_HD bool plate_covers(const SiloGeometry& geometry, const BodyState& a, Vec3 p) {
+    const double R2 = geometry.orifice_radius * geometry.orifice_radius;
     for (int e = 0; e < end_spheres(a); ++e) {
         const Vec3 q = end_centre(a, e);
         const bool same_side = (q.z >= 0.0) == (p.z >= 0.0);
@@ -139,58 +138,59 @@ SILO_HD bool plate_covers(const SiloGeometry& g, const BodyState& a, Vec3 p) {
 // over the hole, or beyond the rim radius where no end's plate contact covers it (a rod threaded
 // through the orifice, leaning on the edge from above or from below); otherwise the plate
 // contact already supports the particle there, and counting the rim too would double the support.
-SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& c, const SiloGeometry& g,
-                                   const BodyState& a, Vec3& history, double dt) {
-    if (!rim_needs_search(g, a)) {
+SILO_HD_COLD ContactOutcome rim_contact(const ContactParams& params, const SiloGeometry& geometry, const BodyState& a,
+                                        Vec3& history, double dt) {
+    if (!rim_needs_search(geometry, a)) {
         history = zero3();
         return no_contact();
     }
-    const double R = g.orifice_radius;
+    const double R = geometry.orifice_radius;
     const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, R);
     const Vec3 p = a.x + s * a.axis;
     const RimPoint rp = closest_rim_point(p, R);
     const double rho = sqrt(p.x * p.x + p.y * p.y);
-    const bool counted = rho < R * (1.0 - 1e-9) || !plate_covers(g, a, p);
+    const bool counted = rho < R * (1.0 - 1e-9) || !plate_covers(geometry, a, p);
     if (!counted || rp.dist2 >= a.radius * a.radius) {
         history = zero3();
         return no_contact();
     }
     const double dist = sqrt(rp.dist2);
     const Vec3 n = dist > 0.0 ? (1.0 / dist) * (p - rp.q) : Vec3{0.0, 0.0, 1.0};
-    return sphere_wall_contact(c, a, p, n, a.radius - dist, g.bottom_omega, history, dt);
+    return sphere_wall_contact(params, a, p, n, a.radius - dist, geometry.bottom_omega, history, dt);
 }
 
 // Wall slot k of body a (WallSlot).
-SILO_HD ContactOutcome wall_slot_contact(const ContactParams& c, const SiloGeometry& g, const BodyState& a,
+SILO_HD ContactOutcome wall_slot_contact(const ContactParams& params, const SiloGeometry& geometry, const BodyState& a,
                                          int k, Vec3& history, double dt) {
-    if (k == kRim) return rim_contact(c, g, a, history, dt);
+    if (k == kRim) return rim_contact(params, geometry, a, history, dt);
     const int e = end_of_slot(k);
     if (e >= end_spheres(a)) return no_contact();
     const Vec3 p = end_centre(a, e);
-    return is_side_slot(k) ? side_wall_contact(c, g, a, p, history, dt) : bottom_contact(c, g, a, p, history, dt);
+    return is_side_slot(k) ? side_wall_contact(params, geometry, a, p, history, dt)
+                           : bottom_contact(params, geometry, a, p, history, dt);
 }
 
 // Whether any wall slot of body a can touch: most particles of a packing touch no wall, and
 // this bounding-sphere test spares them the contact geometry of all five slots.
-SILO_HD bool beyond_every_wall(const SiloGeometry& g, const BodyState& a) {
+SILO_HD bool beyond_every_wall(const SiloGeometry& geometry, const BodyState& a) {
     const double reach = a.half_axis + a.radius;
     const double rho = sqrt(a.x.x * a.x.x + a.x.y * a.x.y);
-    return a.x.z > reach && rho + reach < g.silo_radius;
+    return a.x.z > reach && rho + reach < geometry.silo_radius;
 }
 
 // Whether wall slot k of body a can touch its wall before any point of the body has moved more
 // than `margin` (conservative: a slot it says no to has no contact until then). The GPU lists only
 // those slots at each neighbour-list rebuild.
-SILO_HD bool wall_slot_in_reach(const SiloGeometry& g, const BodyState& a, int k, double margin) {
+SILO_HD bool wall_slot_in_reach(const SiloGeometry& geometry, const BodyState& a, int k, double margin) {
     if (k == kRim) {
-        if (g.orifice_radius <= 0.0) return false;
+        if (geometry.orifice_radius <= 0.0) return false;
         const double reach = a.half_axis + a.radius + margin;  // the rim test of rim_contact, widened
-        return closest_rim_point(a.x, g.orifice_radius).dist2 < reach * reach;
+        return closest_rim_point(a.x, geometry.orifice_radius).dist2 < reach * reach;
     }
     const int e = end_of_slot(k);
     if (e >= end_spheres(a)) return false;
     const Vec3 p = end_centre(a, e);
-    if (is_side_slot(k)) return sqrt(p.x * p.x + p.y * p.y) + a.radius + margin > g.silo_radius;
+    if (is_side_slot(k)) return sqrt(p.x * p.x + p.y * p.y) + a.radius + margin > geometry.silo_radius;
     return fabs(p.z) < a.radius + margin;
 }
 

@@ -29,11 +29,11 @@ Quat random_orientation(Rng& rng) {
                            b * std::sin(2 * kPi * u3), b * std::cos(2 * kPi * u3)});
 }
 
-void derive_cached(SimState& s) {
-    for (int i = 0; i < s.size(); ++i) {
-        const RunParams& rp = s.runs[s.run[i]];
-        s.axis[i] = body_axis(s.q[i]);
-        s.omega[i] = angular_velocity(s.axis[i], s.L[i], inertia_of(rp));
+void derive_cached(SimState& state) {
+    for (int i = 0; i < state.size(); ++i) {
+        const RunParams& params = state.runs[state.run[i]];
+        state.axis[i] = body_axis(state.q[i]);
+        state.omega[i] = angular_velocity(state.axis[i], state.L[i], inertia_of(params));
     }
 }
 }  // namespace
@@ -56,17 +56,17 @@ std::uint64_t Rng::next() {
 
 double Rng::uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
 
-SimState make_fill_gas(const RunConfig& c) {
-    SimState s;
-    s.runs = {make_run_params(c)};
-    s.dt = c.time.dt;
-    s.skin = c.skin_ratio * sphero_diameter(c.particles);
-    const int n = c.particles.count;
-    s.resize(n);
-    const double len = particle_length(c.particles);
-    const double spacing = c.fill.lattice_spacing_ratio * len;
+SimState make_fill_gas(const RunConfig& config) {
+    SimState state;
+    state.runs = {make_run_params(config)};
+    state.dt = config.time.dt;
+    state.skin = config.skin_ratio * sphero_diameter(config.particles);
+    const int n = config.particles.count;
+    state.resize(n);
+    const double len = particle_length(config.particles);
+    const double spacing = config.fill.lattice_spacing_ratio * len;
     const double jitter = 0.5 * (spacing - len);
-    const double R = 0.5 * c.silo.diameter - 0.5 * len - 1e-3 * len;  // bounding sphere inside
+    const double R = 0.5 * config.silo.diameter - 0.5 * len - 1e-3 * len;  // bounding sphere inside
     std::vector<Vec3> layer;
     const int m = static_cast<int>(std::floor(R / spacing));
     for (int iy = -m; iy <= m; ++iy)
@@ -75,77 +75,75 @@ SimState make_fill_gas(const RunConfig& c) {
             if (std::hypot(x, y) + jitter <= R) layer.push_back({x, y, 0.0});
         }
     if (layer.empty())
-        throw ConfigError("config: 'silo.diameter' = " + std::to_string(c.silo.diameter) +
+        throw ConfigError("config: 'silo.diameter' = " + std::to_string(config.silo.diameter) +
                           ": too narrow to hold one particle of length " + std::to_string(len));
-    Rng rng(c.seed);
+    Rng rng(config.seed);
     for (int i = 0; i < n; ++i) {
         const int level = i / static_cast<int>(layer.size());
         const Vec3 site = layer[i % layer.size()];
         const Vec3 j{jitter * (2 * rng.uniform() - 1), jitter * (2 * rng.uniform() - 1),
                      jitter * (2 * rng.uniform() - 1)};
-        s.x[i] = site + j + Vec3{0.0, 0.0, 0.5 * spacing + level * spacing};
-        s.q[i] = random_orientation(rng);
+        state.x[i] = site + j + Vec3{0.0, 0.0, 0.5 * spacing + level * spacing};
+        state.q[i] = random_orientation(rng);
     }
-    derive_cached(s);
-    return s;
+    derive_cached(state);
+    return state;
 }
 
-SimState make_discharge_start(const RunConfig& c) {
-    SimState s;
+SimState make_discharge_start(const RunConfig& config) {
+    SimState state;
     DriverProgress progress;
     std::string fill_config;
-    read_checkpoint(c.discharge.initial_state, s, progress, fill_config);
-    if (s.runs.size() != 1)
-        throw ConfigError("config: 'discharge.initial_state' holds a batch, not a single fill");
-    const RunParams want = make_run_params(c);
-    const ShapeProperties& have = s.runs[0].shape;
+    read_checkpoint(config.discharge.initial_state, state, progress, fill_config);
+    if (state.runs.size() != 1) throw ConfigError("config: 'discharge.initial_state' holds a batch, not a single fill");
+    const RunParams want = make_run_params(config);
+    const ShapeProperties& have = state.runs[0].shape;
     auto close = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
     if (!close(have.radius, want.shape.radius) || !close(have.half_axis, want.shape.half_axis) ||
         !close(have.mass, want.shape.mass))
-        throw ConfigError("config: 'discharge.initial_state' = \"" + c.discharge.initial_state +
+        throw ConfigError("config: 'discharge.initial_state' = \"" + config.discharge.initial_state +
                           "\": its particles differ from 'particles' of this config");
     // The packing fills the fill's silo: in a wider one it would collapse, in a narrower one the
     // particles would start inside the wall.
-    if (!close(s.runs[0].silo.silo_radius, want.silo.silo_radius))
-    {
+    if (!close(state.runs[0].silo.silo_radius, want.silo.silo_radius)) {
         std::ostringstream m;
-        m << "config: 'silo.diameter' = " << c.silo.diameter
+        m << "config: 'silo.diameter' = " << config.silo.diameter
           << ": the fill in 'discharge.initial_state' was made in a silo of diameter "
-          << 2.0 * s.runs[0].silo.silo_radius << " m; a discharge must use its fill's";
+          << 2.0 * state.runs[0].silo.silo_radius << " m; a discharge must use its fill's";
         throw ConfigError(m.str());
     }
-    if (s.size() != c.particles.count)
-        throw ConfigError("config: 'particles.count' = " + std::to_string(c.particles.count) +
-                          ": the fill in 'discharge.initial_state' has " + std::to_string(s.size()));
-    s.runs[0] = want;
-    s.dt = c.time.dt;
-    s.step = 0;
-    s.forces_valid = false;  // the walls changed: evaluate forces afresh
-    std::fill(s.exit_step.begin(), s.exit_step.end(), -1);
+    if (state.size() != config.particles.count)
+        throw ConfigError("config: 'particles.count' = " + std::to_string(config.particles.count) +
+                          ": the fill in 'discharge.initial_state' has " + std::to_string(state.size()));
+    state.runs[0] = want;
+    state.dt = config.time.dt;
+    state.step = 0;
+    state.forces_valid = false;  // the walls changed: evaluate forces afresh
+    std::fill(state.exit_step.begin(), state.exit_step.end(), -1);
     // Numbered by vertical slabs where the bed is wider than tall: the fill's gas is numbered
     // upwards, and the CPU's contiguous chunks of particles would then cut such a bed across its
     // widest section (engine/protocols/particle_order.hpp).
-    renumber_particles(s, slab_order(s));
-    return s;
+    renumber_particles(state, slab_order(state));
+    return state;
 }
 
-PackingReport measure_packing(const SimState& s) {
-    const RunParams& rp = s.runs[0];
+PackingReport measure_packing(const SimState& state) {
+    const RunParams& params = state.runs[0];
     std::vector<double> tops;
-    for (int i = 0; i < s.size(); ++i)
-        if (s.status[i] & kActive)
-            tops.push_back(s.x[i].z + std::abs(s.axis[i].z) * rp.shape.half_axis + rp.shape.radius);
+    for (int i = 0; i < state.size(); ++i)
+        if (state.status[i] & kActive)
+            tops.push_back(state.x[i].z + std::abs(state.axis[i].z) * params.shape.half_axis + params.shape.radius);
     if (tops.empty()) return {0.0, 0.0};
     std::sort(tops.begin(), tops.end());
     // The surface is rough: take the level below which 99 % of the particle tops lie.
     const double height = tops[static_cast<std::size_t>(0.99 * (tops.size() - 1))];
     const double z0 = 0.2 * height, z1 = 0.8 * height;
-    const double r = rp.silo.silo_radius - 2.0 * (rp.shape.radius + rp.shape.half_axis);
+    const double r = params.silo.silo_radius - 2.0 * (params.shape.radius + params.shape.half_axis);
     double volume = 0.0;
-    for (int i = 0; i < s.size(); ++i) {
-        if (!(s.status[i] & kActive)) continue;
-        const Vec3 x = s.x[i];
-        if (x.z >= z0 && x.z < z1 && std::hypot(x.x, x.y) < r) volume += rp.shape.volume;
+    for (int i = 0; i < state.size(); ++i) {
+        if (!(state.status[i] & kActive)) continue;
+        const Vec3 x = state.x[i];
+        if (x.z >= z0 && x.z < z1 && std::hypot(x.x, x.y) < r) volume += params.shape.volume;
     }
     const double slab = kPi * r * r * (z1 - z0);
     return {height, slab > 0 ? volume / slab : 0.0};

@@ -25,12 +25,12 @@ private:
 // Particles on a lattice of spacing lattice_spacing_ratio * L inside the cylinder, stacked
 // upwards from the bottom, each jittered inside its cell and randomly oriented (uniform on the
 // sphere), at rest. Bounding spheres of diameter L never overlap.
-SimState make_fill_gas(const RunConfig& c);
+SimState make_fill_gas(const RunConfig& config);
 
 // Loads the final state of a fill (its final_state.ckpt), checks that the particles are the
 // ones this config describes, opens the orifice, starts the rotation, resets the clock and numbers
 // the particles of a bed wider than tall by vertical slabs (engine/protocols/particle_order.hpp).
-SimState make_discharge_start(const RunConfig& c);
+SimState make_discharge_start(const RunConfig& config);
 
 // Packing fraction of the settled bed (particle volume of centres in a central slab over the
 // slab volume) and the column height (top of the highest particles).
@@ -38,6 +38,6 @@ struct PackingReport {
     double column_height;
     double packing_fraction;
 };
-PackingReport measure_packing(const SimState& s);
+PackingReport measure_packing(const SimState& state);
 
 }  // namespace silo

@@ -20,13 +20,13 @@ namespace silo {
 // horizontal planes already, and sorting it by height slabs was 2-3 % slower on two threads
 // (10 000 spheres; docs/decisions/cpu-backend-speed.md). order[k] is the present index of the
 // particle that becomes particle k; a pure function of the state.
-std::vector<int> slab_order(const SimState& s);
+std::vector<int> slab_order(const SimState& state);
 
 // Renumbers the particles: particle k becomes the present particle order[k], with everything it
 // carries (motion, walls' histories, exit) and its neighbour lists, whose pairs keep their
 // tangential histories (a pair whose lower index changes side has its history, that of the
 // lower-indexed body relative to the other, negated). The lists are rebuilt from the last
 // listing (restore_neighbor_lists), so the run rebuilds them at the same step as before.
-void renumber_particles(SimState& s, const std::vector<int>& order);
+void renumber_particles(SimState& state, const std::vector<int>& order);
 
 }  // namespace silo
