@@ -13,10 +13,10 @@
 
 namespace silo::reports {
 
-std::vector<BottomAngle> measure_bottom_angles(const CampaignSummary& s, int snapshots) {
+std::vector<BottomAngle> measure_bottom_angles(const CampaignSummary& summary, int snapshots) {
     std::map<CampaignPoint, const RunData*> chosen;  // the lowest seed of each point
-    for (const RunData& run : s.data.runs) {
-        const ShapeInfo* shape = s.data.shape(run.point.shape);
+    for (const RunData& run : summary.data.runs) {
+        const ShapeInfo* shape = summary.data.shape(run.point.shape);
         const bool stored = run.result.json.contains("bottom_alignment");
         if (!shape || shape->is_sphere || !(run.point.rotation_hz > 0) || !(stored || run_file_artifact(run))) continue;
         const RunData*& slot = chosen[run.point.over_seeds()];
@@ -31,7 +31,7 @@ std::vector<BottomAngle> measure_bottom_angles(const CampaignSummary& s, int sna
         }
         if (!run_file_artifact(*run)) continue;
         try {
-            RunFileReader reader((s.data.directory / run_file_artifact(*run)->path).string());
+            RunFileReader reader((summary.data.directory / run_file_artifact(*run)->path).string());
             // The stationary window of the flow-rate measurement, else the whole run.
             const double t0 = run->result.window_begin.value_or(0.0);
             const double t1 = run->result.window_end && *run->result.window_end > t0 ? *run->result.window_end : INFINITY;

@@ -44,20 +44,20 @@ double number_or(const nlohmann::json* section, const char* key, double fallback
     return fallback;
 }
 
-db::ResultRecord read_result(const Statement& q) {
+db::ResultRecord read_result(const Statement& statement) {
     db::ResultRecord r;
-    r.q_kg_s = q.get<std::optional<double>>(1);
-    r.q_err_kg_s = q.get<std::optional<double>>(2);
-    r.q_particles_s = q.get<std::optional<double>>(3);
-    r.window_begin = q.get<std::optional<double>>(4);
-    r.window_end = q.get<std::optional<double>>(5);
-    r.excluded_time = q.get<std::optional<double>>(6);
-    r.clog_count = q.get<std::optional<int64_t>>(7);
-    r.flowing_fraction = q.get<std::optional<double>>(8);
-    r.exits = q.get<std::optional<int64_t>>(9);
-    r.classification = q.get<std::optional<std::string>>(10);
-    r.wall_time_s = q.get<std::optional<double>>(11);
-    r.particle_steps_per_s = q.get<std::optional<double>>(12);
+    r.q_kg_s = statement.get<std::optional<double>>(1);
+    r.q_err_kg_s = statement.get<std::optional<double>>(2);
+    r.q_particles_s = statement.get<std::optional<double>>(3);
+    r.window_begin = statement.get<std::optional<double>>(4);
+    r.window_end = statement.get<std::optional<double>>(5);
+    r.excluded_time = statement.get<std::optional<double>>(6);
+    r.clog_count = statement.get<std::optional<int64_t>>(7);
+    r.flowing_fraction = statement.get<std::optional<double>>(8);
+    r.exits = statement.get<std::optional<int64_t>>(9);
+    r.classification = statement.get<std::optional<std::string>>(10);
+    r.wall_time_s = statement.get<std::optional<double>>(11);
+    r.particle_steps_per_s = statement.get<std::optional<double>>(12);
     return r;
 }
 
@@ -69,11 +69,12 @@ std::vector<std::optional<double>> aeff_block_errors(const nlohmann::json& resul
     const nlohmann::json& list = result["orifice"].value("aeff_block_errors", nlohmann::json());
     if (!list.is_array()) return errors;
     std::map<double, double> by_z;
-    for (const nlohmann::json& e : list)
-        if (e.is_object() && e.contains("z_over_d") && e["z_over_d"].is_number() && e.contains("error_over_g") &&
-            e["error_over_g"].is_number())
+    for (const nlohmann::json& entry : list)
+        if (entry.is_object() && entry.contains("z_over_d") && entry["z_over_d"].is_number() &&
+            entry.contains("error_over_g") && entry["error_over_g"].is_number())
             // 0 is what a bin of fewer than two blocks with data records: no error was computed.
-            if (e["error_over_g"].get<double>() > 0) by_z[normalized_parameter(e["z_over_d"].get<double>())] = e["error_over_g"].get<double>();
+            if (entry["error_over_g"].get<double>() > 0)
+                by_z[normalized_parameter(entry["z_over_d"].get<double>())] = entry["error_over_g"].get<double>();
     for (std::size_t k = 0; k < bins.size(); ++k)
         if (const auto it = by_z.find(normalized_parameter(bins[k].z_over_d)); it != by_z.end()) errors[k] = it->second;
     return errors;
@@ -93,19 +94,19 @@ void locate_database(const fs::path& dir_or_database, CampaignData& data) {
         throw std::runtime_error("no campaign database at " + data.database.string());
 }
 
-void read_campaign_name(db::Connection& c, CampaignData& data) {
-    Statement q = c.prepare("SELECT name FROM campaign WHERE id = 1");
-    if (q.step()) data.name = q.get<std::string>(0);
+void read_campaign_name(db::Connection& connection, CampaignData& data) {
+    Statement statement = connection.prepare("SELECT name FROM campaign WHERE id = 1");
+    if (statement.step()) data.name = statement.get<std::string>(0);
 }
 
 // A finished discharge as the tasks table holds it (columns as read_tasks selects them): its
 // point, run directory and what its parameters say about sampling and the flow-rate window.
-RunData finished_run(const Statement& q, const CampaignPoint& point) {
+RunData finished_run(const Statement& statement, const CampaignPoint& point) {
     RunData run;
-    run.task_id = q.get<std::string>(0);
+    run.task_id = statement.get<std::string>(0);
     run.point = point;
-    run.run_dir = q.get<std::optional<std::string>>(10);
-    const nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
+    run.run_dir = statement.get<std::optional<std::string>>(10);
+    const nlohmann::json params = nlohmann::json::parse(statement.get<std::string>(9), nullptr, false);
     const auto number_at = [](const nlohmann::json* section, const char* key) -> std::optional<double> {
         if (section && section->contains(key) && (*section)[key].is_number()) return (*section)[key].get<double>();
         return std::nullopt;
@@ -133,20 +134,20 @@ RunData* run_of(CampaignData& data, const RunIndex& index, const std::string& id
 
 // The tasks: state counts, planned seeds, the finished discharges (data.runs, indexed by task id)
 // and the unfinished ones. Returns the shapes by label, from the first task of each.
-std::map<std::string, ShapeInfo> read_tasks(db::Connection& c, CampaignData& data, RunIndex& run_index) {
+std::map<std::string, ShapeInfo> read_tasks(db::Connection& connection, CampaignData& data, RunIndex& run_index) {
     std::set<CampaignPoint> planned_points;  // a point of two tasks is planned once
     std::map<std::string, ShapeInfo> shapes;
-    Statement q = c.prepare(
+    Statement statement = connection.prepare(
         "SELECT id, kind, shape, aspect_ratio, orifice_mm, rotation_hz, seed, state, error, "
         "params, run_dir FROM tasks ORDER BY shape, aspect_ratio, orifice_mm, rotation_hz, seed");
-    while (q.step()) {
-        const auto kind = db::task_kind_from_string(q.get<std::string>(1));
-        const auto state = db::task_state_from_string(q.get<std::string>(7));
-        const std::string shape = q.get<std::string>(2);
+    while (statement.step()) {
+        const auto kind = db::task_kind_from_string(statement.get<std::string>(1));
+        const auto state = db::task_state_from_string(statement.get<std::string>(7));
+        const std::string shape = statement.get<std::string>(2);
         auto info = shapes.find(shape);
         if (info == shapes.end()) {
-            nlohmann::json params = nlohmann::json::parse(q.get<std::string>(9), nullptr, false);
-            info = shapes.emplace(shape, shape_from_params(shape, q.get<double>(3), params)).first;
+            nlohmann::json params = nlohmann::json::parse(statement.get<std::string>(9), nullptr, false);
+            info = shapes.emplace(shape, shape_from_params(shape, statement.get<double>(3), params)).first;
         }
         if (kind == db::TaskKind::fill) {
             count_state(data.fills, state);
@@ -154,15 +155,17 @@ std::map<std::string, ShapeInfo> read_tasks(db::Connection& c, CampaignData& dat
         }
         count_state(data.discharges, state);
         count_state(data.discharges_by_shape[shape], state);
-        const CampaignPoint point{
-            shape, info->second.aspect_ratio, normalized_parameter(q.get<std::optional<double>>(4).value_or(0.0)),
-            normalized_parameter(q.get<std::optional<double>>(5).value_or(0.0)), q.get<int64_t>(6)};
+        const CampaignPoint point{shape, info->second.aspect_ratio,
+                                  normalized_parameter(statement.get<std::optional<double>>(4).value_or(0.0)),
+                                  normalized_parameter(statement.get<std::optional<double>>(5).value_or(0.0)),
+                                  statement.get<int64_t>(6)};
         if (planned_points.insert(point).second) ++data.planned_seeds[point.over_seeds()];
         if (state == db::TaskState::done) {
-            run_index[q.get<std::string>(0)] = data.runs.size();
-            data.runs.push_back(finished_run(q, point));
+            run_index[statement.get<std::string>(0)] = data.runs.size();
+            data.runs.push_back(finished_run(statement, point));
         } else {
-            data.unfinished.push_back({q.get<std::string>(0), point, state, q.get<std::optional<std::string>>(8)});
+            data.unfinished.push_back(
+                {statement.get<std::string>(0), point, state, statement.get<std::optional<std::string>>(8)});
         }
     }
     return shapes;
@@ -170,40 +173,43 @@ std::map<std::string, ShapeInfo> read_tasks(db::Connection& c, CampaignData& dat
 
 // What the analysis recorded of the finished runs: results, orifice averages, a_eff profiles
 // (with their block errors from the results' json) and artifacts.
-void read_run_records(db::Connection& c, CampaignData& data, const RunIndex& run_index) {
+void read_run_records(db::Connection& connection, CampaignData& data, const RunIndex& run_index) {
     {
-        Statement q = c.prepare(
+        Statement statement = connection.prepare(
             "SELECT task_id, q_kg_s, q_err_kg_s, q_particles_s, window_begin, window_end, excluded_time, "
             "clog_count, flowing_fraction, exits, classification, wall_time_s, particle_steps_per_s, json "
             "FROM results");
-        while (q.step())
-            if (RunData* run = run_of(data, run_index, q.get<std::string>(0))) {
-                run->result = read_result(q);
-                run->result.json = nlohmann::json::parse(q.get<std::string>(13), nullptr, false);
+        while (statement.step())
+            if (RunData* run = run_of(data, run_index, statement.get<std::string>(0))) {
+                run->result = read_result(statement);
+                run->result.json = nlohmann::json::parse(statement.get<std::string>(13), nullptr, false);
             }
     }
     {
-        Statement q = c.prepare("SELECT task_id, quantity, value, error FROM orifice_averages");
-        while (q.step())
-            if (RunData* run = run_of(data, run_index, q.get<std::string>(0))) {
-                db::OrificeAverage a{q.get<std::string>(1), q.get<double>(2), q.get<std::optional<double>>(3)};
+        Statement statement = connection.prepare("SELECT task_id, quantity, value, error FROM orifice_averages");
+        while (statement.step())
+            if (RunData* run = run_of(data, run_index, statement.get<std::string>(0))) {
+                db::OrificeAverage a{statement.get<std::string>(1), statement.get<double>(2),
+                                     statement.get<std::optional<double>>(3)};
                 run->orifice[a.quantity] = a;
             }
     }
     {
-        Statement q = c.prepare("SELECT task_id, z_over_d, a_eff_over_g, count FROM aeff_profiles "
-                                "ORDER BY task_id, z_over_d");
-        while (q.step())
-            if (RunData* run = run_of(data, run_index, q.get<std::string>(0)))
-                run->aeff.push_back({q.get<double>(1), q.get<double>(2), q.get<int64_t>(3)});
+        Statement statement = connection.prepare(
+            "SELECT task_id, z_over_d, a_eff_over_g, count FROM aeff_profiles "
+            "ORDER BY task_id, z_over_d");
+        while (statement.step())
+            if (RunData* run = run_of(data, run_index, statement.get<std::string>(0)))
+                run->aeff.push_back({statement.get<double>(1), statement.get<double>(2), statement.get<int64_t>(3)});
     }
     for (RunData& run : data.runs) run.aeff_error = aeff_block_errors(run.result.json, run.aeff);
     {
-        Statement q = c.prepare("SELECT task_id, kind, path, size_bytes, sha256 FROM artifacts ORDER BY task_id, path");
-        while (q.step())
-            if (RunData* run = run_of(data, run_index, q.get<std::string>(0)))
-                run->artifacts.push_back({q.get<std::string>(1), q.get<std::string>(2), q.get<int64_t>(3),
-                                          q.get<std::string>(4)});
+        Statement statement =
+            connection.prepare("SELECT task_id, kind, path, size_bytes, sha256 FROM artifacts ORDER BY task_id, path");
+        while (statement.step())
+            if (RunData* run = run_of(data, run_index, statement.get<std::string>(0)))
+                run->artifacts.push_back({statement.get<std::string>(1), statement.get<std::string>(2),
+                                          statement.get<int64_t>(3), statement.get<std::string>(4)});
     }
 }
 
@@ -273,13 +279,13 @@ CampaignData load_campaign(const fs::path& dir_or_database) {
     CampaignData data;
     locate_database(dir_or_database, data);
     db::CampaignDb database = db::CampaignDb::open(data.database);
-    db::Connection& c = database.connection();
+    db::Connection& connection = database.connection();
     // One snapshot for every query: workers may commit while the report reads.
-    db::Transaction snapshot(c, db::Transaction::Mode::deferred);
-    read_campaign_name(c, data);
+    db::Transaction snapshot(connection, db::Transaction::Mode::deferred);
+    read_campaign_name(connection, data);
     RunIndex run_index;
-    const std::map<std::string, ShapeInfo> shapes = read_tasks(c, data, run_index);
-    read_run_records(c, data, run_index);
+    const std::map<std::string, ShapeInfo> shapes = read_tasks(connection, data, run_index);
+    read_run_records(connection, data, run_index);
     snapshot.commit();
     order_shapes_and_runs(shapes, data);
     return data;

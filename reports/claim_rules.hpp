@@ -22,7 +22,7 @@ struct Judgement {
 };
 
 struct Context {
-    const CampaignSummary& s;
+    const CampaignSummary& summary;
     const FieldFigureResult& fields;
     const nlohmann::json& claim;
 
@@ -35,11 +35,11 @@ struct Context {
         return {lo, hi};
     }
     bool is_rod(const std::string& shape) const {
-        const ShapeInfo* info = s.data.shape(shape);
+        const ShapeInfo* info = summary.data.shape(shape);
         return info && !info->is_sphere;
     }
     bool is_sphere(const std::string& shape) const {
-        const ShapeInfo* info = s.data.shape(shape);
+        const ShapeInfo* info = summary.data.shape(shape);
         return info && info->is_sphere;
     }
 };
@@ -55,8 +55,8 @@ inline std::string g4(double v) {
     std::snprintf(b, sizeof b, "%.4g", v);
     return b;
 }
-inline std::string pm(double v, double e, int decimals) {
-    return std::isfinite(e) ? fixed(v, decimals) + " ± " + fixed(e, decimals) : fixed(v, decimals);
+inline std::string pm(double value, double error, int decimals) {
+    return std::isfinite(error) ? fixed(value, decimals) + " ± " + fixed(error, decimals) : fixed(value, decimals);
 }
 
 inline Verdict majority(int yes, int total) {
@@ -81,12 +81,12 @@ struct Vote {
     void list(const std::string& item) { list_item(cases, item); }
     void add(bool agrees, const std::string& item) { count(agrees), list(item); }
 
-    // `j` (its rule) with the listed cases and the majority, or `no_case` as the value.
-    Judgement judge(Judgement j, const std::string& no_case) const {
-        if (total == 0) return j.value = no_case, j;
-        j.value = cases;
-        j.verdict = majority(yes, total);
-        return j;
+    // `judgement` (its rule) with the listed cases and the majority, or `no_case` as the value.
+    Judgement judge(Judgement judgement, const std::string& no_case) const {
+        if (total == 0) return judgement.value = no_case, judgement;
+        judgement.value = cases;
+        judgement.verdict = majority(yes, total);
+        return judgement;
     }
 };
 
@@ -102,31 +102,34 @@ struct Measured {
     double value = NAN, error = NAN;
     bool has_error() const { return std::isfinite(error); }
 };
-inline Measured measured(const SeedMean& m) { return {m.mean, m.error ? *m.error : NAN}; }
+inline Measured measured(const SeedMean& mean) { return {mean.mean, mean.error ? *mean.error : NAN}; }
 inline Measured difference(const Measured& b, const Measured& a) {  // b - a
     return {b.value - a.value, std::hypot(a.error, b.error)};
 }
-inline Measured minus_one(const Measured& m) { return {m.value - 1, m.error}; }
+inline Measured minus_one(const Measured& measured) { return {measured.value - 1, measured.error}; }
 
 // Where a value lies against a threshold, given its error.
 enum class Side { above, below, within, no_error };
-inline Side side(const Measured& m, double threshold, double k = kSigmas) {
-    if (!m.has_error()) return Side::no_error;
-    if (m.value - threshold > k * m.error) return Side::above;
-    if (threshold - m.value > k * m.error) return Side::below;
+inline Side side(const Measured& measured, double threshold, double sigmas = kSigmas) {
+    if (!measured.has_error()) return Side::no_error;
+    if (measured.value - threshold > sigmas * measured.error) return Side::above;
+    if (threshold - measured.value > sigmas * measured.error) return Side::below;
     return Side::within;
 }
 // The value in units of its error, for the listing ("2.2 σ").
-inline std::string sigma_text(const Measured& m) {
-    if (!m.has_error()) return "no error";
-    if (!(m.error > 0)) return "exact";
+inline std::string sigma_text(const Measured& measured) {
+    if (!measured.has_error()) return "no error";
+    if (!(measured.error > 0)) return "exact";
     char b[48];
-    std::snprintf(b, sizeof b, "%.1f σ", std::abs(m.value) / m.error);
+    std::snprintf(b, sizeof b, "%.1f σ", std::abs(measured.value) / measured.error);
     return b;
 }
-inline std::string pm_text(const Measured& m, int decimals) { return pm(m.value, m.error, decimals); }
-inline std::string pm_percent(const Measured& m) {
-    return m.has_error() ? fixed(100 * m.value, 1) + " ± " + fixed(100 * m.error, 1) + " %" : fixed(100 * m.value, 1) + " % (no error)";
+inline std::string pm_text(const Measured& measured, int decimals) {
+    return pm(measured.value, measured.error, decimals);
+}
+inline std::string pm_percent(const Measured& measured) {
+    return measured.has_error() ? fixed(100 * measured.value, 1) + " ± " + fixed(100 * measured.error, 1) + " %"
+                                : fixed(100 * measured.value, 1) + " % (no error)";
 }
 
 // The outcome of one case of a rule.
@@ -140,79 +143,93 @@ struct Tally {
     std::string cases;
 
     int total() const { return agree + disagree + unresolved; }
-    void add(Outcome o, const std::string& item) {
-        (o == Outcome::agrees ? agree : o == Outcome::disagrees ? disagree : unresolved) += 1;
-        list_item(cases, item + (o == Outcome::unresolved ? " [unresolved]" : ""));
+    void add(Outcome outcome, const std::string& item) {
+        (outcome == Outcome::agrees ? agree : outcome == Outcome::disagrees ? disagree : unresolved) += 1;
+        list_item(cases, item + (outcome == Outcome::unresolved ? " [unresolved]" : ""));
     }
     std::string counts() const {
         return std::to_string(total()) + (total() == 1 ? " case: " : " cases: ") + std::to_string(agree) + " agree, " +
                std::to_string(disagree) + " disagree, " + std::to_string(unresolved) + " unresolved";
     }
     // A majority over the cases; below `needed` cases, not enough data.
-    Judgement majority_of(Judgement j, const std::string& no_case, int needed = 1) const {
-        if (total() == 0) return j.value = no_case, j;
-        j.value = cases + " (" + counts() + ")";
-        if (total() < needed) return j;
-        j.verdict = 2 * agree > total() ? Verdict::agrees : 2 * disagree > total() ? Verdict::disagrees : Verdict::not_enough_data;
-        return j;
+    Judgement majority_of(Judgement judgement, const std::string& no_case, int needed = 1) const {
+        if (total() == 0) return judgement.value = no_case, judgement;
+        judgement.value = cases + " (" + counts() + ")";
+        if (total() < needed) return judgement;
+        judgement.verdict = 2 * agree > total()      ? Verdict::agrees
+                            : 2 * disagree > total() ? Verdict::disagrees
+                                                     : Verdict::not_enough_data;
+        return judgement;
     }
     // "Every case": disagrees on one resolved counterexample; agrees once `needed` cases (the
     // paper's count) all agree; short of them, consistent so far (n of N cases).
-    Judgement every(Judgement j, const std::string& no_case, int needed) const {
-        if (total() == 0) return j.value = no_case, j;
-        j.value = cases + " (" + counts() + ")";
-        if (disagree > 0) j.verdict = Verdict::disagrees;
-        else if (agree >= needed && unresolved == 0) j.verdict = Verdict::agrees;
-        else if (agree > 0) j.verdict = Verdict::consistent, j.value += "; consistent (" + std::to_string(agree) + " of " + std::to_string(needed) + " cases)";
-        return j;
+    Judgement every(Judgement judgement, const std::string& no_case, int needed) const {
+        if (total() == 0) return judgement.value = no_case, judgement;
+        judgement.value = cases + " (" + counts() + ")";
+        if (disagree > 0)
+            judgement.verdict = Verdict::disagrees;
+        else if (agree >= needed && unresolved == 0)
+            judgement.verdict = Verdict::agrees;
+        else if (agree > 0)
+            judgement.verdict = Verdict::consistent,
+            judgement.value += "; consistent (" + std::to_string(agree) + " of " + std::to_string(needed) + " cases)";
+        return judgement;
     }
 };
 
 // The paper's count of cases for a claim over all of them ("cases" in the reference file).
-inline int paper_cases(const Context& c, int fallback) { return static_cast<int>(c.number("cases", fallback)); }
+inline int paper_cases(const Context& context, int fallback) {
+    return static_cast<int>(context.number("cases", fallback));
+}
 
-inline std::vector<const DropRise*> curves_where(const Context& c, const std::function<bool(const DropRise&)>& keep) {
+inline std::vector<const DropRise*> curves_where(const Context& context,
+                                                 const std::function<bool(const DropRise&)>& keep) {
     std::vector<const DropRise*> out;
-    for (const DropRise& curve : c.s.curves)
+    for (const DropRise& curve : context.summary.curves)
         if (keep(curve)) out.push_back(&curve);
     return out;
 }
 
-inline const ShapeInfo* longest_rod(const Context& c, const std::set<std::string>& among) {
+inline const ShapeInfo* longest_rod(const Context& context, const std::set<std::string>& among) {
     const ShapeInfo* best = nullptr;
-    for (const ShapeInfo& s : c.s.data.shapes)
+    for (const ShapeInfo& s : context.summary.data.shapes)
         if (!s.is_sphere && among.count(s.label) && (!best || s.aspect_ratio > best->aspect_ratio)) best = &s;
     return best;
 }
 
-inline const ShapeInfo* shortest_rod(const Context& c, const std::set<std::string>& among) {
+inline const ShapeInfo* shortest_rod(const Context& context, const std::set<std::string>& among) {
     const ShapeInfo* best = nullptr;
-    for (const ShapeInfo& s : c.s.data.shapes)
+    for (const ShapeInfo& s : context.summary.data.shapes)
         if (!s.is_sphere && among.count(s.label) && (!best || s.aspect_ratio < best->aspect_ratio)) best = &s;
     return best;
 }
 
-inline const SeedMean* orifice_value(const Context& c, const std::string& shape, double D, double f, const std::string& q) {
-    for (const OrificePoint& p : c.s.orifice)
-        if (p.point.shape == shape && same_value(p.point.orifice_mm, D) && same_value(p.point.rotation_hz, f))
-            if (const auto it = p.quantities.find(q); it != p.quantities.end() && it->second.valid()) return &it->second;
+inline const SeedMean* orifice_value(const Context& context, const std::string& shape, double D, double f,
+                                     const std::string& quantity) {
+    for (const OrificePoint& point : context.summary.orifice)
+        if (point.point.shape == shape && same_value(point.point.orifice_mm, D) &&
+            same_value(point.point.rotation_hz, f))
+            if (const auto it = point.quantities.find(quantity); it != point.quantities.end() && it->second.valid())
+                return &it->second;
     return nullptr;
 }
 
-// Frequencies of a (shape, D) with an orifice value of q, sorted.
-inline std::vector<double> orifice_frequencies(const Context& c, const std::string& shape, double D, const std::string& q) {
+// Frequencies of a (shape, D) with an orifice value of `quantity`, sorted.
+inline std::vector<double> orifice_frequencies(const Context& context, const std::string& shape, double D,
+                                               const std::string& quantity) {
     std::vector<double> out;
-    for (const OrificePoint& p : c.s.orifice)
-        if (p.point.shape == shape && same_value(p.point.orifice_mm, D) && p.quantities.count(q)) out.push_back(p.point.rotation_hz);
+    for (const OrificePoint& point : context.summary.orifice)
+        if (point.point.shape == shape && same_value(point.point.orifice_mm, D) && point.quantities.count(quantity))
+            out.push_back(point.point.rotation_hz);
     std::sort(out.begin(), out.end());
     return out;
 }
 
 // The rod (shape, D) pairs that have orifice averages.
-inline std::set<std::pair<std::string, double>> rod_orifice_groups(const Context& c) {
+inline std::set<std::pair<std::string, double>> rod_orifice_groups(const Context& context) {
     std::set<std::pair<std::string, double>> out;
-    for (const OrificePoint& p : c.s.orifice)
-        if (c.is_rod(p.point.shape)) out.insert({p.point.shape, p.point.orifice_mm});
+    for (const OrificePoint& point : context.summary.orifice)
+        if (context.is_rod(point.point.shape)) out.insert({point.point.shape, point.point.orifice_mm});
     return out;
 }
 

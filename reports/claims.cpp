@@ -32,14 +32,14 @@ const std::map<std::string, claim_rules::Rule>& judges() {
     return table;
 }
 
-std::string text_of(const nlohmann::json& j, const char* key) {
-    return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();
+std::string text_of(const nlohmann::json& claim, const char* key) {
+    return claim.contains(key) && claim[key].is_string() ? claim[key].get<std::string>() : std::string();
 }
 
 }  // namespace
 
-std::string to_string(Verdict v) {
-    switch (v) {
+std::string to_string(Verdict verdict) {
+    switch (verdict) {
         case Verdict::agrees: return "agrees";
         case Verdict::disagrees: return "disagrees";
         case Verdict::not_enough_data: return "not enough data";
@@ -84,10 +84,10 @@ std::vector<ClaimResult> judge_claims(const nlohmann::json& reference, const Cam
             r.campaign_value = "";
             r.rule = "no rule is implemented for this claim id (reports/claims.cpp)";
         } else {
-            const Judgement j = judge->second(Context{summary, fields, claim});
-            r.campaign_value = j.value;
-            r.verdict = j.verdict;
-            r.rule = j.rule;
+            const Judgement judgement = judge->second(Context{summary, fields, claim});
+            r.campaign_value = judgement.value;
+            r.verdict = judgement.verdict;
+            r.rule = judgement.rule;
         }
         out.push_back(std::move(r));
     }

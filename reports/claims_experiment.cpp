@@ -16,16 +16,17 @@ struct ContinuousCurve {
     Measured q0, mean_rotating, lowest, highest;
     int rotating = 0;
 };
-std::vector<ContinuousCurve> continuous_rod_curves(const Context& c) {
+std::vector<ContinuousCurve> continuous_rod_curves(const Context& context) {
     std::vector<ContinuousCurve> out;
-    for (const DropRise& d : c.s.curves) {
-        if (!c.is_rod(d.shape)) continue;
-        const FlowPoint* rest = c.s.point(d.shape, d.orifice_mm, 0.0);
+    for (const DropRise& drop_rise : context.summary.curves) {
+        if (!context.is_rod(drop_rise.shape)) continue;
+        const FlowPoint* rest = context.summary.point(drop_rise.shape, drop_rise.orifice_mm, 0.0);
         if (!rest || !rest->q_kg_s.valid() || 2 * rest->continuous <= rest->finished) continue;
-        ContinuousCurve k{&d, measured(rest->q_kg_s), {0, 0}, {INFINITY, NAN}, {-INFINITY, NAN}};
-        for (const FlowPoint& p : c.s.points)
-            if (p.point.shape == d.shape && same_value(p.point.orifice_mm, d.orifice_mm) && p.point.rotation_hz > 0 && p.q_kg_s.valid()) {
-                const Measured q = measured(p.q_kg_s);
+        ContinuousCurve k{&drop_rise, measured(rest->q_kg_s), {0, 0}, {INFINITY, NAN}, {-INFINITY, NAN}};
+        for (const FlowPoint& point : context.summary.points)
+            if (point.point.shape == drop_rise.shape && same_value(point.point.orifice_mm, drop_rise.orifice_mm) &&
+                point.point.rotation_hz > 0 && point.q_kg_s.valid()) {
+                const Measured q = measured(point.q_kg_s);
                 k.mean_rotating.value += q.value, k.mean_rotating.error += q.error * q.error, ++k.rotating;
                 if (q.value < k.lowest.value) k.lowest = q;
                 if (q.value > k.highest.value) k.highest = q;
@@ -43,30 +44,35 @@ Measured quotient(const Measured& a, const Measured& b) {
     return {r, std::abs(r) * std::hypot(a.error / a.value, b.error / b.value)};
 }
 
-Judgement rotation_halves_rod_flow(const Context& c) {
-    const double value = c.number("value", 0.5);
-    Judgement j;
-    j.rule = "rod curves whose f = 0 runs flow continuously (most seeds): drop = 1 - (mean rotating Q)/Q(0) with its "
-             "error; agrees if above " + percent(value) + " by more than 2 σ, disagrees if below by 2 σ; majority";
+Judgement rotation_halves_rod_flow(const Context& context) {
+    const double value = context.number("value", 0.5);
+    Judgement judgement;
+    judgement.rule =
+        "rod curves whose f = 0 runs flow continuously (most seeds): drop = 1 - (mean rotating Q)/Q(0) with its "
+        "error; agrees if above " +
+        percent(value) + " by more than 2 σ, disagrees if below by 2 σ; majority";
     Tally tally;
-    for (const ContinuousCurve& k : continuous_rod_curves(c)) {
+    for (const ContinuousCurve& k : continuous_rod_curves(context)) {
         Measured drop = minus_one(quotient(k.mean_rotating, k.q0));
         drop.value = -drop.value;
         const Side where = side(drop, value);
         tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
                   k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + pm_percent(drop));
     }
-    return tally.majority_of(j, "no rod curve flowing continuously at f = 0 with rotating runs");
+    return tally.majority_of(judgement, "no rod curve flowing continuously at f = 0 with rotating runs");
 }
 
-Judgement rate_hardly_depends_on_rotation(const Context& c) {
-    const double tol = c.number("tolerance", 0.25);
-    Judgement j;
-    j.rule = "the same curves with two or more rotating frequencies: spread = largest / smallest rotating Q - 1 with "
-             "its error; agrees if below " + percent(tol) + " by more than 2 σ, disagrees if above by 2 σ, else "
-             "unresolved (one point can decide neither); majority";
+Judgement rate_hardly_depends_on_rotation(const Context& context) {
+    const double tol = context.number("tolerance", 0.25);
+    Judgement judgement;
+    judgement.rule =
+        "the same curves with two or more rotating frequencies: spread = largest / smallest rotating Q - 1 with "
+        "its error; agrees if below " +
+        percent(tol) +
+        " by more than 2 σ, disagrees if above by 2 σ, else "
+        "unresolved (one point can decide neither); majority";
     Tally tally;
-    for (const ContinuousCurve& k : continuous_rod_curves(c)) {
+    for (const ContinuousCurve& k : continuous_rod_curves(context)) {
         if (k.rotating < 2) continue;  // a single rotating f: nothing to compare
         const Measured spread = minus_one(quotient(k.highest, k.lowest));
         const Side where = side(spread, tol);
@@ -74,23 +80,26 @@ Judgement rate_hardly_depends_on_rotation(const Context& c) {
                   k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + pm_percent(spread) + " over " +
                       std::to_string(k.rotating) + " rotations");
     }
-    return tally.majority_of(j, "no continuously flowing rod curve with two rotating frequencies");
+    return tally.majority_of(judgement, "no continuously flowing rod curve with two rotating frequencies");
 }
 
-Judgement exponential_below_3(const Context& c) {
-    const double limit = c.number("value", 3.0), tol = c.number("tolerance", 0.1);
-    Judgement j;
-    j.rule = "rods, each shape and f with three or more orifices at D/d* <= " + g4(limit + 0.5) + ": Q = A exp(kappa D) "
-             "fitted there; agrees if more than half of the fits converge with an rms relative residual of at most " +
-             percent(tol);
+Judgement exponential_below_3(const Context& context) {
+    const double limit = context.number("value", 3.0), tol = context.number("tolerance", 0.1);
+    Judgement judgement;
+    judgement.rule =
+        "rods, each shape and f with three or more orifices at D/d* <= " + g4(limit + 0.5) +
+        ": Q = A exp(kappa D) "
+        "fitted there; agrees if more than half of the fits converge with an rms relative residual of at most " +
+        percent(tol);
     Vote vote;
-    for (const ShapeInfo& shape : c.s.data.shapes) {
+    for (const ShapeInfo& shape : context.summary.data.shapes) {
         if (shape.is_sphere) continue;
         std::map<double, DataSeries> by_f;
-        for (const FlowPoint& p : c.s.points)
-            if (p.point.shape == shape.label && p.q_kg_s.valid() && p.q_kg_s.mean > 0 && p.point.orifice_mm / shape.d_star_mm <= limit + 0.5) {
-                by_f[p.point.rotation_hz].x.push_back(p.point.orifice_mm);
-                by_f[p.point.rotation_hz].y.push_back(1e3 * p.q_kg_s.mean);
+        for (const FlowPoint& point : context.summary.points)
+            if (point.point.shape == shape.label && point.q_kg_s.valid() && point.q_kg_s.mean > 0 &&
+                point.point.orifice_mm / shape.d_star_mm <= limit + 0.5) {
+                by_f[point.point.rotation_hz].x.push_back(point.point.orifice_mm);
+                by_f[point.point.rotation_hz].y.push_back(1e3 * point.q_kg_s.mean);
             }
         for (const auto& [f, series] : by_f) {
             if (series.x.size() < 3) continue;
@@ -101,38 +110,40 @@ Judgement exponential_below_3(const Context& c) {
                                  : "no fit"));
         }
     }
-    return vote.judge(j, "no rod with three orifices at D/d* <= " + g4(limit + 0.5));
+    return vote.judge(judgement, "no rod with three orifices at D/d* <= " + g4(limit + 0.5));
 }
 
-Judgement bottom_alignment(const Context& c) {
-    const double value = c.number("value", 15.0), tol = c.number("tolerance", 10.0);
-    Judgement j;
-    j.rule = "theta: in-plane angle between the axis of a rod touching the rotating bottom (outside the orifice, tilt "
-             "below 30 degrees) and the bottom's motion, in [0, 90] degrees (45 for random orientation), from the run "
-             "files' snapshots in the stationary window; agrees if the mean over the rotating rod runs is within " +
-             g4(tol) + " degrees of " + g4(value);
+Judgement bottom_alignment(const Context& context) {
+    const double value = context.number("value", 15.0), tol = context.number("tolerance", 10.0);
+    Judgement judgement;
+    judgement.rule =
+        "theta: in-plane angle between the axis of a rod touching the rotating bottom (outside the orifice, tilt "
+        "below 30 degrees) and the bottom's motion, in [0, 90] degrees (45 for random orientation), from the run "
+        "files' snapshots in the stationary window; agrees if the mean over the rotating rod runs is within " +
+        g4(tol) + " degrees of " + g4(value);
     double sum = 0;
     int n = 0;
-    for (const BottomAngle& b : c.fields.bottom_angles) {
+    for (const BottomAngle& b : context.fields.bottom_angles) {
         if (b.rods == 0) continue;
         sum += b.mean_deg, ++n;
-        list_item(j.value, b.point.shape + ", D = " + g4(b.point.orifice_mm) + ", " + g4(b.point.rotation_hz) + " Hz: " +
-                               fixed(b.mean_deg, 1) + " ± " + fixed(b.stderr_deg, 1) + " deg (" + std::to_string(b.rods) + " rods)");
+        list_item(judgement.value, b.point.shape + ", D = " + g4(b.point.orifice_mm) + ", " + g4(b.point.rotation_hz) +
+                                       " Hz: " + fixed(b.mean_deg, 1) + " ± " + fixed(b.stderr_deg, 1) + " deg (" +
+                                       std::to_string(b.rods) + " rods)");
     }
-    if (n == 0) return j.value = "needs run files of rotating rod runs (artifact 'run_file')", j;
+    if (n == 0) return judgement.value = "needs run files of rotating rod runs (artifact 'run_file')", judgement;
     const double mean = sum / n;
-    j.value = "mean " + fixed(mean, 1) + " deg; " + j.value;
-    j.verdict = std::abs(mean - value) <= tol ? Verdict::agrees : Verdict::disagrees;
-    return j;
+    judgement.value = "mean " + fixed(mean, 1) + " deg; " + judgement.value;
+    judgement.verdict = std::abs(mean - value) <= tol ? Verdict::agrees : Verdict::disagrees;
+    return judgement;
 }
 
 }  // namespace
 
-void add_experiment_rules(std::map<std::string, Rule>& t) {
-    t["exp_rotation_lowers_rod_flow_by_half"] = rotation_halves_rod_flow;
-    t["exp_rate_hardly_depends_on_rotation"] = rate_hardly_depends_on_rotation;
-    t["exp_exponential_below_3_d"] = exponential_below_3;
-    t["exp_bottom_alignment_15_deg"] = bottom_alignment;
+void add_experiment_rules(std::map<std::string, Rule>& rules) {
+    rules["exp_rotation_lowers_rod_flow_by_half"] = rotation_halves_rod_flow;
+    rules["exp_rate_hardly_depends_on_rotation"] = rate_hardly_depends_on_rotation;
+    rules["exp_exponential_below_3_d"] = exponential_below_3;
+    rules["exp_bottom_alignment_15_deg"] = bottom_alignment;
 }
 
 }  // namespace silo::reports::claim_rules

@@ -78,18 +78,18 @@ bool whole_bin(const analysis::FieldBins& bins, int k) {
     return at->second.count() >= std::prev(at)->second.count();
 }
 
-// The row's map over [t - h, t + h): its bins there, when both bounds are bin edges and the row
+// The row's map over [t - half_width, t + half_width): its bins there, when both bounds are bin edges and the row
 // holds every bin between them whole; none otherwise (the run did not reach the instant, or
 // the window would cut a bin).
-std::optional<CgFrame> frame_at_instant(const analysis::FieldBins& bins, double t, double h) {
-    const double w = bins.width(), a = (t - h) / w, b = (t + h) / w;
+std::optional<CgFrame> frame_at_instant(const analysis::FieldBins& bins, double t, double half_width) {
+    const double w = bins.width(), a = (t - half_width) / w, b = (t + half_width) / w;
     const long first = std::lround(a), end = std::lround(b);
     if (std::abs(a - first) * w > analysis::kBinEdgeSlack || std::abs(b - end) * w > analysis::kBinEdgeSlack ||
         end <= first)
         return std::nullopt;
     for (long k = first; k < end; ++k)
         if (!whole_bin(bins, static_cast<int>(k))) return std::nullopt;
-    const std::optional<analysis::CgAverager> sum = bins.window(t - h, t + h);
+    const std::optional<analysis::CgAverager> sum = bins.window(t - half_width, t + half_width);
     if (!sum) return std::nullopt;
     return frame_of(sum->result(), t, "field bins");
 }
@@ -134,10 +134,10 @@ std::optional<CgFrame> stationary_window(const RunData& run, const fs::path& cam
     }
 }
 
-CgFile grid_file(const analysis::CgGrid& g) {
+CgFile grid_file(const analysis::CgGrid& grid) {
     CgFile file;
-    for (int ir = 0; ir < g.nr; ++ir) file.r.push_back(g.r(ir));
-    for (int iz = 0; iz < g.nz; ++iz) file.z.push_back(g.z(iz));
+    for (int ir = 0; ir < grid.nr; ++ir) file.r.push_back(grid.r(ir));
+    for (int iz = 0; iz < grid.nz; ++iz) file.z.push_back(grid.z(iz));
     return file;
 }
 
@@ -164,7 +164,7 @@ void add_cell(MapRow& row, std::optional<CgFrame> frame) {
 }
 
 // The rows' maps at the instants, then, where some run has one, its stationary window's map.
-MapGrid bin_map_grid(const std::vector<BinRow>& rows, const std::vector<double>& times, double h,
+MapGrid bin_map_grid(const std::vector<BinRow>& rows, const std::vector<double>& times, double half_width,
                      const fs::path& campaign_dir, std::vector<std::string>& notes, std::vector<std::string>& windows) {
     std::vector<std::optional<CgFrame>> window_maps;
     for (const BinRow& row : rows)
@@ -176,7 +176,7 @@ MapGrid bin_map_grid(const std::vector<BinRow>& rows, const std::vector<double>&
     if (window_column) grid.column_titles.push_back("stationary");  // the caption says which window
     for (std::size_t i = 0; i < rows.size(); ++i) {
         MapRow row{rows[i].rotation_hz, grid_file(rows[i].bins.options().grid), {}};
-        for (double t : times) add_cell(row, frame_at_instant(rows[i].bins, t, h));
+        for (double t : times) add_cell(row, frame_at_instant(rows[i].bins, t, half_width));
         if (window_maps[i]) windows.push_back(window_text(*rows[i].run));
         if (window_column) add_cell(row, std::move(window_maps[i]));
         grid.rows.push_back(std::move(row));
@@ -184,7 +184,7 @@ MapGrid bin_map_grid(const std::vector<BinRow>& rows, const std::vector<double>&
     return grid;
 }
 
-std::string bin_caption(double width, double h, const std::vector<std::string>& windows,
+std::string bin_caption(double width, double half_width, const std::vector<std::string>& windows,
                         const std::vector<std::string>& notes, const MapGridDrawing& drawing, const std::string& key) {
     std::string caption =
         "Azimuthally averaged coarse-grained field in the (r, z) plane, mirrored about the axis, true aspect ratio, "
@@ -192,7 +192,7 @@ std::string bin_caption(double width, double h, const std::vector<std::string>& 
         number_text(width) +
         " s wide); rows: rotation frequency of the "
         "bottom, columns: the same instants for every row, each the average of the analysis instants in [t - " +
-        number_text(h) + " s, t + " + number_text(h) + " s) (lowest seed).";
+        number_text(half_width) + " s, t + " + number_text(half_width) + " s) (lowest seed).";
     if (!windows.empty()) {
         caption += " Column 'stationary': each run's stationary-window map, the bins inside its flow-rate window (";
         for (std::size_t i = 0; i < windows.size(); ++i) caption += (i ? "; " : "") + windows[i];
@@ -222,17 +222,17 @@ std::vector<std::string> rows_without_bins(const std::map<double, const RunData*
 
 }  // namespace
 
-void add_field_bin_maps(const CampaignSummary& s, FigurePlan& plan, const FieldMapOptions& options) {
-    const fs::path& dir = s.data.directory;
-    const MapRunGroups all = lowest_seed_runs(s.data, [](const RunData&) { return true; });
-    const MapRunGroups with_bins = lowest_seed_runs(s.data, [&](const RunData& run) {
+void add_field_bin_maps(const CampaignSummary& summary, FigurePlan& plan, const FieldMapOptions& options) {
+    const fs::path& dir = summary.data.directory;
+    const MapRunGroups all = lowest_seed_runs(summary.data, [](const RunData&) { return true; });
+    const MapRunGroups with_bins = lowest_seed_runs(summary.data, [&](const RunData& run) {
         return run_output(run, dir, kFieldBinsArtifact, analysis::kFieldBinsFile).has_value();
     });
     std::vector<std::string> problems;
     int drawn = 0;
     for (const auto& [key, by_f] : with_bins) {
         if (drawn >= options.max_groups) break;
-        const ShapeInfo& shape = s.data.shapes.at(key.first);
+        const ShapeInfo& shape = summary.data.shapes.at(key.first);
         const std::string group = shape.label + ", D = " + number_text(key.second) + " mm";
         std::vector<std::string> notes = rows_without_bins(all.at(key), by_f);
         const std::vector<BinRow> rows = read_rows(by_f, row_frequencies(by_f), dir, notes);
@@ -242,14 +242,14 @@ void add_field_bin_maps(const CampaignSummary& s, FigurePlan& plan, const FieldM
         }
         const double w = rows.front().bins.width();
         const int n = bins_per_window(w, options.half_width);
-        const double h = options.times.empty() ? 0.5 * n * w : options.half_width;
+        const double half_width = options.times.empty() ? 0.5 * n * w : options.half_width;
         const std::vector<double> times = options.times.empty() ? common_instants(rows, n) : options.times;
         if (times.empty()) {
             problems.push_back(group + ": the rows share no window of " + std::to_string(n) + " whole bins");
             continue;
         }
         std::vector<std::string> windows;
-        MapGrid grid = bin_map_grid(rows, times, h, dir, notes, windows);
+        MapGrid grid = bin_map_grid(rows, times, half_width, dir, notes, windows);
         grid.block_title = group;
         ++drawn;
         for (const MapQuantity& q : kBinMaps) {
@@ -257,7 +257,7 @@ void add_field_bin_maps(const CampaignSummary& s, FigurePlan& plan, const FieldM
             if (shape.is_sphere && (std::string(q.key) == "o_zz" || std::string(q.key) == "s")) continue;
             const MapGridDrawing drawing = draw_map_grid(grid, q.key, q.label);
             plan.add({std::string(q.figure) + "_s" + std::to_string(key.first) + "_D" + number_slug(key.second),
-                      std::string(q.title) + ": " + group, bin_caption(w, h, windows, notes, drawing, q.key),
+                      std::string(q.title) + ": " + group, bin_caption(w, half_width, windows, notes, drawing, q.key),
                       drawing.width_cm, drawing.height_cm, drawing.data, drawing.body});
         }
     }

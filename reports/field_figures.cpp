@@ -58,7 +58,7 @@ std::vector<double> column_times(const std::map<double, const RunData*>& by_f, c
             if (!file.frames.empty() && file.frames.back().time < shortest) {
                 shortest = file.frames.back().time;
                 times.clear();
-                for (const CgFrame& fr : file.frames) times.push_back(fr.time);
+                for (const CgFrame& frame : file.frames) times.push_back(frame.time);
             }
         } catch (const std::exception&) {}
     }
@@ -83,7 +83,7 @@ std::vector<MapRow> rows_at(const std::map<double, const RunData*>& by_f, const 
             MapRow row{f, std::move(file), {}};
             for (double t : times) {
                 const auto at = std::find_if(row.file.frames.begin(), row.file.frames.end(),
-                                             [&](const CgFrame& fr) { return same_value(fr.time, t); });
+                                             [&](const CgFrame& frame) { return same_value(frame.time, t); });
                 row.cells.push_back(at == row.file.frames.end()
                                         ? std::nullopt
                                         : std::optional<std::size_t>(at - row.file.frames.begin()));
@@ -136,11 +136,11 @@ const db::Artifact* run_file_artifact(const RunData& run) {
     return nullptr;
 }
 
-FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, const FieldMapOptions& options) {
+FieldFigureResult add_field_maps(const CampaignSummary& summary, FigurePlan& plan, const FieldMapOptions& options) {
     FieldFigureResult result;
     SourcesByRun sources;
-    const MapRunGroups groups = lowest_seed_runs(s.data, [&](const RunData& run) {
-        FrameSources src = sources_of(run, s.data.directory);
+    const MapRunGroups groups = lowest_seed_runs(summary.data, [&](const RunData& run) {
+        FrameSources src = sources_of(run, summary.data.directory);
         if (!src.cg_file && !(src.run_file && !options.times.empty())) return false;
         sources[&run] = src;
         return true;
@@ -162,7 +162,7 @@ FieldFigureResult add_field_maps(const CampaignSummary& s, FigurePlan& plan, con
         if (grid.rows.empty() || drawn >= options.max_groups) continue;
         ++drawn;
         for (double t : times) grid.column_titles.push_back("{/:Italic t} = " + number_text(t) + " s");
-        const ShapeInfo& shape = s.data.shapes.at(key.first);
+        const ShapeInfo& shape = summary.data.shapes.at(key.first);
         grid.block_title = shape.label + ", D = " + number_text(key.second) + " mm";
         add_group_maps(plan, shape, key.first, key.second, grid, options);
     }

@@ -110,19 +110,19 @@ std::vector<FileFrame> read_frames(const fs::path& path, const std::vector<int>&
 
 }  // namespace
 
-CgFrame frame_of(const analysis::CgFields& f, double time, std::string source) {
+CgFrame frame_of(const analysis::CgFields& fields, double time, std::string source) {
     CgFrame out;
     out.time = time;
     out.source = std::move(source);
-    const analysis::CgGrid& g = f.grid;
-    for (int iz = 0; iz < g.nz; ++iz)
-        for (int ir = 0; ir < g.nr; ++ir) {
-            const int n = g.index(ir, iz);
-            out.phi.push_back(f.packing_fraction[n]);
-            out.v_r.push_back(f.velocity[n](0));
-            out.v_z.push_back(f.velocity[n](2));
-            out.o_zz.push_back(f.orientation[n](2, 2));
-            out.s.push_back(f.nematic_order[n]);
+    const analysis::CgGrid& grid = fields.grid;
+    for (int iz = 0; iz < grid.nz; ++iz)
+        for (int ir = 0; ir < grid.nr; ++ir) {
+            const int n = grid.index(ir, iz);
+            out.phi.push_back(fields.packing_fraction[n]);
+            out.v_r.push_back(fields.velocity[n](0));
+            out.v_z.push_back(fields.velocity[n](2));
+            out.o_zz.push_back(fields.orientation[n](2, 2));
+            out.s.push_back(fields.nematic_order[n]);
         }
     return out;
 }
@@ -131,7 +131,8 @@ namespace {
 
 // Frames coarse grained from the run file's snapshots, on the CG file's grid when there is one
 // (so that every panel of a figure shares it), else on the campaign's default grid.
-std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vector<double>& times, double h, CgFile& grid) {
+std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vector<double>& times, double half_width,
+                                          CgFile& grid) {
     RunFileReader reader(path.string());
     const ParticleAttributes particle = reader.particle();
     const nlohmann::json config = nlohmann::json::parse(reader.config_json(), nullptr, false);
@@ -160,7 +161,8 @@ std::vector<CgFrame> frames_from_run_file(const fs::path& path, const std::vecto
     for (std::size_t k = 0; k < snapshot_times.size(); ++k) {
         std::vector<std::size_t> windows;
         for (std::size_t w = 0; w < times.size(); ++w)
-            if (snapshot_times[k] >= times[w] - h && snapshot_times[k] < times[w] + h) windows.push_back(w);
+            if (snapshot_times[k] >= times[w] - half_width && snapshot_times[k] < times[w] + half_width)
+                windows.push_back(w);
         if (windows.empty()) continue;
         grain(analysis::to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, false), fields);
         for (std::size_t w : windows) sums[w].add(fields);
@@ -181,7 +183,7 @@ CgFile read_cg_file(const fs::path& path, const std::vector<int>& frames) {
     return out;
 }
 
-CgFile frames_at(const FrameSources& sources, const std::vector<double>& times, double h) {
+CgFile frames_at(const FrameSources& sources, const std::vector<double>& times, double half_width) {
     CgFile out;
     std::vector<FileFrame> in_file;
     if (sources.cg_file) in_file = read_frames(*sources.cg_file, {}, out);
@@ -196,14 +198,15 @@ CgFile frames_at(const FrameSources& sources, const std::vector<double>& times, 
     std::vector<double> missing;
     for (std::size_t w = 0; w < times.size(); ++w) {
         for (const FileFrame& f : in_file)
-            if (std::abs(0.5 * (f.first + f.last) - times[w]) <= 0.2 * h && f.last - f.first <= 2 * h) {
+            if (std::abs(0.5 * (f.first + f.last) - times[w]) <= 0.2 * half_width &&
+                f.last - f.first <= 2 * half_width) {
                 found[w] = f.frame;
                 found[w]->time = times[w];
             }
         if (!found[w]) missing.push_back(times[w]);
     }
     if (!missing.empty() && sources.run_file) {
-        const std::vector<CgFrame> computed = frames_from_run_file(*sources.run_file, missing, h, out);
+        const std::vector<CgFrame> computed = frames_from_run_file(*sources.run_file, missing, half_width, out);
         for (std::size_t w = 0, m = 0; w < times.size(); ++w)
             if (!found[w] && !computed[m++].phi.empty()) found[w] = computed[m - 1];
     }

@@ -81,9 +81,9 @@ GridGeometry grid_geometry(const MapGrid& grid) {
     // Crop at the top of the column: the highest node with phi > 0.05 in any frame shown.
     g.z_top = first.z.front();
     for (const MapRow& row : grid.rows)
-        for (const CgFrame& fr : row.file.frames)
-            for (std::size_t n = 0; n < fr.phi.size(); ++n)
-                if (fr.phi[n] > 0.05) g.z_top = std::max(g.z_top, row.file.z[n / row.file.r.size()]);
+        for (const CgFrame& frame : row.file.frames)
+            for (std::size_t n = 0; n < frame.phi.size(); ++n)
+                if (frame.phi[n] > 0.05) g.z_top = std::max(g.z_top, row.file.z[n / row.file.r.size()]);
     g.z_top = std::min(first.z.back(), g.z_top + 0.01);
 
     const int nrows = static_cast<int>(grid.rows.size()), ncols = static_cast<int>(grid.column_titles.size());
@@ -130,18 +130,19 @@ std::string x_tics(double step, bool labelled) {
 }
 
 // A panel's ranges, tics, axis labels and the column's and row's titles.
-std::string panel_frame(const MapGrid& grid, const GridGeometry& g, int row, int col, double lo, double hi) {
-    const int nrows = g.layout.rows, ncols = g.layout.columns;
+std::string panel_frame(const MapGrid& grid, const GridGeometry& geometry, int row, int col, double lo, double hi) {
+    const int nrows = geometry.layout.rows, ncols = geometry.layout.columns;
     std::string body = panel_reset();
-    body += "set size ratio -1\nset xrange [" + number_text(-1e3 * g.R) + ":" + number_text(1e3 * g.R) + "]\n";
-    body += "set yrange [0:" + number_text(1e3 * g.z_top) + "]\nset cbrange [" + number_text(lo) + ":" +
+    body += "set size ratio -1\nset xrange [" + number_text(-1e3 * geometry.R) + ":" + number_text(1e3 * geometry.R) +
+            "]\n";
+    body += "set yrange [0:" + number_text(1e3 * geometry.z_top) + "]\nset cbrange [" + number_text(lo) + ":" +
             number_text(hi) + "]\n";
-    body += "set tics font \",6\" front\n" + x_tics(g.x_step, row == nrows - 1) + "set ytics 0, " +
-            number_text(g.y_step) + ", " +
+    body += "set tics font \",6\" front\n" + x_tics(geometry.x_step, row == nrows - 1) + "set ytics 0, " +
+            number_text(geometry.y_step) + ", " +
             // no value at the very top: it would touch the 0 of the panel above
-            number_text(1e3 * g.z_top - 0.3 * g.y_step) + "\n";
-    body += row == nrows - 1 ? g.layout.xlabel("{/:Italic r} (mm)") : "set format x ''\n";
-    body += col == 0 ? g.layout.ylabel("{/:Italic z} (mm)") : "set format y ''\n";
+            number_text(1e3 * geometry.z_top - 0.3 * geometry.y_step) + "\n";
+    body += row == nrows - 1 ? geometry.layout.xlabel("{/:Italic r} (mm)") : "set format x ''\n";
+    body += col == 0 ? geometry.layout.ylabel("{/:Italic z} (mm)") : "set format y ''\n";
     if (row == 0)
         body += "set label 5 " + gnuplot_quote(grid.column_titles[col]) +
                 " at graph 0.5, graph 1 center offset 0, 0.7 font \",7\"\n";
@@ -152,9 +153,9 @@ std::string panel_frame(const MapGrid& grid, const GridGeometry& g, int row, int
 }
 
 // One horizontal colour bar under the whole grid.
-std::string colour_bar(const GridGeometry& g, const std::string& label, double lo, double hi) {
-    const double width = g.layout.width_cm, height = g.layout.height_cm;
-    const double x0 = g.margins.left_cm / width, w = 1 - (g.margins.left_cm + g.margins.right_cm) / width;
+std::string colour_bar(const GridGeometry& grid, const std::string& label, double lo, double hi) {
+    const double width = grid.layout.width_cm, height = grid.layout.height_cm;
+    const double x0 = grid.margins.left_cm / width, w = 1 - (grid.margins.left_cm + grid.margins.right_cm) / width;
     return "set colorbox horizontal user origin screen " + number_text(x0 + 0.15 * w) + ", screen " +
            number_text(1.25 / height) + " size screen " + number_text(0.7 * w) + ", screen " +
            number_text(0.22 / height) + "\nset cblabel " + gnuplot_quote(label) +

@@ -26,36 +26,41 @@ int panel_grid_rows(std::size_t panels) {
     return std::max(1, static_cast<int>((panels + panel_grid_columns(panels) - 1) / panel_grid_columns(panels)));
 }
 
-std::vector<const ExperimentPoint*> experiment_of_shape(const CampaignSummary& s, const std::string& shape) {
+std::vector<const ExperimentPoint*> experiment_of_shape(const CampaignSummary& summary, const std::string& shape) {
     std::vector<const ExperimentPoint*> out;
-    for (const ExperimentPoint& e : s.experiment)
-        if (const ShapeInfo* m = match_experiment_shape(s.data, e.point.shape); m && m->label == shape)
+    for (const ExperimentPoint& e : summary.experiment)
+        if (const ShapeInfo* m = match_experiment_shape(summary.data, e.point.shape); m && m->label == shape)
             out.push_back(&e);
     return out;
 }
 
-std::string shape_notation(const CampaignSummary& s, const ShapeInfo& shape) {
+std::string shape_notation(const CampaignSummary& summary, const ShapeInfo& shape) {
     std::string text = shape.is_sphere ? "spheres" : "L/d = " + number_text(shape.aspect_ratio);
     // Two shapes of one L/d (rods of other diameters, say) keep their labels apart.
-    const auto same = std::count_if(s.data.shapes.begin(), s.data.shapes.end(), [&](const ShapeInfo& o) {
-        return o.is_sphere == shape.is_sphere && (shape.is_sphere || number_text(o.aspect_ratio) == number_text(shape.aspect_ratio));
-    });
+    const auto same =
+        std::count_if(summary.data.shapes.begin(), summary.data.shapes.end(), [&](const ShapeInfo& other) {
+            return other.is_sphere == shape.is_sphere &&
+                   (shape.is_sphere || number_text(other.aspect_ratio) == number_text(shape.aspect_ratio));
+        });
     return same > 1 ? text + " (" + shape.label + ")" : text;
 }
 
-std::string shape_notation(const CampaignSummary& s, const std::string& label) {
-    const ShapeInfo* shape = s.data.shape(label);
-    return shape ? shape_notation(s, *shape) : label;
+std::string shape_notation(const CampaignSummary& summary, const std::string& label) {
+    const ShapeInfo* shape = summary.data.shape(label);
+    return shape ? shape_notation(summary, *shape) : label;
 }
 
 std::string error_kind_text(const std::vector<SeedMean>& values) {
     int single = 0, over_seeds = 0, none = 0;
     std::set<int> seeds;
-    for (const SeedMean& m : values) {
-        if (!m.valid()) continue;
-        if (!m.error) ++none;
-        else if (m.single_run_error) ++single;
-        else ++over_seeds, seeds.insert(m.n);
+    for (const SeedMean& mean : values) {
+        if (!mean.valid()) continue;
+        if (!mean.error)
+            ++none;
+        else if (mean.single_run_error)
+            ++single;
+        else
+            ++over_seeds, seeds.insert(mean.n);
     }
     std::string n_text;
     for (int n : seeds) n_text += (n_text.empty() ? "" : ", ") + std::to_string(n);
@@ -69,15 +74,15 @@ std::string error_kind_text(const std::vector<SeedMean>& values) {
     return out.empty() ? "none" : out;
 }
 
-std::string run_setup_text(const CampaignSummary& s) {
+std::string run_setup_text(const CampaignSummary& summary) {
     std::set<int> counts, seeds;
     std::set<std::pair<double, double>> windows;
-    for (const RunData& run : s.data.runs) {
+    for (const RunData& run : summary.data.runs) {
         if (run.particle_count) counts.insert(*run.particle_count);
         if (run.window_start_fraction && run.window_end_fraction) windows.insert({*run.window_start_fraction, *run.window_end_fraction});
     }
-    for (const FlowPoint& p : s.points)
-        if (p.q_kg_s.valid()) seeds.insert(p.q_kg_s.n);
+    for (const FlowPoint& point : summary.points)
+        if (point.q_kg_s.valid()) seeds.insert(point.q_kg_s.n);
     const auto list = [](const auto& values, const auto& text) {
         std::string out;
         for (const auto& v : values) out += (out.empty() ? "" : ", ") + text(v);
@@ -115,7 +120,7 @@ std::string index_clause(int block, const std::string& columns, const std::strin
 
 std::string title_of(const std::string& text) { return "title " + gnuplot_quote(text) + " noenhanced"; }
 
-double error_or_zero(const SeedMean& m, double scale) { return m.error ? scale * *m.error : 0.0; }
+double error_or_zero(const SeedMean& mean, double scale) { return mean.error ? scale * *mean.error : 0.0; }
 
 // Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
 std::string frequency_axis(const std::vector<double>& frequencies) {
@@ -188,8 +193,8 @@ std::string PanelGrid::inset(int panel, double x0, double x1, double y0, double 
     return b;
 }
 
-double grid_height(int rows, double panel_height_cm, const PanelMargins& m) {
-    return rows * panel_height_cm + (rows - 1) * m.y_spacing_cm + m.bottom_cm + m.top_cm;
+double grid_height(int rows, double panel_height_cm, const PanelMargins& margins) {
+    return rows * panel_height_cm + (rows - 1) * margins.y_spacing_cm + margins.bottom_cm + margins.top_cm;
 }
 
 std::string panel_reset() {
@@ -225,9 +230,9 @@ double nice_step(double span, int target) {
     return (n < 1.5 ? 1 : n < 3 ? 2 : n < 7 ? 5 : 10) * magnitude;
 }
 
-std::string linear_axis(char axis, const Extent& e, double pad_low, double pad_high, int tics) {
-    if (e.empty()) return "";
-    double lo = e.lo, hi = e.hi;
+std::string linear_axis(char axis, const Extent& extent, double pad_low, double pad_high, int tics) {
+    if (extent.empty()) return "";
+    double lo = extent.lo, hi = extent.hi;
     if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) {
         const double half = std::max(0.05 * std::abs(hi), 1e-6);
         lo -= half, hi += half;
@@ -240,12 +245,12 @@ std::string linear_axis(char axis, const Extent& e, double pad_low, double pad_h
     return b;
 }
 
-std::string log_axis(char axis, const Extent& e, double pad_high) {
-    if (e.empty() || !(e.lo > 0)) return std::string("set logscale ") + axis + "\n";
-    const double factor = std::pow(e.hi / e.lo, 0.06) * 1.02;
+std::string log_axis(char axis, const Extent& extent, double pad_high) {
+    if (extent.empty() || !(extent.lo > 0)) return std::string("set logscale ") + axis + "\n";
+    const double factor = std::pow(extent.hi / extent.lo, 0.06) * 1.02;
     char b[160];
-    std::snprintf(b, sizeof b, "set logscale %c\nset %crange [%.6g:%.6g]\nset m%ctics 10\n", axis, axis, e.lo / factor,
-                  e.hi * factor * std::pow(e.hi / e.lo, pad_high), axis);
+    std::snprintf(b, sizeof b, "set logscale %c\nset %crange [%.6g:%.6g]\nset m%ctics 10\n", axis, axis,
+                  extent.lo / factor, extent.hi * factor * std::pow(extent.hi / extent.lo, pad_high), axis);
     return b;
 }
 

@@ -41,14 +41,14 @@ void add_acceleration_profiles(const CampaignSummary& summary, FigurePlan& plan)
 
 // A shape in the paper's notation: "spheres", "L/d = 3.3" (with the label when two shapes of
 // the campaign share it).
-std::string shape_notation(const CampaignSummary& s, const ShapeInfo& shape);
-std::string shape_notation(const CampaignSummary& s, const std::string& label);
+std::string shape_notation(const CampaignSummary& summary, const ShapeInfo& shape);
+std::string shape_notation(const CampaignSummary& summary, const std::string& label);
 // What the error bars of these values are, for a caption: "standard error over n = 3 seeds",
 // "the block error of that single run ...", "none ..." (one kind or a list of them).
 std::string error_kind_text(const std::vector<SeedMean>& values);
 // What the runs behind Q are, for a caption: "N = 10000 grains; Q over 10-40 % of the mass;
 // 1 seed per point" (only what the tasks' parameters say).
-std::string run_setup_text(const CampaignSummary& s);
+std::string run_setup_text(const CampaignSummary& summary);
 
 // Number text for labels and file names: "%.4g" ("60", "54.5", "0.16").
 std::string number_text(double value);
@@ -88,7 +88,7 @@ int panel_grid_rows(std::size_t panels);
 // The label of a Q axis in g/s.
 inline constexpr const char* kFlowRateAxisLabel = "{/:Italic Q} (g s^{-1})";
 // The experimental points (--experiment) matched to a campaign shape, if any.
-std::vector<const ExperimentPoint*> experiment_of_shape(const CampaignSummary& s, const std::string& shape);
+std::vector<const ExperimentPoint*> experiment_of_shape(const CampaignSummary& summary, const std::string& shape);
 
 // Height of a grid of `rows` panels each panel_height_cm high, margins included.
 double grid_height(int rows, double panel_height_cm, const PanelMargins& margins);
@@ -114,7 +114,7 @@ std::string log_axis(char axis, const Extent& extent, double pad_high = 0.0);
 std::string index_clause(int block, const std::string& columns, const std::string& style);
 // `title "TEXT" noenhanced` (names may hold markup characters).
 std::string title_of(const std::string& text);
-double error_or_zero(const SeedMean& m, double scale);
+double error_or_zero(const SeedMean& mean, double scale);
 // Tics on the frequency axis: 0 to the fastest rotation, a little room either side.
 std::string frequency_axis(const std::vector<double>& frequencies);
 // A key of `entries` entries in rows above the panel grid, outside every panel, so that it never

@@ -31,18 +31,18 @@ struct WeightedResiduals {
     int inputs() const { return parameters; }
     int values() const { return static_cast<int>(data.x.size()); }
 
-    int operator()(const Eigen::VectorXd& p, Eigen::VectorXd& residual) const {
+    int operator()(const Eigen::VectorXd& params, Eigen::VectorXd& residual) const {
         Eigen::VectorXd gradient(parameters);
         for (int i = 0; i < values(); ++i) {
-            residual[i] = (model(p, data.x[i], gradient) - data.y[i]) * weight[i];
+            residual[i] = (model(params, data.x[i], gradient) - data.y[i]) * weight[i];
             if (!std::isfinite(residual[i])) return -1;  // stops the solver: reported as failure
         }
         return 0;
     }
-    int df(const Eigen::VectorXd& p, Eigen::MatrixXd& jacobian) const {
+    int df(const Eigen::VectorXd& params, Eigen::MatrixXd& jacobian) const {
         Eigen::VectorXd gradient(parameters);
         for (int i = 0; i < values(); ++i) {
-            model(p, data.x[i], gradient);
+            model(params, data.x[i], gradient);
             jacobian.row(i) = gradient.transpose() * weight[i];
         }
         return jacobian.allFinite() ? 0 : -1;
@@ -159,11 +159,11 @@ FitResult fit_power_law(const DataSeries& data) {
         ly.push_back(std::log(data.y[i]));
     }
     const auto [a, b] = straight_line(lx, ly);
-    const FitModel model = [](const Eigen::VectorXd& p, double x, Eigen::Ref<Eigen::VectorXd> g) {
-        const double v = std::pow(x, p[1]);
-        g[0] = v;
-        g[1] = p[0] * v * std::log(x);
-        return p[0] * v;
+    const FitModel model = [](const Eigen::VectorXd& params, double x, Eigen::Ref<Eigen::VectorXd> gradient) {
+        const double v = std::pow(x, params[1]);
+        gradient[0] = v;
+        gradient[1] = params[0] * v * std::log(x);
+        return params[0] * v;
     };
     return fit_least_squares(name, data, model, Eigen::Vector2d(std::exp(a), b), {"A", "n"});
 }
@@ -175,11 +175,11 @@ FitResult fit_exponential(const DataSeries& data) {
     std::vector<double> ly;
     for (double y : data.y) ly.push_back(std::log(y));
     const auto [a, b] = straight_line(data.x, ly);
-    const FitModel model = [](const Eigen::VectorXd& p, double x, Eigen::Ref<Eigen::VectorXd> g) {
-        const double e = std::exp(p[1] * x);
-        g[0] = e;
-        g[1] = p[0] * x * e;
-        return p[0] * e;
+    const FitModel model = [](const Eigen::VectorXd& params, double x, Eigen::Ref<Eigen::VectorXd> gradient) {
+        const double e = std::exp(params[1] * x);
+        gradient[0] = e;
+        gradient[1] = params[0] * x * e;
+        return params[0] * e;
     };
     return fit_least_squares(name, data, model, Eigen::Vector2d(std::exp(a), b), {"A", "kappa"});
 }
@@ -208,12 +208,12 @@ FitResult fit_beverloo(const DataSeries& data, double d, double rho_b, double g)
         }
         if (sse < best_sse) best_sse = sse, best_k = k, best_c = c;
     }
-    const FitModel model = [d, prefactor](const Eigen::VectorXd& p, double x, Eigen::Ref<Eigen::VectorXd> grad) {
+    const FitModel model = [d, prefactor](const Eigen::VectorXd& params, double x, Eigen::Ref<Eigen::VectorXd> grad) {
         // Below k d the law has no flow; the clamp keeps the solver finite if a step goes there.
-        const double u = std::max(x - p[1] * d, 1e-12);
+        const double u = std::max(x - params[1] * d, 1e-12);
         grad[0] = prefactor * std::pow(u, 2.5);
-        grad[1] = -2.5 * d * p[0] * prefactor * std::pow(u, 1.5);
-        return p[0] * prefactor * std::pow(u, 2.5);
+        grad[1] = -2.5 * d * params[0] * prefactor * std::pow(u, 1.5);
+        return params[0] * prefactor * std::pow(u, 2.5);
     };
     return fit_least_squares(name, data, model, Eigen::Vector2d(best_c, best_k), {"C", "k"});
 }
@@ -239,13 +239,13 @@ FitResult fit_janda(const DataSeries& data, double d) {
         const double sse = (A * s - b).squaredNorm();
         if (s[0] > 0 && sse < best) best = sse, start = {s[0], s[1] / s[0], alpha2};
     }
-    const FitModel model = [d](const Eigen::VectorXd& p, double x, Eigen::Ref<Eigen::VectorXd> grad) {
+    const FitModel model = [d](const Eigen::VectorXd& params, double x, Eigen::Ref<Eigen::VectorXd> grad) {
         const double power = std::pow(x, 2.5);
-        const double e = std::exp(-x / (p[2] * d));
-        grad[0] = (1 - p[1] * e) * power;
-        grad[1] = -p[0] * e * power;
-        grad[2] = -p[0] * p[1] * power * e * x / (p[2] * p[2] * d);
-        return p[0] * (1 - p[1] * e) * power;
+        const double e = std::exp(-x / (params[2] * d));
+        grad[0] = (1 - params[1] * e) * power;
+        grad[1] = -params[0] * e * power;
+        grad[2] = -params[0] * params[1] * power * e * x / (params[2] * params[2] * d);
+        return params[0] * (1 - params[1] * e) * power;
     };
     FitResult r = fit_least_squares(name, data, model, start, {"C'", "alpha_1", "alpha_2"});
     if (r.ok) {

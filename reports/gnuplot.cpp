@@ -156,20 +156,21 @@ std::string style_file() {
     return s.str();
 }
 
-std::string gnuplot_script(const Figure& f) {
+std::string gnuplot_script(const Figure& figure) {
     std::ostringstream s;
-    s << "# " << one_line(f.title) << "\n"
-      << "# Written by `silo report`. Edit freely; `gnuplot " << f.name << ".gp` in this folder rewrites\n"
-      << "# " << f.name << ".pdf (vector, " << f.width_cm << " cm wide), " << f.name << ".png (" << kPngDpi
-      << " dpi) and " << f.name << ".svg from " << f.name << ".dat; " << kStyleFile << " holds the style.\n"
+    s << "# " << one_line(figure.title) << "\n"
+      << "# Written by `silo report`. Edit freely; `gnuplot " << figure.name << ".gp` in this folder rewrites\n"
+      << "# " << figure.name << ".pdf (vector, " << figure.width_cm << " cm wide), " << figure.name << ".png ("
+      << kPngDpi << " dpi) and " << figure.name << ".svg from " << figure.name << ".dat; " << kStyleFile
+      << " holds the style.\n"
       << "set encoding utf8\n"
-      << "data = '" << f.name << ".dat'\n"
-      << format("width_cm = %.3f; height_cm = %.3f\n", f.width_cm, f.height_cm)
+      << "data = '" << figure.name << ".dat'\n"
+      << format("width_cm = %.3f; height_cm = %.3f\n", figure.width_cm, figure.height_cm)
       << "do for [fmt in \"pdf png svg\"] {\n"
       << "reset\n"
       << "load '" << kStyleFile << "'\n"
-      << "set output '" << f.name << ".'.fmt\n"
-      << f.body << "\nset output\n}\n";
+      << "set output '" << figure.name << ".'.fmt\n"
+      << figure.body << "\nset output\n}\n";
     return s.str();
 }
 
@@ -191,10 +192,10 @@ std::vector<RenderedFigure> render_figures(const std::vector<Figure>& figures, c
                                            const GnuplotOptions& options) {
     fs::create_directories(dir);
     write_file(dir / kStyleFile, style_file());
-    for (const Figure& f : figures) {
-        write_file(dir / (f.name + ".dat"), f.data);
-        write_file(dir / (f.name + ".gp"), gnuplot_script(f));
-        for (const char* ext : {".pdf", ".png", ".svg"}) fs::remove(dir / (f.name + ext));
+    for (const Figure& figure : figures) {
+        write_file(dir / (figure.name + ".dat"), figure.data);
+        write_file(dir / (figure.name + ".gp"), gnuplot_script(figure));
+        for (const char* ext : {".pdf", ".png", ".svg"}) fs::remove(dir / (figure.name + ext));
     }
     std::vector<RenderedFigure> results(figures.size());
     const int jobs = options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());

@@ -28,21 +28,22 @@ struct OrificeCurve {
     }
 };
 
-OrificeCurve orifice_curve(const CampaignSummary& s, const ShapeInfo& shape, double D, const std::string& key) {
+OrificeCurve orifice_curve(const CampaignSummary& summary, const ShapeInfo& shape, double D, const std::string& key) {
     OrificeCurve c;
-    for (const OrificePoint& p : s.orifice)
-        if (p.point.shape == shape.label && p.point.orifice_mm == D)
-            if (const auto it = p.quantities.find(key); it != p.quantities.end()) c.points.emplace_back(p.point.rotation_hz, it->second);
+    for (const OrificePoint& point : summary.orifice)
+        if (point.point.shape == shape.label && point.point.orifice_mm == D)
+            if (const auto it = point.quantities.find(key); it != point.quantities.end())
+                c.points.emplace_back(point.point.rotation_hz, it->second);
     return c;
 }
 
 // The data block and plot clause of one curve.
-std::string orifice_clause(DataBlocks& data, Extent& y, const OrificeCurve& curve, const std::string& comment, int style,
-                           const std::string& title) {
+std::string orifice_clause(DataBlocks& data, Extent& y_extent, const OrificeCurve& curve, const std::string& comment,
+                           int style, const std::string& title) {
     const int block = data.begin(comment + ": f, mean, error");
     for (const auto& [f, m] : curve.points) {
         data.row({f, m.mean, error_or_zero(m, 1)});
-        y.add(m.mean, error_or_zero(m, 1));
+        y_extent.add(m.mean, error_or_zero(m, 1));
     }
     const std::string ls = std::to_string(style);
     return curve.with_errors() ? index_clause(block, "1:2:3", "with yerrorlines ls " + ls + " " + title)
@@ -50,7 +51,7 @@ std::string orifice_clause(DataBlocks& data, Extent& y, const OrificeCurve& curv
 }
 
 // One figure of orifice averages at one D: a panel per quantity, a curve per shape.
-void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool orientation,
+void orifice_figure(const CampaignSummary& summary, FigurePlan& plan, double D, bool orientation,
                     const std::vector<const ShapeInfo*>& shapes) {
     static const Quantity fig8[] = {{"phi", "<φ>"}, {"v_z", "<{/:Italic v}_z> (m s^{-1})"}, {"p_k", "<{/:Italic p}_k> (Pa)"}};
     static const Quantity fig9[] = {{"O_zz", "<{/:Italic O}_{zz}>"}, {"O_rr", "<{/:Italic O}_{rr}>"},
@@ -71,15 +72,16 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         std::vector<std::string> clauses;
         Extent y;
         for (const ShapeInfo* shape : shapes) {
-            const std::size_t j = static_cast<std::size_t>(shape - s.data.shapes.data());
-            const OrificeCurve curve = orifice_curve(s, *shape, D, quantities[q].key);
+            const std::size_t j = static_cast<std::size_t>(shape - summary.data.shapes.data());
+            const OrificeCurve curve = orifice_curve(summary, *shape, D, quantities[q].key);
             if (curve.points.empty()) continue;
             for (const auto& [f, m] : curve.points) drawn.push_back(m);
-            clauses.push_back(orifice_clause(data, y, curve, shape->label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">",
-                                             line_style(j), q == 0 ? title_of(shape_notation(s, *shape)) : "notitle"));
+            clauses.push_back(orifice_clause(
+                data, y, curve, shape->label + ", D = " + number_text(D) + " mm, <" + quantities[q].key + ">",
+                line_style(j), q == 0 ? title_of(shape_notation(summary, *shape)) : "notitle"));
             if (orientation && std::string(quantities[q].key) == "S") {
                 // What S reads for random axes at the grains' count in the region (its floor).
-                const OrificeCurve phi = orifice_curve(s, *shape, D, "phi");
+                const OrificeCurve phi = orifice_curve(summary, *shape, D, "phi");
                 if (!phi.points.empty()) {
                     const int block = data.begin(shape->label + ", D = " + number_text(D) + " mm: f, S of random orientations at <phi>(f)");
                     for (const auto& [f, m] : phi.points) {
@@ -97,7 +99,7 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
                             : "set label 1 '(" + std::string(1, static_cast<char>('a' + q)) + ")' at graph 1.02,0.9 left front\n";
         if (orientation && q % 2 == 1) body += grid.ylabel(quantities[q].label);  // every panel its own quantity
         if (!orientation && q < count - 1) body += "set format x ''\n";         // stacked panels share the f axis
-        body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, 0.1, 3);
+        body += frequency_axis(summary.frequencies) + linear_axis('y', y, 0.1, 0.1, 3);
         body += q == 0 ? key : "unset key\n";
         body += plot_or_empty(clauses, std::string("no <") + quantities[q].key + ">");
     }
@@ -106,16 +108,17 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         std::vector<std::string> clauses;
         Extent y;
         for (const ShapeInfo* shape : shapes) {
-            const OrificeCurve curve = orifice_curve(s, *shape, D, "O_rr");
+            const OrificeCurve curve = orifice_curve(summary, *shape, D, "O_rr");
             if (!curve.points.empty())
-                clauses.push_back(orifice_clause(data, y, curve, shape->label + ", D = " + number_text(D) + " mm, <O_rr> (inset)",
-                                                 line_style(static_cast<std::size_t>(shape - s.data.shapes.data())), "notitle"));
+                clauses.push_back(orifice_clause(
+                    data, y, curve, shape->label + ", D = " + number_text(D) + " mm, <O_rr> (inset)",
+                    line_style(static_cast<std::size_t>(shape - summary.data.shapes.data())), "notitle"));
         }
         if (!clauses.empty()) {
             body += panel_reset() + grid.inset(0, 0.42, 0.96, 0.5, 0.94) + "unset key\nset tics font \",5\" scale 0.4\n";
             body += "set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder\n";
             body += "set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font \",6\"\n";
-            body += frequency_axis(s.frequencies) + linear_axis('y', y, 0.1, 0.1, 2) + "set format x ''\n";
+            body += frequency_axis(summary.frequencies) + linear_axis('y', y, 0.1, 0.1, 2) + "set format x ''\n";
             body += "plot " + [&] {
                 std::string joined;
                 for (std::size_t i = 0; i < clauses.size(); ++i) joined += (i ? ", " : "") + clauses[i];
@@ -124,8 +127,9 @@ void orifice_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool o
         }
     }
     body += "unset multiplot\n";
-    const bool any_error = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return m.error.has_value(); });
-    const bool any_bare = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return !m.error; });
+    const bool any_error =
+        std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& mean) { return mean.error.has_value(); });
+    const bool any_bare = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& mean) { return !mean.error; });
     const std::string d = number_text(D), errors = any_error ? " Error bars: " + error_kind_text(drawn) + "." : "";
     const std::string bare = !any_bare ? ""
                              : any_error ? " Curves without bars have no error: one seed, and a single run's orifice averages carry none."
@@ -158,13 +162,13 @@ struct AeffPlot {
     int entries = 0;
 };
 
-void aeff_clauses(const CampaignSummary& s, DataBlocks& data, AeffPlot& plot, double D, double target, bool slowest,
-                  bool spheres) {
-    for (std::size_t j = 0; j < s.data.shapes.size(); ++j) {
-        const ShapeInfo& shape = s.data.shapes[j];
+void aeff_clauses(const CampaignSummary& summary, DataBlocks& data, AeffPlot& plot, double D, double target,
+                  bool slowest, bool spheres) {
+    for (std::size_t j = 0; j < summary.data.shapes.size(); ++j) {
+        const ShapeInfo& shape = summary.data.shapes[j];
         if (shape.is_sphere != spheres) continue;
-        const AeffCurve* rest = resting_profile(s.aeff, shape.label, D);
-        const AeffCurve* rotating = rotating_profile(s.aeff, shape.label, D, target, slowest);
+        const AeffCurve* rest = resting_profile(summary.aeff, shape.label, D);
+        const AeffCurve* rotating = rotating_profile(summary.aeff, shape.label, D, target, slowest);
         for (const AeffCurve* c : {rest, rotating}) {
             if (!c) continue;
             const int block = data.begin(shape.label + ", D = " + number_text(D) + " mm, f = " + number_text(c->point.rotation_hz) +
@@ -181,18 +185,20 @@ void aeff_clauses(const CampaignSummary& s, DataBlocks& data, AeffPlot& plot, do
             }
             ++plot.entries;
             const std::string style = "ls " + std::to_string(line_style(j));
-            plot.clauses.push_back(index_clause(block, "1:2", "with lines " + style + (c == rotating ? " dt 2 " : " ") +
-                                                                  title_of(shape_notation(s, shape) + ", " + number_text(c->point.rotation_hz) + " Hz")));
+            plot.clauses.push_back(index_clause(
+                block, "1:2",
+                "with lines " + style + (c == rotating ? " dt 2 " : " ") +
+                    title_of(shape_notation(summary, shape) + ", " + number_text(c->point.rotation_hz) + " Hz")));
             if (any_error) plot.bars.push_back(index_clause(block, "1:2:3", "with yerrorbars " + style + " pt 0 notitle"));
         }
     }
 }
 
 // The Δt of the profiles at D: the snapshot intervals of the runs that measured them.
-std::string aeff_interval_text(const CampaignSummary& s, double D) {
+std::string aeff_interval_text(const CampaignSummary& summary, double D) {
     std::set<double> intervals;
     bool unknown = false;
-    for (const RunData& run : s.data.runs)
+    for (const RunData& run : summary.data.runs)
         if (!run.aeff.empty() && same_value(run.point.orifice_mm, D)) {
             if (const auto dt = run.aeff_interval_s()) intervals.insert(*dt);
             else unknown = true;
@@ -204,20 +210,22 @@ std::string aeff_interval_text(const CampaignSummary& s, double D) {
            " (the runs' snapshot or in-run analysis interval; the paper's is 50 ms)";
 }
 
-void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supplement) {
+void aeff_figure(const CampaignSummary& summary, FigurePlan& plan, double D, bool supplement) {
     const double target = supplement ? kFigureS4RotationHz : kFigure10RotationHz;
     DataBlocks data;
     AeffPlot rods, spheres;
-    aeff_clauses(s, data, rods, D, target, !supplement, false);
-    aeff_clauses(s, data, spheres, D, target, !supplement, true);
+    aeff_clauses(summary, data, rods, D, target, !supplement, false);
+    aeff_clauses(summary, data, spheres, D, target, !supplement, true);
     std::set<double> rotating_f;
-    for (const ShapeInfo& shape : s.data.shapes)
-        if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, target, !supplement)) rotating_f.insert(c->point.rotation_hz);
+    for (const ShapeInfo& shape : summary.data.shapes)
+        if (const AeffCurve* c = rotating_profile(summary.aeff, shape.label, D, target, !supplement))
+            rotating_f.insert(c->point.rotation_hz);
     // The supplement's figure only where it shows another rotation than Fig. 10.
     if (supplement) {
         std::set<double> fig10_f;
-        for (const ShapeInfo& shape : s.data.shapes)
-            if (const AeffCurve* c = rotating_profile(s.aeff, shape.label, D, kFigure10RotationHz, true)) fig10_f.insert(c->point.rotation_hz);
+        for (const ShapeInfo& shape : summary.data.shapes)
+            if (const AeffCurve* c = rotating_profile(summary.aeff, shape.label, D, kFigure10RotationHz, true))
+                fig10_f.insert(c->point.rotation_hz);
         if (rotating_f.empty() || rotating_f == fig10_f) return;
     }
     // As the paper: the rods in the main panel, the spheres in an inset; a campaign of one kind
@@ -258,12 +266,14 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
     const std::string f_text = supplement ? "1.28 Hz where run, else the fastest rotation" : "0.32 Hz where run, else the slowest rotation";
     std::vector<SeedMean> drawn = rods.errors;
     drawn.insert(drawn.end(), spheres.errors.begin(), spheres.errors.end());
-    const bool any_error = std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& m) { return m.error.has_value(); });
+    const bool any_error =
+        std::any_of(drawn.begin(), drawn.end(), [](const SeedMean& mean) { return mean.error.has_value(); });
     const std::string errors = !any_error ? " (no bars: one seed, and no run recorded block errors)"
                                : " (bars: " + error_kind_text(drawn) + ")";
-    const std::string how = "a_eff/g: the mean change of v_z between consecutive states, Δt = " + aeff_interval_text(s, D) +
-                            ", of the particles in the central cylinder of diameter D/2, weighted mean over seeds" + errors +
-                            ", against z/D";
+    const std::string how =
+        "a_eff/g: the mean change of v_z between consecutive states, Δt = " + aeff_interval_text(summary, D) +
+        ", of the particles in the central cylinder of diameter D/2, weighted mean over seeds" + errors +
+        ", against z/D";
     const std::string layout = inset ? "; rods in the main panel, spheres in the inset (its own a_eff range)" : "";
     if (supplement)
         plan.add({"figS4_aeff_D" + number_slug(D), "Effective acceleration on the axis, fast rotation, D = " + number_text(D) +
@@ -278,9 +288,9 @@ void aeff_figure(const CampaignSummary& s, FigurePlan& plan, double D, bool supp
 
 }  // namespace
 
-void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
+void add_orifice_averages(const CampaignSummary& summary, FigurePlan& plan) {
     std::set<double> orifices;
-    for (const OrificePoint& p : s.orifice) orifices.insert(p.point.orifice_mm);
+    for (const OrificePoint& p : summary.orifice) orifices.insert(p.point.orifice_mm);
     if (orifices.empty()) {
         plan.skip("fig08_orifice", "Orifice averages <phi>, <v_z>, <p_k> against f (paper Fig. 8)",
                   "no finished run recorded orifice averages (coarse-grained analysis)");
@@ -290,34 +300,36 @@ void add_orifice_averages(const CampaignSummary& s, FigurePlan& plan) {
     }
     for (double D : orifices) {
         std::vector<const ShapeInfo*> all, rods;
-        for (const ShapeInfo& shape : s.data.shapes) {
-            const bool has = std::any_of(s.orifice.begin(), s.orifice.end(),
-                                         [&](const OrificePoint& p) { return p.point.shape == shape.label && p.point.orifice_mm == D; });
+        for (const ShapeInfo& shape : summary.data.shapes) {
+            const bool has =
+                std::any_of(summary.orifice.begin(), summary.orifice.end(), [&](const OrificePoint& point) {
+                    return point.point.shape == shape.label && point.point.orifice_mm == D;
+                });
             if (!has) continue;
             all.push_back(&shape);
             if (!shape.is_sphere) rods.push_back(&shape);
         }
-        orifice_figure(s, plan, D, false, all);
+        orifice_figure(summary, plan, D, false, all);
         // An orifice only spheres ran has no Fig. 9 (their axes are not integrated): not missing.
-        if (!rods.empty()) orifice_figure(s, plan, D, true, rods);
+        if (!rods.empty()) orifice_figure(summary, plan, D, true, rods);
     }
-    if (std::none_of(s.orifice.begin(), s.orifice.end(), [&](const OrificePoint& p) {
-            const ShapeInfo* shape = s.data.shape(p.point.shape);
+    if (std::none_of(summary.orifice.begin(), summary.orifice.end(), [&](const OrificePoint& point) {
+            const ShapeInfo* shape = summary.data.shape(point.point.shape);
             return shape && !shape->is_sphere;
         }))
         plan.skip("fig09_orientation", "Orientation of the rods at the orifice (paper Fig. 9)",
                   "no rod has orifice averages (spheres have no axis to order)");
 }
 
-void add_acceleration_profiles(const CampaignSummary& s, FigurePlan& plan) {
+void add_acceleration_profiles(const CampaignSummary& summary, FigurePlan& plan) {
     std::set<double> orifices;
-    for (const AeffCurve& c : s.aeff) orifices.insert(c.point.orifice_mm);
+    for (const AeffCurve& c : summary.aeff) orifices.insert(c.point.orifice_mm);
     if (orifices.empty())
         return plan.skip("fig10_aeff", "Effective acceleration a_eff/g against z/D (paper Fig. 10)",
                          "no finished run recorded an a_eff profile");
     for (double D : orifices) {
-        aeff_figure(s, plan, D, false);
-        aeff_figure(s, plan, D, true);
+        aeff_figure(summary, plan, D, false);
+        aeff_figure(summary, plan, D, true);
     }
 }
 

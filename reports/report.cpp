@@ -42,25 +42,26 @@ struct WrittenTable {
     std::string section;
 };
 
-std::string status_line(const CampaignSummary& s, const std::vector<MissingFigure>& missing) {
-    const db::StateCounts& d = s.data.discharges;
+std::string status_line(const CampaignSummary& summary, const std::vector<MissingFigure>& missing) {
+    const db::StateCounts& d = summary.data.discharges;
     std::ostringstream out;
-    if (s.data.complete() && missing.empty()) {
+    if (summary.data.complete() && missing.empty()) {
         out << "Complete: all " << d.total() << " discharges are done.";
     } else {
         out << "Partial report: " << d.done << " of " << d.total() << " discharges done (" << d.pending << " pending, "
-            << d.running << " running, " << d.failed << " failed); fills: " << s.data.fills.done << " of "
-            << s.data.fills.total() << " done";
+            << d.running << " running, " << d.failed << " failed); fills: " << summary.data.fills.done << " of "
+            << summary.data.fills.total() << " done";
         if (!missing.empty()) out << "; " << missing.size() << " figure(s) missing (listed below)";
         out << ".";
     }
     return out.str();
 }
 
-std::string html_page(const CampaignSummary& s, const std::vector<Figure>& figures, const std::vector<RenderedFigure>& rendered,
-                      const std::vector<MissingFigure>& missing, const std::vector<WrittenTable>& tables, bool partial) {
+std::string html_page(const CampaignSummary& summary, const std::vector<Figure>& figures,
+                      const std::vector<RenderedFigure>& rendered, const std::vector<MissingFigure>& missing,
+                      const std::vector<WrittenTable>& tables, bool partial) {
     std::ostringstream h;
-    const std::string name = s.data.name.empty() ? s.data.directory.filename().string() : s.data.name;
+    const std::string name = summary.data.name.empty() ? summary.data.directory.filename().string() : summary.data.name;
     h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>silo report: " << html_escape(name)
       << "</title>\n<style>\n"
       << "body{font-family:system-ui,sans-serif;max-width:72rem;margin:2rem auto;padding:0 1rem;color:#222}\n"
@@ -74,8 +75,9 @@ std::string html_page(const CampaignSummary& s, const std::vector<Figure>& figur
       << "</style>\n</head>\n<body>\n";
     h << "<h1>Campaign " << html_escape(name) << "</h1>\n";
     h << "<p>Generated " << html_escape(utc_now()) << " by silo " << html_escape(kSiloVersion) << " from <code>"
-      << html_escape(s.data.database.string()) << "</code>.</p>\n";
-    h << "<p class=\"" << (partial ? "partial" : "complete") << "\">" << html_escape(status_line(s, missing)) << "</p>\n";
+      << html_escape(summary.data.database.string()) << "</code>.</p>\n";
+    h << "<p class=\"" << (partial ? "partial" : "complete") << "\">" << html_escape(status_line(summary, missing))
+      << "</p>\n";
     h << "<nav><a href=\"#figures\">Figures</a> · <a href=\"#tables\">Tables</a> · <a href=\"#claims\">Claims</a> · "
       << "<a href=\"#missing\">What is missing</a> · <a href=\"report.md\">Markdown version</a></nav>\n";
 
@@ -120,13 +122,15 @@ std::string html_page(const CampaignSummary& s, const std::vector<Figure>& figur
     return h.str();
 }
 
-std::string markdown_page(const CampaignSummary& s, const std::vector<Figure>& figures, const std::vector<RenderedFigure>& rendered,
-                          const std::vector<MissingFigure>& missing, const std::vector<WrittenTable>& tables) {
+std::string markdown_page(const CampaignSummary& summary, const std::vector<Figure>& figures,
+                          const std::vector<RenderedFigure>& rendered, const std::vector<MissingFigure>& missing,
+                          const std::vector<WrittenTable>& tables) {
     std::ostringstream m;
-    const std::string name = s.data.name.empty() ? s.data.directory.filename().string() : s.data.name;
+    const std::string name = summary.data.name.empty() ? summary.data.directory.filename().string() : summary.data.name;
     m << "# Campaign " << markdown_escape(name) << "\n\n";
-    m << "Generated " << utc_now() << " by silo " << kSiloVersion << " from `" << s.data.database.string() << "`.\n\n";
-    m << "> " << markdown_escape(status_line(s, missing)) << "\n\n## Figures\n\n";
+    m << "Generated " << utc_now() << " by silo " << kSiloVersion << " from `" << summary.data.database.string()
+      << "`.\n\n";
+    m << "> " << markdown_escape(status_line(summary, missing)) << "\n\n## Figures\n\n";
     for (std::size_t i = 0; i < figures.size(); ++i) {
         if (!rendered[i].ok) continue;
         const std::string stem = "figures/" + figures[i].name;
@@ -156,22 +160,22 @@ ReportOutcome write_report(const ReportOptions& options) {
     std::vector<ExperimentPoint> experiment;
     if (options.experiment) experiment = read_experiment_csv(*options.experiment);
     const nlohmann::json reference = options.claims ? read_paper_claims(*options.claims) : builtin_paper_claims();
-    const CampaignSummary s = summarize(load_campaign(options.campaign), std::move(experiment), options.summary);
+    const CampaignSummary summary = summarize(load_campaign(options.campaign), std::move(experiment), options.summary);
 
     const fs::path figure_dir = options.out / "figures", table_dir = options.out / "tables";
     fs::create_directories(figure_dir);
     fs::create_directories(table_dir);
 
     FigurePlan plan;
-    add_silo_picture(s, plan, options.picture_run_file, options.fields.times);
-    add_flow_rate_vs_frequency(s, plan);
-    add_drop_and_rise(s, plan);
-    add_flow_rate_vs_orifice(s, plan);
-    FieldFigureResult fields = add_field_maps(s, plan, options.fields);
-    add_field_bin_maps(s, plan, options.fields);
-    fields.bottom_angles = measure_bottom_angles(s);
-    add_orifice_averages(s, plan);
-    add_acceleration_profiles(s, plan);
+    add_silo_picture(summary, plan, options.picture_run_file, options.fields.times);
+    add_flow_rate_vs_frequency(summary, plan);
+    add_drop_and_rise(summary, plan);
+    add_flow_rate_vs_orifice(summary, plan);
+    FieldFigureResult fields = add_field_maps(summary, plan, options.fields);
+    add_field_bin_maps(summary, plan, options.fields);
+    fields.bottom_angles = measure_bottom_angles(summary);
+    add_orifice_averages(summary, plan);
+    add_acceleration_profiles(summary, plan);
 
     ReportOutcome outcome;
     outcome.figures = render_figures(plan.figures, figure_dir, options.gnuplot);
@@ -180,37 +184,43 @@ ReportOutcome write_report(const ReportOptions& options) {
         if (!outcome.figures[i].ok)
             outcome.missing.push_back({plan.figures[i].name, plan.figures[i].title, "gnuplot failed: " + outcome.figures[i].message});
 
-    const std::vector<ClaimResult> claims = judge_claims(reference, s, fields);
+    const std::vector<ClaimResult> claims = judge_claims(reference, summary, fields);
     std::vector<WrittenTable> tables = {
-        {progress_table(s), "Tables"},          {flow_rate_table(s), "Tables"},     {drop_rise_table(s), "Tables"},
-        {drop_rise_relative_table(s), "Tables"}, {power_law_table(s), "Tables"},    {exponential_table(s), "Tables"},
-        {beverloo_table(s), "Tables"},          {janda_table(s), "Tables"},         {orifice_table(s), "Tables"},
-        {aeff_table(s), "Tables"},
+        {progress_table(summary), "Tables"},  {flow_rate_table(summary), "Tables"},
+        {drop_rise_table(summary), "Tables"}, {drop_rise_relative_table(summary), "Tables"},
+        {power_law_table(summary), "Tables"}, {exponential_table(summary), "Tables"},
+        {beverloo_table(summary), "Tables"},  {janda_table(summary), "Tables"},
+        {orifice_table(summary), "Tables"},   {aeff_table(summary), "Tables"},
     };
-    if (!s.experiment.empty()) tables.push_back({experiment_table(s), "Tables"});
+    if (!summary.experiment.empty()) tables.push_back({experiment_table(summary), "Tables"});
     tables.push_back({claims_table(claims), "Claims"});
-    tables.push_back({missing_points_table(s), "What is missing"});
-    tables.push_back({failed_tasks_table(s), "What is missing"});
+    tables.push_back({missing_points_table(summary), "What is missing"});
+    tables.push_back({failed_tasks_table(summary), "What is missing"});
     for (const WrittenTable& w : tables) {
         write_table_files(w.table, table_dir);
         outcome.tables.emplace_back(w.table.name, w.table.rows.size());
     }
 
-    outcome.partial = !s.data.complete() || !outcome.missing.empty();
+    outcome.partial = !summary.data.complete() || !outcome.missing.empty();
     outcome.index_html = options.out / "index.html";
     outcome.report_md = options.out / "report.md";
     outcome.report_json = options.out / "report.json";
-    write_text(outcome.index_html, html_page(s, plan.figures, outcome.figures, outcome.missing, tables, outcome.partial));
-    write_text(outcome.report_md, markdown_page(s, plan.figures, outcome.figures, outcome.missing, tables));
+    write_text(outcome.index_html,
+               html_page(summary, plan.figures, outcome.figures, outcome.missing, tables, outcome.partial));
+    write_text(outcome.report_md, markdown_page(summary, plan.figures, outcome.figures, outcome.missing, tables));
 
     outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     nlohmann::json j;
-    j["campaign"] = s.data.name;
+    j["campaign"] = summary.data.name;
     j["partial"] = outcome.partial;
-    j["discharges"] = {{"pending", s.data.discharges.pending}, {"running", s.data.discharges.running},
-                       {"done", s.data.discharges.done}, {"failed", s.data.discharges.failed}};
-    j["fills"] = {{"pending", s.data.fills.pending}, {"running", s.data.fills.running}, {"done", s.data.fills.done},
-                  {"failed", s.data.fills.failed}};
+    j["discharges"] = {{"pending", summary.data.discharges.pending},
+                       {"running", summary.data.discharges.running},
+                       {"done", summary.data.discharges.done},
+                       {"failed", summary.data.discharges.failed}};
+    j["fills"] = {{"pending", summary.data.fills.pending},
+                  {"running", summary.data.fills.running},
+                  {"done", summary.data.fills.done},
+                  {"failed", summary.data.fills.failed}};
     j["figures"] = nlohmann::json::array();
     for (const RenderedFigure& f : outcome.figures)
         if (f.ok)

@@ -44,7 +44,7 @@ std::int64_t chosen_snapshot(const RunFileReader& reader, const std::vector<doub
 
 }  // namespace
 
-void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::optional<fs::path>& given,
+void add_silo_picture(const CampaignSummary& summary, FigurePlan& plan, const std::optional<fs::path>& given,
                       const std::vector<double>& wanted_times) {
     const std::string name = "fig01_silo", title = "The silo with its particles (paper Fig. 1)";
     PictureRun run;
@@ -54,12 +54,14 @@ void add_silo_picture(const CampaignSummary& s, FigurePlan& plan, const std::opt
     } else {
         // The run closest to the paper's picture: L/d = 3.3, rotating.
         const RunData* chosen = nullptr;
-        const auto score = [](const RunData& r) { return std::abs(r.point.aspect_ratio - 3.3) + (r.point.rotation_hz > 0 ? 0.0 : 0.5); };
-        for (const RunData& r : s.data.runs)
+        const auto score = [](const RunData& run) {
+            return std::abs(run.point.aspect_ratio - 3.3) + (run.point.rotation_hz > 0 ? 0.0 : 0.5);
+        };
+        for (const RunData& r : summary.data.runs)
             if (run_file_artifact(r) && (!chosen || score(r) < score(*chosen))) chosen = &r;
         if (!chosen) return plan.skip(name, title, "no finished run has a run file (artifact kind 'run_file' or 'run_h5')");
-        run.path = s.data.directory / run_file_artifact(*chosen)->path;
-        run.shape = shape_notation(s, chosen->point.shape);
+        run.path = summary.data.directory / run_file_artifact(*chosen)->path;
+        run.shape = shape_notation(summary, chosen->point.shape);
         run.orifice_mm = chosen->point.orifice_mm, run.rotation_hz = chosen->point.rotation_hz;
         run.origin = "the campaign's run " + chosen->task_id;
     }

@@ -15,32 +15,32 @@ SeedMean invalid() { return {}; }
 }  // namespace
 
 SeedMean mean_over_seeds(std::span<const double> values, std::span<const std::optional<double>> run_errors) {
-    SeedMean m;
+    SeedMean mean;
     const analysis::MeanAndError over_seeds = analysis::mean_and_standard_error(values);
-    m.n = static_cast<int>(over_seeds.n);
-    if (m.n == 0) return m;
-    m.mean = over_seeds.mean;
-    if (m.n >= 2) {
-        m.error = over_seeds.standard_error;
+    mean.n = static_cast<int>(over_seeds.n);
+    if (mean.n == 0) return mean;
+    mean.mean = over_seeds.mean;
+    if (mean.n >= 2) {
+        mean.error = over_seeds.standard_error;
     } else if (!run_errors.empty() && run_errors[0]) {
-        m.error = run_errors[0];
-        m.single_run_error = true;
+        mean.error = run_errors[0];
+        mean.single_run_error = true;
     }
-    return m;
+    return mean;
 }
 
 SeedMean ratio(const SeedMean& a, const SeedMean& b) {
     if (!a.valid() || !b.valid() || b.mean == 0.0) return invalid();
-    SeedMean r;
-    r.n = std::min(a.n, b.n);
-    r.mean = a.mean / b.mean;
-    r.single_run_error = a.single_run_error || b.single_run_error;
+    SeedMean mean;
+    mean.n = std::min(a.n, b.n);
+    mean.mean = a.mean / b.mean;
+    mean.single_run_error = a.single_run_error || b.single_run_error;
     if (a.error && b.error) {
         const double ra = a.mean != 0.0 ? *a.error / a.mean : 0.0;
         const double rb = *b.error / b.mean;
-        r.error = a.mean != 0.0 ? std::abs(r.mean) * std::hypot(ra, rb) : *a.error / std::abs(b.mean);
+        mean.error = a.mean != 0.0 ? std::abs(mean.mean) * std::hypot(ra, rb) : *a.error / std::abs(b.mean);
     }
-    return r;
+    return mean;
 }
 
 bool has_stationary_flow_rate(const RunData& run) {
@@ -62,26 +62,26 @@ std::vector<FlowPoint> flow_points(const CampaignData& data) {
     // planned_seeds is a map by CampaignPoint: the points come out in their order.
     std::vector<FlowPoint> points;
     for (const auto& [key, planned] : data.planned_seeds) {
-        FlowPoint p;
-        p.point = key;
-        p.planned = planned;
+        FlowPoint point;
+        point.point = key;
+        point.planned = planned;
         std::vector<double> q;
         std::vector<std::optional<double>> q_err;
         if (const auto it = runs.find(key); it != runs.end()) {
             for (const RunData* run : it->second) {
-                ++p.finished;
-                if (run->result.classification.value_or("") == "continuous") ++p.continuous;
+                ++point.finished;
+                if (run->result.classification.value_or("") == "continuous") ++point.continuous;
                 if (has_stationary_flow_rate(*run)) {
-                    p.before_clog += flowed_before_clog(*run);
+                    point.before_clog += flowed_before_clog(*run);
                     q.push_back(*run->result.q_kg_s);
                     q_err.push_back(run->result.q_err_kg_s);
                 } else {
-                    ++p.no_flow;
+                    ++point.no_flow;
                 }
             }
         }
-        p.q_kg_s = mean_over_seeds(q, q_err);
-        points.push_back(std::move(p));
+        point.q_kg_s = mean_over_seeds(q, q_err);
+        points.push_back(std::move(point));
     }
     return points;
 }
@@ -141,12 +141,12 @@ std::vector<RatioAtRelativeOrifice> ratios_at_fixed_relative_orifice(const Campa
             ++coverage[n];
 
     const auto blend = [](const SeedMean& a, const SeedMean& b, double t) {
-        SeedMean m;
-        m.n = std::min(a.n, b.n);
-        m.mean = (1 - t) * a.mean + t * b.mean;
-        if (a.error && b.error) m.error = std::hypot((1 - t) * *a.error, t * *b.error);
-        m.single_run_error = a.single_run_error || b.single_run_error;
-        return m;
+        SeedMean mean;
+        mean.n = std::min(a.n, b.n);
+        mean.mean = (1 - t) * a.mean + t * b.mean;
+        if (a.error && b.error) mean.error = std::hypot((1 - t) * *a.error, t * *b.error);
+        mean.single_run_error = a.single_run_error || b.single_run_error;
+        return mean;
     };
     std::vector<RatioAtRelativeOrifice> out;
     for (const auto& [target, shapes] : coverage) {
@@ -189,16 +189,16 @@ std::vector<OrificePoint> orifice_points(const CampaignData& data) {
         }
     }
     for (const CampaignPoint& key : order) {
-        OrificePoint p;
-        p.point = key;
+        OrificePoint point;
+        point.point = key;
         for (const auto& [quantity, samples] : sums[key])
-            p.quantities[quantity] = mean_over_seeds(samples.first, samples.second);
+            point.quantities[quantity] = mean_over_seeds(samples.first, samples.second);
         // The database holds <Tr sigma_k>, <= 0 with sigma_k = -sum m v' v' phi
         // (analysis/orifice_averages.hpp). The paper reads <p_k> as a granular temperature,
         // proportional to the velocity fluctuations squared: the report's <p_k> is its magnitude,
         // -<Tr sigma_k> = <sum m v'.v' phi> >= 0.
-        if (auto it = p.quantities.find("p_k"); it != p.quantities.end()) it->second.mean = -it->second.mean;
-        out.push_back(std::move(p));
+        if (auto it = point.quantities.find("p_k"); it != point.quantities.end()) it->second.mean = -it->second.mean;
+        out.push_back(std::move(point));
     }
     return out;
 }
@@ -258,13 +258,13 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
 
 std::vector<double> distinct_orifices(const std::vector<FlowPoint>& points) {
     std::set<double> values;
-    for (const FlowPoint& p : points) values.insert(p.point.orifice_mm);
+    for (const FlowPoint& point : points) values.insert(point.point.orifice_mm);
     return {values.begin(), values.end()};
 }
 
 std::vector<double> distinct_frequencies(const std::vector<FlowPoint>& points) {
     std::set<double> values;
-    for (const FlowPoint& p : points) values.insert(p.point.rotation_hz);
+    for (const FlowPoint& point : points) values.insert(point.point.rotation_hz);
     return {values.begin(), values.end()};
 }
 

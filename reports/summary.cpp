@@ -9,29 +9,31 @@ namespace {
 
 // Q(D) of one shape at one f: D in mm, Q in g/s with the seed errors (if every point has one).
 DataSeries q_of_d(const std::vector<FlowPoint>& points, const std::string& shape, double f) {
-    DataSeries s;
+    DataSeries series;
     bool all_errors = true;
-    for (const FlowPoint& p : points) {
-        if (p.point.shape != shape || !same_value(p.point.rotation_hz, f) || !p.q_kg_s.valid() || !(p.q_kg_s.mean > 0)) continue;
-        s.x.push_back(p.point.orifice_mm);
-        s.y.push_back(1e3 * p.q_kg_s.mean);
-        all_errors = all_errors && p.q_kg_s.error && *p.q_kg_s.error > 0;
-        s.sigma.push_back(p.q_kg_s.error ? 1e3 * *p.q_kg_s.error : 0.0);
+    for (const FlowPoint& point : points) {
+        if (point.point.shape != shape || !same_value(point.point.rotation_hz, f) || !point.q_kg_s.valid() ||
+            !(point.q_kg_s.mean > 0))
+            continue;
+        series.x.push_back(point.point.orifice_mm);
+        series.y.push_back(1e3 * point.q_kg_s.mean);
+        all_errors = all_errors && point.q_kg_s.error && *point.q_kg_s.error > 0;
+        series.sigma.push_back(point.q_kg_s.error ? 1e3 * *point.q_kg_s.error : 0.0);
     }
-    if (!all_errors) s.sigma.clear();
-    return s;
+    if (!all_errors) series.sigma.clear();
+    return series;
 }
 
-DataSeries slice(const DataSeries& s, std::size_t begin, std::size_t end) {
+DataSeries slice(const DataSeries& series, std::size_t begin, std::size_t end) {
     DataSeries out;
-    out.x.assign(s.x.begin() + begin, s.x.begin() + end);
-    out.y.assign(s.y.begin() + begin, s.y.begin() + end);
-    if (!s.sigma.empty()) out.sigma.assign(s.sigma.begin() + begin, s.sigma.begin() + end);
+    out.x.assign(series.x.begin() + begin, series.x.begin() + end);
+    out.y.assign(series.y.begin() + begin, series.y.begin() + end);
+    if (!series.sigma.empty()) out.sigma.assign(series.sigma.begin() + begin, series.sigma.begin() + end);
     return out;
 }
 
-DataSeries to_si(const DataSeries& s) {
-    DataSeries out = s;
+DataSeries to_si(const DataSeries& series) {
+    DataSeries out = series;
     for (double& x : out.x) x *= 1e-3;
     for (double& y : out.y) y *= 1e-3;
     for (double& e : out.sigma) e *= 1e-3;
@@ -54,8 +56,8 @@ std::pair<std::size_t, std::size_t> small_large_split(std::size_t n) {
 }
 
 const FlowPoint* CampaignSummary::point(const std::string& shape, double D, double f) const {
-    for (const FlowPoint& p : points)
-        if (p.point.is_at(shape, D, f)) return &p;
+    for (const FlowPoint& point : points)
+        if (point.point.is_at(shape, D, f)) return &point;
     return nullptr;
 }
 
@@ -66,21 +68,21 @@ const ShapeFits* CampaignSummary::fit(const std::string& shape, double f) const 
 }
 
 CampaignSummary summarize(CampaignData data, std::vector<ExperimentPoint> experiment, const SummaryOptions& options) {
-    CampaignSummary s;
-    s.data = std::move(data);
-    s.options = options;
-    s.experiment = std::move(experiment);
-    s.points = flow_points(s.data);
-    s.orifices = distinct_orifices(s.points);
-    s.frequencies = distinct_frequencies(s.points);
-    s.curves = drop_and_rise(s.data, s.points);
-    s.relative = ratios_at_fixed_relative_orifice(s.data, s.curves);
-    s.orifice = orifice_points(s.data);
-    s.aeff = aeff_curves(s.data);
+    CampaignSummary summary;
+    summary.data = std::move(data);
+    summary.options = options;
+    summary.experiment = std::move(experiment);
+    summary.points = flow_points(summary.data);
+    summary.orifices = distinct_orifices(summary.points);
+    summary.frequencies = distinct_frequencies(summary.points);
+    summary.curves = drop_and_rise(summary.data, summary.points);
+    summary.relative = ratios_at_fixed_relative_orifice(summary.data, summary.curves);
+    summary.orifice = orifice_points(summary.data);
+    summary.aeff = aeff_curves(summary.data);
 
-    for (const ShapeInfo& shape : s.data.shapes) {
-        for (double f : s.frequencies) {
-            const DataSeries series = q_of_d(s.points, shape.label, f);  // sorted by D already
+    for (const ShapeInfo& shape : summary.data.shapes) {
+        for (double f : summary.frequencies) {
+            const DataSeries series = q_of_d(summary.points, shape.label, f);  // sorted by D already
             if (series.x.empty()) continue;
             ShapeFits fits;
             fits.shape = shape.label;
@@ -100,10 +102,10 @@ CampaignSummary summarize(CampaignData data, std::vector<ExperimentPoint> experi
             fits.beverloo = shape.is_sphere ? fit_beverloo(to_si(series), 1e-3 * shape.d_mm, rho_b, options.gravity)
                                             : not_applicable("Beverloo", "spheres only");
             fits.janda = fit_janda(series, shape.d_star_mm);
-            s.fits.push_back(std::move(fits));
+            summary.fits.push_back(std::move(fits));
         }
     }
-    return s;
+    return summary;
 }
 
 }  // namespace silo::reports

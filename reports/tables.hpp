@@ -22,8 +22,8 @@ struct Cell {
     std::optional<double> number;
 
     Cell() = default;
-    Cell(std::string t) : text(std::move(t)) {}
-    Cell(const char* t) : text(t) {}
+    Cell(std::string text) : text(std::move(text)) {}
+    Cell(const char* text) : text(text) {}
     Cell(double v) : number(v) {}
     Cell(int v) : number(static_cast<double>(v)) {}
     Cell(std::optional<double> v) : number(v) {}
