@@ -31,8 +31,8 @@ namespace fs = std::filesystem;
 
 // Every failure of a campaign command is a message for people on stderr; the exit code says
 // what kind: 1 the work did not all succeed, 2 bad input (a file, a directory, an option).
-int report_bad_input(const std::exception& e) {
-    std::string text = e.what();
+int report_bad_input(const std::exception& error) {
+    std::string text = error.what();
     std::size_t begin = 0;
     while (begin <= text.size()) {
         const auto end = text.find('\n', begin);
@@ -48,19 +48,19 @@ struct InitArgs {
     bool prune = false;
 };
 
-int run_init(const InitArgs& a) {
+int run_init(const InitArgs& args) {
     try {
-        const campaign::InitReport r = campaign::init_campaign(a.config, a.dir, a.prune);
-        std::cout << (r.created ? "created" : "updated") << " campaign " << r.name << " in " << a.dir << ": "
-                  << r.fills + r.discharges << " tasks (" << r.fills << " fills, " << r.discharges
-                  << " discharges), " << r.added << " new, " << r.already_done << " already done\n";
+        const campaign::InitReport r = campaign::init_campaign(args.config, args.dir, args.prune);
+        std::cout << (r.created ? "created" : "updated") << " campaign " << r.name << " in " << args.dir << ": "
+                  << r.fills + r.discharges << " tasks (" << r.fills << " fills, " << r.discharges << " discharges), "
+                  << r.added << " new, " << r.already_done << " already done\n";
         if (r.pruned > 0)
             std::cout << "pruned: " << r.pruned << " tasks that the file no longer makes and that never started\n";
         if (r.not_in_file > 0)
             std::cout << "note: " << r.not_in_file
                       << " tasks in the database are not made by this file (from an earlier version of it); "
                          "they are kept, and `silo campaign run` still runs those not done\n";
-        std::cout << "next: silo campaign run " << a.dir << "\n";
+        std::cout << "next: silo campaign run " << args.dir << "\n";
         return 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);
@@ -88,53 +88,54 @@ constexpr int kDefaultGpuBatch = 16;
 
 // The GPUs of --gpus / --backend cuda (or fake ones a test sets up), and one worker per GPU,
 // else one, unless --workers says; a worker's child uses the cores left to it.
-void choose_devices_and_workers(const RunArgs& a, campaign::RunnerOptions& o) {
-    if (!a.gpus.empty() || a.backend == "cuda") {
+void choose_devices_and_workers(const RunArgs& args, campaign::RunnerOptions& options) {
+    if (!args.gpus.empty() || args.backend == "cuda") {
         const campaign::VisibleDevices visible = campaign::visible_devices();
-        if (a.backend != "cuda" && !visible.fake)
-            throw std::invalid_argument("--gpus " + a.gpus + " needs --backend cuda");
-        o.devices = campaign::parse_gpu_list(a.gpus.empty() ? "all" : a.gpus, visible);
-        o.fake_devices = visible.fake;
+        if (args.backend != "cuda" && !visible.fake)
+            throw std::invalid_argument("--gpus " + args.gpus + " needs --backend cuda");
+        options.devices = campaign::parse_gpu_list(args.gpus.empty() ? "all" : args.gpus, visible);
+        options.fake_devices = visible.fake;
     }
-    o.workers = a.workers > 0 ? a.workers : (o.devices.empty() ? 1 : static_cast<int>(o.devices.size()));
+    options.workers =
+        args.workers > 0 ? args.workers : (options.devices.empty() ? 1 : static_cast<int>(options.devices.size()));
     const int cores = std::max(1u, std::thread::hardware_concurrency());
     // Each worker runs a `silo simulate` child: more than a few per core (or GPU) only
     // thrash, and hundreds exhaust the threads and processes a user may start.
-    const int most_workers = std::max(4 * cores, static_cast<int>(o.devices.size()));
-    if (o.workers > most_workers)
-        throw std::invalid_argument("--workers " + std::to_string(o.workers) + ": at most " +
+    const int most_workers = std::max(4 * cores, static_cast<int>(options.devices.size()));
+    if (options.workers > most_workers)
+        throw std::invalid_argument("--workers " + std::to_string(options.workers) + ": at most " +
                                     std::to_string(most_workers) + " on this machine (4 per core)");
-    o.threads_per_task = a.threads > 0 ? a.threads : std::max(1, cores / o.workers);
+    options.threads_per_task = args.threads > 0 ? args.threads : std::max(1, cores / options.workers);
 }
 
 // The runner's options from the command line; throws on bad input.
-campaign::RunnerOptions runner_options(const RunArgs& a) {
-    campaign::RunnerOptions o;
-    campaign::require_campaign_dir(a.dir);
-    o.campaign_dir = a.dir;
+campaign::RunnerOptions runner_options(const RunArgs& args) {
+    campaign::RunnerOptions options;
+    campaign::require_campaign_dir(args.dir);
+    options.campaign_dir = args.dir;
     // The children run the very binary of the runner, found through /proc/self/exe even if
     // the file was rebuilt or replaced meanwhile: all tasks of one runner run the same code.
-    o.simulate_executable = "/proc/self/exe";
-    o.backend = a.backend;
-    choose_devices_and_workers(a, o);
+    options.simulate_executable = "/proc/self/exe";
+    options.backend = args.backend;
+    choose_devices_and_workers(args, options);
     // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
-    o.batch_size = a.batch_size > 0 ? a.batch_size : (a.backend == "cuda" ? kDefaultGpuBatch : 1);
-    o.refill_batches = !a.fixed_batches;
-    o.max_tasks = a.max_tasks;
-    if (a.for_duration) o.wall_budget = campaign::parse_duration(*a.for_duration);
-    o.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * a.heartbeat));
-    o.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * a.stale_after));
+    options.batch_size = args.batch_size > 0 ? args.batch_size : (args.backend == "cuda" ? kDefaultGpuBatch : 1);
+    options.refill_batches = !args.fixed_batches;
+    options.max_tasks = args.max_tasks;
+    if (args.for_duration) options.wall_budget = campaign::parse_duration(*args.for_duration);
+    options.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * args.heartbeat));
+    options.stale_after = std::chrono::milliseconds(static_cast<long long>(1000 * args.stale_after));
     using D = campaign::RunnerOptions::Display;
-    o.display = a.display == "live"    ? D::live
-                : a.display == "lines" ? D::lines
-                : a.display == "none"  ? D::none
-                                       : D::automatic;
-    return o;
+    options.display = args.display == "live"    ? D::live
+                      : args.display == "lines" ? D::lines
+                      : args.display == "none"  ? D::none
+                                                : D::automatic;
+    return options;
 }
 
 // The runner, with SIGINT, SIGTERM and SIGHUP asking it to stop (checkpointing its tasks) while
 // it runs. Nullopt (after saying why) when the runner could not run.
-std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOptions& o) {
+std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOptions& options) {
     struct sigaction action {};
     action.sa_handler = on_stop_signal;
     sigemptyset(&action.sa_mask);
@@ -142,9 +143,9 @@ std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOp
     sigaction(SIGINT, &action, &old_int);
     sigaction(SIGTERM, &action, &old_term);
     sigaction(SIGHUP, &action, &old_hup);
-    campaign::RunnerReport r;
+    campaign::RunnerReport report;
     try {
-        r = campaign::run_campaign(o, std::cerr);
+        report = campaign::run_campaign(options, std::cerr);
     } catch (const std::exception& e) {
         std::cerr << "silo: campaign run: " << e.what() << "\n";
         return std::nullopt;
@@ -152,45 +153,47 @@ std::optional<campaign::RunnerReport> run_until_stopped(const campaign::RunnerOp
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
     sigaction(SIGHUP, &old_hup, nullptr);
-    return r;
+    return report;
 }
 
 // What this run did and where the campaign stands, and the exit code that says it: 0 done (or
 // paused by --for, --max-tasks), 1 stopped, failed or tasks left, 3 paused for want of disk or of
 // a `silo` that starts.
-int report_runner_outcome(const RunArgs& a, const campaign::RunnerOptions& o, const campaign::RunnerReport& r) {
-    const auto& c = r.counts;
-    std::cerr << "this run: " << r.completed << " tasks done, " << r.failed_attempts << " failed attempts; campaign: "
-              << c.done << "/" << c.total() << " done, " << c.failed << " failed, " << c.pending << " pending, "
-              << c.running << " running elsewhere\n";
-    if (r.disk_full) {
+int report_runner_outcome(const RunArgs& args, const campaign::RunnerOptions& options,
+                          const campaign::RunnerReport& report) {
+    const auto& c = report.counts;
+    std::cerr << "this run: " << report.completed << " tasks done, " << report.failed_attempts
+              << " failed attempts; campaign: " << c.done << "/" << c.total() << " done, " << c.failed << " failed, "
+              << c.pending << " pending, " << c.running << " running elsewhere\n";
+    if (report.disk_full) {
         // One message and its own exit code: nothing failed, the runner cannot go on until space is freed.
-        std::cerr << "paused: the disk holding " << a.dir << " is full; free space, then `silo campaign run " << a.dir
-                  << "` continues (no attempt was charged)\n";
+        std::cerr << "paused: the disk holding " << args.dir << " is full; free space, then `silo campaign run "
+                  << args.dir << "` continues (no attempt was charged)\n";
         return 3;
     }
-    if (!r.cannot_start.empty()) {
+    if (!report.cannot_start.empty()) {
         // Its own line and the exit code of a pause: no task is at fault, none was charged.
-        std::cerr << "paused: " << printable(r.cannot_start, 300) << "; no attempt was charged: once `silo` can be "
-                  << "started again, `silo campaign run " << a.dir << "` continues\n";
+        std::cerr << "paused: " << printable(report.cannot_start, 300)
+                  << "; no attempt was charged: once `silo` can be "
+                  << "started again, `silo campaign run " << args.dir << "` continues\n";
         return 3;
     }
-    if (r.budget_spent) {
+    if (report.budget_spent) {
         std::cerr << "paused: the wall budget is spent and every running task is checkpointed; `silo campaign run "
-                  << a.dir << "` continues (also elsewhere, after `silo campaign pack` / `unpack`)\n";
+                  << args.dir << "` continues (also elsewhere, after `silo campaign pack` / `unpack`)\n";
         return 0;
     }
-    if (r.stopped) {
-        std::cerr << "stopped: the interrupted tasks resume from their checkpoints with `silo campaign run "
-                  << a.dir << "`\n";
+    if (report.stopped) {
+        std::cerr << "stopped: the interrupted tasks resume from their checkpoints with `silo campaign run " << args.dir
+                  << "`\n";
         return 1;
     }
     if (c.failed > 0) {
-        std::cerr << "some tasks failed: `silo campaign status " << a.dir << "` lists them with their reasons\n";
+        std::cerr << "some tasks failed: `silo campaign status " << args.dir << "` lists them with their reasons\n";
         return 1;
     }
-    if (c.pending > 0 && o.max_tasks > 0 && r.completed >= o.max_tasks) {
-        std::cerr << "--max-tasks " << o.max_tasks << " reached; `silo campaign run " << a.dir
+    if (c.pending > 0 && options.max_tasks > 0 && report.completed >= options.max_tasks) {
+        std::cerr << "--max-tasks " << options.max_tasks << " reached; `silo campaign run " << args.dir
                   << "` goes on with the " << c.pending << " pending\n";
         return 0;
     }
@@ -199,16 +202,16 @@ int report_runner_outcome(const RunArgs& a, const campaign::RunnerOptions& o, co
 }
 
 // `silo campaign run DIR`: runs the campaign's tasks until all are done, or it is stopped or paused.
-int run_campaign_command(const RunArgs& a) {
-    campaign::RunnerOptions o;
+int run_campaign_command(const RunArgs& args) {
+    campaign::RunnerOptions options;
     try {
-        o = runner_options(a);
+        options = runner_options(args);
     } catch (const std::exception& e) {
         return report_bad_input(e);
     }
-    const std::optional<campaign::RunnerReport> r = run_until_stopped(o);
+    const std::optional<campaign::RunnerReport> r = run_until_stopped(options);
     if (!r) return 2;
-    return report_runner_outcome(a, o, *r);
+    return report_runner_outcome(args, options, *r);
 }
 
 struct DirArgs {
@@ -217,10 +220,10 @@ struct DirArgs {
     bool check = false;
 };
 
-int run_status(const DirArgs& a) {
+int run_status(const DirArgs& args) {
     try {
-        campaign::print_status(a.dir, std::cout);
-        if (a.check) campaign::check_campaign(a.dir, std::cout);
+        campaign::print_status(args.dir, std::cout);
+        if (args.check) campaign::check_campaign(args.dir, std::cout);
         return 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);
@@ -234,27 +237,28 @@ struct PackArgs {
     double max_size_mib = 0;  // unpack: 0 = the default cap
 };
 
-int run_pack(const PackArgs& a) {
+int run_pack(const PackArgs& args) {
     try {
-        const campaign::PackSummary s = campaign::pack_campaign(a.dir, a.out, a.with_outputs);
+        const campaign::PackSummary s = campaign::pack_campaign(args.dir, args.out, args.with_outputs);
         std::uintmax_t raw = 0;
         for (const auto& [role, bytes] : s.bytes_by_role) {
             std::cout << "  " << role << ": " << s.files_by_role.at(role) << " files, " << campaign::format_size(bytes) << "\n";
             raw += bytes;
         }
-        std::cout << "packed " << a.dir << " into " << a.out << ": " << campaign::format_size(raw) << " -> "
-                  << campaign::format_size(s.packed_bytes) << "; continue elsewhere with `silo campaign unpack " << a.out
-                  << " --dir DIR` and `silo campaign run DIR`\n";
+        std::cout << "packed " << args.dir << " into " << args.out << ": " << campaign::format_size(raw) << " -> "
+                  << campaign::format_size(s.packed_bytes) << "; continue elsewhere with `silo campaign unpack "
+                  << args.out << " --dir DIR` and `silo campaign run DIR`\n";
         return 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);
     }
 }
 
-int run_unpack(const PackArgs& a) {
+int run_unpack(const PackArgs& args) {
     try {
-        const int n = campaign::unpack_campaign(a.out, a.dir, static_cast<std::uintmax_t>(a.max_size_mib * 1048576.0));
-        std::cout << "unpacked " << n << " files into " << a.dir << "; `silo campaign status " << a.dir
+        const int n =
+            campaign::unpack_campaign(args.out, args.dir, static_cast<std::uintmax_t>(args.max_size_mib * 1048576.0));
+        std::cout << "unpacked " << n << " files into " << args.dir << "; `silo campaign status " << args.dir
                   << "` shows where it stands\n";
         return 0;
     } catch (const std::exception& e) {
@@ -262,11 +266,11 @@ int run_unpack(const PackArgs& a) {
     }
 }
 
-int run_retry(const DirArgs& a) {
+int run_retry(const DirArgs& args) {
     try {
-        const int n = campaign::retry_failed_tasks(a.dir);
+        const int n = campaign::retry_failed_tasks(args.dir);
         std::cout << n << " failed task" << (n == 1 ? "" : "s") << " back to pending, attempts reset"
-                  << (n > 0 ? ": run them with `silo campaign run " + a.dir + "`" : std::string()) << "\n";
+                  << (n > 0 ? ": run them with `silo campaign run " + args.dir + "`" : std::string()) << "\n";
         return 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);
@@ -281,30 +285,31 @@ struct ExportArgs {
     bool force = false;
 };
 
-int run_export(const ExportArgs& a) {
+int run_export(const ExportArgs& args) {
     try {
-        campaign::require_campaign_dir(a.dir);
-        db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(a.dir));
+        campaign::require_campaign_dir(args.dir);
+        db::CampaignDb db = db::CampaignDb::open(campaign::layout::database(args.dir));
         bool known = false;
         std::string tables;
         for (const auto& t : db.exportable_tables()) {
-            known = known || t == a.table;
+            known = known || t == args.table;
             tables += (tables.empty() ? "" : ", ") + t;
         }
-        if (!known) throw std::invalid_argument("--table " + a.table + ": no such table (available: " + tables + ")");
-        const db::ExportFormat format = db::export_format_from_string(a.format);
-        if (a.out.empty() || a.out == "-") {
-            db.export_table(a.table, format, std::cout);
+        if (!known)
+            throw std::invalid_argument("--table " + args.table + ": no such table (available: " + tables + ")");
+        const db::ExportFormat format = db::export_format_from_string(args.format);
+        if (args.out.empty() || args.out == "-") {
+            db.export_table(args.table, format, std::cout);
         } else {
-            const fs::path database = campaign::layout::database(a.dir);
+            const fs::path database = campaign::layout::database(args.dir);
             const std::string problem = output_file_problem(
-                "--out", a.out, a.force,
+                "--out", args.out, args.force,
                 {database, database.string() + "-wal", database.string() + "-shm", database.string() + "-journal"});
             if (!problem.empty()) throw std::invalid_argument(problem);
             // Written whole to a temporary file and renamed: a failed export leaves no half file.
             std::ostringstream text;
-            db.export_table(a.table, format, text);
-            write_text_atomically(a.out, text.str());
+            db.export_table(args.table, format, text);
+            write_text_atomically(args.out, text.str());
         }
         return 0;
     } catch (const std::exception& e) {
@@ -319,12 +324,12 @@ struct SubmitArgs {
     std::string dir;
 };
 
-int run_submit(const SubmitArgs& a) {
+int run_submit(const SubmitArgs& args) {
     try {
-        campaign::slurm::SubmitOptions o = a.o;
-        o.campaign_dir = a.dir;
+        campaign::slurm::SubmitOptions o = args.o;
+        o.campaign_dir = args.dir;
         campaign::slurm::validate(o);
-        campaign::require_campaign_dir(a.dir);
+        campaign::require_campaign_dir(args.dir);
         return campaign::slurm::submit(o, std::cout, std::cerr);
     } catch (const std::exception& e) {
         return report_bad_input(e);
@@ -336,18 +341,18 @@ struct WorkerArgs {
     int index = -1;
 };
 
-int run_worker(const WorkerArgs& a) {
+int run_worker(const WorkerArgs& args) {
     try {
-        return campaign::slurm::run_worker({a.dir, a.index, a.manifest}, std::cerr);
+        return campaign::slurm::run_worker({args.dir, args.index, args.manifest}, std::cerr);
     } catch (const std::exception& e) {
         return report_bad_input(e);
     }
 }
 
-int run_sync(const DirArgs& a) {
+int run_sync(const DirArgs& args) {
     try {
-        campaign::require_campaign_dir(a.dir);
-        const campaign::slurm::SyncReport r = campaign::slurm::sync(a.dir, std::cout);
+        campaign::require_campaign_dir(args.dir);
+        const campaign::slurm::SyncReport r = campaign::slurm::sync(args.dir, std::cout);
         return r.failed > 0 ? 1 : 0;
     } catch (const std::exception& e) {
         return report_bad_input(e);

@@ -51,22 +51,22 @@ constexpr std::uint64_t kCgMaxNodes = 1ull << 28;
 
 // The grid that cannot fit is refused before anything is allocated, as `silo simulate` refuses
 // a run (engine/core/memory_estimate.hpp): "" when it fits.
-std::string memory_problem(const CgArgs& a) {
-    const std::uint64_t nodes = static_cast<std::uint64_t>(a.nr) * static_cast<std::uint64_t>(a.nz);
+std::string memory_problem(const CgArgs& args) {
+    const std::uint64_t nodes = static_cast<std::uint64_t>(args.nr) * static_cast<std::uint64_t>(args.nz);
     if (nodes > kCgMaxNodes)
-        return "--nr " + std::to_string(a.nr) + " --nz " + std::to_string(a.nz) + ": " + std::to_string(nodes) +
+        return "--nr " + std::to_string(args.nr) + " --nz " + std::to_string(args.nz) + ": " + std::to_string(nodes) +
                " grid nodes, at most " + std::to_string(kCgMaxNodes);
-    if (a.skip_memory_check) return "";
-    const std::uint64_t frames = std::max<std::size_t>(1, a.at.size());
+    if (args.skip_memory_check) return "";
+    const std::uint64_t frames = std::max<std::size_t>(1, args.at.size());
     const std::uint64_t need = nodes * (kCgBytesPerNode + frames * kCgBytesPerNodeAndFrame) + (64ull << 20);
     std::optional<std::uint64_t> have = available_memory_bytes();
     std::string source = "available (MemAvailable of /proc/meminfo)";
-    if (a.memory_limit_mib > 0) {
-        have = static_cast<std::uint64_t>(a.memory_limit_mib) << 20;
+    if (args.memory_limit_mib > 0) {
+        have = static_cast<std::uint64_t>(args.memory_limit_mib) << 20;
         source = "allowed by --memory-limit";
     }
     if (!have || need <= *have) return "";
-    return "--nr " + std::to_string(a.nr) + " --nz " + std::to_string(a.nz) + ": the fields need about " +
+    return "--nr " + std::to_string(args.nr) + " --nz " + std::to_string(args.nz) + ": the fields need about " +
            format_bytes(need) + ", more than the " + format_bytes(*have) + " " + source +
            " (--skip-memory-check runs it anyway)";
 }
@@ -76,62 +76,63 @@ constexpr std::size_t kMaxInstants = 100;
 
 // Bad options as one line naming the option; "" when all are fine. NaN passes CLI11's range
 // checks (every comparison with it is false), so finiteness is checked here.
-std::string option_problem(const CgArgs& a) {
+std::string option_problem(const CgArgs& args) {
     auto number = [](double v) {
         std::ostringstream s;
         s << v;
         return s.str();
     };
-    if (a.at.size() > kMaxInstants)
-        return "--at: " + std::to_string(a.at.size()) + " instants, at most " + std::to_string(kMaxInstants);
-    for (double t : a.at)
+    if (args.at.size() > kMaxInstants)
+        return "--at: " + std::to_string(args.at.size()) + " instants, at most " + std::to_string(kMaxInstants);
+    for (double t : args.at)
         if (!std::isfinite(t)) return "--at " + number(t) + ": must be a finite time (s)";
-    if (!std::isfinite(a.half_width)) return "--half-width " + number(a.half_width) + ": must be a finite time (s)";
-    if (!std::isfinite(a.t_begin)) return "--t-begin " + number(a.t_begin) + ": must be a finite time (s)";
-    if (std::isnan(a.t_end) || a.t_end <= a.t_begin)
-        return "--t-end " + number(a.t_end) + ": must be later than --t-begin " + number(a.t_begin);
-    if (a.z_max && !(std::isfinite(*a.z_max) && *a.z_max > 0))
-        return "--z-max " + number(*a.z_max) + ": must be a height > 0 (m)";
-    if (!std::isfinite(a.width)) return "--width " + number(a.width) + ": must be finite (m)";
+    if (!std::isfinite(args.half_width))
+        return "--half-width " + number(args.half_width) + ": must be a finite time (s)";
+    if (!std::isfinite(args.t_begin)) return "--t-begin " + number(args.t_begin) + ": must be a finite time (s)";
+    if (std::isnan(args.t_end) || args.t_end <= args.t_begin)
+        return "--t-end " + number(args.t_end) + ": must be later than --t-begin " + number(args.t_begin);
+    if (args.z_max && !(std::isfinite(*args.z_max) && *args.z_max > 0))
+        return "--z-max " + number(*args.z_max) + ": must be a height > 0 (m)";
+    if (!std::isfinite(args.width)) return "--width " + number(args.width) + ": must be finite (m)";
     return "";
 }
 
 // The output file. The default, RUN_DIR/cg_fields.h5, may be an artifact that a campaign
 // recorded (with its SHA-256) when the task finished: it is replaced only with --force, else
 // the fields go to the first free cg_fields-N.h5. An explicit --out that exists needs --force.
-std::filesystem::path output_path(const CgArgs& a, std::string& problem) {
+std::filesystem::path output_path(const CgArgs& args, std::string& problem) {
     namespace fs = std::filesystem;
-    auto taken = [](const fs::path& h5) { return fs::exists(h5) || fs::exists(analysis::xdmf_path_for(h5)); };
-    if (!a.out.empty()) {
-        if (taken(a.out) && !a.force)
-            problem = "--out '" + a.out + "' exists (or its .xdmf does): pass --force to replace it";
-        return a.out;
+    auto taken = [](const fs::path& file) { return fs::exists(file) || fs::exists(analysis::xdmf_path_for(file)); };
+    if (!args.out.empty()) {
+        if (taken(args.out) && !args.force)
+            problem = "--out '" + args.out + "' exists (or its .xdmf does): pass --force to replace it";
+        return args.out;
     }
-    const fs::path standard = fs::path(a.run_dir) / "cg_fields.h5";
-    if (a.force || !taken(standard)) return standard;
+    const fs::path standard = fs::path(args.run_dir) / "cg_fields.h5";
+    if (args.force || !taken(standard)) return standard;
     for (int k = 1;; ++k) {
-        const fs::path next = fs::path(a.run_dir) / ("cg_fields-" + std::to_string(k) + ".h5");
+        const fs::path next = fs::path(args.run_dir) / ("cg_fields-" + std::to_string(k) + ".h5");
         if (!taken(next)) return next;
     }
 }
 
-int run_cg(const CgArgs& a) {
+int run_cg(const CgArgs& args) {
     namespace fs = std::filesystem;
-    if (const std::string problem = option_problem(a); !problem.empty()) {
+    if (const std::string problem = option_problem(args); !problem.empty()) {
         std::cerr << "silo: " << problem << "\n";
         return 2;
     }
-    if (const std::string problem = memory_problem(a); !problem.empty()) {
+    if (const std::string problem = memory_problem(args); !problem.empty()) {
         std::cerr << "silo: " << problem << "\n";
         return 2;
     }
     std::string out_problem;
-    const fs::path out = output_path(a, out_problem);
+    const fs::path out = output_path(args, out_problem);
     if (!out_problem.empty()) {
         std::cerr << "silo: " << out_problem << "\n";
         return 2;
     }
-    const fs::path h5 = fs::path(a.run_dir) / "run.h5";
+    const fs::path h5 = fs::path(args.run_dir) / "run.h5";
     if (!fs::exists(h5)) {
         std::cerr << "silo: '" << h5.string() << "' does not exist (is RUN_DIR a run directory?)\n";
         return 2;
@@ -146,12 +147,12 @@ int run_cg(const CgArgs& a) {
     }
     analysis::CgOptions opt;
     opt.d_star = particle.equivalent_diameter;
-    opt.width = a.width;
-    opt.grid.nr = a.nr;
-    opt.grid.nz = a.nz;
+    opt.width = args.width;
+    opt.grid.nr = args.nr;
+    opt.grid.nz = args.nz;
     opt.grid.r_max = 0.5 * cfg["silo"]["diameter"].get<double>();
-    double z_top = a.z_max.value_or(0.0);
-    if (!a.z_max) {
+    double z_top = args.z_max.value_or(0.0);
+    if (!args.z_max) {
         const Snapshot first = reader.snapshot(0);
         for (const Vec3& x : first.position) z_top = std::max(z_top, x.z);
         z_top += particle.half_axis + particle.radius + 2.0 * particle.equivalent_diameter;
@@ -159,8 +160,8 @@ int run_cg(const CgArgs& a) {
     opt.grid.z_max = z_top;
 
     std::vector<std::pair<double, double>> windows;
-    if (a.at.empty()) windows.push_back({a.t_begin, a.t_end});
-    for (double t : a.at) windows.push_back({t - a.half_width, t + a.half_width});
+    if (args.at.empty()) windows.push_back({args.t_begin, args.t_end});
+    for (double t : args.at) windows.push_back({t - args.half_width, t + args.half_width});
     std::vector<analysis::CgFields> frames;
     nlohmann::json report = nlohmann::json::array();
     const bool discharge = cfg.value("protocol", "") == "discharge";
@@ -170,7 +171,8 @@ int run_cg(const CgArgs& a) {
         int used = 0;
         for (std::size_t k = 0; k < times.size(); ++k) {
             if (times[k] < t0 || times[k] >= t1) continue;
-            avg.add(grainer(analysis::to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, a.contacts)));
+            avg.add(grainer(
+                analysis::to_cg_snapshot(reader.snapshot(static_cast<std::int64_t>(k)), particle, args.contacts)));
             ++used;
         }
         if (used == 0) {

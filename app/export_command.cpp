@@ -57,15 +57,16 @@ int write_new_file(const std::string& path, const std::string& text) {
     return 0;
 }
 
-int run_export(const ExportArgs& a) {
-    if (a.format != "lammps-data")
-        return fail("--format = '" + a.format + "' is not a known format; allowed: lammps-data", 2);
-    if (::access(a.out.c_str(), F_OK) == 0) return fail("--out '" + a.out + "' exists; choose a new file name", 2);
-    SimState s;
+int run_export(const ExportArgs& args) {
+    if (args.format != "lammps-data")
+        return fail("--format = '" + args.format + "' is not a known format; allowed: lammps-data", 2);
+    if (::access(args.out.c_str(), F_OK) == 0)
+        return fail("--out '" + args.out + "' exists; choose a new file name", 2);
+    SimState state;
     DriverProgress progress;
     std::string config_json;
     try {
-        read_checkpoint(a.state, s, progress, config_json);
+        read_checkpoint(args.state, state, progress, config_json);
     } catch (const std::exception& e) {
         return fail(std::string("STATE: ") + e.what(), 2);
     }
@@ -73,16 +74,17 @@ int run_export(const ExportArgs& a) {
     LammpsDataSummary sum;
     double silo_radius = 0.0;
     try {
-        text = lammps_data_text(s, "silo state " + a.state + " at step " + std::to_string(s.step), &sum);
-        silo_radius = s.runs[0].silo.silo_radius;
+        text = lammps_data_text(state, "silo state " + args.state + " at step " + std::to_string(state.step), &sum);
+        silo_radius = state.runs[0].silo.silo_radius;
     } catch (const LammpsExportError& e) {
-        return fail(std::string("STATE '") + a.state + "': " + e.what(), 2);
+        return fail(std::string("STATE '") + args.state + "': " + e.what(), 2);
     }
-    if (const int code = write_new_file(a.out, text); code != 0) return code;
+    if (const int code = write_new_file(args.out, text); code != 0) return code;
     // One line with every figure a script needs to set up the other code (bench/vs_lammps.sh).
-    std::printf("wrote %d atoms (%d exited or removed left out), d = %.17g m, density %.17g kg/m^3, "
-                "silo radius %.17g m, to %s\n",
-                sum.atoms, sum.skipped, sum.diameter, sum.density, silo_radius, a.out.c_str());
+    std::printf(
+        "wrote %d atoms (%d exited or removed left out), d = %.17g m, density %.17g kg/m^3, "
+        "silo radius %.17g m, to %s\n",
+        sum.atoms, sum.skipped, sum.diameter, sum.density, silo_radius, args.out.c_str());
     return 0;
 }
 

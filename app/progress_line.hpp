@@ -19,17 +19,18 @@ public:
     ProgressLine(std::string name, bool enabled)
         : name_(std::move(name)), enabled_(enabled), tty_(isatty(2)) {}
 
-    void update(const Progress& p) {
+    void update(const Progress& progress) {
         if (!enabled_) return;
         const auto now = std::chrono::steady_clock::now();
         if (printed_ && now - last_ < std::chrono::seconds(tty_ ? 1 : 10)) return;
         last_ = now;
         printed_ = true;
         std::fprintf(stderr, "%s%s  t %.3f/%.3g s  out %lld  left %lld  Q %.2f g/s  KE %.2e J  wall %s  ETA %s%s",
-                     tty_ ? "\r" : "", name_.c_str(), p.simulated_time, p.max_time,
-                     static_cast<long long>(p.exits), static_cast<long long>(p.remaining),
-                     1e3 * p.flow_rate_kg_s, p.kinetic_energy, format_duration(p.wall_seconds).c_str(),
-                     format_duration(p.eta_seconds).c_str(), tty_ ? "   " : "\n");
+                     tty_ ? "\r" : "", name_.c_str(), progress.simulated_time, progress.max_time,
+                     static_cast<long long>(progress.exits), static_cast<long long>(progress.remaining),
+                     1e3 * progress.flow_rate_kg_s, progress.kinetic_energy,
+                     format_duration(progress.wall_seconds).c_str(), format_duration(progress.eta_seconds).c_str(),
+                     tty_ ? "   " : "\n");
         std::fflush(stderr);
     }
 

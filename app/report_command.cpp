@@ -42,29 +42,30 @@ bool holds_earlier_report(const std::filesystem::path& dir) {
     return earlier && earlier->is_object() && earlier->contains("campaign") && earlier->contains("figures");
 }
 
-std::string report_out_problem(const ReportArgs& a) {
+std::string report_out_problem(const ReportArgs& args) {
     namespace fs = std::filesystem;
-    const fs::path out = a.out;
+    const fs::path out = args.out;
     std::error_code ec;
     if (!fs::exists(out, ec)) return "";
-    if (!fs::is_directory(out, ec)) return "--out '" + a.out + "' exists and is not a directory";
+    if (!fs::is_directory(out, ec)) return "--out '" + args.out + "' exists and is not a directory";
     const auto folder_of = [](const fs::path& file) { return file.has_parent_path() ? file.parent_path() : fs::path("."); };
-    const fs::path campaign_dir = fs::is_directory(a.campaign, ec) ? fs::path(a.campaign) : folder_of(a.campaign);
+    const fs::path campaign_dir =
+        fs::is_directory(args.campaign, ec) ? fs::path(args.campaign) : folder_of(args.campaign);
     for (const fs::path& written : {out, out / "figures", out / "tables"}) {
         if (fs::equivalent(written, campaign_dir, ec))
-            return "--out '" + a.out + "' is the campaign directory: choose another directory";
-        for (const std::string& input : {a.experiment, a.claims, a.picture})
+            return "--out '" + args.out + "' is the campaign directory: choose another directory";
+        for (const std::string& input : {args.experiment, args.claims, args.picture})
             if (!input.empty() && fs::equivalent(folder_of(input), written, ec))
-                return "--out '" + a.out + "' holds the input '" + input +
+                return "--out '" + args.out + "' holds the input '" + input +
                        "', which the report could overwrite: choose another directory";
     }
-    if (a.force || fs::is_empty(out, ec) || holds_earlier_report(out)) return "";
+    if (args.force || fs::is_empty(out, ec) || holds_earlier_report(out)) return "";
     std::string example;
     for (const auto& entry : fs::directory_iterator(out, ec)) {
         example = entry.path().filename().string();
         break;
     }
-    return "--out '" + a.out + "' exists and is not a report directory (it holds '" + example +
+    return "--out '" + args.out + "' exists and is not a report directory (it holds '" + example +
            "'): give a new or empty directory, or pass --force to write into it";
 }
 
@@ -112,22 +113,22 @@ bool check_campaign_data(const std::filesystem::path& given) {
 
 // The checks made before anything is written: false (after saying why) when the report must not
 // be made.
-bool report_can_start(const ReportArgs& a) {
+bool report_can_start(const ReportArgs& args) {
     // Each instant is a field map of every run with CG files: 200 of them write 200 MB.
     constexpr std::size_t kMaxInstants = 24;
-    if (a.times.size() > kMaxInstants) {
-        std::cerr << "silo: --times: " << a.times.size() << " instants, at most " << kMaxInstants << "\n";
+    if (args.times.size() > kMaxInstants) {
+        std::cerr << "silo: --times: " << args.times.size() << " instants, at most " << kMaxInstants << "\n";
         return false;
     }
-    if (const std::string problem = report_out_problem(a); !problem.empty()) {
+    if (const std::string problem = report_out_problem(args); !problem.empty()) {
         std::cerr << "silo: " << printable(problem) << "\n";
         return false;
     }
-    if (!check_campaign_data(a.campaign)) return false;
+    if (!check_campaign_data(args.campaign)) return false;
     // The experiment table is read before anything is written: a bad one leaves no half report.
-    if (!a.experiment.empty()) {
+    if (!args.experiment.empty()) {
         try {
-            (void)reports::read_experiment_csv(a.experiment);
+            (void)reports::read_experiment_csv(args.experiment);
         } catch (const std::exception& e) {
             std::cerr << "silo: --experiment " << printable(e.what(), 300) << "\n";
             return false;
@@ -136,18 +137,18 @@ bool report_can_start(const ReportArgs& a) {
     return true;
 }
 
-reports::ReportOptions report_options(const ReportArgs& a) {
+reports::ReportOptions report_options(const ReportArgs& args) {
     reports::ReportOptions options;
-    options.campaign = a.campaign;
-    options.out = a.out;
-    if (!a.experiment.empty()) options.experiment = a.experiment;
-    if (!a.claims.empty()) options.claims = a.claims;
-    options.gnuplot.jobs = a.jobs;
-    options.gnuplot.program = a.gnuplot;
-    options.summary.bulk_packing_fraction = a.bulk_packing_fraction;
-    options.fields.times = a.times;
-    options.fields.half_width = a.half_width;
-    if (!a.picture.empty()) options.picture_run_file = a.picture;
+    options.campaign = args.campaign;
+    options.out = args.out;
+    if (!args.experiment.empty()) options.experiment = args.experiment;
+    if (!args.claims.empty()) options.claims = args.claims;
+    options.gnuplot.jobs = args.jobs;
+    options.gnuplot.program = args.gnuplot;
+    options.summary.bulk_packing_fraction = args.bulk_packing_fraction;
+    options.fields.times = args.times;
+    options.fields.half_width = args.half_width;
+    if (!args.picture.empty()) options.picture_run_file = args.picture;
     return options;
 }
 
@@ -156,9 +157,9 @@ reports::ReportOptions report_options(const ReportArgs& a) {
 // the new report no longer draws does not linger from the old one. With --force into a
 // directory of other files the report is written in place: that directory is not the
 // report's to replace. Nullopt (after saying why) when no report was written.
-std::optional<reports::ReportOutcome> write_report_into_place(const ReportArgs& a, reports::ReportOptions options) {
+std::optional<reports::ReportOutcome> write_report_into_place(const ReportArgs& args, reports::ReportOptions options) {
     namespace fs = std::filesystem;
-    fs::path out = a.out;
+    fs::path out = args.out;
     if (out.filename().empty()) out = out.parent_path();  // "dir/"
     std::error_code ec;
     const bool in_place = fs::exists(out, ec) && !fs::is_empty(out, ec) && !holds_earlier_report(out);
@@ -167,7 +168,8 @@ std::optional<reports::ReportOutcome> write_report_into_place(const ReportArgs& 
     if (!in_place) {
         std::string name = (parent / ("." + out.filename().string() + ".report-XXXXXX")).string();
         if (!::mkdtemp(name.data())) {
-            std::cerr << "silo: --out '" << printable(a.out, 200) << "': cannot create a staging directory beside it\n";
+            std::cerr << "silo: --out '" << printable(args.out, 200)
+                      << "': cannot create a staging directory beside it\n";
             return std::nullopt;
         }
         staging = name;
@@ -207,9 +209,9 @@ void print_report_outcome(const reports::ReportOutcome& outcome) {
         std::cerr << "  missing " << printable(m.name, 100) << ": " << printable(m.reason, 300) << "\n";
 }
 
-int run_report(const ReportArgs& a) {
-    if (!report_can_start(a)) return 2;
-    const std::optional<reports::ReportOutcome> outcome = write_report_into_place(a, report_options(a));
+int run_report(const ReportArgs& args) {
+    if (!report_can_start(args)) return 2;
+    const std::optional<reports::ReportOutcome> outcome = write_report_into_place(args, report_options(args));
     if (!outcome) return 2;
     print_report_outcome(*outcome);
     return 0;

@@ -20,23 +20,24 @@ struct SelftestArgs {
     int device = 0;
 };
 
-int run_selftest_command(const SelftestArgs& a) {
+int run_selftest_command(const SelftestArgs& args) {
     std::string dir = (std::filesystem::temp_directory_path() / "silo_selftest.XXXXXX").string();
     if (!::mkdtemp(dir.data())) {
         std::cerr << "silo selftest: cannot create a temporary directory from " << dir << "\n";
         return 1;
     }
     validation::SelftestOptions opt;
-    opt.backend = a.backend;
-    opt.device = a.device;
+    opt.backend = args.backend;
+    opt.device = args.device;
     opt.work_dir = dir;
-    std::fprintf(stderr, "silo selftest: backend %s%s\n", a.backend.c_str(),
-                 a.backend == "cuda" ? (", device " + std::to_string(a.device)).c_str() : "");
+    std::fprintf(stderr, "silo selftest: backend %s%s\n", args.backend.c_str(),
+                 args.backend == "cuda" ? (", device " + std::to_string(args.device)).c_str() : "");
     std::vector<validation::SelftestGroup> groups;
     double seconds = 0.0;
     try {
-        groups = validation::run_selftest(opt, [&](const validation::SelftestGroup& g) {
-            std::fprintf(stderr, "  %-28s %3zu checks  %6.1f s\n", g.name.c_str(), g.rows.size(), g.seconds);
+        groups = validation::run_selftest(opt, [&](const validation::SelftestGroup& group) {
+            std::fprintf(stderr, "  %-28s %3zu checks  %6.1f s\n", group.name.c_str(), group.rows.size(),
+                         group.seconds);
         });
     } catch (const std::exception& e) {
         std::error_code ignored;

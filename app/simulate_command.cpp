@@ -111,14 +111,15 @@ std::string out_dir_problem(const std::filesystem::path& dir, const std::vector<
 // directory `base`, handed on relative to the working directory: a run resolves its own paths
 // (discharge.initial_state) to the same text in a batch as alone, so its checkpoints resume
 // either way. None: not such an entry.
-std::optional<std::pair<std::string, std::string>> batch_entry(const nlohmann::json& e, const std::filesystem::path& base) {
-    if (!e.is_object() || !e.contains("config") || !e.contains("out") || !e["config"].is_string() ||
-        !e["out"].is_string())
+std::optional<std::pair<std::string, std::string>> batch_entry(const nlohmann::json& entry,
+                                                               const std::filesystem::path& base) {
+    if (!entry.is_object() || !entry.contains("config") || !entry.contains("out") || !entry["config"].is_string() ||
+        !entry["out"].is_string())
         return std::nullopt;
-    auto rel = [&](const std::string& p) {
-        return std::filesystem::path(p).is_relative() ? std::filesystem::proximate(base / p).string() : p;
+    auto rel = [&](const std::string& path) {
+        return std::filesystem::path(path).is_relative() ? std::filesystem::proximate(base / path).string() : path;
     };
-    return std::make_pair(rel(e["config"].get<std::string>()), rel(e["out"].get<std::string>()));
+    return std::make_pair(rel(entry["config"].get<std::string>()), rel(entry["out"].get<std::string>()));
 }
 
 // A run asked to join the batch (a request of --join-dir): the same entry as one of the batch
@@ -145,32 +146,32 @@ std::pair<RunConfig, std::string> join_request_run(const campaign::batch_joins::
 
 // The runs to do: CONFIG... with --out DIR (one config: DIR is the run directory; several:
 // DIR/<name>), or --batch FILE listing {"config": path, "out": dir} objects.
-bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::vector<std::string>& dirs) {
+bool collect_runs(const SimulateArgs& args, std::vector<RunConfig>& configs, std::vector<std::string>& dirs) {
     std::vector<std::pair<std::string, std::string>> runs;
-    if (!a.batch_file.empty()) {
+    if (!args.batch_file.empty()) {
         nlohmann::json j;
         try {
-            j = read_json_strictly(a.batch_file);
+            j = read_json_strictly(args.batch_file);
         } catch (const std::exception& e) {
-            say("batch file '" + a.batch_file + "' is not valid JSON: " + e.what());
+            say("batch file '" + args.batch_file + "' is not valid JSON: " + e.what());
             return false;
         }
         if (!j.is_array()) {
-            say("batch file '" + a.batch_file + "' must be an array of {\"config\", \"out\"}");
+            say("batch file '" + args.batch_file + "' must be an array of {\"config\", \"out\"}");
             return false;
         }
-        const auto base = std::filesystem::path(a.batch_file).parent_path();
+        const auto base = std::filesystem::path(args.batch_file).parent_path();
         for (std::size_t k = 0; k < j.size(); ++k) {
             auto run = batch_entry(j[k], base);
             if (!run) {
-                say("batch file '" + a.batch_file + "' entry [" + std::to_string(k) +
+                say("batch file '" + args.batch_file + "' entry [" + std::to_string(k) +
                     "] must be {\"config\": path, \"out\": dir}");
                 return false;
             }
             runs.push_back(*run);
         }
     } else {
-        for (const std::string& c : a.configs) runs.push_back({c, ""});
+        for (const std::string& c : args.configs) runs.push_back({c, ""});
     }
     if (runs.empty()) {
         say("give a CONFIG.json or --batch FILE");
@@ -193,9 +194,9 @@ bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::v
                     *problem);
                 return false;
             }
-            dir = (std::filesystem::path(a.out) / name).string();
+            dir = (std::filesystem::path(args.out) / name).string();
         }
-        if (dir.empty()) dir = a.out;
+        if (dir.empty()) dir = args.out;
         if (dir.empty()) {
             say("--out is required");
             return false;
@@ -214,70 +215,70 @@ bool collect_runs(const SimulateArgs& a, std::vector<RunConfig>& configs, std::v
 }
 
 // Refuses runs that would not fit in memory, before anything is allocated or written.
-bool memory_fits(const SimulateArgs& a, const std::vector<RunConfig>& configs) {
-    if (a.skip_memory_check) return true;
+bool memory_fits(const SimulateArgs& args, const std::vector<RunConfig>& configs) {
+    if (args.skip_memory_check) return true;
     const std::uint64_t need = estimate_run_bytes(configs);
     std::optional<std::uint64_t> have = available_memory_bytes();
     std::string source = "available (MemAvailable of /proc/meminfo)";
-    if (a.memory_limit_mib > 0) {
-        have = static_cast<std::uint64_t>(a.memory_limit_mib) << 20;
+    if (args.memory_limit_mib > 0) {
+        have = static_cast<std::uint64_t>(args.memory_limit_mib) << 20;
         source = "allowed by --memory-limit";
     }
     if (!have || need <= *have) return true;
     std::uint64_t particles = 0;
-    for (const RunConfig& c : configs) particles += static_cast<std::uint64_t>(c.particles.count);
+    for (const RunConfig& config : configs) particles += static_cast<std::uint64_t>(config.particles.count);
     say("'particles.count' = " + std::to_string(particles) + (configs.size() > 1 ? " (all runs)" : "") +
         ": the run needs about " + format_bytes(need) + ", more than the " + format_bytes(*have) + " " + source +
         " (--skip-memory-check runs it anyway)");
     return false;
 }
 
-int run_simulate(const SimulateArgs& a) {
+int run_simulate(const SimulateArgs& args) {
     std::vector<RunConfig> configs;
     std::vector<std::string> dirs;
-    if (!a.join_dir.empty() && a.batch_file.empty()) {
+    if (!args.join_dir.empty() && args.batch_file.empty()) {
         say("--join-dir is for a batch: give --batch FILE too");
         return 2;
     }
     try {
-        if (!collect_runs(a, configs, dirs)) return 2;
+        if (!collect_runs(args, configs, dirs)) return 2;
     } catch (const std::exception& e) {
         say(e.what());
         return 2;
     }
-    if (!memory_fits(a, configs)) return 2;
+    if (!memory_fits(args, configs)) return 2;
     std::unique_ptr<Backend> backend;
     try {
-        backend = make_backend(a.backend, a.threads, a.device);
+        backend = make_backend(args.backend, args.threads, args.device);
     } catch (const std::exception& e) {
         say(e.what());
         return 2;
     }
     RunOptions opt;
     opt.out_dir = dirs[0];
-    opt.resume = a.resume;
-    opt.threads = a.threads;
+    opt.resume = args.resume;
+    opt.threads = args.threads;
     opt.backend_label = backend->name();
-    opt.checkpoint_every_steps = a.checkpoint_every_steps;
-    opt.halt_after_steps = a.halt_after_steps;
+    opt.checkpoint_every_steps = args.checkpoint_every_steps;
+    opt.halt_after_steps = args.halt_after_steps;
     opt.stop_request = &g_stop_request;
     install_stop_handlers();
     std::vector<std::unique_ptr<ProgressLine>> lines;
-    for (const RunConfig& c : configs) lines.push_back(std::make_unique<ProgressLine>(c.name, !a.quiet));
-    opt.on_progress = [&](const Progress& p) { lines[p.run_index]->update(p); };
-    if (!a.join_dir.empty()) {
+    for (const RunConfig& c : configs) lines.push_back(std::make_unique<ProgressLine>(c.name, !args.quiet));
+    opt.on_progress = [&](const Progress& progress) { lines[progress.run_index]->update(progress); };
+    if (!args.join_dir.empty()) {
         namespace joins = campaign::batch_joins;
-        const std::filesystem::path base = std::filesystem::path(a.batch_file).parent_path();
+        const std::filesystem::path base = std::filesystem::path(args.batch_file).parent_path();
         opt.join_offers = [&, base](int running) {
             std::vector<JoinOffer> offers;
-            if (running >= a.batch_size) return offers;
-            for (const joins::TakenRequest& request : joins::take_requests(a.join_dir, a.batch_size - running)) {
+            if (running >= args.batch_size) return offers;
+            for (const joins::TakenRequest& request : joins::take_requests(args.join_dir, args.batch_size - running)) {
                 const int n = request.n;
                 auto answer = [&, n](const std::string& name, bool joined, const std::string& why) {
                     // Run k of the batch is reported as progress line k: the runs join in the
                     // order of their answers.
-                    if (joined) lines.push_back(std::make_unique<ProgressLine>(name, !a.quiet));
-                    joins::write_answer(a.join_dir, n, joined, why);
+                    if (joined) lines.push_back(std::make_unique<ProgressLine>(name, !args.quiet));
+                    joins::write_answer(args.join_dir, n, joined, why);
                     if (!joined) say("a run asked to join the batch (request " + std::to_string(n) + ") was refused: " + why);
                 };
                 try {
@@ -294,8 +295,9 @@ int run_simulate(const SimulateArgs& a) {
     }
     std::vector<RunSummary> summaries;
     try {
-        summaries = configs.size() == 1 && a.join_dir.empty() ? std::vector<RunSummary>{run_protocol(configs[0], *backend, opt)}
-                                        : run_batch(configs, dirs, *backend, opt);
+        summaries = configs.size() == 1 && args.join_dir.empty()
+                        ? std::vector<RunSummary>{run_protocol(configs[0], *backend, opt)}
+                        : run_batch(configs, dirs, *backend, opt);
     } catch (const std::exception& e) {
         // Bad input found late (a fill that does not match) or an I/O error (disk full): the
         // message names the file.

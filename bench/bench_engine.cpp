@@ -137,8 +137,9 @@ struct Settled {
     json info;
 };
 
-Settled settled_packing(bool sphere, const Options& o, const std::string& cache) {
-    const RunConfig cfg = parse_run_config(fill_config_json(sphere, o.aspect, o.n, o.seed, o.settle_dt));
+Settled settled_packing(bool sphere, const Options& options, const std::string& cache) {
+    const RunConfig cfg =
+        parse_run_config(fill_config_json(sphere, options.aspect, options.n, options.seed, options.settle_dt));
     const RunParams want = make_run_params(cfg);
     Settled out;
     if (!cache.empty() && fs::exists(cache)) {
@@ -146,7 +147,7 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
         std::string text;
         read_checkpoint(cache, out.state, prog, text);
         const ShapeProperties& have = out.state.runs.at(0).shape;
-        if (out.state.size() != o.n || std::abs(have.radius - want.shape.radius) > 1e-12 ||
+        if (out.state.size() != options.n || std::abs(have.radius - want.shape.radius) > 1e-12 ||
             std::abs(have.half_axis - want.shape.half_axis) > 1e-12 ||
             std::abs(out.state.runs[0].silo.silo_radius - want.silo.silo_radius) > 1e-12)
             throw std::runtime_error("state file '" + cache + "' holds another system (N = " +
@@ -160,19 +161,19 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
     const fs::path tmp = fs::temp_directory_path() /
                          ("silo_bench_settle_" + std::to_string(::getpid()) + (sphere ? "_s" : "_r"));
     fs::remove_all(tmp);
-    auto backend = make_cpu_backend(o.settle_threads);
+    auto backend = make_cpu_backend(options.settle_threads);
     RunOptions opt;
     opt.out_dir = (tmp / "fill").string();
-    opt.threads = o.settle_threads;
+    opt.threads = options.settle_threads;
     auto last = Clock::now();
-    opt.on_progress = [&](const Progress& p) {
+    opt.on_progress = [&](const Progress& progress) {
         if (seconds_since(last) < 10.0) return;
         last = Clock::now();
-        std::fprintf(stderr, "  settling: t = %.3f s simulated, KE = %.3e J, %.0f s wall\n",
-                     p.simulated_time, p.kinetic_energy, p.wall_seconds);
+        std::fprintf(stderr, "  settling: t = %.3f s simulated, KE = %.3e J, %.0f s wall\n", progress.simulated_time,
+                     progress.kinetic_energy, progress.wall_seconds);
     };
-    std::fprintf(stderr, "settling %d %s in the paper silo (dt = %g s)...\n", o.n,
-                 sphere ? "spheres" : "rods", o.settle_dt);
+    std::fprintf(stderr, "settling %d %s in the paper silo (dt = %g s)...\n", options.n, sphere ? "spheres" : "rods",
+                 options.settle_dt);
     const auto t0 = Clock::now();
     const RunSummary sum = run_protocol(cfg, *backend, opt);
     const double wall = seconds_since(t0);
@@ -192,7 +193,7 @@ Settled settled_packing(bool sphere, const Options& o, const std::string& cache)
     fs::remove_all(tmp);
     out.info = {{"source", "settled now"},
                 {"file", cache},
-                {"settle_dt", o.settle_dt},
+                {"settle_dt", options.settle_dt},
                 {"simulated_time", sum.simulated_time},
                 {"wall_seconds", wall},
                 {"particle_steps_per_second", sum.particle_steps_per_second},
@@ -220,60 +221,60 @@ double median_of(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-Timing time_backend(const SimState& start, int threads, const Options& o) {
+Timing time_backend(const SimState& start, int threads, const Options& options) {
     std::vector<double> walls, cpus, reference_walls;
-    Timing t;
-    for (int r = 0; r < o.repeat; ++r) {
-        auto backend = make_cpu_backend(threads, o.vectors);
+    Timing timing;
+    for (int r = 0; r < options.repeat; ++r) {
+        auto backend = make_cpu_backend(threads, options.vectors);
         backend->upload(start);
-        backend->advance(o.warmup);
+        backend->advance(options.warmup);
         const std::int64_t r0 = backend->diagnostics().rebuilds;
         auto t0 = Clock::now();
         const double c0 = process_cpu_seconds();
-        backend->advance(o.steps);
+        backend->advance(options.steps);
         walls.push_back(seconds_since(t0));
         cpus.push_back(process_cpu_seconds() - c0);
-        t.rebuilds = backend->diagnostics().rebuilds - r0;
-        if (r == 0) backend->download(t.end);
-        if (!o.reference) continue;
+        timing.rebuilds = backend->diagnostics().rebuilds - r0;
+        if (r == 0) backend->download(timing.end);
+        if (!options.reference) continue;
         ReferenceStepper ref(start, threads);
-        ref.advance(o.warmup);
+        ref.advance(options.warmup);
         t0 = Clock::now();
-        ref.advance(o.steps);
+        ref.advance(options.steps);
         reference_walls.push_back(seconds_since(t0));
-        if (r == 0) t.reference_end = ref.state();
+        if (r == 0) timing.reference_end = ref.state();
     }
-    t.best = *std::min_element(walls.begin(), walls.end());
-    t.median = median_of(walls);
-    t.cpu_best = *std::min_element(cpus.begin(), cpus.end());
+    timing.best = *std::min_element(walls.begin(), walls.end());
+    timing.median = median_of(walls);
+    timing.cpu_best = *std::min_element(cpus.begin(), cpus.end());
     if (!reference_walls.empty()) {
-        t.reference_best = *std::min_element(reference_walls.begin(), reference_walls.end());
-        t.reference_median = median_of(reference_walls);
+        timing.reference_best = *std::min_element(reference_walls.begin(), reference_walls.end());
+        timing.reference_median = median_of(reference_walls);
     }
-    return t;
+    return timing;
 }
 
 // ---- 3. The profile: the reference stepper's loops (engine/cpu/reference_stepper.hpp), kernel by
 // kernel, with a clock around each phase.
 
-double mean_list_length(const SimState& s) {
+double mean_list_length(const SimState& state) {
     double c = 0;
-    for (int v : s.count) c += v;
-    return c / std::max(1, s.size());
+    for (int v : state.count) c += v;
+    return c / std::max(1, state.size());
 }
 
-json profile(const SimState& start, int threads, const Options& o, const SimState& backend_end) {
+json profile(const SimState& start, int threads, const Options& options, const SimState& backend_end) {
     // Warm up exactly as the timed backend run did, then time the same steps.
     ReferenceStepper ps(start, threads);
     ReferencePhaseTimes warm;
-    ps.advance(o.warmup, &warm);
+    ps.advance(options.warmup, &warm);
     ReferencePhaseTimes t;
     const auto t0 = Clock::now();
-    ps.advance(o.steps, &t);
+    ps.advance(options.steps, &t);
     const double wall = seconds_since(t0);
-    const SimState& s = ps.state();
-    const bool same = same_state(s, backend_end);
-    const double ps_count = static_cast<double>(o.steps) * start.size();
+    const SimState& state = ps.state();
+    const bool same = same_state(state, backend_end);
+    const double ps_count = static_cast<double>(options.steps) * start.size();
     auto phase = [&](double sec) {
         return json{{"seconds", sec}, {"fraction", sec / wall}, {"ns_per_particle_step", 1e9 * sec / ps_count}};
     };
@@ -282,7 +283,7 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
             {"particle_steps_per_second", ps_count / wall},
             {"matches_backend_bit_for_bit", same},
             {"rebuilds", t.rebuilds},
-            {"mean_half_list_length", mean_list_length(s)},
+            {"mean_half_list_length", mean_list_length(state)},
             {"touching_pairs_per_particle", static_cast<double>(ps.touching_pairs()) / start.size()},
             {"phases",
              {{"begin_step (kick, drift, exits, displacement check)", phase(t.begin_step)},
@@ -297,47 +298,54 @@ json profile(const SimState& start, int threads, const Options& o, const SimStat
 }
 
 // Where the settled packing of this shape is kept between runs (--state, or a name in --state-dir).
-std::string state_cache_path(bool sphere, const Options& o) {
-    std::string cache = o.state;
-    if (cache.empty() && !o.state_dir.empty()) {
+std::string state_cache_path(bool sphere, const Options& options) {
+    std::string cache = options.state;
+    if (cache.empty() && !options.state_dir.empty()) {
         char name[128];
         if (sphere)
-            std::snprintf(name, sizeof name, "spheres_n%d_seed%llu.ckpt", o.n,
-                          static_cast<unsigned long long>(o.seed));
+            std::snprintf(name, sizeof name, "spheres_n%d_seed%llu.ckpt", options.n,
+                          static_cast<unsigned long long>(options.seed));
         else
-            std::snprintf(name, sizeof name, "rods%g_n%d_seed%llu.ckpt", o.aspect, o.n,
-                          static_cast<unsigned long long>(o.seed));
-        cache = (fs::path(o.state_dir) / name).string();
+            std::snprintf(name, sizeof name, "rods%g_n%d_seed%llu.ckpt", options.aspect, options.n,
+                          static_cast<unsigned long long>(options.seed));
+        cache = (fs::path(options.state_dir) / name).string();
     }
     return cache;
 }
 
 // One thread count's timing as JSON, and its line on stderr.
-json timing_json(const Timing& t, int th, const SimState& start, const Options& o, double target) {
-    const double pss = static_cast<double>(o.steps) * start.size() / t.best;
+json timing_json(const Timing& timing, int threads, const SimState& start, const Options& options, double target) {
+    const double pss = static_cast<double>(options.steps) * start.size() / timing.best;
     json j = {
-        {"threads", th},
-        {"steps", o.steps},
-        {"wall_seconds_best", t.best},
-        {"wall_seconds_median", t.median},
-        {"steps_per_second", o.steps / t.best},
+        {"threads", threads},
+        {"steps", options.steps},
+        {"wall_seconds_best", timing.best},
+        {"wall_seconds_median", timing.median},
+        {"steps_per_second", options.steps / timing.best},
         {"particle_steps_per_second", pss},
-        {"particle_steps_per_second_per_core", pss / th},
-        {"particle_steps_per_second_per_core_median", static_cast<double>(o.steps) * start.size() / t.median / th},
-        {"cpu_seconds_best", t.cpu_best},
-        {"particle_steps_per_cpu_second", static_cast<double>(o.steps) * start.size() / t.cpu_best},
-        {"neighbor_rebuilds", t.rebuilds},
+        {"particle_steps_per_second_per_core", pss / threads},
+        {"particle_steps_per_second_per_core_median",
+         static_cast<double>(options.steps) * start.size() / timing.median / threads},
+        {"cpu_seconds_best", timing.cpu_best},
+        {"particle_steps_per_cpu_second", static_cast<double>(options.steps) * start.size() / timing.cpu_best},
+        {"neighbor_rebuilds", timing.rebuilds},
         {"reference_particle_steps_per_second_per_core",
-         t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0},
+         timing.reference_best > 0 ? static_cast<double>(options.steps) * start.size() / timing.reference_best / threads
+                                   : -1.0},
         {"reference_particle_steps_per_second_per_core_median",
-         t.reference_median > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_median / th : -1.0},
-        {"speedup_over_reference", t.reference_best > 0 ? t.reference_best / t.best : -1.0},
-        {"same_bits_as_reference", o.reference ? json(same_state(t.end, t.reference_end)) : json(nullptr)},
-        {"steps_per_rebuild", t.rebuilds > 0 ? static_cast<double>(o.steps) / t.rebuilds : -1.0},
-        {"meets_target_per_core", pss / th >= target}};
+         timing.reference_median > 0
+             ? static_cast<double>(options.steps) * start.size() / timing.reference_median / threads
+             : -1.0},
+        {"speedup_over_reference", timing.reference_best > 0 ? timing.reference_best / timing.best : -1.0},
+        {"same_bits_as_reference",
+         options.reference ? json(same_state(timing.end, timing.reference_end)) : json(nullptr)},
+        {"steps_per_rebuild", timing.rebuilds > 0 ? static_cast<double>(options.steps) / timing.rebuilds : -1.0},
+        {"meets_target_per_core", pss / threads >= target}};
     std::fprintf(stderr, "  %.3e particle-steps/s (%.3e per core), %lld rebuilds; reference %.3e per core\n", pss,
-                 pss / th, static_cast<long long>(t.rebuilds),
-                 t.reference_best > 0 ? static_cast<double>(o.steps) * start.size() / t.reference_best / th : -1.0);
+                 pss / threads, static_cast<long long>(timing.rebuilds),
+                 timing.reference_best > 0
+                     ? static_cast<double>(options.steps) * start.size() / timing.reference_best / threads
+                     : -1.0);
     return j;
 }
 
@@ -347,28 +355,28 @@ double best_per_core(const json& timings) {
     return b;
 }
 
-json bench_shape(bool sphere, const Options& o) {
-    Settled st = settled_packing(sphere, o, state_cache_path(sphere, o));
+json bench_shape(bool sphere, const Options& options) {
+    Settled st = settled_packing(sphere, options, state_cache_path(sphere, options));
     SimState start = st.state;
-    start.dt = o.dt;  // the timed runs use the paper's step
+    start.dt = options.dt;  // the timed runs use the paper's step
     // A discharge numbers its fill's state by slab_order (make_discharge_start); --order fill times
     // the fill's own order (the particles as they were stacked in the gas).
-    if (o.order == "discharge") renumber_particles(start, slab_order(start));
-    const RunParams& rp = start.runs[0];
+    if (options.order == "discharge") renumber_particles(start, slab_order(start));
+    const RunParams& params = start.runs[0];
     const double target = sphere ? 1e7 : 2e6;
 
     json timings = json::array();
     double per_core_1 = 0, total_1 = 0, total_2 = 0;
     std::vector<SimState> ends;
-    for (int th : o.threads) {
-        std::fprintf(stderr, "timing %s, %d thread(s): %lld steps (best of %d)...\n",
-                     sphere ? "spheres" : "rods", th, o.steps, o.repeat);
-        const Timing t = time_backend(start, th, o);
-        const double pss = static_cast<double>(o.steps) * start.size() / t.best;
+    for (int th : options.threads) {
+        std::fprintf(stderr, "timing %s, %d thread(s): %lld steps (best of %d)...\n", sphere ? "spheres" : "rods", th,
+                     options.steps, options.repeat);
+        const Timing timing = time_backend(start, th, options);
+        const double pss = static_cast<double>(options.steps) * start.size() / timing.best;
         if (th == 1) per_core_1 = pss, total_1 = pss;
         if (th == 2) total_2 = pss;
-        timings.push_back(timing_json(t, th, start, o, target));
-        ends.push_back(t.end);
+        timings.push_back(timing_json(timing, th, start, options, target));
+        ends.push_back(timing.end);
     }
     // Same bits for every thread count (a by-product worth checking here too).
     bool same_threads = true;
@@ -376,21 +384,21 @@ json bench_shape(bool sphere, const Options& o) {
         same_threads = same_threads && same_state(ends[k], ends[0]);
 
     json profiles = json::array();
-    if (o.profile)
-        for (std::size_t k = 0; k < o.threads.size(); ++k) {
-            std::fprintf(stderr, "profiling %s, %d thread(s)...\n", sphere ? "spheres" : "rods", o.threads[k]);
-            profiles.push_back(profile(start, o.threads[k], o, ends[k]));
+    if (options.profile)
+        for (std::size_t k = 0; k < options.threads.size(); ++k) {
+            std::fprintf(stderr, "profiling %s, %d thread(s)...\n", sphere ? "spheres" : "rods", options.threads[k]);
+            profiles.push_back(profile(start, options.threads[k], options, ends[k]));
         }
 
     return {{"shape", sphere ? "sphere" : "spherocylinder"},
-            {"aspect_ratio", sphere ? 1.0 : o.aspect},
+            {"aspect_ratio", sphere ? 1.0 : options.aspect},
             {"n", start.size()},
-            {"sphero_diameter", 2 * rp.shape.radius},
-            {"length", 2 * (rp.shape.radius + rp.shape.half_axis)},
-            {"silo_diameter", 2 * rp.silo.silo_radius},
+            {"sphero_diameter", 2 * params.shape.radius},
+            {"length", 2 * (params.shape.radius + params.shape.half_axis)},
+            {"silo_diameter", 2 * params.silo.silo_radius},
             {"dt", start.dt},
             {"skin", start.skin},
-            {"particle_order", o.order},
+            {"particle_order", options.order},
             {"settled_packing", st.info},
             {"timings", timings},
             {"same_bits_all_thread_counts", same_threads},
@@ -404,27 +412,29 @@ json bench_shape(bool sphere, const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    Options o;
+    Options options;
     CLI::App app{"bench_engine: CPU speed of the silo engine in a settled packing at paper parameters"};
-    app.add_option("--shape", o.shape, "sphere, rod or both")->check(CLI::IsMember({"sphere", "rod", "both"}));
-    app.add_option("--aspect", o.aspect, "L/d of the rods");
-    app.add_option("--n", o.n, "particles")->check(CLI::PositiveNumber);
-    app.add_option("--steps", o.steps, "timed steps")->check(CLI::PositiveNumber);
-    app.add_option("--warmup", o.warmup, "untimed steps first")->check(CLI::NonNegativeNumber);
-    app.add_option("--repeat", o.repeat, "timed repetitions (best and median reported)")->check(CLI::PositiveNumber);
-    app.add_option("--threads", o.threads, "thread counts")->delimiter(',');
-    app.add_option("--dt", o.dt, "time step of the timed runs (s)");
-    app.add_option("--settle-dt", o.settle_dt, "time step of the fill that makes the packing (s)");
-    app.add_option("--settle-threads", o.settle_threads,
-                   "threads of the fill (0 = all; 1 is faster on a loaded machine)")->check(CLI::NonNegativeNumber);
-    app.add_option("--seed", o.seed, "seed of the fill");
-    app.add_option("--state", o.state, "settled state file of one shape: read if present, written if not");
-    app.add_option("--state-dir", o.state_dir, "directory caching the settled states");
-    app.add_flag("--no-profile{false}", o.profile, "skip the phase breakdown");
-    app.add_flag("--no-reference{false}", o.reference,
+    app.add_option("--shape", options.shape, "sphere, rod or both")->check(CLI::IsMember({"sphere", "rod", "both"}));
+    app.add_option("--aspect", options.aspect, "L/d of the rods");
+    app.add_option("--n", options.n, "particles")->check(CLI::PositiveNumber);
+    app.add_option("--steps", options.steps, "timed steps")->check(CLI::PositiveNumber);
+    app.add_option("--warmup", options.warmup, "untimed steps first")->check(CLI::NonNegativeNumber);
+    app.add_option("--repeat", options.repeat, "timed repetitions (best and median reported)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--threads", options.threads, "thread counts")->delimiter(',');
+    app.add_option("--dt", options.dt, "time step of the timed runs (s)");
+    app.add_option("--settle-dt", options.settle_dt, "time step of the fill that makes the packing (s)");
+    app.add_option("--settle-threads", options.settle_threads,
+                   "threads of the fill (0 = all; 1 is faster on a loaded machine)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--seed", options.seed, "seed of the fill");
+    app.add_option("--state", options.state, "settled state file of one shape: read if present, written if not");
+    app.add_option("--state-dir", options.state_dir, "directory caching the settled states");
+    app.add_flag("--no-profile{false}", options.profile, "skip the phase breakdown");
+    app.add_flag("--no-reference{false}", options.reference,
                  "skip the reference stepper timed alternately with the backend (the shared kernels in the "
                  "backend's former loops)");
-    app.add_option("--order", o.order,
+    app.add_option("--order", options.order,
                    "the particles' order in the timed runs: discharge (as a discharge numbers them: slab_order) or "
                    "fill (the fill's)")
         ->check(CLI::IsMember({"discharge", "fill"}));
@@ -433,8 +443,8 @@ int main(int argc, char** argv) {
                    "the sphere contacts' instructions: best (AVX2 where the CPU has it) or baseline (SSE)")
         ->check(CLI::IsMember({"best", "baseline"}));
     CLI11_PARSE(app, argc, argv);
-    if (vectors == "baseline") o.vectors = CpuVectors::kBaseline;
-    if (!o.state.empty() && o.shape == "both") {
+    if (vectors == "baseline") options.vectors = CpuVectors::kBaseline;
+    if (!options.state.empty() && options.shape == "both") {
         std::cerr << "bench_engine: --state holds one shape; pass --shape sphere|rod, or --state-dir\n";
         return 2;
     }
@@ -443,13 +453,18 @@ int main(int argc, char** argv) {
         out["machine"] = {{"hardware_threads", std::thread::hardware_concurrency()},
                           {"omp_max_threads", omp_get_max_threads()},
                           {"loadavg_at_start", loadavg()}};
-        out["options"] = {{"n", o.n}, {"steps", o.steps}, {"warmup", o.warmup}, {"repeat", o.repeat},
-                          {"settle_threads", o.settle_threads},
-                          {"threads", o.threads}, {"dt", o.dt}, {"settle_dt", o.settle_dt},
-                          {"cpu_vectors", cpu_vectors_name(o.vectors)}};
+        out["options"] = {{"n", options.n},
+                          {"steps", options.steps},
+                          {"warmup", options.warmup},
+                          {"repeat", options.repeat},
+                          {"settle_threads", options.settle_threads},
+                          {"threads", options.threads},
+                          {"dt", options.dt},
+                          {"settle_dt", options.settle_dt},
+                          {"cpu_vectors", cpu_vectors_name(options.vectors)}};
         json cases = json::array();
-        if (o.shape != "rod") cases.push_back(bench_shape(true, o));
-        if (o.shape != "sphere") cases.push_back(bench_shape(false, o));
+        if (options.shape != "rod") cases.push_back(bench_shape(true, options));
+        if (options.shape != "sphere") cases.push_back(bench_shape(false, options));
         out["cases"] = cases;
         out["machine"]["loadavg_at_end"] = loadavg();
         json summary = json::array();

@@ -39,8 +39,8 @@ double seconds_of(const std::function<void()>& f) {
 
 std::unique_ptr<Backend> gpu() { return make_backend("cuda", 0, 0); }
 
-SimState advance_copy(const SimState& s, Backend& b, std::int64_t steps) {
-    b.upload(s);
+SimState advance_copy(const SimState& state, Backend& b, std::int64_t steps) {
+    b.upload(state);
     b.advance(steps);
     SimState out;
     b.download(out);
@@ -75,68 +75,71 @@ struct Options {
 
 // 1. Floor: two particles far apart: the step is pure launch / graph overhead (us per step).
 double floor_step_us() {
-    RunConfig c;
-    c.particles.count = 2;
-    SimState s;
-    s.runs = {make_run_params(c)};
-    s.dt = 1e-6;
-    s.skin = 1e-3;
-    s.resize(2);
-    s.x[0] = {0.0, 0.0, 0.5};
-    s.x[1] = {0.05, 0.0, 0.5};
-    s.runs[0].gravity = zero3();
-    for (int i = 0; i < 2; ++i) s.axis[i] = body_axis(s.q[i]);
+    RunConfig config;
+    config.particles.count = 2;
+    SimState state;
+    state.runs = {make_run_params(config)};
+    state.dt = 1e-6;
+    state.skin = 1e-3;
+    state.resize(2);
+    state.x[0] = {0.0, 0.0, 0.5};
+    state.x[1] = {0.05, 0.0, 0.5};
+    state.runs[0].gravity = zero3();
+    for (int i = 0; i < 2; ++i) state.axis[i] = body_axis(state.q[i]);
     auto b = gpu();
-    b->upload(s);
+    b->upload(state);
     b->advance(1000);
     const double t = seconds_of([&] { b->advance(20000); });
     return 1e6 * t / 20000;
 }
 
 // 2. Settled packing: a GPU fill at paper parameters into OUT/fill; its final state's path.
-std::string fill_on_gpu(const Options& opt, json& r) {
-    RunConfig c;
-    c.name = "bench-fill";
-    c.particles.aspect_ratio = opt.aspect;
-    c.particles.count = opt.n;
-    c.time.max_time = 6.0;
-    c.time.snapshot_interval = 0.0;
+std::string fill_on_gpu(const Options& opt, json& result) {
+    RunConfig config;
+    config.name = "bench-fill";
+    config.particles.aspect_ratio = opt.aspect;
+    config.particles.count = opt.n;
+    config.time.max_time = 6.0;
+    config.time.snapshot_interval = 0.0;
     auto b = gpu();
     RunOptions o;
     o.out_dir = opt.out + "/fill";
     o.backend_label = "cuda";
     RunSummary s;
-    const double t = seconds_of([&] { s = run_protocol(c, *b, o); });
-    r["fill"] = s.to_json();
-    r["fill"]["wall_seconds_measured"] = t;
+    const double t = seconds_of([&] { s = run_protocol(config, *b, o); });
+    result["fill"] = s.to_json();
+    result["fill"]["wall_seconds_measured"] = t;
     return o.out_dir + "/final_state.ckpt";
 }
 
-// 3. One run of `s` for `steps` steps after 1000 of warm-up.
-json time_single(const SimState& s, long long steps) {
+// 3. One run of `state` for `steps` steps after 1000 of warm-up.
+json time_single(const SimState& state, long long steps) {
     auto b = gpu();
-    b->upload(s);
+    b->upload(state);
     b->advance(1000);
     const std::int64_t rebuilds_before = b->diagnostics().rebuilds;
     const double t = seconds_of([&] { b->advance(steps); });
-    const Diagnostics d = b->diagnostics();
-    return {{"steps_per_s", steps / t}, {"particle_steps_per_s", steps * double(s.size()) / t},
-            {"us_per_step", 1e6 * t / steps}, {"rebuilds", d.rebuilds - rebuilds_before}, {"contacts", d.pair_contacts},
-            {"exited", d.exited}};
+    const Diagnostics diagnostics = b->diagnostics();
+    return {{"steps_per_s", steps / t},
+            {"particle_steps_per_s", steps * double(state.size()) / t},
+            {"us_per_step", 1e6 * t / steps},
+            {"rebuilds", diagnostics.rebuilds - rebuilds_before},
+            {"contacts", diagnostics.pair_contacts},
+            {"exited", diagnostics.exited}};
 }
 
 // 4. Determinism and CPU agreement over 2000 steps of the discharging state.
-void check_agreement(const SimState& discharging, json& r) {
+void check_agreement(const SimState& discharging, json& result) {
     auto b1 = gpu();
     auto b2 = gpu();
     const SimState g1 = advance_copy(discharging, *b1, 2000);
     const SimState g2 = advance_copy(discharging, *b2, 2000);
-    r["gpu_deterministic"] = same_bits(g1, g2);
+    result["gpu_deterministic"] = same_bits(g1, g2);
     auto cpu = make_cpu_backend(0);
     SimState c1;
     const double tc = seconds_of([&] { c1 = advance_copy(discharging, *cpu, 2000); });
-    r["cpu_gpu_max_position_difference_m"] = max_position_difference(g1, c1);
-    r["cpu_seconds_2000_steps"] = tc;
+    result["cpu_gpu_max_position_difference_m"] = max_position_difference(g1, c1);
+    result["cpu_seconds_2000_steps"] = tc;
 }
 
 // 5. Batch of copies at the paper's rotation rates (a batch of equal runs would rebuild in step
@@ -190,35 +193,35 @@ int main(int argc, char** argv) {
     app.add_flag("--batch-only", opt.batch_only,
                  "Only the batch of copies (profilers: the first kernels are then the batch's)");
     CLI11_PARSE(app, argc, argv);
-    json r;
+    json result;
     cudaDeviceProp prop{};
     cudaGetDeviceProperties(&prop, 0);
-    r["device"] = prop.name;
+    result["device"] = prop.name;
 
-    if (!opt.no_floor && !opt.batch_only && !opt.discharge_only) r["floor_step_us"] = floor_step_us();
+    if (!opt.no_floor && !opt.batch_only && !opt.discharge_only) result["floor_step_us"] = floor_step_us();
     std::string fill_state = opt.fill_state;
-    if (fill_state.empty() || !std::filesystem::exists(fill_state)) fill_state = fill_on_gpu(opt, r);
+    if (fill_state.empty() || !std::filesystem::exists(fill_state)) fill_state = fill_on_gpu(opt, result);
     SimState settled;
     DriverProgress dp;
     std::string cfg;
     read_checkpoint(fill_state, settled, dp, cfg);
     settled.step = 0;
-    r["n"] = settled.size();
+    result["n"] = settled.size();
 
     SimState discharging = settled;
     discharging.runs[0].silo.orifice_radius = 0.03;
     discharging.runs[0].silo.bottom_omega = 2 * 3.14159265358979 * 0.32;
     discharging.forces_valid = false;
     if (!opt.batch_only) {
-        if (!opt.discharge_only) r["single_static"] = time_single(settled, opt.steps);
-        r["single_discharge"] = time_single(discharging, opt.steps);
+        if (!opt.discharge_only) result["single_static"] = time_single(settled, opt.steps);
+        result["single_discharge"] = time_single(discharging, opt.steps);
     }
     if (opt.discharge_only) {
-        std::cout << r.dump(2) << "\n";
+        std::cout << result.dump(2) << "\n";
         return 0;
     }
-    if (!opt.batch_only) check_agreement(discharging, r);
-    r["batch"] = time_batch(discharging, opt.batch, opt.steps);
-    std::cout << r.dump(2) << std::endl;
+    if (!opt.batch_only) check_agreement(discharging, result);
+    result["batch"] = time_batch(discharging, opt.batch, opt.steps);
+    std::cout << result.dump(2) << std::endl;
     return 0;
 }

@@ -26,38 +26,39 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: %s STATE.ckpt [ORIFICE_RADIUS_M]\n", argv[0]);
         return 2;
     }
-    SimState s = read_checkpoint_state(argv[1]);
+    SimState state = read_checkpoint_state(argv[1]);
     if (argc == 3)
-        for (RunParams& rp : s.runs) rp.silo.orifice_radius = std::stod(argv[2]);
+        for (RunParams& rp : state.runs) rp.silo.orifice_radius = std::stod(argv[2]);
     long long wall_listed = 0, rim_listed = 0, rim_searched = 0, rim_touching = 0;
     std::map<int, int> half, reverse, walls_touching;
     long long slots = 0, beyond = 0, touching = 0;
-    for (int i = 0; i < s.size(); ++i) {
-        ++half[s.count[i]];
-        ++reverse[s.reverse_count[i]];
-        const ShapeProperties& sh = s.runs[s.run[i]].shape;
-        const BodyState a{s.x[i], s.axis[i], s.v[i], s.omega[i], sh.half_axis, sh.radius};
-        const RunParams& rp = s.runs[s.run[i]];
+    for (int i = 0; i < state.size(); ++i) {
+        ++half[state.count[i]];
+        ++reverse[state.reverse_count[i]];
+        const ShapeProperties& sh = state.runs[state.run[i]].shape;
+        const BodyState a{state.x[i], state.axis[i], state.v[i], state.omega[i], sh.half_axis, sh.radius};
+        const RunParams& params = state.runs[state.run[i]];
         int touching_walls = 0;
         for (int k = 0; k < kWallSlots; ++k) {
-            Vec3 history = s.wall_history[static_cast<std::size_t>(i) * kWallSlots + k];  // a copy: the state is not stepped
-            touching_walls += wall_slot_contact(rp.contact, rp.silo, a, k, history, s.dt).overlap > 0.0;
+            Vec3 history =
+                state.wall_history[static_cast<std::size_t>(i) * kWallSlots + k];  // a copy: the state is not stepped
+            touching_walls += wall_slot_contact(params.contact, params.silo, a, k, history, state.dt).overlap > 0.0;
         }
         ++walls_touching[touching_walls];
-        if ((s.status[i] & kActive) != 0) {
+        if ((state.status[i] & kActive) != 0) {
             for (int k = 0; k < kWallSlots; ++k) {
-                const bool listed = wall_slot_in_reach(rp.silo, a, k, wall_list_margin(s.skin));
+                const bool listed = wall_slot_in_reach(params.silo, a, k, wall_list_margin(state.skin));
                 wall_listed += listed;
                 if (k == kRim) rim_listed += listed;
             }
-            rim_searched += rim_needs_search(rp.silo, a);
+            rim_searched += rim_needs_search(params.silo, a);
             Vec3 history = zero3();
-            rim_touching += wall_slot_contact(rp.contact, rp.silo, a, kRim, history, s.dt).overlap > 0.0;
+            rim_touching += wall_slot_contact(params.contact, params.silo, a, kRim, history, state.dt).overlap > 0.0;
         }
-        for (int k = 0; k < s.count[i]; ++k) {
-            const int j = s.partner[static_cast<std::size_t>(i) * s.capacity + k];
-            const ShapeProperties& sj = s.runs[s.run[j]].shape;
-            const BodyState b{s.x[j], s.axis[j], s.v[j], s.omega[j], sj.half_axis, sj.radius};
+        for (int k = 0; k < state.count[i]; ++k) {
+            const int j = state.partner[static_cast<std::size_t>(i) * state.capacity + k];
+            const ShapeProperties& sj = state.runs[state.run[j]].shape;
+            const BodyState b{state.x[j], state.axis[j], state.v[j], state.omega[j], sj.half_axis, sj.radius};
             const double bound = a.radius + b.radius + a.half_axis + b.half_axis;
             ++slots;
             beyond += norm2(a.x - b.x) >= bound * bound;
@@ -65,16 +66,16 @@ int main(int argc, char** argv) {
         }
     }
     nlohmann::json r;
-    r["particles"] = s.size();
-    r["capacity"] = s.capacity;
+    r["particles"] = state.size();
+    r["capacity"] = state.capacity;
     r["slots"] = slots;
-    r["slots_per_particle"] = s.size() ? double(slots) / s.size() : 0.0;
+    r["slots_per_particle"] = state.size() ? double(slots) / state.size() : 0.0;
     r["touching_fraction"] = slots ? double(touching) / slots : 0.0;
     r["beyond_centre_bound_fraction"] = slots ? double(beyond) / slots : 0.0;
     // Entry k: how many particles have a list of length k.
-    const auto histogram = [](const std::map<int, int>& h) {
-        std::vector<int> v(h.empty() ? 0 : h.rbegin()->first + 1, 0);
-        for (const auto& [len, m] : h) v[len] = m;
+    const auto histogram = [](const std::map<int, int>& counts) {
+        std::vector<int> v(counts.empty() ? 0 : counts.rbegin()->first + 1, 0);
+        for (const auto& [len, m] : counts) v[len] = m;
         return v;
     };
     r["half_list_lengths"] = histogram(half);

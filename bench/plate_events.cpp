@@ -34,8 +34,8 @@ namespace {
 
 using namespace silo;
 
-bool old_rim_counted(const SiloGeometry& g, const BodyState& a) {
-    const double R = g.orifice_radius;
+bool old_rim_counted(const SiloGeometry& geometry, const BodyState& a) {
+    const double R = geometry.orifice_radius;
     const double s = closest_segment_param_to_rim(a.x, a.axis, a.half_axis, R);
     const Vec3 p = a.x + s * a.axis;
     const double rho = std::sqrt(p.x * p.x + p.y * p.y);
@@ -60,16 +60,16 @@ struct Tally {
 };
 
 // The tally of --save to go on from, under the settings it began with; false (said on stderr) if not.
-bool read_saved_tally(const Options& o, Tally& tally) {
-    const std::optional<nlohmann::json> saved = read_json_file(o.resume_prefix + ".json");
+bool read_saved_tally(const Options& options, Tally& tally) {
+    const std::optional<nlohmann::json> saved = read_json_file(options.resume_prefix + ".json");
     if (!saved) {
-        std::fprintf(stderr, "plate_events: no tallies at %s.json\n", o.resume_prefix.c_str());
+        std::fprintf(stderr, "plate_events: no tallies at %s.json\n", options.resume_prefix.c_str());
         return false;
     }
     const nlohmann::json& t = *saved;
     try {
         // The discharge goes on only under the settings it began with.
-        const double given[3] = {o.orifice_mm, o.hz, double(o.every)};
+        const double given[3] = {options.orifice_mm, options.hz, double(options.every)};
         static const char* kSetting[3] = {"orifice_mm", "hz", "every"};
         static const char* kOption[3] = {"orifice-mm", "hz", "every"};
         for (int k = 0; k < 3; ++k) {
@@ -87,20 +87,22 @@ bool read_saved_tally(const Options& o, Tally& tally) {
             for (int i : t.at(kCase[k]).at("particle_ids").get<std::vector<int>>()) tally.particles[k].insert(i);
         }
     } catch (const nlohmann::json::exception& e) {
-        std::fprintf(stderr, "plate_events: %s.json is not a tally of --save: %s\n", o.resume_prefix.c_str(), e.what());
+        std::fprintf(stderr, "plate_events: %s.json is not a tally of --save: %s\n", options.resume_prefix.c_str(),
+                     e.what());
         return false;
     }
     return true;
 }
 
 // Every active particle of the state, looked at for the three cases.
-void tally_sample(const SimState& s, Tally& tally) {
-    for (int i = 0; i < s.size(); ++i) {
-        if (!(s.status[i] & kActive)) continue;
-        const RunParams& rp = s.runs[s.run[i]];
-        const BodyState a{s.x[i], s.axis[i], s.v[i], s.omega[i], rp.shape.half_axis, rp.shape.radius};
-        const bool left = (s.status[i] & kExited) != 0;
-        const double R2 = rp.silo.orifice_radius * rp.silo.orifice_radius;
+void tally_sample(const SimState& state, Tally& tally) {
+    for (int i = 0; i < state.size(); ++i) {
+        if (!(state.status[i] & kActive)) continue;
+        const RunParams& params = state.runs[state.run[i]];
+        const BodyState a{state.x[i],     state.axis[i],          state.v[i],
+                          state.omega[i], params.shape.half_axis, params.shape.radius};
+        const bool left = (state.status[i] & kExited) != 0;
+        const double R2 = params.silo.orifice_radius * params.silo.orifice_radius;
         bool under = false, left_under = false;
         for (int e = 0; e < end_spheres(a); ++e) {
             const Vec3 p = end_centre(a, e);
@@ -109,8 +111,8 @@ void tally_sample(const SimState& s, Tally& tally) {
             if (left && -p.z < a.radius) left_under = true;
         }
         Vec3 h = zero3();
-        const bool new_rim = rim_contact(rp.contact, rp.silo, a, h, s.dt).overlap > 0.0;
-        const bool rim_changed = rim_needs_search(rp.silo, a) && new_rim != old_rim_counted(rp.silo, a);
+        const bool new_rim = rim_contact(params.contact, params.silo, a, h, state.dt).overlap > 0.0;
+        const bool rim_changed = rim_needs_search(params.silo, a) && new_rim != old_rim_counted(params.silo, a);
         const bool hit[3] = {under, left_under, rim_changed};
         for (int k = 0; k < 3; ++k)
             if (hit[k]) {
@@ -122,91 +124,92 @@ void tally_sample(const SimState& s, Tally& tally) {
 
 // Steps the discharge to `steps` (or --wall-seconds), every --every steps a sample; returns the
 // steps done since the discharge began.
-long long run_discharge(Backend& backend, SimState& s, const Options& o, long long steps, Tally& tally) {
+long long run_discharge(Backend& backend, SimState& state, const Options& options, long long steps, Tally& tally) {
     const auto began = std::chrono::steady_clock::now();
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count(); };
-    long long done = s.step - tally.start_step;
-    for (; done < steps; done += o.every) {
-        if (o.wall_seconds > 0.0 && elapsed() > o.wall_seconds) break;
-        backend.advance(o.every);
-        backend.download(s);
-        tally_sample(s, tally);
+    long long done = state.step - tally.start_step;
+    for (; done < steps; done += options.every) {
+        if (options.wall_seconds > 0.0 && elapsed() > options.wall_seconds) break;
+        backend.advance(options.every);
+        backend.download(state);
+        tally_sample(state, tally);
         // A running tally on stderr: a long run cut short still says what it saw.
-        if ((done / o.every) % 100 == 99)
+        if ((done / options.every) % 100 == 99)
             std::fprintf(stderr, "t %.4f s: under_plate %zu, left_under %zu, rim_changed %zu particles\n",
-                         (done + o.every) * s.dt, tally.particles[0].size(), tally.particles[1].size(),
+                         (done + options.every) * state.dt, tally.particles[0].size(), tally.particles[1].size(),
                          tally.particles[2].size());
     }
     return done;
 }
 
 // PREFIX.ckpt and PREFIX.json of --save.
-void save_tally(const Options& o, const SimState& s, const Tally& tally) {
+void save_tally(const Options& options, const SimState& state, const Tally& tally) {
     nlohmann::json t = {{"start_step", tally.start_step},
-                        {"step", s.step},
-                        {"orifice_mm", o.orifice_mm},
-                        {"hz", o.hz},
-                        {"every", o.every}};
+                        {"step", state.step},
+                        {"orifice_mm", options.orifice_mm},
+                        {"hz", options.hz},
+                        {"every", options.every}};
     for (int k = 0; k < 3; ++k)
         t[kCase[k]] = {{"samples", tally.samples[k]},
                        {"particle_ids", std::vector<int>(tally.particles[k].begin(), tally.particles[k].end())}};
-    write_checkpoint(o.save_prefix + ".ckpt", s, DriverProgress{}, "{}");
-    write_json_atomically(o.save_prefix + ".json", t);
+    write_checkpoint(options.save_prefix + ".ckpt", state, DriverProgress{}, "{}");
+    write_json_atomically(options.save_prefix + ".json", t);
 }
 
-void print_tally(const Options& o, const SimState& s, const Tally& tally, long long simulated_steps) {
+void print_tally(const Options& options, const SimState& state, const Tally& tally, long long simulated_steps) {
     long long exits = 0;
-    for (int i = 0; i < s.size(); ++i) exits += s.exit_step[i] >= 0;
+    for (int i = 0; i < state.size(); ++i) exits += state.exit_step[i] >= 0;
     std::printf(
         "{\"particles\": %d, \"half_axis\": %.6g, \"orifice_mm\": %g, \"hz\": %g, \"simulated_s\": %.4f, "
         "\"every_steps\": %d, \"exits\": %lld, \"under_plate\": {\"samples\": %lld, \"particles\": %zu}, "
         "\"left_under\": {\"samples\": %lld, \"particles\": %zu}, \"rim_changed\": {\"samples\": %lld, \"particles\": "
         "%zu}}\n",
-        s.size(), s.runs[0].shape.half_axis, o.orifice_mm, o.hz, simulated_steps * s.dt, o.every, exits,
-        tally.samples[0], tally.particles[0].size(), tally.samples[1], tally.particles[1].size(), tally.samples[2],
-        tally.particles[2].size());
+        state.size(), state.runs[0].shape.half_axis, options.orifice_mm, options.hz, simulated_steps * state.dt,
+        options.every, exits, tally.samples[0], tally.particles[0].size(), tally.samples[1], tally.particles[1].size(),
+        tally.samples[2], tally.particles[2].size());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    Options o;
+    Options options;
     CLI::App app{"Counts the discharge events where the bottom plate's rules matter"};
-    app.add_option("state", o.state_file);
-    app.add_option("--orifice-mm", o.orifice_mm);
-    app.add_option("--hz", o.hz);
-    app.add_option("--seconds", o.seconds);
-    app.add_option("--every", o.every)->check(CLI::PositiveNumber);
-    app.add_option("--backend", o.backend_name)->check(CLI::IsMember(backend_names()));
-    app.add_option("--wall-seconds", o.wall_seconds, "stop after this wall time (0: run to the end)")
+    app.add_option("state", options.state_file);
+    app.add_option("--orifice-mm", options.orifice_mm);
+    app.add_option("--hz", options.hz);
+    app.add_option("--seconds", options.seconds);
+    app.add_option("--every", options.every)->check(CLI::PositiveNumber);
+    app.add_option("--backend", options.backend_name)->check(CLI::IsMember(backend_names()));
+    app.add_option("--wall-seconds", options.wall_seconds, "stop after this wall time (0: run to the end)")
         ->check(CLI::NonNegativeNumber);
-    app.add_option("--save", o.save_prefix, "write PREFIX.ckpt and PREFIX.json where the run stops");
-    app.add_option("--resume", o.resume_prefix, "go on from PREFIX.ckpt and PREFIX.json of --save");
+    app.add_option("--save", options.save_prefix, "write PREFIX.ckpt and PREFIX.json where the run stops");
+    app.add_option("--resume", options.resume_prefix, "go on from PREFIX.ckpt and PREFIX.json of --save");
     CLI11_PARSE(app, argc, argv);
-    if (o.state_file.empty() == o.resume_prefix.empty()) {
+    if (options.state_file.empty() == options.resume_prefix.empty()) {
         std::fprintf(stderr, "plate_events: give either a state file or --resume PREFIX\n");
         return 2;
     }
 
-    SimState s = read_checkpoint_state(o.resume_prefix.empty() ? o.state_file : o.resume_prefix + ".ckpt");
+    SimState state =
+        read_checkpoint_state(options.resume_prefix.empty() ? options.state_file : options.resume_prefix + ".ckpt");
     Tally tally;
-    tally.start_step = s.step;
-    if (!o.resume_prefix.empty() && !read_saved_tally(o, tally)) return 2;
-    for (RunParams& rp : s.runs) {
-        rp.silo.orifice_radius = 0.5e-3 * o.orifice_mm;
-        rp.silo.bottom_omega = 2.0 * kPi * o.hz;
+    tally.start_step = state.step;
+    if (!options.resume_prefix.empty() && !read_saved_tally(options, tally)) return 2;
+    for (RunParams& rp : state.runs) {
+        rp.silo.orifice_radius = 0.5e-3 * options.orifice_mm;
+        rp.silo.bottom_omega = 2.0 * kPi * options.hz;
     }
     std::unique_ptr<Backend> backend;
     try {
-        backend = make_backend(o.backend_name, 0, 0);
+        backend = make_backend(options.backend_name, 0, 0);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "plate_events: %s\n", e.what());
         return 2;
     }
-    backend->upload(s);
-    const auto steps = static_cast<long long>(o.seconds / s.dt);
-    const long long done = run_discharge(*backend, s, o, steps, tally);
-    if (!o.save_prefix.empty()) save_tally(o, s, tally);
-    print_tally(o, s, tally, done < steps ? done : steps);
+    backend->upload(state);
+    const auto steps = static_cast<long long>(options.seconds / state.dt);
+    const long long done = run_discharge(*backend, state, options, steps, tally);
+    if (!options.save_prefix.empty()) save_tally(options, state, tally);
+    print_tally(options, state, tally, done < steps ? done : steps);
     return 0;
 }

@@ -39,14 +39,14 @@ std::string short_number(double v) {
     return buf;
 }
 
-CheckRow make(std::string check, double expected, double measured, double tolerance, Compare c) {
-    CheckRow r;
-    r.check = std::move(check);
-    r.expected = expected;
-    r.measured = measured;
-    r.tolerance = tolerance;
-    r.compare = c;
-    return r;
+CheckRow make(std::string check, double expected, double measured, double tolerance, Compare compare) {
+    CheckRow row;
+    row.check = std::move(check);
+    row.expected = expected;
+    row.measured = measured;
+    row.tolerance = tolerance;
+    row.compare = compare;
+    return row;
 }
 
 }  // namespace
@@ -79,13 +79,13 @@ CheckRow above(std::string check, double expected, double measured, double limit
     return make(std::move(check), expected, measured, limit, Compare::kAbove);
 }
 CheckRow skipped(std::string check, std::string why) {
-    CheckRow r = make(std::move(check), 0.0, 0.0, 0.0, Compare::kSkip);
-    r.note = std::move(why);
-    return r;
+    CheckRow row = make(std::move(check), 0.0, 0.0, 0.0, Compare::kSkip);
+    row.note = std::move(why);
+    return row;
 }
 
 bool all_pass(const Rows& rows) {
-    return std::all_of(rows.begin(), rows.end(), [](const CheckRow& r) { return r.pass(); });
+    return std::all_of(rows.begin(), rows.end(), [](const CheckRow& row) { return row.pass(); });
 }
 
 void append(Rows& to, const Rows& from) { to.insert(to.end(), from.begin(), from.end()); }
@@ -99,15 +99,14 @@ std::string format_table(const Rows& rows) {
                   "expected", "measured", "tolerance", "result");
     out += line;
     out += std::string(w + 2 + 13 + 2 + 13 + 2 + 11 + 2 + 6, '-') + "\n";
-    for (const CheckRow& r : rows) {
-        if (r.skipped()) {
+    for (const CheckRow& row : rows) {
+        if (row.skipped()) {
             std::snprintf(line, sizeof line, "%-*s  %13s  %13s  %11s  skip (%s)\n", static_cast<int>(w),
-                          r.check.c_str(), "", "", "", r.note.c_str());
+                          row.check.c_str(), "", "", "", row.note.c_str());
         } else {
-            std::snprintf(line, sizeof line, "%-*s  %13s  %13s  %11s  %s%s%s\n", static_cast<int>(w),
-                          r.check.c_str(), number(r.expected).c_str(), number(r.measured).c_str(),
-                          r.tolerance_text().c_str(), r.status().c_str(), r.note.empty() ? "" : "  ",
-                          r.note.c_str());
+            std::snprintf(line, sizeof line, "%-*s  %13s  %13s  %11s  %s%s%s\n", static_cast<int>(w), row.check.c_str(),
+                          number(row.expected).c_str(), number(row.measured).c_str(), row.tolerance_text().c_str(),
+                          row.status().c_str(), row.note.empty() ? "" : "  ", row.note.c_str());
         }
         out += line;
     }

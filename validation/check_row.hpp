@@ -51,9 +51,9 @@ CheckRow skipped(std::string check, std::string why);
 // can fail.
 using Tamper = std::function<void(RunParams&)>;
 
-inline RunParams tampered(RunParams rp, const Tamper& tamper) {
-    if (tamper) tamper(rp);
-    return rp;
+inline RunParams tampered(RunParams params, const Tamper& tamper) {
+    if (tamper) tamper(params);
+    return params;
 }
 
 bool all_pass(const Rows& rows);

@@ -9,17 +9,17 @@
 
 namespace silo::validation {
 
-CollisionTheory linear_theory(const ContactParams& c, double meff) {
-    const double zeta = c.gamma_n / (2 * meff);
-    const double wd = std::sqrt(c.kn / meff - zeta * zeta);
+CollisionTheory linear_theory(const ContactParams& params, double meff) {
+    const double zeta = params.gamma_n / (2 * meff);
+    const double wd = std::sqrt(params.kn / meff - zeta * zeta);
     return {std::exp(-zeta * kPi / wd), kPi / wd};
 }
 
 // delta(t) = v0/wd e^{-zeta t} sin(wd t) until k delta + gamma delta' = 0, i.e.
 // tan(wd t1) = -2 zeta wd / (w0^2 - 2 zeta^2); then the velocity of t1 until the overlap closes.
-CollisionTheory clamped_theory(const ContactParams& c, double meff) {
-    const double zeta = c.gamma_n / (2 * meff);
-    const double w02 = c.kn / meff;
+CollisionTheory clamped_theory(const ContactParams& params, double meff) {
+    const double zeta = params.gamma_n / (2 * meff);
+    const double w02 = params.kn / meff;
     const double wd = std::sqrt(w02 - zeta * zeta);
     const double t1 = (kPi - std::atan(2 * zeta * wd / (w02 - 2 * zeta * zeta))) / wd;
     // Per unit approach speed v0 = 1.
@@ -42,48 +42,48 @@ struct PairMeasure {
 // Two particles on the x axis, 0 left, 1 right, approaching along x. `reach` is the centre
 // distance at first touch (2 r for spheres and side-on rods, a + 2 r end-on), so the overlap is
 // reach - (x1 - x0).
-PairMeasure collide(Backend& backend, const RunParams& rp, Quat q, double reach, double v0, double v1) {
+PairMeasure collide(Backend& backend, const RunParams& params, Quat q, double reach, double v0, double v1) {
     const double gap = 0.4e-3;  // initial surface gap (m)
-    SimState s = make_state(rp, 2, default_skin(rp));
+    SimState state = make_state(params, 2, default_skin(params));
     const double z = 1.0;  // far above the bottom
-    s.x[0] = {-0.5 * (reach + gap), 0.0, z};
-    s.x[1] = {0.5 * (reach + gap), 0.0, z};
-    s.q[0] = s.q[1] = q;
-    s.v[0] = {v0, 0.0, 0.0};
-    s.v[1] = {v1, 0.0, 0.0};
-    refresh_derived(s);
-    backend.upload(s);
+    state.x[0] = {-0.5 * (reach + gap), 0.0, z};
+    state.x[1] = {0.5 * (reach + gap), 0.0, z};
+    state.q[0] = state.q[1] = q;
+    state.v[0] = {v0, 0.0, 0.0};
+    state.v[1] = {v1, 0.0, 0.0};
+    refresh_derived(state);
+    backend.upload(state);
 
-    const double m = rp.shape.mass;
+    const double m = params.shape.mass;
     const double p_scale = m * (std::fabs(v0) + std::fabs(v1));
     const double p0 = m * (v0 + v1);
-    const double dt = s.dt;
+    const double dt = state.dt;
     PairMeasure out;
-    double prev_overlap = reach - (s.x[1].x - s.x[0].x);
+    double prev_overlap = reach - (state.x[1].x - state.x[0].x);
     double t_in = -1, t_out = -1;
     // Long enough for the slowest approach (0.4 mm at 0.1 m/s) and the contact.
     const std::int64_t max_steps = 20000;
     for (std::int64_t k = 1; k <= max_steps; ++k) {
         backend.advance(1);
-        const Diagnostics d = backend.diagnostics();
-        backend.download(s);
-        if (d.pair_contacts > 0) ++out.contact_steps;
-        const double overlap = reach - (s.x[1].x - s.x[0].x);
+        const Diagnostics diagnostics = backend.diagnostics();
+        backend.download(state);
+        if (diagnostics.pair_contacts > 0) ++out.contact_steps;
+        const double overlap = reach - (state.x[1].x - state.x[0].x);
         if (prev_overlap <= 0 && overlap > 0 && t_in < 0)
             t_in = dt * ((k - 1) + prev_overlap / (prev_overlap - overlap));
         if (prev_overlap > 0 && overlap <= 0 && t_out < 0)
             t_out = dt * ((k - 1) + prev_overlap / (prev_overlap - overlap));
         prev_overlap = overlap;
-        const double p = m * (s.v[0].x + s.v[1].x);
+        const double p = m * (state.v[0].x + state.v[1].x);
         out.momentum_error = std::max(out.momentum_error, std::fabs(p - p0) / p_scale);
         for (int i = 0; i < 2; ++i) {
-            out.max_angular_speed = std::max(out.max_angular_speed, norm(s.omega[i]));
-            out.max_lateral_speed = std::max(out.max_lateral_speed, std::hypot(s.v[i].y, s.v[i].z));
+            out.max_angular_speed = std::max(out.max_angular_speed, norm(state.omega[i]));
+            out.max_lateral_speed = std::max(out.max_lateral_speed, std::hypot(state.v[i].y, state.v[i].z));
         }
         if (t_out > 0 && overlap < -0.2e-3) break;  // separated by a margin
     }
     out.contact_time = t_in > 0 && t_out > 0 ? t_out - t_in : std::nan("");
-    out.restitution = (s.v[1].x - s.v[0].x) / (v0 - v1);
+    out.restitution = (state.v[1].x - state.v[0].x) / (v0 - v1);
     return out;
 }
 
@@ -92,7 +92,7 @@ PairMeasure collide(Backend& backend, const RunParams& rp, Quat q, double reach,
 Rows pair_collision(Backend& backend, PairGeometry geometry, const Tamper& tamper) {
     const bool spheres = geometry == PairGeometry::kSpheresHeadOn;
     const RunParams nominal = free_space_params(spheres ? ShapeKind::kSphere : ShapeKind::kSpherocylinder);
-    const RunParams rp = tampered(nominal, tamper);
+    const RunParams params = tampered(nominal, tamper);
     std::string what;
     Quat q{1, 0, 0, 0};
     double reach = 2 * nominal.shape.radius, v0 = 0, v1 = 0;
@@ -114,7 +114,7 @@ Rows pair_collision(Backend& backend, PairGeometry geometry, const Tamper& tampe
             v0 = 0.55, v1 = -0.45;
             break;
     }
-    const PairMeasure m = collide(backend, rp, q, reach, v0, v1);
+    const PairMeasure m = collide(backend, params, q, reach, v0, v1);
     const double meff = 0.5 * nominal.shape.mass;
     const CollisionTheory lin = linear_theory(nominal.contact, meff);
     const CollisionTheory cl = clamped_theory(nominal.contact, meff);
@@ -134,11 +134,11 @@ Rows pair_collision(Backend& backend, PairGeometry geometry, const Tamper& tampe
 
 Rows restitution_independent_of_speed(Backend& backend, const Tamper& tamper) {
     const RunParams nominal = free_space_params(ShapeKind::kSphere);
-    const RunParams rp = tampered(nominal, tamper);
+    const RunParams params = tampered(nominal, tamper);
     const CollisionTheory cl = clamped_theory(nominal.contact, 0.5 * nominal.shape.mass);
     Rows rows;
     for (double v : {0.05, 2.0}) {
-        const PairMeasure m = collide(backend, rp, Quat{1, 0, 0, 0}, 2 * nominal.shape.radius, v, -v);
+        const PairMeasure m = collide(backend, params, Quat{1, 0, 0, 0}, 2 * nominal.shape.radius, v, -v);
         char what[64];
         std::snprintf(what, sizeof what, "sphere-sphere at %.1f m/s", 2 * v);
         rows.push_back(relative(std::string(what) + ": e (clamped theory)", cl.restitution, m.restitution, 2e-3));
@@ -153,7 +153,7 @@ Rows wall_bounce(Backend& backend, WallKind wall, const Tamper& tamper) {
     nominal.silo.silo_radius = 0.095;
     nominal.silo.orifice_radius = 0.0;
     nominal.silo.bottom_omega = 0.0;
-    const RunParams rp = tampered(nominal, tamper);
+    const RunParams params = tampered(nominal, tamper);
     const double r = nominal.shape.radius, m = nominal.shape.mass;
     const double gap = 2e-4, v0 = 0.5;
     Vec3 out, x0;  // unit vector into the wall, start position
@@ -169,23 +169,23 @@ Rows wall_bounce(Backend& backend, WallKind wall, const Tamper& tamper) {
         x0 = {0.01, -0.02, r + gap};
         what = "sphere-bottom (from above)";
     }
-    SimState s = make_state(rp, 1, default_skin(rp));
-    s.x[0] = x0;
-    s.v[0] = v0 * out;
-    refresh_derived(s);
-    backend.upload(s);
+    SimState state = make_state(params, 1, default_skin(params));
+    state.x[0] = x0;
+    state.v[0] = v0 * out;
+    refresh_derived(state);
+    backend.upload(state);
     int steps_in_contact = 0;
     for (int k = 0; k < 5000; ++k) {
         backend.advance(1);
         if (backend.diagnostics().max_overlap > 0) ++steps_in_contact;
     }
-    backend.download(s);
+    backend.download(state);
     const CollisionTheory lin = linear_theory(nominal.contact, m);
-    const double e = -dot(s.v[0], out) / v0;
-    const Vec3 tangential = s.v[0] - dot(s.v[0], out) * out;
+    const double e = -dot(state.v[0], out) / v0;
+    const Vec3 tangential = state.v[0] - dot(state.v[0], out) * out;
     return {
         relative(what + ": e (fixed wall, m_eff = m)", lin.restitution, e, 0.01),
-        relative(what + ": steps in contact x dt (s)", lin.contact_time, steps_in_contact * s.dt, 0.02),
+        relative(what + ": steps in contact x dt (s)", lin.contact_time, steps_in_contact * state.dt, 0.02),
         below(what + ": tangential v after (m/s)", 0.0, norm(tangential), 1e-12),
     };
 }

@@ -20,10 +20,10 @@ struct CollisionTheory {
 };
 
 // The damped half period, without the clamp.
-CollisionTheory linear_theory(const ContactParams& c, double meff);
+CollisionTheory linear_theory(const ContactParams& params, double meff);
 // With the clamp: the force ends where k delta + gamma delta' = 0, then free flight until the
 // overlap closes.
-CollisionTheory clamped_theory(const ContactParams& c, double meff);
+CollisionTheory clamped_theory(const ContactParams& params, double meff);
 
 enum class PairGeometry {
     kSpheresHeadOn,  // spheres on the x axis, approaching along it

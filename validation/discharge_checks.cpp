@@ -154,12 +154,12 @@ Rows resume_equals_uninterrupted(const BackendFactory& make_backend, const RunCo
     if (ckpts.size() < 2) throw std::runtime_error("resume check: the halted run kept fewer than two checkpoints");
     fs::remove(ckpts.back());
     if (tamper_checkpoint) {
-        SimState s;
+        SimState state;
         DriverProgress d;
         std::string cfg;
-        read_checkpoint(ckpts.front().string(), s, d, cfg);
-        tamper_checkpoint(s);
-        write_checkpoint(ckpts.front().string(), s, d, cfg);
+        read_checkpoint(ckpts.front().string(), state, d, cfg);
+        tamper_checkpoint(state);
+        write_checkpoint(ckpts.front().string(), state, d, cfg);
     }
     const RunSummary fin = run(config, *make_backend(), halted, true, 0, 0);
 

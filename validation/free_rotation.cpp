@@ -20,20 +20,20 @@ struct Series {
 
 const Vec3 kBodyOmega{30.0, -20.0, 50.0};
 
-Series spin(Backend& backend, const RunParams& rp, const RunParams& nominal, double dt,
-            std::int64_t steps, std::int64_t every) {
+Series spin(Backend& backend, const RunParams& params, const RunParams& nominal, double dt, std::int64_t steps,
+            std::int64_t every) {
     const double I1 = nominal.shape.inertia_perpendicular, I3 = nominal.shape.inertia_parallel;
-    SimState s = make_state(rp, 1, default_skin(nominal), dt);
-    s.x[0] = {0.0, 0.0, 1.0};
+    SimState state = make_state(params, 1, default_skin(nominal), dt);
+    state.x[0] = {0.0, 0.0, 1.0};
     // A generic orientation.
-    s.q[0] = normalized(Quat{0.9, 0.2, -0.3, 0.25});
+    state.q[0] = normalized(Quat{0.9, 0.2, -0.3, 0.25});
     const Vec3 L_body{I1 * kBodyOmega.x, I1 * kBodyOmega.y, I3 * kBodyOmega.z};
-    s.L[0] = rotate(s.q[0], L_body);
-    refresh_derived(s);
-    backend.upload(s);
+    state.L[0] = rotate(state.q[0], L_body);
+    refresh_derived(state);
+    backend.upload(state);
 
     // Space frame around L: u1, u2 perpendicular to L.
-    const Vec3 L0 = s.L[0];
+    const Vec3 L0 = state.L[0];
     const Vec3 lhat = (1.0 / norm(L0)) * L0;
     Vec3 u1 = cross(lhat, Vec3{1, 0, 0});
     u1 = (1.0 / norm(u1)) * u1;
@@ -45,17 +45,17 @@ Series spin(Backend& backend, const RunParams& rp, const RunParams& nominal, dou
         if (k > 0) {
             // Stop one step short to get the axis rate over the sample's last step.
             backend.advance(every - 1);
-            backend.download(s);
-            const Vec3 e_a = s.axis[0], w_a = s.omega[0];
+            backend.download(state);
+            const Vec3 e_a = state.axis[0], w_a = state.omega[0];
             backend.advance(1);
-            backend.download(s);
-            const Vec3 e_b = s.axis[0], w_b = s.omega[0];
+            backend.download(state);
+            const Vec3 e_b = state.axis[0], w_b = state.omega[0];
             const Vec3 rate = (1.0 / dt) * (e_b - e_a);
             const Vec3 mid = cross(0.5 * (w_a + w_b), 0.5 * (e_a + e_b));
             out.max_axis_rate_error = std::max(out.max_axis_rate_error, norm(rate - mid) / norm(w_b));
         }
-        const Vec3 e = s.axis[0];
-        const Vec3 w_b = rotate_inverse(s.q[0], s.omega[0]);
+        const Vec3 e = state.axis[0];
+        const Vec3 w_b = rotate_inverse(state.q[0], state.omega[0]);
         const double body_raw = std::atan2(w_b.y, w_b.x);
         const Vec3 ep = e - dot(e, lhat) * lhat;
         const double space_raw = std::atan2(dot(ep, u2), dot(ep, u1));
@@ -66,9 +66,9 @@ Series spin(Backend& backend, const RunParams& rp, const RunParams& nominal, dou
         prev_space_raw = space_raw;
         out.w3.push_back(w_b.z);
         out.cone_cos.push_back(dot(e, lhat));
-        out.energy.push_back(0.5 * dot(s.omega[0], s.L[0]));
-        out.lmag.push_back(norm(s.L[0]));
-        out.L.push_back(s.L[0]);
+        out.energy.push_back(0.5 * dot(state.omega[0], state.L[0]));
+        out.lmag.push_back(norm(state.L[0]));
+        out.L.push_back(state.L[0]);
     }
     return out;
 }
@@ -118,20 +118,20 @@ Rows free_sphere(Backend& backend, const Tamper& tamper) {
     RunParams nominal = paper_params(ShapeKind::kSphere);
     nominal.gravity = {0.0, 0.0, 0.0};
     nominal.silo.silo_radius = 100.0;
-    SimState s = make_state(tampered(nominal, tamper), 1, default_skin(nominal));
-    s.x[0] = {0.0, 0.0, 1.0};
+    SimState state = make_state(tampered(nominal, tamper), 1, default_skin(nominal));
+    state.x[0] = {0.0, 0.0, 1.0};
     const double I = nominal.shape.inertia_parallel;
     const Vec3 w{3.0, 4.0, 12.0};  // |w| = 13 rad/s
-    s.L[0] = I * w;
-    refresh_derived(s);
-    backend.upload(s);
+    state.L[0] = I * w;
+    refresh_derived(state);
+    backend.upload(state);
     backend.advance(100000);
-    backend.download(s);
+    backend.download(state);
     const std::string what = "free sphere, 0.1 s";
     return {
-        at_most(what + ": |omega - omega0| (rad/s)", 0.0, norm(s.omega[0] - w), 1e-12 * 13.0),
-        at_most(what + ": |L - L0| / (I |omega0|)", 0.0, norm(s.L[0] - I * w) / (I * 13.0), 1e-15),
-        at_most(what + ": |x - x0| (m)", 0.0, norm(s.x[0] - Vec3{0.0, 0.0, 1.0}), 1e-15),
+        at_most(what + ": |omega - omega0| (rad/s)", 0.0, norm(state.omega[0] - w), 1e-12 * 13.0),
+        at_most(what + ": |L - L0| / (I |omega0|)", 0.0, norm(state.L[0] - I * w) / (I * 13.0), 1e-15),
+        at_most(what + ": |x - x0| (m)", 0.0, norm(state.x[0] - Vec3{0.0, 0.0, 1.0}), 1e-15),
     };
 }
 

@@ -12,12 +12,12 @@ namespace {
 
 // Walls out of the way, closed static bottom, gravity g (sin t, 0, -cos t): downhill is +x.
 RunParams incline_params(ShapeKind shape, double theta) {
-    RunParams rp = paper_params(shape);
-    rp.silo.silo_radius = 100.0;
-    rp.silo.orifice_radius = 0.0;
-    rp.silo.bottom_omega = 0.0;
-    rp.gravity = {kG * std::sin(theta), 0.0, -kG * std::cos(theta)};
-    return rp;
+    RunParams params = paper_params(shape);
+    params.silo.silo_radius = 100.0;
+    params.silo.orifice_radius = 0.0;
+    params.silo.bottom_omega = 0.0;
+    params.gravity = {kG * std::sin(theta), 0.0, -kG * std::cos(theta)};
+    return params;
 }
 
 struct Sample {
@@ -26,37 +26,37 @@ struct Sample {
 };
 
 // Runs one particle and samples it at the given times (s).
-std::vector<Sample> run(Backend& backend, SimState s, const std::vector<double>& times) {
-    backend.upload(s);
+std::vector<Sample> run(Backend& backend, SimState state, const std::vector<double>& times) {
+    backend.upload(state);
     std::vector<Sample> out;
     std::int64_t done = 0;
     for (double t : times) {
-        const std::int64_t target = std::llround(t / s.dt);
+        const std::int64_t target = std::llround(t / state.dt);
         backend.advance(target - done);
         done = target;
-        backend.download(s);
-        out.push_back({t, s.x[0], s.v[0], s.omega[0], s.axis[0]});
+        backend.download(state);
+        out.push_back({t, state.x[0], state.v[0], state.omega[0], state.axis[0]});
     }
     return out;
 }
 
 // A flat rod with its axis along x (downhill), resting on both end spheres at the equilibrium
-// overlap of the normal springs. `rp` is what the engine runs; the placement is nominal.
-SimState flat_rod(const RunParams& rp, const RunParams& nominal, double theta) {
-    SimState s = make_state(rp, 1, default_skin(nominal));
+// overlap of the normal springs. `params` is what the engine runs; the placement is nominal.
+SimState flat_rod(const RunParams& params, const RunParams& nominal, double theta) {
+    SimState state = make_state(params, 1, default_skin(nominal));
     const double overlap = nominal.shape.mass * kG * std::cos(theta) / (2 * nominal.contact.kn);
-    s.x[0] = {0.0, 0.0, nominal.shape.radius - overlap};
-    s.q[0] = axis_angle({0, 1, 0}, 0.5 * kPi);
-    refresh_derived(s);
-    return s;
+    state.x[0] = {0.0, 0.0, nominal.shape.radius - overlap};
+    state.q[0] = axis_angle({0, 1, 0}, 0.5 * kPi);
+    refresh_derived(state);
+    return state;
 }
 
-SimState resting_sphere(const RunParams& rp, const RunParams& nominal, double theta) {
-    SimState s = make_state(rp, 1, default_skin(nominal));
+SimState resting_sphere(const RunParams& params, const RunParams& nominal, double theta) {
+    SimState state = make_state(params, 1, default_skin(nominal));
     const double overlap = nominal.shape.mass * kG * std::cos(theta) / nominal.contact.kn;
-    s.x[0] = {0.0, 0.0, nominal.shape.radius - overlap};
-    refresh_derived(s);
-    return s;
+    state.x[0] = {0.0, 0.0, nominal.shape.radius - overlap};
+    refresh_derived(state);
+    return state;
 }
 
 std::string at(const char* what, double theta_degrees) {
@@ -82,13 +82,13 @@ Rows rod_sticks(Backend& backend, double theta_degrees, const Tamper& tamper) {
     const RunParams nominal = incline_params(ShapeKind::kSpherocylinder, theta);
     // Two tangential springs in parallel carry m g sin(theta).
     const double elastic = nominal.shape.mass * kG * std::sin(theta) / (2 * nominal.contact.kt);
-    SimState s = flat_rod(tampered(nominal, tamper), nominal, theta);
+    SimState state = flat_rod(tampered(nominal, tamper), nominal, theta);
     if (preload) {
         // F_t = -k_t delta_t = -(m g sin / 2) e_x on each end: delta_t = +elastic e_x.
-        s.wall_history[kBottomEnd0] = {elastic, 0.0, 0.0};
-        s.wall_history[kBottomEnd1] = {elastic, 0.0, 0.0};
+        state.wall_history[kBottomEnd0] = {elastic, 0.0, 0.0};
+        state.wall_history[kBottomEnd1] = {elastic, 0.0, 0.0};
     }
-    const auto smp = run(backend, s, {0.02, 0.04});
+    const auto smp = run(backend, state, {0.02, 0.04});
     const std::string what = at(preload ? "rod sticks (springs preloaded)" : "rod sticks (sudden tilt)", theta_degrees);
     return {
         below(what + ": displacement / elastic stretch", 1.0, std::fabs(smp[1].x.x) / elastic, 10.0),

@@ -15,9 +15,9 @@ namespace silo::validation {
 namespace {
 
 // The single-particle checks run on one thread: their cost is per step, not per particle.
-BackendFactory factory(const SelftestOptions& o) {
-    check_backend_name(o.backend);
-    return [name = o.backend, device = o.device] { return make_backend(name, 1, device); };
+BackendFactory factory(const SelftestOptions& options) {
+    check_backend_name(options.backend);
+    return [name = options.backend, device = options.device] { return make_backend(name, 1, device); };
 }
 
 }  // namespace

@@ -16,52 +16,52 @@ constexpr double kMu = 0.5;  // the paper's friction coefficient, the default of
 
 // Paper parameters for the given shape, as the config's defaults derive them.
 inline RunParams paper_params(ShapeKind shape, double aspect_ratio = 3.3) {
-    RunConfig c;
-    c.particles.shape = shape;
-    c.particles.aspect_ratio = aspect_ratio;
-    return make_run_params(c);
+    RunConfig config;
+    config.particles.shape = shape;
+    config.particles.aspect_ratio = aspect_ratio;
+    return make_run_params(config);
 }
 
 // Side wall far away, closed static bottom, no gravity: free particles high above the bottom.
 inline RunParams free_space_params(ShapeKind shape, double aspect_ratio = 3.3) {
-    RunParams rp = paper_params(shape, aspect_ratio);
-    rp.gravity = {0.0, 0.0, 0.0};
-    rp.silo.silo_radius = 100.0;
-    rp.silo.orifice_radius = 0.0;
-    rp.silo.bottom_omega = 0.0;
-    return rp;
+    RunParams params = paper_params(shape, aspect_ratio);
+    params.gravity = {0.0, 0.0, 0.0};
+    params.silo.silo_radius = 100.0;
+    params.silo.orifice_radius = 0.0;
+    params.silo.bottom_omega = 0.0;
+    return params;
 }
 
 // A state of n particles at rest at the origin, orientation identity (axis +z); the caller
 // places them. Neighbour lists are built by the backend on first advance.
-inline SimState make_state(const RunParams& rp, int n, double skin, double dt = 1e-6) {
-    SimState s;
-    s.runs = {rp};
-    s.dt = dt;
-    s.skin = skin;
-    s.resize(n);
-    for (int i = 0; i < n; ++i) s.axis[i] = body_axis(s.q[i]);
-    return s;
+inline SimState make_state(const RunParams& params, int n, double skin, double dt = 1e-6) {
+    SimState state;
+    state.runs = {params};
+    state.dt = dt;
+    state.skin = skin;
+    state.resize(n);
+    for (int i = 0; i < n; ++i) state.axis[i] = body_axis(state.q[i]);
+    return state;
 }
 
 // The usual skin (0.15 d) for particles of these parameters.
-inline double default_skin(const RunParams& rp) { return 0.15 * 2 * rp.shape.radius; }
+inline double default_skin(const RunParams& params) { return 0.15 * 2 * params.shape.radius; }
 
 // Recompute the cached axis and omega after q or L changed.
-inline void refresh_derived(SimState& s) {
-    for (int i = 0; i < s.size(); ++i) {
-        s.axis[i] = body_axis(s.q[i]);
-        s.omega[i] = angular_velocity(s.axis[i], s.L[i], inertia_of(s.runs[s.run[i]]));
+inline void refresh_derived(SimState& state) {
+    for (int i = 0; i < state.size(); ++i) {
+        state.axis[i] = body_axis(state.q[i]);
+        state.omega[i] = angular_velocity(state.axis[i], state.L[i], inertia_of(state.runs[state.run[i]]));
     }
 }
 
 // One particle at rest at x with orientation q, with the usual skin.
-inline SimState one_particle(const RunParams& rp, Vec3 x, Quat q = {1, 0, 0, 0}) {
-    SimState s = make_state(rp, 1, default_skin(rp));
-    s.x[0] = x;
-    s.q[0] = q;
-    refresh_derived(s);
-    return s;
+inline SimState one_particle(const RunParams& params, Vec3 x, Quat q = {1, 0, 0, 0}) {
+    SimState state = make_state(params, 1, default_skin(params));
+    state.x[0] = x;
+    state.q[0] = q;
+    refresh_derived(state);
+    return state;
 }
 
 // Slope of the least-squares line through (t[i], y[i]); NaN where all t are equal.

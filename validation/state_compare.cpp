@@ -43,11 +43,11 @@ StateDifference compare_states(const SimState& a, const SimState& b, bool lists)
     return out;
 }
 
-std::string describe(const StateDifference& d) {
-    if (d.values == 0) return "identical";
+std::string describe(const StateDifference& difference) {
+    if (difference.values == 0) return "identical";
     char buf[160];
     std::snprintf(buf, sizeof buf, "%lld values differ, first in %s, positions up to %.2g m",
-                  static_cast<long long>(d.values), d.first_field.c_str(), d.max_position);
+                  static_cast<long long>(difference.values), difference.first_field.c_str(), difference.max_position);
     return buf;
 }
 

@@ -34,6 +34,6 @@ std::int64_t differing_values(const std::vector<T>& a, const std::vector<T>& b) 
 StateDifference compare_states(const SimState& a, const SimState& b, bool lists);
 
 // "identical" or "3 values differ, first in v, positions up to 1.2e-15 m".
-std::string describe(const StateDifference& d);
+std::string describe(const StateDifference& difference);
 
 }  // namespace silo::validation

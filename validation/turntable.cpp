@@ -55,15 +55,15 @@ Rows sphere_on_turntable(Backend& backend, const Tamper& tamper) {
     nominal.gravity = {0.0, 0.0, -kG};
     const double r = nominal.shape.radius;
     const double overlap = nominal.shape.mass * kG / nominal.contact.kn;
-    SimState s = make_state(tampered(nominal, tamper), 1, default_skin(nominal));
-    s.x[0] = {R, 0.0, r - overlap};
-    refresh_derived(s);
-    backend.upload(s);
+    SimState state = make_state(tampered(nominal, tamper), 1, default_skin(nominal));
+    state.x[0] = {R, 0.0, r - overlap};
+    refresh_derived(state);
+    backend.upload(state);
 
     const TurntableCircle ode = turntable_ode(R, Omega, kMu, kG);
     const double w = 2.0 / 7.0 * Omega;
     // Skip the slipping phase (ode.t_stick ~ 9 ms) and the settling of the tangential spring.
-    const double dt = s.dt;
+    const double dt = state.dt;
     const std::int64_t start = 30000, every = 10000, samples = 21;  // 30 ms .. 230 ms
     backend.advance(start);
     std::vector<double> t, ang;
@@ -71,8 +71,8 @@ Rows sphere_on_turntable(Backend& backend, const Tamper& tamper) {
     double max_slip = 0, max_cdev = 0, max_rdev = 0, max_omega_z = 0, speed0 = 0, max_speed_dev = 0;
     for (std::int64_t k = 0; k < samples; ++k) {
         if (k > 0) backend.advance(every);
-        backend.download(s);
-        const Vec3 x = s.x[0], v = s.v[0], om = s.omega[0];
+        backend.download(state);
+        const Vec3 x = state.x[0], v = state.v[0], om = state.omega[0];
         // Contact point just below the centre, and the wall's velocity there.
         const Vec3 p{x.x, x.y, 0.0};
         const Vec3 vp = v + cross(om, p - x);
