@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "engine/cpu/list_restore.hpp"
+#include "engine/lists/list_restore.hpp"
 #include "engine/io/byte_stream.hpp"
 #include "engine/io/sealed_file.hpp"
 #include "engine/physics/integrator.hpp"
