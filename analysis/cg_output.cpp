@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "analysis/hdf5_helpers.hpp"
+#include "engine/io/hdf5_handle.hpp"
 
 namespace silo::analysis {
 
@@ -219,10 +220,7 @@ void write_cg_fields(const std::filesystem::path& h5_path, std::span<const CgFie
     const std::string suffix = ".tmp." + std::to_string(::getpid());
     const std::filesystem::path h5_tmp = h5_path.string() + suffix;
     const std::filesystem::path xdmf_tmp = xdmf_path_for(h5_path).string() + suffix;
-    H5E_auto2_t handler = nullptr;
-    void* handler_data = nullptr;
-    H5Eget_auto2(H5E_DEFAULT, &handler, &handler_data);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const hdf5::QuietErrors quiet;  // restored when this returns or throws
     errno = 0;
     try {
         write_hdf5(h5_tmp, frames);
@@ -231,14 +229,12 @@ void write_cg_fields(const std::filesystem::path& h5_path, std::span<const CgFie
         std::filesystem::rename(xdmf_tmp, xdmf_path_for(h5_path));
     } catch (const std::exception& e) {
         const int error = errno;  // the system's reason, when a write failed (ENOSPC, EDQUOT)
-        H5Eset_auto2(H5E_DEFAULT, handler, handler_data);
         std::error_code ignored;
         std::filesystem::remove(h5_tmp, ignored);
         std::filesystem::remove(xdmf_tmp, ignored);
         throw std::runtime_error("cannot write " + h5_path.string() + " (" + e.what() +
                                  (error != 0 ? std::string(": ") + std::strerror(error) : std::string()) + ")");
     }
-    H5Eset_auto2(H5E_DEFAULT, handler, handler_data);
 }
 
 void write_cg_fields(const std::filesystem::path& h5_path, const CgFields& fields) {
