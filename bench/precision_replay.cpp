@@ -25,8 +25,8 @@
 
 #include "analysis/flow_rate.hpp"
 #include "campaign/campaign_file.hpp"
+#include "campaign/run_analysis.hpp"
 #include "db/campaign_db.hpp"
-#include "engine/io/run_file.hpp"
 #include "engine/run/precision_stop.hpp"
 
 namespace fs = std::filesystem;
@@ -42,12 +42,12 @@ struct ReplayOptions {
 };
 
 struct RecordedRun {
-    std::vector<double> exit_times;  // sorted
+    silo::analysis::DischargeLog log;  // what the full protocol measures
+    std::vector<double> exit_times;    // the log's, sorted: the replay's order of arrival
     double grain_mass = 0.0;
     std::int64_t grains = 0;
     double end_time = 0.0;
     double dt = 0.0;
-    bool clogged = false;
 };
 
 // The first check instant at which `rule` holds, replaying the exits as the driver sees them
@@ -76,26 +76,20 @@ json first_stop(const silo::PrecisionStop& rule, const RecordedRun& run, const R
 }
 
 RecordedRun read_run(const fs::path& run_dir, const silo::db::Task& task, const json& result) {
-    silo::RunFileReader reader((run_dir / "run.h5").string());
     RecordedRun run;
-    for (const silo::ExitRecord& e : reader.exits()) run.exit_times.push_back(e.time);
+    run.log = silo::campaign::discharge_log(task, silo::RunFileReader((run_dir / "run.h5").string()), result);
+    for (const silo::analysis::ExitEvent& e : run.log.exits) run.exit_times.push_back(e.time);
     std::sort(run.exit_times.begin(), run.exit_times.end());
-    run.grain_mass = reader.particle().mass;
     const json& params = task.params.at("run");
     run.grains = params.at("particles").at("count").get<std::int64_t>();
+    run.grain_mass = run.log.initial_mass / static_cast<double>(run.grains);
     run.dt = params.at("time").at("dt").get<double>();
-    run.end_time = result.at("simulated_time").get<double>();
-    run.clogged = result.at("status").get<std::string>() == "clogged";
+    run.end_time = run.log.end_time;
     return run;
 }
 
 json full_protocol(const RecordedRun& run, const silo::analysis::FlowRateOptions& options) {
-    silo::analysis::DischargeLog log;
-    for (double t : run.exit_times) log.exits.push_back({t, run.grain_mass});
-    log.end_time = run.end_time;
-    log.ended_clogged = run.clogged;
-    log.initial_mass = static_cast<double>(run.grains) * run.grain_mass;
-    const silo::analysis::FlowRateResult q = silo::analysis::measure_flow_rate(log, options);
+    const silo::analysis::FlowRateResult q = silo::analysis::measure_flow_rate(run.log, options);
     return {{"q_kg_s", q.q_kg_per_s},
             {"relative_error", q.has_flow_rate ? q.q_kg_per_s_stderr / q.q_kg_per_s : -1.0},
             {"window_begin", q.t_begin},

@@ -56,12 +56,8 @@ void add_flow_rate(const db::Task& task, const fs::path& run_dir, const json& re
 
     RunFileReader reader((run_dir / "run.h5").string());
     const ParticleAttributes particle = reader.particle();
-    analysis::DischargeLog log;
-    for (const ExitRecord& e : reader.exits()) log.exits.push_back({e.time, e.mass});
-    log.end_time = result_json.at("simulated_time").get<double>();
-    log.ended_clogged = result_json.at("status").get<std::string>() == "clogged";
-    log.initial_mass = run.at("particles").at("count").get<double>() * particle.mass;
-    const analysis::FlowRateResult q = analysis::measure_flow_rate(log, options.flow_rate);
+    const analysis::FlowRateResult q =
+        analysis::measure_flow_rate(discharge_log(task, reader, result_json), options.flow_rate);
 
     db::ResultRecord& r = out.result;
     if (q.has_flow_rate) {
@@ -156,6 +152,15 @@ db::TaskOutput analyse_finished_run(const db::Task& task, const fs::path& campai
         if (fs::exists(run_dir / name))
             out.artifacts.push_back(db::describe_artifact(kind, campaign_dir, run_rel + name));
     return out;
+}
+
+analysis::DischargeLog discharge_log(const db::Task& task, const RunFileReader& reader, const json& result_json) {
+    analysis::DischargeLog log;
+    for (const ExitRecord& e : reader.exits()) log.exits.push_back({e.time, e.mass});
+    log.end_time = result_json.at("simulated_time").get<double>();
+    log.ended_clogged = result_json.at("status").get<std::string>() == "clogged";
+    log.initial_mass = task.params.at("run").at("particles").at("count").get<double>() * reader.particle().mass;
+    return log;
 }
 
 }  // namespace silo::campaign

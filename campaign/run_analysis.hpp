@@ -8,9 +8,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/flow_rate.hpp"
 #include "db/campaign_db.hpp"
+#include "engine/io/run_file.hpp"
 
 namespace silo::campaign {
+
+// The flow-rate analysis's input for a finished discharge: the exits of its run.h5, where and how
+// it ended (result.json) and its starting mass (the task's particle count).
+analysis::DischargeLog discharge_log(const db::Task& task, const RunFileReader& reader,
+                                     const nlohmann::json& result_json);
 
 // Throws std::runtime_error when the run's files are missing or unreadable.
 db::TaskOutput analyse_finished_run(const db::Task& task, const std::filesystem::path& campaign_dir,
