@@ -49,8 +49,8 @@ set format y '%h'
 set label 1 '(b) L/d = 2.5' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [196.867:214.031]
-set ytics 5
+set yrange [84.1569:222.537]
+set ytics 50
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 4 notitle
 unset label
@@ -70,13 +70,14 @@ set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2500 center
 set label 4 '{/:Italic Q} (g s^{-1})' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [101.633:577.306]
+set yrange [46.9316:581.434]
 set ytics 100
 unset key
-plot data index 7 using 1:2:3 with yerrorlines ls 3 notitle, \
-     data index 8 using 1:2:3 with yerrorlines ls 4 notitle, \
-     data index 9 using 1:2:3 with yerrorlines ls 5 notitle, \
-     data index 10 using 1:2:3 with yerrorlines ls 6 notitle
+plot data index 7 using 1:2:3 with yerrorlines ls 2 notitle, \
+     data index 8 using 1:2:3 with yerrorlines ls 3 notitle, \
+     data index 9 using 1:2:3 with yerrorlines ls 4 notitle, \
+     data index 10 using 1:2:3 with yerrorlines ls 5 notitle, \
+     data index 11 using 1:2:3 with yerrorlines ls 6 notitle
 unset label
 unset logscale
 unset arrow

@@ -56,7 +56,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 4 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 4 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 5 using 1:2:3 with yerrorbars ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -79,8 +80,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 5 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 6 using 1:2:3 with yerrorbars ls 3 notitle
+plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 7 using 1:2:3 with yerrorbars ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -102,7 +103,7 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 7 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 8 using 1:2:3 with yerrorbars ls 1 notitle
 unset label
 unset logscale
 unset arrow
@@ -126,7 +127,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 8 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 9 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 10 using 1:2:3 with yerrorbars ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -149,8 +151,9 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 9 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 10 using 1:2:3 with yerrorbars ls 3 notitle
+plot data index 11 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 12 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 13 using 1:2:3 with yerrorlines ls 3 notitle
 unset multiplot
 
 set output

@@ -26,10 +26,11 @@ set label 1 '(a)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.363235:0.400272]
-set ytics 0.01
+set yrange [0.290804:0.406857]
+set ytics 0.05
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
-plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced
+plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced, \
+     data index 1 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced
 unset label
 unset logscale
 unset arrow
@@ -47,10 +48,11 @@ set label 1 '(b)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [-0.258994:-0.220366]
-set ytics 0.01
+set yrange [-0.260467:-0.204159]
+set ytics 0.02
 unset key
-plot data index 1 using 1:2 with linespoints ls 1 notitle
+plot data index 2 using 1:2 with linespoints ls 1 notitle, \
+     data index 3 using 1:2:3 with yerrorlines ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -68,10 +70,11 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [7.4978:9.81062]
-set ytics 1
+set yrange [4.66028:10.0686]
+set ytics 2
 unset key
-plot data index 2 using 1:2 with linespoints ls 1 notitle
+plot data index 4 using 1:2 with linespoints ls 1 notitle, \
+     data index 5 using 1:2:3 with yerrorlines ls 3 notitle
 unset multiplot
 
 set output

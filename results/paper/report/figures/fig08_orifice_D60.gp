@@ -49,8 +49,8 @@ set label 1 '(b)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [-0.397769:-0.296669]
-set ytics 0.05
+set yrange [-0.416417:-0.0915438]
+set ytics 0.1
 unset key
 plot data index 3 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 4 using 1:2:3 with yerrorlines ls 2 notitle, \
@@ -72,8 +72,8 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [6.83866:11.3185]
-set ytics 1
+set yrange [3.34897:11.6358]
+set ytics 2
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 7 using 1:2:3 with yerrorlines ls 2 notitle, \

@@ -25,8 +25,8 @@ set label 4 '<{/:Italic O}_{zz}>' at graph -0.5714, graph 0.5 center rotate by 9
 set label 1 '(a) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.54953:0.614267]
-set ytics 0.02
+set yrange [0.295735:0.63734]
+set ytics 0.1
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 2 title 'L/d = 2.5' noenhanced, \
      data index 1 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced, \
@@ -47,8 +47,8 @@ set label 1 '(b) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic O}_{rr}>' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.223267:0.238027]
-set ytics 0.005
+set yrange [0.19902:0.504745]
+set ytics 0.1
 unset key
 plot data index 2 using 1:2:3 with yerrorlines ls 2 notitle, \
      data index 3 using 1:2 with linespoints ls 3 notitle
@@ -69,8 +69,8 @@ set label 4 '<{/:Italic O}_{θθ}>' at graph -0.5714, graph 0.5 center rotate by
 set label 1 '(c) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.148348:0.220137]
-set ytics 0.02
+set yrange [0.145593:0.250438]
+set ytics 0.05
 unset key
 plot data index 4 using 1:2:3 with yerrorlines ls 2 notitle, \
      data index 5 using 1:2 with linespoints ls 3 notitle
@@ -91,7 +91,7 @@ set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic S}>' at graph -0.5714, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.394818:0.699932]
+set yrange [0.384252:0.700892]
 set ytics 0.1
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 2 notitle, \
@@ -120,8 +120,8 @@ set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '
 set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font ",6"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.223267:0.238027]
-set ytics 0.01
+set yrange [0.19902:0.504745]
+set ytics 0.2
 set format x ''
 plot data index 10 using 1:2:3 with yerrorlines ls 2 notitle, data index 11 using 1:2 with linespoints ls 3 notitle
 unset object 1
