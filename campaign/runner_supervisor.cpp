@@ -60,11 +60,17 @@ std::string Runner::slot_line(int index, const Slot& slot, const db::Task& task)
 std::vector<std::string> Runner::board(const db::StateCounts& c) {
     std::vector<std::string> lines;
     const double elapsed = std::chrono::duration<double>(SteadyClock::now() - started_).count();
-    std::ostringstream bar;
-    bar << progress_bar(c.done, c.total()) << " " << c.done << "/" << c.total() << " done, " << c.running
-        << " running, " << c.pending << " pending, " << c.failed << " failed   " << format_duration(elapsed);
-    lines.push_back(bar.str());
     std::lock_guard lock(mutex_);
+    // A task claimed to join a full batch counts as running in the database; the bar says how
+    // many of those wait, so that "running" never reads as more than the batches hold.
+    std::size_t joining = 0;
+    for (const Slot& slot : slots_)
+        if (slot.busy) joining += slot.joining.size();
+    std::ostringstream bar;
+    bar << progress_bar(c.done, c.total()) << " " << c.done << "/" << c.total() << " done, " << c.running << " running";
+    if (joining > 0) bar << " (" << joining << " waiting to join)";
+    bar << ", " << c.pending << " pending, " << c.failed << " failed   " << format_duration(elapsed);
+    lines.push_back(bar.str());
     for (std::size_t k = 0; k < slots_.size(); ++k)
         if (slots_[k].busy)
             for (const db::Task& t : slots_[k].tasks) lines.push_back(slot_line(static_cast<int>(k), slots_[k], t));

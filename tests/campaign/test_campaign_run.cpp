@@ -355,8 +355,10 @@ TEST(CampaignRun, TheBoardShowsATaskWaitingToJoinTheBatchUntilItJoins) {
     const std::string joiner = "sphere/D30/f1/s1", first_member = "sphere/D30/f0/s1";
     // The board's lines, one per task shown, in the order they were drawn.
     std::vector<std::string> joiner_lines, first_member_lines;
+    bool bar_says_waiting = false;  // the summary line counts the waiting one among the running
     std::istringstream err(p.err());
     for (std::string line; std::getline(err, line);) {
+        if (line.find(" running (1 waiting to join), ") != std::string::npos) bar_says_waiting = true;
         if (line.find("  discharge " + joiner + "  ") != std::string::npos) joiner_lines.push_back(line);
         if (line.find("  discharge " + first_member + "  ") != std::string::npos) first_member_lines.push_back(line);
     }
@@ -366,6 +368,7 @@ TEST(CampaignRun, TheBoardShowsATaskWaitingToJoinTheBatchUntilItJoins) {
     EXPECT_EQ(joiner_lines.back().find("waiting"), std::string::npos)
         << "a joined run is no longer waiting: " << joiner_lines.back();
     EXPECT_NE(joiner_lines.back().find(" t "), std::string::npos) << joiner_lines.back();
+    EXPECT_TRUE(bar_says_waiting) << p.err();
     ASSERT_FALSE(first_member_lines.empty());
     for (const std::string& line : first_member_lines) EXPECT_EQ(line.find("waiting"), std::string::npos) << line;
 }
