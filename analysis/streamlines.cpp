@@ -86,9 +86,15 @@ Polyline trace_streamline(const PlaneField& f, Point2 seed, const StreamlineOpti
     const std::size_t nodes = f.r.size() * f.z.size();
     if (f.v_r.size() != nodes || f.v_z.size() != nodes || (!f.mask.empty() && f.mask.size() != nodes))
         throw std::invalid_argument("streamlines: field arrays do not match the grid");
-    double vmax = 0;
-    for (std::size_t n = 0; n < nodes; ++n) vmax = std::max(vmax, std::hypot(f.v_r[n], f.v_z[n]));
-    const Tracer tracer{f, o.speed_floor * vmax};
+    double sum = 0;
+    std::size_t material = 0;
+    for (std::size_t n = 0; n < nodes; ++n) {
+        if (!f.mask.empty() && f.mask[n] < f.mask_min) continue;
+        sum += std::hypot(f.v_r[n], f.v_z[n]);
+        ++material;
+    }
+    const double mean_speed = material > 0 ? sum / static_cast<double>(material) : 0.0;
+    const Tracer tracer{f, o.speed_floor * mean_speed};
     Point2 d;
     if (!tracer.direction(seed, 1.0, d)) return {};
     const double h = o.step_fraction * std::min(spacing(f.r), spacing(f.z));

@@ -25,9 +25,12 @@ struct PlaneField {
 struct StreamlineOptions {
     // Step in arc length, as a fraction of the smaller grid spacing.
     double step_fraction = 0.25;
-    // A line stops where the speed falls below this fraction of the field's largest speed
-    // (stagnant zone: the direction there is noise).
-    double speed_floor = 0.02;
+    // A line stops where the speed falls below this fraction of the mean speed over the material
+    // (the nodes the mask keeps; all nodes without a mask): in a stagnant zone the direction is
+    // noise. The mean, not the largest speed: the jet at the orifice runs tens of times faster
+    // than a bulk that descends as a column under rotation, and a floor set by the jet would
+    // leave that bulk without lines.
+    double speed_floor = 0.05;
     // Longest line, in units of the grid's larger extent (r or z), each direction.
     double max_length = 3.0;
 };

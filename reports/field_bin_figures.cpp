@@ -230,8 +230,9 @@ void add_field_bin_maps(const CampaignSummary& summary, FigurePlan& plan, const 
     });
     std::vector<std::string> problems;
     int drawn = 0;
-    for (const auto& [key, by_f] : with_bins) {
+    for (const MapGroupKey& key : drawing_order(with_bins, summary.data.shapes)) {
         if (drawn >= options.max_groups) break;
+        const std::map<double, const RunData*>& by_f = with_bins.at(key);
         const ShapeInfo& shape = summary.data.shapes.at(key.first);
         const std::string group = shape.label + ", D = " + number_text(key.second) + " mm";
         std::vector<std::string> notes = rows_without_bins(all.at(key), by_f);

@@ -15,12 +15,26 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr MapQuantity kMaps[] = {
-    {"phi", "fig06_phi", "Packing fraction phi(r, z) (paper Fig. 6)", "packing fraction φ"},
-    {"speed", "fig07_speed", "In-plane speed with streamlines (paper Fig. 7)",
-     "in-plane speed |{/:Italic v}| (m s^{-1})"},
-    {"o_zz", "figS_ozz", "Orientation O_zz(r, z) (supplement Fig. S1a)", "vertical orientation {/:Italic O}_{zz}"},
-    {"s", "figS_nematic", "Nematic order S(r, z) (supplement Fig. S1b)", "nematic order {/:Italic S}"},
+    {"phi", "fig06_phi", "Packing fraction phi(r, z)", "packing fraction φ"},
+    {"speed", "fig07_speed", "In-plane speed with streamlines", "in-plane speed |{/:Italic v}| (m s^{-1})"},
+    {"o_zz", "figS_ozz", "Orientation O_zz(r, z)", "vertical orientation {/:Italic O}_{zz}"},
+    {"s", "figS_nematic", "Nematic order S(r, z)", "nematic order {/:Italic S}"},
 };
+
+// The paper's figure of this kind of map, which a (shape, D) the paper does not map is drawn as.
+std::string kind_of_paper_figure(const std::string& quantity) {
+    if (quantity == "phi") return "Fig. 6";
+    if (quantity == "speed") return "Fig. 7";
+    return quantity == "o_zz" ? "Fig. S1a" : "Fig. S1b";
+}
+
+// "Packing fraction phi(r, z) (paper Fig. S2a)", or "(as paper Fig. 6)" for a (shape, D) the
+// paper does not map.
+std::string map_title(const MapQuantity& q, const ShapeInfo& shape, double D) {
+    const std::string own = paper_map_figure(shape, D, q.key);
+    return std::string(q.title) +
+           (own.empty() ? " (as paper " + kind_of_paper_figure(q.key) + ")" : " (paper " + own + ")");
+}
 
 // The run's CG file: its 'cg_fields' artifact, else a cg_fields.h5 that `silo cg RUN_DIR` wrote
 // beside the run file (or in the task's run_dir) without registering it.
@@ -150,7 +164,7 @@ void add_group_maps(FigurePlan& plan, const ShapeInfo& shape, std::size_t shape_
                 " White: streamlines of (v_r, v_z), RK4 on the grid from seeds at 3/4 of the column's height. "
                 "Colour scale capped at the 98th percentile of the material's speed (the jet below the "
                 "orifice is faster).";
-        plan.add({name, std::string(q.title) + ": " + shape.label + ", D = " + number_text(D) + " mm", caption,
+        plan.add({name, map_title(q, shape, D) + ": " + shape.label + ", D = " + number_text(D) + " mm", caption,
                   drawing.width_cm, drawing.height_cm, drawing.data, drawing.body});
     }
 }
@@ -181,7 +195,8 @@ FieldFigureResult add_field_maps(const CampaignSummary& summary, FigurePlan& pla
     }
     std::vector<std::string> problems;
     int drawn = 0;
-    for (const auto& [key, by_f] : groups) {
+    for (const MapGroupKey& key : drawing_order(groups, summary.data.shapes)) {
+        const std::map<double, const RunData*>& by_f = groups.at(key);
         const std::vector<double> wanted_f = row_frequencies(by_f);
         const std::vector<double> times = column_times(by_f, wanted_f, sources, options);
         MapGrid grid;

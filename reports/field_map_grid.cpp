@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "analysis/streamlines.hpp"
 #include "reports/figures.hpp"
@@ -200,6 +201,60 @@ MapRunGroups lowest_seed_runs(const CampaignData& data, const std::function<bool
         if (!slot || run.point.seed < slot->point.seed) slot = &run;
     }
     return groups;
+}
+
+namespace {
+
+// The paper's maps: L/d = 3.3 at D = 54 mm in the main text and Fig. S1, L/d = 2.5 and 4.0 at
+// D = 60 mm in Figs. S2 and S3 (the supplement moved them to 60 mm: one of them clogs at 54 mm).
+struct PaperMaps {
+    double aspect_ratio, orifice_mm;
+    const char *phi, *speed, *o_zz, *s;
+};
+constexpr PaperMaps kPaperMaps[] = {
+    {3.3, 54.0, "Fig. 6", "Fig. 7", "Fig. S1a", "Fig. S1b"},
+    {2.5, 60.0, "Fig. S2a", "Fig. S2b", "", ""},
+    {4.0, 60.0, "Fig. S3a", "Fig. S3b", "", ""},
+};
+
+// The shapes' L/d as campaigns write them (3.3, 2.5) and the report reads them back.
+bool same_case(const ShapeInfo& shape, double orifice_mm, const PaperMaps& maps) {
+    return !shape.is_sphere && std::abs(shape.aspect_ratio - maps.aspect_ratio) < 0.05 &&
+           std::abs(orifice_mm - maps.orifice_mm) < 0.5;
+}
+
+}  // namespace
+
+std::vector<MapGroupKey> drawing_order(const MapRunGroups& groups, const std::vector<ShapeInfo>& shapes) {
+    const auto rank = [&](const MapGroupKey& key) {
+        const ShapeInfo& shape = shapes.at(key.first);
+        for (std::size_t k = 0; k < std::size(kPaperMaps); ++k)
+            if (same_case(shape, key.second, kPaperMaps[k])) return static_cast<int>(k);
+        if (std::abs(key.second - 60.0) < 0.5) return 10;
+        return shape.is_sphere ? 30 : 20;
+    };
+    std::vector<MapGroupKey> order;
+    for (const auto& group : groups) order.push_back(group.first);
+    std::stable_sort(order.begin(), order.end(), [&](const MapGroupKey& a, const MapGroupKey& b) {
+        const int ra = rank(a), rb = rank(b);
+        if (ra != rb) return ra < rb;
+        const ShapeInfo &sa = shapes.at(a.first), &sb = shapes.at(b.first);
+        if (sa.is_sphere != sb.is_sphere) return !sa.is_sphere;  // rods first
+        if (sa.aspect_ratio != sb.aspect_ratio) return sa.aspect_ratio < sb.aspect_ratio;
+        return a < b;
+    });
+    return order;
+}
+
+std::string paper_map_figure(const ShapeInfo& shape, double orifice_mm, const std::string& quantity) {
+    for (const PaperMaps& maps : kPaperMaps) {
+        if (!same_case(shape, orifice_mm, maps)) continue;
+        if (quantity == "phi") return maps.phi;
+        if (quantity == "speed") return maps.speed;
+        if (quantity == "o_zz") return maps.o_zz;
+        if (quantity == "s") return maps.s;
+    }
+    return "";
 }
 
 std::vector<double> row_frequencies(const std::map<double, const RunData*>& by_f) {

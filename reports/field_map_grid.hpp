@@ -21,6 +21,18 @@ namespace silo::reports {
 using MapRunGroups = std::map<std::pair<std::size_t, double>, std::map<double, const RunData*>>;
 MapRunGroups lowest_seed_runs(const CampaignData& data, const std::function<bool(const RunData&)>& usable);
 
+// The order in which the report draws the groups (at most FieldMapOptions::max_groups of them):
+// the paper's own maps first, L/d = 3.3 at D = 54 mm (Figs. 6, 7, S1), then L/d = 2.5 and 4.0 at
+// D = 60 mm (Figs. S2, S3); then the other groups at D = 60 mm, the orifice of Figs. 8-10, so that
+// the spheres' maps stand beside the rods'; then the rest, rods before spheres, by L/d and D.
+// A campaign's first groups in key order are its spheres, which the paper maps nowhere.
+using MapGroupKey = MapRunGroups::key_type;
+std::vector<MapGroupKey> drawing_order(const MapRunGroups& groups, const std::vector<ShapeInfo>& shapes);
+
+// The paper's figure of a group's map of `quantity` ("phi", "speed", "o_zz", "s"): "Fig. 6",
+// "Fig. S2a", ...; empty where the paper draws no such map of that (shape, D).
+std::string paper_map_figure(const ShapeInfo& shape, double orifice_mm, const std::string& quantity);
+
 // The rows of a group: f = 0, the paper's 0.32 Hz and the fastest, where present; else the first
 // three; in increasing order.
 std::vector<double> row_frequencies(const std::map<double, const RunData*>& by_f);

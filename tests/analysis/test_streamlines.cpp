@@ -85,5 +85,19 @@ TEST(Streamlines, StopWhereTheMaskOrTheSpeedRunsOut) {
     EXPECT_EQ(streamlines_from_line(g.field(), {0.08, 0.1}, {0.09, 0.1}, 3).size(), 0u);
 }
 
+// A column descending at 1 cm/s above a jet a hundred times faster at the orifice (a bed that
+// moves as a block under rotation): the bulk's lines run from the top to the jet. A floor set by
+// the jet's speed (2 % of 1 m/s) would stop them at their seeds.
+TEST(Streamlines, ASlowColumnAboveAFastJetKeepsItsLines) {
+    Grid g(20, 40, 0.1, 0.2);
+    g.fill([](double r, double z, double& vr, double& vz) { vr = 0, vz = r < 0.01 && z < 0.02 ? -1.0 : -0.01; });
+    const auto lines = streamlines_from_line(g.field(), {0.02, 0.15}, {0.09, 0.15}, 4);
+    ASSERT_EQ(lines.size(), 4u);
+    for (const Polyline& line : lines) {
+        EXPECT_GT(line.front().z, g.z.back() - 0.0025);
+        EXPECT_LT(line.back().z, g.z.front() + 0.0025);
+    }
+}
+
 }  // namespace
 }  // namespace silo::analysis

@@ -25,3 +25,5 @@ target_link_libraries(test_report_command PRIVATE silo_reports silo_campaign CLI
 
 silo_add_test(test_claims test_claims.cpp)
 target_link_libraries(test_claims PRIVATE silo_reports)
+silo_add_test(test_map_order test_map_order.cpp)
+target_link_libraries(test_map_order PRIVATE silo_reports)
