@@ -1,4 +1,4 @@
-# Packing fraction phi(r, z) (paper Fig. 6): sphere, D = 60 mm
+# Packing fraction phi(r, z) (as paper Fig. 6): sphere, D = 60 mm
 # Written by `silo report`. Edit freely; `gnuplot fig06_phi_s0_D60.gp` in this folder rewrites
 # fig06_phi_s0_D60.pdf (vector, 8.5 cm wide), fig06_phi_s0_D60.png (300 dpi) and fig06_phi_s0_D60.svg from fig06_phi_s0_D60.dat; silo_style.gp holds the style.
 set encoding utf8

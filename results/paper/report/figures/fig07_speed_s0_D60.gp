@@ -1,4 +1,4 @@
-# In-plane speed with streamlines (paper Fig. 7): sphere, D = 60 mm
+# In-plane speed with streamlines (as paper Fig. 7): sphere, D = 60 mm
 # Written by `silo report`. Edit freely; `gnuplot fig07_speed_s0_D60.gp` in this folder rewrites
 # fig07_speed_s0_D60.pdf (vector, 8.5 cm wide), fig07_speed_s0_D60.png (300 dpi) and fig07_speed_s0_D60.svg from fig07_speed_s0_D60.dat; silo_style.gp holds the style.
 set encoding utf8
