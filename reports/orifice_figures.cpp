@@ -61,7 +61,10 @@ void orifice_figure(const CampaignSummary& summary, FigurePlan& plan, double D, 
     // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
     // Fig. 8's panel letters sit right of the panels, outside the data.
     PanelMargins margins = orientation ? PanelMargins{} : PanelMargins{1.75, 0.6, 1.1, 0.15, 1.2, 0.2};
-    const std::string key = key_above(static_cast<int>(shapes.size()) + (orientation ? 1 : 0), kSingleColumnCm, margins.top_cm);
+    // Fig. 9's key holds "random axes (S floor)", wider than a shape's entry: gnuplot sizes every
+    // column of a key by its widest entry, so three such columns overrun the figure's width.
+    const std::string key = key_above(static_cast<int>(shapes.size()) + (orientation ? 1 : 0), kSingleColumnCm,
+                                      margins.top_cm, orientation ? 3.9 : 2.6);
     if (orientation) margins.top_cm += 0.1;  // the panel letters sit above the panels, under the key
     const double height = grid_height(rows, orientation ? 2.9 : 2.6, margins);
     const PanelGrid grid{rows, columns, kSingleColumnCm, height, margins};
