@@ -3,12 +3,12 @@
 # fig09_orientation_D60.pdf (vector, 8.5 cm wide), fig09_orientation_D60.png (300 dpi) and fig09_orientation_D60.svg from fig09_orientation_D60.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig09_orientation_D60.dat'
-width_cm = 8.500; height_cm = 8.820
+width_cm = 8.500; height_cm = 9.140
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig09_orientation_D60.'.fmt
-set multiplot layout 2,2 margins 0.2059,0.9706,0.1247,0.9014 spacing 0.1882,0.1190
+set multiplot layout 2,2 margins 0.2059,0.9706,0.1204,0.8698 spacing 0.1882,0.1149
 unset label
 unset logscale
 unset arrow
@@ -27,7 +27,7 @@ set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [0.295735:0.63734]
 set ytics 0.1
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 2 title 'L/d = 2.5' noenhanced, \
      data index 1 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced, \
      keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
@@ -112,8 +112,8 @@ set format x '%h'
 set format y '%h'
 set lmargin at screen 0.3269
 set rmargin at screen 0.4826
-set bmargin at screen 0.7370
-set tmargin at screen 0.8816
+set bmargin at screen 0.7112
+set tmargin at screen 0.8508
 unset key
 set tics font ",5" scale 0.4
 set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder
