@@ -22,3 +22,9 @@ add_executable(precision_replay precision_replay.cpp)
 target_include_directories(precision_replay PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(precision_replay PRIVATE silo_campaign CLI11::CLI11)
 target_compile_options(precision_replay PRIVATE -Wall -Wextra)
+
+# precision_synthetic: the same stop rules on synthetic exit sequences of known error.
+add_executable(precision_synthetic precision_synthetic.cpp)
+target_include_directories(precision_synthetic PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(precision_synthetic PRIVATE silo_engine CLI11::CLI11)
+target_compile_options(precision_synthetic PRIVATE -Wall -Wextra)

@@ -8,12 +8,13 @@
 
 namespace silo {
 
-PrecisionEstimate estimate_precision(const PrecisionStop& rule, const std::vector<double>& exit_times,
-                                     double grain_mass, std::int64_t grains, double now) {
+PrecisionEstimate window_error(const PrecisionStop& rule, const std::vector<double>& exit_times, double grain_mass,
+                               std::int64_t grains, double now) {
     PrecisionEstimate e;
     analysis::DischargeLog log;
     log.exits.reserve(exit_times.size());
-    for (double t : exit_times) log.exits.push_back({t, grain_mass});
+    for (double t : exit_times)
+        if (t <= now) log.exits.push_back({t, grain_mass});
     log.end_time = now;
     log.initial_mass = static_cast<double>(grains) * grain_mass;
     analysis::FlowRateOptions o;
@@ -27,8 +28,22 @@ PrecisionEstimate estimate_precision(const PrecisionStop& rule, const std::vecto
     e.exits_in_window = static_cast<std::int64_t>(r.exits_in_window);
     if (!r.has_flow_rate || !(r.q_kg_per_s > 0)) return e;
     e.measured = true;
+    e.q_kg_per_s = r.q_kg_per_s;
     e.relative_error = r.q_kg_per_s_stderr / r.q_kg_per_s;
-    e.met = e.exits_in_window >= rule.min_exits && e.relative_error <= rule.relative_error;
+    e.bound = e.relative_error;
+    return e;
+}
+
+double precision_margin(const PrecisionStop& rule) {
+    return 1.0 + kPrecisionMarginZ / std::sqrt(2.0 * (rule.blocks - 1));
+}
+
+PrecisionEstimate estimate_precision(const PrecisionStop& rule, const std::vector<double>& exit_times,
+                                     double grain_mass, std::int64_t grains, double now) {
+    PrecisionEstimate e = window_error(rule, exit_times, grain_mass, grains, now);
+    if (!e.measured) return e;
+    e.bound = e.relative_error * precision_margin(rule);
+    e.met = e.exits_in_window >= rule.min_exits && e.bound <= rule.relative_error;
     return e;
 }
 
@@ -45,17 +60,18 @@ bool precision_check_due(const PrecisionStop& rule, double dt, std::int64_t befo
 double precision_time_left(const PrecisionStop& rule, const PrecisionEstimate& e, double now) {
     if (!e.measured || e.exits_in_window <= 0 || now <= e.window_begin) return -1.0;
     const double n = static_cast<double>(e.exits_in_window);
-    const double ratio = e.relative_error / rule.relative_error;
+    const double ratio = e.bound / rule.relative_error;
     const double needed = std::max(static_cast<double>(rule.min_exits), n * ratio * ratio);
     const double rate = n / (now - e.window_begin);
     return std::max(0.0, (needed - n) / rate);
 }
 
 std::string precision_stop_reason(const PrecisionStop& rule, const PrecisionEstimate& e) {
-    char text[160];
-    std::snprintf(text, sizeof text, "precision: Q to %.2f %% over %lld exits (target %.2f %%, at least %lld)",
-                  100.0 * e.relative_error, static_cast<long long>(e.exits_in_window), 100.0 * rule.relative_error,
-                  static_cast<long long>(rule.min_exits));
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "precision: Q to %.2f %% (%.2f %% with the margin) over %lld exits (target %.2f %%, at least %lld)",
+                  100.0 * e.relative_error, 100.0 * e.bound, static_cast<long long>(e.exits_in_window),
+                  100.0 * rule.relative_error, static_cast<long long>(rule.min_exits));
     return text;
 }
 

@@ -1,13 +1,18 @@
 // The stop on precision (discharge.precision):
 //  - the estimate is the flow-rate analysis's block error: for Poisson exits it is close to
 //    1 / sqrt(n) (independent of the code), for exits at a constant rate close to 0;
-//  - the rule is met only with the error at or below the target and min_exits in the window;
+//  - the rule is met only with the error times its margin, 1 + 2 / sqrt(2 (blocks - 1)), at or
+//    below the target and min_exits in the window;
+//  - replayed check by check on seeded Poisson discharges, it stops on average where the analytic
+//    error 1 / sqrt(n) is at most the target (the first passage of the bare estimate stopped about
+//    15 % above it), without running far past where 1 / sqrt(n) crosses the target;
 //  - checks fall on the chunks that reach a multiple of the check interval;
 //  - a discharge whose target is met stops on it, with fewer exits than the fraction stop, and
 //    one whose target is out of reach runs to the fraction; resumed, it stops at the same step;
 //  - the config key is written out only when used, so runs without it keep their ids.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -44,16 +49,17 @@ TEST(PrecisionStop, PoissonExitsGiveAnErrorNearOneOverRootN) {
     const int grains = 20000;
     const std::vector<double> t = poisson_exits(4000, 500.0, 7);
     // The window opens after 10 % of the 20000 grains (2000 exits): 2000 exits in it.
-    const PrecisionEstimate e = estimate_precision(rule(0.03, 1000), t, 1e-3, grains, t.back());
+    const PrecisionEstimate e = estimate_precision(rule(0.045, 1000), t, 1e-3, grains, t.back());
     ASSERT_TRUE(e.measured);
     EXPECT_NEAR(static_cast<double>(e.exits_in_window), 2000.0, 2.0);
     const double poisson = 1.0 / std::sqrt(2000.0);  // 2.24 %
     // A 20-block estimate of a standard error scatters by about 1 / sqrt(2 * 19) = 16 %.
     EXPECT_GT(e.relative_error, 0.6 * poisson);
     EXPECT_LT(e.relative_error, 1.4 * poisson);
-    EXPECT_TRUE(e.met) << "3 % target, error " << e.relative_error;
+    // With the margin (1.32 e) a 4.5 % target is met for any error below 3.4 %.
+    EXPECT_TRUE(estimate_precision(rule(0.045, 1000), t, 1e-3, grains, t.back()).met) << e.relative_error;
     EXPECT_FALSE(estimate_precision(rule(0.01, 1000), t, 1e-3, grains, t.back()).met) << "1 % is out of reach";
-    EXPECT_FALSE(estimate_precision(rule(0.03, 2500), t, 1e-3, grains, t.back()).met)
+    EXPECT_FALSE(estimate_precision(rule(0.045, 2500), t, 1e-3, grains, t.back()).met)
         << "2000 exits in the window are fewer than min_exits";
 }
 
@@ -75,7 +81,8 @@ TEST(PrecisionStop, ExitsAtAConstantRateMeetTheTargetOnceMinExitsAreIn) {
 TEST(PrecisionStop, TimeLeftScalesWithTheSquareOfTheErrorRatio) {
     PrecisionEstimate e;
     e.measured = true;
-    e.relative_error = 0.06;
+    e.relative_error = 0.05;
+    e.bound = 0.06;  // what the rule compares, the margin included
     e.exits_in_window = 1000;
     e.window_begin = 1.0;
     // 1000 exits in 2 s; a 3 % target needs (0.06 / 0.03)^2 = 4 times as many: 3000 more, 6 s.
@@ -83,6 +90,72 @@ TEST(PrecisionStop, TimeLeftScalesWithTheSquareOfTheErrorRatio) {
     EXPECT_EQ(precision_time_left(rule(0.10, 100), e, 3.0), 0.0);
     e.measured = false;
     EXPECT_LT(precision_time_left(rule(0.03, 100), e, 3.0), 0.0);
+}
+
+TEST(PrecisionStop, TheEstimateMustMeetTheTargetByTwoOfItsOwnStandardDeviations) {
+    // A 20-block error is uncertain by 1 / sqrt(38) of itself: the margin is 1 + 2 / sqrt(38).
+    EXPECT_NEAR(precision_margin(rule(0.03, 100)), 1.324443, 1e-6);
+    PrecisionStop ten = rule(0.03, 100);
+    ten.blocks = 10;
+    EXPECT_NEAR(precision_margin(ten), 1.471405, 1e-6) << "1 + 2 / sqrt(18)";
+
+    const std::vector<double> t = poisson_exits(4000, 500.0, 11);
+    const PrecisionEstimate bare = window_error(rule(0.03, 1000), t, 1e-3, 20000, t.back());
+    ASSERT_TRUE(bare.measured);
+    EXPECT_FALSE(bare.met);
+    const double e = bare.relative_error;
+    // Between the bare error and the error with the margin the target is not met; above, it is.
+    const PrecisionEstimate short_of = estimate_precision(rule(1.2 * e, 1000), t, 1e-3, 20000, t.back());
+    EXPECT_DOUBLE_EQ(short_of.relative_error, e);
+    EXPECT_NEAR(short_of.bound, 1.324443 * e, 1e-6 * e);
+    EXPECT_FALSE(short_of.met) << "bare error " << e << " below the target " << 1.2 * e << ", not with the margin";
+    EXPECT_TRUE(estimate_precision(rule(1.35 * e, 1000), t, 1e-3, 20000, t.back()).met);
+    // Exits after the instant do not count.
+    const PrecisionEstimate half = window_error(rule(0.03, 1000), t, 1e-3, 20000, t[2999]);
+    EXPECT_NEAR(static_cast<double>(half.exits_in_window), 1000.0, 2.0);
+}
+
+// The driver's checks replayed on a Poisson discharge of rate 500 / s: the exits in the window
+// when the rule first holds (0 if never).
+std::int64_t exits_at_stop(const PrecisionStop& q, const std::vector<double>& t, std::int64_t grains) {
+    for (double now = q.check_interval; now <= t.back(); now += q.check_interval) {
+        const auto end = std::upper_bound(t.begin(), t.end(), now);
+        const PrecisionEstimate e = estimate_precision(q, std::vector<double>(t.begin(), end), 1e-3, grains, now);
+        if (e.met) return e.exits_in_window;
+    }
+    return 0;
+}
+
+// For Poisson exits the relative error of Q over n of them is 1 / sqrt(n), whatever the code
+// estimates. A 3 % target is met, on the true error, from n* = 1111 exits on. The bare first
+// passage stops these at 0.84 n* on average (true error 1.12 times the target); the margin at
+// 1.39 n*, the true error 0.87 times the target.
+TEST(PrecisionStop, OnPoissonDischargesTheStopMeetsTheTrueErrorOnAverage) {
+    const double target = 0.03, needed = 1.0 / (target * target);
+    PrecisionStop q = rule(target, 200);
+    q.check_interval = 0.05;                    // 25 exits between checks
+    const int discharges = 60, grains = 20000;  // the window opens after 2000 exits
+    double true_over_target = 0.0, exits_over_needed = 0.0;
+    int stopped = 0;
+    for (int k = 0; k < discharges; ++k) {
+        const std::vector<double> t = poisson_exits(2000 + 3 * static_cast<int>(needed), 500.0, 100 + k);
+        const std::int64_t n = exits_at_stop(q, t, grains);
+        if (n == 0) continue;
+        ++stopped;
+        true_over_target += 1.0 / std::sqrt(static_cast<double>(n)) / target;
+        exits_over_needed += static_cast<double>(n) / needed;
+    }
+    ASSERT_EQ(stopped, discharges) << "3 n* exits are enough for every discharge";
+    true_over_target /= stopped;
+    exits_over_needed /= stopped;
+    // The mean of 60 true errors scatters by about 0.14 / sqrt(60) = 1.8 % of the target.
+    EXPECT_LE(true_over_target, 1.0) << "the stop came early: the mean true error exceeds the target";
+    EXPECT_GE(true_over_target, 0.8) << "the stop came needlessly late";
+    EXPECT_LE(exits_over_needed, 1.6);
+
+    PrecisionStop tight = q;
+    tight.relative_error = 0.015;  // n* = 4444 exits, more than any of these discharges has
+    EXPECT_EQ(exits_at_stop(tight, poisson_exits(2000 + 3 * static_cast<int>(needed), 500.0, 100), grains), 0);
 }
 
 // The driver ends a chunk at every multiple of the interval; a check is due in the chunk that
