@@ -9,7 +9,7 @@
 //
 // Targets: the run's own full-protocol relative error (the stop at equal Q error: what the same
 // answer costs) and each E (default 0.03, 0.05, 0.1); and for the tallies, per run, the targets
-// whose n* (below) is each --needed-fraction F of the window's exits (default 0.35, 0.5), so that
+// whose n* (below) is each --needed-fraction F of the window's exits (default 0.5, 0.7), so that
 // every run weighs the same whatever its error. Besides the recorded order, each run is
 // replayed K - 1 more times (default K = 20) with the gaps between the exits of its stationary
 // window rotated by multiples of n / K: sequences with the run's own rate, correlations and clogs
@@ -34,6 +34,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "analysis/flow_rate.hpp"
@@ -51,7 +52,7 @@ namespace {
 
 struct ReplayOptions {
     std::vector<double> targets = {0.03, 0.05, 0.1};
-    std::vector<double> needed_fractions = {0.35, 0.5};
+    std::vector<double> needed_fractions = {0.5, 0.7};
     std::int64_t min_exits = 1000;
     double check_interval = 0.1;
     int shifts = 20;
