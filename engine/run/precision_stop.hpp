@@ -54,7 +54,7 @@ bool precision_check_due(const PrecisionStop& rule, double dt, std::int64_t befo
 // Negative when there is no estimate yet.
 double precision_time_left(const PrecisionStop& rule, const PrecisionEstimate& e, double now);
 
-// "precision: Q to 2.45 % (2.91 % with the margin) over 1234 exits ...", the run's stop reason.
+// "precision: Q to 2.21 % (2.93 % with the margin) over 1650 exits ...", the run's stop reason.
 std::string precision_stop_reason(const PrecisionStop& rule, const PrecisionEstimate& e);
 
 }  // namespace silo
