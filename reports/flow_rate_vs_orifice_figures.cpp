@@ -77,10 +77,17 @@ void add_orifice_fit(const CampaignSummary& summary, const ShapeInfo& shape, con
     const int fit_block =
         data.begin(shape.label + ", f = " + number_text(panel.f) + " Hz: " + fit.model + " fit, D (mm), Q (g/s)");
     const double rho_b = summary.options.bulk_packing_fraction * shape.density;
+    // The exponential is fitted over the smaller orifices only; drawn on to the shape's largest
+    // orifice at this f, it shows where Q leaves it (the paper's point: exponential at small D).
+    double x_max = fit.x_max;
+    if (panel.semilog)
+        for (const FlowPoint& point : summary.points)
+            if (point.point.shape == shape.label && same_value(point.point.rotation_hz, panel.f) && has_positive_q(point))
+                x_max = std::max(x_max, point.point.orifice_mm);
     for (int i = 0; i <= 40; ++i) {
         const double t = i / 40.0;
         if (panel.semilog) {
-            const double D = fit.x_min + (fit.x_max - fit.x_min) * t;  // mm
+            const double D = fit.x_min + (x_max - fit.x_min) * t;  // mm
             data.row({D, evaluate_exponential(fit, D)});
         } else {
             const double D = fit.x_min + (fit.x_max - fit.x_min) * t;  // m
@@ -175,7 +182,8 @@ std::string q_of_d_caption(const CampaignSummary& summary, bool semilog, const O
                          : "";
     if (semilog)
         return "Q against D on a logarithmic Q axis, one panel per f, one colour per shape. Dotted: the exponential "
-               "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table)." +
+               "fit Q = A exp(kappa D) of rods over the smaller orifices (fits table), drawn on to the largest "
+               "orifice to show where Q leaves it." +
                measured + errors + single;
     return "Q against D in log-log, one panel per f, one colour per shape. Dashed: the slope D^(5/2), through "
            "the geometric mean of the panel's points; dotted: the Beverloo fit of spheres." +
