@@ -2,6 +2,7 @@
 // profiles on the axis.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "reports/figures.hpp"
@@ -197,18 +198,36 @@ void aeff_clauses(const CampaignSummary& summary, DataBlocks& data, AeffPlot& pl
     }
 }
 
-// The Δt of the profiles at D: the snapshot intervals of the runs that measured them.
+// The Δt of the profiles at D: the snapshot or in-run analysis intervals of the runs that
+// measured them. Mixed intervals name the profiles that differ from the most common one: a
+// profile from 0.5 s snapshots cannot resolve the acceleration near the orifice that 50 ms
+// pairs show, and a reader must know which curve is which.
 std::string aeff_interval_text(const CampaignSummary& summary, double D) {
-    std::set<double> intervals;
+    std::map<double, std::vector<std::string>> curves_by_dt;  // Δt -> "L/d = 3.3, 0 Hz"
     bool unknown = false;
-    for (const RunData& run : summary.data.runs)
-        if (!run.aeff.empty() && same_value(run.point.orifice_mm, D)) {
-            if (const auto dt = run.aeff_interval_s()) intervals.insert(*dt);
-            else unknown = true;
+    for (const RunData& run : summary.data.runs) {
+        if (run.aeff.empty() || !same_value(run.point.orifice_mm, D)) continue;
+        const auto dt = run.aeff_interval_s();
+        if (!dt) {
+            unknown = true;
+            continue;
         }
-    std::string text;
-    for (double dt : intervals) text += (text.empty() ? "" : ", ") + (dt < 0.1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s");
-    if (text.empty()) return "the snapshot interval of the runs (not recorded in the tasks)";
+        const std::string curve = shape_notation(summary, run.point.shape) + ", " + number_text(run.point.rotation_hz) + " Hz";
+        auto& curves = curves_by_dt[*dt];
+        if (std::find(curves.begin(), curves.end(), curve) == curves.end()) curves.push_back(curve);
+    }
+    if (curves_by_dt.empty()) return "the snapshot interval of the runs (not recorded in the tasks)";
+    const auto dt_text = [](double dt) { return dt < 0.1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s"; };
+    const auto common = std::max_element(curves_by_dt.begin(), curves_by_dt.end(), [](const auto& a, const auto& b) {
+        return a.second.size() < b.second.size();
+    });
+    std::string text = dt_text(common->first);
+    for (const auto& [dt, curves] : curves_by_dt) {
+        if (dt == common->first) continue;
+        std::string names;
+        for (std::size_t i = 0; i < curves.size(); ++i) names += (i ? "; " : "") + curves[i];
+        text += ", except " + names + ": " + dt_text(dt);
+    }
     return text + (unknown ? " (and unrecorded intervals)" : "") +
            " (the runs' snapshot or in-run analysis interval; the paper's is 50 ms)";
 }

@@ -36,8 +36,9 @@ struct Run {
 
 // A campaign of three spheres discharges at D = 60 mm: f = 0 with one seed and block errors
 // (the last bin's 0: fewer than two blocks held data; the middle bin missing from the list),
-// f = 0.32 with two seeds.
-void build(const fs::path& dir) {
+// f = 0.32 with two seeds. `rest_from_snapshots`: the f = 0 run measured a_eff from snapshots
+// 0.5 s apart instead of the in-run analysis every 50 ms.
+void build(const fs::path& dir, bool rest_from_snapshots = false) {
     fs::create_directories(dir);
     db::CampaignDb database = db::CampaignDb::open(dir / "campaign.db");
     database.set_campaign({"aeff", nlohmann::json{{"name", "aeff"}}, "test", "localhost", {}, {}});
@@ -60,6 +61,8 @@ void build(const fs::path& dir) {
         t.kind = db::TaskKind::discharge;
         t.params = {{"kind", "discharge"},
                     {"run", {{"particles", {{"shape", "sphere"}}}, {"analysis", {{"interval", 0.05}}}}}};
+        if (rest_from_snapshots && r.f == 0.0)
+            t.params["run"] = {{"particles", {{"shape", "sphere"}}}, {"time", {{"snapshot_interval", 0.5}}}};
         t.point = {"spheres", 1.0, 60.0, r.f, r.seed};
         t.depends_on = "fill";
         tasks.push_back(t);
@@ -131,6 +134,22 @@ TEST(AeffErrors, TheTableAndTheFigureCarryThem) {
     EXPECT_NE(fig.data.find("0.25 -0.9 0.04\n0.75 -0.5 NaN\n1.25 -0.1 NaN"), std::string::npos) << fig.data;
     EXPECT_NE(fig.caption.find("standard error over n = 2 seeds"), std::string::npos) << fig.caption;
     EXPECT_NE(fig.caption.find("Δt = 50 ms"), std::string::npos) << fig.caption;
+}
+
+// Profiles of one figure measured at different Δt: the caption names the one that differs
+// (0.5 s snapshots beside 50 ms in-run pairs), so that a reader knows which curve cannot resolve
+// the acceleration near the orifice.
+TEST(AeffErrors, MixedIntervalsNameTheProfileThatDiffers) {
+    TempDir dir;
+    build(dir / "c", true);
+    const CampaignSummary s = summarize(load_campaign(dir / "c"), {});
+    FigurePlan plan;
+    add_acceleration_profiles(s, plan);
+    ASSERT_FALSE(plan.figures.empty());
+    const std::string& caption = plan.figures[0].caption;
+    EXPECT_NE(caption.find("Δt = 50 ms, except "), std::string::npos) << caption;
+    EXPECT_NE(caption.find(", 0 Hz: 0.5 s"), std::string::npos) << caption;
+    EXPECT_EQ(caption.find("0.32 Hz: "), std::string::npos) << "the 50 ms profile is not an exception: " << caption;
 }
 
 // A campaign whose runs recorded no block errors (snapshots) and one seed: no bars at all.
