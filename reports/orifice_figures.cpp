@@ -62,6 +62,9 @@ void orifice_figure(const CampaignSummary& summary, FigurePlan& plan, double D, 
     // Fig. 8 stacks its panels on one f axis; Fig. 9 is a 2 x 2 grid.
     // Fig. 8's panel letters sit right of the panels, outside the data.
     PanelMargins margins = orientation ? PanelMargins{} : PanelMargins{1.75, 0.6, 1.1, 0.15, 1.2, 0.2};
+    // Every panel of Fig. 9 has its own y label: the gap between the columns holds the right
+    // column's label and tick labels clear of the left column's frame.
+    if (orientation) margins.x_spacing_cm = 1.9;
     // Fig. 9's key holds "random axes (S floor)", wider than a shape's entry: gnuplot sizes every
     // column of a key by its widest entry, so three such columns overrun the figure's width.
     const std::string key = key_above(static_cast<int>(shapes.size()) + (orientation ? 1 : 0), kSingleColumnCm,
