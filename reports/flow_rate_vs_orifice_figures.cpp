@@ -82,7 +82,8 @@ void add_orifice_fit(const CampaignSummary& summary, const ShapeInfo& shape, con
     double x_max = fit.x_max;
     if (panel.semilog)
         for (const FlowPoint& point : summary.points)
-            if (point.point.shape == shape.label && same_value(point.point.rotation_hz, panel.f) && has_positive_q(point))
+            if (point.point.shape == shape.label && same_value(point.point.rotation_hz, panel.f) &&
+                has_positive_q(point))
                 x_max = std::max(x_max, point.point.orifice_mm);
     for (int i = 0; i <= 40; ++i) {
         const double t = i / 40.0;
