@@ -21,19 +21,11 @@ constexpr MapQuantity kMaps[] = {
     {"s", "figS_nematic", "Nematic order S(r, z)", "nematic order {/:Italic S}"},
 };
 
-// The paper's figure of this kind of map, which a (shape, D) the paper does not map is drawn as.
-std::string kind_of_paper_figure(const std::string& quantity) {
-    if (quantity == "phi") return "Fig. 6";
-    if (quantity == "speed") return "Fig. 7";
-    return quantity == "o_zz" ? "Fig. S1a" : "Fig. S1b";
-}
-
 // "Packing fraction phi(r, z) (paper Fig. S2a)", or "(as paper Fig. 6)" for a (shape, D) the
 // paper does not map.
 std::string map_title(const MapQuantity& q, const ShapeInfo& shape, double D) {
     const std::string own = paper_map_figure(shape, D, q.key);
-    return std::string(q.title) +
-           (own.empty() ? " (as paper " + kind_of_paper_figure(q.key) + ")" : " (paper " + own + ")");
+    return std::string(q.title) + (own.empty() ? " (as paper " + paper_map_kind(q.key) + ")" : " (paper " + own + ")");
 }
 
 // The run's CG file: its 'cg_fields' artifact, else a cg_fields.h5 that `silo cg RUN_DIR` wrote

@@ -223,6 +223,13 @@ bool same_case(const ShapeInfo& shape, double orifice_mm, const PaperMaps& maps)
            std::abs(orifice_mm - maps.orifice_mm) < 0.5;
 }
 
+const char* figure_of(const PaperMaps& maps, const std::string& quantity) {
+    if (quantity == "phi") return maps.phi;
+    if (quantity == "speed") return maps.speed;
+    if (quantity == "o_zz") return maps.o_zz;
+    return quantity == "s" ? maps.s : "";
+}
+
 }  // namespace
 
 std::vector<MapGroupKey> drawing_order(const MapRunGroups& groups, const std::vector<ShapeInfo>& shapes) {
@@ -247,15 +254,12 @@ std::vector<MapGroupKey> drawing_order(const MapRunGroups& groups, const std::ve
 }
 
 std::string paper_map_figure(const ShapeInfo& shape, double orifice_mm, const std::string& quantity) {
-    for (const PaperMaps& maps : kPaperMaps) {
-        if (!same_case(shape, orifice_mm, maps)) continue;
-        if (quantity == "phi") return maps.phi;
-        if (quantity == "speed") return maps.speed;
-        if (quantity == "o_zz") return maps.o_zz;
-        if (quantity == "s") return maps.s;
-    }
+    for (const PaperMaps& maps : kPaperMaps)
+        if (same_case(shape, orifice_mm, maps)) return figure_of(maps, quantity);
     return "";
 }
+
+std::string paper_map_kind(const std::string& quantity) { return figure_of(kPaperMaps[0], quantity); }
 
 std::vector<double> row_frequencies(const std::map<double, const RunData*>& by_f) {
     std::vector<double> wanted;

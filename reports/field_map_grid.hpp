@@ -33,6 +33,10 @@ std::vector<MapGroupKey> drawing_order(const MapRunGroups& groups, const std::ve
 // "Fig. S2a", ...; empty where the paper draws no such map of that (shape, D).
 std::string paper_map_figure(const ShapeInfo& shape, double orifice_mm, const std::string& quantity);
 
+// The paper's main figure of that kind of map (L/d = 3.3 at D = 54 mm: "Fig. 6" for "phi"), which
+// a (shape, D) the paper does not map is drawn as.
+std::string paper_map_kind(const std::string& quantity);
+
 // The rows of a group: f = 0, the paper's 0.32 Hz and the fastest, where present; else the first
 // three; in increasing order.
 std::vector<double> row_frequencies(const std::map<double, const RunData*>& by_f);

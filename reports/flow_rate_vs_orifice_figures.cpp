@@ -67,9 +67,10 @@ struct OrificePanel {
     int log_count = 0;
 };
 
-// The shape's fit: Beverloo for spheres (log-log), the exponential for rods (semilog).
+// The shape's fit: Beverloo for spheres (log-log), the exponential for rods (semilog); `curve`:
+// the shape's points drawn in the panel.
 void add_orifice_fit(const CampaignSummary& summary, const ShapeInfo& shape, const std::string& line_style,
-                     DataBlocks& data, OrificePanel& panel) {
+                     const std::vector<const FlowPoint*>& curve, DataBlocks& data, OrificePanel& panel) {
     const ShapeFits* fits = summary.fit(shape.label, panel.f);
     if (!fits) return;
     const FitResult& fit = panel.semilog ? fits->exponential : fits->beverloo;
@@ -81,10 +82,7 @@ void add_orifice_fit(const CampaignSummary& summary, const ShapeInfo& shape, con
     // orifice at this f, it shows where Q leaves it (the paper's point: exponential at small D).
     double x_max = fit.x_max;
     if (panel.semilog)
-        for (const FlowPoint& point : summary.points)
-            if (point.point.shape == shape.label && same_value(point.point.rotation_hz, panel.f) &&
-                has_positive_q(point))
-                x_max = std::max(x_max, point.point.orifice_mm);
+        for (const FlowPoint* point : curve) x_max = std::max(x_max, point->point.orifice_mm);
     for (int i = 0; i <= 40; ++i) {
         const double t = i / 40.0;
         if (panel.semilog) {
@@ -119,7 +117,7 @@ void add_shape_q_of_d(const CampaignSummary& summary, std::size_t j, DataBlocks&
                          std::string(curve.size() >= 2 ? "with yerrorlines" : "with yerrorbars") + " ls " + ls + " " +
                              (panel.key_drawn ? "notitle" : title_of(shape_notation(summary, shape)))));
     }
-    add_orifice_fit(summary, shape, ls, data, panel);
+    add_orifice_fit(summary, shape, ls, curve, data, panel);
     std::vector<const ExperimentPoint*> measured;
     for (const ExperimentPoint* e : experiment_of_shape(summary, shape.label))
         if (std::abs(e->point.rotation_hz - f) <= 0.005 && e->q_g_s > 0) measured.push_back(e);
