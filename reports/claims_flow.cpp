@@ -241,9 +241,7 @@ Judgement spheres_weak_dependence(const Context& context) {
                      " by 2 σ, or flat (below 5 % by 2 σ), disagrees; otherwise unresolved. Every curve must agree";
     Tally tally;
     for (const DropRise& drop_rise : context.summary.curves) {
-        if (!context.is_sphere(drop_rise.shape) || drop_rise.orifice_mm < limit || !drop_rise.drop.valid() ||
-            !drop_rise.rise.valid())
-            continue;
+        if (!context.is_sphere(drop_rise.shape) || drop_rise.orifice_mm < limit || !drop_rise.drop.valid()) continue;
         if (!(drop_rise.f_top > drop_rise.f_min)) {
             // The minimum is at the fastest rotation run: the rise after it is not measured.
             tally.add(Outcome::unresolved, "D = " + g4(drop_rise.orifice_mm) + " mm: no rotation faster than f_min = " +

@@ -114,10 +114,11 @@ std::vector<DropRise> drop_and_rise(const CampaignData& data, const std::vector<
         c.q_min = lowest->q_kg_s;
         c.q_top = curve.back()->q_kg_s;
         c.drop = ratio(c.q_min, c.q0);
-        c.rise = ratio(c.q_top, c.q_min);
+        const bool minimum_located = lowest != curve.back() || curve.size() >= 3;
+        if (minimum_located) c.rise = ratio(c.q_top, c.q_min);
         // A ratio of a point to itself is exactly 1: its errors are not independent.
         if (lowest == curve.front()) c.drop.error = 0.0;
-        if (lowest == curve.back()) c.rise.error = 0.0;
+        if (minimum_located && lowest == curve.back()) c.rise.error = 0.0;
         curves.push_back(std::move(c));
     }
     return curves;

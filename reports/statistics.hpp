@@ -59,7 +59,11 @@ struct DropRise {
     double f_top = 0.0;   // largest frequency of the campaign's curve (the paper's 1.28 Hz)
     SeedMean q0, q_min, q_top;
     SeedMean drop;  // Q_min / Q(f = 0)
-    SeedMean rise;  // Q(f_top) / Q_min
+    // Q(f_top) / Q_min, where the curve says something after its minimum: a point faster than
+    // f_min, or a minimum at f_top located among two or more rotating points (no rise). With one
+    // rotating point that is also the minimum, the minimum could lie between it and f = 0 and the
+    // ratio would be that point over itself: no rise is measured (invalid).
+    SeedMean rise;
 };
 
 // Curves with a Q at f = 0 and at least two frequencies.

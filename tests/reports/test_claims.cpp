@@ -49,21 +49,13 @@ SeedMean point(CampaignSummary& s, const std::string& shape, double D, double f,
     return p.q_kg_s;
 }
 
-// A Q(f) curve from its points (all at one (shape, D), f ascending from 0), as drop_and_rise
-// makes it; the ratios' errors from the points' by first-order propagation (statistics.hpp).
+// A Q(f) curve from its points (all at one (shape, D), f ascending from 0), made by drop_and_rise
+// itself, so that the rules see what a report sees.
 void curve(CampaignSummary& s, const std::string& shape, double D, std::initializer_list<std::pair<double, double>> f_q,
            bool continuous = true, double relative_error = 0.01) {
-    DropRise d;
-    d.shape = shape, d.orifice_mm = D;
-    for (const auto& [f, q] : f_q) {
-        const SeedMean m = point(s, shape, D, f, q, continuous, relative_error);
-        if (f == 0) d.q0 = m;
-        if (!d.q_min.valid() || m.mean < d.q_min.mean) d.q_min = m, d.f_min = f;
-        d.f_top = f, d.q_top = m;
-    }
-    d.drop = ratio(d.q_min, d.q0);
-    d.rise = ratio(d.q_top, d.q_min);
-    s.curves.push_back(d);
+    for (const auto& [f, q] : f_q) point(s, shape, D, f, q, continuous, relative_error);
+    const std::vector<FlowPoint> mine(s.points.end() - static_cast<std::ptrdiff_t>(f_q.size()), s.points.end());
+    for (const DropRise& d : drop_and_rise(s.data, mine)) s.curves.push_back(d);
 }
 
 // Orifice averages of one run, each with the same error (NaN: none).
@@ -249,6 +241,43 @@ TEST(Claims, TrendsOverAspectRatioAndOrificeNeedTwoCasesBeyondTheErrors) {
 }
 
 // Orifice averages: a change counts beyond 2 σ; one run's averages carry no error.
+// A curve whose one rotating point is its lowest (the paper campaign's L/d = 3.3 rows while their
+// other frequencies run) has not located its minimum: it measures no rise. Counted as "no rise"
+// (1 exactly, error 0) it would pull a shape's mean rise to 1 and decide the L/d trend alone.
+TEST(Claims, OneRotatingPointMeasuresNoRise) {
+    CampaignSummary s = campaign();
+    curve(s, "rod3.3", 60, {{0, 100}, {1.28, 45}});
+    ASSERT_EQ(s.curves.size(), 1u);
+    EXPECT_TRUE(s.curves[0].drop.valid());
+    EXPECT_FALSE(s.curves[0].rise.valid());
+    // Two rotating points with the minimum at the fastest: no rise after it, measured.
+    curve(s, "rod3.3", 80, {{0, 100}, {0.32, 50}, {1.28, 45}});
+    ASSERT_TRUE(s.curves[1].rise.valid());
+    EXPECT_DOUBLE_EQ(s.curves[1].rise.mean, 1.0);
+    // One rotating point above Q(0): the minimum is f = 0 and the rise after it is that point's.
+    curve(s, "rod3.3", 70, {{0, 100}, {0.32, 110}});
+    ASSERT_TRUE(s.curves[2].rise.valid());
+    EXPECT_NEAR(s.curves[2].rise.mean, 1.1, 1e-12);
+
+    // L/d = 4 rises 50 % (30 -> 45) and L/d = 3.3 30 % (30 -> 39) on full curves: the longer rises
+    // more (20 % against errors of about 2 %). An L/d = 4 curve with one rotating point changes
+    // nothing; counted as a rise of 1 it would make L/d = 4's mean 1.25, below 3.3's 1.3.
+    const auto trend = [](bool with_single_point) {
+        CampaignSummary t = campaign();
+        curve(t, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, 39}});
+        curve(t, "rod4", 60, {{0, 100}, {0.16, 30}, {1.28, 45}});
+        if (with_single_point) curve(t, "rod4", 70, {{0, 100}, {0.32, 50}});
+        return judge(t, "rods_rise_larger_for_longer");
+    };
+    EXPECT_EQ(trend(false), Verdict::agrees);
+    EXPECT_EQ(trend(true), Verdict::agrees);
+    // Nor is it a rod curve without a rise.
+    CampaignSummary u = campaign();
+    curve(u, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, 45}});
+    curve(u, "rod3.3", 70, {{0, 100}, {0.32, 50}});
+    EXPECT_EQ(judge(u, "rods_rise_after_minimum"), Verdict::agrees);
+}
+
 TEST(Claims, OrificeShiftsNeedErrors) {
     for (double error : {0.005, 0.08, double(NAN)}) {
         CampaignSummary s = campaign();
