@@ -67,29 +67,56 @@ Judgement rods_drop_up_to_70(const Context& context) {
     return judgement;
 }
 
-// Mean over a rod shape's curves of a ratio (drop or rise), with its error.
-std::map<std::string, Measured> measured_by_shape(const Context& context, bool rise) {
-    std::map<std::string, std::vector<Measured>> lists;
+// A rod shape's ratio (drop or rise) at each orifice where its curve measured one.
+std::map<std::string, std::map<double, Measured>> measured_by_shape(const Context& context, bool rise) {
+    std::map<std::string, std::map<double, Measured>> out;
     for (const DropRise& drop_rise : context.summary.curves)
         if (context.is_rod(drop_rise.shape) && (rise ? drop_rise.rise : drop_rise.drop).valid())
-            lists[drop_rise.shape].push_back(measured(rise ? drop_rise.rise : drop_rise.drop));
-    std::map<std::string, Measured> out;
-    for (const auto& [shape, list] : lists) out[shape] = mean_of(list);
+            out[drop_rise.shape][drop_rise.orifice_mm] = measured(rise ? drop_rise.rise : drop_rise.drop);
     return out;
 }
 
-// The longest against the shortest rod: a trend over L/d needs two rod shapes, and a
-// difference beyond the errors.
+std::string orifice_list(const std::vector<double>& orifices) {
+    std::string text;
+    for (double D : orifices) text += (text.empty() ? "" : ", ") + g4(D);
+    return text + " mm";
+}
+
+// The longest against the shortest rod: a trend over L/d needs two rod shapes, compared at the
+// orifices both ran (the drop and the rise also change with D, so means over different
+// orifices would compare D as much as L/d), and a difference beyond the errors.
 Judgement longest_against_shortest(const Context& context, bool rise, Judgement judgement) {
-    const auto means = measured_by_shape(context, rise);
-    if (means.size() < 2)
+    const auto by_shape = measured_by_shape(context, rise);
+    if (by_shape.size() < 2)
         return judgement.value = "needs two rod shapes with " + std::string(rise ? "rise" : "drop") + " data; has " +
-                                 std::to_string(means.size()),
+                                 std::to_string(by_shape.size()),
                judgement;
     std::set<std::string> shapes;
-    for (const auto& [shape, m] : means) shapes.insert(shape), list_item(judgement.value, shape + ": " + pm_text(m, 3));
-    const Measured longest = means.at(longest_rod(context, shapes)->label),
-                   shortest = means.at(shortest_rod(context, shapes)->label);
+    for (const auto& [shape, at] : by_shape) shapes.insert(shape);
+    const std::string longest_label = longest_rod(context, shapes)->label,
+                      shortest_label = shortest_rod(context, shapes)->label;
+    const auto& longest_at = by_shape.at(longest_label);
+    const auto& shortest_at = by_shape.at(shortest_label);
+    std::vector<double> common;
+    std::vector<Measured> longest_list, shortest_list;
+    for (const auto& [D, m] : longest_at) {
+        const auto other = shortest_at.find(D);
+        if (other == shortest_at.end()) continue;
+        common.push_back(D), longest_list.push_back(m), shortest_list.push_back(other->second);
+    }
+    if (common.empty()) {
+        const auto orifices = [](const std::map<double, Measured>& at) {
+            std::vector<double> list;
+            for (const auto& [D, m] : at) list.push_back(D);
+            return orifice_list(list);
+        };
+        return judgement.value = "no orifice common to " + longest_label + " (" + orifices(longest_at) + ") and " +
+                                 shortest_label + " (" + orifices(shortest_at) + ")",
+               judgement;
+    }
+    const Measured longest = mean_of(longest_list), shortest = mean_of(shortest_list);
+    list_item(judgement.value, "at D = " + orifice_list(common) + ": " + longest_label + " " + pm_text(longest, 3) +
+                                   ", " + shortest_label + " " + pm_text(shortest, 3));
     // Drop: a smaller Q_min/Q(0) is a larger drop; rise: a larger Q(f_top)/Q_min.
     const Measured d = rise ? difference(longest, shortest) : difference(shortest, longest);
     judgement.value += "; longest minus shortest " + pm_text(d, 3) + " (" + sigma_text(d) + ")";
@@ -103,8 +130,8 @@ Judgement longest_against_shortest(const Context& context, bool rise, Judgement 
 Judgement rods_drop_largest_for_longest(const Context& context) {
     Judgement judgement;
     judgement.rule =
-        "mean drop (1 - Q_min/Q(0) over a shape's orifices, with its error) of the longest against the shortest rod; "
-        "needs two rod shapes; agrees if the longest drops more by over 2 σ, disagrees if less by over 2 σ";
+        "mean drop (1 - Q_min/Q(0), with its error) of the longest against the shortest rod over the orifices both "
+        "ran; needs two rod shapes and a common orifice; agrees if the longest drops more by over 2 σ, disagrees if less by over 2 σ";
     return longest_against_shortest(context, false, judgement);
 }
 
@@ -171,8 +198,8 @@ Judgement rods_rise_after_minimum(const Context& context) {
 Judgement rods_rise_larger_for_longer(const Context& context) {
     Judgement judgement;
     judgement.rule =
-        "mean rise (Q(f_top)/Q_min over a shape's orifices, with its error) of the longest against the shortest "
-        "rod; needs two rod shapes; agrees if the longest rises more by over 2 σ, disagrees if less by over 2 σ";
+        "mean rise (Q(f_top)/Q_min, with its error) of the longest against the shortest rod over the orifices "
+        "both ran; needs two rod shapes and a common orifice; agrees if the longest rises more by over 2 σ, disagrees if less by over 2 σ";
     return longest_against_shortest(context, true, judgement);
 }
 

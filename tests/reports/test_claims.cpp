@@ -278,6 +278,21 @@ TEST(Claims, OneRotatingPointMeasuresNoRise) {
     EXPECT_EQ(judge(u, "rods_rise_after_minimum"), Verdict::agrees);
 }
 
+// The L/d trends compare the shapes at the orifices both ran: the drop and rise change with D,
+// so an L/d = 3.3 curve at D = 60 mm against an L/d = 4 curve at 80 mm says nothing about L/d.
+TEST(Claims, AspectRatioTrendsCompareCommonOrifices) {
+    CampaignSummary apart = campaign();
+    curve(apart, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, 40}});  // rise 1.33
+    curve(apart, "rod4", 80, {{0, 100}, {0.16, 30}, {1.28, 31}});    // rise 1.03
+    EXPECT_EQ(judge(apart, "rods_rise_larger_for_longer"), Verdict::not_enough_data);
+    EXPECT_EQ(judge(apart, "rods_drop_largest_for_longest"), Verdict::not_enough_data);
+    // With L/d = 4 at 60 mm too (rise 1.5 there), the comparison is at 60 mm alone: agrees,
+    // though the mean over all of L/d = 4's orifices (1.27) is below L/d = 3.3's.
+    CampaignSummary shared = apart;
+    curve(shared, "rod4", 60, {{0, 100}, {0.16, 30}, {1.28, 45}});
+    EXPECT_EQ(judge(shared, "rods_rise_larger_for_longer"), Verdict::agrees);
+}
+
 TEST(Claims, OrificeShiftsNeedErrors) {
     for (double error : {0.005, 0.08, double(NAN)}) {
         CampaignSummary s = campaign();
