@@ -115,8 +115,10 @@ Judgement longest_against_shortest(const Context& context, bool rise, Judgement 
                judgement;
     }
     const Measured longest = mean_of(longest_list), shortest = mean_of(shortest_list);
-    list_item(judgement.value, "at D = " + orifice_list(common) + ": " + longest_label + " " + pm_text(longest, 3) +
-                                   ", " + shortest_label + " " + pm_text(shortest, 3));
+    // Shown as the rule states them: the drop as 1 - Q_min/Q(0), the rise as Q(f_top)/Q_min.
+    const auto shown = [rise](const Measured& m) { return rise ? m : Measured{1.0 - m.value, m.error}; };
+    list_item(judgement.value, "at D = " + orifice_list(common) + ": " + longest_label + " " +
+                                   pm_text(shown(longest), 3) + ", " + shortest_label + " " + pm_text(shown(shortest), 3));
     // Drop: a smaller Q_min/Q(0) is a larger drop; rise: a larger Q(f_top)/Q_min.
     const Measured d = rise ? difference(longest, shortest) : difference(shortest, longest);
     judgement.value += "; longest minus shortest " + pm_text(d, 3) + " (" + sigma_text(d) + ")";
