@@ -138,13 +138,14 @@ DropRiseGroups drop_rise_groups(const CampaignSummary& summary) {
     return groups;
 }
 
-// A series of Fig. 3: its data block, key title, line (dashed at fixed D) and number of L/d.
+// A series of Fig. 3: its data block, key title, line (dashed at fixed D) and number of L/d with a
+// drop and with a rise (a curve whose minimum is not located has none: NaN, not drawn).
 struct DropRiseSeries {
     int block;
     std::string title;
     bool dashed;
     int style;
-    std::size_t points;
+    std::size_t points, rise_points;
 };
 
 // The series' data blocks, in data; x, drop and rise take the extents of what they hold.
@@ -152,24 +153,29 @@ std::vector<DropRiseSeries> drop_rise_series(const CampaignSummary& summary, con
                                              DataBlocks& data, Extent& x, Extent& drop, Extent& rise) {
     std::vector<DropRiseSeries> series;
     int style = 0;
+    std::size_t rises = 0;
     const auto add_row = [&](double aspect, const SeedMean& drop_mean, const SeedMean& rise_mean) {
-        data.row({aspect, drop_mean.mean, error_or_zero(drop_mean, 1), rise_mean.mean, error_or_zero(rise_mean, 1)});
+        const double rise_value = rise_mean.valid() ? rise_mean.mean : NAN,
+                     rise_error = rise_mean.valid() ? error_or_zero(rise_mean, 1) : NAN;
+        data.row({aspect, drop_mean.mean, error_or_zero(drop_mean, 1), rise_value, rise_error});
         x.add(aspect);
         drop.add(drop_mean.mean, error_or_zero(drop_mean, 1));
-        rise.add(rise_mean.mean, error_or_zero(rise_mean, 1));
+        if (rise_mean.valid()) rise.add(rise_value, rise_error), ++rises;
     };
     for (const auto& [ratio, list] : groups.by_relative) {
         const int block = data.begin("fixed D/d* = " + number_text(ratio) + ": L/d, Qmin/Q0, error, Qtop/Qmin, error");
+        rises = 0;
         for (const RatioAtRelativeOrifice* r : list) add_row(r->aspect_ratio, r->drop, r->rise);
-        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++), list.size()});
+        series.push_back({block, "D/d* = " + number_text(ratio), false, line_style(style++), list.size(), rises});
     }
     for (const auto& [D, list] : groups.by_orifice) {
         const int block = data.begin("fixed D = " + number_text(D) + " mm: L/d, Qmin/Q0, error, Qtop/Qmin, error");
+        rises = 0;
         for (const DropRise* c : list) {
             const ShapeInfo* shape = summary.data.shape(c->shape);
             add_row(shape ? shape->aspect_ratio : 0.0, c->drop, c->rise);
         }
-        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++), list.size()});
+        series.push_back({block, "D = " + number_text(D) + " mm", true, line_style(style++), list.size(), rises});
     }
     return series;
 }
@@ -182,7 +188,7 @@ std::string drop_rise_plot(const std::vector<DropRiseSeries>& series, int panel,
         const std::string columns = panel == 0 ? "1:2:3" : "1:4:5", ls = std::to_string(ser.style);
         // Solid error bars always; a line (dashed at fixed D) only through three or more
         // points: two points joined would suggest a trend that two points cannot show.
-        if (ser.points >= 3)
+        if ((panel == 0 ? ser.points : ser.rise_points) >= 3)
             clauses.push_back(index_clause(ser.block, panel == 0 ? "1:2" : "1:4",
                                            "with lines ls " + ls + (ser.dashed ? " dt 2" : "") + " notitle"));
         else
@@ -195,7 +201,10 @@ std::string drop_rise_plot(const std::vector<DropRiseSeries>& series, int panel,
 
 std::string drop_rise_caption(const CampaignSummary& summary, double f_top, bool fixed_relative, bool few_points) {
     std::vector<SeedMean> ratios;
-    for (const DropRise& c : summary.curves) ratios.push_back(c.drop), ratios.push_back(c.rise);
+    for (const DropRise& c : summary.curves) {
+        ratios.push_back(c.drop);
+        if (c.rise.valid()) ratios.push_back(c.rise);
+    }
     std::string caption =
         "(a) Q_min / Q(f = 0) and (b) Q(f_top) / Q_min against L/d; Q_min is the smallest mean Q "
         "over f, f_top = ";
@@ -206,6 +215,11 @@ std::string drop_rise_caption(const CampaignSummary& summary, double f_top, bool
     if (!fixed_relative)
         caption += " No fixed-D/d* series: it needs, for two shapes, orifices on both sides of a whole D/d*.";
     if (few_points) caption += " A series of fewer than three L/d is drawn as points without a line.";
+    const bool rise_unmeasured = std::any_of(summary.curves.begin(), summary.curves.end(),
+                                             [](const DropRise& c) { return c.drop.valid() && !c.rise.valid(); });
+    if (rise_unmeasured)
+        caption += " (b) leaves out the curves whose one rotating point is their lowest: their minimum, and so the "
+                   "rise after it, is not located.";
     return caption;
 }
 

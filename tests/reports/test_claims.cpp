@@ -8,6 +8,7 @@
 #include <string>
 
 #include "reports/claims.hpp"
+#include "reports/figures.hpp"
 #include "reports/nematic_baseline.hpp"
 
 namespace silo::reports {
@@ -276,6 +277,20 @@ TEST(Claims, OneRotatingPointMeasuresNoRise) {
     curve(u, "rod3.3", 60, {{0, 100}, {0.16, 30}, {1.28, 45}});
     curve(u, "rod3.3", 70, {{0, 100}, {0.32, 50}});
     EXPECT_EQ(judge(u, "rods_rise_after_minimum"), Verdict::agrees);
+}
+
+// Fig. 3 draws no rise for such a curve (NaN rows gnuplot skips, not a rise of 0) and says why.
+TEST(Claims, DropRiseFigureLeavesOutAnUnmeasuredRise) {
+    CampaignSummary s = campaign();
+    curve(s, "sphere", 60, {{0, 100}, {0.32, 95}, {1.28, 100}});
+    curve(s, "rod3.3", 60, {{0, 100}, {1.28, 45}});
+    FigurePlan plan;
+    add_drop_and_rise(s, plan);
+    ASSERT_EQ(plan.figures.size(), 1u);
+    const Figure& fig = plan.figures[0];
+    // 0.45 with 0.45 * sqrt(2) * 1 %: the drop is drawn, the rise is not.
+    EXPECT_NE(fig.data.find("3.3 0.45 0.006363961 NaN NaN\n"), std::string::npos) << fig.data;
+    EXPECT_NE(fig.caption.find("is not located"), std::string::npos) << fig.caption;
 }
 
 // The L/d trends compare the shapes at the orifices both ran: the drop and rise change with D,
