@@ -28,7 +28,7 @@ set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [230.135:260.726]
 set ytics 10
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'D = 60 mm' noenhanced
 unset label
 unset logscale

@@ -27,7 +27,7 @@ set xrange [0.816:3.484]
 set xtics 0.5
 set yrange [0.219812:1.06521]
 set ytics 0.2
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorbars ls 1 title 'D = 60 mm' noenhanced
 unset label
 unset logscale

@@ -30,7 +30,7 @@ set yrange [56.1794:308.393]
 set mytics 10
 set ytics (60, 80, 100, 150, 200)
 set mytics 10
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorbars ls 1 title 'spheres' noenhanced, \
      data index 1 using 1:2:3 with yerrorbars ls 2 title 'L/d = 3.3' noenhanced
 unset label

@@ -28,7 +28,7 @@ set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [0.312407:0.421864]
 set ytics 0.05
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced, \
      data index 1 using 1:2 with linespoints ls 2 title 'L/d = 3.3' noenhanced
 unset label

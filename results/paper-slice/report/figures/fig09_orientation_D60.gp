@@ -8,7 +8,7 @@ do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig09_orientation_D60.'.fmt
-set multiplot layout 2,2 margins 0.2059,0.9706,0.1247,0.9014 spacing 0.1882,0.1190
+set multiplot layout 2,2 margins 0.2059,0.9706,0.1247,0.9014 spacing 0.2235,0.1190
 unset label
 unset logscale
 unset arrow
@@ -21,13 +21,13 @@ set key default
 set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
-set label 4 '<{/:Italic O}_{zz}>' at graph -0.5714, graph 0.5 center rotate by 90
+set label 4 '<{/:Italic O}_{zz}>' at graph -0.6087, graph 0.5 center rotate by 90
 set label 1 '(a) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [0.279778:0.657311]
 set ytics 0.1
-set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 2 title 'L/d = 3.3' noenhanced, \
      keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
 unset label
@@ -43,7 +43,7 @@ set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
 set label 1 '(b) ' at graph 0,1.06 left front noenhanced font ",7"
-set label 4 '<{/:Italic O}_{rr}>' at graph -0.5714, graph 0.5 center rotate by 90
+set label 4 '<{/:Italic O}_{rr}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [0.176495:0.545525]
@@ -63,7 +63,7 @@ set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
 set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2931 center
-set label 4 '<{/:Italic O}_{θθ}>' at graph -0.5714, graph 0.5 center rotate by 90
+set label 4 '<{/:Italic O}_{θθ}>' at graph -0.6087, graph 0.5 center rotate by 90
 set label 1 '(c) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
@@ -85,7 +85,7 @@ set format x '%h'
 set format y '%h'
 set label 3 '{/:Italic f} (Hz)' at graph 0.5, graph -0.2931 center
 set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
-set label 4 '<{/:Italic S}>' at graph -0.5714, graph 0.5 center rotate by 90
+set label 4 '<{/:Italic S}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
 set yrange [0.379998:0.698286]
@@ -105,8 +105,8 @@ set key default
 set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
 set format x '%h'
 set format y '%h'
-set lmargin at screen 0.3269
-set rmargin at screen 0.4826
+set lmargin at screen 0.3195
+set rmargin at screen 0.4656
 set bmargin at screen 0.7370
 set tmargin at screen 0.8816
 unset key

@@ -27,7 +27,7 @@ set xrange [0.54:4.96]
 set xtics 1
 set yrange [-0.179331:0.0100886]
 set ytics 0.05
-set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width -1 spacing 0.9 font ",6"
+set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with lines ls 2 title 'L/d = 3.3, 0 Hz' noenhanced, \
      data index 1 using 1:2 with lines ls 2 dt 2 title 'L/d = 3.3, 0.32 Hz' noenhanced, \
      keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \

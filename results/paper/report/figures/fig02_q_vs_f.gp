@@ -49,7 +49,7 @@ set format y '%h'
 set label 1 '(b) L/d = 2.5' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [84.1569:222.537]
+set yrange [77.1255:223.068]
 set ytics 50
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 4 notitle

@@ -93,8 +93,9 @@ set mytics 10
 unset key
 plot data index 8 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 9 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
-     data index 10 using 1:2:3 with yerrorbars ls 3 notitle, \
-     data index 11 using 1:2 with lines ls 100 notitle
+     data index 10 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 11 using 1:2:3 with yerrorlines ls 3 notitle, \
+     data index 12 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -119,8 +120,9 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 12 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 13 using 1:2 with lines ls 100 notitle
+plot data index 13 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 14 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 15 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -147,9 +149,9 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 14 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 15 using 1:2:3 with yerrorbars ls 2 notitle, \
-     data index 16 using 1:2 with lines ls 100 notitle
+plot data index 16 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 17 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 18 using 1:2 with lines ls 100 notitle
 unset label
 unset logscale
 unset arrow
@@ -175,11 +177,11 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 17 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 18 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
-     data index 19 using 1:2:3 with yerrorbars ls 2 notitle, \
-     data index 20 using 1:2:3 with yerrorlines ls 3 notitle, \
-     data index 21 using 1:2 with lines ls 100 notitle
+plot data index 19 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 20 using 1:2 with lines ls 1 lw 0.8 dt 3 notitle, \
+     data index 21 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 22 using 1:2:3 with yerrorlines ls 3 notitle, \
+     data index 23 using 1:2 with lines ls 100 notitle
 unset multiplot
 
 set output

@@ -81,7 +81,8 @@ set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 7 using 1:2:3 with yerrorbars ls 3 notitle
+     data index 7 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 8 using 1:2:3 with yerrorlines ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -103,7 +104,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 8 using 1:2:3 with yerrorbars ls 1 notitle
+plot data index 9 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 10 using 1:2:3 with yerrorbars ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -127,8 +129,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 9 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 10 using 1:2:3 with yerrorbars ls 2 notitle
+plot data index 11 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 12 using 1:2:3 with yerrorbars ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -151,9 +153,9 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 11 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 12 using 1:2:3 with yerrorbars ls 2 notitle, \
-     data index 13 using 1:2:3 with yerrorlines ls 3 notitle
+plot data index 13 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 14 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 15 using 1:2:3 with yerrorlines ls 3 notitle
 unset multiplot
 
 set output

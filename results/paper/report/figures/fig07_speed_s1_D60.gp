@@ -24,7 +24,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
@@ -48,7 +48,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
@@ -72,7 +72,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
@@ -97,7 +97,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
@@ -120,7 +120,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
@@ -143,13 +143,13 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
 set format x ''
 set format y ''
-set label 6 '0.16 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
+set label 6 '0.32 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
 unset colorbox
 plot data index 10 using 1:2:3 with image notitle, data index 11 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
 unset label
@@ -167,7 +167,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 200, 462.4
@@ -190,7 +190,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 200, 462.4
@@ -213,7 +213,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:522.4]
-set cbrange [0:0.1374]
+set cbrange [0:0.1313]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 200, 462.4

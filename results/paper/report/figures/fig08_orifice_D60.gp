@@ -26,12 +26,12 @@ set label 1 '(a)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.273517:0.421521]
+set yrange [0.27479:0.421406]
 set ytics 0.05
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 1 title 'spheres' noenhanced, \
      data index 1 using 1:2:3 with yerrorlines ls 2 title 'L/d = 2.5' noenhanced, \
-     data index 2 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced
+     data index 2 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced
 unset label
 unset logscale
 unset arrow
@@ -49,12 +49,12 @@ set label 1 '(b)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [-0.416417:-0.0915438]
+set yrange [-0.456091:-0.0879371]
 set ytics 0.1
 unset key
 plot data index 3 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 4 using 1:2:3 with yerrorlines ls 2 notitle, \
-     data index 5 using 1:2 with linespoints ls 3 notitle
+     data index 5 using 1:2:3 with yerrorlines ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -77,7 +77,7 @@ set ytics 2
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 7 using 1:2:3 with yerrorlines ls 2 notitle, \
-     data index 8 using 1:2 with linespoints ls 3 notitle
+     data index 8 using 1:2:3 with yerrorlines ls 3 notitle
 unset multiplot
 
 set output

@@ -48,8 +48,8 @@ set label 1 '(b)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [-0.425837:-0.388439]
-set ytics 0.01
+set yrange [-0.448205:-0.142397]
+set ytics 0.1
 unset key
 plot data index 2 using 1:2 with linespoints ls 1 notitle, \
      data index 3 using 1:2 with linespoints ls 3 notitle
@@ -70,7 +70,7 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [6.5289:11.1453]
+set yrange [3.30964:11.438]
 set ytics 2
 unset key
 plot data index 4 using 1:2 with linespoints ls 1 notitle, \

@@ -25,11 +25,11 @@ set label 4 '<{/:Italic O}_{zz}>' at graph -0.6087, graph 0.5 center rotate by 9
 set label 1 '(a) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.295735:0.63734]
+set yrange [0.291733:0.667953]
 set ytics 0.1
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 2 title 'L/d = 2.5' noenhanced, \
-     data index 1 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced, \
+     data index 1 using 1:2:3 with yerrorlines ls 3 title 'L/d = 3.3' noenhanced, \
      keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
 unset label
 unset logscale
@@ -47,11 +47,11 @@ set label 1 '(b) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic O}_{rr}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.19902:0.504745]
+set yrange [0.181207:0.506364]
 set ytics 0.1
 unset key
 plot data index 2 using 1:2:3 with yerrorlines ls 2 notitle, \
-     data index 3 using 1:2 with linespoints ls 3 notitle
+     data index 3 using 1:2:3 with yerrorlines ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -69,11 +69,11 @@ set label 4 '<{/:Italic O}_{θθ}>' at graph -0.6087, graph 0.5 center rotate by
 set label 1 '(c) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.145593:0.250438]
+set yrange [0.142885:0.250684]
 set ytics 0.05
 unset key
 plot data index 4 using 1:2:3 with yerrorlines ls 2 notitle, \
-     data index 5 using 1:2 with linespoints ls 3 notitle
+     data index 5 using 1:2:3 with yerrorlines ls 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -91,12 +91,12 @@ set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic S}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.384252:0.700892]
+set yrange [0.384277:0.70061]
 set ytics 0.1
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 2 notitle, \
      data index 7 using 1:2 with lines ls 2 dt 3 lw 0.8 notitle, \
-     data index 8 using 1:2 with linespoints ls 3 notitle, \
+     data index 8 using 1:2:3 with yerrorlines ls 3 notitle, \
      data index 9 using 1:2 with lines ls 3 dt 3 lw 0.8 notitle
 unset label
 unset logscale
@@ -120,10 +120,10 @@ set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '
 set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font ",6"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.19902:0.504745]
+set yrange [0.181207:0.506364]
 set ytics 0.2
 set format x ''
-plot data index 10 using 1:2:3 with yerrorlines ls 2 notitle, data index 11 using 1:2 with linespoints ls 3 notitle
+plot data index 10 using 1:2:3 with yerrorlines ls 2 notitle, data index 11 using 1:2:3 with yerrorlines ls 3 notitle
 unset object 1
 unset multiplot
 

@@ -25,8 +25,8 @@ set label 4 '<{/:Italic O}_{zz}>' at graph -0.6087, graph 0.5 center rotate by 9
 set label 1 '(a) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.604508:0.68168]
-set ytics 0.02
+set yrange [0.331963:0.671379]
+set ytics 0.1
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 3 title 'L/d = 3.3' noenhanced, \
      keyentry with lines ls 7 dt 3 lw 0.8 title 'random axes (S floor)'
@@ -46,8 +46,8 @@ set label 1 '(b) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic O}_{rr}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.201587:0.227321]
-set ytics 0.01
+set yrange [0.188952:0.494972]
+set ytics 0.1
 unset key
 plot data index 1 using 1:2 with linespoints ls 3 notitle
 unset label
@@ -67,8 +67,8 @@ set label 4 '<{/:Italic O}_{θθ}>' at graph -0.6087, graph 0.5 center rotate by
 set label 1 '(c) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.133905:0.150999]
-set ytics 0.005
+set yrange [0.139244:0.177739]
+set ytics 0.01
 unset key
 plot data index 2 using 1:2 with linespoints ls 3 notitle
 unset label
@@ -88,7 +88,7 @@ set label 1 '(d) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic S}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.375673:0.734927]
+set yrange [0.374461:0.735037]
 set ytics 0.1
 unset key
 plot data index 3 using 1:2 with linespoints ls 3 notitle, \
@@ -115,8 +115,8 @@ set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '
 set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font ",6"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.201587:0.227321]
-set ytics 0.01
+set yrange [0.188952:0.494972]
+set ytics 0.2
 set format x ''
 plot data index 5 using 1:2 with linespoints ls 3 notitle
 unset object 1

@@ -23,12 +23,14 @@ set format x '%h'
 set format y '%h'
 set label 3 '{/:Italic z}/{/:Italic D}' at graph 0.5, graph -0.1889 center
 set label 4 '{/:Italic a}_{eff} / {/:Italic g}' at graph -0.2154, graph 0.5 center rotate by 90
-set xrange [1.065:4.185]
-set xtics 0.5
-set yrange [-0.164385:0.0109018]
-set ytics 0.05
+set xrange [0.045:4.205]
+set xtics 1
+set yrange [-0.956331:0.0682718]
+set ytics 0.2
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with lines ls 3 title 'L/d = 3.3, 0 Hz' noenhanced, \
+     data index 1 using 1:2 with lines ls 3 dt 2 title 'L/d = 3.3, 0.32 Hz' noenhanced, \
+     data index 1 using 1:2:3 with yerrorbars ls 3 pt 0 notitle, \
      keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
      keyentry with lines ls 1 dt 2 title 'spheres, 0.32 Hz' noenhanced
 unset label
@@ -51,11 +53,11 @@ unset key
 set tics font ",5" scale 0.4
 set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '#ffffff' fillstyle solid noborder
 set label 2 'spheres' at graph 0.95, graph 0.15 right font ",6"
-set xrange [1.065:4.185]
+set xrange [0.045:4.205]
 set xtics 1
 set yrange [-0.122269:0.0111341]
 set ytics 0.05
-plot data index 1 using 1:2 with lines ls 1 notitle, data index 2 using 1:2 with lines ls 1 dt 2 notitle
+plot data index 2 using 1:2 with lines ls 1 notitle, data index 3 using 1:2 with lines ls 1 dt 2 notitle
 unset object 1
 unset multiplot
 

@@ -25,7 +25,7 @@ set label 3 '{/:Italic z}/{/:Italic D}' at graph 0.5, graph -0.1889 center
 set label 4 '{/:Italic a}_{eff} / {/:Italic g}' at graph -0.2154, graph 0.5 center rotate by 90
 set xrange [0.03:4.97]
 set xtics 1
-set yrange [-0.978701:0.059502]
+set yrange [-0.978779:0.0608816]
 set ytics 0.2
 set key at screen 0.5, screen 0.995 center top vertical maxrows 3 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with lines ls 2 title 'L/d = 2.5, 0 Hz' noenhanced, \
@@ -34,6 +34,7 @@ plot data index 0 using 1:2 with lines ls 2 title 'L/d = 2.5, 0 Hz' noenhanced, 
      data index 3 using 1:2 with lines ls 3 dt 2 title 'L/d = 3.3, 1.28 Hz' noenhanced, \
      data index 0 using 1:2:3 with yerrorbars ls 2 pt 0 notitle, \
      data index 1 using 1:2:3 with yerrorbars ls 2 pt 0 notitle, \
+     data index 2 using 1:2:3 with yerrorbars ls 3 pt 0 notitle, \
      data index 3 using 1:2:3 with yerrorbars ls 3 pt 0 notitle, \
      keyentry with lines ls 1 title 'spheres, 0 Hz' noenhanced, \
      keyentry with lines ls 1 dt 2 title 'spheres, 1.28 Hz' noenhanced

@@ -149,7 +149,7 @@ set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 200, 462.4
 set format x ''
 set format y ''
-set label 6 '0.16 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
+set label 6 '0.32 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
 unset colorbox
 plot data index 5 using 1:2:3 with image notitle
 unset label

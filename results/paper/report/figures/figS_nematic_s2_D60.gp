@@ -3,12 +3,12 @@
 # figS_nematic_s2_D60.pdf (vector, 8.5 cm wide), figS_nematic_s2_D60.png (300 dpi) and figS_nematic_s2_D60.svg from figS_nematic_s2_D60.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'figS_nematic_s2_D60.dat'
-width_cm = 8.500; height_cm = 6.574
+width_cm = 8.500; height_cm = 9.954
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'figS_nematic_s2_D60.'.fmt
-set multiplot layout 1,3 margins 0.2059,0.9000,0.4335,0.9087 spacing 0.0235,0.0304
+set multiplot layout 2,3 margins 0.2059,0.9000,0.2863,0.9397 spacing 0.0235,0.0201
 unset label
 unset logscale
 unset arrow
@@ -23,12 +23,12 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:323.8]
+set yrange [0:326.6]
 set cbrange [0.3333:1]
 set tics font ",6" front
-set xtics ("50" -50, "0" 0, "50" 50)
-set ytics 0, 100, 293.8
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2721 center
+set xtics ("" -50, "" 0, "" 50)
+set ytics 0, 100, 296.6
+set format x ''
 set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
 set label 5 '{/:Italic t} = 0.475 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
 unset colorbox
@@ -47,12 +47,12 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:323.8]
+set yrange [0:326.6]
 set cbrange [0.3333:1]
 set tics font ",6" front
-set xtics ("50" -50, "0" 0, "50" 50)
-set ytics 0, 100, 293.8
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2721 center
+set xtics ("" -50, "" 0, "" 50)
+set ytics 0, 100, 296.6
+set format x ''
 set format y ''
 set label 5 '{/:Italic t} = 2.475 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
 unset colorbox
@@ -71,20 +71,90 @@ set format x '%h'
 set format y '%h'
 set size ratio -1
 set xrange [-95:95]
-set yrange [0:323.8]
+set yrange [0:326.6]
+set cbrange [0.3333:1]
+set tics font ",6" front
+set xtics ("" -50, "" 0, "" 50)
+set ytics 0, 100, 296.6
+set format x ''
+set format y ''
+set label 5 '{/:Italic t} = 4.975 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
+set label 6 '0 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
+unset colorbox
+plot data index 2 using 1:2:3 with image notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set size ratio -1
+set xrange [-95:95]
+set yrange [0:326.6]
 set cbrange [0.3333:1]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
-set ytics 0, 100, 293.8
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2721 center
+set ytics 0, 100, 296.6
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
+set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
+unset colorbox
+plot data index 3 using 1:2:3 with image notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set size ratio -1
+set xrange [-95:95]
+set yrange [0:326.6]
+set cbrange [0.3333:1]
+set tics font ",6" front
+set xtics ("50" -50, "0" 0, "50" 50)
+set ytics 0, 100, 296.6
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
 set format y ''
-set label 5 '{/:Italic t} = 4.975 s' at graph 0.5, graph 1 center offset 0, 0.7 font ",7"
+unset colorbox
+plot data index 4 using 1:2:3 with image notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set size ratio -1
+set xrange [-95:95]
+set yrange [0:326.6]
+set cbrange [0.3333:1]
+set tics font ",6" front
+set xtics ("50" -50, "0" 0, "50" 50)
+set ytics 0, 100, 296.6
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
+set format y ''
 set label 6 '1.28 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
-set colorbox horizontal user origin screen 0.31, screen 0.1901 size screen 0.4859, screen 0.03346
+set colorbox horizontal user origin screen 0.31, screen 0.1256 size screen 0.4859, screen 0.0221
 set cblabel 'nematic order {/:Italic S}' font ",7" offset 0, 0.4
 set cbtics font ",6" scale 0.5
 set cbtics 0.2
-plot data index 2 using 1:2:3 with image notitle
+plot data index 5 using 1:2:3 with image notitle
 unset multiplot
 
 set output
