@@ -13,6 +13,7 @@
 #include "app/output_file.hpp"
 #include "campaign/campaign_dir.hpp"
 #include "campaign/campaign_file.hpp"
+#include "campaign/campaign_merge.hpp"
 #include "campaign/campaign_pack.hpp"
 #include "campaign/devices.hpp"
 #include "campaign/integrity.hpp"
@@ -247,12 +248,19 @@ struct PackArgs {
     std::string dir;
     std::string out;
     bool with_outputs = false;
+    bool state_only = false;
+    std::string into;         // unpack: merge into this existing campaign instead of --dir
     double max_size_mib = 0;  // unpack: 0 = the default cap
 };
 
 int run_pack(const PackArgs& args) {
     try {
-        const campaign::PackSummary s = campaign::pack_campaign(args.dir, args.out, args.with_outputs);
+        if (args.with_outputs && args.state_only)
+            throw std::invalid_argument("--with-outputs and --state-only: a pack is one or the other");
+        const campaign::PackSummary s = campaign::pack_campaign(args.dir, args.out,
+                                                                args.state_only     ? campaign::PackScope::state_only
+                                                                : args.with_outputs ? campaign::PackScope::with_outputs
+                                                                                    : campaign::PackScope::standard);
         std::uintmax_t raw = 0;
         for (const auto& [role, bytes] : s.bytes_by_role) {
             std::cout << "  " << role << ": " << s.files_by_role.at(role) << " files, " << campaign::format_size(bytes) << "\n";
@@ -269,6 +277,17 @@ int run_pack(const PackArgs& args) {
 
 int run_unpack(const PackArgs& args) {
     try {
+        if (args.dir.empty() == args.into.empty())
+            throw std::invalid_argument(
+                "give --dir NEW_DIR (a new directory) or --into DIR (this campaign's directory)");
+        if (!args.into.empty()) {
+            const campaign::MergeSummary m = campaign::merge_campaign_pack(
+                args.out, args.into, static_cast<std::uintmax_t>(args.max_size_mib * 1048576.0));
+            std::cout << "merged " << args.out << " into " << args.into << ": " << m.files_written << " files written, "
+                      << m.files_unchanged << " unchanged, " << m.tasks_finished
+                      << " tasks finished there; `silo campaign status " << args.into << "` shows where it stands\n";
+            return 0;
+        }
         const int n =
             campaign::unpack_campaign(args.out, args.dir, static_cast<std::uintmax_t>(args.max_size_mib * 1048576.0));
         std::cout << "unpacked " << n << " files into " << args.dir << "; `silo campaign status " << args.dir
@@ -457,12 +476,19 @@ void register_campaign(CLI::App& app) {
     c_pack->add_option("--out", pack->out, "Archive to write (FILE.tar.zst; must not exist)")->required();
     c_pack->add_flag("--with-outputs", pack->with_outputs,
                      "Also run files, snapshots and final states of finished runs, all checkpoints, failed attempts");
+    c_pack->add_flag("--state-only", pack->state_only,
+                     "Only what continuing needs, without the finished tasks' outputs (bring it back with "
+                     "`unpack --into`)");
     c_pack->callback([pack] { set_exit_code(run_pack(*pack)); });
 
     auto unpack = std::make_shared<PackArgs>();
-    CLI::App* c_unpack = campaign->add_subcommand("unpack", "Unpack a campaign pack into a new directory");
+    CLI::App* c_unpack = campaign->add_subcommand(
+        "unpack", "Unpack a campaign pack into a new directory, or merge it back into its campaign");
     c_unpack->add_option("file", unpack->out, "Archive written by `campaign pack`")->required();
-    c_unpack->add_option("--dir", unpack->dir, "Directory to create (must not exist or be empty)")->required();
+    c_unpack->add_option("--dir", unpack->dir, "Directory to create (must not exist or be empty)");
+    c_unpack->add_option("--into", unpack->into,
+                         "This campaign's directory: merge a pack of it continued elsewhere (nothing finished here "
+                         "is overwritten)");
     c_unpack->add_option("--max-size", unpack->max_size_mib,
                          "Most MiB the archive may unpack to (default: 100 times its size, at least 256 MiB)")
         ->check(CLI::Range(1.0, 1e9));

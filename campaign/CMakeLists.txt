@@ -5,6 +5,7 @@ add_library(silo_campaign STATIC
   campaign_file_pieces.cpp
   campaign_file_runs.cpp
   campaign_pack.cpp
+  campaign_merge.cpp
   batching.cpp
   batch_joins.cpp
   campaign_dir.cpp

@@ -19,6 +19,7 @@
 
 #include "analysis/closed_field_sums.hpp"
 #include "campaign/campaign_dir.hpp"
+#include "campaign/campaign_pack_internal.hpp"
 #include "campaign/layout.hpp"
 #include "db/campaign_db.hpp"
 
@@ -49,12 +50,18 @@ struct TaskFacts {
 // directories whose newest checkpoint has its copy of the run file.
 std::string role_of(const fs::path& rel, const std::map<std::string, TaskFacts>& tasks,
                     const std::set<fs::path>& newest_checkpoints, const std::set<fs::path>& copied_runs,
-                    bool with_outputs) {
+                    PackScope scope) {
+    const bool with_outputs = scope == PackScope::with_outputs;
     const std::string name = rel.filename().string();
     if (name == "lock" || rel.extension() == ".tmp" || name.find("campaign.db-") == 0) return "";
     auto part = rel.begin();
     if (rel == "campaign.db") return "";  // packed from a consistent copy
-    if (*part != "tasks") return "campaign files";
+    if (*part != "tasks") {
+        // Continuing needs the campaign file and the batches' files; the rest (a report, notes)
+        // stays with a state-only pack.
+        const bool needed = rel == layout::campaign_copy("") || *part == layout::batches("");
+        return scope == PackScope::state_only && !needed ? "" : "campaign files";
+    }
     if (++part == rel.end()) return "";
     const auto task = tasks.find(part->string());
     if (++part == rel.end()) return "";
@@ -86,7 +93,8 @@ std::string role_of(const fs::path& rel, const std::map<std::string, TaskFacts>&
         if (with_outputs) return "run files";
         return done || (name == "run.h5" && copied_runs.count(rel.parent_path())) ? "" : "run files";
     }
-    return "results and analysis";
+    // A state-only pack leaves the finished tasks' outputs where they are (docs/campaign.md).
+    return scope == PackScope::state_only && done ? "" : "results and analysis";
 }
 
 void add_file(archive* a, const fs::path& source, const std::string& name) {
@@ -148,7 +156,7 @@ std::string format_size(std::uintmax_t bytes) {
     return text;
 }
 
-PackSummary pack_campaign(const fs::path& dir, const fs::path& out, bool with_outputs) {
+PackSummary pack_campaign(const fs::path& dir, const fs::path& out, PackScope scope) {
     require_campaign_dir(dir);
     if (fs::exists(out)) throw std::invalid_argument("--out " + out.string() + ": exists; nothing is overwritten");
     if (out.extension() != ".zst") throw std::invalid_argument("--out " + out.string() + ": must end in .tar.zst");
@@ -207,7 +215,7 @@ PackSummary pack_campaign(const fs::path& dir, const fs::path& out, bool with_ou
         summary.bytes_by_role["database"] += fs::file_size(snapshot);
         ++summary.files_by_role["database"];
         for (const fs::path& rel : files) {
-            const std::string role = role_of(rel, tasks, newest, copied, with_outputs);
+            const std::string role = role_of(rel, tasks, newest, copied, scope);
             if (role.empty()) continue;
             add_file(a.get(), dir / rel, rel.generic_string());
             summary.bytes_by_role[role] += fs::file_size(dir / rel);
@@ -239,9 +247,11 @@ fs::path unpack_target(const fs::path& given_dir) {
     return dir;
 }
 
+}  // namespace
+
 // The staging directory is this unpack's own: created exclusively under a fresh name, so that
 // a directory of the user's (or of another unpack to the same place) is never touched.
-fs::path make_staging_dir(const fs::path& dir) {
+fs::path pack_internal::make_staging_dir(const fs::path& dir) {
     const fs::path parent = dir.parent_path();
     fs::create_directories(parent);
     std::string pattern =
@@ -255,6 +265,8 @@ fs::path make_staging_dir(const fs::path& dir) {
     ::chmod(staging.c_str(), 0777 & ~mask);
     return staging;
 }
+
+namespace {
 
 // How much an archive may unpack to, what it has so far, and the refusal once it is more.
 struct UnpackBudget {
@@ -323,17 +335,22 @@ int extract_members(const fs::path& file, const fs::path& staging, UnpackBudget&
 
 }  // namespace
 
-int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintmax_t max_bytes) {
+int pack_internal::extract_pack(const fs::path& file, const fs::path& staging, std::uintmax_t max_bytes) {
     if (!fs::is_regular_file(file)) throw std::invalid_argument(file.string() + ": no such file");
-    const fs::path dir = unpack_target(given_dir);
     const std::uintmax_t archive_bytes = fs::file_size(file);
     UnpackBudget budget{
         file, max_bytes > 0 ? max_bytes : std::max<std::uintmax_t>(kUnpackFloorBytes, kUnpackRatio * archive_bytes),
         archive_bytes};
-    const fs::path staging = make_staging_dir(dir);
+    return extract_members(file, staging, budget);
+}
+
+int unpack_campaign(const fs::path& file, const fs::path& given_dir, std::uintmax_t max_bytes) {
+    if (!fs::is_regular_file(file)) throw std::invalid_argument(file.string() + ": no such file");
+    const fs::path dir = unpack_target(given_dir);
+    const fs::path staging = pack_internal::make_staging_dir(dir);
     std::error_code ignored;
     try {
-        const int count = extract_members(file, staging, budget);
+        const int count = pack_internal::extract_pack(file, staging, max_bytes);
         require_campaign_dir(staging);
         db::CampaignDb::open(layout::database(staging));  // a sound database, or the archive is refused
         if (fs::exists(dir)) fs::remove(dir);  // empty, checked above (a non-empty one throws)

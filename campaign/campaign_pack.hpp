@@ -8,6 +8,9 @@
 // done its newest checkpoint and the copy of its run file taken with it (a resumed run starts from
 // that copy and appends to it). Run files, snapshots and final states of finished discharges,
 // older checkpoints and the run directories of failed attempts come only with `with_outputs`.
+// A state-only pack holds just what continuing needs: it leaves out the finished tasks' results
+// and analysis outputs too (the database holds their results; the outputs stay where they are),
+// to carry a campaign to an allocation and back with `unpack --into` (campaign_merge.hpp).
 // Paths inside the campaign are relative, so the unpacked directory works wherever it lies.
 #pragma once
 
@@ -25,9 +28,12 @@ struct PackSummary {
     std::uintmax_t packed_bytes = 0;  // the archive's size
 };
 
+enum class PackScope { standard, with_outputs, state_only };
+
 // Refuses (std::invalid_argument) while tasks are running, and when `out` exists: nothing is
 // overwritten. Writes out through a temporary file renamed at the end.
-PackSummary pack_campaign(const std::filesystem::path& dir, const std::filesystem::path& out, bool with_outputs);
+PackSummary pack_campaign(const std::filesystem::path& dir, const std::filesystem::path& out,
+                          PackScope scope = PackScope::standard);
 
 // Unpacks into `dir`, which must not exist or be empty. Only plain files and folders with
 // relative paths inside `dir` are accepted (no "..", no absolute paths, no links or devices):

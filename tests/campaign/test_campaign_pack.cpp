@@ -6,8 +6,11 @@
 //    and so are the in-run analysis's field maps, whose closed windows travel as files beside the
 //    paused runs' checkpoints;
 //  - a pack leaves out the run files of finished discharges unless --with-outputs;
+//  - carried out as a state-only pack and merged back (`unpack --into`) after each stint, the
+//    campaign at home ends with the same results and every finished run's analysis outputs;
 //  - bad durations, an existing --out, a non-empty --dir and archives with hostile entries
-//    ("../", absolute paths, links) are refused with exit 2, and nothing is written.
+//    ("../", absolute paths, links) are refused with exit 2, and nothing is written; so are merges
+//    of another campaign, of an older pack and of a pack that changes a finished task's files.
 #include <gtest/gtest.h>
 
 #include <archive.h>
@@ -16,6 +19,7 @@
 #include <cstring>
 #include <map>
 #include <regex>
+#include <set>
 
 #include "campaign/layout.hpp"
 #include "campaign_test_util.hpp"
@@ -115,6 +119,27 @@ void write_archive(const fs::path& file, const std::string& name, bool as_link =
     archive_write_free(a);
 }
 
+std::set<std::string> archive_names(const fs::path& file) {
+    std::set<std::string> names;
+    archive* a = archive_read_new();
+    archive_read_support_filter_zstd(a);
+    archive_read_support_format_tar(a);
+    if (archive_read_open_filename(a, file.c_str(), 1 << 16) == ARCHIVE_OK) {
+        archive_entry* e = nullptr;
+        while (archive_read_next_header(a, &e) == ARCHIVE_OK) names.insert(archive_entry_pathname(e));
+    }
+    archive_read_free(a);
+    return names;
+}
+
+std::vector<std::string> done_discharges(const fs::path& dir) {
+    db::Connection c = db::Connection::open(layout::database(dir));
+    db::Statement s = c.prepare("SELECT id FROM tasks WHERE state = 'done' AND kind = 'discharge'");
+    std::vector<std::string> ids;
+    while (s.step()) ids.push_back(s.get<std::string>(0));
+    return ids;
+}
+
 }  // namespace
 
 TEST(CampaignPack, PausedPackedMovedAndContinuedEqualsNeverMoved) {
@@ -171,6 +196,83 @@ TEST(CampaignPack, PausedPackedMovedAndContinuedEqualsNeverMoved) {
     EXPECT_EQ(h5, 0);
     // The report needs no run file: it is made from the database and the analysis outputs.
     EXPECT_EQ(physics_results(unpacked), physics_results(reference));
+}
+
+TEST(CampaignPack, CarriedOutStateOnlyAndMergedBackEqualsNeverMoved) {
+    TempDir tmp;
+    const json campaign = movable_campaign();
+    const fs::path reference = init_dir(tmp, "reference", campaign);
+    ASSERT_EQ(test::run_silo({"campaign", "run", reference.string(), "--threads", "1", "--progress", "none"},
+                             tmp / "reference-run")
+                  .code,
+              0);
+
+    const fs::path home = init_dir(tmp, "home", campaign);
+    int stints = 0, lean_packs = 0;
+    fs::path older_pack;
+    for (; stints < 60 && scalar(home, "SELECT COUNT(*) FROM tasks WHERE state != 'done'") > 0; ++stints) {
+        const std::string k = std::to_string(stints);
+        const fs::path out = tmp / ("out" + k + ".tar.zst"), back = tmp / ("back" + k + ".tar.zst");
+        const fs::path away = tmp / ("away" + k);
+        const auto p =
+            test::run_silo({"campaign", "pack", home.string(), "--out", out.string(), "--state-only"}, tmp / ("p" + k));
+        ASSERT_EQ(p.code, 0) << p.err;
+        // Once a discharge is finished, the state-only pack leaves its outputs at home.
+        for (const std::string& id : done_discharges(home)) {
+            ASSERT_TRUE(fs::exists(home / "tasks" / id / "run" / "cg_fields.h5")) << id;
+            EXPECT_EQ(archive_names(out).count("tasks/" + id + "/run/cg_fields.h5"), 0u) << id;
+            ++lean_packs;
+        }
+        ASSERT_EQ(test::run_silo({"campaign", "unpack", out.string(), "--dir", away.string()}, tmp / ("u" + k)).code,
+                  0);
+        ASSERT_EQ(
+            test::run_silo({"campaign", "run", away.string(), "--threads", "1", "--progress", "none", "--for", "2s"},
+                           tmp / ("r" + k))
+                .code,
+            0);
+        ASSERT_EQ(test::run_silo({"campaign", "pack", away.string(), "--out", back.string()}, tmp / ("b" + k)).code, 0);
+        const auto m = test::run_silo({"campaign", "unpack", back.string(), "--into", home.string()}, tmp / ("m" + k));
+        ASSERT_EQ(m.code, 0) << m.err;
+        if (older_pack.empty()) older_pack = back;
+        fs::remove_all(away);
+    }
+    std::printf("%d stints away\n", stints);
+    EXPECT_GE(stints, 2) << "the campaign finished in one stint: the test did not test the merge";
+    EXPECT_GE(lean_packs, 1) << "no state-only pack was made with a discharge finished";
+    EXPECT_EQ(scalar(home, "SELECT COUNT(*) FROM tasks WHERE state = 'done'"), 3);
+    EXPECT_EQ(physics_results(home), physics_results(reference)) << "carrying the campaign changed its results";
+    expect_same_in_run_outputs(reference, home);
+    EXPECT_FALSE(holds_closed_sums(home)) << "a finished run keeps no checkpoints here";
+    for (const auto& e : fs::directory_iterator(tmp.path()))
+        EXPECT_EQ(e.path().filename().string().find(".home.unpacking"), std::string::npos) << e.path();
+
+    // Refusals, each leaving home as it is: an older pack (its tasks not done that are done here),
+    // another campaign, and a pack in which a finished task's files changed.
+    const auto before = checksums_under(home);
+    auto r = test::run_silo({"campaign", "unpack", older_pack.string(), "--into", home.string()}, tmp / "older");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("done here"), std::string::npos) << r.err;
+    json other_campaign = campaign;
+    other_campaign["name"] = "other";
+    const fs::path other = init_dir(tmp, "other", other_campaign), other_pack = tmp / "other.tar.zst";
+    ASSERT_EQ(test::run_silo({"campaign", "pack", other.string(), "--out", other_pack.string()}, tmp / "op").code, 0);
+    r = test::run_silo({"campaign", "unpack", other_pack.string(), "--into", home.string()}, tmp / "other-merge");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("campaign 'other'"), std::string::npos) << r.err;
+    const fs::path copy = tmp / "copy", tampered = tmp / "tampered.tar.zst";
+    fs::copy(home, copy, fs::copy_options::recursive);
+    fs::path log;
+    for (const auto& e : fs::recursive_directory_iterator(copy / "tasks"))
+        if (e.path().filename() == "simulate.log") log = e.path();
+    ASSERT_FALSE(log.empty());
+    test::write_file(log, "rewritten\n");
+    ASSERT_EQ(test::run_silo({"campaign", "pack", copy.string(), "--out", tampered.string()}, tmp / "tp").code, 0);
+    r = test::run_silo({"campaign", "unpack", tampered.string(), "--into", home.string()}, tmp / "tampered-merge");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("is done here"), std::string::npos) << r.err;
+    r = test::run_silo({"campaign", "unpack", tampered.string()}, tmp / "neither");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(checksums_under(home), before) << "a refused merge changed the campaign";
 }
 
 TEST(CampaignPack, BadRequestsExitTwoAndWriteNothing) {

@@ -153,6 +153,13 @@ mutate() {
     "${SILO_MUTATE_HDF5_FILE:?built with the tests}" "$@"
 }
 
+# escaping_pack FILE: an archive whose one entry is ../escaped (a pack that writes outside).
+escaping_pack() {
+    echo x > gen/f
+    tar -P -C gen -cf - --transform 's,^f,../escaped,' f 2> /dev/null | zstd -q -o "$1"
+    rm -f gen/f
+}
+
 # zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
 zero_pack() {
     mkdir -p gen/zero
