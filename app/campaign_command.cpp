@@ -286,6 +286,8 @@ int run_unpack(const PackArgs& args) {
             std::cout << "merged " << args.out << " into " << args.into << ": " << m.files_written << " files written, "
                       << m.files_unchanged << " unchanged, " << m.tasks_finished
                       << " tasks finished there; `silo campaign status " << args.into << "` shows where it stands\n";
+            for (const std::string& kept : m.kept_here)
+                std::cout << "  kept as it is here: " << kept << " (the pack's differs)\n";
             return 0;
         }
         const int n =

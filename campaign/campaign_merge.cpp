@@ -167,6 +167,12 @@ MergeSummary merge_campaign_pack(const fs::path& file, const fs::path& dir, std:
             }
             const std::string task = task_of(rel);
             const auto state = here.state.find(task);
+            // Files outside tasks/ and batches/ other than the campaign file are the user's (a
+            // README, a report): this directory's copy stays, whatever the pack holds.
+            if (task.empty() && *rel.begin() != "batches" && rel != layout::campaign_copy("")) {
+                summary.kept_here.push_back(rel.generic_string());
+                continue;
+            }
             const bool evolving =
                 *rel.begin() == "batches" || (!task.empty() && state != here.state.end() && state->second != "done");
             if (!evolving)

@@ -15,13 +15,16 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace silo::campaign {
 
 struct MergeSummary {
-    int files_written = 0;    // new or changed files
-    int files_unchanged = 0;  // in the pack and already here, byte for byte
-    int tasks_finished = 0;   // done in the pack, not done here before
+    int files_written = 0;               // new or changed files
+    int files_unchanged = 0;             // in the pack and already here, byte for byte
+    int tasks_finished = 0;              // done in the pack, not done here before
+    std::vector<std::string> kept_here;  // files of the user's (outside tasks/, batches/) that differ: left as here
 };
 
 MergeSummary merge_campaign_pack(const std::filesystem::path& file, const std::filesystem::path& dir,

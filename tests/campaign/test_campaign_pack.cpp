@@ -273,6 +273,17 @@ TEST(CampaignPack, CarriedOutStateOnlyAndMergedBackEqualsNeverMoved) {
     r = test::run_silo({"campaign", "unpack", tampered.string()}, tmp / "neither");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_EQ(checksums_under(home), before) << "a refused merge changed the campaign";
+
+    // A file of the user's beside the campaign (a README) stays as it is here.
+    test::write_file(home / "README.md", "mine\n");
+    const fs::path theirs = tmp / "theirs", notes = tmp / "notes.tar.zst";
+    fs::copy(home, theirs, fs::copy_options::recursive);
+    test::write_file(theirs / "README.md", "theirs\n");
+    ASSERT_EQ(test::run_silo({"campaign", "pack", theirs.string(), "--out", notes.string()}, tmp / "np").code, 0);
+    r = test::run_silo({"campaign", "unpack", notes.string(), "--into", home.string()}, tmp / "notes-merge");
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("kept as it is here: README.md"), std::string::npos) << r.out;
+    EXPECT_EQ(test::read_file(home / "README.md"), "mine\n");
 }
 
 TEST(CampaignPack, BadRequestsExitTwoAndWriteNothing) {
