@@ -152,7 +152,9 @@ MergeSummary merge_campaign_pack(const fs::path& file, const fs::path& dir, std:
         for (auto it = fs::recursive_directory_iterator(staging); it != fs::recursive_directory_iterator(); ++it) {
             if (!it->is_regular_file()) continue;
             const fs::path rel = fs::relative(it->path(), staging);
-            if (rel == "campaign.db") continue;
+            // The database is copied below; its journal files (the staging copy's own, or a
+            // pack's) never go beside this directory's database.
+            if (rel.parent_path().empty() && rel.filename().string().rfind("campaign.db", 0) == 0) continue;
             const fs::path target = dir / rel;
             if (!fs::exists(target)) {
                 to_write.push_back(rel);

@@ -160,6 +160,17 @@ escaping_pack() {
     rm -f gen/f
 }
 
+# journal_pack FILE: a pack of the campaign in out/ with a random campaign.db-wal added (a pack
+# that would put a journal beside the database it is merged into).
+journal_pack() {
+    "$SILO" campaign pack out --out gen/p.tar.zst > /dev/null
+    mkdir -p gen/x
+    tar --zstd -xf gen/p.tar.zst -C gen/x
+    head -c 8192 /dev/urandom > gen/x/campaign.db-wal
+    (cd gen/x && tar -cf - *) | zstd -q -o "$1"
+    rm -rf gen/x gen/p.tar.zst
+}
+
 # zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
 zero_pack() {
     mkdir -p gen/zero
