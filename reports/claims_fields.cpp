@@ -90,6 +90,22 @@ std::pair<const AeffCurve*, const AeffCurve*> rest_and_rotating(const Context& c
             rotating_profile(context.summary.aeff, shape, D, kFigure10RotationHz, true)};
 }
 
+// Two profiles compare only at one Δt; otherwise the pair is named in `skipped` with both.
+bool comparable(const AeffCurve& rest, const AeffCurve& rotating, const std::string& name, std::string& skipped) {
+    if (rest.interval_s && rotating.interval_s && *rest.interval_s == *rotating.interval_s) return true;
+    const auto text = [](const std::optional<double>& dt) {
+        return !dt ? std::string("unrecorded") : *dt < 0.1 ? g4(1e3 * *dt) + " ms" : g4(*dt) + " s";
+    };
+    list_item(skipped, name + " (Δt " + text(rest.interval_s) + " at f = 0, " + text(rotating.interval_s) + " at " +
+                           g4(rotating.point.rotation_hz) + " Hz)");
+    return false;
+}
+
+// The skipped pairs after a judgement's value.
+void add_skipped(Judgement& judgement, const std::string& skipped) {
+    if (!skipped.empty()) judgement.value += "; not compared, profiles at different Δt: " + skipped;
+}
+
 Judgement orifice_orr_rises(const Context& context) {
     return orifice_shift(context, "O_rr", false, false, "f = 0", "the slowest rotation",
                          [](const std::string&, double, const std::vector<double>& frequencies) {
@@ -102,22 +118,25 @@ Judgement acceleration_region_shrinks(const Context& context) {
     judgement.rule =
         "area = integral of |a_eff/g| over z/D (trapezoids over each run's bins), mean and standard error over "
         "seeds (one seed: no error, the database stores none per run); for each rod (shape, D) with profiles at "
-        "f = 0 and under rotation (0.32 Hz, else the slowest), agrees if the rotating area is smaller by more "
-        "than 2 σ; majority";
+        "f = 0 and under rotation (0.32 Hz, else the slowest) at the same Δt, agrees if the rotating area is "
+        "smaller by more than 2 σ; majority";
     Tally tally;
+    std::string skipped;
     std::set<std::pair<std::string, double>> groups;
     for (const AeffCurve& a : context.summary.aeff)
         if (context.is_rod(a.point.shape)) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(context, shape, D);
-        if (!rest || !rotating) continue;
+        if (!rest || !rotating || !comparable(*rest, *rotating, shape + ", D = " + g4(D), skipped)) continue;
         const Measured change = difference(measured(rotating->area), measured(rest->area));
         const Side where = side(change, 0.0);
         tally.add(where == Side::below ? Outcome::agrees : where == Side::above ? Outcome::disagrees : Outcome::unresolved,
                   shape + ", D = " + g4(D) + ": " + pm_text(measured(rest->area), 3) + " → " + pm_text(measured(rotating->area), 3) +
                       " (" + g4(rotating->point.rotation_hz) + " Hz), " + sigma_text(change));
     }
-    return tally.majority_of(judgement, "no rod a_eff profiles at f = 0 and under rotation");
+    judgement = tally.majority_of(judgement, "no rod a_eff profiles at f = 0 and under rotation at the same Δt");
+    add_skipped(judgement, skipped);
+    return judgement;
 }
 
 Judgement funnel_to_mass_flow(const Context& context) {
@@ -146,21 +165,28 @@ Judgement aeff_change_smaller_for_spheres(const Context& context) {
     Judgement judgement;
     judgement.rule =
         "relative change of the area under |a_eff/g| between f = 0 and the rotating profile of Fig. 10, "
-        "(A_rot - A_0) / A_0 with its error from the seeds' areas; agrees if the mean |change| of the spheres' (D) "
+        "(A_rot - A_0) / A_0 with its error from the seeds' areas, at the same Δt; agrees if the mean |change| of the "
+        "spheres' (D) "
         "is below that of the rods' (shape, D) by more than 2 σ, disagrees if above by 2 σ; needs both, and two "
         "seeds for an error";
     std::vector<Measured> spheres, rods;
+    std::string skipped;
     std::set<std::pair<std::string, double>> groups;
     for (const AeffCurve& a : context.summary.aeff) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(context, shape, D);
-        if (!rest || !rotating || !(rest->area.mean > 0)) continue;
+        if (!rest || !rotating || !(rest->area.mean > 0) ||
+            !comparable(*rest, *rotating, shape + ", D = " + g4(D), skipped))
+            continue;
         Measured change = minus_one(measured(ratio(rotating->area, rest->area)));
         change.value = std::abs(change.value);
         (context.is_sphere(shape) ? spheres : rods).push_back(change);
     }
-    if (spheres.empty() || rods.empty())
-        return judgement.value = "needs a_eff profiles at f = 0 and under rotation of spheres and of rods", judgement;
+    if (spheres.empty() || rods.empty()) {
+        judgement.value = "needs a_eff profiles at f = 0 and under rotation, at the same Δt, of spheres and of rods";
+        add_skipped(judgement, skipped);
+        return judgement;
+    }
     const auto mean = [](const std::vector<Measured>& v) {
         Measured measured{0, 0};
         for (const Measured& x : v) measured.value += x.value, measured.error += x.error * x.error;
@@ -169,6 +195,7 @@ Judgement aeff_change_smaller_for_spheres(const Context& context) {
     const Measured ms = mean(spheres), mr = mean(rods), gap = difference(ms, mr);
     judgement.value = "spheres " + pm_percent(ms) + " (" + std::to_string(spheres.size()) + "), rods " +
                       pm_percent(mr) + " (" + std::to_string(rods.size()) + "), " + sigma_text(gap);
+    add_skipped(judgement, skipped);
     const Side where = side(gap, 0.0);
     judgement.verdict = where == Side::below   ? Verdict::agrees
                         : where == Side::above ? Verdict::disagrees

@@ -219,6 +219,7 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
     };
     std::map<CampaignPoint, std::pair<int, std::map<double, Bin>>> sums;
     std::map<CampaignPoint, std::vector<double>> areas;
+    std::map<CampaignPoint, std::vector<std::optional<double>>> intervals;
     std::vector<CampaignPoint> order;  // of the runs
     for (const RunData& run : data.runs) {
         if (run.aeff.empty()) continue;
@@ -229,6 +230,7 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
         std::vector<double> z, a;
         for (const db::AeffPoint& p : run.aeff) z.push_back(p.z_over_d), a.push_back(p.a_eff_over_g);
         areas[key].push_back(aeff_area(z, a));
+        intervals[key].push_back(run.aeff_interval_s());
         for (std::size_t k = 0; k < run.aeff.size(); ++k) {
             const db::AeffPoint& p = run.aeff[k];
             Bin& b = bins[normalized_parameter(p.z_over_d)];
@@ -252,6 +254,10 @@ std::vector<AeffCurve> aeff_curves(const CampaignData& data) {
             c.a_error.push_back(mean_over_seeds(b.values, b.errors));
         }
         c.area = mean_over_seeds(areas[key], {});
+        const auto& dts = intervals[key];
+        if (std::all_of(dts.begin(), dts.end(),
+                        [&](const auto& dt) { return dt && dts.front() && *dt == *dts.front(); }))
+            c.interval_s = dts.front();
         out.push_back(std::move(c));
     }
     return out;

@@ -102,6 +102,10 @@ struct AeffCurve {
     // The area under |a_eff/g| over z/D (trapezoids over each run's bins), over seeds: the
     // claims compare areas with the seed-to-seed error (one seed: no error, none is stored).
     SeedMean area;
+    // The Δt of its a_eff (the runs' snapshot or in-run analysis interval): none when a run did
+    // not record it or the seeds' differ. Profiles at different Δt are not comparable: 0.5 s
+    // pairs cannot resolve the acceleration near the orifice that 50 ms pairs show.
+    std::optional<double> interval_s;
 };
 
 // The area under |a_eff/g| over z/D of one profile (trapezoids between its bins).

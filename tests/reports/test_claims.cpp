@@ -5,6 +5,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "reports/claims.hpp"
@@ -68,9 +69,11 @@ void orifice(CampaignSummary& s, const std::string& shape, double D, double f, s
 }
 
 // A profile with its area's error over seeds (NaN: one seed, none).
-void aeff(CampaignSummary& s, const std::string& shape, double D, double f, std::vector<double> a, double area_error = 0.01) {
+// A profile of 50 ms pairs unless said otherwise.
+void aeff(CampaignSummary& s, const std::string& shape, double D, double f, std::vector<double> a,
+          double area_error = 0.01, std::optional<double> interval_s = 0.05) {
     AeffCurve c;
-    c.point = at(shape, D, f), c.seeds = 1;
+    c.point = at(shape, D, f), c.seeds = 1, c.interval_s = interval_s;
     for (std::size_t i = 0; i < a.size(); ++i) c.z_over_d.push_back(0.5 * i);
     c.a_over_g = std::move(a);
     c.area = value(aeff_area(c.z_over_d, c.a_over_g), area_error);
@@ -577,6 +580,14 @@ TEST(Claims, OlderRulesDisagreeOnCounterexamples) {
     aeff(shrinks, "rod3.3", 60, 0, {-1, -0.5, -0.1});
     aeff(shrinks, "rod3.3", 60, 0.32, {-1, -0.2, 0});  // 0.525 -> 0.35 ± 0.01
     EXPECT_EQ(judge(shrinks, "acceleration_region_shrinks"), Verdict::agrees);
+    // The same shrinking, but f = 0 from 0.5 s snapshot pairs: not comparable, no verdict.
+    CampaignSummary mixed = campaign();
+    aeff(mixed, "rod3.3", 60, 0, {-1, -0.5, -0.1}, 0.01, 0.5);
+    aeff(mixed, "rod3.3", 60, 0.32, {-1, -0.2, 0});
+    EXPECT_EQ(judge(mixed, "acceleration_region_shrinks"), Verdict::not_enough_data);
+    aeff(mixed, "sphere", 60, 0, {-1, -0.5, -0.1});
+    aeff(mixed, "sphere", 60, 0.32, {-1, -0.45, -0.1});
+    EXPECT_EQ(judge(mixed, "aeff_change_smaller_for_spheres"), Verdict::not_enough_data);
 
     FieldFigureResult fields;
     fields.mass_flow = {{at("rod3.3", 54, 0), 0.8}, {at("rod3.3", 54, 1.28), 0.3}};
