@@ -6,7 +6,6 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -16,47 +15,37 @@
 #include "campaign/campaign_dir.hpp"
 #include "campaign/campaign_pack_internal.hpp"
 #include "campaign/layout.hpp"
+#include "db/campaign_db.hpp"
 #include "db/sqlite.hpp"
+#include "db/timestamp.hpp"
 
 namespace silo::campaign {
 namespace fs = std::filesystem;
 
 namespace {
 
-// A finished task's result as the merge compares it: every number it holds and its details.
-struct ResultKey {
-    std::optional<double> q, q_err;
-    std::optional<int64_t> exits;
-    std::optional<std::string> classification;
-    std::string details;
-    bool operator==(const ResultKey&) const = default;
-};
-
-// What the merge needs to know of one campaign database.
+// What the merge needs to know of one campaign database, read through its usual interface.
 struct DbFacts {
-    std::string name, created;
-    std::map<std::string, std::string> state;  // task id -> state
-    std::map<std::string, ResultKey> results;
+    db::CampaignInfo campaign;
+    std::map<std::string, db::TaskState> state;
+    std::map<std::string, db::ResultRecord> results;
 };
 
 DbFacts read_facts(const fs::path& database) {
-    db::Connection c = db::Connection::open(database);
+    db::CampaignDb db = db::CampaignDb::open(database);
     DbFacts f;
-    {
-        db::Statement s = c.prepare("SELECT name, created_at FROM campaign WHERE id = 1");
-        if (!s.step()) throw std::invalid_argument(database.string() + " holds no campaign");
-        f.name = s.get<std::string>(0);
-        f.created = s.get<std::string>(1);
-    }
-    db::Statement tasks = c.prepare("SELECT id, state FROM tasks");
-    while (tasks.step()) f.state[tasks.get<std::string>(0)] = tasks.get<std::string>(1);
-    db::Statement results = c.prepare("SELECT task_id, q_kg_s, q_err_kg_s, exits, classification, json FROM results");
-    while (results.step())
-        f.results[results.get<std::string>(0)] = {
-            results.get<std::optional<double>>(1), results.get<std::optional<double>>(2),
-            results.get<std::optional<int64_t>>(3), results.get<std::optional<std::string>>(4),
-            results.get<std::string>(5)};
+    const auto campaign = db.campaign();
+    if (!campaign) throw std::invalid_argument(database.string() + " holds no campaign");
+    f.campaign = *campaign;
+    for (const db::Task& t : db.tasks()) f.state[t.id] = t.state;
+    for (const db::ResultRow& r : db.results()) f.results[r.task.id] = r.result;
     return f;
+}
+
+// A finished task's result as the merge compares it: its flow rate, exits, class and details.
+bool same_result(const db::ResultRecord& a, const db::ResultRecord& b) {
+    return a.q_kg_s == b.q_kg_s && a.q_err_kg_s == b.q_err_kg_s && a.exits == b.exits &&
+           a.classification == b.classification && a.json == b.json;
 }
 
 bool same_bytes(const fs::path& a, const fs::path& b) {
@@ -82,25 +71,27 @@ std::string task_of(const fs::path& rel) {
 // Refuses the merge unless the pack continues this campaign and loses nothing finished here.
 void require_continuation(const DbFacts& here, const DbFacts& pack, const fs::path& file, const fs::path& dir) {
     const std::string why = file.string() + " cannot be merged into " + dir.string() + ": ";
-    if (here.name != pack.name || here.created != pack.created)
-        throw std::invalid_argument(why + "it is campaign '" + pack.name + "' created " + pack.created +
-                                    ", this directory is campaign '" + here.name + "' created " + here.created +
+    if (here.campaign.name != pack.campaign.name || here.campaign.created_at != pack.campaign.created_at)
+        throw std::invalid_argument(why + "it is campaign '" + pack.campaign.name + "' created " +
+                                    db::to_iso8601(pack.campaign.created_at) + ", this directory is campaign '" +
+                                    here.campaign.name + "' created " + db::to_iso8601(here.campaign.created_at) +
                                     "; nothing was written");
     for (const auto& [id, state] : here.state) {
-        if (state == "running")
+        if (state == db::TaskState::running)
             throw std::invalid_argument(why + "task " + id + " is running here: stop `silo campaign run` first");
         const auto there = pack.state.find(id);
         if (there == pack.state.end())
             throw std::invalid_argument(why + "task " + id +
                                         " of this directory is not in the pack (a task added "
                                         "here since the pack's campaign left?); nothing was written");
-        if (state != "done") continue;
-        if (there->second != "done")
-            throw std::invalid_argument(why + "task " + id + " is done here but " + there->second +
+        if (state != db::TaskState::done) continue;
+        if (there->second != db::TaskState::done)
+            throw std::invalid_argument(why + "task " + id + " is done here but " +
+                                        std::string(db::to_string(there->second)) +
                                         " in the pack (an older pack?); nothing was written");
         const auto a = here.results.find(id), b = pack.results.find(id);
         if ((a == here.results.end()) != (b == pack.results.end()) ||
-            (a != here.results.end() && !(a->second == b->second)))
+            (a != here.results.end() && !same_result(a->second, b->second)))
             throw std::invalid_argument(why + "task " + id +
                                         " is done here and in the pack with different results; nothing was written");
     }
@@ -134,10 +125,7 @@ void copy_database(const fs::path& from, const fs::path& to) {
 MergeSummary merge_campaign_pack(const fs::path& file, const fs::path& dir, std::uintmax_t max_bytes) {
     require_campaign_dir(dir);
     // "camp/" is camp: the staging directory goes beside it, never inside it.
-    fs::path where = fs::absolute(dir).lexically_normal();
-    while (!where.has_filename() && where.has_parent_path() && where != where.parent_path())
-        where = where.parent_path();
-    const fs::path staging = pack_internal::make_staging_dir(where);
+    const fs::path staging = pack_internal::make_staging_dir(pack_internal::directory_path(dir));
     std::error_code ignored;
     try {
         pack_internal::extract_pack(file, staging, max_bytes);
@@ -169,14 +157,15 @@ MergeSummary merge_campaign_pack(const fs::path& file, const fs::path& dir, std:
             }
             const std::string task = task_of(rel);
             const auto state = here.state.find(task);
+            const bool batch = *rel.begin() == layout::batches("");
             // Files outside tasks/ and batches/ other than the campaign file are the user's (a
             // README, a report): this directory's copy stays, whatever the pack holds.
-            if (task.empty() && *rel.begin() != "batches" && rel != layout::campaign_copy("")) {
+            if (task.empty() && !batch && rel != layout::campaign_copy("")) {
                 summary.kept_here.push_back(rel.generic_string());
                 continue;
             }
             const bool evolving =
-                *rel.begin() == "batches" || (!task.empty() && state != here.state.end() && state->second != "done");
+                batch || (!task.empty() && state != here.state.end() && state->second != db::TaskState::done);
             if (!evolving)
                 throw std::invalid_argument(file.string() + " cannot be merged into " + dir.string() + ": " +
                                             rel.string() + " differs from this directory's" +
@@ -192,7 +181,8 @@ MergeSummary merge_campaign_pack(const fs::path& file, const fs::path& dir, std:
         const std::set<fs::path> written(to_write.begin(), to_write.end());
         for (const auto& [id, state] : pack.state) {
             const auto before = here.state.find(id);
-            if (state != "done" || (before != here.state.end() && before->second == "done")) continue;
+            if (state != db::TaskState::done || (before != here.state.end() && before->second == db::TaskState::done))
+                continue;
             ++summary.tasks_finished;
             const fs::path run = fs::path("tasks") / id / layout::kRunDirName;
             std::vector<fs::path> leftovers;

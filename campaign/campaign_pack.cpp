@@ -236,10 +236,8 @@ PackSummary pack_campaign(const fs::path& dir, const fs::path& out, PackScope sc
 
 namespace {
 
-// "new/", "new/." and "./new" are one directory: its name is the last part that is a name.
 fs::path unpack_target(const fs::path& given_dir) {
-    fs::path dir = fs::absolute(given_dir).lexically_normal();
-    while (!dir.has_filename() && dir.has_parent_path() && dir != dir.parent_path()) dir = dir.parent_path();
+    const fs::path dir = pack_internal::directory_path(given_dir);
     if (dir.filename().empty() || dir == dir.root_path())
         throw std::invalid_argument("--dir " + given_dir.string() + ": not a directory name");
     if (fs::exists(dir) && !(fs::is_directory(dir) && fs::is_empty(dir)))
@@ -248,6 +246,12 @@ fs::path unpack_target(const fs::path& given_dir) {
 }
 
 }  // namespace
+
+fs::path pack_internal::directory_path(const fs::path& given) {
+    fs::path dir = fs::absolute(given).lexically_normal();
+    while (!dir.has_filename() && dir.has_parent_path() && dir != dir.parent_path()) dir = dir.parent_path();
+    return dir;
+}
 
 // The staging directory is this unpack's own: created exclusively under a fresh name, so that
 // a directory of the user's (or of another unpack to the same place) is never touched.

@@ -7,6 +7,10 @@
 
 namespace silo::campaign::pack_internal {
 
+// "new/", "new/." and "./new" are one directory: absolute, normal, its last part a name (empty
+// only for the root).
+std::filesystem::path directory_path(const std::filesystem::path& given);
+
 // A staging directory of this unpack's own beside `dir` (created exclusively under a fresh name).
 std::filesystem::path make_staging_dir(const std::filesystem::path& dir);
 
