@@ -94,7 +94,7 @@ std::pair<const AeffCurve*, const AeffCurve*> rest_and_rotating(const Context& c
 bool comparable(const AeffCurve& rest, const AeffCurve& rotating, const std::string& name, std::string& skipped) {
     if (rest.interval_s && rotating.interval_s && *rest.interval_s == *rotating.interval_s) return true;
     const auto text = [](const std::optional<double>& dt) {
-        return !dt ? std::string("unrecorded") : *dt < 0.1 ? g4(1e3 * *dt) + " ms" : g4(*dt) + " s";
+        return dt ? interval_text(*dt) : std::string("unrecorded");
     };
     list_item(skipped, name + " (Δt " + text(rest.interval_s) + " at f = 0, " + text(rotating.interval_s) + " at " +
                            g4(rotating.point.rotation_hz) + " Hz)");

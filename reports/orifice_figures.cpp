@@ -220,16 +220,15 @@ std::string aeff_interval_text(const CampaignSummary& summary, double D) {
         if (std::find(curves.begin(), curves.end(), curve) == curves.end()) curves.push_back(curve);
     }
     if (curves_by_dt.empty()) return "the snapshot interval of the runs (not recorded in the tasks)";
-    const auto dt_text = [](double dt) { return dt < 0.1 ? number_text(1e3 * dt) + " ms" : number_text(dt) + " s"; };
     const auto common = std::max_element(curves_by_dt.begin(), curves_by_dt.end(), [](const auto& a, const auto& b) {
         return a.second.size() < b.second.size();
     });
-    std::string text = dt_text(common->first);
+    std::string text = interval_text(common->first);
     for (const auto& [dt, curves] : curves_by_dt) {
         if (dt == common->first) continue;
         std::string names;
         for (std::size_t i = 0; i < curves.size(); ++i) names += (i ? "; " : "") + curves[i];
-        text += ", except " + names + ": " + dt_text(dt);
+        text += ", except " + names + ": " + interval_text(dt);
     }
     return text + (unknown ? " (and unrecorded intervals)" : "") +
            " (the runs' snapshot or in-run analysis interval; the paper's is 50 ms)";

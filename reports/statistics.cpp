@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 namespace silo::reports {
@@ -208,6 +209,15 @@ double aeff_area(const std::vector<double>& z, const std::vector<double>& a) {
     double s = 0;
     for (std::size_t i = 1; i < z.size() && i < a.size(); ++i) s += 0.5 * (std::abs(a[i]) + std::abs(a[i - 1])) * (z[i] - z[i - 1]);
     return s;
+}
+
+std::string interval_text(double seconds) {
+    char b[48];
+    if (seconds < 0.1)
+        std::snprintf(b, sizeof b, "%.4g ms", 1e3 * seconds);
+    else
+        std::snprintf(b, sizeof b, "%.4g s", seconds);
+    return b;
 }
 
 std::vector<AeffCurve> aeff_curves(const CampaignData& data) {

@@ -108,6 +108,9 @@ struct AeffCurve {
     std::optional<double> interval_s;
 };
 
+// An a_eff interval as captions and claims write it: "50 ms", "0.5 s".
+std::string interval_text(double seconds);
+
 // The area under |a_eff/g| over z/D of one profile (trapezoids between its bins).
 double aeff_area(const std::vector<double>& z_over_d, const std::vector<double>& a_over_g);
 std::vector<AeffCurve> aeff_curves(const CampaignData& data);
