@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "reports/claims.hpp"
+#include "reports/figures.hpp"
 #include "reports/nematic_baseline.hpp"
 
 namespace silo::reports::claim_rules {
@@ -50,11 +51,6 @@ inline std::string fixed(double v, int decimals) {
     return b;
 }
 inline std::string percent(double fraction) { return fixed(100 * fraction, 0) + " %"; }
-inline std::string g4(double v) {
-    char b[48];
-    std::snprintf(b, sizeof b, "%.4g", v);
-    return b;
-}
 inline std::string pm(double value, double error, int decimals) {
     return std::isfinite(error) ? fixed(value, decimals) + " ± " + fixed(error, decimals) : fixed(value, decimals);
 }

@@ -56,8 +56,10 @@ Judgement rotation_halves_rod_flow(const Context& context) {
         Measured drop = minus_one(quotient(k.mean_rotating, k.q0));
         drop.value = -drop.value;
         const Side where = side(drop, value);
-        tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
-                  k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + pm_percent(drop));
+        tally.add(where == Side::above   ? Outcome::agrees
+                  : where == Side::below ? Outcome::disagrees
+                                         : Outcome::unresolved,
+                  k.curve->shape + ", D = " + number_text(k.curve->orifice_mm) + ": " + pm_percent(drop));
     }
     return tally.majority_of(judgement, "no rod curve flowing continuously at f = 0 with rotating runs");
 }
@@ -76,8 +78,10 @@ Judgement rate_hardly_depends_on_rotation(const Context& context) {
         if (k.rotating < 2) continue;  // a single rotating f: nothing to compare
         const Measured spread = minus_one(quotient(k.highest, k.lowest));
         const Side where = side(spread, tol);
-        tally.add(where == Side::below ? Outcome::agrees : where == Side::above ? Outcome::disagrees : Outcome::unresolved,
-                  k.curve->shape + ", D = " + g4(k.curve->orifice_mm) + ": " + pm_percent(spread) + " over " +
+        tally.add(where == Side::below   ? Outcome::agrees
+                  : where == Side::above ? Outcome::disagrees
+                                         : Outcome::unresolved,
+                  k.curve->shape + ", D = " + number_text(k.curve->orifice_mm) + ": " + pm_percent(spread) + " over " +
                       std::to_string(k.rotating) + " rotations");
     }
     return tally.majority_of(judgement, "no continuously flowing rod curve with two rotating frequencies");
@@ -87,7 +91,7 @@ Judgement exponential_below_3(const Context& context) {
     const double limit = context.number("value", 3.0), tol = context.number("tolerance", 0.1);
     Judgement judgement;
     judgement.rule =
-        "rods, each shape and f with three or more orifices at D/d* <= " + g4(limit + 0.5) +
+        "rods, each shape and f with three or more orifices at D/d* <= " + number_text(limit + 0.5) +
         ": Q = A exp(kappa D) "
         "fitted there; agrees if more than half of the fits converge with an rms relative residual of at most " +
         percent(tol);
@@ -105,12 +109,13 @@ Judgement exponential_below_3(const Context& context) {
             if (series.x.size() < 3) continue;
             const FitResult fit = fit_exponential(series);
             vote.add(fit.ok && fit.rms_relative_residual <= tol,
-                     shape.label + ", " + g4(f) + " Hz: " +
-                         (fit.ok ? "kappa " + fixed(fit.parameters[1].value, 3) + " /mm, rms " + percent(fit.rms_relative_residual)
+                     shape.label + ", " + number_text(f) + " Hz: " +
+                         (fit.ok ? "kappa " + fixed(fit.parameters[1].value, 3) + " /mm, rms " +
+                                       percent(fit.rms_relative_residual)
                                  : "no fit"));
         }
     }
-    return vote.judge(judgement, "no rod with three orifices at D/d* <= " + g4(limit + 0.5));
+    return vote.judge(judgement, "no rod with three orifices at D/d* <= " + number_text(limit + 0.5));
 }
 
 Judgement bottom_alignment(const Context& context) {
@@ -120,15 +125,15 @@ Judgement bottom_alignment(const Context& context) {
         "theta: in-plane angle between the axis of a rod touching the rotating bottom (outside the orifice, tilt "
         "below 30 degrees) and the bottom's motion, in [0, 90] degrees (45 for random orientation), from the run "
         "files' snapshots in the stationary window; agrees if the mean over the rotating rod runs is within " +
-        g4(tol) + " degrees of " + g4(value);
+        number_text(tol) + " degrees of " + number_text(value);
     double sum = 0;
     int n = 0;
     for (const BottomAngle& b : context.fields.bottom_angles) {
         if (b.rods == 0) continue;
         sum += b.mean_deg, ++n;
-        list_item(judgement.value, b.point.shape + ", D = " + g4(b.point.orifice_mm) + ", " + g4(b.point.rotation_hz) +
-                                       " Hz: " + fixed(b.mean_deg, 1) + " ± " + fixed(b.stderr_deg, 1) + " deg (" +
-                                       std::to_string(b.rods) + " rods)");
+        list_item(judgement.value, b.point.shape + ", D = " + number_text(b.point.orifice_mm) + ", " +
+                                       number_text(b.point.rotation_hz) + " Hz: " + fixed(b.mean_deg, 1) + " ± " +
+                                       fixed(b.stderr_deg, 1) + " deg (" + std::to_string(b.rods) + " rods)");
     }
     if (n == 0) return judgement.value = "needs run files of rotating rod runs (artifact 'run_file')", judgement;
     const double mean = sum / n;

@@ -35,9 +35,10 @@ Judgement orifice_shift(
         const Measured change = difference(mb, ma);
         const Side where = side(change, 0.0);
         const bool lower = where == Side::below, higher = where == Side::above;
-        tally.add(lower || higher ? ((expect_lower ? lower : higher) ? Outcome::agrees : Outcome::disagrees) : Outcome::unresolved,
-                  shape + ", D = " + g4(D) + ": " + pm_text(ma, 3) + " (" + g4(f_from) + " Hz) → " + pm_text(mb, 3) + " (" +
-                      g4(f_to) + " Hz), " + sigma_text(change));
+        tally.add(lower || higher ? ((expect_lower ? lower : higher) ? Outcome::agrees : Outcome::disagrees)
+                                  : Outcome::unresolved,
+                  shape + ", D = " + number_text(D) + ": " + pm_text(ma, 3) + " (" + number_text(f_from) + " Hz) → " +
+                      pm_text(mb, 3) + " (" + number_text(f_to) + " Hz), " + sigma_text(change));
     }
     return tally.majority_of(judgement, "no rod orifice averages at the two frequencies");
 }
@@ -97,7 +98,7 @@ bool comparable(const AeffCurve& rest, const AeffCurve& rotating, const std::str
         return dt ? interval_text(*dt) : std::string("unrecorded");
     };
     list_item(skipped, name + " (Δt " + text(rest.interval_s) + " at f = 0, " + text(rotating.interval_s) + " at " +
-                           g4(rotating.point.rotation_hz) + " Hz)");
+                           number_text(rotating.point.rotation_hz) + " Hz)");
     return false;
 }
 
@@ -127,12 +128,15 @@ Judgement acceleration_region_shrinks(const Context& context) {
         if (context.is_rod(a.point.shape)) groups.insert({a.point.shape, a.point.orifice_mm});
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(context, shape, D);
-        if (!rest || !rotating || !comparable(*rest, *rotating, shape + ", D = " + g4(D), skipped)) continue;
+        if (!rest || !rotating || !comparable(*rest, *rotating, shape + ", D = " + number_text(D), skipped)) continue;
         const Measured change = difference(measured(rotating->area), measured(rest->area));
         const Side where = side(change, 0.0);
-        tally.add(where == Side::below ? Outcome::agrees : where == Side::above ? Outcome::disagrees : Outcome::unresolved,
-                  shape + ", D = " + g4(D) + ": " + pm_text(measured(rest->area), 3) + " → " + pm_text(measured(rotating->area), 3) +
-                      " (" + g4(rotating->point.rotation_hz) + " Hz), " + sigma_text(change));
+        tally.add(where == Side::below   ? Outcome::agrees
+                  : where == Side::above ? Outcome::disagrees
+                                         : Outcome::unresolved,
+                  shape + ", D = " + number_text(D) + ": " + pm_text(measured(rest->area), 3) + " → " +
+                      pm_text(measured(rotating->area), 3) + " (" + number_text(rotating->point.rotation_hz) +
+                      " Hz), " + sigma_text(change));
     }
     judgement = tally.majority_of(judgement, "no rod a_eff profiles at f = 0 and under rotation at the same Δt");
     add_skipped(judgement, skipped);
@@ -154,8 +158,8 @@ Judgement funnel_to_mass_flow(const Context& context) {
     for (const auto& [key, by_f] : groups) {
         if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
         const double rest = by_f.begin()->second, fast = by_f.rbegin()->second;
-        vote.add(fast > rest, key.first + ", D = " + g4(key.second) + ": " + fixed(rest, 2) + " → " + fixed(fast, 2) + " (" +
-                                  g4(by_f.rbegin()->first) + " Hz)");
+        vote.add(fast > rest, key.first + ", D = " + number_text(key.second) + ": " + fixed(rest, 2) + " → " +
+                                  fixed(fast, 2) + " (" + number_text(by_f.rbegin()->first) + " Hz)");
     }
     return vote.judge(judgement, "needs CG field files (artifact 'cg_fields') at f = 0 and f > 0");
 }
@@ -176,7 +180,7 @@ Judgement aeff_change_smaller_for_spheres(const Context& context) {
     for (const auto& [shape, D] : groups) {
         const auto [rest, rotating] = rest_and_rotating(context, shape, D);
         if (!rest || !rotating || !(rest->area.mean > 0) ||
-            !comparable(*rest, *rotating, shape + ", D = " + g4(D), skipped))
+            !comparable(*rest, *rotating, shape + ", D = " + number_text(D), skipped))
             continue;
         Measured change = minus_one(measured(ratio(rotating->area, rest->area)));
         change.value = std::abs(change.value);
@@ -230,8 +234,9 @@ Judgement orifice_s_drops_then_rises(const Context& context) {
                 f_low = fs[k];
         const Measured low = measured(*orifice_value(context, shape, D, f_low, "S")),
                        top = measured(*orifice_value(context, shape, D, fs.back(), "S"));
-        std::string item = shape + ", D = " + g4(D) + ": " + pm_text(s0, 3) + " (0 Hz) → " + pm_text(low, 3) + " (" + g4(f_low) +
-                           " Hz) → " + pm_text(top, 3) + " (" + g4(fs.back()) + " Hz)";
+        std::string item = shape + ", D = " + number_text(D) + ": " + pm_text(s0, 3) + " (0 Hz) → " + pm_text(low, 3) +
+                           " (" + number_text(f_low) + " Hz) → " + pm_text(top, 3) + " (" + number_text(fs.back()) +
+                           " Hz)";
         if (const SeedMean* phi = orifice_value(context, shape, D, f_low, "phi");
             phi && context.summary.data.shape(shape))
             item += "; random orientations read " +
@@ -278,8 +283,10 @@ Judgement orifice_pk_follows_q(const Context& context) {
         if (pk.size() < 3) continue;
         const double r = correlation(pk, q);
         const bool varies = errors && side(difference(high, low), 0.0) == Side::above;
-        tally.add(!varies ? Outcome::unresolved : r > 0 ? Outcome::agrees : Outcome::disagrees,
-                  shape + ", D = " + g4(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f" +
+        tally.add(!varies ? Outcome::unresolved
+                  : r > 0 ? Outcome::agrees
+                          : Outcome::disagrees,
+                  shape + ", D = " + number_text(D) + ": r = " + fixed(r, 2) + " (" + std::to_string(pk.size()) + " f" +
                       (errors ? "" : ", no error") + ")");
     }
     return tally.majority_of(judgement, "no rod (shape, D) with <p_k> and Q at three frequencies");
@@ -303,8 +310,8 @@ Judgement orifice_ott_low_and_growing(const Context& context) {
         const Outcome outcome = low == Side::above || grows == Side::below   ? Outcome::disagrees
                                 : low == Side::below && grows == Side::above ? Outcome::agrees
                                                                              : Outcome::unresolved;
-        tally.add(outcome, shape + ", D = " + g4(D) + ": O_tt " + pm_text(t0, 3) + " → " + pm_text(top, 3) + " (" +
-                               g4(fs.back()) + " Hz), O_zz(0) " + pm_text(measured(*zz), 3));
+        tally.add(outcome, shape + ", D = " + number_text(D) + ": O_tt " + pm_text(t0, 3) + " → " + pm_text(top, 3) +
+                               " (" + number_text(fs.back()) + " Hz), O_zz(0) " + pm_text(measured(*zz), 3));
     }
     return tally.majority_of(judgement, "no rod orifice averages at f = 0 and under rotation");
 }
@@ -316,7 +323,7 @@ Judgement flat_top_surface(const Context& context) {
         "top surface from the maps' middle frame: the height where phi falls through 0.25; depression = mean "
         "height at 0.6 R < r < 0.9 R minus that at r < 0.3 R, over R. Agrees if, for more than half of the "
         "(shape, D, f > 0) with a surface at f = 0 too, |depression| is below that at f = 0 or below " +
-        g4(flat) + ". One run (the lowest seed) per map: no error, the verdict reads the surface's shape";
+        number_text(flat) + ". One run (the lowest seed) per map: no error, the verdict reads the surface's shape";
     std::map<std::pair<std::string, double>, std::map<double, double>> groups;
     for (const SurfaceShape& s : context.fields.surfaces)
         groups[{s.point.shape, s.point.orifice_mm}][s.point.rotation_hz] = s.depression_over_r;
@@ -324,10 +331,10 @@ Judgement flat_top_surface(const Context& context) {
     for (const auto& [key, by_f] : groups) {
         if (by_f.size() < 2 || !same_value(by_f.begin()->first, 0.0)) continue;
         const double rest = std::abs(by_f.begin()->second);
-        std::string item = key.first + ", D = " + g4(key.second) + ": " + fixed(by_f.begin()->second, 3);
+        std::string item = key.first + ", D = " + number_text(key.second) + ": " + fixed(by_f.begin()->second, 3);
         for (auto it = std::next(by_f.begin()); it != by_f.end(); ++it) {
             vote.count(std::abs(it->second) < rest || std::abs(it->second) < flat);
-            item += " → " + fixed(it->second, 3) + " (" + g4(it->first) + " Hz)";
+            item += " → " + fixed(it->second, 3) + " (" + number_text(it->first) + " Hz)";
         }
         vote.list(item);
     }

@@ -26,7 +26,7 @@ std::vector<const FlowPoint*> curve_points(const Context& context, const std::st
 }
 
 std::string curve_name(const DropRise& drop_rise) {
-    return drop_rise.shape + ", D = " + g4(drop_rise.orifice_mm) + " mm";
+    return drop_rise.shape + ", D = " + number_text(drop_rise.orifice_mm) + " mm";
 }
 
 // A maximum over all of the paper's cases: the paper's value is the largest drop of its rod
@@ -54,7 +54,7 @@ Judgement rods_drop_up_to_70(const Context& context) {
     const Measured& drop = best.second;
     const double margin = (drop.has_error() ? kSigmas * drop.error : 0.0) + tol;
     judgement.value = "largest drop " + pm_percent(drop) + " (" + curve_name(*best.first) +
-                      ", f_min = " + g4(best.first->f_min) + " Hz), " + std::to_string(drops.size()) + " of " +
+                      ", f_min = " + number_text(best.first->f_min) + " Hz), " + std::to_string(drops.size()) + " of " +
                       std::to_string(needed) + " curves";
     if (!drop.has_error()) return judgement.value += "; no error", judgement;
     if (drop.value - value > margin)
@@ -78,7 +78,7 @@ std::map<std::string, std::map<double, Measured>> measured_by_shape(const Contex
 
 std::string orifice_list(const std::vector<double>& orifices) {
     std::string text;
-    for (double D : orifices) text += (text.empty() ? "" : ", ") + g4(D);
+    for (double D : orifices) text += (text.empty() ? "" : ", ") + number_text(D);
     return text + " mm";
 }
 
@@ -141,7 +141,8 @@ Judgement rods_minimum_at(const Context& context) {
     const auto [lo, hi] = context.range(0.16, 0.32);
     Judgement judgement;
     judgement.rule =
-        "rod (shape, D) curves with at least three frequencies: the minimum lies in " + g4(lo) + "-" + g4(hi) +
+        "rod (shape, D) curves with at least three frequencies: the minimum lies in " + number_text(lo) + "-" +
+        number_text(hi) +
         " Hz if the lowest Q there is below every Q outside by more than 2 σ, outside if some Q outside is below "
         "every Q inside by more than 2 σ (or the curve has no f inside); majority of the curves";
     Tally tally;
@@ -157,13 +158,16 @@ Judgement rods_minimum_at(const Context& context) {
             const FlowPoint*& slot = inside(point) ? low_in : low_out;
             if (!slot || point->q_kg_s.mean < slot->q_kg_s.mean) slot = point;
         }
-        const std::string name = curve_name(drop_rise) + ": f_min " + g4(drop_rise.f_min) + " Hz";
+        const std::string name = curve_name(drop_rise) + ": f_min " + number_text(drop_rise.f_min) + " Hz";
         if (!low_in) { tally.add(Outcome::disagrees, name + " (no f in the range)"); continue; }
         if (!low_out) { tally.add(Outcome::agrees, name); continue; }
         const Measured gap = difference(measured(low_out->q_kg_s), measured(low_in->q_kg_s));  // > 0: inside lower
         const Side where = side(gap, 0.0);
-        tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
-                  name + " (next lowest outside: " + g4(low_out->point.rotation_hz) + " Hz, " + sigma_text(gap) + ")");
+        tally.add(where == Side::above   ? Outcome::agrees
+                  : where == Side::below ? Outcome::disagrees
+                                         : Outcome::unresolved,
+                  name + " (next lowest outside: " + number_text(low_out->point.rotation_hz) + " Hz, " +
+                      sigma_text(gap) + ")");
     }
     return tally.majority_of(judgement, "no rod curve with three or more frequencies");
 }
@@ -220,9 +224,12 @@ Judgement rods_rise_larger_for_smaller_orifices(const Context& context) {
         // Smallest D minus largest (curves are sorted by D): above 0 where the smaller orifice rises more.
         const Measured gap = difference(measured(list.front()->rise), measured(list.back()->rise));
         const Side where = side(gap, 0.0);
-        tally.add(where == Side::above ? Outcome::agrees : where == Side::below ? Outcome::disagrees : Outcome::unresolved,
-                  shape.label + ": " + pm_text(measured(list.front()->rise), 2) + " at " + g4(list.front()->orifice_mm) +
-                      " mm, " + pm_text(measured(list.back()->rise), 2) + " at " + g4(list.back()->orifice_mm) + " mm");
+        tally.add(where == Side::above   ? Outcome::agrees
+                  : where == Side::below ? Outcome::disagrees
+                                         : Outcome::unresolved,
+                  shape.label + ": " + pm_text(measured(list.front()->rise), 2) + " at " +
+                      number_text(list.front()->orifice_mm) + " mm, " + pm_text(measured(list.back()->rise), 2) +
+                      " at " + number_text(list.back()->orifice_mm) + " mm");
     }
     return tally.majority_of(judgement, "no rod shape with rise data at two orifices");
 }
@@ -242,7 +249,7 @@ Judgement spheres_rise_small_orifices(const Context& context) {
     const double limit = context.number("value", 48);
     const auto [lo, hi] = context.range(1.0, 1.10);
     Judgement judgement;
-    judgement.rule = "sphere curves with D < " + g4(limit) +
+    judgement.rule = "sphere curves with D < " + number_text(limit) +
                      " mm: r = Q(f_top)/Q(0) - 1 with its error. \"Slight\" from the "
                      "paper's own number for spheres (about 5 %): r above " +
                      percent(lo - 1) + " by more than 2 σ and at most " + percent(hi - 1) +
@@ -255,15 +262,15 @@ Judgement spheres_rise_small_orifices(const Context& context) {
         if (!top_ratio.valid()) continue;
         const Measured m = minus_one(measured(top_ratio));
         tally.add(weak_change({m.value - (lo - 1), m.error}, 0.05, hi - lo),
-                  "D = " + g4(drop_rise.orifice_mm) + " mm: " + pm_percent(m));
+                  "D = " + number_text(drop_rise.orifice_mm) + " mm: " + pm_percent(m));
     }
-    return tally.majority_of(judgement, "no sphere curve with D < " + g4(limit) + " mm");
+    return tally.majority_of(judgement, "no sphere curve with D < " + number_text(limit) + " mm");
 }
 
 Judgement spheres_weak_dependence(const Context& context) {
     const double limit = context.number("value", 48), expected = 0.05, tol = context.number("tolerance", 0.10);
     Judgement judgement;
-    judgement.rule = "sphere curves with D >= " + g4(limit) +
+    judgement.rule = "sphere curves with D >= " + number_text(limit) +
                      " mm: dip 1 - Q_min/Q(0) and rise Q(f_top)/Q_min - 1, each with its error. Weak, from the "
                      "paper's own numbers (about 5 % each): both above 0 by more than 2 σ and at most " +
                      percent(tol) + " (twice 5 %) within 2 σ agrees; one above " + percent(tol) +
@@ -273,8 +280,9 @@ Judgement spheres_weak_dependence(const Context& context) {
         if (!context.is_sphere(drop_rise.shape) || drop_rise.orifice_mm < limit || !drop_rise.drop.valid()) continue;
         if (!(drop_rise.f_top > drop_rise.f_min)) {
             // The minimum is at the fastest rotation run: the rise after it is not measured.
-            tally.add(Outcome::unresolved, "D = " + g4(drop_rise.orifice_mm) + " mm: no rotation faster than f_min = " +
-                                               g4(drop_rise.f_min) + " Hz, so no rise");
+            tally.add(Outcome::unresolved, "D = " + number_text(drop_rise.orifice_mm) +
+                                               " mm: no rotation faster than f_min = " + number_text(drop_rise.f_min) +
+                                               " Hz, so no rise");
             continue;
         }
         Measured dip = minus_one(measured(drop_rise.drop));
@@ -284,10 +292,10 @@ Judgement spheres_weak_dependence(const Context& context) {
         const Outcome both = a == Outcome::disagrees || b == Outcome::disagrees ? Outcome::disagrees
                              : a == Outcome::agrees && b == Outcome::agrees     ? Outcome::agrees
                                                                                 : Outcome::unresolved;
-        tally.add(both, "D = " + g4(drop_rise.orifice_mm) + " mm: dip " + pm_percent(dip) + " (" + sigma_text(dip) +
-                            "), rise " + pm_percent(rise) + " (" + sigma_text(rise) + ")");
+        tally.add(both, "D = " + number_text(drop_rise.orifice_mm) + " mm: dip " + pm_percent(dip) + " (" +
+                            sigma_text(dip) + "), rise " + pm_percent(rise) + " (" + sigma_text(rise) + ")");
     }
-    Judgement out = tally.majority_of(judgement, "no sphere curve with D >= " + g4(limit) + " mm");
+    Judgement out = tally.majority_of(judgement, "no sphere curve with D >= " + number_text(limit) + " mm");
     if (tally.disagree > 0) out.verdict = Verdict::disagrees;
     else if (tally.unresolved > 0) out.verdict = Verdict::not_enough_data;
     return out;
@@ -299,8 +307,8 @@ Judgement no_stationary_flow(const Context& context) {
     judgement.rule =
         "f = 0 only; a (shape, D) has stationary flow when more than half of its finished seeds are classified "
         "continuous. Agrees if no point below D/d* = " +
-        g4(value - tol) + " flows, every point above " + g4(value + tol) +
-        " flows, and there are points on both sides of " + g4(value) + "; disagrees on a counterexample";
+        number_text(value - tol) + " flows, every point above " + number_text(value + tol) +
+        " flows, and there are points on both sides of " + number_text(value) + "; disagrees on a counterexample";
     bool below = false, above = false, counter = false;
     for (const ShapeInfo& shape : context.summary.data.shapes) {
         double lo = -1, hi = -1;  // largest D/d* without, smallest with stationary flow
@@ -377,7 +385,7 @@ Judgement kappa_sim(const Context& context) {
     judgement.rule =
         "kappa: mean over the rods' exponential fits Q = A exp(kappa D) (one per shape and f, over the smaller "
         "orifices), error: standard error of that mean. Agrees if within two errors or " +
-        percent(tol) + " of " + g4(value) + " /mm (the paper's simulation value)";
+        percent(tol) + " of " + number_text(value) + " /mm (the paper's simulation value)";
     const auto values = simulated_kappas(context);
     if (values.empty()) return judgement.value = "no exponential fit (needs 3 orifices of a rod at one f)", judgement;
     return judge_kappa(values, value, tol, judgement);
@@ -391,7 +399,7 @@ Judgement kappa_exp(const Context& context) {
     judgement.rule =
         "kappa fitted to the measured points of the experiment file (rods, per shape and f, the smaller "
         "orifices, as for the simulation); agrees if within two errors or " +
-        percent(tol) + " of " + g4(value) + " /mm. The simulated kappa is shown for comparison only";
+        percent(tol) + " of " + number_text(value) + " /mm. The simulated kappa is shown for comparison only";
     const auto values = measured_kappas(context);
     const auto simulated = simulated_kappas(context);
     std::string sim_text;
@@ -435,7 +443,7 @@ Judgement small_orifice_exponent(const Context& context) {
     judgement.rule =
         "n: mean of the rods' power-law exponents over the smaller orifices (per shape and f), error: standard "
         "error of the mean. Agrees if n - 2 errors > " +
-        g4(value) + ", disagrees if n <= " + g4(value) + ", else not enough data";
+        number_text(value) + ", disagrees if n <= " + number_text(value) + ", else not enough data";
     std::vector<std::pair<double, double>> values;
     for (const ShapeFits& f : context.summary.fits)
         if (context.is_rod(f.shape) && f.power_small.ok)
@@ -456,7 +464,7 @@ Judgement large_orifice_exponent(const Context& context) {
     judgement.rule =
         "n: mean of every shape's power-law exponent over the larger orifices (per shape and f), error: "
         "standard error of the mean. Agrees if within two errors or ±" +
-        g4(tol) + " of " + g4(value);
+        number_text(tol) + " of " + number_text(value);
     std::vector<std::pair<double, double>> values;
     for (const ShapeFits& f : context.summary.fits)
         if (f.power_large.ok) values.emplace_back(f.power_large.parameters[1].value, f.power_large.parameters[1].error);
@@ -472,16 +480,18 @@ Judgement spheres_beverloo(const Context& context) {
     const auto [k_lo, k_hi] = context.range(0.0, 4.0);
     const double tol = context.number("tolerance", 0.05);
     Judgement judgement;
-    judgement.rule = "agrees if more than half of the spheres' Beverloo fits (one per f) converge with " + g4(k_lo) +
-                     " <= k <= " + g4(k_hi) + " and an rms relative residual of at most " + percent(tol);
+    judgement.rule = "agrees if more than half of the spheres' Beverloo fits (one per f) converge with " +
+                     number_text(k_lo) + " <= k <= " + number_text(k_hi) + " and an rms relative residual of at most " +
+                     percent(tol);
     Vote vote;
     for (const ShapeFits& f : context.summary.fits) {
         if (!context.is_sphere(f.shape) || f.points < 3) continue;
         vote.count(f.beverloo.ok && f.beverloo.parameters[1].value >= k_lo && f.beverloo.parameters[1].value <= k_hi &&
                    f.beverloo.rms_relative_residual <= tol);
         if (f.beverloo.ok)
-            vote.list("f = " + g4(f.rotation_hz) + ": k = " + pm(f.beverloo.parameters[1].value, f.beverloo.parameters[1].error, 2) +
-                      ", rms " + fixed(100 * f.beverloo.rms_relative_residual, 1) + " %");
+            vote.list("f = " + number_text(f.rotation_hz) +
+                      ": k = " + pm(f.beverloo.parameters[1].value, f.beverloo.parameters[1].error, 2) + ", rms " +
+                      fixed(100 * f.beverloo.rms_relative_residual, 1) + " %");
     }
     judgement = vote.judge(judgement, "no sphere data at three or more orifices");
     if (vote.total > 0) judgement.value = count_text(vote.yes, vote.total, "fits; ") + judgement.value;
