@@ -85,6 +85,7 @@ struct RunArgs {
     int threads = 0;
     int batch_size = 0;
     bool fixed_batches = false;
+    std::string order = "campaign";
     int max_tasks = 0;
     std::string backend = "cpu";
     std::string gpus;
@@ -133,6 +134,7 @@ campaign::RunnerOptions runner_options(const RunArgs& args) {
     // One 10k-particle run leaves a GPU mostly idle: batch there by default (docs/performance.md).
     options.batch_size = args.batch_size > 0 ? args.batch_size : (args.backend == "cuda" ? kDefaultGpuBatch : 1);
     options.refill_batches = !args.fixed_batches;
+    options.claim_order = args.order == "fewest-grains" ? db::ClaimOrder::fewest_particles : db::ClaimOrder::oldest;
     options.max_tasks = args.max_tasks;
     if (args.for_duration) options.wall_budget = campaign::parse_duration(*args.for_duration);
     options.heartbeat_interval = std::chrono::milliseconds(static_cast<long long>(1000 * args.heartbeat));
@@ -450,6 +452,11 @@ void register_campaign(CLI::App& app) {
         ->check(CLI::PositiveNumber);
     c_run->add_flag("--fixed-batches", run->fixed_batches,
                     "A batch keeps the runs it started with (default: pending tasks join as members finish)");
+    c_run
+        ->add_option("--order", run->order,
+                     "Which pending task runs next: campaign (the order the campaign file added them) or "
+                     "fewest-grains (smaller runs first, so that a time slot finishes whole points)")
+        ->check(CLI::IsMember({"campaign", "fewest-grains"}));
     c_run->add_option("--max-tasks", run->max_tasks, "Claim at most N tasks, finish them and stop")
         ->check(CLI::PositiveNumber);
     c_run->add_option("--for", run->for_duration,

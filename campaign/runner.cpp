@@ -113,7 +113,7 @@ void Runner::worker_main(int index) {
             if (!take_claim()) break;  // --max-tasks reached
             std::optional<db::Task> task;
             try {
-                task = db.claim_next(worker);
+                task = db.claim_next(worker, std::nullopt, nullptr, options_.claim_order);
             } catch (const db::SqliteError& e) {
                 // Read-only since the start (remounted, permissions changed): no retry helps.
                 if ((e.code() & 0xff) == SQLITE_READONLY) {

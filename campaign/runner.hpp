@@ -25,6 +25,8 @@ struct RunnerOptions {
     // Pending tasks join a running batch as its members finish (docs/campaign.md). Off: a batch
     // is the fixed set it started with (to measure what refilling gains).
     bool refill_batches = true;
+    // Which pending task runs next (docs/campaign.md, "Running").
+    db::ClaimOrder claim_order = db::ClaimOrder::oldest;
     // Claim at most this many tasks, then finish them and return (0: no limit). For a run that
     // must end within a time slot: a device session, a test of the timing.
     int max_tasks = 0;

@@ -114,7 +114,9 @@ std::vector<db::Task> Runner::claim_batch_mates(db::CampaignDb& db, const std::s
         std::optional<db::Task> mate;
         try {
             // Runs at different steps of their own share a batch (each keeps its own step).
-            mate = db.claim_next(worker, first.kind, [&](const db::Task& t) { return batch_signature(t) == signature; });
+            mate = db.claim_next(
+                worker, first.kind, [&](const db::Task& t) { return batch_signature(t) == signature; },
+                options_.claim_order);
         } catch (const db::SqliteError& e) {
             claims_left_.fetch_add(1);
             if (is_disk_full(e)) stop_for_full_disk(e.what());  // the batch then stops at once
@@ -314,9 +316,12 @@ void BatchRun::offer_a_place() {
     try {
         // Not a finished run waiting to be analysed (a runner stopped before it recorded
         // it): that is the next claim's, never a batch's to run again.
-        task = db_.claim_next(worker_, kind_, [&](const db::Task& t) {
-            return !layout::task_id_problem(t.id) && batch_signature(t) == signature_ && r_.resume_step(t.id) >= 0;
-        });
+        task = db_.claim_next(
+            worker_, kind_,
+            [&](const db::Task& t) {
+                return !layout::task_id_problem(t.id) && batch_signature(t) == signature_ && r_.resume_step(t.id) >= 0;
+            },
+            r_.options_.claim_order);
     } catch (const db::SqliteError& e) {
         if (is_disk_full(e)) r_.stop_for_full_disk(e.what());
     }

@@ -30,6 +30,12 @@ enum class TaskKind { fill, discharge };
 //                                 -> pending (fail with attempts left, requeue_stale)
 //                                 -> failed (fail with no attempts left) -> pending (retry_failed)
 enum class TaskState { pending, running, done, failed };
+// Which runnable task claim_next offers first, after the fills (each unlocks many discharges).
+enum class ClaimOrder {
+    oldest,            // the order the tasks were added in: the campaign file's blocks
+    fewest_particles,  // fewer grains (params.run.particles.count) first, then the oldest: the
+                       // cheaper runs finish first, so a slot of device time ends whole points
+};
 
 std::string_view to_string(TaskKind kind);
 std::string_view to_string(TaskState state);
@@ -167,14 +173,14 @@ public:
     int upsert_tasks(const std::vector<TaskSpec>& specs);
 
     // Atomically takes the next runnable task: pending, its dependency done, of `kind` if
-    // given; fills first (each unlocks many discharges), then the oldest. The task becomes
+    // given; fills first (each unlocks many discharges), then in `order`. The task becomes
     // running under `worker` with attempts + 1. `worker` must be unique per process (for
     // example host:pid:start time) so a restarted worker is never taken for its predecessor.
     // With `accept`, the first runnable task in that order that `accept` takes (a batch
     // collects runs that can share one process); `accept` runs inside the write transaction.
-    std::optional<Task> claim_next(const std::string& worker,
-                                   std::optional<TaskKind> kind = std::nullopt,
-                                   const std::function<bool(const Task&)>& accept = nullptr);
+    std::optional<Task> claim_next(const std::string& worker, std::optional<TaskKind> kind = std::nullopt,
+                                   const std::function<bool(const Task&)>& accept = nullptr,
+                                   ClaimOrder order = ClaimOrder::oldest);
 
     // Refreshes the heartbeat. False: the task is no longer running under this worker (it was
     // requeued as stale), and the worker must stop working on it.

@@ -96,22 +96,24 @@ int CampaignDb::upsert_tasks(const std::vector<TaskSpec>& specs) {
     return added;
 }
 
-std::optional<Task> CampaignDb::claim_next(const std::string& worker,
-                                           std::optional<TaskKind> kind,
-                                           const std::function<bool(const Task&)>& accept) {
+std::optional<Task> CampaignDb::claim_next(const std::string& worker, std::optional<TaskKind> kind,
+                                           const std::function<bool(const Task&)>& accept, ClaimOrder order) {
     std::lock_guard lock(*mutex_);
     // IMMEDIATE: the SELECT and the UPDATE below see and change the same state, with no other
     // writer in between; that is what makes a claim exclusive across processes.
     Transaction transaction(connection_);
     std::optional<std::string> kind_text;
     if (kind) kind_text = std::string(to_string(*kind));
+    // A task whose parameters name no particle count sorts before those that do (SQL's NULL).
+    const char* size_first =
+        order == ClaimOrder::fewest_particles ? "json_extract(t.params, '$.run.particles.count'), " : "";
     Statement pick = connection_.prepare(
-        "SELECT t.id FROM tasks AS t "
-        "WHERE t.state = 'pending' AND (?1 IS NULL OR t.kind = ?1) "
-        "  AND (t.depends_on IS NULL OR EXISTS ("
-        "       SELECT 1 FROM tasks AS d WHERE d.id = t.depends_on AND d.state = 'done')) "
-        "ORDER BY t.kind = 'fill' DESC, t.created_at, t.rowid "
-        "LIMIT ?2");
+        std::string("SELECT t.id FROM tasks AS t "
+                    "WHERE t.state = 'pending' AND (?1 IS NULL OR t.kind = ?1) "
+                    "  AND (t.depends_on IS NULL OR EXISTS ("
+                    "       SELECT 1 FROM tasks AS d WHERE d.id = t.depends_on AND d.state = 'done')) "
+                    "ORDER BY t.kind = 'fill' DESC, ") +
+        size_first + "t.created_at, t.rowid LIMIT ?2");
     pick.bind_all(kind_text, accept ? -1 : 1);
     std::vector<std::string> candidates;
     while (pick.step()) candidates.push_back(pick.get<std::string>(0));

@@ -371,6 +371,35 @@ TEST(CampaignDb, ClaimsRespectDependenciesAndKindFilter) {
     EXPECT_FALSE(db.claim_next("w", TaskKind::fill));
 }
 
+// Three discharges of one fill, added largest first: the oldest first, or the fewest grains
+// first (equal counts in the order added); a fill of more grains still comes before them.
+TEST(CampaignDb, ClaimOrderOldestOrFewestParticles) {
+    for (const ClaimOrder order : {ClaimOrder::oldest, ClaimOrder::fewest_particles}) {
+        TempDir dir;
+        CampaignDb db = CampaignDb::open(dir / "c.db");
+        TaskSpec fill = fill_spec("rod", 0);
+        fill.params["run"] = {{"particles", {{"count", 50000}}}};
+        std::vector<TaskSpec> specs = {fill};
+        for (const auto& [d, count] : std::vector<std::pair<double, int>>{{60, 22500}, {54, 10000}, {48, 10000}}) {
+            TaskSpec t = discharge_spec(fill, d, 0.32);
+            t.params["run"] = {{"particles", {{"count", count}}}};
+            specs.push_back(t);
+        }
+        db.upsert_tasks(specs);
+        const auto first = db.claim_next("w", std::nullopt, nullptr, order);
+        ASSERT_TRUE(first);
+        EXPECT_EQ(first->kind, TaskKind::fill);
+        ASSERT_TRUE(db.complete(first->id, "w", sample_output(0)));
+        std::vector<double> orifices;
+        while (const auto next = db.claim_next("w", std::nullopt, nullptr, order))
+            orifices.push_back(next->point.orifice_mm);
+        if (order == ClaimOrder::oldest)
+            EXPECT_EQ(orifices, (std::vector<double>{60, 54, 48}));
+        else
+            EXPECT_EQ(orifices, (std::vector<double>{54, 48, 60}));
+    }
+}
+
 TEST(CampaignDb, CompleteWritesResultsAndStateTogether) {
     TempDir dir;
     CampaignDb db = CampaignDb::open(dir / "c.db");
