@@ -82,7 +82,8 @@ set mytics 10
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \
      data index 7 using 1:2:3 with yerrorbars ls 2 notitle, \
-     data index 8 using 1:2:3 with yerrorlines ls 3 notitle
+     data index 8 using 1:2:3 with yerrorlines ls 3 notitle, \
+     data index 9 using 1:2 with lines ls 3 lw 0.8 dt 3 notitle
 unset label
 unset logscale
 unset arrow
@@ -104,8 +105,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 9 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 10 using 1:2:3 with yerrorbars ls 2 notitle
+plot data index 10 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 11 using 1:2:3 with yerrorbars ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -129,8 +130,8 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 11 using 1:2:3 with yerrorbars ls 1 notitle, \
-     data index 12 using 1:2:3 with yerrorbars ls 2 notitle
+plot data index 12 using 1:2:3 with yerrorbars ls 1 notitle, \
+     data index 13 using 1:2:3 with yerrorbars ls 2 notitle
 unset label
 unset logscale
 unset arrow
@@ -153,9 +154,9 @@ set mytics 10
 set ytics (80, 100, 150, 200, 300, 500)
 set mytics 10
 unset key
-plot data index 13 using 1:2:3 with yerrorlines ls 1 notitle, \
-     data index 14 using 1:2:3 with yerrorbars ls 2 notitle, \
-     data index 15 using 1:2:3 with yerrorlines ls 3 notitle
+plot data index 14 using 1:2:3 with yerrorlines ls 1 notitle, \
+     data index 15 using 1:2:3 with yerrorbars ls 2 notitle, \
+     data index 16 using 1:2:3 with yerrorlines ls 3 notitle
 unset multiplot
 
 set output

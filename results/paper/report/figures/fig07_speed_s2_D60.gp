@@ -3,12 +3,12 @@
 # fig07_speed_s2_D60.pdf (vector, 8.5 cm wide), fig07_speed_s2_D60.png (300 dpi) and fig07_speed_s2_D60.svg from fig07_speed_s2_D60.dat; silo_style.gp holds the style.
 set encoding utf8
 data = 'fig07_speed_s2_D60.dat'
-width_cm = 8.500; height_cm = 9.954
+width_cm = 8.500; height_cm = 13.306
 do for [fmt in "pdf png svg"] {
 reset
 load 'silo_style.gp'
 set output 'fig07_speed_s2_D60.'.fmt
-set multiplot layout 2,3 margins 0.2059,0.9000,0.2863,0.9397 spacing 0.0235,0.0201
+set multiplot layout 3,3 margins 0.2059,0.9000,0.2142,0.9549 spacing 0.0235,0.0150
 unset label
 unset logscale
 unset arrow
@@ -24,7 +24,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:326.6]
-set cbrange [0:0.2308]
+set cbrange [0:0.2017]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 296.6
@@ -48,7 +48,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:326.6]
-set cbrange [0:0.2308]
+set cbrange [0:0.2017]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 296.6
@@ -72,7 +72,7 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:326.6]
-set cbrange [0:0.2308]
+set cbrange [0:0.2017]
 set tics font ",6" front
 set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 296.6
@@ -97,11 +97,11 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:326.6]
-set cbrange [0:0.2308]
+set cbrange [0:0.2017]
 set tics font ",6" front
-set xtics ("50" -50, "0" 0, "50" 50)
+set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 296.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
+set format x ''
 set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
 unset colorbox
 plot data index 6 using 1:2:3 with image notitle, data index 7 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
@@ -120,11 +120,11 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:326.6]
-set cbrange [0:0.2308]
+set cbrange [0:0.2017]
 set tics font ",6" front
-set xtics ("50" -50, "0" 0, "50" 50)
+set xtics ("" -50, "" 0, "" 50)
 set ytics 0, 100, 296.6
-set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
+set format x ''
 set format y ''
 unset colorbox
 plot data index 8 using 1:2:3 with image notitle, data index 9 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
@@ -143,18 +143,88 @@ set format y '%h'
 set size ratio -1
 set xrange [-95:95]
 set yrange [0:326.6]
-set cbrange [0:0.2308]
+set cbrange [0:0.2017]
+set tics font ",6" front
+set xtics ("" -50, "" 0, "" 50)
+set ytics 0, 100, 296.6
+set format x ''
+set format y ''
+set label 6 '0.32 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
+unset colorbox
+plot data index 10 using 1:2:3 with image notitle, data index 11 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set size ratio -1
+set xrange [-95:95]
+set yrange [0:326.6]
+set cbrange [0:0.2017]
+set tics font ",6" front
+set xtics ("50" -50, "0" 0, "50" 50)
+set ytics 0, 100, 296.6
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
+set label 4 '{/:Italic z} (mm)' at graph -0.7636, graph 0.5 center rotate by 90
+unset colorbox
+plot data index 12 using 1:2:3 with image notitle, data index 13 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set size ratio -1
+set xrange [-95:95]
+set yrange [0:326.6]
+set cbrange [0:0.2017]
+set tics font ",6" front
+set xtics ("50" -50, "0" 0, "50" 50)
+set ytics 0, 100, 296.6
+set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
+set format y ''
+unset colorbox
+plot data index 14 using 1:2:3 with image notitle, data index 15 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
+unset label
+unset logscale
+unset arrow
+set autoscale
+set xtics autofreq
+set ytics autofreq
+unset mxtics
+unset mytics
+set key default
+set key top right Left reverse samplen 1.5 spacing 0.9 font ",6"
+set format x '%h'
+set format y '%h'
+set size ratio -1
+set xrange [-95:95]
+set yrange [0:326.6]
+set cbrange [0:0.2017]
 set tics font ",6" front
 set xtics ("50" -50, "0" 0, "50" 50)
 set ytics 0, 100, 296.6
 set label 3 '{/:Italic r} (mm)' at graph 0.5, graph -0.2697 center
 set format y ''
 set label 6 '1.28 Hz' at graph 1, graph 0.5 center rotate by -90 offset 2.0, 0 font ",7"
-set colorbox horizontal user origin screen 0.31, screen 0.1256 size screen 0.4859, screen 0.0221
+set colorbox horizontal user origin screen 0.31, screen 0.09395 size screen 0.4859, screen 0.01653
 set cblabel 'in-plane speed |{/:Italic v}| (m s^{-1})' font ",7" offset 0, 0.4
 set cbtics font ",6" scale 0.5
 set cbtics 0.05
-plot data index 10 using 1:2:3 with image notitle, data index 11 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
+plot data index 16 using 1:2:3 with image notitle, data index 17 using 1:2 with lines lc rgb '#ffffff' lw 0.6 notitle
 unset multiplot
 
 set output

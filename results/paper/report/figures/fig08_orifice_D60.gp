@@ -72,7 +72,7 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [3.34897:11.6358]
+set yrange [2.81637:11.6842]
 set ytics 2
 unset key
 plot data index 6 using 1:2:3 with yerrorlines ls 1 notitle, \

@@ -26,7 +26,7 @@ set label 1 '(a)' at graph 1.02,0.9 left front
 set format x ''
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.303616:0.411004]
+set yrange [0.302082:0.427875]
 set ytics 0.05
 set key at screen 0.5, screen 0.995 center top vertical maxrows 1 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2 with linespoints ls 1 title 'spheres' noenhanced, \
@@ -70,8 +70,8 @@ set label 4 '<{/:Italic p}_k> (Pa)' at graph -0.2276, graph 0.5 center rotate by
 set label 1 '(c)' at graph 1.02,0.9 left front
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [3.30964:11.438]
-set ytics 2
+set yrange [3.19979:12.6464]
+set ytics 5
 unset key
 plot data index 4 using 1:2 with linespoints ls 1 notitle, \
      data index 5 using 1:2 with linespoints ls 3 notitle

@@ -25,7 +25,7 @@ set label 4 '<{/:Italic O}_{zz}>' at graph -0.6087, graph 0.5 center rotate by 9
 set label 1 '(a) ' at graph 0,1.06 left front noenhanced font ",7"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.291733:0.667953]
+set yrange [0.28226:0.668814]
 set ytics 0.1
 set key at screen 0.5, screen 0.995 center top vertical maxrows 2 Left reverse samplen 1.5 width 1 spacing 0.9 font ",6"
 plot data index 0 using 1:2:3 with yerrorlines ls 2 title 'L/d = 2.5' noenhanced, \
@@ -47,7 +47,7 @@ set label 1 '(b) ' at graph 0,1.06 left front noenhanced font ",7"
 set label 4 '<{/:Italic O}_{rr}>' at graph -0.6087, graph 0.5 center rotate by 90
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.181207:0.506364]
+set yrange [0.18004:0.519209]
 set ytics 0.1
 unset key
 plot data index 2 using 1:2:3 with yerrorlines ls 2 notitle, \
@@ -120,7 +120,7 @@ set object 1 rectangle from graph 0, graph 0 to graph 1, graph 1 behind fc rgb '
 set label 2 '<{/:Italic O}_{rr}>' at graph 0.95, graph 0.15 right font ",6"
 set xrange [-0.0768:1.357]
 set xtics 0,0.5
-set yrange [0.181207:0.506364]
+set yrange [0.18004:0.519209]
 set ytics 0.2
 set format x ''
 plot data index 10 using 1:2:3 with yerrorlines ls 2 notitle, data index 11 using 1:2:3 with yerrorlines ls 3 notitle

@@ -31,7 +31,7 @@ set key at screen 0.5, screen 0.995 center top vertical maxrows 3 Left reverse s
 plot data index 0 using 1:2 with lines ls 2 title 'L/d = 2.5, 0 Hz' noenhanced, \
      data index 1 using 1:2 with lines ls 2 dt 2 title 'L/d = 2.5, 0.32 Hz' noenhanced, \
      data index 2 using 1:2 with lines ls 3 title 'L/d = 3.3, 0 Hz' noenhanced, \
-     data index 3 using 1:2 with lines ls 3 dt 2 title 'L/d = 3.3, 1.28 Hz' noenhanced, \
+     data index 3 using 1:2 with lines ls 3 dt 2 title 'L/d = 3.3, 0.32 Hz' noenhanced, \
      data index 0 using 1:2:3 with yerrorbars ls 2 pt 0 notitle, \
      data index 1 using 1:2:3 with yerrorbars ls 2 pt 0 notitle, \
      data index 2 using 1:2:3 with yerrorbars ls 3 pt 0 notitle, \
