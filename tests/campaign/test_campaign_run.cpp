@@ -407,6 +407,26 @@ TEST(CampaignRun, MaxTasksClaimsThatManyFinishesThemAndReturns) {
     EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM events WHERE kind = 'started' AND message LIKE '%batch of 2%'"), 2);
 }
 
+// Two shapes, the larger added first: after both fills the runner's next discharge is the larger
+// one in the campaign's order and the smaller one with --order fewest-grains.
+TEST(CampaignRun, OrderFewestGrainsRunsTheSmallerDischargeFirst) {
+    json campaign = test::tiny_campaign({0.0});
+    campaign["shapes"] = json::parse(R"([
+      {"label": "large", "particles": {"shape": "sphere", "diameter": 0.0099, "count": 60}},
+      {"label": "small", "particles": {"shape": "sphere", "diameter": 0.0099, "count": 30}}])");
+    for (const std::string order : {"campaign", "fewest-grains"}) {
+        TempDir tmp;
+        const fs::path dir = init_dir(tmp, "ordered", campaign);
+        ASSERT_EQ(run_to_end(dir, tmp / "run", {"--max-tasks", "3", "--order", order}), 0);
+        db::Connection c = open_db(dir);
+        db::Statement done = c.prepare("SELECT shape FROM tasks WHERE kind = 'discharge' AND state = 'done'");
+        ASSERT_TRUE(done.step()) << order;
+        EXPECT_EQ(done.get<std::string>(0), order == "campaign" ? "large" : "small") << order;
+        EXPECT_FALSE(done.step()) << order;
+        EXPECT_EQ(scalar(c, "SELECT COUNT(*) FROM tasks WHERE kind = 'fill' AND state = 'done'"), 2) << order;
+    }
+}
+
 TEST(CampaignRun, TwoRunnersOnOneDirectoryNeverRunATaskTwice) {
     TempDir tmp;
     const fs::path dir = init_dir(tmp, "shared", test::tiny_campaign({0.0, 0.25, 0.5, 0.75}));
