@@ -71,6 +71,11 @@ std::string task_of(const fs::path& rel) {
 // Refuses the merge unless the pack continues this campaign and loses nothing finished here.
 void require_continuation(const DbFacts& here, const DbFacts& pack, const fs::path& file, const fs::path& dir) {
     const std::string why = file.string() + " cannot be merged into " + dir.string() + ": ";
+    // The pack's ids become paths below (a finished task's leftovers are removed here).
+    for (const auto& [id, state] : pack.state)
+        if (const auto problem = layout::task_id_problem(id))
+            throw std::invalid_argument(why + "its database holds '" + printable(id, 80) + "', not a task id (" +
+                                        *problem + "); nothing was written");
     if (here.campaign.name != pack.campaign.name || here.campaign.created_at != pack.campaign.created_at)
         throw std::invalid_argument(why + "it is campaign '" + pack.campaign.name + "' created " +
                                     db::to_iso8601(pack.campaign.created_at) + ", this directory is campaign '" +
@@ -184,7 +189,7 @@ MergeSummary merge_campaign_pack(const fs::path& file, const fs::path& dir, std:
             if (state != db::TaskState::done || (before != here.state.end() && before->second == db::TaskState::done))
                 continue;
             ++summary.tasks_finished;
-            const fs::path run = fs::path("tasks") / id / layout::kRunDirName;
+            const fs::path run = layout::run_dir(layout::task_dir(fs::path(), id));
             std::vector<fs::path> leftovers;
             if (fs::is_directory(dir / run / "checkpoints"))
                 for (const auto& e : fs::directory_iterator(dir / run / "checkpoints"))

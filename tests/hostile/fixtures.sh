@@ -171,6 +171,19 @@ journal_pack() {
     rm -rf gen/x gen/p.tar.zst
 }
 
+# id_pack FILE ID: a pack of the campaign in out/ whose database adds a finished copy of its
+# discharge under the task id ID (an altered pack: a merge removes a finished task's leftovers).
+id_pack() {
+    "$SILO" campaign pack out --out gen/p.tar.zst > /dev/null
+    mkdir -p gen/x
+    tar --zstd -xf gen/p.tar.zst -C gen/x
+    sqlite3 gen/x/campaign.db "INSERT INTO tasks (id, kind, params, shape, aspect_ratio, orifice_mm,
+        rotation_hz, seed, depends_on, state) SELECT '$2', kind, params, shape, aspect_ratio, orifice_mm,
+        rotation_hz, seed + 1, depends_on, 'done' FROM tasks WHERE kind = 'discharge' LIMIT 1"
+    (cd gen/x && tar -cf - *) | zstd -q -o "$1"
+    rm -rf gen/x gen/p.tar.zst
+}
+
 # zero_pack FILE MIB: a pack-like archive of one file of MIB MiB of zeros (a few kB packed).
 zero_pack() {
     mkdir -p gen/zero
