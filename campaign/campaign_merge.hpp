@@ -5,7 +5,8 @@
 // docs/campaign.md, "Moving a campaign".
 //
 // Nothing finished is lost or overwritten: the merge refuses (std::invalid_argument, nothing
-// written) unless the pack is of this campaign (same name and creation time), holds every task
+// written) unless the pack is of this campaign (same name and creation time), names only task
+// ids that are names (campaign/layout.hpp: they become paths here), holds every task
 // this directory knows with each finished one finished there too with the same result, and
 // differs from this directory's files only in those of unfinished tasks and of batches. Then it
 // writes the pack's files (each through a temporary file renamed over the old one), copies the
